@@ -1,0 +1,86 @@
+<?xml version="1.0"?>
+<!-- usv-mujoco's own WAM-V (16 ft twin-hull USV). See README.md beside this
+     file for how every number was derived. Convert with
+     usv-mujoco convert models/wamv/wamv.urdf.xacro -o models/wamv/wamv.xml -->
+<robot xmlns:xacro="http://ros.org/wiki/xacro" name="wamv">
+  <xacro:arg name="hull_mass" default="180.0"/>
+  <xacro:arg name="x_dot_u" default="0.0"/>
+  <xacro:arg name="y_dot_v" default="0.0"/>
+  <xacro:arg name="n_dot_r" default="0.0"/>
+  <xacro:include filename="wamv_macros.xacro"/>
+
+  <!-- Hull: pontoons, struts, deck. 180 kg, inertia from the WAM-V spec sheet. -->
+  <link name="wamv/base_link">
+    <xacro:pontoon side="left" y="1.03"/>
+    <xacro:pontoon side="right" y="-1.03"/>
+    <xacro:struts side="left" reflect="1"/>
+    <xacro:struts side="right" reflect="-1"/>
+    <visual name="deck_visual">
+      <origin xyz="0 0 1.22" rpy="0 0 0"/>
+      <geometry><mesh filename="assets/deck.stl"/></geometry>
+    </visual>
+    <visual name="front_crossbar">
+      <origin xyz="0.85 0 1.17" rpy="${pi/2} 0 0"/>
+      <geometry><cylinder length="1.6" radius="0.035"/></geometry>
+    </visual>
+    <visual name="rear_crossbar">
+      <origin xyz="-0.65 0 1.17" rpy="${pi/2} 0 0"/>
+      <geometry><cylinder length="1.6" radius="0.035"/></geometry>
+    </visual>
+    <visual name="engine_mount">
+      <origin xyz="-2.3 0 0.42" rpy="${pi/2} 0 0"/>
+      <geometry><cylinder length="2.2" radius="0.03"/></geometry>
+    </visual>
+    <collision name="top_base">
+      <origin xyz="0 0 1.25" rpy="0 0 0"/>
+      <geometry><box size="1.85 1.0 0.1"/></geometry>
+    </collision>
+    <inertial>
+      <mass value="$(arg hull_mass)"/>
+      <inertia ixx="120.0" ixy="0" ixz="0" iyy="393.0" iyz="0" izz="446.0"/>
+    </inertial>
+  </link>
+
+  <xacro:battery prefix="left" xyz="0 1 0.45"/>
+  <xacro:battery prefix="right" xyz="0 -1 0.45"/>
+  <xacro:engine prefix="left" xyz="-2.373776 1.027135 0.318237"/>
+  <xacro:engine prefix="right" xyz="-2.373776 -1.027135 0.318237"/>
+
+  <gazebo>
+    <!-- Hydrodynamics and strip buoyancy, VRX 1 values and tag format. -->
+    <plugin name="usv_dynamics_wamv" filename="libusv_gazebo_dynamics_plugin.so">
+      <bodyName>wamv/base_link</bodyName>
+      <waterLevel>0</waterLevel>
+      <waterDensity>997.8</waterDensity>
+      <xDotU>$(arg x_dot_u)</xDotU>
+      <yDotV>$(arg y_dot_v)</yDotV>
+      <nDotR>$(arg n_dot_r)</nDotR>
+      <xU>51.3</xU>
+      <xUU>72.4</xUU>
+      <yV>40.0</yV>
+      <yVV>0.0</yVV>
+      <zW>500.0</zW>
+      <kP>50.0</kP>
+      <mQ>50.0</mQ>
+      <nR>400.0</nR>
+      <nRR>0.0</nRR>
+      <hullRadius>0.213</hullRadius>
+      <boatWidth>2.4</boatWidth>
+      <boatLength>4.9</boatLength>
+      <length_n>2</length_n>
+    </plugin>
+    <!-- Two aft engines, GLF command curve (mappingType 1). -->
+    <plugin name="wamv_thrust" filename="libusv_gazebo_thrust_plugin.so">
+      <xacro:thruster_entry name="left"/>
+      <xacro:thruster_entry name="right"/>
+    </plugin>
+    <!-- Wind coefficients [Cx, Cy, Cn] (seed §1.4.3). -->
+    <plugin name="wind" filename="libusv_gazebo_wind_plugin.so">
+      <wind_obj>
+        <name>wamv</name>
+        <link_name>wamv/base_link</link_name>
+        <coeff_vector>0.5 0.5 0.33</coeff_vector>
+      </wind_obj>
+    </plugin>
+  </gazebo>
+</robot>

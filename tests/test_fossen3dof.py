@@ -1,0 +1,449 @@
+"""Tests of the analytic 3-DOF model (usv_mujoco.fossen3dof): invariants, closed forms,
+an independent CoM-form reference of the exact projection, and finite differences."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from usv_mujoco.errors import UsvError
+from usv_mujoco.fossen3dof import FORMS, CoupledDamping, Fossen3DOF, wind_velocity
+from usv_mujoco.params import (
+    Buoyancy,
+    Hydrodynamics,
+    Thruster,
+    ThrustMapping,
+    VesselParams,
+    WindCoefficients,
+)
+from usv_mujoco.thrust_curve import command_to_thrust
+
+MASS = 258.0
+YAW_INERTIA = 450.0
+X_G = -0.2863
+COM = (X_G, 0.0, 0.1456)
+
+LEFT_POSITION = (-2.651932, 1.027135, -0.191134)
+LEFT_PIVOT = (-2.373776, 1.027135, 0.318237)
+
+
+def _mirror(p: tuple[float, float, float]) -> tuple[float, float, float]:
+    return (p[0], -p[1], p[2])
+
+
+def make_params(
+    *,
+    added_mass: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    y_vv: float = 0.0,
+    n_rr: float = 0.0,
+    mapping: ThrustMapping | None = None,
+    time_constant: float = 0.0,
+    wind_model: str = "body",
+) -> VesselParams:
+    """WAM-V, VRX 1 values (PHYSICS.md §6), optionally with added mass and other options."""
+    hydro = Hydrodynamics(
+        x_u=51.3,
+        x_uu=72.4,
+        y_v=40.0,
+        y_vv=y_vv,
+        n_r=400.0,
+        n_rr=n_rr,
+        x_dot_u=added_mass[0],
+        y_dot_v=added_mass[1],
+        n_dot_r=added_mass[2],
+    )
+    mapping = mapping or ThrustMapping(kind="glf", max_forward=250.0, max_reverse=-100.0)
+    thrusters = (
+        Thruster("left", mapping, LEFT_POSITION, LEFT_PIVOT, time_constant=time_constant),
+        Thruster(
+            "right", mapping, _mirror(LEFT_POSITION), _mirror(LEFT_PIVOT), time_constant=time_constant
+        ),
+    )
+    return VesselParams(
+        name="wamv",
+        hydrodynamics=hydro,
+        buoyancy=Buoyancy(points=Buoyancy.vrx1_points(4.9, 2.4, 2)),
+        thrusters=thrusters,
+        wind=WindCoefficients(model=wind_model),
+    )
+
+
+ADDED = (15.0, 180.0, 60.0)  # a_v > a_u, as for real hulls
+
+
+def world_velocity(run) -> tuple[np.ndarray, np.ndarray]:
+    c, s = np.cos(run.yaw), np.sin(run.yaw)
+    return run.u * c - run.v * s, run.u * s + run.v * c
+
+
+# --------------------------------------------------------------------------- closed forms
+@pytest.mark.parametrize("form", FORMS)
+def test_steady_surge_speed_matches_closed_form(form: str) -> None:
+    params = make_params()
+    model = Fossen3DOF(params, MASS, YAW_INERTIA, COM, form=form)
+    run = model.simulate(60.0, 0.05, [0.6, 0.6])
+    total = sum(command_to_thrust(t.mapping, 0.6) for t in params.thrusters)
+    expected = model.steady_surge_speed(total)
+    assert run.u[-1] == pytest.approx(expected, rel=1e-3)
+    assert abs(run.v[-1]) < 1e-9 and abs(run.r[-1]) < 1e-9
+    # The closed form solves the surge balance (x_u + x_uu |u|) u = X.
+    h = params.hydrodynamics
+    assert (h.x_u + h.x_uu * expected) * expected == pytest.approx(total, rel=1e-12)
+
+
+def test_steady_surge_speed_reverse_and_linear_damping() -> None:
+    model = Fossen3DOF(make_params(), MASS, YAW_INERTIA)
+    h = model.params.hydrodynamics
+    u = model.steady_surge_speed(-80.0)
+    assert u < 0
+    assert (h.x_u + h.x_uu * abs(u)) * u == pytest.approx(-80.0, rel=1e-12)
+    assert model.steady_surge_speed(0.0) == 0.0
+
+    linear = VesselParams(
+        name="lin",
+        hydrodynamics=Hydrodynamics(x_u=40.0, x_uu=0.0),
+        buoyancy=Buoyancy(points=((0.0, 0.0, 0.0),)),
+        thrusters=(),
+    )
+    assert Fossen3DOF(linear, MASS, YAW_INERTIA).steady_surge_speed(100.0) == pytest.approx(100.0 / 40.0)
+    undamped = VesselParams(
+        name="free",
+        hydrodynamics=Hydrodynamics(x_u=0.0, x_uu=0.0),
+        buoyancy=Buoyancy(points=((0.0, 0.0, 0.0),)),
+        thrusters=(),
+    )
+    with pytest.raises(UsvError, match="x_u and x_uu are both 0"):
+        Fossen3DOF(undamped, MASS, YAW_INERTIA).steady_surge_speed(10.0)
+
+
+# --------------------------------------------------------------------------- structure
+@pytest.mark.parametrize("form", FORMS)
+def test_coriolis_is_skew_symmetric(form: str) -> None:
+    model = Fossen3DOF(make_params(added_mass=ADDED), MASS, YAW_INERTIA, (X_G, 0.12), form=form)
+    rng = np.random.default_rng(7)
+    for nu in rng.normal(scale=2.0, size=(20, 3)):
+        c = model.C(nu)
+        np.testing.assert_allclose(c + c.T, 0.0, atol=1e-9)
+        assert abs(nu @ c @ nu) < 1e-9
+    m = model.M()
+    np.testing.assert_allclose(m, m.T)
+    assert np.all(np.linalg.eigvalsh(m) > 0)
+
+
+def test_simplified_matrices_are_the_seeds() -> None:
+    model = Fossen3DOF(make_params(added_mass=ADDED), MASS, YAW_INERTIA, COM)
+    mu, mv, ir = MASS + ADDED[0], MASS + ADDED[1], YAW_INERTIA + ADDED[2]
+    np.testing.assert_allclose(model.M(), np.diag([mu, mv, ir]))
+    u, v, r = 1.3, -0.4, 0.2
+    seed_c = [[0, 0, -mv * v], [0, 0, mu * u], [mv * v, -mu * u, 0]]
+    np.testing.assert_allclose(model.C((u, v, r)), seed_c)
+    h = model.params.hydrodynamics
+    seed_d = np.diag([h.x_u + h.x_uu * abs(u), h.y_v + h.y_vv * abs(v), h.n_r + h.n_rr * abs(r)])
+    np.testing.assert_allclose(model.D((u, v, r)), seed_d)
+
+
+def test_exact_mass_matrix_has_the_com_offset_terms() -> None:
+    model = Fossen3DOF(make_params(added_mass=ADDED), MASS, YAW_INERTIA, COM, form="exact")
+    m = model.M()
+    mv = MASS + ADDED[1]
+    assert m[1, 2] == pytest.approx(mv * X_G) and m[2, 1] == pytest.approx(mv * X_G)
+    # Parallel-axis theorem for the yaw inertia about base_link.
+    assert m[2, 2] == pytest.approx(YAW_INERTIA + ADDED[2] + mv * X_G**2)
+    assert m[0, 2] == 0.0
+
+
+# --------------------------------------------------------------------------- energy
+@pytest.mark.parametrize("form", FORMS)
+def test_energy_balance_along_trajectory(form: str) -> None:
+    """dE/dt = τ·ν_r − ν_rᵀ D(ν_r) ν_r, E the kinetic energy relative to the water."""
+    com = (X_G, 0.08)
+    model = Fossen3DOF(
+        make_params(added_mass=ADDED, y_vv=30.0, n_rr=50.0),
+        MASS,
+        YAW_INERTIA,
+        com,
+        form=form,
+        wind=wind_velocity(6.0, 2.0),
+        current_speed=0.4,
+        current_direction=-0.7,
+    )
+    commands, angles = [0.2, 0.9], [0.3, -0.1]
+    dt = 0.01
+    run = model.simulate(20.0, dt, commands, angles)
+    states = np.column_stack([run.x, run.y, run.yaw, run.u, run.v, run.r])
+    xg, yg = (com if form == "exact" else (0.0, 0.0))
+    mu, mv, ir = MASS + ADDED[0], MASS + ADDED[1], YAW_INERTIA + ADDED[2]
+
+    energy = np.empty(len(run.t))
+    power = np.empty(len(run.t))
+    for i, (t, st) in enumerate(zip(run.t, states)):
+        cx, cy = model.current_in_body(st[2])
+        nu_r = np.array([st[3] - cx, st[4] - cy, st[5]])
+        # CoM velocity relative to the water: ν_g = (u − r y_g, v + r x_g, r).
+        ug, vg = nu_r[0] - nu_r[2] * yg, nu_r[1] + nu_r[2] * xg
+        energy[i] = 0.5 * (mu * ug**2 + mv * vg**2 + ir * nu_r[2] ** 2)
+        tau = model.generalized_force(t, st, commands, angles)
+        power[i] = tau @ nu_r - nu_r @ model.D(nu_r) @ nu_r
+    if form == "simplified":
+        nu = states[:, 3:6] - np.array([[*model.current_in_body(p), 0.0] for p in run.yaw])
+        np.testing.assert_allclose(energy, 0.5 * np.einsum("ij,jk,ik->i", nu, model.M(), nu))
+    de_dt = (energy[2:] - energy[:-2]) / (2 * dt)
+    scale = np.max(np.abs(power))
+    assert scale > 100.0  # the run does work
+    np.testing.assert_allclose(de_dt, power[1:-1], atol=1e-5 * scale)
+
+
+# --------------------------------------------------------------------------- reference
+def com_form_derivative(model: Fossen3DOF, params: VesselParams, com, coupled, t, state, cmds, angles):
+    """The brief's CoM equations, written independently of the module (exact form)."""
+    xg, yg = com
+    psi, u, v, r = state[2:6]
+    c, s = math.cos(psi), math.sin(psi)
+    vcx, vcy = model.current_velocity
+    cx, cy = c * vcx + s * vcy, -s * vcx + c * vcy
+    h = params.hydrodynamics
+    m = MASS
+    au, av, ar = h.x_dot_u, h.y_dot_v, h.n_dot_r
+    # Velocities: CoM over ground, CoM and origin relative to the water.
+    ug, vg = u - r * yg, v + r * xg
+    ugr, vgr = ug - cx, vg - cy
+    uor, vor = u - cx, v - cy
+    # Damping on the origin's relative velocity, force at the CoM.
+    fx = -(h.x_u + h.x_uu * abs(uor)) * uor
+    fy = -(h.y_v + h.y_vv * abs(vor)) * vor - (coupled.y_r + coupled.y_vr * abs(vor) + coupled.y_rr * abs(r)) * r
+    nz = -(coupled.n_v + coupled.n_vv * abs(vor) + coupled.n_rv * abs(r)) * vor - (h.n_r + h.n_rr * abs(r)) * r
+    # Thrusters, moment about the CoM.
+    for th, cmd, delta in zip(params.thrusters, cmds, angles):
+        d = max(-th.max_angle, min(th.max_angle, delta))
+        rot = np.array([[math.cos(d), -math.sin(d)], [math.sin(d), math.cos(d)]])
+        p = np.array(th.pivot[:2]) + rot @ (np.array(th.position[:2]) - np.array(th.pivot[:2]))
+        f = command_to_thrust(th.mapping, cmd) * (rot @ np.array(th.direction[:2]))
+        fx += f[0]
+        fy += f[1]
+        nz += (p[0] - xg) * f[1] - (p[1] - yg) * f[0]
+    # Wind at the CoM.
+    wind = np.asarray(model._wind_fn(t)) if model._wind_fn else np.zeros(2)
+    w = params.wind
+    if w.model == "body":
+        vrx, vry = c * wind[0] + s * wind[1], -s * wind[0] + c * wind[1]
+        fx += w.cx * vrx * abs(vrx)
+        fy += w.cy * vry * abs(vry)
+        nz += -2 * w.cn * vrx * vry
+    else:
+        ax, ay = wind[0] - (c * u - s * v), wind[1] - (s * u + c * v)
+        gx, gy = w.cx * ax * abs(ax), w.cy * ay * abs(ay)
+        fx += c * gx + s * gy
+        fy += -s * gx + c * gy
+        nz += -2 * w.cn * ax * ay
+    # Rigid body on the ground velocity, added mass on the relative velocity whose
+    # body-frame derivative is u̇_gr = u̇_g − r c_y, v̇_gr = v̇_g + r c_x.
+    dug = (fx + m * r * vg + au * r * cy + av * r * vgr) / (m + au)
+    dvg = (fy - m * r * ug - av * r * cx - au * r * ugr) / (m + av)
+    dr = (nz - (av - au) * ugr * vgr) / (YAW_INERTIA + ar)
+    return np.array([u * c - v * s, u * s + v * c, r, dug + dr * yg, dvg - dr * xg, dr])
+
+
+@pytest.mark.parametrize("wind_model", ["body", "apparent"])
+def test_exact_form_is_the_com_equations(wind_model: str) -> None:
+    params = make_params(added_mass=ADDED, y_vv=25.0, n_rr=80.0, wind_model=wind_model)
+    com = (X_G, 0.11)
+    coupled = CoupledDamping(y_r=12.0, y_vr=3.0, y_rr=5.0, n_v=-7.0, n_vv=2.0, n_rv=4.0)
+    model = Fossen3DOF(
+        params,
+        MASS,
+        YAW_INERTIA,
+        com,
+        form="exact",
+        coupled_damping=coupled,
+        wind=lambda t: wind_velocity(5.0 + math.sin(t), 0.4),
+        current_speed=0.6,
+        current_direction=1.1,
+    )
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        state = np.concatenate([rng.normal(size=3) * [10, 10, 2], rng.normal(size=3) * [1.5, 0.5, 0.4]])
+        t = float(rng.uniform(0, 10))
+        cmds = rng.uniform(-1, 1, size=2)
+        angles = rng.uniform(-2, 2, size=2)  # beyond ±π/2 too: clamped
+        got = model.derivatives(t, state, cmds, angles)
+        want = com_form_derivative(model, params, com, coupled, t, state, cmds, angles)
+        np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-10)
+
+
+def test_munk_moment_sign() -> None:
+    """(I_z + a_r) ṙ = (a_u − a_v) u v: a_v > a_u turns the bow away from the flow."""
+    params = make_params(added_mass=ADDED, mapping=ThrustMapping(kind="linear"))
+    model = Fossen3DOF(params, MASS, YAW_INERTIA)
+    u, v = 2.0, 0.5
+    deriv = model.derivatives(0.0, np.array([0, 0, 0, u, v, 0.0]), [0.0, 0.0])
+    expected = (ADDED[0] - ADDED[1]) * u * v / (YAW_INERTIA + ADDED[2])
+    assert deriv[5] < 0
+    assert deriv[5] == pytest.approx(expected, rel=1e-12)
+    # Opposite drift angle, opposite moment.
+    assert model.derivatives(0.0, np.array([0, 0, 0, u, -v, 0.0]), [0.0, 0.0])[5] == pytest.approx(-expected)
+
+
+# --------------------------------------------------------------------------- forms
+def test_exact_and_simplified_agree_with_com_at_origin() -> None:
+    kwargs = dict(
+        wind=wind_velocity(4.0, -1.0),
+        current_speed=0.3,
+        current_direction=2.0,
+    )
+    params = make_params(added_mass=ADDED, y_vv=20.0, wind_model="apparent")
+    runs = [
+        Fossen3DOF(params, MASS, YAW_INERTIA, (0.0, 0.0), form=form, **kwargs).simulate(
+            15.0, 0.02, lambda t, _s: [0.8, 0.3 + 0.2 * math.sin(t)], [0.2, 0.4]
+        )
+        for form in FORMS
+    ]
+    for name in ("x", "y", "yaw", "u", "v", "r"):
+        np.testing.assert_allclose(getattr(runs[0], name), getattr(runs[1], name), rtol=1e-12, atol=1e-12)
+    assert runs[0].path_length > 10.0
+    # With the real CoM offset the two forms differ.
+    offset = [
+        Fossen3DOF(params, MASS, YAW_INERTIA, COM, form=form, **kwargs).simulate(15.0, 0.02, [0.8, 0.3])
+        for form in FORMS
+    ]
+    assert np.max(np.abs(offset[0].yaw - offset[1].yaw)) > 1e-3
+
+
+@pytest.mark.parametrize("form", FORMS)
+def test_differential_thrust_turns_to_port(form: str) -> None:
+    params = make_params()
+    for cmds, sign in (([0.3, 0.8], 1.0), ([0.8, 0.3], -1.0)):  # [left (port), right (starboard)]
+        run = Fossen3DOF(params, MASS, YAW_INERTIA, COM, form=form).simulate(10.0, 0.05, cmds)
+        assert sign * run.r[-1] > 0.05
+        assert sign * run.yaw[-1] > 0.5
+
+
+@pytest.mark.parametrize("form", FORMS)
+def test_uniform_current_only_carries_the_boat(form: str) -> None:
+    """Galilean invariance: in a current V_c the motion relative to the water is the calm-water motion."""
+    params = make_params(added_mass=ADDED, y_vv=20.0)
+    speed, direction = 0.7, 0.9
+    calm = Fossen3DOF(params, MASS, YAW_INERTIA, COM, form=form)
+    drift = Fossen3DOF(params, MASS, YAW_INERTIA, COM, form=form, current_speed=speed, current_direction=direction)
+    nu0 = np.array([1.0, 0.2, 0.1])
+    yaw0 = 0.3
+    calm.reset(pose=(0, 0, yaw0), velocity=nu0)
+    cx, cy = drift.current_in_body(yaw0)
+    drift.reset(pose=(0, 0, yaw0), velocity=nu0 + [cx, cy, 0.0])
+    a = calm.simulate(20.0, 0.01, [0.2, 0.9])
+    b = drift.simulate(20.0, 0.01, [0.2, 0.9])
+    np.testing.assert_allclose(b.yaw, a.yaw, atol=1e-7)
+    np.testing.assert_allclose(b.x, a.x + speed * math.cos(direction) * a.t, atol=1e-6)
+    np.testing.assert_allclose(b.y, a.y + speed * math.sin(direction) * a.t, atol=1e-6)
+    assert np.ptp(a.yaw) > 1.0  # it turned, so the transport term mattered
+
+
+# --------------------------------------------------------------------------- linearisation
+@pytest.mark.parametrize("form", FORMS)
+def test_linearization_matches_finite_differences(form: str) -> None:
+    newtons = ThrustMapping(kind="newtons", max_forward=2000.0, max_reverse=-1000.0)
+    params = make_params(added_mass=ADDED, y_vv=30.0, n_rr=60.0, mapping=newtons)
+    coupled = (
+        CoupledDamping(y_r=10.0, y_vr=4.0, y_rr=3.0, n_v=6.0, n_vv=2.0, n_rv=1.5)
+        if form == "exact"
+        else None
+    )
+    model = Fossen3DOF(params, MASS, YAW_INERTIA, COM, form=form, coupled_damping=coupled)
+    speed = 1.7
+    lin = model.linearize(speed)
+    json.dumps(lin)  # serialisable
+    a, b_thrust = np.array(lin["A"]), np.array(lin["B_thrust"])
+    np.testing.assert_allclose(np.array(lin["B"]), np.linalg.inv(model.M()), rtol=1e-12)
+
+    # τ₀ holds ν₀ steady: equal thrusts summing to X₀ (the boat is symmetric).
+    tau0 = np.array(lin["tau0"])
+    assert tau0[1:] == pytest.approx([0.0, 0.0], abs=1e-9)
+    state0 = np.array([0.0, 0.0, 0.4, speed, 0.0, 0.0])
+    cmd0 = np.array([tau0[0] / 2, tau0[0] / 2])
+    assert model.derivatives(0.0, state0, cmd0)[3:6] == pytest.approx([0, 0, 0], abs=1e-9)
+
+    step = 1e-6
+    fd_a = np.empty((3, 3))
+    for j in range(3):
+        plus, minus = state0.copy(), state0.copy()
+        plus[3 + j] += step
+        minus[3 + j] -= step
+        fd_a[:, j] = (model.derivatives(0, plus, cmd0)[3:6] - model.derivatives(0, minus, cmd0)[3:6]) / (2 * step)
+    np.testing.assert_allclose(a, fd_a, rtol=1e-6, atol=1e-7)
+    fd_b = np.empty((3, 2))
+    for j in range(2):
+        plus, minus = cmd0.copy(), cmd0.copy()
+        plus[j] += 1.0
+        minus[j] -= 1.0
+        fd_b[:, j] = (model.derivatives(0, state0, plus)[3:6] - model.derivatives(0, state0, minus)[3:6]) / 2.0
+    np.testing.assert_allclose(b_thrust, fd_b, rtol=1e-9, atol=1e-12)
+
+
+# --------------------------------------------------------------------------- forces, lag, record
+def test_body_wind_force_from_geometry() -> None:
+    params = make_params()
+    speed = 5.0
+    model = Fossen3DOF(params, MASS, YAW_INERTIA, COM, form="exact", wind=wind_velocity(speed, 0.0))
+    # Heading north, air moving east: it blows from port to starboard, onto the body's −y.
+    tau = model.wind_force(0.0, [0, 0, math.pi / 2, 0, 0, 0])
+    w = params.wind
+    assert tau == pytest.approx([0.0, -w.cy * speed**2, -X_G * w.cy * speed**2], abs=1e-9)
+    # A callable returning the same vector gives the same force.
+    same = Fossen3DOF(params, MASS, YAW_INERTIA, COM, form="exact", wind=lambda t: wind_velocity(speed, 0.0))
+    state = [1, 2, 0.7, 1.0, 0.1, 0.05]
+    assert same.wind_force(3.0, state) == pytest.approx(model.wind_force(3.0, state))
+
+
+def test_apparent_wind_vanishes_when_moving_with_the_air() -> None:
+    params = make_params(wind_model="apparent")
+    model = Fossen3DOF(params, MASS, YAW_INERTIA, wind=wind_velocity(3.0, 0.5))
+    assert model.wind_force(0.0, [0, 0, 0.5, 3.0, 0, 0]) == pytest.approx([0, 0, 0], abs=1e-12)
+    assert model.wind_force(0.0, [0, 0, 0.5, 0.0, 0, 0])[0] > 0
+
+
+def test_thrust_lag_is_first_order() -> None:
+    tau = 0.5
+    model = Fossen3DOF(make_params(time_constant=tau), MASS, YAW_INERTIA, COM)
+    assert model.state_size == 8 and model.lagged_thrusters == ("left", "right")
+    run = model.simulate(3.0, 0.01, [0.6, -0.4])
+    target = model.commanded_thrusts([0.6, -0.4])
+    expected = target[None, :] * (1 - np.exp(-run.t / tau))[:, None]
+    np.testing.assert_allclose(run.thrusts, expected, atol=1e-6 * np.max(np.abs(target)))
+    instant = Fossen3DOF(make_params(time_constant=tau), MASS, YAW_INERTIA, thrust_lag=False)
+    assert instant.state_size == 6
+
+
+def test_record_is_consistent_with_the_kinematics() -> None:
+    model = Fossen3DOF(make_params(), MASS, YAW_INERTIA, COM, form="exact")
+    dt = 0.01
+    run = model.simulate(10.0, dt, lambda t, _s: [0.7, 0.4])
+    assert run.t.shape == run.x.shape == (1001,)
+    assert run.commands.shape == run.thrusts.shape == (1001, 2)
+    np.testing.assert_allclose(np.diff(run.t), dt)
+    vx, vy = world_velocity(run)
+    np.testing.assert_allclose((run.x[2:] - run.x[:-2]) / (2 * dt), vx[1:-1], atol=1e-4)
+    np.testing.assert_allclose((run.y[2:] - run.y[:-2]) / (2 * dt), vy[1:-1], atol=1e-4)
+    np.testing.assert_allclose((run.yaw[2:] - run.yaw[:-2]) / (2 * dt), run.r[1:-1], atol=1e-5)
+    assert model.time == pytest.approx(10.0)
+    np.testing.assert_array_equal(model.state[:3], [run.x[-1], run.y[-1], run.yaw[-1]])
+    # step() continues from where simulate() stopped.
+    before = model.state
+    after = model.step(dt, [0.7, 0.4])
+    assert not np.array_equal(before, after)
+
+
+def test_invalid_arguments() -> None:
+    params = make_params()
+    with pytest.raises(UsvError, match=r"^form must be one of simplified, exact, got 'full'$"):
+        Fossen3DOF(params, MASS, YAW_INERTIA, form="full")
+    with pytest.raises(UsvError, match=r"coupled damping needs form='exact'"):
+        Fossen3DOF(params, MASS, YAW_INERTIA, coupled_damping=CoupledDamping(n_v=1.0))
+    with pytest.raises(UsvError, match="mass must be a finite number > 0"):
+        Fossen3DOF(params, 0.0, YAW_INERTIA)
+    model = Fossen3DOF(params, MASS, YAW_INERTIA)
+    with pytest.raises(UsvError, match=r"expected 2 values \(thrusters left, right\), got 3"):
+        model.step(0.1, [0.1, 0.2, 0.3])
+    with pytest.raises(UsvError, match=r"unknown thrusters \['middle'\]"):
+        model.step(0.1, {"middle": 0.5})

@@ -1,0 +1,7 @@
+"""``python -m usv_mujoco`` = the ``usv-mujoco`` command."""
+
+import sys
+
+from usv_mujoco.cli import main
+
+sys.exit(main())

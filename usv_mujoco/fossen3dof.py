@@ -1,0 +1,742 @@
+"""Analytic 3-DOF (surge, sway, yaw) model of the vessel (PHYSICS.md §2). No MuJoCo import.
+
+The planar projection of the 3D force models (damping, added mass, thrusters,
+wind, current), integrated with fixed-step RK4. It serves as the reference the
+MuJoCo run is compared against and as the plant of controller design
+(:meth:`Fossen3DOF.linearize`).
+
+Symbols (all SI, frames as in PHYSICS.md §1):
+
+- η = [x, y, ψ]: pose of the *reference point* in world ENU [m, m, rad]
+  (ψ counter-clockwise from world x, kept unwrapped).
+- ν = [u, v, r]: velocity of the reference point in body FLU axes
+  [m/s, m/s, rad/s]; ν_c = [c_x, c_y, 0]: the current in body axes;
+  ν_r = ν − ν_c: velocity relative to the water.
+- τ = [X, Y, N]: body-axis force [N] and yaw moment about the reference point
+  [N m] of thrusters and wind.
+- m: rigid mass [kg]; I_z: yaw inertia about the centre of mass (CoM)
+  [kg m²]; r_g = (x_g, y_g): CoM in body axes relative to the reference point [m].
+- a_u, a_v, a_r: added mass ``x_dot_u``, ``y_dot_v``, ``n_dot_r`` (positive
+  magnitudes, acting at the CoM), so m_u = m + a_u, m_v = m + a_v.
+- Damping coefficients are VRX's positive magnitudes: x_u = −X_u,
+  x_uu = −X_|u|u, ... (Fossen's derivatives are negative).
+
+Forms:
+
+- ``"exact"``: the reference point is ``base_link``'s origin and r_g is the
+  CoM offset. This is the exact planar projection of the 3D model (added mass
+  at the CoM, damping evaluated on the origin's velocity and applied at the
+  CoM, thrust at the propellers), written in Fossen's form about the origin:
+  the seed's "full" model with the m x_g (and m y_g) off-diagonal terms.
+- ``"simplified"`` (default, the seed's model for the WAM-V): x_g = y_g = 0,
+  Y_ṙ = 0; the CoM *is* the reference point (pose and ν are the CoM's, damping
+  is evaluated on the CoM velocity) and thrusters act at their positions
+  relative to the CoM.
+
+Equations (references: [F11] T. I. Fossen, *Handbook of Marine Craft
+Hydrodynamics and Motion Control*, Wiley 2011; [seed] §1.1-1.4; [Do11] K. D. Do,
+Robotics and Autonomous Systems 59(6), 2011)::
+
+    (1) η̇ = J(ψ) ν,  J = [[cψ, −sψ, 0], [sψ, cψ, 0], [0, 0, 1]]
+    (2) M ν̇_r + C(ν_r) ν_r + D(ν_r) ν_r = τ                  [F11 §8.3, seed (1.1)]
+    (3) M = Tᵀ diag(m_u, m_v, I_z + a_r) T,  T = [[1, 0, −y_g], [0, 1, x_g], [0, 0, 1]]
+          = [[m_u, 0, −m_u y_g], [0, m_v, m_v x_g],
+             [−m_u y_g, m_v x_g, I_z + a_r + m_u y_g² + m_v x_g²]]   [F11 Ch. 3, 6; Do11]
+    (4) C(ν) = [[0, 0, −p_y], [0, 0, p_x], [p_y, −p_x, 0]],  [p_x, p_y, ·] = M ν
+          (skew-symmetric, C = C_RB + C_A; Kirchhoff's equations)   [F11 Ch. 3, 6]
+    (5) D(ν) = Tᵀ [[x_u + x_uu|u|, 0, 0],
+                   [0, y_v + y_vv|v|, y_r + y_vr|v| + y_rr|r|],
+                   [0, n_v + n_vv|v| + n_rv|r|, n_r + n_rr|r|]]    [seed (1.1), Do11]
+    (6) ν̇ = ν̇_r + (r c_y, −r c_x, 0)                          (current transport term)
+    (7) τ_thrust = Σ_i [T_i d_i; (p_i × T_i d_i)_z]                 [seed (1.4.2)]
+    (8) τ_wind = [X_w, Y_w, N_w + x_g Y_w − y_g X_w]                [seed (1.4.3)]
+
+T maps ν to the CoM velocity ν_g = T ν = (u − r y_g, v + r x_g, r), and Tᵀ
+maps a CoM wrench to the reference point (N_o = N_g + x_g Y − y_g X); so (2)
+with (3)-(5) is, row by row, the CoM form of the brief::
+
+    m_u u̇_g − m_v r v_g = X_g,  m_v v̇_g + m_u r u_g = Y_g,
+    (I_z + a_r) ṙ + (a_v − a_u) u_g v_g = N_g,
+
+(the Munk moment (a_u − a_v) u_g v_g on the right-hand side). In the simplified
+form T = I and (3)-(5) are the seed's matrices. The kinetic energy
+½ νᵀ M ν equals ½ ν_gᵀ diag(m_u, m_v, I_z + a_r) ν_g.
+
+Current: a constant, uniform world current V_c has body components
+ν_c = R(ψ)ᵀ V_c, whose body-frame derivative is ν̇_c = −ω × ν_c
+= (r c_y, −r c_x, 0) (d/dt Rᵀ = −S(ω) Rᵀ). Added mass and damping act on
+ν_r; the rigid-body terms satisfy M_RB ν̇ + C_RB(ν) ν = M_RB ν̇_r + C_RB(ν_r) ν_r
+[F11 §8.3, irrotational constant current], which gives (2); the state keeps the
+ground velocity ν, recovered by the transport term (6).
+
+Thrusters: T_i = command_to_thrust(mapping_i, cmd_i), optionally through a
+first-order lag Ṫ_i = (T_cmd,i − T_i)/τ_i (one extra state per thruster with
+``time_constant`` > 0); engine angle δ_i clamped to ±max_angle; application
+point p_i = pivot + Rz(δ_i)(position − pivot) and direction d_i = Rz(δ_i)·direction
+(planar parts, relative to the reference point).
+
+Wind (coefficients c_x, c_y, c_n from :class:`~usv_mujoco.params.WindCoefficients`),
+V_wind the world air velocity, applied at the CoM:
+``"body"`` (VRX 1): V_R = R(ψ)ᵀ V_wind, X_w = c_x V_Rx|V_Rx|, Y_w = c_y V_Ry|V_Ry|,
+N_w = −2 c_n V_Rx V_Ry. ``"apparent"`` (VRX 2): w = V_wind − (world velocity
+of the reference point), world force (c_x w_x|w_x|, c_y w_y|w_y|) rotated into
+body axes, N_w = −2 c_n w_x w_y.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, fields
+from typing import Any, Union
+
+import numpy as np
+
+from usv_mujoco.errors import UsvError
+from usv_mujoco.params import VesselParams
+from usv_mujoco.thrust_curve import command_to_thrust
+
+__all__ = [
+    "FORMS",
+    "CoupledDamping",
+    "Fossen3DOF",
+    "Fossen3DOFRun",
+    "wind_velocity",
+]
+
+#: Valid values of ``Fossen3DOF(form=...)``.
+FORMS = ("simplified", "exact")
+
+#: Wind input: ``None`` (calm), a constant world velocity (vx, vy[, vz]) [m/s],
+#: or a callable of time [s] returning one.
+WindInput = Union[None, Sequence[float], np.ndarray, Callable[[float], Any]]
+#: Commands: one value per thruster, in ``params.thrusters`` order, or a name → value mapping.
+CommandInput = Union[Sequence[float], np.ndarray, Mapping[str, float]]
+
+
+def wind_velocity(speed: float, direction: float) -> np.ndarray:
+    """World wind velocity [m/s] of a wind of ``speed`` [m/s] moving towards ``direction`` [rad, ENU]."""
+    return np.array([speed * math.cos(direction), speed * math.sin(direction)])
+
+
+@dataclass(frozen=True)
+class CoupledDamping:
+    """Sway-yaw coupled damping of the full model [seed §1.1, Do11] (zero for the WAM-V).
+
+    Positive magnitudes in VRX's convention (Fossen's Y_r = −y_r, ...). With ν_r
+    the reference point's velocity relative to the water, the damping force and
+    moment add
+
+        Y_d = −(y_r + y_vr |v| + y_rr |r|) r,  N_d = −(n_v + n_vv |v| + n_rv |r|) v.
+
+    Attributes:
+        y_r: [N s/rad]; y_vr: [N s²/(m rad)]; y_rr: [N s²/rad²].
+        n_v: [N s]; n_vv: [N s²/m]; n_rv: [N s²/rad].
+    """
+
+    y_r: float = 0.0
+    y_vr: float = 0.0
+    y_rr: float = 0.0
+    n_v: float = 0.0
+    n_vv: float = 0.0
+    n_rv: float = 0.0
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise UsvError(f"coupled damping {f.name} must be a finite number, got {value!r}")
+
+    @property
+    def is_zero(self) -> bool:
+        return all(getattr(self, f.name) == 0.0 for f in fields(self))
+
+
+@dataclass(frozen=True)
+class Fossen3DOFRun:
+    """Record of :meth:`Fossen3DOF.simulate`: one row per sample, ``n + 1`` samples.
+
+    Attributes:
+        t: time [s], shape (n + 1,).
+        x, y: reference-point position in world ENU [m]; yaw: ψ [rad] (unwrapped).
+        u, v: body-axis velocity of the reference point [m/s]; r: yaw rate [rad/s].
+        commands: commands applied from each sample to the next, shape (n + 1, k)
+            (the last row is the command function at the final time).
+        angles: engine angles after clamping [rad], shape (n + 1, k).
+        thrusts: thrust of each thruster at each sample [N], shape (n + 1, k).
+        thruster_names: column names of ``commands``, ``angles``, ``thrusts``.
+        form: the model form that produced the run.
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    yaw: np.ndarray
+    u: np.ndarray
+    v: np.ndarray
+    r: np.ndarray
+    commands: np.ndarray
+    angles: np.ndarray
+    thrusts: np.ndarray
+    thruster_names: tuple[str, ...]
+    form: str
+
+    @property
+    def path_length(self) -> float:
+        """Length of the (x, y) polyline [m]."""
+        return float(np.sum(np.hypot(np.diff(self.x), np.diff(self.y))))
+
+
+@dataclass(frozen=True)
+class _ThrusterGeometry:
+    name: str
+    mapping: Any
+    position: tuple[float, float]
+    pivot: tuple[float, float]
+    direction: tuple[float, float]
+    max_angle: float
+    time_constant: float
+
+
+class Fossen3DOF:
+    """Planar surge-sway-yaw model of a vessel, Fossen form (module docstring, eqs. (1)-(8)).
+
+    Args:
+        params: vessel parameters (damping, added mass, thrusters, wind coefficients).
+        mass: rigid-body mass m [kg] (read from MuJoCo by the caller).
+        yaw_inertia: I_z about the CoM [kg m²].
+        center_of_mass: CoM in body FLU relative to ``base_link`` [m], (x_g, y_g)
+            or (x_g, y_g, z_g) (z ignored). Used by the exact form for the
+            coupling and by both forms for the thrusters' moment arms.
+        form: ``"simplified"`` (default) or ``"exact"``, see the module docstring.
+        coupled_damping: sway-yaw coupling terms (exact form only).
+        wind: ``None``, a constant world wind velocity [m/s], or ``wind(t)``
+            returning one (e.g. from :func:`wind_velocity` or a gust process).
+        current_speed: speed of the uniform world current [m/s].
+        current_direction: direction the water moves towards [rad, ENU].
+        thrust_lag: integrate each thruster's first-order lag (its
+            ``time_constant`` > 0) as extra states; False makes every thrust
+            instantaneous.
+    """
+
+    def __init__(
+        self,
+        params: VesselParams,
+        mass: float,
+        yaw_inertia: float,
+        center_of_mass: Sequence[float] = (0.0, 0.0),
+        *,
+        form: str = "simplified",
+        coupled_damping: CoupledDamping | None = None,
+        wind: WindInput = None,
+        current_speed: float = 0.0,
+        current_direction: float = 0.0,
+        thrust_lag: bool = True,
+    ) -> None:
+        if form not in FORMS:
+            raise UsvError(f"form must be one of {', '.join(FORMS)}, got {form!r}")
+        for name, value in (("mass", mass), ("yaw_inertia", yaw_inertia)):
+            if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+                raise UsvError(f"{name} must be a finite number > 0, got {value!r}")
+        if len(center_of_mass) not in (2, 3) or not all(math.isfinite(c) for c in center_of_mass):
+            raise UsvError(f"center_of_mass needs 2 or 3 finite coordinates, got {center_of_mass!r}")
+        for name, value in (("current_speed", current_speed), ("current_direction", current_direction)):
+            if not math.isfinite(value):
+                raise UsvError(f"{name} must be finite, got {value!r}")
+        coupled = coupled_damping if coupled_damping is not None else CoupledDamping()
+        if form == "simplified" and not coupled.is_zero:
+            raise UsvError("coupled damping needs form='exact' (the simplified D(ν) is diagonal)")
+
+        self.params = params
+        self.form = form
+        self.mass = float(mass)
+        self.yaw_inertia = float(yaw_inertia)
+        self.center_of_mass = (float(center_of_mass[0]), float(center_of_mass[1]))
+        self.coupled_damping = coupled
+        self.current_velocity = (
+            current_speed * math.cos(current_direction),
+            current_speed * math.sin(current_direction),
+        )
+
+        # CoM relative to the model's reference point, and the offset of thruster
+        # coordinates (given relative to base_link) from that point.
+        x_cg, y_cg = self.center_of_mass
+        if form == "exact":
+            self._xg, self._yg = x_cg, y_cg
+            shift = (0.0, 0.0)
+        else:
+            self._xg, self._yg = 0.0, 0.0
+            shift = (x_cg, y_cg)
+        self._thrusters = tuple(
+            _ThrusterGeometry(
+                name=t.name,
+                mapping=t.mapping,
+                position=(t.position[0] - shift[0], t.position[1] - shift[1]),
+                pivot=(t.pivot[0] - shift[0], t.pivot[1] - shift[1]),
+                direction=(t.direction[0], t.direction[1]),
+                max_angle=t.max_angle,
+                time_constant=t.time_constant,
+            )
+            for t in params.thrusters
+        )
+        self._lagged = tuple(
+            i for i, t in enumerate(self._thrusters) if thrust_lag and t.time_constant > 0
+        )
+
+        if wind is None:
+            self._wind_fn: Callable[[float], Any] | None = None
+        elif callable(wind):
+            self._wind_fn = wind
+        else:
+            const = self._as_wind(wind)
+            self._wind_fn = lambda _t: const
+
+        h = params.hydrodynamics
+        self._hydro = h
+        self._m_u = self.mass + h.x_dot_u
+        self._m_v = self.mass + h.y_dot_v
+        self._i_r = self.yaw_inertia + h.n_dot_r
+        self._M = self.M()
+        self._M_inv = np.linalg.inv(self._M)
+        self._M_inv_rows = tuple(tuple(float(c) for c in row) for row in self._M_inv)
+
+        self._time = 0.0
+        self._state = np.zeros(self.state_size)
+
+    # ------------------------------------------------------------------ layout
+    @property
+    def thruster_names(self) -> tuple[str, ...]:
+        return tuple(t.name for t in self._thrusters)
+
+    @property
+    def lagged_thrusters(self) -> tuple[str, ...]:
+        """Thrusters whose lag is a state, in the order of ``state[6:]``."""
+        return tuple(self._thrusters[i].name for i in self._lagged)
+
+    @property
+    def state_size(self) -> int:
+        """6 + one thrust state [N] per lagged thruster."""
+        return 6 + len(self._lagged)
+
+    @property
+    def state(self) -> np.ndarray:
+        """Copy of the state [x, y, ψ, u, v, r, lagged thrusts...]."""
+        return self._state.copy()
+
+    @property
+    def time(self) -> float:
+        """Model time [s]."""
+        return self._time
+
+    def reset(
+        self,
+        pose: Sequence[float] = (0.0, 0.0, 0.0),
+        velocity: Sequence[float] = (0.0, 0.0, 0.0),
+        thrusts: Sequence[float] | None = None,
+        time: float = 0.0,
+    ) -> None:
+        """Set the state.
+
+        Args:
+            pose: (x [m], y [m], ψ [rad]) of the reference point in world ENU.
+            velocity: (u [m/s], v [m/s], r [rad/s]) in body axes (ground-fixed, not relative).
+            thrusts: initial thrust [N] of the lagged thrusters (default 0).
+            time: model time [s].
+        """
+        state = np.zeros(self.state_size)
+        state[0:3] = pose
+        state[3:6] = velocity
+        if thrusts is not None:
+            if len(thrusts) != len(self._lagged):
+                raise UsvError(
+                    f"thrusts needs {len(self._lagged)} values (lagged thrusters "
+                    f"{list(self.lagged_thrusters)}), got {len(thrusts)}"
+                )
+            state[6:] = thrusts
+        self._state = state
+        self._time = float(time)
+
+    # ---------------------------------------------------------------- matrices
+    def M(self) -> np.ndarray:
+        """System inertia matrix M = M_RB + M_A about the reference point, eq. (3)."""
+        xg, yg = self._xg, self._yg
+        mu, mv = self._m_u, self._m_v
+        return np.array(
+            [
+                [mu, 0.0, -mu * yg],
+                [0.0, mv, mv * xg],
+                [-mu * yg, mv * xg, self._i_r + mu * yg * yg + mv * xg * xg],
+            ]
+        )
+
+    def C(self, nu: Sequence[float]) -> np.ndarray:
+        """Coriolis-centripetal matrix C(ν) = C_RB(ν) + C_A(ν), eq. (4); skew-symmetric.
+
+        Args:
+            nu: (u, v, r) of the reference point relative to the water.
+        """
+        p = self._M @ np.asarray(nu, dtype=float)
+        return np.array([[0.0, 0.0, -p[1]], [0.0, 0.0, p[0]], [p[1], -p[0], 0.0]])
+
+    def D(self, nu: Sequence[float]) -> np.ndarray:
+        """Damping matrix D(ν), eq. (5): damping force −D(ν) ν about the reference point.
+
+        Args:
+            nu: (u, v, r) of the reference point relative to the water.
+        """
+        return self._transfer() @ self._damping_at_com(nu)
+
+    def _transfer(self) -> np.ndarray:
+        """Tᵀ of eq. (3): a wrench at the CoM → the same wrench about the reference point."""
+        return np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-self._yg, self._xg, 1.0]])
+
+    def _damping_at_com(self, nu: Sequence[float]) -> np.ndarray:
+        u, v, r = (float(c) for c in nu)
+        h, k = self._hydro, self.coupled_damping
+        return np.array(
+            [
+                [h.x_u + h.x_uu * abs(u), 0.0, 0.0],
+                [0.0, h.y_v + h.y_vv * abs(v), k.y_r + k.y_vr * abs(v) + k.y_rr * abs(r)],
+                [0.0, k.n_v + k.n_vv * abs(v) + k.n_rv * abs(r), h.n_r + h.n_rr * abs(r)],
+            ]
+        )
+
+    # ------------------------------------------------------------------ forces
+    def _as_commands(self, commands: CommandInput) -> list[float]:
+        names = self.thruster_names
+        if isinstance(commands, Mapping):
+            unknown = sorted(set(commands) - set(names))
+            if unknown:
+                raise UsvError(f"unknown thrusters {unknown}; valid: {', '.join(names)}")
+            return [float(commands.get(n, 0.0)) for n in names]
+        values = [float(c) for c in np.ravel(np.asarray(commands, dtype=float))]
+        if len(values) != len(names):
+            raise UsvError(f"expected {len(names)} values (thrusters {', '.join(names)}), got {len(values)}")
+        return values
+
+    def _as_angles(self, angles: CommandInput | None) -> list[float]:
+        if angles is None:
+            return [0.0] * len(self._thrusters)
+        raw = self._as_commands(angles)
+        return [
+            t.max_angle if a > t.max_angle else -t.max_angle if a < -t.max_angle else a
+            for t, a in zip(self._thrusters, raw)
+        ]
+
+    @staticmethod
+    def _as_wind(value: Any) -> tuple[float, float]:
+        w = np.ravel(np.asarray(value, dtype=float))
+        if w.shape[0] not in (2, 3) or not np.all(np.isfinite(w)):
+            raise UsvError(f"wind velocity needs 2 or 3 finite components [m/s], got {value!r}")
+        return (float(w[0]), float(w[1]))
+
+    def commanded_thrusts(self, commands: CommandInput) -> np.ndarray:
+        """Thrust [N] each command asks for (the lag's target), via ``command_to_thrust``."""
+        cmd = self._as_commands(commands)
+        return np.array([command_to_thrust(t.mapping, c) for t, c in zip(self._thrusters, cmd)])
+
+    def thrusts(self, state: np.ndarray, commands: CommandInput) -> np.ndarray:
+        """Actual thrust [N] of each thruster: the lag state where lagged, else the commanded one."""
+        out = self.commanded_thrusts(commands)
+        for j, i in enumerate(self._lagged):
+            out[i] = state[6 + j]
+        return out
+
+    def thrust_force(self, thrusts: Sequence[float], angles: CommandInput | None = None) -> np.ndarray:
+        """τ_thrust = [X, Y, N] about the reference point, eq. (7).
+
+        Args:
+            thrusts: thrust of each thruster [N].
+            angles: engine angles [rad] (clamped to ±max_angle); None = 0.
+        """
+        delta = self._as_angles(angles)
+        fx = fy = mz = 0.0
+        for t, thrust, d in zip(self._thrusters, thrusts, delta):
+            cd, sd = math.cos(d), math.sin(d)
+            ox, oy = t.position[0] - t.pivot[0], t.position[1] - t.pivot[1]
+            px = t.pivot[0] + cd * ox - sd * oy
+            py = t.pivot[1] + sd * ox + cd * oy
+            dx = cd * t.direction[0] - sd * t.direction[1]
+            dy = sd * t.direction[0] + cd * t.direction[1]
+            f_x, f_y = thrust * dx, thrust * dy
+            fx += f_x
+            fy += f_y
+            mz += px * f_y - py * f_x
+        return np.array([fx, fy, mz])
+
+    def wind_force(self, t: float, state: Sequence[float]) -> np.ndarray:
+        """τ_wind = [X_w, Y_w, N] about the reference point, eq. (8) [N, N, N m]."""
+        if self._wind_fn is None:
+            return np.zeros(3)
+        wx, wy = self._as_wind(self._wind_fn(t))
+        psi, u, v = float(state[2]), float(state[3]), float(state[4])
+        c, s = math.cos(psi), math.sin(psi)
+        w = self.params.wind
+        if w.model == "body":
+            vrx = c * wx + s * wy
+            vry = -s * wx + c * wy
+            xw = w.cx * vrx * abs(vrx)
+            yw = w.cy * vry * abs(vry)
+            nw = -2.0 * w.cn * vrx * vry
+        else:
+            ax = wx - (c * u - s * v)
+            ay = wy - (s * u + c * v)
+            fwx = w.cx * ax * abs(ax)
+            fwy = w.cy * ay * abs(ay)
+            xw = c * fwx + s * fwy
+            yw = -s * fwx + c * fwy
+            nw = -2.0 * w.cn * ax * ay
+        return np.array([xw, yw, nw + self._xg * yw - self._yg * xw])
+
+    def generalized_force(
+        self, t: float, state: np.ndarray, commands: CommandInput, angles: CommandInput | None = None
+    ) -> np.ndarray:
+        """τ = τ_thrust + τ_wind about the reference point, body axes [N, N, N m]."""
+        return self.thrust_force(self.thrusts(state, commands), angles) + self.wind_force(t, state)
+
+    def current_in_body(self, yaw: float) -> tuple[float, float]:
+        """(c_x, c_y): the world current in body axes at heading ``yaw`` [m/s]."""
+        c, s = math.cos(yaw), math.sin(yaw)
+        vx, vy = self.current_velocity
+        return (c * vx + s * vy, -s * vx + c * vy)
+
+    # -------------------------------------------------------------- dynamics
+    def derivatives(
+        self,
+        t: float,
+        state: np.ndarray,
+        commands: CommandInput,
+        angles: CommandInput | None = None,
+    ) -> np.ndarray:
+        """Time derivative of the state, eqs. (1)-(8).
+
+        Args:
+            t: time [s] (wind callables are evaluated at it).
+            state: [x, y, ψ, u, v, r, lagged thrusts...], see :attr:`state_size`.
+            commands: one command per thruster (``params.thrusters`` order) or by name.
+            angles: engine angles [rad], same layout; None = 0.
+
+        Returns:
+            [ẋ, ẏ, ψ̇, u̇, v̇, ṙ, Ṫ...].
+        """
+        if len(state) != self.state_size:
+            raise UsvError(f"state needs {self.state_size} entries, got {len(state)}")
+        psi, u, v, r = float(state[2]), float(state[3]), float(state[4]), float(state[5])
+        c, s = math.cos(psi), math.sin(psi)
+        cx, cy = self.current_in_body(psi)
+        ur, vr = u - cx, v - cy
+        xg, yg = self._xg, self._yg
+        h, k = self._hydro, self.coupled_damping
+
+        target = self.commanded_thrusts(commands)
+        thrust = target.copy()
+        for j, i in enumerate(self._lagged):
+            thrust[i] = state[6 + j]
+        tau_x, tau_y, tau_n = self.thrust_force(thrust, angles) + self.wind_force(t, state)
+
+        # Damping (5): evaluated on ν_r, forces at the CoM, moment N_d.
+        xd = -(h.x_u + h.x_uu * abs(ur)) * ur
+        yd = -(h.y_v + h.y_vv * abs(vr)) * vr - (k.y_r + k.y_vr * abs(vr) + k.y_rr * abs(r)) * r
+        nd = -(k.n_v + k.n_vv * abs(vr) + k.n_rv * abs(r)) * vr - (h.n_r + h.n_rr * abs(r)) * r
+        # Coriolis-centripetal (4) with p = M ν_r.
+        px = self._m_u * (ur - yg * r)
+        py = self._m_v * (vr + xg * r)
+        rhs = (
+            tau_x + xd + r * py,
+            tau_y + yd - r * px,
+            tau_n + nd + xg * yd - yg * xd - (ur * py - vr * px),
+        )
+        mi = self._M_inv_rows
+        dur = mi[0][0] * rhs[0] + mi[0][1] * rhs[1] + mi[0][2] * rhs[2]
+        dvr = mi[1][0] * rhs[0] + mi[1][1] * rhs[1] + mi[1][2] * rhs[2]
+        dr = mi[2][0] * rhs[0] + mi[2][1] * rhs[1] + mi[2][2] * rhs[2]
+
+        out = np.empty(self.state_size)
+        out[0] = u * c - v * s
+        out[1] = u * s + v * c
+        out[2] = r
+        out[3] = dur + r * cy  # transport term (6)
+        out[4] = dvr - r * cx
+        out[5] = dr
+        for j, i in enumerate(self._lagged):
+            out[6 + j] = (target[i] - state[6 + j]) / self._thrusters[i].time_constant
+        return out
+
+    def _rk4(
+        self, t: float, state: np.ndarray, dt: float, commands: list[float], angles: list[float]
+    ) -> np.ndarray:
+        k1 = self.derivatives(t, state, commands, angles)
+        k2 = self.derivatives(t + 0.5 * dt, state + 0.5 * dt * k1, commands, angles)
+        k3 = self.derivatives(t + 0.5 * dt, state + 0.5 * dt * k2, commands, angles)
+        k4 = self.derivatives(t + dt, state + dt * k3, commands, angles)
+        new = state + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        if not np.all(np.isfinite(new)):
+            raise UsvError(f"3-DOF state became non-finite at t = {t + dt:.6g} s (time step {dt} s too large?)")
+        return new
+
+    def step(self, dt: float, commands: CommandInput, angles: CommandInput | None = None) -> np.ndarray:
+        """Advance the model by one fixed RK4 step of ``dt`` [s], inputs held; returns the new state."""
+        if not dt > 0 or not math.isfinite(dt):
+            raise UsvError(f"dt must be a finite number > 0, got {dt!r}")
+        self._state = self._rk4(self._time, self._state, dt, self._as_commands(commands), self._as_angles(angles))
+        self._time += dt
+        return self._state.copy()
+
+    def simulate(
+        self,
+        duration: float,
+        dt: float,
+        command_fn: Callable[[float, np.ndarray], CommandInput] | CommandInput,
+        angle_fn: Callable[[float, np.ndarray], CommandInput] | CommandInput | None = None,
+    ) -> Fossen3DOFRun:
+        """Run from the current state for ``duration`` [s] with RK4 steps of ``dt`` [s].
+
+        Args:
+            duration: length of the run [s]; rounded to a whole number of steps.
+            dt: time step [s].
+            command_fn: ``command_fn(t, state)`` → commands, or constant commands.
+            angle_fn: ``angle_fn(t, state)`` → engine angles [rad], a constant, or None (0).
+
+        Returns:
+            The record, samples at ``t0 + k dt``, k = 0..n; the model is left at the end.
+        """
+        if not dt > 0 or not math.isfinite(dt):
+            raise UsvError(f"dt must be a finite number > 0, got {dt!r}")
+        if not duration > 0 or not math.isfinite(duration):
+            raise UsvError(f"duration must be a finite number > 0, got {duration!r}")
+        n = max(1, int(round(duration / dt)))
+        k = len(self._thrusters)
+        t0 = self._time
+        times = t0 + dt * np.arange(n + 1)
+        states = np.empty((n + 1, self.state_size))
+        cmds = np.empty((n + 1, k))
+        angs = np.empty((n + 1, k))
+        thr = np.empty((n + 1, k))
+        state = self._state.copy()
+        for i in range(n + 1):
+            t = float(times[i])
+            cmd = self._as_commands(command_fn(t, state) if callable(command_fn) else command_fn)
+            ang = self._as_angles(
+                None if angle_fn is None else angle_fn(t, state) if callable(angle_fn) else angle_fn
+            )
+            states[i] = state
+            cmds[i] = cmd
+            angs[i] = ang
+            thr[i] = self.thrusts(state, cmd)
+            if i < n:
+                state = self._rk4(t, state, dt, cmd, ang)
+        self._state = state
+        self._time = float(times[-1])
+        return Fossen3DOFRun(
+            t=times,
+            x=states[:, 0].copy(),
+            y=states[:, 1].copy(),
+            yaw=states[:, 2].copy(),
+            u=states[:, 3].copy(),
+            v=states[:, 4].copy(),
+            r=states[:, 5].copy(),
+            commands=cmds,
+            angles=angs,
+            thrusts=thr,
+            thruster_names=self.thruster_names,
+            form=self.form,
+        )
+
+    # ------------------------------------------------------------ analysis
+    def allocation_matrix(self) -> np.ndarray:
+        """3 × k map from thrusts [N] at engine angle 0 to τ = [X, Y, N] about the reference point."""
+        k = len(self._thrusters)
+        return np.column_stack([self.thrust_force(np.eye(k)[i]) for i in range(k)]) if k else np.zeros((3, 0))
+
+    def _coriolis_jacobian(self, nu: np.ndarray) -> np.ndarray:
+        """∂(C(ν) ν)/∂ν."""
+        u, v, r = nu
+        m = self._M
+        px, py = m[0] @ nu, m[1] @ nu
+        e0, e1, e2 = np.eye(3)
+        return np.array([-r * m[1] - py * e2, r * m[0] + px * e2, py * e0 + u * m[1] - px * e1 - v * m[0]])
+
+    def _damping_jacobian(self, nu: np.ndarray) -> np.ndarray:
+        """∂(D(ν) ν)/∂ν."""
+        u, v, r = nu
+        h, k = self._hydro, self.coupled_damping
+        sv, sr = float(np.sign(v)), float(np.sign(r))
+        jac = np.array(
+            [
+                [h.x_u + 2.0 * h.x_uu * abs(u), 0.0, 0.0],
+                [
+                    0.0,
+                    h.y_v + 2.0 * h.y_vv * abs(v) + k.y_vr * sv * r,
+                    k.y_r + k.y_vr * abs(v) + 2.0 * k.y_rr * abs(r),
+                ],
+                [
+                    0.0,
+                    k.n_v + 2.0 * k.n_vv * abs(v) + k.n_rv * abs(r),
+                    k.n_rv * sr * v + h.n_r + 2.0 * h.n_rr * abs(r),
+                ],
+            ]
+        )
+        return self._transfer() @ jac
+
+    def linearize(self, surge_speed: float) -> dict[str, Any]:
+        """Linearise the velocity dynamics about straight motion ν₀ = (U, 0, 0).
+
+        Still water and calm air. With δν = ν − ν₀ and δτ = τ − τ₀ (τ₀ = D(ν₀) ν₀
+        holds ν₀ steady), δν̇ = A δν + B δτ with
+        A = −M⁻¹ (∂(C(ν)ν)/∂ν + ∂(D(ν)ν)/∂ν) at ν₀ and B = M⁻¹; the input is the
+        generalised force [X, Y, N] about the reference point. ``B_thrust`` =
+        M⁻¹ · allocation maps thrusts [N] at engine angle 0 instead.
+
+        Args:
+            surge_speed: U [m/s].
+
+        Returns:
+            JSON-serialisable dict (nested lists): M, C, D (at ν₀), D_linearized
+            (∂(Dν)/∂ν), A, B, B_thrust, tau0, plus the layout and the form.
+        """
+        if not math.isfinite(surge_speed):
+            raise UsvError(f"surge_speed must be finite, got {surge_speed!r}")
+        nu0 = np.array([float(surge_speed), 0.0, 0.0])
+        m_inv = self._M_inv
+        d_lin = self._damping_jacobian(nu0)
+        a = -m_inv @ (self._coriolis_jacobian(nu0) + d_lin)
+        d0 = self.D(nu0)
+        return {
+            "form": self.form,
+            "surge_speed": float(surge_speed),
+            "reference_point": "base_link origin" if self.form == "exact" else "centre of mass",
+            "center_of_mass": list(self.center_of_mass),
+            "state": ["u", "v", "r"],
+            "input": ["X", "Y", "N"],
+            "thrusters": list(self.thruster_names),
+            "nu0": nu0.tolist(),
+            "tau0": (d0 @ nu0).tolist(),
+            "M": self._M.tolist(),
+            "C": self.C(nu0).tolist(),
+            "D": d0.tolist(),
+            "D_linearized": d_lin.tolist(),
+            "A": a.tolist(),
+            "B": m_inv.tolist(),
+            "B_thrust": (m_inv @ self.allocation_matrix()).tolist(),
+        }
+
+    def steady_surge_speed(self, total_thrust: float) -> float:
+        """Steady straight-line surge speed [m/s] for a total surge force [N].
+
+        Solves (x_u + x_uu |u|) u = X: u = (−x_u + √(x_u² + 4 x_uu |X|)) / (2 x_uu),
+        with the sign of X (the damping is odd in u), and u = X / x_u when x_uu = 0.
+        """
+        h = self._hydro
+        force = float(total_thrust)
+        if not math.isfinite(force):
+            raise UsvError(f"total_thrust must be finite, got {total_thrust!r}")
+        if force == 0.0:
+            return 0.0
+        mag = abs(force)
+        if h.x_uu > 0:
+            speed = (-h.x_u + math.sqrt(h.x_u * h.x_u + 4.0 * h.x_uu * mag)) / (2.0 * h.x_uu)
+        elif h.x_u > 0:
+            speed = mag / h.x_u
+        else:
+            raise UsvError("no steady surge speed: surge damping x_u and x_uu are both 0")
+        return math.copysign(speed, force)

@@ -1,0 +1,161 @@
+"""Run summaries (JSON) and PNG plots of a log."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from usv_mujoco.recorder import STATE_COLUMNS, Recorder
+
+
+def clean_json(value: Any) -> Any:
+    """Make a structure JSON-safe: numpy → Python, non-finite floats → None."""
+    if isinstance(value, dict):
+        return {str(k): clean_json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [clean_json(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return clean_json(value.tolist())
+    if isinstance(value, (np.floating, float)):
+        f = float(value)
+        return f if math.isfinite(f) else None
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
+
+
+def write_json(path: Path, data: dict[str, Any]) -> None:
+    """Write JSON atomically."""
+    path = Path(path)
+    text = json.dumps(clean_json(data), indent=2) + "\n"
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def run_summary(rec: Recorder, thruster_names: tuple[str, ...]) -> dict[str, Any]:
+    """Final state, extremes and thruster statistics of a log."""
+    rows = rec.rows
+    final = {c: float(rows[-1, i]) for i, c in enumerate(STATE_COLUMNS)}
+    u = rec.column("u")
+    out: dict[str, Any] = {
+        "final": final,
+        "samples": int(rec.n),
+        "max_speed": float(np.max(np.hypot(u, rec.column("v")))) if rec.n else 0.0,
+        "max_abs_roll_deg": float(np.degrees(np.max(np.abs(rec.column("roll"))))),
+        "max_abs_pitch_deg": float(np.degrees(np.max(np.abs(rec.column("pitch"))))),
+        "distance_travelled": float(np.sum(np.hypot(np.diff(rec.column("x")), np.diff(rec.column("y"))))),
+        "thrusters": {},
+    }
+    for n in thruster_names:
+        out["thrusters"][n] = {
+            "mean_thrust": float(np.mean(rec.column(f"thrust_{n}"))),
+            "max_abs_command": float(np.max(np.abs(rec.column(f"cmd_{n}")))),
+            "saturated_fraction": float(np.mean(rec.column(f"sat_{n}"))),
+        }
+    return out
+
+
+def _figure(nrows: int, title: str):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(nrows, 1, figsize=(9, 2.6 * nrows), sharex=nrows > 1, squeeze=False)
+    fig.suptitle(title)
+    return fig, axes[:, 0]
+
+
+def _save(fig, path: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def plot_run(rec: Recorder, thruster_names: tuple[str, ...], out_dir: Path, title: str = "") -> list[Path]:
+    """Write track.png, speeds.png, attitude.png, thrust.png; returns their paths."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = rec.column("t")
+    paths = []
+
+    fig, ax = plt.subplots(figsize=(7, 6))
+    ax.plot(rec.column("x"), rec.column("y"), lw=1.5)
+    ax.plot(rec.column("x")[:1], rec.column("y")[:1], "go", label="start")
+    ax.plot(rec.column("x")[-1:], rec.column("y")[-1:], "rs", label="end")
+    ax.set_xlabel("x (east) [m]")
+    ax.set_ylabel("y (north) [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    ax.set_title(f"Track {title}".strip())
+    paths.append(out_dir / "track.png")
+    _save(fig, paths[-1])
+
+    fig, axes = _figure(3, f"Body velocities {title}".strip())
+    axes[0].plot(t, rec.column("u"), label="u")
+    if "speed_setpoint" in rec.index:
+        axes[0].plot(t, rec.column("speed_setpoint"), "k--", label="setpoint")
+    axes[0].set_ylabel("surge u [m/s]")
+    axes[1].plot(t, rec.column("v"))
+    axes[1].set_ylabel("sway v [m/s]")
+    axes[2].plot(t, rec.column("r"))
+    axes[2].set_ylabel("yaw rate r [rad/s]")
+    axes[2].set_xlabel("t [s]")
+    for a in axes:
+        a.grid(True, alpha=0.3)
+    axes[0].legend()
+    paths.append(out_dir / "speeds.png")
+    _save(fig, paths[-1])
+
+    fig, axes = _figure(4, f"Attitude and heave {title}".strip())
+    axes[0].plot(t, np.degrees(rec.column("roll")))
+    axes[0].set_ylabel("roll [deg]")
+    axes[1].plot(t, np.degrees(rec.column("pitch")))
+    axes[1].set_ylabel("pitch [deg]")
+    axes[2].plot(t, np.degrees(rec.column("yaw")), label="yaw")
+    if "heading_setpoint" in rec.index:
+        axes[2].plot(t, np.degrees(rec.column("heading_setpoint")), "k--", label="setpoint")
+        axes[2].legend()
+    axes[2].set_ylabel("yaw [deg]")
+    axes[3].plot(t, rec.column("z"))
+    axes[3].set_ylabel("z [m]")
+    axes[3].set_xlabel("t [s]")
+    for a in axes:
+        a.grid(True, alpha=0.3)
+    paths.append(out_dir / "attitude.png")
+    _save(fig, paths[-1])
+
+    fig, axes = _figure(2, f"Thruster commands and thrust {title}".strip())
+    for n in thruster_names:
+        axes[0].plot(t, rec.column(f"cmd_{n}"), label=n)
+        axes[1].plot(t, rec.column(f"thrust_{n}"), label=n)
+    axes[0].set_ylabel("command [-]")
+    axes[1].set_ylabel("thrust [N]")
+    axes[1].set_xlabel("t [s]")
+    for a in axes:
+        a.grid(True, alpha=0.3)
+        a.legend()
+    paths.append(out_dir / "thrust.png")
+    _save(fig, paths[-1])
+    return paths

@@ -1,0 +1,321 @@
+"""The simulation loop: force models → ``xfrc_applied`` → ``mj_step``.
+
+Each :meth:`Simulation.step`:
+1. reads the state from ``qpos``/``qvel`` (base_link pose in world ENU; the
+   free joint's linear velocity is world-axes at the body origin, its angular
+   velocity body-axes), converts it to ν (velocity of the base_link origin,
+   body FLU) and the CoM velocity ν_c;
+2. evaluates buoyancy, damping, wind (with gusts), thrusters (each a
+   body-frame wrench about the CoM) and solves the added-mass wrench exactly
+   (:mod:`usv_mujoco.forces.added_mass`);
+3. writes their sum, rotated to world axes, into ``xfrc_applied`` of the hull
+   (MuJoCo applies it at the CoM; it is overwritten every step);
+4. calls ``mujoco.mj_step`` and checks the new state for divergence.
+
+The simulation never imports the viewer. Randomness (gusts, wave phases)
+comes from a generator seeded with ``Environment.seed``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from usv_mujoco.errors import DivergenceError, UsvError
+from usv_mujoco.forces.added_mass import AddedMass, cross
+from usv_mujoco.forces.buoyancy import buoyancy_wrench
+from usv_mujoco.forces.current import CurrentParams
+from usv_mujoco.forces.damping import damping_wrench
+from usv_mujoco.forces.thrusters import ThrusterBank
+from usv_mujoco.forces.waves import WaveField, WaveParams, calm_elevation
+from usv_mujoco.forces.wind import GustProcess, WindParams, wind_velocity, wind_wrench
+from usv_mujoco.frames import euler_zyx_to_quat, quat_to_euler_zyx, quat_to_mat
+from usv_mujoco.hydrostatics import Equilibrium, heave_natural_frequency, solve_equilibrium
+from usv_mujoco.model import VesselModel, load_vessel
+
+#: |linear velocity| [m/s] or |angular velocity| [rad/s] beyond which the run is declared diverged.
+MAX_LINEAR_SPEED = 100.0
+MAX_ANGULAR_SPEED = 100.0
+MIN_DT, MAX_DT = 1e-5, 0.05
+
+FORCE_TERMS = ("buoyancy", "damping", "added_mass", "wind", "thrust")
+
+
+@dataclass(frozen=True)
+class Environment:
+    """Wind, waves and current; ``seed`` seeds gusts and wave phases."""
+
+    wind: WindParams | None = None
+    waves: WaveParams | None = None
+    current: CurrentParams | None = None
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class InitialState:
+    """Initial pose/velocity. ``None`` for z/pitch: the hydrostatic equilibrium value.
+
+    Units: x, y, z [m] (base_link origin, world ENU), angles [rad], speed [m/s] (surge).
+    """
+
+    x: float = 0.0
+    y: float = 0.0
+    z: float | None = None
+    roll: float = 0.0
+    pitch: float | None = None
+    yaw: float = 0.0
+    speed: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("x", "y", "z", "roll", "pitch", "yaw", "speed"):
+            v = getattr(self, name)
+            if v is not None and (not isinstance(v, (int, float)) or not math.isfinite(v)):
+                raise UsvError(f"initial {name} must be a finite number, got {v!r}")
+        if abs(self.speed) > 20:
+            raise UsvError(f"initial speed must be within ±20 m/s, got {self.speed}")
+        if self.z is not None and not -5 <= self.z <= 50:
+            raise UsvError(f"initial z must be in [-5, 50] m, got {self.z}")
+
+
+@dataclass
+class State:
+    """Readout of the vessel state (copies).
+
+    Attributes:
+        t: time [s]; position: base_link origin, world ENU [m];
+        euler: (roll, pitch, yaw) ZYX [rad]; nu: [u, v, w, p, q, r] of the
+        base_link origin in body FLU [m/s, rad/s].
+    """
+
+    t: float
+    position: np.ndarray
+    euler: tuple[float, float, float]
+    nu: np.ndarray
+    rotation: np.ndarray = field(repr=False)
+
+
+class Simulation:
+    """A vessel in an environment, stepped by MuJoCo with the hydrodynamic force models."""
+
+    def __init__(
+        self,
+        vessel: str | Path | VesselModel = "wamv",
+        environment: Environment | None = None,
+        dt: float | None = None,
+        full_submersion: bool = False,
+        initial: InitialState | None = None,
+        packages: Mapping[str, Path] | None = None,
+        xacro_args: Mapping[str, str] | None = None,
+    ) -> None:
+        self.vessel = vessel if isinstance(vessel, VesselModel) else load_vessel(vessel, packages, xacro_args)
+        self.model = self.vessel.model
+        if dt is not None:
+            if not isinstance(dt, (int, float)) or not math.isfinite(dt) or not MIN_DT <= dt <= MAX_DT:
+                raise UsvError(f"dt must be in [{MIN_DT:g}, {MAX_DT:g}] s, got {dt!r}")
+            self.model.opt.timestep = float(dt)
+        self.data = mujoco.MjData(self.model)
+        self.params = self.vessel.params
+        self.environment = environment or Environment()
+        self.full_submersion = full_submersion
+        self.initial = initial or InitialState()
+        self.body = self.vessel.body_id
+        self.com = self.vessel.com
+        self.mass = self.vessel.mass
+        self.gravity_world = self.model.opt.gravity.copy()
+        self.thrusters = ThrusterBank(self.params.thrusters, self.com)
+        self.added_mass = AddedMass(self.mass, self.vessel.inertia_com, self.params.hydrodynamics.added_mass)
+        self.equilibrium: Equilibrium = solve_equilibrium(
+            self.params.buoyancy, self.mass, self.com, self.vessel.gravity, full_submersion
+        )
+        self.wrenches = {name: np.zeros(6) for name in FORCE_TERMS}
+        self.total_wrench = np.zeros(6)
+        self.acceleration = np.zeros(6)
+        self.wind_world = np.zeros(3)
+        self.steps = 0
+        self.reset()
+
+    # ----------------------------------------------------------------- setup
+    @property
+    def dt(self) -> float:
+        return float(self.model.opt.timestep)
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    def set_environment(self, environment: Environment) -> None:
+        """Replace wind/waves/current (e.g. from a viewer); keeps the time and state.
+
+        The random streams are re-seeded from ``environment.seed``.
+        """
+        self.environment = environment
+        self._setup_environment()
+
+    def _setup_environment(self) -> None:
+        env = self.environment
+        rng = np.random.default_rng(env.seed)
+        wave_rng, gust_rng = rng.spawn(2)
+        self.waves = WaveField(env.waves, wave_rng) if env.waves is not None and env.waves.gain > 0 else None
+        self.elevation = self.waves.elevation if self.waves is not None else calm_elevation
+        wind = env.wind or WindParams()
+        self.wind = wind
+        self.gust = GustProcess(wind.gust_gain, wind.gust_tau, gust_rng)
+        self.current_world = env.current.velocity_world() if env.current is not None else np.zeros(3)
+        self.has_current = bool(np.any(self.current_world != 0.0))
+
+    def reset(self, initial: InitialState | None = None) -> None:
+        """Back to t = 0 at ``initial`` (default: the constructor's, at hydrostatic equilibrium)."""
+        if initial is not None:
+            self.initial = initial
+        init = self.initial
+        mujoco.mj_resetData(self.model, self.data)
+        z = self.equilibrium.z if init.z is None else init.z
+        pitch = self.equilibrium.pitch if init.pitch is None else init.pitch
+        self.data.qpos[0:3] = (init.x, init.y, z)
+        quat = euler_zyx_to_quat(init.roll, pitch, init.yaw)
+        self.data.qpos[3:7] = quat
+        rot = quat_to_mat(quat)
+        self.data.qvel[0:3] = rot @ np.array([init.speed, 0.0, 0.0])
+        self.data.qvel[3:6] = 0.0
+        self.thrusters.reset()
+        self._setup_environment()
+        self.steps = 0
+        for w in self.wrenches.values():
+            w[:] = 0.0
+        mujoco.mj_forward(self.model, self.data)
+
+    def stability_hint(self) -> tuple[float, float]:
+        """(heave natural period [s], largest advisable dt [s]) from the hydrostatics."""
+        omega = heave_natural_frequency(self.equilibrium, self.mass, self.params.hydrodynamics.z_dot_w)
+        period = 2 * math.pi / omega
+        return period, period / 50.0
+
+    # ------------------------------------------------------------- readouts
+    def state(self) -> State:
+        q = self.data.qpos
+        rot = quat_to_mat(q[3:7])
+        nu = np.empty(6)
+        nu[0:3] = rot.T @ self.data.qvel[0:3]
+        nu[3:6] = self.data.qvel[3:6]
+        return State(
+            t=self.time,
+            position=q[0:3].copy(),
+            euler=quat_to_euler_zyx(q[3:7]),
+            nu=nu,
+            rotation=rot,
+        )
+
+    def surge_speed(self) -> float:
+        """u: forward speed of the base_link origin [m/s]."""
+        return float(self.state().nu[0])
+
+    def heading(self) -> float:
+        """Yaw ψ [rad], ENU counter-clockwise from +x."""
+        return self.state().euler[2]
+
+    def com_velocity(self) -> np.ndarray:
+        """ν_c = [v_CoM, ω] in body axes."""
+        s = self.state()
+        out = s.nu.copy()
+        out[0:3] += cross(s.nu[3:6], self.com)
+        return out
+
+    # ----------------------------------------------------------------- step
+    def compute_forces(self) -> np.ndarray:
+        """Evaluate every force model at the current state; returns the total body wrench."""
+        d = self.data
+        q = d.qpos
+        rot = quat_to_mat(q[3:7])
+        rt = rot.T
+        pos = q[0:3]
+        v_world = d.qvel[0:3]
+        omega = d.qvel[3:6]
+        nu = np.empty(6)
+        nu[0:3] = rt @ v_world
+        nu[3:6] = omega
+        t = float(d.time)
+        dt = self.dt
+
+        w = self.wrenches
+        buoyancy_wrench(
+            self.params.buoyancy, pos, rot, self.com, t, self.elevation, self.full_submersion, out=w["buoyancy"]
+        )
+        if self.has_current:
+            current_body = rt @ self.current_world
+            nu_rel = nu.copy()
+            nu_rel[0:3] -= current_body
+        else:
+            current_body = None
+            nu_rel = nu
+        damping_wrench(self.params.hydrodynamics, nu_rel, out=w["damping"])
+        gust = self.gust.step(dt)
+        self.wind_world = wind_velocity(self.wind, gust)
+        if self.wind.speed != 0.0 or gust != 0.0 or self.params.wind.model == "apparent":
+            wind_wrench(self.params.wind, self.wind_world, rot, v_world, out=w["wind"])
+        else:
+            w["wind"][:] = 0.0
+        self.thrusters.update(dt)
+        self.thrusters.wrench(out=w["thrust"])
+
+        other = w["buoyancy"] + w["damping"] + w["wind"] + w["thrust"]
+        if self.added_mass.active:
+            gravity = np.zeros(6)
+            gravity[0:3] = self.mass * (rt @ self.gravity_world)
+            nu_c = nu.copy()
+            nu_c[0:3] += cross(omega, self.com)
+            w["added_mass"][:], self.acceleration = self.added_mass.wrench(other + gravity, nu_c, current_body)
+            other = other + w["added_mass"]
+        self.total_wrench[:] = other
+        return other
+
+    def step(
+        self, commands: Mapping[str, float] | None = None, angles: Mapping[str, float] | None = None
+    ) -> None:
+        """Advance one time step with thruster ``commands``/``angles`` by name (kept until changed)."""
+        if commands or angles:
+            self.thrusters.set_commands(commands, angles)
+        total = self.compute_forces()
+        rot = quat_to_mat(self.data.qpos[3:7])
+        xf = self.data.xfrc_applied[self.body]
+        xf[0:3] = rot @ total[0:3]
+        xf[3:6] = rot @ total[3:6]
+        mujoco.mj_step(self.model, self.data)
+        self.steps += 1
+        self.check_divergence()
+
+    def check_divergence(self) -> None:
+        """Raise DivergenceError if the state is non-finite or absurd."""
+        qvel = self.data.qvel
+        lin = abs(qvel[0]) + abs(qvel[1]) + abs(qvel[2])
+        ang = abs(qvel[3]) + abs(qvel[4]) + abs(qvel[5])
+        if lin < MAX_LINEAR_SPEED and ang < MAX_ANGULAR_SPEED and math.isfinite(self.data.qpos[2]):
+            return
+        period, dt_hint = self.stability_hint()
+        finite = bool(np.all(np.isfinite(self.data.qpos)) and np.all(np.isfinite(qvel)))
+        what = "absurd velocity" if finite else "non-finite state"
+        cause = (
+            f"time step {self.dt:g} s is too large for the heave period {period:.2f} s (try --dt {dt_hint:.4f})"
+            if self.dt > dt_hint
+            else "forces out of range (huge commands, waves or wind, or a model with tiny mass/inertia)"
+        )
+        raise DivergenceError(
+            f"simulation diverged at t = {self.time:.3f} s (step {self.steps}): {what} "
+            f"(|v| = {lin:.3g} m/s, |ω| = {ang:.3g} rad/s); likely cause: {cause}"
+        )
+
+    def with_environment(self, **changes) -> Environment:
+        """A copy of the environment with fields replaced (convenience for GUIs)."""
+        return replace(self.environment, **changes)
+
+
+def wave_field_for(waves: WaveParams | None, seed: int) -> WaveField | None:
+    """The wave field a Simulation with this seed uses (same phases), for viewers/tests."""
+    if waves is None or waves.gain <= 0:
+        return None
+    wave_rng, _ = np.random.default_rng(seed).spawn(2)
+    return WaveField(waves, wave_rng)
