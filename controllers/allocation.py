@@ -165,7 +165,7 @@ class TwinThrusterAllocation:
         tp = min(max(tp, self.port_limits[0]), self.port_limits[1])
         ts = min(max(ts, self.starboard_limits[0]), self.starboard_limits[1])
         x_out, n_out = self.forward(tp, ts)
-        scale_x = max(abs(x_req), max(abs(v) for v in self.port_limits + self.starboard_limits))
+        scale_x = max(abs(x_req), *map(abs, self.port_limits + self.starboard_limits))
         scale_n = max(abs(n_req), abs(n_lo), abs(n_hi))
         saturated = abs(x_out - x_req) > _TOL * scale_x or abs(n_out - n_req) > _TOL * scale_n
         return AllocationResult(

@@ -15,9 +15,10 @@ provides the damping through k_r.
 Tuning (:func:`tune_heading_pid`, pole placement): the yaw model
 ``(I_z + n_dot_r) ṙ = N - n_r r`` with the PD part gives the closed loop
 ``I s² + (n_r + k_r) s + kp = 0``; choose ω_n and ζ:
-``kp = I ω_n²``, ``k_r = 2 ζ ω_n I - n_r`` (clipped at 0). A slow integral
-``ki = kp / T_i`` (T_i ≫ 1/ω_n) removes steady offsets (wind, asymmetric
-thrust) while adding little overshoot.
+``kp = I ω_n²``, ``k_r = 2 ζ ω_n I - n_r`` (clipped at 0); ζ ≥ 1 gives no overshoot. A slow
+integral ``ki = kp / T_i`` (T_i ≫ 1/ω_n) removes steady offsets (wind,
+asymmetric thrust); it runs only inside an integral zone |e| ≤ e_I, so a large
+heading step does not charge it during the turn (which would cost overshoot).
 """
 
 from __future__ import annotations
@@ -40,9 +41,11 @@ __all__ = ["HeadingController", "HeadingGains", "tune_heading_pid", "wrap_angle"
 WAMV_YAW_INERTIA = 450.0  # [kg m^2] about the CoM; n_dot_r = 0
 WAMV_N_R = 400.0  # [N m s/rad]
 #: Default closed-loop design: natural frequency [rad/s], damping ratio, integral time [s].
-DEFAULT_HEADING_OMEGA = 0.6
-DEFAULT_HEADING_ZETA = 1.0
-DEFAULT_HEADING_INTEGRAL_TIME = 30.0
+DEFAULT_HEADING_OMEGA = 0.7
+DEFAULT_HEADING_ZETA = 1.2
+DEFAULT_HEADING_INTEGRAL_TIME = 20.0
+#: Default integral zone [rad]: the integrator runs only within ±0.05 rad (2.9°) of the setpoint.
+DEFAULT_HEADING_INTEGRAL_ZONE = 0.05
 
 
 def wrap_angle(angle: float) -> float:
@@ -58,6 +61,7 @@ def tune_heading_pid(
     damping_ratio: float,
     integral_time: float | None,
     *,
+    integral_zone: float = math.inf,
     moment_limits: tuple[float, float] = (-math.inf, math.inf),
 ) -> tuple[PidGains, float]:
     """Pole-placement heading gains (see the module docstring).
@@ -68,6 +72,7 @@ def tune_heading_pid(
         natural_frequency: closed-loop ω_n [rad/s], > 0.
         damping_ratio: closed-loop ζ, > 0.
         integral_time: T_i [s] (> 0) for ki = kp / T_i; None: no integral.
+        integral_zone: integrate only while |heading error| <= this [rad].
         moment_limits: (min, max) yaw moment [N m] for the PID output.
 
     Returns:
@@ -83,7 +88,13 @@ def tune_heading_pid(
     if integral_time is not None:
         ki = kp / check_positive("tune_heading_pid", "integral_time", integral_time)
     k_r = max(2.0 * z * w * inertia - n_r, 0.0)
-    gains = PidGains(kp=kp, ki=ki, output_min=moment_limits[0], output_max=moment_limits[1])
+    gains = PidGains(
+        kp=kp,
+        ki=ki,
+        output_min=moment_limits[0],
+        output_max=moment_limits[1],
+        integral_zone=integral_zone,
+    )
     return gains, k_r
 
 
@@ -94,6 +105,7 @@ def _default_heading_pid() -> PidGains:
         DEFAULT_HEADING_OMEGA,
         DEFAULT_HEADING_ZETA,
         DEFAULT_HEADING_INTEGRAL_TIME,
+        integral_zone=DEFAULT_HEADING_INTEGRAL_ZONE,
     )[0]
 
 
@@ -111,7 +123,8 @@ class HeadingGains:
         pid: PID on the wrapped heading error [N m per rad]; its output limits
             bound the total yaw moment [N m] (damping term included). Default:
             the built-in WAM-V pole placement (:func:`tune_heading_pid` with
-            I_z = 450 kg m², n_r = 400, ω_n = 0.6 rad/s, ζ = 1, T_i = 30 s).
+            I_z = 450 kg m², n_r = 400, ω_n = 0.7 rad/s, ζ = 1.2, T_i = 20 s,
+            integral zone 0.05 rad).
         yaw_rate_damping: k_r [N m s/rad], >= 0 (default from the same design).
     """
 

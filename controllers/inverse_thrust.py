@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 
 from usv_mujoco.controllers.pid import ControllerError
+
 from usv_mujoco.params import ThrustMapping
 from usv_mujoco.thrust_curve import (
     GLF_FORWARD,

@@ -76,7 +76,10 @@ class LineOfSightGuidance:
         self._radius = check_positive("los", "acceptance_radius", acceptance_radius)
         self._leg_start: tuple[float, float] | None = None
         if start is not None:
-            self._leg_start = (check_finite("los", "start.x", start[0]), check_finite("los", "start.y", start[1]))
+            self._leg_start = (
+                check_finite("los", "start.x", start[0]),
+                check_finite("los", "start.y", start[1]),
+            )
         self._index = 0
         self._leg_angle = 0.0
         self._cross_track = 0.0

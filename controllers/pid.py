@@ -34,6 +34,10 @@ Anti-windup (:class:`AntiWindup`):
   the limit, however long ``dt`` is).
 * ``NONE``: plain integration (for comparisons only).
 
+Independently of the scheme, ``integral_zone`` (integral separation) stops
+integration while ``|e|`` exceeds it, so large setpoint steps do not charge the
+integrator; it then only removes the small steady-state errors it is for.
+
 Gains are in output units per error unit: ``kp`` [out/err], ``ki``
 [out/(err s)], ``kd`` [out s/err].
 """
@@ -108,6 +112,8 @@ class PidGains:
         anti_windup: integrator anti-windup scheme.
         tracking_gain: back-calculation tracking gain kt [1/s], > 0 (used only with
             ``AntiWindup.BACK_CALCULATION``).
+        integral_zone: integrate only while |error| <= integral_zone [error units],
+            > 0 (inf: always).
     """
 
     kp: float = 1.0
@@ -118,6 +124,7 @@ class PidGains:
     derivative_time_constant: float = 0.0
     anti_windup: AntiWindup = AntiWindup.CONDITIONAL
     tracking_gain: float = 1.0
+    integral_zone: float = math.inf
 
     def __post_init__(self) -> None:
         for name in ("kp", "ki", "kd", "derivative_time_constant"):
@@ -129,6 +136,9 @@ class PidGains:
                 f"pid.anti_windup must be an AntiWindup ({choices}), got {self.anti_windup!r}"
             )
         check_positive("pid", "tracking_gain", self.tracking_gain)
+        zone = self.integral_zone
+        if isinstance(zone, bool) or not isinstance(zone, (int, float)) or not zone > 0:
+            raise ControllerError(f"pid.integral_zone must be > 0 (inf allowed), got {zone!r}")
 
 
 class Pid:
@@ -230,7 +240,8 @@ class Pid:
         if first or dt is None:
             self._rate = 0.0
         else:
-            a = math.exp(-dt / g.derivative_time_constant) if g.derivative_time_constant > 0 else 0.0
+            tf = g.derivative_time_constant
+            a = math.exp(-dt / tf) if tf > 0 else 0.0
             self._rate = a * self._rate + (1.0 - a) * (y - self._prev_measurement) / dt
         d_term = -g.kd * self._rate
         self._prev_measurement = y
@@ -252,7 +263,7 @@ class Pid:
 
     def _integrate(self, error: float, dt: float, rest: float, lo: float, hi: float) -> None:
         g = self._gains
-        if g.ki == 0.0:
+        if g.ki == 0.0 or abs(error) > g.integral_zone:
             return
         step = g.ki * error * dt
         candidate = self._integral + step

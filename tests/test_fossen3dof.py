@@ -59,7 +59,11 @@ def make_params(
     thrusters = (
         Thruster("left", mapping, LEFT_POSITION, LEFT_PIVOT, time_constant=time_constant),
         Thruster(
-            "right", mapping, _mirror(LEFT_POSITION), _mirror(LEFT_PIVOT), time_constant=time_constant
+            "right",
+            mapping,
+            _mirror(LEFT_POSITION),
+            _mirror(LEFT_PIVOT),
+            time_constant=time_constant,
         ),
     )
     return VesselParams(
@@ -108,7 +112,9 @@ def test_steady_surge_speed_reverse_and_linear_damping() -> None:
         buoyancy=Buoyancy(points=((0.0, 0.0, 0.0),)),
         thrusters=(),
     )
-    assert Fossen3DOF(linear, MASS, YAW_INERTIA).steady_surge_speed(100.0) == pytest.approx(100.0 / 40.0)
+    assert Fossen3DOF(linear, MASS, YAW_INERTIA).steady_surge_speed(100.0) == pytest.approx(
+        100.0 / 40.0
+    )
     undamped = VesselParams(
         name="free",
         hydrodynamics=Hydrodynamics(x_u=0.0, x_uu=0.0),
@@ -174,7 +180,7 @@ def test_energy_balance_along_trajectory(form: str) -> None:
     dt = 0.01
     run = model.simulate(20.0, dt, commands, angles)
     states = np.column_stack([run.x, run.y, run.yaw, run.u, run.v, run.r])
-    xg, yg = (com if form == "exact" else (0.0, 0.0))
+    xg, yg = com if form == "exact" else (0.0, 0.0)
     mu, mv, ir = MASS + ADDED[0], MASS + ADDED[1], YAW_INERTIA + ADDED[2]
 
     energy = np.empty(len(run.t))
@@ -190,19 +196,22 @@ def test_energy_balance_along_trajectory(form: str) -> None:
     if form == "simplified":
         nu = states[:, 3:6] - np.array([[*model.current_in_body(p), 0.0] for p in run.yaw])
         np.testing.assert_allclose(energy, 0.5 * np.einsum("ij,jk,ik->i", nu, model.M(), nu))
-    de_dt = (energy[2:] - energy[:-2]) / (2 * dt)
+    # Fourth-order central differences of E.
+    de_dt = (energy[:-4] - 8 * energy[1:-3] + 8 * energy[3:-1] - energy[4:]) / (12 * dt)
     scale = np.max(np.abs(power))
     assert scale > 100.0  # the run does work
-    np.testing.assert_allclose(de_dt, power[1:-1], atol=1e-5 * scale)
+    np.testing.assert_allclose(de_dt, power[2:-2], atol=1e-6 * scale)
 
 
 # --------------------------------------------------------------------------- reference
-def com_form_derivative(model: Fossen3DOF, params: VesselParams, com, coupled, t, state, cmds, angles):
+def com_form_derivative(
+    params: VesselParams, t, state, cmds, angles, *, com, coupled, wind, current
+):
     """The brief's CoM equations, written independently of the module (exact form)."""
     xg, yg = com
     psi, u, v, r = state[2:6]
     c, s = math.cos(psi), math.sin(psi)
-    vcx, vcy = model.current_velocity
+    vcx, vcy = current
     cx, cy = c * vcx + s * vcy, -s * vcx + c * vcy
     h = params.hydrodynamics
     m = MASS
@@ -213,8 +222,14 @@ def com_form_derivative(model: Fossen3DOF, params: VesselParams, com, coupled, t
     uor, vor = u - cx, v - cy
     # Damping on the origin's relative velocity, force at the CoM.
     fx = -(h.x_u + h.x_uu * abs(uor)) * uor
-    fy = -(h.y_v + h.y_vv * abs(vor)) * vor - (coupled.y_r + coupled.y_vr * abs(vor) + coupled.y_rr * abs(r)) * r
-    nz = -(coupled.n_v + coupled.n_vv * abs(vor) + coupled.n_rv * abs(r)) * vor - (h.n_r + h.n_rr * abs(r)) * r
+    fy = (
+        -(h.y_v + h.y_vv * abs(vor)) * vor
+        - (coupled.y_r + coupled.y_vr * abs(vor) + coupled.y_rr * abs(r)) * r
+    )
+    nz = (
+        -(coupled.n_v + coupled.n_vv * abs(vor) + coupled.n_rv * abs(r)) * vor
+        - (h.n_r + h.n_rr * abs(r)) * r
+    )
     # Thrusters, moment about the CoM.
     for th, cmd, delta in zip(params.thrusters, cmds, angles):
         d = max(-th.max_angle, min(th.max_angle, delta))
@@ -225,7 +240,7 @@ def com_form_derivative(model: Fossen3DOF, params: VesselParams, com, coupled, t
         fy += f[1]
         nz += (p[0] - xg) * f[1] - (p[1] - yg) * f[0]
     # Wind at the CoM.
-    wind = np.asarray(model._wind_fn(t)) if model._wind_fn else np.zeros(2)
+    wind = np.asarray(wind(t))
     w = params.wind
     if w.model == "body":
         vrx, vry = c * wind[0] + s * wind[1], -s * wind[0] + c * wind[1]
@@ -251,6 +266,10 @@ def test_exact_form_is_the_com_equations(wind_model: str) -> None:
     params = make_params(added_mass=ADDED, y_vv=25.0, n_rr=80.0, wind_model=wind_model)
     com = (X_G, 0.11)
     coupled = CoupledDamping(y_r=12.0, y_vr=3.0, y_rr=5.0, n_v=-7.0, n_vv=2.0, n_rv=4.0)
+
+    def gust(t: float) -> np.ndarray:
+        return wind_velocity(5.0 + math.sin(t), 0.4)
+
     model = Fossen3DOF(
         params,
         MASS,
@@ -258,23 +277,28 @@ def test_exact_form_is_the_com_equations(wind_model: str) -> None:
         com,
         form="exact",
         coupled_damping=coupled,
-        wind=lambda t: wind_velocity(5.0 + math.sin(t), 0.4),
+        wind=gust,
         current_speed=0.6,
         current_direction=1.1,
     )
+    current = (0.6 * math.cos(1.1), 0.6 * math.sin(1.1))
     rng = np.random.default_rng(3)
     for _ in range(20):
-        state = np.concatenate([rng.normal(size=3) * [10, 10, 2], rng.normal(size=3) * [1.5, 0.5, 0.4]])
+        state = np.concatenate(
+            [rng.normal(size=3) * [10, 10, 2], rng.normal(size=3) * [1.5, 0.5, 0.4]]
+        )
         t = float(rng.uniform(0, 10))
         cmds = rng.uniform(-1, 1, size=2)
         angles = rng.uniform(-2, 2, size=2)  # beyond ±π/2 too: clamped
         got = model.derivatives(t, state, cmds, angles)
-        want = com_form_derivative(model, params, com, coupled, t, state, cmds, angles)
+        want = com_form_derivative(
+            params, t, state, cmds, angles, com=com, coupled=coupled, wind=gust, current=current
+        )
         np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-10)
 
 
 def test_munk_moment_sign() -> None:
-    """(I_z + a_r) ṙ = (a_u − a_v) u v: a_v > a_u turns the bow away from the flow."""
+    """(I_z + a_r) ṙ = (a_u − a_v) u v: with a_v > a_u it turns the boat broadside to the flow."""
     params = make_params(added_mass=ADDED, mapping=ThrustMapping(kind="linear"))
     model = Fossen3DOF(params, MASS, YAW_INERTIA)
     u, v = 2.0, 0.5
@@ -283,7 +307,9 @@ def test_munk_moment_sign() -> None:
     assert deriv[5] < 0
     assert deriv[5] == pytest.approx(expected, rel=1e-12)
     # Opposite drift angle, opposite moment.
-    assert model.derivatives(0.0, np.array([0, 0, 0, u, -v, 0.0]), [0.0, 0.0])[5] == pytest.approx(-expected)
+    assert model.derivatives(0.0, np.array([0, 0, 0, u, -v, 0.0]), [0.0, 0.0])[5] == pytest.approx(
+        -expected
+    )
 
 
 # --------------------------------------------------------------------------- forms
@@ -301,11 +327,15 @@ def test_exact_and_simplified_agree_with_com_at_origin() -> None:
         for form in FORMS
     ]
     for name in ("x", "y", "yaw", "u", "v", "r"):
-        np.testing.assert_allclose(getattr(runs[0], name), getattr(runs[1], name), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(
+            getattr(runs[0], name), getattr(runs[1], name), rtol=1e-12, atol=1e-12
+        )
     assert runs[0].path_length > 10.0
     # With the real CoM offset the two forms differ.
     offset = [
-        Fossen3DOF(params, MASS, YAW_INERTIA, COM, form=form, **kwargs).simulate(15.0, 0.02, [0.8, 0.3])
+        Fossen3DOF(params, MASS, YAW_INERTIA, COM, form=form, **kwargs).simulate(
+            15.0, 0.02, [0.8, 0.3]
+        )
         for form in FORMS
     ]
     assert np.max(np.abs(offset[0].yaw - offset[1].yaw)) > 1e-3
@@ -322,11 +352,13 @@ def test_differential_thrust_turns_to_port(form: str) -> None:
 
 @pytest.mark.parametrize("form", FORMS)
 def test_uniform_current_only_carries_the_boat(form: str) -> None:
-    """Galilean invariance: in a current V_c the motion relative to the water is the calm-water motion."""
+    """Galilean invariance: relative to the water, the motion in a current is the calm one."""
     params = make_params(added_mass=ADDED, y_vv=20.0)
     speed, direction = 0.7, 0.9
     calm = Fossen3DOF(params, MASS, YAW_INERTIA, COM, form=form)
-    drift = Fossen3DOF(params, MASS, YAW_INERTIA, COM, form=form, current_speed=speed, current_direction=direction)
+    drift = Fossen3DOF(
+        params, MASS, YAW_INERTIA, COM, form=form, current_speed=speed, current_direction=direction
+    )
     nu0 = np.array([1.0, 0.2, 0.1])
     yaw0 = 0.3
     calm.reset(pose=(0, 0, yaw0), velocity=nu0)
@@ -370,14 +402,18 @@ def test_linearization_matches_finite_differences(form: str) -> None:
         plus, minus = state0.copy(), state0.copy()
         plus[3 + j] += step
         minus[3 + j] -= step
-        fd_a[:, j] = (model.derivatives(0, plus, cmd0)[3:6] - model.derivatives(0, minus, cmd0)[3:6]) / (2 * step)
+        fd_a[:, j] = (
+            model.derivatives(0, plus, cmd0)[3:6] - model.derivatives(0, minus, cmd0)[3:6]
+        ) / (2 * step)
     np.testing.assert_allclose(a, fd_a, rtol=1e-6, atol=1e-7)
     fd_b = np.empty((3, 2))
     for j in range(2):
         plus, minus = cmd0.copy(), cmd0.copy()
         plus[j] += 1.0
         minus[j] -= 1.0
-        fd_b[:, j] = (model.derivatives(0, state0, plus)[3:6] - model.derivatives(0, state0, minus)[3:6]) / 2.0
+        fd_b[:, j] = (
+            model.derivatives(0, state0, plus)[3:6] - model.derivatives(0, state0, minus)[3:6]
+        ) / 2.0
     np.testing.assert_allclose(b_thrust, fd_b, rtol=1e-9, atol=1e-12)
 
 
@@ -391,7 +427,9 @@ def test_body_wind_force_from_geometry() -> None:
     w = params.wind
     assert tau == pytest.approx([0.0, -w.cy * speed**2, -X_G * w.cy * speed**2], abs=1e-9)
     # A callable returning the same vector gives the same force.
-    same = Fossen3DOF(params, MASS, YAW_INERTIA, COM, form="exact", wind=lambda t: wind_velocity(speed, 0.0))
+    same = Fossen3DOF(
+        params, MASS, YAW_INERTIA, COM, form="exact", wind=lambda t: wind_velocity(speed, 0.0)
+    )
     state = [1, 2, 0.7, 1.0, 0.1, 0.05]
     assert same.wind_force(3.0, state) == pytest.approx(model.wind_force(3.0, state))
 

@@ -38,7 +38,7 @@ Hydrodynamics and Motion Control*, Wiley 2011; [seed] §1.1-1.4; [Do11] K. D. Do
 Robotics and Autonomous Systems 59(6), 2011)::
 
     (1) η̇ = J(ψ) ν,  J = [[cψ, −sψ, 0], [sψ, cψ, 0], [0, 0, 1]]
-    (2) M ν̇_r + C(ν_r) ν_r + D(ν_r) ν_r = τ                  [F11 §8.3, seed (1.1)]
+    (2) M ν̇_r + C(ν_r) ν_r + D(ν_r) ν_r = τ                  [F11 Ch. 8; seed §1.1]
     (3) M = Tᵀ diag(m_u, m_v, I_z + a_r) T,  T = [[1, 0, −y_g], [0, 1, x_g], [0, 0, 1]]
           = [[m_u, 0, −m_u y_g], [0, m_v, m_v x_g],
              [−m_u y_g, m_v x_g, I_z + a_r + m_u y_g² + m_v x_g²]]   [F11 Ch. 3, 6; Do11]
@@ -46,14 +46,14 @@ Robotics and Autonomous Systems 59(6), 2011)::
           (skew-symmetric, C = C_RB + C_A; Kirchhoff's equations)   [F11 Ch. 3, 6]
     (5) D(ν) = Tᵀ [[x_u + x_uu|u|, 0, 0],
                    [0, y_v + y_vv|v|, y_r + y_vr|v| + y_rr|r|],
-                   [0, n_v + n_vv|v| + n_rv|r|, n_r + n_rr|r|]]    [seed (1.1), Do11]
+                   [0, n_v + n_vv|v| + n_rv|r|, n_r + n_rr|r|]]    [seed §1.1; Do11]
     (6) ν̇ = ν̇_r + (r c_y, −r c_x, 0)                          (current transport term)
-    (7) τ_thrust = Σ_i [T_i d_i; (p_i × T_i d_i)_z]                 [seed (1.4.2)]
-    (8) τ_wind = [X_w, Y_w, N_w + x_g Y_w − y_g X_w]                [seed (1.4.3)]
+    (7) τ_thrust = Σ_i [T_i d_i; (p_i × T_i d_i)_z]                 [seed §1.4.2]
+    (8) τ_wind = [X_w, Y_w, N_w + x_g Y_w − y_g X_w]                [seed §1.4.3]
 
 T maps ν to the CoM velocity ν_g = T ν = (u − r y_g, v + r x_g, r), and Tᵀ
 maps a CoM wrench to the reference point (N_o = N_g + x_g Y − y_g X); so (2)
-with (3)-(5) is, row by row, the CoM form of the brief::
+with (3)-(5) is, row by row, the CoM form (still water)::
 
     m_u u̇_g − m_v r v_g = X_g,  m_v v̇_g + m_u r u_g = Y_g,
     (I_z + a_r) ṙ + (a_v − a_u) u_g v_g = N_g,
@@ -66,7 +66,7 @@ Current: a constant, uniform world current V_c has body components
 ν_c = R(ψ)ᵀ V_c, whose body-frame derivative is ν̇_c = −ω × ν_c
 = (r c_y, −r c_x, 0) (d/dt Rᵀ = −S(ω) Rᵀ). Added mass and damping act on
 ν_r; the rigid-body terms satisfy M_RB ν̇ + C_RB(ν) ν = M_RB ν̇_r + C_RB(ν_r) ν_r
-[F11 §8.3, irrotational constant current], which gives (2); the state keeps the
+[F11 Ch. 8, irrotational constant current], which gives (2); the state keeps the
 ground velocity ν, recovered by the transport term (6).
 
 Thrusters: T_i = command_to_thrust(mapping_i, cmd_i), optionally through a
@@ -107,6 +107,8 @@ __all__ = [
 #: Valid values of ``Fossen3DOF(form=...)``.
 FORMS = ("simplified", "exact")
 
+#: A 1-D vector of floats.
+Vector = Union[Sequence[float], np.ndarray]
 #: Wind input: ``None`` (calm), a constant world velocity (vx, vy[, vz]) [m/s],
 #: or a callable of time [s] returning one.
 WindInput = Union[None, Sequence[float], np.ndarray, Callable[[float], Any]]
@@ -115,7 +117,7 @@ CommandInput = Union[Sequence[float], np.ndarray, Mapping[str, float]]
 
 
 def wind_velocity(speed: float, direction: float) -> np.ndarray:
-    """World wind velocity [m/s] of a wind of ``speed`` [m/s] moving towards ``direction`` [rad, ENU]."""
+    """World wind velocity [m/s]: ``speed`` [m/s] towards ``direction`` [rad, ENU]."""
     return np.array([speed * math.cos(direction), speed * math.sin(direction)])
 
 
@@ -239,8 +241,13 @@ class Fossen3DOF:
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
                 raise UsvError(f"{name} must be a finite number > 0, got {value!r}")
         if len(center_of_mass) not in (2, 3) or not all(math.isfinite(c) for c in center_of_mass):
-            raise UsvError(f"center_of_mass needs 2 or 3 finite coordinates, got {center_of_mass!r}")
-        for name, value in (("current_speed", current_speed), ("current_direction", current_direction)):
+            raise UsvError(
+                f"center_of_mass needs 2 or 3 finite coordinates, got {center_of_mass!r}"
+            )
+        for name, value in (
+            ("current_speed", current_speed),
+            ("current_direction", current_direction),
+        ):
             if not math.isfinite(value):
                 raise UsvError(f"{name} must be finite, got {value!r}")
         coupled = coupled_damping if coupled_damping is not None else CoupledDamping()
@@ -361,24 +368,27 @@ class Fossen3DOF:
         """System inertia matrix M = M_RB + M_A about the reference point, eq. (3)."""
         xg, yg = self._xg, self._yg
         mu, mv = self._m_u, self._m_v
-        return np.array(
-            [
-                [mu, 0.0, -mu * yg],
-                [0.0, mv, mv * xg],
-                [-mu * yg, mv * xg, self._i_r + mu * yg * yg + mv * xg * xg],
-            ]
-        )
+        return (
+            np.array(
+                [
+                    [mu, 0.0, -mu * yg],
+                    [0.0, mv, mv * xg],
+                    [-mu * yg, mv * xg, self._i_r + mu * yg * yg + mv * xg * xg],
+                ]
+            )
+            + 0.0
+        )  # no negative zeros in exported matrices
 
-    def C(self, nu: Sequence[float]) -> np.ndarray:
+    def C(self, nu: Vector) -> np.ndarray:
         """Coriolis-centripetal matrix C(ν) = C_RB(ν) + C_A(ν), eq. (4); skew-symmetric.
 
         Args:
             nu: (u, v, r) of the reference point relative to the water.
         """
         p = self._M @ np.asarray(nu, dtype=float)
-        return np.array([[0.0, 0.0, -p[1]], [0.0, 0.0, p[0]], [p[1], -p[0], 0.0]])
+        return np.array([[0.0, 0.0, -p[1]], [0.0, 0.0, p[0]], [p[1], -p[0], 0.0]]) + 0.0
 
-    def D(self, nu: Sequence[float]) -> np.ndarray:
+    def D(self, nu: Vector) -> np.ndarray:
         """Damping matrix D(ν), eq. (5): damping force −D(ν) ν about the reference point.
 
         Args:
@@ -390,7 +400,7 @@ class Fossen3DOF:
         """Tᵀ of eq. (3): a wrench at the CoM → the same wrench about the reference point."""
         return np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-self._yg, self._xg, 1.0]])
 
-    def _damping_at_com(self, nu: Sequence[float]) -> np.ndarray:
+    def _damping_at_com(self, nu: Vector) -> np.ndarray:
         u, v, r = (float(c) for c in nu)
         h, k = self._hydro, self.coupled_damping
         return np.array(
@@ -411,7 +421,9 @@ class Fossen3DOF:
             return [float(commands.get(n, 0.0)) for n in names]
         values = [float(c) for c in np.ravel(np.asarray(commands, dtype=float))]
         if len(values) != len(names):
-            raise UsvError(f"expected {len(names)} values (thrusters {', '.join(names)}), got {len(values)}")
+            raise UsvError(
+                f"expected {len(names)} values (thrusters {', '.join(names)}), got {len(values)}"
+            )
         return values
 
     def _as_angles(self, angles: CommandInput | None) -> list[float]:
@@ -436,13 +448,13 @@ class Fossen3DOF:
         return np.array([command_to_thrust(t.mapping, c) for t, c in zip(self._thrusters, cmd)])
 
     def thrusts(self, state: np.ndarray, commands: CommandInput) -> np.ndarray:
-        """Actual thrust [N] of each thruster: the lag state where lagged, else the commanded one."""
+        """Actual thrust [N] of each thruster: the lag state if lagged, else the commanded one."""
         out = self.commanded_thrusts(commands)
         for j, i in enumerate(self._lagged):
             out[i] = state[6 + j]
         return out
 
-    def thrust_force(self, thrusts: Sequence[float], angles: CommandInput | None = None) -> np.ndarray:
+    def thrust_force(self, thrusts: Vector, angles: CommandInput | None = None) -> np.ndarray:
         """τ_thrust = [X, Y, N] about the reference point, eq. (7).
 
         Args:
@@ -464,7 +476,7 @@ class Fossen3DOF:
             mz += px * f_y - py * f_x
         return np.array([fx, fy, mz])
 
-    def wind_force(self, t: float, state: Sequence[float]) -> np.ndarray:
+    def wind_force(self, t: float, state: Vector) -> np.ndarray:
         """τ_wind = [X_w, Y_w, N] about the reference point, eq. (8) [N, N, N m]."""
         if self._wind_fn is None:
             return np.zeros(3)
@@ -489,7 +501,11 @@ class Fossen3DOF:
         return np.array([xw, yw, nw + self._xg * yw - self._yg * xw])
 
     def generalized_force(
-        self, t: float, state: np.ndarray, commands: CommandInput, angles: CommandInput | None = None
+        self,
+        t: float,
+        state: np.ndarray,
+        commands: CommandInput,
+        angles: CommandInput | None = None,
     ) -> np.ndarray:
         """τ = τ_thrust + τ_wind about the reference point, body axes [N, N, N m]."""
         return self.thrust_force(self.thrusts(state, commands), angles) + self.wind_force(t, state)
@@ -571,14 +587,20 @@ class Fossen3DOF:
         k4 = self.derivatives(t + dt, state + dt * k3, commands, angles)
         new = state + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         if not np.all(np.isfinite(new)):
-            raise UsvError(f"3-DOF state became non-finite at t = {t + dt:.6g} s (time step {dt} s too large?)")
+            raise UsvError(
+                f"3-DOF state became non-finite at t = {t + dt:.6g} s (time step {dt} s too large?)"
+            )
         return new
 
-    def step(self, dt: float, commands: CommandInput, angles: CommandInput | None = None) -> np.ndarray:
-        """Advance the model by one fixed RK4 step of ``dt`` [s], inputs held; returns the new state."""
+    def step(
+        self, dt: float, commands: CommandInput, angles: CommandInput | None = None
+    ) -> np.ndarray:
+        """Advance by one fixed RK4 step of ``dt`` [s], inputs held; returns the new state."""
         if not dt > 0 or not math.isfinite(dt):
             raise UsvError(f"dt must be a finite number > 0, got {dt!r}")
-        self._state = self._rk4(self._time, self._state, dt, self._as_commands(commands), self._as_angles(angles))
+        self._state = self._rk4(
+            self._time, self._state, dt, self._as_commands(commands), self._as_angles(angles)
+        )
         self._time += dt
         return self._state.copy()
 
@@ -644,9 +666,13 @@ class Fossen3DOF:
 
     # ------------------------------------------------------------ analysis
     def allocation_matrix(self) -> np.ndarray:
-        """3 × k map from thrusts [N] at engine angle 0 to τ = [X, Y, N] about the reference point."""
+        """3 × k map from thrusts [N] at engine angle 0 to τ = [X, Y, N] about the reference."""
         k = len(self._thrusters)
-        return np.column_stack([self.thrust_force(np.eye(k)[i]) for i in range(k)]) if k else np.zeros((3, 0))
+        return (
+            np.column_stack([self.thrust_force(np.eye(k)[i]) for i in range(k)])
+            if k
+            else np.zeros((3, 0))
+        )
 
     def _coriolis_jacobian(self, nu: np.ndarray) -> np.ndarray:
         """∂(C(ν) ν)/∂ν."""
@@ -654,7 +680,9 @@ class Fossen3DOF:
         m = self._M
         px, py = m[0] @ nu, m[1] @ nu
         e0, e1, e2 = np.eye(3)
-        return np.array([-r * m[1] - py * e2, r * m[0] + px * e2, py * e0 + u * m[1] - px * e1 - v * m[0]])
+        return np.array(
+            [-r * m[1] - py * e2, r * m[0] + px * e2, py * e0 + u * m[1] - px * e1 - v * m[0]]
+        )
 
     def _damping_jacobian(self, nu: np.ndarray) -> np.ndarray:
         """∂(D(ν) ν)/∂ν."""

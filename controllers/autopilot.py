@@ -1,0 +1,421 @@
+"""Autopilot for a twin fixed-thruster USV: speed + heading (+ LOS) → thruster commands.
+
+Each control period (:meth:`Autopilot.commands`):
+
+1. guidance: with waypoints, LOS guidance (:mod:`usv_mujoco.controllers.los`)
+   gives the desired heading; after the last waypoint the speed setpoint
+   becomes 0 (``stop_at_end``) and the heading holds the last leg;
+2. heading loop → desired yaw moment N [N m], limited to what the thrusters
+   can produce; without a heading setpoint only yaw-rate damping
+   ``N = -k_r r`` is applied;
+3. speed loop → desired surge force X [N] (PI + damping feed-forward),
+   limited to the surge forces feasible *with that N*, so the surge
+   integrator does not wind up while the allocation gives priority to yaw;
+   without a speed setpoint X = 0;
+4. allocation (:mod:`usv_mujoco.controllers.allocation`) → thrust per
+   thruster [N], yaw moment first when saturated;
+5. inverse thrust curve (:mod:`usv_mujoco.controllers.inverse_thrust`) →
+   command per thruster name, inside the mapping's command range.
+
+Frames: world ENU (x, y [m], yaw ψ [rad] CCW from +x), body FLU (u, v [m/s],
+r [rad/s], X along body x, N about body z at the CoM).
+
+Default gains (built-in WAM-V, VRX 1 parameters: m = 258 kg, x_dot_u = 0,
+x_u = 51.3 N s/m, x_uu = 72.4 N s²/m², I_z ≈ 450 kg m² about the CoM,
+n_r = 400 N m s/rad, thrusters at y = ±1.027 m, GLF thrust -100 … 242.7 N
+each), tuned on the linearised models:
+
+* surge: lambda (IMC) tuning at U0 = 1.5 m/s. Linearised damping
+  d = x_u + 2 x_uu U0 = 268.5 N s/m, surge time constant
+  τ_u = (m + x_dot_u)/d = 0.96 s. PI zero on the plant pole, closed-loop time
+  constant λ = 1.5 s: kp = m/λ = 172 N/(m/s), ki = d/λ = 179 N/m; plus the
+  feed-forward X_ff = x_u U + x_uu U|U| (240 N at 1.5 m/s). Linear 2 %
+  settling ≈ 3.9 λ ≈ 5.9 s; the thrust limit (485 N) bounds the initial
+  acceleration of a 0 → 1.5 m/s step. See :func:`speed.tune_surge_pi`.
+* heading: pole placement on I_z ṙ = N - n_r r, ω_n = 0.6 rad/s, ζ = 1:
+  kp = I_z ω_n² = 162 N m/rad, k_r = 2 ζ ω_n I_z - n_r = 140 N m s/rad,
+  slow integral T_i = 30 s: ki = kp/T_i = 5.4 N m/(rad s). A 90° step asks
+  for 254 N m at first, about the moment available at 1.5 m/s (≈ 250 N m),
+  so the response is close to the linear one. See
+  :func:`heading.tune_heading_pid`.
+
+Verified on the simple plant of ``tests/test_autopilot.py`` (first-order
+surge, first-order yaw rate, GLF thrust of the commands); the numbers are in
+that test's assertions, with margin for the 3D simulation.
+
+Setters (:meth:`Autopilot.set_speed`, :meth:`Autopilot.set_heading`,
+:meth:`Autopilot.set_waypoints`) only assign attributes, so a viewer thread may
+call them while another thread calls :meth:`Autopilot.commands`; each control
+period reads every setpoint once.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+from usv_mujoco.controllers.allocation import AllocationResult, TwinThrusterAllocation
+from usv_mujoco.controllers.heading import HeadingController, HeadingGains
+from usv_mujoco.controllers.inverse_thrust import achievable_thrust_range, thrust_to_command
+from usv_mujoco.controllers.los import LineOfSightGuidance
+from usv_mujoco.controllers.pid import ControllerError, check_finite, check_positive
+from usv_mujoco.controllers.speed import SpeedGains, SurgeSpeedController
+
+from usv_mujoco.params import Hydrodynamics, ThrustMapping
+
+if TYPE_CHECKING:
+    from usv_mujoco.params import VesselParams
+
+__all__ = ["Autopilot", "AutopilotGains", "AutopilotStep"]
+
+
+@dataclass(frozen=True)
+class AutopilotGains:
+    """Gains and guidance settings of the autopilot (defaults: built-in WAM-V).
+
+    Attributes:
+        speed: surge-speed loop.
+        heading: heading loop.
+        lookahead: LOS lookahead distance [m], > 0 (two boat lengths).
+        acceptance_radius: waypoint switching radius [m], > 0.
+    """
+
+    speed: SpeedGains = field(default_factory=SpeedGains)
+    heading: HeadingGains = field(default_factory=HeadingGains)
+    lookahead: float = 10.0
+    acceptance_radius: float = 2.5
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.speed, SpeedGains):
+            raise ControllerError(
+                f"autopilot.speed must be SpeedGains, got {type(self.speed).__name__}"
+            )
+        if not isinstance(self.heading, HeadingGains):
+            raise ControllerError(
+                f"autopilot.heading must be HeadingGains, got {type(self.heading).__name__}"
+            )
+        check_positive("autopilot", "lookahead", self.lookahead)
+        check_positive("autopilot", "acceptance_radius", self.acceptance_radius)
+
+
+@dataclass(frozen=True)
+class AutopilotStep:
+    """What the autopilot did in one control period (for logging).
+
+    Attributes:
+        time: control time t [s].
+        speed_setpoint: surge speed setpoint used [m/s] (None: no speed control).
+        heading_setpoint: heading setpoint used [rad] (None: yaw-rate damping only).
+        surge_force: desired surge force X from the speed loop [N].
+        yaw_moment: desired yaw moment N from the heading loop [N m].
+        allocation: allocated thrusts and the wrench they produce.
+        thrusts: allocated thrust per thruster name [N].
+        commands: command per thruster name (mapping units).
+    """
+
+    time: float
+    speed_setpoint: float | None
+    heading_setpoint: float | None
+    surge_force: float
+    yaw_moment: float
+    allocation: AllocationResult
+    thrusts: dict[str, float]
+    commands: dict[str, float]
+
+
+def _optional_finite(name: str, value: float | None) -> float | None:
+    return None if value is None else check_finite("autopilot", name, value)
+
+
+class Autopilot:
+    """Speed/heading/waypoint autopilot for two fixed aft thrusters.
+
+    Args:
+        mappings: command → thrust mapping per thruster name (exactly two).
+        lateral_positions: body-y position of each thruster relative to the
+            centre of mass [m], from the model (the larger one is the port
+            thruster).
+        hydrodynamics: damping model for the surge feed-forward (None: none).
+        gains: loop gains and guidance settings (default: built-in WAM-V).
+        speed: surge speed setpoint [m/s] (None: no surge force).
+        heading: heading setpoint [rad] (None: hold yaw rate 0 by damping only).
+        waypoints: (x, y) world waypoints [m] for LOS guidance; overrides the
+            heading setpoint while active.
+        stop_at_end: set the speed setpoint to 0 after the last waypoint.
+
+    Raises:
+        ControllerError: not exactly two thrusters, names that do not match,
+            thrusters at the same lateral position, or invalid setpoints.
+    """
+
+    def __init__(
+        self,
+        mappings: Mapping[str, ThrustMapping],
+        lateral_positions: Mapping[str, float],
+        hydrodynamics: Hydrodynamics | None = None,
+        gains: AutopilotGains | None = None,
+        *,
+        speed: float | None = None,
+        heading: float | None = None,
+        waypoints: Sequence[tuple[float, float]] | None = None,
+        stop_at_end: bool = True,
+    ) -> None:
+        names = list(mappings)
+        if len(names) != 2:
+            raise ControllerError(
+                "autopilot supports exactly two fixed aft thrusters (port and starboard); "
+                f"got {len(names)}: {', '.join(names) or 'none'}"
+            )
+        if set(lateral_positions) != set(names):
+            raise ControllerError(
+                f"autopilot lateral_positions names {sorted(lateral_positions)} "
+                f"must match the thrusters {sorted(names)}"
+            )
+        for n in names:
+            if not isinstance(mappings[n], ThrustMapping):
+                raise ControllerError(
+                    f"autopilot mapping of thruster {n!r} must be a ThrustMapping"
+                )
+            check_finite("autopilot", f"lateral_positions[{n!r}]", lateral_positions[n])
+        a, b = names
+        if lateral_positions[a] == lateral_positions[b]:
+            raise ControllerError(
+                f"autopilot thrusters {a!r} and {b!r} are both at y = {lateral_positions[a]!r} m: "
+                "they cannot produce a yaw moment"
+            )
+        port, stbd = (a, b) if lateral_positions[a] > lateral_positions[b] else (b, a)
+        self._port, self._stbd = port, stbd
+        self._mappings = {n: mappings[n] for n in (port, stbd)}
+        self._allocation = TwinThrusterAllocation(
+            port_y=float(lateral_positions[port]),
+            starboard_y=float(lateral_positions[stbd]),
+            port_limits=achievable_thrust_range(mappings[port]),
+            starboard_limits=achievable_thrust_range(mappings[stbd]),
+        )
+        self._gains = AutopilotGains() if gains is None else gains
+        if not isinstance(self._gains, AutopilotGains):
+            raise ControllerError(
+                f"autopilot gains must be AutopilotGains, got {type(gains).__name__}"
+            )
+        self._speed_ctrl = SurgeSpeedController(self._gains.speed, hydrodynamics)
+        self._heading_ctrl = HeadingController(self._gains.heading)
+        self._stop_at_end = bool(stop_at_end)
+        self._speed = _optional_finite("speed", speed)
+        self._heading = _optional_finite("heading", heading)
+        if waypoints is not None and heading is not None:
+            raise ControllerError("autopilot takes a heading setpoint or waypoints, not both")
+        self._guidance = self._make_guidance(waypoints) if waypoints is not None else None
+        self._t_prev: float | None = None
+        self._speed_active = False
+        self._heading_active = False
+        self._last: AutopilotStep | None = None
+
+    @classmethod
+    def from_params(
+        cls,
+        params: VesselParams,
+        center_of_mass: Sequence[float],
+        gains: AutopilotGains | None = None,
+        **setpoints: object,
+    ) -> Autopilot:
+        """Autopilot for a vessel description.
+
+        Args:
+            params: vessel parameters (thruster mappings, positions, damping).
+            center_of_mass: CoM in body FLU relative to base_link [m] (from the
+                compiled model), for the lever arms.
+            gains: loop gains (default: built-in WAM-V).
+            **setpoints: ``speed``, ``heading``, ``waypoints``, ``stop_at_end``.
+
+        Raises:
+            ControllerError: not two thrusters, or a thruster not pointing along body +x.
+        """
+        if len(center_of_mass) != 3:
+            raise ControllerError(f"center_of_mass must be (x, y, z), got {center_of_mass!r}")
+        com_y = check_finite("autopilot", "center_of_mass[1]", center_of_mass[1])
+        for t in params.thrusters:
+            if abs(t.direction[0] - 1.0) > 1e-6:
+                raise ControllerError(
+                    f"autopilot needs thrusters along body +x; {t.name!r} points {t.direction!r}"
+                )
+        return cls(
+            {t.name: t.mapping for t in params.thrusters},
+            {t.name: t.position[1] - com_y for t in params.thrusters},
+            params.hydrodynamics,
+            gains,
+            **setpoints,  # type: ignore[arg-type]
+        )
+
+    def _make_guidance(self, waypoints: Sequence[tuple[float, float]]) -> LineOfSightGuidance:
+        return LineOfSightGuidance(
+            waypoints, self._gains.lookahead, self._gains.acceptance_radius
+        )
+
+    # --- setpoints (simple assignments: safe to call from another thread) ---
+
+    def set_speed(self, speed: float | None) -> None:
+        """Set the surge speed setpoint [m/s]; None: no surge force."""
+        self._speed = _optional_finite("speed", speed)
+
+    def set_heading(self, heading: float | None) -> None:
+        """Set the heading setpoint [rad] (cancels waypoint following); None: damping only."""
+        value = _optional_finite("heading", heading)
+        self._guidance = None
+        self._heading = value
+
+    def set_waypoints(self, waypoints: Sequence[tuple[float, float]] | None) -> None:
+        """Follow new waypoints [m] from the current position; None: stop following."""
+        self._guidance = None if waypoints is None else self._make_guidance(waypoints)
+
+    # --- read-outs ---
+
+    @property
+    def port_thruster(self) -> str:
+        """Name of the port thruster (larger lateral position)."""
+        return self._port
+
+    @property
+    def starboard_thruster(self) -> str:
+        """Name of the starboard thruster."""
+        return self._stbd
+
+    @property
+    def allocation(self) -> TwinThrusterAllocation:
+        return self._allocation
+
+    @property
+    def gains(self) -> AutopilotGains:
+        return self._gains
+
+    @property
+    def speed_setpoint(self) -> float | None:
+        """Current surge speed setpoint [m/s] (as last set)."""
+        return self._speed
+
+    @property
+    def heading_setpoint(self) -> float | None:
+        """Current heading setpoint [rad] (as last set; LOS overrides it while active)."""
+        return self._heading
+
+    @property
+    def guidance(self) -> LineOfSightGuidance | None:
+        """Active LOS guidance, if any."""
+        return self._guidance
+
+    @property
+    def last(self) -> AutopilotStep | None:
+        """Record of the last control period (None before the first)."""
+        return self._last
+
+    @property
+    def desired_surge_force(self) -> float:
+        """Last desired surge force X [N] (0 before the first period)."""
+        return 0.0 if self._last is None else self._last.surge_force
+
+    @property
+    def desired_yaw_moment(self) -> float:
+        """Last desired yaw moment N [N m] (0 before the first period)."""
+        return 0.0 if self._last is None else self._last.yaw_moment
+
+    @property
+    def thrusts(self) -> dict[str, float]:
+        """Last allocated thrust per thruster name [N]."""
+        if self._last is None:
+            return dict.fromkeys(self._mappings, 0.0)
+        return dict(self._last.thrusts)
+
+    def reset(self) -> None:
+        """Forget the loop histories (integrators, timing); setpoints stay."""
+        self._speed_ctrl.reset()
+        self._heading_ctrl.reset()
+        self._t_prev = None
+        self._speed_active = self._heading_active = False
+        self._last = None
+
+    # --- control ---
+
+    def commands(  # noqa: PLR0917 - the (t, x, y, yaw, u, v, r) signature is the API
+        self, t: float, x: float, y: float, yaw: float, u: float, v: float, r: float
+    ) -> dict[str, float]:
+        """Thruster commands for one control period.
+
+        Args:
+            t: time [s], non-decreasing between calls (a repeated t returns the
+                previous commands).
+            x, y: position of the vessel in the world [m] (ENU).
+            yaw: heading ψ [rad], CCW from world +x.
+            u, v: surge and sway speed [m/s] (body FLU; v is not used).
+            r: yaw rate [rad/s] (body z).
+
+        Returns:
+            Command per thruster name, inside each mapping's command range.
+
+        Raises:
+            ControllerError: a non-finite input or a time earlier than the last.
+        """
+        t = check_finite("autopilot.commands", "t", t)
+        for name, val in (("x", x), ("y", y), ("yaw", yaw), ("u", u), ("v", v), ("r", r)):
+            check_finite("autopilot.commands", name, val)
+        if self._t_prev is not None:
+            if t < self._t_prev:
+                raise ControllerError(
+                    f"autopilot.commands: time went backwards ({t!r} s after {self._t_prev!r} s)"
+                )
+            if t == self._t_prev and self._last is not None:
+                return dict(self._last.commands)
+        dt = None if self._t_prev is None else t - self._t_prev
+
+        # One read of every setpoint (they may change from another thread).
+        speed_sp = self._speed
+        heading_sp = self._heading
+        guidance = self._guidance
+        if guidance is not None:
+            heading_sp = guidance.update(x, y)
+            if guidance.finished and self._stop_at_end:
+                speed_sp = 0.0
+
+        alloc = self._allocation
+        n_range = alloc.yaw_moment_range
+        if heading_sp is None:
+            self._heading_active = False
+            k_r = self._gains.heading.yaw_rate_damping
+            n_des = min(max(-k_r * r, n_range[0]), n_range[1])
+        else:
+            if not self._heading_active:
+                self._heading_ctrl.reset()
+            n_des = self._heading_ctrl.update(
+                heading_sp, yaw, r, dt if self._heading_active else None, moment_limits=n_range
+            )
+            self._heading_active = True
+
+        if speed_sp is None:
+            self._speed_active = False
+            x_des = 0.0
+        else:
+            if not self._speed_active:
+                self._speed_ctrl.reset()
+            x_des = self._speed_ctrl.update(
+                speed_sp,
+                u,
+                dt if self._speed_active else None,
+                force_limits=alloc.surge_force_range(n_des),
+            )
+            self._speed_active = True
+
+        result = alloc.allocate(x_des, n_des)
+        thrusts = {self._port: result.port_thrust, self._stbd: result.starboard_thrust}
+        cmds = {n: thrust_to_command(self._mappings[n], thrusts[n]) for n in self._mappings}
+        self._last = AutopilotStep(
+            time=t,
+            speed_setpoint=speed_sp,
+            heading_setpoint=heading_sp,
+            surge_force=x_des,
+            yaw_moment=n_des,
+            allocation=result,
+            thrusts=thrusts,
+            commands=cmds,
+        )
+        self._t_prev = t
+        return dict(cmds)
+
