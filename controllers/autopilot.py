@@ -25,23 +25,31 @@ x_u = 51.3 N s/m, x_uu = 72.4 N s²/m², I_z ≈ 450 kg m² about the CoM,
 n_r = 400 N m s/rad, thrusters at y = ±1.027 m, GLF thrust -100 … 242.7 N
 each), tuned on the linearised models:
 
-* surge: lambda (IMC) tuning at U0 = 1.5 m/s. Linearised damping
-  d = x_u + 2 x_uu U0 = 268.5 N s/m, surge time constant
-  τ_u = (m + x_dot_u)/d = 0.96 s. PI zero on the plant pole, closed-loop time
-  constant λ = 1.5 s: kp = m/λ = 172 N/(m/s), ki = d/λ = 179 N/m; plus the
-  feed-forward X_ff = x_u U + x_uu U|U| (240 N at 1.5 m/s). Linear 2 %
-  settling ≈ 3.9 λ ≈ 5.9 s; the thrust limit (485 N) bounds the initial
-  acceleration of a 0 → 1.5 m/s step. See :func:`speed.tune_surge_pi`.
-* heading: pole placement on I_z ṙ = N - n_r r, ω_n = 0.6 rad/s, ζ = 1:
-  kp = I_z ω_n² = 162 N m/rad, k_r = 2 ζ ω_n I_z - n_r = 140 N m s/rad,
-  slow integral T_i = 30 s: ki = kp/T_i = 5.4 N m/(rad s). A 90° step asks
-  for 254 N m at first, about the moment available at 1.5 m/s (≈ 250 N m),
-  so the response is close to the linear one. See
-  :func:`heading.tune_heading_pid`.
+* surge (:mod:`usv_mujoco.controllers.speed`): linearised at U0 = 1.5 m/s the
+  damping is d = x_u + 2 x_uu U0 = 268.5 N s/m and the surge time constant
+  τ_u = (m + x_dot_u)/d = 0.96 s. Lambda (IMC) tuning, PI zero on the plant
+  pole, closed-loop time constant λ = 1 s: kp = m/λ = 258 N/(m/s),
+  ki = d/λ = 268.5 N/m. The setpoint goes through a first-order reference
+  model (τ_ref = 1.5 s) and the feed-forward
+  X_ff = m u̇_ref + x_u u_ref + x_uu u_ref|u_ref| supplies the force to follow
+  it (240 N at 1.5 m/s; a 0 → 1.5 m/s step asks for at most 258 N of the
+  485 N available), so the feedback only corrects model errors: the step
+  response is the reference's, 2 % settling ≈ 3.9 τ_ref ≈ 5.9 s, no overshoot;
+  the integral removes the steady-state error.
+* heading (:mod:`usv_mujoco.controllers.heading`): pole placement on
+  I_z ṙ = N - n_r r with ω_n = 0.7 rad/s, ζ = 1.2: kp = I_z ω_n² = 220.5 N m/rad,
+  k_r = 2 ζ ω_n I_z - n_r = 356 N m s/rad; slow integral T_i = 20 s
+  (ki = kp/T_i = 11 N m/(rad s)) active only within 0.05 rad of the setpoint.
+  ζ > 1 leaves margin for a yaw damping or inertia different from the model
+  (n_r down to 250 or I_z up to 600 kg m² still keep a 90° step's overshoot
+  near 1°). A 90° step asks for 346 N m at first (±352 N m available at
+  X = 0); at 1.5 m/s the speed loop then gives way (its force limit drops to
+  ≈ 150 N) and the speed dips by ≈ 4 % for a second.
 
 Verified on the simple plant of ``tests/test_autopilot.py`` (first-order
-surge, first-order yaw rate, GLF thrust of the commands); the numbers are in
-that test's assertions, with margin for the 3D simulation.
+surge, first-order yaw rate, GLF thrust of the commands): 0 → 1.5 m/s settles
+(±2 %) in ≈ 5.9 s with no overshoot and < 0.01 % steady-state error; a 90°
+heading step settles (±2 %) in ≈ 11.3 s with ≈ 0.3° overshoot.
 
 Setters (:meth:`Autopilot.set_speed`, :meth:`Autopilot.set_heading`,
 :meth:`Autopilot.set_waypoints`) only assign attributes, so a viewer thread may
@@ -248,9 +256,7 @@ class Autopilot:
         )
 
     def _make_guidance(self, waypoints: Sequence[tuple[float, float]]) -> LineOfSightGuidance:
-        return LineOfSightGuidance(
-            waypoints, self._gains.lookahead, self._gains.acceptance_radius
-        )
+        return LineOfSightGuidance(waypoints, self._gains.lookahead, self._gains.acceptance_radius)
 
     # --- setpoints (simple assignments: safe to call from another thread) ---
 
@@ -418,4 +424,3 @@ class Autopilot:
         )
         self._t_prev = t
         return dict(cmds)
-

@@ -88,13 +88,16 @@ def check_positive(owner: str, name: str, value: float) -> float:
     return v
 
 
-def check_limits(owner: str, lo: float, hi: float) -> tuple[float, float]:
-    """Validate an output interval: no NaN, ``lo < hi`` (infinite bounds allowed)."""
+def check_limits(
+    owner: str, lo: float, hi: float, *, allow_equal: bool = False
+) -> tuple[float, float]:
+    """Validate an output interval: no NaN, ``lo < hi`` (or ``<=``), infinite bounds allowed."""
     for name, v in (("output_min", lo), ("output_max", hi)):
         if isinstance(v, bool) or not isinstance(v, (int, float)) or math.isnan(v):
             raise ControllerError(f"{owner}.{name} must be a number or +/-inf, got {v!r}")
-    if not lo < hi:
-        raise ControllerError(f"{owner}.output_min must be < output_max, got [{lo!r}, {hi!r}]")
+    if not (lo <= hi if allow_equal else lo < hi):
+        rel = "<=" if allow_equal else "<"
+        raise ControllerError(f"{owner}.output_min must be {rel} output_max, got [{lo!r}, {hi!r}]")
     return float(lo), float(hi)
 
 
@@ -211,7 +214,7 @@ class Pid:
                 anti-windup sees the total.
             output_limits: (low, high) overriding the gains' limits for this
                 update only [output units] (e.g. limits that depend on the
-                state of another loop).
+                state of another loop); low == high pins the output.
 
         Returns:
             The clipped output [output units]; always finite.
@@ -233,7 +236,7 @@ class Pid:
         if output_limits is None:
             lo, hi = g.output_min, g.output_max
         else:
-            lo, hi = check_limits("pid.update", *output_limits)
+            lo, hi = check_limits("pid.update", *output_limits, allow_equal=True)
 
         error = r - y
         p_term = g.kp * error

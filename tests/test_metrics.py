@@ -1,0 +1,115 @@
+"""Step-response metrics against analytic first- and second-order responses."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from usv_mujoco.metrics import MetricsError, rms_error_after, step_metrics
+
+
+def _first_order(tau: float, amp: float, t_step: float, dt: float = 1e-3, t_end: float = 20.0):
+    t = np.arange(0.0, t_end, dt)
+    y = np.where(t < t_step, 0.0, amp * (1.0 - np.exp(-(t - t_step) / tau)))
+    return t, y
+
+
+@pytest.mark.parametrize(("tau", "amp", "t_step"), [(1.0, 1.5, 0.0), (0.7, -2.0, 1.2345)])
+def test_first_order_step(tau: float, amp: float, t_step: float) -> None:
+    t_end = 20.0
+    t, y = _first_order(tau, amp, t_step, t_end=t_end)
+    # Off the sample grid y(t_step) interpolates the record, so pass y0 there.
+    on_grid = t_step == 0.0
+    m = step_metrics(t, y, amp, t_step, y0=None if on_grid else 0.0)
+    assert m["initial"] == pytest.approx(0.0, abs=1e-12)
+    assert m["rise_time"] == pytest.approx(tau * math.log(9.0), rel=1e-4)
+    assert m["settling_time"] == pytest.approx(tau * math.log(50.0), rel=1e-4)
+    assert m["settled"] is True
+    assert m["overshoot"] == 0.0
+    # Mean of amp·e^(-s/τ) over the last 10 % of the window [t_step, t_end].
+    w = t[-1] - t_step
+    s0 = 0.9 * w
+    mean_err = amp * tau * (math.exp(-s0 / tau) - math.exp(-w / tau)) / (0.1 * w)
+    assert m["steady_state_error"] == pytest.approx(mean_err, rel=1e-2, abs=1e-12)
+    assert m["steady_state_error_percent"] == pytest.approx(100 * mean_err / abs(amp), rel=1e-2)
+
+
+def test_underdamped_second_order_overshoot_and_peak_time() -> None:
+    zeta, w = 0.3, 2.0
+    wd = w * math.sqrt(1 - zeta**2)
+    t = np.arange(0.0, 30.0, 1e-3)
+    phi = math.acos(zeta)
+    y = 1 - np.exp(-zeta * w * t) / math.sqrt(1 - zeta**2) * np.sin(wd * t + phi)
+    m = step_metrics(t, y, 1.0, 0.0, y0=0.0)
+    assert m["overshoot"] == pytest.approx(
+        100 * math.exp(-zeta * math.pi / math.sqrt(1 - zeta**2)), rel=1e-4
+    )
+    assert m["peak_time"] == pytest.approx(math.pi / wd, abs=2e-3)
+    # Settling: the envelope e^(-ζωt)/sqrt(1-ζ²) bounds it from above.
+    assert m["settling_time"] < math.log(50 / math.sqrt(1 - zeta**2)) / (zeta * w)
+    assert m["settling_time"] > math.pi / wd
+
+
+def test_downward_step_and_zero_setpoint() -> None:
+    t = np.linspace(0.0, 10.0, 10001)
+    y = 2.0 * np.exp(-t)  # 2 → 0
+    m = step_metrics(t, y, 0.0, 0.0)
+    assert m["initial"] == 2.0
+    assert m["rise_time"] == pytest.approx(math.log(9.0), rel=1e-4)
+    assert m["settling_time"] == pytest.approx(math.log(50.0), rel=1e-4)
+    assert m["steady_state_error_percent"] is None
+
+
+def test_never_settling_window_is_reported_without_nan() -> None:
+    t = np.linspace(0.0, 10.0, 1001)
+    y = 1.0 + 0.1 * np.sin(3 * t)  # oscillates ±10 % around the setpoint forever
+    m = step_metrics(t, y, 1.0, 0.0, y0=0.0)
+    assert m["settled"] is False and m["settling_time"] is None
+    never = step_metrics(t, 0.5 * np.ones_like(t), 1.0, 0.0, y0=0.0)
+    assert never["rise_time"] is None and never["settling_time"] is None
+    for d in (m, never):
+        json.dumps(d, allow_nan=False)  # raises on NaN or inf
+
+
+def test_already_settled_is_zero() -> None:
+    t = np.linspace(0.0, 5.0, 501)
+    m = step_metrics(t, np.full_like(t, 1.01), 1.0, 0.0, y0=0.0)
+    assert m["settling_time"] == 0.0
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"setpoint": 0.0}, "there is no step"),
+        ({"t_step": 50.0}, "t_step must lie in"),
+        ({"y": [0.0, math.nan, 1.0]}, "finite"),
+        ({"t": [0.0, 0.0, 1.0]}, "strictly increasing"),
+        ({"y": [0.0, 1.0]}, "same length"),
+        ({"band": 0.0}, r"band must be in \(0, 1\)"),
+    ],
+)
+def test_step_metrics_validation(kwargs: dict, message: str) -> None:
+    args = {"t": [0.0, 1.0, 2.0], "y": [0.0, 0.5, 1.0], "setpoint": 1.0, "t_step": 0.0}
+    args.update(kwargs)
+    with pytest.raises(MetricsError, match=message):
+        step_metrics(**args)
+
+
+def test_rms_error_after() -> None:
+    t = np.linspace(0.0, 10.0, 100001)
+    amp, w = 0.3, 2 * math.pi  # whole periods after t = 2
+    y = 5.0 + amp * np.sin(w * t)
+    assert rms_error_after(t, y, 5.0, 2.0) == pytest.approx(amp / math.sqrt(2), rel=1e-6)
+    assert rms_error_after(t, np.full_like(t, 1.5), 1.0, 3.0) == pytest.approx(0.5)
+    ref = np.cos(t)
+    assert rms_error_after(t, ref + 0.2, ref, 0.0) == pytest.approx(0.2)
+    # Non-uniform sampling: time-weighted.
+    tn = np.array([0.0, 0.1, 10.0])
+    assert rms_error_after(tn, np.array([1.0, 1.0, 1.0]), 0.0, 0.0) == pytest.approx(1.0)
+    with pytest.raises(MetricsError, match="no samples at or after"):
+        rms_error_after(t, y, 5.0, 11.0)
+    with pytest.raises(MetricsError, match="setpoint must be a number or match"):
+        rms_error_after(t, y, np.ones(3), 0.0)

@@ -1,0 +1,200 @@
+"""Step-response metrics of logged signals (pure numpy, no MuJoCo).
+
+Conventions (all times in [s], values in the signal's units):
+
+* the step happens at ``t_step`` from the initial value ``y0`` to ``setpoint``;
+  the step size is ``Δ = setpoint - y0`` (must be non-zero). Only samples at
+  or after ``t_step`` count, and y(t_step) is linearly interpolated;
+* ``rise_time``: from the first time the response reaches 10 % of Δ to the
+  first time it reaches 90 % of Δ (linear interpolation between samples);
+* ``settling_time``: measured from ``t_step`` to the last time the response
+  enters the band ``|y - setpoint| <= band·|Δ|`` (default band 2 %) and stays
+  inside until the end of the record (interpolated);
+* ``overshoot``: peak excursion beyond the setpoint in the step's direction,
+  in **percent** of |Δ| (0 when the response never passes the setpoint);
+* ``steady_state_error``: ``setpoint - mean(y)`` over the last 10 % of the
+  window [t_step, t_end] (signed, signal units); ``steady_state_error_percent``
+  is the same in percent of |setpoint|.
+
+A response that never gets there is reported with ``None``, never NaN or inf,
+so the dict can be written as JSON directly: ``rise_time`` is None if 90 % is
+never reached, ``settling_time`` is None if the record ends outside the band
+(``settled`` False), ``steady_state_error_percent`` is None for a zero
+setpoint. Angles must be unwrapped by the caller.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from usv_mujoco.errors import UsvError
+
+__all__ = ["MetricsError", "rms_error_after", "step_metrics"]
+
+
+class MetricsError(UsvError, ValueError):
+    """The record cannot be analysed (bad shapes, NaN samples, no step ...)."""
+
+
+def _as_record(t: object, y: object) -> tuple[np.ndarray, np.ndarray]:
+    ta = np.asarray(t, dtype=float)
+    ya = np.asarray(y, dtype=float)
+    if ta.ndim != 1 or ya.ndim != 1 or ta.shape != ya.shape:
+        raise MetricsError(
+            f"t and y must be 1-D arrays of the same length, got shapes {ta.shape} and {ya.shape}"
+        )
+    if ta.size < 2:
+        raise MetricsError(f"need at least 2 samples, got {ta.size}")
+    if not (np.all(np.isfinite(ta)) and np.all(np.isfinite(ya))):
+        raise MetricsError("t and y must be finite (the record holds NaN or inf)")
+    if np.any(np.diff(ta) <= 0):
+        raise MetricsError("t must be strictly increasing")
+    return ta, ya
+
+
+def _finite(name: str, value: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise MetricsError(f"{name} must be a number, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise MetricsError(f"{name} must be finite, got {value!r}")
+    return v
+
+
+def _first_reach(t: np.ndarray, z: np.ndarray, level: float) -> float | None:
+    """First time z reaches ``level`` (z increasing towards it), interpolated."""
+    idx = np.nonzero(z >= level)[0]
+    if idx.size == 0:
+        return None
+    i = int(idx[0])
+    if i == 0:
+        return float(t[0])
+    z0, z1 = z[i - 1], z[i]
+    return float(t[i - 1] + (level - z0) / (z1 - z0) * (t[i] - t[i - 1]))
+
+
+def step_metrics(
+    t: object,
+    y: object,
+    setpoint: float,
+    t_step: float,
+    y0: float | None = None,
+    *,
+    band: float = 0.02,
+) -> dict[str, float | bool | None]:
+    """Rise time, settling time, overshoot and steady-state error of a step response.
+
+    Args:
+        t: sample times [s], strictly increasing.
+        y: samples of the response.
+        setpoint: value the step goes to.
+        t_step: time of the step [s], t[0] <= t_step < t[-1].
+        y0: value before the step; None: y interpolated at ``t_step``.
+        band: settling band as a fraction of |setpoint - y0|, in (0, 1).
+
+    Returns:
+        dict with ``setpoint``, ``initial`` (y0), ``t_step``, ``rise_time`` [s],
+        ``settling_time`` [s from t_step], ``settled``, ``overshoot`` [%],
+        ``peak_time`` [s from t_step], ``steady_state_error`` [signal units],
+        ``steady_state_error_percent`` [% of |setpoint|], ``band_percent``.
+        See the module docstring for the definitions and the None cases.
+
+    Raises:
+        MetricsError: malformed record, t_step outside it, or a zero step.
+    """
+    ta, ya = _as_record(t, y)
+    sp = _finite("setpoint", setpoint)
+    ts = _finite("t_step", t_step)
+    band = _finite("band", band)
+    if not 0.0 < band < 1.0:
+        raise MetricsError(f"band must be in (0, 1), got {band!r}")
+    if not ta[0] <= ts < ta[-1]:
+        raise MetricsError(f"t_step must lie in [{ta[0]!r}, {ta[-1]!r}), got {t_step!r}")
+    y_at_step = float(np.interp(ts, ta, ya))
+    init = y_at_step if y0 is None else _finite("y0", y0)
+    delta = sp - init
+    if delta == 0.0:
+        raise MetricsError(f"setpoint equals the initial value {init!r}: there is no step")
+
+    after = ta > ts
+    tw = np.concatenate(([ts], ta[after]))
+    yw = np.concatenate(([y_at_step], ya[after]))
+    z = (yw - init) / delta  # normalised response: 0 before, 1 at the setpoint
+
+    t10 = _first_reach(tw, z, 0.1)
+    t90 = _first_reach(tw, z, 0.9)
+    rise = None if t10 is None or t90 is None else t90 - t10
+
+    dev = np.abs(yw - sp) / abs(delta)
+    outside = np.nonzero(dev > band)[0]
+    settled = bool(dev[-1] <= band)
+    if not settled:
+        settling = None
+    elif outside.size == 0:
+        settling = 0.0
+    else:
+        k = int(outside[-1])
+        frac = (dev[k] - band) / (dev[k] - dev[k + 1])
+        settling = float(tw[k] + frac * (tw[k + 1] - tw[k]) - ts)
+
+    i_peak = int(np.argmax(z))
+    overshoot = max(0.0, float(z[i_peak]) - 1.0) * 100.0
+
+    t_tail = tw[-1] - 0.1 * (tw[-1] - ts)
+    tail = yw[tw >= t_tail]
+    sse = sp - float(np.mean(tail))
+    sse_pct = None if sp == 0.0 else 100.0 * sse / abs(sp)
+
+    return {
+        "setpoint": sp,
+        "initial": init,
+        "t_step": ts,
+        "rise_time": rise,
+        "settling_time": settling,
+        "settled": settled,
+        "overshoot": overshoot,
+        "peak_time": float(tw[i_peak] - ts),
+        "steady_state_error": sse,
+        "steady_state_error_percent": sse_pct,
+        "band_percent": 100.0 * band,
+    }
+
+
+def rms_error_after(t: object, y: object, setpoint: object, t_from: float) -> float:
+    """Root-mean-square of y - setpoint over t >= t_from, time-weighted.
+
+    Args:
+        t: sample times [s], strictly increasing.
+        y: samples.
+        setpoint: a number, or one value per sample (a time-varying reference).
+        t_from: start of the evaluation window [s].
+
+    Returns:
+        sqrt(∫ (y - setpoint)² dt / duration) by the trapezoidal rule over the
+        samples at or after ``t_from`` (|error| if there is only one).
+
+    Raises:
+        MetricsError: malformed record or no sample at or after ``t_from``.
+    """
+    ta, ya = _as_record(t, y)
+    sp = np.asarray(setpoint, dtype=float)
+    if sp.ndim not in (0, 1) or (sp.ndim == 1 and sp.shape != ta.shape):
+        raise MetricsError(
+            f"setpoint must be a number or match t's shape {ta.shape}, got {sp.shape}"
+        )
+    if not np.all(np.isfinite(sp)):
+        raise MetricsError("setpoint must be finite")
+    t0 = _finite("t_from", t_from)
+    mask = ta >= t0
+    if not np.any(mask):
+        raise MetricsError(
+            f"no samples at or after t_from = {t_from!r} (record ends at {ta[-1]!r})"
+        )
+    e2 = (ya - sp) ** 2
+    tw, ew = ta[mask], e2[mask]
+    if tw.size == 1:
+        return float(math.sqrt(ew[0]))
+    integral = float(np.sum(0.5 * (ew[1:] + ew[:-1]) * np.diff(tw)))
+    return float(math.sqrt(integral / (tw[-1] - tw[0])))
