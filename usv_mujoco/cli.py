@@ -421,6 +421,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     except BrokenPipeError:
         return 0
+    except Exception as exc:  # a bug: say so in one line, keep the traceback on request
+        if os.environ.get("USV_MUJOCO_DEBUG"):
+            raise
+        sys.stderr.write(
+            f"usv-mujoco: internal error: {type(exc).__name__}: {exc} "
+            "(please report it; set USV_MUJOCO_DEBUG=1 to see the traceback)\n"
+        )
+        return 1
 
 
 if __name__ == "__main__":

@@ -1,0 +1,85 @@
+"""MuJoCo 6-DOF vs 3-DOF agreement (short runs; the full report is `usv-mujoco compare`)."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from usv_mujoco.compare import imo_turning, pair_metrics, run_pair
+from usv_mujoco.model import load_vessel
+from usv_mujoco.models import MODELS_DIR
+from usv_mujoco.simulation import Environment
+from usv_mujoco.forces.wind import WindParams
+
+WAMV_XACRO = MODELS_DIR / "wamv" / "wamv.urdf.xacro"
+
+
+@pytest.fixture(scope="module")
+def wamv():
+    return load_vessel("wamv")
+
+
+def test_turning_agrees_with_3dof(wamv):
+    pair = run_pair(wamv, "turning-circle", 25.0, Environment())
+    m = pair_metrics(pair, "turning-circle")
+    assert m["max_position_error_percent_of_path"] < 0.1
+    assert m["max_heading_error_deg"] < 0.5
+
+
+def test_turning_with_large_added_mass_agrees_munk_moment():
+    """y_dot_v = m, x_dot_u = m/2: the Munk moment (a_u - a_v) u v must match in sign and size."""
+    vessel = load_vessel(WAMV_XACRO, xacro_args={"x_dot_u": "129", "y_dot_v": "258"})
+    pair = run_pair(vessel, "turning-circle", 25.0, Environment())
+    m = pair_metrics(pair, "turning-circle")
+    assert m["max_position_error_percent_of_path"] < 0.1
+    assert m["max_heading_error_deg"] < 1.0
+
+
+def test_wind_with_gusts_is_fed_identically(wamv):
+    env = Environment(wind=WindParams(speed=6.0, direction=math.radians(60), gust_gain=1.0, gust_tau=2.0), seed=2)
+    pair = run_pair(wamv, "speed-step", 20.0, env)
+    m = pair_metrics(pair, "speed-step")
+    assert m["max_position_error_percent_of_path"] < 0.2
+
+
+def test_simplified_form_differs_by_the_com_offset(wamv):
+    exact = pair_metrics(run_pair(wamv, "turning-circle", 25.0, Environment(), form="exact"), "turning-circle")
+    simple = pair_metrics(run_pair(wamv, "turning-circle", 25.0, Environment(), form="simplified"), "turning-circle")
+    assert simple["max_position_error"] > exact["max_position_error"]
+
+
+def test_imo_turning_on_a_circle():
+    radius = 10.0
+    t = np.linspace(0, 20, 2001)
+    psi = np.where(t < 5, 0.0, (t - 5) * 0.5)
+    x = np.where(t < 5, t, 5 + radius * np.sin(psi))
+    y = np.where(t < 5, 0.0, radius * (1 - np.cos(psi)))
+    imo = imo_turning(t, x, y, psi, 5.0)
+    assert imo["advance"] == pytest.approx(radius, rel=1e-3)
+    assert imo["transfer"] == pytest.approx(radius, rel=1e-3)
+    assert imo["tactical_diameter"] == pytest.approx(2 * radius, rel=1e-3)
+
+
+def test_compare_cli_writes_files_and_export_linear(tmp_path):
+    out = tmp_path / "cmp"
+    r = subprocess.run(
+        [sys.executable, "-m", "usv_mujoco", "compare", "--maneuver", "speed-step", "--duration", "5", "--out", str(out), "--json", "--no-progress"],
+        capture_output=True, text=True, timeout=120,
+    )
+    assert r.returncode == 0, r.stderr
+    metrics = json.loads(r.stdout)
+    assert metrics["maneuvers"]["speed-step"]["max_position_error"] >= 0
+    header = (out / "mujoco.csv").read_text().splitlines()[0]
+    assert header == (out / "fossen3dof.csv").read_text().splitlines()[0]
+    assert header.startswith("t,x,y,z,roll,pitch,yaw,u,v,w,p,q,r,cmd_left,thrust_left")
+    assert (out / "metrics.json").is_file() and (out / "comparison.png").is_file()
+    r = subprocess.run([sys.executable, "-m", "usv_mujoco", "compare", "--export-linear", "--speed", "1.5"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    lin = json.loads(r.stdout)
+    a = np.array(lin["A"])
+    assert a.shape == (3, 3) and np.all(np.linalg.eigvals(a).real < 0)

@@ -1,0 +1,459 @@
+"""MuJoCo 6-DOF vs analytic 3-DOF comparison (``usv-mujoco compare``).
+
+Both models get identical inputs: the thruster commands the MuJoCo run applied
+in each step (zero-order hold, same time step) and, with wind, the same wind
+velocity sequence (gusts included). The 3-DOF model is
+:class:`~usv_mujoco.fossen3dof.Fossen3DOF` with its parameters taken from the
+same compiled model (mass, yaw inertia and CoM from MuJoCo, coefficients and
+thrusters from the description). Its default form here is ``exact`` (the
+planar projection of the 3D force model about base_link); ``simplified`` is the
+seed's model, referenced at the CoM, whose pose is moved to base_link for the
+comparison.
+
+Maneuvers (commands as fractions f of full forward command, mapped per
+thruster: ``f·max_cmd`` for VRX 1 curves, ``f·max_forward`` newtons for VRX 2):
+
+* ``speed-step``: 0 until 2 s, then both 0.7.
+* ``turning-circle``: both 0.8 until 10 s, then port 0.2 / starboard 1.0
+  (a turn to port; IMO advance, transfer and tactical diameter from t = 10 s).
+* ``zigzag``: both 0.7 until 10 s, then a 20°/20° zig-zag with differential
+  ±0.3; the same switching rule runs on each model's own heading (the IMO
+  definition; replaying MuJoCo's switch times open loop would let a
+  directionally unstable hull amplify any difference). First and second
+  overshoot angles for both models.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from usv_mujoco.errors import UsvError
+from usv_mujoco.fossen3dof import Fossen3DOF
+from usv_mujoco.frames import wrap_angle
+from usv_mujoco.model import VesselModel
+from usv_mujoco.recorder import Recorder, log_columns
+from usv_mujoco.runner import Progress, StopFlag, record_row
+from usv_mujoco.simulation import Environment, Simulation
+
+MANEUVERS = ("speed-step", "turning-circle", "zigzag")
+DEFAULT_DURATION = {"speed-step": 60.0, "turning-circle": 90.0, "zigzag": 90.0}
+TURN_START = 10.0
+ZIGZAG_ANGLE = math.radians(20.0)
+
+
+def fraction_to_command(vessel: VesselModel, name: str, fraction: float) -> float:
+    """Command of thruster ``name`` for a fraction of its full forward command."""
+    m = vessel.params.thruster(name).mapping
+    if m.kind == "newtons":
+        return fraction * (m.max_forward if fraction >= 0 else -m.max_reverse)
+    return fraction * m.max_cmd
+
+
+class Maneuver:
+    """Command schedule of a maneuver for a two-thruster (port/starboard) vessel."""
+
+    def __init__(self, kind: str, vessel: VesselModel, overrides: dict[str, float] | None = None) -> None:
+        if kind not in MANEUVERS:
+            raise UsvError(f"unknown maneuver {kind!r}; choose from {', '.join(MANEUVERS)} or all")
+        self.kind = kind
+        self.vessel = vessel
+        self.overrides = overrides or {}
+        arms = vessel.thruster_lever_arms()
+        ports = [n for n, a in arms.items() if a[1] > 1e-6 and abs(vessel.params.thruster(n).direction[0]) > 0.9]
+        stbds = [n for n, a in arms.items() if a[1] < -1e-6 and abs(vessel.params.thruster(n).direction[0]) > 0.9]
+        if not ports or not stbds:
+            raise UsvError(f"maneuvers need port and starboard aft thrusters; this vessel has {', '.join(arms)}")
+        self.port, self.stbd = ports[0], stbds[0]
+        self.others = [n for n in arms if n not in (self.port, self.stbd)]
+        self.psi0: float | None = None
+        self.zig_sign = 1.0
+
+    def _cmd(self, port: float, stbd: float) -> dict[str, float]:
+        out = {self.port: fraction_to_command(self.vessel, self.port, port),
+               self.stbd: fraction_to_command(self.vessel, self.stbd, stbd)}
+        for n in self.others:
+            out[n] = 0.0
+        out.update(self.overrides)
+        return out
+
+    def commands(self, t: float, yaw: float) -> dict[str, float]:
+        if self.kind == "speed-step":
+            return self._cmd(0.0, 0.0) if t < 2.0 else self._cmd(0.7, 0.7)
+        if self.kind == "turning-circle":
+            return self._cmd(0.8, 0.8) if t < TURN_START else self._cmd(0.2, 1.0)
+        if t < TURN_START:
+            return self._cmd(0.7, 0.7)
+        if self.psi0 is None:
+            self.psi0 = yaw
+        dpsi = wrap_angle(yaw - self.psi0)
+        if self.zig_sign > 0 and dpsi >= ZIGZAG_ANGLE:
+            self.zig_sign = -1.0
+        elif self.zig_sign < 0 and dpsi <= -ZIGZAG_ANGLE:
+            self.zig_sign = 1.0
+        d = 0.3 * self.zig_sign  # positive: more starboard thrust, turn to port
+        return self._cmd(0.7 - d, 0.7 + d)
+
+
+@dataclass
+class Pair:
+    mujoco: Recorder
+    fossen: Recorder
+    interrupted: bool
+
+
+def run_pair(
+    vessel: VesselModel,
+    maneuver: str,
+    duration: float,
+    environment: Environment,
+    form: str = "exact",
+    overrides: dict[str, float] | None = None,
+    dt: float | None = None,
+    stop: StopFlag | None = None,
+    progress: bool = False,
+) -> Pair:
+    """Run the maneuver in MuJoCo, then replay its inputs in the 3-DOF model."""
+    sim = Simulation(vessel, environment, dt=dt)
+    man = Maneuver(maneuver, vessel, overrides)
+    names = sim.thrusters.names
+    n = int(round(duration / sim.dt))
+    columns = log_columns(names)
+    rec = Recorder(columns, n + 1)
+    row = np.zeros(len(columns))
+    cmds = np.zeros((n, len(names)))
+    winds = np.zeros((n + 1, 3))
+    sim.thrusters.set_commands(man.commands(0.0, sim.state().euler[2]), None)
+    record_row(sim, (), row)
+    rec.append(row)
+    bar = Progress(n * sim.dt, enabled=progress)
+    interrupted = False
+    k = 0
+    for k in range(n):
+        if stop is not None and stop.requested:
+            interrupted = True
+            break
+        s = sim.state()
+        c = man.commands(s.t, s.euler[2])
+        sim.step(c)
+        cmds[k] = sim.thrusters.commands
+        winds[k] = sim.wind_world
+        record_row(sim, (), row)
+        rec.append(row)
+        bar.update(sim.time)
+    else:
+        k = n
+    bar.close()
+    steps = k
+    fossen = fossen_for(vessel, environment, form, winds[: max(steps, 1)], sim.dt)
+    x0 = rec.rows[0]
+    pose, vel = initial_pose(vessel, form, x0, rec.index)
+    fossen.reset(pose=pose, velocity=vel)
+    dt_ = sim.dt
+
+    own = Maneuver(maneuver, vessel, overrides) if maneuver == "zigzag" else None
+    order = list(names)
+
+    def command_fn(t: float, state: np.ndarray) -> np.ndarray:
+        if own is not None:  # the zig-zag rule switches on the model's own heading
+            c = own.commands(t, float(state[2]))
+            return np.array([c[name] for name in order])
+        i = min(int(t / dt_ + 1e-6), max(steps - 1, 0))
+        return cmds[i]
+
+    frec = Recorder(columns, steps + 1)
+    if steps > 0:
+        run = fossen.simulate(steps * dt_, dt_, command_fn)
+        frow = np.zeros(len(columns))
+        for i in range(len(run.t)):
+            x, y = to_base_link(vessel, form, run.x[i], run.y[i], run.yaw[i])
+            u, v = velocity_to_base_link(vessel, form, run.u[i], run.v[i], run.r[i])
+            frow[:] = 0.0
+            frow[0] = run.t[i]
+            frow[1], frow[2], frow[6] = x, y, run.yaw[i]
+            frow[7], frow[8], frow[12] = u, v, run.r[i]
+            cmd_row = run.commands[i]
+            for j, name in enumerate(names):
+                frow[rec.index[f"cmd_{name}"]] = cmd_row[j]
+                frow[rec.index[f"thrust_{name}"]] = run.thrusts[i, j]
+            frec.append(frow)
+    return Pair(rec, frec, interrupted)
+
+
+def fossen_for(vessel: VesselModel, environment: Environment, form: str, winds: np.ndarray, dt: float) -> Fossen3DOF:
+    """The 3-DOF model of ``vessel`` with the recorded wind sequence (linear interpolation)."""
+    wind = None
+    if environment.wind is not None or vessel.params.wind.model == "apparent":
+        times = dt * np.arange(len(winds))
+
+        def wind(t: float) -> np.ndarray:
+            return np.array([np.interp(t - dt, times, winds[:, 0]), np.interp(t - dt, times, winds[:, 1]), 0.0])
+
+    cur = environment.current
+    return Fossen3DOF(
+        vessel.params,
+        vessel.mass,
+        float(vessel.inertia_com[2, 2]),
+        (float(vessel.com[0]), float(vessel.com[1])),
+        form=form,
+        wind=wind,
+        current_speed=cur.speed if cur else 0.0,
+        current_direction=cur.direction if cur else 0.0,
+    )
+
+
+def initial_pose(vessel: VesselModel, form: str, row: np.ndarray, index: dict[str, int]):
+    x, y, yaw = row[index["x"]], row[index["y"]], row[index["yaw"]]
+    u, v, r = row[index["u"]], row[index["v"]], row[index["r"]]
+    if form == "exact":
+        return (x, y, yaw), (u, v, r)
+    xg, yg = vessel.com[0], vessel.com[1]
+    c, s = math.cos(yaw), math.sin(yaw)
+    return (x + c * xg - s * yg, y + s * xg + c * yg, yaw), (u - r * yg, v + r * xg, r)
+
+
+def to_base_link(vessel: VesselModel, form: str, x: float, y: float, yaw: float) -> tuple[float, float]:
+    if form == "exact":
+        return x, y
+    xg, yg = vessel.com[0], vessel.com[1]
+    c, s = math.cos(yaw), math.sin(yaw)
+    return x - (c * xg - s * yg), y - (s * xg + c * yg)
+
+
+def velocity_to_base_link(vessel: VesselModel, form: str, u: float, v: float, r: float) -> tuple[float, float]:
+    if form == "exact":
+        return u, v
+    return u + r * vessel.com[1], v - r * vessel.com[0]
+
+
+# ----------------------------------------------------------------- metrics
+def imo_turning(t: np.ndarray, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, t0: float) -> dict[str, float | None]:
+    """Advance (at 90° heading change), transfer (at 90°) and tactical diameter (at 180°) [m]."""
+    i0 = int(np.searchsorted(t, t0))
+    if i0 >= len(t) - 1:
+        return {"advance": None, "transfer": None, "tactical_diameter": None}
+    psi = np.unwrap(yaw[i0:]) - yaw[i0]
+    c, s = math.cos(yaw[i0]), math.sin(yaw[i0])
+    dx, dy = x[i0:] - x[i0], y[i0:] - y[i0]
+    along = c * dx + s * dy
+    across = -s * dx + c * dy
+    out: dict[str, float | None] = {}
+    turn = np.abs(psi)
+
+    def at(angle: float, series: np.ndarray) -> float | None:
+        k = np.argmax(turn >= angle) if np.any(turn >= angle) else None
+        if k is None or k == 0:
+            return None
+        f = (angle - turn[k - 1]) / (turn[k] - turn[k - 1])
+        return float(abs(series[k - 1] + f * (series[k] - series[k - 1])))
+
+    out["advance"] = at(math.pi / 2, along)
+    out["transfer"] = at(math.pi / 2, across)
+    out["tactical_diameter"] = at(math.pi, across)
+    return out
+
+
+def imo_zigzag(t: np.ndarray, yaw: np.ndarray, t0: float) -> dict[str, float | None]:
+    """First and second overshoot angles [deg] of the 20°/20° zig-zag."""
+    i0 = int(np.searchsorted(t, t0))
+    if i0 >= len(t) - 1:
+        return {"first_overshoot": None, "second_overshoot": None}
+    psi = np.unwrap(yaw[i0:]) - yaw[i0]
+    a = ZIGZAG_ANGLE
+    first = second = None
+    k1 = np.argmax(psi >= a) if np.any(psi >= a) else None
+    if k1 is not None:
+        rest = psi[k1:]
+        k2 = np.argmax(rest <= -a) if np.any(rest <= -a) else None
+        first = math.degrees(float(np.max(rest[: k2 if k2 else len(rest)])) - a)
+        if k2 is not None:
+            rest2 = rest[k2:]
+            k3 = np.argmax(rest2 >= a) if np.any(rest2 >= a) else len(rest2)
+            second = math.degrees(-float(np.min(rest2[: max(k3, 1)])) - a)
+    return {"first_overshoot": first, "second_overshoot": second}
+
+
+def pair_metrics(pair: Pair, maneuver: str) -> dict[str, Any]:
+    a, b = pair.mujoco, pair.fossen
+    n = min(a.n, b.n)
+    if n < 2:
+        return {"samples": n}
+    col = lambda r, c: r.column(c)[:n]  # noqa: E731
+    err = np.hypot(col(a, "x") - col(b, "x"), col(a, "y") - col(b, "y"))
+    path = float(np.sum(np.hypot(np.diff(col(a, "x")), np.diff(col(a, "y")))))
+    dpsi = np.abs(np.vectorize(wrap_angle)(col(a, "yaw") - col(b, "yaw")))
+    out: dict[str, Any] = {
+        "duration": float(col(a, "t")[-1]),
+        "path_length": path,
+        "max_position_error": float(np.max(err)),
+        "rms_position_error": float(np.sqrt(np.mean(err**2))),
+        "max_position_error_percent_of_path": 100 * float(np.max(err)) / path if path > 0 else None,
+        "final_position_error": float(err[-1]),
+        "max_heading_error_deg": math.degrees(float(np.max(dpsi))),
+        "max_speed_error": float(np.max(np.abs(col(a, "u") - col(b, "u")))),
+        "max_sway_error": float(np.max(np.abs(col(a, "v") - col(b, "v")))),
+        "max_yaw_rate_error": float(np.max(np.abs(col(a, "r") - col(b, "r")))),
+        "mujoco_max_abs_roll_deg": math.degrees(float(np.max(np.abs(col(a, "roll"))))),
+        "mujoco_max_abs_pitch_deg": math.degrees(float(np.max(np.abs(col(a, "pitch"))))),
+        "interrupted": pair.interrupted,
+    }
+    if maneuver == "turning-circle":
+        out["imo"] = {
+            "mujoco": imo_turning(col(a, "t"), col(a, "x"), col(a, "y"), col(a, "yaw"), TURN_START),
+            "fossen3dof": imo_turning(col(b, "t"), col(b, "x"), col(b, "y"), col(b, "yaw"), TURN_START),
+        }
+    elif maneuver == "zigzag":
+        out["imo"] = {
+            "mujoco": imo_zigzag(col(a, "t"), col(a, "yaw"), TURN_START),
+            "fossen3dof": imo_zigzag(col(b, "t"), col(b, "yaw"), TURN_START),
+        }
+    elif maneuver == "speed-step":
+        out["steady_speed"] = {"mujoco": float(col(a, "u")[-1]), "fossen3dof": float(col(b, "u")[-1])}
+    return out
+
+
+def plot_pair(pair: Pair, maneuver: str, out_dir: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    a, b = pair.mujoco, pair.fossen
+    n = min(a.n, b.n)
+    t = a.column("t")[:n]
+    fig = plt.figure(figsize=(12, 10))
+    fig.suptitle(f"MuJoCo 6-DOF vs 3-DOF Fossen model: {maneuver}")
+    ax = fig.add_subplot(3, 2, 1)
+    ax.plot(a.column("x")[:n], a.column("y")[:n], label="MuJoCo")
+    ax.plot(b.column("x")[:n], b.column("y")[:n], "--", label="3-DOF")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.legend()
+    ax.set_title("track")
+    for i, (c, label) in enumerate((("u", "u [m/s]"), ("v", "v [m/s]"), ("r", "r [rad/s]"))):
+        ax = fig.add_subplot(3, 2, 2 + i)
+        ax.plot(t, a.column(c)[:n], label="MuJoCo")
+        ax.plot(t, b.column(c)[:n], "--", label="3-DOF")
+        ax.set_ylabel(label)
+        ax.set_xlabel("t [s]")
+    ax = fig.add_subplot(3, 2, 5)
+    ax.plot(t, np.degrees(np.unwrap(a.column("yaw")[:n])), label="MuJoCo")
+    ax.plot(t, np.degrees(np.unwrap(b.column("yaw")[:n])), "--", label="3-DOF")
+    ax.set_ylabel("heading [deg]")
+    ax.set_xlabel("t [s]")
+    ax = fig.add_subplot(3, 2, 6)
+    err = np.hypot(a.column("x")[:n] - b.column("x")[:n], a.column("y")[:n] - b.column("y")[:n])
+    ax.plot(t, 100 * err, label="position error [cm]")
+    ax.plot(t, np.degrees(np.abs(np.vectorize(wrap_angle)(a.column("yaw")[:n] - b.column("yaw")[:n]))) * 100, label="heading error [0.01 deg]")
+    ax.set_xlabel("t [s]")
+    ax.legend()
+    for axis in fig.axes:
+        axis.grid(True, alpha=0.3)
+    fig.tight_layout()
+    path = out_dir / "comparison.png"
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+    return path
+
+
+# --------------------------------------------------------------------- CLI
+def register(sub: argparse._SubParsersAction) -> None:
+    from usv_mujoco.cli import add_environment_args, add_model_args
+
+    p = sub.add_parser(
+        "compare",
+        help="MuJoCo 6-DOF vs analytic 3-DOF Fossen model: errors, IMO figures, plots",
+        description=__doc__.split("\n\n")[0] + " Identical thruster commands (and wind) go into both models.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="examples:\n  usv-mujoco compare --maneuver all --out cmp\n"
+        "  usv-mujoco compare --model vrx1/wamv.xml --maneuver turning-circle --json\n"
+        "  usv-mujoco compare --export-linear --speed 1.5\n\n"
+        "outputs: DIR/mujoco.csv, DIR/fossen3dof.csv (per maneuver in DIR/<maneuver>/ with --maneuver all),\n"
+        "comparison.png, DIR/metrics.json (max/RMS planar position error, % of path length, max heading\n"
+        "and speed errors, IMO turning-circle and zig-zag figures for both models).",
+    )
+    add_model_args(p)
+    p.add_argument("--maneuver", default="all", help=f"{', '.join(MANEUVERS)} or all (default all)")
+    p.add_argument("--command", action="append", metavar="NAME=VALUE", help="override one thruster's command for the whole run (repeatable)")
+    p.add_argument("--duration", type=float, default=None, help="seconds per maneuver (default 60 for speed-step, 90 otherwise)")
+    p.add_argument("--dt", type=float, default=None, help="time step [s] for both models (default: the model's)")
+    p.add_argument("--form", choices=["exact", "simplified"], default="exact", help="3-DOF model form (default exact: the planar projection about base_link)")
+    p.add_argument("--closed-loop", action="store_true", help="drive both models with their own surge-speed/heading autopilot (setpoint 1.5 m/s, heading step 90 deg at 20 s)")
+    add_environment_args(p)
+    p.add_argument("--export-linear", action="store_true", help="print the 3-DOF M, C(nu0), D(nu0) and linearised A, B at --speed as JSON")
+    p.add_argument("--speed", type=float, default=1.5, help="surge speed U [m/s] for --export-linear (default 1.5)")
+    p.add_argument("--out", default="usv-compare", help="output folder (default ./usv-compare)")
+    p.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_compare)
+
+
+def cmd_compare(args) -> int:
+    from usv_mujoco.cli import build_environment, check_out_dir, load_from_args, parse_named_values
+    from usv_mujoco.reports import clean_json, write_json
+
+    vessel = load_from_args(args)
+    if args.export_linear:
+        if not math.isfinite(args.speed) or abs(args.speed) > 20:
+            raise UsvError(f"--speed must be within ±20 m/s, got {args.speed}")
+        model = Fossen3DOF(vessel.params, vessel.mass, float(vessel.inertia_com[2, 2]), tuple(vessel.com[:2]), form=args.form)
+        print(json.dumps(clean_json(model.linearize(args.speed)), indent=2))
+        return 0
+    maneuvers = list(MANEUVERS) if args.maneuver == "all" else [args.maneuver]
+    for m in maneuvers:
+        if m not in MANEUVERS:
+            raise UsvError(f"unknown maneuver {m!r}; choose from {', '.join(MANEUVERS)} or all")
+    if args.duration is not None and (not math.isfinite(args.duration) or args.duration <= 0):
+        raise UsvError(f"--duration must be > 0 s, got {args.duration}")
+    overrides = parse_named_values(args.command, "--command")
+    for name in overrides:
+        vessel.params.thruster(name) if name in vessel.params.thruster_names else _unknown(name, vessel)
+    environment = build_environment(args)
+    out = check_out_dir(Path(args.out))
+    if args.closed_loop:
+        from usv_mujoco.compare_closed import run_closed_pair
+
+    metrics: dict[str, Any] = {"model": str(args.model), "form": args.form, "maneuvers": {}}
+    interrupted = False
+    with StopFlag() as stop:
+        for m in maneuvers:
+            duration = args.duration or DEFAULT_DURATION[m]
+            if args.closed_loop:
+                pair = run_closed_pair(vessel, duration, environment, args.form, args.dt, stop)
+            else:
+                pair = run_pair(vessel, m, duration, environment, args.form, overrides, args.dt, stop, not args.no_progress)
+            folder = out if len(maneuvers) == 1 else out / m
+            folder.mkdir(parents=True, exist_ok=True)
+            pair.mujoco.write_csv(folder / "mujoco.csv")
+            pair.fossen.write_csv(folder / "fossen3dof.csv")
+            metrics["maneuvers"][m] = pair_metrics(pair, m)
+            if pair.mujoco.n > 1:
+                plot_pair(pair, m, folder)
+            if pair.interrupted:
+                interrupted = True
+                break
+    metrics["interrupted"] = interrupted
+    write_json(out / "metrics.json", metrics)
+    if args.json:
+        print(json.dumps(clean_json(metrics), indent=2))
+    else:
+        for m, v in metrics["maneuvers"].items():
+            if "max_position_error" in v:
+                print(
+                    f"{m:15s} path {v['path_length']:7.1f} m  max position error {v['max_position_error']:.3f} m "
+                    f"({v['max_position_error_percent_of_path']:.3f} % of path)  max heading error "
+                    f"{v['max_heading_error_deg']:.2f} deg"
+                )
+        print(f"wrote {out}/metrics.json")
+    return 130 if interrupted else 0
+
+
+def _unknown(name: str, vessel: VesselModel) -> None:
+    raise UsvError(f"unknown thruster {name!r}; this vessel has: {', '.join(vessel.params.thruster_names)}")
