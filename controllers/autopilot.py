@@ -85,13 +85,15 @@ class AutopilotGains:
     Attributes:
         speed: surge-speed loop.
         heading: heading loop.
-        lookahead: LOS lookahead distance [m], > 0 (two boat lengths).
+        lookahead: LOS lookahead distance [m], > 0 (about one hull length: on the 3D
+            WAM-V at 1.5 m/s a 10 m lookahead cut a 90° corner of a 30 m square by 3 m,
+            4 m passes every corner within 1.5 m; see tests/test_scenarios.py).
         acceptance_radius: waypoint switching radius [m], > 0.
     """
 
     speed: SpeedGains = field(default_factory=SpeedGains)
     heading: HeadingGains = field(default_factory=HeadingGains)
-    lookahead: float = 10.0
+    lookahead: float = 4.0
     acceptance_radius: float = 2.5
 
     def __post_init__(self) -> None:

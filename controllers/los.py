@@ -122,9 +122,12 @@ class LineOfSightGuidance:
             self._leg_start = (x, y)
         while not self.finished:
             wx, wy = self._waypoints[self._index]
-            if math.hypot(wx - x, wy - y) >= self._radius:
-                break
             sx, sy = self._leg_start
+            leg = math.hypot(wx - sx, wy - sy)
+            # passed the waypoint along the leg (missed the circle on a wide turn)
+            along = ((x - sx) * (wx - sx) + (y - sy) * (wy - sy)) / leg if leg > 0 else 0.0
+            if math.hypot(wx - x, wy - y) >= self._radius and along < leg:
+                break
             self._leg_angle = math.atan2(wy - sy, wx - sx)
             self._leg_start = (wx, wy)
             self._index += 1

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 from usv_mujoco.compare import imo_turning, pair_metrics, run_pair
+from usv_mujoco.forces.wind import WindParams
 from usv_mujoco.model import load_vessel
 from usv_mujoco.models import MODELS_DIR
 from usv_mujoco.simulation import Environment
-from usv_mujoco.forces.wind import WindParams
 
 WAMV_XACRO = MODELS_DIR / "wamv" / "wamv.urdf.xacro"
 
@@ -68,8 +68,23 @@ def test_imo_turning_on_a_circle():
 def test_compare_cli_writes_files_and_export_linear(tmp_path):
     out = tmp_path / "cmp"
     r = subprocess.run(
-        [sys.executable, "-m", "usv_mujoco", "compare", "--maneuver", "speed-step", "--duration", "5", "--out", str(out), "--json", "--no-progress"],
-        capture_output=True, text=True, timeout=120,
+        [
+            sys.executable,
+            "-m",
+            "usv_mujoco",
+            "compare",
+            "--maneuver",
+            "speed-step",
+            "--duration",
+            "5",
+            "--out",
+            str(out),
+            "--json",
+            "--no-progress",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert r.returncode == 0, r.stderr
     metrics = json.loads(r.stdout)
@@ -78,7 +93,12 @@ def test_compare_cli_writes_files_and_export_linear(tmp_path):
     assert header == (out / "fossen3dof.csv").read_text().splitlines()[0]
     assert header.startswith("t,x,y,z,roll,pitch,yaw,u,v,w,p,q,r,cmd_left,thrust_left")
     assert (out / "metrics.json").is_file() and (out / "comparison.png").is_file()
-    r = subprocess.run([sys.executable, "-m", "usv_mujoco", "compare", "--export-linear", "--speed", "1.5"], capture_output=True, text=True, timeout=60)
+    r = subprocess.run(
+        [sys.executable, "-m", "usv_mujoco", "compare", "--export-linear", "--speed", "1.5"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert r.returncode == 0, r.stderr
     lin = json.loads(r.stdout)
     a = np.array(lin["A"])

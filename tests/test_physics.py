@@ -9,12 +9,12 @@ import pytest
 from scipy.optimize import brentq
 
 from usv_mujoco.forces.buoyancy import segment_area
-from usv_mujoco.model import load_vessel
-from usv_mujoco.models import MODELS_DIR
-from usv_mujoco.simulation import Environment, InitialState, Simulation
 from usv_mujoco.forces.current import CurrentParams
 from usv_mujoco.forces.waves import WaveParams
 from usv_mujoco.forces.wind import WindParams
+from usv_mujoco.model import load_vessel
+from usv_mujoco.models import MODELS_DIR
+from usv_mujoco.simulation import Environment, InitialState, Simulation
 from usv_mujoco.thrust_curve import command_to_thrust
 
 WAMV_XACRO = MODELS_DIR / "wamv" / "wamv.urdf.xacro"
@@ -85,7 +85,9 @@ def test_heave_natural_frequency_matches_waterplane_stiffness(wamv):
     eq = sim.equilibrium
     b = wamv.params.buoyancy
     # waterplane stiffness from the section breadths at the equilibrium drafts
-    k = sum(b.fluid_density * b.gravity * b.slice_length * 2 * math.sqrt(2 * b.hull_radius * h - h * h) for h in eq.drafts)
+    k = sum(
+        b.fluid_density * b.gravity * b.slice_length * 2 * math.sqrt(2 * b.hull_radius * h - h * h) for h in eq.drafts
+    )
     omega = math.sqrt(k / (wamv.mass + wamv.params.hydrodynamics.z_dot_w))
     sim.reset(InitialState(z=eq.z + 0.01, pitch=eq.pitch))
     rec = run(sim, 3.0)
@@ -130,7 +132,17 @@ def test_more_starboard_thrust_turns_to_port_and_mirror_is_exact(wamv):
     a = run(Simulation(wamv), 20.0, {"left": 0.3, "right": 0.8})
     b = run(Simulation(wamv), 20.0, {"left": 0.8, "right": 0.3})
     assert np.all(a["r"][100:] > 0) and a["yaw"][-1] > a["yaw"][100]
-    for key, sign in (("x", 1), ("y", -1), ("z", 1), ("yaw", -1), ("roll", -1), ("pitch", 1), ("u", 1), ("v", -1), ("r", -1)):
+    for key, sign in (
+        ("x", 1),
+        ("y", -1),
+        ("z", 1),
+        ("yaw", -1),
+        ("roll", -1),
+        ("pitch", 1),
+        ("u", 1),
+        ("v", -1),
+        ("r", -1),
+    ):
         np.testing.assert_allclose(b[key], sign * a[key], atol=1e-9)
 
 
@@ -159,7 +171,9 @@ def test_large_added_mass_is_stable_at_10ms():
 
 def test_wind_force_on_held_boat_equals_formula(wamv):
     speed, direction, yaw = 8.0, math.radians(120.0), math.radians(30.0)
-    sim = Simulation(wamv, Environment(wind=WindParams(speed=speed, direction=direction)), initial=InitialState(yaw=yaw))
+    sim = Simulation(
+        wamv, Environment(wind=WindParams(speed=speed, direction=direction)), initial=InitialState(yaw=yaw)
+    )
     sim.compute_forces()
     c = wamv.params.wind
     vx = speed * math.cos(direction - yaw)
@@ -180,7 +194,11 @@ def test_current_carries_drifting_boat_at_current_speed(wamv):
 
 def test_same_seed_same_trajectory_different_seed_differs(wamv):
     def trajectory(seed):
-        env = Environment(wind=WindParams(speed=6, direction=1.0, gust_gain=1.5, gust_tau=2), waves=WaveParams(period=4, gain=0.3), seed=seed)
+        env = Environment(
+            wind=WindParams(speed=6, direction=1.0, gust_gain=1.5, gust_tau=2),
+            waves=WaveParams(period=4, gain=0.3),
+            seed=seed,
+        )
         rec = run(Simulation(wamv, env), 10.0, {"left": 0.5, "right": 0.5})
         return np.column_stack([rec[k] for k in ("x", "y", "z", "roll", "pitch", "yaw")])
 

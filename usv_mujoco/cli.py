@@ -36,7 +36,9 @@ Euler angles in rad); velocities of the base_link origin in body FLU axes.
 def parse_floats(text: str, what: str, n_min: int, n_max: int) -> list[float]:
     parts = [p.strip() for p in text.split(",")]
     if not n_min <= len(parts) <= n_max:
-        raise UsvError(f"{what} expects {n_min}{'-' + str(n_max) if n_max != n_min else ''} comma-separated numbers, got {text!r}")
+        raise UsvError(
+            f"{what} expects {n_min}{'-' + str(n_max) if n_max != n_min else ''} comma-separated numbers, got {text!r}"
+        )
     values = []
     for p in parts:
         try:
@@ -74,7 +76,10 @@ def parse_wind(text: str | None):
     if len(v) == 3:
         raise UsvError("--wind expects SPEED,DIR_DEG or SPEED,DIR_DEG,GAIN,TAU")
     return WindParams(
-        speed=v[0], direction=math.radians(v[1]), gust_gain=v[2] if len(v) > 2 else 0.0, gust_tau=v[3] if len(v) > 3 else 2.0
+        speed=v[0],
+        direction=math.radians(v[1]),
+        gust_gain=v[2] if len(v) > 2 else 0.0,
+        gust_tau=v[3] if len(v) > 3 else 2.0,
     )
 
 
@@ -124,13 +129,27 @@ def add_model_args(p: argparse.ArgumentParser) -> None:
         help="built-in model name (wamv) or a path to an MJCF .xml written by 'convert' or a .xacro/.urdf "
         "description (converted on the fly); default: wamv",
     )
-    p.add_argument("--package", action="append", default=[], metavar="NAME=DIR", help="ROS package location for $(find NAME) and package://NAME (repeatable)")
+    p.add_argument(
+        "--package",
+        action="append",
+        default=[],
+        metavar="NAME=DIR",
+        help="ROS package location for $(find NAME) and package://NAME (repeatable)",
+    )
     p.add_argument("--arg", action="append", default=[], metavar="K=V", help="xacro argument (repeatable)")
 
 
 def add_environment_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--wind", metavar="SPEED,DIR_DEG[,GAIN,TAU]", help="mean wind [m/s] blowing towards DIR_DEG (ENU, deg from +x), optional OU gust std GAIN [m/s] and correlation time TAU [s]")
-    p.add_argument("--waves", metavar="PERIOD,GAIN[,DIR_DEG]", help="Pierson-Moskowitz waves: peak period [s], gain [-], travel direction [deg]")
+    p.add_argument(
+        "--wind",
+        metavar="SPEED,DIR_DEG[,GAIN,TAU]",
+        help="mean wind [m/s] blowing towards DIR_DEG (ENU, deg from +x), optional OU gust std GAIN [m/s] and correlation time TAU [s]",
+    )
+    p.add_argument(
+        "--waves",
+        metavar="PERIOD,GAIN[,DIR_DEG]",
+        help="Pierson-Moskowitz waves: peak period [s], gain [-], travel direction [deg]",
+    )
     p.add_argument("--current", metavar="SPEED,DIR_DEG", help="uniform current [m/s] flowing towards DIR_DEG")
     p.add_argument("--seed", type=int, default=0, help="seed for gusts and wave phases (default 0)")
 
@@ -138,7 +157,9 @@ def add_environment_args(p: argparse.ArgumentParser) -> None:
 def build_environment(args):
     from usv_mujoco.simulation import Environment
 
-    return Environment(wind=parse_wind(args.wind), waves=parse_waves(args.waves), current=parse_current(args.current), seed=args.seed)
+    return Environment(
+        wind=parse_wind(args.wind), waves=parse_waves(args.waves), current=parse_current(args.current), seed=args.seed
+    )
 
 
 def load_from_args(args):
@@ -172,8 +193,10 @@ def cmd_convert(args) -> int:
         print(f"wrote {result.mjcf_path} ({summary['total_mass']:.1f} kg, CoM {fmt3(result.com)} m)")
         print(f"wrote {result.params_path}")
         for t in summary["thrusters"]:
-            print(f"  thruster {t['name']}: site {t['site']} at {fmt3(t['position'])} m, {t['mapping']}, "
-                  f"{t['max_reverse']:.1f} .. {t['max_forward']:.1f} N")
+            print(
+                f"  thruster {t['name']}: site {t['site']} at {fmt3(t['position'])} m, {t['mapping']}, "
+                f"{t['max_reverse']:.1f} .. {t['max_forward']:.1f} N"
+            )
     return 0
 
 
@@ -227,7 +250,11 @@ def check_builtin() -> int:
             for f in folder.glob("*.xacro"):
                 (tmp_dir / f.name).write_bytes(f.read_bytes())
             convert_description(tmp_dir / f"{name}.urdf.xacro", tmp_dir / f"{name}.xml")
-            for rel in (f"{name}.xml", f"{name}.params.json", *[f"assets/{f.name}" for f in (tmp_dir / "assets").iterdir()]):
+            for rel in (
+                f"{name}.xml",
+                f"{name}.params.json",
+                *[f"assets/{f.name}" for f in (tmp_dir / "assets").iterdir()],
+            ):
                 a, b = folder / rel, tmp_dir / rel
                 if not a.is_file() or a.read_bytes() != b.read_bytes():
                     print(f"models/{name}/{rel} differs from what the pipeline generates")
@@ -243,6 +270,8 @@ def cmd_run(args) -> int:
     from usv_mujoco.runner import StopFlag, run_simulation
     from usv_mujoco.simulation import InitialState, Simulation
 
+    if args.duration is None:
+        args.duration = 60.0 if args.scenario else 30.0
     if not math.isfinite(args.duration) or args.duration <= 0:
         raise UsvError(f"--duration must be > 0 s, got {args.duration}")
     if args.duration > 48 * 3600:
@@ -269,7 +298,9 @@ def cmd_run(args) -> int:
     out = check_out_dir(Path(args.out))
     period, dt_hint = sim.stability_hint()
     if sim.dt > dt_hint:
-        warn(f"dt = {sim.dt:g} s is large for the heave natural period {period:.2f} s; suggest --dt {dt_hint:.4f} or less")
+        warn(
+            f"dt = {sim.dt:g} s is large for the heave natural period {period:.2f} s; suggest --dt {dt_hint:.4f} or less"
+        )
 
     extra_cols: tuple[str, ...] = ()
     extra_fn = None
@@ -282,8 +313,15 @@ def cmd_run(args) -> int:
 
     with StopFlag() as stop:
         result = run_simulation(
-            sim, args.duration, commands, angles, controller=controller, extra_columns=extra_cols,
-            extra_values=extra_fn, stop=stop, progress=not args.no_progress,
+            sim,
+            args.duration,
+            commands,
+            angles,
+            controller=controller,
+            extra_columns=extra_cols,
+            extra_values=extra_fn,
+            stop=stop,
+            progress=not args.no_progress,
         )
     rec = result.recorder
     rec.write_csv(out / "log.csv")
@@ -350,10 +388,16 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("source", nargs="?", help="the .xacro or .urdf description")
     p.add_argument("-o", "--output", help="output MJCF path (default: ./<name>.xml)")
-    p.add_argument("--package", action="append", default=[], metavar="NAME=DIR", help="ROS package location (repeatable)")
+    p.add_argument(
+        "--package", action="append", default=[], metavar="NAME=DIR", help="ROS package location (repeatable)"
+    )
     p.add_argument("--arg", action="append", default=[], metavar="K=V", help="xacro argument (repeatable)")
     p.add_argument("--json", action="store_true", help="print the conversion summary as JSON")
-    p.add_argument("--check", action="store_true", help="regenerate the built-in models into a temp folder; exit 1 if the committed files differ")
+    p.add_argument(
+        "--check",
+        action="store_true",
+        help="regenerate the built-in models into a temp folder; exit 1 if the committed files differ",
+    )
     p.set_defaults(func=cmd_convert)
 
     p = sub.add_parser(
@@ -365,21 +409,44 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=EPILOG_RUN,
     )
     add_model_args(p)
-    p.add_argument("--command", action="append", metavar="NAME=VALUE", help="thruster command (e.g. left=0.5; range [-1, 1] for VRX 1 thrusters, newtons for VRX 2); repeatable")
-    p.add_argument("--angle", action="append", metavar="NAME=RAD", help="engine angle [rad], clamped to the thruster's max angle; repeatable")
-    p.add_argument("--duration", type=float, default=30.0, help="simulated time [s] (default 30)")
+    p.add_argument(
+        "--command",
+        action="append",
+        metavar="NAME=VALUE",
+        help="thruster command (e.g. left=0.5; range [-1, 1] for VRX 1 thrusters, newtons for VRX 2); repeatable",
+    )
+    p.add_argument(
+        "--angle",
+        action="append",
+        metavar="NAME=RAD",
+        help="engine angle [rad], clamped to the thruster's max angle; repeatable",
+    )
+    p.add_argument("--duration", type=float, default=None, help="simulated time [s] (default 30; 60 for --scenario)")
     p.add_argument("--dt", type=float, default=None, help="time step [s] (default: the model's, 0.004)")
     add_environment_args(p)
     p.add_argument("--speed", type=float, default=None, help="closed loop: surge speed setpoint [m/s]")
-    p.add_argument("--heading", type=float, default=None, help="closed loop: heading setpoint, yaw in world ENU [deg CCW from +x]")
-    p.add_argument("--waypoints", default=None, metavar="x1,y1;x2,y2;...", help="closed loop: line-of-sight waypoint following (world metres)")
-    p.add_argument("--scenario", choices=["speed-steps", "heading-step"], default=None, help="predefined closed-loop experiment")
-    p.add_argument("--initial-z", type=float, default=None, help="initial base_link height [m] (default: hydrostatic equilibrium)")
+    p.add_argument(
+        "--heading", type=float, default=None, help="closed loop: heading setpoint, yaw in world ENU [deg CCW from +x]"
+    )
+    p.add_argument(
+        "--waypoints",
+        default=None,
+        metavar="x1,y1;x2,y2;...",
+        help="closed loop: line-of-sight waypoint following (world metres)",
+    )
+    p.add_argument(
+        "--scenario", choices=["speed-steps", "heading-step"], default=None, help="predefined closed-loop experiment"
+    )
+    p.add_argument(
+        "--initial-z", type=float, default=None, help="initial base_link height [m] (default: hydrostatic equilibrium)"
+    )
     p.add_argument("--initial-roll", type=float, default=0.0, help="initial roll [deg]")
     p.add_argument("--initial-pitch", type=float, default=None, help="initial pitch [deg] (default: equilibrium trim)")
     p.add_argument("--initial-yaw", type=float, default=0.0, help="initial yaw [deg]")
     p.add_argument("--initial-speed", type=float, default=0.0, help="initial surge speed [m/s]")
-    p.add_argument("--full-submersion", action="store_true", help="let buoyancy slices submerge up to 2R (VRX clamps at R)")
+    p.add_argument(
+        "--full-submersion", action="store_true", help="let buoyancy slices submerge up to 2R (VRX clamps at R)"
+    )
     p.add_argument("--out", default="usv-run", help="output folder (default ./usv-run)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")

@@ -76,8 +76,10 @@ class Maneuver:
         self.zig_sign = 1.0
 
     def _cmd(self, port: float, stbd: float) -> dict[str, float]:
-        out = {self.port: fraction_to_command(self.vessel, self.port, port),
-               self.stbd: fraction_to_command(self.vessel, self.stbd, stbd)}
+        out = {
+            self.port: fraction_to_command(self.vessel, self.port, port),
+            self.stbd: fraction_to_command(self.vessel, self.stbd, stbd),
+        }
         for n in self.others:
             out[n] = 0.0
         out.update(self.overrides)
@@ -118,18 +120,35 @@ def run_pair(
     dt: float | None = None,
     stop: StopFlag | None = None,
     progress: bool = False,
+    closed_loop: bool = False,
 ) -> Pair:
-    """Run the maneuver in MuJoCo, then replay its inputs in the 3-DOF model."""
+    """Run the maneuver in MuJoCo, then replay its inputs in the 3-DOF model.
+
+    With ``closed_loop`` each model is driven by its own autopilot instance
+    (surge speed 1.5 m/s from rest, heading 0 then 90° at t = 20 s), fed with
+    its own state; the maneuver argument then only names the run.
+    """
     sim = Simulation(vessel, environment, dt=dt)
-    man = Maneuver(maneuver, vessel, overrides)
     names = sim.thrusters.names
+    order = list(names)
+    if closed_loop:
+        mj_pilot, fossen_pilot = closed_loop_pilot(sim), closed_loop_pilot(sim)
+
+        def mj_commands(s) -> dict[str, float]:
+            return mj_pilot.commands(s.t, s.position[0], s.position[1], s.euler[2], s.nu[0], s.nu[1], s.nu[5])
+    else:
+        man = Maneuver(maneuver, vessel, overrides)
+
+        def mj_commands(s) -> dict[str, float]:
+            return man.commands(s.t, s.euler[2])
+
     n = int(round(duration / sim.dt))
     columns = log_columns(names)
     rec = Recorder(columns, n + 1)
     row = np.zeros(len(columns))
     cmds = np.zeros((n, len(names)))
     winds = np.zeros((n + 1, 3))
-    sim.thrusters.set_commands(man.commands(0.0, sim.state().euler[2]), None)
+    sim.thrusters.set_commands(mj_commands(sim.state()), None)
     record_row(sim, (), row)
     rec.append(row)
     bar = Progress(n * sim.dt, enabled=progress)
@@ -139,9 +158,7 @@ def run_pair(
         if stop is not None and stop.requested:
             interrupted = True
             break
-        s = sim.state()
-        c = man.commands(s.t, s.euler[2])
-        sim.step(c)
+        sim.step(mj_commands(sim.state()))
         cmds[k] = sim.thrusters.commands
         winds[k] = sim.wind_world
         record_row(sim, (), row)
@@ -157,10 +174,14 @@ def run_pair(
     fossen.reset(pose=pose, velocity=vel)
     dt_ = sim.dt
 
-    own = Maneuver(maneuver, vessel, overrides) if maneuver == "zigzag" else None
-    order = list(names)
+    own = Maneuver(maneuver, vessel, overrides) if maneuver == "zigzag" and not closed_loop else None
 
     def command_fn(t: float, state: np.ndarray) -> np.ndarray:
+        if closed_loop:
+            x, y = to_base_link(vessel, form, state[0], state[1], state[2])
+            u, v = velocity_to_base_link(vessel, form, state[3], state[4], state[5])
+            c = fossen_pilot.commands(t, x, y, float(state[2]), u, v, float(state[5]))
+            return np.array([c[name] for name in order])
         if own is not None:  # the zig-zag rule switches on the model's own heading
             c = own.commands(t, float(state[2]))
             return np.array([c[name] for name in order])
@@ -184,6 +205,15 @@ def run_pair(
                 frow[rec.index[f"thrust_{name}"]] = run.thrusts[i, j]
             frec.append(frow)
     return Pair(rec, frec, interrupted)
+
+
+def closed_loop_pilot(sim: Simulation):
+    """An autopilot for the closed-loop comparison (speed 1.5 m/s, heading 90° at 20 s)."""
+    from usv_mujoco.controllers.autopilot import Autopilot
+    from usv_mujoco.scenarios import SetpointSchedule
+
+    pilot = Autopilot.from_params(sim.params, sim.com)
+    return SetpointSchedule(pilot, [(0.0, 1.5)], [(0.0, 0.0), (20.0, math.pi / 2)])
 
 
 def fossen_for(vessel: VesselModel, environment: Environment, form: str, winds: np.ndarray, dt: float) -> Fossen3DOF:
@@ -351,7 +381,11 @@ def plot_pair(pair: Pair, maneuver: str, out_dir: Path) -> Path:
     ax = fig.add_subplot(3, 2, 6)
     err = np.hypot(a.column("x")[:n] - b.column("x")[:n], a.column("y")[:n] - b.column("y")[:n])
     ax.plot(t, 100 * err, label="position error [cm]")
-    ax.plot(t, np.degrees(np.abs(np.vectorize(wrap_angle)(a.column("yaw")[:n] - b.column("yaw")[:n]))) * 100, label="heading error [0.01 deg]")
+    ax.plot(
+        t,
+        np.degrees(np.abs(np.vectorize(wrap_angle)(a.column("yaw")[:n] - b.column("yaw")[:n]))) * 100,
+        label="heading error [0.01 deg]",
+    )
     ax.set_xlabel("t [s]")
     ax.legend()
     for axis in fig.axes:
@@ -381,13 +415,33 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_model_args(p)
     p.add_argument("--maneuver", default="all", help=f"{', '.join(MANEUVERS)} or all (default all)")
-    p.add_argument("--command", action="append", metavar="NAME=VALUE", help="override one thruster's command for the whole run (repeatable)")
-    p.add_argument("--duration", type=float, default=None, help="seconds per maneuver (default 60 for speed-step, 90 otherwise)")
+    p.add_argument(
+        "--command",
+        action="append",
+        metavar="NAME=VALUE",
+        help="override one thruster's command for the whole run (repeatable)",
+    )
+    p.add_argument(
+        "--duration", type=float, default=None, help="seconds per maneuver (default 60 for speed-step, 90 otherwise)"
+    )
     p.add_argument("--dt", type=float, default=None, help="time step [s] for both models (default: the model's)")
-    p.add_argument("--form", choices=["exact", "simplified"], default="exact", help="3-DOF model form (default exact: the planar projection about base_link)")
-    p.add_argument("--closed-loop", action="store_true", help="drive both models with their own surge-speed/heading autopilot (setpoint 1.5 m/s, heading step 90 deg at 20 s)")
+    p.add_argument(
+        "--form",
+        choices=["exact", "simplified"],
+        default="exact",
+        help="3-DOF model form (default exact: the planar projection about base_link)",
+    )
+    p.add_argument(
+        "--closed-loop",
+        action="store_true",
+        help="drive both models with their own surge-speed/heading autopilot (setpoint 1.5 m/s, heading step 90 deg at 20 s)",
+    )
     add_environment_args(p)
-    p.add_argument("--export-linear", action="store_true", help="print the 3-DOF M, C(nu0), D(nu0) and linearised A, B at --speed as JSON")
+    p.add_argument(
+        "--export-linear",
+        action="store_true",
+        help="print the 3-DOF M, C(nu0), D(nu0) and linearised A, B at --speed as JSON",
+    )
     p.add_argument("--speed", type=float, default=1.5, help="surge speed U [m/s] for --export-linear (default 1.5)")
     p.add_argument("--out", default="usv-compare", help="output folder (default ./usv-compare)")
     p.add_argument("--json", action="store_true", help="print the metrics as JSON")
@@ -403,12 +457,16 @@ def cmd_compare(args) -> int:
     if args.export_linear:
         if not math.isfinite(args.speed) or abs(args.speed) > 20:
             raise UsvError(f"--speed must be within ±20 m/s, got {args.speed}")
-        model = Fossen3DOF(vessel.params, vessel.mass, float(vessel.inertia_com[2, 2]), tuple(vessel.com[:2]), form=args.form)
+        model = Fossen3DOF(
+            vessel.params, vessel.mass, float(vessel.inertia_com[2, 2]), tuple(vessel.com[:2]), form=args.form
+        )
         print(json.dumps(clean_json(model.linearize(args.speed)), indent=2))
         return 0
     maneuvers = list(MANEUVERS) if args.maneuver == "all" else [args.maneuver]
+    if args.closed_loop:
+        maneuvers = ["closed-loop"]
     for m in maneuvers:
-        if m not in MANEUVERS:
+        if m not in MANEUVERS and not args.closed_loop:
             raise UsvError(f"unknown maneuver {m!r}; choose from {', '.join(MANEUVERS)} or all")
     if args.duration is not None and (not math.isfinite(args.duration) or args.duration <= 0):
         raise UsvError(f"--duration must be > 0 s, got {args.duration}")
@@ -417,18 +475,14 @@ def cmd_compare(args) -> int:
         vessel.params.thruster(name) if name in vessel.params.thruster_names else _unknown(name, vessel)
     environment = build_environment(args)
     out = check_out_dir(Path(args.out))
-    if args.closed_loop:
-        from usv_mujoco.compare_closed import run_closed_pair
-
     metrics: dict[str, Any] = {"model": str(args.model), "form": args.form, "maneuvers": {}}
     interrupted = False
     with StopFlag() as stop:
         for m in maneuvers:
-            duration = args.duration or DEFAULT_DURATION[m]
-            if args.closed_loop:
-                pair = run_closed_pair(vessel, duration, environment, args.form, args.dt, stop)
-            else:
-                pair = run_pair(vessel, m, duration, environment, args.form, overrides, args.dt, stop, not args.no_progress)
+            duration = args.duration or DEFAULT_DURATION.get(m, 60.0)
+            pair = run_pair(
+                vessel, m, duration, environment, args.form, overrides, args.dt, stop, not args.no_progress, args.closed_loop
+            )
             folder = out if len(maneuvers) == 1 else out / m
             folder.mkdir(parents=True, exist_ok=True)
             pair.mujoco.write_csv(folder / "mujoco.csv")

@@ -168,9 +168,7 @@ class ThrustMapping:
 
     def __post_init__(self) -> None:
         if self.kind not in THRUST_MAPPINGS:
-            raise DescriptionError(
-                f"thruster mapping must be one of {', '.join(THRUST_MAPPINGS)}, got {self.kind!r}"
-            )
+            raise DescriptionError(f"thruster mapping must be one of {', '.join(THRUST_MAPPINGS)}, got {self.kind!r}")
         _check_positive("thruster", "max_cmd", self.max_cmd)
         _check_positive("thruster", "max_forward", self.max_forward)
         _check_finite("thruster", "max_reverse", self.max_reverse)

@@ -273,9 +273,7 @@ class Simulation:
         self.total_wrench[:] = other
         return other
 
-    def step(
-        self, commands: Mapping[str, float] | None = None, angles: Mapping[str, float] | None = None
-    ) -> None:
+    def step(self, commands: Mapping[str, float] | None = None, angles: Mapping[str, float] | None = None) -> None:
         """Advance one time step with thruster ``commands``/``angles`` by name (kept until changed)."""
         if commands or angles:
             self.thrusters.set_commands(commands, angles)

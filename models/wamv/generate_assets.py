@@ -62,7 +62,12 @@ def deck() -> trimesh.Trimesh:
     """Deck plate 1.85 x 1.0 x 0.06 m with a 0.05 m rim, centred on its frame."""
     plate = trimesh.creation.box((1.85, 1.0, 0.06))
     rims = []
-    for sx, sy, px, py in ((1.85, 0.04, 0, 0.48), (1.85, 0.04, 0, -0.48), (0.04, 1.0, 0.905, 0), (0.04, 1.0, -0.905, 0)):
+    for sx, sy, px, py in (
+        (1.85, 0.04, 0, 0.48),
+        (1.85, 0.04, 0, -0.48),
+        (0.04, 1.0, 0.905, 0),
+        (0.04, 1.0, -0.905, 0),
+    ):
         rim = trimesh.creation.box((sx, sy, 0.05))
         rim.apply_translation((px, py, 0.055))
         rims.append(rim)

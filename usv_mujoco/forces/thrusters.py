@@ -66,9 +66,7 @@ class ThrusterBank:
         try:
             return self.index[name]
         except KeyError:
-            raise UsvError(
-                f"unknown thruster {name!r}; this vessel has: {', '.join(self.names)}"
-            ) from None
+            raise UsvError(f"unknown thruster {name!r}; this vessel has: {', '.join(self.names)}") from None
 
     def update(self, dt: float) -> None:
         """Advance thrust toward the commanded thrust over ``dt`` [s]."""

@@ -1,0 +1,206 @@
+"""Closed-loop runs for ``usv-mujoco run``: setpoints, scenarios and their reports.
+
+* ``--speed U [--heading DEG] [--waypoints ...]``: the Autopilot holds the
+  setpoints from t = 0 (a speed step 0 → U from rest).
+* ``--scenario speed-steps``: the seed's experiment, speed steps
+  0.5 → 1.0 → 2.0 m/s at t = 0, 20, 40 s (60 s).
+* ``--scenario heading-step``: 1.5 m/s, heading 0 → 90° at t = 20 s (60 s).
+
+The summary gains ``speed_tracking`` (``setpoint``, ``rise_time``,
+``settling_time`` (±2 %), ``overshoot`` [%], ``steady_state_error``, and the
+RMS speed error after settling) computed from the log, per step for
+``speed-steps`` (a list), and ``heading_tracking`` for heading steps; the
+plot ``scope.png`` shows speed and setpoint, commands and thrust versus time.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from usv_mujoco.controllers.autopilot import Autopilot
+from usv_mujoco.errors import UsvError
+from usv_mujoco.metrics import rms_error_after, step_metrics
+from usv_mujoco.recorder import Recorder
+
+SPEED_STEPS = ((0.0, 0.5), (20.0, 1.0), (40.0, 2.0))
+HEADING_STEP_TIME = 20.0
+SCENARIO_DURATION = {"speed-steps": 60.0, "heading-step": 60.0}
+
+
+def parse_waypoints(text: str) -> list[tuple[float, float]]:
+    points = []
+    for part in text.split(";"):
+        part = part.strip()
+        if not part:
+            continue
+        xy = part.split(",")
+        if len(xy) != 2:
+            raise UsvError(f"--waypoints expects x1,y1;x2,y2;... got {text!r}")
+        try:
+            x, y = float(xy[0]), float(xy[1])
+        except ValueError:
+            raise UsvError(f"--waypoints: {part!r} is not a pair of numbers") from None
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise UsvError(f"--waypoints: coordinates must be finite, got {part!r}")
+        points.append((x, y))
+    if not points:
+        raise UsvError("--waypoints needs at least one x,y pair")
+    return points
+
+
+class SetpointSchedule:
+    """Time-varying setpoints fed to the Autopilot before each control step."""
+
+    def __init__(self, autopilot: Autopilot, speed_steps=(), heading_steps=()) -> None:
+        self.autopilot = autopilot
+        self.speed_steps = tuple(speed_steps)
+        self.heading_steps = tuple(heading_steps)
+
+    def speed_at(self, t: float) -> float | None:
+        value = None
+        for t0, u in self.speed_steps:
+            if t >= t0 - 1e-6:
+                value = u
+        return value
+
+    def heading_at(self, t: float) -> float | None:
+        value = None
+        for t0, psi in self.heading_steps:
+            if t >= t0 - 1e-6:
+                value = psi
+        return value
+
+    def commands(self, t: float, x: float, y: float, yaw: float, u: float, v: float, r: float) -> dict[str, float]:
+        if self.speed_steps:
+            self.autopilot.set_speed(self.speed_at(t))
+        if self.heading_steps:
+            self.autopilot.set_heading(self.heading_at(t))
+        return self.autopilot.commands(t, x, y, yaw, u, v, r)
+
+
+class ScenarioReport:
+    """Computes the tracking figures and the scope plot from a finished log."""
+
+    def __init__(self, speed_steps, heading_steps, waypoints=None) -> None:
+        self.speed_steps = tuple(speed_steps)
+        self.heading_steps = tuple(heading_steps)
+        self.waypoints = waypoints
+
+    def __call__(self, rec: Recorder) -> dict[str, Any]:
+        t, u, yaw = rec.column("t"), rec.column("u"), rec.column("yaw")
+        out: dict[str, Any] = {}
+        steps = []
+        ends = [s[0] for s in self.speed_steps[1:]] + [float(t[-1]) + 1.0]
+        prev = float(u[0])
+        for (t0, sp), t1 in zip(self.speed_steps, ends):
+            window = (t >= t0 - 1e-6) & (t < t1 - 1e-6)
+            if np.count_nonzero(window) < 3 or abs(sp - prev) < 1e-9:
+                continue
+            m = step_metrics(t[window], u[window], sp, float(t[window][0]), y0=prev)
+            settle = m.get("settling_time")
+            if settle is not None:
+                m["rms_error_after_settling"] = rms_error_after(t[window], u[window], sp, t0 + float(settle))
+            m["t_step"] = t0
+            steps.append(m)
+            prev = sp
+        if steps:
+            out["speed_tracking"] = steps[0] if len(steps) == 1 else steps
+        hsteps = []
+        ends = [s[0] for s in self.heading_steps[1:]] + [float(t[-1]) + 1.0]
+        unwrapped = np.unwrap(yaw)
+        for (t0, psi), t1 in zip(self.heading_steps, ends):
+            window = (t >= t0 - 1e-6) & (t < t1 - 1e-6)
+            if np.count_nonzero(window) < 3:
+                continue
+            y = unwrapped[window]
+            # bring the setpoint to the branch of the unwrapped heading at the step
+            target = y[0] + (psi - y[0] + math.pi) % (2 * math.pi) - math.pi
+            if abs(target - y[0]) < math.radians(1.0):
+                continue  # holding a heading, not a step
+            m = step_metrics(t[window], np.degrees(y), math.degrees(target), float(t[window][0]), y0=math.degrees(y[0]))
+            peak = np.max(np.degrees(y)) if target >= y[0] else -np.min(np.degrees(y))
+            m["overshoot_deg"] = max(
+                0.0, float(peak - (math.degrees(target) if target >= y[0] else -math.degrees(target)))
+            )
+            m["t_step"] = t0
+            hsteps.append(m)
+        if hsteps:
+            out["heading_tracking"] = hsteps[0] if len(hsteps) == 1 else hsteps
+        if self.waypoints:
+            x, yy = rec.column("x"), rec.column("y")
+            out["waypoints"] = [
+                {"x": wx, "y": wy, "closest_approach": float(np.min(np.hypot(x - wx, yy - wy)))}
+                for wx, wy in self.waypoints
+            ]
+        cmd_cols = [c for c in rec.columns if c.startswith("cmd_")]
+        out["max_abs_command"] = float(max(np.max(np.abs(rec.column(c))) for c in cmd_cols)) if cmd_cols else 0.0
+        return out
+
+    def plot(self, rec: Recorder, out_dir: Path) -> Path:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        t = rec.column("t")
+        fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
+        fig.suptitle("Closed-loop scope: speed, commands, thrust")
+        axes[0].plot(t, rec.column("u"), label="surge speed u")
+        if "speed_setpoint" in rec.index:
+            axes[0].plot(t, rec.column("speed_setpoint"), "k--", label="setpoint")
+        axes[0].set_ylabel("[m/s]")
+        axes[0].legend()
+        names = [c[4:] for c in rec.columns if c.startswith("cmd_")]
+        for n in names:
+            axes[1].plot(t, rec.column(f"cmd_{n}"), label=n)
+            axes[2].plot(t, rec.column(f"thrust_{n}"), label=n)
+        axes[1].set_ylabel("command [-]")
+        axes[1].legend()
+        axes[2].set_ylabel("thrust [N]")
+        axes[2].set_xlabel("t [s]")
+        axes[2].legend()
+        for a in axes:
+            a.grid(True, alpha=0.3)
+        fig.tight_layout()
+        path = out_dir / "scope.png"
+        fig.savefig(path, dpi=90)
+        plt.close(fig)
+        return path
+
+
+def build_closed_loop(sim, args):
+    """(controller, extra columns, extra values fn, report) for the run command's arguments."""
+    speed_steps: list[tuple[float, float]] = []
+    heading_steps: list[tuple[float, float]] = []
+    waypoints = parse_waypoints(args.waypoints) if args.waypoints else None
+    if args.scenario == "speed-steps":
+        speed_steps = list(SPEED_STEPS)
+    elif args.scenario == "heading-step":
+        speed_steps = [(0.0, 1.5 if args.speed is None else args.speed)]
+        heading_steps = [(0.0, 0.0), (HEADING_STEP_TIME, math.radians(90.0 if args.heading is None else args.heading))]
+    else:
+        if args.speed is not None:
+            if not math.isfinite(args.speed) or abs(args.speed) > 10:
+                raise UsvError(f"--speed must be within ±10 m/s, got {args.speed}")
+            speed_steps = [(0.0, args.speed)]
+        if args.heading is not None:
+            if not math.isfinite(args.heading):
+                raise UsvError(f"--heading must be finite, got {args.heading}")
+            heading_steps = [(0.0, math.radians(args.heading))]
+    if waypoints and not speed_steps:
+        speed_steps = [(0.0, 1.5)]
+    autopilot = Autopilot.from_params(sim.params, sim.com, waypoints=waypoints)
+    controller = SetpointSchedule(autopilot, speed_steps, heading_steps)
+    report = ScenarioReport(speed_steps, heading_steps, waypoints)
+    columns = ("speed_setpoint", "heading_setpoint")
+
+    def values(t: float) -> tuple[float, float]:
+        sp = autopilot.speed_setpoint
+        hd = autopilot.heading_setpoint
+        return (float("nan") if sp is None else sp, float("nan") if hd is None else hd)
+
+    return controller, columns, values, report
