@@ -1,7 +1,8 @@
 """The description pipeline: xacro/URDF → MJCF + parameter sidecar.
 
 ``convert_description`` expands the xacro (``xacro`` package), reads the URDF
-(``yourdfpy``), loads meshes (``trimesh``, Collada units honoured), fuses the
+(``yourdfpy``), loads meshes (``trimesh``; Collada units honoured, ``<up_axis>``
+ignored as Gazebo does), fuses the
 links into one hull body, reads the Gazebo plugin blocks into
 :class:`~usv_mujoco.params.VesselParams`, and writes:
 
@@ -9,21 +10,25 @@ links into one hull body, reads the Gazebo plugin blocks into
 * ``OUT.params.json`` — the parameters (the loader reads them back),
 * ``assets/*.stl`` — the meshes, beside ``OUT.xml``.
 
-Everything is written to temporary files first and renamed into place, so a
-failed conversion leaves no partial output. Output is byte-stable.
+Nothing is written until the whole conversion has succeeded and MuJoCo has
+compiled the result in memory; then every file is written to a temporary
+file and renamed into place, the MJCF last. A failed conversion leaves no
+partial output (not even an output folder). Output is byte-stable: converting
+twice gives identical bytes.
 """
 
 from __future__ import annotations
 
 import os
 import tempfile
+import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 from usv_mujoco.description import parse_vessel_params
 from usv_mujoco.errors import DescriptionError
-from usv_mujoco.mjcf import UrdfModel, emit_mjcf, fuse, short_name
+from usv_mujoco.mjcf import UrdfModel, emit_mjcf, fuse
 from usv_mujoco.packages import PackageResolver
 from usv_mujoco.params import VesselParams
 from usv_mujoco.xacro_expand import expand_xacro
@@ -58,6 +63,10 @@ def read_description(path: Path, resolver: PackageResolver, args: Mapping[str, s
         raise DescriptionError(f"cannot read {path}: {exc}") from None
     if "xacro:" in text:  # a .urdf that still needs xacro
         return expand_xacro(path, resolver, args)
+    try:
+        ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise DescriptionError(f"malformed XML in {path}: {exc}") from None
     return text
 
 
@@ -67,11 +76,36 @@ def _atomic_write(path: Path, data: bytes) -> None:
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
+        os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def _check_writable(out_dir: Path) -> None:
+    """Fail early, creating nothing, if ``out_dir`` cannot be created or written."""
+    existing = out_dir
+    while not existing.exists():
+        if existing.parent == existing:
+            break
+        existing = existing.parent
+    if not existing.is_dir():
+        raise DescriptionError(f"cannot create output folder {out_dir}: {existing} is not a folder")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise DescriptionError(f"output folder {existing} is not writable")
+
+
+def _compile_check(mjcf_text: str, assets: Mapping[str, bytes]) -> None:
+    """Compile the generated MJCF in memory; a model MuJoCo rejects is never written."""
+    import mujoco
+
+    try:
+        mujoco.MjModel.from_xml_string(mjcf_text, dict(assets))
+    except ValueError as exc:
+        msg = " ".join(str(exc).split())
+        raise DescriptionError(f"MuJoCo rejects the converted model: {msg}") from None
 
 
 def convert_description(
@@ -81,44 +115,49 @@ def convert_description(
     args: Mapping[str, str] | None = None,
     search_roots: Sequence[Path] = (),
 ) -> ConversionResult:
-    """Convert ``source`` (xacro or URDF) into ``output`` (MJCF) plus sidecar and assets."""
+    """Convert ``source`` (xacro or URDF) into ``output`` (MJCF) plus sidecar and assets.
+
+    Args:
+        source: the ``.xacro`` / ``.urdf`` description.
+        output: the MJCF file to write (``.xml``); the sidecar and ``assets/``
+            go beside it.
+        packages: ROS package folders by name (``--package NAME=DIR``).
+        args: xacro arguments (``--arg K=V``).
+        search_roots: extra folders searched for ``package.xml`` files.
+
+    Raises:
+        DescriptionError: one line naming the problem; nothing is written then.
+    """
     source = Path(source)
     output = Path(output)
     if output.suffix != ".xml":
         raise DescriptionError(f"output must be an .xml file, got {output}")
+    out_dir = output.parent.resolve()
+    _check_writable(out_dir)
     resolver = PackageResolver(source, packages, search_roots)
     urdf_text = read_description(source, resolver, args)
     model = UrdfModel(urdf_text)
     name = output.stem
     params = parse_vessel_params(urdf_text, name, model.frame_lookup(), source=source.name)
 
-    out_dir = output.parent.resolve()
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise DescriptionError(f"cannot create output folder {out_dir}: {exc}") from None
-    if not os.access(out_dir, os.W_OK):
-        raise DescriptionError(f"output folder {out_dir} is not writable")
-    with tempfile.TemporaryDirectory(dir=out_dir, prefix=".convert-") as tmp:
+    final_assets = out_dir / ASSET_DIR
+    with tempfile.TemporaryDirectory(prefix="usv-mujoco-convert-") as tmp:
         tmp_assets = Path(tmp) / ASSET_DIR
-        body = fuse(model, resolver, source.parent, tmp_assets)
-        final_assets = out_dir / ASSET_DIR
+        body = fuse(model, resolver, source.resolve().parent, tmp_assets, final_assets)
         engine_geoms = {}
         for t in params.thrusters:
-            links = model.engine_links(t.link) if t.link in model.links else []
-            shorts = {short_name(ln) for ln in links}
-            engine_geoms[t.name] = tuple(
-                g.name for g in body.geoms if g.klass == "visual" and g.name.rsplit("_visual_", 1)[0] in shorts
-            )
+            links = set(model.engine_links(t.link)) if t.link in model.links else set()
+            engine_geoms[t.name] = tuple(g.name for g in body.geoms if g.klass == "visual" and g.link in links)
         params = replace(params, engine_geoms=engine_geoms)
         mjcf_text = emit_mjcf(name, body, params, f"{ASSET_DIR}/")
+        mesh_bytes = {name: path.read_bytes() for name, path in body.meshes.items()}
+        _compile_check(mjcf_text, {f"{ASSET_DIR}/{body.meshes[n].name}": b for n, b in mesh_bytes.items()})
         written = []
-        for mesh_path in body.meshes.values():
-            if mesh_path.parent.resolve() == final_assets.resolve():
-                written.append(mesh_path)
-                continue
-            _atomic_write(final_assets / mesh_path.name, mesh_path.read_bytes())
-            written.append(final_assets / mesh_path.name)
+        for mesh_name, mesh_path in sorted(body.meshes.items()):
+            target = final_assets / mesh_path.name
+            if mesh_path.resolve() != target.resolve():
+                _atomic_write(target, mesh_bytes[mesh_name])
+            written.append(target)
         _atomic_write(params_path_for(output), params.to_json().encode())
         _atomic_write(output, mjcf_text.encode())
     return ConversionResult(

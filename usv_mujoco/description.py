@@ -9,20 +9,35 @@ One parser for both VRX lines and for our own description:
   ``vrx::SimpleHydrodynamics`` and ``gz-sim-thruster-system``.
 * Optional ``libusv_gazebo_wind_plugin.so`` with ``<wind_obj><coeff_vector>``.
 
-Missing tags take the plugins' own defaults (VRX 1 usv_gazebo_dynamics_plugin:
-xU = yV = zW = kP = mQ = nR = 20, quadratic terms 0, xDotU = yDotV = 5,
-nDotR = 1, zDotW = kDotP = mDotQ = 0.1, hullRadius 0.213, boatLength 1.35,
-boatWidth 1.0, length_n 2, waterDensity 997.7735; thrust plugin: mappingType
-0, maxCmd 1, maxForceFwd 250, maxForceRev -100, maxAngle π/2; gz Thruster:
-max_thrust_cmd 1000, min_thrust_cmd -1000; Surface: hull_length 10,
-hull_radius 0.2, fluid_density 997.7735; wind coefficients 0.5 0.5 0.33).
+Defaults for missing tags (the plugins' own defaults):
+
+* dynamics (VRX 1 usv_gazebo_dynamics_plugin, also used for a VRX 2
+  SimpleHydrodynamics block that leaves a tag out): xU = yV = zW = kP = mQ =
+  nR = 20, every quadratic term (xUU, yVV, zWW, kPP, mQQ, nRR) 0, xDotU =
+  yDotV = 5, nDotR = 1, zDotW = kDotP = mDotQ = 0.1;
+* VRX 1 buoyancy grid: hullRadius 0.213, boatLength 1.35, boatWidth 1.0,
+  length_n 2, waterDensity 997.7735, waterLevel 0.5;
+* VRX 1 thrust plugin ``<thruster>``: mappingType 0 (linear), maxCmd 1,
+  maxForceFwd 250, maxForceRev -100, maxAngle π/2 (0 unless enableAngle is
+  true), timeConstant 0;
+* gz Thruster: max_thrust_cmd 1000, min_thrust_cmd -1000;
+* VRX 2 Surface: hull_length 10, hull_radius 0.2, fluid_density 997.7735,
+  fluid_level 0;
+* wind coefficients 0.5 0.5 0.33.
+
 Gravity in buoyancy: 9.815 in VRX 1 (the plugin's constant), 9.8 in VRX 2
 (Gazebo Sim's default world gravity).
+
+Plugin filenames are matched without their ``lib`` prefix, ``.so`` suffix and
+Gazebo release number, so ``libgz-sim8-thruster-system.so`` and
+``ignition-gazebo-thruster-system`` name the same plugin as
+``gz-sim-thruster-system``.
 """
 
 from __future__ import annotations
 
 import math
+import re
 import xml.etree.ElementTree as ET
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -70,8 +85,19 @@ class ThrusterFrames:
 FrameLookup = Callable[[str | None, str | None, str | None], ThrusterFrames]
 
 
+def plugin_key(filename: str) -> str:
+    """Canonical plugin name: no folder, ``lib`` prefix, ``.so`` suffix or Gazebo release."""
+    name = filename.strip().rsplit("/", 1)[-1]
+    if name.endswith(".so"):
+        name = name[: -len(".so")]
+    if name.startswith("lib"):
+        name = name[len("lib") :]
+    return re.sub(r"^(?:gz-sim|ignition-gazebo)\d*-", "gz-sim-", name)
+
+
 def _plugins(root: ET.Element, filename: str) -> list[ET.Element]:
-    return [p for p in root.iter("plugin") if p.get("filename", "").strip() == filename]
+    key = plugin_key(filename)
+    return [p for p in root.iter("plugin") if plugin_key(p.get("filename", "")) == key]
 
 
 def _number(el: ET.Element, tag: str, default: float, where: str) -> float:
@@ -81,9 +107,7 @@ def _number(el: ET.Element, tag: str, default: float, where: str) -> float:
     try:
         value = float(child.text.strip())
     except ValueError:
-        raise DescriptionError(
-            f"{where}: <{tag}> must be a number, got {child.text.strip()!r}"
-        ) from None
+        raise DescriptionError(f"{where}: <{tag}> must be a number, got {child.text.strip()!r}") from None
     if not math.isfinite(value):
         raise DescriptionError(f"{where}: <{tag}> must be finite, got {child.text.strip()!r}")
     return value
@@ -106,9 +130,7 @@ def _vector(text: str, n: int, where: str) -> tuple[float, ...]:
 
 def _hydrodynamics(plugin: ET.Element, where: str) -> Hydrodynamics:
     defaults = Hydrodynamics()
-    values = {
-        field: _number(plugin, tag, getattr(defaults, field), where) for tag, field in _HYDRO_TAGS.items()
-    }
+    values = {field: _number(plugin, tag, getattr(defaults, field), where) for tag, field in _HYDRO_TAGS.items()}
     return Hydrodynamics(**values)
 
 
@@ -145,8 +167,8 @@ def parse_vessel_params(urdf_text: str, name: str, frames: FrameLookup, source: 
     hydro2 = _plugins(root, VRX2_HYDRO)
     if not vrx1 and not (surfaces or hydro2):
         raise DescriptionError(
-            f"no dynamics plugin block found: expected <plugin filename=\"{VRX1_DYNAMICS}\"> "
-            f"or \"{VRX2_SURFACE}\"/\"{VRX2_HYDRO}\""
+            f'no dynamics plugin block found: expected <plugin filename="{VRX1_DYNAMICS}"> '
+            f'or "{VRX2_SURFACE}"/"{VRX2_HYDRO}"'
         )
 
     if vrx1:
@@ -170,15 +192,12 @@ def parse_vessel_params(urdf_text: str, name: str, frames: FrameLookup, source: 
     else:
         hydro = _hydrodynamics(hydro2[0], f"plugin {VRX2_HYDRO}") if hydro2 else Hydrodynamics()
         if not surfaces:
-            raise DescriptionError(f"no buoyancy block: expected <plugin filename=\"{VRX2_SURFACE}\">")
+            raise DescriptionError(f'no buoyancy block: expected <plugin filename="{VRX2_SURFACE}">')
         points: list[tuple[float, float, float]] = []
         slice_lengths, radii, densities, levels = set(), set(), set(), set()
         for s in surfaces:
             where = f"plugin {VRX2_SURFACE}"
-            pts = [
-                _vector(pt.text or "", 3, f"{where} <point>")
-                for pt in s.iter("point")
-            ]
+            pts = [_vector(pt.text or "", 3, f"{where} <point>") for pt in s.iter("point")]
             if not pts:
                 raise DescriptionError(f"{where}: no <points><point> given")
             length = _number(s, "hull_length", 10.0, where)
@@ -205,7 +224,12 @@ def parse_vessel_params(urdf_text: str, name: str, frames: FrameLookup, source: 
         raise DescriptionError("no thrusters found in the description's thrust plugin blocks")
     wind = _wind(root, wind_model)
     return VesselParams(
-        name=name, hydrodynamics=hydro, buoyancy=buoyancy, thrusters=tuple(thrusters), wind=wind, source=source
+        name=name,
+        hydrodynamics=hydro,
+        buoyancy=buoyancy,
+        thrusters=tuple(thrusters),
+        wind=wind,
+        source=source,
     )
 
 
@@ -260,7 +284,12 @@ def _vrx2_thrusters(root: ET.Element, frames: FrameLookup) -> list[Thruster]:
         f = frames(None, joint, None)
         out.append(
             Thruster(
-                name=name, mapping=mapping, position=f.position, pivot=f.pivot, direction=f.direction, link=f.link
+                name=name,
+                mapping=mapping,
+                position=f.position,
+                pivot=f.pivot,
+                direction=f.direction,
+                link=f.link,
             )
         )
     return out

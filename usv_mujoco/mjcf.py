@@ -18,15 +18,17 @@ from __future__ import annotations
 
 import io
 import math
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
+from xml.sax.saxutils import escape
 
 import numpy as np
 
 from usv_mujoco.description import FrameLookup, ThrusterFrames, unit
 from usv_mujoco.errors import DescriptionError
 from usv_mujoco.frames import mat_to_quat
-from usv_mujoco.meshes import load_mesh, write_binary_stl
+from usv_mujoco.meshes import binary_stl_bytes, load_mesh, quiet_loggers
 from usv_mujoco.packages import PackageResolver
 from usv_mujoco.params import VesselParams
 
@@ -50,6 +52,11 @@ def short_name(name: str) -> str:
     return name.rsplit("/", 1)[-1].replace(" ", "_")
 
 
+def attr(text: str) -> str:
+    """``text`` escaped for a double-quoted XML attribute."""
+    return escape(str(text), {'"': "&quot;"})
+
+
 @dataclass
 class Geom:
     name: str
@@ -59,6 +66,7 @@ class Geom:
     size: tuple[float, ...] = ()
     mesh: str | None = None
     rgba: tuple[float, float, float, float] | None = None
+    link: str = ""  # the URDF link it came from
 
 
 @dataclass
@@ -77,20 +85,39 @@ class UrdfModel:
         import yourdfpy
 
         try:
-            self.urdf = yourdfpy.URDF.load(
-                io.StringIO(urdf_text), load_meshes=False, build_scene_graph=False, filename_handler=lambda f: f
-            )
+            root_el = ET.fromstring(urdf_text)
+        except ET.ParseError as exc:
+            raise DescriptionError(f"malformed URDF XML: {exc}") from None
+        if root_el.tag != "robot":
+            raise DescriptionError(f"the URDF's root element must be <robot>, got <{root_el.tag}>")
+        try:
+            with quiet_loggers("yourdfpy", "yourdfpy.urdf"):
+                self.urdf = yourdfpy.URDF.load(
+                    io.BytesIO(urdf_text.encode()),
+                    load_meshes=False,
+                    build_scene_graph=False,
+                    filename_handler=lambda f: f,
+                )
         except Exception as exc:  # yourdfpy/lxml raise various types
-            raise DescriptionError(f"cannot read the URDF: {exc}") from None
+            msg = " ".join(str(exc).split()) or type(exc).__name__
+            raise DescriptionError(f"cannot read the URDF: {msg}") from None
         robot = self.urdf.robot
         self.links = {link.name: link for link in robot.links}
+        if not self.links:
+            raise DescriptionError("the URDF has no <link>")
         self.joints = {j.name: j for j in robot.joints}
-        children = {j.child for j in robot.joints}
-        roots = [n for n in self.links if n not in children]
+        self.parent_joint = {}
+        for j in robot.joints:
+            for role, link in (("parent", j.parent), ("child", j.child)):
+                if link not in self.links:
+                    raise DescriptionError(f"joint {j.name!r}: {role} link {link!r} is not in the URDF")
+            if j.child in self.parent_joint:
+                raise DescriptionError(f"link {j.child!r} is the child of two joints")
+            self.parent_joint[j.child] = j
+        roots = [n for n in self.links if n not in self.parent_joint]
         if len(roots) != 1:
             raise DescriptionError(f"the URDF must have exactly one root link, found {roots}")
         self.root = roots[0]
-        self.parent_joint = {j.child: j for j in robot.joints}
         self.transforms: dict[str, np.ndarray] = {}
         for name in self.links:
             self.transforms[name] = self._transform(name, set())
@@ -176,8 +203,49 @@ def _check_inertial(link_name: str, mass: float, inertia: np.ndarray) -> None:
         raise DescriptionError(f"link {link_name}: inertia is not positive semi-definite")
 
 
-def fuse(model: UrdfModel, resolver: PackageResolver, base_dir: Path, asset_dir: Path) -> FusedBody:
-    """Fuse every link into one body; write mesh assets into ``asset_dir``."""
+def _check_fused_inertia(inertia: np.ndarray) -> None:
+    eig = np.sort(np.linalg.eigvalsh(inertia))
+    tol = 1e-9 * max(1.0, float(eig[-1]))
+    if eig[0] < -tol or eig[0] + eig[1] < eig[2] - tol:
+        raise DescriptionError(
+            "the fused inertia is not physical (principal moments "
+            f"{', '.join(fmt(float(e)) for e in eig)} kg m^2 violate A + B >= C): "
+            "check the links' <inertia>"
+        )
+
+
+def _geom_prefixes(links: list[str]) -> dict[str, str]:
+    """MJCF name prefix per link: its short name, or the full name where short names clash."""
+    shorts = [short_name(n) for n in links]
+    out = {}
+    for name, short in zip(links, shorts):
+        if shorts.count(short) > 1:
+            short = "".join(c if c.isalnum() or c in "-_" else "_" for c in name)
+        out[name] = short
+    return out
+
+
+def fuse(
+    model: UrdfModel,
+    resolver: PackageResolver,
+    base_dir: Path,
+    asset_dir: Path,
+    final_asset_dir: Path | None = None,
+) -> FusedBody:
+    """Fuse every link into one body; write mesh assets into ``asset_dir``.
+
+    Args:
+        model: the URDF at zero joint angles.
+        resolver: answers ``package://`` mesh URIs.
+        base_dir: folder that relative mesh paths are relative to.
+        asset_dir: where the converted meshes (binary STL) are written.
+        final_asset_dir: where the assets will finally live (default
+            ``asset_dir``). A source mesh that already *is* the STL that
+            would be written there is referenced in place, and no converted
+            mesh is ever named after another source file in that folder, so
+            converting a description into its own folder never overwrites
+            its inputs.
+    """
     total_mass = 0.0
     first_moment = np.zeros(3)
     parts: list[tuple[float, np.ndarray, np.ndarray]] = []
@@ -200,56 +268,80 @@ def fuse(model: UrdfModel, resolver: PackageResolver, base_dir: Path, asset_dir:
     for mass, c, i_rot in parts:
         d = c - com
         inertia += i_rot + mass * (float(d @ d) * np.eye(3) - np.outer(d, d))
+    inertia = 0.5 * (inertia + inertia.T)
+    _check_fused_inertia(inertia)
     body = FusedBody(mass=total_mass, com=com, inertia=inertia)
 
-    mesh_names: dict[tuple[str, tuple[float, ...] | None], str] = {}
+    prefixes = _geom_prefixes(list(model.links))
+    pending: list[tuple[Geom, Path, tuple[float, ...] | None]] = []
     for link_name, link in model.links.items():
         t_link = model.transforms[link_name]
-        short = short_name(link_name)
         for klass, items in (("visual", link.visuals), ("collision", link.collisions)):
             for i, item in enumerate(items):
                 g = item.geometry
                 pose = t_link @ (item.origin if item.origin is not None else np.eye(4))
-                gname = f"{short}_{klass}_{i}"
+                gname = f"{prefixes[link_name]}_{klass}_{i}"
                 if g.box is not None:
                     size = tuple(float(s) / 2 for s in g.box.size)
-                    body.geoms.append(Geom(gname, "box", klass, pose, size))
+                    body.geoms.append(Geom(gname, "box", klass, pose, size, link=link_name))
                 elif g.cylinder is not None:
-                    body.geoms.append(
-                        Geom(gname, "cylinder", klass, pose, (float(g.cylinder.radius), float(g.cylinder.length) / 2))
-                    )
+                    size = (float(g.cylinder.radius), float(g.cylinder.length) / 2)
+                    body.geoms.append(Geom(gname, "cylinder", klass, pose, size, link=link_name))
                 elif g.sphere is not None:
-                    body.geoms.append(Geom(gname, "sphere", klass, pose, (float(g.sphere.radius),)))
+                    body.geoms.append(Geom(gname, "sphere", klass, pose, (float(g.sphere.radius),), link=link_name))
                 elif g.mesh is not None:
-                    scale = tuple(float(s) for s in np.broadcast_to(g.mesh.scale, 3)) if g.mesh.scale is not None else None
-                    key = (g.mesh.filename, scale)
-                    if key not in mesh_names:
-                        mesh_names[key] = _write_mesh(g.mesh.filename, scale, resolver, base_dir, asset_dir, body)
-                    body.geoms.append(Geom(gname, "mesh", klass, pose, mesh=mesh_names[key]))
+                    scale = None
+                    if g.mesh.scale is not None:
+                        scale = tuple(float(c) for c in np.broadcast_to(np.asarray(g.mesh.scale, dtype=float), 3))
+                    path = resolver.resolve_uri(g.mesh.filename, base_dir)
+                    geom = Geom(gname, "mesh", klass, pose, link=link_name)
+                    body.geoms.append(geom)
+                    pending.append((geom, path, scale))
+    for geom in body.geoms:
+        if geom.kind != "mesh" and not all(math.isfinite(c) and c > 0 for c in geom.size):
+            raise DescriptionError(
+                f"link {geom.link}: {geom.kind} {geom.klass} size must be > 0, got {list(geom.size)}"
+            )
+
+    final_dir = Path(final_asset_dir if final_asset_dir is not None else asset_dir)
+    sources = {path.resolve() for _, path, _ in pending}
+    names: dict[tuple[Path, tuple[float, ...] | None], str] = {}
+    for geom, path, scale in pending:
+        key = (path.resolve(), scale)
+        if key not in names:
+            names[key] = _write_mesh(path, scale, asset_dir=asset_dir, final_dir=final_dir, sources=sources, body=body)
+        geom.mesh = names[key]
     return body
 
 
 def _write_mesh(
-    uri: str,
+    path: Path,
     scale: tuple[float, ...] | None,
-    resolver: PackageResolver,
-    base_dir: Path,
+    *,
     asset_dir: Path,
+    final_dir: Path,
+    sources: set[Path],
     body: FusedBody,
 ) -> str:
-    path = resolver.resolve_uri(uri, base_dir)
-    stem = "".join(c if c.isalnum() or c in "-_" else "_" for c in path.stem)
-    name = stem
+    """Convert one mesh to binary STL; return its MJCF asset name."""
+    vertices, faces = load_mesh(path, scale)  # type: ignore[arg-type]
+    data = binary_stl_bytes(vertices, faces)
+    stem = "".join(c if c.isalnum() or c in "-_" else "_" for c in path.stem) or "mesh"
     k = 1
-    while name in body.meshes:
+    name = stem
+    while True:
+        if name not in body.meshes:
+            final = (final_dir / f"{name}.stl").resolve()
+            if final not in sources:
+                break
+            if final == path.resolve() and final.read_bytes() == data:
+                body.meshes[name] = final  # already this model's asset: reference it in place
+                return name
         k += 1
         name = f"{stem}_{k}"
     target = asset_dir / f"{name}.stl"
-    if scale is None and path.suffix.lower() == ".stl" and path.resolve() == target.resolve():
-        body.meshes[name] = target  # already an asset of this model folder
-        return name
-    vertices, faces = load_mesh(path, scale)  # type: ignore[arg-type]
-    write_binary_stl(target, vertices, faces)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    target.write_bytes(data)
     body.meshes[name] = target
     return name
 
@@ -259,17 +351,18 @@ _RGBA = {"visual": "0.85 0.85 0.88 1", "collision": "0.9 0.3 0.2 0.4"}
 
 def emit_mjcf(model_name: str, body: FusedBody, params: VesselParams, asset_prefix: str) -> str:
     """MJCF text of the vessel (no world): the hull body with geoms and sites."""
+    model = attr(model_name)
     lines = [
-        f'<mujoco model="{model_name}">',
+        f'<mujoco model="{model}">',
         "  <!-- Generated by usv-mujoco convert; do not edit. Parameters: "
-        f"{model_name}.params.json -->",
+        f"{escape(model_name).replace('--', '-')}.params.json -->",
         '  <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>',
         f'  <option timestep="{fmt(DEFAULT_TIMESTEP)}" integrator="Euler"/>',
         "  <default>",
-        f'    <default class="{model_name}_visual">',
+        f'    <default class="{model}_visual">',
         f'      <geom group="2" contype="0" conaffinity="0" density="0" rgba="{_RGBA["visual"]}"/>',
         "    </default>",
-        f'    <default class="{model_name}_collision">',
+        f'    <default class="{model}_collision">',
         f'      <geom group="3" rgba="{_RGBA["collision"]}"/>',
         "    </default>",
         "  </default>",
@@ -277,7 +370,8 @@ def emit_mjcf(model_name: str, body: FusedBody, params: VesselParams, asset_pref
     if body.meshes:
         lines.append("  <asset>")
         for name in sorted(body.meshes):
-            lines.append(f'    <mesh name="{name}" file="{asset_prefix}{body.meshes[name].name}"/>')
+            file = attr(asset_prefix + body.meshes[name].name)
+            lines.append(f'    <mesh name="{attr(name)}" file="{file}"/>')
         lines.append("  </asset>")
     i = body.inertia
     lines += [
@@ -290,14 +384,11 @@ def emit_mjcf(model_name: str, body: FusedBody, params: VesselParams, asset_pref
     for g in body.geoms:
         pos = fmt_vec(g.pose[:3, 3])
         quat = fmt_vec(mat_to_quat(g.pose[:3, :3]))
-        klass = f"{model_name}_{g.klass}"
-        if g.kind == "mesh":
-            lines.append(f'      <geom name="{g.name}" class="{klass}" type="mesh" mesh="{g.mesh}" pos="{pos}" quat="{quat}"/>')
-        else:
-            lines.append(
-                f'      <geom name="{g.name}" class="{klass}" type="{g.kind}" size="{fmt_vec(g.size)}" '
-                f'pos="{pos}" quat="{quat}"/>'
-            )
+        klass = f"{model}_{g.klass}"
+        shape = f'mesh="{attr(g.mesh or "")}"' if g.kind == "mesh" else f'size="{fmt_vec(g.size)}"'
+        lines.append(
+            f'      <geom name="{attr(g.name)}" class="{klass}" type="{g.kind}" {shape} pos="{pos}" quat="{quat}"/>'
+        )
     lines.append('      <site name="imu" pos="0 0 0" size="0.05" group="4"/>')
     for t in params.thrusters:
         d = np.asarray(t.direction)

@@ -25,6 +25,7 @@ def parse_package_mappings(items: Iterable[str]) -> dict[str, Path]:
     out: dict[str, Path] = {}
     for item in items:
         name, sep, directory = item.partition("=")
+        name = name.strip()
         if not sep or not name or not directory:
             raise DescriptionError(f"--package expects NAME=DIR, got {item!r}")
         path = Path(directory).expanduser()

@@ -1,0 +1,98 @@
+"""Shared fixtures.
+
+Reference descriptions live outside the repository, in ``../shared`` beside
+the clone (CI checks it out there); tests that need them skip when it is
+missing. Conversions are slow-ish (about 0.1-1 s each), so they are cached
+per session: ask ``convert_cached`` for one instead of converting again.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+
+SHARED = Path(__file__).resolve().parents[2] / "shared"
+VRX_ENTRY = Path("wamv_gazebo") / "urdf" / "wamv_gazebo.urdf.xacro"
+VRX_LINES = {"vrx1": "vrx1_gazebo_classic", "vrx2": "vrx2_jazzy"}
+
+
+@pytest.fixture(scope="session")
+def shared_dir() -> Path:
+    """``../shared`` beside the repository (skips when absent)."""
+    if not SHARED.is_dir():
+        pytest.skip(f"reference data folder {SHARED} is missing (CI checks it out beside the clone)")
+    return SHARED
+
+
+@pytest.fixture(scope="session")
+def vrx_dir(shared_dir: Path) -> Path:
+    """The VRX WAM-V reference descriptions (``../shared/vrx_wamv``)."""
+    path = shared_dir / "vrx_wamv"
+    if not path.is_dir():
+        pytest.skip(f"VRX reference descriptions {path} are missing")
+    return path
+
+
+@pytest.fixture(scope="session")
+def vrx1_xacro(vrx_dir: Path) -> Path:
+    """Entry point of the VRX 1 (Gazebo classic) WAM-V description."""
+    return vrx_dir / VRX_LINES["vrx1"] / VRX_ENTRY
+
+
+@pytest.fixture(scope="session")
+def vrx2_xacro(vrx_dir: Path) -> Path:
+    """Entry point of the VRX 2 (Gazebo Sim, jazzy) WAM-V description."""
+    return vrx_dir / VRX_LINES["vrx2"] / VRX_ENTRY
+
+
+@pytest.fixture(scope="session")
+def wamv_dir() -> Path:
+    """The committed built-in model folder ``models/wamv``."""
+    from usv_mujoco.models import MODELS_DIR
+
+    return MODELS_DIR / "wamv"
+
+
+@pytest.fixture(scope="session")
+def convert_cached(tmp_path_factory: pytest.TempPathFactory) -> Callable:
+    """``convert_cached(which, thruster_config="H")`` → ConversionResult, once per session.
+
+    ``which``: ``"vrx1"``, ``"vrx2"`` or ``"ours"`` (``models/wamv/wamv.urdf.xacro``).
+    """
+    from usv_mujoco.convert import convert_description
+    from usv_mujoco.models import MODELS_DIR
+
+    cache: dict[tuple[str, str], object] = {}
+
+    def convert(which: str, thruster_config: str = "H"):
+        key = (which, thruster_config)
+        if key not in cache:
+            if which == "ours":
+                source = MODELS_DIR / "wamv" / "wamv.urdf.xacro"
+                args = {}
+            else:
+                source = SHARED / "vrx_wamv" / VRX_LINES[which] / VRX_ENTRY
+                if not source.is_file():
+                    pytest.skip(f"VRX reference description {source} is missing")
+                args = {"thruster_config": thruster_config}
+            out = tmp_path_factory.mktemp(f"{which}_{thruster_config}") / "wamv.xml"
+            cache[key] = convert_description(source, out, args=args)
+        return cache[key]
+
+    return convert
+
+
+@pytest.fixture(scope="session")
+def step_warnings() -> Callable:
+    """``step_warnings(model, seconds)`` → {warning name: count} after stepping a fresh MjData."""
+    import mujoco
+
+    def run(model, seconds: float = 1.0) -> dict[str, int]:
+        data = mujoco.MjData(model)
+        for _ in range(round(seconds / model.opt.timestep)):
+            mujoco.mj_step(model, data)
+        return {mujoco.mjtWarning(i).name: int(data.warning[i].number) for i in range(len(data.warning))}
+
+    return run
