@@ -25,6 +25,7 @@ never traded for speed. :attr:`AllocationResult.saturated` reports it.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -105,7 +106,7 @@ class TwinThrusterAllocation:
                 )
             object.__setattr__(self, name, (lo, hi))
 
-    @property
+    @functools.cached_property
     def yaw_moment_range(self) -> tuple[float, float]:
         """Smallest and largest yaw moment the thrusters can produce [N m]."""
         values = [

@@ -59,6 +59,8 @@ period reads every setpoint once.
 
 from __future__ import annotations
 
+import math
+
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -362,9 +364,15 @@ class Autopilot:
         Raises:
             ControllerError: a non-finite input or a time earlier than the last.
         """
-        t = check_finite("autopilot.commands", "t", t)
-        for name, val in (("x", x), ("y", y), ("yaw", yaw), ("u", u), ("v", v), ("r", r)):
-            check_finite("autopilot.commands", name, val)
+        try:  # one test for the common case; per-field messages otherwise
+            ok = math.isfinite(t + x + y + yaw + u + v + r)
+        except TypeError:
+            ok = False
+        if not ok or isinstance(t, bool):
+            t = check_finite("autopilot.commands", "t", t)
+            for name, val in (("x", x), ("y", y), ("yaw", yaw), ("u", u), ("v", v), ("r", r)):
+                check_finite("autopilot.commands", name, val)
+        t = float(t)
         if self._t_prev is not None:
             if t < self._t_prev:
                 raise ControllerError(

@@ -20,6 +20,7 @@ Thrust in [N], commands in the mapping's command units.
 
 from __future__ import annotations
 
+import functools
 import math
 
 from usv_mujoco.controllers.pid import ControllerError
@@ -63,16 +64,27 @@ def _smallest_forward_command(max_cmd: float) -> float:
     return c
 
 
+@functools.lru_cache(maxsize=64)
+def _glf_constants(mapping: ThrustMapping) -> tuple[float, float, float, float, float]:
+    """(lowest, highest, switch-point thrust, first forward command, its thrust): constant per mapping."""
+    lo_thrust, hi_thrust = achievable_thrust_range(mapping)
+    first_fwd_cmd = _smallest_forward_command(mapping.max_cmd)
+    return (
+        lo_thrust,
+        hi_thrust,
+        command_to_thrust(mapping, GLF_SWITCH * mapping.max_cmd),
+        first_fwd_cmd,
+        command_to_thrust(mapping, first_fwd_cmd),
+    )
+
+
 def _glf_command(mapping: ThrustMapping, thrust: float) -> float:
     max_cmd = mapping.max_cmd
-    lo_thrust, hi_thrust = achievable_thrust_range(mapping)
+    lo_thrust, hi_thrust, switch_thrust, first_fwd_cmd, first_fwd_thrust = _glf_constants(mapping)
     if thrust >= hi_thrust:
         return max_cmd
     if thrust <= lo_thrust:
         return -max_cmd
-    switch_thrust = command_to_thrust(mapping, GLF_SWITCH * max_cmd)
-    first_fwd_cmd = _smallest_forward_command(max_cmd)
-    first_fwd_thrust = command_to_thrust(mapping, first_fwd_cmd)
     if thrust <= switch_thrust:
         x = _glf_inverse(GLF_REVERSE, thrust)
         return min(max(x * max_cmd, -max_cmd), GLF_SWITCH * max_cmd)

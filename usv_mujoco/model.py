@@ -50,6 +50,8 @@ class VesselModel:
     mass: float
     com: np.ndarray
     inertia_com: np.ndarray
+    #: keeps a temporary conversion folder (and so ``path``) alive as long as the model
+    workdir: object = None
 
     @property
     def gravity(self) -> float:
@@ -145,7 +147,13 @@ def load_vessel(
         raise DescriptionError(f"model file not found: {path}")
     if path.suffix == ".xml":
         return vessel_from_mjcf(path)
-    with tempfile.TemporaryDirectory(prefix="usv-mujoco-") as tmp:
-        stem = path.name.split(".")[0] or "vessel"
-        result = convert_description(path, Path(tmp) / f"{stem}.xml", packages, xacro_args, search_roots)
-        return vessel_from_mjcf(result.mjcf_path, result.params)
+    workdir = tempfile.TemporaryDirectory(prefix="usv-mujoco-")
+    stem = path.name.split(".")[0] or "vessel"
+    try:
+        result = convert_description(path, Path(workdir.name) / f"{stem}.xml", packages, xacro_args, search_roots)
+        vessel = vessel_from_mjcf(result.mjcf_path, result.params)
+    except BaseException:
+        workdir.cleanup()
+        raise
+    vessel.workdir = workdir
+    return vessel

@@ -26,6 +26,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from usv_mujoco import fastpath
 from usv_mujoco.errors import DivergenceError, UsvError
 from usv_mujoco.forces.added_mass import AddedMass, cross
 from usv_mujoco.forces.buoyancy import buoyancy_wrench
@@ -111,7 +112,25 @@ class Simulation:
         initial: InitialState | None = None,
         packages: Mapping[str, Path] | None = None,
         xacro_args: Mapping[str, str] | None = None,
+        backend: str | None = None,
     ) -> None:
+        """Args:
+        vessel: built-in name, description/MJCF path, or a loaded VesselModel.
+        environment: wind, waves, current and seed.
+        dt: time step [s] (default: the model's).
+        full_submersion: let buoyancy slices submerge up to 2R.
+        initial: initial state (default: at rest at hydrostatic equilibrium).
+        packages / xacro_args: for descriptions converted on the fly.
+        backend: ``"fast"`` (compiled kernel, default when numba is available) or
+            ``"python"`` (the reference force models, same results to 1e-9).
+        """
+        if backend is None:
+            backend = "fast" if fastpath.HAVE_NUMBA else "python"
+        if backend not in ("fast", "python"):
+            raise UsvError(f"backend must be 'fast' or 'python', got {backend!r}")
+        if backend == "fast" and not fastpath.HAVE_NUMBA:
+            raise UsvError("backend 'fast' needs numba (pip install numba)")
+        self.backend = backend
         self.vessel = vessel if isinstance(vessel, VesselModel) else load_vessel(vessel, packages, xacro_args)
         self.model = self.vessel.model
         if dt is not None:
@@ -127,16 +146,34 @@ class Simulation:
         self.com = self.vessel.com
         self.mass = self.vessel.mass
         self.gravity_world = self.model.opt.gravity.copy()
-        self.thrusters = ThrusterBank(self.params.thrusters, self.com)
+        n_thr = len(self.params.thrusters)
+        # state shared with the compiled kernel (leading axis: one vessel)
+        self._ts = np.zeros((1, 4, n_thr))
+        self._terms = np.zeros((1, len(FORCE_TERMS), 6))
+        self._total = np.zeros((1, 6))
+        self._acc = np.zeros((1, 6))
+        self._wind = np.zeros((1, 3))
+        self._gust = np.zeros(1)
+        self._normals = np.zeros((1, fastpath.NORMAL_BATCH))
+        self._nidx = np.zeros(1, dtype=np.int64)
+        self._work = np.zeros((1, fastpath.WORK_SIZE))
+        self.thrusters = ThrusterBank(self.params.thrusters, self.com, state=self._ts[0])
         self.added_mass = AddedMass(self.mass, self.vessel.inertia_com, self.params.hydrodynamics.added_mass)
         self.equilibrium: Equilibrium = solve_equilibrium(
             self.params.buoyancy, self.mass, self.com, self.vessel.gravity, full_submersion
         )
-        self.wrenches = {name: np.zeros(6) for name in FORCE_TERMS}
-        self.total_wrench = np.zeros(6)
-        self.acceleration = np.zeros(6)
-        self.wind_world = np.zeros(3)
+        self.wrenches = {name: self._terms[0, i] for i, name in enumerate(FORCE_TERMS)}
+        self.total_wrench = self._total[0]
+        self.acceleration = self._acc[0]
+        self.wind_world = self._wind[0]
         self.steps = 0
+        self._qpos = self.data.qpos
+        self._qvel = self.data.qvel
+        self._xfrc = self.data.xfrc_applied
+        joint = int(self.model.body_jntadr[self.body])
+        self._qadr = np.array([self.model.jnt_qposadr[joint]], dtype=np.int64)
+        self._vadr = np.array([self.model.jnt_dofadr[joint]], dtype=np.int64)
+        self._bodies = np.array([self.body], dtype=np.int64)
         self.reset()
 
     # ----------------------------------------------------------------- setup
@@ -167,6 +204,10 @@ class Simulation:
         self.gust = GustProcess(wind.gust_gain, wind.gust_tau, gust_rng)
         self.current_world = env.current.velocity_world() if env.current is not None else np.zeros(3)
         self.has_current = bool(np.any(self.current_world != 0.0))
+        self._gust[0] = 0.0
+        self._nidx[0] = fastpath.NORMAL_BATCH  # draw a batch on first use
+        self._P, self._pts, self._thr = fastpath.pack_parameters(self)
+        self._dt = float(self.model.opt.timestep)
 
     def reset(self, initial: InitialState | None = None) -> None:
         """Back to t = 0 at ``initial`` (default: the constructor's, at hydrostatic equilibrium)."""
@@ -254,7 +295,7 @@ class Simulation:
             nu_rel = nu
         damping_wrench(self.params.hydrodynamics, nu_rel, out=w["damping"])
         gust = self.gust.step(dt)
-        self.wind_world = wind_velocity(self.wind, gust)
+        self.wind_world[:] = wind_velocity(self.wind, gust)
         if self.wind.speed != 0.0 or gust != 0.0 or self.params.wind.model == "apparent":
             wind_wrench(self.params.wind, self.wind_world, rot, v_world, out=w["wind"])
         else:
@@ -268,7 +309,7 @@ class Simulation:
             gravity[0:3] = self.mass * (rt @ self.gravity_world)
             nu_c = nu.copy()
             nu_c[0:3] += cross(omega, self.com)
-            w["added_mass"][:], self.acceleration = self.added_mass.wrench(other + gravity, nu_c, current_body)
+            w["added_mass"][:], self.acceleration[:] = self.added_mass.wrench(other + gravity, nu_c, current_body)
             other = other + w["added_mass"]
         self.total_wrench[:] = other
         return other
@@ -277,6 +318,20 @@ class Simulation:
         """Advance one time step with thruster ``commands``/``angles`` by name (kept until changed)."""
         if commands or angles:
             self.thrusters.set_commands(commands, angles)
+        if self.backend == "fast":
+            if self._nidx[0] >= fastpath.NORMAL_BATCH and self.wind.gust_gain > 0.0:
+                self._normals[0] = self.gust.rng.standard_normal(fastpath.NORMAL_BATCH)
+                self._nidx[0] = 0
+            bad = fastpath.fleet_forces(
+                self._qpos, self._qvel, self._xfrc, self._qadr, self._vadr, self._bodies, self.data.time, self._dt,
+                self._P, self._pts, self._thr, self._ts, self._gust, self._normals, self._nidx, self._terms,
+                self._total, self._acc, self._wind, self._work,
+            )  # fmt: skip
+            if bad >= 0:  # the state reached by the previous step diverged
+                self.check_divergence()
+            mujoco.mj_step(self.model, self.data)
+            self.steps += 1
+            return
         total = self.compute_forces()
         rot = quat_to_mat(self.data.qpos[3:7])
         xf = self.data.xfrc_applied[self.body]
@@ -285,6 +340,31 @@ class Simulation:
         mujoco.mj_step(self.model, self.data)
         self.steps += 1
         self.check_divergence()
+
+    def advance(self, n_steps: int) -> None:
+        """``n_steps`` steps with the current commands/angles.
+
+        Same trajectory as calling :meth:`step` ``n_steps`` times; with the fast
+        backend the loop (force kernel + MuJoCo's C ``mj_step``) runs compiled.
+        """
+        if self.backend != "fast" or not fastpath.HAVE_LOOP:
+            for _ in range(n_steps):
+                self.step()
+            return
+        done = 0
+        while done < n_steps:
+            if self._nidx[0] >= fastpath.NORMAL_BATCH and self.wind.gust_gain > 0.0:
+                self._normals[0] = self.gust.rng.standard_normal(fastpath.NORMAL_BATCH)
+                self._nidx[0] = 0
+            k, code = fastpath.advance(
+                n_steps - done, self.model._address, self.data._address, self.data.time, self._dt, self._qpos,
+                self._qvel, self._xfrc, self._qadr, self._vadr, self._bodies, self._P, self._pts, self._thr, self._ts,
+                self._gust, self._normals, self._nidx, self._terms, self._total, self._acc, self._wind, self._work,
+            )  # fmt: skip
+            done += k
+            self.steps += k
+            if code >= 0:
+                self.check_divergence()
 
     def check_divergence(self) -> None:
         """Raise DivergenceError if the state is non-finite or absurd."""

@@ -24,16 +24,21 @@ from usv_mujoco.thrust_curve import clamp_command, unclamped_thrust
 class ThrusterBank:
     """State (lagged thrust) and force of all thrusters of a vessel."""
 
-    def __init__(self, thrusters: tuple[Thruster, ...], com_body: np.ndarray) -> None:
+    def __init__(
+        self, thrusters: tuple[Thruster, ...], com_body: np.ndarray, state: np.ndarray | None = None
+    ) -> None:
+        """Args: thrusters; com_body: CoM in body axes [m]; state: optional (4, n) array to keep
+        commands, angles, thrust and saturation (0/1) in (the compiled kernel shares it)."""
         self.thrusters = thrusters
         self.names = tuple(t.name for t in thrusters)
         self.index = {n: i for i, n in enumerate(self.names)}
         n = len(thrusters)
         self.com = np.asarray(com_body, dtype=float)
-        self.commands = np.zeros(n)  # clamped commands
-        self.angles = np.zeros(n)  # clamped angles [rad]
-        self.thrust = np.zeros(n)  # actual thrust [N]
-        self.saturated = np.zeros(n, dtype=bool)
+        self.state = np.zeros((4, n)) if state is None else state
+        self.commands = self.state[0]  # clamped commands
+        self.angles = self.state[1]  # clamped angles [rad]
+        self.thrust = self.state[2]  # actual thrust [N]
+        self.saturated = self.state[3]  # 1.0 when the command or the thrust was clamped
         self._pos = [np.asarray(t.position, dtype=float) for t in thrusters]
         self._pivot = [np.asarray(t.pivot, dtype=float) for t in thrusters]
         self._dir = [np.asarray(t.direction, dtype=float) for t in thrusters]
@@ -42,7 +47,7 @@ class ThrusterBank:
         self.commands[:] = 0.0
         self.angles[:] = 0.0
         self.thrust[:] = 0.0
-        self.saturated[:] = False
+        self.saturated[:] = 0.0
 
     def set_commands(self, commands: Mapping[str, float] | None, angles: Mapping[str, float] | None) -> None:
         """Store commands/angles by thruster name (unknown names → UsvError)."""
@@ -53,7 +58,7 @@ class ThrusterBank:
                     raise UsvError(f"command for thruster {name!r} must be finite, got {value!r}")
                 c = clamp_command(self.thrusters[i].mapping, float(value))
                 self.commands[i] = c
-                self.saturated[i] = c != value
+                self.saturated[i] = 1.0 if c != value else 0.0
         if angles:
             for name, value in angles.items():
                 i = self._lookup(name)
@@ -75,10 +80,10 @@ class ThrusterBank:
             target = unclamped_thrust(m, self.commands[i])
             if target > m.max_forward:
                 target = m.max_forward
-                self.saturated[i] = True
+                self.saturated[i] = 1.0
             elif target < m.max_reverse:
                 target = m.max_reverse
-                self.saturated[i] = True
+                self.saturated[i] = 1.0
             if t.time_constant > 0:
                 self.thrust[i] += (1.0 - math.exp(-dt / t.time_constant)) * (target - self.thrust[i])
             else:

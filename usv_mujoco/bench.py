@@ -1,0 +1,214 @@
+"""``usv-mujoco bench``: full physics against bare ``mj_step``, in one process, on one MJCF.
+
+Measured, each as the median of K repeats of N steps:
+
+(a) ``bare``: ``mujoco.mj_step`` in a Python loop, zero applied force;
+(b) ``full``: the whole model — strip buoyancy on PM waves, damping, exact
+    added mass (the bench vessel carries X_u̇ = 0.05 m, Y_v̇ = 0.5 m,
+    N_ṙ = 0.1 I_z so that term is really computed), wind 5 m/s with OU gusts
+    (K = 1 m/s, τ = 2 s), GLF thrusters, and the speed + heading autopilot
+    (1.5 m/s, 45°) running at 10 Hz (every ``control_every`` steps);
+(c) ``fossen3dof``: the 3-DOF model's RK4 step;
+(d) ``fleet``: N vessels in one model, open-loop commands, vessel-steps/s.
+
+Ratios ``full/bare`` and ``fleet/bare`` are medians of per-repeat ratios,
+bare and full measured back to back in each repeat (robust to a busy
+machine); the real-time factor is ``full_steps_per_s · dt``. JIT warm-up (numba
+compile or cache load) is measured separately and excluded.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import platform
+import statistics
+import time
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from usv_mujoco.errors import UsvError
+
+BENCH_ADDED_MASS = {"x_dot_u": "12.9", "y_dot_v": "129", "n_dot_r": "68"}
+
+
+def _median_rate(fn, steps: int, repeat: int) -> tuple[float, list[float]]:
+    rates = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        fn(steps)
+        rates.append(steps / (time.perf_counter() - start))
+    return statistics.median(rates), rates
+
+
+def run_benchmark(
+    dt: float = 0.004, steps: int = 20000, repeat: int = 5, fleet: int = 64, control_every: int = 25
+) -> dict[str, Any]:
+    """All four measurements; returns the JSON-ready result."""
+    from usv_mujoco import fastpath
+    from usv_mujoco.controllers.autopilot import Autopilot
+    from usv_mujoco.forces.waves import WaveParams
+    from usv_mujoco.forces.wind import WindParams
+    from usv_mujoco.fossen3dof import Fossen3DOF
+    from usv_mujoco.model import load_vessel
+    from usv_mujoco.models import MODELS_DIR
+    from usv_mujoco.simulation import Environment, Simulation
+
+    if not math.isfinite(dt) or not 1e-4 <= dt <= 0.02:
+        raise UsvError(f"--dt must be in [0.0001, 0.02] s, got {dt}")
+    if steps < 100 or repeat < 1 or fleet < 1:
+        raise UsvError("--steps must be >= 100, --repeat >= 1, --fleet >= 1")
+    warm = fastpath.warm_up() if fastpath.HAVE_NUMBA else 0.0
+    vessel = load_vessel(MODELS_DIR / "wamv" / "wamv.urdf.xacro", xacro_args=BENCH_ADDED_MASS)
+    env = Environment(
+        wind=WindParams(speed=5.0, direction=math.radians(30), gust_gain=1.0, gust_tau=2.0),
+        waves=WaveParams(period=5.0, gain=0.3),
+        seed=1,
+    )
+
+    # (a) bare mj_step on the same compiled model
+    model = vessel.model
+    model.opt.timestep = dt
+    data = mujoco.MjData(model)
+    data.qpos[2] = -0.1
+
+    def bare(n: int) -> None:
+        step = mujoco.mj_step
+        for _ in range(n):
+            step(model, data)
+
+    bare(200)
+
+    # (b) full physics + autopilot at a control period
+    sim = Simulation(vessel, env, dt=dt)
+    pilot = Autopilot.from_params(sim.params, sim.com, speed=1.5, heading=math.radians(45))
+    loop_start = time.perf_counter()
+    sim.advance(10)
+    loop_warm = time.perf_counter() - loop_start
+
+    def full(n: int) -> None:
+        done = 0
+        while done < n:
+            s = sim.state()
+            cmd = pilot.commands(s.t, s.position[0], s.position[1], s.euler[2], s.nu[0], s.nu[1], s.nu[5])
+            sim.thrusters.set_commands(cmd, None)
+            k = min(control_every, n - done)
+            sim.advance(k)
+            done += k
+
+    # bare and full alternate within each repeat, so a busy machine slows both alike
+    bare_all: list[float] = []
+    full_all: list[float] = []
+    ratios: list[float] = []
+    for _ in range(repeat):
+        b, _runs = _median_rate(bare, steps, 1)
+        f, _runs = _median_rate(full, steps, 1)
+        bare_all.append(b)
+        full_all.append(f)
+        ratios.append(f / b)
+    bare_rate = statistics.median(bare_all)
+    full_rate = statistics.median(full_all)
+    final_speed = sim.surge_speed()
+
+    # (c) the 3-DOF model
+    f3 = Fossen3DOF(sim.params, sim.mass, float(sim.vessel.inertia_com[2, 2]), tuple(sim.com[:2]), form="exact")
+    cmds = np.array([0.6, 0.7])
+
+    def fossen(n: int) -> None:
+        for _ in range(n):
+            f3.step(dt, cmds)
+
+    fossen_rate, _ = _median_rate(fossen, max(steps // 10, 100), repeat)
+
+    # (d) a fleet in one model
+    fleet_rate = None
+    fleet_all: list[float] = []
+    fleet_ratios: list[float] = []
+    if fastpath.HAVE_LOOP:
+        from usv_mujoco.fleet import Fleet
+
+        fl = Fleet(fleet, vessel, env)
+        for i in range(fleet):
+            fl.set_commands(i, {"left": 0.3 + 0.5 * i / fleet, "right": 0.6})
+        fl.advance(10)
+        fleet_steps = max(steps // fleet * 4, 200)
+        fleet_ratios = []
+        for _ in range(repeat):
+            b, _runs = _median_rate(bare, steps, 1)
+            f, _runs = _median_rate(fl.advance, fleet_steps, 1)
+            fleet_all.append(f * fleet)
+            fleet_ratios.append(f * fleet / b)
+        fleet_rate = statistics.median(fleet_all)
+
+    return {
+        "dt": dt,
+        "steps": steps,
+        "repeat": repeat,
+        "fleet_size": fleet,
+        "control_every": control_every,
+        "control_rate_hz": 1.0 / (control_every * dt),
+        "bare_steps_per_s": bare_rate,
+        "full_steps_per_s": full_rate,
+        "full_over_bare": statistics.median(ratios),
+        "realtime_factor": full_rate * dt,
+        "fleet_vessel_steps_per_s": fleet_rate,
+        "fleet_over_bare": None if fleet_rate is None else statistics.median(fleet_ratios),
+        "fossen3dof_steps_per_s": fossen_rate,
+        "repeats": {"bare": bare_all, "full": full_all, "fleet": fleet_all},
+        "jit_warmup_s": warm,
+        "loop_warmup_s": loop_warm,
+        "backend": sim.backend,
+        "compiled_loop": fastpath.HAVE_LOOP,
+        "check_final_speed": final_speed,
+        "machine": {
+            "python": platform.python_version(),
+            "mujoco": mujoco.__version__,
+            "processor": platform.processor() or platform.machine(),
+            "system": platform.system(),
+        },
+    }
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "bench",
+        help="speed: full physics vs bare mj_step, 3-DOF, fleet",
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="example:\n  usv-mujoco bench --repeat 7 --json\n\n"
+        "Ratios are measured in one process; absolute rates depend on the machine.",
+    )
+    p.add_argument("--dt", type=float, default=0.004, help="time step [s] (default 0.004)")
+    p.add_argument("--steps", type=int, default=20000, help="steps per repeat (default 20000)")
+    p.add_argument("--repeat", type=int, default=5, help="repeats, the median is reported (default 5)")
+    p.add_argument("--fleet", type=int, default=64, help="fleet size N (default 64)")
+    p.add_argument(
+        "--control-every", type=int, default=25, help="autopilot period in steps (default 25 = 10 Hz at 4 ms)"
+    )
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.set_defaults(func=cmd_bench)
+
+
+def cmd_bench(args) -> int:
+    if args.control_every < 1:
+        raise UsvError("--control-every must be >= 1")
+    r = run_benchmark(args.dt, args.steps, args.repeat, args.fleet, args.control_every)
+    if args.json:
+        print(json.dumps({k: v for k, v in r.items()}, indent=2))
+        return 0
+    print(f"bare mj_step        {r['bare_steps_per_s']:12,.0f} steps/s")
+    print(f"full physics + PID  {r['full_steps_per_s']:12,.0f} steps/s   full/bare = {r['full_over_bare']:.2f}")
+    print(
+        f"real-time factor    {r['realtime_factor']:12,.0f} x  (dt = {r['dt']:g} s, autopilot at {r['control_rate_hz']:g} Hz)"
+    )
+    if r["fleet_vessel_steps_per_s"] is not None:
+        print(
+            f"fleet of {r['fleet_size']:<4d}       {r['fleet_vessel_steps_per_s']:12,.0f} vessel-steps/s   "
+            f"fleet/bare = {r['fleet_over_bare']:.2f}"
+        )
+    print(f"3-DOF model (RK4)   {r['fossen3dof_steps_per_s']:12,.0f} steps/s")
+    print(f"JIT warm-up {r['jit_warmup_s']:.2f} s (excluded); backend {r['backend']}")
+    return 0
