@@ -1,0 +1,281 @@
+"""End-to-end test of ``usv-mujoco view`` in headless Chromium.
+
+The viewer runs as a subprocess on a free port (``--port 0``; the bound URL
+comes back on its ``--json`` stdout) and writes ``--status-file``, the
+simulation's own read-out. One headless Chromium (software WebGL through
+SwiftShader) is driven over the Chrome DevTools Protocol with the
+``websockets`` client that viser already depends on — no node, no npm:
+
+1. the page connects: the server counts the client, and the rendered DOM
+   holds the GUI panel, the status line and the vessel's scene nodes
+   (``/vessel``, ``/vessel/hull`` … in viser's scene tree);
+2. a screenshot shows the hull: the centre of the view (the initial camera
+   looks at the boat) changes when "Show vessel" hides it, the rest does not;
+3. typing a speed setpoint into the slider's number field engages the
+   autopilot and the simulated surge speed rises (status file and DOM).
+"""
+
+from __future__ import annotations
+
+import base64
+import io
+import json
+import os
+import re
+import select
+import shutil
+import signal
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.browser
+
+CHROMIUM = Path("/usr/bin/chromium")
+if not CHROMIUM.exists():
+    pytest.skip(
+        "headless Chromium is not installed (/usr/bin/chromium missing; apt-get install chromium)",
+        allow_module_level=True,
+    )
+
+from PIL import Image  # noqa: E402  (matplotlib's dependency; only needed when Chromium is there)
+from websockets.sync.client import connect  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+WINDOW = (960, 640)
+SPEED_SETPOINT = 1.5  # [m/s], typed into the speed slider's number field
+
+
+def viewer_command() -> list[str]:
+    script = Path(sys.executable).with_name("usv-mujoco")
+    return [str(script)] if script.exists() else [sys.executable, "-m", "usv_mujoco"]
+
+
+def read_json_line(proc: subprocess.Popen, timeout: float) -> dict:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        ready, _, _ = select.select([proc.stdout], [], [], 0.2)
+        if ready and (line := proc.stdout.readline()):
+            return json.loads(line)
+        if proc.poll() is not None:
+            break
+    raise AssertionError(f"the viewer did not start (exit {proc.poll()})")
+
+
+def wait_for(predicate, timeout: float, what: str, every: float = 0.1):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(every)
+    raise AssertionError(f"timed out after {timeout:g} s waiting for {what}")
+
+
+class Browser:
+    """Headless Chromium driven over the DevTools protocol (one page)."""
+
+    def __init__(self, profile: Path) -> None:
+        profile.mkdir(parents=True, exist_ok=True)
+        self.proc = subprocess.Popen(
+            [
+                str(CHROMIUM), "--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
+                "--use-angle=swiftshader", "--no-first-run", "--disable-background-networking",
+                f"--user-data-dir={profile}", "--remote-debugging-port=0",
+                f"--window-size={WINDOW[0]},{WINDOW[1]}", "about:blank",
+            ],
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        )  # fmt: skip
+        port_file = profile / "DevToolsActivePort"
+        wait_for(lambda: port_file.exists() and len(port_file.read_text().splitlines()) >= 2, 20, "Chromium")
+        port = int(port_file.read_text().splitlines()[0])
+        targets = json.load(urllib.request.urlopen(f"http://127.0.0.1:{port}/json/list", timeout=10))
+        page = next(t for t in targets if t["type"] == "page")
+        self.ws = connect(page["webSocketDebuggerUrl"], max_size=None, open_timeout=10)
+        self._id = 0
+
+    def send(self, method: str, **params):
+        self._id += 1
+        self.ws.send(json.dumps({"id": self._id, "method": method, "params": params}))
+        while True:  # skip events until our reply
+            msg = json.loads(self.ws.recv(timeout=30))
+            if msg.get("id") == self._id:
+                if "error" in msg:
+                    raise RuntimeError(f"{method}: {msg['error']}")
+                return msg["result"]
+
+    def js(self, expression: str):
+        result = self.send("Runtime.evaluate", expression=expression, returnByValue=True, awaitPromise=True)
+        if "exceptionDetails" in result:
+            raise RuntimeError(f"{expression}: {result['exceptionDetails']}")
+        return result["result"].get("value")
+
+    def screenshot(self) -> np.ndarray:
+        png = base64.b64decode(self.send("Page.captureScreenshot", format="png")["data"])
+        return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=np.int16)
+
+    def press(self, key: str, code: int) -> None:
+        for kind in ("keyDown", "keyUp"):
+            self.send("Input.dispatchKeyEvent", type=kind, key=key, code=key, windowsVirtualKeyCode=code)
+
+    def close(self) -> None:
+        try:
+            self.ws.close()
+        finally:
+            self.proc.terminate()
+            try:
+                self.proc.wait(10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+
+
+@pytest.fixture
+def viewer(tmp_path):
+    status = tmp_path / "status.json"
+    proc = subprocess.Popen(
+        [*viewer_command(), "view", "--port", "0", "--json", "--fps", "10", "--status-file", str(status)],
+        cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        env=dict(os.environ, PYTHONUNBUFFERED="1"),
+    )  # fmt: skip
+    try:
+        serving = read_json_line(proc, 60)
+        yield serving["url"], status
+    finally:
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
+            try:
+                proc.wait(15)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+    assert proc.returncode == 0, proc.stderr.read()
+
+
+@pytest.fixture
+def browser(tmp_path):
+    b = Browser(tmp_path / "chromium-profile")
+    yield b
+    b.close()
+    shutil.rmtree(tmp_path / "chromium-profile", ignore_errors=True)
+
+
+def read_status(path: Path) -> dict:
+    try:
+        return json.loads(path.read_text())
+    except (FileNotFoundError, json.JSONDecodeError):
+        return {}
+
+
+def settled_screenshot(browser: Browser, timeout: float = 20.0) -> np.ndarray:
+    """A screenshot once two in a row agree on the 3D view (its first frames fade in).
+
+    Only the left part of the window is compared: the GUI panel on the right
+    updates its status text all the time.
+    """
+    previous = browser.screenshot()
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        time.sleep(0.5)
+        current = browser.screenshot()
+        view = (slice(None), slice(0, int(0.6 * current.shape[1])))
+        if current.shape == previous.shape and changed(current, previous, view, level=24) < 0.002:
+            return current
+        previous = current
+    raise AssertionError("the rendering did not settle")
+
+
+def changed(a: np.ndarray, b: np.ndarray, box: tuple[slice, slice], level: int = 40) -> float:
+    """Fraction of pixels in ``box`` whose colour differs by more than ``level`` (of 255) between a and b."""
+    return float(np.mean(np.abs(a[box] - b[box]).max(axis=2) > level))
+
+
+def click_label(browser: Browser, text: str) -> None:
+    """Click the GUI input whose label starts with ``text``."""
+    clicked = browser.js(
+        f"""(() => {{
+          const label = [...document.querySelectorAll('label')].find(l => l.textContent.startsWith({text!r}));
+          const input = label && document.getElementById(label.htmlFor);
+          if (!input) return false;
+          input.click();
+          return true;
+        }})()"""
+    )
+    assert clicked, f"no GUI input labelled {text!r}"
+
+
+def status_text(browser: Browser) -> str:
+    return browser.js("document.body.innerText") or ""
+
+
+def test_view_in_headless_chromium(viewer, browser, tmp_path):
+    url, status_file = viewer
+    browser.send("Page.enable")
+    browser.send("Page.navigate", url=url)
+
+    # 1. connected: the server counts the client; the DOM shows the panel, the status, the scene nodes
+    wait_for(lambda: read_status(status_file).get("clients", 0) >= 1, 20, "the server to see the browser")
+    wait_for(lambda: browser.js("!!document.querySelector('[data-scene-node=\"/vessel\"]')"), 20, "scene tree")
+    wait_for(lambda: re.search(r"u = -?\d+\.\d\d m/s", status_text(browser)), 10, "the status line")
+    browser.js("document.querySelector('[data-scene-node=\"/vessel\"]').click()")  # expand /vessel
+    wait_for(lambda: browser.js("!!document.querySelector('[data-scene-node=\"/vessel/hull\"]')"), 10, "hull node")
+    dom = browser.js("document.documentElement.outerHTML")
+    (tmp_path / "dom.html").write_text(dom)
+    for node in ("/vessel", "/vessel/hull", "/water", "/trail", "/wind", "/grid"):
+        assert f'data-scene-node="{node}"' in dom, node
+    text = status_text(browser)
+    assert "usv-mujoco" in text and "open loop" in text and "Speed setpoint [m/s]" in text
+    assert "Pause" in text and "Reset" in text and "Surge speed" in text and "Thruster commands" in text
+
+    # 2. the hull is visible: hiding the vessel changes the centre of the view, not the rest
+    with_hull = settled_screenshot(browser)
+    Image.fromarray(with_hull.astype(np.uint8)).save(tmp_path / "with_hull.png")
+    click_label(browser, "Show vessel")
+    time.sleep(1.0)
+    without_hull = settled_screenshot(browser)
+    Image.fromarray(without_hull.astype(np.uint8)).save(tmp_path / "without_hull.png")
+    click_label(browser, "Show vessel")
+    h, w, _ = with_hull.shape
+    centre = (slice(int(0.35 * h), int(0.75 * h)), slice(int(0.33 * w), int(0.63 * w)))
+    corner = (slice(int(0.75 * h), h - 60), slice(int(0.10 * w), int(0.30 * w)))  # water, left of the axes
+    assert changed(with_hull, without_hull, centre) > 0.05, "no hull in the centre of the view"
+    assert changed(with_hull, without_hull, corner) < 0.01, "the view changed away from the hull"
+    water = np.median(without_hull[centre].reshape(-1, 3), axis=0)
+    hull_pixels = np.abs(with_hull[centre] - water).max(axis=2) > 40
+    assert hull_pixels.mean() > 0.05  # the hull differs from the water behind it
+
+    # 3. the speed setpoint slider drives the simulated boat
+    assert read_status(status_file)["mode"] == "open loop"
+    u_before = read_status(status_file)["u"]
+    focused = browser.js(
+        """(() => {
+          const label = [...document.querySelectorAll('label')].find(l => l.textContent.startsWith('Speed setpoint'));
+          const field = label && document.getElementById(label.htmlFor).parentElement.querySelector('input[type=text]');
+          if (!field) return false;
+          field.focus();
+          field.select();
+          return document.activeElement === field;
+        })()"""
+    )
+    assert focused, "speed setpoint field not found"
+    browser.send("Input.insertText", text=f"{SPEED_SETPOINT}")
+    browser.press("Enter", 13)
+    status = wait_for(
+        lambda: (s := read_status(status_file)).get("speed_setpoint") == SPEED_SETPOINT and s,
+        10,
+        "the setpoint to reach the simulation",
+    )
+    assert status["mode"] == "autopilot"
+    status = wait_for(lambda: (s := read_status(status_file))["u"] > 0.8 and s, 20, "the boat to speed up")
+    assert status["u"] > u_before + 0.7
+
+    def shown_speed() -> float:
+        match = re.search(r"u = (-?\d+\.\d\d) m/s", status_text(browser))
+        return float(match.group(1)) if match else 0.0
+
+    wait_for(lambda: shown_speed() > 0.3, 20, "the page's status line to show the boat under way", every=0.3)
+    assert "autopilot: speed 1.50 m/s" in status_text(browser)
+    Image.fromarray(browser.screenshot().astype(np.uint8)).save(tmp_path / "under_way.png")

@@ -1,0 +1,161 @@
+"""``usv-mujoco view``: run the simulation in real time and watch/steer it in the browser.
+
+Picked up by ``usv_mujoco.cli`` through :func:`register`. This module imports
+only the standard library and the CLI helpers at import time, so other
+sub-commands do not pay for viser or MuJoCo.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import signal
+import sys
+import threading
+from collections.abc import Sequence
+from pathlib import Path
+
+from usv_mujoco.cli import add_environment_args, add_model_args, build_environment, load_from_args, warn
+from usv_mujoco.errors import UsvError
+
+__all__ = ["cmd_view", "main", "register"]
+
+EPILOG = """\
+examples:
+  usv-mujoco view                                  # open http://127.0.0.1:8080
+  usv-mujoco view --speed 1.5 --heading 45         # autopilot: 1.5 m/s towards 45 deg
+  usv-mujoco view --wind 6,90,1,2 --waves 5,0.5    # wind with gusts and waves
+  usv-mujoco view --port 8090 --realtime-factor 4 --status-file status.json
+  usv-mujoco view --host 0.0.0.0                   # reachable from the network (warns)
+
+The simulation runs in its own thread whether or not a browser is connected;
+any number of browsers may connect, leave and come back. Ctrl-C or SIGTERM
+stops it cleanly. The GUI offers pause/resume/reset, speed and heading
+setpoints (autopilot), open-loop thruster sliders, wind and waves, the
+real-time factor, a status line and live plots.
+"""
+
+
+def register(subparsers) -> argparse.ArgumentParser:
+    """Add the ``view`` sub-command to the ``usv-mujoco`` parser."""
+    p = subparsers.add_parser(
+        "view",
+        help="run the simulation in real time in a viser web viewer",
+        description="Simulate the vessel in real time (or a chosen factor) in a background thread and serve "
+        "it with viser: 3D scene, water surface, track, thrust and wind arrows, controls and plots.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=EPILOG,
+    )
+    add_model_args(p)
+    p.add_argument("--host", default="127.0.0.1", help="interface to serve on (default 127.0.0.1: this machine only)")
+    p.add_argument("--port", type=int, default=8080, help="TCP port (default 8080; 0: any free port)")
+    p.add_argument(
+        "--speed", type=float, default=None, metavar="U", help="start the autopilot with a surge speed setpoint [m/s]"
+    )
+    p.add_argument(
+        "--heading",
+        type=float,
+        default=None,
+        metavar="DEG",
+        help="start the autopilot with a heading setpoint, yaw in world ENU [deg CCW from +x]",
+    )
+    add_environment_args(p)
+    p.add_argument(
+        "--realtime-factor", type=float, default=1.0, metavar="F", help="simulated seconds per wall second (default 1)"
+    )
+    p.add_argument("--dt", type=float, default=None, help="time step [s] (default: the model's)")
+    p.add_argument("--fps", type=float, default=20.0, help="scene updates per second (default 20)")
+    p.add_argument(
+        "--status-file",
+        default=None,
+        metavar="PATH",
+        help="write a JSON status (t, position, u, heading, mode, commands ...) there ~5 times a second",
+    )
+    p.add_argument("--json", action="store_true", help="print JSON lines (serving, stopped) instead of text")
+    p.set_defaults(func=cmd_view)
+    return p
+
+
+def _check_args(args) -> None:
+    from usv_mujoco.viewer.realtime import MAX_FACTOR, MIN_FACTOR
+
+    f = args.realtime_factor
+    if not math.isfinite(f) or not MIN_FACTOR <= f <= MAX_FACTOR:
+        raise UsvError(f"--realtime-factor must be in [{MIN_FACTOR:g}, {MAX_FACTOR:g}], got {f:g}")
+    if not 0 <= args.port <= 65535:
+        raise UsvError(f"--port must be in [0, 65535], got {args.port}")
+    if args.speed is not None and (not math.isfinite(args.speed) or abs(args.speed) > 10):
+        raise UsvError(f"--speed must be within ±10 m/s, got {args.speed:g}")
+    if args.heading is not None and not math.isfinite(args.heading):
+        raise UsvError(f"--heading must be a finite angle in degrees, got {args.heading:g}")
+    if not math.isfinite(args.fps) or not 1 <= args.fps <= 60:
+        raise UsvError(f"--fps must be in [1, 60], got {args.fps:g}")
+    if args.status_file is not None and not Path(args.status_file).parent.is_dir():
+        raise UsvError(f"--status-file: folder {Path(args.status_file).parent} does not exist")
+
+
+def cmd_view(args) -> int:
+    from usv_mujoco.viewer.server import ViewerServer, check_port_free, is_loopback
+
+    _check_args(args)
+    environment = build_environment(args)
+    check_port_free(args.host, args.port)  # fail fast, before loading the model
+    if not is_loopback(args.host):
+        warn(
+            f"--host {args.host} serves the viewer beyond this machine: anyone who can reach port "
+            f"{args.port} can watch and control the simulation"
+        )
+    from usv_mujoco.simulation import Simulation
+
+    sim = Simulation(load_from_args(args), environment, dt=args.dt)
+    viewer = ViewerServer(
+        sim,
+        host=args.host,
+        port=args.port,
+        realtime_factor=args.realtime_factor,
+        speed=args.speed,
+        heading=None if args.heading is None else math.radians(args.heading),
+        fps=args.fps,
+        status_file=args.status_file,
+    )
+    stop = threading.Event()
+    received: list[str] = []
+
+    def on_signal(signum, frame) -> None:  # noqa: ARG001
+        received.append(signal.Signals(signum).name)
+        stop.set()
+
+    saved = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        viewer.start()
+        if args.json:
+            print(
+                json.dumps({"event": "serving", "url": viewer.url, "host": args.host, "port": viewer.port}), flush=True
+            )
+        else:
+            print(f"usv-mujoco view: serving {viewer.url} (Ctrl-C to stop)", flush=True)
+        while not stop.wait(0.5):
+            pass
+    finally:
+        viewer.stop()
+        for sig, handler in saved.items():
+            signal.signal(sig, handler)
+    s = viewer.status(running=False)
+    why = received[0] if received else "stop"
+    if args.json:
+        print(json.dumps({"event": "stopped", "signal": why, "t": s["t"], "steps": s["steps"]}), flush=True)
+    else:
+        print(f"usv-mujoco view: stopped by {why} at t = {s['t']:.1f} s", flush=True)
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``usv-mujoco view`` with ``argv`` (the options after ``view``)."""
+    from usv_mujoco.cli import main as cli_main
+
+    return cli_main(["view", *(sys.argv[1:] if argv is None else argv)])
+
+
+if __name__ == "__main__":
+    sys.exit(main())

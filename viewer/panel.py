@@ -1,0 +1,311 @@
+"""The viewer's GUI panel: simulation controls, setpoints, open-loop thrusters, environment, plots.
+
+Every callback that reads or changes the simulation, the pilot or the loop
+takes the simulation lock (``loop.lock``). Callbacks ignore events without a
+client: those come from the server's own programmatic value changes.
+
+Controls:
+
+* Simulation: pause/resume, reset, real-time factor, follow the boat, show the vessel;
+* Autopilot: surge speed setpoint [m/s], heading hold and setpoint [deg]
+  (moving either engages the autopilot);
+* Open loop: one command slider per thruster (its mapping's command range)
+  and an engine-angle slider [deg] where the engine steers (moving any
+  switches to open loop);
+* Environment: wind speed [m/s], direction [deg], gust gain [m/s]; wave
+  period [s] and gain [-] (gain 0: calm);
+* status text (t, u, heading, mode, real-time factor) and live plots of the
+  surge speed versus its setpoint and of the thruster commands (uPlot).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from usv_mujoco.forces.waves import WaveParams
+from usv_mujoco.forces.wind import WindParams
+from usv_mujoco.viewer.pilot import AUTOPILOT
+from usv_mujoco.viewer.realtime import RealTimeLoop, Snapshot
+
+__all__ = ["ControlPanel", "format_status"]
+
+SPEED_RANGE = (-1.0, 3.0)  # [m/s]
+PLOT_SAMPLES = 300  # 30 s at the history's 0.1 s
+SERIES_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
+
+
+def format_status(snap: Snapshot, clients: int) -> str:
+    """The status text (markdown): time, speed, heading, mode, real-time factor, environment."""
+    roll, pitch, yaw = snap.euler
+    lines = [
+        f"**t** = {snap.t:.1f} s · **RTF** {snap.measured_rtf:.2f} (target {snap.realtime_factor:g})"
+        + (" · **paused**" if snap.paused else ""),
+        f"**u** = {snap.nu[0]:.2f} m/s · **heading** {math.degrees(yaw):.1f}°",
+    ]
+    if snap.mode == AUTOPILOT:
+        sp = "off" if snap.speed_setpoint is None else f"{snap.speed_setpoint:.2f} m/s"
+        hd = "free" if snap.heading_setpoint is None else f"{math.degrees(snap.heading_setpoint):.0f}°"
+        lines.append(f"**autopilot**: speed {sp}, heading {hd}")
+    else:
+        cmds = ", ".join(f"{n} {c:+.2f}" for n, c in zip(snap.names, snap.commands))
+        lines.append(f"**open loop**: {cmds}")
+    wind = float(np.linalg.norm(snap.wind_world[0:2]))
+    lines.append(f"wind {wind:.1f} m/s · waves {'on' if snap.waves else 'off'} · clients {clients}")
+    if snap.error:
+        lines.append(f"**stopped**: {snap.error} — press Reset")
+    return "  \n".join(lines)
+
+
+class ControlPanel:
+    """Builds the GUI on ``server`` and keeps its read-outs current.
+
+    Args:
+        server: the viser server.
+        loop: the simulation thread (its lock, sim and pilot).
+        scene: the VesselScene (for "show vessel").
+        autopilot_name: which autopilot drives the closed loop (shown in the panel).
+    """
+
+    def __init__(self, server, loop: RealTimeLoop, scene, autopilot_name: str = "") -> None:
+        self.server = server
+        self.loop = loop
+        self.sim = loop.sim
+        self.pilot = loop.pilot
+        self.scene = scene
+        self._build(autopilot_name)
+
+    # ---------------------------------------------------------------- build
+    def _build(self, autopilot_name: str) -> None:
+        gui = self.server.gui
+        sim, pilot = self.sim, self.pilot
+        self.status = gui.add_markdown("**t** = 0.0 s")
+        with gui.add_folder("Simulation"):
+            self.pause_button = gui.add_button("Pause")
+            self.reset_button = gui.add_button("Reset")
+            rtf = self.loop.realtime_factor
+            self.rtf_slider = gui.add_slider(
+                "Real-time factor", min=min(0.1, rtf), max=max(10.0, rtf), step=0.1, initial_value=rtf
+            )
+            self.follow_box = gui.add_checkbox("Follow boat", True)
+            self.vessel_box = gui.add_checkbox("Show vessel", True)
+        with gui.add_folder("Autopilot"):
+            sp = pilot.speed_setpoint
+            self.speed_slider = gui.add_slider(
+                "Speed setpoint [m/s]",
+                min=min(SPEED_RANGE[0], math.floor(sp or 0.0)),
+                max=max(SPEED_RANGE[1], math.ceil(sp or 0.0)),
+                step=0.1,
+                initial_value=0.0 if sp is None else round(sp, 1),
+                hint="Surge speed setpoint; changing it engages the autopilot",
+            )
+            hd = pilot.heading_setpoint
+            self.hold_box = gui.add_checkbox("Hold heading", hd is not None)
+            self.heading_slider = gui.add_slider(
+                "Heading setpoint [deg]",
+                min=-180.0,
+                max=180.0,
+                step=1.0,
+                initial_value=0.0 if hd is None else round(math.degrees(math.remainder(hd, 2 * math.pi))),
+                hint="Yaw setpoint, world ENU, counter-clockwise from +x (east); engages the autopilot",
+            )
+            self.engage_button = gui.add_button("Engage autopilot", hint="Back to closed loop with these setpoints")
+            if autopilot_name:
+                gui.add_markdown(f"<small>{autopilot_name}</small>")
+        self.command_sliders = {}
+        self.angle_sliders = {}
+        with gui.add_folder("Open loop", expand_by_default=False):
+            for name in sim.thrusters.names:
+                lo, hi = sim.params.thruster(name).mapping.command_range
+                self.command_sliders[name] = gui.add_slider(
+                    f"{name} command",
+                    min=lo,
+                    max=hi,
+                    step=(hi - lo) / 200,
+                    initial_value=0.0,
+                    hint="Open-loop thruster command (mapping units); switches to open loop",
+                )
+            for name in sim.thrusters.names:
+                lim = math.degrees(sim.params.thruster(name).max_angle)
+                if lim > 0:
+                    self.angle_sliders[name] = gui.add_slider(
+                        f"{name} angle [deg]", min=-lim, max=lim, step=1.0, initial_value=0.0
+                    )
+        env = sim.environment
+        wind = env.wind or WindParams()
+        waves = env.waves
+        with gui.add_folder("Environment", expand_by_default=False):
+            self.wind_speed = gui.add_slider(
+                "Wind speed [m/s]", min=0.0, max=max(30.0, wind.speed), step=0.5, initial_value=wind.speed
+            )
+            self.wind_dir = gui.add_slider(
+                "Wind towards [deg]",
+                min=-180.0,
+                max=180.0,
+                step=5.0,
+                initial_value=float(round(math.degrees(math.remainder(wind.direction, 2 * math.pi)))),
+            )
+            self.gust_gain = gui.add_slider(
+                "Gust gain [m/s]", min=0.0, max=max(10.0, wind.gust_gain), step=0.1, initial_value=wind.gust_gain
+            )
+            period = waves.period if waves is not None else WaveParams().period
+            gain = waves.gain if waves is not None else 0.0
+            self.wave_period = gui.add_slider(
+                "Wave period [s]", min=1.0, max=max(20.0, period), step=0.5, initial_value=period
+            )
+            self.wave_gain = gui.add_slider("Wave gain [-]", min=0.0, max=max(3.0, gain), step=0.05, initial_value=gain)
+        with gui.add_folder("Plots"):
+            z = np.zeros(2)
+            self.speed_plot = gui.add_uplot(
+                data=(np.array([0.0, 0.1]), z, z),
+                series=(
+                    {"label": "t [s]"},
+                    {"label": "u [m/s]", "stroke": SERIES_COLOURS[0], "width": 2},
+                    {"label": "setpoint [m/s]", "stroke": SERIES_COLOURS[1], "width": 1, "dash": [6, 4]},
+                ),
+                title="Surge speed",
+                scales={"x": {"time": False}},
+                aspect=1.6,
+            )
+            names = sim.thrusters.names
+            self.command_plot = gui.add_uplot(
+                data=(np.array([0.0, 0.1]), *([z] * len(names))),
+                series=(
+                    {"label": "t [s]"},
+                    *(
+                        {"label": n, "stroke": SERIES_COLOURS[i % len(SERIES_COLOURS)], "width": 2}
+                        for i, n in enumerate(names)
+                    ),
+                ),
+                title="Thruster commands",
+                scales={"x": {"time": False}},
+                aspect=1.6,
+            )
+        self._connect()
+
+    # ------------------------------------------------------------ callbacks
+    def _connect(self) -> None:
+        loop, pilot = self.loop, self.pilot
+
+        @self.pause_button.on_click
+        def _(event) -> None:
+            if loop.paused:
+                loop.resume()
+            else:
+                loop.pause()
+            self.pause_button.label = "Resume" if loop.paused else "Pause"
+
+        @self.reset_button.on_click
+        def _(event) -> None:
+            loop.reset()
+
+        @self.rtf_slider.on_update
+        def _(event) -> None:
+            if event.client is not None:
+                loop.realtime_factor = float(self.rtf_slider.value)
+
+        @self.follow_box.on_update
+        def _(event) -> None:
+            self.scene.follow = bool(self.follow_box.value)
+
+        @self.vessel_box.on_update
+        def _(event) -> None:
+            self.scene.set_vessel_visible(bool(self.vessel_box.value))
+
+        @self.speed_slider.on_update
+        def _(event) -> None:
+            if event.client is None:
+                return
+            with loop.lock:
+                pilot.set_speed(float(self.speed_slider.value))
+                self._apply_heading_hold()
+
+        @self.hold_box.on_update
+        def _(event) -> None:
+            if event.client is None:
+                return
+            with loop.lock:
+                self._apply_heading_hold()
+
+        @self.heading_slider.on_update
+        def _(event) -> None:
+            if event.client is None:
+                return
+            self.hold_box.value = True
+            with loop.lock:
+                self._apply_heading_hold()
+
+        @self.engage_button.on_click
+        def _(event) -> None:
+            with loop.lock:
+                if pilot.speed_setpoint is None:
+                    pilot.set_speed(float(self.speed_slider.value))
+                self._apply_heading_hold()
+                pilot.engage_autopilot()
+
+        for name, slider in self.command_sliders.items():
+            slider.on_update(self._command_callback(name, slider))
+        for name, slider in self.angle_sliders.items():
+            slider.on_update(self._angle_callback(name, slider))
+        for handle in (self.wind_speed, self.wind_dir, self.gust_gain, self.wave_period, self.wave_gain):
+            handle.on_update(self._environment_callback)
+
+    def _apply_heading_hold(self) -> None:
+        """Heading setpoint from the checkbox and slider (lock held)."""
+        if self.hold_box.value:
+            self.pilot.set_heading(math.radians(float(self.heading_slider.value)))
+        else:
+            self.pilot.set_heading(None)
+
+    def _command_callback(self, name: str, slider):
+        def callback(event) -> None:
+            if event.client is None:
+                return
+            with self.loop.lock:
+                self.pilot.set_command(name, float(slider.value))
+
+        return callback
+
+    def _angle_callback(self, name: str, slider):
+        def callback(event) -> None:
+            if event.client is None:
+                return
+            with self.loop.lock:
+                self.pilot.set_angle(name, math.radians(float(slider.value)))
+
+        return callback
+
+    def _environment_callback(self, event) -> None:
+        if event.client is None:
+            return
+        with self.loop.lock:
+            env = self.sim.environment
+            old_wind = env.wind or WindParams()
+            wind = replace(
+                old_wind,
+                speed=float(self.wind_speed.value),
+                direction=math.radians(float(self.wind_dir.value)),
+                gust_gain=float(self.gust_gain.value),
+            )
+            old_waves = env.waves or WaveParams()
+            waves = replace(old_waves, period=float(self.wave_period.value), gain=float(self.wave_gain.value))
+            self.sim.set_environment(replace(env, wind=wind, waves=waves if waves.gain > 0 else None))
+
+    # --------------------------------------------------------------- update
+    def update_status(self, snap: Snapshot, clients: int) -> None:
+        self.status.content = format_status(snap, clients)
+        label = "Resume" if snap.paused else "Pause"
+        if self.pause_button.label != label:
+            self.pause_button.label = label
+
+    def update_plots(self, history: dict[str, np.ndarray]) -> None:
+        """Show the last PLOT_SAMPLES samples of the loop's history."""
+        history = {k: v[-PLOT_SAMPLES:] for k, v in history.items()}
+        t = history["t"]
+        if len(t) < 2:
+            return
+        self.speed_plot.data = (t, history["u"], history["setpoint"])
+        cmds = history["commands"]
+        self.command_plot.data = (t, *(cmds[:, i] for i in range(cmds.shape[1])))

@@ -1,0 +1,196 @@
+"""Where each step's thruster commands come from: open-loop sliders or the autopilot.
+
+:class:`Pilot` holds the control mode. Setting a speed or heading setpoint
+switches to the autopilot; moving an open-loop thruster slider switches to
+open loop. The autopilot is ``usv_mujoco.controllers.autopilot.Autopilot``
+when that module imports and accepts the vessel; otherwise the small private
+:class:`FallbackAutopilot` below (same interface) stands in.
+
+The Pilot is not thread-safe by itself: the viewer calls it only under the
+simulation lock (see :mod:`usv_mujoco.viewer.realtime`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Protocol
+
+import numpy as np
+
+from usv_mujoco.errors import UsvError
+
+__all__ = ["OPEN_LOOP", "AUTOPILOT", "Autopilot", "FallbackAutopilot", "Pilot", "make_autopilot"]
+
+OPEN_LOOP = "open loop"
+AUTOPILOT = "autopilot"
+
+
+class Autopilot(Protocol):
+    """What the viewer needs from a speed/heading autopilot."""
+
+    def commands(self, t: float, x: float, y: float, yaw: float, u: float, v: float, r: float) -> dict[str, float]: ...
+
+    def set_speed(self, speed: float | None) -> None: ...
+
+    def set_heading(self, heading: float | None) -> None: ...
+
+
+def _wrap(angle: float) -> float:
+    """Wrap an angle [rad] to [-π, π)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+class FallbackAutopilot:
+    """Proportional surge-speed loop + heading PD, for any number of thrusters.
+
+    Normalised surge demand ``s = U/speed_scale + speed_gain (U - u)`` and yaw
+    demand ``n = heading_gain wrap(ψ_d - ψ) - yaw_rate_gain r`` (n = -k_r r
+    without a heading setpoint), both dimensionless; thruster i gets
+    ``s - sign(y_i) n`` (port thrusters, y > 0, push less to turn
+    counter-clockwise), clipped to [-1, 1] and scaled into its command range.
+
+    Args:
+        lateral_positions: body-y of each thruster relative to the CoM [m], by name.
+        command_ranges: (low, high) command range per name.
+        speed_scale: speed [m/s] reached at full forward demand (feed-forward).
+        speed_gain: surge gain [1/(m/s)]; heading_gain [1/rad]; yaw_rate_gain [s/rad].
+    """
+
+    def __init__(
+        self,
+        lateral_positions: Mapping[str, float],
+        command_ranges: Mapping[str, tuple[float, float]],
+        speed_scale: float = 2.2,
+        speed_gain: float = 1.0,
+        heading_gain: float = 0.8,
+        yaw_rate_gain: float = 1.5,
+    ) -> None:
+        if set(lateral_positions) != set(command_ranges):
+            raise UsvError("fallback autopilot: lateral_positions and command_ranges name different thrusters")
+        self.names = tuple(lateral_positions)
+        self._side = {n: float(np.sign(lateral_positions[n])) for n in self.names}
+        self._ranges = {n: (float(command_ranges[n][0]), float(command_ranges[n][1])) for n in self.names}
+        self.speed_scale = speed_scale
+        self.speed_gain = speed_gain
+        self.heading_gain = heading_gain
+        self.yaw_rate_gain = yaw_rate_gain
+        self.speed: float | None = None
+        self.heading: float | None = None
+
+    def set_speed(self, speed: float | None) -> None:
+        """Surge speed setpoint [m/s]; None: no surge demand."""
+        self.speed = None if speed is None else float(speed)
+
+    def set_heading(self, heading: float | None) -> None:
+        """Heading setpoint [rad] (ENU, CCW from +x); None: yaw-rate damping only."""
+        self.heading = None if heading is None else float(heading)
+
+    def reset(self) -> None:
+        """No internal state to forget (kept for interface parity)."""
+
+    def commands(self, t: float, x: float, y: float, yaw: float, u: float, v: float, r: float) -> dict[str, float]:
+        del t, x, y, v
+        surge = 0.0 if self.speed is None else self.speed / self.speed_scale + self.speed_gain * (self.speed - u)
+        if self.heading is None:
+            turn = -self.yaw_rate_gain * r
+        else:
+            turn = self.heading_gain * _wrap(self.heading - yaw) - self.yaw_rate_gain * r
+        out = {}
+        for name in self.names:
+            demand = min(max(surge - self._side[name] * turn, -1.0), 1.0)
+            lo, hi = self._ranges[name]
+            out[name] = demand * hi if demand >= 0 else -demand * lo
+        return out
+
+
+def make_autopilot(params, center_of_mass: Sequence[float]) -> tuple[Autopilot, str]:
+    """The controller library's Autopilot for this vessel, else the fallback.
+
+    Args:
+        params: the vessel's VesselParams.
+        center_of_mass: CoM in body axes relative to base_link [m].
+
+    Returns:
+        (autopilot, description) — description names which one and why.
+    """
+    try:
+        from usv_mujoco.controllers.autopilot import Autopilot as LibraryAutopilot
+    except ImportError as exc:
+        reason = f"usv_mujoco.controllers.autopilot unavailable ({exc})"
+    else:
+        try:
+            return LibraryAutopilot.from_params(params, center_of_mass), "usv_mujoco.controllers Autopilot"
+        except UsvError as exc:
+            reason = str(exc)
+    com_y = float(center_of_mass[1])
+    fallback = FallbackAutopilot(
+        {t.name: t.position[1] - com_y for t in params.thrusters},
+        {t.name: t.mapping.command_range for t in params.thrusters},
+    )
+    return fallback, f"viewer fallback P/PD autopilot: {reason}"
+
+
+class Pilot:
+    """The control mode and the commands it gives each step.
+
+    Args:
+        names: thruster names (in the ThrusterBank's order).
+        autopilot: the closed-loop controller.
+    """
+
+    def __init__(self, names: Sequence[str], autopilot: Autopilot) -> None:
+        self.names = tuple(names)
+        self.autopilot = autopilot
+        self.mode = OPEN_LOOP
+        self.open_loop = dict.fromkeys(self.names, 0.0)
+        self.open_loop_angles = dict.fromkeys(self.names, 0.0)
+        self._zero_angles = dict.fromkeys(self.names, 0.0)
+        self.speed_setpoint: float | None = None
+        self.heading_setpoint: float | None = None
+
+    # ------------------------------------------------------------ setpoints
+    def set_speed(self, speed: float | None) -> None:
+        """Surge speed setpoint [m/s]; switches to the autopilot (None: no surge demand)."""
+        self.speed_setpoint = None if speed is None else float(speed)
+        self.autopilot.set_speed(self.speed_setpoint)
+        self.mode = AUTOPILOT
+
+    def set_heading(self, heading: float | None) -> None:
+        """Heading setpoint [rad]; switches to the autopilot (None: yaw-rate damping only)."""
+        self.heading_setpoint = None if heading is None else float(heading)
+        self.autopilot.set_heading(self.heading_setpoint)
+        self.mode = AUTOPILOT
+
+    def set_command(self, name: str, value: float) -> None:
+        """Open-loop command of one thruster (mapping units); switches to open loop."""
+        if name not in self.open_loop:
+            raise UsvError(f"unknown thruster {name!r}; this vessel has: {', '.join(self.names)}")
+        self.open_loop[name] = float(value)
+        self.mode = OPEN_LOOP
+
+    def set_angle(self, name: str, angle: float) -> None:
+        """Open-loop engine angle [rad] of one thruster; switches to open loop."""
+        if name not in self.open_loop_angles:
+            raise UsvError(f"unknown thruster {name!r}; this vessel has: {', '.join(self.names)}")
+        self.open_loop_angles[name] = float(angle)
+        self.mode = OPEN_LOOP
+
+    def engage_autopilot(self) -> None:
+        """Back to the autopilot with the current setpoints."""
+        self.mode = AUTOPILOT
+
+    def reset(self) -> None:
+        """Forget controller history (after a simulation reset: time restarts at 0)."""
+        reset = getattr(self.autopilot, "reset", None)
+        if reset is not None:
+            reset()
+
+    # ------------------------------------------------------------- commands
+    def step_inputs(self, sim) -> tuple[Mapping[str, float], Mapping[str, float]]:
+        """(commands, angles) for the next step of ``sim`` (reads its state)."""
+        if self.mode == OPEN_LOOP:
+            return self.open_loop, self.open_loop_angles
+        s = sim.state()
+        cmd = self.autopilot.commands(s.t, s.position[0], s.position[1], s.euler[2], s.nu[0], s.nu[1], s.nu[5])
+        return cmd, self._zero_angles

@@ -1,0 +1,289 @@
+"""The viser scene: vessel bodies, steering engines, water, trail, thrust and wind arrows.
+
+Built once from the model; :meth:`VesselScene.update` then only moves frames
+and replaces small arrays, inside ``server.atomic()`` so a client applies a
+frame's changes together.
+
+Following the boat (:attr:`VesselScene.follow`, on by default) shifts every
+top-level node by the boat's horizontal position, so the boat stays at the
+scene origin and the water, grid and trail move past it; the cameras are
+never touched, so each user orbits and zooms freely and "Reset View" returns
+to the initial view of the boat.
+
+Scene tree (world ENU, z up, shifted when following):
+
+* ``/vessel/<body>`` — one frame per body that has visual geoms, posed from
+  the simulation (the hull: ``/vessel/hull``, from its free joint; others
+  from ``xpos``/``xquat``); its geoms are meshes below it, in the body frame;
+* ``/vessel/hull/engine_<name>`` — a child frame at the steering pivot (site
+  ``engine_<name>``) holding the geoms of ``params.engine_geoms[name]``,
+  rotated about its z by the engine angle;
+* ``/vessel/hull/thrust_<name>`` — an arrow along the thrust whose head is
+  at the propeller point (the force's point of application; the shaft trails
+  behind it, clear of the hull), ``THRUST_SCALE`` m per N (hidden below 1 N);
+* ``/water`` — the surface grid (fine around the boat, a skirt to the
+  horizon), heights from the simulation's own ``elevation(x, y, t)``,
+  following the boat; ``/grid`` — a calm-level reference grid;
+* ``/trail`` — line segments through the recent track, on the surface (as
+  the trail is refreshed); ``/wind`` — an arrow above the boat, ``WIND_SCALE``
+  m per m/s;
+* ``/light_ambient``, ``/light_sun`` — lights added to viser's defaults (no
+  HDRI environment map: it takes tens of seconds on software WebGL).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import mujoco
+import numpy as np
+
+from usv_mujoco.viewer.geometry import GeomMesh, WaterGrid, visual_meshes
+from usv_mujoco.viewer.realtime import Snapshot
+
+if TYPE_CHECKING:
+    import viser
+
+__all__ = ["THRUST_SCALE", "WIND_SCALE", "VesselScene"]
+
+#: Arrow length per newton of thrust [m/N].
+THRUST_SCALE = 0.01
+#: Arrow length per m/s of wind [m/(m/s)].
+WIND_SCALE = 0.3
+WIND_ARROW_HEIGHT = 3.0
+#: The trail floats this far above the (wavy) surface [m].
+TRAIL_HEIGHT = 0.2
+
+WATER_RGB = (38, 110, 160)
+TRAIL_RGB = (255, 140, 0)
+THRUST_RGB = (230, 40, 40)
+WIND_RGB = (240, 240, 255)
+
+
+def _quat_z(angle: float) -> np.ndarray:
+    return np.array([math.cos(angle / 2), 0.0, 0.0, math.sin(angle / 2)])
+
+
+class VesselScene:
+    """Scene nodes of one simulated vessel on a viser server.
+
+    Args:
+        server: the viser server.
+        model: the compiled MjModel.
+        params: the vessel's VesselParams (engine_geoms, thruster names).
+        hull_body: index of the simulated (free-floating) body.
+        water: the water grid (default 60 m, 1 m spacing).
+        trail_points: samples of the track shown.
+    """
+
+    def __init__(
+        self,
+        server,
+        model: mujoco.MjModel,
+        params,
+        hull_body: int,
+        water: WaterGrid | None = None,
+        trail_points: int = 600,
+    ) -> None:
+        self.server = server
+        self.scene = server.scene
+        self.model = model
+        self.hull_body = hull_body
+        self.names = tuple(params.thruster_names)
+        self.water = water or WaterGrid()
+        self.trail_points = trail_points
+        self.meshes: list[GeomMesh] = visual_meshes(model)
+        self.body_frames: dict[int, viser.FrameHandle] = {}
+        self.engine_frames: dict[str, viser.FrameHandle] = {}
+        self.mesh_handles: dict[str, viser.MeshHandle] = {}
+        self._water_centre: tuple[float, float] | None = None
+        self._offset = (0.0, 0.0, 0.0)
+        self.water_level = float(params.buoyancy.water_level)
+        self._water_t: float | None = None
+        self._trail_len = -1
+        self._epoch = -1
+        self.follow = True
+        self._build(params)
+
+    # ---------------------------------------------------------------- build
+    def _body_path(self, body_id: int) -> str:
+        name = self.model.body(body_id).name or f"body_{body_id}"
+        return f"/vessel/{name}"
+
+    def _build(self, params) -> None:
+        sc = self.scene
+        sc.set_up_direction("+z")
+        # No HDRI environment map: the default lights alone render at once, also on software
+        # WebGL (decoding the HDRI there takes tens of seconds, the scene stays washed out meanwhile).
+        sc.configure_environment_map(None)
+        sc.add_light_ambient("/light_ambient", intensity=0.6)
+        sc.add_light_directional("/light_sun", intensity=1.2, position=(-6.0, -8.0, 12.0))
+        self.root_frame = sc.add_frame("/vessel", show_axes=False)
+        engine_of = {geom: name for name, geoms in params.engine_geoms.items() for geom in geoms}
+        for body in sorted({m.body_id for m in self.meshes}):
+            self.body_frames[body] = sc.add_frame(self._body_path(body), show_axes=False)
+        pivots = {}
+        for name in params.engine_geoms:
+            pivots[name] = self._pivot(params, name)
+            path = f"{self._body_path(self.hull_body)}/engine_{name}"
+            self.engine_frames[name] = sc.add_frame(path, show_axes=False, position=pivots[name])
+        for m in self.meshes:
+            engine = engine_of.get(m.name) if m.body_id == self.hull_body else None
+            verts = np.asarray(m.mesh.vertices, dtype=float)
+            if engine is not None:
+                path = f"{self._body_path(self.hull_body)}/engine_{engine}/{m.name}"
+                verts = verts - pivots[engine]
+            else:
+                path = f"{self._body_path(m.body_id)}/{m.name}"
+            self.mesh_handles[m.name] = sc.add_mesh_simple(
+                path,
+                vertices=verts,
+                faces=np.asarray(m.mesh.faces),
+                color=m.rgb255,
+                opacity=None if m.rgba[3] >= 0.999 else m.rgba[3],
+                flat_shading=m.geom_type in ("box", "mesh"),
+            )
+        hull = self._body_path(self.hull_body)
+        self.thrust_arrows = [
+            sc.add_arrows(
+                f"{hull}/thrust_{name}",
+                points=np.zeros((1, 2, 3)),
+                colors=THRUST_RGB,
+                shaft_radius=0.03,
+                head_radius=0.08,
+                head_length=0.2,
+                visible=False,
+            )
+            for name in self.names
+        ]
+        self.wind_arrow = sc.add_arrows(
+            "/wind",
+            points=np.zeros((1, 2, 3)),
+            colors=WIND_RGB,
+            shaft_radius=0.05,
+            head_radius=0.15,
+            head_length=0.4,
+            visible=False,
+        )
+        self.trail = sc.add_line_segments(
+            "/trail", points=np.zeros((1, 2, 3)), colors=TRAIL_RGB, thickness=0.08, visible=False
+        )
+        self.grid = sc.add_grid(
+            "/grid",
+            width=200.0,
+            height=200.0,
+            cell_size=5.0,
+            section_size=25.0,
+            plane="xy",
+            infinite_grid=True,
+            fade_distance=150.0,
+            position=(0.0, 0.0, float(params.buoyancy.water_level) + 0.01),
+        )
+        w = self.water
+        flat = w.vertices(lambda x, y, t: 0.0, (0.0, 0.0), 0.0, float(params.buoyancy.water_level))
+        self.water_mesh = sc.add_mesh_simple(
+            "/water",
+            vertices=flat,
+            faces=w.faces,
+            color=WATER_RGB,
+            opacity=0.8,
+            side="front",
+            cast_shadow=False,
+            receive_shadow=False,
+        )
+        self.server.initial_camera.position = (-8.0, -6.0, 4.5)
+        self.server.initial_camera.look_at = (0.0, 0.0, 0.5)
+        self.server.initial_camera.up = (0.0, 0.0, 1.0)
+
+    def _pivot(self, params, name: str) -> np.ndarray:
+        sid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, f"engine_{name}")
+        if sid >= 0:
+            return np.array(self.model.site_pos[sid], dtype=float)
+        return np.asarray(params.thruster(name).pivot, dtype=float)
+
+    # --------------------------------------------------------------- update
+    def set_vessel_visible(self, visible: bool) -> None:
+        for frame in self.body_frames.values():
+            frame.visible = visible
+
+    def update(self, snap: Snapshot, trail_xy: np.ndarray | None = None) -> None:
+        """Move everything to ``snap`` (trail_xy: (k, 2) recent positions, oldest first)."""
+        if self.follow:
+            self._offset = (-float(snap.position[0]), -float(snap.position[1]), 0.0)
+        else:
+            self._offset = (0.0, 0.0, 0.0)
+        with self.server.atomic():
+            off = self._offset
+            self.root_frame.position = off
+            self.trail.position = off
+            self.wind_arrow.position = off
+            self.grid.position = (off[0], off[1], self.water_level + 0.01)
+            for body, frame in self.body_frames.items():
+                if body == self.hull_body:  # the free joint's current pose (xpos lags one step)
+                    frame.position = snap.position
+                    frame.wxyz = snap.quat
+                elif body > 0:
+                    frame.position = snap.body_xpos[body]
+                    frame.wxyz = snap.body_xquat[body]
+            for i, name in enumerate(snap.names):
+                engine = self.engine_frames.get(name)
+                if engine is not None:
+                    engine.wxyz = _quat_z(float(snap.angles[i]))
+                self._update_thrust(i, snap)
+            self._update_wind(snap)
+            self._update_water(snap)
+            if trail_xy is not None:
+                self._update_trail(snap, trail_xy)
+
+    def _update_thrust(self, i: int, snap: Snapshot) -> None:
+        arrow = self.thrust_arrows[i]
+        thrust = float(snap.thrust[i])
+        if abs(thrust) < 1.0:
+            arrow.visible = False
+            return
+        p = snap.thrust_points[i]
+        arrow.points = np.array([[p - THRUST_SCALE * thrust * snap.thrust_directions[i], p]], dtype=np.float32)
+        arrow.visible = True
+
+    def _update_wind(self, snap: Snapshot) -> None:
+        w = snap.wind_world
+        speed = float(np.linalg.norm(w))
+        if speed < 0.05:
+            self.wind_arrow.visible = False
+            return
+        base = np.array([snap.position[0], snap.position[1], WIND_ARROW_HEIGHT])
+        self.wind_arrow.points = np.array([[base, base + WIND_SCALE * w]], dtype=np.float32)
+        self.wind_arrow.visible = True
+
+    def _update_water(self, snap: Snapshot) -> None:
+        w = self.water
+        centre = w.centre(float(snap.position[0]), float(snap.position[1]))
+        waves = snap.waves
+        moved = centre != self._water_centre
+        off = self._offset
+        if waves and (snap.t != self._water_t or moved):
+            self.water_mesh.vertices = w.vertices(snap.elevation, centre, snap.t, snap.water_level)
+            self._water_t = snap.t
+        elif not waves and self._water_t is not None:  # waves switched off: flatten once
+            self.water_mesh.vertices = w.vertices(snap.elevation, centre, snap.t, snap.water_level)
+            self._water_t = None
+        self._water_centre = centre
+        position = (centre[0] + off[0], centre[1] + off[1], 0.0)
+        self.water_mesh.position = position
+
+    def _update_trail(self, snap: Snapshot, xy: np.ndarray) -> None:
+        xy = xy[-self.trail_points :]
+        if snap.epoch != self._epoch:
+            self._epoch = snap.epoch
+            self._trail_len = -1
+        if len(xy) < 2:
+            if self._trail_len != 0:
+                self.trail.visible = False
+                self._trail_len = 0
+            return
+        z = snap.water_level + TRAIL_HEIGHT + np.broadcast_to(snap.elevation(xy[:, 0], xy[:, 1], snap.t), len(xy))
+        pts = np.column_stack([xy, z]).astype(np.float32)
+        self.trail.points = np.stack([pts[:-1], pts[1:]], axis=1)
+        self.trail.visible = True
+        self._trail_len = len(xy)
