@@ -10,6 +10,7 @@ import argparse
 import json
 import math
 import os
+import re
 import sys
 import tempfile
 from collections.abc import Sequence
@@ -21,15 +22,38 @@ EPILOG_RUN = """\
 examples:
   usv-mujoco run --command left=0.6 --command right=0.6 --duration 60
   usv-mujoco run --command left=0.3 --command right=0.8 --duration 90 --out turn
+  usv-mujoco run --speed 1.5 --heading 45 --duration 60 --out hold
+  usv-mujoco run --waypoints "30,0;30,30;0,30" --duration 150 --out square
   usv-mujoco run --wind 5,90,1,2 --waves 5,0.3 --duration 120 --seed 7
+  usv-mujoco run --initial-z 2 --duration 20 --out drop       # dropped from 2 m
   usv-mujoco run --model path/to/vessel.urdf.xacro --package my_pkg=path/to/my_pkg
 
-outputs (in --out): log.csv (t,x,y,z,roll,pitch,yaw,u,v,w,p,q,r, then
-cmd_<thruster>,thrust_<thruster> per thruster, then angle_<thruster>,sat_<thruster>),
-summary.json, track.png, speeds.png, attitude.png, thrust.png.
-Frames: pose of base_link in world ENU (z up, yaw counter-clockwise from +x, ZYX
-Euler angles in rad); velocities of the base_link origin in body FLU axes.
+commands: --command NAME=VALUE sets one thruster's command for the whole run
+(open loop). VRX 1 thrusters take [-maxCmd, maxCmd] (the WAM-V: [-1, 1]);
+VRX 2 thrusters take newtons within [maxForceRev, maxForceFwd]. A value outside
+that range is clamped, with a warning, and the log shows the clamped value;
+an unknown thruster name or a NaN/inf value is refused. --speed, --heading,
+--waypoints and --scenario run the closed-loop autopilot instead.
+
+outputs (in --out, created if missing; every file is written to a temporary
+file and renamed, so no half-written file is left): log.csv
+(t,x,y,z,roll,pitch,yaw,u,v,w,p,q,r, then cmd_<thruster>,thrust_<thruster> per
+thruster, then angle_<thruster>,sat_<thruster>), summary.json, track.png,
+speeds.png, attitude.png, thrust.png (scope.png in closed loop).
+Frames: pose of base_link in world ENU (z up, yaw counter-clockwise from +x,
+ZYX Euler angles in rad); velocities of the base_link origin in body FLU axes.
+
+exit status:
+  0    completed
+  2    bad input (one "usv-mujoco: error:" line, nothing written), or the
+       simulation diverged (log.csv up to the divergence, summary.json with
+       "error" naming the time, step and likely cause)
+  130  interrupted by Ctrl-C (SIGINT), 143 by SIGTERM: log.csv so far and
+       summary.json with "interrupted": true are written
 """
+
+#: most rows kept in memory for log.csv when --log-every is not given (about 170 MB)
+MAX_LOG_ROWS = 1_000_000
 
 
 # ---------------------------------------------------------------- parsing
@@ -102,24 +126,81 @@ def parse_current(text: str | None):
 
 
 def check_out_dir(path: Path) -> Path:
-    """Create ``path`` if needed and make sure it is writable (before any work)."""
+    """Make sure ``path`` is, or can be created as, a writable folder (before any work).
+
+    Leaves the file system as it was: folders created for the check are
+    removed again, so bad input rejected later leaves no output behind. The
+    command creates the folder when it writes (:func:`make_out_dir`).
+    """
+    path = Path(path)
+    missing = []
+    probe = path
+    while not probe.exists() and not probe.is_symlink() and probe != probe.parent:
+        missing.append(probe)
+        probe = probe.parent
+    if probe.exists() and not probe.is_dir():
+        if probe == path:
+            raise UsvError(f"--out {path} is a file, not a folder")
+        raise UsvError(f"cannot create output folder {path}: {probe} is a file, not a folder")
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise UsvError(f"cannot create output folder {path}: {exc.strerror}") from None
-    if not path.is_dir():
-        raise UsvError(f"--out {path} is not a folder")
     try:
         fd, tmp = tempfile.mkstemp(dir=path, prefix=".write-test-")
         os.close(fd)
         os.unlink(tmp)
     except OSError as exc:
         raise UsvError(f"output folder {path} is not writable: {exc.strerror}") from None
+    finally:
+        for folder in missing:  # deepest first
+            try:
+                folder.rmdir()
+            except OSError:
+                break
+    return path
+
+
+def make_out_dir(path: Path) -> Path:
+    """Create the output folder (checked before by :func:`check_out_dir`)."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsvError(f"cannot create output folder {path}: {exc.strerror}") from None
     return path
 
 
 def warn(msg: str) -> None:
     sys.stderr.write(f"usv-mujoco: warning: {msg}\n")
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse with usage errors as one ``usv-mujoco: error:`` line (exit status 2)."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(2, f"usv-mujoco: error: {message} (see '{self.prog} --help')\n")
+
+
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
+    return value
+
+
+def seed_int(text: str) -> int:
+    """argparse type: a seed, an integer >= 0."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
+    return value
 
 
 def add_model_args(p: argparse.ArgumentParser) -> None:
@@ -143,15 +224,25 @@ def add_environment_args(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--wind",
         metavar="SPEED,DIR_DEG[,GAIN,TAU]",
-        help="mean wind [m/s] blowing towards DIR_DEG (ENU, deg from +x), optional OU gust std GAIN [m/s] and correlation time TAU [s]",
+        help="mean wind SPEED [m/s, 0-60] blowing towards DIR_DEG [deg, ENU from +x], optional gusts: "
+        "Ornstein-Uhlenbeck standard deviation GAIN [m/s, 0-30] and correlation time TAU [s, > 0]; "
+        "e.g. 5,90 or 5,90,1,2",
     )
     p.add_argument(
         "--waves",
         metavar="PERIOD,GAIN[,DIR_DEG]",
-        help="Pierson-Moskowitz waves: peak period [s], gain [-], travel direction [deg]",
+        help="Pierson-Moskowitz waves: peak PERIOD [s, 0.1-60], amplitude GAIN [-, 0-20; 1 = the spectrum's "
+        "amplitudes], travel direction DIR_DEG [deg, default 0]; e.g. 5,0.3",
     )
-    p.add_argument("--current", metavar="SPEED,DIR_DEG", help="uniform current [m/s] flowing towards DIR_DEG")
-    p.add_argument("--seed", type=int, default=0, help="seed for gusts and wave phases (default 0)")
+    p.add_argument(
+        "--current", metavar="SPEED,DIR_DEG", help="uniform current SPEED [m/s, 0-10] flowing towards DIR_DEG [deg]"
+    )
+    p.add_argument(
+        "--seed",
+        type=seed_int,
+        default=0,
+        help="seed (integer >= 0) of the gusts and wave phases: the same seed gives the same run (default 0)",
+    )
 
 
 def build_environment(args):
@@ -266,7 +357,7 @@ def check_builtin() -> int:
 
 # ---------------------------------------------------------------- run
 def cmd_run(args) -> int:
-    from usv_mujoco.reports import plot_run, run_summary, write_json
+    """``usv-mujoco run``: every input is checked before anything is written."""
     from usv_mujoco.runner import StopFlag, run_simulation
     from usv_mujoco.simulation import InitialState, Simulation
 
@@ -275,7 +366,7 @@ def cmd_run(args) -> int:
     if not math.isfinite(args.duration) or args.duration <= 0:
         raise UsvError(f"--duration must be > 0 s, got {args.duration}")
     if args.duration > 48 * 3600:
-        raise UsvError(f"--duration must be at most 48 h, got {args.duration} s")
+        raise UsvError(f"--duration must be at most 48 h (172800 s), got {args.duration} s")
     commands = parse_named_values(args.command, "--command")
     angles = parse_named_values(args.angle, "--angle")
     environment = build_environment(args)
@@ -286,31 +377,38 @@ def cmd_run(args) -> int:
         yaw=math.radians(args.initial_yaw),
         speed=args.initial_speed,
     )
+    closed_loop = any(v is not None for v in (args.speed, args.heading, args.waypoints)) or bool(args.scenario)
+    if closed_loop:
+        from usv_mujoco.scenarios import check_closed_loop_args
+
+        check_closed_loop_args(args)
     vessel = load_from_args(args)
     sim = Simulation(vessel, environment, dt=args.dt, full_submersion=args.full_submersion, initial=initial)
-    for name in list(commands) + list(angles):
-        if name not in sim.thrusters.names:
-            raise UsvError(f"unknown thruster {name!r}; this vessel has: {', '.join(sim.thrusters.names)}")
-    for name, value in commands.items():
-        lo, hi = sim.params.thruster(name).mapping.command_range
-        if not lo <= value <= hi:
-            warn(f"command {name}={value:g} is outside [{lo:g}, {hi:g}]; clamped to {min(max(value, lo), hi):g}")
-    out = check_out_dir(Path(args.out))
-    period, dt_hint = sim.stability_hint()
-    if sim.dt > dt_hint:
-        warn(
-            f"dt = {sim.dt:g} s is large for the heave natural period {period:.2f} s; suggest --dt {dt_hint:.4f} or less"
-        )
+    check_thruster_inputs(sim.params, commands, angles)
+    check_gusts(sim)
+    n_steps = int(math.floor(args.duration / sim.dt + 0.5))
+    record_every = log_every(args.log_every, n_steps, sim.dt)
 
     extra_cols: tuple[str, ...] = ()
     extra_fn = None
     controller = None
     scenario_info = None
-    if any(v is not None for v in (args.speed, args.heading, args.waypoints)) or args.scenario:
+    if closed_loop:
         from usv_mujoco.scenarios import build_closed_loop
 
+        if commands:
+            warn("--command is ignored in closed loop (the autopilot sets the commands)")
         controller, extra_cols, extra_fn, scenario_info = build_closed_loop(sim, args)
+    out = check_out_dir(Path(args.out))
+    period, dt_hint = sim.stability_hint()
+    if sim.dt > dt_hint:
+        warn(
+            f"dt = {sim.dt:g} s is large for the heave natural period {period:.2f} s "
+            f"(dt should be at most period/50); suggest --dt {dt_hint:.4f} or less"
+        )
 
+    # Output is written with the StopFlag still installed: a signal arriving
+    # while log.csv and summary.json are written cannot lose them.
     with StopFlag() as stop:
         result = run_simulation(
             sim,
@@ -322,53 +420,120 @@ def cmd_run(args) -> int:
             extra_values=extra_fn,
             stop=stop,
             progress=not args.no_progress,
+            record_every=record_every,
         )
-    rec = result.recorder
-    rec.write_csv(out / "log.csv")
-    summary = run_summary(rec, sim.thrusters.names)
-    summary.update(
-        {
-            "model": str(args.model),
-            "dt": sim.dt,
-            "duration": float(rec.column("t")[-1]),
-            "requested_duration": args.duration,
-            "steps": sim.steps,
-            "wall_time": result.wall_time,
-            "realtime_factor": float(rec.column("t")[-1]) / max(result.wall_time, 1e-9),
-            "interrupted": result.interrupted,
-            "stop_reason": result.stop_reason,
-            "error": result.error,
-            "seed": args.seed,
-            "equilibrium": {"z": sim.equilibrium.z, "pitch": sim.equilibrium.pitch},
-            "environment": {"wind": args.wind, "waves": args.waves, "current": args.current},
-        }
-    )
-    if scenario_info is not None:
-        summary.update(scenario_info(rec))
-    write_json(out / "summary.json", summary)
-    if not args.no_plots and rec.n > 1:
-        plot_run(rec, sim.thrusters.names, out)
-        if scenario_info is not None and hasattr(scenario_info, "plot"):
-            scenario_info.plot(rec, out)
+        summary = write_run_outputs(args, sim, result, out, scenario_info, record_every)
+    if not args.no_plots and result.recorder.n > 1:
+        from usv_mujoco.reports import plot_run
+
+        try:
+            plot_run(result.recorder, sim.thrusters.names, out)
+            if scenario_info is not None and hasattr(scenario_info, "plot"):
+                scenario_info.plot(result.recorder, out)
+        except OSError as exc:
+            raise UsvError(f"cannot write the plots in {out}: {exc.strerror or exc}") from None
     if args.json:
         from usv_mujoco.reports import clean_json
 
         print(json.dumps(clean_json(summary), indent=2))
     else:
         f = summary["final"]
+        wrote = "log.csv, summary.json" + ("" if args.no_plots or result.recorder.n < 2 else " and plots")
         print(
             f"{result.stop_reason}: t = {f['t']:.2f} s, position ({f['x']:.2f}, {f['y']:.2f}) m, "
             f"u = {f['u']:.3f} m/s, yaw = {math.degrees(f['yaw']):.1f} deg, "
-            f"{summary['realtime_factor']:.0f}x real time; wrote {out}/log.csv, summary.json and plots"
+            f"{summary['realtime_factor']:.3g}x real time; wrote {wrote} in {out}"
         )
     if result.error:
         raise UsvError(result.error)
-    return 130 if result.interrupted else 0
+    return result.exit_status
+
+
+def check_thruster_inputs(params, commands: dict[str, float], angles: dict[str, float]) -> None:
+    """Refuse unknown thruster names; warn about commands/angles that will be clamped.
+
+    Args:
+        params: the vessel's VesselParams.
+        commands / angles: by thruster name, as parsed from ``--command`` / ``--angle``.
+    """
+    names = tuple(params.thruster_names)
+    for option, values in (("--command", commands), ("--angle", angles)):
+        for name in values:
+            if name not in names:
+                raise UsvError(f"{option}: unknown thruster {name!r}; this vessel has: {', '.join(names)}")
+    for name, value in commands.items():
+        lo, hi = params.thruster(name).mapping.command_range
+        if not lo <= value <= hi:
+            warn(f"command {name}={value:g} is outside [{lo:g}, {hi:g}]; clamped to {min(max(value, lo), hi):g}")
+    for name, value in angles.items():
+        lim = params.thruster(name).max_angle
+        if abs(value) > lim:
+            warn(f"angle {name}={value:g} rad is outside ±{lim:g} rad; clamped to {math.copysign(lim, value):g}")
+
+
+def check_gusts(sim) -> None:
+    """The gust process needs its correlation time resolved by the time step (TAU >= 2 dt)."""
+    wind = sim.environment.wind
+    if wind is not None and wind.gust_gain > 0 and wind.gust_tau < 2 * sim.dt:
+        raise UsvError(
+            f"--wind: gust correlation time TAU = {wind.gust_tau:g} s must be at least 2 dt = {2 * sim.dt:g} s"
+        )
+
+
+def log_every(requested: int | None, n_steps: int, dt: float) -> int:
+    """Steps between logged rows: ``--log-every`` or, for very long runs, enough to keep MAX_LOG_ROWS."""
+    if requested is not None:
+        return requested
+    every = max(1, -(-n_steps // MAX_LOG_ROWS))
+    if every > 1:
+        warn(
+            f"{n_steps} steps: logging every {every}th step ({every * dt:g} s) to keep log.csv under "
+            f"{MAX_LOG_ROWS} rows; set --log-every to choose"
+        )
+    return every
+
+
+def write_run_outputs(args, sim, result, out: Path, scenario_info, record_every: int) -> dict:
+    """Write log.csv and summary.json (atomically) and return the summary."""
+    from usv_mujoco.reports import run_summary, write_json
+
+    rec = result.recorder
+    summary = run_summary(rec, sim.thrusters.names)
+    t_end = float(rec.column("t")[-1])
+    summary.update(
+        {
+            "model": str(args.model),
+            "dt": sim.dt,
+            "log_every": record_every,
+            "duration": t_end,
+            "requested_duration": args.duration,
+            "steps": sim.steps,
+            "wall_time": result.wall_time,
+            "realtime_factor": t_end / max(result.wall_time, 1e-9),
+            "interrupted": result.interrupted,
+            "stop_reason": result.stop_reason,
+            "error": result.error,
+            "exit_status": result.exit_status,
+            "seed": args.seed,
+            "equilibrium": {"z": sim.equilibrium.z, "pitch": sim.equilibrium.pitch},
+            "environment": {"wind": args.wind, "waves": args.waves, "current": args.current},
+            "full_submersion": bool(args.full_submersion),
+        }
+    )
+    if scenario_info is not None:
+        summary.update(scenario_info(rec))
+    make_out_dir(out)
+    try:
+        rec.write_csv(out / "log.csv")
+        write_json(out / "summary.json", summary)
+    except OSError as exc:
+        raise UsvError(f"cannot write the results in {out}: {exc.strerror or exc}") from None
+    return summary
 
 
 # ---------------------------------------------------------------- parser
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = ArgumentParser(
         prog="usv-mujoco",
         description="WAM-V USV simulator on MuJoCo: VRX hydrodynamics, controllers, 3-DOF comparison, web viewer.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -383,7 +548,8 @@ def build_parser() -> argparse.ArgumentParser:
         "its parameter sidecar (X.params.json) and mesh assets.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="examples:\n  usv-mujoco convert models/wamv/wamv.urdf.xacro -o models/wamv/wamv.xml\n"
-        "  usv-mujoco convert ../shared/vrx_wamv/vrx2_jazzy/wamv_gazebo/urdf/wamv_gazebo.urdf.xacro -o vrx2/wamv.xml --json\n"
+        "  usv-mujoco convert ../shared/vrx_wamv/vrx2_jazzy/wamv_gazebo/urdf/wamv_gazebo.urdf.xacro \\\n"
+        "      -o vrx2/wamv.xml --json\n"
         "  usv-mujoco convert --check   # is models/ what the pipeline generates?",
     )
     p.add_argument("source", nargs="?", help="the .xacro or .urdf description")
@@ -403,8 +569,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "run",
         help="simulate a scenario -> log.csv, summary.json, plots",
-        description="Simulate the vessel with open-loop thruster commands or closed-loop speed/heading/waypoint "
-        "control, and write the log, a summary and plots.",
+        description="Simulate the vessel with open-loop thruster commands or closed-loop speed/heading/\n"
+        "waypoint control, and write the log, a summary and plots. Every input is checked\n"
+        "before the run starts: bad input gives one error line, exit status 2 and no output.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog=EPILOG_RUN,
     )
@@ -413,44 +580,96 @@ def build_parser() -> argparse.ArgumentParser:
         "--command",
         action="append",
         metavar="NAME=VALUE",
-        help="thruster command (e.g. left=0.5; range [-1, 1] for VRX 1 thrusters, newtons for VRX 2); repeatable",
+        help="open-loop thruster command, e.g. left=0.5 (VRX 1: [-maxCmd, maxCmd], the WAM-V's [-1, 1]; VRX 2: "
+        "newtons); outside the range it is clamped with a warning; repeatable, one per thruster",
     )
     p.add_argument(
         "--angle",
         action="append",
         metavar="NAME=RAD",
-        help="engine angle [rad], clamped to the thruster's max angle; repeatable",
+        help="engine angle [rad], e.g. left=0.2; beyond the thruster's max angle it is clamped with a warning; "
+        "repeatable",
     )
-    p.add_argument("--duration", type=float, default=None, help="simulated time [s] (default 30; 60 for --scenario)")
-    p.add_argument("--dt", type=float, default=None, help="time step [s] (default: the model's, 0.004)")
-    add_environment_args(p)
-    p.add_argument("--speed", type=float, default=None, help="closed loop: surge speed setpoint [m/s]")
     p.add_argument(
-        "--heading", type=float, default=None, help="closed loop: heading setpoint, yaw in world ENU [deg CCW from +x]"
+        "--duration",
+        type=float,
+        default=None,
+        metavar="S",
+        help="simulated time [s], > 0 and at most 48 h (default 30; 60 for --scenario)",
+    )
+    p.add_argument(
+        "--dt",
+        type=float,
+        default=None,
+        metavar="S",
+        help="time step [s], 1e-5 to 0.05 (default: the model's, 0.004); a warning suggests a smaller one when "
+        "dt exceeds 1/50 of the heave natural period",
+    )
+    add_environment_args(p)
+    p.add_argument(
+        "--speed", type=float, default=None, metavar="U", help="closed loop: surge speed setpoint [m/s], within ±10"
+    )
+    p.add_argument(
+        "--heading",
+        type=float,
+        default=None,
+        metavar="DEG",
+        help="closed loop: heading setpoint, yaw in world ENU [deg CCW from +x]",
     )
     p.add_argument(
         "--waypoints",
         default=None,
         metavar="x1,y1;x2,y2;...",
-        help="closed loop: line-of-sight waypoint following (world metres)",
+        help="closed loop: line-of-sight waypoint following (world ENU metres; quote the list for the shell; "
+        "speed 1.5 m/s unless --speed)",
     )
     p.add_argument(
-        "--scenario", choices=["speed-steps", "heading-step"], default=None, help="predefined closed-loop experiment"
+        "--scenario",
+        choices=["speed-steps", "heading-step"],
+        default=None,
+        help="predefined closed-loop experiment: speed-steps (0.5, 1, 2 m/s at t = 0, 20, 40 s) or heading-step "
+        "(1.5 m/s, heading 0 then 90 deg at t = 20 s; --speed/--heading change them)",
     )
     p.add_argument(
-        "--initial-z", type=float, default=None, help="initial base_link height [m] (default: hydrostatic equilibrium)"
+        "--initial-z",
+        type=float,
+        default=None,
+        metavar="M",
+        help="initial base_link height [m], -5 to 50 (default: hydrostatic equilibrium); e.g. 2 drops the boat",
     )
-    p.add_argument("--initial-roll", type=float, default=0.0, help="initial roll [deg]")
-    p.add_argument("--initial-pitch", type=float, default=None, help="initial pitch [deg] (default: equilibrium trim)")
-    p.add_argument("--initial-yaw", type=float, default=0.0, help="initial yaw [deg]")
-    p.add_argument("--initial-speed", type=float, default=0.0, help="initial surge speed [m/s]")
+    p.add_argument("--initial-roll", type=float, default=0.0, metavar="DEG", help="initial roll [deg] (180: capsized)")
+    p.add_argument(
+        "--initial-pitch",
+        type=float,
+        default=None,
+        metavar="DEG",
+        help="initial pitch [deg] (default: equilibrium trim)",
+    )
+    p.add_argument("--initial-yaw", type=float, default=0.0, metavar="DEG", help="initial yaw [deg]")
+    p.add_argument(
+        "--initial-speed", type=float, default=0.0, metavar="U", help="initial surge speed [m/s], within ±20"
+    )
     p.add_argument(
         "--full-submersion", action="store_true", help="let buoyancy slices submerge up to 2R (VRX clamps at R)"
     )
-    p.add_argument("--out", default="usv-run", help="output folder (default ./usv-run)")
-    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument(
+        "--out", default="usv-run", metavar="DIR", help="output folder, created if missing (default ./usv-run)"
+    )
+    p.add_argument(
+        "--log-every",
+        type=positive_int,
+        default=None,
+        metavar="N",
+        help="log every N-th step (default 1; runs of more than 1e6 steps are thinned to 1e6 rows with a warning)",
+    )
+    p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress on stderr (shown for runs over 2 s of wall time: a bar on a terminal, "
+        "a line every 30 s otherwise)",
+    )
     p.set_defaults(func=cmd_run)
 
     for register in _extra_commands():
@@ -472,22 +691,67 @@ def _extra_commands():
     return regs
 
 
+#: a value that argparse would take for an option: "-1,0", "-10,5;20,5", "-.5,3"
+_NEGATIVE_LIST = re.compile(r"^-\.?\d[^=]*[,;]")
+
+
+def attach_negative_lists(argv: list[str]) -> list[str]:
+    """``--wind -1,0`` → ``--wind=-1,0``: argparse reads a value starting with ``-`` as an option.
+
+    Plain negative numbers (``--initial-roll -10``) already work; comma or
+    semicolon lists (``--waypoints -10,5;0,0``) need this.
+    """
+    out: list[str] = []
+    for item in argv:
+        if out and out[-1].startswith("--") and "=" not in out[-1] and _NEGATIVE_LIST.match(item):
+            out[-1] = f"{out[-1]}={item}"
+        else:
+            out.append(item)
+    return out
+
+
+def route_mujoco_warnings() -> None:
+    """MuJoCo's own warnings (printed raw by default) become ``usv-mujoco: warning: MuJoCo: ...`` lines."""
+    import mujoco
+
+    mujoco.set_mju_user_warning(lambda message: warn(f"MuJoCo: {one_line(message)}"))
+
+
+def one_line(text: str) -> str:
+    """Collapse a message to one line (the CLI's error contract)."""
+    return " ".join(text.split()) or "(no message)"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point: returns the exit status (0 done, 1 internal error, 2 bad input, 130/143 interrupted).
+
+    Bad input and usage errors print one ``usv-mujoco: error:`` line on
+    stderr, never a traceback; an unexpected exception prints one
+    ``usv-mujoco: internal error:`` line (``USV_MUJOCO_DEBUG=1`` re-raises it).
+    """
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(attach_negative_lists(sys.argv[1:] if argv is None else list(argv)))
+    except SystemExit as exc:  # --help (0) or a usage error (2, already printed as one line)
+        return 0 if exc.code is None else exc.code if isinstance(exc.code, int) else 2
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
     try:
+        route_mujoco_warnings()
         return int(args.func(args) or 0)
     except UsvError as exc:
-        sys.stderr.write(f"usv-mujoco: error: {exc}\n")
+        sys.stderr.write(f"usv-mujoco: error: {one_line(str(exc))}\n")
         return 2
     except KeyboardInterrupt:
         sys.stderr.write("usv-mujoco: interrupted\n")
         return 130
     except BrokenPipeError:
         return 0
+    except OSError as exc:  # the environment (disk full, permissions), not a bug
+        where = f": {exc.filename}" if exc.filename else ""
+        sys.stderr.write(f"usv-mujoco: error: {one_line(exc.strerror or str(exc))}{where}\n")
+        return 2
     except Exception as exc:  # a bug: say so in one line, keep the traceback on request
         if os.environ.get("USV_MUJOCO_DEBUG"):
             raise

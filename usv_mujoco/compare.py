@@ -450,7 +450,13 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_compare(args) -> int:
-    from usv_mujoco.cli import build_environment, check_out_dir, load_from_args, parse_named_values
+    from usv_mujoco.cli import (
+        build_environment,
+        check_out_dir,
+        check_thruster_inputs,
+        load_from_args,
+        parse_named_values,
+    )
     from usv_mujoco.reports import clean_json, write_json
 
     vessel = load_from_args(args)
@@ -470,9 +476,10 @@ def cmd_compare(args) -> int:
             raise UsvError(f"unknown maneuver {m!r}; choose from {', '.join(MANEUVERS)} or all")
     if args.duration is not None and (not math.isfinite(args.duration) or args.duration <= 0):
         raise UsvError(f"--duration must be > 0 s, got {args.duration}")
+    if args.duration is not None and args.duration > 4 * 3600:
+        raise UsvError(f"--duration must be at most 4 h per maneuver, got {args.duration} s")
     overrides = parse_named_values(args.command, "--command")
-    for name in overrides:
-        vessel.params.thruster(name) if name in vessel.params.thruster_names else _unknown(name, vessel)
+    check_thruster_inputs(vessel.params, overrides, {})  # unknown names refused, out-of-range values warned
     environment = build_environment(args)
     out = check_out_dir(Path(args.out))
     metrics: dict[str, Any] = {"model": str(args.model), "form": args.form, "maneuvers": {}}
@@ -506,8 +513,4 @@ def cmd_compare(args) -> int:
                     f"{v['max_heading_error_deg']:.2f} deg"
                 )
         print(f"wrote {out}/metrics.json")
-    return 130 if interrupted else 0
-
-
-def _unknown(name: str, vessel: VesselModel) -> None:
-    raise UsvError(f"unknown thruster {name!r}; this vessel has: {', '.join(vessel.params.thruster_names)}")
+    return (stop.exit_status or 130) if interrupted else 0

@@ -14,12 +14,14 @@ import sys
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Protocol, TextIO
 
+import mujoco
 import numpy as np
 
+from usv_mujoco.errors import DivergenceError, UsvError
 from usv_mujoco.frames import quat_to_euler_zyx, quat_to_mat
-from usv_mujoco.recorder import Recorder, log_columns
+from usv_mujoco.recorder import STATE_COLUMNS, Recorder, log_columns
 from usv_mujoco.simulation import Simulation
 
 
@@ -30,16 +32,35 @@ class Controller(Protocol):
 
 
 class StopFlag:
-    """Set by SIGINT/SIGTERM while installed; the run loop polls it."""
+    """Set by SIGINT/SIGTERM while installed; the run loop polls it.
+
+    The first signal only sets the flag, so the run ends after the current
+    step and its outputs are still written. A second signal while the flag is
+    set raises KeyboardInterrupt (an impatient user can still abort).
+
+    Attributes:
+        requested: a stop was requested.
+        signal_name: ``"SIGINT"`` or ``"SIGTERM"`` (empty before a signal).
+        signum: the signal's number (0 before a signal); exit status 128 + signum.
+    """
 
     def __init__(self) -> None:
         self.requested = False
         self.signal_name = ""
+        self.signum = 0
         self._saved: dict[int, object] = {}
 
     def _handler(self, signum, frame) -> None:  # noqa: ARG002
+        if self.requested:
+            raise KeyboardInterrupt
         self.requested = True
+        self.signum = int(signum)
         self.signal_name = signal.Signals(signum).name
+
+    @property
+    def exit_status(self) -> int:
+        """128 + the signal number (130 for SIGINT, 143 for SIGTERM); 0 without a signal."""
+        return 128 + self.signum if self.signum else 0
 
     def __enter__(self) -> StopFlag:
         for sig in (signal.SIGINT, signal.SIGTERM):
@@ -52,15 +73,37 @@ class StopFlag:
     def __exit__(self, *exc) -> None:
         for sig, handler in self._saved.items():
             signal.signal(sig, handler)  # type: ignore[arg-type]
+        self._saved.clear()
 
 
 class Progress:
-    """A one-line progress bar on stderr, shown only for runs longer than ``after`` s of wall time."""
+    """Progress on stderr for runs longer than ``after`` s of wall time.
 
-    def __init__(self, total: float, enabled: bool = True, after: float = 2.0) -> None:
+    On a terminal: a one-line bar redrawn in place (``\\r``) four times a
+    second. Otherwise (a pipe, a log file, CI): a plain line
+    ``usv-mujoco: progress: ...`` when ``after`` has passed and then every
+    ``every`` s, so that logs stay readable. Nothing goes to stdout, so
+    ``--json`` output is never mixed with progress.
+    """
+
+    def __init__(
+        self,
+        total: float,
+        enabled: bool = True,
+        after: float = 2.0,
+        stream: TextIO | None = None,
+        interactive: bool | None = None,
+        every: float = 30.0,
+    ) -> None:
         self.total = total
         self.enabled = enabled and total > 0
         self.after = after
+        self.stream = stream if stream is not None else sys.stderr
+        if interactive is None:
+            isatty = getattr(self.stream, "isatty", None)
+            interactive = bool(isatty()) if isatty is not None else False
+        self.interactive = interactive
+        self.every = 0.25 if interactive else every
         self.start = time.perf_counter()
         self.last = self.start
         self.shown = False
@@ -69,29 +112,53 @@ class Progress:
         if not self.enabled:
             return
         now = time.perf_counter()
-        if now - self.start < self.after or now - self.last < 0.25:
+        if now - self.start < self.after or (self.shown and now - self.last < self.every):
             return
         self.last = now
         self.shown = True
         frac = min(t / self.total, 1.0)
-        bar = "#" * int(30 * frac)
         rtf = t / max(now - self.start, 1e-9)
-        sys.stderr.write(f"\r[{bar:<30}] {100 * frac:5.1f}%  t = {t:8.2f} / {self.total:.2f} s  {rtf:7.1f}x real time")
-        sys.stderr.flush()
+        if self.interactive:
+            bar = "#" * int(30 * frac)
+            text = f"\r[{bar:<30}] {100 * frac:5.1f}%  t = {t:8.2f} / {self.total:.2f} s  {rtf:7.1f}x real time"
+        else:
+            text = (
+                f"usv-mujoco: progress: t = {t:.2f} / {self.total:.2f} s ({100 * frac:.1f} %), {rtf:.1f}x real time\n"
+            )
+        try:
+            self.stream.write(text)
+            self.stream.flush()
+        except (OSError, ValueError):  # stderr closed or gone: progress is optional
+            self.enabled = False
 
     def close(self) -> None:
-        if self.shown:
-            sys.stderr.write("\n")
-            sys.stderr.flush()
+        if self.shown and self.interactive and self.enabled:
+            try:
+                self.stream.write("\n")
+                self.stream.flush()
+            except (OSError, ValueError):
+                pass
 
 
 @dataclass
 class RunResult:
+    """What :func:`run_simulation` returns.
+
+    Attributes:
+        recorder: the log (every recorded row up to the stop).
+        wall_time: seconds of wall time the loop took.
+        interrupted: a stop was requested (signal or KeyboardInterrupt).
+        stop_reason: ``"completed"``, ``"interrupted by SIGINT"``/``"... SIGTERM"`` or ``"error"``.
+        error: the message of the error that ended the run (e.g. a DivergenceError), else None.
+        exit_status: the status a CLI should exit with: 0, 2 (error) or 128 + signal number.
+    """
+
     recorder: Recorder
     wall_time: float
     interrupted: bool
     stop_reason: str
     error: str | None = None
+    exit_status: int = 0
 
 
 def record_row(sim: Simulation, extra: tuple[float, ...], row: np.ndarray) -> None:
@@ -140,8 +207,16 @@ def run_simulation(
         controller: closed loop; its commands replace ``commands`` each step.
         schedule: optional ``f(t) -> commands`` for open-loop maneuvers.
         extra_columns / extra_values: additional logged columns and their values at time t.
-        stop: a StopFlag polled every step.
+        stop: a StopFlag polled every step; when set, the loop ends after the current step.
+        progress: show progress on stderr (see :class:`Progress`).
+        record_every: record every N-th step (and always the last one) [-].
+
+    Returns:
+        A RunResult. A UsvError raised by a step (DivergenceError) and a stop
+        request end the loop without raising: the rows recorded so far are kept.
     """
+    if not isinstance(record_every, int) or record_every < 1:
+        raise UsvError(f"record_every must be an integer >= 1, got {record_every!r}")
     n_steps = int(math.floor(duration / sim.dt + 0.5))
     columns = log_columns(sim.thrusters.names, extra_columns)
     rec = Recorder(columns, n_steps // record_every + 2)
@@ -152,11 +227,14 @@ def run_simulation(
     rec.append(row)
     bar = Progress(n_steps * sim.dt, enabled=progress)
     start = time.perf_counter()
-    interrupted, reason, error = False, "completed", None
+    interrupted, reason, error, status = False, "completed", None, 0
+    t_prev = sim.time
+    resets_before = mujoco_resets(sim)
     try:
         for k in range(1, n_steps + 1):
             if stop is not None and stop.requested:
                 interrupted, reason = True, f"interrupted by {stop.signal_name or 'a stop request'}"
+                status = stop.exit_status or 130
                 break
             cmd = None
             if controller is not None:
@@ -165,18 +243,52 @@ def run_simulation(
             elif schedule is not None:
                 cmd = schedule(sim.time)
             sim.step(cmd)
+            t_now = sim.time
+            # MuJoCo resets the state (time included) when it meets a NaN or huge value; after the first
+            # step the time going back shows it, for free; the first step reads MuJoCo's warning counters.
+            if t_now <= t_prev or (k == 1 and mujoco_resets(sim) > resets_before):
+                raise_mujoco_reset(sim, t_prev)
+            t_prev = t_now
             if k % record_every == 0 or k == n_steps:
-                record_row(sim, ex(sim.time), row)
+                record_row(sim, ex(t_now), row)
                 rec.append(row)
-            bar.update(sim.time)
+            bar.update(t_now)
+        else:
+            sim.check_divergence()  # the last step's state (a backend may check one step late)
     except KeyboardInterrupt:
-        interrupted, reason = True, "interrupted by SIGINT"
-    except Exception as exc:  # divergence etc.: keep what was recorded
-        from usv_mujoco.errors import UsvError
-
-        if not isinstance(exc, UsvError):
-            raise
-        reason, error = "error", str(exc)
+        interrupted, reason, status = True, "interrupted by SIGINT", 130
+    except UsvError as exc:  # divergence etc.: keep what was recorded
+        reason, error, status = "error", str(exc), 2
+        drop_non_finite_tail(rec)
     finally:
         bar.close()
-    return RunResult(rec, time.perf_counter() - start, interrupted, reason, error)
+    return RunResult(rec, time.perf_counter() - start, interrupted, reason, error, status)
+
+
+def drop_non_finite_tail(rec: Recorder) -> None:
+    """Forget trailing rows whose state is not finite (recorded just before a divergence was detected)."""
+    n_state = len(STATE_COLUMNS)
+    while rec.n > 1 and not np.all(np.isfinite(rec.data[rec.n - 1, :n_state])):
+        rec.n -= 1
+
+
+def mujoco_resets(sim: Simulation) -> int:
+    """How many times MuJoCo met a bad qpos/qvel/qacc (and reset the state) in ``sim.data``."""
+    w = sim.data.warning
+    return sum(int(w[int(k)].number) for k in _BAD_VALUE_WARNINGS)
+
+
+_BAD_VALUE_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQACC,
+)
+
+
+def raise_mujoco_reset(sim: Simulation, t_before: float) -> None:
+    """Report MuJoCo's automatic reset (it met a NaN or a value beyond 1e10 in qpos/qvel/qacc) as a divergence."""
+    raise DivergenceError(
+        f"simulation diverged at t = {t_before + sim.dt:.3f} s (step {sim.steps}): MuJoCo found a non-finite or huge "
+        "position, velocity or acceleration and reset the state; likely cause: forces out of range "
+        "(huge commands, waves or wind, or a model with tiny mass/inertia)"
+    )

@@ -31,7 +31,16 @@ HEADING_STEP_TIME = 20.0
 SCENARIO_DURATION = {"speed-steps": 60.0, "heading-step": 60.0}
 
 
+#: largest waypoint coordinate accepted [m] (1000 km: beyond it the log's precision is lost)
+MAX_WAYPOINT_COORDINATE = 1e6
+
+
 def parse_waypoints(text: str) -> list[tuple[float, float]]:
+    """``"x1,y1;x2,y2;..."`` (world ENU metres) → [(x1, y1), ...]; empty parts are skipped.
+
+    Raises:
+        UsvError: a part that is not two numbers, a non-finite or huge coordinate, or no pair at all.
+    """
     points = []
     for part in text.split(";"):
         part = part.strip()
@@ -46,6 +55,8 @@ def parse_waypoints(text: str) -> list[tuple[float, float]]:
             raise UsvError(f"--waypoints: {part!r} is not a pair of numbers") from None
         if not (math.isfinite(x) and math.isfinite(y)):
             raise UsvError(f"--waypoints: coordinates must be finite, got {part!r}")
+        if max(abs(x), abs(y)) > MAX_WAYPOINT_COORDINATE:
+            raise UsvError(f"--waypoints: coordinates must be within ±{MAX_WAYPOINT_COORDINATE:g} m, got {part!r}")
         points.append((x, y))
     if not points:
         raise UsvError("--waypoints needs at least one x,y pair")
@@ -172,11 +183,26 @@ class ScenarioReport:
         return path
 
 
+def check_closed_loop_args(args) -> list[tuple[float, float]] | None:
+    """Validate ``--speed``, ``--heading`` and ``--waypoints`` (any scenario); returns the waypoints.
+
+    Raises:
+        UsvError: a setpoint that is not finite or out of range, or malformed waypoints.
+    """
+    if args.speed is not None and (not math.isfinite(args.speed) or abs(args.speed) > 10):
+        raise UsvError(f"--speed must be within ±10 m/s, got {args.speed}")
+    if args.heading is not None and not math.isfinite(args.heading):
+        raise UsvError(f"--heading must be finite, got {args.heading}")
+    if args.waypoints is not None:
+        return parse_waypoints(args.waypoints)
+    return None
+
+
 def build_closed_loop(sim, args):
     """(controller, extra columns, extra values fn, report) for the run command's arguments."""
     speed_steps: list[tuple[float, float]] = []
     heading_steps: list[tuple[float, float]] = []
-    waypoints = parse_waypoints(args.waypoints) if args.waypoints else None
+    waypoints = check_closed_loop_args(args)
     if args.scenario == "speed-steps":
         speed_steps = list(SPEED_STEPS)
     elif args.scenario == "heading-step":
@@ -184,12 +210,8 @@ def build_closed_loop(sim, args):
         heading_steps = [(0.0, 0.0), (HEADING_STEP_TIME, math.radians(90.0 if args.heading is None else args.heading))]
     else:
         if args.speed is not None:
-            if not math.isfinite(args.speed) or abs(args.speed) > 10:
-                raise UsvError(f"--speed must be within ±10 m/s, got {args.speed}")
             speed_steps = [(0.0, args.speed)]
         if args.heading is not None:
-            if not math.isfinite(args.heading):
-                raise UsvError(f"--heading must be finite, got {args.heading}")
             heading_steps = [(0.0, math.radians(args.heading))]
     if waypoints and not speed_steps:
         speed_steps = [(0.0, 1.5)]

@@ -44,6 +44,13 @@ MAX_LINEAR_SPEED = 100.0
 MAX_ANGULAR_SPEED = 100.0
 MIN_DT, MAX_DT = 1e-5, 0.05
 
+#: MuJoCo's warnings for a NaN or |value| > 1e10 in qpos/qvel/qacc: it then resets the state (time included)
+BAD_VALUE_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQACC,
+)
+
 FORCE_TERMS = ("buoyancy", "damping", "added_mass", "wind", "thrust")
 
 
@@ -138,6 +145,7 @@ class Simulation:
                 raise UsvError(f"dt must be in [{MIN_DT:g}, {MAX_DT:g}] s, got {dt!r}")
             self.model.opt.timestep = float(dt)
         self.data = mujoco.MjData(self.model)
+        self._bad_value_warnings = tuple(self.data.warning[int(w)] for w in BAD_VALUE_WARNINGS)
         self.params = self.vessel.params
         self.environment = environment or Environment()
         self.full_submersion = full_submersion
@@ -331,7 +339,10 @@ class Simulation:
                 self.check_divergence()
             mujoco.mj_step(self.model, self.data)
             self.steps += 1
+            if self._bad_value_warnings[2].number:  # MuJoCo reset the state (a huge acceleration)
+                self.check_divergence()
             return
+        self.check_divergence()  # never hand MuJoCo a NaN state: it would reset it silently
         total = self.compute_forces()
         rot = quat_to_mat(self.data.qpos[3:7])
         xf = self.data.xfrc_applied[self.body]
@@ -363,11 +374,19 @@ class Simulation:
             )  # fmt: skip
             done += k
             self.steps += k
-            if code >= 0:
+            if code >= 0 or self._bad_value_warnings[2].number:
                 self.check_divergence()
 
     def check_divergence(self) -> None:
-        """Raise DivergenceError if the state is non-finite or absurd."""
+        """Raise DivergenceError if the state is non-finite or absurd, or MuJoCo had to reset it."""
+        if any(w.number for w in self._bad_value_warnings):
+            kinds = zip(("position", "velocity", "acceleration"), self._bad_value_warnings)
+            names = ", ".join(name for name, w in kinds if w.number)
+            raise DivergenceError(
+                f"simulation diverged at t = {self.steps * self.dt:.3f} s (step {self.steps}): MuJoCo found a "
+                f"non-finite or huge {names} and reset the state; likely cause: forces out of range (huge "
+                "commands, waves or wind, or a model with tiny mass/inertia)"
+            )
         qvel = self.data.qvel
         lin = abs(qvel[0]) + abs(qvel[1]) + abs(qvel[2])
         ang = abs(qvel[3]) + abs(qvel[4]) + abs(qvel[5])

@@ -1,0 +1,311 @@
+"""``usv-mujoco run`` (and ``compare``) on the command line: bad input, clamping, warnings, help, progress.
+
+Bad input must give exit status 2, exactly one ``usv-mujoco: error:`` line on
+stderr (warnings are separate ``usv-mujoco: warning:`` lines), no traceback,
+nothing on stdout and no output files. The cases run in-process through
+``cli.main`` with file-descriptor capture (a stray print from a C library
+would show up too) to keep them fast; one case also runs the real entry
+point as a subprocess.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from usv_mujoco.cli import main
+from usv_mujoco.recorder import read_csv
+from usv_mujoco.runner import Progress
+
+ERROR = "usv-mujoco: error: "
+WARNING = "usv-mujoco: warning: "
+
+#: case → (arguments after ``run``, text the error line must contain)
+BAD_RUNS: dict[str, tuple[list[str], str]] = {
+    "unknown_thruster": (
+        ["--command", "middle=0.5"],
+        "--command: unknown thruster 'middle'; this vessel has: left, right",
+    ),
+    "unknown_thruster_angle": (["--angle", "middle=0.1"], "--angle: unknown thruster 'middle'"),
+    "nan_command": (["--command", "left=nan"], "--command left: value must be finite, got 'nan'"),
+    "inf_command": (["--command", "right=-inf"], "--command right: value must be finite, got '-inf'"),
+    "command_not_a_number": (["--command", "left=full"], "--command left: 'full' is not a number"),
+    "command_without_value": (["--command", "left"], "--command expects NAME=VALUE, got 'left'"),
+    "nan_angle": (["--angle", "left=nan"], "--angle left: value must be finite"),
+    "dt_zero": (["--dt", "0"], "dt must be in [1e-05, 0.05] s, got 0.0"),
+    "dt_negative": (["--dt", "-0.004"], "dt must be in [1e-05, 0.05] s, got -0.004"),
+    "dt_huge": (["--dt", "1e9"], "dt must be in [1e-05, 0.05] s, got 1000000000.0"),
+    "dt_nan": (["--dt", "nan"], "dt must be in [1e-05, 0.05] s, got nan"),
+    "dt_not_a_number": (["--dt", "fast"], "argument --dt: invalid float value: 'fast'"),
+    "duration_zero": (["--duration", "0"], "--duration must be > 0 s, got 0.0"),
+    "duration_negative": (["--duration", "-5"], "--duration must be > 0 s, got -5.0"),
+    "duration_nan": (["--duration", "nan"], "--duration must be > 0 s, got nan"),
+    "duration_inf": (["--duration", "inf"], "--duration must be > 0 s, got inf"),
+    "duration_huge": (["--duration", "1e7"], "--duration must be at most 48 h"),
+    "wind_one_number": (["--wind", "5"], "--wind SPEED,DIR_DEG[,GAIN,TAU] expects 2-4 comma-separated numbers"),
+    "wind_three_numbers": (["--wind", "5,0,1"], "--wind expects SPEED,DIR_DEG or SPEED,DIR_DEG,GAIN,TAU"),
+    "wind_five_numbers": (["--wind", "5,0,1,2,3"], "expects 2-4 comma-separated numbers, got '5,0,1,2,3'"),
+    "wind_not_a_number": (["--wind", "strong,0"], "'strong' is not a number (in 'strong,0')"),
+    "wind_nan": (["--wind", "5,nan"], "values must be finite, got 'nan'"),
+    "wind_too_strong": (["--wind", "500,0"], "wind speed must be in [0, 60] m/s, got 500.0"),
+    "wind_negative_speed": (["--wind", "-1,0"], "wind speed must be in [0, 60] m/s, got -1.0"),
+    "wind_negative_gust": (["--wind", "5,0,-1,2"], "wind gust gain must be in [0, 30] m/s, got -1.0"),
+    "wind_zero_tau": (["--wind", "5,0,1,0"], "wind gust time constant must be > 0 s, got 0.0"),
+    "wind_tau_below_dt": (["--wind", "5,0,1,0.001"], "gust correlation time TAU = 0.001 s must be at least 2 dt"),
+    "waves_one_number": (["--waves", "5"], "--waves PERIOD,GAIN[,DIR_DEG] expects 2-3 comma-separated numbers"),
+    "waves_not_a_number": (["--waves", "5,big"], "'big' is not a number"),
+    "waves_zero_period": (["--waves", "0,1"], "waves.period must be in [0.1, 60] s, got 0.0"),
+    "waves_negative_gain": (["--waves", "5,-1"], "waves.gain must be in [0, 20], got -1.0"),
+    "waves_huge_gain": (["--waves", "5,100"], "waves.gain must be in [0, 20], got 100.0"),
+    "current_one_number": (["--current", "1"], "--current SPEED,DIR_DEG expects 2 comma-separated numbers"),
+    "current_not_a_number": (["--current", "1,north"], "'north' is not a number"),
+    "current_too_fast": (["--current", "50,0"], "current speed must be in [0, 10] m/s, got 50.0"),
+    "waypoints_odd": (["--waypoints", "10,0;20"], "--waypoints expects x1,y1;x2,y2;... got '10,0;20'"),
+    "waypoints_not_numbers": (["--waypoints", "a,b"], "--waypoints: 'a,b' is not a pair of numbers"),
+    "waypoints_empty": (["--waypoints", ";"], "--waypoints needs at least one x,y pair"),
+    "waypoints_nan": (["--waypoints", "nan,0"], "--waypoints: coordinates must be finite"),
+    "waypoints_huge": (["--waypoints", "1e9,0"], "--waypoints: coordinates must be within"),
+    "speed_nan": (["--speed", "nan"], "--speed must be within ±10 m/s, got nan"),
+    "heading_inf_in_scenario": (["--scenario", "heading-step", "--heading", "inf"], "--heading must be finite"),
+    "seed_negative": (["--seed", "-1"], "argument --seed: expected an integer >= 0, got '-1'"),
+    "log_every_zero": (["--log-every", "0"], "argument --log-every: expected an integer >= 1, got '0'"),
+    "initial_z_out_of_range": (["--initial-z", "100"], "initial z must be in [-5, 50] m, got 100.0"),
+    "initial_speed_out_of_range": (["--initial-speed", "50"], "initial speed must be within ±20 m/s"),
+    "initial_roll_nan": (["--initial-roll", "nan"], "initial roll must be a finite number"),
+    "unknown_option": (["--wnd", "5,0"], "unrecognized arguments: --wnd 5,0"),
+    "out_under_a_file": (["--out", "{tmp}/a_file/run"], "a_file is a file, not a folder"),
+    "out_is_a_file": (["--out", "{tmp}/a_file"], "a_file is a file, not a folder"),
+    "model_missing_file": (["--model", "{tmp}/no_such_vessel.urdf"], "not found: "),
+    "model_malformed_xml": (["--model", "{tmp}/malformed.urdf"], "malformed XML in "),
+    "model_malformed_mjcf": (["--model", "{tmp}/malformed.xml"], "MuJoCo cannot compile "),
+    "model_negative_mass": (["--arg", "hull_mass=-5"], "mass must be >= 0, got -5.0"),
+    "model_negative_inertia": (["--model", "{tmp}/negative_inertia/wamv.urdf.xacro"], "inertia diagonal must be >= 0"),
+}
+
+#: case → (arguments after ``compare``, text the error line must contain)
+BAD_COMPARES: dict[str, tuple[list[str], str]] = {
+    "unknown_thruster": (["--command", "middle=0.5"], "unknown thruster 'middle'"),
+    "nan_command": (["--command", "left=nan"], "--command left: value must be finite"),
+    "unknown_maneuver": (["--maneuver", "loop"], "unknown maneuver 'loop'"),
+    "dt_zero": (["--dt", "0"], "dt must be in [1e-05, 0.05] s"),
+    "duration_negative": (["--duration", "-1"], "--duration must be > 0 s"),
+    "wind_malformed": (["--wind", "5"], "--wind SPEED,DIR_DEG[,GAIN,TAU] expects 2-4"),
+    "waves_out_of_range": (["--waves", "5,-1"], "waves.gain must be in [0, 20]"),
+    "current_malformed": (["--current", "x,0"], "'x' is not a number"),
+    "seed_negative": (["--seed", "-3"], "expected an integer >= 0"),
+    "out_under_a_file": (["--out", "{tmp}/a_file/cmp"], "a_file is a file, not a folder"),
+    "model_malformed_xml": (["--model", "{tmp}/malformed.urdf"], "malformed XML in "),
+}
+
+
+@pytest.fixture(scope="module")
+def bad_files(tmp_path_factory: pytest.TempPathFactory, wamv_dir: Path) -> Path:
+    """A folder with a regular file, malformed descriptions and a WAM-V copy with a negative inertia."""
+    root = tmp_path_factory.mktemp("bad_run_inputs")
+    (root / "a_file").write_text("not a folder\n")
+    (root / "malformed.urdf").write_text('<?xml version="1.0"?>\n<robot name="broken">\n  <link name="hull"\n')
+    (root / "malformed.xml").write_text("<mujoco><worldbody><body name='hull'></worldbody>\n")
+    copy = root / "negative_inertia"
+    shutil.copytree(wamv_dir, copy, ignore=shutil.ignore_patterns("*.xml", "*.json", "*.py"))
+    entry = copy / "wamv.urdf.xacro"
+    text = entry.read_text()
+    assert 'ixx="120.0"' in text, "the model no longer has the hull inertia this test edits"
+    entry.write_text(text.replace('ixx="120.0"', 'ixx="-120.0"', 1))
+    return root
+
+
+def listing(folder: Path) -> set[Path]:
+    return {p.relative_to(folder) for p in folder.rglob("*")}
+
+
+def check_one_error_line(err: str, expected: str) -> None:
+    """stderr: exactly one error line (with ``expected``), any other line a warning; no traceback."""
+    assert "Traceback" not in err, err
+    lines = err.splitlines()
+    errors = [line for line in lines if line.startswith(ERROR)]
+    assert len(errors) == 1, err
+    assert expected in errors[0], err
+    assert all(line.startswith(WARNING) for line in lines if line not in errors), err
+
+
+def run_bad(
+    command: str,
+    args: list[str],
+    expected: str,
+    bad_files: Path,
+    tmp_path: Path,
+    capfd: pytest.CaptureFixture,
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.chdir(tmp_path)  # the default --out lands here
+    args = [a.replace("{tmp}", str(bad_files)) for a in args]
+    out = tmp_path / "out"
+    if "--out" not in args:
+        args += ["--out", str(out)]
+    before_files, before_here = listing(bad_files), listing(tmp_path)
+    extra = ["--no-progress"] + (["--no-plots"] if command == "run" else [])
+    if "--duration" not in args:
+        extra += ["--duration", "0.2"]
+    status = main([command, *args, *extra])
+    captured = capfd.readouterr()
+    assert status == 2, captured.err
+    check_one_error_line(captured.err, expected)
+    assert captured.out == ""
+    assert not out.exists(), f"output left in {out}"
+    assert listing(tmp_path) == before_here, "files were created"
+    assert listing(bad_files) == before_files, "files were created beside the inputs"
+
+
+@pytest.mark.parametrize("case", list(BAD_RUNS))
+def test_bad_run_input_is_one_line_exit_2_and_no_output(
+    case: str, bad_files: Path, tmp_path: Path, capfd: pytest.CaptureFixture, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    args, expected = BAD_RUNS[case]
+    run_bad("run", list(args), expected, bad_files, tmp_path, capfd, monkeypatch)
+
+
+@pytest.mark.parametrize("case", list(BAD_COMPARES))
+def test_bad_compare_input_is_one_line_exit_2_and_no_output(
+    case: str, bad_files: Path, tmp_path: Path, capfd: pytest.CaptureFixture, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    args, expected = BAD_COMPARES[case]
+    run_bad("compare", list(args), expected, bad_files, tmp_path, capfd, monkeypatch)
+
+
+def test_bad_input_through_the_real_entry_point(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    done = subprocess.run(
+        [sys.executable, "-m", "usv_mujoco", "run", "--command", "left=nan", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert done.returncode == 2
+    assert done.stdout == ""
+    assert done.stderr == "usv-mujoco: error: --command left: value must be finite, got 'nan'\n"
+    assert not out.exists()
+
+
+def test_out_of_range_commands_are_clamped_with_a_warning_and_logged_clamped(
+    tmp_path: Path, capfd: pytest.CaptureFixture
+) -> None:
+    out = tmp_path / "clamped"
+    argv = ["run", "--command", "left=5", "--command", "right=-3", "--angle", "left=2", "--duration", "0.4"]
+    status = main([*argv, "--out", str(out), "--no-plots", "--no-progress"])
+    captured = capfd.readouterr()
+    assert status == 0, captured.err
+    assert captured.err.splitlines() == [
+        "usv-mujoco: warning: command left=5 is outside [-1, 1]; clamped to 1",
+        "usv-mujoco: warning: command right=-3 is outside [-1, 1]; clamped to -1",
+        "usv-mujoco: warning: angle left=2 rad is outside ±1.5708 rad; clamped to 1.5708",
+    ]
+    log = read_csv(out / "log.csv")
+    assert np.all(log["cmd_left"] == 1.0)
+    assert np.all(log["cmd_right"] == -1.0)
+    assert np.allclose(log["angle_left"], np.pi / 2)
+    assert np.all(log["sat_left"] == 1.0) and np.all(log["sat_right"] == 1.0)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["thrusters"]["left"]["max_abs_command"] == 1.0
+    assert summary["thrusters"]["left"]["saturated_fraction"] == 1.0
+
+
+def test_large_dt_warns_with_a_suggested_dt(tmp_path: Path, capfd: pytest.CaptureFixture) -> None:
+    status = main(["run", "--dt", "0.05", "--duration", "1", "--out", str(tmp_path), "--no-plots", "--no-progress"])
+    captured = capfd.readouterr()
+    assert status == 0, captured.err
+    (line,) = captured.err.splitlines()
+    assert line.startswith("usv-mujoco: warning: dt = 0.05 s is large for the heave natural period 0.54 s")
+    assert line.endswith("suggest --dt 0.0108 or less")
+
+
+def test_default_dt_does_not_warn(tmp_path: Path, capfd: pytest.CaptureFixture) -> None:
+    status = main(["run", "--duration", "0.2", "--out", str(tmp_path), "--no-plots", "--no-progress", "--json"])
+    captured = capfd.readouterr()
+    assert status == 0
+    assert captured.err == ""
+    summary = json.loads(captured.out)  # stdout is only the JSON
+    assert summary["interrupted"] is False and summary["error"] is None and summary["exit_status"] == 0
+    assert summary["steps"] == 50 and summary["log_every"] == 1
+
+
+def test_log_every_thins_the_log(tmp_path: Path, capfd: pytest.CaptureFixture) -> None:
+    status = main(
+        ["run", "--duration", "1", "--log-every", "10", "--out", str(tmp_path), "--no-plots", "--no-progress"]
+    )
+    assert status == 0, capfd.readouterr().err
+    t = read_csv(tmp_path / "log.csv")["t"]
+    assert np.allclose(t, np.arange(0.0, 1.0 + 1e-9, 0.04))
+
+
+@pytest.mark.parametrize("command", ["run", "compare"])
+def test_help_teaches_ranges_and_examples(command: str, capsys: pytest.CaptureFixture) -> None:
+    assert main([command, "--help"]) == 0
+    text = capsys.readouterr().out
+    assert "examples:" in text
+    for option in ("--wind", "--waves", "--current", "--seed", "--dt", "--duration", "--no-progress", "--out"):
+        assert option in text
+    if command == "run":
+        for phrase in ("clamped", "0-60", "0.1-60", "0-10", "exit status", '"interrupted": true', "1e-5 to 0.05"):
+            assert phrase in text, phrase
+
+
+def test_progress_on_a_terminal_is_a_bar_redrawn_in_place() -> None:
+    stream = io.StringIO()
+    bar = Progress(10.0, after=0.0, stream=stream, interactive=True)
+    bar.update(5.0)
+    bar.close()
+    text = stream.getvalue()
+    assert text.startswith("\r[###############") and " 50.0%" in text and text.endswith("\n")
+
+
+def test_progress_elsewhere_is_plain_lines_and_can_be_disabled() -> None:
+    stream = io.StringIO()
+    bar = Progress(10.0, after=0.0, stream=stream, interactive=False, every=1e9)
+    bar.update(2.5)
+    bar.update(5.0)  # within `every`: nothing
+    bar.close()
+    assert stream.getvalue().startswith("usv-mujoco: progress: t = 2.50 / 10.00 s (25.0 %), ")
+    assert stream.getvalue().count("\n") == 1 and "\r" not in stream.getvalue()
+    quiet = io.StringIO()
+    off = Progress(10.0, enabled=False, after=0.0, stream=quiet)
+    off.update(5.0)
+    off.close()
+    assert quiet.getvalue() == ""
+
+
+def test_initial_state_options_set_the_first_logged_row(tmp_path: Path, capfd: pytest.CaptureFixture) -> None:
+    argv = ["run", "--initial-z", "2", "--initial-roll", "10", "--initial-pitch", "-5", "--initial-yaw", "30"]
+    argv += ["--initial-speed", "1.5", "--duration", "0.1", "--out", str(tmp_path), "--no-plots", "--no-progress"]
+    assert main(argv) == 0, capfd.readouterr().err
+    log = read_csv(tmp_path / "log.csv")
+    first = {c: log[c][0] for c in ("z", "roll", "pitch", "yaw", "u", "v")}
+    expected = {"z": 2.0, "roll": np.radians(10), "pitch": np.radians(-5), "yaw": np.radians(30), "u": 1.5, "v": 0.0}
+    assert first == pytest.approx(expected, abs=1e-9)
+    assert log["z"][-1] < 2.0  # falling
+
+
+def test_negative_numbers_may_start_a_list_value(tmp_path: Path, capfd: pytest.CaptureFixture) -> None:
+    argv = ["run", "--waypoints", "-10,0;-10,-10", "--current", "0.5,-90", "--duration", "0.2"]
+    assert main([*argv, "--out", str(tmp_path), "--no-plots", "--no-progress"]) == 0, capfd.readouterr().err
+    assert (tmp_path / "log.csv").is_file()
+
+
+def test_very_long_runs_are_thinned_to_a_million_rows_with_a_warning(capsys: pytest.CaptureFixture) -> None:
+    from usv_mujoco.cli import MAX_LOG_ROWS, log_every
+
+    assert log_every(None, MAX_LOG_ROWS, 0.004) == 1
+    assert log_every(7, 10 * MAX_LOG_ROWS, 0.004) == 7  # asked for: kept, no warning
+    assert capsys.readouterr().err == ""
+    assert log_every(None, 43_200_000, 0.004) == 44  # 48 h at 4 ms
+    assert capsys.readouterr().err == (
+        "usv-mujoco: warning: 43200000 steps: logging every 44th step (0.176 s) to keep log.csv under "
+        "1000000 rows; set --log-every to choose\n"
+    )
