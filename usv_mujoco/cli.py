@@ -56,6 +56,9 @@ exit status:
 MAX_LOG_ROWS = 1_000_000
 
 
+#: autopilot period of closed-loop runs [s] (50 Hz)
+DEFAULT_CONTROL_PERIOD = 0.02
+
 # ---------------------------------------------------------------- parsing
 def parse_floats(text: str, what: str, n_min: int, n_max: int) -> list[float]:
     parts = [p.strip() for p in text.split(",")]
@@ -384,6 +387,8 @@ def cmd_run(args) -> int:
         check_closed_loop_args(args)
     vessel = load_from_args(args)
     sim = Simulation(vessel, environment, dt=args.dt, full_submersion=args.full_submersion, initial=initial)
+    if sim.compile_time > 2.0:
+        warn(f"compiled the force kernel in {sim.compile_time:.1f} s (cached for later runs)")
     check_thruster_inputs(sim.params, commands, angles)
     check_gusts(sim)
     n_steps = int(math.floor(args.duration / sim.dt + 0.5))
@@ -407,6 +412,12 @@ def cmd_run(args) -> int:
             f"(dt should be at most period/50); suggest --dt {dt_hint:.4f} or less"
         )
 
+    if args.control_period is None:
+        args.control_period = max(DEFAULT_CONTROL_PERIOD, sim.dt)
+    elif not math.isfinite(args.control_period) or not sim.dt * 0.999 <= args.control_period <= 1.0:
+        raise UsvError(f"--control-period must be in [dt = {sim.dt:g}, 1] s, got {args.control_period}")
+    control_every = max(1, int(round(args.control_period / sim.dt)))
+
     # Output is written with the StopFlag still installed: a signal arriving
     # while log.csv and summary.json are written cannot lose them.
     with StopFlag() as stop:
@@ -421,6 +432,7 @@ def cmd_run(args) -> int:
             stop=stop,
             progress=not args.no_progress,
             record_every=record_every,
+            control_every=control_every,
         )
         summary = write_run_outputs(args, sim, result, out, scenario_info, record_every)
     if not args.no_plots and result.recorder.n > 1:
@@ -507,6 +519,7 @@ def write_run_outputs(args, sim, result, out: Path, scenario_info, record_every:
             "log_every": record_every,
             "duration": t_end,
             "requested_duration": args.duration,
+            "control_period": getattr(args, "control_period", None),
             "steps": sim.steps,
             "wall_time": result.wall_time,
             "realtime_factor": t_end / max(result.wall_time, 1e-9),
@@ -624,6 +637,14 @@ def build_parser() -> argparse.ArgumentParser:
         "speed 1.5 m/s unless --speed)",
     )
     p.add_argument(
+        "--control-period",
+        type=float,
+        default=None,
+        metavar="S",
+        help="closed loop: autopilot period [s] (default 0.02 = 50 Hz, or dt if larger; commands are held between updates; "
+        "rounded to whole time steps)",
+    )
+    p.add_argument(
         "--scenario",
         choices=["speed-steps", "heading-step"],
         default=None,
@@ -678,17 +699,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _extra_commands():
-    """Sub-commands living in their own modules (compare, view, bench), if present."""
-    regs = []
-    for mod_name in ("usv_mujoco.compare", "usv_mujoco.viewer.app", "usv_mujoco.bench"):
-        try:
-            mod = __import__(mod_name, fromlist=["register"])
-        except ImportError:
-            continue
-        reg = getattr(mod, "register", None)
-        if reg is not None:
-            regs.append(reg)
-    return regs
+    """Sub-commands living in their own modules: compare, view, bench."""
+    from usv_mujoco import bench, compare
+    from usv_mujoco.viewer import app
+
+    return [compare.register, app.register, bench.register]
 
 
 #: a value that argparse would take for an option: "-1,0", "-10,5;20,5", "-.5,3"

@@ -38,8 +38,8 @@ from usv_mujoco.errors import UsvError
 from usv_mujoco.fossen3dof import Fossen3DOF
 from usv_mujoco.frames import wrap_angle
 from usv_mujoco.model import VesselModel
-from usv_mujoco.recorder import Recorder, log_columns
-from usv_mujoco.runner import Progress, StopFlag, record_row
+from usv_mujoco.recorder import Recorder, StateLog, log_columns
+from usv_mujoco.runner import Progress, StopFlag
 from usv_mujoco.simulation import Environment, Simulation
 
 MANEUVERS = ("speed-step", "turning-circle", "zigzag")
@@ -144,13 +144,11 @@ def run_pair(
 
     n = int(round(duration / sim.dt))
     columns = log_columns(names)
-    rec = Recorder(columns, n + 1)
-    row = np.zeros(len(columns))
+    log = StateLog(sim, (), n + 1)
     cmds = np.zeros((n, len(names)))
     winds = np.zeros((n + 1, 3))
     sim.thrusters.set_commands(mj_commands(sim.state()), None)
-    record_row(sim, (), row)
-    rec.append(row)
+    log.append(sim)
     bar = Progress(n * sim.dt, enabled=progress)
     interrupted = False
     k = 0
@@ -161,12 +159,12 @@ def run_pair(
         sim.step(mj_commands(sim.state()))
         cmds[k] = sim.thrusters.commands
         winds[k] = sim.wind_world
-        record_row(sim, (), row)
-        rec.append(row)
+        log.append(sim)
         bar.update(sim.time)
     else:
         k = n
     bar.close()
+    rec = log.to_recorder()
     steps = k
     fossen = fossen_for(vessel, environment, form, winds[: max(steps, 1)], sim.dt)
     x0 = rec.rows[0]
@@ -434,7 +432,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--closed-loop",
         action="store_true",
-        help="drive both models with their own surge-speed/heading autopilot (setpoint 1.5 m/s, heading step 90 deg at 20 s)",
+        help="drive both models with their own surge-speed/heading autopilot "
+        "(setpoint 1.5 m/s, heading step 90 deg at 20 s)",
     )
     add_environment_args(p)
     p.add_argument(
@@ -488,8 +487,9 @@ def cmd_compare(args) -> int:
         for m in maneuvers:
             duration = args.duration or DEFAULT_DURATION.get(m, 60.0)
             pair = run_pair(
-                vessel, m, duration, environment, args.form, overrides, args.dt, stop, not args.no_progress, args.closed_loop
-            )
+                vessel, m, duration, environment, args.form, overrides, args.dt, stop,
+                progress=not args.no_progress, closed_loop=args.closed_loop,
+            )  # fmt: skip
             folder = out if len(maneuvers) == 1 else out / m
             folder.mkdir(parents=True, exist_ok=True)
             pair.mujoco.write_csv(folder / "mujoco.csv")

@@ -398,6 +398,19 @@ def pack_parameters(sim) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return p, pts, thr
 
 
+_WARM = False
+
+
+def ensure_compiled() -> float:
+    """Compile or load the kernel once per process (before any timed loop); seconds it took."""
+    global _WARM
+    if _WARM or not HAVE_NUMBA:
+        return 0.0
+    seconds = warm_up()
+    _WARM = True
+    return seconds
+
+
 def warm_up() -> float:
     """Compile (or load from cache) the kernel; returns the seconds it took."""
     import time

@@ -69,3 +69,65 @@ def read_csv(path: Path) -> dict[str, np.ndarray]:
         header = fh.readline().strip().split(",")
     data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
     return {name: data[:, i] for i, name in enumerate(header)}
+
+
+class StateLog:
+    """Raw samples of a single-hull Simulation, converted to :func:`log_columns` in bulk.
+
+    Appending copies time, qpos, qvel, the thruster state and extras (a few
+    slice copies, no trigonometry); :meth:`to_recorder` computes Euler angles
+    and body-frame velocities for all rows at once.
+    """
+
+    def __init__(self, sim, extra_columns: tuple[str, ...] = (), capacity: int = 1024) -> None:
+        self.names = sim.thrusters.names
+        self.extra_columns = tuple(extra_columns)
+        self.k = len(self.names)
+        self.qa = int(sim._qadr[0])
+        self.va = int(sim._vadr[0])
+        self.width = 14 + 4 * self.k + len(self.extra_columns)
+        self.raw = np.zeros((max(capacity, 1), self.width))
+        self.n = 0
+
+    def append(self, sim, extra: tuple[float, ...] = ()) -> None:
+        if self.n == len(self.raw):
+            self.raw = np.concatenate([self.raw, np.zeros_like(self.raw)])
+        r = self.raw[self.n]
+        r[0] = sim.data.time
+        r[1:8] = sim._qpos[self.qa : self.qa + 7]
+        r[8:14] = sim._qvel[self.va : self.va + 6]
+        r[14 : 14 + 4 * self.k] = sim._ts[0].ravel()
+        if extra:
+            r[14 + 4 * self.k :] = extra
+        self.n += 1
+
+    def to_recorder(self) -> Recorder:
+        """The log table (columns of :func:`log_columns`)."""
+        raw = self.raw[: self.n]
+        cols = log_columns(self.names, self.extra_columns)
+        rec = Recorder(cols, self.n)
+        out = rec.data[: self.n]
+        w, x, y, z = raw[:, 4], raw[:, 5], raw[:, 6], raw[:, 7]
+        out[:, 0] = raw[:, 0]
+        out[:, 1:4] = raw[:, 1:4]
+        out[:, 4] = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+        out[:, 5] = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+        out[:, 6] = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+        r00, r01, r02 = 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)
+        r10, r11, r12 = 2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)
+        r20, r21, r22 = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
+        vx, vy, vz = raw[:, 8], raw[:, 9], raw[:, 10]
+        out[:, 7] = r00 * vx + r10 * vy + r20 * vz
+        out[:, 8] = r01 * vx + r11 * vy + r21 * vz
+        out[:, 9] = r02 * vx + r12 * vy + r22 * vz
+        out[:, 10:13] = raw[:, 11:14]
+        k = self.k
+        ts = raw[:, 14 : 14 + 4 * k].reshape(self.n, 4, k)  # rows: command, angle, thrust, saturated
+        for i in range(k):
+            out[:, 13 + 2 * i] = ts[:, 0, i]
+            out[:, 14 + 2 * i] = ts[:, 2, i]
+            out[:, 13 + 2 * k + 2 * i] = ts[:, 1, i]
+            out[:, 14 + 2 * k + 2 * i] = ts[:, 3, i]
+        out[:, 13 + 4 * k :] = raw[:, 14 + 4 * k :]
+        rec.n = self.n
+        return rec

@@ -20,8 +20,7 @@ import mujoco
 import numpy as np
 
 from usv_mujoco.errors import DivergenceError, UsvError
-from usv_mujoco.frames import quat_to_euler_zyx, quat_to_mat
-from usv_mujoco.recorder import STATE_COLUMNS, Recorder, log_columns
+from usv_mujoco.recorder import STATE_COLUMNS, Recorder, StateLog
 from usv_mujoco.simulation import Simulation
 
 
@@ -161,32 +160,6 @@ class RunResult:
     exit_status: int = 0
 
 
-def record_row(sim: Simulation, extra: tuple[float, ...], row: np.ndarray) -> None:
-    """Fill ``row`` with the current state, thruster data and extras (column order of log_columns)."""
-    d = sim.data
-    q = d.qpos
-    rot = quat_to_mat(q[3:7])
-    roll, pitch, yaw = quat_to_euler_zyx(q[3:7])
-    v = rot.T @ d.qvel[0:3]
-    row[0] = d.time
-    row[1:4] = q[0:3]
-    row[4:7] = (roll, pitch, yaw)
-    row[7:10] = v
-    row[10:13] = d.qvel[3:6]
-    tb = sim.thrusters
-    n = len(tb.names)
-    k = 13
-    for i in range(n):
-        row[k] = tb.commands[i]
-        row[k + 1] = tb.thrust[i]
-        k += 2
-    for i in range(n):
-        row[k] = tb.angles[i]
-        row[k + 1] = float(tb.saturated[i])
-        k += 2
-    row[k : k + len(extra)] = extra
-
-
 def run_simulation(
     sim: Simulation,
     duration: float,
@@ -199,6 +172,7 @@ def run_simulation(
     stop: StopFlag | None = None,
     progress: bool = True,
     record_every: int = 1,
+    control_every: int = 1,
 ) -> RunResult:
     """Step ``sim`` for ``duration`` [s] and record every ``record_every`` steps.
 
@@ -210,6 +184,7 @@ def run_simulation(
         stop: a StopFlag polled every step; when set, the loop ends after the current step.
         progress: show progress on stderr (see :class:`Progress`).
         record_every: record every N-th step (and always the last one) [-].
+        control_every: call the controller every N-th step (commands held in between) [-].
 
     Returns:
         A RunResult. A UsvError raised by a step (DivergenceError) and a stop
@@ -218,13 +193,12 @@ def run_simulation(
     if not isinstance(record_every, int) or record_every < 1:
         raise UsvError(f"record_every must be an integer >= 1, got {record_every!r}")
     n_steps = int(math.floor(duration / sim.dt + 0.5))
-    columns = log_columns(sim.thrusters.names, extra_columns)
-    rec = Recorder(columns, n_steps // record_every + 2)
-    row = np.zeros(len(columns))
+    if not isinstance(control_every, int) or control_every < 1:
+        raise UsvError(f"control_every must be an integer >= 1, got {control_every!r}")
+    log = StateLog(sim, extra_columns, n_steps // record_every + 2)
     sim.thrusters.set_commands(commands, angles)
     ex = extra_values or (lambda t: ())
-    record_row(sim, ex(sim.time), row)
-    rec.append(row)
+    log.append(sim, ex(sim.time))
     bar = Progress(n_steps * sim.dt, enabled=progress)
     start = time.perf_counter()
     interrupted, reason, error, status = False, "completed", None, 0
@@ -238,8 +212,9 @@ def run_simulation(
                 break
             cmd = None
             if controller is not None:
-                s = sim.state()
-                cmd = controller.commands(s.t, s.position[0], s.position[1], s.euler[2], s.nu[0], s.nu[1], s.nu[5])
+                if (k - 1) % control_every == 0:
+                    s = sim.state()
+                    cmd = controller.commands(s.t, s.position[0], s.position[1], s.euler[2], s.nu[0], s.nu[1], s.nu[5])
             elif schedule is not None:
                 cmd = schedule(sim.time)
             sim.step(cmd)
@@ -250,8 +225,7 @@ def run_simulation(
                 raise_mujoco_reset(sim, t_prev)
             t_prev = t_now
             if k % record_every == 0 or k == n_steps:
-                record_row(sim, ex(t_now), row)
-                rec.append(row)
+                log.append(sim, ex(t_now))
             bar.update(t_now)
         else:
             sim.check_divergence()  # the last step's state (a backend may check one step late)
@@ -259,9 +233,11 @@ def run_simulation(
         interrupted, reason, status = True, "interrupted by SIGINT", 130
     except UsvError as exc:  # divergence etc.: keep what was recorded
         reason, error, status = "error", str(exc), 2
-        drop_non_finite_tail(rec)
     finally:
         bar.close()
+    rec = log.to_recorder()
+    if error is not None:
+        drop_non_finite_tail(rec)
     return RunResult(rec, time.perf_counter() - start, interrupted, reason, error, status)
 
 

@@ -142,11 +142,16 @@ class ScenarioReport:
         if hsteps:
             out["heading_tracking"] = hsteps[0] if len(hsteps) == 1 else hsteps
         if self.waypoints:
+            # visited in order: each closest approach is searched after the previous one
             x, yy = rec.column("x"), rec.column("y")
-            out["waypoints"] = [
-                {"x": wx, "y": wy, "closest_approach": float(np.min(np.hypot(x - wx, yy - wy)))}
-                for wx, wy in self.waypoints
-            ]
+            start = 0
+            visits = []
+            for wx, wy in self.waypoints:
+                d = np.hypot(x[start:] - wx, yy[start:] - wy)
+                k = int(np.argmin(d))
+                visits.append({"x": wx, "y": wy, "closest_approach": float(d[k]), "time": float(t[start + k])})
+                start += k
+            out["waypoints"] = visits
         cmd_cols = [c for c in rec.columns if c.startswith("cmd_")]
         out["max_abs_command"] = float(max(np.max(np.abs(rec.column(c))) for c in cmd_cols)) if cmd_cols else 0.0
         return out

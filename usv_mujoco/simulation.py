@@ -138,6 +138,8 @@ class Simulation:
         if backend == "fast" and not fastpath.HAVE_NUMBA:
             raise UsvError("backend 'fast' needs numba (pip install numba)")
         self.backend = backend
+        #: seconds spent compiling/loading the kernel in this constructor (first Simulation of a process)
+        self.compile_time = fastpath.ensure_compiled() if backend == "fast" else 0.0
         self.vessel = vessel if isinstance(vessel, VesselModel) else load_vessel(vessel, packages, xacro_args)
         self.model = self.vessel.model
         if dt is not None:
