@@ -101,17 +101,13 @@ class TwinThrusterAllocation:
             lo = check_finite("allocation", f"{name}[0]", lim[0])
             hi = check_finite("allocation", f"{name}[1]", lim[1])
             if not lo <= 0.0 <= hi or lo == hi:
-                raise ControllerError(
-                    f"allocation.{name} must satisfy min <= 0 <= max and min < max, got {lim!r}"
-                )
+                raise ControllerError(f"allocation.{name} must satisfy min <= 0 <= max and min < max, got {lim!r}")
             object.__setattr__(self, name, (lo, hi))
 
     @functools.cached_property
     def yaw_moment_range(self) -> tuple[float, float]:
         """Smallest and largest yaw moment the thrusters can produce [N m]."""
-        values = [
-            self.forward(tp, ts)[1] for tp in self.port_limits for ts in self.starboard_limits
-        ]
+        values = [self.forward(tp, ts)[1] for tp in self.port_limits for ts in self.starboard_limits]
         return min(values), max(values)
 
     def forward(self, port_thrust: float, starboard_thrust: float) -> tuple[float, float]:

@@ -60,7 +60,6 @@ period reads every setpoint once.
 from __future__ import annotations
 
 import math
-
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -71,7 +70,6 @@ from usv_mujoco.controllers.inverse_thrust import achievable_thrust_range, thrus
 from usv_mujoco.controllers.los import LineOfSightGuidance
 from usv_mujoco.controllers.pid import ControllerError, check_finite, check_positive
 from usv_mujoco.controllers.speed import SpeedGains, SurgeSpeedController
-
 from usv_mujoco.params import Hydrodynamics, ThrustMapping
 
 if TYPE_CHECKING:
@@ -100,13 +98,9 @@ class AutopilotGains:
 
     def __post_init__(self) -> None:
         if not isinstance(self.speed, SpeedGains):
-            raise ControllerError(
-                f"autopilot.speed must be SpeedGains, got {type(self.speed).__name__}"
-            )
+            raise ControllerError(f"autopilot.speed must be SpeedGains, got {type(self.speed).__name__}")
         if not isinstance(self.heading, HeadingGains):
-            raise ControllerError(
-                f"autopilot.heading must be HeadingGains, got {type(self.heading).__name__}"
-            )
+            raise ControllerError(f"autopilot.heading must be HeadingGains, got {type(self.heading).__name__}")
         check_positive("autopilot", "lookahead", self.lookahead)
         check_positive("autopilot", "acceptance_radius", self.acceptance_radius)
 
@@ -186,9 +180,7 @@ class Autopilot:
             )
         for n in names:
             if not isinstance(mappings[n], ThrustMapping):
-                raise ControllerError(
-                    f"autopilot mapping of thruster {n!r} must be a ThrustMapping"
-                )
+                raise ControllerError(f"autopilot mapping of thruster {n!r} must be a ThrustMapping")
             check_finite("autopilot", f"lateral_positions[{n!r}]", lateral_positions[n])
         a, b = names
         if lateral_positions[a] == lateral_positions[b]:
@@ -207,9 +199,7 @@ class Autopilot:
         )
         self._gains = AutopilotGains() if gains is None else gains
         if not isinstance(self._gains, AutopilotGains):
-            raise ControllerError(
-                f"autopilot gains must be AutopilotGains, got {type(gains).__name__}"
-            )
+            raise ControllerError(f"autopilot gains must be AutopilotGains, got {type(gains).__name__}")
         self._speed_ctrl = SurgeSpeedController(self._gains.speed, hydrodynamics)
         self._heading_ctrl = HeadingController(self._gains.heading)
         self._stop_at_end = bool(stop_at_end)
@@ -248,9 +238,7 @@ class Autopilot:
         com_y = check_finite("autopilot", "center_of_mass[1]", center_of_mass[1])
         for t in params.thrusters:
             if abs(t.direction[0] - 1.0) > 1e-6:
-                raise ControllerError(
-                    f"autopilot needs thrusters along body +x; {t.name!r} points {t.direction!r}"
-                )
+                raise ControllerError(f"autopilot needs thrusters along body +x; {t.name!r} points {t.direction!r}")
         return cls(
             {t.name: t.mapping for t in params.thrusters},
             {t.name: t.position[1] - com_y for t in params.thrusters},
@@ -375,9 +363,7 @@ class Autopilot:
         t = float(t)
         if self._t_prev is not None:
             if t < self._t_prev:
-                raise ControllerError(
-                    f"autopilot.commands: time went backwards ({t!r} s after {self._t_prev!r} s)"
-                )
+                raise ControllerError(f"autopilot.commands: time went backwards ({t!r} s after {self._t_prev!r} s)")
             if t == self._t_prev and self._last is not None:
                 return dict(self._last.commands)
         dt = None if self._t_prev is None else t - self._t_prev

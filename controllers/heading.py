@@ -110,9 +110,7 @@ def _default_heading_pid() -> PidGains:
 
 
 def _default_yaw_rate_damping() -> float:
-    return tune_heading_pid(
-        WAMV_YAW_INERTIA, WAMV_N_R, DEFAULT_HEADING_OMEGA, DEFAULT_HEADING_ZETA, None
-    )[1]
+    return tune_heading_pid(WAMV_YAW_INERTIA, WAMV_N_R, DEFAULT_HEADING_OMEGA, DEFAULT_HEADING_ZETA, None)[1]
 
 
 @dataclass(frozen=True)

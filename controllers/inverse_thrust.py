@@ -24,7 +24,6 @@ import functools
 import math
 
 from usv_mujoco.controllers.pid import ControllerError
-
 from usv_mujoco.params import ThrustMapping
 from usv_mujoco.thrust_curve import (
     GLF_FORWARD,

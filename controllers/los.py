@@ -68,9 +68,7 @@ class LineOfSightGuidance:
             raise ControllerError("los.waypoints must hold at least one (x, y) waypoint")
         for i in range(1, len(pts)):
             if pts[i] == pts[i - 1]:
-                raise ControllerError(
-                    f"los.waypoints[{i}] repeats waypoints[{i - 1}] {pts[i]!r}: legs need a length"
-                )
+                raise ControllerError(f"los.waypoints[{i}] repeats waypoints[{i - 1}] {pts[i]!r}: legs need a length")
         self._waypoints = tuple(pts)
         self._lookahead = check_positive("los", "lookahead", lookahead)
         self._radius = check_positive("los", "acceptance_radius", acceptance_radius)

@@ -88,9 +88,7 @@ def check_positive(owner: str, name: str, value: float) -> float:
     return v
 
 
-def check_limits(
-    owner: str, lo: float, hi: float, *, allow_equal: bool = False
-) -> tuple[float, float]:
+def check_limits(owner: str, lo: float, hi: float, *, allow_equal: bool = False) -> tuple[float, float]:
     """Validate an output interval: no NaN, ``lo < hi`` (or ``<=``), infinite bounds allowed."""
     for name, v in (("output_min", lo), ("output_max", hi)):
         if isinstance(v, bool) or not isinstance(v, (int, float)) or math.isnan(v):
@@ -135,9 +133,7 @@ class PidGains:
         check_limits("pid", self.output_min, self.output_max)
         if not isinstance(self.anti_windup, AntiWindup):
             choices = ", ".join(m.name for m in AntiWindup)
-            raise ControllerError(
-                f"pid.anti_windup must be an AntiWindup ({choices}), got {self.anti_windup!r}"
-            )
+            raise ControllerError(f"pid.anti_windup must be an AntiWindup ({choices}), got {self.anti_windup!r}")
         check_positive("pid", "tracking_gain", self.tracking_gain)
         zone = self.integral_zone
         if isinstance(zone, bool) or not isinstance(zone, (int, float)) or not zone > 0:

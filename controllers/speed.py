@@ -43,7 +43,6 @@ from usv_mujoco.controllers.pid import (
     check_nonneg,
     check_positive,
 )
-
 from usv_mujoco.params import Hydrodynamics
 
 __all__ = ["SpeedGains", "SurgeSpeedController", "surge_feed_forward", "tune_surge_pi"]
@@ -91,9 +90,7 @@ def tune_surge_pi(
     x_uu = check_finite("tune_surge_pi", "x_uu", x_uu)
     d = x_u + 2.0 * x_uu * u0
     if d <= 0:
-        raise ControllerError(
-            f"tune_surge_pi: linearised damping x_u + 2 x_uu U0 must be > 0, got {d!r}"
-        )
+        raise ControllerError(f"tune_surge_pi: linearised damping x_u + 2 x_uu U0 must be > 0, got {d!r}")
     kp = mass / lam
     return PidGains(kp=kp, ki=d / lam, output_min=force_limits[0], output_max=force_limits[1])
 
@@ -151,9 +148,7 @@ class SurgeSpeedController:
         if not isinstance(self._gains, SpeedGains):
             raise ControllerError(f"speed gains must be SpeedGains, got {type(gains).__name__}")
         if hydrodynamics is not None and not isinstance(hydrodynamics, Hydrodynamics):
-            raise ControllerError(
-                f"hydrodynamics must be Hydrodynamics or None, got {type(hydrodynamics).__name__}"
-            )
+            raise ControllerError(f"hydrodynamics must be Hydrodynamics or None, got {type(hydrodynamics).__name__}")
         self._hydro = hydrodynamics if self._gains.feed_forward else None
         self._pid = Pid(self._gains.pid)
         self._reference: float | None = None
@@ -223,8 +218,6 @@ class SurgeSpeedController:
         else:
             ref = sp + (self._reference - sp) * math.exp(-dt / tau)
             rate = (sp - ref) / tau
-        out = self._pid.update(
-            ref, u, dt, feed_forward=self.feed_forward(ref, rate), output_limits=force_limits
-        )
+        out = self._pid.update(ref, u, dt, feed_forward=self.feed_forward(ref, rate), output_limits=force_limits)
         self._reference, self._reference_rate = ref, rate
         return out

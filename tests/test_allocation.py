@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+
 from usv_mujoco.controllers.allocation import TwinThrusterAllocation
 from usv_mujoco.controllers.pid import ControllerError
 
@@ -16,9 +17,7 @@ LIMITS_S = (-90.0, 230.0)
 
 
 def _alloc() -> TwinThrusterAllocation:
-    return TwinThrusterAllocation(
-        port_y=Y_P, starboard_y=-Y_S, port_limits=LIMITS_P, starboard_limits=LIMITS_S
-    )
+    return TwinThrusterAllocation(port_y=Y_P, starboard_y=-Y_S, port_limits=LIMITS_P, starboard_limits=LIMITS_S)
 
 
 def _wrench(tp: float, ts: float) -> tuple[float, float]:
@@ -104,9 +103,7 @@ def test_surge_force_range_is_tight() -> None:
 
 def test_zero_lateral_offset_thruster_is_supported() -> None:
     # CoM above the starboard thruster: only the port one makes a yaw moment.
-    a = TwinThrusterAllocation(
-        port_y=2.0, starboard_y=0.0, port_limits=(-10, 10), starboard_limits=(-10, 10)
-    )
+    a = TwinThrusterAllocation(port_y=2.0, starboard_y=0.0, port_limits=(-10, 10), starboard_limits=(-10, 10))
     res = a.allocate(5.0, -4.0)
     assert res.port_thrust == pytest.approx(2.0) and res.starboard_thrust == pytest.approx(3.0)
 

@@ -7,10 +7,10 @@ import threading
 
 import numpy as np
 import pytest
+
 from usv_mujoco.controllers.autopilot import Autopilot, AutopilotGains
 from usv_mujoco.controllers.heading import wrap_angle
 from usv_mujoco.controllers.pid import ControllerError
-
 from usv_mujoco.metrics import step_metrics
 from usv_mujoco.params import (
     Buoyancy,

@@ -112,9 +112,7 @@ def test_steady_surge_speed_reverse_and_linear_damping() -> None:
         buoyancy=Buoyancy(points=((0.0, 0.0, 0.0),)),
         thrusters=(),
     )
-    assert Fossen3DOF(linear, MASS, YAW_INERTIA).steady_surge_speed(100.0) == pytest.approx(
-        100.0 / 40.0
-    )
+    assert Fossen3DOF(linear, MASS, YAW_INERTIA).steady_surge_speed(100.0) == pytest.approx(100.0 / 40.0)
     undamped = VesselParams(
         name="free",
         hydrodynamics=Hydrodynamics(x_u=0.0, x_uu=0.0),
@@ -204,9 +202,7 @@ def test_energy_balance_along_trajectory(form: str) -> None:
 
 
 # --------------------------------------------------------------------------- reference
-def com_form_derivative(
-    params: VesselParams, t, state, cmds, angles, *, com, coupled, wind, current
-):
+def com_form_derivative(params: VesselParams, t, state, cmds, angles, *, com, coupled, wind, current):
     """The brief's CoM equations, written independently of the module (exact form)."""
     xg, yg = com
     psi, u, v, r = state[2:6]
@@ -222,14 +218,8 @@ def com_form_derivative(
     uor, vor = u - cx, v - cy
     # Damping on the origin's relative velocity, force at the CoM.
     fx = -(h.x_u + h.x_uu * abs(uor)) * uor
-    fy = (
-        -(h.y_v + h.y_vv * abs(vor)) * vor
-        - (coupled.y_r + coupled.y_vr * abs(vor) + coupled.y_rr * abs(r)) * r
-    )
-    nz = (
-        -(coupled.n_v + coupled.n_vv * abs(vor) + coupled.n_rv * abs(r)) * vor
-        - (h.n_r + h.n_rr * abs(r)) * r
-    )
+    fy = -(h.y_v + h.y_vv * abs(vor)) * vor - (coupled.y_r + coupled.y_vr * abs(vor) + coupled.y_rr * abs(r)) * r
+    nz = -(coupled.n_v + coupled.n_vv * abs(vor) + coupled.n_rv * abs(r)) * vor - (h.n_r + h.n_rr * abs(r)) * r
     # Thrusters, moment about the CoM.
     for th, cmd, delta in zip(params.thrusters, cmds, angles):
         d = max(-th.max_angle, min(th.max_angle, delta))
@@ -284,16 +274,12 @@ def test_exact_form_is_the_com_equations(wind_model: str) -> None:
     current = (0.6 * math.cos(1.1), 0.6 * math.sin(1.1))
     rng = np.random.default_rng(3)
     for _ in range(20):
-        state = np.concatenate(
-            [rng.normal(size=3) * [10, 10, 2], rng.normal(size=3) * [1.5, 0.5, 0.4]]
-        )
+        state = np.concatenate([rng.normal(size=3) * [10, 10, 2], rng.normal(size=3) * [1.5, 0.5, 0.4]])
         t = float(rng.uniform(0, 10))
         cmds = rng.uniform(-1, 1, size=2)
         angles = rng.uniform(-2, 2, size=2)  # beyond ±π/2 too: clamped
         got = model.derivatives(t, state, cmds, angles)
-        want = com_form_derivative(
-            params, t, state, cmds, angles, com=com, coupled=coupled, wind=gust, current=current
-        )
+        want = com_form_derivative(params, t, state, cmds, angles, com=com, coupled=coupled, wind=gust, current=current)
         np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-10)
 
 
@@ -307,9 +293,7 @@ def test_munk_moment_sign() -> None:
     assert deriv[5] < 0
     assert deriv[5] == pytest.approx(expected, rel=1e-12)
     # Opposite drift angle, opposite moment.
-    assert model.derivatives(0.0, np.array([0, 0, 0, u, -v, 0.0]), [0.0, 0.0])[5] == pytest.approx(
-        -expected
-    )
+    assert model.derivatives(0.0, np.array([0, 0, 0, u, -v, 0.0]), [0.0, 0.0])[5] == pytest.approx(-expected)
 
 
 # --------------------------------------------------------------------------- forms
@@ -327,15 +311,11 @@ def test_exact_and_simplified_agree_with_com_at_origin() -> None:
         for form in FORMS
     ]
     for name in ("x", "y", "yaw", "u", "v", "r"):
-        np.testing.assert_allclose(
-            getattr(runs[0], name), getattr(runs[1], name), rtol=1e-12, atol=1e-12
-        )
+        np.testing.assert_allclose(getattr(runs[0], name), getattr(runs[1], name), rtol=1e-12, atol=1e-12)
     assert runs[0].path_length > 10.0
     # With the real CoM offset the two forms differ.
     offset = [
-        Fossen3DOF(params, MASS, YAW_INERTIA, COM, form=form, **kwargs).simulate(
-            15.0, 0.02, [0.8, 0.3]
-        )
+        Fossen3DOF(params, MASS, YAW_INERTIA, COM, form=form, **kwargs).simulate(15.0, 0.02, [0.8, 0.3])
         for form in FORMS
     ]
     assert np.max(np.abs(offset[0].yaw - offset[1].yaw)) > 1e-3
@@ -356,9 +336,7 @@ def test_uniform_current_only_carries_the_boat(form: str) -> None:
     params = make_params(added_mass=ADDED, y_vv=20.0)
     speed, direction = 0.7, 0.9
     calm = Fossen3DOF(params, MASS, YAW_INERTIA, COM, form=form)
-    drift = Fossen3DOF(
-        params, MASS, YAW_INERTIA, COM, form=form, current_speed=speed, current_direction=direction
-    )
+    drift = Fossen3DOF(params, MASS, YAW_INERTIA, COM, form=form, current_speed=speed, current_direction=direction)
     nu0 = np.array([1.0, 0.2, 0.1])
     yaw0 = 0.3
     calm.reset(pose=(0, 0, yaw0), velocity=nu0)
@@ -377,11 +355,7 @@ def test_uniform_current_only_carries_the_boat(form: str) -> None:
 def test_linearization_matches_finite_differences(form: str) -> None:
     newtons = ThrustMapping(kind="newtons", max_forward=2000.0, max_reverse=-1000.0)
     params = make_params(added_mass=ADDED, y_vv=30.0, n_rr=60.0, mapping=newtons)
-    coupled = (
-        CoupledDamping(y_r=10.0, y_vr=4.0, y_rr=3.0, n_v=6.0, n_vv=2.0, n_rv=1.5)
-        if form == "exact"
-        else None
-    )
+    coupled = CoupledDamping(y_r=10.0, y_vr=4.0, y_rr=3.0, n_v=6.0, n_vv=2.0, n_rv=1.5) if form == "exact" else None
     model = Fossen3DOF(params, MASS, YAW_INERTIA, COM, form=form, coupled_damping=coupled)
     speed = 1.7
     lin = model.linearize(speed)
@@ -402,18 +376,14 @@ def test_linearization_matches_finite_differences(form: str) -> None:
         plus, minus = state0.copy(), state0.copy()
         plus[3 + j] += step
         minus[3 + j] -= step
-        fd_a[:, j] = (
-            model.derivatives(0, plus, cmd0)[3:6] - model.derivatives(0, minus, cmd0)[3:6]
-        ) / (2 * step)
+        fd_a[:, j] = (model.derivatives(0, plus, cmd0)[3:6] - model.derivatives(0, minus, cmd0)[3:6]) / (2 * step)
     np.testing.assert_allclose(a, fd_a, rtol=1e-6, atol=1e-7)
     fd_b = np.empty((3, 2))
     for j in range(2):
         plus, minus = cmd0.copy(), cmd0.copy()
         plus[j] += 1.0
         minus[j] -= 1.0
-        fd_b[:, j] = (
-            model.derivatives(0, state0, plus)[3:6] - model.derivatives(0, state0, minus)[3:6]
-        ) / 2.0
+        fd_b[:, j] = (model.derivatives(0, state0, plus)[3:6] - model.derivatives(0, state0, minus)[3:6]) / 2.0
     np.testing.assert_allclose(b_thrust, fd_b, rtol=1e-9, atol=1e-12)
 
 
@@ -427,9 +397,7 @@ def test_body_wind_force_from_geometry() -> None:
     w = params.wind
     assert tau == pytest.approx([0.0, -w.cy * speed**2, -X_G * w.cy * speed**2], abs=1e-9)
     # A callable returning the same vector gives the same force.
-    same = Fossen3DOF(
-        params, MASS, YAW_INERTIA, COM, form="exact", wind=lambda t: wind_velocity(speed, 0.0)
-    )
+    same = Fossen3DOF(params, MASS, YAW_INERTIA, COM, form="exact", wind=lambda t: wind_velocity(speed, 0.0))
     state = [1, 2, 0.7, 1.0, 0.1, 0.05]
     assert same.wind_force(3.0, state) == pytest.approx(model.wind_force(3.0, state))
 

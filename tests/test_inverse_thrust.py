@@ -6,9 +6,9 @@ import math
 
 import numpy as np
 import pytest
+
 from usv_mujoco.controllers.inverse_thrust import achievable_thrust_range, thrust_to_command
 from usv_mujoco.controllers.pid import ControllerError
-
 from usv_mujoco.params import ThrustMapping
 from usv_mujoco.thrust_curve import GLF_FORWARD, GLF_REVERSE, GLF_SWITCH, command_to_thrust
 
@@ -41,9 +41,7 @@ def test_achievable_range_is_the_clamped_curve() -> None:
 @pytest.mark.parametrize("mapping", [GLF, GLF_SCALED])
 def test_curve_of_inverse_is_identity_on_the_curve_range(mapping: ThrustMapping) -> None:
     lo, hi = _curve_range(mapping)
-    thrusts = np.concatenate(
-        (np.linspace(lo, GAP_LO, 2001), np.linspace(GAP_HI, hi, 2001), [0.0, 1e-3, -1e-3])
-    )
+    thrusts = np.concatenate((np.linspace(lo, GAP_LO, 2001), np.linspace(GAP_HI, hi, 2001), [0.0, 1e-3, -1e-3]))
     for thrust in thrusts:
         cmd = thrust_to_command(mapping, float(thrust))
         assert command_to_thrust(mapping, cmd) == pytest.approx(thrust, rel=1e-6, abs=1e-9)
@@ -52,9 +50,7 @@ def test_curve_of_inverse_is_identity_on_the_curve_range(mapping: ThrustMapping)
 def test_inverse_of_curve_is_identity_outside_the_dead_band() -> None:
     # Commands whose thrust is not clamped by max_reverse (T_rev(x) > -100 N).
     x_min = next(x for x in np.linspace(-1, 0, 100001) if GLF_REVERSE.thrust(x) > -100.0)
-    cmds = np.concatenate(
-        (np.linspace(x_min + 1e-6, GLF_SWITCH, 3001), np.linspace(GLF_SWITCH + 1e-6, 1.0, 3001))
-    )
+    cmds = np.concatenate((np.linspace(x_min + 1e-6, GLF_SWITCH, 3001), np.linspace(GLF_SWITCH + 1e-6, 1.0, 3001)))
     for x in cmds:
         back = thrust_to_command(GLF, command_to_thrust(GLF, float(x)))
         assert back == pytest.approx(x, abs=1e-6)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import pytest
+
 from usv_mujoco.controllers.heading import wrap_angle
 from usv_mujoco.controllers.los import LineOfSightGuidance
 from usv_mujoco.controllers.pid import ControllerError
@@ -12,9 +13,7 @@ from usv_mujoco.controllers.pid import ControllerError
 
 def test_lookahead_law_on_a_straight_leg() -> None:
     delta = 8.0
-    los = LineOfSightGuidance(
-        [(100.0, 0.0)], lookahead=delta, acceptance_radius=2.0, start=(0.0, 0.0)
-    )
+    los = LineOfSightGuidance([(100.0, 0.0)], lookahead=delta, acceptance_radius=2.0, start=(0.0, 0.0))
     # 10 m to the left of a leg along +x: steer right by atan(10 / Δ).
     assert los.update(20.0, 10.0) == pytest.approx(-math.atan(10.0 / delta))
     assert los.cross_track_error == pytest.approx(10.0)
@@ -75,9 +74,7 @@ def test_kinematic_plant_reaches_every_waypoint_within_2_m() -> None:
 
 
 def test_converges_onto_the_leg() -> None:
-    los = LineOfSightGuidance(
-        [(200.0, 0.0)], lookahead=8.0, acceptance_radius=2.0, start=(0.0, -15.0)
-    )
+    los = LineOfSightGuidance([(200.0, 0.0)], lookahead=8.0, acceptance_radius=2.0, start=(0.0, -15.0))
     track = _kinematic_run(los, t_max=100.0)
     assert not los.finished
     # Cross-track error to the line y = -15 + 15 x / 200 after 100 s.

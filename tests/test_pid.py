@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+
 from usv_mujoco.controllers.pid import AntiWindup, ControllerError, Pid, PidGains
 
 
@@ -51,11 +52,7 @@ def test_pi_removes_steady_state_error_under_disturbance() -> None:
 def _recovery_time(mode: AntiWindup) -> float:
     """Setpoint 5 (needs u = 2.5 > 1) for 10 s, then 1; time to get within 2 % of 1."""
     tau, gain, dt = 1.0, 2.0, 0.01
-    pid = Pid(
-        PidGains(
-            kp=0.5, ki=1.0, output_min=-1.0, output_max=1.0, anti_windup=mode, tracking_gain=5.0
-        )
-    )
+    pid = Pid(PidGains(kp=0.5, ki=1.0, output_min=-1.0, output_max=1.0, anti_windup=mode, tracking_gain=5.0))
     y = 0.0
     t_change, inside_since = 10.0, None
     for k in range(int(60 / dt)):
@@ -203,11 +200,7 @@ def test_non_finite_inputs_are_rejected(field: str) -> None:
 
 
 def test_large_and_small_dt_stay_finite() -> None:
-    pid = Pid(
-        PidGains(
-            kp=1.0, ki=0.5, kd=0.3, derivative_time_constant=0.05, output_min=-10.0, output_max=10.0
-        )
-    )
+    pid = Pid(PidGains(kp=1.0, ki=0.5, kd=0.3, derivative_time_constant=0.05, output_min=-10.0, output_max=10.0))
     for dt, y in ((1e-9, 0.0), (1e-9, 1e-6), (1e4, 2.0), (1e-6, -3.0)):
         out = pid.update(1.0, y, dt)
         assert math.isfinite(out) and -10.0 <= out <= 10.0

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+
 from usv_mujoco.controllers.heading import (
     HeadingController,
     HeadingGains,
@@ -19,7 +20,6 @@ from usv_mujoco.controllers.speed import (
     surge_feed_forward,
     tune_surge_pi,
 )
-
 from usv_mujoco.params import Hydrodynamics
 
 HYDRO = Hydrodynamics(x_u=51.3, x_uu=72.4, x_dot_u=0.0)
@@ -32,9 +32,7 @@ HYDRO = Hydrodynamics(x_u=51.3, x_uu=72.4, x_dot_u=0.0)
 def test_feed_forward_is_the_steady_damping_force(speed: float) -> None:
     expected = 51.3 * speed + 72.4 * speed * abs(speed)
     assert surge_feed_forward(HYDRO, speed) == pytest.approx(expected)
-    ctrl = SurgeSpeedController(
-        SpeedGains(pid=PidGains(kp=0.0), reference_time_constant=None), HYDRO
-    )
+    ctrl = SurgeSpeedController(SpeedGains(pid=PidGains(kp=0.0), reference_time_constant=None), HYDRO)
     assert ctrl.update(speed, 0.3, None) == pytest.approx(expected)
 
 

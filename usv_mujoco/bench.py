@@ -202,7 +202,8 @@ def cmd_bench(args) -> int:
     print(f"bare mj_step        {r['bare_steps_per_s']:12,.0f} steps/s")
     print(f"full physics + PID  {r['full_steps_per_s']:12,.0f} steps/s   full/bare = {r['full_over_bare']:.2f}")
     print(
-        f"real-time factor    {r['realtime_factor']:12,.0f} x  (dt = {r['dt']:g} s, autopilot at {r['control_rate_hz']:g} Hz)"
+        f"real-time factor    {r['realtime_factor']:12,.0f} x  "
+        f"(dt = {r['dt']:g} s, autopilot at {r['control_rate_hz']:g} Hz)"
     )
     if r["fleet_vessel_steps_per_s"] is not None:
         print(

@@ -59,6 +59,7 @@ MAX_LOG_ROWS = 1_000_000
 #: autopilot period of closed-loop runs [s] (50 Hz)
 DEFAULT_CONTROL_PERIOD = 0.02
 
+
 # ---------------------------------------------------------------- parsing
 def parse_floats(text: str, what: str, n_min: int, n_max: int) -> list[float]:
     parts = [p.strip() for p in text.split(",")]
@@ -641,7 +642,8 @@ def build_parser() -> argparse.ArgumentParser:
         type=float,
         default=None,
         metavar="S",
-        help="closed loop: autopilot period [s] (default 0.02 = 50 Hz, or dt if larger; commands are held between updates; "
+        help="closed loop: autopilot period [s] (default 0.02 = 50 Hz, or dt if larger; commands are held "
+        "between updates; "
         "rounded to whole time steps)",
     )
     p.add_argument(

@@ -398,17 +398,15 @@ def pack_parameters(sim) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return p, pts, thr
 
 
-_WARM = False
+_WARM: list[float] = []  # seconds of the first warm-up of this process
 
 
 def ensure_compiled() -> float:
     """Compile or load the kernel once per process (before any timed loop); seconds it took."""
-    global _WARM
     if _WARM or not HAVE_NUMBA:
         return 0.0
-    seconds = warm_up()
-    _WARM = True
-    return seconds
+    _WARM.append(warm_up())
+    return _WARM[0]
 
 
 def warm_up() -> float:

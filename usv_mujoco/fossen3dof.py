@@ -241,9 +241,7 @@ class Fossen3DOF:
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
                 raise UsvError(f"{name} must be a finite number > 0, got {value!r}")
         if len(center_of_mass) not in (2, 3) or not all(math.isfinite(c) for c in center_of_mass):
-            raise UsvError(
-                f"center_of_mass needs 2 or 3 finite coordinates, got {center_of_mass!r}"
-            )
+            raise UsvError(f"center_of_mass needs 2 or 3 finite coordinates, got {center_of_mass!r}")
         for name, value in (
             ("current_speed", current_speed),
             ("current_direction", current_direction),
@@ -286,9 +284,7 @@ class Fossen3DOF:
             )
             for t in params.thrusters
         )
-        self._lagged = tuple(
-            i for i, t in enumerate(self._thrusters) if thrust_lag and t.time_constant > 0
-        )
+        self._lagged = tuple(i for i, t in enumerate(self._thrusters) if thrust_lag and t.time_constant > 0)
 
         if wind is None:
             self._wind_fn: Callable[[float], Any] | None = None
@@ -421,9 +417,7 @@ class Fossen3DOF:
             return [float(commands.get(n, 0.0)) for n in names]
         values = [float(c) for c in np.ravel(np.asarray(commands, dtype=float))]
         if len(values) != len(names):
-            raise UsvError(
-                f"expected {len(names)} values (thrusters {', '.join(names)}), got {len(values)}"
-            )
+            raise UsvError(f"expected {len(names)} values (thrusters {', '.join(names)}), got {len(values)}")
         return values
 
     def _as_angles(self, angles: CommandInput | None) -> list[float]:
@@ -578,29 +572,21 @@ class Fossen3DOF:
             out[6 + j] = (target[i] - state[6 + j]) / self._thrusters[i].time_constant
         return out
 
-    def _rk4(
-        self, t: float, state: np.ndarray, dt: float, commands: list[float], angles: list[float]
-    ) -> np.ndarray:
+    def _rk4(self, t: float, state: np.ndarray, dt: float, commands: list[float], angles: list[float]) -> np.ndarray:
         k1 = self.derivatives(t, state, commands, angles)
         k2 = self.derivatives(t + 0.5 * dt, state + 0.5 * dt * k1, commands, angles)
         k3 = self.derivatives(t + 0.5 * dt, state + 0.5 * dt * k2, commands, angles)
         k4 = self.derivatives(t + dt, state + dt * k3, commands, angles)
         new = state + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         if not np.all(np.isfinite(new)):
-            raise UsvError(
-                f"3-DOF state became non-finite at t = {t + dt:.6g} s (time step {dt} s too large?)"
-            )
+            raise UsvError(f"3-DOF state became non-finite at t = {t + dt:.6g} s (time step {dt} s too large?)")
         return new
 
-    def step(
-        self, dt: float, commands: CommandInput, angles: CommandInput | None = None
-    ) -> np.ndarray:
+    def step(self, dt: float, commands: CommandInput, angles: CommandInput | None = None) -> np.ndarray:
         """Advance by one fixed RK4 step of ``dt`` [s], inputs held; returns the new state."""
         if not dt > 0 or not math.isfinite(dt):
             raise UsvError(f"dt must be a finite number > 0, got {dt!r}")
-        self._state = self._rk4(
-            self._time, self._state, dt, self._as_commands(commands), self._as_angles(angles)
-        )
+        self._state = self._rk4(self._time, self._state, dt, self._as_commands(commands), self._as_angles(angles))
         self._time += dt
         return self._state.copy()
 
@@ -638,9 +624,7 @@ class Fossen3DOF:
         for i in range(n + 1):
             t = float(times[i])
             cmd = self._as_commands(command_fn(t, state) if callable(command_fn) else command_fn)
-            ang = self._as_angles(
-                None if angle_fn is None else angle_fn(t, state) if callable(angle_fn) else angle_fn
-            )
+            ang = self._as_angles(None if angle_fn is None else angle_fn(t, state) if callable(angle_fn) else angle_fn)
             states[i] = state
             cmds[i] = cmd
             angs[i] = ang
@@ -668,11 +652,7 @@ class Fossen3DOF:
     def allocation_matrix(self) -> np.ndarray:
         """3 × k map from thrusts [N] at engine angle 0 to τ = [X, Y, N] about the reference."""
         k = len(self._thrusters)
-        return (
-            np.column_stack([self.thrust_force(np.eye(k)[i]) for i in range(k)])
-            if k
-            else np.zeros((3, 0))
-        )
+        return np.column_stack([self.thrust_force(np.eye(k)[i]) for i in range(k)]) if k else np.zeros((3, 0))
 
     def _coriolis_jacobian(self, nu: np.ndarray) -> np.ndarray:
         """∂(C(ν) ν)/∂ν."""
@@ -680,9 +660,7 @@ class Fossen3DOF:
         m = self._M
         px, py = m[0] @ nu, m[1] @ nu
         e0, e1, e2 = np.eye(3)
-        return np.array(
-            [-r * m[1] - py * e2, r * m[0] + px * e2, py * e0 + u * m[1] - px * e1 - v * m[0]]
-        )
+        return np.array([-r * m[1] - py * e2, r * m[0] + px * e2, py * e0 + u * m[1] - px * e1 - v * m[0]])
 
     def _damping_jacobian(self, nu: np.ndarray) -> np.ndarray:
         """∂(D(ν) ν)/∂ν."""

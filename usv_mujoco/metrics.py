@@ -42,9 +42,7 @@ def _as_record(t: object, y: object) -> tuple[np.ndarray, np.ndarray]:
     ta = np.asarray(t, dtype=float)
     ya = np.asarray(y, dtype=float)
     if ta.ndim != 1 or ya.ndim != 1 or ta.shape != ya.shape:
-        raise MetricsError(
-            f"t and y must be 1-D arrays of the same length, got shapes {ta.shape} and {ya.shape}"
-        )
+        raise MetricsError(f"t and y must be 1-D arrays of the same length, got shapes {ta.shape} and {ya.shape}")
     if ta.size < 2:
         raise MetricsError(f"need at least 2 samples, got {ta.size}")
     if not (np.all(np.isfinite(ta)) and np.all(np.isfinite(ya))):
@@ -181,17 +179,13 @@ def rms_error_after(t: object, y: object, setpoint: object, t_from: float) -> fl
     ta, ya = _as_record(t, y)
     sp = np.asarray(setpoint, dtype=float)
     if sp.ndim not in (0, 1) or (sp.ndim == 1 and sp.shape != ta.shape):
-        raise MetricsError(
-            f"setpoint must be a number or match t's shape {ta.shape}, got {sp.shape}"
-        )
+        raise MetricsError(f"setpoint must be a number or match t's shape {ta.shape}, got {sp.shape}")
     if not np.all(np.isfinite(sp)):
         raise MetricsError("setpoint must be finite")
     t0 = _finite("t_from", t_from)
     mask = ta >= t0
     if not np.any(mask):
-        raise MetricsError(
-            f"no samples at or after t_from = {t_from!r} (record ends at {ta[-1]!r})"
-        )
+        raise MetricsError(f"no samples at or after t_from = {t_from!r} (record ends at {ta[-1]!r})")
     e2 = (ya - sp) ** 2
     tw, ew = ta[mask], e2[mask]
     if tw.size == 1:

@@ -24,9 +24,7 @@ from usv_mujoco.thrust_curve import clamp_command, unclamped_thrust
 class ThrusterBank:
     """State (lagged thrust) and force of all thrusters of a vessel."""
 
-    def __init__(
-        self, thrusters: tuple[Thruster, ...], com_body: np.ndarray, state: np.ndarray | None = None
-    ) -> None:
+    def __init__(self, thrusters: tuple[Thruster, ...], com_body: np.ndarray, state: np.ndarray | None = None) -> None:
         """Args: thrusters; com_body: CoM in body axes [m]; state: optional (4, n) array to keep
         commands, angles, thrust and saturation (0/1) in (the compiled kernel shares it)."""
         self.thrusters = thrusters
