@@ -28,6 +28,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from usv_mujoco.controllers.pid import ControllerError, check_finite
 
@@ -37,9 +38,8 @@ __all__ = ["AllocationResult", "TwinThrusterAllocation"]
 _TOL = 1e-9
 
 
-@dataclass(frozen=True)
-class AllocationResult:
-    """Outcome of one allocation.
+class AllocationResult(NamedTuple):
+    """Outcome of one allocation (an immutable record; a NamedTuple because it is built every control period).
 
     Attributes:
         port_thrust: port thruster thrust [N].

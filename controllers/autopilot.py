@@ -62,7 +62,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 from usv_mujoco.controllers.allocation import AllocationResult, TwinThrusterAllocation
 from usv_mujoco.controllers.heading import HeadingController, HeadingGains
@@ -105,9 +105,8 @@ class AutopilotGains:
         check_positive("autopilot", "acceptance_radius", self.acceptance_radius)
 
 
-@dataclass(frozen=True)
-class AutopilotStep:
-    """What the autopilot did in one control period (for logging).
+class AutopilotStep(NamedTuple):
+    """What the autopilot did in one control period (for logging; an immutable record).
 
     Attributes:
         time: control time t [s].

@@ -205,3 +205,11 @@ def test_same_seed_same_trajectory_different_seed_differs(wamv):
     a, b, c = trajectory(3), trajectory(3), trajectory(4)
     assert np.array_equal(a, b)
     assert np.max(np.abs(a - c)) > 1e-3
+
+
+def test_planar_state_equals_full_readout(wamv):
+    sim = Simulation(wamv, initial=InitialState(roll=0.2, pitch=-0.1, yaw=2.0, speed=1.3))
+    run(sim, 2.0, {"left": 0.2, "right": 0.9})
+    s = sim.state()
+    expected = (s.t, s.position[0], s.position[1], s.euler[2], s.nu[0], s.nu[1], s.nu[5])
+    np.testing.assert_allclose(sim.planar_state(), expected, atol=1e-12)

@@ -92,8 +92,7 @@ def run_benchmark(
     def full(n: int) -> None:
         done = 0
         while done < n:
-            s = sim.state()
-            cmd = pilot.commands(s.t, s.position[0], s.position[1], s.euler[2], s.nu[0], s.nu[1], s.nu[5])
+            cmd = pilot.commands(*sim.planar_state())
             sim.thrusters.set_commands(cmd, None)
             k = min(control_every, n - done)
             sim.advance(k)

@@ -213,8 +213,7 @@ def run_simulation(
             cmd = None
             if controller is not None:
                 if (k - 1) % control_every == 0:
-                    s = sim.state()
-                    cmd = controller.commands(s.t, s.position[0], s.position[1], s.euler[2], s.nu[0], s.nu[1], s.nu[5])
+                    cmd = controller.commands(*sim.planar_state())
             elif schedule is not None:
                 cmd = schedule(sim.time)
             sim.step(cmd)

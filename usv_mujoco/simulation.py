@@ -261,6 +261,18 @@ class Simulation:
             rotation=rot,
         )
 
+    def planar_state(self) -> tuple[float, float, float, float, float, float, float]:
+        """(t, x, y, yaw, u, v, r) of base_link: world ENU position [m], ZYX yaw [rad], body
+        velocities [m/s, rad/s]; the controllers' input, computed with scalar math (no arrays)."""
+        q = self._qpos
+        w, x, y, z = float(q[3]), float(q[4]), float(q[5]), float(q[6])
+        vel = self._qvel
+        vx, vy, vz = float(vel[0]), float(vel[1]), float(vel[2])
+        u = (1 - 2 * (y * y + z * z)) * vx + 2 * (x * y + w * z) * vy + 2 * (x * z - w * y) * vz
+        v = 2 * (x * y - w * z) * vx + (1 - 2 * (x * x + z * z)) * vy + 2 * (y * z + w * x) * vz
+        yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+        return float(self.data.time), float(q[0]), float(q[1]), yaw, u, v, float(vel[5])
+
     def surge_speed(self) -> float:
         """u: forward speed of the base_link origin [m/s]."""
         return float(self.state().nu[0])
