@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import mujoco
@@ -205,9 +205,8 @@ class Simulation:
 
     def _setup_environment(self) -> None:
         env = self.environment
-        rng = np.random.default_rng(env.seed)
-        wave_rng, gust_rng = rng.spawn(2)
-        self.waves = WaveField(env.waves, wave_rng) if env.waves is not None and env.waves.gain > 0 else None
+        self.waves = wave_field_for(env.waves, env.seed)
+        _, gust_rng = np.random.default_rng(env.seed).spawn(2)
         self.elevation = self.waves.elevation if self.waves is not None else calm_elevation
         wind = env.wind or WindParams()
         self.wind = wind
@@ -419,13 +418,9 @@ class Simulation:
             f"(|v| = {lin:.3g} m/s, |ω| = {ang:.3g} rad/s); likely cause: {cause}"
         )
 
-    def with_environment(self, **changes) -> Environment:
-        """A copy of the environment with fields replaced (convenience for GUIs)."""
-        return replace(self.environment, **changes)
-
 
 def wave_field_for(waves: WaveParams | None, seed: int) -> WaveField | None:
-    """The wave field a Simulation with this seed uses (same phases), for viewers/tests."""
+    """The wave field of a Simulation with this seed (the one place its generator is derived)."""
     if waves is None or waves.gain <= 0:
         return None
     wave_rng, _ = np.random.default_rng(seed).spawn(2)
