@@ -111,3 +111,16 @@ def test_gust_process_standard_deviation():
     v = values[5000:] - values[5000:].mean()
     rho = np.dot(v[:-lag], v[lag:]) / np.dot(v, v)
     assert rho == pytest.approx(math.exp(-1), abs=0.1)
+
+
+def test_waves_switched_on_mid_run_ramp_up_from_then():
+    from usv_mujoco.simulation import Environment, Simulation
+
+    sim = Simulation("wamv")
+    for _ in range(500):
+        sim.step()
+    t0 = sim.time
+    sim.set_environment(Environment(waves=WaveParams(period=5.0, gain=1.0, ramp_time=2.0)))
+    assert sim.elevation(3.0, 1.0, t0) == 0.0
+    assert sim.waves.ramp(t0 + 2.0) == pytest.approx(1 - math.exp(-1))
+    assert sim.waves.ramp(t0 - 1.0) == 0.0

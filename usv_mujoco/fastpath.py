@@ -46,7 +46,8 @@ CUR, HAS_CUR = 83, 86
 WAVE_TAU, N_WAVE, WAVES = 87, 88, 89  # 3 x (a, kx, ky, w, phase)
 ADDED_ACTIVE = 104
 GLF_F, GLF_R, GLF_SWITCH = 105, 111, 117  # (a, k, b, nu, c, m) each
-P_SIZE = 118
+WAVE_T0 = 118  # time the waves were switched on [s]
+P_SIZE = 119
 
 # ---- thruster table columns
 T_POS, T_PIVOT, T_DIR, T_KIND, T_MAXCMD, T_FWD, T_REV, T_TAU = 0, 3, 6, 9, 10, 11, 12, 13
@@ -100,7 +101,8 @@ def fleet_forces(qpos, qvel, xfrc, qadr, vadr, bodies, t, dt, P, pts, thr, ts, g
     nwave = int(P[N_WAVE])
     ramp = 1.0
     if nwave > 0 and P[WAVE_TAU] > 0:
-        ramp = 1.0 - math.exp(-t / P[WAVE_TAU])
+        age = t - P[WAVE_T0]
+        ramp = 1.0 - math.exp(-age / P[WAVE_TAU]) if age > 0 else 0.0
     has_cur = P[HAS_CUR] != 0.0
     for k in range(bodies.shape[0]):
         qa = qadr[k]
@@ -378,6 +380,7 @@ def pack_parameters(sim) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     if sim.waves is not None:
         p[N_WAVE] = 3
         p[WAVE_TAU] = sim.waves.params.ramp_time
+        p[WAVE_T0] = sim.waves.start_time
         for j, term in enumerate(sim.waves._terms):
             p[WAVES + 5 * j : WAVES + 5 * j + 5] = term
     p[ADDED_ACTIVE] = 1.0 if sim.added_mass.active else 0.0

@@ -198,14 +198,15 @@ class Simulation:
     def set_environment(self, environment: Environment) -> None:
         """Replace wind/waves/current (e.g. from a viewer); keeps the time and state.
 
-        The random streams are re-seeded from ``environment.seed``.
+        The random streams are re-seeded from ``environment.seed``; new waves ramp up
+        from now (their start-up ramp starts at the current time).
         """
         self.environment = environment
         self._setup_environment()
 
     def _setup_environment(self) -> None:
         env = self.environment
-        self.waves = wave_field_for(env.waves, env.seed)
+        self.waves = wave_field_for(env.waves, env.seed, start_time=float(self.data.time))
         _, gust_rng = np.random.default_rng(env.seed).spawn(2)
         self.elevation = self.waves.elevation if self.waves is not None else calm_elevation
         wind = env.wind or WindParams()
@@ -419,9 +420,9 @@ class Simulation:
         )
 
 
-def wave_field_for(waves: WaveParams | None, seed: int) -> WaveField | None:
+def wave_field_for(waves: WaveParams | None, seed: int, start_time: float = 0.0) -> WaveField | None:
     """The wave field of a Simulation with this seed (the one place its generator is derived)."""
     if waves is None or waves.gain <= 0:
         return None
     wave_rng, _ = np.random.default_rng(seed).spawn(2)
-    return WaveField(waves, wave_rng)
+    return WaveField(waves, wave_rng, start_time)

@@ -4,10 +4,10 @@
     S(ω) = α g²/ω⁵ exp(-5/4 (ω_p/ω)⁴),  α = 0.0081
     A_i = γ √(2 S(ω_i) Δ_i),  Δ_0 = ω_p(1 - 1/s), Δ_1 = ω_p(s - 1/s)/2, Δ_2 = ω_p(s - 1)
     k_i = ω_i²/g (deep water),  d_i = mean direction rotated by (i - 1)·angle
-    η(x, y, t) = (1 - e^(-t/τ)) Σ A_i cos(k_i d_i·(x, y) - ω_i t + φ_i)
+    η(x, y, t) = (1 - e^(-(t - t_0)/τ)) Σ A_i cos(k_i d_i·(x, y) - ω_i t + φ_i)
 
 η is the water height above the calm level [m] at world point (x, y) [m] and
-time t [s]. The phases φ_i are drawn from the injected generator (VRX uses
+time t [s]; t_0 is when the waves were switched on (0 for a run that starts with them). The phases φ_i are drawn from the injected generator (VRX uses
 zero phases; ``random_phases=False`` reproduces that). The same
 :meth:`WaveField.elevation` drives buoyancy and the viewer's water surface.
 """
@@ -64,8 +64,10 @@ class WaveParams:
 class WaveField:
     """Evaluates η(x, y, t) for given parameters and phases."""
 
-    def __init__(self, params: WaveParams, rng: np.random.Generator | None = None) -> None:
+    def __init__(self, params: WaveParams, rng: np.random.Generator | None = None, start_time: float = 0.0) -> None:
+        """Args: params; rng: draws the phases; start_time: when the ramp starts [s] (waves switched on then)."""
         self.params = params
+        self.start_time = float(start_time)
         wp = 2 * math.pi / params.period
         s = params.scale
         omegas = np.array([wp / s, wp, wp * s])
@@ -88,8 +90,12 @@ class WaveField:
         )
 
     def ramp(self, t: float) -> float:
+        """Start-up factor 1 - e^(-(t - t_start)/τ) (0 before the start) [-]."""
         tau = self.params.ramp_time
-        return 1.0 - math.exp(-t / tau) if tau > 0 else 1.0
+        if tau <= 0:
+            return 1.0
+        age = t - self.start_time
+        return 1.0 - math.exp(-age / tau) if age > 0 else 0.0
 
     def elevation(self, x, y, t: float):
         """Water height η [m] at world (x, y) [m], time t [s]; x, y scalars or arrays."""
