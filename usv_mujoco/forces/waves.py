@@ -7,7 +7,8 @@
     η(x, y, t) = (1 - e^(-(t - t_0)/τ)) Σ A_i cos(k_i d_i·(x, y) - ω_i t + φ_i)
 
 η is the water height above the calm level [m] at world point (x, y) [m] and
-time t [s]; t_0 is when the waves were switched on (0 for a run that starts with them). The phases φ_i are drawn from the injected generator (VRX uses
+time t [s]; t_0 is when the waves were switched on (0 for a run that starts
+with them). The phases φ_i are drawn from the injected generator (VRX uses
 zero phases; ``random_phases=False`` reproduces that). The same
 :meth:`WaveField.elevation` drives buoyancy and the viewer's water surface.
 """
