@@ -219,3 +219,56 @@ def test_vrx1_hull_is_already_in_metres(vrx_dir: Path) -> None:
     np.testing.assert_allclose(v.max(axis=0) - v.min(axis=0), [5.011, 2.487, 1.291], atol=2e-3)
     assert v[:, 2].min() == pytest.approx(0.006, abs=1e-3)
     assert v[:, 2].max() == pytest.approx(1.297, abs=1e-3)
+
+
+def test_convert_cli_collada_up_axis_option_rotates_y_up_meshes(tmp_path: Path) -> None:
+    """`convert --collada-up-axis` turns a Y_UP mesh's +y extent into +z (the issue's convention on request)."""
+    import subprocess
+    import sys
+
+    import mujoco
+
+    dae = tmp_path / "post.dae"
+    dae.write_text(
+        '<?xml version="1.0"?><COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">'
+        '<asset><unit meter="1"/><up_axis>Y_UP</up_axis></asset>'
+        '<library_geometries><geometry id="g"><mesh>'
+        '<source id="p"><float_array id="pa" count="12">0 0 0 0.1 0 0 0 2 0 0 0 0.1</float_array>'
+        '<technique_common><accessor source="#pa" count="4" stride="3"><param name="X" type="float"/>'
+        '<param name="Y" type="float"/><param name="Z" type="float"/></accessor></technique_common></source>'
+        '<vertices id="v"><input semantic="POSITION" source="#p"/></vertices>'
+        '<triangles count="4"><input semantic="VERTEX" source="#v" offset="0"/>'
+        "<p>0 1 2 0 1 3 0 2 3 1 2 3</p></triangles>"
+        "</mesh></geometry></library_geometries>"
+        '<library_visual_scenes><visual_scene id="s"><node id="n"><instance_geometry url="#g"/></node></visual_scene>'
+        '</library_visual_scenes><scene><instance_visual_scene url="#s"/></scene></COLLADA>'
+    )
+    wamv = Path(__file__).resolve().parents[1] / "models" / "wamv"
+    urdf = tmp_path / "v.urdf.xacro"
+    text = (
+        (wamv / "wamv.urdf.xacro")
+        .read_text()
+        .replace(
+            '<xacro:include filename="wamv_macros.xacro"/>', f'<xacro:include filename="{wamv}/wamv_macros.xacro"/>'
+        )
+    )
+    text = text.replace('filename="assets/deck.stl"', f'filename="{dae}"')
+    urdf.write_text(text)
+    (tmp_path / "assets").mkdir()
+    (tmp_path / "assets" / "pontoon.stl").write_bytes((wamv / "assets" / "pontoon.stl").read_bytes())
+    extents = {}
+    for flag in ([], ["--collada-up-axis"]):
+        out = tmp_path / ("up" if flag else "plain") / "v.xml"
+        r = subprocess.run([sys.executable, "-m", "usv_mujoco", "convert", str(urdf), "-o", str(out), *flag],
+                           capture_output=True, text=True, timeout=120, check=False)  # fmt: skip
+        assert r.returncode == 0, r.stderr
+        m = mujoco.MjModel.from_xml_path(str(out))
+        mid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_MESH, "post")
+        verts = m.mesh_vert[m.mesh_vertadr[mid] : m.mesh_vertadr[mid] + m.mesh_vertnum[mid]]
+        geom = [g for g in range(m.ngeom) if m.geom_dataid[g] == mid][0]
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, m.geom_quat[geom])
+        world = verts @ rot.reshape(3, 3).T
+        extents["up" if flag else "plain"] = np.ptp(world, axis=0)
+    assert extents["plain"][1] == pytest.approx(2.0, abs=1e-3)  # as Gazebo: the tall axis stays y
+    assert extents["up"][2] == pytest.approx(2.0, abs=1e-3)  # honouring Y_UP: the tall axis becomes z

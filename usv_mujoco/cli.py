@@ -277,7 +277,13 @@ def cmd_convert(args) -> int:
         raise UsvError("convert needs a XACRO or URDF file (or --check)")
     source = Path(args.source)
     output = Path(args.output) if args.output else Path.cwd() / (source.name.split(".")[0] + ".xml")
-    result = convert_description(source, output, parse_package_mappings(args.package), parse_xacro_args(args.arg))
+    result = convert_description(
+        source,
+        output,
+        parse_package_mappings(args.package),
+        parse_xacro_args(args.arg),
+        collada_up_axis=args.collada_up_axis,
+    )
     from usv_mujoco.model import vessel_from_mjcf
 
     vessel = vessel_from_mjcf(result.mjcf_path, result.params)
@@ -577,6 +583,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--check",
         action="store_true",
         help="regenerate the built-in models into a temp folder; exit 1 if the committed files differ",
+    )
+    p.add_argument(
+        "--collada-up-axis",
+        action="store_true",
+        help="rotate Collada meshes by their <up_axis> (Y_UP/X_UP -> z up). Off by default: Gazebo ignores the "
+        "tag and the VRX Y_UP meshes (sensor posts) are laid out for that; <unit meter> is always applied",
     )
     p.set_defaults(func=cmd_convert)
 

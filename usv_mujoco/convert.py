@@ -114,8 +114,12 @@ def convert_description(
     packages: Mapping[str, Path] | None = None,
     args: Mapping[str, str] | None = None,
     search_roots: Sequence[Path] = (),
+    collada_up_axis: bool = False,
 ) -> ConversionResult:
     """Convert ``source`` (xacro or URDF) into ``output`` (MJCF) plus sidecar and assets.
+
+    ``collada_up_axis`` applies Collada ``<up_axis>`` rotations (default off, as Gazebo, whose
+    convention the VRX meshes follow).
 
     Args:
         source: the ``.xacro`` / ``.urdf`` description.
@@ -143,7 +147,7 @@ def convert_description(
     final_assets = out_dir / ASSET_DIR
     with tempfile.TemporaryDirectory(prefix="usv-mujoco-convert-") as tmp:
         tmp_assets = Path(tmp) / ASSET_DIR
-        body = fuse(model, resolver, source.resolve().parent, tmp_assets, final_assets)
+        body = fuse(model, resolver, source.resolve().parent, tmp_assets, final_assets, collada_up_axis)
         engine_geoms = {}
         for t in params.thrusters:
             links = set(model.engine_links(t.link)) if t.link in model.links else set()

@@ -231,8 +231,11 @@ def fuse(
     base_dir: Path,
     asset_dir: Path,
     final_asset_dir: Path | None = None,
+    apply_up_axis: bool = False,
 ) -> FusedBody:
     """Fuse every link into one body; write mesh assets into ``asset_dir``.
+
+    ``apply_up_axis`` rotates Collada meshes by their ``<up_axis>`` (off: Gazebo's behaviour).
 
     Args:
         model: the URDF at zero joint angles.
@@ -309,7 +312,10 @@ def fuse(
     for geom, path, scale in pending:
         key = (path.resolve(), scale)
         if key not in names:
-            names[key] = _write_mesh(path, scale, asset_dir=asset_dir, final_dir=final_dir, sources=sources, body=body)
+            names[key] = _write_mesh(
+                path, scale, asset_dir=asset_dir, final_dir=final_dir, sources=sources, body=body,
+                apply_up_axis=apply_up_axis,
+            )  # fmt: skip
         geom.mesh = names[key]
     return body
 
@@ -322,9 +328,10 @@ def _write_mesh(
     final_dir: Path,
     sources: set[Path],
     body: FusedBody,
+    apply_up_axis: bool = False,
 ) -> str:
     """Convert one mesh to binary STL; return its MJCF asset name."""
-    vertices, faces = load_mesh(path, scale)  # type: ignore[arg-type]
+    vertices, faces = load_mesh(path, scale, apply_up_axis=apply_up_axis)  # type: ignore[arg-type]
     data = binary_stl_bytes(vertices, faces)
     stem = "".join(c if c.isalnum() or c in "-_" else "_" for c in path.stem) or "mesh"
     k = 1
