@@ -207,6 +207,19 @@ def click_label(browser: Browser, text: str) -> None:
     assert clicked, f"no GUI input labelled {text!r}"
 
 
+def click_button(browser: Browser, text: str) -> None:
+    """Click the GUI button whose text is ``text``."""
+    clicked = browser.js(
+        f"""(() => {{
+          const b = [...document.querySelectorAll('button')].find(x => x.textContent.trim() === {text!r});
+          if (!b) return false;
+          b.click();
+          return true;
+        }})()"""
+    )
+    assert clicked, f"no GUI button {text!r}"
+
+
 def status_text(browser: Browser) -> str:
     return browser.js("document.body.innerText") or ""
 
@@ -231,6 +244,9 @@ def test_view_in_headless_chromium(viewer, browser, tmp_path):
     assert "Pause" in text and "Reset" in text and "Surge speed" in text and "Thruster commands" in text
 
     # 2. the hull is visible: hiding the vessel changes the centre of the view, not the rest
+    # (paused, so that the boat, its trail and the followed world stand still between the two pictures)
+    click_button(browser, "Pause")
+    wait_for(lambda: read_status(status_file).get("paused") is True, 10, "the simulation to pause")
     with_hull = settled_screenshot(browser)
     Image.fromarray(with_hull.astype(np.uint8)).save(tmp_path / "with_hull.png")
     click_label(browser, "Show vessel")
@@ -246,6 +262,8 @@ def test_view_in_headless_chromium(viewer, browser, tmp_path):
     water = np.median(without_hull[centre].reshape(-1, 3), axis=0)
     hull_pixels = np.abs(with_hull[centre] - water).max(axis=2) > 40
     assert hull_pixels.mean() > 0.05  # the hull differs from the water behind it
+    click_button(browser, "Resume")
+    wait_for(lambda: read_status(status_file).get("paused") is False, 10, "the simulation to resume")
 
     # 3. the speed setpoint slider drives the simulated boat
     assert read_status(status_file)["mode"] == "open loop"
