@@ -103,3 +103,10 @@ def test_compare_cli_writes_files_and_export_linear(tmp_path):
     lin = json.loads(r.stdout)
     a = np.array(lin["A"])
     assert a.shape == (3, 3) and np.all(np.linalg.eigvals(a).real < 0)
+
+
+def test_step_size_sensitivity_is_tiny_for_a_smooth_maneuver(wamv):
+    from usv_mujoco.compare import step_size_sensitivity
+
+    s = step_size_sensitivity(wamv, "turning-circle", 15.0, Environment(), "exact", 0.004)
+    assert 0 <= s["max_track_difference_percent_of_path"] < 1e-4

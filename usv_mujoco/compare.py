@@ -307,6 +307,37 @@ def imo_zigzag(t: np.ndarray, yaw: np.ndarray, t0: float) -> dict[str, float | N
     return {"first_overshoot": first, "second_overshoot": second}
 
 
+def step_size_sensitivity(
+    vessel: VesselModel, maneuver: str, duration: float, environment: Environment, form: str, dt: float
+) -> dict[str, float]:
+    """How much the 3-DOF model's own track moves when its time step is divided by 4.
+
+    The maneuver rule drives the model at ``dt`` and at ``dt/4`` (no wind: the
+    gust samples are MuJoCo's); the largest distance between the two tracks, as a
+    percentage of the path, is the floor below which no model-vs-model agreement
+    can be read on this maneuver (large for an unstable hull in a zig-zag, where
+    the reversal times are quantised to a step).
+    """
+    names = list(vessel.params.thruster_names)
+    runs = []
+    for h in (dt, dt / 4):
+        model = fossen_for(vessel, Environment(current=environment.current), form, np.zeros((1, 3)), h)
+        man = Maneuver(maneuver, vessel)
+        runs.append(
+            model.simulate(
+                duration, h, lambda t, s, man=man: np.array([man.commands(t, float(s[2]))[n] for n in names])
+            )
+        )
+    a, b = runs
+    err = np.hypot(a.x - np.interp(a.t, b.t, b.x), a.y - np.interp(a.t, b.t, b.y))
+    path = a.path_length
+    return {
+        "dt": dt,
+        "max_track_difference": float(err.max()),
+        "max_track_difference_percent_of_path": 100 * float(err.max()) / path if path > 0 else 0.0,
+    }
+
+
 def pair_metrics(pair: Pair, maneuver: str) -> dict[str, Any]:
     a, b = pair.mujoco, pair.fossen
     n = min(a.n, b.n)
@@ -437,6 +468,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_environment_args(p)
     p.add_argument(
+        "--sensitivity",
+        action="store_true",
+        help="also run the 3-DOF model at dt/4 and report how far its own track moves (the numerical floor "
+        "of each maneuver; slow: Python RK4)",
+    )
+    p.add_argument(
         "--export-linear",
         action="store_true",
         help="print the 3-DOF M, C(nu0), D(nu0) and linearised A, B at --speed as JSON",
@@ -495,6 +532,11 @@ def cmd_compare(args) -> int:
             pair.mujoco.write_csv(folder / "mujoco.csv")
             pair.fossen.write_csv(folder / "fossen3dof.csv")
             metrics["maneuvers"][m] = pair_metrics(pair, m)
+            if args.sensitivity and not args.closed_loop and not pair.interrupted:
+                dt = args.dt or vessel.model.opt.timestep
+                metrics["maneuvers"][m]["fossen3dof_step_size_sensitivity"] = step_size_sensitivity(
+                    vessel, m, duration, environment, args.form, dt
+                )
             if pair.mujoco.n > 1:
                 plot_pair(pair, m, folder)
             if pair.interrupted:
