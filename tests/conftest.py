@@ -96,3 +96,17 @@ def step_warnings() -> Callable:
         return {mujoco.mjtWarning(i).name: int(data.warning[i].number) for i in range(len(data.warning))}
 
     return run
+
+
+@pytest.fixture(scope="session")
+def run_cli() -> Callable:
+    """``run_cli(*args, timeout=300)`` → the finished ``python -m usv_mujoco ARGS`` (text stdout/stderr)."""
+    import subprocess
+    import sys
+
+    def run(*args: str, timeout: float = 300):
+        return subprocess.run(
+            [sys.executable, "-m", "usv_mujoco", *args], capture_output=True, text=True, timeout=timeout, check=False
+        )
+
+    return run

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -65,25 +63,18 @@ def test_imo_turning_on_a_circle():
     assert imo["tactical_diameter"] == pytest.approx(2 * radius, rel=1e-3)
 
 
-def test_compare_cli_writes_files_and_export_linear(tmp_path):
+def test_compare_cli_writes_files_and_export_linear(tmp_path, run_cli):
     out = tmp_path / "cmp"
-    r = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "usv_mujoco",
-            "compare",
-            "--maneuver",
-            "speed-step",
-            "--duration",
-            "5",
-            "--out",
-            str(out),
-            "--json",
-            "--no-progress",
-        ],
-        capture_output=True,
-        text=True,
+    r = run_cli(
+        "compare",
+        "--maneuver",
+        "speed-step",
+        "--duration",
+        "5",
+        "--out",
+        str(out),
+        "--json",
+        "--no-progress",
         timeout=120,
     )
     assert r.returncode == 0, r.stderr
@@ -93,12 +84,7 @@ def test_compare_cli_writes_files_and_export_linear(tmp_path):
     assert header == (out / "fossen3dof.csv").read_text().splitlines()[0]
     assert header.startswith("t,x,y,z,roll,pitch,yaw,u,v,w,p,q,r,cmd_left,thrust_left")
     assert (out / "metrics.json").is_file() and (out / "comparison.png").is_file()
-    r = subprocess.run(
-        [sys.executable, "-m", "usv_mujoco", "compare", "--export-linear", "--speed", "1.5"],
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
+    r = run_cli("compare", "--export-linear", "--speed", "1.5", timeout=60)
     assert r.returncode == 0, r.stderr
     lin = json.loads(r.stdout)
     a = np.array(lin["A"])

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 
@@ -30,25 +28,9 @@ def test_waypoint_run_reaches_every_waypoint_within_2m():
     assert t[start] > 60.0  # the final (0, 0) is reached at the end of the loop, not at the start
 
 
-def test_speed_steps_scenario_tracks_setpoints(tmp_path):
+def test_speed_steps_scenario_tracks_setpoints(tmp_path, run_cli):
     out = tmp_path / "steps"
-    r = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "usv_mujoco",
-            "run",
-            "--scenario",
-            "speed-steps",
-            "--out",
-            str(out),
-            "--json",
-            "--no-progress",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    r = run_cli("run", "--scenario", "speed-steps", "--out", str(out), "--json", "--no-progress", timeout=300)
     assert r.returncode == 0, r.stderr
     summary = json.loads(r.stdout)
     steps = summary["speed_tracking"]
@@ -63,27 +45,20 @@ def test_speed_steps_scenario_tracks_setpoints(tmp_path):
     assert (out / "scope.png").is_file() and (out / "speeds.png").is_file()
 
 
-def test_heading_setpoint_is_world_enu_yaw(tmp_path):
+def test_heading_setpoint_is_world_enu_yaw(tmp_path, run_cli):
     out = tmp_path / "hdg"
-    r = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "usv_mujoco",
-            "run",
-            "--speed",
-            "1.0",
-            "--heading",
-            "-45",
-            "--duration",
-            "40",
-            "--out",
-            str(out),
-            "--json",
-            "--no-progress",
-        ],
-        capture_output=True,
-        text=True,
+    r = run_cli(
+        "run",
+        "--speed",
+        "1.0",
+        "--heading",
+        "-45",
+        "--duration",
+        "40",
+        "--out",
+        str(out),
+        "--json",
+        "--no-progress",
         timeout=300,
     )
     assert r.returncode == 0, r.stderr
