@@ -58,7 +58,6 @@ KIND = {"glf": 0.0, "linear": 1.0, "newtons": 2.0}
 S_CMD, S_ANGLE, S_THRUST, S_SAT = 0, 1, 2, 3
 
 NORMAL_BATCH = 4096
-WORK_SIZE = 64  # per-vessel scratch floats
 MAX_LINEAR_SPEED = 100.0
 MAX_ANGULAR_SPEED = 100.0
 
@@ -87,12 +86,11 @@ def _glf(P, base, x):
 
 @njit(cache=True)
 def fleet_forces(qpos, qvel, xfrc, qadr, vadr, bodies, t, dt, P, pts, thr, ts, gust, normals, nidx, terms, total, acc,
-                 wind, work):  # fmt: skip
+                 wind):  # fmt: skip
     """Force model of every vessel (scalar code, no allocation); returns a diverged vessel's index or -1.
 
     Per vessel k: qpos[qadr[k]:+7], qvel[vadr[k]:+6] are read; terms[k] (5, 6), total[k], acc[k], wind[k],
     ts[k] (thruster state), gust[k], nidx[k] are updated; xfrc[bodies[k]] receives the world wrench.
-    ``work`` is unused scratch kept for API stability.
     """
     com0, com1, com2 = P[COM], P[COM + 1], P[COM + 2]
     r = P[B_R]
@@ -401,6 +399,45 @@ def pack_parameters(sim) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return p, pts, thr
 
 
+class KernelState:
+    """Per-vessel arrays the kernel reads and writes (leading axis: vessel).
+
+    Attributes:
+        ts: (n, 4, k) thruster command, angle, thrust, saturation (0/1) per thruster.
+        terms: (n, 5, 6) body wrenches about the CoM in ``FORCE_TERMS`` order.
+        total, acc: (n, 6) total body wrench and the solved acceleration (added mass).
+        wind: (n, 3) world wind velocity of the last step [m/s].
+        gust: (n,) OU gust value [m/s]; normals, nidx: pre-drawn N(0, 1) deviates and the next one's index.
+    """
+
+    def __init__(self, n: int, n_thrusters: int, n_terms: int = 5) -> None:
+        self.ts = np.zeros((n, 4, n_thrusters))
+        self.terms = np.zeros((n, n_terms, 6))
+        self.total = np.zeros((n, 6))
+        self.acc = np.zeros((n, 6))
+        self.wind = np.zeros((n, 3))
+        self.gust = np.zeros(n)
+        self.normals = np.zeros((n, NORMAL_BATCH))
+        self.nidx = np.full(n, NORMAL_BATCH, dtype=np.int64)
+
+    def restart_gusts(self) -> None:
+        """Gusts back to 0; a fresh batch of deviates is drawn on first use."""
+        self.gust[:] = 0.0
+        self.nidx[:] = NORMAL_BATCH
+
+    def refill(self, rngs, gust_gain: float) -> None:
+        """Draw a new batch for every vessel that used its batch up (only when gusts are on)."""
+        if gust_gain <= 0.0:
+            return
+        for i in np.nonzero(self.nidx >= NORMAL_BATCH)[0]:
+            self.normals[i] = rngs[i].standard_normal(NORMAL_BATCH)
+            self.nidx[i] = 0
+
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """The kernel's trailing arguments, in order."""
+        return (self.ts, self.gust, self.normals, self.nidx, self.terms, self.total, self.acc, self.wind)
+
+
 _WARM: list[float] = []  # seconds of the first warm-up of this process
 
 
@@ -417,21 +454,15 @@ def warm_up() -> float:
     import time
 
     start = time.perf_counter()
-    n = 1
     qpos = np.array([0.0, 0.0, -0.1, 1.0, 0.0, 0.0, 0.0])
-    qvel = np.zeros(6)
-    xfrc = np.zeros((2, 6))
     P = np.zeros(P_SIZE)
     P[MASS] = 1.0
     P[B_R] = P[B_HMAX] = 0.2
     P[W_TAU] = 1.0
     P[MINV] = P[MINV + 7] = P[MINV + 14] = P[MINV + 21] = P[MINV + 28] = P[MINV + 35] = 1.0
-    fleet_forces(
-        qpos, qvel, xfrc, np.zeros(n, np.int64), np.zeros(n, np.int64), np.ones(n, np.int64), 0.0, 0.004, P,
-        np.zeros((1, 3)), np.zeros((1, T_SIZE)) + 1.0, np.zeros((n, 4, 1)), np.zeros(n), np.zeros((n, 8)),
-        np.zeros(n, np.int64), np.zeros((n, 5, 6)), np.zeros((n, 6)), np.zeros((n, 6)), np.zeros((n, 3)),
-        np.zeros((n, WORK_SIZE)),
-    )  # fmt: skip
+    idx = np.zeros(1, np.int64)
+    fleet_forces(qpos, np.zeros(6), np.zeros((2, 6)), idx, idx, np.ones(1, np.int64), 0.0, 0.004, P, np.zeros((1, 3)),
+                 np.zeros((1, T_SIZE)) + 1.0, *KernelState(1, 1).arrays())  # fmt: skip
     return time.perf_counter() - start
 
 
@@ -467,7 +498,7 @@ if HAVE_LOOP:
 
     @njit
     def advance(n, m_addr, d_addr, t, dt, qpos, qvel, xfrc, qadr, vadr, bodies, P, pts, thr, ts, gust, normals, nidx,
-                terms, total, acc, wind, work):  # fmt: skip
+                terms, total, acc, wind):  # fmt: skip
         """Up to ``n`` steps; returns (steps done, code): code -1 done, -2 normals needed, k >= 0 vessel k diverged."""
         nb = normals.shape[1]
         for s in range(n):
@@ -476,7 +507,7 @@ if HAVE_LOOP:
                     if nidx[k] >= nb:
                         return s, -2
             bad = fleet_forces(qpos, qvel, xfrc, qadr, vadr, bodies, t, dt, P, pts, thr, ts, gust, normals, nidx,
-                               terms, total, acc, wind, work)  # fmt: skip
+                               terms, total, acc, wind)  # fmt: skip
             if bad >= 0:
                 return s, bad
             _c_mj_step(m_addr, d_addr)

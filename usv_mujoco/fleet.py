@@ -75,17 +75,8 @@ class Fleet:
         joints = self.model.body_jntadr[self.bodies]
         self.qadr = self.model.jnt_qposadr[joints].astype(np.int64)
         self.vadr = self.model.jnt_dofadr[joints].astype(np.int64)
-        k = len(base.params.thrusters)
-        self.ts = np.zeros((n, 4, k))
-        self.thrusters = [ThrusterBank(base.params.thrusters, base.com, state=self.ts[i]) for i in range(n)]
-        self.terms = np.zeros((n, len(FORCE_TERMS), 6))
-        self.total = np.zeros((n, 6))
-        self.acc = np.zeros((n, 6))
-        self.wind = np.zeros((n, 3))
-        self.gust = np.zeros(n)
-        self.normals = np.zeros((n, fastpath.NORMAL_BATCH))
-        self.nidx = np.full(n, fastpath.NORMAL_BATCH, dtype=np.int64)
-        self.work = np.zeros((n, fastpath.WORK_SIZE))
+        self.state = fastpath.KernelState(n, len(base.params.thrusters), len(FORCE_TERMS))
+        self.thrusters = [ThrusterBank(base.params.thrusters, base.com, state=self.state.ts[i]) for i in range(n)]
         seed = self.template.environment.seed
         self.rngs = np.random.default_rng(seed).spawn(n)
         self.steps = 0
@@ -100,9 +91,8 @@ class Fleet:
             qa = self.qadr[i]
             self.data.qpos[qa + 2] = eq.z  # the grid offset lives in the attachment frame
             self.data.qpos[qa + 3 : qa + 7] = quat
-        self.ts[:] = 0.0
-        self.gust[:] = 0.0
-        self.nidx[:] = fastpath.NORMAL_BATCH
+        self.state.ts[:] = 0.0
+        self.state.restart_gusts()
         self.steps = 0
         mujoco.mj_forward(self.model, self.data)
 
@@ -115,14 +105,11 @@ class Fleet:
         t = self.template
         done = 0
         while done < n_steps:
-            if t.wind.gust_gain > 0.0:
-                for i in np.nonzero(self.nidx >= fastpath.NORMAL_BATCH)[0]:
-                    self.normals[i] = self.rngs[i].standard_normal(fastpath.NORMAL_BATCH)
-                    self.nidx[i] = 0
+            self.state.refill(self.rngs, t.wind.gust_gain)
             k, code = fastpath.advance(
                 n_steps - done, self.model._address, self.data._address, self.data.time, t._dt, self.data.qpos,
                 self.data.qvel, self.data.xfrc_applied, self.qadr, self.vadr, self.bodies, t._P, t._pts, t._thr,
-                self.ts, self.gust, self.normals, self.nidx, self.terms, self.total, self.acc, self.wind, self.work,
+                *self.state.arrays(),
             )  # fmt: skip
             done += k
             self.steps += k

@@ -96,7 +96,7 @@ class StateLog:
         r[0] = sim.data.time
         r[1:8] = sim._qpos[self.qa : self.qa + 7]
         r[8:14] = sim._qvel[self.va : self.va + 6]
-        r[14 : 14 + 4 * self.k] = sim._ts[0].ravel()
+        r[14 : 14 + 4 * self.k] = sim.thrusters.state.ravel()
         if extra:
             r[14 + 4 * self.k :] = extra
         self.n += 1

@@ -156,26 +156,17 @@ class Simulation:
         self.com = self.vessel.com
         self.mass = self.vessel.mass
         self.gravity_world = self.model.opt.gravity.copy()
-        n_thr = len(self.params.thrusters)
         # state shared with the compiled kernel (leading axis: one vessel)
-        self._ts = np.zeros((1, 4, n_thr))
-        self._terms = np.zeros((1, len(FORCE_TERMS), 6))
-        self._total = np.zeros((1, 6))
-        self._acc = np.zeros((1, 6))
-        self._wind = np.zeros((1, 3))
-        self._gust = np.zeros(1)
-        self._normals = np.zeros((1, fastpath.NORMAL_BATCH))
-        self._nidx = np.zeros(1, dtype=np.int64)
-        self._work = np.zeros((1, fastpath.WORK_SIZE))
-        self.thrusters = ThrusterBank(self.params.thrusters, self.com, state=self._ts[0])
+        self._ks = fastpath.KernelState(1, len(self.params.thrusters), len(FORCE_TERMS))
+        self.thrusters = ThrusterBank(self.params.thrusters, self.com, state=self._ks.ts[0])
         self.added_mass = AddedMass(self.mass, self.vessel.inertia_com, self.params.hydrodynamics.added_mass)
         self.equilibrium: Equilibrium = solve_equilibrium(
             self.params.buoyancy, self.mass, self.com, self.vessel.gravity, full_submersion
         )
-        self.wrenches = {name: self._terms[0, i] for i, name in enumerate(FORCE_TERMS)}
-        self.total_wrench = self._total[0]
-        self.acceleration = self._acc[0]
-        self.wind_world = self._wind[0]
+        self.wrenches = {name: self._ks.terms[0, i] for i, name in enumerate(FORCE_TERMS)}
+        self.total_wrench = self._ks.total[0]
+        self.acceleration = self._ks.acc[0]
+        self.wind_world = self._ks.wind[0]
         self.steps = 0
         self._qpos = self.data.qpos
         self._qvel = self.data.qvel
@@ -214,8 +205,7 @@ class Simulation:
         self.gust = GustProcess(wind.gust_gain, wind.gust_tau, gust_rng)
         self.current_world = env.current.velocity_world() if env.current is not None else np.zeros(3)
         self.has_current = bool(np.any(self.current_world != 0.0))
-        self._gust[0] = 0.0
-        self._nidx[0] = fastpath.NORMAL_BATCH  # draw a batch on first use
+        self._ks.restart_gusts()
         self._P, self._pts, self._thr = fastpath.pack_parameters(self)
         self._dt = float(self.model.opt.timestep)
 
@@ -341,13 +331,10 @@ class Simulation:
         if commands or angles:
             self.thrusters.set_commands(commands, angles)
         if self.backend == "fast":
-            if self._nidx[0] >= fastpath.NORMAL_BATCH and self.wind.gust_gain > 0.0:
-                self._normals[0] = self.gust.rng.standard_normal(fastpath.NORMAL_BATCH)
-                self._nidx[0] = 0
+            self._ks.refill((self.gust.rng,), self.wind.gust_gain)
             bad = fastpath.fleet_forces(
                 self._qpos, self._qvel, self._xfrc, self._qadr, self._vadr, self._bodies, self.data.time, self._dt,
-                self._P, self._pts, self._thr, self._ts, self._gust, self._normals, self._nidx, self._terms,
-                self._total, self._acc, self._wind, self._work,
+                self._P, self._pts, self._thr, *self._ks.arrays(),
             )  # fmt: skip
             if bad >= 0:  # the state reached by the previous step diverged
                 self.check_divergence()
@@ -378,13 +365,11 @@ class Simulation:
             return
         done = 0
         while done < n_steps:
-            if self._nidx[0] >= fastpath.NORMAL_BATCH and self.wind.gust_gain > 0.0:
-                self._normals[0] = self.gust.rng.standard_normal(fastpath.NORMAL_BATCH)
-                self._nidx[0] = 0
+            self._ks.refill((self.gust.rng,), self.wind.gust_gain)
             k, code = fastpath.advance(
                 n_steps - done, self.model._address, self.data._address, self.data.time, self._dt, self._qpos,
-                self._qvel, self._xfrc, self._qadr, self._vadr, self._bodies, self._P, self._pts, self._thr, self._ts,
-                self._gust, self._normals, self._nidx, self._terms, self._total, self._acc, self._wind, self._work,
+                self._qvel, self._xfrc, self._qadr, self._vadr, self._bodies, self._P, self._pts, self._thr,
+                *self._ks.arrays(),
             )  # fmt: skip
             done += k
             self.steps += k
