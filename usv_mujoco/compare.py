@@ -220,8 +220,11 @@ def fossen_for(vessel: VesselModel, environment: Environment, form: str, winds: 
     if environment.wind is not None or vessel.params.wind.model == "apparent":
         times = dt * np.arange(len(winds))
 
+        # winds[k] is held over MuJoCo's step k, [t_k, t_k+1); sampling the linear interpolation half a step
+        # back centres RK4's stages on it (stage weights 1/6, 4/6, 1/6 at t_k, t_k + dt/2, t_k+1)
         def wind(t: float) -> np.ndarray:
-            return np.array([np.interp(t - dt, times, winds[:, 0]), np.interp(t - dt, times, winds[:, 1]), 0.0])
+            tc = t - 0.5 * dt
+            return np.array([np.interp(tc, times, winds[:, 0]), np.interp(tc, times, winds[:, 1]), 0.0])
 
     cur = environment.current
     return Fossen3DOF(
