@@ -34,6 +34,7 @@ from usv_mujoco.controllers.pid import (
     check_nonneg,
     check_positive,
 )
+from usv_mujoco.frames import wrap_angle
 
 __all__ = ["HeadingController", "HeadingGains", "tune_heading_pid", "wrap_angle"]
 
@@ -46,12 +47,6 @@ DEFAULT_HEADING_ZETA = 1.2
 DEFAULT_HEADING_INTEGRAL_TIME = 20.0
 #: Default integral zone [rad]: the integrator runs only within ±0.05 rad (2.9°) of the setpoint.
 DEFAULT_HEADING_INTEGRAL_ZONE = 0.05
-
-
-def wrap_angle(angle: float) -> float:
-    """Wrap an angle [rad] to [-π, π)."""
-    a = (angle + math.pi) % (2.0 * math.pi) - math.pi
-    return a - 2.0 * math.pi if a >= math.pi else a
 
 
 def tune_heading_pid(

@@ -1,4 +1,4 @@
-"""Thrust → command: the inverse of :func:`usv_mujoco.thrust_curve.command_to_thrust`.
+"""Thrust → command: the inverse of :func:`usv_mujoco.forces.thrusters.thrust_of_command`.
 
 For every mapping kind of :class:`usv_mujoco.params.ThrustMapping`:
 
@@ -24,14 +24,14 @@ import functools
 import math
 
 from usv_mujoco.controllers.pid import ControllerError
-from usv_mujoco.params import ThrustMapping
-from usv_mujoco.thrust_curve import (
+from usv_mujoco.forces.thrusters import (
     GLF_FORWARD,
     GLF_REVERSE,
     GLF_SWITCH,
     GlfBranch,
-    command_to_thrust,
+    thrust_of_command,
 )
+from usv_mujoco.params import ThrustMapping
 
 __all__ = ["achievable_thrust_range", "thrust_to_command"]
 
@@ -43,7 +43,7 @@ def achievable_thrust_range(mapping: ThrustMapping) -> tuple[float, float]:
     limits (e.g. the default GLF: (-100, 242.67) N).
     """
     lo_cmd, hi_cmd = mapping.command_range
-    return command_to_thrust(mapping, lo_cmd), command_to_thrust(mapping, hi_cmd)
+    return thrust_of_command(mapping, lo_cmd), thrust_of_command(mapping, hi_cmd)
 
 
 def _glf_inverse(branch: GlfBranch, thrust: float) -> float:
@@ -71,9 +71,9 @@ def _glf_constants(mapping: ThrustMapping) -> tuple[float, float, float, float, 
     return (
         lo_thrust,
         hi_thrust,
-        command_to_thrust(mapping, GLF_SWITCH * mapping.max_cmd),
+        thrust_of_command(mapping, GLF_SWITCH * mapping.max_cmd),
         first_fwd_cmd,
-        command_to_thrust(mapping, first_fwd_cmd),
+        thrust_of_command(mapping, first_fwd_cmd),
     )
 
 

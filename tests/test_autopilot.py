@@ -11,6 +11,7 @@ import pytest
 from usv_mujoco.controllers.autopilot import Autopilot, AutopilotGains
 from usv_mujoco.controllers.heading import wrap_angle
 from usv_mujoco.controllers.pid import ControllerError
+from usv_mujoco.forces.thrusters import thrust_of_command
 from usv_mujoco.metrics import step_metrics
 from usv_mujoco.params import (
     Buoyancy,
@@ -19,7 +20,6 @@ from usv_mujoco.params import (
     ThrustMapping,
     VesselParams,
 )
-from usv_mujoco.thrust_curve import command_to_thrust
 
 # Built-in WAM-V (VRX 1): the plant of the brief.
 MASS, X_U, X_UU, I_Z, N_R, Y_ARM = 258.0, 51.3, 72.4, 450.0, 400.0, 1.027
@@ -51,8 +51,8 @@ def _simulate(
         for name, c in cmds.items():
             lo, hi = MAPPINGS[name].command_range
             assert lo <= c <= hi
-        t_port = command_to_thrust(MAPPINGS["left"], cmds["left"])
-        t_stbd = command_to_thrust(MAPPINGS["right"], cmds["right"])
+        t_port = thrust_of_command(MAPPINGS["left"], cmds["left"])
+        t_stbd = thrust_of_command(MAPPINGS["right"], cmds["right"])
         force = t_port + t_stbd
         moment = Y_ARM * t_stbd - Y_ARM * t_port  # PHYSICS.md §1
         log[k] = (t, u, psi, x, y, r)

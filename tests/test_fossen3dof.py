@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from usv_mujoco.errors import UsvError
+from usv_mujoco.forces.thrusters import thrust_of_command
 from usv_mujoco.fossen3dof import FORMS, CoupledDamping, Fossen3DOF, wind_velocity
 from usv_mujoco.params import (
     Buoyancy,
@@ -19,7 +20,6 @@ from usv_mujoco.params import (
     VesselParams,
     WindCoefficients,
 )
-from usv_mujoco.thrust_curve import command_to_thrust
 
 MASS = 258.0
 YAW_INERTIA = 450.0
@@ -89,7 +89,7 @@ def test_steady_surge_speed_matches_closed_form(form: str) -> None:
     params = make_params()
     model = Fossen3DOF(params, MASS, YAW_INERTIA, COM, form=form)
     run = model.simulate(60.0, 0.05, [0.6, 0.6])
-    total = sum(command_to_thrust(t.mapping, 0.6) for t in params.thrusters)
+    total = sum(thrust_of_command(t.mapping, 0.6) for t in params.thrusters)
     expected = model.steady_surge_speed(total)
     assert run.u[-1] == pytest.approx(expected, rel=1e-3)
     assert abs(run.v[-1]) < 1e-9 and abs(run.r[-1]) < 1e-9
@@ -225,7 +225,7 @@ def com_form_derivative(params: VesselParams, t, state, cmds, angles, *, com, co
         d = max(-th.max_angle, min(th.max_angle, delta))
         rot = np.array([[math.cos(d), -math.sin(d)], [math.sin(d), math.cos(d)]])
         p = np.array(th.pivot[:2]) + rot @ (np.array(th.position[:2]) - np.array(th.pivot[:2]))
-        f = command_to_thrust(th.mapping, cmd) * (rot @ np.array(th.direction[:2]))
+        f = thrust_of_command(th.mapping, cmd) * (rot @ np.array(th.direction[:2]))
         fx += f[0]
         fy += f[1]
         nz += (p[0] - xg) * f[1] - (p[1] - yg) * f[0]

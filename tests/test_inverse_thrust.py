@@ -9,8 +9,8 @@ import pytest
 
 from usv_mujoco.controllers.inverse_thrust import achievable_thrust_range, thrust_to_command
 from usv_mujoco.controllers.pid import ControllerError
+from usv_mujoco.forces.thrusters import GLF_FORWARD, GLF_REVERSE, GLF_SWITCH, thrust_of_command
 from usv_mujoco.params import ThrustMapping
-from usv_mujoco.thrust_curve import GLF_FORWARD, GLF_REVERSE, GLF_SWITCH, command_to_thrust
 
 GLF = ThrustMapping()  # VRX 1 defaults: glf, max_cmd 1, limits -100 … 250 N
 GLF_SCALED = ThrustMapping(kind="glf", max_cmd=2.5, max_forward=200.0, max_reverse=-80.0)
@@ -24,7 +24,7 @@ GAP_HI = GLF_FORWARD.thrust(math.nextafter(GLF_SWITCH, 1.0))
 
 def _curve_range(mapping: ThrustMapping) -> tuple[float, float]:
     lo, hi = mapping.command_range
-    return command_to_thrust(mapping, lo), command_to_thrust(mapping, hi)
+    return thrust_of_command(mapping, lo), thrust_of_command(mapping, hi)
 
 
 def test_dead_band_values() -> None:
@@ -44,7 +44,7 @@ def test_curve_of_inverse_is_identity_on_the_curve_range(mapping: ThrustMapping)
     thrusts = np.concatenate((np.linspace(lo, GAP_LO, 2001), np.linspace(GAP_HI, hi, 2001), [0.0, 1e-3, -1e-3]))
     for thrust in thrusts:
         cmd = thrust_to_command(mapping, float(thrust))
-        assert command_to_thrust(mapping, cmd) == pytest.approx(thrust, rel=1e-6, abs=1e-9)
+        assert thrust_of_command(mapping, cmd) == pytest.approx(thrust, rel=1e-6, abs=1e-9)
 
 
 def test_inverse_of_curve_is_identity_outside_the_dead_band() -> None:
@@ -52,21 +52,21 @@ def test_inverse_of_curve_is_identity_outside_the_dead_band() -> None:
     x_min = next(x for x in np.linspace(-1, 0, 100001) if GLF_REVERSE.thrust(x) > -100.0)
     cmds = np.concatenate((np.linspace(x_min + 1e-6, GLF_SWITCH, 3001), np.linspace(GLF_SWITCH + 1e-6, 1.0, 3001)))
     for x in cmds:
-        back = thrust_to_command(GLF, command_to_thrust(GLF, float(x)))
+        back = thrust_to_command(GLF, thrust_of_command(GLF, float(x)))
         assert back == pytest.approx(x, abs=1e-6)
 
 
 def test_zero_thrust_has_an_exact_pre_image() -> None:
     cmd = thrust_to_command(GLF, 0.0)
     assert -0.05 < cmd < 0.0  # the reverse branch crosses 0 N just below 0
-    assert command_to_thrust(GLF, cmd) == pytest.approx(0.0, abs=1e-9)
+    assert thrust_of_command(GLF, cmd) == pytest.approx(0.0, abs=1e-9)
 
 
 @pytest.mark.parametrize("thrust", [0.07, 0.3, 0.6, 0.7, 1.0, 1.2])
 def test_dead_band_gives_nearest_achievable_thrust(thrust: float) -> None:
     cmd = thrust_to_command(GLF, thrust)
     assert -1.0 <= cmd <= 1.0
-    got = command_to_thrust(GLF, cmd)
+    got = thrust_of_command(GLF, cmd)
     nearest = GAP_LO if thrust - GAP_LO <= GAP_HI - thrust else GAP_HI
     assert got == pytest.approx(nearest, rel=1e-9)
 
@@ -82,7 +82,7 @@ def test_beyond_limits_saturates(thrust: float, expected: float) -> None:
 def test_linear_and_newtons_round_trip_and_clamp() -> None:
     for thrust in np.linspace(-100.0, 250.0, 351):
         cmd = thrust_to_command(LINEAR, float(thrust))
-        assert command_to_thrust(LINEAR, cmd) == pytest.approx(thrust, abs=1e-9)
+        assert thrust_of_command(LINEAR, cmd) == pytest.approx(thrust, abs=1e-9)
     assert thrust_to_command(LINEAR, 125.0) == pytest.approx(0.5)
     assert thrust_to_command(LINEAR, -50.0) == pytest.approx(-0.5)
     assert thrust_to_command(LINEAR, 1e9) == 1.0

@@ -10,12 +10,12 @@ from scipy.optimize import brentq
 
 from usv_mujoco.forces.buoyancy import segment_area
 from usv_mujoco.forces.current import CurrentParams
+from usv_mujoco.forces.thrusters import thrust_of_command
 from usv_mujoco.forces.waves import WaveParams
 from usv_mujoco.forces.wind import WindParams
 from usv_mujoco.model import load_vessel
 from usv_mujoco.models import MODELS_DIR
 from usv_mujoco.simulation import Environment, InitialState, Simulation
-from usv_mujoco.thrust_curve import command_to_thrust
 
 WAMV_XACRO = MODELS_DIR / "wamv" / "wamv.urdf.xacro"
 
@@ -109,7 +109,7 @@ def steady_speed(x_u: float, x_uu: float, total_thrust: float) -> float:
 def test_steady_surge_speed_is_root_of_damping_quadratic(wamv, cmd):
     sim = Simulation(wamv)
     hydro = wamv.params.hydrodynamics
-    thrust = sum(command_to_thrust(t.mapping, cmd) for t in wamv.params.thrusters)
+    thrust = sum(thrust_of_command(t.mapping, cmd) for t in wamv.params.thrusters)
     expected = steady_speed(hydro.x_u, hydro.x_uu, thrust)
     rec = run(sim, 40.0 if cmd > 0.5 else 60.0, {"left": cmd, "right": cmd})
     assert rec["u"][-1] == pytest.approx(expected, rel=0.005)
@@ -118,10 +118,10 @@ def test_steady_surge_speed_is_root_of_damping_quadratic(wamv, cmd):
 def test_spin_in_place_yaw_rate_balances_yaw_damping(wamv):
     sim = Simulation(wamv)
     left, right = wamv.params.thruster("left"), wamv.params.thruster("right")
-    reverse = command_to_thrust(left.mapping, -0.8)
-    cmd_r = brentq(lambda c: command_to_thrust(right.mapping, c) + reverse, 0.02, 1.0)
+    reverse = thrust_of_command(left.mapping, -0.8)
+    cmd_r = brentq(lambda c: thrust_of_command(right.mapping, c) + reverse, 0.02, 1.0)
     lever = abs(sim.thrusters.thrusters[0].position[1] - sim.com[1])
-    n = lever * (command_to_thrust(right.mapping, cmd_r) - reverse)
+    n = lever * (thrust_of_command(right.mapping, cmd_r) - reverse)
     hydro = wamv.params.hydrodynamics
     r_expected = brentq(lambda r: hydro.n_r * r + hydro.n_rr * r * abs(r) - n, 0.0, 10.0)
     rec = run(sim, 15.0, {"left": -0.8, "right": cmd_r})

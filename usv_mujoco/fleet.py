@@ -19,13 +19,13 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from usv_mujoco import fastpath
+from usv_mujoco import fastpath, jit
 from usv_mujoco.errors import UsvError
 from usv_mujoco.forces.thrusters import ThrusterBank
 from usv_mujoco.frames import euler_zyx_to_quat
 from usv_mujoco.mjcf import HULL_BODY
 from usv_mujoco.model import VesselModel, load_vessel
-from usv_mujoco.simulation import FORCE_TERMS, Environment, Simulation
+from usv_mujoco.simulation import Environment, Simulation
 
 
 def vessel_mjcf(vessel: VesselModel) -> Path:
@@ -52,7 +52,9 @@ class Fleet:
         if not isinstance(n, int) or not 1 <= n <= 4096:
             raise UsvError(f"fleet size must be an integer in [1, 4096], got {n!r}")
         base = vessel if isinstance(vessel, VesselModel) else load_vessel(vessel)
-        self.template = Simulation(base, environment)  # parameters, equilibrium, packed constants
+        self.template = Simulation(base, environment)  # parameters, equilibrium, the laws' record
+        self._laws = jit.buffer(self.template.laws)
+        self.dt = self.template.dt
         self.n = n
         spec = mujoco.MjSpec()
         spec.copy_during_attach = True
@@ -75,7 +77,7 @@ class Fleet:
         joints = self.model.body_jntadr[self.bodies]
         self.qadr = self.model.jnt_qposadr[joints].astype(np.int64)
         self.vadr = self.model.jnt_dofadr[joints].astype(np.int64)
-        self.state = fastpath.KernelState(n, len(base.params.thrusters), len(FORCE_TERMS))
+        self.state = fastpath.KernelState(n, len(base.params.thrusters))
         self.thrusters = [ThrusterBank(base.params.thrusters, base.com, state=self.state.ts[i]) for i in range(n)]
         seed = self.template.environment.seed
         self.rngs = np.random.default_rng(seed).spawn(n)
@@ -102,13 +104,13 @@ class Fleet:
 
     def advance(self, n_steps: int) -> None:
         """Advance every vessel ``n_steps`` steps (compiled loop)."""
-        t = self.template
+        gust_gain = self.template.wind.gust_gain
         done = 0
         while done < n_steps:
-            self.state.refill(self.rngs, t.wind.gust_gain)
+            self.state.refill(self.rngs, gust_gain)
             k, code = fastpath.advance(
-                n_steps - done, self.model._address, self.data._address, self.data.time, t._dt, self.data.qpos,
-                self.data.qvel, self.data.xfrc_applied, self.qadr, self.vadr, self.bodies, t._P, t._pts, t._thr,
+                n_steps - done, self.model._address, self.data._address, self.data.time, self.dt, self._laws,
+                self.data.qpos, self.data.qvel, self.data.xfrc_applied, self.qadr, self.vadr, self.bodies,
                 *self.state.arrays(),
             )  # fmt: skip
             done += k

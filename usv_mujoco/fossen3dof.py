@@ -69,7 +69,7 @@ Current: a constant, uniform world current V_c has body components
 [F11 Ch. 8, irrotational constant current], which gives (2); the state keeps the
 ground velocity ν, recovered by the transport term (6).
 
-Thrusters: T_i = command_to_thrust(mapping_i, cmd_i), optionally through a
+Thrusters: T_i = thrust_of_command(mapping_i, cmd_i), optionally through a
 first-order lag Ṫ_i = (T_cmd,i − T_i)/τ_i (one extra state per thruster with
 ``time_constant`` > 0); engine angle δ_i clamped to ±max_angle; application
 point p_i = pivot + Rz(δ_i)(position − pivot) and direction d_i = Rz(δ_i)·direction
@@ -87,14 +87,23 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from typing import Any, Union
 
 import numpy as np
 
 from usv_mujoco.errors import UsvError
+from usv_mujoco.forces.thrusters import (
+    THRUSTERS_LAW,
+    command_to_thrust,
+    steered_thruster,
+    thrust_wrench,
+    thrusters_law,
+)
+from usv_mujoco.forces.wind import WIND_LAW, wind_law, wind_wrench
+from usv_mujoco.frames import rotate, rotation_z
+from usv_mujoco.jit import buffer, compiled
 from usv_mujoco.params import VesselParams
-from usv_mujoco.thrust_curve import command_to_thrust
 
 __all__ = [
     "FORMS",
@@ -119,6 +128,36 @@ CommandInput = Union[Sequence[float], np.ndarray, Mapping[str, float]]
 def wind_velocity(speed: float, direction: float) -> np.ndarray:
     """World wind velocity [m/s]: ``speed`` [m/s] towards ``direction`` [rad, ENU]."""
     return np.array([speed * math.cos(direction), speed * math.sin(direction)])
+
+
+@compiled
+def commanded_thrusts_into(thrusters_buffer, commands, out):
+    """Thrust [N] of each command by the 3-D thruster law (clamp, curve, saturation) into ``out``."""
+    law = thrusters_buffer.view(THRUSTERS_LAW)[0]
+    for i in range(law.n_thrusters):
+        out[i] = command_to_thrust(law.thrusters[i].mapping, commands[i])
+
+
+@compiled
+def planar_thrust_force(thrusters_buffer, thrusts, angles):
+    """(X, Y, N) of the 3-D thruster law's wrenches about the reference point, eq. (7) [N, N, N m]."""
+    law = thrusters_buffer.view(THRUSTERS_LAW)[0]
+    fx = fy = mz = 0.0
+    for i in range(law.n_thrusters):
+        point, direction = steered_thruster(law.thrusters[i], angles[i])
+        w = thrust_wrench(point, direction, thrusts[i], (0.0, 0.0, 0.0))
+        fx += w[0]
+        fy += w[1]
+        mz += w[5]
+    return fx, fy, mz
+
+
+@compiled
+def planar_wind_force(wind_buffer, wx, wy, yaw, u, v):
+    """(X, Y, N) of the 3-D wind law for a level hull at ``yaw`` moving at (u, v), eq. (8) [N, N, N m]."""
+    rz = rotation_z(yaw)
+    w = wind_wrench(wind_buffer.view(WIND_LAW)[0], (wx, wy, 0.0), rz, rotate(rz, u, v, 0.0))
+    return w[0], w[1], w[5]
 
 
 @dataclass(frozen=True)
@@ -285,6 +324,17 @@ class Fossen3DOF:
             for t in params.thrusters
         )
         self._lagged = tuple(i for i, t in enumerate(self._thrusters) if thrust_lag and t.time_constant > 0)
+        # the 3-D thruster and wind laws, with thruster coordinates relative to the reference point
+        shifted = tuple(
+            replace(
+                t,
+                position=(t.position[0] - shift[0], t.position[1] - shift[1], t.position[2]),
+                pivot=(t.pivot[0] - shift[0], t.pivot[1] - shift[1], t.pivot[2]),
+            )
+            for t in params.thrusters
+        )
+        self._thruster_law = buffer(thrusters_law(shifted))
+        self._wind_law = buffer(wind_law(params.wind))
 
         if wind is None:
             self._wind_fn: Callable[[float], Any] | None = None
@@ -437,9 +487,10 @@ class Fossen3DOF:
         return (float(w[0]), float(w[1]))
 
     def commanded_thrusts(self, commands: CommandInput) -> np.ndarray:
-        """Thrust [N] each command asks for (the lag's target), via ``command_to_thrust``."""
-        cmd = self._as_commands(commands)
-        return np.array([command_to_thrust(t.mapping, c) for t, c in zip(self._thrusters, cmd)])
+        """Thrust [N] each command asks for (the lag's target): the 3-D thruster law's curve."""
+        out = np.empty(len(self._thrusters))
+        commanded_thrusts_into(self._thruster_law, np.asarray(self._as_commands(commands), dtype=float), out)
+        return out
 
     def thrusts(self, state: np.ndarray, commands: CommandInput) -> np.ndarray:
         """Actual thrust [N] of each thruster: the lag state if lagged, else the commanded one."""
@@ -455,43 +506,15 @@ class Fossen3DOF:
             thrusts: thrust of each thruster [N].
             angles: engine angles [rad] (clamped to ±max_angle); None = 0.
         """
-        delta = self._as_angles(angles)
-        fx = fy = mz = 0.0
-        for t, thrust, d in zip(self._thrusters, thrusts, delta):
-            cd, sd = math.cos(d), math.sin(d)
-            ox, oy = t.position[0] - t.pivot[0], t.position[1] - t.pivot[1]
-            px = t.pivot[0] + cd * ox - sd * oy
-            py = t.pivot[1] + sd * ox + cd * oy
-            dx = cd * t.direction[0] - sd * t.direction[1]
-            dy = sd * t.direction[0] + cd * t.direction[1]
-            f_x, f_y = thrust * dx, thrust * dy
-            fx += f_x
-            fy += f_y
-            mz += px * f_y - py * f_x
-        return np.array([fx, fy, mz])
+        delta = np.asarray(self._as_angles(angles), dtype=float)
+        return np.array(planar_thrust_force(self._thruster_law, np.asarray(thrusts, dtype=float), delta))
 
     def wind_force(self, t: float, state: Vector) -> np.ndarray:
         """τ_wind = [X_w, Y_w, N] about the reference point, eq. (8) [N, N, N m]."""
         if self._wind_fn is None:
             return np.zeros(3)
         wx, wy = self._as_wind(self._wind_fn(t))
-        psi, u, v = float(state[2]), float(state[3]), float(state[4])
-        c, s = math.cos(psi), math.sin(psi)
-        w = self.params.wind
-        if w.model == "body":
-            vrx = c * wx + s * wy
-            vry = -s * wx + c * wy
-            xw = w.cx * vrx * abs(vrx)
-            yw = w.cy * vry * abs(vry)
-            nw = -2.0 * w.cn * vrx * vry
-        else:
-            ax = wx - (c * u - s * v)
-            ay = wy - (s * u + c * v)
-            fwx = w.cx * ax * abs(ax)
-            fwy = w.cy * ay * abs(ay)
-            xw = c * fwx + s * fwy
-            yw = -s * fwx + c * fwy
-            nw = -2.0 * w.cn * ax * ay
+        xw, yw, nw = planar_wind_force(self._wind_law, wx, wy, float(state[2]), float(state[3]), float(state[4]))
         return np.array([xw, yw, nw + self._xg * yw - self._yg * xw])
 
     def generalized_force(

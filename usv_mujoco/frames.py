@@ -1,8 +1,13 @@
-"""Frame conversions (PHYSICS.md §1). No MuJoCo import.
+"""Frame conversions (PHYSICS.md §1): the one home of every rotation. No MuJoCo import.
 
 World: ENU, z up. Body: FLU. Quaternions are MuJoCo's ``[w, x, y, z]``.
 Euler angles are ZYX (yaw ψ about z, then pitch θ about the new y, then
 roll φ about the new x): ``R = Rz(ψ) Ry(θ) Rx(φ)`` maps body to world.
+
+The scalar functions are :func:`usv_mujoco.jit.compiled`: the force laws and
+the step kernel call them compiled; Python callers use them as they are. A
+rotation is passed as the 9-tuple ``(r00, r01, r02, r10, …, r22)`` of R
+(row-major, body → world), vectors as 3-tuples.
 """
 
 from __future__ import annotations
@@ -11,17 +16,110 @@ import math
 
 import numpy as np
 
+from usv_mujoco.jit import compiled
+
+
+@compiled
+def rotation_from_quat(w, x, y, z):
+    """R (body → world) of the unit quaternion ``[w, x, y, z]`` as a row-major 9-tuple.
+
+    Plain arithmetic, so ``rotation_from_quat.py_func`` also takes NumPy arrays (one rotation per element).
+    """
+    return (
+        1 - 2 * (y * y + z * z),
+        2 * (x * y - w * z),
+        2 * (x * z + w * y),
+        2 * (x * y + w * z),
+        1 - 2 * (x * x + z * z),
+        2 * (y * z - w * x),
+        2 * (x * z - w * y),
+        2 * (y * z + w * x),
+        1 - 2 * (x * x + y * y),
+    )
+
+
+@compiled
+def rotate(r, x, y, z):
+    """R v for the 9-tuple rotation ``r``: body → world."""
+    return (
+        r[0] * x + r[1] * y + r[2] * z,
+        r[3] * x + r[4] * y + r[5] * z,
+        r[6] * x + r[7] * y + r[8] * z,
+    )
+
+
+@compiled
+def rotate_inverse(r, x, y, z):
+    """Rᵀ v for the 9-tuple rotation ``r``: world → body."""
+    return (
+        r[0] * x + r[3] * y + r[6] * z,
+        r[1] * x + r[4] * y + r[7] * z,
+        r[2] * x + r[5] * y + r[8] * z,
+    )
+
+
+@compiled
+def cross(a0, a1, a2, b0, b1, b2):
+    """a × b of two 3-vectors given by components."""
+    return (a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0)
+
+
+@compiled
+def rotation_z(angle):
+    """Rz(angle) as a 9-tuple [rad]."""
+    c = math.cos(angle)
+    s = math.sin(angle)
+    return (c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+
+
+@compiled
+def euler_from_quat(w, x, y, z):
+    """ZYX Euler angles ``(roll, pitch, yaw)`` [rad] of a quaternion ``[w, x, y, z]``."""
+    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    s = 2 * (w * y - z * x)
+    pitch = math.asin(1.0 if s > 1 else -1.0 if s < -1 else s)
+    yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return roll, pitch, yaw
+
+
+@compiled
+def wrap_angle(angle):
+    """Wrap an angle to [-π, π) [rad]."""
+    a = (angle + math.pi) % (2.0 * math.pi) - math.pi
+    return a - 2.0 * math.pi if a >= math.pi else a  # rounding can land on +π
+
+
+@compiled
+def euler_rows(quats, out):
+    """ZYX Euler angles of every row of ``quats`` (n, 4) into ``out`` (n, 3) [rad]."""
+    for i in range(quats.shape[0]):
+        out[i, 0], out[i, 1], out[i, 2] = euler_from_quat(quats[i, 0], quats[i, 1], quats[i, 2], quats[i, 3])
+
+
+@compiled
+def body_velocity_rows(quats, world_velocities, out):
+    """Rᵀ v of every row: world velocities (n, 3) into body axes ``out`` (n, 3) with quats (n, 4)."""
+    for i in range(quats.shape[0]):
+        r = rotation_from_quat(quats[i, 0], quats[i, 1], quats[i, 2], quats[i, 3])
+        v = world_velocities[i]
+        out[i, 0], out[i, 1], out[i, 2] = rotate_inverse(r, v[0], v[1], v[2])
+
 
 def quat_to_mat(q: np.ndarray) -> np.ndarray:
     """Rotation matrix (body → world) of a unit quaternion ``[w, x, y, z]``."""
-    w, x, y, z = q
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
+    w, x, y, z = (float(c) for c in q)
+    return np.array(rotation_from_quat(w, x, y, z)).reshape(3, 3)
+
+
+def quat_to_euler_zyx(q: np.ndarray) -> tuple[float, float, float]:
+    """ZYX Euler angles ``(roll, pitch, yaw)`` [rad] of a quaternion ``[w, x, y, z]``."""
+    w, x, y, z = (float(c) for c in q)
+    return euler_from_quat(w, x, y, z)
+
+
+def rot_z(angle: float) -> np.ndarray:
+    """Rotation matrix about z by ``angle`` [rad]."""
+    return np.array(rotation_z(float(angle))).reshape(3, 3)
 
 
 def mat_to_quat(r: np.ndarray) -> np.ndarray:
@@ -57,24 +155,3 @@ def euler_zyx_to_quat(roll: float, pitch: float, yaw: float) -> np.ndarray:
             cr * cp * sy - sr * sp * cy,
         ]
     )
-
-
-def quat_to_euler_zyx(q: np.ndarray) -> tuple[float, float, float]:
-    """ZYX Euler angles ``(roll, pitch, yaw)`` [rad] of a quaternion ``[w, x, y, z]``."""
-    w, x, y, z = q
-    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    s = 2 * (w * y - z * x)
-    pitch = math.asin(1.0 if s > 1 else -1.0 if s < -1 else s)
-    yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return roll, pitch, yaw
-
-
-def rot_z(angle: float) -> np.ndarray:
-    """Rotation matrix about z by ``angle`` [rad]."""
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def wrap_angle(angle: float) -> float:
-    """Wrap an angle to [-π, π) [rad]."""
-    return (angle + math.pi) % (2 * math.pi) - math.pi

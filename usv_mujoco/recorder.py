@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from usv_mujoco.frames import body_velocity_rows, euler_rows
+
 STATE_COLUMNS = ("t", "x", "y", "z", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r")
 
 
@@ -83,8 +85,8 @@ class StateLog:
         self.names = sim.thrusters.names
         self.extra_columns = tuple(extra_columns)
         self.k = len(self.names)
-        self.qa = int(sim._qadr[0])
-        self.va = int(sim._vadr[0])
+        self.qa = sim.qpos_address
+        self.va = sim.qvel_address
         self.width = 14 + 4 * self.k + len(self.extra_columns)
         self.raw = np.zeros((max(capacity, 1), self.width))
         self.n = 0
@@ -94,8 +96,8 @@ class StateLog:
             self.raw = np.concatenate([self.raw, np.zeros_like(self.raw)])
         r = self.raw[self.n]
         r[0] = sim.data.time
-        r[1:8] = sim._qpos[self.qa : self.qa + 7]
-        r[8:14] = sim._qvel[self.va : self.va + 6]
+        r[1:8] = sim.data.qpos[self.qa : self.qa + 7]
+        r[8:14] = sim.data.qvel[self.va : self.va + 6]
         r[14 : 14 + 4 * self.k] = sim.thrusters.state.ravel()
         if extra:
             r[14 + 4 * self.k :] = extra
@@ -107,19 +109,15 @@ class StateLog:
         cols = log_columns(self.names, self.extra_columns)
         rec = Recorder(cols, self.n)
         out = rec.data[: self.n]
-        w, x, y, z = raw[:, 4], raw[:, 5], raw[:, 6], raw[:, 7]
+        quats = np.ascontiguousarray(raw[:, 4:8])
         out[:, 0] = raw[:, 0]
         out[:, 1:4] = raw[:, 1:4]
-        out[:, 4] = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-        out[:, 5] = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
-        out[:, 6] = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-        r00, r01, r02 = 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)
-        r10, r11, r12 = 2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)
-        r20, r21, r22 = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
-        vx, vy, vz = raw[:, 8], raw[:, 9], raw[:, 10]
-        out[:, 7] = r00 * vx + r10 * vy + r20 * vz
-        out[:, 8] = r01 * vx + r11 * vy + r21 * vz
-        out[:, 9] = r02 * vx + r12 * vy + r22 * vz
+        euler = np.empty((self.n, 3))
+        euler_rows(quats, euler)
+        out[:, 4:7] = euler
+        body = np.empty((self.n, 3))
+        body_velocity_rows(quats, np.ascontiguousarray(raw[:, 8:11]), body)
+        out[:, 7:10] = body
         out[:, 10:13] = raw[:, 11:14]
         k = self.k
         ts = raw[:, 14 : 14 + 4 * k].reshape(self.n, 4, k)  # rows: command, angle, thrust, saturated

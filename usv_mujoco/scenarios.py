@@ -23,6 +23,7 @@ import numpy as np
 
 from usv_mujoco.controllers.autopilot import Autopilot
 from usv_mujoco.errors import UsvError
+from usv_mujoco.frames import wrap_angle
 from usv_mujoco.metrics import rms_error_after, step_metrics
 from usv_mujoco.recorder import Recorder
 
@@ -129,7 +130,7 @@ class ScenarioReport:
                 continue
             y = unwrapped[window]
             # bring the setpoint to the branch of the unwrapped heading at the step
-            target = y[0] + (psi - y[0] + math.pi) % (2 * math.pi) - math.pi
+            target = y[0] + wrap_angle(psi - y[0])
             if abs(target - y[0]) < math.radians(1.0):
                 continue  # holding a heading, not a step
             m = step_metrics(t[window], np.degrees(y), math.degrees(target), float(t[window][0]), y0=math.degrees(y[0]))

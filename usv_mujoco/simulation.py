@@ -12,6 +12,9 @@ Each :meth:`Simulation.step`:
    (MuJoCo applies it at the CoM; it is overwritten every step);
 4. calls ``mujoco.mj_step`` and checks the new state for divergence.
 
+Steps 1-3 are one call of the compiled kernel :func:`usv_mujoco.fastpath.fleet_forces`
+(the laws of :mod:`usv_mujoco.forces` composed), which a fleet shares.
+
 The simulation never imports the viewer. Randomness (gusts, wave phases)
 comes from a generator seeded with ``Environment.seed``.
 """
@@ -26,22 +29,30 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from usv_mujoco import fastpath
+from usv_mujoco import fastpath, jit
 from usv_mujoco.errors import DivergenceError, UsvError
-from usv_mujoco.forces.added_mass import AddedMass, cross
-from usv_mujoco.forces.buoyancy import buoyancy_wrench
+from usv_mujoco.fastpath import FORCE_TERMS, MAX_ANGULAR_SPEED, MAX_LINEAR_SPEED
+from usv_mujoco.forces.added_mass import AddedMass
+from usv_mujoco.forces.buoyancy import buoyancy_law
 from usv_mujoco.forces.current import CurrentParams
-from usv_mujoco.forces.damping import damping_wrench
+from usv_mujoco.forces.damping import damping_law
 from usv_mujoco.forces.thrusters import ThrusterBank
-from usv_mujoco.forces.waves import WaveField, WaveParams, calm_elevation
-from usv_mujoco.forces.wind import GustProcess, WindParams, wind_velocity, wind_wrench
-from usv_mujoco.frames import euler_zyx_to_quat, quat_to_euler_zyx, quat_to_mat
+from usv_mujoco.forces.waves import WaveField, WaveParams, calm_elevation, calm_law
+from usv_mujoco.forces.wind import WindParams, wind_law
+from usv_mujoco.frames import (
+    cross,
+    euler_from_quat,
+    euler_zyx_to_quat,
+    quat_to_euler_zyx,
+    quat_to_mat,
+    rotate_inverse,
+    rotation_from_quat,
+)
 from usv_mujoco.hydrostatics import Equilibrium, heave_natural_frequency, solve_equilibrium
 from usv_mujoco.model import VesselModel, load_vessel
 
-#: |linear velocity| [m/s] or |angular velocity| [rad/s] beyond which the run is declared diverged.
-MAX_LINEAR_SPEED = 100.0
-MAX_ANGULAR_SPEED = 100.0
+__all__ = ["FORCE_TERMS", "Environment", "InitialState", "Simulation", "State", "wave_field_for"]
+
 MIN_DT, MAX_DT = 1e-5, 0.05
 
 #: MuJoCo's warnings for a NaN or |value| > 1e10 in qpos/qvel/qacc: it then resets the state (time included)
@@ -50,8 +61,6 @@ BAD_VALUE_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQVEL,
     mujoco.mjtWarning.mjWARN_BADQACC,
 )
-
-FORCE_TERMS = ("buoyancy", "damping", "added_mass", "wind", "thrust")
 
 
 @dataclass(frozen=True)
@@ -119,7 +128,6 @@ class Simulation:
         initial: InitialState | None = None,
         packages: Mapping[str, Path] | None = None,
         xacro_args: Mapping[str, str] | None = None,
-        backend: str | None = None,
     ) -> None:
         """Args:
         vessel: built-in name, description/MJCF path, or a loaded VesselModel.
@@ -128,18 +136,11 @@ class Simulation:
         full_submersion: let buoyancy slices submerge up to 2R.
         initial: initial state (default: at rest at hydrostatic equilibrium).
         packages / xacro_args: for descriptions converted on the fly.
-        backend: ``"fast"`` (compiled kernel, default when numba is available) or
-            ``"python"`` (the reference force models, same results to 1e-9).
         """
-        if backend is None:
-            backend = "fast" if fastpath.HAVE_NUMBA else "python"
-        if backend not in ("fast", "python"):
-            raise UsvError(f"backend must be 'fast' or 'python', got {backend!r}")
-        if backend == "fast" and not fastpath.HAVE_NUMBA:
-            raise UsvError("backend 'fast' needs numba (pip install numba)")
-        self.backend = backend
+        #: ``"compiled"`` (numba) or ``"python"`` (the same kernel uncompiled: numba missing or disabled)
+        self.backend = "compiled" if jit.ENABLED else "python"
         #: seconds spent compiling/loading the kernel in this constructor (first Simulation of a process)
-        self.compile_time = fastpath.ensure_compiled() if backend == "fast" else 0.0
+        self.compile_time = fastpath.ensure_compiled()
         self.vessel = vessel if isinstance(vessel, VesselModel) else load_vessel(vessel, packages, xacro_args)
         self.model = self.vessel.model
         if dt is not None:
@@ -157,7 +158,7 @@ class Simulation:
         self.mass = self.vessel.mass
         self.gravity_world = self.model.opt.gravity.copy()
         # state shared with the compiled kernel (leading axis: one vessel)
-        self._ks = fastpath.KernelState(1, len(self.params.thrusters), len(FORCE_TERMS))
+        self._ks = fastpath.KernelState(1, len(self.params.thrusters))
         self.thrusters = ThrusterBank(self.params.thrusters, self.com, state=self._ks.ts[0])
         self.added_mass = AddedMass(self.mass, self.vessel.inertia_com, self.params.hydrodynamics.added_mass)
         self.equilibrium: Equilibrium = solve_equilibrium(
@@ -172,8 +173,12 @@ class Simulation:
         self._qvel = self.data.qvel
         self._xfrc = self.data.xfrc_applied
         joint = int(self.model.body_jntadr[self.body])
-        self._qadr = np.array([self.model.jnt_qposadr[joint]], dtype=np.int64)
-        self._vadr = np.array([self.model.jnt_dofadr[joint]], dtype=np.int64)
+        #: index of the hull's free joint in ``data.qpos`` (7 entries: position, quaternion)
+        self.qpos_address = int(self.model.jnt_qposadr[joint])
+        #: index of the hull's free joint in ``data.qvel`` (6 entries: world linear, body angular velocity)
+        self.qvel_address = int(self.model.jnt_dofadr[joint])
+        self._qadr = np.array([self.qpos_address], dtype=np.int64)
+        self._vadr = np.array([self.qvel_address], dtype=np.int64)
         self._bodies = np.array([self.body], dtype=np.int64)
         self.reset()
 
@@ -202,11 +207,25 @@ class Simulation:
         self.elevation = self.waves.elevation if self.waves is not None else calm_elevation
         wind = env.wind or WindParams()
         self.wind = wind
-        self.gust = GustProcess(wind.gust_gain, wind.gust_tau, gust_rng)
+        #: generator of the gust deviates (spawned from the seed)
+        self.gust_rng = gust_rng
         self.current_world = env.current.velocity_world() if env.current is not None else np.zeros(3)
         self.has_current = bool(np.any(self.current_world != 0.0))
         self._ks.restart_gusts()
-        self._P, self._pts, self._thr = fastpath.pack_parameters(self)
+        #: (1,) :data:`usv_mujoco.fastpath.VESSEL_LAW` record: every law's parameters in this environment
+        self.laws = fastpath.vessel_law(
+            self.mass,
+            self.com,
+            self.gravity_world,
+            self.current_world,
+            buoyancy_law(self.params.buoyancy, self.full_submersion),
+            self.waves.law if self.waves is not None else calm_law(),
+            damping_law(self.params.hydrodynamics),
+            wind_law(self.params.wind, wind),
+            self.added_mass.law,
+            self.thrusters.law,
+        )
+        self._laws = jit.buffer(self.laws)
         self._dt = float(self.model.opt.timestep)
 
     def reset(self, initial: InitialState | None = None) -> None:
@@ -257,10 +276,8 @@ class Simulation:
         q = self._qpos
         w, x, y, z = float(q[3]), float(q[4]), float(q[5]), float(q[6])
         vel = self._qvel
-        vx, vy, vz = float(vel[0]), float(vel[1]), float(vel[2])
-        u = (1 - 2 * (y * y + z * z)) * vx + 2 * (x * y + w * z) * vy + 2 * (x * z - w * y) * vz
-        v = 2 * (x * y - w * z) * vx + (1 - 2 * (x * x + z * z)) * vy + 2 * (y * z + w * x) * vz
-        yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+        u, v, _ = rotate_inverse(rotation_from_quat(w, x, y, z), float(vel[0]), float(vel[1]), float(vel[2]))
+        yaw = euler_from_quat(w, x, y, z)[2]
         return float(self.data.time), float(q[0]), float(q[1]), yaw, u, v, float(vel[5])
 
     def surge_speed(self) -> float:
@@ -275,101 +292,59 @@ class Simulation:
         """ν_c = [v_CoM, ω] in body axes."""
         s = self.state()
         out = s.nu.copy()
-        out[0:3] += cross(s.nu[3:6], self.com)
+        out[0:3] += cross(*s.nu[3:6], *self.com)
         return out
 
     # ----------------------------------------------------------------- step
+    def _forces(self) -> int:
+        """One call of the kernel: every law at the current state into the wrenches and ``xfrc_applied``.
+
+        Advances the gust and the thrust lag by one time step (as a step does); returns -1, or 0 when
+        the state read has diverged.
+        """
+        self._ks.refill((self.gust_rng,), self.wind.gust_gain)
+        return fastpath.fleet_forces(
+            self._laws, self._qpos, self._qvel, self._xfrc, self._qadr, self._vadr, self._bodies, self.data.time,
+            self._dt, *self._ks.arrays(),
+        )  # fmt: skip
+
     def compute_forces(self) -> np.ndarray:
-        """Evaluate every force model at the current state; returns the total body wrench."""
-        d = self.data
-        q = d.qpos
-        rot = quat_to_mat(q[3:7])
-        rt = rot.T
-        pos = q[0:3]
-        v_world = d.qvel[0:3]
-        omega = d.qvel[3:6]
-        nu = np.empty(6)
-        nu[0:3] = rt @ v_world
-        nu[3:6] = omega
-        t = float(d.time)
-        dt = self.dt
+        """Evaluate every force law at the current state (gust and thrust lag advance one step, as in a step).
 
-        w = self.wrenches
-        buoyancy_wrench(
-            self.params.buoyancy, pos, rot, self.com, t, self.elevation, self.full_submersion, out=w["buoyancy"]
-        )
-        if self.has_current:
-            current_body = rt @ self.current_world
-            nu_rel = nu.copy()
-            nu_rel[0:3] -= current_body
-        else:
-            current_body = None
-            nu_rel = nu
-        damping_wrench(self.params.hydrodynamics, nu_rel, out=w["damping"])
-        gust = self.gust.step(dt)
-        self.wind_world[:] = wind_velocity(self.wind, gust)
-        if self.wind.speed != 0.0 or gust != 0.0 or self.params.wind.model == "apparent":
-            wind_wrench(self.params.wind, self.wind_world, rot, v_world, out=w["wind"])
-        else:
-            w["wind"][:] = 0.0
-        self.thrusters.update(dt)
-        self.thrusters.wrench(out=w["thrust"])
-
-        other = w["buoyancy"] + w["damping"] + w["wind"] + w["thrust"]
-        if self.added_mass.active:
-            gravity = np.zeros(6)
-            gravity[0:3] = self.mass * (rt @ self.gravity_world)
-            nu_c = nu.copy()
-            nu_c[0:3] += cross(omega, self.com)
-            w["added_mass"][:], self.acceleration[:] = self.added_mass.wrench(other + gravity, nu_c, current_body)
-            other = other + w["added_mass"]
-        self.total_wrench[:] = other
-        return other
+        Fills :attr:`wrenches`, :attr:`total_wrench` and ``xfrc_applied``; returns the total body wrench
+        about the CoM [N, N m]. Raises DivergenceError for a diverged state.
+        """
+        if self._forces() >= 0:
+            self.check_divergence()
+        return self.total_wrench.copy()
 
     def step(self, commands: Mapping[str, float] | None = None, angles: Mapping[str, float] | None = None) -> None:
         """Advance one time step with thruster ``commands``/``angles`` by name (kept until changed)."""
         if commands or angles:
             self.thrusters.set_commands(commands, angles)
-        if self.backend == "fast":
-            self._ks.refill((self.gust.rng,), self.wind.gust_gain)
-            bad = fastpath.fleet_forces(
-                self._qpos, self._qvel, self._xfrc, self._qadr, self._vadr, self._bodies, self.data.time, self._dt,
-                self._P, self._pts, self._thr, *self._ks.arrays(),
-            )  # fmt: skip
-            if bad >= 0:  # the state reached by the previous step diverged
-                self.check_divergence()
-            mujoco.mj_step(self.model, self.data)
-            self.steps += 1
-            if self._bad_value_warnings[2].number:  # MuJoCo reset the state (a huge acceleration)
-                self.check_divergence()
-            return
-        self.check_divergence()  # never hand MuJoCo a NaN state: it would reset it silently
-        total = self.compute_forces()
-        rot = quat_to_mat(self.data.qpos[3:7])
-        xf = self.data.xfrc_applied[self.body]
-        xf[0:3] = rot @ total[0:3]
-        xf[3:6] = rot @ total[3:6]
+        if self._forces() >= 0:  # the state reached by the previous step diverged
+            self.check_divergence()
         mujoco.mj_step(self.model, self.data)
         self.steps += 1
-        self.check_divergence()
+        if self._bad_value_warnings[2].number:  # MuJoCo reset the state (a huge acceleration)
+            self.check_divergence()
 
     def advance(self, n_steps: int) -> None:
         """``n_steps`` steps with the current commands/angles.
 
-        Same trajectory as calling :meth:`step` ``n_steps`` times; with the fast
-        backend the loop (force kernel + MuJoCo's C ``mj_step``) runs compiled.
+        Same trajectory as calling :meth:`step` ``n_steps`` times; compiled, the loop
+        (force kernel + MuJoCo's C ``mj_step``) runs in machine code.
         """
-        if self.backend != "fast" or not fastpath.HAVE_LOOP:
+        if not fastpath.HAVE_LOOP:
             for _ in range(n_steps):
                 self.step()
             return
         done = 0
         while done < n_steps:
-            self._ks.refill((self.gust.rng,), self.wind.gust_gain)
+            self._ks.refill((self.gust_rng,), self.wind.gust_gain)
             k, code = fastpath.advance(
-                n_steps - done, self.model._address, self.data._address, self.data.time, self._dt, self._qpos,
-                self._qvel, self._xfrc, self._qadr, self._vadr, self._bodies, self._P, self._pts, self._thr,
-                *self._ks.arrays(),
+                n_steps - done, self.model._address, self.data._address, self.data.time, self._dt, self._laws,
+                self._qpos, self._qvel, self._xfrc, self._qadr, self._vadr, self._bodies, *self._ks.arrays(),
             )  # fmt: skip
             done += k
             self.steps += k

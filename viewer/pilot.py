@@ -12,13 +12,13 @@ simulation lock (see :mod:`usv_mujoco.viewer.realtime`).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from typing import Protocol
 
 import numpy as np
 
 from usv_mujoco.errors import UsvError
+from usv_mujoco.frames import wrap_angle
 
 __all__ = ["OPEN_LOOP", "AUTOPILOT", "Autopilot", "FallbackAutopilot", "Pilot", "make_autopilot"]
 
@@ -34,11 +34,6 @@ class Autopilot(Protocol):
     def set_speed(self, speed: float | None) -> None: ...
 
     def set_heading(self, heading: float | None) -> None: ...
-
-
-def _wrap(angle: float) -> float:
-    """Wrap an angle [rad] to [-π, π)."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 class FallbackAutopilot:
@@ -95,7 +90,7 @@ class FallbackAutopilot:
         if self.heading is None:
             turn = -self.yaw_rate_gain * r
         else:
-            turn = self.heading_gain * _wrap(self.heading - yaw) - self.yaw_rate_gain * r
+            turn = self.heading_gain * wrap_angle(self.heading - yaw) - self.yaw_rate_gain * r
         out = {}
         for name in self.names:
             demand = min(max(surge - self._side[name] * turn, -1.0), 1.0)

@@ -35,36 +35,94 @@ from __future__ import annotations
 
 import numpy as np
 
+from usv_mujoco.forces.current import current_transport, relative_velocity
+from usv_mujoco.frames import cross
+from usv_mujoco.jit import compiled, record
 
-def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product of two 3-vectors (faster than np.cross for tiny arrays)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+#: Record of the compiled added-mass law.
+ADDED_MASS_LAW = np.dtype(
+    [
+        ("active", "i8"),  # 1 when any added mass is non-zero
+        ("mass", "f8"),  # m [kg]
+        ("inertia", "f8", (3, 3)),  # I_c about the CoM, body axes [kg m²]
+        ("added", "f8", (6,)),  # diag(M_A) [kg, kg m²]
+        ("total_inverse", "f8", (6, 6)),  # (M_RB + M_A)⁻¹
+    ],
+    align=True,
+)
 
 
-def coriolis_added(added: np.ndarray, nu_r: np.ndarray) -> np.ndarray:
-    """C_A(ν_r) ν_r for diagonal added mass ``added`` (6,) (Fossen, skew-symmetric C_A)."""
-    v, w = nu_r[0:3], nu_r[3:6]
-    a1v = added[0:3] * v
-    a2w = added[3:6] * w
-    out = np.empty(6)
-    out[0:3] = cross(w, a1v)
-    out[3:6] = cross(v, a1v) + cross(w, a2w)
-    return out
+@compiled
+def coriolis_added(added, nu_r):
+    """C_A(ν_r) ν_r (6-tuple) for the diagonal added mass ``added`` (6,) (Fossen, skew-symmetric C_A)."""
+    av0 = added[0] * nu_r[0]
+    av1 = added[1] * nu_r[1]
+    av2 = added[2] * nu_r[2]
+    aw0 = added[3] * nu_r[3]
+    aw1 = added[4] * nu_r[4]
+    aw2 = added[5] * nu_r[5]
+    f = cross(nu_r[3], nu_r[4], nu_r[5], av0, av1, av2)
+    m1 = cross(nu_r[0], nu_r[1], nu_r[2], av0, av1, av2)
+    m2 = cross(nu_r[3], nu_r[4], nu_r[5], aw0, aw1, aw2)
+    return (f[0], f[1], f[2], m1[0] + m2[0], m1[1] + m2[1], m1[2] + m2[2])
 
 
-def coriolis_added_matrix(added: np.ndarray, nu: np.ndarray) -> np.ndarray:
-    """The 6x6 matrix C_A(ν) (skew-symmetric) for diagonal added mass."""
+@compiled
+def rigid_coriolis(added_mass, nu_c):
+    """C_RB(ν_c) ν_c = [m ω × v_c, ω × I_c ω] (6-tuple) at the CoM."""
+    i = added_mass.inertia
+    w0, w1, w2 = nu_c[3], nu_c[4], nu_c[5]
+    iw0 = i[0, 0] * w0 + i[0, 1] * w1 + i[0, 2] * w2
+    iw1 = i[1, 0] * w0 + i[1, 1] * w1 + i[1, 2] * w2
+    iw2 = i[2, 0] * w0 + i[2, 1] * w1 + i[2, 2] * w2
+    f = cross(w0, w1, w2, nu_c[0], nu_c[1], nu_c[2])
+    m = cross(w0, w1, w2, iw0, iw1, iw2)
+    mass = added_mass.mass
+    return (mass * f[0], mass * f[1], mass * f[2], m[0], m[1], m[2])
 
-    def skew(x: np.ndarray) -> np.ndarray:
-        return np.array([[0, -x[2], x[1]], [x[2], 0, -x[0]], [-x[1], x[0], 0]])
 
-    a1v = added[0:3] * nu[0:3]
-    a2w = added[3:6] * nu[3:6]
-    c = np.zeros((6, 6))
-    c[0:3, 3:6] = -skew(a1v)
-    c[3:6, 0:3] = -skew(a1v)
-    c[3:6, 3:6] = -skew(a2w)
-    return c
+@compiled
+def added_mass_wrench(added_mass, tau_other, nu_c, current_body):
+    """(τ_A, ν̇*) as 6-tuples, body axes at the CoM (module docstring).
+
+    Args:
+        added_mass: :data:`ADDED_MASS_LAW` record.
+        tau_other: sum of all other wrenches about the CoM, gravity included (6-tuple) [N, N m].
+        nu_c: CoM velocity [v_c, ω] in body axes (6-tuple) [m/s, rad/s].
+        current_body: the current in body axes (3-tuple) [m/s]; zeros in still water.
+    """
+    a = added_mass.added
+    nu_r = relative_velocity(nu_c, current_body)
+    at = current_transport((nu_c[3], nu_c[4], nu_c[5]), current_body)
+    ca = coriolis_added(a, nu_r)
+    cr = rigid_coriolis(added_mass, nu_c)
+    h0 = tau_other[0] - cr[0] - ca[0] - a[0] * at[0]
+    h1 = tau_other[1] - cr[1] - ca[1] - a[1] * at[1]
+    h2 = tau_other[2] - cr[2] - ca[2] - a[2] * at[2]
+    h3 = tau_other[3] - cr[3] - ca[3]
+    h4 = tau_other[4] - cr[4] - ca[4]
+    h5 = tau_other[5] - cr[5] - ca[5]
+    m = added_mass.total_inverse
+    acc0 = m[0, 0] * h0 + m[0, 1] * h1 + m[0, 2] * h2 + m[0, 3] * h3 + m[0, 4] * h4 + m[0, 5] * h5
+    acc1 = m[1, 0] * h0 + m[1, 1] * h1 + m[1, 2] * h2 + m[1, 3] * h3 + m[1, 4] * h4 + m[1, 5] * h5
+    acc2 = m[2, 0] * h0 + m[2, 1] * h1 + m[2, 2] * h2 + m[2, 3] * h3 + m[2, 4] * h4 + m[2, 5] * h5
+    acc3 = m[3, 0] * h0 + m[3, 1] * h1 + m[3, 2] * h2 + m[3, 3] * h3 + m[3, 4] * h4 + m[3, 5] * h5
+    acc4 = m[4, 0] * h0 + m[4, 1] * h1 + m[4, 2] * h2 + m[4, 3] * h3 + m[4, 4] * h4 + m[4, 5] * h5
+    acc5 = m[5, 0] * h0 + m[5, 1] * h1 + m[5, 2] * h2 + m[5, 3] * h3 + m[5, 4] * h4 + m[5, 5] * h5
+    tau_a = (
+        -a[0] * (acc0 + at[0]) - ca[0],
+        -a[1] * (acc1 + at[1]) - ca[1],
+        -a[2] * (acc2 + at[2]) - ca[2],
+        -a[3] * acc3 - ca[3],
+        -a[4] * acc4 - ca[4],
+        -a[5] * acc5 - ca[5],
+    )
+    return tau_a, (acc0, acc1, acc2, acc3, acc4, acc5)
+
+
+def _six(v) -> tuple[float, float, float, float, float, float]:
+    a = np.asarray(v, dtype=float).reshape(6)
+    return (float(a[0]), float(a[1]), float(a[2]), float(a[3]), float(a[4]), float(a[5]))
 
 
 class AddedMass:
@@ -81,14 +139,18 @@ class AddedMass:
         m_rb[3:6, 3:6] = self.inertia
         self.m_rb = m_rb
         self.m_total_inv = np.linalg.inv(m_rb + np.diag(self.added))
+        law = record(ADDED_MASS_LAW)
+        law.active = 1 if self.active else 0
+        law.mass = self.mass
+        law.inertia[0] = self.inertia
+        law.added[0] = self.added
+        law.total_inverse[0] = self.m_total_inv
+        #: (1,) :data:`ADDED_MASS_LAW` record
+        self.law = law
 
     def rigid_coriolis(self, nu_c: np.ndarray) -> np.ndarray:
         """C_RB(ν_c) ν_c at the CoM."""
-        v, w = nu_c[0:3], nu_c[3:6]
-        out = np.empty(6)
-        out[0:3] = self.mass * cross(w, v)
-        out[3:6] = cross(w, self.inertia @ w)
-        return out
+        return np.array(rigid_coriolis(self.law[0], _six(nu_c)))
 
     def wrench(
         self, tau_other: np.ndarray, nu_c: np.ndarray, current_body: np.ndarray | None = None
@@ -100,18 +162,6 @@ class AddedMass:
             nu_c: CoM velocity [v_c, ω] in body axes (6,).
             current_body: current velocity in body axes (3,), or None for still water.
         """
-        if current_body is None:
-            nu_r = nu_c
-            a_t = None
-        else:
-            nu_r = nu_c.copy()
-            nu_r[0:3] -= current_body
-            a_t = np.zeros(6)
-            a_t[0:3] = cross(nu_c[3:6], current_body)
-        ca = coriolis_added(self.added, nu_r)
-        rhs = tau_other - self.rigid_coriolis(nu_c) - ca
-        if a_t is not None:
-            rhs -= self.added * a_t
-        acc = self.m_total_inv @ rhs
-        rel_acc = acc if a_t is None else acc + a_t
-        return -self.added * rel_acc - ca, acc
+        c = (0.0, 0.0, 0.0) if current_body is None else tuple(float(x) for x in current_body)
+        tau_a, acc = added_mass_wrench(self.law[0], _six(tau_other), _six(nu_c), c)
+        return np.array(tau_a), np.array(acc)

@@ -15,72 +15,108 @@ in body axes about the CoM. Bounded by construction: at most ρ g π R² L_s per
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 
 import numpy as np
 
+from usv_mujoco.errors import UsvError
+from usv_mujoco.forces.waves import ramped_elevation, wave_ramp
+from usv_mujoco.frames import rotate, rotate_inverse
+from usv_mujoco.jit import compiled, record
 from usv_mujoco.params import Buoyancy
 
-Elevation = Callable[[float, float, float], float]
+#: Most buoyancy points a vessel may have (the record's fixed size).
+MAX_BUOYANCY_POINTS = 256
+
+#: Record of the compiled buoyancy law.
+BUOYANCY_LAW = np.dtype(
+    [
+        ("radius", "f8"),  # R [m]
+        ("depth_limit", "f8"),  # h_max: R (VRX) or 2R (full submersion) [m]
+        ("force_per_area", "f8"),  # ρ g L_s [N/m²]
+        ("water_level", "f8"),  # calm water height, world z [m]
+        ("n_points", "i8"),
+        ("points", "f8", (MAX_BUOYANCY_POINTS, 3)),  # body FLU [m]
+    ],
+    align=True,
+)
 
 
-def segment_area(radius: float, depth: float) -> float:
+def buoyancy_law(params: Buoyancy, full_submersion: bool = False) -> np.ndarray:
+    """The (1,) :data:`BUOYANCY_LAW` record of a hull's strip geometry."""
+    n = len(params.points)
+    if n > MAX_BUOYANCY_POINTS:
+        raise UsvError(f"buoyancy has {n} points; at most {MAX_BUOYANCY_POINTS} are supported")
+    law = record(BUOYANCY_LAW)
+    law.radius = params.hull_radius
+    law.depth_limit = 2 * params.hull_radius if full_submersion else params.hull_radius
+    law.force_per_area = params.fluid_density * params.gravity * params.slice_length
+    law.water_level = params.water_level
+    law.n_points = n
+    law.points[0, :n] = np.asarray(params.points, dtype=float).reshape(n, 3)
+    return law
+
+
+@compiled
+def segment_area(radius, depth):
     """Submerged area [m²] of a circle of ``radius`` [m] immersed to ``depth`` [m] (0 ≤ depth ≤ 2R)."""
     if depth <= 0.0:
         return 0.0
     if depth >= 2 * radius:
         return math.pi * radius * radius
     d = radius - depth
-    return radius * radius * math.acos(d / radius) - d * math.sqrt(max(2 * radius * depth - depth * depth, 0.0))
+    x = 2 * radius * depth - depth * depth
+    return radius * radius * math.acos(d / radius) - d * math.sqrt(x if x > 0.0 else 0.0)
 
 
-def segment_area_derivative(radius: float, depth: float) -> float:
+@compiled
+def segment_area_derivative(radius, depth):
     """dA/dh = 2 √(2Rh - h²) [m]: the waterline breadth of the section."""
     if depth <= 0.0 or depth >= 2 * radius:
         return 0.0
     return 2 * math.sqrt(2 * radius * depth - depth * depth)
 
 
-def buoyancy_wrench(
-    params: Buoyancy,
-    position: np.ndarray,
-    rotation: np.ndarray,
-    com_body: np.ndarray,
-    t: float,
-    elevation: Elevation,
-    full_submersion: bool = False,
-    out: np.ndarray | None = None,
-) -> np.ndarray:
-    """Buoyancy wrench [N, N m], body axes, about the CoM.
+@compiled
+def submergence(buoyancy, depth):
+    """Slice submergence h clamped to [0, h_max] [m] for a point ``depth`` below the local surface."""
+    if depth < 0.0:
+        return 0.0
+    if depth > buoyancy.depth_limit:
+        return buoyancy.depth_limit
+    return depth
+
+
+@compiled
+def buoyancy_wrench(buoyancy, waves, position, rotation, com, t):
+    """Buoyancy wrench [N, N m] as a 6-tuple, body axes, about the CoM.
 
     Args:
-        params: strip geometry and fluid constants.
-        position: base_link origin in world [m].
-        rotation: body → world rotation matrix.
-        com_body: CoM in body axes [m].
-        t: time [s] (for the wave elevation).
-        elevation: η(x, y, t) [m] above ``params.water_level``.
-        full_submersion: let slices submerge up to 2R instead of VRX's R.
-        out: optional (6,) array to write into.
+        buoyancy: :data:`BUOYANCY_LAW` record.
+        waves: wave record (:data:`usv_mujoco.forces.waves.WAVE_LAW`) giving η(x, y, t).
+        position: base_link origin in world (3-tuple) [m].
+        rotation: body → world rotation (9-tuple, :mod:`usv_mujoco.frames`).
+        com: CoM in body axes (3-tuple) [m].
+        t: time [s].
     """
-    r = params.hull_radius
-    h_max = 2 * r if full_submersion else r
-    k = params.fluid_density * params.gravity * params.slice_length
-    fz_total = 0.0
-    mx = my = 0.0  # world-axes moment about the CoM of vertical forces: (dx, dy, 0) x (0, 0, F)
-    com_w = position + rotation @ com_body
-    for p in params.points:
-        pw = position + rotation @ np.asarray(p)
-        h = params.water_level + elevation(pw[0], pw[1], t) - pw[2]
-        h = 0.0 if h < 0.0 else h_max if h > h_max else h
-        f = k * segment_area(r, h)
+    c = rotate(rotation, com[0], com[1], com[2])
+    com_x = position[0] + c[0]
+    com_y = position[1] + c[1]
+    ramp = wave_ramp(waves, t)
+    fz = 0.0
+    mx = 0.0  # world-axes moment about the CoM of vertical forces: (dx, dy, 0) x (0, 0, F)
+    my = 0.0
+    for j in range(buoyancy.n_points):
+        p = rotate(rotation, buoyancy.points[j, 0], buoyancy.points[j, 1], buoyancy.points[j, 2])
+        px = position[0] + p[0]
+        py = position[1] + p[1]
+        pz = position[2] + p[2]
+        depth = buoyancy.water_level + ramped_elevation(waves, ramp, px, py, t) - pz
+        f = buoyancy.force_per_area * segment_area(buoyancy.radius, submergence(buoyancy, depth))
         if f == 0.0:
             continue
-        fz_total += f
-        mx += (pw[1] - com_w[1]) * f
-        my -= (pw[0] - com_w[0]) * f
-    w = np.zeros(6) if out is None else out
-    rt = rotation.T
-    w[0:3] = rt[:, 2] * fz_total
-    w[3:6] = rt @ np.array([mx, my, 0.0])
-    return w
+        fz += f
+        mx += (py - com_y) * f
+        my -= (px - com_x) * f
+    force = rotate_inverse(rotation, 0.0, 0.0, fz)
+    moment = rotate_inverse(rotation, mx, my, 0.0)
+    return (force[0], force[1], force[2], moment[0], moment[1], moment[2])

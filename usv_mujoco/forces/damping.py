@@ -13,15 +13,37 @@ from __future__ import annotations
 
 import numpy as np
 
+from usv_mujoco.jit import compiled, record
 from usv_mujoco.params import Hydrodynamics
 
+#: Record of the compiled damping law: coefficients in u, v, w, p, q, r order (positive magnitudes).
+DAMPING_LAW = np.dtype([("linear", "f8", (6,)), ("quadratic", "f8", (6,))], align=True)
 
-def damping_wrench(hydro: Hydrodynamics, nu_rel: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-    """Damping wrench [N, N m], body axes about the CoM, for relative velocity ``nu_rel`` (6,)."""
-    lin = np.asarray(hydro.linear)
-    quad = np.asarray(hydro.quadratic)
-    w = -(lin + quad * np.abs(nu_rel)) * nu_rel
-    if out is not None:
-        out[:] = w
-        return out
-    return w
+
+def damping_law(hydro: Hydrodynamics) -> np.ndarray:
+    """The (1,) :data:`DAMPING_LAW` record of a hull's coefficients."""
+    law = record(DAMPING_LAW)
+    law.linear[0] = hydro.linear
+    law.quadratic[0] = hydro.quadratic
+    return law
+
+
+@compiled
+def damping_component(linear, quadratic, velocity):
+    """-(lin + quad |ν|) ν for one degree of freedom [N or N m]."""
+    return -(linear + quadratic * abs(velocity)) * velocity
+
+
+@compiled
+def damping_wrench(damping, nu_rel):
+    """Damping wrench [N, N m] (6-tuple), body axes about the CoM, for the relative velocity ``nu_rel`` (6-tuple)."""
+    lin = damping.linear
+    quad = damping.quadratic
+    return (
+        damping_component(lin[0], quad[0], nu_rel[0]),
+        damping_component(lin[1], quad[1], nu_rel[1]),
+        damping_component(lin[2], quad[2], nu_rel[2]),
+        damping_component(lin[3], quad[3], nu_rel[3]),
+        damping_component(lin[4], quad[4], nu_rel[4]),
+        damping_component(lin[5], quad[5], nu_rel[5]),
+    )

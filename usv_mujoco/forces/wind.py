@@ -23,6 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from usv_mujoco.errors import UsvError
+from usv_mujoco.frames import rotate_inverse
+from usv_mujoco.jit import compiled, record
 from usv_mujoco.params import WindCoefficients
 
 
@@ -55,8 +57,77 @@ class WindParams:
             raise UsvError(f"wind gust time constant must be > 0 s, got {self.gust_tau}")
 
 
+#: Wind models, as the record's ``model`` code.
+WIND_MODEL_CODES = {"body": 0, "apparent": 1}
+
+#: Record of the compiled wind law: the vessel's coefficients and the environment's mean wind and gusts.
+WIND_LAW = np.dtype(
+    [
+        ("model", "i8"),  # WIND_MODEL_CODES
+        ("cx", "f8"),  # [N s²/m²]
+        ("cy", "f8"),  # [N s²/m²]
+        ("cn", "f8"),  # [N m s²/m²]
+        ("speed", "f8"),  # mean V̄ [m/s]
+        ("cos_direction", "f8"),  # cos θ
+        ("sin_direction", "f8"),  # sin θ
+        ("gust_gain", "f8"),  # K [m/s]
+        ("gust_tau", "f8"),  # τ [s]
+    ],
+    align=True,
+)
+
+
+def wind_law(coeffs: WindCoefficients, params: WindParams | None = None) -> np.ndarray:
+    """The (1,) :data:`WIND_LAW` record of a vessel's coefficients in a wind (default: calm)."""
+    params = params or WindParams()
+    law = record(WIND_LAW)
+    law.model = WIND_MODEL_CODES[coeffs.model]
+    law.cx, law.cy, law.cn = coeffs.cx, coeffs.cy, coeffs.cn
+    law.speed = params.speed
+    law.cos_direction = math.cos(params.direction)
+    law.sin_direction = math.sin(params.direction)
+    law.gust_gain = params.gust_gain
+    law.gust_tau = params.gust_tau
+    return law
+
+
+@compiled
+def gust_step(value, gain, tau, dt, normal):
+    """One OU update of the gust ``value`` [m/s] over ``dt`` [s] with the N(0, 1) deviate ``normal``."""
+    return value + (dt / tau) * (-value + gain * math.sqrt(2 * tau / dt) * normal)
+
+
+@compiled
+def wind_velocity(wind, gust):
+    """World wind velocity (3-tuple) [m/s] for the mean plus ``gust`` [m/s]."""
+    s = wind.speed + gust
+    return (s * wind.cos_direction, s * wind.sin_direction, 0.0)
+
+
+@compiled
+def wind_wrench(wind, wind_world, rotation, origin_velocity_world):
+    """Wind wrench [N, N m] (6-tuple), body axes about the CoM (module docstring).
+
+    Args:
+        wind: :data:`WIND_LAW` record (its coefficients and model are used).
+        wind_world: world wind velocity (3-tuple) [m/s].
+        rotation: body → world rotation (9-tuple).
+        origin_velocity_world: world velocity of the base_link origin (3-tuple) [m/s].
+    """
+    if wind.model == 0:
+        vr = rotate_inverse(rotation, wind_world[0], wind_world[1], wind_world[2])
+        vx = vr[0]
+        vy = vr[1]
+        return (wind.cx * vx * abs(vx), wind.cy * vy * abs(vy), 0.0, 0.0, 0.0, -2.0 * wind.cn * vx * vy)
+    ax = wind_world[0] - origin_velocity_world[0]
+    ay = wind_world[1] - origin_velocity_world[1]
+    f = rotate_inverse(rotation, wind.cx * ax * abs(ax), wind.cy * ay * abs(ay), 0.0)
+    m = rotate_inverse(rotation, 0.0, 0.0, -2.0 * wind.cn * ax * ay)
+    return (f[0], f[1], f[2], m[0], m[1], m[2])
+
+
 class GustProcess:
-    """Ornstein–Uhlenbeck gust speed [m/s]; deterministic for a seeded generator."""
+    """Ornstein–Uhlenbeck gust speed [m/s] (:func:`gust_step`); deterministic for a seeded generator."""
 
     def __init__(self, gain: float, tau: float, rng: np.random.Generator) -> None:
         self.gain = gain
@@ -66,38 +137,5 @@ class GustProcess:
 
     def step(self, dt: float) -> float:
         if self.gain > 0.0:
-            n = self.rng.standard_normal()
-            self.value += (dt / self.tau) * (-self.value + self.gain * math.sqrt(2 * self.tau / dt) * n)
+            self.value = gust_step(self.value, self.gain, self.tau, dt, self.rng.standard_normal())
         return self.value
-
-
-def wind_velocity(params: WindParams, gust: float) -> np.ndarray:
-    """World wind velocity [m/s] for the mean plus ``gust`` [m/s]."""
-    s = params.speed + gust
-    return np.array([s * math.cos(params.direction), s * math.sin(params.direction), 0.0])
-
-
-def wind_wrench(
-    coeffs: WindCoefficients,
-    wind_world: np.ndarray,
-    rotation: np.ndarray,
-    origin_velocity_world: np.ndarray,
-    out: np.ndarray | None = None,
-) -> np.ndarray:
-    """Wind wrench [N, N m], body axes about the CoM (see module docstring)."""
-    w = np.zeros(6) if out is None else out
-    if coeffs.model == "body":
-        vr = rotation.T @ wind_world
-        vx, vy = vr[0], vr[1]
-        w[:] = 0.0
-        w[0] = coeffs.cx * vx * abs(vx)
-        w[1] = coeffs.cy * vy * abs(vy)
-        w[5] = -2.0 * coeffs.cn * vx * vy
-        return w
-    wx = wind_world[0] - origin_velocity_world[0]
-    wy = wind_world[1] - origin_velocity_world[1]
-    f_world = np.array([coeffs.cx * wx * abs(wx), coeffs.cy * wy * abs(wy), 0.0])
-    m_world = np.array([0.0, 0.0, -2.0 * coeffs.cn * wx * wy])
-    w[0:3] = rotation.T @ f_world
-    w[3:6] = rotation.T @ m_world
-    return w

@@ -1,0 +1,115 @@
+"""Compilation of the force laws: one definition, compiled by numba or run as plain Python.
+
+Every force law, rotation and the step composition is written once as a
+scalar Python function decorated with :func:`compiled`. With numba (a
+dependency) the decorator compiles it (``nopython``, cached on disk); the
+plain function stays reachable as ``.py_func``. With numba missing, or
+``USV_MUJOCO_NO_NUMBA=1`` set before the first import, the same functions
+run uncompiled: the semantics are the same, only the speed differs.
+
+Cache: numba keys a cached function on its own source file only, so a
+kernel compiled against an edited law in another file would be reused
+stale. The cache therefore lives in a folder named after a hash of every
+package source file that holds compiled code (and the numba version), in a
+per-user cache folder (``$USV_MUJOCO_CACHE_DIR``, else
+``$XDG_CACHE_HOME/usv-mujoco``, else ``~/.cache/usv-mujoco``), never in
+site-packages. An edited law gets a fresh folder and a fresh compile.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+PACKAGE_DIR = Path(__file__).resolve().parent
+#: decorator name searched for when hashing the compiled sources
+_MARK = "@compiled"
+
+try:
+    import numba
+except ImportError:  # pragma: no cover - exercised only without numba
+    numba = None
+
+#: True when the decorated functions are compiled by numba.
+ENABLED = numba is not None and os.environ.get("USV_MUJOCO_NO_NUMBA", "") == ""
+
+
+def _source_hash() -> str:
+    """Hash of every package source file with compiled functions, plus the numba version."""
+    h = hashlib.sha256(str(getattr(numba, "__version__", "")).encode())
+    for path in sorted(PACKAGE_DIR.rglob("*.py")):
+        text = path.read_bytes()
+        if _MARK.encode() in text:
+            h.update(path.relative_to(PACKAGE_DIR).as_posix().encode())
+            h.update(text)
+    return h.hexdigest()[:16]
+
+
+def cache_root() -> Path:
+    """The per-user folder holding the compiled-code caches."""
+    env = os.environ.get("USV_MUJOCO_CACHE_DIR")
+    if env:
+        return Path(env)
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    return (Path(xdg) if xdg else Path.home() / ".cache") / "usv-mujoco"
+
+
+def _writable_cache_dir() -> Path:
+    """``cache_root()/numba-<hash>``, created; a temporary folder if that cannot be written."""
+    name = f"numba-{_source_hash()}"
+    user = os.getuid() if hasattr(os, "getuid") else 0
+    for root in (cache_root(), Path(tempfile.gettempdir()) / f"usv-mujoco-{user}"):
+        path = root / name
+        try:
+            path.mkdir(parents=True, exist_ok=True)
+            probe = path / f".probe-{os.getpid()}"
+            probe.write_bytes(b"")
+            probe.unlink()
+            return path
+        except OSError:
+            continue
+    raise OSError("no writable folder for the compiled-code cache")  # pragma: no cover
+
+
+CACHE_DIR: Path | None = None
+if ENABLED:
+    try:
+        CACHE_DIR = _writable_cache_dir()
+        numba.config.CACHE_DIR = str(CACHE_DIR)
+    except OSError:  # pragma: no cover - compile every time rather than fail
+        CACHE_DIR = None
+
+
+def compiled(fn):
+    """Compile ``fn`` with numba (cached, see module docstring), or return it unchanged.
+
+    Either way ``fn.py_func`` is the plain Python function.
+    """
+    if ENABLED:
+        # inline="always": numba inlines the law into its caller at its own IR level, so the composed
+        # step is one function (measured ~40 % faster than LLVM's own, partial, inlining)
+        return numba.njit(cache=CACHE_DIR is not None, inline="always")(fn)
+    fn.py_func = fn
+    return fn
+
+
+def buffer(array: np.ndarray) -> np.ndarray:
+    """A (1,) structured parameter array as the compiled entry points take it.
+
+    Compiled: its bytes as a 1-D ``uint8`` array (numba types that in a few
+    hundred nanoseconds; a structured array or record costs microseconds at each
+    call from Python); an entry point reinterprets it with
+    ``buf.view(DTYPE)[0]``. Uncompiled: the ``np.recarray`` itself, whose
+    ``.view(DTYPE)[0]`` gives a record with attribute access.
+    """
+    plain = array.view(np.ndarray)
+    return plain.view(np.uint8) if ENABLED else array.view(np.recarray)
+
+
+def record(dtype: np.dtype) -> np.ndarray:
+    """A zeroed (1,) structured array of ``dtype`` with attribute access (``rec[0].field``)."""
+    return np.zeros(1, dtype).view(np.recarray)
