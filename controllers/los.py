@@ -25,8 +25,8 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from usv_mujoco.controllers.heading import wrap_angle
 from usv_mujoco.controllers.pid import ControllerError, check_finite, check_positive
+from usv_mujoco.frames import rotate_inverse, rotation_z, wrap_angle
 
 __all__ = ["LineOfSightGuidance"]
 
@@ -135,7 +135,7 @@ class LineOfSightGuidance:
         sx, sy = self._leg_start
         wx, wy = self._waypoints[self._index]
         alpha = math.atan2(wy - sy, wx - sx)
-        e = -(x - sx) * math.sin(alpha) + (y - sy) * math.cos(alpha)
+        _, e, _ = rotate_inverse(rotation_z(alpha), x - sx, y - sy, 0.0)  # cross-track: left of the leg > 0
         self._leg_angle = alpha
         self._cross_track = e
         return wrap_angle(alpha - math.atan(e / self._lookahead))

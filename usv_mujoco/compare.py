@@ -36,7 +36,7 @@ import numpy as np
 
 from usv_mujoco.errors import UsvError
 from usv_mujoco.fossen3dof import Fossen3DOF
-from usv_mujoco.frames import wrap_angle
+from usv_mujoco.frames import rotate, rotate_inverse, rotation_z, wrap_angle
 from usv_mujoco.model import VesselModel
 from usv_mujoco.recorder import Recorder, StateLog, log_columns
 from usv_mujoco.runner import Progress, StopFlag
@@ -245,16 +245,15 @@ def initial_pose(vessel: VesselModel, form: str, row: np.ndarray, index: dict[st
     if form == "exact":
         return (x, y, yaw), (u, v, r)
     xg, yg = vessel.com[0], vessel.com[1]
-    c, s = math.cos(yaw), math.sin(yaw)
-    return (x + c * xg - s * yg, y + s * xg + c * yg, yaw), (u - r * yg, v + r * xg, r)
+    dx, dy, _ = rotate(rotation_z(float(yaw)), float(xg), float(yg), 0.0)
+    return (x + dx, y + dy, yaw), (u - r * yg, v + r * xg, r)
 
 
 def to_base_link(vessel: VesselModel, form: str, x: float, y: float, yaw: float) -> tuple[float, float]:
     if form == "exact":
         return x, y
-    xg, yg = vessel.com[0], vessel.com[1]
-    c, s = math.cos(yaw), math.sin(yaw)
-    return x - (c * xg - s * yg), y - (s * xg + c * yg)
+    dx, dy, _ = rotate(rotation_z(float(yaw)), float(vessel.com[0]), float(vessel.com[1]), 0.0)
+    return x - dx, y - dy
 
 
 def velocity_to_base_link(vessel: VesselModel, form: str, u: float, v: float, r: float) -> tuple[float, float]:
@@ -270,10 +269,8 @@ def imo_turning(t: np.ndarray, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, t0
     if i0 >= len(t) - 1:
         return {"advance": None, "transfer": None, "tactical_diameter": None}
     psi = np.unwrap(yaw[i0:]) - yaw[i0]
-    c, s = math.cos(yaw[i0]), math.sin(yaw[i0])
-    dx, dy = x[i0:] - x[i0], y[i0:] - y[i0]
-    along = c * dx + s * dy
-    across = -s * dx + c * dy
+    # into the initial heading's axes; plain arithmetic, so the Python function takes the arrays
+    along, across, _ = rotate_inverse.py_func(rotation_z(float(yaw[i0])), x[i0:] - x[i0], y[i0:] - y[i0], 0.0)
     out: dict[str, float | None] = {}
     turn = np.abs(psi)
 

@@ -101,7 +101,7 @@ from usv_mujoco.forces.thrusters import (
     thrusters_law,
 )
 from usv_mujoco.forces.wind import WIND_LAW, wind_law, wind_wrench
-from usv_mujoco.frames import rotate, rotation_z
+from usv_mujoco.frames import rotate, rotate_inverse, rotation_z
 from usv_mujoco.jit import buffer, compiled
 from usv_mujoco.params import VesselParams
 
@@ -529,9 +529,9 @@ class Fossen3DOF:
 
     def current_in_body(self, yaw: float) -> tuple[float, float]:
         """(c_x, c_y): the world current in body axes at heading ``yaw`` [m/s]."""
-        c, s = math.cos(yaw), math.sin(yaw)
         vx, vy = self.current_velocity
-        return (c * vx + s * vy, -s * vx + c * vy)
+        cx, cy, _ = rotate_inverse(rotation_z(float(yaw)), vx, vy, 0.0)
+        return (cx, cy)
 
     # -------------------------------------------------------------- dynamics
     def derivatives(
@@ -555,7 +555,6 @@ class Fossen3DOF:
         if len(state) != self.state_size:
             raise UsvError(f"state needs {self.state_size} entries, got {len(state)}")
         psi, u, v, r = float(state[2]), float(state[3]), float(state[4]), float(state[5])
-        c, s = math.cos(psi), math.sin(psi)
         cx, cy = self.current_in_body(psi)
         ur, vr = u - cx, v - cy
         xg, yg = self._xg, self._yg
@@ -585,8 +584,7 @@ class Fossen3DOF:
         dr = mi[2][0] * rhs[0] + mi[2][1] * rhs[1] + mi[2][2] * rhs[2]
 
         out = np.empty(self.state_size)
-        out[0] = u * c - v * s
-        out[1] = u * s + v * c
+        out[0], out[1], _ = rotate(rotation_z(psi), u, v, 0.0)
         out[2] = r
         out[3] = dur + r * cy  # transport term (6)
         out[4] = dvr - r * cx

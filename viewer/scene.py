@@ -33,12 +33,12 @@ Scene tree (world ENU, z up, shifted when following):
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
+from usv_mujoco.frames import euler_zyx_to_quat
 from usv_mujoco.viewer.geometry import GeomMesh, WaterGrid, visual_meshes
 from usv_mujoco.viewer.realtime import Snapshot
 
@@ -59,10 +59,6 @@ WATER_RGB = (38, 110, 160)
 TRAIL_RGB = (255, 140, 0)
 THRUST_RGB = (230, 40, 40)
 WIND_RGB = (240, 240, 255)
-
-
-def _quat_z(angle: float) -> np.ndarray:
-    return np.array([math.cos(angle / 2), 0.0, 0.0, math.sin(angle / 2)])
 
 
 class VesselScene:
@@ -229,7 +225,7 @@ class VesselScene:
             for i, name in enumerate(snap.names):
                 engine = self.engine_frames.get(name)
                 if engine is not None:
-                    engine.wxyz = _quat_z(float(snap.angles[i]))
+                    engine.wxyz = euler_zyx_to_quat(0.0, 0.0, float(snap.angles[i]))
                 self._update_thrust(i, snap)
             self._update_wind(snap)
             self._update_water(snap)

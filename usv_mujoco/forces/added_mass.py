@@ -18,6 +18,8 @@ Method. Solve the acceleration with the total inertia,
     ν̇* = (M_RB + M_A)⁻¹ (τ - C_RB ν_c - C_A(ν_r) ν_r - M_A a_t),
 and apply the added-mass wrench
     τ_A = -M_A (ν̇* + a_t) - C_A(ν_r) ν_r.
+At the CoM M_RB + M_A is block diagonal (diag(m + a_u, m + a_v, m + a_w) and
+I_c + diag(a_p, a_q, a_r)), so the solve is three divisions and one 3x3 product.
 Proof that MuJoCo then produces exactly ν̇*: MuJoCo integrates the rigid
 body's Newton–Euler equations, M_RB ν̇_c + C_RB ν_c = τ + τ_A. Substituting
 τ_A gives M_RB ν̇_c = τ - C_RB ν_c - C_A ν_r - M_A a_t - M_A ν̇*
@@ -46,7 +48,7 @@ ADDED_MASS_LAW = np.dtype(
         ("mass", "f8"),  # m [kg]
         ("inertia", "f8", (3, 3)),  # I_c about the CoM, body axes [kg m²]
         ("added", "f8", (6,)),  # diag(M_A) [kg, kg m²]
-        ("total_inverse", "f8", (6, 6)),  # (M_RB + M_A)⁻¹
+        ("rotational_inverse", "f8", (3, 3)),  # (I_c + diag(a_p, a_q, a_r))⁻¹ [1/(kg m²)]
     ],
     align=True,
 )
@@ -102,13 +104,15 @@ def added_mass_wrench(added_mass, tau_other, nu_c, current_body):
     h3 = tau_other[3] - cr[3] - ca[3]
     h4 = tau_other[4] - cr[4] - ca[4]
     h5 = tau_other[5] - cr[5] - ca[5]
-    m = added_mass.total_inverse
-    acc0 = m[0, 0] * h0 + m[0, 1] * h1 + m[0, 2] * h2 + m[0, 3] * h3 + m[0, 4] * h4 + m[0, 5] * h5
-    acc1 = m[1, 0] * h0 + m[1, 1] * h1 + m[1, 2] * h2 + m[1, 3] * h3 + m[1, 4] * h4 + m[1, 5] * h5
-    acc2 = m[2, 0] * h0 + m[2, 1] * h1 + m[2, 2] * h2 + m[2, 3] * h3 + m[2, 4] * h4 + m[2, 5] * h5
-    acc3 = m[3, 0] * h0 + m[3, 1] * h1 + m[3, 2] * h2 + m[3, 3] * h3 + m[3, 4] * h4 + m[3, 5] * h5
-    acc4 = m[4, 0] * h0 + m[4, 1] * h1 + m[4, 2] * h2 + m[4, 3] * h3 + m[4, 4] * h4 + m[4, 5] * h5
-    acc5 = m[5, 0] * h0 + m[5, 1] * h1 + m[5, 2] * h2 + m[5, 3] * h3 + m[5, 4] * h4 + m[5, 5] * h5
+    # M_RB + M_A is block diagonal at the CoM: diag(m + a_u, m + a_v, m + a_w) and I_c + diag(a_p, a_q, a_r)
+    mass = added_mass.mass
+    acc0 = h0 / (mass + a[0])
+    acc1 = h1 / (mass + a[1])
+    acc2 = h2 / (mass + a[2])
+    j = added_mass.rotational_inverse
+    acc3 = j[0, 0] * h3 + j[0, 1] * h4 + j[0, 2] * h5
+    acc4 = j[1, 0] * h3 + j[1, 1] * h4 + j[1, 2] * h5
+    acc5 = j[2, 0] * h3 + j[2, 1] * h4 + j[2, 2] * h5
     tau_a = (
         -a[0] * (acc0 + at[0]) - ca[0],
         -a[1] * (acc1 + at[1]) - ca[1],
@@ -138,13 +142,12 @@ class AddedMass:
         m_rb[0:3, 0:3] = self.mass * np.eye(3)
         m_rb[3:6, 3:6] = self.inertia
         self.m_rb = m_rb
-        self.m_total_inv = np.linalg.inv(m_rb + np.diag(self.added))
         law = record(ADDED_MASS_LAW)
         law.active = 1 if self.active else 0
         law.mass = self.mass
         law.inertia[0] = self.inertia
         law.added[0] = self.added
-        law.total_inverse[0] = self.m_total_inv
+        law.rotational_inverse[0] = np.linalg.inv(self.inertia + np.diag(self.added[3:6]))
         #: (1,) :data:`ADDED_MASS_LAW` record
         self.law = law
 
