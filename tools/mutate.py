@@ -31,6 +31,7 @@ import os
 import random
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -196,6 +197,13 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     chosen = random.Random(args.seed).sample(mutants, args.sample) if 0 < args.sample < len(mutants) else mutants
     print(f"{len(chosen)} of {len(mutants)} mutants (seed {args.seed})", flush=True)
+
+    def stop(signum, _frame):
+        raise KeyboardInterrupt
+
+    # Ctrl-C and SIGTERM (also when started in the background, where SIGINT is ignored) restore the file
+    signal.signal(signal.SIGINT, stop)
+    signal.signal(signal.SIGTERM, stop)
     done: list[Mutant] = []
     try:
         for i, m in enumerate(chosen, 1):

@@ -178,6 +178,11 @@ def warn(msg: str) -> None:
     sys.stderr.write(f"usv-mujoco: warning: {msg}\n")
 
 
+def info(msg: str) -> None:
+    """A progress note on stderr (not a warning: nothing is wrong)."""
+    sys.stderr.write(f"usv-mujoco: {msg}\n")
+
+
 class ArgumentParser(argparse.ArgumentParser):
     """argparse with usage errors as one ``usv-mujoco: error:`` line (exit status 2)."""
 
@@ -392,7 +397,7 @@ def cmd_run(args) -> int:
     vessel = load_from_args(args)
     sim = Simulation(vessel, environment, dt=args.dt, full_submersion=args.full_submersion, initial=initial)
     if sim.compile_time > 2.0:
-        warn(f"compiled the force kernel in {sim.compile_time:.1f} s (cached for later runs)")
+        info(f"compiled the force laws in {sim.compile_time:.1f} s (a one-time cost: cached for later runs)")
     check_thruster_inputs(sim.params, commands, angles)
     check_gusts(sim)
     n_steps = int(math.floor(args.duration / sim.dt + 0.5))
