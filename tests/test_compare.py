@@ -8,8 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from usv_mujoco.compare import imo_turning, pair_metrics, run_pair
+from usv_mujoco.compare import pair_metrics, run_pair
 from usv_mujoco.forces.wind import WindParams
+from usv_mujoco.metrics import imo_turning
 from usv_mujoco.model import load_vessel
 from usv_mujoco.models import MODELS_DIR
 from usv_mujoco.simulation import Environment

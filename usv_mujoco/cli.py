@@ -9,14 +9,27 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
-import re
 import sys
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
 from usv_mujoco.errors import UsvError
+from usv_mujoco.options import (
+    ArgumentParser,
+    add_environment_args,
+    add_model_args,
+    build_environment,
+    check_out_dir,
+    check_thruster_inputs,
+    info,
+    load_from_args,
+    make_out_dir,
+    parse_named_values,
+    positive_int,
+    run_command,
+    warn,
+)
 
 EPILOG_RUN = """\
 examples:
@@ -61,212 +74,6 @@ DEFAULT_CONTROL_PERIOD = 0.02
 
 
 # ---------------------------------------------------------------- parsing
-def parse_floats(text: str, what: str, n_min: int, n_max: int) -> list[float]:
-    parts = [p.strip() for p in text.split(",")]
-    if not n_min <= len(parts) <= n_max:
-        raise UsvError(
-            f"{what} expects {n_min}{'-' + str(n_max) if n_max != n_min else ''} comma-separated numbers, got {text!r}"
-        )
-    values = []
-    for p in parts:
-        try:
-            v = float(p)
-        except ValueError:
-            raise UsvError(f"{what}: {p!r} is not a number (in {text!r})") from None
-        if not math.isfinite(v):
-            raise UsvError(f"{what}: values must be finite, got {p!r}")
-        values.append(v)
-    return values
-
-
-def parse_named_values(items: Sequence[str] | None, what: str) -> dict[str, float]:
-    out: dict[str, float] = {}
-    for item in items or ():
-        name, sep, value = item.partition("=")
-        if not sep or not name.strip():
-            raise UsvError(f"{what} expects NAME=VALUE, got {item!r}")
-        try:
-            v = float(value)
-        except ValueError:
-            raise UsvError(f"{what} {name}: {value!r} is not a number") from None
-        if not math.isfinite(v):
-            raise UsvError(f"{what} {name}: value must be finite, got {value!r}")
-        out[name.strip()] = v
-    return out
-
-
-def parse_wind(text: str | None):
-    from usv_mujoco.forces.wind import WindParams
-
-    if text is None:
-        return None
-    v = parse_floats(text, "--wind SPEED,DIR_DEG[,GAIN,TAU]", 2, 4)
-    if len(v) == 3:
-        raise UsvError("--wind expects SPEED,DIR_DEG or SPEED,DIR_DEG,GAIN,TAU")
-    return WindParams(
-        speed=v[0],
-        direction=math.radians(v[1]),
-        gust_gain=v[2] if len(v) > 2 else 0.0,
-        gust_tau=v[3] if len(v) > 3 else 2.0,
-    )
-
-
-def parse_waves(text: str | None):
-    from usv_mujoco.forces.waves import WaveParams
-
-    if text is None:
-        return None
-    v = parse_floats(text, "--waves PERIOD,GAIN[,DIR_DEG]", 2, 3)
-    return WaveParams(period=v[0], gain=v[1], direction=math.radians(v[2]) if len(v) > 2 else 0.0)
-
-
-def parse_current(text: str | None):
-    from usv_mujoco.forces.current import CurrentParams
-
-    if text is None:
-        return None
-    v = parse_floats(text, "--current SPEED,DIR_DEG", 2, 2)
-    return CurrentParams(speed=v[0], direction=math.radians(v[1]))
-
-
-def check_out_dir(path: Path) -> Path:
-    """Make sure ``path`` is, or can be created as, a writable folder (before any work).
-
-    Leaves the file system as it was: folders created for the check are
-    removed again, so bad input rejected later leaves no output behind. The
-    command creates the folder when it writes (:func:`make_out_dir`).
-    """
-    path = Path(path)
-    missing = []
-    probe = path
-    while not probe.exists() and not probe.is_symlink() and probe != probe.parent:
-        missing.append(probe)
-        probe = probe.parent
-    if probe.exists() and not probe.is_dir():
-        if probe == path:
-            raise UsvError(f"--out {path} is a file, not a folder")
-        raise UsvError(f"cannot create output folder {path}: {probe} is a file, not a folder")
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UsvError(f"cannot create output folder {path}: {exc.strerror}") from None
-    try:
-        fd, tmp = tempfile.mkstemp(dir=path, prefix=".write-test-")
-        os.close(fd)
-        os.unlink(tmp)
-    except OSError as exc:
-        raise UsvError(f"output folder {path} is not writable: {exc.strerror}") from None
-    finally:
-        for folder in missing:  # deepest first
-            try:
-                folder.rmdir()
-            except OSError:
-                break
-    return path
-
-
-def make_out_dir(path: Path) -> Path:
-    """Create the output folder (checked before by :func:`check_out_dir`)."""
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UsvError(f"cannot create output folder {path}: {exc.strerror}") from None
-    return path
-
-
-def warn(msg: str) -> None:
-    sys.stderr.write(f"usv-mujoco: warning: {msg}\n")
-
-
-def info(msg: str) -> None:
-    """A progress note on stderr (not a warning: nothing is wrong)."""
-    sys.stderr.write(f"usv-mujoco: {msg}\n")
-
-
-class ArgumentParser(argparse.ArgumentParser):
-    """argparse with usage errors as one ``usv-mujoco: error:`` line (exit status 2)."""
-
-    def error(self, message: str):  # type: ignore[override]
-        self.exit(2, f"usv-mujoco: error: {message} (see '{self.prog} --help')\n")
-
-
-def int_at_least(minimum: int):
-    """argparse type: an integer >= ``minimum``."""
-
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {text!r}") from None
-        if value < minimum:
-            raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {text!r}")
-        return value
-
-    return parse
-
-
-positive_int = int_at_least(1)
-seed_int = int_at_least(0)
-
-
-def add_model_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--model",
-        default="wamv",
-        help="built-in model name (wamv) or a path to an MJCF .xml written by 'convert' or a .xacro/.urdf "
-        "description (converted on the fly); default: wamv",
-    )
-    p.add_argument(
-        "--package",
-        action="append",
-        default=[],
-        metavar="NAME=DIR",
-        help="ROS package location for $(find NAME) and package://NAME (repeatable)",
-    )
-    p.add_argument("--arg", action="append", default=[], metavar="K=V", help="xacro argument (repeatable)")
-
-
-def add_environment_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--wind",
-        metavar="SPEED,DIR_DEG[,GAIN,TAU]",
-        help="mean wind SPEED [m/s, 0-60] blowing towards DIR_DEG [deg, ENU from +x], optional gusts: "
-        "Ornstein-Uhlenbeck standard deviation GAIN [m/s, 0-30] and correlation time TAU [s, > 0]; "
-        "e.g. 5,90 or 5,90,1,2",
-    )
-    p.add_argument(
-        "--waves",
-        metavar="PERIOD,GAIN[,DIR_DEG]",
-        help="Pierson-Moskowitz waves: peak PERIOD [s, 0.1-60], amplitude GAIN [-, 0-20; 1 = the spectrum's "
-        "amplitudes], travel direction DIR_DEG [deg, default 0]; e.g. 5,0.3",
-    )
-    p.add_argument(
-        "--current", metavar="SPEED,DIR_DEG", help="uniform current SPEED [m/s, 0-10] flowing towards DIR_DEG [deg]"
-    )
-    p.add_argument(
-        "--seed",
-        type=seed_int,
-        default=0,
-        help="seed (integer >= 0) of the gusts and wave phases: the same seed gives the same run (default 0)",
-    )
-
-
-def build_environment(args):
-    from usv_mujoco.simulation import Environment
-
-    return Environment(
-        wind=parse_wind(args.wind), waves=parse_waves(args.waves), current=parse_current(args.current), seed=args.seed
-    )
-
-
-def load_from_args(args):
-    from usv_mujoco.model import load_vessel
-    from usv_mujoco.packages import parse_package_mappings
-    from usv_mujoco.xacro_expand import parse_xacro_args
-
-    return load_vessel(args.model, parse_package_mappings(args.package), parse_xacro_args(args.arg))
-
-
 # ---------------------------------------------------------------- convert
 def cmd_convert(args) -> int:
     from usv_mujoco.convert import convert_description
@@ -468,28 +275,6 @@ def cmd_run(args) -> int:
     if result.error:
         raise UsvError(result.error)
     return result.exit_status
-
-
-def check_thruster_inputs(params, commands: dict[str, float], angles: dict[str, float]) -> None:
-    """Refuse unknown thruster names; warn about commands/angles that will be clamped.
-
-    Args:
-        params: the vessel's VesselParams.
-        commands / angles: by thruster name, as parsed from ``--command`` / ``--angle``.
-    """
-    names = tuple(params.thruster_names)
-    for option, values in (("--command", commands), ("--angle", angles)):
-        for name in values:
-            if name not in names:
-                raise UsvError(f"{option}: unknown thruster {name!r}; this vessel has: {', '.join(names)}")
-    for name, value in commands.items():
-        lo, hi = params.thruster(name).mapping.command_range
-        if not lo <= value <= hi:
-            warn(f"command {name}={value:g} is outside [{lo:g}, {hi:g}]; clamped to {min(max(value, lo), hi):g}")
-    for name, value in angles.items():
-        lim = params.thruster(name).max_angle
-        if abs(value) > lim:
-            warn(f"angle {name}={value:g} rad is outside ±{lim:g} rad; clamped to {math.copysign(lim, value):g}")
 
 
 def check_gusts(sim) -> None:
@@ -722,75 +507,13 @@ def _extra_commands():
     return [compare.register, app.register, bench.register]
 
 
-#: a value that argparse would take for an option: "-1,0", "-10,5;20,5", "-.5,3"
-_NEGATIVE_LIST = re.compile(r"^-\.?\d[^=]*[,;]")
-
-
-def attach_negative_lists(argv: list[str]) -> list[str]:
-    """``--wind -1,0`` → ``--wind=-1,0``: argparse reads a value starting with ``-`` as an option.
-
-    Plain negative numbers (``--initial-roll -10``) already work; comma or
-    semicolon lists (``--waypoints -10,5;0,0``) need this.
-    """
-    out: list[str] = []
-    for item in argv:
-        if out and out[-1].startswith("--") and "=" not in out[-1] and _NEGATIVE_LIST.match(item):
-            out[-1] = f"{out[-1]}={item}"
-        else:
-            out.append(item)
-    return out
-
-
-def route_mujoco_warnings() -> None:
-    """MuJoCo's own warnings (printed raw by default) become ``usv-mujoco: warning: MuJoCo: ...`` lines."""
-    import mujoco
-
-    mujoco.set_mju_user_warning(lambda message: warn(f"MuJoCo: {one_line(message)}"))
-
-
-def one_line(text: str) -> str:
-    """Collapse a message to one line (the CLI's error contract)."""
-    return " ".join(text.split()) or "(no message)"
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point: returns the exit status (0 done, 1 internal error, 2 bad input, 130/143 interrupted).
 
     Bad input and usage errors print one ``usv-mujoco: error:`` line on
-    stderr, never a traceback; an unexpected exception prints one
-    ``usv-mujoco: internal error:`` line (``USV_MUJOCO_DEBUG=1`` re-raises it).
+    stderr, never a traceback (:func:`usv_mujoco.options.run_command`).
     """
-    parser = build_parser()
-    try:
-        args = parser.parse_args(attach_negative_lists(sys.argv[1:] if argv is None else list(argv)))
-    except SystemExit as exc:  # --help (0) or a usage error (2, already printed as one line)
-        return 0 if exc.code is None else exc.code if isinstance(exc.code, int) else 2
-    if not getattr(args, "func", None):
-        parser.print_help()
-        return 2
-    try:
-        route_mujoco_warnings()
-        return int(args.func(args) or 0)
-    except UsvError as exc:
-        sys.stderr.write(f"usv-mujoco: error: {one_line(str(exc))}\n")
-        return 2
-    except KeyboardInterrupt:
-        sys.stderr.write("usv-mujoco: interrupted\n")
-        return 130
-    except BrokenPipeError:
-        return 0
-    except OSError as exc:  # the environment (disk full, permissions), not a bug
-        where = f": {exc.filename}" if exc.filename else ""
-        sys.stderr.write(f"usv-mujoco: error: {one_line(exc.strerror or str(exc))}{where}\n")
-        return 2
-    except Exception as exc:  # a bug: say so in one line, keep the traceback on request
-        if os.environ.get("USV_MUJOCO_DEBUG"):
-            raise
-        sys.stderr.write(
-            f"usv-mujoco: internal error: {type(exc).__name__}: {exc} "
-            "(please report it; set USV_MUJOCO_DEBUG=1 to see the traceback)\n"
-        )
-        return 1
+    return run_command(build_parser(), sys.argv[1:] if argv is None else list(argv))
 
 
 if __name__ == "__main__":

@@ -36,7 +36,8 @@ import numpy as np
 
 from usv_mujoco.errors import UsvError
 from usv_mujoco.fossen3dof import Fossen3DOF
-from usv_mujoco.frames import rotate, rotate_inverse, rotation_z, wrap_angle
+from usv_mujoco.frames import base_link_position, base_link_velocity, com_position, com_velocity, wrap_angle
+from usv_mujoco.metrics import imo_turning, imo_zigzag
 from usv_mujoco.model import VesselModel
 from usv_mujoco.recorder import Recorder, StateLog, log_columns
 from usv_mujoco.runner import Progress, StopFlag
@@ -240,71 +241,25 @@ def fossen_for(vessel: VesselModel, environment: Environment, form: str, winds: 
 
 
 def initial_pose(vessel: VesselModel, form: str, row: np.ndarray, index: dict[str, int]):
+    """3-DOF initial (x, y, yaw), (u, v, r) from a MuJoCo log row, at the model form's reference point."""
     x, y, yaw = row[index["x"]], row[index["y"]], row[index["yaw"]]
     u, v, r = row[index["u"]], row[index["v"]], row[index["r"]]
     if form == "exact":
         return (x, y, yaw), (u, v, r)
-    xg, yg = vessel.com[0], vessel.com[1]
-    dx, dy, _ = rotate(rotation_z(float(yaw)), float(xg), float(yg), 0.0)
-    return (x + dx, y + dy, yaw), (u - r * yg, v + r * xg, r)
+    com = (float(vessel.com[0]), float(vessel.com[1]))
+    return (*com_position(x, y, yaw, com), yaw), (*com_velocity(u, v, r, com), r)
 
 
 def to_base_link(vessel: VesselModel, form: str, x: float, y: float, yaw: float) -> tuple[float, float]:
     if form == "exact":
         return x, y
-    dx, dy, _ = rotate(rotation_z(float(yaw)), float(vessel.com[0]), float(vessel.com[1]), 0.0)
-    return x - dx, y - dy
+    return base_link_position(x, y, yaw, (float(vessel.com[0]), float(vessel.com[1])))
 
 
 def velocity_to_base_link(vessel: VesselModel, form: str, u: float, v: float, r: float) -> tuple[float, float]:
     if form == "exact":
         return u, v
-    return u + r * vessel.com[1], v - r * vessel.com[0]
-
-
-# ----------------------------------------------------------------- metrics
-def imo_turning(t: np.ndarray, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, t0: float) -> dict[str, float | None]:
-    """Advance (at 90° heading change), transfer (at 90°) and tactical diameter (at 180°) [m]."""
-    i0 = int(np.searchsorted(t, t0))
-    if i0 >= len(t) - 1:
-        return {"advance": None, "transfer": None, "tactical_diameter": None}
-    psi = np.unwrap(yaw[i0:]) - yaw[i0]
-    # into the initial heading's axes; plain arithmetic, so the Python function takes the arrays
-    along, across, _ = rotate_inverse.py_func(rotation_z(float(yaw[i0])), x[i0:] - x[i0], y[i0:] - y[i0], 0.0)
-    out: dict[str, float | None] = {}
-    turn = np.abs(psi)
-
-    def at(angle: float, series: np.ndarray) -> float | None:
-        k = np.argmax(turn >= angle) if np.any(turn >= angle) else None
-        if k is None or k == 0:
-            return None
-        f = (angle - turn[k - 1]) / (turn[k] - turn[k - 1])
-        return float(abs(series[k - 1] + f * (series[k] - series[k - 1])))
-
-    out["advance"] = at(math.pi / 2, along)
-    out["transfer"] = at(math.pi / 2, across)
-    out["tactical_diameter"] = at(math.pi, across)
-    return out
-
-
-def imo_zigzag(t: np.ndarray, yaw: np.ndarray, t0: float) -> dict[str, float | None]:
-    """First and second overshoot angles [deg] of the 20°/20° zig-zag."""
-    i0 = int(np.searchsorted(t, t0))
-    if i0 >= len(t) - 1:
-        return {"first_overshoot": None, "second_overshoot": None}
-    psi = np.unwrap(yaw[i0:]) - yaw[i0]
-    a = ZIGZAG_ANGLE
-    first = second = None
-    k1 = np.argmax(psi >= a) if np.any(psi >= a) else None
-    if k1 is not None:
-        rest = psi[k1:]
-        k2 = np.argmax(rest <= -a) if np.any(rest <= -a) else None
-        first = math.degrees(float(np.max(rest[: k2 if k2 else len(rest)])) - a)
-        if k2 is not None:
-            rest2 = rest[k2:]
-            k3 = np.argmax(rest2 >= a) if np.any(rest2 >= a) else len(rest2)
-            second = math.degrees(-float(np.min(rest2[: max(k3, 1)])) - a)
-    return {"first_overshoot": first, "second_overshoot": second}
+    return base_link_velocity(u, v, r, (float(vessel.com[0]), float(vessel.com[1])))
 
 
 def step_size_sensitivity(
@@ -369,66 +324,17 @@ def pair_metrics(pair: Pair, maneuver: str) -> dict[str, Any]:
         }
     elif maneuver == "zigzag":
         out["imo"] = {
-            "mujoco": imo_zigzag(col(a, "t"), col(a, "yaw"), TURN_START),
-            "fossen3dof": imo_zigzag(col(b, "t"), col(b, "yaw"), TURN_START),
+            "mujoco": imo_zigzag(col(a, "t"), col(a, "yaw"), TURN_START, ZIGZAG_ANGLE),
+            "fossen3dof": imo_zigzag(col(b, "t"), col(b, "yaw"), TURN_START, ZIGZAG_ANGLE),
         }
     elif maneuver == "speed-step":
         out["steady_speed"] = {"mujoco": float(col(a, "u")[-1]), "fossen3dof": float(col(b, "u")[-1])}
     return out
 
 
-def plot_pair(pair: Pair, maneuver: str, out_dir: Path) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    a, b = pair.mujoco, pair.fossen
-    n = min(a.n, b.n)
-    t = a.column("t")[:n]
-    fig = plt.figure(figsize=(12, 10))
-    fig.suptitle(f"MuJoCo 6-DOF vs 3-DOF Fossen model: {maneuver}")
-    ax = fig.add_subplot(3, 2, 1)
-    ax.plot(a.column("x")[:n], a.column("y")[:n], label="MuJoCo")
-    ax.plot(b.column("x")[:n], b.column("y")[:n], "--", label="3-DOF")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.legend()
-    ax.set_title("track")
-    for i, (c, label) in enumerate((("u", "u [m/s]"), ("v", "v [m/s]"), ("r", "r [rad/s]"))):
-        ax = fig.add_subplot(3, 2, 2 + i)
-        ax.plot(t, a.column(c)[:n], label="MuJoCo")
-        ax.plot(t, b.column(c)[:n], "--", label="3-DOF")
-        ax.set_ylabel(label)
-        ax.set_xlabel("t [s]")
-    ax = fig.add_subplot(3, 2, 5)
-    ax.plot(t, np.degrees(np.unwrap(a.column("yaw")[:n])), label="MuJoCo")
-    ax.plot(t, np.degrees(np.unwrap(b.column("yaw")[:n])), "--", label="3-DOF")
-    ax.set_ylabel("heading [deg]")
-    ax.set_xlabel("t [s]")
-    ax = fig.add_subplot(3, 2, 6)
-    err = np.hypot(a.column("x")[:n] - b.column("x")[:n], a.column("y")[:n] - b.column("y")[:n])
-    ax.plot(t, 100 * err, label="position error [cm]")
-    ax.plot(
-        t,
-        np.degrees(np.abs(np.vectorize(wrap_angle)(a.column("yaw")[:n] - b.column("yaw")[:n]))) * 100,
-        label="heading error [0.01 deg]",
-    )
-    ax.set_xlabel("t [s]")
-    ax.legend()
-    for axis in fig.axes:
-        axis.grid(True, alpha=0.3)
-    fig.tight_layout()
-    path = out_dir / "comparison.png"
-    fig.savefig(path, dpi=80)
-    plt.close(fig)
-    return path
-
-
 # --------------------------------------------------------------------- CLI
 def register(sub: argparse._SubParsersAction) -> None:
-    from usv_mujoco.cli import add_environment_args, add_model_args
+    from usv_mujoco.options import add_environment_args, add_model_args
 
     p = sub.add_parser(
         "compare",
@@ -486,14 +392,14 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_compare(args) -> int:
-    from usv_mujoco.cli import (
+    from usv_mujoco.options import (
         build_environment,
         check_out_dir,
         check_thruster_inputs,
         load_from_args,
         parse_named_values,
     )
-    from usv_mujoco.reports import clean_json, write_json
+    from usv_mujoco.reports import clean_json, plot_comparison, write_json
 
     vessel = load_from_args(args)
     if args.export_linear:
@@ -538,7 +444,7 @@ def cmd_compare(args) -> int:
                     vessel, m, duration, environment, args.form, dt
                 )
             if pair.mujoco.n > 1:
-                plot_pair(pair, m, folder)
+                plot_comparison(pair.mujoco, pair.fossen, m, folder)
             if pair.interrupted:
                 interrupted = True
                 break

@@ -105,6 +105,28 @@ def body_velocity_rows(quats, world_velocities, out):
         out[i, 0], out[i, 1], out[i, 2] = rotate_inverse(r, v[0], v[1], v[2])
 
 
+def com_position(x: float, y: float, yaw: float, com: tuple[float, float]) -> tuple[float, float]:
+    """World (x, y) [m] of the CoM at body offset ``com`` (x_g, y_g) [m] from base_link at (x, y, yaw [rad])."""
+    dx, dy, _ = rotate(rotation_z(float(yaw)), com[0], com[1], 0.0)
+    return x + dx, y + dy
+
+
+def base_link_position(x: float, y: float, yaw: float, com: tuple[float, float]) -> tuple[float, float]:
+    """World (x, y) [m] of base_link, given the CoM's (x, y) [m], yaw [rad] and body offset ``com`` [m]."""
+    dx, dy, _ = rotate(rotation_z(float(yaw)), com[0], com[1], 0.0)
+    return x - dx, y - dy
+
+
+def com_velocity(u: float, v: float, r: float, com: tuple[float, float]) -> tuple[float, float]:
+    """Body-axes (u, v) [m/s] of the CoM from base_link's (u, v) and yaw rate r [rad/s]: v + r ẑ × r_g."""
+    return u - r * com[1], v + r * com[0]
+
+
+def base_link_velocity(u: float, v: float, r: float, com: tuple[float, float]) -> tuple[float, float]:
+    """Body-axes (u, v) [m/s] of base_link from the CoM's (u, v) and yaw rate r [rad/s]."""
+    return u + r * com[1], v - r * com[0]
+
+
 def quat_to_mat(q: np.ndarray) -> np.ndarray:
     """Rotation matrix (body → world) of a unit quaternion ``[w, x, y, z]``."""
     w, x, y, z = (float(c) for c in q)

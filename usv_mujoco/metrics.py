@@ -30,6 +30,7 @@ import math
 import numpy as np
 
 from usv_mujoco.errors import UsvError
+from usv_mujoco.frames import rotate_inverse, rotation_z
 
 __all__ = ["MetricsError", "rms_error_after", "step_metrics"]
 
@@ -192,3 +193,51 @@ def rms_error_after(t: object, y: object, setpoint: object, t_from: float) -> fl
         return float(math.sqrt(ew[0]))
     integral = float(np.sum(0.5 * (ew[1:] + ew[:-1]) * np.diff(tw)))
     return float(math.sqrt(integral / (tw[-1] - tw[0])))
+
+
+# ------------------------------------------------- IMO manoeuvring figures
+def imo_turning(t: np.ndarray, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, t0: float) -> dict[str, float | None]:
+    """Advance (at 90° heading change), transfer (at 90°) and tactical diameter (at 180°) [m].
+
+    ``t`` [s], world ``x``, ``y`` [m] and ``yaw`` [rad] of a turn that starts at ``t0`` [s].
+    """
+    i0 = int(np.searchsorted(t, t0))
+    if i0 >= len(t) - 1:
+        return {"advance": None, "transfer": None, "tactical_diameter": None}
+    psi = np.unwrap(yaw[i0:]) - yaw[i0]
+    # into the initial heading's axes; plain arithmetic, so the Python function takes the arrays
+    along, across, _ = rotate_inverse.py_func(rotation_z(float(yaw[i0])), x[i0:] - x[i0], y[i0:] - y[i0], 0.0)
+    out: dict[str, float | None] = {}
+    turn = np.abs(psi)
+
+    def at(angle: float, series: np.ndarray) -> float | None:
+        k = np.argmax(turn >= angle) if np.any(turn >= angle) else None
+        if k is None or k == 0:
+            return None
+        f = (angle - turn[k - 1]) / (turn[k] - turn[k - 1])
+        return float(abs(series[k - 1] + f * (series[k] - series[k - 1])))
+
+    out["advance"] = at(math.pi / 2, along)
+    out["transfer"] = at(math.pi / 2, across)
+    out["tactical_diameter"] = at(math.pi, across)
+    return out
+
+
+def imo_zigzag(t: np.ndarray, yaw: np.ndarray, t0: float, angle: float = math.radians(20.0)) -> dict[str, float | None]:
+    """First and second overshoot angles [deg] of the zig-zag that reverses at ±``angle`` [rad] (IMO: 20°/20°)."""
+    i0 = int(np.searchsorted(t, t0))
+    if i0 >= len(t) - 1:
+        return {"first_overshoot": None, "second_overshoot": None}
+    psi = np.unwrap(yaw[i0:]) - yaw[i0]
+    a = angle
+    first = second = None
+    k1 = np.argmax(psi >= a) if np.any(psi >= a) else None
+    if k1 is not None:
+        rest = psi[k1:]
+        k2 = np.argmax(rest <= -a) if np.any(rest <= -a) else None
+        first = math.degrees(float(np.max(rest[: k2 if k2 else len(rest)])) - a)
+        if k2 is not None:
+            rest2 = rest[k2:]
+            k3 = np.argmax(rest2 >= a) if np.any(rest2 >= a) else len(rest2)
+            second = math.degrees(-float(np.min(rest2[: max(k3, 1)])) - a)
+    return {"first_overshoot": first, "second_overshoot": second}

@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from usv_mujoco.frames import wrap_angle
 from usv_mujoco.recorder import STATE_COLUMNS, Recorder
 
 
@@ -159,3 +160,52 @@ def plot_run(rec: Recorder, thruster_names: tuple[str, ...], out_dir: Path, titl
     paths.append(out_dir / "thrust.png")
     _save(fig, paths[-1])
     return paths
+
+
+def plot_comparison(a: Recorder, b: Recorder, maneuver: str, out_dir: Path) -> Path:
+    """``comparison.png``: the MuJoCo log ``a`` against the 3-DOF log ``b`` of one maneuver."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = min(a.n, b.n)
+    t = a.column("t")[:n]
+    fig = plt.figure(figsize=(12, 10))
+    fig.suptitle(f"MuJoCo 6-DOF vs 3-DOF Fossen model: {maneuver}")
+    ax = fig.add_subplot(3, 2, 1)
+    ax.plot(a.column("x")[:n], a.column("y")[:n], label="MuJoCo")
+    ax.plot(b.column("x")[:n], b.column("y")[:n], "--", label="3-DOF")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.legend()
+    ax.set_title("track")
+    for i, (c, label) in enumerate((("u", "u [m/s]"), ("v", "v [m/s]"), ("r", "r [rad/s]"))):
+        ax = fig.add_subplot(3, 2, 2 + i)
+        ax.plot(t, a.column(c)[:n], label="MuJoCo")
+        ax.plot(t, b.column(c)[:n], "--", label="3-DOF")
+        ax.set_ylabel(label)
+        ax.set_xlabel("t [s]")
+    ax = fig.add_subplot(3, 2, 5)
+    ax.plot(t, np.degrees(np.unwrap(a.column("yaw")[:n])), label="MuJoCo")
+    ax.plot(t, np.degrees(np.unwrap(b.column("yaw")[:n])), "--", label="3-DOF")
+    ax.set_ylabel("heading [deg]")
+    ax.set_xlabel("t [s]")
+    ax = fig.add_subplot(3, 2, 6)
+    err = np.hypot(a.column("x")[:n] - b.column("x")[:n], a.column("y")[:n] - b.column("y")[:n])
+    ax.plot(t, 100 * err, label="position error [cm]")
+    ax.plot(
+        t,
+        np.degrees(np.abs(np.vectorize(wrap_angle)(a.column("yaw")[:n] - b.column("yaw")[:n]))) * 100,
+        label="heading error [0.01 deg]",
+    )
+    ax.set_xlabel("t [s]")
+    ax.legend()
+    for axis in fig.axes:
+        axis.grid(True, alpha=0.3)
+    fig.tight_layout()
+    path = out_dir / "comparison.png"
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+    return path

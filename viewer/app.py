@@ -1,7 +1,7 @@
 """``usv-mujoco view``: run the simulation in real time and watch/steer it in the browser.
 
 Picked up by ``usv_mujoco.cli`` through :func:`register`. This module imports
-only the standard library and the CLI helpers at import time, so other
+only the standard library and the shared option helpers at import time, so other
 sub-commands do not pay for viser or MuJoCo.
 """
 
@@ -16,8 +16,8 @@ import threading
 from collections.abc import Sequence
 from pathlib import Path
 
-from usv_mujoco.cli import add_environment_args, add_model_args, build_environment, load_from_args, warn
 from usv_mujoco.errors import UsvError
+from usv_mujoco.options import add_environment_args, add_model_args, build_environment, load_from_args, warn
 
 __all__ = ["cmd_view", "main", "register"]
 
@@ -152,9 +152,11 @@ def cmd_view(args) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``usv-mujoco view`` with ``argv`` (the options after ``view``)."""
-    from usv_mujoco.cli import main as cli_main
+    from usv_mujoco.options import ArgumentParser, run_command
 
-    return cli_main(["view", *(sys.argv[1:] if argv is None else argv)])
+    parser = ArgumentParser(prog="usv-mujoco")
+    register(parser.add_subparsers(dest="command_name", metavar="COMMAND"))
+    return run_command(parser, ["view", *(sys.argv[1:] if argv is None else argv)])
 
 
 if __name__ == "__main__":
