@@ -15,6 +15,7 @@ import json
 import shutil
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -198,14 +199,14 @@ def test_out_of_range_commands_are_clamped_with_a_warning_and_logged_clamped(
     tmp_path: Path, capfd: pytest.CaptureFixture
 ) -> None:
     out = tmp_path / "clamped"
-    argv = ["run", "--command", "left=5", "--command", "right=-3", "--angle", "left=2", "--duration", "0.4"]
+    argv = ["run", "--command", "left=5", "--command", "right=-3", "--angle", "left=100", "--duration", "0.4"]
     status = main([*argv, "--out", str(out), "--no-plots", "--no-progress"])
     captured = capfd.readouterr()
     assert status == 0, captured.err
     assert captured.err.splitlines() == [
         "usv-mujoco: warning: command left=5 is outside [-1, 1]; clamped to 1",
         "usv-mujoco: warning: command right=-3 is outside [-1, 1]; clamped to -1",
-        "usv-mujoco: warning: angle left=2 rad is outside ±1.5708 rad; clamped to 1.5708",
+        "usv-mujoco: warning: angle left=100 deg is outside ±90 deg; clamped to 90",
     ]
     log = read_csv(out / "log.csv")
     assert np.all(log["cmd_left"] == 1.0)
@@ -299,13 +300,16 @@ def test_negative_numbers_may_start_a_list_value(tmp_path: Path, capfd: pytest.C
 
 
 def test_very_long_runs_are_thinned_to_a_million_rows_with_a_warning(capsys: pytest.CaptureFixture) -> None:
-    from usv_mujoco.cli import MAX_LOG_ROWS, log_every
+    from usv_mujoco.errors import UsvWarning
+    from usv_mujoco.experiment import MAX_LOG_ROWS, thinning
 
-    assert log_every(None, MAX_LOG_ROWS, 0.004) == 1
-    assert log_every(7, 10 * MAX_LOG_ROWS, 0.004) == 7  # asked for: kept, no warning
-    assert capsys.readouterr().err == ""
-    assert log_every(None, 43_200_000, 0.004) == 44  # 48 h at 4 ms
-    assert capsys.readouterr().err == (
-        "usv-mujoco: warning: 43200000 steps: logging every 44th step (0.176 s) to keep log.csv under "
-        "1000000 rows; set --log-every to choose\n"
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert thinning(MAX_LOG_ROWS, 0.004) == 1
+        assert caught == []
+        assert thinning(43_200_000, 0.004) == 44  # 48 h at 4 ms
+    assert [w.category for w in caught] == [UsvWarning]
+    assert str(caught[0].message) == (
+        "43200000 steps: logging every 44th step (0.176 s) to keep log.csv under 1000000 rows; set --log-every to "
+        "choose"
     )

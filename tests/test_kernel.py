@@ -142,13 +142,23 @@ def test_compiled_loop_equals_stepping(heavy):
     np.testing.assert_array_equal(a.data.qvel, b.data.qvel)
 
 
-def test_kernel_reports_divergence():
+@pytest.mark.parametrize("component", range(7), ids=["vx", "vy", "vz", "wx", "wy", "wz", "z-nan"])
+def test_kernel_reports_divergence_of_any_velocity_component(component):
     from usv_mujoco.errors import DivergenceError
 
     sim = Simulation("wamv")
-    sim.data.qvel[0] = 1e6
+    if component < 6:
+        sim.data.qvel[component] = 150.0  # beyond 100 m/s or 100 rad/s
+    else:
+        sim.data.qpos[2] = float("nan")
     with pytest.raises(DivergenceError, match="diverged at t"):
         sim.step()
+
+
+def test_fast_but_sane_motion_is_not_divergence():
+    sim = Simulation("wamv")
+    sim.data.qvel[:] = (40.0, -30.0, 20.0, 30.0, -30.0, 30.0)  # each 1-norm below 100
+    sim.compute_forces()
 
 
 TRAJECTORY_SCRIPT = textwrap.dedent(

@@ -9,11 +9,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from usv_mujoco.errors import UsvWarning
 from usv_mujoco.forces.added_mass import AddedMass, coriolis_added
 from usv_mujoco.forces.buoyancy import buoyancy_law, buoyancy_wrench, segment_area, segment_area_derivative
 from usv_mujoco.forces.current import current_in_body, current_transport, relative_velocity
@@ -92,8 +94,9 @@ def test_euler_zyx_and_rotation_z_match_scipy():
 
 @pytest.mark.parametrize(
     ("angle", "wrapped"),
-    [(0.0, 0.0), (math.pi, -math.pi), (-math.pi, -math.pi), (1.5 * math.pi, -0.5 * math.pi), (-7.0, 2 * math.pi - 7)],
-)
+    [(0.0, 0.0), (math.pi, -math.pi), (-math.pi, -math.pi), (1.5 * math.pi, -0.5 * math.pi), (-7.0, 2 * math.pi - 7),
+     (math.nextafter(-math.pi, -4.0), -math.pi)],  # the modulo rounds up to 2π here: the guard's case
+)  # fmt: skip
 def test_wrap_angle(angle, wrapped):
     assert wrap_angle(angle) == pytest.approx(wrapped, abs=1e-12)
     assert -math.pi <= wrap_angle(angle) < math.pi
@@ -181,9 +184,17 @@ def test_saturation_sets_the_flag_only_when_thrust_is_clamped():
     assert state[S_SATURATED, 0] == 1.0 and state[S_THRUST, 0] == -40.0
 
 
-def test_bank_flags_a_clamped_command():
+def test_bank_flags_a_clamped_command_and_warns_once():
     bank = ThrusterBank((Thruster(name="a", mapping=GLF),), np.zeros(3))
-    bank.set_commands({"a": 5.0}, None)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        bank.set_commands({"a": 5.0}, None)
+        bank.set_commands({"a": 6.0}, {"a": 2.0})  # the command again: not repeated
+    assert [w.category for w in caught] == [UsvWarning, UsvWarning]
+    assert [str(w.message) for w in caught] == [
+        "command a=5 is outside [-1, 1]; clamped to 1",
+        "angle a=114.592 deg is outside ±90 deg; clamped to 90",
+    ]
     assert bank.commands[0] == 1.0 and bank.saturated[0] == 1.0
     bank.set_commands({"a": 0.5}, None)
     assert bank.commands[0] == 0.5 and bank.saturated[0] == 0.0
@@ -453,7 +464,7 @@ def test_current_in_body_axes_relative_velocity_and_transport():
 
 # ----------------------------------------------------------------------------- added mass
 ADDED = np.array([30.0, 200.0, 50.0, 5.0, 40.0, 80.0])
-INERTIA = np.array([[300.0, 0, -20.0], [0, 600.0, 0], [-20.0, 0, 700.0]])
+INERTIA = np.array([[300.0, 15.0, -20.0], [15.0, 600.0, 10.0], [-20.0, 10.0, 700.0]])  # every product of inertia set
 
 
 def coriolis_matrix_by_hand(added, nu):

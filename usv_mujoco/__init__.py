@@ -1,12 +1,91 @@
 """usv-mujoco: the WAM-V unmanned surface vessel on MuJoCo.
 
-Light import: submodules load MuJoCo only when used.
+Light import: the names below load their modules (and MuJoCo) on first use.
 
-    from usv_mujoco.simulation import Simulation
-    sim = Simulation("wamv")
+    import usv_mujoco as usv
+    result = usv.run(usv.Scenario(duration=20.0, drive=usv.Drive(speed=1.5)))
+    result["u"][-1]                      # surge speed at the end [m/s]
+
+    sim = usv.Simulation("wamv")         # step by step
     sim.step({"left": 0.5, "right": 0.5})
+    sim.state().nu                       # [u, v, w, p, q, r], body FLU [m/s, rad/s]
+
+Public API: :class:`Scenario` and its parts (:class:`VesselSpec`,
+:class:`EnvironmentSpec`, :class:`WindSpec`, :class:`WavesSpec`,
+:class:`CurrentSpec`, :class:`InitialSpec`, :class:`Drive`,
+:class:`SetpointStep`), :func:`run` / :func:`prepare` → :class:`Result`,
+:class:`Simulation` with :class:`Environment` and :class:`InitialState`
+(radians), :func:`load_vessel`, :class:`Autopilot`, :class:`Fossen3DOF`.
+Units: SI; angles in degrees in scenarios and on the command line, radians in
+:class:`Simulation` and the controllers (each name or docstring says which).
 """
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
 
 __version__ = "0.1.0"
 
-__all__ = ["__version__"]
+#: public name → module that defines it
+_EXPORTS = {
+    "Scenario": "usv_mujoco.scenario",
+    "VesselSpec": "usv_mujoco.scenario",
+    "EnvironmentSpec": "usv_mujoco.scenario",
+    "WindSpec": "usv_mujoco.scenario",
+    "WavesSpec": "usv_mujoco.scenario",
+    "CurrentSpec": "usv_mujoco.scenario",
+    "InitialSpec": "usv_mujoco.scenario",
+    "Drive": "usv_mujoco.scenario",
+    "SetpointStep": "usv_mujoco.scenario",
+    "builtin_scenario": "usv_mujoco.scenario",
+    "run": "usv_mujoco.experiment",
+    "prepare": "usv_mujoco.experiment",
+    "Result": "usv_mujoco.experiment",
+    "Simulation": "usv_mujoco.simulation",
+    "Environment": "usv_mujoco.simulation",
+    "InitialState": "usv_mujoco.simulation",
+    "load_vessel": "usv_mujoco.model",
+    "Autopilot": "usv_mujoco.controllers.autopilot",
+    "Fossen3DOF": "usv_mujoco.fossen3dof",
+    "UsvError": "usv_mujoco.errors",
+    "UsvWarning": "usv_mujoco.errors",
+}
+
+__all__ = [
+    "__version__",
+    "Scenario",
+    "VesselSpec",
+    "EnvironmentSpec",
+    "WindSpec",
+    "WavesSpec",
+    "CurrentSpec",
+    "InitialSpec",
+    "Drive",
+    "SetpointStep",
+    "builtin_scenario",
+    "run",
+    "prepare",
+    "Result",
+    "Simulation",
+    "Environment",
+    "InitialState",
+    "load_vessel",
+    "Autopilot",
+    "Fossen3DOF",
+    "UsvError",
+    "UsvWarning",
+]
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'usv_mujoco' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

@@ -19,16 +19,15 @@ from usv_mujoco.options import (
     ArgumentParser,
     add_environment_args,
     add_model_args,
-    build_environment,
     check_out_dir,
-    check_thruster_inputs,
+    current_spec,
     info,
-    load_from_args,
     make_out_dir,
     parse_named_values,
     positive_int,
     run_command,
-    warn,
+    waves_spec,
+    wind_spec,
 )
 
 EPILOG_RUN = """\
@@ -65,12 +64,8 @@ exit status:
        summary.json with "interrupted": true are written
 """
 
-#: most rows kept in memory for log.csv when --log-every is not given (about 170 MB)
-MAX_LOG_ROWS = 1_000_000
-
-
-#: autopilot period of closed-loop runs [s] (50 Hz)
-DEFAULT_CONTROL_PERIOD = 0.02
+#: output folder of ``run`` when --out is not given
+DEFAULT_OUT = "usv-run"
 
 
 # ---------------------------------------------------------------- parsing
@@ -176,97 +171,41 @@ def check_builtin() -> int:
 
 # ---------------------------------------------------------------- run
 def cmd_run(args) -> int:
-    """``usv-mujoco run``: every input is checked before anything is written."""
-    from usv_mujoco.runner import StopFlag, run_simulation
-    from usv_mujoco.simulation import InitialState, Simulation
+    """``usv-mujoco run``: flags (and ``--config``) → a Scenario → the library; nothing written on bad input."""
+    from usv_mujoco.experiment import prepare
+    from usv_mujoco.runner import StopFlag
 
-    if args.duration is None:
-        args.duration = 60.0 if args.scenario else 30.0
-    if not math.isfinite(args.duration) or args.duration <= 0:
-        raise UsvError(f"--duration must be > 0 s, got {args.duration}")
-    if args.duration > 48 * 3600:
-        raise UsvError(f"--duration must be at most 48 h (172800 s), got {args.duration} s")
-    commands = parse_named_values(args.command, "--command")
-    angles = parse_named_values(args.angle, "--angle")
-    environment = build_environment(args)
-    initial = InitialState(
-        z=args.initial_z,
-        roll=math.radians(args.initial_roll),
-        pitch=None if args.initial_pitch is None else math.radians(args.initial_pitch),
-        yaw=math.radians(args.initial_yaw),
-        speed=args.initial_speed,
-    )
-    closed_loop = any(v is not None for v in (args.speed, args.heading, args.waypoints)) or bool(args.scenario)
-    if closed_loop:
-        from usv_mujoco.scenarios import check_closed_loop_args
-
-        check_closed_loop_args(args)
-    vessel = load_from_args(args)
-    sim = Simulation(vessel, environment, dt=args.dt, full_submersion=args.full_submersion, initial=initial)
-    if sim.compile_time > 2.0:
-        info(f"compiled the force laws in {sim.compile_time:.1f} s (a one-time cost: cached for later runs)")
-    check_thruster_inputs(sim.params, commands, angles)
-    check_gusts(sim)
-    n_steps = int(math.floor(args.duration / sim.dt + 0.5))
-    record_every = log_every(args.log_every, n_steps, sim.dt)
-
-    extra_cols: tuple[str, ...] = ()
-    extra_fn = None
-    controller = None
-    scenario_info = None
-    if closed_loop:
-        from usv_mujoco.scenarios import build_closed_loop
-
-        if commands:
-            warn("--command is ignored in closed loop (the autopilot sets the commands)")
-        controller, extra_cols, extra_fn, scenario_info = build_closed_loop(sim, args)
-    out = check_out_dir(Path(args.out))
-    period, dt_hint = sim.stability_hint()
-    if sim.dt > dt_hint:
-        warn(
-            f"dt = {sim.dt:g} s is large for the heave natural period {period:.2f} s "
-            f"(dt should be at most period/50); suggest --dt {dt_hint:.4f} or less"
-        )
-
-    if args.control_period is None:
-        args.control_period = max(DEFAULT_CONTROL_PERIOD, sim.dt)
-    elif not math.isfinite(args.control_period) or not sim.dt * 0.999 <= args.control_period <= 1.0:
-        raise UsvError(f"--control-period must be in [dt = {sim.dt:g}, 1] s, got {args.control_period}")
-    control_every = max(1, int(round(args.control_period / sim.dt)))
-
+    scenario = scenario_from_args(args)
+    try:
+        prepared = prepare(scenario)
+    except UsvError as exc:
+        raise UsvError(flag_names(str(exc))) from None
+    if prepared.simulation.compile_time > 2.0:
+        info(f"compiled the force laws in {prepared.simulation.compile_time:.1f} s (a one-time cost: cached)")
+    out = check_out_dir(Path(args.out if args.out is not None else DEFAULT_OUT))
     # Output is written with the StopFlag still installed: a signal arriving
     # while log.csv and summary.json are written cannot lose them.
     with StopFlag() as stop:
-        result = run_simulation(
-            sim,
-            args.duration,
-            commands,
-            angles,
-            controller=controller,
-            extra_columns=extra_cols,
-            extra_values=extra_fn,
-            stop=stop,
-            progress=not args.no_progress,
-            record_every=record_every,
-            control_every=control_every,
-        )
-        summary = write_run_outputs(args, sim, result, out, scenario_info, record_every)
-    if not args.no_plots and result.recorder.n > 1:
+        result = prepared.run(stop=stop, progress=not args.no_progress)
+        write_run_outputs(result, out)
+    rec = result.recorder
+    if not args.no_plots and rec.n > 1:
         from usv_mujoco.reports import plot_run
 
         try:
-            plot_run(result.recorder, sim.thrusters.names, out)
-            if scenario_info is not None and hasattr(scenario_info, "plot"):
-                scenario_info.plot(result.recorder, out)
+            plot_run(rec, result.simulation.thrusters.names, out)
+            if result.report is not None:
+                result.report.plot(rec, out)
         except OSError as exc:
             raise UsvError(f"cannot write the plots in {out}: {exc.strerror or exc}") from None
+    summary = result.summary
     if args.json:
         from usv_mujoco.reports import clean_json
 
         print(json.dumps(clean_json(summary), indent=2))
     else:
         f = summary["final"]
-        wrote = "log.csv, summary.json" + ("" if args.no_plots or result.recorder.n < 2 else " and plots")
+        wrote = "log.csv, summary.json, scenario.toml" + ("" if args.no_plots or rec.n < 2 else " and plots")
         print(
             f"{result.stop_reason}: t = {f['t']:.2f} s, position ({f['x']:.2f}, {f['y']:.2f}) m, "
             f"u = {f['u']:.3f} m/s, yaw = {math.degrees(f['yaw']):.1f} deg, "
@@ -277,65 +216,117 @@ def cmd_run(args) -> int:
     return result.exit_status
 
 
-def check_gusts(sim) -> None:
-    """The gust process needs its correlation time resolved by the time step (TAU >= 2 dt)."""
-    wind = sim.environment.wind
-    if wind is not None and wind.gust_gain > 0 and wind.gust_tau < 2 * sim.dt:
-        raise UsvError(
-            f"--wind: gust correlation time TAU = {wind.gust_tau:g} s must be at least 2 dt = {2 * sim.dt:g} s"
-        )
+#: scenario field → the flag that sets it, for error messages about command-line values
+FLAG_OF_FIELD = {"command:": "--command:", "angle:": "--angle:", "control_period ": "--control-period "}
 
 
-def log_every(requested: int | None, n_steps: int, dt: float) -> int:
-    """Steps between logged rows: ``--log-every`` or, for very long runs, enough to keep MAX_LOG_ROWS."""
-    if requested is not None:
-        return requested
-    every = max(1, -(-n_steps // MAX_LOG_ROWS))
-    if every > 1:
-        warn(
-            f"{n_steps} steps: logging every {every}th step ({every * dt:g} s) to keep log.csv under "
-            f"{MAX_LOG_ROWS} rows; set --log-every to choose"
-        )
-    return every
+def flag_names(message: str) -> str:
+    """An error about a scenario field, reworded with the flag a command-line user typed."""
+    for field_name, flag in FLAG_OF_FIELD.items():
+        if message.startswith(field_name):
+            return flag + message[len(field_name) :]
+    return message
 
 
-def write_run_outputs(args, sim, result, out: Path, scenario_info, record_every: int) -> dict:
-    """Write log.csv and summary.json (atomically) and return the summary."""
-    from usv_mujoco.reports import run_summary, write_json
+def scenario_from_args(args):
+    """The Scenario of ``run``'s flags: ``--config`` / ``--scenario`` file (or defaults), then each flag given."""
+    from dataclasses import replace
 
-    rec = result.recorder
-    summary = run_summary(rec, sim.thrusters.names)
-    t_end = float(rec.column("t")[-1])
-    summary.update(
-        {
-            "model": str(args.model),
-            "dt": sim.dt,
-            "log_every": record_every,
-            "duration": t_end,
-            "requested_duration": args.duration,
-            "control_period": getattr(args, "control_period", None),
-            "steps": sim.steps,
-            "wall_time": result.wall_time,
-            "realtime_factor": t_end / max(result.wall_time, 1e-9),
-            "interrupted": result.interrupted,
-            "stop_reason": result.stop_reason,
-            "error": result.error,
-            "exit_status": result.exit_status,
-            "seed": args.seed,
-            "equilibrium": {"z": sim.equilibrium.z, "pitch": sim.equilibrium.pitch},
-            "environment": {"wind": args.wind, "waves": args.waves, "current": args.current},
-            "full_submersion": bool(args.full_submersion),
-        }
+    from usv_mujoco.packages import parse_package_mappings
+    from usv_mujoco.scenario import Scenario, builtin_scenario
+    from usv_mujoco.scenarios import parse_waypoints
+    from usv_mujoco.xacro_expand import parse_xacro_args
+
+    if args.config is not None and args.scenario is not None:
+        raise UsvError("--config and --scenario both name a scenario; give one")
+    base = (
+        Scenario.load(args.config)
+        if args.config is not None
+        else builtin_scenario(args.scenario)
+        if args.scenario
+        else Scenario()
     )
-    if scenario_info is not None:
-        summary.update(scenario_info(rec))
+    if args.duration is not None:
+        if not math.isfinite(args.duration) or args.duration <= 0:
+            raise UsvError(f"--duration must be > 0 s, got {args.duration}")
+        if args.duration > 48 * 3600:
+            raise UsvError(f"--duration must be at most 48 h (172800 s), got {args.duration} s")
+    if args.speed is not None and (not math.isfinite(args.speed) or abs(args.speed) > 10):
+        raise UsvError(f"--speed must be within ±10 m/s, got {args.speed}")
+    if args.heading is not None and not math.isfinite(args.heading):
+        raise UsvError(f"--heading must be finite, got {args.heading}")
+    waypoints = parse_waypoints(args.waypoints) if args.waypoints is not None else None
+    commands = parse_named_values(args.command, "--command") if args.command is not None else None
+    angles = parse_named_values(args.angle, "--angle") if args.angle is not None else None
+
+    vessel = base.vessel
+    if args.model is not None:
+        vessel = replace(vessel, model=args.model)
+    if args.arg:
+        vessel = replace(vessel, args=tuple({**dict(vessel.args), **parse_xacro_args(args.arg)}.items()))
+    if args.package:
+        packages = {k: str(v) for k, v in parse_package_mappings(args.package).items()}
+        vessel = replace(vessel, packages=tuple({**dict(vessel.packages), **packages}.items()))
+    if args.full_submersion:
+        vessel = replace(vessel, full_submersion=True)
+
+    env = base.environment
+    if args.wind is not None:
+        env = replace(env, wind=wind_spec(args.wind))
+    if args.waves is not None:
+        env = replace(env, waves=waves_spec(args.waves))
+    if args.current is not None:
+        env = replace(env, current=current_spec(args.current))
+    if args.seed is not None:
+        env = replace(env, seed=args.seed)
+
+    initial = base.initial
+    for flag, name in (("initial_z", "z"), ("initial_roll", "roll_deg"), ("initial_pitch", "pitch_deg"),
+                       ("initial_yaw", "yaw_deg"), ("initial_speed", "speed")):  # fmt: skip
+        value = getattr(args, flag)
+        if value is not None:
+            initial = replace(initial, **{name: value})
+
+    drive = base.drive
+    if commands is not None:
+        drive = replace(drive, commands=tuple(commands.items()))
+    if angles is not None:
+        drive = replace(drive, angles_deg=tuple(angles.items()))
+    if waypoints is not None:
+        drive = replace(drive, waypoints=tuple(waypoints))
+    if args.speed is not None:
+        if any(s.speed is not None for s in drive.steps):  # a schedule: every speed step takes the new speed
+            drive = replace(drive, steps=tuple(replace(s, speed=args.speed) if s.speed is not None else s
+                                               for s in drive.steps))  # fmt: skip
+        else:
+            drive = replace(drive, speed=args.speed)
+    if args.heading is not None:
+        turns = [i for i, s in enumerate(drive.steps) if s.heading_deg is not None]
+        if turns:  # a schedule: its last heading step goes to the new heading
+            steps = list(drive.steps)
+            steps[turns[-1]] = replace(steps[turns[-1]], heading_deg=args.heading)
+            drive = replace(drive, steps=tuple(steps))
+        else:
+            drive = replace(drive, heading_deg=args.heading)
+
+    changes = {"vessel": vessel, "environment": env, "initial": initial, "drive": drive}
+    for flag in ("duration", "dt", "control_period", "log_every"):
+        if getattr(args, flag) is not None:
+            changes[flag] = getattr(args, flag)
+    return replace(base, **changes)
+
+
+def write_run_outputs(result, out: Path) -> None:
+    """Write log.csv, summary.json and the resolved scenario.toml (each atomically)."""
+    from usv_mujoco.reports import write_json, write_text
+
     make_out_dir(out)
     try:
-        rec.write_csv(out / "log.csv")
-        write_json(out / "summary.json", summary)
+        result.recorder.write_csv(out / "log.csv")
+        write_json(out / "summary.json", result.summary)
+        write_text(out / "scenario.toml", result.scenario.to_toml())
     except OSError as exc:
         raise UsvError(f"cannot write the results in {out}: {exc.strerror or exc}") from None
-    return summary
 
 
 # ---------------------------------------------------------------- parser
@@ -346,6 +337,9 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="Run 'usv-mujoco COMMAND --help' for each command's options.",
     )
+    from usv_mujoco import __version__
+
+    parser.add_argument("--version", action="version", version=f"usv-mujoco {__version__}")
     sub = parser.add_subparsers(dest="command_name", metavar="COMMAND")
 
     p = sub.add_parser(
@@ -388,7 +382,13 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog=EPILOG_RUN,
     )
-    add_model_args(p)
+    p.add_argument(
+        "--config",
+        metavar="FILE.toml",
+        help="scenario file (TOML, see usv_mujoco/scenario.py); the flags below override its values. "
+        "Every run writes its resolved scenario.toml: --config OUT/scenario.toml repeats it exactly",
+    )
+    add_model_args(p, default=None)
     p.add_argument(
         "--command",
         action="append",
@@ -399,9 +399,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--angle",
         action="append",
-        metavar="NAME=RAD",
-        help="engine angle [rad], e.g. left=0.2; beyond the thruster's max angle it is clamped with a warning; "
-        "repeatable",
+        metavar="NAME=DEG",
+        help="engine angle [deg, positive turns the thrust to port], e.g. left=10; beyond the thruster's max "
+        "angle it is clamped with a warning; repeatable",
     )
     p.add_argument(
         "--duration",
@@ -418,7 +418,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="time step [s], 1e-5 to 0.05 (default: the model's, 0.004); a warning suggests a smaller one when "
         "dt exceeds 1/50 of the heave natural period",
     )
-    add_environment_args(p)
+    add_environment_args(p, seed_default=None)
     p.add_argument(
         "--speed", type=float, default=None, metavar="U", help="closed loop: surge speed setpoint [m/s], within ±10"
     )
@@ -449,8 +449,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--scenario",
         choices=["speed-steps", "heading-step"],
         default=None,
-        help="predefined closed-loop experiment: speed-steps (0.5, 1, 2 m/s at t = 0, 20, 40 s) or heading-step "
-        "(1.5 m/s, heading 0 then 90 deg at t = 20 s; --speed/--heading change them)",
+        help="shipped scenario file: speed-steps (0.5, 1, 2 m/s at t = 0, 20, 40 s) or heading-step "
+        "(1.5 m/s, heading 0 then 90 deg at t = 20 s); --speed sets every speed step, --heading the last "
+        "heading step",
     )
     p.add_argument(
         "--initial-z",
@@ -459,7 +460,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="M",
         help="initial base_link height [m], -5 to 50 (default: hydrostatic equilibrium); e.g. 2 drops the boat",
     )
-    p.add_argument("--initial-roll", type=float, default=0.0, metavar="DEG", help="initial roll [deg] (180: capsized)")
+    p.add_argument("--initial-roll", type=float, default=None, metavar="DEG", help="initial roll [deg] (180: capsized)")
     p.add_argument(
         "--initial-pitch",
         type=float,
@@ -467,15 +468,15 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="DEG",
         help="initial pitch [deg] (default: equilibrium trim)",
     )
-    p.add_argument("--initial-yaw", type=float, default=0.0, metavar="DEG", help="initial yaw [deg]")
+    p.add_argument("--initial-yaw", type=float, default=None, metavar="DEG", help="initial yaw [deg]")
     p.add_argument(
-        "--initial-speed", type=float, default=0.0, metavar="U", help="initial surge speed [m/s], within ±20"
+        "--initial-speed", type=float, default=None, metavar="U", help="initial surge speed [m/s], within ±20"
     )
     p.add_argument(
         "--full-submersion", action="store_true", help="let buoyancy slices submerge up to 2R (VRX clamps at R)"
     )
     p.add_argument(
-        "--out", default="usv-run", metavar="DIR", help="output folder, created if missing (default ./usv-run)"
+        "--out", default=None, metavar="DIR", help=f"output folder, created if missing (default ./{DEFAULT_OUT})"
     )
     p.add_argument(
         "--log-every",
@@ -501,10 +502,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _extra_commands():
     """Sub-commands living in their own modules: compare, view, bench."""
-    from usv_mujoco import bench, compare
+    from usv_mujoco import bench, compare_cli
     from usv_mujoco.viewer import app
 
-    return [compare.register, app.register, bench.register]
+    return [compare_cli.register, app.register, bench.register]
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -14,3 +14,10 @@ class DescriptionError(UsvError):
 
 class DivergenceError(UsvError):
     """The simulated state became non-finite or physically absurd."""
+
+
+class UsvWarning(UserWarning):
+    """Something was adjusted or is doubtful but the run goes on (a clamped command, a coarse dt).
+
+    The CLI prints ``usv-mujoco: warning: <message>``.
+    """

@@ -162,10 +162,16 @@ def apply_wrench(xfrc, body, rotation, wrench):
 
 
 @compiled
+def speeds(qvel, va):
+    """(|v|₁ [m/s], |ω|₁ [rad/s]): the 1-norms of the free joint's linear and angular velocity."""
+    return (abs(qvel[va]) + abs(qvel[va + 1]) + abs(qvel[va + 2]),
+            abs(qvel[va + 3]) + abs(qvel[va + 4]) + abs(qvel[va + 5]))  # fmt: skip
+
+
+@compiled
 def diverged(qpos, qvel, qa, va):
     """True when the free joint's state is non-finite or absurd (MAX_* speeds)."""
-    lin = abs(qvel[va]) + abs(qvel[va + 1]) + abs(qvel[va + 2])
-    ang = abs(qvel[va + 3]) + abs(qvel[va + 4]) + abs(qvel[va + 5])
+    lin, ang = speeds(qvel, va)
     return not (lin < MAX_LINEAR_SPEED and ang < MAX_ANGULAR_SPEED and np.isfinite(qpos[qa + 2]))
 
 

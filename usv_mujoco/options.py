@@ -14,10 +14,11 @@ import os
 import re
 import sys
 import tempfile
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
-from usv_mujoco.errors import UsvError
+from usv_mujoco.errors import UsvError, UsvWarning
 
 __all__ = [
     "ArgumentParser",
@@ -26,6 +27,7 @@ __all__ = [
     "build_environment",
     "check_out_dir",
     "check_thruster_inputs",
+    "current_spec",
     "info",
     "int_at_least",
     "load_from_args",
@@ -40,6 +42,8 @@ __all__ = [
     "run_command",
     "seed_int",
     "warn",
+    "waves_spec",
+    "wind_spec",
 ]
 
 
@@ -77,38 +81,43 @@ def parse_named_values(items: Sequence[str] | None, what: str) -> dict[str, floa
     return out
 
 
-def parse_wind(text: str | None):
-    from usv_mujoco.forces.wind import WindParams
+def wind_spec(text: str):
+    """``--wind SPEED,DIR_DEG[,GAIN,TAU]`` → :class:`usv_mujoco.scenario.WindSpec` (validated)."""
+    from usv_mujoco.scenario import WindSpec
 
-    if text is None:
-        return None
     v = parse_floats(text, "--wind SPEED,DIR_DEG[,GAIN,TAU]", 2, 4)
     if len(v) == 3:
         raise UsvError("--wind expects SPEED,DIR_DEG or SPEED,DIR_DEG,GAIN,TAU")
-    return WindParams(
-        speed=v[0],
-        direction=math.radians(v[1]),
-        gust_gain=v[2] if len(v) > 2 else 0.0,
-        gust_tau=v[3] if len(v) > 3 else 2.0,
-    )
+    return WindSpec(v[0], v[1], *v[2:])
+
+
+def waves_spec(text: str):
+    """``--waves PERIOD,GAIN[,DIR_DEG]`` → :class:`usv_mujoco.scenario.WavesSpec` (validated)."""
+    from usv_mujoco.scenario import WavesSpec
+
+    return WavesSpec(*parse_floats(text, "--waves PERIOD,GAIN[,DIR_DEG]", 2, 3))
+
+
+def current_spec(text: str):
+    """``--current SPEED,DIR_DEG`` → :class:`usv_mujoco.scenario.CurrentSpec` (validated)."""
+    from usv_mujoco.scenario import CurrentSpec
+
+    return CurrentSpec(*parse_floats(text, "--current SPEED,DIR_DEG", 2, 2))
+
+
+def parse_wind(text: str | None):
+    """``--wind`` → WindParams (radians), or None."""
+    return None if text is None else wind_spec(text).params()
 
 
 def parse_waves(text: str | None):
-    from usv_mujoco.forces.waves import WaveParams
-
-    if text is None:
-        return None
-    v = parse_floats(text, "--waves PERIOD,GAIN[,DIR_DEG]", 2, 3)
-    return WaveParams(period=v[0], gain=v[1], direction=math.radians(v[2]) if len(v) > 2 else 0.0)
+    """``--waves`` → WaveParams (radians), or None."""
+    return None if text is None else waves_spec(text).params()
 
 
 def parse_current(text: str | None):
-    from usv_mujoco.forces.current import CurrentParams
-
-    if text is None:
-        return None
-    v = parse_floats(text, "--current SPEED,DIR_DEG", 2, 2)
-    return CurrentParams(speed=v[0], direction=math.radians(v[1]))
+    """``--current`` → CurrentParams (radians), or None."""
+    return None if text is None else current_spec(text).params()
 
 
 def check_out_dir(path: Path) -> Path:
@@ -191,10 +200,11 @@ positive_int = int_at_least(1)
 seed_int = int_at_least(0)
 
 
-def add_model_args(p: argparse.ArgumentParser) -> None:
+def add_model_args(p: argparse.ArgumentParser, default: str | None = "wamv") -> None:
+    """--model, --package, --arg; ``default=None`` lets a scenario file choose the model."""
     p.add_argument(
         "--model",
-        default="wamv",
+        default=default,
         help="built-in model name (wamv) or a path to an MJCF .xml written by 'convert' or a .xacro/.urdf "
         "description (converted on the fly); default: wamv",
     )
@@ -208,7 +218,8 @@ def add_model_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--arg", action="append", default=[], metavar="K=V", help="xacro argument (repeatable)")
 
 
-def add_environment_args(p: argparse.ArgumentParser) -> None:
+def add_environment_args(p: argparse.ArgumentParser, seed_default: int | None = 0) -> None:
+    """--wind, --waves, --current, --seed; ``seed_default=None`` lets a scenario file choose the seed."""
     p.add_argument(
         "--wind",
         metavar="SPEED,DIR_DEG[,GAIN,TAU]",
@@ -228,7 +239,7 @@ def add_environment_args(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--seed",
         type=seed_int,
-        default=0,
+        default=seed_default,
         help="seed (integer >= 0) of the gusts and wave phases: the same seed gives the same run (default 0)",
     )
 
@@ -290,6 +301,14 @@ def attach_negative_lists(argv: list[str]) -> list[str]:
     return out
 
 
+def show_usv_warning(message, category, filename, lineno, file=None, line=None) -> None:  # noqa: ARG001
+    """``warnings.showwarning`` of the CLI: a UsvWarning is one ``usv-mujoco: warning:`` line."""
+    if issubclass(category, UsvWarning):
+        warn(one_line(str(message)))
+    else:
+        sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
+
+
 def route_mujoco_warnings() -> None:
     """MuJoCo's own warnings (printed raw by default) become ``usv-mujoco: warning: MuJoCo: ...`` lines."""
     import mujoco
@@ -313,7 +332,10 @@ def run_command(parser: argparse.ArgumentParser, argv: Sequence[str]) -> int:
         return 2
     try:
         route_mujoco_warnings()
-        return int(args.func(args) or 0)
+        with warnings.catch_warnings():
+            warnings.simplefilter("default", UsvWarning)
+            warnings.showwarning = show_usv_warning
+            return int(args.func(args) or 0)
     except UsvError as exc:
         sys.stderr.write(f"usv-mujoco: error: {one_line(str(exc))}\n")
         return 2

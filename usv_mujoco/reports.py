@@ -48,6 +48,20 @@ def write_json(path: Path, data: dict[str, Any]) -> None:
         raise
 
 
+def write_text(path: Path, text: str) -> None:
+    """Write a text file atomically (temporary file in the same folder, then rename)."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
 def run_summary(rec: Recorder, thruster_names: tuple[str, ...]) -> dict[str, Any]:
     """Final state, extremes and thruster statistics of a log."""
     rows = rec.rows

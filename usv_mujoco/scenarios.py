@@ -1,10 +1,8 @@
-"""Closed-loop runs for ``usv-mujoco run``: setpoints, scenarios and their reports.
+"""Closed-loop runs: the setpoint schedule fed to the autopilot and the tracking report.
 
-* ``--speed U [--heading DEG] [--waypoints ...]``: the Autopilot holds the
-  setpoints from t = 0 (a speed step 0 → U from rest).
-* ``--scenario speed-steps``: the seed's experiment, speed steps
-  0.5 → 1.0 → 2.0 m/s at t = 0, 20, 40 s (60 s).
-* ``--scenario heading-step``: 1.5 m/s, heading 0 → 90° at t = 20 s (60 s).
+A scenario's autopilot drive (:class:`usv_mujoco.scenario.Drive`: constant
+speed/heading setpoints, a schedule of setpoint steps, waypoints) becomes a
+:class:`SetpointSchedule` around the Autopilot (:func:`usv_mujoco.experiment.closed_loop`).
 
 The summary gains ``speed_tracking`` (``setpoint``, ``rise_time``,
 ``settling_time`` (±2 %), ``overshoot`` [%], ``steady_state_error``, and the
@@ -26,14 +24,7 @@ from usv_mujoco.errors import UsvError
 from usv_mujoco.frames import wrap_angle
 from usv_mujoco.metrics import rms_error_after, step_metrics
 from usv_mujoco.recorder import Recorder
-
-SPEED_STEPS = ((0.0, 0.5), (20.0, 1.0), (40.0, 2.0))
-HEADING_STEP_TIME = 20.0
-SCENARIO_DURATION = {"speed-steps": 60.0, "heading-step": 60.0}
-
-
-#: largest waypoint coordinate accepted [m] (1000 km: beyond it the log's precision is lost)
-MAX_WAYPOINT_COORDINATE = 1e6
+from usv_mujoco.scenario import MAX_WAYPOINT_COORDINATE
 
 
 def parse_waypoints(text: str) -> list[tuple[float, float]]:
@@ -187,48 +178,3 @@ class ScenarioReport:
         fig.savefig(path, dpi=90)
         plt.close(fig)
         return path
-
-
-def check_closed_loop_args(args) -> list[tuple[float, float]] | None:
-    """Validate ``--speed``, ``--heading`` and ``--waypoints`` (any scenario); returns the waypoints.
-
-    Raises:
-        UsvError: a setpoint that is not finite or out of range, or malformed waypoints.
-    """
-    if args.speed is not None and (not math.isfinite(args.speed) or abs(args.speed) > 10):
-        raise UsvError(f"--speed must be within ±10 m/s, got {args.speed}")
-    if args.heading is not None and not math.isfinite(args.heading):
-        raise UsvError(f"--heading must be finite, got {args.heading}")
-    if args.waypoints is not None:
-        return parse_waypoints(args.waypoints)
-    return None
-
-
-def build_closed_loop(sim, args):
-    """(controller, extra columns, extra values fn, report) for the run command's arguments."""
-    speed_steps: list[tuple[float, float]] = []
-    heading_steps: list[tuple[float, float]] = []
-    waypoints = check_closed_loop_args(args)
-    if args.scenario == "speed-steps":
-        speed_steps = list(SPEED_STEPS)
-    elif args.scenario == "heading-step":
-        speed_steps = [(0.0, 1.5 if args.speed is None else args.speed)]
-        heading_steps = [(0.0, 0.0), (HEADING_STEP_TIME, math.radians(90.0 if args.heading is None else args.heading))]
-    else:
-        if args.speed is not None:
-            speed_steps = [(0.0, args.speed)]
-        if args.heading is not None:
-            heading_steps = [(0.0, math.radians(args.heading))]
-    if waypoints and not speed_steps:
-        speed_steps = [(0.0, 1.5)]
-    autopilot = Autopilot.from_params(sim.params, sim.com, waypoints=waypoints)
-    controller = SetpointSchedule(autopilot, speed_steps, heading_steps)
-    report = ScenarioReport(speed_steps, heading_steps, waypoints)
-    columns = ("speed_setpoint", "heading_setpoint")
-
-    def values(t: float) -> tuple[float, float]:
-        sp = autopilot.speed_setpoint
-        hd = autopilot.heading_setpoint
-        return (float("nan") if sp is None else sp, float("nan") if hd is None else hd)
-
-    return controller, columns, values, report

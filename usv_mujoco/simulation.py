@@ -31,7 +31,7 @@ import numpy as np
 
 from usv_mujoco import fastpath, jit
 from usv_mujoco.errors import DivergenceError, UsvError
-from usv_mujoco.fastpath import FORCE_TERMS, MAX_ANGULAR_SPEED, MAX_LINEAR_SPEED
+from usv_mujoco.fastpath import FORCE_TERMS
 from usv_mujoco.forces.added_mass import AddedMass
 from usv_mujoco.forces.buoyancy import buoyancy_law
 from usv_mujoco.forces.current import CurrentParams
@@ -362,10 +362,9 @@ class Simulation:
                 "commands, waves or wind, or a model with tiny mass/inertia)"
             )
         qvel = self.data.qvel
-        lin = abs(qvel[0]) + abs(qvel[1]) + abs(qvel[2])
-        ang = abs(qvel[3]) + abs(qvel[4]) + abs(qvel[5])
-        if lin < MAX_LINEAR_SPEED and ang < MAX_ANGULAR_SPEED and math.isfinite(self.data.qpos[2]):
+        if not fastpath.diverged(self.data.qpos, qvel, self.qpos_address, self.qvel_address):
             return
+        lin, ang = fastpath.speeds(qvel, self.qvel_address)
         period, dt_hint = self.stability_hint()
         finite = bool(np.all(np.isfinite(self.data.qpos)) and np.all(np.isfinite(qvel)))
         what = "absurd velocity" if finite else "non-finite state"

@@ -21,12 +21,13 @@ from __future__ import annotations
 
 import functools
 import math
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
-from usv_mujoco.errors import UsvError
+from usv_mujoco.errors import UsvError, UsvWarning
 from usv_mujoco.frames import cross, rotate, rotation_z
 from usv_mujoco.jit import buffer, compiled, record
 from usv_mujoco.params import Thruster, ThrustMapping
@@ -290,6 +291,7 @@ class ThrusterBank:
         self.law = thrusters_law(thrusters)
         self._records = tuple(self.law[0].thrusters[i] for i in range(n))  # each thruster's record (a view)
         self._bounds = tuple(command_bounds(r.mapping) for r in self._records)
+        self._warned: set[str] = set()  # the commands/angles whose clamping was reported
         self.state = np.zeros((4, n)) if state is None else state
         self.commands = self.state[S_COMMAND]  # clamped commands
         self.angles = self.state[S_ANGLE]  # clamped angles [rad]
@@ -309,6 +311,10 @@ class ThrusterBank:
                 c = clamp(float(value), *self._bounds[i])
                 self.commands[i] = c
                 self.saturated[i] = 1.0 if c != value else 0.0
+                if c != value:
+                    lo, hi = self._bounds[i]
+                    self._warn_once(f"command {name}", f"command {name}={value:g} is outside [{lo:g}, {hi:g}]; "
+                                    f"clamped to {c:g}")  # fmt: skip
         if angles:
             for name, value in angles.items():
                 i = self._lookup(name)
@@ -316,6 +322,16 @@ class ThrusterBank:
                     raise UsvError(f"angle for thruster {name!r} must be finite, got {value!r}")
                 lim = self.thrusters[i].max_angle
                 self.angles[i] = clamp(float(value), -lim, lim)
+                if self.angles[i] != value:
+                    deg, lim_deg, got = math.degrees(value), math.degrees(lim), math.degrees(self.angles[i])
+                    self._warn_once(f"angle {name}", f"angle {name}={deg:g} deg is outside ±{lim_deg:g} deg; "
+                                    f"clamped to {got:g}")  # fmt: skip
+
+    def _warn_once(self, key: str, message: str) -> None:
+        """A UsvWarning the first time ``key`` (a thruster's command or angle) is clamped."""
+        if key not in self._warned:
+            self._warned.add(key)
+            warnings.warn(message, UsvWarning, stacklevel=3)
 
     def _lookup(self, name: str) -> int:
         try:

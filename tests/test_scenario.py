@@ -1,0 +1,176 @@
+"""Scenarios as data: TOML round trip, errors that name the field, the run API, and reproduction from
+the scenario.toml every run writes."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import tomllib
+
+import usv_mujoco
+from usv_mujoco.errors import UsvError
+from usv_mujoco.scenario import (
+    BUILTIN_SCENARIOS,
+    CurrentSpec,
+    Drive,
+    EnvironmentSpec,
+    InitialSpec,
+    Scenario,
+    SetpointStep,
+    VesselSpec,
+    WavesSpec,
+    WindSpec,
+    builtin_scenario,
+)
+
+RICH = Scenario(
+    name="everything",
+    vessel=VesselSpec(model="wamv", args=(("hull_mass", "190"),), full_submersion=True),
+    environment=EnvironmentSpec(
+        wind=WindSpec(6.5, 120.0, 1.2, 2.5), waves=WavesSpec(4.0, 0.3, -30.0), current=CurrentSpec(0.2, 45.0), seed=7
+    ),
+    initial=InitialSpec(x=1.5, y=-2.0, z=0.1, roll_deg=3.0, pitch_deg=-1.0, yaw_deg=30.0, speed=0.4),
+    drive=Drive(
+        commands=(("left", 0.3), ("right", 0.4)),
+        angles_deg=(("left", 5.0),),
+        speed=1.2,
+        heading_deg=10.0,
+        waypoints=((10.0, 0.0), (10.0, 10.0)),
+        steps=(SetpointStep(0.0, speed=0.5), SetpointStep(12.5, heading_deg=45.0)),
+    ),
+    duration=12.0,
+    dt=0.005,
+    control_period=0.05,
+    log_every=3,
+)
+
+
+def test_a_scenario_file_round_trips(tmp_path: Path):
+    path = tmp_path / "s.toml"
+    path.write_text(RICH.to_toml())
+    again = Scenario.load(path)
+    assert again == RICH
+    assert again.to_toml() == RICH.to_toml()
+    assert Scenario.load(path).drive.closed_loop
+
+
+@pytest.mark.parametrize("name", BUILTIN_SCENARIOS)
+def test_builtin_scenarios_are_shipped_files_that_round_trip(name: str):
+    s = builtin_scenario(name)
+    assert s.name == name and s.drive.steps
+    assert Scenario.from_dict(tomllib.loads(s.to_toml())) == s
+
+
+BAD_FILES = {
+    "not_toml": ("duration = = 3", "is not valid TOML"),
+    "unknown_top_key": ("durration = 3", "scenario: unknown key(s) durration; valid: name, vessel"),
+    "unknown_wind_key": ("[environment]\nwind = { speed = 5, dir = 3 }", "environment.wind: unknown key(s) dir"),
+    "wind_too_strong": ("[environment]\nwind = { speed = 500 }", "wind speed must be in [0, 60] m/s, got 500"),
+    "negative_duration": ("duration = -1", "duration must be > 0 s, got -1"),
+    "dt_out_of_range": ("dt = 1.0", "dt must be in [1e-05, 0.05] s, got 1.0"),
+    "seed_negative": ("[environment]\nseed = -2", "environment.seed must be an integer >= 0, got -2"),
+    "speed_string": ('[drive]\nspeed = "fast"', "drive.speed must be a number, got 'fast'"),
+    "steps_out_of_order": ("[drive]\nsteps = [{ t = 5.0, speed = 1 }, { t = 1.0, speed = 2 }]", "in time order"),
+    "empty_step": ("[drive]\nsteps = [{ t = 5.0 }]", "sets neither speed nor heading_deg"),
+    "waypoints_malformed": ("[drive]\nwaypoints = [[1, 2, 3]]", "drive.waypoints must be a list of [x, y] pairs"),
+    "vessel_not_a_table": ('vessel = "wamv"', "scenario.vessel must be a table"),
+    "initial_roll_nan": ("[initial]\nroll_deg = nan", "initial roll must be a finite number"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_FILES))
+def test_bad_scenario_files_name_the_file_and_the_field(tmp_path: Path, case: str):
+    text, message = BAD_FILES[case]
+    path = tmp_path / f"{case}.toml"
+    path.write_text(text + "\n")
+    with pytest.raises(UsvError) as err:
+        Scenario.load(path)
+    assert message in str(err.value)
+    assert str(path) in str(err.value)
+    with pytest.raises(UsvError, match="scenario file not found"):
+        Scenario.load(tmp_path / "missing.toml")
+
+
+def test_run_api_returns_arrays_and_a_summary():
+    result = usv_mujoco.run(Scenario(duration=3.0, drive=Drive(commands=(("left", 0.6), ("right", 0.6)))))
+    assert result.exit_status == 0 and not result.interrupted
+    t, u = result["t"], result["u"]
+    assert isinstance(u, np.ndarray) and len(t) == len(u) == round(3.0 / 0.004) + 1
+    assert u[-1] > 0.5 and result.summary["final"]["u"] == pytest.approx(u[-1])
+    assert result.scenario.dt == 0.004 and result.scenario.log_every == 1
+    with pytest.raises(KeyError, match="no column 'speed'"):
+        result["speed"]
+
+
+def test_api_and_cli_agree_on_a_closed_loop_scenario(tmp_path: Path, run_cli):
+    """The same scenario file through `run --config` and through usv_mujoco.run: the same log."""
+    s = Scenario(duration=2.0, environment=EnvironmentSpec(wind=WindSpec(5.0, 90.0, 1.0, 2.0), seed=3),
+                 drive=Drive(speed=1.0, heading_deg=20.0))  # fmt: skip
+    path = tmp_path / "s.toml"
+    path.write_text(s.to_toml())
+    out = tmp_path / "cli"
+    r = run_cli("run", "--config", str(path), "--out", str(out), "--no-plots", "--no-progress")
+    assert r.returncode == 0, r.stderr
+    api = usv_mujoco.run(s)
+    log = np.genfromtxt(out / "log.csv", delimiter=",", names=True)
+    # log.csv holds 10 significant digits
+    np.testing.assert_allclose(log["u"], api["u"], rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(log["heading_setpoint"], api["heading_setpoint"], rtol=1e-9)
+    assert api["heading_setpoint"][-1] == pytest.approx(math.radians(20.0))
+
+
+def test_every_run_writes_scenario_toml_that_reproduces_a_byte_identical_log(tmp_path: Path, run_cli):
+    first, second = tmp_path / "first", tmp_path / "second"
+    r = run_cli("run", "--waypoints", "8,0;8,8", "--wind", "5,45,1,2", "--waves", "4,0.3,30", "--current",
+                "0.2,90", "--seed", "5", "--initial-yaw", "10", "--duration", "4", "--log-every", "2",
+                "--out", str(first), "--no-plots", "--no-progress")  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    written = Scenario.load(first / "scenario.toml")
+    assert written.environment.seed == 5 and written.initial.yaw_deg == 10.0 and written.log_every == 2
+    assert written.drive.waypoints == ((8.0, 0.0), (8.0, 8.0)) and written.dt == 0.004
+    r = run_cli("run", "--config", str(first / "scenario.toml"), "--out", str(second), "--no-plots", "--no-progress")
+    assert r.returncode == 0, r.stderr
+    assert (first / "log.csv").read_bytes() == (second / "log.csv").read_bytes()
+
+
+def test_flags_override_the_scenario_file(tmp_path: Path, run_cli):
+    path = tmp_path / "base.toml"
+    path.write_text(Scenario(duration=9.0, environment=EnvironmentSpec(seed=4),
+                             drive=Drive(commands=(("left", 0.2), ("right", 0.2)))).to_toml())  # fmt: skip
+    out = tmp_path / "o"
+    r = run_cli("run", "--config", str(path), "--duration", "1", "--command", "left=0.9", "--out", str(out),
+                "--no-plots", "--no-progress")  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    s = Scenario.load(out / "scenario.toml")
+    assert s.duration == 1.0 and s.environment.seed == 4
+    assert s.drive.commands == (("left", 0.9),)  # --command replaces the file's commands
+
+
+def test_scenario_flag_loads_the_shipped_file_and_config_excludes_it(tmp_path: Path, run_cli):
+    out = tmp_path / "steps"
+    r = run_cli("run", "--scenario", "speed-steps", "--duration", "1", "--out", str(out), "--no-plots",
+                "--no-progress")  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert Scenario.load(out / "scenario.toml").drive.steps == builtin_scenario("speed-steps").drive.steps
+    r = run_cli("run", "--scenario", "speed-steps", "--config", str(out / "scenario.toml"))
+    assert r.returncode == 2 and "give one" in r.stderr
+
+
+def test_version_from_the_command_line_and_from_another_folder(tmp_path: Path, run_cli):
+    r = run_cli("--version")
+    assert r.returncode == 0 and r.stdout.strip() == f"usv-mujoco {usv_mujoco.__version__}"
+    code = "import usv_mujoco; print(usv_mujoco.__version__, usv_mujoco.Scenario.__name__)"
+    r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, check=True)
+    assert r.stdout.split() == [usv_mujoco.__version__, "Scenario"]
+
+
+def test_public_api_names_resolve():
+    for name in usv_mujoco.__all__:
+        assert getattr(usv_mujoco, name) is not None
+    with pytest.raises(AttributeError, match="no attribute 'nope'"):
+        usv_mujoco.nope  # noqa: B018

@@ -1,0 +1,290 @@
+"""Run a :class:`~usv_mujoco.scenario.Scenario`: the library behind ``usv-mujoco run``.
+
+    from usv_mujoco import Scenario, run
+    result = run(Scenario(duration=20.0))
+    result["u"]          # surge speed [m/s] per logged row (NumPy array)
+    result.summary       # final state, extremes, tracking figures
+
+:func:`prepare` builds the simulation and the controller and checks every
+input (so a caller can refuse bad input before writing anything), then
+:meth:`Prepared.run` steps it. Warnings (a clamped command, a coarse time
+step, a thinned log) are :class:`usv_mujoco.errors.UsvWarning` through
+:mod:`warnings`, each shown once.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from usv_mujoco.errors import UsvError, UsvWarning
+from usv_mujoco.recorder import Recorder
+from usv_mujoco.runner import RunResult, StopFlag, run_simulation
+from usv_mujoco.scenario import Scenario
+from usv_mujoco.simulation import Simulation
+
+__all__ = ["DEFAULT_CONTROL_PERIOD", "MAX_LOG_ROWS", "Prepared", "Result", "prepare", "run"]
+
+#: autopilot period of closed-loop runs [s] (50 Hz)
+DEFAULT_CONTROL_PERIOD = 0.02
+#: most rows kept for log.csv when log_every is not given (about 170 MB)
+MAX_LOG_ROWS = 1_000_000
+#: surge speed of a waypoint run that sets none [m/s]
+DEFAULT_WAYPOINT_SPEED = 1.5
+
+
+@dataclass
+class Result:
+    """A finished (or interrupted) run.
+
+    Attributes:
+        scenario: the resolved scenario (dt, control period and log rate filled in): running it again
+            gives the same log.
+        recorder: the log; ``result[column]`` is one column as a NumPy array (names in ``columns``).
+        summary: final state, extremes, thruster statistics, tracking figures (units in the key or README).
+        simulation: the Simulation in its final state.
+        interrupted / stop_reason / error / exit_status / wall_time: how the run ended (see RunResult).
+    """
+
+    scenario: Scenario
+    recorder: Recorder
+    summary: dict[str, Any]
+    simulation: Simulation
+    outcome: RunResult
+    report: Any = None
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        return tuple(self.recorder.columns)
+
+    def __getitem__(self, column: str) -> np.ndarray:
+        if column not in self.recorder.index:
+            raise KeyError(f"no column {column!r}; the log has: {', '.join(self.recorder.columns)}")
+        return self.recorder.column(column).copy()
+
+    @property
+    def interrupted(self) -> bool:
+        return self.outcome.interrupted
+
+    @property
+    def error(self) -> str | None:
+        return self.outcome.error
+
+    @property
+    def exit_status(self) -> int:
+        return self.outcome.exit_status
+
+    @property
+    def stop_reason(self) -> str:
+        return self.outcome.stop_reason
+
+    @property
+    def wall_time(self) -> float:
+        return self.outcome.wall_time
+
+
+def warn(message: str) -> None:
+    warnings.warn(message, UsvWarning, stacklevel=3)
+
+
+def resolve_model(model: str) -> str:
+    """A path-like model made absolute (a resolved scenario runs from any folder); built-in names as they are."""
+    p = Path(model)
+    if p.suffix or len(p.parts) > 1:
+        return str(p.resolve())
+    return model
+
+
+@dataclass
+class Prepared:
+    """A scenario made ready to run: the simulation built and every input checked."""
+
+    scenario: Scenario
+    simulation: Simulation
+    commands: dict[str, float]
+    angles: dict[str, float]
+    controller: Any
+    extra_columns: tuple[str, ...]
+    extra_values: Any
+    report: Any
+    record_every: int
+    control_every: int
+
+    def run(self, stop: StopFlag | None = None, progress: bool = False) -> Result:
+        """Step the simulation for the scenario's duration (a stop request ends it early, keeping the log)."""
+        sim, sc = self.simulation, self.scenario
+        outcome = run_simulation(
+            sim,
+            sc.duration,
+            self.commands,
+            self.angles,
+            controller=self.controller,
+            extra_columns=self.extra_columns,
+            extra_values=self.extra_values,
+            stop=stop,
+            progress=progress,
+            record_every=self.record_every,
+            control_every=self.control_every,
+        )
+        return Result(sc, outcome.recorder, self.summary(outcome), sim, outcome, self.report)
+
+    def summary(self, outcome: RunResult) -> dict[str, Any]:
+        from usv_mujoco.reports import run_summary
+
+        sim, sc, rec = self.simulation, self.scenario, outcome.recorder
+        summary = run_summary(rec, sim.thrusters.names)
+        t_end = float(rec.column("t")[-1])
+        env = sc.environment
+        summary.update(
+            {
+                "scenario": sc.name or None,
+                "model": sc.vessel.model,
+                "dt": sim.dt,
+                "log_every": self.record_every,
+                "duration": t_end,
+                "requested_duration": sc.duration,
+                "control_period": sc.control_period if self.controller is not None else None,
+                "steps": sim.steps,
+                "wall_time": outcome.wall_time,
+                "realtime_factor": t_end / max(outcome.wall_time, 1e-9),
+                "interrupted": outcome.interrupted,
+                "stop_reason": outcome.stop_reason,
+                "error": outcome.error,
+                "exit_status": outcome.exit_status,
+                "seed": env.seed,
+                "equilibrium": {"z": sim.equilibrium.z, "pitch": sim.equilibrium.pitch},
+                "environment": {
+                    "wind": None if env.wind is None else vars(env.wind),
+                    "waves": None if env.waves is None else vars(env.waves),
+                    "current": None if env.current is None else vars(env.current),
+                },
+                "full_submersion": sc.vessel.full_submersion,
+            }
+        )
+        if self.report is not None:
+            summary.update(self.report(rec))
+        return summary
+
+
+def prepare(scenario: Scenario, vessel=None) -> Prepared:
+    """Build the simulation of ``scenario`` and check every input; raises UsvError with one clear line.
+
+    Args:
+        scenario: what to run.
+        vessel: an already loaded :class:`usv_mujoco.model.VesselModel` to use instead of ``scenario.vessel``.
+    """
+    from usv_mujoco.model import load_vessel
+
+    sc = scenario
+    if vessel is None:
+        packages = {name: Path(folder) for name, folder in sc.vessel.packages}
+        vessel = load_vessel(sc.vessel.model, packages or None, dict(sc.vessel.args) or None)
+    sim = Simulation(
+        vessel,
+        sc.environment.environment(),
+        dt=sc.dt,
+        full_submersion=sc.vessel.full_submersion,
+        initial=sc.initial.state(),
+    )
+    commands = dict(sc.drive.commands)
+    angles = {name: math.radians(deg) for name, deg in sc.drive.angles_deg}
+    check_thruster_inputs(sim, commands, dict(sc.drive.angles_deg))
+    check_gusts(sim)
+    n_steps = int(math.floor(sc.duration / sim.dt + 0.5))
+    record_every = sc.log_every if sc.log_every is not None else thinning(n_steps, sim.dt)
+
+    controller, extra_columns, extra_values, report = None, (), None, None
+    control_period = sc.control_period
+    if sc.drive.closed_loop:
+        if commands:
+            warn("drive commands are ignored in closed loop (the autopilot sets the commands)")
+        controller, extra_columns, extra_values, report = closed_loop(sim, sc)
+        if control_period is None:
+            control_period = max(DEFAULT_CONTROL_PERIOD, sim.dt)
+        elif control_period < sim.dt * 0.999:
+            raise UsvError(f"control_period must be in [dt = {sim.dt:g}, 1] s, got {control_period}")
+    period, dt_hint = sim.stability_hint()
+    if sim.dt > dt_hint:
+        warn(
+            f"dt = {sim.dt:g} s is large for the heave natural period {period:.2f} s "
+            f"(dt should be at most period/50); suggest --dt {dt_hint:.4f} or less"
+        )
+    control_every = max(1, int(round(control_period / sim.dt))) if control_period else 1
+    resolved = replace(
+        sc,
+        vessel=replace(sc.vessel, model=resolve_model(sc.vessel.model),
+                       packages=tuple((n, str(Path(d).resolve())) for n, d in sc.vessel.packages)),
+        dt=sim.dt,
+        control_period=control_period,
+        log_every=record_every,
+    )  # fmt: skip
+    return Prepared(resolved, sim, commands, angles, controller, extra_columns, extra_values, report, record_every,
+                    control_every)  # fmt: skip
+
+
+def run(scenario: Scenario, stop: StopFlag | None = None, progress: bool = False) -> Result:
+    """Run ``scenario`` to the end (or until ``stop`` is set) and return the :class:`Result`."""
+    return prepare(scenario).run(stop=stop, progress=progress)
+
+
+# ------------------------------------------------------------------ checks
+def check_thruster_inputs(sim: Simulation, commands: dict[str, float], angles_deg: dict[str, float]) -> None:
+    """Refuse unknown thruster names (out-of-range values are clamped with a warning by the thrusters)."""
+    names = tuple(sim.params.thruster_names)
+    for what, values in (("command", commands), ("angle", angles_deg)):
+        for name in values:
+            if name not in names:
+                raise UsvError(f"{what}: unknown thruster {name!r}; this vessel has: {', '.join(names)}")
+
+
+def check_gusts(sim: Simulation) -> None:
+    """The gust process needs its correlation time resolved by the time step (TAU >= 2 dt)."""
+    wind = sim.environment.wind
+    if wind is not None and wind.gust_gain > 0 and wind.gust_tau < 2 * sim.dt:
+        raise UsvError(
+            f"--wind: gust correlation time TAU = {wind.gust_tau:g} s must be at least 2 dt = {2 * sim.dt:g} s"
+        )
+
+
+def thinning(n_steps: int, dt: float) -> int:
+    """Steps between logged rows when none is asked for: 1, or enough to keep MAX_LOG_ROWS."""
+    every = max(1, -(-n_steps // MAX_LOG_ROWS))
+    if every > 1:
+        warn(
+            f"{n_steps} steps: logging every {every}th step ({every * dt:g} s) to keep log.csv under "
+            f"{MAX_LOG_ROWS} rows; set --log-every to choose"
+        )
+    return every
+
+
+# ------------------------------------------------------------- closed loop
+def closed_loop(sim: Simulation, sc: Scenario):
+    """(controller, extra columns, extra values fn, report) of the scenario's autopilot drive."""
+    from usv_mujoco.controllers.autopilot import Autopilot
+    from usv_mujoco.scenarios import ScenarioReport, SetpointSchedule
+
+    d = sc.drive
+    speed_steps = [(s.t, s.speed) for s in d.steps if s.speed is not None]
+    heading_steps = [(s.t, math.radians(s.heading_deg)) for s in d.steps if s.heading_deg is not None]
+    if d.speed is not None and not any(t <= 1e-9 for t, _ in speed_steps):
+        speed_steps.insert(0, (0.0, d.speed))
+    if d.heading_deg is not None and not any(t <= 1e-9 for t, _ in heading_steps):
+        heading_steps.insert(0, (0.0, math.radians(d.heading_deg)))
+    waypoints = [tuple(p) for p in d.waypoints] or None
+    if waypoints and not speed_steps:
+        speed_steps = [(0.0, DEFAULT_WAYPOINT_SPEED)]
+    autopilot = Autopilot.from_params(sim.params, sim.com, waypoints=waypoints)
+    controller = SetpointSchedule(autopilot, speed_steps, heading_steps)
+    report = ScenarioReport(speed_steps, heading_steps, waypoints)
+
+    def values(t: float) -> tuple[float, float]:
+        sp = autopilot.speed_setpoint
+        hd = autopilot.heading_setpoint
+        return (float("nan") if sp is None else sp, float("nan") if hd is None else hd)
+
+    return controller, ("speed_setpoint", "heading_setpoint"), values, report
