@@ -39,6 +39,12 @@ examples:
   usv-mujoco run --wind 5,90,1,2 --waves 5,0.3 --duration 120 --seed 7
   usv-mujoco run --initial-z 2 --duration 20 --out drop       # dropped from 2 m
   usv-mujoco run --model path/to/vessel.urdf.xacro --package my_pkg=path/to/my_pkg
+  usv-mujoco run --config my-scenario.toml --seed 3             # a scenario file, one value overridden
+  usv-mujoco run --config usv-run/scenario.toml --out again     # repeat a run exactly
+
+scenarios: a run is a scenario (usv_mujoco/scenario.py documents every key):
+--config FILE.toml reads one, --scenario NAME a shipped one, and the flags
+given override its values. Every run writes the resolved scenario.toml.
 
 commands: --command NAME=VALUE sets one thruster's command for the whole run
 (open loop). VRX 1 thrusters take [-maxCmd, maxCmd] (the WAM-V: [-1, 1]);
@@ -48,7 +54,7 @@ an unknown thruster name or a NaN/inf value is refused. --speed, --heading,
 --waypoints and --scenario run the closed-loop autopilot instead.
 
 outputs (in --out, created if missing; every file is written to a temporary
-file and renamed, so no half-written file is left): log.csv
+file and renamed, so no half-written file is left): scenario.toml, log.csv
 (t,x,y,z,roll,pitch,yaw,u,v,w,p,q,r, then cmd_<thruster>,thrust_<thruster> per
 thruster, then angle_<thruster>,sat_<thruster>), summary.json, track.png,
 speeds.png, attitude.png, thrust.png (scope.png in closed loop).

@@ -19,6 +19,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from usv_mujoco.errors import UsvError, UsvWarning
+from usv_mujoco.scenario import DEFAULT_MODEL, DEFAULT_SEED
 
 __all__ = [
     "ArgumentParser",
@@ -200,13 +201,13 @@ positive_int = int_at_least(1)
 seed_int = int_at_least(0)
 
 
-def add_model_args(p: argparse.ArgumentParser, default: str | None = "wamv") -> None:
+def add_model_args(p: argparse.ArgumentParser, default: str | None = DEFAULT_MODEL) -> None:
     """--model, --package, --arg; ``default=None`` lets a scenario file choose the model."""
     p.add_argument(
         "--model",
         default=default,
         help="built-in model name (wamv) or a path to an MJCF .xml written by 'convert' or a .xacro/.urdf "
-        "description (converted on the fly); default: wamv",
+        "description (converted on the fly); default: " + DEFAULT_MODEL,
     )
     p.add_argument(
         "--package",
@@ -218,7 +219,7 @@ def add_model_args(p: argparse.ArgumentParser, default: str | None = "wamv") -> 
     p.add_argument("--arg", action="append", default=[], metavar="K=V", help="xacro argument (repeatable)")
 
 
-def add_environment_args(p: argparse.ArgumentParser, seed_default: int | None = 0) -> None:
+def add_environment_args(p: argparse.ArgumentParser, seed_default: int | None = DEFAULT_SEED) -> None:
     """--wind, --waves, --current, --seed; ``seed_default=None`` lets a scenario file choose the seed."""
     p.add_argument(
         "--wind",
@@ -240,7 +241,8 @@ def add_environment_args(p: argparse.ArgumentParser, seed_default: int | None = 
         "--seed",
         type=seed_int,
         default=seed_default,
-        help="seed (integer >= 0) of the gusts and wave phases: the same seed gives the same run (default 0)",
+        help="seed (integer >= 0) of the gusts and wave phases: the same seed gives the same run "
+        f"(default {DEFAULT_SEED})",
     )
 
 

@@ -81,6 +81,9 @@ __all__ = [
 #: shipped scenario files (``usv-mujoco run --scenario NAME``), in ``usv_mujoco/scenario_files``
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenario_files"
 BUILTIN_SCENARIOS = ("speed-steps", "heading-step")
+#: the vessel and the seed of a scenario that names none (also the defaults of the command line's flags)
+DEFAULT_MODEL = "wamv"
+DEFAULT_SEED = 0
 MAX_DURATION = 48 * 3600.0
 #: largest waypoint coordinate accepted [m] (1000 km: beyond it the log's precision is lost)
 MAX_WAYPOINT_COORDINATE = 1e6
@@ -104,7 +107,7 @@ def _optional(where: str, value: Any, low: float = -math.inf, high: float = math
 class VesselSpec:
     """Which vessel: ``model`` a built-in name or a path; xacro ``args`` and ROS ``packages`` for descriptions."""
 
-    model: str = "wamv"
+    model: str = DEFAULT_MODEL
     args: tuple[tuple[str, str], ...] = ()
     packages: tuple[tuple[str, str], ...] = ()
     full_submersion: bool = False
@@ -176,7 +179,7 @@ class EnvironmentSpec:
     wind: WindSpec | None = None
     waves: WavesSpec | None = None
     current: CurrentSpec | None = None
-    seed: int = 0
+    seed: int = DEFAULT_SEED
 
     def __post_init__(self) -> None:
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
