@@ -52,3 +52,15 @@ def test_readme_python_api_section_runs(capsys):
     for code in blocks:
         exec(compile(code, "README.md", "exec"), {})
     assert capsys.readouterr().out.count("\n") >= 3
+
+
+def test_readme_scenario_example_is_a_valid_scenario():
+    import tomllib
+
+    from usv_mujoco.scenario import Scenario
+
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    section = text.split("## Scenarios", 1)[1].split("\n## ", 1)[0]
+    (block,) = re.findall(r"```toml\n(.*?)```", section, flags=re.S)
+    s = Scenario.from_dict(tomllib.loads(block))
+    assert s.name == "gusty-square" and len(s.drive.waypoints) == 4 and s.environment.wind.gust_gain == 1.0

@@ -58,6 +58,24 @@ def cache_root() -> Path:
     return (Path(xdg) if xdg else Path.home() / ".cache") / "usv-mujoco"
 
 
+#: a cache folder of other sources unused for this long is removed when a new one is made [s]
+STALE_CACHE_AGE = 30 * 24 * 3600.0
+
+
+def _prune_stale(root: Path, keep: Path) -> None:
+    """Remove ``numba-*`` folders of other sources not touched for STALE_CACHE_AGE (best effort)."""
+    import shutil
+    import time
+
+    now = time.time()
+    for old in root.glob("numba-*"):
+        try:
+            if old != keep and now - old.stat().st_mtime > STALE_CACHE_AGE:
+                shutil.rmtree(old, ignore_errors=True)
+        except OSError:
+            continue
+
+
 def _writable_cache_dir() -> Path:
     """``cache_root()/numba-<hash>``, created; a temporary folder if that cannot be written."""
     name = f"numba-{_source_hash()}"
@@ -65,10 +83,13 @@ def _writable_cache_dir() -> Path:
     for root in (cache_root(), Path(tempfile.gettempdir()) / f"usv-mujoco-{user}"):
         path = root / name
         try:
+            fresh = not path.exists()
             path.mkdir(parents=True, exist_ok=True)
             probe = path / f".probe-{os.getpid()}"
             probe.write_bytes(b"")
             probe.unlink()
+            if fresh:
+                _prune_stale(root, path)
             return path
         except OSError:
             continue
