@@ -149,9 +149,11 @@ def test_kernel_reports_divergence_of_any_velocity_component(component):
     sim = Simulation("wamv")
     if component < 6:
         sim.data.qvel[component] = 150.0  # beyond 100 m/s or 100 rad/s
+        expected = "absurd velocity"  # found by the kernel's own check, before MuJoCo steps
     else:
         sim.data.qpos[2] = float("nan")
-    with pytest.raises(DivergenceError, match="diverged at t"):
+        expected = "non-finite state"
+    with pytest.raises(DivergenceError, match=f"diverged at t = 0.000 s .*{expected}"):
         sim.step()
 
 
