@@ -26,11 +26,11 @@ import numpy as np
 
 from usv_mujoco import jit
 from usv_mujoco.forces.added_mass import ADDED_MASS_LAW, added_mass_wrench
-from usv_mujoco.forces.buoyancy import BUOYANCY_LAW, buoyancy_wrench
+from usv_mujoco.forces.buoyancy import BUOYANCY_LAW, ramped_buoyancy_wrench
 from usv_mujoco.forces.current import current_in_body, relative_velocity
 from usv_mujoco.forces.damping import DAMPING_LAW, damping_wrench
 from usv_mujoco.forces.thrusters import THRUSTERS_LAW, thrusters_step
-from usv_mujoco.forces.waves import WAVE_LAW
+from usv_mujoco.forces.waves import WAVE_LAW, wave_ramp
 from usv_mujoco.forces.wind import WIND_LAW, gust_step, wind_velocity, wind_wrench
 from usv_mujoco.frames import cross, rotate, rotate_inverse, rotation_from_quat
 from usv_mujoco.jit import compiled
@@ -97,8 +97,10 @@ def vessel_law(
 
 
 @compiled
-def vessel_forces(law, qpos, qvel, qa, va, t, dt, ts, gust, normals, nidx, k, terms, total, acc, wind):
+def vessel_forces(law, ramp, qpos, qvel, qa, va, t, dt, ts, gust, normals, nidx, k, terms, total, acc, wind):
     """Every law of vessel ``k`` at its state; fills ``terms[k]`` (body, about the CoM) and ``total[k]``.
+
+    ``ramp`` is the waves' start-up factor at ``t`` (:func:`usv_mujoco.forces.waves.wave_ramp`).
 
     Returns the body → world rotation (9-tuple) of the state it read and the total wrench (6-tuple).
     """
@@ -110,7 +112,7 @@ def vessel_forces(law, qpos, qvel, qa, va, t, dt, ts, gust, normals, nidx, k, te
     com = (law.com[0], law.com[1], law.com[2])
     position = (qpos[qa], qpos[qa + 1], qpos[qa + 2])
 
-    b = buoyancy_wrench(law.buoyancy, law.waves, position, r, com, t)
+    b = ramped_buoyancy_wrench(law.buoyancy, law.waves, ramp, position, r, com, t)
     current_body = current_in_body(r, (law.current[0], law.current[1], law.current[2]))
     d = damping_wrench(law.damping, relative_velocity(nu, current_body))
 
@@ -185,12 +187,14 @@ def fleet_forces(laws, qpos, qvel, xfrc, qadr, vadr, bodies, t, dt, ts, gust, no
     ``laws`` is the :data:`VESSEL_LAW` record all vessels share, as :func:`usv_mujoco.jit.buffer`.
     """
     law = laws.view(VESSEL_LAW)[0]
+    ramp = wave_ramp(law.waves, t)  # the waves' start-up factor: one per step, for every vessel
     for k in range(bodies.shape[0]):
         qa = qadr[k]
         va = vadr[k]
         if diverged(qpos, qvel, qa, va):
             return k
-        r, wrench = vessel_forces(law, qpos, qvel, qa, va, t, dt, ts, gust, normals, nidx, k, terms, total, acc, wind)
+        r, wrench = vessel_forces(law, ramp, qpos, qvel, qa, va, t, dt, ts, gust, normals, nidx, k, terms, total, acc,
+                                  wind)  # fmt: skip
         apply_wrench(xfrc, bodies[k], r, wrench)
     return -1
 

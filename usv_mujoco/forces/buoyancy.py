@@ -98,10 +98,18 @@ def buoyancy_wrench(buoyancy, waves, position, rotation, com, t):
         com: CoM in body axes (3-tuple) [m].
         t: time [s].
     """
+    return ramped_buoyancy_wrench(buoyancy, waves, wave_ramp(waves, t), position, rotation, com, t)
+
+
+@compiled
+def ramped_buoyancy_wrench(buoyancy, waves, ramp, position, rotation, com, t):
+    """:func:`buoyancy_wrench` with the waves' start-up factor ``ramp`` = wave_ramp(waves, t) given.
+
+    The ramp is the same for every hull at one time: a fleet computes it once per step.
+    """
     c = rotate(rotation, com[0], com[1], com[2])
     com_x = position[0] + c[0]
     com_y = position[1] + c[1]
-    ramp = wave_ramp(waves, t)
     fz = 0.0
     mx = 0.0  # world-axes moment about the CoM of vertical forces: (dx, dy, 0) x (0, 0, F)
     my = 0.0
