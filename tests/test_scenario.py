@@ -76,7 +76,12 @@ BAD_FILES = {
     "seed_negative": ("[environment]\nseed = -2", "environment.seed must be an integer >= 0, got -2"),
     "speed_string": ('[drive]\nspeed = "fast"', "drive.speed must be a number, got 'fast'"),
     "steps_out_of_order": ("[drive]\nsteps = [{ t = 5.0, speed = 1 }, { t = 1.0, speed = 2 }]", "in time order"),
-    "empty_step": ("[drive]\nsteps = [{ t = 5.0 }]", "sets neither speed nor heading_deg"),
+    "empty_step": ("[drive]\nsteps = [{ t = 5.0 }]", "sets none of speed, heading_deg, commands"),
+    "mixed_step": ("[drive]\nsteps = [{ t = 0.0, speed = 1, commands = { left = 1 } }]", "mixes autopilot setpoints"),
+    "mixed_schedule": (
+        "[drive]\nspeed = 1.0\nsteps = [{ t = 0.0, commands = { left = 1 } }]",
+        "open-loop command steps cannot be mixed",
+    ),
     "waypoints_malformed": ("[drive]\nwaypoints = [[1, 2, 3]]", "drive.waypoints must be a list of [x, y] pairs"),
     "vessel_not_a_table": ('vessel = "wamv"', "scenario.vessel must be a table"),
     "initial_roll_nan": ("[initial]\nroll_deg = nan", "initial roll must be a finite number"),
@@ -174,3 +179,19 @@ def test_public_api_names_resolve():
         assert getattr(usv_mujoco, name) is not None
     with pytest.raises(AttributeError, match="no attribute 'nope'"):
         usv_mujoco.nope  # noqa: B018
+
+
+def test_a_schedule_of_open_loop_commands(tmp_path: Path):
+    s = Scenario(
+        duration=2.0,
+        drive=Drive(steps=(SetpointStep(0.0, commands=(("left", 0.5), ("right", 0.5))),
+                           SetpointStep(1.0, commands=(("left", -0.5),)))),
+    )  # fmt: skip
+    assert not s.drive.closed_loop and s.drive.command_schedule
+    path = tmp_path / "cmd.toml"
+    path.write_text(s.to_toml())
+    assert Scenario.load(path) == s
+    result = usv_mujoco.run(s)
+    t, left, right = result["t"], result["cmd_left"], result["cmd_right"]
+    assert np.all(left[(t > 0) & (t < 1.0 - 1e-9)] == 0.5) and np.all(left[t > 1.0 + 1e-9] == -0.5)
+    assert np.all(right[t > 0] == 0.5)  # a step changes only the thrusters it names

@@ -114,6 +114,7 @@ class Prepared:
     report: Any
     record_every: int
     control_every: int
+    schedule: Any = None
 
     def run(self, stop: StopFlag | None = None, progress: bool = False) -> Result:
         """Step the simulation for the scenario's duration (a stop request ends it early, keeping the log)."""
@@ -124,6 +125,7 @@ class Prepared:
             self.commands,
             self.angles,
             controller=self.controller,
+            schedule=self.schedule,
             extra_columns=self.extra_columns,
             extra_values=self.extra_values,
             stop=stop,
@@ -199,6 +201,7 @@ def prepare(scenario: Scenario, vessel=None) -> Prepared:
     record_every = sc.log_every if sc.log_every is not None else thinning(n_steps, sim.dt)
 
     controller, extra_columns, extra_values, report = None, (), None, None
+    schedule = command_schedule(sim, sc) if sc.drive.command_schedule else None
     control_period = sc.control_period
     if sc.drive.closed_loop:
         if commands:
@@ -224,7 +227,7 @@ def prepare(scenario: Scenario, vessel=None) -> Prepared:
         log_every=record_every,
     )  # fmt: skip
     return Prepared(resolved, sim, commands, angles, controller, extra_columns, extra_values, report, record_every,
-                    control_every)  # fmt: skip
+                    control_every, schedule)  # fmt: skip
 
 
 def run(scenario: Scenario, stop: StopFlag | None = None, progress: bool = False) -> Result:
@@ -260,6 +263,25 @@ def thinning(n_steps: int, dt: float) -> int:
             f"{MAX_LOG_ROWS} rows; set --log-every to choose"
         )
     return every
+
+
+def command_schedule(sim: Simulation, sc: Scenario):
+    """``f(t) -> commands or None`` of the open-loop command steps (each applied once, from its time on)."""
+    steps = [(s.t, dict(s.commands)) for s in sc.drive.steps]
+    names = tuple(sim.params.thruster_names)
+    for _, values in steps:
+        for name in values:
+            if name not in names:
+                raise UsvError(f"command: unknown thruster {name!r}; this vessel has: {', '.join(names)}")
+    pending = list(steps)
+
+    def at(t: float):
+        due = {}
+        while pending and t >= pending[0][0] - 1e-9:
+            due.update(pending.pop(0)[1])
+        return due or None
+
+    return at
 
 
 # ------------------------------------------------------------- closed loop

@@ -43,9 +43,11 @@ File format (TOML; every key optional, defaults as in the dataclasses)::
     heading_deg = 45.0         # autopilot heading setpoint
     waypoints = [[30.0, 0.0], [30.0, 30.0]]   # LOS guidance, world ENU [m]
     steps = [ { t = 0.0, speed = 0.5 }, { t = 20.0, speed = 1.0, heading_deg = 90.0 } ]
+    # or an open-loop schedule: steps = [ { t = 0.0, commands = { left = 0.5, right = 0.5 } }, ... ]
 
-A run with any of ``speed``, ``heading_deg``, ``waypoints`` or ``steps`` is
-closed loop (the autopilot sets the commands).
+A run with any of ``speed``, ``heading_deg``, ``waypoints`` or setpoint
+``steps`` is closed loop (the autopilot sets the commands); steps with
+``commands`` are an open-loop schedule (each step changes the thrusters it names).
 """
 
 from __future__ import annotations
@@ -233,18 +235,25 @@ class InitialSpec:
 
 @dataclass(frozen=True)
 class SetpointStep:
-    """From time ``t`` [s] on: surge ``speed`` [m/s] and/or ``heading_deg`` setpoints (None: unchanged)."""
+    """From time ``t`` [s] on: autopilot ``speed`` [m/s] and/or ``heading_deg`` setpoints, or open-loop
+    thruster ``commands`` by name (None / empty: unchanged). A schedule is either kind, not both."""
 
     t: float
     speed: float | None = None
     heading_deg: float | None = None
+    commands: tuple[tuple[str, float], ...] = ()
 
     def __post_init__(self) -> None:
         _number("drive.steps t", self.t, 0.0, MAX_DURATION, "s")
         _optional("drive.steps speed", self.speed, -10.0, 10.0, "m/s")
         _optional("drive.steps heading_deg", self.heading_deg)
-        if self.speed is None and self.heading_deg is None:
-            raise UsvError(f"drive.steps at t = {self.t:g} s sets neither speed nor heading_deg")
+        for name, value in self.commands:
+            _number(f"drive.steps commands {name}", value)
+        setpoint = self.speed is not None or self.heading_deg is not None
+        if not setpoint and not self.commands:
+            raise UsvError(f"drive.steps at t = {self.t:g} s sets none of speed, heading_deg, commands")
+        if setpoint and self.commands:
+            raise UsvError(f"drive.steps at t = {self.t:g} s mixes autopilot setpoints and open-loop commands")
 
 
 @dataclass(frozen=True)
@@ -270,10 +279,19 @@ class Drive:
         times = [s.t for s in self.steps]
         if times != sorted(times):
             raise UsvError(f"drive.steps must be in time order, got t = {times}")
+        if self.command_schedule and (self.closed_loop or any(not s.commands for s in self.steps)):
+            raise UsvError("drive: open-loop command steps cannot be mixed with autopilot setpoints or waypoints")
+
+    @property
+    def command_schedule(self) -> bool:
+        """The steps change open-loop commands (a time schedule of commands)."""
+        return any(s.commands for s in self.steps)
 
     @property
     def closed_loop(self) -> bool:
-        return self.speed is not None or self.heading_deg is not None or bool(self.waypoints) or bool(self.steps)
+        """The autopilot drives (setpoints, setpoint steps or waypoints)."""
+        setpoint_steps = any(s.speed is not None or s.heading_deg is not None for s in self.steps)
+        return self.speed is not None or self.heading_deg is not None or bool(self.waypoints) or setpoint_steps
 
 
 @dataclass(frozen=True)
@@ -341,7 +359,14 @@ class Scenario:
         if "steps" in dr:
             if not isinstance(dr["steps"], list):
                 raise UsvError("drive.steps must be a list of { t = ..., speed = ..., heading_deg = ... }")
-            dr["steps"] = tuple(SetpointStep(**_fields(s, SetpointStep, "drive.steps")) for s in dr["steps"])
+            steps = []
+            for s in dr["steps"]:
+                fields_ = _fields(s, SetpointStep, "drive.steps")
+                if "commands" in fields_:
+                    table = _table(fields_["commands"], "drive.steps commands")
+                    fields_["commands"] = tuple((str(k), v) for k, v in table.items())
+                steps.append(SetpointStep(**fields_))
+            dr["steps"] = tuple(steps)
         return cls(
             vessel=VesselSpec(**v),
             environment=EnvironmentSpec(**e),
@@ -358,6 +383,11 @@ class Scenario:
         dr = d["drive"]
         dr["commands"], dr["angles_deg"] = dict(self.drive.commands), dict(self.drive.angles_deg)
         dr["waypoints"] = [list(p) for p in self.drive.waypoints]
+        for step, original in zip(dr["steps"], self.drive.steps):
+            if original.commands:
+                step["commands"] = dict(original.commands)
+            else:
+                step.pop("commands")
         return d
 
     def to_toml(self) -> str:

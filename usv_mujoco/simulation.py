@@ -319,7 +319,11 @@ class Simulation:
         return self.total_wrench.copy()
 
     def step(self, commands: Mapping[str, float] | None = None, angles: Mapping[str, float] | None = None) -> None:
-        """Advance one time step with thruster ``commands``/``angles`` by name (kept until changed)."""
+        """Advance one time step with thruster ``commands`` and engine ``angles`` [rad] by name (kept until changed).
+
+        Commands are in the thruster's units (VRX 1: [-maxCmd, maxCmd]; VRX 2: newtons); a value out of
+        range is clamped, with one UsvWarning per thruster.
+        """
         if commands or angles:
             self.thrusters.set_commands(commands, angles)
         if self._forces() >= 0:  # the state reached by the previous step diverged
