@@ -29,6 +29,7 @@ from pathlib import Path
 from usv_mujoco.description import parse_vessel_params
 from usv_mujoco.errors import DescriptionError
 from usv_mujoco.mjcf import UrdfModel, emit_mjcf, fuse
+from usv_mujoco.output import write_bytes
 from usv_mujoco.packages import PackageResolver
 from usv_mujoco.params import VesselParams
 from usv_mujoco.xacro_expand import expand_xacro
@@ -72,16 +73,7 @@ def read_description(path: Path, resolver: PackageResolver, args: Mapping[str, s
 
 def _atomic_write(path: Path, data: bytes) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    write_bytes(path, data)
 
 
 def _check_writable(out_dir: Path) -> None:

@@ -8,13 +8,12 @@ columns (e.g. ``speed_setpoint``). SI units; pose of base_link in world ENU
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from usv_mujoco.frames import body_velocity_rows, euler_rows
+from usv_mujoco.output import atomic_write
 
 STATE_COLUMNS = ("t", "x", "y", "z", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r")
 
@@ -51,18 +50,13 @@ class Recorder:
         return self.data[: self.n]
 
     def write_csv(self, path: Path) -> None:
-        """Write atomically (temporary file + rename); ``%.10g`` numbers, byte-stable."""
-        path = Path(path)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-        try:
-            with os.fdopen(fd, "w") as fh:
-                fh.write(",".join(self.columns) + "\n")
-                np.savetxt(fh, self.rows, fmt="%.10g", delimiter=",")
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+        """Write through the one output writer (atomic, never through a symlink); ``%.10g`` numbers, byte-stable."""
+
+        def write(fh) -> None:
+            fh.write((",".join(self.columns) + "\n").encode())
+            np.savetxt(fh, self.rows, fmt="%.10g", delimiter=",")
+
+        atomic_write(path, write)
 
 
 def read_csv(path: Path) -> dict[str, np.ndarray]:

@@ -2,15 +2,13 @@
 
 from __future__ import annotations
 
-import json
 import math
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from usv_mujoco import output
 from usv_mujoco.frames import wrap_angle
 from usv_mujoco.recorder import STATE_COLUMNS, Recorder
 
@@ -34,32 +32,13 @@ def clean_json(value: Any) -> Any:
 
 
 def write_json(path: Path, data: dict[str, Any]) -> None:
-    """Write JSON atomically."""
-    path = Path(path)
-    text = json.dumps(clean_json(data), indent=2) + "\n"
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    """Write a summary as JSON (numpy and non-finite values cleaned) through the one output writer."""
+    output.write_json(path, clean_json(data))
 
 
 def write_text(path: Path, text: str) -> None:
-    """Write a text file atomically (temporary file in the same folder, then rename)."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    """Write a text file through the one output writer (:mod:`usv_mujoco.output`)."""
+    output.write_text(path, text)
 
 
 def run_summary(rec: Recorder, thruster_names: tuple[str, ...]) -> dict[str, Any]:
@@ -97,11 +76,8 @@ def _figure(nrows: int, title: str):
 
 
 def _save(fig, path: Path) -> None:
-    import matplotlib.pyplot as plt
-
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    output.save_figure(fig, path, dpi=90)
 
 
 def plot_run(rec: Recorder, thruster_names: tuple[str, ...], out_dir: Path, title: str = "") -> list[Path]:
@@ -219,7 +195,4 @@ def plot_comparison(a: Recorder, b: Recorder, maneuver: str, out_dir: Path) -> P
     for axis in fig.axes:
         axis.grid(True, alpha=0.3)
     fig.tight_layout()
-    path = out_dir / "comparison.png"
-    fig.savefig(path, dpi=80)
-    plt.close(fig)
-    return path
+    return output.save_figure(fig, out_dir / "comparison.png", dpi=80)

@@ -23,6 +23,7 @@ from usv_mujoco.controllers.autopilot import Autopilot
 from usv_mujoco.errors import UsvError
 from usv_mujoco.frames import wrap_angle
 from usv_mujoco.metrics import rms_error_after, step_metrics
+from usv_mujoco.output import save_figure
 from usv_mujoco.recorder import Recorder
 from usv_mujoco.scenario import MAX_WAYPOINT_COORDINATE
 
@@ -174,7 +175,4 @@ class ScenarioReport:
         for a in axes:
             a.grid(True, alpha=0.3)
         fig.tight_layout()
-        path = out_dir / "scope.png"
-        fig.savefig(path, dpi=90)
-        plt.close(fig)
-        return path
+        return save_figure(fig, out_dir / "scope.png", dpi=90)

@@ -25,7 +25,6 @@ import ipaddress
 import json
 import logging
 import math
-import os
 import socket
 import sys
 import threading
@@ -37,6 +36,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from usv_mujoco.errors import UsvError
+from usv_mujoco.output import write_text
 from usv_mujoco.viewer.pilot import Pilot, make_autopilot
 from usv_mujoco.viewer.realtime import RealTimeLoop, Snapshot
 
@@ -323,6 +323,4 @@ class ViewerServer:
     def _write_status(self, snap: Snapshot, running: bool = True) -> None:
         path = self.status_file
         assert path is not None
-        tmp = path.with_name(f".{path.name}.tmp")
-        tmp.write_text(json.dumps(self.status(snap, running)) + "\n")
-        os.replace(tmp, path)
+        write_text(path, json.dumps(self.status(snap, running)) + "\n")  # a random temporary name: no planted link

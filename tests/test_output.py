@@ -1,0 +1,98 @@
+"""The one output writer: atomic, never through a planted symlink, honours the umask; every command uses it."""
+
+from __future__ import annotations
+
+import os
+import stat
+from pathlib import Path
+
+import pytest
+
+from usv_mujoco.output import atomic_write, write_text
+
+
+def victim_files(tmp_path: Path, names: list[str]) -> dict[str, Path]:
+    """A 'victim' file per output name, outside the output folder, with known content."""
+    victims = tmp_path / "victims"
+    victims.mkdir()
+    out = {}
+    for name in names:
+        v = victims / name
+        v.write_text("precious\n")
+        out[name] = v
+    return out
+
+
+def plant(out: Path, victims: dict[str, Path]) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    for name, target in victims.items():
+        (out / name).symlink_to(target)
+
+
+def assert_safe(out: Path, victims: dict[str, Path]) -> None:
+    for name, target in victims.items():
+        assert target.read_text() == "precious\n", f"{name} was written through the planted link"
+        assert (out / name).is_file() and not (out / name).is_symlink(), name
+    assert not [p.name for p in out.iterdir() if p.name.endswith(".tmp")]
+
+
+def test_a_planted_symlink_is_replaced_not_followed(tmp_path: Path):
+    victims = victim_files(tmp_path, ["a.txt"])
+    plant(tmp_path / "out", victims)
+    write_text(tmp_path / "out" / "a.txt", "new\n")
+    assert_safe(tmp_path / "out", victims)
+    assert (tmp_path / "out" / "a.txt").read_text() == "new\n"
+
+
+def test_files_honour_the_umask(tmp_path: Path):
+    old = os.umask(0o022)
+    try:
+        write_text(tmp_path / "f.txt", "x")
+        os.umask(0o077)
+        write_text(tmp_path / "g.txt", "x")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE((tmp_path / "f.txt").stat().st_mode) == 0o644
+    assert stat.S_IMODE((tmp_path / "g.txt").stat().st_mode) == 0o600
+
+
+def test_a_failed_write_leaves_the_old_file_and_no_temporary(tmp_path: Path):
+    path = tmp_path / "keep.txt"
+    path.write_text("old\n")
+
+    def broken(fh):
+        fh.write(b"half")
+        raise RuntimeError("disk on fire")
+
+    with pytest.raises(RuntimeError):
+        atomic_write(path, broken)
+    assert path.read_text() == "old\n" and sorted(p.name for p in tmp_path.iterdir()) == ["keep.txt"]
+
+
+def test_an_unwritable_destination_names_the_path(tmp_path: Path):
+    with pytest.raises(OSError) as err:
+        write_text(tmp_path / "no" / "such" / "folder" / "x.txt", "x")
+    assert "x.txt" in str(err.value.filename)
+
+
+RUN_OUTPUTS = ["log.csv", "summary.json", "scenario.toml", "track.png", "speeds.png", "attitude.png", "thrust.png",
+               "scope.png"]  # fmt: skip
+
+
+def test_run_never_writes_through_planted_symlinks(tmp_path: Path, run_cli):
+    out = tmp_path / "out"
+    victims = victim_files(tmp_path, RUN_OUTPUTS)
+    plant(out, victims)
+    r = run_cli("run", "--speed", "1", "--duration", "1", "--out", str(out), "--no-progress")
+    assert r.returncode == 0, r.stderr
+    assert_safe(out, victims)
+
+
+def test_compare_never_writes_through_planted_symlinks(tmp_path: Path, run_cli):
+    out = tmp_path / "cmp"
+    names = ["mujoco.csv", "fossen3dof.csv", "comparison.png", "metrics.json"]
+    victims = victim_files(tmp_path, names)
+    plant(out, victims)
+    r = run_cli("compare", "--maneuver", "speed-step", "--duration", "3", "--out", str(out), "--no-progress")
+    assert r.returncode == 0, r.stderr
+    assert_safe(out, victims)
