@@ -84,4 +84,4 @@ def test_no_import_cycle_in_the_package():
 
 def test_no_library_module_imports_the_command_line():
     users = sorted(name for name, deps in import_graph().items() if "usv_mujoco.cli" in deps)
-    assert users == ["usv_mujoco.__main__"]
+    assert users == ["usv_mujoco.entry"]

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from usv_mujoco.errors import UsvWarning
+from usv_mujoco.errors import UsvError, UsvWarning
 from usv_mujoco.forces.added_mass import AddedMass, coriolis_added
 from usv_mujoco.forces.buoyancy import buoyancy_law, buoyancy_wrench, segment_area, segment_area_derivative
 from usv_mujoco.forces.current import current_in_body, current_transport, relative_velocity
@@ -90,6 +90,14 @@ def test_euler_zyx_and_rotation_z_match_scipy():
         np.testing.assert_allclose(euler_from_quat(w, x, y, z), (roll, pitch, yaw), atol=1e-9)
         np.testing.assert_allclose(np.array(rotation_z(yaw)).reshape(3, 3), Rotation.from_euler("z", yaw).as_matrix())
     np.testing.assert_allclose(quat_to_mat(np.array([1.0, 0, 0, 0])), np.eye(3))
+
+
+@pytest.mark.parametrize("sign", [-1.0, 1.0])
+def test_euler_pitch_at_the_poles_of_a_slightly_unnormalised_quaternion(sign):
+    """|q| a hair above 1 (integration drift) puts sin(pitch) just beyond ±1: pitch is ±90°, not NaN."""
+    w = 0.7071067811865476  # > 1/√2 by rounding: 2 w² = 1.0000000000000002
+    _, pitch, _ = euler_from_quat(w, 0.0, sign * w, 0.0)
+    assert pitch == sign * math.pi / 2
 
 
 @pytest.mark.parametrize(
@@ -370,6 +378,15 @@ def test_segment_area_and_its_derivative(h):
     else:
         assert segment_area_derivative(R, h) == 0.0
     assert segment_area(R, -0.1) == 0.0 and segment_area(R, 3 * R) == pytest.approx(math.pi * R * R)
+
+
+def test_buoyancy_takes_up_to_its_point_limit():
+    from usv_mujoco.forces.buoyancy import MAX_BUOYANCY_POINTS
+
+    many = dataclasses.replace(HULL, points=((0.0, 0.0, 0.0),) * MAX_BUOYANCY_POINTS)
+    assert buoyancy_law(many)[0].n_points == MAX_BUOYANCY_POINTS
+    with pytest.raises(UsvError, match=f"at most {MAX_BUOYANCY_POINTS} are supported"):
+        buoyancy_law(dataclasses.replace(HULL, points=((0.0, 0.0, 0.0),) * (MAX_BUOYANCY_POINTS + 1)))
 
 
 def test_buoyancy_airborne_is_zero():

@@ -2,6 +2,6 @@
 
 import sys
 
-from usv_mujoco.cli import main
+from usv_mujoco.entry import main
 
 sys.exit(main())

@@ -191,35 +191,54 @@ def cmd_run(args) -> int:
     out = check_out_dir(Path(args.out if args.out is not None else DEFAULT_OUT))
     # Output is written with the StopFlag still installed: a signal arriving
     # while log.csv and summary.json are written cannot lose them.
+    # The StopFlag stays installed to the end: the first signal ends the run and decides the exit status;
+    # while the outputs are written (and the result printed) further signals wait; during the optional
+    # plots a second one skips the rest of them.
     with StopFlag() as stop:
         result = prepared.run(stop=stop, progress=not args.no_progress)
-        write_run_outputs(result, out)
-    rec = result.recorder
-    if not args.no_plots and rec.n > 1:
-        from usv_mujoco.reports import plot_run
+        with stop.shield():
+            write_run_outputs(result, out)
+        rec = result.recorder
+        if not args.no_plots and rec.n > 1:
+            write_plots(result, out)
+        with stop.shield():
+            report_run(result, out, as_json=args.json, plots=not args.no_plots and rec.n > 1)
+        status = result.exit_status or stop.exit_status  # a signal during the final writes still counts
+    if result.error:
+        raise UsvError(result.error)
+    return status
 
-        try:
-            plot_run(rec, result.simulation.thrusters.names, out)
-            if result.report is not None:
-                result.report.plot(rec, out)
-        except OSError as exc:
-            raise UsvError(f"cannot write the plots in {out}: {exc.strerror or exc}") from None
+
+def report_run(result, out: Path, as_json: bool, plots: bool) -> None:
+    """The run's summary on stdout: JSON, or one line."""
     summary = result.summary
-    if args.json:
+    if as_json:
         from usv_mujoco.reports import clean_json
 
         print(json.dumps(clean_json(summary), indent=2))
-    else:
-        f = summary["final"]
-        wrote = "log.csv, summary.json, scenario.toml" + ("" if args.no_plots or rec.n < 2 else " and plots")
-        print(
-            f"{result.stop_reason}: t = {f['t']:.2f} s, position ({f['x']:.2f}, {f['y']:.2f}) m, "
-            f"u = {f['u']:.3f} m/s, yaw = {math.degrees(f['yaw']):.1f} deg, "
-            f"{summary['realtime_factor']:.3g}x real time; wrote {wrote} in {out}"
-        )
-    if result.error:
-        raise UsvError(result.error)
-    return result.exit_status
+        return
+    f = summary["final"]
+    wrote = "log.csv, summary.json, scenario.toml" + (" and plots" if plots else "")
+    print(
+        f"{result.stop_reason}: t = {f['t']:.2f} s, position ({f['x']:.2f}, {f['y']:.2f}) m, "
+        f"u = {f['u']:.3f} m/s, yaw = {math.degrees(f['yaw']):.1f} deg, "
+        f"{summary['realtime_factor']:.3g}x real time; wrote {wrote} in {out}"
+    )
+
+
+def write_plots(result, out: Path) -> None:
+    """The run's PNG plots; a signal while they are drawn skips the rest (the log is already written)."""
+    from usv_mujoco.reports import plot_run
+
+    rec = result.recorder
+    try:
+        plot_run(rec, result.simulation.thrusters.names, out)
+        if result.report is not None:
+            result.report.plot(rec, out)
+    except KeyboardInterrupt:
+        info(f"plots skipped (interrupted); log.csv and summary.json are complete in {out}")
+    except OSError as exc:
+        raise UsvError(f"cannot write the plots in {out}: {exc.strerror or exc}") from None
 
 
 #: scenario field → the flag that sets it, for error messages about command-line values

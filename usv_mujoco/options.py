@@ -12,6 +12,7 @@ import argparse
 import math
 import os
 import re
+import signal
 import sys
 import tempfile
 import warnings
@@ -325,6 +326,11 @@ def run_command(parser: argparse.ArgumentParser, argv: Sequence[str]) -> int:
     stderr, never a traceback; an unexpected exception prints one
     ``usv-mujoco: internal error:`` line (``USV_MUJOCO_DEBUG=1`` re-raises it).
     """
+    if signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+        try:  # from here on Ctrl-C is a KeyboardInterrupt, reported below in one line
+            signal.signal(signal.SIGINT, signal.default_int_handler)
+        except ValueError:  # not the main thread
+            pass
     try:
         args = parser.parse_args(attach_negative_lists(list(argv)))
     except SystemExit as exc:  # --help (0) or a usage error (2, already printed as one line)

@@ -8,6 +8,7 @@ still gets everything recorded so far.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import signal
 import sys
@@ -48,13 +49,25 @@ class StopFlag:
         self.signal_name = ""
         self.signum = 0
         self._saved: dict[int, object] = {}
+        self._shielded = 0
 
     def _handler(self, signum, frame) -> None:  # noqa: ARG002
         if self.requested:
+            if self._shielded:
+                return  # the outputs are being written: finish them; the first signal decides the exit status
             raise KeyboardInterrupt
         self.requested = True
         self.signum = int(signum)
         self.signal_name = signal.Signals(signum).name
+
+    @contextlib.contextmanager
+    def shield(self):
+        """While the final outputs are written, further signals only wait: the files are always completed."""
+        self._shielded += 1
+        try:
+            yield self
+        finally:
+            self._shielded -= 1
 
     @property
     def exit_status(self) -> int:
@@ -228,8 +241,12 @@ def run_simulation(
             bar.update(t_now)
         else:
             sim.check_divergence()  # the last step's state (a backend may check one step late)
-    except KeyboardInterrupt:
-        interrupted, reason, status = True, "interrupted by SIGINT", 130
+    except KeyboardInterrupt:  # a second signal (or Ctrl-C without a StopFlag): the first one names the stop
+        interrupted = True
+        if stop is not None and stop.requested:
+            reason, status = f"interrupted by {stop.signal_name}", stop.exit_status
+        else:
+            reason, status = "interrupted by SIGINT", 130
     except UsvError as exc:  # divergence etc.: keep what was recorded
         reason, error, status = "error", str(exc), 2
     finally:

@@ -1,0 +1,93 @@
+"""Signals at any moment: the first one ends the run and still writes every output; a second one during
+the final writes waits for them; the exit status is the first signal's; Ctrl-C at start-up is one line."""
+
+from __future__ import annotations
+
+import json
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from usv_mujoco.recorder import read_csv
+from usv_mujoco.scenario import Scenario
+
+
+def start(out: Path, duration: float = 60.0) -> subprocess.Popen:
+    argv = [sys.executable, "-m", "usv_mujoco", "run", "--speed", "1.5", "--wind", "5,30,1,2", "--duration",
+            str(duration), "--out", str(out), "--no-progress"]  # fmt: skip
+    return subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def check_outputs(out: Path) -> None:
+    log = read_csv(out / "log.csv")
+    assert len(log["t"]) > 1 and np.all(np.diff(log["t"]) > 0)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["final"]["t"] == pytest.approx(log["t"][-1], rel=1e-9)
+    Scenario.load(out / "scenario.toml")
+    assert not list(out.glob(".*.tmp")), "temporary files left behind"
+
+
+def test_double_signals_at_random_moments_always_leave_valid_outputs(tmp_path: Path):
+    rng = random.Random(20261215)
+    complete = 0
+    for k in range(20):
+        out = tmp_path / f"try{k}"
+        first, second = rng.choice([signal.SIGINT, signal.SIGTERM]), rng.choice([signal.SIGINT, signal.SIGTERM])
+        p = start(out)
+        time.sleep(rng.uniform(1.0, 2.8))  # the run, the final writes, the plots (start-up ends near 1 s)
+        p.send_signal(first)
+        time.sleep(rng.uniform(0.0, 0.3))
+        if p.poll() is None:
+            p.send_signal(second)
+        _, err = p.communicate(timeout=120)
+        assert "Traceback" not in err, err
+        if p.returncode == 0:  # finished before the first signal
+            check_outputs(out)
+            complete += 1
+            continue
+        # 128 + the first signal; killed by a signal only when it came as the finished process was exiting
+        # (the interpreter's own teardown restores the default handlers): then every output is there
+        assert p.returncode in (128 + first, -first, -second), (k, p.returncode, err)
+        if out.exists():  # the signal came after the run started: every output is there and parseable
+            check_outputs(out)
+            complete += 1
+        else:  # stopped while starting up (loading the model): nothing was written, nothing half-written
+            assert not list(tmp_path.glob(f"try{k}*/.*.tmp"))
+    assert complete >= 12  # most tries reached the run
+
+
+@pytest.mark.parametrize("delay", [0.25, 0.45])  # after the interpreter itself started (~30 ms, more under load)
+def test_ctrl_c_during_start_up_is_one_line(tmp_path: Path, delay: float):
+    p = start(tmp_path / "early", duration=5.0)
+    time.sleep(delay)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 130
+    assert err.strip().splitlines()[-1] == "usv-mujoco: interrupted" and "Traceback" not in err
+
+
+def test_a_signal_during_the_final_writes_keeps_them_and_its_exit_status(tmp_path: Path, monkeypatch):
+    """SIGTERM twice while log.csv is being written: the files are completed, the status is 143."""
+    import os
+
+    from usv_mujoco import cli
+    from usv_mujoco.recorder import Recorder
+
+    original = Recorder.write_csv
+
+    def write_csv(self, path):
+        os.kill(os.getpid(), signal.SIGTERM)  # the first signal arrives as the writes start...
+        os.kill(os.getpid(), signal.SIGTERM)  # ...and an impatient second one
+        return original(self, path)
+
+    monkeypatch.setattr(Recorder, "write_csv", write_csv)
+    out = tmp_path / "w"
+    status = cli.main(["run", "--duration", "1", "--out", str(out), "--no-plots", "--no-progress"])
+    assert status == 143
+    check_outputs(out)

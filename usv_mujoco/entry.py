@@ -1,0 +1,33 @@
+"""The ``usv-mujoco`` program's entry point: Ctrl-C is one line from the first instant.
+
+Importing the command line pulls in NumPy, numba and MuJoCo (about half a
+second); a Ctrl-C in that time would print a long ``KeyboardInterrupt``
+traceback. Until the command's own handling is in place
+(:func:`usv_mujoco.options.run_command` for Ctrl-C, a command's StopFlag for
+SIGTERM), SIGINT and SIGTERM print one line and exit with 128 + the signal
+number (130, 143), unwinding normally so that no temporary file is left.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+from collections.abc import Sequence
+
+
+def _interrupted_early(signum, _frame) -> None:
+    sys.stderr.write("usv-mujoco: interrupted\n" if signum == signal.SIGINT else "usv-mujoco: terminated\n")
+    sys.stderr.flush()
+    raise SystemExit(128 + signum)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``usv-mujoco`` command line (see :func:`usv_mujoco.cli.main`); returns the exit status."""
+    try:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, _interrupted_early)
+    except ValueError:  # not the main thread: leave signals alone
+        pass
+    from usv_mujoco.cli import main as cli_main
+
+    return cli_main(argv)
