@@ -453,3 +453,18 @@ def test_invalid_arguments() -> None:
         model.step(0.1, [0.1, 0.2, 0.3])
     with pytest.raises(UsvError, match=r"unknown thrusters \['middle'\]"):
         model.step(0.1, {"middle": 0.5})
+
+
+def test_simulate_stops_when_asked_and_keeps_what_it_computed():
+    params = make_params()
+    model = Fossen3DOF(params, 258.0, 400.0, (0.0, 0.0))
+    calls = {"n": 0}
+
+    def should_stop() -> bool:
+        calls["n"] += 1
+        return calls["n"] > 100
+
+    run = model.simulate(10.0, 0.01, [0.5, 0.5], should_stop=should_stop)
+    assert len(run.t) == 101 and run.t[-1] == pytest.approx(1.0)
+    assert model.time == pytest.approx(1.0) and np.allclose(model.state[:6], [run.x[-1], run.y[-1], run.yaw[-1],
+                                                                              run.u[-1], run.v[-1], run.r[-1]])

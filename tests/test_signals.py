@@ -91,3 +91,29 @@ def test_a_signal_during_the_final_writes_keeps_them_and_its_exit_status(tmp_pat
     status = cli.main(["run", "--duration", "1", "--out", str(out), "--no-plots", "--no-progress"])
     assert status == 143
     check_outputs(out)
+
+
+def test_a_signal_during_the_3dof_replay_ends_it_and_marks_the_maneuver(tmp_path: Path, monkeypatch):
+    import os
+
+    from usv_mujoco import cli
+    from usv_mujoco.fossen3dof import Fossen3DOF
+
+    original = Fossen3DOF._rk4
+    calls = {"n": 0}
+
+    def rk4(self, *args):
+        calls["n"] += 1
+        if calls["n"] == 500:  # 2 s into the 3-DOF replay of a 60 s speed step
+            os.kill(os.getpid(), signal.SIGINT)
+        return original(self, *args)
+
+    monkeypatch.setattr(Fossen3DOF, "_rk4", rk4)
+    out = tmp_path / "cmp"
+    status = cli.main(["compare", "--maneuver", "speed-step", "--duration", "60", "--out", str(out), "--no-progress"])
+    assert status == 130
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["interrupted"] is True and metrics["maneuvers"]["speed-step"]["interrupted"] is True
+    mujoco_log, fossen_log = read_csv(out / "mujoco.csv"), read_csv(out / "fossen3dof.csv")
+    assert len(mujoco_log["t"]) == 15001  # the MuJoCo run had finished
+    assert 2 < len(fossen_log["t"]) < 1000  # the replay stopped at the signal

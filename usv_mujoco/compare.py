@@ -186,7 +186,11 @@ def run_pair(
 
     frec = Recorder(columns, steps + 1)
     if steps > 0:
-        run = fossen.simulate(steps * dt_, dt_, command_fn)
+        # a signal during the replay ends it (after one during the MuJoCo run, the recorded part is replayed)
+        should_stop = None if stop is None or interrupted else (lambda: stop.requested)
+        run = fossen.simulate(steps * dt_, dt_, command_fn, should_stop=should_stop)
+        if len(run.t) < steps + 1:
+            interrupted = True
         frow = np.zeros(len(columns))
         for i in range(len(run.t)):
             x, y = to_base_link(vessel, form, run.x[i], run.y[i], run.yaw[i])

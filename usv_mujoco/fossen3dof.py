@@ -617,6 +617,7 @@ class Fossen3DOF:
         dt: float,
         command_fn: Callable[[float, np.ndarray], CommandInput] | CommandInput,
         angle_fn: Callable[[float, np.ndarray], CommandInput] | CommandInput | None = None,
+        should_stop: Callable[[], bool] | None = None,
     ) -> Fossen3DOFRun:
         """Run from the current state for ``duration`` [s] with RK4 steps of ``dt`` [s].
 
@@ -625,9 +626,10 @@ class Fossen3DOF:
             dt: time step [s].
             command_fn: ``command_fn(t, state)`` → commands, or constant commands.
             angle_fn: ``angle_fn(t, state)`` → engine angles [rad], a constant, or None (0).
+            should_stop: polled every step; when it returns True the run ends there (a stop request).
 
         Returns:
-            The record, samples at ``t0 + k dt``, k = 0..n; the model is left at the end.
+            The record, samples at ``t0 + k dt``, k = 0..n (fewer when stopped); the model is left at the end.
         """
         if not dt > 0 or not math.isfinite(dt):
             raise UsvError(f"dt must be a finite number > 0, got {dt!r}")
@@ -642,7 +644,11 @@ class Fossen3DOF:
         angs = np.empty((n + 1, k))
         thr = np.empty((n + 1, k))
         state = self._state.copy()
+        last = n
         for i in range(n + 1):
+            if i > 0 and should_stop is not None and should_stop():
+                last = i - 1
+                break
             t = float(times[i])
             cmd = self._as_commands(command_fn(t, state) if callable(command_fn) else command_fn)
             ang = self._as_angles(None if angle_fn is None else angle_fn(t, state) if callable(angle_fn) else angle_fn)
@@ -652,19 +658,20 @@ class Fossen3DOF:
             thr[i] = self.thrusts(state, cmd)
             if i < n:
                 state = self._rk4(t, state, dt, cmd, ang)
-        self._state = state
-        self._time = float(times[-1])
+        m = last + 1  # samples recorded
+        self._state = states[last].copy() if last < n else state
+        self._time = float(times[last])
         return Fossen3DOFRun(
-            t=times,
-            x=states[:, 0].copy(),
-            y=states[:, 1].copy(),
-            yaw=states[:, 2].copy(),
-            u=states[:, 3].copy(),
-            v=states[:, 4].copy(),
-            r=states[:, 5].copy(),
-            commands=cmds,
-            angles=angs,
-            thrusts=thr,
+            t=times[:m],
+            x=states[:m, 0].copy(),
+            y=states[:m, 1].copy(),
+            yaw=states[:m, 2].copy(),
+            u=states[:m, 3].copy(),
+            v=states[:m, 4].copy(),
+            r=states[:m, 5].copy(),
+            commands=cmds[:m],
+            angles=angs[:m],
+            thrusts=thr[:m],
             thruster_names=self.thruster_names,
             form=self.form,
         )
