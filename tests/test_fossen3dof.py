@@ -466,5 +466,6 @@ def test_simulate_stops_when_asked_and_keeps_what_it_computed():
 
     run = model.simulate(10.0, 0.01, [0.5, 0.5], should_stop=should_stop)
     assert len(run.t) == 101 and run.t[-1] == pytest.approx(1.0)
-    assert model.time == pytest.approx(1.0) and np.allclose(model.state[:6], [run.x[-1], run.y[-1], run.yaw[-1],
-                                                                              run.u[-1], run.v[-1], run.r[-1]])
+    assert model.time == pytest.approx(1.0) and np.allclose(
+        model.state[:6], [run.x[-1], run.y[-1], run.yaw[-1], run.u[-1], run.v[-1], run.r[-1]]
+    )

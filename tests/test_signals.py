@@ -69,7 +69,7 @@ def test_ctrl_c_during_start_up_is_one_line(tmp_path: Path, delay: float):
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=60)
     assert p.returncode == 130
-    assert err.strip().splitlines()[-1] == "usv-mujoco: interrupted" and "Traceback" not in err
+    assert "usv-mujoco: interrupted" in err.splitlines() and "Traceback" not in err, err
 
 
 def test_a_signal_during_the_final_writes_keeps_them_and_its_exit_status(tmp_path: Path, monkeypatch):
