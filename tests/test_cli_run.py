@@ -45,10 +45,10 @@ BAD_RUNS: dict[str, tuple[list[str], str]] = {
     "dt_huge": (["--dt", "1e9"], "dt must be in [1e-05, 0.05] s, got 1000000000.0"),
     "dt_nan": (["--dt", "nan"], "dt must be in [1e-05, 0.05] s, got nan"),
     "dt_not_a_number": (["--dt", "fast"], "argument --dt: invalid float value: 'fast'"),
-    "duration_zero": (["--duration", "0"], "--duration must be > 0 s, got 0.0"),
-    "duration_negative": (["--duration", "-5"], "--duration must be > 0 s, got -5.0"),
-    "duration_nan": (["--duration", "nan"], "--duration must be > 0 s, got nan"),
-    "duration_inf": (["--duration", "inf"], "--duration must be > 0 s, got inf"),
+    "duration_zero": (["--duration", "0"], "--duration must be a finite number of seconds > 0, got 0.0"),
+    "duration_negative": (["--duration", "-5"], "--duration must be a finite number of seconds > 0, got -5.0"),
+    "duration_nan": (["--duration", "nan"], "--duration must be a finite number of seconds > 0, got nan"),
+    "duration_inf": (["--duration", "inf"], "--duration must be a finite number of seconds > 0, got inf"),
     "duration_huge": (["--duration", "1e7"], "--duration must be at most 48 h"),
     "wind_one_number": (["--wind", "5"], "--wind SPEED,DIR_DEG[,GAIN,TAU] expects 2-4 comma-separated numbers"),
     "wind_three_numbers": (["--wind", "5,0,1"], "--wind expects SPEED,DIR_DEG or SPEED,DIR_DEG,GAIN,TAU"),
@@ -65,6 +65,7 @@ BAD_RUNS: dict[str, tuple[list[str], str]] = {
     "waves_zero_period": (["--waves", "0,1"], "waves.period must be in [0.1, 60] s, got 0.0"),
     "waves_negative_gain": (["--waves", "5,-1"], "waves.gain must be in [0, 20], got -1.0"),
     "waves_huge_gain": (["--waves", "5,100"], "waves.gain must be in [0, 20], got 100.0"),
+    "waves_beyond_any_sea": (["--waves", "60,20"], "reach 1.53e+03 m (crest above calm water): beyond any sea"),
     "current_one_number": (["--current", "1"], "--current SPEED,DIR_DEG expects 2 comma-separated numbers"),
     "current_not_a_number": (["--current", "1,north"], "'north' is not a number"),
     "current_too_fast": (["--current", "50,0"], "current speed must be in [0, 10] m/s, got 50.0"),
@@ -83,6 +84,9 @@ BAD_RUNS: dict[str, tuple[list[str], str]] = {
     "unknown_option": (["--wnd", "5,0"], "unrecognized arguments: --wnd 5,0"),
     "out_under_a_file": (["--out", "{tmp}/a_file/run"], "a_file is a file, not a folder"),
     "out_is_a_file": (["--out", "{tmp}/a_file"], "a_file is a file, not a folder"),
+    "out_empty": (["--out", ""], "--out must name a folder, got an empty string"),
+    "out_dangling_symlink": (["--out", "{tmp}/dangling"], "dangling is a symlink to "),
+    "model_is_a_folder": (["--model", "{tmp}"], "is a folder, not a model file"),
     "model_missing_file": (["--model", "{tmp}/no_such_vessel.urdf"], "not found: "),
     "model_malformed_xml": (["--model", "{tmp}/malformed.urdf"], "malformed XML in "),
     "model_malformed_mjcf": (["--model", "{tmp}/malformed.xml"], "MuJoCo cannot compile "),
@@ -96,7 +100,8 @@ BAD_COMPARES: dict[str, tuple[list[str], str]] = {
     "nan_command": (["--command", "left=nan"], "--command left: value must be finite"),
     "unknown_maneuver": (["--maneuver", "loop"], "unknown maneuver 'loop'"),
     "dt_zero": (["--dt", "0"], "dt must be in [1e-05, 0.05] s"),
-    "duration_negative": (["--duration", "-1"], "--duration must be > 0 s"),
+    "duration_negative": (["--duration", "-1"], "--duration must be a finite number of seconds > 0"),
+    "speed_without_export_linear": (["--speed", "1"], "--speed sets the linearisation speed of --export-linear"),
     "wind_malformed": (["--wind", "5"], "--wind SPEED,DIR_DEG[,GAIN,TAU] expects 2-4"),
     "waves_out_of_range": (["--waves", "5,-1"], "waves.gain must be in [0, 20]"),
     "current_malformed": (["--current", "x,0"], "'x' is not a number"),
@@ -111,6 +116,7 @@ def bad_files(tmp_path_factory: pytest.TempPathFactory, wamv_dir: Path) -> Path:
     """A folder with a regular file, malformed descriptions and a WAM-V copy with a negative inertia."""
     root = tmp_path_factory.mktemp("bad_run_inputs")
     (root / "a_file").write_text("not a folder\n")
+    (root / "dangling").symlink_to(root / "no" / "such" / "target")
     (root / "malformed.urdf").write_text('<?xml version="1.0"?>\n<robot name="broken">\n  <link name="hull"\n')
     (root / "malformed.xml").write_text("<mujoco><worldbody><body name='hull'></worldbody>\n")
     copy = root / "negative_inertia"
@@ -313,3 +319,10 @@ def test_very_long_runs_are_thinned_to_a_million_rows_with_a_warning(capsys: pyt
         "43200000 steps: logging every 44th step (0.176 s) to keep log.csv under 1000000 rows; set --log-every to "
         "choose"
     )
+
+
+def test_high_seas_for_the_hull_warn_with_the_ratio(tmp_path: Path, capfd: pytest.CaptureFixture) -> None:
+    status = main(["run", "--waves", "8,2", "--duration", "0.2", "--out", str(tmp_path), "--no-plots", "--no-progress"])
+    err = capfd.readouterr().err
+    assert status == 0, err
+    assert "usv-mujoco: warning: waves of period 8 s and gain 2 reach 2.71 m" in err and "13 hull radii" in err

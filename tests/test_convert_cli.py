@@ -193,3 +193,21 @@ def test_bad_package_option_is_one_line(capsys: pytest.CaptureFixture, wamv_dir:
     )
     assert capsys.readouterr().err == "usv-mujoco: error: --package expects NAME=DIR, got 'nodir'\n"
     assert not (tmp_path / "x.xml").exists()
+
+
+def test_an_implausibly_light_model_converts_with_a_warning_and_run_refuses_it(
+    tmp_path: Path, wamv_dir: Path, capfd: pytest.CaptureFixture
+) -> None:
+    import re
+
+    copy = tmp_path / "light"
+    shutil.copytree(wamv_dir, copy, ignore=shutil.ignore_patterns("*.xml", "*.json", "*.py"))
+    for f in copy.glob("*.xacro"):
+        f.write_text(re.sub(r'<mass value="[^"]*"/>', '<mass value="1e-9"/>', f.read_text()))
+    out = tmp_path / "out" / "light.xml"
+    assert main(["convert", str(copy / "wamv.urdf.xacro"), "-o", str(out)]) == 0
+    err = capfd.readouterr().err
+    assert "usv-mujoco: warning: the vessel's mass (" in err and "'run' will refuse it" in err
+    status = main(["run", "--model", str(out), "--duration", "0.1", "--out", str(tmp_path / "r"), "--no-progress"])
+    err = capfd.readouterr().err
+    assert status == 2 and "is implausibly small for its hull" in err and "reserve buoyancy" in err

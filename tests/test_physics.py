@@ -213,3 +213,13 @@ def test_planar_state_equals_full_readout(wamv):
     s = sim.state()
     expected = (s.t, s.position[0], s.position[1], s.euler[2], s.nu[0], s.nu[1], s.nu[5])
     np.testing.assert_allclose(sim.planar_state(), expected, atol=1e-12)
+
+
+def test_an_implausibly_light_vessel_is_refused_with_the_reason(wamv):
+    from usv_mujoco.errors import UsvError
+    from usv_mujoco.hydrostatics import solve_equilibrium
+
+    with pytest.raises(UsvError, match=r"mass \(1e-09 kg\) is implausibly small .*reserve buoyancy"):
+        solve_equilibrium(wamv.params.buoyancy, 1e-9, wamv.com, wamv.gravity)
+    with pytest.raises(UsvError, match="too heavy to float"):
+        solve_equilibrium(wamv.params.buoyancy, 1e4, wamv.com, wamv.gravity)

@@ -26,6 +26,7 @@ from usv_mujoco.options import (
     parse_named_values,
     positive_int,
     run_command,
+    warn,
     waves_spec,
     wind_spec,
 )
@@ -97,6 +98,15 @@ def cmd_convert(args) -> int:
     from usv_mujoco.model import vessel_from_mjcf
 
     vessel = vessel_from_mjcf(result.mjcf_path, result.params)
+    from usv_mujoco.hydrostatics import MIN_MASS_FRACTION, carrying_capacity
+
+    capacity = carrying_capacity(vessel.params.buoyancy, vessel.gravity)
+    if not MIN_MASS_FRACTION * capacity <= vessel.mass < capacity:
+        warn(
+            f"the vessel's mass ({vessel.mass:.3g} kg) is outside what its hull can float "
+            f"({MIN_MASS_FRACTION * capacity:.3g} to {capacity:.1f} kg); 'run' will refuse it: check the <mass> "
+            "values of the description"
+        )
     summary = conversion_summary(result, vessel)
     if args.json:
         print(json.dumps(summary, indent=2))
@@ -188,7 +198,7 @@ def cmd_run(args) -> int:
         raise UsvError(flag_names(str(exc))) from None
     if prepared.simulation.compile_time > 2.0:
         info(f"compiled the force laws in {prepared.simulation.compile_time:.1f} s (a one-time cost: cached)")
-    out = check_out_dir(Path(args.out if args.out is not None else DEFAULT_OUT))
+    out = check_out_dir(args.out if args.out is not None else DEFAULT_OUT)
     # Output is written with the StopFlag still installed: a signal arriving
     # while log.csv and summary.json are written cannot lose them.
     # The StopFlag stays installed to the end: the first signal ends the run and decides the exit status;
@@ -273,7 +283,7 @@ def scenario_from_args(args):
     )
     if args.duration is not None:
         if not math.isfinite(args.duration) or args.duration <= 0:
-            raise UsvError(f"--duration must be > 0 s, got {args.duration}")
+            raise UsvError(f"--duration must be a finite number of seconds > 0, got {args.duration}")
         if args.duration > 48 * 3600:
             raise UsvError(f"--duration must be at most 48 h (172800 s), got {args.duration} s")
     if args.speed is not None and (not math.isfinite(args.speed) or abs(args.speed) > 10):

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-from pathlib import Path
 from typing import Any
 
 from usv_mujoco.compare import (
@@ -71,7 +70,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="print the 3-DOF M, C(nu0), D(nu0) and linearised A, B at --speed as JSON",
     )
-    p.add_argument("--speed", type=float, default=1.5, help="surge speed U [m/s] for --export-linear (default 1.5)")
+    p.add_argument("--speed", type=float, default=None, help="surge speed U [m/s] for --export-linear (default 1.5)")
     p.add_argument("--out", default="usv-compare", help="output folder (default ./usv-compare)")
     p.add_argument("--json", action="store_true", help="print the metrics as JSON")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -88,14 +87,17 @@ def cmd_compare(args) -> int:
     )
     from usv_mujoco.reports import clean_json, plot_comparison, write_json
 
+    if args.speed is not None and not args.export_linear:
+        raise UsvError("--speed sets the linearisation speed of --export-linear; the maneuvers have their own commands")
+    speed = 1.5 if args.speed is None else args.speed  # [m/s], the linearisation point
     vessel = load_from_args(args)
     if args.export_linear:
-        if not math.isfinite(args.speed) or abs(args.speed) > 20:
-            raise UsvError(f"--speed must be within ±20 m/s, got {args.speed}")
+        if not math.isfinite(speed) or abs(speed) > 20:
+            raise UsvError(f"--speed must be within ±20 m/s, got {speed}")
         model = Fossen3DOF(
             vessel.params, vessel.mass, float(vessel.inertia_com[2, 2]), tuple(vessel.com[:2]), form=args.form
         )
-        print(json.dumps(clean_json(model.linearize(args.speed)), indent=2))
+        print(json.dumps(clean_json(model.linearize(speed)), indent=2))
         return 0
     maneuvers = list(MANEUVERS) if args.maneuver == "all" else [args.maneuver]
     if args.closed_loop:
@@ -104,13 +106,13 @@ def cmd_compare(args) -> int:
         if m not in MANEUVERS and not args.closed_loop:
             raise UsvError(f"unknown maneuver {m!r}; choose from {', '.join(MANEUVERS)} or all")
     if args.duration is not None and (not math.isfinite(args.duration) or args.duration <= 0):
-        raise UsvError(f"--duration must be > 0 s, got {args.duration}")
+        raise UsvError(f"--duration must be a finite number of seconds > 0, got {args.duration}")
     if args.duration is not None and args.duration > 4 * 3600:
         raise UsvError(f"--duration must be at most 4 h per maneuver, got {args.duration} s")
     overrides = parse_named_values(args.command, "--command")
     check_thruster_inputs(vessel.params, overrides, {})  # unknown names refused, out-of-range values warned
     environment = build_environment(args)
-    out = check_out_dir(Path(args.out))
+    out = check_out_dir(args.out)
     metrics: dict[str, Any] = {"model": str(args.model), "form": args.form, "maneuvers": {}}
     interrupted = False
     with StopFlag() as stop:

@@ -6,10 +6,16 @@ traceback. Until the command's own handling is in place
 (:func:`usv_mujoco.options.run_command` for Ctrl-C, a command's StopFlag for
 SIGTERM), SIGINT and SIGTERM print one line and exit with 128 + the signal
 number (130, 143), unwinding normally so that no temporary file is left.
+
+The commands render nothing through MuJoCo, so ``MUJOCO_GL`` defaults to
+``disable`` here: importing MuJoCo then skips its OpenGL probe (which starts
+a helper Python process, ~60 ms, that a signal at start-up would leave
+printing a broken-pipe traceback). Set ``MUJOCO_GL`` to choose otherwise.
 """
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 from collections.abc import Sequence
@@ -23,6 +29,7 @@ def _interrupted_early(signum, _frame) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``usv-mujoco`` command line (see :func:`usv_mujoco.cli.main`); returns the exit status."""
+    os.environ.setdefault("MUJOCO_GL", "disable")
     try:
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, _interrupted_early)

@@ -193,6 +193,7 @@ def prepare(scenario: Scenario, vessel=None) -> Prepared:
         full_submersion=sc.vessel.full_submersion,
         initial=sc.initial.state(),
     )
+    check_waves(sim)
     commands = dict(sc.drive.commands)
     angles = {name: math.radians(deg) for name, deg in sc.drive.angles_deg}
     check_thruster_inputs(sim, commands, dict(sc.drive.angles_deg))
@@ -243,6 +244,27 @@ def check_thruster_inputs(sim: Simulation, commands: dict[str, float], angles_de
         for name in values:
             if name not in names:
                 raise UsvError(f"{what}: unknown thruster {name!r}; this vessel has: {', '.join(names)}")
+
+
+#: the largest wave amplitude accepted (sum of the components) [m]: beyond the highest seas on record
+MAX_WAVE_AMPLITUDE = 15.0
+#: waves higher than this many hull radii get a warning (the strip model is meant for moderate seas)
+WAVE_WARNING_RADII = 10.0
+
+
+def check_waves(sim: Simulation) -> None:
+    """Refuse waves beyond any real sea, warn for seas far above the hull (amplitudes of the PM components)."""
+    waves = sim.waves
+    if waves is None:
+        return
+    p = waves.params
+    amplitude = float(sum(waves.amplitudes))
+    where = f"waves of period {p.period:g} s and gain {p.gain:g} reach {amplitude:.3g} m (crest above calm water)"
+    if amplitude > MAX_WAVE_AMPLITUDE:
+        raise UsvError(f"{where}: beyond any sea on record (at most {MAX_WAVE_AMPLITUDE:g} m accepted); lower the gain")
+    radius = sim.params.buoyancy.hull_radius
+    if amplitude > WAVE_WARNING_RADII * radius:
+        warn(f"{where}, {amplitude / radius:.0f} hull radii: far beyond the moderate seas the strip model is for")
 
 
 def check_gusts(sim: Simulation) -> None:

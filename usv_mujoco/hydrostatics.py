@@ -33,6 +33,18 @@ class Equilibrium:
     drafts: tuple[float, ...]  # submergence per point [m]
 
 
+#: a vessel lighter than this fraction of what its hull can carry is refused (no meaningful draft)
+MIN_MASS_FRACTION = 1e-5
+
+
+def carrying_capacity(buoyancy: Buoyancy, gravity: float, full_submersion: bool = False) -> float:
+    """The largest mass [kg] the strip buoyancy can carry (every slice at its deepest, R or 2R)."""
+    r = buoyancy.hull_radius
+    h_max = 2 * r if full_submersion else r
+    k = buoyancy.fluid_density * buoyancy.gravity * buoyancy.slice_length
+    return k * len(buoyancy.points) * segment_area(r, h_max) / gravity
+
+
 def solve_equilibrium(
     buoyancy: Buoyancy,
     mass: float,
@@ -46,10 +58,16 @@ def solve_equilibrium(
     k = buoyancy.fluid_density * buoyancy.gravity * buoyancy.slice_length
     pts = np.asarray(buoyancy.points, dtype=float)
     weight = mass * gravity
-    if weight >= k * len(pts) * segment_area(r, h_max) * (1 - 1e-9):
+    capacity = carrying_capacity(buoyancy, gravity, full_submersion)
+    if weight >= capacity * gravity * (1 - 1e-9):
         raise UsvError(
-            f"the vessel ({mass:.1f} kg) is too heavy to float: buoyancy can carry at most "
-            f"{k * len(pts) * segment_area(r, h_max) / gravity:.1f} kg"
+            f"the vessel ({mass:.1f} kg) is too heavy to float: buoyancy can carry at most {capacity:.1f} kg"
+        )
+    if mass < MIN_MASS_FRACTION * capacity:
+        raise UsvError(
+            f"the vessel's mass ({mass:.3g} kg) is implausibly small for its hull, which can carry {capacity:.1f} kg "
+            f"(reserve buoyancy {capacity / max(mass, 1e-300):.3g}x): it would float on the surface with no "
+            "draft; check the <mass> values of the description"
         )
     xc, zc = float(com_body[0]), float(com_body[2])
     z, th = -0.5 * r, 0.0
@@ -86,7 +104,10 @@ def solve_equilibrium(
         z += scale * step[0]
         th += scale * step[1]
     else:
-        raise UsvError("hydrostatic equilibrium did not converge")
+        raise UsvError(
+            f"hydrostatic equilibrium did not converge for a {mass:.3g} kg vessel with CoM at "
+            f"({xc:.3g}, {zc:.3g}) m: check the masses and the buoyancy points of the description"
+        )
     c, s = math.cos(th), math.sin(th)
     drafts = tuple(min(max(buoyancy.water_level - (z - x * s + zp * c), 0.0), h_max) for x, _, zp in pts)
     stiffness = sum(k * segment_area_derivative(r, h) for h in drafts)

@@ -145,6 +145,10 @@ def load_vessel(
     path = Path(text).expanduser()
     if not path.exists():
         raise DescriptionError(f"model file not found: {path}")
+    if path.is_dir():
+        raise DescriptionError(
+            f"model {path} is a folder, not a model file: give the .urdf.xacro, .urdf or MJCF .xml inside it"
+        )
     if path.suffix == ".xml":
         return vessel_from_mjcf(path)
     workdir = tempfile.TemporaryDirectory(prefix="usv-mujoco-")

@@ -122,14 +122,18 @@ def parse_current(text: str | None):
     return None if text is None else current_spec(text).params()
 
 
-def check_out_dir(path: Path) -> Path:
+def check_out_dir(path: str | Path) -> Path:
     """Make sure ``path`` is, or can be created as, a writable folder (before any work).
 
     Leaves the file system as it was: folders created for the check are
     removed again, so bad input rejected later leaves no output behind. The
     command creates the folder when it writes (:func:`make_out_dir`).
     """
+    if not str(path).strip():
+        raise UsvError("--out must name a folder, got an empty string")
     path = Path(path)
+    if path.is_symlink() and not path.exists():
+        raise UsvError(f"--out {path} is a symlink to {os.readlink(path)}, which does not exist")
     missing = []
     probe = path
     while not probe.exists() and not probe.is_symlink() and probe != probe.parent:
