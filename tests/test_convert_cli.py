@@ -211,3 +211,36 @@ def test_an_implausibly_light_model_converts_with_a_warning_and_run_refuses_it(
     status = main(["run", "--model", str(out), "--duration", "0.1", "--out", str(tmp_path / "r"), "--no-progress"])
     err = capfd.readouterr().err
     assert status == 2 and "is implausibly small for its hull" in err and "reserve buoyancy" in err
+
+
+def test_convert_regenerates_its_own_outputs_and_refuses_foreign_files(
+    tmp_path: Path, wamv_dir: Path, capfd: pytest.CaptureFixture
+) -> None:
+    source = str(wamv_dir / "wamv.urdf.xacro")
+    out = tmp_path / "out" / "boat.xml"
+    assert main(["convert", source, "-o", str(out)]) == 0
+    assert main(["convert", source, "-o", str(out)]) == 0  # its own outputs: regenerated
+    capfd.readouterr()
+    foreign = tmp_path / "notes.xml"
+    foreign.write_text("<my>notes</my>\n")
+    assert main(["convert", source, "-o", str(foreign)]) == 2
+    err = capfd.readouterr().err
+    assert "notes.xml exists and was not written by usv-mujoco convert; --force replaces it" in err
+    assert foreign.read_text() == "<my>notes</my>\n"
+    assert main(["convert", source, "-o", str(foreign), "--force"]) == 0
+    mesh = next((tmp_path / "out" / "assets").iterdir())
+    fresh = tmp_path / "fresh" / "boat.xml"
+    (fresh.parent / "assets").mkdir(parents=True)
+    (fresh.parent / "assets" / mesh.name).write_bytes(b"someone else's mesh")
+    assert main(["convert", source, "-o", str(fresh)]) == 2
+    assert "is not a mesh of an earlier conversion" in capfd.readouterr().err
+    assert (fresh.parent / "assets" / mesh.name).read_bytes() == b"someone else's mesh"
+    assert not fresh.exists()
+
+
+def test_convert_refuses_a_dangling_symlink_folder(tmp_path: Path, wamv_dir: Path, capfd) -> None:
+    link = tmp_path / "link"
+    link.symlink_to(tmp_path / "elsewhere" / "deep")
+    status = main(["convert", str(wamv_dir / "wamv.urdf.xacro"), "-o", str(link / "boat.xml")])
+    assert status == 2 and "is a symlink to" in capfd.readouterr().err
+    assert not (tmp_path / "elsewhere").exists()

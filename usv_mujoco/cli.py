@@ -94,6 +94,7 @@ def cmd_convert(args) -> int:
         parse_package_mappings(args.package),
         parse_xacro_args(args.arg),
         collada_up_axis=args.collada_up_axis,
+        force=args.force,
     )
     from usv_mujoco.model import vessel_from_mjcf
 
@@ -405,6 +406,12 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="rotate Collada meshes by their <up_axis> (Y_UP/X_UP -> z up). Off by default: Gazebo ignores the "
         "tag and the VRX Y_UP meshes (sensor posts) are laid out for that; <unit meter> is always applied",
+    )
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="replace existing files that an earlier conversion did not write (the MJCF, its sidecar, meshes in "
+        "assets/); without it they are refused, and convert's own earlier outputs are regenerated",
     )
     p.set_defaults(func=cmd_convert)
 
