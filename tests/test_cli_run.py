@@ -326,3 +326,10 @@ def test_high_seas_for_the_hull_warn_with_the_ratio(tmp_path: Path, capfd: pytes
     err = capfd.readouterr().err
     assert status == 0, err
     assert "usv-mujoco: warning: waves of period 8 s and gain 2 reach 2.71 m" in err and "13 hull radii" in err
+
+
+def test_compare_warns_once_about_a_clamped_command(tmp_path: Path, capfd: pytest.CaptureFixture) -> None:
+    argv = ["compare", "--maneuver", "speed-step", "--duration", "0.5", "--command", "left=5"]
+    assert main([*argv, "--out", str(tmp_path), "--no-progress"]) == 0
+    warnings_ = [line for line in capfd.readouterr().err.splitlines() if line.startswith(WARNING)]
+    assert warnings_ == ["usv-mujoco: warning: command left=5 is outside [-1, 1]; clamped to 1"]

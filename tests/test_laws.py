@@ -193,7 +193,7 @@ def test_saturation_sets_the_flag_only_when_thrust_is_clamped():
 
 
 def test_bank_flags_a_clamped_command_and_warns_once():
-    bank = ThrusterBank((Thruster(name="a", mapping=GLF),), np.zeros(3))
+    bank = ThrusterBank((Thruster(name="a", mapping=GLF),))
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         bank.set_commands({"a": 5.0}, None)

@@ -21,6 +21,7 @@ from usv_mujoco.options import (
     add_model_args,
     check_out_dir,
     current_spec,
+    flag_names,
     info,
     make_out_dir,
     parse_named_values,
@@ -250,18 +251,6 @@ def write_plots(result, out: Path) -> None:
         info(f"plots skipped (interrupted); log.csv and summary.json are complete in {out}")
     except OSError as exc:
         raise UsvError(f"cannot write the plots in {out}: {exc.strerror or exc}") from None
-
-
-#: scenario field → the flag that sets it, for error messages about command-line values
-FLAG_OF_FIELD = {"command:": "--command:", "angle:": "--angle:", "control_period ": "--control-period "}
-
-
-def flag_names(message: str) -> str:
-    """An error about a scenario field, reworded with the flag a command-line user typed."""
-    for field_name, flag in FLAG_OF_FIELD.items():
-        if message.startswith(field_name):
-            return flag + message[len(field_name) :]
-    return message
 
 
 def scenario_from_args(args):

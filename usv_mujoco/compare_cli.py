@@ -78,10 +78,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_compare(args) -> int:
+    from usv_mujoco.experiment import check_thruster_inputs
     from usv_mujoco.options import (
         build_environment,
         check_out_dir,
-        check_thruster_inputs,
+        flag_names,
         load_from_args,
         parse_named_values,
     )
@@ -110,7 +111,10 @@ def cmd_compare(args) -> int:
     if args.duration is not None and args.duration > 4 * 3600:
         raise UsvError(f"--duration must be at most 4 h per maneuver, got {args.duration} s")
     overrides = parse_named_values(args.command, "--command")
-    check_thruster_inputs(vessel.params, overrides, {})  # unknown names refused, out-of-range values warned
+    try:  # unknown names refused; out-of-range values are warned about once by the thrusters
+        check_thruster_inputs(vessel.params, overrides, {})
+    except UsvError as exc:
+        raise UsvError(flag_names(str(exc))) from None
     environment = build_environment(args)
     out = check_out_dir(args.out)
     metrics: dict[str, Any] = {"model": str(args.model), "form": args.form, "maneuvers": {}}

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -196,7 +197,7 @@ def prepare(scenario: Scenario, vessel=None) -> Prepared:
     check_waves(sim)
     commands = dict(sc.drive.commands)
     angles = {name: math.radians(deg) for name, deg in sc.drive.angles_deg}
-    check_thruster_inputs(sim, commands, dict(sc.drive.angles_deg))
+    check_thruster_inputs(sim.params, commands, dict(sc.drive.angles_deg))
     check_gusts(sim)
     n_steps = int(math.floor(sc.duration / sim.dt + 0.5))
     record_every = sc.log_every if sc.log_every is not None else thinning(n_steps, sim.dt)
@@ -237,9 +238,10 @@ def run(scenario: Scenario, stop: StopFlag | None = None, progress: bool = False
 
 
 # ------------------------------------------------------------------ checks
-def check_thruster_inputs(sim: Simulation, commands: dict[str, float], angles_deg: dict[str, float]) -> None:
-    """Refuse unknown thruster names (out-of-range values are clamped with a warning by the thrusters)."""
-    names = tuple(sim.params.thruster_names)
+def check_thruster_inputs(params, commands: Mapping[str, float], angles_deg: Mapping[str, float]) -> None:
+    """Refuse unknown thruster names of a vessel's ``params`` (out-of-range values are clamped, with one
+    warning each, by the thrusters themselves)."""
+    names = tuple(params.thruster_names)
     for what, values in (("command", commands), ("angle", angles_deg)):
         for name in values:
             if name not in names:

@@ -78,7 +78,7 @@ class Fleet:
         self.qadr = self.model.jnt_qposadr[joints].astype(np.int64)
         self.vadr = self.model.jnt_dofadr[joints].astype(np.int64)
         self.state = fastpath.KernelState(n, len(base.params.thrusters))
-        self.thrusters = [ThrusterBank(base.params.thrusters, base.com, state=self.state.ts[i]) for i in range(n)]
+        self.thrusters = [ThrusterBank(base.params.thrusters, state=self.state.ts[i]) for i in range(n)]
         seed = self.template.environment.seed
         self.rngs = np.random.default_rng(seed).spawn(n)
         self.steps = 0

@@ -28,8 +28,8 @@ __all__ = [
     "add_model_args",
     "build_environment",
     "check_out_dir",
-    "check_thruster_inputs",
     "current_spec",
+    "flag_names",
     "info",
     "int_at_least",
     "load_from_args",
@@ -267,26 +267,16 @@ def load_from_args(args):
     return load_vessel(args.model, parse_package_mappings(args.package), parse_xacro_args(args.arg))
 
 
-def check_thruster_inputs(params, commands: dict[str, float], angles: dict[str, float]) -> None:
-    """Refuse unknown thruster names; warn about commands/angles that will be clamped.
+#: scenario field → the flag that sets it, for error messages about command-line values
+FLAG_OF_FIELD = {"command:": "--command:", "angle:": "--angle:", "control_period ": "--control-period "}
 
-    Args:
-        params: the vessel's VesselParams.
-        commands / angles: by thruster name, as parsed from ``--command`` / ``--angle``.
-    """
-    names = tuple(params.thruster_names)
-    for option, values in (("--command", commands), ("--angle", angles)):
-        for name in values:
-            if name not in names:
-                raise UsvError(f"{option}: unknown thruster {name!r}; this vessel has: {', '.join(names)}")
-    for name, value in commands.items():
-        lo, hi = params.thruster(name).mapping.command_range
-        if not lo <= value <= hi:
-            warn(f"command {name}={value:g} is outside [{lo:g}, {hi:g}]; clamped to {min(max(value, lo), hi):g}")
-    for name, value in angles.items():
-        lim = params.thruster(name).max_angle
-        if abs(value) > lim:
-            warn(f"angle {name}={value:g} rad is outside ±{lim:g} rad; clamped to {math.copysign(lim, value):g}")
+
+def flag_names(message: str) -> str:
+    """An error about a scenario field, reworded with the flag a command-line user typed."""
+    for field_name, flag in FLAG_OF_FIELD.items():
+        if message.startswith(field_name):
+            return flag + message[len(field_name) :]
+    return message
 
 
 #: a value that argparse would take for an option: "-1,0", "-10,5;20,5", "-.5,3"

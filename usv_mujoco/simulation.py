@@ -159,7 +159,7 @@ class Simulation:
         self.gravity_world = self.model.opt.gravity.copy()
         # state shared with the compiled kernel (leading axis: one vessel)
         self._ks = fastpath.KernelState(1, len(self.params.thrusters))
-        self.thrusters = ThrusterBank(self.params.thrusters, self.com, state=self._ks.ts[0])
+        self.thrusters = ThrusterBank(self.params.thrusters, state=self._ks.ts[0])
         self.added_mass = AddedMass(self.mass, self.vessel.inertia_com, self.params.hydrodynamics.added_mass)
         self.equilibrium: Equilibrium = solve_equilibrium(
             self.params.buoyancy, self.mass, self.com, self.vessel.gravity, full_submersion
@@ -210,7 +210,6 @@ class Simulation:
         #: generator of the gust deviates (spawned from the seed)
         self.gust_rng = gust_rng
         self.current_world = env.current.velocity_world() if env.current is not None else np.zeros(3)
-        self.has_current = bool(np.any(self.current_world != 0.0))
         self._ks.restart_gusts()
         #: (1,) :data:`usv_mujoco.fastpath.VESSEL_LAW` record: every law's parameters in this environment
         self.laws = fastpath.vessel_law(

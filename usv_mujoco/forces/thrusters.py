@@ -279,14 +279,13 @@ def thrust_of_command(mapping: ThrustMapping, command: float) -> float:
 class ThrusterBank:
     """Commands, angles and thrust state of a vessel's thrusters (the compiled step updates the state)."""
 
-    def __init__(self, thrusters: tuple[Thruster, ...], com_body: np.ndarray, state: np.ndarray | None = None) -> None:
-        """Args: thrusters; com_body: CoM in body axes [m]; state: optional (4, n) array to keep
-        commands, angles, thrust and saturation (0/1) in (the compiled kernel shares it)."""
+    def __init__(self, thrusters: tuple[Thruster, ...], state: np.ndarray | None = None) -> None:
+        """Args: thrusters; state: optional (4, n) array to keep commands, angles, thrust and
+        saturation (0/1) in (the compiled kernel shares it and advances the thrust)."""
         self.thrusters = thrusters
         self.names = tuple(t.name for t in thrusters)
         self.index = {n: i for i, n in enumerate(self.names)}
         n = len(thrusters)
-        self.com = np.asarray(com_body, dtype=float)
         #: (1,) :data:`THRUSTERS_LAW` record of these thrusters
         self.law = thrusters_law(thrusters)
         self._records = tuple(self.law[0].thrusters[i] for i in range(n))  # each thruster's record (a view)
@@ -338,12 +337,6 @@ class ThrusterBank:
             return self.index[name]
         except KeyError:
             raise UsvError(f"unknown thruster {name!r}; this vessel has: {', '.join(self.names)}") from None
-
-    def update(self, dt: float) -> np.ndarray:
-        """Advance thrust toward the commanded thrust over ``dt`` [s]; the total wrench [N, N m] about the CoM."""
-        com = (float(self.com[0]), float(self.com[1]), float(self.com[2]))
-        states = self.state.reshape(1, *self.state.shape)  # a view: the update lands in self.state
-        return np.array(thrusters_step(self.law[0], states, 0, float(dt), com))
 
     def point_and_direction(self, i: int) -> tuple[np.ndarray, np.ndarray]:
         """Application point and unit direction of thruster i at its angle (body axes)."""
