@@ -292,11 +292,8 @@ def thinning(n_steps: int, dt: float) -> int:
 def command_schedule(sim: Simulation, sc: Scenario):
     """``f(t) -> commands or None`` of the open-loop command steps (each applied once, from its time on)."""
     steps = [(s.t, dict(s.commands)) for s in sc.drive.steps]
-    names = tuple(sim.params.thruster_names)
     for _, values in steps:
-        for name in values:
-            if name not in names:
-                raise UsvError(f"command: unknown thruster {name!r}; this vessel has: {', '.join(names)}")
+        check_thruster_inputs(sim.params, values, {})
     pending = list(steps)
 
     def at(t: float):

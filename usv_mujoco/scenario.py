@@ -55,7 +55,7 @@ from __future__ import annotations
 import math
 import sys
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -400,10 +400,6 @@ class Scenario:
             lines += ["", f"[{section}]"]
             lines += [f"{k} = {_toml_value(v)}" for k, v in d[section].items()]
         return "\n".join(lines) + "\n"
-
-    def with_changes(self, **changes: Any) -> Scenario:
-        """A copy with top-level fields replaced (``dataclasses.replace``)."""
-        return replace(self, **changes)
 
 
 def builtin_scenario(name: str) -> Scenario:
