@@ -117,3 +117,28 @@ def test_a_signal_during_the_3dof_replay_ends_it_and_marks_the_maneuver(tmp_path
     mujoco_log, fossen_log = read_csv(out / "mujoco.csv"), read_csv(out / "fossen3dof.csv")
     assert len(mujoco_log["t"]) == 15001  # the MuJoCo run had finished
     assert 2 < len(fossen_log["t"]) < 1000  # the replay stopped at the signal
+
+
+def test_the_first_of_two_signals_pending_together_decides():
+    """SIGTERM then SIGINT during one long C call: Python would run SIGINT's handler first (it runs pending
+    handlers in numeric order); the flag still reports the one the operating system delivered first."""
+    import os
+    import threading
+
+    from usv_mujoco.runner import StopFlag
+
+    def send() -> None:
+        time.sleep(0.05)
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(0.01)
+        os.kill(os.getpid(), signal.SIGINT)
+
+    big = np.random.default_rng(0).random((1500, 1500))
+    with StopFlag() as stop, stop.shield():
+        sender = threading.Thread(target=send)
+        sender.start()
+        start = time.perf_counter()
+        while time.perf_counter() - start < 0.3:  # C calls, each much longer than the 10 ms between signals
+            big @ big
+        sender.join()
+    assert stop.signal_name == "SIGTERM" and stop.exit_status == 143

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import os
 import signal
 import sys
 import time
@@ -50,15 +51,30 @@ class StopFlag:
         self.signum = 0
         self._saved: dict[int, object] = {}
         self._shielded = 0
+        self._wakeup: tuple[int, int] | None = None  # pipe the C-level handler writes arriving signals to
+        self._saved_wakeup = -1
+
+    def _first_arrived(self, signum: int) -> int:
+        """The signal that arrived first: Python runs pending handlers in signal-number order, so two
+        signals during one long C call would otherwise look like SIGINT came first. The wakeup pipe
+        holds them in the order the operating system delivered them."""
+        if self._wakeup is None:
+            return signum
+        try:
+            arrived = os.read(self._wakeup[0], 64)
+        except OSError:  # nothing pending (BlockingIOError) or the pipe is gone
+            return signum
+        return arrived[0] if arrived else signum
 
     def _handler(self, signum, frame) -> None:  # noqa: ARG002
         if self.requested:
             if self._shielded:
                 return  # the outputs are being written: finish them; the first signal decides the exit status
             raise KeyboardInterrupt
+        first = self._first_arrived(int(signum))
         self.requested = True
-        self.signum = int(signum)
-        self.signal_name = signal.Signals(signum).name
+        self.signum = first
+        self.signal_name = signal.Signals(first).name
 
     @contextlib.contextmanager
     def shield(self):
@@ -80,12 +96,27 @@ class StopFlag:
                 self._saved[sig] = signal.signal(sig, self._handler)
             except ValueError:  # not in the main thread
                 pass
+        if self._saved:
+            r, w = os.pipe()
+            os.set_blocking(r, False)
+            os.set_blocking(w, False)
+            try:
+                self._saved_wakeup = signal.set_wakeup_fd(w, warn_on_full_buffer=False)
+                self._wakeup = (r, w)
+            except ValueError:  # pragma: no cover - main thread checked above
+                os.close(r)
+                os.close(w)
         return self
 
     def __exit__(self, *exc) -> None:
         for sig, handler in self._saved.items():
             signal.signal(sig, handler)  # type: ignore[arg-type]
         self._saved.clear()
+        if self._wakeup is not None:
+            signal.set_wakeup_fd(self._saved_wakeup)
+            for fd in self._wakeup:
+                os.close(fd)
+            self._wakeup = None
 
 
 class Progress:
