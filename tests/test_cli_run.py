@@ -91,6 +91,8 @@ BAD_RUNS: dict[str, tuple[list[str], str]] = {
     "model_malformed_xml": (["--model", "{tmp}/malformed.urdf"], "malformed XML in "),
     "model_malformed_mjcf": (["--model", "{tmp}/malformed.xml"], "MuJoCo cannot compile "),
     "model_negative_mass": (["--arg", "hull_mass=-5"], "mass must be >= 0, got -5.0"),
+    "model_undeclared_arg": (["--arg", "hull_mas=200"], "xacro argument 'hull_mas' is not an argument of "),
+    "mjcf_with_arg": (["--model", "{tmp}/malformed.xml", "--arg", "hull_mass=200"], "is an MJCF model: xacro arg"),
     "model_negative_inertia": (["--model", "{tmp}/negative_inertia/wamv.urdf.xacro"], "inertia diagonal must be >= 0"),
 }
 

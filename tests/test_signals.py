@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from usv_mujoco.recorder import read_csv
+from usv_mujoco.recorder import STATE_COLUMNS, read_csv
 from usv_mujoco.scenario import Scenario
 
 
@@ -72,25 +72,53 @@ def test_ctrl_c_during_start_up_is_one_line(tmp_path: Path, delay: float):
     assert "usv-mujoco: interrupted" in err.splitlines() and "Traceback" not in err, err
 
 
-def test_a_signal_during_the_final_writes_keeps_them_and_its_exit_status(tmp_path: Path, monkeypatch):
-    """SIGTERM twice while log.csv is being written: the files are completed, the status is 143."""
+def test_a_signal_during_the_final_writes_keeps_them_and_its_exit_status(tmp_path: Path, monkeypatch, capfd):
+    """SIGTERM twice as log.csv's last rows are written: the files are completed, the plots skipped, the
+    status is 143."""
     import os
 
     from usv_mujoco import cli
-    from usv_mujoco.recorder import Recorder
+    from usv_mujoco.recorder import CsvStream
 
-    original = Recorder.write_csv
+    original = CsvStream.commit
 
-    def write_csv(self, path):
-        os.kill(os.getpid(), signal.SIGTERM)  # the first signal arrives as the writes start...
+    def commit(self):
+        os.kill(os.getpid(), signal.SIGTERM)  # the first signal arrives as the final writes start...
         os.kill(os.getpid(), signal.SIGTERM)  # ...and an impatient second one
-        return original(self, path)
+        return original(self)
 
-    monkeypatch.setattr(Recorder, "write_csv", write_csv)
+    monkeypatch.setattr(CsvStream, "commit", commit)
     out = tmp_path / "w"
-    status = cli.main(["run", "--duration", "1", "--out", str(out), "--no-plots", "--no-progress"])
+    status = cli.main(["run", "--duration", "1", "--out", str(out), "--no-progress"])
     assert status == 143
     check_outputs(out)
+    assert not list(out.glob("*.png"))  # the second signal skipped the plots, and only them
+    assert "plots skipped (interrupted again)" in capfd.readouterr().err
+
+
+def test_the_log_is_a_parseable_prefix_while_the_run_goes_even_if_killed(tmp_path: Path):
+    """log.csv grows by whole chunks of rows while running: SIGKILL (no handler can run) leaves its
+    temporary file with the header and complete rows, the run's first seconds in order."""
+    out = tmp_path / "k"
+    p = start(out, duration=600.0)
+    try:
+        deadline = time.monotonic() + 60
+        partial: list[Path] = []
+        while time.monotonic() < deadline and p.poll() is None:
+            partial = list(out.glob(".log.csv.*.tmp")) if out.exists() else []
+            if partial and partial[0].stat().st_size > 200_000:
+                break
+            time.sleep(0.1)
+        assert partial, "no log is being written while the run goes"
+    finally:
+        p.kill()
+        p.communicate(timeout=60)
+    log = read_csv(partial[0])
+    n = len(log["t"])
+    assert n >= 4096 and n % 4096 == 0  # whole chunks only
+    assert log["t"][0] == 0.0 and np.all(np.diff(log["t"]) > 0)
+    assert np.all(np.isfinite(np.column_stack([log[c] for c in STATE_COLUMNS])))
+    assert not (out / "log.csv").exists()  # the name appears only for a finished log
 
 
 def test_a_signal_during_the_3dof_replay_ends_it_and_marks_the_maneuver(tmp_path: Path, monkeypatch):
@@ -134,7 +162,7 @@ def test_the_first_of_two_signals_pending_together_decides():
         os.kill(os.getpid(), signal.SIGINT)
 
     big = np.random.default_rng(0).random((1500, 1500))
-    with StopFlag() as stop, stop.shield():
+    with StopFlag() as stop:
         sender = threading.Thread(target=send)
         sender.start()
         start = time.perf_counter()
@@ -142,3 +170,34 @@ def test_the_first_of_two_signals_pending_together_decides():
             big @ big
         sender.join()
     assert stop.signal_name == "SIGTERM" and stop.exit_status == 143
+    assert stop.repeated  # the second one was noted, and raised nothing
+
+
+def test_compare_all_interrupted_as_a_maneuver_starts_leaves_no_stub(tmp_path: Path, monkeypatch):
+    """A signal just as the second maneuver starts: the first one's folder is complete, the second is marked
+    interrupted in metrics.json with no folder of empty logs, and the rest are listed as not run."""
+    import os
+
+    from usv_mujoco import cli, compare_cli
+
+    original = compare_cli.run_pair
+    calls = {"n": 0}
+
+    def run_pair(*args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            os.kill(os.getpid(), signal.SIGINT)
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(compare_cli, "run_pair", run_pair)
+    out = tmp_path / "all"
+    status = cli.main(["compare", "--maneuver", "all", "--duration", "5", "--out", str(out), "--no-progress"])
+    assert status == 130
+    metrics = json.loads((out / "metrics.json").read_text())
+    first, second, *rest = compare_cli.MANEUVERS
+    assert metrics["interrupted"] is True
+    assert metrics["maneuvers"][first]["interrupted"] is False and metrics["maneuvers"][first]["duration"] > 4.9
+    assert metrics["maneuvers"][second] == {"interrupted": True, "samples": 0, "written": False}
+    assert metrics["not_run"] == rest
+    assert sorted(p.name for p in out.iterdir()) == sorted([first, "metrics.json"])
+    assert len(read_csv(out / first / "mujoco.csv")["t"]) > 100

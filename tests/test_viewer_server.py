@@ -143,15 +143,25 @@ def test_cli_rejects_bad_options(capsys, argv, message):
     assert capsys.readouterr().err == f"usv-mujoco: error: {message}\n"
 
 
-def test_non_loopback_host_warns(monkeypatch, capsys):
-    def refuse(self):
-        raise UsvError("not starting in this test")
+def test_non_loopback_host_warns_with_the_port_it_bound(monkeypatch, capsys):
+    """--port 0 binds any free port: the warning names that port, not 0."""
 
-    monkeypatch.setattr(ViewerServer, "start", refuse)
+    def pretend_start(self):
+        self.requested_port = 43210  # as if the system had given this port
+        return self
+
+    def no_url(self):
+        raise UsvError("not serving in this test")
+
+    monkeypatch.setattr(ViewerServer, "start", pretend_start)
+    monkeypatch.setattr(ViewerServer, "url", property(no_url))
     assert main(["view", "--host", "0.0.0.0", "--port", "0"]) == 2
     err = capsys.readouterr().err.splitlines()
-    assert err[0].startswith("usv-mujoco: warning: --host 0.0.0.0 serves the viewer beyond this machine")
-    assert err[1] == "usv-mujoco: error: not starting in this test"
+    assert err[0] == (
+        "usv-mujoco: warning: --host 0.0.0.0 serves the viewer beyond this machine: anyone who can reach port "
+        "43210 can watch and control the simulation"
+    )
+    assert err[1] == "usv-mujoco: error: not serving in this test"
     assert is_loopback("127.0.0.1") and is_loopback("localhost") and is_loopback("::1")
     assert not is_loopback("0.0.0.0") and not is_loopback("192.168.1.2")
 

@@ -160,3 +160,17 @@ def test_vrx_thruster_config_arg_selects_the_layout(vrx1_xacro: Path, config: st
     expected = len(re.findall(r"<xacro:engine\b", layout.read_text()))
     urdf = expand_xacro(vrx1_xacro, PackageResolver(vrx1_xacro), {"thruster_config": config})
     assert len(ET.fromstring(urdf).findall(".//plugin/thruster")) == expected
+
+
+def test_an_argument_the_description_does_not_declare_is_refused(two_packages: Path) -> None:
+    with pytest.raises(DescriptionError) as err:
+        expand_xacro(two_packages, PackageResolver(two_packages), {"mas": "2", "flavour": "fancy"})
+    assert str(err.value) == (f"xacro argument 'mas' is not an argument of {two_packages} (it declares: flavour, mass)")
+
+
+def test_an_argument_read_with_arg_but_never_declared_is_accepted(tmp_path: Path) -> None:
+    """``$(arg name)`` without a ``<xacro:arg>`` is how a launch file passes arguments: the name is used."""
+    entry = tmp_path / "r.urdf.xacro"
+    entry.write_text(f'<robot {XACRO_NS} name="r"><link name="$(arg link_name)"/></robot>')
+    urdf = expand_xacro(entry, PackageResolver(tmp_path), {"link_name": "hull"})
+    assert [link.get("name") for link in ET.fromstring(urdf).iter("link")] == ["hull"]

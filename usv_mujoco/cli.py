@@ -23,7 +23,7 @@ from usv_mujoco.options import (
     current_spec,
     flag_names,
     info,
-    make_out_dir,
+    output_folder,
     parse_named_values,
     positive_int,
     run_command,
@@ -56,7 +56,8 @@ an unknown thruster name or a NaN/inf value is refused. --speed, --heading,
 --waypoints and --scenario run the closed-loop autopilot instead.
 
 outputs (in --out, created if missing; every file is written to a temporary
-file and renamed, so no half-written file is left): scenario.toml, log.csv
+file and renamed, so no half-written file is left; log.csv is written while
+the run goes, so an interrupted run keeps every row): scenario.toml, log.csv
 (t,x,y,z,roll,pitch,yaw,u,v,w,p,q,r, then cmd_<thruster>,thrust_<thruster> per
 thruster, then angle_<thruster>,sat_<thruster>), summary.json, track.png,
 speeds.png, attitude.png, thrust.png (scope.png in closed loop).
@@ -201,20 +202,18 @@ def cmd_run(args) -> int:
     if prepared.simulation.compile_time > 2.0:
         info(f"compiled the force laws in {prepared.simulation.compile_time:.1f} s (a one-time cost: cached)")
     out = check_out_dir(args.out if args.out is not None else DEFAULT_OUT)
-    # Output is written with the StopFlag still installed: a signal arriving
-    # while log.csv and summary.json are written cannot lose them.
+    # log.csv is streamed while the run goes (a prefix of whole rows at any moment).
     # The StopFlag stays installed to the end: the first signal ends the run and decides the exit status;
-    # while the outputs are written (and the result printed) further signals wait; during the optional
-    # plots a second one skips the rest of them.
+    # later ones never cut a write short: they skip the plots not yet drawn.
     with StopFlag() as stop:
-        result = prepared.run(stop=stop, progress=not args.no_progress)
-        with stop.shield():
-            write_run_outputs(result, out)
+        with output_folder(out):  # log.csv could not be written (its temporary file is gone): no empty folder
+            result = prepared.run(stop=stop, progress=not args.no_progress, log_path=out / "log.csv")
+        write_run_outputs(result, out)
         rec = result.recorder
-        if not args.no_plots and rec.n > 1:
-            write_plots(result, out)
-        with stop.shield():
-            report_run(result, out, as_json=args.json, plots=not args.no_plots and rec.n > 1)
+        plots = not args.no_plots and rec.n > 1
+        if plots:
+            write_plots(result, out, stop)
+        report_run(result, out, as_json=args.json, plots=plots and not stop.repeated)
         status = result.exit_status or stop.exit_status  # a signal during the final writes still counts
     if result.error:
         raise UsvError(result.error)
@@ -238,19 +237,19 @@ def report_run(result, out: Path, as_json: bool, plots: bool) -> None:
     )
 
 
-def write_plots(result, out: Path) -> None:
+def write_plots(result, out: Path, stop) -> None:
     """The run's PNG plots; a signal while they are drawn skips the rest (the log is already written)."""
     from usv_mujoco.reports import plot_run
 
     rec = result.recorder
     try:
-        plot_run(rec, result.simulation.thrusters.names, out)
-        if result.report is not None:
+        plot_run(rec, result.simulation.thrusters.names, out, should_stop=lambda: stop.repeated)
+        if result.report is not None and not stop.repeated:
             result.report.plot(rec, out)
-    except KeyboardInterrupt:
-        info(f"plots skipped (interrupted); log.csv and summary.json are complete in {out}")
     except OSError as exc:
         raise UsvError(f"cannot write the plots in {out}: {exc.strerror or exc}") from None
+    if stop.repeated:
+        info(f"plots skipped (interrupted again); log.csv and summary.json are complete in {out}")
 
 
 def scenario_from_args(args):
@@ -342,12 +341,10 @@ def scenario_from_args(args):
 
 
 def write_run_outputs(result, out: Path) -> None:
-    """Write log.csv, summary.json and the resolved scenario.toml (each atomically)."""
+    """Write summary.json and the resolved scenario.toml (each atomically; log.csv was streamed by the run)."""
     from usv_mujoco.reports import write_json, write_text
 
-    make_out_dir(out)
     try:
-        result.recorder.write_csv(out / "log.csv")
         write_json(out / "summary.json", result.summary)
         write_text(out / "scenario.toml", result.scenario.to_toml())
     except OSError as exc:

@@ -26,6 +26,7 @@ thruster: ``f·max_cmd`` for VRX 1 curves, ``f·max_forward`` newtons for VRX 2)
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -264,15 +265,21 @@ def velocity_to_base_link(vessel: VesselModel, form: str, u: float, v: float, r:
 
 
 def step_size_sensitivity(
-    vessel: VesselModel, maneuver: str, duration: float, environment: Environment, form: str, dt: float
-) -> dict[str, float]:
+    vessel: VesselModel,
+    maneuver: str,
+    duration: float,
+    environment: Environment,
+    form: str,
+    dt: float,
+    should_stop: Callable[[], bool] | None = None,
+) -> dict[str, float] | None:
     """How much the 3-DOF model's own track moves when its time step is divided by 4.
 
     The maneuver rule drives the model at ``dt`` and at ``dt/4`` (no wind: the
     gust samples are MuJoCo's); the largest distance between the two tracks, as a
     percentage of the path, is the floor below which no model-vs-model agreement
     can be read on this maneuver (large for an unstable hull in a zig-zag, where
-    the reversal times are quantised to a step).
+    the reversal times are quantised to a step). None when ``should_stop`` ended it.
     """
     names = list(vessel.params.thruster_names)
     runs = []
@@ -281,9 +288,14 @@ def step_size_sensitivity(
         man = Maneuver(maneuver, vessel)
         runs.append(
             model.simulate(
-                duration, h, lambda t, s, man=man: np.array([man.commands(t, float(s[2]))[n] for n in names])
+                duration,
+                h,
+                lambda t, s, man=man: np.array([man.commands(t, float(s[2]))[n] for n in names]),
+                should_stop=should_stop,
             )
         )
+        if should_stop is not None and should_stop():
+            return None
     a, b = runs
     err = np.hypot(a.x - np.interp(a.t, b.t, b.x), a.y - np.interp(a.t, b.t, b.y))
     path = a.path_length

@@ -83,7 +83,10 @@ def cmd_compare(args) -> int:
         build_environment,
         check_out_dir,
         flag_names,
+        info,
         load_from_args,
+        make_out_dir,
+        output_folder,
         parse_named_values,
     )
     from usv_mujoco.reports import clean_json, plot_comparison, write_json
@@ -119,30 +122,47 @@ def cmd_compare(args) -> int:
     out = check_out_dir(args.out)
     metrics: dict[str, Any] = {"model": str(args.model), "form": args.form, "maneuvers": {}}
     interrupted = False
-    with StopFlag() as stop:
+    with StopFlag() as stop, output_folder(out):
         for m in maneuvers:
             duration = args.duration or DEFAULT_DURATION.get(m, 60.0)
             pair = run_pair(
                 vessel, m, duration, environment, args.form, overrides, args.dt, stop,
                 progress=not args.no_progress, closed_loop=args.closed_loop,
             )  # fmt: skip
+            if pair.interrupted and min(pair.mujoco.n, pair.fossen.n) < 2:  # stopped before anything compared
+                metrics["maneuvers"][m] = {"interrupted": True, "samples": 0, "written": False}
+                metrics["not_run"] = maneuvers[maneuvers.index(m) + 1 :]
+                interrupted = True
+                break
             folder = out if len(maneuvers) == 1 else out / m
-            folder.mkdir(parents=True, exist_ok=True)
+            make_out_dir(folder)
             pair.mujoco.write_csv(folder / "mujoco.csv")
             pair.fossen.write_csv(folder / "fossen3dof.csv")
             metrics["maneuvers"][m] = pair_metrics(pair, m)
             if args.sensitivity and not args.closed_loop and not pair.interrupted:
                 dt = args.dt or vessel.model.opt.timestep
-                metrics["maneuvers"][m]["fossen3dof_step_size_sensitivity"] = step_size_sensitivity(
-                    vessel, m, duration, environment, args.form, dt
+                sensitivity = step_size_sensitivity(
+                    vessel, m, duration, environment, args.form, dt, should_stop=lambda: stop.requested
                 )
-            if pair.mujoco.n > 1:
+                if sensitivity is None:
+                    metrics["maneuvers"][m]["fossen3dof_step_size_sensitivity"] = "interrupted"
+                    pair.interrupted = True
+                else:
+                    metrics["maneuvers"][m]["fossen3dof_step_size_sensitivity"] = sensitivity
+            if pair.mujoco.n > 1 and not stop.repeated:
                 plot_comparison(pair.mujoco, pair.fossen, m, folder)
+            elif stop.repeated:
+                info(f"comparison plot skipped (interrupted again); the logs are complete in {folder}")
+            if stop.requested:
+                pair.interrupted = True
+            metrics["maneuvers"][m]["interrupted"] = pair.interrupted
             if pair.interrupted:
                 interrupted = True
+                metrics["not_run"] = maneuvers[maneuvers.index(m) + 1 :]
                 break
-    metrics["interrupted"] = interrupted
-    write_json(out / "metrics.json", metrics)
+        metrics["interrupted"] = interrupted
+        make_out_dir(out)
+        write_json(out / "metrics.json", metrics)
     if args.json:
         print(json.dumps(clean_json(metrics), indent=2))
     else:

@@ -64,6 +64,8 @@ def read_description(path: Path, resolver: PackageResolver, args: Mapping[str, s
         raise DescriptionError(f"cannot read {path}: {exc}") from None
     if "xacro:" in text:  # a .urdf that still needs xacro
         return expand_xacro(path, resolver, args)
+    if args:
+        raise DescriptionError(f"{path} is a plain URDF: it takes no xacro arguments (got {', '.join(args)})")
     try:
         ET.fromstring(text)
     except ET.ParseError as exc:

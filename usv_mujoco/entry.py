@@ -6,6 +6,8 @@ traceback. Until the command's own handling is in place
 (:func:`usv_mujoco.options.run_command` for Ctrl-C, a command's StopFlag for
 SIGTERM), SIGINT and SIGTERM print one line and exit with 128 + the signal
 number (130, 143), unwinding normally so that no temporary file is left.
+An interrupt that lands in an object's destructor (Python cannot raise it
+there; it would print a traceback and be lost) is delivered again at once.
 
 The commands render nothing through MuJoCo, so ``MUJOCO_GL`` defaults to
 ``disable`` here: importing MuJoCo then skips its OpenGL probe (which starts
@@ -27,9 +29,24 @@ def _interrupted_early(signum, _frame) -> None:
     raise SystemExit(128 + signum)
 
 
+def _redeliver_interrupts(unraisable) -> None:
+    """``sys.unraisablehook``: an interrupt raised inside a destructor is sent again, not printed and lost."""
+    exc = unraisable.exc_value
+    if isinstance(exc, KeyboardInterrupt):
+        os.kill(os.getpid(), signal.SIGINT)
+    elif isinstance(exc, SystemExit) and isinstance(exc.code, int) and exc.code - 128 in _SIGNALS:
+        os.kill(os.getpid(), exc.code - 128)
+    else:
+        sys.__unraisablehook__(unraisable)
+
+
+_SIGNALS = (int(signal.SIGINT), int(signal.SIGTERM))
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``usv-mujoco`` command line (see :func:`usv_mujoco.cli.main`); returns the exit status."""
     os.environ.setdefault("MUJOCO_GL", "disable")
+    sys.unraisablehook = _redeliver_interrupts
     try:
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, _interrupted_early)

@@ -117,8 +117,15 @@ class Prepared:
     control_every: int
     schedule: Any = None
 
-    def run(self, stop: StopFlag | None = None, progress: bool = False) -> Result:
-        """Step the simulation for the scenario's duration (a stop request ends it early, keeping the log)."""
+    def run(self, stop: StopFlag | None = None, progress: bool = False, log_path: str | Path | None = None) -> Result:
+        """Step the simulation for the scenario's duration (a stop request ends it early, keeping the log).
+
+        Args:
+            stop: a StopFlag (installed by the caller) that ends the run after the current step.
+            progress: progress on stderr for long runs.
+            log_path: also write the log to this CSV while running (chunk by chunk, renamed into place at
+                the end): a run cut short at any moment leaves a parseable log.
+        """
         sim, sc = self.simulation, self.scenario
         outcome = run_simulation(
             sim,
@@ -133,6 +140,7 @@ class Prepared:
             progress=progress,
             record_every=self.record_every,
             control_every=self.control_every,
+            log_path=log_path,
         )
         return Result(sc, outcome.recorder, self.summary(outcome), sim, outcome, self.report)
 

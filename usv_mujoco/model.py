@@ -150,6 +150,10 @@ def load_vessel(
             f"model {path} is a folder, not a model file: give the .urdf.xacro, .urdf or MJCF .xml inside it"
         )
     if path.suffix == ".xml":
+        if xacro_args:
+            raise DescriptionError(
+                f"{path} is an MJCF model: xacro arguments ({', '.join(xacro_args)}) apply to a .xacro description"
+            )
         return vessel_from_mjcf(path)
     workdir = tempfile.TemporaryDirectory(prefix="usv-mujoco-")
     stem = path.name.split(".")[0] or "vessel"

@@ -9,6 +9,7 @@ valid range. Angles on the command line are degrees.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 import re
@@ -169,6 +170,21 @@ def make_out_dir(path: Path) -> Path:
     except OSError as exc:
         raise UsvError(f"cannot create output folder {path}: {exc.strerror}") from None
     return path
+
+
+@contextlib.contextmanager
+def output_folder(path: Path):
+    """Create the output folder for a command's writes; if they fail, a folder this created is removed
+    again when it is empty (a full disk leaves no empty folder behind)."""
+    created = not path.exists()
+    make_out_dir(path)
+    try:
+        yield path
+    except BaseException:
+        if created:
+            with contextlib.suppress(OSError):
+                path.rmdir()  # only when empty
+        raise
 
 
 def warn(msg: str) -> None:

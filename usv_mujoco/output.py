@@ -18,9 +18,89 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import IO, Any
 
-__all__ = ["atomic_write", "save_figure", "write_bytes", "write_json", "write_text"]
+__all__ = ["AtomicFile", "atomic_write", "save_figure", "write_bytes", "write_json", "write_text"]
 
 _FLAGS = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)
+
+
+class AtomicFile:
+    """A file written in pieces that appears under its name only when :meth:`commit` is called.
+
+    Until then the bytes live in the temporary file (see the module
+    docstring); each :meth:`write` is flushed to the operating system, so a
+    reader (or a crash) sees every complete piece. :meth:`discard` removes
+    it. Used as a context manager it commits on success and discards on any
+    exception.
+
+    Raises:
+        OSError: with the file name, when the folder cannot be written.
+    """
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        for _ in range(100):
+            tmp = self.path.with_name(f".{self.path.name}.{secrets.token_hex(6)}.tmp")
+            try:
+                fd = os.open(tmp, _FLAGS, 0o666)
+                break
+            except FileExistsError:
+                continue
+            except OSError as exc:
+                raise OSError(exc.errno, exc.strerror, str(self.path)) from None
+        else:  # pragma: no cover - 100 random names all taken
+            raise FileExistsError(f"cannot create a temporary file beside {self.path}")
+        self.temporary = tmp
+        self.file: IO[bytes] | None = os.fdopen(fd, "wb")
+
+    def write(self, data: bytes) -> None:
+        """Append ``data`` and hand it to the operating system (flush)."""
+        assert self.file is not None, "write after commit or discard"
+        try:
+            self.file.write(data)
+            self.file.flush()
+        except OSError as exc:
+            raise named_error(exc, self.path) from None
+
+    def commit(self) -> Path:
+        """fsync and rename over the target; the file is complete under its name."""
+        assert self.file is not None, "commit after commit or discard"
+        try:
+            self.file.flush()
+            os.fsync(self.file.fileno())
+            self.file.close()
+            self.file = None
+            os.replace(self.temporary, self.path)
+        except OSError as exc:
+            self.discard()
+            raise named_error(exc, self.path) from None
+        return self.path
+
+    def discard(self) -> None:
+        """Close and remove the temporary file (nothing appears under the target's name)."""
+        if self.file is not None:
+            try:
+                self.file.close()
+            except OSError:
+                pass
+            self.file = None
+        try:
+            os.unlink(self.temporary)
+        except OSError:
+            pass
+
+    def __enter__(self) -> AtomicFile:
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is None:
+            self.commit()
+        else:
+            self.discard()
+
+
+def named_error(exc: OSError, path: Path) -> OSError:
+    """``exc`` carrying the file name (an error of a write or fsync call has none)."""
+    return exc if exc.filename else OSError(exc.errno, exc.strerror, str(path))
 
 
 def atomic_write(path: str | Path, write: Callable[[IO[bytes]], Any]) -> Path:
@@ -29,33 +109,16 @@ def atomic_write(path: str | Path, write: Callable[[IO[bytes]], Any]) -> Path:
     Raises:
         OSError: with the file name, when the folder cannot be written (the temporary file is removed).
     """
-    path = Path(path)
-    for _ in range(100):
-        tmp = path.with_name(f".{path.name}.{secrets.token_hex(6)}.tmp")
-        try:
-            fd = os.open(tmp, _FLAGS, 0o666)
-            break
-        except FileExistsError:
-            continue
-        except OSError as exc:
-            raise OSError(exc.errno, exc.strerror, str(path)) from None
-    else:  # pragma: no cover - 100 random names all taken
-        raise FileExistsError(f"cannot create a temporary file beside {path}")
+    target = AtomicFile(path)
     try:
-        with os.fdopen(fd, "wb") as fh:
-            write(fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
+        assert target.file is not None
+        write(target.file)
     except BaseException as exc:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        if isinstance(exc, OSError) and not exc.filename:
-            raise OSError(exc.errno, exc.strerror, str(path)) from None
+        target.discard()
+        if isinstance(exc, OSError):
+            raise named_error(exc, target.path) from None
         raise
-    return path
+    return target.commit()
 
 
 def write_bytes(path: str | Path, data: bytes) -> Path:

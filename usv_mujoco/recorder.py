@@ -8,12 +8,13 @@ columns (e.g. ``speed_setpoint``). SI units; pose of base_link in world ENU
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import numpy as np
 
 from usv_mujoco.frames import body_velocity_rows, euler_rows
-from usv_mujoco.output import atomic_write
+from usv_mujoco.output import AtomicFile, atomic_write
 
 STATE_COLUMNS = ("t", "x", "y", "z", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r")
 
@@ -51,12 +52,51 @@ class Recorder:
 
     def write_csv(self, path: Path) -> None:
         """Write through the one output writer (atomic, never through a symlink); ``%.10g`` numbers, byte-stable."""
+        atomic_write(path, lambda fh: fh.write(csv_header(self.columns) + csv_rows(self.rows)))
 
-        def write(fh) -> None:
-            fh.write((",".join(self.columns) + "\n").encode())
-            np.savetxt(fh, self.rows, fmt="%.10g", delimiter=",")
 
-        atomic_write(path, write)
+def csv_header(columns: tuple[str, ...]) -> bytes:
+    """The header line of a log CSV."""
+    return (",".join(columns) + "\n").encode()
+
+
+def csv_rows(rows: np.ndarray) -> bytes:
+    """Rows of a log CSV: ``%.10g`` numbers, comma separated, one line each (the same bytes in any chunking)."""
+    buf = io.BytesIO()
+    np.savetxt(buf, rows, fmt="%.10g", delimiter=",")
+    return buf.getvalue()
+
+
+class CsvStream:
+    """A log CSV written while the run goes: rows are appended in whole lines as they are converted.
+
+    The file is created through :class:`usv_mujoco.output.AtomicFile`: until
+    :meth:`commit` it is a hidden temporary file beside ``path`` that always
+    holds the header and complete rows (a parseable prefix, even if the
+    process is killed); :meth:`commit` renames it to ``path``.
+    """
+
+    def __init__(self, path: Path, columns: tuple[str, ...]) -> None:
+        self.path = Path(path)
+        self.file = AtomicFile(self.path)
+        self.rows_written = 0
+        try:
+            self.file.write(csv_header(columns))
+        except BaseException:
+            self.file.discard()
+            raise
+
+    def write(self, rows: np.ndarray) -> None:
+        """Append ``rows`` (formatted in memory first, so the file only ever grows by whole lines)."""
+        if len(rows):
+            self.file.write(csv_rows(rows))
+            self.rows_written += len(rows)
+
+    def commit(self) -> Path:
+        return self.file.commit()
+
+    def discard(self) -> None:
+        self.file.discard()
 
 
 def read_csv(path: Path) -> dict[str, np.ndarray]:
@@ -68,11 +108,12 @@ def read_csv(path: Path) -> dict[str, np.ndarray]:
 
 
 class StateLog:
-    """Raw samples of a single-hull Simulation, converted to :func:`log_columns` in bulk.
+    """Raw samples of a single-hull Simulation, converted to :func:`log_columns` in chunks.
 
     Appending copies time, qpos, qvel, the thruster state and extras (a few
-    slice copies, no trigonometry); :meth:`to_recorder` computes Euler angles
-    and body-frame velocities for all rows at once.
+    slice copies, no trigonometry); :meth:`convert` computes Euler angles and
+    body-frame velocities for every row not yet converted at once, and
+    :meth:`recorder` gives the table of all converted rows.
     """
 
     def __init__(self, sim, extra_columns: tuple[str, ...] = (), capacity: int = 1024) -> None:
@@ -84,6 +125,12 @@ class StateLog:
         self.width = 14 + 4 * self.k + len(self.extra_columns)
         self.raw = np.zeros((max(capacity, 1), self.width))
         self.n = 0
+        self.table = Recorder(log_columns(self.names, self.extra_columns), max(capacity, 1))
+        self.converted = 0
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        return self.table.columns
 
     def append(self, sim, extra: tuple[float, ...] = ()) -> None:
         if self.n == len(self.raw):
@@ -97,29 +144,39 @@ class StateLog:
             r[14 + 4 * self.k :] = extra
         self.n += 1
 
-    def to_recorder(self) -> Recorder:
-        """The log table (columns of :func:`log_columns`)."""
-        raw = self.raw[: self.n]
-        cols = log_columns(self.names, self.extra_columns)
-        rec = Recorder(cols, self.n)
-        out = rec.data[: self.n]
+    def convert(self) -> np.ndarray:
+        """Convert the rows appended since the last call; returns them (a view of the table)."""
+        a, b = self.converted, self.n
+        if len(self.table.data) < b:
+            grown = np.zeros((len(self.raw), self.width - 1))
+            grown[:a] = self.table.data[:a]
+            self.table.data = grown
+        raw = self.raw[a:b]
+        out = self.table.data[a:b]
+        m = b - a
         quats = np.ascontiguousarray(raw[:, 4:8])
         out[:, 0] = raw[:, 0]
         out[:, 1:4] = raw[:, 1:4]
-        euler = np.empty((self.n, 3))
+        euler = np.empty((m, 3))
         euler_rows(quats, euler)
         out[:, 4:7] = euler
-        body = np.empty((self.n, 3))
+        body = np.empty((m, 3))
         body_velocity_rows(quats, np.ascontiguousarray(raw[:, 8:11]), body)
         out[:, 7:10] = body
         out[:, 10:13] = raw[:, 11:14]
         k = self.k
-        ts = raw[:, 14 : 14 + 4 * k].reshape(self.n, 4, k)  # rows: command, angle, thrust, saturated
+        ts = raw[:, 14 : 14 + 4 * k].reshape(m, 4, k)  # rows: command, angle, thrust, saturated
         for i in range(k):
             out[:, 13 + 2 * i] = ts[:, 0, i]
             out[:, 14 + 2 * i] = ts[:, 2, i]
             out[:, 13 + 2 * k + 2 * i] = ts[:, 1, i]
             out[:, 14 + 2 * k + 2 * i] = ts[:, 3, i]
         out[:, 13 + 4 * k :] = raw[:, 14 + 4 * k :]
-        rec.n = self.n
-        return rec
+        self.converted = b
+        self.table.n = b
+        return out
+
+    def to_recorder(self) -> Recorder:
+        """The log table (columns of :func:`log_columns`), every row converted."""
+        self.convert()
+        return self.table

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -80,8 +81,17 @@ def _save(fig, path: Path) -> None:
     output.save_figure(fig, path, dpi=90)
 
 
-def plot_run(rec: Recorder, thruster_names: tuple[str, ...], out_dir: Path, title: str = "") -> list[Path]:
-    """Write track.png, speeds.png, attitude.png, thrust.png; returns their paths."""
+def plot_run(
+    rec: Recorder,
+    thruster_names: tuple[str, ...],
+    out_dir: Path,
+    title: str = "",
+    should_stop: Callable[[], bool] = lambda: False,
+) -> list[Path]:
+    """Write track.png, speeds.png, attitude.png, thrust.png; returns the paths written.
+
+    ``should_stop`` is asked before each figure; when it says True the rest are skipped.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -90,6 +100,8 @@ def plot_run(rec: Recorder, thruster_names: tuple[str, ...], out_dir: Path, titl
     t = rec.column("t")
     paths = []
 
+    if should_stop():
+        return paths
     fig, ax = plt.subplots(figsize=(7, 6))
     ax.plot(rec.column("x"), rec.column("y"), lw=1.5)
     ax.plot(rec.column("x")[:1], rec.column("y")[:1], "go", label="start")
@@ -103,6 +115,8 @@ def plot_run(rec: Recorder, thruster_names: tuple[str, ...], out_dir: Path, titl
     paths.append(out_dir / "track.png")
     _save(fig, paths[-1])
 
+    if should_stop():
+        return paths
     fig, axes = _figure(3, f"Body velocities {title}".strip())
     axes[0].plot(t, rec.column("u"), label="u")
     if "speed_setpoint" in rec.index:
@@ -119,6 +133,8 @@ def plot_run(rec: Recorder, thruster_names: tuple[str, ...], out_dir: Path, titl
     paths.append(out_dir / "speeds.png")
     _save(fig, paths[-1])
 
+    if should_stop():
+        return paths
     fig, axes = _figure(4, f"Attitude and heave {title}".strip())
     axes[0].plot(t, np.degrees(rec.column("roll")))
     axes[0].set_ylabel("roll [deg]")
@@ -137,6 +153,8 @@ def plot_run(rec: Recorder, thruster_names: tuple[str, ...], out_dir: Path, titl
     paths.append(out_dir / "attitude.png")
     _save(fig, paths[-1])
 
+    if should_stop():
+        return paths
     fig, axes = _figure(2, f"Thruster commands and thrust {title}".strip())
     for n in thruster_names:
         axes[0].plot(t, rec.column(f"cmd_{n}"), label=n)

@@ -8,7 +8,6 @@ still gets everything recorded so far.
 
 from __future__ import annotations
 
-import contextlib
 import math
 import os
 import signal
@@ -22,8 +21,11 @@ import mujoco
 import numpy as np
 
 from usv_mujoco.errors import DivergenceError, UsvError
-from usv_mujoco.recorder import STATE_COLUMNS, Recorder, StateLog
+from usv_mujoco.recorder import STATE_COLUMNS, CsvStream, Recorder, StateLog
 from usv_mujoco.simulation import Simulation
+
+#: rows converted and appended to a streamed log at a time
+LOG_CHUNK = 4096
 
 
 class Controller(Protocol):
@@ -33,24 +35,28 @@ class Controller(Protocol):
 
 
 class StopFlag:
-    """Set by SIGINT/SIGTERM while installed; the run loop polls it.
+    """Set by SIGINT/SIGTERM while installed; long loops poll it.
 
     The first signal only sets the flag, so the run ends after the current
-    step and its outputs are still written. A second signal while the flag is
-    set raises KeyboardInterrupt (an impatient user can still abort).
+    step and its outputs are still written. Later signals never interrupt
+    anything half-way (an exception raised at an arbitrary point could leave
+    a file or a library's state half-made): they set :attr:`repeated`, which
+    optional work (the plots) polls to skip what is left. The first signal
+    decides the exit status.
 
     Attributes:
         requested: a stop was requested.
+        repeated: another signal came after the first (skip optional work).
         signal_name: ``"SIGINT"`` or ``"SIGTERM"`` (empty before a signal).
-        signum: the signal's number (0 before a signal); exit status 128 + signum.
+        signum: the first signal's number (0 before a signal); exit status 128 + signum.
     """
 
     def __init__(self) -> None:
         self.requested = False
+        self.repeated = False
         self.signal_name = ""
         self.signum = 0
         self._saved: dict[int, object] = {}
-        self._shielded = 0
         self._wakeup: tuple[int, int] | None = None  # pipe the C-level handler writes arriving signals to
         self._saved_wakeup = -1
 
@@ -68,22 +74,12 @@ class StopFlag:
 
     def _handler(self, signum, frame) -> None:  # noqa: ARG002
         if self.requested:
-            if self._shielded:
-                return  # the outputs are being written: finish them; the first signal decides the exit status
-            raise KeyboardInterrupt
+            self.repeated = True
+            return
         first = self._first_arrived(int(signum))
         self.requested = True
         self.signum = first
         self.signal_name = signal.Signals(first).name
-
-    @contextlib.contextmanager
-    def shield(self):
-        """While the final outputs are written, further signals only wait: the files are always completed."""
-        self._shielded += 1
-        try:
-            yield self
-        finally:
-            self._shielded -= 1
 
     @property
     def exit_status(self) -> int:
@@ -217,6 +213,7 @@ def run_simulation(
     progress: bool = True,
     record_every: int = 1,
     control_every: int = 1,
+    log_path: os.PathLike | str | None = None,
 ) -> RunResult:
     """Step ``sim`` for ``duration`` [s] and record every ``record_every`` steps.
 
@@ -229,10 +226,15 @@ def run_simulation(
         progress: show progress on stderr (see :class:`Progress`).
         record_every: record every N-th step (and always the last one) [-].
         control_every: call the controller every N-th step (commands held in between) [-].
+        log_path: stream the log to this CSV while running (see :class:`LogWriter`): at any moment its
+            temporary file holds every row up to the last chunk; it is renamed to ``log_path`` at the end.
 
     Returns:
         A RunResult. A UsvError raised by a step (DivergenceError) and a stop
         request end the loop without raising: the rows recorded so far are kept.
+
+    Raises:
+        UsvError: the streamed log cannot be written (disk full...): its temporary file is removed.
     """
     if not isinstance(record_every, int) or record_every < 1:
         raise UsvError(f"record_every must be an integer >= 1, got {record_every!r}")
@@ -240,6 +242,7 @@ def run_simulation(
     if not isinstance(control_every, int) or control_every < 1:
         raise UsvError(f"control_every must be an integer >= 1, got {control_every!r}")
     log = StateLog(sim, extra_columns, n_steps // record_every + 2)
+    writer = LogWriter(log, log_path) if log_path is not None else None
     sim.thrusters.set_commands(commands, angles)
     ex = extra_values or (lambda t: ())
     log.append(sim, ex(sim.time))
@@ -269,23 +272,90 @@ def run_simulation(
             t_prev = t_now
             if k % record_every == 0 or k == n_steps:
                 log.append(sim, ex(t_now))
+                if writer is not None and log.n - log.converted >= LOG_CHUNK:
+                    writer.flush()
             bar.update(t_now)
         else:
             sim.check_divergence()  # the last step's state (a backend may check one step late)
-    except KeyboardInterrupt:  # a second signal (or Ctrl-C without a StopFlag): the first one names the stop
-        interrupted = True
-        if stop is not None and stop.requested:
-            reason, status = f"interrupted by {stop.signal_name}", stop.exit_status
-        else:
-            reason, status = "interrupted by SIGINT", 130
+    except KeyboardInterrupt:  # Ctrl-C without a StopFlag (Python's own handler): keep the log all the same
+        interrupted, reason, status = True, "interrupted by SIGINT", 130
+    except LogWriteError as exc:  # the disk is full...: nothing more can be kept
+        writer.discard()  # type: ignore[union-attr]
+        raise UsvError(str(exc)) from None
     except UsvError as exc:  # divergence etc.: keep what was recorded
         reason, error, status = "error", str(exc), 2
+    except BaseException:
+        if writer is not None:
+            writer.discard()
+        raise
     finally:
         bar.close()
     rec = log.to_recorder()
     if error is not None:
         drop_non_finite_tail(rec)
+    if writer is not None:
+        writer.finish(rec.n)
     return RunResult(rec, time.perf_counter() - start, interrupted, reason, error, status)
+
+
+class LogWriteError(UsvError):
+    """The streamed log could not be written (the message names the file)."""
+
+
+class LogWriter:
+    """Streams a :class:`StateLog` to a CSV while the run goes (:class:`usv_mujoco.recorder.CsvStream`).
+
+    Rows are converted and appended in chunks; a chunk stops before the first
+    row whose state is not finite (recorded as a divergence begins), which
+    waits for the end, when :func:`drop_non_finite_tail` has decided which
+    rows the log keeps. Each chunk is formatted in memory and written with
+    one call, so the file only grows by whole lines.
+    """
+
+    def __init__(self, log: StateLog, path: os.PathLike | str) -> None:
+        self.log = log
+        self.written = 0
+        try:
+            self.stream = CsvStream(path, log.columns)
+        except OSError as exc:
+            raise UsvError(write_error(path, exc)) from None
+
+    def _append(self, upto: int) -> None:
+        rows = self.log.table.data[self.written : upto]
+        try:
+            self.stream.write(rows)
+        except OSError as exc:
+            raise LogWriteError(write_error(self.stream.path, exc)) from None
+        self.written = upto
+
+    def flush(self) -> None:
+        """Convert the pending rows and append the finite ones (up to the first that is not)."""
+        self.log.convert()
+        pending = self.log.table.data[self.written : self.log.converted, : len(STATE_COLUMNS)]
+        bad = ~np.all(np.isfinite(pending), axis=1)
+        upto = self.written + int(np.argmax(bad)) if bad.any() else self.log.converted
+        if upto > self.written:
+            self._append(upto)
+
+    def finish(self, n_rows: int) -> None:
+        """Append the rows up to ``n_rows`` and rename the file to its name."""
+        try:
+            if n_rows > self.written:
+                self._append(n_rows)
+            self.stream.commit()
+        except LogWriteError as exc:
+            self.stream.discard()
+            raise UsvError(str(exc)) from None
+        except OSError as exc:
+            raise UsvError(write_error(self.stream.path, exc)) from None
+
+    def discard(self) -> None:
+        self.stream.discard()
+
+
+def write_error(path, exc: OSError) -> str:
+    """One line for an I/O error on ``path``."""
+    return f"cannot write {path}: {exc.strerror or exc}"
 
 
 def drop_non_finite_tail(rec: Recorder) -> None:

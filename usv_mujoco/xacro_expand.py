@@ -37,6 +37,27 @@ def parse_xacro_args(items: list[str] | tuple[str, ...]) -> dict[str, str]:
     return out
 
 
+class _ArgsSeen(dict):
+    """The ``--arg`` mappings, noting every name xacro looks up: a ``<xacro:arg>`` declaration asks whether
+    the name is given, ``$(arg name)`` reads it. A given name never looked up is not the description's."""
+
+    def __init__(self, mappings: Mapping[str, str]) -> None:
+        super().__init__(mappings)
+        self.looked_up: set[str] = set()
+
+    def __contains__(self, name: object) -> bool:
+        self.looked_up.add(str(name))
+        return super().__contains__(name)
+
+    def __getitem__(self, name: str) -> str:
+        self.looked_up.add(name)
+        return super().__getitem__(name)
+
+    def get(self, name: str, default=None):  # type: ignore[override]
+        self.looked_up.add(name)
+        return super().get(name, default)
+
+
 def _one_line(text: str) -> str:
     return "; ".join(part.strip() for part in str(text).splitlines() if part.strip())
 
@@ -46,7 +67,8 @@ def expand_xacro(path: Path, resolver: PackageResolver, args: Mapping[str, str] 
 
     Raises:
         DescriptionError: with one line naming the problem (missing file,
-            malformed XML, unknown package, xacro error).
+            malformed XML, unknown package, xacro error, an argument in
+            ``args`` that the description neither declares nor uses).
     """
     import xacro
     import xacro.substitution_args as subst
@@ -58,6 +80,7 @@ def expand_xacro(path: Path, resolver: PackageResolver, args: Mapping[str, str] 
         return str(resolver.find(pkg))
 
     captured = io.StringIO()
+    mappings = _ArgsSeen(args or {})
     with _LOCK:
         saved_find = subst._eval_find
         saved_dict_find = subst._eval_dict.get("find")
@@ -65,7 +88,7 @@ def expand_xacro(path: Path, resolver: PackageResolver, args: Mapping[str, str] 
         subst._eval_dict["find"] = find
         try:
             with contextlib.redirect_stderr(captured):
-                doc = xacro.process_file(str(path), mappings=dict(args or {}))
+                doc = xacro.process_file(str(path), mappings=mappings)
             text = doc.toprettyxml(indent="  ")
         except DescriptionError:
             raise
@@ -91,6 +114,13 @@ def expand_xacro(path: Path, resolver: PackageResolver, args: Mapping[str, str] 
             if saved_dict_find is not None:
                 subst._eval_dict["find"] = saved_dict_find
             xacro.init_stacks(None)
+    unknown = sorted(set(mappings) - mappings.looked_up)
+    if unknown:
+        declared = sorted(mappings.looked_up)
+        raise DescriptionError(
+            f"xacro argument {', '.join(repr(n) for n in unknown)} is not an argument of {path} "
+            f"(it declares: {', '.join(declared) if declared else 'none'})"
+        )
     for warning in _warnings(captured.getvalue()):
         sys.stderr.write(f"usv-mujoco: warning: xacro: {warning}\n")
     return text

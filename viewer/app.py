@@ -101,11 +101,6 @@ def cmd_view(args) -> int:
     _check_args(args)
     environment = build_environment(args)
     check_port_free(args.host, args.port)  # fail fast, before loading the model
-    if not is_loopback(args.host):
-        warn(
-            f"--host {args.host} serves the viewer beyond this machine: anyone who can reach port "
-            f"{args.port} can watch and control the simulation"
-        )
     from usv_mujoco.simulation import Simulation
 
     sim = Simulation(load_from_args(args), environment, dt=args.dt)
@@ -129,6 +124,11 @@ def cmd_view(args) -> int:
     saved = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         viewer.start()
+        if not is_loopback(args.host):  # after start: with --port 0 the port is known only now
+            warn(
+                f"--host {args.host} serves the viewer beyond this machine: anyone who can reach port "
+                f"{viewer.port} can watch and control the simulation"
+            )
         if args.json:
             print(
                 json.dumps({"event": "serving", "url": viewer.url, "host": args.host, "port": viewer.port}), flush=True

@@ -1,0 +1,71 @@
+"""log.csv streamed while the run goes: the same bytes as the log written at once, in any chunking; never a
+row of a state that is not finite; nothing under the log's name before the run ends."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from usv_mujoco import runner
+from usv_mujoco.experiment import prepare
+from usv_mujoco.recorder import STATE_COLUMNS, StateLog, read_csv
+from usv_mujoco.runner import LogWriter, run_simulation
+from usv_mujoco.scenario import Drive, Scenario
+from usv_mujoco.simulation import Simulation
+
+
+@pytest.mark.parametrize("chunk", [1, 7, 4096])
+def test_the_streamed_log_is_byte_identical_to_the_log_written_at_once(tmp_path: Path, monkeypatch, chunk: int):
+    monkeypatch.setattr(runner, "LOG_CHUNK", chunk)
+    scenario = Scenario(duration=2.0, drive=Drive(speed=1.5, heading_deg=20.0))  # extra setpoint columns too
+    result = prepare(scenario).run(log_path=tmp_path / "log.csv")
+    result.recorder.write_csv(tmp_path / "at_once.csv")
+    assert (tmp_path / "log.csv").read_bytes() == (tmp_path / "at_once.csv").read_bytes()
+    assert len(read_csv(tmp_path / "log.csv")["t"]) == result.recorder.n == 501
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_rows_of_a_non_finite_state_wait_for_the_end_and_are_dropped_there(tmp_path: Path):
+    sim = Simulation("wamv")
+    log = StateLog(sim, capacity=16)
+    writer = LogWriter(log, tmp_path / "log.csv")
+    for _ in range(6):
+        sim.step()
+        log.append(sim)
+    log.raw[4, 2] = math.nan  # the 5th row's y: recorded as a divergence began
+    writer.flush()
+    assert writer.written == 4  # the rows before it only
+    partial = next(tmp_path.glob(".log.csv.*.tmp"))
+    assert len(read_csv(partial)["t"]) == 4 and not (tmp_path / "log.csv").exists()
+    writer.finish(4)  # the run keeps 4 rows (drop_non_finite_tail decided)
+    log_csv = read_csv(tmp_path / "log.csv")
+    assert len(log_csv["t"]) == 4 and np.all(np.isfinite(np.column_stack([log_csv[c] for c in STATE_COLUMNS])))
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_a_stopped_run_commits_every_row_recorded(tmp_path: Path, monkeypatch):
+    monkeypatch.setattr(runner, "LOG_CHUNK", 10)
+
+    class StopAfter:
+        """A stop request after 25 polls (a signal arriving mid-run)."""
+
+        polls = 0
+        signal_name = "SIGINT"
+        exit_status = 130
+
+        @property
+        def requested(self) -> bool:
+            self.polls += 1
+            return self.polls > 25
+
+    sim = Simulation("wamv")
+    result = run_simulation(sim, 10.0, {"left": 1.0, "right": 1.0}, stop=StopAfter(), progress=False,
+                            log_path=tmp_path / "log.csv")  # fmt: skip
+    assert result.interrupted and result.exit_status == 130
+    log = read_csv(tmp_path / "log.csv")
+    assert len(log["t"]) == result.recorder.n == 26  # the initial row and 25 steps: 2 whole chunks + 6 rows
+    assert log["t"][-1] == pytest.approx(25 * sim.dt)
+    assert np.allclose(log["u"], result.recorder.column("u"), rtol=1e-9, atol=1e-12)
