@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from usv_mujoco import fastpath
+from usv_mujoco.errors import UsvError
 from usv_mujoco.simulation import Simulation
 
 pytestmark = pytest.mark.skipif(not fastpath.HAVE_LOOP, reason="compiled loop unavailable")
@@ -21,14 +22,13 @@ def test_fleet_vessels_match_a_single_simulation():
     for i, c in enumerate(commands):
         fleet.set_commands(i, c)
     fleet.advance(1000)
-    start = fleet.model.body_pos[fleet.bodies]
     for i, c in enumerate(commands):
         single = Simulation("wamv")
         single.thrusters.set_commands(c, None)
         single.advance(1000)
-        qa = fleet.qadr[i]
-        np.testing.assert_allclose(fleet.data.qpos[qa : qa + 2] - start[i, :2], single.data.qpos[0:2], atol=1e-9)
-        np.testing.assert_allclose(fleet.data.qpos[qa + 2 : qa + 7], single.data.qpos[2:7], atol=1e-9)
+        np.testing.assert_allclose(fleet.qpos(i)[:2] - fleet.origins[i, :2], single.data.qpos[0:2], atol=1e-9)
+        np.testing.assert_allclose(fleet.qpos(i)[2:], single.data.qpos[2:7], atol=1e-9)
+        np.testing.assert_allclose(fleet.positions()[i], fleet.origins[i] + single.data.qpos[0:3], atol=1e-9)
 
 
 def test_benchmark_reports_every_figure():
@@ -39,3 +39,32 @@ def test_benchmark_reports_every_figure():
                 "fleet_vessel_steps_per_s", "fleet_over_bare", "fossen3dof_steps_per_s"):  # fmt: skip
         assert r[key] is not None and math.isfinite(r[key]) and r[key] > 0
     assert r["realtime_factor"] == pytest.approx(r["full_steps_per_s"] * r["dt"])
+
+
+def test_a_fleet_of_several_models_steps_each_vessel_as_alone_and_gusts_follow_the_vessel_index():
+    """Vessels beyond the first model (GROUP_SIZE each) follow a lone Simulation too, and each vessel's gusts
+    come from its own generator: vessel i moves the same in fleets of different sizes."""
+    from usv_mujoco.fleet import GROUP_SIZE, Fleet
+    from usv_mujoco.simulation import Environment, WindParams
+
+    n = GROUP_SIZE + 3
+    calm = Fleet(n, "wamv", spacing=20.0)
+    assert [(g.start, g.stop) for g in calm.groups] == [(0, GROUP_SIZE), (GROUP_SIZE, n)]
+    last = n - 1
+    calm.set_commands(last, {"left": 0.7, "right": 0.3})
+    calm.advance(800)
+    lone = Simulation("wamv")
+    lone.thrusters.set_commands({"left": 0.7, "right": 0.3}, None)
+    lone.advance(800)
+    np.testing.assert_allclose(calm.qpos(last)[2:], lone.data.qpos[2:7], atol=1e-9)
+    np.testing.assert_allclose(calm.positions()[last, :2] - calm.origins[last, :2], lone.data.qpos[:2], atol=1e-9)
+
+    gusty = Environment(wind=WindParams(speed=8.0, direction=0.5, gust_gain=1.0, gust_tau=2.0), seed=5)
+    big, small = Fleet(n, "wamv", gusty), Fleet(GROUP_SIZE + 1, "wamv", gusty)
+    for fleet in (big, small):
+        fleet.set_commands(GROUP_SIZE, {"left": 0.5, "right": 0.5})
+        fleet.advance(3000)
+    np.testing.assert_array_equal(big.qpos(GROUP_SIZE), small.qpos(GROUP_SIZE))
+    assert not np.allclose(big.qpos(GROUP_SIZE)[3:], big.qpos(GROUP_SIZE - 1)[3:])  # another vessel, other gusts
+    with pytest.raises(UsvError, match=rf"vessel index must be in \[0, {n - 1}\], got {n}"):
+        big.qpos(n)

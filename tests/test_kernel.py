@@ -216,8 +216,7 @@ def test_fleet_vessel_matches_a_single_simulation_without_gusts():
     lone.thrusters.set_commands({"left": 0.6, "right": 0.2}, None)
     fleet.advance(1500)
     lone.advance(1500)
-    qa = fleet.qadr[1]
-    np.testing.assert_allclose(fleet.data.qpos[qa : qa + 7], lone.data.qpos[:7], atol=1e-9)
+    np.testing.assert_allclose(fleet.qpos(1), lone.data.qpos[:7], atol=1e-9)
 
 
 def test_waves_switched_on_mid_run_ramp_up_from_then():

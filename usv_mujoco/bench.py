@@ -9,7 +9,7 @@ Measured, each as the median of K repeats of N steps:
     (K = 1 m/s, τ = 2 s), GLF thrusters, and the speed + heading autopilot
     (1.5 m/s, 45°) running at 10 Hz (every ``control_every`` steps);
 (c) ``fossen3dof``: the 3-DOF model's RK4 step;
-(d) ``fleet``: N vessels in one model, open-loop commands, vessel-steps/s.
+(d) ``fleet``: N vessels (MuJoCo models of GROUP_SIZE each), open-loop commands, vessel-steps/s and the build time.
 
 Ratios ``full/bare`` and ``fleet/bare`` are medians of per-repeat ratios,
 bare and full measured back to back in each repeat (robust to a busy
@@ -122,14 +122,16 @@ def run_benchmark(
 
     fossen_rate, _ = _median_rate(fossen, max(steps // 10, 100), repeat)
 
-    # (d) a fleet in one model
-    fleet_rate = None
+    # (d) a fleet (groups of GROUP_SIZE vessels per model)
+    fleet_rate = fleet_build = None
     fleet_all: list[float] = []
     fleet_ratios: list[float] = []
     if fastpath.HAVE_LOOP:
         from usv_mujoco.fleet import Fleet
 
+        start = time.perf_counter()
         fl = Fleet(fleet, vessel, env)
+        fleet_build = time.perf_counter() - start
         for i in range(fleet):
             fl.set_commands(i, {"left": 0.3 + 0.5 * i / fleet, "right": 0.6})
         fl.advance(10)
@@ -155,6 +157,7 @@ def run_benchmark(
         "realtime_factor": full_rate * dt,
         "fleet_vessel_steps_per_s": fleet_rate,
         "fleet_over_bare": None if fleet_rate is None else statistics.median(fleet_ratios),
+        "fleet_build_s": fleet_build,
         "fossen3dof_steps_per_s": fossen_rate,
         "repeats": {"bare": bare_all, "full": full_all, "fleet": fleet_all},
         "jit_warmup_s": warm,
@@ -207,7 +210,7 @@ def cmd_bench(args) -> int:
     if r["fleet_vessel_steps_per_s"] is not None:
         print(
             f"fleet of {r['fleet_size']:<4d}       {r['fleet_vessel_steps_per_s']:12,.0f} vessel-steps/s   "
-            f"fleet/bare = {r['fleet_over_bare']:.2f}"
+            f"fleet/bare = {r['fleet_over_bare']:.2f}, built in {r['fleet_build_s']:.2f} s"
         )
     print(f"3-DOF model (RK4)   {r['fossen3dof_steps_per_s']:12,.0f} steps/s")
     print(f"JIT warm-up {r['jit_warmup_s']:.2f} s (excluded); backend {r['backend']}")

@@ -225,11 +225,12 @@ class KernelState:
         self.gust[:] = 0.0
         self.nidx[:] = NORMAL_BATCH
 
-    def refill(self, rngs, gust_gain: float) -> None:
-        """Draw a new batch for every vessel that used its batch up (only when gusts are on)."""
+    def refill(self, rngs, gust_gain: float, start: int = 0, stop: int | None = None) -> None:
+        """Draw a new batch for every vessel (of ``start`` … ``stop - 1``) that used its batch up (only when
+        gusts are on)."""
         if gust_gain <= 0.0:
             return
-        for i in np.nonzero(self.nidx >= NORMAL_BATCH)[0]:
+        for i in start + np.nonzero(self.nidx[start:stop] >= NORMAL_BATCH)[0]:
             self.normals[i] = rngs[i].standard_normal(NORMAL_BATCH)
             self.nidx[i] = 0
 

@@ -1,19 +1,29 @@
-"""A fleet: N independent vessels in one MuJoCo model, their forces in one kernel call.
+"""A fleet: N independent vessels stepped together, their forces in compiled loops.
 
-The vessel MJCF is attached N times (``MjSpec.attach``, prefixes ``v0_`` …)
-on a grid ``spacing`` metres apart, so one ``mj_step`` advances all of them
-and :func:`usv_mujoco.fastpath.fleet_forces` evaluates every vessel's force
-model in one compiled loop. Vessels share the parameters, the water (the
-same wave field) and the mean wind; each has its own thruster commands and
-its own gust process (generators spawned from the seed). The vessels are
-independent: contacts are disabled in the fleet model, so hulls pass through
-each other instead of colliding (a single hull has no contact partner anyway).
+The vessel MJCF is attached ``GROUP_SIZE`` times per MuJoCo model
+(``MjSpec.attach``, prefixes ``v0_`` …), on a grid ``spacing`` metres
+apart; a fleet of N vessels is ``ceil(N / GROUP_SIZE)`` such models. One
+model per group keeps the build linear in N: MuJoCo's compile time grows
+with the square of the free bodies (and of the geoms) in one model
+(measured: 4096 bare free bodies take 8 s, 2048 WAM-Vs 37 s and, without an
+explicit arena size, 6.7 GB; 4096 fail to allocate), while a group of 64
+compiles in ~0.1 s. :meth:`Fleet.advance` steps each group in one compiled
+call of :func:`usv_mujoco.fastpath.advance`, which evaluates every vessel's
+force model in one loop; the vessels are independent, so stepping the
+groups one after the other gives the same states as stepping them together.
+
+Vessels share the parameters, the water (the same wave field) and the mean
+wind; each has its own thruster commands and its own gust process
+(generators spawned from the seed). Contacts are disabled in the fleet
+models, so hulls pass through each other instead of colliding (a single
+hull has no contact partner anyway).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
@@ -27,6 +37,31 @@ from usv_mujoco.mjcf import HULL_BODY
 from usv_mujoco.model import VesselModel, load_vessel
 from usv_mujoco.simulation import Environment, Simulation
 
+#: vessels per MuJoCo model of a fleet (the build cost per vessel is flat up to about this size)
+GROUP_SIZE = 64
+#: the largest fleet
+MAX_FLEET = 4096
+#: MuJoCo arena + stack per group [bytes]: a contact-free fleet uses a few kB per vessel
+GROUP_MEMORY = 4 * 2**20
+
+
+@dataclass
+class FleetGroup:
+    """One MuJoCo model of a fleet: vessels ``start`` … ``stop - 1``.
+
+    Attributes:
+        model, data: the group's MuJoCo model and data.
+        bodies: (count,) hull body ids in ``model``; qadr / vadr: their free joints' qpos / qvel addresses.
+    """
+
+    start: int
+    stop: int
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    bodies: np.ndarray
+    qadr: np.ndarray
+    vadr: np.ndarray
+
 
 def vessel_mjcf(vessel: VesselModel) -> Path:
     """The vessel-only MJCF of a loaded vessel (``scene.xml`` → its ``<name>.xml``)."""
@@ -38,7 +73,13 @@ def vessel_mjcf(vessel: VesselModel) -> Path:
 
 
 class Fleet:
-    """N vessels stepped together (requires the compiled backend)."""
+    """N vessels stepped together (requires the compiled backend); see the module docstring.
+
+    Attributes:
+        n: number of vessels; groups: the MuJoCo models (:class:`FleetGroup`), ``GROUP_SIZE`` vessels each.
+        origins: (n, 3) grid position of each vessel's attachment frame in the world [m].
+        thrusters: one ThrusterBank per vessel; template: a lone Simulation with the fleet's parameters.
+    """
 
     def __init__(
         self,
@@ -49,34 +90,16 @@ class Fleet:
     ) -> None:
         if not fastpath.HAVE_LOOP:
             raise UsvError("a fleet needs numba and MuJoCo's C library (pip install numba)")
-        if not isinstance(n, int) or not 1 <= n <= 4096:
-            raise UsvError(f"fleet size must be an integer in [1, 4096], got {n!r}")
+        if not isinstance(n, int) or not 1 <= n <= MAX_FLEET:
+            raise UsvError(f"fleet size must be an integer in [1, {MAX_FLEET}], got {n!r}")
         base = vessel if isinstance(vessel, VesselModel) else load_vessel(vessel)
         self.template = Simulation(base, environment)  # parameters, equilibrium, the laws' record
         self._laws = jit.buffer(self.template.laws)
         self.dt = self.template.dt
         self.n = n
-        spec = mujoco.MjSpec()
-        spec.copy_during_attach = True
-        spec.option.timestep = base.model.opt.timestep
-        spec.option.integrator = base.model.opt.integrator
-        spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
-        # independent vessels: no contacts between them (and none exist within one hull body)
-        spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
-        child = mujoco.MjSpec.from_file(str(vessel_mjcf(base)))
         cols = max(1, math.ceil(math.sqrt(n)))
-        for i in range(n):
-            frame = spec.worldbody.add_frame(pos=[spacing * (i % cols), spacing * (i // cols), 0.0])
-            spec.attach(child, frame=frame, prefix=f"v{i}_")
-        self.model = spec.compile()
-        self.data = mujoco.MjData(self.model)
-        self.bodies = np.array(
-            [mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, f"v{i}_{HULL_BODY}") for i in range(n)],
-            dtype=np.int64,
-        )
-        joints = self.model.body_jntadr[self.bodies]
-        self.qadr = self.model.jnt_qposadr[joints].astype(np.int64)
-        self.vadr = self.model.jnt_dofadr[joints].astype(np.int64)
+        self.origins = np.array([[spacing * (i % cols), spacing * (i // cols), 0.0] for i in range(n)])
+        self.groups = [self._build_group(base, start, min(start + GROUP_SIZE, n)) for start in range(0, n, GROUP_SIZE)]
         self.state = fastpath.KernelState(n, len(base.params.thrusters))
         self.thrusters = [ThrusterBank(base.params.thrusters, state=self.state.ts[i]) for i in range(n)]
         seed = self.template.environment.seed
@@ -84,40 +107,90 @@ class Fleet:
         self.steps = 0
         self.reset()
 
+    def _build_group(self, base: VesselModel, start: int, stop: int) -> FleetGroup:
+        # a fresh vessel spec per group: one spec attached over and over gets slower with every attachment
+        child = mujoco.MjSpec.from_file(str(vessel_mjcf(base)))
+        spec = mujoco.MjSpec()
+        spec.copy_during_attach = True
+        spec.memory = GROUP_MEMORY
+        spec.option.timestep = base.model.opt.timestep
+        spec.option.integrator = base.model.opt.integrator
+        spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+        # independent vessels: no contacts between them (and none exist within one hull body)
+        spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+        for i in range(start, stop):
+            spec.attach(child, frame=spec.worldbody.add_frame(pos=self.origins[i]), prefix=f"v{i}_")
+        model = spec.compile()
+        bodies = np.array(
+            [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"v{i}_{HULL_BODY}") for i in range(start, stop)],
+            dtype=np.int64,
+        )
+        joints = model.body_jntadr[bodies]
+        qadr = model.jnt_qposadr[joints].astype(np.int64)
+        vadr = model.jnt_dofadr[joints].astype(np.int64)
+        return FleetGroup(start, stop, model, mujoco.MjData(model), bodies, qadr, vadr)
+
+    def _locate(self, i: int) -> tuple[FleetGroup, int]:
+        if not 0 <= i < self.n:
+            raise UsvError(f"vessel index must be in [0, {self.n - 1}], got {i}")
+        group = self.groups[i // GROUP_SIZE]
+        return group, i - group.start
+
+    def qpos(self, i: int) -> np.ndarray:
+        """Vessel ``i``'s free-joint qpos (7: world position [m], starting at its grid origin; quaternion
+        w,x,y,z); a view, writable."""
+        group, j = self._locate(i)
+        return group.data.qpos[group.qadr[j] : group.qadr[j] + 7]
+
+    def qvel(self, i: int) -> np.ndarray:
+        """Vessel ``i``'s free-joint qvel (6: world linear velocity [m/s], body angular velocity [rad/s]); a view."""
+        group, j = self._locate(i)
+        return group.data.qvel[group.vadr[j] : group.vadr[j] + 6]
+
+    @property
+    def time(self) -> float:
+        """Simulated time [s] (the same in every group)."""
+        return float(self.groups[0].data.time)
+
     def reset(self) -> None:
         """All vessels at rest at their hydrostatic equilibrium, commands zero."""
-        mujoco.mj_resetData(self.model, self.data)
         eq = self.template.equilibrium
         quat = euler_zyx_to_quat(0.0, eq.pitch, 0.0)
-        for i in range(self.n):
-            qa = self.qadr[i]
-            self.data.qpos[qa + 2] = eq.z  # the grid offset lives in the attachment frame
-            self.data.qpos[qa + 3 : qa + 7] = quat
+        for group in self.groups:
+            mujoco.mj_resetData(group.model, group.data)
+            for qa in group.qadr:
+                group.data.qpos[qa + 2] = eq.z  # x, y: the grid origin (qpos0 from the attachment frame)
+                group.data.qpos[qa + 3 : qa + 7] = quat
+            mujoco.mj_forward(group.model, group.data)
         self.state.ts[:] = 0.0
         self.state.restart_gusts()
         self.steps = 0
-        mujoco.mj_forward(self.model, self.data)
 
     def set_commands(self, i: int, commands: Mapping[str, float], angles: Mapping[str, float] | None = None) -> None:
         """Thruster commands/angles of vessel ``i`` by name."""
         self.thrusters[i].set_commands(commands, angles)
 
     def advance(self, n_steps: int) -> None:
-        """Advance every vessel ``n_steps`` steps (compiled loop)."""
+        """Advance every vessel ``n_steps`` steps (one compiled loop per group)."""
         gust_gain = self.template.wind.gust_gain
-        done = 0
-        while done < n_steps:
-            self.state.refill(self.rngs, gust_gain)
-            k, code = fastpath.advance(
-                n_steps - done, self.model._address, self.data._address, self.data.time, self.dt, self._laws,
-                self.data.qpos, self.data.qvel, self.data.xfrc_applied, self.qadr, self.vadr, self.bodies,
-                *self.state.arrays(),
-            )  # fmt: skip
-            done += k
-            self.steps += k
-            if code >= 0:
-                raise UsvError(f"fleet vessel {code} diverged at t = {self.data.time:.3f} s (step {self.steps})")
+        for group in self.groups:
+            a, b = group.start, group.stop
+            arrays = tuple(x[a:b] for x in self.state.arrays())
+            done = 0
+            while done < n_steps:
+                self.state.refill(self.rngs, gust_gain, a, b)
+                k, code = fastpath.advance(
+                    n_steps - done, group.model._address, group.data._address, group.data.time, self.dt,
+                    self._laws, group.data.qpos, group.data.qvel, group.data.xfrc_applied, group.qadr, group.vadr,
+                    group.bodies, *arrays,
+                )  # fmt: skip
+                done += k
+                if code >= 0:
+                    raise UsvError(
+                        f"fleet vessel {a + code} diverged at t = {group.data.time:.3f} s (step {self.steps + done})"
+                    )
+        self.steps += n_steps
 
     def positions(self) -> np.ndarray:
-        """(n, 3) base_link positions in the world [m]."""
-        return self.data.xpos[self.bodies].copy()
+        """(n, 3) base_link positions in the world now [m] (the free joints' positions)."""
+        return np.concatenate([g.data.qpos[g.qadr[:, None] + np.arange(3)] for g in self.groups])
