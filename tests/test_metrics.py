@@ -111,3 +111,16 @@ def test_rms_error_after() -> None:
         rms_error_after(t, y, 5.0, 11.0)
     with pytest.raises(MetricsError, match="setpoint must be a number or match"):
         rms_error_after(t, y, np.ones(3), 0.0)
+
+
+def test_itae_of_constant_errors_is_the_closed_form_per_step():
+    """|e| = c over a step of length T gives c T²/2; each setpoint change restarts the clock."""
+    from usv_mujoco.metrics import itae
+
+    t = np.linspace(0.0, 10.0, 100001)
+    assert itae(t, np.zeros_like(t), 1.0) == pytest.approx(50.0, rel=1e-9)
+    steps = np.where(t < 4.0, 1.0, 3.0)  # errors 1 for 4 s, then 3 for 6 s
+    assert itae(t, np.zeros_like(t), steps) == pytest.approx(1 * 16 / 2 + 3 * 36 / 2, rel=1e-4)
+    assert itae(t, steps, steps) == 0.0
+    with_nan = np.where(t < 2.0, np.nan, 1.0)  # no setpoint yet: left out, the clock starts at t = 2
+    assert itae(t, np.zeros_like(t), with_nan) == pytest.approx(64 / 2, rel=1e-4)

@@ -13,7 +13,8 @@ Light import: the names below load their modules (and MuJoCo) on first use.
 Public API: :class:`Scenario` and its parts (:class:`VesselSpec`,
 :class:`EnvironmentSpec`, :class:`WindSpec`, :class:`WavesSpec`,
 :class:`CurrentSpec`, :class:`InitialSpec`, :class:`Drive`,
-:class:`SetpointStep`), :func:`run` / :func:`prepare` → :class:`Result`,
+:class:`SetpointStep`, :class:`AutopilotSpec`), :func:`run` / :func:`prepare` → :class:`Result`,
+:class:`SweepSpec` and :func:`run_sweep` (many runs on Dask → a table),
 :class:`Simulation` with :class:`Environment` and :class:`InitialState`
 (radians), :func:`load_vessel`, :class:`Autopilot`, :class:`Fossen3DOF`.
 Units: SI; angles in degrees in scenarios and on the command line, radians in
@@ -38,6 +39,9 @@ _EXPORTS = {
     "InitialSpec": "usv_mujoco.scenario",
     "Drive": "usv_mujoco.scenario",
     "SetpointStep": "usv_mujoco.scenario",
+    "AutopilotSpec": "usv_mujoco.scenario",
+    "SweepSpec": "usv_mujoco.sweep_spec",
+    "run_sweep": "usv_mujoco.sweep",
     "builtin_scenario": "usv_mujoco.scenario",
     "run": "usv_mujoco.experiment",
     "prepare": "usv_mujoco.experiment",
@@ -63,6 +67,9 @@ __all__ = [
     "InitialSpec",
     "Drive",
     "SetpointStep",
+    "AutopilotSpec",
+    "SweepSpec",
+    "run_sweep",
     "builtin_scenario",
     "run",
     "prepare",

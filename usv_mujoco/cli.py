@@ -1,4 +1,4 @@
-"""The ``usv-mujoco`` command line: convert, run, compare, view, bench.
+"""The ``usv-mujoco`` command line: convert, run, compare, view, bench, sweep.
 
 Every failure on bad input is one line on stderr (``usv-mujoco: error: ...``)
 and exit status 2; no traceback.
@@ -529,11 +529,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _extra_commands():
-    """Sub-commands living in their own modules: compare, view, bench."""
-    from usv_mujoco import bench, compare_cli
+    """Sub-commands living in their own modules: compare, view, bench, sweep."""
+    from usv_mujoco import bench, compare_cli, sweep_cli
     from usv_mujoco.viewer import app
 
-    return [compare_cli.register, app.register, bench.register]
+    return [compare_cli.register, app.register, bench.register, sweep_cli.register]
 
 
 def main(argv: Sequence[str] | None = None) -> int:

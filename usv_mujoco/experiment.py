@@ -26,7 +26,7 @@ import numpy as np
 from usv_mujoco.errors import UsvError, UsvWarning
 from usv_mujoco.recorder import Recorder
 from usv_mujoco.runner import RunResult, StopFlag, run_simulation
-from usv_mujoco.scenario import Scenario
+from usv_mujoco.scenario import AutopilotSpec, Scenario
 from usv_mujoco.simulation import Simulation
 
 __all__ = ["DEFAULT_CONTROL_PERIOD", "MAX_LOG_ROWS", "Prepared", "Result", "prepare", "run"]
@@ -195,6 +195,9 @@ def prepare(scenario: Scenario, vessel=None) -> Prepared:
     if vessel is None:
         packages = {name: Path(folder) for name, folder in sc.vessel.packages}
         vessel = load_vessel(sc.vessel.model, packages or None, dict(sc.vessel.args) or None)
+    design = vessel.params  # the autopilot's model: the description's values (scale perturbs the plant only)
+    if sc.vessel.scale:
+        vessel = replace(vessel, params=sc.vessel.scaled(vessel.params))
     sim = Simulation(
         vessel,
         sc.environment.environment(),
@@ -216,7 +219,7 @@ def prepare(scenario: Scenario, vessel=None) -> Prepared:
     if sc.drive.closed_loop:
         if commands:
             warn("drive commands are ignored in closed loop (the autopilot sets the commands)")
-        controller, extra_columns, extra_values, report = closed_loop(sim, sc)
+        controller, extra_columns, extra_values, report = closed_loop(sim, sc, design)
         if control_period is None:
             control_period = max(DEFAULT_CONTROL_PERIOD, sim.dt)
         elif control_period < sim.dt * 0.999:
@@ -314,8 +317,13 @@ def command_schedule(sim: Simulation, sc: Scenario):
 
 
 # ------------------------------------------------------------- closed loop
-def closed_loop(sim: Simulation, sc: Scenario):
-    """(controller, extra columns, extra values fn, report) of the scenario's autopilot drive."""
+def closed_loop(sim: Simulation, sc: Scenario, design=None):
+    """(controller, extra columns, extra values fn, report) of the scenario's autopilot drive.
+
+    ``design``: the VesselParams the autopilot is designed on (feed-forward, allocation); default the
+    simulated vessel's. With ``vessel.scale`` the simulated boat differs from its description, and the
+    controller, like a real one, only knows the description.
+    """
     from usv_mujoco.controllers.autopilot import Autopilot
     from usv_mujoco.scenarios import ScenarioReport, SetpointSchedule
 
@@ -329,7 +337,8 @@ def closed_loop(sim: Simulation, sc: Scenario):
     waypoints = [tuple(p) for p in d.waypoints] or None
     if waypoints and not speed_steps:
         speed_steps = [(0.0, DEFAULT_WAYPOINT_SPEED)]
-    autopilot = Autopilot.from_params(sim.params, sim.com, waypoints=waypoints)
+    gains = sc.autopilot.gains() if sc.autopilot != AutopilotSpec() else None  # None: the built-in design
+    autopilot = Autopilot.from_params(design or sim.params, sim.com, gains, waypoints=waypoints)
     controller = SetpointSchedule(autopilot, speed_steps, heading_steps)
     report = ScenarioReport(speed_steps, heading_steps, waypoints)
 

@@ -32,7 +32,7 @@ import numpy as np
 from usv_mujoco.errors import UsvError
 from usv_mujoco.frames import rotate_inverse, rotation_z
 
-__all__ = ["MetricsError", "rms_error_after", "step_metrics"]
+__all__ = ["MetricsError", "itae", "rms_error_after", "step_metrics"]
 
 
 class MetricsError(UsvError, ValueError):
@@ -193,6 +193,29 @@ def rms_error_after(t: object, y: object, setpoint: object, t_from: float) -> fl
         return float(math.sqrt(ew[0]))
     integral = float(np.sum(0.5 * (ew[1:] + ew[:-1]) * np.diff(tw)))
     return float(math.sqrt(integral / (tw[-1] - tw[0])))
+
+
+def itae(t: object, y: object, setpoint: object) -> float:
+    """Integral of time-weighted absolute error of tracking a piecewise-constant setpoint [unit of y · s²].
+
+    Time is counted from each setpoint change (ITAE of each step, summed):
+    Σ_steps ∫ (t - t_step) |y - setpoint| dt, trapezoidal over the samples.
+    Samples whose setpoint is not finite (no setpoint yet) are left out.
+
+    Raises:
+        MetricsError: malformed record, or fewer than two samples with a setpoint.
+    """
+    ta, ya = _as_record(t, y)
+    sp = np.broadcast_to(np.asarray(setpoint, dtype=float), ta.shape)
+    keep = np.isfinite(sp)
+    if np.count_nonzero(keep) < 2:
+        raise MetricsError("itae needs at least two samples with a finite setpoint")
+    ta, ya, sp = ta[keep], ya[keep], sp[keep]
+    change = np.concatenate([[True], sp[1:] != sp[:-1]])
+    t_step = np.maximum.accumulate(np.where(change, ta, -np.inf))
+    f = (ta - t_step) * np.abs(ya - sp)
+    same = ~change[1:]  # an interval that starts a new step is its first sample's, weight 0 at the change
+    return float(np.sum((0.5 * (f[1:] + f[:-1]) * np.diff(ta))[same]))
 
 
 # ------------------------------------------------- IMO manoeuvring figures

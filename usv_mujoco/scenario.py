@@ -23,6 +23,7 @@ File format (TOML; every key optional, defaults as in the dataclasses)::
     full_submersion = false
     args = { hull_mass = "180" }              # xacro arguments
     packages = { wamv_gazebo = "/path/to/pkg" }
+    scale = { x_u = 1.2, n_dot_r = 0.8, thrust_forward = 0.9 }   # relative factors on the description's values
 
     [environment]
     seed = 0
@@ -44,6 +45,19 @@ File format (TOML; every key optional, defaults as in the dataclasses)::
     waypoints = [[30.0, 0.0], [30.0, 30.0]]   # LOS guidance, world ENU [m]
     steps = [ { t = 0.0, speed = 0.5 }, { t = 20.0, speed = 1.0, heading_deg = 90.0 } ]
     # or an open-loop schedule: steps = [ { t = 0.0, commands = { left = 0.5, right = 0.5 } }, ... ]
+
+    [autopilot]                # gains of the closed loop; omitted: the built-in WAM-V design
+    speed_kp = 300.0           # [N per m/s]; speed_ki [N per m], speed_kd [N s per m/s]
+    heading_kp = 450.0         # [N m per rad]; heading_ki, heading_kd, yaw_rate_damping [N m s/rad]
+    lookahead = 4.0            # LOS guidance [m]; acceptance_radius [m]
+
+``vessel.scale`` multiplies hydrodynamic coefficients of the description
+(``x_u`` … ``n_rr`` damping, ``x_dot_u`` … ``n_dot_r`` added mass, by their
+names in the sidecar) and the thrust limits of every thruster
+(``thrust_forward``: ``max_forward``, ``thrust_reverse``: ``max_reverse``; for
+the GLF and linear mappings that scales the whole curve). It changes the
+simulated boat only: the autopilot keeps the description's values for its
+feed-forward and allocation (a controller knows the nominal model).
 
 A run with any of ``speed``, ``heading_deg``, ``waypoints`` or setpoint
 ``steps`` is closed loop (the autopilot sets the commands); steps with
@@ -68,6 +82,7 @@ else:  # pragma: no cover - Python 3.10
 
 __all__ = [
     "BUILTIN_SCENARIOS",
+    "AutopilotSpec",
     "CurrentSpec",
     "Drive",
     "EnvironmentSpec",
@@ -105,20 +120,116 @@ def _optional(where: str, value: Any, low: float = -math.inf, high: float = math
     return None if value is None else _number(where, value, low, high, unit)
 
 
+#: the factors ``vessel.scale`` accepts besides the hydrodynamic coefficients
+THRUST_SCALES = ("thrust_forward", "thrust_reverse")
+#: a relative factor must lie in [1/MAX_SCALE, MAX_SCALE]
+MAX_SCALE = 100.0
+
+
+def scale_names() -> tuple[str, ...]:
+    """Every name ``vessel.scale`` accepts: the hydrodynamic coefficients, then :data:`THRUST_SCALES`."""
+    from dataclasses import fields as dataclass_fields
+
+    from usv_mujoco.params import Hydrodynamics
+
+    return tuple(f.name for f in dataclass_fields(Hydrodynamics)) + THRUST_SCALES
+
+
 @dataclass(frozen=True)
 class VesselSpec:
-    """Which vessel: ``model`` a built-in name or a path; xacro ``args`` and ROS ``packages`` for descriptions."""
+    """Which vessel: ``model`` a built-in name or a path; xacro ``args`` and ROS ``packages`` for descriptions;
+    ``scale``: relative factors on its coefficients (module docstring)."""
 
     model: str = DEFAULT_MODEL
     args: tuple[tuple[str, str], ...] = ()
     packages: tuple[tuple[str, str], ...] = ()
     full_submersion: bool = False
+    scale: tuple[tuple[str, float], ...] = ()
 
     def __post_init__(self) -> None:
         if not isinstance(self.model, str) or not self.model.strip():
             raise UsvError(f"vessel.model must be a built-in name or a path, got {self.model!r}")
         if not isinstance(self.full_submersion, bool):
             raise UsvError(f"vessel.full_submersion must be true or false, got {self.full_submersion!r}")
+        valid = scale_names()
+        for name, factor in self.scale:
+            if name not in valid:
+                raise UsvError(f"vessel.scale: unknown coefficient {name!r}; valid: {', '.join(valid)}")
+            _number(f"vessel.scale.{name}", factor, 1 / MAX_SCALE, MAX_SCALE)
+
+    def scaled(self, params):
+        """``params`` (VesselParams) with :attr:`scale` applied."""
+        from dataclasses import replace
+
+        factors = dict(self.scale)
+        if not factors:
+            return params
+        hydro = {k: getattr(params.hydrodynamics, k) * f for k, f in factors.items() if k not in THRUST_SCALES}
+        forward, reverse = factors.get("thrust_forward", 1.0), factors.get("thrust_reverse", 1.0)
+        thrusters = tuple(
+            replace(t, mapping=replace(t.mapping, max_forward=t.mapping.max_forward * forward,
+                                       max_reverse=t.mapping.max_reverse * reverse))
+            for t in params.thrusters
+        )  # fmt: skip
+        return replace(params, hydrodynamics=replace(params.hydrodynamics, **hydro), thrusters=thrusters)
+
+
+@dataclass(frozen=True)
+class AutopilotSpec:
+    """Closed-loop gains; None: the built-in WAM-V design (``controllers/speed.py``, ``heading.py``).
+
+    speed_kp [N per m/s], speed_ki [N per m], speed_kd [N s per m/s]; speed_feed_forward (the damping and
+    inertia feed-forward on or off); speed_reference_time: the setpoint reference model's time constant [s]
+    (0: the PID acts on the raw setpoint, the seed's plain PID); heading_kp [N m per rad],
+    heading_ki [N m per rad s], heading_kd [N m s per rad], yaw_rate_damping [N m s/rad];
+    lookahead and acceptance_radius of the LOS guidance [m].
+    """
+
+    speed_kp: float | None = None
+    speed_ki: float | None = None
+    speed_kd: float | None = None
+    speed_feed_forward: bool | None = None
+    speed_reference_time: float | None = None
+    heading_kp: float | None = None
+    heading_ki: float | None = None
+    heading_kd: float | None = None
+    yaw_rate_damping: float | None = None
+    lookahead: float | None = None
+    acceptance_radius: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.speed_feed_forward is not None and not isinstance(self.speed_feed_forward, bool):
+            raise UsvError(f"autopilot.speed_feed_forward must be true or false, got {self.speed_feed_forward!r}")
+        for f in fields(self):
+            if f.name != "speed_feed_forward":
+                _optional(f"autopilot.{f.name}", getattr(self, f.name), 0.0, 1e7)
+        for name in ("lookahead", "acceptance_radius"):
+            if getattr(self, name) == 0.0:
+                raise UsvError(f"autopilot.{name} must be > 0 m, got 0")
+
+    def gains(self):
+        """The :class:`AutopilotGains` (defaults where a field is None)."""
+        from dataclasses import replace
+
+        from usv_mujoco.controllers.autopilot import AutopilotGains
+
+        g = AutopilotGains()
+        pick = lambda name, default: default if getattr(self, name) is None else getattr(self, name)  # noqa: E731
+        speed_pid = replace(g.speed.pid, kp=pick("speed_kp", g.speed.pid.kp), ki=pick("speed_ki", g.speed.pid.ki),
+                            kd=pick("speed_kd", g.speed.pid.kd))  # fmt: skip
+        heading_pid = replace(g.heading.pid, kp=pick("heading_kp", g.heading.pid.kp),
+                              ki=pick("heading_ki", g.heading.pid.ki),
+                              kd=pick("heading_kd", g.heading.pid.kd))  # fmt: skip
+        return replace(
+            g,
+            speed=replace(g.speed, pid=speed_pid, feed_forward=pick("speed_feed_forward", g.speed.feed_forward),
+                          reference_time_constant=g.speed.reference_time_constant if self.speed_reference_time is None
+                          else self.speed_reference_time or None),
+            heading=replace(g.heading, pid=heading_pid,
+                            yaw_rate_damping=pick("yaw_rate_damping", g.heading.yaw_rate_damping)),
+            lookahead=pick("lookahead", g.lookahead),
+            acceptance_radius=pick("acceptance_radius", g.acceptance_radius),
+        )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -303,6 +414,7 @@ class Scenario:
     environment: EnvironmentSpec = field(default_factory=EnvironmentSpec)
     initial: InitialSpec = field(default_factory=InitialSpec)
     drive: Drive = field(default_factory=Drive)
+    autopilot: AutopilotSpec = field(default_factory=AutopilotSpec)
     duration: float = 30.0
     dt: float | None = None
     control_period: float | None = None
@@ -341,11 +453,13 @@ class Scenario:
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> Scenario:
         """The scenario of a nested dict (the TOML layout); unknown keys are refused with the valid ones."""
-        d = _fields(data, cls, "scenario", nested=("vessel", "environment", "initial", "drive"))
+        d = _fields(data, cls, "scenario", nested=("vessel", "environment", "initial", "drive", "autopilot"))
         v = _fields(d.pop("vessel", {}), VesselSpec, "vessel")
         for key in ("args", "packages"):
             if key in v:
                 v[key] = tuple((str(k), str(val)) for k, val in _table(v[key], f"vessel.{key}").items())
+        if "scale" in v:
+            v["scale"] = tuple((str(k), val) for k, val in _table(v["scale"], "vessel.scale").items())
         e = _fields(d.pop("environment", {}), EnvironmentSpec, "environment")
         for key, spec in (("wind", WindSpec), ("waves", WavesSpec), ("current", CurrentSpec)):
             if key in e:
@@ -372,6 +486,7 @@ class Scenario:
             environment=EnvironmentSpec(**e),
             initial=InitialSpec(**_fields(d.pop("initial", {}), InitialSpec, "initial")),
             drive=Drive(**dr),
+            autopilot=AutopilotSpec(**_fields(d.pop("autopilot", {}), AutopilotSpec, "autopilot")),
             **d,
         )
 
@@ -380,6 +495,7 @@ class Scenario:
         d = _drop_none(asdict(self))
         v = d["vessel"]
         v["args"], v["packages"] = dict(self.vessel.args), dict(self.vessel.packages)
+        v["scale"] = dict(self.vessel.scale)
         dr = d["drive"]
         dr["commands"], dr["angles_deg"] = dict(self.drive.commands), dict(self.drive.angles_deg)
         dr["waypoints"] = [list(p) for p in self.drive.waypoints]
@@ -396,7 +512,7 @@ class Scenario:
         lines = ["# usv-mujoco scenario (units: SI, angles in degrees; see usv_mujoco/scenario.py)"]
         top = {k: v for k, v in d.items() if not isinstance(v, dict)}
         lines += [f"{k} = {_toml_value(v)}" for k, v in top.items()]
-        for section in ("vessel", "environment", "initial", "drive"):
+        for section in ("vessel", "environment", "initial", "drive", "autopilot"):
             lines += ["", f"[{section}]"]
             lines += [f"{k} = {_toml_value(v)}" for k, v in d[section].items()]
         return "\n".join(lines) + "\n"

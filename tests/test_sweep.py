@@ -1,0 +1,282 @@
+"""Sweeps: the spec expands to the same numbered runs wherever they run; every finished run is a committed
+row; a killed worker, an erroring run or Ctrl-C + --resume leave the same table.
+
+The cluster test starts a real scheduler and two worker processes on 127.0.0.1 (``dask scheduler`` /
+``dask worker``), a two-machine cluster in miniature, and SIGKILLs one worker mid-sweep.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from usv_mujoco.errors import UsvError
+from usv_mujoco.sweep_spec import SweepSpec
+
+distributed = pytest.importorskip("distributed")
+
+#: 40 runs: a 2 x 2 grid (one value fails in prepare: waves beyond any sea) x 5 random draws x 2 replicates
+SPEC = """
+name = "test-sweep"
+seed = 11
+samples = 5
+replicates = 2
+metrics = ["speed.itae", "speed.max_settling_time", "final.u", "final.y"]
+[scenario]
+base = "speed-steps"
+dt = 0.01
+duration = {duration}
+[scenario.environment.wind]
+speed = 4.0
+direction_deg = 90.0
+gust_gain = 1.0
+[scenario.environment.waves]
+period = 8.0
+[[grid]]
+field = "autopilot.speed_kp"
+values = [150.0, 600.0]
+[[grid]]
+field = "environment.waves.gain"
+values = [0.1, 20.0]
+[[random]]
+field = "vessel.scale.x_u"
+low = 0.8
+high = 1.2
+"""
+
+
+def write_spec(folder: Path, duration: float = 24.0) -> Path:
+    path = folder / "spec.toml"
+    path.write_text(SPEC.replace("{duration}", str(duration)))
+    return path
+
+
+def sweep(spec: Path, out: Path, *extra: str, wait: bool = True):
+    argv = [sys.executable, "-m", "usv_mujoco", "sweep", str(spec), "--out", str(out), "--no-plots", *extra]
+    p = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    if not wait:
+        return p
+    out_text, err = p.communicate(timeout=600)
+    assert "Traceback" not in err, err
+    return p.returncode, out_text, err
+
+
+def table(out: Path) -> list[tuple]:
+    """The runs table without what depends on where and when a run ran (wall time, worker)."""
+    db = sqlite3.connect(out / "sweep.sqlite")
+    cols = [c[1] for c in db.execute("PRAGMA table_info(runs)") if c[1] not in ("wall_time", "worker")]
+    rows = db.execute(f"SELECT {', '.join(repr(c).replace(chr(39), chr(34)) for c in cols)} FROM runs ORDER BY idx")
+    return [tuple(r) for r in rows.fetchall()]
+
+
+def rows_in(out: Path) -> int:
+    try:
+        db = sqlite3.connect(f"file:{out / 'sweep.sqlite'}?mode=ro", uri=True, timeout=5)
+        return db.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+    except sqlite3.Error:
+        return 0
+
+
+# ------------------------------------------------------------------ the spec
+def test_the_spec_expands_to_stable_runs_with_spawned_seeds(tmp_path: Path):
+    spec = SweepSpec.load(write_spec(tmp_path))
+    runs = spec.runs()
+    assert spec.size == len(runs) == 40
+    assert [r.id for r in runs] == [f"r{k:05d}" for k in range(40)]
+    children = np.random.SeedSequence(11).spawn(40)
+    assert [r.seed for r in runs] == [int(c.generate_state(1, dtype=np.uint32)[0]) for c in children]
+    assert all(r.scenario.environment.seed == r.seed for r in runs)
+    # the grid varies slowest, then the draws, then the replicates (same values, other seed)
+    assert runs[0].values == runs[1].values and runs[0].seed != runs[1].seed
+    assert [r.values["autopilot.speed_kp"] for r in runs[::20]] == [150.0, 600.0]
+    draws = sorted({r.values["vessel.scale.x_u"] for r in runs})
+    assert len(draws) == 5 and all(0.8 <= d <= 1.2 for d in draws)
+    assert runs[7].scenario.vessel.scale == (("x_u", runs[7].values["vessel.scale.x_u"]),)
+    assert SweepSpec.load(write_spec(tmp_path)).runs()[13] == runs[13]  # the same whenever it is expanded
+
+
+def test_latin_hypercube_puts_one_draw_in_each_stratum(tmp_path: Path):
+    spec = SweepSpec.from_dict({"seed": 3, "samples": 10, "latin_hypercube": True, "scenario": {"duration": 5.0},
+                                "random": [{"field": "drive.speed", "low": 0.0, "high": 1.0},
+                                           {"field": "initial.yaw_deg", "low": 0.0, "high": 10.0}]})  # fmt: skip
+    draws = spec.draws()
+    for j, scale in enumerate((1.0, 10.0)):
+        assert sorted(np.floor(draws[:, j] / scale * 10).astype(int)) == list(range(10))
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"grid": [{"field": "drive.sped", "values": [1.0]}]}, "run 0 (drive.sped = 1): drive: unknown key(s) sped"),
+        ({"grid": [{"field": "drive.speed", "range": [1, 0, 1]}]}, "range must be [start, stop, step]"),
+        ({"random": [{"field": "drive.speed", "low": 0, "high": 1}]}, "need samples = N"),
+        ({"samples": 3, "random": [{"field": "drive.speed", "distribution": "normal", "mean": 1}]}, "needs mean, std"),
+        (
+            {"samples": 3, "random": [{"field": "drive.speed", "distribution": "log-uniform", "low": 0, "high": 1}]},
+            "log-uniform draw needs low > 0",
+        ),
+        (
+            {"grid": [{"field": "drive.speed", "values": [1.0]}, {"field": "drive.speed", "values": [2.0]}]},
+            "a field is varied twice: drive.speed",
+        ),
+        ({"metrics": ["final.u"], "best": "final.x"}, "best = 'final.x' is not among the metrics"),
+        ({"workers": 3}, "sweep: unknown key(s) workers"),
+        ({"grid": [{"field": "vessel.scale.x_q", "values": [1.1]}]}, "vessel.scale: unknown coefficient 'x_q'"),
+    ],
+)
+def test_bad_specs_are_refused_with_the_field(change: dict, message: str):
+    data = {"scenario": {"duration": 5.0}, **change}
+    with pytest.raises(UsvError) as err:
+        SweepSpec.from_dict(data).runs()
+    assert message in str(err.value)
+
+
+# ------------------------------------------------------------------ running
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[tuple]]:
+    """The test sweep on the default LocalCluster (one worker per core)."""
+    folder = tmp_path_factory.mktemp("sweep_reference")
+    spec = write_spec(folder)
+    status, out_text, err = sweep(spec, folder / "local", "--no-progress")
+    assert status == 0, err
+    return spec, table(folder / "local")
+
+
+def test_every_run_is_a_row_and_a_failing_run_is_recorded_with_its_error(reference):
+    _, rows = reference
+    assert len(rows) == 40
+    db_cols = ["id", "idx", "seed", "replicate", "autopilot.speed_kp", "environment.waves.gain", "vessel.scale.x_u",
+               "speed.itae", "speed.max_settling_time", "final.u", "final.y", "status", "error"]  # fmt: skip
+    by = [dict(zip(db_cols, r)) for r in rows]
+    bad = [r for r in by if r["environment.waves.gain"] == 20.0]
+    good = [r for r in by if r["environment.waves.gain"] == 0.1]
+    assert len(bad) == len(good) == 20
+    assert all(r["status"] == "error" and "beyond any sea on record" in r["error"] for r in bad)
+    assert all(r["final.u"] is None for r in bad)  # undefined metrics are NULL, not a number
+    assert all(r["status"] == "ok" and r["error"] is None and r["final.u"] > 0.9 for r in good)
+    # gusts differ between replicates: their own seeds, not the same run twice
+    assert by[0]["final.y"] != by[1]["final.y"] and by[0]["vessel.scale.x_u"] == by[1]["vessel.scale.x_u"]
+
+
+def test_one_worker_gives_the_same_table_and_exports_csv(reference, tmp_path: Path):
+    spec, rows = reference
+    status, out_text, err = sweep(spec, tmp_path / "one", "--workers", "1", "--no-progress", "--json")
+    assert status == 0, err
+    assert table(tmp_path / "one") == rows
+    summary = json.loads(out_text)
+    assert summary["recorded"] == summary["ran"] == 40 and summary["interrupted"] is False
+    csv_lines = (tmp_path / "one" / "results.csv").read_text().splitlines()
+    assert csv_lines[0].startswith("id,idx,seed,replicate,autopilot.speed_kp") and len(csv_lines) == 41
+
+
+def test_a_cluster_losing_a_worker_mid_sweep_still_gives_the_same_table(reference, tmp_path: Path):
+    spec, rows = reference
+    scheduler_file = tmp_path / "scheduler.json"
+    procs = [subprocess.Popen(["dask", "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                               "--scheduler-file", str(scheduler_file)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]  # fmt: skip
+    try:
+        deadline = time.monotonic() + 60
+        while not scheduler_file.exists() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        address = json.loads(scheduler_file.read_text())["address"]
+        worker = ["dask", "worker", "--scheduler-file", str(scheduler_file), "--nthreads", "1", "--no-nanny",
+                  "--no-dashboard", "--name"]  # fmt: skip
+        workers = [subprocess.Popen([*worker, f"w{i}"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                   for i in range(2)]  # fmt: skip
+        procs += workers
+        out = tmp_path / "cluster"
+        p = sweep(spec, out, "--scheduler", address, "--no-progress", wait=False)
+        while rows_in(out) < 6 and p.poll() is None and time.monotonic() < deadline + 120:
+            time.sleep(0.05)
+        assert p.poll() is None, "the sweep ended before a worker could be killed"
+        workers[0].send_signal(signal.SIGKILL)  # mid-sweep: its run in hand is retried on the other worker
+        out_text, err = p.communicate(timeout=600)
+        assert p.returncode == 0 and "Traceback" not in err, err
+        assert table(out) == rows
+        db = sqlite3.connect(out / "sweep.sqlite")
+        assert {w for (w,) in db.execute("SELECT DISTINCT worker FROM runs")} == {"w0", "w1"}
+    finally:
+        for proc in procs:
+            proc.kill()
+            proc.wait(timeout=30)
+
+
+def test_ctrl_c_keeps_the_finished_rows_and_resume_completes_the_same_table(reference, tmp_path: Path):
+    spec, rows = reference
+    out = tmp_path / "interrupted"
+    p = sweep(spec, out, "--workers", "1", "--no-progress", wait=False)
+    deadline = time.monotonic() + 120
+    while rows_in(out) < 5 and p.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    p.send_signal(signal.SIGINT)
+    out_text, err = p.communicate(timeout=300)
+    assert p.returncode == 130, err
+    kept = table(out)
+    assert 5 <= len(kept) < 40 and set(kept) <= set(rows)  # every kept row is the reference's row
+    assert "--resume continues" in err
+    status, out_text, err = sweep(spec, out, "--resume", "--workers", "2", "--no-progress", "--json")
+    assert status == 0, err
+    assert json.loads(out_text)["ran"] == 40 - len(kept)
+    assert table(out) == rows
+
+
+def test_a_second_sweep_into_the_same_folder_needs_resume_and_the_same_spec(reference, tmp_path: Path):
+    spec, _ = reference
+    out = tmp_path / "again"
+    assert sweep(spec, out, "--workers", "1", "--no-progress")[0] == 0
+    status, _, err = sweep(spec, out, "--no-progress")
+    assert status == 2 and "holds an earlier sweep: pass --resume" in err
+    (tmp_path / "other").mkdir()
+    other = write_spec(tmp_path / "other", duration=12.0)
+    status, _, err = sweep(other, out, "--resume", "--no-progress")
+    assert status == 2 and "holds another sweep" in err
+
+
+def test_speed_metrics_follow_their_definitions():
+    from usv_mujoco.experiment import run
+    from usv_mujoco.metrics import itae
+    from usv_mujoco.scenario import builtin_scenario
+    from usv_mujoco.sweep import run_metrics
+
+    result = run(builtin_scenario("speed-steps"))
+    m = run_metrics(result, ["speed.itae", "speed.rms_error", "speed.max_settling_time", "speed.max_overshoot",
+                             "final.u", "speed_tracking.2.setpoint", "no.such.metric"])  # fmt: skip
+    steps = result.summary["speed_tracking"]
+    assert m["speed.itae"] == itae(result["t"], result["u"], result["speed_setpoint"])
+    assert m["speed.max_settling_time"] == max(s["settling_time"] for s in steps)
+    assert m["speed.max_overshoot"] == max(s["overshoot"] for s in steps)
+    e = result["u"] - result["speed_setpoint"]
+    assert m["speed.rms_error"] == pytest.approx(math.sqrt(np.nanmean(e**2)), rel=0.02)
+    assert m["final.u"] == result.summary["final"]["u"] and m["speed_tracking.2.setpoint"] == 2.0
+    assert math.isnan(m["no.such.metric"])
+
+
+def test_the_python_api_returns_the_table_and_the_report_draws_every_plot(tmp_path: Path):
+    from usv_mujoco import SweepSpec, run_sweep
+    from usv_mujoco.sweep_report import export_table, plot_sweep
+    from usv_mujoco.sweep_store import FIXED_COLUMNS, TRAILING_COLUMNS
+
+    spec = SweepSpec.from_dict({
+        "name": "api", "seed": 4, "replicates": 2, "metrics": ["speed.itae", "final.u"],
+        "scenario": {"duration": 6.0, "dt": 0.01, "drive": {"speed": 1.0}},
+        "grid": [{"field": "autopilot.speed_kp", "values": [100.0, 400.0]},
+                 {"field": "drive.speed", "values": [0.5, 1.0]}],
+    })  # fmt: skip
+    result = run_sweep(spec, tmp_path, workers=1)
+    assert result.complete and result.ran == 8 and [r["id"] for r in result.rows] == [f"r{k:05d}" for k in range(8)]
+    assert all(r["status"] == "ok" and abs(r["final.u"] - r["drive.speed"]) < 0.3 for r in result.rows)
+    columns = FIXED_COLUMNS + spec.fields + spec.metrics + TRAILING_COLUMNS
+    names = {p.name for p in export_table(result.rows, columns, tmp_path) + plot_sweep(result.rows, spec, tmp_path)}
+    assert {"results.csv", "metric_vs_autopilot.speed_kp.png", "metric_vs_drive.speed.png", "heatmap.png",
+            "best.png", "distribution.png"} <= names  # fmt: skip
+    assert all((tmp_path / n).stat().st_size > 5000 for n in names if n.endswith(".png"))

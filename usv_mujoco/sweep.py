@@ -1,0 +1,334 @@
+"""Run a sweep on Dask: every run of a :class:`~usv_mujoco.sweep_spec.SweepSpec`, its row committed at once.
+
+    from usv_mujoco.sweep import run_sweep
+    from usv_mujoco.sweep_spec import SweepSpec
+    result = run_sweep(SweepSpec.load("examples/sweeps/pid_gains.toml"), out="pid", workers=2)
+    result.rows          # one dict per run: id, the varied fields, the metrics, status, error, wall_time
+
+Where: a ``distributed.LocalCluster`` on this machine (one single-threaded
+worker process per core, or ``workers``), or the Dask cluster at
+``scheduler`` (``tcp://HOST:8786``). Each run is one Dask task
+(:func:`run_one`), retried up to :data:`RETRIES` times when its worker
+dies; a run that raises or diverges is a row with status ``error`` and the
+message, and the sweep goes on. Rows go to ``sweep.sqlite`` as they finish
+(:mod:`usv_mujoco.sweep_store`); ``resume`` skips the runs already there. A
+stop request (the ``stop`` flag, set by SIGINT/SIGTERM in the command line)
+ends the sweep after the rows in hand are written: nothing finished is lost.
+
+Metrics are dotted paths into the run summary (``final.u``,
+``speed_tracking.1.settling_time``, ``thrusters.left.mean_thrust`` ...) and
+the speed-tracking figures computed here: ``speed.itae`` [m s⁻¹ · s²],
+``speed.rms_error`` [m/s], ``speed.max_settling_time`` [s] (empty when a step
+never settles), ``speed.max_overshoot`` [-].
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import secrets
+import signal
+import sys
+import threading
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from usv_mujoco.errors import UsvError
+from usv_mujoco.sweep_spec import SweepRun, SweepSpec
+from usv_mujoco.sweep_store import ResultStore
+
+__all__ = ["RETRIES", "SweepResult", "run_metrics", "run_one", "run_sweep"]
+
+#: times a run is resubmitted when its worker dies before it finishes
+RETRIES = 3
+SPEED_METRICS = ("speed.itae", "speed.rms_error", "speed.max_settling_time", "speed.max_overshoot")
+
+
+@dataclass
+class SweepResult:
+    """A finished (or interrupted) sweep: ``rows`` in index order, how many ran now, where it is."""
+
+    rows: list[dict[str, Any]]
+    ran: int
+    total: int
+    interrupted: bool
+    out: Path | None
+    wall_time: float
+    #: seconds to start (or reach) the cluster, and from the first submission to the last row
+    startup_time: float = 0.0
+    execute_time: float = 0.0
+    exported: list[Path] = field(default_factory=list)
+
+    @property
+    def complete(self) -> bool:
+        return len(self.rows) == self.total
+
+
+# ------------------------------------------------------------------ one run
+def run_one(run: SweepRun, metrics: Sequence[str]) -> dict[str, Any]:
+    """Run one scenario of a sweep and return its row (never raises for a bad run: status ``error``)."""
+    import warnings
+
+    from usv_mujoco.errors import UsvWarning
+    from usv_mujoco.experiment import run as run_scenario
+
+    start = time.perf_counter()
+    row: dict[str, Any] = {"id": run.id, "idx": run.index, "seed": run.seed, "replicate": run.replicate,
+                           **run.values, "worker": _worker_name()}  # fmt: skip
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UsvWarning)
+            result = run_scenario(run.scenario)
+        row.update(run_metrics(result, metrics))
+        row["status"], row["error"] = ("error", result.error) if result.error else ("ok", None)
+    except UsvError as exc:
+        row.update({m: math.nan for m in metrics})
+        row["status"], row["error"] = "error", str(exc)
+    except Exception as exc:  # a bug: the row says which and the sweep goes on
+        row.update({m: math.nan for m in metrics})
+        row["status"], row["error"] = "error", f"internal error: {type(exc).__name__}: {exc}"
+    row["wall_time"] = time.perf_counter() - start
+    return row
+
+
+def _warm_worker() -> float:
+    """Import the simulator and load its compiled laws in this worker process; seconds it took."""
+    from usv_mujoco import fastpath
+
+    return fastpath.ensure_compiled()
+
+
+def _worker_name() -> str:
+    try:
+        from distributed import get_worker
+
+        return str(get_worker().name)
+    except (ImportError, ValueError):
+        return "local"
+
+
+def run_metrics(result, names: Sequence[str]) -> dict[str, float]:
+    """The metrics ``names`` of a finished run (:class:`usv_mujoco.experiment.Result`); NaN where undefined."""
+    out: dict[str, float] = {}
+    speed = _speed_figures(result) if any(n in SPEED_METRICS for n in names) else {}
+    for name in names:
+        if name in SPEED_METRICS:
+            out[name] = speed.get(name, math.nan)
+        else:
+            out[name] = _number(_lookup(result.summary, name))
+    return out
+
+
+def _speed_figures(result) -> dict[str, float]:
+    from usv_mujoco.metrics import MetricsError, itae, rms_error_after
+
+    if "speed_setpoint" not in result.columns:
+        return {}
+    t, u, sp = result["t"], result["u"], result["speed_setpoint"]
+    keep = np.isfinite(sp)
+    figures: dict[str, float] = {}
+    try:
+        figures["speed.itae"] = itae(t, u, sp)
+        figures["speed.rms_error"] = rms_error_after(t[keep], u[keep], sp[keep], float(t[keep][0]))
+    except (MetricsError, IndexError):
+        pass
+    steps = result.summary.get("speed_tracking")
+    steps = [steps] if isinstance(steps, dict) else steps or []
+    settle = [s.get("settling_time") if s.get("settled") else None for s in steps]
+    if steps:
+        figures["speed.max_settling_time"] = math.nan if None in settle else float(max(settle))
+        figures["speed.max_overshoot"] = float(max(s.get("overshoot") or 0.0 for s in steps))
+    return figures
+
+
+def _lookup(tree: Any, path: str) -> Any:
+    node = tree
+    for part in path.split("."):
+        if isinstance(node, dict):
+            if part not in node:
+                return None
+            node = node[part]
+        elif isinstance(node, list) and part.isdigit() and int(part) < len(node):
+            node = node[int(part)]
+        else:
+            return None
+    return node
+
+
+def _number(v: Any) -> float:
+    if isinstance(v, bool):
+        return float(v)
+    if isinstance(v, (int, float)):
+        return float(v)
+    return math.nan
+
+
+# ------------------------------------------------------------------ the sweep
+def run_sweep(
+    spec: SweepSpec,
+    out: str | Path | None = None,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    resume: bool = False,
+    progress: bool = False,
+    should_stop: Callable[[], bool] = lambda: False,
+) -> SweepResult:
+    """Run every run of ``spec`` not yet in ``out/sweep.sqlite`` (module docstring) and return the table.
+
+    Args:
+        out: output folder (sweep.sqlite, results.csv, plots); None: a temporary database, nothing kept.
+        scheduler: address of a running Dask scheduler; None: a LocalCluster of ``workers`` processes.
+        workers: worker processes of the LocalCluster (default: one per core).
+        resume: continue the sweep in ``out`` (the same spec), skipping its finished runs.
+        progress: a progress line on stderr.
+        should_stop: polled while waiting; True ends the sweep (finished rows are kept).
+    """
+    import tempfile
+
+    runs = spec.runs()
+    tmp = None
+    if out is None:
+        tmp = tempfile.TemporaryDirectory(prefix="usv-sweep-")
+        folder = Path(tmp.name)
+    else:
+        folder = Path(out)
+        folder.mkdir(parents=True, exist_ok=True)
+    store = ResultStore(folder / "sweep.sqlite", spec.name, spec.fingerprint(), spec.fields, spec.metrics, resume)
+    start = time.perf_counter()
+    interrupted = False
+    try:
+        done = store.done()
+        todo = [r for r in runs if r.id not in done]
+        ran, startup, execute = 0, 0.0, 0.0
+        if todo:
+            ran, interrupted, startup, execute = _execute(spec, todo, store, scheduler, workers, progress,
+                                                          should_stop, len(runs), len(done))  # fmt: skip
+        rows = store.rows()
+    finally:
+        store.close()
+        if tmp is not None:
+            tmp.cleanup()
+    return SweepResult(rows, ran, len(runs), interrupted, None if out is None else folder,
+                       time.perf_counter() - start, startup, execute)  # fmt: skip
+
+
+def _client(scheduler: str | None, workers: int | None):
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise UsvError('sweeps run on Dask: pip install "usv-mujoco[sweep]"') from None
+    if workers is not None and (not isinstance(workers, int) or workers < 1):
+        raise UsvError(f"--workers must be an integer >= 1, got {workers!r}")
+    if scheduler is not None:
+        try:
+            return Client(scheduler, timeout="20s"), None
+        except (OSError, TimeoutError) as exc:
+            raise UsvError(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
+    # The workers start with SIGINT and SIGTERM ignored (a Ctrl-C in the terminal reaches the whole process
+    # group): this process decides how the sweep stops and closes them; its own handlers are restored after.
+    main = threading.current_thread() is threading.main_thread()
+    saved = {sig: signal.signal(sig, signal.SIG_IGN) for sig in (signal.SIGINT, signal.SIGTERM)} if main else {}
+    try:
+        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=logging.ERROR)  # fmt: skip
+    finally:
+        for sig, handler in saved.items():
+            signal.signal(sig, handler)
+    return Client(cluster), cluster
+
+
+def _execute(spec, todo, store, scheduler, workers, progress, should_stop, total, already):
+    """Run ``todo`` on the cluster; (runs recorded, interrupted, startup [s], execution [s])."""
+    from distributed import as_completed
+
+    t0 = time.perf_counter()
+    client, cluster = _client(scheduler, workers)
+    try:
+        client.run(_warm_worker)  # each worker loads the compiled laws once, before the runs are timed
+    except Exception:  # noqa: BLE001 - a worker that cannot warm up still runs (and reports) its tasks
+        pass
+    t1 = time.perf_counter()
+    token = secrets.token_hex(4)
+    bar = SweepProgress(total, already, enabled=progress)
+    ran, interrupted = 0, False
+    try:
+        futures = client.map(run_one, todo, metrics=list(spec.metrics), retries=RETRIES, pure=False,
+                             key=[f"usv-sweep-{spec.fingerprint()}-{token}-{r.id}" for r in todo])  # fmt: skip
+        by_key = {f.key: r for f, r in zip(futures, todo)}
+        pending = as_completed(futures)
+        while not pending.is_empty():
+            if should_stop():
+                interrupted = True
+                break
+            batch = pending.next_batch(block=False)
+            if not batch:
+                time.sleep(0.02)
+                continue
+            for f in batch:
+                row = _row_of(f, by_key[f.key], spec.metrics)
+                store.record(row)
+                ran += 1
+                bar.update(row)
+        if interrupted:
+            client.cancel(futures)
+        t2 = time.perf_counter()
+    finally:
+        bar.close()
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return ran, interrupted, t1 - t0, t2 - t1
+
+
+def _row_of(future, run: SweepRun, metrics: Sequence[str]) -> dict[str, Any]:
+    if future.status == "finished":
+        return future.result()
+    try:
+        exc = future.exception()
+    except Exception as err:  # cancelled ...
+        exc = err
+    row = {"id": run.id, "idx": run.index, "seed": run.seed, "replicate": run.replicate, **run.values,
+           **{m: math.nan for m in metrics}}  # fmt: skip
+    row["status"], row["error"] = "failed", f"{type(exc).__name__}: {exc} (after {RETRIES} retries)"
+    return row
+
+
+class SweepProgress:
+    """One line on stderr: runs done of the total, errors, rate, time left (every 2 s, or in place on a tty)."""
+
+    def __init__(self, total: int, already: int, enabled: bool) -> None:
+        self.total, self.done, self.errors = total, already, 0
+        self.enabled = enabled
+        self.start = self.last = time.perf_counter()
+        self.first = already
+        self.tty = enabled and sys.stderr.isatty()
+
+    def update(self, row: dict[str, Any]) -> None:
+        self.done += 1
+        self.errors += row.get("status") != "ok"
+        now = time.perf_counter()
+        if not self.enabled or (now - self.last < (0.25 if self.tty else 2.0) and self.done < self.total):
+            return
+        self.last = now
+        rate = (self.done - self.first) / max(now - self.start, 1e-9)
+        left = (self.total - self.done) / rate if rate > 0 else math.inf
+        text = (f"usv-mujoco: sweep: {self.done}/{self.total} runs ({self.errors} not ok), "
+                f"{rate:.2f} runs/s, {left:.0f} s left")  # fmt: skip
+        try:
+            sys.stderr.write(("\r" + text) if self.tty else text + "\n")
+            sys.stderr.flush()
+        except (OSError, ValueError):
+            self.enabled = False
+
+    def close(self) -> None:
+        if self.tty and self.done > self.first:
+            try:
+                sys.stderr.write("\n")
+            except (OSError, ValueError):
+                pass

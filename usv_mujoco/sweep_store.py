@@ -1,0 +1,105 @@
+"""The results of a sweep in SQLite (``sweep.sqlite`` in its output folder): one row per finished run.
+
+Table ``runs``: ``id`` (``r00000`` …), ``idx``, ``seed``, ``replicate``, then
+one column per varied field and one per metric (named as in the spec),
+``status`` (``ok``; ``error``: the run raised or diverged, ``error`` holds
+its message; ``failed``: its worker died more often than the retries
+allow), ``error``, ``wall_time`` [s] and ``worker``. Table ``meta``: the
+spec's name and fingerprint (a resumed sweep must be the same sweep).
+
+Each row is committed in its own transaction the moment its run finishes,
+so an interrupted sweep keeps every finished run; the journal is in WAL
+mode, so the table can be read while the sweep writes.
+"""
+
+from __future__ import annotations
+
+import math
+import sqlite3
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from usv_mujoco.errors import UsvError
+
+__all__ = ["FIXED_COLUMNS", "ResultStore"]
+
+FIXED_COLUMNS = ("id", "idx", "seed", "replicate")
+TRAILING_COLUMNS = ("status", "error", "wall_time", "worker")
+
+
+def _quote(name: str) -> str:
+    return '"' + name.replace('"', '""') + '"'
+
+
+class ResultStore:
+    """The ``runs`` table of one sweep (see the module docstring)."""
+
+    def __init__(self, path: Path, name: str, fingerprint: str, fields: Sequence[str], metrics: Sequence[str],
+                 resume: bool) -> None:  # fmt: skip
+        self.path = Path(path)
+        self.fields, self.metrics = tuple(fields), tuple(metrics)
+        self.columns = FIXED_COLUMNS + self.fields + self.metrics + TRAILING_COLUMNS
+        existed = self.path.exists()
+        if existed and not resume:
+            raise UsvError(f"{self.path} holds an earlier sweep: pass --resume to continue it, or choose another --out")
+        try:
+            self.db = sqlite3.connect(self.path, isolation_level=None, timeout=30)
+            self.db.execute("PRAGMA journal_mode=WAL")
+            self.db.execute("PRAGMA synchronous=FULL")
+            if existed:
+                self._check_same(name, fingerprint)
+            else:
+                self._create(name, fingerprint)
+        except sqlite3.DatabaseError as exc:
+            raise UsvError(f"cannot use {self.path}: {exc}") from None
+
+    def _create(self, name: str, fingerprint: str) -> None:
+        types = {"id": "TEXT PRIMARY KEY", "idx": "INTEGER", "seed": "INTEGER", "replicate": "INTEGER",
+                 "status": "TEXT", "error": "TEXT", "wall_time": "REAL", "worker": "TEXT"}  # fmt: skip
+        cols = ", ".join(f"{_quote(c)} {types.get(c, 'REAL')}" for c in self.columns)
+        with self.db:
+            self.db.execute("BEGIN")
+            self.db.execute("CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT)")
+            self.db.executemany("INSERT INTO meta VALUES (?, ?)", [("name", name), ("fingerprint", fingerprint)])
+            self.db.execute(f"CREATE TABLE runs ({cols})")
+
+    def _check_same(self, name: str, fingerprint: str) -> None:
+        try:
+            meta = dict(self.db.execute("SELECT key, value FROM meta").fetchall())
+        except sqlite3.DatabaseError:
+            raise UsvError(f"{self.path} is not a usv-mujoco sweep database") from None
+        if meta.get("fingerprint") != fingerprint:
+            raise UsvError(
+                f"{self.path} holds another sweep ({meta.get('name')!r}, different runs or metrics): "
+                "--resume continues the same spec only; choose another --out"
+            )
+
+    def done(self) -> set[str]:
+        """Ids of the runs already recorded."""
+        return {row[0] for row in self.db.execute("SELECT id FROM runs")}
+
+    def record(self, row: Mapping[str, Any]) -> None:
+        """Insert one run's row in its own transaction (committed when this returns)."""
+        values = [_sql_value(row.get(c)) for c in self.columns]
+        marks = ", ".join("?" for _ in self.columns)
+        try:
+            with self.db:
+                self.db.execute("BEGIN IMMEDIATE")
+                self.db.execute(f"INSERT OR REPLACE INTO runs VALUES ({marks})", values)
+        except sqlite3.DatabaseError as exc:
+            raise UsvError(f"cannot write {self.path}: {exc}") from None
+
+    def rows(self) -> list[dict[str, Any]]:
+        """Every recorded run in index order, as dicts of :attr:`columns`."""
+        cur = self.db.execute(f"SELECT {', '.join(_quote(c) for c in self.columns)} FROM runs ORDER BY idx")
+        return [dict(zip(self.columns, r)) for r in cur.fetchall()]
+
+    def close(self) -> None:
+        self.db.close()
+
+
+def _sql_value(v: Any) -> Any:
+    if isinstance(v, float) and not math.isfinite(v):
+        return None  # NULL: a metric that is not defined for this run (a step that never settled ...)
+    return v
