@@ -280,3 +280,25 @@ def test_the_python_api_returns_the_table_and_the_report_draws_every_plot(tmp_pa
     assert {"results.csv", "metric_vs_autopilot.speed_kp.png", "metric_vs_drive.speed.png", "heatmap.png",
             "best.png", "distribution.png"} <= names  # fmt: skip
     assert all((tmp_path / n).stat().st_size > 5000 for n in names if n.endswith(".png"))
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["{tmp}/missing.toml"], "sweep file not found: "),
+        (["{tmp}/bad.toml"], "is not valid TOML"),
+        (["{spec}", "--workers", "0"], "--workers must be >= 1, got 0"),
+        (["{spec}", "--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "--workers sizes the LocalCluster"),
+        (["{spec}", "--scheduler", "tcp://127.0.0.1:9", "--out", "{tmp}/x"], "cannot reach the Dask scheduler"),
+    ],
+)
+def test_bad_command_lines_are_one_line_and_write_nothing(tmp_path: Path, capfd, argv: list[str], message: str):
+    from usv_mujoco.cli import main
+
+    (tmp_path / "bad.toml").write_text("name = [\n")
+    spec = write_spec(tmp_path, duration=5.0)
+    args = [a.replace("{tmp}", str(tmp_path)).replace("{spec}", str(spec)) for a in argv]
+    assert main(["sweep", *args, "--no-progress"]) == 2
+    err = capfd.readouterr().err
+    assert err.count("usv-mujoco: error:") == 1 and message in err and "Traceback" not in err, err
+    assert not (tmp_path / "x").exists() and not (tmp_path / "sweep-out").exists()

@@ -437,14 +437,7 @@ class Scenario:
     def load(cls, path: str | Path) -> Scenario:
         """Read a scenario file (TOML); errors name the file and the field."""
         path = Path(path)
-        try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise UsvError(f"scenario file not found: {path}") from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise UsvError(f"cannot read scenario file {path}: {exc}") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise UsvError(f"scenario file {path} is not valid TOML: {exc}") from None
+        data = read_toml(path, "scenario file")
         try:
             return cls.from_dict(data)
         except UsvError as exc:
@@ -526,6 +519,18 @@ def builtin_scenario(name: str) -> Scenario:
 
 
 # ------------------------------------------------------------------ helpers
+def read_toml(path: Path, what: str) -> dict[str, Any]:
+    """The tables of a TOML file; one UsvError line naming ``what`` and the file when it cannot be read."""
+    try:
+        return tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise UsvError(f"{what} not found: {path}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise UsvError(f"cannot read {what} {path}: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise UsvError(f"{what} {path} is not valid TOML: {exc}") from None
+
+
 def _fields(data: Any, cls: type, where: str, nested: tuple[str, ...] = ()) -> dict[str, Any]:
     table = dict(_table(data, where))
     valid = [f.name for f in fields(cls)]

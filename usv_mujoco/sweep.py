@@ -28,6 +28,7 @@ import logging
 import math
 import os
 import secrets
+import shutil
 import signal
 import sys
 import threading
@@ -45,7 +46,8 @@ from usv_mujoco.sweep_store import ResultStore
 
 __all__ = ["RETRIES", "SweepResult", "run_metrics", "run_one", "run_sweep"]
 
-#: times a run is resubmitted when its worker dies before it finishes
+#: times a run is resubmitted when its worker dies before it finishes (the LocalCluster's scheduler
+#: "allowed-failures"; a cluster of your own has its own setting, 3 by default) or when it raises
 RETRIES = 3
 SPEED_METRICS = ("speed.itae", "speed.rms_error", "speed.max_settling_time", "speed.max_overshoot")
 
@@ -193,29 +195,52 @@ def run_sweep(
 
     runs = spec.runs()
     tmp = None
+    created = False
     if out is None:
         tmp = tempfile.TemporaryDirectory(prefix="usv-sweep-")
         folder = Path(tmp.name)
     else:
         folder = Path(out)
+        created = not folder.exists()
         folder.mkdir(parents=True, exist_ok=True)
-    store = ResultStore(folder / "sweep.sqlite", spec.name, spec.fingerprint(), spec.fields, spec.metrics, resume)
     start = time.perf_counter()
-    interrupted = False
+    interrupted, recorded = False, False
     try:
-        done = store.done()
-        todo = [r for r in runs if r.id not in done]
-        ran, startup, execute = 0, 0.0, 0.0
-        if todo:
-            ran, interrupted, startup, execute = _execute(spec, todo, store, scheduler, workers, progress,
-                                                          should_stop, len(runs), len(done))  # fmt: skip
-        rows = store.rows()
+        store = ResultStore(folder / "sweep.sqlite", spec.name, spec.fingerprint(), spec.fields, spec.metrics,
+                            resume)  # fmt: skip
+        try:
+            done = store.done()
+            todo = [r for r in runs if r.id not in done]
+            ran, startup, execute = 0, 0.0, 0.0
+            if todo:
+                ran, interrupted, startup, execute = _execute(spec, todo, store, scheduler, workers, progress,
+                                                              should_stop, len(runs), len(done))  # fmt: skip
+            rows = store.rows()
+            recorded = True
+        finally:
+            store.close()
+    except UsvError:
+        if created and not recorded and not _has_rows(folder / "sweep.sqlite"):  # e.g. no scheduler: no trace
+            shutil.rmtree(folder, ignore_errors=True)
+        raise
     finally:
-        store.close()
         if tmp is not None:
             tmp.cleanup()
     return SweepResult(rows, ran, len(runs), interrupted, None if out is None else folder,
                        time.perf_counter() - start, startup, execute)  # fmt: skip
+
+
+def _has_rows(path: Path) -> bool:
+    import sqlite3
+
+    try:
+        db = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+        try:
+            return bool(db.execute("SELECT COUNT(*) FROM runs").fetchone()[0])
+        finally:
+            db.close()
+    except sqlite3.Error:
+        return False
 
 
 def _client(scheduler: str | None, workers: int | None):
@@ -235,8 +260,11 @@ def _client(scheduler: str | None, workers: int | None):
     main = threading.current_thread() is threading.main_thread()
     saved = {sig: signal.signal(sig, signal.SIG_IGN) for sig in (signal.SIGINT, signal.SIGTERM)} if main else {}
     try:
-        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR)  # fmt: skip
+        import dask
+
+        with dask.config.set({"distributed.scheduler.allowed-failures": RETRIES}):  # a run whose worker dies
+            cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=logging.ERROR)  # fmt: skip
     finally:
         for sig, handler in saved.items():
             signal.signal(sig, handler)

@@ -46,7 +46,6 @@ import hashlib
 import itertools
 import json
 import math
-import sys
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -55,12 +54,7 @@ from typing import Any
 import numpy as np
 
 from usv_mujoco.errors import UsvError
-from usv_mujoco.scenario import BUILTIN_SCENARIOS, Scenario, builtin_scenario
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
+from usv_mujoco.scenario import BUILTIN_SCENARIOS, Scenario, builtin_scenario, read_toml
 
 __all__ = ["DEFAULT_METRICS", "MAX_RUNS", "Axis", "SweepRun", "SweepSpec"]
 
@@ -134,14 +128,7 @@ class SweepSpec:
     @classmethod
     def load(cls, path: str | Path) -> SweepSpec:
         path = Path(path)
-        try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise UsvError(f"sweep file not found: {path}") from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise UsvError(f"cannot read sweep file {path}: {exc}") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise UsvError(f"sweep file {path} is not valid TOML: {exc}") from None
+        data = read_toml(path, "sweep file")
         try:
             return cls.from_dict(data, path.parent)
         except UsvError as exc:
