@@ -277,8 +277,12 @@ def test_the_python_api_returns_the_table_and_the_report_draws_every_plot(tmp_pa
     assert all(r["status"] == "ok" and abs(r["final.u"] - r["drive.speed"]) < 0.3 for r in result.rows)
     columns = FIXED_COLUMNS + spec.fields + spec.metrics + TRAILING_COLUMNS
     names = {p.name for p in export_table(result.rows, columns, tmp_path) + plot_sweep(result.rows, spec, tmp_path)}
-    assert {"results.csv", "metric_vs_autopilot.speed_kp.png", "metric_vs_drive.speed.png", "heatmap.png",
-            "best.png", "distribution.png"} <= names  # fmt: skip
+    assert {"results.csv", "results.parquet", "metric_vs_autopilot.speed_kp.png", "metric_vs_drive.speed.png",
+            "heatmap.png", "best.png", "distribution.png"} <= names  # fmt: skip
+    import pyarrow.parquet as pq
+
+    parquet = pq.read_table(tmp_path / "results.parquet").to_pylist()
+    assert parquet == [{c: r.get(c) for c in columns} for r in result.rows]
     assert all((tmp_path / n).stat().st_size > 5000 for n in names if n.endswith(".png"))
 
 
