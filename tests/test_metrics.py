@@ -124,3 +124,11 @@ def test_itae_of_constant_errors_is_the_closed_form_per_step():
     assert itae(t, steps, steps) == 0.0
     with_nan = np.where(t < 2.0, np.nan, 1.0)  # no setpoint yet: left out, the clock starts at t = 2
     assert itae(t, np.zeros_like(t), with_nan) == pytest.approx(64 / 2, rel=1e-4)
+
+
+def test_itae_needs_two_samples_with_a_setpoint():
+    from usv_mujoco.metrics import itae
+
+    assert itae([0.0, 2.0], [0.0, 0.0], 1.0) == pytest.approx(2.0)  # trapezoid of (0, 2 s · 1) over 2 s
+    with pytest.raises(MetricsError, match="at least two samples"):
+        itae([0.0, 2.0], [0.0, 0.0], [np.nan, 1.0])

@@ -306,3 +306,33 @@ def test_bad_command_lines_are_one_line_and_write_nothing(tmp_path: Path, capfd,
     err = capfd.readouterr().err
     assert err.count("usv-mujoco: error:") == 1 and message in err and "Traceback" not in err, err
     assert not (tmp_path / "x").exists() and not (tmp_path / "sweep-out").exists()
+
+
+def test_each_distribution_draws_what_it_says():
+    """Many draws: uniform and log-uniform fill their bounds (log-uniform evenly in log), normal has its mean
+    and std and is clipped to its bounds."""
+    spec = SweepSpec.from_dict({"seed": 5, "samples": 20000, "scenario": {"duration": 5.0}, "random": [
+        {"field": "drive.speed", "low": 0.5, "high": 1.5},
+        {"field": "vessel.scale.x_u", "distribution": "log-uniform", "low": 0.1, "high": 10.0},
+        {"field": "initial.yaw_deg", "distribution": "normal", "mean": 30.0, "std": 5.0, "low": 25.0},
+    ]})  # fmt: skip
+    u, lu, n = spec.draws().T
+    assert 0.5 <= u.min() < 0.51 and 1.49 < u.max() <= 1.5 and abs(u.mean() - 1.0) < 0.01
+    logs = np.log10(lu)
+    assert -1 <= logs.min() < -0.98 and 0.98 < logs.max() <= 1 and abs(logs.mean()) < 0.02
+    assert abs(np.mean(logs < 0) - 0.5) < 0.02  # half the draws below 1: even in log, not in value
+    assert n.min() == 25.0 and np.mean(n == 25.0) == pytest.approx(0.1587, abs=0.01)  # P(z < -1) clipped
+    above = n[n > 25.0]
+    assert abs(np.median(n) - 30.0) < 0.15 and np.percentile(above, 50) > 30.0
+
+
+def test_fields_into_lists_take_an_index_and_a_wrong_index_is_named(tmp_path: Path):
+    base = {"base": "speed-steps", "duration": 5.0}
+    spec = SweepSpec.from_dict({"scenario": base, "grid": [{"field": "drive.steps.1.speed", "values": [1.7]}]})
+    (run,) = spec.runs()
+    assert [s.speed for s in run.scenario.drive.steps] == [0.5, 1.7, 2.0]
+    with pytest.raises(UsvError, match=r"run 0 \(drive.steps.3.speed = 1\): field drive.steps.3.speed: drive.steps "
+                                       r"has 3 items \(0 … 2\), not '3'"):  # fmt: skip
+        SweepSpec.from_dict({"scenario": base, "grid": [{"field": "drive.steps.3.speed", "values": [1.0]}]}).runs()
+    with pytest.raises(UsvError, match="field duration.x: duration is a value, not a table"):
+        SweepSpec.from_dict({"scenario": base, "grid": [{"field": "duration.x", "values": [1.0]}]}).runs()

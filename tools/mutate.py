@@ -4,6 +4,7 @@
     python tools/mutate.py --sample 40 --seed 1           # a seeded random sample
     python tools/mutate.py --list                         # every mutant, no test run
     python tools/mutate.py --sample 40 --json mutants.json
+    python tools/mutate.py --target usv_mujoco/metrics.py:itae --tests tests/test_metrics.py --fast-only
 
 Mutants (one change each, in the source text, formatting kept):
   * arithmetic: ``+`` ↔ ``-``, ``*`` ↔ ``/``;
@@ -91,13 +92,17 @@ def _offsets(source: bytes) -> list[int]:
     return starts
 
 
-def _mutated_functions(tree: ast.Module):
-    """(qualified name, node) of each function whose body is a law."""
+def _mutated_functions(tree: ast.Module, only: set[str] | None = None):
+    """(qualified name, node) of each function whose body is a law (or each function named in ``only``)."""
     for node in tree.body:
         if isinstance(node, ast.FunctionDef):
             compiled = any(isinstance(d, ast.Name) and d.id == "compiled" for d in node.decorator_list)
-            if compiled or BUILDERS.match(node.name):
+            if (node.name in only) if only is not None else (compiled or BUILDERS.match(node.name)):
                 yield node.name, node
+        elif isinstance(node, ast.ClassDef) and only is not None:
+            for item in node.body:
+                if isinstance(item, ast.FunctionDef) and f"{node.name}.{item.name}" in only:
+                    yield f"{node.name}.{item.name}", item
         elif isinstance(node, ast.ClassDef) and node.name in BUILDER_CLASSES:
             for item in node.body:
                 if isinstance(item, ast.FunctionDef) and item.name in BUILDER_CLASSES[node.name]:
@@ -110,7 +115,7 @@ def _gap(source: bytes, offsets: list[int], a: ast.AST, b: ast.AST) -> tuple[int
     return start, end
 
 
-def find_mutants(path: Path) -> list[Mutant]:
+def find_mutants(path: Path, only: set[str] | None = None) -> list[Mutant]:
     source = path.read_bytes()
     offsets = _offsets(source)
     tree = ast.parse(source)
@@ -120,7 +125,7 @@ def find_mutants(path: Path) -> list[Mutant]:
     def add(start: int, end: int, old: str, new: str, line: int, fn: str) -> None:
         out.append(Mutant(rel, line, start, end, old, new, fn))
 
-    for name, fn in _mutated_functions(tree):
+    for name, fn in _mutated_functions(tree, only):
         body = fn.body[1:] if fn.body and isinstance(fn.body[0], ast.Expr) and isinstance(
             fn.body[0].value, ast.Constant) else fn.body  # fmt: skip
         for stmt in body:
@@ -187,13 +192,35 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--timeout", type=float, default=900.0, help="seconds per test run (default 900)")
     p.add_argument("--fast-only", action="store_true", help="only the law-focused tests, not the whole suite")
     p.add_argument("--json", type=Path, help="write the results here")
+    p.add_argument(
+        "--target",
+        action="append",
+        default=[],
+        metavar="FILE:FUNC[,FUNC]",
+        help="mutate these functions (Class.method too) instead of the force laws; repeatable",
+    )
+    p.add_argument(
+        "--tests",
+        action="append",
+        default=[],
+        metavar="TESTFILE",
+        help="with --target: the focused tests run first (default: the laws' tests)",
+    )
     args = p.parse_args(argv)
 
-    mutants = [m for path in TARGETS for m in find_mutants(path)]
+    if args.target:
+        targets = []
+        for item in args.target:
+            file, _, names = item.partition(":")
+            targets.append((ROOT / file, set(filter(None, names.split(","))) or None))
+        mutants = [m for path, only in targets for m in find_mutants(path, only)]
+    else:
+        mutants = [m for path in TARGETS for m in find_mutants(path)]
+    fast_tests = args.tests or FAST_TESTS
     if args.list:
         for m in mutants:
             print(m.label)
-        print(f"{len(mutants)} mutants in {len(TARGETS)} files")
+        print(f"{len(mutants)} mutants")
         return 0
     chosen = random.Random(args.seed).sample(mutants, args.sample) if 0 < args.sample < len(mutants) else mutants
     print(f"{len(chosen)} of {len(mutants)} mutants (seed {args.seed})", flush=True)
@@ -213,7 +240,7 @@ def main(argv: list[str] | None = None) -> int:
             start = time.perf_counter()
             original = apply(m)
             try:
-                m.status, m.killed_by = run_tests(FAST_TESTS, args.timeout, env)
+                m.status, m.killed_by = run_tests(fast_tests, args.timeout, env)
                 if m.status == "survived" and not args.fast_only:
                     m.status, m.killed_by = run_tests([], args.timeout, env)
             finally:

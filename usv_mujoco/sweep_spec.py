@@ -242,10 +242,10 @@ class SweepSpec:
                     k = len(out)
                     seed = int(children[k].generate_state(1, dtype=np.uint32)[0])
                     d = copy.deepcopy(base)
-                    for path, value in values.items():
-                        _set(d, path, value)
                     d.setdefault("environment", {})["seed"] = seed
                     try:
+                        for path, value in values.items():
+                            _set(d, path, value)
                         scenario = Scenario.from_dict(d)
                     except UsvError as exc:
                         shown = ", ".join(f"{f} = {v:g}" for f, v in values.items())
@@ -269,20 +269,25 @@ def _set(d: dict[str, Any], path: str, value: float) -> None:
     """Set a dotted ``path`` in the scenario's nested dict (tables created as needed, list items by index)."""
     parts = path.split(".")
     node: Any = d
-    for i, part in enumerate(parts[:-1]):
+    for depth, part in enumerate(parts):
+        last = depth == len(parts) - 1
         if isinstance(node, list):
-            node = node[int(part)]
-            continue
-        nxt = node.get(part)
-        if nxt is None:
-            nxt = [] if parts[i + 1].isdigit() else {}
-            node[part] = nxt
-        node = nxt
-    last = parts[-1]
-    if isinstance(node, list):
-        node[int(last)] = value
-    else:
-        node[last] = value
+            if not part.isdigit() or int(part) >= len(node):
+                where = ".".join(parts[:depth])
+                raise UsvError(f"field {path}: {where} has {len(node)} items (0 … {len(node) - 1}), not {part!r}")
+            if last:
+                node[int(part)] = value
+            else:
+                node = node[int(part)]
+        elif isinstance(node, dict):
+            if last:
+                node[part] = value
+            else:
+                if node.get(part) is None:  # a table the base scenario leaves out (wind, waves, scale ...)
+                    node[part] = {}
+                node = node[part]
+        else:
+            raise UsvError(f"field {path}: {'.'.join(parts[:depth])} is a value, not a table")
 
 
 def _check_path(path: str, where: str) -> None:
