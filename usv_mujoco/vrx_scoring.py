@@ -1,0 +1,151 @@
+"""VRX's scoring of station keeping and wayfinding, exactly (VRX_TASKS.md §1–2), and the task life cycle.
+
+Per physics step while the task is running, with the vessel pose (x, y [m], heading ψ [rad], the ZYX
+Euler z angle of base_link) and a goal (g_x, g_y, g_ψ)::
+
+    d       = sqrt((g_x − x)² + (g_y − y)²)                 [m]
+    e_ψ     = π − | |g_ψ − ψ| − π |                          [rad], in [0, π] (angles wrapped to (−π, π])
+    poseErr = d + 0.75^d · e_ψ     (head error on, VRX's default)     or     poseErr = d   (off)
+
+Station keeping scores the mean of poseErr over the running samples; wayfinding keeps, for every
+waypoint, the running minimum of its poseErr and scores the mean of those minima (no order, no time
+term). Lower is better. VRX 2019's older heading term, d + (1 − | |g_ψ − ψ| − π | / π), is
+:func:`pose_error_2019`, for comparison with the published 2019 results.
+
+The life cycle (:class:`TaskClock`): ``initial`` → ``ready`` → ``running`` → ``finished``, each
+for its duration; the physics step ending at time t is scored when initial + ready < t ≤ initial +
+ready + running (to within :data:`TIME_SLACK`), so a 300 s run at 4 ms has exactly 75 000 samples.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from usv_mujoco.errors import UsvError
+
+__all__ = ["ScoreKeeper", "TaskClock", "pose_error", "pose_error_2019"]
+
+#: VRX's heading weight base: the heading error counts 0.75^d (fully at the goal, fading with distance)
+HEAD_ERROR_BASE = 0.75
+#: state boundaries are compared with this slack [s]: a step time accumulated in floating point
+#: (20.000000000000004 for 5000 steps of 4 ms) belongs to the state it ends exactly at
+TIME_SLACK = 1e-9
+
+
+def _wrap(angle):
+    """Angles to (−π, π] [rad]."""
+    a = np.asarray(angle, dtype=float)
+    return np.pi - np.mod(np.pi - a, 2 * np.pi)
+
+
+def _distance_and_heading(x, y, yaw, goal) -> tuple[np.ndarray, np.ndarray]:
+    gx, gy, gyaw = goal
+    d = np.hypot(gx - np.asarray(x, float), gy - np.asarray(y, float))
+    dhdg = np.abs(_wrap(gyaw) - _wrap(yaw))
+    return d, dhdg
+
+
+def pose_error(x, y, yaw, goal: tuple[float, float, float], head_error: bool = True):
+    """VRX's poseErr of pose(s) (x, y [m], yaw [rad]) to ``goal`` = (g_x, g_y, g_ψ) (module docstring)."""
+    d, dhdg = _distance_and_heading(x, y, yaw, goal)
+    if not head_error:
+        return d
+    return d + HEAD_ERROR_BASE**d * (np.pi - np.abs(dhdg - np.pi))
+
+
+def pose_error_2019(x, y, yaw, goal: tuple[float, float, float]):
+    """VRX 2019's pose error, d + (1 − | |g_ψ − ψ| − π | / π) (its published results use it)."""
+    d, dhdg = _distance_and_heading(x, y, yaw, goal)
+    return d + (1.0 - np.abs(dhdg - np.pi) / np.pi)
+
+
+@dataclass(frozen=True)
+class TaskClock:
+    """Durations [s] of the states; defaults: VRX's competition task worlds (10 s, 10 s, 300 s)."""
+
+    initial: float = 10.0
+    ready: float = 10.0
+    running: float = 300.0
+
+    def __post_init__(self) -> None:
+        for name in ("initial", "ready", "running"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+                raise UsvError(f"task {name} duration must be a finite number of seconds >= 0, got {v!r}")
+        if self.running <= 0:
+            raise UsvError(f"task running duration must be > 0 s, got {self.running!r}")
+
+    @property
+    def start(self) -> float:
+        """When running starts [s]."""
+        return self.initial + self.ready
+
+    @property
+    def end(self) -> float:
+        """When the task finishes [s]."""
+        return self.initial + self.ready + self.running
+
+    def state(self, t: float) -> str:
+        """``"initial"``, ``"ready"``, ``"running"`` or ``"finished"`` for the step ending at time ``t`` [s]."""
+        if t <= self.initial + TIME_SLACK:
+            return "initial"
+        if t <= self.start + TIME_SLACK:
+            return "ready"
+        if t <= self.end + TIME_SLACK:
+            return "running"
+        return "finished"
+
+    def scored(self, t) -> np.ndarray:
+        """Whether the steps ending at times ``t`` are scored (running)."""
+        t = np.asarray(t, dtype=float)
+        return (t > self.start + TIME_SLACK) & (t <= self.end + TIME_SLACK)
+
+
+class ScoreKeeper:
+    """VRX's score, updated once per physics step while running.
+
+    Args:
+        goals: (g_x, g_y, g_ψ) per goal: one for station keeping, one per waypoint for wayfinding.
+        task: ``"station-keeping"`` or ``"wayfinding"``.
+        head_error: include the heading term (VRX's default).
+
+    Attributes:
+        samples: running samples so far; minima: per-goal minima (wayfinding); total: Σ poseErr (station keeping).
+    """
+
+    def __init__(self, goals, task: str, head_error: bool = True) -> None:
+        if task not in ("station-keeping", "wayfinding"):
+            raise UsvError(f"task must be station-keeping or wayfinding, got {task!r}")
+        goals = [tuple(float(v) for v in g) for g in goals]
+        if not goals or any(len(g) != 3 or not all(math.isfinite(v) for v in g) for g in goals):
+            raise UsvError(f"goals must be (x [m], y [m], heading [rad]) triples of finite numbers, got {goals!r}")
+        if task == "station-keeping" and len(goals) != 1:
+            raise UsvError(f"station keeping has one goal, got {len(goals)}")
+        self.goals, self.task, self.head_error = goals, task, head_error
+        self.samples = 0
+        self.total = 0.0
+        self.minima = [math.inf] * len(goals)
+
+    def errors(self, x: float, y: float, yaw: float) -> list[float]:
+        """poseErr to every goal."""
+        return [float(pose_error(x, y, yaw, g, self.head_error)) for g in self.goals]
+
+    def update(self, x: float, y: float, yaw: float) -> list[float]:
+        """Score one running sample; returns its poseErr per goal."""
+        errs = self.errors(x, y, yaw)
+        self.samples += 1
+        self.total += errs[0]
+        self.minima = [min(m, e) for m, e in zip(self.minima, errs)]
+        return errs
+
+    @property
+    def score(self) -> float:
+        """The task score so far (NaN before the first running sample)."""
+        if self.samples == 0:
+            return math.nan
+        if self.task == "station-keeping":
+            return self.total / self.samples
+        return float(np.mean(self.minima))
