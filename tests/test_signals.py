@@ -62,7 +62,7 @@ def test_double_signals_at_random_moments_always_leave_valid_outputs(tmp_path: P
     assert complete >= 12  # most tries reached the run
 
 
-@pytest.mark.parametrize("delay", [0.25, 0.45])  # after the interpreter itself started (~30 ms, more under load)
+@pytest.mark.parametrize("delay", [0.25, 0.45, 0.6, 0.75])  # from the interpreter start to numba loading its cache
 def test_ctrl_c_during_start_up_is_one_line(tmp_path: Path, delay: float):
     p = start(tmp_path / "early", duration=5.0)
     time.sleep(delay)
@@ -201,3 +201,23 @@ def test_compare_all_interrupted_as_a_maneuver_starts_leaves_no_stub(tmp_path: P
     assert metrics["not_run"] == rest
     assert sorted(p.name for p in out.iterdir()) == sorted([first, "metrics.json"])
     assert len(read_csv(out / first / "mujoco.csv")["t"]) > 100
+
+
+def test_an_interrupt_inside_a_destructor_is_sent_again_not_raised(monkeypatch):
+    """Python can only print and drop an exception raised in ``__del__``: the handler defers it instead."""
+    import sys as _sys
+
+    from usv_mujoco import interrupts
+
+    sent: list[int] = []
+    monkeypatch.setattr(interrupts, "send_again", sent.append)
+
+    class Finalised:
+        def __del__(self):
+            interrupts.keyboard_interrupt(signal.SIGINT, _sys._getframe())
+
+    Finalised()  # its __del__ runs the handler at once
+    assert sent == [signal.SIGINT]
+    with pytest.raises(KeyboardInterrupt):
+        interrupts.keyboard_interrupt(signal.SIGINT, _sys._getframe())
+    assert sent == [signal.SIGINT]

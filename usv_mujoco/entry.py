@@ -7,7 +7,8 @@ traceback. Until the command's own handling is in place
 SIGTERM), SIGINT and SIGTERM print one line and exit with 128 + the signal
 number (130, 143), unwinding normally so that no temporary file is left.
 An interrupt that lands in an object's destructor (Python cannot raise it
-there; it would print a traceback and be lost) is delivered again at once.
+there; it would print a traceback and be lost) is sent again a moment later
+(:mod:`usv_mujoco.interrupts`).
 
 The commands render nothing through MuJoCo, so ``MUJOCO_GL`` defaults to
 ``disable`` here: importing MuJoCo then skips its OpenGL probe (which starts
@@ -22,31 +23,22 @@ import signal
 import sys
 from collections.abc import Sequence
 
+from usv_mujoco.interrupts import in_destructor, redeliver_unraisable, send_again
 
-def _interrupted_early(signum, _frame) -> None:
+
+def _interrupted_early(signum, frame) -> None:
+    if in_destructor(frame):  # Python would print and lose an exception raised there: later
+        send_again(int(signum))
+        return
     sys.stderr.write("usv-mujoco: interrupted\n" if signum == signal.SIGINT else "usv-mujoco: terminated\n")
     sys.stderr.flush()
     raise SystemExit(128 + signum)
 
 
-def _redeliver_interrupts(unraisable) -> None:
-    """``sys.unraisablehook``: an interrupt raised inside a destructor is sent again, not printed and lost."""
-    exc = unraisable.exc_value
-    if isinstance(exc, KeyboardInterrupt):
-        os.kill(os.getpid(), signal.SIGINT)
-    elif isinstance(exc, SystemExit) and isinstance(exc.code, int) and exc.code - 128 in _SIGNALS:
-        os.kill(os.getpid(), exc.code - 128)
-    else:
-        sys.__unraisablehook__(unraisable)
-
-
-_SIGNALS = (int(signal.SIGINT), int(signal.SIGTERM))
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``usv-mujoco`` command line (see :func:`usv_mujoco.cli.main`); returns the exit status."""
     os.environ.setdefault("MUJOCO_GL", "disable")
-    sys.unraisablehook = _redeliver_interrupts
+    sys.unraisablehook = redeliver_unraisable
     try:
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, _interrupted_early)
@@ -54,4 +46,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         pass
     from usv_mujoco.cli import main as cli_main
 
-    return cli_main(argv)
+    status = cli_main(argv)
+    try:  # done, the status decided: a signal arriving as the interpreter exits no longer changes it
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)
+    except ValueError:
+        pass
+    if status in (130, 143):
+        # A KeyboardInterrupt that passed through code run by exec() of a string (numba generates and
+        # exec()s code while it loads) marks the interpreter "interrupted", and CPython then ends the
+        # process by SIGINT at exit (exit status -2) although the interrupt was handled. The outputs are
+        # written and closed by now: leave with the status decided.
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                pass
+        os._exit(status)
+    return status

@@ -329,6 +329,17 @@ def route_mujoco_warnings() -> None:
     mujoco.set_mju_user_warning(lambda message: warn(f"MuJoCo: {one_line(message)}"))
 
 
+def interrupted() -> int:
+    """Report a Ctrl-C in one line; from here on SIGINT is ignored (the status is decided, and a copy of the
+    signal deferred out of a destructor must not cut the exit short). Returns 130."""
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread
+        pass
+    sys.stderr.write("usv-mujoco: interrupted\n")
+    return 130
+
+
 def run_command(parser: argparse.ArgumentParser, argv: Sequence[str]) -> int:
     """Parse ``argv`` and run the chosen sub-command; returns the exit status.
 
@@ -336,15 +347,18 @@ def run_command(parser: argparse.ArgumentParser, argv: Sequence[str]) -> int:
     stderr, never a traceback; an unexpected exception prints one
     ``usv-mujoco: internal error:`` line (``USV_MUJOCO_DEBUG=1`` re-raises it).
     """
-    if signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
-        try:  # from here on Ctrl-C is a KeyboardInterrupt, reported below in one line
-            signal.signal(signal.SIGINT, signal.default_int_handler)
-        except ValueError:  # not the main thread
-            pass
+    from usv_mujoco.interrupts import keyboard_interrupt
+
+    try:  # from here on Ctrl-C is a KeyboardInterrupt (never raised inside a destructor), reported in one line
+        signal.signal(signal.SIGINT, keyboard_interrupt)
+    except ValueError:  # not the main thread
+        pass
     try:
         args = parser.parse_args(attach_negative_lists(list(argv)))
     except SystemExit as exc:  # --help (0) or a usage error (2, already printed as one line)
         return 0 if exc.code is None else exc.code if isinstance(exc.code, int) else 2
+    except KeyboardInterrupt:
+        return interrupted()
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
@@ -358,8 +372,7 @@ def run_command(parser: argparse.ArgumentParser, argv: Sequence[str]) -> int:
         sys.stderr.write(f"usv-mujoco: error: {one_line(str(exc))}\n")
         return 2
     except KeyboardInterrupt:
-        sys.stderr.write("usv-mujoco: interrupted\n")
-        return 130
+        return interrupted()
     except BrokenPipeError:
         return 0
     except OSError as exc:  # the environment (disk full, permissions), not a bug
