@@ -246,6 +246,10 @@ def write_plots(result, out: Path, stop) -> None:
         plot_run(rec, result.simulation.thrusters.names, out, should_stop=lambda: stop.repeated)
         if result.report is not None and not stop.repeated:
             result.report.plot(rec, out)
+        if result.readings and not stop.repeated:
+            from usv_mujoco.sensor_log import plot_sensors
+
+            plot_sensors(result.readings, out)
     except OSError as exc:
         raise UsvError(f"cannot write the plots in {out}: {exc.strerror or exc}") from None
     if stop.repeated:
@@ -334,6 +338,8 @@ def scenario_from_args(args):
             drive = replace(drive, heading_deg=args.heading)
 
     changes = {"vessel": vessel, "environment": env, "initial": initial, "drive": drive}
+    if args.sensors:
+        changes["sensors"] = True
     for flag in ("duration", "dt", "control_period", "log_every"):
         if getattr(args, flag) is not None:
             changes[flag] = getattr(args, flag)
@@ -346,6 +352,10 @@ def write_run_outputs(result, out: Path) -> None:
 
     try:
         write_json(out / "summary.json", result.summary)
+        if result.scenario.sensors:
+            from usv_mujoco.sensor_log import write_sensors_csv
+
+            write_sensors_csv(out / "sensors.csv", result.readings)
         write_text(out / "scenario.toml", result.scenario.to_toml())
     except OSError as exc:
         raise UsvError(f"cannot write the results in {out}: {exc.strerror or exc}") from None
@@ -515,6 +525,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument("--sensors", action="store_true",
+                   help="sample the VRX 2 IMU (100 Hz), GPS (20 Hz) and odometry (10 Hz) with their noise -> "
+                        "sensors.csv, sensors.png")  # fmt: skip
     p.add_argument(
         "--no-progress",
         action="store_true",

@@ -37,6 +37,8 @@ DEFAULT_CONTROL_PERIOD = 0.02
 MAX_LOG_ROWS = 1_000_000
 #: surge speed of a waypoint run that sets none [m/s]
 DEFAULT_WAYPOINT_SPEED = 1.5
+#: spawn key of the sensor noise's generator (a stream of the run's seed apart from gusts and waves)
+SENSOR_STREAM = 2**30
 
 
 @dataclass
@@ -62,6 +64,21 @@ class Result:
     @property
     def columns(self) -> tuple[str, ...]:
         return tuple(self.recorder.columns)
+
+    @property
+    def readings(self) -> list:
+        """The sensor samples (:class:`usv_mujoco.sensors.Reading`) of a run with ``sensors``, else []."""
+        return self.outcome.readings or []
+
+    def sensor(self, name: str) -> dict[str, np.ndarray]:
+        """One sensor's readings as columns (``t`` and its channels, see usv_mujoco/sensor_log.py)."""
+        from usv_mujoco.sensor_log import sensor_series
+
+        series = sensor_series(self.readings, name)
+        if not series:
+            names = sorted({r.name for r in self.readings})
+            raise KeyError(f"no sensor {name!r}; this run has: {', '.join(names) or 'none (run with sensors)'}")
+        return series
 
     def __getitem__(self, column: str) -> np.ndarray:
         if column not in self.recorder.index:
@@ -141,8 +158,18 @@ class Prepared:
             record_every=self.record_every,
             control_every=self.control_every,
             log_path=log_path,
+            sensors=self.sensor_suite(),
         )
         return Result(sc, outcome.recorder, self.summary(outcome), sim, outcome, self.report)
+
+    def sensor_suite(self):
+        """The VRX 2 sensors on this simulation when the scenario asks for them (noise seeded from its seed)."""
+        if not self.scenario.sensors:
+            return None
+        from usv_mujoco.sensors import VRX2_SENSORS, SensorSuite
+
+        seed = np.random.SeedSequence(self.scenario.environment.seed, spawn_key=(SENSOR_STREAM,))
+        return SensorSuite(self.simulation, VRX2_SENSORS, np.random.default_rng(seed))
 
     def summary(self, outcome: RunResult) -> dict[str, Any]:
         from usv_mujoco.reports import run_summary
@@ -177,6 +204,9 @@ class Prepared:
                 "full_submersion": sc.vessel.full_submersion,
             }
         )
+        if outcome.readings is not None:
+            summary["sensor_samples"] = {n: sum(r.name == n for r in outcome.readings)
+                                         for n in dict.fromkeys(r.name for r in outcome.readings)}  # fmt: skip
         if self.report is not None:
             summary.update(self.report(rec))
         return summary

@@ -198,6 +198,7 @@ class RunResult:
     stop_reason: str
     error: str | None = None
     exit_status: int = 0
+    readings: list | None = None
 
 
 def run_simulation(
@@ -214,6 +215,7 @@ def run_simulation(
     record_every: int = 1,
     control_every: int = 1,
     log_path: os.PathLike | str | None = None,
+    sensors=None,
 ) -> RunResult:
     """Step ``sim`` for ``duration`` [s] and record every ``record_every`` steps.
 
@@ -228,6 +230,8 @@ def run_simulation(
         control_every: call the controller every N-th step (commands held in between) [-].
         log_path: stream the log to this CSV while running (see :class:`LogWriter`): at any moment its
             temporary file holds every row up to the last chunk; it is renamed to ``log_path`` at the end.
+        sensors: a :class:`usv_mujoco.sensors.SensorSuite` polled after every step; its readings are in
+            the result's ``readings``.
 
     Returns:
         A RunResult. A UsvError raised by a step (DivergenceError) and a stop
@@ -246,6 +250,7 @@ def run_simulation(
     sim.thrusters.set_commands(commands, angles)
     ex = extra_values or (lambda t: ())
     log.append(sim, ex(sim.time))
+    readings: list | None = [] if sensors is not None else None
     bar = Progress(n_steps * sim.dt, enabled=progress)
     start = time.perf_counter()
     interrupted, reason, error, status = False, "completed", None, 0
@@ -270,6 +275,8 @@ def run_simulation(
             if t_now <= t_prev or (k == 1 and mujoco_resets(sim) > resets_before):
                 raise_mujoco_reset(sim, t_prev)
             t_prev = t_now
+            if readings is not None:
+                readings += sensors.poll()
             if k % record_every == 0 or k == n_steps:
                 log.append(sim, ex(t_now))
                 if writer is not None and log.n - log.converted >= LOG_CHUNK:
@@ -295,7 +302,7 @@ def run_simulation(
         drop_non_finite_tail(rec)
     if writer is not None:
         writer.finish(rec.n)
-    return RunResult(rec, time.perf_counter() - start, interrupted, reason, error, status)
+    return RunResult(rec, time.perf_counter() - start, interrupted, reason, error, status, readings)
 
 
 class LogWriteError(UsvError):

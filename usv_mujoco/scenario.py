@@ -17,6 +17,7 @@ File format (TOML; every key optional, defaults as in the dataclasses)::
     dt = 0.004                 # [s]; omitted: the model's
     control_period = 0.02      # [s] autopilot period
     log_every = 1              # log every N-th step
+    sensors = false            # sample the VRX 2 IMU, GPS and odometry -> sensors.csv
 
     [vessel]
     model = "wamv"             # built-in name, or a description / MJCF path
@@ -419,8 +420,11 @@ class Scenario:
     dt: float | None = None
     control_period: float | None = None
     log_every: int | None = None
+    sensors: bool = False
 
     def __post_init__(self) -> None:
+        if not isinstance(self.sensors, bool):
+            raise UsvError(f"sensors must be true or false, got {self.sensors!r}")
         if not isinstance(self.duration, (int, float)) or not math.isfinite(self.duration) or self.duration <= 0:
             raise UsvError(f"duration must be > 0 s, got {self.duration!r}")
         if self.duration > MAX_DURATION:
