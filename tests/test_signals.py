@@ -63,13 +63,17 @@ def test_double_signals_at_random_moments_always_leave_valid_outputs(tmp_path: P
 
 
 @pytest.mark.parametrize("delay", [0.25, 0.45, 0.6, 0.75])  # from the interpreter start to numba loading its cache
-def test_ctrl_c_during_start_up_is_one_line(tmp_path: Path, delay: float):
+def test_ctrl_c_during_start_up_is_one_line_or_a_stopped_run(tmp_path: Path, delay: float):
     p = start(tmp_path / "early", duration=5.0)
     time.sleep(delay)
     p.send_signal(signal.SIGINT)
-    _, err = p.communicate(timeout=60)
-    assert p.returncode == 130
-    assert "usv-mujoco: interrupted" in err.splitlines() and "Traceback" not in err, err
+    out, err = p.communicate(timeout=60)
+    assert p.returncode == 130, (out, err)  # never -2 (killed by the signal) or 1
+    assert "Traceback" not in err and "Exception" not in err, err
+    if out.startswith("interrupted by SIGINT"):  # a fast machine: the run had started, and reports its stop
+        check_outputs(tmp_path / "early")
+    else:  # still starting up: one line
+        assert err.splitlines()[-1] == "usv-mujoco: interrupted" and not out, (out, err)
 
 
 def test_a_signal_during_the_final_writes_keeps_them_and_its_exit_status(tmp_path: Path, monkeypatch, capfd):
