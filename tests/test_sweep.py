@@ -336,3 +336,11 @@ def test_fields_into_lists_take_an_index_and_a_wrong_index_is_named(tmp_path: Pa
         SweepSpec.from_dict({"scenario": base, "grid": [{"field": "drive.steps.3.speed", "values": [1.0]}]}).runs()
     with pytest.raises(UsvError, match="field duration.x: duration is a value, not a table"):
         SweepSpec.from_dict({"scenario": base, "grid": [{"field": "duration.x", "values": [1.0]}]}).runs()
+
+
+@pytest.mark.parametrize(("name", "runs"), [("pid_gains.toml", 30), ("monte_carlo.toml", 40)])
+def test_the_shipped_sweeps_expand(name: str, runs: int):
+    spec = SweepSpec.load(Path(__file__).resolve().parents[1] / "examples" / "sweeps" / name)
+    expanded = spec.runs()
+    assert len(expanded) == runs and spec.best in spec.metrics
+    assert len({r.seed for r in expanded}) == runs
