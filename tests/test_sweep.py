@@ -174,6 +174,7 @@ def test_one_worker_gives_the_same_table_and_exports_csv(reference, tmp_path: Pa
     assert table(tmp_path / "one") == rows
     summary = json.loads(out_text)
     assert summary["recorded"] == summary["ran"] == 40 and summary["interrupted"] is False
+    assert "warning" not in err  # every metric of the spec has values
     csv_lines = (tmp_path / "one" / "results.csv").read_text().splitlines()
     assert csv_lines[0].startswith("id,idx,seed,replicate,autopilot.speed_kp") and len(csv_lines) == 41
 
@@ -344,3 +345,12 @@ def test_the_shipped_sweeps_expand(name: str, runs: int):
     expanded = spec.runs()
     assert len(expanded) == runs and spec.best in spec.metrics
     assert len({r.seed for r in expanded}) == runs
+
+
+def test_a_metric_no_run_has_is_warned_about(tmp_path: Path):
+    spec = tmp_path / "typo.toml"
+    spec.write_text('name = "typo"\nreplicates = 2\nmetrics = ["final.u", "final.speed"]\n'
+                    '[scenario]\nduration = 2.0\ndt = 0.01\n')  # fmt: skip
+    status, _, err = sweep(spec, tmp_path / "o", "--workers", "1", "--no-progress")
+    assert status == 0 and "warning: metric 'final.speed' is empty in every finished run" in err
+    assert "'final.u'" not in err

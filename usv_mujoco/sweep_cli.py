@@ -48,9 +48,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_sweep(args) -> int:
-    from usv_mujoco.options import check_out_dir, info
+    from usv_mujoco.options import check_out_dir, info, warn
     from usv_mujoco.runner import StopFlag
-    from usv_mujoco.sweep import run_sweep
+    from usv_mujoco.sweep import SPEED_METRICS, run_sweep
     from usv_mujoco.sweep_report import best_rows, export_table, plot_sweep, summary_lines
     from usv_mujoco.sweep_spec import SweepSpec
     from usv_mujoco.sweep_store import FIXED_COLUMNS, TRAILING_COLUMNS
@@ -72,6 +72,11 @@ def cmd_sweep(args) -> int:
                 exported += plot_sweep(result.rows, spec, out)
         except OSError as exc:
             raise UsvError(f"cannot write the results in {out}: {exc.strerror or exc}") from None
+    ok = [r for r in result.rows if r.get("status") == "ok"]
+    for metric in spec.metrics:  # a summary path no run has is likely a typo (speed.* may be undefined)
+        if ok and metric not in SPEED_METRICS and all(r.get(metric) is None for r in ok):
+            warn(f"metric {metric!r} is empty in every finished run: it is not in the run summary (a typo?); "
+                 f"computed metrics are {', '.join(SPEED_METRICS)}")  # fmt: skip
     if result.interrupted:
         info(f"interrupted: {len(result.rows)}/{result.total} runs kept in {out}/sweep.sqlite; --resume continues")
     if args.json:
