@@ -77,3 +77,35 @@ def test_bad_tasks_are_refused(args, message):
         ScoreKeeper(*args)
     with pytest.raises(UsvError, match="running duration must be > 0 s"):
         TaskClock(running=0.0)
+
+
+@pytest.mark.parametrize(("task", "goals"), [("station-keeping", [(3.0, -2.0, 0.4)]),
+                                             ("wayfinding", [(3.0, -2.0, 0.4), (10.0, 5.0, -1.0)])])  # fmt: skip
+@pytest.mark.parametrize("head_error", [True, False])
+def test_the_score_recomputed_from_a_log_equals_the_one_kept_step_by_step(task, goals, head_error):
+    from usv_mujoco.vrx_scoring import score_from_log
+
+    clock = TaskClock(initial=1.0, ready=1.0, running=20.0)
+    t = np.cumsum(np.full(6000, 0.004))
+    x, y, yaw = 5 * np.sin(t / 3), 4 * np.cos(t / 5), np.mod(t, 2 * np.pi) - np.pi  # a wandering, turning boat
+    keeper = ScoreKeeper(goals, task, head_error)
+    for k in np.nonzero(clock.scored(t))[0]:
+        keeper.update(x[k], y[k], yaw[k])
+    score, samples = score_from_log(t, x, y, yaw, goals, task, clock, head_error)
+    assert samples == keeper.samples == 5000
+    assert score == pytest.approx(keeper.score, rel=1e-9)
+
+
+def test_the_2023_conditions():
+    from usv_mujoco.vrx_scoring import competition_environment
+
+    calm = competition_environment("station-keeping", 3)
+    assert calm.wind is None and calm.waves is None and calm.seed == 10
+    sk1, wf1 = competition_environment("station-keeping", 1), competition_environment("wayfinding", 4)
+    assert (sk1.wind.speed, sk1.wind.direction_deg, sk1.wind.gust_gain, sk1.wind.gust_tau) == (5.0, 120.0, 2.0, 2.0)
+    assert (wf1.wind.speed, wf1.wind.direction_deg) == (4.0, 315.0) and wf1.seed == 15
+    assert (sk1.waves.gain, sk1.waves.period, sk1.waves.direction_deg) == (0.6, 6.0, 45.0)
+    wf2 = competition_environment("wayfinding", 5)
+    assert (wf2.wind.speed, wf2.wind.direction_deg, wf2.waves.gain, wf2.seed) == (8.0, 244.0, 0.8, 12)
+    with pytest.raises(UsvError, match=r"run must be an integer in \[0, 5\]"):
+        competition_environment("wayfinding", 6)

@@ -26,7 +26,7 @@ import numpy as np
 
 from usv_mujoco.errors import UsvError
 
-__all__ = ["ScoreKeeper", "TaskClock", "pose_error", "pose_error_2019"]
+__all__ = ["ScoreKeeper", "TaskClock", "competition_environment", "pose_error", "pose_error_2019", "score_from_log"]
 
 #: VRX's heading weight base: the heading error counts 0.75^d (fully at the goal, fading with distance)
 HEAD_ERROR_BASE = 0.75
@@ -149,3 +149,50 @@ class ScoreKeeper:
         if self.task == "station-keeping":
             return self.total / self.samples
         return float(np.mean(self.minima))
+
+
+def score_from_log(t, x, y, yaw, goals, task: str, clock: TaskClock | None = None, head_error: bool = True):
+    """The task score recomputed from a logged trajectory (one row per physics step; times ``t`` [s] of the
+    step ends, pose x, y [m], yaw [rad]); the same value :class:`ScoreKeeper` reaches step by step.
+
+    Returns:
+        (score, number of running samples).
+    """
+    clock = clock or TaskClock()
+    keep = clock.scored(t)
+    xs, ys, yaws = (np.asarray(v, float)[keep] for v in (x, y, yaw))
+    if xs.size == 0:
+        return math.nan, 0
+    keeper = ScoreKeeper(goals, task, head_error)  # validates the goals and the task
+    errors = np.array([pose_error(xs, ys, yaws, g, head_error) for g in keeper.goals])
+    if task == "station-keeping":
+        return float(np.sum(errors[0]) / xs.size), int(xs.size)
+    return float(np.mean(errors.min(axis=1))), int(xs.size)
+
+
+#: VRX 2023 phase-2 conditions (VRX_TASKS.md §3): run → (waves gain, period [s], direction [deg]), wind per
+#: task (speed [m/s], towards [deg ENU], gust gain [m/s]); gust time constant 2 s; runs 3-5 repeat 0-2.
+_WAVES = {0: None, 1: (0.6, 6.0, 45.0), 2: (0.8, 6.0, 0.0)}
+_WIND = {
+    "station-keeping": {0: None, 1: (5.0, 120.0, 2.0), 2: (7.0, 265.0, 1.5)},
+    "wayfinding": {0: None, 1: (4.0, 315.0, 2.0), 2: (8.0, 244.0, 2.0)},
+}
+#: the worlds' seeds, by condition (runs 0/3, 1/4, 2/5)
+_SEEDS = {0: 10, 1: 15, 2: 12}
+
+
+def competition_environment(task: str, run: int):
+    """The :class:`usv_mujoco.scenario.EnvironmentSpec` of VRX 2023 run ``run`` (0–5) of ``task``."""
+    from usv_mujoco.scenario import EnvironmentSpec, WavesSpec, WindSpec
+
+    if task not in _WIND:
+        raise UsvError(f"task must be station-keeping or wayfinding, got {task!r}")
+    if isinstance(run, bool) or not isinstance(run, int) or not 0 <= run <= 5:
+        raise UsvError(f"run must be an integer in [0, 5], got {run!r}")
+    condition = run % 3
+    waves, wind = _WAVES[condition], _WIND[task][condition]
+    return EnvironmentSpec(
+        wind=None if wind is None else WindSpec(speed=wind[0], direction_deg=wind[1], gust_gain=wind[2], gust_tau=2.0),
+        waves=None if waves is None else WavesSpec(gain=waves[0], period=waves[1], direction_deg=waves[2]),
+        seed=_SEEDS[condition],
+    )
