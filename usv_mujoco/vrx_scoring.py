@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from usv_mujoco.errors import UsvError
+from usv_mujoco.frames import wrap_angle
 
 __all__ = ["ScoreKeeper", "TaskClock", "competition_environment", "pose_error", "pose_error_2019", "score_from_log"]
 
@@ -35,31 +36,29 @@ HEAD_ERROR_BASE = 0.75
 TIME_SLACK = 1e-9
 
 
-def _wrap(angle):
-    """Angles to (−π, π] [rad]."""
-    a = np.asarray(angle, dtype=float)
-    return np.pi - np.mod(np.pi - a, 2 * np.pi)
+_wrap = np.vectorize(wrap_angle, otypes=[float])  # the one wrap, over arrays
 
 
 def _distance_and_heading(x, y, yaw, goal) -> tuple[np.ndarray, np.ndarray]:
+    """Distance d [m] and heading error e_ψ = |wrap(g_ψ − ψ)| [rad] in [0, π] (VRX's π − | |g_ψ − ψ| − π |
+    of headings in (−π, π], written without wrapping each heading)."""
     gx, gy, gyaw = goal
     d = np.hypot(gx - np.asarray(x, float), gy - np.asarray(y, float))
-    dhdg = np.abs(_wrap(gyaw) - _wrap(yaw))
-    return d, dhdg
+    return d, np.abs(_wrap(gyaw - np.asarray(yaw, float)))
 
 
 def pose_error(x, y, yaw, goal: tuple[float, float, float], head_error: bool = True):
     """VRX's poseErr of pose(s) (x, y [m], yaw [rad]) to ``goal`` = (g_x, g_y, g_ψ) (module docstring)."""
-    d, dhdg = _distance_and_heading(x, y, yaw, goal)
+    d, e = _distance_and_heading(x, y, yaw, goal)
     if not head_error:
         return d
-    return d + HEAD_ERROR_BASE**d * (np.pi - np.abs(dhdg - np.pi))
+    return d + HEAD_ERROR_BASE**d * e
 
 
 def pose_error_2019(x, y, yaw, goal: tuple[float, float, float]):
-    """VRX 2019's pose error, d + (1 − | |g_ψ − ψ| − π | / π) (its published results use it)."""
-    d, dhdg = _distance_and_heading(x, y, yaw, goal)
-    return d + (1.0 - np.abs(dhdg - np.pi) / np.pi)
+    """VRX 2019's pose error, d + (1 − | |g_ψ − ψ| − π | / π) = d + e_ψ / π (its published results use it)."""
+    d, e = _distance_and_heading(x, y, yaw, goal)
+    return d + e / np.pi
 
 
 @dataclass(frozen=True)
