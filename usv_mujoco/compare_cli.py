@@ -161,8 +161,7 @@ def cmd_compare(args) -> int:
                 metrics["not_run"] = maneuvers[maneuvers.index(m) + 1 :]
                 break
         metrics["interrupted"] = interrupted
-        make_out_dir(out)
-        write_json(out / "metrics.json", metrics)
+        write_json(out / "metrics.json", metrics)  # out exists: output_folder made it
     if args.json:
         print(json.dumps(clean_json(metrics), indent=2))
     else:

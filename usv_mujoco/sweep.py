@@ -42,7 +42,7 @@ import numpy as np
 
 from usv_mujoco.errors import UsvError
 from usv_mujoco.sweep_spec import SweepRun, SweepSpec
-from usv_mujoco.sweep_store import ResultStore
+from usv_mujoco.sweep_store import ResultStore, recorded_rows
 
 __all__ = ["RETRIES", "SweepResult", "run_metrics", "run_one", "run_sweep"]
 
@@ -220,7 +220,7 @@ def run_sweep(
         finally:
             store.close()
     except UsvError:
-        if created and not recorded and not _has_rows(folder / "sweep.sqlite"):  # e.g. no scheduler: no trace
+        if created and not recorded and not recorded_rows(folder / "sweep.sqlite"):  # e.g. no scheduler: no trace
             shutil.rmtree(folder, ignore_errors=True)
         raise
     finally:
@@ -228,19 +228,6 @@ def run_sweep(
             tmp.cleanup()
     return SweepResult(rows, ran, len(runs), interrupted, None if out is None else folder,
                        time.perf_counter() - start, startup, execute)  # fmt: skip
-
-
-def _has_rows(path: Path) -> bool:
-    import sqlite3
-
-    try:
-        db = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
-        try:
-            return bool(db.execute("SELECT COUNT(*) FROM runs").fetchone()[0])
-        finally:
-            db.close()
-    except sqlite3.Error:
-        return False
 
 
 def _client(scheduler: str | None, workers: int | None):
@@ -282,12 +269,12 @@ def _execute(spec, todo, store, scheduler, workers, progress, should_stop, total
     except Exception:  # noqa: BLE001 - a worker that cannot warm up still runs (and reports) its tasks
         pass
     t1 = time.perf_counter()
-    token = secrets.token_hex(4)
+    token = f"{spec.fingerprint()}-{secrets.token_hex(4)}"
     bar = SweepProgress(total, already, enabled=progress)
     ran, interrupted = 0, False
     try:
         futures = client.map(run_one, todo, metrics=list(spec.metrics), retries=RETRIES, pure=False,
-                             key=[f"usv-sweep-{spec.fingerprint()}-{token}-{r.id}" for r in todo])  # fmt: skip
+                             key=[f"usv-sweep-{token}-{r.id}" for r in todo])  # fmt: skip
         by_key = {f.key: r for f, r in zip(futures, todo)}
         pending = as_completed(futures)
         while not pending.is_empty():

@@ -55,8 +55,7 @@ def cmd_sweep(args) -> int:
     from usv_mujoco.sweep_spec import SweepSpec
     from usv_mujoco.sweep_store import FIXED_COLUMNS, TRAILING_COLUMNS
 
-    spec = SweepSpec.load(args.spec)
-    spec.runs()  # every run's scenario checked before anything starts
+    spec = SweepSpec.load(args.spec)  # run_sweep builds (and so checks) every run's scenario before anything starts
     if args.workers is not None and args.workers < 1:
         raise UsvError(f"--workers must be >= 1, got {args.workers}")
     if args.scheduler is not None and args.workers is not None:

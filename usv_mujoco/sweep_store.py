@@ -22,7 +22,7 @@ from typing import Any
 
 from usv_mujoco.errors import UsvError
 
-__all__ = ["FIXED_COLUMNS", "ResultStore"]
+__all__ = ["FIXED_COLUMNS", "ResultStore", "recorded_rows"]
 
 FIXED_COLUMNS = ("id", "idx", "seed", "replicate")
 TRAILING_COLUMNS = ("status", "error", "wall_time", "worker")
@@ -97,6 +97,18 @@ class ResultStore:
 
     def close(self) -> None:
         self.db.close()
+
+
+def recorded_rows(path: Path) -> int:
+    """Rows in the ``runs`` table of the sweep database at ``path`` (0 when it is missing or unreadable)."""
+    try:
+        db = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+        try:
+            return int(db.execute("SELECT COUNT(*) FROM runs").fetchone()[0])
+        finally:
+            db.close()
+    except sqlite3.Error:
+        return 0
 
 
 def _sql_value(v: Any) -> Any:
