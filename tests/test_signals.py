@@ -64,13 +64,15 @@ def test_double_signals_at_random_moments_always_leave_valid_outputs(tmp_path: P
 
 @pytest.mark.parametrize("delay", [0.25, 0.45, 0.6, 0.75])  # from the interpreter start to numba loading its cache
 def test_ctrl_c_during_start_up_is_one_line_or_a_stopped_run(tmp_path: Path, delay: float):
-    p = start(tmp_path / "early", duration=5.0)
+    p = start(tmp_path / "early", duration=30.0)
     time.sleep(delay)
     p.send_signal(signal.SIGINT)
     out, err = p.communicate(timeout=60)
     assert p.returncode == 130, (out, err)  # never -2 (killed by the signal) or 1
     assert "Traceback" not in err and "Exception" not in err, err
-    if out.startswith("interrupted by SIGINT"):  # a fast machine: the run had started, and reports its stop
+    # A fast machine: the run had started and reports its stop (or, had it already finished, the signal
+    # came during the final writes: they are completed and the status is still 130)
+    if out.startswith(("interrupted by SIGINT", "completed")):
         check_outputs(tmp_path / "early")
     else:  # still starting up: one line
         assert err.splitlines()[-1] == "usv-mujoco: interrupted" and not out, (out, err)

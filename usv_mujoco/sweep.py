@@ -249,9 +249,11 @@ def _client(scheduler: str | None, workers: int | None):
     try:
         import dask
 
+        # Dask's own log lines are not the user's business (a worker's heartbeat racing the scheduler's
+        # shutdown logs an ERROR with a traceback): every run's failure is reported in its row instead.
         with dask.config.set({"distributed.scheduler.allowed-failures": RETRIES}):  # a run whose worker dies
             cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=logging.ERROR)  # fmt: skip
+                                   dashboard_address=None, silence_logs=logging.CRITICAL)  # fmt: skip
     finally:
         for sig, handler in saved.items():
             signal.signal(sig, handler)
