@@ -156,7 +156,9 @@ def test_thruster_sites_sit_at_the_propellers(convert_cached, which: str) -> Non
         x_axis = np.zeros(9)
         mujoco.mju_quat2Mat(x_axis, model.site(f"thruster_{name}").quat)
         np.testing.assert_allclose(x_axis.reshape(3, 3)[:, 0], [1, 0, 0], atol=1e-9)
-    assert mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "imu") >= 0
+    # the sensors are off by default in the VRX descriptions (imu_enabled, gps_enabled...): no sensor sites
+    assert result.params.sensors == ()
+    assert not [model.site(i).name for i in range(model.nsite) if model.site(i).name.startswith("sensor_")]
 
 
 def test_vrx2_hull_asset_is_written_at_its_true_length(convert_cached) -> None:

@@ -178,7 +178,8 @@ def convert_description(
     urdf_text = read_description(source, resolver, args)
     model = UrdfModel(urdf_text)
     name = output.stem
-    params = parse_vessel_params(urdf_text, name, model.frame_lookup(), source=source.name)
+    params = parse_vessel_params(urdf_text, name, model.frame_lookup(), source=source.name,
+                                 link_pose=model.link_pose, base_link=model.root)  # fmt: skip
 
     final_assets = out_dir / ASSET_DIR
     with tempfile.TemporaryDirectory(prefix="usv-mujoco-convert-") as tmp:

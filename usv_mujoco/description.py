@@ -1,4 +1,5 @@
-"""Read hydrodynamic, buoyancy, thruster and wind parameters from Gazebo plugin blocks.
+"""Read hydrodynamic, buoyancy, thruster and wind parameters from Gazebo plugin blocks (and the sensors,
+through :mod:`usv_mujoco.sensor_description`).
 
 One parser for both VRX lines and for our own description:
 
@@ -37,7 +38,6 @@ Gazebo release number, so ``libgz-sim8-thruster-system.so`` and
 from __future__ import annotations
 
 import math
-import re
 import xml.etree.ElementTree as ET
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -45,6 +45,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from usv_mujoco.errors import DescriptionError
+from usv_mujoco.gazebo_names import plugin_key
 from usv_mujoco.params import (
     Buoyancy,
     Hydrodynamics,
@@ -83,16 +84,6 @@ class ThrusterFrames:
 
 #: (propeller link name or None, propeller joint name or None, engine joint name or None) → frames
 FrameLookup = Callable[[str | None, str | None, str | None], ThrusterFrames]
-
-
-def plugin_key(filename: str) -> str:
-    """Canonical plugin name: no folder, ``lib`` prefix, ``.so`` suffix or Gazebo release."""
-    name = filename.strip().rsplit("/", 1)[-1]
-    if name.endswith(".so"):
-        name = name[: -len(".so")]
-    if name.startswith("lib"):
-        name = name[len("lib") :]
-    return re.sub(r"^(?:gz-sim|ignition-gazebo)\d*-", "gz-sim-", name)
 
 
 def _plugins(root: ET.Element, filename: str) -> list[ET.Element]:
@@ -148,15 +139,22 @@ def _thruster_name(topic: str | None, fallback: str) -> str:
     return base
 
 
-def parse_vessel_params(urdf_text: str, name: str, frames: FrameLookup, source: str = "") -> VesselParams:
-    """Build :class:`VesselParams` from the plugin blocks of an expanded URDF.
+def parse_vessel_params(
+    urdf_text: str, name: str, frames: FrameLookup, source: str = "", link_pose=None, base_link: str = ""
+) -> VesselParams:
+    """Build :class:`VesselParams` from the plugin and sensor blocks of an expanded URDF.
 
     Args:
         urdf_text: expanded URDF XML.
         name: vessel name.
         frames: kinematics lookup for thruster positions, directions and pivots.
         source: where the description came from (for the record).
+        link_pose: link name → 4×4 pose in base_link, for the sensors
+            (:mod:`usv_mujoco.sensor_description`); None: every link at base_link.
+        base_link: the root link's name (sensors and plugins that name no link are on it).
     """
+    from usv_mujoco.sensor_description import parse_sensors
+
     try:
         root = ET.fromstring(urdf_text)
     except ET.ParseError as exc:
@@ -223,6 +221,7 @@ def parse_vessel_params(urdf_text: str, name: str, frames: FrameLookup, source: 
     if not thrusters:
         raise DescriptionError("no thrusters found in the description's thrust plugin blocks")
     wind = _wind(root, wind_model)
+    sensors = parse_sensors(root, link_pose or (lambda link: np.eye(4)), base_link)
     return VesselParams(
         name=name,
         hydrodynamics=hydro,
@@ -230,6 +229,7 @@ def parse_vessel_params(urdf_text: str, name: str, frames: FrameLookup, source: 
         thrusters=tuple(thrusters),
         wind=wind,
         source=source,
+        sensors=sensors,
     )
 
 

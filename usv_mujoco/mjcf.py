@@ -27,7 +27,7 @@ import numpy as np
 
 from usv_mujoco.description import FrameLookup, ThrusterFrames, unit
 from usv_mujoco.errors import DescriptionError
-from usv_mujoco.frames import mat_to_quat
+from usv_mujoco.frames import euler_zyx_to_quat, mat_to_quat
 from usv_mujoco.meshes import binary_stl_bytes, load_mesh, quiet_loggers
 from usv_mujoco.packages import PackageResolver
 from usv_mujoco.params import VesselParams
@@ -188,6 +188,12 @@ class UrdfModel:
 
     def frame_lookup(self) -> FrameLookup:
         return self.thruster_frames
+
+    def link_pose(self, link: str) -> np.ndarray:
+        """4×4 pose of ``link`` in the root link (base_link) at zero joint angles."""
+        if link not in self.transforms:
+            raise DescriptionError(f"link {link!r} (named by a sensor) is not in the URDF")
+        return self.transforms[link]
 
 
 def _check_inertial(link_name: str, mass: float, inertia: np.ndarray) -> None:
@@ -396,7 +402,12 @@ def emit_mjcf(model_name: str, body: FusedBody, params: VesselParams, asset_pref
         lines.append(
             f'      <geom name="{attr(g.name)}" class="{klass}" type="{g.kind}" {shape} pos="{pos}" quat="{quat}"/>'
         )
-    lines.append('      <site name="imu" pos="0 0 0" size="0.05" group="4"/>')
+    for sensor in params.sensors:  # one site per sensor, its axes the sensor's
+        quat = fmt_vec(euler_zyx_to_quat(*sensor.rpy))
+        lines.append(
+            f'      <site name="sensor_{attr(sensor.name)}" pos="{fmt_vec(sensor.position)}" quat="{quat}" '
+            'size="0.04" group="4"/>'
+        )
     for t in params.thrusters:
         d = np.asarray(t.direction)
         # site x along the thrust direction (rotation about z then pitch)

@@ -247,6 +247,55 @@ class WindCoefficients:
             raise DescriptionError(f"wind.model must be one of {', '.join(WIND_MODELS)}, got {self.model!r}")
 
 
+#: sensor kinds a description can declare (gz ``imu``, ``navsat``/``gps``; the odometry plugins)
+SENSOR_KINDS = ("imu", "gps", "odometry")
+#: the gz-sensors Gaussian noise fields of a noise block (usv_mujoco/sensor_noise.py)
+NOISE_FIELDS = ("mean", "stddev", "bias_mean", "bias_stddev", "dynamic_bias_stddev",
+                "dynamic_bias_correlation_time", "precision")  # fmt: skip
+
+
+@dataclass(frozen=True)
+class SensorMount:
+    """A sensor declared by the description (its ``<sensor>`` block or odometry plugin).
+
+    Attributes:
+        name: unique name (``imu``, ``gps``, ``odometry``; ``imu_2`` ... for more of a kind).
+        kind: one of :data:`SENSOR_KINDS`.
+        rate: update rate [Hz].
+        position: sensor origin in base_link, body FLU [m] (its link's pose and the block's ``<pose>``).
+        rpy: sensor axes in base_link, ZYX roll, pitch, yaw [rad].
+        noise: noise block per channel (``angular_velocity``, ``linear_acceleration`` of an IMU;
+            ``horizontal``, ``vertical`` of a GPS), each {field of :data:`NOISE_FIELDS`: value}.
+        link: the URDF link the sensor is on (for the record).
+    """
+
+    name: str
+    kind: str
+    rate: float
+    position: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    noise: dict[str, dict[str, float]] = field(default_factory=dict)
+    link: str = ""
+
+    def __post_init__(self) -> None:
+        if self.kind not in SENSOR_KINDS:
+            kinds = ", ".join(SENSOR_KINDS)
+            raise DescriptionError(f"sensor {self.name}: kind must be one of {kinds}, got {self.kind!r}")
+        _check_positive(f"sensor {self.name}", "rate", self.rate)
+        for vec_name in ("position", "rpy"):
+            vec = getattr(self, vec_name)
+            if len(vec) != 3:
+                raise DescriptionError(f"sensor {self.name}.{vec_name} needs 3 numbers")
+            for c in vec:
+                _check_finite(f"sensor {self.name}", vec_name, c)
+        for channel, block in self.noise.items():
+            unknown = set(block) - set(NOISE_FIELDS)
+            if unknown:
+                raise DescriptionError(f"sensor {self.name} noise {channel}: unknown field(s) {sorted(unknown)}")
+            for k, v in block.items():
+                _check_finite(f"sensor {self.name} noise {channel}", k, v)
+
+
 @dataclass(frozen=True)
 class VesselParams:
     """Everything the force models need that MuJoCo does not own."""
@@ -258,11 +307,15 @@ class VesselParams:
     wind: WindCoefficients = field(default_factory=WindCoefficients)
     source: str = ""
     engine_geoms: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    sensors: tuple[SensorMount, ...] = ()
 
     def __post_init__(self) -> None:
         names = [t.name for t in self.thrusters]
         if len(set(names)) != len(names):
             raise DescriptionError(f"thruster names must be unique, got {names}")
+        sensor_names = [s.name for s in self.sensors]
+        if len(set(sensor_names)) != len(sensor_names):
+            raise DescriptionError(f"sensor names must be unique, got {sensor_names}")
 
     @property
     def thruster_names(self) -> tuple[str, ...]:
@@ -308,6 +361,10 @@ class VesselParams:
                 wind=WindCoefficients(**d["wind"]),
                 source=d.get("source", ""),
                 engine_geoms={k: tuple(v) for k, v in d.get("engine_geoms", {}).items()},
+                sensors=tuple(
+                    SensorMount(**{**m, "position": tuple(m["position"]), "rpy": tuple(m["rpy"])})
+                    for m in d.get("sensors", [])
+                ),
             )
         except (KeyError, TypeError) as exc:
             raise DescriptionError(f"parameter file is incomplete or malformed: {exc}") from None

@@ -20,7 +20,9 @@ one period, so its samples lie at most one step after their nominal times.
 - Odometry: the true pose (x, y, z [m], roll, pitch, yaw [rad]) and body
   velocities (u, v, w [m/s], p, q, r [rad/s]) of base_link.
 
-Defaults are the VRX 2 WAM-V's sensors (VRX_TASKS.md §4): :data:`VRX2_SENSORS`.
+A run uses the sensors its description declares (``convert`` reads them into
+the sidecar: :func:`specs_from_mounts`); a description that declares none gets
+the VRX 2 WAM-V's (VRX_TASKS.md §4): :data:`VRX2_SENSORS`.
 """
 
 from __future__ import annotations
@@ -36,7 +38,16 @@ from usv_mujoco.frames import euler_zyx_to_quat, mat_to_quat, quat_to_euler_zyx,
 from usv_mujoco.geodesy import VRX_ORIGIN, Geodetic, to_geodetic
 from usv_mujoco.sensor_noise import GaussianNoise, NoiseParams
 
-__all__ = ["VRX2_SENSORS", "GpsSpec", "ImuSpec", "OdometrySpec", "Reading", "SensorSuite", "specific_force"]
+__all__ = [
+    "VRX2_SENSORS",
+    "GpsSpec",
+    "ImuSpec",
+    "OdometrySpec",
+    "Reading",
+    "SensorSuite",
+    "specific_force",
+    "specs_from_mounts",
+]
 
 #: a sample is due when the time is within this of its nominal time [s] (accumulated floating point)
 TIME_SLACK = 1e-9
@@ -94,6 +105,23 @@ VRX2_SENSORS = (
 )  # fmt: skip
 
 
+def specs_from_mounts(mounts) -> tuple:
+    """The sensor specs of a description's sensors (:class:`usv_mujoco.params.SensorMount`, from ``convert``)."""
+    out = []
+    for m in mounts:
+        noise = {channel: NoiseParams(**block) for channel, block in m.noise.items()}
+        common = dict(name=m.name, rate=m.rate, position=tuple(m.position), rpy=tuple(m.rpy))
+        if m.kind == "imu":
+            out.append(ImuSpec(**common, angular_velocity=noise.get("angular_velocity", NoiseParams()),
+                               linear_acceleration=noise.get("linear_acceleration", NoiseParams())))  # fmt: skip
+        elif m.kind == "gps":
+            out.append(GpsSpec(**common, horizontal=noise.get("horizontal", NoiseParams()),
+                               vertical=noise.get("vertical", NoiseParams())))  # fmt: skip
+        else:
+            out.append(OdometrySpec(**common))
+    return tuple(out)
+
+
 class Reading(NamedTuple):
     """One sample: time ``t`` [s], the sensor's ``name`` and ``kind``, its ``values`` by channel name."""
 
@@ -145,6 +173,7 @@ class SensorSuite:
                 self.noise[s.name] = {"horizontal": GaussianNoise(s.horizontal, rng, (2,)),
                                       "vertical": GaussianNoise(s.vertical, rng, ())}  # fmt: skip
         self.mounts = {s.name: _rpy_matrix(s.rpy) for s in self.specs}
+        self.latest: dict[str, Reading] = {}  # the last sample of each sensor (what a controller reads)
         start = sim.time
         self.next_time = {s.name: start for s in self.specs}
         self.last_time = {s.name: start for s in self.specs}
@@ -157,7 +186,9 @@ class SensorSuite:
             if t + TIME_SLACK < self.next_time[s.name]:
                 continue
             dt = t - self.last_time[s.name]
-            out.append(Reading(t, s.name, s.kind, self._read(s, dt)))
+            reading = Reading(t, s.name, s.kind, self._read(s, dt))
+            out.append(reading)
+            self.latest[s.name] = reading
             self.last_time[s.name] = t
             period = 1.0 / s.rate
             while self.next_time[s.name] <= t + TIME_SLACK:  # one sample per step, even if dt > period

@@ -83,4 +83,29 @@
       </wind_obj>
     </plugin>
   </gazebo>
+
+  <!-- Sensors with VRX 2's rates, mounts and noise (wamv_imu.xacro, wamv_gps.xacro, wamv_p3d.xacro); on
+       base_link through their <pose>, so they add no mass. -->
+  <gazebo reference="wamv/base_link">
+    <sensor type="imu" name="imu_sensor">
+      <update_rate>100</update_rate>
+      <pose>0.3 -0.2 1.3 0 0 0</pose>
+      <imu>
+        <xacro:imu_channel channel="angular_velocity" stddev="0.009" bias_mean="0.00075" bias_stddev="0.005"
+                           dynamic_bias_stddev="0.00002" correlation_time="400.0" precision="0.00025"/>
+        <xacro:imu_channel channel="linear_acceleration" stddev="0.021" bias_mean="0.05" bias_stddev="0.0075"
+                           dynamic_bias_stddev="0.000375" correlation_time="175.0" precision="0.005"/>
+      </imu>
+    </sensor>
+    <sensor type="navsat" name="navsat">
+      <update_rate>20</update_rate>
+      <pose>-0.85 0 1.3 0 0 0</pose>
+    </sensor>
+  </gazebo>
+  <gazebo>
+    <plugin filename="gz-sim-odometry-publisher-system" name="gz::sim::systems::OdometryPublisher">
+      <odom_publish_frequency>10.0</odom_publish_frequency>
+      <robot_base_frame>wamv/base_link</robot_base_frame>
+    </plugin>
+  </gazebo>
 </robot>

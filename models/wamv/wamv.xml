@@ -49,7 +49,9 @@
       <geom name="right_engine_link_visual_1" class="wamv_visual" type="box" size="0.06 0.04 0.3" pos="-2.573776 -1.027135 0.098237" quat="1 0 0 0"/>
       <geom name="right_engine_link_collision_0" class="wamv_collision" type="box" size="0.1 0.075 0.415" pos="-2.533776 -1.027135 0.078237" quat="1 0 0 0"/>
       <geom name="right_propeller_link_visual_0" class="wamv_visual" type="cylinder" size="0.12 0.04" pos="-2.691932 -1.027135 -0.191134" quat="0.707106781 0 0.707106781 0"/>
-      <site name="imu" pos="0 0 0" size="0.05" group="4"/>
+      <site name="sensor_imu" pos="0.3 -0.2 1.3" quat="1 0 0 0" size="0.04" group="4"/>
+      <site name="sensor_gps" pos="-0.85 0 1.3" quat="1 0 0 0" size="0.04" group="4"/>
+      <site name="sensor_odometry" pos="0 0 0" quat="1 0 0 0" size="0.04" group="4"/>
       <site name="thruster_left" pos="-2.651932 1.027135 -0.191134" quat="1 0 0 0" size="0.05" group="4"/>
       <site name="engine_left" pos="-2.373776 1.027135 0.318237" size="0.05" group="4"/>
       <site name="thruster_right" pos="-2.651932 -1.027135 -0.191134" quat="1 0 0 0" size="0.05" group="4"/>

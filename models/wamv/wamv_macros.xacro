@@ -126,4 +126,26 @@
       <maxAngle>${pi/2}</maxAngle>
     </thruster>
   </xacro:macro>
+
+  <!-- A gz-sensors Gaussian noise block (VRX 2's IMU values are passed in). -->
+  <xacro:macro name="gaussian_noise" params="stddev bias_mean bias_stddev dynamic_bias_stddev correlation_time precision">
+    <noise type="gaussian">
+      <mean>0</mean>
+      <stddev>${stddev}</stddev>
+      <bias_mean>${bias_mean}</bias_mean>
+      <bias_stddev>${bias_stddev}</bias_stddev>
+      <dynamic_bias_stddev>${dynamic_bias_stddev}</dynamic_bias_stddev>
+      <dynamic_bias_correlation_time>${correlation_time}</dynamic_bias_correlation_time>
+      <precision>${precision}</precision>
+    </noise>
+  </xacro:macro>
+
+  <!-- The same noise block on x, y and z of an IMU channel. -->
+  <xacro:macro name="imu_channel" params="channel stddev bias_mean bias_stddev dynamic_bias_stddev correlation_time precision">
+    <xacro:element xacro:name="${channel}">
+      <x><xacro:gaussian_noise stddev="${stddev}" bias_mean="${bias_mean}" bias_stddev="${bias_stddev}" dynamic_bias_stddev="${dynamic_bias_stddev}" correlation_time="${correlation_time}" precision="${precision}"/></x>
+      <y><xacro:gaussian_noise stddev="${stddev}" bias_mean="${bias_mean}" bias_stddev="${bias_stddev}" dynamic_bias_stddev="${dynamic_bias_stddev}" correlation_time="${correlation_time}" precision="${precision}"/></y>
+      <z><xacro:gaussian_noise stddev="${stddev}" bias_mean="${bias_mean}" bias_stddev="${bias_stddev}" dynamic_bias_stddev="${dynamic_bias_stddev}" correlation_time="${correlation_time}" precision="${precision}"/></z>
+    </xacro:element>
+  </xacro:macro>
 </robot>
