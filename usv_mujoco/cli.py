@@ -31,6 +31,7 @@ from usv_mujoco.options import (
     waves_spec,
     wind_spec,
 )
+from usv_mujoco.run_outputs import write_plots, write_run_outputs
 
 EPILOG_RUN = """\
 examples:
@@ -237,25 +238,6 @@ def report_run(result, out: Path, as_json: bool, plots: bool) -> None:
     )
 
 
-def write_plots(result, out: Path, stop) -> None:
-    """The run's PNG plots; a signal while they are drawn skips the rest (the log is already written)."""
-    from usv_mujoco.reports import plot_run
-
-    rec = result.recorder
-    try:
-        plot_run(rec, result.simulation.thrusters.names, out, should_stop=lambda: stop.repeated)
-        if result.report is not None and not stop.repeated:
-            result.report.plot(rec, out)
-        if result.readings and not stop.repeated:
-            from usv_mujoco.sensor_log import plot_sensors
-
-            plot_sensors(result.readings, out)
-    except OSError as exc:
-        raise UsvError(f"cannot write the plots in {out}: {exc.strerror or exc}") from None
-    if stop.repeated:
-        info(f"plots skipped (interrupted again); log.csv and summary.json are complete in {out}")
-
-
 def scenario_from_args(args):
     """The Scenario of ``run``'s flags: ``--config`` / ``--scenario`` file (or defaults), then each flag given."""
     from dataclasses import replace
@@ -344,21 +326,6 @@ def scenario_from_args(args):
         if getattr(args, flag) is not None:
             changes[flag] = getattr(args, flag)
     return replace(base, **changes)
-
-
-def write_run_outputs(result, out: Path) -> None:
-    """Write summary.json and the resolved scenario.toml (each atomically; log.csv was streamed by the run)."""
-    from usv_mujoco.reports import write_json, write_text
-
-    try:
-        write_json(out / "summary.json", result.summary)
-        if result.scenario.sensors:
-            from usv_mujoco.sensor_log import write_sensors_csv
-
-            write_sensors_csv(out / "sensors.csv", result.readings)
-        write_text(out / "scenario.toml", result.scenario.to_toml())
-    except OSError as exc:
-        raise UsvError(f"cannot write the results in {out}: {exc.strerror or exc}") from None
 
 
 # ---------------------------------------------------------------- parser
@@ -542,11 +509,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _extra_commands():
-    """Sub-commands living in their own modules: compare, view, bench, sweep."""
-    from usv_mujoco import bench, compare_cli, sweep_cli
+    """Sub-commands living in their own modules: compare, view, bench, sweep, task."""
+    from usv_mujoco import bench, compare_cli, sweep_cli, task_cli
     from usv_mujoco.viewer import app
 
-    return [compare_cli.register, app.register, bench.register, sweep_cli.register]
+    return [compare_cli.register, app.register, bench.register, sweep_cli.register, task_cli.register]
 
 
 def main(argv: Sequence[str] | None = None) -> int:

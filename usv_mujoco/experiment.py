@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from usv_mujoco.errors import UsvError, UsvWarning
-from usv_mujoco.recorder import Recorder
+from usv_mujoco.recorder import LOG_FORMAT, Recorder
 from usv_mujoco.runner import RunResult, StopFlag, run_simulation
 from usv_mujoco.scenario import AutopilotSpec, Scenario
 from usv_mujoco.simulation import Simulation
@@ -134,7 +134,8 @@ class Prepared:
     control_every: int
     schedule: Any = None
 
-    def run(self, stop: StopFlag | None = None, progress: bool = False, log_path: str | Path | None = None) -> Result:
+    def run(self, stop: StopFlag | None = None, progress: bool = False, log_path: str | Path | None = None,
+            sensors=None, after_step=None, log_format: str = LOG_FORMAT) -> Result:  # fmt: skip
         """Step the simulation for the scenario's duration (a stop request ends it early, keeping the log).
 
         Args:
@@ -142,6 +143,9 @@ class Prepared:
             progress: progress on stderr for long runs.
             log_path: also write the log to this CSV while running (chunk by chunk, renamed into place at
                 the end): a run cut short at any moment leaves a parseable log.
+            sensors: the SensorSuite to poll (default: :meth:`sensor_suite`, when the scenario has sensors).
+            after_step: ``f(sim)`` after every physics step (see :func:`usv_mujoco.runner.run_simulation`).
+            log_format: printf format of the log's numbers.
         """
         sim, sc = self.simulation, self.scenario
         outcome = run_simulation(
@@ -158,18 +162,25 @@ class Prepared:
             record_every=self.record_every,
             control_every=self.control_every,
             log_path=log_path,
-            sensors=self.sensor_suite(),
+            sensors=sensors if sensors is not None else self.sensor_suite(),
+            after_step=after_step,
+            log_format=log_format,
         )
         return Result(sc, outcome.recorder, self.summary(outcome), sim, outcome, self.report)
 
     def sensor_suite(self):
-        """The VRX 2 sensors on this simulation when the scenario asks for them (noise seeded from its seed)."""
+        """The description's sensors on this simulation when the scenario asks for them (noise seeded from its
+        seed); a description that declares none gets the VRX 2 WAM-V's IMU, GPS and odometry (a warning)."""
         if not self.scenario.sensors:
             return None
-        from usv_mujoco.sensors import VRX2_SENSORS, SensorSuite
+        from usv_mujoco.sensors import VRX2_SENSORS, SensorSuite, specs_from_mounts
 
+        specs = specs_from_mounts(self.simulation.params.sensors)
+        if not specs:
+            warn(f"{self.scenario.vessel.model} declares no sensors: using the VRX 2 WAM-V's IMU, GPS and odometry")
+            specs = VRX2_SENSORS
         seed = np.random.SeedSequence(self.scenario.environment.seed, spawn_key=(SENSOR_STREAM,))
-        return SensorSuite(self.simulation, VRX2_SENSORS, np.random.default_rng(seed))
+        return SensorSuite(self.simulation, specs, np.random.default_rng(seed))
 
     def summary(self, outcome: RunResult) -> dict[str, Any]:
         from usv_mujoco.reports import run_summary

@@ -16,6 +16,9 @@ import numpy as np
 from usv_mujoco.frames import body_velocity_rows, euler_rows
 from usv_mujoco.output import AtomicFile, atomic_write
 
+#: printf format of a log's numbers (10 significant digits); ``%.17g`` writes every double exactly
+LOG_FORMAT = "%.10g"
+
 STATE_COLUMNS = ("t", "x", "y", "z", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r")
 
 
@@ -60,10 +63,11 @@ def csv_header(columns: tuple[str, ...]) -> bytes:
     return (",".join(columns) + "\n").encode()
 
 
-def csv_rows(rows: np.ndarray) -> bytes:
-    """Rows of a log CSV: ``%.10g`` numbers, comma separated, one line each (the same bytes in any chunking)."""
+def csv_rows(rows: np.ndarray, number_format: str = LOG_FORMAT) -> bytes:
+    """Rows of a log CSV: numbers in ``number_format``, comma separated, one line each (the same bytes in any
+    chunking)."""
     buf = io.BytesIO()
-    np.savetxt(buf, rows, fmt="%.10g", delimiter=",")
+    np.savetxt(buf, rows, fmt=number_format, delimiter=",")
     return buf.getvalue()
 
 
@@ -76,8 +80,9 @@ class CsvStream:
     process is killed); :meth:`commit` renames it to ``path``.
     """
 
-    def __init__(self, path: Path, columns: tuple[str, ...]) -> None:
+    def __init__(self, path: Path, columns: tuple[str, ...], number_format: str = LOG_FORMAT) -> None:
         self.path = Path(path)
+        self.number_format = number_format
         self.file = AtomicFile(self.path)
         self.rows_written = 0
         try:
@@ -89,7 +94,7 @@ class CsvStream:
     def write(self, rows: np.ndarray) -> None:
         """Append ``rows`` (formatted in memory first, so the file only ever grows by whole lines)."""
         if len(rows):
-            self.file.write(csv_rows(rows))
+            self.file.write(csv_rows(rows, self.number_format))
             self.rows_written += len(rows)
 
     def commit(self) -> Path:

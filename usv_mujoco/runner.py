@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 from usv_mujoco.errors import DivergenceError, UsvError
-from usv_mujoco.recorder import STATE_COLUMNS, CsvStream, Recorder, StateLog
+from usv_mujoco.recorder import LOG_FORMAT, STATE_COLUMNS, CsvStream, Recorder, StateLog
 from usv_mujoco.simulation import Simulation
 
 #: rows converted and appended to a streamed log at a time
@@ -216,6 +216,8 @@ def run_simulation(
     control_every: int = 1,
     log_path: os.PathLike | str | None = None,
     sensors=None,
+    after_step: Callable[[Simulation], None] | None = None,
+    log_format: str = LOG_FORMAT,
 ) -> RunResult:
     """Step ``sim`` for ``duration`` [s] and record every ``record_every`` steps.
 
@@ -232,6 +234,8 @@ def run_simulation(
             temporary file holds every row up to the last chunk; it is renamed to ``log_path`` at the end.
         sensors: a :class:`usv_mujoco.sensors.SensorSuite` polled after every step; its readings are in
             the result's ``readings``.
+        after_step: ``f(sim)`` called after every physics step (after the sensors), e.g. a task's scoring.
+        log_format: printf format of the streamed log's numbers (``%.17g``: every double exactly).
 
     Returns:
         A RunResult. A UsvError raised by a step (DivergenceError) and a stop
@@ -246,7 +250,7 @@ def run_simulation(
     if not isinstance(control_every, int) or control_every < 1:
         raise UsvError(f"control_every must be an integer >= 1, got {control_every!r}")
     log = StateLog(sim, extra_columns, n_steps // record_every + 2)
-    writer = LogWriter(log, log_path) if log_path is not None else None
+    writer = LogWriter(log, log_path, log_format) if log_path is not None else None
     sim.thrusters.set_commands(commands, angles)
     ex = extra_values or (lambda t: ())
     log.append(sim, ex(sim.time))
@@ -277,6 +281,8 @@ def run_simulation(
             t_prev = t_now
             if readings is not None:
                 readings += sensors.poll()
+            if after_step is not None:
+                after_step(sim)
             if k % record_every == 0 or k == n_steps:
                 log.append(sim, ex(t_now))
                 if writer is not None and log.n - log.converted >= LOG_CHUNK:
@@ -319,11 +325,11 @@ class LogWriter:
     one call, so the file only grows by whole lines.
     """
 
-    def __init__(self, log: StateLog, path: os.PathLike | str) -> None:
+    def __init__(self, log: StateLog, path: os.PathLike | str, number_format: str = LOG_FORMAT) -> None:
         self.log = log
         self.written = 0
         try:
-            self.stream = CsvStream(path, log.columns)
+            self.stream = CsvStream(path, log.columns, number_format)
         except OSError as exc:
             raise UsvError(write_error(path, exc)) from None
 

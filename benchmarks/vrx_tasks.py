@@ -1,0 +1,34 @@
+"""The built-in task controllers' VRX scores on VRX 2023's runs 0-5 (the README's table).
+
+    python benchmarks/vrx_tasks.py [--model wamv] [--runs 0 1 2 3 4 5]
+
+Prints a Markdown table: per task and run, the score (VRX's current metric, head error on), the same run
+under VRX 2019's heading term, and the per-waypoint minima. Each run is 320 s of simulated time at 4 ms.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from usv_mujoco.task_runner import run_task
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--model", default=None, help="vessel (default: the tasks' built-in WAM-V)")
+    parser.add_argument("--runs", type=int, nargs="+", default=list(range(6)))
+    args = parser.parse_args()
+    print("| task | run | score | 2019 metric | per-goal minima | wall [s] |")
+    print("|---|---|---|---|---|---|")
+    for task in ("station-keeping", "wayfinding"):
+        for run in args.runs:
+            start = time.perf_counter()
+            o = run_task(task, run=run, model=args.model)
+            minima = ", ".join(f"{m:.2f}" for m in o.minima)
+            print(f"| {task} | {run} | {o.score:.3f} | {o.score_2019:.3f} | {minima} | "
+                  f"{time.perf_counter() - start:.0f} |", flush=True)  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,87 @@
+"""The vessel's planar state from its GPS and IMU, the way a VRX competitor has to get it.
+
+Each call (:meth:`GpsImuEstimator.update`) takes the latest sample of each
+sensor (:class:`usv_mujoco.sensors.Reading` by name):
+
+- orientation: the IMU's quaternion (sensor frame in world ENU; VRX 2
+  declares no orientation noise) turned back into base_link's through the
+  IMU's mount; yaw ψ is its ZYX Euler z angle;
+- yaw rate r: the IMU's gyro z (noise and bias included);
+- position: the GPS fix (latitude, longitude, altitude) in world ENU around
+  the task's origin (:func:`usv_mujoco.geodesy.to_enu`), minus the antenna's
+  lever arm rotated by that orientation: base_link's (x, y);
+- velocity: the change of that position between GPS fixes, low-passed with
+  time constant ``velocity_time_constant`` [s], in body axes (u, v).
+
+Units SI; world ENU z-up; body FLU.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import NamedTuple
+
+import numpy as np
+
+from usv_mujoco.frames import euler_zyx_to_quat, mat_to_quat, quat_to_euler_zyx, quat_to_mat
+from usv_mujoco.geodesy import VRX_ORIGIN, Geodetic, to_enu
+
+__all__ = ["GpsImuEstimator", "PlanarEstimate"]
+
+
+class PlanarEstimate(NamedTuple):
+    """Estimated planar state: time t [s], x, y [m] world ENU, yaw [rad], u, v [m/s] body, r [rad/s]."""
+
+    t: float
+    x: float
+    y: float
+    yaw: float
+    u: float
+    v: float
+    r: float
+
+
+class GpsImuEstimator:
+    """Planar state from a GPS and an IMU (module docstring).
+
+    Args:
+        gps, imu: the two sensors' specs (``name``, mount ``position`` [m] and ``rpy`` [rad] on base_link).
+        origin: the geodetic origin of world ENU.
+        velocity_time_constant: low-pass of the GPS-differenced velocity [s], > 0.
+    """
+
+    def __init__(self, gps, imu, origin: Geodetic = VRX_ORIGIN, velocity_time_constant: float = 0.3) -> None:
+        self.gps_name, self.imu_name = gps.name, imu.name
+        self.lever = np.asarray(gps.position, float)
+        self.imu_mount = quat_to_mat(euler_zyx_to_quat(*imu.rpy))
+        self.origin = origin
+        self.tau = float(velocity_time_constant)
+        self._fix_time: float | None = None
+        self._position: np.ndarray | None = None
+        self._velocity = np.zeros(2)
+
+    def update(self, readings: Mapping) -> PlanarEstimate | None:
+        """The estimate from the latest readings (None until both sensors have reported)."""
+        gps, imu = readings.get(self.gps_name), readings.get(self.imu_name)
+        if gps is None or imu is None:
+            return None
+        iv = imu.values
+        sensor_rot = quat_to_mat(np.array([iv["qw"], iv["qx"], iv["qy"], iv["qz"]]))
+        rot = sensor_rot @ self.imu_mount.T  # base_link → world
+        _, _, yaw = quat_to_euler_zyx(mat_to_quat(rot))
+        gv = gps.values
+        east, north, up = to_enu(gv["latitude"], gv["longitude"], gv["altitude"], self.origin)
+        position = np.array([float(east), float(north), float(up)]) - rot @ self.lever
+        if self._fix_time is None or gps.t > self._fix_time:
+            if self._fix_time is not None and self._position is not None:
+                dt = gps.t - self._fix_time
+                raw = (position[:2] - self._position[:2]) / dt
+                alpha = dt / (self.tau + dt)
+                self._velocity = self._velocity + alpha * (raw - self._velocity)
+            self._fix_time, self._position = gps.t, position
+        c, s = math.cos(yaw), math.sin(yaw)
+        vx, vy = self._velocity
+        u, v = c * vx + s * vy, -s * vx + c * vy
+        return PlanarEstimate(max(gps.t, imu.t), float(position[0]), float(position[1]), float(yaw), float(u),
+                              float(v), float(imu.values["gyro_z"]))  # fmt: skip
