@@ -46,6 +46,7 @@ import numpy as np
 
 from usv_mujoco.errors import DescriptionError
 from usv_mujoco.gazebo_names import plugin_key
+from usv_mujoco.gazebo_names import xml_number as _number
 from usv_mujoco.params import (
     Buoyancy,
     Hydrodynamics,
@@ -89,19 +90,6 @@ FrameLookup = Callable[[str | None, str | None, str | None], ThrusterFrames]
 def _plugins(root: ET.Element, filename: str) -> list[ET.Element]:
     key = plugin_key(filename)
     return [p for p in root.iter("plugin") if plugin_key(p.get("filename", "")) == key]
-
-
-def _number(el: ET.Element, tag: str, default: float, where: str) -> float:
-    child = el.find(tag)
-    if child is None or child.text is None or not child.text.strip():
-        return default
-    try:
-        value = float(child.text.strip())
-    except ValueError:
-        raise DescriptionError(f"{where}: <{tag}> must be a number, got {child.text.strip()!r}") from None
-    if not math.isfinite(value):
-        raise DescriptionError(f"{where}: <{tag}> must be finite, got {child.text.strip()!r}")
-    return value
 
 
 def _text(el: ET.Element, tag: str) -> str | None:

@@ -35,7 +35,7 @@ import numpy as np
 
 from usv_mujoco.errors import DescriptionError, UsvWarning
 from usv_mujoco.frames import euler_zyx_to_quat, mat_to_quat, quat_to_euler_zyx, quat_to_mat
-from usv_mujoco.gazebo_names import plugin_key
+from usv_mujoco.gazebo_names import plugin_key, xml_number
 from usv_mujoco.params import NOISE_FIELDS, SensorMount
 
 __all__ = ["LinkPose", "parse_sensors"]
@@ -47,19 +47,6 @@ _GZ_ODOMETRY = "gz-sim-odometry-publisher-system"
 _HECTOR_IMU = "hector_gazebo_ros_imu"
 _HECTOR_GPS = "hector_gazebo_ros_gps"
 _P3D = "gazebo_ros_p3d"
-
-
-def _float(el: ET.Element | None, tag: str, where: str, default: float | None = None) -> float | None:
-    child = el.find(tag) if el is not None else None
-    if child is None or not (child.text or "").strip():
-        return default
-    try:
-        value = float(child.text.strip())
-    except ValueError:
-        raise DescriptionError(f"{where}: <{tag}> must be a number, got {child.text.strip()!r}") from None
-    if not math.isfinite(value):
-        raise DescriptionError(f"{where}: <{tag}> must be finite, got {child.text.strip()!r}")
-    return value
 
 
 def _numbers(el: ET.Element | None, tag: str, n: int, where: str) -> tuple[float, ...] | None:
@@ -86,7 +73,7 @@ def _noise(el: ET.Element | None, where: str) -> dict[str, float]:
         return {}
     if kind not in ("gaussian", "gaussian_quantized"):
         raise DescriptionError(f"{where}: noise type {kind!r} is not supported (gaussian, gaussian_quantized, none)")
-    values = {f: _float(el, f, where, 0.0) for f in NOISE_FIELDS}
+    values = {f: xml_number(el, f, 0.0, where) for f in NOISE_FIELDS}
     return {f: v for f, v in values.items() if v}
 
 
@@ -143,7 +130,7 @@ def _sdf_sensor(sensor: ET.Element, link: str, link_pose: LinkPose) -> list[tupl
     if kind not in ("imu", "navsat", "gps"):
         return []  # cameras, lidars...: not simulated
     where = f"sensor {sensor.get('name') or kind} on {link}"
-    rate = _rate(_float(sensor, "update_rate", where), where)
+    rate = _rate(xml_number(sensor, "update_rate", None, where), where)
     if rate is None:
         return []
     pose = _numbers(sensor, "pose", 6, where) or (0.0,) * 6
@@ -183,7 +170,7 @@ def _plugin_sensor(plugin: ET.Element, base_link: str, link_pose: LinkPose) -> l
     where = f"plugin {plugin.get('filename')}"
     if key == _GZ_ODOMETRY:
         link = (plugin.findtext("robot_base_frame") or base_link).strip()
-        rate = _rate(_float(plugin, "odom_publish_frequency", where), where)
+        rate = _rate(xml_number(plugin, "odom_publish_frequency", None, where), where)
         if rate is None:
             return []
         position, rpy = _mount(link_pose, link, np.eye(4))
@@ -191,7 +178,7 @@ def _plugin_sensor(plugin: ET.Element, base_link: str, link_pose: LinkPose) -> l
     if key not in (_HECTOR_IMU, _HECTOR_GPS, _P3D):
         return []
     link = (plugin.findtext("bodyName") or base_link).strip()
-    rate = _rate(_float(plugin, "updateRate", where), where)
+    rate = _rate(xml_number(plugin, "updateRate", None, where), where)
     if rate is None:
         return []
     position, rpy = _mount(link_pose, link, np.eye(4))
