@@ -354,3 +354,27 @@ def test_a_metric_no_run_has_is_warned_about(tmp_path: Path):
     status, _, err = sweep(spec, tmp_path / "o", "--workers", "1", "--no-progress")
     assert status == 0 and "warning: metric 'final.speed' is empty in every finished run" in err
     assert "'final.u'" not in err
+
+
+def test_a_run_the_cluster_gave_up_on_is_a_failed_row_that_says_why(tmp_path: Path):
+    """A future whose result raises (its worker died more often than the retries) becomes a ``failed`` row
+    with the run's own values and NaN metrics; a future that has a result gives that result."""
+    from usv_mujoco import sweep as sweep_module
+
+    run = SweepSpec.load(write_spec(tmp_path)).runs()[3]
+
+    class Gone:
+        def result(self):
+            from types import SimpleNamespace
+
+            raise distributed.KilledWorker("usv-sweep-x", SimpleNamespace(address="tcp://127.0.0.1:1"), 3)
+
+    class Done:
+        def result(self):
+            return {"id": run.id, "status": "ok"}
+
+    row = sweep_module._row_of(Gone(), run, ["final.u", "speed.itae"])
+    assert row["status"] == "failed" and row["error"].startswith("KilledWorker") and run.id == row["id"]
+    assert math.isnan(row["final.u"]) and math.isnan(row["speed.itae"])
+    assert {k: row[k] for k in run.values} == run.values and row["seed"] == run.seed
+    assert sweep_module._row_of(Done(), run, ["final.u"]) == {"id": run.id, "status": "ok"}

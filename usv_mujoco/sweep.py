@@ -304,15 +304,20 @@ def _execute(spec, todo, store, scheduler, workers, progress, should_stop, total
 
 
 def _row_of(future, run: SweepRun, metrics: Sequence[str]) -> dict[str, Any]:
-    if future.status == "finished":
-        return future.result()
+    """The row of a completed future: its result, or a ``failed`` row naming why it has none.
+
+    A run's own errors are caught inside :func:`run_one` (its row says ``error``), so an exception here
+    is the cluster's: the worker died more often than :data:`RETRIES` (``KilledWorker``) or the run was
+    cancelled. A result that was finished but lost with its worker (killed after computing it, before
+    this process fetched it) is recomputed by the scheduler: ``result()`` waits for it.
+    """
     try:
-        exc = future.exception()
-    except Exception as err:  # cancelled ...
-        exc = err
+        return future.result()
+    except Exception as exc:  # noqa: BLE001 - KilledWorker, CancelledError, a lost connection ...
+        reason = f"{type(exc).__name__}: {exc}"
     row = {"id": run.id, "idx": run.index, "seed": run.seed, "replicate": run.replicate, **run.values,
            **{m: math.nan for m in metrics}}  # fmt: skip
-    row["status"], row["error"] = "failed", f"{type(exc).__name__}: {exc} (after {RETRIES} retries)"
+    row["status"], row["error"] = "failed", f"{reason} (retried up to {RETRIES} times)"
     return row
 
 
