@@ -1,9 +1,13 @@
 """The built-in task controllers' VRX scores on VRX 2023's runs 0-5 (the README's table).
 
     python benchmarks/vrx_tasks.py [--model wamv] [--runs 0 1 2 3 4 5]
+    usv-mujoco convert ../shared/vrx_wamv/vrx2_jazzy/wamv_gazebo/urdf/wamv_gazebo.urdf.xacro \
+        --arg thruster_config:=X -o vrx2x/wamv.xml && python benchmarks/vrx_tasks.py --model vrx2x/wamv.xml
 
 Prints a Markdown table: per task and run, the score (VRX's current metric, head error on), the same run
-under VRX 2019's heading term, and the per-waypoint minima. Each run is 320 s of simulated time at 4 ms.
+under VRX 2019's heading term, and the per-waypoint minima. The built-in controller follows the layout:
+approach-and-hold on two fixed stern thrusters, the holonomic pose keeper on the X layout. Each run is
+320 s of simulated time at 4 ms.
 """
 
 from __future__ import annotations

@@ -26,9 +26,12 @@ rest of the package verifies. VRX's score d + 0.75^d e_ψ weighs the heading
 fully only at the goal, which is where the hold mode turns to it.
 
 :class:`WaypointSequence` visits the goals in the order given, each with
-an :class:`ApproachAndHold`, and moves on when the pose error to the
-current goal falls below ``reached`` or after ``dwell`` [s] in hold mode
-(the score keeps each waypoint's best error, so one good pass is enough).
+its own keeper (an :class:`ApproachAndHold` here, a holonomic
+:class:`~usv_mujoco.controllers.holonomic.PoseKeeper` for the X layout),
+and moves on when the pose error to the current goal falls below
+``reached``, after ``dwell`` [s] holding, or when the error has not
+improved on its best for ``patience`` [s] (circling the goal): the score
+keeps each waypoint's best error, so one good pass is enough.
 
 Inputs are :class:`usv_mujoco.controllers.estimation.PlanarEstimate`; units SI, world ENU, body FLU.
 """
@@ -48,7 +51,8 @@ __all__ = ["ApproachAndHold", "HoldSettings", "WaypointSequence"]
 
 @dataclass(frozen=True)
 class HoldSettings:
-    """Approach-and-hold settings (module docstring); distances [m], speeds [m/s], gain k [1/s], dwell [s]."""
+    """Approach-and-hold settings (module docstring); distances [m], speeds [m/s], gain k [1/s], dwell and
+    patience [s]."""
 
     hold_enter: float = 2.0
     hold_exit: float = 4.0
@@ -59,6 +63,7 @@ class HoldSettings:
     position_gain: float = 0.25
     reached: float = 0.25
     dwell: float = 20.0
+    patience: float = 30.0
 
     def __post_init__(self) -> None:
         for name in (
@@ -70,6 +75,7 @@ class HoldSettings:
             "position_gain",
             "reached",
             "dwell",
+            "patience",
         ):
             check_positive("station keeping", name, getattr(self, name))
         if self.hold_exit <= self.hold_enter:
@@ -124,29 +130,46 @@ class ApproachAndHold:
 
 
 class WaypointSequence:
-    """Visit ``goals`` (x, y, heading) in order with one :class:`ApproachAndHold` each (module docstring).
+    """Visit goals in order, one keeper each (module docstring).
 
-    ``error(x, y, yaw, goal)`` is the pose error that decides when a goal is reached (the task's).
+    Args:
+        keepers: one pose keeper per goal, in the order to visit: anything with a ``goal`` (x, y, heading),
+            ``hold_since`` (time [s] it started holding, or None) and ``commands(estimate)``: an
+            :class:`ApproachAndHold`, or a :class:`~usv_mujoco.controllers.holonomic.PoseKeeper`.
+        error: ``error(x, y, yaw, goal)``, the pose error that decides when a goal is reached (the task's).
+        reached: move on when the error falls below this;
+        dwell: ... or after this long holding [s];
+        patience: ... or when the error has not improved on its best for this long [s] (the boat is
+            circling the goal: a better pass is not coming, the next goals are waiting).
     """
 
-    def __init__(self, autopilot: Autopilot, goals: Sequence[tuple[float, float, float]], error,
-                 settings: HoldSettings | None = None) -> None:  # fmt: skip
-        if not goals:
+    def __init__(self, keepers: Sequence, error, reached: float = HoldSettings.reached,
+                 dwell: float = HoldSettings.dwell, patience: float = HoldSettings.patience) -> None:  # fmt: skip
+        if not keepers:
             raise ControllerError("WaypointSequence needs at least one goal")
-        self.settings = settings or HoldSettings()
-        self.keepers = [ApproachAndHold(autopilot, g, self.settings) for g in goals]
+        self.keepers = list(keepers)
         self.error = error
+        self.reached = check_positive("waypoint sequence", "reached", reached)
+        self.dwell = check_positive("waypoint sequence", "dwell", dwell)
+        self.patience = check_positive("waypoint sequence", "patience", patience)
         self.index = 0
+        self._best = (math.inf, -math.inf)  # (best error, when) for the current goal
 
     @property
-    def current(self) -> ApproachAndHold:
+    def current(self):
+        """The keeper of the goal being visited."""
         return self.keepers[self.index]
 
     def commands(self, estimate) -> dict[str, float]:
+        """Thruster commands for one control period from a PlanarEstimate; moves on to the next goal."""
         keeper = self.current
         if self.index < len(self.keepers) - 1:
-            reached = self.error(estimate.x, estimate.y, estimate.yaw, keeper.goal) < self.settings.reached
-            dwelt = keeper.hold_since is not None and estimate.t - keeper.hold_since >= self.settings.dwell
-            if reached or dwelt:
+            error = self.error(estimate.x, estimate.y, estimate.yaw, keeper.goal)
+            if error < self._best[0]:
+                self._best = (error, estimate.t)
+            dwelt = keeper.hold_since is not None and estimate.t - keeper.hold_since >= self.dwell
+            stalled = estimate.t - self._best[1] >= self.patience
+            if error < self.reached or dwelt or stalled:
                 self.index += 1
+                self._best = (math.inf, -math.inf)
         return self.current.commands(estimate)

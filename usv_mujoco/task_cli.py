@@ -33,7 +33,8 @@ See usv_mujoco/task_runner.py.
 outputs (in --out): task.json (score, samples, per-waypoint minima, the
 2019 metric, goals), log.csv (every step, 17 digits, with task_state,
 pose_error[_i] and score columns), sensors.csv, summary.json, scenario.toml,
-plots.
+task.png (track with the goal poses, pose errors and score over time) and
+the run's other plots.
 
 exit status: 0 done, 2 bad input or a controller error, 130/143 interrupted
 (the outputs so far are written, task.json says "interrupted").
@@ -68,6 +69,7 @@ def cmd_task(args) -> int:
     from usv_mujoco.reports import clean_json, write_json
     from usv_mujoco.run_outputs import write_plots, write_run_outputs
     from usv_mujoco.runner import StopFlag
+    from usv_mujoco.task_plot import plot_task
     from usv_mujoco.task_runner import run_task
     from usv_mujoco.vrx_task import load_task
 
@@ -90,6 +92,11 @@ def cmd_task(args) -> int:
             raise UsvError(f"cannot write {out / 'task.json'}: {exc.strerror or exc}") from None
         if not args.no_plots and result.recorder.n > 1:
             write_plots(result, out, stop)
+            if not stop.repeated:
+                try:
+                    plot_task(outcome, out)
+                except OSError as exc:
+                    raise UsvError(f"cannot write {out / 'task.png'}: {exc.strerror or exc}") from None
         status = result.exit_status or stop.exit_status
     if result.error:
         raise UsvError(result.error)

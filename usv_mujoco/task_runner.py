@@ -186,32 +186,27 @@ def expected_samples(clock: TaskClock, dt: float) -> int:
 
 
 def builtin_controller(info: TaskInfo, simulation) -> tuple[Callable, str]:
-    """The built-in controller for the task on this vessel (underactuated approach-and-hold on two fixed
-    stern thrusters; see usv_mujoco/controllers/station_keeping.py) and its label."""
-    from usv_mujoco.controllers.autopilot import Autopilot, AutopilotGains
+    """The built-in controller for the task on this vessel, and its label: with two fixed stern thrusters
+    an underactuated approach-and-hold (usv_mujoco/controllers/station_keeping.py), with a layout that can
+    push sideways (the X layout) a holonomic pose keeper (usv_mujoco/controllers/holonomic.py)."""
     from usv_mujoco.controllers.estimation import GpsImuEstimator
-    from usv_mujoco.controllers.pid import ControllerError
-    from usv_mujoco.controllers.speed import SpeedGains
-    from usv_mujoco.controllers.station_keeping import ApproachAndHold, WaypointSequence
+    from usv_mujoco.controllers.station_keeping import HoldSettings, WaypointSequence
 
-    gains = AutopilotGains(speed=SpeedGains(reference_time_constant=None))  # the position loop shapes the speed
-    try:
-        autopilot = Autopilot.from_params(simulation.params, simulation.com, gains)
-    except ControllerError as exc:
-        raise UsvError(f"the built-in task controller needs two fixed stern thrusters: {exc}; "
-                       "give your own with --controller module:function") from None  # fmt: skip
     gps = next((s for s in info.sensors if s.kind == "gps"), None)
     imu = next((s for s in info.sensors if s.kind == "imu"), None)
     if gps is None or imu is None:
         raise UsvError("the built-in task controller needs a GPS and an IMU among the vessel's sensors")
     estimator = GpsImuEstimator(gps, imu, info.origin)
+    make_keeper, strategy = _keeper_factory(simulation)
     if info.kind == "station-keeping":
-        law = ApproachAndHold(autopilot, info.goals_enu[0])
-        label = "built-in approach-and-hold"
+        law = make_keeper(info.goals_enu[0])
+        label = f"built-in {strategy}"
     else:
-        law = WaypointSequence(autopilot, info.goals_enu,
-                               lambda x, y, yaw, g: float(pose_error(x, y, yaw, g, info.head_error)))  # fmt: skip
-        label = "built-in waypoint sequence (approach-and-hold per waypoint)"
+        settings = HoldSettings()
+        law = WaypointSequence([make_keeper(g) for g in info.goals_enu],
+                               lambda x, y, yaw, g: float(pose_error(x, y, yaw, g, info.head_error)),
+                               settings.reached, settings.dwell, settings.patience)  # fmt: skip
+        label = f"built-in waypoint sequence ({strategy} per waypoint)"
 
     def control(t: float, readings, task: TaskInfo):
         estimate = estimator.update(readings)
@@ -220,6 +215,30 @@ def builtin_controller(info: TaskInfo, simulation) -> tuple[Callable, str]:
         return law.commands(estimate)
 
     return control, label
+
+
+def _keeper_factory(simulation) -> tuple[Callable, str]:
+    """goal → pose keeper for this vessel's thruster layout, and the strategy's name."""
+    from usv_mujoco.controllers.autopilot import Autopilot, AutopilotGains
+    from usv_mujoco.controllers.holonomic import PoseKeeper
+    from usv_mujoco.controllers.pid import ControllerError
+    from usv_mujoco.controllers.speed import SpeedGains
+    from usv_mujoco.controllers.station_keeping import ApproachAndHold
+
+    gains = AutopilotGains(speed=SpeedGains(reference_time_constant=None))  # the position loop shapes the speed
+    try:
+        autopilot = Autopilot.from_params(simulation.params, simulation.com, gains)
+    except ControllerError as twin:
+        yaw_inertia = float(simulation.vessel.inertia_com[2][2])
+        try:
+            PoseKeeper.from_params(simulation.params, simulation.com, simulation.mass, yaw_inertia, (0.0, 0.0, 0.0))
+        except ControllerError as holonomic:
+            raise UsvError(f"the built-in task controller needs two fixed stern thrusters ({twin}) or a layout "
+                           f"that can push sideways ({holonomic}); give your own with "
+                           "--controller module:function") from None  # fmt: skip
+        return (lambda goal: PoseKeeper.from_params(simulation.params, simulation.com, simulation.mass,
+                                                    yaw_inertia, goal)), "holonomic pose keeper"  # fmt: skip
+    return (lambda goal: ApproachAndHold(autopilot, goal)), "approach-and-hold"
 
 
 def load_controller(ref: str, info: TaskInfo) -> tuple[Callable, str]:

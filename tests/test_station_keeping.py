@@ -1,0 +1,115 @@
+"""Approach-and-hold's setpoints in each mode, and the waypoint sequence's rules for moving on."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from usv_mujoco.controllers.estimation import PlanarEstimate
+from usv_mujoco.controllers.pid import ControllerError
+from usv_mujoco.controllers.station_keeping import ApproachAndHold, HoldSettings, WaypointSequence
+
+
+def keeper(goal=(10.0, 0.0, 0.0), **settings) -> ApproachAndHold:
+    return ApproachAndHold(None, goal, HoldSettings(**settings))  # setpoints() does not use the autopilot
+
+
+def test_far_away_it_points_at_the_goal_and_runs_at_a_speed_that_falls_with_the_heading_error():
+    k = keeper()
+    speed, heading = k.setpoints(0.0, 0.0, 0.0)
+    assert heading == 0.0 and speed == pytest.approx(min(1.5, 0.25 * 10.0))  # dead ahead: cos⁴ 0 = 1
+    speed, heading = k.setpoints(0.0, 0.0, 0.3)
+    assert heading == 0.0 and speed == pytest.approx(1.5 * math.cos(0.3) ** 4)
+    speed, heading = keeper(goal=(4.5, 0.0, 0.0)).setpoints(0.0, 0.0, 0.0)
+    assert speed == pytest.approx(0.25 * 4.5)  # the position gain below the speed limit
+    assert not k.holding
+    speed, heading = keeper(goal=(10.0, 10.0, 0.0)).setpoints(0.0, 0.0, 0.5)  # bearing 45°, 0.285 rad off
+    assert heading == pytest.approx(math.pi / 4) and speed == pytest.approx(1.5 * math.cos(math.pi / 4 - 0.5) ** 4)
+
+
+def test_with_the_goal_off_the_bow_it_turns_on_the_spot_first():
+    speed, heading = keeper().setpoints(0.0, 0.0, math.pi / 2)  # goal to starboard: 90° heading error
+    assert speed == 0.0 and heading == 0.0
+    speed, heading = keeper(goal=(-10.0, 0.0, 0.0)).setpoints(0.0, 0.0, 0.0)  # behind, no reverse range
+    assert speed == 0.0 and abs(heading) == pytest.approx(math.pi)
+
+
+def test_backing_up_to_a_near_goal_behind_within_the_reverse_range():
+    speed, heading = keeper(goal=(-3.0, 0.0, 0.0), reverse_range=5.0, hold_enter=1.0).setpoints(0.0, 0.0, 0.0)
+    assert heading == pytest.approx(0.0, abs=1e-12) and speed == pytest.approx(-0.25 * 3.0)
+    speed, heading = keeper(goal=(-3.0, -0.3, 0.0), reverse_range=5.0, hold_enter=1.0).setpoints(0.0, 0.0, 0.1)
+    assert heading == pytest.approx(math.atan2(0.3, 3.0)) and speed < 0.0  # the stern towards the goal
+    speed, heading = keeper(goal=(3.0, 0.0, 0.0), reverse_range=5.0, hold_enter=1.0).setpoints(0.0, 0.0, 0.0)
+    assert speed > 0.0 and heading == 0.0  # ahead: forwards, whatever the reverse range
+    speed, heading = keeper(goal=(0.0, 3.0, 0.0), reverse_range=5.0, hold_enter=1.0).setpoints(0.0, 0.0, -math.pi / 2)
+    assert speed < 0.0 and heading == pytest.approx(-math.pi / 2)  # north of a boat facing south: back up
+
+
+def test_holding_steers_the_goal_heading_corrects_along_the_hull_only_and_leaves_with_hysteresis():
+    k = keeper(goal=(0.0, 0.0, 0.2))
+    speed, heading = k.setpoints(-1.0, 0.5, 0.1)  # 1.1 m off: hold (enter 2 m)
+    assert k.holding and heading == 0.2
+    along = 1.0 * math.cos(0.1) - 0.5 * math.sin(0.1)  # the goal's offset along body x
+    assert speed == pytest.approx(0.25 * along)
+    speed, _ = k.setpoints(-30.0, 0.0, 0.1)
+    assert not k.holding  # far beyond the exit radius
+    k.setpoints(-1.0, 0.0, 0.2)
+    assert k.holding
+    k.setpoints(-3.0, 0.0, 0.2)  # between enter (2 m) and exit (4 m): still holding
+    assert k.holding
+    assert k.setpoints(-1.0, 0.0, 1.2) == (0.0, 0.2)  # a heading error beyond turn_first: pivot, no speed
+    near = keeper(goal=(0.0, 0.0, 0.5))
+    speed, _ = near.setpoints(-1.0, 0.0, 0.4)  # 0.1 rad off the goal heading: no pivot
+    assert near.holding and speed == pytest.approx(0.25 * math.cos(0.4))
+    speed, _ = keeper(goal=(0.0, 0.0, 0.0)).setpoints(-1.9, 0.0, 0.0)
+    assert speed == pytest.approx(0.25 * 1.9)  # below hold_speed 0.6: not clipped
+
+
+class FakeKeeper:
+    def __init__(self, goal):
+        self.goal, self.hold_since, self.calls = goal, None, 0
+
+    def commands(self, estimate):
+        self.calls += 1
+        return {"goal": self.goal}
+
+
+def at(t: float, x: float = 0.0) -> PlanarEstimate:
+    return PlanarEstimate(t, x, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+def distance(x, y, yaw, goal) -> float:
+    return math.hypot(goal[0] - x, goal[1] - y)
+
+
+def test_the_sequence_moves_on_when_reached_when_dwelt_and_when_it_stops_improving():
+    goals = [(1.0, 0.0, 0.0), (2.0, 0.0, 0.0), (3.0, 0.0, 0.0), (4.0, 0.0, 0.0)]
+    keepers = [FakeKeeper(g) for g in goals]
+    seq = WaypointSequence(keepers, distance, reached=0.25, dwell=20.0, patience=30.0)
+    assert seq.commands(at(0.0, 0.0)) == {"goal": goals[0]}
+    assert seq.commands(at(1.0, 0.8)) == {"goal": goals[1]}  # 0.2 m from goal 1: reached
+    keepers[1].hold_since = 1.0
+    assert seq.commands(at(20.9, 1.0))["goal"] == goals[1]
+    assert seq.commands(at(21.0, 1.0))["goal"] == goals[2]  # 20 s holding: dwelt
+    for t in range(22, 52):  # circling goal 3 at 1.5 m: the best error stays the one at t = 22 s
+        assert seq.commands(at(float(t), 1.5 if t == 22 else 1.0 + 0.4 * (t % 2)))["goal"] == goals[2]
+    assert seq.commands(at(52.0, 1.0))["goal"] == goals[3]  # 30 s without improving: moves on
+    assert seq.commands(at(500.0, -50.0))["goal"] == goals[3]  # the last goal is kept to the end
+    assert seq.commands(at(900.0, 3.9))["goal"] == goals[3]  # ... reached, or stalled for 400 s
+    assert seq.commands(at(1300.0, 3.9))["goal"] == goals[3] and seq.index == 3
+
+
+def test_a_steadily_improving_approach_is_never_given_up():
+    seq = WaypointSequence([FakeKeeper((100.0, 0.0, 0.0)), FakeKeeper((0.0, 0.0, 0.0))], distance, patience=5.0)
+    for t in range(200):
+        assert seq.commands(at(float(t), 0.4 * t))["goal"] == (100.0, 0.0, 0.0)
+
+
+def test_bad_sequences_are_refused():
+    with pytest.raises(ControllerError, match="at least one goal"):
+        WaypointSequence([], distance)
+    with pytest.raises(ControllerError, match="patience"):
+        WaypointSequence([FakeKeeper((0.0, 0.0, 0.0))], distance, patience=0.0)
+    with pytest.raises(ControllerError, match="hold_exit"):
+        HoldSettings(hold_enter=3.0, hold_exit=2.0)
