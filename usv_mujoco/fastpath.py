@@ -178,21 +178,24 @@ def diverged(qpos, qvel, qa, va):
 
 
 @compiled
-def fleet_forces(laws, qpos, qvel, xfrc, qadr, vadr, bodies, t, dt, ts, gust, normals, nidx, terms, total, acc,
-                 wind):  # fmt: skip
+def fleet_forces(laws, qpos, qvel, xfrc, qadr, vadr, bodies, dt, ts, gust, normals, nidx, terms, total, acc, wind,
+                 clock):  # fmt: skip
     """Force model of every vessel into ``xfrc_applied``; returns a diverged vessel's index or -1.
 
-    Per vessel k: qpos[qadr[k]:+7], qvel[vadr[k]:+6] are read; terms[k] (5, 6), total[k], acc[k], wind[k],
-    ts[k] (thruster state), gust[k], nidx[k] are updated; xfrc[bodies[k]] receives the world wrench.
-    ``laws`` is the :data:`VESSEL_LAW` record all vessels share, as :func:`usv_mujoco.jit.buffer`.
+    Per vessel k: qpos[qadr[k]:+7], qvel[vadr[k]:+6] are read at its own time ``clock[k]`` [s] (the time
+    the waves are evaluated at: a vessel reset mid-fleet starts its water at its own 0); terms[k] (5, 6),
+    total[k], acc[k], wind[k], ts[k] (thruster state), gust[k], nidx[k] are updated; xfrc[bodies[k]]
+    receives the world wrench. ``laws`` is the :data:`VESSEL_LAW` record all vessels share, as
+    :func:`usv_mujoco.jit.buffer`.
     """
     law = laws.view(VESSEL_LAW)[0]
-    ramp = wave_ramp(law.waves, t)  # the waves' start-up factor: one per step, for every vessel
     for k in range(bodies.shape[0]):
         qa = qadr[k]
         va = vadr[k]
         if diverged(qpos, qvel, qa, va):
             return k
+        t = clock[k]
+        ramp = wave_ramp(law.waves, t)  # the waves' start-up factor at this vessel's time
         r, wrench = vessel_forces(law, ramp, qpos, qvel, qa, va, t, dt, ts, gust, normals, nidx, k, terms, total, acc,
                                   wind)  # fmt: skip
         apply_wrench(xfrc, bodies[k], r, wrench)
@@ -208,6 +211,8 @@ class KernelState:
         total, acc: (n, 6) total body wrench and the solved acceleration (added mass).
         wind: (n, 3) world wind velocity of the last step [m/s].
         gust: (n,) OU gust value [m/s]; normals, nidx: pre-drawn N(0, 1) deviates and the next one's index.
+        clock: (n,) each vessel's time [s], advanced by dt per step (a Simulation and a Fleet set it to
+            MuJoCo's time before each call; an environment keeps one per episode).
     """
 
     def __init__(self, n: int, n_thrusters: int) -> None:
@@ -219,6 +224,7 @@ class KernelState:
         self.gust = np.zeros(n)
         self.normals = np.zeros((n, NORMAL_BATCH))
         self.nidx = np.full(n, NORMAL_BATCH, dtype=np.int64)
+        self.clock = np.zeros(n)
 
     def restart_gusts(self) -> None:
         """Gusts back to 0; a fresh batch of deviates is drawn on first use."""
@@ -236,7 +242,7 @@ class KernelState:
 
     def arrays(self) -> tuple[np.ndarray, ...]:
         """The kernel's trailing arguments, in order."""
-        return (self.ts, self.gust, self.normals, self.nidx, self.terms, self.total, self.acc, self.wind)
+        return (self.ts, self.gust, self.normals, self.nidx, self.terms, self.total, self.acc, self.wind, self.clock)
 
 
 _WARM: list[float] = []  # seconds of the first warm-up of this process
@@ -257,8 +263,8 @@ def warm_up() -> float:
     law.mass = 1.0
     qpos = np.array([0.0, 0.0, -0.1, 1.0, 0.0, 0.0, 0.0])
     idx = np.zeros(1, np.int64)
-    fleet_forces(jit.buffer(law), qpos, np.zeros(6), np.zeros((2, 6)), idx, idx, np.ones(1, np.int64), 0.0,
-                 0.004, *KernelState(1, 1).arrays())  # fmt: skip
+    fleet_forces(jit.buffer(law), qpos, np.zeros(6), np.zeros((2, 6)), idx, idx, np.ones(1, np.int64), 0.004,
+                 *KernelState(1, 1).arrays())  # fmt: skip
     return time.perf_counter() - start
 
 
@@ -295,11 +301,12 @@ if HAVE_LOOP:
     _c_mj_step = _MJ_STEP
 
     @numba.njit
-    def advance(n, m_addr, d_addr, t, dt, laws, qpos, qvel, xfrc, qadr, vadr, bodies, ts, gust, normals, nidx,
-                terms, total, acc, wind):  # fmt: skip
+    def advance(n, m_addr, d_addr, dt, laws, qpos, qvel, xfrc, qadr, vadr, bodies, ts, gust, normals, nidx, terms,
+                total, acc, wind, clock):  # fmt: skip
         """Up to ``n`` steps; returns (steps done, code): code -1 done, -2 normals needed, k >= 0 vessel k diverged.
 
-        Not cached on disk: it calls MuJoCo's C ``mj_step`` through a process-specific address.
+        Each vessel's ``clock`` advances by ``dt`` per step. Not cached on disk: it calls MuJoCo's C
+        ``mj_step`` through a process-specific address.
         """
         nb = normals.shape[1]
         gusty = laws.view(VESSEL_LAW)[0].wind.gust_gain > 0.0
@@ -308,10 +315,11 @@ if HAVE_LOOP:
                 for k in range(bodies.shape[0]):
                     if nidx[k] >= nb:
                         return s, -2
-            bad = fleet_forces(laws, qpos, qvel, xfrc, qadr, vadr, bodies, t, dt, ts, gust, normals, nidx, terms,
-                               total, acc, wind)  # fmt: skip
+            bad = fleet_forces(laws, qpos, qvel, xfrc, qadr, vadr, bodies, dt, ts, gust, normals, nidx, terms,
+                               total, acc, wind, clock)  # fmt: skip
             if bad >= 0:
                 return s, bad
             _c_mj_step(m_addr, d_addr)
-            t += dt
+            for k in range(bodies.shape[0]):
+                clock[k] += dt
         return n, -1

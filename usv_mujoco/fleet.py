@@ -32,10 +32,31 @@ import numpy as np
 from usv_mujoco import fastpath, jit
 from usv_mujoco.errors import UsvError
 from usv_mujoco.forces.thrusters import ThrusterBank
-from usv_mujoco.frames import euler_zyx_to_quat
+from usv_mujoco.frames import euler_from_quat, euler_zyx_to_quat, rotate_inverse, rotation_from_quat
+from usv_mujoco.jit import compiled
 from usv_mujoco.mjcf import HULL_BODY
 from usv_mujoco.model import VesselModel, load_vessel
 from usv_mujoco.simulation import Environment, Simulation
+
+
+@compiled
+def planar_states(qpos, qvel, qadr, vadr, out):
+    """Row k of ``out``: x, y [m], yaw [rad], body u, v [m/s], r [rad/s] of the free joint at qadr[k]/vadr[k]
+    (MuJoCo's free-joint velocity: world linear, body angular), and the world up component of its body z
+    axis (1 upright, 0 on its side)."""
+    for k in range(qadr.shape[0]):
+        qa, va = qadr[k], vadr[k]
+        w, x, y, z = qpos[qa + 3], qpos[qa + 4], qpos[qa + 5], qpos[qa + 6]
+        rot = rotation_from_quat(w, x, y, z)
+        body = rotate_inverse(rot, qvel[va], qvel[va + 1], qvel[va + 2])
+        out[k, 0] = qpos[qa]
+        out[k, 1] = qpos[qa + 1]
+        out[k, 2] = euler_from_quat(w, x, y, z)[2]
+        out[k, 3] = body[0]
+        out[k, 4] = body[1]
+        out[k, 5] = qvel[va + 5]
+        out[k, 6] = rot[8]
+
 
 #: vessels per MuJoCo model of a fleet (the build cost per vessel is flat up to about this size)
 GROUP_SIZE = 64
@@ -79,6 +100,9 @@ class Fleet:
         n: number of vessels; groups: the MuJoCo models (:class:`FleetGroup`), ``GROUP_SIZE`` vessels each.
         origins: (n, 3) grid position of each vessel's attachment frame in the world [m].
         thrusters: one ThrusterBank per vessel; template: a lone Simulation with the fleet's parameters.
+        own_clocks: False (default): every vessel's time is its group's MuJoCo time; True: each keeps its
+            own clock (``state.clock``, reset by :meth:`reset_vessel`), so a vessel restarted mid-run meets
+            the water as it was at its own t = 0 (the Gymnasium environments' per-vessel episodes).
     """
 
     def __init__(
@@ -105,6 +129,7 @@ class Fleet:
         seed = self.template.environment.seed
         self.rngs = np.random.default_rng(seed).spawn(n)
         self.steps = 0
+        self.own_clocks = False
         self.reset()
 
     def _build_group(self, base: VesselModel, start: int, stop: int) -> FleetGroup:
@@ -118,6 +143,10 @@ class Fleet:
         spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
         # independent vessels: no contacts between them (and none exist within one hull body)
         spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+        # the calm water surface, for the eye only (contacts are off): the environments' rgb_array frames
+        spec.worldbody.add_geom(name="water", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[2000.0, 2000.0, 1.0],
+                                rgba=[0.12, 0.32, 0.48, 1.0], contype=0, conaffinity=0)  # fmt: skip
+        spec.visual.headlight.ambient = [0.45, 0.45, 0.45]
         for i in range(start, stop):
             spec.attach(child, frame=spec.worldbody.add_frame(pos=self.origins[i]), prefix=f"v{i}_")
         model = spec.compile()
@@ -164,11 +193,42 @@ class Fleet:
             mujoco.mj_forward(group.model, group.data)
         self.state.ts[:] = 0.0
         self.state.restart_gusts()
+        self.state.clock[:] = 0.0
         self.steps = 0
+
+    def reset_vessel(self, i: int, pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
+                     rng: np.random.Generator | None = None) -> None:  # fmt: skip
+        """Vessel ``i`` alone back to rest at its hydrostatic equilibrium, the others untouched.
+
+        ``pose`` = (x, y [m] from its grid origin, heading [rad], ENU); thrust state, gust and its clock
+        (:attr:`own_clocks`) to 0; ``rng`` (if given) becomes the source of its gust deviates. The state
+        is what :meth:`reset` gives that vessel, wherever the rest of the fleet is in its run.
+        """
+        eq = self.template.equilibrium
+        qpos, qvel = self.qpos(i), self.qvel(i)
+        qpos[0] = self.origins[i, 0] + float(pose[0])
+        qpos[1] = self.origins[i, 1] + float(pose[1])
+        qpos[2] = eq.z
+        qpos[3:7] = euler_zyx_to_quat(0.0, eq.pitch, float(pose[2]))
+        qvel[:] = 0.0
+        group, j = self._locate(i)
+        group.data.qacc[group.vadr[j] : group.vadr[j] + 6] = 0.0  # at rest (an IMU's first sample reads it)
+        self.state.ts[i] = 0.0
+        self.state.gust[i] = 0.0
+        self.state.nidx[i] = fastpath.NORMAL_BATCH
+        self.state.clock[i] = 0.0
+        if rng is not None:
+            self.rngs[i] = rng
 
     def set_commands(self, i: int, commands: Mapping[str, float], angles: Mapping[str, float] | None = None) -> None:
         """Thruster commands/angles of vessel ``i`` by name."""
         self.thrusters[i].set_commands(commands, angles)
+
+    def set_all_commands(self, commands: np.ndarray) -> None:
+        """Every vessel's thruster commands at once: ``commands`` (n, thrusters), in the thrusters' order and
+        units, already inside each command range (not clamped or warned about here: the caller's job)."""
+        self.state.ts[:, 0, :] = commands
+        self.state.ts[:, 3, :] = 0.0
 
     def advance(self, n_steps: int) -> None:
         """Advance every vessel ``n_steps`` steps (one compiled loop per group)."""
@@ -179,10 +239,12 @@ class Fleet:
             done = 0
             while done < n_steps:
                 self.state.refill(self.rngs, gust_gain, a, b)
+                if not self.own_clocks:
+                    self.state.clock[a:b] = group.data.time
                 k, code = fastpath.advance(
-                    n_steps - done, group.model._address, group.data._address, group.data.time, self.dt,
-                    self._laws, group.data.qpos, group.data.qvel, group.data.xfrc_applied, group.qadr, group.vadr,
-                    group.bodies, *arrays,
+                    n_steps - done, group.model._address, group.data._address, self.dt, self._laws,
+                    group.data.qpos, group.data.qvel, group.data.xfrc_applied, group.qadr, group.vadr, group.bodies,
+                    *arrays,
                 )  # fmt: skip
                 done += k
                 if code >= 0:
@@ -190,6 +252,14 @@ class Fleet:
                         f"fleet vessel {a + code} diverged at t = {group.data.time:.3f} s (step {self.steps + done})"
                     )
         self.steps += n_steps
+
+    def planar_states(self) -> np.ndarray:
+        """(n, 7) of x, y [m] world ENU, yaw [rad], body u, v [m/s], r [rad/s] and the body z axis' world up
+        component of every base_link now."""
+        out = np.empty((self.n, 7))
+        for g in self.groups:
+            planar_states(g.data.qpos, g.data.qvel, g.qadr, g.vadr, out[g.start : g.stop])
+        return out
 
     def positions(self) -> np.ndarray:
         """(n, 3) base_link positions in the world now [m] (the free joints' positions)."""

@@ -90,6 +90,13 @@ def wrap_angle(angle):
 
 
 @compiled
+def wrap_rows(angles, out):
+    """:func:`wrap_angle` of every element of the 1-D ``angles`` into ``out`` [rad]."""
+    for i in range(angles.shape[0]):
+        out[i] = wrap_angle(angles[i])
+
+
+@compiled
 def euler_rows(quats, out):
     """ZYX Euler angles of every row of ``quats`` (n, 4) into ``out`` (n, 3) [rad]."""
     for i in range(quats.shape[0]):

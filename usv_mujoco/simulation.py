@@ -302,9 +302,10 @@ class Simulation:
         the state read has diverged.
         """
         self._ks.refill((self.gust_rng,), self.wind.gust_gain)
+        self._ks.clock[0] = self.data.time
         return fastpath.fleet_forces(
-            self._laws, self._qpos, self._qvel, self._xfrc, self._qadr, self._vadr, self._bodies, self.data.time,
-            self._dt, *self._ks.arrays(),
+            self._laws, self._qpos, self._qvel, self._xfrc, self._qadr, self._vadr, self._bodies, self._dt,
+            *self._ks.arrays(),
         )  # fmt: skip
 
     def compute_forces(self) -> np.ndarray:
@@ -345,9 +346,10 @@ class Simulation:
         done = 0
         while done < n_steps:
             self._ks.refill((self.gust_rng,), self.wind.gust_gain)
+            self._ks.clock[0] = self.data.time
             k, code = fastpath.advance(
-                n_steps - done, self.model._address, self.data._address, self.data.time, self._dt, self._laws,
-                self._qpos, self._qvel, self._xfrc, self._qadr, self._vadr, self._bodies, *self._ks.arrays(),
+                n_steps - done, self.model._address, self.data._address, self._dt, self._laws, self._qpos,
+                self._qvel, self._xfrc, self._qadr, self._vadr, self._bodies, *self._ks.arrays(),
             )  # fmt: skip
             done += k
             self.steps += k

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from usv_mujoco.errors import UsvError
-from usv_mujoco.frames import wrap_angle
+from usv_mujoco.frames import wrap_rows
 
 __all__ = ["ScoreKeeper", "TaskClock", "competition_environment", "pose_error", "pose_error_2019", "score_from_log"]
 
@@ -36,7 +36,13 @@ HEAD_ERROR_BASE = 0.75
 TIME_SLACK = 1e-9
 
 
-_wrap = np.vectorize(wrap_angle, otypes=[float])  # the one wrap, over arrays
+def _wrap(angles) -> np.ndarray:
+    """The one wrap (:func:`usv_mujoco.frames.wrap_angle`) over an array of any shape, compiled."""
+    a = np.asarray(angles, dtype=float)
+    flat = np.ascontiguousarray(a).reshape(-1)
+    out = np.empty_like(flat)
+    wrap_rows(flat, out)
+    return out.reshape(a.shape)
 
 
 def _distance_and_heading(x, y, yaw, goal) -> tuple[np.ndarray, np.ndarray]:
