@@ -8,10 +8,16 @@ per session: ask ``convert_cached`` for one instead of converting again.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+
+# MuJoCo picks its OpenGL platform when first imported: offscreen frames (the environments' rgb_array)
+# need EGL on a machine without a display, and some test imports MuJoCo before usv_mujoco.envs would set it
+if not os.environ.get("DISPLAY"):
+    os.environ.setdefault("MUJOCO_GL", "egl")
 
 SHARED = Path(__file__).resolve().parents[2] / "shared"
 VRX_ENTRY = Path("wamv_gazebo") / "urdf" / "wamv_gazebo.urdf.xacro"

@@ -64,3 +64,19 @@ def test_readme_scenario_example_is_a_valid_scenario():
     (block,) = re.findall(r"```toml\n(.*?)```", section, flags=re.S)
     s = Scenario.from_dict(tomllib.loads(block))
     assert s.name == "gusty-square" and len(s.drive.waypoints) == 4 and s.environment.wind.gust_gain == 1.0
+
+
+def test_the_learning_example_rises_above_random_actions(tmp_path: Path, capsys):
+    """Five iterations of cross-entropy search on the 60 s episodes: the policy's return ends well above
+    the random actions' (by 15 m of integrated speed error) and the plot is written."""
+    history = load("learn_speed_tracking").main(iterations=5, population=12, out=str(tmp_path / "learning.png"))
+    assert history["mean"][-1] > history["random"] + 15.0
+    assert max(history["best"]) > history["mean"][0]
+    assert (tmp_path / "learning.png").stat().st_size > 10_000 and "iteration  5" in capsys.readouterr().out
+
+
+def test_the_ppo_example_explains_what_it_needs():
+    import ast
+
+    tree = ast.parse((ROOT / "examples" / "ppo_stable_baselines3.py").read_text())
+    assert ast.get_docstring(tree) and "pip install stable-baselines3" in ast.get_docstring(tree)

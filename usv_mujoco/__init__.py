@@ -96,3 +96,7 @@ def __getattr__(name: str) -> Any:
 
 def __dir__() -> list[str]:
     return sorted(__all__)
+
+
+if "gymnasium" in __import__("sys").modules:  # already imported by the user: register the environments (cheap)
+    importlib.import_module("usv_mujoco.envs")

@@ -9,7 +9,10 @@ Measured, each as the median of K repeats of N steps:
     (K = 1 m/s, τ = 2 s), GLF thrusters, and the speed + heading autopilot
     (1.5 m/s, 45°) running at 10 Hz (every ``control_every`` steps);
 (c) ``fossen3dof``: the 3-DOF model's RK4 step;
-(d) ``fleet``: N vessels (MuJoCo models of GROUP_SIZE each), open-loop commands, vessel-steps/s and the build time.
+(d) ``fleet``: N vessels (MuJoCo models of GROUP_SIZE each), open-loop commands, vessel-steps/s and the build time;
+(e) ``vector_env``: ``usv_mujoco/StationKeeping-v0`` vectorised over the same N (VRX run 1: wind, gusts,
+    waves; constant actions; observation and reward every control step, the VRX score every physics step),
+    vessel-steps/s against its own fleet advanced raw, back to back in each repeat (needs gymnasium).
 
 Ratios ``full/bare`` and ``fleet/bare`` are medians of per-repeat ratios,
 bare and full measured back to back in each repeat (robust to a busy
@@ -144,6 +147,9 @@ def run_benchmark(
             fleet_ratios.append(f * fleet / b)
         fleet_rate = statistics.median(fleet_all)
 
+    # (e) the vectorised Gymnasium environment against its own fleet stepped raw
+    vec = _vector_env_rates(fleet, repeat) if fastpath.HAVE_LOOP else None
+
     return {
         "dt": dt,
         "steps": steps,
@@ -159,6 +165,7 @@ def run_benchmark(
         "fleet_over_bare": None if fleet_rate is None else statistics.median(fleet_ratios),
         "fleet_build_s": fleet_build,
         "fossen3dof_steps_per_s": fossen_rate,
+        "vector_env": vec,
         "repeats": {"bare": bare_all, "full": full_all, "fleet": fleet_all},
         "jit_warmup_s": warm,
         "loop_warmup_s": loop_warm,
@@ -172,6 +179,40 @@ def run_benchmark(
             "system": platform.system(),
         },
     }
+
+
+def _vector_env_rates(n: int, repeat: int) -> dict[str, Any] | None:
+    """(e): vessel-steps/s of the vector environment and of its fleet stepped raw, medians of ``repeat``."""
+    try:
+        import gymnasium as gym
+    except ImportError:
+        return None
+    import usv_mujoco.envs  # noqa: F401 - registers the ids
+
+    env = gym.make_vec("usv_mujoco/StationKeeping-v0", num_envs=n, vectorization_mode="vector_entry_point", run=1)
+    env.reset(seed=0)
+    batch = env.unwrapped.batch
+    actions = np.tile(np.linspace(0.2, 0.4, batch.commands.shape[1]), (n, 1))
+    control_steps = 250  # 1250 physics steps of N vessels per repeat (about 0.1-0.2 s)
+    physics = control_steps * batch.control_every
+    env.step(actions)
+    env_rates, raw_rates, ratios = [], [], []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        for _ in range(control_steps):
+            env.step(actions)
+        e = n * physics / (time.perf_counter() - start)
+        start = time.perf_counter()
+        batch.fleet.advance(physics)
+        r = n * physics / (time.perf_counter() - start)
+        env_rates.append(e)
+        raw_rates.append(r)
+        ratios.append(e / r)
+    env.close()
+    return {"num_envs": n, "control_period_s": batch.control_period,
+            "env_vessel_steps_per_s": statistics.median(env_rates),
+            "raw_fleet_vessel_steps_per_s": statistics.median(raw_rates), "env_over_raw": statistics.median(ratios),
+            "env_over_raw_range": [min(ratios), max(ratios)]}  # fmt: skip
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -213,5 +254,9 @@ def cmd_bench(args) -> int:
             f"fleet/bare = {r['fleet_over_bare']:.2f}, built in {r['fleet_build_s']:.2f} s"
         )
     print(f"3-DOF model (RK4)   {r['fossen3dof_steps_per_s']:12,.0f} steps/s")
+    vec = r["vector_env"]
+    if vec is not None:
+        print(f"vector env of {vec['num_envs']:<4d} {vec['env_vessel_steps_per_s']:12,.0f} vessel-steps/s   "
+              f"env/raw fleet = {vec['env_over_raw']:.2f} (control every {vec['control_period_s']:g} s)")  # fmt: skip
     print(f"JIT warm-up {r['jit_warmup_s']:.2f} s (excluded); backend {r['backend']}")
     return 0

@@ -1,0 +1,354 @@
+"""N vessel episodes on one fleet: the engine under the single and the vectorised Gymnasium environments.
+
+:class:`EpisodeBatch` owns a :class:`usv_mujoco.fleet.Fleet` of N vessels at
+the same spot (contacts off: hulls pass through each other) with a clock per
+vessel, so each vessel's episode starts its water and wind at its own
+t = 0 whenever it is reset. The single environment is a batch of one, the
+vector environment a batch of N: the same compiled calls, hence the same
+trajectory bit for bit for the same seeds.
+
+A control step: the actions (N, thrusters) in [-1, 1] become commands
+(a ≥ 0: a × the command range's maximum; a < 0: |a| × its minimum, so 0 is
+no thrust for the asymmetric newton ranges of VRX 2 too), then
+``control_every`` physics steps follow, one compiled call each, with the
+task's running sums updated after every physics step (VRX scores every
+physics step). Units SI, world ENU, body FLU, angles in radians.
+
+Tasks (:class:`TaskDefinition`):
+
+- ``station-keeping``: reward per control step −Σ(pose errors of its running
+  physics steps) / (running samples of the whole task): an episode that runs
+  to the end returns exactly −(the VRX score) (to floating-point summation);
+- ``wayfinding``: the score S (mean over waypoints of each one's minimum
+  pose error so far) is kept from the first running sample; reward −(S_now −
+  S_before), with S_before = 0 before running: the return is −S at the end,
+  −(the VRX score) again;
+- ``speed-tracking``: the seed's experiment (surge-speed setpoint steps of
+  the ``speed-steps`` scenario); reward −|u − u_setpoint| × control period:
+  the return is −(integral of the absolute speed error) [m].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from usv_mujoco.errors import UsvError
+
+__all__ = ["ARENA_RADIUS", "CAPSIZE_UP", "EnvConfig", "EpisodeBatch", "TASKS"]
+
+TASKS = ("station-keeping", "wayfinding", "speed-tracking")
+#: an episode ends (terminated) when the vessel is farther than this from its start [m]
+ARENA_RADIUS = 250.0
+#: ... or capsized: the body z axis' world up component below this (60° of heel or trim)
+CAPSIZE_UP = 0.5
+#: observation bounds: distances [m], speeds [m/s], yaw rate [rad/s], pose errors [m + rad]
+DISTANCE_BOUND, SPEED_BOUND, RATE_BOUND, ERROR_BOUND = 2.0 * ARENA_RADIUS, 10.0, 5.0, 4.0 * ARENA_RADIUS
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """What ``gymnasium.make`` options choose (README "Gymnasium environments").
+
+    Attributes:
+        task: one of :data:`TASKS`.
+        model: vessel (built-in name, description or MJCF path); None: the task's (the built-in WAM-V).
+        run: VRX 2023 run 0–5 (conditions and goals; speed tracking: the conditions only), or None for
+            the task's own calm environment (speed tracking's default).
+        control_period: seconds between actions [s] (a whole number of physics steps, at least one).
+        episode_length: seconds after which an episode is truncated [s]; None: the task's own length.
+        head_error: VRX's heading term in the pose error (its default) or distance only.
+        start_noise: (radius [m], heading [rad]): each reset moves the start uniformly within the radius
+            and turns it by up to ± the heading, drawn from the environment's ``np_random``.
+        xacro_args: xacro arguments of a ``model`` given as a description (VRX 2's
+            ``{"thruster_config": "X"}`` gives the X layout of 4 angled thrusters).
+        observation: ``"truth"`` (the true state) or ``"sensors"`` (the GPS/IMU estimate of the vessel's
+            noisy IMU and GPS: :mod:`usv_mujoco.envs.sensing`); rewards are always scored on the truth.
+    """
+
+    task: str = "station-keeping"
+    model: str | None = None
+    run: int | None = 0
+    control_period: float = 0.1
+    episode_length: float | None = None
+    head_error: bool = True
+    start_noise: tuple[float, float] = (1.0, math.radians(10.0))
+    observation: str = "truth"
+    xacro_args: tuple[tuple[str, str], ...] | dict = ()
+
+    def __post_init__(self) -> None:
+        args = self.xacro_args.items() if isinstance(self.xacro_args, dict) else self.xacro_args
+        try:
+            object.__setattr__(self, "xacro_args", tuple((str(k), str(v)) for k, v in args))
+        except (TypeError, ValueError):
+            raise UsvError(f"xacro_args must be a dict of name: value, got {self.xacro_args!r}") from None
+        if self.observation not in ("truth", "sensors"):
+            raise UsvError(f"observation must be 'truth' or 'sensors', got {self.observation!r}")
+        if self.task not in TASKS:
+            raise UsvError(f"task must be one of {', '.join(TASKS)}, got {self.task!r}")
+        if self.run is not None and (isinstance(self.run, bool) or self.run not in range(6)):
+            raise UsvError(f"run must be a VRX 2023 run 0-5 or None, got {self.run!r}")
+        if self.run is None and self.task != "speed-tracking":
+            raise UsvError(f"{self.task} needs a VRX run 0-5 (its goals), got None")
+        for name, value in (("control_period", self.control_period), ("episode_length", self.episode_length)):
+            if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))
+                                      or not math.isfinite(value) or value <= 0):  # fmt: skip
+                raise UsvError(f"{name} must be a number of seconds > 0, got {value!r}")
+        if len(self.start_noise) != 2 or not all(math.isfinite(v) and v >= 0 for v in self.start_noise):
+            raise UsvError(f"start_noise must be (radius >= 0 [m], heading >= 0 [rad]), got {self.start_noise!r}")
+
+
+class TaskDefinition:
+    """The task's fixed data: scenario (vessel, environment, start), goals, clock or setpoints, length."""
+
+    def __init__(self, config: EnvConfig) -> None:
+        from usv_mujoco.scenario import builtin_scenario
+
+        self.kind = config.task
+        self.goals: tuple[tuple[float, float, float], ...] = ()
+        self.clock = None
+        from usv_mujoco.geodesy import VRX_ORIGIN
+
+        self.origin = VRX_ORIGIN  # the geodetic origin of world ENU (the GPS's latitude/longitude)
+        if self.kind == "speed-tracking":
+            scenario = builtin_scenario("speed-steps")
+            if config.model is not None:
+                from dataclasses import replace
+
+                from usv_mujoco.scenario import VesselSpec
+
+                scenario = replace(scenario, vessel=VesselSpec(model=config.model))
+            if config.run is not None:
+                from dataclasses import replace
+
+                from usv_mujoco.vrx_scoring import competition_environment
+
+                scenario = replace(scenario, environment=competition_environment("station-keeping", config.run))
+            self.setpoints = tuple((s.t, s.speed) for s in scenario.drive.steps if s.speed is not None)
+            if not self.setpoints:
+                raise UsvError("the speed-steps scenario has no speed setpoints")
+            self.length = scenario.duration
+        else:
+            from usv_mujoco.vrx_task import load_task
+
+            spec = load_task(self.kind)
+            scenario = spec.run_scenario(config.run, config.model)
+            self.goals = spec.goals_enu(config.run)
+            self.clock = spec.clock
+            self.origin = spec.origin
+            self.length = spec.clock.end
+        self.scenario = scenario
+        self.initial = scenario.initial.state()
+
+
+class EpisodeBatch:
+    """N independent episodes of one task on one fleet (module docstring)."""
+
+    def __init__(self, config: EnvConfig, n: int) -> None:
+        from usv_mujoco.fleet import Fleet
+        from usv_mujoco.model import load_vessel
+
+        self.config = config
+        self.task = TaskDefinition(config)
+        sc = self.task.scenario
+        packages = {name: folder for name, folder in sc.vessel.packages}
+        vessel = load_vessel(
+            sc.vessel.model, packages or None, {**dict(sc.vessel.args), **dict(config.xacro_args)} or None
+        )
+        self.fleet = Fleet(n, vessel, sc.environment.environment(), spacing=0.0)
+        self.fleet.own_clocks = True
+        self.n, self.dt = n, self.fleet.dt
+        self.control_every = max(1, int(round(config.control_period / self.dt)))
+        self.control_period = self.control_every * self.dt
+        length = self.task.length if config.episode_length is None else config.episode_length
+        self.max_steps = max(1, int(round(length / self.dt)))  # physics steps before truncation
+        self.task_steps = int(round(self.task.length / self.dt))  # physics steps to the task's end
+        thrusters = vessel.params.thrusters
+        self.thruster_names = tuple(t.name for t in thrusters)
+        ranges = np.array([t.mapping.command_range for t in thrusters], dtype=float)
+        self.command_low, self.command_high = ranges[:, 0], ranges[:, 1]
+        self._states_table()
+        self.steps = np.zeros(n, dtype=np.int64)
+        self.start = np.zeros((n, 3))
+        self.commands = np.zeros((n, len(thrusters)))
+        self.score = np.zeros(n)  # the task's score so far (speed tracking: the integral of |error|)
+        self.sums = np.zeros(n)  # station keeping: sum of running pose errors
+        self.samples = np.zeros(n, dtype=np.int64)
+        self.minima = np.full((n, max(1, len(self.task.goals))), np.inf)
+        self.state = self.fleet.planar_states()
+        self.sensors = None
+        if config.observation == "sensors":
+            from usv_mujoco.envs.sensing import VesselSensors
+
+            self.sensors = [VesselSensors(self.fleet, i) for i in range(n)]
+
+    def _states_table(self) -> None:
+        """Task state of each physics step count, from the clock each vessel accumulates (0 + dt + dt ...)."""
+        clock = self.task.clock
+        steps = max(self.task_steps, int(round((self.config.episode_length or 0.0) / self.dt))) + 2
+        t, running = 0.0, np.zeros(steps, dtype=bool)
+        names = []
+        for s in range(steps):
+            if s:
+                t += self.dt
+            state = clock.state(t) if clock is not None else "running"
+            names.append(state)
+            running[s] = state == "running"
+        self.running_at, self.state_names = running, names
+        self.samples_total = int(running.sum()) if clock is not None else 0
+
+    def reset(self, i: int, rng: np.random.Generator) -> None:
+        """Vessel ``i``'s episode from the start (with the start noise), gust deviates from ``rng``."""
+        radius, heading = self.config.start_noise
+        ini = self.task.initial
+        r, a = radius * math.sqrt(rng.uniform()), rng.uniform(0.0, 2.0 * math.pi)
+        pose = (ini.x + r * math.cos(a), ini.y + r * math.sin(a), ini.yaw + rng.uniform(-heading, heading))
+        gust_rng = np.random.default_rng(int(rng.integers(0, 2**63)))
+        self.fleet.reset_vessel(i, pose, gust_rng)
+        self.steps[i] = 0
+        self.start[i] = pose
+        self.commands[i] = 0.0
+        self.score[i] = self.sums[i] = 0.0
+        self.samples[i] = 0
+        self.minima[i] = np.inf
+        self.state[i] = self.fleet.planar_states()[i]
+        if self.sensors is not None:
+            self.sensors[i].restart(rng, self.task.origin)
+
+    def commands_of(self, actions: np.ndarray) -> np.ndarray:
+        """(N, thrusters) actions in [-1, 1] (clipped) → commands in each thruster's units."""
+        a = np.clip(np.asarray(actions, dtype=float).reshape(self.n, -1), -1.0, 1.0)
+        return np.where(a >= 0.0, a * self.command_high, -a * self.command_low)
+
+    def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One control step of every vessel (``active`` False: its episode is over, it drifts unscored).
+
+        Returns (reward, terminated, truncated), each (N,).
+        """
+        active = np.ones(self.n, dtype=bool) if active is None else active
+        self.commands = np.where(active[:, None], self.commands_of(actions), 0.0)
+        self.fleet.set_all_commands(self.commands)
+        before, sums_before = self.score.copy(), self.sums.copy()
+        kind = self.task.kind
+        for _ in range(self.control_every):
+            self.fleet.advance(1)
+            self.steps += 1
+            self.state = self.fleet.planar_states()
+            if self.sensors is not None:
+                for i in np.nonzero(active)[0]:
+                    self.sensors[i].poll()
+            x, y, yaw = self.state[:, 0], self.state[:, 1], self.state[:, 2]
+            if kind == "speed-tracking":
+                self.score += np.where(active, np.abs(self.state[:, 3] - self.setpoint()) * self.dt, 0.0)
+                continue
+            running = self.running_at[np.minimum(self.steps, len(self.running_at) - 1)] & active
+            if not running.any():
+                continue
+            errors = self.pose_errors(x, y, yaw)
+            self.samples += running
+            if kind == "station-keeping":
+                self.sums += np.where(running, errors[:, 0], 0.0)
+                self.score = np.where(self.samples > 0, self.sums / np.maximum(self.samples, 1), 0.0)
+            else:
+                self.minima = np.where(running[:, None], np.minimum(self.minima, errors), self.minima)
+                self.score = np.where(self.samples > 0, self.minima.mean(axis=1), 0.0)
+        if kind == "station-keeping":  # the per-step share of the task's mean: the return is −score at the end
+            reward = -(self.sums - sums_before) / max(self.samples_total, 1)
+        else:
+            reward = -(self.score - before)
+        reward = np.where(active, reward, 0.0)
+        up = self.state[:, 6]
+        far = np.hypot(self.state[:, 0] - self.start[:, 0], self.state[:, 1] - self.start[:, 1]) > ARENA_RADIUS
+        finished = self.steps >= self.task_steps if kind != "speed-tracking" else np.zeros(self.n, dtype=bool)
+        terminated = (finished | (up < CAPSIZE_UP) | far) & active
+        truncated = (self.steps >= self.max_steps) & ~terminated & active
+        return reward, terminated, truncated
+
+    def pose_errors(self, x, y, yaw) -> np.ndarray:
+        """(N, goals) VRX pose error of every vessel to every goal."""
+        from usv_mujoco.vrx_scoring import pose_error
+
+        return np.column_stack([pose_error(x, y, yaw, g, self.config.head_error) for g in self.task.goals])
+
+    def setpoint(self) -> np.ndarray:
+        """(N,) speed tracking: each vessel's surge speed setpoint at its own time [m/s]."""
+        t = self.fleet.state.clock
+        value = np.full(self.n, self.task.setpoints[0][1])
+        for t0, speed in self.task.setpoints[1:]:
+            value = np.where(t >= t0 - 1e-9, speed, value)
+        return value
+
+    def task_state(self, i: int) -> str:
+        """``initial`` / ``ready`` / ``running`` / ``finished`` of vessel ``i`` (speed tracking: running)."""
+        return self.state_names[min(int(self.steps[i]), len(self.state_names) - 1)]
+
+    # ------------------------------------------------------------ observations
+    def observation_names(self) -> tuple[str, ...]:
+        """The observation vector's entries, in order (units in the README's table)."""
+        common = ("u", "v", "r")
+        if self.task.kind == "speed-tracking":
+            return (*common, "speed_setpoint", "speed_error", "time_fraction")
+        per_goal = []
+        for i in range(1, len(self.task.goals) + 1):
+            per_goal += [f"goal{i}_dx_body", f"goal{i}_dy_body", f"goal{i}_sin_heading_error",
+                         f"goal{i}_cos_heading_error"]  # fmt: skip
+            if self.task.kind == "wayfinding":
+                per_goal.append(f"goal{i}_min_error")
+        return (*per_goal, *common, "running", "time_fraction")
+
+    def observation_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """(low, high) of every entry: finite, and the observations are clipped to them."""
+        bound = {"u": SPEED_BOUND, "v": SPEED_BOUND, "r": RATE_BOUND, "speed_setpoint": SPEED_BOUND,
+                 "speed_error": 2 * SPEED_BOUND}  # fmt: skip
+        low, high = [], []
+        for name in self.observation_names():
+            if name.endswith(("_dx_body", "_dy_body")):
+                lo, hi = -DISTANCE_BOUND, DISTANCE_BOUND
+            elif name.endswith(("_heading_error",)):
+                lo, hi = -1.0, 1.0
+            elif name.endswith("_min_error"):
+                lo, hi = 0.0, ERROR_BOUND
+            elif name in ("running", "time_fraction"):
+                lo, hi = 0.0, 1.0
+            else:
+                lo, hi = -bound[name], bound[name]
+            low.append(lo)
+            high.append(hi)
+        return np.array(low, dtype=np.float32), np.array(high, dtype=np.float32)
+
+    def observations(self) -> np.ndarray:
+        """(N, entries) float32 observations of the current states (a new array): true, or as the sensors
+        see them (``observation="sensors"``)."""
+        seen = self.state if self.sensors is None else np.array([s.state(t) for s, t in zip(self.sensors, self.state)])
+        x, y, yaw, u, v, r = (seen[:, j] for j in range(6))
+        cols = []
+        if self.task.kind == "speed-tracking":
+            sp = self.setpoint()
+            cols = [u, v, r, sp, sp - u, self.steps / self.max_steps]
+        else:
+            c, s = np.cos(yaw), np.sin(yaw)
+            for i, (gx, gy, gyaw) in enumerate(self.task.goals):
+                ex, ey = gx - x, gy - y
+                cols += [c * ex + s * ey, -s * ex + c * ey, np.sin(gyaw - yaw), np.cos(gyaw - yaw)]
+                if self.task.kind == "wayfinding":
+                    cols.append(np.where(np.isfinite(self.minima[:, i]), self.minima[:, i], ERROR_BOUND))
+            running = self.running_at[np.minimum(self.steps, len(self.running_at) - 1)]
+            cols += [u, v, r, running.astype(float), self.steps / self.task_steps]
+        low, high = self.observation_bounds()
+        return np.clip(np.column_stack(cols), low, high).astype(np.float32)
+
+    def info(self, i: int) -> dict:
+        """The unscaled quantities of vessel ``i`` (copies): score so far, time, pose, velocities, commands."""
+        x, y, yaw, u, v, r = (float(c) for c in self.state[i, :6])
+        out = {"score": float(self.score[i]), "t": float(self.fleet.state.clock[i]), "x": x, "y": y, "yaw": yaw,
+               "u": u, "v": v, "r": r, "commands": dict(zip(self.thruster_names, self.commands[i].tolist())),
+               "task_state": self.task_state(i)}  # fmt: skip
+        if self.task.kind == "station-keeping":
+            out["samples"] = int(self.samples[i])
+        elif self.task.kind == "wayfinding":
+            out["minima"] = [float(m) for m in self.minima[i]]
+        else:
+            out["speed_setpoint"] = float(self.setpoint()[i])
+        return out
