@@ -85,13 +85,13 @@ def _glf_command(mapping: ThrustMapping, thrust: float) -> float:
     if thrust <= lo_thrust:
         return -max_cmd
     if thrust <= switch_thrust:
-        x = _glf_inverse(GLF_REVERSE, thrust)
+        x = _glf_inverse(GLF_REVERSE, thrust / (mapping.curve_reverse if thrust < 0 else mapping.curve_forward))
         return min(max(x * max_cmd, -max_cmd), GLF_SWITCH * max_cmd)
     if thrust < first_fwd_thrust:  # dead band: nearest end
         if thrust - switch_thrust <= first_fwd_thrust - thrust:
             return GLF_SWITCH * max_cmd
         return first_fwd_cmd
-    x = _glf_inverse(GLF_FORWARD, thrust)
+    x = _glf_inverse(GLF_FORWARD, thrust / (mapping.curve_forward if thrust >= 0 else mapping.curve_reverse))
     return min(max(x * max_cmd, first_fwd_cmd), max_cmd)
 
 
@@ -121,5 +121,5 @@ def thrust_to_command(mapping: ThrustMapping, thrust: float) -> float:
             x = thrust / -mapping.max_reverse
         return min(max(x * mapping.max_cmd, lo), hi)
     if mapping.kind == "newtons":
-        return min(max(thrust, lo), hi)
+        return min(max(thrust / (mapping.curve_forward if thrust >= 0 else mapping.curve_reverse), lo), hi)
     raise ControllerError(f"thrust_to_command: unknown mapping kind {mapping.kind!r}")

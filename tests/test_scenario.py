@@ -195,3 +195,19 @@ def test_a_schedule_of_open_loop_commands(tmp_path: Path):
     t, left, right = result["t"], result["cmd_left"], result["cmd_right"]
     assert np.all(left[(t > 0) & (t < 1.0 - 1e-9)] == 0.5) and np.all(left[t > 1.0 + 1e-9] == -0.5)
     assert np.all(right[t > 0] == 0.5)  # a step changes only the thrusters it names
+
+
+def test_the_sysid_scenario_excites_surge_both_ways_and_turns_both_ways():
+    """What identify needs (usv_mujoco/scenario_files/sysid.toml): forward speeds at several levels, astern,
+    steady turns to port and starboard and a zig-zag whose yaw rate flips sign repeatedly."""
+    from usv_mujoco.experiment import run
+
+    result = run(builtin_scenario("sysid"))
+    t, u, r = result["t"], result["u"], result["r"]
+    assert t[-1] == pytest.approx(180.0) and np.diff(t).max() == pytest.approx(0.1)
+    speeds = [np.median(u[(t > a) & (t < b)]) for a, b in ((10, 15), (25, 30), (40, 45))]
+    assert 0.3 < speeds[0] < speeds[1] < speeds[2]  # three forward speed levels
+    assert u[(t > 70) & (t < 80)].max() < -0.3  # astern
+    assert r[(t > 95) & (t < 105)].min() > 0.1 and r[(t > 120) & (t < 130)].max() < -0.1  # port, starboard turns
+    zigzag = np.sign(r[(t > 131) & (t < 166)])
+    assert np.count_nonzero(np.diff(zigzag)) >= 4  # the yaw rate flips at least four times

@@ -32,6 +32,7 @@ from usv_mujoco.options import (
     wind_spec,
 )
 from usv_mujoco.run_outputs import write_plots, write_run_outputs
+from usv_mujoco.scenario import BUILTIN_SCENARIOS
 
 EPILOG_RUN = """\
 examples:
@@ -452,11 +453,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--scenario",
-        choices=["speed-steps", "heading-step"],
+        choices=list(BUILTIN_SCENARIOS),
         default=None,
-        help="shipped scenario file: speed-steps (0.5, 1, 2 m/s at t = 0, 20, 40 s) or heading-step "
-        "(1.5 m/s, heading 0 then 90 deg at t = 20 s); --speed sets every speed step, --heading the last "
-        "heading step",
+        help="shipped scenario file: speed-steps (0.5, 1, 2 m/s at t = 0, 20, 40 s), heading-step "
+        "(1.5 m/s, heading 0 then 90 deg at t = 20 s) or sysid (180 s of open-loop speed steps, astern, "
+        "turns and a zig-zag that excite every coefficient usv-mujoco identify fits); --speed sets every "
+        "speed step, --heading the last heading step",
     )
     p.add_argument(
         "--initial-z",

@@ -159,12 +159,28 @@ class ThrustMapping:
             thrust limits bound the command).
         max_forward: largest forward thrust [N] (> 0).
         max_reverse: most negative thrust [N] (< 0).
+        curve_forward, curve_reverse: factors on the GLF or newton curve's forward / reverse thrust [-]
+            (1: the description's curve; :meth:`scaled` sets them, e.g. from ``usv-mujoco identify``).
     """
 
     kind: str = "glf"
     max_cmd: float = 1.0
     max_forward: float = 250.0
     max_reverse: float = -100.0
+    curve_forward: float = 1.0
+    curve_reverse: float = 1.0
+
+    def scaled(self, forward: float = 1.0, reverse: float = 1.0) -> ThrustMapping:
+        """The whole curve scaled: every forward thrust by ``forward``, every reverse one by ``reverse``,
+        limits included (the linear mapping's curve is its limits; a GLF gets curve factors too; newtons,
+        where the command is the thrust, only have their limits scaled)."""
+        from dataclasses import replace
+
+        limits = {"max_forward": self.max_forward * forward, "max_reverse": self.max_reverse * reverse}
+        if self.kind in ("linear", "newtons"):
+            return replace(self, **limits)
+        return replace(self, **limits, curve_forward=self.curve_forward * forward,
+                       curve_reverse=self.curve_reverse * reverse)  # fmt: skip
 
     def __post_init__(self) -> None:
         if self.kind not in THRUST_MAPPINGS:
@@ -174,6 +190,8 @@ class ThrustMapping:
         _check_finite("thruster", "max_reverse", self.max_reverse)
         if self.max_reverse >= 0:
             raise DescriptionError(f"thruster.max_reverse must be < 0, got {self.max_reverse!r}")
+        _check_positive("thruster", "curve_forward", self.curve_forward)
+        _check_positive("thruster", "curve_reverse", self.curve_reverse)
 
     @property
     def command_range(self) -> tuple[float, float]:
@@ -330,6 +348,10 @@ class VesselParams:
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["format"] = PARAMS_FORMAT_VERSION
+        for t in d["thrusters"]:  # a curve as described is written as before (the factors are optional keys)
+            for key in ("curve_forward", "curve_reverse"):
+                if t["mapping"][key] == 1.0:
+                    del t["mapping"][key]
         return d
 
     def to_json(self) -> str:

@@ -54,9 +54,9 @@ File format (TOML; every key optional, defaults as in the dataclasses)::
 
 ``vessel.scale`` multiplies hydrodynamic coefficients of the description
 (``x_u`` … ``n_rr`` damping, ``x_dot_u`` … ``n_dot_r`` added mass, by their
-names in the sidecar) and the thrust limits of every thruster
-(``thrust_forward``: ``max_forward``, ``thrust_reverse``: ``max_reverse``; for
-the GLF and linear mappings that scales the whole curve). It changes the
+names in the sidecar) and the thrust curve of every thruster
+(``thrust_forward``: every forward thrust, ``thrust_reverse``: every reverse
+one, the limits included: :meth:`usv_mujoco.params.ThrustMapping.scaled`). It changes the
 simulated boat only: the autopilot keeps the description's values for its
 feed-forward and allocation (a controller knows the nominal model).
 
@@ -98,7 +98,7 @@ __all__ = [
 
 #: shipped scenario files (``usv-mujoco run --scenario NAME``), in ``usv_mujoco/scenario_files``
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenario_files"
-BUILTIN_SCENARIOS = ("speed-steps", "heading-step")
+BUILTIN_SCENARIOS = ("speed-steps", "heading-step", "sysid")
 #: the vessel and the seed of a scenario that names none (also the defaults of the command line's flags)
 DEFAULT_MODEL = "wamv"
 DEFAULT_SEED = 0
@@ -167,11 +167,7 @@ class VesselSpec:
             return params
         hydro = {k: getattr(params.hydrodynamics, k) * f for k, f in factors.items() if k not in THRUST_SCALES}
         forward, reverse = factors.get("thrust_forward", 1.0), factors.get("thrust_reverse", 1.0)
-        thrusters = tuple(
-            replace(t, mapping=replace(t.mapping, max_forward=t.mapping.max_forward * forward,
-                                       max_reverse=t.mapping.max_reverse * reverse))
-            for t in params.thrusters
-        )  # fmt: skip
+        thrusters = tuple(replace(t, mapping=t.mapping.scaled(forward, reverse)) for t in params.thrusters)
         return replace(params, hydrodynamics=replace(params.hydrodynamics, **hydro), thrusters=thrusters)
 
 

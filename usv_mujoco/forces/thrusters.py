@@ -71,6 +71,8 @@ MAPPING_LAW = np.dtype(
         ("max_cmd", "f8"),
         ("max_forward", "f8"),  # [N] > 0
         ("max_reverse", "f8"),  # [N] < 0
+        ("curve_forward", "f8"),  # factor on the GLF / newton forward thrust
+        ("curve_reverse", "f8"),  # ... and on the reverse thrust
         ("glf_forward", GLF_BRANCH_LAW),
         ("glf_reverse", GLF_BRANCH_LAW),
         ("glf_switch", "f8"),
@@ -110,6 +112,8 @@ def _fill_mapping(rec, mapping: ThrustMapping) -> None:
     rec["max_cmd"] = mapping.max_cmd
     rec["max_forward"] = mapping.max_forward
     rec["max_reverse"] = mapping.max_reverse
+    rec["curve_forward"] = mapping.curve_forward
+    rec["curve_reverse"] = mapping.curve_reverse
     _fill_branch(rec["glf_forward"], GLF_FORWARD)
     _fill_branch(rec["glf_reverse"], GLF_REVERSE)
     rec["glf_switch"] = GLF_SWITCH
@@ -176,18 +180,19 @@ def clamp_command(mapping, command):
 
 @compiled
 def unclamped_thrust(mapping, command):
-    """Thrust [N] of an already clamped command, before the force limits."""
-    if mapping.kind == 0:
-        x = command / mapping.max_cmd
-        if x > mapping.glf_switch:
-            return glf(mapping.glf_forward, x)
-        return glf(mapping.glf_reverse, x)
+    """Thrust [N] of an already clamped command, before the force limits (GLF and newtons: times the curve
+    factor of its direction)."""
     if mapping.kind == 1:
         x = command / mapping.max_cmd
         if x >= 0.0:
             return x * mapping.max_forward
         return x * -mapping.max_reverse
-    return command
+    if mapping.kind == 0:
+        x = command / mapping.max_cmd
+        thrust = glf(mapping.glf_forward, x) if x > mapping.glf_switch else glf(mapping.glf_reverse, x)
+    else:
+        thrust = command
+    return thrust * (mapping.curve_forward if thrust >= 0.0 else mapping.curve_reverse)
 
 
 @compiled
