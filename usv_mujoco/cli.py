@@ -511,11 +511,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _extra_commands():
-    """Sub-commands living in their own modules: compare, view, bench, sweep, task."""
-    from usv_mujoco import bench, compare_cli, sweep_cli, task_cli
+    """Sub-commands living in their own modules: compare, view, bench, sweep, task, identify."""
+    from usv_mujoco import bench, compare_cli, identify_cli, sweep_cli, task_cli
     from usv_mujoco.viewer import app
 
-    return [compare_cli.register, app.register, bench.register, sweep_cli.register, task_cli.register]
+    return [compare_cli.register, app.register, bench.register, sweep_cli.register, task_cli.register,
+            identify_cli.register]  # fmt: skip
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,0 +1,139 @@
+"""System identification on logs our simulator makes from a boat that is not the description: a copy of the
+built-in WAM-V with other damping, positions and heading noisy (0.2 m, 0.5°), velocities removed. identify
+recovers the coefficients, its uncertainty covers them, and it predicts an unseen manoeuvre."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import shutil
+import subprocess
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from usv_mujoco.errors import UsvError
+
+#: the boat the logs come from: the built-in WAM-V's damping changed (its mass, geometry, thrusters kept)
+TRUE_DAMPING = {"x_u": 70.0, "x_uu": 55.0, "y_v": 60.0, "y_vv": 30.0, "n_r": 300.0, "n_rr": 80.0}
+
+
+@pytest.fixture(scope="module")
+def true_boat(tmp_path_factory) -> Path:
+    from usv_mujoco.models import MODELS_DIR
+
+    folder = tmp_path_factory.mktemp("true_boat") / "wamv"
+    shutil.copytree(MODELS_DIR / "wamv", folder)
+    sidecar = folder / "wamv.params.json"
+    data = json.loads(sidecar.read_text())
+    data["hydrodynamics"].update(TRUE_DAMPING)
+    sidecar.write_text(json.dumps(data))
+    return folder / "wamv.xml"
+
+
+def recorded(boat: Path, scenario: str, out: Path, seed: int, log_every: int = 25) -> Path:
+    """The scenario run on ``boat``, logged every ``log_every`` 4 ms steps (10 Hz), as a GPS-grade CSV: t, x,
+    y, yaw with noise, commands."""
+    from usv_mujoco.experiment import run
+    from usv_mujoco.scenario import VesselSpec, builtin_scenario
+
+    sc = builtin_scenario(scenario)
+    result = run(replace(sc, vessel=VesselSpec(model=str(boat)), log_every=log_every))
+    rng = np.random.default_rng(seed)
+    n = len(result["t"])
+    cols = {"t": result["t"], "x": result["x"] + rng.normal(0, 0.2, n), "y": result["y"] + rng.normal(0, 0.2, n),
+            "yaw": result["yaw"] + rng.normal(0, math.radians(0.5), n), "cmd_left": result["cmd_left"],
+            "cmd_right": result["cmd_right"]}  # fmt: skip
+    with out.open("w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(cols)
+        writer.writerows(zip(*(np.char.mod("%.10g", v) for v in cols.values())))
+    return out
+
+
+@pytest.fixture(scope="module")
+def sysid_log(true_boat, tmp_path_factory) -> Path:
+    return recorded(true_boat, "sysid", tmp_path_factory.mktemp("logs") / "sysid.csv", seed=1)
+
+
+@pytest.mark.slow
+def test_identify_recovers_the_damping_within_5_percent_and_its_intervals_cover_it(sysid_log, true_boat, tmp_path):
+    from usv_mujoco.identify import fit_track, read_track, validate
+    from usv_mujoco.model import load_vessel
+
+    vessel = load_vessel("wamv")  # the description it starts from: the WAM-V's own damping
+    track = read_track(sysid_log, ["left", "right"])
+    fit = fit_track(track, vessel)
+    for name, truth in TRUE_DAMPING.items():
+        if name in fit.not_excited or any(name in pair[:2] for pair in fit.correlated if pair[0][0] == "y"):
+            continue  # reported as not pinned down by the run: checked below
+        assert fit.values[name] == pytest.approx(truth, rel=0.05), name
+    for name, truth in TRUE_DAMPING.items():
+        assert abs(fit.values[name] - truth) <= 1.96 * fit.sigma[name], (name, fit.values[name], fit.sigma[name])
+    assert fit.percent_of_path < 1.0
+    # an unseen manoeuvre: the closed-loop 90° turn, its 50 Hz commands logged at their rate
+    unseen = read_track(recorded(true_boat, "heading-step", tmp_path / "turn.csv", seed=2, log_every=5),
+                        ["left", "right"], dt=0.02)  # fmt: skip
+    check = validate(unseen, vessel, fit.params)
+    assert check["max_position_error_percent_of_path"] < 1.0
+    before = validate(unseen, vessel, vessel.params)
+    assert before["max_position_error_percent_of_path"] > 3 * check["max_position_error_percent_of_path"]
+
+
+def test_irregular_sampling_gaps_and_other_column_names_are_read(tmp_path):
+    from usv_mujoco.identify import parse_columns, read_track
+
+    t = np.r_[np.sort(np.random.default_rng(0).uniform(0, 20, 300)), np.linspace(25, 40, 151)]  # a 5 s gap
+    path = tmp_path / "boat.csv"
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["time", "east", "north", "heading", "port", "stbd"])
+        for k, tk in enumerate(t):
+            w.writerow([tk, 0.5 * tk, 0.0, math.remainder(0.3 * tk, math.tau), 0.5, 0.4 if tk < 30 else 0.9])
+        w.writerow([t[3], 1.0, 1.0, 0.0, 0.5, 0.5])  # a duplicate time: dropped
+    columns = parse_columns("t=time,x=east,y=north,yaw=heading,cmd_left=port,cmd_right=stbd")
+    track = read_track(path, ["left", "right"], columns, dt=0.1)
+    assert len(track.pieces) == 2 and track.dt == 0.1
+    second = track.pieces[1]
+    assert second["t"][0] == pytest.approx(25.0) and np.allclose(np.diff(second["t"]), 0.1)
+    assert np.allclose(second["x"], 0.5 * second["t"], atol=1e-9)
+    assert np.allclose(second["yaw"], 0.3 * second["t"], atol=1e-6)  # unwrapped
+    # a row's command acted over the interval ending at it: the new value from the grid point before 30 s
+    k = int(np.argmin(np.abs(second["t"] - 29.9)))
+    assert second["commands"][k, 1] == 0.9 and second["commands"][k - 1, 1] == 0.4
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"columns": {"yaw": "psi"}}, "no yaw \\(column 'psi'\\)"),
+    ({"names": ("x_u", "drag")}, "unknown"),
+])  # fmt: skip
+def test_bad_input_is_one_clear_error(sysid_log, kwargs, message):
+    from usv_mujoco.identify import fit_track, read_track
+    from usv_mujoco.model import load_vessel
+
+    with pytest.raises(UsvError, match=message):
+        track = read_track(sysid_log, ["left", "right"], kwargs.get("columns"))
+        fit_track(track, load_vessel("wamv"), kwargs["names"])
+
+
+def test_the_identify_command_writes_its_report_and_a_model_run_accepts(sysid_log, tmp_path):
+    out = tmp_path / "id"
+    command = ["identify", str(sysid_log), "--equation-error-only", "--fit", "x_u,x_uu,n_r", "--out", str(out)]
+    p = subprocess.run([sys.executable, "-m", "usv_mujoco", *command], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    report = json.loads((out / "identified.json").read_text())
+    assert set(report["fitted"]) == {"x_u", "x_uu", "n_r"} and report["method"] == "equation error"
+    assert (out / "identify.png").stat().st_size > 10_000
+    sidecar = json.loads((out / "model" / "wamv.params.json").read_text())
+    assert sidecar["hydrodynamics"]["x_u"] == pytest.approx(report["fitted"]["x_u"]["value"])
+    run = subprocess.run([sys.executable, "-m", "usv_mujoco", "run", "--model", str(out / "model" / "wamv.xml"),
+                          "--duration", "2", "--out", str(tmp_path / "r"), "--no-progress"], capture_output=True,
+                         text=True, timeout=300)  # fmt: skip
+    assert run.returncode == 0, run.stderr
+    bad = subprocess.run([sys.executable, "-m", "usv_mujoco", "identify", str(tmp_path / "none.csv")],
+                         capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert bad.returncode == 2 and "cannot read" in bad.stderr and "Traceback" not in bad.stderr
