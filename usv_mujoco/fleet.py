@@ -159,7 +159,8 @@ class Fleet:
         vadr = model.jnt_dofadr[joints].astype(np.int64)
         return FleetGroup(start, stop, model, mujoco.MjData(model), bodies, qadr, vadr)
 
-    def _locate(self, i: int) -> tuple[FleetGroup, int]:
+    def locate(self, i: int) -> tuple[FleetGroup, int]:
+        """The group holding vessel ``i`` and its index in that group (UsvError outside 0 … n − 1)."""
         if not 0 <= i < self.n:
             raise UsvError(f"vessel index must be in [0, {self.n - 1}], got {i}")
         group = self.groups[i // GROUP_SIZE]
@@ -168,12 +169,12 @@ class Fleet:
     def qpos(self, i: int) -> np.ndarray:
         """Vessel ``i``'s free-joint qpos (7: world position [m], starting at its grid origin; quaternion
         w,x,y,z); a view, writable."""
-        group, j = self._locate(i)
+        group, j = self.locate(i)
         return group.data.qpos[group.qadr[j] : group.qadr[j] + 7]
 
     def qvel(self, i: int) -> np.ndarray:
         """Vessel ``i``'s free-joint qvel (6: world linear velocity [m/s], body angular velocity [rad/s]); a view."""
-        group, j = self._locate(i)
+        group, j = self.locate(i)
         return group.data.qvel[group.vadr[j] : group.vadr[j] + 6]
 
     @property
@@ -183,17 +184,12 @@ class Fleet:
 
     def reset(self) -> None:
         """All vessels at rest at their hydrostatic equilibrium, commands zero."""
-        eq = self.template.equilibrium
-        quat = euler_zyx_to_quat(0.0, eq.pitch, 0.0)
         for group in self.groups:
             mujoco.mj_resetData(group.model, group.data)
-            for qa in group.qadr:
-                group.data.qpos[qa + 2] = eq.z  # x, y: the grid origin (qpos0 from the attachment frame)
-                group.data.qpos[qa + 3 : qa + 7] = quat
+        for i in range(self.n):
+            self.reset_vessel(i)  # at its grid origin, heading 0; thrust, gust and clock to 0
+        for group in self.groups:
             mujoco.mj_forward(group.model, group.data)
-        self.state.ts[:] = 0.0
-        self.state.restart_gusts()
-        self.state.clock[:] = 0.0
         self.steps = 0
 
     def reset_vessel(self, i: int, pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
@@ -211,7 +207,7 @@ class Fleet:
         qpos[2] = eq.z
         qpos[3:7] = euler_zyx_to_quat(0.0, eq.pitch, float(pose[2]))
         qvel[:] = 0.0
-        group, j = self._locate(i)
+        group, j = self.locate(i)
         group.data.qacc[group.vadr[j] : group.vadr[j] + 6] = 0.0  # at rest (an IMU's first sample reads it)
         self.state.ts[i] = 0.0
         self.state.gust[i] = 0.0

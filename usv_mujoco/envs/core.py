@@ -250,10 +250,12 @@ class EpisodeBatch:
             self.samples += running
             if kind == "station-keeping":
                 self.sums += np.where(running, errors[:, 0], 0.0)
-                self.score = np.where(self.samples > 0, self.sums / np.maximum(self.samples, 1), 0.0)
             else:
                 self.minima = np.where(running[:, None], np.minimum(self.minima, errors), self.minima)
-                self.score = np.where(self.samples > 0, self.minima.mean(axis=1), 0.0)
+        if kind == "station-keeping":  # the score so far, from the running sums (once per control step)
+            self.score = np.where(self.samples > 0, self.sums / np.maximum(self.samples, 1), 0.0)
+        elif kind == "wayfinding":
+            self.score = np.where(self.samples > 0, self.minima.mean(axis=1), 0.0)
         if kind == "station-keeping":  # the per-step share of the task's mean: the return is −score at the end
             reward = -(self.sums - sums_before) / max(self.samples_total, 1)
         else:

@@ -33,9 +33,7 @@ class FrameRenderer:
     def frame(self, i: int) -> np.ndarray:
         import mujoco
 
-        from usv_mujoco.fleet import GROUP_SIZE
-
-        group = self.fleet.groups[i // GROUP_SIZE]
+        group = self.fleet.locate(i)[0]
         key = id(group.model)
         if key not in self.renderers:
             try:

@@ -18,10 +18,7 @@ class FleetVessel:
     """What a SensorSuite reads of a Simulation, for vessel ``i`` of ``fleet``."""
 
     def __init__(self, fleet, i: int) -> None:
-        from usv_mujoco.fleet import GROUP_SIZE
-
-        group = fleet.groups[i // GROUP_SIZE]
-        j = i - group.start
+        group, j = fleet.locate(i)
         self.data = group.data
         self.qpos_address, self.qvel_address = int(group.qadr[j]), int(group.vadr[j])
         self.vessel, self.environment = fleet.template.vessel, fleet.template.environment
