@@ -286,10 +286,14 @@ class _Model:
         self.iz = float(vessel.inertia_com[2][2])
 
     def build(self, values: Mapping[str, float]):
+        """The model with ``values`` (names of FIT_NAMES) replacing the description's."""
+        return self.of(params_with(self.params, values))
+
+    def of(self, params):
+        """The model of ``params`` (VesselParams) on this vessel's mass, inertia and CoM; pose of base_link."""
         from usv_mujoco.fossen3dof import Fossen3DOF
 
-        return Fossen3DOF(params_with(self.params, values), self.vessel.mass, self.iz, self.vessel.com,
-                          form="exact", thrust_lag=False)  # fmt: skip
+        return Fossen3DOF(params, self.vessel.mass, self.iz, self.vessel.com, form="exact", thrust_lag=False)
 
 
 def _bounds(names: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
@@ -489,10 +493,7 @@ def validate(track: Track, vessel, params, smoothing: float = 4.0, start_fit: fl
     """
     from scipy.optimize import least_squares
 
-    from usv_mujoco.fossen3dof import Fossen3DOF
-
-    model = Fossen3DOF(params, vessel.mass, float(vessel.inertia_com[2][2]), vessel.com, form="exact",
-                       thrust_lag=False)  # fmt: skip
+    model = _Model(vessel).of(params)
     errors, path, runs = [], 0.0, []
     edge = max(1, int(round(0.5 * smoothing / track.dt)))
     for whole in track.pieces:
