@@ -25,6 +25,8 @@ from collections.abc import Sequence
 
 from usv_mujoco.interrupts import in_destructor, redeliver_unraisable, send_again
 
+_EARLY_SIGNALS: list[int] = []  # the signals the start-up handler answered
+
 
 def _interrupted_early(signum, frame) -> None:
     if in_destructor(frame):  # Python would print and lose an exception raised there: later
@@ -32,6 +34,7 @@ def _interrupted_early(signum, frame) -> None:
         return
     sys.stderr.write("usv-mujoco: interrupted\n" if signum == signal.SIGINT else "usv-mujoco: terminated\n")
     sys.stderr.flush()
+    _EARLY_SIGNALS.append(int(signum))  # remembered: an import that catches BaseException swallows the exit
     raise SystemExit(128 + signum)
 
 
@@ -46,7 +49,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         pass
     from usv_mujoco.cli import main as cli_main
 
-    status = cli_main(argv)
+    # An exit swallowed on the way (some import machinery catches everything) still ends the program,
+    # and one swallowed before the command's own handling took over still sets its status
+    status = 128 + _EARLY_SIGNALS[0] if _EARLY_SIGNALS else cli_main(argv)
+    if _EARLY_SIGNALS and status == 0:
+        status = 128 + _EARLY_SIGNALS[0]
     try:  # done, the status decided: a signal arriving as the interpreter exits no longer changes it
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, signal.SIG_IGN)
