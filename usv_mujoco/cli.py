@@ -212,17 +212,32 @@ def cmd_run(args) -> int:
             result = prepared.run(stop=stop, progress=not args.no_progress, log_path=out / "log.csv")
         write_run_outputs(result, out)
         rec = result.recorder
+        if args.rosbag:
+            write_run_bag(result, out / "rosbag")
         plots = not args.no_plots and rec.n > 1
         if plots:
             write_plots(result, out, stop)
-        report_run(result, out, as_json=args.json, plots=plots and not stop.repeated)
+        report_run(result, out, as_json=args.json, plots=plots and not stop.repeated, bag=args.rosbag)
         status = result.exit_status or stop.exit_status  # a signal during the final writes still counts
     if result.error:
         raise UsvError(result.error)
     return status
 
 
-def report_run(result, out: Path, as_json: bool, plots: bool) -> None:
+def write_run_bag(result, folder: Path) -> None:
+    """The run as a ROS 2 bag (:func:`usv_mujoco.rosbag_io.write_bag`)."""
+    from usv_mujoco.rosbag_io import write_bag
+
+    rec = result.recorder
+    names = result.simulation.thrusters.names
+    log = {c: rec.column(c) for c in ("t", *(f"{k}_{n}" for n in names for k in ("cmd", "angle")))}
+    try:
+        write_bag(folder, log, names, result.readings)
+    except OSError as exc:
+        raise UsvError(f"cannot write the bag {folder}: {exc.strerror or exc}") from None
+
+
+def report_run(result, out: Path, as_json: bool, plots: bool, bag: bool = False) -> None:
     """The run's summary on stdout: JSON, or one line."""
     summary = result.summary
     if as_json:
@@ -231,7 +246,7 @@ def report_run(result, out: Path, as_json: bool, plots: bool) -> None:
         print(json.dumps(clean_json(summary), indent=2))
         return
     f = summary["final"]
-    wrote = "log.csv, summary.json, scenario.toml" + (" and plots" if plots else "")
+    wrote = "log.csv, summary.json, scenario.toml" + (", rosbag/" if bag else "") + (" and plots" if plots else "")
     print(
         f"{result.stop_reason}: t = {f['t']:.2f} s, position ({f['x']:.2f}, {f['y']:.2f}) m, "
         f"u = {f['u']:.3f} m/s, yaw = {math.degrees(f['yaw']):.1f} deg, "
@@ -321,7 +336,7 @@ def scenario_from_args(args):
             drive = replace(drive, heading_deg=args.heading)
 
     changes = {"vessel": vessel, "environment": env, "initial": initial, "drive": drive}
-    if args.sensors:
+    if args.sensors or args.rosbag:
         changes["sensors"] = True
     for flag in ("duration", "dt", "control_period", "log_every"):
         if getattr(args, flag) is not None:
@@ -497,6 +512,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sensors", action="store_true",
                    help="sample the VRX 2 IMU (100 Hz), GPS (20 Hz) and odometry (10 Hz) with their noise -> "
                         "sensors.csv, sensors.png")  # fmt: skip
+    p.add_argument("--rosbag", action="store_true",
+                   help="also write the run as a ROS 2 bag in OUT/rosbag/ with VRX's topics (GPS NavSatFix, IMU, "
+                        "ground-truth odometry, thruster commands and angles; turns --sensors on), for ROS 2 tools "
+                        "and usv-mujoco identify")  # fmt: skip
     p.add_argument(
         "--no-progress",
         action="store_true",

@@ -12,18 +12,13 @@ from the description; the model is the 3-DOF one
 base_link's, as the log's), the same equations the comparison harness holds
 to the 3D physics.
 
-Input (:func:`read_track`): time [s], x, y [m] (world ENU), heading [rad]
-and the thruster commands (``cmd_<thruster>``, the thrusters' own units;
-engine angles ``angle_<thruster>`` [rad] if present). Our ``log.csv`` works
-as it is; other CSVs through a column mapping. Velocities are not needed
-(and not used: they are estimated from the positions).
-
-How noise, irregular sampling and gaps are handled: the samples are sorted,
-duplicates dropped, the heading unwrapped; a gap longer than ``max_gap``
-splits the run into pieces; each piece is resampled to a uniform ``dt``
-(linear interpolation of the pose; a row's command is the one that acted
-over the interval ending at that row, our log's convention: 0.1 s of lag
-the other way costs 0.1 % of path in prediction and 10 % in the fit). A
+Input (:mod:`usv_mujoco.recording`, :func:`read_track`): time, position
+(x, y in ENU or latitude/longitude), heading and the thruster commands (and
+engine angles), from a CSV (our ``log.csv`` as it is, others through a
+column mapping), our ``sensors.csv`` or a ROS bag; sorted, split at gaps and
+resampled to a uniform grid there. Velocities are not needed (and not used:
+they are estimated from the positions). A command timed 0.1 s off costs
+0.1 % of path in prediction and 10 % in the fit. A
 Savitzky–Golay filter (quadratic, ``smoothing`` seconds wide) gives
 velocities and accelerations in body axes; the half-window at each end of a
 piece, where the filter extrapolates, starts no window and no prediction.
@@ -58,18 +53,17 @@ harness's measure).
 
 from __future__ import annotations
 
-import csv
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from usv_mujoco.errors import UsvError
+from usv_mujoco.recording import Track, parse_columns, read_track
 
-__all__ = ["FIT_NAMES", "Fit", "Track", "fit_track", "read_track", "validate"]
+__all__ = ["FIT_NAMES", "Fit", "Track", "fit_track", "parse_columns", "read_track", "validate"]
 
 #: every coefficient identify can fit, in this order
 FIT_NAMES = ("x_u", "x_uu", "y_v", "y_vv", "n_r", "n_rr", "x_dot_u", "y_dot_v", "n_dot_r", "thrust_forward",
@@ -92,103 +86,6 @@ MAX_CORRELATION = 0.95
 THRUST_BOUNDS = (0.2, 5.0)
 #: reported as "not excited" above this relative standard deviation
 MAX_RELATIVE_SIGMA = 0.25
-
-
-@dataclass
-class Track:
-    """A recorded run on a uniform grid, in pieces without gaps.
-
-    Attributes:
-        pieces: list of dicts with ``t`` [s], ``x``, ``y`` [m], ``yaw`` [rad, unwrapped], ``commands`` and
-            ``angles`` (n, thrusters) in the thrusters' order.
-        thrusters: the thruster names (the commands' columns); dt: the grid step [s]; source: where from.
-    """
-
-    pieces: list[dict[str, np.ndarray]]
-    thrusters: tuple[str, ...]
-    dt: float
-    source: str = ""
-
-    @property
-    def duration(self) -> float:
-        return float(sum(p["t"][-1] - p["t"][0] for p in self.pieces))
-
-    @property
-    def samples(self) -> int:
-        return int(sum(len(p["t"]) for p in self.pieces))
-
-
-def parse_columns(text: str | None) -> dict[str, str]:
-    """``t=time,x=east,...`` → {our name: the CSV's column}."""
-    if not text:
-        return {}
-    out = {}
-    for item in text.split(","):
-        key, sep, value = item.partition("=")
-        if not sep or not key.strip() or not value.strip():
-            raise UsvError(f"--columns: each item must be name=column, got {item!r}")
-        out[key.strip()] = value.strip()
-    return out
-
-
-def read_track(path: str | Path, thrusters: Sequence[str], columns: Mapping[str, str] | None = None,
-               dt: float = 0.1, max_gap: float = 1.0) -> Track:  # fmt: skip
-    """Read a CSV log into a :class:`Track` (module docstring); one clear error for each way it can be wrong."""
-    path = Path(path)
-    columns = dict(columns or {})
-    try:
-        with path.open(newline="", encoding="utf-8") as fh:
-            rows = list(csv.reader(fh))
-    except OSError as exc:
-        raise UsvError(f"cannot read {path}: {exc.strerror or exc}") from None
-    if len(rows) < 3:
-        raise UsvError(f"{path}: needs a header and at least two rows")
-    header = [h.strip() for h in rows[0]]
-    index = {name: i for i, name in enumerate(header)}
-    wanted = {name: columns.get(name, name) for name in ("t", "x", "y", "yaw")}
-    wanted.update({f"cmd_{n}": columns.get(f"cmd_{n}", f"cmd_{n}") for n in thrusters})
-    missing = [f"{ours} (column {theirs!r})" for ours, theirs in wanted.items() if theirs not in index]
-    if missing:
-        raise UsvError(f"{path}: no {', '.join(missing)}; map them with --columns name=column,... "
-                       f"(the file has: {', '.join(header)})")  # fmt: skip
-    angle_cols = {n: columns.get(f"angle_{n}", f"angle_{n}") for n in thrusters}
-    keys = list(wanted) + [f"angle_{n}" for n in thrusters if angle_cols[n] in index]
-    source_cols = [wanted[k] if k in wanted else angle_cols[k[6:]] for k in keys]
-    data = np.full((len(rows) - 1, len(keys)), np.nan)
-    for r, row in enumerate(rows[1:]):
-        for c, name in enumerate(source_cols):
-            try:
-                data[r, c] = float(row[index[name]])
-            except (ValueError, IndexError):
-                pass
-    data = data[np.all(np.isfinite(data[:, : len(wanted)]), axis=1)]
-    if len(data) < 10:
-        raise UsvError(f"{path}: fewer than 10 rows with finite {', '.join(wanted)}")
-    col = {k: data[:, i] for i, k in enumerate(keys)}
-    order = np.argsort(col["t"], kind="stable")
-    col = {k: v[order] for k, v in col.items()}
-    keep = np.r_[True, np.diff(col["t"]) > 0]
-    col = {k: v[keep] for k, v in col.items()}
-    t = col["t"]
-    yaw = np.unwrap(col["yaw"])
-    breaks = np.nonzero(np.diff(t) > max_gap)[0] + 1
-    pieces = []
-    for a, b in zip(np.r_[0, breaks], np.r_[breaks, len(t)]):
-        if t[b - 1] - t[a] < 10 * dt:
-            continue  # too short to say anything
-        grid = t[a] + dt * np.arange(int(math.floor((t[b - 1] - t[a]) / dt + 1e-9)) + 1)
-        # a log row's command is the one that acted over the interval ending at its time (our log.csv's
-        # convention): the command over [g, g + dt) is the first row's after g
-        held = np.minimum(np.searchsorted(t[a:b], grid + 1e-9, side="right"), b - a - 1)
-        piece = {"t": grid, "x": np.interp(grid, t[a:b], col["x"][a:b]), "y": np.interp(grid, t[a:b], col["y"][a:b]),
-                 "yaw": np.interp(grid, t[a:b], yaw[a:b])}  # fmt: skip
-        piece["commands"] = np.column_stack([col[f"cmd_{n}"][a:b][held] for n in thrusters])
-        piece["angles"] = np.column_stack([col[f"angle_{n}"][a:b][held] if f"angle_{n}" in col else
-                                           np.zeros(len(grid)) for n in thrusters])  # fmt: skip
-        pieces.append(piece)
-    if not pieces:
-        raise UsvError(f"{path}: no stretch of at least {10 * dt:g} s without a gap over {max_gap:g} s")
-    return Track(pieces, tuple(thrusters), dt, str(path))
 
 
 def _filtered(piece: dict[str, np.ndarray], dt: float, smoothing: float) -> dict[str, np.ndarray]:

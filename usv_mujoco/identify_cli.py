@@ -13,14 +13,28 @@ examples:
   usv-mujoco identify rec/log.csv --model wamv                # fit the damping (default --fit)
   usv-mujoco identify boat.csv --model wamv --columns t=time,x=east,y=north,yaw=heading,cmd_left=port,cmd_right=stbd
   usv-mujoco identify rec/log.csv --model wamv --fit all --validate other/log.csv
+  usv-mujoco run --scenario sysid --rosbag --out rec && usv-mujoco identify rec/rosbag
+  usv-mujoco identify rec/sensors.csv                         # what the GPS and IMU measured
   usv-mujoco run --model identify-log/model/wamv.xml ...      # the identified boat
 
-input: a CSV with time t [s], x, y [m] (world ENU), yaw [rad] and a command
-column cmd_<thruster> per thruster (the thrusters' own units; angle_<thruster>
-[rad] if steered). A row's command is the one that acted over the interval
-ending at that row (usv-mujoco's log.csv). Velocities are not needed. Rows
-are sorted, duplicates dropped, gaps over 1 s split the run, the rest is
-resampled to --dt; GPS-grade noise (decimetres, a degree) is expected.
+input (usv_mujoco/recording.py):
+  - a CSV: time t [s]; position x, y [m, world ENU] or lat, lon [deg,
+    WGS-84]; heading yaw [rad, ENU], yaw_deg [deg, ENU] or heading_deg [deg,
+    compass: from north, clockwise]; a command cmd_<thruster> per thruster
+    (the thrusters' own units) and angle_<thruster> [rad] if steered. A row's
+    command is the one that acted over the interval ending at that row
+    (usv-mujoco's log.csv). Other names: --columns ours=theirs,...
+  - usv-mujoco's sensors.csv (run --sensors): position from the GPS fixes
+    (the antenna's offset on the hull taken off), heading from the IMU; the
+    commands from the log.csv beside it, or --commands FILE.
+  - a ROS 2 bag (its folder) or a ROS 1 .bag with VRX's topics: NavSatFix on
+    /wamv/sensors/gps/gps/fix, Imu on /wamv/sensors/imu/imu/data, Float64 on
+    /wamv/thrusters/<thruster>/thrust and /pos (VRX 1's <thruster>_thrust_cmd
+    found too); other topics: --columns gps=TOPIC,imu=TOPIC,cmd_left=TOPIC.
+    usv-mujoco run --rosbag writes one.
+Velocities are not needed. Samples are sorted, duplicates dropped, gaps over
+1 s split the run, the rest is resampled to --dt; GPS-grade noise
+(decimetres, a degree) is expected and filtered by the fit.
 
 --fit names (comma-separated, or 'all'): x_u x_uu y_v y_vv n_r n_rr (damping,
 the default), x_dot_u y_dot_v n_dot_r (added mass), thrust_forward
@@ -45,10 +59,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog=EPILOG,
     )
-    p.add_argument("log", help="the recorded run (CSV)")
+    p.add_argument("log", help="the recorded run: a CSV, a sensors.csv, a ROS 2 bag folder or a ROS 1 .bag")
     p.add_argument("--model", default="wamv", help="the description it starts from (mass, inertia, geometry)")
     p.add_argument("--fit", default=None, help="coefficients to fit, comma-separated or 'all' (default: damping)")
-    p.add_argument("--columns", default=None, metavar="NAME=COLUMN,...", help="map our names to the CSV's")
+    p.add_argument("--columns", default=None, metavar="NAME=COLUMN,...",
+                   help="map our names to the CSV's columns (or a bag's topics)")  # fmt: skip
+    p.add_argument("--commands", default=None, metavar="CSV",
+                   help="for a sensors.csv: the log holding the commands (default: log.csv beside it)")  # fmt: skip
     p.add_argument("--dt", type=float, default=0.1, help="resampling step [s] (default 0.1)")
     p.add_argument("--position-noise", type=float, default=0.2, help="position noise sigma [m] (default 0.2)")
     p.add_argument("--heading-noise-deg", type=float, default=0.5, help="heading noise sigma [deg] (default 0.5)")
@@ -67,6 +84,7 @@ def cmd_identify(args) -> int:
     from usv_mujoco.model import load_vessel
     from usv_mujoco.options import check_out_dir, info, output_folder
     from usv_mujoco.reports import clean_json, write_json
+    from usv_mujoco.sensors import specs_from_mounts
 
     if not (args.dt > 0 and math.isfinite(args.dt)) or args.dt > 2.0:
         raise UsvError(f"--dt must be in (0, 2] s, got {args.dt}")
@@ -80,8 +98,9 @@ def cmd_identify(args) -> int:
     vessel = load_vessel(args.model)
     thrusters = [t.name for t in vessel.params.thrusters]
     columns = parse_columns(args.columns)
-    track = read_track(log, thrusters, columns, dt=args.dt)
-    other = read_track(args.validate, thrusters, columns, dt=args.dt) if args.validate else None
+    sensors = specs_from_mounts(vessel.params.sensors)
+    track = read_track(log, thrusters, columns, dt=args.dt, sensors=sensors, commands_from=args.commands)
+    other = read_track(args.validate, thrusters, columns, dt=args.dt, sensors=sensors) if args.validate else None
     info(f"fitting {', '.join(names)} to {track.samples} samples ({track.duration:.0f} s) of {log}")
     fit = fit_track(track, vessel, names, refine=not args.equation_error_only, position_noise=args.position_noise,
                     heading_noise=math.radians(args.heading_noise_deg), progress=info)  # fmt: skip

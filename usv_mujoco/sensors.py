@@ -45,6 +45,7 @@ __all__ = [
     "OdometrySpec",
     "Reading",
     "SensorSuite",
+    "mount_rotation",
     "specific_force",
     "specs_from_mounts",
 ]
@@ -147,7 +148,8 @@ def specific_force(a_origin_world, rotation, alpha_body, omega_body, lever_body,
     return a_point_body - r.T @ np.array([0.0, 0.0, -gravity])
 
 
-def _rpy_matrix(rpy) -> np.ndarray:
+def mount_rotation(rpy) -> np.ndarray:
+    """The sensor frame → body rotation matrix of a mount's roll, pitch, yaw [rad] (ZYX)."""
     return quat_to_mat(euler_zyx_to_quat(*rpy))
 
 
@@ -172,7 +174,7 @@ class SensorSuite:
             elif s.kind == "gps":
                 self.noise[s.name] = {"horizontal": GaussianNoise(s.horizontal, rng, (2,)),
                                       "vertical": GaussianNoise(s.vertical, rng, ())}  # fmt: skip
-        self.mounts = {s.name: _rpy_matrix(s.rpy) for s in self.specs}
+        self.mounts = {s.name: mount_rotation(s.rpy) for s in self.specs}
         self.latest: dict[str, Reading] = {}  # the last sample of each sensor (what a controller reads)
         start = sim.time
         self.next_time = {s.name: start for s in self.specs}
