@@ -178,10 +178,10 @@ def write_bag(folder: Path, log: Mapping[str, np.ndarray], thrusters: Sequence[s
 
 
 def read_bag(path: Path, thrusters: Sequence[str], columns: Mapping[str, str] | None = None, sensors: Sequence = ()):
-    """A ROS 1 or ROS 2 bag as a :class:`usv_mujoco.recording.Recording` (module docstring)."""
+    """A ROS 1 or ROS 2 bag as a :class:`usv_mujoco.pose_sources.Recording` (module docstring)."""
     from rosbags.highlevel import AnyReader
 
-    from usv_mujoco.recording import Recording, base_of_antenna, base_rotations, enu_of_fixes, sensor_spec, yaw_of
+    from usv_mujoco.pose_sources import Recording, base_of_antenna, base_rotations, enu_of_fixes, sensor_spec, yaw_of
 
     path = Path(path)
     columns = dict(columns or {})
