@@ -4,7 +4,13 @@ Each control period (:meth:`Autopilot.commands`):
 
 1. guidance: with waypoints, LOS guidance (:mod:`usv_mujoco.controllers.los`)
    gives the desired heading; after the last waypoint the speed setpoint
-   becomes 0 (``stop_at_end``) and the heading holds the last leg;
+   becomes 0 (``stop_at_end``) and the heading holds the last leg. Into a
+   corner the speed comes down (:meth:`Autopilot.cornering_speed`): over the
+   last ``slowdown_distance`` before the acceptance radius it ramps to
+   ``corner_speed`` at a turn of 90° or more (in proportion below), and it
+   never exceeds U cos(ψ_d − ψ) (nor goes below ``corner_speed`` for that),
+   so the boat turns onto a new leg slowly instead of sweeping wide: at
+   1.5 m/s the WAM-V's heading loop needs ~10 s for 90°, 15 m of travel;
 2. heading loop → desired yaw moment N [N m], limited to what the thrusters
    can produce; without a heading setpoint only yaw-rate damping
    ``N = -k_r r`` is applied;
@@ -68,7 +74,7 @@ from usv_mujoco.controllers.allocation import AllocationResult, TwinThrusterAllo
 from usv_mujoco.controllers.heading import HeadingController, HeadingGains
 from usv_mujoco.controllers.inverse_thrust import achievable_thrust_range, thrust_to_command
 from usv_mujoco.controllers.los import LineOfSightGuidance
-from usv_mujoco.controllers.pid import ControllerError, check_finite, check_positive
+from usv_mujoco.controllers.pid import ControllerError, check_finite, check_nonneg, check_positive
 from usv_mujoco.controllers.speed import SpeedGains, SurgeSpeedController
 from usv_mujoco.params import Hydrodynamics, ThrustMapping
 
@@ -89,12 +95,18 @@ class AutopilotGains:
             WAM-V at 1.5 m/s a 10 m lookahead cut a 90° corner of a 30 m square by 3 m,
             4 m passes every corner within 1.5 m; see tests/test_scenarios.py).
         acceptance_radius: waypoint switching radius [m], > 0.
+        corner_speed: speed setpoint at a waypoint where the path turns ≥ 90° [m/s], ≥ 0 (module docstring;
+            on the 3D WAM-V 0.5 m/s keeps a 30 m square within 1.5 m of its legs, tests/test_scenarios.py).
+        slowdown_distance: how far before the acceptance radius the speed starts to come down [m], ≥ 0
+            (0: no slowing into corners).
     """
 
     speed: SpeedGains = field(default_factory=SpeedGains)
     heading: HeadingGains = field(default_factory=HeadingGains)
     lookahead: float = 4.0
     acceptance_radius: float = 2.5
+    corner_speed: float = 0.5
+    slowdown_distance: float = 10.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.speed, SpeedGains):
@@ -103,6 +115,8 @@ class AutopilotGains:
             raise ControllerError(f"autopilot.heading must be HeadingGains, got {type(self.heading).__name__}")
         check_positive("autopilot", "lookahead", self.lookahead)
         check_positive("autopilot", "acceptance_radius", self.acceptance_radius)
+        check_nonneg("autopilot", "corner_speed", self.corner_speed)
+        check_nonneg("autopilot", "slowdown_distance", self.slowdown_distance)
 
 
 class AutopilotStep(NamedTuple):
@@ -127,6 +141,21 @@ class AutopilotStep(NamedTuple):
     allocation: AllocationResult
     thrusts: dict[str, float]
     commands: dict[str, float]
+
+
+#: below this surge speed [m/s] the crab angle is not corrected (atan2 of two small, noisy speeds)
+CRAB_MIN_SPEED = 0.3
+#: the crab-angle correction is limited to this [rad] (30°)
+CRAB_MAX = math.radians(30.0)
+#: the speed setpoint is at most U cos(ψ_d − ψ)^POINTING_POWER: 56 % of U at 30° off the desired heading, 25 % at 45°
+POINTING_POWER = 4
+
+
+def crab_angle(u: float, v: float) -> float:
+    """The angle β = atan2(v, u) [rad] between the course and the heading, limited to ±30° (0 below 0.3 m/s)."""
+    if u < CRAB_MIN_SPEED:
+        return 0.0
+    return min(CRAB_MAX, max(-CRAB_MAX, math.atan2(v, u)))
 
 
 def _optional_finite(name: str, value: float | None) -> float | None:
@@ -332,6 +361,27 @@ class Autopilot:
 
     # --- control ---
 
+    def cornering_speed(self, speed: float, guidance: LineOfSightGuidance, heading_error: float) -> float:
+        """The speed setpoint [m/s] on the way to the active waypoint (module docstring, step 1).
+
+        Args:
+            speed: the speed asked for [m/s]; guidance: the LOS guidance after its update;
+            heading_error: ψ_d − ψ [rad] (any branch).
+        """
+        g = self._gains
+        if speed <= g.corner_speed or guidance.finished:
+            return speed
+        last = guidance.active_index == len(guidance.waypoints) - 1
+        turn = 0.0 if last and not self._stop_at_end else guidance.turn_at_waypoint
+        at_corner = speed - (speed - g.corner_speed) * min(1.0, turn / (0.5 * math.pi))
+        if g.slowdown_distance > 0.0:
+            ahead = (guidance.distance_to_waypoint - g.acceptance_radius) / g.slowdown_distance
+            speed_here = at_corner + (speed - at_corner) * min(1.0, max(0.0, ahead))
+        else:
+            speed_here = speed
+        pointing = speed * max(0.0, math.cos(heading_error)) ** POINTING_POWER
+        return min(speed_here, max(g.corner_speed, pointing))
+
     def commands(  # noqa: PLR0917 - the (t, x, y, yaw, u, v, r) signature is the API
         self, t: float, x: float, y: float, yaw: float, u: float, v: float, r: float
     ) -> dict[str, float]:
@@ -372,9 +422,11 @@ class Autopilot:
         heading_sp = self._heading
         guidance = self._guidance
         if guidance is not None:
-            heading_sp = guidance.update(x, y)
+            heading_sp = guidance.update(x, y) - crab_angle(u, v)  # LOS gives the course: steer for it
             if guidance.finished and self._stop_at_end:
                 speed_sp = 0.0
+            elif speed_sp is not None:
+                speed_sp = self.cornering_speed(speed_sp, guidance, heading_sp - yaw)
 
         alloc = self._allocation
         n_range = alloc.yaw_moment_range

@@ -17,6 +17,11 @@ Control*, 2011, §10.3.2):
 The vessel switches to the next waypoint once it is inside the acceptance
 radius of the active one. After the last waypoint :attr:`finished` is True
 and the desired heading stays the last leg's direction.
+
+For the speed loop the guidance also tells how far the active waypoint is
+(:attr:`distance_to_waypoint` [m]) and how much the path turns there
+(:attr:`turn_at_waypoint` [rad]: the angle between the active leg and the
+next one, π at the last waypoint, where the vessel stops).
 A lookahead of about 1.5-3 boat lengths gives smooth convergence.
 """
 
@@ -81,6 +86,7 @@ class LineOfSightGuidance:
         self._index = 0
         self._leg_angle = 0.0
         self._cross_track = 0.0
+        self._distance = math.inf
 
     @property
     def waypoints(self) -> tuple[tuple[float, float], ...]:
@@ -112,6 +118,25 @@ class LineOfSightGuidance:
         """Cross-track error of the last update [m] (positive: left of the leg)."""
         return self._cross_track
 
+    @property
+    def distance_to_waypoint(self) -> float:
+        """Distance from the last update's position to the active waypoint [m] (0 when finished)."""
+        return self._distance
+
+    @property
+    def turn_at_waypoint(self) -> float:
+        """How much the path turns at the active waypoint [rad], in [0, π]: π at the last (the vessel stops)."""
+        k = self._index
+        if k + 1 >= len(self._waypoints) or self._leg_start is None:
+            return math.pi
+        (sx, sy), (wx, wy), (nx, ny) = self._leg_start, self._waypoints[k], self._waypoints[k + 1]
+        return abs(wrap_angle(math.atan2(ny - wy, nx - wx) - math.atan2(wy - sy, wx - sx)))
+
+    @property
+    def leg_start(self) -> tuple[float, float] | None:
+        """Where the active leg starts (x, y) [m]: the previous waypoint, or the first position."""
+        return self._leg_start
+
     def update(self, x: float, y: float) -> float:
         """Desired heading ψ_d [rad] in [-π, π) for the vessel at (x, y) [m] (world)."""
         x = check_finite("los.update", "x", x)
@@ -131,6 +156,7 @@ class LineOfSightGuidance:
             self._index += 1
         if self.finished:
             self._cross_track = 0.0
+            self._distance = 0.0
             return wrap_angle(self._leg_angle)
         sx, sy = self._leg_start
         wx, wy = self._waypoints[self._index]
@@ -138,4 +164,5 @@ class LineOfSightGuidance:
         _, e, _ = rotate_inverse(rotation_z(alpha), x - sx, y - sy, 0.0)  # cross-track: left of the leg > 0
         self._leg_angle = alpha
         self._cross_track = e
+        self._distance = math.hypot(wx - x, wy - y)
         return wrap_angle(alpha - math.atan(e / self._lookahead))

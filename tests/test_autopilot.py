@@ -246,3 +246,60 @@ def test_from_params_rejects_non_axial_thrusters() -> None:
 def test_gains_validation() -> None:
     with pytest.raises(ControllerError, match=r"autopilot\.lookahead must be > 0"):
         AutopilotGains(lookahead=0.0)
+
+
+def _cornering(waypoints, position, heading_error=0.0, speed=1.5, **gains):
+    ap = Autopilot(MAPPINGS, LATERAL, HYDRO, AutopilotGains(**gains), speed=speed, waypoints=waypoints)
+    g = ap.guidance
+    assert g is not None
+    g.update(0.0, 0.0)  # the first leg starts at the origin
+    g.update(*position)
+    return ap.cornering_speed(speed, g, heading_error)
+
+
+@pytest.mark.parametrize(("turn_deg", "expected"), [(90.0, 0.5), (180.0, 0.5), (45.0, 1.0), (0.0, 1.5)])
+def test_the_speed_comes_down_into_a_corner_in_proportion_to_its_turn(turn_deg, expected) -> None:
+    """At the acceptance radius the setpoint is corner_speed for a turn of 90° or more, proportionally less
+    slowing below; slowdown_distance (10 m) before that, the full speed; linear in between."""
+    a = math.radians(turn_deg)
+    wps = [(50.0, 0.0), (50.0 + 20.0 * math.cos(a), 20.0 * math.sin(a))]
+    at_radius = _cornering(wps, (50.0 - 2.5 - 1e-9, 0.0))
+    assert at_radius == pytest.approx(expected)
+    assert _cornering(wps, (50.0 - 12.5, 0.0)) == pytest.approx(1.5)
+    assert _cornering(wps, (50.0 - 7.5, 0.0)) == pytest.approx(0.5 * (1.5 + expected))  # halfway down the ramp
+    assert _cornering(wps, (50.0 - 12.5, 0.0), slowdown_distance=0.0) == pytest.approx(1.5)
+
+
+def test_the_speed_waits_for_the_heading_and_the_last_waypoint_is_a_stop() -> None:
+    wps = [(50.0, 0.0)]  # the last waypoint: a full stop at its radius
+    assert _cornering(wps, (50.0 - 2.5 - 1e-9, 0.0)) == pytest.approx(0.5)
+    far = [(500.0, 0.0), (600.0, 0.0)]
+    assert _cornering(far, (10.0, 0.0), math.radians(30.0)) == pytest.approx(1.5 * math.cos(math.radians(30)) ** 4)
+    assert _cornering(far, (10.0, 0.0), math.radians(-30.0)) == pytest.approx(1.5 * math.cos(math.radians(30)) ** 4)
+    assert _cornering(far, (10.0, 0.0), math.radians(120.0)) == pytest.approx(0.5)  # never below corner_speed
+    assert _cornering(far, (10.0, 0.0), 0.0, speed=0.4) == 0.4  # slower than the corner speed: unchanged
+    ap = Autopilot(MAPPINGS, LATERAL, HYDRO, speed=1.5, waypoints=wps, stop_at_end=False)
+    ap.guidance.update(0.0, 0.0)
+    ap.guidance.update(40.0, 0.0)
+    assert ap.cornering_speed(1.5, ap.guidance, 0.0) == 1.5  # goes on past the last one: no slowing
+
+
+def test_the_crab_angle_steers_the_course_onto_the_leg() -> None:
+    from usv_mujoco.controllers.autopilot import crab_angle
+
+    assert crab_angle(1.0, -0.2) == pytest.approx(math.atan2(-0.2, 1.0))
+    assert crab_angle(1.0, 0.2) == pytest.approx(math.atan2(0.2, 1.0))
+    assert crab_angle(0.5, -2.0) == pytest.approx(-math.radians(30.0))  # limited
+    assert crab_angle(0.5, 2.0) == pytest.approx(math.radians(30.0))
+    assert crab_angle(0.1, 0.5) == 0.0  # too slow to tell a course
+    # sliding to starboard (v < 0) on a leg along +x: the heading setpoint turns to port by β
+    ap = Autopilot(MAPPINGS, LATERAL, HYDRO, speed=1.5, waypoints=[(100.0, 0.0)])
+    ap.commands(0.0, 0.0, 0.0, 0.0, 1.0, -0.2, 0.0)
+    assert ap.last.heading_setpoint == pytest.approx(-math.atan2(-0.2, 1.0))
+
+
+def test_corner_gains_are_checked() -> None:
+    with pytest.raises(ControllerError, match="corner_speed"):
+        AutopilotGains(corner_speed=-0.1)
+    with pytest.raises(ControllerError, match="slowdown_distance"):
+        AutopilotGains(slowdown_distance=float("nan"))

@@ -102,3 +102,21 @@ def test_distance_validation() -> None:
         LineOfSightGuidance([(1.0, 1.0)], lookahead=0.0, acceptance_radius=1.0)
     with pytest.raises(ControllerError, match=r"los\.acceptance_radius must be > 0"):
         LineOfSightGuidance([(1.0, 1.0)], lookahead=1.0, acceptance_radius=-1.0)
+
+
+def test_distance_and_turn_at_the_active_waypoint() -> None:
+    los = LineOfSightGuidance([(10.0, 0.0), (10.0, 10.0), (20.0, 20.0)], lookahead=4.0, acceptance_radius=1.0,
+                              start=(0.0, 0.0))  # fmt: skip
+    los.update(4.0, 3.0)
+    assert los.distance_to_waypoint == pytest.approx(math.hypot(6.0, 3.0))
+    assert los.turn_at_waypoint == pytest.approx(math.pi / 2)  # east, then north
+    assert los.leg_start == (0.0, 0.0)
+    los.update(10.0, 9.5)
+    assert los.active_index == 2  # past the first along its leg, inside the second's radius: on to the third
+    los = LineOfSightGuidance([(10.0, 0.0), (0.0, 0.0)], lookahead=4.0, acceptance_radius=1.0, start=(0.0, 0.0))
+    los.update(5.0, 0.0)
+    assert los.turn_at_waypoint == pytest.approx(math.pi)  # straight back
+    los.update(9.5, 0.0)
+    assert los.active_index == 1 and los.turn_at_waypoint == pytest.approx(math.pi)  # the last: a stop
+    los.update(0.5, 0.0)
+    assert los.finished and los.distance_to_waypoint == 0.0

@@ -132,3 +132,25 @@ def test_itae_needs_two_samples_with_a_setpoint():
     assert itae([0.0, 2.0], [0.0, 0.0], 1.0) == pytest.approx(2.0)  # trapezoid of (0, 2 s · 1) over 2 s
     with pytest.raises(MetricsError, match="at least two samples"):
         itae([0.0, 2.0], [0.0, 0.0], [np.nan, 1.0])
+
+
+def test_cross_track_of_a_square_flown_off_its_legs() -> None:
+    """A track 1 m outside each leg of a square, 4 m off at the start of the second leg (the turn in):
+    max 4 m, beyond the first 10 m 1 m, RMS from the samples; samples of no leg are left out."""
+    from usv_mujoco.metrics import cross_track
+
+    wps = [(30.0, 0.0), (30.0, 30.0)]
+    s = np.linspace(0.0, 30.0, 301)
+    x = np.r_[s, 31.0 + np.where(s < 5.0, 3.0, 0.0), [99.0]]
+    y = np.r_[np.full_like(s, -1.0), s, [99.0]]
+    leg = np.r_[np.zeros_like(s), np.ones_like(s), [2.0]]
+    y[:1] = 0.0  # the first leg starts at the first position on it
+    r = cross_track(x, y, leg, wps)
+    first, second = r["legs"]
+    assert first["from"] == [0.0, 0.0] and second["from"] == [30.0, 0.0] and second["length_m"] == 30.0
+    assert first["max_m"] == pytest.approx(1.0) and first["max_beyond_turn_m"] == pytest.approx(1.0)
+    assert second["max_m"] == pytest.approx(4.0) and second["max_beyond_turn_m"] == pytest.approx(1.0)
+    e2 = np.where(s < 5.0, 4.0, 1.0)
+    assert second["rms_m"] == pytest.approx(math.sqrt(np.mean(e2**2)))
+    assert r["max_m"] == pytest.approx(4.0) and r["max_beyond_turn_m"] == pytest.approx(1.0)
+    assert cross_track(x, y, np.full_like(x, 7.0), wps)["legs"] == []

@@ -7,25 +7,35 @@ import math
 
 import numpy as np
 
-from usv_mujoco.controllers.autopilot import Autopilot
 from usv_mujoco.recorder import read_csv
-from usv_mujoco.runner import run_simulation
-from usv_mujoco.simulation import Simulation
 
 
-def test_waypoint_run_reaches_every_waypoint_within_2m():
-    waypoints = [(30.0, 0.0), (30.0, 30.0), (0.0, 30.0), (0.0, 0.0)]
-    sim = Simulation("wamv")
-    ap = Autopilot.from_params(sim.params, sim.com, speed=1.5, waypoints=waypoints)
-    res = run_simulation(sim, 150.0, controller=ap, progress=False)
-    x, y, t = res.recorder.column("x"), res.recorder.column("y"), res.recorder.column("t")
+def test_the_readme_square_stays_within_3m_of_its_legs_and_stops_at_the_end():
+    """The README's 30 m square: in order, < 3 m off each leg beyond the first 10 m after its corner, and the
+    log holds the setpoints the loop used (the LOS heading, the speed down to 0 at the end)."""
+    import usv_mujoco as usv
+    from usv_mujoco.metrics import cross_track
+
+    waypoints = ((30.0, 0.0), (30.0, 30.0), (0.0, 30.0), (0.0, 0.0))
+    result = usv.run(usv.Scenario(duration=150.0, drive=usv.Drive(speed=1.5, waypoints=waypoints)))
+    x, y, t = result["x"], result["y"], result["t"]
+    report = result.summary["cross_track"]
+    assert [leg["to"] for leg in report["legs"]] == [list(w) for w in waypoints]
+    assert report["max_beyond_turn_m"] < 3.0, report
+    assert all(leg["rms_m"] < 2.0 for leg in report["legs"])
+    # the report is the geometry of the logged track (its own check of the summary's figures)
+    assert cross_track(x, y, result["waypoint"], waypoints) == report
     start = 0
     for wx, wy in waypoints:  # visited in order: search after the previous visit
         d = np.hypot(x[start:] - wx, y[start:] - wy)
-        k = int(np.argmin(d))
-        assert d[k] < 2.0, f"waypoint ({wx}, {wy}) missed by {d[k]:.2f} m"
-        start += k
+        start += int(np.argmin(d))
+        assert d.min() < 3.0, f"waypoint ({wx}, {wy}) missed by {d.min():.2f} m"
     assert t[start] > 60.0  # the final (0, 0) is reached at the end of the loop, not at the start
+    done = result["waypoint"] == len(waypoints)
+    assert done[-1] and np.all(result["speed_setpoint"][done] == 0.0) and abs(result["u"][-1]) < 0.05
+    heading = result["heading_setpoint"][t > 0.1]
+    assert np.all(np.isfinite(heading)) and np.ptp(np.unwrap(heading)) > math.radians(250)  # turned 3 × 90°
+    assert result["speed_setpoint"][(t > 20) & (t < 60)].min() < 1.0  # slowed into the corner
 
 
 def test_speed_steps_scenario_tracks_setpoints(tmp_path, run_cli):

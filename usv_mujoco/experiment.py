@@ -383,9 +383,22 @@ def closed_loop(sim: Simulation, sc: Scenario, design=None):
     controller = SetpointSchedule(autopilot, speed_steps, heading_steps)
     report = ScenarioReport(speed_steps, heading_steps, waypoints)
 
-    def values(t: float) -> tuple[float, float]:
-        sp = autopilot.speed_setpoint
-        hd = autopilot.heading_setpoint
-        return (float("nan") if sp is None else sp, float("nan") if hd is None else hd)
+    nan = float("nan")
 
-    return controller, ("speed_setpoint", "heading_setpoint"), values, report
+    def setpoints() -> tuple[float, float]:
+        """The setpoints the autopilot last used (LOS heading, cornering speed, 0 at the end), else as set."""
+        step = autopilot.last
+        sp, hd = (autopilot.speed_setpoint, autopilot.heading_setpoint) if step is None else (
+            step.speed_setpoint, step.heading_setpoint)  # fmt: skip
+        return (nan if sp is None else sp, nan if hd is None else hd)
+
+    if not waypoints:
+        return controller, ("speed_setpoint", "heading_setpoint"), lambda t: setpoints(), report
+
+    def with_guidance(t: float) -> tuple[float, float, float, float]:
+        g = autopilot.guidance
+        if g is None or autopilot.last is None:
+            return (*setpoints(), nan, 0.0)
+        return (*setpoints(), g.cross_track_error if not g.finished else nan, float(g.active_index))
+
+    return controller, ("speed_setpoint", "heading_setpoint", "cross_track_error", "waypoint"), with_guidance, report

@@ -32,7 +32,7 @@ import numpy as np
 from usv_mujoco.errors import UsvError
 from usv_mujoco.frames import rotate_inverse, rotation_z
 
-__all__ = ["MetricsError", "itae", "rms_error_after", "step_metrics"]
+__all__ = ["MetricsError", "cross_track", "itae", "rms_error_after", "step_metrics"]
 
 
 class MetricsError(UsvError, ValueError):
@@ -216,6 +216,53 @@ def itae(t: object, y: object, setpoint: object) -> float:
     f = (ta - t_step) * np.abs(ya - sp)
     same = ~change[1:]  # an interval that starts a new step is its first sample's, weight 0 at the change
     return float(np.sum((0.5 * (f[1:] + f[:-1]) * np.diff(ta))[same]))
+
+
+# ------------------------------------------------- waypoint following
+#: the first stretch of a leg after its corner [m], left out of ``max_beyond_turn_m`` (the turn onto the leg)
+TURN_IN_DISTANCE = 10.0
+
+
+def cross_track(x, y, leg, waypoints, turn_in: float = TURN_IN_DISTANCE) -> dict:
+    """How far a track stayed off the legs between waypoints [m].
+
+    Args:
+        x, y: world positions [m], one per sample, uniform in time.
+        leg: per sample, the index k of the waypoint being approached (the guidance's); leg k runs from
+            waypoint k − 1 (for k = 0: the first position on it) to waypoint k; samples with any other index
+            (finished, before the guidance) are left out.
+        waypoints: the (x, y) waypoints [m].
+        turn_in: the stretch after each corner [m] left out of ``max_beyond_turn_m``.
+
+    Returns:
+        ``legs``: per leg, ``from``, ``to`` [m], ``length_m``, ``max_m`` (largest |cross-track error|),
+        ``rms_m`` (root mean square over its samples) and ``max_beyond_turn_m`` (largest beyond the first
+        ``turn_in`` metres along the leg; None on a leg no longer than that), and the same three over all
+        legs; ``turn_in_m``. Cross-track error: the distance from the line through the leg.
+    """
+    x, y, leg = (np.asarray(v, float) for v in (x, y, leg))
+    legs, every, beyond = [], [], []
+    for k, (wx, wy) in enumerate(waypoints):
+        on = leg == k
+        if not np.any(on):
+            continue
+        sx, sy = (float(x[on][0]), float(y[on][0])) if k == 0 else waypoints[k - 1]
+        length = math.hypot(wx - sx, wy - sy)
+        if length == 0.0:
+            continue
+        along, across, _ = rotate_inverse.py_func(rotation_z(math.atan2(wy - sy, wx - sx)), x[on] - sx, y[on] - sy, 0.0)
+        e = np.abs(across)
+        past = e[along > turn_in]
+        legs.append({"from": [sx, sy], "to": [float(wx), float(wy)], "length_m": length, "max_m": float(e.max()),
+                     "rms_m": float(np.sqrt(np.mean(e**2))),
+                     "max_beyond_turn_m": float(past.max()) if past.size else None})  # fmt: skip
+        every.append(e)
+        beyond.append(past)
+    if not legs:
+        return {"legs": [], "max_m": None, "rms_m": None, "max_beyond_turn_m": None, "turn_in_m": turn_in}
+    e, past = np.concatenate(every), np.concatenate(beyond)
+    return {"legs": legs, "max_m": float(e.max()), "rms_m": float(np.sqrt(np.mean(e**2))),
+            "max_beyond_turn_m": float(past.max()) if past.size else None, "turn_in_m": turn_in}  # fmt: skip
 
 
 # ------------------------------------------------- IMO manoeuvring figures

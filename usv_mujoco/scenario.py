@@ -179,7 +179,9 @@ class AutopilotSpec:
     inertia feed-forward on or off); speed_reference_time: the setpoint reference model's time constant [s]
     (0: the PID acts on the raw setpoint, the seed's plain PID); heading_kp [N m per rad],
     heading_ki [N m per rad s], heading_kd [N m s per rad], yaw_rate_damping [N m s/rad];
-    lookahead and acceptance_radius of the LOS guidance [m].
+    lookahead and acceptance_radius of the LOS guidance [m]; corner_speed [m/s] and slowdown_distance [m]:
+    the speed at a waypoint where the path turns 90° or more, and how far before it the speed starts to
+    come down (0: no slowing).
     """
 
     speed_kp: float | None = None
@@ -193,6 +195,8 @@ class AutopilotSpec:
     yaw_rate_damping: float | None = None
     lookahead: float | None = None
     acceptance_radius: float | None = None
+    corner_speed: float | None = None
+    slowdown_distance: float | None = None
 
     def __post_init__(self) -> None:
         if self.speed_feed_forward is not None and not isinstance(self.speed_feed_forward, bool):
@@ -226,6 +230,8 @@ class AutopilotSpec:
                             yaw_rate_damping=pick("yaw_rate_damping", g.heading.yaw_rate_damping)),
             lookahead=pick("lookahead", g.lookahead),
             acceptance_radius=pick("acceptance_radius", g.acceptance_radius),
+            corner_speed=pick("corner_speed", g.corner_speed),
+            slowdown_distance=pick("slowdown_distance", g.slowdown_distance),
         )  # fmt: skip
 
 

@@ -22,7 +22,7 @@ import numpy as np
 from usv_mujoco.controllers.autopilot import Autopilot
 from usv_mujoco.errors import UsvError
 from usv_mujoco.frames import wrap_angle
-from usv_mujoco.metrics import rms_error_after, step_metrics
+from usv_mujoco.metrics import cross_track, rms_error_after, step_metrics
 from usv_mujoco.output import save_figure
 from usv_mujoco.recorder import Recorder
 from usv_mujoco.scenario import MAX_WAYPOINT_COORDINATE
@@ -145,6 +145,8 @@ class ScenarioReport:
                 visits.append({"x": wx, "y": wy, "closest_approach": float(d[k]), "time": float(t[start + k])})
                 start += k
             out["waypoints"] = visits
+            if "waypoint" in rec.index:
+                out["cross_track"] = cross_track(x, yy, rec.column("waypoint"), self.waypoints)
         cmd_cols = [c for c in rec.columns if c.startswith("cmd_")]
         out["max_abs_command"] = float(max(np.max(np.abs(rec.column(c))) for c in cmd_cols)) if cmd_cols else 0.0
         return out
