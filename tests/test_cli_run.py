@@ -242,7 +242,7 @@ def test_default_dt_does_not_warn(tmp_path: Path, capfd: pytest.CaptureFixture) 
     assert captured.err == ""
     summary = json.loads(captured.out)  # stdout is only the JSON
     assert summary["interrupted"] is False and summary["error"] is None and summary["exit_status"] == 0
-    assert summary["steps"] == 50 and summary["log_every"] == 1
+    assert summary["steps"] == 50 and summary["log_every"] == 5  # by default a row per 0.02 s control period
 
 
 def test_log_every_thins_the_log(tmp_path: Path, capfd: pytest.CaptureFixture) -> None:
@@ -314,6 +314,7 @@ def test_very_long_runs_are_thinned_to_a_million_rows_with_a_warning(capsys: pyt
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         assert thinning(MAX_LOG_ROWS, 0.004) == 1
+        assert thinning(4 * MAX_LOG_ROWS, 0.004, every=5) == 5  # a row per control period is thin enough
         assert caught == []
         assert thinning(43_200_000, 0.004) == 44  # 48 h at 4 ms
     assert [w.category for w in caught] == [UsvWarning]

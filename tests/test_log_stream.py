@@ -24,7 +24,7 @@ def test_the_streamed_log_is_byte_identical_to_the_log_written_at_once(tmp_path:
     result = prepare(scenario).run(log_path=tmp_path / "log.csv")
     result.recorder.write_csv(tmp_path / "at_once.csv")
     assert (tmp_path / "log.csv").read_bytes() == (tmp_path / "at_once.csv").read_bytes()
-    assert len(read_csv(tmp_path / "log.csv")["t"]) == result.recorder.n == 501
+    assert len(read_csv(tmp_path / "log.csv")["t"]) == result.recorder.n == 101  # a row per control period
     assert not list(tmp_path.glob(".*.tmp"))
 
 

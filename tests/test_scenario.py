@@ -105,9 +105,10 @@ def test_run_api_returns_arrays_and_a_summary():
     result = usv_mujoco.run(Scenario(duration=3.0, drive=Drive(commands=(("left", 0.6), ("right", 0.6)))))
     assert result.exit_status == 0 and not result.interrupted
     t, u = result["t"], result["u"]
-    assert isinstance(u, np.ndarray) and len(t) == len(u) == round(3.0 / 0.004) + 1
+    assert isinstance(u, np.ndarray) and len(t) == len(u) == round(3.0 / 0.02) + 1  # a row per 0.02 s
+    assert np.allclose(np.diff(t), 0.02)
     assert u[-1] > 0.5 and result.summary["final"]["u"] == pytest.approx(u[-1])
-    assert result.scenario.dt == 0.004 and result.scenario.log_every == 1
+    assert result.scenario.dt == 0.004 and result.scenario.log_every == 5
     with pytest.raises(KeyError, match="no column 'speed'"):
         result["speed"]
 

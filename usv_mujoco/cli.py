@@ -505,7 +505,9 @@ def build_parser() -> argparse.ArgumentParser:
         type=positive_int,
         default=None,
         metavar="N",
-        help="log every N-th step (default 1; runs of more than 1e6 steps are thinned to 1e6 rows with a warning)",
+        help="log every N-th step (default: a row per control period, 0.02 s = every 5th 4 ms step, what the "
+        "autopilot sees and a plot needs; 1 for every physics step; runs of more than 1e6 rows are thinned with a "
+        "warning)",
     )
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")

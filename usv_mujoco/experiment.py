@@ -33,7 +33,7 @@ __all__ = ["DEFAULT_CONTROL_PERIOD", "MAX_LOG_ROWS", "Prepared", "Result", "prep
 
 #: autopilot period of closed-loop runs [s] (50 Hz)
 DEFAULT_CONTROL_PERIOD = 0.02
-#: most rows kept for log.csv when log_every is not given (about 170 MB)
+#: most rows kept for log.csv when log_every is not given (about 170 MB); by default a row per control period
 MAX_LOG_ROWS = 1_000_000
 #: surge speed of a waypoint run that sets none [m/s]
 DEFAULT_WAYPOINT_SPEED = 1.5
@@ -252,7 +252,6 @@ def prepare(scenario: Scenario, vessel=None) -> Prepared:
     check_thruster_inputs(sim.params, commands, dict(sc.drive.angles_deg))
     check_gusts(sim)
     n_steps = int(math.floor(sc.duration / sim.dt + 0.5))
-    record_every = sc.log_every if sc.log_every is not None else thinning(n_steps, sim.dt)
 
     controller, extra_columns, extra_values, report = None, (), None, None
     schedule = command_schedule(sim, sc) if sc.drive.command_schedule else None
@@ -272,6 +271,11 @@ def prepare(scenario: Scenario, vessel=None) -> Prepared:
             f"(dt should be at most period/50); suggest --dt {dt_hint:.4f} or less"
         )
     control_every = max(1, int(round(control_period / sim.dt))) if control_period else 1
+    if sc.log_every is not None:
+        record_every = sc.log_every
+    else:  # a row per control period (open loop: per default control period), what a person plots
+        log_period = control_period or max(DEFAULT_CONTROL_PERIOD, sim.dt)
+        record_every = thinning(n_steps, sim.dt, max(1, int(round(log_period / sim.dt))))
     resolved = replace(
         sc,
         vessel=replace(sc.vessel, model=resolve_model(sc.vessel.model),
@@ -330,15 +334,15 @@ def check_gusts(sim: Simulation) -> None:
         )
 
 
-def thinning(n_steps: int, dt: float) -> int:
-    """Steps between logged rows when none is asked for: 1, or enough to keep MAX_LOG_ROWS."""
-    every = max(1, -(-n_steps // MAX_LOG_ROWS))
-    if every > 1:
+def thinning(n_steps: int, dt: float, every: int = 1) -> int:
+    """Steps between logged rows: ``every``, or more to keep MAX_LOG_ROWS (with a warning)."""
+    needed = max(1, -(-n_steps // MAX_LOG_ROWS))
+    if needed > every:
         warn(
-            f"{n_steps} steps: logging every {every}th step ({every * dt:g} s) to keep log.csv under "
+            f"{n_steps} steps: logging every {needed}th step ({needed * dt:g} s) to keep log.csv under "
             f"{MAX_LOG_ROWS} rows; set --log-every to choose"
         )
-    return every
+    return max(needed, every)
 
 
 def command_schedule(sim: Simulation, sc: Scenario):

@@ -16,7 +16,7 @@ File format (TOML; every key optional, defaults as in the dataclasses)::
     duration = 60.0            # [s]
     dt = 0.004                 # [s]; omitted: the model's
     control_period = 0.02      # [s] autopilot period
-    log_every = 1              # log every N-th step
+    log_every = 5              # log every N-th step; omitted: a row per control period (0.02 s)
     sensors = false            # sample the VRX 2 IMU, GPS and odometry -> sensors.csv
 
     [vessel]
