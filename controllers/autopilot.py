@@ -91,21 +91,20 @@ class AutopilotGains:
     Attributes:
         speed: surge-speed loop.
         heading: heading loop.
-        lookahead: LOS lookahead distance [m], > 0 (about one hull length: on the 3D
-            WAM-V at 1.5 m/s a 10 m lookahead cut a 90° corner of a 30 m square by 3 m,
-            4 m passes every corner within 1.5 m; see tests/test_scenarios.py).
+        lookahead: LOS lookahead distance [m], > 0 (about 2.5 hull lengths: with the slowing into corners
+            12 m keeps the 3D WAM-V on a 30 m square within 2.1 m of its legs and weaves least, ±18° of
+            heading; 4 m weaved ±50°; tests/test_scenarios.py).
         acceptance_radius: waypoint switching radius [m], > 0.
-        corner_speed: speed setpoint at a waypoint where the path turns ≥ 90° [m/s], ≥ 0 (module docstring;
-            on the 3D WAM-V 0.5 m/s keeps a 30 m square within 1.5 m of its legs, tests/test_scenarios.py).
+        corner_speed: speed setpoint at a waypoint where the path turns ≥ 90° [m/s], ≥ 0 (module docstring).
         slowdown_distance: how far before the acceptance radius the speed starts to come down [m], ≥ 0
             (0: no slowing into corners).
     """
 
     speed: SpeedGains = field(default_factory=SpeedGains)
     heading: HeadingGains = field(default_factory=HeadingGains)
-    lookahead: float = 4.0
+    lookahead: float = 12.0
     acceptance_radius: float = 2.5
-    corner_speed: float = 0.5
+    corner_speed: float = 0.3
     slowdown_distance: float = 10.0
 
     def __post_init__(self) -> None:
@@ -145,14 +144,15 @@ class AutopilotStep(NamedTuple):
 
 #: below this surge speed [m/s] the crab angle is not corrected (atan2 of two small, noisy speeds)
 CRAB_MIN_SPEED = 0.3
-#: the crab-angle correction is limited to this [rad] (30°)
-CRAB_MAX = math.radians(30.0)
+#: the crab-angle correction is limited to this [rad] (10°: the sideslip of a turn is transient, and correcting
+#: more of it made the WAM-V weave across its legs)
+CRAB_MAX = math.radians(10.0)
 #: the speed setpoint is at most U cos(ψ_d − ψ)^POINTING_POWER: 56 % of U at 30° off the desired heading, 25 % at 45°
 POINTING_POWER = 4
 
 
 def crab_angle(u: float, v: float) -> float:
-    """The angle β = atan2(v, u) [rad] between the course and the heading, limited to ±30° (0 below 0.3 m/s)."""
+    """The angle β = atan2(v, u) [rad] between the course and the heading, limited to ±10° (0 below 0.3 m/s)."""
     if u < CRAB_MIN_SPEED:
         return 0.0
     return min(CRAB_MAX, max(-CRAB_MAX, math.atan2(v, u)))

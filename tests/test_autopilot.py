@@ -249,6 +249,7 @@ def test_gains_validation() -> None:
 
 
 def _cornering(waypoints, position, heading_error=0.0, speed=1.5, **gains):
+    gains = {"corner_speed": 0.5, **gains}  # round figures (the default is 0.3 m/s)
     ap = Autopilot(MAPPINGS, LATERAL, HYDRO, AutopilotGains(**gains), speed=speed, waypoints=waypoints)
     g = ap.guidance
     assert g is not None
@@ -278,7 +279,8 @@ def test_the_speed_waits_for_the_heading_and_the_last_waypoint_is_a_stop() -> No
     assert _cornering(far, (10.0, 0.0), math.radians(-30.0)) == pytest.approx(1.5 * math.cos(math.radians(30)) ** 4)
     assert _cornering(far, (10.0, 0.0), math.radians(120.0)) == pytest.approx(0.5)  # never below corner_speed
     assert _cornering(far, (10.0, 0.0), 0.0, speed=0.4) == 0.4  # slower than the corner speed: unchanged
-    ap = Autopilot(MAPPINGS, LATERAL, HYDRO, speed=1.5, waypoints=wps, stop_at_end=False)
+    ap = Autopilot(MAPPINGS, LATERAL, HYDRO, AutopilotGains(corner_speed=0.5), speed=1.5, waypoints=wps,
+                   stop_at_end=False)  # fmt: skip
     ap.guidance.update(0.0, 0.0)
     ap.guidance.update(40.0, 0.0)
     assert ap.cornering_speed(1.5, ap.guidance, 0.0) == 1.5  # goes on past the last one: no slowing
@@ -287,15 +289,15 @@ def test_the_speed_waits_for_the_heading_and_the_last_waypoint_is_a_stop() -> No
 def test_the_crab_angle_steers_the_course_onto_the_leg() -> None:
     from usv_mujoco.controllers.autopilot import crab_angle
 
-    assert crab_angle(1.0, -0.2) == pytest.approx(math.atan2(-0.2, 1.0))
-    assert crab_angle(1.0, 0.2) == pytest.approx(math.atan2(0.2, 1.0))
-    assert crab_angle(0.5, -2.0) == pytest.approx(-math.radians(30.0))  # limited
-    assert crab_angle(0.5, 2.0) == pytest.approx(math.radians(30.0))
+    assert crab_angle(1.0, -0.1) == pytest.approx(math.atan2(-0.1, 1.0))
+    assert crab_angle(1.0, 0.1) == pytest.approx(math.atan2(0.1, 1.0))
+    assert crab_angle(0.5, -2.0) == pytest.approx(-math.radians(10.0))  # limited
+    assert crab_angle(0.5, 2.0) == pytest.approx(math.radians(10.0))
     assert crab_angle(0.1, 0.5) == 0.0  # too slow to tell a course
     # sliding to starboard (v < 0) on a leg along +x: the heading setpoint turns to port by β
     ap = Autopilot(MAPPINGS, LATERAL, HYDRO, speed=1.5, waypoints=[(100.0, 0.0)])
-    ap.commands(0.0, 0.0, 0.0, 0.0, 1.0, -0.2, 0.0)
-    assert ap.last.heading_setpoint == pytest.approx(-math.atan2(-0.2, 1.0))
+    ap.commands(0.0, 0.0, 0.0, 0.0, 1.0, -0.1, 0.0)
+    assert ap.last.heading_setpoint == pytest.approx(-math.atan2(-0.1, 1.0))
 
 
 def test_corner_gains_are_checked() -> None:

@@ -264,6 +264,7 @@ def prepare(scenario: Scenario, vessel=None) -> Prepared:
             control_period = max(DEFAULT_CONTROL_PERIOD, sim.dt)
         elif control_period < sim.dt * 0.999:
             raise UsvError(f"control_period must be in [dt = {sim.dt:g}, 1] s, got {control_period}")
+    extra_columns, extra_values = with_environment_columns(sim, extra_columns, extra_values)
     period, dt_hint = sim.stability_hint()
     if sim.dt > dt_hint:
         warn(
@@ -332,6 +333,32 @@ def check_gusts(sim: Simulation) -> None:
         raise UsvError(
             f"--wind: gust correlation time TAU = {wind.gust_tau:g} s must be at least 2 dt = {2 * sim.dt:g} s"
         )
+
+
+def with_environment_columns(sim: Simulation, columns: tuple[str, ...], values):
+    """The log's columns and values with the environment the hull feels, where there is one to log.
+
+    ``wind_speed`` [m/s]: the wind with its gusts (the direction is the scenario's, constant);
+    ``wave_elevation`` [m]: the water surface at base_link's x, y (0 in calm water). The current is constant.
+    """
+    env = sim.environment
+    wind, waves = env.wind is not None and env.wind.speed > 0.0, env.waves is not None
+    if not (wind or waves):
+        return columns, values
+    names = (("wind_speed",) if wind else ()) + (("wave_elevation",) if waves else ())
+    qa = sim.qpos_address
+
+    def environment(t: float) -> tuple[float, ...]:
+        out: tuple[float, ...] = ()
+        if wind:  # the kernel's wind of the last step (before the first: the mean, its gust starts at 0)
+            out = (float(math.hypot(sim.wind_world[0], sim.wind_world[1]) if sim.steps else env.wind.speed),)
+        if waves:
+            out += (float(sim.elevation(float(sim.data.qpos[qa]), float(sim.data.qpos[qa + 1]), sim.time)),)
+        return out
+
+    if values is None:
+        return columns + names, environment
+    return columns + names, lambda t: (*values(t), *environment(t))
 
 
 def thinning(n_steps: int, dt: float, every: int = 1) -> int:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -12,6 +11,7 @@ import numpy as np
 from usv_mujoco import output
 from usv_mujoco.frames import wrap_angle
 from usv_mujoco.recorder import STATE_COLUMNS, Recorder
+from usv_mujoco.run_plots import MIN_SPANS, hold_span
 
 
 def clean_json(value: Any) -> Any:
@@ -65,111 +65,6 @@ def run_summary(rec: Recorder, thruster_names: tuple[str, ...]) -> dict[str, Any
     return out
 
 
-def _figure(nrows: int, title: str):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(nrows, 1, figsize=(9, 2.6 * nrows), sharex=nrows > 1, squeeze=False)
-    fig.suptitle(title)
-    return fig, axes[:, 0]
-
-
-def _save(fig, path: Path) -> None:
-    fig.tight_layout()
-    output.save_figure(fig, path, dpi=90)
-
-
-def plot_run(
-    rec: Recorder,
-    thruster_names: tuple[str, ...],
-    out_dir: Path,
-    title: str = "",
-    should_stop: Callable[[], bool] = lambda: False,
-) -> list[Path]:
-    """Write track.png, speeds.png, attitude.png, thrust.png; returns the paths written.
-
-    ``should_stop`` is asked before each figure; when it says True the rest are skipped.
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    t = rec.column("t")
-    paths = []
-
-    if should_stop():
-        return paths
-    fig, ax = plt.subplots(figsize=(7, 6))
-    ax.plot(rec.column("x"), rec.column("y"), lw=1.5)
-    ax.plot(rec.column("x")[:1], rec.column("y")[:1], "go", label="start")
-    ax.plot(rec.column("x")[-1:], rec.column("y")[-1:], "rs", label="end")
-    ax.set_xlabel("x (east) [m]")
-    ax.set_ylabel("y (north) [m]")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.grid(True, alpha=0.3)
-    ax.legend()
-    ax.set_title(f"Track {title}".strip())
-    paths.append(out_dir / "track.png")
-    _save(fig, paths[-1])
-
-    if should_stop():
-        return paths
-    fig, axes = _figure(3, f"Body velocities {title}".strip())
-    axes[0].plot(t, rec.column("u"), label="u")
-    if "speed_setpoint" in rec.index:
-        axes[0].plot(t, rec.column("speed_setpoint"), "k--", label="setpoint")
-    axes[0].set_ylabel("surge u [m/s]")
-    axes[1].plot(t, rec.column("v"))
-    axes[1].set_ylabel("sway v [m/s]")
-    axes[2].plot(t, rec.column("r"))
-    axes[2].set_ylabel("yaw rate r [rad/s]")
-    axes[2].set_xlabel("t [s]")
-    for a in axes:
-        a.grid(True, alpha=0.3)
-    axes[0].legend()
-    paths.append(out_dir / "speeds.png")
-    _save(fig, paths[-1])
-
-    if should_stop():
-        return paths
-    fig, axes = _figure(4, f"Attitude and heave {title}".strip())
-    axes[0].plot(t, np.degrees(rec.column("roll")))
-    axes[0].set_ylabel("roll [deg]")
-    axes[1].plot(t, np.degrees(rec.column("pitch")))
-    axes[1].set_ylabel("pitch [deg]")
-    axes[2].plot(t, np.degrees(rec.column("yaw")), label="yaw")
-    if "heading_setpoint" in rec.index:
-        axes[2].plot(t, np.degrees(rec.column("heading_setpoint")), "k--", label="setpoint")
-        axes[2].legend()
-    axes[2].set_ylabel("yaw [deg]")
-    axes[3].plot(t, rec.column("z"))
-    axes[3].set_ylabel("z [m]")
-    axes[3].set_xlabel("t [s]")
-    for a in axes:
-        a.grid(True, alpha=0.3)
-    paths.append(out_dir / "attitude.png")
-    _save(fig, paths[-1])
-
-    if should_stop():
-        return paths
-    fig, axes = _figure(2, f"Thruster commands and thrust {title}".strip())
-    for n in thruster_names:
-        axes[0].plot(t, rec.column(f"cmd_{n}"), label=n)
-        axes[1].plot(t, rec.column(f"thrust_{n}"), label=n)
-    axes[0].set_ylabel("command [-]")
-    axes[1].set_ylabel("thrust [N]")
-    axes[1].set_xlabel("t [s]")
-    for a in axes:
-        a.grid(True, alpha=0.3)
-        a.legend()
-    paths.append(out_dir / "thrust.png")
-    _save(fig, paths[-1])
-    return paths
-
-
 def plot_comparison(a: Recorder, b: Recorder, maneuver: str, out_dir: Path) -> Path:
     """``comparison.png``: the MuJoCo log ``a`` against the 3-DOF log ``b`` of one maneuver."""
     import matplotlib
@@ -189,27 +84,34 @@ def plot_comparison(a: Recorder, b: Recorder, maneuver: str, out_dir: Path) -> P
     ax.set_ylabel("y [m]")
     ax.legend()
     ax.set_title("track")
-    for i, (c, label) in enumerate((("u", "u [m/s]"), ("v", "v [m/s]"), ("r", "r [rad/s]"))):
+    for i, (c, label, scale) in enumerate((("u", "surge u [m/s]", 1.0), ("v", "sway v [m/s]", 1.0),
+                                           ("r", "yaw rate r [deg/s]", math.degrees(1.0)))):  # fmt: skip
         ax = fig.add_subplot(3, 2, 2 + i)
-        ax.plot(t, a.column(c)[:n], label="MuJoCo")
-        ax.plot(t, b.column(c)[:n], "--", label="3-DOF")
+        ax.plot(t, scale * a.column(c)[:n], label="MuJoCo")
+        ax.plot(t, scale * b.column(c)[:n], "--", label="3-DOF")
+        hold_span(ax, scale * a.column(c)[:n], scale * b.column(c)[:n], span=MIN_SPANS[c])
         ax.set_ylabel(label)
         ax.set_xlabel("t [s]")
     ax = fig.add_subplot(3, 2, 5)
     ax.plot(t, np.degrees(np.unwrap(a.column("yaw")[:n])), label="MuJoCo")
     ax.plot(t, np.degrees(np.unwrap(b.column("yaw")[:n])), "--", label="3-DOF")
-    ax.set_ylabel("heading [deg]")
+    hold_span(ax, np.degrees(np.unwrap(a.column("yaw")[:n])), span=MIN_SPANS["yaw"])
+    ax.set_ylabel("heading [deg, unwrapped]")
     ax.set_xlabel("t [s]")
     ax = fig.add_subplot(3, 2, 6)
     err = np.hypot(a.column("x")[:n] - b.column("x")[:n], a.column("y")[:n] - b.column("y")[:n])
-    ax.plot(t, 100 * err, label="position error [cm]")
-    ax.plot(
-        t,
-        np.degrees(np.abs(np.vectorize(wrap_angle)(a.column("yaw")[:n] - b.column("yaw")[:n]))) * 100,
-        label="heading error [0.01 deg]",
-    )
+    heading_err = np.degrees(np.abs(np.vectorize(wrap_angle)(a.column("yaw")[:n] - b.column("yaw")[:n])))
+    ax.plot(t, 100 * err, color="tab:blue")
+    ax.set_ylabel("position error [cm]", color="tab:blue")
+    ax.tick_params(axis="y", colors="tab:blue")
+    hold_span(ax, 100 * err, span=1.0)
+    twin = ax.twinx()
+    twin.plot(t, heading_err, color="tab:red", ls="--")
+    twin.set_ylabel("heading error [deg]", color="tab:red")
+    twin.tick_params(axis="y", colors="tab:red")
+    hold_span(twin, heading_err, span=0.1)
     ax.set_xlabel("t [s]")
-    ax.legend()
+    ax.set_title("MuJoCo − 3-DOF: position (left), heading (right, dashed)")
     for axis in fig.axes:
         axis.grid(True, alpha=0.3)
     fig.tight_layout()

@@ -30,13 +30,14 @@ def write_run_outputs(result, out: Path) -> None:
 
 def write_plots(result, out: Path, stop) -> None:
     """The run's PNG plots; a signal while they are drawn skips the rest (the log is already written)."""
-    from usv_mujoco.reports import plot_run
+    from usv_mujoco.run_plots import RunContext, plot_run
 
     rec = result.recorder
     try:
-        plot_run(rec, result.simulation.thrusters.names, out, should_stop=lambda: stop.repeated)
+        context = RunContext.of(result)
+        plot_run(rec, result.simulation.thrusters.names, out, context, should_stop=lambda: stop.repeated)
         if result.report is not None and not stop.repeated:
-            result.report.plot(rec, out)
+            result.report.plot(rec, out, context)
         if result.readings and not stop.repeated:
             from usv_mujoco.sensor_log import plot_sensors
 

@@ -151,30 +151,34 @@ class ScenarioReport:
         out["max_abs_command"] = float(max(np.max(np.abs(rec.column(c))) for c in cmd_cols)) if cmd_cols else 0.0
         return out
 
-    def plot(self, rec: Recorder, out_dir: Path) -> Path:
-        import matplotlib
+    def plot(self, rec: Recorder, out_dir: Path, context=None) -> Path:
+        """scope.png: the speed against the setpoint the loop used, the commands and the thrust."""
+        from usv_mujoco.run_plots import MIN_SPANS, RunContext, figure_rows, finish_rows, hold_span, legend
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
+        context = context or RunContext()
         t = rec.column("t")
-        fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
-        fig.suptitle("Closed-loop scope: speed, commands, thrust")
-        axes[0].plot(t, rec.column("u"), label="surge speed u")
-        if "speed_setpoint" in rec.index:
-            axes[0].plot(t, rec.column("speed_setpoint"), "k--", label="setpoint")
-        axes[0].set_ylabel("[m/s]")
-        axes[0].legend()
+        fig, axes = figure_rows(3, "Closed-loop scope: speed, commands, thrust", context)
+        u = rec.column("u")
+        axes[0].plot(t, u, label="surge speed u")
+        series = [u]
+        if "speed_setpoint" in rec.index and np.any(np.isfinite(rec.column("speed_setpoint"))):
+            series.append(rec.column("speed_setpoint"))
+            axes[0].plot(t, series[-1], "k--", lw=1, label="setpoint used")
+        axes[0].set_ylabel("surge u [m/s]")
+        hold_span(axes[0], *series, span=MIN_SPANS["u"])
         names = [c[4:] for c in rec.columns if c.startswith("cmd_")]
+        units = {context.command_units.get(n, "-") for n in names}
+        unit = units.pop() if len(units) == 1 else "-, N"
         for n in names:
             axes[1].plot(t, rec.column(f"cmd_{n}"), label=n)
             axes[2].plot(t, rec.column(f"thrust_{n}"), label=n)
-        axes[1].set_ylabel("command [-]")
-        axes[1].legend()
+        axes[1].set_ylabel(f"command [{unit}]")
+        hold_span(axes[1], *(rec.column(f"cmd_{n}") for n in names),
+                  span=MIN_SPANS["command N" if unit == "N" else "command -"])  # fmt: skip
         axes[2].set_ylabel("thrust [N]")
-        axes[2].set_xlabel("t [s]")
-        axes[2].legend()
+        hold_span(axes[2], *(rec.column(f"thrust_{n}") for n in names), span=MIN_SPANS["thrust"])
         for a in axes:
-            a.grid(True, alpha=0.3)
+            legend(a)
+        finish_rows(axes)
         fig.tight_layout()
         return save_figure(fig, out_dir / "scope.png", dpi=90)

@@ -1,0 +1,156 @@
+"""What a run's plots show: no rounding noise at full scale, legends only for drawn lines, headings without
+±180° jumps, the thrusters' own units, the waypoints and legs on the track, the environment over time, and
+a title that says which run it is."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import usv_mujoco as usv
+from usv_mujoco.run_plots import MIN_SPANS, RunContext, describe_run, run_figures
+
+
+@pytest.fixture(autouse=True)
+def _close_figures():
+    yield
+    import matplotlib.pyplot as plt
+
+    plt.close("all")
+
+
+def all_axes(fig):
+    return [*fig.axes, *(child for a in fig.axes for child in a.child_axes)]
+
+
+def figures_of(result):
+    return run_figures(result.recorder, result.simulation.thrusters.names, RunContext.of(result))
+
+
+def panel(fig, ylabel: str):
+    (ax,) = [a for a in fig.axes if a.get_ylabel().startswith(ylabel)]
+    return ax
+
+
+def span(ax) -> float:
+    lo, hi = ax.get_ylim()
+    return hi - lo
+
+
+def legend_texts(ax) -> list[str]:
+    legend = ax.get_legend()
+    return [t.get_text() for t in legend.get_texts()] if legend is not None else []
+
+
+@pytest.fixture(scope="module")
+def straight():
+    """A straight speed step: v, r, roll and yaw are rounding noise (1e-17)."""
+    return usv.run(usv.Scenario(duration=6.0, drive=usv.Drive(speed=1.5)))
+
+
+def test_a_straight_run_draws_its_noise_flat_not_at_full_scale(straight):
+    assert np.ptp(straight["v"]) < 1e-9 and np.ptp(straight["r"]) < 1e-9  # the data really is flat
+    figs = figures_of(straight)
+    for fig_name, label, key in (("speeds.png", "sway v", "v"), ("speeds.png", "yaw rate", "r"),
+                                 ("attitude.png", "roll", "roll"), ("attitude.png", "yaw", "yaw")):  # fmt: skip
+        ax = panel(figs[fig_name], label)
+        assert span(ax) >= MIN_SPANS[key] * 0.999, (fig_name, label, ax.get_ylim())
+        assert ax.yaxis.get_offset_text().get_text() == ""  # no "1e-17 + 0.595" offset labels
+    surge = panel(figs["speeds.png"], "surge")
+    assert span(surge) > 1.5  # a real signal keeps its own scale
+    assert "r [deg/s]" in panel(figs["speeds.png"], "yaw rate").get_ylabel()
+
+
+def test_legends_name_only_what_is_drawn(straight):
+    figs = figures_of(straight)
+    assert np.all(np.isnan(straight["heading_setpoint"]))  # a speed-only run has no heading setpoint...
+    yaw = panel(figs["attitude.png"], "yaw")
+    assert not any("setpoint" in t for t in legend_texts(yaw)) and len(yaw.get_lines()) == 1  # ...and no line
+    assert "setpoint used" in legend_texts(panel(figs["speeds.png"], "surge"))  # the speed setpoint is drawn
+    for fig in figs.values():
+        for ax in fig.axes:
+            labelled = [line.get_label() for line in ax.get_lines() if not line.get_label().startswith("_")]
+            for text in legend_texts(ax):
+                assert text in labelled or text.startswith("track"), (text, labelled)
+
+
+def test_the_heading_is_drawn_without_jumps_through_180_degrees():
+    steps = (usv.SetpointStep(t=0.0, speed=1.0, heading_deg=170.0), usv.SetpointStep(t=25.0, heading_deg=-160.0))
+    result = usv.run(usv.Scenario(duration=45.0, drive=usv.Drive(steps=steps)))
+    assert np.max(np.abs(np.diff(result["yaw"]))) > math.pi  # the log wraps at ±180°
+    yaw = panel(figures_of(result)["attitude.png"], "yaw")
+    assert "unwrapped" in yaw.get_ylabel()
+    lines = yaw.get_lines()
+    assert [line.get_label() for line in lines] == ["yaw", "setpoint used"]
+    heading, setpoint = (np.asarray(line.get_ydata(), float) for line in lines)
+    assert np.max(np.abs(np.diff(heading))) < 5.0  # degrees between rows: continuous
+    jumps = np.abs(np.diff(setpoint))
+    assert np.nanmax(jumps) == pytest.approx(30.0) and np.count_nonzero(jumps > 1.0) == 1  # the step, not 330°
+    assert heading[-1] == pytest.approx(200.0, abs=3.0)  # 170° then 30° further round, through 180°
+    assert setpoint[-1] == pytest.approx(200.0, abs=1e-6)  # the setpoint on the yaw's branch
+
+
+def test_command_units_follow_the_thruster_kind(straight, convert_cached):
+    assert panel(figures_of(straight)["thrust.png"], "command").get_ylabel() == "command [-]"
+    vrx2 = usv.run(usv.Scenario(duration=2.0, vessel=usv.VesselSpec(model=str(convert_cached("vrx2").mjcf_path)),
+                                drive=usv.Drive(speed=1.0)))  # fmt: skip
+    assert RunContext.of(vrx2).command_units == {"left": "N", "right": "N"}
+    assert panel(figures_of(vrx2)["thrust.png"], "command").get_ylabel() == "command [N]"
+
+
+def test_the_track_shows_waypoints_legs_cross_track_and_the_flows():
+    waypoints = ((20.0, 0.0), (20.0, 20.0))
+    result = usv.run(usv.Scenario(
+        duration=40.0, drive=usv.Drive(speed=1.5, waypoints=waypoints),
+        environment=usv.EnvironmentSpec(wind=usv.WindSpec(speed=4.0, direction_deg=30.0),
+                                        current=usv.CurrentSpec(speed=0.2, direction_deg=200.0))))  # fmt: skip
+    fig = figures_of(result)["track.png"]
+    track = fig.axes[0]
+    texts = legend_texts(track)
+    assert {"planned legs", "waypoints", "start", "end"} <= set(texts)
+    legs = next(line for line in track.get_lines() if line.get_label() == "planned legs")
+    assert np.allclose(np.asarray(legs.get_xydata())[1:], waypoints)  # from the start through each waypoint
+    assert any(a.get_ylabel() == "|cross-track error| [m]" for a in all_axes(fig))
+    labels = [t.get_text() for a in fig.axes for t in a.texts]
+    assert "wind 4 m/s → 30°" in labels and "current 0.2 m/s → 200°" in labels
+    assert "cross-track error ≤" in fig.get_suptitle()
+
+
+def test_the_environment_plot_shows_what_the_hull_felt():
+    env = usv.EnvironmentSpec(wind=usv.WindSpec(speed=6.0, direction_deg=90.0, gust_gain=1.0, gust_tau=2.0),
+                              waves=usv.WavesSpec(period=5.0, gain=0.5), seed=3)  # fmt: skip
+    result = usv.run(usv.Scenario(duration=60.0, environment=env, drive=usv.Drive(speed=1.0)))
+    wind = result["wind_speed"]
+    assert wind[0] == 6.0 and wind.mean() == pytest.approx(6.0, abs=0.5)  # the mean and its OU gusts
+    assert np.std(wind) == pytest.approx(1.0, rel=0.35)
+    # the wave elevation logged is the surface at base_link's position at the row's time
+    sim = result.simulation
+    k = len(result["t"]) // 2
+    assert result["wave_elevation"][k] == pytest.approx(sim.elevation(result["x"][k], result["y"][k], result["t"][k]))
+    assert np.ptp(result["wave_elevation"]) > 0.2
+    fig = figures_of(result)["environment.png"]
+    assert [a.get_ylabel() for a in fig.axes] == ["wind [m/s]", "wave elevation [m]"]
+    calm = usv.run(usv.Scenario(duration=1.0))
+    assert "environment.png" not in figures_of(calm) and "wind_speed" not in calm.columns
+    waves_only = usv.run(usv.Scenario(duration=1.0, environment=usv.EnvironmentSpec(waves=usv.WavesSpec(gain=0.3))))
+    assert "wave_elevation" in waves_only.columns and "wind_speed" not in waves_only.columns
+
+
+def test_the_title_says_which_run_it_is():
+    sc = usv.Scenario(name="gusty", environment=usv.EnvironmentSpec(
+        wind=usv.WindSpec(speed=5.0, direction_deg=90.0, gust_gain=1.0), seed=7))  # fmt: skip
+    assert describe_run(sc) == "wamv · scenario gusty · wind 5 m/s towards 90°, gusts 1 m/s over 2 s · seed 7"
+    assert describe_run(usv.Scenario()) == "wamv · calm water"
+
+
+def test_the_comparison_error_panel_has_two_labelled_axes(monkeypatch, tmp_path):
+    from usv_mujoco import output, reports
+
+    captured = []
+    monkeypatch.setattr(output, "save_figure", lambda fig, path, dpi=90: captured.append(fig) or path)
+    a = usv.run(usv.Scenario(duration=3.0, drive=usv.Drive(speed=1.0))).recorder
+    reports.plot_comparison(a, a, "same", tmp_path)
+    labels = {ax.get_ylabel() for ax in captured[0].axes}
+    assert {"position error [cm]", "heading error [deg]"} <= labels
