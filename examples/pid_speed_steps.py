@@ -19,11 +19,10 @@ def main(duration: float = 60.0) -> list[dict]:
     scenario = dataclasses.replace(usv.builtin_scenario("speed-steps"), duration=duration)
     result = usv.run(scenario)
     steps = result.summary.get("speed_tracking", [])
-    steps = steps if isinstance(steps, list) else [steps]
     for s in steps:
         settle = "not settled" if s["settling_time"] is None else f"settles in {s['settling_time']:.2f} s"
         print(f"step to {s['setpoint']:.1f} m/s at t = {s['t_step']:.0f} s: {settle}, "
-              f"overshoot {s['overshoot']:.2f} %")  # fmt: skip
+              f"overshoot {s['overshoot_percent']:.2f} %")  # fmt: skip
     return steps
 
 

@@ -72,7 +72,7 @@ def test_speed_step_meets_targets_with_margin() -> None:
     m = step_metrics(log[:, 0], log[:, 1], 1.5, 0.0, y0=0.0)
     # Targets: settle ±2 % ≤ 10 s, overshoot ≤ 5 %, steady-state error ≤ 0.5 %.
     assert m["settling_time"] is not None and m["settling_time"] <= 7.0
-    assert m["overshoot"] <= 1.0
+    assert m["overshoot_percent"] <= 1.0
     assert abs(m["steady_state_error_percent"]) <= 0.05
     assert np.max(np.abs(log[:, 2])) < 1e-9  # symmetric thrust: no yaw
 
@@ -83,7 +83,7 @@ def test_heading_step_meets_targets_with_margin() -> None:
     m = step_metrics(log[:, 0], log[:, 2], math.pi / 2, 0.0, y0=0.0)
     # Targets: settle ≤ 20 s, overshoot ≤ 5°.
     assert m["settling_time"] is not None and m["settling_time"] <= 14.0
-    overshoot_deg = math.degrees(m["overshoot"] / 100 * math.pi / 2)
+    overshoot_deg = math.degrees(m["overshoot_percent"] / 100 * math.pi / 2)
     assert overshoot_deg <= 1.5
     # Speed is held during the turn (yaw first, but surge recovers).
     assert abs(log[-1, 1] - 1.5) < 0.01
@@ -95,7 +95,7 @@ def test_heading_step_robust_to_yaw_model_errors(i_z: float, n_r: float) -> None
     log = _simulate(ap, 40.0, u0=1.5, i_z=i_z, n_r=n_r)
     m = step_metrics(log[:, 0], log[:, 2], math.pi / 2, 0.0, y0=0.0)
     assert m["settling_time"] is not None and m["settling_time"] <= 20.0
-    assert math.degrees(m["overshoot"] / 100 * math.pi / 2) <= 5.0
+    assert math.degrees(m["overshoot_percent"] / 100 * math.pi / 2) <= 5.0
 
 
 def test_waypoints_are_followed_and_the_boat_stops() -> None:

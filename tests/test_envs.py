@@ -228,8 +228,15 @@ def test_rgb_array_frames_show_the_vessel():
     except UsvError as exc:
         pytest.skip(f"no offscreen OpenGL here: {exc}")
     assert frame.shape == (360, 480, 3) and frame.dtype == np.uint8
-    centre, corner = frame[140:220, 200:280].astype(float), frame[:40, :40].astype(float)
-    assert np.abs(centre.mean(axis=(0, 1)) - corner.mean(axis=(0, 1))).max() > 20  # a hull on the water
+    fleet = env.unwrapped.batch.fleet
+    qpos = fleet.qpos(0)
+    qpos[2] -= 50.0  # the hull far under the water: the same view without it
+    empty = env.render()
+    qpos[2] += 50.0
+    assert np.array_equal(env.render(), frame)
+    centre = np.s_[120:240, 160:320]
+    changed = np.any(np.abs(frame[centre].astype(int) - empty[centre].astype(int)) > 30, axis=2)
+    assert changed.mean() > 0.05, changed.mean()  # a hull on the water, in the middle of the frame
     plain = gym.make("usv_mujoco/StationKeeping-v0", episode_length=2.0)
     plain.reset(seed=0)
     for _ in range(5):  # drawing a frame does not change the run

@@ -29,7 +29,7 @@ def test_pid_speed_steps_example_settles_every_step():
     steps = load("pid_speed_steps").main(duration=60.0)
     assert [s["setpoint"] for s in steps] == [0.5, 1.0, 2.0]
     assert all(s["settling_time"] is not None and s["settling_time"] < 10.0 for s in steps)
-    assert all(s["overshoot"] < 5.0 for s in steps)
+    assert all(s["overshoot_percent"] < 5.0 for s in steps)
 
 
 def test_own_controller_example_holds_its_heading():

@@ -28,7 +28,7 @@ def test_first_order_step(tau: float, amp: float, t_step: float) -> None:
     assert m["rise_time"] == pytest.approx(tau * math.log(9.0), rel=1e-4)
     assert m["settling_time"] == pytest.approx(tau * math.log(50.0), rel=1e-4)
     assert m["settled"] is True
-    assert m["overshoot"] == 0.0
+    assert m["overshoot_percent"] == 0.0
     # Mean of amp·e^(-s/τ) over the last 10 % of the window [t_step, t_end].
     w = t[-1] - t_step
     s0 = 0.9 * w
@@ -44,7 +44,7 @@ def test_underdamped_second_order_overshoot_and_peak_time() -> None:
     phi = math.acos(zeta)
     y = 1 - np.exp(-zeta * w * t) / math.sqrt(1 - zeta**2) * np.sin(wd * t + phi)
     m = step_metrics(t, y, 1.0, 0.0, y0=0.0)
-    assert m["overshoot"] == pytest.approx(100 * math.exp(-zeta * math.pi / math.sqrt(1 - zeta**2)), rel=1e-4)
+    assert m["overshoot_percent"] == pytest.approx(100 * math.exp(-zeta * math.pi / math.sqrt(1 - zeta**2)), rel=1e-4)
     assert m["peak_time"] == pytest.approx(math.pi / wd, abs=2e-3)
     # Settling: the envelope e^(-ζωt)/sqrt(1-ζ²) bounds it from above.
     assert m["settling_time"] < math.log(50 / math.sqrt(1 - zeta**2)) / (zeta * w)

@@ -73,7 +73,7 @@ def test_heading_setpoint_is_world_enu_yaw(tmp_path, run_cli):
     )
     assert r.returncode == 0, r.stderr
     final = json.loads(r.stdout)["final"]
-    assert abs(math.degrees(final["yaw"]) + 45.0) < 1.0
+    assert abs(final["yaw_deg"] + 45.0) < 1.0
     log = read_csv(out / "log.csv")
     course = math.degrees(math.atan2(log["y"][-1] - log["y"][-500], log["x"][-1] - log["x"][-500]))
     assert abs(course + 45.0) < 3.0

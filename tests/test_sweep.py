@@ -255,7 +255,7 @@ def test_speed_metrics_follow_their_definitions():
     steps = result.summary["speed_tracking"]
     assert m["speed.itae"] == itae(result["t"], result["u"], result["speed_setpoint"])
     assert m["speed.max_settling_time"] == max(s["settling_time"] for s in steps)
-    assert m["speed.max_overshoot"] == max(s["overshoot"] for s in steps)
+    assert m["speed.max_overshoot"] == max(s["overshoot_percent"] for s in steps)
     e = result["u"] - result["speed_setpoint"]
     assert m["speed.rms_error"] == pytest.approx(math.sqrt(np.nanmean(e**2)), rel=0.02)
     assert m["final.u"] == result.summary["final"]["u"] and m["speed_tracking.2.setpoint"] == 2.0

@@ -217,7 +217,12 @@ def cmd_run(args) -> int:
         plots = not args.no_plots and rec.n > 1
         if plots:
             write_plots(result, out, stop)
-        report_run(result, out, as_json=args.json, plots=plots and not stop.repeated, bag=args.rosbag)
+        if args.video and not stop.repeated and rec.n > 1:
+            from usv_mujoco.render_cli import write_video
+
+            write_video(out, progress=not args.no_progress)
+        report_run(result, out, as_json=args.json, plots=plots and not stop.repeated, bag=args.rosbag,
+                   video=args.video and not stop.repeated and rec.n > 1)  # fmt: skip
         status = result.exit_status or stop.exit_status  # a signal during the final writes still counts
     if result.error:
         raise UsvError(result.error)
@@ -237,7 +242,7 @@ def write_run_bag(result, folder: Path) -> None:
         raise UsvError(f"cannot write the bag {folder}: {exc.strerror or exc}") from None
 
 
-def report_run(result, out: Path, as_json: bool, plots: bool, bag: bool = False) -> None:
+def report_run(result, out: Path, as_json: bool, plots: bool, bag: bool = False, video: bool = False) -> None:
     """The run's summary on stdout: JSON, or one line."""
     summary = result.summary
     if as_json:
@@ -246,10 +251,11 @@ def report_run(result, out: Path, as_json: bool, plots: bool, bag: bool = False)
         print(json.dumps(clean_json(summary), indent=2))
         return
     f = summary["final"]
-    wrote = "log.csv, summary.json, scenario.toml" + (", rosbag/" if bag else "") + (" and plots" if plots else "")
+    wrote = ("log.csv, summary.json, scenario.toml" + (", rosbag/" if bag else "") + (", run.mp4" if video else "")
+             + (" and plots" if plots else ""))  # fmt: skip
     print(
         f"{result.stop_reason}: t = {f['t']:.2f} s, position ({f['x']:.2f}, {f['y']:.2f}) m, "
-        f"u = {f['u']:.3f} m/s, yaw = {math.degrees(f['yaw']):.1f} deg, "
+        f"u = {f['u']:.3f} m/s, yaw = {f['yaw_deg']:.1f} deg, "
         f"{summary['realtime_factor']:.3g}x real time; wrote {wrote} in {out}"
     )
 
@@ -514,6 +520,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sensors", action="store_true",
                    help="sample the VRX 2 IMU (100 Hz), GPS (20 Hz) and odometry (10 Hz) with their noise -> "
                         "sensors.csv, sensors.png")  # fmt: skip
+    p.add_argument("--video", action="store_true",
+                   help="also write OUT/run.mp4: the run replayed through MuJoCo's offscreen renderer (chase "
+                        "camera, 30 fps; usv-mujoco render OUT for other cameras and sizes)")  # fmt: skip
     p.add_argument("--rosbag", action="store_true",
                    help="also write the run as a ROS 2 bag in OUT/rosbag/ with VRX's topics (GPS NavSatFix, IMU, "
                         "ground-truth odometry, thruster commands and angles; turns --sensors on), for ROS 2 tools "
@@ -532,12 +541,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _extra_commands():
-    """Sub-commands living in their own modules: compare, view, bench, sweep, task, identify."""
-    from usv_mujoco import bench, compare_cli, identify_cli, sweep_cli, task_cli
+    """Sub-commands living in their own modules: compare, view, bench, sweep, task, identify, render."""
+    from usv_mujoco import bench, compare_cli, identify_cli, render_cli, sweep_cli, task_cli
     from usv_mujoco.viewer import app
 
     return [compare_cli.register, app.register, bench.register, sweep_cli.register, task_cli.register,
-            identify_cli.register]  # fmt: skip
+            identify_cli.register, render_cli.register]  # fmt: skip
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -13,7 +13,9 @@ there; it would print a traceback and be lost) is sent again a moment later
 The commands render nothing through MuJoCo, so ``MUJOCO_GL`` defaults to
 ``disable`` here: importing MuJoCo then skips its OpenGL probe (which starts
 a helper Python process, ~60 ms, that a signal at start-up would leave
-printing a broken-pipe traceback). Set ``MUJOCO_GL`` to choose otherwise.
+printing a broken-pipe traceback). The ones that do (``render``, ``run
+--video``) default it to ``egl`` (Mesa's headless OpenGL) on a machine
+without a display. Set ``MUJOCO_GL`` to choose otherwise.
 """
 
 from __future__ import annotations
@@ -38,9 +40,19 @@ def _interrupted_early(signum, frame) -> None:
     raise SystemExit(128 + signum)
 
 
+def renders(args: Sequence[str]) -> bool:
+    """Whether the command line draws frames through MuJoCo (``render``, ``run --video``)."""
+    command = next((a for a in args if not a.startswith("-")), None)
+    return command == "render" or (command == "run" and any(a == "--video" or a.startswith("--video=") for a in args))
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``usv-mujoco`` command line (see :func:`usv_mujoco.cli.main`); returns the exit status."""
-    os.environ.setdefault("MUJOCO_GL", "disable")
+    args = list(sys.argv[1:] if argv is None else argv)
+    if not renders(args):
+        os.environ.setdefault("MUJOCO_GL", "disable")
+    elif not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+        os.environ.setdefault("MUJOCO_GL", "egl")
     sys.unraisablehook = redeliver_unraisable
     try:
         for sig in (signal.SIGINT, signal.SIGTERM):

@@ -206,7 +206,7 @@ class Prepared:
                 "error": outcome.error,
                 "exit_status": outcome.exit_status,
                 "seed": env.seed,
-                "equilibrium": {"z": sim.equilibrium.z, "pitch": sim.equilibrium.pitch},
+                "equilibrium": {"z": sim.equilibrium.z, "pitch_deg": math.degrees(sim.equilibrium.pitch)},
                 "environment": {
                     "wind": None if env.wind is None else vars(env.wind),
                     "waves": None if env.waves is None else vars(env.waves),
@@ -220,6 +220,9 @@ class Prepared:
                                          for n in dict.fromkeys(r.name for r in outcome.readings)}  # fmt: skip
         if self.report is not None:
             summary.update(self.report(rec))
+        from usv_mujoco.summary_units import units_of
+
+        summary["units"] = units_of(summary)  # the schema of what is in it (usv_mujoco/summary_units.py)
         return summary
 
 
@@ -230,12 +233,9 @@ def prepare(scenario: Scenario, vessel=None) -> Prepared:
         scenario: what to run.
         vessel: an already loaded :class:`usv_mujoco.model.VesselModel` to use instead of ``scenario.vessel``.
     """
-    from usv_mujoco.model import load_vessel
-
     sc = scenario
     if vessel is None:
-        packages = {name: Path(folder) for name, folder in sc.vessel.packages}
-        vessel = load_vessel(sc.vessel.model, packages or None, dict(sc.vessel.args) or None)
+        vessel = sc.vessel.load()
     design = vessel.params  # the autopilot's model: the description's values (scale perturbs the plant only)
     if sc.vessel.scale:
         vessel = replace(vessel, params=sc.vessel.scaled(vessel.params))

@@ -84,6 +84,23 @@ class FleetGroup:
     vadr: np.ndarray
 
 
+def _add_scenery(spec) -> None:
+    """What frames show around the hulls, for the eye only (no contacts): a sky, and the calm water surface as
+    a plane with a faint 2 m checker, so that motion over it is seen."""
+    gradient = mujoco.mjtBuiltin.mjBUILTIN_GRADIENT
+    spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX, builtin=gradient, rgb1=[0.62, 0.76, 0.9],
+                     rgb2=[0.95, 0.97, 1.0], width=256, height=256)  # fmt: skip
+    spec.add_texture(name="water", type=mujoco.mjtTexture.mjTEXTURE_2D, builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
+                     rgb1=[0.13, 0.34, 0.5], rgb2=[0.16, 0.39, 0.56], width=64, height=64)  # fmt: skip
+    water = spec.add_material(name="water", texrepeat=[0.25, 0.25], texuniform=True, reflectance=0.05)
+    water.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "water"
+    spec.worldbody.add_geom(name="water", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[2000.0, 2000.0, 1.0],
+                            material="water", contype=0, conaffinity=0)  # fmt: skip
+    # the near clipping plane, a fraction of the model's extent (400 m with that plane): 0.4 m, not 4 m, so that
+    # a camera low over the water does not cut away the water in front of it
+    spec.visual.map.znear = 0.001
+
+
 def vessel_mjcf(vessel: VesselModel) -> Path:
     """The vessel-only MJCF of a loaded vessel (``scene.xml`` → its ``<name>.xml``)."""
     if vessel.path.name == "scene.xml":
@@ -144,8 +161,7 @@ class Fleet:
         # independent vessels: no contacts between them (and none exist within one hull body)
         spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
         # the calm water surface, for the eye only (contacts are off): the environments' rgb_array frames
-        spec.worldbody.add_geom(name="water", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[2000.0, 2000.0, 1.0],
-                                rgba=[0.12, 0.32, 0.48, 1.0], contype=0, conaffinity=0)  # fmt: skip
+        _add_scenery(spec)
         spec.visual.headlight.ambient = [0.45, 0.45, 0.45]
         for i in range(start, stop):
             spec.attach(child, frame=spec.worldbody.add_frame(pos=self.origins[i]), prefix=f"v{i}_")

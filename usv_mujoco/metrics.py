@@ -10,8 +10,8 @@ Conventions (all times in [s], values in the signal's units):
 * ``settling_time``: measured from ``t_step`` to the last time the response
   enters the band ``|y - setpoint| <= band·|Δ|`` (default band 2 %) and stays
   inside until the end of the record (interpolated);
-* ``overshoot``: peak excursion beyond the setpoint in the step's direction,
-  in **percent** of |Δ| (0 when the response never passes the setpoint);
+* ``overshoot_percent``: peak excursion beyond the setpoint in the step's direction,
+  in percent of |Δ| (0 when the response never passes the setpoint);
 * ``steady_state_error``: ``setpoint - mean(y)`` over the last 10 % of the
   window [t_step, t_end] (signed, signal units); ``steady_state_error_percent``
   is the same in percent of |setpoint|.
@@ -95,7 +95,7 @@ def step_metrics(
 
     Returns:
         dict with ``setpoint``, ``initial`` (y0), ``t_step``, ``rise_time`` [s],
-        ``settling_time`` [s from t_step], ``settled``, ``overshoot`` [%],
+        ``settling_time`` [s from t_step], ``settled``, ``overshoot_percent`` [%],
         ``peak_time`` [s from t_step], ``steady_state_error`` [signal units],
         ``steady_state_error_percent`` [% of |setpoint|], ``band_percent``.
         See the module docstring for the definitions and the None cases.
@@ -153,7 +153,7 @@ def step_metrics(
         "rise_time": rise,
         "settling_time": settling,
         "settled": settled,
-        "overshoot": overshoot,
+        "overshoot_percent": overshoot,
         "peak_time": float(tw[i_peak] - ts),
         "steady_state_error": sse,
         "steady_state_error_percent": sse_pct,

@@ -46,6 +46,10 @@ def run_summary(rec: Recorder, thruster_names: tuple[str, ...]) -> dict[str, Any
     """Final state, extremes and thruster statistics of a log."""
     rows = rec.rows
     final = {c: float(rows[-1, i]) for i, c in enumerate(STATE_COLUMNS)}
+    for angle in ("roll", "pitch", "yaw"):  # for people: degrees, as the command line (the log keeps radians)
+        final[f"{angle}_deg"] = math.degrees(final.pop(angle))
+    for rate in ("p", "q", "r"):
+        final[f"{rate}_deg_s"] = math.degrees(final.pop(rate))
     u = rec.column("u")
     out: dict[str, Any] = {
         "final": final,

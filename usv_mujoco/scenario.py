@@ -158,6 +158,13 @@ class VesselSpec:
                 raise UsvError(f"vessel.scale: unknown coefficient {name!r}; valid: {', '.join(valid)}")
             _number(f"vessel.scale.{name}", factor, 1 / MAX_SCALE, MAX_SCALE)
 
+    def load(self):
+        """The :class:`usv_mujoco.model.VesselModel` of this spec (its xacro args and packages applied)."""
+        from usv_mujoco.model import load_vessel
+
+        packages = {name: Path(folder) for name, folder in self.packages}
+        return load_vessel(self.model, packages or None, dict(self.args) or None)
+
     def scaled(self, params):
         """``params`` (VesselParams) with :attr:`scale` applied."""
         from dataclasses import replace

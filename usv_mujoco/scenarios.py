@@ -4,11 +4,14 @@ A scenario's autopilot drive (:class:`usv_mujoco.scenario.Drive`: constant
 speed/heading setpoints, a schedule of setpoint steps, waypoints) becomes a
 :class:`SetpointSchedule` around the Autopilot (:func:`usv_mujoco.experiment.closed_loop`).
 
-The summary gains ``speed_tracking`` (``setpoint``, ``rise_time``,
-``settling_time`` (±2 %), ``overshoot`` [%], ``steady_state_error``, and the
-RMS speed error after settling) computed from the log, per step for
-``speed-steps`` (a list), and ``heading_tracking`` for heading steps; the
-plot ``scope.png`` shows speed and setpoint, commands and thrust versus time.
+The summary gains ``speed_tracking``, a list with one entry per speed step
+(``setpoint`` [m/s], ``rise_time`` [s], ``settling_time`` [s] (±2 %),
+``overshoot_percent``, ``steady_state_error`` [m/s], and the RMS speed error
+after settling [m/s]) computed from the log, and ``heading_tracking`` for
+heading steps (the same in degrees, and ``overshoot_deg``); with waypoints
+``waypoints`` (closest approach to each) and ``cross_track``. Units of every
+key: :mod:`usv_mujoco.summary_units`. The plot ``scope.png`` shows speed and
+setpoint, commands and thrust versus time.
 """
 
 from __future__ import annotations
@@ -112,7 +115,7 @@ class ScenarioReport:
             steps.append(m)
             prev = sp
         if steps:
-            out["speed_tracking"] = steps[0] if len(steps) == 1 else steps
+            out["speed_tracking"] = steps
         hsteps = []
         ends = [s[0] for s in self.heading_steps[1:]] + [float(t[-1]) + 1.0]
         unwrapped = np.unwrap(yaw)
@@ -133,7 +136,7 @@ class ScenarioReport:
             m["t_step"] = t0
             hsteps.append(m)
         if hsteps:
-            out["heading_tracking"] = hsteps[0] if len(hsteps) == 1 else hsteps
+            out["heading_tracking"] = hsteps
         if self.waypoints:
             # visited in order: each closest approach is searched after the previous one
             x, yy = rec.column("x"), rec.column("y")
@@ -142,7 +145,7 @@ class ScenarioReport:
             for wx, wy in self.waypoints:
                 d = np.hypot(x[start:] - wx, yy[start:] - wy)
                 k = int(np.argmin(d))
-                visits.append({"x": wx, "y": wy, "closest_approach": float(d[k]), "time": float(t[start + k])})
+                visits.append({"x": wx, "y": wy, "closest_approach_m": float(d[k]), "time_s": float(t[start + k])})
                 start += k
             out["waypoints"] = visits
             if "waypoint" in rec.index:

@@ -140,12 +140,11 @@ def _speed_figures(result) -> dict[str, float]:
         figures["speed.rms_error"] = rms_error_after(t[keep], u[keep], sp[keep], float(t[keep][0]))
     except (MetricsError, IndexError):
         pass
-    steps = result.summary.get("speed_tracking")
-    steps = [steps] if isinstance(steps, dict) else steps or []
+    steps = result.summary.get("speed_tracking") or []
     settle = [s.get("settling_time") if s.get("settled") else None for s in steps]
     if steps:
         figures["speed.max_settling_time"] = math.nan if None in settle else float(max(settle))
-        figures["speed.max_overshoot"] = float(max(s.get("overshoot") or 0.0 for s in steps))
+        figures["speed.max_overshoot"] = float(max(s.get("overshoot_percent") or 0.0 for s in steps))
     return figures
 
 

@@ -153,7 +153,7 @@ def plot_sweep(rows: list[dict[str, Any]], spec: SweepSpec, folder: Path) -> lis
 #: units of the metrics and fields the plots label (others are shown by name only)
 UNITS = {"speed.itae": "m/s·s²", "speed.rms_error": "m/s", "speed.max_settling_time": "s",
          "speed.max_overshoot": "-", "final.u": "m/s", "final.v": "m/s", "final.x": "m", "final.y": "m",
-         "final.yaw": "rad", "distance_travelled": "m", "max_speed": "m/s", "drive.speed": "m/s",
+         "final.yaw_deg": "deg", "distance_travelled": "m", "max_speed": "m/s", "drive.speed": "m/s",
          "environment.wind.speed": "m/s", "environment.current.speed": "m/s", "environment.waves.period": "s",
          "autopilot.speed_kp": "N per m/s", "autopilot.speed_ki": "N per m",
          "autopilot.heading_kp": "N m/rad"}  # fmt: skip
