@@ -20,6 +20,7 @@ from __future__ import annotations
 import base64
 import io
 import json
+import math
 import os
 import re
 import select
@@ -47,7 +48,7 @@ from PIL import Image  # noqa: E402  (matplotlib's dependency; only needed when 
 from websockets.sync.client import connect  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-WINDOW = (960, 640)
+WINDOW = (1400, 900)  # the panel's first screen must show the status, the autopilot and both plots
 SPEED_SETPOINT = 1.5  # [m/s], typed into the speed slider's number field
 
 
@@ -243,6 +244,25 @@ def test_view_in_headless_chromium(viewer, browser, tmp_path):
     assert "usv-mujoco" in text and "open loop" in text and "Speed setpoint [m/s]" in text
     assert "Pause" in text and "Reset" in text and "Surge speed" in text and "Thruster commands" in text
 
+    # 1b. the panel's first screen: no blank block above the status line, the plots in view (not cut off),
+    # a client counted, the autopilot named in words, no engage button while nothing is engaged to
+    layout = wait_for(lambda: browser.js(
+        """(() => {
+          const find = (text) => [...document.querySelectorAll('*')].find(
+              e => e.childElementCount === 0 && e.textContent.trim().startsWith(text));
+          const status = [...document.querySelectorAll('p')].find(p => p.textContent.trim().startsWith('t ='));
+          const title = find('usv-mujoco'), plot = find('Thruster commands');
+          if (!title || !status || !plot) return null;
+          const r = (e) => e.getBoundingClientRect();
+          return {title: r(title).bottom, status: r(status).top, plot: r(plot).bottom, height: innerHeight};
+        })()"""), 20, "the panel's layout")  # fmt: skip
+    assert layout["status"] - layout["title"] < 60, layout  # the status right under the title bar
+    assert layout["plot"] < layout["height"], layout  # both plots on the first screen
+    wait_for(lambda: "clients 1" in status_text(browser), 10, "the status line to count the browser")
+    text = status_text(browser)
+    assert "Built-in autopilot" in text and "usv_mujoco.controllers" not in text
+    assert "Engage autopilot" in text and "Autopilot engaged" not in text  # open loop: the button engages
+
     # 2. the hull is visible: hiding the vessel changes the centre of the view, not the rest
     # (paused, so that the boat, its trail and the followed world stand still between the two pictures)
     click_button(browser, "Pause")
@@ -296,4 +316,17 @@ def test_view_in_headless_chromium(viewer, browser, tmp_path):
 
     wait_for(lambda: shown_speed() > 0.3, 20, "the page's status line to show the boat under way", every=0.3)
     assert "autopilot: speed 1.50 m/s" in status_text(browser)
+    wait_for(lambda: "Autopilot engaged" in status_text(browser), 10, "the button to say the autopilot drives")
+
+    # 4. a click on the water adds a waypoint, which the autopilot follows
+    assert read_status(status_file)["waypoints"] == []
+    width, height = browser.js("[innerWidth, innerHeight]")
+    x, y = int(0.25 * width), int(0.85 * height)  # lower left of the view: water near the boat
+    for kind in ("mousePressed", "mouseReleased"):
+        browser.send("Input.dispatchMouseEvent", type=kind, x=x, y=y, button="left", clickCount=1)
+    status = wait_for(lambda: (s := read_status(status_file))["waypoints"] and s, 15, "the clicked waypoint")
+    (wx, wy), boat = status["waypoints"][0], (status["x"], status["y"])
+    assert 2.0 < math.hypot(wx - boat[0], wy - boat[1]) < 200.0  # on the water, in view of the boat
+    assert status["mode"] == "autopilot"
+    wait_for(lambda: "LOS to 1 waypoint" in status_text(browser), 10, "the status line to show the waypoint")
     Image.fromarray(browser.screenshot().astype(np.uint8)).save(tmp_path / "under_way.png")

@@ -345,7 +345,7 @@ def test_make_autopilot_prefers_the_controller_library(sim, monkeypatch):
     ap, name = make_autopilot(sim.params, sim.com)
     from usv_mujoco.controllers.autopilot import Autopilot
 
-    assert isinstance(ap, Autopilot) and "usv_mujoco.controllers" in name
+    assert isinstance(ap, Autopilot) and name.startswith("Built-in autopilot")  # said in words
     monkeypatch.setitem(sys.modules, "usv_mujoco.controllers.autopilot", None)  # import fails
     ap, name = make_autopilot(sim.params, sim.com)
     assert isinstance(ap, FallbackAutopilot) and name.startswith("viewer fallback")

@@ -8,14 +8,18 @@ Controls:
 
 * Simulation: pause/resume, reset, real-time factor, follow the boat, show the vessel;
 * Autopilot: surge speed setpoint [m/s], heading hold and setpoint [deg]
-  (moving either engages the autopilot);
+  (moving either engages the autopilot); its button says whether it drives;
+* Waypoints: a click on the water adds one after those ahead (the autopilot
+  follows them, LOS), "Clear waypoints" stops; they are drawn in the scene;
 * Open loop: one command slider per thruster (its mapping's command range)
   and an engine-angle slider [deg] where the engine steers (moving any
   switches to open loop);
 * Environment: wind speed [m/s], direction [deg], gust gain [m/s]; wave
-  period [s] and gain [-] (gain 0: calm);
+  period [s] and gain [-] (gain 0: calm); the waves' drawn relief (×1: true
+  scale; the status line says when it is exaggerated);
 * status text (t, u, heading, mode, real-time factor) and live plots of the
-  surge speed versus its setpoint and of the thruster commands (uPlot).
+  surge speed versus its setpoint and of the thruster commands (uPlot), each
+  axis at least :data:`PLOT_MIN_SPANS` tall so that noise is not magnified.
 """
 
 from __future__ import annotations
@@ -34,10 +38,25 @@ __all__ = ["ControlPanel", "format_status"]
 
 SPEED_RANGE = (-1.0, 3.0)  # [m/s]
 PLOT_SAMPLES = 300  # 30 s at the history's 0.1 s
+#: the smallest y span of the live plots: surge speed [m/s], commands [-] / [N]
+PLOT_MIN_SPANS = {"speed": 0.5, "command -": 0.5, "command N": 100.0}
+ENGAGE, ENGAGED = "Engage autopilot", "Autopilot engaged"
 SERIES_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
 
 
-def format_status(snap: Snapshot, clients: int) -> str:
+def y_range(*series: np.ndarray, span: float) -> list[float]:
+    """[low, high] of a plot's y axis: the data's, widened to at least ``span`` around its middle."""
+    values = np.concatenate([np.asarray(s, float).ravel() for s in series])
+    values = values[np.isfinite(values)]
+    lo, hi = (float(values.min()), float(values.max())) if values.size else (0.0, 0.0)
+    if hi - lo < span:
+        mid = 0.5 * (lo + hi)
+        lo, hi = mid - 0.5 * span, mid + 0.5 * span
+    step = span / 5.0  # snapped outwards to a fifth of the span: the axis moves seldom, in round steps
+    return [math.floor(lo / step - 0.25) * step, math.ceil(hi / step + 0.25) * step]
+
+
+def format_status(snap: Snapshot, clients: int, relief: float = 1.0, waypoints: int = 0) -> str:
     """The status text (markdown): time, speed, heading, mode, real-time factor, environment."""
     roll, pitch, yaw = snap.euler
     lines = [
@@ -48,12 +67,16 @@ def format_status(snap: Snapshot, clients: int) -> str:
     if snap.mode == AUTOPILOT:
         sp = "off" if snap.speed_setpoint is None else f"{snap.speed_setpoint:.2f} m/s"
         hd = "free" if snap.heading_setpoint is None else f"{math.degrees(snap.heading_setpoint):.0f}°"
+        hd = f"LOS to {waypoints} waypoint{'s' if waypoints > 1 else ''}" if waypoints else hd
         lines.append(f"**autopilot**: speed {sp}, heading {hd}")
     else:
         cmds = ", ".join(f"{n} {c:+.2f}" for n, c in zip(snap.names, snap.commands))
         lines.append(f"**open loop**: {cmds}")
     wind = float(np.linalg.norm(snap.wind_world[0:2]))
-    lines.append(f"wind {wind:.1f} m/s · waves {'on' if snap.waves else 'off'} · clients {clients}")
+    waves = "off"
+    if snap.waves:
+        waves = "on, drawn at true scale" if relief == 1.0 else f"on, drawn ×{relief:g} (exaggerated)"
+    lines.append(f"wind {wind:.1f} m/s · waves {waves} · clients {clients}")
     if snap.error:
         lines.append(f"**stopped**: {snap.error} — press Reset")
     return "  \n".join(lines)
@@ -81,8 +104,8 @@ class ControlPanel:
     def _build(self, autopilot_name: str) -> None:
         gui = self.server.gui
         sim, pilot = self.sim, self.pilot
-        self.status = gui.add_markdown("**t** = 0.0 s")
-        with gui.add_folder("Simulation"):
+        self.status = gui.add_markdown("**t** = 0.0 s", order=0)
+        with gui.add_folder("Simulation", order=3):
             self.pause_button = gui.add_button("Pause")
             self.reset_button = gui.add_button("Reset")
             rtf = self.loop.realtime_factor
@@ -91,7 +114,7 @@ class ControlPanel:
             )
             self.follow_box = gui.add_checkbox("Follow boat", True)
             self.vessel_box = gui.add_checkbox("Show vessel", True)
-        with gui.add_folder("Autopilot"):
+        with gui.add_folder("Autopilot", order=1):
             sp = pilot.speed_setpoint
             self.speed_slider = gui.add_slider(
                 "Speed setpoint [m/s]",
@@ -111,12 +134,17 @@ class ControlPanel:
                 initial_value=0.0 if hd is None else round(math.degrees(math.remainder(hd, 2 * math.pi))),
                 hint="Yaw setpoint, world ENU, counter-clockwise from +x (east); engages the autopilot",
             )
-            self.engage_button = gui.add_button("Engage autopilot", hint="Back to closed loop with these setpoints")
+            self.engage_button = gui.add_button(ENGAGE, hint="Back to closed loop with these setpoints")
             if autopilot_name:
                 gui.add_markdown(f"<small>{autopilot_name}</small>")
+        with gui.add_folder("Waypoints", order=4, expand_by_default=False):
+            self.click_box = gui.add_checkbox("Click water to add", pilot.follows_waypoints,
+                                              hint="A click on the water adds a waypoint after those ahead",
+                                              disabled=not pilot.follows_waypoints)  # fmt: skip
+            self.clear_button = gui.add_button("Clear waypoints", disabled=not pilot.follows_waypoints)
         self.command_sliders = {}
         self.angle_sliders = {}
-        with gui.add_folder("Open loop", expand_by_default=False):
+        with gui.add_folder("Open loop", order=5, expand_by_default=False):
             for name in sim.thrusters.names:
                 lo, hi = sim.params.thruster(name).mapping.command_range
                 self.command_sliders[name] = gui.add_slider(
@@ -136,7 +164,7 @@ class ControlPanel:
         env = sim.environment
         wind = env.wind or WindParams()
         waves = env.waves
-        with gui.add_folder("Environment", expand_by_default=False):
+        with gui.add_folder("Environment", order=6, expand_by_default=False):
             self.wind_speed = gui.add_slider(
                 "Wind speed [m/s]", min=0.0, max=max(30.0, wind.speed), step=0.5, initial_value=wind.speed
             )
@@ -156,7 +184,11 @@ class ControlPanel:
                 "Wave period [s]", min=1.0, max=max(20.0, period), step=0.5, initial_value=period
             )
             self.wave_gain = gui.add_slider("Wave gain [-]", min=0.0, max=max(3.0, gain), step=0.05, initial_value=gain)
-        with gui.add_folder("Plots"):
+            self.relief_slider = gui.add_slider("Wave relief [x]", min=1.0, max=10.0, step=0.5, initial_value=1.0,
+                                                hint="Drawn wave heights / true ones (1: true scale)")  # fmt: skip
+        kinds = {sim.params.thruster(n).mapping.kind for n in sim.thrusters.names}
+        self._command_unit = "N" if kinds == {"newtons"} else "-"
+        with gui.add_folder("Plots", order=2):  # on the first screen, after the autopilot
             z = np.zeros(2)
             self.speed_plot = gui.add_uplot(
                 data=(np.array([0.0, 0.1]), z, z),
@@ -165,9 +197,9 @@ class ControlPanel:
                     {"label": "u [m/s]", "stroke": SERIES_COLOURS[0], "width": 2},
                     {"label": "setpoint [m/s]", "stroke": SERIES_COLOURS[1], "width": 1, "dash": [6, 4]},
                 ),
-                title="Surge speed",
-                scales={"x": {"time": False}},
-                aspect=1.6,
+                title="Surge speed [m/s]",
+                scales={"x": {"time": False}, "y": {"range": [-0.25, 0.25]}},
+                aspect=2.4,
             )
             names = sim.thrusters.names
             self.command_plot = gui.add_uplot(
@@ -179,9 +211,9 @@ class ControlPanel:
                         for i, n in enumerate(names)
                     ),
                 ),
-                title="Thruster commands",
-                scales={"x": {"time": False}},
-                aspect=1.6,
+                title=f"Thruster commands [{self._command_unit}]",
+                scales={"x": {"time": False}, "y": {"range": [-0.25, 0.25]}},
+                aspect=2.4,
             )
         self._connect()
 
@@ -245,12 +277,36 @@ class ControlPanel:
                 self._apply_heading_hold()
                 pilot.engage_autopilot()
 
+        @self.clear_button.on_click
+        def _(event) -> None:
+            with loop.lock:
+                pilot.clear_waypoints()
+            self.scene.waypoints = []
+
+        if pilot.follows_waypoints:
+            self.server.scene.on_click()(self._water_click)
+
+        @self.relief_slider.on_update
+        def _(event) -> None:
+            self.scene.relief = float(self.relief_slider.value)
+
         for name, slider in self.command_sliders.items():
             slider.on_update(self._command_callback(name, slider))
         for name, slider in self.angle_sliders.items():
             slider.on_update(self._angle_callback(name, slider))
         for handle in (self.wind_speed, self.wind_dir, self.gust_gain, self.wave_period, self.wave_gain):
             handle.on_update(self._environment_callback)
+
+    def _water_click(self, event) -> None:
+        """A click in the scene: a waypoint where its ray meets the water (when "Click water to add" is on)."""
+        if not self.click_box.value:
+            return
+        hit = self.scene.water_hit(event.ray_origin, event.ray_direction)
+        if hit is None:
+            return
+        with self.loop.lock:
+            self.pilot.add_waypoint(*hit)
+            self.scene.waypoints = self.pilot.waypoints
 
     def _apply_heading_hold(self) -> None:
         """Heading setpoint from the checkbox and slider (lock held)."""
@@ -295,10 +351,18 @@ class ControlPanel:
 
     # --------------------------------------------------------------- update
     def update_status(self, snap: Snapshot, clients: int) -> None:
-        self.status.content = format_status(snap, clients)
+        with self.loop.lock:
+            waypoints = self.pilot.waypoints
+        self.scene.waypoints = waypoints
+        self.status.content = format_status(snap, clients, self.scene.relief, len(waypoints))
         label = "Resume" if snap.paused else "Pause"
         if self.pause_button.label != label:
             self.pause_button.label = label
+        engaged = snap.mode == AUTOPILOT
+        label = ENGAGED if engaged else ENGAGE
+        if self.engage_button.label != label:
+            self.engage_button.label = label
+            self.engage_button.disabled = engaged
 
     def update_plots(self, history: dict[str, np.ndarray]) -> None:
         """Show the last PLOT_SAMPLES samples of the loop's history."""
@@ -306,6 +370,12 @@ class ControlPanel:
         t = history["t"]
         if len(t) < 2:
             return
-        self.speed_plot.data = (t, history["u"], history["setpoint"])
         cmds = history["commands"]
+        speed_range = y_range(history["u"], history["setpoint"], span=PLOT_MIN_SPANS["speed"])
+        command_range = y_range(cmds, span=PLOT_MIN_SPANS[f"command {self._command_unit}"])
+        for plot, bounds in ((self.speed_plot, speed_range), (self.command_plot, command_range)):
+            scales = {"x": {"time": False}, "y": {"range": [round(b, 6) for b in bounds]}}
+            if plot.scales != scales:  # before the data: a new scale redraws the chart
+                plot.scales = scales
+        self.speed_plot.data = (t, history["u"], history["setpoint"])
         self.command_plot.data = (t, *(cmds[:, i] for i in range(cmds.shape[1])))

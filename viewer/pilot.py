@@ -12,6 +12,7 @@ simulation lock (see :mod:`usv_mujoco.viewer.realtime`).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import Protocol
 
@@ -24,6 +25,10 @@ __all__ = ["OPEN_LOOP", "AUTOPILOT", "Autopilot", "FallbackAutopilot", "Pilot", 
 
 OPEN_LOOP = "open loop"
 AUTOPILOT = "autopilot"
+#: what drives the closed loop, as the panel names it
+AUTOPILOT_DESCRIPTION = "Built-in autopilot: PI surge speed, pole-placement heading, LOS waypoints"
+#: surge speed of a waypoint clicked with no speed setpoint [m/s] (as run --waypoints)
+WAYPOINT_SPEED = 1.5
 
 
 class Autopilot(Protocol):
@@ -115,7 +120,7 @@ def make_autopilot(params, center_of_mass: Sequence[float]) -> tuple[Autopilot, 
         reason = f"usv_mujoco.controllers.autopilot unavailable ({exc})"
     else:
         try:
-            return LibraryAutopilot.from_params(params, center_of_mass), "usv_mujoco.controllers Autopilot"
+            return LibraryAutopilot.from_params(params, center_of_mass), AUTOPILOT_DESCRIPTION
         except UsvError as exc:
             reason = str(exc)
     com_y = float(center_of_mass[1])
@@ -174,6 +179,40 @@ class Pilot:
     def engage_autopilot(self) -> None:
         """Back to the autopilot with the current setpoints."""
         self.mode = AUTOPILOT
+
+    @property
+    def follows_waypoints(self) -> bool:
+        """Whether this autopilot can follow waypoints (the built-in one; not the fallback)."""
+        return hasattr(self.autopilot, "set_waypoints")
+
+    @property
+    def waypoints(self) -> list[tuple[float, float]]:
+        """The waypoints still ahead (x, y) [m], world ENU: the active one first."""
+        guidance = getattr(self.autopilot, "guidance", None)
+        if guidance is None or guidance.finished:
+            return []
+        return [tuple(map(float, w)) for w in guidance.waypoints[guidance.active_index :]]
+
+    def add_waypoint(self, x: float, y: float) -> None:
+        """Append a waypoint [m] after those still ahead and follow them (the autopilot, heading hold off; the
+        speed setpoint, or 1.5 m/s when there is none). Raises UsvError when the autopilot cannot."""
+        if not self.follows_waypoints:
+            raise UsvError("this vessel's autopilot (the viewer's fallback) does not follow waypoints")
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise UsvError(f"waypoint must be finite, got ({x!r}, {y!r})")
+        ahead = self.waypoints
+        if ahead and ahead[-1] == (x, y):
+            return
+        if self.speed_setpoint is None:
+            self.set_speed(WAYPOINT_SPEED)
+        self.heading_setpoint = None
+        self.autopilot.set_waypoints([*ahead, (float(x), float(y))])
+        self.mode = AUTOPILOT
+
+    def clear_waypoints(self) -> None:
+        """Stop following waypoints (the speed setpoint stays; no heading hold)."""
+        if self.follows_waypoints:
+            self.autopilot.set_waypoints(None)
 
     def reset(self) -> None:
         """Forget controller history (after a simulation reset: time restarts at 0)."""

@@ -20,10 +20,15 @@ Scene tree (world ENU, z up, shifted when following):
   rotated about its z by the engine angle;
 * ``/vessel/hull/thrust_<name>`` — an arrow along the thrust whose head is
   at the propeller point (the force's point of application; the shaft trails
-  behind it, clear of the hull), ``THRUST_SCALE`` m per N (hidden below 1 N);
+  behind it, clear of the hull), ``THRUST_SCALE`` m per N (hidden below 1 N),
+  red for a port thruster, green for starboard (the navigation lights'
+  colours), amber on the centreline;
 * ``/water`` — the surface grid (fine around the boat, a skirt to the
-  horizon), heights from the simulation's own ``elevation(x, y, t)``,
-  following the boat; ``/grid`` — a calm-level reference grid;
+  horizon), heights from the simulation's own ``elevation(x, y, t)`` times
+  :attr:`VesselScene.relief` (1: true scale; the panel says when it is
+  exaggerated), following the boat; ``/grid`` — a calm-level reference grid;
+* ``/waypoints`` — the waypoints still ahead (spheres) and the legs to them
+  from the boat (lines), at the calm water level;
 * ``/trail`` — line segments through the recent track, on the surface (as
   the trail is refreshed); ``/wind`` — an arrow above the boat, ``WIND_SCALE``
   m per m/s;
@@ -45,7 +50,7 @@ from usv_mujoco.viewer.realtime import Snapshot
 if TYPE_CHECKING:
     import viser
 
-__all__ = ["THRUST_SCALE", "WIND_SCALE", "VesselScene"]
+__all__ = ["THRUST_SCALE", "WIND_SCALE", "VesselScene", "ray_plane_hit"]
 
 #: Arrow length per newton of thrust [m/N].
 THRUST_SCALE = 0.01
@@ -57,8 +62,20 @@ TRAIL_HEIGHT = 0.2
 
 WATER_RGB = (38, 110, 160)
 TRAIL_RGB = (255, 140, 0)
-THRUST_RGB = (230, 40, 40)
+PORT_RGB, STARBOARD_RGB, CENTRE_RGB = (220, 30, 30), (20, 170, 60), (240, 170, 20)
+WAYPOINT_RGB = (255, 230, 0)
 WIND_RGB = (240, 240, 255)
+
+
+def ray_plane_hit(origin, direction, level: float) -> tuple[float, float] | None:
+    """x, y where the ray ``origin + k direction`` (k > 0) meets the plane z = ``level``; None if it never does."""
+    oz, dz = float(origin[2]), float(direction[2])
+    if abs(dz) < 1e-12:
+        return None
+    k = (level - oz) / dz
+    if k <= 0.0:
+        return None
+    return float(origin[0] + k * direction[0]), float(origin[1] + k * direction[1])
 
 
 class VesselScene:
@@ -100,6 +117,12 @@ class VesselScene:
         self._trail_len = -1
         self._epoch = -1
         self.follow = True
+        #: the drawn waves' heights over the true ones (1: true scale)
+        self.relief = 1.0
+        self._relief_drawn = 1.0
+        #: the waypoints drawn (x, y) [m], world ENU
+        self.waypoints: list[tuple[float, float]] = []
+        self._waypoints_drawn: list[tuple[float, float]] | None = None
         self._build(params)
 
     # ---------------------------------------------------------------- build
@@ -145,7 +168,11 @@ class VesselScene:
             sc.add_arrows(
                 f"{hull}/thrust_{name}",
                 points=np.zeros((1, 2, 3)),
-                colors=THRUST_RGB,
+                colors=PORT_RGB
+                if params.thruster(name).position[1] > 1e-6
+                else STARBOARD_RGB
+                if params.thruster(name).position[1] < -1e-6
+                else CENTRE_RGB,
                 shaft_radius=0.03,
                 head_radius=0.08,
                 head_length=0.2,
@@ -153,6 +180,13 @@ class VesselScene:
             )
             for name in self.names
         ]
+        self.waypoint_legs = sc.add_line_segments(
+            "/waypoints", points=np.zeros((1, 2, 3)), colors=WAYPOINT_RGB, thickness=0.06, visible=False
+        )
+        self.waypoint_marks = sc.add_point_cloud(
+            "/waypoints/marks", points=np.zeros((1, 3), np.float32), colors=WAYPOINT_RGB, point_size=0.8,
+            point_shape="circle", visible=False,
+        )  # fmt: skip
         self.wind_arrow = sc.add_arrows(
             "/wind",
             points=np.zeros((1, 2, 3)),
@@ -203,6 +237,16 @@ class VesselScene:
         for frame in self.body_frames.values():
             frame.visible = visible
 
+    def to_world(self, scene_point) -> tuple[float, float, float]:
+        """A point of the (followed, shifted) scene in world ENU [m]: what a click on it means."""
+        off = self._offset
+        return (float(scene_point[0]) - off[0], float(scene_point[1]) - off[1], float(scene_point[2]) - off[2])
+
+    def water_hit(self, ray_origin, ray_direction) -> tuple[float, float] | None:
+        """Where a ray in scene coordinates meets the calm water level, in world x, y [m] (None: it does not)."""
+        hit = ray_plane_hit(ray_origin, ray_direction, self.water_level)
+        return None if hit is None else self.to_world((*hit, self.water_level))[:2]
+
     def update(self, snap: Snapshot, trail_xy: np.ndarray | None = None) -> None:
         """Move everything to ``snap`` (trail_xy: (k, 2) recent positions, oldest first)."""
         if self.follow:
@@ -213,6 +257,7 @@ class VesselScene:
             off = self._offset
             self.root_frame.position = off
             self.trail.position = off
+            self.waypoint_legs.position = off
             self.wind_arrow.position = off
             self.grid.position = (off[0], off[1], self.water_level + 0.01)
             for body, frame in self.body_frames.items():
@@ -229,6 +274,7 @@ class VesselScene:
                 self._update_thrust(i, snap)
             self._update_wind(snap)
             self._update_water(snap)
+            self._update_waypoints(snap)
             if trail_xy is not None:
                 self._update_trail(snap, trail_xy)
 
@@ -258,15 +304,35 @@ class VesselScene:
         waves = snap.waves
         moved = centre != self._water_centre
         off = self._offset
-        if waves and (snap.t != self._water_t or moved):
-            self.water_mesh.vertices = w.vertices(snap.elevation, centre, snap.t, snap.water_level)
+        relief = self.relief
+        elevation = snap.elevation if relief == 1.0 else (lambda x, y, t: relief * snap.elevation(x, y, t))
+        if waves and (snap.t != self._water_t or moved or relief != self._relief_drawn):
+            self.water_mesh.vertices = w.vertices(elevation, centre, snap.t, snap.water_level)
             self._water_t = snap.t
+            self._relief_drawn = relief
         elif not waves and self._water_t is not None:  # waves switched off: flatten once
-            self.water_mesh.vertices = w.vertices(snap.elevation, centre, snap.t, snap.water_level)
+            self.water_mesh.vertices = w.vertices(elevation, centre, snap.t, snap.water_level)
             self._water_t = None
         self._water_centre = centre
         position = (centre[0] + off[0], centre[1] + off[1], 0.0)
         self.water_mesh.position = position
+
+    def _update_waypoints(self, snap: Snapshot) -> None:
+        """The legs from the boat through the waypoints ahead, and a mark on each."""
+        points = list(self.waypoints)
+        if not points:
+            if self._waypoints_drawn:
+                self.waypoint_legs.visible = self.waypoint_marks.visible = False
+            self._waypoints_drawn = points
+            return
+        z = self.water_level + TRAIL_HEIGHT
+        path = np.array([[snap.position[0], snap.position[1], z], *((x, y, z) for x, y in points)], np.float32)
+        self.waypoint_legs.points = np.stack([path[:-1], path[1:]], axis=1)
+        self.waypoint_legs.visible = True
+        if points != self._waypoints_drawn:
+            self.waypoint_marks.points = path[1:]
+            self.waypoint_marks.visible = True
+            self._waypoints_drawn = points
 
     def _update_trail(self, snap: Snapshot, xy: np.ndarray) -> None:
         xy = xy[-self.trail_points :]

@@ -187,6 +187,8 @@ class ViewerServer:
         _install_log_filter()
         with contextlib.redirect_stdout(io.StringIO()):  # viser prints a banner regardless of verbose
             server = viser.ViserServer(host=self.host, port=self.requested_port, label=self.label, verbose=False)
+        # the floating panel (the fixed sidebar collapses uPlot charts to zero width in viser 1.1); no share button
+        server.gui.configure_theme(control_layout="floating", control_width="medium", show_share_button=False)
         if self.requested_port and server.get_port() != self.requested_port:  # lost a race for the port
             _quiet_stop(server)
             raise UsvError(port_in_use_message(self.requested_port))
@@ -195,6 +197,13 @@ class ViewerServer:
             self.scene = VesselScene(server, self.sim.model, self.sim.params, self.sim.body)
             self.panel = ControlPanel(server, self.loop, self.scene, self.autopilot_name)
             self.scene.update(self.loop.snapshot(), None)
+
+            def recount(client) -> None:  # the status line counts a client from its first frame on
+                if self.panel is not None:
+                    self.panel.update_status(self.loop.snapshot(), self.clients())
+
+            server.on_client_connect(recount)
+            server.on_client_disconnect(recount)
         except BaseException:
             self.server = None
             _quiet_stop(server)
@@ -251,6 +260,8 @@ class ViewerServer:
         s = self.loop.snapshot() if snap is None else snap
         roll, pitch, yaw = s.euler
         names = s.names
+        with self.loop.lock:
+            waypoints = [list(w) for w in self.pilot.waypoints]
         return {
             "running": running,
             "url": self.url,
@@ -269,6 +280,7 @@ class ViewerServer:
             "autopilot": self.autopilot_name,
             "speed_setpoint": s.speed_setpoint,
             "heading_setpoint_deg": None if s.heading_setpoint is None else math.degrees(s.heading_setpoint),
+            "waypoints": waypoints,
             "commands": {n: float(c) for n, c in zip(names, s.commands)},
             "thrust": {n: float(c) for n, c in zip(names, s.thrust)},
             "angles_deg": {n: math.degrees(float(c)) for n, c in zip(names, s.angles)},

@@ -1,0 +1,87 @@
+"""The viewer's waypoints and read-outs without a browser: a click's ray meets the water where geometry says,
+the pilot follows clicked waypoints (and refuses with the fallback autopilot), the live plots' axes never
+shrink below their minimum span, the status says when the waves are drawn exaggerated."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from usv_mujoco.errors import UsvError
+from usv_mujoco.viewer.panel import PLOT_MIN_SPANS, y_range
+from usv_mujoco.viewer.pilot import AUTOPILOT, WAYPOINT_SPEED, FallbackAutopilot, Pilot, make_autopilot
+from usv_mujoco.viewer.scene import ray_plane_hit
+
+
+def test_a_ray_meets_the_water_where_geometry_says():
+    # from 4.5 m up, looking down at 45° towards +x: the water 4.5 m ahead
+    assert ray_plane_hit((0.0, 0.0, 4.5), (1.0, 0.0, -1.0), 0.0) == pytest.approx((4.5, 0.0))
+    assert ray_plane_hit((1.0, 2.0, 3.0), (0.0, 0.6, -0.8), 1.0) == pytest.approx((1.0, 2.0 + 0.6 * 2.5))
+    assert ray_plane_hit((0.0, 0.0, 4.5), (1.0, 0.0, 0.2), 0.0) is None  # looking up at the sky
+    assert ray_plane_hit((0.0, 0.0, 4.5), (1.0, 0.0, 0.0), 0.0) is None  # level with the horizon
+
+
+@pytest.fixture
+def pilot():
+    from usv_mujoco.simulation import Simulation
+
+    sim = Simulation("wamv")
+    autopilot, name = make_autopilot(sim.params, sim.com)
+    assert name.startswith("Built-in autopilot")
+    return Pilot(sim.thrusters.names, autopilot)
+
+
+def test_clicked_waypoints_are_followed_in_order(pilot):
+    assert pilot.waypoints == [] and pilot.follows_waypoints
+    pilot.add_waypoint(10.0, 0.0)
+    pilot.add_waypoint(10.0, 10.0)
+    pilot.add_waypoint(10.0, 10.0)  # a double click adds nothing
+    assert pilot.mode == AUTOPILOT and pilot.speed_setpoint == WAYPOINT_SPEED
+    assert pilot.waypoints == [(10.0, 0.0), (10.0, 10.0)]
+    cmd = pilot.autopilot.commands(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    assert set(cmd) == set(pilot.names)
+    assert pilot.autopilot.last.heading_setpoint == pytest.approx(0.0)  # towards the first one, east
+    pilot.autopilot.commands(1.0, 9.0, 0.0, 0.0, 1.0, 0.0, 0.0)  # inside the first one's radius: the next
+    assert pilot.waypoints == [(10.0, 10.0)]
+    pilot.add_waypoint(0.0, 10.0)  # appended after those still ahead
+    assert pilot.waypoints == [(10.0, 10.0), (0.0, 10.0)]
+    pilot.clear_waypoints()
+    assert pilot.waypoints == []
+    with pytest.raises(UsvError, match="finite"):
+        pilot.add_waypoint(math.nan, 1.0)
+
+
+def test_the_fallback_autopilot_refuses_waypoints_in_words():
+    fallback = FallbackAutopilot({"left": 1.0, "right": -1.0}, {"left": (-1.0, 1.0), "right": (-1.0, 1.0)})
+    pilot = Pilot(("left", "right"), fallback)
+    assert not pilot.follows_waypoints and pilot.waypoints == []
+    with pytest.raises(UsvError, match="does not follow waypoints"):
+        pilot.add_waypoint(1.0, 1.0)
+
+
+def test_live_plot_axes_hold_a_minimum_span_in_round_steps():
+    span = PLOT_MIN_SPANS["speed"]
+    flat = np.full(100, 0.595) + 1e-6 * np.sin(np.arange(100))  # "0.595, 0.595, 0.594" ticks before
+    lo, hi = y_range(flat, span=span)
+    assert hi - lo >= span and lo < 0.595 < hi
+    assert abs(lo / (span / 5) - round(lo / (span / 5))) < 1e-9  # on a fifth of the span
+    wide = np.linspace(-1.0, 3.0, 50)
+    lo, hi = y_range(wide, span=span)
+    assert lo <= -1.0 and hi >= 3.0 and hi - lo < 4.5
+    assert y_range(np.full(3, np.nan), span=span) == pytest.approx([-0.3, 0.3])
+
+
+def test_the_status_says_how_the_waves_are_drawn(pilot):
+    from usv_mujoco.forces.waves import WaveParams
+    from usv_mujoco.simulation import Environment, Simulation
+    from usv_mujoco.viewer.panel import format_status
+    from usv_mujoco.viewer.realtime import RealTimeLoop
+
+    sim = Simulation("wamv", Environment(waves=WaveParams(period=5.0, gain=0.5)))
+    loop = RealTimeLoop(sim, Pilot(sim.thrusters.names, pilot.autopilot))
+    snap = loop.snapshot()
+    assert "waves on, drawn at true scale" in format_status(snap, 1)
+    assert "drawn ×3 (exaggerated)" in format_status(snap, 1, relief=3.0)
+    assert "clients 1" in format_status(snap, 1)
