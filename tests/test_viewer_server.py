@@ -446,3 +446,26 @@ def test_scene_follows_the_simulation(sim):
         assert len(t) > 5 and np.all(np.diff(t) > 0) and len(u) == len(t) == len(setpoint)
         content = viewer.panel.status.content
         assert "**open loop**" in content and "left +0.80" in content and "**paused**" in content
+
+
+def test_a_task_s_goals_are_drawn_and_reported(sim):
+    """view --task: the goal poses become scene nodes (a mark and a heading arrow each), the status file and
+    line name the task and the nearest goal."""
+    goals = ((10.0, 5.0, 0.5), (30.0, -4.0, -1.0))
+    with ViewerServer(sim, port=0, goals=goals, task_label="wayfinding run 1") as viewer:
+        scene = viewer.scene
+        assert scene.goals == goals
+        assert np.allclose(np.asarray(scene.goal_marks.points)[:, :2], [g[:2] for g in goals])
+        tips = np.asarray(scene.goal_arrows.points)[:, 1, :2] - np.asarray(scene.goal_arrows.points)[:, 0, :2]
+        assert np.allclose(np.arctan2(tips[:, 1], tips[:, 0]), [g[2] for g in goals])  # along each goal heading
+        status = viewer.status()
+        assert status["task"] == {"label": "wayfinding run 1", "goals": [list(g) for g in goals]}
+        viewer.panel.update_status(viewer.loop.snapshot(), 0)
+        assert "wayfinding run 1: 2 goal pose(s) drawn, nearest 11.2 m" in viewer.panel.status.content
+
+
+def test_view_with_an_unknown_task_is_one_error_line(capsys):
+    from usv_mujoco.cli import main
+
+    assert main(["view", "--task", "no-such-task", "--port", "0"]) == 2
+    assert "usv-mujoco: error:" in capsys.readouterr().err

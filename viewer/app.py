@@ -72,6 +72,10 @@ def register(subparsers) -> argparse.ArgumentParser:
         metavar="PATH",
         help="write a JSON status (t, position, u, heading, mode, commands ...) there ~5 times a second",
     )
+    p.add_argument("--task", default=None, metavar="TASK",
+                   help="a VRX task (station-keeping, wayfinding or a task file): its goal poses drawn, the boat "
+                        "at its spawn pose in the conditions of --run (environment flags override them)")  # fmt: skip
+    p.add_argument("--run", type=int, default=0, metavar="N", help="with --task: VRX 2023 run 0-5 (default 0)")
     p.add_argument("--json", action="store_true", help="print JSON lines (serving, stopped) instead of text")
     p.set_defaults(func=cmd_view)
     return p
@@ -103,7 +107,18 @@ def cmd_view(args) -> int:
     check_port_free(args.host, args.port)  # fail fast, before loading the model
     from usv_mujoco.simulation import Simulation
 
-    sim = Simulation(load_from_args(args), environment, dt=args.dt)
+    goals, task_label, initial = (), "", None
+    if args.task is not None:
+        from usv_mujoco.vrx_task import load_task
+
+        spec = load_task(args.task)
+        scenario = spec.run_scenario(args.run)
+        goals = spec.goals_enu(args.run)
+        task_label = f"{spec.kind} run {args.run}"
+        initial = scenario.initial.state()
+        if not any(getattr(args, flag, None) is not None for flag in ("wind", "waves", "current")):
+            environment = scenario.environment.environment()
+    sim = Simulation(load_from_args(args), environment, dt=args.dt, initial=initial)
     viewer = ViewerServer(
         sim,
         host=args.host,
@@ -113,6 +128,8 @@ def cmd_view(args) -> int:
         heading=None if args.heading is None else math.radians(args.heading),
         fps=args.fps,
         status_file=args.status_file,
+        goals=goals,
+        task_label=task_label,
     )
     stop = threading.Event()
     received: list[str] = []

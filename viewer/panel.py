@@ -92,12 +92,13 @@ class ControlPanel:
         autopilot_name: which autopilot drives the closed loop (shown in the panel).
     """
 
-    def __init__(self, server, loop: RealTimeLoop, scene, autopilot_name: str = "") -> None:
+    def __init__(self, server, loop: RealTimeLoop, scene, autopilot_name: str = "", task_label: str = "") -> None:
         self.server = server
         self.loop = loop
         self.sim = loop.sim
         self.pilot = loop.pilot
         self.scene = scene
+        self.task_label = task_label
         self._build(autopilot_name)
 
     # ---------------------------------------------------------------- build
@@ -354,7 +355,14 @@ class ControlPanel:
         with self.loop.lock:
             waypoints = self.pilot.waypoints
         self.scene.waypoints = waypoints
-        self.status.content = format_status(snap, clients, self.scene.relief, len(waypoints))
+        status = format_status(snap, clients, self.scene.relief, len(waypoints))
+        if self.scene.goals:
+            x, y = float(snap.position[0]), float(snap.position[1])
+            nearest = min(math.hypot(gx - x, gy - y) for gx, gy, _ in self.scene.goals)
+            status += (
+                f"  \n**task** {self.task_label}: {len(self.scene.goals)} goal pose(s) drawn, nearest {nearest:.1f} m"
+            )
+        self.status.content = status
         label = "Resume" if snap.paused else "Pause"
         if self.pause_button.label != label:
             self.pause_button.label = label

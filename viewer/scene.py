@@ -29,6 +29,8 @@ Scene tree (world ENU, z up, shifted when following):
   exaggerated), following the boat; ``/grid`` — a calm-level reference grid;
 * ``/waypoints`` — the waypoints still ahead (spheres) and the legs to them
   from the boat (lines), at the calm water level;
+* ``/goals`` — a task's goal poses (:meth:`VesselScene.set_goals`): a mark at
+  each and an arrow along its heading;
 * ``/trail`` — line segments through the recent track, on the surface (as
   the trail is refreshed); ``/wind`` — an arrow above the boat, ``WIND_SCALE``
   m per m/s;
@@ -64,6 +66,9 @@ WATER_RGB = (38, 110, 160)
 TRAIL_RGB = (255, 140, 0)
 PORT_RGB, STARBOARD_RGB, CENTRE_RGB = (220, 30, 30), (20, 170, 60), (240, 170, 20)
 WAYPOINT_RGB = (255, 230, 0)
+GOAL_RGB = (255, 40, 200)
+#: length of a task goal's heading arrow [m]
+GOAL_ARROW = 6.0
 WIND_RGB = (240, 240, 255)
 
 
@@ -122,6 +127,9 @@ class VesselScene:
         self._relief_drawn = 1.0
         #: the waypoints drawn (x, y) [m], world ENU
         self.waypoints: list[tuple[float, float]] = []
+        #: a task's goal poses (x, y [m], heading [rad]), world ENU
+        self.goals: tuple[tuple[float, float, float], ...] = ()
+        self.goal_frame = None
         self._waypoints_drawn: list[tuple[float, float]] | None = None
         self._build(params)
 
@@ -237,6 +245,22 @@ class VesselScene:
         for frame in self.body_frames.values():
             frame.visible = visible
 
+    def set_goals(self, goals) -> None:
+        """Draw a task's goal poses (x, y [m], heading [rad]): a mark and a 6 m heading arrow at each."""
+        self.goals = tuple(tuple(float(v) for v in g) for g in goals)
+        if not self.goals:
+            return
+        z = self.water_level + TRAIL_HEIGHT
+        marks = np.array([(x, y, z) for x, y, _ in self.goals], np.float32)
+        heads = np.array([(x + GOAL_ARROW * np.cos(h), y + GOAL_ARROW * np.sin(h), z) for x, y, h in self.goals],
+                         np.float32)  # fmt: skip
+        self.goal_frame = self.scene.add_frame("/goals", show_axes=False)
+        self.goal_marks = self.scene.add_point_cloud("/goals/marks", points=marks, colors=GOAL_RGB, point_size=0.8,
+                                                     point_shape="circle")  # fmt: skip
+        self.goal_arrows = self.scene.add_arrows("/goals/headings", points=np.stack([marks, heads], axis=1),
+                                                 colors=GOAL_RGB, shaft_radius=0.12, head_radius=0.35,
+                                                 head_length=0.9)  # fmt: skip
+
     def to_world(self, scene_point) -> tuple[float, float, float]:
         """A point of the (followed, shifted) scene in world ENU [m]: what a click on it means."""
         off = self._offset
@@ -258,6 +282,8 @@ class VesselScene:
             self.root_frame.position = off
             self.trail.position = off
             self.waypoint_legs.position = off
+            if self.goal_frame is not None:
+                self.goal_frame.position = off
             self.wind_arrow.position = off
             self.grid.position = (off[0], off[1], self.water_level + 0.01)
             for body, frame in self.body_frames.items():

@@ -29,7 +29,7 @@ import socket
 import sys
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -129,6 +129,8 @@ class ViewerServer:
         status_file: if set, a JSON status (time, speed, mode ...) is written there ~5 times a second.
         label: title of the GUI panel.
         log: where warnings go (default stderr).
+        goals: task goal poses (x, y [m], heading [rad]) drawn in the scene, e.g. a VRX task's (view --task).
+        task_label: what the task is (shown in the status line), e.g. "station-keeping run 1".
     """
 
     def __init__(
@@ -144,6 +146,8 @@ class ViewerServer:
         status_file: str | Path | None = None,
         label: str = "usv-mujoco",
         log: Callable[[str], None] = _default_log,
+        goals: Sequence[tuple[float, float, float]] = (),
+        task_label: str = "",
     ) -> None:
         if not isinstance(fps, (int, float)) or not 1 <= fps <= 60:
             raise UsvError(f"fps must be in [1, 60], got {fps!r}")
@@ -159,6 +163,8 @@ class ViewerServer:
             raise UsvError(f"status file folder {self.status_file.parent} does not exist")
         self.label = label
         self.log = log
+        self.goals = tuple(tuple(float(v) for v in g) for g in goals)
+        self.task_label = task_label
         autopilot, self.autopilot_name = make_autopilot(sim.params, sim.com)
         self.pilot = Pilot(sim.thrusters.names, autopilot)
         if speed is not None:
@@ -195,7 +201,8 @@ class ViewerServer:
         self.server = server
         try:
             self.scene = VesselScene(server, self.sim.model, self.sim.params, self.sim.body)
-            self.panel = ControlPanel(server, self.loop, self.scene, self.autopilot_name)
+            self.scene.set_goals(self.goals)
+            self.panel = ControlPanel(server, self.loop, self.scene, self.autopilot_name, self.task_label)
             self.scene.update(self.loop.snapshot(), None)
 
             def recount(client) -> None:  # the status line counts a client from its first frame on
@@ -281,6 +288,7 @@ class ViewerServer:
             "speed_setpoint": s.speed_setpoint,
             "heading_setpoint_deg": None if s.heading_setpoint is None else math.degrees(s.heading_setpoint),
             "waypoints": waypoints,
+            "task": {"label": self.task_label, "goals": [list(g) for g in self.goals]} if self.goals else None,
             "commands": {n: float(c) for n, c in zip(names, s.commands)},
             "thrust": {n: float(c) for n, c in zip(names, s.thrust)},
             "angles_deg": {n: math.degrees(float(c)) for n, c in zip(names, s.angles)},
