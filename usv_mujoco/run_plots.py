@@ -192,11 +192,18 @@ def _track(rec, names, context: RunContext):
     from matplotlib.collections import LineCollection
 
     x, y = rec.column("x"), rec.column("y")
-    fig = plt.figure(figsize=(9.5, 7.2))
-    grid = fig.add_gridspec(2, 2, width_ratios=(1.0, 0.22), height_ratios=(1.0, 0.45))
-    ax = fig.add_subplot(grid[:, 0])
-    side = fig.add_subplot(grid[0, 1]) if context.waypoints else None
-    compass = fig.add_subplot(grid[1, 1]) if (context.wind or context.current) else None
+    side = compass = None
+    if context.waypoints or context.wind or context.current:  # a column beside the track: colour bar, compass
+        fig = plt.figure(figsize=(9.5, 7.2))
+        grid = fig.add_gridspec(2, 2, width_ratios=(1.0, 0.22), height_ratios=(1.0, 0.45))
+        ax = fig.add_subplot(grid[:, 0])
+        side = fig.add_subplot(grid[0, 1])
+        compass = fig.add_subplot(grid[1, 1]) if (context.wind or context.current) else None
+        if not context.waypoints:
+            side.set_axis_off()
+            side = None
+    else:
+        fig, ax = plt.subplots(figsize=(8, 7))
     what = "Track"
     xt = context.cross_track
     if xt and xt.get("max_beyond_turn_m") is not None:
