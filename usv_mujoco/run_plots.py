@@ -33,8 +33,8 @@ import numpy as np
 
 from usv_mujoco import output
 
-__all__ = ["FIGURES", "MIN_SPANS", "RunContext", "describe_run", "figure_rows", "finish_rows", "hold_span", "legend",
-           "plot_run", "run_figures"]  # fmt: skip
+__all__ = ["FIGURES", "MIN_SPANS", "RunContext", "command_unit", "describe_run", "figure_rows", "finish_rows",
+           "hold_span", "legend", "plot_run", "run_figures"]  # fmt: skip
 
 #: the smallest span of each plotted quantity, in its axis unit
 MIN_SPANS = {
@@ -119,6 +119,19 @@ def hold_span(ax, *series: np.ndarray, span: float) -> None:
     if hi - lo < span:
         mid = 0.5 * (lo + hi)
         ax.set_ylim(mid - 0.5 * span, mid + 0.5 * span)
+
+
+def _series(ax, t, values, label: str, span: float) -> None:
+    """One unlabelled line on its own axis: drawn, labelled, at least ``span`` tall."""
+    ax.plot(t, values)
+    ax.set_ylabel(label)
+    hold_span(ax, values, span=span)
+
+
+def command_unit(context: RunContext, names) -> str:
+    """The command axis' unit for these thrusters: ``-``, ``N``, or ``-, N`` when they differ."""
+    units = {context.command_units.get(n, "-") for n in names}
+    return units.pop() if len(units) == 1 else "-, N"
 
 
 def legend(ax) -> None:
@@ -284,13 +297,8 @@ def _speeds(rec, names, context: RunContext):
     axes[0].set_ylabel("surge u [m/s]")
     hold_span(axes[0], *series, span=MIN_SPANS["u"])
     legend(axes[0])
-    axes[1].plot(t, rec.column("v"))
-    axes[1].set_ylabel("sway v [m/s]")
-    hold_span(axes[1], rec.column("v"), span=MIN_SPANS["v"])
-    r = np.degrees(rec.column("r"))
-    axes[2].plot(t, r)
-    axes[2].set_ylabel("yaw rate r [deg/s]")
-    hold_span(axes[2], r, span=MIN_SPANS["r"])
+    _series(axes[1], t, rec.column("v"), "sway v [m/s]", MIN_SPANS["v"])
+    _series(axes[2], t, np.degrees(rec.column("r")), "yaw rate r [deg/s]", MIN_SPANS["r"])
     finish_rows(axes)
     return fig
 
@@ -298,11 +306,8 @@ def _speeds(rec, names, context: RunContext):
 def _attitude(rec, names, context: RunContext):
     t = rec.column("t")
     fig, axes = figure_rows(4, "Attitude and heave (base_link, ZYX Euler angles)", context)
-    for ax, key, label in ((axes[0], "roll", "roll [deg]"), (axes[1], "pitch", "pitch [deg]")):
-        values = np.degrees(rec.column(key))
-        ax.plot(t, values)
-        ax.set_ylabel(label)
-        hold_span(ax, values, span=MIN_SPANS[key])
+    for ax, key in ((axes[0], "roll"), (axes[1], "pitch")):
+        _series(ax, t, np.degrees(rec.column(key)), f"{key} [deg]", MIN_SPANS[key])
     yaw = np.unwrap(rec.column("yaw"))
     axes[2].plot(t, np.degrees(yaw), label="yaw")
     series = [np.degrees(yaw)]
@@ -314,9 +319,7 @@ def _attitude(rec, names, context: RunContext):
     axes[2].set_ylabel("yaw [deg, unwrapped]")
     hold_span(axes[2], *series, span=MIN_SPANS["yaw"])
     legend(axes[2])
-    axes[3].plot(t, rec.column("z"))
-    axes[3].set_ylabel("heave z [m]")
-    hold_span(axes[3], rec.column("z"), span=MIN_SPANS["z"])
+    _series(axes[3], t, rec.column("z"), "heave z [m]", MIN_SPANS["z"])
     finish_rows(axes)
     return fig
 
@@ -324,8 +327,7 @@ def _attitude(rec, names, context: RunContext):
 def _thrust(rec, names, context: RunContext):
     t = rec.column("t")
     fig, axes = figure_rows(2, "Thruster commands and thrust", context)
-    units = {context.command_units.get(n, "-") for n in names}
-    unit = units.pop() if len(units) == 1 else "-, N"
+    unit = command_unit(context, names)
     commands, thrusts = [], []
     for n in names:
         commands.append(rec.column(f"cmd_{n}"))

@@ -156,7 +156,15 @@ class ScenarioReport:
 
     def plot(self, rec: Recorder, out_dir: Path, context=None) -> Path:
         """scope.png: the speed against the setpoint the loop used, the commands and the thrust."""
-        from usv_mujoco.run_plots import MIN_SPANS, RunContext, figure_rows, finish_rows, hold_span, legend
+        from usv_mujoco.run_plots import (
+            MIN_SPANS,
+            RunContext,
+            command_unit,
+            figure_rows,
+            finish_rows,
+            hold_span,
+            legend,
+        )
 
         context = context or RunContext()
         t = rec.column("t")
@@ -170,8 +178,7 @@ class ScenarioReport:
         axes[0].set_ylabel("surge u [m/s]")
         hold_span(axes[0], *series, span=MIN_SPANS["u"])
         names = [c[4:] for c in rec.columns if c.startswith("cmd_")]
-        units = {context.command_units.get(n, "-") for n in names}
-        unit = units.pop() if len(units) == 1 else "-, N"
+        unit = command_unit(context, names)
         for n in names:
             axes[1].plot(t, rec.column(f"cmd_{n}"), label=n)
             axes[2].plot(t, rec.column(f"thrust_{n}"), label=n)
