@@ -154,3 +154,25 @@ def test_cross_track_of_a_square_flown_off_its_legs() -> None:
     assert second["rms_m"] == pytest.approx(math.sqrt(np.mean(e2**2)))
     assert r["max_m"] == pytest.approx(4.0) and r["max_beyond_turn_m"] == pytest.approx(1.0)
     assert cross_track(x, y, np.full_like(x, 7.0), wps)["legs"] == []
+
+
+def test_cross_track_on_an_oblique_leg_away_from_the_origin() -> None:
+    """A 3-4-5 leg from (5, 3) to (25, 18), the track 2 m to its left for the first 10 m, then 0.5 m to its
+    right: the figures are those offsets (the leg's frame, not the world's axes)."""
+    from usv_mujoco.metrics import cross_track
+
+    start, end = np.array([5.0, 3.0]), np.array([25.0, 18.0])
+    along_dir = (end - start) / 25.0
+    left = np.array([-along_dir[1], along_dir[0]])
+    s = np.linspace(0.0, 25.0, 501)
+    offset = np.where(s < 9.0, 2.0, -0.5)
+    points = start + np.outer(s, along_dir) + np.outer(offset, left)
+    prior = np.array([[-5.0, 3.0], [0.0, 3.0]])  # the first leg, from the first position to (5, 3)
+    xy = np.vstack([prior, points])
+    leg = np.r_[[0, 0], np.ones(len(s))]
+    r = cross_track(xy[:, 0], xy[:, 1], leg, [(5.0, 3.0), (25.0, 18.0)])
+    first, second = r["legs"]
+    assert first["from"] == [-5.0, 3.0] and first["length_m"] == pytest.approx(10.0) and first["max_m"] == 0.0
+    assert second["from"] == [5.0, 3.0] and second["length_m"] == pytest.approx(25.0)
+    assert second["max_m"] == pytest.approx(2.0) and second["max_beyond_turn_m"] == pytest.approx(0.5)
+    assert second["rms_m"] == pytest.approx(math.sqrt(np.mean(offset**2)))

@@ -180,3 +180,22 @@ def test_bad_recordings_are_one_clear_error(recorded, tmp_path, case, message):
         path.write_text("\n".join(rows) + "\n")
     with pytest.raises(UsvError, match=message):
         read_track(path, THRUSTERS, columns)
+
+
+def test_the_grid_drops_short_pieces_keeps_every_step_and_starts_at_the_first_row(tmp_path):
+    """Pieces between gaps over 1 s: one of 0.5 s is dropped (under 10 grid steps), the others are resampled
+    from their first to their last sample inclusive; a log's first row starts the grid (its command is taken
+    as acting from one spacing before it)."""
+    from usv_mujoco.pose_sources import Recording
+    from usv_mujoco.recording import read_track, track_of
+
+    t = np.r_[np.arange(0.0, 5.0001, 0.1), np.arange(8.0, 8.5001, 0.1), np.arange(20.0, 30.0001, 0.1)]
+    commands = {n: (np.array([-1.0, 10.0]), np.array([0.2, 0.7])) for n in THRUSTERS}
+    track = track_of(Recording((t, t, 0 * t), (t, 0 * t), commands), THRUSTERS, dt=0.1, max_gap=1.0)
+    assert [(p["t"][0], p["t"][-1], len(p["t"])) for p in track.pieces] == [
+        (0.0, pytest.approx(5.0), 51), (20.0, pytest.approx(30.0), 101)]  # fmt: skip
+    assert np.all(track.pieces[0]["commands"] == 0.2) and np.all(track.pieces[1]["commands"] == 0.7)
+    log = tmp_path / "log.csv"
+    rows = ["t,x,y,yaw,cmd_left,cmd_right"] + [f"{3.0 + 0.1 * k:.1f},{k},0,0,0.5,0.5" for k in range(40)]
+    log.write_text("\n".join(rows) + "\n")
+    assert read_track(log, THRUSTERS).pieces[0]["t"][0] == pytest.approx(3.0)
