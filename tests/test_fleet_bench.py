@@ -39,6 +39,19 @@ def test_benchmark_reports_every_figure():
                 "fleet_vessel_steps_per_s", "fleet_over_bare", "fossen3dof_steps_per_s"):  # fmt: skip
         assert r[key] is not None and math.isfinite(r[key]) and r[key] > 0
     assert r["realtime_factor"] == pytest.approx(r["full_steps_per_s"] * r["dt"])
+    assert r["fleet_scaling"] is None  # only when asked for
+
+
+def test_benchmark_fleet_scaling_reports_each_size():
+    from usv_mujoco.bench import run_benchmark
+
+    r = run_benchmark(steps=200, repeat=1, fleet=2, fleet_sizes=(2, 5))["fleet_scaling"]
+    assert [row["n"] for row in r["sizes"]] == [2, 5]
+    for row in r["sizes"]:
+        assert row["build_s"] > 0 and row["vessel_steps_per_s"] > 0
+        assert row["build_s_per_vessel"] == pytest.approx(row["build_s"] / row["n"])
+    assert r["largest_over_smallest_per_vessel"] == pytest.approx(
+        r["sizes"][1]["vessel_steps_per_s"] / r["sizes"][0]["vessel_steps_per_s"])  # fmt: skip
 
 
 def test_a_fleet_of_several_models_steps_each_vessel_as_alone_and_gusts_follow_the_vessel_index():

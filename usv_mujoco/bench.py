@@ -12,7 +12,9 @@ Measured, each as the median of K repeats of N steps:
 (d) ``fleet``: N vessels (MuJoCo models of GROUP_SIZE each), open-loop commands, vessel-steps/s and the build time;
 (e) ``vector_env``: ``usv_mujoco/StationKeeping-v0`` vectorised over the same N (VRX run 1: wind, gusts,
     waves; constant actions; observation and reward every control step, the VRX score every physics step),
-    vessel-steps/s against its own fleet advanced raw, back to back in each repeat (needs gymnasium).
+    vessel-steps/s against its own fleet advanced raw, back to back in each repeat (needs gymnasium);
+(f) ``fleet_scaling`` (``--fleet-sizes 64,512,4096``): for each size the build time [s] and the
+    per-vessel steps/s (median of K), and the per-vessel rate at the largest size over that at the smallest.
 
 Ratios ``full/bare`` and ``fleet/bare`` are medians of per-repeat ratios,
 bare and full measured back to back in each repeat (robust to a busy
@@ -48,7 +50,12 @@ def _median_rate(fn, steps: int, repeat: int) -> tuple[float, list[float]]:
 
 
 def run_benchmark(
-    dt: float = 0.004, steps: int = 20000, repeat: int = 5, fleet: int = 64, control_every: int = 25
+    dt: float = 0.004,
+    steps: int = 20000,
+    repeat: int = 5,
+    fleet: int = 64,
+    control_every: int = 25,
+    fleet_sizes: tuple[int, ...] = (),
 ) -> dict[str, Any]:
     """All four measurements; returns the JSON-ready result."""
     from usv_mujoco import fastpath
@@ -149,6 +156,7 @@ def run_benchmark(
 
     # (e) the vectorised Gymnasium environment against its own fleet stepped raw
     vec = _vector_env_rates(fleet, repeat) if fastpath.HAVE_LOOP else None
+    scaling = _fleet_scaling(fleet_sizes, vessel, env, steps, repeat) if fleet_sizes and fastpath.HAVE_LOOP else None
 
     return {
         "dt": dt,
@@ -166,6 +174,7 @@ def run_benchmark(
         "fleet_build_s": fleet_build,
         "fossen3dof_steps_per_s": fossen_rate,
         "vector_env": vec,
+        "fleet_scaling": scaling,
         "repeats": {"bare": bare_all, "full": full_all, "fleet": fleet_all},
         "jit_warmup_s": warm,
         "loop_warmup_s": loop_warm,
@@ -178,6 +187,27 @@ def run_benchmark(
             "processor": platform.processor() or platform.machine(),
             "system": platform.system(),
         },
+    }
+
+
+def _fleet_scaling(sizes, vessel, env, steps: int, repeat: int) -> dict[str, Any]:
+    """(f): build time and per-vessel rate of a fleet of each size (the same vessel and environment)."""
+    from usv_mujoco.fleet import Fleet
+
+    rows = []
+    for n in sizes:
+        start = time.perf_counter()
+        fl = Fleet(n, vessel, env)
+        build = time.perf_counter() - start
+        fl.advance(10)
+        n_steps = max(steps // n * 4, 20)
+        rates, _runs = _median_rate(fl.advance, n_steps, repeat)
+        rows.append({"n": n, "build_s": build, "build_s_per_vessel": build / n, "vessel_steps_per_s": rates * n})
+        del fl
+    small, large = min(rows, key=lambda r: r["n"]), max(rows, key=lambda r: r["n"])
+    return {
+        "sizes": rows,
+        "largest_over_smallest_per_vessel": large["vessel_steps_per_s"] / small["vessel_steps_per_s"],
     }
 
 
@@ -231,6 +261,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--control-every", type=int, default=25, help="autopilot period in steps (default 25 = 10 Hz at 4 ms)"
     )
+    p.add_argument("--fleet-sizes", default="", metavar="N,N,...",
+                   help="also build and step fleets of these sizes: build time and per-vessel rate of each "
+                        "(e.g. 64,512,4096; off by default: 4096 vessels take about 10 s to build)")  # fmt: skip
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=cmd_bench)
 
@@ -238,7 +271,15 @@ def register(sub: argparse._SubParsersAction) -> None:
 def cmd_bench(args) -> int:
     if args.control_every < 1:
         raise UsvError("--control-every must be >= 1")
-    r = run_benchmark(args.dt, args.steps, args.repeat, args.fleet, args.control_every)
+    try:
+        sizes = tuple(int(v) for v in args.fleet_sizes.split(",") if v.strip())
+    except ValueError:
+        raise UsvError(f"--fleet-sizes expects integers like 64,512,4096, got {args.fleet_sizes!r}") from None
+    from usv_mujoco.fleet import MAX_FLEET
+
+    if any(not 1 <= n <= MAX_FLEET for n in sizes):
+        raise UsvError(f"--fleet-sizes must be in [1, {MAX_FLEET}], got {args.fleet_sizes!r}")
+    r = run_benchmark(args.dt, args.steps, args.repeat, args.fleet, args.control_every, sizes)
     if args.json:
         print(json.dumps({k: v for k, v in r.items()}, indent=2))
         return 0
@@ -258,5 +299,12 @@ def cmd_bench(args) -> int:
     if vec is not None:
         print(f"vector env of {vec['num_envs']:<4d} {vec['env_vessel_steps_per_s']:12,.0f} vessel-steps/s   "
               f"env/raw fleet = {vec['env_over_raw']:.2f} (control every {vec['control_period_s']:g} s)")  # fmt: skip
+    scaling = r["fleet_scaling"]
+    if scaling is not None:
+        for row in scaling["sizes"]:
+            per_vessel = 1000 * row["build_s_per_vessel"]
+            print(f"fleet of {row['n']:<5d}      {row['vessel_steps_per_s']:12,.0f} vessel-steps/s   "
+                  f"built in {row['build_s']:.2f} s ({per_vessel:.2f} ms per vessel)")  # fmt: skip
+        print(f"per-vessel rate, largest over smallest fleet: {scaling['largest_over_smallest_per_vessel']:.2f}")
     print(f"JIT warm-up {r['jit_warmup_s']:.2f} s (excluded); backend {r['backend']}")
     return 0
