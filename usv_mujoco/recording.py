@@ -19,9 +19,10 @@ Three kinds of input (:func:`read_track` tells them apart):
   ``NavSatFix``, IMU ``Imu`` and thruster command topics.
 
 Where the position comes from a GPS, the antenna's offset on the hull (the
-description's GPS mount) is taken off with the measured heading, and the
-IMU's heading is turned into base_link's by its mount's rotation (roll and
-pitch are neglected there: 1.3 m of mast at 2° of roll is 5 cm).
+description's GPS mount) is taken off with the measured attitude (the IMU's
+orientation, roll and pitch included: 1.3 m of mast at the hull's 0.8° of
+trim pitch is 2 cm), and the IMU's orientation is turned into base_link's by
+its mount's rotation (:mod:`usv_mujoco.pose_sources`).
 
 Noise, irregular sampling and gaps: every series is sorted and its duplicate
 times dropped; the heading is unwrapped; the run is split where the position
