@@ -34,7 +34,7 @@ import numpy as np
 from usv_mujoco import output
 
 __all__ = ["FIGURES", "MIN_SPANS", "RunContext", "command_unit", "describe_run", "figure_rows", "finish_rows",
-           "hold_span", "legend", "plot_run", "run_figures"]  # fmt: skip
+           "hold_span", "legend", "plot_run", "run_figures", "spanned_range"]  # fmt: skip
 
 #: the smallest span of each plotted quantity, in its axis unit
 MIN_SPANS = {
@@ -108,17 +108,26 @@ def describe_run(scenario) -> str:
     return " · ".join(parts)
 
 
-def hold_span(ax, *series: np.ndarray, span: float) -> None:
-    """Give the y axis at least ``span`` around the finite data (and plain tick labels, no offset)."""
+def spanned_range(*series: np.ndarray, span: float) -> tuple[float, float, bool] | None:
+    """(low, high, widened): the finite data's range, widened about its middle to at least ``span`` (widened
+    True when it was); None when nothing is finite. The one rule of every plot's minimum span (the viewer's too)."""
     values = np.concatenate([np.asarray(s, float).ravel() for s in series]) if series else np.zeros(0)
     values = values[np.isfinite(values)]
-    ax.ticklabel_format(axis="y", useOffset=False, style="plain")
     if not values.size:
-        return
+        return None
     lo, hi = float(values.min()), float(values.max())
-    if hi - lo < span:
-        mid = 0.5 * (lo + hi)
-        ax.set_ylim(mid - 0.5 * span, mid + 0.5 * span)
+    if hi - lo >= span:
+        return lo, hi, False
+    mid = 0.5 * (lo + hi)
+    return mid - 0.5 * span, mid + 0.5 * span, True
+
+
+def hold_span(ax, *series: np.ndarray, span: float) -> None:
+    """Give the y axis at least ``span`` around the finite data (and plain tick labels, no offset)."""
+    ax.ticklabel_format(axis="y", useOffset=False, style="plain")
+    bounds = spanned_range(*series, span=span)
+    if bounds is not None and bounds[2]:
+        ax.set_ylim(bounds[0], bounds[1])
 
 
 def _series(ax, t, values, label: str, span: float) -> None:

@@ -31,6 +31,7 @@ import numpy as np
 
 from usv_mujoco.forces.waves import WaveParams
 from usv_mujoco.forces.wind import WindParams
+from usv_mujoco.run_plots import spanned_range
 from usv_mujoco.viewer.pilot import AUTOPILOT
 from usv_mujoco.viewer.realtime import RealTimeLoop, Snapshot
 
@@ -46,12 +47,7 @@ SERIES_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564
 
 def y_range(*series: np.ndarray, span: float) -> list[float]:
     """[low, high] of a plot's y axis: the data's, widened to at least ``span`` around its middle."""
-    values = np.concatenate([np.asarray(s, float).ravel() for s in series])
-    values = values[np.isfinite(values)]
-    lo, hi = (float(values.min()), float(values.max())) if values.size else (0.0, 0.0)
-    if hi - lo < span:
-        mid = 0.5 * (lo + hi)
-        lo, hi = mid - 0.5 * span, mid + 0.5 * span
+    lo, hi, _ = spanned_range(*series, span=span) or (-0.5 * span, 0.5 * span, True)
     step = span / 5.0  # snapped outwards to a fifth of the span: the axis moves seldom, in round steps
     return [math.floor(lo / step - 0.25) * step, math.ceil(hi / step + 0.25) * step]
 
