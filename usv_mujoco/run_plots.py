@@ -34,7 +34,8 @@ import numpy as np
 from usv_mujoco import output
 
 __all__ = ["FIGURES", "MIN_SPANS", "RunContext", "command_unit", "describe_run", "figure_rows", "finish_rows",
-           "hold_span", "legend", "plot_run", "run_figures", "spanned_range"]  # fmt: skip
+           "hold_span", "legend", "plot_run", "run_figures", "spanned_range", "surge_panel",
+           "thruster_panels"]  # fmt: skip
 
 #: the smallest span of each plotted quantity, in its axis unit
 MIN_SPANS = {
@@ -293,19 +294,40 @@ def _flow_compass(ax, context: RunContext) -> None:
     ax.set_title("towards (ENU)", fontsize=9)
 
 
+def surge_panel(ax, rec, label: str = "u") -> None:
+    """The surge speed against the setpoint the loop used (when there is one), at least MIN_SPANS["u"] tall."""
+    t, u = rec.column("t"), rec.column("u")
+    ax.plot(t, u, label=label)
+    series = [u]
+    if _has(rec, "speed_setpoint"):
+        series.append(rec.column("speed_setpoint"))
+        ax.plot(t, series[-1], "k--", lw=1, label="setpoint used")
+    ax.set_ylabel("surge u [m/s]")
+    hold_span(ax, *series, span=MIN_SPANS["u"])
+    legend(ax)
+
+
+def thruster_panels(ax_command, ax_thrust, rec, names, context: RunContext) -> None:
+    """Each thruster's command (in its own unit) and thrust [N] over time."""
+    t = rec.column("t")
+    unit = command_unit(context, names)
+    commands = [rec.column(f"cmd_{n}") for n in names]
+    thrusts = [rec.column(f"thrust_{n}") for n in names]
+    for n, command, thrust in zip(names, commands, thrusts):
+        ax_command.plot(t, command, label=n)
+        ax_thrust.plot(t, thrust, label=n)
+    ax_command.set_ylabel(f"command [{unit}]")
+    hold_span(ax_command, *commands, span=MIN_SPANS["command N" if unit == "N" else "command -"])
+    ax_thrust.set_ylabel("thrust [N]")
+    hold_span(ax_thrust, *thrusts, span=MIN_SPANS["thrust"])
+    legend(ax_command)
+    legend(ax_thrust)
+
+
 def _speeds(rec, names, context: RunContext):
     t = rec.column("t")
     fig, axes = figure_rows(3, "Body velocities (base_link, body FLU)", context)
-    u = rec.column("u")
-    axes[0].plot(t, u, label="u")
-    series = [u]
-    if _has(rec, "speed_setpoint"):
-        sp = rec.column("speed_setpoint")
-        axes[0].plot(t, sp, "k--", lw=1, label="setpoint used")
-        series.append(sp)
-    axes[0].set_ylabel("surge u [m/s]")
-    hold_span(axes[0], *series, span=MIN_SPANS["u"])
-    legend(axes[0])
+    surge_panel(axes[0], rec)
     _series(axes[1], t, rec.column("v"), "sway v [m/s]", MIN_SPANS["v"])
     _series(axes[2], t, np.degrees(rec.column("r")), "yaw rate r [deg/s]", MIN_SPANS["r"])
     finish_rows(axes)
@@ -334,21 +356,8 @@ def _attitude(rec, names, context: RunContext):
 
 
 def _thrust(rec, names, context: RunContext):
-    t = rec.column("t")
     fig, axes = figure_rows(2, "Thruster commands and thrust", context)
-    unit = command_unit(context, names)
-    commands, thrusts = [], []
-    for n in names:
-        commands.append(rec.column(f"cmd_{n}"))
-        thrusts.append(rec.column(f"thrust_{n}"))
-        axes[0].plot(t, commands[-1], label=n)
-        axes[1].plot(t, thrusts[-1], label=n)
-    axes[0].set_ylabel(f"command [{unit}]")
-    hold_span(axes[0], *commands, span=MIN_SPANS["command N" if unit == "N" else "command -"])
-    axes[1].set_ylabel("thrust [N]")
-    hold_span(axes[1], *thrusts, span=MIN_SPANS["thrust"])
-    for a in axes:
-        legend(a)
+    thruster_panels(axes[0], axes[1], rec, names, context)
     finish_rows(axes)
     return fig
 

@@ -156,39 +156,12 @@ class ScenarioReport:
 
     def plot(self, rec: Recorder, out_dir: Path, context=None) -> Path:
         """scope.png: the speed against the setpoint the loop used, the commands and the thrust."""
-        from usv_mujoco.run_plots import (
-            MIN_SPANS,
-            RunContext,
-            command_unit,
-            figure_rows,
-            finish_rows,
-            hold_span,
-            legend,
-        )
+        from usv_mujoco.run_plots import RunContext, figure_rows, finish_rows, surge_panel, thruster_panels
 
         context = context or RunContext()
-        t = rec.column("t")
         fig, axes = figure_rows(3, "Closed-loop scope: speed, commands, thrust", context)
-        u = rec.column("u")
-        axes[0].plot(t, u, label="surge speed u")
-        series = [u]
-        if "speed_setpoint" in rec.index and np.any(np.isfinite(rec.column("speed_setpoint"))):
-            series.append(rec.column("speed_setpoint"))
-            axes[0].plot(t, series[-1], "k--", lw=1, label="setpoint used")
-        axes[0].set_ylabel("surge u [m/s]")
-        hold_span(axes[0], *series, span=MIN_SPANS["u"])
-        names = [c[4:] for c in rec.columns if c.startswith("cmd_")]
-        unit = command_unit(context, names)
-        for n in names:
-            axes[1].plot(t, rec.column(f"cmd_{n}"), label=n)
-            axes[2].plot(t, rec.column(f"thrust_{n}"), label=n)
-        axes[1].set_ylabel(f"command [{unit}]")
-        hold_span(axes[1], *(rec.column(f"cmd_{n}") for n in names),
-                  span=MIN_SPANS["command N" if unit == "N" else "command -"])  # fmt: skip
-        axes[2].set_ylabel("thrust [N]")
-        hold_span(axes[2], *(rec.column(f"thrust_{n}") for n in names), span=MIN_SPANS["thrust"])
-        for a in axes:
-            legend(a)
+        surge_panel(axes[0], rec, label="surge speed u")
+        thruster_panels(axes[1], axes[2], rec, [c[4:] for c in rec.columns if c.startswith("cmd_")], context)
         finish_rows(axes)
         fig.tight_layout()
         return save_figure(fig, out_dir / "scope.png", dpi=90)
