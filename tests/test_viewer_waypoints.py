@@ -85,3 +85,26 @@ def test_the_status_says_how_the_waves_are_drawn(pilot):
     assert "waves on, drawn at true scale" in format_status(snap, 1)
     assert "drawn ×3 (exaggerated)" in format_status(snap, 1, relief=3.0)
     assert "clients 1" in format_status(snap, 1)
+
+
+def test_a_speed_change_keeps_the_waypoints_and_a_heading_choice_replaces_them():
+    """The speed slider and the engage button apply the heading hold only when no waypoints are followed; the
+    heading controls themselves replace them; a clicked waypoint leaves no old heading hold behind."""
+    from usv_mujoco.simulation import Simulation
+    from usv_mujoco.viewer.server import ViewerServer
+
+    with ViewerServer(Simulation("wamv"), port=0, heading=math.radians(40.0)) as viewer:
+        pilot, panel = viewer.pilot, viewer.panel
+        with viewer.loop.lock:
+            pilot.add_waypoint(20.0, 0.0)
+            assert pilot.heading_setpoint is None
+            pilot.set_speed(1.0)
+            panel.apply_heading_hold(explicit=False)  # what a speed change does
+            assert pilot.waypoints == [(20.0, 0.0)]
+            pilot.clear_waypoints()
+            pilot.autopilot.commands(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+            assert pilot.autopilot.last.heading_setpoint is None  # not the 40° held before the click
+            pilot.add_waypoint(20.0, 0.0)
+            panel.hold_box.value = True
+            panel.apply_heading_hold()  # what ticking "Hold heading" does
+            assert pilot.waypoints == [] and pilot.heading_setpoint is not None

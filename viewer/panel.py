@@ -249,14 +249,14 @@ class ControlPanel:
                 return
             with loop.lock:
                 pilot.set_speed(float(self.speed_slider.value))
-                self._apply_heading_hold()
+                self.apply_heading_hold(explicit=False)
 
         @self.hold_box.on_update
         def _(event) -> None:
             if event.client is None:
                 return
             with loop.lock:
-                self._apply_heading_hold()
+                self.apply_heading_hold()
 
         @self.heading_slider.on_update
         def _(event) -> None:
@@ -264,14 +264,14 @@ class ControlPanel:
                 return
             self.hold_box.value = True
             with loop.lock:
-                self._apply_heading_hold()
+                self.apply_heading_hold()
 
         @self.engage_button.on_click
         def _(event) -> None:
             with loop.lock:
                 if pilot.speed_setpoint is None:
                     pilot.set_speed(float(self.speed_slider.value))
-                self._apply_heading_hold()
+                self.apply_heading_hold(explicit=False)
                 pilot.engage_autopilot()
 
         @self.clear_button.on_click
@@ -304,9 +304,14 @@ class ControlPanel:
         with self.loop.lock:
             self.pilot.add_waypoint(*hit)
             self.scene.waypoints = self.pilot.waypoints
+        self.hold_box.value = False  # the waypoints give the heading now
 
-    def _apply_heading_hold(self) -> None:
-        """Heading setpoint from the checkbox and slider (lock held)."""
+    def apply_heading_hold(self, explicit: bool = True) -> None:
+        """Heading setpoint from the checkbox and slider (lock held). Not ``explicit`` (a speed change, the
+        engage button): waypoints being followed keep giving the heading; the heading controls themselves
+        (explicit) replace them."""
+        if not explicit and self.pilot.waypoints:
+            return
         if self.hold_box.value:
             self.pilot.set_heading(math.radians(float(self.heading_slider.value)))
         else:

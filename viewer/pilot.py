@@ -205,7 +205,7 @@ class Pilot:
             return
         if self.speed_setpoint is None:
             self.set_speed(WAYPOINT_SPEED)
-        self.heading_setpoint = None
+        self.set_heading(None)  # no heading hold left behind in the autopilot for when the waypoints end
         self.autopilot.set_waypoints([*ahead, (float(x), float(y))])
         self.mode = AUTOPILOT
 
