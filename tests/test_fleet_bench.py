@@ -36,7 +36,8 @@ def test_benchmark_reports_every_figure():
 
     r = run_benchmark(steps=200, repeat=1, fleet=3)
     for key in ("bare_steps_per_s", "full_steps_per_s", "full_over_bare", "realtime_factor",
-                "fleet_vessel_steps_per_s", "fleet_over_bare", "fossen3dof_steps_per_s"):  # fmt: skip
+                "fleet_vessel_steps_per_s", "fleet_over_bare", "fossen3dof_steps_per_s",
+                "fossen3dof_run_steps_per_s"):  # fmt: skip
         assert r[key] is not None and math.isfinite(r[key]) and r[key] > 0
     assert r["realtime_factor"] == pytest.approx(r["full_steps_per_s"] * r["dt"])
     assert r["fleet_scaling"] is None  # only when asked for

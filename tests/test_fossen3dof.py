@@ -456,16 +456,135 @@ def test_invalid_arguments() -> None:
 
 
 def test_simulate_stops_when_asked_and_keeps_what_it_computed():
+    """A callable input is called once per step, and ``should_stop`` polled there; with array or constant
+    inputs the run is compiled in blocks of STOP_POLL_STEPS polled in between. Either way the record keeps
+    every sample computed, the model is left at its last one, and continuing gives the uninterrupted run."""
+    from usv_mujoco.fossen3dof import STOP_POLL_STEPS
+
     params = make_params()
-    model = Fossen3DOF(params, 258.0, 400.0, (0.0, 0.0))
-    calls = {"n": 0}
+    whole = Fossen3DOF(params, 258.0, 400.0, (0.0, 0.0)).simulate(50.0, 0.01, [0.5, 0.3])
+    for commands, polls, expected in (
+        (lambda t, s: [0.5, 0.3], 100, 101),  # one poll per step
+        ([0.5, 0.3], 1, 2 * STOP_POLL_STEPS),  # one poll per block, none before the first
+    ):
+        model = Fossen3DOF(params, 258.0, 400.0, (0.0, 0.0))
+        calls = {"n": 0}
 
-    def should_stop() -> bool:
-        calls["n"] += 1
-        return calls["n"] > 100
+        def should_stop() -> bool:
+            calls["n"] += 1
+            return calls["n"] > polls
 
-    run = model.simulate(10.0, 0.01, [0.5, 0.5], should_stop=should_stop)
-    assert len(run.t) == 101 and run.t[-1] == pytest.approx(1.0)
-    assert model.time == pytest.approx(1.0) and np.allclose(
-        model.state[:6], [run.x[-1], run.y[-1], run.yaw[-1], run.u[-1], run.v[-1], run.r[-1]]
+        run = model.simulate(50.0, 0.01, commands, should_stop=should_stop)
+        assert len(run.t) == expected and run.t[-1] == pytest.approx(0.01 * (expected - 1))
+        assert model.time == pytest.approx(run.t[-1]) and np.allclose(
+            model.state[:6], [run.x[-1], run.y[-1], run.yaw[-1], run.u[-1], run.v[-1], run.r[-1]]
+        )
+        rest = model.simulate(50.0 - run.t[-1], 0.01, [0.5, 0.3])
+        assert np.allclose(np.concatenate([run.x, rest.x[1:]]), whole.x, rtol=0, atol=1e-9)
+        assert np.allclose(np.concatenate([run.r, rest.r[1:]]), whole.r, rtol=0, atol=1e-12)
+
+
+def _everything_model(wind) -> Fossen3DOF:
+    """Exact form with added mass, quadratic damping, lagged thrusters, current and a wind input."""
+    params = make_params(added_mass=(12.9, 129.0, 68.0), y_vv=30.0, n_rr=80.0, time_constant=0.3)
+    return Fossen3DOF(params, MASS, YAW_INERTIA, COM, form="exact", wind=wind, current_speed=0.4,
+                      current_direction=1.0)  # fmt: skip
+
+
+def _schedule(n: int) -> tuple[np.ndarray, np.ndarray]:
+    t = 0.01 * np.arange(n + 1)
+    cmds = np.column_stack([0.3 + 0.6 * np.sin(0.3 * t), 0.8 - 0.5 * np.cos(0.2 * t)])
+    angles = np.column_stack([0.2 * np.sin(0.5 * t), np.zeros_like(t)])
+    return cmds, angles
+
+
+def test_the_compiled_run_of_a_schedule_is_the_step_by_step_run() -> None:
+    """simulate() with per-sample arrays (one compiled call), with callables (one call per step) and step()
+    in a loop integrate the same equations: the same trajectory to rounding. The sampled wind read in one
+    vectorised call equals the same samples read one time at a time."""
+    from usv_mujoco.fossen3dof import SampledWind
+
+    n = 1500
+    cmds, angles = _schedule(n)
+    times = 0.05 * np.arange(400)
+    gusts = np.column_stack([5 + np.sin(times), 2 * np.cos(0.7 * times)])
+    wind = SampledWind(times, gusts, delay=0.02)
+    compiled = _everything_model(wind).simulate(n * 0.01, 0.01, cmds, angles)
+
+    def one_time(t: float) -> np.ndarray:  # the same wind without SampledWind.at: read one time at a time
+        return wind(t)
+
+    by_step = _everything_model(one_time).simulate(
+        n * 0.01, 0.01, lambda t, s: cmds[int(round(t / 0.01))], lambda t, s: angles[int(round(t / 0.01))]
     )
+    model = _everything_model(one_time)
+    track = [model.state]
+    for i in range(n):
+        track.append(model.step(0.01, cmds[i], angles[i]))
+    track = np.array(track)
+    assert np.ptp(compiled.x) > 5 and np.ptp(compiled.yaw) > 1  # it moved and turned
+    for name in ("x", "y", "yaw", "u", "v", "r"):
+        np.testing.assert_allclose(getattr(by_step, name), getattr(compiled, name), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(by_step.thrusts, compiled.thrusts, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(track[:, :6], np.column_stack([compiled.x, compiled.y, compiled.yaw, compiled.u,
+                                                              compiled.v, compiled.r]), rtol=0, atol=1e-9)  # fmt: skip
+    np.testing.assert_allclose(compiled.angles, angles, rtol=0, atol=0)
+    # the record's thrusts are the lag states: first-order towards the curve's thrust
+    assert abs(compiled.thrusts[0, 0]) == 0.0 and compiled.thrusts[-1, 1] > 50.0
+
+
+def test_sampled_wind_is_linear_between_samples_and_held_beyond() -> None:
+    from usv_mujoco.fossen3dof import SampledWind
+
+    wind = SampledWind([0.0, 1.0, 2.0], np.array([[0.0, 1.0, 0.0], [2.0, 3.0, 0.0], [4.0, -1.0, 0.0]]), delay=0.5)
+    np.testing.assert_allclose(wind.at([0.5, 1.0, 2.0, 9.0]), [[0.0, 1.0], [1.0, 2.0], [3.0, 1.0], [4.0, -1.0]])
+    np.testing.assert_allclose(wind(1.5), [2.0, 3.0])
+    with pytest.raises(UsvError, match="wind samples need shape"):
+        SampledWind([0.0, 1.0], np.zeros((3, 2)))
+    with pytest.raises(UsvError, match="must be finite"):
+        SampledWind([0.0, 1.0], np.array([[0.0, np.nan], [0.0, 0.0]]))
+
+
+def test_bad_schedules_are_refused_in_words() -> None:
+    model = _everything_model(None)
+    with pytest.raises(UsvError, match=r"commands per sample need shape \(11, 2\) or \(10, 2\), got \(7, 2\)"):
+        model.simulate(0.1, 0.01, np.zeros((7, 2)))
+    with pytest.raises(UsvError, match="angles per sample must be finite"):
+        model.simulate(0.1, 0.01, np.zeros((11, 2)), np.full((11, 2), np.nan))
+
+
+COMPILED_3DOF_SCRIPT = """
+import json, sys
+import numpy as np
+sys.path.insert(0, sys.argv[1])
+from test_fossen3dof import _everything_model, _schedule
+from usv_mujoco import jit
+cmds, angles = _schedule(800)
+run = _everything_model([4.0, -2.0]).simulate(8.0, 0.01, cmds, angles)
+print(json.dumps({"compiled": jit.ENABLED, "state": [run.x[-1], run.y[-1], run.yaw[-1], run.u[-1], run.v[-1],
+                  run.r[-1], *run.thrusts[-1]]}))
+"""
+
+
+def test_compiled_and_uncompiled_3dof_of_the_one_definition_agree(tmp_path) -> None:
+    """The 3-DOF equations run by numba and as plain Python (USV_MUJOCO_NO_NUMBA=1) give the same run."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from usv_mujoco import jit
+
+    if not jit.ENABLED:
+        pytest.skip("needs numba to compare compiled with uncompiled")
+    script = tmp_path / "run3dof.py"
+    script.write_text(COMPILED_3DOF_SCRIPT)
+    results = {}
+    for flag in ("", "1"):
+        env = dict(os.environ, USV_MUJOCO_NO_NUMBA=flag)
+        out = subprocess.run([sys.executable, str(script), str(Path(__file__).parent)], env=env,
+                             capture_output=True, text=True, timeout=300, check=True)  # fmt: skip
+        r = json.loads(out.stdout.strip().splitlines()[-1])
+        results[r["compiled"]] = np.array(r["state"])
+    assert set(results) == {True, False}
+    np.testing.assert_allclose(results[True], results[False], rtol=0, atol=1e-10)

@@ -131,18 +131,18 @@ def test_a_signal_during_the_3dof_replay_ends_it_and_marks_the_maneuver(tmp_path
     import os
 
     from usv_mujoco import cli
-    from usv_mujoco.fossen3dof import Fossen3DOF
+    from usv_mujoco.fossen3dof import STOP_POLL_STEPS, Fossen3DOF
 
-    original = Fossen3DOF._rk4
+    original = Fossen3DOF._integrate
     calls = {"n": 0}
 
-    def rk4(self, *args):
+    def integrate(self, *args):
         calls["n"] += 1
-        if calls["n"] == 500:  # 2 s into the 3-DOF replay of a 60 s speed step
+        if calls["n"] == 2:  # 8 s into the 3-DOF replay of a 60 s speed step (blocks of STOP_POLL_STEPS)
             os.kill(os.getpid(), signal.SIGINT)
         return original(self, *args)
 
-    monkeypatch.setattr(Fossen3DOF, "_rk4", rk4)
+    monkeypatch.setattr(Fossen3DOF, "_integrate", integrate)
     out = tmp_path / "cmp"
     status = cli.main(["compare", "--maneuver", "speed-step", "--duration", "60", "--out", str(out), "--no-progress"])
     assert status == 130
@@ -150,7 +150,7 @@ def test_a_signal_during_the_3dof_replay_ends_it_and_marks_the_maneuver(tmp_path
     assert metrics["interrupted"] is True and metrics["maneuvers"]["speed-step"]["interrupted"] is True
     mujoco_log, fossen_log = read_csv(out / "mujoco.csv"), read_csv(out / "fossen3dof.csv")
     assert len(mujoco_log["t"]) == 15001  # the MuJoCo run had finished
-    assert 2 < len(fossen_log["t"]) < 1000  # the replay stopped at the signal
+    assert len(fossen_log["t"]) == 2 * STOP_POLL_STEPS  # the replay stopped at the block after the signal
 
 
 def test_the_first_of_two_signals_pending_together_decides():

@@ -8,7 +8,8 @@ Measured, each as the median of K repeats of N steps:
     N_ṙ = 0.1 I_z so that term is really computed), wind 5 m/s with OU gusts
     (K = 1 m/s, τ = 2 s), GLF thrusters, and the speed + heading autopilot
     (1.5 m/s, 45°) running at 10 Hz (every ``control_every`` steps);
-(c) ``fossen3dof``: the 3-DOF model's RK4 step;
+(c) ``fossen3dof``: the 3-DOF model's RK4 step, called once per step from Python (``step``) and as a
+    whole compiled run of a command schedule (``simulate`` of one row per step: ``fossen3dof_run``);
 (d) ``fleet``: N vessels (MuJoCo models of GROUP_SIZE each), open-loop commands, vessel-steps/s and the build time;
 (e) ``vector_env``: ``usv_mujoco/StationKeeping-v0`` vectorised over the same N (VRX run 1: wind, gusts,
     waves; constant actions; observation and reward every control step, the VRX score every physics step),
@@ -131,6 +132,10 @@ def run_benchmark(
             f3.step(dt, cmds)
 
     fossen_rate, _ = _median_rate(fossen, max(steps // 10, 100), repeat)
+    run_steps = max(steps * 5, 1000)  # a whole compiled run of the 3-DOF model with a command row per step
+    schedule = np.tile(cmds, (run_steps + 1, 1))
+    f3.simulate(10 * dt, dt, schedule[:11])  # compile (or load) its specialisation before timing
+    fossen_run_rate, _ = _median_rate(lambda n: f3.simulate(n * dt, dt, schedule), run_steps, repeat)
 
     # (d) a fleet (groups of GROUP_SIZE vessels per model)
     fleet_rate = fleet_build = None
@@ -173,6 +178,7 @@ def run_benchmark(
         "fleet_over_bare": None if fleet_rate is None else statistics.median(fleet_ratios),
         "fleet_build_s": fleet_build,
         "fossen3dof_steps_per_s": fossen_rate,
+        "fossen3dof_run_steps_per_s": fossen_run_rate,
         "vector_env": vec,
         "fleet_scaling": scaling,
         "repeats": {"bare": bare_all, "full": full_all, "fleet": fleet_all},
@@ -294,7 +300,8 @@ def cmd_bench(args) -> int:
             f"fleet of {r['fleet_size']:<4d}       {r['fleet_vessel_steps_per_s']:12,.0f} vessel-steps/s   "
             f"fleet/bare = {r['fleet_over_bare']:.2f}, built in {r['fleet_build_s']:.2f} s"
         )
-    print(f"3-DOF model (RK4)   {r['fossen3dof_steps_per_s']:12,.0f} steps/s")
+    print(f"3-DOF model (RK4)   {r['fossen3dof_steps_per_s']:12,.0f} steps/s   one step() call per step")
+    print(f"3-DOF whole run     {r['fossen3dof_run_steps_per_s']:12,.0f} steps/s   simulate() of a command schedule")
     vec = r["vector_env"]
     if vec is not None:
         print(f"vector env of {vec['num_envs']:<4d} {vec['env_vessel_steps_per_s']:12,.0f} vessel-steps/s   "

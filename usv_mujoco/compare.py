@@ -26,14 +26,14 @@ thruster: ``f·max_cmd`` for VRX 1 curves, ``f·max_forward`` newtons for VRX 2)
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from usv_mujoco.errors import UsvError
-from usv_mujoco.fossen3dof import Fossen3DOF
+from usv_mujoco.fossen3dof import Fossen3DOF, SampledWind
 from usv_mujoco.frames import base_link_position, base_link_velocity, com_position, com_velocity, wrap_angle
 from usv_mujoco.metrics import imo_turning, imo_zigzag
 from usv_mujoco.model import VesselModel
@@ -73,16 +73,33 @@ class Maneuver:
         self.others = [n for n in arms if n not in (self.port, self.stbd)]
         self.psi0: float | None = None
         self.zig_sign = 1.0
+        self._known: dict[tuple[float, float], dict[str, float]] = {}
 
     def _cmd(self, port: float, stbd: float) -> dict[str, float]:
-        out = {
-            self.port: fraction_to_command(self.vessel, self.port, port),
-            self.stbd: fraction_to_command(self.vessel, self.stbd, stbd),
-        }
-        for n in self.others:
-            out[n] = 0.0
-        out.update(self.overrides)
-        return out
+        """The commands of these port and starboard fractions (a copy: a rule runs it at every step, so each
+        pair is worked out once)."""
+        known = self._known.get((port, stbd))
+        if known is None:
+            known = {
+                self.port: fraction_to_command(self.vessel, self.port, port),
+                self.stbd: fraction_to_command(self.vessel, self.stbd, stbd),
+            }
+            for n in self.others:
+                known[n] = 0.0
+            known.update(self.overrides)
+            self._known[(port, stbd)] = known
+        return dict(known)
+
+    @property
+    def steers_by_heading(self) -> bool:
+        """True when the rule reads the heading (the zig-zag); the others are schedules in time."""
+        return self.kind == "zigzag"
+
+    def schedule(self, times: np.ndarray, names: Sequence[str]) -> np.ndarray:
+        """(len(times), k) commands of a schedule in time at each time [s], thrusters in ``names`` order."""
+        if self.steers_by_heading:
+            raise UsvError(f"the {self.kind} rule reads the heading: it has no schedule in time")
+        return np.array([[c[n] for n in names] for c in (self.commands(float(t), 0.0) for t in times)])
 
     def commands(self, t: float, yaw: float) -> dict[str, float]:
         if self.kind == "speed-step":
@@ -133,20 +150,21 @@ def run_pair(
     if closed_loop:
         mj_pilot, fossen_pilot = closed_loop_pilot(sim), closed_loop_pilot(sim)
 
-        def mj_commands(s) -> dict[str, float]:
-            return mj_pilot.commands(s.t, s.position[0], s.position[1], s.euler[2], s.nu[0], s.nu[1], s.nu[5])
+        def mj_commands(s: tuple[float, ...]) -> dict[str, float]:
+            return mj_pilot.commands(*s)  # s: (t, x, y, yaw, u, v, r), Simulation.planar_state()
     else:
         man = Maneuver(maneuver, vessel, overrides)
 
-        def mj_commands(s) -> dict[str, float]:
-            return man.commands(s.t, s.euler[2])
+        def mj_commands(s: tuple[float, ...]) -> dict[str, float]:
+            return man.commands(s[0], s[3])
 
     n = int(round(duration / sim.dt))
     columns = log_columns(names)
     log = StateLog(sim, (), n + 1)
     cmds = np.zeros((n, len(names)))
     winds = np.zeros((n + 1, 3))
-    sim.thrusters.set_commands(mj_commands(sim.state()), None)
+    held = mj_commands(sim.planar_state())
+    sim.thrusters.set_commands(held, None)
     log.append(sim)
     bar = Progress(n * sim.dt, enabled=progress)
     interrupted = False
@@ -155,7 +173,11 @@ def run_pair(
         if stop is not None and stop.requested:
             interrupted = True
             break
-        sim.step(mj_commands(sim.state()))
+        wanted = mj_commands(sim.planar_state())
+        if wanted != held:  # the schedules change their commands a few times a run: set only the changes
+            held = wanted
+            sim.thrusters.set_commands(wanted, None)
+        sim.step()
         cmds[k] = sim.thrusters.commands
         winds[k] = sim.wind_world
         log.append(sim)
@@ -178,18 +200,18 @@ def run_pair(
             x, y = to_base_link(vessel, form, state[0], state[1], state[2])
             u, v = velocity_to_base_link(vessel, form, state[3], state[4], state[5])
             c = fossen_pilot.commands(t, x, y, float(state[2]), u, v, float(state[5]))
-            return np.array([c[name] for name in order])
-        if own is not None:  # the zig-zag rule switches on the model's own heading
+        else:  # the zig-zag rule switches on the model's own heading
             c = own.commands(t, float(state[2]))
-            return np.array([c[name] for name in order])
-        i = min(int(t / dt_ + 1e-6), max(steps - 1, 0))
-        return cmds[i]
+        return np.array([c[name] for name in order])
+
+    # the recorded commands, one row per step (the last held at the final sample): a compiled replay
+    replay = command_fn if closed_loop or own is not None else cmds[: max(steps, 1)]
 
     frec = Recorder(columns, steps + 1)
     if steps > 0:
         # a signal during the replay ends it (after one during the MuJoCo run, the recorded part is replayed)
         should_stop = None if stop is None or interrupted else (lambda: stop.requested)
-        run = fossen.simulate(steps * dt_, dt_, command_fn, should_stop=should_stop)
+        run = fossen.simulate(steps * dt_, dt_, replay, should_stop=should_stop)
         if len(run.t) < steps + 1:
             interrupted = True
         frow = np.zeros(len(columns))
@@ -221,13 +243,9 @@ def fossen_for(vessel: VesselModel, environment: Environment, form: str, winds: 
     """The 3-DOF model of ``vessel`` with the recorded wind sequence (linear interpolation)."""
     wind = None
     if environment.wind is not None or vessel.params.wind.model == "apparent":
-        times = dt * np.arange(len(winds))
-
         # winds[k] is held over MuJoCo's step k, [t_k, t_k+1); sampling the linear interpolation half a step
         # back centres RK4's stages on it (stage weights 1/6, 4/6, 1/6 at t_k, t_k + dt/2, t_k+1)
-        def wind(t: float) -> np.ndarray:
-            tc = t - 0.5 * dt
-            return np.array([np.interp(tc, times, winds[:, 0]), np.interp(tc, times, winds[:, 1]), 0.0])
+        wind = SampledWind(dt * np.arange(len(winds)), winds, delay=0.5 * dt)
 
     cur = environment.current
     return Fossen3DOF(
@@ -286,14 +304,11 @@ def step_size_sensitivity(
     for h in (dt, dt / 4):
         model = fossen_for(vessel, Environment(current=environment.current), form, np.zeros((1, 3)), h)
         man = Maneuver(maneuver, vessel)
-        runs.append(
-            model.simulate(
-                duration,
-                h,
-                lambda t, s, man=man: np.array([man.commands(t, float(s[2]))[n] for n in names]),
-                should_stop=should_stop,
-            )
-        )
+        if man.steers_by_heading:
+            commands = lambda t, s, man=man: np.array([man.commands(t, float(s[2]))[n] for n in names])  # noqa: E731
+        else:  # a schedule in time: the whole run in compiled code
+            commands = man.schedule(h * np.arange(max(1, int(round(duration / h))) + 1), names)
+        runs.append(model.simulate(duration, h, commands, should_stop=should_stop))
         if should_stop is not None and should_stop():
             return None
     a, b = runs

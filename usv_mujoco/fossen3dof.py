@@ -94,6 +94,7 @@ import numpy as np
 
 from usv_mujoco.errors import UsvError
 from usv_mujoco.forces.thrusters import (
+    MAX_THRUSTERS,
     THRUSTERS_LAW,
     command_to_thrust,
     steered_thruster,
@@ -102,7 +103,7 @@ from usv_mujoco.forces.thrusters import (
 )
 from usv_mujoco.forces.wind import WIND_LAW, wind_law, wind_wrench
 from usv_mujoco.frames import rotate, rotate_inverse, rotation_z
-from usv_mujoco.jit import buffer, compiled
+from usv_mujoco.jit import buffer, compiled, record
 from usv_mujoco.params import VesselParams
 
 __all__ = [
@@ -110,6 +111,7 @@ __all__ = [
     "CoupledDamping",
     "Fossen3DOF",
     "Fossen3DOFRun",
+    "SampledWind",
     "wind_velocity",
 ]
 
@@ -130,6 +132,38 @@ def wind_velocity(speed: float, direction: float) -> np.ndarray:
     return np.array([speed * math.cos(direction), speed * math.sin(direction)])
 
 
+#: Record of the compiled 3-DOF model (one per :class:`Fossen3DOF`, built from its parameters).
+PLANAR_LAW = np.dtype(
+    [
+        ("m_u", "f8"),  # m + a_u [kg]
+        ("m_v", "f8"),  # m + a_v [kg]
+        ("xg", "f8"),  # CoM relative to the reference point, body axes [m]
+        ("yg", "f8"),
+        ("m_inv", "f8", (3, 3)),  # M⁻¹ of eq. (3)
+        ("x_u", "f8"), ("x_uu", "f8"), ("y_v", "f8"), ("y_vv", "f8"), ("n_r", "f8"), ("n_rr", "f8"),
+        ("y_r", "f8"), ("y_vr", "f8"), ("y_rr", "f8"), ("n_v", "f8"), ("n_vv", "f8"), ("n_rv", "f8"),
+        ("current", "f8", (2,)),  # world current (V_x, V_y) [m/s]
+        ("windy", "i8"),  # 0: no wind force at all (no wind input)
+        ("lag_slot", "i8", (MAX_THRUSTERS,)),  # state index − 6 of each thruster's lag state, −1: instantaneous
+        ("time_constant", "f8", (MAX_THRUSTERS,)),  # [s]
+        ("thrusters", THRUSTERS_LAW),  # the 3-D thruster law, coordinates relative to the reference point
+        ("wind", WIND_LAW),  # the 3-D wind law's coefficients and model
+    ],
+    align=True,
+)  # fmt: skip
+
+#: RK4 steps per compiled call of :meth:`Fossen3DOF.simulate` between two polls of ``should_stop``
+STOP_POLL_STEPS = 2000
+
+
+@compiled
+def thruster_planar_wrench(thruster, angle, thrust):
+    """(X, Y, N) [N, N, N m] of one thruster of the 3-D law at engine angle ``angle`` [rad], eq. (7)."""
+    point, direction = steered_thruster(thruster, angle)
+    w = thrust_wrench(point, direction, thrust, (0.0, 0.0, 0.0))
+    return w[0], w[1], w[5]
+
+
 @compiled
 def commanded_thrusts_into(thrusters_buffer, commands, out):
     """Thrust [N] of each command by the 3-D thruster law (clamp, curve, saturation) into ``out``."""
@@ -144,20 +178,204 @@ def planar_thrust_force(thrusters_buffer, thrusts, angles):
     law = thrusters_buffer.view(THRUSTERS_LAW)[0]
     fx = fy = mz = 0.0
     for i in range(law.n_thrusters):
-        point, direction = steered_thruster(law.thrusters[i], angles[i])
-        w = thrust_wrench(point, direction, thrusts[i], (0.0, 0.0, 0.0))
-        fx += w[0]
-        fy += w[1]
-        mz += w[5]
+        x, y, n = thruster_planar_wrench(law.thrusters[i], angles[i], thrusts[i])
+        fx += x
+        fy += y
+        mz += n
     return fx, fy, mz
 
 
 @compiled
-def planar_wind_force(wind_buffer, wx, wy, yaw, u, v):
-    """(X, Y, N) of the 3-D wind law for a level hull at ``yaw`` moving at (u, v), eq. (8) [N, N, N m]."""
+def planar_wind_wrench(wind, wx, wy, yaw, u, v):
+    """(X, Y, N) of the 3-D wind law (:data:`WIND_LAW` record) at the CoM of a level hull at ``yaw`` [rad]
+    moving at (u, v) [m/s], world wind (wx, wy) [m/s], eq. (8) before the transfer to the reference point."""
     rz = rotation_z(yaw)
-    w = wind_wrench(wind_buffer.view(WIND_LAW)[0], (wx, wy, 0.0), rz, rotate(rz, u, v, 0.0))
+    w = wind_wrench(wind, (wx, wy, 0.0), rz, rotate(rz, u, v, 0.0))
     return w[0], w[1], w[5]
+
+
+@compiled
+def planar_wind_force(wind_buffer, wx, wy, yaw, u, v):
+    """:func:`planar_wind_wrench` of a wind law passed as :func:`usv_mujoco.jit.buffer`."""
+    return planar_wind_wrench(wind_buffer.view(WIND_LAW)[0], wx, wy, yaw, u, v)
+
+
+@compiled
+def wind_about_reference(law, wx, wy, yaw, u, v):
+    """τ_wind = [X_w, Y_w, N_w + x_g Y_w − y_g X_w] about the reference point, eq. (8) [N, N, N m]."""
+    if law.windy == 0:
+        return 0.0, 0.0, 0.0
+    xw, yw, nw = planar_wind_wrench(law.wind, wx, wy, yaw, u, v)
+    return xw, yw, nw + law.xg * yw - law.yg * xw
+
+
+@compiled
+def actual_thrusts_into(law, state, commands, out):
+    """Thrust [N] of each thruster into ``out``: its lag state if lagged, else the commanded thrust."""
+    th = law.thrusters
+    for i in range(th.n_thrusters):
+        slot = law.lag_slot[i]
+        out[i] = state[6 + slot] if slot >= 0 else command_to_thrust(th.thrusters[i].mapping, commands[i])
+
+
+@compiled
+def derivatives_into(law, wx, wy, state, commands, angles, out):
+    """[ẋ, ẏ, ψ̇, u̇, v̇, ṙ, Ṫ...] of ``state`` into ``out``: eqs. (1)-(8) of the module docstring.
+
+    ``law`` is the :data:`PLANAR_LAW` record, (wx, wy) the world wind [m/s], ``angles`` already clamped [rad].
+    """
+    psi = state[2]
+    u = state[3]
+    v = state[4]
+    r = state[5]
+    rz = rotation_z(psi)
+    c = rotate_inverse(rz, law.current[0], law.current[1], 0.0)
+    cx = c[0]
+    cy = c[1]
+    ur = u - cx
+    vr = v - cy
+    xg = law.xg
+    yg = law.yg
+
+    tau_x = tau_y = tau_n = 0.0
+    th = law.thrusters
+    for i in range(th.n_thrusters):
+        target = command_to_thrust(th.thrusters[i].mapping, commands[i])
+        thrust = target
+        slot = law.lag_slot[i]
+        if slot >= 0:
+            thrust = state[6 + slot]
+            out[6 + slot] = (target - thrust) / law.time_constant[i]
+        fx, fy, mz = thruster_planar_wrench(th.thrusters[i], angles[i], thrust)
+        tau_x += fx
+        tau_y += fy
+        tau_n += mz
+    xw, yw, nw = wind_about_reference(law, wx, wy, psi, u, v)
+    tau_x += xw
+    tau_y += yw
+    tau_n += nw
+
+    # Damping (5): evaluated on ν_r, forces at the CoM, moment N_d.
+    xd = -(law.x_u + law.x_uu * abs(ur)) * ur
+    yd = -(law.y_v + law.y_vv * abs(vr)) * vr - (law.y_r + law.y_vr * abs(vr) + law.y_rr * abs(r)) * r
+    nd = -(law.n_v + law.n_vv * abs(vr) + law.n_rv * abs(r)) * vr - (law.n_r + law.n_rr * abs(r)) * r
+    # Coriolis-centripetal (4) with p = M ν_r.
+    px = law.m_u * (ur - yg * r)
+    py = law.m_v * (vr + xg * r)
+    rhs0 = tau_x + xd + r * py
+    rhs1 = tau_y + yd - r * px
+    rhs2 = tau_n + nd + xg * yd - yg * xd - (ur * py - vr * px)
+    mi = law.m_inv
+    dur = mi[0, 0] * rhs0 + mi[0, 1] * rhs1 + mi[0, 2] * rhs2
+    dvr = mi[1, 0] * rhs0 + mi[1, 1] * rhs1 + mi[1, 2] * rhs2
+    dr = mi[2, 0] * rhs0 + mi[2, 1] * rhs1 + mi[2, 2] * rhs2
+
+    velocity = rotate(rz, u, v, 0.0)
+    out[0] = velocity[0]
+    out[1] = velocity[1]
+    out[2] = r
+    out[3] = dur + r * cy  # transport term (6)
+    out[4] = dvr - r * cx
+    out[5] = dr
+
+
+@compiled
+def rk4_into(law, state, dt, commands, angles, winds, scratch, out):
+    """One classic RK4 step of ``dt`` [s] from ``state`` into ``out``, inputs held; True when ``out`` is finite.
+
+    ``winds`` (3, 2): the world wind [m/s] at t, t + dt/2 and t + dt; ``scratch`` (5, n): work rows.
+    """
+    n = state.shape[0]
+    k1 = scratch[0]
+    k2 = scratch[1]
+    k3 = scratch[2]
+    k4 = scratch[3]
+    s = scratch[4]
+    derivatives_into(law, winds[0, 0], winds[0, 1], state, commands, angles, k1)
+    for i in range(n):
+        s[i] = state[i] + 0.5 * dt * k1[i]
+    derivatives_into(law, winds[1, 0], winds[1, 1], s, commands, angles, k2)
+    for i in range(n):
+        s[i] = state[i] + 0.5 * dt * k2[i]
+    derivatives_into(law, winds[1, 0], winds[1, 1], s, commands, angles, k3)
+    for i in range(n):
+        s[i] = state[i] + dt * k3[i]
+    derivatives_into(law, winds[2, 0], winds[2, 1], s, commands, angles, k4)
+    finite = True
+    for i in range(n):
+        out[i] = state[i] + (dt / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        if not math.isfinite(out[i]):
+            finite = False
+    return finite
+
+
+@compiled
+def integrate_rows(law_buffer, dt, commands, angles, winds, states, thrusts, start, stop, scratch):
+    """Rows ``start`` … ``stop − 1`` of a run: each row's actual thrusts, and RK4 from it to the next row.
+
+    ``states`` (n + 1, size) holds row ``start`` on entry; row i + 1 is the step from row i with
+    ``commands[i]``, ``angles[i]`` and the winds ``winds[2i : 2i + 3]`` (sampled every dt/2). The last row
+    (n) gets its thrusts only. Returns the first row whose step is non-finite, or −1.
+    """
+    law = law_buffer.view(PLANAR_LAW)[0]
+    last = states.shape[0] - 1
+    for i in range(start, stop):
+        actual_thrusts_into(law, states[i], commands[i], thrusts[i])
+        if i < last and not rk4_into(law, states[i], dt, commands[i], angles[i], winds[2 * i : 2 * i + 3], scratch,
+                                     states[i + 1]):  # fmt: skip
+            return i
+    return -1
+
+
+@compiled
+def derivatives_of(law_buffer, wx, wy, state, commands, angles, out):
+    """:func:`derivatives_into` of a law passed as :func:`usv_mujoco.jit.buffer` (the Python entry point)."""
+    derivatives_into(law_buffer.view(PLANAR_LAW)[0], wx, wy, state, commands, angles, out)
+
+
+@compiled
+def actual_thrusts_of(law_buffer, state, commands, out):
+    """:func:`actual_thrusts_into` of a law passed as :func:`usv_mujoco.jit.buffer`."""
+    actual_thrusts_into(law_buffer.view(PLANAR_LAW)[0], state, commands, out)
+
+
+@compiled
+def wind_force_of(law_buffer, wx, wy, yaw, u, v):
+    """:func:`wind_about_reference` of a law passed as :func:`usv_mujoco.jit.buffer`."""
+    return wind_about_reference(law_buffer.view(PLANAR_LAW)[0], wx, wy, yaw, u, v)
+
+
+@compiled
+def rk4_of(law_buffer, state, dt, commands, angles, winds, scratch, out):
+    """:func:`rk4_into` of a law passed as :func:`usv_mujoco.jit.buffer` (the Python entry point)."""
+    return rk4_into(law_buffer.view(PLANAR_LAW)[0], state, dt, commands, angles, winds, scratch, out)
+
+
+class SampledWind:
+    """A wind input from samples: the world wind (vx, vy[, vz]) [m/s] at ``times`` [s], linear in between and
+    held beyond, read ``delay`` [s] late (``wind(t)`` is the samples' value at ``t − delay``).
+
+    Callable with one time, as every wind input, and vectorised: :meth:`at` samples a whole run at once,
+    which :meth:`Fossen3DOF.simulate` uses.
+    """
+
+    def __init__(self, times: Vector, velocities: np.ndarray, delay: float = 0.0) -> None:
+        self.times = np.asarray(times, dtype=float)
+        v = np.asarray(velocities, dtype=float)
+        if v.ndim != 2 or v.shape[0] != len(self.times) or v.shape[1] not in (2, 3) or not len(self.times):
+            raise UsvError(f"wind samples need shape ({len(self.times)}, 2 or 3) [m/s], got {v.shape}")
+        if not (np.all(np.isfinite(v)) and np.all(np.isfinite(self.times)) and math.isfinite(delay)):
+            raise UsvError("wind samples, their times and the delay must be finite")
+        self.velocities = v[:, :2]
+        self.delay = float(delay)
+
+    def at(self, times: Vector) -> np.ndarray:
+        """(len(times), 2): the world wind (vx, vy) [m/s] at each time [s]."""
+        tc = np.asarray(times, dtype=float) - self.delay
+        return np.column_stack([np.interp(tc, self.times, self.velocities[:, i]) for i in (0, 1)])
+
+    def __call__(self, t: float) -> np.ndarray:
+        return self.at([t])[0]
 
 
 @dataclass(frozen=True)
@@ -333,8 +551,10 @@ class Fossen3DOF:
             )
             for t in params.thrusters
         )
-        self._thruster_law = buffer(thrusters_law(shifted))
-        self._wind_law = buffer(wind_law(params.wind))
+        thruster_record = thrusters_law(shifted)
+        wind_record = wind_law(params.wind)
+        self._thruster_law = buffer(thruster_record)
+        self._wind_law = buffer(wind_record)
 
         if wind is None:
             self._wind_fn: Callable[[float], Any] | None = None
@@ -351,10 +571,35 @@ class Fossen3DOF:
         self._i_r = self.yaw_inertia + h.n_dot_r
         self._M = self.M()
         self._M_inv = np.linalg.inv(self._M)
-        self._M_inv_rows = tuple(tuple(float(c) for c in row) for row in self._M_inv)
+        #: the compiled model's :data:`PLANAR_LAW` record, as :func:`usv_mujoco.jit.buffer`
+        self._law = buffer(self._planar_law(thruster_record, wind_record))
+        self._scratch = np.empty((5, self.state_size))  # RK4's work rows
+        self._calm = np.zeros((3, 2))  # the winds of a step without a wind input
+        self._no_angles = np.zeros(len(self._thrusters))
 
         self._time = 0.0
         self._state = np.zeros(self.state_size)
+
+    def _planar_law(self, thruster_record: np.ndarray, wind_record: np.ndarray) -> np.ndarray:
+        """The (1,) :data:`PLANAR_LAW` record of this model (masses, M⁻¹, damping, current, lags, 3-D laws)."""
+        law = record(PLANAR_LAW)
+        raw = law.view(np.ndarray)[0]
+        h, k = self._hydro, self.coupled_damping
+        raw["m_u"], raw["m_v"], raw["xg"], raw["yg"] = self._m_u, self._m_v, self._xg, self._yg
+        raw["m_inv"] = self._M_inv
+        for name in ("x_u", "x_uu", "y_v", "y_vv", "n_r", "n_rr"):
+            raw[name] = getattr(h, name)
+        for name in ("y_r", "y_vr", "y_rr", "n_v", "n_vv", "n_rv"):
+            raw[name] = getattr(k, name)
+        raw["current"] = self.current_velocity
+        raw["windy"] = 0 if self._wind_fn is None else 1
+        raw["lag_slot"] = -1
+        for slot, i in enumerate(self._lagged):
+            raw["lag_slot"][i] = slot
+            raw["time_constant"][i] = self._thrusters[i].time_constant
+        raw["thrusters"] = thruster_record.view(np.ndarray)[0]
+        raw["wind"] = wind_record.view(np.ndarray)[0]
+        return law
 
     # ------------------------------------------------------------------ layout
     @property
@@ -459,6 +704,10 @@ class Fossen3DOF:
 
     # ------------------------------------------------------------------ forces
     def _as_commands(self, commands: CommandInput) -> list[float]:
+        if isinstance(commands, np.ndarray) and commands.shape == (len(self._thrusters),):
+            values = commands.tolist()  # the fast path of a step: the right shape already
+            if all(math.isfinite(c) for c in values):
+                return values
         names = self.thruster_names
         if isinstance(commands, Mapping):
             unknown = sorted(set(commands) - set(names))
@@ -494,9 +743,8 @@ class Fossen3DOF:
 
     def thrusts(self, state: np.ndarray, commands: CommandInput) -> np.ndarray:
         """Actual thrust [N] of each thruster: the lag state if lagged, else the commanded one."""
-        out = self.commanded_thrusts(commands)
-        for j, i in enumerate(self._lagged):
-            out[i] = state[6 + j]
+        out = np.empty(len(self._thrusters))
+        actual_thrusts_of(self._law, self._as_state(state), np.asarray(self._as_commands(commands), float), out)
         return out
 
     def thrust_force(self, thrusts: Vector, angles: CommandInput | None = None) -> np.ndarray:
@@ -511,11 +759,25 @@ class Fossen3DOF:
 
     def wind_force(self, t: float, state: Vector) -> np.ndarray:
         """τ_wind = [X_w, Y_w, N] about the reference point, eq. (8) [N, N, N m]."""
+        wx, wy = self._wind_at(t)
+        return np.array(wind_force_of(self._law, wx, wy, float(state[2]), float(state[3]), float(state[4])))
+
+    def _wind_at(self, t: float) -> tuple[float, float]:
+        """World wind (wx, wy) [m/s] at ``t`` [s]; (0, 0) without a wind input."""
+        return (0.0, 0.0) if self._wind_fn is None else self._as_wind(self._wind_fn(t))
+
+    def _winds(self, t0: float, dt: float, n: int) -> np.ndarray:
+        """(2n + 1, 2): the world wind [m/s] every half step from ``t0`` over n steps of ``dt`` (RK4's stages)."""
+        times = t0 + 0.5 * dt * np.arange(2 * n + 1)
         if self._wind_fn is None:
-            return np.zeros(3)
-        wx, wy = self._as_wind(self._wind_fn(t))
-        xw, yw, nw = planar_wind_force(self._wind_law, wx, wy, float(state[2]), float(state[3]), float(state[4]))
-        return np.array([xw, yw, nw + self._xg * yw - self._yg * xw])
+            return np.zeros((len(times), 2))
+        sampled = getattr(self._wind_fn, "at", None)
+        if sampled is not None:  # a SampledWind: one vectorised interpolation
+            out = np.asarray(sampled(times), dtype=float)
+            if out.shape != (len(times), 2) or not np.all(np.isfinite(out)):
+                raise UsvError(f"wind samples need shape ({len(times)}, 2) and finite values [m/s]")
+            return out
+        return np.array([self._wind_at(float(t)) for t in times]).reshape(len(times), 2)
 
     def generalized_force(
         self,
@@ -534,6 +796,12 @@ class Fossen3DOF:
         return (cx, cy)
 
     # -------------------------------------------------------------- dynamics
+    def _as_state(self, state: Vector) -> np.ndarray:
+        values = np.asarray(state, dtype=float)
+        if values.shape != (self.state_size,):
+            raise UsvError(f"state needs {self.state_size} entries, got {len(values)}")
+        return values
+
     def derivatives(
         self,
         t: float,
@@ -541,7 +809,7 @@ class Fossen3DOF:
         commands: CommandInput,
         angles: CommandInput | None = None,
     ) -> np.ndarray:
-        """Time derivative of the state, eqs. (1)-(8).
+        """Time derivative of the state, eqs. (1)-(8) (the compiled :func:`derivatives_into`).
 
         Args:
             t: time [s] (wind callables are evaluated at it).
@@ -552,71 +820,65 @@ class Fossen3DOF:
         Returns:
             [ẋ, ẏ, ψ̇, u̇, v̇, ṙ, Ṫ...].
         """
-        if len(state) != self.state_size:
-            raise UsvError(f"state needs {self.state_size} entries, got {len(state)}")
-        psi, u, v, r = float(state[2]), float(state[3]), float(state[4]), float(state[5])
-        cx, cy = self.current_in_body(psi)
-        ur, vr = u - cx, v - cy
-        xg, yg = self._xg, self._yg
-        h, k = self._hydro, self.coupled_damping
-
-        target = self.commanded_thrusts(commands)
-        thrust = target.copy()
-        for j, i in enumerate(self._lagged):
-            thrust[i] = state[6 + j]
-        tau_x, tau_y, tau_n = self.thrust_force(thrust, angles) + self.wind_force(t, state)
-
-        # Damping (5): evaluated on ν_r, forces at the CoM, moment N_d.
-        xd = -(h.x_u + h.x_uu * abs(ur)) * ur
-        yd = -(h.y_v + h.y_vv * abs(vr)) * vr - (k.y_r + k.y_vr * abs(vr) + k.y_rr * abs(r)) * r
-        nd = -(k.n_v + k.n_vv * abs(vr) + k.n_rv * abs(r)) * vr - (h.n_r + h.n_rr * abs(r)) * r
-        # Coriolis-centripetal (4) with p = M ν_r.
-        px = self._m_u * (ur - yg * r)
-        py = self._m_v * (vr + xg * r)
-        rhs = (
-            tau_x + xd + r * py,
-            tau_y + yd - r * px,
-            tau_n + nd + xg * yd - yg * xd - (ur * py - vr * px),
-        )
-        mi = self._M_inv_rows
-        dur = mi[0][0] * rhs[0] + mi[0][1] * rhs[1] + mi[0][2] * rhs[2]
-        dvr = mi[1][0] * rhs[0] + mi[1][1] * rhs[1] + mi[1][2] * rhs[2]
-        dr = mi[2][0] * rhs[0] + mi[2][1] * rhs[1] + mi[2][2] * rhs[2]
-
+        values = self._as_state(state)
+        wx, wy = self._wind_at(t)
         out = np.empty(self.state_size)
-        out[0], out[1], _ = rotate(rotation_z(psi), u, v, 0.0)
-        out[2] = r
-        out[3] = dur + r * cy  # transport term (6)
-        out[4] = dvr - r * cx
-        out[5] = dr
-        for j, i in enumerate(self._lagged):
-            out[6 + j] = (target[i] - state[6 + j]) / self._thrusters[i].time_constant
+        derivatives_of(self._law, wx, wy, values, np.asarray(self._as_commands(commands), float),
+                       np.asarray(self._as_angles(angles), float), out)  # fmt: skip
         return out
-
-    def _rk4(self, t: float, state: np.ndarray, dt: float, commands: list[float], angles: list[float]) -> np.ndarray:
-        k1 = self.derivatives(t, state, commands, angles)
-        k2 = self.derivatives(t + 0.5 * dt, state + 0.5 * dt * k1, commands, angles)
-        k3 = self.derivatives(t + 0.5 * dt, state + 0.5 * dt * k2, commands, angles)
-        k4 = self.derivatives(t + dt, state + dt * k3, commands, angles)
-        new = state + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        if not np.all(np.isfinite(new)):
-            raise UsvError(f"3-DOF state became non-finite at t = {t + dt:.6g} s (time step {dt} s too large?)")
-        return new
 
     def step(self, dt: float, commands: CommandInput, angles: CommandInput | None = None) -> np.ndarray:
         """Advance by one fixed RK4 step of ``dt`` [s], inputs held; returns the new state."""
         if not dt > 0 or not math.isfinite(dt):
             raise UsvError(f"dt must be a finite number > 0, got {dt!r}")
-        self._state = self._rk4(self._time, self._state, dt, self._as_commands(commands), self._as_angles(angles))
+        t = self._time
+        winds = self._calm if self._wind_fn is None else self._winds(t, dt, 1)
+        cmd = commands
+        if not (isinstance(cmd, np.ndarray) and cmd.dtype == np.float64 and cmd.shape == self._no_angles.shape
+                and np.isfinite(cmd).all()):  # fmt: skip
+            cmd = np.asarray(self._as_commands(commands), float)  # the checks and their messages
+        ang = self._no_angles if angles is None else np.asarray(self._as_angles(angles), float)
+        new = np.empty(self.state_size)
+        if not rk4_of(self._law, self._state, dt, cmd, ang, winds, self._scratch, new):
+            raise UsvError(f"3-DOF state became non-finite at t = {t + dt:.6g} s (time step {dt} s too large?)")
+        self._state = new
         self._time += dt
-        return self._state.copy()
+        return new.copy()
+
+    def _rows(self, value: Any, n: int, angles: bool) -> np.ndarray | None:
+        """(n + 1, k) inputs of a run from a per-sample array ((n + 1, k) or (n, k): the last row held) or a
+        constant; None for a callable. Angles are clamped to each thruster's ±max_angle."""
+        k = len(self._thrusters)
+        if callable(value):
+            return None
+        if isinstance(value, np.ndarray) and value.ndim == 2:
+            what = "angles" if angles else "commands"
+            if value.shape[1] != k or value.shape[0] not in (n, n + 1):
+                raise UsvError(f"{what} per sample need shape ({n + 1}, {k}) or ({n}, {k}), got {value.shape}")
+            rows = np.asarray(value, dtype=float)
+            if not np.all(np.isfinite(rows)):
+                raise UsvError(f"{what} per sample must be finite")
+            rows = np.vstack([rows, rows[-1:]]) if rows.shape[0] == n else rows.copy()
+            if angles:
+                limit = np.array([t.max_angle for t in self._thrusters])
+                rows = np.clip(rows, -limit, limit)
+            return rows
+        row = self._as_angles(value) if angles else self._as_commands(value)
+        return np.tile(np.asarray(row, dtype=float), (n + 1, 1))
+
+    def _integrate(self, dt, commands, angles, winds, states, thrusts, start: int, stop: int) -> None:
+        """Rows ``start`` … ``stop − 1`` of a run (:func:`integrate_rows`); raises at a non-finite state."""
+        bad = integrate_rows(self._law, dt, commands, angles, winds, states, thrusts, start, stop, self._scratch)
+        if bad >= 0:
+            t = self._time + bad * dt
+            raise UsvError(f"3-DOF state became non-finite at t = {t + dt:.6g} s (time step {dt} s too large?)")
 
     def simulate(
         self,
         duration: float,
         dt: float,
-        command_fn: Callable[[float, np.ndarray], CommandInput] | CommandInput,
-        angle_fn: Callable[[float, np.ndarray], CommandInput] | CommandInput | None = None,
+        command_fn: Callable[[float, np.ndarray], CommandInput] | CommandInput | np.ndarray,
+        angle_fn: Callable[[float, np.ndarray], CommandInput] | CommandInput | np.ndarray | None = None,
         should_stop: Callable[[], bool] | None = None,
     ) -> Fossen3DOFRun:
         """Run from the current state for ``duration`` [s] with RK4 steps of ``dt`` [s].
@@ -624,42 +886,51 @@ class Fossen3DOF:
         Args:
             duration: length of the run [s]; rounded to a whole number of steps.
             dt: time step [s].
-            command_fn: ``command_fn(t, state)`` → commands, or constant commands.
-            angle_fn: ``angle_fn(t, state)`` → engine angles [rad], a constant, or None (0).
-            should_stop: polled every step; when it returns True the run ends there (a stop request).
+            command_fn: ``command_fn(t, state)`` → commands, constant commands, or one row per sample
+                (an (n + 1, k) or (n, k) array, thrusters in ``params.thrusters`` order; with n rows the
+                last is held at the final sample).
+            angle_fn: ``angle_fn(t, state)`` → engine angles [rad], a constant, rows like ``command_fn``'s,
+                or None (0).
+            should_stop: polled between steps (every step with a callable input, every
+                :data:`STOP_POLL_STEPS` otherwise); when it returns True the run ends there (a stop request).
 
         Returns:
             The record, samples at ``t0 + k dt``, k = 0..n (fewer when stopped); the model is left at the end.
+            Without a callable input the whole run is compiled code; a callable is called once per step.
         """
         if not dt > 0 or not math.isfinite(dt):
             raise UsvError(f"dt must be a finite number > 0, got {dt!r}")
         if not duration > 0 or not math.isfinite(duration):
             raise UsvError(f"duration must be a finite number > 0, got {duration!r}")
         n = max(1, int(round(duration / dt)))
-        k = len(self._thrusters)
         t0 = self._time
         times = t0 + dt * np.arange(n + 1)
         states = np.empty((n + 1, self.state_size))
-        cmds = np.empty((n + 1, k))
-        angs = np.empty((n + 1, k))
-        thr = np.empty((n + 1, k))
-        state = self._state.copy()
+        states[0] = self._state
+        thr = np.empty((n + 1, len(self._thrusters)))
+        winds = self._winds(t0, dt, n)
+        cmds = self._rows(command_fn, n, angles=False)
+        angs = self._rows(angle_fn, n, angles=True)
+        feedback = cmds is None or angs is None
+        if cmds is None:
+            cmds = np.empty_like(thr)
+        if angs is None:
+            angs = np.empty_like(thr)
         last = n
-        for i in range(n + 1):
-            if i > 0 and should_stop is not None and should_stop():
-                last = i - 1
+        chunk = 1 if feedback else STOP_POLL_STEPS
+        for start in range(0, n + 1, chunk):
+            if start > 0 and should_stop is not None and should_stop():
+                last = start - 1
                 break
-            t = float(times[i])
-            cmd = self._as_commands(command_fn(t, state) if callable(command_fn) else command_fn)
-            ang = self._as_angles(None if angle_fn is None else angle_fn(t, state) if callable(angle_fn) else angle_fn)
-            states[i] = state
-            cmds[i] = cmd
-            angs[i] = ang
-            thr[i] = self.thrusts(state, cmd)
-            if i < n:
-                state = self._rk4(t, state, dt, cmd, ang)
+            if feedback:
+                t, state = float(times[start]), states[start]
+                if callable(command_fn):
+                    cmds[start] = self._as_commands(command_fn(t, state))
+                if callable(angle_fn):
+                    angs[start] = self._as_angles(angle_fn(t, state))
+            self._integrate(dt, cmds, angs, winds, states, thr, start, min(start + chunk, n + 1))
         m = last + 1  # samples recorded
-        self._state = states[last].copy() if last < n else state
+        self._state = states[last].copy()
         self._time = float(times[last])
         return Fossen3DOFRun(
             t=times[:m],
