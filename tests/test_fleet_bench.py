@@ -82,3 +82,43 @@ def test_a_fleet_of_several_models_steps_each_vessel_as_alone_and_gusts_follow_t
     assert not np.allclose(big.qpos(GROUP_SIZE)[3:], big.qpos(GROUP_SIZE - 1)[3:])  # another vessel, other gusts
     with pytest.raises(UsvError, match=rf"vessel index must be in \[0, {n - 1}\], got {n}"):
         big.qpos(n)
+
+
+@pytest.mark.parametrize("own_clocks", [False, True])
+def test_a_fleet_on_two_threads_through_mujoco_rollout_follows_the_one_thread_fleet(own_clocks: bool):
+    """Fleet(threads=2) steps its full groups through mujoco.rollout (and the partial last group alone):
+    with waves, wind and gusts every vessel follows the same trajectory as the one-thread fleet."""
+    from usv_mujoco.fleet import GROUP_SIZE, Fleet
+    from usv_mujoco.forces.waves import WaveParams
+    from usv_mujoco.forces.wind import WindParams
+    from usv_mujoco.simulation import Environment
+
+    env = Environment(wind=WindParams(speed=6.0, direction=1.0, gust_gain=1.0, gust_tau=2.0),
+                      waves=WaveParams(period=4.0, gain=0.5), seed=4)  # fmt: skip
+    n = 2 * GROUP_SIZE + 3
+    fleets = [Fleet(n, "wamv", env, threads=k) for k in (1, 2)]
+    for fleet in fleets:
+        fleet.own_clocks = own_clocks
+        for i in range(n):
+            fleet.set_commands(i, {"left": 0.9 * math.sin(i), "right": 0.5 + 0.4 * math.cos(3 * i)})
+        fleet.advance(150)
+        fleet.reset_vessel(5)  # mid-run restart of one vessel: its own clock starts again when own_clocks
+        fleet.advance(150)
+    one, two = (f.planar_states() for f in fleets)
+    assert np.ptp(one[:, 2]) > 0.3  # the vessels turned differently
+    np.testing.assert_allclose(two, one, rtol=0, atol=1e-9)
+    assert fleets[1].steps == fleets[0].steps == 300 and fleets[1].time == pytest.approx(fleets[0].time)
+    with pytest.raises(UsvError, match=r"fleet threads must be an integer in \[1, 64\], got 0"):
+        Fleet(2, "wamv", threads=0)
+
+
+def test_benchmark_rollout_table_has_a_row_per_size_and_thread_count():
+    from usv_mujoco.bench import run_benchmark
+
+    r = run_benchmark(steps=200, repeat=1, fleet=2, rollout_sizes=(128,))["rollout"]
+    assert [(row["n"], row["threads"]) for row in r["rows"]] == [(128, 1), (128, 2)]
+    for row in r["rows"]:
+        assert row["fleet_vessel_steps_per_s"] > 0 and row["rollout_open_loop_vessel_steps_per_s"] > 0
+        assert row["feedback_over_fleet"] == pytest.approx(
+            row["rollout_feedback_vessel_steps_per_s"] / row["fleet_vessel_steps_per_s"])  # fmt: skip
+    assert r["adopted"] in ("Fleet(threads=1)", "Fleet(threads=2)")

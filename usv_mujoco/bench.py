@@ -57,6 +57,7 @@ def run_benchmark(
     fleet: int = 64,
     control_every: int = 25,
     fleet_sizes: tuple[int, ...] = (),
+    rollout_sizes: tuple[int, ...] = (),
 ) -> dict[str, Any]:
     """All four measurements; returns the JSON-ready result."""
     from usv_mujoco import fastpath
@@ -162,6 +163,11 @@ def run_benchmark(
     # (e) the vectorised Gymnasium environment against its own fleet stepped raw
     vec = _vector_env_rates(fleet, repeat) if fastpath.HAVE_LOOP else None
     scaling = _fleet_scaling(fleet_sizes, vessel, env, steps, repeat) if fleet_sizes and fastpath.HAVE_LOOP else None
+    batching = None
+    if rollout_sizes and fastpath.HAVE_LOOP:
+        from usv_mujoco.rollout_bench import rollout_table
+
+        batching = rollout_table(vessel, env, rollout_sizes, steps=max(steps // 100, 20), repeat=repeat)
 
     return {
         "dt": dt,
@@ -181,6 +187,7 @@ def run_benchmark(
         "fossen3dof_run_steps_per_s": fossen_run_rate,
         "vector_env": vec,
         "fleet_scaling": scaling,
+        "rollout": batching,
         "repeats": {"bare": bare_all, "full": full_all, "fleet": fleet_all},
         "jit_warmup_s": warm,
         "loop_warmup_s": loop_warm,
@@ -270,6 +277,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--fleet-sizes", default="", metavar="N,N,...",
                    help="also build and step fleets of these sizes: build time and per-vessel rate of each "
                         "(e.g. 64,512,4096; off by default: 4096 vessels take about 10 s to build)")  # fmt: skip
+    p.add_argument("--rollout", default="", metavar="N,N,...",
+                   help="also measure mujoco.rollout against the fleet for these sizes (multiples of 64), 1 and 2 "
+                        "threads: open loop and with the force model fed back at each step (e.g. 64,512)")  # fmt: skip
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=cmd_bench)
 
@@ -285,7 +295,15 @@ def cmd_bench(args) -> int:
 
     if any(not 1 <= n <= MAX_FLEET for n in sizes):
         raise UsvError(f"--fleet-sizes must be in [1, {MAX_FLEET}], got {args.fleet_sizes!r}")
-    r = run_benchmark(args.dt, args.steps, args.repeat, args.fleet, args.control_every, sizes)
+    try:
+        rollout_sizes = tuple(int(v) for v in args.rollout.split(",") if v.strip())
+    except ValueError:
+        raise UsvError(f"--rollout expects integers like 64,512,4096, got {args.rollout!r}") from None
+    from usv_mujoco.fleet import GROUP_SIZE
+
+    if any(n < 1 or n > MAX_FLEET or n % GROUP_SIZE for n in rollout_sizes):
+        raise UsvError(f"--rollout sizes must be multiples of {GROUP_SIZE} up to {MAX_FLEET}, got {args.rollout!r}")
+    r = run_benchmark(args.dt, args.steps, args.repeat, args.fleet, args.control_every, sizes, rollout_sizes)
     if args.json:
         print(json.dumps({k: v for k, v in r.items()}, indent=2))
         return 0
@@ -313,5 +331,16 @@ def cmd_bench(args) -> int:
             print(f"fleet of {row['n']:<5d}      {row['vessel_steps_per_s']:12,.0f} vessel-steps/s   "
                   f"built in {row['build_s']:.2f} s ({per_vessel:.2f} ms per vessel)")  # fmt: skip
         print(f"per-vessel rate, largest over smallest fleet: {scaling['largest_over_smallest_per_vessel']:.2f}")
+    batching = r["rollout"]
+    if batching is not None:
+        print("mujoco.rollout against the fleet [vessel-steps/s]:")
+        print("      N threads        fleet   rollout open loop   rollout + force model   over fleet")
+        for row in batching["rows"]:
+            rates = (row["fleet_vessel_steps_per_s"], row["rollout_open_loop_vessel_steps_per_s"],
+                     row["rollout_feedback_vessel_steps_per_s"])  # fmt: skip
+            print(f"  {row['n']:5d} {row['threads']:7d} {rates[0]:12,.0f} {rates[1]:19,.0f} {rates[2]:23,.0f} "
+                  f"{row['feedback_over_fleet']:12.2f}")  # fmt: skip
+        print(f"  faster here: {batching['adopted']} (best threaded rollout over the fleet: "
+              f"{batching['best_feedback_over_fleet']:.2f})")  # fmt: skip
     print(f"JIT warm-up {r['jit_warmup_s']:.2f} s (excluded); backend {r['backend']}")
     return 0

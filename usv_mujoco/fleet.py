@@ -62,6 +62,8 @@ def planar_states(qpos, qvel, qadr, vadr, out):
 GROUP_SIZE = 64
 #: the largest fleet
 MAX_FLEET = 4096
+#: the most threads a fleet steps its groups on
+MAX_THREADS = 64
 #: MuJoCo arena + stack per group [bytes]: a contact-free fleet uses a few kB per vessel
 GROUP_MEMORY = 4 * 2**20
 
@@ -128,7 +130,13 @@ class Fleet:
         vessel: str | Path | VesselModel = "wamv",
         environment: Environment | None = None,
         spacing: float = 15.0,
+        threads: int = 1,
     ) -> None:
+        if not isinstance(threads, int) or isinstance(threads, bool) or not 1 <= threads <= MAX_THREADS:
+            raise UsvError(f"fleet threads must be an integer in [1, {MAX_THREADS}], got {threads!r}")
+        #: threads stepping the groups' MuJoCo models (> 1: :meth:`advance` steps them through mujoco.rollout)
+        self.threads = threads
+        self._batch: _RolloutBatch | None = None
         if not fastpath.HAVE_LOOP:
             raise UsvError("a fleet needs numba and MuJoCo's C library (pip install numba)")
         if not isinstance(n, int) or not 1 <= n <= MAX_FLEET:
@@ -243,9 +251,42 @@ class Fleet:
         self.state.ts[:, 3, :] = 0.0
 
     def advance(self, n_steps: int) -> None:
-        """Advance every vessel ``n_steps`` steps (one compiled loop per group)."""
+        """Advance every vessel ``n_steps`` steps: one compiled loop per group, or with :attr:`threads` > 1
+        every full group stepped together by ``mujoco.rollout`` on that many threads, one step at a time (the
+        force model needs each step's state), the same trajectory either way."""
+        full = [g for g in self.groups if g.stop - g.start == GROUP_SIZE]
+        if self.threads > 1 and len(full) > 1:
+            if self._batch is None or self._batch.threads != self.threads:
+                self._batch = _RolloutBatch(full, self.threads)
+            rest = [g for g in self.groups if g not in full]
+            for _ in range(n_steps):
+                self._batch_forces(full)
+                self._batch.step()
+                self._advance_groups(rest, 1)
+                self.steps += 1
+            return
+        self._advance_groups(self.groups, n_steps)
+        self.steps += n_steps
+
+    def _batch_forces(self, groups) -> None:
+        """The kernel's wrenches of every vessel of ``groups`` into their xfrc_applied (one step's forces)."""
+        self.state.refill(self.rngs, self.template.wind.gust_gain)
+        for group in groups:
+            a, b = group.start, group.stop
+            if not self.own_clocks:
+                self.state.clock[a:b] = group.data.time
+            code = fastpath.fleet_forces(
+                self._laws, group.data.qpos, group.data.qvel, group.data.xfrc_applied, group.qadr, group.vadr,
+                group.bodies, self.dt, *(x[a:b] for x in self.state.arrays()),
+            )  # fmt: skip
+            if code >= 0:
+                raise UsvError(f"fleet vessel {a + code} diverged at t = {group.data.time:.3f} s (step {self.steps})")
+            if self.own_clocks:
+                self.state.clock[a:b] += self.dt
+
+    def _advance_groups(self, groups, n_steps: int) -> None:
         gust_gain = self.template.wind.gust_gain
-        for group in self.groups:
+        for group in groups:
             a, b = group.start, group.stop
             arrays = tuple(x[a:b] for x in self.state.arrays())
             done = 0
@@ -263,7 +304,6 @@ class Fleet:
                     raise UsvError(
                         f"fleet vessel {a + code} diverged at t = {group.data.time:.3f} s (step {self.steps + done})"
                     )
-        self.steps += n_steps
 
     def planar_states(self) -> np.ndarray:
         """(n, 7) of x, y [m] world ENU, yaw [rad], body u, v [m/s], r [rad/s] and the body z axis' world up
@@ -276,3 +316,39 @@ class Fleet:
     def positions(self) -> np.ndarray:
         """(n, 3) base_link positions in the world now [m] (the free joints' positions)."""
         return np.concatenate([g.data.qpos[g.qadr[:, None] + np.arange(3)] for g in self.groups])
+
+
+class _RolloutBatch:
+    """Groups of equal size stepped one step together by ``mujoco.rollout`` on a pool of threads.
+
+    Each step the groups' full physics state goes in, their ``xfrc_applied`` (just written by the force
+    kernel) is the control of that step, and the state that comes out is written back into each group's
+    data, where the kernel reads it next.
+    """
+
+    def __init__(self, groups, threads: int) -> None:
+        from mujoco import rollout
+
+        if not hasattr(rollout, "Rollout"):
+            raise UsvError(f"fleet threads > 1 need mujoco.rollout.Rollout, which MuJoCo {mujoco.__version__} lacks")
+
+        self.groups = groups
+        self.threads = threads
+        self.models = [g.model for g in groups]
+        self.spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        size = mujoco.mj_stateSize(self.models[0], self.spec)
+        self.states = np.empty((len(groups), size))
+        self.out = np.empty((len(groups), 1, size))
+        self.control = np.empty((len(groups), 1, groups[0].data.xfrc_applied.size))
+        self.pool = rollout.Rollout(nthread=threads)
+        self.datas = [mujoco.MjData(self.models[0]) for _ in range(threads)]
+
+    def step(self) -> None:
+        for j, g in enumerate(self.groups):
+            mujoco.mj_getState(g.model, g.data, self.states[j], self.spec)
+            self.control[j, 0] = g.data.xfrc_applied.reshape(-1)
+        self.pool.rollout(self.models, self.datas, self.states, self.control,
+                          control_spec=mujoco.mjtState.mjSTATE_XFRC_APPLIED, nstep=1, state=self.out,
+                          skip_checks=True)  # fmt: skip
+        for j, g in enumerate(self.groups):
+            mujoco.mj_setState(g.model, g.data, self.out[j, 0], self.spec)
