@@ -38,14 +38,33 @@ except ImportError:  # pragma: no cover - exercised only without numba
 ENABLED = numba is not None and os.environ.get("USV_MUJOCO_NO_NUMBA", "") == ""
 
 
+def _source_dirs() -> list[Path]:
+    """The package's source folders: ``usv_mujoco`` and, where a source checkout maps them elsewhere (the
+    ``controllers`` folder beside it), its subpackages' own folders."""
+    import importlib.util
+
+    dirs = [PACKAGE_DIR]
+    for name in ("usv_mujoco.controllers",):
+        try:
+            spec = importlib.util.find_spec(name)
+        except ImportError:  # pragma: no cover - a broken install
+            continue
+        for location in (spec.submodule_search_locations or []) if spec is not None else []:
+            path = Path(location).resolve()
+            if not path.is_relative_to(PACKAGE_DIR):
+                dirs.append(path)
+    return dirs
+
+
 def _source_hash() -> str:
     """Hash of every package source file with compiled functions, plus the numba version."""
     h = hashlib.sha256(str(getattr(numba, "__version__", "")).encode())
-    for path in sorted(PACKAGE_DIR.rglob("*.py")):
-        text = path.read_bytes()
-        if _MARK.encode() in text:
-            h.update(path.relative_to(PACKAGE_DIR).as_posix().encode())
-            h.update(text)
+    for root in _source_dirs():
+        for path in sorted(root.rglob("*.py")):
+            text = path.read_bytes()
+            if _MARK.encode() in text:
+                h.update(f"{root.name}/{path.relative_to(root).as_posix()}".encode())
+                h.update(text)
     return h.hexdigest()[:16]
 
 
