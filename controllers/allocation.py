@@ -30,7 +30,10 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+import numpy as np
+
 from usv_mujoco.controllers.pid import ControllerError, check_finite
+from usv_mujoco.jit import buffer, compiled, record
 
 __all__ = ["AllocationResult", "TwinThrusterAllocation"]
 
@@ -60,12 +63,83 @@ class AllocationResult(NamedTuple):
     saturated: bool
 
 
-def _x_interval(slope: float, offset: float, lo: float, hi: float) -> tuple[float, float]:
+#: Record of the compiled allocation (lateral positions [m], thrust limits [N], yaw-moment range [N m]).
+ALLOCATION_LAW = np.dtype(
+    [(n, "f8") for n in ("port_y", "starboard_y", "port_lo", "port_hi", "starboard_lo", "starboard_hi", "n_lo",
+                         "n_hi")],
+    align=True,
+)  # fmt: skip
+
+
+@compiled
+def x_interval(slope, offset, lo, hi):
     """Interval of X with lo <= slope * X + offset <= hi (may be empty: a > b)."""
     if slope == 0.0:
         return (-math.inf, math.inf) if lo <= offset <= hi else (math.inf, -math.inf)
     a, b = (lo - offset) / slope, (hi - offset) / slope
     return (a, b) if slope > 0 else (b, a)
+
+
+@compiled
+def allocation_forward(al, port_thrust, starboard_thrust):
+    """Surge force X [N] and yaw moment N [N m] of the two thrusts [N] (module docstring)."""
+    return port_thrust + starboard_thrust, -al.port_y * port_thrust - al.starboard_y * starboard_thrust
+
+
+@compiled
+def allocation_thrusts(al, surge_force, yaw_moment):
+    """(T_p, T_s) [N] of a request, unlimited (the module docstring's inverse)."""
+    span = al.port_y - al.starboard_y
+    return -(yaw_moment + al.starboard_y * surge_force) / span, (yaw_moment + al.port_y * surge_force) / span
+
+
+@compiled
+def surge_interval(al, yaw_moment):
+    """Surge forces [N] with both thrusts within their limits at ``yaw_moment`` [N m] (may be empty)."""
+    span = al.port_y - al.starboard_y
+    # T_p and T_s are affine in X at fixed N (allocation_thrusts).
+    ap, bp = x_interval(-al.starboard_y / span, -yaw_moment / span, al.port_lo, al.port_hi)
+    as_, bs = x_interval(al.port_y / span, yaw_moment / span, al.starboard_lo, al.starboard_hi)
+    return max(ap, as_), min(bp, bs)
+
+
+@compiled
+def surge_range(al, yaw_moment):
+    """Feasible surge forces [N] while producing ``yaw_moment`` [N m], first clipped to its range."""
+    n = min(max(yaw_moment, al.n_lo), al.n_hi)
+    a, b = surge_interval(al, n)
+    if a > b:  # only by rounding at the extreme moments
+        a = b = 0.5 * (a + b)
+    return a, b
+
+
+@compiled
+def allocate_thrusts(al, x_req, n_req):
+    """Thrusts for a request, yaw moment first (module docstring): (T_p, T_s, X, N, saturated)."""
+    n = min(max(n_req, al.n_lo), al.n_hi)
+    x_lo, x_hi = surge_range(al, n)
+    x = min(max(x_req, x_lo), x_hi)
+    tp, ts = allocation_thrusts(al, x, n)
+    # Remove rounding excursions beyond the limits (of order 1e-13 N).
+    tp = min(max(tp, al.port_lo), al.port_hi)
+    ts = min(max(ts, al.starboard_lo), al.starboard_hi)
+    x_out, n_out = allocation_forward(al, tp, ts)
+    scale_x = max(abs(x_req), abs(al.port_lo), abs(al.port_hi), abs(al.starboard_lo), abs(al.starboard_hi))
+    scale_n = max(abs(n_req), abs(al.n_lo), abs(al.n_hi))
+    saturated = abs(x_out - x_req) > _TOL * scale_x or abs(n_out - n_req) > _TOL * scale_n
+    return tp, ts, x_out, n_out, saturated
+
+
+@compiled
+def allocate_of(law_buffer, x_req, n_req):
+    """:func:`allocate_thrusts` of a law passed as :func:`usv_mujoco.jit.buffer` (the Python entry point)."""
+    return allocate_thrusts(law_buffer.view(ALLOCATION_LAW)[0], x_req, n_req)
+
+
+@compiled
+def surge_range_of(law_buffer, yaw_moment):
+    """:func:`surge_range` of a law passed as :func:`usv_mujoco.jit.buffer` (the Python entry point)."""
+    return surge_range(law_buffer.view(ALLOCATION_LAW)[0], yaw_moment)
 
 
 @dataclass(frozen=True)
@@ -104,30 +178,23 @@ class TwinThrusterAllocation:
                 raise ControllerError(f"allocation.{name} must satisfy min <= 0 <= max and min < max, got {lim!r}")
             object.__setattr__(self, name, (lo, hi))
 
+        law = record(ALLOCATION_LAW)
+        law.port_y, law.starboard_y = self.port_y, self.starboard_y
+        (law.port_lo, law.port_hi), (law.starboard_lo, law.starboard_hi) = self.port_limits, self.starboard_limits
+        corners = [allocation_forward(law[0], tp, ts)[1] for tp in self.port_limits for ts in self.starboard_limits]
+        law.n_lo, law.n_hi = min(corners), max(corners)
+        #: the compiled law's record (:data:`ALLOCATION_LAW`)
+        object.__setattr__(self, "law", law)
+        object.__setattr__(self, "_law", buffer(law))
+
     @functools.cached_property
     def yaw_moment_range(self) -> tuple[float, float]:
         """Smallest and largest yaw moment the thrusters can produce [N m]."""
-        values = [self.forward(tp, ts)[1] for tp in self.port_limits for ts in self.starboard_limits]
-        return min(values), max(values)
+        return float(self.law.n_lo[0]), float(self.law.n_hi[0])
 
     def forward(self, port_thrust: float, starboard_thrust: float) -> tuple[float, float]:
         """Surge force X [N] and yaw moment N [N m] of the two thrusts [N]."""
-        x = port_thrust + starboard_thrust
-        n = -self.port_y * port_thrust - self.starboard_y * starboard_thrust
-        return x, n
-
-    def _thrusts(self, surge_force: float, yaw_moment: float) -> tuple[float, float]:
-        span = self.port_y - self.starboard_y
-        tp = -(yaw_moment + self.starboard_y * surge_force) / span
-        ts = (yaw_moment + self.port_y * surge_force) / span
-        return tp, ts
-
-    def _surge_interval(self, yaw_moment: float) -> tuple[float, float]:
-        span = self.port_y - self.starboard_y
-        # T_p and T_s are affine in X at fixed N (see _thrusts).
-        ap, bp = _x_interval(-self.starboard_y / span, -yaw_moment / span, *self.port_limits)
-        as_, bs = _x_interval(self.port_y / span, yaw_moment / span, *self.starboard_limits)
-        return max(ap, as_), min(bp, bs)
+        return allocation_forward(self.law[0], port_thrust, starboard_thrust)
 
     def surge_force_range(self, yaw_moment: float) -> tuple[float, float]:
         """Feasible surge forces [N] while producing ``yaw_moment`` [N m].
@@ -135,12 +202,7 @@ class TwinThrusterAllocation:
         A yaw moment outside :attr:`yaw_moment_range` is first clipped to it
         (at the extremes the interval shrinks to a single value).
         """
-        n_lo, n_hi = self.yaw_moment_range
-        n = min(max(check_finite("allocation", "yaw_moment", yaw_moment), n_lo), n_hi)
-        a, b = self._surge_interval(n)
-        if a > b:  # only by rounding at the extreme moments
-            a = b = 0.5 * (a + b)
-        return a, b
+        return surge_range_of(self._law, check_finite("allocation", "yaw_moment", yaw_moment))
 
     def allocate(self, surge_force: float, yaw_moment: float) -> AllocationResult:
         """Thrusts for a desired surge force X [N] and yaw moment N [N m].
@@ -153,18 +215,7 @@ class TwinThrusterAllocation:
         """
         x_req = check_finite("allocation", "surge_force", surge_force)
         n_req = check_finite("allocation", "yaw_moment", yaw_moment)
-        n_lo, n_hi = self.yaw_moment_range
-        n = min(max(n_req, n_lo), n_hi)
-        x_lo, x_hi = self.surge_force_range(n)
-        x = min(max(x_req, x_lo), x_hi)
-        tp, ts = self._thrusts(x, n)
-        # Remove rounding excursions beyond the limits (of order 1e-13 N).
-        tp = min(max(tp, self.port_limits[0]), self.port_limits[1])
-        ts = min(max(ts, self.starboard_limits[0]), self.starboard_limits[1])
-        x_out, n_out = self.forward(tp, ts)
-        scale_x = max(abs(x_req), *map(abs, self.port_limits + self.starboard_limits))
-        scale_n = max(abs(n_req), abs(n_lo), abs(n_hi))
-        saturated = abs(x_out - x_req) > _TOL * scale_x or abs(n_out - n_req) > _TOL * scale_n
+        tp, ts, x_out, n_out, saturated = allocate_of(self._law, x_req, n_req)
         return AllocationResult(
             port_thrust=tp,
             starboard_thrust=ts,
@@ -172,5 +223,5 @@ class TwinThrusterAllocation:
             yaw_moment=n_out,
             requested_surge_force=x_req,
             requested_yaw_moment=n_req,
-            saturated=saturated,
+            saturated=bool(saturated),
         )

@@ -70,12 +70,38 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, NamedTuple
 
-from usv_mujoco.controllers.allocation import AllocationResult, TwinThrusterAllocation
-from usv_mujoco.controllers.heading import HeadingController, HeadingGains
-from usv_mujoco.controllers.inverse_thrust import achievable_thrust_range, thrust_to_command
-from usv_mujoco.controllers.los import LineOfSightGuidance
+import numpy as np
+
+from usv_mujoco.controllers.allocation import (
+    ALLOCATION_LAW,
+    AllocationResult,
+    TwinThrusterAllocation,
+    allocate_thrusts,
+    surge_range,
+)
+from usv_mujoco.controllers.heading import (
+    HEADING_LAW,
+    HEADING_STATE_SIZE,
+    HeadingController,
+    HeadingGains,
+    heading_step,
+)
+from usv_mujoco.controllers.inverse_thrust import (
+    INVERSE_LAW,
+    achievable_thrust_range,
+    command_of_thrust,
+    inverse_law,
+)
+from usv_mujoco.controllers.los import LOS_DISTANCE, LOS_INDEX, LOS_STATE_SIZE, LineOfSightGuidance, los_step, los_turn
 from usv_mujoco.controllers.pid import ControllerError, check_finite, check_nonneg, check_positive
-from usv_mujoco.controllers.speed import SpeedGains, SurgeSpeedController
+from usv_mujoco.controllers.speed import (
+    SPEED_LAW,
+    SPEED_STATE_SIZE,
+    SpeedGains,
+    SurgeSpeedController,
+    speed_step,
+)
+from usv_mujoco.jit import buffer, compiled, record
 from usv_mujoco.params import Hydrodynamics, ThrustMapping
 
 if TYPE_CHECKING:
@@ -151,11 +177,122 @@ CRAB_MAX = math.radians(10.0)
 POINTING_POWER = 4
 
 
-def crab_angle(u: float, v: float) -> float:
+@compiled
+def crab_angle(u, v):
     """The angle β = atan2(v, u) [rad] between the course and the heading, limited to ±10° (0 below 0.3 m/s)."""
     if u < CRAB_MIN_SPEED:
         return 0.0
     return min(CRAB_MAX, max(-CRAB_MAX, math.atan2(v, u)))
+
+
+#: Record of the compiled autopilot (:func:`autopilot_step`): each loop's law and the guidance settings.
+AUTOPILOT_LAW = np.dtype(
+    [("speed", SPEED_LAW), ("heading", HEADING_LAW), ("allocation", ALLOCATION_LAW), ("port", INVERSE_LAW),
+     ("starboard", INVERSE_LAW), ("lookahead", "f8"), ("acceptance_radius", "f8"), ("corner_speed", "f8"),
+     ("slowdown_distance", "f8"), ("stop_at_end", "i8")],
+    align=True,
+)  # fmt: skip
+#: Slots of the autopilot's state: the last control time (and whether there is one), whether each loop ran
+#: last period; the last period's record (setpoints used, NaN: none; X, N; thrusts, commands; the
+#: allocation's X, N and saturation); then the speed and the heading loops' states.
+AP_T_PREV, AP_HAS_T_PREV, AP_SPEED_ACTIVE, AP_HEADING_ACTIVE = range(4)
+AP_SPEED_USED, AP_HEADING_USED, AP_X, AP_N, AP_PORT_THRUST, AP_STBD_THRUST = range(4, 10)
+AP_PORT_CMD, AP_STBD_CMD, AP_X_OUT, AP_N_OUT, AP_SATURATED = range(10, 15)
+AP_SPEED = 15
+AP_HEADING = AP_SPEED + SPEED_STATE_SIZE
+AP_STATE_SIZE = AP_HEADING + HEADING_STATE_SIZE
+
+
+@compiled
+def cornering(ap, waypoints, guidance, speed, heading_error):
+    """The speed setpoint [m/s] on the way to the active waypoint (module docstring, step 1); ``guidance``:
+    the LOS state after its update on ``waypoints``; ``heading_error``: ψ_d − ψ [rad] (any branch)."""
+    n = waypoints.shape[0]
+    k = int(guidance[LOS_INDEX])
+    if speed <= ap.corner_speed or k >= n:
+        return speed
+    turn = 0.0 if k == n - 1 and ap.stop_at_end == 0 else los_turn(waypoints, guidance)
+    at_corner = speed - (speed - ap.corner_speed) * min(1.0, turn / (0.5 * math.pi))
+    if ap.slowdown_distance > 0.0:
+        ahead = (guidance[LOS_DISTANCE] - ap.acceptance_radius) / ap.slowdown_distance
+        speed_here = at_corner + (speed - at_corner) * min(1.0, max(0.0, ahead))
+    else:
+        speed_here = speed
+    pointing = speed * max(0.0, math.cos(heading_error)) ** POINTING_POWER
+    return min(speed_here, max(ap.corner_speed, pointing))
+
+
+@compiled
+def autopilot_step(ap, s, waypoints, guidance, guided, speed_sp, heading_sp, t, x, y, yaw, u, v, r):
+    """One control period of the autopilot ``ap`` (:data:`AUTOPILOT_LAW`) with state ``s`` (AP_* slots):
+    steps 1-5 of the module docstring. Setpoints NaN: none; ``guided``: follow ``waypoints`` (m, 2) [m] with
+    the LOS state ``guidance``. The period's record lands in ``s``; a NaN command means a loop overflowed."""
+    dt = t - s[AP_T_PREV] if s[AP_HAS_T_PREV] != 0.0 else 0.0
+    if guided:
+        heading_sp = los_step(waypoints, guidance, ap.lookahead, ap.acceptance_radius, x, y) - crab_angle(u, v)
+        if int(guidance[LOS_INDEX]) >= waypoints.shape[0] and ap.stop_at_end != 0:
+            speed_sp = 0.0
+        elif not math.isnan(speed_sp):
+            speed_sp = cornering(ap, waypoints, guidance, speed_sp, heading_sp - yaw)
+    al = ap.allocation
+    bad = False
+    if math.isnan(heading_sp):
+        s[AP_HEADING_ACTIVE] = 0.0
+        n_des = min(max(-ap.heading.yaw_rate_damping * r, al.n_lo), al.n_hi)
+    else:
+        head = s[AP_HEADING:AP_STATE_SIZE]
+        if s[AP_HEADING_ACTIVE] == 0.0:
+            head[:] = 0.0
+        n_des, _ = heading_step(ap.heading, head, heading_sp, yaw, r, dt if s[AP_HEADING_ACTIVE] != 0.0 else 0.0,
+                                al.n_lo, al.n_hi)  # fmt: skip
+        bad = not math.isfinite(n_des)
+        s[AP_HEADING_ACTIVE] = 1.0
+    if math.isnan(speed_sp):
+        s[AP_SPEED_ACTIVE] = 0.0
+        x_des = 0.0
+    else:
+        speed = s[AP_SPEED:AP_HEADING]
+        if s[AP_SPEED_ACTIVE] == 0.0:
+            speed[:] = 0.0
+        lo, hi = surge_range(al, n_des)
+        x_des, _ = speed_step(ap.speed, speed, speed_sp, u, dt if s[AP_SPEED_ACTIVE] != 0.0 else 0.0, lo, hi)
+        bad = bad or not math.isfinite(x_des)
+        s[AP_SPEED_ACTIVE] = 1.0
+    s[AP_SPEED_USED] = speed_sp
+    s[AP_HEADING_USED] = heading_sp
+    s[AP_X] = x_des
+    s[AP_N] = n_des
+    s[AP_T_PREV] = t
+    s[AP_HAS_T_PREV] = 1.0
+    if bad:
+        s[AP_PORT_CMD] = s[AP_STBD_CMD] = math.nan
+        return
+    tp, ts, x_out, n_out, saturated = allocate_thrusts(al, x_des, n_des)
+    s[AP_PORT_THRUST] = tp
+    s[AP_STBD_THRUST] = ts
+    s[AP_PORT_CMD] = command_of_thrust(ap.port, tp)
+    s[AP_STBD_CMD] = command_of_thrust(ap.starboard, ts)
+    s[AP_X_OUT] = x_out
+    s[AP_N_OUT] = n_out
+    s[AP_SATURATED] = 1.0 if saturated else 0.0
+
+
+@compiled
+def autopilot_step_of(law_buffer, s, waypoints, guidance, guided, speed_sp, heading_sp, t, x, y, yaw, u, v, r):
+    """:func:`autopilot_step` of a law passed as :func:`usv_mujoco.jit.buffer` (the Python entry point)."""
+    autopilot_step(law_buffer.view(AUTOPILOT_LAW)[0], s, waypoints, guidance, guided, speed_sp, heading_sp, t, x,
+                   y, yaw, u, v, r)  # fmt: skip
+
+
+@compiled
+def cornering_of(law_buffer, waypoints, guidance, speed, heading_error):
+    """:func:`cornering` of a law passed as :func:`usv_mujoco.jit.buffer` (the Python entry point)."""
+    return cornering(law_buffer.view(AUTOPILOT_LAW)[0], waypoints, guidance, speed, heading_error)
+
+
+#: the LOS arguments of a period without waypoints
+NO_WAYPOINTS = np.zeros((1, 2))
+NO_GUIDANCE = np.zeros(LOS_STATE_SIZE)
 
 
 def _optional_finite(name: str, value: float | None) -> float | None:
@@ -228,17 +365,29 @@ class Autopilot:
         self._gains = AutopilotGains() if gains is None else gains
         if not isinstance(self._gains, AutopilotGains):
             raise ControllerError(f"autopilot gains must be AutopilotGains, got {type(gains).__name__}")
-        self._speed_ctrl = SurgeSpeedController(self._gains.speed, hydrodynamics)
-        self._heading_ctrl = HeadingController(self._gains.heading)
+        #: the autopilot's state (AP_* slots), which the compiled law advances; the loops keep theirs in it
+        self.state = np.zeros(AP_STATE_SIZE)
+        self._speed_ctrl = SurgeSpeedController(self._gains.speed, hydrodynamics,
+                                                state=self.state[AP_SPEED:AP_HEADING])  # fmt: skip
+        self._heading_ctrl = HeadingController(self._gains.heading, state=self.state[AP_HEADING:])
         self._stop_at_end = bool(stop_at_end)
+        #: the compiled law's record (:data:`AUTOPILOT_LAW`)
+        self.law = record(AUTOPILOT_LAW)
+        raw = self.law.view(np.ndarray)[0]
+        raw["speed"] = self._speed_ctrl.law.view(np.ndarray)[0]
+        raw["heading"] = self._heading_ctrl.law.view(np.ndarray)[0]
+        raw["allocation"] = self._allocation.law.view(np.ndarray)[0]
+        raw["port"] = inverse_law(mappings[port]).view(np.ndarray)[0]
+        raw["starboard"] = inverse_law(mappings[stbd]).view(np.ndarray)[0]
+        raw["lookahead"], raw["acceptance_radius"] = self._gains.lookahead, self._gains.acceptance_radius
+        raw["corner_speed"], raw["slowdown_distance"] = self._gains.corner_speed, self._gains.slowdown_distance
+        raw["stop_at_end"] = 1 if self._stop_at_end else 0
+        self._law = buffer(self.law)
         self._speed = _optional_finite("speed", speed)
         self._heading = _optional_finite("heading", heading)
         if waypoints is not None and heading is not None:
             raise ControllerError("autopilot takes a heading setpoint or waypoints, not both")
         self._guidance = self._make_guidance(waypoints) if waypoints is not None else None
-        self._t_prev: float | None = None
-        self._speed_active = False
-        self._heading_active = False
         self._last: AutopilotStep | None = None
 
     @classmethod
@@ -315,6 +464,11 @@ class Autopilot:
         return self._gains
 
     @property
+    def compiled_law(self) -> np.ndarray:
+        """The compiled law's record as :func:`usv_mujoco.jit.buffer` (what compiled loops take)."""
+        return self._law
+
+    @property
     def speed_setpoint(self) -> float | None:
         """Current surge speed setpoint [m/s] (as last set)."""
         return self._speed
@@ -353,10 +507,9 @@ class Autopilot:
 
     def reset(self) -> None:
         """Forget the loop histories (integrators, timing); setpoints stay."""
+        self.state[:] = 0.0
         self._speed_ctrl.reset()
         self._heading_ctrl.reset()
-        self._t_prev = None
-        self._speed_active = self._heading_active = False
         self._last = None
 
     # --- control ---
@@ -368,31 +521,66 @@ class Autopilot:
             speed: the speed asked for [m/s]; guidance: the LOS guidance after its update;
             heading_error: ψ_d − ψ [rad] (any branch).
         """
-        g = self._gains
-        if speed <= g.corner_speed or guidance.finished:
-            return speed
-        last = guidance.active_index == len(guidance.waypoints) - 1
-        turn = 0.0 if last and not self._stop_at_end else guidance.turn_at_waypoint
-        at_corner = speed - (speed - g.corner_speed) * min(1.0, turn / (0.5 * math.pi))
-        if g.slowdown_distance > 0.0:
-            ahead = (guidance.distance_to_waypoint - g.acceptance_radius) / g.slowdown_distance
-            speed_here = at_corner + (speed - at_corner) * min(1.0, max(0.0, ahead))
-        else:
-            speed_here = speed
-        pointing = speed * max(0.0, math.cos(heading_error)) ** POINTING_POWER
-        return min(speed_here, max(g.corner_speed, pointing))
+        return float(cornering_of(self._law, guidance.points, guidance.state, speed, heading_error))
+
+    def setpoint_arguments(self) -> tuple[np.ndarray, np.ndarray, bool, float, float]:
+        """(waypoints, guidance state, guided, speed, heading) as :func:`autopilot_step` takes them now (one
+        read of every setpoint: they may change from another thread; NaN: none)."""
+        guidance = self._guidance
+        speed = math.nan if self._speed is None else self._speed
+        if guidance is not None:
+            return guidance.points, guidance.state, True, speed, math.nan
+        heading = math.nan if self._heading is None else self._heading
+        return NO_WAYPOINTS, NO_GUIDANCE, False, speed, heading
+
+    def record_period(self) -> AutopilotStep:
+        """The record of the period the compiled law last ran (its outputs in :attr:`state`)."""
+        s = self.state
+        if not (math.isfinite(s[AP_PORT_CMD]) and math.isfinite(s[AP_STBD_CMD])):
+            raise ControllerError(f"autopilot: a loop output overflowed (X = {s[AP_X]!r} N, N = {s[AP_N]!r} N m); "
+                                  "check the gains")  # fmt: skip
+        result = AllocationResult(
+            port_thrust=float(s[AP_PORT_THRUST]),
+            starboard_thrust=float(s[AP_STBD_THRUST]),
+            surge_force=float(s[AP_X_OUT]),
+            yaw_moment=float(s[AP_N_OUT]),
+            requested_surge_force=float(s[AP_X]),
+            requested_yaw_moment=float(s[AP_N]),
+            saturated=bool(s[AP_SATURATED]),
+        )
+        speed, heading = float(s[AP_SPEED_USED]), float(s[AP_HEADING_USED])
+        self._last = AutopilotStep(
+            time=float(s[AP_T_PREV]),
+            speed_setpoint=None if math.isnan(speed) else speed,
+            heading_setpoint=None if math.isnan(heading) else heading,
+            surge_force=float(s[AP_X]),
+            yaw_moment=float(s[AP_N]),
+            allocation=result,
+            thrusts={self._port: result.port_thrust, self._stbd: result.starboard_thrust},
+            commands={self._port: float(s[AP_PORT_CMD]), self._stbd: float(s[AP_STBD_CMD])},
+        )
+        return self._last
+
+    def check_time(self, t: float) -> bool:
+        """True when ``t`` [s] is the last period's time (its commands stand); raises for an earlier one."""
+        if not self.state[AP_HAS_T_PREV]:
+            return False
+        t_prev = float(self.state[AP_T_PREV])
+        if t < t_prev:
+            raise ControllerError(f"autopilot.commands: time went backwards ({t!r} s after {t_prev!r} s)")
+        return t == t_prev and self._last is not None
 
     def commands(  # noqa: PLR0917 - the (t, x, y, yaw, u, v, r) signature is the API
         self, t: float, x: float, y: float, yaw: float, u: float, v: float, r: float
     ) -> dict[str, float]:
-        """Thruster commands for one control period.
+        """Thruster commands for one control period (the compiled :func:`autopilot_step`).
 
         Args:
             t: time [s], non-decreasing between calls (a repeated t returns the
                 previous commands).
             x, y: position of the vessel in the world [m] (ENU).
             yaw: heading ψ [rad], CCW from world +x.
-            u, v: surge and sway speed [m/s] (body FLU; v is not used).
+            u, v: surge and sway speed [m/s] (body FLU).
             r: yaw rate [rad/s] (body z).
 
         Returns:
@@ -410,64 +598,8 @@ class Autopilot:
             for name, val in (("x", x), ("y", y), ("yaw", yaw), ("u", u), ("v", v), ("r", r)):
                 check_finite("autopilot.commands", name, val)
         t = float(t)
-        if self._t_prev is not None:
-            if t < self._t_prev:
-                raise ControllerError(f"autopilot.commands: time went backwards ({t!r} s after {self._t_prev!r} s)")
-            if t == self._t_prev and self._last is not None:
-                return dict(self._last.commands)
-        dt = None if self._t_prev is None else t - self._t_prev
-
-        # One read of every setpoint (they may change from another thread).
-        speed_sp = self._speed
-        heading_sp = self._heading
-        guidance = self._guidance
-        if guidance is not None:
-            heading_sp = guidance.update(x, y) - crab_angle(u, v)  # LOS gives the course: steer for it
-            if guidance.finished and self._stop_at_end:
-                speed_sp = 0.0
-            elif speed_sp is not None:
-                speed_sp = self.cornering_speed(speed_sp, guidance, heading_sp - yaw)
-
-        alloc = self._allocation
-        n_range = alloc.yaw_moment_range
-        if heading_sp is None:
-            self._heading_active = False
-            k_r = self._gains.heading.yaw_rate_damping
-            n_des = min(max(-k_r * r, n_range[0]), n_range[1])
-        else:
-            if not self._heading_active:
-                self._heading_ctrl.reset()
-            n_des = self._heading_ctrl.update(
-                heading_sp, yaw, r, dt if self._heading_active else None, moment_limits=n_range
-            )
-            self._heading_active = True
-
-        if speed_sp is None:
-            self._speed_active = False
-            x_des = 0.0
-        else:
-            if not self._speed_active:
-                self._speed_ctrl.reset()
-            x_des = self._speed_ctrl.update(
-                speed_sp,
-                u,
-                dt if self._speed_active else None,
-                force_limits=alloc.surge_force_range(n_des),
-            )
-            self._speed_active = True
-
-        result = alloc.allocate(x_des, n_des)
-        thrusts = {self._port: result.port_thrust, self._stbd: result.starboard_thrust}
-        cmds = {n: thrust_to_command(self._mappings[n], thrusts[n]) for n in self._mappings}
-        self._last = AutopilotStep(
-            time=t,
-            speed_setpoint=speed_sp,
-            heading_setpoint=heading_sp,
-            surge_force=x_des,
-            yaw_moment=n_des,
-            allocation=result,
-            thrusts=thrusts,
-            commands=cmds,
-        )
-        self._t_prev = t
-        return dict(cmds)
+        if self.check_time(t):
+            return dict(self._last.commands)
+        autopilot_step_of(self._law, self.state, *self.setpoint_arguments(), t, float(x), float(y), float(yaw),
+                          float(u), float(v), float(r))  # fmt: skip
+        return dict(self.record_period().commands)

@@ -26,15 +26,23 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from usv_mujoco.controllers.pid import (
+    PID_HAS_PREV,
+    PID_LAW,
+    PID_STATE_SIZE,
     ControllerError,
     Pid,
     PidGains,
     check_finite,
+    check_limits,
     check_nonneg,
     check_positive,
+    pid_step,
 )
 from usv_mujoco.frames import wrap_angle
+from usv_mujoco.jit import buffer, compiled, record
 
 __all__ = ["HeadingController", "HeadingGains", "tune_heading_pid", "wrap_angle"]
 
@@ -130,6 +138,37 @@ class HeadingGains:
         check_nonneg("heading", "yaw_rate_damping", self.yaw_rate_damping)
 
 
+#: Record of the compiled heading law (:func:`heading_step`).
+HEADING_LAW = np.dtype([("pid", PID_LAW), ("yaw_rate_damping", "f8")], align=True)
+#: Slots of the heading controller's state: the unwrapped heading (and whether there is one), the previous
+#: measured heading; then the PID's state (HEADING_PID onwards, PID_STATE_SIZE slots).
+HEADING_UNWRAPPED, HEADING_HAS_UNWRAPPED, HEADING_PREV, HEADING_PID = range(4)
+HEADING_STATE_SIZE = HEADING_PID + PID_STATE_SIZE
+
+
+@compiled
+def heading_step(g, s, heading_setpoint, heading, yaw_rate, dt, lo, hi):
+    """One update of the heading law ``g`` (:data:`HEADING_LAW`), state ``s`` (HEADING_* slots), ``dt`` [s]
+    ≤ 0: the first update. Returns (yaw moment N [N m] within [lo, hi], its unclipped value)."""
+    if s[HEADING_HAS_UNWRAPPED] == 0.0:
+        unwrapped = heading
+    else:
+        unwrapped = s[HEADING_UNWRAPPED] + wrap_angle(heading - s[HEADING_PREV])
+    e = wrap_angle(heading_setpoint - heading)
+    out, v = pid_step(g.pid, s[HEADING_PID:], unwrapped + e, unwrapped, dt, -g.yaw_rate_damping * yaw_rate, lo,
+                      hi)  # fmt: skip
+    s[HEADING_UNWRAPPED] = unwrapped
+    s[HEADING_HAS_UNWRAPPED] = 1.0
+    s[HEADING_PREV] = heading
+    return out, v
+
+
+@compiled
+def heading_step_of(law_buffer, s, heading_setpoint, heading, yaw_rate, dt, lo, hi):
+    """:func:`heading_step` of a law passed as :func:`usv_mujoco.jit.buffer` (the Python entry point)."""
+    return heading_step(law_buffer.view(HEADING_LAW)[0], s, heading_setpoint, heading, yaw_rate, dt, lo, hi)
+
+
 class HeadingController:
     """Heading ψ [rad] and yaw rate r [rad/s] → desired yaw moment N [N m].
 
@@ -137,13 +176,20 @@ class HeadingController:
         gains: PID gains and yaw-rate damping.
     """
 
-    def __init__(self, gains: HeadingGains | None = None) -> None:
+    def __init__(self, gains: HeadingGains | None = None, state: np.ndarray | None = None) -> None:
+        """``state``: a (HEADING_STATE_SIZE,) float array to keep the state in (default: its own)."""
         self._gains = HeadingGains() if gains is None else gains
         if not isinstance(self._gains, HeadingGains):
             raise ControllerError(f"heading gains must be HeadingGains, got {type(gains).__name__}")
-        self._pid = Pid(self._gains.pid)
-        self._unwrapped: float | None = None
-        self._prev_heading = 0.0
+        self.state = np.zeros(HEADING_STATE_SIZE) if state is None else state
+        self._pid = Pid(self._gains.pid, state=self.state[HEADING_PID:])
+        #: the compiled law's record (:data:`HEADING_LAW`)
+        self.law = record(HEADING_LAW)
+        raw = self.law.view(np.ndarray)[0]
+        raw["pid"] = self._pid.law.view(np.ndarray)[0]
+        raw["yaw_rate_damping"] = self._gains.yaw_rate_damping
+        self._law = buffer(self.law)
+        self.reset()
 
     @property
     def gains(self) -> HeadingGains:
@@ -157,7 +203,7 @@ class HeadingController:
     def reset(self, moment: float | None = None) -> None:
         """Clear the history; ``moment`` [N m]: bumpless preload of the next output."""
         self._pid.reset(moment)
-        self._unwrapped = None
+        self.state[:HEADING_PID] = 0.0
 
     def error(self, heading_setpoint: float, heading: float) -> float:
         """Wrapped heading error ψ_d - ψ in [-π, π) [rad]."""
@@ -185,18 +231,14 @@ class HeadingController:
         sp = check_finite("heading", "heading_setpoint", heading_setpoint)
         psi = check_finite("heading", "heading", heading)
         r = check_finite("heading", "yaw_rate", yaw_rate)
-        if self._unwrapped is None:
-            unwrapped = psi
-        else:
-            unwrapped = self._unwrapped + wrap_angle(psi - self._prev_heading)
-        e = self.error(sp, psi)
-        out = self._pid.update(
-            unwrapped + e,
-            unwrapped,
-            dt,
-            feed_forward=-self._gains.yaw_rate_damping * r,
-            output_limits=moment_limits,
-        )
-        self._unwrapped = unwrapped
-        self._prev_heading = psi
-        return out
+        if dt is not None:
+            dt = check_positive("pid.update", "dt", dt)
+        elif self._pid.state[PID_HAS_PREV]:
+            raise ControllerError("pid.update: dt is required after the first update")
+        pid = self._gains.pid
+        lo, hi = (pid.output_min, pid.output_max) if moment_limits is None else check_limits(
+            "pid.update", *moment_limits, allow_equal=True)  # fmt: skip
+        out, v = heading_step_of(self._law, self.state, sp, psi, r, 0.0 if dt is None else dt, lo, hi)
+        if not math.isfinite(out):  # only reachable with overflowing gains
+            raise ControllerError(f"pid.update: output overflowed ({v!r}); check the gains")
+        return float(out)

@@ -23,14 +23,11 @@ from __future__ import annotations
 import functools
 import math
 
+import numpy as np
+
 from usv_mujoco.controllers.pid import ControllerError
-from usv_mujoco.forces.thrusters import (
-    GLF_FORWARD,
-    GLF_REVERSE,
-    GLF_SWITCH,
-    GlfBranch,
-    thrust_of_command,
-)
+from usv_mujoco.forces.thrusters import GLF_SWITCH, MAPPING_LAW, mapping_law, thrust_of_command
+from usv_mujoco.jit import buffer, compiled, record
 from usv_mujoco.params import ThrustMapping
 
 __all__ = ["achievable_thrust_range", "thrust_to_command"]
@@ -46,13 +43,54 @@ def achievable_thrust_range(mapping: ThrustMapping) -> tuple[float, float]:
     return thrust_of_command(mapping, lo_cmd), thrust_of_command(mapping, hi_cmd)
 
 
-def _glf_inverse(branch: GlfBranch, thrust: float) -> float:
-    """Normalised command x of one GLF branch for a thrust inside its range."""
+#: Record of the compiled inverse (:func:`command_of_thrust`): the mapping and its constant thrusts [N]
+#: and commands.
+INVERSE_LAW = np.dtype(
+    [("mapping", MAPPING_LAW), ("lo_thrust", "f8"), ("hi_thrust", "f8"), ("switch_thrust", "f8"),
+     ("first_forward_command", "f8"), ("first_forward_thrust", "f8"), ("lo_command", "f8"), ("hi_command", "f8")],
+    align=True,
+)  # fmt: skip
+
+
+@compiled
+def glf_inverse(branch, thrust):
+    """Normalised command x of one GLF branch (:data:`GLF_BRANCH_LAW` record) for a thrust inside its range."""
     ratio = (branch.k - branch.a) / (thrust - branch.a)
     inner = ratio**branch.nu - branch.c
     if inner <= 0.0:  # at or beyond the branch's upper asymptote
         return math.inf
     return branch.m - math.log(inner) / branch.b
+
+
+@compiled
+def command_of_thrust(inv, thrust):
+    """Command for ``thrust`` [N] (not NaN) of the mapping in ``inv`` (:data:`INVERSE_LAW`), module docstring."""
+    m = inv.mapping
+    if m.kind == 0:
+        max_cmd = m.max_cmd
+        if thrust >= inv.hi_thrust:
+            return max_cmd
+        if thrust <= inv.lo_thrust:
+            return -max_cmd
+        if thrust <= inv.switch_thrust:
+            x = glf_inverse(m.glf_reverse, thrust / (m.curve_reverse if thrust < 0 else m.curve_forward))
+            return min(max(x * max_cmd, -max_cmd), m.glf_switch * max_cmd)
+        if thrust < inv.first_forward_thrust:  # dead band: nearest end
+            if thrust - inv.switch_thrust <= inv.first_forward_thrust - thrust:
+                return m.glf_switch * max_cmd
+            return inv.first_forward_command
+        x = glf_inverse(m.glf_forward, thrust / (m.curve_forward if thrust >= 0 else m.curve_reverse))
+        return min(max(x * max_cmd, inv.first_forward_command), max_cmd)
+    if m.kind == 1:
+        x = thrust / m.max_forward if thrust >= 0 else thrust / -m.max_reverse
+        return min(max(x * m.max_cmd, inv.lo_command), inv.hi_command)
+    return min(max(thrust / (m.curve_forward if thrust >= 0 else m.curve_reverse), inv.lo_command), inv.hi_command)
+
+
+@compiled
+def command_of_thrust_of(law_buffer, thrust):
+    """:func:`command_of_thrust` of a law passed as :func:`usv_mujoco.jit.buffer` (the Python entry point)."""
+    return command_of_thrust(law_buffer.view(INVERSE_LAW)[0], thrust)
 
 
 def _smallest_forward_command(max_cmd: float) -> float:
@@ -77,22 +115,22 @@ def _glf_constants(mapping: ThrustMapping) -> tuple[float, float, float, float, 
     )
 
 
-def _glf_command(mapping: ThrustMapping, thrust: float) -> float:
-    max_cmd = mapping.max_cmd
-    lo_thrust, hi_thrust, switch_thrust, first_fwd_cmd, first_fwd_thrust = _glf_constants(mapping)
-    if thrust >= hi_thrust:
-        return max_cmd
-    if thrust <= lo_thrust:
-        return -max_cmd
-    if thrust <= switch_thrust:
-        x = _glf_inverse(GLF_REVERSE, thrust / (mapping.curve_reverse if thrust < 0 else mapping.curve_forward))
-        return min(max(x * max_cmd, -max_cmd), GLF_SWITCH * max_cmd)
-    if thrust < first_fwd_thrust:  # dead band: nearest end
-        if thrust - switch_thrust <= first_fwd_thrust - thrust:
-            return GLF_SWITCH * max_cmd
-        return first_fwd_cmd
-    x = _glf_inverse(GLF_FORWARD, thrust / (mapping.curve_forward if thrust >= 0 else mapping.curve_reverse))
-    return min(max(x * max_cmd, first_fwd_cmd), max_cmd)
+@functools.lru_cache(maxsize=256)
+def inverse_law(mapping: ThrustMapping) -> np.ndarray:
+    """The (1,) :data:`INVERSE_LAW` record of a mapping (cached)."""
+    law = record(INVERSE_LAW)
+    raw = law.view(np.ndarray)[0]
+    raw["mapping"] = mapping_law(mapping).view(np.ndarray)[0]
+    raw["lo_command"], raw["hi_command"] = mapping.command_range
+    if mapping.kind == "glf":
+        (raw["lo_thrust"], raw["hi_thrust"], raw["switch_thrust"], raw["first_forward_command"],
+         raw["first_forward_thrust"]) = _glf_constants(mapping)  # fmt: skip
+    return law
+
+
+@functools.lru_cache(maxsize=256)
+def _inverse_buffer(mapping: ThrustMapping) -> np.ndarray:
+    return buffer(inverse_law(mapping))
 
 
 def thrust_to_command(mapping: ThrustMapping, thrust: float) -> float:
@@ -110,16 +148,6 @@ def thrust_to_command(mapping: ThrustMapping, thrust: float) -> float:
     """
     if isinstance(thrust, bool) or not isinstance(thrust, (int, float)) or math.isnan(thrust):
         raise ControllerError(f"thrust_to_command: thrust must be a number, got {thrust!r}")
-    thrust = float(thrust)
-    if mapping.kind == "glf":
-        return _glf_command(mapping, thrust)
-    lo, hi = mapping.command_range
-    if mapping.kind == "linear":
-        if thrust >= 0:
-            x = thrust / mapping.max_forward
-        else:
-            x = thrust / -mapping.max_reverse
-        return min(max(x * mapping.max_cmd, lo), hi)
-    if mapping.kind == "newtons":
-        return min(max(thrust / (mapping.curve_forward if thrust >= 0 else mapping.curve_reverse), lo), hi)
-    raise ControllerError(f"thrust_to_command: unknown mapping kind {mapping.kind!r}")
+    if mapping.kind not in ("glf", "linear", "newtons"):
+        raise ControllerError(f"thrust_to_command: unknown mapping kind {mapping.kind!r}")
+    return float(command_of_thrust_of(_inverse_buffer(mapping), float(thrust)))

@@ -48,7 +48,10 @@ import enum
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from usv_mujoco.errors import UsvError
+from usv_mujoco.jit import buffer, compiled, record
 
 __all__ = ["AntiWindup", "ControllerError", "Pid", "PidGains"]
 
@@ -140,6 +143,96 @@ class PidGains:
             raise ControllerError(f"pid.integral_zone must be > 0 (inf allowed), got {zone!r}")
 
 
+#: Record of the compiled PID law (:func:`pid_step`): the gains, the anti-windup code, the limits.
+PID_LAW = np.dtype(
+    [("kp", "f8"), ("ki", "f8"), ("kd", "f8"), ("tf", "f8"), ("anti_windup", "i8"), ("kt", "f8"), ("zone", "f8"),
+     ("output_min", "f8"), ("output_max", "f8")],
+    align=True,
+)  # fmt: skip
+#: :class:`AntiWindup` → the record's ``anti_windup`` code
+ANTI_WINDUP_CODES = {AntiWindup.NONE: 0, AntiWindup.CONDITIONAL: 1, AntiWindup.BACK_CALCULATION: 2}
+#: Slots of a PID's state array: integrator, filtered measurement rate, previous measurement (and whether
+#: there is one), the pending bumpless output (and whether there is one), the last output (and whether
+#: there is one), the last P, I, D terms.
+PID_INTEGRAL, PID_RATE, PID_PREV, PID_HAS_PREV, PID_PENDING, PID_HAS_PENDING = range(6)
+PID_OUTPUT, PID_HAS_OUTPUT, PID_P, PID_I, PID_D = range(6, 11)
+PID_STATE_SIZE = 11
+
+
+def pid_law(gains: PidGains) -> np.ndarray:
+    """The (1,) :data:`PID_LAW` record of ``gains``."""
+    law = record(PID_LAW)
+    law.kp, law.ki, law.kd, law.tf = gains.kp, gains.ki, gains.kd, gains.derivative_time_constant
+    law.anti_windup = ANTI_WINDUP_CODES[gains.anti_windup]
+    law.kt, law.zone = gains.tracking_gain, gains.integral_zone
+    law.output_min, law.output_max = gains.output_min, gains.output_max
+    return law
+
+
+@compiled
+def pid_integrate(g, s, error, dt, rest, lo, hi):
+    """One integral step of the state ``s`` with its anti-windup (module docstring)."""
+    if g.ki == 0.0 or abs(error) > g.zone:
+        return
+    step = g.ki * error * dt
+    candidate = s[PID_INTEGRAL] + step
+    v = rest + candidate
+    if g.anti_windup == 1:
+        if (v > hi and step > 0) or (v < lo and step < 0):
+            return
+    elif g.anti_windup == 2:
+        sat = min(max(v, lo), hi)
+        candidate += -math.expm1(-g.kt * dt) * (sat - v)
+    s[PID_INTEGRAL] = candidate
+
+
+@compiled
+def pid_step(g, s, setpoint, measurement, dt, feed_forward, lo, hi):
+    """One update of the PID law ``g`` (:data:`PID_LAW`) with state ``s`` (PID_* slots); ``dt`` [s] ≤ 0:
+    none (the first update). Returns (clipped output, unclipped value): the output is non-finite only when
+    the gains overflow."""
+    error = setpoint - measurement
+    p_term = g.kp * error
+    if s[PID_HAS_PREV] == 0.0 or dt <= 0.0:
+        s[PID_RATE] = 0.0
+    else:
+        a = math.exp(-dt / g.tf) if g.tf > 0 else 0.0
+        s[PID_RATE] = a * s[PID_RATE] + (1.0 - a) * (measurement - s[PID_PREV]) / dt
+    d_term = -g.kd * s[PID_RATE]
+    s[PID_PREV] = measurement
+    s[PID_HAS_PREV] = 1.0
+    if s[PID_HAS_PENDING] != 0.0:
+        target = min(max(s[PID_PENDING], lo), hi)
+        s[PID_INTEGRAL] = target - feed_forward - p_term - d_term
+        s[PID_HAS_PENDING] = 0.0
+    elif dt > 0.0:
+        pid_integrate(g, s, error, dt, feed_forward + p_term + d_term, lo, hi)
+    v = feed_forward + p_term + s[PID_INTEGRAL] + d_term
+    out = min(max(v, lo), hi)
+    s[PID_OUTPUT] = out
+    s[PID_HAS_OUTPUT] = 1.0
+    s[PID_P] = p_term
+    s[PID_I] = s[PID_INTEGRAL]
+    s[PID_D] = d_term
+    return out, v
+
+
+@compiled
+def pid_step_of(law_buffer, s, setpoint, measurement, dt, feed_forward, lo, hi):
+    """:func:`pid_step` of a law passed as :func:`usv_mujoco.jit.buffer` (the Python entry point)."""
+    return pid_step(law_buffer.view(PID_LAW)[0], s, setpoint, measurement, dt, feed_forward, lo, hi)
+
+
+@compiled
+def pid_reset(s, output, preload):
+    """Forget the history of state ``s``; ``preload`` True: the next update returns ``output`` (bumpless)."""
+    for i in range(PID_STATE_SIZE):
+        s[i] = 0.0
+    if preload:
+        s[PID_PENDING] = output
+        s[PID_HAS_PENDING] = 1.0
+
+
 class Pid:
     """Discrete PID controller (see the module docstring for the exact law).
 
@@ -147,10 +240,16 @@ class Pid:
         gains: gains, limits and anti-windup settings.
     """
 
-    def __init__(self, gains: PidGains) -> None:
+    def __init__(self, gains: PidGains, state: np.ndarray | None = None) -> None:
+        """``state``: a (PID_STATE_SIZE,) float array to keep the state in (a view into a controller's own
+        state, which compiled code steps too); default: its own."""
         if not isinstance(gains, PidGains):
             raise ControllerError(f"Pid needs PidGains, got {type(gains).__name__}")
         self._gains = gains
+        #: the compiled law's record (:data:`PID_LAW`)
+        self.law = pid_law(gains)
+        self._law = buffer(self.law)
+        self.state = np.zeros(PID_STATE_SIZE) if state is None else state
         self.reset()
 
     @property
@@ -161,17 +260,18 @@ class Pid:
     @property
     def integral(self) -> float:
         """Integrator state I [output units]."""
-        return self._integral
+        return float(self.state[PID_INTEGRAL])
 
     @property
     def output(self) -> float | None:
         """Last (clipped) output, or None before the first update."""
-        return self._output
+        return float(self.state[PID_OUTPUT]) if self.state[PID_HAS_OUTPUT] else None
 
     @property
     def terms(self) -> tuple[float, float, float]:
         """Last (P, I, D) terms [output units]; zeros before the first update."""
-        return self._terms
+        s = self.state
+        return (float(s[PID_P]), float(s[PID_I]), float(s[PID_D]))
 
     def reset(self, output: float | None = None) -> None:
         """Forget the history (integrator, derivative filter, previous measurement).
@@ -183,12 +283,8 @@ class Pid:
                 (clipped to the limits); integration resumes on the update after.
                 None: the integrator starts at zero.
         """
-        self._pending = None if output is None else check_finite("pid.reset", "output", output)
-        self._integral = 0.0
-        self._rate = 0.0
-        self._prev_measurement: float | None = None
-        self._output: float | None = None
-        self._terms = (0.0, 0.0, 0.0)
+        value = None if output is None else check_finite("pid.reset", "output", output)
+        pid_reset(self.state, 0.0 if value is None else value, value is not None)
 
     def update(
         self,
@@ -223,9 +319,8 @@ class Pid:
         r = check_finite("pid.update", "setpoint", setpoint)
         y = check_finite("pid.update", "measurement", measurement)
         ff = check_finite("pid.update", "feed_forward", feed_forward)
-        first = self._prev_measurement is None
         if dt is None:
-            if not first:
+            if self.state[PID_HAS_PREV]:
                 raise ControllerError("pid.update: dt is required after the first update")
         else:
             dt = check_positive("pid.update", "dt", dt)
@@ -233,44 +328,7 @@ class Pid:
             lo, hi = g.output_min, g.output_max
         else:
             lo, hi = check_limits("pid.update", *output_limits, allow_equal=True)
-
-        error = r - y
-        p_term = g.kp * error
-        if first or dt is None:
-            self._rate = 0.0
-        else:
-            tf = g.derivative_time_constant
-            a = math.exp(-dt / tf) if tf > 0 else 0.0
-            self._rate = a * self._rate + (1.0 - a) * (y - self._prev_measurement) / dt
-        d_term = -g.kd * self._rate
-        self._prev_measurement = y
-
-        if self._pending is not None:
-            target = min(max(self._pending, lo), hi)
-            self._integral = target - ff - p_term - d_term
-            self._pending = None
-        elif dt is not None:
-            self._integrate(error, dt, ff + p_term + d_term, lo, hi)
-
-        v = ff + p_term + self._integral + d_term
-        out = min(max(v, lo), hi)
+        out, v = pid_step_of(self._law, self.state, r, y, 0.0 if dt is None else dt, ff, lo, hi)
         if not math.isfinite(out):  # only reachable with overflowing gains
             raise ControllerError(f"pid.update: output overflowed ({v!r}); check the gains")
-        self._output = out
-        self._terms = (p_term, self._integral, d_term)
-        return out
-
-    def _integrate(self, error: float, dt: float, rest: float, lo: float, hi: float) -> None:
-        g = self._gains
-        if g.ki == 0.0 or abs(error) > g.integral_zone:
-            return
-        step = g.ki * error * dt
-        candidate = self._integral + step
-        v = rest + candidate
-        if g.anti_windup is AntiWindup.CONDITIONAL:
-            if (v > hi and step > 0) or (v < lo and step < 0):
-                return
-        elif g.anti_windup is AntiWindup.BACK_CALCULATION:
-            sat = min(max(v, lo), hi)
-            candidate += -math.expm1(-g.tracking_gain * dt) * (sat - v)
-        self._integral = candidate
+        return float(out)

@@ -35,14 +35,22 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from usv_mujoco.controllers.pid import (
+    PID_HAS_PREV,
+    PID_LAW,
+    PID_STATE_SIZE,
     ControllerError,
     Pid,
     PidGains,
     check_finite,
+    check_limits,
     check_nonneg,
     check_positive,
+    pid_step,
 )
+from usv_mujoco.jit import buffer, compiled, record
 from usv_mujoco.params import Hydrodynamics
 
 __all__ = ["SpeedGains", "SurgeSpeedController", "surge_feed_forward", "tune_surge_pi"]
@@ -95,9 +103,61 @@ def tune_surge_pi(
     return PidGains(kp=kp, ki=d / lam, output_min=force_limits[0], output_max=force_limits[1])
 
 
+@compiled
+def surge_damping_force(x_u, x_uu, speed):
+    """Steady-state surge force x_u U + x_uu U |U| [N] for speed U [m/s]."""
+    return x_u * speed + x_uu * speed * abs(speed)
+
+
 def surge_feed_forward(hydrodynamics: Hydrodynamics, speed: float) -> float:
     """Steady-state surge force X_ff = x_u U + x_uu U |U| [N] for speed U [m/s]."""
-    return hydrodynamics.x_u * speed + hydrodynamics.x_uu * speed * abs(speed)
+    return surge_damping_force(hydrodynamics.x_u, hydrodynamics.x_uu, speed)
+
+
+#: Record of the compiled speed law (:func:`speed_step`).
+SPEED_LAW = np.dtype(
+    [("pid", PID_LAW), ("tau_ref", "f8"), ("ff_mass", "f8"), ("x_u", "f8"), ("x_uu", "f8"), ("feed", "i8")],
+    align=True,
+)
+#: Slots of the speed controller's state: reference speed (and whether there is one), reference
+#: acceleration; then the PID's state (SPEED_PID onwards, PID_STATE_SIZE slots).
+SPEED_REF, SPEED_HAS_REF, SPEED_REF_RATE, SPEED_PID = range(4)
+SPEED_STATE_SIZE = SPEED_PID + PID_STATE_SIZE
+
+
+@compiled
+def speed_feed_forward(g, speed, acceleration):
+    """Feed-forward surge force [N] m_ff u̇_ref + x_u u_ref + x_uu u_ref |u_ref| (0 without one)."""
+    if g.feed == 0:
+        return 0.0
+    return g.ff_mass * acceleration + surge_damping_force(g.x_u, g.x_uu, speed)
+
+
+@compiled
+def speed_step(g, s, speed_setpoint, surge_speed, dt, lo, hi):
+    """One update of the speed law ``g`` (:data:`SPEED_LAW`), state ``s`` (SPEED_* slots), ``dt`` [s] ≤ 0:
+    the first update. Returns (surge force X [N] within [lo, hi], its unclipped value)."""
+    tau = g.tau_ref
+    if tau <= 0.0:
+        ref = speed_setpoint
+        rate = 0.0
+    elif s[SPEED_HAS_REF] == 0.0 or dt <= 0.0:
+        ref = surge_speed
+        rate = (speed_setpoint - ref) / tau
+    else:
+        ref = speed_setpoint + (s[SPEED_REF] - speed_setpoint) * math.exp(-dt / tau)
+        rate = (speed_setpoint - ref) / tau
+    out, v = pid_step(g.pid, s[SPEED_PID:], ref, surge_speed, dt, speed_feed_forward(g, ref, rate), lo, hi)
+    s[SPEED_REF] = ref
+    s[SPEED_HAS_REF] = 1.0
+    s[SPEED_REF_RATE] = rate
+    return out, v
+
+
+@compiled
+def speed_step_of(law_buffer, s, speed_setpoint, surge_speed, dt, lo, hi):
+    """:func:`speed_step` of a law passed as :func:`usv_mujoco.jit.buffer` (the Python entry point)."""
+    return speed_step(law_buffer.view(SPEED_LAW)[0], s, speed_setpoint, surge_speed, dt, lo, hi)
 
 
 def _default_surge_pid() -> PidGains:
@@ -143,16 +203,32 @@ class SurgeSpeedController:
         hydrodynamics: damping model for the feed-forward; None disables it.
     """
 
-    def __init__(self, gains: SpeedGains | None = None, hydrodynamics: Hydrodynamics | None = None):
+    def __init__(
+        self,
+        gains: SpeedGains | None = None,
+        hydrodynamics: Hydrodynamics | None = None,
+        state: np.ndarray | None = None,
+    ):
+        """``state``: a (SPEED_STATE_SIZE,) float array to keep the state in (default: its own)."""
         self._gains = SpeedGains() if gains is None else gains
         if not isinstance(self._gains, SpeedGains):
             raise ControllerError(f"speed gains must be SpeedGains, got {type(gains).__name__}")
         if hydrodynamics is not None and not isinstance(hydrodynamics, Hydrodynamics):
             raise ControllerError(f"hydrodynamics must be Hydrodynamics or None, got {type(hydrodynamics).__name__}")
         self._hydro = hydrodynamics if self._gains.feed_forward else None
-        self._pid = Pid(self._gains.pid)
-        self._reference: float | None = None
-        self._reference_rate = 0.0
+        self.state = np.zeros(SPEED_STATE_SIZE) if state is None else state
+        self._pid = Pid(self._gains.pid, state=self.state[SPEED_PID:])
+        #: the compiled law's record (:data:`SPEED_LAW`)
+        self.law = record(SPEED_LAW)
+        raw = self.law.view(np.ndarray)[0]
+        raw["pid"] = self._pid.law.view(np.ndarray)[0]
+        tau = self._gains.reference_time_constant
+        raw["tau_ref"] = 0.0 if tau is None else tau
+        raw["ff_mass"] = self._gains.feed_forward_mass
+        raw["feed"] = 0 if self._hydro is None else 1
+        raw["x_u"], raw["x_uu"] = (0.0, 0.0) if self._hydro is None else (self._hydro.x_u, self._hydro.x_uu)
+        self._law = buffer(self.law)
+        self.reset()
 
     @property
     def gains(self) -> SpeedGains:
@@ -166,27 +242,24 @@ class SurgeSpeedController:
     @property
     def reference(self) -> float | None:
         """Reference-model speed u_ref of the last update [m/s] (None before it)."""
-        return self._reference
+        return float(self.state[SPEED_REF]) if self.state[SPEED_HAS_REF] else None
 
     @property
     def reference_acceleration(self) -> float:
         """Reference-model acceleration of the last update [m/s^2]."""
-        return self._reference_rate
+        return float(self.state[SPEED_REF_RATE])
 
     def feed_forward(self, speed: float, acceleration: float = 0.0) -> float:
         """Feed-forward surge force [N] for a reference speed [m/s] and acceleration [m/s^2].
 
         Zero without hydrodynamics (or with ``feed_forward=False``).
         """
-        if self._hydro is None:
-            return 0.0
-        return self._gains.feed_forward_mass * acceleration + surge_feed_forward(self._hydro, speed)
+        return speed_feed_forward(self.law[0], speed, acceleration)
 
     def reset(self, force: float | None = None) -> None:
         """Clear the history; ``force`` [N]: bumpless preload of the next output."""
         self._pid.reset(force)
-        self._reference = None
-        self._reference_rate = 0.0
+        self.state[:SPEED_PID] = 0.0
 
     def update(
         self,
@@ -209,15 +282,12 @@ class SurgeSpeedController:
         u = check_finite("speed", "surge_speed", surge_speed)
         if dt is not None:
             dt = check_positive("speed", "dt", dt)
-        tau = self._gains.reference_time_constant
-        if tau is None:
-            ref, rate = sp, 0.0
-        elif self._reference is None or dt is None:
-            ref = u
-            rate = (sp - ref) / tau
-        else:
-            ref = sp + (self._reference - sp) * math.exp(-dt / tau)
-            rate = (sp - ref) / tau
-        out = self._pid.update(ref, u, dt, feed_forward=self.feed_forward(ref, rate), output_limits=force_limits)
-        self._reference, self._reference_rate = ref, rate
-        return out
+        elif self._pid.state[PID_HAS_PREV]:
+            raise ControllerError("pid.update: dt is required after the first update")
+        pid = self._gains.pid
+        lo, hi = (pid.output_min, pid.output_max) if force_limits is None else check_limits(
+            "pid.update", *force_limits, allow_equal=True)  # fmt: skip
+        out, v = speed_step_of(self._law, self.state, sp, u, 0.0 if dt is None else dt, lo, hi)
+        if not math.isfinite(out):  # only reachable with overflowing gains
+            raise ControllerError(f"pid.update: output overflowed ({v!r}); check the gains")
+        return float(out)

@@ -62,6 +62,7 @@ def run_benchmark(
     """All four measurements; returns the JSON-ready result."""
     from usv_mujoco import fastpath
     from usv_mujoco.controllers.autopilot import Autopilot
+    from usv_mujoco.experiment import DEFAULT_CONTROL_PERIOD
     from usv_mujoco.forces.waves import WaveParams
     from usv_mujoco.forces.wind import WindParams
     from usv_mujoco.fossen3dof import Fossen3DOF
@@ -101,14 +102,20 @@ def run_benchmark(
     sim.advance(10)
     loop_warm = time.perf_counter() - loop_start
 
-    def full(n: int) -> None:
-        done = 0
-        while done < n:
-            cmd = pilot.commands(*sim.planar_state())
-            sim.thrusters.set_commands(cmd, None)
-            k = min(control_every, n - done)
-            sim.advance(k)
-            done += k
+    def full(n: int) -> None:  # the closed loop in compiled code: the autopilot every control_every steps
+        sim.advance(n, autopilot=pilot, control_every=control_every)
+
+    # the same vessel, environment and autopilot at the default control period (50 Hz) against open loop
+    loop_sim = Simulation(vessel, env, dt=dt)
+    loop_pilot = Autopilot.from_params(loop_sim.params, loop_sim.com, speed=1.5, heading=math.radians(45))
+    default_every = max(1, int(round(DEFAULT_CONTROL_PERIOD / dt)))
+    loop_sim.advance(10, autopilot=loop_pilot, control_every=default_every)
+
+    def closed(n: int) -> None:
+        loop_sim.advance(n, autopilot=loop_pilot, control_every=default_every)
+
+    def open_loop(n: int) -> None:
+        loop_sim.advance(n)
 
     # bare and full alternate within each repeat, so a busy machine slows both alike
     bare_all: list[float] = []
@@ -120,6 +127,11 @@ def run_benchmark(
         bare_all.append(b)
         full_all.append(f)
         ratios.append(f / b)
+    closed_ratios = []
+    for _ in range(repeat):
+        c, _runs = _median_rate(closed, steps, 1)
+        o, _runs = _median_rate(open_loop, steps, 1)
+        closed_ratios.append(c / o)
     bare_rate = statistics.median(bare_all)
     full_rate = statistics.median(full_all)
     final_speed = sim.surge_speed()
@@ -179,6 +191,8 @@ def run_benchmark(
         "bare_steps_per_s": bare_rate,
         "full_steps_per_s": full_rate,
         "full_over_bare": statistics.median(ratios),
+        "closed_loop_control_every": default_every,
+        "closed_over_open": statistics.median(closed_ratios),
         "realtime_factor": full_rate * dt,
         "fleet_vessel_steps_per_s": fleet_rate,
         "fleet_over_bare": None if fleet_rate is None else statistics.median(fleet_ratios),
@@ -188,7 +202,14 @@ def run_benchmark(
         "vector_env": vec,
         "fleet_scaling": scaling,
         "rollout": batching,
-        "repeats": {"bare": bare_all, "full": full_all, "fleet": fleet_all},
+        "repeats": {
+            "bare": bare_all,
+            "full": full_all,
+            "fleet": fleet_all,
+            "full_over_bare": ratios,
+            "fleet_over_bare": fleet_ratios,
+            "closed_over_open": closed_ratios,
+        },  # fmt: skip
         "jit_warmup_s": warm,
         "loop_warmup_s": loop_warm,
         "backend": sim.backend,
@@ -309,6 +330,8 @@ def cmd_bench(args) -> int:
         return 0
     print(f"bare mj_step        {r['bare_steps_per_s']:12,.0f} steps/s")
     print(f"full physics + PID  {r['full_steps_per_s']:12,.0f} steps/s   full/bare = {r['full_over_bare']:.2f}")
+    print(f"closed / open loop  {r['closed_over_open']:12.2f}     autopilot every {r['closed_loop_control_every']} "
+          "steps, compiled in the loop")  # fmt: skip
     print(
         f"real-time factor    {r['realtime_factor']:12,.0f} x  "
         f"(dt = {r['dt']:g} s, autopilot at {r['control_rate_hz']:g} Hz)"

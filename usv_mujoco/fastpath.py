@@ -270,8 +270,8 @@ def warm_up() -> float:
 
 # ----------------------------------------------------------------------------
 # Multi-step loop in compiled code: force kernel + MuJoCo's C mj_step per step.
-def _load_mj_step():
-    """ctypes handle of MuJoCo's C ``mj_step`` (pointers passed as integers), or None."""
+def _mj_step_address() -> int | None:
+    """Address of MuJoCo's C ``mj_step`` in this process (its shared library, found beside the module), or None."""
     import ctypes
     import glob
 
@@ -283,30 +283,42 @@ def _load_mj_step():
         if not candidates:
             return None
         lib = ctypes.CDLL(candidates[0])
-        f = lib.mj_step
-        f.argtypes = [ctypes.c_uint64, ctypes.c_uint64]
-        f.restype = None
-        return f
+        return ctypes.cast(lib.mj_step, ctypes.c_void_p).value
     except (OSError, AttributeError):
         return None
 
 
-_MJ_STEP = _load_mj_step() if HAVE_NUMBA else None
-if HAVE_NUMBA:
-    import numba
-HAVE_LOOP = _MJ_STEP is not None
+#: where this process's ``mj_step`` lives (an argument of the compiled loop, so that the loop can be cached)
+MJ_STEP_ADDRESS = _mj_step_address() if HAVE_NUMBA else None
+HAVE_LOOP = MJ_STEP_ADDRESS is not None
 
 
 if HAVE_LOOP:
-    _c_mj_step = _MJ_STEP
+    import numba
+    from llvmlite import ir
+    from numba.core import types
+    from numba.extending import intrinsic
 
-    @numba.njit
-    def advance(n, m_addr, d_addr, dt, laws, qpos, qvel, xfrc, qadr, vadr, bodies, ts, gust, normals, nidx, terms,
-                total, acc, wind, clock):  # fmt: skip
+    @intrinsic
+    def _call_mj_step(typingctx, function, m_addr, d_addr):
+        """``mj_step(m, d)`` through the C function at address ``function`` (all three uint64)."""
+        sig = types.void(types.uint64, types.uint64, types.uint64)
+
+        def codegen(context, builder, signature, args):
+            fnty = ir.FunctionType(ir.VoidType(), [ir.IntType(64), ir.IntType(64)])
+            builder.call(builder.inttoptr(args[0], fnty.as_pointer()), [args[1], args[2]])
+            return context.get_dummy_value()
+
+        return sig, codegen
+
+    @numba.njit(cache=jit.CACHE_DIR is not None)
+    def advance(mj_step, n, m_addr, d_addr, dt, laws, qpos, qvel, xfrc, qadr, vadr, bodies, ts, gust, normals, nidx,
+                terms, total, acc, wind, clock):  # fmt: skip
         """Up to ``n`` steps; returns (steps done, code): code -1 done, -2 normals needed, k >= 0 vessel k diverged.
 
-        Each vessel's ``clock`` advances by ``dt`` per step. Not cached on disk: it calls MuJoCo's C
-        ``mj_step`` through a process-specific address.
+        Each vessel's ``clock`` advances by ``dt`` per step. ``mj_step`` is the address of MuJoCo's C
+        ``mj_step`` (:data:`MJ_STEP_ADDRESS`): an argument rather than a constant, so the compiled loop is
+        cached on disk like the laws.
         """
         nb = normals.shape[1]
         gusty = laws.view(VESSEL_LAW)[0].wind.gust_gain > 0.0
@@ -319,7 +331,51 @@ if HAVE_LOOP:
                                total, acc, wind, clock)  # fmt: skip
             if bad >= 0:
                 return s, bad
-            _c_mj_step(m_addr, d_addr)
+            _call_mj_step(mj_step, m_addr, d_addr)
             for k in range(bodies.shape[0]):
                 clock[k] += dt
+        return n, -1
+
+    from usv_mujoco.controllers.autopilot import AP_PORT_CMD, AP_STBD_CMD, AUTOPILOT_LAW, autopilot_step
+    from usv_mujoco.forces.thrusters import S_COMMAND, S_SATURATED
+    from usv_mujoco.frames import euler_from_quat
+
+    @numba.njit(cache=jit.CACHE_DIR is not None)
+    def advance_closed_loop(mj_step, n, every, phase, m_addr, d_addr, dt, laws, qpos, qvel, xfrc, qadr, vadr, bodies,
+                            ts, gust, normals, nidx, terms, total, acc, wind, clock, pilot, ap_state, waypoints,
+                            guidance, guided, speed_sp, heading_sp, port, starboard):  # fmt: skip
+        """:func:`advance` of one vessel (index 0) with its autopilot in the loop.
+
+        Before the steps s with (phase + s) % every == 0 the autopilot (:data:`AUTOPILOT_LAW` record
+        ``pilot`` as a buffer, state ``ap_state``; setpoints NaN: none; ``guided``: follow ``waypoints``
+        with the LOS state ``guidance``) reads the vessel's planar state at its time ``clock[0]`` and sets
+        the commands of thrusters ``port`` and ``starboard``. Returns (steps done, code) as :func:`advance`,
+        code -3: an autopilot loop overflowed.
+        """
+        ap = pilot.view(AUTOPILOT_LAW)[0]
+        nb = normals.shape[1]
+        gusty = laws.view(VESSEL_LAW)[0].wind.gust_gain > 0.0
+        qa = qadr[0]
+        va = vadr[0]
+        for s in range(n):
+            if gusty and nidx[0] >= nb:
+                return s, -2
+            if (phase + s) % every == 0:
+                w, x, y, z = qpos[qa + 3], qpos[qa + 4], qpos[qa + 5], qpos[qa + 6]
+                body = rotate_inverse(rotation_from_quat(w, x, y, z), qvel[va], qvel[va + 1], qvel[va + 2])
+                yaw = euler_from_quat(w, x, y, z)[2]
+                autopilot_step(ap, ap_state, waypoints, guidance, guided, speed_sp, heading_sp, clock[0], qpos[qa],
+                               qpos[qa + 1], yaw, body[0], body[1], qvel[va + 5])  # fmt: skip
+                if not (np.isfinite(ap_state[AP_PORT_CMD]) and np.isfinite(ap_state[AP_STBD_CMD])):
+                    return s, -3
+                ts[0, S_COMMAND, port] = ap_state[AP_PORT_CMD]
+                ts[0, S_COMMAND, starboard] = ap_state[AP_STBD_CMD]
+                ts[0, S_SATURATED, port] = 0.0
+                ts[0, S_SATURATED, starboard] = 0.0
+            bad = fleet_forces(laws, qpos, qvel, xfrc, qadr, vadr, bodies, dt, ts, gust, normals, nidx, terms,
+                               total, acc, wind, clock)  # fmt: skip
+            if bad >= 0:
+                return s, bad
+            _call_mj_step(mj_step, m_addr, d_addr)
+            clock[0] += dt
         return n, -1

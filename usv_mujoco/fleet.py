@@ -295,9 +295,9 @@ class Fleet:
                 if not self.own_clocks:
                     self.state.clock[a:b] = group.data.time
                 k, code = fastpath.advance(
-                    n_steps - done, group.model._address, group.data._address, self.dt, self._laws,
-                    group.data.qpos, group.data.qvel, group.data.xfrc_applied, group.qadr, group.vadr, group.bodies,
-                    *arrays,
+                    fastpath.MJ_STEP_ADDRESS, n_steps - done, group.model._address, group.data._address, self.dt,
+                    self._laws, group.data.qpos, group.data.qvel, group.data.xfrc_applied, group.qadr, group.vadr,
+                    group.bodies, *arrays,
                 )  # fmt: skip
                 done += k
                 if code >= 0:

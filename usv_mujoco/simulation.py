@@ -25,6 +25,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -50,6 +51,9 @@ from usv_mujoco.frames import (
 )
 from usv_mujoco.hydrostatics import Equilibrium, heave_natural_frequency, solve_equilibrium
 from usv_mujoco.model import VesselModel, load_vessel
+
+if TYPE_CHECKING:
+    from usv_mujoco.controllers.autopilot import Autopilot
 
 __all__ = ["FORCE_TERMS", "Environment", "InitialState", "Simulation", "State", "wave_field_for"]
 
@@ -333,12 +337,21 @@ class Simulation:
         if self._bad_value_warnings[2].number:  # MuJoCo reset the state (a huge acceleration)
             self.check_divergence()
 
-    def advance(self, n_steps: int) -> None:
-        """``n_steps`` steps with the current commands/angles.
+    def advance(self, n_steps: int, autopilot: Autopilot | None = None, control_every: int = 1) -> None:
+        """``n_steps`` steps with the current commands/angles, or driven by ``autopilot``.
 
         Same trajectory as calling :meth:`step` ``n_steps`` times; compiled, the loop
         (force kernel + MuJoCo's C ``mj_step``) runs in machine code.
+
+        With an :class:`~usv_mujoco.controllers.autopilot.Autopilot` the loop is closed: before the
+        steps 0, ``control_every``, 2 ``control_every`` … of this call the autopilot reads the planar
+        state (:meth:`planar_state`) and sets its thrusters' commands, its setpoints as they are at the
+        call; compiled, the autopilot runs inside the loop too (the same trajectory as calling
+        ``autopilot.commands`` and :meth:`step`). Its :attr:`~Autopilot.last` record is the last period's.
         """
+        if autopilot is not None:
+            self._advance_closed_loop(n_steps, autopilot, control_every)
+            return
         if not fastpath.HAVE_LOOP:
             for _ in range(n_steps):
                 self.step()
@@ -348,13 +361,50 @@ class Simulation:
             self._ks.refill((self.gust_rng,), self.wind.gust_gain)
             self._ks.clock[0] = self.data.time
             k, code = fastpath.advance(
-                n_steps - done, self.model._address, self.data._address, self._dt, self._laws, self._qpos,
-                self._qvel, self._xfrc, self._qadr, self._vadr, self._bodies, *self._ks.arrays(),
+                fastpath.MJ_STEP_ADDRESS, n_steps - done, self.model._address, self.data._address, self._dt,
+                self._laws, self._qpos, self._qvel, self._xfrc, self._qadr, self._vadr, self._bodies,
+                *self._ks.arrays(),
             )  # fmt: skip
             done += k
             self.steps += k
             if code >= 0 or self._bad_value_warnings[2].number:
                 self.check_divergence()
+
+    def _advance_closed_loop(self, n_steps: int, autopilot: Autopilot, control_every: int) -> None:
+        from usv_mujoco.controllers.autopilot import Autopilot
+
+        if not isinstance(autopilot, Autopilot):
+            raise UsvError(f"advance: autopilot must be an Autopilot, got {type(autopilot).__name__}")
+        if isinstance(control_every, bool) or not isinstance(control_every, int) or control_every < 1:
+            raise UsvError(f"advance: control_every must be an integer >= 1 (steps), got {control_every!r}")
+        if not fastpath.HAVE_LOOP:
+            for s in range(n_steps):
+                if s % control_every == 0:
+                    self.thrusters.set_commands(autopilot.commands(*self.planar_state()), None)
+                self.step()
+            return
+        port = self.thrusters.index[autopilot.port_thruster]
+        starboard = self.thrusters.index[autopilot.starboard_thruster]
+        setpoints = autopilot.setpoint_arguments()  # one read of them for the whole call
+        autopilot.check_time(self.time)
+        done = 0
+        while done < n_steps:
+            self._ks.refill((self.gust_rng,), self.wind.gust_gain)
+            self._ks.clock[0] = self.data.time
+            k, code = fastpath.advance_closed_loop(
+                fastpath.MJ_STEP_ADDRESS, n_steps - done, control_every, done % control_every, self.model._address,
+                self.data._address, self._dt, self._laws, self._qpos, self._qvel, self._xfrc, self._qadr,
+                self._vadr, self._bodies, *self._ks.arrays(), autopilot.compiled_law, autopilot.state, *setpoints,
+                port, starboard,
+            )  # fmt: skip
+            done += k
+            self.steps += k
+            if code == -3:
+                autopilot.record_period()  # raises: a loop overflowed
+            if code >= 0 or self._bad_value_warnings[2].number:
+                self.check_divergence()
+        if n_steps > 0:
+            autopilot.record_period()
 
     def check_divergence(self) -> None:
         """Raise DivergenceError if the state is non-finite or absurd, or MuJoCo had to reset it."""
