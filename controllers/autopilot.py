@@ -389,6 +389,7 @@ class Autopilot:
             raise ControllerError("autopilot takes a heading setpoint or waypoints, not both")
         self._guidance = self._make_guidance(waypoints) if waypoints is not None else None
         self._last: AutopilotStep | None = None
+        self._stale = False  # state holds periods run since _last was built
 
     @classmethod
     def from_params(
@@ -486,24 +487,43 @@ class Autopilot:
     @property
     def last(self) -> AutopilotStep | None:
         """Record of the last control period (None before the first)."""
+        if self._stale:
+            self.record_period()
         return self._last
+
+    @property
+    def has_run(self) -> bool:
+        """True once a control period has run (since the last reset)."""
+        return bool(self.state[AP_HAS_T_PREV])
+
+    @property
+    def used_setpoints(self) -> tuple[float, float]:
+        """(speed [m/s], heading [rad]) setpoints the last period used (NaN: none): LOS heading, cornering
+        speed, 0 after the last waypoint; before the first period the ones set."""
+        if not self.state[AP_HAS_T_PREV]:
+            return (math.nan if self._speed is None else self._speed,
+                    math.nan if self._heading is None else self._heading)  # fmt: skip
+        return float(self.state[AP_SPEED_USED]), float(self.state[AP_HEADING_USED])
 
     @property
     def desired_surge_force(self) -> float:
         """Last desired surge force X [N] (0 before the first period)."""
-        return 0.0 if self._last is None else self._last.surge_force
+        last = self.last
+        return 0.0 if last is None else last.surge_force
 
     @property
     def desired_yaw_moment(self) -> float:
         """Last desired yaw moment N [N m] (0 before the first period)."""
-        return 0.0 if self._last is None else self._last.yaw_moment
+        last = self.last
+        return 0.0 if last is None else last.yaw_moment
 
     @property
     def thrusts(self) -> dict[str, float]:
         """Last allocated thrust per thruster name [N]."""
-        if self._last is None:
+        last = self.last
+        if last is None:
             return dict.fromkeys(self._mappings, 0.0)
-        return dict(self._last.thrusts)
+        return dict(last.thrusts)
 
     def reset(self) -> None:
         """Forget the loop histories (integrators, timing); setpoints stay."""
@@ -511,6 +531,18 @@ class Autopilot:
         self._speed_ctrl.reset()
         self._heading_ctrl.reset()
         self._last = None
+        self._stale = False
+
+    def periods_ran(self) -> None:
+        """Compiled code ran control periods on :attr:`state`: :attr:`last` is built from it when read.
+
+        Raises:
+            ControllerError: a loop output overflowed.
+        """
+        s = self.state
+        if not (math.isfinite(s[AP_PORT_CMD]) and math.isfinite(s[AP_STBD_CMD])):
+            self.record_period()  # raises, in words
+        self._stale = True
 
     # --- control ---
 
@@ -559,6 +591,7 @@ class Autopilot:
             thrusts={self._port: result.port_thrust, self._stbd: result.starboard_thrust},
             commands={self._port: float(s[AP_PORT_CMD]), self._stbd: float(s[AP_STBD_CMD])},
         )
+        self._stale = False
         return self._last
 
     def check_time(self, t: float) -> bool:
@@ -568,7 +601,7 @@ class Autopilot:
         t_prev = float(self.state[AP_T_PREV])
         if t < t_prev:
             raise ControllerError(f"autopilot.commands: time went backwards ({t!r} s after {t_prev!r} s)")
-        return t == t_prev and self._last is not None
+        return t == t_prev
 
     def commands(  # noqa: PLR0917 - the (t, x, y, yaw, u, v, r) signature is the API
         self, t: float, x: float, y: float, yaw: float, u: float, v: float, r: float
@@ -599,7 +632,7 @@ class Autopilot:
                 check_finite("autopilot.commands", name, val)
         t = float(t)
         if self.check_time(t):
-            return dict(self._last.commands)
+            return dict(self.last.commands)
         autopilot_step_of(self._law, self.state, *self.setpoint_arguments(), t, float(x), float(y), float(yaw),
                           float(u), float(v), float(r))  # fmt: skip
         return dict(self.record_period().commands)

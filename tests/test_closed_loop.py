@@ -77,3 +77,26 @@ def test_the_closed_loop_is_cached_on_disk():
     process)."""
     assert fastpath.advance._cache.__class__.__name__ != "NullCache"
     assert fastpath.advance_closed_loop._cache.__class__.__name__ != "NullCache"
+
+
+def test_a_run_in_compiled_blocks_logs_what_the_per_step_run_logs():
+    """run_simulation steps a closed-loop run (setpoint steps, wind, gusts, waves) in compiled blocks of one
+    control period; with a per-step hook it steps one by one. The two logs are the same."""
+    from usv_mujoco.runner import compiled_block, run_simulation
+    from usv_mujoco.scenarios import SetpointSchedule
+
+    logs = []
+    for hook in (None, lambda sim: None):
+        sim = Simulation("wamv", ENV)
+        pilot = Autopilot.from_params(sim.params, sim.com)
+        schedule = SetpointSchedule(pilot, [(0.0, 1.0), (8.0, 1.8)], [(0.0, 0.0), (5.0, math.radians(60))])
+        result = run_simulation(sim, 15.0, controller=schedule, progress=False, record_every=5, control_every=5,
+                                after_step=hook)  # fmt: skip
+        assert result.stop_reason == "completed"
+        logs.append(result.recorder)
+    assert compiled_block(sim, schedule, None, None, None, 5, 5) == (5 if fastpath.HAVE_LOOP else 0)
+    a, b = logs
+    assert a.n == b.n == 751
+    for name in ("t", "x", "y", "yaw", "u", "r", "cmd_left", "cmd_right"):
+        np.testing.assert_allclose(a.column(name), b.column(name), rtol=0, atol=1e-9)
+    assert a.column("u")[-1] > 1.6 and abs(math.degrees(a.column("yaw")[-1]) - 60) < 5

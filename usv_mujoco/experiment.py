@@ -418,17 +418,14 @@ def closed_loop(sim: Simulation, sc: Scenario, design=None):
 
     def setpoints() -> tuple[float, float]:
         """The setpoints the autopilot last used (LOS heading, cornering speed, 0 at the end), else as set."""
-        step = autopilot.last
-        sp, hd = (autopilot.speed_setpoint, autopilot.heading_setpoint) if step is None else (
-            step.speed_setpoint, step.heading_setpoint)  # fmt: skip
-        return (nan if sp is None else sp, nan if hd is None else hd)
+        return autopilot.used_setpoints
 
     if not waypoints:
         return controller, ("speed_setpoint", "heading_setpoint"), lambda t: setpoints(), report
 
     def with_guidance(t: float) -> tuple[float, float, float, float]:
         g = autopilot.guidance
-        if g is None or autopilot.last is None:
+        if g is None or not autopilot.has_run:
             return (*setpoints(), nan, 0.0)
         return (*setpoints(), g.cross_track_error if not g.finished else nan, float(g.active_index))
 

@@ -260,7 +260,34 @@ def run_simulation(
     interrupted, reason, error, status = False, "completed", None, 0
     t_prev = sim.time
     resets_before = mujoco_resets(sim)
+    block = compiled_block(sim, controller, schedule, sensors, after_step, record_every, control_every)
     try:
+        if block:  # whole blocks in the compiled loop (the autopilot in it): the same trajectory and log
+            k = 0
+            while k < n_steps:
+                if stop is not None and stop.requested:
+                    interrupted, reason = True, f"interrupted by {stop.signal_name or 'a stop request'}"
+                    status = stop.exit_status or 130
+                    break
+                n = min(block, n_steps - k)
+                if controller is not None:
+                    controller.apply(sim.time)
+                    sim.advance(n, autopilot=controller.autopilot, control_every=control_every)
+                else:
+                    sim.advance(n)
+                k += n
+                t_now = sim.time
+                if t_now <= t_prev or (k == n and mujoco_resets(sim) > resets_before):
+                    raise_mujoco_reset(sim, t_prev)
+                t_prev = t_now
+                if k % record_every == 0 or k == n_steps:
+                    log.append(sim, ex(t_now))
+                    if writer is not None and log.n - log.converted >= LOG_CHUNK:
+                        writer.flush()
+                bar.update(t_now)
+            else:
+                sim.check_divergence()
+            n_steps = 0  # the per-step loop below has nothing left to do
         for k in range(1, n_steps + 1):
             if stop is not None and stop.requested:
                 interrupted, reason = True, f"interrupted by {stop.signal_name or 'a stop request'}"
@@ -309,6 +336,25 @@ def run_simulation(
     if writer is not None:
         writer.finish(rec.n)
     return RunResult(rec, time.perf_counter() - start, interrupted, reason, error, status, readings)
+
+
+def compiled_block(sim, controller, schedule, sensors, after_step, record_every: int, control_every: int) -> int:
+    """Steps per call of the compiled loop that keep the per-step loop's trajectory and log, or 0 (step by step).
+
+    Open loop: a log row's worth (``record_every``). Closed loop (a :class:`SetpointSchedule` of an
+    :class:`Autopilot`, its setpoints applied before each control period): one control period, when the log
+    rows fall on period ends. Sensors, a per-step hook or a command schedule need the per-step loop.
+    """
+    from usv_mujoco import fastpath
+    from usv_mujoco.controllers.autopilot import Autopilot
+
+    if not fastpath.HAVE_LOOP or sensors is not None or after_step is not None or schedule is not None:
+        return 0
+    if controller is None:
+        return record_every
+    if isinstance(getattr(controller, "autopilot", None), Autopilot) and hasattr(controller, "apply"):
+        return control_every if record_every % control_every == 0 else 0
+    return 0
 
 
 class LogWriteError(UsvError):

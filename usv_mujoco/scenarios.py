@@ -81,11 +81,15 @@ class SetpointSchedule:
                 value = psi
         return value
 
-    def commands(self, t: float, x: float, y: float, yaw: float, u: float, v: float, r: float) -> dict[str, float]:
+    def apply(self, t: float) -> None:
+        """Give the autopilot the setpoints due at ``t`` [s]."""
         if self.speed_steps:
             self.autopilot.set_speed(self.speed_at(t))
         if self.heading_steps:
             self.autopilot.set_heading(self.heading_at(t))
+
+    def commands(self, t: float, x: float, y: float, yaw: float, u: float, v: float, r: float) -> dict[str, float]:
+        self.apply(t)
         return self.autopilot.commands(t, x, y, yaw, u, v, r)
 
 

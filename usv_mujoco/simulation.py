@@ -389,7 +389,8 @@ class Simulation:
         autopilot.check_time(self.time)
         done = 0
         while done < n_steps:
-            self._ks.refill((self.gust_rng,), self.wind.gust_gain)
+            if self._ks.nidx[0] >= fastpath.NORMAL_BATCH:
+                self._ks.refill((self.gust_rng,), self.wind.gust_gain)
             self._ks.clock[0] = self.data.time
             k, code = fastpath.advance_closed_loop(
                 fastpath.MJ_STEP_ADDRESS, n_steps - done, control_every, done % control_every, self.model._address,
@@ -404,7 +405,7 @@ class Simulation:
             if code >= 0 or self._bad_value_warnings[2].number:
                 self.check_divergence()
         if n_steps > 0:
-            autopilot.record_period()
+            autopilot.periods_ran()
 
     def check_divergence(self) -> None:
         """Raise DivergenceError if the state is non-finite or absurd, or MuJoCo had to reset it."""

@@ -1,0 +1,82 @@
+#!/usr/bin/env python3
+"""The README's performance table, from ``usv-mujoco bench --json`` output.
+
+    usv-mujoco bench --repeat 7 --fleet-sizes 64,512,4096 --rollout 64,512,4096 --json > bench.json
+    python tools/perf_table.py bench.json
+
+Prints Markdown: each figure's median and, where the bench keeps the repeats, their range; then the
+fleet scaling and the rollout tables when the run measured them.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+
+def _k(value: float) -> str:
+    return f"{value / 1e6:.2f} M" if value >= 1e6 else f"{value / 1e3:.0f} k"
+
+
+def _spread(values, fmt) -> str:
+    return f"{fmt(min(values))} – {fmt(max(values))}" if values else ""
+
+
+def table(r: dict) -> str:
+    reps = r.get("repeats", {})
+    ratio = lambda v: f"{v:.2f}"  # noqa: E731
+    rows = [
+        ("bare `mj_step` [steps/s]", _k(r["bare_steps_per_s"]), _spread(reps.get("bare", []), _k), ""),
+        ("full physics + autopilot at 10 Hz [steps/s]", _k(r["full_steps_per_s"]),
+         _spread(reps.get("full", []), _k), ""),
+        ("`full_over_bare`", ratio(r["full_over_bare"]), _spread(reps.get("full_over_bare", []), ratio), "≥ 0.8"),
+        ("`realtime_factor` (dt = 4 ms, one core)", f"{r['realtime_factor']:.0f}×", "", ""),
+        (f"fleet of {r['fleet_size']} [vessel-steps/s]", _k(r["fleet_vessel_steps_per_s"]),
+         _spread(reps.get("fleet", []), _k), ""),
+        ("`fleet_over_bare`", ratio(r["fleet_over_bare"]), _spread(reps.get("fleet_over_bare", []), ratio), ""),
+        ("3-DOF, one `step()` per step [steps/s]", _k(r["fossen3dof_steps_per_s"]), "", ""),
+        ("3-DOF, compiled `simulate()` of a schedule [steps/s]", _k(r["fossen3dof_run_steps_per_s"]), "", ""),
+    ]  # fmt: skip
+    vec = r.get("vector_env")
+    if vec:
+        rows.append((f"vector env of {vec['num_envs']} over its raw fleet", ratio(vec["env_over_raw"]),
+                     _spread(vec["env_over_raw_range"], ratio), ""))  # fmt: skip
+    out = ["| figure | median | range over repeats | goal |", "|---|---|---|---|"]
+    out += [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in rows]
+    scaling = r.get("fleet_scaling")
+    if scaling:
+        out += ["", "| fleet N | build [s] | per vessel [ms] | vessel-steps/s |", "|---|---|---|---|"]
+        out += [f"| {s['n']} | {s['build_s']:.2f} | {1000 * s['build_s_per_vessel']:.2f} | "
+                f"{_k(s['vessel_steps_per_s'])} |" for s in scaling["sizes"]]  # fmt: skip
+        ratio_n = scaling["largest_over_smallest_per_vessel"]
+        out.append(f"\nPer-vessel rate, largest over smallest fleet: **{ratio_n:.2f}** (goal ≥ 0.8).")
+    batching = r.get("rollout")
+    if batching:
+        out += ["", "| N | threads | fleet | rollout, open loop | rollout + force model | over fleet |",
+                "|---|---|---|---|---|---|"]  # fmt: skip
+        out += [f"| {b['n']} | {b['threads']} | {_k(b['fleet_vessel_steps_per_s'])} | "
+                f"{_k(b['rollout_open_loop_vessel_steps_per_s'])} | {_k(b['rollout_feedback_vessel_steps_per_s'])} | "
+                f"{b['feedback_over_fleet']:.2f} |" for b in batching["rows"]]  # fmt: skip
+        out.append(f"\nFaster here: `{batching['adopted']}`.")
+    m = r.get("machine", {})
+    out.append(f"\nPython {m.get('python')}, MuJoCo {m.get('mujoco')}, {m.get('processor')}; "
+               f"K = {r['repeat']} repeats of {r['steps']} steps.")  # fmt: skip
+    return "\n".join(out)
+
+
+def main(argv: list[str]) -> int:
+    if len(argv) != 1:
+        print(__doc__.strip(), file=sys.stderr)
+        return 2
+    try:
+        with open(argv[0], encoding="utf-8") as fh:
+            result = json.load(fh)
+        print(table(result))
+    except (OSError, ValueError, KeyError) as exc:
+        print(f"perf_table: {argv[0]}: not a usv-mujoco bench --json result ({exc})", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
