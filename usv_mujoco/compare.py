@@ -95,17 +95,25 @@ class Maneuver:
         """True when the rule reads the heading (the zig-zag); the others are schedules in time."""
         return self.kind == "zigzag"
 
+    def phases(self) -> tuple[tuple[float, float, float], ...]:
+        """(start [s], port, starboard thrust fraction) of each phase of a schedule in time, in order."""
+        if self.kind == "speed-step":
+            return ((0.0, 0.0, 0.0), (2.0, 0.7, 0.7))
+        if self.kind == "turning-circle":
+            return ((0.0, 0.8, 0.8), (TURN_START, 0.2, 1.0))
+        raise UsvError(f"the {self.kind} rule reads the heading: it has no schedule in time")
+
     def schedule(self, times: np.ndarray, names: Sequence[str]) -> np.ndarray:
         """(len(times), k) commands of a schedule in time at each time [s], thrusters in ``names`` order."""
-        if self.steers_by_heading:
-            raise UsvError(f"the {self.kind} rule reads the heading: it has no schedule in time")
-        return np.array([[c[n] for n in names] for c in (self.commands(float(t), 0.0) for t in times)])
+        phases = self.phases()
+        rows = np.array([[self._cmd(port, stbd)[n] for n in names] for _, port, stbd in phases])
+        which = np.searchsorted([start for start, _, _ in phases], np.asarray(times, dtype=float), side="right")
+        return rows[np.maximum(which - 1, 0)]
 
     def commands(self, t: float, yaw: float) -> dict[str, float]:
-        if self.kind == "speed-step":
-            return self._cmd(0.0, 0.0) if t < 2.0 else self._cmd(0.7, 0.7)
-        if self.kind == "turning-circle":
-            return self._cmd(0.8, 0.8) if t < TURN_START else self._cmd(0.2, 1.0)
+        if not self.steers_by_heading:
+            _, port, stbd = next(p for p in reversed(self.phases()) if t >= p[0] or p[0] == 0.0)
+            return self._cmd(port, stbd)
         if t < TURN_START:
             return self._cmd(0.7, 0.7)
         if self.psi0 is None:
