@@ -122,3 +122,28 @@ def test_benchmark_rollout_table_has_a_row_per_size_and_thread_count():
         assert row["feedback_over_fleet"] == pytest.approx(
             row["rollout_feedback_vessel_steps_per_s"] / row["fleet_vessel_steps_per_s"])  # fmt: skip
     assert r["adopted"] in ("Fleet(threads=1)", "Fleet(threads=2)")
+
+
+def test_the_readme_table_is_rendered_from_the_benchmark_result(tmp_path):
+    """tools/perf_table.py turns `bench --json` into the README's tables: every figure with its median and
+    the repeats' range, the scaling and rollout tables when measured."""
+    import importlib.util
+    import json
+    from pathlib import Path
+
+    from usv_mujoco.bench import run_benchmark
+
+    spec = importlib.util.spec_from_file_location("perf_table", Path(__file__).parents[1] / "tools" / "perf_table.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    r = json.loads(json.dumps(run_benchmark(steps=200, repeat=2, fleet=2, fleet_sizes=(2, 3))))
+    text = tool.table(r)
+    for figure in ("`full_over_bare`", "`closed_over_open`", "`realtime_factor`", "3-DOF, one `step()`",
+                   "3-DOF, compiled `simulate()`", "Per-vessel rate, largest over smallest fleet"):  # fmt: skip
+        assert figure in text
+    row = next(line for line in text.splitlines() if line.startswith("| `full_over_bare`"))
+    low, high = sorted(r["repeats"]["full_over_bare"])
+    assert f"{r['full_over_bare']:.2f}" in row and f"{low:.2f} – {high:.2f}" in row
+    assert "rollout" not in text  # not measured in this run
+    (tmp_path / "b.json").write_text("{}")
+    assert tool.main([str(tmp_path / "b.json")]) == 1

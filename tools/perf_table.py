@@ -30,6 +30,8 @@ def table(r: dict) -> str:
         ("full physics + autopilot at 10 Hz [steps/s]", _k(r["full_steps_per_s"]),
          _spread(reps.get("full", []), _k), ""),
         ("`full_over_bare`", ratio(r["full_over_bare"]), _spread(reps.get("full_over_bare", []), ratio), "≥ 0.8"),
+        (f"`closed_over_open` (autopilot every {r['closed_loop_control_every']} steps, in the loop)",
+         ratio(r["closed_over_open"]), _spread(reps.get("closed_over_open", []), ratio), "≥ 0.9"),
         ("`realtime_factor` (dt = 4 ms, one core)", f"{r['realtime_factor']:.0f}×", "", ""),
         (f"fleet of {r['fleet_size']} [vessel-steps/s]", _k(r["fleet_vessel_steps_per_s"]),
          _spread(reps.get("fleet", []), _k), ""),
