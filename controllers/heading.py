@@ -29,14 +29,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from usv_mujoco.controllers.pid import (
-    PID_HAS_PREV,
     PID_LAW,
     PID_STATE_SIZE,
     ControllerError,
     Pid,
     PidGains,
     check_finite,
-    check_limits,
     check_nonneg,
     check_positive,
     pid_step,
@@ -231,14 +229,5 @@ class HeadingController:
         sp = check_finite("heading", "heading_setpoint", heading_setpoint)
         psi = check_finite("heading", "heading", heading)
         r = check_finite("heading", "yaw_rate", yaw_rate)
-        if dt is not None:
-            dt = check_positive("pid.update", "dt", dt)
-        elif self._pid.state[PID_HAS_PREV]:
-            raise ControllerError("pid.update: dt is required after the first update")
-        pid = self._gains.pid
-        lo, hi = (pid.output_min, pid.output_max) if moment_limits is None else check_limits(
-            "pid.update", *moment_limits, allow_equal=True)  # fmt: skip
-        out, v = heading_step_of(self._law, self.state, sp, psi, r, 0.0 if dt is None else dt, lo, hi)
-        if not math.isfinite(out):  # only reachable with overflowing gains
-            raise ControllerError(f"pid.update: output overflowed ({v!r}); check the gains")
-        return float(out)
+        step, lo, hi = self._pid.checked_step(dt, moment_limits)
+        return self._pid.checked_output(*heading_step_of(self._law, self.state, sp, psi, r, step, lo, hi))

@@ -315,20 +315,32 @@ class Pid:
             ControllerError: non-finite inputs, dt <= 0, dt None after the first
                 update, or an invalid output_limits.
         """
-        g = self._gains
         r = check_finite("pid.update", "setpoint", setpoint)
         y = check_finite("pid.update", "measurement", measurement)
         ff = check_finite("pid.update", "feed_forward", feed_forward)
+        step, lo, hi = self.checked_step(dt, output_limits)
+        return self.checked_output(*pid_step_of(self._law, self.state, r, y, step, ff, lo, hi))
+
+    def checked_step(self, dt: float | None, output_limits: tuple[float, float] | None,
+                     owner: str = "pid.update") -> tuple[float, float, float]:  # fmt: skip
+        """(dt as the compiled laws take it: 0 for none, low, high limits) of an update's ``dt`` and limits.
+
+        Raises:
+            ControllerError: dt <= 0, dt None after the first update, or invalid limits.
+        """
         if dt is None:
             if self.state[PID_HAS_PREV]:
                 raise ControllerError("pid.update: dt is required after the first update")
         else:
-            dt = check_positive("pid.update", "dt", dt)
-        if output_limits is None:
-            lo, hi = g.output_min, g.output_max
-        else:
-            lo, hi = check_limits("pid.update", *output_limits, allow_equal=True)
-        out, v = pid_step_of(self._law, self.state, r, y, 0.0 if dt is None else dt, ff, lo, hi)
+            dt = check_positive(owner, "dt", dt)
+        g = self._gains
+        lo, hi = (g.output_min, g.output_max) if output_limits is None else check_limits(
+            "pid.update", *output_limits, allow_equal=True)  # fmt: skip
+        return (0.0 if dt is None else dt), lo, hi
+
+    @staticmethod
+    def checked_output(out: float, value: float) -> float:
+        """A compiled update's (output, unclipped value) as the output; raises for an overflow."""
         if not math.isfinite(out):  # only reachable with overflowing gains
-            raise ControllerError(f"pid.update: output overflowed ({v!r}); check the gains")
+            raise ControllerError(f"pid.update: output overflowed ({value!r}); check the gains")
         return float(out)

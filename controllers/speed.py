@@ -38,14 +38,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from usv_mujoco.controllers.pid import (
-    PID_HAS_PREV,
     PID_LAW,
     PID_STATE_SIZE,
     ControllerError,
     Pid,
     PidGains,
     check_finite,
-    check_limits,
     check_nonneg,
     check_positive,
     pid_step,
@@ -280,14 +278,5 @@ class SurgeSpeedController:
         """
         sp = check_finite("speed", "speed_setpoint", speed_setpoint)
         u = check_finite("speed", "surge_speed", surge_speed)
-        if dt is not None:
-            dt = check_positive("speed", "dt", dt)
-        elif self._pid.state[PID_HAS_PREV]:
-            raise ControllerError("pid.update: dt is required after the first update")
-        pid = self._gains.pid
-        lo, hi = (pid.output_min, pid.output_max) if force_limits is None else check_limits(
-            "pid.update", *force_limits, allow_equal=True)  # fmt: skip
-        out, v = speed_step_of(self._law, self.state, sp, u, 0.0 if dt is None else dt, lo, hi)
-        if not math.isfinite(out):  # only reachable with overflowing gains
-            raise ControllerError(f"pid.update: output overflowed ({v!r}); check the gains")
-        return float(out)
+        step, lo, hi = self._pid.checked_step(dt, force_limits, owner="speed")
+        return self._pid.checked_output(*speed_step_of(self._law, self.state, sp, u, step, lo, hi))

@@ -261,13 +261,22 @@ def run_simulation(
     t_prev = sim.time
     resets_before = mujoco_resets(sim)
     block = compiled_block(sim, controller, schedule, sensors, after_step, record_every, control_every)
+    total = n_steps
+
+    def record(k: int, t_now: float) -> None:
+        """After step k: the log row when one is due (streamed in chunks), the progress."""
+        if k % record_every == 0 or k == total:
+            log.append(sim, ex(t_now))
+            if writer is not None and log.n - log.converted >= LOG_CHUNK:
+                writer.flush()
+        bar.update(t_now)
+
     try:
         if block:  # whole blocks in the compiled loop (the autopilot in it): the same trajectory and log
             k = 0
             while k < n_steps:
                 if stop is not None and stop.requested:
-                    interrupted, reason = True, f"interrupted by {stop.signal_name or 'a stop request'}"
-                    status = stop.exit_status or 130
+                    interrupted, (reason, status) = True, stop_reason(stop)
                     break
                 n = min(block, n_steps - k)
                 if controller is not None:
@@ -280,18 +289,13 @@ def run_simulation(
                 if t_now <= t_prev or (k == n and mujoco_resets(sim) > resets_before):
                     raise_mujoco_reset(sim, t_prev)
                 t_prev = t_now
-                if k % record_every == 0 or k == n_steps:
-                    log.append(sim, ex(t_now))
-                    if writer is not None and log.n - log.converted >= LOG_CHUNK:
-                        writer.flush()
-                bar.update(t_now)
+                record(k, t_now)
             else:
                 sim.check_divergence()
             n_steps = 0  # the per-step loop below has nothing left to do
         for k in range(1, n_steps + 1):
             if stop is not None and stop.requested:
-                interrupted, reason = True, f"interrupted by {stop.signal_name or 'a stop request'}"
-                status = stop.exit_status or 130
+                interrupted, (reason, status) = True, stop_reason(stop)
                 break
             cmd = None
             if controller is not None:
@@ -310,11 +314,7 @@ def run_simulation(
                 readings += sensors.poll()
             if after_step is not None:
                 after_step(sim)
-            if k % record_every == 0 or k == n_steps:
-                log.append(sim, ex(t_now))
-                if writer is not None and log.n - log.converted >= LOG_CHUNK:
-                    writer.flush()
-            bar.update(t_now)
+            record(k, t_now)
         else:
             sim.check_divergence()  # the last step's state (a backend may check one step late)
     except KeyboardInterrupt:  # Ctrl-C without a StopFlag (Python's own handler): keep the log all the same
@@ -336,6 +336,11 @@ def run_simulation(
     if writer is not None:
         writer.finish(rec.n)
     return RunResult(rec, time.perf_counter() - start, interrupted, reason, error, status, readings)
+
+
+def stop_reason(stop: StopFlag) -> tuple[str, int]:
+    """(stop reason, exit status) of a requested stop."""
+    return f"interrupted by {stop.signal_name or 'a stop request'}", stop.exit_status or 130
 
 
 def compiled_block(sim, controller, schedule, sensors, after_step, record_every: int, control_every: int) -> int:
