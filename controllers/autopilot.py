@@ -101,7 +101,7 @@ from usv_mujoco.controllers.speed import (
     SurgeSpeedController,
     speed_step,
 )
-from usv_mujoco.jit import buffer, compiled, record
+from usv_mujoco.jit import buffer, compiled, compiled_unit, record
 from usv_mujoco.params import Hydrodynamics, ThrustMapping
 
 if TYPE_CHECKING:
@@ -222,7 +222,7 @@ def cornering(ap, waypoints, guidance, speed, heading_error):
     return min(speed_here, max(ap.corner_speed, pointing))
 
 
-@compiled
+@compiled_unit
 def autopilot_step(ap, s, waypoints, guidance, guided, speed_sp, heading_sp, t, x, y, yaw, u, v, r):
     """One control period of the autopilot ``ap`` (:data:`AUTOPILOT_LAW`) with state ``s`` (AP_* slots):
     steps 1-5 of the module docstring. Setpoints NaN: none; ``guided``: follow ``waypoints`` (m, 2) [m] with

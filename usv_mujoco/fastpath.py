@@ -33,7 +33,7 @@ from usv_mujoco.forces.thrusters import THRUSTERS_LAW, thrusters_step
 from usv_mujoco.forces.waves import WAVE_LAW, wave_ramp
 from usv_mujoco.forces.wind import WIND_LAW, gust_step, wind_velocity, wind_wrench
 from usv_mujoco.frames import cross, rotate, rotate_inverse, rotation_from_quat
-from usv_mujoco.jit import compiled
+from usv_mujoco.jit import compiled, compiled_unit
 
 #: True when the kernel is compiled (numba present and not disabled).
 HAVE_NUMBA = jit.ENABLED
@@ -177,7 +177,7 @@ def diverged(qpos, qvel, qa, va):
     return not (lin < MAX_LINEAR_SPEED and ang < MAX_ANGULAR_SPEED and np.isfinite(qpos[qa + 2]))
 
 
-@compiled
+@compiled_unit
 def fleet_forces(laws, qpos, qvel, xfrc, qadr, vadr, bodies, dt, ts, gust, normals, nidx, terms, total, acc, wind,
                  clock):  # fmt: skip
     """Force model of every vessel into ``xfrc_applied``; returns a diverged vessel's index or -1.

@@ -103,7 +103,7 @@ from usv_mujoco.forces.thrusters import (
 )
 from usv_mujoco.forces.wind import WIND_LAW, wind_law, wind_wrench
 from usv_mujoco.frames import rotate, rotate_inverse, rotation_z
-from usv_mujoco.jit import buffer, compiled, record
+from usv_mujoco.jit import buffer, compiled, compiled_unit, record
 from usv_mujoco.params import VesselParams
 
 __all__ = [
@@ -218,7 +218,7 @@ def actual_thrusts_into(law, state, commands, out):
         out[i] = state[6 + slot] if slot >= 0 else command_to_thrust(th.thrusters[i].mapping, commands[i])
 
 
-@compiled
+@compiled_unit
 def derivatives_into(law, wx, wy, state, commands, angles, out):
     """[ẋ, ẏ, ψ̇, u̇, v̇, ṙ, Ṫ...] of ``state`` into ``out``: eqs. (1)-(8) of the module docstring.
 
@@ -279,7 +279,7 @@ def derivatives_into(law, wx, wy, state, commands, angles, out):
     out[5] = dr
 
 
-@compiled
+@compiled_unit
 def rk4_into(law, state, dt, commands, angles, winds, scratch, out):
     """One classic RK4 step of ``dt`` [s] from ``state`` into ``out``, inputs held; True when ``out`` is finite.
 

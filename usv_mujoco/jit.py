@@ -137,6 +137,19 @@ def compiled(fn):
     return fn
 
 
+def compiled_unit(fn):
+    """Like :func:`compiled`, but a unit of its own: callers call it instead of inlining it.
+
+    For a large composition that several compiled loops and Python entry points share (the force
+    kernel, the autopilot's period): numba compiles it once and links it where it is called, instead of
+    inlining (and optimising) a copy into each caller, which multiplied the first compile's time.
+    """
+    if ENABLED:
+        return numba.njit(cache=CACHE_DIR is not None)(fn)
+    fn.py_func = fn
+    return fn
+
+
 def buffer(array: np.ndarray) -> np.ndarray:
     """A (1,) structured parameter array as the compiled entry points take it.
 
