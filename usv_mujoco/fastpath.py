@@ -32,7 +32,7 @@ from usv_mujoco.forces.damping import DAMPING_LAW, damping_wrench
 from usv_mujoco.forces.thrusters import THRUSTERS_LAW, thrusters_step
 from usv_mujoco.forces.waves import WAVE_LAW, wave_ramp
 from usv_mujoco.forces.wind import WIND_LAW, gust_step, wind_velocity, wind_wrench
-from usv_mujoco.frames import cross, rotate, rotate_inverse, rotation_from_quat
+from usv_mujoco.frames import cross, euler_from_quat, rotate, rotate_inverse, rotation_from_quat
 from usv_mujoco.jit import compiled, compiled_unit
 
 #: True when the kernel is compiled (numba present and not disabled).
@@ -168,6 +168,17 @@ def speeds(qvel, va):
     """(|v|₁ [m/s], |ω|₁ [rad/s]): the 1-norms of the free joint's linear and angular velocity."""
     return (abs(qvel[va]) + abs(qvel[va + 1]) + abs(qvel[va + 2]),
             abs(qvel[va + 3]) + abs(qvel[va + 4]) + abs(qvel[va + 5]))  # fmt: skip
+
+
+@compiled
+def planar_state_of(qpos, qvel, qa, va):
+    """(x, y [m] world ENU, yaw [rad] ZYX, u, v [m/s] body, r [rad/s], up) of the free joint at qpos[qa],
+    qvel[va] (MuJoCo's free-joint velocity: world linear, body angular); ``up``: the world up component of the
+    body z axis (1 upright, 0 on its side). The controllers' input."""
+    w, x, y, z = qpos[qa + 3], qpos[qa + 4], qpos[qa + 5], qpos[qa + 6]
+    rot = rotation_from_quat(w, x, y, z)
+    body = rotate_inverse(rot, qvel[va], qvel[va + 1], qvel[va + 2])
+    return qpos[qa], qpos[qa + 1], euler_from_quat(w, x, y, z)[2], body[0], body[1], qvel[va + 5], rot[8]
 
 
 @compiled
@@ -338,7 +349,6 @@ if HAVE_LOOP:
 
     from usv_mujoco.controllers.autopilot import AP_PORT_CMD, AP_STBD_CMD, AUTOPILOT_LAW, autopilot_step
     from usv_mujoco.forces.thrusters import S_COMMAND, S_SATURATED
-    from usv_mujoco.frames import euler_from_quat
 
     @numba.njit(cache=jit.CACHE_DIR is not None)
     def advance_closed_loop(mj_step, n, every, phase, m_addr, d_addr, dt, laws, qpos, qvel, xfrc, qadr, vadr, bodies,
@@ -361,11 +371,9 @@ if HAVE_LOOP:
             if gusty and nidx[0] >= nb:
                 return s, -2
             if (phase + s) % every == 0:
-                w, x, y, z = qpos[qa + 3], qpos[qa + 4], qpos[qa + 5], qpos[qa + 6]
-                body = rotate_inverse(rotation_from_quat(w, x, y, z), qvel[va], qvel[va + 1], qvel[va + 2])
-                yaw = euler_from_quat(w, x, y, z)[2]
-                autopilot_step(ap, ap_state, waypoints, guidance, guided, speed_sp, heading_sp, clock[0], qpos[qa],
-                               qpos[qa + 1], yaw, body[0], body[1], qvel[va + 5])  # fmt: skip
+                x, y, yaw, u, v, r, _ = planar_state_of(qpos, qvel, qa, va)
+                autopilot_step(ap, ap_state, waypoints, guidance, guided, speed_sp, heading_sp, clock[0], x, y, yaw,
+                               u, v, r)  # fmt: skip
                 if not (np.isfinite(ap_state[AP_PORT_CMD]) and np.isfinite(ap_state[AP_STBD_CMD])):
                     return s, -3
                 ts[0, S_COMMAND, port] = ap_state[AP_PORT_CMD]

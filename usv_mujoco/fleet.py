@@ -31,8 +31,9 @@ import numpy as np
 
 from usv_mujoco import fastpath, jit
 from usv_mujoco.errors import UsvError
+from usv_mujoco.fastpath import planar_state_of
 from usv_mujoco.forces.thrusters import ThrusterBank
-from usv_mujoco.frames import euler_from_quat, euler_zyx_to_quat, rotate_inverse, rotation_from_quat
+from usv_mujoco.frames import euler_zyx_to_quat
 from usv_mujoco.jit import compiled
 from usv_mujoco.mjcf import HULL_BODY
 from usv_mujoco.model import VesselModel, load_vessel
@@ -41,21 +42,11 @@ from usv_mujoco.simulation import Environment, Simulation
 
 @compiled
 def planar_states(qpos, qvel, qadr, vadr, out):
-    """Row k of ``out``: x, y [m], yaw [rad], body u, v [m/s], r [rad/s] of the free joint at qadr[k]/vadr[k]
-    (MuJoCo's free-joint velocity: world linear, body angular), and the world up component of its body z
-    axis (1 upright, 0 on its side)."""
+    """Row k of ``out``: :func:`usv_mujoco.fastpath.planar_state_of` of the free joint at qadr[k]/vadr[k]."""
     for k in range(qadr.shape[0]):
-        qa, va = qadr[k], vadr[k]
-        w, x, y, z = qpos[qa + 3], qpos[qa + 4], qpos[qa + 5], qpos[qa + 6]
-        rot = rotation_from_quat(w, x, y, z)
-        body = rotate_inverse(rot, qvel[va], qvel[va + 1], qvel[va + 2])
-        out[k, 0] = qpos[qa]
-        out[k, 1] = qpos[qa + 1]
-        out[k, 2] = euler_from_quat(w, x, y, z)[2]
-        out[k, 3] = body[0]
-        out[k, 4] = body[1]
-        out[k, 5] = qvel[va + 5]
-        out[k, 6] = rot[8]
+        row = planar_state_of(qpos, qvel, qadr[k], vadr[k])
+        for i in range(7):
+            out[k, i] = row[i]
 
 
 #: vessels per MuJoCo model of a fleet (the build cost per vessel is flat up to about this size)

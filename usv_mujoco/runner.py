@@ -261,11 +261,10 @@ def run_simulation(
     t_prev = sim.time
     resets_before = mujoco_resets(sim)
     block = compiled_block(sim, controller, schedule, sensors, after_step, record_every, control_every)
-    total = n_steps
 
     def record(k: int, t_now: float) -> None:
         """After step k: the log row when one is due (streamed in chunks), the progress."""
-        if k % record_every == 0 or k == total:
+        if k % record_every == 0 or k == n_steps:
             log.append(sim, ex(t_now))
             if writer is not None and log.n - log.converted >= LOG_CHUNK:
                 writer.flush()
@@ -292,31 +291,31 @@ def run_simulation(
                 record(k, t_now)
             else:
                 sim.check_divergence()
-            n_steps = 0  # the per-step loop below has nothing left to do
-        for k in range(1, n_steps + 1):
-            if stop is not None and stop.requested:
-                interrupted, (reason, status) = True, stop_reason(stop)
-                break
-            cmd = None
-            if controller is not None:
-                if (k - 1) % control_every == 0:
-                    cmd = controller.commands(*sim.planar_state())
-            elif schedule is not None:
-                cmd = schedule(sim.time)
-            sim.step(cmd)
-            t_now = sim.time
-            # MuJoCo resets the state (time included) when it meets a NaN or huge value; after the first
-            # step the time going back shows it, for free; the first step reads MuJoCo's warning counters.
-            if t_now <= t_prev or (k == 1 and mujoco_resets(sim) > resets_before):
-                raise_mujoco_reset(sim, t_prev)
-            t_prev = t_now
-            if readings is not None:
-                readings += sensors.poll()
-            if after_step is not None:
-                after_step(sim)
-            record(k, t_now)
         else:
-            sim.check_divergence()  # the last step's state (a backend may check one step late)
+            for k in range(1, n_steps + 1):
+                if stop is not None and stop.requested:
+                    interrupted, (reason, status) = True, stop_reason(stop)
+                    break
+                cmd = None
+                if controller is not None:
+                    if (k - 1) % control_every == 0:
+                        cmd = controller.commands(*sim.planar_state())
+                elif schedule is not None:
+                    cmd = schedule(sim.time)
+                sim.step(cmd)
+                t_now = sim.time
+                # MuJoCo resets the state (time included) when it meets a NaN or huge value; after the first
+                # step the time going back shows it, for free; the first step reads MuJoCo's warning counters.
+                if t_now <= t_prev or (k == 1 and mujoco_resets(sim) > resets_before):
+                    raise_mujoco_reset(sim, t_prev)
+                t_prev = t_now
+                if readings is not None:
+                    readings += sensors.poll()
+                if after_step is not None:
+                    after_step(sim)
+                record(k, t_now)
+            else:
+                sim.check_divergence()  # the last step's state (a backend may check one step late)
     except KeyboardInterrupt:  # Ctrl-C without a StopFlag (Python's own handler): keep the log all the same
         interrupted, reason, status = True, "interrupted by SIGINT", 130
     except LogWriteError as exc:  # the disk is full...: nothing more can be kept

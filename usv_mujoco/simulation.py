@@ -42,12 +42,9 @@ from usv_mujoco.forces.waves import WaveField, WaveParams, calm_elevation, calm_
 from usv_mujoco.forces.wind import WindParams, wind_law
 from usv_mujoco.frames import (
     cross,
-    euler_from_quat,
     euler_zyx_to_quat,
     quat_to_euler_zyx,
     quat_to_mat,
-    rotate_inverse,
-    rotation_from_quat,
 )
 from usv_mujoco.hydrostatics import Equilibrium, heave_natural_frequency, solve_equilibrium
 from usv_mujoco.model import VesselModel, load_vessel
@@ -275,13 +272,9 @@ class Simulation:
 
     def planar_state(self) -> tuple[float, float, float, float, float, float, float]:
         """(t, x, y, yaw, u, v, r) of base_link: world ENU position [m], ZYX yaw [rad], body
-        velocities [m/s, rad/s]; the controllers' input, computed with scalar math (no arrays)."""
-        q = self._qpos
-        w, x, y, z = float(q[3]), float(q[4]), float(q[5]), float(q[6])
-        vel = self._qvel
-        u, v, _ = rotate_inverse(rotation_from_quat(w, x, y, z), float(vel[0]), float(vel[1]), float(vel[2]))
-        yaw = euler_from_quat(w, x, y, z)[2]
-        return float(self.data.time), float(q[0]), float(q[1]), yaw, u, v, float(vel[5])
+        velocities [m/s, rad/s]; the controllers' input (:func:`usv_mujoco.fastpath.planar_state_of`)."""
+        x, y, yaw, u, v, r, _ = fastpath.planar_state_of(self._qpos, self._qvel, self.qpos_address, self.qvel_address)
+        return float(self.data.time), float(x), float(y), float(yaw), float(u), float(v), float(r)
 
     def surge_speed(self) -> float:
         """u: forward speed of the base_link origin [m/s]."""
