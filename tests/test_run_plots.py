@@ -154,3 +154,68 @@ def test_the_comparison_error_panel_has_two_labelled_axes(monkeypatch, tmp_path)
     reports.plot_comparison(a, a, "same", tmp_path)
     labels = {ax.get_ylabel() for ax in captured[0].axes}
     assert {"position error [cm]", "heading error [deg]"} <= labels
+
+
+def drawn_texts(fig):
+    """Every non-empty text drawn in ``fig`` with its window extent [px] (after a draw at the saving dpi)."""
+    fig.set_dpi(90)
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    texts = [fig._suptitle] if fig._suptitle is not None else []
+    for ax in all_axes(fig):
+        texts += [ax.title, ax._left_title, ax._right_title, *ax.texts]
+        texts += [axis.label for axis in (ax.xaxis, ax.yaxis) if axis.get_visible()]
+        for axis, (lo, hi) in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
+            if not axis.get_visible():  # a twin's shared axis
+                continue
+            ticks, labels = axis.get_majorticklocs(), axis.get_majorticklabels()
+            lo, hi = min(lo, hi), max(lo, hi)
+            pad = 1e-9 * (hi - lo)
+            texts += [label for tick, label in zip(ticks, labels) if lo - pad <= tick <= hi + pad]  # drawn ones
+        if ax.get_legend() is not None:
+            texts += ax.get_legend().get_texts()
+    drawn = [t for t in texts if t.get_visible() and t.get_text().strip()]
+    return [(t.get_text(), t.get_window_extent(renderer)) for t in drawn]
+
+
+def assert_laid_out(fig, name: str) -> None:
+    """No text leaves the figure, and no two texts overlap (a y label on its tick labels, a panel title on
+    the row above, a figure title on a panel title)."""
+    width, height = fig.canvas.get_width_height()
+    texts = drawn_texts(fig)
+    for text, box in texts:
+        assert box.x0 >= -1 and box.y0 >= -1 and box.x1 <= width + 1 and box.y1 <= height + 1, (name, text, box)
+    for i, (a, box_a) in enumerate(texts):
+        for b, box_b in texts[i + 1 :]:
+            overlap_x = min(box_a.x1, box_b.x1) - max(box_a.x0, box_b.x0)
+            overlap_y = min(box_a.y1, box_b.y1) - max(box_a.y0, box_b.y0)
+            assert overlap_x <= 1 or overlap_y <= 1, (name, a, b)
+
+
+def test_the_fixed_margins_keep_every_label_in_the_figure_and_apart(tmp_path, monkeypatch):
+    """The margins are set in inches, not measured (usv_mujoco/plot_layout.py): every figure of a run with
+    waypoints, wind, gusts, waves and current, of a straight run, and of a comparison fits them."""
+    from usv_mujoco import output, reports, scenarios
+
+    env = usv.EnvironmentSpec(wind=usv.WindSpec(speed=5.0, direction_deg=45.0, gust_gain=1.0),
+                              waves=usv.WavesSpec(period=5.0, gain=0.3),
+                              current=usv.CurrentSpec(speed=0.3, direction_deg=90.0), seed=2)  # fmt: skip
+    busy = usv.run(
+        usv.Scenario(
+            name="busy",
+            duration=60.0,
+            environment=env,
+            drive=usv.Drive(speed=1.5, waypoints=((30.0, 0.0), (30.0, 30.0), (-1000.0, 30.0))),
+        )
+    )
+    long_run = usv.run(usv.Scenario(duration=30.0, environment=env, drive=usv.Drive(speed=2.0, heading_deg=170.0)))
+    for result in (busy, long_run):
+        for name, fig in figures_of(result).items():
+            assert_laid_out(fig, name)
+    captured = []
+    monkeypatch.setattr(output, "save_figure", lambda fig, path, dpi=90: captured.append(fig) or path)
+    monkeypatch.setattr(scenarios, "save_figure", lambda fig, path, dpi=90: captured.append(fig) or path)
+    busy.report.plot(busy.recorder, tmp_path, RunContext.of(busy))
+    reports.plot_comparison(busy.recorder, long_run.recorder, "two runs", tmp_path)
+    for fig, name in zip(captured, ("scope.png", "comparison.png")):
+        assert_laid_out(fig, name)

@@ -136,11 +136,16 @@ def write_json(path: str | Path, data: Any) -> Path:
     return write_text(path, json.dumps(data, indent=2, allow_nan=False) + "\n")
 
 
+#: zlib level of the PNG plots: files about a quarter larger than at PIL's default 6, written in half the time
+PNG_COMPRESS_LEVEL = 1
+
+
 def save_figure(fig, path: str | Path, dpi: int = 90) -> Path:
     """Save a matplotlib figure as PNG to ``path`` atomically and close it."""
     import matplotlib.pyplot as plt
 
+    options = {"compress_level": PNG_COMPRESS_LEVEL}
     try:
-        return atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=dpi))
+        return atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=dpi, pil_kwargs=options))
     finally:
         plt.close(fig)

@@ -10,6 +10,7 @@ import numpy as np
 
 from usv_mujoco import output
 from usv_mujoco.frames import wrap_angle
+from usv_mujoco.plot_layout import LEFT, place_grid
 from usv_mujoco.recorder import STATE_COLUMNS, Recorder
 from usv_mujoco.run_plots import MIN_SPANS, hold_span
 
@@ -118,5 +119,5 @@ def plot_comparison(a: Recorder, b: Recorder, maneuver: str, out_dir: Path) -> P
     ax.set_title("MuJoCo − 3-DOF: position (left), heading (right, dashed)")
     for axis in fig.axes:
         axis.grid(True, alpha=0.3)
-    fig.tight_layout()
+    place_grid(fig, 3, 2, right=LEFT)  # the twin axis' label and ticks on the right
     return output.save_figure(fig, out_dir / "comparison.png", dpi=80)

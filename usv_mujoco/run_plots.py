@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from usv_mujoco import output
+from usv_mujoco.plot_layout import LEFT, RIGHT, X_AXIS, fix_margins, place_rows, title_height
 
 __all__ = ["FIGURES", "MIN_SPANS", "RunContext", "command_unit", "describe_run", "figure_rows", "finish_rows",
            "hold_span", "legend", "plot_run", "run_figures", "spanned_range", "surge_panel",
@@ -178,9 +179,11 @@ def _title(what: str, context: RunContext, width: int = 100) -> str:
 
 
 def finish_rows(axes, xlabel: str = "t [s]") -> None:
+    """Grid lines, the x label under the last row, and the rows' margins (:func:`usv_mujoco.plot_layout.place_rows`)."""
     for a in axes:
         a.grid(True, alpha=0.3)
     axes[-1].set_xlabel(xlabel)
+    place_rows(axes[0].figure, axes)
 
 
 FIGURES = ("track.png", "speeds.png", "attitude.png", "thrust.png", "environment.png")
@@ -194,7 +197,6 @@ def _figures(rec, thruster_names, context, should_stop):
             return
         fig = make(rec, list(thruster_names), context or RunContext())
         if fig is not None:
-            fig.tight_layout()
             yield name, fig
 
 
@@ -266,6 +268,9 @@ def _track(rec, names, context: RunContext):
     ax.autoscale_view()
     ax.grid(True, alpha=0.3)
     legend(ax)
+    # margins in inches (usv_mujoco.plot_layout); the side column: colour bar with its label, compass and its text
+    fix_margins(fig, LEFT, RIGHT, title_height(fig), X_AXIS + 0.05, hgap=0.55, wgap=0.3,
+                nrows=2 if len(fig.axes) > 1 else 1, ncols=2 if len(fig.axes) > 1 else 1)  # fmt: skip
     return fig
 
 

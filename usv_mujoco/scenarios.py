@@ -167,5 +167,4 @@ class ScenarioReport:
         surge_panel(axes[0], rec, label="surge speed u")
         thruster_panels(axes[1], axes[2], rec, [c[4:] for c in rec.columns if c.startswith("cmd_")], context)
         finish_rows(axes)
-        fig.tight_layout()
         return save_figure(fig, out_dir / "scope.png", dpi=90)
