@@ -92,7 +92,15 @@ from usv_mujoco.controllers.inverse_thrust import (
     command_of_thrust,
     inverse_law,
 )
-from usv_mujoco.controllers.los import LOS_DISTANCE, LOS_INDEX, LOS_STATE_SIZE, LineOfSightGuidance, los_step, los_turn
+from usv_mujoco.controllers.los import (
+    LOS_CROSS_TRACK,
+    LOS_DISTANCE,
+    LOS_INDEX,
+    LOS_STATE_SIZE,
+    LineOfSightGuidance,
+    los_step,
+    los_turn,
+)
 from usv_mujoco.controllers.pid import ControllerError, check_finite, check_nonneg, check_positive
 from usv_mujoco.controllers.speed import (
     SPEED_LAW,
@@ -504,6 +512,30 @@ class Autopilot:
             return (math.nan if self._speed is None else self._speed,
                     math.nan if self._heading is None else self._heading)  # fmt: skip
         return float(self.state[AP_SPEED_USED]), float(self.state[AP_HEADING_USED])
+
+    #: the columns :meth:`logged` gives without and with waypoints
+    LOGGED = ("speed_setpoint", "heading_setpoint")
+    LOGGED_GUIDED = (*LOGGED, "cross_track_error", "waypoint")
+
+    def logged(self, states: np.ndarray, guidance_states: np.ndarray | None = None) -> list[np.ndarray]:
+        """The log columns (:attr:`LOGGED`, or :attr:`LOGGED_GUIDED` with ``guidance_states``) of (m, ...) rows
+        of :attr:`state` and of the guidance's state sampled during a run.
+
+        speed_setpoint [m/s], heading_setpoint [rad]: what the last period used (NaN before the first
+        period); cross_track_error [m]: of the last update (NaN before the first period and once the last
+        waypoint is reached); waypoint: the index of the active waypoint (0 before the first period).
+        """
+        states = np.atleast_2d(states)
+        ran = states[:, AP_HAS_T_PREV] != 0.0
+        columns = [np.where(ran, states[:, AP_SPEED_USED], math.nan),
+                   np.where(ran, states[:, AP_HEADING_USED], math.nan)]  # fmt: skip
+        if guidance_states is not None:
+            guidance_states = np.atleast_2d(guidance_states)
+            index = guidance_states[:, LOS_INDEX]
+            n_points = len(self._guidance.waypoints) if self._guidance is not None else 0
+            columns.append(np.where(ran & (index < n_points), guidance_states[:, LOS_CROSS_TRACK], math.nan))
+            columns.append(np.where(ran, index, 0.0))
+        return columns
 
     @property
     def desired_surge_force(self) -> float:

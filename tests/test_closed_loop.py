@@ -82,7 +82,7 @@ def test_the_closed_loop_is_cached_on_disk():
 def test_a_run_in_compiled_blocks_logs_what_the_per_step_run_logs():
     """run_simulation steps a closed-loop run (setpoint steps, wind, gusts, waves) in compiled blocks of one
     control period; with a per-step hook it steps one by one. The two logs are the same."""
-    from usv_mujoco.runner import compiled_block, run_simulation
+    from usv_mujoco.runner import compiled_period, run_simulation
     from usv_mujoco.scenarios import SetpointSchedule
 
     logs = []
@@ -94,9 +94,105 @@ def test_a_run_in_compiled_blocks_logs_what_the_per_step_run_logs():
                                 after_step=hook)  # fmt: skip
         assert result.stop_reason == "completed"
         logs.append(result.recorder)
-    assert compiled_block(sim, schedule, None, None, None, 5, 5) == (5 if fastpath.HAVE_LOOP else 0)
+    assert compiled_period(schedule, None, None, None, 5, 5) == (5 if fastpath.HAVE_LOOP else 0)
     a, b = logs
     assert a.n == b.n == 751
     for name in ("t", "x", "y", "yaw", "u", "r", "cmd_left", "cmd_right"):
         np.testing.assert_allclose(a.column(name), b.column(name), rtol=0, atol=1e-9)
     assert a.column("u")[-1] > 1.6 and abs(math.degrees(a.column("yaw")[-1]) - 60) < 5
+
+
+def test_the_compiled_loop_logs_the_samples_the_python_loop_appends():
+    """Simulation.advance(..., log=) writes the same raw samples, after the same steps (log_every 3, phase 1),
+    as log.append after each of those steps; open loop and closed loop, with probes."""
+    from usv_mujoco.recorder import LogExtras, StateLog
+
+    for closed in (False, True):
+        sims = [Simulation("wamv", ENV) for _ in range(2)]
+        pilots = [Autopilot.from_params(s.params, s.com, speed=1.2, waypoints=[(10.0, 3.0)]) for s in sims]
+        logs = [StateLog(s, LogExtras(("a",), lambda samples: [samples.t], (p.state, p.guidance.state)), 4)
+                for s, p in zip(sims, pilots)]  # fmt: skip
+        sims[0].thrusters.set_commands({"left": 0.4, "right": 0.6}, None)
+        sims[1].thrusters.set_commands({"left": 0.4, "right": 0.6}, None)
+        for s in range(1, 301):  # 300 steps one by one: a sample after steps 2, 5, 8, ...
+            if closed and (s - 1) % 5 == 0:
+                sims[0].thrusters.set_commands(pilots[0].commands(*sims[0].planar_state()), None)
+            sims[0].step()
+            if (1 + s) % 3 == 0:
+                logs[0].append(sims[0])
+        for start, n in ((0, 100), (100, 200)):  # two calls, the second starting in the middle of a log interval
+            sims[1].advance(n, autopilot=pilots[1] if closed else None, control_every=5, log=logs[1], log_every=3,
+                            log_phase=1 + start)  # fmt: skip
+        a, b = logs
+        assert a.n == b.n == 100 and a.width == b.width == fastpath.sample_width(2, (len(pilots[0].state), 7))
+        np.testing.assert_allclose(b.raw[: b.n], a.raw[: a.n], rtol=0, atol=1e-9)
+        assert np.all(np.diff(a.raw[: a.n, 0]) > 0) and a.raw[0, 0] == pytest.approx(2 * sims[0].dt)
+        if closed:  # the probes: the autopilot's state at each sample (its "has run" slot), the guidance's
+            assert np.all(b.raw[: b.n, -7 - len(pilots[0].state) + 1] == 1.0)
+    with pytest.raises(UsvError, match="log_every must be an integer >= 1"):
+        sims[1].advance(3, log=logs[1], log_every=0)
+
+
+def test_a_run_logs_the_same_setpoints_guidance_and_environment_compiled_or_step_by_step():
+    """run_simulation with the experiment's log columns (setpoints used, cross-track error, waypoint, wind,
+    waves): the compiled run (setpoint changes off the log rows, a duration that ends between rows) logs every
+    column as the step-by-step run."""
+    from usv_mujoco.experiment import environment_columns
+    from usv_mujoco.recorder import LogExtras
+    from usv_mujoco.runner import run_simulation
+    from usv_mujoco.scenarios import SetpointSchedule
+
+    logs = []
+    for hook in (None, lambda sim: None):
+        sim = Simulation("wamv", ENV)
+        pilot = Autopilot.from_params(sim.params, sim.com, waypoints=[(15.0, 0.0), (15.0, 15.0)])
+        schedule = SetpointSchedule(pilot, [(0.0, 1.0), (6.05, 1.6), (6.1, 1.4)], [])
+        extras = LogExtras(pilot.LOGGED_GUIDED, lambda samples, p=pilot: p.logged(*samples.probes),
+                           (pilot.state, pilot.guidance.state)).joined(environment_columns(sim))  # fmt: skip
+        result = run_simulation(sim, 30.013, controller=schedule, progress=False, record_every=10, control_every=5,
+                                log_extras=extras, after_step=hook)  # fmt: skip
+        logs.append(result.recorder)
+    a, b = logs
+    assert a.n == b.n == 752 and a.column("t")[-1] == pytest.approx(30.012)  # the last step's row too
+    assert a.columns == b.columns and a.columns[-6:] == (*Autopilot.LOGGED_GUIDED, "wind_speed", "wave_elevation")
+    for name in a.columns:
+        np.testing.assert_allclose(a.column(name), b.column(name), rtol=0, atol=1e-9, err_msg=name)
+    speed = a.column("speed_setpoint")
+    assert math.isnan(speed[0]) and a.column("waypoint")[0] == 0 and math.isnan(a.column("cross_track_error")[0])
+    assert a.column("waypoint")[-1] >= 1 and np.nanmax(np.abs(a.column("cross_track_error"))) > 0.1
+    t = a.column("t")
+    before, after = speed[np.searchsorted(t, 6.0)], speed[np.searchsorted(t, 6.12)]
+    assert after / before == pytest.approx(1.4, rel=0.05)  # the steps at 6.05 and 6.1 s were taken (cornering)
+    assert a.column("wind_speed")[0] == pytest.approx(5.0)  # the mean before the first step, gusts after
+    assert np.std(a.column("wind_speed")) > 0.2
+    sim = Simulation("wamv", ENV)
+    np.testing.assert_allclose(a.column("wave_elevation")[::50],
+                               [sim.elevation(x, y, tt) for x, y, tt in zip(a.column("x")[::50], a.column("y")[::50],
+                                                                           t[::50])], rtol=0, atol=1e-12)  # fmt: skip
+
+
+def test_periods_before_a_setpoint_change_all_start_before_it():
+    from usv_mujoco.runner import periods_before
+    from usv_mujoco.scenarios import SetpointSchedule
+
+    schedule = SetpointSchedule(Autopilot.from_params(Simulation("wamv").params, np.zeros(3)),
+                                [(0.0, 1.0), (6.05, 1.6)], [(3.0, 0.5)])  # fmt: skip
+    assert schedule.next_change(0.0) == pytest.approx(3.0 - 1e-6)
+    assert schedule.next_change(3.0) == pytest.approx(6.05 - 1e-6)
+    assert schedule.next_change(6.05) == math.inf
+    period = 0.02
+    for t in (0.0, 2.96, 2.98, 3.0, 5.0, 6.0, 6.04):
+        change = schedule.next_change(t)
+        j = periods_before(change, t, period)
+        assert j >= 1 and (j == 1 or t + (j - 1) * period < change)  # no period but the first starts after it
+        assert t + (j + 1) * period >= change or change == math.inf  # and it stops at most one period short
+    assert periods_before(math.inf, 0.0, period) > 10**9
+
+
+def test_log_extras_refuse_what_a_sample_cannot_hold():
+    from usv_mujoco.recorder import LogExtras
+
+    with pytest.raises(ValueError, match="at most two probe arrays"):
+        LogExtras(("a",), lambda s: [s.t], (np.zeros(1),) * 3)
+    with pytest.raises(ValueError, match="have no values function"):
+        LogExtras(("a",))

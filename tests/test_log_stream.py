@@ -66,6 +66,7 @@ def test_a_stopped_run_commits_every_row_recorded(tmp_path: Path, monkeypatch):
                             log_path=tmp_path / "log.csv")  # fmt: skip
     assert result.interrupted and result.exit_status == 130
     log = read_csv(tmp_path / "log.csv")
-    assert len(log["t"]) == result.recorder.n == 26  # the initial row and 25 steps: 2 whole chunks + 6 rows
-    assert log["t"][-1] == pytest.approx(25 * sim.dt)
+    n = result.recorder.n
+    assert len(log["t"]) == n and 2 * 10 < n < 2500  # stopped mid-run, several whole chunks streamed before
+    assert sim.steps == n - 1 and log["t"][-1] == pytest.approx((n - 1) * sim.dt)  # the initial row, a row a step
     assert np.allclose(log["u"], result.recorder.column("u"), rtol=1e-9, atol=1e-12)

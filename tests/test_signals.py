@@ -121,7 +121,7 @@ def test_the_log_is_a_parseable_prefix_while_the_run_goes_even_if_killed(tmp_pat
         p.communicate(timeout=60)
     log = read_csv(partial[0])
     n = len(log["t"])
-    assert n >= 4096 and n % 4096 == 0  # whole chunks only
+    assert n >= 4096 and partial[0].read_bytes().endswith(b"\n")  # chunks of whole rows only
     assert log["t"][0] == 0.0 and np.all(np.diff(log["t"]) > 0)
     assert np.all(np.isfinite(np.column_stack([log[c] for c in STATE_COLUMNS])))
     assert not (out / "log.csv").exists()  # the name appears only for a finished log

@@ -168,7 +168,7 @@ def run_pair(
 
     n = int(round(duration / sim.dt))
     columns = log_columns(names)
-    log = StateLog(sim, (), n + 1)
+    log = StateLog(sim, capacity=n + 1)
     cmds = np.zeros((n, len(names)))
     winds = np.zeros((n + 1, 3))
     held = mj_commands(sim.planar_state())

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from usv_mujoco.errors import UsvError, UsvWarning
-from usv_mujoco.recorder import LOG_FORMAT, Recorder
+from usv_mujoco.recorder import LOG_FORMAT, LogExtras, Recorder, Samples
 from usv_mujoco.runner import RunResult, StopFlag, run_simulation
 from usv_mujoco.scenario import AutopilotSpec, Scenario
 from usv_mujoco.simulation import Simulation
@@ -127,8 +127,7 @@ class Prepared:
     commands: dict[str, float]
     angles: dict[str, float]
     controller: Any
-    extra_columns: tuple[str, ...]
-    extra_values: Any
+    log_extras: LogExtras
     report: Any
     record_every: int
     control_every: int
@@ -155,8 +154,7 @@ class Prepared:
             self.angles,
             controller=self.controller,
             schedule=self.schedule,
-            extra_columns=self.extra_columns,
-            extra_values=self.extra_values,
+            log_extras=self.log_extras,
             stop=stop,
             progress=progress,
             record_every=self.record_every,
@@ -253,18 +251,18 @@ def prepare(scenario: Scenario, vessel=None) -> Prepared:
     check_gusts(sim)
     n_steps = int(math.floor(sc.duration / sim.dt + 0.5))
 
-    controller, extra_columns, extra_values, report = None, (), None, None
+    controller, log_extras, report = None, LogExtras(), None
     schedule = command_schedule(sim, sc) if sc.drive.command_schedule else None
     control_period = sc.control_period
     if sc.drive.closed_loop:
         if commands:
             warn("drive commands are ignored in closed loop (the autopilot sets the commands)")
-        controller, extra_columns, extra_values, report = closed_loop(sim, sc, design)
+        controller, log_extras, report = closed_loop(sim, sc, design)
         if control_period is None:
             control_period = max(DEFAULT_CONTROL_PERIOD, sim.dt)
         elif control_period < sim.dt * 0.999:
             raise UsvError(f"control_period must be in [dt = {sim.dt:g}, 1] s, got {control_period}")
-    extra_columns, extra_values = with_environment_columns(sim, extra_columns, extra_values)
+    log_extras = log_extras.joined(environment_columns(sim))
     period, dt_hint = sim.stability_hint()
     if sim.dt > dt_hint:
         warn(
@@ -285,8 +283,8 @@ def prepare(scenario: Scenario, vessel=None) -> Prepared:
         control_period=control_period,
         log_every=record_every,
     )  # fmt: skip
-    return Prepared(resolved, sim, commands, angles, controller, extra_columns, extra_values, report, record_every,
-                    control_every, schedule)  # fmt: skip
+    return Prepared(resolved, sim, commands, angles, controller, log_extras, report, record_every, control_every,
+                    schedule)  # fmt: skip
 
 
 def run(scenario: Scenario, stop: StopFlag | None = None, progress: bool = False) -> Result:
@@ -335,30 +333,26 @@ def check_gusts(sim: Simulation) -> None:
         )
 
 
-def with_environment_columns(sim: Simulation, columns: tuple[str, ...], values):
-    """The log's columns and values with the environment the hull feels, where there is one to log.
+def environment_columns(sim: Simulation) -> LogExtras:
+    """The log's columns of the environment the hull feels, where there is one to log.
 
-    ``wind_speed`` [m/s]: the wind with its gusts (the direction is the scenario's, constant);
-    ``wave_elevation`` [m]: the water surface at base_link's x, y (0 in calm water). The current is constant.
+    ``wind_speed`` [m/s]: the wind with its gusts of the step before the row (the direction is the scenario's,
+    constant; before the first step the mean); ``wave_elevation`` [m]: the water surface at base_link's x, y
+    at the row's time (0 in calm water). The current is constant.
     """
     env = sim.environment
     wind, waves = env.wind is not None and env.wind.speed > 0.0, env.waves is not None
     if not (wind or waves):
-        return columns, values
+        return LogExtras()
     names = (("wind_speed",) if wind else ()) + (("wave_elevation",) if waves else ())
-    qa = sim.qpos_address
 
-    def environment(t: float) -> tuple[float, ...]:
-        out: tuple[float, ...] = ()
-        if wind:  # the kernel's wind of the last step (before the first: the mean, its gust starts at 0)
-            out = (float(math.hypot(sim.wind_world[0], sim.wind_world[1]) if sim.steps else env.wind.speed),)
+    def values(samples: Samples) -> list[np.ndarray]:
+        out = [np.hypot(samples.wind[:, 0], samples.wind[:, 1])] if wind else []
         if waves:
-            out += (float(sim.elevation(float(sim.data.qpos[qa]), float(sim.data.qpos[qa + 1]), sim.time)),)
+            out.append(np.asarray(sim.elevation(samples.position[:, 0], samples.position[:, 1], samples.t)))
         return out
 
-    if values is None:
-        return columns + names, environment
-    return columns + names, lambda t: (*values(t), *environment(t))
+    return LogExtras(names, values)
 
 
 def thinning(n_steps: int, dt: float, every: int = 1) -> int:
@@ -390,7 +384,7 @@ def command_schedule(sim: Simulation, sc: Scenario):
 
 # ------------------------------------------------------------- closed loop
 def closed_loop(sim: Simulation, sc: Scenario, design=None):
-    """(controller, extra columns, extra values fn, report) of the scenario's autopilot drive.
+    """(controller, log columns, report) of the scenario's autopilot drive.
 
     ``design``: the VesselParams the autopilot is designed on (feed-forward, allocation); default the
     simulated vessel's. With ``vessel.scale`` the simulated boat differs from its description, and the
@@ -414,19 +408,7 @@ def closed_loop(sim: Simulation, sc: Scenario, design=None):
     controller = SetpointSchedule(autopilot, speed_steps, heading_steps)
     report = ScenarioReport(speed_steps, heading_steps, waypoints)
 
-    nan = float("nan")
-
-    def setpoints() -> tuple[float, float]:
-        """The setpoints the autopilot last used (LOS heading, cornering speed, 0 at the end), else as set."""
-        return autopilot.used_setpoints
-
-    if not waypoints:
-        return controller, ("speed_setpoint", "heading_setpoint"), lambda t: setpoints(), report
-
-    def with_guidance(t: float) -> tuple[float, float, float, float]:
-        g = autopilot.guidance
-        if g is None or not autopilot.has_run:
-            return (*setpoints(), nan, 0.0)
-        return (*setpoints(), g.cross_track_error if not g.finished else nan, float(g.active_index))
-
-    return controller, ("speed_setpoint", "heading_setpoint", "cross_track_error", "waypoint"), with_guidance, report
+    probes = (autopilot.state,) if not waypoints else (autopilot.state, autopilot.guidance.state)
+    columns = autopilot.LOGGED_GUIDED if waypoints else autopilot.LOGGED
+    extras = LogExtras(columns, lambda samples: autopilot.logged(*samples.probes), probes)
+    return controller, extras, report

@@ -182,6 +182,54 @@ def planar_state_of(qpos, qvel, qa, va):
 
 
 @compiled
+def still_wind_into(laws, wind):
+    """The world wind velocity [m/s] of the mean wind, gust 0 (a vessel's before its first step) into ``wind``
+    (3,); ``laws``: a :data:`VESSEL_LAW` record as a buffer."""
+    air = wind_velocity(laws.view(VESSEL_LAW)[0].wind, 0.0)
+    wind[0] = air[0]
+    wind[1] = air[1]
+    wind[2] = air[2]
+
+
+#: the columns of a raw log sample before its probes: time, free-joint qpos (7) and qvel (6)
+SAMPLE_STATE = 14
+
+
+def sample_width(n_thrusters: int, probe_sizes=()) -> int:
+    """Values in a raw sample (:func:`write_sample`) of a vessel with ``n_thrusters``, with probes of these sizes."""
+    return SAMPLE_STATE + 4 * n_thrusters + 3 + sum(probe_sizes)
+
+
+@compiled
+def write_sample(row, t, qpos, qvel, qa, va, ts, wind, probe_a, probe_b):
+    """One raw log sample into ``row``, the one definition of its layout (:func:`sample_width` values):
+
+    time [s]; qpos[qa : qa + 7] (position [m], quaternion); qvel[va : va + 6] (MuJoCo's free-joint velocity);
+    the thruster state ``ts`` (4, k) row by row (command, angle, thrust, saturated); the world ``wind`` (3,)
+    of the last step [m/s]; then the contents of ``probe_a`` and ``probe_b`` (1-D, possibly empty: e.g. an
+    autopilot's and its guidance's state, whose log columns are computed from them later).
+    """
+    row[0] = t
+    for i in range(7):
+        row[1 + i] = qpos[qa + i]
+    for i in range(6):
+        row[8 + i] = qvel[va + i]
+    j = SAMPLE_STATE
+    for a in range(ts.shape[0]):
+        for b in range(ts.shape[1]):
+            row[j] = ts[a, b]
+            j += 1
+    for i in range(3):
+        row[j + i] = wind[i]
+    j += 3
+    for i in range(probe_a.shape[0]):
+        row[j + i] = probe_a[i]
+    j += probe_a.shape[0]
+    for i in range(probe_b.shape[0]):
+        row[j + i] = probe_b[i]
+
+
+@compiled
 def diverged(qpos, qvel, qa, va):
     """True when the free joint's state is non-finite or absurd (MAX_* speeds)."""
     lin, ang = speeds(qvel, va)
@@ -353,29 +401,33 @@ if HAVE_LOOP:
     @numba.njit(cache=jit.CACHE_DIR is not None)
     def advance_closed_loop(mj_step, n, every, phase, m_addr, d_addr, dt, laws, qpos, qvel, xfrc, qadr, vadr, bodies,
                             ts, gust, normals, nidx, terms, total, acc, wind, clock, pilot, ap_state, waypoints,
-                            guidance, guided, speed_sp, heading_sp, port, starboard):  # fmt: skip
-        """:func:`advance` of one vessel (index 0) with its autopilot in the loop.
+                            guidance, guided, speed_sp, heading_sp, port, starboard, rows, log_every, log_phase,
+                            probe_a, probe_b):  # fmt: skip
+        """:func:`advance` of one vessel (index 0) with its autopilot in the loop, logging as it goes.
 
         Before the steps s with (phase + s) % every == 0 the autopilot (:data:`AUTOPILOT_LAW` record
         ``pilot`` as a buffer, state ``ap_state``; setpoints NaN: none; ``guided``: follow ``waypoints``
         with the LOS state ``guidance``) reads the vessel's planar state at its time ``clock[0]`` and sets
-        the commands of thrusters ``port`` and ``starboard``. Returns (steps done, code) as :func:`advance`,
-        code -3: an autopilot loop overflowed.
+        the commands of thrusters ``port`` and ``starboard``. After the steps s with
+        (log_phase + s + 1) % log_every == 0 (``log_every`` 0: none) a raw sample (:func:`write_sample`, with
+        ``probe_a``, ``probe_b``) goes into the next row of ``rows`` (the call ends when they are full).
+        Returns (steps done, code, rows written); code as :func:`advance`, -3: an autopilot loop overflowed.
         """
         ap = pilot.view(AUTOPILOT_LAW)[0]
         nb = normals.shape[1]
         gusty = laws.view(VESSEL_LAW)[0].wind.gust_gain > 0.0
         qa = qadr[0]
         va = vadr[0]
+        written = 0
         for s in range(n):
             if gusty and nidx[0] >= nb:
-                return s, -2
+                return s, -2, written
             if (phase + s) % every == 0:
                 x, y, yaw, u, v, r, _ = planar_state_of(qpos, qvel, qa, va)
                 autopilot_step(ap, ap_state, waypoints, guidance, guided, speed_sp, heading_sp, clock[0], x, y, yaw,
                                u, v, r)  # fmt: skip
                 if not (np.isfinite(ap_state[AP_PORT_CMD]) and np.isfinite(ap_state[AP_STBD_CMD])):
-                    return s, -3
+                    return s, -3, written
                 ts[0, S_COMMAND, port] = ap_state[AP_PORT_CMD]
                 ts[0, S_COMMAND, starboard] = ap_state[AP_STBD_CMD]
                 ts[0, S_SATURATED, port] = 0.0
@@ -383,7 +435,12 @@ if HAVE_LOOP:
             bad = fleet_forces(laws, qpos, qvel, xfrc, qadr, vadr, bodies, dt, ts, gust, normals, nidx, terms,
                                total, acc, wind, clock)  # fmt: skip
             if bad >= 0:
-                return s, bad
+                return s, bad, written
             _call_mj_step(mj_step, m_addr, d_addr)
             clock[0] += dt
-        return n, -1
+            if log_every > 0 and (log_phase + s + 1) % log_every == 0:
+                write_sample(rows[written], clock[0], qpos, qvel, qa, va, ts[0], wind[0], probe_a, probe_b)
+                written += 1
+                if written == rows.shape[0]:
+                    return s + 1, -1, written
+        return n, -1, written

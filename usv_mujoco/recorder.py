@@ -9,10 +9,13 @@ columns (e.g. ``speed_setpoint``). SI units; pose of base_link in world ENU
 from __future__ import annotations
 
 import io
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
+from usv_mujoco.fastpath import SAMPLE_STATE, sample_width, write_sample
 from usv_mujoco.frames import body_velocity_rows, euler_rows
 from usv_mujoco.output import AtomicFile, atomic_write
 
@@ -112,22 +115,91 @@ def read_csv(path: Path) -> dict[str, np.ndarray]:
     return {name: data[:, i] for i, name in enumerate(header)}
 
 
+#: no probe (an empty array in a probe's place)
+NO_PROBE = np.zeros(0)
+
+
+@dataclass(frozen=True)
+class Samples:
+    """Raw log samples (rows of :func:`usv_mujoco.fastpath.write_sample`), as the columns computed from them read
+    them.
+
+    Attributes:
+        t: (m,) time [s].
+        position: (m, 3) base_link's position, world ENU [m].
+        wind: (m, 3) world wind velocity of the step before the sample (the mean before the first) [m/s].
+        probes: the (m, size) contents of each probe of the :class:`LogExtras` at every sample.
+    """
+
+    t: np.ndarray
+    position: np.ndarray
+    wind: np.ndarray
+    probes: tuple[np.ndarray, ...]
+
+
+@dataclass(frozen=True)
+class LogExtras:
+    """Columns a log adds after the thruster columns, computed from the raw samples a chunk at a time.
+
+    The compiled loops record raw samples (the state, the thrusters, the wind, and the contents of the
+    ``probes`` arrays at that moment); ``values`` turns a block of them into the columns, vectorized, so the
+    same definition serves the compiled closed loop and the step-by-step loop.
+
+    Attributes:
+        columns: the column names.
+        values: ``f(samples: Samples) -> sequence of (m,) arrays``, one per column (``samples.probes`` are this
+            object's probes).
+        probes: at most two 1-D float arrays updated in place by what they watch (an autopilot's state...).
+    """
+
+    columns: tuple[str, ...] = ()
+    values: Callable[[Samples], Sequence[np.ndarray]] | None = None
+    probes: tuple[np.ndarray, ...] = ()
+
+    def __post_init__(self) -> None:
+        if len(self.probes) > 2:
+            raise ValueError(f"a log samples at most two probe arrays, got {len(self.probes)}")
+        if self.columns and self.values is None:
+            raise ValueError(f"log columns {', '.join(self.columns)} have no values function")
+
+    def joined(self, other: LogExtras) -> LogExtras:
+        """These columns then ``other``'s (each computed from its own probes)."""
+        if not other.columns:
+            return self
+        if not self.columns:
+            return other
+        split = len(self.probes)
+
+        def values(samples: Samples) -> list[np.ndarray]:
+            mine = replace(samples, probes=samples.probes[:split])
+            theirs = replace(samples, probes=samples.probes[split:])
+            return [*self.values(mine), *other.values(theirs)]  # type: ignore[misc]
+
+        return LogExtras(self.columns + other.columns, values, self.probes + other.probes)
+
+
 class StateLog:
     """Raw samples of a single-hull Simulation, converted to :func:`log_columns` in chunks.
 
-    Appending copies time, qpos, qvel, the thruster state and extras (a few
-    slice copies, no trigonometry); :meth:`convert` computes Euler angles and
-    body-frame velocities for every row not yet converted at once, and
-    :meth:`recorder` gives the table of all converted rows.
+    A sample (:func:`usv_mujoco.fastpath.write_sample`, appended by :meth:`append` or written straight into
+    :meth:`reserve`'s rows by a compiled loop) copies the time, qpos, qvel, the thruster state, the wind and
+    the extras' probes (slice copies, no trigonometry); :meth:`convert` computes Euler angles, body-frame
+    velocities and the extra columns of every row not yet converted at once, and :meth:`to_recorder` gives
+    the table of all converted rows.
     """
 
-    def __init__(self, sim, extra_columns: tuple[str, ...] = (), capacity: int = 1024) -> None:
+    def __init__(self, sim, extras: LogExtras | None = None, capacity: int = 1024) -> None:
         self.names = sim.thrusters.names
-        self.extra_columns = tuple(extra_columns)
+        self.extras = extras or LogExtras()
+        self.extra_columns = self.extras.columns
         self.k = len(self.names)
         self.qa = sim.qpos_address
         self.va = sim.qvel_address
-        self.width = 14 + 4 * self.k + len(self.extra_columns)
+        sizes = [len(p) for p in self.extras.probes]
+        #: the two probe arrays a sample copies (empty where there is none)
+        self.probes = (*self.extras.probes, NO_PROBE, NO_PROBE)[:2]
+        self.width = sample_width(self.k, sizes)
+        self._probe_columns = np.cumsum([SAMPLE_STATE + 4 * self.k + 3, *sizes])
         self.raw = np.zeros((max(capacity, 1), self.width))
         self.n = 0
         self.table = Recorder(log_columns(self.names, self.extra_columns), max(capacity, 1))
@@ -137,23 +209,30 @@ class StateLog:
     def columns(self) -> tuple[str, ...]:
         return self.table.columns
 
-    def append(self, sim, extra: tuple[float, ...] = ()) -> None:
-        if self.n == len(self.raw):
-            self.raw = np.concatenate([self.raw, np.zeros_like(self.raw)])
-        r = self.raw[self.n]
-        r[0] = sim.data.time
-        r[1:8] = sim.data.qpos[self.qa : self.qa + 7]
-        r[8:14] = sim.data.qvel[self.va : self.va + 6]
-        r[14 : 14 + 4 * self.k] = sim.thrusters.state.ravel()
-        if extra:
-            r[14 + 4 * self.k :] = extra
+    def reserve(self, m: int) -> np.ndarray:
+        """Room for ``m`` more samples: the (m, width) rows after the last one (fill them, then :meth:`extend`)."""
+        if self.n + m > len(self.raw):
+            grown = np.zeros((max(2 * len(self.raw), self.n + m), self.width))
+            grown[: self.n] = self.raw[: self.n]
+            self.raw = grown
+        return self.raw[self.n : self.n + m]
+
+    def extend(self, m: int) -> None:
+        """The first ``m`` rows of :meth:`reserve` hold samples now."""
+        self.n += m
+
+    def append(self, sim) -> None:
+        """A sample of ``sim`` now."""
+        row = self.reserve(1)[0]
+        write_sample(row, sim.data.time, sim.data.qpos, sim.data.qvel, self.qa, self.va, sim.thrusters.state,
+                     sim.wind_world, *self.probes)  # fmt: skip
         self.n += 1
 
     def convert(self) -> np.ndarray:
         """Convert the rows appended since the last call; returns them (a view of the table)."""
         a, b = self.converted, self.n
         if len(self.table.data) < b:
-            grown = np.zeros((len(self.raw), self.width - 1))
+            grown = np.zeros((len(self.raw), len(self.table.columns)))
             grown[:a] = self.table.data[:a]
             self.table.data = grown
         raw = self.raw[a:b]
@@ -170,13 +249,19 @@ class StateLog:
         out[:, 7:10] = body
         out[:, 10:13] = raw[:, 11:14]
         k = self.k
-        ts = raw[:, 14 : 14 + 4 * k].reshape(m, 4, k)  # rows: command, angle, thrust, saturated
+        ts = raw[:, SAMPLE_STATE : SAMPLE_STATE + 4 * k].reshape(m, 4, k)  # rows: command, angle, thrust, saturated
         for i in range(k):
             out[:, 13 + 2 * i] = ts[:, 0, i]
             out[:, 14 + 2 * i] = ts[:, 2, i]
             out[:, 13 + 2 * k + 2 * i] = ts[:, 1, i]
             out[:, 14 + 2 * k + 2 * i] = ts[:, 3, i]
-        out[:, 13 + 4 * k :] = raw[:, 14 + 4 * k :]
+        if self.extra_columns and m:
+            c = self._probe_columns
+            wind = raw[:, c[0] - 3 : c[0]]
+            probes = tuple(raw[:, c[i] : c[i + 1]] for i in range(len(c) - 1))
+            values = self.extras.values(Samples(raw[:, 0], raw[:, 1:4], wind, probes))  # type: ignore[misc]
+            for j, column in enumerate(values):
+                out[:, 13 + 4 * k + j] = column
         self.converted = b
         self.table.n = b
         return out

@@ -21,11 +21,13 @@ import mujoco
 import numpy as np
 
 from usv_mujoco.errors import DivergenceError, UsvError
-from usv_mujoco.recorder import LOG_FORMAT, STATE_COLUMNS, CsvStream, Recorder, StateLog
+from usv_mujoco.recorder import LOG_FORMAT, STATE_COLUMNS, CsvStream, LogExtras, Recorder, StateLog
 from usv_mujoco.simulation import Simulation
 
 #: rows converted and appended to a streamed log at a time
 LOG_CHUNK = 4096
+#: most steps in one call of the compiled loop: a stop request and the progress line wait at most this long
+BLOCK_STEPS = 25_000
 
 
 class Controller(Protocol):
@@ -208,8 +210,7 @@ def run_simulation(
     angles: Mapping[str, float] | None = None,
     controller: Controller | None = None,
     schedule: Callable[[float], Mapping[str, float] | None] | None = None,
-    extra_columns: tuple[str, ...] = (),
-    extra_values: Callable[[float], tuple[float, ...]] | None = None,
+    log_extras: LogExtras | None = None,
     stop: StopFlag | None = None,
     progress: bool = True,
     record_every: int = 1,
@@ -225,7 +226,7 @@ def run_simulation(
         commands / angles: constant open-loop thruster commands/angles by name.
         controller: closed loop; its commands replace ``commands`` each step.
         schedule: optional ``f(t) -> commands`` for open-loop maneuvers.
-        extra_columns / extra_values: additional logged columns and their values at time t.
+        log_extras: additional logged columns, computed from the samples of their probes (:class:`LogExtras`).
         stop: a StopFlag polled every step; when set, the loop ends after the current step.
         progress: show progress on stderr (see :class:`Progress`).
         record_every: record every N-th step (and always the last one) [-].
@@ -249,46 +250,49 @@ def run_simulation(
     n_steps = int(math.floor(duration / sim.dt + 0.5))
     if not isinstance(control_every, int) or control_every < 1:
         raise UsvError(f"control_every must be an integer >= 1, got {control_every!r}")
-    log = StateLog(sim, extra_columns, n_steps // record_every + 2)
+    log = StateLog(sim, log_extras, n_steps // record_every + 2)
     writer = LogWriter(log, log_path, log_format) if log_path is not None else None
     sim.thrusters.set_commands(commands, angles)
-    ex = extra_values or (lambda t: ())
-    log.append(sim, ex(sim.time))
+    log.append(sim)
     readings: list | None = [] if sensors is not None else None
     bar = Progress(n_steps * sim.dt, enabled=progress)
     start = time.perf_counter()
     interrupted, reason, error, status = False, "completed", None, 0
     t_prev = sim.time
     resets_before = mujoco_resets(sim)
-    block = compiled_block(sim, controller, schedule, sensors, after_step, record_every, control_every)
+    period = compiled_period(controller, schedule, sensors, after_step, record_every, control_every)
 
-    def record(k: int, t_now: float) -> None:
-        """After step k: the log row when one is due (streamed in chunks), the progress."""
-        if k % record_every == 0 or k == n_steps:
-            log.append(sim, ex(t_now))
-            if writer is not None and log.n - log.converted >= LOG_CHUNK:
-                writer.flush()
+    def record(k: int, t_now: float, logged: bool = False) -> None:
+        """After step k: the log row when one is due (unless ``logged`` already), the chunks streamed, the
+        progress."""
+        if not logged and (k % record_every == 0 or k == n_steps):
+            log.append(sim)
+        if writer is not None and log.n - log.converted >= LOG_CHUNK:
+            writer.flush()
         bar.update(t_now)
 
     try:
-        if block:  # whole blocks in the compiled loop (the autopilot in it): the same trajectory and log
+        if period:  # blocks of whole control periods in the compiled loop (the autopilot, the log in it)
+            most = max(period, min(BLOCK_STEPS, LOG_CHUNK * record_every) // period * period)
             k = 0
             while k < n_steps:
                 if stop is not None and stop.requested:
                     interrupted, (reason, status) = True, stop_reason(stop)
                     break
-                n = min(block, n_steps - k)
+                n = min(most, n_steps - k)
                 if controller is not None:
-                    controller.apply(sim.time)
-                    sim.advance(n, autopilot=controller.autopilot, control_every=control_every)
+                    controller.apply(sim.time)  # the setpoints due now, constant up to the next change
+                    n = min(n, period * periods_before(controller.next_change(sim.time), sim.time, period * sim.dt))
+                    sim.advance(n, autopilot=controller.autopilot, control_every=control_every, log=log,
+                                log_every=record_every, log_phase=k % record_every)  # fmt: skip
                 else:
-                    sim.advance(n)
+                    sim.advance(n, log=log, log_every=record_every, log_phase=k % record_every)
                 k += n
                 t_now = sim.time
                 if t_now <= t_prev or (k == n and mujoco_resets(sim) > resets_before):
                     raise_mujoco_reset(sim, t_prev)
                 t_prev = t_now
-                record(k, t_now)
+                record(k, t_now, logged=k % record_every == 0)
             else:
                 sim.check_divergence()
         else:
@@ -342,12 +346,13 @@ def stop_reason(stop: StopFlag) -> tuple[str, int]:
     return f"interrupted by {stop.signal_name or 'a stop request'}", stop.exit_status or 130
 
 
-def compiled_block(sim, controller, schedule, sensors, after_step, record_every: int, control_every: int) -> int:
-    """Steps per call of the compiled loop that keep the per-step loop's trajectory and log, or 0 (step by step).
+def compiled_period(controller, schedule, sensors, after_step, record_every: int, control_every: int) -> int:
+    """The steps that calls of the compiled loop come in multiples of (keeping the step-by-step loop's
+    trajectory and log), or 0: step by step.
 
-    Open loop: a log row's worth (``record_every``). Closed loop (a :class:`SetpointSchedule` of an
-    :class:`Autopilot`, its setpoints applied before each control period): one control period, when the log
-    rows fall on period ends. Sensors, a per-step hook or a command schedule need the per-step loop.
+    Open loop: 1. Closed loop (a :class:`SetpointSchedule` of an :class:`Autopilot`, its setpoints applied
+    before each control period): a control period, when the log rows fall on period ends. Sensors, a
+    per-step hook or a command schedule need the step-by-step loop.
     """
     from usv_mujoco import fastpath
     from usv_mujoco.controllers.autopilot import Autopilot
@@ -355,10 +360,18 @@ def compiled_block(sim, controller, schedule, sensors, after_step, record_every:
     if not fastpath.HAVE_LOOP or sensors is not None or after_step is not None or schedule is not None:
         return 0
     if controller is None:
-        return record_every
-    if isinstance(getattr(controller, "autopilot", None), Autopilot) and hasattr(controller, "apply"):
+        return 1
+    if isinstance(getattr(controller, "autopilot", None), Autopilot) and hasattr(controller, "next_change"):
         return control_every if record_every % control_every == 0 else 0
     return 0
+
+
+def periods_before(t_change: float, t: float, period: float) -> int:
+    """Control periods from ``t`` [s] that all start before the setpoints change at ``t_change`` [s] (at least
+    1: the first starts at ``t``, its setpoints applied)."""
+    if not math.isfinite(t_change):
+        return sys.maxsize
+    return max(1, int(math.floor((t_change - t) / period)))
 
 
 class LogWriteError(UsvError):

@@ -60,7 +60,13 @@ def parse_waypoints(text: str) -> list[tuple[float, float]]:
 
 
 class SetpointSchedule:
-    """Time-varying setpoints fed to the Autopilot before each control step."""
+    """Time-varying setpoints fed to the Autopilot before each control step.
+
+    A step at t0 [s] is due from ``t0 - DUE_EARLY`` on (a control period starting a rounding error before
+    t0 takes it).
+    """
+
+    DUE_EARLY = 1e-6  # [s]
 
     def __init__(self, autopilot: Autopilot, speed_steps=(), heading_steps=()) -> None:
         self.autopilot = autopilot
@@ -70,16 +76,22 @@ class SetpointSchedule:
     def speed_at(self, t: float) -> float | None:
         value = None
         for t0, u in self.speed_steps:
-            if t >= t0 - 1e-6:
+            if t >= t0 - self.DUE_EARLY:
                 value = u
         return value
 
     def heading_at(self, t: float) -> float | None:
         value = None
         for t0, psi in self.heading_steps:
-            if t >= t0 - 1e-6:
+            if t >= t0 - self.DUE_EARLY:
                 value = psi
         return value
+
+    def next_change(self, t: float) -> float:
+        """The first time after ``t`` [s] from which another step is due (inf: none); the setpoints that
+        :meth:`apply` gives are the same at every time in between."""
+        due = [t0 - self.DUE_EARLY for t0, _ in (*self.speed_steps, *self.heading_steps)]
+        return min((d for d in due if d > t), default=math.inf)
 
     def apply(self, t: float) -> None:
         """Give the autopilot the setpoints due at ``t`` [s]."""

@@ -51,6 +51,7 @@ from usv_mujoco.model import VesselModel, load_vessel
 
 if TYPE_CHECKING:
     from usv_mujoco.controllers.autopilot import Autopilot
+    from usv_mujoco.recorder import StateLog
 
 __all__ = ["FORCE_TERMS", "Environment", "InitialState", "Simulation", "State", "wave_field_for"]
 
@@ -62,6 +63,9 @@ BAD_VALUE_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQVEL,
     mujoco.mjtWarning.mjWARN_BADQACC,
 )
+#: the compiled closed loop's log arguments when it logs nothing: no rows, no probe
+NO_ROWS = np.zeros((0, 1))
+NO_PROBE = np.zeros(0)
 
 
 @dataclass(frozen=True)
@@ -227,6 +231,7 @@ class Simulation:
         )
         self._laws = jit.buffer(self.laws)
         self._dt = float(self.model.opt.timestep)
+        fastpath.still_wind_into(self._laws, self.wind_world)  # the wind before the first step: the mean
 
     def reset(self, initial: InitialState | None = None) -> None:
         """Back to t = 0 at ``initial`` (default: the constructor's, at hydrostatic equilibrium)."""
@@ -330,7 +335,8 @@ class Simulation:
         if self._bad_value_warnings[2].number:  # MuJoCo reset the state (a huge acceleration)
             self.check_divergence()
 
-    def advance(self, n_steps: int, autopilot: Autopilot | None = None, control_every: int = 1) -> None:
+    def advance(self, n_steps: int, autopilot: Autopilot | None = None, control_every: int = 1,
+                log: StateLog | None = None, log_every: int = 1, log_phase: int = 0) -> None:  # fmt: skip
         """``n_steps`` steps with the current commands/angles, or driven by ``autopilot``.
 
         Same trajectory as calling :meth:`step` ``n_steps`` times; compiled, the loop
@@ -341,9 +347,24 @@ class Simulation:
         state (:meth:`planar_state`) and sets its thrusters' commands, its setpoints as they are at the
         call; compiled, the autopilot runs inside the loop too (the same trajectory as calling
         ``autopilot.commands`` and :meth:`step`). Its :attr:`~Autopilot.last` record is the last period's.
+
+        With a ``log`` (:class:`usv_mujoco.recorder.StateLog`) a sample is appended after each step
+        s = 1 … ``n_steps`` of this call with (``log_phase`` + s) % ``log_every`` == 0: the same samples as
+        ``log.append(sim)`` after those steps (compiled, written by the loop itself).
         """
+        if log is not None and (isinstance(log_every, bool) or not isinstance(log_every, int) or log_every < 1):
+            raise UsvError(f"advance: log_every must be an integer >= 1 (steps), got {log_every!r}")
         if autopilot is not None:
-            self._advance_closed_loop(n_steps, autopilot, control_every)
+            self._advance_closed_loop(n_steps, autopilot, control_every, log, log_every, log_phase)
+            return
+        if log is not None:  # open loop: compiled between the samples
+            s = 0
+            while s < n_steps:
+                k = min(n_steps - s, log_every - (log_phase + s) % log_every)
+                self.advance(k)
+                s += k
+                if (log_phase + s) % log_every == 0:
+                    log.append(self)
             return
         if not fastpath.HAVE_LOOP:
             for _ in range(n_steps):
@@ -363,7 +384,8 @@ class Simulation:
             if code >= 0 or self._bad_value_warnings[2].number:
                 self.check_divergence()
 
-    def _advance_closed_loop(self, n_steps: int, autopilot: Autopilot, control_every: int) -> None:
+    def _advance_closed_loop(self, n_steps: int, autopilot: Autopilot, control_every: int, log: StateLog | None,
+                             log_every: int, log_phase: int) -> None:  # fmt: skip
         from usv_mujoco.controllers.autopilot import Autopilot
 
         if not isinstance(autopilot, Autopilot):
@@ -375,24 +397,34 @@ class Simulation:
                 if s % control_every == 0:
                     self.thrusters.set_commands(autopilot.commands(*self.planar_state()), None)
                 self.step()
+                if log is not None and (log_phase + s + 1) % log_every == 0:
+                    log.append(self)
             return
         port = self.thrusters.index[autopilot.port_thruster]
         starboard = self.thrusters.index[autopilot.starboard_thruster]
         setpoints = autopilot.setpoint_arguments()  # one read of them for the whole call
         autopilot.check_time(self.time)
-        done = 0
+        if log is not None:
+            rows = log.reserve((log_phase + n_steps) // log_every - log_phase // log_every)
+            probes = log.probes
+        else:
+            rows, log_every, probes = NO_ROWS, 0, (NO_PROBE, NO_PROBE)
+        done = written = 0
         while done < n_steps:
             if self._ks.nidx[0] >= fastpath.NORMAL_BATCH:
                 self._ks.refill((self.gust_rng,), self.wind.gust_gain)
             self._ks.clock[0] = self.data.time
-            k, code = fastpath.advance_closed_loop(
+            k, code, w = fastpath.advance_closed_loop(
                 fastpath.MJ_STEP_ADDRESS, n_steps - done, control_every, done % control_every, self.model._address,
                 self.data._address, self._dt, self._laws, self._qpos, self._qvel, self._xfrc, self._qadr,
                 self._vadr, self._bodies, *self._ks.arrays(), autopilot.compiled_law, autopilot.state, *setpoints,
-                port, starboard,
+                port, starboard, rows[written:], log_every, log_phase + done, *probes,
             )  # fmt: skip
             done += k
+            written += w
             self.steps += k
+            if log is not None:
+                log.extend(w)
             if code == -3:
                 autopilot.record_period()  # raises: a loop overflowed
             if code >= 0 or self._bad_value_warnings[2].number:

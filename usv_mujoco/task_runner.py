@@ -79,6 +79,10 @@ class TaskMonitor:
     """Scores the vessel after every physics step (``after_step``) and gives the log's task columns."""
 
     def __init__(self, info: TaskInfo) -> None:
+        import numpy as np
+
+        from usv_mujoco.recorder import LogExtras
+
         self.info = info
         self.keeper = ScoreKeeper(info.goals_enu, info.kind, info.head_error)
         n = len(info.goals_enu)
@@ -86,6 +90,11 @@ class TaskMonitor:
         self.columns = ("task_state", *names, "score")
         self.errors = [math.nan] * n
         self.state = "initial"
+        #: the task columns now (what a log row samples): state index, pose errors, score
+        self.probe = np.zeros(len(self.columns))
+        self._sample()
+        #: the log's task columns, sampled from :attr:`probe`
+        self.log_extras = LogExtras(self.columns, lambda samples: list(samples.probes[0].T), (self.probe,))
 
     def after_step(self, sim) -> None:
         t, x, y, yaw, *_ = sim.planar_state()
@@ -94,9 +103,10 @@ class TaskMonitor:
             self.errors = self.keeper.update(x, y, yaw)
         else:
             self.errors = self.keeper.errors(x, y, yaw)
+        self._sample()
 
-    def values(self, t: float) -> tuple[float, ...]:
-        return (float(STATES.index(self.state)), *self.errors, self.keeper.score)
+    def _sample(self) -> None:
+        self.probe[:] = (float(STATES.index(self.state)), *self.errors, self.keeper.score)
 
 
 class SensorController:
@@ -304,7 +314,7 @@ def run_task(task: str | Path | TaskSpec, run: int = 0, controller: Callable | s
         function, label = controller, getattr(controller, "__name__", type(controller).__name__)
     monitor = TaskMonitor(info)
     prepared = replace(prepared, controller=SensorController(function, suite, info, label),
-                       extra_columns=monitor.columns, extra_values=monitor.values,
+                       log_extras=monitor.log_extras,
                        control_every=max(1, int(round(CONTROL_PERIOD / sim.dt))), report=None)  # fmt: skip
     prepared.scenario = replace(prepared.scenario, control_period=prepared.control_every * sim.dt)
     result = prepared.run(stop=stop, progress=progress, log_path=log_path, sensors=suite,

@@ -129,6 +129,14 @@ def elevation_at_points(waves_buffer, xs, ys, t, out):
         out[i] = ramped_elevation(waves, ramp, xs[i], ys[i], t)
 
 
+@compiled
+def elevation_along(waves_buffer, xs, ys, ts, out):
+    """η at each (xs[i], ys[i], ts[i]) [m, m, s] into ``out`` [m]: along a track (wave record as a buffer)."""
+    waves = waves_buffer.view(WAVE_LAW)[0]
+    for i in range(xs.shape[0]):
+        out[i] = wave_elevation(waves, xs[i], ys[i], ts[i])
+
+
 def calm_law() -> np.ndarray:
     """The wave record of flat water (no component)."""
     return record(WAVE_LAW)
@@ -173,8 +181,8 @@ class WaveField:
         """Start-up factor 1 - e^(-(t - t_start)/τ) (0 before the start) [-]."""
         return ramp_at(self._buffer, float(t))
 
-    def elevation(self, x, y, t: float):
-        """Water height η [m] at world (x, y) [m], time t [s]; x, y scalars or arrays."""
+    def elevation(self, x, y, t):
+        """Water height η [m] at world (x, y) [m], time t [s]; x, y (and t) scalars or arrays."""
         return elevation_of(self._buffer, x, y, t)
 
     @property
@@ -183,8 +191,14 @@ class WaveField:
         return float(np.sum(self.amplitudes**2) / 2)
 
 
-def elevation_of(waves_buffer: np.ndarray, x, y, t: float):
-    """η [m] of a wave record given as :func:`usv_mujoco.jit.buffer` at world (x, y) [m] (scalars or arrays), t [s]."""
+def elevation_of(waves_buffer: np.ndarray, x, y, t):
+    """η [m] of a wave record given as :func:`usv_mujoco.jit.buffer` at world (x, y) [m] and time t [s]: scalars,
+    or arrays (x, y at one time, or x, y and t along a track)."""
+    if np.ndim(t) > 0:
+        xb, yb, tb = (np.ascontiguousarray(a, dtype=float).ravel() for a in np.broadcast_arrays(x, y, t))
+        out = np.empty(xb.size)
+        elevation_along(waves_buffer, xb, yb, tb, out)
+        return out.reshape(np.broadcast(x, y, t).shape)
     if np.ndim(x) == 0 and np.ndim(y) == 0:
         return elevation_at(waves_buffer, float(x), float(y), float(t))
     xb, yb = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
@@ -196,6 +210,6 @@ def elevation_of(waves_buffer: np.ndarray, x, y, t: float):
 _CALM = buffer(calm_law())
 
 
-def calm_elevation(x, y, t: float):
+def calm_elevation(x, y, t):
     """Flat water (η = 0)."""
     return elevation_of(_CALM, x, y, t)
