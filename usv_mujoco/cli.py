@@ -12,6 +12,7 @@ import math
 import sys
 import tempfile
 from collections.abc import Sequence
+from contextlib import ExitStack
 from pathlib import Path
 
 from usv_mujoco.errors import UsvError
@@ -193,10 +194,24 @@ def check_builtin() -> int:
 # ---------------------------------------------------------------- run
 def cmd_run(args) -> int:
     """``usv-mujoco run``: flags (and ``--config``) → a Scenario → the library; nothing written on bad input."""
-    from usv_mujoco.experiment import prepare
-    from usv_mujoco.runner import StopFlag
+    from usv_mujoco.experiment import prepare  # noqa: F401 - imported before the helper forks (it shares them)
+    from usv_mujoco.plot_helper import PlotHelper
 
     scenario = scenario_from_args(args)
+    with ExitStack() as on_exit:
+        # a second core draws part of the plots; it loads matplotlib while the run goes
+        helper = None if args.no_plots else PlotHelper.start()
+        if helper is not None:
+            on_exit.enter_context(helper)
+        return run_scenario(args, scenario, helper)
+
+
+def run_scenario(args, scenario, helper) -> int:
+    """``run`` of a Scenario: prepare, run, write the outputs (``helper``: see cmd_run)."""
+    from usv_mujoco.experiment import prepare
+    from usv_mujoco.plot_helper import import_in_background
+    from usv_mujoco.runner import StopFlag
+
     try:
         prepared = prepare(scenario)
     except UsvError as exc:
@@ -209,6 +224,8 @@ def cmd_run(args) -> int:
     # later ones never cut a write short: they skip the plots not yet drawn.
     with StopFlag() as stop:
         with output_folder(out):  # log.csv could not be written (its temporary file is gone): no empty folder
+            if helper is not None:
+                import_in_background()  # matplotlib for this process's share of the plots, beside the loop
             result = prepared.run(stop=stop, progress=not args.no_progress, log_path=out / "log.csv")
         write_run_outputs(result, out)
         rec = result.recorder
@@ -216,7 +233,7 @@ def cmd_run(args) -> int:
             write_run_bag(result, out / "rosbag")
         plots = not args.no_plots and rec.n > 1
         if plots:
-            write_plots(result, out, stop)
+            write_plots(result, out, stop, helper)
         if args.video and not stop.repeated and rec.n > 1:
             from usv_mujoco.render_cli import write_video
 

@@ -122,7 +122,12 @@ def cmd_compare(args) -> int:
     out = check_out_dir(args.out)
     metrics: dict[str, Any] = {"model": str(args.model), "form": args.form, "maneuvers": {}}
     interrupted = False
-    with StopFlag() as stop, output_folder(out):
+    from contextlib import nullcontext
+
+    from usv_mujoco.plot_helper import PlotHelper
+
+    helper = PlotHelper.start()  # draws each maneuver's plot while the next one runs
+    with StopFlag() as stop, output_folder(out), helper or nullcontext():
         for m in maneuvers:
             duration = args.duration or DEFAULT_DURATION.get(m, 60.0)
             pair = run_pair(
@@ -150,7 +155,8 @@ def cmd_compare(args) -> int:
                 else:
                     metrics["maneuvers"][m]["fossen3dof_step_size_sensitivity"] = sensitivity
             if pair.mujoco.n > 1 and not stop.repeated:
-                plot_comparison(pair.mujoco, pair.fossen, m, folder)
+                if helper is None or not helper.submit(plot_comparison, pair.mujoco, pair.fossen, m, folder):
+                    plot_comparison(pair.mujoco, pair.fossen, m, folder)
             elif stop.repeated:
                 info(f"comparison plot skipped (interrupted again); the logs are complete in {folder}")
             if stop.requested:
@@ -160,6 +166,11 @@ def cmd_compare(args) -> int:
                 interrupted = True
                 metrics["not_run"] = maneuvers[maneuvers.index(m) + 1 :]
                 break
+        if helper is not None and helper.pending:  # the plots it has not drawn yet; a failed helper's: here
+            for function, args_, kwargs in helper.wait(lambda: stop.repeated):
+                function(*args_, **kwargs, should_stop=lambda: stop.repeated)
+            if stop.repeated:
+                info(f"comparison plots not drawn yet skipped (interrupted again); the logs are complete in {out}")
         metrics["interrupted"] = interrupted
         write_json(out / "metrics.json", metrics)  # out exists: output_folder made it
     if args.json:

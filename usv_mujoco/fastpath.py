@@ -370,7 +370,7 @@ if HAVE_LOOP:
 
         return sig, codegen
 
-    @numba.njit(cache=jit.CACHE_DIR is not None)
+    @numba.njit(cache=jit.CACHE_DIR is not None, nogil=True)
     def advance(mj_step, n, m_addr, d_addr, dt, laws, qpos, qvel, xfrc, qadr, vadr, bodies, ts, gust, normals, nidx,
                 terms, total, acc, wind, clock):  # fmt: skip
         """Up to ``n`` steps; returns (steps done, code): code -1 done, -2 normals needed, k >= 0 vessel k diverged.
@@ -398,7 +398,7 @@ if HAVE_LOOP:
     from usv_mujoco.controllers.autopilot import AP_PORT_CMD, AP_STBD_CMD, AUTOPILOT_LAW, autopilot_step
     from usv_mujoco.forces.thrusters import S_COMMAND, S_SATURATED
 
-    @numba.njit(cache=jit.CACHE_DIR is not None)
+    @numba.njit(cache=jit.CACHE_DIR is not None, nogil=True)
     def advance_closed_loop(mj_step, n, every, phase, m_addr, d_addr, dt, laws, qpos, qvel, xfrc, qadr, vadr, bodies,
                             ts, gust, normals, nidx, terms, total, acc, wind, clock, pilot, ap_state, waypoints,
                             guidance, guided, speed_sp, heading_sp, port, starboard, rows, log_every, log_phase,

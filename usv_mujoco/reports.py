@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -70,8 +71,12 @@ def run_summary(rec: Recorder, thruster_names: tuple[str, ...]) -> dict[str, Any
     return out
 
 
-def plot_comparison(a: Recorder, b: Recorder, maneuver: str, out_dir: Path) -> Path:
-    """``comparison.png``: the MuJoCo log ``a`` against the 3-DOF log ``b`` of one maneuver."""
+def plot_comparison(a: Recorder, b: Recorder, maneuver: str, out_dir: Path,
+                    should_stop: Callable[[], bool] | None = None) -> Path | None:  # fmt: skip
+    """``comparison.png``: the MuJoCo log ``a`` against the 3-DOF log ``b`` of one maneuver (None, nothing
+    drawn, when ``should_stop()`` is true: a later signal)."""
+    if should_stop is not None and should_stop():
+        return None
     import matplotlib
 
     matplotlib.use("Agg")

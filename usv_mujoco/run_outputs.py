@@ -28,20 +28,40 @@ def write_run_outputs(result, out: Path) -> None:
         raise UsvError(f"cannot write the results in {out}: {exc.strerror or exc}") from None
 
 
-def write_plots(result, out: Path, stop) -> None:
-    """The run's PNG plots; a signal while they are drawn skips the rest (the log is already written)."""
-    from usv_mujoco.run_plots import RunContext, plot_run
+#: the run figures a :class:`~usv_mujoco.plot_helper.PlotHelper` draws (about half of the drawing; the main
+#: process draws the others, the scope and the sensors)
+HELPER_FIGURES = ("track.png", "speeds.png", "attitude.png")
+
+
+def write_plots(result, out: Path, stop, helper=None) -> None:
+    """The run's PNG plots, part of them by ``helper`` (a :class:`usv_mujoco.plot_helper.PlotHelper`) when
+    given; a signal while they are drawn skips the rest (the log is already written)."""
+    from usv_mujoco.run_plots import FIGURES, RunContext, plot_run
 
     rec = result.recorder
+    names = result.simulation.thrusters.names
     try:
         context = RunContext.of(result)
-        plot_run(rec, result.simulation.thrusters.names, out, context, should_stop=lambda: stop.repeated)
-        if result.report is not None and not stop.repeated:
+        shared = helper is not None and not stop.repeated and helper.submit(plot_run, rec, names, out, context,
+                                                                            figures=HELPER_FIGURES)  # fmt: skip
+
+        def skip() -> bool:
+            """A later signal came: skip the figures not started, here and in the helper."""
+            if stop.repeated and shared:
+                helper.cancel.set()
+            return stop.repeated
+
+        own = [f for f in FIGURES if not (shared and f in HELPER_FIGURES)]
+        plot_run(rec, names, out, context, should_stop=skip, figures=own)
+        if result.report is not None and not skip():
             result.report.plot(rec, out, context)
-        if result.readings and not stop.repeated:
+        if result.readings and not skip():
             from usv_mujoco.sensor_log import plot_sensors
 
             plot_sensors(result.readings, out)
+        if shared:
+            for function, args, kwargs in helper.wait(skip):  # what a failed helper did not draw: here
+                function(*args, **kwargs, should_stop=skip)
     except OSError as exc:
         raise UsvError(f"cannot write the plots in {out}: {exc.strerror or exc}") from None
     if stop.repeated:

@@ -189,10 +189,13 @@ def finish_rows(axes, xlabel: str = "t [s]") -> None:
 FIGURES = ("track.png", "speeds.png", "attitude.png", "thrust.png", "environment.png")
 
 
-def _figures(rec, thruster_names, context, should_stop):
-    """(file name, Figure) one at a time; ``should_stop`` is asked before each (True: the rest are skipped)."""
+def _figures(rec, thruster_names, context, should_stop, figures=FIGURES):
+    """(file name, Figure) of ``figures`` one at a time; ``should_stop`` is asked before each (True: the rest
+    are skipped)."""
     makers = dict(zip(FIGURES, (_track, _speeds, _attitude, _thrust, _environment)))
     for name, make in makers.items():
+        if name not in figures:
+            continue
         if should_stop():
             return
         fig = make(rec, list(thruster_names), context or RunContext())
@@ -206,10 +209,15 @@ def run_figures(rec, thruster_names: Sequence[str], context: RunContext | None =
 
 
 def plot_run(rec, thruster_names: Sequence[str], out_dir: Path, context: RunContext | None = None,
-             should_stop: Callable[[], bool] = lambda: False) -> list[Path]:  # fmt: skip
-    """Write the run's PNGs in ``out_dir`` (through the one output writer, one figure at a time); the paths."""
+             should_stop: Callable[[], bool] = lambda: False,
+             figures: Sequence[str] = FIGURES) -> list[Path]:  # fmt: skip
+    """Write the run's PNGs (those of ``figures`` that it has) in ``out_dir``, through the one output writer,
+    one figure at a time; the paths."""
+    unknown = set(figures) - set(FIGURES)
+    if unknown:
+        raise ValueError(f"no run figure {', '.join(sorted(unknown))}; there are {', '.join(FIGURES)}")
     return [output.save_figure(fig, out_dir / name, dpi=90)
-            for name, fig in _figures(rec, thruster_names, context, should_stop)]  # fmt: skip
+            for name, fig in _figures(rec, thruster_names, context, should_stop, figures)]  # fmt: skip
 
 
 def _track(rec, names, context: RunContext):

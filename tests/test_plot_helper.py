@@ -1,0 +1,109 @@
+"""The plot helper: a forked process draws part of a run's figures. The files are the ones the main process
+draws alone, a helper that dies or fails costs nothing but time, and a second signal still skips the rest."""
+
+from __future__ import annotations
+
+import os
+import signal
+import time
+from pathlib import Path
+
+import pytest
+
+import usv_mujoco as usv
+from usv_mujoco import cli
+from usv_mujoco.plot_helper import PlotHelper
+from usv_mujoco.run_outputs import HELPER_FIGURES, write_plots
+from usv_mujoco.run_plots import RunContext, plot_run
+
+pytestmark = pytest.mark.skipif((os.cpu_count() or 1) < 2 or os.name != "posix",
+                                reason="the helper runs on Linux with two CPUs")  # fmt: skip
+
+ARGS = ["run", "--speed", "1.5", "--duration", "8", "--wind", "5,45,1,2", "--waves", "5,0.3", "--no-progress"]
+
+
+class Flag:
+    repeated = False
+
+
+@pytest.fixture(scope="module")
+def result():
+    env = usv.EnvironmentSpec(wind=usv.WindSpec(speed=5.0, direction_deg=45.0, gust_gain=1.0),
+                              waves=usv.WavesSpec(period=5.0, gain=0.3))  # fmt: skip
+    return usv.run(usv.Scenario(duration=8.0, environment=env, drive=usv.Drive(speed=1.5)))
+
+
+def pngs(folder: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(folder.glob("*.png"))}
+
+
+def test_the_helper_draws_the_figures_the_main_process_draws_alone(tmp_path: Path, monkeypatch):
+    with PlotHelper.start() as helper:
+        assert helper is not None and helper.process.is_alive()
+    assert not helper.process.is_alive()  # closed on leaving
+    cli.main([*ARGS, "--out", str(tmp_path / "helped")])
+    monkeypatch.setenv("USV_MUJOCO_PLOT_HELPER", "0")
+    assert PlotHelper.start() is None
+    cli.main([*ARGS, "--out", str(tmp_path / "alone")])
+    helped, alone = pngs(tmp_path / "helped"), pngs(tmp_path / "alone")
+    assert set(helped) == set(alone) >= {"track.png", "speeds.png", "attitude.png", "thrust.png", "scope.png"}
+    assert helped == alone  # byte for byte
+    assert not list(tmp_path.rglob(".*.tmp"))
+
+
+def test_a_dead_helper_costs_no_figure(result, tmp_path: Path):
+    helper = PlotHelper.start()
+    os.kill(helper.process.pid, signal.SIGKILL)  # dead before the plots
+    helper.process.join(timeout=10)
+    with helper:
+        write_plots(result, tmp_path, Flag(), helper)
+    assert set(HELPER_FIGURES) <= set(pngs(tmp_path))  # drawn by the main process instead
+    from usv_mujoco.recorder import Recorder
+
+    small = Recorder(result.recorder.columns, 10)  # a log that fits in the pipe's buffer
+    small.data[:] = result.recorder.rows[:10]
+    small.n = 10
+    with PlotHelper.start() as helper:  # dies with the log in hand, before drawing it
+        os.kill(helper.process.pid, signal.SIGSTOP)
+        job = (small, result.simulation.thrusters.names, tmp_path, RunContext())
+        assert helper.submit(plot_run, *job, figures=HELPER_FIGURES)
+        assert helper.submit(plot_run, *job, figures=("thrust.png",))
+        os.kill(helper.process.pid, signal.SIGKILL)
+        assert helper.wait(lambda: False) == [(plot_run, job, {"figures": HELPER_FIGURES}),
+                                              (plot_run, job, {"figures": ("thrust.png",)})]  # fmt: skip
+
+
+def test_a_failing_helper_reports_and_the_main_process_draws_its_figures(result, tmp_path: Path):
+    with PlotHelper.start() as helper:
+        names = result.simulation.thrusters.names
+        gone = (result.recorder, names, tmp_path / "gone", RunContext())
+        assert helper.submit(plot_run, *gone, figures=HELPER_FIGURES)
+        assert helper.submit(plot_run, result.recorder, names, tmp_path, RunContext(), figures=("speeds.png",))
+        # it could not write the first job's figures (the main process will try), and it ran the next job
+        assert helper.wait(lambda: False) == [(plot_run, gone, {"figures": HELPER_FIGURES})]
+        assert helper.process.is_alive()
+    assert set(pngs(tmp_path)) == {"speeds.png"}
+
+
+def test_a_later_signal_skips_the_helpers_figures_not_started(result, tmp_path: Path):
+    flag = Flag()
+    flag.repeated = True
+    with PlotHelper.start() as helper:
+        write_plots(result, tmp_path, flag, helper)  # the second signal came before the plots
+        assert helper.pending == []
+        helper.cancel.set()
+        assert helper.submit(plot_run, result.recorder, result.simulation.thrusters.names, tmp_path, RunContext(),
+                             figures=HELPER_FIGURES)  # fmt: skip
+        assert helper.wait(lambda: True) == []
+    assert pngs(tmp_path) == {}
+
+
+def test_the_helper_leaves_signals_to_the_main_process_and_ends_with_it(tmp_path: Path):
+    with PlotHelper.start() as helper:
+        time.sleep(0.5)  # its handlers are set as it starts
+        os.kill(helper.process.pid, signal.SIGINT)
+        time.sleep(0.2)
+        assert helper.process.is_alive()  # SIGINT (Ctrl-C reaches the whole process group) is ignored
+        helper.connection.close()  # the main process is gone: its end of the pipe closes
+        helper.process.join(timeout=10)
+        assert not helper.process.is_alive() and helper.process.exitcode == 0
