@@ -179,6 +179,7 @@ def test_periods_before_a_setpoint_change_all_start_before_it():
                                 [(0.0, 1.0), (6.05, 1.6)], [(3.0, 0.5)])  # fmt: skip
     assert schedule.next_change(0.0) == pytest.approx(3.0 - 1e-6)
     assert schedule.next_change(3.0) == pytest.approx(6.05 - 1e-6)
+    assert schedule.next_change(3.0 - 1e-6) == pytest.approx(6.05 - 1e-6)  # due from then on: applied, not next
     assert schedule.next_change(6.05) == math.inf
     period = 0.02
     for t in (0.0, 2.96, 2.98, 3.0, 5.0, 6.0, 6.04):
@@ -196,3 +197,25 @@ def test_log_extras_refuse_what_a_sample_cannot_hold():
         LogExtras(("a",), lambda s: [s.t], (np.zeros(1),) * 3)
     with pytest.raises(ValueError, match="have no values function"):
         LogExtras(("a",))
+
+
+def test_the_autopilot_log_columns_of_its_sampled_states():
+    """Autopilot.logged: the setpoints the last period used (NaN before the first), the cross-track error
+    (NaN before the first period and once the last waypoint is reached) and the active waypoint."""
+    from usv_mujoco.controllers.autopilot import AP_HAS_T_PREV, AP_HEADING_USED, AP_SPEED_USED
+    from usv_mujoco.controllers.los import LOS_CROSS_TRACK, LOS_INDEX, LOS_STATE_SIZE
+
+    pilot = Autopilot.from_params(Simulation("wamv").params, np.zeros(3), waypoints=[(10.0, 0.0), (10.0, 10.0)])
+    states = np.zeros((4, len(pilot.state)))
+    states[1:, AP_HAS_T_PREV] = 1.0
+    states[:, AP_SPEED_USED] = [9.0, 1.2, 0.8, 0.0]
+    states[:, AP_HEADING_USED] = [9.0, 0.3, 1.5, 1.5]
+    guidance = np.zeros((4, LOS_STATE_SIZE))
+    guidance[:, LOS_INDEX] = [0, 0, 1, 2]  # 2: past the last of the two waypoints
+    guidance[:, LOS_CROSS_TRACK] = [5.0, 0.7, -0.2, 0.1]
+    speed, heading, cross, waypoint = pilot.logged(states, guidance)
+    np.testing.assert_array_equal(speed, [np.nan, 1.2, 0.8, 0.0])
+    np.testing.assert_array_equal(heading, [np.nan, 0.3, 1.5, 1.5])
+    np.testing.assert_array_equal(cross, [np.nan, 0.7, -0.2, np.nan])
+    np.testing.assert_array_equal(waypoint, [0, 0, 1, 2])
+    assert len(pilot.logged(states)) == 2 == len(Autopilot.LOGGED)

@@ -70,3 +70,31 @@ def test_a_stopped_run_commits_every_row_recorded(tmp_path: Path, monkeypatch):
     assert len(log["t"]) == n and 2 * 10 < n < 2500  # stopped mid-run, several whole chunks streamed before
     assert sim.steps == n - 1 and log["t"][-1] == pytest.approx((n - 1) * sim.dt)  # the initial row, a row a step
     assert np.allclose(log["u"], result.recorder.column("u"), rtol=1e-9, atol=1e-12)
+
+
+def test_a_raw_sample_holds_the_state_thrusters_wind_and_probes_in_their_places():
+    """fastpath.write_sample's layout, which StateLog.convert and the compiled loop share: read back slot by
+    slot against the simulation."""
+    from usv_mujoco import fastpath
+    from usv_mujoco.forces.wind import WindParams
+    from usv_mujoco.recorder import LogExtras
+    from usv_mujoco.simulation import Environment
+
+    sim = Simulation("wamv", Environment(wind=WindParams(speed=4.0, direction=0.7, gust_gain=1.0, gust_tau=2.0)))
+    sim.step({"left": 0.3, "right": -0.2})
+    sim.advance(7)
+    a, b = np.array([1.5, 2.5]), np.array([-3.0])
+    log = StateLog(sim, LogExtras(("p",), lambda s: [s.probes[0][:, 1] + s.probes[1][:, 0]], (a, b)))
+    log.append(sim)
+    row = log.raw[0]
+    assert log.width == fastpath.sample_width(2, (2, 1)) == len(row)
+    k = fastpath.SAMPLE_STATE
+    assert row[0] == sim.data.time and np.array_equal(row[1:8], sim.data.qpos[:7])
+    assert np.array_equal(row[8:14], sim.data.qvel[:6])
+    assert np.array_equal(row[k : k + 8], sim.thrusters.state.ravel())  # command, angle, thrust, saturated rows
+    assert np.array_equal(row[k + 8 : k + 11], sim.wind_world) and np.hypot(*row[k + 8 : k + 10]) > 2.0
+    assert np.array_equal(row[k + 11 :], [1.5, 2.5, -3.0])
+    rec = log.to_recorder()
+    assert rec.column("p")[0] == -0.5  # the extras read their own probes
+    assert rec.column("cmd_left")[0] == sim.thrusters.state[0, 0] and rec.column("sat_right")[0] == 0.0
+    assert rec.column("u")[0] == pytest.approx(sim.planar_state()[4], abs=1e-12)

@@ -107,3 +107,20 @@ def test_the_helper_leaves_signals_to_the_main_process_and_ends_with_it(tmp_path
         helper.connection.close()  # the main process is gone: its end of the pipe closes
         helper.process.join(timeout=10)
         assert not helper.process.is_alive() and helper.process.exitcode == 0
+
+
+def test_a_stuck_helper_is_ended_and_its_jobs_come_back(result, tmp_path: Path, monkeypatch):
+    from usv_mujoco import plot_helper
+    from usv_mujoco.recorder import Recorder
+
+    monkeypatch.setattr(plot_helper, "STUCK", 0.5)
+    small = Recorder(result.recorder.columns, 10)  # a log that fits in the pipe's buffer
+    small.data[:] = result.recorder.rows[:10]
+    small.n = 10
+    with PlotHelper.start() as helper:
+        os.kill(helper.process.pid, signal.SIGSTOP)  # hung: it never answers
+        job = (small, result.simulation.thrusters.names, tmp_path, RunContext())
+        assert helper.submit(plot_run, *job, figures=("speeds.png",))
+        started = time.monotonic()
+        assert helper.wait(lambda: False) == [(plot_run, job, {"figures": ("speeds.png",)})]
+        assert time.monotonic() - started < 10 and not helper.process.is_alive()

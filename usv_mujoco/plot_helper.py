@@ -14,9 +14,10 @@ cores are all taken). The main process stays in charge:
 - **signals**: the helper ignores SIGINT/SIGTERM; the main process's
   :class:`~usv_mujoco.runner.StopFlag` decides, and a second signal (its
   ``repeated``) tells the helper to skip the figures it has not started;
-- **failures**: if the helper dies or fails in any way, the main process
-  draws the figures it did not finish itself (an error writing them, e.g. a
-  full disk, is reported by that drawing);
+- **failures**: if the helper dies, fails in any way or is stuck on one job
+  for :data:`STUCK` seconds, the main process draws the figures it did not
+  finish itself (an error writing them, e.g. a full disk, is reported by that
+  drawing);
 - **exit**: :meth:`PlotHelper.close` ends the helper (a context manager does it
   on every path).
 """
@@ -27,12 +28,16 @@ import os
 import signal
 import sys
 import threading
+import time
 from collections.abc import Callable
 
 __all__ = ["PlotHelper", "import_in_background"]
 
 #: seconds the main process waits between looks at its stop flag while the helper draws
 POLL = 0.02
+#: seconds after which a helper still busy with one job counts as failed (stuck): it is ended, and the main
+#: process runs what it had left
+STUCK = 120.0
 
 
 class PlotHelper:
@@ -87,12 +92,16 @@ class PlotHelper:
         jobs, self.pending = self.pending, []
         redo = []
         for k, job in enumerate(jobs):
+            since = time.monotonic()
             try:
                 while not self.connection.poll(POLL):  # a dead helper's end reads as EOF: poll is true
                     if stop_requested():
                         self.cancel.set()
+                    if time.monotonic() - since > STUCK:
+                        self.close()
+                        raise EOFError
                 status = self.connection.recv()
-            except (OSError, EOFError):  # it died: this job and the rest are not done
+            except (OSError, EOFError):  # it died (or hung): this job and the rest are not done
                 return [] if stop_requested() else [*redo, *jobs[k:]]
             if status != "ok":
                 redo.append(job)
@@ -106,7 +115,7 @@ class PlotHelper:
             pass
         if self.process.is_alive():
             self.process.terminate()  # SIGTERM: its handler discards a half-written figure
-        self.process.join(timeout=5)
+        self.process.join(timeout=2)
         if self.process.is_alive():
             self.process.kill()
             self.process.join(timeout=5)
