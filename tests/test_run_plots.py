@@ -219,3 +219,28 @@ def test_the_fixed_margins_keep_every_label_in_the_figure_and_apart(tmp_path, mo
     reports.plot_comparison(busy.recorder, long_run.recorder, "two runs", tmp_path)
     for fig, name in zip(captured, ("scope.png", "comparison.png")):
         assert_laid_out(fig, name)
+
+
+def test_a_long_series_is_drawn_through_its_envelope_every_peak_in_place():
+    """envelope: far fewer points, the same extremes at the same times, in time order; short series and
+    series with gaps drawn whole."""
+    from usv_mujoco.run_plots import SERIES_POINTS, envelope
+
+    t = np.arange(150_001) * 0.004
+    rng = np.random.default_rng(1)
+    y = np.sin(2 * np.pi * t / 5.0) + 0.1 * rng.standard_normal(t.size)
+    y[77_777] = 9.0  # a one-sample spike
+    te, ye = envelope(t, y)
+    assert len(te) <= SERIES_POINTS + 4 and np.all(np.diff(te) > 0)
+    assert te[0] == t[0] and te[-1] == t[-1]
+    assert ye.max() == 9.0 and te[np.argmax(ye)] == t[77_777] and ye.min() == y.min()
+    k = np.searchsorted(t, te)
+    assert np.array_equal(y[k], ye)  # only samples of the series, none made up
+    for a in range(0, t.size - 3000, 3000):  # each stretch keeps its own low and high
+        inside = (te >= t[a]) & (te <= t[a + 2999])
+        assert ye[inside].max() >= y[a + 200 : a + 2800].max() - 1e-12  # runs are 151 samples long
+    short = envelope(t[:SERIES_POINTS], y[:SERIES_POINTS])
+    assert len(short[0]) == SERIES_POINTS
+    gappy = y.copy()
+    gappy[10] = np.nan
+    assert len(envelope(t, gappy)[1]) == t.size

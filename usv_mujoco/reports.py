@@ -13,7 +13,7 @@ from usv_mujoco import output
 from usv_mujoco.frames import wrap_angle
 from usv_mujoco.plot_layout import LEFT, place_grid
 from usv_mujoco.recorder import STATE_COLUMNS, Recorder
-from usv_mujoco.run_plots import MIN_SPANS, hold_span
+from usv_mujoco.run_plots import MIN_SPANS, draw_series, hold_span
 
 
 def clean_json(value: Any) -> Any:
@@ -97,26 +97,26 @@ def plot_comparison(a: Recorder, b: Recorder, maneuver: str, out_dir: Path,
     for i, (c, label, scale) in enumerate((("u", "surge u [m/s]", 1.0), ("v", "sway v [m/s]", 1.0),
                                            ("r", "yaw rate r [deg/s]", math.degrees(1.0)))):  # fmt: skip
         ax = fig.add_subplot(3, 2, 2 + i)
-        ax.plot(t, scale * a.column(c)[:n], label="MuJoCo")
-        ax.plot(t, scale * b.column(c)[:n], "--", label="3-DOF")
+        draw_series(ax, t, scale * a.column(c)[:n], label="MuJoCo")
+        draw_series(ax, t, scale * b.column(c)[:n], "--", label="3-DOF")
         hold_span(ax, scale * a.column(c)[:n], scale * b.column(c)[:n], span=MIN_SPANS[c])
         ax.set_ylabel(label)
         ax.set_xlabel("t [s]")
     ax = fig.add_subplot(3, 2, 5)
-    ax.plot(t, np.degrees(np.unwrap(a.column("yaw")[:n])), label="MuJoCo")
-    ax.plot(t, np.degrees(np.unwrap(b.column("yaw")[:n])), "--", label="3-DOF")
+    draw_series(ax, t, np.degrees(np.unwrap(a.column("yaw")[:n])), label="MuJoCo")
+    draw_series(ax, t, np.degrees(np.unwrap(b.column("yaw")[:n])), "--", label="3-DOF")
     hold_span(ax, np.degrees(np.unwrap(a.column("yaw")[:n])), span=MIN_SPANS["yaw"])
     ax.set_ylabel("heading [deg, unwrapped]")
     ax.set_xlabel("t [s]")
     ax = fig.add_subplot(3, 2, 6)
     err = np.hypot(a.column("x")[:n] - b.column("x")[:n], a.column("y")[:n] - b.column("y")[:n])
     heading_err = np.degrees(np.abs(np.vectorize(wrap_angle)(a.column("yaw")[:n] - b.column("yaw")[:n])))
-    ax.plot(t, 100 * err, color="tab:blue")
+    draw_series(ax, t, 100 * err, color="tab:blue")
     ax.set_ylabel("position error [cm]", color="tab:blue")
     ax.tick_params(axis="y", colors="tab:blue")
     hold_span(ax, 100 * err, span=1.0)
     twin = ax.twinx()
-    twin.plot(t, heading_err, color="tab:red", ls="--")
+    draw_series(twin, t, heading_err, color="tab:red", ls="--")
     twin.set_ylabel("heading error [deg]", color="tab:red")
     twin.tick_params(axis="y", colors="tab:red")
     hold_span(twin, heading_err, span=0.1)

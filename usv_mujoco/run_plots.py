@@ -34,9 +34,9 @@ import numpy as np
 from usv_mujoco import output
 from usv_mujoco.plot_layout import LEFT, RIGHT, X_AXIS, fix_margins, place_rows, title_height
 
-__all__ = ["FIGURES", "MIN_SPANS", "RunContext", "command_unit", "describe_run", "figure_rows", "finish_rows",
-           "hold_span", "legend", "plot_run", "run_figures", "spanned_range", "surge_panel",
-           "thruster_panels"]  # fmt: skip
+__all__ = ["FIGURES", "MIN_SPANS", "RunContext", "command_unit", "describe_run", "draw_series", "envelope",
+           "figure_rows", "finish_rows", "hold_span", "legend", "plot_run", "run_figures", "spanned_range",
+           "surge_panel", "thruster_panels"]  # fmt: skip
 
 #: the smallest span of each plotted quantity, in its axis unit
 MIN_SPANS = {
@@ -132,9 +132,36 @@ def hold_span(ax, *series: np.ndarray, span: float) -> None:
         ax.set_ylim(bounds[0], bounds[1])
 
 
+#: at most about this many points of a time series are drawn (figures are 810 pixels wide: 5 a pixel)
+SERIES_POINTS = 4000
+
+
+def envelope(t: np.ndarray, y: np.ndarray, points: int = SERIES_POINTS) -> tuple[np.ndarray, np.ndarray]:
+    """``(t, y)`` thinned to what a figure can show: of each of ``points / 4`` runs of consecutive samples,
+    the first, the lowest, the highest and the last, in time order, so that every peak and trough is still
+    drawn where it is. A series this short, or with non-finite values (gaps), is returned whole."""
+    t, y = np.asarray(t), np.asarray(y)
+    n = len(y)
+    if n <= points or not np.all(np.isfinite(y)):
+        return t, y
+    size = -(-n // (points // 4))
+    m = n // size * size
+    runs = y[:m].reshape(-1, size)
+    first = np.arange(len(runs)) * size
+    keep = np.concatenate([first, first + runs.argmin(axis=1), first + runs.argmax(axis=1), first + size - 1,
+                           np.arange(m, n)])  # fmt: skip
+    keep = np.unique(keep)
+    return t[keep], y[keep]
+
+
+def draw_series(ax, t, y, *args, **kwargs):
+    """``ax.plot`` of a time series through :func:`envelope` (the same picture, a fraction of the points)."""
+    return ax.plot(*envelope(t, y), *args, **kwargs)
+
+
 def _series(ax, t, values, label: str, span: float) -> None:
     """One unlabelled line on its own axis: drawn, labelled, at least ``span`` tall."""
-    ax.plot(t, values)
+    draw_series(ax, t, values)
     ax.set_ylabel(label)
     hold_span(ax, values, span=span)
 
@@ -310,11 +337,11 @@ def _flow_compass(ax, context: RunContext) -> None:
 def surge_panel(ax, rec, label: str = "u") -> None:
     """The surge speed against the setpoint the loop used (when there is one), at least MIN_SPANS["u"] tall."""
     t, u = rec.column("t"), rec.column("u")
-    ax.plot(t, u, label=label)
+    draw_series(ax, t, u, label=label)
     series = [u]
     if _has(rec, "speed_setpoint"):
         series.append(rec.column("speed_setpoint"))
-        ax.plot(t, series[-1], "k--", lw=1, label="setpoint used")
+        draw_series(ax, t, series[-1], "k--", lw=1, label="setpoint used")
     ax.set_ylabel("surge u [m/s]")
     hold_span(ax, *series, span=MIN_SPANS["u"])
     legend(ax)
@@ -327,8 +354,8 @@ def thruster_panels(ax_command, ax_thrust, rec, names, context: RunContext) -> N
     commands = [rec.column(f"cmd_{n}") for n in names]
     thrusts = [rec.column(f"thrust_{n}") for n in names]
     for n, command, thrust in zip(names, commands, thrusts):
-        ax_command.plot(t, command, label=n)
-        ax_thrust.plot(t, thrust, label=n)
+        draw_series(ax_command, t, command, label=n)
+        draw_series(ax_thrust, t, thrust, label=n)
     ax_command.set_ylabel(f"command [{unit}]")
     hold_span(ax_command, *commands, span=MIN_SPANS["command N" if unit == "N" else "command -"])
     ax_thrust.set_ylabel("thrust [N]")
@@ -353,12 +380,12 @@ def _attitude(rec, names, context: RunContext):
     for ax, key in ((axes[0], "roll"), (axes[1], "pitch")):
         _series(ax, t, np.degrees(rec.column(key)), f"{key} [deg]", MIN_SPANS[key])
     yaw = np.unwrap(rec.column("yaw"))
-    axes[2].plot(t, np.degrees(yaw), label="yaw")
+    draw_series(axes[2], t, np.degrees(yaw), label="yaw")
     series = [np.degrees(yaw)]
     if _has(rec, "heading_setpoint"):
         sp = rec.column("heading_setpoint")
         on_branch = yaw + (np.mod(sp - yaw + math.pi, 2 * math.pi) - math.pi)  # the setpoint near the yaw drawn
-        axes[2].plot(t, np.degrees(on_branch), "k--", lw=1, label="setpoint used")
+        draw_series(axes[2], t, np.degrees(on_branch), "k--", lw=1, label="setpoint used")
         series.append(np.degrees(on_branch))
     axes[2].set_ylabel("yaw [deg, unwrapped]")
     hold_span(axes[2], *series, span=MIN_SPANS["yaw"])
@@ -385,7 +412,7 @@ def _environment(rec, names, context: RunContext):
     for ax, row in zip(axes, rows):
         if row == "wind":
             speed = rec.column("wind_speed")
-            ax.plot(t, speed, color="tab:purple", lw=1, label="wind speed with gusts")
+            draw_series(ax, t, speed, color="tab:purple", lw=1, label="wind speed with gusts")
             if context.wind is not None:
                 ax.axhline(context.wind[0], color="k", ls="--", lw=1, label=f"mean {context.wind[0]:g} m/s")
                 ax.set_title(f"towards {math.degrees(context.wind[1]) % 360:.0f}° (ENU, from east)", fontsize=9)
@@ -393,7 +420,7 @@ def _environment(rec, names, context: RunContext):
             hold_span(ax, speed, span=MIN_SPANS["wind_speed"])
         elif row == "waves":
             eta = rec.column("wave_elevation")
-            ax.plot(t, eta, color="tab:blue", lw=1, label="at base_link")
+            draw_series(ax, t, eta, color="tab:blue", lw=1, label="at base_link")
             ax.set_ylabel("wave elevation [m]")
             hold_span(ax, eta, span=MIN_SPANS["wave_elevation"])
         else:
