@@ -98,3 +98,20 @@ def test_a_raw_sample_holds_the_state_thrusters_wind_and_probes_in_their_places(
     assert rec.column("p")[0] == -0.5  # the extras read their own probes
     assert rec.column("cmd_left")[0] == sim.thrusters.state[0, 0] and rec.column("sat_right")[0] == 0.0
     assert rec.column("u")[0] == pytest.approx(sim.planar_state()[4], abs=1e-12)
+
+
+def test_log_rows_are_the_bytes_numpy_savetxt_writes_in_any_block():
+    """csv_rows formats CSV_BLOCK lines per operation: the same bytes as numpy.savetxt, at every block
+    boundary, for every kind of double (NaN, ±inf, -0, subnormals, the extremes) and format."""
+    import io
+
+    from usv_mujoco.recorder import CSV_BLOCK, csv_rows
+
+    rng = np.random.default_rng(4)
+    values = rng.standard_normal((3 * CSV_BLOCK + 5, 9)) * 10.0 ** rng.integers(-300, 300, (3 * CSV_BLOCK + 5, 9))
+    values[7, :8] = [np.nan, np.inf, -np.inf, -0.0, 0.0, 5e-324, 1.7976931348623157e308, -2.2250738585072014e-308]
+    for fmt in ("%.10g", "%.17g"):
+        for n in (0, 1, CSV_BLOCK - 1, CSV_BLOCK, CSV_BLOCK + 1, 2 * CSV_BLOCK, len(values)):
+            expected = io.BytesIO()
+            np.savetxt(expected, values[:n], fmt=fmt, delimiter=",")
+            assert csv_rows(values[:n], fmt) == expected.getvalue(), (fmt, n)

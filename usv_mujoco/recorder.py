@@ -8,7 +8,6 @@ columns (e.g. ``speed_setpoint``). SI units; pose of base_link in world ENU
 
 from __future__ import annotations
 
-import io
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -66,12 +65,25 @@ def csv_header(columns: tuple[str, ...]) -> bytes:
     return (",".join(columns) + "\n").encode()
 
 
+#: rows formatted by one %-operation (a block's format string repeats the line's)
+CSV_BLOCK = 64
+
+
 def csv_rows(rows: np.ndarray, number_format: str = LOG_FORMAT) -> bytes:
     """Rows of a log CSV: numbers in ``number_format``, comma separated, one line each (the same bytes in any
-    chunking)."""
-    buf = io.BytesIO()
-    np.savetxt(buf, rows, fmt=number_format, delimiter=",")
-    return buf.getvalue()
+    chunking, and as ``numpy.savetxt(..., fmt=number_format, delimiter=",")``: each number through the
+    same %-format, :data:`CSV_BLOCK` lines per operation)."""
+    rows = np.atleast_2d(np.asarray(rows, dtype=float))
+    n, width = rows.shape
+    if n == 0 or width == 0:
+        return b"\n" * n
+    line = ",".join([number_format] * width) + "\n"
+    whole = n // CSV_BLOCK * CSV_BLOCK
+    block, values = line * CSV_BLOCK, rows[:whole].ravel().tolist()
+    step = width * CSV_BLOCK
+    parts = [block % tuple(values[i : i + step]) for i in range(0, len(values), step)]
+    parts += [line % tuple(r) for r in rows[whole:].tolist()]
+    return "".join(parts).encode()
 
 
 class CsvStream:
