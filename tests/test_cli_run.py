@@ -336,3 +336,19 @@ def test_compare_warns_once_about_a_clamped_command(tmp_path: Path, capfd: pytes
     assert main([*argv, "--out", str(tmp_path), "--no-progress"]) == 0
     warnings_ = [line for line in capfd.readouterr().err.splitlines() if line.startswith(WARNING)]
     assert warnings_ == ["usv-mujoco: warning: command left=5 is outside [-1, 1]; clamped to 1"]
+
+
+def test_the_program_leaves_without_teardown_its_output_complete(tmp_path):
+    """run (a QUICK_EXIT command) ends with os._exit after flushing: a piped --json summary is whole, the
+    files are there, and the statuses are those of the command (0, and 2 for bad input)."""
+    from usv_mujoco.entry import QUICK_EXIT, command_of
+
+    assert command_of(["--help"]) is None and command_of(["run", "--speed", "1"]) == "run" and "run" in QUICK_EXIT
+    argv = [sys.executable, "-m", "usv_mujoco", "run", "--duration", "2", "--speed", "1", "--no-progress",
+            "--out", str(tmp_path / "r"), "--json"]  # fmt: skip
+    done = subprocess.run(argv, capture_output=True, text=True, timeout=300, check=False)
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout)["final"]["t"] == pytest.approx(2.0)
+    assert (tmp_path / "r" / "log.csv").is_file() and (tmp_path / "r" / "speeds.png").is_file()
+    bad = subprocess.run([*argv[:4], "--duration", "-1"], capture_output=True, text=True, timeout=300, check=False)
+    assert bad.returncode == 2 and bad.stderr.startswith("usv-mujoco: error: --duration")

@@ -16,6 +16,11 @@ a helper Python process, ~60 ms, that a signal at start-up would leave
 printing a broken-pipe traceback). The ones that do (``render``, ``run
 --video``) default it to ``egl`` (Mesa's headless OpenGL) on a machine
 without a display. Set ``MUJOCO_GL`` to choose otherwise.
+
+``run``, ``compare`` and ``task`` (:data:`QUICK_EXIT`) have written, fsynced
+and closed every file when they return; the program then flushes stdout and
+stderr and leaves with ``os._exit``, without the interpreter's teardown of
+numba, MuJoCo and matplotlib (0.3–0.5 s).
 """
 
 from __future__ import annotations
@@ -40,9 +45,19 @@ def _interrupted_early(signum, frame) -> None:
     raise SystemExit(128 + signum)
 
 
+#: commands that have written, fsynced and closed every output and ended their helper processes when they
+#: return: the program leaves without the interpreter's teardown (see :func:`main`)
+QUICK_EXIT = ("run", "compare", "task")
+
+
+def command_of(args: Sequence[str]) -> str | None:
+    """The command word of a command line (its first argument that is not an option)."""
+    return next((a for a in args if not a.startswith("-")), None)
+
+
 def renders(args: Sequence[str]) -> bool:
     """Whether the command line draws frames through MuJoCo (``render``, ``run --video``)."""
-    command = next((a for a in args if not a.startswith("-")), None)
+    command = command_of(args)
     return command == "render" or (command == "run" and any(a == "--video" or a.startswith("--video=") for a in args))
 
 
@@ -71,11 +86,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             signal.signal(sig, signal.SIG_IGN)
     except ValueError:
         pass
-    if status in (130, 143):
+    if status in (130, 143) or command_of(args) in QUICK_EXIT:
         # A KeyboardInterrupt that passed through code run by exec() of a string (numba generates and
         # exec()s code while it loads) marks the interpreter "interrupted", and CPython then ends the
-        # process by SIGINT at exit (exit status -2) although the interrupt was handled. The outputs are
-        # written and closed by now: leave with the status decided.
+        # process by SIGINT at exit (exit status -2) although the interrupt was handled. And the
+        # interpreter's teardown with numba, MuJoCo and matplotlib loaded takes 0.3-0.5 s, a tenth of a
+        # whole run. The outputs are written and closed by now: leave with the status decided.
         for stream in (sys.stdout, sys.stderr):
             try:
                 stream.flush()
