@@ -234,6 +234,8 @@ def run_scenario(args, scenario, helper) -> int:
         plots = not args.no_plots and rec.n > 1
         if plots:
             write_plots(result, out, stop, helper)
+        if helper is not None:  # ended while the StopFlag still decides what a signal means
+            helper.close()
         if args.video and not stop.repeated and rec.n > 1:
             from usv_mujoco.render_cli import write_video
 

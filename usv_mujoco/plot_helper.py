@@ -33,6 +33,7 @@ from collections.abc import Callable
 
 __all__ = ["PlotHelper", "import_in_background"]
 
+_SIGNALS = {signal.SIGINT, signal.SIGTERM}
 #: seconds the main process waits between looks at its stop flag while the helper draws
 POLL = 0.02
 #: seconds after which a helper still busy with one job counts as failed (stuck): it is ended, and the main
@@ -63,6 +64,10 @@ class PlotHelper:
             return None
         import multiprocessing
 
+        # SIGINT and SIGTERM wait while the process is forked: one arriving half-way through would leave a
+        # helper nobody holds (they are delivered as soon as the helper is made; the helper unblocks them
+        # once its own handlers are set)
+        blocked = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)
         try:
             context = multiprocessing.get_context("fork")
             ours, theirs = context.Pipe()
@@ -70,10 +75,13 @@ class PlotHelper:
             process = context.Process(target=_serve, args=(theirs, ours, cancel), daemon=True,
                                       name="usv-mujoco plots")  # fmt: skip
             process.start()
+            theirs.close()
+            helper = cls(process, ours, cancel)
         except OSError:  # no processes left, no memory: the main process draws everything
             return None
-        theirs.close()
-        return cls(process, ours, cancel)
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+        return helper
 
     def submit(self, function: Callable, *args, **kwargs) -> bool:
         """Queue ``function(*args, **kwargs, should_stop=...)`` in the helper; False if it cannot take it (it
@@ -153,6 +161,7 @@ def _serve(connection, main_end, cancel) -> None:
     main_end.close()
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the main process decides (module docstring)
     signal.signal(signal.SIGTERM, _leave)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, _SIGNALS)  # blocked by the fork (PlotHelper.start)
     import matplotlib
 
     matplotlib.use("Agg")
