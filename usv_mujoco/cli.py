@@ -12,7 +12,7 @@ import math
 import sys
 import tempfile
 from collections.abc import Sequence
-from contextlib import ExitStack
+from contextlib import nullcontext
 from pathlib import Path
 
 from usv_mujoco.errors import UsvError
@@ -198,11 +198,8 @@ def cmd_run(args) -> int:
     from usv_mujoco.plot_helper import PlotHelper
 
     scenario = scenario_from_args(args)
-    with ExitStack() as on_exit:
-        # a second core draws part of the plots; it loads matplotlib while the run goes
-        helper = None if args.no_plots else PlotHelper.start()
-        if helper is not None:
-            on_exit.enter_context(helper)
+    helper = None if args.no_plots else PlotHelper.start()  # part of the plots on a second core (it loads
+    with helper or nullcontext():  # matplotlib while the run goes); ended on every path
         return run_scenario(args, scenario, helper)
 
 

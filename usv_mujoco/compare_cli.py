@@ -167,8 +167,7 @@ def cmd_compare(args) -> int:
                 metrics["not_run"] = maneuvers[maneuvers.index(m) + 1 :]
                 break
         if helper is not None and helper.pending:  # the plots it has not drawn yet; a failed helper's: here
-            for function, args_, kwargs in helper.wait(lambda: stop.repeated):
-                function(*args_, **kwargs, should_stop=lambda: stop.repeated)
+            helper.finish(lambda: stop.repeated)
             if stop.repeated:
                 info(f"comparison plots not drawn yet skipped (interrupted again); the logs are complete in {out}")
         metrics["interrupted"] = interrupted

@@ -115,6 +115,11 @@ class PlotHelper:
                 redo.append(job)
         return [] if stop_requested() else redo
 
+    def finish(self, stop_requested: Callable[[], bool]) -> None:
+        """:meth:`wait`, then run here what the helper did not (each job with ``should_stop=stop_requested``)."""
+        for function, args, kwargs in self.wait(stop_requested):
+            function(*args, **kwargs, should_stop=stop_requested)
+
     def close(self) -> None:
         """End the helper (it is idle or drawing; either way it goes)."""
         try:

@@ -60,8 +60,7 @@ def write_plots(result, out: Path, stop, helper=None) -> None:
 
             plot_sensors(result.readings, out)
         if shared:
-            for function, args, kwargs in helper.wait(skip):  # what a failed helper did not draw: here
-                function(*args, **kwargs, should_stop=skip)
+            helper.finish(skip)  # what a failed helper did not draw: here
     except OSError as exc:
         raise UsvError(f"cannot write the plots in {out}: {exc.strerror or exc}") from None
     if stop.repeated:

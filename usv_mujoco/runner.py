@@ -227,7 +227,8 @@ def run_simulation(
         controller: closed loop; its commands replace ``commands`` each step.
         schedule: optional ``f(t) -> commands`` for open-loop maneuvers.
         log_extras: additional logged columns, computed from the samples of their probes (:class:`LogExtras`).
-        stop: a StopFlag polled every step; when set, the loop ends after the current step.
+        stop: a StopFlag polled every step (by the compiled loop, every call: at most BLOCK_STEPS steps); when
+            set, the loop ends there.
         progress: show progress on stderr (see :class:`Progress`).
         record_every: record every N-th step (and always the last one) [-].
         control_every: call the controller every N-th step (commands held in between) [-].

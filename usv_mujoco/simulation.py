@@ -48,6 +48,7 @@ from usv_mujoco.frames import (
 )
 from usv_mujoco.hydrostatics import Equilibrium, heave_natural_frequency, solve_equilibrium
 from usv_mujoco.model import VesselModel, load_vessel
+from usv_mujoco.recorder import NO_PROBE
 
 if TYPE_CHECKING:
     from usv_mujoco.controllers.autopilot import Autopilot
@@ -63,9 +64,8 @@ BAD_VALUE_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQVEL,
     mujoco.mjtWarning.mjWARN_BADQACC,
 )
-#: the compiled closed loop's log arguments when it logs nothing: no rows, no probe
+#: the compiled closed loop's log rows when it logs nothing
 NO_ROWS = np.zeros((0, 1))
-NO_PROBE = np.zeros(0)
 
 
 @dataclass(frozen=True)
