@@ -24,9 +24,21 @@ def start(out: Path, duration: float = 60.0) -> subprocess.Popen:
     return subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
+def start_up_time(tmp_path: Path) -> float:
+    """Seconds from starting a run to its output folder appearing (the run's start) on this machine."""
+    out = tmp_path / "start-up"
+    began = time.monotonic()
+    p = start(out, duration=2.0)
+    while not out.exists() and p.poll() is None and time.monotonic() - began < 60:
+        time.sleep(0.01)
+    took = time.monotonic() - began
+    p.communicate(timeout=120)
+    return took
+
+
 def check_outputs(out: Path) -> None:
-    log = read_csv(out / "log.csv")
-    assert len(log["t"]) > 1 and np.all(np.diff(log["t"]) > 0)
+    log = read_csv(out / "log.csv")  # one row when the stop came before the first step
+    assert len(log["t"]) >= 1 and log["t"][0] == 0.0 and np.all(np.diff(log["t"]) > 0)
     summary = json.loads((out / "summary.json").read_text())
     assert summary["final"]["t"] == pytest.approx(log["t"][-1], rel=1e-9)
     Scenario.load(out / "scenario.toml")
@@ -35,12 +47,13 @@ def check_outputs(out: Path) -> None:
 
 def test_double_signals_at_random_moments_always_leave_valid_outputs(tmp_path: Path):
     rng = random.Random(20261215)
+    began = start_up_time(tmp_path)  # about 1 s (1.6 s on a slow machine)
     complete = 0
     for k in range(20):
         out = tmp_path / f"try{k}"
         first, second = rng.choice([signal.SIGINT, signal.SIGTERM]), rng.choice([signal.SIGINT, signal.SIGTERM])
         p = start(out)
-        time.sleep(rng.uniform(1.0, 2.8))  # the run, the final writes, the plots (start-up ends near 1 s)
+        time.sleep(rng.uniform(0.9 * began, began + 1.8))  # the end of start-up, the run, the final writes, the plots
         p.send_signal(first)
         time.sleep(rng.uniform(0.0, 0.3))
         if p.poll() is None:
@@ -227,3 +240,64 @@ def test_an_interrupt_inside_a_destructor_is_sent_again_not_raised(monkeypatch):
     with pytest.raises(KeyboardInterrupt):
         interrupts.keyboard_interrupt(signal.SIGINT, _sys._getframe())
     assert sent == [signal.SIGINT]
+
+
+def test_a_half_built_objects_failing_destructor_is_not_printed_once_the_program_stops():
+    """An interrupt that stops an ``__init__`` (llvmlite's ObjectRef, while numba loads its cache) leaves an
+    object whose ``__del__`` fails when collected: printed as any other while running, silent after the
+    one-line stop message (the CI failure of 2026-12-18)."""
+    code = (
+        "import gc, sys\n"
+        "from usv_mujoco import interrupts\n"
+        "sys.unraisablehook = interrupts.redeliver_unraisable\n"
+        "class HalfBuilt:\n"
+        "    def __init__(self):\n"
+        "        raise SystemExit(130)  # the interrupt, before the handle is set\n"
+        "    def __del__(self):\n"
+        "        self.handle.close()\n"
+        "def build():\n"
+        "    try:\n"
+        "        HalfBuilt()\n"
+        "    except SystemExit:\n"
+        "        pass\n"
+        "    gc.collect()\n"
+        "build()\n"
+        "sys.stderr.write('-- stop noted --\\n')\n"
+        "interrupts.note_stop(2)\n"
+        "build()\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    running, stopping = done.stderr.split("-- stop noted --\n")
+    assert "Exception ignored" in running and "AttributeError" in running  # a real failure is still shown
+    assert stopping == ""
+
+
+@pytest.mark.parametrize("interrupt, status", [(KeyboardInterrupt(), 130), (SystemExit(143), 143)])
+def test_an_interrupt_that_a_c_extension_turned_into_an_import_error_is_a_stop_not_an_internal_error(
+    interrupt, status, capsys
+):
+    """pybind11 raises ``ImportError: initialization failed`` from an interrupt landing in a module's
+    initialisation: still the user's stop (130 / 143), not a bug report."""
+    from usv_mujoco.options import ArgumentParser, run_command
+
+    def command(args):
+        raise ImportError("initialization failed") from interrupt
+
+    def failing(args):
+        raise ImportError("initialization failed") from ValueError("a real failure")
+
+    parser = ArgumentParser(prog="usv-mujoco")
+    sub = parser.add_subparsers()
+    sub.add_parser("stopped").set_defaults(func=command)
+    sub.add_parser("broken").set_defaults(func=failing)
+    handler = signal.getsignal(signal.SIGINT)
+    try:
+        assert run_command(parser, ["stopped"]) == status
+        stopped = capsys.readouterr().err
+        assert run_command(parser, ["broken"]) == 1
+        broken = capsys.readouterr().err
+    finally:
+        signal.signal(signal.SIGINT, handler)
+    assert stopped == ("usv-mujoco: interrupted\n" if status == 130 else "")  # SIGTERM's line: the handler's
+    assert broken.startswith("usv-mujoco: internal error: ImportError")

@@ -565,13 +565,14 @@ def _extra_commands():
             identify_cli.register, render_cli.register]  # fmt: skip
 
 
-def main(argv: Sequence[str] | None = None) -> int:
+def main(argv: Sequence[str] | None = None, parser: argparse.ArgumentParser | None = None) -> int:
     """Entry point: returns the exit status (0 done, 1 internal error, 2 bad input, 130/143 interrupted).
 
-    Bad input and usage errors print one ``usv-mujoco: error:`` line on
-    stderr, never a traceback (:func:`usv_mujoco.options.run_command`).
+    ``parser`` is :func:`build_parser`'s (built here when not given). Bad
+    input and usage errors print one ``usv-mujoco: error:`` line on stderr,
+    never a traceback (:func:`usv_mujoco.options.run_command`).
     """
-    return run_command(build_parser(), sys.argv[1:] if argv is None else list(argv))
+    return run_command(parser or build_parser(), sys.argv[1:] if argv is None else list(argv))
 
 
 if __name__ == "__main__":

@@ -5,10 +5,13 @@ second); a Ctrl-C in that time would print a long ``KeyboardInterrupt``
 traceback. Until the command's own handling is in place
 (:func:`usv_mujoco.options.run_command` for Ctrl-C, a command's StopFlag for
 SIGTERM), SIGINT and SIGTERM print one line and exit with 128 + the signal
-number (130, 143), unwinding normally so that no temporary file is left.
+number (130, 143): at once while the modules are imported (nothing is open
+then), unwinding normally after that so that no temporary file is left.
 An interrupt that lands in an object's destructor (Python cannot raise it
-there; it would print a traceback and be lost) is sent again a moment later
-(:mod:`usv_mujoco.interrupts`).
+there; it would print a traceback and be lost) is sent again a moment later;
+one that leaves an object half-built (numba's llvmlite, stopped while loading
+its cache) does not get that object's failing destructor printed after the
+one line (:mod:`usv_mujoco.interrupts`).
 
 The commands render nothing through MuJoCo, so ``MUJOCO_GL`` defaults to
 ``disable`` here: importing MuJoCo then skips its OpenGL probe (which starts
@@ -30,18 +33,24 @@ import signal
 import sys
 from collections.abc import Sequence
 
-from usv_mujoco.interrupts import in_destructor, redeliver_unraisable, send_again
+from usv_mujoco.interrupts import in_destructor, note_stop, redeliver_unraisable, send_again
 
 _EARLY_SIGNALS: list[int] = []  # the signals the start-up handler answered
+_IMPORTING: list[bool] = []  # [True] while the command line's modules are imported and its parser built
 
 
 def _interrupted_early(signum, frame) -> None:
+    if _IMPORTING:  # see main: nothing is open yet, and unwinding an import is not safe
+        sys.stderr.write("usv-mujoco: interrupted\n" if signum == signal.SIGINT else "usv-mujoco: terminated\n")
+        sys.stderr.flush()
+        os._exit(128 + signum)
     if in_destructor(frame):  # Python would print and lose an exception raised there: later
         send_again(int(signum))
         return
     sys.stderr.write("usv-mujoco: interrupted\n" if signum == signal.SIGINT else "usv-mujoco: terminated\n")
     sys.stderr.flush()
     _EARLY_SIGNALS.append(int(signum))  # remembered: an import that catches BaseException swallows the exit
+    note_stop(int(signum))  # a half-built object's failing destructor is not printed after the one line
     raise SystemExit(128 + signum)
 
 
@@ -74,11 +83,20 @@ def main(argv: Sequence[str] | None = None) -> int:
             signal.signal(sig, _interrupted_early)
     except ValueError:  # not the main thread: leave signals alone
         pass
-    from usv_mujoco.cli import main as cli_main
+    # While the modules are imported the program has opened and written nothing, and an exception raised
+    # into an import can come out as something else (a C extension's initialisation turns it into
+    # "ImportError: initialization failed") or leave half-built objects whose destructors then fail
+    # (llvmlite's, as numba loads its cache), and a second signal can replace the first's status while the
+    # first one unwinds. A signal then prints its line and ends the process at once.
+    _IMPORTING.append(True)
+    from usv_mujoco import cli
+
+    parser = cli.build_parser()  # imports every command's module
+    _IMPORTING.clear()
 
     # An exit swallowed on the way (some import machinery catches everything) still ends the program,
     # and one swallowed before the command's own handling took over still sets its status
-    status = 128 + _EARLY_SIGNALS[0] if _EARLY_SIGNALS else cli_main(argv)
+    status = 128 + _EARLY_SIGNALS[0] if _EARLY_SIGNALS else cli.main(argv, parser)
     if _EARLY_SIGNALS and status == 0:
         status = 128 + _EARLY_SIGNALS[0]
     try:  # done, the status decided: a signal arriving as the interpreter exits no longer changes it

@@ -7,6 +7,12 @@ loads its cache). An exception raised there cannot propagate: Python prints
 handlers here look at the interrupted frames first: inside a destructor they
 send the same signal again a moment later (from a timer thread, so it is
 handled after the destructor returns) instead of raising.
+
+An interrupt raised elsewhere can still leave an object half-built (llvmlite's
+``ObjectRef`` stopped inside its ``__init__``), whose destructor then fails
+when it is collected. Once the program has said it stops on a signal
+(:func:`note_stop`), such failures are the interrupted work's debris and are
+not printed: the user asked to stop and was told so in one line.
 """
 
 from __future__ import annotations
@@ -15,10 +21,30 @@ import os
 import signal
 import threading
 
-__all__ = ["in_destructor", "keyboard_interrupt", "send_again"]
+__all__ = [
+    "in_destructor",
+    "interrupt_behind",
+    "keyboard_interrupt",
+    "note_stop",
+    "redeliver_unraisable",
+    "send_again",
+    "stop_noted",
+]
 
 #: delay before a deferred signal is sent again [s]
 RETRY_DELAY = 0.02
+
+_STOPS: list[int] = []  # the signals the program has announced it stops on
+
+
+def note_stop(signum: int) -> None:
+    """Record that the program stops on ``signum`` (its one line is printed, its status decided)."""
+    _STOPS.append(int(signum))
+
+
+def stop_noted() -> bool:
+    """Whether the program has announced that it stops on a signal (:func:`note_stop`)."""
+    return bool(_STOPS)
 
 
 def in_destructor(frame) -> bool:
@@ -45,11 +71,29 @@ def keyboard_interrupt(signum, frame) -> None:
     raise KeyboardInterrupt
 
 
+def interrupt_behind(exc: BaseException) -> BaseException | None:
+    """The KeyboardInterrupt, or the SystemExit of a SIGINT/SIGTERM handler (status 130/143), that ``exc``
+    was raised from (its ``__cause__`` chain), or None. An interrupt raised into a C extension's
+    initialisation comes out as ``ImportError: initialization failed`` raised from it (pybind11)."""
+    seen: set[int] = set()
+    while exc is not None and id(exc) not in seen:
+        seen.add(id(exc))
+        if isinstance(exc, KeyboardInterrupt) or (
+            isinstance(exc, SystemExit) and isinstance(exc.code, int) and exc.code - 128 in _SIGNALS
+        ):
+            return exc
+        exc = exc.__cause__
+    return None
+
+
 def redeliver_unraisable(unraisable) -> None:
-    """``sys.unraisablehook``: an interrupt that still ended up in a destructor is sent again, not printed."""
+    """``sys.unraisablehook``: an interrupt that still ended up in a destructor is sent again, not printed;
+    after :func:`note_stop`, nothing is printed (module docstring)."""
     import sys
 
     exc = unraisable.exc_value
+    if _STOPS:  # stopping on a signal already: the failure is an interrupted object's, and says nothing new
+        return
     if isinstance(exc, KeyboardInterrupt):
         send_again(int(signal.SIGINT))
     elif isinstance(exc, SystemExit) and isinstance(exc.code, int) and exc.code - 128 in _SIGNALS:

@@ -332,10 +332,13 @@ def route_mujoco_warnings() -> None:
 def interrupted() -> int:
     """Report a Ctrl-C in one line; from here on SIGINT is ignored (the status is decided, and a copy of the
     signal deferred out of a destructor must not cut the exit short). Returns 130."""
+    from usv_mujoco.interrupts import note_stop
+
     try:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
     except ValueError:  # not the main thread
         pass
+    note_stop(int(signal.SIGINT))
     sys.stderr.write("usv-mujoco: interrupted\n")
     return 130
 
@@ -347,7 +350,7 @@ def run_command(parser: argparse.ArgumentParser, argv: Sequence[str]) -> int:
     stderr, never a traceback; an unexpected exception prints one
     ``usv-mujoco: internal error:`` line (``USV_MUJOCO_DEBUG=1`` re-raises it).
     """
-    from usv_mujoco.interrupts import keyboard_interrupt
+    from usv_mujoco.interrupts import interrupt_behind, keyboard_interrupt
 
     try:  # from here on Ctrl-C is a KeyboardInterrupt (never raised inside a destructor), reported in one line
         signal.signal(signal.SIGINT, keyboard_interrupt)
@@ -380,6 +383,11 @@ def run_command(parser: argparse.ArgumentParser, argv: Sequence[str]) -> int:
         sys.stderr.write(f"usv-mujoco: error: {one_line(exc.strerror or str(exc))}{where}\n")
         return 2
     except Exception as exc:  # a bug: say so in one line, keep the traceback on request
+        behind = interrupt_behind(exc)  # unless an interrupt turned into it (an import stopped half-way)
+        if isinstance(behind, KeyboardInterrupt):
+            return interrupted()
+        if isinstance(behind, SystemExit):  # the start-up handler's: its line is printed
+            return int(behind.code)
         if os.environ.get("USV_MUJOCO_DEBUG"):
             raise
         sys.stderr.write(
