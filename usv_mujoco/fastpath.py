@@ -370,29 +370,43 @@ if HAVE_LOOP:
 
         return sig, codegen
 
+    @numba.njit(cache=jit.CACHE_DIR is not None, nogil=True, inline="always")  # into each loop: no call per step
+    def step_once(mj_step, m_addr, d_addr, dt, gusty, laws, qpos, qvel, xfrc, qadr, vadr, bodies, ts, gust, normals,
+                  nidx, terms, total, acc, wind, clock):  # fmt: skip
+        """One step of every vessel, the one definition both loops take: forces (:func:`fleet_forces`) into
+        ``xfrc``, then MuJoCo's ``mj_step``, then each vessel's ``clock`` += ``dt``.
+
+        Returns -1 stepped; -2 gust normals needed (``gusty`` and a vessel has used all of its draws of
+        ``normals``) and k >= 0 vessel k diverged: in both cases nothing was stepped.
+        """
+        if gusty:
+            for k in range(bodies.shape[0]):
+                if nidx[k] >= normals.shape[1]:
+                    return -2
+        bad = fleet_forces(laws, qpos, qvel, xfrc, qadr, vadr, bodies, dt, ts, gust, normals, nidx, terms, total,
+                           acc, wind, clock)  # fmt: skip
+        if bad >= 0:
+            return bad
+        _call_mj_step(mj_step, m_addr, d_addr)
+        for k in range(bodies.shape[0]):
+            clock[k] += dt
+        return -1
+
     @numba.njit(cache=jit.CACHE_DIR is not None, nogil=True)
     def advance(mj_step, n, m_addr, d_addr, dt, laws, qpos, qvel, xfrc, qadr, vadr, bodies, ts, gust, normals, nidx,
                 terms, total, acc, wind, clock):  # fmt: skip
-        """Up to ``n`` steps; returns (steps done, code): code -1 done, -2 normals needed, k >= 0 vessel k diverged.
+        """Up to ``n`` steps (:func:`step_once`); returns (steps done, code): code -1 done, -2 normals needed,
+        k >= 0 vessel k diverged.
 
-        Each vessel's ``clock`` advances by ``dt`` per step. ``mj_step`` is the address of MuJoCo's C
-        ``mj_step`` (:data:`MJ_STEP_ADDRESS`): an argument rather than a constant, so the compiled loop is
-        cached on disk like the laws.
+        ``mj_step`` is the address of MuJoCo's C ``mj_step`` (:data:`MJ_STEP_ADDRESS`): an argument rather
+        than a constant, so the compiled loop is cached on disk like the laws.
         """
-        nb = normals.shape[1]
         gusty = laws.view(VESSEL_LAW)[0].wind.gust_gain > 0.0
         for s in range(n):
-            if gusty:
-                for k in range(bodies.shape[0]):
-                    if nidx[k] >= nb:
-                        return s, -2
-            bad = fleet_forces(laws, qpos, qvel, xfrc, qadr, vadr, bodies, dt, ts, gust, normals, nidx, terms,
-                               total, acc, wind, clock)  # fmt: skip
-            if bad >= 0:
-                return s, bad
-            _call_mj_step(mj_step, m_addr, d_addr)
-            for k in range(bodies.shape[0]):
-                clock[k] += dt
+            code = step_once(mj_step, m_addr, d_addr, dt, gusty, laws, qpos, qvel, xfrc, qadr, vadr, bodies, ts, gust,
+                             normals, nidx, terms, total, acc, wind, clock)  # fmt: skip
+            if code != -1:
+                return s, code
         return n, -1
 
     from usv_mujoco.controllers.autopilot import AP_PORT_CMD, AP_STBD_CMD, AUTOPILOT_LAW, autopilot_step
@@ -414,13 +428,12 @@ if HAVE_LOOP:
         Returns (steps done, code, rows written); code as :func:`advance`, -3: an autopilot loop overflowed.
         """
         ap = pilot.view(AUTOPILOT_LAW)[0]
-        nb = normals.shape[1]
         gusty = laws.view(VESSEL_LAW)[0].wind.gust_gain > 0.0
         qa = qadr[0]
         va = vadr[0]
         written = 0
         for s in range(n):
-            if gusty and nidx[0] >= nb:
+            if gusty and nidx[0] >= normals.shape[1]:  # before the autopilot, so that a call again repeats nothing
                 return s, -2, written
             if (phase + s) % every == 0:
                 x, y, yaw, u, v, r, _ = planar_state_of(qpos, qvel, qa, va)
@@ -432,12 +445,10 @@ if HAVE_LOOP:
                 ts[0, S_COMMAND, starboard] = ap_state[AP_STBD_CMD]
                 ts[0, S_SATURATED, port] = 0.0
                 ts[0, S_SATURATED, starboard] = 0.0
-            bad = fleet_forces(laws, qpos, qvel, xfrc, qadr, vadr, bodies, dt, ts, gust, normals, nidx, terms,
-                               total, acc, wind, clock)  # fmt: skip
-            if bad >= 0:
-                return s, bad, written
-            _call_mj_step(mj_step, m_addr, d_addr)
-            clock[0] += dt
+            code = step_once(mj_step, m_addr, d_addr, dt, gusty, laws, qpos, qvel, xfrc, qadr, vadr, bodies, ts, gust,
+                             normals, nidx, terms, total, acc, wind, clock)  # fmt: skip
+            if code != -1:
+                return s, code, written
             if log_every > 0 and (log_phase + s + 1) % log_every == 0:
                 write_sample(rows[written], clock[0], qpos, qvel, qa, va, ts[0], wind[0], probe_a, probe_b)
                 written += 1
