@@ -297,8 +297,13 @@ def test_the_python_api_returns_the_table_and_the_report_draws_every_plot(tmp_pa
         (["{spec}", "--scheduler", "tcp://127.0.0.1:9", "--out", "{tmp}/x"], "cannot reach the Dask scheduler"),
     ],
 )
-def test_bad_command_lines_are_one_line_and_write_nothing(tmp_path: Path, capfd, argv: list[str], message: str):
+def test_bad_command_lines_are_one_line_and_write_nothing(
+    tmp_path: Path, capfd, monkeypatch, argv: list[str], message: str
+):
+    from usv_mujoco import sweep
     from usv_mujoco.cli import main
+
+    monkeypatch.setattr(sweep, "SCHEDULER_TIMEOUT_S", 2.0)  # nothing listens on port 9: it would try for 20 s
 
     (tmp_path / "bad.toml").write_text("name = [\n")
     spec = write_spec(tmp_path, duration=5.0)

@@ -229,6 +229,10 @@ def run_sweep(
                        time.perf_counter() - start, startup, execute)  # fmt: skip
 
 
+#: how long a sweep keeps trying to reach a ``--scheduler`` before it gives up [s]
+SCHEDULER_TIMEOUT_S = 20.0
+
+
 def _client(scheduler: str | None, workers: int | None):
     try:
         from distributed import Client, LocalCluster
@@ -238,9 +242,11 @@ def _client(scheduler: str | None, workers: int | None):
         raise UsvError(f"--workers must be an integer >= 1, got {workers!r}")
     if scheduler is not None:
         try:
-            return Client(scheduler, timeout="20s"), None
+            return Client(scheduler, timeout=f"{SCHEDULER_TIMEOUT_S}s"), None
         except (OSError, TimeoutError) as exc:
-            raise UsvError(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
+            raise UsvError(
+                f"cannot reach the Dask scheduler at {scheduler} (tried for {SCHEDULER_TIMEOUT_S:g} s): {exc}"
+            ) from None
     # The workers start with SIGINT and SIGTERM ignored (a Ctrl-C in the terminal reaches the whole process
     # group): this process decides how the sweep stops and closes them; its own handlers are restored after.
     main = threading.current_thread() is threading.main_thread()
