@@ -27,6 +27,7 @@ from usv_mujoco.errors import UsvError, UsvWarning
 from usv_mujoco.recorder import LOG_FORMAT, LogExtras, Recorder, Samples
 from usv_mujoco.runner import RunResult, StopFlag, run_simulation
 from usv_mujoco.scenario import AutopilotSpec, Scenario
+from usv_mujoco.sim_time import TIME_SLACK
 from usv_mujoco.simulation import Simulation
 
 __all__ = ["DEFAULT_CONTROL_PERIOD", "MAX_LOG_ROWS", "Prepared", "Result", "prepare", "run"]
@@ -375,7 +376,7 @@ def command_schedule(sim: Simulation, sc: Scenario):
 
     def at(t: float):
         due = {}
-        while pending and t >= pending[0][0] - 1e-9:
+        while pending and t >= pending[0][0] - TIME_SLACK:
             due.update(pending.pop(0)[1])
         return due or None
 
@@ -396,9 +397,9 @@ def closed_loop(sim: Simulation, sc: Scenario, design=None):
     d = sc.drive
     speed_steps = [(s.t, s.speed) for s in d.steps if s.speed is not None]
     heading_steps = [(s.t, math.radians(s.heading_deg)) for s in d.steps if s.heading_deg is not None]
-    if d.speed is not None and not any(t <= 1e-9 for t, _ in speed_steps):
+    if d.speed is not None and not any(t <= TIME_SLACK for t, _ in speed_steps):
         speed_steps.insert(0, (0.0, d.speed))
-    if d.heading_deg is not None and not any(t <= 1e-9 for t, _ in heading_steps):
+    if d.heading_deg is not None and not any(t <= TIME_SLACK for t, _ in heading_steps):
         heading_steps.insert(0, (0.0, math.radians(d.heading_deg)))
     waypoints = [tuple(p) for p in d.waypoints] or None
     if waypoints and not speed_steps:

@@ -44,6 +44,7 @@ import numpy as np
 
 from usv_mujoco.errors import UsvError
 from usv_mujoco.pose_sources import Recording, base_of_antenna, base_rotations, enu_of_fixes, sensor_spec, yaw_of
+from usv_mujoco.sim_time import TIME_SLACK
 
 __all__ = ["Recording", "Track", "parse_columns", "read_track", "track_of"]
 
@@ -191,7 +192,7 @@ def _intersect(first, second) -> list[tuple[float, float]]:
 def _held(series, grid: np.ndarray) -> np.ndarray:
     """The value of a step function (t, value) at each grid time: the last given at or before it."""
     t, v = series
-    return v[np.clip(np.searchsorted(t, grid + 1e-9, side="right") - 1, 0, len(t) - 1)]
+    return v[np.clip(np.searchsorted(t, grid + TIME_SLACK, side="right") - 1, 0, len(t) - 1)]
 
 
 def _read_csv(path: Path) -> tuple[list[str], list[list[str]]]:

@@ -37,6 +37,7 @@ from usv_mujoco.errors import UsvError
 from usv_mujoco.frames import euler_zyx_to_quat, mat_to_quat, quat_to_euler_zyx, quat_to_mat
 from usv_mujoco.geodesy import VRX_ORIGIN, Geodetic, to_geodetic
 from usv_mujoco.sensor_noise import GaussianNoise, NoiseParams
+from usv_mujoco.sim_time import TIME_SLACK  # a sample is due from within this of its nominal time
 
 __all__ = [
     "VRX2_SENSORS",
@@ -49,9 +50,6 @@ __all__ = [
     "specific_force",
     "specs_from_mounts",
 ]
-
-#: a sample is due when the time is within this of its nominal time [s] (accumulated floating point)
-TIME_SLACK = 1e-9
 
 
 @dataclass(frozen=True)

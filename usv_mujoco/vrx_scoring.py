@@ -14,7 +14,7 @@ term). Lower is better. VRX 2019's older heading term, d + (1 − | |g_ψ − ψ
 
 The life cycle (:class:`TaskClock`): ``initial`` → ``ready`` → ``running`` → ``finished``, each
 for its duration; the physics step ending at time t is scored when initial + ready < t ≤ initial +
-ready + running (to within :data:`TIME_SLACK`), so a 300 s run at 4 ms has exactly 75 000 samples.
+ready + running (to within :data:`usv_mujoco.sim_time.TIME_SLACK`), so a 300 s run at 4 ms has exactly 75 000 samples.
 """
 
 from __future__ import annotations
@@ -26,14 +26,12 @@ import numpy as np
 
 from usv_mujoco.errors import UsvError
 from usv_mujoco.frames import wrap_rows
+from usv_mujoco.sim_time import TIME_SLACK  # a step ending at a state boundary belongs to that state
 
 __all__ = ["ScoreKeeper", "TaskClock", "competition_environment", "pose_error", "pose_error_2019", "score_from_log"]
 
 #: VRX's heading weight base: the heading error counts 0.75^d (fully at the goal, fading with distance)
 HEAD_ERROR_BASE = 0.75
-#: state boundaries are compared with this slack [s]: a step time accumulated in floating point
-#: (20.000000000000004 for 5000 steps of 4 ms) belongs to the state it ends exactly at
-TIME_SLACK = 1e-9
 
 
 def _wrap(angles) -> np.ndarray:
