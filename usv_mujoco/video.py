@@ -107,13 +107,22 @@ def render_video(run_dir: str | Path, out: str | Path | None = None, fps: float 
 
 
 def _frames(fleet, renderer, poses, times, t_log, trail_x, trail_y, progress):
-    """The frames, one at a time (a generator: a long MP4 is never held in memory)."""
+    """The frames, one at a time (a generator: a long MP4 is never held in memory).
+
+    Each frame's trail is the logged track up to its time and then the vessel's position: a view of one
+    (rows + 1, 2) buffer whose row ``upto`` holds the position for that frame only (no copy per frame).
+    """
     qpos = fleet.qpos(0)
+    track = np.empty((len(trail_x) + 1, 2))
+    track[:-1, 0], track[:-1, 1] = trail_x, trail_y
     for pose, t in zip(poses, times):
         qpos[:] = pose
         upto = int(np.searchsorted(t_log, t, side="right"))
-        trail = np.column_stack([np.r_[trail_x[:upto], pose[0]], np.r_[trail_y[:upto], pose[1]]])
-        yield renderer.frame(0, trail)
+        logged = track[upto].copy()
+        track[upto] = pose[0], pose[1]
+        frame = renderer.frame(0, track[: upto + 1])
+        track[upto] = logged
+        yield frame
         if progress is not None:
             progress(float(t - times[0]), float(t_log[-1] - t_log[0]))
 
