@@ -86,6 +86,15 @@ def rows_in(out: Path) -> int:
         return 0
 
 
+def workers_in(out: Path) -> int:
+    """How many workers have recorded a row so far."""
+    try:
+        db = sqlite3.connect(f"file:{out / 'sweep.sqlite'}?mode=ro", uri=True, timeout=5)
+        return db.execute("SELECT COUNT(DISTINCT worker) FROM runs").fetchone()[0]
+    except sqlite3.Error:
+        return 0
+
+
 # ------------------------------------------------------------------ the spec
 def test_the_spec_expands_to_stable_runs_with_spawned_seeds(tmp_path: Path):
     spec = SweepSpec.load(write_spec(tmp_path))
@@ -197,7 +206,8 @@ def test_a_cluster_losing_a_worker_mid_sweep_still_gives_the_same_table(referenc
         procs += workers
         out = tmp_path / "cluster"
         p = sweep(spec, out, "--scheduler", address, "--no-progress", wait=False)
-        while rows_in(out) < 6 and p.poll() is None and time.monotonic() < deadline + 120:
+        # both workers have run something (one can join late on a busy machine) and the sweep is under way
+        while (rows_in(out) < 6 or workers_in(out) < 2) and p.poll() is None and time.monotonic() < deadline + 120:
             time.sleep(0.05)
         assert p.poll() is None, "the sweep ended before a worker could be killed"
         workers[0].send_signal(signal.SIGKILL)  # mid-sweep: its run in hand is retried on the other worker
@@ -383,3 +393,19 @@ def test_a_run_the_cluster_gave_up_on_is_a_failed_row_that_says_why(tmp_path: Pa
     assert math.isnan(row["final.u"]) and math.isnan(row["speed.itae"])
     assert {k: row[k] for k in run.values} == run.values and row["seed"] == run.seed
     assert sweep_module._row_of(Done(), run, ["final.u"]) == {"id": run.id, "status": "ok"}
+
+
+def test_the_progress_line_counts_runs_and_errors_and_always_shows_the_last_run(capsys):
+    """Off a terminal: the first run's line, nothing within the next 2 s, and the line of the last run."""
+    from usv_mujoco.sweep import SweepProgress
+
+    bar = SweepProgress(total=3, already=0, enabled=True)
+    for status in ("ok", "error", "ok"):
+        bar.update({"status": status})
+    bar.close()
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 2 and lines[0].startswith("usv-mujoco: sweep: 1/3 runs (0 not ok), ")
+    assert lines[1].startswith("usv-mujoco: sweep: 3/3 runs (1 not ok), ") and lines[1].endswith(" 0 s left")
+    quiet = SweepProgress(total=3, already=1, enabled=False)
+    quiet.update({"status": "ok"})
+    assert capsys.readouterr().err == ""

@@ -23,6 +23,7 @@ import numpy as np
 from usv_mujoco.errors import DivergenceError, UsvError
 from usv_mujoco.recorder import LOG_FORMAT, STATE_COLUMNS, CsvStream, LogExtras, Recorder, StateLog
 from usv_mujoco.simulation import Simulation
+from usv_mujoco.status_line import StatusLine
 
 #: rows converted and appended to a streamed log at a time
 LOG_CHUNK = 4096
@@ -117,14 +118,12 @@ class StopFlag:
             self._wakeup = None
 
 
-class Progress:
-    """Progress on stderr for runs longer than ``after`` s of wall time.
+class Progress(StatusLine):
+    """Progress of a simulated span of ``total`` s, on stderr for runs longer than ``after`` s of wall time.
 
-    On a terminal: a one-line bar redrawn in place (``\\r``) four times a
-    second. Otherwise (a pipe, a log file, CI): a plain line
-    ``usv-mujoco: progress: ...`` when ``after`` has passed and then every
-    ``every`` s, so that logs stay readable. Nothing goes to stdout, so
-    ``--json`` output is never mixed with progress.
+    On a terminal: a one-line bar redrawn in place four times a second. Otherwise (a pipe, a log file,
+    CI): a plain line ``usv-mujoco: progress: ...`` when ``after`` has passed and then every ``every``
+    s (:class:`usv_mujoco.status_line.StatusLine`).
     """
 
     def __init__(
@@ -136,49 +135,22 @@ class Progress:
         interactive: bool | None = None,
         every: float = 30.0,
     ) -> None:
+        super().__init__(enabled and total > 0, after, stream, interactive, every)
         self.total = total
-        self.enabled = enabled and total > 0
-        self.after = after
-        self.stream = stream if stream is not None else sys.stderr
-        if interactive is None:
-            isatty = getattr(self.stream, "isatty", None)
-            interactive = bool(isatty()) if isatty is not None else False
-        self.interactive = interactive
-        self.every = 0.25 if interactive else every
-        self.start = time.perf_counter()
-        self.last = self.start
-        self.shown = False
 
     def update(self, t: float) -> None:
-        if not self.enabled:
+        """The simulation has reached ``t`` [s]."""
+        if not self.due():
             return
-        now = time.perf_counter()
-        if now - self.start < self.after or (self.shown and now - self.last < self.every):
-            return
-        self.last = now
-        self.shown = True
         frac = min(t / self.total, 1.0)
-        rtf = t / max(now - self.start, 1e-9)
+        rtf = t / max(self.elapsed(), 1e-9)
         if self.interactive:
             bar = "#" * int(30 * frac)
-            text = f"\r[{bar:<30}] {100 * frac:5.1f}%  t = {t:8.2f} / {self.total:.2f} s  {rtf:7.1f}x real time"
+            self.show(f"[{bar:<30}] {100 * frac:5.1f}%  t = {t:8.2f} / {self.total:.2f} s  {rtf:7.1f}x real time")
         else:
-            text = (
-                f"usv-mujoco: progress: t = {t:.2f} / {self.total:.2f} s ({100 * frac:.1f} %), {rtf:.1f}x real time\n"
+            self.show(
+                f"usv-mujoco: progress: t = {t:.2f} / {self.total:.2f} s ({100 * frac:.1f} %), {rtf:.1f}x real time"
             )
-        try:
-            self.stream.write(text)
-            self.stream.flush()
-        except (OSError, ValueError):  # stderr closed or gone: progress is optional
-            self.enabled = False
-
-    def close(self) -> None:
-        if self.shown and self.interactive and self.enabled:
-            try:
-                self.stream.write("\n")
-                self.stream.flush()
-            except (OSError, ValueError):
-                pass
 
 
 @dataclass

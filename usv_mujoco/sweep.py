@@ -30,7 +30,6 @@ import os
 import secrets
 import shutil
 import signal
-import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -41,6 +40,7 @@ from typing import Any
 import numpy as np
 
 from usv_mujoco.errors import UsvError
+from usv_mujoco.status_line import StatusLine
 from usv_mujoco.sweep_spec import SweepRun, SweepSpec
 from usv_mujoco.sweep_store import ResultStore, recorded_rows
 
@@ -326,36 +326,22 @@ def _row_of(future, run: SweepRun, metrics: Sequence[str]) -> dict[str, Any]:
     return row
 
 
-class SweepProgress:
-    """One line on stderr: runs done of the total, errors, rate, time left (every 2 s, or in place on a tty)."""
+class SweepProgress(StatusLine):
+    """One line on stderr: runs done of the total, errors, rate, time left (in place on a terminal,
+    otherwise a line every 2 s and one when the last run is in)."""
 
     def __init__(self, total: int, already: int, enabled: bool) -> None:
+        super().__init__(enabled, after=0.0, every=2.0)
         self.total, self.done, self.errors = total, already, 0
-        self.enabled = enabled
-        self.start = self.last = time.perf_counter()
         self.first = already
-        self.tty = enabled and sys.stderr.isatty()
 
     def update(self, row: dict[str, Any]) -> None:
+        """One more run is done (``row``: its table row; ``status`` other than ok counts as an error)."""
         self.done += 1
         self.errors += row.get("status") != "ok"
-        now = time.perf_counter()
-        if not self.enabled or (now - self.last < (0.25 if self.tty else 2.0) and self.done < self.total):
+        if not self.due(final=self.done >= self.total):
             return
-        self.last = now
-        rate = (self.done - self.first) / max(now - self.start, 1e-9)
+        rate = (self.done - self.first) / max(self.elapsed(), 1e-9)
         left = (self.total - self.done) / rate if rate > 0 else math.inf
-        text = (f"usv-mujoco: sweep: {self.done}/{self.total} runs ({self.errors} not ok), "
-                f"{rate:.2f} runs/s, {left:.0f} s left")  # fmt: skip
-        try:
-            sys.stderr.write(("\r" + text) if self.tty else text + "\n")
-            sys.stderr.flush()
-        except (OSError, ValueError):
-            self.enabled = False
-
-    def close(self) -> None:
-        if self.tty and self.done > self.first:
-            try:
-                sys.stderr.write("\n")
-            except (OSError, ValueError):
-                pass
+        self.show(f"usv-mujoco: sweep: {self.done}/{self.total} runs ({self.errors} not ok), "
+                  f"{rate:.2f} runs/s, {left:.0f} s left")  # fmt: skip
