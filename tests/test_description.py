@@ -228,3 +228,14 @@ def test_sidecar_rejects_another_format(vrx1: VesselParams) -> None:
     text = vrx1.to_json().replace('"format": 1', '"format": 99')
     with pytest.raises(DescriptionError, match="unsupported parameter file format 99"):
         VesselParams.from_json(text)
+
+
+def test_an_elements_numbers_are_read_whole_finite_and_named_in_the_error():
+    from usv_mujoco.gazebo_names import numbers_of
+
+    assert numbers_of(" 1 2.5\n-3 ", 3, "<point>") == (1.0, 2.5, -3.0)
+    assert numbers_of("0.2", 3, "<gaussianNoise>", repeat_one=True) == (0.2, 0.2, 0.2)
+    for text, said in [("1 2", "must be 3 finite numbers, got '1 2'"), ("1 two 3", "must be 3 numbers"),
+                       ("1 nan 3", "must be 3 finite numbers"), ("0.2", "must be 3 finite numbers")]:  # fmt: skip
+        with pytest.raises(DescriptionError, match=f"^plugin x: <point> {said}"):
+            numbers_of(text, 3, "plugin x: <point>")

@@ -45,7 +45,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from usv_mujoco.errors import DescriptionError
-from usv_mujoco.gazebo_names import plugin_key
+from usv_mujoco.gazebo_names import numbers_of, plugin_key
 from usv_mujoco.gazebo_names import xml_number as _number
 from usv_mujoco.params import (
     Buoyancy,
@@ -95,16 +95,6 @@ def _plugins(root: ET.Element, filename: str) -> list[ET.Element]:
 def _text(el: ET.Element, tag: str) -> str | None:
     child = el.find(tag)
     return child.text.strip() if child is not None and child.text else None
-
-
-def _vector(text: str, n: int, where: str) -> tuple[float, ...]:
-    try:
-        values = tuple(float(v) for v in text.split())
-    except ValueError:
-        raise DescriptionError(f"{where}: expected {n} numbers, got {text!r}") from None
-    if len(values) != n or not all(math.isfinite(v) for v in values):
-        raise DescriptionError(f"{where}: expected {n} finite numbers, got {text!r}")
-    return values
 
 
 def _hydrodynamics(plugin: ET.Element, where: str) -> Hydrodynamics:
@@ -183,7 +173,7 @@ def parse_vessel_params(
         slice_lengths, radii, densities, levels = set(), set(), set(), set()
         for s in surfaces:
             where = f"plugin {VRX2_SURFACE}"
-            pts = [_vector(pt.text or "", 3, f"{where} <point>") for pt in s.iter("point")]
+            pts = [numbers_of(pt.text or "", 3, f"{where}: <point>") for pt in s.iter("point")]
             if not pts:
                 raise DescriptionError(f"{where}: no <points><point> given")
             length = _number(s, "hull_length", 10.0, where)
@@ -288,7 +278,7 @@ def _wind(root: ET.Element, model: str) -> WindCoefficients:
         for obj in plugin.iter("wind_obj"):
             text = _text(obj, "coeff_vector")
             if text:
-                cx, cy, cn = _vector(text, 3, f"plugin {VRX1_WIND} <coeff_vector>")
+                cx, cy, cn = numbers_of(text, 3, f"plugin {VRX1_WIND}: <coeff_vector>")
                 return WindCoefficients(cx=cx, cy=cy, cn=cn, model=model)
     return WindCoefficients(model=model)
 

@@ -9,7 +9,7 @@ import xml.etree.ElementTree as ET
 
 from usv_mujoco.errors import DescriptionError
 
-__all__ = ["plugin_key", "xml_number"]
+__all__ = ["numbers_of", "plugin_key", "xml_number"]
 
 
 def plugin_key(filename: str) -> str:
@@ -20,6 +20,20 @@ def plugin_key(filename: str) -> str:
     if name.startswith("lib"):
         name = name[len("lib") :]
     return re.sub(r"^(?:gz-sim|ignition-gazebo)\d*-", "gz-sim-", name)
+
+
+def numbers_of(text: str, n: int, what: str, repeat_one: bool = False) -> tuple[float, ...]:
+    """The ``n`` finite numbers of an element's ``text`` (separated by white space); ``repeat_one``: a single
+    number stands for all ``n``. ``what`` names the element in the error (a DescriptionError)."""
+    try:
+        values = tuple(float(v) for v in text.split())
+    except ValueError:
+        raise DescriptionError(f"{what} must be {n} numbers, got {text.strip()!r}") from None
+    if repeat_one and len(values) == 1:
+        values = values * n
+    if len(values) != n or not all(math.isfinite(v) for v in values):
+        raise DescriptionError(f"{what} must be {n} finite numbers, got {text.strip()!r}")
+    return values
 
 
 def xml_number(el: ET.Element | None, tag: str, default, where: str):

@@ -26,7 +26,6 @@ warning. The first sensor of a kind is named after the kind (``imu``,
 
 from __future__ import annotations
 
-import math
 import warnings
 import xml.etree.ElementTree as ET
 from collections.abc import Callable
@@ -35,7 +34,7 @@ import numpy as np
 
 from usv_mujoco.errors import DescriptionError, UsvWarning
 from usv_mujoco.frames import euler_zyx_to_quat, mat_to_quat, quat_to_euler_zyx, quat_to_mat
-from usv_mujoco.gazebo_names import plugin_key, xml_number
+from usv_mujoco.gazebo_names import numbers_of, plugin_key, xml_number
 from usv_mujoco.params import NOISE_FIELDS, SensorMount
 
 __all__ = ["LinkPose", "parse_sensors"]
@@ -53,15 +52,7 @@ def _numbers(el: ET.Element | None, tag: str, n: int, where: str) -> tuple[float
     child = el.find(tag) if el is not None else None
     if child is None or not (child.text or "").strip():
         return None
-    try:
-        values = tuple(float(v) for v in child.text.split())
-    except ValueError:
-        raise DescriptionError(f"{where}: <{tag}> must be {n} numbers, got {child.text.strip()!r}") from None
-    if len(values) == 1 and n > 1:
-        values = values * n
-    if len(values) != n or not all(math.isfinite(v) for v in values):
-        raise DescriptionError(f"{where}: <{tag}> must be {n} finite numbers, got {child.text.strip()!r}")
-    return values
+    return numbers_of(child.text, n, f"{where}: <{tag}>", repeat_one=True)
 
 
 def _noise(el: ET.Element | None, where: str) -> dict[str, float]:
