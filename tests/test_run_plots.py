@@ -244,3 +244,13 @@ def test_a_long_series_is_drawn_through_its_envelope_every_peak_in_place():
     gappy = y.copy()
     gappy[10] = np.nan
     assert len(envelope(t, gappy)[1]) == t.size
+
+
+def test_asking_for_a_figure_a_run_does_not_draw_is_refused_before_anything_is_written(tmp_path):
+    from usv_mujoco.run_plots import FIGURES, plot_run
+
+    result = usv.run(usv.Scenario(duration=1.0, drive=usv.Drive(speed=1.0)))
+    with pytest.raises(ValueError, match=r"no run figure spectrum.png, tracks.png; there are " + ", ".join(FIGURES)):
+        plot_run(result.recorder, result.simulation.thrusters.names, tmp_path,
+                 figures=["track.png", "tracks.png", "spectrum.png"])  # fmt: skip
+    assert list(tmp_path.iterdir()) == []
