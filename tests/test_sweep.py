@@ -78,21 +78,22 @@ def table(out: Path) -> list[tuple]:
     return [tuple(r) for r in rows.fetchall()]
 
 
-def rows_in(out: Path) -> int:
+def count_in(out: Path, what: str = "*") -> int:
+    """COUNT(what) of the runs table of the sweep in ``out`` so far (0 before it exists)."""
     try:
         db = sqlite3.connect(f"file:{out / 'sweep.sqlite'}?mode=ro", uri=True, timeout=5)
-        return db.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+        return db.execute(f"SELECT COUNT({what}) FROM runs").fetchone()[0]
     except sqlite3.Error:
         return 0
+
+
+def rows_in(out: Path) -> int:
+    return count_in(out)
 
 
 def workers_in(out: Path) -> int:
     """How many workers have recorded a row so far."""
-    try:
-        db = sqlite3.connect(f"file:{out / 'sweep.sqlite'}?mode=ro", uri=True, timeout=5)
-        return db.execute("SELECT COUNT(DISTINCT worker) FROM runs").fetchone()[0]
-    except sqlite3.Error:
-        return 0
+    return count_in(out, "DISTINCT worker")
 
 
 # ------------------------------------------------------------------ the spec

@@ -15,7 +15,7 @@ import sys
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Protocol, TextIO
+from typing import Protocol
 
 import mujoco
 import numpy as np
@@ -126,16 +126,10 @@ class Progress(StatusLine):
     s (:class:`usv_mujoco.status_line.StatusLine`).
     """
 
-    def __init__(
-        self,
-        total: float,
-        enabled: bool = True,
-        after: float = 2.0,
-        stream: TextIO | None = None,
-        interactive: bool | None = None,
-        every: float = 30.0,
-    ) -> None:
-        super().__init__(enabled and total > 0, after, stream, interactive, every)
+    def __init__(self, total: float, enabled: bool = True, **line) -> None:
+        """``total``: the simulated span [s]; ``line``: :class:`StatusLine`'s ``after``, ``stream``,
+        ``interactive`` and ``every``."""
+        super().__init__(enabled and total > 0, **line)
         self.total = total
 
     def update(self, t: float) -> None:
