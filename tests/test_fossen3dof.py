@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -588,3 +589,22 @@ def test_compiled_and_uncompiled_3dof_of_the_one_definition_agree(tmp_path) -> N
         results[r["compiled"]] = np.array(r["state"])
     assert set(results) == {True, False}
     np.testing.assert_allclose(results[True], results[False], rtol=0, atol=1e-10)
+
+
+@pytest.mark.parametrize(
+    "commands, angles, said",
+    [
+        (np.array([math.nan, 0.5]), None, "command for thruster 'left' must be finite, got nan"),
+        ([0.5, math.inf], None, "command for thruster 'right' must be finite, got inf"),
+        ({"right": -math.inf}, None, "command for thruster 'right' must be finite, got -inf"),
+        ([0.5, 0.5], [0.0, math.nan], "angle for thruster 'right' must be finite, got nan"),
+    ],
+)
+def test_a_non_finite_command_or_angle_is_named_not_integrated(commands, angles, said) -> None:
+    """As the MuJoCo side says it (ThrusterBank.set_commands); before: a NaN became 'the state became
+    non-finite (time step too large?)' and an infinite command was clamped to full thrust."""
+    model = Fossen3DOF(make_params(), MASS, YAW_INERTIA, COM)
+    with pytest.raises(UsvError, match=f"^{re.escape(said)}$"):
+        model.step(0.05, commands, angles)
+    assert model.time == 0.0 and np.all(model.state == 0.0)  # nothing was integrated
+    assert np.all(np.isfinite(model.step(0.05, np.array([0.5, 0.5]))))  # and it still steps

@@ -579,6 +579,7 @@ class Fossen3DOF:
 
         self._time = 0.0
         self._state = np.zeros(self.state_size)
+        self._spare = np.empty(self.state_size)  # step()'s next state, swapped with _state
 
     def _planar_law(self, thruster_record: np.ndarray, wind_record: np.ndarray) -> np.ndarray:
         """The (1,) :data:`PLANAR_LAW` record of this model (masses, M⁻¹, damping, current, lags, 3-D laws)."""
@@ -703,7 +704,9 @@ class Fossen3DOF:
         )
 
     # ------------------------------------------------------------------ forces
-    def _as_commands(self, commands: CommandInput) -> list[float]:
+    def _as_commands(self, commands: CommandInput, what: str = "command") -> list[float]:
+        """One finite value per thruster, in order, of a mapping by name or a sequence (``what``: the
+        values' name in the errors, as :meth:`~usv_mujoco.forces.thrusters.ThrusterBank.set_commands`)."""
         if isinstance(commands, np.ndarray) and commands.shape == (len(self._thrusters),):
             values = commands.tolist()  # the fast path of a step: the right shape already
             if all(math.isfinite(c) for c in values):
@@ -713,16 +716,20 @@ class Fossen3DOF:
             unknown = sorted(set(commands) - set(names))
             if unknown:
                 raise UsvError(f"unknown thrusters {unknown}; valid: {', '.join(names)}")
-            return [float(commands.get(n, 0.0)) for n in names]
-        values = [float(c) for c in np.ravel(np.asarray(commands, dtype=float))]
-        if len(values) != len(names):
-            raise UsvError(f"expected {len(names)} values (thrusters {', '.join(names)}), got {len(values)}")
+            values = [float(commands.get(n, 0.0)) for n in names]
+        else:
+            values = [float(c) for c in np.ravel(np.asarray(commands, dtype=float))]
+            if len(values) != len(names):
+                raise UsvError(f"expected {len(names)} values (thrusters {', '.join(names)}), got {len(values)}")
+        for name, value in zip(names, values):
+            if not math.isfinite(value):
+                raise UsvError(f"{what} for thruster {name!r} must be finite, got {value!r}")
         return values
 
     def _as_angles(self, angles: CommandInput | None) -> list[float]:
         if angles is None:
             return [0.0] * len(self._thrusters)
-        raw = self._as_commands(angles)
+        raw = self._as_commands(angles, "angle")
         return [
             t.max_angle if a > t.max_angle else -t.max_angle if a < -t.max_angle else a
             for t, a in zip(self._thrusters, raw)
@@ -834,14 +841,15 @@ class Fossen3DOF:
         t = self._time
         winds = self._calm if self._wind_fn is None else self._winds(t, dt, 1)
         cmd = commands
+        # (math.isfinite over the listed values: a tenth of np.isfinite(...).all()'s time on a few thrusters)
         if not (isinstance(cmd, np.ndarray) and cmd.dtype == np.float64 and cmd.shape == self._no_angles.shape
-                and np.isfinite(cmd).all()):  # fmt: skip
+                and all(map(math.isfinite, cmd.tolist()))):  # fmt: skip
             cmd = np.asarray(self._as_commands(commands), float)  # the checks and their messages
         ang = self._no_angles if angles is None else np.asarray(self._as_angles(angles), float)
-        new = np.empty(self.state_size)
+        new = self._spare
         if not rk4_of(self._law, self._state, dt, cmd, ang, winds, self._scratch, new):
             raise UsvError(f"3-DOF state became non-finite at t = {t + dt:.6g} s (time step {dt} s too large?)")
-        self._state = new
+        self._spare, self._state = self._state, new
         self._time += dt
         return new.copy()
 
