@@ -42,10 +42,14 @@ SIMULATED = {"run 600 s": 600.0, "run 600 s without the plot helper": 600.0, "ru
 
 
 def once(args: list[str], env: dict[str, str], folder: str, python: str = sys.executable) -> float:
-    """Wall seconds of ``usv-mujoco ARGS --out FOLDER`` under ``python`` (it must succeed)."""
+    """Wall seconds of ``usv-mujoco ARGS --out FOLDER`` under ``python`` (it must succeed).
+
+    It runs in FOLDER's parent: ``python -m`` puts its working directory first on the module path, so run
+    from a checkout it would import that checkout's ``usv_mujoco`` instead of the one ``python`` has."""
     start = time.perf_counter()
     done = subprocess.run([python, "-m", "usv_mujoco", *args, "--out", folder, "--no-progress"],
-                          env={**os.environ, **env}, capture_output=True, text=True, check=False)  # fmt: skip
+                          env={**os.environ, **env}, cwd=os.path.dirname(os.path.abspath(folder)),
+                          capture_output=True, text=True, check=False)  # fmt: skip
     wall = time.perf_counter() - start
     if done.returncode != 0:
         raise SystemExit(f"usv-mujoco {' '.join(args)} failed ({done.returncode}): {done.stderr.strip()}")
