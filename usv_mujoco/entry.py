@@ -40,15 +40,13 @@ _IMPORTING: list[bool] = []  # [True] while the command line's modules are impor
 
 
 def _interrupted_early(signum, frame) -> None:
-    if _IMPORTING:  # see main: nothing is open yet, and unwinding an import is not safe
-        sys.stderr.write("usv-mujoco: interrupted\n" if signum == signal.SIGINT else "usv-mujoco: terminated\n")
-        sys.stderr.flush()
-        os._exit(128 + signum)
-    if in_destructor(frame):  # Python would print and lose an exception raised there: later
+    if not _IMPORTING and in_destructor(frame):  # Python would print and lose an exception raised there: later
         send_again(int(signum))
         return
     sys.stderr.write("usv-mujoco: interrupted\n" if signum == signal.SIGINT else "usv-mujoco: terminated\n")
     sys.stderr.flush()
+    if _IMPORTING:  # see main: nothing is open yet, and unwinding an import is not safe
+        os._exit(128 + signum)
     _EARLY_SIGNALS.append(int(signum))  # remembered: an import that catches BaseException swallows the exit
     note_stop(int(signum))  # a half-built object's failing destructor is not printed after the one line
     raise SystemExit(128 + signum)

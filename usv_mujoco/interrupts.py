@@ -28,7 +28,6 @@ __all__ = [
     "note_stop",
     "redeliver_unraisable",
     "send_again",
-    "stop_noted",
 ]
 
 #: delay before a deferred signal is sent again [s]
@@ -40,11 +39,6 @@ _STOPS: list[int] = []  # the signals the program has announced it stops on
 def note_stop(signum: int) -> None:
     """Record that the program stops on ``signum`` (its one line is printed, its status decided)."""
     _STOPS.append(int(signum))
-
-
-def stop_noted() -> bool:
-    """Whether the program has announced that it stops on a signal (:func:`note_stop`)."""
-    return bool(_STOPS)
 
 
 def in_destructor(frame) -> bool:
@@ -71,6 +65,13 @@ def keyboard_interrupt(signum, frame) -> None:
     raise KeyboardInterrupt
 
 
+def _signal_exit(exc: BaseException) -> int | None:
+    """The signal of a SIGINT/SIGTERM handler's ``SystemExit(128 + signal)``; None for any other exception."""
+    if isinstance(exc, SystemExit) and isinstance(exc.code, int) and exc.code - 128 in _SIGNALS:
+        return exc.code - 128
+    return None
+
+
 def interrupt_behind(exc: BaseException) -> BaseException | None:
     """The KeyboardInterrupt, or the SystemExit of a SIGINT/SIGTERM handler (status 130/143), that ``exc``
     was raised from (its ``__cause__`` chain), or None. An interrupt raised into a C extension's
@@ -78,9 +79,7 @@ def interrupt_behind(exc: BaseException) -> BaseException | None:
     seen: set[int] = set()
     while exc is not None and id(exc) not in seen:
         seen.add(id(exc))
-        if isinstance(exc, KeyboardInterrupt) or (
-            isinstance(exc, SystemExit) and isinstance(exc.code, int) and exc.code - 128 in _SIGNALS
-        ):
+        if isinstance(exc, KeyboardInterrupt) or _signal_exit(exc) is not None:
             return exc
         exc = exc.__cause__
     return None
@@ -96,8 +95,8 @@ def redeliver_unraisable(unraisable) -> None:
         return
     if isinstance(exc, KeyboardInterrupt):
         send_again(int(signal.SIGINT))
-    elif isinstance(exc, SystemExit) and isinstance(exc.code, int) and exc.code - 128 in _SIGNALS:
-        send_again(exc.code - 128)
+    elif (signum := _signal_exit(exc)) is not None:
+        send_again(signum)
     else:
         sys.__unraisablehook__(unraisable)
 
