@@ -18,8 +18,8 @@ import json
 import statistics
 import tempfile
 
-from usv_mujoco.sweep import run_sweep
-from usv_mujoco.sweep_spec import SweepSpec
+from usv_mujoco.sweep.runner import run_sweep
+from usv_mujoco.sweep.spec import SweepSpec
 
 
 def spec(runs: int) -> SweepSpec:

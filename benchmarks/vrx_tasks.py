@@ -15,7 +15,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from usv_mujoco.task_runner import run_task
+from usv_mujoco.tasks.runner import run_task
 
 
 def main() -> None:

@@ -33,7 +33,7 @@ from typing import NamedTuple
 import numpy as np
 
 from usv_mujoco.controllers.pid import ControllerError, check_finite
-from usv_mujoco.jit import buffer, compiled, record
+from usv_mujoco.physics.jit import buffer, compiled, record
 
 __all__ = ["AllocationResult", "TwinThrusterAllocation"]
 
@@ -132,13 +132,13 @@ def allocate_thrusts(al, x_req, n_req):
 
 @compiled
 def allocate_of(law_buffer, x_req, n_req):
-    """:func:`allocate_thrusts` of a law passed as :func:`usv_mujoco.jit.buffer` (the Python entry point)."""
+    """:func:`allocate_thrusts` of a law passed as :func:`usv_mujoco.physics.jit.buffer` (the Python entry point)."""
     return allocate_thrusts(law_buffer.view(ALLOCATION_LAW)[0], x_req, n_req)
 
 
 @compiled
 def surge_range_of(law_buffer, yaw_moment):
-    """:func:`surge_range` of a law passed as :func:`usv_mujoco.jit.buffer` (the Python entry point)."""
+    """:func:`surge_range` of a law passed as :func:`usv_mujoco.physics.jit.buffer` (the Python entry point)."""
     return surge_range(law_buffer.view(ALLOCATION_LAW)[0], yaw_moment)
 
 

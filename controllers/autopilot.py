@@ -109,11 +109,13 @@ from usv_mujoco.controllers.speed import (
     SurgeSpeedController,
     speed_step,
 )
-from usv_mujoco.jit import buffer, compiled, compiled_unit, record
-from usv_mujoco.params import Hydrodynamics, ThrustMapping
+from usv_mujoco.description.params import Hydrodynamics, ThrustMapping
+from usv_mujoco.physics.callbacks import CompiledControl, bytes_at, control_law, float64_array, int64_array
+from usv_mujoco.physics.forces.thrusters import S_COMMAND, S_SATURATED
+from usv_mujoco.physics.jit import buffer, compiled, compiled_unit, record
 
 if TYPE_CHECKING:
-    from usv_mujoco.params import VesselParams
+    from usv_mujoco.description.params import VesselParams
 
 __all__ = ["Autopilot", "AutopilotGains", "AutopilotStep"]
 
@@ -287,15 +289,46 @@ def autopilot_step(ap, s, waypoints, guidance, guided, speed_sp, heading_sp, t, 
 
 @compiled
 def autopilot_step_of(law_buffer, s, waypoints, guidance, guided, speed_sp, heading_sp, t, x, y, yaw, u, v, r):
-    """:func:`autopilot_step` of a law passed as :func:`usv_mujoco.jit.buffer` (the Python entry point)."""
+    """:func:`autopilot_step` of a law passed as :func:`usv_mujoco.physics.jit.buffer` (the Python entry point)."""
     autopilot_step(law_buffer.view(AUTOPILOT_LAW)[0], s, waypoints, guidance, guided, speed_sp, heading_sp, t, x,
                    y, yaw, u, v, r)  # fmt: skip
 
 
 @compiled
 def cornering_of(law_buffer, waypoints, guidance, speed, heading_error):
-    """:func:`cornering` of a law passed as :func:`usv_mujoco.jit.buffer` (the Python entry point)."""
+    """:func:`cornering` of a law passed as :func:`usv_mujoco.physics.jit.buffer` (the Python entry point)."""
     return cornering(law_buffer.view(AUTOPILOT_LAW)[0], waypoints, guidance, speed, heading_error)
+
+
+#: Slots of the compiled control law's context (:meth:`Autopilot.compiled_control`): the addresses of the law
+#: record, the state, the waypoints (their number), the LOS state and the two setpoints (speed, heading; NaN:
+#: none); whether it follows the waypoints; the port and starboard thrusters' indices and the thruster count.
+(CX_LAW, CX_STATE, CX_WAYPOINTS, CX_N_WAYPOINTS, CX_GUIDANCE, CX_SETPOINTS, CX_GUIDED, CX_PORT, CX_STARBOARD,
+ CX_THRUSTERS) = range(10)  # fmt: skip
+CX_SIZE = 10
+AUTOPILOT_LAW_SIZE = AUTOPILOT_LAW.itemsize
+
+
+@control_law
+def autopilot_control(context, t, x, y, yaw, u, v, r, thruster_state):
+    """:func:`autopilot_step` as the kernel's control law (:mod:`usv_mujoco.physics.callbacks`): the period's
+    commands into the port and starboard thrusters' rows of ``thruster_state`` (saturation flags cleared);
+    returns 1 when a loop output overflowed (the commands are then left as they were)."""
+    c = int64_array(context, CX_SIZE)
+    ap = bytes_at(c[CX_LAW], AUTOPILOT_LAW_SIZE).view(AUTOPILOT_LAW)[0]
+    s = float64_array(c[CX_STATE], AP_STATE_SIZE)
+    waypoints = float64_array(c[CX_WAYPOINTS], (c[CX_N_WAYPOINTS], 2))
+    guidance = float64_array(c[CX_GUIDANCE], LOS_STATE_SIZE)
+    setpoints = float64_array(c[CX_SETPOINTS], 2)
+    autopilot_step(ap, s, waypoints, guidance, c[CX_GUIDED] != 0, setpoints[0], setpoints[1], t, x, y, yaw, u, v, r)
+    if not (math.isfinite(s[AP_PORT_CMD]) and math.isfinite(s[AP_STBD_CMD])):
+        return 1
+    ts = float64_array(thruster_state, (4, c[CX_THRUSTERS]))
+    ts[S_COMMAND, c[CX_PORT]] = s[AP_PORT_CMD]
+    ts[S_COMMAND, c[CX_STARBOARD]] = s[AP_STBD_CMD]
+    ts[S_SATURATED, c[CX_PORT]] = 0.0
+    ts[S_SATURATED, c[CX_STARBOARD]] = 0.0
+    return 0
 
 
 #: the LOS arguments of a period without waypoints
@@ -474,7 +507,7 @@ class Autopilot:
 
     @property
     def compiled_law(self) -> np.ndarray:
-        """The compiled law's record as :func:`usv_mujoco.jit.buffer` (what compiled loops take)."""
+        """The compiled law's record as :func:`usv_mujoco.physics.jit.buffer` (what compiled loops take)."""
         return self._law
 
     @property
@@ -596,6 +629,32 @@ class Autopilot:
             return guidance.points, guidance.state, True, speed, math.nan
         heading = math.nan if self._heading is None else self._heading
         return NO_WAYPOINTS, NO_GUIDANCE, False, speed, heading
+
+    def compiled_control(self, thrusters: Mapping[str, int], t: float) -> CompiledControl:
+        """The compiled law for one call of the kernel's loop from time ``t`` [s] (raises for a time before the
+        last period's): this autopilot's law, state and setpoints as they are now (read once), commanding the
+        thrusters of these indices (by name, in the vessel's order)."""
+        self.check_time(t)
+        waypoints, guidance, guided, speed, heading = self.setpoint_arguments()
+        setpoints = np.array([speed, heading])
+        waypoints = np.ascontiguousarray(waypoints, dtype=float)
+        context = np.zeros(CX_SIZE, dtype=np.int64)
+        context[[CX_LAW, CX_STATE, CX_WAYPOINTS, CX_GUIDANCE, CX_SETPOINTS]] = [
+            a.ctypes.data for a in (self._law, self.state, waypoints, guidance, setpoints)
+        ]
+        context[CX_N_WAYPOINTS] = len(waypoints)
+        context[CX_GUIDED] = 1 if guided else 0
+        context[CX_PORT], context[CX_STARBOARD] = thrusters[self._port], thrusters[self._stbd]
+        context[CX_THRUSTERS] = len(thrusters)
+        return CompiledControl(autopilot_control.address, context, (self._law, self.state, waypoints, guidance,
+                                                                    setpoints))  # fmt: skip
+
+    def controls_ran(self, failed: bool) -> None:
+        """The kernel's loop ran control periods of :meth:`compiled_control`'s law; ``failed``: the last one's
+        outputs overflowed (raises ControllerError, in words)."""
+        if failed:
+            self.record_period()
+        self.periods_ran()
 
     def record_period(self) -> AutopilotStep:
         """The record of the period the compiled law last ran (its outputs in :attr:`state`)."""

@@ -1,14 +1,14 @@
 """The vessel's planar state from its GPS and IMU, the way a VRX competitor has to get it.
 
 Each call (:meth:`GpsImuEstimator.update`) takes the latest sample of each
-sensor (:class:`usv_mujoco.sensors.Reading` by name):
+sensor (:class:`usv_mujoco.sensors.models.Reading` by name):
 
 - orientation: the IMU's quaternion (sensor frame in world ENU; VRX 2
   declares no orientation noise) turned back into base_link's through the
   IMU's mount; yaw ψ is its ZYX Euler z angle;
 - yaw rate r: the IMU's gyro z (noise and bias included);
 - position: the GPS fix (latitude, longitude, altitude) in world ENU around
-  the task's origin (:func:`usv_mujoco.geodesy.to_enu`), minus the antenna's
+  the task's origin (:func:`usv_mujoco.sensors.geodesy.to_enu`), minus the antenna's
   lever arm rotated by that orientation: base_link's (x, y);
 - velocity: the change of that position between GPS fixes, low-passed with
   time constant ``velocity_time_constant`` [s], in body axes (u, v).
@@ -24,8 +24,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from usv_mujoco.frames import euler_zyx_to_quat, mat_to_quat, quat_to_euler_zyx, quat_to_mat
-from usv_mujoco.geodesy import VRX_ORIGIN, Geodetic, to_enu
+from usv_mujoco.physics.frames import euler_zyx_to_quat, mat_to_quat, quat_to_euler_zyx, quat_to_mat
+from usv_mujoco.sensors.geodesy import VRX_ORIGIN, Geodetic, to_enu
 
 __all__ = ["GpsImuEstimator", "PlanarEstimate"]
 

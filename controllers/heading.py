@@ -39,8 +39,8 @@ from usv_mujoco.controllers.pid import (
     check_positive,
     pid_step,
 )
-from usv_mujoco.frames import wrap_angle
-from usv_mujoco.jit import buffer, compiled, record
+from usv_mujoco.physics.frames import wrap_angle
+from usv_mujoco.physics.jit import buffer, compiled, record
 
 __all__ = ["HeadingController", "HeadingGains", "tune_heading_pid", "wrap_angle"]
 
@@ -163,7 +163,7 @@ def heading_step(g, s, heading_setpoint, heading, yaw_rate, dt, lo, hi):
 
 @compiled
 def heading_step_of(law_buffer, s, heading_setpoint, heading, yaw_rate, dt, lo, hi):
-    """:func:`heading_step` of a law passed as :func:`usv_mujoco.jit.buffer` (the Python entry point)."""
+    """:func:`heading_step` of a law passed as :func:`usv_mujoco.physics.jit.buffer` (the Python entry point)."""
     return heading_step(law_buffer.view(HEADING_LAW)[0], s, heading_setpoint, heading, yaw_rate, dt, lo, hi)
 
 

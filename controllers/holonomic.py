@@ -31,7 +31,7 @@ same, never a sideways error traded for a heading one.
   (lambda tuning on m_i ν̇_i = F_i − d_i ν_i: kp = m_i/λ, ki = d_i/λ, with
   m_i the rigid plus added mass and d_i the damping's secant at
   ``design_speed``), plus the damping feed-forward D(ν_d) ν_d. Both come
-  from the vessel's 3-DOF model (:class:`usv_mujoco.fossen3dof.Fossen3DOF`),
+  from the vessel's 3-DOF model (:class:`usv_mujoco.analysis.fossen3dof.Fossen3DOF`),
   as does B: one definition of the thruster geometry and the damping.
   The integrals take up the steady wind, wave drift and current, so at
   rest (ν = 0, hence ν_d = 0) the position and heading errors are zero.
@@ -53,10 +53,10 @@ import numpy as np
 
 from usv_mujoco.controllers.inverse_thrust import achievable_thrust_range, thrust_to_command
 from usv_mujoco.controllers.pid import ControllerError, Pid, PidGains, check_finite, check_positive
-from usv_mujoco.frames import wrap_angle
+from usv_mujoco.physics.frames import wrap_angle
 
 if TYPE_CHECKING:
-    from usv_mujoco.params import VesselParams
+    from usv_mujoco.description.params import VesselParams
 
 __all__ = ["HolonomicGains", "MatrixAllocation", "PoseKeeper", "WrenchAllocation"]
 
@@ -79,7 +79,7 @@ class MatrixAllocation:
 
     Args:
         matrix: B, 3 × n: column i is the body force (X [N], Y [N], N [N m] about the CoM) of 1 N of
-            thruster i at engine angle 0 (:meth:`usv_mujoco.fossen3dof.Fossen3DOF.allocation_matrix`).
+            thruster i at engine angle 0 (:meth:`usv_mujoco.analysis.fossen3dof.Fossen3DOF.allocation_matrix`).
         limits: (min, max) thrust of each thruster [N], min <= 0 < max.
 
     Raises:
@@ -175,7 +175,7 @@ class PoseKeeper:
         names: thruster names, in the allocation's order.
         mappings: command → thrust mapping per name (for the inverse thrust curve).
         allocation: the :class:`MatrixAllocation` of those thrusters.
-        plant: the vessel's 3-DOF model about its CoM (:class:`usv_mujoco.fossen3dof.Fossen3DOF`, simplified
+        plant: the vessel's 3-DOF model about its CoM (:class:`usv_mujoco.analysis.fossen3dof.Fossen3DOF`, simplified
             form): its inertia M (rigid + added) tunes the loops, its damping D(ν) ν is the feed-forward.
         goal: the pose to hold.
         gains: :class:`HolonomicGains`.
@@ -209,8 +209,8 @@ class PoseKeeper:
                     goal: tuple[float, float, float], gains: HolonomicGains | None = None) -> PoseKeeper:  # fmt: skip
         """The keeper for a vessel description: thrusters at engine angle 0, CoM [m] body FLU from the
         compiled model, rigid ``mass`` [kg] and ``yaw_inertia`` about the CoM [kg m²]."""
+        from usv_mujoco.analysis.fossen3dof import Fossen3DOF
         from usv_mujoco.errors import UsvError
-        from usv_mujoco.fossen3dof import Fossen3DOF
 
         try:
             plant = Fossen3DOF(params, mass, yaw_inertia, center_of_mass, thrust_lag=False)

@@ -1,6 +1,6 @@
-"""Thrust → command: the inverse of :func:`usv_mujoco.forces.thrusters.thrust_of_command`.
+"""Thrust → command: the inverse of :func:`usv_mujoco.physics.forces.thrusters.thrust_of_command`.
 
-For every mapping kind of :class:`usv_mujoco.params.ThrustMapping`:
+For every mapping kind of :class:`usv_mujoco.description.params.ThrustMapping`:
 
 * ``"glf"``: per branch of the generalised logistic curve (PHYSICS.md §3)
   ``x = M - ln(((K - A) / (T - A))^ν - C) / B``, command = x · max_cmd.
@@ -26,9 +26,9 @@ import math
 import numpy as np
 
 from usv_mujoco.controllers.pid import ControllerError
-from usv_mujoco.forces.thrusters import GLF_SWITCH, MAPPING_LAW, mapping_law, thrust_of_command
-from usv_mujoco.jit import buffer, compiled, record
-from usv_mujoco.params import ThrustMapping
+from usv_mujoco.description.params import ThrustMapping
+from usv_mujoco.physics.forces.thrusters import GLF_SWITCH, MAPPING_LAW, mapping_law, thrust_of_command
+from usv_mujoco.physics.jit import buffer, compiled, record
 
 __all__ = ["achievable_thrust_range", "thrust_to_command"]
 
@@ -89,7 +89,7 @@ def command_of_thrust(inv, thrust):
 
 @compiled
 def command_of_thrust_of(law_buffer, thrust):
-    """:func:`command_of_thrust` of a law passed as :func:`usv_mujoco.jit.buffer` (the Python entry point)."""
+    """:func:`command_of_thrust` of a law passed as :func:`usv_mujoco.physics.jit.buffer` (the Python entry point)."""
     return command_of_thrust(law_buffer.view(INVERSE_LAW)[0], thrust)
 
 

@@ -51,7 +51,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from usv_mujoco.errors import UsvError
-from usv_mujoco.jit import buffer, compiled, record
+from usv_mujoco.physics.jit import buffer, compiled, record
 
 __all__ = ["AntiWindup", "ControllerError", "Pid", "PidGains"]
 
@@ -219,7 +219,7 @@ def pid_step(g, s, setpoint, measurement, dt, feed_forward, lo, hi):
 
 @compiled
 def pid_step_of(law_buffer, s, setpoint, measurement, dt, feed_forward, lo, hi):
-    """:func:`pid_step` of a law passed as :func:`usv_mujoco.jit.buffer` (the Python entry point)."""
+    """:func:`pid_step` of a law passed as :func:`usv_mujoco.physics.jit.buffer` (the Python entry point)."""
     return pid_step(law_buffer.view(PID_LAW)[0], s, setpoint, measurement, dt, feed_forward, lo, hi)
 
 

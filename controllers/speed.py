@@ -11,7 +11,7 @@ Two-degree-of-freedom structure:
   measured speed when the loop engages. It sets the shape of the step
   response (2 % settling ≈ 3.9 τ_ref, no overshoot) and keeps the demanded
   acceleration within what the thrusters can give. ``τ_ref = None``: no filter.
-* feed-forward (with :class:`usv_mujoco.params.Hydrodynamics`): the force the
+* feed-forward (with :class:`usv_mujoco.description.params.Hydrodynamics`): the force the
   model needs to follow the reference,
   ``X_ff = m_ff u̇_ref + x_u u_ref + x_uu u_ref |u_ref|`` (the brief's damping
   feed-forward ``x_u U + x_uu U|U|`` plus the inertial term, m_ff = m + x_dot_u).
@@ -48,8 +48,8 @@ from usv_mujoco.controllers.pid import (
     check_positive,
     pid_step,
 )
-from usv_mujoco.jit import buffer, compiled, record
-from usv_mujoco.params import Hydrodynamics
+from usv_mujoco.description.params import Hydrodynamics
+from usv_mujoco.physics.jit import buffer, compiled, record
 
 __all__ = ["SpeedGains", "SurgeSpeedController", "surge_feed_forward", "tune_surge_pi"]
 
@@ -154,7 +154,7 @@ def speed_step(g, s, speed_setpoint, surge_speed, dt, lo, hi):
 
 @compiled
 def speed_step_of(law_buffer, s, speed_setpoint, surge_speed, dt, lo, hi):
-    """:func:`speed_step` of a law passed as :func:`usv_mujoco.jit.buffer` (the Python entry point)."""
+    """:func:`speed_step` of a law passed as :func:`usv_mujoco.physics.jit.buffer` (the Python entry point)."""
     return speed_step(law_buffer.view(SPEED_LAW)[0], s, speed_setpoint, surge_speed, dt, lo, hi)
 
 

@@ -44,7 +44,7 @@ from dataclasses import dataclass
 
 from usv_mujoco.controllers.autopilot import Autopilot
 from usv_mujoco.controllers.pid import ControllerError, check_positive
-from usv_mujoco.frames import wrap_angle
+from usv_mujoco.physics.frames import wrap_angle
 
 __all__ = ["ApproachAndHold", "HoldSettings", "WaypointSequence"]
 

@@ -13,7 +13,7 @@ import argparse
 import math
 
 import usv_mujoco as usv
-from usv_mujoco.frames import wrap_angle
+from usv_mujoco.physics.frames import wrap_angle
 
 
 def my_controller(speed: float, heading: float, yaw: float, u: float) -> dict[str, float]:

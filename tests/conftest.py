@@ -67,7 +67,7 @@ def convert_cached(tmp_path_factory: pytest.TempPathFactory) -> Callable:
 
     ``which``: ``"vrx1"``, ``"vrx2"`` or ``"ours"`` (``models/wamv/wamv.urdf.xacro``).
     """
-    from usv_mujoco.convert import convert_description
+    from usv_mujoco.description.convert import convert_description
     from usv_mujoco.models import MODELS_DIR
 
     cache: dict[tuple[str, str], object] = {}

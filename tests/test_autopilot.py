@@ -8,18 +8,18 @@ import threading
 import numpy as np
 import pytest
 
+from usv_mujoco.analysis.metrics import step_metrics
 from usv_mujoco.controllers.autopilot import Autopilot, AutopilotGains
 from usv_mujoco.controllers.heading import wrap_angle
 from usv_mujoco.controllers.pid import ControllerError
-from usv_mujoco.forces.thrusters import thrust_of_command
-from usv_mujoco.metrics import step_metrics
-from usv_mujoco.params import (
+from usv_mujoco.description.params import (
     Buoyancy,
     Hydrodynamics,
     Thruster,
     ThrustMapping,
     VesselParams,
 )
+from usv_mujoco.physics.forces.thrusters import thrust_of_command
 
 # Built-in WAM-V (VRX 1): the plant of the brief.
 MASS, X_U, X_UU, I_Z, N_R, Y_ARM = 258.0, 51.3, 72.4, 450.0, 400.0, 1.027

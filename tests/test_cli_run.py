@@ -21,9 +21,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from usv_mujoco.cli import main
-from usv_mujoco.recorder import read_csv
-from usv_mujoco.runner import Progress
+from usv_mujoco.cli.commands import main
+from usv_mujoco.runs.log import read_csv
+from usv_mujoco.runs.loop import Progress
 
 ERROR = "usv-mujoco: error: "
 WARNING = "usv-mujoco: warning: "
@@ -309,7 +309,7 @@ def test_negative_numbers_may_start_a_list_value(tmp_path: Path, capfd: pytest.C
 
 def test_very_long_runs_are_thinned_to_a_million_rows_with_a_warning(capsys: pytest.CaptureFixture) -> None:
     from usv_mujoco.errors import UsvWarning
-    from usv_mujoco.experiment import MAX_LOG_ROWS, thinning
+    from usv_mujoco.runs.prepare import MAX_LOG_ROWS, thinning
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -341,7 +341,7 @@ def test_compare_warns_once_about_a_clamped_command(tmp_path: Path, capfd: pytes
 def test_the_program_leaves_without_teardown_its_output_complete(tmp_path):
     """run (a QUICK_EXIT command) ends with os._exit after flushing: a piped --json summary is whole, the
     files are there, and the statuses are those of the command (0, and 2 for bad input)."""
-    from usv_mujoco.entry import QUICK_EXIT, command_of
+    from usv_mujoco.cli.entry import QUICK_EXIT, command_of
 
     assert command_of(["--help"]) is None and command_of(["run", "--speed", "1"]) == "run" and "run" in QUICK_EXIT
     argv = [sys.executable, "-m", "usv_mujoco", "run", "--duration", "2", "--speed", "1", "--no-progress",

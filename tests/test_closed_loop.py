@@ -1,4 +1,4 @@
-"""The closed loop in compiled code: Simulation.advance(n, autopilot=...) runs the autopilot's one compiled
+"""The closed loop in compiled code: Simulation.advance(n, control=...) runs the autopilot's one compiled
 definition inside the step loop; it must fly the same trajectory as the autopilot called from Python."""
 
 from __future__ import annotations
@@ -8,12 +8,12 @@ import math
 import numpy as np
 import pytest
 
-from usv_mujoco import fastpath
 from usv_mujoco.controllers.autopilot import Autopilot
 from usv_mujoco.errors import UsvError
-from usv_mujoco.forces.waves import WaveParams
-from usv_mujoco.forces.wind import WindParams
-from usv_mujoco.simulation import Environment, Simulation
+from usv_mujoco.physics import kernel
+from usv_mujoco.physics.forces.waves import WaveParams
+from usv_mujoco.physics.forces.wind import WindParams
+from usv_mujoco.physics.simulation import Environment, Simulation
 
 ENV = Environment(wind=WindParams(speed=5.0, direction=1.0, gust_gain=1.0, gust_tau=2.0),
                   waves=WaveParams(period=5.0, gain=0.3), seed=3)  # fmt: skip
@@ -32,7 +32,7 @@ def test_the_compiled_closed_loop_flies_the_python_loop_trajectory(setpoints):
     sims = [Simulation("wamv", ENV) for _ in range(2)]
     pilots = [Autopilot.from_params(s.params, s.com, **setpoints) for s in sims]
     _python_loop(sims[0], pilots[0], periods, every)
-    sims[1].advance(periods * every, autopilot=pilots[1], control_every=every)
+    sims[1].advance(periods * every, control=pilots[1], control_every=every)
     a, b = (np.array(s.planar_state()) for s in sims)
     assert a[0] == pytest.approx(30.0) and b[0] == pytest.approx(30.0)
     assert math.hypot(a[1], a[2]) > 20.0  # it went somewhere
@@ -50,9 +50,9 @@ def test_calls_in_whole_periods_fly_the_one_call_trajectory():
     step 4096) fly the same trajectory as one call."""
     sims = [Simulation("wamv", ENV) for _ in range(2)]
     pilots = [Autopilot.from_params(s.params, s.com, speed=1.0, heading=0.5) for s in sims]
-    sims[0].advance(5000, autopilot=pilots[0], control_every=10)
+    sims[0].advance(5000, control=pilots[0], control_every=10)
     for n in (10, 30, 0, 2400, 2560):  # 5000 in all
-        sims[1].advance(n, autopilot=pilots[1], control_every=10)
+        sims[1].advance(n, control=pilots[1], control_every=10)
     a, b = (np.array(s.planar_state()) for s in sims)
     assert a[0] == pytest.approx(20.0) and a[4] > 0.9
     np.testing.assert_allclose(b, a, rtol=0, atol=1e-12)
@@ -62,28 +62,31 @@ def test_bad_closed_loop_requests_are_refused_in_words():
     sim = Simulation("wamv")
     pilot = Autopilot.from_params(sim.params, sim.com, speed=1.0)
     with pytest.raises(UsvError, match="control_every must be an integer >= 1"):
-        sim.advance(10, autopilot=pilot, control_every=0)
-    with pytest.raises(UsvError, match="autopilot must be an Autopilot, got dict"):
-        sim.advance(10, autopilot={"speed": 1.0})
-    sim.advance(50, autopilot=pilot, control_every=5)
+        sim.advance(10, control=pilot, control_every=0)
+    with pytest.raises(UsvError, match="control must be a controller .*got dict"):
+        sim.advance(10, control={"speed": 1.0})
+    sim.advance(50, control=pilot, control_every=5)
     sim.reset()
     with pytest.raises(UsvError, match="time went backwards"):
-        sim.advance(10, autopilot=pilot, control_every=5)
+        sim.advance(10, control=pilot, control_every=5)
 
 
-@pytest.mark.skipif(not fastpath.HAVE_LOOP, reason="needs the compiled loop")
+@pytest.mark.skipif(not kernel.HAVE_LOOP, reason="needs the compiled loop")
 def test_the_closed_loop_is_cached_on_disk():
     """The loop takes mj_step's address as an argument, so numba caches it like the laws (no compile per
     process)."""
-    assert fastpath.advance._cache.__class__.__name__ != "NullCache"
-    assert fastpath.advance_closed_loop._cache.__class__.__name__ != "NullCache"
+    assert kernel.advance._cache.__class__.__name__ != "NullCache"
+    assert kernel.advance_controlled._cache.__class__.__name__ != "NullCache"
+    from usv_mujoco.controllers.autopilot import autopilot_control
+
+    assert autopilot_control._cache.__class__.__name__ != "NullCache"  # the control law it calls by address
 
 
 def test_a_run_in_compiled_blocks_logs_what_the_per_step_run_logs():
     """run_simulation steps a closed-loop run (setpoint steps, wind, gusts, waves) in compiled blocks of one
     control period; with a per-step hook it steps one by one. The two logs are the same."""
-    from usv_mujoco.runner import compiled_period, run_simulation
-    from usv_mujoco.scenarios import SetpointSchedule
+    from usv_mujoco.runs.loop import compiled_period, run_simulation
+    from usv_mujoco.runs.setpoints import SetpointSchedule
 
     logs = []
     for hook in (None, lambda sim: None):
@@ -94,7 +97,7 @@ def test_a_run_in_compiled_blocks_logs_what_the_per_step_run_logs():
                                 after_step=hook)  # fmt: skip
         assert result.stop_reason == "completed"
         logs.append(result.recorder)
-    assert compiled_period(schedule, None, None, None, 5, 5) == (5 if fastpath.HAVE_LOOP else 0)
+    assert compiled_period(schedule, None, None, None, 5, 5) == (5 if kernel.HAVE_LOOP else 0)
     a, b = logs
     assert a.n == b.n == 751
     for name in ("t", "x", "y", "yaw", "u", "r", "cmd_left", "cmd_right"):
@@ -105,7 +108,7 @@ def test_a_run_in_compiled_blocks_logs_what_the_per_step_run_logs():
 def test_the_compiled_loop_logs_the_samples_the_python_loop_appends():
     """Simulation.advance(..., log=) writes the same raw samples, after the same steps (log_every 3, phase 1),
     as log.append after each of those steps; open loop and closed loop, with probes."""
-    from usv_mujoco.recorder import LogExtras, StateLog
+    from usv_mujoco.runs.log import LogExtras, StateLog
 
     for closed in (False, True):
         sims = [Simulation("wamv", ENV) for _ in range(2)]
@@ -121,10 +124,10 @@ def test_the_compiled_loop_logs_the_samples_the_python_loop_appends():
             if (1 + s) % 3 == 0:
                 logs[0].append(sims[0])
         for start, n in ((0, 100), (100, 200)):  # two calls, the second starting in the middle of a log interval
-            sims[1].advance(n, autopilot=pilots[1] if closed else None, control_every=5, log=logs[1], log_every=3,
+            sims[1].advance(n, control=pilots[1] if closed else None, control_every=5, log=logs[1], log_every=3,
                             log_phase=1 + start)  # fmt: skip
         a, b = logs
-        assert a.n == b.n == 100 and a.width == b.width == fastpath.sample_width(2, (len(pilots[0].state), 7))
+        assert a.n == b.n == 100 and a.width == b.width == kernel.sample_width(2, (len(pilots[0].state), 7))
         np.testing.assert_allclose(b.raw[: b.n], a.raw[: a.n], rtol=0, atol=1e-9)
         assert np.all(np.diff(a.raw[: a.n, 0]) > 0) and a.raw[0, 0] == pytest.approx(2 * sims[0].dt)
         if closed:  # the probes: the autopilot's state at each sample (its "has run" slot), the guidance's
@@ -137,10 +140,10 @@ def test_a_run_logs_the_same_setpoints_guidance_and_environment_compiled_or_step
     """run_simulation with the experiment's log columns (setpoints used, cross-track error, waypoint, wind,
     waves): the compiled run (setpoint changes off the log rows, a duration that ends between rows) logs every
     column as the step-by-step run."""
-    from usv_mujoco.experiment import environment_columns
-    from usv_mujoco.recorder import LogExtras
-    from usv_mujoco.runner import run_simulation
-    from usv_mujoco.scenarios import SetpointSchedule
+    from usv_mujoco.runs.log import LogExtras
+    from usv_mujoco.runs.loop import run_simulation
+    from usv_mujoco.runs.prepare import environment_columns
+    from usv_mujoco.runs.setpoints import SetpointSchedule
 
     logs = []
     for hook in (None, lambda sim: None):
@@ -172,8 +175,8 @@ def test_a_run_logs_the_same_setpoints_guidance_and_environment_compiled_or_step
 
 
 def test_periods_before_a_setpoint_change_all_start_before_it():
-    from usv_mujoco.runner import periods_before
-    from usv_mujoco.scenarios import SetpointSchedule
+    from usv_mujoco.runs.loop import periods_before
+    from usv_mujoco.runs.setpoints import SetpointSchedule
 
     schedule = SetpointSchedule(Autopilot.from_params(Simulation("wamv").params, np.zeros(3)),
                                 [(0.0, 1.0), (6.05, 1.6)], [(3.0, 0.5)])  # fmt: skip
@@ -191,7 +194,7 @@ def test_periods_before_a_setpoint_change_all_start_before_it():
 
 
 def test_log_extras_refuse_what_a_sample_cannot_hold():
-    from usv_mujoco.recorder import LogExtras
+    from usv_mujoco.runs.log import LogExtras
 
     with pytest.raises(ValueError, match="at most two probe arrays"):
         LogExtras(("a",), lambda s: [s.t], (np.zeros(1),) * 3)

@@ -8,12 +8,12 @@ import math
 import numpy as np
 import pytest
 
-from usv_mujoco.compare import pair_metrics, run_pair
-from usv_mujoco.forces.wind import WindParams
-from usv_mujoco.metrics import imo_turning
-from usv_mujoco.model import load_vessel
+from usv_mujoco.analysis.compare import pair_metrics, run_pair
+from usv_mujoco.analysis.metrics import imo_turning
+from usv_mujoco.description.model import load_vessel
 from usv_mujoco.models import MODELS_DIR
-from usv_mujoco.simulation import Environment
+from usv_mujoco.physics.forces.wind import WindParams
+from usv_mujoco.physics.simulation import Environment
 
 WAMV_XACRO = MODELS_DIR / "wamv" / "wamv.urdf.xacro"
 
@@ -93,7 +93,7 @@ def test_compare_cli_writes_files_and_export_linear(tmp_path, run_cli):
 
 
 def test_step_size_sensitivity_is_tiny_for_a_smooth_maneuver(wamv):
-    from usv_mujoco.compare import step_size_sensitivity
+    from usv_mujoco.analysis.compare import step_size_sensitivity
 
     s = step_size_sensitivity(wamv, "turning-circle", 15.0, Environment(), "exact", 0.004)
     assert 0 <= s["max_track_difference_percent_of_path"] < 1e-4

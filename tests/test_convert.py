@@ -1,4 +1,4 @@
-"""The description pipeline end to end (usv_mujoco.convert): xacro → MJCF + sidecar + assets.
+"""The description pipeline end to end (usv_mujoco.description.convert): xacro → MJCF + sidecar + assets.
 
 Reference values: PHYSICS.md §1, §3, §8, the VRX xacros (../shared/vrx_wamv) and an
 independent forward-kinematics sum of the URDF's <inertial> blocks written here.
@@ -15,12 +15,12 @@ import mujoco
 import numpy as np
 import pytest
 
-from usv_mujoco.convert import convert_description, params_path_for
+from usv_mujoco.description.convert import convert_description, params_path_for
+from usv_mujoco.description.meshes import write_binary_stl
+from usv_mujoco.description.model import vessel_from_mjcf
+from usv_mujoco.description.packages import PackageResolver
+from usv_mujoco.description.xacro_expand import expand_xacro
 from usv_mujoco.errors import DescriptionError
-from usv_mujoco.meshes import write_binary_stl
-from usv_mujoco.model import vessel_from_mjcf
-from usv_mujoco.packages import PackageResolver
-from usv_mujoco.xacro_expand import expand_xacro
 
 VRX_ENTRY = Path("wamv_gazebo") / "urdf" / "wamv_gazebo.urdf.xacro"
 LINES = {"vrx1": "vrx1_gazebo_classic", "vrx2": "vrx2_jazzy"}

@@ -1,4 +1,4 @@
-"""Gazebo plugin blocks → VesselParams (usv_mujoco.description).
+"""Gazebo plugin blocks → VesselParams (usv_mujoco.description.gazebo).
 
 Expected values come from the plugin blocks of the VRX xacros and from
 PHYSICS.md §3, §5, §6, never from earlier output of the code.
@@ -11,14 +11,14 @@ from dataclasses import asdict
 
 import pytest
 
-from usv_mujoco.description import (
+from usv_mujoco.description.gazebo import (
     VRX1_DYNAMICS,
     ThrusterFrames,
     parse_vessel_params,
     plugin_key,
 )
+from usv_mujoco.description.params import Hydrodynamics, VesselParams
 from usv_mujoco.errors import DescriptionError
-from usv_mujoco.params import Hydrodynamics, VesselParams
 
 # PHYSICS.md §6
 VRX1_DAMPING = {
@@ -231,7 +231,7 @@ def test_sidecar_rejects_another_format(vrx1: VesselParams) -> None:
 
 
 def test_an_elements_numbers_are_read_whole_finite_and_named_in_the_error():
-    from usv_mujoco.gazebo_names import numbers_of
+    from usv_mujoco.description.gazebo_names import numbers_of
 
     assert numbers_of(" 1 2.5\n-3 ", 3, "<point>") == (1.0, 2.5, -3.0)
     assert numbers_of("0.2", 3, "<gaussianNoise>", repeat_one=True) == (0.2, 0.2, 0.2)

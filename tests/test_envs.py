@@ -114,7 +114,7 @@ def test_the_vector_environment_is_single_environments_bit_for_bit_through_autor
 def test_a_station_keeping_episode_returns_minus_the_vrx_score():
     """A whole task (320 s): the sum of the rewards is −score, which is VRX's mean of d + 0.75^d e_ψ over
     the 75 000 running physics steps (recomputed here from a log of every physics step)."""
-    from usv_mujoco.vrx_scoring import pose_error
+    from usv_mujoco.tasks.scoring import pose_error
 
     env = gym.make("usv_mujoco/StationKeeping-v0", run=3, control_period=0.2).unwrapped
     env.reset(seed=11)

@@ -57,7 +57,7 @@ def test_readme_python_api_section_runs(capsys):
 def test_readme_scenario_example_is_a_valid_scenario():
     import tomllib
 
-    from usv_mujoco.scenario import Scenario
+    from usv_mujoco.runs.scenario import Scenario
 
     text = (ROOT / "README.md").read_text(encoding="utf-8")
     section = text.split("## Scenarios", 1)[1].split("\n## ", 1)[0]

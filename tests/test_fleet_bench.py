@@ -7,15 +7,15 @@ import math
 import numpy as np
 import pytest
 
-from usv_mujoco import fastpath
 from usv_mujoco.errors import UsvError
-from usv_mujoco.simulation import Simulation
+from usv_mujoco.physics import kernel
+from usv_mujoco.physics.simulation import Simulation
 
-pytestmark = pytest.mark.skipif(not fastpath.HAVE_LOOP, reason="compiled loop unavailable")
+pytestmark = pytest.mark.skipif(not kernel.HAVE_LOOP, reason="compiled loop unavailable")
 
 
 def test_fleet_vessels_match_a_single_simulation():
-    from usv_mujoco.fleet import Fleet
+    from usv_mujoco.physics.fleet import Fleet
 
     fleet = Fleet(4, "wamv", spacing=20.0)
     commands = [{"left": 0.2 * i, "right": 0.5} for i in range(4)]
@@ -32,7 +32,7 @@ def test_fleet_vessels_match_a_single_simulation():
 
 
 def test_benchmark_reports_every_figure():
-    from usv_mujoco.bench import run_benchmark
+    from usv_mujoco.bench.measure import run_benchmark
 
     r = run_benchmark(steps=200, repeat=1, fleet=3)
     for key in ("bare_steps_per_s", "full_steps_per_s", "full_over_bare", "realtime_factor",
@@ -44,7 +44,7 @@ def test_benchmark_reports_every_figure():
 
 
 def test_benchmark_fleet_scaling_reports_each_size():
-    from usv_mujoco.bench import run_benchmark
+    from usv_mujoco.bench.measure import run_benchmark
 
     r = run_benchmark(steps=200, repeat=1, fleet=2, fleet_sizes=(2, 5))["fleet_scaling"]
     assert [row["n"] for row in r["sizes"]] == [2, 5]
@@ -58,8 +58,8 @@ def test_benchmark_fleet_scaling_reports_each_size():
 def test_a_fleet_of_several_models_steps_each_vessel_as_alone_and_gusts_follow_the_vessel_index():
     """Vessels beyond the first model (GROUP_SIZE each) follow a lone Simulation too, and each vessel's gusts
     come from its own generator: vessel i moves the same in fleets of different sizes."""
-    from usv_mujoco.fleet import GROUP_SIZE, Fleet
-    from usv_mujoco.simulation import Environment, WindParams
+    from usv_mujoco.physics.fleet import GROUP_SIZE, Fleet
+    from usv_mujoco.physics.simulation import Environment, WindParams
 
     n = GROUP_SIZE + 3
     calm = Fleet(n, "wamv", spacing=20.0)
@@ -88,10 +88,10 @@ def test_a_fleet_of_several_models_steps_each_vessel_as_alone_and_gusts_follow_t
 def test_a_fleet_on_two_threads_through_mujoco_rollout_follows_the_one_thread_fleet(own_clocks: bool):
     """Fleet(threads=2) steps its full groups through mujoco.rollout (and the partial last group alone):
     with waves, wind and gusts every vessel follows the same trajectory as the one-thread fleet."""
-    from usv_mujoco.fleet import GROUP_SIZE, Fleet
-    from usv_mujoco.forces.waves import WaveParams
-    from usv_mujoco.forces.wind import WindParams
-    from usv_mujoco.simulation import Environment
+    from usv_mujoco.physics.fleet import GROUP_SIZE, Fleet
+    from usv_mujoco.physics.forces.waves import WaveParams
+    from usv_mujoco.physics.forces.wind import WindParams
+    from usv_mujoco.physics.simulation import Environment
 
     env = Environment(wind=WindParams(speed=6.0, direction=1.0, gust_gain=1.0, gust_tau=2.0),
                       waves=WaveParams(period=4.0, gain=0.5), seed=4)  # fmt: skip
@@ -113,7 +113,7 @@ def test_a_fleet_on_two_threads_through_mujoco_rollout_follows_the_one_thread_fl
 
 
 def test_benchmark_rollout_table_has_a_row_per_size_and_thread_count():
-    from usv_mujoco.bench import run_benchmark
+    from usv_mujoco.bench.measure import run_benchmark
 
     r = run_benchmark(steps=200, repeat=1, fleet=2, rollout_sizes=(128,))["rollout"]
     assert [(row["n"], row["threads"]) for row in r["rows"]] == [(128, 1), (128, 2)]
@@ -131,7 +131,7 @@ def test_the_readme_table_is_rendered_from_the_benchmark_result(tmp_path):
     import json
     from pathlib import Path
 
-    from usv_mujoco.bench import run_benchmark
+    from usv_mujoco.bench.measure import run_benchmark
 
     spec = importlib.util.spec_from_file_location("perf_table", Path(__file__).parents[1] / "tools" / "perf_table.py")
     tool = importlib.util.module_from_spec(spec)

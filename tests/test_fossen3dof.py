@@ -1,4 +1,4 @@
-"""Tests of the analytic 3-DOF model (usv_mujoco.fossen3dof): invariants, closed forms,
+"""Tests of the analytic 3-DOF model (usv_mujoco.analysis.fossen3dof): invariants, closed forms,
 an independent CoM-form reference of the exact projection, and finite differences."""
 
 from __future__ import annotations
@@ -10,10 +10,8 @@ import re
 import numpy as np
 import pytest
 
-from usv_mujoco.errors import UsvError
-from usv_mujoco.forces.thrusters import thrust_of_command
-from usv_mujoco.fossen3dof import FORMS, CoupledDamping, Fossen3DOF, wind_velocity
-from usv_mujoco.params import (
+from usv_mujoco.analysis.fossen3dof import FORMS, CoupledDamping, Fossen3DOF, wind_velocity
+from usv_mujoco.description.params import (
     Buoyancy,
     Hydrodynamics,
     Thruster,
@@ -21,6 +19,8 @@ from usv_mujoco.params import (
     VesselParams,
     WindCoefficients,
 )
+from usv_mujoco.errors import UsvError
+from usv_mujoco.physics.forces.thrusters import thrust_of_command
 
 MASS = 258.0
 YAW_INERTIA = 450.0
@@ -460,7 +460,7 @@ def test_simulate_stops_when_asked_and_keeps_what_it_computed():
     """A callable input is called once per step, and ``should_stop`` polled there; with array or constant
     inputs the run is compiled in blocks of STOP_POLL_STEPS polled in between. Either way the record keeps
     every sample computed, the model is left at its last one, and continuing gives the uninterrupted run."""
-    from usv_mujoco.fossen3dof import STOP_POLL_STEPS
+    from usv_mujoco.analysis.fossen3dof import STOP_POLL_STEPS
 
     params = make_params()
     whole = Fossen3DOF(params, 258.0, 400.0, (0.0, 0.0)).simulate(50.0, 0.01, [0.5, 0.3])
@@ -503,7 +503,7 @@ def test_the_compiled_run_of_a_schedule_is_the_step_by_step_run() -> None:
     """simulate() with per-sample arrays (one compiled call), with callables (one call per step) and step()
     in a loop integrate the same equations: the same trajectory to rounding. The sampled wind read in one
     vectorised call equals the same samples read one time at a time."""
-    from usv_mujoco.fossen3dof import SampledWind
+    from usv_mujoco.analysis.fossen3dof import SampledWind
 
     n = 1500
     cmds, angles = _schedule(n)
@@ -535,7 +535,7 @@ def test_the_compiled_run_of_a_schedule_is_the_step_by_step_run() -> None:
 
 
 def test_sampled_wind_is_linear_between_samples_and_held_beyond() -> None:
-    from usv_mujoco.fossen3dof import SampledWind
+    from usv_mujoco.analysis.fossen3dof import SampledWind
 
     wind = SampledWind([0.0, 1.0, 2.0], np.array([[0.0, 1.0, 0.0], [2.0, 3.0, 0.0], [4.0, -1.0, 0.0]]), delay=0.5)
     np.testing.assert_allclose(wind.at([0.5, 1.0, 2.0, 9.0]), [[0.0, 1.0], [1.0, 2.0], [3.0, 1.0], [4.0, -1.0]])
@@ -559,7 +559,7 @@ import json, sys
 import numpy as np
 sys.path.insert(0, sys.argv[1])
 from test_fossen3dof import _everything_model, _schedule
-from usv_mujoco import jit
+from usv_mujoco.physics import jit
 cmds, angles = _schedule(800)
 run = _everything_model([4.0, -2.0]).simulate(8.0, 0.01, cmds, angles)
 print(json.dumps({"compiled": jit.ENABLED, "state": [run.x[-1], run.y[-1], run.yaw[-1], run.u[-1], run.v[-1],
@@ -574,7 +574,7 @@ def test_compiled_and_uncompiled_3dof_of_the_one_definition_agree(tmp_path) -> N
     import sys
     from pathlib import Path
 
-    from usv_mujoco import jit
+    from usv_mujoco.physics import jit
 
     if not jit.ENABLED:
         pytest.skip("needs numba to compare compiled with uncompiled")

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from usv_mujoco.errors import UsvError
-from usv_mujoco.geodesy import VRX_ORIGIN, Geodetic, to_enu, to_geodetic
+from usv_mujoco.sensors.geodesy import VRX_ORIGIN, Geodetic, to_enu, to_geodetic
 
 
 def test_the_origin_maps_to_itself_and_north_east_up_have_their_senses():

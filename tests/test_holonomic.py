@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog
 
+from usv_mujoco.analysis.fossen3dof import Fossen3DOF
 from usv_mujoco.controllers.estimation import PlanarEstimate
 from usv_mujoco.controllers.holonomic import HolonomicGains, MatrixAllocation, PoseKeeper
 from usv_mujoco.controllers.inverse_thrust import achievable_thrust_range
 from usv_mujoco.controllers.pid import ControllerError
-from usv_mujoco.fossen3dof import Fossen3DOF
-from usv_mujoco.model import load_vessel
+from usv_mujoco.description.model import load_vessel
 
 
 @pytest.fixture(scope="module")
@@ -138,8 +138,8 @@ def test_both_tasks_run_on_the_x_layout_with_the_holonomic_keeper(convert_cached
     """VRX run 1 (wind and waves): the holonomic keeper comes within 0.3 m of the station and of every
     waypoint, and its station-keeping score is below the twin's approach-and-hold on the same run."""
     from usv_mujoco.errors import UsvWarning
-    from usv_mujoco.task_runner import run_task
-    from usv_mujoco.vrx_task import TaskClock, load_task
+    from usv_mujoco.tasks.runner import run_task
+    from usv_mujoco.tasks.task import TaskClock, load_task
 
     mjcf = str(convert_cached("vrx2", "X").mjcf_path)  # converted without VRX's sensors: VRX 2's are used
     sk_task = replace(load_task("station-keeping"), clock=TaskClock(5.0, 5.0, 60.0))

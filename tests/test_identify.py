@@ -38,8 +38,8 @@ def true_boat(tmp_path_factory) -> Path:
 def recorded(boat: Path, scenario: str, out: Path, seed: int, log_every: int = 25) -> Path:
     """The scenario run on ``boat``, logged every ``log_every`` 4 ms steps (10 Hz), as a GPS-grade CSV: t, x,
     y, yaw with noise, commands."""
-    from usv_mujoco.experiment import run
-    from usv_mujoco.scenario import VesselSpec, builtin_scenario
+    from usv_mujoco.runs.prepare import run
+    from usv_mujoco.runs.scenario import VesselSpec, builtin_scenario
 
     sc = builtin_scenario(scenario)
     result = run(replace(sc, vessel=VesselSpec(model=str(boat)), log_every=log_every))
@@ -62,8 +62,8 @@ def sysid_log(true_boat, tmp_path_factory) -> Path:
 
 @pytest.mark.slow
 def test_identify_recovers_the_damping_within_5_percent_and_its_intervals_cover_it(sysid_log, true_boat, tmp_path):
-    from usv_mujoco.identify import fit_track, read_track, validate
-    from usv_mujoco.model import load_vessel
+    from usv_mujoco.analysis.identify import fit_track, read_track, validate
+    from usv_mujoco.description.model import load_vessel
 
     vessel = load_vessel("wamv")  # the description it starts from: the WAM-V's own damping
     track = read_track(sysid_log, ["left", "right"])
@@ -85,7 +85,7 @@ def test_identify_recovers_the_damping_within_5_percent_and_its_intervals_cover_
 
 
 def test_irregular_sampling_gaps_and_other_column_names_are_read(tmp_path):
-    from usv_mujoco.identify import parse_columns, read_track
+    from usv_mujoco.analysis.identify import parse_columns, read_track
 
     t = np.r_[np.sort(np.random.default_rng(0).uniform(0, 20, 300)), np.linspace(25, 40, 151)]  # a 5 s gap
     path = tmp_path / "boat.csv"
@@ -112,8 +112,8 @@ def test_irregular_sampling_gaps_and_other_column_names_are_read(tmp_path):
     ({"names": ("x_u", "drag")}, "unknown"),
 ])  # fmt: skip
 def test_bad_input_is_one_clear_error(sysid_log, kwargs, message):
-    from usv_mujoco.identify import fit_track, read_track
-    from usv_mujoco.model import load_vessel
+    from usv_mujoco.analysis.identify import fit_track, read_track
+    from usv_mujoco.description.model import load_vessel
 
     with pytest.raises(UsvError, match=message):
         track = read_track(sysid_log, ["left", "right"], kwargs.get("columns"))

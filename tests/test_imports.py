@@ -1,5 +1,5 @@
 """The package's import graph (every import, lazy ones inside functions included) has no cycle,
-and the command line is a leaf: no library module imports ``usv_mujoco.cli``."""
+and the command line is a leaf: no library module imports ``usv_mujoco.cli.commands``."""
 
 from __future__ import annotations
 
@@ -78,10 +78,10 @@ def test_the_cycle_finder_finds_a_planted_cycle():
 
 def test_no_import_cycle_in_the_package():
     graph = import_graph()
-    assert len(graph) > 40 and "usv_mujoco.forces.buoyancy" in graph
+    assert len(graph) > 40 and "usv_mujoco.physics.forces.buoyancy" in graph
     assert strongly_connected(graph) == []
 
 
 def test_no_library_module_imports_the_command_line():
-    users = sorted(name for name, deps in import_graph().items() if "usv_mujoco.cli" in deps)
-    assert users == ["usv_mujoco.entry"]
+    users = sorted(name for name, deps in import_graph().items() if "usv_mujoco.cli.commands" in deps)
+    assert users == ["usv_mujoco.cli.entry"]

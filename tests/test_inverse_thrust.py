@@ -9,8 +9,8 @@ import pytest
 
 from usv_mujoco.controllers.inverse_thrust import achievable_thrust_range, thrust_to_command
 from usv_mujoco.controllers.pid import ControllerError
-from usv_mujoco.forces.thrusters import GLF_FORWARD, GLF_REVERSE, GLF_SWITCH, thrust_of_command
-from usv_mujoco.params import ThrustMapping
+from usv_mujoco.description.params import ThrustMapping
+from usv_mujoco.physics.forces.thrusters import GLF_FORWARD, GLF_REVERSE, GLF_SWITCH, thrust_of_command
 
 GLF = ThrustMapping()  # VRX 1 defaults: glf, max_cmd 1, limits -100 … 250 N
 GLF_SCALED = ThrustMapping(kind="glf", max_cmd=2.5, max_forward=200.0, max_reverse=-80.0)

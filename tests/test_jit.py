@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from usv_mujoco import jit
+from usv_mujoco.physics import jit
 
 
 @pytest.mark.skipif(not jit.ENABLED, reason="numba not used")
@@ -29,7 +29,7 @@ def test_editing_a_law_changes_the_cache_folder(tmp_path: Path):
         src, dst = Path(sys.argv[1]), Path(sys.argv[2])
         shutil.copytree(src, dst / "usv_mujoco", ignore=shutil.ignore_patterns("__pycache__"))
         sys.path.insert(0, str(dst))
-        import usv_mujoco.jit as j
+        import usv_mujoco.physics.jit as j
         before = j._source_hash()
         law = dst / "usv_mujoco" / "forces" / "damping.py"
         law.write_text(law.read_text().replace("-(linear + quadratic", "-(linear - quadratic"))

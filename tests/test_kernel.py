@@ -14,15 +14,15 @@ import textwrap
 import numpy as np
 import pytest
 
-from usv_mujoco import fastpath, jit
-from usv_mujoco.forces.current import CurrentParams
-from usv_mujoco.forces.waves import WaveParams
-from usv_mujoco.forces.wind import WindParams
-from usv_mujoco.frames import quat_to_mat
-from usv_mujoco.model import load_vessel
+from usv_mujoco.description.model import load_vessel
+from usv_mujoco.description.params import ThrustMapping
 from usv_mujoco.models import MODELS_DIR
-from usv_mujoco.params import ThrustMapping
-from usv_mujoco.simulation import Environment, InitialState, Simulation
+from usv_mujoco.physics import jit, kernel
+from usv_mujoco.physics.forces.current import CurrentParams
+from usv_mujoco.physics.forces.waves import WaveParams
+from usv_mujoco.physics.forces.wind import WindParams
+from usv_mujoco.physics.frames import quat_to_mat
+from usv_mujoco.physics.simulation import Environment, InitialState, Simulation
 
 ENV = Environment(
     wind=WindParams(speed=7.0, direction=1.1, gust_gain=1.5, gust_tau=2.0),
@@ -166,13 +166,13 @@ def test_fast_but_sane_motion_is_not_divergence():
 TRAJECTORY_SCRIPT = textwrap.dedent(
     """
     import json, math, sys
-    from usv_mujoco import jit
-    from usv_mujoco.forces.current import CurrentParams
-    from usv_mujoco.forces.waves import WaveParams
-    from usv_mujoco.forces.wind import WindParams
-    from usv_mujoco.model import load_vessel
+    from usv_mujoco.physics import jit
+    from usv_mujoco.physics.forces.current import CurrentParams
+    from usv_mujoco.physics.forces.waves import WaveParams
+    from usv_mujoco.physics.forces.wind import WindParams
+    from usv_mujoco.description.model import load_vessel
     from usv_mujoco.models import MODELS_DIR
-    from usv_mujoco.simulation import Environment, InitialState, Simulation
+    from usv_mujoco.physics.simulation import Environment, InitialState, Simulation
     env = Environment(wind=WindParams(speed=7.0, direction=1.1, gust_gain=1.5), waves=WaveParams(period=4.0, gain=0.4),
                       current=CurrentParams(speed=0.4, direction=2.0), seed=11)
     vessel = load_vessel(MODELS_DIR / "wamv" / "wamv.urdf.xacro", xacro_args=json.loads(sys.argv[1]))
@@ -205,9 +205,9 @@ def test_compiled_and_uncompiled_runs_of_the_one_definition_agree(tmp_path):
 
 def test_fleet_vessel_matches_a_single_simulation_without_gusts():
     """The fleet runs the same kernel: vessel i of a calm fleet follows a lone Simulation exactly."""
-    from usv_mujoco.fleet import Fleet
+    from usv_mujoco.physics.fleet import Fleet
 
-    if not fastpath.HAVE_LOOP:
+    if not kernel.HAVE_LOOP:
         pytest.skip("a fleet needs the compiled loop")
     env = Environment(waves=WaveParams(period=4.0, gain=0.3, random_phases=False), seed=2)
     fleet = Fleet(3, "wamv", env, spacing=0.0)  # same spot: same water

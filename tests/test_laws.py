@@ -15,12 +15,13 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from usv_mujoco.description.params import Buoyancy, Hydrodynamics, Thruster, ThrustMapping, WindCoefficients
 from usv_mujoco.errors import UsvError, UsvWarning
-from usv_mujoco.forces.added_mass import AddedMass, coriolis_added
-from usv_mujoco.forces.buoyancy import buoyancy_law, buoyancy_wrench, segment_area, segment_area_derivative
-from usv_mujoco.forces.current import current_in_body, current_transport, relative_velocity
-from usv_mujoco.forces.damping import damping_law, damping_wrench
-from usv_mujoco.forces.thrusters import (
+from usv_mujoco.physics.forces.added_mass import AddedMass, coriolis_added
+from usv_mujoco.physics.forces.buoyancy import buoyancy_law, buoyancy_wrench, segment_area, segment_area_derivative
+from usv_mujoco.physics.forces.current import current_in_body, current_transport, relative_velocity
+from usv_mujoco.physics.forces.damping import damping_law, damping_wrench
+from usv_mujoco.physics.forces.thrusters import (
     GLF_FORWARD,
     GLF_REVERSE,
     GLF_SWITCH,
@@ -38,9 +39,9 @@ from usv_mujoco.forces.thrusters import (
     thrusters_law,
     thrusters_step,
 )
-from usv_mujoco.forces.waves import WaveField, WaveParams, calm_law, wave_elevation, wave_ramp
-from usv_mujoco.forces.wind import GustProcess, WindParams, gust_step, wind_law, wind_velocity, wind_wrench
-from usv_mujoco.frames import (
+from usv_mujoco.physics.forces.waves import WaveField, WaveParams, calm_law, wave_elevation, wave_ramp
+from usv_mujoco.physics.forces.wind import GustProcess, WindParams, gust_step, wind_law, wind_velocity, wind_wrench
+from usv_mujoco.physics.frames import (
     cross,
     euler_from_quat,
     quat_to_mat,
@@ -50,7 +51,6 @@ from usv_mujoco.frames import (
     rotation_z,
     wrap_angle,
 )
-from usv_mujoco.params import Buoyancy, Hydrodynamics, Thruster, ThrustMapping, WindCoefficients
 
 RNG = np.random.default_rng(20261215)
 
@@ -381,7 +381,7 @@ def test_segment_area_and_its_derivative(h):
 
 
 def test_buoyancy_takes_up_to_its_point_limit():
-    from usv_mujoco.forces.buoyancy import MAX_BUOYANCY_POINTS
+    from usv_mujoco.physics.forces.buoyancy import MAX_BUOYANCY_POINTS
 
     many = dataclasses.replace(HULL, points=((0.0, 0.0, 0.0),) * MAX_BUOYANCY_POINTS)
     assert buoyancy_law(many)[0].n_points == MAX_BUOYANCY_POINTS

@@ -9,12 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from usv_mujoco import runner
-from usv_mujoco.experiment import prepare
-from usv_mujoco.recorder import STATE_COLUMNS, StateLog, read_csv
-from usv_mujoco.runner import LogWriter, run_simulation
-from usv_mujoco.scenario import Drive, Scenario
-from usv_mujoco.simulation import Simulation
+from usv_mujoco.physics.simulation import Simulation
+from usv_mujoco.runs import loop as runner
+from usv_mujoco.runs.log import STATE_COLUMNS, StateLog, read_csv
+from usv_mujoco.runs.loop import LogWriter, run_simulation
+from usv_mujoco.runs.prepare import prepare
+from usv_mujoco.runs.scenario import Drive, Scenario
 
 
 @pytest.mark.parametrize("chunk", [1, 7, 4096])
@@ -73,12 +73,12 @@ def test_a_stopped_run_commits_every_row_recorded(tmp_path: Path, monkeypatch):
 
 
 def test_a_raw_sample_holds_the_state_thrusters_wind_and_probes_in_their_places():
-    """fastpath.write_sample's layout, which StateLog.convert and the compiled loop share: read back slot by
+    """kernel.write_sample's layout, which StateLog.convert and the compiled loop share: read back slot by
     slot against the simulation."""
-    from usv_mujoco import fastpath
-    from usv_mujoco.forces.wind import WindParams
-    from usv_mujoco.recorder import LogExtras
-    from usv_mujoco.simulation import Environment
+    from usv_mujoco.physics import kernel
+    from usv_mujoco.physics.forces.wind import WindParams
+    from usv_mujoco.physics.simulation import Environment
+    from usv_mujoco.runs.log import LogExtras
 
     sim = Simulation("wamv", Environment(wind=WindParams(speed=4.0, direction=0.7, gust_gain=1.0, gust_tau=2.0)))
     sim.step({"left": 0.3, "right": -0.2})
@@ -87,8 +87,8 @@ def test_a_raw_sample_holds_the_state_thrusters_wind_and_probes_in_their_places(
     log = StateLog(sim, LogExtras(("p",), lambda s: [s.probes[0][:, 1] + s.probes[1][:, 0]], (a, b)))
     log.append(sim)
     row = log.raw[0]
-    assert log.width == fastpath.sample_width(2, (2, 1)) == len(row)
-    k = fastpath.SAMPLE_STATE
+    assert log.width == kernel.sample_width(2, (2, 1)) == len(row)
+    k = kernel.SAMPLE_STATE
     assert row[0] == sim.data.time and np.array_equal(row[1:8], sim.data.qpos[:7])
     assert np.array_equal(row[8:14], sim.data.qvel[:6])
     assert np.array_equal(row[k : k + 8], sim.thrusters.state.ravel())  # command, angle, thrust, saturated rows
@@ -105,7 +105,7 @@ def test_log_rows_are_the_bytes_numpy_savetxt_writes_in_any_block():
     boundary, for every kind of double (NaN, ±inf, -0, subnormals, the extremes) and format."""
     import io
 
-    from usv_mujoco.recorder import CSV_BLOCK, csv_rows
+    from usv_mujoco.runs.log import CSV_BLOCK, csv_rows
 
     rng = np.random.default_rng(4)
     values = rng.standard_normal((3 * CSV_BLOCK + 5, 9)) * 10.0 ** rng.integers(-300, 300, (3 * CSV_BLOCK + 5, 9))

@@ -15,11 +15,11 @@ import time
 import numpy as np
 import pytest
 
-from usv_mujoco.forces.waves import WaveParams
-from usv_mujoco.forces.wind import WindParams
-from usv_mujoco.recorder import STATE_COLUMNS
-from usv_mujoco.runner import run_simulation
-from usv_mujoco.simulation import Environment, Simulation
+from usv_mujoco.physics.forces.waves import WaveParams
+from usv_mujoco.physics.forces.wind import WindParams
+from usv_mujoco.physics.simulation import Environment, Simulation
+from usv_mujoco.runs.log import STATE_COLUMNS
+from usv_mujoco.runs.loop import run_simulation
 
 DURATION = 3600.0  # [s]
 WINDOW = 600.0  # [s]: compare the first and the last 10 minutes

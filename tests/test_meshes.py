@@ -7,8 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from usv_mujoco.errors import DescriptionError
-from usv_mujoco.meshes import (
+from usv_mujoco.description.meshes import (
     STL_HEADER,
     binary_stl_bytes,
     collada_unit_and_up,
@@ -16,6 +15,7 @@ from usv_mujoco.meshes import (
     up_axis_rotation,
     write_binary_stl,
 )
+from usv_mujoco.errors import DescriptionError
 
 #: Unit cube corners and outward-wound triangles.
 CUBE_V = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], dtype=float)

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from usv_mujoco.metrics import MetricsError, rms_error_after, step_metrics
+from usv_mujoco.analysis.metrics import MetricsError, rms_error_after, step_metrics
 
 
 def _first_order(tau: float, amp: float, t_step: float, dt: float = 1e-3, t_end: float = 20.0):
@@ -115,7 +115,7 @@ def test_rms_error_after() -> None:
 
 def test_itae_of_constant_errors_is_the_closed_form_per_step():
     """|e| = c over a step of length T gives c T²/2; each setpoint change restarts the clock."""
-    from usv_mujoco.metrics import itae
+    from usv_mujoco.analysis.metrics import itae
 
     t = np.linspace(0.0, 10.0, 100001)
     assert itae(t, np.zeros_like(t), 1.0) == pytest.approx(50.0, rel=1e-9)
@@ -127,7 +127,7 @@ def test_itae_of_constant_errors_is_the_closed_form_per_step():
 
 
 def test_itae_needs_two_samples_with_a_setpoint():
-    from usv_mujoco.metrics import itae
+    from usv_mujoco.analysis.metrics import itae
 
     assert itae([0.0, 2.0], [0.0, 0.0], 1.0) == pytest.approx(2.0)  # trapezoid of (0, 2 s · 1) over 2 s
     with pytest.raises(MetricsError, match="at least two samples"):
@@ -137,7 +137,7 @@ def test_itae_needs_two_samples_with_a_setpoint():
 def test_cross_track_of_a_square_flown_off_its_legs() -> None:
     """A track 1 m outside each leg of a square, 4 m off at the start of the second leg (the turn in):
     max 4 m, beyond the first 10 m 1 m, RMS from the samples; samples of no leg are left out."""
-    from usv_mujoco.metrics import cross_track
+    from usv_mujoco.analysis.metrics import cross_track
 
     wps = [(30.0, 0.0), (30.0, 30.0)]
     s = np.linspace(0.0, 30.0, 301)
@@ -159,7 +159,7 @@ def test_cross_track_of_a_square_flown_off_its_legs() -> None:
 def test_cross_track_on_an_oblique_leg_away_from_the_origin() -> None:
     """A 3-4-5 leg from (5, 3) to (25, 18), the track 2 m to its left for the first 10 m, then 0.5 m to its
     right: the figures are those offsets (the leg's frame, not the world's axes)."""
-    from usv_mujoco.metrics import cross_track
+    from usv_mujoco.analysis.metrics import cross_track
 
     start, end = np.array([5.0, 3.0]), np.array([25.0, 18.0])
     along_dir = (end - start) / 25.0

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from usv_mujoco.output import atomic_write, write_text
+from usv_mujoco.io.output import atomic_write, write_text
 
 
 def victim_files(tmp_path: Path, names: list[str]) -> dict[str, Path]:

@@ -1,4 +1,4 @@
-"""ROS package resolution without ROS (usv_mujoco.packages)."""
+"""ROS package resolution without ROS (usv_mujoco.description.packages)."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
+from usv_mujoco.description.packages import PackageResolver, find_references, parse_package_mappings
 from usv_mujoco.errors import DescriptionError
-from usv_mujoco.packages import PackageResolver, find_references, parse_package_mappings
 
 
 def make_package(folder: Path, name: str) -> Path:

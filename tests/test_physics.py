@@ -8,14 +8,14 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from usv_mujoco.forces.buoyancy import segment_area
-from usv_mujoco.forces.current import CurrentParams
-from usv_mujoco.forces.thrusters import thrust_of_command
-from usv_mujoco.forces.waves import WaveParams
-from usv_mujoco.forces.wind import WindParams
-from usv_mujoco.model import load_vessel
+from usv_mujoco.description.model import load_vessel
 from usv_mujoco.models import MODELS_DIR
-from usv_mujoco.simulation import Environment, InitialState, Simulation
+from usv_mujoco.physics.forces.buoyancy import segment_area
+from usv_mujoco.physics.forces.current import CurrentParams
+from usv_mujoco.physics.forces.thrusters import thrust_of_command
+from usv_mujoco.physics.forces.waves import WaveParams
+from usv_mujoco.physics.forces.wind import WindParams
+from usv_mujoco.physics.simulation import Environment, InitialState, Simulation
 
 WAMV_XACRO = MODELS_DIR / "wamv" / "wamv.urdf.xacro"
 
@@ -217,7 +217,7 @@ def test_planar_state_equals_full_readout(wamv):
 
 def test_an_implausibly_light_vessel_is_refused_with_the_reason(wamv):
     from usv_mujoco.errors import UsvError
-    from usv_mujoco.hydrostatics import solve_equilibrium
+    from usv_mujoco.physics.hydrostatics import solve_equilibrium
 
     with pytest.raises(UsvError, match=r"mass \(1e-09 kg\) is implausibly small .*reserve buoyancy"):
         solve_equilibrium(wamv.params.buoyancy, 1e-9, wamv.com, wamv.gravity)

@@ -11,10 +11,10 @@ from pathlib import Path
 import pytest
 
 import usv_mujoco as usv
-from usv_mujoco import cli
-from usv_mujoco.plot_helper import PlotHelper
-from usv_mujoco.run_outputs import HELPER_FIGURES, write_plots
-from usv_mujoco.run_plots import RunContext, plot_run
+from usv_mujoco.cli import commands as cli
+from usv_mujoco.plots.helper import PlotHelper
+from usv_mujoco.plots.run import RunContext, plot_run
+from usv_mujoco.runs.outputs import HELPER_FIGURES, write_plots
 
 pytestmark = pytest.mark.skipif((os.cpu_count() or 1) < 2 or os.name != "posix",
                                 reason="the helper runs on Linux with two CPUs")  # fmt: skip
@@ -58,7 +58,7 @@ def test_a_dead_helper_costs_no_figure(result, tmp_path: Path):
     with helper:
         write_plots(result, tmp_path, Flag(), helper)
     assert set(HELPER_FIGURES) <= set(pngs(tmp_path))  # drawn by the main process instead
-    from usv_mujoco.recorder import Recorder
+    from usv_mujoco.runs.log import Recorder
 
     small = Recorder(result.recorder.columns, 10)  # a log that fits in the pipe's buffer
     small.data[:] = result.recorder.rows[:10]
@@ -110,8 +110,8 @@ def test_the_helper_leaves_signals_to_the_main_process_and_ends_with_it(tmp_path
 
 
 def test_a_stuck_helper_is_ended_and_its_jobs_come_back(result, tmp_path: Path, monkeypatch):
-    from usv_mujoco import plot_helper
-    from usv_mujoco.recorder import Recorder
+    from usv_mujoco.plots import helper as plot_helper
+    from usv_mujoco.runs.log import Recorder
 
     monkeypatch.setattr(plot_helper, "STUCK", 0.5)
     small = Recorder(result.recorder.columns, 10)  # a log that fits in the pipe's buffer

@@ -22,7 +22,7 @@ THRUSTERS = ("left", "right")
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory) -> Path:
     """The sysid scenario (forward and reverse steps, turns both ways, a zig-zag) with sensors and a bag."""
-    from usv_mujoco import cli
+    from usv_mujoco.cli import commands as cli
 
     out = tmp_path_factory.mktemp("rec") / "run"
     status = cli.main(["run", "--scenario", "sysid", "--rosbag", "--no-plots", "--no-progress",
@@ -54,7 +54,7 @@ def first_antenna(run: Path) -> np.ndarray:
 
 @pytest.mark.parametrize("source", ["rosbag", "sensors.csv"])
 def test_the_gps_and_imu_give_the_logged_track_with_the_antenna_offset_taken_off(recorded, source):
-    from usv_mujoco.recording import read_track
+    from usv_mujoco.analysis.recording import read_track
 
     truth = read_track(recorded / "log.csv", THRUSTERS)
     track = read_track(recorded / source, THRUSTERS)
@@ -67,7 +67,7 @@ def test_the_gps_and_imu_give_the_logged_track_with_the_antenna_offset_taken_off
     assert heading < 0.02  # the log's 10 Hz and the IMU's 100 Hz, each interpolated: ~0.01 deg apart in turns
     # the commands on the grid are the log's (the bag publishes each when it starts to act)
     grid = track.pieces[0]["t"]
-    from usv_mujoco.recording import read_recording
+    from usv_mujoco.analysis.recording import read_recording
 
     logged = read_recording(recorded / "log.csv", THRUSTERS)
     for k, n in enumerate(THRUSTERS):
@@ -79,8 +79,8 @@ def test_the_gps_and_imu_give_the_logged_track_with_the_antenna_offset_taken_off
 
 def test_without_the_mount_offset_the_track_would_be_off_by_the_antenna_lever(recorded):
     """The lever arm really is applied: a GPS declared at the hull's origin gives a track 0.85 m off in turns."""
-    from usv_mujoco.recording import read_track
-    from usv_mujoco.sensors import GpsSpec
+    from usv_mujoco.analysis.recording import read_track
+    from usv_mujoco.sensors.models import GpsSpec
 
     truth = read_track(recorded / "log.csv", THRUSTERS)
     wrong = read_track(recorded / "rosbag", THRUSTERS, sensors=(GpsSpec(position=(0.0, 0.0, 1.3)),))
@@ -91,7 +91,7 @@ def test_without_the_mount_offset_the_track_would_be_off_by_the_antenna_lever(re
 def test_the_bag_has_vrx_topics_types_rates_and_stamps(recorded):
     from rosbags.highlevel import AnyReader
 
-    from usv_mujoco.rosbag_io import GPS_TOPIC, IMU_TOPIC, ODOMETRY_TOPIC, thrust_topic
+    from usv_mujoco.io.rosbag import GPS_TOPIC, IMU_TOPIC, ODOMETRY_TOPIC, thrust_topic
 
     with AnyReader([recorded / "rosbag"]) as reader:
         types = {c.topic: c.msgtype for c in reader.connections}
@@ -109,9 +109,9 @@ def test_the_bag_has_vrx_topics_types_rates_and_stamps(recorded):
 
 
 def test_a_csv_with_latitude_longitude_and_a_compass_heading_is_read_as_the_log(recorded, tmp_path):
-    from usv_mujoco.geodesy import to_geodetic
-    from usv_mujoco.recorder import read_csv
-    from usv_mujoco.recording import parse_columns, read_track
+    from usv_mujoco.analysis.recording import parse_columns, read_track
+    from usv_mujoco.runs.log import read_csv
+    from usv_mujoco.sensors.geodesy import to_geodetic
 
     log = read_csv(recorded / "log.csv")
     lat, lon, _ = to_geodetic(log["x"], log["y"])
@@ -136,7 +136,7 @@ def test_identify_fits_from_the_bag(recorded, tmp_path):
     p = subprocess.run([sys.executable, "-m", "usv_mujoco", *command], capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
     report = json.loads((out / "identified.json").read_text())
-    from usv_mujoco.model import load_vessel
+    from usv_mujoco.description.model import load_vessel
 
     nominal = load_vessel("wamv").params.hydrodynamics
     for name in ("x_u", "x_uu"):  # the run is of the description itself: the fit lands near it
@@ -145,7 +145,7 @@ def test_identify_fits_from_the_bag(recorded, tmp_path):
 
 
 def test_a_sensors_csv_takes_its_commands_from_the_log_beside_it_or_from_commands(recorded, tmp_path):
-    from usv_mujoco.recording import read_track
+    from usv_mujoco.analysis.recording import read_track
 
     alone = tmp_path / "sensors.csv"
     shutil.copy(recorded / "sensors.csv", alone)
@@ -162,9 +162,9 @@ def test_a_sensors_csv_takes_its_commands_from_the_log_beside_it_or_from_command
     ("bad_latitude", "is not a position on Earth"),
 ])  # fmt: skip
 def test_bad_recordings_are_one_clear_error(recorded, tmp_path, case, message):
-    from usv_mujoco.recorder import read_csv
-    from usv_mujoco.recording import read_track
-    from usv_mujoco.rosbag_io import write_bag
+    from usv_mujoco.analysis.recording import read_track
+    from usv_mujoco.io.rosbag import write_bag
+    from usv_mujoco.runs.log import read_csv
 
     columns = None
     if case == "folder":
@@ -186,8 +186,8 @@ def test_the_grid_drops_short_pieces_keeps_every_step_and_starts_at_the_first_ro
     """Pieces between gaps over 1 s: one of 0.5 s is dropped (under 10 grid steps), the others are resampled
     from their first to their last sample inclusive; a log's first row starts the grid (its command is taken
     as acting from one spacing before it)."""
-    from usv_mujoco.pose_sources import Recording
-    from usv_mujoco.recording import read_track, track_of
+    from usv_mujoco.analysis.pose_sources import Recording
+    from usv_mujoco.analysis.recording import read_track, track_of
 
     t = np.r_[np.arange(0.0, 5.0001, 0.1), np.arange(8.0, 8.5001, 0.1), np.arange(20.0, 30.0001, 0.1)]
     commands = {n: (np.array([-1.0, 10.0]), np.array([0.2, 0.7])) for n in THRUSTERS}

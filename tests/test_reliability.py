@@ -28,13 +28,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from usv_mujoco.cli import main
+from usv_mujoco.cli.commands import main
 from usv_mujoco.errors import DivergenceError
-from usv_mujoco.forces.waves import WaveParams
-from usv_mujoco.forces.wind import WindParams
-from usv_mujoco.recorder import STATE_COLUMNS, read_csv
-from usv_mujoco.runner import run_simulation
-from usv_mujoco.simulation import Environment, InitialState, Simulation, wave_field_for
+from usv_mujoco.physics.forces.waves import WaveParams
+from usv_mujoco.physics.forces.wind import WindParams
+from usv_mujoco.physics.simulation import Environment, InitialState, Simulation, wave_field_for
+from usv_mujoco.runs.log import STATE_COLUMNS, read_csv
+from usv_mujoco.runs.loop import run_simulation
 
 HULL_INERTIAL = 'mass="258" fullinertia="217.031744 566.083204 682.856474 0 11.4035777 0"'
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import usv_mujoco as usv
-from usv_mujoco.run_plots import MIN_SPANS, RunContext, describe_run, run_figures
+from usv_mujoco.plots.run import MIN_SPANS, RunContext, describe_run, run_figures
 
 
 @pytest.fixture(autouse=True)
@@ -146,7 +146,8 @@ def test_the_title_says_which_run_it_is():
 
 
 def test_the_comparison_error_panel_has_two_labelled_axes(monkeypatch, tmp_path):
-    from usv_mujoco import output, reports
+    from usv_mujoco.io import output
+    from usv_mujoco.runs import summary as reports
 
     captured = []
     monkeypatch.setattr(output, "save_figure", lambda fig, path, dpi=90: captured.append(fig) or path)
@@ -193,9 +194,11 @@ def assert_laid_out(fig, name: str) -> None:
 
 
 def test_the_fixed_margins_keep_every_label_in_the_figure_and_apart(tmp_path, monkeypatch):
-    """The margins are set in inches, not measured (usv_mujoco/plot_layout.py): every figure of a run with
+    """The margins are set in inches, not measured (usv_mujoco/plots/layout.py): every figure of a run with
     waypoints, wind, gusts, waves and current, of a straight run, and of a comparison fits them."""
-    from usv_mujoco import output, reports, scenarios
+    from usv_mujoco.io import output
+    from usv_mujoco.runs import setpoints as scenarios
+    from usv_mujoco.runs import summary as reports
 
     env = usv.EnvironmentSpec(wind=usv.WindSpec(speed=5.0, direction_deg=45.0, gust_gain=1.0),
                               waves=usv.WavesSpec(period=5.0, gain=0.3),
@@ -224,7 +227,7 @@ def test_the_fixed_margins_keep_every_label_in_the_figure_and_apart(tmp_path, mo
 def test_a_long_series_is_drawn_through_its_envelope_every_peak_in_place():
     """envelope: far fewer points, the same extremes at the same times, in time order; short series and
     series with gaps drawn whole."""
-    from usv_mujoco.run_plots import SERIES_POINTS, envelope
+    from usv_mujoco.plots.run import SERIES_POINTS, envelope
 
     t = np.arange(150_001) * 0.004
     rng = np.random.default_rng(1)
@@ -247,7 +250,7 @@ def test_a_long_series_is_drawn_through_its_envelope_every_peak_in_place():
 
 
 def test_asking_for_a_figure_a_run_does_not_draw_is_refused_before_anything_is_written(tmp_path):
-    from usv_mujoco.run_plots import FIGURES, plot_run
+    from usv_mujoco.plots.run import FIGURES, plot_run
 
     result = usv.run(usv.Scenario(duration=1.0, drive=usv.Drive(speed=1.0)))
     with pytest.raises(ValueError, match=r"no run figure spectrum.png, tracks.png; there are " + ", ".join(FIGURES)):

@@ -10,11 +10,11 @@ from pathlib import Path
 
 import numpy as np
 
-from usv_mujoco.cli import main
-from usv_mujoco.experiment import run
-from usv_mujoco.geodesy import to_enu
-from usv_mujoco.scenario import Drive, Scenario
-from usv_mujoco.sensor_log import SENSOR_COLUMNS
+from usv_mujoco.cli.commands import main
+from usv_mujoco.runs.prepare import run
+from usv_mujoco.runs.scenario import Drive, Scenario
+from usv_mujoco.sensors.geodesy import to_enu
+from usv_mujoco.sensors.log import SENSOR_COLUMNS
 
 SCENARIO = Scenario(duration=4.0, drive=Drive(speed=1.0, heading_deg=20.0))
 

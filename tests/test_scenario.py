@@ -14,7 +14,7 @@ import tomllib
 
 import usv_mujoco
 from usv_mujoco.errors import UsvError
-from usv_mujoco.scenario import (
+from usv_mujoco.runs.scenario import (
     BUILTIN_SCENARIOS,
     CurrentSpec,
     Drive,
@@ -199,9 +199,9 @@ def test_a_schedule_of_open_loop_commands(tmp_path: Path):
 
 
 def test_the_sysid_scenario_excites_surge_both_ways_and_turns_both_ways():
-    """What identify needs (usv_mujoco/scenario_files/sysid.toml): forward speeds at several levels, astern,
+    """What identify needs (usv_mujoco/runs/scenario_files/sysid.toml): forward speeds at several levels, astern,
     steady turns to port and starboard and a zig-zag whose yaw rate flips sign repeatedly."""
-    from usv_mujoco.experiment import run
+    from usv_mujoco.runs.prepare import run
 
     result = run(builtin_scenario("sysid"))
     t, u, r = result["t"], result["u"], result["r"]

@@ -7,14 +7,14 @@ import math
 
 import numpy as np
 
-from usv_mujoco.recorder import read_csv
+from usv_mujoco.runs.log import read_csv
 
 
 def test_the_readme_square_stays_within_3m_of_its_legs_and_stops_at_the_end():
     """The README's 30 m square: in order, < 3 m off each leg beyond the first 10 m after its corner, and the
     log holds the setpoints the loop used (the LOS heading, the speed down to 0 at the end)."""
     import usv_mujoco as usv
-    from usv_mujoco.metrics import cross_track
+    from usv_mujoco.analysis.metrics import cross_track
 
     waypoints = ((30.0, 0.0), (30.0, 30.0), (0.0, 30.0), (0.0, 0.0))
     result = usv.run(usv.Scenario(duration=150.0, drive=usv.Drive(speed=1.5, waypoints=waypoints)))

@@ -1,4 +1,4 @@
-"""Sensors read from the description (usv_mujoco.sensor_description): rate, mount, every noise parameter.
+"""Sensors read from the description (usv_mujoco.description.sensor_mounts): rate, mount, every noise parameter.
 
 Expected values are VRX 2's wamv_imu.xacro / wamv_gps.xacro / wamv_p3d.xacro as listed in VRX_TASKS.md §4
 (VRX 1: hector plugins at 15 Hz, all noise 0), never earlier output of the code.
@@ -15,11 +15,11 @@ import pytest
 from conftest import SHARED, VRX_ENTRY, VRX_LINES
 from test_description import frames_stub, vrx1_urdf
 
-from usv_mujoco.description import parse_vessel_params
+from usv_mujoco.description.gazebo import parse_vessel_params
+from usv_mujoco.description.mjcf import UrdfModel
 from usv_mujoco.errors import DescriptionError, UsvWarning
-from usv_mujoco.mjcf import UrdfModel
-from usv_mujoco.sensor_noise import NoiseParams
-from usv_mujoco.sensors import VRX2_SENSORS, ImuSpec, specs_from_mounts
+from usv_mujoco.sensors.models import VRX2_SENSORS, ImuSpec, specs_from_mounts
+from usv_mujoco.sensors.noise import NoiseParams
 
 SENSOR_ARGS = {"imu_enabled": "true", "gps_enabled": "true", "ground_truth_enabled": "true"}
 GYRO = NoiseParams(stddev=0.009, bias_mean=0.00075, bias_stddev=0.005, dynamic_bias_stddev=2e-5,
@@ -46,7 +46,7 @@ def check_vrx2_suite(specs) -> None:
 
 @pytest.fixture(scope="module")
 def vrx2_with_sensors(tmp_path_factory):
-    from usv_mujoco.convert import convert_description
+    from usv_mujoco.description.convert import convert_description
 
     source = SHARED / "vrx_wamv" / VRX_LINES["vrx2"] / VRX_ENTRY
     if not source.is_file():
@@ -62,7 +62,7 @@ def test_the_vrx2_description_gives_vrx2s_sensors(vrx2_with_sensors) -> None:
 
 
 def test_our_wamv_carries_vrx2s_imu_gps_and_odometry() -> None:
-    from usv_mujoco.model import load_vessel
+    from usv_mujoco.description.model import load_vessel
 
     vessel = load_vessel("wamv")
     check_vrx2_suite(specs_from_mounts(vessel.params.sensors))
@@ -72,7 +72,7 @@ def test_our_wamv_carries_vrx2s_imu_gps_and_odometry() -> None:
 
 
 def test_vrx1_hector_plugins_are_read_at_their_rate_without_noise(tmp_path) -> None:
-    from usv_mujoco.convert import convert_description
+    from usv_mujoco.description.convert import convert_description
 
     source = SHARED / "vrx_wamv" / VRX_LINES["vrx1"] / VRX_ENTRY
     if not source.is_file():
@@ -156,8 +156,8 @@ def test_cameras_and_lidars_are_not_sensors_we_simulate() -> None:
 
 
 def test_a_description_without_sensors_runs_with_vrx2s_and_says_so(convert_cached) -> None:
-    from usv_mujoco.experiment import prepare
-    from usv_mujoco.scenario import Scenario, VesselSpec
+    from usv_mujoco.runs.prepare import prepare
+    from usv_mujoco.runs.scenario import Scenario, VesselSpec
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from usv_mujoco.errors import UsvError
-from usv_mujoco.sensor_noise import GaussianNoise, NoiseParams
+from usv_mujoco.sensors.noise import GaussianNoise, NoiseParams
 
 #: the VRX 2 IMU's accelerometer block (m/s²), VRX_TASKS.md §4
 ACCEL = NoiseParams(stddev=0.021, bias_mean=0.05, bias_stddev=0.0075, dynamic_bias_stddev=3.75e-4,

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from usv_mujoco.errors import UsvError
-from usv_mujoco.frames import euler_zyx_to_quat, quat_to_mat
-from usv_mujoco.geodesy import to_enu
-from usv_mujoco.sensors import VRX2_SENSORS, GpsSpec, ImuSpec, OdometrySpec, SensorSuite, specific_force
-from usv_mujoco.simulation import Simulation
+from usv_mujoco.physics.frames import euler_zyx_to_quat, quat_to_mat
+from usv_mujoco.physics.simulation import Simulation
+from usv_mujoco.sensors.geodesy import to_enu
+from usv_mujoco.sensors.models import VRX2_SENSORS, GpsSpec, ImuSpec, OdometrySpec, SensorSuite, specific_force
 
 G = 9.81
 
@@ -123,7 +123,7 @@ def test_bad_sensor_sets_are_refused():
 def test_the_imu_noise_is_applied_with_the_time_since_its_last_sample():
     """The same generator replayed by hand: each channel's noise sees dt = the time since the sensor's
     previous sample (the dynamic bias depends on it), gyro then accelerometer."""
-    from usv_mujoco.sensor_noise import GaussianNoise
+    from usv_mujoco.sensors.noise import GaussianNoise
 
     spec = VRX2_SENSORS[0]
     suite = SensorSuite(Simulation("wamv"), [spec], np.random.default_rng(11))

@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from usv_mujoco.recorder import STATE_COLUMNS, read_csv
-from usv_mujoco.scenario import Scenario
+from usv_mujoco.runs.log import STATE_COLUMNS, read_csv
+from usv_mujoco.runs.scenario import Scenario
 
 
 def start(out: Path, duration: float = 60.0) -> subprocess.Popen:
@@ -96,8 +96,8 @@ def test_a_signal_during_the_final_writes_keeps_them_and_its_exit_status(tmp_pat
     status is 143."""
     import os
 
-    from usv_mujoco import cli
-    from usv_mujoco.recorder import CsvStream
+    from usv_mujoco.cli import commands as cli
+    from usv_mujoco.runs.log import CsvStream
 
     original = CsvStream.commit
 
@@ -143,8 +143,8 @@ def test_the_log_is_a_parseable_prefix_while_the_run_goes_even_if_killed(tmp_pat
 def test_a_signal_during_the_3dof_replay_ends_it_and_marks_the_maneuver(tmp_path: Path, monkeypatch):
     import os
 
-    from usv_mujoco import cli
-    from usv_mujoco.fossen3dof import STOP_POLL_STEPS, Fossen3DOF
+    from usv_mujoco.analysis.fossen3dof import STOP_POLL_STEPS, Fossen3DOF
+    from usv_mujoco.cli import commands as cli
 
     original = Fossen3DOF._integrate
     calls = {"n": 0}
@@ -172,7 +172,7 @@ def test_the_first_of_two_signals_pending_together_decides():
     import os
     import threading
 
-    from usv_mujoco.runner import StopFlag
+    from usv_mujoco.runs.loop import StopFlag
 
     def send() -> None:
         time.sleep(0.05)
@@ -197,7 +197,8 @@ def test_compare_all_interrupted_as_a_maneuver_starts_leaves_no_stub(tmp_path: P
     interrupted in metrics.json with no folder of empty logs, and the rest are listed as not run."""
     import os
 
-    from usv_mujoco import cli, compare_cli
+    from usv_mujoco.cli import commands as cli
+    from usv_mujoco.cli import compare as compare_cli
 
     original = compare_cli.run_pair
     calls = {"n": 0}
@@ -226,7 +227,7 @@ def test_an_interrupt_inside_a_destructor_is_sent_again_not_raised(monkeypatch):
     """Python can only print and drop an exception raised in ``__del__``: the handler defers it instead."""
     import sys as _sys
 
-    from usv_mujoco import interrupts
+    from usv_mujoco.cli import signals as interrupts
 
     sent: list[int] = []
     monkeypatch.setattr(interrupts, "send_again", sent.append)
@@ -248,7 +249,7 @@ def test_a_half_built_objects_failing_destructor_is_not_printed_once_the_program
     one-line stop message (the CI failure of 2026-12-18)."""
     code = (
         "import gc, sys\n"
-        "from usv_mujoco import interrupts\n"
+        "from usv_mujoco.cli import signals as interrupts\n"
         "sys.unraisablehook = interrupts.redeliver_unraisable\n"
         "class HalfBuilt:\n"
         "    def __init__(self):\n"
@@ -279,7 +280,7 @@ def test_an_interrupt_that_a_c_extension_turned_into_an_import_error_is_a_stop_n
 ):
     """pybind11 raises ``ImportError: initialization failed`` from an interrupt landing in a module's
     initialisation: still the user's stop (130 / 143), not a bug report."""
-    from usv_mujoco.options import ArgumentParser, run_command
+    from usv_mujoco.cli.options import ArgumentParser, run_command
 
     def command(args):
         raise ImportError("initialization failed") from interrupt

@@ -20,7 +20,7 @@ from usv_mujoco.controllers.speed import (
     surge_feed_forward,
     tune_surge_pi,
 )
-from usv_mujoco.params import Hydrodynamics
+from usv_mujoco.description.params import Hydrodynamics
 
 HYDRO = Hydrodynamics(x_u=51.3, x_uu=72.4, x_dot_u=0.0)
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import usv_mujoco as usv
-from usv_mujoco.summary_units import SCHEMA, units_of
+from usv_mujoco.runs.summary_units import SCHEMA, units_of
 
 SUFFIX_UNITS = {"_deg_s": "deg/s", "_deg": "deg", "_percent": "%", "_m": "m", "_s": "s"}
 

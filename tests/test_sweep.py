@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 from usv_mujoco.errors import UsvError
-from usv_mujoco.sweep_spec import SweepSpec
+from usv_mujoco.sweep.spec import SweepSpec
 
 distributed = pytest.importorskip("distributed")
 
@@ -255,10 +255,10 @@ def test_a_second_sweep_into_the_same_folder_needs_resume_and_the_same_spec(refe
 
 
 def test_speed_metrics_follow_their_definitions():
-    from usv_mujoco.experiment import run
-    from usv_mujoco.metrics import itae
-    from usv_mujoco.scenario import builtin_scenario
-    from usv_mujoco.sweep import run_metrics
+    from usv_mujoco.analysis.metrics import itae
+    from usv_mujoco.runs.prepare import run
+    from usv_mujoco.runs.scenario import builtin_scenario
+    from usv_mujoco.sweep.runner import run_metrics
 
     result = run(builtin_scenario("speed-steps"))
     m = run_metrics(result, ["speed.itae", "speed.rms_error", "speed.max_settling_time", "speed.max_overshoot",
@@ -275,8 +275,8 @@ def test_speed_metrics_follow_their_definitions():
 
 def test_the_python_api_returns_the_table_and_the_report_draws_every_plot(tmp_path: Path):
     from usv_mujoco import SweepSpec, run_sweep
-    from usv_mujoco.sweep_report import export_table, plot_sweep
-    from usv_mujoco.sweep_store import FIXED_COLUMNS, TRAILING_COLUMNS
+    from usv_mujoco.sweep.report import export_table, plot_sweep
+    from usv_mujoco.sweep.store import FIXED_COLUMNS, TRAILING_COLUMNS
 
     spec = SweepSpec.from_dict({
         "name": "api", "seed": 4, "replicates": 2, "metrics": ["speed.itae", "final.u"],
@@ -311,8 +311,8 @@ def test_the_python_api_returns_the_table_and_the_report_draws_every_plot(tmp_pa
 def test_bad_command_lines_are_one_line_and_write_nothing(
     tmp_path: Path, capfd, monkeypatch, argv: list[str], message: str
 ):
-    from usv_mujoco import sweep
-    from usv_mujoco.cli import main
+    from usv_mujoco.cli.commands import main
+    from usv_mujoco.sweep import runner as sweep
 
     monkeypatch.setattr(sweep, "SCHEDULER_TIMEOUT_S", 2.0)  # nothing listens on port 9: it would try for 20 s
 
@@ -375,7 +375,7 @@ def test_a_metric_no_run_has_is_warned_about(tmp_path: Path):
 def test_a_run_the_cluster_gave_up_on_is_a_failed_row_that_says_why(tmp_path: Path):
     """A future whose result raises (its worker died more often than the retries) becomes a ``failed`` row
     with the run's own values and NaN metrics; a future that has a result gives that result."""
-    from usv_mujoco import sweep as sweep_module
+    from usv_mujoco.sweep import runner as sweep_module
 
     run = SweepSpec.load(write_spec(tmp_path)).runs()[3]
 
@@ -398,7 +398,7 @@ def test_a_run_the_cluster_gave_up_on_is_a_failed_row_that_says_why(tmp_path: Pa
 
 def test_the_progress_line_counts_runs_and_errors_and_always_shows_the_last_run(capsys):
     """Off a terminal: the first run's line, nothing within the next 2 s, and the line of the last run."""
-    from usv_mujoco.sweep import SweepProgress
+    from usv_mujoco.sweep.runner import SweepProgress
 
     bar = SweepProgress(total=3, already=0, enabled=True)
     for status in ("ok", "error", "ok"):

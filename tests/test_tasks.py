@@ -18,11 +18,11 @@ import pytest
 from conftest import SHARED, VRX_ENTRY, VRX_LINES
 
 from usv_mujoco.errors import UsvError
-from usv_mujoco.geodesy import to_enu
-from usv_mujoco.recorder import read_csv
-from usv_mujoco.task_runner import run_task
-from usv_mujoco.vrx_scoring import TaskClock, score_from_log
-from usv_mujoco.vrx_task import TASK_DIR, load_task, task_from_dict
+from usv_mujoco.runs.log import read_csv
+from usv_mujoco.sensors.geodesy import to_enu
+from usv_mujoco.tasks.runner import run_task
+from usv_mujoco.tasks.scoring import TaskClock, score_from_log
+from usv_mujoco.tasks.task import TASK_DIR, load_task, task_from_dict
 
 SHORT = TaskClock(initial=1.0, ready=1.0, running=4.0)
 
@@ -143,7 +143,7 @@ def test_the_built_in_controllers_reach_the_goals_in_calm_water():
 
 
 def test_both_tasks_run_on_the_converted_vrx2_description(tmp_path: Path):
-    from usv_mujoco.convert import convert_description
+    from usv_mujoco.description.convert import convert_description
 
     source = SHARED / "vrx_wamv" / VRX_LINES["vrx2"] / VRX_ENTRY
     if not source.is_file():

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from usv_mujoco.controllers.inverse_thrust import thrust_to_command
-from usv_mujoco.forces.thrusters import thrust_of_command
-from usv_mujoco.params import ThrustMapping, VesselParams
-from usv_mujoco.scenario import VesselSpec
+from usv_mujoco.description.params import ThrustMapping, VesselParams
+from usv_mujoco.physics.forces.thrusters import thrust_of_command
+from usv_mujoco.runs.scenario import VesselSpec
 
 GLF = ThrustMapping()
 LINEAR = ThrustMapping(kind="linear", max_forward=250.0, max_reverse=-100.0)

@@ -17,7 +17,7 @@ WATER_MAX = 150  # a pixel of water or its shade has a channel below this; the w
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory) -> Path:
     """A 4 s turn (the trail curves), written by usv-mujoco run."""
-    from usv_mujoco import cli
+    from usv_mujoco.cli import commands as cli
 
     out = tmp_path_factory.mktemp("video") / "run"
     assert cli.main(["run", "--speed", "1.5", "--heading", "40", "--duration", "4", "--no-plots", "--no-progress",
@@ -26,7 +26,7 @@ def run_dir(tmp_path_factory) -> Path:
 
 
 def render(run_dir: Path, out: Path, **options) -> Path:
-    from usv_mujoco.video import render_video
+    from usv_mujoco.plots.video import render_video
 
     try:
         return render_video(run_dir, out, **options)
@@ -79,7 +79,7 @@ def test_a_gif_too_and_the_trail_is_drawn(run_dir, tmp_path):
 
 
 def test_run_video_writes_run_mp4(tmp_path):
-    from usv_mujoco import cli
+    from usv_mujoco.cli import commands as cli
 
     out = tmp_path / "v"
     status = cli.main(["run", "--speed", "1", "--duration", "1", "--video", "--no-plots", "--no-progress",
@@ -97,7 +97,7 @@ def test_run_video_writes_run_mp4(tmp_path):
     ({"camera": "drone"}, "camera must be one of chase, top, side"),
 ])  # fmt: skip
 def test_bad_requests_are_one_clear_error(run_dir, tmp_path, kwargs, message):
-    from usv_mujoco.video import render_video
+    from usv_mujoco.plots.video import render_video
 
     if "out" in kwargs:
         kwargs = {**kwargs, "out": tmp_path / kwargs["out"]}
@@ -107,7 +107,7 @@ def test_bad_requests_are_one_clear_error(run_dir, tmp_path, kwargs, message):
 
 
 def test_a_folder_without_a_run_is_named(tmp_path):
-    from usv_mujoco.video import render_video
+    from usv_mujoco.plots.video import render_video
 
     with pytest.raises(UsvError, match="is not a run's folder: it needs the log.csv and scenario.toml"):
         render_video(tmp_path)
@@ -116,7 +116,7 @@ def test_a_folder_without_a_run_is_named(tmp_path):
 def test_without_opengl_the_error_says_how_to_get_it(run_dir, tmp_path, monkeypatch):
     import mujoco
 
-    from usv_mujoco.video import render_video
+    from usv_mujoco.plots.video import render_video
 
     def no_gl(*args, **kwargs):
         raise RuntimeError("gladLoadGL error")
@@ -128,7 +128,7 @@ def test_without_opengl_the_error_says_how_to_get_it(run_dir, tmp_path, monkeypa
 
 
 def test_the_commands_that_draw_get_an_opengl_backend():
-    from usv_mujoco.entry import renders
+    from usv_mujoco.cli.entry import renders
 
     assert renders(["render", "out"]) and renders(["run", "--speed", "1", "--video"])
     assert not renders(["run", "--speed", "1"]) and not renders(["--help"]) and not renders(["view"])

@@ -17,10 +17,10 @@ import numpy as np
 import pytest
 import trimesh
 
-from usv_mujoco.forces.waves import WaveParams
-from usv_mujoco.model import load_vessel
+from usv_mujoco.description.model import load_vessel
 from usv_mujoco.models import MODELS_DIR
-from usv_mujoco.simulation import Environment, Simulation
+from usv_mujoco.physics.forces.waves import WaveParams
+from usv_mujoco.physics.simulation import Environment, Simulation
 from usv_mujoco.viewer.geometry import VISUAL_GROUP, WaterGrid, visual_geom_ids, visual_meshes
 
 WAMV_XML = MODELS_DIR / "wamv" / "wamv.xml"

@@ -23,9 +23,9 @@ import viser
 import zstandard
 from websockets.sync.client import connect
 
-from usv_mujoco.cli import main
+from usv_mujoco.cli.commands import main
 from usv_mujoco.errors import DivergenceError, UsvError
-from usv_mujoco.simulation import Environment, Simulation
+from usv_mujoco.physics.simulation import Environment, Simulation
 from usv_mujoco.viewer.pilot import AUTOPILOT, OPEN_LOOP, FallbackAutopilot, Pilot, make_autopilot
 from usv_mujoco.viewer.realtime import RealTimeLoop
 from usv_mujoco.viewer.server import ViewerServer, check_port_free, is_loopback, port_in_use_message
@@ -64,7 +64,7 @@ def wait_until(predicate, timeout: float, what: str) -> None:
 
 @pytest.fixture(scope="module")
 def vessel():
-    from usv_mujoco.model import load_vessel
+    from usv_mujoco.description.model import load_vessel
 
     return load_vessel("wamv")
 
@@ -261,8 +261,8 @@ def test_status_file_is_json_and_marks_the_stop(sim, tmp_path):
 
 def test_environment_changes_reach_the_simulation(sim):
     with ViewerServer(sim, port=0) as viewer:
-        from usv_mujoco.forces.waves import WaveParams
-        from usv_mujoco.forces.wind import WindParams
+        from usv_mujoco.physics.forces.waves import WaveParams
+        from usv_mujoco.physics.forces.wind import WindParams
 
         with viewer.loop.lock:
             sim.set_environment(Environment(wind=WindParams(speed=6.0, direction=math.pi / 2), waves=WaveParams()))
@@ -400,7 +400,7 @@ def test_view_command_stops_cleanly_on_signal(sig):
 
 
 def test_view_is_a_registered_sub_command():
-    from usv_mujoco.cli import build_parser
+    from usv_mujoco.cli.commands import build_parser
 
     args = build_parser().parse_args(
         ["view", "--speed", "1.5", "--heading", "30", "--wind", "5,90", "--waves", "5,0.3"]
@@ -465,7 +465,7 @@ def test_a_task_s_goals_are_drawn_and_reported(sim):
 
 
 def test_view_with_an_unknown_task_is_one_error_line(capsys):
-    from usv_mujoco.cli import main
+    from usv_mujoco.cli.commands import main
 
     assert main(["view", "--task", "no-such-task", "--port", "0"]) == 2
     assert "usv-mujoco: error:" in capsys.readouterr().err

@@ -25,7 +25,7 @@ def test_a_ray_meets_the_water_where_geometry_says():
 
 @pytest.fixture
 def pilot():
-    from usv_mujoco.simulation import Simulation
+    from usv_mujoco.physics.simulation import Simulation
 
     sim = Simulation("wamv")
     autopilot, name = make_autopilot(sim.params, sim.com)
@@ -74,8 +74,8 @@ def test_live_plot_axes_hold_a_minimum_span_in_round_steps():
 
 
 def test_the_status_says_how_the_waves_are_drawn(pilot):
-    from usv_mujoco.forces.waves import WaveParams
-    from usv_mujoco.simulation import Environment, Simulation
+    from usv_mujoco.physics.forces.waves import WaveParams
+    from usv_mujoco.physics.simulation import Environment, Simulation
     from usv_mujoco.viewer.panel import format_status
     from usv_mujoco.viewer.realtime import RealTimeLoop
 
@@ -90,7 +90,7 @@ def test_the_status_says_how_the_waves_are_drawn(pilot):
 def test_a_speed_change_keeps_the_waypoints_and_a_heading_choice_replaces_them():
     """The speed slider and the engage button apply the heading hold only when no waypoints are followed; the
     heading controls themselves replace them; a clicked waypoint leaves no old heading hold behind."""
-    from usv_mujoco.simulation import Simulation
+    from usv_mujoco.physics.simulation import Simulation
     from usv_mujoco.viewer.server import ViewerServer
 
     with ViewerServer(Simulation("wamv"), port=0, heading=math.radians(40.0)) as viewer:

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from usv_mujoco.errors import UsvError
-from usv_mujoco.vrx_scoring import ScoreKeeper, TaskClock, pose_error, pose_error_2019
+from usv_mujoco.tasks.scoring import ScoreKeeper, TaskClock, pose_error, pose_error_2019
 
 
 @pytest.mark.parametrize(
@@ -83,7 +83,7 @@ def test_bad_tasks_are_refused(args, message):
                                              ("wayfinding", [(3.0, -2.0, 0.4), (10.0, 5.0, -1.0)])])  # fmt: skip
 @pytest.mark.parametrize("head_error", [True, False])
 def test_the_score_recomputed_from_a_log_equals_the_one_kept_step_by_step(task, goals, head_error):
-    from usv_mujoco.vrx_scoring import score_from_log
+    from usv_mujoco.tasks.scoring import score_from_log
 
     clock = TaskClock(initial=1.0, ready=1.0, running=20.0)
     t = np.cumsum(np.full(6000, 0.004))
@@ -97,7 +97,7 @@ def test_the_score_recomputed_from_a_log_equals_the_one_kept_step_by_step(task, 
 
 
 def test_the_2023_conditions():
-    from usv_mujoco.vrx_scoring import competition_environment
+    from usv_mujoco.tasks.scoring import competition_environment
 
     calm = competition_environment("station-keeping", 3)
     assert calm.wind is None and calm.waves is None and calm.seed == 10

@@ -1,4 +1,4 @@
-"""xacro expansion with ROS-free package lookup (usv_mujoco.xacro_expand)."""
+"""xacro expansion with ROS-free package lookup (usv_mujoco.description.xacro_expand)."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
+from usv_mujoco.description.packages import PackageResolver
+from usv_mujoco.description.xacro_expand import expand_xacro, parse_xacro_args
 from usv_mujoco.errors import DescriptionError
-from usv_mujoco.packages import PackageResolver
-from usv_mujoco.xacro_expand import expand_xacro, parse_xacro_args
 
 XACRO_NS = 'xmlns:xacro="http://ros.org/wiki/xacro"'
 

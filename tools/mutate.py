@@ -4,7 +4,7 @@
     python tools/mutate.py --sample 40 --seed 1           # a seeded random sample
     python tools/mutate.py --list                         # every mutant, no test run
     python tools/mutate.py --sample 40 --json mutants.json
-    python tools/mutate.py --target usv_mujoco/metrics.py:itae --tests tests/test_metrics.py --fast-only
+    python tools/mutate.py --target usv_mujoco/analysis/metrics.py:itae --tests tests/test_metrics.py --fast-only
 
 Mutants (one change each, in the source text, formatting kept):
   * arithmetic: ``+`` ↔ ``-``, ``*`` ↔ ``/``;
@@ -12,7 +12,7 @@ Mutants (one change each, in the source text, formatting kept):
   * comparison: ``<`` ↔ ``<=``, ``>`` ↔ ``>=``, ``==`` ↔ ``!=``, ``<`` ↔ ``>``.
 They are made in the law functions of the force-law files: every
 ``@compiled`` function, and the record builders (``*_law``, the wave and
-added-mass set-up) of ``usv_mujoco/forces/*.py``, ``frames.py`` and the
+added-mass set-up) of ``usv_mujoco/physics/forces/*.py``, ``frames.py`` and the
 composition in ``fastpath.py``. Validation code and messages are not mutated.
 
 Each mutant is written into the file, then the tests run in two stages:

@@ -30,28 +30,28 @@ __version__ = "0.1.0"
 
 #: public name → module that defines it
 _EXPORTS = {
-    "Scenario": "usv_mujoco.scenario",
-    "VesselSpec": "usv_mujoco.scenario",
-    "EnvironmentSpec": "usv_mujoco.scenario",
-    "WindSpec": "usv_mujoco.scenario",
-    "WavesSpec": "usv_mujoco.scenario",
-    "CurrentSpec": "usv_mujoco.scenario",
-    "InitialSpec": "usv_mujoco.scenario",
-    "Drive": "usv_mujoco.scenario",
-    "SetpointStep": "usv_mujoco.scenario",
-    "AutopilotSpec": "usv_mujoco.scenario",
-    "SweepSpec": "usv_mujoco.sweep_spec",
-    "run_sweep": "usv_mujoco.sweep",
-    "builtin_scenario": "usv_mujoco.scenario",
-    "run": "usv_mujoco.experiment",
-    "prepare": "usv_mujoco.experiment",
-    "Result": "usv_mujoco.experiment",
-    "Simulation": "usv_mujoco.simulation",
-    "Environment": "usv_mujoco.simulation",
-    "InitialState": "usv_mujoco.simulation",
-    "load_vessel": "usv_mujoco.model",
+    "Scenario": "usv_mujoco.runs.scenario",
+    "VesselSpec": "usv_mujoco.runs.scenario",
+    "EnvironmentSpec": "usv_mujoco.runs.scenario",
+    "WindSpec": "usv_mujoco.runs.scenario",
+    "WavesSpec": "usv_mujoco.runs.scenario",
+    "CurrentSpec": "usv_mujoco.runs.scenario",
+    "InitialSpec": "usv_mujoco.runs.scenario",
+    "Drive": "usv_mujoco.runs.scenario",
+    "SetpointStep": "usv_mujoco.runs.scenario",
+    "AutopilotSpec": "usv_mujoco.runs.scenario",
+    "SweepSpec": "usv_mujoco.sweep.spec",
+    "run_sweep": "usv_mujoco.sweep.runner",
+    "builtin_scenario": "usv_mujoco.runs.scenario",
+    "run": "usv_mujoco.runs.prepare",
+    "prepare": "usv_mujoco.runs.prepare",
+    "Result": "usv_mujoco.runs.prepare",
+    "Simulation": "usv_mujoco.physics.simulation",
+    "Environment": "usv_mujoco.physics.simulation",
+    "InitialState": "usv_mujoco.physics.simulation",
+    "load_vessel": "usv_mujoco.description.model",
     "Autopilot": "usv_mujoco.controllers.autopilot",
-    "Fossen3DOF": "usv_mujoco.fossen3dof",
+    "Fossen3DOF": "usv_mujoco.analysis.fossen3dof",
     "UsvError": "usv_mujoco.errors",
     "UsvWarning": "usv_mujoco.errors",
 }
@@ -97,6 +97,8 @@ def __getattr__(name: str) -> Any:
 def __dir__() -> list[str]:
     return sorted(__all__)
 
+
+importlib.import_module("usv_mujoco._moved").install()  # the flat layout's module names, deprecated
 
 if "gymnasium" in __import__("sys").modules:  # already imported by the user: register the environments (cheap)
     importlib.import_module("usv_mujoco.envs")

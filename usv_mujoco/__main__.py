@@ -2,6 +2,6 @@
 
 import sys
 
-from usv_mujoco.entry import main
+from usv_mujoco.cli.entry import main
 
 sys.exit(main())

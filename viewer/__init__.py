@@ -2,7 +2,7 @@
 
 The simulation runs in its own thread at real time (or a chosen factor); the
 viewer reads its state under one lock and never steps physics itself beyond
-driving :meth:`usv_mujoco.simulation.Simulation.step` from that thread. The
+driving :meth:`usv_mujoco.physics.simulation.Simulation.step` from that thread. The
 simulation never imports the viewer.
 
 Modules, one concept each:

@@ -1,6 +1,6 @@
 """``usv-mujoco view``: run the simulation in real time and watch/steer it in the browser.
 
-Picked up by ``usv_mujoco.cli`` through :func:`register`. This module imports
+Picked up by ``usv_mujoco.cli.commands`` through :func:`register`. This module imports
 only the standard library and the shared option helpers at import time, so other
 sub-commands do not pay for viser or MuJoCo.
 """
@@ -16,8 +16,8 @@ import threading
 from collections.abc import Sequence
 from pathlib import Path
 
+from usv_mujoco.cli.options import add_environment_args, add_model_args, build_environment, load_from_args, warn
 from usv_mujoco.errors import UsvError
-from usv_mujoco.options import add_environment_args, add_model_args, build_environment, load_from_args, warn
 
 __all__ = ["cmd_view", "main", "register"]
 
@@ -105,11 +105,11 @@ def cmd_view(args) -> int:
     _check_args(args)
     environment = build_environment(args)
     check_port_free(args.host, args.port)  # fail fast, before loading the model
-    from usv_mujoco.simulation import Simulation
+    from usv_mujoco.physics.simulation import Simulation
 
     goals, task_label, initial = (), "", None
     if args.task is not None:
-        from usv_mujoco.vrx_task import load_task
+        from usv_mujoco.tasks.task import load_task
 
         spec = load_task(args.task)
         scenario = spec.run_scenario(args.run)
@@ -169,7 +169,7 @@ def cmd_view(args) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``usv-mujoco view`` with ``argv`` (the options after ``view``)."""
-    from usv_mujoco.options import ArgumentParser, run_command
+    from usv_mujoco.cli.options import ArgumentParser, run_command
 
     parser = ArgumentParser(prog="usv-mujoco")
     register(parser.add_subparsers(dest="command_name", metavar="COMMAND"))

@@ -29,9 +29,9 @@ from dataclasses import replace
 
 import numpy as np
 
-from usv_mujoco.forces.waves import WaveParams
-from usv_mujoco.forces.wind import WindParams
-from usv_mujoco.run_plots import spanned_range
+from usv_mujoco.physics.forces.waves import WaveParams
+from usv_mujoco.physics.forces.wind import WindParams
+from usv_mujoco.plots.run import spanned_range
 from usv_mujoco.viewer.pilot import AUTOPILOT
 from usv_mujoco.viewer.realtime import RealTimeLoop, Snapshot
 

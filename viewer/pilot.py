@@ -19,7 +19,7 @@ from typing import Protocol
 import numpy as np
 
 from usv_mujoco.errors import UsvError
-from usv_mujoco.frames import wrap_angle
+from usv_mujoco.physics.frames import wrap_angle
 
 __all__ = ["OPEN_LOOP", "AUTOPILOT", "Autopilot", "FallbackAutopilot", "Pilot", "make_autopilot"]
 

@@ -45,7 +45,7 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from usv_mujoco.frames import euler_zyx_to_quat
+from usv_mujoco.physics.frames import euler_zyx_to_quat
 from usv_mujoco.viewer.geometry import GeomMesh, WaterGrid, visual_meshes
 from usv_mujoco.viewer.realtime import Snapshot
 

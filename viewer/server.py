@@ -36,7 +36,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from usv_mujoco.errors import UsvError
-from usv_mujoco.output import write_text
+from usv_mujoco.io.output import write_text
 from usv_mujoco.viewer.pilot import Pilot, make_autopilot
 from usv_mujoco.viewer.realtime import RealTimeLoop, Snapshot
 

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from usv_mujoco.meshes import write_binary_stl
+from usv_mujoco.description.meshes import write_binary_stl
 
 HERE = Path(__file__).resolve().parent
 

@@ -1,6 +1,6 @@
 """N vessel episodes on one fleet: the engine under the single and the vectorised Gymnasium environments.
 
-:class:`EpisodeBatch` owns a :class:`usv_mujoco.fleet.Fleet` of N vessels at
+:class:`EpisodeBatch` owns a :class:`usv_mujoco.physics.fleet.Fleet` of N vessels at
 the same spot (contacts off: hulls pass through each other) with a clock per
 vessel, so each vessel's episode starts its water and wind at its own
 t = 0 whenever it is reset. The single environment is a batch of one, the
@@ -104,12 +104,12 @@ class TaskDefinition:
     """The task's fixed data: scenario (vessel, environment, start), goals, clock or setpoints, length."""
 
     def __init__(self, config: EnvConfig) -> None:
-        from usv_mujoco.scenario import builtin_scenario
+        from usv_mujoco.runs.scenario import builtin_scenario
 
         self.kind = config.task
         self.goals: tuple[tuple[float, float, float], ...] = ()
         self.clock = None
-        from usv_mujoco.geodesy import VRX_ORIGIN
+        from usv_mujoco.sensors.geodesy import VRX_ORIGIN
 
         self.origin = VRX_ORIGIN  # the geodetic origin of world ENU (the GPS's latitude/longitude)
         if self.kind == "speed-tracking":
@@ -117,13 +117,13 @@ class TaskDefinition:
             if config.model is not None:
                 from dataclasses import replace
 
-                from usv_mujoco.scenario import VesselSpec
+                from usv_mujoco.runs.scenario import VesselSpec
 
                 scenario = replace(scenario, vessel=VesselSpec(model=config.model))
             if config.run is not None:
                 from dataclasses import replace
 
-                from usv_mujoco.vrx_scoring import competition_environment
+                from usv_mujoco.tasks.scoring import competition_environment
 
                 scenario = replace(scenario, environment=competition_environment("station-keeping", config.run))
             self.setpoints = tuple((s.t, s.speed) for s in scenario.drive.steps if s.speed is not None)
@@ -131,7 +131,7 @@ class TaskDefinition:
                 raise UsvError("the speed-steps scenario has no speed setpoints")
             self.length = scenario.duration
         else:
-            from usv_mujoco.vrx_task import load_task
+            from usv_mujoco.tasks.task import load_task
 
             spec = load_task(self.kind)
             scenario = spec.run_scenario(config.run, config.model)
@@ -147,8 +147,8 @@ class EpisodeBatch:
     """N independent episodes of one task on one fleet (module docstring)."""
 
     def __init__(self, config: EnvConfig, n: int) -> None:
-        from usv_mujoco.fleet import Fleet
-        from usv_mujoco.model import load_vessel
+        from usv_mujoco.description.model import load_vessel
+        from usv_mujoco.physics.fleet import Fleet
 
         self.config = config
         self.task = TaskDefinition(config)
@@ -270,7 +270,7 @@ class EpisodeBatch:
 
     def pose_errors(self, x, y, yaw) -> np.ndarray:
         """(N, goals) VRX pose error of every vessel to every goal."""
-        from usv_mujoco.vrx_scoring import pose_error
+        from usv_mujoco.tasks.scoring import pose_error
 
         return np.column_stack([pose_error(x, y, yaw, g, self.config.head_error) for g in self.task.goals])
 

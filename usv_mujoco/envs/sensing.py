@@ -1,7 +1,7 @@
 """Observations through the sensors: each vessel's IMU and GPS (the description's, else VRX 2's) and the
 GPS/IMU pose estimator of the built-in task controller, instead of the true state.
 
-A :class:`usv_mujoco.sensors.SensorSuite` reads a Simulation's time, free-joint addresses, MuJoCo data,
+A :class:`usv_mujoco.sensors.models.SensorSuite` reads a Simulation's time, free-joint addresses, MuJoCo data,
 vessel and environment; :class:`FleetVessel` gives it those of one fleet vessel, with the vessel's own
 episode clock as its time. The suite is polled after every physics step (each sensor at its own rate),
 as in a run; its noise draws from the episode's generator.
@@ -34,7 +34,7 @@ class VesselSensors:
     """One vessel's sensors and pose estimate; :meth:`restart` at each reset, :meth:`poll` every step."""
 
     def __init__(self, fleet, i: int) -> None:
-        from usv_mujoco.sensors import VRX2_SENSORS, specs_from_mounts
+        from usv_mujoco.sensors.models import VRX2_SENSORS, specs_from_mounts
 
         self.vessel = FleetVessel(fleet, i)
         self.specs = specs_from_mounts(fleet.template.params.sensors) or VRX2_SENSORS
@@ -46,7 +46,7 @@ class VesselSensors:
     def restart(self, rng: np.random.Generator, origin) -> None:
         from usv_mujoco.controllers.estimation import GpsImuEstimator
         from usv_mujoco.errors import UsvError
-        from usv_mujoco.sensors import SensorSuite
+        from usv_mujoco.sensors.models import SensorSuite
 
         if self.gps is None or self.imu is None:
             raise UsvError("observation='sensors' needs a GPS and an IMU among the vessel's sensors")

@@ -8,7 +8,7 @@ import gymnasium as gym
 import numpy as np
 
 from usv_mujoco.envs.core import EnvConfig, EpisodeBatch
-from usv_mujoco.offscreen import FrameRenderer
+from usv_mujoco.plots.offscreen import FrameRenderer
 
 __all__ = ["UsvEnv"]
 

@@ -16,7 +16,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from usv_mujoco.envs.core import EnvConfig, EpisodeBatch
-from usv_mujoco.offscreen import FrameRenderer
+from usv_mujoco.plots.offscreen import FrameRenderer
 
 __all__ = ["UsvVectorEnv"]
 

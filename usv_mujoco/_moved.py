@@ -1,0 +1,168 @@
+"""Where the modules and names of the flat layout (releases 0.1 and 0.2) went: old imports keep working.
+
+Until the next release ``import usv_mujoco.scenario`` or ``from usv_mujoco.runner import StopFlag`` still
+work: the old name resolves to its new home and a :class:`DeprecationWarning` names that home. The tables
+below are the whole record; nothing else in the package refers to an old name.
+
+- :data:`MOVED_MODULES`: a module of the flat layout → the module holding most of it now. An old module is
+  an alias created on import (by :class:`MovedModuleFinder`, on ``sys.meta_path`` after the normal finders,
+  so it is consulted only for names no file answers); reading a name from it finds the name's new home.
+- :data:`MOVED_NAMES`: (old module, name) → the module that defines the name now, where it is not the
+  module's own new home; ``None`` for a name that was removed (its message says what replaces it).
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.abc
+import importlib.machinery
+import sys
+import types
+import warnings
+from typing import Any
+
+#: old module (the flat layout) → its new module
+MOVED_MODULES: dict[str, str] = {
+    "usv_mujoco.simulation": "usv_mujoco.physics.simulation",
+    "usv_mujoco.fleet": "usv_mujoco.physics.fleet",
+    "usv_mujoco.fastpath": "usv_mujoco.physics.kernel",
+    "usv_mujoco.jit": "usv_mujoco.physics.jit",
+    "usv_mujoco.frames": "usv_mujoco.physics.frames",
+    "usv_mujoco.hydrostatics": "usv_mujoco.physics.hydrostatics",
+    "usv_mujoco.forces": "usv_mujoco.physics.forces",
+    "usv_mujoco.forces.added_mass": "usv_mujoco.physics.forces.added_mass",
+    "usv_mujoco.forces.buoyancy": "usv_mujoco.physics.forces.buoyancy",
+    "usv_mujoco.forces.current": "usv_mujoco.physics.forces.current",
+    "usv_mujoco.forces.damping": "usv_mujoco.physics.forces.damping",
+    "usv_mujoco.forces.thrusters": "usv_mujoco.physics.forces.thrusters",
+    "usv_mujoco.forces.waves": "usv_mujoco.physics.forces.waves",
+    "usv_mujoco.forces.wind": "usv_mujoco.physics.forces.wind",
+    "usv_mujoco.model": "usv_mujoco.description.model",
+    "usv_mujoco.convert": "usv_mujoco.description.convert",
+    "usv_mujoco.xacro_expand": "usv_mujoco.description.xacro_expand",
+    "usv_mujoco.mjcf": "usv_mujoco.description.mjcf",
+    "usv_mujoco.description": "usv_mujoco.description.gazebo",
+    "usv_mujoco.gazebo_names": "usv_mujoco.description.gazebo_names",
+    "usv_mujoco.sensor_description": "usv_mujoco.description.sensor_mounts",
+    "usv_mujoco.params": "usv_mujoco.description.params",
+    "usv_mujoco.packages": "usv_mujoco.description.packages",
+    "usv_mujoco.meshes": "usv_mujoco.description.meshes",
+    "usv_mujoco.scenario": "usv_mujoco.runs.scenario",
+    "usv_mujoco.scenarios": "usv_mujoco.runs.setpoints",
+    "usv_mujoco.experiment": "usv_mujoco.runs.prepare",
+    "usv_mujoco.runner": "usv_mujoco.runs.loop",
+    "usv_mujoco.recorder": "usv_mujoco.runs.log",
+    "usv_mujoco.run_outputs": "usv_mujoco.runs.outputs",
+    "usv_mujoco.reports": "usv_mujoco.runs.summary",
+    "usv_mujoco.summary_units": "usv_mujoco.runs.summary_units",
+    "usv_mujoco.fossen3dof": "usv_mujoco.analysis.fossen3dof",
+    "usv_mujoco.compare": "usv_mujoco.analysis.compare",
+    "usv_mujoco.metrics": "usv_mujoco.analysis.metrics",
+    "usv_mujoco.identify": "usv_mujoco.analysis.identify",
+    "usv_mujoco.recording": "usv_mujoco.analysis.recording",
+    "usv_mujoco.pose_sources": "usv_mujoco.analysis.pose_sources",
+    "usv_mujoco.sensors": "usv_mujoco.sensors.models",
+    "usv_mujoco.sensor_noise": "usv_mujoco.sensors.noise",
+    "usv_mujoco.sensor_log": "usv_mujoco.sensors.log",
+    "usv_mujoco.geodesy": "usv_mujoco.sensors.geodesy",
+    "usv_mujoco.vrx_scoring": "usv_mujoco.tasks.scoring",
+    "usv_mujoco.vrx_task": "usv_mujoco.tasks.task",
+    "usv_mujoco.task_runner": "usv_mujoco.tasks.runner",
+    "usv_mujoco.sweep_spec": "usv_mujoco.sweep.spec",
+    "usv_mujoco.sweep": "usv_mujoco.sweep.runner",
+    "usv_mujoco.sweep_store": "usv_mujoco.sweep.store",
+    "usv_mujoco.sweep_report": "usv_mujoco.sweep.report",
+    "usv_mujoco.run_plots": "usv_mujoco.plots.run",
+    "usv_mujoco.task_plot": "usv_mujoco.plots.task",
+    "usv_mujoco.plot_helper": "usv_mujoco.plots.helper",
+    "usv_mujoco.plot_layout": "usv_mujoco.plots.layout",
+    "usv_mujoco.video": "usv_mujoco.plots.video",
+    "usv_mujoco.offscreen": "usv_mujoco.plots.offscreen",
+    "usv_mujoco.output": "usv_mujoco.io.output",
+    "usv_mujoco.rosbag_io": "usv_mujoco.io.rosbag",
+    "usv_mujoco.status_line": "usv_mujoco.io.status_line",
+    "usv_mujoco.cli": "usv_mujoco.cli.commands",
+    "usv_mujoco.entry": "usv_mujoco.cli.entry",
+    "usv_mujoco.options": "usv_mujoco.cli.options",
+    "usv_mujoco.interrupts": "usv_mujoco.cli.signals",
+    "usv_mujoco.compare_cli": "usv_mujoco.cli.compare",
+    "usv_mujoco.identify_cli": "usv_mujoco.cli.identify",
+    "usv_mujoco.render_cli": "usv_mujoco.cli.render",
+    "usv_mujoco.sweep_cli": "usv_mujoco.cli.sweep",
+    "usv_mujoco.task_cli": "usv_mujoco.cli.task",
+    "usv_mujoco.bench": "usv_mujoco.bench.measure",
+    "usv_mujoco.rollout_bench": "usv_mujoco.bench.rollout",
+}
+
+#: (old module, name) → the module defining the name now, where it is not MOVED_MODULES[old module]
+MOVED_NAMES: dict[tuple[str, str], str | None] = {}
+
+#: (old module, name) → what to use instead, for the names MOVED_NAMES maps to None
+REMOVED: dict[tuple[str, str], str] = {}
+
+
+_WARNED: set[tuple[str, str]] = set()  # each old name is warned about once per process
+
+
+def new_home(old_module: str, name: str) -> str:
+    """The module that defines ``name`` of the flat layout's ``old_module`` now (AttributeError: removed)."""
+    key = (old_module, name)
+    if key in MOVED_NAMES:
+        target = MOVED_NAMES[key]
+        if target is None:
+            raise AttributeError(f"{old_module}.{name} was removed: {REMOVED.get(key, 'no replacement')}")
+        return target
+    return MOVED_MODULES[old_module]
+
+
+def moved_attribute(old_module: str, name: str) -> Any:
+    """``name`` read from the flat layout's ``old_module``: found in its new home, with a DeprecationWarning."""
+    if name.startswith("__"):
+        raise AttributeError(name)
+    target = new_home(old_module, name)
+    value = getattr(importlib.import_module(target), name)
+    if (old_module, name) in _WARNED:
+        return value
+    _WARNED.add((old_module, name))
+    warnings.warn(f"{old_module}.{name} moved to {target}.{name}; the old name goes in the next release",
+                  DeprecationWarning, stacklevel=3)  # fmt: skip
+    return value
+
+
+def package_getattr(package: str):
+    """A module ``__getattr__`` for a package that replaced a flat-layout module of the same name
+    (``usv_mujoco.sweep`` was a module): its old names resolve as :func:`moved_attribute` does."""
+
+    def __getattr__(name: str) -> Any:
+        try:
+            return moved_attribute(package, name)
+        except AttributeError:
+            raise AttributeError(f"module {package!r} has no attribute {name!r}") from None
+
+    return __getattr__
+
+
+class _AliasLoader(importlib.abc.Loader):
+    def create_module(self, spec):
+        module = types.ModuleType(spec.name, f"Moved: see {MOVED_MODULES[spec.name]}.")
+        module.__getattr__ = lambda name: moved_attribute(spec.name, name)  # type: ignore[method-assign]
+        return module
+
+    def exec_module(self, module) -> None:
+        warnings.warn(f"module {module.__name__} moved to {MOVED_MODULES[module.__name__]}; the old name goes in "
+                      "the next release", DeprecationWarning, stacklevel=2)  # fmt: skip
+
+
+class MovedModuleFinder(importlib.abc.MetaPathFinder):
+    """Finds the flat layout's module names (after every normal finder has found no file for them)."""
+
+    def find_spec(self, fullname, path=None, target=None):  # noqa: ARG002
+        if fullname not in MOVED_MODULES:
+            return None
+        return importlib.machinery.ModuleSpec(fullname, _AliasLoader(), is_package=fullname == "usv_mujoco.forces")
+
+
+def install() -> None:
+    """Put the finder on ``sys.meta_path`` (once)."""
+    if not any(isinstance(f, MovedModuleFinder) for f in sys.meta_path):
+        sys.meta_path.append(MovedModuleFinder())

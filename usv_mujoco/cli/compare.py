@@ -1,0 +1,186 @@
+"""``usv-mujoco compare``: the command line of :mod:`usv_mujoco.analysis.compare` (parses flags, calls the library)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from typing import Any
+
+from usv_mujoco.analysis.compare import (
+    DEFAULT_DURATION,
+    MANEUVERS,
+    pair_metrics,
+    run_pair,
+    step_size_sensitivity,
+)
+from usv_mujoco.analysis.fossen3dof import Fossen3DOF
+from usv_mujoco.errors import UsvError
+from usv_mujoco.runs.loop import StopFlag
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    from usv_mujoco.cli.options import add_environment_args, add_model_args
+
+    p = sub.add_parser(
+        "compare",
+        help="MuJoCo 6-DOF vs analytic 3-DOF Fossen model: errors, IMO figures, plots",
+        description=__doc__.split("\n\n")[0] + " Identical thruster commands (and wind) go into both models.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="examples:\n  usv-mujoco compare --maneuver all --out cmp\n"
+        "  usv-mujoco compare --model vrx1/wamv.xml --maneuver turning-circle --json\n"
+        "  usv-mujoco compare --export-linear --speed 1.5\n\n"
+        "outputs: DIR/mujoco.csv, DIR/fossen3dof.csv (per maneuver in DIR/<maneuver>/ with --maneuver all),\n"
+        "comparison.png, DIR/metrics.json (max/RMS planar position error, % of path length, max heading\n"
+        "and speed errors, IMO turning-circle and zig-zag figures for both models).",
+    )
+    add_model_args(p)
+    p.add_argument("--maneuver", default="all", help=f"{', '.join(MANEUVERS)} or all (default all)")
+    p.add_argument(
+        "--command",
+        action="append",
+        metavar="NAME=VALUE",
+        help="override one thruster's command for the whole run (repeatable)",
+    )
+    p.add_argument(
+        "--duration", type=float, default=None, help="seconds per maneuver (default 60 for speed-step, 90 otherwise)"
+    )
+    p.add_argument("--dt", type=float, default=None, help="time step [s] for both models (default: the model's)")
+    p.add_argument(
+        "--form",
+        choices=["exact", "simplified"],
+        default="exact",
+        help="3-DOF model form (default exact: the planar projection about base_link)",
+    )
+    p.add_argument(
+        "--closed-loop",
+        action="store_true",
+        help="drive both models with their own surge-speed/heading autopilot "
+        "(setpoint 1.5 m/s, heading step 90 deg at 20 s)",
+    )
+    add_environment_args(p)
+    p.add_argument(
+        "--sensitivity",
+        action="store_true",
+        help="also run the 3-DOF model at dt/4 and report how far its own track moves (the numerical floor "
+        "of each maneuver; slow: Python RK4)",
+    )
+    p.add_argument(
+        "--export-linear",
+        action="store_true",
+        help="print the 3-DOF M, C(nu0), D(nu0) and linearised A, B at --speed as JSON",
+    )
+    p.add_argument("--speed", type=float, default=None, help="surge speed U [m/s] for --export-linear (default 1.5)")
+    p.add_argument("--out", default="usv-compare", help="output folder (default ./usv-compare)")
+    p.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_compare)
+
+
+def cmd_compare(args) -> int:
+    from usv_mujoco.cli.options import (
+        build_environment,
+        check_out_dir,
+        flag_names,
+        info,
+        load_from_args,
+        make_out_dir,
+        output_folder,
+        parse_named_values,
+    )
+    from usv_mujoco.runs.prepare import check_thruster_inputs
+    from usv_mujoco.runs.summary import clean_json, plot_comparison, write_json
+
+    if args.speed is not None and not args.export_linear:
+        raise UsvError("--speed sets the linearisation speed of --export-linear; the maneuvers have their own commands")
+    speed = 1.5 if args.speed is None else args.speed  # [m/s], the linearisation point
+    vessel = load_from_args(args)
+    if args.export_linear:
+        if not math.isfinite(speed) or abs(speed) > 20:
+            raise UsvError(f"--speed must be within ±20 m/s, got {speed}")
+        model = Fossen3DOF(
+            vessel.params, vessel.mass, float(vessel.inertia_com[2, 2]), tuple(vessel.com[:2]), form=args.form
+        )
+        print(json.dumps(clean_json(model.linearize(speed)), indent=2))
+        return 0
+    maneuvers = list(MANEUVERS) if args.maneuver == "all" else [args.maneuver]
+    if args.closed_loop:
+        maneuvers = ["closed-loop"]
+    for m in maneuvers:
+        if m not in MANEUVERS and not args.closed_loop:
+            raise UsvError(f"unknown maneuver {m!r}; choose from {', '.join(MANEUVERS)} or all")
+    if args.duration is not None and (not math.isfinite(args.duration) or args.duration <= 0):
+        raise UsvError(f"--duration must be a finite number of seconds > 0, got {args.duration}")
+    if args.duration is not None and args.duration > 4 * 3600:
+        raise UsvError(f"--duration must be at most 4 h per maneuver, got {args.duration} s")
+    overrides = parse_named_values(args.command, "--command")
+    try:  # unknown names refused; out-of-range values are warned about once by the thrusters
+        check_thruster_inputs(vessel.params, overrides, {})
+    except UsvError as exc:
+        raise UsvError(flag_names(str(exc))) from None
+    environment = build_environment(args)
+    out = check_out_dir(args.out)
+    metrics: dict[str, Any] = {"model": str(args.model), "form": args.form, "maneuvers": {}}
+    interrupted = False
+    from contextlib import nullcontext
+
+    from usv_mujoco.plots.helper import PlotHelper
+
+    helper = PlotHelper.start()  # draws each maneuver's plot while the next one runs
+    with StopFlag() as stop, output_folder(out), helper or nullcontext():
+        for m in maneuvers:
+            duration = args.duration or DEFAULT_DURATION.get(m, 60.0)
+            pair = run_pair(
+                vessel, m, duration, environment, args.form, overrides, args.dt, stop,
+                progress=not args.no_progress, closed_loop=args.closed_loop,
+            )  # fmt: skip
+            if pair.interrupted and min(pair.mujoco.n, pair.fossen.n) < 2:  # stopped before anything compared
+                metrics["maneuvers"][m] = {"interrupted": True, "samples": 0, "written": False}
+                metrics["not_run"] = maneuvers[maneuvers.index(m) + 1 :]
+                interrupted = True
+                break
+            folder = out if len(maneuvers) == 1 else out / m
+            make_out_dir(folder)
+            pair.mujoco.write_csv(folder / "mujoco.csv")
+            pair.fossen.write_csv(folder / "fossen3dof.csv")
+            metrics["maneuvers"][m] = pair_metrics(pair, m)
+            if args.sensitivity and not args.closed_loop and not pair.interrupted:
+                dt = args.dt or vessel.model.opt.timestep
+                sensitivity = step_size_sensitivity(
+                    vessel, m, duration, environment, args.form, dt, should_stop=lambda: stop.requested
+                )
+                if sensitivity is None:
+                    metrics["maneuvers"][m]["fossen3dof_step_size_sensitivity"] = "interrupted"
+                    pair.interrupted = True
+                else:
+                    metrics["maneuvers"][m]["fossen3dof_step_size_sensitivity"] = sensitivity
+            if pair.mujoco.n > 1 and not stop.repeated:
+                if helper is None or not helper.submit(plot_comparison, pair.mujoco, pair.fossen, m, folder):
+                    plot_comparison(pair.mujoco, pair.fossen, m, folder)
+            elif stop.repeated:
+                info(f"comparison plot skipped (interrupted again); the logs are complete in {folder}")
+            if stop.requested:
+                pair.interrupted = True
+            metrics["maneuvers"][m]["interrupted"] = pair.interrupted
+            if pair.interrupted:
+                interrupted = True
+                metrics["not_run"] = maneuvers[maneuvers.index(m) + 1 :]
+                break
+        if helper is not None and helper.pending:  # the plots it has not drawn yet; a failed helper's: here
+            helper.finish(lambda: stop.repeated)
+            if stop.repeated:
+                info(f"comparison plots not drawn yet skipped (interrupted again); the logs are complete in {out}")
+        metrics["interrupted"] = interrupted
+        write_json(out / "metrics.json", metrics)  # out exists: output_folder made it
+    if args.json:
+        print(json.dumps(clean_json(metrics), indent=2))
+    else:
+        for m, v in metrics["maneuvers"].items():
+            if "max_position_error" in v:
+                print(
+                    f"{m:15s} path {v['path_length']:7.1f} m  max position error {v['max_position_error']:.3f} m "
+                    f"({v['max_position_error_percent_of_path']:.3f} % of path)  max heading error "
+                    f"{v['max_heading_error_deg']:.2f} deg"
+                )
+        print(f"wrote {out}/metrics.json")
+    return (stop.exit_status or 130) if interrupted else 0

@@ -1,0 +1,181 @@
+"""``usv-mujoco identify``: fit a boat's coefficients to a recorded run (usv_mujoco/analysis/identify.py)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+from pathlib import Path
+
+EPILOG = """\
+examples:
+  usv-mujoco run --scenario sysid --out rec                   # the manoeuvres to record (180 s)
+  usv-mujoco identify rec/log.csv --model wamv                # fit the damping (default --fit)
+  usv-mujoco identify boat.csv --model wamv --columns t=time,x=east,y=north,yaw=heading,cmd_left=port,cmd_right=stbd
+  usv-mujoco identify rec/log.csv --model wamv --fit all --validate other/log.csv
+  usv-mujoco run --scenario sysid --rosbag --out rec && usv-mujoco identify rec/rosbag
+  usv-mujoco identify rec/sensors.csv                         # what the GPS and IMU measured
+  usv-mujoco run --model identify-log/model/wamv.xml ...      # the identified boat
+
+input (usv_mujoco/analysis/recording.py):
+  - a CSV: time t [s]; position x, y [m, world ENU] or lat, lon [deg,
+    WGS-84]; heading yaw [rad, ENU], yaw_deg [deg, ENU] or heading_deg [deg,
+    compass: from north, clockwise]; a command cmd_<thruster> per thruster
+    (the thrusters' own units) and angle_<thruster> [rad] if steered. A row's
+    command is the one that acted over the interval ending at that row
+    (usv-mujoco's log.csv). Other names: --columns ours=theirs,...
+  - usv-mujoco's sensors.csv (run --sensors): position from the GPS fixes
+    (the antenna's offset on the hull taken off), heading from the IMU; the
+    commands from the log.csv beside it, or --commands FILE.
+  - a ROS 2 bag (its folder) or a ROS 1 .bag with VRX's topics: NavSatFix on
+    /wamv/sensors/gps/gps/fix, Imu on /wamv/sensors/imu/imu/data, Float64 on
+    /wamv/thrusters/<thruster>/thrust and /pos (VRX 1's <thruster>_thrust_cmd
+    found too); other topics: --columns gps=TOPIC,imu=TOPIC,cmd_left=TOPIC.
+    usv-mujoco run --rosbag writes one.
+Velocities are not needed. Samples are sorted, duplicates dropped, gaps over
+1 s split the run, the rest is resampled to --dt; GPS-grade noise
+(decimetres, a degree) is expected and filtered by the fit.
+
+--fit names (comma-separated, or 'all'): x_u x_uu y_v y_vv n_r n_rr (damping,
+the default), x_dot_u y_dot_v n_dot_r (added mass), thrust_forward
+thrust_reverse (thrust-curve factors). A thrust factor and an added mass
+cannot be told apart by a run (only their ratio moves the boat): fitting both
+is allowed, and the correlation report says how well they separated.
+
+outputs (in --out): identified.json (values, sigma, 95 % intervals, the
+description's values, correlations, names the run does not pin down, the
+prediction error), identify.png (recorded vs predicted track and error), and
+model/: a copy of the model with the fitted coefficients (usv-mujoco run
+--model OUT/model/<name>.xml).
+"""
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "identify",
+        help="fit damping, added mass and thrust scales to a recorded run -> identified.json, model/",
+        description="Fit the surge, sway and yaw coefficients of the 3-DOF model to a recorded run (equation "
+        "error, then output error by multiple shooting), with uncertainties, and write the identified model.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=EPILOG,
+    )
+    p.add_argument("log", help="the recorded run: a CSV, a sensors.csv, a ROS 2 bag folder or a ROS 1 .bag")
+    p.add_argument("--model", default="wamv", help="the description it starts from (mass, inertia, geometry)")
+    p.add_argument("--fit", default=None, help="coefficients to fit, comma-separated or 'all' (default: damping)")
+    p.add_argument("--columns", default=None, metavar="NAME=COLUMN,...",
+                   help="map our names to the CSV's columns (or a bag's topics)")  # fmt: skip
+    p.add_argument("--commands", default=None, metavar="CSV",
+                   help="for a sensors.csv: the log holding the commands (default: log.csv beside it)")  # fmt: skip
+    p.add_argument("--dt", type=float, default=0.1, help="resampling step [s] (default 0.1)")
+    p.add_argument("--position-noise", type=float, default=0.2, help="position noise sigma [m] (default 0.2)")
+    p.add_argument("--heading-noise-deg", type=float, default=0.5, help="heading noise sigma [deg] (default 0.5)")
+    p.add_argument("--equation-error-only", action="store_true", help="skip the output-error refinement (fast)")
+    p.add_argument("--validate", default=None, metavar="LOG2", help="predict this second log with the result")
+    p.add_argument("--out", default=None, help="output folder (default ./identify-<log name>)")
+    p.add_argument("--json", action="store_true", help="print identified.json on stdout")
+    p.set_defaults(func=cmd_identify)
+
+
+def cmd_identify(args) -> int:
+    import math
+
+    from usv_mujoco.analysis.identify import DEFAULT_FIT, FIT_NAMES, fit_track, parse_columns, read_track, validate
+    from usv_mujoco.cli.options import check_out_dir, info, output_folder
+    from usv_mujoco.description.model import load_vessel
+    from usv_mujoco.errors import UsvError
+    from usv_mujoco.runs.summary import clean_json, write_json
+    from usv_mujoco.sensors.models import specs_from_mounts
+
+    if not (args.dt > 0 and math.isfinite(args.dt)) or args.dt > 2.0:
+        raise UsvError(f"--dt must be in (0, 2] s, got {args.dt}")
+    for flag, value in (("--position-noise", args.position_noise), ("--heading-noise-deg", args.heading_noise_deg)):
+        if not (value > 0 and math.isfinite(value)):
+            raise UsvError(f"{flag} must be > 0, got {value}")
+    names = DEFAULT_FIT if args.fit is None else FIT_NAMES if args.fit == "all" else tuple(
+        n.strip() for n in args.fit.split(",") if n.strip())  # fmt: skip
+    log = Path(args.log)
+    out = check_out_dir(args.out if args.out is not None else f"identify-{log.stem}")
+    vessel = load_vessel(args.model)
+    thrusters = [t.name for t in vessel.params.thrusters]
+    columns = parse_columns(args.columns)
+    sensors = specs_from_mounts(vessel.params.sensors)
+    track = read_track(log, thrusters, columns, dt=args.dt, sensors=sensors, commands_from=args.commands)
+    other = read_track(args.validate, thrusters, columns, dt=args.dt, sensors=sensors) if args.validate else None
+    info(f"fitting {', '.join(names)} to {track.samples} samples ({track.duration:.0f} s) of {log}")
+    fit = fit_track(track, vessel, names, refine=not args.equation_error_only, position_noise=args.position_noise,
+                    heading_noise=math.radians(args.heading_noise_deg), progress=info)  # fmt: skip
+    report = fit.to_dict()
+    report["log"], report["model"] = str(log), args.model
+    if other is not None:
+        check = validate(other, vessel, fit.params)
+        report["validation"] = {"log": str(other.source), **{k: v for k, v in check.items() if k != "runs"}}
+    with output_folder(out):
+        try:
+            write_json(out / "identified.json", clean_json(report))
+            model_path = write_model(vessel, fit.params, out / "model")
+            plot_fit(fit, out / "identify.png", report.get("validation"))
+        except OSError as exc:
+            raise UsvError(f"cannot write in {out}: {exc.strerror or exc}") from None
+    if args.json:
+        print(json.dumps(clean_json(report), indent=2))
+        return 0
+    for n in fit.names:
+        flag = "  (not pinned down by this run)" if n in fit.not_excited else ""
+        print(f"{n:15s} {fit.values[n]:12.4g} ± {fit.sigma[n]:<10.3g} [{report['fitted'][n]['unit']}]   "
+              f"description {fit.nominal[n]:.4g}{flag}")  # fmt: skip
+    for a, b, c in fit.correlated:
+        print(f"{a} and {b} are correlated {c:+.3f}: this run cannot tell them apart")
+    print(f"prediction of the log: {fit.percent_of_path:.3f} % of its path (rms {fit.rms_position:.2f} m)")
+    if other is not None:
+        print(f"validation on {other.source}: {report['validation']['max_position_error_percent_of_path']:.3f} % "
+              f"of its path")  # fmt: skip
+    print(f"wrote identified.json, identify.png and {model_path.relative_to(out)} in {out}")
+    return 0
+
+
+def write_model(vessel, params, folder: Path) -> Path:
+    """A copy of the vessel's model folder with ``params`` as its sidecar; the MJCF's path."""
+    from usv_mujoco.description.convert import params_path_for
+    from usv_mujoco.physics.fleet import vessel_mjcf
+
+    source = vessel_mjcf(vessel)
+    if folder.exists():
+        shutil.rmtree(folder)
+    shutil.copytree(source.parent, folder, ignore=shutil.ignore_patterns("*.xacro", "*.py", "README*"))
+    mjcf = folder / source.name
+    params_path_for(mjcf).write_text(params.to_json(), encoding="utf-8")
+    return mjcf
+
+
+def plot_fit(fit, path: Path, validation=None) -> None:
+    """identify.png: the recorded track against the fitted model's open-loop prediction, and the error."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from usv_mujoco.io import output
+
+    fig, (track, error) = plt.subplots(1, 2, figsize=(12, 5))
+    for i, run in enumerate(fit.runs):
+        track.plot(run["x_meas"], run["y_meas"], ".", ms=2, color="0.5", label="recorded" if i == 0 else None)
+        track.plot(run["x"], run["y"], "-", color="tab:blue", lw=1.2, label="identified model" if i == 0 else None)
+        error.plot(run["t"], np.hypot(run["x"] - run["x_filtered"], run["y"] - run["y_filtered"]), color="tab:blue")
+    track.set_aspect("equal", adjustable="datalim")
+    track.set_xlabel("x (east) [m]")
+    track.set_ylabel("y (north) [m]")
+    track.set_title("track: recorded vs open-loop prediction")
+    track.legend()
+    track.grid(alpha=0.3)
+    error.set_xlabel("t [s]")
+    error.set_ylabel("position error against the filtered track [m]")
+    error.set_ylim(bottom=0.0, top=max(0.1, error.get_ylim()[1]))
+    title = f"prediction error (max {fit.percent_of_path:.3f} % of the path)"
+    if validation:
+        title += f"; validation {validation['max_position_error_percent_of_path']:.3f} %"
+    error.set_title(title)
+    error.grid(alpha=0.3)
+    fig.suptitle(f"identify ({fit.method}): {', '.join(fit.names)}")
+    fig.tight_layout()
+    output.save_figure(fig, path, dpi=90)

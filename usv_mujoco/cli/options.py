@@ -1,0 +1,402 @@
+"""Command-line options and their parsing, shared by ``run``, ``compare``, ``view`` and ``bench``.
+
+Each option shared by several sub-commands is defined here once, with one
+default; each parser turns a flag's text into a validated value or raises
+:class:`usv_mujoco.errors.UsvError` with one line naming the flag and the
+valid range. Angles on the command line are degrees.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import math
+import os
+import re
+import signal
+import sys
+import tempfile
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+
+from usv_mujoco.errors import UsvError, UsvWarning
+from usv_mujoco.runs.scenario import DEFAULT_MODEL, DEFAULT_SEED
+
+__all__ = [
+    "ArgumentParser",
+    "add_environment_args",
+    "add_model_args",
+    "build_environment",
+    "check_out_dir",
+    "current_spec",
+    "flag_names",
+    "info",
+    "int_at_least",
+    "load_from_args",
+    "make_out_dir",
+    "one_line",
+    "parse_current",
+    "parse_floats",
+    "parse_named_values",
+    "parse_waves",
+    "parse_wind",
+    "positive_int",
+    "run_command",
+    "seed_int",
+    "warn",
+    "waves_spec",
+    "wind_spec",
+]
+
+
+def parse_floats(text: str, what: str, n_min: int, n_max: int) -> list[float]:
+    parts = [p.strip() for p in text.split(",")]
+    if not n_min <= len(parts) <= n_max:
+        raise UsvError(
+            f"{what} expects {n_min}{'-' + str(n_max) if n_max != n_min else ''} comma-separated numbers, got {text!r}"
+        )
+    values = []
+    for p in parts:
+        try:
+            v = float(p)
+        except ValueError:
+            raise UsvError(f"{what}: {p!r} is not a number (in {text!r})") from None
+        if not math.isfinite(v):
+            raise UsvError(f"{what}: values must be finite, got {p!r}")
+        values.append(v)
+    return values
+
+
+def parse_named_values(items: Sequence[str] | None, what: str) -> dict[str, float]:
+    out: dict[str, float] = {}
+    for item in items or ():
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip():
+            raise UsvError(f"{what} expects NAME=VALUE, got {item!r}")
+        try:
+            v = float(value)
+        except ValueError:
+            raise UsvError(f"{what} {name}: {value!r} is not a number") from None
+        if not math.isfinite(v):
+            raise UsvError(f"{what} {name}: value must be finite, got {value!r}")
+        out[name.strip()] = v
+    return out
+
+
+def wind_spec(text: str):
+    """``--wind SPEED,DIR_DEG[,GAIN,TAU]`` → :class:`usv_mujoco.runs.scenario.WindSpec` (validated)."""
+    from usv_mujoco.runs.scenario import WindSpec
+
+    v = parse_floats(text, "--wind SPEED,DIR_DEG[,GAIN,TAU]", 2, 4)
+    if len(v) == 3:
+        raise UsvError("--wind expects SPEED,DIR_DEG or SPEED,DIR_DEG,GAIN,TAU")
+    return WindSpec(v[0], v[1], *v[2:])
+
+
+def waves_spec(text: str):
+    """``--waves PERIOD,GAIN[,DIR_DEG]`` → :class:`usv_mujoco.runs.scenario.WavesSpec` (validated)."""
+    from usv_mujoco.runs.scenario import WavesSpec
+
+    return WavesSpec(*parse_floats(text, "--waves PERIOD,GAIN[,DIR_DEG]", 2, 3))
+
+
+def current_spec(text: str):
+    """``--current SPEED,DIR_DEG`` → :class:`usv_mujoco.runs.scenario.CurrentSpec` (validated)."""
+    from usv_mujoco.runs.scenario import CurrentSpec
+
+    return CurrentSpec(*parse_floats(text, "--current SPEED,DIR_DEG", 2, 2))
+
+
+def parse_wind(text: str | None):
+    """``--wind`` → WindParams (radians), or None."""
+    return None if text is None else wind_spec(text).params()
+
+
+def parse_waves(text: str | None):
+    """``--waves`` → WaveParams (radians), or None."""
+    return None if text is None else waves_spec(text).params()
+
+
+def parse_current(text: str | None):
+    """``--current`` → CurrentParams (radians), or None."""
+    return None if text is None else current_spec(text).params()
+
+
+def check_out_dir(path: str | Path) -> Path:
+    """Make sure ``path`` is, or can be created as, a writable folder (before any work).
+
+    Leaves the file system as it was: folders created for the check are
+    removed again, so bad input rejected later leaves no output behind. The
+    command creates the folder when it writes (:func:`make_out_dir`).
+    """
+    if not str(path).strip():
+        raise UsvError("--out must name a folder, got an empty string")
+    path = Path(path)
+    if path.is_symlink() and not path.exists():
+        raise UsvError(f"--out {path} is a symlink to {os.readlink(path)}, which does not exist")
+    missing = []
+    probe = path
+    while not probe.exists() and not probe.is_symlink() and probe != probe.parent:
+        missing.append(probe)
+        probe = probe.parent
+    if probe.exists() and not probe.is_dir():
+        if probe == path:
+            raise UsvError(f"--out {path} is a file, not a folder")
+        raise UsvError(f"cannot create output folder {path}: {probe} is a file, not a folder")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsvError(f"cannot create output folder {path}: {exc.strerror}") from None
+    try:
+        fd, tmp = tempfile.mkstemp(dir=path, prefix=".write-test-")
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as exc:
+        raise UsvError(f"output folder {path} is not writable: {exc.strerror}") from None
+    finally:
+        for folder in missing:  # deepest first
+            try:
+                folder.rmdir()
+            except OSError:
+                break
+    return path
+
+
+def make_out_dir(path: Path) -> Path:
+    """Create the output folder (checked before by :func:`check_out_dir`)."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsvError(f"cannot create output folder {path}: {exc.strerror}") from None
+    return path
+
+
+@contextlib.contextmanager
+def output_folder(path: Path):
+    """Create the output folder for a command's writes; if they fail, a folder this created is removed
+    again when it is empty (a full disk leaves no empty folder behind)."""
+    created = not path.exists()
+    make_out_dir(path)
+    try:
+        yield path
+    except BaseException:
+        if created:
+            with contextlib.suppress(OSError):
+                path.rmdir()  # only when empty
+        raise
+
+
+def warn(msg: str) -> None:
+    sys.stderr.write(f"usv-mujoco: warning: {msg}\n")
+
+
+def info(msg: str) -> None:
+    """A progress note on stderr (not a warning: nothing is wrong)."""
+    sys.stderr.write(f"usv-mujoco: {msg}\n")
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse with usage errors as one ``usv-mujoco: error:`` line (exit status 2)."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(2, f"usv-mujoco: error: {message} (see '{self.prog} --help')\n")
+
+
+def int_at_least(minimum: int):
+    """argparse type: an integer >= ``minimum``."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {text!r}")
+        return value
+
+    return parse
+
+
+positive_int = int_at_least(1)
+seed_int = int_at_least(0)
+
+
+def add_model_args(p: argparse.ArgumentParser, default: str | None = DEFAULT_MODEL) -> None:
+    """--model, --package, --arg; ``default=None`` lets a scenario file choose the model."""
+    p.add_argument(
+        "--model",
+        default=default,
+        help="built-in model name (wamv) or a path to an MJCF .xml written by 'convert' or a .xacro/.urdf "
+        "description (converted on the fly); default: " + DEFAULT_MODEL,
+    )
+    p.add_argument(
+        "--package",
+        action="append",
+        default=[],
+        metavar="NAME=DIR",
+        help="ROS package location for $(find NAME) and package://NAME (repeatable)",
+    )
+    p.add_argument("--arg", action="append", default=[], metavar="K=V", help="xacro argument (repeatable)")
+
+
+def add_environment_args(p: argparse.ArgumentParser, seed_default: int | None = DEFAULT_SEED) -> None:
+    """--wind, --waves, --current, --seed; ``seed_default=None`` lets a scenario file choose the seed."""
+    p.add_argument(
+        "--wind",
+        metavar="SPEED,DIR_DEG[,GAIN,TAU]",
+        help="mean wind SPEED [m/s, 0-60] blowing towards DIR_DEG [deg, ENU from +x], optional gusts: "
+        "Ornstein-Uhlenbeck standard deviation GAIN [m/s, 0-30] and correlation time TAU [s, > 0]; "
+        "e.g. 5,90 or 5,90,1,2",
+    )
+    p.add_argument(
+        "--waves",
+        metavar="PERIOD,GAIN[,DIR_DEG]",
+        help="Pierson-Moskowitz waves: peak PERIOD [s, 0.1-60], amplitude GAIN [-, 0-20; 1 = the spectrum's "
+        "amplitudes], travel direction DIR_DEG [deg, default 0]; e.g. 5,0.3",
+    )
+    p.add_argument(
+        "--current", metavar="SPEED,DIR_DEG", help="uniform current SPEED [m/s, 0-10] flowing towards DIR_DEG [deg]"
+    )
+    p.add_argument(
+        "--seed",
+        type=seed_int,
+        default=seed_default,
+        help="seed (integer >= 0) of the gusts and wave phases: the same seed gives the same run "
+        f"(default {DEFAULT_SEED})",
+    )
+
+
+def build_environment(args):
+    from usv_mujoco.physics.simulation import Environment
+
+    return Environment(
+        wind=parse_wind(args.wind), waves=parse_waves(args.waves), current=parse_current(args.current), seed=args.seed
+    )
+
+
+def load_from_args(args):
+    from usv_mujoco.description.model import load_vessel
+    from usv_mujoco.description.packages import parse_package_mappings
+    from usv_mujoco.description.xacro_expand import parse_xacro_args
+
+    return load_vessel(args.model, parse_package_mappings(args.package), parse_xacro_args(args.arg))
+
+
+#: scenario field → the flag that sets it, for error messages about command-line values
+FLAG_OF_FIELD = {"command:": "--command:", "angle:": "--angle:", "control_period ": "--control-period "}
+
+
+def flag_names(message: str) -> str:
+    """An error about a scenario field, reworded with the flag a command-line user typed."""
+    for field_name, flag in FLAG_OF_FIELD.items():
+        if message.startswith(field_name):
+            return flag + message[len(field_name) :]
+    return message
+
+
+#: a value that argparse would take for an option: "-1,0", "-10,5;20,5", "-.5,3"
+_NEGATIVE_LIST = re.compile(r"^-\.?\d[^=]*[,;]")
+
+
+def attach_negative_lists(argv: list[str]) -> list[str]:
+    """``--wind -1,0`` → ``--wind=-1,0``: argparse reads a value starting with ``-`` as an option.
+
+    Plain negative numbers (``--initial-roll -10``) already work; comma or
+    semicolon lists (``--waypoints -10,5;0,0``) need this.
+    """
+    out: list[str] = []
+    for item in argv:
+        if out and out[-1].startswith("--") and "=" not in out[-1] and _NEGATIVE_LIST.match(item):
+            out[-1] = f"{out[-1]}={item}"
+        else:
+            out.append(item)
+    return out
+
+
+def show_usv_warning(message, category, filename, lineno, file=None, line=None) -> None:  # noqa: ARG001
+    """``warnings.showwarning`` of the CLI: a UsvWarning is one ``usv-mujoco: warning:`` line."""
+    if issubclass(category, UsvWarning):
+        warn(one_line(str(message)))
+    else:
+        sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
+
+
+def route_mujoco_warnings() -> None:
+    """MuJoCo's own warnings (printed raw by default) become ``usv-mujoco: warning: MuJoCo: ...`` lines."""
+    import mujoco
+
+    mujoco.set_mju_user_warning(lambda message: warn(f"MuJoCo: {one_line(message)}"))
+
+
+def interrupted() -> int:
+    """Report a Ctrl-C in one line; from here on SIGINT is ignored (the status is decided, and a copy of the
+    signal deferred out of a destructor must not cut the exit short). Returns 130."""
+    from usv_mujoco.cli.signals import note_stop
+
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread
+        pass
+    note_stop(int(signal.SIGINT))
+    sys.stderr.write("usv-mujoco: interrupted\n")
+    return 130
+
+
+def run_command(parser: argparse.ArgumentParser, argv: Sequence[str]) -> int:
+    """Parse ``argv`` and run the chosen sub-command; returns the exit status.
+
+    Bad input and usage errors print one ``usv-mujoco: error:`` line on
+    stderr, never a traceback; an unexpected exception prints one
+    ``usv-mujoco: internal error:`` line (``USV_MUJOCO_DEBUG=1`` re-raises it).
+    """
+    from usv_mujoco.cli.signals import interrupt_behind, keyboard_interrupt
+
+    try:  # from here on Ctrl-C is a KeyboardInterrupt (never raised inside a destructor), reported in one line
+        signal.signal(signal.SIGINT, keyboard_interrupt)
+    except ValueError:  # not the main thread
+        pass
+    try:
+        args = parser.parse_args(attach_negative_lists(list(argv)))
+    except SystemExit as exc:  # --help (0) or a usage error (2, already printed as one line)
+        return 0 if exc.code is None else exc.code if isinstance(exc.code, int) else 2
+    except KeyboardInterrupt:
+        return interrupted()
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        route_mujoco_warnings()
+        with warnings.catch_warnings():
+            warnings.simplefilter("default", UsvWarning)
+            warnings.showwarning = show_usv_warning
+            return int(args.func(args) or 0)
+    except UsvError as exc:
+        sys.stderr.write(f"usv-mujoco: error: {one_line(str(exc))}\n")
+        return 2
+    except KeyboardInterrupt:
+        return interrupted()
+    except BrokenPipeError:
+        return 0
+    except OSError as exc:  # the environment (disk full, permissions), not a bug
+        where = f": {exc.filename}" if exc.filename else ""
+        sys.stderr.write(f"usv-mujoco: error: {one_line(exc.strerror or str(exc))}{where}\n")
+        return 2
+    except Exception as exc:  # a bug: say so in one line, keep the traceback on request
+        behind = interrupt_behind(exc)  # unless an interrupt turned into it (an import stopped half-way)
+        if isinstance(behind, KeyboardInterrupt):
+            return interrupted()
+        if isinstance(behind, SystemExit):  # the start-up handler's: its line is printed
+            return int(behind.code)
+        if os.environ.get("USV_MUJOCO_DEBUG"):
+            raise
+        sys.stderr.write(
+            f"usv-mujoco: internal error: {type(exc).__name__}: {exc} "
+            "(please report it; set USV_MUJOCO_DEBUG=1 to see the traceback)\n"
+        )
+        return 1
+
+
+def one_line(text: str) -> str:
+    """Collapse a message to one line (the CLI's error contract)."""
+    return " ".join(text.split()) or "(no message)"

@@ -1,0 +1,75 @@
+"""``usv-mujoco render``: a run's log replayed into a video (usv_mujoco/plots/video.py)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+EPILOG = """\
+examples:
+  usv-mujoco run --waypoints "30,0;30,30;0,30;0,0" --duration 150 --out sq
+  usv-mujoco render sq                                  # sq/run.mp4, 30 fps, chase camera
+  usv-mujoco render sq --camera top --speed 4 --out sq/top.mp4
+  usv-mujoco render sq --fps 10 --width 320 --height 240 --out sq/run.gif
+  usv-mujoco run --speed 1.5 --video --out demo         # the same, straight after the run
+
+what it shows: the hull at the logged pose (interpolated at each frame's
+time), followed by the camera (chase: behind and above along its heading;
+top: straight above, north up; side: off its starboard beam), on the calm
+water plane (in waves the hull is seen rising and falling through it), with
+the track so far drawn on the water in yellow. Frame k is t = k * speed / fps
+seconds into the run. MP4 is H.264 through imageio-ffmpeg (its own ffmpeg);
+GIF through Pillow (at most 1500 frames).
+
+headless: MuJoCo's offscreen renderer needs OpenGL; without a display the
+command uses Mesa's EGL (MUJOCO_GL=egl; osmesa works too). On Debian:
+apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri (.ci/run does).
+"""
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    from usv_mujoco.plots.offscreen import CAMERAS
+
+    p = sub.add_parser(
+        "render",
+        help="replay a run's log into a video (MP4 or GIF) through MuJoCo's offscreen renderer",
+        description="Replay the log of a run folder (log.csv, scenario.toml) into a video.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=EPILOG,
+    )
+    p.add_argument("run_dir", metavar="OUT_DIR", help="a run's output folder (usv-mujoco run --out)")
+    p.add_argument("--out", default=None, metavar="FILE", help="the video, .mp4 or .gif (default OUT_DIR/run.mp4)")
+    p.add_argument("--fps", type=float, default=30.0, help="frames per second (default 30)")
+    p.add_argument("--camera", choices=list(CAMERAS), default="chase", help="camera (default chase)")
+    p.add_argument("--speed", type=float, default=1.0, help="simulated seconds per video second (default 1)")
+    p.add_argument("--width", type=int, default=640, help="frame width [px] (default 640)")
+    p.add_argument("--height", type=int, default=480, help="frame height [px] (default 480)")
+    p.add_argument("--no-progress", action="store_true", help="no progress on stderr")
+    p.set_defaults(func=cmd_render)
+
+
+def cmd_render(args) -> int:
+    path = write_video(Path(args.run_dir), args.out, fps=args.fps, camera=args.camera, speed=args.speed,
+                       width=args.width, height=args.height, progress=not args.no_progress)  # fmt: skip
+    print(f"wrote {path}")
+    return 0
+
+
+def write_video(run_dir: Path, out=None, progress: bool = True, **options) -> Path:
+    """The video of a run folder, with progress on stderr for long ones (``render``, ``run --video``): how far
+    into the run the frames are, and how fast against real time they are made."""
+    from usv_mujoco.plots.video import render_video
+    from usv_mujoco.runs.loop import Progress
+
+    bars: list[Progress] = []
+
+    def report(t: float, duration: float) -> None:
+        if not bars:
+            bars.append(Progress(total=duration, enabled=progress))
+        bars[0].update(t)
+
+    try:
+        return render_video(run_dir, out, progress=report, **options)
+    finally:
+        for bar in bars:
+            bar.close()

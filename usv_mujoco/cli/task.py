@@ -1,0 +1,111 @@
+"""``usv-mujoco task``: a VRX task (station keeping, wayfinding) run and scored as VRX scores it."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+EPILOG = """\
+examples:
+  usv-mujoco task station-keeping                        # run 0 (calm), built-in controller
+  usv-mujoco task wayfinding --run 2 --out wf2           # VRX 2023 run 2: 8 m/s wind, waves
+  usv-mujoco task station-keeping --model path/to/wamv.xml
+  usv-mujoco task wayfinding --controller my_pkg.boat:control
+  usv-mujoco task station-keeping --controller ./mine.py:Controller   # a class: built with the TaskInfo
+
+runs (VRX 2023, see usv_mujoco/tasks/scoring.py): 0/3 calm; 1/4 waves gain 0.6 and
+5 m/s (station keeping) / 4 m/s (wayfinding) wind with gusts; 2/5 waves gain
+0.8 and 7 / 8 m/s wind. Runs 3-5 have other goals. The life cycle is
+initial 10 s, ready 10 s, running 300 s; the score is updated every 4 ms
+physics step while running (75 000 samples): station keeping the mean of
+d + 0.75^d e_psi, wayfinding the mean over waypoints of each one's minimum
+(lower is better; --no-head-error: d only).
+
+a controller (--controller module:function or file.py:function) is called
+every 20 ms as f(t, readings, task) -> {thruster: command}: readings is the
+latest sample of each sensor by name (.t, .kind, .values: gps latitude,
+longitude, altitude; imu gyro_x..z [rad/s], accel_x..z [m/s^2], qw..qz;
+odometry x, y, yaw, u, v, r ...), task the TaskInfo (goals as
+latitude/longitude/heading and in world ENU, clock, thrusters, sensors).
+See usv_mujoco/tasks/runner.py.
+
+outputs (in --out): task.json (score, samples, per-waypoint minima, the
+2019 metric, goals), log.csv (every step, 17 digits, with task_state,
+pose_error[_i] and score columns), sensors.csv, summary.json, scenario.toml,
+task.png (track with the goal poses, pose errors and score over time) and
+the run's other plots.
+
+exit status: 0 done, 2 bad input or a controller error, 130/143 interrupted
+(the outputs so far are written, task.json says "interrupted").
+"""
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "task",
+        help="a VRX task (station-keeping, wayfinding) scored as VRX does -> task.json, log.csv",
+        description="Run a VRX task with the built-in controller or yours, in the conditions of VRX 2023's run N, "
+        "and print its score.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=EPILOG,
+    )
+    p.add_argument("task", help="station-keeping, wayfinding, or a task file (TOML)")
+    p.add_argument("--run", type=int, default=0, metavar="N", help="VRX 2023 run 0-5 (default 0)")
+    p.add_argument("--model", default=None, help="vessel: built-in name, MJCF or description (default: the task's)")
+    p.add_argument("--controller", default=None, metavar="MODULE:FUNCTION",
+                   help="your controller f(t, readings, task) (default: the built-in one)")  # fmt: skip
+    p.add_argument("--no-head-error", action="store_true", help="score the distance only (VRX's head error off)")
+    p.add_argument("--out", default=None, help="output folder (default ./task-<task>-run<N>)")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
+    p.add_argument("--json", action="store_true", help="print task.json on stdout")
+    p.set_defaults(func=cmd_task)
+
+
+def cmd_task(args) -> int:
+    from usv_mujoco.cli.options import check_out_dir, output_folder
+    from usv_mujoco.errors import UsvError
+    from usv_mujoco.plots.task import plot_task
+    from usv_mujoco.runs.loop import StopFlag
+    from usv_mujoco.runs.outputs import write_plots, write_run_outputs
+    from usv_mujoco.runs.summary import clean_json, write_json
+    from usv_mujoco.tasks.runner import run_task
+    from usv_mujoco.tasks.task import load_task
+
+    spec = load_task(args.task)
+    if not 0 <= args.run <= 5:
+        raise UsvError(f"--run must be in 0..5 (VRX 2023's runs), got {args.run}")
+    spec.goal_poses(args.run)
+    out = check_out_dir(args.out if args.out is not None else f"task-{Path(spec.name).stem}-run{args.run}")
+    head_error = False if args.no_head_error else None
+    with StopFlag() as stop:
+        with output_folder(out):
+            outcome = run_task(spec, args.run, controller=args.controller, model=args.model, head_error=head_error,
+                               stop=stop, progress=not args.no_progress, log_path=out / "log.csv")  # fmt: skip
+        result = outcome.result
+        write_run_outputs(result, out)
+        report = clean_json(outcome.to_dict())
+        try:
+            write_json(out / "task.json", report)
+        except OSError as exc:
+            raise UsvError(f"cannot write {out / 'task.json'}: {exc.strerror or exc}") from None
+        if not args.no_plots and result.recorder.n > 1:
+            write_plots(result, out, stop)
+            if not stop.repeated:
+                try:
+                    plot_task(outcome, out)
+                except OSError as exc:
+                    raise UsvError(f"cannot write {out / 'task.png'}: {exc.strerror or exc}") from None
+        status = result.exit_status or stop.exit_status
+    if result.error:
+        raise UsvError(result.error)
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        state = "" if not result.interrupted else f" ({result.stop_reason}: partial)"
+        terms = "d + 0.75^d e_psi" if outcome.info.head_error else "d only (head error off)"
+        print(f"{spec.kind} run {args.run}: score {outcome.score:.4f}{state} [{terms}; {outcome.samples} samples; "
+              f"VRX 2019 metric {outcome.score_2019:.4f}]; {outcome.controller}; "
+              f"wrote task.json, log.csv in {out}")  # fmt: skip
+    return status

@@ -1,0 +1,190 @@
+"""Read the sensors a description declares: rate, pose on base_link, every noise parameter.
+
+One reader for both VRX lines and our own description (an expanded URDF):
+
+* Gazebo Sim / SDF sensors inside ``<gazebo reference="LINK">``:
+  ``<sensor type="imu">`` (``<imu><angular_velocity>|<linear_acceleration>
+  <x>|<y>|<z><noise type="gaussian">``) and ``<sensor type="navsat">`` (or
+  ``gps``; ``<navsat><position_sensing><horizontal>|<vertical><noise>``),
+  each with ``<update_rate>`` [Hz] and an optional ``<pose>`` (x y z roll
+  pitch yaw, on its link); the gz ``OdometryPublisher`` plugin
+  (``<odom_publish_frequency>``, ``<robot_base_frame>``) as odometry.
+* VRX 1 (Gazebo classic) plugins: ``hector_gazebo_ros_imu``
+  (``<updateRate>``, ``<bodyName>``, ``<accelGaussianNoise>``,
+  ``<rateGaussianNoise>``), ``hector_gazebo_ros_gps`` (``<gaussianNoise>``
+  on the ENU position) and ``gazebo_ros_p3d`` (odometry). Their offsets and
+  drifts are a different model from gz-sensors'; VRX 1 sets them all to 0,
+  and a non-zero one is refused with a message rather than approximated.
+
+A noise block keeps the fields of :data:`usv_mujoco.description.params.NOISE_FIELDS`
+(missing tags: 0, gz-sensors' defaults); x, y and z of a channel must carry
+the same block (one noise model per channel, each axis drawn independently).
+A sensor without an update rate (gz: 0 means every step) is left out with a
+warning. The first sensor of a kind is named after the kind (``imu``,
+``gps``, ``odometry``), later ones ``imu_2`` ...
+"""
+
+from __future__ import annotations
+
+import warnings
+import xml.etree.ElementTree as ET
+from collections.abc import Callable
+
+import numpy as np
+
+from usv_mujoco.description.gazebo_names import numbers_of, plugin_key, xml_number
+from usv_mujoco.description.params import NOISE_FIELDS, SensorMount
+from usv_mujoco.errors import DescriptionError, UsvWarning
+from usv_mujoco.physics.frames import euler_zyx_to_quat, mat_to_quat, quat_to_euler_zyx, quat_to_mat
+
+__all__ = ["LinkPose", "parse_sensors"]
+
+#: link name → its 4×4 pose in base_link (body FLU) [m]; raises DescriptionError for an unknown link
+LinkPose = Callable[[str], np.ndarray]
+
+_GZ_ODOMETRY = "gz-sim-odometry-publisher-system"
+_HECTOR_IMU = "hector_gazebo_ros_imu"
+_HECTOR_GPS = "hector_gazebo_ros_gps"
+_P3D = "gazebo_ros_p3d"
+
+
+def _numbers(el: ET.Element | None, tag: str, n: int, where: str) -> tuple[float, ...] | None:
+    child = el.find(tag) if el is not None else None
+    if child is None or not (child.text or "").strip():
+        return None
+    return numbers_of(child.text, n, f"{where}: <{tag}>", repeat_one=True)
+
+
+def _noise(el: ET.Element | None, where: str) -> dict[str, float]:
+    """The fields of one ``<noise>`` element ({} for none or ``type="none"``)."""
+    if el is None:
+        return {}
+    kind = (el.get("type") or "").strip().lower()
+    if kind in ("", "none"):
+        return {}
+    if kind not in ("gaussian", "gaussian_quantized"):
+        raise DescriptionError(f"{where}: noise type {kind!r} is not supported (gaussian, gaussian_quantized, none)")
+    values = {f: xml_number(el, f, 0.0, where) for f in NOISE_FIELDS}
+    return {f: v for f, v in values.items() if v}
+
+
+def _axes_noise(channel: ET.Element | None, where: str) -> dict[str, float]:
+    """The one noise block of a channel's x, y, z (refused when they differ)."""
+    if channel is None:
+        return {}
+    blocks = [_noise(channel.find(f"{a}/noise"), f"{where} <{a}>") for a in "xyz"]
+    if any(b != blocks[0] for b in blocks[1:]):
+        raise DescriptionError(f"{where}: the x, y and z noise blocks differ; usv-mujoco models one block per channel")
+    return blocks[0]
+
+
+def _pose_matrix(xyz, rpy) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, :3] = quat_to_mat(euler_zyx_to_quat(*rpy))
+    m[:3, 3] = xyz
+    return m
+
+
+def _mount(link_pose: LinkPose, link: str, local: np.ndarray) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    pose = link_pose(link) @ local
+    rpy = quat_to_euler_zyx(mat_to_quat(pose[:3, :3]))
+    return tuple(float(c) for c in pose[:3, 3]), tuple(float(c) for c in rpy)
+
+
+def _rate(value: float | None, what: str) -> float | None:
+    if value is None or value <= 0:
+        warnings.warn(f"{what}: no update rate (> 0 Hz) given; the sensor is left out", UsvWarning, stacklevel=4)
+        return None
+    return value
+
+
+def parse_sensors(root: ET.Element, link_pose: LinkPose, base_link: str) -> tuple[SensorMount, ...]:
+    """The sensors of an expanded URDF's ``root`` (module docstring), in document order."""
+    found: list[tuple[str, dict]] = []
+    for gz in root.iter("gazebo"):
+        link = gz.get("reference") or base_link
+        for sensor in gz.findall("sensor"):
+            found += _sdf_sensor(sensor, link, link_pose)
+        for plugin in gz.findall("plugin"):
+            found += _plugin_sensor(plugin, base_link, link_pose)
+    counts: dict[str, int] = {}
+    out = []
+    for kind, fields in found:
+        counts[kind] = counts.get(kind, 0) + 1
+        name = kind if counts[kind] == 1 else f"{kind}_{counts[kind]}"
+        out.append(SensorMount(name=name, kind=kind, **fields))
+    return tuple(out)
+
+
+def _sdf_sensor(sensor: ET.Element, link: str, link_pose: LinkPose) -> list[tuple[str, dict]]:
+    kind = (sensor.get("type") or "").strip().lower()
+    if kind not in ("imu", "navsat", "gps"):
+        return []  # cameras, lidars...: not simulated
+    where = f"sensor {sensor.get('name') or kind} on {link}"
+    rate = _rate(xml_number(sensor, "update_rate", None, where), where)
+    if rate is None:
+        return []
+    pose = _numbers(sensor, "pose", 6, where) or (0.0,) * 6
+    position, rpy = _mount(link_pose, link, _pose_matrix(pose[:3], pose[3:]))
+    if kind == "imu":
+        imu = sensor.find("imu")
+        noise = {"angular_velocity": _axes_noise(imu.find("angular_velocity") if imu is not None else None,
+                                                 f"{where} <angular_velocity>"),
+                 "linear_acceleration": _axes_noise(imu.find("linear_acceleration") if imu is not None else None,
+                                                    f"{where} <linear_acceleration>")}  # fmt: skip
+        return [("imu", dict(rate=rate, position=position, rpy=rpy, noise=noise, link=link))]
+    sensing = sensor.find(f"{kind}/position_sensing")
+    noise = {axis: _noise(sensing.find(f"{axis}/noise") if sensing is not None else None, f"{where} <{axis}>")
+             for axis in ("horizontal", "vertical")}  # fmt: skip
+    return [("gps", dict(rate=rate, position=position, rpy=rpy, noise=noise, link=link))]
+
+
+def _zero(plugin: ET.Element, tags: tuple[str, ...], where: str) -> None:
+    for tag in tags:
+        values = _numbers(plugin, tag, 3, where)
+        if values is not None and any(values):
+            raise DescriptionError(f"{where}: <{tag}> is not modelled (hector's offsets and drifts are not gz-sensors' "
+                                   "noise model; VRX 1 sets them to 0)")  # fmt: skip
+
+
+def _hector_noise(plugin: ET.Element, tag: str, where: str) -> dict[str, float]:
+    values = _numbers(plugin, tag, 3, where)
+    if values is None or not any(values):
+        return {}
+    if len(set(values)) != 1:
+        raise DescriptionError(f"{where}: <{tag}> differs between axes; usv-mujoco models one block per channel")
+    return {"stddev": abs(values[0])}
+
+
+def _plugin_sensor(plugin: ET.Element, base_link: str, link_pose: LinkPose) -> list[tuple[str, dict]]:
+    key = plugin_key(plugin.get("filename", ""))
+    where = f"plugin {plugin.get('filename')}"
+    if key == _GZ_ODOMETRY:
+        link = (plugin.findtext("robot_base_frame") or base_link).strip()
+        rate = _rate(xml_number(plugin, "odom_publish_frequency", None, where), where)
+        if rate is None:
+            return []
+        position, rpy = _mount(link_pose, link, np.eye(4))
+        return [("odometry", dict(rate=rate, position=position, rpy=rpy, link=link))]
+    if key not in (_HECTOR_IMU, _HECTOR_GPS, _P3D):
+        return []
+    link = (plugin.findtext("bodyName") or base_link).strip()
+    rate = _rate(xml_number(plugin, "updateRate", None, where), where)
+    if rate is None:
+        return []
+    position, rpy = _mount(link_pose, link, np.eye(4))
+    if key == _HECTOR_IMU:
+        _zero(plugin, ("accelOffset", "accelDrift", "rateOffset", "rateDrift", "yawOffset", "yawDrift"), where)
+        noise = {"angular_velocity": _hector_noise(plugin, "rateGaussianNoise", where),
+                 "linear_acceleration": _hector_noise(plugin, "accelGaussianNoise", where)}  # fmt: skip
+        return [("imu", dict(rate=rate, position=position, rpy=rpy, noise=noise, link=link))]
+    if key == _HECTOR_GPS:
+        _zero(plugin, ("offset", "drift"), where)
+        sigma = _numbers(plugin, "gaussianNoise", 3, where)
+        noise = {}
+        if sigma is not None and any(sigma):
+            noise = {"horizontal": {"stddev": abs(sigma[0])}, "vertical": {"stddev": abs(sigma[2])}}
+            if sigma[0] != sigma[1]:
+                raise DescriptionError(f"{where}: <gaussianNoise> differs between the horizontal axes")
+        return [("gps", dict(rate=rate, position=position, rpy=rpy, noise=noise, link=link))]
+    return [("odometry", dict(rate=rate, position=position, rpy=rpy, link=link))]

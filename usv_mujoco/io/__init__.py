@@ -1,0 +1,1 @@
+"""Files: the one atomic output writer, ROS bags, progress lines."""

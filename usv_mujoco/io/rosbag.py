@@ -1,0 +1,309 @@
+"""ROS bags with VRX's topics: a run written as a ROS 2 bag, and a recorded bag read for identification.
+
+Pure Python (the ``rosbags`` library): no ROS installation is needed.
+
+Topics and message types (VRX 2's names; ``<n>`` is a thruster, ``<s>`` a sensor's name):
+
+=====================================================  ==========================  =========================
+topic                                                  type                        what
+=====================================================  ==========================  =========================
+``/wamv/sensors/gps/<s>/fix``                          ``sensor_msgs/NavSatFix``   the antenna's WGS-84 fix
+``/wamv/sensors/imu/<s>/data``                         ``sensor_msgs/Imu``         orientation (sensor frame
+                                                                                   in ENU), rates [rad/s],
+                                                                                   specific force [m/s²]
+``/wamv/sensors/position/ground_truth_odometry``       ``nav_msgs/Odometry``       base_link's true pose in
+                                                                                   ENU, twist in body FLU
+``/wamv/thrusters/<n>/thrust``                         ``std_msgs/Float64``        the command (the
+                                                                                   thruster's own units)
+``/wamv/thrusters/<n>/pos``                            ``std_msgs/Float64``        engine angle [rad]
+=====================================================  ==========================  =========================
+
+Writing (:func:`write_bag`, ``usv-mujoco run --rosbag``): a ROS 2 bag (format
+8, sqlite3 storage: what Humble, Jazzy and later read). Every message's
+header stamp and bag time is the simulation time, from 0. A command is
+published when it changes, at the time it starts to act (the run's log holds
+the command over each interval at the interval's end).
+
+Reading (:func:`read_bag`, ``usv-mujoco identify BAG``): ROS 1 (``.bag``) or
+ROS 2 (a folder with ``metadata.yaml``). The position comes from the GPS
+fixes (the antenna's mount offset taken off), the heading from the IMU's
+orientation (the mount's rotation taken off), the commands and angles from
+the thruster topics; VRX 1's ``/wamv/thrusters/<n>_thrust_cmd`` and
+``<n>_thrust_angle`` are found too, a single ``NavSatFix``/``Imu`` topic of
+another name as well, and ``columns`` maps any other name (``gps=/my/fix,
+imu=/my/imu,cmd_left=/port/thrust``). Times are the bag's receive times (one
+clock for every topic), from the first message.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from usv_mujoco.errors import UsvError
+
+__all__ = ["GPS_TOPIC", "IMU_TOPIC", "ODOMETRY_TOPIC", "angle_topic", "is_bag", "read_bag", "thrust_topic",
+           "write_bag"]  # fmt: skip
+
+NAMESPACE = "/wamv"
+GPS_TOPIC = f"{NAMESPACE}/sensors/gps/gps/fix"
+IMU_TOPIC = f"{NAMESPACE}/sensors/imu/imu/data"
+ODOMETRY_TOPIC = f"{NAMESPACE}/sensors/position/ground_truth_odometry"
+NAVSATFIX, IMU, ODOMETRY, FLOAT64 = ("sensor_msgs/msg/NavSatFix", "sensor_msgs/msg/Imu", "nav_msgs/msg/Odometry",
+                                     "std_msgs/msg/Float64")  # fmt: skip
+
+
+def thrust_topic(thruster: str) -> str:
+    """VRX 2's command topic of a thruster."""
+    return f"{NAMESPACE}/thrusters/{thruster}/thrust"
+
+
+def angle_topic(thruster: str) -> str:
+    """VRX 2's engine-angle topic of a thruster."""
+    return f"{NAMESPACE}/thrusters/{thruster}/pos"
+
+
+def sensor_topic(kind: str, name: str) -> str:
+    """The topic a sensor of ``kind`` named ``name`` publishes on (VRX 2's layout)."""
+    if kind == "gps":
+        return f"{NAMESPACE}/sensors/gps/{name}/fix"
+    if kind == "imu":
+        return f"{NAMESPACE}/sensors/imu/{name}/data"
+    return ODOMETRY_TOPIC if name == "odometry" else f"{NAMESPACE}/sensors/position/{name}"
+
+
+def _vrx1_topics(thruster: str) -> tuple[str, str]:
+    return f"{NAMESPACE}/thrusters/{thruster}_thrust_cmd", f"{NAMESPACE}/thrusters/{thruster}_thrust_angle"
+
+
+def is_bag(path: Path) -> bool:
+    """Whether ``path`` names a bag (a folder is taken for a ROS 2 bag, and told so if it is not one)."""
+    return path.is_dir() or path.suffix == ".bag" or (path.suffix in (".db3", ".mcap") and
+                                                      (path.parent / "metadata.yaml").is_file())  # fmt: skip
+
+
+def _typestore():
+    from rosbags.typesys import Stores, get_typestore
+
+    return get_typestore(Stores.ROS2_JAZZY)
+
+
+def _stamp(types, t: float):
+    sec = math.floor(t)
+    return types["builtin_interfaces/msg/Time"](sec=int(sec), nanosec=min(int(round((t - sec) * 1e9)), 999_999_999))
+
+
+def _ns(t: float) -> int:
+    return int(round(t * 1e9))
+
+
+def write_bag(folder: Path, log: Mapping[str, np.ndarray], thrusters: Sequence[str], readings=(),
+              frame_prefix: str = "wamv") -> Path:  # fmt: skip
+    """Write a run as a ROS 2 bag in ``folder`` (replaced if there; the module docstring says what is in it).
+
+    Args:
+        folder: the bag's folder.
+        log: the run's log columns: ``t`` [s], ``cmd_<n>`` and (if steered) ``angle_<n>`` [rad].
+        thrusters: the thruster names.
+        readings: the run's sensor readings (:class:`usv_mujoco.sensors.models.Reading`), in time order.
+    """
+    from rosbags.rosbag2 import Writer
+
+    ts = _typestore()
+    types = ts.types
+    folder = Path(folder)
+    partial = folder.with_name(f".{folder.name}.partial-{os.getpid()}")  # the bag is made in here, then moved
+    shutil.rmtree(partial, ignore_errors=True)
+    partial.mkdir(parents=True)
+    messages: list[tuple[int, int, str, object]] = []  # (time ns, order, topic, message)
+    topics: dict[str, str] = {}
+
+    def header(t: float, frame: str):
+        return types["std_msgs/msg/Header"](stamp=_stamp(types, t), frame_id=f"{frame_prefix}/{frame}")
+
+    vector, quaternion = types["geometry_msgs/msg/Vector3"], types["geometry_msgs/msg/Quaternion"]
+    unknown = np.zeros(9)
+    for k, r in enumerate(readings):
+        v = r.values
+        topic = sensor_topic(r.kind, r.name)
+        if r.kind == "gps":
+            topics[topic] = NAVSATFIX
+            status = types["sensor_msgs/msg/NavSatStatus"](status=0, service=1)
+            msg = types[NAVSATFIX](header=header(r.t, f"{r.name}_link"), status=status, latitude=v["latitude"],
+                                   longitude=v["longitude"], altitude=v["altitude"], position_covariance=unknown,
+                                   position_covariance_type=0)  # fmt: skip
+        elif r.kind == "imu":
+            topics[topic] = IMU
+            msg = types[IMU](header=header(r.t, f"{r.name}_link"),
+                             orientation=quaternion(x=v["qx"], y=v["qy"], z=v["qz"], w=v["qw"]),
+                             orientation_covariance=unknown,
+                             angular_velocity=vector(x=v["gyro_x"], y=v["gyro_y"], z=v["gyro_z"]),
+                             angular_velocity_covariance=unknown,
+                             linear_acceleration=vector(x=v["accel_x"], y=v["accel_y"], z=v["accel_z"]),
+                             linear_acceleration_covariance=unknown)  # fmt: skip
+        else:
+            topics[topic] = ODOMETRY
+            msg = _odometry_message(types, header(r.t, "base_link"), v, f"{frame_prefix}/base_link")
+        messages.append((_ns(r.t), k, topic, msg))
+    t = np.asarray(log["t"], float)
+    if len(t) >= 2:
+        since = np.r_[t[0] - (t[1] - t[0]), t[:-1]]  # each row's command acted from the row before on
+        acted = since >= 0.0  # (a first row at t = 0 holds no command that acted)
+        for n in thrusters:
+            for column, topic in ((f"cmd_{n}", thrust_topic(n)), (f"angle_{n}", angle_topic(n))):
+                if column not in log:
+                    continue
+                values = np.asarray(log[column], float)[acted]
+                changed = np.r_[True, values[1:] != values[:-1]]
+                topics[topic] = FLOAT64
+                for when, value in zip(since[acted][changed], values[changed]):
+                    messages.append((_ns(when), -1, topic, types[FLOAT64](data=float(value))))
+    messages.sort(key=lambda m: (m[0], m[1]))
+    try:
+        with Writer(partial / folder.name, version=8) as writer:
+            connections = {topic: writer.add_connection(topic, kind, typestore=ts) for topic, kind in topics.items()}
+            for stamp, _, topic, msg in messages:
+                writer.write(connections[topic], stamp, ts.serialize_cdr(msg, topics[topic]))
+        if folder.exists():
+            shutil.rmtree(folder)
+        os.replace(partial / folder.name, folder)
+    finally:
+        shutil.rmtree(partial, ignore_errors=True)
+    return folder
+
+
+def read_bag(path: Path, thrusters: Sequence[str], columns: Mapping[str, str] | None = None, sensors: Sequence = ()):
+    """A ROS 1 or ROS 2 bag as a :class:`usv_mujoco.analysis.pose_sources.Recording` (module docstring)."""
+    from rosbags.highlevel import AnyReader
+
+    from usv_mujoco.analysis.pose_sources import (
+        Recording,
+        base_of_antenna,
+        base_rotations,
+        enu_of_fixes,
+        sensor_spec,
+        yaw_of,
+    )
+
+    path = Path(path)
+    columns = dict(columns or {})
+    bag = path.parent if path.suffix in (".db3", ".mcap") else path
+    if bag.is_dir() and not (bag / "metadata.yaml").is_file():
+        inside = [n for n in ("rosbag", "log.csv", "sensors.csv") if (bag / n).exists()]
+        hint = f"; it holds {', '.join(inside)}: give one of those" if inside else ""
+        raise UsvError(f"{bag} is a folder but not a ROS 2 bag (no metadata.yaml in it){hint}")
+    try:
+        reader = AnyReader([bag], default_typestore=_typestore())
+        reader.open()
+    except Exception as exc:  # the library's errors (corrupt file, unknown version) have no common base
+        raise UsvError(f"cannot read the bag {bag}: {exc}") from None
+    try:
+        present = {c.topic: c.msgtype for c in reader.connections}
+
+        def find(key: str, candidates: Sequence[str], msgtype: str | None, required: bool):
+            if key in columns:
+                if columns[key] not in present:
+                    raise UsvError(f"{bag}: no topic {columns[key]!r} ({key}); it has: {_listing(present)}")
+                return columns[key]
+            for topic in candidates:
+                if topic in present:
+                    return topic
+            of_type = [t for t, m in present.items() if msgtype and m == msgtype]
+            if len(of_type) == 1:
+                return of_type[0]
+            if required:
+                why = f"{len(of_type)} topics of type {msgtype}" if of_type else f"no {' or '.join(candidates)}"
+                raise UsvError(f"{bag}: {why} for {key}; name it with --columns {key}=TOPIC "
+                               f"(the bag has: {_listing(present)})")  # fmt: skip
+            return None
+
+        def series(topic: str, read):
+            conns = [c for c in reader.connections if c.topic == topic]
+            t, values = [], []
+            for conn, stamp, raw in reader.messages(connections=conns):
+                t.append(stamp)
+                values.append(read(reader.deserialize(raw, conn.msgtype)))
+            return np.array(t, dtype=np.int64), np.array(values, float)
+
+        gps = find("gps", [GPS_TOPIC], NAVSATFIX, required=False)
+        imu = find("imu", [IMU_TOPIC], IMU, required=False)
+        odometry = find("odometry", [ODOMETRY_TOPIC], ODOMETRY, required=gps is None or imu is None)
+        command_topics = {n: find(f"cmd_{n}", [thrust_topic(n), _vrx1_topics(n)[0]], None, required=True)
+                          for n in thrusters}  # fmt: skip
+        angle_topics = {n: find(f"angle_{n}", [angle_topic(n), _vrx1_topics(n)[1]], None, required=False)
+                        for n in thrusters}  # fmt: skip
+        raw = {}
+        if gps:
+            raw["gps"] = series(gps, lambda m: (m.latitude, m.longitude) if m.status.status >= 0 else (math.nan,) * 2)
+        if imu:
+            raw["imu"] = series(imu, lambda m: (m.orientation.w, m.orientation.x, m.orientation.y, m.orientation.z))
+        if odometry:
+            raw["odometry"] = series(odometry, lambda m: _odometry_pose(m.pose.pose))
+        for n, topic in command_topics.items():
+            raw[f"cmd_{n}"] = series(topic, lambda m: m.data)
+        for n, topic in angle_topics.items():
+            if topic:
+                raw[f"angle_{n}"] = series(topic, lambda m: m.data)
+    except UsvError:
+        raise
+    except Exception as exc:  # a message of an unexpected type on a mapped topic, a truncated bag
+        raise UsvError(f"cannot read the bag {bag}: {type(exc).__name__}: {exc}") from None
+    finally:
+        reader.close()
+    empty = [k for k, (t, _) in raw.items() if len(t) == 0]
+    if empty:
+        raise UsvError(f"{bag}: no messages for {', '.join(empty)}")
+    t0 = min(int(t[0]) for t, _ in raw.values())
+    sec = {k: ((t - t0) * 1e-9, v) for k, (t, v) in raw.items()}
+    if "imu" in sec:
+        t_att, q = sec["imu"]
+        rotations = base_rotations(q, sensor_spec(sensors, "imu").rpy)
+    else:
+        t_att, pose = sec["odometry"]
+        rotations = base_rotations(pose[:, 2:6])
+    heading = (t_att, yaw_of(rotations))
+    if "gps" in sec:
+        t, fix = sec["gps"]
+        east, north = enu_of_fixes(bag, fix[:, 0], fix[:, 1])
+        position = (t, *base_of_antenna(t, east, north, t_att, rotations, sensor_spec(sensors, "gps").position))
+    else:
+        t, pose = sec["odometry"]
+        position = (t, pose[:, 0], pose[:, 1])
+    commands = {n: sec[f"cmd_{n}"] for n in thrusters}
+    angles = {n: sec[f"angle_{n}"] for n in thrusters if f"angle_{n}" in sec}
+    return Recording(position, heading, commands, angles, str(bag))
+
+
+def _odometry_message(types, header, v: Mapping[str, float], child_frame: str):
+    """nav_msgs/Odometry of an odometry reading: pose in world ENU, twist in body FLU (ROS's convention)."""
+    from usv_mujoco.physics.frames import euler_zyx_to_quat
+
+    vector = types["geometry_msgs/msg/Vector3"]
+    qw, qx, qy, qz = euler_zyx_to_quat(v["roll"], v["pitch"], v["yaw"])
+    pose = types["geometry_msgs/msg/Pose"](
+        position=types["geometry_msgs/msg/Point"](x=v["x"], y=v["y"], z=v["z"]),
+        orientation=types["geometry_msgs/msg/Quaternion"](x=qx, y=qy, z=qz, w=qw),
+    )
+    twist = types["geometry_msgs/msg/Twist"](linear=vector(x=v["u"], y=v["v"], z=v["w"]),
+                                             angular=vector(x=v["p"], y=v["q"], z=v["r"]))  # fmt: skip
+    return types[ODOMETRY](
+        header=header,
+        child_frame_id=child_frame,
+        pose=types["geometry_msgs/msg/PoseWithCovariance"](pose=pose, covariance=np.zeros(36)),
+        twist=types["geometry_msgs/msg/TwistWithCovariance"](twist=twist, covariance=np.zeros(36)),
+    )
+
+
+def _odometry_pose(pose) -> tuple[float, ...]:
+    """x, y [m] and the orientation quaternion w, x, y, z of an odometry pose."""
+    q = pose.orientation
+    return pose.position.x, pose.position.y, q.w, q.x, q.y, q.z
+
+
+def _listing(present: Mapping[str, str]) -> str:
+    return ", ".join(f"{t} ({m})" for t, m in sorted(present.items())) or "no topics"

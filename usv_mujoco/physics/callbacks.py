@@ -1,0 +1,120 @@
+"""Compiled control laws that the kernel's loop calls by address: how a driver runs inside the kernel.
+
+The compiled loop (:func:`usv_mujoco.physics.kernel.advance_controlled`) knows no controller. Before each
+control period it calls a C function at an address it is given, with this signature
+(:data:`CONTROL_SIGNATURE`)::
+
+    int64 law(int64 context, float64 t, float64 x, float64 y, float64 yaw, float64 u, float64 v, float64 r,
+              int64 thruster_state)
+
+``context`` is the address of the law's own int64 array (addresses and sizes of whatever it reads and
+writes: its parameter record, its state, its setpoints), ``t`` [s] the vessel's time, (x, y [m] world ENU,
+yaw [rad], u, v [m/s] body, r [rad/s]) its planar state, and ``thruster_state`` the address of the
+vessel's (4, k) thruster state (rows: command, angle, thrust, saturated; see
+:mod:`usv_mujoco.physics.forces.thrusters`), where the law writes its commands. It returns 0, or a
+non-zero code for a failure (the loop then stops before the step).
+
+A law is written once as a Python function decorated with :func:`control_law` (numba compiles it as a
+C callback, cached like the laws); the arrays it reads are views made from the addresses with
+:func:`int64_array`, :func:`float64_array` and :func:`bytes_at`. The Python side of a law hands the loop a
+:class:`CompiledControl`: the address, the context, and the arrays the context points into (kept alive
+while the loop runs). Without numba there is no compiled loop and nothing here is called.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from usv_mujoco.physics import jit
+
+__all__ = ["CONTROL_SIGNATURE", "CompiledControl", "bytes_at", "control_law", "float64_array", "int64_array"]
+
+
+@dataclass(frozen=True)
+class CompiledControl:
+    """A compiled control law ready for one call of the kernel's loop.
+
+    Attributes:
+        address: of the law's C callback (:func:`control_law`'s ``.address``).
+        context: the law's int64 context array (its ``.ctypes.data`` is the loop's ``context`` argument).
+        keep: the arrays the context's addresses point into, alive as long as this object.
+    """
+
+    address: int
+    context: np.ndarray
+    keep: tuple = ()
+
+
+CONTROL_SIGNATURE = None
+if jit.ENABLED:
+    import numba
+    from llvmlite import ir
+    from numba.core import types
+    from numba.extending import intrinsic
+
+    CONTROL_SIGNATURE = types.int64(
+        types.int64, types.float64, types.float64, types.float64, types.float64, types.float64, types.float64,
+        types.float64, types.int64,
+    )  # fmt: skip
+
+    def _pointer_to(nbtype):
+        @intrinsic
+        def at(typingctx, address):
+            """The address (int64) as a typed pointer."""
+            sig = types.CPointer(nbtype)(types.int64)
+
+            def codegen(context, builder, signature, args):
+                return builder.inttoptr(args[0], context.get_value_type(types.CPointer(nbtype)))
+
+            return sig, codegen
+
+        return at
+
+    _int64_at = _pointer_to(types.int64)
+    _float64_at = _pointer_to(types.float64)
+    _uint8_at = _pointer_to(types.uint8)
+
+    @intrinsic
+    def call_control(typingctx, law, context, t, x, y, yaw, u, v, r, thruster_state):
+        """Call the control law at address ``law`` (the module docstring's signature); its return code."""
+        sig = types.int64(types.int64, types.int64, *([types.float64] * 7), types.int64)
+
+        def codegen(context_, builder, signature, args):
+            i64, f64 = ir.IntType(64), ir.DoubleType()
+            fnty = ir.FunctionType(i64, [i64, *([f64] * 7), i64])
+            return builder.call(builder.inttoptr(args[0], fnty.as_pointer()), list(args[1:]))
+
+        return sig, codegen
+
+    def control_law(fn):
+        """Compile ``fn`` as a control law (the module docstring's signature), cached; ``.address`` is the
+        C callback's address."""
+        return numba.cfunc(CONTROL_SIGNATURE, cache=jit.CACHE_DIR is not None)(fn)
+
+    @numba.njit(inline="always")
+    def int64_array(address, n):
+        """The ``n`` int64 values at ``address`` (a view)."""
+        return numba.carray(_int64_at(address), n)
+
+    @numba.njit(inline="always")
+    def float64_array(address, shape):
+        """The float64 array of ``shape`` (an int or a tuple) at ``address`` (a C-ordered view)."""
+        return numba.carray(_float64_at(address), shape)
+
+    @numba.njit(inline="always")
+    def bytes_at(address, n):
+        """The ``n`` bytes at ``address`` (a view; ``.view(DTYPE)[0]`` reads a record of ``n`` = itemsize)."""
+        return numba.carray(_uint8_at(address), n)
+
+else:  # pragma: no cover - without numba there is no compiled loop to call a law
+
+    def control_law(fn):
+        fn.address = None
+        return fn
+
+    def _unavailable(*args):
+        raise RuntimeError("compiled control laws need numba")
+
+    int64_array = float64_array = bytes_at = call_control = _unavailable

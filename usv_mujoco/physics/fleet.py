@@ -1,0 +1,345 @@
+"""A fleet: N independent vessels stepped together, their forces in compiled loops.
+
+The vessel MJCF is attached ``GROUP_SIZE`` times per MuJoCo model
+(``MjSpec.attach``, prefixes ``v0_`` …), on a grid ``spacing`` metres
+apart; a fleet of N vessels is ``ceil(N / GROUP_SIZE)`` such models. One
+model per group keeps the build linear in N: MuJoCo's compile time grows
+with the square of the free bodies (and of the geoms) in one model
+(measured: 4096 bare free bodies take 8 s, 2048 WAM-Vs 37 s and, without an
+explicit arena size, 6.7 GB; 4096 fail to allocate), while a group of 64
+compiles in ~0.1 s. :meth:`Fleet.advance` steps each group in one compiled
+call of :func:`usv_mujoco.physics.kernel.advance`, which evaluates every vessel's
+force model in one loop; the vessels are independent, so stepping the
+groups one after the other gives the same states as stepping them together.
+
+Vessels share the parameters, the water (the same wave field) and the mean
+wind; each has its own thruster commands and its own gust process
+(generators spawned from the seed). Contacts are disabled in the fleet
+models, so hulls pass through each other instead of colliding (a single
+hull has no contact partner anyway).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from usv_mujoco.description.mjcf import HULL_BODY
+from usv_mujoco.description.model import VesselModel, load_vessel
+from usv_mujoco.errors import UsvError
+from usv_mujoco.physics import jit, kernel
+from usv_mujoco.physics.forces.thrusters import ThrusterBank
+from usv_mujoco.physics.frames import euler_zyx_to_quat
+from usv_mujoco.physics.jit import compiled
+from usv_mujoco.physics.kernel import planar_state_of
+from usv_mujoco.physics.simulation import Environment, Simulation
+
+
+@compiled
+def planar_states(qpos, qvel, qadr, vadr, out):
+    """Row k of ``out``: :func:`usv_mujoco.physics.kernel.planar_state_of` of the free joint at qadr[k]/vadr[k]."""
+    for k in range(qadr.shape[0]):
+        row = planar_state_of(qpos, qvel, qadr[k], vadr[k])
+        for i in range(7):
+            out[k, i] = row[i]
+
+
+#: vessels per MuJoCo model of a fleet (the build cost per vessel is flat up to about this size)
+GROUP_SIZE = 64
+#: the largest fleet
+MAX_FLEET = 4096
+#: the most threads a fleet steps its groups on
+MAX_THREADS = 64
+#: MuJoCo arena + stack per group [bytes]: a contact-free fleet uses a few kB per vessel
+GROUP_MEMORY = 4 * 2**20
+
+
+@dataclass
+class FleetGroup:
+    """One MuJoCo model of a fleet: vessels ``start`` … ``stop - 1``.
+
+    Attributes:
+        model, data: the group's MuJoCo model and data.
+        bodies: (count,) hull body ids in ``model``; qadr / vadr: their free joints' qpos / qvel addresses.
+    """
+
+    start: int
+    stop: int
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    bodies: np.ndarray
+    qadr: np.ndarray
+    vadr: np.ndarray
+
+
+def _add_scenery(spec) -> None:
+    """What frames show around the hulls, for the eye only (no contacts): a sky, and the calm water surface as
+    a plane with a faint 2 m checker, so that motion over it is seen."""
+    gradient = mujoco.mjtBuiltin.mjBUILTIN_GRADIENT
+    spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX, builtin=gradient, rgb1=[0.62, 0.76, 0.9],
+                     rgb2=[0.95, 0.97, 1.0], width=256, height=256)  # fmt: skip
+    spec.add_texture(name="water", type=mujoco.mjtTexture.mjTEXTURE_2D, builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
+                     rgb1=[0.13, 0.34, 0.5], rgb2=[0.16, 0.39, 0.56], width=64, height=64)  # fmt: skip
+    water = spec.add_material(name="water", texrepeat=[0.25, 0.25], texuniform=True, reflectance=0.05)
+    water.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "water"
+    spec.worldbody.add_geom(name="water", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[2000.0, 2000.0, 1.0],
+                            material="water", contype=0, conaffinity=0)  # fmt: skip
+    # the near clipping plane, a fraction of the model's extent (400 m with that plane): 0.4 m, not 4 m, so that
+    # a camera low over the water does not cut away the water in front of it
+    spec.visual.map.znear = 0.001
+
+
+def vessel_mjcf(vessel: VesselModel) -> Path:
+    """The vessel-only MJCF of a loaded vessel (``scene.xml`` → its ``<name>.xml``)."""
+    if vessel.path.name == "scene.xml":
+        candidate = vessel.path.with_name(f"{vessel.params.name}.xml")
+        if candidate.is_file():
+            return candidate
+    return vessel.path
+
+
+class Fleet:
+    """N vessels stepped together (requires the compiled backend); see the module docstring.
+
+    Attributes:
+        n: number of vessels; groups: the MuJoCo models (:class:`FleetGroup`), ``GROUP_SIZE`` vessels each.
+        origins: (n, 3) grid position of each vessel's attachment frame in the world [m].
+        thrusters: one ThrusterBank per vessel; template: a lone Simulation with the fleet's parameters.
+        own_clocks: False (default): every vessel's time is its group's MuJoCo time; True: each keeps its
+            own clock (``state.clock``, reset by :meth:`reset_vessel`), so a vessel restarted mid-run meets
+            the water as it was at its own t = 0 (the Gymnasium environments' per-vessel episodes).
+    """
+
+    def __init__(
+        self,
+        n: int,
+        vessel: str | Path | VesselModel = "wamv",
+        environment: Environment | None = None,
+        spacing: float = 15.0,
+        threads: int = 1,
+    ) -> None:
+        if not isinstance(threads, int) or isinstance(threads, bool) or not 1 <= threads <= MAX_THREADS:
+            raise UsvError(f"fleet threads must be an integer in [1, {MAX_THREADS}], got {threads!r}")
+        #: threads stepping the groups' MuJoCo models (> 1: :meth:`advance` steps them through mujoco.rollout)
+        self.threads = threads
+        self._batch: _RolloutBatch | None = None
+        if not kernel.HAVE_LOOP:
+            raise UsvError("a fleet needs numba and MuJoCo's C library (pip install numba)")
+        if not isinstance(n, int) or not 1 <= n <= MAX_FLEET:
+            raise UsvError(f"fleet size must be an integer in [1, {MAX_FLEET}], got {n!r}")
+        base = vessel if isinstance(vessel, VesselModel) else load_vessel(vessel)
+        self.template = Simulation(base, environment)  # parameters, equilibrium, the laws' record
+        self._laws = jit.buffer(self.template.laws)
+        self.dt = self.template.dt
+        self.n = n
+        cols = max(1, math.ceil(math.sqrt(n)))
+        self.origins = np.array([[spacing * (i % cols), spacing * (i // cols), 0.0] for i in range(n)])
+        self.groups = [self._build_group(base, start, min(start + GROUP_SIZE, n)) for start in range(0, n, GROUP_SIZE)]
+        self.state = kernel.KernelState(n, len(base.params.thrusters))
+        self.thrusters = [ThrusterBank(base.params.thrusters, state=self.state.ts[i]) for i in range(n)]
+        seed = self.template.environment.seed
+        self.rngs = np.random.default_rng(seed).spawn(n)
+        self.steps = 0
+        self.own_clocks = False
+        self.reset()
+
+    def _build_group(self, base: VesselModel, start: int, stop: int) -> FleetGroup:
+        # a fresh vessel spec per group: one spec attached over and over gets slower with every attachment
+        child = mujoco.MjSpec.from_file(str(vessel_mjcf(base)))
+        spec = mujoco.MjSpec()
+        spec.copy_during_attach = True
+        spec.memory = GROUP_MEMORY
+        spec.option.timestep = base.model.opt.timestep
+        spec.option.integrator = base.model.opt.integrator
+        spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+        # independent vessels: no contacts between them (and none exist within one hull body)
+        spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+        # the calm water surface, for the eye only (contacts are off): the environments' rgb_array frames
+        _add_scenery(spec)
+        spec.visual.headlight.ambient = [0.45, 0.45, 0.45]
+        for i in range(start, stop):
+            spec.attach(child, frame=spec.worldbody.add_frame(pos=self.origins[i]), prefix=f"v{i}_")
+        model = spec.compile()
+        bodies = np.array(
+            [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"v{i}_{HULL_BODY}") for i in range(start, stop)],
+            dtype=np.int64,
+        )
+        joints = model.body_jntadr[bodies]
+        qadr = model.jnt_qposadr[joints].astype(np.int64)
+        vadr = model.jnt_dofadr[joints].astype(np.int64)
+        return FleetGroup(start, stop, model, mujoco.MjData(model), bodies, qadr, vadr)
+
+    def locate(self, i: int) -> tuple[FleetGroup, int]:
+        """The group holding vessel ``i`` and its index in that group (UsvError outside 0 … n − 1)."""
+        if not 0 <= i < self.n:
+            raise UsvError(f"vessel index must be in [0, {self.n - 1}], got {i}")
+        group = self.groups[i // GROUP_SIZE]
+        return group, i - group.start
+
+    def qpos(self, i: int) -> np.ndarray:
+        """Vessel ``i``'s free-joint qpos (7: world position [m], starting at its grid origin; quaternion
+        w,x,y,z); a view, writable."""
+        group, j = self.locate(i)
+        return group.data.qpos[group.qadr[j] : group.qadr[j] + 7]
+
+    def qvel(self, i: int) -> np.ndarray:
+        """Vessel ``i``'s free-joint qvel (6: world linear velocity [m/s], body angular velocity [rad/s]); a view."""
+        group, j = self.locate(i)
+        return group.data.qvel[group.vadr[j] : group.vadr[j] + 6]
+
+    @property
+    def time(self) -> float:
+        """Simulated time [s] (the same in every group)."""
+        return float(self.groups[0].data.time)
+
+    def reset(self) -> None:
+        """All vessels at rest at their hydrostatic equilibrium, commands zero."""
+        for group in self.groups:
+            mujoco.mj_resetData(group.model, group.data)
+        for i in range(self.n):
+            self.reset_vessel(i)  # at its grid origin, heading 0; thrust, gust and clock to 0
+        for group in self.groups:
+            mujoco.mj_forward(group.model, group.data)
+        self.steps = 0
+
+    def reset_vessel(self, i: int, pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
+                     rng: np.random.Generator | None = None) -> None:  # fmt: skip
+        """Vessel ``i`` alone back to rest at its hydrostatic equilibrium, the others untouched.
+
+        ``pose`` = (x, y [m] from its grid origin, heading [rad], ENU); thrust state, gust and its clock
+        (:attr:`own_clocks`) to 0; ``rng`` (if given) becomes the source of its gust deviates. The state
+        is what :meth:`reset` gives that vessel, wherever the rest of the fleet is in its run.
+        """
+        eq = self.template.equilibrium
+        qpos, qvel = self.qpos(i), self.qvel(i)
+        qpos[0] = self.origins[i, 0] + float(pose[0])
+        qpos[1] = self.origins[i, 1] + float(pose[1])
+        qpos[2] = eq.z
+        qpos[3:7] = euler_zyx_to_quat(0.0, eq.pitch, float(pose[2]))
+        qvel[:] = 0.0
+        group, j = self.locate(i)
+        group.data.qacc[group.vadr[j] : group.vadr[j] + 6] = 0.0  # at rest (an IMU's first sample reads it)
+        self.state.ts[i] = 0.0
+        self.state.gust[i] = 0.0
+        self.state.nidx[i] = kernel.NORMAL_BATCH
+        self.state.clock[i] = 0.0
+        if rng is not None:
+            self.rngs[i] = rng
+
+    def set_commands(self, i: int, commands: Mapping[str, float], angles: Mapping[str, float] | None = None) -> None:
+        """Thruster commands/angles of vessel ``i`` by name."""
+        self.thrusters[i].set_commands(commands, angles)
+
+    def set_all_commands(self, commands: np.ndarray) -> None:
+        """Every vessel's thruster commands at once: ``commands`` (n, thrusters), in the thrusters' order and
+        units, already inside each command range (not clamped or warned about here: the caller's job)."""
+        self.state.ts[:, 0, :] = commands
+        self.state.ts[:, 3, :] = 0.0
+
+    def advance(self, n_steps: int) -> None:
+        """Advance every vessel ``n_steps`` steps: one compiled loop per group, or with :attr:`threads` > 1
+        every full group stepped together by ``mujoco.rollout`` on that many threads, one step at a time (the
+        force model needs each step's state), the same trajectory either way."""
+        full = [g for g in self.groups if g.stop - g.start == GROUP_SIZE]
+        if self.threads > 1 and len(full) > 1:
+            if self._batch is None or self._batch.threads != self.threads:
+                self._batch = _RolloutBatch(full, self.threads)
+            rest = [g for g in self.groups if g not in full]
+            for _ in range(n_steps):
+                self._batch_forces(full)
+                self._batch.step()
+                self._advance_groups(rest, 1)
+                self.steps += 1
+            return
+        self._advance_groups(self.groups, n_steps)
+        self.steps += n_steps
+
+    def _batch_forces(self, groups) -> None:
+        """The kernel's wrenches of every vessel of ``groups`` into their xfrc_applied (one step's forces)."""
+        self.state.refill(self.rngs, self.template.wind.gust_gain)
+        for group in groups:
+            a, b = group.start, group.stop
+            if not self.own_clocks:
+                self.state.clock[a:b] = group.data.time
+            code = kernel.fleet_forces(
+                self._laws, group.data.qpos, group.data.qvel, group.data.xfrc_applied, group.qadr, group.vadr,
+                group.bodies, self.dt, *(x[a:b] for x in self.state.arrays()),
+            )  # fmt: skip
+            if code >= 0:
+                raise UsvError(f"fleet vessel {a + code} diverged at t = {group.data.time:.3f} s (step {self.steps})")
+            if self.own_clocks:
+                self.state.clock[a:b] += self.dt
+
+    def _advance_groups(self, groups, n_steps: int) -> None:
+        gust_gain = self.template.wind.gust_gain
+        for group in groups:
+            a, b = group.start, group.stop
+            arrays = tuple(x[a:b] for x in self.state.arrays())
+            done = 0
+            while done < n_steps:
+                self.state.refill(self.rngs, gust_gain, a, b)
+                if not self.own_clocks:
+                    self.state.clock[a:b] = group.data.time
+                k, code = kernel.advance(
+                    kernel.MJ_STEP_ADDRESS, n_steps - done, group.model._address, group.data._address, self.dt,
+                    self._laws, group.data.qpos, group.data.qvel, group.data.xfrc_applied, group.qadr, group.vadr,
+                    group.bodies, *arrays,
+                )  # fmt: skip
+                done += k
+                if code >= 0:
+                    raise UsvError(
+                        f"fleet vessel {a + code} diverged at t = {group.data.time:.3f} s (step {self.steps + done})"
+                    )
+
+    def planar_states(self) -> np.ndarray:
+        """(n, 7) of x, y [m] world ENU, yaw [rad], body u, v [m/s], r [rad/s] and the body z axis' world up
+        component of every base_link now."""
+        out = np.empty((self.n, 7))
+        for g in self.groups:
+            planar_states(g.data.qpos, g.data.qvel, g.qadr, g.vadr, out[g.start : g.stop])
+        return out
+
+    def positions(self) -> np.ndarray:
+        """(n, 3) base_link positions in the world now [m] (the free joints' positions)."""
+        return np.concatenate([g.data.qpos[g.qadr[:, None] + np.arange(3)] for g in self.groups])
+
+
+class _RolloutBatch:
+    """Groups of equal size stepped one step together by ``mujoco.rollout`` on a pool of threads.
+
+    Each step the groups' full physics state goes in, their ``xfrc_applied`` (just written by the force
+    kernel) is the control of that step, and the state that comes out is written back into each group's
+    data, where the kernel reads it next.
+    """
+
+    def __init__(self, groups, threads: int) -> None:
+        from mujoco import rollout
+
+        if not hasattr(rollout, "Rollout"):
+            raise UsvError(f"fleet threads > 1 need mujoco.rollout.Rollout, which MuJoCo {mujoco.__version__} lacks")
+
+        self.groups = groups
+        self.threads = threads
+        self.models = [g.model for g in groups]
+        self.spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        size = mujoco.mj_stateSize(self.models[0], self.spec)
+        self.states = np.empty((len(groups), size))
+        self.out = np.empty((len(groups), 1, size))
+        self.control = np.empty((len(groups), 1, groups[0].data.xfrc_applied.size))
+        self.pool = rollout.Rollout(nthread=threads)
+        self.datas = [mujoco.MjData(self.models[0]) for _ in range(threads)]
+
+    def step(self) -> None:
+        for j, g in enumerate(self.groups):
+            mujoco.mj_getState(g.model, g.data, self.states[j], self.spec)
+            self.control[j, 0] = g.data.xfrc_applied.reshape(-1)
+        self.pool.rollout(self.models, self.datas, self.states, self.control,
+                          control_spec=mujoco.mjtState.mjSTATE_XFRC_APPLIED, nstep=1, state=self.out,
+                          skip_checks=True)  # fmt: skip
+        for j, g in enumerate(self.groups):
+            mujoco.mj_setState(g.model, g.data, self.out[j, 0], self.spec)

@@ -1,0 +1,1 @@
+"""Pictures: the run and task plots, the plot helper process, videos, offscreen rendering."""

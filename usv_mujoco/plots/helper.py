@@ -1,0 +1,193 @@
+"""Draw part of a run's figures on a second core.
+
+A helper process is forked before the run starts (while the run goes, it
+imports matplotlib and loads its fonts: a third of a second that the run's
+own core no longer pays); once the run is over it is handed the log and draws
+its share of the figures while the main process draws the rest. Each figure
+is written through the one output writer (atomic), so the files are those the
+main process would write alone.
+
+Used only where it helps and is safe: Linux (``fork``), at least two CPUs,
+and not turned off (``USV_MUJOCO_PLOT_HELPER=0``, e.g. on a machine whose
+cores are all taken). The main process stays in charge:
+
+- **signals**: the helper ignores SIGINT/SIGTERM; the main process's
+  :class:`~usv_mujoco.runs.loop.StopFlag` decides, and a second signal (its
+  ``repeated``) tells the helper to skip the figures it has not started;
+- **failures**: if the helper dies, fails in any way or is stuck on one job
+  for :data:`STUCK` seconds, the main process draws the figures it did not
+  finish itself (an error writing them, e.g. a full disk, is reported by that
+  drawing);
+- **exit**: :meth:`PlotHelper.close` ends the helper (a context manager does it
+  on every path).
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+import threading
+import time
+from collections.abc import Callable
+
+__all__ = ["PlotHelper", "import_in_background"]
+
+_SIGNALS = {signal.SIGINT, signal.SIGTERM}
+#: seconds the main process waits between looks at its stop flag while the helper draws
+POLL = 0.02
+#: seconds after which a helper still busy with one job counts as failed (stuck): it is ended, and the main
+#: process runs what it had left
+STUCK = 120.0
+
+
+class PlotHelper:
+    """One forked process that draws figures (see the module docstring).
+
+    A job is a module-level function and its arguments (sent by pickle): the helper calls
+    ``function(*args, **kwargs, should_stop=...)``, jobs in the order they were submitted, and
+    ``should_stop()`` turns true when the main process has a second signal (the job should skip what it
+    has not started).
+    """
+
+    def __init__(self, process, connection, cancel) -> None:
+        self.process = process
+        self.connection = connection
+        self.cancel = cancel
+        self.pending: list[tuple[Callable, tuple, dict]] = []
+
+    @classmethod
+    def start(cls) -> PlotHelper | None:
+        """A helper warming up, or None where one would not help (not Linux, one CPU), is turned off
+        (``USV_MUJOCO_PLOT_HELPER=0``) or cannot start."""
+        if sys.platform != "linux" or (os.cpu_count() or 1) < 2 or os.environ.get("USV_MUJOCO_PLOT_HELPER") == "0":
+            return None
+        import multiprocessing
+
+        # SIGINT and SIGTERM wait while the process is forked: one arriving half-way through would leave a
+        # helper nobody holds (they are delivered as soon as the helper is made; the helper unblocks them
+        # once its own handlers are set)
+        blocked = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)
+        try:
+            context = multiprocessing.get_context("fork")
+            ours, theirs = context.Pipe()
+            cancel = context.Event()
+            process = context.Process(target=_serve, args=(theirs, ours, cancel), daemon=True,
+                                      name="usv-mujoco plots")  # fmt: skip
+            process.start()
+            theirs.close()
+            helper = cls(process, ours, cancel)
+        except OSError:  # no processes left, no memory: the main process draws everything
+            return None
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+        return helper
+
+    def submit(self, function: Callable, *args, **kwargs) -> bool:
+        """Queue ``function(*args, **kwargs, should_stop=...)`` in the helper; False if it cannot take it (it
+        is gone: the caller draws it itself). Waits while the helper is busy reading an earlier job."""
+        try:
+            self.connection.send((function, args, kwargs))
+        except (OSError, ValueError):
+            return False
+        self.pending.append((function, args, kwargs))
+        return True
+
+    def wait(self, stop_requested: Callable[[], bool]) -> list[tuple[Callable, tuple, dict]]:
+        """Wait for every job submitted: those the main process should still run (the jobs of a helper that
+        failed or died; none after a stop request, ``stop_requested()`` true, when the helper skips the
+        work it has not started)."""
+        jobs, self.pending = self.pending, []
+        redo = []
+        for k, job in enumerate(jobs):
+            since = time.monotonic()
+            try:
+                while not self.connection.poll(POLL):  # a dead helper's end reads as EOF: poll is true
+                    if stop_requested():
+                        self.cancel.set()
+                    if time.monotonic() - since > STUCK:
+                        self.close()
+                        raise EOFError
+                status = self.connection.recv()
+            except (OSError, EOFError):  # it died (or hung): this job and the rest are not done
+                return [] if stop_requested() else [*redo, *jobs[k:]]
+            if status != "ok":
+                redo.append(job)
+        return [] if stop_requested() else redo
+
+    def finish(self, stop_requested: Callable[[], bool]) -> None:
+        """:meth:`wait`, then run here what the helper did not (each job with ``should_stop=stop_requested``)."""
+        for function, args, kwargs in self.wait(stop_requested):
+            function(*args, **kwargs, should_stop=stop_requested)
+
+    def close(self) -> None:
+        """End the helper (it is idle or drawing; either way it goes)."""
+        try:
+            self.connection.close()
+        except OSError:
+            pass
+        if self.process.is_alive():
+            self.process.terminate()  # SIGTERM: its handler discards a half-written figure
+        self.process.join(timeout=2)
+        if self.process.is_alive():
+            self.process.kill()
+            self.process.join(timeout=5)
+
+    def __enter__(self) -> PlotHelper:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def import_in_background() -> threading.Thread:
+    """Import matplotlib (Agg) and pyplot in a thread of this process, while the compiled step loop (which
+    releases the GIL) runs: the main thread's first plot then finds them imported (an import in progress
+    makes it wait, so there is nothing to join)."""
+
+    def load() -> None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot  # noqa: F401
+
+    thread = threading.Thread(target=load, name="usv-mujoco matplotlib import", daemon=True)
+    thread.start()
+    return thread
+
+
+def _leave(signum, frame) -> None:  # noqa: ARG001
+    raise SystemExit(0)  # unwinds through atomic_write, which removes its temporary file
+
+
+def _serve(connection, main_end, cancel) -> None:
+    """The helper: warm up, then draw the figures of each log it is sent until the pipe closes (the main
+    process closed it or died: ``main_end``, its end, inherited by the fork, is closed here first)."""
+    main_end.close()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the main process decides (module docstring)
+    signal.signal(signal.SIGTERM, _leave)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, _SIGNALS)  # blocked by the fork (PlotHelper.start)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure(figsize=(1, 1))  # load the fonts and the text engine
+    fig.text(0.5, 0.5, "warm-up −0.123")
+    fig.canvas.draw()
+    plt.close(fig)
+    while True:
+        try:
+            function, args, kwargs = connection.recv()
+        except (EOFError, OSError):
+            return
+        try:
+            if not cancel.is_set():
+                function(*args, **kwargs, should_stop=cancel.is_set)
+            status = "ok"
+        except Exception as exc:  # noqa: BLE001 - reported to the main process, which runs the job itself
+            status = f"{type(exc).__name__}: {exc}"
+        try:
+            connection.send(status)
+        except (OSError, ValueError):
+            return

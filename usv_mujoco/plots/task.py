@@ -1,0 +1,92 @@
+"""task.png: what a VRX task run did, at a glance.
+
+Left, the track in world ENU [m] with each goal pose (a marker and a heading
+arrow, numbered in wayfinding order), the start and the end. Right, over
+time [s]: the pose error to each goal [m + rad-weighted, VRX's
+d + 0.75^d e_ψ or d alone] with each goal's minimum marked, and the running
+score below it; the initial and ready states are shaded, the running one
+white. The title names the task, the run, the score and the controller.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from usv_mujoco.io import output
+
+__all__ = ["plot_task"]
+
+#: smallest span of the error axes [m]: a pose held to a centimetre is not drawn as a violent oscillation
+MIN_ERROR_SPAN = 0.05
+
+
+def plot_task(outcome, out_dir: str | Path) -> Path:
+    """Write ``out_dir/task.png`` for a :class:`usv_mujoco.tasks.runner.TaskOutcome`; its path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rec, info = outcome.result.recorder, outcome.info
+    t, x, y = rec.column("t"), rec.column("x"), rec.column("y")
+    goals = info.goals_enu
+    names = rec.columns
+    errors = ([rec.column("pose_error")] if "pose_error" in names
+              else [rec.column(f"pose_error_{i + 1}") for i in range(len(goals))])  # fmt: skip
+    fig = plt.figure(figsize=(13, 6.2))
+    grid = fig.add_gridspec(2, 2, width_ratios=(1.0, 1.25), height_ratios=(1.6, 1.0))
+    track, error_ax, score_ax = fig.add_subplot(grid[:, 0]), fig.add_subplot(grid[0, 1]), fig.add_subplot(grid[1, 1])
+    terms = "d + 0.75^d e_ψ" if info.head_error else "d (head error off)"
+    fig.suptitle(f"{info.kind} run {info.run}: score {outcome.score:.4g} ({terms}; 2019 metric "
+                 f"{outcome.score_2019:.4g}) — {outcome.controller}")  # fmt: skip
+
+    track.plot(x, y, color="tab:blue", lw=1.2, label="track")
+    track.plot(x[0], y[0], "o", color="tab:green", label="start")
+    track.plot(x[-1], y[-1], "s", color="tab:red", label="end")
+    span = max(np.ptp(np.r_[x, [g[0] for g in goals]]), np.ptp(np.r_[y, [g[1] for g in goals]]), 4.0)
+    arrow = 0.08 * span
+    for i, (gx, gy, gyaw) in enumerate(goals):
+        track.plot(gx, gy, "*", color="black", ms=12, label="goal pose" if i == 0 else None)
+        track.annotate("", (gx + arrow * math.cos(gyaw), gy + arrow * math.sin(gyaw)), (gx, gy),
+                       arrowprops={"arrowstyle": "->", "color": "black", "lw": 1.5})  # fmt: skip
+        if len(goals) > 1:
+            track.annotate(f" {i + 1}", (gx, gy), fontsize=11, fontweight="bold")
+    track.set_aspect("equal", adjustable="datalim")
+    track.set_xlabel("x (east) [m]")
+    track.set_ylabel("y (north) [m]")
+    track.set_title("track and goal poses (arrow: goal heading)")
+    track.grid(alpha=0.3)
+    track.legend(loc="best", fontsize=8)
+
+    clock = info.clock
+    for ax in (error_ax, score_ax):
+        ax.axvspan(t[0], min(clock.initial, t[-1]), color="0.85", lw=0)
+        ax.axvspan(min(clock.initial, t[-1]), min(clock.start, t[-1]), color="0.93", lw=0)
+        ax.grid(alpha=0.3)
+    error_ax.text(0.005, 0.97, "initial | ready | running", transform=error_ax.transAxes, va="top", fontsize=8)
+    running = (t > clock.start) & (t <= clock.end)
+    top = 0.0
+    for i, e in enumerate(errors):
+        label = "pose error" if len(errors) == 1 else f"goal {i + 1}"
+        (line,) = error_ax.plot(t, e, lw=1.0, label=label)
+        shown = e[running & np.isfinite(e)]
+        if shown.size:
+            k = int(np.argmin(np.where(running & np.isfinite(e), e, np.inf)))
+            error_ax.plot(t[k], e[k], "v", color=line.get_color(), label=f"min {e[k]:.3g}")
+            top = max(top, float(np.max(shown)))
+    error_ax.set_ylim(0.0, max(MIN_ERROR_SPAN, 1.05 * top))
+    error_ax.set_ylabel("pose error [m]" if not info.head_error else "pose error d + 0.75^d e_ψ [m, rad]")
+    error_ax.set_title("pose error while running (axis: running range)")
+    error_ax.legend(loc="upper right", fontsize=8, ncol=2)
+    score = rec.column("score")
+    score_ax.plot(t, score, color="tab:purple", lw=1.2)
+    finite = score[np.isfinite(score)]
+    if finite.size:
+        score_ax.set_ylim(0.0, max(MIN_ERROR_SPAN, 1.05 * float(np.max(finite))))
+    score_ax.set_ylabel("score so far")
+    score_ax.set_xlabel("t [s]")
+    fig.tight_layout()
+    return output.save_figure(fig, Path(out_dir) / "task.png", dpi=90)

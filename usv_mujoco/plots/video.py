@@ -1,0 +1,165 @@
+"""A run's log replayed into a video: MP4 (H.264 through ``imageio-ffmpeg``, which ships its own ffmpeg) or GIF.
+
+The run's folder has ``log.csv`` and ``scenario.toml`` (every ``usv-mujoco
+run`` writes both): the scenario gives the vessel, the log its pose over time.
+Each frame puts the hull at the pose interpolated at the frame's time
+(positions linearly, angles unwrapped) and renders it through MuJoCo's
+offscreen renderer (:mod:`usv_mujoco.plots.offscreen`: headless with
+``MUJOCO_GL=egl`` or ``osmesa``), following the hull with the chosen camera,
+on the water plane, with the track so far drawn on the water. Frame k shows
+t = k · speed / fps [s]; there are floor(duration · fps / speed) + 1 frames.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from usv_mujoco.errors import UsvError
+
+__all__ = ["FORMATS", "render_video"]
+
+#: file suffix → what is written
+FORMATS = {".mp4": "H.264 MP4", ".gif": "animated GIF"}
+#: most frames a GIF may hold (every frame is kept in memory until written)
+MAX_GIF_FRAMES = 1500
+
+
+def _poses(log: dict[str, np.ndarray], times: np.ndarray) -> np.ndarray:
+    """(n, 7) free-joint qpos (position, quaternion w, x, y, z) of base_link at ``times`` [s]."""
+    from usv_mujoco.physics.frames import euler_zyx_to_quat
+
+    t = log["t"]
+    pos = [np.interp(times, t, log[k]) for k in ("x", "y", "z")]
+    angles = [np.interp(times, t, np.unwrap(log[k])) for k in ("roll", "pitch", "yaw")]
+    out = np.empty((len(times), 7))
+    out[:, 0], out[:, 1], out[:, 2] = pos
+    for i, (roll, pitch, yaw) in enumerate(zip(*angles)):
+        out[i, 3:] = euler_zyx_to_quat(roll, pitch, yaw)
+    return out
+
+
+def render_video(run_dir: str | Path, out: str | Path | None = None, fps: float = 30.0, camera: str = "chase",
+                 width: int = 640, height: int = 480, speed: float = 1.0,
+                 progress: Callable[[float, float], None] | None = None) -> Path:  # fmt: skip
+    """Write the video of the run in ``run_dir``; its path.
+
+    Args:
+        run_dir: a run's output folder (``log.csv``, ``scenario.toml``).
+        out: the video's path, ``.mp4`` or ``.gif`` (default ``run_dir/run.mp4``).
+        fps: frames per second of the video, in (0, 120].
+        camera: ``chase``, ``top`` or ``side`` (:data:`usv_mujoco.plots.offscreen.CAMERAS`).
+        width, height: frame size [px], 64 to 3840 (an MP4's are rounded up to a multiple of 16).
+        speed: simulated seconds per video second, in (0, 100].
+        progress: ``f(t, duration)`` after each frame: how far into the run it is [s], of how long [s].
+
+    Raises:
+        UsvError: a folder without a run, a bad option, no offscreen OpenGL, a write that fails.
+    """
+    from usv_mujoco.physics.fleet import Fleet
+    from usv_mujoco.plots.offscreen import CAMERAS, FrameRenderer
+    from usv_mujoco.runs.log import read_csv
+    from usv_mujoco.runs.scenario import Scenario
+
+    run_dir = Path(run_dir)
+    path = Path(out) if out is not None else run_dir / "run.mp4"
+    if path.suffix.lower() not in FORMATS:
+        raise UsvError(f"video file must end in {' or '.join(FORMATS)}, got {path.name!r}")
+    for name, value, lo, hi in (("fps", fps, 0.0, 120.0), ("speed", speed, 0.0, 100.0)):
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and lo < value <= hi):
+            raise UsvError(f"{name} must be in ({lo:g}, {hi:g}], got {value!r}")
+    for name, value in (("width", width), ("height", height)):
+        if not (isinstance(value, int) and 64 <= value <= 3840):
+            raise UsvError(f"{name} must be an integer number of pixels in [64, 3840], got {value!r}")
+    if camera not in CAMERAS:
+        raise UsvError(f"camera must be one of {', '.join(CAMERAS)}, got {camera!r}")
+    if not (run_dir / "log.csv").is_file() or not (run_dir / "scenario.toml").is_file():
+        raise UsvError(f"{run_dir} is not a run's folder: it needs the log.csv and scenario.toml that "
+                       f"usv-mujoco run writes")  # fmt: skip
+    try:
+        log = read_csv(run_dir / "log.csv")
+    except (OSError, ValueError) as exc:
+        raise UsvError(f"cannot read {run_dir / 'log.csv'}: {exc}") from None
+    missing = [k for k in ("t", "x", "y", "z", "roll", "pitch", "yaw") if k not in log]
+    if missing or len(log.get("t", ())) < 2:
+        raise UsvError(f"{run_dir / 'log.csv'} needs t, x, y, z, roll, pitch, yaw and two rows at least"
+                       + (f" (no {', '.join(missing)})" if missing else ""))  # fmt: skip
+    scenario = Scenario.load(run_dir / "scenario.toml")
+    t0, t1 = float(log["t"][0]), float(log["t"][-1])
+    count = int(math.floor((t1 - t0) * fps / speed + 1e-9)) + 1
+    if path.suffix.lower() == ".gif" and count > MAX_GIF_FRAMES:
+        raise UsvError(f"a GIF of {count} frames is too large; use .mp4, a lower --fps or a higher --speed")
+    times = t0 + np.arange(count) * speed / fps
+    poses = _poses(log, times)
+    if path.suffix.lower() == ".mp4":
+        width, height = (16 * math.ceil(v / 16) for v in (width, height))
+    fleet = Fleet(1, scenario.vessel.load())
+    renderer = FrameRenderer(fleet, width, height, camera)
+    trail_x, trail_y = log["x"], log["y"]
+    try:
+        frames = _frames(fleet, renderer, poses, times, log["t"], trail_x, trail_y, progress)
+        return _write(path, frames, fps, (width, height))
+    finally:
+        renderer.close()
+
+
+def _frames(fleet, renderer, poses, times, t_log, trail_x, trail_y, progress):
+    """The frames, one at a time (a generator: a long MP4 is never held in memory).
+
+    Each frame's trail is the logged track up to its time and then the vessel's position: a view of one
+    (rows + 1, 2) buffer whose row ``upto`` holds the position for that frame only (no copy per frame).
+    """
+    qpos = fleet.qpos(0)
+    track = np.empty((len(trail_x) + 1, 2))
+    track[:-1, 0], track[:-1, 1] = trail_x, trail_y
+    for pose, t in zip(poses, times):
+        qpos[:] = pose
+        upto = int(np.searchsorted(t_log, t, side="right"))
+        logged = track[upto].copy()
+        track[upto] = pose[0], pose[1]
+        frame = renderer.frame(0, track[: upto + 1])
+        track[upto] = logged
+        yield frame
+        if progress is not None:
+            progress(float(t - times[0]), float(t_log[-1] - t_log[0]))
+
+
+def _write(path: Path, frames, fps: float, size: tuple[int, int]) -> Path:
+    """Through the one output writer: the encoder writes the temporary file, renamed into place at the end."""
+    from usv_mujoco.io.output import AtomicFile
+
+    try:
+        target = AtomicFile(path)
+    except OSError as exc:
+        raise UsvError(f"cannot write {path}: {exc.strerror or exc}") from None
+    try:
+        if path.suffix.lower() == ".gif":
+            from PIL import Image
+
+            images = [Image.fromarray(f) for f in frames]
+            images[0].save(target.file, format="GIF", save_all=True, append_images=images[1:],
+                           duration=round(1000.0 / fps), loop=0)  # fmt: skip
+        else:
+            import imageio_ffmpeg
+
+            # ffmpeg writes the temporary file by name (the same inode target holds open, fsynced on commit)
+            writer = imageio_ffmpeg.write_frames(str(target.temporary), size, fps=fps, codec="libx264",
+                                                 quality=7, macro_block_size=16, ffmpeg_log_level="error",
+                                                 output_params=["-f", "mp4", "-y"])  # fmt: skip
+            writer.send(None)
+            try:
+                for frame in frames:
+                    writer.send(np.ascontiguousarray(frame))
+            finally:
+                writer.close()
+        return target.commit()
+    except BaseException as exc:
+        target.discard()
+        if isinstance(exc, OSError):
+            raise UsvError(f"cannot write {path}: {exc.strerror or exc}") from None
+        if isinstance(exc, RuntimeError):  # imageio-ffmpeg: the encoder failed or is missing
+            raise UsvError(f"the video encoder failed writing {path}: {exc}") from None
+        raise

@@ -1,0 +1,280 @@
+"""Preallocated run log → ``log.csv`` (columns documented in README).
+
+Header: ``t,x,y,z,roll,pitch,yaw,u,v,w,p,q,r`` then ``cmd_<name>,thrust_<name>``
+per thruster, then ``angle_<name>,sat_<name>`` per thruster, then any extra
+columns (e.g. ``speed_setpoint``). SI units; pose of base_link in world ENU
+(ZYX Euler angles [rad]); velocity of the base_link origin in body FLU.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from usv_mujoco.io.output import AtomicFile, atomic_write
+from usv_mujoco.physics.frames import body_velocity_rows, euler_rows
+from usv_mujoco.physics.kernel import NO_PROBE, SAMPLE_STATE, sample_width, write_sample
+
+#: printf format of a log's numbers (10 significant digits); ``%.17g`` writes every double exactly
+LOG_FORMAT = "%.10g"
+
+STATE_COLUMNS = ("t", "x", "y", "z", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r")
+
+
+def log_columns(thruster_names: tuple[str, ...], extra: tuple[str, ...] = ()) -> tuple[str, ...]:
+    cols = list(STATE_COLUMNS)
+    for n in thruster_names:
+        cols += [f"cmd_{n}", f"thrust_{n}"]
+    for n in thruster_names:
+        cols += [f"angle_{n}", f"sat_{n}"]
+    return tuple(cols) + tuple(extra)
+
+
+class Recorder:
+    """Fixed-capacity table of float rows (no growth inside the loop)."""
+
+    def __init__(self, columns: tuple[str, ...], capacity: int) -> None:
+        self.columns = columns
+        self.index = {c: i for i, c in enumerate(columns)}
+        self.data = np.zeros((max(capacity, 1), len(columns)))
+        self.n = 0
+
+    def append(self, row: np.ndarray) -> None:
+        if self.n == len(self.data):  # rare: grow geometrically
+            self.data = np.concatenate([self.data, np.zeros_like(self.data)])
+        self.data[self.n] = row
+        self.n += 1
+
+    def column(self, name: str) -> np.ndarray:
+        return self.data[: self.n, self.index[name]]
+
+    @property
+    def rows(self) -> np.ndarray:
+        return self.data[: self.n]
+
+    def write_csv(self, path: Path) -> None:
+        """Write through the one output writer (atomic, never through a symlink); ``%.10g`` numbers, byte-stable."""
+        atomic_write(path, lambda fh: fh.write(csv_header(self.columns) + csv_rows(self.rows)))
+
+
+def csv_header(columns: tuple[str, ...]) -> bytes:
+    """The header line of a log CSV."""
+    return (",".join(columns) + "\n").encode()
+
+
+#: rows formatted by one %-operation (a block's format string repeats the line's)
+CSV_BLOCK = 64
+
+
+def csv_rows(rows: np.ndarray, number_format: str = LOG_FORMAT) -> bytes:
+    """Rows of a log CSV: numbers in ``number_format``, comma separated, one line each (the same bytes in any
+    chunking, and as ``numpy.savetxt(..., fmt=number_format, delimiter=",")``: each number through the
+    same %-format, :data:`CSV_BLOCK` lines per operation)."""
+    rows = np.atleast_2d(np.asarray(rows, dtype=float))
+    n, width = rows.shape
+    if n == 0 or width == 0:
+        return b"\n" * n
+    line = ",".join([number_format] * width) + "\n"
+    whole = n // CSV_BLOCK * CSV_BLOCK
+    block, values = line * CSV_BLOCK, rows[:whole].ravel().tolist()
+    step = width * CSV_BLOCK
+    parts = [block % tuple(values[i : i + step]) for i in range(0, len(values), step)]
+    parts += [line % tuple(r) for r in rows[whole:].tolist()]
+    return "".join(parts).encode()
+
+
+class CsvStream:
+    """A log CSV written while the run goes: rows are appended in whole lines as they are converted.
+
+    The file is created through :class:`usv_mujoco.io.output.AtomicFile`: until
+    :meth:`commit` it is a hidden temporary file beside ``path`` that always
+    holds the header and complete rows (a parseable prefix, even if the
+    process is killed); :meth:`commit` renames it to ``path``.
+    """
+
+    def __init__(self, path: Path, columns: tuple[str, ...], number_format: str = LOG_FORMAT) -> None:
+        self.path = Path(path)
+        self.number_format = number_format
+        self.file = AtomicFile(self.path)
+        self.rows_written = 0
+        try:
+            self.file.write(csv_header(columns))
+        except BaseException:
+            self.file.discard()
+            raise
+
+    def write(self, rows: np.ndarray) -> None:
+        """Append ``rows`` (formatted in memory first, so the file only ever grows by whole lines)."""
+        if len(rows):
+            self.file.write(csv_rows(rows, self.number_format))
+            self.rows_written += len(rows)
+
+    def commit(self) -> Path:
+        return self.file.commit()
+
+    def discard(self) -> None:
+        self.file.discard()
+
+
+def read_csv(path: Path) -> dict[str, np.ndarray]:
+    """Read a log written by :meth:`Recorder.write_csv` as columns."""
+    with open(path) as fh:
+        header = fh.readline().strip().split(",")
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return {name: data[:, i] for i, name in enumerate(header)}
+
+
+@dataclass(frozen=True)
+class Samples:
+    """Raw log samples (rows of :func:`usv_mujoco.physics.kernel.write_sample`), as the columns computed from them read
+    them.
+
+    Attributes:
+        t: (m,) time [s].
+        position: (m, 3) base_link's position, world ENU [m].
+        wind: (m, 3) world wind velocity of the step before the sample (the mean before the first) [m/s].
+        probes: the (m, size) contents of each probe of the :class:`LogExtras` at every sample.
+    """
+
+    t: np.ndarray
+    position: np.ndarray
+    wind: np.ndarray
+    probes: tuple[np.ndarray, ...]
+
+
+@dataclass(frozen=True)
+class LogExtras:
+    """Columns a log adds after the thruster columns, computed from the raw samples a chunk at a time.
+
+    The compiled loops record raw samples (the state, the thrusters, the wind, and the contents of the
+    ``probes`` arrays at that moment); ``values`` turns a block of them into the columns, vectorized, so the
+    same definition serves the compiled closed loop and the step-by-step loop.
+
+    Attributes:
+        columns: the column names.
+        values: ``f(samples: Samples) -> sequence of (m,) arrays``, one per column (``samples.probes`` are this
+            object's probes).
+        probes: at most two 1-D float arrays updated in place by what they watch (an autopilot's state...).
+    """
+
+    columns: tuple[str, ...] = ()
+    values: Callable[[Samples], Sequence[np.ndarray]] | None = None
+    probes: tuple[np.ndarray, ...] = ()
+
+    def __post_init__(self) -> None:
+        if len(self.probes) > 2:
+            raise ValueError(f"a log samples at most two probe arrays, got {len(self.probes)}")
+        if self.columns and self.values is None:
+            raise ValueError(f"log columns {', '.join(self.columns)} have no values function")
+
+    def joined(self, other: LogExtras) -> LogExtras:
+        """These columns then ``other``'s (each computed from its own probes)."""
+        if not other.columns:
+            return self
+        if not self.columns:
+            return other
+        split = len(self.probes)
+
+        def values(samples: Samples) -> list[np.ndarray]:
+            mine = replace(samples, probes=samples.probes[:split])
+            theirs = replace(samples, probes=samples.probes[split:])
+            return [*self.values(mine), *other.values(theirs)]  # type: ignore[misc]
+
+        return LogExtras(self.columns + other.columns, values, self.probes + other.probes)
+
+
+class StateLog:
+    """Raw samples of a single-hull Simulation, converted to :func:`log_columns` in chunks.
+
+    A sample (:func:`usv_mujoco.physics.kernel.write_sample`, appended by :meth:`append` or written straight into
+    :meth:`reserve`'s rows by a compiled loop) copies the time, qpos, qvel, the thruster state, the wind and
+    the extras' probes (slice copies, no trigonometry); :meth:`convert` computes Euler angles, body-frame
+    velocities and the extra columns of every row not yet converted at once, and :meth:`to_recorder` gives
+    the table of all converted rows.
+    """
+
+    def __init__(self, sim, extras: LogExtras | None = None, capacity: int = 1024) -> None:
+        self.names = sim.thrusters.names
+        self.extras = extras or LogExtras()
+        self.extra_columns = self.extras.columns
+        self.k = len(self.names)
+        self.qa = sim.qpos_address
+        self.va = sim.qvel_address
+        sizes = [len(p) for p in self.extras.probes]
+        #: the two probe arrays a sample copies (empty where there is none)
+        self.probes = (*self.extras.probes, NO_PROBE, NO_PROBE)[:2]
+        self.width = sample_width(self.k, sizes)
+        self._probe_columns = np.cumsum([SAMPLE_STATE + 4 * self.k + 3, *sizes])
+        self.raw = np.zeros((max(capacity, 1), self.width))
+        self.n = 0
+        self.table = Recorder(log_columns(self.names, self.extra_columns), max(capacity, 1))
+        self.converted = 0
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        return self.table.columns
+
+    def reserve(self, m: int) -> np.ndarray:
+        """Room for ``m`` more samples: the (m, width) rows after the last one (fill them, then :meth:`extend`)."""
+        if self.n + m > len(self.raw):
+            grown = np.zeros((max(2 * len(self.raw), self.n + m), self.width))
+            grown[: self.n] = self.raw[: self.n]
+            self.raw = grown
+        return self.raw[self.n : self.n + m]
+
+    def extend(self, m: int) -> None:
+        """The first ``m`` rows of :meth:`reserve` hold samples now."""
+        self.n += m
+
+    def append(self, sim) -> None:
+        """A sample of ``sim`` now."""
+        row = self.reserve(1)[0]
+        write_sample(row, sim.data.time, sim.data.qpos, sim.data.qvel, self.qa, self.va, sim.thrusters.state,
+                     sim.wind_world, *self.probes)  # fmt: skip
+        self.n += 1
+
+    def convert(self) -> np.ndarray:
+        """Convert the rows appended since the last call; returns them (a view of the table)."""
+        a, b = self.converted, self.n
+        if len(self.table.data) < b:
+            grown = np.zeros((len(self.raw), len(self.table.columns)))
+            grown[:a] = self.table.data[:a]
+            self.table.data = grown
+        raw = self.raw[a:b]
+        out = self.table.data[a:b]
+        m = b - a
+        quats = np.ascontiguousarray(raw[:, 4:8])
+        out[:, 0] = raw[:, 0]
+        out[:, 1:4] = raw[:, 1:4]
+        euler = np.empty((m, 3))
+        euler_rows(quats, euler)
+        out[:, 4:7] = euler
+        body = np.empty((m, 3))
+        body_velocity_rows(quats, np.ascontiguousarray(raw[:, 8:11]), body)
+        out[:, 7:10] = body
+        out[:, 10:13] = raw[:, 11:14]
+        k = self.k
+        ts = raw[:, SAMPLE_STATE : SAMPLE_STATE + 4 * k].reshape(m, 4, k)  # rows: command, angle, thrust, saturated
+        for i in range(k):
+            out[:, 13 + 2 * i] = ts[:, 0, i]
+            out[:, 14 + 2 * i] = ts[:, 2, i]
+            out[:, 13 + 2 * k + 2 * i] = ts[:, 1, i]
+            out[:, 14 + 2 * k + 2 * i] = ts[:, 3, i]
+        if self.extra_columns and m:
+            c = self._probe_columns
+            wind = raw[:, c[0] - 3 : c[0]]
+            probes = tuple(raw[:, c[i] : c[i + 1]] for i in range(len(c) - 1))
+            values = self.extras.values(Samples(raw[:, 0], raw[:, 1:4], wind, probes))  # type: ignore[misc]
+            for j, column in enumerate(values):
+                out[:, 13 + 4 * k + j] = column
+        self.converted = b
+        self.table.n = b
+        return out
+
+    def to_recorder(self) -> Recorder:
+        """The log table (columns of :func:`log_columns`), every row converted."""
+        self.convert()
+        return self.table

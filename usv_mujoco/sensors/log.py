@@ -1,0 +1,97 @@
+"""``sensors.csv`` and ``sensors.png``: the readings of a run's sensors (:mod:`usv_mujoco.sensors.models`).
+
+``sensors.csv`` has one row per sample: ``t`` [s], ``sensor`` (its name), ``kind``, then the channels
+of :data:`SENSOR_COLUMNS` (empty where the sensor has no such channel):
+
+- IMU: ``gyro_x, gyro_y, gyro_z`` [rad/s] and ``accel_x, accel_y, accel_z`` [m/s², specific force]
+  as measured (noise included), in the sensor frame; ``qw, qx, qy, qz`` the sensor frame's orientation
+  in world ENU; ``true_gyro_*``, ``true_accel_*`` the same without noise.
+- GPS: ``latitude, longitude`` [deg] and ``altitude`` [m] (WGS-84) of the antenna; ``true_x, true_y,
+  true_z`` [m] its true ENU position.
+- odometry: ``x, y, z`` [m], ``roll, pitch, yaw`` [rad] (ZYX) of base_link in world ENU and
+  ``u, v, w`` [m/s], ``p, q, r`` [rad/s] in body FLU: the true state.
+
+Numbers are written with 12 significant digits (a latitude to 1e-10 deg, about 0.01 mm).
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from pathlib import Path
+
+import numpy as np
+
+from usv_mujoco.io.output import save_figure, write_text
+
+__all__ = ["SENSOR_COLUMNS", "plot_sensors", "sensor_series", "write_sensors_csv"]
+
+SENSOR_COLUMNS = (
+    "gyro_x", "gyro_y", "gyro_z", "accel_x", "accel_y", "accel_z", "qw", "qx", "qy", "qz",
+    "true_gyro_x", "true_gyro_y", "true_gyro_z", "true_accel_x", "true_accel_y", "true_accel_z",
+    "latitude", "longitude", "altitude", "true_x", "true_y", "true_z",
+    "x", "y", "z", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r",
+)  # fmt: skip
+
+
+def sensor_series(readings, name: str) -> dict[str, np.ndarray]:
+    """The readings of sensor ``name`` as columns: ``t`` and each of its channels (NumPy arrays)."""
+    rows = [r for r in readings if r.name == name]
+    if not rows:
+        return {}
+    out = {"t": np.array([r.t for r in rows])}
+    for channel in rows[0].values:
+        out[channel] = np.array([r.values[channel] for r in rows])
+    return out
+
+
+def write_sensors_csv(path: Path, readings) -> Path:
+    """Write ``sensors.csv`` (module docstring) through the one output writer."""
+    buf = io.StringIO()
+    buf.write(",".join(("t", "sensor", "kind", *SENSOR_COLUMNS)) + "\n")
+    for r in readings:
+        cells = [f"{r.t:.12g}", r.name, r.kind]
+        cells += ["" if (v := r.values.get(c)) is None or not math.isfinite(v) else f"{v:.12g}" for c in SENSOR_COLUMNS]
+        buf.write(",".join(cells) + "\n")
+    return write_text(path, buf.getvalue())
+
+
+def plot_sensors(readings, out_dir: Path, title: str = "") -> Path | None:
+    """``sensors.png``: each IMU channel measured against true, and the GPS track against the antenna's."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from usv_mujoco.sensors.geodesy import to_enu
+
+    imus = sorted({r.name for r in readings if r.kind == "imu"})
+    gpss = sorted({r.name for r in readings if r.kind == "gps"})
+    if not imus and not gpss:
+        return None
+    fig, axes = plt.subplots(4, 1, figsize=(9, 11), squeeze=False)
+    ax_gyro, ax_ax, ax_az, ax_gps = axes[:, 0]
+    for name in imus:
+        s = sensor_series(readings, name)
+        for ax, channel in ((ax_gyro, "gyro_z"), (ax_ax, "accel_x"), (ax_az, "accel_z")):
+            ax.plot(s["t"], s[channel], ".", ms=2, alpha=0.5, label=f"{name} {channel} measured")
+            ax.plot(s["t"], s[f"true_{channel}"], "k-", lw=1, label=f"{name} {channel} true")
+    ax_gyro.set_ylabel("yaw rate [rad/s]")
+    ax_ax.set_ylabel("specific force x [m/s²]")
+    ax_az.set_ylabel("specific force z [m/s²]")
+    ax_az.set_xlabel("t [s]")
+    for name in gpss:
+        s = sensor_series(readings, name)
+        x, y, _ = to_enu(s["latitude"], s["longitude"], s["altitude"])
+        ax_gps.plot(x, y, ".", ms=3, label=f"{name} fixes (lat/lon → ENU)")
+        ax_gps.plot(s["true_x"], s["true_y"], "k-", lw=1, label="antenna, true")
+        ax_gps.set_aspect("equal", adjustable="datalim")
+    ax_gps.set_xlabel("x (east) [m]")
+    ax_gps.set_ylabel("y (north) [m]")
+    for ax in axes[:, 0]:
+        ax.grid(True, alpha=0.3)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8, loc="best")
+    fig.suptitle(f"Sensors: measured against true {title}".strip())
+    fig.tight_layout()
+    return save_figure(fig, out_dir / "sensors.png")

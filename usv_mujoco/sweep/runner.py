@@ -1,0 +1,347 @@
+"""Run a sweep on Dask: every run of a :class:`~usv_mujoco.sweep.spec.SweepSpec`, its row committed at once.
+
+    from usv_mujoco.sweep.runner import run_sweep
+    from usv_mujoco.sweep.spec import SweepSpec
+    result = run_sweep(SweepSpec.load("examples/sweeps/pid_gains.toml"), out="pid", workers=2)
+    result.rows          # one dict per run: id, the varied fields, the metrics, status, error, wall_time
+
+Where: a ``distributed.LocalCluster`` on this machine (one single-threaded
+worker process per core, or ``workers``), or the Dask cluster at
+``scheduler`` (``tcp://HOST:8786``). Each run is one Dask task
+(:func:`run_one`), retried up to :data:`RETRIES` times when its worker
+dies; a run that raises or diverges is a row with status ``error`` and the
+message, and the sweep goes on. Rows go to ``sweep.sqlite`` as they finish
+(:mod:`usv_mujoco.sweep.store`); ``resume`` skips the runs already there. A
+stop request (the ``stop`` flag, set by SIGINT/SIGTERM in the command line)
+ends the sweep after the rows in hand are written: nothing finished is lost.
+
+Metrics are dotted paths into the run summary (``final.u``,
+``speed_tracking.1.settling_time``, ``thrusters.left.mean_thrust`` ...) and
+the speed-tracking figures computed here: ``speed.itae`` [m s⁻¹ · s²],
+``speed.rms_error`` [m/s], ``speed.max_settling_time`` [s] (empty when a step
+never settles), ``speed.max_overshoot`` [-].
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import secrets
+import shutil
+import signal
+import threading
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from usv_mujoco.errors import UsvError
+from usv_mujoco.io.status_line import StatusLine
+from usv_mujoco.sweep.spec import SweepRun, SweepSpec
+from usv_mujoco.sweep.store import ResultStore, recorded_rows
+
+__all__ = ["RETRIES", "SweepResult", "run_metrics", "run_one", "run_sweep"]
+
+#: times a run is resubmitted when its worker dies before it finishes (the LocalCluster's scheduler
+#: "allowed-failures"; a cluster of your own has its own setting, 3 by default) or when it raises
+RETRIES = 3
+SPEED_METRICS = ("speed.itae", "speed.rms_error", "speed.max_settling_time", "speed.max_overshoot")
+
+
+@dataclass
+class SweepResult:
+    """A finished (or interrupted) sweep: ``rows`` in index order, how many ran now, where it is."""
+
+    rows: list[dict[str, Any]]
+    ran: int
+    total: int
+    interrupted: bool
+    out: Path | None
+    wall_time: float
+    #: seconds to start (or reach) the cluster, and from the first submission to the last row
+    startup_time: float = 0.0
+    execute_time: float = 0.0
+    exported: list[Path] = field(default_factory=list)
+
+    @property
+    def complete(self) -> bool:
+        return len(self.rows) == self.total
+
+
+# ------------------------------------------------------------------ one run
+def run_one(run: SweepRun, metrics: Sequence[str]) -> dict[str, Any]:
+    """Run one scenario of a sweep and return its row (never raises for a bad run: status ``error``)."""
+    import warnings
+
+    from usv_mujoco.errors import UsvWarning
+    from usv_mujoco.runs.prepare import run as run_scenario
+
+    start = time.perf_counter()
+    row: dict[str, Any] = {"id": run.id, "idx": run.index, "seed": run.seed, "replicate": run.replicate,
+                           **run.values, "worker": _worker_name()}  # fmt: skip
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UsvWarning)
+            result = run_scenario(run.scenario)
+        row.update(run_metrics(result, metrics))
+        row["status"], row["error"] = ("error", result.error) if result.error else ("ok", None)
+    except UsvError as exc:
+        row.update({m: math.nan for m in metrics})
+        row["status"], row["error"] = "error", str(exc)
+    except Exception as exc:  # a bug: the row says which and the sweep goes on
+        row.update({m: math.nan for m in metrics})
+        row["status"], row["error"] = "error", f"internal error: {type(exc).__name__}: {exc}"
+    row["wall_time"] = time.perf_counter() - start
+    return row
+
+
+def _warm_worker() -> float:
+    """Import the simulator and load its compiled laws in this worker process; seconds it took."""
+    from usv_mujoco.physics import kernel
+
+    return kernel.ensure_compiled()
+
+
+def _worker_name() -> str:
+    try:
+        from distributed import get_worker
+
+        return str(get_worker().name)
+    except (ImportError, ValueError):
+        return "local"
+
+
+def run_metrics(result, names: Sequence[str]) -> dict[str, float]:
+    """The metrics ``names`` of a finished run (:class:`usv_mujoco.runs.prepare.Result`); NaN where undefined."""
+    out: dict[str, float] = {}
+    speed = _speed_figures(result) if any(n in SPEED_METRICS for n in names) else {}
+    for name in names:
+        if name in SPEED_METRICS:
+            out[name] = speed.get(name, math.nan)
+        else:
+            out[name] = _number(_lookup(result.summary, name))
+    return out
+
+
+def _speed_figures(result) -> dict[str, float]:
+    from usv_mujoco.analysis.metrics import MetricsError, itae, rms_error_after
+
+    if "speed_setpoint" not in result.columns:
+        return {}
+    t, u, sp = result["t"], result["u"], result["speed_setpoint"]
+    keep = np.isfinite(sp)
+    figures: dict[str, float] = {}
+    try:
+        figures["speed.itae"] = itae(t, u, sp)
+        figures["speed.rms_error"] = rms_error_after(t[keep], u[keep], sp[keep], float(t[keep][0]))
+    except (MetricsError, IndexError):
+        pass
+    steps = result.summary.get("speed_tracking") or []
+    settle = [s.get("settling_time") if s.get("settled") else None for s in steps]
+    if steps:
+        figures["speed.max_settling_time"] = math.nan if None in settle else float(max(settle))
+        figures["speed.max_overshoot"] = float(max(s.get("overshoot_percent") or 0.0 for s in steps))
+    return figures
+
+
+def _lookup(tree: Any, path: str) -> Any:
+    node = tree
+    for part in path.split("."):
+        if isinstance(node, dict):
+            if part not in node:
+                return None
+            node = node[part]
+        elif isinstance(node, list) and part.isdigit() and int(part) < len(node):
+            node = node[int(part)]
+        else:
+            return None
+    return node
+
+
+def _number(v: Any) -> float:
+    if isinstance(v, bool):
+        return float(v)
+    if isinstance(v, (int, float)):
+        return float(v)
+    return math.nan
+
+
+# ------------------------------------------------------------------ the sweep
+def run_sweep(
+    spec: SweepSpec,
+    out: str | Path | None = None,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    resume: bool = False,
+    progress: bool = False,
+    should_stop: Callable[[], bool] = lambda: False,
+) -> SweepResult:
+    """Run every run of ``spec`` not yet in ``out/sweep.sqlite`` (module docstring) and return the table.
+
+    Args:
+        out: output folder (sweep.sqlite, results.csv, plots); None: a temporary database, nothing kept.
+        scheduler: address of a running Dask scheduler; None: a LocalCluster of ``workers`` processes.
+        workers: worker processes of the LocalCluster (default: one per core).
+        resume: continue the sweep in ``out`` (the same spec), skipping its finished runs.
+        progress: a progress line on stderr.
+        should_stop: polled while waiting; True ends the sweep (finished rows are kept).
+    """
+    import tempfile
+
+    runs = spec.runs()
+    tmp = None
+    created = False
+    if out is None:
+        tmp = tempfile.TemporaryDirectory(prefix="usv-sweep-")
+        folder = Path(tmp.name)
+    else:
+        folder = Path(out)
+        created = not folder.exists()
+        folder.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    interrupted, recorded = False, False
+    try:
+        store = ResultStore(folder / "sweep.sqlite", spec.name, spec.fingerprint(), spec.fields, spec.metrics,
+                            resume)  # fmt: skip
+        try:
+            done = store.done()
+            todo = [r for r in runs if r.id not in done]
+            ran, startup, execute = 0, 0.0, 0.0
+            if todo:
+                ran, interrupted, startup, execute = _execute(spec, todo, store, scheduler, workers, progress,
+                                                              should_stop, len(runs), len(done))  # fmt: skip
+            rows = store.rows()
+            recorded = True
+        finally:
+            store.close()
+    except UsvError:
+        if created and not recorded and not recorded_rows(folder / "sweep.sqlite"):  # e.g. no scheduler: no trace
+            shutil.rmtree(folder, ignore_errors=True)
+        raise
+    finally:
+        if tmp is not None:
+            tmp.cleanup()
+    return SweepResult(rows, ran, len(runs), interrupted, None if out is None else folder,
+                       time.perf_counter() - start, startup, execute)  # fmt: skip
+
+
+#: how long a sweep keeps trying to reach a ``--scheduler`` before it gives up [s]
+SCHEDULER_TIMEOUT_S = 20.0
+
+
+def _client(scheduler: str | None, workers: int | None):
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise UsvError('sweeps run on Dask: pip install "usv-mujoco[sweep]"') from None
+    if workers is not None and (not isinstance(workers, int) or workers < 1):
+        raise UsvError(f"--workers must be an integer >= 1, got {workers!r}")
+    if scheduler is not None:
+        try:
+            return Client(scheduler, timeout=f"{SCHEDULER_TIMEOUT_S}s"), None
+        except (OSError, TimeoutError) as exc:
+            raise UsvError(
+                f"cannot reach the Dask scheduler at {scheduler} (tried for {SCHEDULER_TIMEOUT_S:g} s): {exc}"
+            ) from None
+    # The workers start with SIGINT and SIGTERM ignored (a Ctrl-C in the terminal reaches the whole process
+    # group): this process decides how the sweep stops and closes them; its own handlers are restored after.
+    main = threading.current_thread() is threading.main_thread()
+    saved = {sig: signal.signal(sig, signal.SIG_IGN) for sig in (signal.SIGINT, signal.SIGTERM)} if main else {}
+    try:
+        import dask
+
+        # Dask's own log lines are not the user's business (a worker's heartbeat racing the scheduler's
+        # shutdown logs an ERROR with a traceback): every run's failure is reported in its row instead.
+        with dask.config.set({"distributed.scheduler.allowed-failures": RETRIES}):  # a run whose worker dies
+            cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=logging.CRITICAL)  # fmt: skip
+    finally:
+        for sig, handler in saved.items():
+            signal.signal(sig, handler)
+    return Client(cluster), cluster
+
+
+def _execute(spec, todo, store, scheduler, workers, progress, should_stop, total, already):
+    """Run ``todo`` on the cluster; (runs recorded, interrupted, startup [s], execution [s])."""
+    from distributed import as_completed
+
+    t0 = time.perf_counter()
+    client, cluster = _client(scheduler, workers)
+    try:
+        client.run(_warm_worker)  # each worker loads the compiled laws once, before the runs are timed
+    except Exception:  # noqa: BLE001 - a worker that cannot warm up still runs (and reports) its tasks
+        pass
+    t1 = time.perf_counter()
+    token = f"{spec.fingerprint()}-{secrets.token_hex(4)}"
+    bar = SweepProgress(total, already, enabled=progress)
+    ran, interrupted = 0, False
+    try:
+        futures = client.map(run_one, todo, metrics=list(spec.metrics), retries=RETRIES, pure=False,
+                             key=[f"usv-sweep-{token}-{r.id}" for r in todo])  # fmt: skip
+        by_key = {f.key: r for f, r in zip(futures, todo)}
+        pending = as_completed(futures)
+        while not pending.is_empty():
+            if should_stop():
+                interrupted = True
+                break
+            batch = pending.next_batch(block=False)
+            if not batch:
+                time.sleep(0.02)
+                continue
+            for f in batch:
+                row = _row_of(f, by_key[f.key], spec.metrics)
+                store.record(row)
+                ran += 1
+                bar.update(row)
+        if interrupted:
+            client.cancel(futures)
+        t2 = time.perf_counter()
+    finally:
+        bar.close()
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return ran, interrupted, t1 - t0, t2 - t1
+
+
+def _row_of(future, run: SweepRun, metrics: Sequence[str]) -> dict[str, Any]:
+    """The row of a completed future: its result, or a ``failed`` row naming why it has none.
+
+    A run's own errors are caught inside :func:`run_one` (its row says ``error``), so an exception here
+    is the cluster's: the worker died more often than :data:`RETRIES` (``KilledWorker``) or the run was
+    cancelled. A result that was finished but lost with its worker (killed after computing it, before
+    this process fetched it) is recomputed by the scheduler: ``result()`` waits for it.
+    """
+    try:
+        return future.result()
+    except Exception as exc:  # noqa: BLE001 - KilledWorker, CancelledError, a lost connection ...
+        reason = f"{type(exc).__name__}: {exc}"
+    row = {"id": run.id, "idx": run.index, "seed": run.seed, "replicate": run.replicate, **run.values,
+           **{m: math.nan for m in metrics}}  # fmt: skip
+    row["status"], row["error"] = "failed", f"{reason} (retried up to {RETRIES} times)"
+    return row
+
+
+class SweepProgress(StatusLine):
+    """One line on stderr: runs done of the total, errors, rate, time left (in place on a terminal,
+    otherwise a line every 2 s and one when the last run is in)."""
+
+    def __init__(self, total: int, already: int, enabled: bool) -> None:
+        super().__init__(enabled, after=0.0, every=2.0)
+        self.total, self.done, self.errors = total, already, 0
+        self.first = already
+
+    def update(self, row: dict[str, Any]) -> None:
+        """One more run is done (``row``: its table row; ``status`` other than ok counts as an error)."""
+        self.done += 1
+        self.errors += row.get("status") != "ok"
+        if not self.due(final=self.done >= self.total):
+            return
+        rate = (self.done - self.first) / max(self.elapsed(), 1e-9)
+        left = (self.total - self.done) / rate if rate > 0 else math.inf
+        self.show(f"usv-mujoco: sweep: {self.done}/{self.total} runs ({self.errors} not ok), "
+                  f"{rate:.2f} runs/s, {left:.0f} s left")  # fmt: skip

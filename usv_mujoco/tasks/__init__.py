@@ -1,0 +1,1 @@
+"""VRX tasks: the task files, the life cycle and scoring, the task runner."""

@@ -1,0 +1,340 @@
+"""Run a VRX task: the vessel driven by a controller that sees only its sensors, scored every physics step.
+
+    from usv_mujoco.tasks.runner import run_task
+    outcome = run_task("station-keeping", run=1)            # the built-in controller
+    outcome.score, outcome.samples                          # VRX's score, 75 000 running samples
+    run_task("wayfinding", run=0, controller=my_controller) # yours: my_controller(t, readings, task)
+
+A **controller** is a callable ``f(t, readings, task) -> commands`` called
+every control period (50 Hz): ``t`` [s] the simulation time, ``readings``
+the latest sample of every sensor by name (:class:`usv_mujoco.sensors.models.Reading`:
+``.t``, ``.kind``, ``.values``, e.g. ``readings["gps"].values["latitude"]``),
+``task`` the :class:`TaskInfo` (the goals as VRX gives them and in world
+ENU, the life cycle, the thruster names and the sensor mounts); it returns a
+command per thruster name (the vessel's command units; thrusters not named
+keep their command). It never sees the true state. A class given as
+controller is instantiated once with the TaskInfo.
+
+Scoring (:mod:`usv_mujoco.tasks.scoring`): after every physics step whose end
+time is in ``running``, the vessel's base_link pose (x, y, ZYX yaw) updates
+the :class:`ScoreKeeper`. The log gains ``task_state`` (0 initial, 1 ready,
+2 running, 3 finished), ``pose_error`` (station keeping) or
+``pose_error_<i>`` per waypoint (wayfinding) with the task's head-error
+setting, and ``score`` (so far; NaN before running); every step is logged
+with 17 significant digits, so the score recomputed from log.csv
+(:func:`usv_mujoco.tasks.scoring.score_from_log`) is the reported one.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+from usv_mujoco.errors import UsvError
+from usv_mujoco.sensors.geodesy import Geodetic
+from usv_mujoco.tasks.scoring import ScoreKeeper, TaskClock, pose_error, pose_error_2019
+from usv_mujoco.tasks.task import GoalPose, TaskSpec, load_task
+
+__all__ = ["TaskInfo", "TaskMonitor", "TaskOutcome", "builtin_controller", "load_controller", "run_task"]
+
+#: the controller's period [s] (50 Hz, like the autopilot)
+CONTROL_PERIOD = 0.02
+#: every double of the task's log written exactly
+TASK_LOG_FORMAT = "%.17g"
+STATES = ("initial", "ready", "running", "finished")
+
+
+@dataclass(frozen=True)
+class TaskInfo:
+    """What a controller knows about its task.
+
+    Attributes:
+        kind: ``"station-keeping"`` or ``"wayfinding"``; run: VRX 2023 run 0–5.
+        goals: as VRX gives them (latitude, longitude [deg], heading [rad]); goals_enu: (x, y [m], heading [rad]).
+        origin: the geodetic origin of world ENU; clock: the life cycle; head_error: the scoring variant.
+        thrusters: the vessel's thruster names; sensors: the sensor specs (mounts, rates, noise).
+    """
+
+    kind: str
+    run: int
+    goals: tuple[GoalPose, ...]
+    goals_enu: tuple[tuple[float, float, float], ...]
+    origin: Geodetic
+    clock: TaskClock
+    head_error: bool
+    thrusters: tuple[str, ...]
+    sensors: tuple = ()
+
+    def state(self, t: float) -> str:
+        """The task state at time ``t`` [s]."""
+        return self.clock.state(t)
+
+
+class TaskMonitor:
+    """Scores the vessel after every physics step (``after_step``) and gives the log's task columns."""
+
+    def __init__(self, info: TaskInfo) -> None:
+        import numpy as np
+
+        from usv_mujoco.runs.log import LogExtras
+
+        self.info = info
+        self.keeper = ScoreKeeper(info.goals_enu, info.kind, info.head_error)
+        n = len(info.goals_enu)
+        names = ("pose_error",) if info.kind == "station-keeping" else tuple(f"pose_error_{i + 1}" for i in range(n))
+        self.columns = ("task_state", *names, "score")
+        self.errors = [math.nan] * n
+        self.state = "initial"
+        #: the task columns now (what a log row samples): state index, pose errors, score
+        self.probe = np.zeros(len(self.columns))
+        self._sample()
+        #: the log's task columns, sampled from :attr:`probe`
+        self.log_extras = LogExtras(self.columns, lambda samples: list(samples.probes[0].T), (self.probe,))
+
+    def after_step(self, sim) -> None:
+        t, x, y, yaw, *_ = sim.planar_state()
+        self.state = self.info.clock.state(t)
+        if self.state == "running":
+            self.errors = self.keeper.update(x, y, yaw)
+        else:
+            self.errors = self.keeper.errors(x, y, yaw)
+        self._sample()
+
+    def _sample(self) -> None:
+        self.probe[:] = (float(STATES.index(self.state)), *self.errors, self.keeper.score)
+
+
+class SensorController:
+    """The runner's Controller for a ``f(t, readings, task)`` controller: it passes the sensors' latest samples,
+    never the true state, and checks what comes back."""
+
+    def __init__(self, function: Callable, suite, info: TaskInfo, label: str) -> None:
+        self.function, self.suite, self.info, self.label = function, suite, info, label
+        self.last: dict[str, float] = {}
+
+    def commands(self, t: float, *_true_state: float) -> dict[str, float]:
+        try:
+            out = self.function(t, dict(self.suite.latest), self.info)
+        except UsvError:
+            raise
+        except Exception as exc:  # noqa: BLE001 - the user's code failed: one line naming it, the run's log kept
+            raise UsvError(f"controller {self.label} raised {type(exc).__name__}: {exc} at t = {t:.3f} s") from None
+        if out is None:
+            return dict(self.last)
+        if not isinstance(out, Mapping):
+            raise UsvError(f"controller {self.label} returned {type(out).__name__}, expected a dict of "
+                           f"thruster name -> command")  # fmt: skip
+        commands = {}
+        for name, value in out.items():
+            if name not in self.info.thrusters:
+                raise UsvError(f"controller {self.label}: unknown thruster {name!r}; this vessel has: "
+                               f"{', '.join(self.info.thrusters)}")  # fmt: skip
+            try:
+                value = float(value)
+            except (TypeError, ValueError):
+                raise UsvError(f"controller {self.label}: command for {name!r} is not a number: {value!r}") from None
+            if not math.isfinite(value):
+                raise UsvError(f"controller {self.label}: command for {name!r} is {value} at t = {t:.3f} s")
+            commands[name] = value
+        self.last = {**self.last, **commands}
+        return commands
+
+
+@dataclass
+class TaskOutcome:
+    """A finished (or interrupted) task run.
+
+    Attributes:
+        result: the run (:class:`usv_mujoco.runs.prepare.Result`: log, sensors, summary).
+        info: the task as the controller saw it.
+        score: VRX's score (NaN when no running sample); samples: running samples scored.
+        minima: per goal, the smallest pose error while running (wayfinding's terms).
+        score_2019: the same run scored with VRX 2019's heading term (for the published 2019 results).
+        controller: which controller drove.
+    """
+
+    result: Any
+    info: TaskInfo
+    score: float
+    samples: int
+    minima: list[float]
+    score_2019: float
+    controller: str
+
+    def to_dict(self) -> dict[str, Any]:
+        """task.json's content."""
+        info = self.info
+        return {
+            "task": info.kind,
+            "run": info.run,
+            "score": self.score,
+            "head_error": info.head_error,
+            "samples": self.samples,
+            "minimum_pose_errors": self.minima,
+            "score_2019_metric": self.score_2019,
+            "complete": self.samples == expected_samples(info.clock, self.result.simulation.dt),
+            "controller": self.controller,
+            "model": self.result.scenario.vessel.model,
+            "goals": [
+                {"latitude": g.latitude, "longitude": g.longitude, "heading": g.heading, "x": e[0], "y": e[1]}
+                for g, e in zip(info.goals, info.goals_enu)
+            ],  # fmt: skip
+            "clock": {"initial": info.clock.initial, "ready": info.clock.ready, "running": info.clock.running},
+            "interrupted": self.result.interrupted,
+            "stop_reason": self.result.stop_reason,
+        }
+
+
+def expected_samples(clock: TaskClock, dt: float) -> int:
+    """Physics steps whose end lies in running: running / dt."""
+    return int(round(clock.running / dt))
+
+
+def builtin_controller(info: TaskInfo, simulation) -> tuple[Callable, str]:
+    """The built-in controller for the task on this vessel, and its label: with two fixed stern thrusters
+    an underactuated approach-and-hold (usv_mujoco/controllers/station_keeping.py), with a layout that can
+    push sideways (the X layout) a holonomic pose keeper (usv_mujoco/controllers/holonomic.py)."""
+    from usv_mujoco.controllers.estimation import GpsImuEstimator
+    from usv_mujoco.controllers.station_keeping import HoldSettings, WaypointSequence
+
+    gps = next((s for s in info.sensors if s.kind == "gps"), None)
+    imu = next((s for s in info.sensors if s.kind == "imu"), None)
+    if gps is None or imu is None:
+        raise UsvError("the built-in task controller needs a GPS and an IMU among the vessel's sensors")
+    estimator = GpsImuEstimator(gps, imu, info.origin)
+    make_keeper, strategy = _keeper_factory(simulation)
+    if info.kind == "station-keeping":
+        law = make_keeper(info.goals_enu[0])
+        label = f"built-in {strategy}"
+    else:
+        settings = HoldSettings()
+        law = WaypointSequence([make_keeper(g) for g in info.goals_enu],
+                               lambda x, y, yaw, g: float(pose_error(x, y, yaw, g, info.head_error)),
+                               settings.reached, settings.dwell, settings.patience)  # fmt: skip
+        label = f"built-in waypoint sequence ({strategy} per waypoint)"
+
+    def control(t: float, readings, task: TaskInfo):
+        estimate = estimator.update(readings)
+        if estimate is None or task.state(t) == "initial":  # VRX: the vessel waits through "initial"
+            return None
+        return law.commands(estimate)
+
+    return control, label
+
+
+def _keeper_factory(simulation) -> tuple[Callable, str]:
+    """goal → pose keeper for this vessel's thruster layout, and the strategy's name."""
+    from usv_mujoco.controllers.autopilot import Autopilot, AutopilotGains
+    from usv_mujoco.controllers.holonomic import PoseKeeper
+    from usv_mujoco.controllers.pid import ControllerError
+    from usv_mujoco.controllers.speed import SpeedGains
+    from usv_mujoco.controllers.station_keeping import ApproachAndHold
+
+    gains = AutopilotGains(speed=SpeedGains(reference_time_constant=None))  # the position loop shapes the speed
+    try:
+        autopilot = Autopilot.from_params(simulation.params, simulation.com, gains)
+    except ControllerError as twin:
+        yaw_inertia = float(simulation.vessel.inertia_com[2][2])
+        try:
+            PoseKeeper.from_params(simulation.params, simulation.com, simulation.mass, yaw_inertia, (0.0, 0.0, 0.0))
+        except ControllerError as holonomic:
+            raise UsvError(f"the built-in task controller needs two fixed stern thrusters ({twin}) or a layout "
+                           f"that can push sideways ({holonomic}); give your own with "
+                           "--controller module:function") from None  # fmt: skip
+        return (lambda goal: PoseKeeper.from_params(simulation.params, simulation.com, simulation.mass,
+                                                    yaw_inertia, goal)), "holonomic pose keeper"  # fmt: skip
+    return (lambda goal: ApproachAndHold(autopilot, goal)), "approach-and-hold"
+
+
+def load_controller(ref: str, info: TaskInfo) -> tuple[Callable, str]:
+    """``module:function`` or ``path/to/file.py:function`` → the controller callable (a class is instantiated
+    with the TaskInfo); one clear error for each way it can be wrong."""
+    module_name, sep, attr = ref.rpartition(":")
+    if not sep or not module_name or not attr:
+        raise UsvError(f"--controller must be module:function or path/to/file.py:function, got {ref!r}")
+    try:
+        if module_name.endswith(".py"):
+            path = Path(module_name)
+            if not path.is_file():
+                raise UsvError(f"--controller: no file {path}")
+            spec = importlib.util.spec_from_file_location(path.stem, path)
+            module = importlib.util.module_from_spec(spec)  # type: ignore[arg-type]
+            spec.loader.exec_module(module)  # type: ignore[union-attr]
+        else:
+            module = importlib.import_module(module_name)
+    except UsvError:
+        raise
+    except ImportError as exc:
+        raise UsvError(f"--controller: cannot import {module_name}: {exc}") from None
+    except Exception as exc:  # noqa: BLE001 - the user's module failed while loading: say so in one line
+        raise UsvError(f"--controller: importing {module_name} failed: {type(exc).__name__}: {exc}") from None
+    target = getattr(module, attr, None)
+    if target is None:
+        raise UsvError(f"--controller: {module_name} has no {attr!r}")
+    if isinstance(target, type):
+        target = target(info)
+    if not callable(target):
+        raise UsvError(f"--controller: {ref} is not callable")
+    return target, ref
+
+
+def run_task(task: str | Path | TaskSpec, run: int = 0, controller: Callable | str | None = None,
+             model: str | None = None, head_error: bool | None = None, stop=None, progress: bool = False,
+             log_path: str | Path | None = None) -> TaskOutcome:  # fmt: skip
+    """Run ``task`` (a built-in name, a task file or a TaskSpec) in VRX 2023's conditions of ``run`` (0–5).
+
+    Args:
+        controller: ``f(t, readings, task)`` (module docstring), ``"module:function"``, or None: the built-in one.
+        model: the vessel (a built-in name or a path); None: the task file's.
+        head_error: override the task's scoring variant.
+        stop / progress / log_path: as :meth:`usv_mujoco.runs.prepare.Prepared.run`.
+    """
+    from usv_mujoco.runs.prepare import prepare
+    from usv_mujoco.sensors.models import VRX2_SENSORS, SensorSuite
+
+    spec = task if isinstance(task, TaskSpec) else load_task(task)
+    if head_error is not None:
+        spec = replace(spec, head_error=head_error)
+    prepared = prepare(spec.run_scenario(run, model))
+    sim = prepared.simulation
+    suite = prepared.sensor_suite()
+    info = TaskInfo(spec.kind, run, spec.goal_poses(run), spec.goals_enu(run), spec.origin, spec.clock,
+                    spec.head_error, tuple(sim.thrusters.names), suite.specs if suite else VRX2_SENSORS)  # fmt: skip
+    assert isinstance(suite, SensorSuite)
+    if controller is None:
+        function, label = builtin_controller(info, sim)
+    elif isinstance(controller, str):
+        function, label = load_controller(controller, info)
+    else:
+        function, label = controller, getattr(controller, "__name__", type(controller).__name__)
+    monitor = TaskMonitor(info)
+    prepared = replace(prepared, controller=SensorController(function, suite, info, label),
+                       log_extras=monitor.log_extras,
+                       control_every=max(1, int(round(CONTROL_PERIOD / sim.dt))), report=None)  # fmt: skip
+    prepared.scenario = replace(prepared.scenario, control_period=prepared.control_every * sim.dt)
+    result = prepared.run(stop=stop, progress=progress, log_path=log_path, sensors=suite,
+                          after_step=monitor.after_step, log_format=TASK_LOG_FORMAT)  # fmt: skip
+    score_2019 = _score_2019(result, info)
+    keeper = monitor.keeper
+    return TaskOutcome(result, info, keeper.score, keeper.samples, [float(m) for m in keeper.minima], score_2019,
+                       label)  # fmt: skip
+
+
+def _score_2019(result, info: TaskInfo) -> float:
+    """The run scored with VRX 2019's heading term, from the (every-step) log."""
+    import numpy as np
+
+    t = result["t"]
+    keep = info.clock.scored(t)
+    if not keep.any():
+        return math.nan
+    x, y, yaw = result["x"][keep], result["y"][keep], result["yaw"][keep]
+    errors = np.array([pose_error_2019(x, y, yaw, g) for g in info.goals_enu])
+    if info.kind == "station-keeping":
+        return float(np.mean(errors[0]))
+    return float(np.mean(errors.min(axis=1)))

@@ -1,0 +1,201 @@
+"""VRX's scoring of station keeping and wayfinding, exactly (VRX_TASKS.md §1–2), and the task life cycle.
+
+Per physics step while the task is running, with the vessel pose (x, y [m], heading ψ [rad], the ZYX
+Euler z angle of base_link) and a goal (g_x, g_y, g_ψ)::
+
+    d       = sqrt((g_x − x)² + (g_y − y)²)                 [m]
+    e_ψ     = π − | |g_ψ − ψ| − π |                          [rad], in [0, π] (angles wrapped to (−π, π])
+    poseErr = d + 0.75^d · e_ψ     (head error on, VRX's default)     or     poseErr = d   (off)
+
+Station keeping scores the mean of poseErr over the running samples; wayfinding keeps, for every
+waypoint, the running minimum of its poseErr and scores the mean of those minima (no order, no time
+term). Lower is better. VRX 2019's older heading term, d + (1 − | |g_ψ − ψ| − π | / π), is
+:func:`pose_error_2019`, for comparison with the published 2019 results.
+
+The life cycle (:class:`TaskClock`): ``initial`` → ``ready`` → ``running`` → ``finished``, each
+for its duration; the physics step ending at time t is scored when initial + ready < t ≤ initial +
+ready + running (to within :data:`usv_mujoco.sim_time.TIME_SLACK`), so a 300 s run at 4 ms has exactly 75 000 samples.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from usv_mujoco.errors import UsvError
+from usv_mujoco.physics.frames import wrap_rows
+from usv_mujoco.sim_time import TIME_SLACK  # a step ending at a state boundary belongs to that state
+
+__all__ = ["ScoreKeeper", "TaskClock", "competition_environment", "pose_error", "pose_error_2019", "score_from_log"]
+
+#: VRX's heading weight base: the heading error counts 0.75^d (fully at the goal, fading with distance)
+HEAD_ERROR_BASE = 0.75
+
+
+def _wrap(angles) -> np.ndarray:
+    """The one wrap (:func:`usv_mujoco.physics.frames.wrap_angle`) over an array of any shape, compiled."""
+    a = np.asarray(angles, dtype=float)
+    flat = np.ascontiguousarray(a).reshape(-1)
+    out = np.empty_like(flat)
+    wrap_rows(flat, out)
+    return out.reshape(a.shape)
+
+
+def _distance_and_heading(x, y, yaw, goal) -> tuple[np.ndarray, np.ndarray]:
+    """Distance d [m] and heading error e_ψ = |wrap(g_ψ − ψ)| [rad] in [0, π] (VRX's π − | |g_ψ − ψ| − π |
+    of headings in (−π, π], written without wrapping each heading)."""
+    gx, gy, gyaw = goal
+    d = np.hypot(gx - np.asarray(x, float), gy - np.asarray(y, float))
+    return d, np.abs(_wrap(gyaw - np.asarray(yaw, float)))
+
+
+def pose_error(x, y, yaw, goal: tuple[float, float, float], head_error: bool = True):
+    """VRX's poseErr of pose(s) (x, y [m], yaw [rad]) to ``goal`` = (g_x, g_y, g_ψ) (module docstring)."""
+    d, e = _distance_and_heading(x, y, yaw, goal)
+    if not head_error:
+        return d
+    return d + HEAD_ERROR_BASE**d * e
+
+
+def pose_error_2019(x, y, yaw, goal: tuple[float, float, float]):
+    """VRX 2019's pose error, d + (1 − | |g_ψ − ψ| − π | / π) = d + e_ψ / π (its published results use it)."""
+    d, e = _distance_and_heading(x, y, yaw, goal)
+    return d + e / np.pi
+
+
+@dataclass(frozen=True)
+class TaskClock:
+    """Durations [s] of the states; defaults: VRX's competition task worlds (10 s, 10 s, 300 s)."""
+
+    initial: float = 10.0
+    ready: float = 10.0
+    running: float = 300.0
+
+    def __post_init__(self) -> None:
+        for name in ("initial", "ready", "running"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+                raise UsvError(f"task {name} duration must be a finite number of seconds >= 0, got {v!r}")
+        if self.running <= 0:
+            raise UsvError(f"task running duration must be > 0 s, got {self.running!r}")
+
+    @property
+    def start(self) -> float:
+        """When running starts [s]."""
+        return self.initial + self.ready
+
+    @property
+    def end(self) -> float:
+        """When the task finishes [s]."""
+        return self.initial + self.ready + self.running
+
+    def state(self, t: float) -> str:
+        """``"initial"``, ``"ready"``, ``"running"`` or ``"finished"`` for the step ending at time ``t`` [s]."""
+        if t <= self.initial + TIME_SLACK:
+            return "initial"
+        if t <= self.start + TIME_SLACK:
+            return "ready"
+        if t <= self.end + TIME_SLACK:
+            return "running"
+        return "finished"
+
+    def scored(self, t) -> np.ndarray:
+        """Whether the steps ending at times ``t`` are scored (running)."""
+        t = np.asarray(t, dtype=float)
+        return (t > self.start + TIME_SLACK) & (t <= self.end + TIME_SLACK)
+
+
+class ScoreKeeper:
+    """VRX's score, updated once per physics step while running.
+
+    Args:
+        goals: (g_x, g_y, g_ψ) per goal: one for station keeping, one per waypoint for wayfinding.
+        task: ``"station-keeping"`` or ``"wayfinding"``.
+        head_error: include the heading term (VRX's default).
+
+    Attributes:
+        samples: running samples so far; minima: per-goal minima (wayfinding); total: Σ poseErr (station keeping).
+    """
+
+    def __init__(self, goals, task: str, head_error: bool = True) -> None:
+        if task not in ("station-keeping", "wayfinding"):
+            raise UsvError(f"task must be station-keeping or wayfinding, got {task!r}")
+        goals = [tuple(float(v) for v in g) for g in goals]
+        if not goals or any(len(g) != 3 or not all(math.isfinite(v) for v in g) for g in goals):
+            raise UsvError(f"goals must be (x [m], y [m], heading [rad]) triples of finite numbers, got {goals!r}")
+        if task == "station-keeping" and len(goals) != 1:
+            raise UsvError(f"station keeping has one goal, got {len(goals)}")
+        self.goals, self.task, self.head_error = goals, task, head_error
+        self.samples = 0
+        self.total = 0.0
+        self.minima = [math.inf] * len(goals)
+
+    def errors(self, x: float, y: float, yaw: float) -> list[float]:
+        """poseErr to every goal."""
+        return [float(pose_error(x, y, yaw, g, self.head_error)) for g in self.goals]
+
+    def update(self, x: float, y: float, yaw: float) -> list[float]:
+        """Score one running sample; returns its poseErr per goal."""
+        errs = self.errors(x, y, yaw)
+        self.samples += 1
+        self.total += errs[0]
+        self.minima = [min(m, e) for m, e in zip(self.minima, errs)]
+        return errs
+
+    @property
+    def score(self) -> float:
+        """The task score so far (NaN before the first running sample)."""
+        if self.samples == 0:
+            return math.nan
+        if self.task == "station-keeping":
+            return self.total / self.samples
+        return float(np.mean(self.minima))
+
+
+def score_from_log(t, x, y, yaw, goals, task: str, clock: TaskClock | None = None, head_error: bool = True):
+    """The task score recomputed from a logged trajectory (one row per physics step; times ``t`` [s] of the
+    step ends, pose x, y [m], yaw [rad]); the same value :class:`ScoreKeeper` reaches step by step.
+
+    Returns:
+        (score, number of running samples).
+    """
+    clock = clock or TaskClock()
+    keep = clock.scored(t)
+    xs, ys, yaws = (np.asarray(v, float)[keep] for v in (x, y, yaw))
+    if xs.size == 0:
+        return math.nan, 0
+    keeper = ScoreKeeper(goals, task, head_error)  # validates the goals and the task
+    errors = np.array([pose_error(xs, ys, yaws, g, head_error) for g in keeper.goals])
+    if task == "station-keeping":
+        return float(np.sum(errors[0]) / xs.size), int(xs.size)
+    return float(np.mean(errors.min(axis=1))), int(xs.size)
+
+
+#: VRX 2023 phase-2 conditions (VRX_TASKS.md §3): run → (waves gain, period [s], direction [deg]), wind per
+#: task (speed [m/s], towards [deg ENU], gust gain [m/s]); gust time constant 2 s; runs 3-5 repeat 0-2.
+_WAVES = {0: None, 1: (0.6, 6.0, 45.0), 2: (0.8, 6.0, 0.0)}
+_WIND = {
+    "station-keeping": {0: None, 1: (5.0, 120.0, 2.0), 2: (7.0, 265.0, 1.5)},
+    "wayfinding": {0: None, 1: (4.0, 315.0, 2.0), 2: (8.0, 244.0, 2.0)},
+}
+#: the worlds' seeds, by condition (runs 0/3, 1/4, 2/5)
+_SEEDS = {0: 10, 1: 15, 2: 12}
+
+
+def competition_environment(task: str, run: int):
+    """The :class:`usv_mujoco.runs.scenario.EnvironmentSpec` of VRX 2023 run ``run`` (0–5) of ``task``."""
+    from usv_mujoco.runs.scenario import EnvironmentSpec, WavesSpec, WindSpec
+
+    if task not in _WIND:
+        raise UsvError(f"task must be station-keeping or wayfinding, got {task!r}")
+    if isinstance(run, bool) or not isinstance(run, int) or not 0 <= run <= 5:
+        raise UsvError(f"run must be an integer in [0, 5], got {run!r}")
+    condition = run % 3
+    waves, wind = _WAVES[condition], _WIND[task][condition]
+    return EnvironmentSpec(
+        wind=None if wind is None else WindSpec(speed=wind[0], direction_deg=wind[1], gust_gain=wind[2], gust_tau=2.0),
+        waves=None if waves is None else WavesSpec(gain=waves[0], period=waves[1], direction_deg=waves[2]),
+        seed=_SEEDS[condition],
+    )

@@ -1,0 +1,195 @@
+"""A VRX task written down: a scenario file with a ``[task]`` table (station keeping, wayfinding).
+
+The file is a scenario (:mod:`usv_mujoco.runs.scenario`: spawn pose, time step,
+vessel...) plus::
+
+    [task]
+    kind = "station-keeping"        # or "wayfinding"
+    head_error = true               # VRX's default scoring (usv_mujoco/tasks/scoring.py)
+    initial = 10.0                  # life-cycle durations [s]
+    ready = 10.0
+    running = 300.0
+    origin = { latitude = -33.724223, longitude = 150.679736, altitude = 0.0 }
+    [[task.goals]]                  # the goal poses of some runs
+    runs = [0, 1, 2]
+    poses = [{ latitude = ..., longitude = ..., heading = 0.5 }]   # [deg], [deg], [rad] ENU
+
+Goals are WGS-84 latitude/longitude, as VRX gives them to competitors, and
+become world ENU around ``origin`` (:func:`usv_mujoco.sensors.geodesy.to_enu`). A
+run's scenario (:meth:`TaskSpec.run_scenario`) takes the environment of VRX
+2023's run N (:func:`usv_mujoco.tasks.scoring.competition_environment`), the
+whole life cycle as its duration, sensors on and every step logged.
+
+Shipped tasks: ``station-keeping`` and ``wayfinding`` (``usv_mujoco/tasks/task_files``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any, NamedTuple
+
+from usv_mujoco.errors import UsvError
+from usv_mujoco.runs.scenario import Scenario, VesselSpec, read_toml
+from usv_mujoco.sensors.geodesy import VRX_ORIGIN, Geodetic, to_enu
+from usv_mujoco.tasks.scoring import TaskClock, competition_environment
+
+__all__ = ["BUILTIN_TASKS", "TASK_DIR", "GoalPose", "TaskSpec", "load_task"]
+
+TASK_DIR = Path(__file__).resolve().parent / "task_files"
+BUILTIN_TASKS = ("station-keeping", "wayfinding")
+KINDS = ("station-keeping", "wayfinding")
+RUNS = range(6)
+
+
+class GoalPose(NamedTuple):
+    """A goal as VRX gives it: WGS-84 ``latitude``, ``longitude`` [deg] and ``heading`` [rad] (ENU, CCW from east)."""
+
+    latitude: float
+    longitude: float
+    heading: float
+
+    def enu(self, origin: Geodetic) -> tuple[float, float, float]:
+        """(x, y [m] world ENU around ``origin``, heading [rad])."""
+        x, y, _ = to_enu(self.latitude, self.longitude, origin.altitude, origin)
+        return float(x), float(y), self.heading
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """A task (module docstring): its ``kind``, the base ``scenario``, the life ``clock``, the scoring and goals.
+
+    Attributes:
+        goals: (runs, poses) pairs: the goal poses of each listed run.
+    """
+
+    name: str
+    kind: str
+    scenario: Scenario
+    clock: TaskClock = TaskClock()
+    head_error: bool = True
+    origin: Geodetic = VRX_ORIGIN
+    goals: tuple[tuple[tuple[int, ...], tuple[GoalPose, ...]], ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise UsvError(f"task.kind must be one of {', '.join(KINDS)}, got {self.kind!r}")
+        if not isinstance(self.head_error, bool):
+            raise UsvError(f"task.head_error must be true or false, got {self.head_error!r}")
+        seen: set[int] = set()
+        for runs, poses in self.goals:
+            for run in runs:
+                if isinstance(run, bool) or not isinstance(run, int) or run not in RUNS:
+                    raise UsvError(f"task.goals runs must be integers in [0, 5], got {run!r}")
+                if run in seen:
+                    raise UsvError(f"task.goals: run {run} has two goal sets")
+                seen.add(run)
+            if not poses:
+                raise UsvError(f"task.goals for runs {list(runs)}: no poses")
+            if self.kind == "station-keeping" and len(poses) != 1:
+                raise UsvError(f"task.goals for runs {list(runs)}: station keeping has one goal, got {len(poses)}")
+        if not seen:
+            raise UsvError("task.goals: no goals given (a [[task.goals]] table with runs and poses)")
+
+    def runs(self) -> tuple[int, ...]:
+        """The runs that have goals."""
+        return tuple(sorted(r for runs, _ in self.goals for r in runs))
+
+    def goal_poses(self, run: int) -> tuple[GoalPose, ...]:
+        """The goals of ``run`` as given (latitude/longitude/heading)."""
+        for runs, poses in self.goals:
+            if run in runs:
+                return poses
+        raise UsvError(f"task {self.name} has no goals for run {run!r}; it has runs {list(self.runs())}")
+
+    def goals_enu(self, run: int) -> tuple[tuple[float, float, float], ...]:
+        """The goals of ``run`` in world ENU: (x [m], y [m], heading [rad])."""
+        return tuple(g.enu(self.origin) for g in self.goal_poses(run))
+
+    def run_scenario(self, run: int, model: str | None = None) -> Scenario:
+        """The scenario of ``run`` (0–5): VRX 2023's environment, the life cycle as duration, sensors on,
+        every step logged; ``model`` replaces the vessel (a built-in name or a path)."""
+        self.goal_poses(run)  # a run without goals is refused before anything runs
+        sc = self.scenario_base(model)
+        return replace(sc, name=f"{self.name} run {run}", environment=competition_environment(self.kind, run))
+
+    def scenario_base(self, model: str | None = None) -> Scenario:
+        sc = self.scenario
+        vessel = sc.vessel if model is None else VesselSpec(model=model)
+        return replace(sc, vessel=vessel, duration=self.clock.end, sensors=True, log_every=1)
+
+
+def load_task(source: str | Path) -> TaskSpec:
+    """A task by built-in name (:data:`BUILTIN_TASKS`) or from a TOML file; errors name the file and field."""
+    path = TASK_DIR / f"{source}.toml" if str(source) in BUILTIN_TASKS else Path(source)
+    if str(source) not in BUILTIN_TASKS and not path.suffix:
+        raise UsvError(f"unknown task {source!r}; built-in: {', '.join(BUILTIN_TASKS)}, or a .toml task file")
+    data = read_toml(path, "task file")
+    try:
+        return task_from_dict(data)
+    except UsvError as exc:
+        raise UsvError(f"{path}: {exc}") from None
+
+
+_TASK_KEYS = ("kind", "head_error", "initial", "ready", "running", "origin", "goals")
+
+
+def task_from_dict(data: Mapping[str, Any]) -> TaskSpec:
+    """The task of a nested dict (the TOML layout)."""
+    data = dict(data)
+    table = data.pop("task", None)
+    if not isinstance(table, Mapping):
+        raise UsvError("a task file needs a [task] table (kind, goals, ...)")
+    unknown = sorted(set(table) - set(_TASK_KEYS))
+    if unknown:
+        raise UsvError(f"task: unknown key(s) {', '.join(unknown)}; valid: {', '.join(_TASK_KEYS)}")
+    if "duration" in data:
+        raise UsvError("duration: a task's duration is its life cycle (task.initial + ready + running)")
+    scenario = Scenario.from_dict({**data, "duration": 1.0})
+    clock_values = {k: table[k] for k in ("initial", "ready", "running") if k in table}
+    clock = TaskClock(**clock_values)
+    origin = _origin(table.get("origin"))
+    goals = tuple(_goal_set(g) for g in _list(table.get("goals", []), "task.goals"))
+    return TaskSpec(name=scenario.name or str(table.get("kind")), kind=table.get("kind", ""), scenario=scenario,
+                    clock=clock, head_error=table.get("head_error", True), origin=origin, goals=goals)  # fmt: skip
+
+
+def _list(value: Any, where: str) -> list:
+    if not isinstance(value, list):
+        raise UsvError(f"{where} must be a list, got {value!r}")
+    return value
+
+
+def _number(value: Any, where: str, low: float = -math.inf, high: float = math.inf) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise UsvError(f"{where} must be a finite number, got {value!r}")
+    if not low <= value <= high:
+        raise UsvError(f"{where} must be in [{low:g}, {high:g}], got {value!r}")
+    return float(value)
+
+
+def _origin(value: Any) -> Geodetic:
+    if value is None:
+        return VRX_ORIGIN
+    if not isinstance(value, Mapping) or not {"latitude", "longitude"} <= set(value) or set(value) - {
+        "latitude", "longitude", "altitude"}:  # fmt: skip
+        raise UsvError(f"task.origin must be {{ latitude = ..., longitude = ..., altitude = ... }}, got {value!r}")
+    return Geodetic(_number(value["latitude"], "task.origin.latitude", -90, 90),
+                    _number(value["longitude"], "task.origin.longitude", -180, 360),
+                    _number(value.get("altitude", 0.0), "task.origin.altitude"))  # fmt: skip
+
+
+def _goal_set(value: Any) -> tuple[tuple[int, ...], tuple[GoalPose, ...]]:
+    if not isinstance(value, Mapping) or set(value) != {"runs", "poses"}:
+        raise UsvError(f"each [[task.goals]] needs runs = [...] and poses = [...], got {value!r}")
+    runs = tuple(_list(value["runs"], "task.goals runs"))
+    poses = []
+    for p in _list(value["poses"], "task.goals poses"):
+        if not isinstance(p, Mapping) or set(p) != {"latitude", "longitude", "heading"}:
+            raise UsvError(f"a goal pose is {{ latitude = ..., longitude = ..., heading = ... }}, got {p!r}")
+        poses.append(GoalPose(_number(p["latitude"], "goal latitude", -90, 90),
+                              _number(p["longitude"], "goal longitude", -180, 360),
+                              _number(p["heading"], "goal heading [rad]", -2 * math.pi, 2 * math.pi)))  # fmt: skip
+    return runs, tuple(poses)
