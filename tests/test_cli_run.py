@@ -22,8 +22,8 @@ import numpy as np
 import pytest
 
 from usv_mujoco.cli.commands import main
+from usv_mujoco.io.status_line import Progress
 from usv_mujoco.runs.log import read_csv
-from usv_mujoco.runs.loop import Progress
 
 ERROR = "usv-mujoco: error: "
 WARNING = "usv-mujoco: warning: "

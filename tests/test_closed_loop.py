@@ -83,21 +83,23 @@ def test_the_closed_loop_is_cached_on_disk():
 
 
 def test_a_run_in_compiled_blocks_logs_what_the_per_step_run_logs():
-    """run_simulation steps a closed-loop run (setpoint steps, wind, gusts, waves) in compiled blocks of one
-    control period; with a per-step hook it steps one by one. The two logs are the same."""
-    from usv_mujoco.runs.loop import compiled_period, run_simulation
+    """run_for steps a closed-loop run (setpoint steps, wind, gusts, waves) in compiled blocks of one
+    control period; with a per-step observer it steps one by one. The two logs are the same."""
+    from usv_mujoco.runs.drivers import AutopilotDrive, Observed
+    from usv_mujoco.runs.loop import run_for
     from usv_mujoco.runs.setpoints import SetpointSchedule
 
     logs = []
-    for hook in (None, lambda sim: None):
+    for observed in (False, True):
         sim = Simulation("wamv", ENV)
         pilot = Autopilot.from_params(sim.params, sim.com)
         schedule = SetpointSchedule(pilot, [(0.0, 1.0), (8.0, 1.8)], [(0.0, 0.0), (5.0, math.radians(60))])
-        result = run_simulation(sim, 15.0, controller=schedule, progress=False, record_every=5, control_every=5,
-                                after_step=hook)  # fmt: skip
+        driver = AutopilotDrive(schedule, 5)
+        assert (driver.compiled is not None) == kernel.HAVE_LOOP  # the autopilot offers a compiled law
+        result = run_for(sim, 15.0, Observed(driver, [lambda sim: None]) if observed else driver, progress=False,
+                         log_every=5)  # fmt: skip
         assert result.stop_reason == "completed"
         logs.append(result.recorder)
-    assert compiled_period(schedule, None, None, None, 5, 5) == (5 if kernel.HAVE_LOOP else 0)
     a, b = logs
     assert a.n == b.n == 751
     for name in ("t", "x", "y", "yaw", "u", "r", "cmd_left", "cmd_right"):
@@ -137,23 +139,25 @@ def test_the_compiled_loop_logs_the_samples_the_python_loop_appends():
 
 
 def test_a_run_logs_the_same_setpoints_guidance_and_environment_compiled_or_step_by_step():
-    """run_simulation with the experiment's log columns (setpoints used, cross-track error, waypoint, wind,
+    """run_for with the experiment's log columns (setpoints used, cross-track error, waypoint, wind,
     waves): the compiled run (setpoint changes off the log rows, a duration that ends between rows) logs every
     column as the step-by-step run."""
+    from usv_mujoco.runs.drivers import AutopilotDrive, Observed
     from usv_mujoco.runs.log import LogExtras
-    from usv_mujoco.runs.loop import run_simulation
+    from usv_mujoco.runs.loop import run_for
     from usv_mujoco.runs.prepare import environment_columns
     from usv_mujoco.runs.setpoints import SetpointSchedule
 
     logs = []
-    for hook in (None, lambda sim: None):
+    for observed in (False, True):
         sim = Simulation("wamv", ENV)
         pilot = Autopilot.from_params(sim.params, sim.com, waypoints=[(15.0, 0.0), (15.0, 15.0)])
         schedule = SetpointSchedule(pilot, [(0.0, 1.0), (6.05, 1.6), (6.1, 1.4)], [])
         extras = LogExtras(pilot.LOGGED_GUIDED, lambda samples, p=pilot: p.logged(*samples.probes),
                            (pilot.state, pilot.guidance.state)).joined(environment_columns(sim))  # fmt: skip
-        result = run_simulation(sim, 30.013, controller=schedule, progress=False, record_every=10, control_every=5,
-                                log_extras=extras, after_step=hook)  # fmt: skip
+        driver = AutopilotDrive(schedule, 5)
+        result = run_for(sim, 30.013, Observed(driver, [lambda sim: None]) if observed else driver, progress=False,
+                         log_every=10, log_extras=extras)  # fmt: skip
         logs.append(result.recorder)
     a, b = logs
     assert a.n == b.n == 752 and a.column("t")[-1] == pytest.approx(30.012)  # the last step's row too

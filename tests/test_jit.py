@@ -31,7 +31,7 @@ def test_editing_a_law_changes_the_cache_folder(tmp_path: Path):
         sys.path.insert(0, str(dst))
         import usv_mujoco.physics.jit as j
         before = j._source_hash()
-        law = dst / "usv_mujoco" / "forces" / "damping.py"
+        law = dst / "usv_mujoco" / "physics" / "forces" / "damping.py"
         law.write_text(law.read_text().replace("-(linear + quadratic", "-(linear - quadratic"))
         print(before, j._source_hash())
         """

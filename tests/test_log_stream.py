@@ -11,8 +11,9 @@ import pytest
 
 from usv_mujoco.physics.simulation import Simulation
 from usv_mujoco.runs import loop as runner
-from usv_mujoco.runs.log import STATE_COLUMNS, StateLog, read_csv
-from usv_mujoco.runs.loop import LogWriter, run_simulation
+from usv_mujoco.runs.drivers import HeldCommands
+from usv_mujoco.runs.log import STATE_COLUMNS, LogWriter, StateLog, read_csv
+from usv_mujoco.runs.loop import run_for
 from usv_mujoco.runs.prepare import prepare
 from usv_mujoco.runs.scenario import Drive, Scenario
 
@@ -62,8 +63,8 @@ def test_a_stopped_run_commits_every_row_recorded(tmp_path: Path, monkeypatch):
             return self.polls > 25
 
     sim = Simulation("wamv")
-    result = run_simulation(sim, 10.0, {"left": 1.0, "right": 1.0}, stop=StopAfter(), progress=False,
-                            log_path=tmp_path / "log.csv")  # fmt: skip
+    result = run_for(sim, 10.0, HeldCommands({"left": 1.0, "right": 1.0}), stop=StopAfter(), progress=False,
+                     log_path=tmp_path / "log.csv")  # fmt: skip
     assert result.interrupted and result.exit_status == 130
     log = read_csv(tmp_path / "log.csv")
     n = result.recorder.n

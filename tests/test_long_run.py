@@ -18,8 +18,9 @@ import pytest
 from usv_mujoco.physics.forces.waves import WaveParams
 from usv_mujoco.physics.forces.wind import WindParams
 from usv_mujoco.physics.simulation import Environment, Simulation
+from usv_mujoco.runs.drivers import HeldCommands
 from usv_mujoco.runs.log import STATE_COLUMNS
-from usv_mujoco.runs.loop import run_simulation
+from usv_mujoco.runs.loop import run_for
 
 DURATION = 3600.0  # [s]
 WINDOW = 600.0  # [s]: compare the first and the last 10 minutes
@@ -65,7 +66,7 @@ def test_one_hour_adrift_stays_bounded_without_energy_growth() -> None:
         pytest.skip(f"one simulated hour would take about {estimate:.0f} s here; set USV_MUJOCO_LONG_RUN=1 to run it")
     sim.reset()
 
-    result = run_simulation(sim, DURATION, progress=False, record_every=25)  # a row every 0.1 s
+    result = run_for(sim, DURATION, HeldCommands(), progress=False, log_every=25)  # a row every 0.1 s
     assert result.stop_reason == "completed", result.error
     rec = result.recorder
     assert np.all(np.isfinite(rec.rows[:, : len(STATE_COLUMNS)]))

@@ -33,8 +33,9 @@ from usv_mujoco.errors import DivergenceError
 from usv_mujoco.physics.forces.waves import WaveParams
 from usv_mujoco.physics.forces.wind import WindParams
 from usv_mujoco.physics.simulation import Environment, InitialState, Simulation, wave_field_for
+from usv_mujoco.runs.drivers import HeldCommands
 from usv_mujoco.runs.log import STATE_COLUMNS, read_csv
-from usv_mujoco.runs.loop import run_simulation
+from usv_mujoco.runs.loop import run_for
 
 HULL_INERTIAL = 'mass="258" fullinertia="217.031744 566.083204 682.856474 0 11.4035777 0"'
 
@@ -63,12 +64,12 @@ def test_check_divergence_blames_a_large_dt() -> None:
         sim.check_divergence()
 
 
-def test_run_simulation_keeps_the_rows_before_a_divergence() -> None:
+def test_a_run_keeps_the_rows_before_a_divergence() -> None:
     sim = Simulation("wamv")
     for _ in range(5):
         sim.step()
     sim.data.qvel[5] = 1e6  # spinning absurdly fast
-    result = run_simulation(sim, 10.0, progress=False)
+    result = run_for(sim, 10.0, HeldCommands(), progress=False)
     assert result.stop_reason == "error" and result.exit_status == 2
     assert result.error.startswith("simulation diverged at t = ")
     rows = result.recorder.rows[:, : len(STATE_COLUMNS)]
@@ -129,7 +130,7 @@ def test_run_reports_a_divergence_and_keeps_the_partial_log(
 
 
 def test_a_step_that_mujoco_resets_raises(tiny_vessels: dict[str, Path]) -> None:
-    """run_simulation catches it (test above); a bare Simulation.step should too."""
+    """run_for catches it (test above); a bare Simulation.step should too."""
     sim = Simulation(tiny_vessels["tiny_inertia"])
     with pytest.raises(DivergenceError):
         for _ in range(3):

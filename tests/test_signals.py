@@ -172,7 +172,7 @@ def test_the_first_of_two_signals_pending_together_decides():
     import os
     import threading
 
-    from usv_mujoco.runs.loop import StopFlag
+    from usv_mujoco.cli.signals import StopFlag
 
     def send() -> None:
         time.sleep(0.05)

@@ -41,9 +41,9 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-TARGETS = sorted((ROOT / "usv_mujoco" / "forces").glob("*.py")) + [
-    ROOT / "usv_mujoco" / "frames.py",
-    ROOT / "usv_mujoco" / "fastpath.py",
+TARGETS = sorted((ROOT / "usv_mujoco" / "physics" / "forces").glob("*.py")) + [
+    ROOT / "usv_mujoco" / "physics" / "frames.py",
+    ROOT / "usv_mujoco" / "physics" / "kernel.py",
 ]
 #: functions mutated besides the @compiled ones: the builders of the laws' parameter records
 BUILDERS = re.compile(r"^(\w+_law|vessel_law)$")

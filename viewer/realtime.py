@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from usv_mujoco.errors import UsvError
+from usv_mujoco.runs.loop import drive
 from usv_mujoco.viewer.pilot import Pilot
 
 __all__ = ["History", "RealTimeLoop", "Snapshot"]
@@ -136,6 +137,42 @@ class History:
             "setpoint": self._sp[idx],
             "commands": self._cmd[idx],
         }
+
+
+class _PilotDrive:
+    """The viewer's driver (:class:`usv_mujoco.runs.loop.Driver`): every step the pilot's commands and angles
+    (open-loop sliders or the autopilot), then the history's sample."""
+
+    control_every = 1
+    compiled = None
+
+    def __init__(self, loop: RealTimeLoop) -> None:
+        self.loop = loop
+
+    def start(self, sim) -> None:
+        pass
+
+    def before_period(self, sim) -> None:
+        commands, angles = self.loop.pilot.step_inputs(sim)
+        if commands or angles:
+            sim.thrusters.set_commands(commands, angles)
+
+    def after_step(self, sim) -> None:
+        self.loop._record()
+
+
+class _Deadline:
+    """A stop request that comes once the wall clock passes ``deadline`` [s, perf_counter] (checked every 16
+    polls: the lock is released within max_hold, and the clock is not read every step)."""
+
+    def __init__(self, deadline: float) -> None:
+        self.deadline = deadline
+        self.polls = 0
+
+    @property
+    def requested(self) -> bool:
+        self.polls += 1
+        return self.polls % 16 == 1 and self.polls > 1 and time.perf_counter() > self.deadline
 
 
 class RealTimeLoop:
@@ -271,12 +308,12 @@ class RealTimeLoop:
         if n > n_max:  # cannot keep up: drop the backlog
             n = n_max
             self._anchor = (now, sim.time + n * dt)
-        for k in range(n):
-            commands, angles = self.pilot.step_inputs(sim)
-            sim.step(commands, angles)
-            self._record()
-            if k % 16 == 15 and time.perf_counter() - now > self.max_hold:
-                break  # release the lock; the rest is caught up next tick (within max_lag)
+        # the rest is caught up next tick (within max_lag) when the lock has been held for max_hold
+        end = drive(sim, _PilotDrive(self), n, stop=_Deadline(now + self.max_hold))
+        if end.keyboard:
+            raise KeyboardInterrupt
+        if end.error is not None:
+            raise UsvError(end.error)
         self._rtf_samples.append((now, sim.time))
 
     def _record(self) -> None:

@@ -36,10 +36,11 @@ from usv_mujoco.analysis.fossen3dof import Fossen3DOF, SampledWind
 from usv_mujoco.analysis.metrics import imo_turning, imo_zigzag
 from usv_mujoco.description.model import VesselModel
 from usv_mujoco.errors import UsvError
+from usv_mujoco.io.status_line import Progress
 from usv_mujoco.physics.frames import base_link_position, base_link_velocity, com_position, com_velocity, wrap_angle
 from usv_mujoco.physics.simulation import Environment, Simulation
 from usv_mujoco.runs.log import Recorder, StateLog, log_columns
-from usv_mujoco.runs.loop import Progress, StopFlag
+from usv_mujoco.runs.loop import StopRequest, drive
 
 MANEUVERS = ("speed-step", "turning-circle", "zigzag")
 DEFAULT_DURATION = {"speed-step": 60.0, "turning-circle": 90.0, "zigzag": 90.0}
@@ -134,6 +135,39 @@ class Pair:
     interrupted: bool
 
 
+class ManeuverDrive:
+    """The MuJoCo side's driver (:class:`usv_mujoco.runs.loop.Driver`): before every step the maneuver's rule (or
+    the autopilot) reads the planar state and the commands that changed are set; after it the commands and
+    the world wind of that step are recorded, the 3-DOF model's inputs (:attr:`commands`, :attr:`winds`, a
+    row per step)."""
+
+    control_every = 1
+    compiled = None
+
+    def __init__(self, rule: Callable[[tuple[float, ...]], dict[str, float]], n_steps: int) -> None:
+        self.rule = rule
+        self.held: dict[str, float] = {}
+        self.commands: np.ndarray = np.zeros((0, 0))
+        self.winds = np.zeros((n_steps + 1, 3))
+        self.k = 0
+
+    def start(self, sim) -> None:
+        self.commands = np.zeros((len(self.winds) - 1, len(sim.thrusters.names)))
+        self.held = self.rule(sim.planar_state())
+        sim.thrusters.set_commands(self.held, None)
+
+    def before_period(self, sim) -> None:
+        wanted = self.rule(sim.planar_state())
+        if wanted != self.held:  # the schedules change their commands a few times a run: set only the changes
+            self.held = wanted
+            sim.thrusters.set_commands(wanted, None)
+
+    def after_step(self, sim) -> None:
+        self.commands[self.k] = sim.thrusters.commands
+        self.winds[self.k] = sim.wind_world
+        self.k += 1
+
+
 def run_pair(
     vessel: VesselModel,
     maneuver: str,
@@ -142,7 +176,7 @@ def run_pair(
     form: str = "exact",
     overrides: dict[str, float] | None = None,
     dt: float | None = None,
-    stop: StopFlag | None = None,
+    stop: StopRequest | None = None,
     progress: bool = False,
     closed_loop: bool = False,
 ) -> Pair:
@@ -157,44 +191,30 @@ def run_pair(
     order = list(names)
     if closed_loop:
         mj_pilot, fossen_pilot = closed_loop_pilot(sim), closed_loop_pilot(sim)
-
-        def mj_commands(s: tuple[float, ...]) -> dict[str, float]:
-            return mj_pilot.commands(*s)  # s: (t, x, y, yaw, u, v, r), Simulation.planar_state()
+        rule: Callable[[tuple[float, ...]], dict[str, float]] = lambda s: mj_pilot.commands(*s)  # noqa: E731
     else:
         man = Maneuver(maneuver, vessel, overrides)
-
-        def mj_commands(s: tuple[float, ...]) -> dict[str, float]:
-            return man.commands(s[0], s[3])
+        rule = lambda s: man.commands(s[0], s[3])  # noqa: E731 - s: (t, x, y, yaw, u, v, r)
 
     n = int(round(duration / sim.dt))
     columns = log_columns(names)
     log = StateLog(sim, capacity=n + 1)
-    cmds = np.zeros((n, len(names)))
-    winds = np.zeros((n + 1, 3))
-    held = mj_commands(sim.planar_state())
-    sim.thrusters.set_commands(held, None)
+    inputs = ManeuverDrive(rule, n)
+    inputs.start(sim)
     log.append(sim)
     bar = Progress(n * sim.dt, enabled=progress)
-    interrupted = False
-    k = 0
-    for k in range(n):
-        if stop is not None and stop.requested:
-            interrupted = True
-            break
-        wanted = mj_commands(sim.planar_state())
-        if wanted != held:  # the schedules change their commands a few times a run: set only the changes
-            held = wanted
-            sim.thrusters.set_commands(wanted, None)
-        sim.step()
-        cmds[k] = sim.thrusters.commands
-        winds[k] = sim.wind_world
-        log.append(sim)
-        bar.update(sim.time)
-    else:
-        k = n
-    bar.close()
+    try:
+        end = drive(sim, inputs, n, log=log, stop=stop, progress=bar)
+    finally:
+        bar.close()
+    if end.keyboard:
+        raise KeyboardInterrupt
+    if end.error is not None:
+        raise UsvError(end.error)
+    interrupted = end.stopped
+    steps = end.steps
+    cmds, winds = inputs.commands, inputs.winds
     rec = log.to_recorder()
-    steps = k
     fossen = fossen_for(vessel, environment, form, winds[: max(steps, 1)], sim.dt)
     x0 = rec.rows[0]
     pose, vel = initial_pose(vessel, form, x0, rec.index)

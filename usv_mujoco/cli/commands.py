@@ -205,8 +205,8 @@ def cmd_run(args) -> int:
 
 def run_scenario(args, scenario, helper) -> int:
     """``run`` of a Scenario: prepare, run, write the outputs (``helper``: see cmd_run)."""
+    from usv_mujoco.cli.signals import StopFlag
     from usv_mujoco.plots.helper import import_in_background
-    from usv_mujoco.runs.loop import StopFlag
     from usv_mujoco.runs.prepare import prepare
 
     try:

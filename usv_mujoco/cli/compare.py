@@ -15,8 +15,8 @@ from usv_mujoco.analysis.compare import (
     step_size_sensitivity,
 )
 from usv_mujoco.analysis.fossen3dof import Fossen3DOF
+from usv_mujoco.cli.signals import StopFlag
 from usv_mujoco.errors import UsvError
-from usv_mujoco.runs.loop import StopFlag
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -58,8 +58,8 @@ def cmd_render(args) -> int:
 def write_video(run_dir: Path, out=None, progress: bool = True, **options) -> Path:
     """The video of a run folder, with progress on stderr for long ones (``render``, ``run --video``): how far
     into the run the frames are, and how fast against real time they are made."""
+    from usv_mujoco.io.status_line import Progress
     from usv_mujoco.plots.video import render_video
-    from usv_mujoco.runs.loop import Progress
 
     bars: list[Progress] = []
 

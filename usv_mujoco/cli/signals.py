@@ -22,6 +22,7 @@ import signal
 import threading
 
 __all__ = [
+    "StopFlag",
     "in_destructor",
     "interrupt_behind",
     "keyboard_interrupt",
@@ -102,3 +103,84 @@ def redeliver_unraisable(unraisable) -> None:
 
 
 _SIGNALS = (int(signal.SIGINT), int(signal.SIGTERM))
+
+
+class StopFlag:
+    """Set by SIGINT/SIGTERM while installed; long loops poll it.
+
+    The first signal only sets the flag, so the run ends after the current
+    step and its outputs are still written. Later signals never interrupt
+    anything half-way (an exception raised at an arbitrary point could leave
+    a file or a library's state half-made): they set :attr:`repeated`, which
+    optional work (the plots) polls to skip what is left. The first signal
+    decides the exit status.
+
+    Attributes:
+        requested: a stop was requested.
+        repeated: another signal came after the first (skip optional work).
+        signal_name: ``"SIGINT"`` or ``"SIGTERM"`` (empty before a signal).
+        signum: the first signal's number (0 before a signal); exit status 128 + signum.
+    """
+
+    def __init__(self) -> None:
+        self.requested = False
+        self.repeated = False
+        self.signal_name = ""
+        self.signum = 0
+        self._saved: dict[int, object] = {}
+        self._wakeup: tuple[int, int] | None = None  # pipe the C-level handler writes arriving signals to
+        self._saved_wakeup = -1
+
+    def _first_arrived(self, signum: int) -> int:
+        """The signal that arrived first: Python runs pending handlers in signal-number order, so two
+        signals during one long C call would otherwise look like SIGINT came first. The wakeup pipe
+        holds them in the order the operating system delivered them."""
+        if self._wakeup is None:
+            return signum
+        try:
+            arrived = os.read(self._wakeup[0], 64)
+        except OSError:  # nothing pending (BlockingIOError) or the pipe is gone
+            return signum
+        return arrived[0] if arrived else signum
+
+    def _handler(self, signum, frame) -> None:  # noqa: ARG002
+        if self.requested:
+            self.repeated = True
+            return
+        first = self._first_arrived(int(signum))
+        self.requested = True
+        self.signum = first
+        self.signal_name = signal.Signals(first).name
+
+    @property
+    def exit_status(self) -> int:
+        """128 + the signal number (130 for SIGINT, 143 for SIGTERM); 0 without a signal."""
+        return 128 + self.signum if self.signum else 0
+
+    def __enter__(self) -> StopFlag:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            try:
+                self._saved[sig] = signal.signal(sig, self._handler)
+            except ValueError:  # not in the main thread
+                pass
+        if self._saved:
+            r, w = os.pipe()
+            os.set_blocking(r, False)
+            os.set_blocking(w, False)
+            try:
+                self._saved_wakeup = signal.set_wakeup_fd(w, warn_on_full_buffer=False)
+                self._wakeup = (r, w)
+            except ValueError:  # pragma: no cover - main thread checked above
+                os.close(r)
+                os.close(w)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for sig, handler in self._saved.items():
+            signal.signal(sig, handler)  # type: ignore[arg-type]
+        self._saved.clear()
+        if self._wakeup is not None:
+            signal.set_wakeup_fd(self._saved_wakeup)
+            for fd in self._wakeup:
+                os.close(fd)
+            self._wakeup = None

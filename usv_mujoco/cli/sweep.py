@@ -49,7 +49,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def cmd_sweep(args) -> int:
     from usv_mujoco.cli.options import check_out_dir, info, warn
-    from usv_mujoco.runs.loop import StopFlag
+    from usv_mujoco.cli.signals import StopFlag
     from usv_mujoco.sweep.report import best_rows, export_table, plot_sweep, summary_lines
     from usv_mujoco.sweep.runner import SPEED_METRICS, run_sweep
     from usv_mujoco.sweep.spec import SweepSpec

@@ -65,9 +65,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def cmd_task(args) -> int:
     from usv_mujoco.cli.options import check_out_dir, output_folder
+    from usv_mujoco.cli.signals import StopFlag
     from usv_mujoco.errors import UsvError
     from usv_mujoco.plots.task import plot_task
-    from usv_mujoco.runs.loop import StopFlag
     from usv_mujoco.runs.outputs import write_plots, write_run_outputs
     from usv_mujoco.runs.summary import clean_json, write_json
     from usv_mujoco.tasks.runner import run_task

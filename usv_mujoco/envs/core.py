@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from usv_mujoco.errors import UsvError
+from usv_mujoco.runs.loop import drive
 
 __all__ = ["ARENA_RADIUS", "CAPSIZE_UP", "EnvConfig", "EpisodeBatch", "TASKS"]
 
@@ -100,6 +101,30 @@ class EnvConfig:
             raise UsvError(f"start_noise must be (radius >= 0 [m], heading >= 0 [rad]), got {self.start_noise!r}")
 
 
+class FleetSteps:
+    """A fleet as the step loop steps it (:class:`usv_mujoco.runs.loop.Steppable`): one physics step of every
+    vessel per :meth:`step` (a diverged vessel raises there)."""
+
+    compiled_loop = False
+
+    def __init__(self, fleet) -> None:
+        self.fleet = fleet
+
+    @property
+    def time(self) -> float:
+        return self.fleet.time
+
+    @property
+    def dt(self) -> float:
+        return self.fleet.dt
+
+    def step(self) -> None:
+        self.fleet.advance(1)
+
+    def check_divergence(self) -> None:
+        """Nothing: :meth:`step` has checked every vessel."""
+
+
 class TaskDefinition:
     """The task's fixed data: scenario (vessel, environment, start), goals, clock or setpoints, length."""
 
@@ -159,6 +184,8 @@ class EpisodeBatch:
         )
         self.fleet = Fleet(n, vessel, sc.environment.environment(), spacing=0.0)
         self.fleet.own_clocks = True
+        self._stepper = FleetSteps(self.fleet)
+        self._active = np.ones(n, dtype=bool)
         self.n, self.dt = n, self.fleet.dt
         self.control_every = max(1, int(round(config.control_period / self.dt)))
         self.control_period = self.control_every * self.dt
@@ -229,29 +256,14 @@ class EpisodeBatch:
         """
         active = np.ones(self.n, dtype=bool) if active is None else active
         self.commands = np.where(active[:, None], self.commands_of(actions), 0.0)
-        self.fleet.set_all_commands(self.commands)
         before, sums_before = self.score.copy(), self.sums.copy()
+        self._active = active
+        end = drive(self._stepper, self, self.control_every)  # before_period, then after_step per physics step
+        if end.keyboard:
+            raise KeyboardInterrupt
+        if end.error is not None:
+            raise UsvError(end.error)
         kind = self.task.kind
-        for _ in range(self.control_every):
-            self.fleet.advance(1)
-            self.steps += 1
-            self.state = self.fleet.planar_states()
-            if self.sensors is not None:
-                for i in np.nonzero(active)[0]:
-                    self.sensors[i].poll()
-            x, y, yaw = self.state[:, 0], self.state[:, 1], self.state[:, 2]
-            if kind == "speed-tracking":
-                self.score += np.where(active, np.abs(self.state[:, 3] - self.setpoint()) * self.dt, 0.0)
-                continue
-            running = self.running_at[np.minimum(self.steps, len(self.running_at) - 1)] & active
-            if not running.any():
-                continue
-            errors = self.pose_errors(x, y, yaw)
-            self.samples += running
-            if kind == "station-keeping":
-                self.sums += np.where(running, errors[:, 0], 0.0)
-            else:
-                self.minima = np.where(running[:, None], np.minimum(self.minima, errors), self.minima)
         if kind == "station-keeping":  # the score so far, from the running sums (once per control step)
             self.score = np.where(self.samples > 0, self.sums / np.maximum(self.samples, 1), 0.0)
         elif kind == "wayfinding":
@@ -267,6 +279,39 @@ class EpisodeBatch:
         terminated = (finished | (up < CAPSIZE_UP) | far) & active
         truncated = (self.steps >= self.max_steps) & ~terminated & active
         return reward, terminated, truncated
+
+    # ----------------------------------------------- the step loop's driver (usv_mujoco.runs.loop.Driver)
+    compiled = None
+
+    def start(self, sim) -> None:
+        pass
+
+    def before_period(self, sim) -> None:
+        """A control step's commands into the fleet (inactive vessels: 0)."""
+        self.fleet.set_all_commands(self.commands)
+
+    def after_step(self, sim) -> None:
+        """After each physics step: the states, the sensors of the active vessels, the task's running sums."""
+        active = self._active
+        self.steps += 1
+        self.state = self.fleet.planar_states()
+        if self.sensors is not None:
+            for i in np.nonzero(active)[0]:
+                self.sensors[i].poll()
+        x, y, yaw = self.state[:, 0], self.state[:, 1], self.state[:, 2]
+        kind = self.task.kind
+        if kind == "speed-tracking":
+            self.score += np.where(active, np.abs(self.state[:, 3] - self.setpoint()) * self.dt, 0.0)
+            return
+        running = self.running_at[np.minimum(self.steps, len(self.running_at) - 1)] & active
+        if not running.any():
+            return
+        errors = self.pose_errors(x, y, yaw)
+        self.samples += running
+        if kind == "station-keeping":
+            self.sums += np.where(running, errors[:, 0], 0.0)
+        else:
+            self.minima = np.where(running[:, None], np.minimum(self.minima, errors), self.minima)
 
     def pose_errors(self, x, y, yaw) -> np.ndarray:
         """(N, goals) VRX pose error of every vessel to every goal."""

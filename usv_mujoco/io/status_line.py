@@ -12,7 +12,7 @@ import sys
 import time
 from typing import TextIO
 
-__all__ = ["StatusLine"]
+__all__ = ["Progress", "StatusLine"]
 
 #: a terminal's line is redrawn at most this often [s]
 REDRAW_EVERY = 0.25
@@ -77,3 +77,32 @@ class StatusLine:
                 self.stream.flush()
             except (OSError, ValueError):
                 pass
+
+
+class Progress(StatusLine):
+    """Progress of a simulated span of ``total`` s, on stderr for runs longer than ``after`` s of wall time.
+
+    On a terminal: a one-line bar redrawn in place four times a second. Otherwise (a pipe, a log file,
+    CI): a plain line ``usv-mujoco: progress: ...`` when ``after`` has passed and then every ``every``
+    s (:class:`StatusLine`).
+    """
+
+    def __init__(self, total: float, enabled: bool = True, **line) -> None:
+        """``total``: the simulated span [s]; ``line``: :class:`StatusLine`'s ``after``, ``stream``,
+        ``interactive`` and ``every``."""
+        super().__init__(enabled and total > 0, **line)
+        self.total = total
+
+    def update(self, t: float) -> None:
+        """The simulation has reached ``t`` [s]."""
+        if not self.due():
+            return
+        frac = min(t / self.total, 1.0)
+        rtf = t / max(self.elapsed(), 1e-9)
+        if self.interactive:
+            bar = "#" * int(30 * frac)
+            self.show(f"[{bar:<30}] {100 * frac:5.1f}%  t = {t:8.2f} / {self.total:.2f} s  {rtf:7.1f}x real time")
+        else:
+            self.show(
+                f"usv-mujoco: progress: t = {t:.2f} / {self.total:.2f} s ({100 * frac:.1f} %), {rtf:.1f}x real time"
+            )

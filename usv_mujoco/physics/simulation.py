@@ -218,6 +218,10 @@ class Simulation:
         self.reset()
 
     # ----------------------------------------------------------------- setup
+    #: whether the kernel's own compiled loop steps this simulation (:meth:`advance`; numba and MuJoCo's C
+    #: library found), which the step loop's compiled drivers need (:mod:`usv_mujoco.runs.loop`)
+    compiled_loop = kernel.HAVE_LOOP
+
     @property
     def dt(self) -> float:
         return float(self.model.opt.timestep)
@@ -360,9 +364,10 @@ class Simulation:
             self.thrusters.set_commands(commands, angles)
         if self._forces() >= 0:  # the state reached by the previous step diverged
             self.check_divergence()
+        t_before = self.data.time
         mujoco.mj_step(self.model, self.data)
         self.steps += 1
-        if self._bad_value_warnings[2].number:  # MuJoCo reset the state (a huge acceleration)
+        if self.data.time <= t_before:  # MuJoCo met a non-finite or huge value and reset the state (its time too)
             self.check_divergence()
 
     def advance(self, n_steps: int, control: CompiledController | None = None, control_every: int = 1,
@@ -411,7 +416,7 @@ class Simulation:
         done = 0
         while done < n_steps:
             self._ks.refill((self.gust_rng,), self.wind.gust_gain)
-            self._ks.clock[0] = self.data.time
+            t_before = self._ks.clock[0] = self.data.time
             k, code = kernel.advance(
                 kernel.MJ_STEP_ADDRESS, n_steps - done, self.model._address, self.data._address, self._dt,
                 self._laws, self._qpos, self._qvel, self._xfrc, self._qadr, self._vadr, self._bodies,
@@ -419,7 +424,7 @@ class Simulation:
             )  # fmt: skip
             done += k
             self.steps += k
-            if code >= 0 or self._bad_value_warnings[2].number:
+            if code >= 0 or self.data.time <= t_before:  # diverged, or MuJoCo reset the state (see step)
                 self.check_divergence()
 
     def _advance_controlled(self, n_steps: int, control: CompiledController, control_every: int,
@@ -448,7 +453,7 @@ class Simulation:
         while done < n_steps:
             if self._ks.nidx[0] >= kernel.NORMAL_BATCH:
                 self._ks.refill((self.gust_rng,), self.wind.gust_gain)
-            self._ks.clock[0] = self.data.time
+            t_before = self._ks.clock[0] = self.data.time
             k, code, w = kernel.advance_controlled(
                 kernel.MJ_STEP_ADDRESS, n_steps - done, control_every, done % control_every, self.model._address,
                 self.data._address, self._dt, self._laws, self._qpos, self._qvel, self._xfrc, self._qadr,
@@ -462,7 +467,7 @@ class Simulation:
                 log.extend(w)
             if code == -3:
                 control.controls_ran(failed=True)  # raises: the law failed
-            if code >= 0 or self._bad_value_warnings[2].number:
+            if code >= 0 or self.data.time <= t_before:  # diverged, or MuJoCo reset the state (see step)
                 self.check_divergence()
         if n_steps > 0:
             control.controls_ran(failed=False)

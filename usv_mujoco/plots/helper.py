@@ -12,7 +12,7 @@ and not turned off (``USV_MUJOCO_PLOT_HELPER=0``, e.g. on a machine whose
 cores are all taken). The main process stays in charge:
 
 - **signals**: the helper ignores SIGINT/SIGTERM; the main process's
-  :class:`~usv_mujoco.runs.loop.StopFlag` decides, and a second signal (its
+  :class:`~usv_mujoco.cli.signals.StopFlag` decides, and a second signal (its
   ``repeated``) tells the helper to skip the figures it has not started;
 - **failures**: if the helper dies, fails in any way or is stuck on one job
   for :data:`STUCK` seconds, the main process draws the figures it did not

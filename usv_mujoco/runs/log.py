@@ -8,12 +8,14 @@ columns (e.g. ``speed_setpoint``). SI units; pose of base_link in world ENU
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
+from usv_mujoco.errors import UsvError
 from usv_mujoco.io.output import AtomicFile, atomic_write
 from usv_mujoco.physics.frames import body_velocity_rows, euler_rows
 from usv_mujoco.physics.kernel import NO_PROBE, SAMPLE_STATE, sample_width, write_sample
@@ -278,3 +280,70 @@ class StateLog:
         """The log table (columns of :func:`log_columns`), every row converted."""
         self.convert()
         return self.table
+
+
+class LogWriteError(UsvError):
+    """The streamed log could not be written (the message names the file)."""
+
+
+class LogWriter:
+    """Streams a :class:`StateLog` to a CSV while the run goes (:class:`usv_mujoco.runs.log.CsvStream`).
+
+    Rows are converted and appended in chunks; a chunk stops before the first
+    row whose state is not finite (recorded as a divergence begins), which
+    waits for the end, when :func:`drop_non_finite_tail` has decided which
+    rows the log keeps. Each chunk is formatted in memory and written with
+    one call, so the file only grows by whole lines.
+    """
+
+    def __init__(self, log: StateLog, path: os.PathLike | str, number_format: str = LOG_FORMAT) -> None:
+        self.log = log
+        self.written = 0
+        try:
+            self.stream = CsvStream(path, log.columns, number_format)
+        except OSError as exc:
+            raise UsvError(write_error(path, exc)) from None
+
+    def _append(self, upto: int) -> None:
+        rows = self.log.table.data[self.written : upto]
+        try:
+            self.stream.write(rows)
+        except OSError as exc:
+            raise LogWriteError(write_error(self.stream.path, exc)) from None
+        self.written = upto
+
+    def flush(self) -> None:
+        """Convert the pending rows and append the finite ones (up to the first that is not)."""
+        self.log.convert()
+        pending = self.log.table.data[self.written : self.log.converted, : len(STATE_COLUMNS)]
+        bad = ~np.all(np.isfinite(pending), axis=1)
+        upto = self.written + int(np.argmax(bad)) if bad.any() else self.log.converted
+        if upto > self.written:
+            self._append(upto)
+
+    def finish(self, n_rows: int) -> None:
+        """Append the rows up to ``n_rows`` and rename the file to its name."""
+        try:
+            if n_rows > self.written:
+                self._append(n_rows)
+            self.stream.commit()
+        except LogWriteError as exc:
+            self.stream.discard()
+            raise UsvError(str(exc)) from None
+        except OSError as exc:
+            raise UsvError(write_error(self.stream.path, exc)) from None
+
+    def discard(self) -> None:
+        self.stream.discard()
+
+
+def write_error(path, exc: OSError) -> str:
+    """One line for an I/O error on ``path``."""
+    return f"cannot write {path}: {exc.strerror or exc}"
+
+
+def drop_non_finite_tail(rec: Recorder) -> None:
+    """Forget trailing rows whose state is not finite (recorded just before a divergence was detected)."""
+    n_state = len(STATE_COLUMNS)
+    while rec.n > 1 and not np.all(np.isfinite(rec.data[rec.n - 1, :n_state])):
+        rec.n -= 1

@@ -25,8 +25,9 @@ import numpy as np
 
 from usv_mujoco.errors import UsvError, UsvWarning
 from usv_mujoco.physics.simulation import Simulation
+from usv_mujoco.runs.drivers import AutopilotDrive, CommandSchedule, HeldCommands, Observed
 from usv_mujoco.runs.log import LOG_FORMAT, LogExtras, Recorder, Samples
-from usv_mujoco.runs.loop import RunResult, StopFlag, run_simulation
+from usv_mujoco.runs.loop import Driver, RunResult, StopRequest, run_for
 from usv_mujoco.runs.scenario import AutopilotSpec, Scenario
 from usv_mujoco.sim_time import TIME_SLACK
 
@@ -121,50 +122,45 @@ def resolve_model(model: str) -> str:
 
 @dataclass
 class Prepared:
-    """A scenario made ready to run: the simulation built and every input checked."""
+    """A scenario made ready to run: the simulation built, every input checked, the driver chosen.
+
+    Attributes:
+        scenario: the resolved scenario; simulation: built at its initial state.
+        driver: what drives the run (:mod:`usv_mujoco.runs.drivers`); closed_loop: a controller drives it
+            (the summary then reports the control period).
+        log_extras: the log's columns after the thrusters'; report: ``f(log) -> dict`` added to the summary.
+        log_every: physics steps between log rows.
+    """
 
     scenario: Scenario
     simulation: Simulation
-    commands: dict[str, float]
-    angles: dict[str, float]
-    controller: Any
+    driver: Driver
+    closed_loop: bool
     log_extras: LogExtras
     report: Any
-    record_every: int
-    control_every: int
-    schedule: Any = None
+    log_every: int
 
-    def run(self, stop: StopFlag | None = None, progress: bool = False, log_path: str | Path | None = None,
+    def run(self, stop: StopRequest | None = None, progress: bool = False, log_path: str | Path | None = None,
             sensors=None, after_step=None, log_format: str = LOG_FORMAT) -> Result:  # fmt: skip
         """Step the simulation for the scenario's duration (a stop request ends it early, keeping the log).
 
         Args:
-            stop: a StopFlag (installed by the caller) that ends the run after the current step.
+            stop: a stop request (a :class:`usv_mujoco.cli.signals.StopFlag` installed by the caller) that ends
+                the run after the current step.
             progress: progress on stderr for long runs.
             log_path: also write the log to this CSV while running (chunk by chunk, renamed into place at
                 the end): a run cut short at any moment leaves a parseable log.
             sensors: the SensorSuite to poll (default: :meth:`sensor_suite`, when the scenario has sensors).
-            after_step: ``f(sim)`` after every physics step (see :func:`usv_mujoco.runs.loop.run_simulation`).
+            after_step: ``f(sim)`` after every physics step (after the sensors), e.g. a task's scoring.
             log_format: printf format of the log's numbers.
         """
         sim, sc = self.simulation, self.scenario
-        outcome = run_simulation(
-            sim,
-            sc.duration,
-            self.commands,
-            self.angles,
-            controller=self.controller,
-            schedule=self.schedule,
-            log_extras=self.log_extras,
-            stop=stop,
-            progress=progress,
-            record_every=self.record_every,
-            control_every=self.control_every,
-            log_path=log_path,
-            sensors=sensors if sensors is not None else self.sensor_suite(),
-            after_step=after_step,
-            log_format=log_format,
-        )
+        sensors = sensors if sensors is not None else self.sensor_suite()
+        driver = self.driver
+        if sensors is not None or after_step is not None:
+            driver = Observed(driver, () if after_step is None else (after_step,), sensors)
+        outcome = run_for(sim, sc.duration, driver, log_every=self.log_every, log_extras=self.log_extras, stop=stop,
+                          progress=progress, log_path=log_path, log_format=log_format)  # fmt: skip
         return Result(sc, outcome.recorder, self.summary(outcome), sim, outcome, self.report)
 
     def sensor_suite(self):
@@ -193,10 +189,10 @@ class Prepared:
                 "scenario": sc.name or None,
                 "model": sc.vessel.model,
                 "dt": sim.dt,
-                "log_every": self.record_every,
+                "log_every": self.log_every,
                 "duration": t_end,
                 "requested_duration": sc.duration,
-                "control_period": sc.control_period if self.controller is not None else None,
+                "control_period": sc.control_period if self.closed_loop else None,
                 "steps": sim.steps,
                 "wall_time": outcome.wall_time,
                 "realtime_factor": t_end / max(outcome.wall_time, 1e-9),
@@ -253,13 +249,12 @@ def prepare(scenario: Scenario, vessel=None) -> Prepared:
     check_gusts(sim)
     n_steps = int(math.floor(sc.duration / sim.dt + 0.5))
 
-    controller, log_extras, report = None, LogExtras(), None
-    schedule = command_schedule(sim, sc) if sc.drive.command_schedule else None
+    schedule, log_extras, report = None, LogExtras(), None
     control_period = sc.control_period
     if sc.drive.closed_loop:
         if commands:
             warn("drive commands are ignored in closed loop (the autopilot sets the commands)")
-        controller, log_extras, report = closed_loop(sim, sc, design)
+        schedule, log_extras, report = closed_loop(sim, sc, design)
         if control_period is None:
             control_period = max(DEFAULT_CONTROL_PERIOD, sim.dt)
         elif control_period < sim.dt * 0.999:
@@ -273,23 +268,28 @@ def prepare(scenario: Scenario, vessel=None) -> Prepared:
         )
     control_every = max(1, int(round(control_period / sim.dt))) if control_period else 1
     if sc.log_every is not None:
-        record_every = sc.log_every
+        log_every = sc.log_every
     else:  # a row per control period (open loop: per default control period), what a person plots
         log_period = control_period or max(DEFAULT_CONTROL_PERIOD, sim.dt)
-        record_every = thinning(n_steps, sim.dt, max(1, int(round(log_period / sim.dt))))
+        log_every = thinning(n_steps, sim.dt, max(1, int(round(log_period / sim.dt))))
     resolved = replace(
         sc,
         vessel=replace(sc.vessel, model=resolve_model(sc.vessel.model),
                        packages=tuple((n, str(Path(d).resolve())) for n, d in sc.vessel.packages)),
         dt=sim.dt,
         control_period=control_period,
-        log_every=record_every,
+        log_every=log_every,
     )  # fmt: skip
-    return Prepared(resolved, sim, commands, angles, controller, log_extras, report, record_every, control_every,
-                    schedule)  # fmt: skip
+    if schedule is not None:
+        driver: Driver = AutopilotDrive(schedule, control_every, commands, angles)
+    elif sc.drive.command_schedule:
+        driver = CommandSchedule(command_schedule(sim, sc), commands, angles)
+    else:
+        driver = HeldCommands(commands, angles)
+    return Prepared(resolved, sim, driver, schedule is not None, log_extras, report, log_every)
 
 
-def run(scenario: Scenario, stop: StopFlag | None = None, progress: bool = False) -> Result:
+def run(scenario: Scenario, stop: StopRequest | None = None, progress: bool = False) -> Result:
     """Run ``scenario`` to the end (or until ``stop`` is set) and return the :class:`Result`."""
     return prepare(scenario).run(stop=stop, progress=progress)
 

@@ -36,11 +36,12 @@ from pathlib import Path
 from typing import Any
 
 from usv_mujoco.errors import UsvError
+from usv_mujoco.runs.loop import Driver
 from usv_mujoco.sensors.geodesy import Geodetic
 from usv_mujoco.tasks.scoring import ScoreKeeper, TaskClock, pose_error, pose_error_2019
 from usv_mujoco.tasks.task import GoalPose, TaskSpec, load_task
 
-__all__ = ["TaskInfo", "TaskMonitor", "TaskOutcome", "builtin_controller", "load_controller", "run_task"]
+__all__ = ["SensorDrive", "TaskInfo", "TaskMonitor", "TaskOutcome", "builtin_controller", "load_controller", "run_task"]
 
 #: the controller's period [s] (50 Hz, like the autopilot)
 CONTROL_PERIOD = 0.02
@@ -109,15 +110,33 @@ class TaskMonitor:
         self.probe[:] = (float(STATES.index(self.state)), *self.errors, self.keeper.score)
 
 
-class SensorController:
-    """The runner's Controller for a ``f(t, readings, task)`` controller: it passes the sensors' latest samples,
-    never the true state, and checks what comes back."""
+class SensorDrive:
+    """The driver of a task run (:class:`usv_mujoco.runs.loop.Driver`): every control period a
+    ``f(t, readings, task)`` controller gets the sensors' latest samples, never the true state; what it returns
+    is checked and set."""
 
-    def __init__(self, function: Callable, suite, info: TaskInfo, label: str) -> None:
+    compiled = None
+
+    def __init__(self, function: Callable, suite, info: TaskInfo, label: str, control_every: int,
+                 scenario_drive: Driver) -> None:  # fmt: skip
         self.function, self.suite, self.info, self.label = function, suite, info, label
+        self.control_every = control_every
+        self.scenario_drive = scenario_drive  # the task scenario's own (open-loop commands and angles at the start)
         self.last: dict[str, float] = {}
 
-    def commands(self, t: float, *_true_state: float) -> dict[str, float]:
+    def start(self, sim) -> None:
+        self.scenario_drive.start(sim)
+
+    def before_period(self, sim) -> None:
+        commands = self.commands(sim.time)
+        if commands:
+            sim.thrusters.set_commands(commands, None)
+
+    def after_step(self, sim) -> None:
+        pass
+
+    def commands(self, t: float) -> dict[str, float]:
+        """The controller's commands at ``t`` [s] (the last ones when it returns None), checked."""
         try:
             out = self.function(t, dict(self.suite.latest), self.info)
         except UsvError:
@@ -313,10 +332,10 @@ def run_task(task: str | Path | TaskSpec, run: int = 0, controller: Callable | s
     else:
         function, label = controller, getattr(controller, "__name__", type(controller).__name__)
     monitor = TaskMonitor(info)
-    prepared = replace(prepared, controller=SensorController(function, suite, info, label),
-                       log_extras=monitor.log_extras,
-                       control_every=max(1, int(round(CONTROL_PERIOD / sim.dt))), report=None)  # fmt: skip
-    prepared.scenario = replace(prepared.scenario, control_period=prepared.control_every * sim.dt)
+    control_every = max(1, int(round(CONTROL_PERIOD / sim.dt)))
+    prepared = replace(prepared, driver=SensorDrive(function, suite, info, label, control_every, prepared.driver),
+                       closed_loop=True, log_extras=monitor.log_extras, report=None,
+                       scenario=replace(prepared.scenario, control_period=control_every * sim.dt))  # fmt: skip
     result = prepared.run(stop=stop, progress=progress, log_path=log_path, sensors=suite,
                           after_step=monitor.after_step, log_format=TASK_LOG_FORMAT)  # fmt: skip
     score_2019 = _score_2019(result, info)

@@ -1,0 +1,127 @@
+"""The drivers of a run (:class:`usv_mujoco.runs.loop.Driver`): held commands, a command schedule, the autopilot.
+
+- :class:`HeldCommands`: open loop, the commands and engine angles set once (compiled: the kernel's plain
+  loop);
+- :class:`CommandSchedule`: open loop, commands that change at given times (step by step);
+- :class:`AutopilotDrive`: closed loop, the :class:`~usv_mujoco.runs.setpoints.SetpointSchedule` of an
+  autopilot every control period (compiled when the autopilot offers a compiled control law: its
+  ``compiled_control``);
+- :class:`Observed`: any driver with per-step observers added after it (sensors, a task's scoring), which
+  need every step in Python: no compiled form.
+
+Each starts by setting the scenario's open-loop commands and engine angles [rad] (by thruster name), the
+ones the first log row shows.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+from usv_mujoco.runs.loop import CompiledDrive, Driver, periods_before
+
+__all__ = ["AutopilotDrive", "CommandSchedule", "HeldCommands", "Observed"]
+
+
+class HeldCommands:
+    """Open loop: ``commands`` and ``angles`` [rad] by thruster name, set at the start and held."""
+
+    control_every = 1
+    period = 1
+
+    def __init__(self, commands: Mapping[str, float] | None = None, angles: Mapping[str, float] | None = None):
+        self.commands = dict(commands or {})
+        self.angles = dict(angles or {})
+
+    @property
+    def compiled(self) -> CompiledDrive:
+        return self
+
+    def start(self, sim) -> None:
+        sim.thrusters.set_commands(self.commands, self.angles)
+
+    def before_period(self, sim) -> None:
+        pass
+
+    def after_step(self, sim) -> None:
+        pass
+
+    def block(self, sim, n: int, log, log_every: int, log_phase: int) -> int:
+        sim.advance(n, log=log, log_every=log_every, log_phase=log_phase)
+        return n
+
+
+class CommandSchedule(HeldCommands):
+    """Open loop: from the held ``commands``/``angles`` on, ``at(t) -> commands or None`` before every step
+    (each returned command set from then on; None: unchanged)."""
+
+    def __init__(self, at: Callable[[float], Mapping[str, float] | None], commands=None, angles=None) -> None:
+        super().__init__(commands, angles)
+        self.at = at
+
+    @property
+    def compiled(self) -> None:
+        return None
+
+    def before_period(self, sim) -> None:
+        due = self.at(sim.time)
+        if due:
+            sim.thrusters.set_commands(due, None)
+
+
+class AutopilotDrive(HeldCommands):
+    """Closed loop: every ``control_every`` steps the setpoint ``schedule``
+    (:class:`~usv_mujoco.runs.setpoints.SetpointSchedule`) gives its autopilot the setpoints due and the
+    autopilot the commands, from the planar state. Compiled (the autopilot's law inside the kernel's loop) in
+    blocks that end where the setpoints change."""
+
+    def __init__(self, schedule, control_every: int, commands=None, angles=None) -> None:
+        super().__init__(commands, angles)
+        self.schedule = schedule
+        self.control_every = self.period = control_every
+
+    @property
+    def compiled(self) -> CompiledDrive | None:
+        return self if callable(getattr(self.schedule.autopilot, "compiled_control", None)) else None
+
+    def before_period(self, sim) -> None:
+        sim.thrusters.set_commands(self.schedule.commands(*sim.planar_state()), None)
+
+    def block(self, sim, n: int, log, log_every: int, log_phase: int) -> int:
+        t = sim.time
+        self.schedule.apply(t)  # the setpoints due now, constant up to the next change
+        period = self.control_every
+        n = min(n, period * periods_before(self.schedule.next_change(t), t, period * sim.dt))
+        sim.advance(n, control=self.schedule.autopilot, control_every=period, log=log, log_every=log_every,
+                    log_phase=log_phase)  # fmt: skip
+        return n
+
+
+class Observed:
+    """``driver`` with ``observers`` called after each of its physics steps, in order (``f(sim)``; a
+    :class:`~usv_mujoco.sensors.models.SensorSuite`'s readings collected in :attr:`readings`)."""
+
+    def __init__(self, driver: Driver, observers: Sequence[Callable[[Any], None]] = (), sensors=None) -> None:
+        self.driver = driver
+        self.observers = tuple(observers)
+        self.sensors = sensors
+        self.control_every = driver.control_every
+        #: the sensor samples so far (with ``sensors``), else None
+        self.readings: list | None = [] if sensors is not None else None
+
+    @property
+    def compiled(self) -> CompiledDrive | None:
+        return None if self.observers or self.sensors is not None else self.driver.compiled
+
+    def start(self, sim) -> None:
+        self.driver.start(sim)
+
+    def before_period(self, sim) -> None:
+        self.driver.before_period(sim)
+
+    def after_step(self, sim) -> None:
+        self.driver.after_step(sim)
+        if self.readings is not None:
+            self.readings += self.sensors.poll()
+        for observe in self.observers:
+            observe(sim)
