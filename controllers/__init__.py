@@ -1,27 +1,40 @@
-"""Controllers for the USV: PID, speed and heading loops, allocation, LOS guidance, autopilot.
+"""Controllers for the USV: PID, speed and heading loops, allocation, LOS guidance, autopilot, pose keepers.
 
-Plain Python (no MuJoCo): each controller maps measured state to commands,
-so it runs the same against the MuJoCo simulation, the 3-DOF model or a
-test plant. Units SI; world ENU z-up; body FLU; yaw CCW from world +x.
+Each controller maps a measured state to thruster commands, with no simulator in it, so it runs the same
+against the MuJoCo simulation, the 3-DOF model or a test plant (the compiled laws come from
+:mod:`usv_mujoco.physics.jit`; the one thrust curve from :mod:`usv_mujoco.physics.forces.thrusters`). Their
+settings are plain values in :mod:`usv_mujoco.controllers.gains`. Units SI; world ENU z-up; body FLU; yaw CCW
+from world +x. Light import: the names below load their modules on first use.
 """
 
-from usv_mujoco.controllers.allocation import AllocationResult, TwinThrusterAllocation
-from usv_mujoco.controllers.autopilot import Autopilot, AutopilotGains, AutopilotStep
-from usv_mujoco.controllers.heading import (
-    HeadingController,
-    HeadingGains,
-    tune_heading_pid,
-    wrap_angle,
-)
-from usv_mujoco.controllers.inverse_thrust import achievable_thrust_range, thrust_to_command
-from usv_mujoco.controllers.los import LineOfSightGuidance
-from usv_mujoco.controllers.pid import AntiWindup, ControllerError, Pid, PidGains
-from usv_mujoco.controllers.speed import (
-    SpeedGains,
-    SurgeSpeedController,
-    surge_feed_forward,
-    tune_surge_pi,
-)
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+#: public name → module that defines it
+_EXPORTS = {
+    "AllocationResult": "allocation",
+    "TwinThrusterAllocation": "allocation",
+    "Autopilot": "autopilot",
+    "AutopilotStep": "autopilot",
+    "AutopilotGains": "gains",
+    "AntiWindup": "gains",
+    "ControllerError": "gains",
+    "HeadingGains": "gains",
+    "PidGains": "gains",
+    "SpeedGains": "gains",
+    "tune_heading_pid": "gains",
+    "tune_surge_pi": "gains",
+    "HeadingController": "heading",
+    "achievable_thrust_range": "inverse_thrust",
+    "thrust_to_command": "inverse_thrust",
+    "LineOfSightGuidance": "los",
+    "Pid": "pid",
+    "SurgeSpeedController": "speed",
+    "surge_feed_forward": "speed",
+    "wrap_angle": "heading",
+}
 
 __all__ = [
     "AllocationResult",
@@ -45,3 +58,16 @@ __all__ = [
     "tune_surge_pi",
     "wrap_angle",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'usv_mujoco.controllers' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"usv_mujoco.controllers.{module}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

@@ -32,7 +32,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from usv_mujoco.controllers.pid import ControllerError, check_finite
+from usv_mujoco.controllers.gains import ControllerError, check_finite
 from usv_mujoco.physics.jit import buffer, compiled, record
 
 __all__ = ["AllocationResult", "TwinThrusterAllocation"]

@@ -67,7 +67,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
@@ -79,11 +78,11 @@ from usv_mujoco.controllers.allocation import (
     allocate_thrusts,
     surge_range,
 )
+from usv_mujoco.controllers.gains import AutopilotGains, ControllerError, check_finite
 from usv_mujoco.controllers.heading import (
     HEADING_LAW,
     HEADING_STATE_SIZE,
     HeadingController,
-    HeadingGains,
     heading_step,
 )
 from usv_mujoco.controllers.inverse_thrust import (
@@ -101,11 +100,9 @@ from usv_mujoco.controllers.los import (
     los_step,
     los_turn,
 )
-from usv_mujoco.controllers.pid import ControllerError, check_finite, check_nonneg, check_positive
 from usv_mujoco.controllers.speed import (
     SPEED_LAW,
     SPEED_STATE_SIZE,
-    SpeedGains,
     SurgeSpeedController,
     speed_step,
 )
@@ -118,40 +115,6 @@ if TYPE_CHECKING:
     from usv_mujoco.description.params import VesselParams
 
 __all__ = ["Autopilot", "AutopilotGains", "AutopilotStep"]
-
-
-@dataclass(frozen=True)
-class AutopilotGains:
-    """Gains and guidance settings of the autopilot (defaults: built-in WAM-V).
-
-    Attributes:
-        speed: surge-speed loop.
-        heading: heading loop.
-        lookahead: LOS lookahead distance [m], > 0 (about 2.5 hull lengths: with the slowing into corners
-            12 m keeps the 3D WAM-V on a 30 m square within 2.1 m of its legs and weaves least, ±18° of
-            heading; 4 m weaved ±50°; tests/test_scenarios.py).
-        acceptance_radius: waypoint switching radius [m], > 0.
-        corner_speed: speed setpoint at a waypoint where the path turns ≥ 90° [m/s], ≥ 0 (module docstring).
-        slowdown_distance: how far before the acceptance radius the speed starts to come down [m], ≥ 0
-            (0: no slowing into corners).
-    """
-
-    speed: SpeedGains = field(default_factory=SpeedGains)
-    heading: HeadingGains = field(default_factory=HeadingGains)
-    lookahead: float = 12.0
-    acceptance_radius: float = 2.5
-    corner_speed: float = 0.3
-    slowdown_distance: float = 10.0
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.speed, SpeedGains):
-            raise ControllerError(f"autopilot.speed must be SpeedGains, got {type(self.speed).__name__}")
-        if not isinstance(self.heading, HeadingGains):
-            raise ControllerError(f"autopilot.heading must be HeadingGains, got {type(self.heading).__name__}")
-        check_positive("autopilot", "lookahead", self.lookahead)
-        check_positive("autopilot", "acceptance_radius", self.acceptance_radius)
-        check_nonneg("autopilot", "corner_speed", self.corner_speed)
-        check_nonneg("autopilot", "slowdown_distance", self.slowdown_distance)
 
 
 class AutopilotStep(NamedTuple):

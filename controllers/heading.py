@@ -23,118 +23,14 @@ heading step does not charge it during the turn (which would cost overshoot).
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
-
 import numpy as np
 
-from usv_mujoco.controllers.pid import (
-    PID_LAW,
-    PID_STATE_SIZE,
-    ControllerError,
-    Pid,
-    PidGains,
-    check_finite,
-    check_nonneg,
-    check_positive,
-    pid_step,
-)
+from usv_mujoco.controllers.gains import ControllerError, HeadingGains, check_finite, tune_heading_pid
+from usv_mujoco.controllers.pid import PID_LAW, PID_STATE_SIZE, Pid, pid_step
 from usv_mujoco.physics.frames import wrap_angle
 from usv_mujoco.physics.jit import buffer, compiled, record
 
 __all__ = ["HeadingController", "HeadingGains", "tune_heading_pid", "wrap_angle"]
-
-#: Built-in WAM-V yaw parameters used for the default gains (VRX 1 values).
-WAMV_YAW_INERTIA = 450.0  # [kg m^2] about the CoM; n_dot_r = 0
-WAMV_N_R = 400.0  # [N m s/rad]
-#: Default closed-loop design: natural frequency [rad/s], damping ratio, integral time [s].
-DEFAULT_HEADING_OMEGA = 0.7
-DEFAULT_HEADING_ZETA = 1.2
-DEFAULT_HEADING_INTEGRAL_TIME = 20.0
-#: Default integral zone [rad]: the integrator runs only within ±0.05 rad (2.9°) of the setpoint.
-DEFAULT_HEADING_INTEGRAL_ZONE = 0.05
-
-
-def tune_heading_pid(
-    inertia: float,
-    n_r: float,
-    natural_frequency: float,
-    damping_ratio: float,
-    integral_time: float | None,
-    *,
-    integral_zone: float = math.inf,
-    moment_limits: tuple[float, float] = (-math.inf, math.inf),
-) -> tuple[PidGains, float]:
-    """Pole-placement heading gains (see the module docstring).
-
-    Args:
-        inertia: yaw inertia I_z + n_dot_r about the CoM [kg m^2], > 0.
-        n_r: linear yaw damping [N m s/rad], >= 0.
-        natural_frequency: closed-loop ω_n [rad/s], > 0.
-        damping_ratio: closed-loop ζ, > 0.
-        integral_time: T_i [s] (> 0) for ki = kp / T_i; None: no integral.
-        integral_zone: integrate only while |heading error| <= this [rad].
-        moment_limits: (min, max) yaw moment [N m] for the PID output.
-
-    Returns:
-        (PID gains with kp [N m/rad], ki [N m/(rad s)], kd = 0;
-        yaw-rate damping k_r [N m s/rad]).
-    """
-    inertia = check_positive("tune_heading_pid", "inertia", inertia)
-    n_r = check_nonneg("tune_heading_pid", "n_r", n_r)
-    w = check_positive("tune_heading_pid", "natural_frequency", natural_frequency)
-    z = check_positive("tune_heading_pid", "damping_ratio", damping_ratio)
-    kp = inertia * w * w
-    ki = 0.0
-    if integral_time is not None:
-        ki = kp / check_positive("tune_heading_pid", "integral_time", integral_time)
-    k_r = max(2.0 * z * w * inertia - n_r, 0.0)
-    gains = PidGains(
-        kp=kp,
-        ki=ki,
-        output_min=moment_limits[0],
-        output_max=moment_limits[1],
-        integral_zone=integral_zone,
-    )
-    return gains, k_r
-
-
-def _default_heading_pid() -> PidGains:
-    return tune_heading_pid(
-        WAMV_YAW_INERTIA,
-        WAMV_N_R,
-        DEFAULT_HEADING_OMEGA,
-        DEFAULT_HEADING_ZETA,
-        DEFAULT_HEADING_INTEGRAL_TIME,
-        integral_zone=DEFAULT_HEADING_INTEGRAL_ZONE,
-    )[0]
-
-
-def _default_yaw_rate_damping() -> float:
-    return tune_heading_pid(WAMV_YAW_INERTIA, WAMV_N_R, DEFAULT_HEADING_OMEGA, DEFAULT_HEADING_ZETA, None)[1]
-
-
-@dataclass(frozen=True)
-class HeadingGains:
-    """Heading controller settings.
-
-    Attributes:
-        pid: PID on the wrapped heading error [N m per rad]; its output limits
-            bound the total yaw moment [N m] (damping term included). Default:
-            the built-in WAM-V pole placement (:func:`tune_heading_pid` with
-            I_z = 450 kg m², n_r = 400, ω_n = 0.7 rad/s, ζ = 1.2, T_i = 20 s,
-            integral zone 0.05 rad).
-        yaw_rate_damping: k_r [N m s/rad], >= 0 (default from the same design).
-    """
-
-    pid: PidGains = field(default_factory=_default_heading_pid)
-    yaw_rate_damping: float = field(default_factory=_default_yaw_rate_damping)
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.pid, PidGains):
-            raise ControllerError(f"heading.pid must be PidGains, got {type(self.pid).__name__}")
-        check_nonneg("heading", "yaw_rate_damping", self.yaw_rate_damping)
-
 
 #: Record of the compiled heading law (:func:`heading_step`).
 HEADING_LAW = np.dtype([("pid", PID_LAW), ("yaw_rate_damping", "f8")], align=True)

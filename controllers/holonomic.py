@@ -51,8 +51,9 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
+from usv_mujoco.controllers.gains import ControllerError, PidGains, check_finite, check_positive
 from usv_mujoco.controllers.inverse_thrust import achievable_thrust_range, thrust_to_command
-from usv_mujoco.controllers.pid import ControllerError, Pid, PidGains, check_finite, check_positive
+from usv_mujoco.controllers.pid import Pid
 from usv_mujoco.physics.frames import wrap_angle
 
 if TYPE_CHECKING:

@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from usv_mujoco.controllers.pid import ControllerError
+from usv_mujoco.controllers.gains import ControllerError
 from usv_mujoco.description.params import ThrustMapping
 from usv_mujoco.physics.forces.thrusters import GLF_SWITCH, MAPPING_LAW, mapping_law, thrust_of_command
 from usv_mujoco.physics.jit import buffer, compiled, record

@@ -32,7 +32,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from usv_mujoco.controllers.pid import ControllerError, check_finite, check_positive
+from usv_mujoco.controllers.gains import ControllerError, check_finite, check_positive
 from usv_mujoco.physics.frames import rotate_inverse, rotation_z, wrap_angle
 from usv_mujoco.physics.jit import compiled
 

@@ -44,103 +44,21 @@ Gains are in output units per error unit: ``kp`` [out/err], ``ki``
 
 from __future__ import annotations
 
-import enum
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
-from usv_mujoco.errors import UsvError
+from usv_mujoco.controllers.gains import (
+    AntiWindup,
+    ControllerError,
+    PidGains,
+    check_finite,
+    check_limits,
+    check_positive,
+)
 from usv_mujoco.physics.jit import buffer, compiled, record
 
 __all__ = ["AntiWindup", "ControllerError", "Pid", "PidGains"]
-
-
-class ControllerError(UsvError, ValueError):
-    """Invalid controller configuration or input (bad gain, dt <= 0, NaN measurement ...)."""
-
-
-class AntiWindup(enum.Enum):
-    """Integrator anti-windup scheme (see the module docstring)."""
-
-    NONE = "none"
-    CONDITIONAL = "conditional"
-    BACK_CALCULATION = "back_calculation"
-
-
-def check_finite(owner: str, name: str, value: float) -> float:
-    """Return ``value`` as a float or raise :class:`ControllerError` naming the field."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ControllerError(f"{owner}.{name} must be a finite number, got {value!r}")
-    return float(value)
-
-
-def check_nonneg(owner: str, name: str, value: float) -> float:
-    """Return ``value`` if finite and >= 0, else raise :class:`ControllerError`."""
-    v = check_finite(owner, name, value)
-    if v < 0:
-        raise ControllerError(f"{owner}.{name} must be >= 0, got {value!r}")
-    return v
-
-
-def check_positive(owner: str, name: str, value: float) -> float:
-    """Return ``value`` if finite and > 0, else raise :class:`ControllerError`."""
-    v = check_finite(owner, name, value)
-    if v <= 0:
-        raise ControllerError(f"{owner}.{name} must be > 0, got {value!r}")
-    return v
-
-
-def check_limits(owner: str, lo: float, hi: float, *, allow_equal: bool = False) -> tuple[float, float]:
-    """Validate an output interval: no NaN, ``lo < hi`` (or ``<=``), infinite bounds allowed."""
-    for name, v in (("output_min", lo), ("output_max", hi)):
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or math.isnan(v):
-            raise ControllerError(f"{owner}.{name} must be a number or +/-inf, got {v!r}")
-    if not (lo <= hi if allow_equal else lo < hi):
-        rel = "<=" if allow_equal else "<"
-        raise ControllerError(f"{owner}.output_min must be {rel} output_max, got [{lo!r}, {hi!r}]")
-    return float(lo), float(hi)
-
-
-@dataclass(frozen=True)
-class PidGains:
-    """PID gains and settings; validated on construction.
-
-    Attributes:
-        kp: proportional gain [output/error], >= 0.
-        ki: integral gain [output/(error s)], >= 0.
-        kd: derivative gain [output s/error], >= 0 (acts on the measurement).
-        output_min: lower output limit [output units] (may be -inf).
-        output_max: upper output limit [output units] (may be +inf), > output_min.
-        derivative_time_constant: low-pass time constant tf of the derivative [s], >= 0.
-        anti_windup: integrator anti-windup scheme.
-        tracking_gain: back-calculation tracking gain kt [1/s], > 0 (used only with
-            ``AntiWindup.BACK_CALCULATION``).
-        integral_zone: integrate only while |error| <= integral_zone [error units],
-            > 0 (inf: always).
-    """
-
-    kp: float = 1.0
-    ki: float = 0.0
-    kd: float = 0.0
-    output_min: float = -math.inf
-    output_max: float = math.inf
-    derivative_time_constant: float = 0.0
-    anti_windup: AntiWindup = AntiWindup.CONDITIONAL
-    tracking_gain: float = 1.0
-    integral_zone: float = math.inf
-
-    def __post_init__(self) -> None:
-        for name in ("kp", "ki", "kd", "derivative_time_constant"):
-            check_nonneg("pid", name, getattr(self, name))
-        check_limits("pid", self.output_min, self.output_max)
-        if not isinstance(self.anti_windup, AntiWindup):
-            choices = ", ".join(m.name for m in AntiWindup)
-            raise ControllerError(f"pid.anti_windup must be an AntiWindup ({choices}), got {self.anti_windup!r}")
-        check_positive("pid", "tracking_gain", self.tracking_gain)
-        zone = self.integral_zone
-        if isinstance(zone, bool) or not isinstance(zone, (int, float)) or not zone > 0:
-            raise ControllerError(f"pid.integral_zone must be > 0 (inf allowed), got {zone!r}")
 
 
 #: Record of the compiled PID law (:func:`pid_step`): the gains, the anti-windup code, the limits.

@@ -33,72 +33,15 @@ steady force.)
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 
-from usv_mujoco.controllers.pid import (
-    PID_LAW,
-    PID_STATE_SIZE,
-    ControllerError,
-    Pid,
-    PidGains,
-    check_finite,
-    check_nonneg,
-    check_positive,
-    pid_step,
-)
+from usv_mujoco.controllers.gains import ControllerError, SpeedGains, check_finite, tune_surge_pi
+from usv_mujoco.controllers.pid import PID_LAW, PID_STATE_SIZE, Pid, pid_step
 from usv_mujoco.description.params import Hydrodynamics
 from usv_mujoco.physics.jit import buffer, compiled, record
 
 __all__ = ["SpeedGains", "SurgeSpeedController", "surge_feed_forward", "tune_surge_pi"]
-
-#: Built-in WAM-V surge parameters used for the default gains (VRX 1 values).
-WAMV_MASS = 258.0  # [kg] rigid mass; x_dot_u = 0
-WAMV_X_U = 51.3  # [N s/m]
-WAMV_X_UU = 72.4  # [N s^2/m^2]
-#: Design speed [m/s] and closed-loop time constant [s] of the default surge gains.
-DEFAULT_DESIGN_SPEED = 1.5
-DEFAULT_SURGE_LAMBDA = 1.0
-#: Time constant of the default speed reference model [s].
-DEFAULT_SPEED_REFERENCE_TIME = 1.5
-
-
-def tune_surge_pi(
-    mass: float,
-    x_u: float,
-    x_uu: float,
-    design_speed: float,
-    closed_loop_time_constant: float,
-    *,
-    force_limits: tuple[float, float] = (-math.inf, math.inf),
-) -> PidGains:
-    """Lambda-tuned surge PI (see the module docstring).
-
-    Args:
-        mass: surge inertia m + x_dot_u [kg], > 0.
-        x_u: linear surge damping [N s/m], >= 0.
-        x_uu: quadratic surge damping [N s^2/m^2], >= 0.
-        design_speed: linearisation speed U0 [m/s], >= 0.
-        closed_loop_time_constant: desired closed-loop time constant λ [s], > 0.
-        force_limits: (min, max) surge force [N] for the PID output.
-
-    Returns:
-        PID gains with kp [N/(m/s)], ki [N/m], kd = 0.
-
-    Raises:
-        ControllerError: an argument out of range, or zero damping at U0.
-    """
-    mass = check_positive("tune_surge_pi", "mass", mass)
-    lam = check_positive("tune_surge_pi", "closed_loop_time_constant", closed_loop_time_constant)
-    u0 = abs(check_finite("tune_surge_pi", "design_speed", design_speed))
-    x_u = check_finite("tune_surge_pi", "x_u", x_u)
-    x_uu = check_finite("tune_surge_pi", "x_uu", x_uu)
-    d = x_u + 2.0 * x_uu * u0
-    if d <= 0:
-        raise ControllerError(f"tune_surge_pi: linearised damping x_u + 2 x_uu U0 must be > 0, got {d!r}")
-    kp = mass / lam
-    return PidGains(kp=kp, ki=d / lam, output_min=force_limits[0], output_max=force_limits[1])
 
 
 @compiled
@@ -156,41 +99,6 @@ def speed_step(g, s, speed_setpoint, surge_speed, dt, lo, hi):
 def speed_step_of(law_buffer, s, speed_setpoint, surge_speed, dt, lo, hi):
     """:func:`speed_step` of a law passed as :func:`usv_mujoco.physics.jit.buffer` (the Python entry point)."""
     return speed_step(law_buffer.view(SPEED_LAW)[0], s, speed_setpoint, surge_speed, dt, lo, hi)
-
-
-def _default_surge_pid() -> PidGains:
-    return tune_surge_pi(WAMV_MASS, WAMV_X_U, WAMV_X_UU, DEFAULT_DESIGN_SPEED, DEFAULT_SURGE_LAMBDA)
-
-
-@dataclass(frozen=True)
-class SpeedGains:
-    """Surge-speed controller settings.
-
-    Attributes:
-        pid: PI(D) on the speed error [N per m/s]; its output limits bound the
-            total surge force X [N] (feed-forward included). Default: the
-            built-in WAM-V lambda tuning (:func:`tune_surge_pi` with m = 258 kg,
-            x_u = 51.3, x_uu = 72.4, U0 = 1.5 m/s, λ = 1 s).
-        feed_forward: add X_ff when the controller has hydrodynamics.
-        reference_time_constant: τ_ref of the setpoint reference model [s], > 0;
-            None: the PI acts on the raw setpoint.
-        feed_forward_mass: m_ff = m + x_dot_u of the inertial feed-forward [kg],
-            >= 0 (default: the built-in WAM-V, 258 kg).
-    """
-
-    pid: PidGains = field(default_factory=_default_surge_pid)
-    feed_forward: bool = True
-    reference_time_constant: float | None = DEFAULT_SPEED_REFERENCE_TIME
-    feed_forward_mass: float = WAMV_MASS
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.pid, PidGains):
-            raise ControllerError(f"speed.pid must be PidGains, got {type(self.pid).__name__}")
-        if not isinstance(self.feed_forward, bool):
-            raise ControllerError(f"speed.feed_forward must be a bool, got {self.feed_forward!r}")
-        if self.reference_time_constant is not None:
-            check_positive("speed", "reference_time_constant", self.reference_time_constant)
-        check_nonneg("speed", "feed_forward_mass", self.feed_forward_mass)
 
 
 class SurgeSpeedController:

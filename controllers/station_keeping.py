@@ -43,7 +43,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from usv_mujoco.controllers.autopilot import Autopilot
-from usv_mujoco.controllers.pid import ControllerError, check_positive
+from usv_mujoco.controllers.gains import ControllerError, check_positive
 from usv_mujoco.physics.frames import wrap_angle
 
 __all__ = ["ApproachAndHold", "HoldSettings", "WaypointSequence"]

@@ -19,7 +19,7 @@ def main(duration: float = 40.0) -> float:
     scenario = usv.Scenario(
         name="open-loop",
         duration=duration,
-        environment=usv.EnvironmentSpec(wind=usv.WindSpec(speed=4.0, direction_deg=90.0)),
+        environment=usv.Environment(wind=usv.Wind(speed=4.0, direction=math.radians(90.0))),  # towards north
         drive=usv.Drive(commands=(("left", 0.6), ("right", 0.8))),  # more starboard thrust: turns to port
     )
     result = usv.run(scenario)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from usv_mujoco.controllers.allocation import TwinThrusterAllocation
-from usv_mujoco.controllers.pid import ControllerError
+from usv_mujoco.controllers.gains import ControllerError
 
 # Asymmetric lever arms catch swapped terms; y_p, y_s are positive distances.
 Y_P, Y_S = 1.1, 0.9

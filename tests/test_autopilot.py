@@ -10,8 +10,8 @@ import pytest
 
 from usv_mujoco.analysis.metrics import step_metrics
 from usv_mujoco.controllers.autopilot import Autopilot, AutopilotGains
+from usv_mujoco.controllers.gains import ControllerError
 from usv_mujoco.controllers.heading import wrap_angle
-from usv_mujoco.controllers.pid import ControllerError
 from usv_mujoco.description.params import (
     Buoyancy,
     Hydrodynamics,

@@ -11,12 +11,11 @@ import pytest
 from usv_mujoco.controllers.autopilot import Autopilot
 from usv_mujoco.errors import UsvError
 from usv_mujoco.physics import kernel
-from usv_mujoco.physics.forces.waves import WaveParams
-from usv_mujoco.physics.forces.wind import WindParams
-from usv_mujoco.physics.simulation import Environment, Simulation
+from usv_mujoco.physics.simulation import Simulation
+from usv_mujoco.physics.values import Environment, Waves, Wind
 
-ENV = Environment(wind=WindParams(speed=5.0, direction=1.0, gust_gain=1.0, gust_tau=2.0),
-                  waves=WaveParams(period=5.0, gain=0.3), seed=3)  # fmt: skip
+ENV = Environment(wind=Wind(speed=5.0, direction=1.0, gust_gain=1.0, gust_tau=2.0),
+                  waves=Waves(period=5.0, gain=0.3), seed=3)  # fmt: skip
 SETPOINTS = [{"speed": 1.5, "heading": math.radians(45)}, {"speed": 1.2, "waypoints": [(20.0, 5.0), (25.0, 30.0)]}]
 
 

@@ -12,8 +12,7 @@ from usv_mujoco.analysis.compare import pair_metrics, run_pair
 from usv_mujoco.analysis.metrics import imo_turning
 from usv_mujoco.description.model import load_vessel
 from usv_mujoco.models import MODELS_DIR
-from usv_mujoco.physics.forces.wind import WindParams
-from usv_mujoco.physics.simulation import Environment
+from usv_mujoco.physics.values import Environment, Wind
 
 WAMV_XACRO = MODELS_DIR / "wamv" / "wamv.urdf.xacro"
 
@@ -40,7 +39,7 @@ def test_turning_with_large_added_mass_agrees_munk_moment():
 
 
 def test_wind_with_gusts_is_fed_identically(wamv):
-    env = Environment(wind=WindParams(speed=6.0, direction=math.radians(60), gust_gain=1.0, gust_tau=2.0), seed=2)
+    env = Environment(wind=Wind(speed=6.0, direction=math.radians(60), gust_gain=1.0, gust_tau=2.0), seed=2)
     pair = run_pair(wamv, "speed-step", 20.0, env)
     m = pair_metrics(pair, "speed-step")
     assert m["max_position_error_percent_of_path"] < 0.2

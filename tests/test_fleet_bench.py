@@ -59,7 +59,7 @@ def test_a_fleet_of_several_models_steps_each_vessel_as_alone_and_gusts_follow_t
     """Vessels beyond the first model (GROUP_SIZE each) follow a lone Simulation too, and each vessel's gusts
     come from its own generator: vessel i moves the same in fleets of different sizes."""
     from usv_mujoco.physics.fleet import GROUP_SIZE, Fleet
-    from usv_mujoco.physics.simulation import Environment, WindParams
+    from usv_mujoco.physics.values import Environment, Wind
 
     n = GROUP_SIZE + 3
     calm = Fleet(n, "wamv", spacing=20.0)
@@ -73,7 +73,7 @@ def test_a_fleet_of_several_models_steps_each_vessel_as_alone_and_gusts_follow_t
     np.testing.assert_allclose(calm.qpos(last)[2:], lone.data.qpos[2:7], atol=1e-9)
     np.testing.assert_allclose(calm.positions()[last, :2] - calm.origins[last, :2], lone.data.qpos[:2], atol=1e-9)
 
-    gusty = Environment(wind=WindParams(speed=8.0, direction=0.5, gust_gain=1.0, gust_tau=2.0), seed=5)
+    gusty = Environment(wind=Wind(speed=8.0, direction=0.5, gust_gain=1.0, gust_tau=2.0), seed=5)
     big, small = Fleet(n, "wamv", gusty), Fleet(GROUP_SIZE + 1, "wamv", gusty)
     for fleet in (big, small):
         fleet.set_commands(GROUP_SIZE, {"left": 0.5, "right": 0.5})
@@ -89,12 +89,10 @@ def test_a_fleet_on_two_threads_through_mujoco_rollout_follows_the_one_thread_fl
     """Fleet(threads=2) steps its full groups through mujoco.rollout (and the partial last group alone):
     with waves, wind and gusts every vessel follows the same trajectory as the one-thread fleet."""
     from usv_mujoco.physics.fleet import GROUP_SIZE, Fleet
-    from usv_mujoco.physics.forces.waves import WaveParams
-    from usv_mujoco.physics.forces.wind import WindParams
-    from usv_mujoco.physics.simulation import Environment
+    from usv_mujoco.physics.values import Environment, Waves, Wind
 
-    env = Environment(wind=WindParams(speed=6.0, direction=1.0, gust_gain=1.0, gust_tau=2.0),
-                      waves=WaveParams(period=4.0, gain=0.5), seed=4)  # fmt: skip
+    env = Environment(wind=Wind(speed=6.0, direction=1.0, gust_gain=1.0, gust_tau=2.0),
+                      waves=Waves(period=4.0, gain=0.5), seed=4)  # fmt: skip
     n = 2 * GROUP_SIZE + 3
     fleets = [Fleet(n, "wamv", env, threads=k) for k in (1, 2)]
     for fleet in fleets:

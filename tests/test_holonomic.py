@@ -13,9 +13,9 @@ from scipy.optimize import linprog
 
 from usv_mujoco.analysis.fossen3dof import Fossen3DOF
 from usv_mujoco.controllers.estimation import PlanarEstimate
+from usv_mujoco.controllers.gains import ControllerError
 from usv_mujoco.controllers.holonomic import HolonomicGains, MatrixAllocation, PoseKeeper
 from usv_mujoco.controllers.inverse_thrust import achievable_thrust_range
-from usv_mujoco.controllers.pid import ControllerError
 from usv_mujoco.description.model import load_vessel
 
 

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
+from usv_mujoco.controllers.gains import ControllerError
 from usv_mujoco.controllers.inverse_thrust import achievable_thrust_range, thrust_to_command
-from usv_mujoco.controllers.pid import ControllerError
 from usv_mujoco.description.params import ThrustMapping
 from usv_mujoco.physics.forces.thrusters import GLF_FORWARD, GLF_REVERSE, GLF_SWITCH, thrust_of_command
 

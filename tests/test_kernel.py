@@ -18,16 +18,14 @@ from usv_mujoco.description.model import load_vessel
 from usv_mujoco.description.params import ThrustMapping
 from usv_mujoco.models import MODELS_DIR
 from usv_mujoco.physics import jit, kernel
-from usv_mujoco.physics.forces.current import CurrentParams
-from usv_mujoco.physics.forces.waves import WaveParams
-from usv_mujoco.physics.forces.wind import WindParams
 from usv_mujoco.physics.frames import quat_to_mat
-from usv_mujoco.physics.simulation import Environment, InitialState, Simulation
+from usv_mujoco.physics.simulation import Simulation
+from usv_mujoco.physics.values import Current, Environment, InitialState, Waves, Wind
 
 ENV = Environment(
-    wind=WindParams(speed=7.0, direction=1.1, gust_gain=1.5, gust_tau=2.0),
-    waves=WaveParams(period=4.0, gain=0.4, direction=0.3),
-    current=CurrentParams(speed=0.4, direction=2.0),
+    wind=Wind(speed=7.0, direction=1.1, gust_gain=1.5, gust_tau=2.0),
+    waves=Waves(period=4.0, gain=0.4, direction=0.3),
+    current=Current(speed=0.4, direction=2.0),
     seed=11,
 )
 ADDED_MASS_ARGS = {"x_dot_u": "129", "y_dot_v": "258", "n_dot_r": "300"}
@@ -167,14 +165,15 @@ TRAJECTORY_SCRIPT = textwrap.dedent(
     """
     import json, math, sys
     from usv_mujoco.physics import jit
-    from usv_mujoco.physics.forces.current import CurrentParams
-    from usv_mujoco.physics.forces.waves import WaveParams
-    from usv_mujoco.physics.forces.wind import WindParams
+    from usv_mujoco.physics.values import Current
+    from usv_mujoco.physics.values import Waves
+    from usv_mujoco.physics.values import Wind
     from usv_mujoco.description.model import load_vessel
     from usv_mujoco.models import MODELS_DIR
-    from usv_mujoco.physics.simulation import Environment, InitialState, Simulation
-    env = Environment(wind=WindParams(speed=7.0, direction=1.1, gust_gain=1.5), waves=WaveParams(period=4.0, gain=0.4),
-                      current=CurrentParams(speed=0.4, direction=2.0), seed=11)
+    from usv_mujoco.physics.simulation import Simulation
+    from usv_mujoco.physics.values import Environment, InitialState
+    env = Environment(wind=Wind(speed=7.0, direction=1.1, gust_gain=1.5), waves=Waves(period=4.0, gain=0.4),
+                      current=Current(speed=0.4, direction=2.0), seed=11)
     vessel = load_vessel(MODELS_DIR / "wamv" / "wamv.urdf.xacro", xacro_args=json.loads(sys.argv[1]))
     sim = Simulation(vessel, env, initial=InitialState(roll=0.1, yaw=0.5, speed=1.0))
     for k in range(600):
@@ -209,7 +208,7 @@ def test_fleet_vessel_matches_a_single_simulation_without_gusts():
 
     if not kernel.HAVE_LOOP:
         pytest.skip("a fleet needs the compiled loop")
-    env = Environment(waves=WaveParams(period=4.0, gain=0.3, random_phases=False), seed=2)
+    env = Environment(waves=Waves(period=4.0, gain=0.3, random_phases=False), seed=2)
     fleet = Fleet(3, "wamv", env, spacing=0.0)  # same spot: same water
     lone = Simulation("wamv", env)
     fleet.set_commands(1, {"left": 0.6, "right": 0.2})
@@ -223,7 +222,7 @@ def test_waves_switched_on_mid_run_ramp_up_from_then():
     sim = Simulation("wamv")
     sim.advance(500)
     t0 = sim.time
-    sim.set_environment(Environment(waves=WaveParams(period=5.0, gain=1.0, ramp_time=2.0)))
+    sim.set_environment(Environment(waves=Waves(period=5.0, gain=1.0, ramp_time=2.0)))
     assert sim.elevation(3.0, 1.0, t0) == 0.0
     assert sim.waves.ramp(t0 + 2.0) == pytest.approx(1 - math.exp(-1))
     assert sim.waves.ramp(t0 - 1.0) == 0.0

@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import warnings
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -39,8 +40,8 @@ from usv_mujoco.physics.forces.thrusters import (
     thrusters_law,
     thrusters_step,
 )
-from usv_mujoco.physics.forces.waves import WaveField, WaveParams, calm_law, wave_elevation, wave_ramp
-from usv_mujoco.physics.forces.wind import GustProcess, WindParams, gust_step, wind_law, wind_velocity, wind_wrench
+from usv_mujoco.physics.forces.waves import WaveField, calm_law, wave_elevation, wave_ramp
+from usv_mujoco.physics.forces.wind import gust_step, wind_law, wind_velocity, wind_wrench
 from usv_mujoco.physics.frames import (
     cross,
     euler_from_quat,
@@ -51,6 +52,7 @@ from usv_mujoco.physics.frames import (
     rotation_z,
     wrap_angle,
 )
+from usv_mujoco.physics.values import Waves, Wind
 
 RNG = np.random.default_rng(20261215)
 
@@ -287,7 +289,7 @@ def test_wind_apparent_model_on_a_tilted_hull_stays_horizontal_in_the_world():
 
 
 def test_wind_velocity_adds_the_gust_to_the_mean_along_the_direction():
-    law = wind_law(COEFFS, WindParams(speed=5.0, direction=math.radians(60)))[0]
+    law = wind_law(COEFFS, Wind(speed=5.0, direction=math.radians(60)))[0]
     np.testing.assert_allclose(wind_velocity(law, 1.5), (6.5 * 0.5, 6.5 * math.sqrt(3) / 2, 0.0), atol=1e-12)
 
 
@@ -298,19 +300,20 @@ def test_gust_step_closed_form():
 
 
 def test_gust_process_standard_deviation_and_correlation_time():
-    g = GustProcess(gain=1.5, tau=2.0, rng=np.random.default_rng(9))
-    dt = 0.01
-    values = np.array([g.step(dt) for _ in range(400000)])
+    rng, dt, value = np.random.default_rng(9), 0.01, 0.0
+    values = np.empty(400000)
+    for i, normal in enumerate(rng.standard_normal(len(values))):  # the OU process of gust_step, step by step
+        value = values[i] = gust_step(value, 1.5, 2.0, dt, normal)
     assert np.std(values[5000:]) == pytest.approx(1.5, rel=0.1)
     lag = int(2.0 / dt)
     v = values[5000:] - values[5000:].mean()
     assert np.dot(v[:-lag], v[lag:]) / np.dot(v, v) == pytest.approx(math.exp(-1), abs=0.1)
-    assert GustProcess(gain=0.0, tau=2.0, rng=np.random.default_rng(0)).step(dt) == 0.0
+    assert gust_step(0.0, 0.0, 2.0, dt, 3.0) == 0.0  # no gain: no gust, whatever the deviate
 
 
 # ----------------------------------------------------------------------------- waves
 def test_wave_components_follow_pierson_moskowitz_and_the_direction_spread():
-    p = WaveParams(period=5.0, gain=0.5, direction=0.3, scale=2.5, angle=0.4, ramp_time=0.0)
+    p = Waves(period=5.0, gain=0.5, direction=0.3, scale=2.5, angle=0.4, ramp_time=0.0)
     field = WaveField(p, np.random.default_rng(5))
     wp = 2 * math.pi / p.period
     omegas = [wp / 2.5, wp, wp * 2.5]
@@ -323,7 +326,7 @@ def test_wave_components_follow_pierson_moskowitz_and_the_direction_spread():
 
 
 def test_wave_elevation_is_the_sum_of_the_components():
-    p = WaveParams(period=4.0, gain=0.8, direction=-0.5, ramp_time=0.0)
+    p = Waves(period=4.0, gain=0.8, direction=-0.5, ramp_time=0.0)
     field = WaveField(p, np.random.default_rng(3))
     for x, y, t in RNG.normal(scale=20, size=(10, 3)):
         expected = sum(
@@ -338,17 +341,17 @@ def test_wave_elevation_is_the_sum_of_the_components():
 
 
 def test_wave_ramp_from_the_switch_on_time():
-    field = WaveField(WaveParams(period=5.0, gain=1.0, ramp_time=2.0), np.random.default_rng(0), start_time=10.0)
+    field = WaveField(Waves(period=5.0, gain=1.0, ramp_time=2.0), np.random.default_rng(0), start_time=10.0)
     assert wave_ramp(field.law[0], 9.0) == 0.0
     assert wave_ramp(field.law[0], 10.0) == 0.0
     assert wave_ramp(field.law[0], 12.0) == pytest.approx(1 - math.exp(-1))
     assert field.elevation(1.0, 2.0, 10.0) == 0.0
-    flat_ramp = WaveField(WaveParams(period=5.0, gain=1.0, ramp_time=0.0), np.random.default_rng(0))
+    flat_ramp = WaveField(Waves(period=5.0, gain=1.0, ramp_time=0.0), np.random.default_rng(0))
     assert wave_ramp(flat_ramp.law[0], -5.0) == 1.0
 
 
 def test_wave_variance_over_time():
-    field = WaveField(WaveParams(period=5.0, gain=0.5, ramp_time=0.0), np.random.default_rng(5))
+    field = WaveField(Waves(period=5.0, gain=0.5, ramp_time=0.0), np.random.default_rng(5))
     series = np.array([field.elevation(3.0, -2.0, t) for t in np.arange(0.0, 7400.0, 0.37)])
     assert np.var(series) == pytest.approx(field.variance, rel=0.05)
 
@@ -407,20 +410,24 @@ def test_buoyancy_partial_immersion_force_and_moments_about_the_com():
 @pytest.mark.parametrize(("full", "area"), [(False, math.pi * R * R / 2), (True, math.pi * R * R)])
 def test_buoyancy_fully_submerged_with_and_without_full_submersion(full, area):
     pos, rot = level(-10.0)
-    w = buoyancy_wrench(buoyancy_law(HULL, full_submersion=full)[0], calm_law()[0], pos, rot, (0.0, 0.0, 0.0), 0.0)
+    w = buoyancy_wrench(
+        buoyancy_law(replace(HULL, full_submersion=full))[0], calm_law()[0], pos, rot, (0.0, 0.0, 0.0), 0.0
+    )
     assert w[2] == pytest.approx(3 * K * area, rel=1e-12)
 
 
 def test_buoyancy_between_r_and_2r_only_with_full_submersion():
     pos, rot = level(-1.5 * R)
-    deep = buoyancy_wrench(buoyancy_law(HULL, full_submersion=True)[0], calm_law()[0], pos, rot, (0, 0, 0.0), 0.0)
+    deep = buoyancy_wrench(
+        buoyancy_law(replace(HULL, full_submersion=True))[0], calm_law()[0], pos, rot, (0, 0, 0.0), 0.0
+    )
     vrx = buoyancy_wrench(buoyancy_law(HULL)[0], calm_law()[0], pos, rot, (0.0, 0.0, 0.0), 0.0)
     assert deep[2] == pytest.approx(3 * K * area_by_hand(1.5 * R), rel=1e-12)
     assert vrx[2] == pytest.approx(3 * K * math.pi * R * R / 2, rel=1e-12)
 
 
 def test_buoyancy_on_a_tilted_hull_acts_straight_up_at_each_point():
-    law = buoyancy_law(HULL, full_submersion=True)[0]
+    law = buoyancy_law(replace(HULL, full_submersion=True))[0]
     for _ in range(10):
         m, r = random_rotation()
         pos = np.array([1.0, -2.0, -0.1])
@@ -439,7 +446,7 @@ def test_buoyancy_on_a_tilted_hull_acts_straight_up_at_each_point():
 
 
 def test_buoyancy_follows_the_local_wave_height():
-    field = WaveField(WaveParams(period=3.0, gain=2.0, direction=0.7, ramp_time=0.0), np.random.default_rng(1))
+    field = WaveField(Waves(period=3.0, gain=2.0, direction=0.7, ramp_time=0.0), np.random.default_rng(1))
     pos, rot = level(-0.1)
     calm = 3 * K * area_by_hand(0.1)
     for t in (0.4, 1.3, 2.2):

@@ -21,7 +21,7 @@ from usv_mujoco.runs.scenario import Drive, Scenario
 @pytest.mark.parametrize("chunk", [1, 7, 4096])
 def test_the_streamed_log_is_byte_identical_to_the_log_written_at_once(tmp_path: Path, monkeypatch, chunk: int):
     monkeypatch.setattr(runner, "LOG_CHUNK", chunk)
-    scenario = Scenario(duration=2.0, drive=Drive(speed=1.5, heading_deg=20.0))  # extra setpoint columns too
+    scenario = Scenario(duration=2.0, drive=Drive(speed=1.5, heading=math.radians(20.0)))  # extra setpoint columns too
     result = prepare(scenario).run(log_path=tmp_path / "log.csv")
     result.recorder.write_csv(tmp_path / "at_once.csv")
     assert (tmp_path / "log.csv").read_bytes() == (tmp_path / "at_once.csv").read_bytes()
@@ -77,11 +77,10 @@ def test_a_raw_sample_holds_the_state_thrusters_wind_and_probes_in_their_places(
     """kernel.write_sample's layout, which StateLog.convert and the compiled loop share: read back slot by
     slot against the simulation."""
     from usv_mujoco.physics import kernel
-    from usv_mujoco.physics.forces.wind import WindParams
-    from usv_mujoco.physics.simulation import Environment
+    from usv_mujoco.physics.values import Environment, Wind
     from usv_mujoco.runs.log import LogExtras
 
-    sim = Simulation("wamv", Environment(wind=WindParams(speed=4.0, direction=0.7, gust_gain=1.0, gust_tau=2.0)))
+    sim = Simulation("wamv", Environment(wind=Wind(speed=4.0, direction=0.7, gust_gain=1.0, gust_tau=2.0)))
     sim.step({"left": 0.3, "right": -0.2})
     sim.advance(7)
     a, b = np.array([1.5, 2.5]), np.array([-3.0])

@@ -15,9 +15,8 @@ import time
 import numpy as np
 import pytest
 
-from usv_mujoco.physics.forces.waves import WaveParams
-from usv_mujoco.physics.forces.wind import WindParams
-from usv_mujoco.physics.simulation import Environment, Simulation
+from usv_mujoco.physics.simulation import Simulation
+from usv_mujoco.physics.values import Environment, Waves, Wind
 from usv_mujoco.runs.drivers import HeldCommands
 from usv_mujoco.runs.log import STATE_COLUMNS
 from usv_mujoco.runs.loop import run_for
@@ -52,9 +51,7 @@ def balance_drift(sim: Simulation, heading: float) -> np.ndarray:
 
 @pytest.mark.slow
 def test_one_hour_adrift_stays_bounded_without_energy_growth() -> None:
-    env = Environment(
-        wind=WindParams(WIND_SPEED, WIND_DIRECTION, GUST_GAIN, GUST_TAU), waves=WaveParams(5.0, 0.5), seed=1
-    )
+    env = Environment(wind=Wind(WIND_SPEED, WIND_DIRECTION, GUST_GAIN, GUST_TAU), waves=Waves(5.0, 0.5), seed=1)
     sim = Simulation("wamv", env)
     for _ in range(50):  # warm up (kernel loading)
         sim.step()

@@ -6,9 +6,9 @@ import math
 
 import pytest
 
+from usv_mujoco.controllers.gains import ControllerError
 from usv_mujoco.controllers.heading import wrap_angle
 from usv_mujoco.controllers.los import LineOfSightGuidance
-from usv_mujoco.controllers.pid import ControllerError
 
 
 def test_lookahead_law_on_a_straight_leg() -> None:

@@ -11,11 +11,9 @@ from scipy.optimize import brentq
 from usv_mujoco.description.model import load_vessel
 from usv_mujoco.models import MODELS_DIR
 from usv_mujoco.physics.forces.buoyancy import segment_area
-from usv_mujoco.physics.forces.current import CurrentParams
 from usv_mujoco.physics.forces.thrusters import thrust_of_command
-from usv_mujoco.physics.forces.waves import WaveParams
-from usv_mujoco.physics.forces.wind import WindParams
-from usv_mujoco.physics.simulation import Environment, InitialState, Simulation
+from usv_mujoco.physics.simulation import Simulation
+from usv_mujoco.physics.values import Current, Environment, InitialState, Waves, Wind
 
 WAMV_XACRO = MODELS_DIR / "wamv" / "wamv.urdf.xacro"
 
@@ -171,9 +169,7 @@ def test_large_added_mass_is_stable_at_10ms():
 
 def test_wind_force_on_held_boat_equals_formula(wamv):
     speed, direction, yaw = 8.0, math.radians(120.0), math.radians(30.0)
-    sim = Simulation(
-        wamv, Environment(wind=WindParams(speed=speed, direction=direction)), initial=InitialState(yaw=yaw)
-    )
+    sim = Simulation(wamv, Environment(wind=Wind(speed=speed, direction=direction)), initial=InitialState(yaw=yaw))
     sim.compute_forces()
     c = wamv.params.wind
     vx = speed * math.cos(direction - yaw)
@@ -185,7 +181,7 @@ def test_wind_force_on_held_boat_equals_formula(wamv):
 
 
 def test_current_carries_drifting_boat_at_current_speed(wamv):
-    current = CurrentParams(speed=0.5, direction=math.radians(45.0))
+    current = Current(speed=0.5, direction=math.radians(45.0))
     sim = Simulation(wamv, Environment(current=current))
     run(sim, 60.0, {"left": 0.0, "right": 0.0})
     v_world = sim.data.qvel[0:2]
@@ -195,8 +191,8 @@ def test_current_carries_drifting_boat_at_current_speed(wamv):
 def test_same_seed_same_trajectory_different_seed_differs(wamv):
     def trajectory(seed):
         env = Environment(
-            wind=WindParams(speed=6, direction=1.0, gust_gain=1.5, gust_tau=2),
-            waves=WaveParams(period=4, gain=0.3),
+            wind=Wind(speed=6, direction=1.0, gust_gain=1.5, gust_tau=2),
+            waves=Waves(period=4, gain=0.3),
             seed=seed,
         )
         rec = run(Simulation(wamv, env), 10.0, {"left": 0.5, "right": 0.5})

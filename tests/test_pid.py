@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from usv_mujoco.controllers.pid import AntiWindup, ControllerError, Pid, PidGains
+from usv_mujoco.controllers.gains import AntiWindup, ControllerError, PidGains
+from usv_mujoco.controllers.pid import Pid
 
 
 def _plant_step(y: float, u: float, dt: float, tau: float, gain: float) -> float:

@@ -3,6 +3,7 @@ draws alone, a helper that dies or fails costs nothing but time, and a second si
 
 from __future__ import annotations
 
+import math
 import os
 import signal
 import time
@@ -28,8 +29,8 @@ class Flag:
 
 @pytest.fixture(scope="module")
 def result():
-    env = usv.EnvironmentSpec(wind=usv.WindSpec(speed=5.0, direction_deg=45.0, gust_gain=1.0),
-                              waves=usv.WavesSpec(period=5.0, gain=0.3))  # fmt: skip
+    env = usv.Environment(wind=usv.Wind(speed=5.0, direction=math.radians(45.0), gust_gain=1.0),
+                              waves=usv.Waves(period=5.0, gain=0.3))  # fmt: skip
     return usv.run(usv.Scenario(duration=8.0, environment=env, drive=usv.Drive(speed=1.5)))
 
 

@@ -29,10 +29,10 @@ import numpy as np
 import pytest
 
 from usv_mujoco.cli.commands import main
+from usv_mujoco.description.model import load_vessel
 from usv_mujoco.errors import DivergenceError
-from usv_mujoco.physics.forces.waves import WaveParams
-from usv_mujoco.physics.forces.wind import WindParams
-from usv_mujoco.physics.simulation import Environment, InitialState, Simulation, wave_field_for
+from usv_mujoco.physics.simulation import Simulation, wave_field_for
+from usv_mujoco.physics.values import Environment, InitialState, Waves, Wind
 from usv_mujoco.runs.drivers import HeldCommands
 from usv_mujoco.runs.log import STATE_COLUMNS, read_csv
 from usv_mujoco.runs.loop import run_for
@@ -143,9 +143,9 @@ EDGE_CASES = {
     "dropped_from_2m": {"initial": InitialState(z=2.0)},
     "pushed_under": {"initial": InitialState(z=-1.0)},
     "pushed_under_full_submersion": {"initial": InitialState(z=-1.0), "full_submersion": True},
-    "wind_30ms": {"environment": Environment(wind=WindParams(30.0, 0.0))},
-    "huge_waves": {"environment": Environment(waves=WaveParams(8.0, 5.0))},
-    "huge_waves_full_submersion": {"environment": Environment(waves=WaveParams(8.0, 5.0)), "full_submersion": True},
+    "wind_30ms": {"environment": Environment(wind=Wind(30.0, 0.0))},
+    "huge_waves": {"environment": Environment(waves=Waves(8.0, 5.0))},
+    "huge_waves_full_submersion": {"environment": Environment(waves=Waves(8.0, 5.0)), "full_submersion": True},
 }
 EDGE_DURATION = 40.0
 
@@ -155,7 +155,9 @@ def edge_runs() -> dict:
     """case → (simulation after 40 s, per-step arrays)."""
     runs = {}
     for case, kwargs in EDGE_CASES.items():
-        sim = Simulation("wamv", **kwargs)
+        kwargs = dict(kwargs)
+        vessel = load_vessel("wamv").with_full_submersion(kwargs.pop("full_submersion", False))
+        sim = Simulation(vessel, **kwargs)
         n = round(EDGE_DURATION / sim.dt)
         t, z, speed, buoyancy, finite = (np.zeros(n) for _ in range(5))
         com_above_surface = np.zeros(n)

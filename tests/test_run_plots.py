@@ -77,7 +77,10 @@ def test_legends_name_only_what_is_drawn(straight):
 
 
 def test_the_heading_is_drawn_without_jumps_through_180_degrees():
-    steps = (usv.SetpointStep(t=0.0, speed=1.0, heading_deg=170.0), usv.SetpointStep(t=25.0, heading_deg=-160.0))
+    steps = (
+        usv.SetpointStep(t=0.0, speed=1.0, heading=math.radians(170.0)),
+        usv.SetpointStep(t=25.0, heading=math.radians(-160.0)),
+    )
     result = usv.run(usv.Scenario(duration=45.0, drive=usv.Drive(steps=steps)))
     assert np.max(np.abs(np.diff(result["yaw"]))) > math.pi  # the log wraps at ±180°
     yaw = panel(figures_of(result)["attitude.png"], "yaw")
@@ -104,8 +107,8 @@ def test_the_track_shows_waypoints_legs_cross_track_and_the_flows():
     waypoints = ((20.0, 0.0), (20.0, 20.0))
     result = usv.run(usv.Scenario(
         duration=40.0, drive=usv.Drive(speed=1.5, waypoints=waypoints),
-        environment=usv.EnvironmentSpec(wind=usv.WindSpec(speed=4.0, direction_deg=30.0),
-                                        current=usv.CurrentSpec(speed=0.2, direction_deg=200.0))))  # fmt: skip
+        environment=usv.Environment(wind=usv.Wind(speed=4.0, direction=math.radians(30.0)),
+                                        current=usv.Current(speed=0.2, direction=math.radians(200.0)))))  # fmt: skip
     fig = figures_of(result)["track.png"]
     track = fig.axes[0]
     texts = legend_texts(track)
@@ -119,8 +122,8 @@ def test_the_track_shows_waypoints_legs_cross_track_and_the_flows():
 
 
 def test_the_environment_plot_shows_what_the_hull_felt():
-    env = usv.EnvironmentSpec(wind=usv.WindSpec(speed=6.0, direction_deg=90.0, gust_gain=1.0, gust_tau=2.0),
-                              waves=usv.WavesSpec(period=5.0, gain=0.5), seed=3)  # fmt: skip
+    env = usv.Environment(wind=usv.Wind(speed=6.0, direction=math.radians(90.0), gust_gain=1.0, gust_tau=2.0),
+                              waves=usv.Waves(period=5.0, gain=0.5), seed=3)  # fmt: skip
     result = usv.run(usv.Scenario(duration=60.0, environment=env, drive=usv.Drive(speed=1.0)))
     wind = result["wind_speed"]
     assert wind[0] == 6.0 and wind.mean() == pytest.approx(6.0, abs=0.5)  # the mean and its OU gusts
@@ -134,13 +137,13 @@ def test_the_environment_plot_shows_what_the_hull_felt():
     assert [a.get_ylabel() for a in fig.axes] == ["wind [m/s]", "wave elevation [m]"]
     calm = usv.run(usv.Scenario(duration=1.0))
     assert "environment.png" not in figures_of(calm) and "wind_speed" not in calm.columns
-    waves_only = usv.run(usv.Scenario(duration=1.0, environment=usv.EnvironmentSpec(waves=usv.WavesSpec(gain=0.3))))
+    waves_only = usv.run(usv.Scenario(duration=1.0, environment=usv.Environment(waves=usv.Waves(gain=0.3))))
     assert "wave_elevation" in waves_only.columns and "wind_speed" not in waves_only.columns
 
 
 def test_the_title_says_which_run_it_is():
-    sc = usv.Scenario(name="gusty", environment=usv.EnvironmentSpec(
-        wind=usv.WindSpec(speed=5.0, direction_deg=90.0, gust_gain=1.0), seed=7))  # fmt: skip
+    sc = usv.Scenario(name="gusty", environment=usv.Environment(
+        wind=usv.Wind(speed=5.0, direction=math.radians(90.0), gust_gain=1.0), seed=7))  # fmt: skip
     assert describe_run(sc) == "wamv · scenario gusty · wind 5 m/s towards 90°, gusts 1 m/s over 2 s · seed 7"
     assert describe_run(usv.Scenario()) == "wamv · calm water"
 
@@ -200,9 +203,9 @@ def test_the_fixed_margins_keep_every_label_in_the_figure_and_apart(tmp_path, mo
     from usv_mujoco.runs import setpoints as scenarios
     from usv_mujoco.runs import summary as reports
 
-    env = usv.EnvironmentSpec(wind=usv.WindSpec(speed=5.0, direction_deg=45.0, gust_gain=1.0),
-                              waves=usv.WavesSpec(period=5.0, gain=0.3),
-                              current=usv.CurrentSpec(speed=0.3, direction_deg=90.0), seed=2)  # fmt: skip
+    env = usv.Environment(wind=usv.Wind(speed=5.0, direction=math.radians(45.0), gust_gain=1.0),
+                              waves=usv.Waves(period=5.0, gain=0.3),
+                              current=usv.Current(speed=0.3, direction=math.radians(90.0)), seed=2)  # fmt: skip
     busy = usv.run(
         usv.Scenario(
             name="busy",
@@ -211,7 +214,9 @@ def test_the_fixed_margins_keep_every_label_in_the_figure_and_apart(tmp_path, mo
             drive=usv.Drive(speed=1.5, waypoints=((30.0, 0.0), (30.0, 30.0), (-1000.0, 30.0))),
         )
     )
-    long_run = usv.run(usv.Scenario(duration=30.0, environment=env, drive=usv.Drive(speed=2.0, heading_deg=170.0)))
+    long_run = usv.run(
+        usv.Scenario(duration=30.0, environment=env, drive=usv.Drive(speed=2.0, heading=math.radians(170.0)))
+    )
     for result in (busy, long_run):
         for name, fig in figures_of(result).items():
             assert_laid_out(fig, name)

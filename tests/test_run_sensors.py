@@ -16,7 +16,7 @@ from usv_mujoco.runs.scenario import Drive, Scenario
 from usv_mujoco.sensors.geodesy import to_enu
 from usv_mujoco.sensors.log import SENSOR_COLUMNS
 
-SCENARIO = Scenario(duration=4.0, drive=Drive(speed=1.0, heading_deg=20.0))
+SCENARIO = Scenario(duration=4.0, drive=Drive(speed=1.0, heading=math.radians(20.0)))
 
 
 def test_the_api_returns_each_sensor_at_its_rate_and_the_log_is_unchanged():

@@ -13,36 +13,33 @@ import pytest
 import tomllib
 
 import usv_mujoco
+from usv_mujoco.controllers.gains import AutopilotGains
 from usv_mujoco.errors import UsvError
-from usv_mujoco.runs.scenario import (
-    BUILTIN_SCENARIOS,
-    CurrentSpec,
-    Drive,
-    EnvironmentSpec,
-    InitialSpec,
-    Scenario,
-    SetpointStep,
-    VesselSpec,
-    WavesSpec,
-    WindSpec,
-    builtin_scenario,
-)
+from usv_mujoco.physics.values import Current, Environment, InitialState, Waves, Wind
+from usv_mujoco.runs.scenario import BUILTIN_SCENARIOS, Drive, Scenario, SetpointStep, VesselSpec, builtin_scenario
+from usv_mujoco.runs.scenario_file import degrees_for_file
 
 RICH = Scenario(
     name="everything",
     vessel=VesselSpec(model="wamv", args=(("hull_mass", "190"),), full_submersion=True),
-    environment=EnvironmentSpec(
-        wind=WindSpec(6.5, 120.0, 1.2, 2.5), waves=WavesSpec(4.0, 0.3, -30.0), current=CurrentSpec(0.2, 45.0), seed=7
+    environment=Environment(
+        wind=Wind(6.5, math.radians(120.0), 1.2, 2.5),
+        waves=Waves(4.0, 0.3, math.radians(-30.0), angle=0.3),
+        current=Current(0.2, math.radians(45.0)),
+        seed=7,
     ),
-    initial=InitialSpec(x=1.5, y=-2.0, z=0.1, roll_deg=3.0, pitch_deg=-1.0, yaw_deg=30.0, speed=0.4),
+    initial=InitialState(
+        x=1.5, y=-2.0, z=0.1, roll=math.radians(3.0), pitch=math.radians(-1.0), yaw=math.radians(30.0), speed=0.4
+    ),  # fmt: skip
     drive=Drive(
         commands=(("left", 0.3), ("right", 0.4)),
-        angles_deg=(("left", 5.0),),
+        angles=(("left", math.radians(5.0)),),
         speed=1.2,
-        heading_deg=10.0,
+        heading=math.radians(10.0),
         waypoints=((10.0, 0.0), (10.0, 10.0)),
-        steps=(SetpointStep(0.0, speed=0.5), SetpointStep(12.5, heading_deg=45.0)),
+        steps=(SetpointStep(0.0, speed=0.5), SetpointStep(12.5, heading=math.radians(45.0))),
     ),
+    autopilot=AutopilotGains(lookahead=8.0),
     duration=12.0,
     dt=0.005,
     control_period=0.05,
@@ -84,7 +81,7 @@ BAD_FILES = {
     ),
     "waypoints_malformed": ("[drive]\nwaypoints = [[1, 2, 3]]", "drive.waypoints must be a list of [x, y] pairs"),
     "vessel_not_a_table": ('vessel = "wamv"', "scenario.vessel must be a table"),
-    "initial_roll_nan": ("[initial]\nroll_deg = nan", "initial roll must be a finite number"),
+    "initial_roll_nan": ("[initial]\nroll_deg = nan", "initial.roll_deg must be a finite number"),
 }
 
 
@@ -115,8 +112,8 @@ def test_run_api_returns_arrays_and_a_summary():
 
 def test_api_and_cli_agree_on_a_closed_loop_scenario(tmp_path: Path, run_cli):
     """The same scenario file through `run --config` and through usv_mujoco.run: the same log."""
-    s = Scenario(duration=2.0, environment=EnvironmentSpec(wind=WindSpec(5.0, 90.0, 1.0, 2.0), seed=3),
-                 drive=Drive(speed=1.0, heading_deg=20.0))  # fmt: skip
+    s = Scenario(duration=2.0, environment=Environment(wind=Wind(5.0, math.radians(90.0), 1.0, 2.0), seed=3),
+                 drive=Drive(speed=1.0, heading=math.radians(20.0)))  # fmt: skip
     path = tmp_path / "s.toml"
     path.write_text(s.to_toml())
     out = tmp_path / "cli"
@@ -137,7 +134,7 @@ def test_every_run_writes_scenario_toml_that_reproduces_a_byte_identical_log(tmp
                 "--out", str(first), "--no-plots", "--no-progress")  # fmt: skip
     assert r.returncode == 0, r.stderr
     written = Scenario.load(first / "scenario.toml")
-    assert written.environment.seed == 5 and written.initial.yaw_deg == 10.0 and written.log_every == 2
+    assert written.environment.seed == 5 and degrees_for_file(written.initial.yaw) == 10.0 and written.log_every == 2
     assert written.drive.waypoints == ((8.0, 0.0), (8.0, 8.0)) and written.dt == 0.004
     r = run_cli("run", "--config", str(first / "scenario.toml"), "--out", str(second), "--no-plots", "--no-progress")
     assert r.returncode == 0, r.stderr
@@ -146,7 +143,7 @@ def test_every_run_writes_scenario_toml_that_reproduces_a_byte_identical_log(tmp
 
 def test_flags_override_the_scenario_file(tmp_path: Path, run_cli):
     path = tmp_path / "base.toml"
-    path.write_text(Scenario(duration=9.0, environment=EnvironmentSpec(seed=4),
+    path.write_text(Scenario(duration=9.0, environment=Environment(seed=4),
                              drive=Drive(commands=(("left", 0.2), ("right", 0.2)))).to_toml())  # fmt: skip
     out = tmp_path / "o"
     r = run_cli("run", "--config", str(path), "--duration", "1", "--command", "left=0.9", "--out", str(out),

@@ -7,13 +7,13 @@ import math
 import numpy as np
 import pytest
 
+from usv_mujoco.controllers.gains import ControllerError, PidGains
 from usv_mujoco.controllers.heading import (
     HeadingController,
     HeadingGains,
     tune_heading_pid,
     wrap_angle,
 )
-from usv_mujoco.controllers.pid import ControllerError, PidGains
 from usv_mujoco.controllers.speed import (
     SpeedGains,
     SurgeSpeedController,

@@ -7,7 +7,7 @@ import math
 import pytest
 
 from usv_mujoco.controllers.estimation import PlanarEstimate
-from usv_mujoco.controllers.pid import ControllerError
+from usv_mujoco.controllers.gains import ControllerError
 from usv_mujoco.controllers.station_keeping import ApproachAndHold, HoldSettings, WaypointSequence
 
 

@@ -16,9 +16,12 @@ SUFFIX_UNITS = {"_deg_s": "deg/s", "_deg": "deg", "_percent": "%", "_m": "m", "_
 
 
 def runs():
-    wind = usv.WindSpec(speed=5.0, direction_deg=90.0, gust_gain=1.0)
-    env = usv.EnvironmentSpec(wind=wind, waves=usv.WavesSpec(period=5.0, gain=0.3), current=usv.CurrentSpec(speed=0.2))
-    steps = (usv.SetpointStep(t=0.0, speed=1.0, heading_deg=0.0), usv.SetpointStep(t=4.0, speed=1.5, heading_deg=30.0))
+    wind = usv.Wind(speed=5.0, direction=math.radians(90.0), gust_gain=1.0)
+    env = usv.Environment(wind=wind, waves=usv.Waves(period=5.0, gain=0.3), current=usv.Current(speed=0.2))
+    steps = (
+        usv.SetpointStep(t=0.0, speed=1.0, heading=math.radians(0.0)),
+        usv.SetpointStep(t=4.0, speed=1.5, heading=math.radians(30.0)),
+    )
     yield usv.Scenario(duration=2.0, drive=usv.Drive(commands=(("left", 0.5), ("right", 0.4))))  # open loop
     yield usv.Scenario(duration=8.0, drive=usv.Drive(steps=steps), environment=env, sensors=True)
     yield usv.Scenario(duration=8.0, drive=usv.Drive(speed=1.5, waypoints=((10.0, 0.0), (10.0, 10.0))))

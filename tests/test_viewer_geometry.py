@@ -19,8 +19,8 @@ import trimesh
 
 from usv_mujoco.description.model import load_vessel
 from usv_mujoco.models import MODELS_DIR
-from usv_mujoco.physics.forces.waves import WaveParams
-from usv_mujoco.physics.simulation import Environment, Simulation
+from usv_mujoco.physics.simulation import Simulation
+from usv_mujoco.physics.values import Environment, Waves
 from usv_mujoco.viewer.geometry import VISUAL_GROUP, WaterGrid, visual_geom_ids, visual_meshes
 
 WAMV_XML = MODELS_DIR / "wamv" / "wamv.xml"
@@ -244,7 +244,7 @@ def test_triangles_are_closed_surfaces(synthetic):
 
 # ------------------------------------------------------------------ water surface
 def test_water_grid_heights_are_the_simulations_elevation():
-    sim = Simulation("wamv", Environment(waves=WaveParams(period=4.0, gain=1.5, direction=0.5, ramp_time=0.0)))
+    sim = Simulation("wamv", Environment(waves=Waves(period=4.0, gain=1.5, direction=0.5, ramp_time=0.0)))
     for _ in range(10):
         sim.step()
     grid = WaterGrid(size=20.0, n=21)

@@ -25,7 +25,8 @@ from websockets.sync.client import connect
 
 from usv_mujoco.cli.commands import main
 from usv_mujoco.errors import DivergenceError, UsvError
-from usv_mujoco.physics.simulation import Environment, Simulation
+from usv_mujoco.physics.simulation import Simulation
+from usv_mujoco.physics.values import Environment
 from usv_mujoco.viewer.pilot import AUTOPILOT, OPEN_LOOP, FallbackAutopilot, Pilot, make_autopilot
 from usv_mujoco.viewer.realtime import RealTimeLoop
 from usv_mujoco.viewer.server import ViewerServer, check_port_free, is_loopback, port_in_use_message
@@ -261,11 +262,10 @@ def test_status_file_is_json_and_marks_the_stop(sim, tmp_path):
 
 def test_environment_changes_reach_the_simulation(sim):
     with ViewerServer(sim, port=0) as viewer:
-        from usv_mujoco.physics.forces.waves import WaveParams
-        from usv_mujoco.physics.forces.wind import WindParams
+        from usv_mujoco.physics.values import Waves, Wind
 
         with viewer.loop.lock:
-            sim.set_environment(Environment(wind=WindParams(speed=6.0, direction=math.pi / 2), waves=WaveParams()))
+            sim.set_environment(Environment(wind=Wind(speed=6.0, direction=math.pi / 2), waves=Waves(gain=0.1)))
         wait_until(lambda: viewer.loop.snapshot().wind_world[1] > 5.9, 5, "the wind in the snapshot")
         snap = viewer.loop.snapshot()
         assert snap.waves

@@ -74,12 +74,12 @@ def test_live_plot_axes_hold_a_minimum_span_in_round_steps():
 
 
 def test_the_status_says_how_the_waves_are_drawn(pilot):
-    from usv_mujoco.physics.forces.waves import WaveParams
-    from usv_mujoco.physics.simulation import Environment, Simulation
+    from usv_mujoco.physics.simulation import Simulation
+    from usv_mujoco.physics.values import Environment, Waves
     from usv_mujoco.viewer.panel import format_status
     from usv_mujoco.viewer.realtime import RealTimeLoop
 
-    sim = Simulation("wamv", Environment(waves=WaveParams(period=5.0, gain=0.5)))
+    sim = Simulation("wamv", Environment(waves=Waves(period=5.0, gain=0.5)))
     loop = RealTimeLoop(sim, Pilot(sim.thrusters.names, pilot.autopilot))
     snap = loop.snapshot()
     assert "waves on, drawn at true scale" in format_status(snap, 1)

@@ -102,10 +102,14 @@ def test_the_2023_conditions():
     calm = competition_environment("station-keeping", 3)
     assert calm.wind is None and calm.waves is None and calm.seed == 10
     sk1, wf1 = competition_environment("station-keeping", 1), competition_environment("wayfinding", 4)
-    assert (sk1.wind.speed, sk1.wind.direction_deg, sk1.wind.gust_gain, sk1.wind.gust_tau) == (5.0, 120.0, 2.0, 2.0)
-    assert (wf1.wind.speed, wf1.wind.direction_deg) == (4.0, 315.0) and wf1.seed == 15
-    assert (sk1.waves.gain, sk1.waves.period, sk1.waves.direction_deg) == (0.6, 6.0, 45.0)
+    assert (sk1.wind.speed, math.degrees(sk1.wind.direction), sk1.wind.gust_gain, sk1.wind.gust_tau) == pytest.approx(
+        (5.0, 120.0, 2.0, 2.0)
+    )
+    assert (wf1.wind.speed, math.degrees(wf1.wind.direction)) == pytest.approx((4.0, 315.0)) and wf1.seed == 15
+    assert (sk1.waves.gain, sk1.waves.period, math.degrees(sk1.waves.direction)) == pytest.approx((0.6, 6.0, 45.0))
     wf2 = competition_environment("wayfinding", 5)
-    assert (wf2.wind.speed, wf2.wind.direction_deg, wf2.waves.gain, wf2.seed) == (8.0, 244.0, 0.8, 12)
+    assert (wf2.wind.speed, math.degrees(wf2.wind.direction), wf2.waves.gain, wf2.seed) == pytest.approx(
+        (8.0, 244.0, 0.8, 12)
+    )
     with pytest.raises(UsvError, match=r"run must be an integer in \[0, 5\]"):
         competition_environment("wayfinding", 6)

@@ -75,12 +75,16 @@ FLEET_SCRIPT = """
 import hashlib, json, sys
 import numpy as np
 import usv_mujoco as usv
-from usv_mujoco.physics.fleet import Fleet
-env = usv.Environment(
-    wind=__import__("usv_mujoco.physics.forces.wind", fromlist=["WindParams"]).WindParams(5.0, 0.7, 1.0, 2.0),
-    waves=__import__("usv_mujoco.physics.forces.waves", fromlist=["WaveParams"]).WaveParams(5.0, 0.3, 0.4),
-    seed=3,
-)
+try:
+    from usv_mujoco.physics.fleet import Fleet
+except ImportError:  # the flat layout
+    from usv_mujoco.fleet import Fleet
+try:  # the one value per concept (radians)
+    Wind, Waves = usv.Wind, usv.Waves
+except AttributeError:  # the flat layout's runtime types
+    from usv_mujoco.forces.wind import WindParams as Wind
+    from usv_mujoco.forces.waves import WaveParams as Waves
+env = usv.Environment(wind=Wind(5.0, 0.7, 1.0, 2.0), waves=Waves(5.0, 0.3, 0.4), seed=3)
 fleet = Fleet(10, "wamv", env)
 rng = np.random.default_rng(5)
 for i in range(fleet.n):

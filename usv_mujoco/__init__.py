@@ -10,15 +10,14 @@ Light import: the names below load their modules (and MuJoCo) on first use.
     sim.step({"left": 0.5, "right": 0.5})
     sim.state().nu                       # [u, v, w, p, q, r], body FLU [m/s, rad/s]
 
-Public API: :class:`Scenario` and its parts (:class:`VesselSpec`,
-:class:`EnvironmentSpec`, :class:`WindSpec`, :class:`WavesSpec`,
-:class:`CurrentSpec`, :class:`InitialSpec`, :class:`Drive`,
-:class:`SetpointStep`, :class:`AutopilotSpec`), :func:`run` / :func:`prepare` → :class:`Result`,
-:class:`SweepSpec` and :func:`run_sweep` (many runs on Dask → a table),
-:class:`Simulation` with :class:`Environment` and :class:`InitialState`
-(radians), :func:`load_vessel`, :class:`Autopilot`, :class:`Fossen3DOF`.
-Units: SI; angles in degrees in scenarios and on the command line, radians in
-:class:`Simulation` and the controllers (each name or docstring says which).
+Public API: :class:`Scenario` and its parts (:class:`VesselSpec`, :class:`Environment` of
+:class:`Wind`, :class:`Waves` and :class:`Current`, :class:`InitialState`, :class:`Drive`,
+:class:`SetpointStep`, :class:`AutopilotGains`), :func:`run` / :func:`prepare` → :class:`Result`,
+:class:`SweepSpec` and :func:`run_sweep` (many runs on Dask → a table), :class:`Simulation`,
+:func:`load_vessel`, :class:`Autopilot`, :class:`Fossen3DOF`. Units: SI, every angle in radians; the
+scenario file and the command line take degrees (converted at that edge: :mod:`usv_mujoco.runs.scenario_file`).
+The names of the flat layout (``EnvironmentSpec``, ``WindSpec`` …) still work for one release, deprecated
+(:mod:`usv_mujoco._moved`).
 """
 
 from __future__ import annotations
@@ -32,51 +31,56 @@ __version__ = "0.1.0"
 _EXPORTS = {
     "Scenario": "usv_mujoco.runs.scenario",
     "VesselSpec": "usv_mujoco.runs.scenario",
-    "EnvironmentSpec": "usv_mujoco.runs.scenario",
-    "WindSpec": "usv_mujoco.runs.scenario",
-    "WavesSpec": "usv_mujoco.runs.scenario",
-    "CurrentSpec": "usv_mujoco.runs.scenario",
-    "InitialSpec": "usv_mujoco.runs.scenario",
     "Drive": "usv_mujoco.runs.scenario",
     "SetpointStep": "usv_mujoco.runs.scenario",
-    "AutopilotSpec": "usv_mujoco.runs.scenario",
+    "builtin_scenario": "usv_mujoco.runs.scenario",
+    "Environment": "usv_mujoco.physics.values",
+    "Wind": "usv_mujoco.physics.values",
+    "Waves": "usv_mujoco.physics.values",
+    "Current": "usv_mujoco.physics.values",
+    "InitialState": "usv_mujoco.physics.values",
+    "AutopilotGains": "usv_mujoco.controllers.gains",
     "SweepSpec": "usv_mujoco.sweep.spec",
     "run_sweep": "usv_mujoco.sweep.runner",
-    "builtin_scenario": "usv_mujoco.runs.scenario",
     "run": "usv_mujoco.runs.prepare",
     "prepare": "usv_mujoco.runs.prepare",
     "Result": "usv_mujoco.runs.prepare",
     "Simulation": "usv_mujoco.physics.simulation",
-    "Environment": "usv_mujoco.physics.simulation",
-    "InitialState": "usv_mujoco.physics.simulation",
     "load_vessel": "usv_mujoco.description.model",
     "Autopilot": "usv_mujoco.controllers.autopilot",
     "Fossen3DOF": "usv_mujoco.analysis.fossen3dof",
     "UsvError": "usv_mujoco.errors",
     "UsvWarning": "usv_mujoco.errors",
 }
+#: the flat layout's public names that became others (deprecated: a warning names the new one)
+_DEPRECATED = {
+    "EnvironmentSpec": "usv_mujoco.physics.values:Environment",
+    "WindSpec": "usv_mujoco._moved:WindSpec",
+    "WavesSpec": "usv_mujoco._moved:WavesSpec",
+    "CurrentSpec": "usv_mujoco._moved:CurrentSpec",
+    "InitialSpec": "usv_mujoco._moved:InitialSpec",
+    "AutopilotSpec": "usv_mujoco._moved:AutopilotSpec",
+}
 
 __all__ = [
     "__version__",
     "Scenario",
     "VesselSpec",
-    "EnvironmentSpec",
-    "WindSpec",
-    "WavesSpec",
-    "CurrentSpec",
-    "InitialSpec",
     "Drive",
     "SetpointStep",
-    "AutopilotSpec",
+    "builtin_scenario",
+    "Environment",
+    "Wind",
+    "Waves",
+    "Current",
+    "InitialState",
+    "AutopilotGains",
     "SweepSpec",
     "run_sweep",
-    "builtin_scenario",
     "run",
     "prepare",
     "Result",
     "Simulation",
-    "Environment",
-    "InitialState",
     "load_vessel",
     "Autopilot",
     "Fossen3DOF",
@@ -86,6 +90,14 @@ __all__ = [
 
 
 def __getattr__(name: str) -> Any:
+    if name in _DEPRECATED:
+        import warnings
+
+        module, _, new = _DEPRECATED[name].partition(":")
+        what = importlib.import_module("usv_mujoco._moved").TWINS[name]
+        warnings.warn(f"usv_mujoco.{name} is now {what}; the old name goes in the next release",
+                      DeprecationWarning, stacklevel=2)  # fmt: skip
+        return getattr(importlib.import_module(module), new)
     module = _EXPORTS.get(name)
     if module is None:
         raise AttributeError(f"module 'usv_mujoco' has no attribute {name!r}")

@@ -7,8 +7,11 @@ below are the whole record; nothing else in the package refers to an old name.
 - :data:`MOVED_MODULES`: a module of the flat layout → the module holding most of it now. An old module is
   an alias created on import (by :class:`MovedModuleFinder`, on ``sys.meta_path`` after the normal finders,
   so it is consulted only for names no file answers); reading a name from it finds the name's new home.
-- :data:`MOVED_NAMES`: (old module, name) → the module that defines the name now, where it is not the
-  module's own new home; ``None`` for a name that was removed (its message says what replaces it).
+- :data:`MOVED_NAMES`: (old module, name) → where the name is defined now (``module`` or ``module:new_name``),
+  where that is not the module's own new home; ``None`` for a name that was removed (:data:`REMOVED` says
+  what replaces it).
+- The twin types of the flat layout (a ``Spec`` in degrees beside a runtime value in radians) became one value
+  each, in radians: their old names are the constructors below (degrees in, the one value out).
 """
 
 from __future__ import annotations
@@ -95,16 +98,59 @@ MOVED_MODULES: dict[str, str] = {
 }
 
 #: (old module, name) → the module defining the name now, where it is not MOVED_MODULES[old module]
-MOVED_NAMES: dict[tuple[str, str], str | None] = {}
+MOVED_NAMES: dict[tuple[str, str], str | None] = {
+    ("usv_mujoco.recorder", "NO_PROBE"): "usv_mujoco.physics.kernel",
+    ("usv_mujoco.runner", "StopFlag"): "usv_mujoco.cli.signals",
+    ("usv_mujoco.runner", "Progress"): "usv_mujoco.io.status_line",
+    ("usv_mujoco.runner", "LogWriteError"): "usv_mujoco.runs.log",
+    ("usv_mujoco.runner", "LogWriter"): "usv_mujoco.runs.log",
+    ("usv_mujoco.runner", "write_error"): "usv_mujoco.runs.log",
+    ("usv_mujoco.runner", "drop_non_finite_tail"): "usv_mujoco.runs.log",
+    ("usv_mujoco.scenario", "DEFAULT_MODEL"): "usv_mujoco.runs.scenario_parts",
+    ("usv_mujoco.scenario", "DEFAULT_SEED"): "usv_mujoco.physics.values",
+    ("usv_mujoco.scenario", "MAX_DURATION"): "usv_mujoco.runs.scenario_parts",
+    ("usv_mujoco.scenario", "MAX_WAYPOINT_COORDINATE"): "usv_mujoco.runs.scenario_parts",
+    ("usv_mujoco.scenario", "THRUST_SCALES"): "usv_mujoco.runs.scenario_parts",
+    ("usv_mujoco.scenario", "MAX_SCALE"): "usv_mujoco.runs.scenario_parts",
+    ("usv_mujoco.scenario", "scale_names"): "usv_mujoco.runs.scenario_parts",
+    ("usv_mujoco.scenario", "VesselSpec"): "usv_mujoco.runs.scenario_parts",
+    ("usv_mujoco.scenario", "SetpointStep"): "usv_mujoco.runs.scenario_parts",
+    ("usv_mujoco.scenario", "Drive"): "usv_mujoco.runs.scenario_parts",
+    ("usv_mujoco.scenario", "read_toml"): "usv_mujoco.io.toml_file",
+}
 
 #: (old module, name) → what to use instead, for the names MOVED_NAMES maps to None
-REMOVED: dict[tuple[str, str], str] = {}
+REMOVED: dict[tuple[str, str], str] = {
+    (
+        "usv_mujoco.forces.wind",
+        "GustProcess",
+    ): "the gust is usv_mujoco.physics.forces.wind.gust_step, advanced by the kernel",
+    ("usv_mujoco.options", "wind_spec"): "usv_mujoco.cli.options.parse_wind (a Wind in radians)",
+    ("usv_mujoco.options", "waves_spec"): "usv_mujoco.cli.options.parse_waves (a Waves)",
+    ("usv_mujoco.options", "current_spec"): "usv_mujoco.cli.options.parse_current (a Current in radians)",
+    ("usv_mujoco.runner", "Controller"): "the step loop's Driver (usv_mujoco.runs.loop.Driver)",
+    (
+        "usv_mujoco.runner",
+        "run_simulation",
+    ): "usv_mujoco.runs.loop.run_for(sim, duration, driver, ...) with a driver of usv_mujoco.runs.drivers",
+    ("usv_mujoco.runner", "stop_reason"): "usv_mujoco.runs.loop.run_for's RunResult.stop_reason",
+    ("usv_mujoco.runner", "compiled_period"): "a driver's compiled form (usv_mujoco.runs.loop.Driver.compiled)",
+    ("usv_mujoco.runner", "mujoco_resets"): "Simulation.check_divergence, which diagnoses MuJoCo's resets",
+    ("usv_mujoco.runner", "raise_mujoco_reset"): "Simulation.check_divergence, which diagnoses MuJoCo's resets",
+    ("usv_mujoco.task_runner", "SensorController"): "usv_mujoco.tasks.runner.SensorDrive",
+    (
+        "usv_mujoco.fastpath",
+        "advance_closed_loop",
+    ): "usv_mujoco.physics.kernel.advance_controlled with a compiled control law (an Autopilot's compiled_control)",
+}
+for _key in REMOVED:
+    MOVED_NAMES[_key] = None
 
 
 _WARNED: set[tuple[str, str]] = set()  # each old name is warned about once per process
 
 
-def new_home(old_module: str, name: str) -> str:
+def new_home(old_module: str, name: str) -> str:  # noqa: D103 - documented in the module docstring
     """The module that defines ``name`` of the flat layout's ``old_module`` now (AttributeError: removed)."""
     key = (old_module, name)
     if key in MOVED_NAMES:
@@ -120,11 +166,13 @@ def moved_attribute(old_module: str, name: str) -> Any:
     if name.startswith("__"):
         raise AttributeError(name)
     target = new_home(old_module, name)
-    value = getattr(importlib.import_module(target), name)
+    target, _, new_name = target.partition(":")
+    value = getattr(importlib.import_module(target), new_name or name)
     if (old_module, name) in _WARNED:
         return value
     _WARNED.add((old_module, name))
-    warnings.warn(f"{old_module}.{name} moved to {target}.{name}; the old name goes in the next release",
+    where = TWINS.get(name) or f"{target}.{new_name or name}"
+    warnings.warn(f"{old_module}.{name} moved to {where}; the old name goes in the next release",
                   DeprecationWarning, stacklevel=3)  # fmt: skip
     return value
 
@@ -166,3 +214,87 @@ def install() -> None:
     """Put the finder on ``sys.meta_path`` (once)."""
     if not any(isinstance(f, MovedModuleFinder) for f in sys.meta_path):
         sys.meta_path.append(MovedModuleFinder())
+
+
+# ------------------------------------------------------------------ the twin types' old names
+#: old twin name → what to use now (the warning's text)
+TWINS = {
+    "WindSpec": "usv_mujoco.physics.values.Wind (direction in radians)",
+    "WindParams": "usv_mujoco.physics.values.Wind",
+    "WavesSpec": "usv_mujoco.physics.values.Waves (direction in radians)",
+    "WaveParams": "usv_mujoco.physics.values.Waves",
+    "CurrentSpec": "usv_mujoco.physics.values.Current (direction in radians)",
+    "CurrentParams": "usv_mujoco.physics.values.Current",
+    "InitialSpec": "usv_mujoco.physics.values.InitialState (angles in radians)",
+    "EnvironmentSpec": "usv_mujoco.physics.values.Environment",
+    "AutopilotSpec": "usv_mujoco.controllers.gains.AutopilotGains",
+}
+
+
+def WindSpec(speed: float = 0.0, direction_deg: float = 0.0, gust_gain: float = 0.0, gust_tau: float = 2.0):  # noqa: N802
+    """The :class:`~usv_mujoco.physics.values.Wind` of the old spec (direction in degrees)."""
+    from usv_mujoco.physics.values import Wind
+    from usv_mujoco.runs.scenario_file import radians_from_file
+
+    return Wind(speed, radians_from_file("wind.direction_deg", direction_deg), gust_gain, gust_tau)
+
+
+def WavesSpec(period: float = 5.0, gain: float = 0.0, direction_deg: float = 0.0):  # noqa: N802
+    """The :class:`~usv_mujoco.physics.values.Waves` of the old spec (direction in degrees)."""
+    from usv_mujoco.physics.values import Waves
+    from usv_mujoco.runs.scenario_file import radians_from_file
+
+    return Waves(period=period, gain=gain, direction=radians_from_file("waves.direction_deg", direction_deg))
+
+
+def WaveParams(period: float = 5.0, gain: float = 0.1, *args, **kwargs):  # noqa: N802
+    """The :class:`~usv_mujoco.physics.values.Waves` of the old runtime type (its default gain was 0.1)."""
+    from usv_mujoco.physics.values import Waves
+
+    return Waves(period, gain, *args, **kwargs)
+
+
+def CurrentSpec(speed: float = 0.0, direction_deg: float = 0.0):  # noqa: N802
+    """The :class:`~usv_mujoco.physics.values.Current` of the old spec (direction in degrees)."""
+    from usv_mujoco.physics.values import Current
+    from usv_mujoco.runs.scenario_file import radians_from_file
+
+    return Current(speed, radians_from_file("current.direction_deg", direction_deg))
+
+
+def InitialSpec(x: float = 0.0, y: float = 0.0, z: float | None = None, roll_deg: float = 0.0,  # noqa: N802
+                pitch_deg: float | None = None, yaw_deg: float = 0.0, speed: float = 0.0):  # fmt: skip
+    """The :class:`~usv_mujoco.physics.values.InitialState` of the old spec (angles in degrees)."""
+    from usv_mujoco.physics.values import InitialState
+    from usv_mujoco.runs.scenario_file import radians_from_file
+
+    pitch = None if pitch_deg is None else radians_from_file("initial.pitch_deg", pitch_deg)
+    return InitialState(x, y, z, radians_from_file("initial.roll_deg", roll_deg), pitch,
+                        radians_from_file("initial.yaw_deg", yaw_deg), speed)  # fmt: skip
+
+
+def AutopilotSpec(**gains: Any):  # noqa: N802
+    """The :class:`~usv_mujoco.controllers.gains.AutopilotGains` of the old flat spec (the scenario file's
+    [autopilot] keys; None: the built-in design's value)."""
+    from usv_mujoco.runs.scenario_file import scenario_fields
+
+    return scenario_fields({"autopilot": {k: v for k, v in gains.items() if v is not None}})["autopilot"]
+
+
+def _twin(name: str) -> str:
+    return f"usv_mujoco._moved:{name}"
+
+
+for _module, _names in (
+    ("usv_mujoco.scenario", ("WindSpec", "WavesSpec", "CurrentSpec", "InitialSpec", "AutopilotSpec")),
+    ("usv_mujoco.forces.wind", ("WindParams",)),
+    ("usv_mujoco.forces.waves", ("WaveParams",)),
+    ("usv_mujoco.forces.current", ("CurrentParams",)),
+):
+    for _name in _names:
+        MOVED_NAMES[(_module, _name)] = _twin(_name)
+MOVED_NAMES[("usv_mujoco.scenario", "EnvironmentSpec")] = "usv_mujoco.physics.values:Environment"
+MOVED_NAMES[("usv_mujoco.forces.current", "CurrentParams")] = "usv_mujoco.physics.values:Current"
+MOVED_NAMES[("usv_mujoco.forces.wind", "WindParams")] = "usv_mujoco.physics.values:Wind"
+MOVED_NAMES[("usv_mujoco.simulation", "Environment")] = "usv_mujoco.physics.values"
+MOVED_NAMES[("usv_mujoco.simulation", "InitialState")] = "usv_mujoco.physics.values"

@@ -115,9 +115,9 @@ def cmd_view(args) -> int:
         scenario = spec.run_scenario(args.run)
         goals = spec.goals_enu(args.run)
         task_label = f"{spec.kind} run {args.run}"
-        initial = scenario.initial.state()
+        initial = scenario.initial
         if not any(getattr(args, flag, None) is not None for flag in ("wind", "waves", "current")):
-            environment = scenario.environment.environment()
+            environment = scenario.environment
     sim = Simulation(load_from_args(args), environment, dt=args.dt, initial=initial)
     viewer = ViewerServer(
         sim,

@@ -29,8 +29,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from usv_mujoco.physics.forces.waves import WaveParams
-from usv_mujoco.physics.forces.wind import WindParams
+from usv_mujoco.physics.values import Waves, Wind
 from usv_mujoco.plots.run import spanned_range
 from usv_mujoco.viewer.pilot import AUTOPILOT
 from usv_mujoco.viewer.realtime import RealTimeLoop, Snapshot
@@ -159,7 +158,7 @@ class ControlPanel:
                         f"{name} angle [deg]", min=-lim, max=lim, step=1.0, initial_value=0.0
                     )
         env = sim.environment
-        wind = env.wind or WindParams()
+        wind = env.wind or Wind()
         waves = env.waves
         with gui.add_folder("Environment", order=6, expand_by_default=False):
             self.wind_speed = gui.add_slider(
@@ -175,7 +174,7 @@ class ControlPanel:
             self.gust_gain = gui.add_slider(
                 "Gust gain [m/s]", min=0.0, max=max(10.0, wind.gust_gain), step=0.1, initial_value=wind.gust_gain
             )
-            period = waves.period if waves is not None else WaveParams().period
+            period = waves.period if waves is not None else Waves().period
             gain = waves.gain if waves is not None else 0.0
             self.wave_period = gui.add_slider(
                 "Wave period [s]", min=1.0, max=max(20.0, period), step=0.5, initial_value=period
@@ -340,14 +339,14 @@ class ControlPanel:
             return
         with self.loop.lock:
             env = self.sim.environment
-            old_wind = env.wind or WindParams()
+            old_wind = env.wind or Wind()
             wind = replace(
                 old_wind,
                 speed=float(self.wind_speed.value),
                 direction=math.radians(float(self.wind_dir.value)),
                 gust_gain=float(self.gust_gain.value),
             )
-            old_waves = env.waves or WaveParams()
+            old_waves = env.waves or Waves()
             waves = replace(old_waves, period=float(self.wave_period.value), gain=float(self.wave_gain.value))
             self.sim.set_environment(replace(env, wind=wind, waves=waves if waves.gain > 0 else None))
 

@@ -38,7 +38,8 @@ from usv_mujoco.description.model import VesselModel
 from usv_mujoco.errors import UsvError
 from usv_mujoco.io.status_line import Progress
 from usv_mujoco.physics.frames import base_link_position, base_link_velocity, com_position, com_velocity, wrap_angle
-from usv_mujoco.physics.simulation import Environment, Simulation
+from usv_mujoco.physics.simulation import Simulation
+from usv_mujoco.physics.values import Environment
 from usv_mujoco.runs.log import Recorder, StateLog, log_columns
 from usv_mujoco.runs.loop import StopRequest, drive
 

@@ -65,9 +65,8 @@ def run_benchmark(
     from usv_mujoco.description.model import load_vessel
     from usv_mujoco.models import MODELS_DIR
     from usv_mujoco.physics import kernel
-    from usv_mujoco.physics.forces.waves import WaveParams
-    from usv_mujoco.physics.forces.wind import WindParams
-    from usv_mujoco.physics.simulation import Environment, Simulation
+    from usv_mujoco.physics.simulation import Simulation
+    from usv_mujoco.physics.values import Environment, Waves, Wind
     from usv_mujoco.runs.prepare import DEFAULT_CONTROL_PERIOD
 
     if not math.isfinite(dt) or not 1e-4 <= dt <= 0.02:
@@ -77,8 +76,8 @@ def run_benchmark(
     warm = kernel.warm_up() if kernel.HAVE_NUMBA else 0.0
     vessel = load_vessel(MODELS_DIR / "wamv" / "wamv.urdf.xacro", xacro_args=BENCH_ADDED_MASS)
     env = Environment(
-        wind=WindParams(speed=5.0, direction=math.radians(30), gust_gain=1.0, gust_tau=2.0),
-        waves=WaveParams(period=5.0, gain=0.3),
+        wind=Wind(speed=5.0, direction=math.radians(30), gust_gain=1.0, gust_tau=2.0),
+        waves=Waves(period=5.0, gain=0.3),
         seed=1,
     )
 

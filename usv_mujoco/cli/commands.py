@@ -20,16 +20,16 @@ from usv_mujoco.cli.options import (
     add_environment_args,
     add_model_args,
     check_out_dir,
-    current_spec,
     flag_names,
     info,
     output_folder,
+    parse_current,
     parse_named_values,
+    parse_waves,
+    parse_wind,
     positive_int,
     run_command,
     warn,
-    waves_spec,
-    wind_spec,
 )
 from usv_mujoco.errors import UsvError
 from usv_mujoco.runs.outputs import write_plots, write_run_outputs
@@ -320,26 +320,27 @@ def scenario_from_args(args):
 
     env = base.environment
     if args.wind is not None:
-        env = replace(env, wind=wind_spec(args.wind))
+        env = replace(env, wind=parse_wind(args.wind))
     if args.waves is not None:
-        env = replace(env, waves=waves_spec(args.waves))
+        env = replace(env, waves=parse_waves(args.waves))
     if args.current is not None:
-        env = replace(env, current=current_spec(args.current))
+        env = replace(env, current=parse_current(args.current))
     if args.seed is not None:
         env = replace(env, seed=args.seed)
 
     initial = base.initial
-    for flag, name in (("initial_z", "z"), ("initial_roll", "roll_deg"), ("initial_pitch", "pitch_deg"),
-                       ("initial_yaw", "yaw_deg"), ("initial_speed", "speed")):  # fmt: skip
+    for flag, name, angle in (("initial_z", "z", False), ("initial_roll", "roll", True),
+                              ("initial_pitch", "pitch", True), ("initial_yaw", "yaw", True),
+                              ("initial_speed", "speed", False)):  # fmt: skip
         value = getattr(args, flag)
-        if value is not None:
-            initial = replace(initial, **{name: value})
+        if value is not None:  # the flags' angles are degrees
+            initial = replace(initial, **{name: math.radians(value) if angle else value})
 
     drive = base.drive
     if commands is not None:
         drive = replace(drive, commands=tuple(commands.items()))
     if angles is not None:
-        drive = replace(drive, angles_deg=tuple(angles.items()))
+        drive = replace(drive, angles=tuple((name, math.radians(deg)) for name, deg in angles.items()))
     if waypoints is not None:
         drive = replace(drive, waypoints=tuple(waypoints))
     if args.speed is not None:
@@ -349,13 +350,14 @@ def scenario_from_args(args):
         else:
             drive = replace(drive, speed=args.speed)
     if args.heading is not None:
-        turns = [i for i, s in enumerate(drive.steps) if s.heading_deg is not None]
+        heading = math.radians(args.heading)
+        turns = [i for i, s in enumerate(drive.steps) if s.heading is not None]
         if turns:  # a schedule: its last heading step goes to the new heading
             steps = list(drive.steps)
-            steps[turns[-1]] = replace(steps[turns[-1]], heading_deg=args.heading)
+            steps[turns[-1]] = replace(steps[turns[-1]], heading=heading)
             drive = replace(drive, steps=tuple(steps))
         else:
-            drive = replace(drive, heading_deg=args.heading)
+            drive = replace(drive, heading=heading)
 
     changes = {"vessel": vessel, "environment": env, "initial": initial, "drive": drive}
     if args.sensors or args.rosbag:

@@ -21,7 +21,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from usv_mujoco.errors import UsvError, UsvWarning
-from usv_mujoco.runs.scenario import DEFAULT_MODEL, DEFAULT_SEED
+from usv_mujoco.physics.values import DEFAULT_SEED
+from usv_mujoco.runs.scenario_parts import DEFAULT_MODEL
 
 __all__ = [
     "ArgumentParser",
@@ -29,7 +30,6 @@ __all__ = [
     "add_model_args",
     "build_environment",
     "check_out_dir",
-    "current_spec",
     "flag_names",
     "info",
     "int_at_least",
@@ -45,8 +45,6 @@ __all__ = [
     "run_command",
     "seed_int",
     "warn",
-    "waves_spec",
-    "wind_spec",
 ]
 
 
@@ -84,43 +82,40 @@ def parse_named_values(items: Sequence[str] | None, what: str) -> dict[str, floa
     return out
 
 
-def wind_spec(text: str):
-    """``--wind SPEED,DIR_DEG[,GAIN,TAU]`` → :class:`usv_mujoco.runs.scenario.WindSpec` (validated)."""
-    from usv_mujoco.runs.scenario import WindSpec
+def parse_wind(text: str | None):
+    """``--wind SPEED,DIR_DEG[,GAIN,TAU]`` → :class:`~usv_mujoco.physics.values.Wind` (validated; the
+    direction converted to radians), or None."""
+    from usv_mujoco.physics.values import Wind
+    from usv_mujoco.runs.scenario_file import radians_from_file
 
+    if text is None:
+        return None
     v = parse_floats(text, "--wind SPEED,DIR_DEG[,GAIN,TAU]", 2, 4)
     if len(v) == 3:
         raise UsvError("--wind expects SPEED,DIR_DEG or SPEED,DIR_DEG,GAIN,TAU")
-    return WindSpec(v[0], v[1], *v[2:])
-
-
-def waves_spec(text: str):
-    """``--waves PERIOD,GAIN[,DIR_DEG]`` → :class:`usv_mujoco.runs.scenario.WavesSpec` (validated)."""
-    from usv_mujoco.runs.scenario import WavesSpec
-
-    return WavesSpec(*parse_floats(text, "--waves PERIOD,GAIN[,DIR_DEG]", 2, 3))
-
-
-def current_spec(text: str):
-    """``--current SPEED,DIR_DEG`` → :class:`usv_mujoco.runs.scenario.CurrentSpec` (validated)."""
-    from usv_mujoco.runs.scenario import CurrentSpec
-
-    return CurrentSpec(*parse_floats(text, "--current SPEED,DIR_DEG", 2, 2))
-
-
-def parse_wind(text: str | None):
-    """``--wind`` → WindParams (radians), or None."""
-    return None if text is None else wind_spec(text).params()
+    return Wind(v[0], radians_from_file("--wind DIR_DEG", v[1]), *v[2:])
 
 
 def parse_waves(text: str | None):
-    """``--waves`` → WaveParams (radians), or None."""
-    return None if text is None else waves_spec(text).params()
+    """``--waves PERIOD,GAIN[,DIR_DEG]`` → :class:`~usv_mujoco.physics.values.Waves` (validated), or None."""
+    from usv_mujoco.physics.values import Waves
+    from usv_mujoco.runs.scenario_file import radians_from_file
+
+    if text is None:
+        return None
+    v = parse_floats(text, "--waves PERIOD,GAIN[,DIR_DEG]", 2, 3)
+    return Waves(period=v[0], gain=v[1], direction=radians_from_file("--waves DIR_DEG", v[2] if len(v) > 2 else 0.0))
 
 
 def parse_current(text: str | None):
-    """``--current`` → CurrentParams (radians), or None."""
-    return None if text is None else current_spec(text).params()
+    """``--current SPEED,DIR_DEG`` → :class:`~usv_mujoco.physics.values.Current` (validated), or None."""
+    from usv_mujoco.physics.values import Current
+    from usv_mujoco.runs.scenario_file import radians_from_file
+
+    if text is None:
+        return None
+    v = parse_floats(text, "--current SPEED,DIR_DEG", 2, 2)
+    return Current(v[0], radians_from_file("--current DIR_DEG", v[1]))
 
 
 def check_out_dir(path: str | Path) -> Path:
@@ -268,7 +263,8 @@ def add_environment_args(p: argparse.ArgumentParser, seed_default: int | None = 
 
 
 def build_environment(args):
-    from usv_mujoco.physics.simulation import Environment
+    """The :class:`~usv_mujoco.physics.values.Environment` of the environment flags."""
+    from usv_mujoco.physics.values import Environment
 
     return Environment(
         wind=parse_wind(args.wind), waves=parse_waves(args.waves), current=parse_current(args.current), seed=args.seed

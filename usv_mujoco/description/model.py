@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import tempfile
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import mujoco
@@ -64,6 +64,13 @@ class VesselModel:
         if sid < 0:
             raise DescriptionError(f"the model has no site {name!r}")
         return self.model.site_pos[sid].copy()
+
+    def with_full_submersion(self, on: bool) -> VesselModel:
+        """This vessel with its buoyancy's ``full_submersion`` option set (a slice may sink to 2R)."""
+        if self.params.buoyancy.full_submersion == on:
+            return self
+        buoyancy = replace(self.params.buoyancy, full_submersion=on)
+        return replace(self, params=replace(self.params, buoyancy=buoyancy))
 
     def thruster_lever_arms(self) -> dict[str, np.ndarray]:
         """Thruster site positions relative to the CoM, body axes [m]."""

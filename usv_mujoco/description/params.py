@@ -109,6 +109,9 @@ class Buoyancy:
         gravity: g used in the buoyancy force [m/s^2] (VRX 1: 9.815).
         water_level: calm water height in world z [m].
         layout: ``"vrx1"`` (grid from length/width/length_n) or ``"vrx2"`` (Surface points).
+        full_submersion: a slice may sink to 2R below the surface (fully under) instead of R, where VRX
+            clamps it; an option of the law, not read from the description (a run sets it:
+            ``vessel.full_submersion``); written to the sidecar only when on.
     """
 
     hull_radius: float = 0.213
@@ -118,8 +121,11 @@ class Buoyancy:
     gravity: float = VRX1_BUOYANCY_GRAVITY
     water_level: float = 0.0
     layout: str = "vrx1"
+    full_submersion: bool = False
 
     def __post_init__(self) -> None:
+        if not isinstance(self.full_submersion, bool):
+            raise DescriptionError(f"buoyancy.full_submersion must be true or false, got {self.full_submersion!r}")
         _check_positive("buoyancy", "hull_radius", self.hull_radius)
         _check_positive("buoyancy", "slice_length", self.slice_length)
         _check_positive("buoyancy", "fluid_density", self.fluid_density)
@@ -134,6 +140,11 @@ class Buoyancy:
                 _check_finite("buoyancy", "points", c)
         if self.layout not in ("vrx1", "vrx2"):
             raise DescriptionError(f"buoyancy.layout must be 'vrx1' or 'vrx2', got {self.layout!r}")
+
+    @property
+    def depth_limit(self) -> float:
+        """The deepest a slice counts as submerged [m]: the radius R (VRX), or 2R with :attr:`full_submersion`."""
+        return 2 * self.hull_radius if self.full_submersion else self.hull_radius
 
     @staticmethod
     def vrx1_points(length: float, width: float, length_n: int) -> tuple[tuple[float, float, float], ...]:
@@ -352,6 +363,8 @@ class VesselParams:
             for key in ("curve_forward", "curve_reverse"):
                 if t["mapping"][key] == 1.0:
                     del t["mapping"][key]
+        if not d["buoyancy"]["full_submersion"]:  # an option of the law, not of the description: only when on
+            del d["buoyancy"]["full_submersion"]
         return d
 
     def to_json(self) -> str:

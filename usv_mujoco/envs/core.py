@@ -165,7 +165,7 @@ class TaskDefinition:
             self.origin = spec.origin
             self.length = spec.clock.end
         self.scenario = scenario
-        self.initial = scenario.initial.state()
+        self.initial = scenario.initial
 
 
 class EpisodeBatch:
@@ -182,7 +182,7 @@ class EpisodeBatch:
         vessel = load_vessel(
             sc.vessel.model, packages or None, {**dict(sc.vessel.args), **dict(config.xacro_args)} or None
         )
-        self.fleet = Fleet(n, vessel, sc.environment.environment(), spacing=0.0)
+        self.fleet = Fleet(n, vessel, sc.environment, spacing=0.0)
         self.fleet.own_clocks = True
         self._stepper = FleetSteps(self.fleet)
         self._active = np.ones(n, dtype=bool)

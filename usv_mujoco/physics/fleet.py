@@ -37,7 +37,8 @@ from usv_mujoco.physics.forces.thrusters import ThrusterBank
 from usv_mujoco.physics.frames import euler_zyx_to_quat
 from usv_mujoco.physics.jit import compiled
 from usv_mujoco.physics.kernel import planar_state_of
-from usv_mujoco.physics.simulation import Environment, Simulation
+from usv_mujoco.physics.simulation import Simulation
+from usv_mujoco.physics.values import Environment
 
 
 @compiled

@@ -37,12 +37,10 @@ class Equilibrium:
 MIN_MASS_FRACTION = 1e-5
 
 
-def carrying_capacity(buoyancy: Buoyancy, gravity: float, full_submersion: bool = False) -> float:
+def carrying_capacity(buoyancy: Buoyancy, gravity: float) -> float:
     """The largest mass [kg] the strip buoyancy can carry (every slice at its deepest, R or 2R)."""
-    r = buoyancy.hull_radius
-    h_max = 2 * r if full_submersion else r
     k = buoyancy.fluid_density * buoyancy.gravity * buoyancy.slice_length
-    return k * len(buoyancy.points) * segment_area(r, h_max) / gravity
+    return k * len(buoyancy.points) * segment_area(buoyancy.hull_radius, buoyancy.depth_limit) / gravity
 
 
 def solve_equilibrium(
@@ -50,15 +48,14 @@ def solve_equilibrium(
     mass: float,
     com_body: np.ndarray,
     gravity: float,
-    full_submersion: bool = False,
 ) -> Equilibrium:
     """Depth and trim at which buoyancy carries weight ``mass·gravity`` (see module docstring)."""
     r = buoyancy.hull_radius
-    h_max = 2 * r if full_submersion else r
+    h_max = buoyancy.depth_limit
     k = buoyancy.fluid_density * buoyancy.gravity * buoyancy.slice_length
     pts = np.asarray(buoyancy.points, dtype=float)
     weight = mass * gravity
-    capacity = carrying_capacity(buoyancy, gravity, full_submersion)
+    capacity = carrying_capacity(buoyancy, gravity)
     if weight >= capacity * gravity * (1 - 1e-9):
         raise UsvError(
             f"the vessel ({mass:.1f} kg) is too heavy to float: buoyancy can carry at most {capacity:.1f} kg"

@@ -35,11 +35,10 @@ from usv_mujoco.errors import DivergenceError, UsvError
 from usv_mujoco.physics import jit, kernel
 from usv_mujoco.physics.forces.added_mass import AddedMass
 from usv_mujoco.physics.forces.buoyancy import buoyancy_law
-from usv_mujoco.physics.forces.current import CurrentParams
 from usv_mujoco.physics.forces.damping import damping_law
 from usv_mujoco.physics.forces.thrusters import ThrusterBank
-from usv_mujoco.physics.forces.waves import WaveField, WaveParams, calm_elevation, calm_law
-from usv_mujoco.physics.forces.wind import WindParams, wind_law
+from usv_mujoco.physics.forces.waves import WaveField, calm_elevation, calm_law
+from usv_mujoco.physics.forces.wind import wind_law
 from usv_mujoco.physics.frames import (
     cross,
     euler_zyx_to_quat,
@@ -48,11 +47,12 @@ from usv_mujoco.physics.frames import (
 )
 from usv_mujoco.physics.hydrostatics import Equilibrium, heave_natural_frequency, solve_equilibrium
 from usv_mujoco.physics.kernel import FORCE_TERMS, NO_PROBE
+from usv_mujoco.physics.values import Environment, InitialState, Waves, Wind
 
 if TYPE_CHECKING:
     from usv_mujoco.physics.callbacks import CompiledControl
 
-__all__ = ["FORCE_TERMS", "Environment", "InitialState", "Simulation", "State", "wave_field_for"]
+__all__ = ["FORCE_TERMS", "Simulation", "State", "wave_field_for"]
 
 MIN_DT, MAX_DT = 1e-5, 0.05
 
@@ -98,42 +98,6 @@ class SampleLog(Protocol):
     def extend(self, m: int) -> None: ...
 
 
-@dataclass(frozen=True)
-class Environment:
-    """Wind, waves and current; ``seed`` seeds gusts and wave phases."""
-
-    wind: WindParams | None = None
-    waves: WaveParams | None = None
-    current: CurrentParams | None = None
-    seed: int = 0
-
-
-@dataclass(frozen=True)
-class InitialState:
-    """Initial pose/velocity. ``None`` for z/pitch: the hydrostatic equilibrium value.
-
-    Units: x, y, z [m] (base_link origin, world ENU), angles [rad], speed [m/s] (surge).
-    """
-
-    x: float = 0.0
-    y: float = 0.0
-    z: float | None = None
-    roll: float = 0.0
-    pitch: float | None = None
-    yaw: float = 0.0
-    speed: float = 0.0
-
-    def __post_init__(self) -> None:
-        for name in ("x", "y", "z", "roll", "pitch", "yaw", "speed"):
-            v = getattr(self, name)
-            if v is not None and (not isinstance(v, (int, float)) or not math.isfinite(v)):
-                raise UsvError(f"initial {name} must be a finite number, got {v!r}")
-        if abs(self.speed) > 20:
-            raise UsvError(f"initial speed must be within ±20 m/s, got {self.speed}")
-        if self.z is not None and not -5 <= self.z <= 50:
-            raise UsvError(f"initial z must be in [-5, 50] m, got {self.z}")
-
-
 @dataclass
 class State:
     """Readout of the vessel state (copies).
@@ -159,7 +123,7 @@ class Simulation:
         vessel: str | Path | VesselModel = "wamv",
         environment: Environment | None = None,
         dt: float | None = None,
-        full_submersion: bool = False,
+        full_submersion: bool | None = None,
         initial: InitialState | None = None,
         packages: Mapping[str, Path] | None = None,
         xacro_args: Mapping[str, str] | None = None,
@@ -168,7 +132,8 @@ class Simulation:
         vessel: built-in name, description/MJCF path, or a loaded VesselModel.
         environment: wind, waves, current and seed.
         dt: time step [s] (default: the model's).
-        full_submersion: let buoyancy slices submerge up to 2R.
+        full_submersion: deprecated: the buoyancy parameters' ``full_submersion`` says it (the vessel's
+            ``params.buoyancy``; a scenario's ``vessel.full_submersion`` sets it).
         initial: initial state (default: at rest at hydrostatic equilibrium).
         packages / xacro_args: for descriptions converted on the fly.
         """
@@ -177,6 +142,12 @@ class Simulation:
         #: seconds spent compiling/loading the kernel in this constructor (first Simulation of a process)
         self.compile_time = kernel.ensure_compiled()
         self.vessel = vessel if isinstance(vessel, VesselModel) else load_vessel(vessel, packages, xacro_args)
+        if full_submersion is not None:
+            import warnings
+
+            warnings.warn("Simulation(full_submersion=...) is now the buoyancy parameters' full_submersion "
+                          "(vessel.with_full_submersion(...))", DeprecationWarning, stacklevel=2)  # fmt: skip
+            self.vessel = self.vessel.with_full_submersion(full_submersion)
         self.model = self.vessel.model
         if dt is not None:
             if not isinstance(dt, (int, float)) or not math.isfinite(dt) or not MIN_DT <= dt <= MAX_DT:
@@ -186,7 +157,6 @@ class Simulation:
         self._bad_value_warnings = tuple(self.data.warning[int(w)] for w in BAD_VALUE_WARNINGS)
         self.params = self.vessel.params
         self.environment = environment or Environment()
-        self.full_submersion = full_submersion
         self.initial = initial or InitialState()
         self.body = self.vessel.body_id
         self.com = self.vessel.com
@@ -197,7 +167,7 @@ class Simulation:
         self.thrusters = ThrusterBank(self.params.thrusters, state=self._ks.ts[0])
         self.added_mass = AddedMass(self.mass, self.vessel.inertia_com, self.params.hydrodynamics.added_mass)
         self.equilibrium: Equilibrium = solve_equilibrium(
-            self.params.buoyancy, self.mass, self.com, self.vessel.gravity, full_submersion
+            self.params.buoyancy, self.mass, self.com, self.vessel.gravity
         )
         self.wrenches = {name: self._ks.terms[0, i] for i, name in enumerate(FORCE_TERMS)}
         self.total_wrench = self._ks.total[0]
@@ -230,6 +200,11 @@ class Simulation:
     def time(self) -> float:
         return float(self.data.time)
 
+    @property
+    def full_submersion(self) -> bool:
+        """Whether a buoyancy slice may sink to 2R (the buoyancy parameters' option)."""
+        return self.params.buoyancy.full_submersion
+
     def set_environment(self, environment: Environment) -> None:
         """Replace wind/waves/current (e.g. from a viewer); keeps the time and state.
 
@@ -244,11 +219,11 @@ class Simulation:
         self.waves = wave_field_for(env.waves, env.seed, start_time=float(self.data.time))
         _, gust_rng = np.random.default_rng(env.seed).spawn(2)
         self.elevation = self.waves.elevation if self.waves is not None else calm_elevation
-        wind = env.wind or WindParams()
+        wind = env.wind or Wind()
         self.wind = wind
         #: generator of the gust deviates (spawned from the seed)
         self.gust_rng = gust_rng
-        self.current_world = env.current.velocity_world() if env.current is not None else np.zeros(3)
+        self.current_world = np.array(env.current.velocity_world() if env.current is not None else (0.0, 0.0, 0.0))
         self._ks.restart_gusts()
         #: (1,) :data:`usv_mujoco.physics.kernel.VESSEL_LAW` record: every law's parameters in this environment
         self.laws = kernel.vessel_law(
@@ -256,7 +231,7 @@ class Simulation:
             self.com,
             self.gravity_world,
             self.current_world,
-            buoyancy_law(self.params.buoyancy, self.full_submersion),
+            buoyancy_law(self.params.buoyancy),
             self.waves.law if self.waves is not None else calm_law(),
             damping_law(self.params.hydrodynamics),
             wind_law(self.params.wind, wind),
@@ -500,7 +475,7 @@ class Simulation:
         )
 
 
-def wave_field_for(waves: WaveParams | None, seed: int, start_time: float = 0.0) -> WaveField | None:
+def wave_field_for(waves: Waves | None, seed: int, start_time: float = 0.0) -> WaveField | None:
     """The wave field of a Simulation with this seed (the one place its generator is derived)."""
     if waves is None or waves.gain <= 0:
         return None

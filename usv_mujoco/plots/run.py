@@ -92,18 +92,20 @@ class RunContext:
 def describe_run(scenario) -> str:
     """One line: ``model · scenario NAME · wind ... · waves ... · current ... · seed N`` (``calm water`` when
     none of them)."""
+    from usv_mujoco.runs.scenario_file import degrees_for_file as deg
+
     env = scenario.environment
     parts = [Path(str(scenario.vessel.model)).name] + ([f"scenario {scenario.name}"] if scenario.name else [])
     weather = []
     if env.wind is not None and env.wind.speed > 0:
         w = env.wind
         gusts = f", gusts {w.gust_gain:g} m/s over {w.gust_tau:g} s" if w.gust_gain > 0 else ""
-        weather.append(f"wind {w.speed:g} m/s towards {w.direction_deg:g}°{gusts}")
+        weather.append(f"wind {w.speed:g} m/s towards {deg(w.direction):g}°{gusts}")
     if env.waves is not None:
         w = env.waves
-        weather.append(f"waves {w.period:g} s, gain {w.gain:g}, towards {w.direction_deg:g}°")
+        weather.append(f"waves {w.period:g} s, gain {w.gain:g}, towards {deg(w.direction):g}°")
     if env.current is not None and env.current.speed > 0:
-        weather.append(f"current {env.current.speed:g} m/s towards {env.current.direction_deg:g}°")
+        weather.append(f"current {env.current.speed:g} m/s towards {deg(env.current.direction):g}°")
     parts += weather or ["calm water"]
     if weather:
         parts.append(f"seed {env.seed}")

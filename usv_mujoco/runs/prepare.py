@@ -28,7 +28,8 @@ from usv_mujoco.physics.simulation import Simulation
 from usv_mujoco.runs.drivers import AutopilotDrive, CommandSchedule, HeldCommands, Observed
 from usv_mujoco.runs.log import LOG_FORMAT, LogExtras, Recorder, Samples
 from usv_mujoco.runs.loop import Driver, RunResult, StopRequest, run_for
-from usv_mujoco.runs.scenario import AutopilotSpec, Scenario
+from usv_mujoco.runs.scenario import Scenario
+from usv_mujoco.runs.scenario_file import file_table
 from usv_mujoco.sim_time import TIME_SLACK
 
 __all__ = ["DEFAULT_CONTROL_PERIOD", "MAX_LOG_ROWS", "Prepared", "Result", "prepare", "run"]
@@ -203,9 +204,9 @@ class Prepared:
                 "seed": env.seed,
                 "equilibrium": {"z": sim.equilibrium.z, "pitch_deg": math.degrees(sim.equilibrium.pitch)},
                 "environment": {
-                    "wind": None if env.wind is None else vars(env.wind),
-                    "waves": None if env.waves is None else vars(env.waves),
-                    "current": None if env.current is None else vars(env.current),
+                    "wind": file_table(env.wind),  # as the scenario file has them: directions in degrees
+                    "waves": file_table(env.waves),
+                    "current": file_table(env.current),
                 },
                 "full_submersion": sc.vessel.full_submersion,
             }
@@ -233,19 +234,11 @@ def prepare(scenario: Scenario, vessel=None) -> Prepared:
     if vessel is None:
         vessel = sc.vessel.load()
     design = vessel.params  # the autopilot's model: the description's values (scale perturbs the plant only)
-    if sc.vessel.scale:
-        vessel = replace(vessel, params=sc.vessel.scaled(vessel.params))
-    sim = Simulation(
-        vessel,
-        sc.environment.environment(),
-        dt=sc.dt,
-        full_submersion=sc.vessel.full_submersion,
-        initial=sc.initial.state(),
-    )
+    sim = Simulation(sc.vessel.applied(vessel), sc.environment, dt=sc.dt, initial=sc.initial)
     check_waves(sim)
     commands = dict(sc.drive.commands)
-    angles = {name: math.radians(deg) for name, deg in sc.drive.angles_deg}
-    check_thruster_inputs(sim.params, commands, dict(sc.drive.angles_deg))
+    angles = dict(sc.drive.angles)
+    check_thruster_inputs(sim.params, commands, angles)
     check_gusts(sim)
     n_steps = int(math.floor(sc.duration / sim.dt + 0.5))
 
@@ -295,11 +288,11 @@ def run(scenario: Scenario, stop: StopRequest | None = None, progress: bool = Fa
 
 
 # ------------------------------------------------------------------ checks
-def check_thruster_inputs(params, commands: Mapping[str, float], angles_deg: Mapping[str, float]) -> None:
+def check_thruster_inputs(params, commands: Mapping[str, float], angles: Mapping[str, float]) -> None:
     """Refuse unknown thruster names of a vessel's ``params`` (out-of-range values are clamped, with one
     warning each, by the thrusters themselves)."""
     names = tuple(params.thruster_names)
-    for what, values in (("command", commands), ("angle", angles_deg)):
+    for what, values in (("command", commands), ("angle", angles)):
         for name in values:
             if name not in names:
                 raise UsvError(f"{what}: unknown thruster {name!r}; this vessel has: {', '.join(names)}")
@@ -397,15 +390,15 @@ def closed_loop(sim: Simulation, sc: Scenario, design=None):
 
     d = sc.drive
     speed_steps = [(s.t, s.speed) for s in d.steps if s.speed is not None]
-    heading_steps = [(s.t, math.radians(s.heading_deg)) for s in d.steps if s.heading_deg is not None]
+    heading_steps = [(s.t, s.heading) for s in d.steps if s.heading is not None]
     if d.speed is not None and not any(t <= TIME_SLACK for t, _ in speed_steps):
         speed_steps.insert(0, (0.0, d.speed))
-    if d.heading_deg is not None and not any(t <= TIME_SLACK for t, _ in heading_steps):
-        heading_steps.insert(0, (0.0, math.radians(d.heading_deg)))
+    if d.heading is not None and not any(t <= TIME_SLACK for t, _ in heading_steps):
+        heading_steps.insert(0, (0.0, d.heading))
     waypoints = [tuple(p) for p in d.waypoints] or None
     if waypoints and not speed_steps:
         speed_steps = [(0.0, DEFAULT_WAYPOINT_SPEED)]
-    gains = sc.autopilot.gains() if sc.autopilot != AutopilotSpec() else None  # None: the built-in design
+    gains = sc.autopilot
     autopilot = Autopilot.from_params(design or sim.params, sim.com, gains, waypoints=waypoints)
     controller = SetpointSchedule(autopilot, speed_steps, heading_steps)
     report = ScenarioReport(speed_steps, heading_steps, waypoints)

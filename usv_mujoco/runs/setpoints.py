@@ -28,7 +28,7 @@ from usv_mujoco.errors import UsvError
 from usv_mujoco.io.output import save_figure
 from usv_mujoco.physics.frames import wrap_angle
 from usv_mujoco.runs.log import Recorder
-from usv_mujoco.runs.scenario import MAX_WAYPOINT_COORDINATE
+from usv_mujoco.runs.scenario_parts import MAX_WAYPOINT_COORDINATE
 
 
 def parse_waypoints(text: str) -> list[tuple[float, float]]:

@@ -54,7 +54,8 @@ from typing import Any
 import numpy as np
 
 from usv_mujoco.errors import UsvError
-from usv_mujoco.runs.scenario import BUILTIN_SCENARIOS, Scenario, builtin_scenario, read_toml
+from usv_mujoco.io.toml_file import read_toml
+from usv_mujoco.runs.scenario import BUILTIN_SCENARIOS, Scenario, builtin_scenario
 
 __all__ = ["DEFAULT_METRICS", "MAX_RUNS", "Axis", "SweepRun", "SweepSpec"]
 

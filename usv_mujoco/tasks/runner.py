@@ -249,8 +249,8 @@ def builtin_controller(info: TaskInfo, simulation) -> tuple[Callable, str]:
 def _keeper_factory(simulation) -> tuple[Callable, str]:
     """goal → pose keeper for this vessel's thruster layout, and the strategy's name."""
     from usv_mujoco.controllers.autopilot import Autopilot, AutopilotGains
+    from usv_mujoco.controllers.gains import ControllerError
     from usv_mujoco.controllers.holonomic import PoseKeeper
-    from usv_mujoco.controllers.pid import ControllerError
     from usv_mujoco.controllers.speed import SpeedGains
     from usv_mujoco.controllers.station_keeping import ApproachAndHold
 

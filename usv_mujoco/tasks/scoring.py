@@ -185,8 +185,9 @@ _SEEDS = {0: 10, 1: 15, 2: 12}
 
 
 def competition_environment(task: str, run: int):
-    """The :class:`usv_mujoco.runs.scenario.EnvironmentSpec` of VRX 2023 run ``run`` (0–5) of ``task``."""
-    from usv_mujoco.runs.scenario import EnvironmentSpec, WavesSpec, WindSpec
+    """The :class:`~usv_mujoco.physics.values.Environment` of VRX 2023 run ``run`` (0–5) of ``task`` (the tables
+    above give directions in degrees, as VRX's worlds do)."""
+    from usv_mujoco.physics.values import Environment, Waves, Wind
 
     if task not in _WIND:
         raise UsvError(f"task must be station-keeping or wayfinding, got {task!r}")
@@ -194,8 +195,10 @@ def competition_environment(task: str, run: int):
         raise UsvError(f"run must be an integer in [0, 5], got {run!r}")
     condition = run % 3
     waves, wind = _WAVES[condition], _WIND[task][condition]
-    return EnvironmentSpec(
-        wind=None if wind is None else WindSpec(speed=wind[0], direction_deg=wind[1], gust_gain=wind[2], gust_tau=2.0),
-        waves=None if waves is None else WavesSpec(gain=waves[0], period=waves[1], direction_deg=waves[2]),
+    return Environment(
+        wind=None
+        if wind is None
+        else Wind(speed=wind[0], direction=math.radians(wind[1]), gust_gain=wind[2], gust_tau=2.0),
+        waves=None if waves is None else Waves(gain=waves[0], period=waves[1], direction=math.radians(waves[2])),
         seed=_SEEDS[condition],
     )

@@ -32,7 +32,8 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 from usv_mujoco.errors import UsvError
-from usv_mujoco.runs.scenario import Scenario, VesselSpec, read_toml
+from usv_mujoco.io.toml_file import read_toml
+from usv_mujoco.runs.scenario import Scenario, VesselSpec
 from usv_mujoco.sensors.geodesy import VRX_ORIGIN, Geodetic, to_enu
 from usv_mujoco.tasks.scoring import TaskClock, competition_environment
 

@@ -41,14 +41,14 @@ BUOYANCY_LAW = np.dtype(
 )
 
 
-def buoyancy_law(params: Buoyancy, full_submersion: bool = False) -> np.ndarray:
-    """The (1,) :data:`BUOYANCY_LAW` record of a hull's strip geometry."""
+def buoyancy_law(params: Buoyancy) -> np.ndarray:
+    """The (1,) :data:`BUOYANCY_LAW` record of a hull's strip geometry (its ``full_submersion`` option too)."""
     n = len(params.points)
     if n > MAX_BUOYANCY_POINTS:
         raise UsvError(f"buoyancy has {n} points; at most {MAX_BUOYANCY_POINTS} are supported")
     law = record(BUOYANCY_LAW)
     law.radius = params.hull_radius
-    law.depth_limit = 2 * params.hull_radius if full_submersion else params.hull_radius
+    law.depth_limit = params.depth_limit
     law.force_per_area = params.fluid_density * params.gravity * params.slice_length
     law.water_level = params.water_level
     law.n_points = n

@@ -17,51 +17,14 @@ zero phases; ``random_phases=False`` reproduces that). The one definition of
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
-from usv_mujoco.errors import UsvError
 from usv_mujoco.physics.jit import buffer, compiled, record
+from usv_mujoco.physics.values import Waves
 
 PM_ALPHA = 0.0081
 WAVE_GRAVITY = 9.81
-
-
-@dataclass(frozen=True)
-class WaveParams:
-    """Wave field settings.
-
-    Attributes:
-        period: peak period T_p [s] (> 0).
-        gain: amplitude gain γ [-] (>= 0).
-        direction: mean direction the waves travel towards [rad], ENU from +x.
-        scale: frequency spread s between components [-] (> 1).
-        angle: direction spread between components [rad].
-        ramp_time: start-up ramp time constant τ [s] (>= 0, 0 = no ramp).
-    """
-
-    period: float = 5.0
-    gain: float = 0.1
-    direction: float = 0.0
-    scale: float = 2.5
-    angle: float = 0.4
-    ramp_time: float = 2.0
-    random_phases: bool = True
-
-    def __post_init__(self) -> None:
-        for name in ("period", "gain", "direction", "scale", "angle", "ramp_time"):
-            v = getattr(self, name)
-            if not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise UsvError(f"waves.{name} must be a finite number, got {v!r}")
-        if not 0.1 <= self.period <= 60:
-            raise UsvError(f"waves.period must be in [0.1, 60] s, got {self.period}")
-        if not 0 <= self.gain <= 20:
-            raise UsvError(f"waves.gain must be in [0, 20], got {self.gain}")
-        if self.scale <= 1:
-            raise UsvError(f"waves.scale must be > 1, got {self.scale}")
-        if self.ramp_time < 0:
-            raise UsvError(f"waves.ramp_time must be >= 0, got {self.ramp_time}")
 
 
 #: Record of the compiled elevation law: the three components and the ramp.
@@ -145,7 +108,7 @@ def calm_law() -> np.ndarray:
 class WaveField:
     """η(x, y, t) of given parameters and phases; the record the compiled laws read."""
 
-    def __init__(self, params: WaveParams, rng: np.random.Generator | None = None, start_time: float = 0.0) -> None:
+    def __init__(self, params: Waves, rng: np.random.Generator | None = None, start_time: float = 0.0) -> None:
         """Args: params; rng: draws the phases; start_time: when the ramp starts [s] (waves switched on then)."""
         self.params = params
         self.start_time = float(start_time)
@@ -193,8 +156,7 @@ class WaveField:
 
 def elevation_of(waves_buffer: np.ndarray, x, y, t):
     """η [m] of a wave record given as :func:`~usv_mujoco.physics.jit.buffer` at world (x, y) [m] and time t [s]:
-    scalars,
-    or arrays (x, y at one time, or x, y and t along a track)."""
+    scalars, or arrays (x, y at one time, or x, y and t along a track)."""
     if np.ndim(t) > 0:
         xb, yb, tb = (np.ascontiguousarray(a, dtype=float).ravel() for a in np.broadcast_arrays(x, y, t))
         out = np.empty(xb.size)

@@ -18,44 +18,13 @@ Both act at the CoM.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from usv_mujoco.description.params import WindCoefficients
-from usv_mujoco.errors import UsvError
 from usv_mujoco.physics.frames import rotate_inverse
 from usv_mujoco.physics.jit import compiled, record
-
-
-@dataclass(frozen=True)
-class WindParams:
-    """Mean wind and gusts.
-
-    Attributes:
-        speed: mean speed V̄ [m/s] (0 to 60).
-        direction: direction the wind blows towards [rad], ENU from +x.
-        gust_gain: OU standard deviation K [m/s] (>= 0).
-        gust_tau: OU correlation time τ [s] (> 0).
-    """
-
-    speed: float = 0.0
-    direction: float = 0.0
-    gust_gain: float = 0.0
-    gust_tau: float = 2.0
-
-    def __post_init__(self) -> None:
-        for name in ("speed", "direction", "gust_gain", "gust_tau"):
-            v = getattr(self, name)
-            if not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise UsvError(f"wind.{name} must be a finite number, got {v!r}")
-        if not 0 <= self.speed <= 60:
-            raise UsvError(f"wind speed must be in [0, 60] m/s, got {self.speed}")
-        if not 0 <= self.gust_gain <= 30:
-            raise UsvError(f"wind gust gain must be in [0, 30] m/s, got {self.gust_gain}")
-        if self.gust_tau <= 0:
-            raise UsvError(f"wind gust time constant must be > 0 s, got {self.gust_tau}")
-
+from usv_mujoco.physics.values import Wind
 
 #: Wind models, as the record's ``model`` code.
 WIND_MODEL_CODES = {"body": 0, "apparent": 1}
@@ -77,9 +46,9 @@ WIND_LAW = np.dtype(
 )
 
 
-def wind_law(coeffs: WindCoefficients, params: WindParams | None = None) -> np.ndarray:
+def wind_law(coeffs: WindCoefficients, params: Wind | None = None) -> np.ndarray:
     """The (1,) :data:`WIND_LAW` record of a vessel's coefficients in a wind (default: calm)."""
-    params = params or WindParams()
+    params = params or Wind()
     law = record(WIND_LAW)
     law.model = WIND_MODEL_CODES[coeffs.model]
     law.cx, law.cy, law.cn = coeffs.cx, coeffs.cy, coeffs.cn
@@ -124,18 +93,3 @@ def wind_wrench(wind, wind_world, rotation, origin_velocity_world):
     f = rotate_inverse(rotation, wind.cx * ax * abs(ax), wind.cy * ay * abs(ay), 0.0)
     m = rotate_inverse(rotation, 0.0, 0.0, -2.0 * wind.cn * ax * ay)
     return (f[0], f[1], f[2], m[0], m[1], m[2])
-
-
-class GustProcess:
-    """Ornstein–Uhlenbeck gust speed [m/s] (:func:`gust_step`); deterministic for a seeded generator."""
-
-    def __init__(self, gain: float, tau: float, rng: np.random.Generator) -> None:
-        self.gain = gain
-        self.tau = tau
-        self.rng = rng
-        self.value = 0.0
-
-    def step(self, dt: float) -> float:
-        if self.gain > 0.0:
-            self.value = gust_step(self.value, self.gain, self.tau, dt, self.rng.standard_normal())
-        return self.value
