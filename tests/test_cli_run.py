@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from usv_mujoco.cli.commands import main
+from usv_mujoco.__main__ import command_line as main
 from usv_mujoco.io.status_line import Progress
 from usv_mujoco.runs.log import read_csv
 
@@ -341,7 +341,7 @@ def test_compare_warns_once_about_a_clamped_command(tmp_path: Path, capfd: pytes
 def test_the_program_leaves_without_teardown_its_output_complete(tmp_path):
     """run (a QUICK_EXIT command) ends with os._exit after flushing: a piped --json summary is whole, the
     files are there, and the statuses are those of the command (0, and 2 for bad input)."""
-    from usv_mujoco.cli.entry import QUICK_EXIT, command_of
+    from usv_mujoco.__main__ import QUICK_EXIT, command_of
 
     assert command_of(["--help"]) is None and command_of(["run", "--speed", "1"]) == "run" and "run" in QUICK_EXIT
     argv = [sys.executable, "-m", "usv_mujoco", "run", "--duration", "2", "--speed", "1", "--no-progress",

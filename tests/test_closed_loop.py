@@ -10,7 +10,7 @@ import pytest
 
 from usv_mujoco.controllers.autopilot import Autopilot
 from usv_mujoco.errors import UsvError
-from usv_mujoco.physics import kernel
+from usv_mujoco.physics import kernel, sample
 from usv_mujoco.physics.simulation import Simulation
 from usv_mujoco.physics.values import Environment, Waves, Wind
 
@@ -128,7 +128,7 @@ def test_the_compiled_loop_logs_the_samples_the_python_loop_appends():
             sims[1].advance(n, control=pilots[1] if closed else None, control_every=5, log=logs[1], log_every=3,
                             log_phase=1 + start)  # fmt: skip
         a, b = logs
-        assert a.n == b.n == 100 and a.width == b.width == kernel.sample_width(2, (len(pilots[0].state), 7))
+        assert a.n == b.n == 100 and a.width == b.width == sample.sample_width(2, (len(pilots[0].state), 7))
         np.testing.assert_allclose(b.raw[: b.n], a.raw[: a.n], rtol=0, atol=1e-9)
         assert np.all(np.diff(a.raw[: a.n, 0]) > 0) and a.raw[0, 0] == pytest.approx(2 * sims[0].dt)
         if closed:  # the probes: the autopilot's state at each sample (its "has run" slot), the guidance's
@@ -178,7 +178,7 @@ def test_a_run_logs_the_same_setpoints_guidance_and_environment_compiled_or_step
 
 
 def test_periods_before_a_setpoint_change_all_start_before_it():
-    from usv_mujoco.runs.loop import periods_before
+    from usv_mujoco.runs.drivers import periods_before
     from usv_mujoco.runs.setpoints import SetpointSchedule
 
     schedule = SetpointSchedule(Autopilot.from_params(Simulation("wamv").params, np.zeros(3)),

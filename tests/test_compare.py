@@ -10,7 +10,7 @@ import pytest
 
 from usv_mujoco.analysis.compare import pair_metrics, run_pair
 from usv_mujoco.analysis.metrics import imo_turning
-from usv_mujoco.description.model import load_vessel
+from usv_mujoco.description.load import load_vessel
 from usv_mujoco.models import MODELS_DIR
 from usv_mujoco.physics.values import Environment, Wind
 

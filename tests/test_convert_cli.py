@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from usv_mujoco.cli.commands import main
+from usv_mujoco.__main__ import command_line as main
 
 #: case → (file to derive from, text to replace, replacement); None: a description that does not exist.
 BAD_INPUTS = {

@@ -11,13 +11,9 @@ from dataclasses import asdict
 
 import pytest
 
-from usv_mujoco.description.gazebo import (
-    VRX1_DYNAMICS,
-    ThrusterFrames,
-    parse_vessel_params,
-    plugin_key,
-)
+from usv_mujoco.description.gazebo import VRX1_DYNAMICS, parse_vessel_params, plugin_key
 from usv_mujoco.description.params import Hydrodynamics, VesselParams
+from usv_mujoco.description.thruster_frames import ThrusterFrames
 from usv_mujoco.errors import DescriptionError
 
 # PHYSICS.md §6

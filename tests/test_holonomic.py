@@ -16,7 +16,7 @@ from usv_mujoco.controllers.estimation import PlanarEstimate
 from usv_mujoco.controllers.gains import ControllerError
 from usv_mujoco.controllers.holonomic import HolonomicGains, MatrixAllocation, PoseKeeper
 from usv_mujoco.controllers.inverse_thrust import achievable_thrust_range
-from usv_mujoco.description.model import load_vessel
+from usv_mujoco.description.load import load_vessel
 
 
 @pytest.fixture(scope="module")

@@ -63,7 +63,7 @@ def sysid_log(true_boat, tmp_path_factory) -> Path:
 @pytest.mark.slow
 def test_identify_recovers_the_damping_within_5_percent_and_its_intervals_cover_it(sysid_log, true_boat, tmp_path):
     from usv_mujoco.analysis.identify import fit_track, read_track, validate
-    from usv_mujoco.description.model import load_vessel
+    from usv_mujoco.description.load import load_vessel
 
     vessel = load_vessel("wamv")  # the description it starts from: the WAM-V's own damping
     track = read_track(sysid_log, ["left", "right"])
@@ -113,7 +113,7 @@ def test_irregular_sampling_gaps_and_other_column_names_are_read(tmp_path):
 ])  # fmt: skip
 def test_bad_input_is_one_clear_error(sysid_log, kwargs, message):
     from usv_mujoco.analysis.identify import fit_track, read_track
-    from usv_mujoco.description.model import load_vessel
+    from usv_mujoco.description.load import load_vessel
 
     with pytest.raises(UsvError, match=message):
         track = read_track(sysid_log, ["left", "right"], kwargs.get("columns"))

@@ -1,5 +1,6 @@
-"""The package's import graph (every import, lazy ones inside functions included) has no cycle,
-and the command line is a leaf: no library module imports ``usv_mujoco.cli.commands``."""
+"""The package's layout, read from its import graph (every import: lazy ones inside functions and the
+``TYPE_CHECKING`` ones included): no cycle, the command line a leaf, the physics below everything that drives
+it, values that import no machinery, short chains, small folders."""
 
 from __future__ import annotations
 
@@ -82,6 +83,77 @@ def test_no_import_cycle_in_the_package():
     assert strongly_connected(graph) == []
 
 
+#: the modules allowed to import the command line: its own, the program, the ``view`` command's module
+COMMAND_LINE = ("usv_mujoco.cli", "usv_mujoco.__main__", "usv_mujoco.viewer.app")
+
+
+def within(name: str, prefixes: tuple[str, ...]) -> bool:
+    return any(name == p or name.startswith(p + ".") for p in prefixes)
+
+
 def test_no_library_module_imports_the_command_line():
-    users = sorted(name for name, deps in import_graph().items() if "usv_mujoco.cli.commands" in deps)
-    assert users == ["usv_mujoco.cli.entry"]
+    edges = [(m, d) for m, deps in import_graph().items() for d in deps
+             if within(d, ("usv_mujoco.cli",)) and not within(m, COMMAND_LINE)]  # fmt: skip
+    assert edges == []
+
+
+#: what the physics may import: itself, the description's parameters and models, the values, the errors
+PHYSICS_MAY_IMPORT = ("usv_mujoco.physics", "usv_mujoco.description", "usv_mujoco.errors")
+
+
+def test_the_physics_imports_no_controller_and_nothing_that_drives_it():
+    edges = [(m, d) for m, deps in import_graph().items() if within(m, ("usv_mujoco.physics",)) for d in deps
+             if not within(d, PHYSICS_MAY_IMPORT)]  # fmt: skip
+    assert edges == []
+
+
+#: values: plain frozen dataclasses (and the edge's conversions), which import no compiled code, NumPy or MuJoCo
+VALUES = ("usv_mujoco.physics.values", "usv_mujoco.controllers.gains", "usv_mujoco.runs.scenario_parts",
+          "usv_mujoco.angles", "usv_mujoco.errors")  # fmt: skip
+
+
+def test_values_import_no_machinery():
+    graph = import_graph()
+    for value in VALUES:
+        assert graph[value] <= set(VALUES) | {"usv_mujoco.description.params"}, value
+        source = modules()[value].read_text(encoding="utf-8")
+        for heavy in ("numpy", "numba", "mujoco\n", "import mujoco"):
+            assert f"import {heavy}" not in source and heavy not in ("import mujoco",) or heavy not in source
+
+
+def longest_chain(graph: dict[str, set[str]]) -> list[str]:
+    """The longest path of imports (the graph has no cycle)."""
+    memo: dict[str, list[str]] = {}
+
+    def chain(m: str) -> list[str]:
+        if m not in memo:
+            memo[m] = [m, *max((chain(d) for d in graph[m]), key=len, default=[])]
+        return memo[m]
+
+    return max((chain(m) for m in graph), key=len)
+
+
+def test_the_longest_chain_finder_on_a_small_graph():
+    assert longest_chain({"a": {"b", "c"}, "b": {"c"}, "c": set(), "d": {"c"}}) == ["a", "b", "c"]
+
+
+#: the most modules one chain of imports may run through
+MAX_CHAIN = 10
+
+
+def test_no_chain_of_imports_runs_through_more_than_ten_modules():
+    chain = longest_chain(import_graph())
+    assert len(chain) <= MAX_CHAIN, " -> ".join(chain)
+
+
+#: the most modules (``__init__`` included) a folder of the package may hold
+MAX_FOLDER = 15
+
+
+def test_no_folder_holds_more_than_fifteen_modules():
+    folders: dict[Path, int] = {}
+    for path in modules().values():
+        folders[path.parent] = folders.get(path.parent, 0) + 1
+    crowded = {str(folder.relative_to(ROOT)): n for folder, n in folders.items() if n > MAX_FOLDER}
+    assert crowded == {}
+    assert len(folders) >= 12  # folders by job, not one flat folder

@@ -14,7 +14,7 @@ import textwrap
 import numpy as np
 import pytest
 
-from usv_mujoco.description.model import load_vessel
+from usv_mujoco.description.load import load_vessel
 from usv_mujoco.description.params import ThrustMapping
 from usv_mujoco.models import MODELS_DIR
 from usv_mujoco.physics import jit, kernel
@@ -168,7 +168,7 @@ TRAJECTORY_SCRIPT = textwrap.dedent(
     from usv_mujoco.physics.values import Current
     from usv_mujoco.physics.values import Waves
     from usv_mujoco.physics.values import Wind
-    from usv_mujoco.description.model import load_vessel
+    from usv_mujoco.description.load import load_vessel
     from usv_mujoco.models import MODELS_DIR
     from usv_mujoco.physics.simulation import Simulation
     from usv_mujoco.physics.values import Environment, InitialState

@@ -74,9 +74,9 @@ def test_a_stopped_run_commits_every_row_recorded(tmp_path: Path, monkeypatch):
 
 
 def test_a_raw_sample_holds_the_state_thrusters_wind_and_probes_in_their_places():
-    """kernel.write_sample's layout, which StateLog.convert and the compiled loop share: read back slot by
+    """sample.write_sample's layout, which StateLog.convert and the compiled loop share: read back slot by
     slot against the simulation."""
-    from usv_mujoco.physics import kernel
+    from usv_mujoco.physics import sample
     from usv_mujoco.physics.values import Environment, Wind
     from usv_mujoco.runs.log import LogExtras
 
@@ -87,8 +87,8 @@ def test_a_raw_sample_holds_the_state_thrusters_wind_and_probes_in_their_places(
     log = StateLog(sim, LogExtras(("p",), lambda s: [s.probes[0][:, 1] + s.probes[1][:, 0]], (a, b)))
     log.append(sim)
     row = log.raw[0]
-    assert log.width == kernel.sample_width(2, (2, 1)) == len(row)
-    k = kernel.SAMPLE_STATE
+    assert log.width == sample.sample_width(2, (2, 1)) == len(row)
+    k = sample.SAMPLE_STATE
     assert row[0] == sim.data.time and np.array_equal(row[1:8], sim.data.qpos[:7])
     assert np.array_equal(row[8:14], sim.data.qvel[:6])
     assert np.array_equal(row[k : k + 8], sim.thrusters.state.ravel())  # command, angle, thrust, saturated rows

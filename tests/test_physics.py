@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from usv_mujoco.description.model import load_vessel
+from usv_mujoco.description.load import load_vessel
 from usv_mujoco.models import MODELS_DIR
 from usv_mujoco.physics.forces.buoyancy import segment_area
 from usv_mujoco.physics.forces.thrusters import thrust_of_command

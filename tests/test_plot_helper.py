@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 import usv_mujoco as usv
-from usv_mujoco.cli import commands as cli
+from usv_mujoco import __main__ as cli
 from usv_mujoco.plots.helper import PlotHelper
 from usv_mujoco.plots.run import RunContext, plot_run
 from usv_mujoco.runs.outputs import HELPER_FIGURES, write_plots
@@ -42,10 +42,10 @@ def test_the_helper_draws_the_figures_the_main_process_draws_alone(tmp_path: Pat
     with PlotHelper.start() as helper:
         assert helper is not None and helper.process.is_alive()
     assert not helper.process.is_alive()  # closed on leaving
-    cli.main([*ARGS, "--out", str(tmp_path / "helped")])
+    cli.command_line([*ARGS, "--out", str(tmp_path / "helped")])
     monkeypatch.setenv("USV_MUJOCO_PLOT_HELPER", "0")
     assert PlotHelper.start() is None
-    cli.main([*ARGS, "--out", str(tmp_path / "alone")])
+    cli.command_line([*ARGS, "--out", str(tmp_path / "alone")])
     helped, alone = pngs(tmp_path / "helped"), pngs(tmp_path / "alone")
     assert set(helped) == set(alone) >= {"track.png", "speeds.png", "attitude.png", "thrust.png", "scope.png"}
     assert helped == alone  # byte for byte

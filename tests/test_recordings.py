@@ -22,10 +22,10 @@ THRUSTERS = ("left", "right")
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory) -> Path:
     """The sysid scenario (forward and reverse steps, turns both ways, a zig-zag) with sensors and a bag."""
-    from usv_mujoco.cli import commands as cli
+    from usv_mujoco import __main__ as cli
 
     out = tmp_path_factory.mktemp("rec") / "run"
-    status = cli.main(["run", "--scenario", "sysid", "--rosbag", "--no-plots", "--no-progress",
+    status = cli.command_line(["run", "--scenario", "sysid", "--rosbag", "--no-plots", "--no-progress",
                        "--out", str(out)])  # fmt: skip
     assert status == 0
     return out
@@ -136,7 +136,7 @@ def test_identify_fits_from_the_bag(recorded, tmp_path):
     p = subprocess.run([sys.executable, "-m", "usv_mujoco", *command], capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
     report = json.loads((out / "identified.json").read_text())
-    from usv_mujoco.description.model import load_vessel
+    from usv_mujoco.description.load import load_vessel
 
     nominal = load_vessel("wamv").params.hydrodynamics
     for name in ("x_u", "x_uu"):  # the run is of the description itself: the fit lands near it

@@ -28,8 +28,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from usv_mujoco.cli.commands import main
-from usv_mujoco.description.model import load_vessel
+from usv_mujoco.__main__ import command_line as main
+from usv_mujoco.description.load import load_vessel
 from usv_mujoco.errors import DivergenceError
 from usv_mujoco.physics.simulation import Simulation, wave_field_for
 from usv_mujoco.physics.values import Environment, InitialState, Waves, Wind

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 import usv_mujoco as usv
-from usv_mujoco.plots.run import MIN_SPANS, RunContext, describe_run, run_figures
+from usv_mujoco.plots.compare import plot_comparison
+from usv_mujoco.plots.run import MIN_SPANS, RunContext, describe_run, plot_scope, run_figures
 
 
 @pytest.fixture(autouse=True)
@@ -150,12 +151,11 @@ def test_the_title_says_which_run_it_is():
 
 def test_the_comparison_error_panel_has_two_labelled_axes(monkeypatch, tmp_path):
     from usv_mujoco.io import output
-    from usv_mujoco.runs import summary as reports
 
     captured = []
     monkeypatch.setattr(output, "save_figure", lambda fig, path, dpi=90: captured.append(fig) or path)
     a = usv.run(usv.Scenario(duration=3.0, drive=usv.Drive(speed=1.0))).recorder
-    reports.plot_comparison(a, a, "same", tmp_path)
+    plot_comparison(a, a, "same", tmp_path)
     labels = {ax.get_ylabel() for ax in captured[0].axes}
     assert {"position error [cm]", "heading error [deg]"} <= labels
 
@@ -200,8 +200,6 @@ def test_the_fixed_margins_keep_every_label_in_the_figure_and_apart(tmp_path, mo
     """The margins are set in inches, not measured (usv_mujoco/plots/layout.py): every figure of a run with
     waypoints, wind, gusts, waves and current, of a straight run, and of a comparison fits them."""
     from usv_mujoco.io import output
-    from usv_mujoco.runs import setpoints as scenarios
-    from usv_mujoco.runs import summary as reports
 
     env = usv.Environment(wind=usv.Wind(speed=5.0, direction=math.radians(45.0), gust_gain=1.0),
                               waves=usv.Waves(period=5.0, gain=0.3),
@@ -222,9 +220,8 @@ def test_the_fixed_margins_keep_every_label_in_the_figure_and_apart(tmp_path, mo
             assert_laid_out(fig, name)
     captured = []
     monkeypatch.setattr(output, "save_figure", lambda fig, path, dpi=90: captured.append(fig) or path)
-    monkeypatch.setattr(scenarios, "save_figure", lambda fig, path, dpi=90: captured.append(fig) or path)
-    busy.report.plot(busy.recorder, tmp_path, RunContext.of(busy))
-    reports.plot_comparison(busy.recorder, long_run.recorder, "two runs", tmp_path)
+    plot_scope(busy.recorder, tmp_path, RunContext.of(busy))
+    plot_comparison(busy.recorder, long_run.recorder, "two runs", tmp_path)
     for fig, name in zip(captured, ("scope.png", "comparison.png")):
         assert_laid_out(fig, name)
 

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from usv_mujoco.cli.commands import main
+from usv_mujoco.__main__ import command_line as main
 from usv_mujoco.runs.prepare import run
 from usv_mujoco.runs.scenario import Drive, Scenario
 from usv_mujoco.sensors.geodesy import to_enu

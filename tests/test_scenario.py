@@ -13,11 +13,11 @@ import pytest
 import tomllib
 
 import usv_mujoco
+from usv_mujoco.angles import degrees_for_file
 from usv_mujoco.controllers.gains import AutopilotGains
 from usv_mujoco.errors import UsvError
 from usv_mujoco.physics.values import Current, Environment, InitialState, Waves, Wind
 from usv_mujoco.runs.scenario import BUILTIN_SCENARIOS, Drive, Scenario, SetpointStep, VesselSpec, builtin_scenario
-from usv_mujoco.runs.scenario_file import degrees_for_file
 
 RICH = Scenario(
     name="everything",

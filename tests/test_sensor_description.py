@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import warnings
+import xml.etree.ElementTree as ET
 
 import mujoco
 import numpy as np
@@ -17,6 +18,7 @@ from test_description import frames_stub, vrx1_urdf
 
 from usv_mujoco.description.gazebo import parse_vessel_params
 from usv_mujoco.description.mjcf import UrdfModel
+from usv_mujoco.description.sensor_mounts import parse_sensors
 from usv_mujoco.errors import DescriptionError, UsvWarning
 from usv_mujoco.sensors.models import VRX2_SENSORS, ImuSpec, specs_from_mounts
 from usv_mujoco.sensors.noise import NoiseParams
@@ -62,7 +64,7 @@ def test_the_vrx2_description_gives_vrx2s_sensors(vrx2_with_sensors) -> None:
 
 
 def test_our_wamv_carries_vrx2s_imu_gps_and_odometry() -> None:
-    from usv_mujoco.description.model import load_vessel
+    from usv_mujoco.description.load import load_vessel
 
     vessel = load_vessel("wamv")
     check_vrx2_suite(specs_from_mounts(vessel.params.sensors))
@@ -96,7 +98,8 @@ def urdf(sensors: str, links: str = "") -> str:
 
 def parse(text: str):
     model = UrdfModel(text)
-    return parse_vessel_params(text, "t", frames_stub, link_pose=model.link_pose, base_link=model.root).sensors
+    parse_vessel_params(text, "t", frames_stub)  # the description's plugin blocks are well formed too
+    return parse_sensors(ET.fromstring(text), model.link_pose, model.root)
 
 
 def gz_imu(x: str, y: str | None = None, pose: str = "0.5 0 0 0 0 0", rate: str = "50") -> str:

@@ -96,7 +96,7 @@ def test_a_signal_during_the_final_writes_keeps_them_and_its_exit_status(tmp_pat
     status is 143."""
     import os
 
-    from usv_mujoco.cli import commands as cli
+    from usv_mujoco import __main__ as cli
     from usv_mujoco.runs.log import CsvStream
 
     original = CsvStream.commit
@@ -108,7 +108,7 @@ def test_a_signal_during_the_final_writes_keeps_them_and_its_exit_status(tmp_pat
 
     monkeypatch.setattr(CsvStream, "commit", commit)
     out = tmp_path / "w"
-    status = cli.main(["run", "--duration", "1", "--out", str(out), "--no-progress"])
+    status = cli.command_line(["run", "--duration", "1", "--out", str(out), "--no-progress"])
     assert status == 143
     check_outputs(out)
     assert not list(out.glob("*.png"))  # the second signal skipped the plots, and only them
@@ -143,8 +143,8 @@ def test_the_log_is_a_parseable_prefix_while_the_run_goes_even_if_killed(tmp_pat
 def test_a_signal_during_the_3dof_replay_ends_it_and_marks_the_maneuver(tmp_path: Path, monkeypatch):
     import os
 
+    from usv_mujoco import __main__ as cli
     from usv_mujoco.analysis.fossen3dof import STOP_POLL_STEPS, Fossen3DOF
-    from usv_mujoco.cli import commands as cli
 
     original = Fossen3DOF._integrate
     calls = {"n": 0}
@@ -157,7 +157,9 @@ def test_a_signal_during_the_3dof_replay_ends_it_and_marks_the_maneuver(tmp_path
 
     monkeypatch.setattr(Fossen3DOF, "_integrate", integrate)
     out = tmp_path / "cmp"
-    status = cli.main(["compare", "--maneuver", "speed-step", "--duration", "60", "--out", str(out), "--no-progress"])
+    status = cli.command_line(
+        ["compare", "--maneuver", "speed-step", "--duration", "60", "--out", str(out), "--no-progress"]
+    )
     assert status == 130
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["interrupted"] is True and metrics["maneuvers"]["speed-step"]["interrupted"] is True
@@ -197,7 +199,7 @@ def test_compare_all_interrupted_as_a_maneuver_starts_leaves_no_stub(tmp_path: P
     interrupted in metrics.json with no folder of empty logs, and the rest are listed as not run."""
     import os
 
-    from usv_mujoco.cli import commands as cli
+    from usv_mujoco import __main__ as cli
     from usv_mujoco.cli import compare as compare_cli
 
     original = compare_cli.run_pair
@@ -211,7 +213,7 @@ def test_compare_all_interrupted_as_a_maneuver_starts_leaves_no_stub(tmp_path: P
 
     monkeypatch.setattr(compare_cli, "run_pair", run_pair)
     out = tmp_path / "all"
-    status = cli.main(["compare", "--maneuver", "all", "--duration", "5", "--out", str(out), "--no-progress"])
+    status = cli.command_line(["compare", "--maneuver", "all", "--duration", "5", "--out", str(out), "--no-progress"])
     assert status == 130
     metrics = json.loads((out / "metrics.json").read_text())
     first, second, *rest = compare_cli.MANEUVERS
@@ -280,7 +282,8 @@ def test_an_interrupt_that_a_c_extension_turned_into_an_import_error_is_a_stop_n
 ):
     """pybind11 raises ``ImportError: initialization failed`` from an interrupt landing in a module's
     initialisation: still the user's stop (130 / 143), not a bug report."""
-    from usv_mujoco.cli.options import ArgumentParser, run_command
+    from usv_mujoco.cli.options import ArgumentParser
+    from usv_mujoco.cli.signals import run_command
 
     def command(args):
         raise ImportError("initialization failed") from interrupt

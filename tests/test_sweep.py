@@ -311,7 +311,7 @@ def test_the_python_api_returns_the_table_and_the_report_draws_every_plot(tmp_pa
 def test_bad_command_lines_are_one_line_and_write_nothing(
     tmp_path: Path, capfd, monkeypatch, argv: list[str], message: str
 ):
-    from usv_mujoco.cli.commands import main
+    from usv_mujoco.__main__ import command_line as main
     from usv_mujoco.sweep import runner as sweep
 
     monkeypatch.setattr(sweep, "SCHEDULER_TIMEOUT_S", 2.0)  # nothing listens on port 9: it would try for 20 s

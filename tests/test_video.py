@@ -17,11 +17,11 @@ WATER_MAX = 150  # a pixel of water or its shade has a channel below this; the w
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory) -> Path:
     """A 4 s turn (the trail curves), written by usv-mujoco run."""
-    from usv_mujoco.cli import commands as cli
+    from usv_mujoco import __main__ as cli
 
     out = tmp_path_factory.mktemp("video") / "run"
-    assert cli.main(["run", "--speed", "1.5", "--heading", "40", "--duration", "4", "--no-plots", "--no-progress",
-                     "--out", str(out)]) == 0  # fmt: skip
+    argv = ["run", "--speed", "1.5", "--heading", "40", "--duration", "4", "--no-plots", "--no-progress"]
+    assert cli.command_line([*argv, "--out", str(out)]) == 0
     return out
 
 
@@ -79,10 +79,10 @@ def test_a_gif_too_and_the_trail_is_drawn(run_dir, tmp_path):
 
 
 def test_run_video_writes_run_mp4(tmp_path):
-    from usv_mujoco.cli import commands as cli
+    from usv_mujoco import __main__ as cli
 
     out = tmp_path / "v"
-    status = cli.main(["run", "--speed", "1", "--duration", "1", "--video", "--no-plots", "--no-progress",
+    status = cli.command_line(["run", "--speed", "1", "--duration", "1", "--video", "--no-plots", "--no-progress",
                        "--out", str(out)])  # fmt: skip
     if status != 0 and not (out / "run.mp4").exists():
         pytest.skip("no offscreen OpenGL here")
@@ -128,7 +128,7 @@ def test_without_opengl_the_error_says_how_to_get_it(run_dir, tmp_path, monkeypa
 
 
 def test_the_commands_that_draw_get_an_opengl_backend():
-    from usv_mujoco.cli.entry import renders
+    from usv_mujoco.__main__ import renders
 
     assert renders(["render", "out"]) and renders(["run", "--speed", "1", "--video"])
     assert not renders(["run", "--speed", "1"]) and not renders(["--help"]) and not renders(["view"])

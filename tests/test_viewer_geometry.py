@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from usv_mujoco.description.model import load_vessel
+from usv_mujoco.description.load import load_vessel
 from usv_mujoco.models import MODELS_DIR
 from usv_mujoco.physics.simulation import Simulation
 from usv_mujoco.physics.values import Environment, Waves

@@ -23,11 +23,14 @@ import viser
 import zstandard
 from websockets.sync.client import connect
 
-from usv_mujoco.cli.commands import main
+from usv_mujoco.__main__ import command_line as main
+from usv_mujoco.controllers.fallback import FallbackAutopilot
+from usv_mujoco.controllers.fallback import viewer_autopilot as make_autopilot
+from usv_mujoco.controllers.gains import ControllerError
 from usv_mujoco.errors import DivergenceError, UsvError
 from usv_mujoco.physics.simulation import Simulation
 from usv_mujoco.physics.values import Environment
-from usv_mujoco.viewer.pilot import AUTOPILOT, OPEN_LOOP, FallbackAutopilot, Pilot, make_autopilot
+from usv_mujoco.viewer.pilot import AUTOPILOT, OPEN_LOOP, Pilot
 from usv_mujoco.viewer.realtime import RealTimeLoop
 from usv_mujoco.viewer.server import ViewerServer, check_port_free, is_loopback, port_in_use_message
 
@@ -65,7 +68,7 @@ def wait_until(predicate, timeout: float, what: str) -> None:
 
 @pytest.fixture(scope="module")
 def vessel():
-    from usv_mujoco.description.model import load_vessel
+    from usv_mujoco.description.load import load_vessel
 
     return load_vessel("wamv")
 
@@ -346,9 +349,15 @@ def test_make_autopilot_prefers_the_controller_library(sim, monkeypatch):
     from usv_mujoco.controllers.autopilot import Autopilot
 
     assert isinstance(ap, Autopilot) and name.startswith("Built-in autopilot")  # said in words
-    monkeypatch.setitem(sys.modules, "usv_mujoco.controllers.autopilot", None)  # import fails
+
+    def refuse(*args, **kwargs):
+        raise ControllerError("autopilot supports exactly two fixed aft thrusters")
+
+    monkeypatch.setattr(Autopilot, "from_params", refuse)  # a vessel the library's autopilot does not accept
     ap, name = make_autopilot(sim.params, sim.com)
-    assert isinstance(ap, FallbackAutopilot) and name.startswith("viewer fallback")
+    assert isinstance(ap, FallbackAutopilot) and name == (
+        "viewer fallback P/PD autopilot: autopilot supports exactly two fixed aft thrusters"
+    )
 
 
 # ------------------------------------------------------------- the command, signals
@@ -400,7 +409,7 @@ def test_view_command_stops_cleanly_on_signal(sig):
 
 
 def test_view_is_a_registered_sub_command():
-    from usv_mujoco.cli.commands import build_parser
+    from usv_mujoco.__main__ import build_parser
 
     args = build_parser().parse_args(
         ["view", "--speed", "1.5", "--heading", "30", "--wind", "5,90", "--waves", "5,0.3"]
@@ -465,7 +474,7 @@ def test_a_task_s_goals_are_drawn_and_reported(sim):
 
 
 def test_view_with_an_unknown_task_is_one_error_line(capsys):
-    from usv_mujoco.cli.commands import main
+    from usv_mujoco.__main__ import command_line as main
 
     assert main(["view", "--task", "no-such-task", "--port", "0"]) == 2
     assert "usv-mujoco: error:" in capsys.readouterr().err

@@ -9,9 +9,11 @@ import math
 import numpy as np
 import pytest
 
+from usv_mujoco.controllers.fallback import FallbackAutopilot
+from usv_mujoco.controllers.fallback import viewer_autopilot as make_autopilot
 from usv_mujoco.errors import UsvError
 from usv_mujoco.viewer.panel import PLOT_MIN_SPANS, y_range
-from usv_mujoco.viewer.pilot import AUTOPILOT, WAYPOINT_SPEED, FallbackAutopilot, Pilot, make_autopilot
+from usv_mujoco.viewer.pilot import AUTOPILOT, WAYPOINT_SPEED, Pilot
 from usv_mujoco.viewer.scene import ray_plane_hit
 
 

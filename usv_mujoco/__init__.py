@@ -46,7 +46,7 @@ _EXPORTS = {
     "prepare": "usv_mujoco.runs.prepare",
     "Result": "usv_mujoco.runs.prepare",
     "Simulation": "usv_mujoco.physics.simulation",
-    "load_vessel": "usv_mujoco.description.model",
+    "load_vessel": "usv_mujoco.description.load",
     "Autopilot": "usv_mujoco.controllers.autopilot",
     "Fossen3DOF": "usv_mujoco.analysis.fossen3dof",
     "UsvError": "usv_mujoco.errors",

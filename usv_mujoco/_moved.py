@@ -84,8 +84,8 @@ MOVED_MODULES: dict[str, str] = {
     "usv_mujoco.output": "usv_mujoco.io.output",
     "usv_mujoco.rosbag_io": "usv_mujoco.io.rosbag",
     "usv_mujoco.status_line": "usv_mujoco.io.status_line",
-    "usv_mujoco.cli": "usv_mujoco.cli.commands",
-    "usv_mujoco.entry": "usv_mujoco.cli.entry",
+    "usv_mujoco.cli": "usv_mujoco.__main__",
+    "usv_mujoco.entry": "usv_mujoco.__main__",
     "usv_mujoco.options": "usv_mujoco.cli.options",
     "usv_mujoco.interrupts": "usv_mujoco.cli.signals",
     "usv_mujoco.compare_cli": "usv_mujoco.cli.compare",
@@ -94,12 +94,12 @@ MOVED_MODULES: dict[str, str] = {
     "usv_mujoco.sweep_cli": "usv_mujoco.cli.sweep",
     "usv_mujoco.task_cli": "usv_mujoco.cli.task",
     "usv_mujoco.bench": "usv_mujoco.bench.measure",
-    "usv_mujoco.rollout_bench": "usv_mujoco.bench.rollout",
+    "usv_mujoco.rollout_bench": "usv_mujoco.bench.measure",
 }
 
 #: (old module, name) → the module defining the name now, where it is not MOVED_MODULES[old module]
 MOVED_NAMES: dict[tuple[str, str], str | None] = {
-    ("usv_mujoco.recorder", "NO_PROBE"): "usv_mujoco.physics.kernel",
+    ("usv_mujoco.recorder", "NO_PROBE"): "usv_mujoco.physics.sample",
     ("usv_mujoco.runner", "StopFlag"): "usv_mujoco.cli.signals",
     ("usv_mujoco.runner", "Progress"): "usv_mujoco.io.status_line",
     ("usv_mujoco.runner", "LogWriteError"): "usv_mujoco.runs.log",
@@ -182,6 +182,10 @@ def package_getattr(package: str):
     (``usv_mujoco.sweep`` was a module): its old names resolve as :func:`moved_attribute` does."""
 
     def __getattr__(name: str) -> Any:
+        import importlib.util
+
+        if importlib.util.find_spec(f"{package}.{name}") is not None:  # a module of the package: imported as such
+            raise AttributeError(f"module {package!r} has no attribute {name!r}")
         try:
             return moved_attribute(package, name)
         except AttributeError:
@@ -233,16 +237,16 @@ TWINS = {
 
 def WindSpec(speed: float = 0.0, direction_deg: float = 0.0, gust_gain: float = 0.0, gust_tau: float = 2.0):  # noqa: N802
     """The :class:`~usv_mujoco.physics.values.Wind` of the old spec (direction in degrees)."""
+    from usv_mujoco.angles import radians_from_file
     from usv_mujoco.physics.values import Wind
-    from usv_mujoco.runs.scenario_file import radians_from_file
 
     return Wind(speed, radians_from_file("wind.direction_deg", direction_deg), gust_gain, gust_tau)
 
 
 def WavesSpec(period: float = 5.0, gain: float = 0.0, direction_deg: float = 0.0):  # noqa: N802
     """The :class:`~usv_mujoco.physics.values.Waves` of the old spec (direction in degrees)."""
+    from usv_mujoco.angles import radians_from_file
     from usv_mujoco.physics.values import Waves
-    from usv_mujoco.runs.scenario_file import radians_from_file
 
     return Waves(period=period, gain=gain, direction=radians_from_file("waves.direction_deg", direction_deg))
 
@@ -256,8 +260,8 @@ def WaveParams(period: float = 5.0, gain: float = 0.1, *args, **kwargs):  # noqa
 
 def CurrentSpec(speed: float = 0.0, direction_deg: float = 0.0):  # noqa: N802
     """The :class:`~usv_mujoco.physics.values.Current` of the old spec (direction in degrees)."""
+    from usv_mujoco.angles import radians_from_file
     from usv_mujoco.physics.values import Current
-    from usv_mujoco.runs.scenario_file import radians_from_file
 
     return Current(speed, radians_from_file("current.direction_deg", direction_deg))
 
@@ -265,8 +269,8 @@ def CurrentSpec(speed: float = 0.0, direction_deg: float = 0.0):  # noqa: N802
 def InitialSpec(x: float = 0.0, y: float = 0.0, z: float | None = None, roll_deg: float = 0.0,  # noqa: N802
                 pitch_deg: float | None = None, yaw_deg: float = 0.0, speed: float = 0.0):  # fmt: skip
     """The :class:`~usv_mujoco.physics.values.InitialState` of the old spec (angles in degrees)."""
+    from usv_mujoco.angles import radians_from_file
     from usv_mujoco.physics.values import InitialState
-    from usv_mujoco.runs.scenario_file import radians_from_file
 
     pitch = None if pitch_deg is None else radians_from_file("initial.pitch_deg", pitch_deg)
     return InitialState(x, y, z, radians_from_file("initial.roll_deg", roll_deg), pitch,

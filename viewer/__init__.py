@@ -10,7 +10,8 @@ Modules, one concept each:
 * :mod:`~usv_mujoco.viewer.geometry` — MJCF visual geoms → trimesh meshes, water grid
   (no server needed);
 * :mod:`~usv_mujoco.viewer.pilot` — where each step's thruster commands come
-  from: open-loop sliders or the autopilot (with a private fallback);
+  from: open-loop sliders or the autopilot (the library's, or the fallback of
+  :mod:`usv_mujoco.controllers.fallback`);
 * :mod:`~usv_mujoco.viewer.realtime` — the real-time simulation thread, its
   lock, snapshots and history;
 * :mod:`~usv_mujoco.viewer.scene` — viser scene nodes (bodies, water, trail,
@@ -26,11 +27,7 @@ Names are imported lazily so that ``usv-mujoco`` sub-commands other than
 from __future__ import annotations
 
 import importlib
-from typing import TYPE_CHECKING, Any
-
-if TYPE_CHECKING:
-    from usv_mujoco.viewer.geometry import GeomMesh, WaterGrid, visual_meshes
-    from usv_mujoco.viewer.server import ViewerServer
+from typing import Any
 
 __all__ = ["GeomMesh", "ViewerServer", "WaterGrid", "visual_meshes"]
 

@@ -1,6 +1,6 @@
 """``usv-mujoco view``: run the simulation in real time and watch/steer it in the browser.
 
-Picked up by ``usv_mujoco.cli.commands`` through :func:`register`. This module imports
+Picked up by the program (:mod:`usv_mujoco.__main__`) through :func:`register`. This module imports
 only the standard library and the shared option helpers at import time, so other
 sub-commands do not pay for viser or MuJoCo.
 """
@@ -169,7 +169,8 @@ def cmd_view(args) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``usv-mujoco view`` with ``argv`` (the options after ``view``)."""
-    from usv_mujoco.cli.options import ArgumentParser, run_command
+    from usv_mujoco.cli.options import ArgumentParser
+    from usv_mujoco.cli.signals import run_command
 
     parser = ArgumentParser(prog="usv-mujoco")
     register(parser.add_subparsers(dest="command_name", metavar="COMMAND"))

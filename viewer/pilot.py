@@ -2,9 +2,9 @@
 
 :class:`Pilot` holds the control mode. Setting a speed or heading setpoint
 switches to the autopilot; moving an open-loop thruster slider switches to
-open loop. The autopilot is ``usv_mujoco.controllers.autopilot.Autopilot``
-when that module imports and accepts the vessel; otherwise the small private
-:class:`FallbackAutopilot` below (same interface) stands in.
+open loop. The autopilot is the controller library's
+(:func:`usv_mujoco.controllers.fallback.viewer_autopilot`: its Autopilot, or the fallback
+P/PD law for a vessel it does not accept), chosen by the server.
 
 The Pilot is not thread-safe by itself: the viewer calls it only under the
 simulation lock (see :mod:`usv_mujoco.viewer.realtime`).
@@ -16,17 +16,12 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Protocol
 
-import numpy as np
-
 from usv_mujoco.errors import UsvError
-from usv_mujoco.physics.frames import wrap_angle
 
-__all__ = ["OPEN_LOOP", "AUTOPILOT", "Autopilot", "FallbackAutopilot", "Pilot", "make_autopilot"]
+__all__ = ["OPEN_LOOP", "AUTOPILOT", "Autopilot", "Pilot"]
 
 OPEN_LOOP = "open loop"
 AUTOPILOT = "autopilot"
-#: what drives the closed loop, as the panel names it
-AUTOPILOT_DESCRIPTION = "Built-in autopilot: PI surge speed, pole-placement heading, LOS waypoints"
 #: surge speed of a waypoint clicked with no speed setpoint [m/s] (as run --waypoints)
 WAYPOINT_SPEED = 1.5
 
@@ -39,96 +34,6 @@ class Autopilot(Protocol):
     def set_speed(self, speed: float | None) -> None: ...
 
     def set_heading(self, heading: float | None) -> None: ...
-
-
-class FallbackAutopilot:
-    """Proportional surge-speed loop + heading PD, for any number of thrusters.
-
-    Normalised surge demand ``s = U/speed_scale + speed_gain (U - u)`` and yaw
-    demand ``n = heading_gain wrap(ψ_d - ψ) - yaw_rate_gain r`` (n = -k_r r
-    without a heading setpoint), both dimensionless; thruster i gets
-    ``s - sign(y_i) n`` (port thrusters, y > 0, push less to turn
-    counter-clockwise), clipped to [-1, 1] and scaled into its command range.
-
-    Args:
-        lateral_positions: body-y of each thruster relative to the CoM [m], by name.
-        command_ranges: (low, high) command range per name.
-        speed_scale: speed [m/s] reached at full forward demand (feed-forward).
-        speed_gain: surge gain [1/(m/s)]; heading_gain [1/rad]; yaw_rate_gain [s/rad].
-    """
-
-    def __init__(
-        self,
-        lateral_positions: Mapping[str, float],
-        command_ranges: Mapping[str, tuple[float, float]],
-        speed_scale: float = 2.2,
-        speed_gain: float = 1.0,
-        heading_gain: float = 0.8,
-        yaw_rate_gain: float = 1.5,
-    ) -> None:
-        if set(lateral_positions) != set(command_ranges):
-            raise UsvError("fallback autopilot: lateral_positions and command_ranges name different thrusters")
-        self.names = tuple(lateral_positions)
-        self._side = {n: float(np.sign(lateral_positions[n])) for n in self.names}
-        self._ranges = {n: (float(command_ranges[n][0]), float(command_ranges[n][1])) for n in self.names}
-        self.speed_scale = speed_scale
-        self.speed_gain = speed_gain
-        self.heading_gain = heading_gain
-        self.yaw_rate_gain = yaw_rate_gain
-        self.speed: float | None = None
-        self.heading: float | None = None
-
-    def set_speed(self, speed: float | None) -> None:
-        """Surge speed setpoint [m/s]; None: no surge demand."""
-        self.speed = None if speed is None else float(speed)
-
-    def set_heading(self, heading: float | None) -> None:
-        """Heading setpoint [rad] (ENU, CCW from +x); None: yaw-rate damping only."""
-        self.heading = None if heading is None else float(heading)
-
-    def reset(self) -> None:
-        """No internal state to forget (kept for interface parity)."""
-
-    def commands(self, t: float, x: float, y: float, yaw: float, u: float, v: float, r: float) -> dict[str, float]:
-        del t, x, y, v
-        surge = 0.0 if self.speed is None else self.speed / self.speed_scale + self.speed_gain * (self.speed - u)
-        if self.heading is None:
-            turn = -self.yaw_rate_gain * r
-        else:
-            turn = self.heading_gain * wrap_angle(self.heading - yaw) - self.yaw_rate_gain * r
-        out = {}
-        for name in self.names:
-            demand = min(max(surge - self._side[name] * turn, -1.0), 1.0)
-            lo, hi = self._ranges[name]
-            out[name] = demand * hi if demand >= 0 else -demand * lo
-        return out
-
-
-def make_autopilot(params, center_of_mass: Sequence[float]) -> tuple[Autopilot, str]:
-    """The controller library's Autopilot for this vessel, else the fallback.
-
-    Args:
-        params: the vessel's VesselParams.
-        center_of_mass: CoM in body axes relative to base_link [m].
-
-    Returns:
-        (autopilot, description) — description names which one and why.
-    """
-    try:
-        from usv_mujoco.controllers.autopilot import Autopilot as LibraryAutopilot
-    except ImportError as exc:
-        reason = f"usv_mujoco.controllers.autopilot unavailable ({exc})"
-    else:
-        try:
-            return LibraryAutopilot.from_params(params, center_of_mass), AUTOPILOT_DESCRIPTION
-        except UsvError as exc:
-            reason = str(exc)
-    com_y = float(center_of_mass[1])
-    fallback = FallbackAutopilot(
-        {t.name: t.position[1] - com_y for t in params.thrusters},
-        {t.name: t.mapping.command_range for t in params.thrusters},
-    )
-    return fallback, f"viewer fallback P/PD autopilot: {reason}"
 
 
 class Pilot:

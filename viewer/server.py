@@ -35,9 +35,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from usv_mujoco.controllers.fallback import viewer_autopilot
 from usv_mujoco.errors import UsvError
 from usv_mujoco.io.output import write_text
-from usv_mujoco.viewer.pilot import Pilot, make_autopilot
+from usv_mujoco.viewer.pilot import Pilot
 from usv_mujoco.viewer.realtime import RealTimeLoop, Snapshot
 
 if TYPE_CHECKING:
@@ -165,7 +166,7 @@ class ViewerServer:
         self.log = log
         self.goals = tuple(tuple(float(v) for v in g) for g in goals)
         self.task_label = task_label
-        autopilot, self.autopilot_name = make_autopilot(sim.params, sim.com)
+        autopilot, self.autopilot_name = viewer_autopilot(sim.params, sim.com)
         self.pilot = Pilot(sim.thrusters.names, autopilot)
         if speed is not None:
             self.pilot.set_speed(speed)

@@ -41,7 +41,8 @@ from usv_mujoco.physics.frames import base_link_position, base_link_velocity, co
 from usv_mujoco.physics.simulation import Simulation
 from usv_mujoco.physics.values import Environment
 from usv_mujoco.runs.log import Recorder, StateLog, log_columns
-from usv_mujoco.runs.loop import StopRequest, drive
+from usv_mujoco.runs.loop import drive
+from usv_mujoco.runs.protocols import StopRequest
 
 MANEUVERS = ("speed-step", "turning-circle", "zigzag")
 DEFAULT_DURATION = {"speed-step": 60.0, "turning-circle": 90.0, "zigzag": 90.0}

@@ -21,12 +21,29 @@ Ratios ``full/bare`` and ``fleet/bare`` are medians of per-repeat ratios,
 bare and full measured back to back in each repeat (robust to a busy
 machine); the real-time factor is ``full_steps_per_s · dt``. JIT warm-up (numba
 compile or cache load) is measured separately and excluded.
+
+``--rollout`` (:func:`rollout_table`): MuJoCo's own batching (``mujoco.rollout``) against the fleet, for N
+vessels and 1-2 threads.
+
+``mujoco.rollout`` steps a batch of models (here the fleet's groups of GROUP_SIZE WAM-Vs, one MuJoCo
+model each) in C over a thread pool, open loop: its inputs are fixed before the call. The hydrodynamics
+depend on the state at every step, so rollout can carry them only one step per call. Three rates are
+measured, each in vessel-steps/s, median of the repeats:
+
+* ``fleet``: :meth:`usv_mujoco.physics.fleet.Fleet.advance`, the full force model, one thread (what ships);
+* ``rollout_open_loop``: rollout of the same group models for the whole block, no applied forces at all
+  (the hulls fall freely: contacts are off). The upper bound of what rollout could give, physics aside;
+* ``rollout_feedback``: the full force model through rollout, ``Fleet(threads=k)``: per step, the compiled
+  kernel writes every vessel's wrench, rollout steps all groups one step with those wrenches as its control
+  (``mjSTATE_XFRC_APPLIED``) on k threads, and the states come back into the groups' data for the next
+  step (at one thread the fleet's own loop runs: the row's ratio is then 1 by construction, up to noise).
+
+Rollout wins only where ``rollout_feedback`` beats ``fleet``: with more than one thread and more than
+one full group.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
 import platform
 import statistics
@@ -62,7 +79,7 @@ def run_benchmark(
     """All four measurements; returns the JSON-ready result."""
     from usv_mujoco.analysis.fossen3dof import Fossen3DOF
     from usv_mujoco.controllers.autopilot import Autopilot
-    from usv_mujoco.description.model import load_vessel
+    from usv_mujoco.description.load import load_vessel
     from usv_mujoco.models import MODELS_DIR
     from usv_mujoco.physics import kernel
     from usv_mujoco.physics.simulation import Simulation
@@ -176,8 +193,6 @@ def run_benchmark(
     scaling = _fleet_scaling(fleet_sizes, vessel, env, steps, repeat) if fleet_sizes and kernel.HAVE_LOOP else None
     batching = None
     if rollout_sizes and kernel.HAVE_LOOP:
-        from usv_mujoco.bench.rollout import rollout_table
-
         batching = rollout_table(vessel, env, rollout_sizes, steps=max(steps // 100, 20), repeat=repeat)
 
     return {
@@ -278,91 +293,64 @@ def _vector_env_rates(n: int, repeat: int) -> dict[str, Any] | None:
             "env_over_raw_range": [min(ratios), max(ratios)]}  # fmt: skip
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser(
-        "bench",
-        help="speed: full physics vs bare mj_step, 3-DOF, fleet",
-        description=__doc__.split("\n\n")[0],
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog="example:\n  usv-mujoco bench --repeat 7 --json\n\n"
-        "Ratios are measured in one process; absolute rates depend on the machine.",
-    )
-    p.add_argument("--dt", type=float, default=0.004, help="time step [s] (default 0.004)")
-    p.add_argument("--steps", type=int, default=20000, help="steps per repeat (default 20000)")
-    p.add_argument("--repeat", type=int, default=5, help="repeats, the median is reported (default 5)")
-    p.add_argument("--fleet", type=int, default=64, help="fleet size N (default 64)")
-    p.add_argument(
-        "--control-every", type=int, default=25, help="autopilot period in steps (default 25 = 10 Hz at 4 ms)"
-    )
-    p.add_argument("--fleet-sizes", default="", metavar="N,N,...",
-                   help="also build and step fleets of these sizes: build time and per-vessel rate of each "
-                        "(e.g. 64,512,4096; off by default: 4096 vessels take about 10 s to build)")  # fmt: skip
-    p.add_argument("--rollout", default="", metavar="N,N,...",
-                   help="also measure mujoco.rollout against the fleet for these sizes (multiples of 64), 1 and 2 "
-                        "threads: open loop and with the force model fed back at each step (e.g. 64,512)")  # fmt: skip
-    p.add_argument("--json", action="store_true", help="print the result as JSON")
-    p.set_defaults(func=cmd_bench)
+# ------------------------------------------------------------------ bench --rollout
+#: threaded rollout is called faster only beyond this ratio to the one-thread fleet
+ADOPT_MARGIN = 1.05
 
 
-def cmd_bench(args) -> int:
-    if args.control_every < 1:
-        raise UsvError("--control-every must be >= 1")
-    try:
-        sizes = tuple(int(v) for v in args.fleet_sizes.split(",") if v.strip())
-    except ValueError:
-        raise UsvError(f"--fleet-sizes expects integers like 64,512,4096, got {args.fleet_sizes!r}") from None
-    from usv_mujoco.physics.fleet import MAX_FLEET
+def _rate(fn, steps: int, repeat: int, n: int) -> float:
+    rates = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        fn(steps)
+        rates.append(n * steps / (time.perf_counter() - start))
+    return statistics.median(rates)
 
-    if any(not 1 <= n <= MAX_FLEET for n in sizes):
-        raise UsvError(f"--fleet-sizes must be in [1, {MAX_FLEET}], got {args.fleet_sizes!r}")
-    try:
-        rollout_sizes = tuple(int(v) for v in args.rollout.split(",") if v.strip())
-    except ValueError:
-        raise UsvError(f"--rollout expects integers like 64,512,4096, got {args.rollout!r}") from None
-    from usv_mujoco.physics.fleet import GROUP_SIZE
 
-    if any(n < 1 or n > MAX_FLEET or n % GROUP_SIZE for n in rollout_sizes):
-        raise UsvError(f"--rollout sizes must be multiples of {GROUP_SIZE} up to {MAX_FLEET}, got {args.rollout!r}")
-    r = run_benchmark(args.dt, args.steps, args.repeat, args.fleet, args.control_every, sizes, rollout_sizes)
-    if args.json:
-        print(json.dumps({k: v for k, v in r.items()}, indent=2))
-        return 0
-    print(f"bare mj_step        {r['bare_steps_per_s']:12,.0f} steps/s")
-    print(f"full physics + PID  {r['full_steps_per_s']:12,.0f} steps/s   full/bare = {r['full_over_bare']:.2f}")
-    print(f"closed / open loop  {r['closed_over_open']:12.2f}     autopilot every {r['closed_loop_control_every']} "
-          "steps, compiled in the loop")  # fmt: skip
-    print(
-        f"real-time factor    {r['realtime_factor']:12,.0f} x  "
-        f"(dt = {r['dt']:g} s, autopilot at {r['control_rate_hz']:g} Hz)"
-    )
-    if r["fleet_vessel_steps_per_s"] is not None:
-        print(
-            f"fleet of {r['fleet_size']:<4d}       {r['fleet_vessel_steps_per_s']:12,.0f} vessel-steps/s   "
-            f"fleet/bare = {r['fleet_over_bare']:.2f}, built in {r['fleet_build_s']:.2f} s"
-        )
-    print(f"3-DOF model (RK4)   {r['fossen3dof_steps_per_s']:12,.0f} steps/s   one step() call per step")
-    print(f"3-DOF whole run     {r['fossen3dof_run_steps_per_s']:12,.0f} steps/s   simulate() of a command schedule")
-    vec = r["vector_env"]
-    if vec is not None:
-        print(f"vector env of {vec['num_envs']:<4d} {vec['env_vessel_steps_per_s']:12,.0f} vessel-steps/s   "
-              f"env/raw fleet = {vec['env_over_raw']:.2f} (control every {vec['control_period_s']:g} s)")  # fmt: skip
-    scaling = r["fleet_scaling"]
-    if scaling is not None:
-        for row in scaling["sizes"]:
-            per_vessel = 1000 * row["build_s_per_vessel"]
-            print(f"fleet of {row['n']:<5d}      {row['vessel_steps_per_s']:12,.0f} vessel-steps/s   "
-                  f"built in {row['build_s']:.2f} s ({per_vessel:.2f} ms per vessel)")  # fmt: skip
-        print(f"per-vessel rate, largest over smallest fleet: {scaling['largest_over_smallest_per_vessel']:.2f}")
-    batching = r["rollout"]
-    if batching is not None:
-        print("mujoco.rollout against the fleet [vessel-steps/s]:")
-        print("      N threads        fleet   rollout open loop   rollout + force model   over fleet")
-        for row in batching["rows"]:
-            rates = (row["fleet_vessel_steps_per_s"], row["rollout_open_loop_vessel_steps_per_s"],
-                     row["rollout_feedback_vessel_steps_per_s"])  # fmt: skip
-            print(f"  {row['n']:5d} {row['threads']:7d} {rates[0]:12,.0f} {rates[1]:19,.0f} {rates[2]:23,.0f} "
-                  f"{row['feedback_over_fleet']:12.2f}")  # fmt: skip
-        print(f"  faster here: {batching['adopted']} (best threaded rollout over the fleet: "
-              f"{batching['best_feedback_over_fleet']:.2f})")  # fmt: skip
-    print(f"JIT warm-up {r['jit_warmup_s']:.2f} s (excluded); backend {r['backend']}")
-    return 0
+def rollout_table(vessel, environment, sizes, threads=(1, 2), steps: int = 200, repeat: int = 3) -> dict[str, Any]:
+    """One row per (N, threads): the three rates of the module docstring and feedback over fleet."""
+    from mujoco import rollout
+
+    from usv_mujoco.physics.fleet import GROUP_SIZE, Fleet
+
+    rows = []
+    for n in sizes:
+        fleet = Fleet(n, vessel, environment)
+        for i in range(n):
+            fleet.set_commands(i, {"left": 0.3 + 0.5 * i / n, "right": 0.6})
+        block = max(20, steps * 64 // n)
+        fleet.advance(5)
+        fleet_rate = _rate(fleet.advance, block, repeat, n)
+        models = [g.model for g in fleet.groups]
+        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        initial = np.array([_state_of(g, spec) for g in fleet.groups])
+        for k in threads:
+            datas = [mujoco.MjData(models[0]) for _ in range(k)]
+            rollout.rollout(models, datas, initial, nstep=2)
+
+            def open_loop(m: int, datas=datas) -> None:
+                rollout.rollout(models, datas, initial, nstep=m, skip_checks=True)
+
+            fleet.threads = k  # 1: the groups one after the other, > 1: through mujoco.rollout
+            fleet.advance(2)
+            open_rate = _rate(open_loop, block, repeat, n)
+            feedback_rate = _rate(fleet.advance, block, repeat, n)
+            rows.append({"n": n, "threads": k, "fleet_vessel_steps_per_s": fleet_rate,
+                         "rollout_open_loop_vessel_steps_per_s": open_rate,
+                         "rollout_feedback_vessel_steps_per_s": feedback_rate,
+                         "feedback_over_fleet": feedback_rate / fleet_rate})  # fmt: skip
+        del fleet
+    threaded = [r for r in rows if r["threads"] > 1 and r["n"] > GROUP_SIZE] or rows
+    best = max(threaded, key=lambda r: r["feedback_over_fleet"])
+    # at one thread (or one group) the fleet runs its own loop either way: only threaded rows decide, and
+    # by more than the noise between two timings of the same code (a few per cent)
+    faster = best["feedback_over_fleet"] > ADOPT_MARGIN and best["threads"] > 1
+    adopted = f"Fleet(threads={best['threads']})" if faster else "Fleet(threads=1)"
+    return {"rows": rows, "best_feedback_over_fleet": best["feedback_over_fleet"], "best_threads": best["threads"],
+            "best_n": best["n"], "adopted": adopted}  # fmt: skip
+
+
+def _state_of(group, spec) -> np.ndarray:
+    out = np.empty(mujoco.mj_stateSize(group.model, spec))
+    mujoco.mj_getState(group.model, group.data, out, spec)
+    return out

@@ -88,8 +88,9 @@ def cmd_compare(args) -> int:
         output_folder,
         parse_named_values,
     )
+    from usv_mujoco.plots.compare import plot_comparison
     from usv_mujoco.runs.prepare import check_thruster_inputs
-    from usv_mujoco.runs.summary import clean_json, plot_comparison, write_json
+    from usv_mujoco.runs.summary import clean_json, write_json
 
     if args.speed is not None and not args.export_linear:
         raise UsvError("--speed sets the linearisation speed of --export-linear; the maneuvers have their own commands")

@@ -81,7 +81,7 @@ def cmd_identify(args) -> int:
 
     from usv_mujoco.analysis.identify import DEFAULT_FIT, FIT_NAMES, fit_track, parse_columns, read_track, validate
     from usv_mujoco.cli.options import check_out_dir, info, output_folder
-    from usv_mujoco.description.model import load_vessel
+    from usv_mujoco.description.load import load_vessel
     from usv_mujoco.errors import UsvError
     from usv_mujoco.runs.summary import clean_json, write_json
     from usv_mujoco.sensors.models import specs_from_mounts

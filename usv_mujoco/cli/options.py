@@ -12,15 +12,12 @@ import argparse
 import contextlib
 import math
 import os
-import re
-import signal
-import sys
 import tempfile
-import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
-from usv_mujoco.errors import UsvError, UsvWarning
+from usv_mujoco.cli.signals import info, one_line, warn
+from usv_mujoco.errors import UsvError
 from usv_mujoco.physics.values import DEFAULT_SEED
 from usv_mujoco.runs.scenario_parts import DEFAULT_MODEL
 
@@ -42,7 +39,6 @@ __all__ = [
     "parse_waves",
     "parse_wind",
     "positive_int",
-    "run_command",
     "seed_int",
     "warn",
 ]
@@ -85,8 +81,8 @@ def parse_named_values(items: Sequence[str] | None, what: str) -> dict[str, floa
 def parse_wind(text: str | None):
     """``--wind SPEED,DIR_DEG[,GAIN,TAU]`` → :class:`~usv_mujoco.physics.values.Wind` (validated; the
     direction converted to radians), or None."""
+    from usv_mujoco.angles import radians_from_file
     from usv_mujoco.physics.values import Wind
-    from usv_mujoco.runs.scenario_file import radians_from_file
 
     if text is None:
         return None
@@ -98,8 +94,8 @@ def parse_wind(text: str | None):
 
 def parse_waves(text: str | None):
     """``--waves PERIOD,GAIN[,DIR_DEG]`` → :class:`~usv_mujoco.physics.values.Waves` (validated), or None."""
+    from usv_mujoco.angles import radians_from_file
     from usv_mujoco.physics.values import Waves
-    from usv_mujoco.runs.scenario_file import radians_from_file
 
     if text is None:
         return None
@@ -109,8 +105,8 @@ def parse_waves(text: str | None):
 
 def parse_current(text: str | None):
     """``--current SPEED,DIR_DEG`` → :class:`~usv_mujoco.physics.values.Current` (validated), or None."""
+    from usv_mujoco.angles import radians_from_file
     from usv_mujoco.physics.values import Current
-    from usv_mujoco.runs.scenario_file import radians_from_file
 
     if text is None:
         return None
@@ -180,15 +176,6 @@ def output_folder(path: Path):
             with contextlib.suppress(OSError):
                 path.rmdir()  # only when empty
         raise
-
-
-def warn(msg: str) -> None:
-    sys.stderr.write(f"usv-mujoco: warning: {msg}\n")
-
-
-def info(msg: str) -> None:
-    """A progress note on stderr (not a warning: nothing is wrong)."""
-    sys.stderr.write(f"usv-mujoco: {msg}\n")
 
 
 class ArgumentParser(argparse.ArgumentParser):
@@ -272,7 +259,7 @@ def build_environment(args):
 
 
 def load_from_args(args):
-    from usv_mujoco.description.model import load_vessel
+    from usv_mujoco.description.load import load_vessel
     from usv_mujoco.description.packages import parse_package_mappings
     from usv_mujoco.description.xacro_expand import parse_xacro_args
 
@@ -289,110 +276,3 @@ def flag_names(message: str) -> str:
         if message.startswith(field_name):
             return flag + message[len(field_name) :]
     return message
-
-
-#: a value that argparse would take for an option: "-1,0", "-10,5;20,5", "-.5,3"
-_NEGATIVE_LIST = re.compile(r"^-\.?\d[^=]*[,;]")
-
-
-def attach_negative_lists(argv: list[str]) -> list[str]:
-    """``--wind -1,0`` → ``--wind=-1,0``: argparse reads a value starting with ``-`` as an option.
-
-    Plain negative numbers (``--initial-roll -10``) already work; comma or
-    semicolon lists (``--waypoints -10,5;0,0``) need this.
-    """
-    out: list[str] = []
-    for item in argv:
-        if out and out[-1].startswith("--") and "=" not in out[-1] and _NEGATIVE_LIST.match(item):
-            out[-1] = f"{out[-1]}={item}"
-        else:
-            out.append(item)
-    return out
-
-
-def show_usv_warning(message, category, filename, lineno, file=None, line=None) -> None:  # noqa: ARG001
-    """``warnings.showwarning`` of the CLI: a UsvWarning is one ``usv-mujoco: warning:`` line."""
-    if issubclass(category, UsvWarning):
-        warn(one_line(str(message)))
-    else:
-        sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
-
-
-def route_mujoco_warnings() -> None:
-    """MuJoCo's own warnings (printed raw by default) become ``usv-mujoco: warning: MuJoCo: ...`` lines."""
-    import mujoco
-
-    mujoco.set_mju_user_warning(lambda message: warn(f"MuJoCo: {one_line(message)}"))
-
-
-def interrupted() -> int:
-    """Report a Ctrl-C in one line; from here on SIGINT is ignored (the status is decided, and a copy of the
-    signal deferred out of a destructor must not cut the exit short). Returns 130."""
-    from usv_mujoco.cli.signals import note_stop
-
-    try:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-    except ValueError:  # not the main thread
-        pass
-    note_stop(int(signal.SIGINT))
-    sys.stderr.write("usv-mujoco: interrupted\n")
-    return 130
-
-
-def run_command(parser: argparse.ArgumentParser, argv: Sequence[str]) -> int:
-    """Parse ``argv`` and run the chosen sub-command; returns the exit status.
-
-    Bad input and usage errors print one ``usv-mujoco: error:`` line on
-    stderr, never a traceback; an unexpected exception prints one
-    ``usv-mujoco: internal error:`` line (``USV_MUJOCO_DEBUG=1`` re-raises it).
-    """
-    from usv_mujoco.cli.signals import interrupt_behind, keyboard_interrupt
-
-    try:  # from here on Ctrl-C is a KeyboardInterrupt (never raised inside a destructor), reported in one line
-        signal.signal(signal.SIGINT, keyboard_interrupt)
-    except ValueError:  # not the main thread
-        pass
-    try:
-        args = parser.parse_args(attach_negative_lists(list(argv)))
-    except SystemExit as exc:  # --help (0) or a usage error (2, already printed as one line)
-        return 0 if exc.code is None else exc.code if isinstance(exc.code, int) else 2
-    except KeyboardInterrupt:
-        return interrupted()
-    if not getattr(args, "func", None):
-        parser.print_help()
-        return 2
-    try:
-        route_mujoco_warnings()
-        with warnings.catch_warnings():
-            warnings.simplefilter("default", UsvWarning)
-            warnings.showwarning = show_usv_warning
-            return int(args.func(args) or 0)
-    except UsvError as exc:
-        sys.stderr.write(f"usv-mujoco: error: {one_line(str(exc))}\n")
-        return 2
-    except KeyboardInterrupt:
-        return interrupted()
-    except BrokenPipeError:
-        return 0
-    except OSError as exc:  # the environment (disk full, permissions), not a bug
-        where = f": {exc.filename}" if exc.filename else ""
-        sys.stderr.write(f"usv-mujoco: error: {one_line(exc.strerror or str(exc))}{where}\n")
-        return 2
-    except Exception as exc:  # a bug: say so in one line, keep the traceback on request
-        behind = interrupt_behind(exc)  # unless an interrupt turned into it (an import stopped half-way)
-        if isinstance(behind, KeyboardInterrupt):
-            return interrupted()
-        if isinstance(behind, SystemExit):  # the start-up handler's: its line is printed
-            return int(behind.code)
-        if os.environ.get("USV_MUJOCO_DEBUG"):
-            raise
-        sys.stderr.write(
-            f"usv-mujoco: internal error: {type(exc).__name__}: {exc} "
-            "(please report it; set USV_MUJOCO_DEBUG=1 to see the traceback)\n"
-        )
-        return 1
-
-
-def one_line(text: str) -> str:
-    """Collapse a message to one line (the CLI's error contract)."""
-    return " ".join(text.split()) or "(no message)"

@@ -49,27 +49,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_render(args) -> int:
+    from usv_mujoco.plots.video import write_video
+
     path = write_video(Path(args.run_dir), args.out, fps=args.fps, camera=args.camera, speed=args.speed,
                        width=args.width, height=args.height, progress=not args.no_progress)  # fmt: skip
     print(f"wrote {path}")
     return 0
-
-
-def write_video(run_dir: Path, out=None, progress: bool = True, **options) -> Path:
-    """The video of a run folder, with progress on stderr for long ones (``render``, ``run --video``): how far
-    into the run the frames are, and how fast against real time they are made."""
-    from usv_mujoco.io.status_line import Progress
-    from usv_mujoco.plots.video import render_video
-
-    bars: list[Progress] = []
-
-    def report(t: float, duration: float) -> None:
-        if not bars:
-            bars.append(Progress(total=duration, enabled=progress))
-        bars[0].update(t)
-
-    try:
-        return render_video(run_dir, out, progress=report, **options)
-    finally:
-        for bar in bars:
-            bar.close()

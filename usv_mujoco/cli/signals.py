@@ -13,16 +13,40 @@ An interrupt raised elsewhere can still leave an object half-built (llvmlite's
 when it is collected. Once the program has said it stops on a signal
 (:func:`note_stop`), such failures are the interrupted work's debris and are
 not printed: the user asked to stop and was told so in one line.
+
+Exit statuses (the program's, :func:`run_command`): 0 done, 1 internal error (one line), 2 bad input or a
+diverged run (one ``usv-mujoco: error:`` line), 128 + the signal's number when a signal stopped it (130
+SIGINT, 143 SIGTERM). From the first instant (:func:`start_up`) a signal is one line too: while the modules
+are imported the process ends at once (nothing is open then), afterwards a command's :class:`StopFlag` (or
+the KeyboardInterrupt of :func:`run_command`) lets it keep what it computed.
 """
 
 from __future__ import annotations
 
+import argparse
 import os
+import re
 import signal
+import sys
 import threading
+import warnings
+from collections.abc import Sequence
+
+from usv_mujoco.errors import UsvError, UsvWarning
 
 __all__ = [
     "StopFlag",
+    "attach_negative_lists",
+    "info",
+    "one_line",
+    "warn",
+    "ignore_signals",
+    "importing",
+    "interrupted",
+    "leave",
+    "run_command",
+    "start_up",
+    "status_after_start_up",
     "in_destructor",
     "interrupt_behind",
     "keyboard_interrupt",
@@ -184,3 +208,182 @@ class StopFlag:
             for fd in self._wakeup:
                 os.close(fd)
             self._wakeup = None
+
+
+# ------------------------------------------------------------------ start-up
+_EARLY_SIGNALS: list[int] = []  # the signals the start-up handler answered
+_IMPORTING: list[bool] = []  # [True] while the command line's modules are imported and its parser built
+
+
+def _interrupted_early(signum, frame) -> None:
+    if not _IMPORTING and in_destructor(frame):  # Python would print and lose an exception raised there: later
+        send_again(int(signum))
+        return
+    sys.stderr.write("usv-mujoco: interrupted\n" if signum == signal.SIGINT else "usv-mujoco: terminated\n")
+    sys.stderr.flush()
+    if _IMPORTING:  # see main: nothing is open yet, and unwinding an import is not safe
+        os._exit(128 + signum)
+    _EARLY_SIGNALS.append(int(signum))  # remembered: an import that catches BaseException swallows the exit
+    note_stop(int(signum))  # a half-built object's failing destructor is not printed after the one line
+    raise SystemExit(128 + signum)
+
+
+def start_up() -> None:
+    """From now on SIGINT and SIGTERM print one line and exit with 128 + the signal number (module docstring);
+    the unraisable hook re-delivers an interrupt that lands in a destructor."""
+    sys.unraisablehook = redeliver_unraisable
+    try:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, _interrupted_early)
+    except ValueError:  # not the main thread: leave signals alone
+        pass
+
+
+def importing(on: bool) -> None:
+    """While ``on`` the program imports its modules and builds its parser: a signal then ends it at once (an
+    exception raised into an import can come out as something else, or leave half-built objects)."""
+    if on:
+        _IMPORTING.append(True)
+    else:
+        _IMPORTING.clear()
+
+
+def status_after_start_up() -> int | None:
+    """128 + the first signal the start-up handler answered (an exit swallowed on the way still ends the
+    program), or None."""
+    return 128 + _EARLY_SIGNALS[0] if _EARLY_SIGNALS else None
+
+
+def ignore_signals() -> None:
+    """The status is decided: a signal arriving as the program exits no longer changes it."""
+    try:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)
+    except ValueError:  # not the main thread
+        pass
+
+
+def leave(status: int) -> None:
+    """The end of a command that has written, fsynced and closed every output: no signal changes the status
+    any more, and the process leaves without the interpreter's teardown (flushing stdout and stderr first)."""
+    ignore_signals()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    os._exit(status)
+
+
+# ------------------------------------------------------------------ a command's run
+def interrupted() -> int:
+    """Report a Ctrl-C in one line; from here on SIGINT is ignored (the status is decided, and a copy of the
+    signal deferred out of a destructor must not cut the exit short). Returns 130."""
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread
+        pass
+    note_stop(int(signal.SIGINT))
+    sys.stderr.write("usv-mujoco: interrupted\n")
+    return 130
+
+
+def run_command(parser: argparse.ArgumentParser, argv: Sequence[str]) -> int:
+    """Parse ``argv`` and run the chosen sub-command; returns the exit status.
+
+    Bad input and usage errors print one ``usv-mujoco: error:`` line on
+    stderr, never a traceback; an unexpected exception prints one
+    ``usv-mujoco: internal error:`` line (``USV_MUJOCO_DEBUG=1`` re-raises it).
+    """
+    try:  # from here on Ctrl-C is a KeyboardInterrupt (never raised inside a destructor), reported in one line
+        signal.signal(signal.SIGINT, keyboard_interrupt)
+    except ValueError:  # not the main thread
+        pass
+    try:
+        args = parser.parse_args(attach_negative_lists(list(argv)))
+    except SystemExit as exc:  # --help (0) or a usage error (2, already printed as one line)
+        return 0 if exc.code is None else exc.code if isinstance(exc.code, int) else 2
+    except KeyboardInterrupt:
+        return interrupted()
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        route_mujoco_warnings()
+        with warnings.catch_warnings():
+            warnings.simplefilter("default", UsvWarning)
+            warnings.showwarning = show_usv_warning
+            return int(args.func(args) or 0)
+    except UsvError as exc:
+        sys.stderr.write(f"usv-mujoco: error: {one_line(str(exc))}\n")
+        return 2
+    except KeyboardInterrupt:
+        return interrupted()
+    except BrokenPipeError:
+        return 0
+    except OSError as exc:  # the environment (disk full, permissions), not a bug
+        where = f": {exc.filename}" if exc.filename else ""
+        sys.stderr.write(f"usv-mujoco: error: {one_line(exc.strerror or str(exc))}{where}\n")
+        return 2
+    except Exception as exc:  # a bug: say so in one line, keep the traceback on request
+        behind = interrupt_behind(exc)  # unless an interrupt turned into it (an import stopped half-way)
+        if isinstance(behind, KeyboardInterrupt):
+            return interrupted()
+        if isinstance(behind, SystemExit):  # the start-up handler's: its line is printed
+            return int(behind.code)
+        if os.environ.get("USV_MUJOCO_DEBUG"):
+            raise
+        sys.stderr.write(
+            f"usv-mujoco: internal error: {type(exc).__name__}: {exc} "
+            "(please report it; set USV_MUJOCO_DEBUG=1 to see the traceback)\n"
+        )
+        return 1
+
+
+# ------------------------------------------------------------------ one line each
+def warn(msg: str) -> None:
+    sys.stderr.write(f"usv-mujoco: warning: {msg}\n")
+
+
+def info(msg: str) -> None:
+    """A progress note on stderr (not a warning: nothing is wrong)."""
+    sys.stderr.write(f"usv-mujoco: {msg}\n")
+
+
+def one_line(text: str) -> str:
+    """Collapse a message to one line (the CLI's error contract)."""
+    return " ".join(text.split()) or "(no message)"
+
+
+def show_usv_warning(message, category, filename, lineno, file=None, line=None) -> None:  # noqa: ARG001
+    """``warnings.showwarning`` of the CLI: a UsvWarning is one ``usv-mujoco: warning:`` line."""
+    if issubclass(category, UsvWarning):
+        warn(one_line(str(message)))
+    else:
+        sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
+
+
+def route_mujoco_warnings() -> None:
+    """MuJoCo's own warnings (printed raw by default) become ``usv-mujoco: warning: MuJoCo: ...`` lines."""
+    import mujoco
+
+    mujoco.set_mju_user_warning(lambda message: warn(f"MuJoCo: {one_line(message)}"))
+
+
+#: a value that argparse would take for an option: "-1,0", "-10,5;20,5", "-.5,3"
+_NEGATIVE_LIST = re.compile(r"^-\.?\d[^=]*[,;]")
+
+
+def attach_negative_lists(argv: list[str]) -> list[str]:
+    """``--wind -1,0`` → ``--wind=-1,0``: argparse reads a value starting with ``-`` as an option.
+
+    Plain negative numbers (``--initial-roll -10``) already work; comma or
+    semicolon lists (``--waypoints -10,5;0,0``) need this.
+    """
+    out: list[str] = []
+    for item in argv:
+        if out and out[-1].startswith("--") and "=" not in out[-1] and _NEGATIVE_LIST.match(item):
+            out[-1] = f"{out[-1]}={item}"
+        else:
+            out.append(item)
+    return out

@@ -29,17 +29,13 @@ from pathlib import Path
 from usv_mujoco.description.gazebo import parse_vessel_params
 from usv_mujoco.description.mjcf import UrdfModel, emit_mjcf, fuse
 from usv_mujoco.description.packages import PackageResolver
-from usv_mujoco.description.params import VesselParams
+from usv_mujoco.description.params import VesselParams, params_path_for
+from usv_mujoco.description.sensor_mounts import parse_sensors
 from usv_mujoco.description.xacro_expand import expand_xacro
 from usv_mujoco.errors import DescriptionError
 from usv_mujoco.io.output import write_bytes
 
 ASSET_DIR = "assets"
-
-
-def params_path_for(mjcf_path: Path) -> Path:
-    """Sidecar parameter file of an MJCF file (``X.xml`` → ``X.params.json``)."""
-    return mjcf_path.with_name(mjcf_path.stem + ".params.json")
 
 
 @dataclass(frozen=True)
@@ -178,8 +174,8 @@ def convert_description(
     urdf_text = read_description(source, resolver, args)
     model = UrdfModel(urdf_text)
     name = output.stem
-    params = parse_vessel_params(urdf_text, name, model.frame_lookup(), source=source.name,
-                                 link_pose=model.link_pose, base_link=model.root)  # fmt: skip
+    params = parse_vessel_params(urdf_text, name, model.frame_lookup(), source=source.name)
+    params = replace(params, sensors=parse_sensors(ET.fromstring(urdf_text), model.link_pose, model.root))
 
     final_assets = out_dir / ASSET_DIR
     with tempfile.TemporaryDirectory(prefix="usv-mujoco-convert-") as tmp:

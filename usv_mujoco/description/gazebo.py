@@ -39,10 +39,6 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
-from collections.abc import Callable
-from dataclasses import dataclass
-
-import numpy as np
 
 from usv_mujoco.description.gazebo_names import numbers_of, plugin_key
 from usv_mujoco.description.gazebo_names import xml_number as _number
@@ -54,6 +50,7 @@ from usv_mujoco.description.params import (
     VesselParams,
     WindCoefficients,
 )
+from usv_mujoco.description.thruster_frames import FrameLookup
 from usv_mujoco.errors import DescriptionError
 
 VRX1_DYNAMICS = "libusv_gazebo_dynamics_plugin.so"
@@ -71,20 +68,6 @@ _HYDRO_TAGS = {
     "xDotU": "x_dot_u", "yDotV": "y_dot_v", "zDotW": "z_dot_w", "kDotP": "k_dot_p",
     "mDotQ": "m_dot_q", "nDotR": "n_dot_r",
 }  # fmt: skip
-
-
-@dataclass(frozen=True)
-class ThrusterFrames:
-    """Kinematics of one thruster in base_link at zero joint angles."""
-
-    position: tuple[float, float, float]
-    direction: tuple[float, float, float]
-    pivot: tuple[float, float, float]
-    link: str
-
-
-#: (propeller link name or None, propeller joint name or None, engine joint name or None) → frames
-FrameLookup = Callable[[str | None, str | None, str | None], ThrusterFrames]
 
 
 def _plugins(root: ET.Element, filename: str) -> list[ET.Element]:
@@ -117,9 +100,7 @@ def _thruster_name(topic: str | None, fallback: str) -> str:
     return base
 
 
-def parse_vessel_params(
-    urdf_text: str, name: str, frames: FrameLookup, source: str = "", link_pose=None, base_link: str = ""
-) -> VesselParams:
+def parse_vessel_params(urdf_text: str, name: str, frames: FrameLookup, source: str = "") -> VesselParams:
     """Build :class:`VesselParams` from the plugin and sensor blocks of an expanded URDF.
 
     Args:
@@ -127,12 +108,10 @@ def parse_vessel_params(
         name: vessel name.
         frames: kinematics lookup for thruster positions, directions and pivots.
         source: where the description came from (for the record).
-        link_pose: link name → 4×4 pose in base_link, for the sensors
-            (:mod:`usv_mujoco.description.sensor_mounts`); None: every link at base_link.
-        base_link: the root link's name (sensors and plugins that name no link are on it).
-    """
-    from usv_mujoco.description.sensor_mounts import parse_sensors
 
+    The sensors are read apart (:func:`usv_mujoco.description.sensor_mounts.parse_sensors`; the converter
+    puts them into the parameters).
+    """
     try:
         root = ET.fromstring(urdf_text)
     except ET.ParseError as exc:
@@ -199,7 +178,6 @@ def parse_vessel_params(
     if not thrusters:
         raise DescriptionError("no thrusters found in the description's thrust plugin blocks")
     wind = _wind(root, wind_model)
-    sensors = parse_sensors(root, link_pose or (lambda link: np.eye(4)), base_link)
     return VesselParams(
         name=name,
         hydrodynamics=hydro,
@@ -207,7 +185,6 @@ def parse_vessel_params(
         thrusters=tuple(thrusters),
         wind=wind,
         source=source,
-        sensors=sensors,
     )
 
 
@@ -281,10 +258,3 @@ def _wind(root: ET.Element, model: str) -> WindCoefficients:
                 cx, cy, cn = numbers_of(text, 3, f"plugin {VRX1_WIND}: <coeff_vector>")
                 return WindCoefficients(cx=cx, cy=cy, cn=cn, model=model)
     return WindCoefficients(model=model)
-
-
-def unit(v: np.ndarray) -> tuple[float, float, float]:
-    n = float(np.linalg.norm(v))
-    if n == 0:
-        raise DescriptionError("thruster direction has zero length")
-    return tuple(float(c) for c in v / n)  # type: ignore[return-value]

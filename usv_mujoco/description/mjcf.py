@@ -25,14 +25,13 @@ from xml.sax.saxutils import escape
 
 import numpy as np
 
-from usv_mujoco.description.gazebo import FrameLookup, ThrusterFrames, unit
 from usv_mujoco.description.meshes import binary_stl_bytes, load_mesh, quiet_loggers
 from usv_mujoco.description.packages import PackageResolver
-from usv_mujoco.description.params import VesselParams
+from usv_mujoco.description.params import HULL_BODY, VesselParams
+from usv_mujoco.description.thruster_frames import FrameLookup, ThrusterFrames, unit
 from usv_mujoco.errors import DescriptionError
 from usv_mujoco.physics.frames import euler_zyx_to_quat, mat_to_quat
 
-HULL_BODY = "hull"
 DEFAULT_TIMESTEP = 0.004
 
 

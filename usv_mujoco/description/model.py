@@ -1,31 +1,20 @@
-"""Load a vessel: MuJoCo model + parameters, from a built-in name or a path.
+"""A converted vessel: the MuJoCo model compiled from an MJCF ``convert`` wrote, with its parameter sidecar.
 
-Accepted ``model`` values:
-* ``"wamv"`` (or another folder name under the packaged ``models/``): its
-  ``scene.xml`` (water, light, cameras) with the generated vessel.
-* a path to an MJCF ``.xml`` written by ``usv-mujoco convert`` (or a scene
-  including one): the parameters are read from the ``X.params.json`` sidecar
-  beside it (or the only ``*.params.json`` in its folder).
-* a path to a ``.xacro`` / ``.urdf`` description: converted on the fly into a
-  temporary folder, then loaded.
-
-MuJoCo owns mass, inertia, geometry and the time step; they are read back
-from the compiled model here.
+:func:`vessel_from_mjcf` compiles an MJCF (or a scene including one) and reads the parameters from the
+``X.params.json`` sidecar beside it (or the only ``*.params.json`` in its folder); loading a converted model
+never needs the converter (:mod:`usv_mujoco.description.load` converts a description on the fly). MuJoCo
+owns mass, inertia, geometry and the time step; they are read back from the compiled model here.
 """
 
 from __future__ import annotations
 
-import tempfile
-from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
-from usv_mujoco.description.convert import convert_description, params_path_for
-from usv_mujoco.description.mjcf import HULL_BODY
-from usv_mujoco.description.params import VesselParams
+from usv_mujoco.description.params import HULL_BODY, VesselParams, params_path_for
 from usv_mujoco.errors import DescriptionError
 
 
@@ -130,45 +119,3 @@ def builtin_names() -> list[str]:
     from usv_mujoco.models import MODELS_DIR
 
     return sorted(p.name for p in MODELS_DIR.iterdir() if (p / "scene.xml").is_file())
-
-
-def load_vessel(
-    model: str | Path = "wamv",
-    packages: Mapping[str, Path] | None = None,
-    xacro_args: Mapping[str, str] | None = None,
-    search_roots: Sequence[Path] = (),
-) -> VesselModel:
-    """Load a built-in vessel by name or a description/MJCF by path (see module docstring)."""
-    from usv_mujoco.models import MODELS_DIR
-
-    text = str(model)
-    if "/" not in text and "." not in text:
-        folder = MODELS_DIR / text
-        if not (folder / "scene.xml").is_file():
-            raise DescriptionError(f"unknown built-in model {text!r}; built-in: {', '.join(builtin_names())}")
-        if xacro_args:
-            return load_vessel(folder / f"{text}.urdf.xacro", packages, xacro_args, search_roots)
-        return vessel_from_mjcf(folder / "scene.xml")
-    path = Path(text).expanduser()
-    if not path.exists():
-        raise DescriptionError(f"model file not found: {path}")
-    if path.is_dir():
-        raise DescriptionError(
-            f"model {path} is a folder, not a model file: give the .urdf.xacro, .urdf or MJCF .xml inside it"
-        )
-    if path.suffix == ".xml":
-        if xacro_args:
-            raise DescriptionError(
-                f"{path} is an MJCF model: xacro arguments ({', '.join(xacro_args)}) apply to a .xacro description"
-            )
-        return vessel_from_mjcf(path)
-    workdir = tempfile.TemporaryDirectory(prefix="usv-mujoco-")
-    stem = path.name.split(".")[0] or "vessel"
-    try:
-        result = convert_description(path, Path(workdir.name) / f"{stem}.xml", packages, xacro_args, search_roots)
-        vessel = vessel_from_mjcf(result.mjcf_path, result.params)
-    except BaseException:
-        workdir.cleanup()
-        raise
-    vessel.workdir = workdir
-    return vessel

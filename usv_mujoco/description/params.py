@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
 from typing import Any
 
 from usv_mujoco.errors import DescriptionError
@@ -29,6 +30,15 @@ VRX1_BUOYANCY_GRAVITY = 9.815
 #: Mapping kinds: VRX 1 mappingType 0 (linear), 1 (generalised logistic), VRX 2 newtons.
 THRUST_MAPPINGS = ("linear", "glf", "newtons")
 WIND_MODELS = ("body", "apparent")
+
+
+#: the hull body of a converted model (all links fused into it)
+HULL_BODY = "hull"
+
+
+def params_path_for(mjcf_path: Path) -> Path:
+    """Sidecar parameter file of an MJCF file (``X.xml`` → ``X.params.json``)."""
+    return mjcf_path.with_name(mjcf_path.stem + ".params.json")
 
 
 def _check_finite(owner: str, name: str, value: float) -> None:

@@ -172,7 +172,7 @@ class EpisodeBatch:
     """N independent episodes of one task on one fleet (module docstring)."""
 
     def __init__(self, config: EnvConfig, n: int) -> None:
-        from usv_mujoco.description.model import load_vessel
+        from usv_mujoco.description.load import load_vessel
         from usv_mujoco.physics.fleet import Fleet
 
         self.config = config

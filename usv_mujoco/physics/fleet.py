@@ -29,8 +29,9 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from usv_mujoco.description.mjcf import HULL_BODY
-from usv_mujoco.description.model import VesselModel, load_vessel
+from usv_mujoco.description.load import load_vessel
+from usv_mujoco.description.model import VesselModel
+from usv_mujoco.description.params import HULL_BODY
 from usv_mujoco.errors import UsvError
 from usv_mujoco.physics import jit, kernel
 from usv_mujoco.physics.forces.thrusters import ThrusterBank

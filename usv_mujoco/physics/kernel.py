@@ -34,6 +34,7 @@ from usv_mujoco.physics.forces.waves import WAVE_LAW, wave_ramp
 from usv_mujoco.physics.forces.wind import WIND_LAW, gust_step, wind_velocity, wind_wrench
 from usv_mujoco.physics.frames import cross, euler_from_quat, rotate, rotate_inverse, rotation_from_quat
 from usv_mujoco.physics.jit import compiled, compiled_unit
+from usv_mujoco.physics.sample import write_sample
 
 #: True when the kernel is compiled (numba present and not disabled).
 HAVE_NUMBA = jit.ENABLED
@@ -189,47 +190,6 @@ def still_wind_into(laws, wind):
     wind[0] = air[0]
     wind[1] = air[1]
     wind[2] = air[2]
-
-
-#: no probe (an empty array in a probe's place in :func:`write_sample`)
-NO_PROBE = np.zeros(0)
-
-#: the columns of a raw log sample before its probes: time, free-joint qpos (7) and qvel (6)
-SAMPLE_STATE = 14
-
-
-def sample_width(n_thrusters: int, probe_sizes=()) -> int:
-    """Values in a raw sample (:func:`write_sample`) of a vessel with ``n_thrusters``, with probes of these sizes."""
-    return SAMPLE_STATE + 4 * n_thrusters + 3 + sum(probe_sizes)
-
-
-@compiled
-def write_sample(row, t, qpos, qvel, qa, va, ts, wind, probe_a, probe_b):
-    """One raw log sample into ``row``, the one definition of its layout (:func:`sample_width` values):
-
-    time [s]; qpos[qa : qa + 7] (position [m], quaternion); qvel[va : va + 6] (MuJoCo's free-joint velocity);
-    the thruster state ``ts`` (4, k) row by row (command, angle, thrust, saturated); the world ``wind`` (3,)
-    of the last step [m/s]; then the contents of ``probe_a`` and ``probe_b`` (1-D, possibly empty: e.g. an
-    autopilot's and its guidance's state, whose log columns are computed from them later).
-    """
-    row[0] = t
-    for i in range(7):
-        row[1 + i] = qpos[qa + i]
-    for i in range(6):
-        row[8 + i] = qvel[va + i]
-    j = SAMPLE_STATE
-    for a in range(ts.shape[0]):
-        for b in range(ts.shape[1]):
-            row[j] = ts[a, b]
-            j += 1
-    for i in range(3):
-        row[j + i] = wind[i]
-    j += 3
-    for i in range(probe_a.shape[0]):
-        row[j + i] = probe_a[i]
-    j += probe_a.shape[0]
-    for i in range(probe_b.shape[0]):
-        row[j + i] = probe_b[i]
 
 
 @compiled

@@ -30,7 +30,8 @@ from typing import TYPE_CHECKING, Protocol
 import mujoco
 import numpy as np
 
-from usv_mujoco.description.model import VesselModel, load_vessel
+from usv_mujoco.description.load import load_vessel
+from usv_mujoco.description.model import VesselModel
 from usv_mujoco.errors import DivergenceError, UsvError
 from usv_mujoco.physics import jit, kernel
 from usv_mujoco.physics.forces.added_mass import AddedMass
@@ -46,7 +47,8 @@ from usv_mujoco.physics.frames import (
     quat_to_mat,
 )
 from usv_mujoco.physics.hydrostatics import Equilibrium, heave_natural_frequency, solve_equilibrium
-from usv_mujoco.physics.kernel import FORCE_TERMS, NO_PROBE
+from usv_mujoco.physics.kernel import FORCE_TERMS
+from usv_mujoco.physics.sample import NO_PROBE
 from usv_mujoco.physics.values import Environment, InitialState, Waves, Wind
 
 if TYPE_CHECKING:

@@ -92,7 +92,7 @@ class RunContext:
 def describe_run(scenario) -> str:
     """One line: ``model · scenario NAME · wind ... · waves ... · current ... · seed N`` (``calm water`` when
     none of them)."""
-    from usv_mujoco.runs.scenario_file import degrees_for_file as deg
+    from usv_mujoco.angles import degrees_for_file as deg
 
     env = scenario.environment
     parts = [Path(str(scenario.vessel.model)).name] + ([f"scenario {scenario.name}"] if scenario.name else [])
@@ -435,3 +435,14 @@ def _environment(rec, names, context: RunContext):
         legend(ax)
     finish_rows(axes)
     return fig
+
+
+def plot_scope(rec, out_dir: Path, context: RunContext | None = None) -> Path:
+    """``scope.png`` of a closed-loop run: the speed against the setpoint the loop used, the commands and the
+    thrust."""
+    context = context or RunContext()
+    fig, axes = figure_rows(3, "Closed-loop scope: speed, commands, thrust", context)
+    surge_panel(axes[0], rec, label="surge speed u")
+    thruster_panels(axes[1], axes[2], rec, [c[4:] for c in rec.columns if c.startswith("cmd_")], context)
+    finish_rows(axes)
+    return output.save_figure(fig, out_dir / "scope.png", dpi=90)

@@ -96,7 +96,9 @@ def render_video(run_dir: str | Path, out: str | Path | None = None, fps: float 
     poses = _poses(log, times)
     if path.suffix.lower() == ".mp4":
         width, height = (16 * math.ceil(v / 16) for v in (width, height))
-    fleet = Fleet(1, scenario.vessel.load())
+    from usv_mujoco.description.load import load_vessel
+
+    fleet = Fleet(1, load_vessel(scenario.vessel.model, scenario.vessel.package_paths, scenario.vessel.xacro_args))
     renderer = FrameRenderer(fleet, width, height, camera)
     trail_x, trail_y = log["x"], log["y"]
     try:
@@ -163,3 +165,22 @@ def _write(path: Path, frames, fps: float, size: tuple[int, int]) -> Path:
         if isinstance(exc, RuntimeError):  # imageio-ffmpeg: the encoder failed or is missing
             raise UsvError(f"the video encoder failed writing {path}: {exc}") from None
         raise
+
+
+def write_video(run_dir: Path, out=None, progress: bool = True, **options) -> Path:
+    """The video of a run folder, with progress on stderr for long ones (``render``, ``run --video``): how far
+    into the run the frames are, and how fast against real time they are made."""
+    from usv_mujoco.io.status_line import Progress
+
+    bars: list[Progress] = []
+
+    def report(t: float, duration: float) -> None:
+        if not bars:
+            bars.append(Progress(total=duration, enabled=progress))
+        bars[0].update(t)
+
+    try:
+        return render_video(run_dir, out, progress=report, **options)
+    finally:
+        for bar in bars:
+            bar.close()

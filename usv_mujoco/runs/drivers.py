@@ -15,10 +15,12 @@ ones the first log row shows.
 
 from __future__ import annotations
 
+import math
+import sys
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
-from usv_mujoco.runs.loop import CompiledDrive, Driver, periods_before
+from usv_mujoco.runs.protocols import CompiledDrive, Driver
 
 __all__ = ["AutopilotDrive", "CommandSchedule", "HeldCommands", "Observed"]
 
@@ -125,3 +127,11 @@ class Observed:
             self.readings += self.sensors.poll()
         for observe in self.observers:
             observe(sim)
+
+
+def periods_before(t_change: float, t: float, period: float) -> int:
+    """Control periods from ``t`` [s] that all start before the setpoints change at ``t_change`` [s] (at least
+    1: the first starts at ``t``, its setpoints applied)."""
+    if not math.isfinite(t_change):
+        return sys.maxsize
+    return max(1, int(math.floor((t_change - t) / period)))

@@ -18,7 +18,7 @@ import numpy as np
 from usv_mujoco.errors import UsvError
 from usv_mujoco.io.output import AtomicFile, atomic_write
 from usv_mujoco.physics.frames import body_velocity_rows, euler_rows
-from usv_mujoco.physics.kernel import NO_PROBE, SAMPLE_STATE, sample_width, write_sample
+from usv_mujoco.physics.sample import NO_PROBE, SAMPLE_STATE, sample_width, write_sample
 
 #: printf format of a log's numbers (10 significant digits); ``%.17g`` writes every double exactly
 LOG_FORMAT = "%.10g"
@@ -131,7 +131,7 @@ def read_csv(path: Path) -> dict[str, np.ndarray]:
 
 @dataclass(frozen=True)
 class Samples:
-    """Raw log samples (rows of :func:`usv_mujoco.physics.kernel.write_sample`), as the columns computed from them read
+    """Raw log samples (rows of :func:`usv_mujoco.physics.sample.write_sample`), as the columns computed from them read
     them.
 
     Attributes:
@@ -191,7 +191,7 @@ class LogExtras:
 class StateLog:
     """Raw samples of a single-hull Simulation, converted to :func:`log_columns` in chunks.
 
-    A sample (:func:`usv_mujoco.physics.kernel.write_sample`, appended by :meth:`append` or written straight into
+    A sample (:func:`usv_mujoco.physics.sample.write_sample`, appended by :meth:`append` or written straight into
     :meth:`reserve`'s rows by a compiled loop) copies the time, qpos, qvel, the thruster state, the wind and
     the extras' probes (slice copies, no trigonometry); :meth:`convert` computes Euler angles, body-frame
     velocities and the extra columns of every row not yet converted at once, and :meth:`to_recorder` gives

@@ -27,10 +27,8 @@ from __future__ import annotations
 
 import math
 import os
-import sys
 import time
 from dataclasses import dataclass
-from typing import Any, Protocol
 
 from usv_mujoco.errors import UsvError
 from usv_mujoco.io.status_line import Progress
@@ -43,76 +41,14 @@ from usv_mujoco.runs.log import (
     StateLog,
     drop_non_finite_tail,
 )
+from usv_mujoco.runs.protocols import Driver, Steppable, StopRequest
 
-__all__ = ["BLOCK_STEPS", "LOG_CHUNK", "CompiledDrive", "Driver", "LoopEnd", "RunResult", "drive", "run_for"]
+__all__ = ["BLOCK_STEPS", "LOG_CHUNK", "LoopEnd", "RunResult", "drive", "run_for"]
 
 #: rows converted and appended to a streamed log at a time
 LOG_CHUNK = 4096
 #: most steps in one call of the compiled loop: a stop request and the progress line wait at most this long
 BLOCK_STEPS = 25_000
-
-
-class Steppable(Protocol):
-    """What the loop steps (a :class:`~usv_mujoco.physics.simulation.Simulation`, an environment's fleet).
-
-    ``step()`` advances one physics step (raising a UsvError when the state diverged); ``check_divergence()``
-    raises for a diverged state; ``time`` [s] and ``dt`` [s]; ``compiled_loop``: whether the kernel's own loop
-    can run it (a compiled form is used only then).
-    """
-
-    @property
-    def time(self) -> float: ...
-
-    @property
-    def dt(self) -> float: ...
-
-    compiled_loop: bool
-
-    def step(self) -> None: ...
-
-    def check_divergence(self) -> None: ...
-
-
-class CompiledDrive(Protocol):
-    """A driver's compiled form: blocks of whole control periods that the kernel's loop runs.
-
-    ``period``: the steps of a control period (a block is a whole number of them);
-    ``block(sim, n, log, log_every, log_phase)``: run at most ``n`` steps in the kernel, the log's samples
-    after the steps s = 1 … of this block with (log_phase + s) % log_every == 0 written there too; returns
-    the steps run (fewer when the driver's setpoints change sooner).
-    """
-
-    period: int
-
-    def block(self, sim: Any, n: int, log: StateLog | None, log_every: int, log_phase: int) -> int: ...
-
-
-class Driver(Protocol):
-    """What drives a simulation through :func:`drive` (module docstring).
-
-    ``control_every``: physics steps per control period; ``start(sim)`` once before the first sample;
-    ``before_period(sim)``: set the commands of the period that starts now; ``after_step(sim)``: record what
-    a physics step did; ``compiled``: a :class:`CompiledDrive`, or None (step by step in Python).
-    """
-
-    control_every: int
-
-    @property
-    def compiled(self) -> CompiledDrive | None: ...
-
-    def start(self, sim: Any) -> None: ...
-
-    def before_period(self, sim: Any) -> None: ...
-
-    def after_step(self, sim: Any) -> None: ...
-
-
-class StopRequest(Protocol):
-    """A stop request the loop polls: ``requested`` (a signal arrived...). A :class:`usv_mujoco.cli.signals.StopFlag`
-    also says which signal (``signal_name``) and the exit status it asks for (``exit_status``)."""
-
-    @property
-    def requested(self) -> bool: ...
 
 
 @dataclass(frozen=True)
@@ -196,14 +132,6 @@ def _after(sim, log: StateLog | None, writer: LogWriter | None, progress: Progre
             writer.flush()
     if progress is not None:
         progress.update(sim.time)
-
-
-def periods_before(t_change: float, t: float, period: float) -> int:
-    """Control periods from ``t`` [s] that all start before the setpoints change at ``t_change`` [s] (at least
-    1: the first starts at ``t``, its setpoints applied)."""
-    if not math.isfinite(t_change):
-        return sys.maxsize
-    return max(1, int(math.floor((t_change - t) / period)))
 
 
 @dataclass

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from usv_mujoco.cli.options import info
 from usv_mujoco.errors import UsvError
 
 __all__ = ["write_plots", "write_run_outputs"]
@@ -33,10 +32,11 @@ def write_run_outputs(result, out: Path) -> None:
 HELPER_FIGURES = ("track.png", "speeds.png", "attitude.png")
 
 
-def write_plots(result, out: Path, stop, helper=None) -> None:
+def write_plots(result, out: Path, stop, helper=None) -> bool:
     """The run's PNG plots, part of them by ``helper`` (a :class:`usv_mujoco.plots.helper.PlotHelper`) when
-    given; a signal while they are drawn skips the rest (the log is already written)."""
-    from usv_mujoco.plots.run import FIGURES, RunContext, plot_run
+    given; a signal while they are drawn (``stop.repeated``) skips the rest (the log is already written).
+    Returns whether every plot was drawn."""
+    from usv_mujoco.plots.run import FIGURES, RunContext, plot_run, plot_scope
 
     rec = result.recorder
     names = result.simulation.thrusters.names
@@ -53,8 +53,8 @@ def write_plots(result, out: Path, stop, helper=None) -> None:
 
         own = [f for f in FIGURES if not (shared and f in HELPER_FIGURES)]
         plot_run(rec, names, out, context, should_stop=skip, figures=own)
-        if result.report is not None and not skip():
-            result.report.plot(rec, out, context)
+        if result.report is not None and not skip():  # a closed-loop run
+            plot_scope(rec, out, context)
         if result.readings and not skip():
             from usv_mujoco.sensors.log import plot_sensors
 
@@ -63,5 +63,4 @@ def write_plots(result, out: Path, stop, helper=None) -> None:
             helper.finish(skip)  # what a failed helper did not draw: here
     except OSError as exc:
         raise UsvError(f"cannot write the plots in {out}: {exc.strerror or exc}") from None
-    if stop.repeated:
-        info(f"plots skipped (interrupted again); log.csv and summary.json are complete in {out}")
+    return not stop.repeated

@@ -23,11 +23,13 @@ from typing import Any
 
 import numpy as np
 
+from usv_mujoco.description.load import load_vessel
 from usv_mujoco.errors import UsvError, UsvWarning
 from usv_mujoco.physics.simulation import Simulation
 from usv_mujoco.runs.drivers import AutopilotDrive, CommandSchedule, HeldCommands, Observed
 from usv_mujoco.runs.log import LOG_FORMAT, LogExtras, Recorder, Samples
-from usv_mujoco.runs.loop import Driver, RunResult, StopRequest, run_for
+from usv_mujoco.runs.loop import RunResult, run_for
+from usv_mujoco.runs.protocols import Driver, StopRequest
 from usv_mujoco.runs.scenario import Scenario
 from usv_mujoco.runs.scenario_file import file_table
 from usv_mujoco.sim_time import TIME_SLACK
@@ -232,7 +234,7 @@ def prepare(scenario: Scenario, vessel=None) -> Prepared:
     """
     sc = scenario
     if vessel is None:
-        vessel = sc.vessel.load()
+        vessel = load_vessel(sc.vessel.model, sc.vessel.package_paths, sc.vessel.xacro_args)
     design = vessel.params  # the autopilot's model: the description's values (scale perturbs the plant only)
     sim = Simulation(sc.vessel.applied(vessel), sc.environment, dt=sc.dt, initial=sc.initial)
     check_waves(sim)

@@ -58,17 +58,17 @@ that differ from the built-in design, of the waves the spread and ramp keys that
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
+from usv_mujoco.angles import degrees_for_file, radians_from_file
 from usv_mujoco.controllers.gains import AutopilotGains
 from usv_mujoco.errors import UsvError
 from usv_mujoco.physics.values import Current, Environment, InitialState, Waves, Wind
 from usv_mujoco.runs.scenario_parts import MAX_WAYPOINT_COORDINATE, Drive, SetpointStep, VesselSpec, number
 
-__all__ = ["degrees_for_file", "file_table", "radians_from_file", "scenario_dict", "scenario_fields", "scenario_toml"]
+__all__ = ["file_table", "scenario_dict", "scenario_fields", "scenario_toml"]
 
 #: the header line of a written scenario file
 HEADER = "# usv-mujoco scenario (units: SI, angles in degrees; see usv_mujoco/runs/scenario_file.py)"
@@ -122,24 +122,6 @@ AUTOPILOT_KEYS: dict[str, tuple[str, ...]] = {
 MAX_GAIN = 1e7
 
 
-# ------------------------------------------------------------------ angles
-def degrees_for_file(radians: float) -> float:
-    """``radians`` [rad] in degrees: the shortest decimal whose radians are exactly ``radians`` (a file read and
-    written again keeps its numbers)."""
-    exact = math.degrees(radians)
-    for digits in range(1, 18):
-        candidate = float(f"{exact:.{digits}g}")
-        if math.radians(candidate) == radians:
-            return candidate
-    return exact
-
-
-def radians_from_file(where: str, value: Any) -> float:
-    """A file's angle [deg] (checked: a finite number) in radians."""
-    return math.radians(number(where, value))
-
-
-# ------------------------------------------------------------------ reading
 _TOP = ("name", "vessel", "environment", "initial", "drive", "autopilot", "duration", "dt", "control_period",
         "log_every", "sensors")  # fmt: skip
 

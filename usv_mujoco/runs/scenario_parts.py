@@ -75,13 +75,16 @@ class VesselSpec:
                 raise UsvError(f"vessel.scale: unknown coefficient {name!r}; valid: {', '.join(valid)}")
             number(f"vessel.scale.{name}", factor, 1 / MAX_SCALE, MAX_SCALE)
 
-    def load(self):
-        """The :class:`usv_mujoco.description.model.VesselModel` of this spec (its xacro args and packages
-        applied), as described: :meth:`scaled` and the buoyancy option are the run's (:meth:`applied`)."""
-        from usv_mujoco.description.model import load_vessel
+    @property
+    def package_paths(self) -> dict[str, Path] | None:
+        """The ROS package folders by name (None: none), as :func:`usv_mujoco.description.load.load_vessel`
+        takes them."""
+        return {name: Path(folder) for name, folder in self.packages} or None
 
-        packages = {name: Path(folder) for name, folder in self.packages}
-        return load_vessel(self.model, packages or None, dict(self.args) or None)
+    @property
+    def xacro_args(self) -> dict[str, str] | None:
+        """The xacro arguments (None: none), as :func:`usv_mujoco.description.load.load_vessel` takes them."""
+        return dict(self.args) or None
 
     def applied(self, vessel):
         """The loaded ``vessel`` as this spec simulates it: :attr:`scale` and :attr:`full_submersion` applied."""

@@ -17,15 +17,12 @@ setpoint, commands and thrust versus time.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from usv_mujoco.analysis.metrics import cross_track, rms_error_after, step_metrics
-from usv_mujoco.controllers.autopilot import Autopilot
 from usv_mujoco.errors import UsvError
-from usv_mujoco.io.output import save_figure
 from usv_mujoco.physics.frames import wrap_angle
 from usv_mujoco.runs.log import Recorder
 from usv_mujoco.runs.scenario_parts import MAX_WAYPOINT_COORDINATE
@@ -68,7 +65,10 @@ class SetpointSchedule:
 
     DUE_EARLY = 1e-6  # [s]
 
-    def __init__(self, autopilot: Autopilot, speed_steps=(), heading_steps=()) -> None:
+    def __init__(self, autopilot, speed_steps=(), heading_steps=()) -> None:
+        """``autopilot``: what takes the setpoints (``set_speed``, ``set_heading``, ``commands``: the
+        :class:`~usv_mujoco.controllers.autopilot.Autopilot`); steps: (t [s], speed [m/s]) and (t [s], heading
+        [rad]) pairs in time order."""
         self.autopilot = autopilot
         self.speed_steps = tuple(speed_steps)
         self.heading_steps = tuple(heading_steps)
@@ -169,14 +169,3 @@ class ScenarioReport:
         cmd_cols = [c for c in rec.columns if c.startswith("cmd_")]
         out["max_abs_command"] = float(max(np.max(np.abs(rec.column(c))) for c in cmd_cols)) if cmd_cols else 0.0
         return out
-
-    def plot(self, rec: Recorder, out_dir: Path, context=None) -> Path:
-        """scope.png: the speed against the setpoint the loop used, the commands and the thrust."""
-        from usv_mujoco.plots.run import RunContext, figure_rows, finish_rows, surge_panel, thruster_panels
-
-        context = context or RunContext()
-        fig, axes = figure_rows(3, "Closed-loop scope: speed, commands, thrust", context)
-        surge_panel(axes[0], rec, label="surge speed u")
-        thruster_panels(axes[1], axes[2], rec, [c[4:] for c in rec.columns if c.startswith("cmd_")], context)
-        finish_rows(axes)
-        return save_figure(fig, out_dir / "scope.png", dpi=90)

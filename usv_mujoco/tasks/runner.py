@@ -36,7 +36,7 @@ from pathlib import Path
 from typing import Any
 
 from usv_mujoco.errors import UsvError
-from usv_mujoco.runs.loop import Driver
+from usv_mujoco.runs.protocols import Driver
 from usv_mujoco.sensors.geodesy import Geodetic
 from usv_mujoco.tasks.scoring import ScoreKeeper, TaskClock, pose_error, pose_error_2019
 from usv_mujoco.tasks.task import GoalPose, TaskSpec, load_task
