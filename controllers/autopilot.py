@@ -469,11 +469,6 @@ class Autopilot:
         return self._gains
 
     @property
-    def compiled_law(self) -> np.ndarray:
-        """The compiled law's record as :func:`usv_mujoco.physics.jit.buffer` (what compiled loops take)."""
-        return self._law
-
-    @property
     def speed_setpoint(self) -> float | None:
         """Current surge speed setpoint [m/s] (as last set)."""
         return self._speed
@@ -494,20 +489,6 @@ class Autopilot:
         if self._stale:
             self.record_period()
         return self._last
-
-    @property
-    def has_run(self) -> bool:
-        """True once a control period has run (since the last reset)."""
-        return bool(self.state[AP_HAS_T_PREV])
-
-    @property
-    def used_setpoints(self) -> tuple[float, float]:
-        """(speed [m/s], heading [rad]) setpoints the last period used (NaN: none): LOS heading, cornering
-        speed, 0 after the last waypoint; before the first period the ones set."""
-        if not self.state[AP_HAS_T_PREV]:
-            return (math.nan if self._speed is None else self._speed,
-                    math.nan if self._heading is None else self._heading)  # fmt: skip
-        return float(self.state[AP_SPEED_USED]), float(self.state[AP_HEADING_USED])
 
     #: the columns :meth:`logged` gives without and with waypoints
     LOGGED = ("speed_setpoint", "heading_setpoint")

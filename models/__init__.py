@@ -9,8 +9,3 @@ Each sub-folder is a Menagerie-style model folder: ``<name>.urdf.xacro``
 from pathlib import Path
 
 MODELS_DIR = Path(__file__).resolve().parent
-
-
-def builtin_model_dir(name: str) -> Path:
-    """Folder of a built-in model (e.g. ``"wamv"``)."""
-    return MODELS_DIR / name

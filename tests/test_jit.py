@@ -32,7 +32,7 @@ def test_editing_a_law_changes_the_cache_folder(tmp_path: Path):
         import usv_mujoco.physics.jit as j
         before = j._source_hash()
         law = dst / "usv_mujoco" / "physics" / "forces" / "damping.py"
-        law.write_text(law.read_text().replace("-(linear + quadratic", "-(linear - quadratic"))
+        law.write_text(law.read_text().replace("return linear + quadratic", "return linear - quadratic"))
         print(before, j._source_hash())
         """
     )

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from usv_mujoco.description.packages import PackageResolver, find_references, parse_package_mappings
+from usv_mujoco.description.packages import PackageResolver, parse_package_mappings
 from usv_mujoco.errors import DescriptionError
 
 
@@ -109,11 +109,6 @@ def test_resolve_uri_forms(workspace: Path, tmp_path: Path) -> None:
     assert resolver.resolve_uri("file:///abs/hull.stl", base) == Path("/abs/hull.stl")
     with pytest.raises(DescriptionError, match="unknown ROS package 'nope'"):
         resolver.resolve_uri("package://nope/hull.stl", base)
-
-
-def test_find_references() -> None:
-    text = '<xacro:include filename="$(find a_pkg)/x.xacro"/> $(find  b)/y $(arg c)'
-    assert find_references(text) == ["a_pkg", "b"]
 
 
 @pytest.mark.parametrize("line", ["vrx1_gazebo_classic", "vrx2_jazzy"])

@@ -275,7 +275,8 @@ def test_speed_metrics_follow_their_definitions():
 
 def test_the_python_api_returns_the_table_and_the_report_draws_every_plot(tmp_path: Path):
     from usv_mujoco import SweepSpec, run_sweep
-    from usv_mujoco.sweep.report import export_table, plot_sweep
+    from usv_mujoco.plots.sweep import plot_sweep
+    from usv_mujoco.sweep.report import export_table
     from usv_mujoco.sweep.store import FIXED_COLUMNS, TRAILING_COLUMNS
 
     spec = SweepSpec.from_dict({

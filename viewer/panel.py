@@ -98,6 +98,9 @@ class ControlPanel:
 
     # ---------------------------------------------------------------- build
     def _build(self, autopilot_name: str) -> None:
+        """The panel's widgets, top to bottom as the user sees them."""
+        # Over 80 lines on purpose: the GUI declared in screen order is its own map; split, a reader would jump
+        # between functions to see one panel (one of the three long functions the layout allows).
         gui = self.server.gui
         sim, pilot = self.sim, self.pilot
         self.status = gui.add_markdown("**t** = 0.0 s", order=0)

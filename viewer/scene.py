@@ -139,6 +139,9 @@ class VesselScene:
         return f"/vessel/{name}"
 
     def _build(self, params) -> None:
+        """The scene's nodes, made once: lights, water, the vessel's meshes, trail and arrows."""
+        # Over 80 lines on purpose: the scene graph declared node by node, once (one of the three long functions
+        # the layout allows).
         sc = self.scene
         sc.set_up_direction("+z")
         # No HDRI environment map: the default lights alone render at once, also on software

@@ -40,8 +40,8 @@ from usv_mujoco.io.status_line import Progress
 from usv_mujoco.physics.frames import base_link_position, base_link_velocity, com_position, com_velocity, wrap_angle
 from usv_mujoco.physics.simulation import Simulation
 from usv_mujoco.physics.values import Environment
-from usv_mujoco.runs.log import Recorder, StateLog, log_columns
-from usv_mujoco.runs.loop import drive
+from usv_mujoco.runs.log import Recorder, StateLog
+from usv_mujoco.runs.loop import LoopEnd, drive
 from usv_mujoco.runs.protocols import StopRequest
 
 MANEUVERS = ("speed-step", "turning-circle", "zigzag")
@@ -189,17 +189,44 @@ def run_pair(
     its own state; the maneuver argument then only names the run.
     """
     sim = Simulation(vessel, environment, dt=dt)
-    names = sim.thrusters.names
-    order = list(names)
     if closed_loop:
         mj_pilot, fossen_pilot = closed_loop_pilot(sim), closed_loop_pilot(sim)
         rule: Callable[[tuple[float, ...]], dict[str, float]] = lambda s: mj_pilot.commands(*s)  # noqa: E731
     else:
         man = Maneuver(maneuver, vessel, overrides)
         rule = lambda s: man.commands(s[0], s[3])  # noqa: E731 - s: (t, x, y, yaw, u, v, r)
+    rec, inputs, end = mujoco_side(sim, rule, int(round(duration / sim.dt)), stop, progress)
+    interrupted, steps = end.stopped, end.steps
+    fossen = fossen_for(vessel, environment, form, inputs.winds[: max(steps, 1)], sim.dt)
+    pose, vel = initial_pose(vessel, form, rec.rows[0], rec.index)
+    fossen.reset(pose=pose, velocity=vel)
+    own = Maneuver(maneuver, vessel, overrides) if maneuver == "zigzag" and not closed_loop else None
+    order = list(sim.thrusters.names)
 
-    n = int(round(duration / sim.dt))
-    columns = log_columns(names)
+    def command_fn(t: float, state: np.ndarray) -> np.ndarray:
+        if closed_loop:
+            x, y = to_base_link(vessel, form, state[0], state[1], state[2])
+            u, v = velocity_to_base_link(vessel, form, state[3], state[4], state[5])
+            c = fossen_pilot.commands(t, x, y, float(state[2]), u, v, float(state[5]))
+        else:  # the zig-zag rule switches on the model's own heading
+            c = own.commands(t, float(state[2]))  # type: ignore[union-attr]
+        return np.array([c[name] for name in order])
+
+    # the recorded commands, one row per step (the last held at the final sample): a compiled replay
+    replay = command_fn if closed_loop or own is not None else inputs.commands[: max(steps, 1)]
+    frec = Recorder(rec.columns, steps + 1)
+    if steps > 0:
+        # a signal during the replay ends it (after one during the MuJoCo run, the recorded part is replayed)
+        should_stop = None if stop is None or interrupted else (lambda: stop.requested)  # type: ignore[union-attr]
+        run = fossen.simulate(steps * sim.dt, sim.dt, replay, should_stop=should_stop)
+        interrupted = interrupted or len(run.t) < steps + 1
+        fossen_rows(run, vessel, form, rec.index, frec)
+    return Pair(rec, frec, interrupted)
+
+
+def mujoco_side(sim: Simulation, rule, n: int, stop, progress: bool) -> tuple[Recorder, ManeuverDrive, LoopEnd]:
+    """The MuJoCo run of ``n`` steps driven by ``rule`` (:class:`ManeuverDrive`): its log (every step), its
+    recorded inputs and how it ended; a divergence or a Ctrl-C is raised."""
     log = StateLog(sim, capacity=n + 1)
     inputs = ManeuverDrive(rule, n)
     inputs.start(sim)
@@ -213,51 +240,25 @@ def run_pair(
         raise KeyboardInterrupt
     if end.error is not None:
         raise UsvError(end.error)
-    interrupted = end.stopped
-    steps = end.steps
-    cmds, winds = inputs.commands, inputs.winds
-    rec = log.to_recorder()
-    fossen = fossen_for(vessel, environment, form, winds[: max(steps, 1)], sim.dt)
-    x0 = rec.rows[0]
-    pose, vel = initial_pose(vessel, form, x0, rec.index)
-    fossen.reset(pose=pose, velocity=vel)
-    dt_ = sim.dt
+    return log.to_recorder(), inputs, end
 
-    own = Maneuver(maneuver, vessel, overrides) if maneuver == "zigzag" and not closed_loop else None
 
-    def command_fn(t: float, state: np.ndarray) -> np.ndarray:
-        if closed_loop:
-            x, y = to_base_link(vessel, form, state[0], state[1], state[2])
-            u, v = velocity_to_base_link(vessel, form, state[3], state[4], state[5])
-            c = fossen_pilot.commands(t, x, y, float(state[2]), u, v, float(state[5]))
-        else:  # the zig-zag rule switches on the model's own heading
-            c = own.commands(t, float(state[2]))
-        return np.array([c[name] for name in order])
-
-    # the recorded commands, one row per step (the last held at the final sample): a compiled replay
-    replay = command_fn if closed_loop or own is not None else cmds[: max(steps, 1)]
-
-    frec = Recorder(columns, steps + 1)
-    if steps > 0:
-        # a signal during the replay ends it (after one during the MuJoCo run, the recorded part is replayed)
-        should_stop = None if stop is None or interrupted else (lambda: stop.requested)
-        run = fossen.simulate(steps * dt_, dt_, replay, should_stop=should_stop)
-        if len(run.t) < steps + 1:
-            interrupted = True
-        frow = np.zeros(len(columns))
-        for i in range(len(run.t)):
-            x, y = to_base_link(vessel, form, run.x[i], run.y[i], run.yaw[i])
-            u, v = velocity_to_base_link(vessel, form, run.u[i], run.v[i], run.r[i])
-            frow[:] = 0.0
-            frow[0] = run.t[i]
-            frow[1], frow[2], frow[6] = x, y, run.yaw[i]
-            frow[7], frow[8], frow[12] = u, v, run.r[i]
-            cmd_row = run.commands[i]
-            for j, name in enumerate(names):
-                frow[rec.index[f"cmd_{name}"]] = cmd_row[j]
-                frow[rec.index[f"thrust_{name}"]] = run.thrusts[i, j]
-            frec.append(frow)
-    return Pair(rec, frec, interrupted)
+def fossen_rows(run, vessel: VesselModel, form: str, index: dict[str, int], out: Recorder) -> None:
+    """The 3-DOF ``run``'s samples as rows of the MuJoCo log's layout (``index``: its columns), moved to
+    base_link, into ``out``."""
+    frow = np.zeros(len(index))
+    for i in range(len(run.t)):
+        x, y = to_base_link(vessel, form, run.x[i], run.y[i], run.yaw[i])
+        u, v = velocity_to_base_link(vessel, form, run.u[i], run.v[i], run.r[i])
+        frow[:] = 0.0
+        frow[0] = run.t[i]
+        frow[1], frow[2], frow[6] = x, y, run.yaw[i]
+        frow[7], frow[8], frow[12] = u, v, run.r[i]
+        cmd_row = run.commands[i]
+        for j, name in enumerate(run.thruster_names):
+            frow[index[f"cmd_{name}"]] = cmd_row[j]
+            frow[index[f"thrust_{name}"]] = run.thrusts[i, j]
+        out.append(frow)
 
 
 def closed_loop_pilot(sim: Simulation):

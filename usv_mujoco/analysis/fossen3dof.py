@@ -92,19 +92,24 @@ from typing import Any, Union
 
 import numpy as np
 
+from usv_mujoco.analysis.fossen_kernel import (
+    PLANAR_LAW,
+    STOP_POLL_STEPS,
+    actual_thrusts_of,
+    commanded_thrusts_into,
+    derivatives_of,
+    integrate_rows,
+    planar_thrust_force,
+    rk4_of,
+    wind_force_of,
+)
 from usv_mujoco.description.params import VesselParams
 from usv_mujoco.errors import UsvError
-from usv_mujoco.physics.forces.thrusters import (
-    MAX_THRUSTERS,
-    THRUSTERS_LAW,
-    command_to_thrust,
-    steered_thruster,
-    thrust_wrench,
-    thrusters_law,
-)
-from usv_mujoco.physics.forces.wind import WIND_LAW, wind_law, wind_wrench
-from usv_mujoco.physics.frames import rotate, rotate_inverse, rotation_z
-from usv_mujoco.physics.jit import buffer, compiled, compiled_unit, record
+from usv_mujoco.physics.forces.damping import damping_coefficient, damping_law
+from usv_mujoco.physics.forces.thrusters import thrusters_law
+from usv_mujoco.physics.forces.wind import wind_law
+from usv_mujoco.physics.frames import rotate_inverse, rotation_z
+from usv_mujoco.physics.jit import buffer, record
 
 __all__ = [
     "FORMS",
@@ -130,225 +135,6 @@ CommandInput = Union[Sequence[float], np.ndarray, Mapping[str, float]]
 def wind_velocity(speed: float, direction: float) -> np.ndarray:
     """World wind velocity [m/s]: ``speed`` [m/s] towards ``direction`` [rad, ENU]."""
     return np.array([speed * math.cos(direction), speed * math.sin(direction)])
-
-
-#: Record of the compiled 3-DOF model (one per :class:`Fossen3DOF`, built from its parameters).
-PLANAR_LAW = np.dtype(
-    [
-        ("m_u", "f8"),  # m + a_u [kg]
-        ("m_v", "f8"),  # m + a_v [kg]
-        ("xg", "f8"),  # CoM relative to the reference point, body axes [m]
-        ("yg", "f8"),
-        ("m_inv", "f8", (3, 3)),  # M⁻¹ of eq. (3)
-        ("x_u", "f8"), ("x_uu", "f8"), ("y_v", "f8"), ("y_vv", "f8"), ("n_r", "f8"), ("n_rr", "f8"),
-        ("y_r", "f8"), ("y_vr", "f8"), ("y_rr", "f8"), ("n_v", "f8"), ("n_vv", "f8"), ("n_rv", "f8"),
-        ("current", "f8", (2,)),  # world current (V_x, V_y) [m/s]
-        ("windy", "i8"),  # 0: no wind force at all (no wind input)
-        ("lag_slot", "i8", (MAX_THRUSTERS,)),  # state index − 6 of each thruster's lag state, −1: instantaneous
-        ("time_constant", "f8", (MAX_THRUSTERS,)),  # [s]
-        ("thrusters", THRUSTERS_LAW),  # the 3-D thruster law, coordinates relative to the reference point
-        ("wind", WIND_LAW),  # the 3-D wind law's coefficients and model
-    ],
-    align=True,
-)  # fmt: skip
-
-#: RK4 steps per compiled call of :meth:`Fossen3DOF.simulate` between two polls of ``should_stop``
-STOP_POLL_STEPS = 2000
-
-
-@compiled
-def thruster_planar_wrench(thruster, angle, thrust):
-    """(X, Y, N) [N, N, N m] of one thruster of the 3-D law at engine angle ``angle`` [rad], eq. (7)."""
-    point, direction = steered_thruster(thruster, angle)
-    w = thrust_wrench(point, direction, thrust, (0.0, 0.0, 0.0))
-    return w[0], w[1], w[5]
-
-
-@compiled
-def commanded_thrusts_into(thrusters_buffer, commands, out):
-    """Thrust [N] of each command by the 3-D thruster law (clamp, curve, saturation) into ``out``."""
-    law = thrusters_buffer.view(THRUSTERS_LAW)[0]
-    for i in range(law.n_thrusters):
-        out[i] = command_to_thrust(law.thrusters[i].mapping, commands[i])
-
-
-@compiled
-def planar_thrust_force(thrusters_buffer, thrusts, angles):
-    """(X, Y, N) of the 3-D thruster law's wrenches about the reference point, eq. (7) [N, N, N m]."""
-    law = thrusters_buffer.view(THRUSTERS_LAW)[0]
-    fx = fy = mz = 0.0
-    for i in range(law.n_thrusters):
-        x, y, n = thruster_planar_wrench(law.thrusters[i], angles[i], thrusts[i])
-        fx += x
-        fy += y
-        mz += n
-    return fx, fy, mz
-
-
-@compiled
-def planar_wind_wrench(wind, wx, wy, yaw, u, v):
-    """(X, Y, N) of the 3-D wind law (:data:`WIND_LAW` record) at the CoM of a level hull at ``yaw`` [rad]
-    moving at (u, v) [m/s], world wind (wx, wy) [m/s], eq. (8) before the transfer to the reference point."""
-    rz = rotation_z(yaw)
-    w = wind_wrench(wind, (wx, wy, 0.0), rz, rotate(rz, u, v, 0.0))
-    return w[0], w[1], w[5]
-
-
-@compiled
-def planar_wind_force(wind_buffer, wx, wy, yaw, u, v):
-    """:func:`planar_wind_wrench` of a wind law passed as :func:`usv_mujoco.physics.jit.buffer`."""
-    return planar_wind_wrench(wind_buffer.view(WIND_LAW)[0], wx, wy, yaw, u, v)
-
-
-@compiled
-def wind_about_reference(law, wx, wy, yaw, u, v):
-    """τ_wind = [X_w, Y_w, N_w + x_g Y_w − y_g X_w] about the reference point, eq. (8) [N, N, N m]."""
-    if law.windy == 0:
-        return 0.0, 0.0, 0.0
-    xw, yw, nw = planar_wind_wrench(law.wind, wx, wy, yaw, u, v)
-    return xw, yw, nw + law.xg * yw - law.yg * xw
-
-
-@compiled
-def actual_thrusts_into(law, state, commands, out):
-    """Thrust [N] of each thruster into ``out``: its lag state if lagged, else the commanded thrust."""
-    th = law.thrusters
-    for i in range(th.n_thrusters):
-        slot = law.lag_slot[i]
-        out[i] = state[6 + slot] if slot >= 0 else command_to_thrust(th.thrusters[i].mapping, commands[i])
-
-
-@compiled_unit
-def derivatives_into(law, wx, wy, state, commands, angles, out):
-    """[ẋ, ẏ, ψ̇, u̇, v̇, ṙ, Ṫ...] of ``state`` into ``out``: eqs. (1)-(8) of the module docstring.
-
-    ``law`` is the :data:`PLANAR_LAW` record, (wx, wy) the world wind [m/s], ``angles`` already clamped [rad].
-    """
-    psi = state[2]
-    u = state[3]
-    v = state[4]
-    r = state[5]
-    rz = rotation_z(psi)
-    c = rotate_inverse(rz, law.current[0], law.current[1], 0.0)
-    cx = c[0]
-    cy = c[1]
-    ur = u - cx
-    vr = v - cy
-    xg = law.xg
-    yg = law.yg
-
-    tau_x = tau_y = tau_n = 0.0
-    th = law.thrusters
-    for i in range(th.n_thrusters):
-        target = command_to_thrust(th.thrusters[i].mapping, commands[i])
-        thrust = target
-        slot = law.lag_slot[i]
-        if slot >= 0:
-            thrust = state[6 + slot]
-            out[6 + slot] = (target - thrust) / law.time_constant[i]
-        fx, fy, mz = thruster_planar_wrench(th.thrusters[i], angles[i], thrust)
-        tau_x += fx
-        tau_y += fy
-        tau_n += mz
-    xw, yw, nw = wind_about_reference(law, wx, wy, psi, u, v)
-    tau_x += xw
-    tau_y += yw
-    tau_n += nw
-
-    # Damping (5): evaluated on ν_r, forces at the CoM, moment N_d.
-    xd = -(law.x_u + law.x_uu * abs(ur)) * ur
-    yd = -(law.y_v + law.y_vv * abs(vr)) * vr - (law.y_r + law.y_vr * abs(vr) + law.y_rr * abs(r)) * r
-    nd = -(law.n_v + law.n_vv * abs(vr) + law.n_rv * abs(r)) * vr - (law.n_r + law.n_rr * abs(r)) * r
-    # Coriolis-centripetal (4) with p = M ν_r.
-    px = law.m_u * (ur - yg * r)
-    py = law.m_v * (vr + xg * r)
-    rhs0 = tau_x + xd + r * py
-    rhs1 = tau_y + yd - r * px
-    rhs2 = tau_n + nd + xg * yd - yg * xd - (ur * py - vr * px)
-    mi = law.m_inv
-    dur = mi[0, 0] * rhs0 + mi[0, 1] * rhs1 + mi[0, 2] * rhs2
-    dvr = mi[1, 0] * rhs0 + mi[1, 1] * rhs1 + mi[1, 2] * rhs2
-    dr = mi[2, 0] * rhs0 + mi[2, 1] * rhs1 + mi[2, 2] * rhs2
-
-    velocity = rotate(rz, u, v, 0.0)
-    out[0] = velocity[0]
-    out[1] = velocity[1]
-    out[2] = r
-    out[3] = dur + r * cy  # transport term (6)
-    out[4] = dvr - r * cx
-    out[5] = dr
-
-
-@compiled_unit
-def rk4_into(law, state, dt, commands, angles, winds, scratch, out):
-    """One classic RK4 step of ``dt`` [s] from ``state`` into ``out``, inputs held; True when ``out`` is finite.
-
-    ``winds`` (3, 2): the world wind [m/s] at t, t + dt/2 and t + dt; ``scratch`` (5, n): work rows.
-    """
-    n = state.shape[0]
-    k1 = scratch[0]
-    k2 = scratch[1]
-    k3 = scratch[2]
-    k4 = scratch[3]
-    s = scratch[4]
-    derivatives_into(law, winds[0, 0], winds[0, 1], state, commands, angles, k1)
-    for i in range(n):
-        s[i] = state[i] + 0.5 * dt * k1[i]
-    derivatives_into(law, winds[1, 0], winds[1, 1], s, commands, angles, k2)
-    for i in range(n):
-        s[i] = state[i] + 0.5 * dt * k2[i]
-    derivatives_into(law, winds[1, 0], winds[1, 1], s, commands, angles, k3)
-    for i in range(n):
-        s[i] = state[i] + dt * k3[i]
-    derivatives_into(law, winds[2, 0], winds[2, 1], s, commands, angles, k4)
-    finite = True
-    for i in range(n):
-        out[i] = state[i] + (dt / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-        if not math.isfinite(out[i]):
-            finite = False
-    return finite
-
-
-@compiled
-def integrate_rows(law_buffer, dt, commands, angles, winds, states, thrusts, start, stop, scratch):
-    """Rows ``start`` … ``stop − 1`` of a run: each row's actual thrusts, and RK4 from it to the next row.
-
-    ``states`` (n + 1, size) holds row ``start`` on entry; row i + 1 is the step from row i with
-    ``commands[i]``, ``angles[i]`` and the winds ``winds[2i : 2i + 3]`` (sampled every dt/2). The last row
-    (n) gets its thrusts only. Returns the first row whose step is non-finite, or −1.
-    """
-    law = law_buffer.view(PLANAR_LAW)[0]
-    last = states.shape[0] - 1
-    for i in range(start, stop):
-        actual_thrusts_into(law, states[i], commands[i], thrusts[i])
-        if i < last and not rk4_into(law, states[i], dt, commands[i], angles[i], winds[2 * i : 2 * i + 3], scratch,
-                                     states[i + 1]):  # fmt: skip
-            return i
-    return -1
-
-
-@compiled
-def derivatives_of(law_buffer, wx, wy, state, commands, angles, out):
-    """:func:`derivatives_into` of a law passed as :func:`usv_mujoco.physics.jit.buffer` (the Python entry point)."""
-    derivatives_into(law_buffer.view(PLANAR_LAW)[0], wx, wy, state, commands, angles, out)
-
-
-@compiled
-def actual_thrusts_of(law_buffer, state, commands, out):
-    """:func:`actual_thrusts_into` of a law passed as :func:`usv_mujoco.physics.jit.buffer`."""
-    actual_thrusts_into(law_buffer.view(PLANAR_LAW)[0], state, commands, out)
-
-
-@compiled
-def wind_force_of(law_buffer, wx, wy, yaw, u, v):
-    """:func:`wind_about_reference` of a law passed as :func:`usv_mujoco.physics.jit.buffer`."""
-    return wind_about_reference(law_buffer.view(PLANAR_LAW)[0], wx, wy, yaw, u, v)
-
-
-@compiled
-def rk4_of(law_buffer, state, dt, commands, angles, winds, scratch, out):
-    """:func:`rk4_into` of a law passed as :func:`usv_mujoco.physics.jit.buffer` (the Python entry point)."""
-    return rk4_into(law_buffer.view(PLANAR_LAW)[0], state, dt, commands, angles, winds, scratch, out)
 
 
 class SampledWind:
@@ -448,6 +234,8 @@ class Fossen3DOFRun:
 
 @dataclass(frozen=True)
 class _ThrusterGeometry:
+    """A thruster's planar geometry relative to the model's reference point [m] (direction: unit, body axes)."""
+
     name: str
     mapping: Any
     position: tuple[float, float]
@@ -455,6 +243,38 @@ class _ThrusterGeometry:
     direction: tuple[float, float]
     max_angle: float
     time_constant: float
+
+    @classmethod
+    def of(cls, t, shift: tuple[float, float]) -> _ThrusterGeometry:
+        """The planar geometry of the description's thruster ``t``, the reference point at ``shift`` [m] from
+        base_link."""
+        return cls(name=t.name, mapping=t.mapping, position=(t.position[0] - shift[0], t.position[1] - shift[1]),
+                   pivot=(t.pivot[0] - shift[0], t.pivot[1] - shift[1]), direction=(t.direction[0], t.direction[1]),
+                   max_angle=t.max_angle, time_constant=t.time_constant)  # fmt: skip
+
+
+def _check_arguments(form, mass, yaw_inertia, center_of_mass, coupled, current_speed, current_direction) -> None:
+    """The checks of :class:`Fossen3DOF`'s arguments (one UsvError naming the argument)."""
+    if form not in FORMS:
+        raise UsvError(f"form must be one of {', '.join(FORMS)}, got {form!r}")
+    for name, value in (("mass", mass), ("yaw_inertia", yaw_inertia)):
+        if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+            raise UsvError(f"{name} must be a finite number > 0, got {value!r}")
+    if len(center_of_mass) not in (2, 3) or not all(math.isfinite(c) for c in center_of_mass):
+        raise UsvError(f"center_of_mass needs 2 or 3 finite coordinates, got {center_of_mass!r}")
+    for name, value in (("current_speed", current_speed), ("current_direction", current_direction)):
+        if not math.isfinite(value):
+            raise UsvError(f"{name} must be finite, got {value!r}")
+    if form == "simplified" and not coupled.is_zero:
+        raise UsvError("coupled damping needs form='exact' (the simplified D(ν) is diagonal)")
+
+
+def _shifted(thruster, shift: tuple[float, float]):
+    """``thruster`` (a :class:`~usv_mujoco.description.params.Thruster`) with its position and pivot relative to
+    the reference point (``shift``: the reference point from base_link, body axes [m])."""
+    return replace(thruster, position=(thruster.position[0] - shift[0], thruster.position[1] - shift[1],
+                                       thruster.position[2]),
+                   pivot=(thruster.pivot[0] - shift[0], thruster.pivot[1] - shift[1], thruster.pivot[2]))  # fmt: skip
 
 
 class Fossen3DOF:
@@ -492,22 +312,8 @@ class Fossen3DOF:
         current_direction: float = 0.0,
         thrust_lag: bool = True,
     ) -> None:
-        if form not in FORMS:
-            raise UsvError(f"form must be one of {', '.join(FORMS)}, got {form!r}")
-        for name, value in (("mass", mass), ("yaw_inertia", yaw_inertia)):
-            if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-                raise UsvError(f"{name} must be a finite number > 0, got {value!r}")
-        if len(center_of_mass) not in (2, 3) or not all(math.isfinite(c) for c in center_of_mass):
-            raise UsvError(f"center_of_mass needs 2 or 3 finite coordinates, got {center_of_mass!r}")
-        for name, value in (
-            ("current_speed", current_speed),
-            ("current_direction", current_direction),
-        ):
-            if not math.isfinite(value):
-                raise UsvError(f"{name} must be finite, got {value!r}")
         coupled = coupled_damping if coupled_damping is not None else CoupledDamping()
-        if form == "simplified" and not coupled.is_zero:
-            raise UsvError("coupled damping needs form='exact' (the simplified D(ν) is diagonal)")
+        _check_arguments(form, mass, yaw_inertia, center_of_mass, coupled, current_speed, current_direction)
 
         self.params = params
         self.form = form
@@ -529,29 +335,10 @@ class Fossen3DOF:
         else:
             self._xg, self._yg = 0.0, 0.0
             shift = (x_cg, y_cg)
-        self._thrusters = tuple(
-            _ThrusterGeometry(
-                name=t.name,
-                mapping=t.mapping,
-                position=(t.position[0] - shift[0], t.position[1] - shift[1]),
-                pivot=(t.pivot[0] - shift[0], t.pivot[1] - shift[1]),
-                direction=(t.direction[0], t.direction[1]),
-                max_angle=t.max_angle,
-                time_constant=t.time_constant,
-            )
-            for t in params.thrusters
-        )
+        self._thrusters = tuple(_ThrusterGeometry.of(t, shift) for t in params.thrusters)
         self._lagged = tuple(i for i, t in enumerate(self._thrusters) if thrust_lag and t.time_constant > 0)
         # the 3-D thruster and wind laws, with thruster coordinates relative to the reference point
-        shifted = tuple(
-            replace(
-                t,
-                position=(t.position[0] - shift[0], t.position[1] - shift[1], t.position[2]),
-                pivot=(t.pivot[0] - shift[0], t.pivot[1] - shift[1], t.pivot[2]),
-            )
-            for t in params.thrusters
-        )
-        thruster_record = thrusters_law(shifted)
+        thruster_record = thrusters_law(tuple(_shifted(t, shift) for t in params.thrusters))
         wind_record = wind_law(params.wind)
         self._thruster_law = buffer(thruster_record)
         self._wind_law = buffer(wind_record)
@@ -588,8 +375,7 @@ class Fossen3DOF:
         h, k = self._hydro, self.coupled_damping
         raw["m_u"], raw["m_v"], raw["xg"], raw["yg"] = self._m_u, self._m_v, self._xg, self._yg
         raw["m_inv"] = self._M_inv
-        for name in ("x_u", "x_uu", "y_v", "y_vv", "n_r", "n_rr"):
-            raw[name] = getattr(h, name)
+        raw["damping"] = damping_law(h).view(np.ndarray)[0]
         for name in ("y_r", "y_vr", "y_rr", "n_v", "n_vv", "n_rv"):
             raw[name] = getattr(k, name)
         raw["current"] = self.current_velocity
@@ -671,6 +457,11 @@ class Fossen3DOF:
             + 0.0
         )  # no negative zeros in exported matrices
 
+    @property
+    def M_inverse(self) -> np.ndarray:
+        """M⁻¹ (the array the compiled model holds; do not modify)."""
+        return self._M_inv
+
     def C(self, nu: Vector) -> np.ndarray:
         """Coriolis-centripetal matrix C(ν) = C_RB(ν) + C_A(ν), eq. (4); skew-symmetric.
 
@@ -686,20 +477,22 @@ class Fossen3DOF:
         Args:
             nu: (u, v, r) of the reference point relative to the water.
         """
-        return self._transfer() @ self._damping_at_com(nu)
+        return self.transfer() @ self._damping_at_com(nu)
 
-    def _transfer(self) -> np.ndarray:
+    def transfer(self) -> np.ndarray:
         """Tᵀ of eq. (3): a wrench at the CoM → the same wrench about the reference point."""
         return np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-self._yg, self._xg, 1.0]])
 
     def _damping_at_com(self, nu: Vector) -> np.ndarray:
+        """D(ν) at the CoM: the damping law's coefficients on the diagonal
+        (:func:`~usv_mujoco.physics.forces.damping.damping_coefficient`), the sway-yaw coupling off it."""
         u, v, r = (float(c) for c in nu)
         h, k = self._hydro, self.coupled_damping
         return np.array(
             [
-                [h.x_u + h.x_uu * abs(u), 0.0, 0.0],
-                [0.0, h.y_v + h.y_vv * abs(v), k.y_r + k.y_vr * abs(v) + k.y_rr * abs(r)],
-                [0.0, k.n_v + k.n_vv * abs(v) + k.n_rv * abs(r), h.n_r + h.n_rr * abs(r)],
+                [damping_coefficient(h.x_u, h.x_uu, u), 0.0, 0.0],
+                [0.0, damping_coefficient(h.y_v, h.y_vv, v), k.y_r + k.y_vr * abs(v) + k.y_rr * abs(r)],
+                [0.0, k.n_v + k.n_vv * abs(v) + k.n_rv * abs(r), damping_coefficient(h.n_r, h.n_rr, r)],
             ]
         )
 
@@ -961,77 +754,12 @@ class Fossen3DOF:
         k = len(self._thrusters)
         return np.column_stack([self.thrust_force(np.eye(k)[i]) for i in range(k)]) if k else np.zeros((3, 0))
 
-    def _coriolis_jacobian(self, nu: np.ndarray) -> np.ndarray:
-        """∂(C(ν) ν)/∂ν."""
-        u, v, r = nu
-        m = self._M
-        px, py = m[0] @ nu, m[1] @ nu
-        e0, e1, e2 = np.eye(3)
-        return np.array([-r * m[1] - py * e2, r * m[0] + px * e2, py * e0 + u * m[1] - px * e1 - v * m[0]])
-
-    def _damping_jacobian(self, nu: np.ndarray) -> np.ndarray:
-        """∂(D(ν) ν)/∂ν."""
-        u, v, r = nu
-        h, k = self._hydro, self.coupled_damping
-        sv, sr = float(np.sign(v)), float(np.sign(r))
-        jac = np.array(
-            [
-                [h.x_u + 2.0 * h.x_uu * abs(u), 0.0, 0.0],
-                [
-                    0.0,
-                    h.y_v + 2.0 * h.y_vv * abs(v) + k.y_vr * sv * r,
-                    k.y_r + k.y_vr * abs(v) + 2.0 * k.y_rr * abs(r),
-                ],
-                [
-                    0.0,
-                    k.n_v + 2.0 * k.n_vv * abs(v) + k.n_rv * abs(r),
-                    k.n_rv * sr * v + h.n_r + 2.0 * h.n_rr * abs(r),
-                ],
-            ]
-        )
-        return self._transfer() @ jac
-
     def linearize(self, surge_speed: float) -> dict[str, Any]:
-        """Linearise the velocity dynamics about straight motion ν₀ = (U, 0, 0).
+        """The velocity dynamics linearised about straight motion at ``surge_speed`` U [m/s]: M, C, D, A, B ...
+        as JSON-ready lists (:func:`usv_mujoco.analysis.fossen_linear.linearize`)."""
+        from usv_mujoco.analysis.fossen_linear import linearize
 
-        Still water and calm air. With δν = ν − ν₀ and δτ = τ − τ₀ (τ₀ = D(ν₀) ν₀
-        holds ν₀ steady), δν̇ = A δν + B δτ with
-        A = −M⁻¹ (∂(C(ν)ν)/∂ν + ∂(D(ν)ν)/∂ν) at ν₀ and B = M⁻¹; the input is the
-        generalised force [X, Y, N] about the reference point. ``B_thrust`` =
-        M⁻¹ · allocation maps thrusts [N] at engine angle 0 instead.
-
-        Args:
-            surge_speed: U [m/s].
-
-        Returns:
-            JSON-serialisable dict (nested lists): M, C, D (at ν₀), D_linearized
-            (∂(Dν)/∂ν), A, B, B_thrust, tau0, plus the layout and the form.
-        """
-        if not math.isfinite(surge_speed):
-            raise UsvError(f"surge_speed must be finite, got {surge_speed!r}")
-        nu0 = np.array([float(surge_speed), 0.0, 0.0])
-        m_inv = self._M_inv
-        d_lin = self._damping_jacobian(nu0)
-        a = -m_inv @ (self._coriolis_jacobian(nu0) + d_lin)
-        d0 = self.D(nu0)
-        return {
-            "form": self.form,
-            "surge_speed": float(surge_speed),
-            "reference_point": "base_link origin" if self.form == "exact" else "centre of mass",
-            "center_of_mass": list(self.center_of_mass),
-            "state": ["u", "v", "r"],
-            "input": ["X", "Y", "N"],
-            "thrusters": list(self.thruster_names),
-            "nu0": nu0.tolist(),
-            "tau0": (d0 @ nu0).tolist(),
-            "M": self._M.tolist(),
-            "C": self.C(nu0).tolist(),
-            "D": d0.tolist(),
-            "D_linearized": d_lin.tolist(),
-            "A": a.tolist(),
-            "B": m_inv.tolist(),
-            "B_thrust": (m_inv @ self.allocation_matrix()).tolist(),
-        }
+        return linearize(self, surge_speed)
 
     def steady_surge_speed(self, total_thrust: float) -> float:
         """Steady straight-line surge speed [m/s] for a total surge force [N].

@@ -74,6 +74,20 @@ def _first_reach(t: np.ndarray, z: np.ndarray, level: float) -> float | None:
     return float(t[i - 1] + (level - z0) / (z1 - z0) * (t[i] - t[i - 1]))
 
 
+def _settling(tw: np.ndarray, dev: np.ndarray, band: float, ts: float) -> tuple[bool, float | None]:
+    """(settled, settling time [s from ``ts``]) of the normalised deviations ``dev`` from the setpoint at times
+    ``tw``: the crossing into the band after the last sample outside it (None when it ends outside)."""
+    outside = np.nonzero(dev > band)[0]
+    settled = bool(dev[-1] <= band)
+    if not settled:
+        return settled, None
+    if outside.size == 0:
+        return settled, 0.0
+    k = int(outside[-1])
+    frac = (dev[k] - band) / (dev[k] - dev[k + 1])
+    return settled, float(tw[k] + frac * (tw[k + 1] - tw[k]) - ts)
+
+
 def step_metrics(
     t: object,
     y: object,
@@ -126,17 +140,7 @@ def step_metrics(
     t90 = _first_reach(tw, z, 0.9)
     rise = None if t10 is None or t90 is None else t90 - t10
 
-    dev = np.abs(yw - sp) / abs(delta)
-    outside = np.nonzero(dev > band)[0]
-    settled = bool(dev[-1] <= band)
-    if not settled:
-        settling = None
-    elif outside.size == 0:
-        settling = 0.0
-    else:
-        k = int(outside[-1])
-        frac = (dev[k] - band) / (dev[k] - dev[k + 1])
-        settling = float(tw[k] + frac * (tw[k + 1] - tw[k]) - ts)
+    settled, settling = _settling(tw, np.abs(yw - sp) / abs(delta), band, ts)
 
     i_peak = int(np.argmax(z))
     overshoot = max(0.0, float(z[i_peak]) - 1.0) * 100.0

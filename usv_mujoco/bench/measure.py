@@ -76,29 +76,83 @@ def run_benchmark(
     fleet_sizes: tuple[int, ...] = (),
     rollout_sizes: tuple[int, ...] = (),
 ) -> dict[str, Any]:
-    """All four measurements; returns the JSON-ready result."""
-    from usv_mujoco.analysis.fossen3dof import Fossen3DOF
-    from usv_mujoco.controllers.autopilot import Autopilot
-    from usv_mujoco.description.load import load_vessel
-    from usv_mujoco.models import MODELS_DIR
+    """All the measurements of the module docstring; returns the JSON-ready result."""
     from usv_mujoco.physics import kernel
-    from usv_mujoco.physics.simulation import Simulation
-    from usv_mujoco.physics.values import Environment, Waves, Wind
-    from usv_mujoco.runs.prepare import DEFAULT_CONTROL_PERIOD
 
     if not math.isfinite(dt) or not 1e-4 <= dt <= 0.02:
         raise UsvError(f"--dt must be in [0.0001, 0.02] s, got {dt}")
     if steps < 100 or repeat < 1 or fleet < 1:
         raise UsvError("--steps must be >= 100, --repeat >= 1, --fleet >= 1")
     warm = kernel.warm_up() if kernel.HAVE_NUMBA else 0.0
-    vessel = load_vessel(MODELS_DIR / "wamv" / "wamv.urdf.xacro", xacro_args=BENCH_ADDED_MASS)
-    env = Environment(
-        wind=Wind(speed=5.0, direction=math.radians(30), gust_gain=1.0, gust_tau=2.0),
-        waves=Waves(period=5.0, gain=0.3),
-        seed=1,
-    )
+    vessel, env = _bench_vessel()
+    bare = _bare_stepper(vessel, dt)
+    full = _full_against_bare(vessel, env, dt, control_every, bare, steps, repeat)
+    closed = _closed_against_open(vessel, env, dt, steps, repeat)
+    fossen = _fossen_rates(full["sim"], dt, steps, repeat)
+    fleets = _fleet_against_bare(vessel, env, fleet, bare, steps, repeat) if kernel.HAVE_LOOP else _NO_FLEET
+    vec = _vector_env_rates(fleet, repeat) if kernel.HAVE_LOOP else None
+    scaling = _fleet_scaling(fleet_sizes, vessel, env, steps, repeat) if fleet_sizes and kernel.HAVE_LOOP else None
+    batching = None
+    if rollout_sizes and kernel.HAVE_LOOP:
+        batching = rollout_table(vessel, env, rollout_sizes, steps=max(steps // 100, 20), repeat=repeat)
+    return {
+        "dt": dt,
+        "steps": steps,
+        "repeat": repeat,
+        "fleet_size": fleet,
+        "control_every": control_every,
+        "control_rate_hz": 1.0 / (control_every * dt),
+        "bare_steps_per_s": statistics.median(full["bare"]),
+        "full_steps_per_s": statistics.median(full["full"]),
+        "full_over_bare": statistics.median(full["ratios"]),
+        "closed_loop_control_every": closed["every"],
+        "closed_over_open": statistics.median(closed["ratios"]),
+        "realtime_factor": statistics.median(full["full"]) * dt,
+        "fleet_vessel_steps_per_s": fleets["rate"],
+        "fleet_over_bare": None if fleets["rate"] is None else statistics.median(fleets["ratios"]),
+        "fleet_build_s": fleets["build"],
+        "fossen3dof_steps_per_s": fossen["step"],
+        "fossen3dof_run_steps_per_s": fossen["run"],
+        "vector_env": vec,
+        "fleet_scaling": scaling,
+        "rollout": batching,
+        "repeats": {
+            "bare": full["bare"],
+            "full": full["full"],
+            "fleet": fleets["rates"],
+            "full_over_bare": full["ratios"],
+            "fleet_over_bare": fleets["ratios"],
+            "closed_over_open": closed["ratios"],
+        },  # fmt: skip
+        "jit_warmup_s": warm,
+        "loop_warmup_s": full["loop_warm"],
+        "backend": full["sim"].backend,
+        "compiled_loop": kernel.HAVE_LOOP,
+        "check_final_speed": full["final_speed"],
+        "machine": {
+            "python": platform.python_version(),
+            "mujoco": mujoco.__version__,
+            "processor": platform.processor() or platform.machine(),
+            "system": platform.system(),
+        },  # fmt: skip
+    }
 
-    # (a) bare mj_step on the same compiled model
+
+def _bench_vessel():
+    """(the bench's vessel, its environment): the WAM-V with added mass really computed (BENCH_ADDED_MASS), in
+    5 m/s of gusty wind over PM waves."""
+    from usv_mujoco.description.load import load_vessel
+    from usv_mujoco.models import MODELS_DIR
+    from usv_mujoco.physics.values import Environment, Waves, Wind
+
+    vessel = load_vessel(MODELS_DIR / "wamv" / "wamv.urdf.xacro", xacro_args=BENCH_ADDED_MASS)
+    env = Environment(wind=Wind(speed=5.0, direction=math.radians(30), gust_gain=1.0, gust_tau=2.0),
+                      waves=Waves(period=5.0, gain=0.3), seed=1)  # fmt: skip
+    return vessel, env
+
+
+def _bare_stepper(vessel, dt: float):
+    """(a) ``bare(n)``: n bare ``mj_step`` of the same compiled model, zero applied force (warmed up)."""
     model = vessel.model
     model.opt.timestep = dt
     data = mujoco.MjData(model)
@@ -110,49 +164,65 @@ def run_benchmark(
             step(model, data)
 
     bare(200)
+    return bare
 
-    # (b) full physics + autopilot at a control period
+
+def _full_against_bare(vessel, env, dt: float, control_every: int, bare, steps: int, repeat: int) -> dict[str, Any]:
+    """(b) full physics with the autopilot every ``control_every`` steps in the compiled loop, alternating with
+    the bare steps within each repeat (a busy machine slows both alike)."""
+    from usv_mujoco.controllers.autopilot import Autopilot
+    from usv_mujoco.physics.simulation import Simulation
+
     sim = Simulation(vessel, env, dt=dt)
     pilot = Autopilot.from_params(sim.params, sim.com, speed=1.5, heading=math.radians(45))
     loop_start = time.perf_counter()
     sim.advance(10)
     loop_warm = time.perf_counter() - loop_start
 
-    def full(n: int) -> None:  # the closed loop in compiled code: the autopilot every control_every steps
+    def full(n: int) -> None:
         sim.advance(n, control=pilot, control_every=control_every)
 
-    # the same vessel, environment and autopilot at the default control period (50 Hz) against open loop
+    out: dict[str, Any] = {"bare": [], "full": [], "ratios": [], "sim": sim, "loop_warm": loop_warm}
+    for _ in range(repeat):
+        b, _runs = _median_rate(bare, steps, 1)
+        f, _runs = _median_rate(full, steps, 1)
+        out["bare"].append(b)
+        out["full"].append(f)
+        out["ratios"].append(f / b)
+    out["final_speed"] = sim.surge_speed()
+    return out
+
+
+def _closed_against_open(vessel, env, dt: float, steps: int, repeat: int) -> dict[str, Any]:
+    """The same vessel, environment and autopilot at the default control period (50 Hz) against open loop."""
+    from usv_mujoco.controllers.autopilot import Autopilot
+    from usv_mujoco.physics.simulation import Simulation
+    from usv_mujoco.runs.prepare import DEFAULT_CONTROL_PERIOD
+
     loop_sim = Simulation(vessel, env, dt=dt)
     loop_pilot = Autopilot.from_params(loop_sim.params, loop_sim.com, speed=1.5, heading=math.radians(45))
-    default_every = max(1, int(round(DEFAULT_CONTROL_PERIOD / dt)))
-    loop_sim.advance(10, control=loop_pilot, control_every=default_every)
+    every = max(1, int(round(DEFAULT_CONTROL_PERIOD / dt)))
+    loop_sim.advance(10, control=loop_pilot, control_every=every)
 
     def closed(n: int) -> None:
-        loop_sim.advance(n, control=loop_pilot, control_every=default_every)
+        loop_sim.advance(n, control=loop_pilot, control_every=every)
 
     def open_loop(n: int) -> None:
         loop_sim.advance(n)
 
-    # bare and full alternate within each repeat, so a busy machine slows both alike
-    bare_all: list[float] = []
-    full_all: list[float] = []
-    ratios: list[float] = []
-    for _ in range(repeat):
-        b, _runs = _median_rate(bare, steps, 1)
-        f, _runs = _median_rate(full, steps, 1)
-        bare_all.append(b)
-        full_all.append(f)
-        ratios.append(f / b)
-    closed_ratios = []
+    ratios = []
     for _ in range(repeat):
         c, _runs = _median_rate(closed, steps, 1)
         o, _runs = _median_rate(open_loop, steps, 1)
-        closed_ratios.append(c / o)
-    bare_rate = statistics.median(bare_all)
-    full_rate = statistics.median(full_all)
-    final_speed = sim.surge_speed()
+        ratios.append(c / o)
+    return {"every": every, "ratios": ratios}
 
-    # (c) the 3-DOF model
+
+def _fossen_rates(sim, dt: float, steps: int, repeat: int) -> dict[str, float]:
+    """(c) the 3-DOF model of ``sim``'s vessel: one ``step()`` call per step, and a whole compiled run of a
+    command schedule (a row per step)."""
+    from usv_mujoco.analysis.fossen3dof import Fossen3DOF
+
     f3 = Fossen3DOF(sim.params, sim.mass, float(sim.vessel.inertia_com[2, 2]), tuple(sim.com[:2]), form="exact")
     cmds = np.array([0.6, 0.7])
 
@@ -160,82 +230,36 @@ def run_benchmark(
         for _ in range(n):
             f3.step(dt, cmds)
 
-    fossen_rate, _ = _median_rate(fossen, max(steps // 10, 100), repeat)
-    run_steps = max(steps * 5, 1000)  # a whole compiled run of the 3-DOF model with a command row per step
+    step_rate, _ = _median_rate(fossen, max(steps // 10, 100), repeat)
+    run_steps = max(steps * 5, 1000)
     schedule = np.tile(cmds, (run_steps + 1, 1))
     f3.simulate(10 * dt, dt, schedule[:11])  # compile (or load) its specialisation before timing
-    fossen_run_rate, _ = _median_rate(lambda n: f3.simulate(n * dt, dt, schedule), run_steps, repeat)
+    run_rate, _ = _median_rate(lambda n: f3.simulate(n * dt, dt, schedule), run_steps, repeat)
+    return {"step": step_rate, "run": run_rate}
 
-    # (d) a fleet (groups of GROUP_SIZE vessels per model)
-    fleet_rate = fleet_build = None
-    fleet_all: list[float] = []
-    fleet_ratios: list[float] = []
-    if kernel.HAVE_LOOP:
-        from usv_mujoco.physics.fleet import Fleet
 
-        start = time.perf_counter()
-        fl = Fleet(fleet, vessel, env)
-        fleet_build = time.perf_counter() - start
-        for i in range(fleet):
-            fl.set_commands(i, {"left": 0.3 + 0.5 * i / fleet, "right": 0.6})
-        fl.advance(10)
-        fleet_steps = max(steps // fleet * 4, 200)
-        fleet_ratios = []
-        for _ in range(repeat):
-            b, _runs = _median_rate(bare, steps, 1)
-            f, _runs = _median_rate(fl.advance, fleet_steps, 1)
-            fleet_all.append(f * fleet)
-            fleet_ratios.append(f * fleet / b)
-        fleet_rate = statistics.median(fleet_all)
+#: the fleet figures without a compiled loop
+_NO_FLEET: dict[str, Any] = {"rate": None, "build": None, "rates": [], "ratios": []}
 
-    # (e) the vectorised Gymnasium environment against its own fleet stepped raw
-    vec = _vector_env_rates(fleet, repeat) if kernel.HAVE_LOOP else None
-    scaling = _fleet_scaling(fleet_sizes, vessel, env, steps, repeat) if fleet_sizes and kernel.HAVE_LOOP else None
-    batching = None
-    if rollout_sizes and kernel.HAVE_LOOP:
-        batching = rollout_table(vessel, env, rollout_sizes, steps=max(steps // 100, 20), repeat=repeat)
 
-    return {
-        "dt": dt,
-        "steps": steps,
-        "repeat": repeat,
-        "fleet_size": fleet,
-        "control_every": control_every,
-        "control_rate_hz": 1.0 / (control_every * dt),
-        "bare_steps_per_s": bare_rate,
-        "full_steps_per_s": full_rate,
-        "full_over_bare": statistics.median(ratios),
-        "closed_loop_control_every": default_every,
-        "closed_over_open": statistics.median(closed_ratios),
-        "realtime_factor": full_rate * dt,
-        "fleet_vessel_steps_per_s": fleet_rate,
-        "fleet_over_bare": None if fleet_rate is None else statistics.median(fleet_ratios),
-        "fleet_build_s": fleet_build,
-        "fossen3dof_steps_per_s": fossen_rate,
-        "fossen3dof_run_steps_per_s": fossen_run_rate,
-        "vector_env": vec,
-        "fleet_scaling": scaling,
-        "rollout": batching,
-        "repeats": {
-            "bare": bare_all,
-            "full": full_all,
-            "fleet": fleet_all,
-            "full_over_bare": ratios,
-            "fleet_over_bare": fleet_ratios,
-            "closed_over_open": closed_ratios,
-        },  # fmt: skip
-        "jit_warmup_s": warm,
-        "loop_warmup_s": loop_warm,
-        "backend": sim.backend,
-        "compiled_loop": kernel.HAVE_LOOP,
-        "check_final_speed": final_speed,
-        "machine": {
-            "python": platform.python_version(),
-            "mujoco": mujoco.__version__,
-            "processor": platform.processor() or platform.machine(),
-            "system": platform.system(),
-        },
-    }
+def _fleet_against_bare(vessel, env, fleet: int, bare, steps: int, repeat: int) -> dict[str, Any]:
+    """(d) a fleet of ``fleet`` vessels (groups of GROUP_SIZE per model) against the bare steps, per repeat."""
+    from usv_mujoco.physics.fleet import Fleet
+
+    start = time.perf_counter()
+    fl = Fleet(fleet, vessel, env)
+    build = time.perf_counter() - start
+    for i in range(fleet):
+        fl.set_commands(i, {"left": 0.3 + 0.5 * i / fleet, "right": 0.6})
+    fl.advance(10)
+    fleet_steps = max(steps // fleet * 4, 200)
+    rates, ratios = [], []
+    for _ in range(repeat):
+        b, _runs = _median_rate(bare, steps, 1)
+        f, _runs = _median_rate(fl.advance, fleet_steps, 1)
+        rates.append(f * fleet)
+        ratios.append(f * fleet / b)
+    return {"rate": statistics.median(rates), "build": build, "rates": rates, "ratios": ratios}
 
 
 def _fleet_scaling(sizes, vessel, env, steps: int, repeat: int) -> dict[str, Any]:

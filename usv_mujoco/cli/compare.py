@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 import math
+from contextlib import nullcontext
+from pathlib import Path
 from typing import Any
 
 from usv_mujoco.analysis.compare import (
@@ -78,32 +80,59 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_compare(args) -> int:
-    from usv_mujoco.cli.options import (
-        build_environment,
-        check_out_dir,
-        flag_names,
-        info,
-        load_from_args,
-        make_out_dir,
-        output_folder,
-        parse_named_values,
-    )
-    from usv_mujoco.plots.compare import plot_comparison
-    from usv_mujoco.runs.prepare import check_thruster_inputs
+    """``usv-mujoco compare``: each maneuver in MuJoCo and the 3-DOF model, its logs, metrics and plot."""
+    from usv_mujoco.cli.options import check_out_dir, info, load_from_args, output_folder
+    from usv_mujoco.plots.helper import PlotHelper
     from usv_mujoco.runs.summary import clean_json, write_json
 
     if args.speed is not None and not args.export_linear:
         raise UsvError("--speed sets the linearisation speed of --export-linear; the maneuvers have their own commands")
-    speed = 1.5 if args.speed is None else args.speed  # [m/s], the linearisation point
     vessel = load_from_args(args)
     if args.export_linear:
-        if not math.isfinite(speed) or abs(speed) > 20:
-            raise UsvError(f"--speed must be within ±20 m/s, got {speed}")
-        model = Fossen3DOF(
-            vessel.params, vessel.mass, float(vessel.inertia_com[2, 2]), tuple(vessel.com[:2]), form=args.form
-        )
-        print(json.dumps(clean_json(model.linearize(speed)), indent=2))
-        return 0
+        return export_linear(args, vessel)
+    maneuvers, overrides, environment = checked_inputs(args, vessel)
+    out = check_out_dir(args.out)
+    metrics: dict[str, Any] = {"model": str(args.model), "form": args.form, "maneuvers": {}}
+    interrupted = False
+    helper = PlotHelper.start()  # draws each maneuver's plot while the next one runs
+    with StopFlag() as stop, output_folder(out), helper or nullcontext():
+        for i, m in enumerate(maneuvers):
+            if not compare_maneuver(args, vessel, m, overrides, environment, out if len(maneuvers) == 1 else out / m,
+                                    metrics, stop, helper):  # fmt: skip
+                interrupted = True
+                metrics["not_run"] = maneuvers[i + 1 :]
+                break
+        if helper is not None and helper.pending:  # the plots it has not drawn yet; a failed helper's: here
+            helper.finish(lambda: stop.repeated)
+            if stop.repeated:
+                info(f"comparison plots not drawn yet skipped (interrupted again); the logs are complete in {out}")
+        metrics["interrupted"] = interrupted
+        write_json(out / "metrics.json", metrics)  # out exists: output_folder made it
+    if args.json:
+        print(json.dumps(clean_json(metrics), indent=2))
+    else:
+        print_metrics(metrics, out)
+    return (stop.exit_status or 130) if interrupted else 0
+
+
+def export_linear(args, vessel) -> int:
+    """``--export-linear``: the 3-DOF M, C(ν₀), D(ν₀) and the linearised A, B at ``--speed`` as JSON."""
+    from usv_mujoco.runs.summary import clean_json
+
+    speed = 1.5 if args.speed is None else args.speed  # [m/s], the linearisation point
+    if not math.isfinite(speed) or abs(speed) > 20:
+        raise UsvError(f"--speed must be within ±20 m/s, got {speed}")
+    model = Fossen3DOF(vessel.params, vessel.mass, float(vessel.inertia_com[2, 2]), tuple(vessel.com[:2]),
+                       form=args.form)  # fmt: skip
+    print(json.dumps(clean_json(model.linearize(speed)), indent=2))
+    return 0
+
+
+def checked_inputs(args, vessel) -> tuple[list[str], dict[str, float], Any]:
+    """(maneuvers, thruster command overrides, environment) of the flags, every one checked."""
+    from usv_mujoco.cli.options import build_environment, flag_names, parse_named_values
+    from usv_mujoco.runs.prepare import check_thruster_inputs
+
     maneuvers = list(MANEUVERS) if args.maneuver == "all" else [args.maneuver]
     if args.closed_loop:
         maneuvers = ["closed-loop"]
@@ -119,69 +148,50 @@ def cmd_compare(args) -> int:
         check_thruster_inputs(vessel.params, overrides, {})
     except UsvError as exc:
         raise UsvError(flag_names(str(exc))) from None
-    environment = build_environment(args)
-    out = check_out_dir(args.out)
-    metrics: dict[str, Any] = {"model": str(args.model), "form": args.form, "maneuvers": {}}
-    interrupted = False
-    from contextlib import nullcontext
+    return maneuvers, overrides, build_environment(args)
 
-    from usv_mujoco.plots.helper import PlotHelper
 
-    helper = PlotHelper.start()  # draws each maneuver's plot while the next one runs
-    with StopFlag() as stop, output_folder(out), helper or nullcontext():
-        for m in maneuvers:
-            duration = args.duration or DEFAULT_DURATION.get(m, 60.0)
-            pair = run_pair(
-                vessel, m, duration, environment, args.form, overrides, args.dt, stop,
-                progress=not args.no_progress, closed_loop=args.closed_loop,
-            )  # fmt: skip
-            if pair.interrupted and min(pair.mujoco.n, pair.fossen.n) < 2:  # stopped before anything compared
-                metrics["maneuvers"][m] = {"interrupted": True, "samples": 0, "written": False}
-                metrics["not_run"] = maneuvers[maneuvers.index(m) + 1 :]
-                interrupted = True
-                break
-            folder = out if len(maneuvers) == 1 else out / m
-            make_out_dir(folder)
-            pair.mujoco.write_csv(folder / "mujoco.csv")
-            pair.fossen.write_csv(folder / "fossen3dof.csv")
-            metrics["maneuvers"][m] = pair_metrics(pair, m)
-            if args.sensitivity and not args.closed_loop and not pair.interrupted:
-                dt = args.dt or vessel.model.opt.timestep
-                sensitivity = step_size_sensitivity(
-                    vessel, m, duration, environment, args.form, dt, should_stop=lambda: stop.requested
-                )
-                if sensitivity is None:
-                    metrics["maneuvers"][m]["fossen3dof_step_size_sensitivity"] = "interrupted"
-                    pair.interrupted = True
-                else:
-                    metrics["maneuvers"][m]["fossen3dof_step_size_sensitivity"] = sensitivity
-            if pair.mujoco.n > 1 and not stop.repeated:
-                if helper is None or not helper.submit(plot_comparison, pair.mujoco, pair.fossen, m, folder):
-                    plot_comparison(pair.mujoco, pair.fossen, m, folder)
-            elif stop.repeated:
-                info(f"comparison plot skipped (interrupted again); the logs are complete in {folder}")
-            if stop.requested:
-                pair.interrupted = True
-            metrics["maneuvers"][m]["interrupted"] = pair.interrupted
-            if pair.interrupted:
-                interrupted = True
-                metrics["not_run"] = maneuvers[maneuvers.index(m) + 1 :]
-                break
-        if helper is not None and helper.pending:  # the plots it has not drawn yet; a failed helper's: here
-            helper.finish(lambda: stop.repeated)
-            if stop.repeated:
-                info(f"comparison plots not drawn yet skipped (interrupted again); the logs are complete in {out}")
-        metrics["interrupted"] = interrupted
-        write_json(out / "metrics.json", metrics)  # out exists: output_folder made it
-    if args.json:
-        print(json.dumps(clean_json(metrics), indent=2))
-    else:
-        for m, v in metrics["maneuvers"].items():
-            if "max_position_error" in v:
-                print(
-                    f"{m:15s} path {v['path_length']:7.1f} m  max position error {v['max_position_error']:.3f} m "
-                    f"({v['max_position_error_percent_of_path']:.3f} % of path)  max heading error "
-                    f"{v['max_heading_error_deg']:.2f} deg"
-                )
-        print(f"wrote {out}/metrics.json")
-    return (stop.exit_status or 130) if interrupted else 0
+def compare_maneuver(args, vessel, m: str, overrides, environment, folder: Path, metrics, stop, helper) -> bool:
+    """Maneuver ``m`` in both models: its logs in ``folder``, its metrics into ``metrics``, its plot (by the
+    helper when there is one); returns False when a stop ended it (nothing more to run)."""
+    from usv_mujoco.cli.options import info, make_out_dir
+    from usv_mujoco.plots.compare import plot_comparison
+
+    duration = args.duration or DEFAULT_DURATION.get(m, 60.0)
+    pair = run_pair(vessel, m, duration, environment, args.form, overrides, args.dt, stop,
+                    progress=not args.no_progress, closed_loop=args.closed_loop)  # fmt: skip
+    if pair.interrupted and min(pair.mujoco.n, pair.fossen.n) < 2:  # stopped before anything compared
+        metrics["maneuvers"][m] = {"interrupted": True, "samples": 0, "written": False}
+        return False
+    make_out_dir(folder)
+    pair.mujoco.write_csv(folder / "mujoco.csv")
+    pair.fossen.write_csv(folder / "fossen3dof.csv")
+    metrics["maneuvers"][m] = pair_metrics(pair, m)
+    if args.sensitivity and not args.closed_loop and not pair.interrupted:
+        dt = args.dt or vessel.model.opt.timestep
+        sensitivity = step_size_sensitivity(vessel, m, duration, environment, args.form, dt,
+                                            should_stop=lambda: stop.requested)  # fmt: skip
+        metrics["maneuvers"][m]["fossen3dof_step_size_sensitivity"] = (
+            "interrupted" if sensitivity is None else sensitivity
+        )
+        pair.interrupted = pair.interrupted or sensitivity is None
+    if pair.mujoco.n > 1 and not stop.repeated:
+        if helper is None or not helper.submit(plot_comparison, pair.mujoco, pair.fossen, m, folder):
+            plot_comparison(pair.mujoco, pair.fossen, m, folder)
+    elif stop.repeated:
+        info(f"comparison plot skipped (interrupted again); the logs are complete in {folder}")
+    pair.interrupted = pair.interrupted or stop.requested
+    metrics["maneuvers"][m]["interrupted"] = pair.interrupted
+    return not pair.interrupted
+
+
+def print_metrics(metrics: dict[str, Any], out: Path) -> None:
+    """The comparison's figures, a line per maneuver, and what was written."""
+    for m, v in metrics["maneuvers"].items():
+        if "max_position_error" in v:
+            print(
+                f"{m:15s} path {v['path_length']:7.1f} m  max position error {v['max_position_error']:.3f} m "
+                f"({v['max_position_error_percent_of_path']:.3f} % of path)  max heading error "
+                f"{v['max_heading_error_deg']:.2f} deg"
+            )
+    print(f"wrote {out}/metrics.json")

@@ -74,6 +74,9 @@ DEFAULT_OUT = "usv-run"
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """The ``run`` command's options, in the order ``--help`` lists them."""
+    # Over 80 lines on purpose: a flat list of option declarations reads like the --help it writes; split into
+    # groups it would only add indirection (one of the three long functions the layout allows).
     p = sub.add_parser(
         "run",
         help="simulate a scenario -> log.csv, summary.json, plots",
@@ -298,20 +301,27 @@ def scenario_from_args(args):
     """The Scenario of ``run``'s flags: ``--config`` / ``--scenario`` file (or defaults), then each flag given."""
     from dataclasses import replace
 
-    from usv_mujoco.description.packages import parse_package_mappings
-    from usv_mujoco.description.xacro_expand import parse_xacro_args
     from usv_mujoco.runs.scenario import Scenario, builtin_scenario
-    from usv_mujoco.runs.setpoints import parse_waypoints
 
     if args.config is not None and args.scenario is not None:
         raise UsvError("--config and --scenario both name a scenario; give one")
-    base = (
-        Scenario.load(args.config)
-        if args.config is not None
-        else builtin_scenario(args.scenario)
-        if args.scenario
-        else Scenario()
-    )
+    if args.config is not None:
+        base = Scenario.load(args.config)
+    else:
+        base = builtin_scenario(args.scenario) if args.scenario else Scenario()
+    check_flags(args)
+    changes = {"vessel": vessel_of(args, base.vessel), "environment": environment_of(args, base.environment),
+               "initial": initial_of(args, base.initial), "drive": drive_of(args, base.drive)}  # fmt: skip
+    if args.sensors or args.rosbag:
+        changes["sensors"] = True
+    for flag in ("duration", "dt", "control_period", "log_every"):
+        if getattr(args, flag) is not None:
+            changes[flag] = getattr(args, flag)
+    return replace(base, **changes)
+
+
+def check_flags(args) -> None:
+    """The checks of the flags whose errors name the flag (the scenario's own name its field)."""
     if args.duration is not None:
         if not math.isfinite(args.duration) or args.duration <= 0:
             raise UsvError(f"--duration must be a finite number of seconds > 0, got {args.duration}")
@@ -321,11 +331,15 @@ def scenario_from_args(args):
         raise UsvError(f"--speed must be within ±10 m/s, got {args.speed}")
     if args.heading is not None and not math.isfinite(args.heading):
         raise UsvError(f"--heading must be finite, got {args.heading}")
-    waypoints = parse_waypoints(args.waypoints) if args.waypoints is not None else None
-    commands = parse_named_values(args.command, "--command") if args.command is not None else None
-    angles = parse_named_values(args.angle, "--angle") if args.angle is not None else None
 
-    vessel = base.vessel
+
+def vessel_of(args, vessel):
+    """``vessel`` (a VesselSpec) with ``--model``, ``--arg``, ``--package`` and ``--full-submersion`` applied."""
+    from dataclasses import replace
+
+    from usv_mujoco.description.packages import parse_package_mappings
+    from usv_mujoco.description.xacro_expand import parse_xacro_args
+
     if args.model is not None:
         vessel = replace(vessel, model=args.model)
     if args.arg:
@@ -335,8 +349,13 @@ def scenario_from_args(args):
         vessel = replace(vessel, packages=tuple({**dict(vessel.packages), **packages}.items()))
     if args.full_submersion:
         vessel = replace(vessel, full_submersion=True)
+    return vessel
 
-    env = base.environment
+
+def environment_of(args, env):
+    """``env`` with ``--wind``, ``--waves``, ``--current`` and ``--seed`` applied (directions converted)."""
+    from dataclasses import replace
+
     if args.wind is not None:
         env = replace(env, wind=parse_wind(args.wind))
     if args.waves is not None:
@@ -345,16 +364,32 @@ def scenario_from_args(args):
         env = replace(env, current=parse_current(args.current))
     if args.seed is not None:
         env = replace(env, seed=args.seed)
+    return env
 
-    initial = base.initial
+
+def initial_of(args, initial):
+    """``initial`` with the ``--initial-*`` flags applied (their angles are degrees)."""
+    from dataclasses import replace
+
     for flag, name, angle in (("initial_z", "z", False), ("initial_roll", "roll", True),
                               ("initial_pitch", "pitch", True), ("initial_yaw", "yaw", True),
                               ("initial_speed", "speed", False)):  # fmt: skip
         value = getattr(args, flag)
-        if value is not None:  # the flags' angles are degrees
+        if value is not None:
             initial = replace(initial, **{name: math.radians(value) if angle else value})
+    return initial
 
-    drive = base.drive
+
+def drive_of(args, drive):
+    """``drive`` with ``--command``, ``--angle``, ``--waypoints``, ``--speed`` and ``--heading`` applied: in a
+    schedule of setpoint steps ``--speed`` sets every speed step and ``--heading`` the last heading step."""
+    from dataclasses import replace
+
+    from usv_mujoco.runs.setpoints import parse_waypoints
+
+    waypoints = parse_waypoints(args.waypoints) if args.waypoints is not None else None
+    commands = parse_named_values(args.command, "--command") if args.command is not None else None
+    angles = parse_named_values(args.angle, "--angle") if args.angle is not None else None
     if commands is not None:
         drive = replace(drive, commands=tuple(commands.items()))
     if angles is not None:
@@ -376,11 +411,4 @@ def scenario_from_args(args):
             drive = replace(drive, steps=tuple(steps))
         else:
             drive = replace(drive, heading=heading)
-
-    changes = {"vessel": vessel, "environment": env, "initial": initial, "drive": drive}
-    if args.sensors or args.rosbag:
-        changes["sensors"] = True
-    for flag in ("duration", "dt", "control_period", "log_every"):
-        if getattr(args, flag) is not None:
-            changes[flag] = getattr(args, flag)
-    return replace(base, **changes)
+    return drive

@@ -50,7 +50,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 def cmd_sweep(args) -> int:
     from usv_mujoco.cli.options import check_out_dir, info, warn
     from usv_mujoco.cli.signals import StopFlag
-    from usv_mujoco.sweep.report import best_rows, export_table, plot_sweep, summary_lines
+    from usv_mujoco.plots.sweep import plot_sweep
+    from usv_mujoco.sweep.report import best_rows, export_table, summary_lines
     from usv_mujoco.sweep.runner import SPEED_METRICS, run_sweep
     from usv_mujoco.sweep.spec import SweepSpec
     from usv_mujoco.sweep.store import FIXED_COLUMNS, TRAILING_COLUMNS

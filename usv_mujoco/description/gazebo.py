@@ -127,52 +127,16 @@ def parse_vessel_params(urdf_text: str, name: str, frames: FrameLookup, source: 
         )
 
     if vrx1:
-        p = vrx1[0]
-        where = f"plugin {VRX1_DYNAMICS}"
-        hydro = _hydrodynamics(p, where)
-        length = _number(p, "boatLength", 1.35, where)
-        width = _number(p, "boatWidth", 1.0, where)
-        n = _number(p, "length_n", 2, where)
-        if n != int(n) or n < 1:
-            raise DescriptionError(f"{where}: <length_n> must be a positive integer, got {n}")
-        buoyancy = Buoyancy(
-            hull_radius=_number(p, "hullRadius", 0.213, where),
-            slice_length=length / int(n),
-            points=Buoyancy.vrx1_points(length, width, int(n)),
-            fluid_density=_number(p, "waterDensity", 997.7735, where),
-            water_level=_number(p, "waterLevel", 0.5, where),
-            layout="vrx1",
+        hydro, buoyancy, wind_model = (
+            _hydrodynamics(vrx1[0], f"plugin {VRX1_DYNAMICS}"),
+            _vrx1_buoyancy(vrx1[0]),
+            "body",
         )
-        wind_model = "body"
     else:
         hydro = _hydrodynamics(hydro2[0], f"plugin {VRX2_HYDRO}") if hydro2 else Hydrodynamics()
         if not surfaces:
             raise DescriptionError(f'no buoyancy block: expected <plugin filename="{VRX2_SURFACE}">')
-        points: list[tuple[float, float, float]] = []
-        slice_lengths, radii, densities, levels = set(), set(), set(), set()
-        for s in surfaces:
-            where = f"plugin {VRX2_SURFACE}"
-            pts = [numbers_of(pt.text or "", 3, f"{where}: <point>") for pt in s.iter("point")]
-            if not pts:
-                raise DescriptionError(f"{where}: no <points><point> given")
-            length = _number(s, "hull_length", 10.0, where)
-            slice_lengths.add(round(length / len(pts), 12))
-            radii.add(_number(s, "hull_radius", 0.2, where))
-            densities.add(_number(s, "fluid_density", 997.7735, where))
-            levels.add(_number(s, "fluid_level", 0.0, where))
-            points.extend(tuple(p) for p in pts)  # type: ignore[misc]
-        if len(slice_lengths) > 1 or len(radii) > 1 or len(densities) > 1 or len(levels) > 1:
-            raise DescriptionError("the Surface plugins disagree on hull length/radius/density/level")
-        buoyancy = Buoyancy(
-            hull_radius=radii.pop(),
-            slice_length=slice_lengths.pop(),
-            points=tuple(points),
-            fluid_density=densities.pop(),
-            gravity=VRX2_GRAVITY,
-            water_level=levels.pop(),
-            layout="vrx2",
-        )
-        wind_model = "apparent"
+        buoyancy, wind_model = _vrx2_buoyancy(surfaces), "apparent"
 
     thrusters = _vrx1_thrusters(root, frames) + _vrx2_thrusters(root, frames)
     if not thrusters:
@@ -185,6 +149,53 @@ def parse_vessel_params(urdf_text: str, name: str, frames: FrameLookup, source: 
         thrusters=tuple(thrusters),
         wind=wind,
         source=source,
+    )
+
+
+def _vrx1_buoyancy(p: ET.Element) -> Buoyancy:
+    """The strip buoyancy of a VRX 1 dynamics plugin block: ``length_n`` slices of each hull on a grid."""
+    where = f"plugin {VRX1_DYNAMICS}"
+    length = _number(p, "boatLength", 1.35, where)
+    width = _number(p, "boatWidth", 1.0, where)
+    n = _number(p, "length_n", 2, where)
+    if n != int(n) or n < 1:
+        raise DescriptionError(f"{where}: <length_n> must be a positive integer, got {n}")
+    return Buoyancy(
+        hull_radius=_number(p, "hullRadius", 0.213, where),
+        slice_length=length / int(n),
+        points=Buoyancy.vrx1_points(length, width, int(n)),
+        fluid_density=_number(p, "waterDensity", 997.7735, where),
+        water_level=_number(p, "waterLevel", 0.5, where),
+        layout="vrx1",
+    )
+
+
+def _vrx2_buoyancy(surfaces: list[ET.Element]) -> Buoyancy:
+    """The strip buoyancy of VRX 2's Surface plugin blocks (one per hull): their points, which must agree on
+    hull length (per point), radius, fluid density and level."""
+    points: list[tuple[float, float, float]] = []
+    slice_lengths, radii, densities, levels = set(), set(), set(), set()
+    for s in surfaces:
+        where = f"plugin {VRX2_SURFACE}"
+        pts = [numbers_of(pt.text or "", 3, f"{where}: <point>") for pt in s.iter("point")]
+        if not pts:
+            raise DescriptionError(f"{where}: no <points><point> given")
+        length = _number(s, "hull_length", 10.0, where)
+        slice_lengths.add(round(length / len(pts), 12))
+        radii.add(_number(s, "hull_radius", 0.2, where))
+        densities.add(_number(s, "fluid_density", 997.7735, where))
+        levels.add(_number(s, "fluid_level", 0.0, where))
+        points.extend(tuple(p) for p in pts)  # type: ignore[misc]
+    if len(slice_lengths) > 1 or len(radii) > 1 or len(densities) > 1 or len(levels) > 1:
+        raise DescriptionError("the Surface plugins disagree on hull length/radius/density/level")
+    return Buoyancy(
+        hull_radius=radii.pop(),
+        slice_length=slice_lengths.pop(),
+        points=tuple(points),
+        fluid_density=densities.pop(),
+        gravity=VRX2_GRAVITY,
+        water_level=levels.pop(),
+        layout="vrx2",
     )
 
 

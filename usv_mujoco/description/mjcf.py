@@ -254,6 +254,24 @@ def fuse(
             converting a description into its own folder never overwrites
             its inputs.
     """
+    body = _fused_inertia(model)
+    pending = _fused_geoms(model, body, resolver, base_dir)
+    final_dir = Path(final_asset_dir if final_asset_dir is not None else asset_dir)
+    sources = {path.resolve() for _, path, _ in pending}
+    names: dict[tuple[Path, tuple[float, ...] | None], str] = {}
+    for geom, path, scale in pending:
+        key = (path.resolve(), scale)
+        if key not in names:
+            names[key] = _write_mesh(
+                path, scale, asset_dir=asset_dir, final_dir=final_dir, sources=sources, body=body,
+                apply_up_axis=apply_up_axis,
+            )  # fmt: skip
+        geom.mesh = names[key]
+    return body
+
+
+def _fused_inertia(model: UrdfModel) -> FusedBody:
+    """The one body of every link's inertial: total mass, CoM, and inertia about the CoM (parallel axes)."""
     total_mass = 0.0
     first_moment = np.zeros(3)
     parts: list[tuple[float, np.ndarray, np.ndarray]] = []
@@ -278,8 +296,13 @@ def fuse(
         inertia += i_rot + mass * (float(d @ d) * np.eye(3) - np.outer(d, d))
     inertia = 0.5 * (inertia + inertia.T)
     _check_fused_inertia(inertia)
-    body = FusedBody(mass=total_mass, com=com, inertia=inertia)
+    return FusedBody(mass=total_mass, com=com, inertia=inertia)
 
+
+def _fused_geoms(model: UrdfModel, body: FusedBody, resolver: PackageResolver,
+                 base_dir: Path) -> list[tuple[Geom, Path, tuple[float, ...] | None]]:  # fmt: skip
+    """Every link's visual and collision geometry into ``body`` at its pose in base_link; returns the mesh
+    geoms still to be written: (geom, source file, scale)."""
     prefixes = _geom_prefixes(list(model.links))
     pending: list[tuple[Geom, Path, tuple[float, ...] | None]] = []
     for link_name, link in model.links.items():
@@ -301,28 +324,15 @@ def fuse(
                     scale = None
                     if g.mesh.scale is not None:
                         scale = tuple(float(c) for c in np.broadcast_to(np.asarray(g.mesh.scale, dtype=float), 3))
-                    path = resolver.resolve_uri(g.mesh.filename, base_dir)
                     geom = Geom(gname, "mesh", klass, pose, link=link_name)
                     body.geoms.append(geom)
-                    pending.append((geom, path, scale))
+                    pending.append((geom, resolver.resolve_uri(g.mesh.filename, base_dir), scale))
     for geom in body.geoms:
         if geom.kind != "mesh" and not all(math.isfinite(c) and c > 0 for c in geom.size):
             raise DescriptionError(
                 f"link {geom.link}: {geom.kind} {geom.klass} size must be > 0, got {list(geom.size)}"
             )
-
-    final_dir = Path(final_asset_dir if final_asset_dir is not None else asset_dir)
-    sources = {path.resolve() for _, path, _ in pending}
-    names: dict[tuple[Path, tuple[float, ...] | None], str] = {}
-    for geom, path, scale in pending:
-        key = (path.resolve(), scale)
-        if key not in names:
-            names[key] = _write_mesh(
-                path, scale, asset_dir=asset_dir, final_dir=final_dir, sources=sources, body=body,
-                apply_up_axis=apply_up_axis,
-            )  # fmt: skip
-        geom.mesh = names[key]
-    return body
+    return pending
 
 
 def _write_mesh(

@@ -10,7 +10,6 @@ A package is found, in this order:
 from __future__ import annotations
 
 import os
-import re
 import xml.etree.ElementTree as ET
 from collections.abc import Iterable, Mapping
 from pathlib import Path
@@ -114,11 +113,3 @@ class PackageResolver:
             return Path(uri[len("file://") :])
         path = Path(uri)
         return path if path.is_absolute() else base_dir / path
-
-
-_FIND_RE = re.compile(r"\$\(find\s+([^)\s]+)\)")
-
-
-def find_references(text: str) -> list[str]:
-    """Names of packages referenced by ``$(find ...)`` in a text."""
-    return _FIND_RE.findall(text)

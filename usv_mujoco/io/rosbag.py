@@ -181,17 +181,7 @@ def read_bag(path: Path, thrusters: Sequence[str], columns: Mapping[str, str] | 
     """A ROS 1 or ROS 2 bag as a :class:`usv_mujoco.analysis.pose_sources.Recording` (module docstring)."""
     from rosbags.highlevel import AnyReader
 
-    from usv_mujoco.analysis.pose_sources import (
-        Recording,
-        base_of_antenna,
-        base_rotations,
-        enu_of_fixes,
-        sensor_spec,
-        yaw_of,
-    )
-
     path = Path(path)
-    columns = dict(columns or {})
     bag = path.parent if path.suffix in (".db3", ".mcap") else path
     if bag.is_dir() and not (bag / "metadata.yaml").is_file():
         inside = [n for n in ("rosbag", "log.csv", "sensors.csv") if (bag / n).exists()]
@@ -203,52 +193,7 @@ def read_bag(path: Path, thrusters: Sequence[str], columns: Mapping[str, str] | 
     except Exception as exc:  # the library's errors (corrupt file, unknown version) have no common base
         raise UsvError(f"cannot read the bag {bag}: {exc}") from None
     try:
-        present = {c.topic: c.msgtype for c in reader.connections}
-
-        def find(key: str, candidates: Sequence[str], msgtype: str | None, required: bool):
-            if key in columns:
-                if columns[key] not in present:
-                    raise UsvError(f"{bag}: no topic {columns[key]!r} ({key}); it has: {_listing(present)}")
-                return columns[key]
-            for topic in candidates:
-                if topic in present:
-                    return topic
-            of_type = [t for t, m in present.items() if msgtype and m == msgtype]
-            if len(of_type) == 1:
-                return of_type[0]
-            if required:
-                why = f"{len(of_type)} topics of type {msgtype}" if of_type else f"no {' or '.join(candidates)}"
-                raise UsvError(f"{bag}: {why} for {key}; name it with --columns {key}=TOPIC "
-                               f"(the bag has: {_listing(present)})")  # fmt: skip
-            return None
-
-        def series(topic: str, read):
-            conns = [c for c in reader.connections if c.topic == topic]
-            t, values = [], []
-            for conn, stamp, raw in reader.messages(connections=conns):
-                t.append(stamp)
-                values.append(read(reader.deserialize(raw, conn.msgtype)))
-            return np.array(t, dtype=np.int64), np.array(values, float)
-
-        gps = find("gps", [GPS_TOPIC], NAVSATFIX, required=False)
-        imu = find("imu", [IMU_TOPIC], IMU, required=False)
-        odometry = find("odometry", [ODOMETRY_TOPIC], ODOMETRY, required=gps is None or imu is None)
-        command_topics = {n: find(f"cmd_{n}", [thrust_topic(n), _vrx1_topics(n)[0]], None, required=True)
-                          for n in thrusters}  # fmt: skip
-        angle_topics = {n: find(f"angle_{n}", [angle_topic(n), _vrx1_topics(n)[1]], None, required=False)
-                        for n in thrusters}  # fmt: skip
-        raw = {}
-        if gps:
-            raw["gps"] = series(gps, lambda m: (m.latitude, m.longitude) if m.status.status >= 0 else (math.nan,) * 2)
-        if imu:
-            raw["imu"] = series(imu, lambda m: (m.orientation.w, m.orientation.x, m.orientation.y, m.orientation.z))
-        if odometry:
-            raw["odometry"] = series(odometry, lambda m: _odometry_pose(m.pose.pose))
-        for n, topic in command_topics.items():
-            raw[f"cmd_{n}"] = series(topic, lambda m: m.data)
-        for n, topic in angle_topics.items():
-            if topic:
-                raw[f"angle_{n}"] = series(topic, lambda m: m.data)
+        raw = _BagTopics(reader, bag, dict(columns or {})).series_of(thrusters)
     except UsvError:
         raise
     except Exception as exc:  # a message of an unexpected type on a mapped topic, a truncated bag
@@ -258,6 +203,86 @@ def read_bag(path: Path, thrusters: Sequence[str], columns: Mapping[str, str] | 
     empty = [k for k, (t, _) in raw.items() if len(t) == 0]
     if empty:
         raise UsvError(f"{bag}: no messages for {', '.join(empty)}")
+    return _recording(raw, bag, thrusters, sensors)
+
+
+class _BagTopics:
+    """The topics of an open bag: each input found by its ``--columns`` name, VRX's topic or its message type,
+    and read as a time series."""
+
+    def __init__(self, reader, bag: Path, columns: dict[str, str]) -> None:
+        self.reader, self.bag, self.columns = reader, bag, columns
+        self.present = {c.topic: c.msgtype for c in reader.connections}
+
+    def find(self, key: str, candidates: Sequence[str], msgtype: str | None, required: bool) -> str | None:
+        """The topic of input ``key``: as mapped, else the first of ``candidates`` present, else the only one of
+        ``msgtype``; None (or an error when ``required``) when there is none."""
+        present, bag = self.present, self.bag
+        if key in self.columns:
+            if self.columns[key] not in present:
+                raise UsvError(f"{bag}: no topic {self.columns[key]!r} ({key}); it has: {_listing(present)}")
+            return self.columns[key]
+        for topic in candidates:
+            if topic in present:
+                return topic
+        of_type = [t for t, m in present.items() if msgtype and m == msgtype]
+        if len(of_type) == 1:
+            return of_type[0]
+        if required:
+            why = f"{len(of_type)} topics of type {msgtype}" if of_type else f"no {' or '.join(candidates)}"
+            raise UsvError(f"{bag}: {why} for {key}; name it with --columns {key}=TOPIC "
+                           f"(the bag has: {_listing(present)})")  # fmt: skip
+        return None
+
+    def series(self, topic: str, read) -> tuple[np.ndarray, np.ndarray]:
+        """(receive times [ns], values) of every message on ``topic``, each turned into values by ``read``."""
+        conns = [c for c in self.reader.connections if c.topic == topic]
+        t, values = [], []
+        for conn, stamp, raw in self.reader.messages(connections=conns):
+            t.append(stamp)
+            values.append(read(self.reader.deserialize(raw, conn.msgtype)))
+        return np.array(t, dtype=np.int64), np.array(values, float)
+
+    def series_of(self, thrusters: Sequence[str]) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """The series a recording needs: GPS fixes, IMU orientations and/or odometry poses, the commands and
+        the engine angles of each thruster."""
+        gps = self.find("gps", [GPS_TOPIC], NAVSATFIX, required=False)
+        imu = self.find("imu", [IMU_TOPIC], IMU, required=False)
+        odometry = self.find("odometry", [ODOMETRY_TOPIC], ODOMETRY, required=gps is None or imu is None)
+        commands = {n: self.find(f"cmd_{n}", [thrust_topic(n), _vrx1_topics(n)[0]], None, required=True)
+                    for n in thrusters}  # fmt: skip
+        angles = {n: self.find(f"angle_{n}", [angle_topic(n), _vrx1_topics(n)[1]], None, required=False)
+                  for n in thrusters}  # fmt: skip
+        raw = {}
+        if gps:
+            raw["gps"] = self.series(gps, lambda m: (m.latitude, m.longitude) if m.status.status >= 0
+                                     else (math.nan,) * 2)  # fmt: skip
+        if imu:
+            raw["imu"] = self.series(imu, lambda m: (m.orientation.w, m.orientation.x, m.orientation.y,
+                                                     m.orientation.z))  # fmt: skip
+        if odometry:
+            raw["odometry"] = self.series(odometry, lambda m: _odometry_pose(m.pose.pose))
+        for n, topic in commands.items():
+            raw[f"cmd_{n}"] = self.series(topic, lambda m: m.data)  # type: ignore[arg-type]
+        for n, topic in angles.items():
+            if topic:
+                raw[f"angle_{n}"] = self.series(topic, lambda m: m.data)
+        return raw
+
+
+def _recording(raw: dict, bag: Path, thrusters: Sequence[str], sensors: Sequence):
+    """The :class:`~usv_mujoco.analysis.pose_sources.Recording` of a bag's series (times from its first
+    message): base_link's position from the GPS (its antenna taken off) or the odometry, its heading from the
+    IMU or the odometry."""
+    from usv_mujoco.analysis.pose_sources import (
+        Recording,
+        base_of_antenna,
+        base_rotations,
+        enu_of_fixes,
+        sensor_spec,
+        yaw_of,
+    )
+
     t0 = min(int(t[0]) for t, _ in raw.values())
     sec = {k: ((t - t0) * 1e-9, v) for k, (t, v) in raw.items()}
     if "imu" in sec:

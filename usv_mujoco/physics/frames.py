@@ -146,11 +146,6 @@ def quat_to_euler_zyx(q: np.ndarray) -> tuple[float, float, float]:
     return euler_from_quat(w, x, y, z)
 
 
-def rot_z(angle: float) -> np.ndarray:
-    """Rotation matrix about z by ``angle`` [rad]."""
-    return np.array(rotation_z(float(angle))).reshape(3, 3)
-
-
 def mat_to_quat(r: np.ndarray) -> np.ndarray:
     """Unit quaternion ``[w, x, y, z]`` (w ≥ 0) of a rotation matrix."""
     m = np.asarray(r, dtype=float)

@@ -120,7 +120,7 @@ CACHE_DIR: Path | None = None
 if ENABLED:
     try:
         CACHE_DIR = _writable_cache_dir()
-        numba.config.CACHE_DIR = str(CACHE_DIR)
+        numba.config.CACHE_DIR = str(CACHE_DIR)  # type: ignore[attr-defined]  # numba.config sets it at import
     except OSError:  # pragma: no cover - compile every time rather than fail
         CACHE_DIR = None
 
@@ -164,6 +164,6 @@ def buffer(array: np.ndarray) -> np.ndarray:
     return plain.view(np.uint8) if ENABLED else array.view(np.recarray)
 
 
-def record(dtype: np.dtype) -> np.ndarray:
+def record(dtype: np.dtype) -> np.recarray:
     """A zeroed (1,) structured array of ``dtype`` with attribute access (``rec[0].field``)."""
     return np.zeros(1, dtype).view(np.recarray)

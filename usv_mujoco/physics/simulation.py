@@ -10,7 +10,11 @@ Each :meth:`Simulation.step`:
    (:mod:`usv_mujoco.physics.forces.added_mass`);
 3. writes their sum, rotated to world axes, into ``xfrc_applied`` of the hull
    (MuJoCo applies it at the CoM; it is overwritten every step);
-4. calls ``mujoco.mj_step`` and checks the new state for divergence.
+4. calls ``mujoco.mj_step``.
+
+A diverged state (non-finite, or absurd speeds) is found by the kernel before the next step's forces, and a
+state MuJoCo had to reset by its time going back; :meth:`Simulation.check_divergence` diagnoses both (the
+one place), naming the time, the step and the likely cause.
 
 Steps 1-3 are one call of the compiled kernel :func:`usv_mujoco.physics.kernel.fleet_forces`
 (the laws of :mod:`usv_mujoco.physics.forces` composed), which a fleet shares.

@@ -36,7 +36,8 @@ def log_columns(thruster_names: tuple[str, ...], extra: tuple[str, ...] = ()) ->
 
 
 class Recorder:
-    """Fixed-capacity table of float rows (no growth inside the loop)."""
+    """A table of float rows, preallocated for the rows a run will log (it doubles in the rare case it is
+    full); ``column(name)`` and ``rows`` are views of the rows so far."""
 
     def __init__(self, columns: tuple[str, ...], capacity: int) -> None:
         self.columns = columns

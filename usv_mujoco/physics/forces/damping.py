@@ -29,9 +29,22 @@ def damping_law(hydro: Hydrodynamics) -> np.ndarray:
 
 
 @compiled
+def damping_coefficient(linear, quadratic, velocity):
+    """lin + quad |ν|: the damping coefficient of one degree of freedom at ``velocity`` (the force is minus it
+    times the velocity) [N s/m or N m s/rad]."""
+    return linear + quadratic * abs(velocity)
+
+
+@compiled
 def damping_component(linear, quadratic, velocity):
     """-(lin + quad |ν|) ν for one degree of freedom [N or N m]."""
-    return -(linear + quadratic * abs(velocity)) * velocity
+    return -damping_coefficient(linear, quadratic, velocity) * velocity
+
+
+@compiled
+def damping_slope(linear, quadratic, velocity):
+    """d/dν of (lin + quad |ν|) ν: lin + 2 quad |ν|, the linearised damping of one degree of freedom."""
+    return linear + 2.0 * quadratic * abs(velocity)
 
 
 @compiled

@@ -157,3 +157,20 @@ def test_no_folder_holds_more_than_fifteen_modules():
     crowded = {str(folder.relative_to(ROOT)): n for folder, n in folders.items() if n > MAX_FOLDER}
     assert crowded == {}
     assert len(folders) >= 12  # folders by job, not one flat folder
+
+
+#: the most lines a function may have, and how many may exceed it (each saying why in a comment)
+MAX_FUNCTION_LINES, MAX_LONG_FUNCTIONS = 80, 3
+
+
+def test_at_most_three_functions_are_longer_than_80_lines_and_each_says_why():
+    long = []
+    for path in modules().values():
+        source = path.read_text(encoding="utf-8")
+        for node in ast.walk(ast.parse(source)):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                if node.end_lineno - node.lineno + 1 > MAX_FUNCTION_LINES:  # type: ignore[operator]
+                    body = "\n".join(source.splitlines()[node.lineno : node.lineno + 8])
+                    long.append((f"{path.relative_to(ROOT)}:{node.name}", "Over 80 lines on purpose" in body))
+    assert len(long) <= MAX_LONG_FUNCTIONS, long
+    assert all(says_why for _, says_why in long), long
