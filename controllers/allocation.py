@@ -28,7 +28,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
@@ -159,6 +159,9 @@ class TwinThrusterAllocation:
     starboard_y: float
     port_limits: tuple[float, float]
     starboard_limits: tuple[float, float]
+    if TYPE_CHECKING:  # set by __post_init__, not fields of the dataclass
+        law: np.recarray
+        _law: np.ndarray
 
     def __post_init__(self) -> None:
         check_finite("allocation", "port_y", self.port_y)

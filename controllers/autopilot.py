@@ -667,7 +667,9 @@ class Autopilot:
                 check_finite("autopilot.commands", name, val)
         t = float(t)
         if self.check_time(t):
-            return dict(self.last.commands)
+            last = self.last
+            assert last is not None  # check_time is true once a period has run
+            return dict(last.commands)
         autopilot_step_of(self._law, self.state, *self.setpoint_arguments(), t, float(x), float(y), float(yaw),
                           float(u), float(v), float(r))  # fmt: skip
         return dict(self.record_period().commands)

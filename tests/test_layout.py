@@ -109,16 +109,33 @@ def test_the_physics_imports_no_controller_and_nothing_that_drives_it():
 
 #: values: plain frozen dataclasses (and the edge's conversions), which import no compiled code, NumPy or MuJoCo
 VALUES = ("usv_mujoco.physics.values", "usv_mujoco.controllers.gains", "usv_mujoco.runs.scenario_parts",
-          "usv_mujoco.angles", "usv_mujoco.errors")  # fmt: skip
+          "usv_mujoco.angles", "usv_mujoco.errors", "usv_mujoco.description.params")  # fmt: skip
+#: what a value must not import (directly or through the package)
+MACHINERY = {"numpy", "numba", "mujoco", "scipy", "matplotlib"}
+
+
+def top_level_imports(path: Path) -> set[str]:
+    """The top-level package of every import in a file (lazy ones included)."""
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            out.add(node.module.split(".")[0])
+        elif isinstance(node, ast.Import):
+            out.update(a.name.split(".")[0] for a in node.names)
+    return out
+
+
+def test_top_level_imports_sees_lazy_imports(tmp_path):
+    planted = tmp_path / "planted.py"
+    planted.write_text("import math\n\ndef f():\n    import numpy as np\n    from mujoco import MjData\n")
+    assert top_level_imports(planted) == {"math", "numpy", "mujoco"}
 
 
 def test_values_import_no_machinery():
     graph = import_graph()
     for value in VALUES:
-        assert graph[value] <= set(VALUES) | {"usv_mujoco.description.params"}, value
-        source = modules()[value].read_text(encoding="utf-8")
-        for heavy in ("numpy", "numba", "mujoco\n", "import mujoco"):
-            assert f"import {heavy}" not in source and heavy not in ("import mujoco",) or heavy not in source
+        assert graph[value] <= set(VALUES), value
+        assert not top_level_imports(modules()[value]) & MACHINERY, value
 
 
 def longest_chain(graph: dict[str, set[str]]) -> list[str]:

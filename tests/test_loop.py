@@ -57,8 +57,8 @@ class FakeBlocks:
     """A compiled form: each block runs up to ``most`` steps (fewer: a setpoint change), writing the log's due
     samples itself, as the kernel does."""
 
-    def __init__(self, period: int, most: int | None = None) -> None:
-        self.period = period
+    def __init__(self, control_every: int, most: int | None = None) -> None:
+        self.control_every = control_every
         self.most = most
         self.blocks: list[int] = []
 
@@ -169,7 +169,7 @@ def test_the_compiled_form_runs_in_blocks_of_whole_periods_and_logs_what_the_pyt
     monkeypatch.setattr(loop, "BLOCK_STEPS", 12)
     python_log, compiled_log = FakeLog(), FakeLog()
     drive(FakeSim(), FakeDriver(control_every=5), 53, log=python_log, log_every=5)
-    blocks = FakeBlocks(period=5)
+    blocks = FakeBlocks(control_every=5)
     sim = FakeSim(compiled_loop=True)
     end = drive(sim, FakeDriver(control_every=5, compiled=blocks), 53, log=compiled_log, log_every=5)
     assert end == LoopEnd(53)
@@ -179,7 +179,7 @@ def test_the_compiled_form_runs_in_blocks_of_whole_periods_and_logs_what_the_pyt
 
 
 def test_a_shorter_block_than_asked_continues_from_where_it_ended():
-    blocks = FakeBlocks(period=2, most=6)  # the setpoints change every 6 steps
+    blocks = FakeBlocks(control_every=2, most=6)  # the setpoints change every 6 steps
     sim = FakeSim(compiled_loop=True)
     end = drive(sim, FakeDriver(control_every=2, compiled=blocks), 20, log=FakeLog(), log_every=2)
     assert end.steps == 20 and blocks.blocks == [6, 6, 6, 2]
@@ -189,7 +189,7 @@ def test_a_shorter_block_than_asked_continues_from_where_it_ended():
 def test_the_compiled_form_is_not_used_without_the_kernel_loop_or_when_log_rows_fall_inside_periods(
     compiled_loop, log_every
 ):
-    blocks = FakeBlocks(period=5)
+    blocks = FakeBlocks(control_every=5)
     sim = FakeSim(compiled_loop=compiled_loop)
     log = FakeLog()
     drive(sim, FakeDriver(control_every=5, compiled=blocks), 12, log=log, log_every=log_every)
@@ -198,7 +198,7 @@ def test_the_compiled_form_is_not_used_without_the_kernel_loop_or_when_log_rows_
 
 
 def test_a_stop_between_compiled_blocks():
-    blocks = FakeBlocks(period=1, most=4)
+    blocks = FakeBlocks(control_every=1, most=4)
     end = drive(FakeSim(compiled_loop=True), FakeDriver(compiled=blocks), 100, stop=StopAfter(3))
     assert end == LoopEnd(12, stopped=True) and blocks.blocks == [4, 4, 4]
 

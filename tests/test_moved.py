@@ -69,6 +69,12 @@ def test_every_old_module_name_imports_as_its_new_home(old, new):
         assert getattr(module, name) is getattr(importlib.import_module(new), name)
 
 
+@pytest.mark.parametrize(("old", "name"), sorted(k for k, v in _moved.MOVED_NAMES.items() if v is not None))
+def test_every_moved_name_is_found_where_the_table_says(old, name):
+    target, _, new_name = _moved.new_home(old, name).partition(":")
+    assert hasattr(importlib.import_module(target), new_name or name)
+
+
 def test_a_name_read_from_an_old_module_says_where_it_lives_now():
     with pytest.warns(DeprecationWarning, match=r"usv_mujoco.runner.StopFlag moved to usv_mujoco.cli.signals.StopFlag"):
         from usv_mujoco.runner import StopFlag  # noqa: F401

@@ -98,10 +98,10 @@ def __getattr__(name: str) -> Any:
         warnings.warn(f"usv_mujoco.{name} is now {what}; the old name goes in the next release",
                       DeprecationWarning, stacklevel=2)  # fmt: skip
         return getattr(importlib.import_module(module), new)
-    module = _EXPORTS.get(name)
-    if module is None:
+    home = _EXPORTS.get(name)
+    if home is None:
         raise AttributeError(f"module 'usv_mujoco' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
+    value = getattr(importlib.import_module(home), name)
     globals()[name] = value
     return value
 

@@ -107,7 +107,8 @@ def cmd_view(args) -> int:
     check_port_free(args.host, args.port)  # fail fast, before loading the model
     from usv_mujoco.physics.simulation import Simulation
 
-    goals, task_label, initial = (), "", None
+    goals: tuple[tuple[float, float, float], ...] = ()
+    task_label, initial = "", None
     if args.task is not None:
         from usv_mujoco.tasks.task import load_task
 

@@ -18,7 +18,7 @@ from typing import Protocol
 
 from usv_mujoco.errors import UsvError
 
-__all__ = ["OPEN_LOOP", "AUTOPILOT", "Autopilot", "Pilot"]
+__all__ = ["OPEN_LOOP", "AUTOPILOT", "SteeringAutopilot", "Pilot"]
 
 OPEN_LOOP = "open loop"
 AUTOPILOT = "autopilot"
@@ -26,8 +26,8 @@ AUTOPILOT = "autopilot"
 WAYPOINT_SPEED = 1.5
 
 
-class Autopilot(Protocol):
-    """What the viewer needs from a speed/heading autopilot."""
+class SteeringAutopilot(Protocol):
+    """What the viewer needs from a speed/heading autopilot (the library's Autopilot or the fallback)."""
 
     def commands(self, t: float, x: float, y: float, yaw: float, u: float, v: float, r: float) -> dict[str, float]: ...
 
@@ -44,7 +44,7 @@ class Pilot:
         autopilot: the closed-loop controller.
     """
 
-    def __init__(self, names: Sequence[str], autopilot: Autopilot) -> None:
+    def __init__(self, names: Sequence[str], autopilot: SteeringAutopilot) -> None:
         self.names = tuple(names)
         self.autopilot = autopilot
         self.mode = OPEN_LOOP
@@ -96,7 +96,7 @@ class Pilot:
         guidance = getattr(self.autopilot, "guidance", None)
         if guidance is None or guidance.finished:
             return []
-        return [tuple(map(float, w)) for w in guidance.waypoints[guidance.active_index :]]
+        return [(float(w[0]), float(w[1])) for w in guidance.waypoints[guidance.active_index :]]
 
     def add_waypoint(self, x: float, y: float) -> None:
         """Append a waypoint [m] after those still ahead and follow them (the autopilot, heading hold off; the
@@ -111,13 +111,13 @@ class Pilot:
         if self.speed_setpoint is None:
             self.set_speed(WAYPOINT_SPEED)
         self.set_heading(None)  # no heading hold left behind in the autopilot for when the waypoints end
-        self.autopilot.set_waypoints([*ahead, (float(x), float(y))])
+        self.autopilot.set_waypoints([*ahead, (float(x), float(y))])  # type: ignore[attr-defined]  # follows_waypoints
         self.mode = AUTOPILOT
 
     def clear_waypoints(self) -> None:
         """Stop following waypoints (the speed setpoint stays; no heading hold)."""
         if self.follows_waypoints:
-            self.autopilot.set_waypoints(None)
+            self.autopilot.set_waypoints(None)  # type: ignore[attr-defined]  # follows_waypoints
 
     def reset(self) -> None:
         """Forget controller history (after a simulation reset: time restarts at 0)."""

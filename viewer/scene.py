@@ -250,7 +250,7 @@ class VesselScene:
 
     def set_goals(self, goals) -> None:
         """Draw a task's goal poses (x, y [m], heading [rad]): a mark and a 6 m heading arrow at each."""
-        self.goals = tuple(tuple(float(v) for v in g) for g in goals)
+        self.goals = tuple((float(g[0]), float(g[1]), float(g[2])) for g in goals)
         if not self.goals:
             return
         z = self.water_level + TRAIL_HEIGHT

@@ -335,6 +335,7 @@ def step_size_sensitivity(
     for h in (dt, dt / 4):
         model = fossen_for(vessel, Environment(current=environment.current), form, np.zeros((1, 3)), h)
         man = Maneuver(maneuver, vessel)
+        commands: Callable | np.ndarray
         if man.steers_by_heading:
             commands = lambda t, s, man=man: np.array([man.commands(t, float(s[2]))[n] for n in names])  # noqa: E731
         else:  # a schedule in time: the whole run in compiled code

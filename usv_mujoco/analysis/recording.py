@@ -165,9 +165,9 @@ def track_of(rec: Recording, thrusters: Sequence[str], dt: float = 0.1, max_gap:
 def _clean(t, *values, last: bool = False):
     """Finite samples sorted by time, the first of equal times kept (the last: for commands, the one that holds)."""
     t = np.asarray(t, float)
-    values = [np.asarray(v, float) for v in values]
+    arrays = [np.asarray(v, float) for v in values]
     ok = np.isfinite(t)
-    for v in values:
+    for v in arrays:
         ok &= np.isfinite(v)
     order = np.argsort(t[ok], kind="stable")
     t = t[ok][order]
@@ -175,7 +175,7 @@ def _clean(t, *values, last: bool = False):
         keep = np.zeros(0, bool)
     else:
         keep = np.r_[np.diff(t) > 0, True] if last else np.r_[True, np.diff(t) > 0]
-    return (t[keep], *(v[ok][order][keep] for v in values))
+    return (t[keep], *(v[ok][order][keep] for v in arrays))
 
 
 def _covered(t: np.ndarray, max_gap: float) -> list[tuple[float, float]]:

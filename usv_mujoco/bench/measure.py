@@ -293,7 +293,7 @@ def _vector_env_rates(n: int, repeat: int) -> dict[str, Any] | None:
 
     env = gym.make_vec("usv_mujoco/StationKeeping-v0", num_envs=n, vectorization_mode="vector_entry_point", run=1)
     env.reset(seed=0)
-    batch = env.unwrapped.batch
+    batch = env.unwrapped.batch  # type: ignore[attr-defined]  # UsvVectorEnv's
     actions = np.tile(np.linspace(0.2, 0.4, batch.commands.shape[1]), (n, 1))
     control_steps = 250  # 1250 physics steps of N vessels per repeat (about 0.1-0.2 s)
     physics = control_steps * batch.control_every

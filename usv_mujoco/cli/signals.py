@@ -102,11 +102,12 @@ def interrupt_behind(exc: BaseException) -> BaseException | None:
     was raised from (its ``__cause__`` chain), or None. An interrupt raised into a C extension's
     initialisation comes out as ``ImportError: initialization failed`` raised from it (pybind11)."""
     seen: set[int] = set()
-    while exc is not None and id(exc) not in seen:
-        seen.add(id(exc))
-        if isinstance(exc, KeyboardInterrupt) or _signal_exit(exc) is not None:
-            return exc
-        exc = exc.__cause__
+    link: BaseException | None = exc
+    while link is not None and id(link) not in seen:
+        seen.add(id(link))
+        if isinstance(link, KeyboardInterrupt) or _signal_exit(link) is not None:
+            return link
+        link = link.__cause__
     return None
 
 
@@ -330,7 +331,7 @@ def run_command(parser: argparse.ArgumentParser, argv: Sequence[str]) -> int:
         if isinstance(behind, KeyboardInterrupt):
             return interrupted()
         if isinstance(behind, SystemExit):  # the start-up handler's: its line is printed
-            return int(behind.code)
+            return behind.code if isinstance(behind.code, int) else 1
         if os.environ.get("USV_MUJOCO_DEBUG"):
             raise
         sys.stderr.write(

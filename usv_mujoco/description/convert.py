@@ -110,8 +110,8 @@ def _check_overwrite(output: Path, sidecar: Path, assets: Mapping[Path, bytes], 
     """Refuse to replace files convert did not write (unless ``force``); its own outputs are regenerated."""
     for folder in (output.parent, *output.parent.parents):
         if folder.is_symlink() and not folder.exists():
-            target = os.readlink(folder)
-            raise DescriptionError(f"output folder {folder} is a symlink to {target}, which does not exist")
+            link = os.readlink(folder)
+            raise DescriptionError(f"output folder {folder} is a symlink to {link}, which does not exist")
     if force:
         return
     for path in (output, sidecar):

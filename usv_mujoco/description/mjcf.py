@@ -105,7 +105,7 @@ class UrdfModel:
         if not self.links:
             raise DescriptionError("the URDF has no <link>")
         self.joints = {j.name: j for j in robot.joints}
-        self.parent_joint = {}
+        self.parent_joint: dict[str, yourdfpy.Joint] = {}
         for j in robot.joints:
             for role, link in (("parent", j.parent), ("child", j.child)):
                 if link not in self.links:

@@ -105,9 +105,9 @@ def vessel_from_mjcf(path: Path, params: VesselParams | None = None) -> VesselMo
         raise DescriptionError(f"hull mass must be > 0, got {mass}")
     com = model.body_ipos[body_id].copy()
     q = model.body_iquat[body_id]
-    rot = np.zeros(9)
-    mujoco.mju_quat2Mat(rot, q)
-    rot = rot.reshape(3, 3)
+    flat = np.zeros(9)
+    mujoco.mju_quat2Mat(flat, q)
+    rot = flat.reshape(3, 3)
     inertia = rot @ np.diag(model.body_inertia[body_id]) @ rot.T
     for t in params.thrusters:
         if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, f"thruster_{t.name}") < 0:

@@ -197,11 +197,10 @@ class ThrustMapping:
         where the command is the thrust, only have their limits scaled)."""
         from dataclasses import replace
 
-        limits = {"max_forward": self.max_forward * forward, "max_reverse": self.max_reverse * reverse}
+        limits = replace(self, max_forward=self.max_forward * forward, max_reverse=self.max_reverse * reverse)
         if self.kind in ("linear", "newtons"):
-            return replace(self, **limits)
-        return replace(self, **limits, curve_forward=self.curve_forward * forward,
-                       curve_reverse=self.curve_reverse * reverse)  # fmt: skip
+            return limits
+        return replace(limits, curve_forward=self.curve_forward * forward, curve_reverse=self.curve_reverse * reverse)
 
     def __post_init__(self) -> None:
         if self.kind not in THRUST_MAPPINGS:

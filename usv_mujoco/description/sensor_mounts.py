@@ -52,7 +52,7 @@ def _numbers(el: ET.Element | None, tag: str, n: int, where: str) -> tuple[float
     child = el.find(tag) if el is not None else None
     if child is None or not (child.text or "").strip():
         return None
-    return numbers_of(child.text, n, f"{where}: <{tag}>", repeat_one=True)
+    return numbers_of(child.text or "", n, f"{where}: <{tag}>", repeat_one=True)
 
 
 def _noise(el: ET.Element | None, where: str) -> dict[str, float]:

@@ -13,7 +13,7 @@ import sys
 __all__ = ["ENV_IDS", "register_envs"]
 
 #: id → the task it runs and its default options
-ENV_IDS = {
+ENV_IDS: dict[str, dict[str, object]] = {
     "usv_mujoco/StationKeeping-v0": {"task": "station-keeping", "run": 0},
     "usv_mujoco/Wayfinding-v0": {"task": "wayfinding", "run": 0},
     "usv_mujoco/SpeedTracking-v0": {"task": "speed-tracking", "run": None},

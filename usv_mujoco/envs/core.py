@@ -159,6 +159,7 @@ class TaskDefinition:
             from usv_mujoco.tasks.task import load_task
 
             spec = load_task(self.kind)
+            assert config.run is not None  # EnvConfig requires a run for a VRX task
             scenario = spec.run_scenario(config.run, config.model)
             self.goals = spec.goals_enu(config.run)
             self.clock = spec.clock
@@ -178,9 +179,8 @@ class EpisodeBatch:
         self.config = config
         self.task = TaskDefinition(config)
         sc = self.task.scenario
-        packages = {name: folder for name, folder in sc.vessel.packages}
         vessel = load_vessel(
-            sc.vessel.model, packages or None, {**dict(sc.vessel.args), **dict(config.xacro_args)} or None
+            sc.vessel.model, sc.vessel.package_paths, {**dict(sc.vessel.args), **dict(config.xacro_args)} or None
         )
         self.fleet = Fleet(n, vessel, sc.environment, spacing=0.0)
         self.fleet.own_clocks = True
@@ -198,7 +198,7 @@ class EpisodeBatch:
         self.command_low, self.command_high = ranges[:, 0], ranges[:, 1]
         self._states_table()
         self.steps = np.zeros(n, dtype=np.int64)
-        self.start = np.zeros((n, 3))
+        self.start_poses = np.zeros((n, 3))
         self.commands = np.zeros((n, len(thrusters)))
         self.score = np.zeros(n)  # the task's score so far (speed tracking: the integral of |error|)
         self.sums = np.zeros(n)  # station keeping: sum of running pose errors
@@ -235,7 +235,7 @@ class EpisodeBatch:
         gust_rng = np.random.default_rng(int(rng.integers(0, 2**63)))
         self.fleet.reset_vessel(i, pose, gust_rng)
         self.steps[i] = 0
-        self.start[i] = pose
+        self.start_poses[i] = pose
         self.commands[i] = 0.0
         self.score[i] = self.sums[i] = 0.0
         self.samples[i] = 0
@@ -274,7 +274,8 @@ class EpisodeBatch:
             reward = -(self.score - before)
         reward = np.where(active, reward, 0.0)
         up = self.state[:, 6]
-        far = np.hypot(self.state[:, 0] - self.start[:, 0], self.state[:, 1] - self.start[:, 1]) > ARENA_RADIUS
+        offset = self.state[:, :2] - self.start_poses[:, :2]
+        far = np.hypot(offset[:, 0], offset[:, 1]) > ARENA_RADIUS
         finished = self.steps >= self.task_steps if kind != "speed-tracking" else np.zeros(self.n, dtype=bool)
         terminated = (finished | (up < CAPSIZE_UP) | far) & active
         truncated = (self.steps >= self.max_steps) & ~terminated & active

@@ -9,7 +9,13 @@ as in a run; its noise draws from the episode's generator.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+if TYPE_CHECKING:
+    from usv_mujoco.controllers.estimation import GpsImuEstimator
+    from usv_mujoco.sensors.models import SensorSuite
 
 __all__ = ["FleetVessel", "VesselSensors"]
 
@@ -40,7 +46,8 @@ class VesselSensors:
         self.specs = specs_from_mounts(fleet.template.params.sensors) or VRX2_SENSORS
         self.gps = next((s for s in self.specs if s.kind == "gps"), None)
         self.imu = next((s for s in self.specs if s.kind == "imu"), None)
-        self.suite = self.estimator = None
+        self.suite: SensorSuite | None = None
+        self.estimator: GpsImuEstimator | None = None
         self.estimate = None
 
     def restart(self, rng: np.random.Generator, origin) -> None:
@@ -56,7 +63,8 @@ class VesselSensors:
         self.poll()
 
     def poll(self) -> None:
-        """Take the samples due now and update the estimate."""
+        """Take the samples due now and update the estimate (after :meth:`restart`)."""
+        assert self.suite is not None and self.estimator is not None, "restart() first"
         self.suite.poll()
         estimate = self.estimator.update(self.suite.latest)
         if estimate is not None:

@@ -117,4 +117,4 @@ else:  # pragma: no cover - without numba there is no compiled loop to call a la
     def _unavailable(*args):
         raise RuntimeError("compiled control laws need numba")
 
-    int64_array = float64_array = bytes_at = call_control = _unavailable
+    int64_array = float64_array = bytes_at = call_control = _unavailable  # type: ignore[assignment]

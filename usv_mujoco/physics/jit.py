@@ -33,7 +33,7 @@ _MARKS = (b"@compiled", b"@intrinsic", b"@control_law", b"numba.njit")
 try:
     import numba
 except ImportError:  # pragma: no cover - exercised only without numba
-    numba = None
+    numba = None  # type: ignore[assignment]
 
 #: True when the decorated functions are compiled by numba.
 ENABLED = numba is not None and os.environ.get("USV_MUJOCO_NO_NUMBA", "") == ""

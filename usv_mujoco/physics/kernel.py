@@ -375,14 +375,14 @@ if HAVE_LOOP:
     from usv_mujoco.physics.callbacks import call_control
 
     @numba.njit(cache=jit.CACHE_DIR is not None, nogil=True)
-    def advance_controlled(mj_step, n, every, phase, m_addr, d_addr, dt, laws, qpos, qvel, xfrc, qadr, vadr, bodies,
-                           ts, gust, normals, nidx, terms, total, acc, wind, clock, law, context, rows, log_every,
-                           log_phase, probe_a, probe_b):  # fmt: skip
+    def advance_controlled(mj_step, n, control_every, control_phase, m_addr, d_addr, dt, laws, qpos, qvel, xfrc,
+                           qadr, vadr, bodies, ts, gust, normals, nidx, terms, total, acc, wind, clock, law, context,
+                           rows, log_every, log_phase, probe_a, probe_b):  # fmt: skip
         """:func:`advance` of one vessel (index 0) with a compiled control law in the loop, logging as it goes.
 
-        Before the steps s with (phase + s) % every == 0 the control law at address ``law`` (its ``context``
-        address: :mod:`usv_mujoco.physics.callbacks`) reads the vessel's planar state at its time ``clock[0]``
-        and writes its commands into the vessel's thruster state ``ts[0]``. After the steps s with
+        Before the steps s with (control_phase + s) % control_every == 0 the control law at address ``law``
+        (its ``context`` address: :mod:`usv_mujoco.physics.callbacks`) reads the vessel's planar state at its
+        time ``clock[0]`` and writes its commands into the vessel's thruster state ``ts[0]``. After the steps s with
         (log_phase + s + 1) % log_every == 0 (``log_every`` 0: none) a raw sample (:func:`write_sample`, with
         ``probe_a``, ``probe_b``) goes into the next row of ``rows`` (the call ends when they are full).
         Returns (steps done, code, rows written); code as :func:`advance`, -3: the control law failed.
@@ -395,7 +395,7 @@ if HAVE_LOOP:
         for s in range(n):
             if gusty and nidx[0] >= normals.shape[1]:  # before the control law, so that a call again repeats nothing
                 return s, -2, written
-            if (phase + s) % every == 0:
+            if (control_phase + s) % control_every == 0:
                 x, y, yaw, u, v, r, _ = planar_state_of(qpos, qvel, qa, va)
                 if call_control(law, context, clock[0], x, y, yaw, u, v, r, thrusters) != 0:
                     return s, -3, written

@@ -435,7 +435,7 @@ class Simulation:
             if self._ks.nidx[0] >= kernel.NORMAL_BATCH:
                 self._ks.refill((self.gust_rng,), self.wind.gust_gain)
             t_before = self._ks.clock[0] = self.data.time
-            k, code, w = kernel.advance_controlled(
+            k, code, w = kernel.advance_controlled(  # type: ignore[call-arg]  # a numba dispatcher
                 kernel.MJ_STEP_ADDRESS, n_steps - done, control_every, done % control_every, self.model._address,
                 self.data._address, self._dt, self._laws, self._qpos, self._qvel, self._xfrc, self._qadr,
                 self._vadr, self._bodies, *self._ks.arrays(), law.address, context, rows[written:], log_every,

@@ -98,7 +98,7 @@ class PlotHelper:
         failed or died; none after a stop request, ``stop_requested()`` true, when the helper skips the
         work it has not started)."""
         jobs, self.pending = self.pending, []
-        redo = []
+        redo: list[tuple[Callable, tuple, dict]] = []
         for k, job in enumerate(jobs):
             since = time.monotonic()
             try:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -42,7 +43,7 @@ class FrameRenderer:
         if camera not in CAMERAS:
             raise UsvError(f"camera must be one of {', '.join(CAMERAS)}, got {camera!r}")
         self.fleet = fleet
-        self.renderers = {}
+        self.renderers: dict[int, Any] = {}
         self.size = (height, width)
         self.view = CAMERAS[camera]
         self.camera = mujoco.MjvCamera()

@@ -276,10 +276,12 @@ def _track(rec, names, context: RunContext):
     if context.waypoints and _has(rec, "cross_track_error"):
         e = np.abs(rec.column("cross_track_error"))
         points = np.column_stack([x, y]).reshape(-1, 1, 2)
-        lines = LineCollection(np.concatenate([points[:-1], points[1:]], axis=1), cmap="viridis", lw=2.2)
+        segments = np.concatenate([points[:-1], points[1:]], axis=1)
+        lines = LineCollection(segments, cmap="viridis", lw=2.2)  # type: ignore[arg-type]  # an (n, 2, 2) array
         lines.set_array(np.nan_to_num(0.5 * (e[:-1] + e[1:]), nan=0.0))
         lines.set_clim(0.0, max(MIN_SPANS["cross_track"], float(np.nanmax(e))))
         ax.add_collection(lines)
+        assert side is not None  # the column beside the track exists when there are waypoints
         bar = side.inset_axes((0.0, 0.0, 0.22, 1.0))
         side.set_axis_off()
         fig.colorbar(lines, cax=bar, label="|cross-track error| [m]")
@@ -427,6 +429,7 @@ def _environment(rec, names, context: RunContext):
             ax.set_ylabel("wave elevation [m]")
             hold_span(ax, eta, span=MIN_SPANS["wave_elevation"])
         else:
+            assert context.current is not None  # the current's row exists only with a current
             speed, direction = context.current
             ax.plot(t[[0, -1]], [speed, speed], color="tab:cyan", label="uniform, constant")
             ax.set_title(f"towards {math.degrees(direction) % 360:.0f}° (ENU, from east)", fontsize=9)

@@ -36,7 +36,8 @@ class HeldCommands:
         self.angles = dict(angles or {})
 
     @property
-    def compiled(self) -> CompiledDrive:
+    def compiled(self) -> CompiledDrive | None:
+        """This driver itself (:meth:`block`): the kernel's plain loop holds the commands."""
         return self
 
     def start(self, sim) -> None:
@@ -62,7 +63,8 @@ class CommandSchedule(HeldCommands):
         self.at = at
 
     @property
-    def compiled(self) -> None:
+    def compiled(self) -> CompiledDrive | None:
+        """None: the schedule is looked up before every step in Python."""
         return None
 
     def before_period(self, sim) -> None:
@@ -80,7 +82,7 @@ class AutopilotDrive(HeldCommands):
     def __init__(self, schedule, control_every: int, commands=None, angles=None) -> None:
         super().__init__(commands, angles)
         self.schedule = schedule
-        self.control_every = self.period = control_every
+        self.control_every = control_every
 
     @property
     def compiled(self) -> CompiledDrive | None:

@@ -98,7 +98,7 @@ class CsvStream:
     process is killed); :meth:`commit` renames it to ``path``.
     """
 
-    def __init__(self, path: Path, columns: tuple[str, ...], number_format: str = LOG_FORMAT) -> None:
+    def __init__(self, path: os.PathLike | str, columns: tuple[str, ...], number_format: str = LOG_FORMAT) -> None:
         self.path = Path(path)
         self.number_format = number_format
         self.file = AtomicFile(self.path)

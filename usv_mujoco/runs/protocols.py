@@ -35,13 +35,13 @@ class Steppable(Protocol):
 class CompiledDrive(Protocol):
     """A driver's compiled form: blocks of whole control periods that the kernel's loop runs.
 
-    ``period``: the steps of a control period (a block is a whole number of them);
+    ``control_every``: physics steps per control period (a block is a whole number of them);
     ``block(sim, n, log, log_every, log_phase)``: run at most ``n`` steps in the kernel, the log's samples
     after the steps s = 1 … of this block with (log_phase + s) % log_every == 0 written there too; returns
     the steps run (fewer when the driver's setpoints change sooner).
     """
 
-    period: int
+    control_every: int
 
     def block(self, sim: Any, n: int, log: Any, log_every: int, log_phase: int) -> int: ...
 

@@ -107,7 +107,7 @@ VRX2_SENSORS = (
 def specs_from_mounts(mounts) -> tuple:
     """The sensor specs of a description's sensors (:class:`~usv_mujoco.description.params.SensorMount`, from
     ``convert``)."""
-    out = []
+    out: list[ImuSpec | GpsSpec | OdometrySpec] = []
     for m in mounts:
         noise = {channel: NoiseParams(**block) for channel, block in m.noise.items()}
         common = dict(name=m.name, rate=m.rate, position=tuple(m.position), rpy=tuple(m.rpy))

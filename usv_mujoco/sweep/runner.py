@@ -143,7 +143,7 @@ def _speed_figures(result) -> dict[str, float]:
     steps = result.summary.get("speed_tracking") or []
     settle = [s.get("settling_time") if s.get("settled") else None for s in steps]
     if steps:
-        figures["speed.max_settling_time"] = math.nan if None in settle else float(max(settle))
+        figures["speed.max_settling_time"] = math.nan if None in settle else float(max(settle))  # type: ignore[type-var, arg-type]
         figures["speed.max_overshoot"] = float(max(s.get("overshoot_percent") or 0.0 for s in steps))
     return figures
 

@@ -96,7 +96,7 @@ THRUSTERS_LAW = np.dtype([("n_thrusters", "i8"), ("thrusters", THRUSTER_LAW, (MA
 
 
 def _fill_branch(rec, branch: GlfBranch) -> None:
-    for name in GLF_BRANCH_LAW.names:
+    for name in GLF_BRANCH_LAW.names:  # type: ignore[union-attr]  # a structured dtype has names
         rec[name] = getattr(branch, name)
 
 
