@@ -142,7 +142,8 @@ def _write(path: Path, frames, fps: float, size: tuple[int, int]) -> Path:
             from PIL import Image
 
             images = [Image.fromarray(f) for f in frames]
-            images[0].save(target.file,  # type: ignore[arg-type]  # open until commit format="GIF", save_all=True, append_images=images[1:],
+            gif = target.file  # open until commit
+            images[0].save(gif, format="GIF", save_all=True, append_images=images[1:],  # type: ignore[arg-type]
                            duration=round(1000.0 / fps), loop=0)  # fmt: skip
         else:
             import imageio_ffmpeg
