@@ -13,7 +13,7 @@ Mutants (one change each, in the source text, formatting kept):
 They are made in the law functions of the force-law files: every
 ``@compiled`` function, and the record builders (``*_law``, the wave and
 added-mass set-up) of ``usv_mujoco/physics/forces/*.py``, ``frames.py`` and the
-composition in ``fastpath.py``. Validation code and messages are not mutated.
+composition in ``physics/kernel.py``. Validation code and messages are not mutated.
 
 Each mutant is written into the file, then the tests run in two stages:
 the law-focused tests (fast); if the mutant survives them, the whole suite
