@@ -266,6 +266,16 @@ def test_help_teaches_ranges_and_examples(command: str, capsys: pytest.CaptureFi
             assert phrase in text, phrase
 
 
+@pytest.mark.parametrize(
+    "command", ["convert", "run", "compare", "view", "bench", "sweep", "task", "identify", "render"]
+)
+def test_help_is_plain_text_not_docstring_markup(command: str, capsys: pytest.CaptureFixture) -> None:
+    assert main([command, "--help"]) == 0
+    text = capsys.readouterr().out
+    for markup in (":mod:", ":func:", ":class:", ":meth:", ":data:", "``"):
+        assert markup not in text, markup
+
+
 def test_progress_on_a_terminal_is_a_bar_redrawn_in_place() -> None:
     stream = io.StringIO()
     bar = Progress(10.0, after=0.0, stream=stream, interactive=True)

@@ -27,7 +27,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "compare",
         help="MuJoCo 6-DOF vs analytic 3-DOF Fossen model: errors, IMO figures, plots",
-        description=__doc__.split("\n\n")[0] + " Identical thruster commands (and wind) go into both models.",
+        description="Run maneuvers on the MuJoCo 6-DOF model and on the analytic 3-DOF Fossen model and compare "
+        "their tracks. Identical thruster commands (and wind) go into both models.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="examples:\n  usv-mujoco compare --maneuver all --out cmp\n"
         "  usv-mujoco compare --model vrx1/wamv.xml --maneuver turning-circle --json\n"
