@@ -5,7 +5,7 @@ python benchmarks/bench.py [--repeat 7] [--json]
 
 import sys
 
-from usv_mujoco.cli.commands import main
+from usv_mujoco.__main__ import command_line
 
 if __name__ == "__main__":
-    sys.exit(main(["bench", *sys.argv[1:]]))
+    sys.exit(command_line(["bench", *sys.argv[1:]]))

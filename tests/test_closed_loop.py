@@ -78,7 +78,7 @@ def test_the_closed_loop_is_cached_on_disk():
     assert kernel.advance_controlled._cache.__class__.__name__ != "NullCache"
     from usv_mujoco.controllers.autopilot import autopilot_control
 
-    assert autopilot_control._cache.__class__.__name__ != "NullCache"  # the control law it calls by address
+    assert autopilot_control.compiled._cache.__class__.__name__ != "NullCache"  # the law it calls by address
 
 
 def test_a_run_in_compiled_blocks_logs_what_the_per_step_run_logs():

@@ -15,10 +15,10 @@ vessel's (4, k) thruster state (rows: command, angle, thrust, saturated; see
 non-zero code for a failure (the loop then stops before the step).
 
 A law is written once as a Python function decorated with :func:`control_law` (numba compiles it as a
-C callback, cached like the laws); the arrays it reads are views made from the addresses with
-:func:`int64_array`, :func:`float64_array` and :func:`bytes_at`. The Python side of a law hands the loop a
-:class:`CompiledControl`: the address, the context, and the arrays the context points into (kept alive
-while the loop runs). Without numba there is no compiled loop and nothing here is called.
+C callback the first time its address is read, cached like the laws); the arrays it reads are views made
+from the addresses with :func:`int64_array`, :func:`float64_array` and :func:`bytes_at`. The Python side of
+a law hands the loop a :class:`CompiledControl`: the address, the context, and the arrays the context points
+into (kept alive while the loop runs). Without numba there is no compiled loop and no law is compiled.
 """
 
 from __future__ import annotations
@@ -88,10 +88,30 @@ if jit.ENABLED:
 
         return sig, codegen
 
+    class _ControlLaw:
+        """A control law compiled as a C callback when its address is first needed (importing the module
+        that defines it compiles nothing, as for the ``@compiled`` laws)."""
+
+        def __init__(self, fn) -> None:
+            self.py_func = fn
+            self._compiled = None
+
+        @property
+        def compiled(self):
+            """The numba ``cfunc`` (compiled, or loaded from the cache, on first use)."""
+            if self._compiled is None:
+                self._compiled = numba.cfunc(CONTROL_SIGNATURE, cache=jit.CACHE_DIR is not None)(self.py_func)
+            return self._compiled
+
+        @property
+        def address(self) -> int:
+            """The C callback's address."""
+            return self.compiled.address
+
     def control_law(fn):
-        """Compile ``fn`` as a control law (the module docstring's signature), cached; ``.address`` is the
-        C callback's address."""
-        return numba.cfunc(CONTROL_SIGNATURE, cache=jit.CACHE_DIR is not None)(fn)
+        """``fn`` as a control law (the module docstring's signature), compiled on first use and cached;
+        ``.address`` is the C callback's address."""
+        return _ControlLaw(fn)
 
     @numba.njit(inline="always")
     def int64_array(address, n):
