@@ -194,6 +194,30 @@ def test_the_first_of_two_signals_pending_together_decides():
     assert stop.repeated  # the second one was noted, and raised nothing
 
 
+SWALLOWED_EXIT = """
+import os, signal
+import usv_mujoco.__main__ as program
+
+def command_that_swallows_the_exit(args, parser):
+    try:
+        os.kill(os.getpid(), signal.SIGTERM)  # the start-up handler answers: SystemExit(143)
+        for _ in range(10**6):
+            pass
+    except SystemExit:
+        pass  # some code catches everything
+    return 0
+
+program.command_line = command_that_swallows_the_exit
+print("status", program.main(["convert", "--check"]))  # 143 leaves at once
+"""
+
+
+def test_a_signal_the_start_up_handler_answered_during_the_command_still_sets_the_status():
+    done = subprocess.run([sys.executable, "-c", SWALLOWED_EXIT], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 143, done.stdout + done.stderr  # 128 + SIGTERM, not the command's 0
+    assert done.stderr == "usv-mujoco: terminated\n" and "status" not in done.stdout
+
+
 def test_compare_all_interrupted_as_a_maneuver_starts_leaves_no_stub(tmp_path: Path, monkeypatch):
     """A signal just as the second maneuver starts: the first one's folder is complete, the second is marked
     interrupted in metrics.json with no folder of empty logs, and the rest are listed as not run."""

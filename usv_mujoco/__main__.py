@@ -79,10 +79,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     signals.importing(True)  # a signal while the modules load ends the process at once (nothing is open yet)
     parser = build_parser()  # imports every command's module
     signals.importing(False)
+    # An exit swallowed on the way (some import machinery catches everything) still ends the program, and
+    # one swallowed before the command's own handling took over still sets its status: asked again after it
     early = signals.status_after_start_up()
     status = early if early is not None else command_line(args, parser)
-    if early is not None and status == 0:
-        status = early
+    late = signals.status_after_start_up()
+    if late is not None and status == 0:
+        status = late
     if status in (130, 143) or command_of(args) in QUICK_EXIT:
         # A KeyboardInterrupt that passed through code run by exec() of a string (numba generates and
         # exec()s code while it loads) marks the interpreter "interrupted", and CPython then ends the
