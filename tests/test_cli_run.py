@@ -72,6 +72,9 @@ BAD_RUNS: dict[str, tuple[list[str], str]] = {
     "waypoints_odd": (["--waypoints", "10,0;20"], "--waypoints expects x1,y1;x2,y2;... got '10,0;20'"),
     "waypoints_not_numbers": (["--waypoints", "a,b"], "--waypoints: 'a,b' is not a pair of numbers"),
     "waypoints_empty": (["--waypoints", ";"], "--waypoints needs at least one x,y pair"),
+    # two bad flags: the drive's are read before the vessel's and the environment's (the first error reported)
+    "waypoints_before_wind": (["--wind", "nope", "--waypoints", "a,b"], "--waypoints: 'a,b' is not a pair"),
+    "command_before_xacro_arg": (["--arg", "nope", "--command", "left=full"], "--command left: 'full' is not"),
     "waypoints_nan": (["--waypoints", "nan,0"], "--waypoints: coordinates must be finite"),
     "waypoints_huge": (["--waypoints", "1e9,0"], "--waypoints: coordinates must be within"),
     "speed_nan": (["--speed", "nan"], "--speed must be within ±10 m/s, got nan"),

@@ -8,6 +8,7 @@ import importlib
 import math
 import warnings
 
+import numpy as np
 import pytest
 
 import usv_mujoco as usv
@@ -104,6 +105,17 @@ def test_the_twin_types_old_constructors_give_todays_values():
         assert usv.Drive(heading=0.5).heading_deg == pytest.approx(math.degrees(0.5))
     with pytest.raises(TypeError, match="heading or heading_deg, not both"), pytest.warns(DeprecationWarning):
         usv.Drive(heading=0.5, heading_deg=10.0)
+
+
+def test_the_old_degree_keywords_read_back_the_degrees_given():
+    """Drive kept degrees before: its ``*_deg`` read back what was given, not the degrees of its radians."""
+    rng = np.random.default_rng(1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        for deg in [359.7, -0.1, 33.3, *np.round(rng.uniform(-360.0, 360.0, 200), 1)]:
+            drive = usv.Drive(heading_deg=float(deg), angles_deg=(("left", float(deg)),))
+            assert drive.heading_deg == deg and drive.angles_deg == (("left", deg),)
+            assert drive.heading == math.radians(deg)
 
 
 def test_removed_names_say_what_replaces_them():

@@ -310,8 +310,9 @@ def scenario_from_args(args):
     else:
         base = builtin_scenario(args.scenario) if args.scenario else Scenario()
     check_flags(args)
+    parsed = parsed_drive_flags(args)  # before the vessel's and the environment's flags: errors in that order
     changes = {"vessel": vessel_of(args, base.vessel), "environment": environment_of(args, base.environment),
-               "initial": initial_of(args, base.initial), "drive": drive_of(args, base.drive)}  # fmt: skip
+               "initial": initial_of(args, base.initial), "drive": drive_of(args, base.drive, parsed)}  # fmt: skip
     if args.sensors or args.rosbag:
         changes["sensors"] = True
     for flag in ("duration", "dt", "control_period", "log_every"):
@@ -380,20 +381,29 @@ def initial_of(args, initial):
     return initial
 
 
-def drive_of(args, drive):
-    """``drive`` with ``--command``, ``--angle``, ``--waypoints``, ``--speed`` and ``--heading`` applied: in a
-    schedule of setpoint steps ``--speed`` sets every speed step and ``--heading`` the last heading step."""
-    from dataclasses import replace
-
+def parsed_drive_flags(args):
+    """(waypoints, commands, angles [deg]) of ``--waypoints``, ``--command`` and ``--angle`` (None: not given)."""
     from usv_mujoco.runs.setpoints import parse_waypoints
 
     waypoints = parse_waypoints(args.waypoints) if args.waypoints is not None else None
     commands = parse_named_values(args.command, "--command") if args.command is not None else None
     angles = parse_named_values(args.angle, "--angle") if args.angle is not None else None
+    return waypoints, commands, angles
+
+
+def drive_of(args, drive, parsed):
+    """``drive`` with ``--command``, ``--angle``, ``--waypoints`` (``parsed``: :func:`parsed_drive_flags`),
+    ``--speed`` and ``--heading`` applied: in a schedule of setpoint steps ``--speed`` sets every speed step
+    and ``--heading`` the last heading step."""
+    from dataclasses import replace
+
+    from usv_mujoco.runs.scenario_parts import to_radians
+
+    waypoints, commands, angles = parsed
     if commands is not None:
         drive = replace(drive, commands=tuple(commands.items()))
     if angles is not None:
-        drive = replace(drive, angles=tuple((name, math.radians(deg)) for name, deg in angles.items()))
+        drive = replace(drive, angles=to_radians(tuple(angles.items())))
     if waypoints is not None:
         drive = replace(drive, waypoints=tuple(waypoints))
     if args.speed is not None:

@@ -14,6 +14,7 @@ from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
+from usv_mujoco.angles import degrees_for_file
 from usv_mujoco.errors import UsvError
 
 __all__ = ["Drive", "SetpointStep", "VesselSpec"]
@@ -144,10 +145,10 @@ def to_radians(value):
 
 
 def to_degrees(value):
-    """The inverse of :func:`to_radians`."""
+    """The inverse of :func:`to_radians`: the degrees given (the shortest decimal of those radians)."""
     if isinstance(value, (int, float)):
-        return math.degrees(value)
-    return tuple((name, math.degrees(angle)) for name, angle in value)
+        return degrees_for_file(value)
+    return tuple((name, degrees_for_file(angle)) for name, angle in value)
 
 
 @accepts_degrees("heading")
