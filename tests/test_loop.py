@@ -140,6 +140,15 @@ def test_a_step_that_raises_a_usv_error_ends_the_loop_with_its_message_and_keeps
     end = drive(sim, FakeDriver(), 20, log=log)
     assert end == LoopEnd(5, error="diverged at step 5")
     assert log.samples == [1, 2, 3, 4, 5]
+    with pytest.raises(DivergenceError, match="diverged at step 5"):  # the error itself, for a caller that raises
+        end.raise_unfinished()
+
+
+def test_raise_unfinished_raises_a_keyboard_interrupt_and_nothing_after_a_stop_or_a_completed_loop():
+    with pytest.raises(KeyboardInterrupt):
+        LoopEnd(3, keyboard=True).raise_unfinished()
+    LoopEnd(4, stopped=True).raise_unfinished()
+    LoopEnd(7).raise_unfinished()
 
 
 def test_ctrl_c_without_a_stop_flag_ends_the_loop_and_keeps_the_log():

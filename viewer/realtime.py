@@ -310,10 +310,7 @@ class RealTimeLoop:
             self._anchor = (now, sim.time + n * dt)
         # the rest is caught up next tick (within max_lag) when the lock has been held for max_hold
         end = drive(sim, _PilotDrive(self), n, stop=_Deadline(now + self.max_hold))
-        if end.keyboard:
-            raise KeyboardInterrupt
-        if end.error is not None:
-            raise UsvError(end.error)
+        end.raise_unfinished()
         self._rtf_samples.append((now, sim.time))
 
     def _record(self) -> None:

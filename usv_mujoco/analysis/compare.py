@@ -236,10 +236,7 @@ def mujoco_side(sim: Simulation, rule, n: int, stop, progress: bool) -> tuple[Re
         end = drive(sim, inputs, n, log=log, stop=stop, progress=bar)
     finally:
         bar.close()
-    if end.keyboard:
-        raise KeyboardInterrupt
-    if end.error is not None:
-        raise UsvError(end.error)
+    end.raise_unfinished()
     return log.to_recorder(), inputs, end
 
 

@@ -259,10 +259,7 @@ class EpisodeBatch:
         before, sums_before = self.score.copy(), self.sums.copy()
         self._active = active
         end = drive(self._stepper, self, self.control_every)  # before_period, then after_step per physics step
-        if end.keyboard:
-            raise KeyboardInterrupt
-        if end.error is not None:
-            raise UsvError(end.error)
+        end.raise_unfinished()
         kind = self.task.kind
         if kind == "station-keeping":  # the score so far, from the running sums (once per control step)
             self.score = np.where(self.samples > 0, self.sums / np.maximum(self.samples, 1), 0.0)

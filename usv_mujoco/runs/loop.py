@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 import os
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from usv_mujoco.errors import UsvError
 from usv_mujoco.io.status_line import Progress
@@ -59,16 +59,26 @@ class LoopEnd:
         steps: physics steps taken.
         stopped: a stop request ended it; keyboard: a KeyboardInterrupt did (Python's own SIGINT handler).
         error: the message of the UsvError that ended it (a divergence...), else None.
+        failure: that UsvError itself (its type and traceback: a DivergenceError...).
     """
 
     steps: int
     stopped: bool = False
     keyboard: bool = False
     error: str | None = None
+    failure: UsvError | None = field(default=None, compare=False, repr=False)
 
     @property
     def completed(self) -> bool:
         return not (self.stopped or self.keyboard or self.error)
+
+    def raise_unfinished(self) -> None:
+        """For a caller that keeps no partial result: raise what ended the loop early (KeyboardInterrupt, or
+        the UsvError itself); nothing after a completed loop or a stop request."""
+        if self.keyboard:
+            raise KeyboardInterrupt
+        if self.failure is not None:
+            raise self.failure
 
 
 def drive(sim: Steppable, driver: Driver, n_steps: int, *, log: StateLog | None = None, log_every: int = 1,
@@ -117,7 +127,7 @@ def drive(sim: Steppable, driver: Driver, n_steps: int, *, log: StateLog | None 
     except LogWriteError:
         raise
     except UsvError as exc:  # a divergence...: what was recorded is kept
-        return LoopEnd(k, error=str(exc))
+        return LoopEnd(k, error=str(exc), failure=exc)
     return LoopEnd(k)
 
 
@@ -210,5 +220,5 @@ def run_for(sim, duration: float, driver: Driver, *, log_every: int = 1, log_ext
     elif end.error is not None:
         reason, status = "error", 2
     readings = getattr(driver, "readings", None)
-    return RunResult(rec, time.perf_counter() - start, not end.completed and end.error is None, reason, end.error,
+    return RunResult(rec, time.perf_counter() - start, end.stopped or end.keyboard, reason, end.error,
                      status, readings)  # fmt: skip
