@@ -33,7 +33,7 @@ class ControllerError(UsvError, ValueError):
 
 
 class AntiWindup(enum.Enum):
-    """Integrator anti-windup scheme (see the module docstring)."""
+    """Integrator anti-windup scheme (see :mod:`usv_mujoco.controllers.pid`)."""
 
     NONE = "none"
     CONDITIONAL = "conditional"
@@ -135,7 +135,7 @@ def tune_surge_pi(
     *,
     force_limits: tuple[float, float] = (-math.inf, math.inf),
 ) -> PidGains:
-    """Lambda-tuned surge PI (see the module docstring).
+    """Lambda-tuned surge PI (see :mod:`usv_mujoco.controllers.speed`).
 
     Args:
         mass: surge inertia m + x_dot_u [kg], > 0.
@@ -219,7 +219,7 @@ def tune_heading_pid(
     integral_zone: float = math.inf,
     moment_limits: tuple[float, float] = (-math.inf, math.inf),
 ) -> tuple[PidGains, float]:
-    """Pole-placement heading gains (see the module docstring).
+    """Pole-placement heading gains (see :mod:`usv_mujoco.controllers.heading`).
 
     Args:
         inertia: yaw inertia I_z + n_dot_r about the CoM [kg m^2], > 0.
@@ -301,7 +301,8 @@ class AutopilotGains:
             12 m keeps the 3D WAM-V on a 30 m square within 2.1 m of its legs and weaves least, ±18° of
             heading; 4 m weaved ±50°; tests/test_scenarios.py).
         acceptance_radius: waypoint switching radius [m], > 0.
-        corner_speed: speed setpoint at a waypoint where the path turns ≥ 90° [m/s], ≥ 0 (module docstring).
+        corner_speed: speed setpoint at a waypoint where the path turns ≥ 90° [m/s], ≥ 0
+            (:mod:`usv_mujoco.controllers.autopilot`).
         slowdown_distance: how far before the acceptance radius the speed starts to come down [m], ≥ 0
             (0: no slowing into corners).
     """

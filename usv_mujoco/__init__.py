@@ -52,15 +52,9 @@ _EXPORTS = {
     "UsvError": "usv_mujoco.errors",
     "UsvWarning": "usv_mujoco.errors",
 }
-#: the flat layout's public names that became others (deprecated: a warning names the new one)
-_DEPRECATED = {
-    "EnvironmentSpec": "usv_mujoco.physics.values:Environment",
-    "WindSpec": "usv_mujoco._moved:WindSpec",
-    "WavesSpec": "usv_mujoco._moved:WavesSpec",
-    "CurrentSpec": "usv_mujoco._moved:CurrentSpec",
-    "InitialSpec": "usv_mujoco._moved:InitialSpec",
-    "AutopilotSpec": "usv_mujoco._moved:AutopilotSpec",
-}
+#: the flat layout's public names that became others (deprecated: a warning names the new one; where each
+#: went is the old usv_mujoco.scenario's entry in usv_mujoco._moved.MOVED_NAMES)
+_DEPRECATED = ("EnvironmentSpec", "WindSpec", "WavesSpec", "CurrentSpec", "InitialSpec", "AutopilotSpec")
 
 __all__ = [
     "__version__",
@@ -93,8 +87,9 @@ def __getattr__(name: str) -> Any:
     if name in _DEPRECATED:
         import warnings
 
-        module, _, new = _DEPRECATED[name].partition(":")
-        what = importlib.import_module("usv_mujoco._moved").TWINS[name]
+        moved = importlib.import_module("usv_mujoco._moved")
+        module, _, new = moved.new_home("usv_mujoco.scenario", name).partition(":")
+        what = moved.TWINS[name]
         warnings.warn(f"usv_mujoco.{name} is now {what}; the old name goes in the next release",
                       DeprecationWarning, stacklevel=2)  # fmt: skip
         return getattr(importlib.import_module(module), new)

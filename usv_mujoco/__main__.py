@@ -17,12 +17,15 @@ error: ...``) and exit status 2; no traceback.
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 from usv_mujoco.cli import signals
+
+if TYPE_CHECKING:  # argparse is imported by build_parser, after the start-up handler is in place
+    import argparse
 
 __all__ = ["QUICK_EXIT", "build_parser", "command_line", "main"]
 
@@ -44,6 +47,8 @@ def renders(args: Sequence[str]) -> bool:
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser of every command: each command's module registers its own (``register(sub)``)."""
+    import argparse
+
     from usv_mujoco import __version__
     from usv_mujoco.cli import bench, compare, convert, identify, render, run, sweep, task
     from usv_mujoco.cli.options import ArgumentParser

@@ -17,7 +17,6 @@ below are the whole record; nothing else in the package refers to an old name.
 from __future__ import annotations
 
 import importlib
-import importlib.abc
 import importlib.machinery
 import sys
 import types
@@ -204,7 +203,7 @@ for _key in REMOVED:
 _WARNED: set[tuple[str, str]] = set()  # each old name is warned about once per process
 
 
-def new_home(old_module: str, name: str) -> str:  # noqa: D103 - documented in the module docstring
+def new_home(old_module: str, name: str) -> str:
     """The module that defines ``name`` of the flat layout's ``old_module`` now (AttributeError: removed)."""
     key = (old_module, name)
     if key in MOVED_NAMES:
@@ -248,7 +247,7 @@ def package_getattr(package: str):
     return __getattr__
 
 
-class _AliasLoader(importlib.abc.Loader):
+class _AliasLoader:  # the loader protocol (importlib.abc.Loader's methods; that module costs ~8 ms to import)
     def create_module(self, spec):
         module = types.ModuleType(spec.name, f"Moved: see {MOVED_MODULES[spec.name]}.")
         module.__getattr__ = lambda name: moved_attribute(spec.name, name)  # type: ignore[method-assign]
@@ -259,13 +258,14 @@ class _AliasLoader(importlib.abc.Loader):
                       "the next release", DeprecationWarning, stacklevel=2)  # fmt: skip
 
 
-class MovedModuleFinder(importlib.abc.MetaPathFinder):
+class MovedModuleFinder:  # the meta path finder protocol (find_spec)
     """Finds the flat layout's module names (after every normal finder has found no file for them)."""
 
     def find_spec(self, fullname, path=None, target=None):  # noqa: ARG002
         if fullname not in MOVED_MODULES:
             return None
-        return importlib.machinery.ModuleSpec(fullname, _AliasLoader(), is_package=fullname == "usv_mujoco.forces")
+        package = any(other.startswith(f"{fullname}.") for other in MOVED_MODULES)  # usv_mujoco.forces
+        return importlib.machinery.ModuleSpec(fullname, _AliasLoader(), is_package=package)
 
 
 def install() -> None:
@@ -345,9 +345,7 @@ def _twin(name: str) -> str:
 
 for _module, _names in (
     ("usv_mujoco.scenario", ("WindSpec", "WavesSpec", "CurrentSpec", "InitialSpec", "AutopilotSpec")),
-    ("usv_mujoco.forces.wind", ("WindParams",)),
     ("usv_mujoco.forces.waves", ("WaveParams",)),
-    ("usv_mujoco.forces.current", ("CurrentParams",)),
 ):
     for _name in _names:
         MOVED_NAMES[(_module, _name)] = _twin(_name)

@@ -1,6 +1,6 @@
 """Angles for people: degrees in files, on the command line and in titles; radians everywhere else.
 
-The one conversion at that edge. An angle read from a file or a flag [deg] becomes radians with
+The conversions of that edge. An angle read from a file or a flag [deg] becomes radians with
 :func:`radians_from_file`; one written back for people (``scenario.toml``, ``summary.json``, a plot's title)
 is :func:`degrees_for_file`: the shortest decimal whose radians are exactly the value's, so that a file read
 and written again says what it said.

@@ -3,8 +3,8 @@
 One :data:`PLANAR_LAW` record per model holds its masses, M⁻¹, the damping law
 (:mod:`usv_mujoco.physics.forces.damping`, the same one the 3D hull has), the sway-yaw coupling, the
 current, the thrust lags and the 3-D thruster and wind laws (:mod:`usv_mujoco.physics.forces`), so that the
-planar model reuses the hull's laws instead of a copy. The ``*_of`` functions are the entry points from
-Python (the record as :func:`usv_mujoco.physics.jit.buffer`).
+planar model reuses the hull's laws instead of a copy. The ``*_of`` functions take the record as
+:func:`usv_mujoco.physics.jit.buffer` (the model class's entry points); the others take the record itself.
 """
 
 from __future__ import annotations
@@ -107,7 +107,7 @@ def actual_thrusts_into(law, state, commands, out):
 
 @compiled_unit
 def derivatives_into(law, wx, wy, state, commands, angles, out):
-    """[ẋ, ẏ, ψ̇, u̇, v̇, ṙ, Ṫ...] of ``state`` into ``out``: eqs. (1)-(8) of the module docstring.
+    """[ẋ, ẏ, ψ̇, u̇, v̇, ṙ, Ṫ...] of ``state`` into ``out``: eqs. (1)-(8) of :mod:`usv_mujoco.analysis.fossen3dof`.
 
     ``law`` is the :data:`PLANAR_LAW` record, (wx, wy) the world wind [m/s], ``angles`` already clamped [rad].
     """

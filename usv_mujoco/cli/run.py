@@ -40,7 +40,7 @@ examples:
   usv-mujoco run --config my-scenario.toml --seed 3             # a scenario file, one value overridden
   usv-mujoco run --config usv-run/scenario.toml --out again     # repeat a run exactly
 
-scenarios: a run is a scenario (usv_mujoco/runs/scenario.py documents every key):
+scenarios: a run is a scenario (usv_mujoco/runs/scenario_file.py documents every key):
 --config FILE.toml reads one, --scenario NAME a shipped one, and the flags
 given override its values. Every run writes the resolved scenario.toml.
 
@@ -89,7 +89,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--config",
         metavar="FILE.toml",
-        help="scenario file (TOML, see usv_mujoco/runs/scenario.py); the flags below override its values. "
+        help="scenario file (TOML, see usv_mujoco/runs/scenario_file.py); the flags below override its values. "
         "Every run writes its resolved scenario.toml: --config OUT/scenario.toml repeats it exactly",
     )
     add_model_args(p, default=None)

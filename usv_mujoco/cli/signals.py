@@ -23,7 +23,6 @@ the KeyboardInterrupt of :func:`run_command`) lets it keep what it computed.
 
 from __future__ import annotations
 
-import argparse
 import os
 import re
 import signal
@@ -31,8 +30,12 @@ import sys
 import threading
 import warnings
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 from usv_mujoco.errors import UsvError, UsvWarning
+
+if TYPE_CHECKING:  # the program imports this before its start-up handler is in place: nothing heavy
+    import argparse
 
 __all__ = [
     "StopFlag",
@@ -114,8 +117,6 @@ def interrupt_behind(exc: BaseException) -> BaseException | None:
 def redeliver_unraisable(unraisable) -> None:
     """``sys.unraisablehook``: an interrupt that still ended up in a destructor is sent again, not printed;
     after :func:`note_stop`, nothing is printed (module docstring)."""
-    import sys
-
     exc = unraisable.exc_value
     if _STOPS:  # stopping on a signal already: the failure is an interrupted object's, and says nothing new
         return

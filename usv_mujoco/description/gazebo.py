@@ -1,5 +1,5 @@
-"""Read hydrodynamic, buoyancy, thruster and wind parameters from Gazebo plugin blocks (and the sensors,
-through :mod:`usv_mujoco.description.sensor_mounts`).
+"""Read hydrodynamic, buoyancy, thruster and wind parameters from Gazebo plugin blocks (the sensors are
+:mod:`usv_mujoco.description.sensor_mounts`'s).
 
 One parser for both VRX lines and for our own description:
 
@@ -101,7 +101,7 @@ def _thruster_name(topic: str | None, fallback: str) -> str:
 
 
 def parse_vessel_params(urdf_text: str, name: str, frames: FrameLookup, source: str = "") -> VesselParams:
-    """Build :class:`VesselParams` from the plugin and sensor blocks of an expanded URDF.
+    """Build :class:`VesselParams` (without sensors) from the plugin blocks of an expanded URDF.
 
     Args:
         urdf_text: expanded URDF XML.

@@ -1,1 +1,1 @@
-"""Files: the one atomic output writer, ROS bags, progress lines."""
+"""Files: the one atomic output writer, ROS bags, progress lines, reading TOML."""

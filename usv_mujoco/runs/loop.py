@@ -3,7 +3,8 @@
 A run, a task, the MuJoCo side of a comparison, a sweep's run, an environment's episode and the viewer
 all step their simulation through :func:`drive`, each with its own :class:`Driver`. The order is fixed::
 
-    driver.start(sim)                       once, before the first log sample
+    driver.start(sim)                       once, before the first log sample (by the caller: run_for
+                                            does; an episode or the viewer steps on from where it is)
     every control period (control_every steps):
         driver.before_period(sim)           commands for the period that starts now
         every physics step:

@@ -1,11 +1,12 @@
 """The scenario file: TOML ↔ :class:`~usv_mujoco.runs.scenario.Scenario`, where degrees become radians.
 
 The file is for people: every angle is in degrees and says so in its key (``yaw_deg``, ``direction_deg``);
-the values the library uses are in radians. This module is the one place that converts, from the table of
-each value's file keys (:data:`FILE_KEYS`, :data:`AUTOPILOT_KEYS`), and it writes each angle as the
-shortest decimal that reads back to the same radians, so that a file written from a scenario read from a
-file says what that file said. Directions are ENU, counter-clockwise from +x (east), the way the
-wind/waves/current travel towards. Positions are base_link in world ENU [m].
+the values the library uses are in radians. This module converts the file's angles (with
+:mod:`usv_mujoco.angles`) from the table of each value's file keys (:data:`FILE_KEYS`,
+:data:`AUTOPILOT_KEYS`), and it writes each angle as the shortest decimal that reads back to the same
+radians, so that a file written from a scenario read from a file says what that file said. Directions are
+ENU, counter-clockwise from +x (east), the way the wind/waves/current travel towards. Positions are
+base_link in world ENU [m].
 
 File format (TOML; every key optional, defaults as in the dataclasses)::
 

@@ -10,8 +10,8 @@ The summary gains ``speed_tracking``, a list with one entry per speed step
 after settling [m/s]) computed from the log, and ``heading_tracking`` for
 heading steps (the same in degrees, and ``overshoot_deg``); with waypoints
 ``waypoints`` (closest approach to each) and ``cross_track``. Units of every
-key: :mod:`usv_mujoco.runs.summary_units`. The plot ``scope.png`` shows speed and
-setpoint, commands and thrust versus time.
+key: :mod:`usv_mujoco.runs.summary_units`. The plot ``scope.png`` of speed and
+setpoint, commands and thrust versus time is :func:`usv_mujoco.plots.run.plot_scope`'s.
 """
 
 from __future__ import annotations
@@ -106,7 +106,7 @@ class SetpointSchedule:
 
 
 class ScenarioReport:
-    """Computes the tracking figures and the scope plot from a finished log."""
+    """Computes the tracking figures from a finished log."""
 
     def __init__(self, speed_steps, heading_steps, waypoints=None) -> None:
         self.speed_steps = tuple(speed_steps)
