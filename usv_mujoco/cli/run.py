@@ -21,9 +21,10 @@ from usv_mujoco.cli.options import (
     parse_waves,
     parse_wind,
     positive_int,
+    write_run_plots,
 )
 from usv_mujoco.errors import UsvError
-from usv_mujoco.runs.outputs import write_plots, write_run_outputs
+from usv_mujoco.runs.outputs import write_run_outputs
 from usv_mujoco.runs.scenario import BUILTIN_SCENARIOS
 
 __all__ = ["cmd_run", "register", "scenario_from_args"]
@@ -250,8 +251,8 @@ def run_scenario(args, scenario, helper) -> int:
         if args.rosbag:
             write_run_bag(result, out / "rosbag")
         plots = not args.no_plots and rec.n > 1
-        if plots and not write_plots(result, out, stop, helper):
-            info(f"plots skipped (interrupted again); log.csv and summary.json are complete in {out}")
+        if plots:
+            write_run_plots(result, out, stop, helper)
         if helper is not None:  # ended while the StopFlag still decides what a signal means
             helper.close()
         if args.video and not stop.repeated and rec.n > 1:

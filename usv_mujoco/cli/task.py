@@ -64,11 +64,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_task(args) -> int:
-    from usv_mujoco.cli.options import check_out_dir, info, output_folder
+    from usv_mujoco.cli.options import check_out_dir, output_folder, write_run_plots
     from usv_mujoco.cli.signals import StopFlag
     from usv_mujoco.errors import UsvError
     from usv_mujoco.plots.task import plot_task
-    from usv_mujoco.runs.outputs import write_plots, write_run_outputs
+    from usv_mujoco.runs.outputs import write_run_outputs
     from usv_mujoco.runs.summary import clean_json, write_json
     from usv_mujoco.tasks.runner import run_task
     from usv_mujoco.tasks.task import load_task
@@ -91,8 +91,7 @@ def cmd_task(args) -> int:
         except OSError as exc:
             raise UsvError(f"cannot write {out / 'task.json'}: {exc.strerror or exc}") from None
         if not args.no_plots and result.recorder.n > 1:
-            if not write_plots(result, out, stop):
-                info(f"plots skipped (interrupted again); log.csv and summary.json are complete in {out}")
+            write_run_plots(result, out, stop)
             if not stop.repeated:
                 try:
                     plot_task(outcome, out)

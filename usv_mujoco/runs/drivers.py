@@ -29,7 +29,6 @@ class HeldCommands:
     """Open loop: ``commands`` and ``angles`` [rad] by thruster name, set at the start and held."""
 
     control_every = 1
-    period = 1
 
     def __init__(self, commands: Mapping[str, float] | None = None, angles: Mapping[str, float] | None = None):
         self.commands = dict(commands or {})
