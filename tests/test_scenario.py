@@ -80,6 +80,11 @@ BAD_FILES = {
         "open-loop command steps cannot be mixed",
     ),
     "waypoints_malformed": ("[drive]\nwaypoints = [[1, 2, 3]]", "drive.waypoints must be a list of [x, y] pairs"),
+    "waypoint_far": ("[drive]\nwaypoints = [[1e9, 0]]", "drive.waypoints coordinate must be in [-1e+06, 1e+06] m"),
+    "waypoint_far_and_a_bad_step": (  # the steps are checked first, as they always were
+        "[drive]\nwaypoints = [[1e9, 0]]\nsteps = [{ t = -1.0, speed = 1 }]",
+        "drive.steps t must be in [0, 172800] s, got -1.0",
+    ),
     "vessel_not_a_table": ('vessel = "wamv"', "scenario.vessel must be a table"),
     "initial_roll_nan": ("[initial]\nroll_deg = nan", "initial.roll_deg must be a finite number"),
 }

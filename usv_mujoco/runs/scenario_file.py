@@ -67,7 +67,7 @@ from usv_mujoco.angles import degrees_for_file, radians_from_file
 from usv_mujoco.controllers.gains import AutopilotGains
 from usv_mujoco.errors import UsvError
 from usv_mujoco.physics.values import Current, Environment, InitialState, Waves, Wind
-from usv_mujoco.runs.scenario_parts import MAX_WAYPOINT_COORDINATE, Drive, SetpointStep, VesselSpec, number
+from usv_mujoco.runs.scenario_parts import Drive, SetpointStep, VesselSpec, number
 
 __all__ = ["file_table", "scenario_dict", "scenario_fields", "scenario_toml"]
 
@@ -244,9 +244,6 @@ def _waypoints(value: Any) -> tuple[tuple[float, float], ...]:
     ok = isinstance(value, list) and all(isinstance(p, list) and len(p) == 2 for p in value)
     if not ok:
         raise UsvError(f"drive.waypoints must be a list of [x, y] pairs, got {value!r}")
-    for p in value:
-        for c in p:
-            number("drive.waypoints coordinate", c, -MAX_WAYPOINT_COORDINATE, MAX_WAYPOINT_COORDINATE, "m")
     return tuple((p[0], p[1]) for p in value)
 
 
