@@ -64,6 +64,13 @@ def test_bad_closed_loop_requests_are_refused_in_words():
         sim.advance(10, control=pilot, control_every=0)
     with pytest.raises(UsvError, match="control must be a controller .*got dict"):
         sim.advance(10, control={"speed": 1.0})
+    from usv_mujoco.controllers.fallback import FallbackAutopilot
+
+    python_only = FallbackAutopilot(
+        {"left": 1.0, "right": -1.0}, {"left": (-1.0, 1.0), "right": (-1.0, 1.0)}
+    )  # no compiled form
+    with pytest.raises(UsvError, match="control must be a controller .*got FallbackAutopilot"):
+        sim.advance(10, control=python_only)
     sim.advance(50, control=pilot, control_every=5)
     sim.reset()
     with pytest.raises(UsvError, match="time went backwards"):

@@ -410,7 +410,7 @@ class Simulation:
 
     def _advance_controlled(self, n_steps: int, control: CompiledController, control_every: int,
                             log: SampleLog | None, log_every: int, log_phase: int) -> None:  # fmt: skip
-        if not callable(getattr(control, "commands", None)):
+        if not all(callable(getattr(control, name, None)) for name in ("commands", "compiled_control", "controls_ran")):
             raise UsvError(f"advance: control must be a controller (commands, compiled_control, controls_ran), "
                            f"got {type(control).__name__}")  # fmt: skip
         if isinstance(control_every, bool) or not isinstance(control_every, int) or control_every < 1:
