@@ -341,7 +341,6 @@ class Fossen3DOF:
         thruster_record = thrusters_law(tuple(_shifted(t, shift) for t in params.thrusters))
         wind_record = wind_law(params.wind)
         self._thruster_law = buffer(thruster_record)
-        self._wind_law = buffer(wind_record)
 
         if wind is None:
             self._wind_fn: Callable[[float], Any] | None = None

@@ -43,7 +43,7 @@ def damping_jacobian(model, nu: np.ndarray) -> np.ndarray:
             [
                 0.0,
                 k.n_v + 2.0 * k.n_vv * abs(v) + k.n_rv * abs(r),
-                k.n_rv * sr * v + damping_slope(h.n_r, h.n_rr, r),
+                damping_slope(k.n_rv * sr * v + h.n_r, h.n_rr, r),  # the coupling's slope is linear in r
             ],
         ]
     )

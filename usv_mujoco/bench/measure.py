@@ -242,6 +242,12 @@ def _fossen_rates(sim, dt: float, steps: int, repeat: int) -> dict[str, float]:
 _NO_FLEET: dict[str, Any] = {"rate": None, "build": None, "rates": [], "ratios": []}
 
 
+def _set_bench_commands(fleet) -> None:
+    """Vessel i of the fleet's n on a left command of 0.3 + 0.5 i / n and a right one of 0.6."""
+    for i in range(fleet.n):
+        fleet.set_commands(i, {"left": 0.3 + 0.5 * i / fleet.n, "right": 0.6})
+
+
 def _fleet_against_bare(vessel, env, fleet: int, bare, steps: int, repeat: int) -> dict[str, Any]:
     """(d) a fleet of ``fleet`` vessels (groups of GROUP_SIZE per model) against the bare steps, per repeat."""
     from usv_mujoco.physics.fleet import Fleet
@@ -249,8 +255,7 @@ def _fleet_against_bare(vessel, env, fleet: int, bare, steps: int, repeat: int) 
     start = time.perf_counter()
     fl = Fleet(fleet, vessel, env)
     build = time.perf_counter() - start
-    for i in range(fleet):
-        fl.set_commands(i, {"left": 0.3 + 0.5 * i / fleet, "right": 0.6})
+    _set_bench_commands(fl)
     fl.advance(10)
     fleet_steps = max(steps // fleet * 4, 200)
     rates, ratios = [], []
@@ -322,15 +327,6 @@ def _vector_env_rates(n: int, repeat: int) -> dict[str, Any] | None:
 ADOPT_MARGIN = 1.05
 
 
-def _rate(fn, steps: int, repeat: int, n: int) -> float:
-    rates = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn(steps)
-        rates.append(n * steps / (time.perf_counter() - start))
-    return statistics.median(rates)
-
-
 def rollout_table(vessel, environment, sizes, threads=(1, 2), steps: int = 200, repeat: int = 3) -> dict[str, Any]:
     """One row per (N, threads): the three rates of the module docstring and feedback over fleet."""
     from mujoco import rollout
@@ -340,11 +336,10 @@ def rollout_table(vessel, environment, sizes, threads=(1, 2), steps: int = 200, 
     rows = []
     for n in sizes:
         fleet = Fleet(n, vessel, environment)
-        for i in range(n):
-            fleet.set_commands(i, {"left": 0.3 + 0.5 * i / n, "right": 0.6})
+        _set_bench_commands(fleet)
         block = max(20, steps * 64 // n)
         fleet.advance(5)
-        fleet_rate = _rate(fleet.advance, block, repeat, n)
+        fleet_rate = n * _median_rate(fleet.advance, block, repeat)[0]
         models = [g.model for g in fleet.groups]
         spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
         initial = np.array([_state_of(g, spec) for g in fleet.groups])
@@ -357,8 +352,8 @@ def rollout_table(vessel, environment, sizes, threads=(1, 2), steps: int = 200, 
 
             fleet.threads = k  # 1: the groups one after the other, > 1: through mujoco.rollout
             fleet.advance(2)
-            open_rate = _rate(open_loop, block, repeat, n)
-            feedback_rate = _rate(fleet.advance, block, repeat, n)
+            open_rate = n * _median_rate(open_loop, block, repeat)[0]
+            feedback_rate = n * _median_rate(fleet.advance, block, repeat)[0]
             rows.append({"n": n, "threads": k, "fleet_vessel_steps_per_s": fleet_rate,
                          "rollout_open_loop_vessel_steps_per_s": open_rate,
                          "rollout_feedback_vessel_steps_per_s": feedback_rate,
