@@ -352,6 +352,26 @@ def test_uniform_current_only_carries_the_boat(form: str) -> None:
 
 
 # --------------------------------------------------------------------------- linearisation
+@pytest.mark.parametrize("nu", [(1.3, 0.4, -0.2), (-0.7, -0.3, 0.5), (0.2, 0.6, 0.3)])
+def test_the_damping_jacobian_is_the_derivative_of_the_damping_force_away_from_straight_motion(nu) -> None:
+    """∂(D(ν) ν)/∂ν by central differences, with every sway-yaw coupling term non-zero (straight motion, where
+    the linearisation uses it, has v = r = 0 and leaves the coupling's slopes unchecked)."""
+    from usv_mujoco.analysis.fossen_linear import damping_jacobian
+
+    params = make_params(y_vv=30.0, n_rr=60.0)
+    coupled = CoupledDamping(y_r=10.0, y_vr=4.0, y_rr=3.0, n_v=6.0, n_vv=2.0, n_rv=1.5)
+    model = Fossen3DOF(params, MASS, YAW_INERTIA, (0.3, 0.1, 0.0), form="exact", coupled_damping=coupled)
+    nu = np.array(nu)
+    step = 1e-6
+    fd = np.empty((3, 3))
+    for j in range(3):
+        plus, minus = nu.copy(), nu.copy()
+        plus[j] += step
+        minus[j] -= step
+        fd[:, j] = (model.D(plus) @ plus - model.D(minus) @ minus) / (2 * step)
+    np.testing.assert_allclose(damping_jacobian(model, nu), fd, rtol=1e-6, atol=1e-6)
+
+
 @pytest.mark.parametrize("form", FORMS)
 def test_linearization_matches_finite_differences(form: str) -> None:
     newtons = ThrustMapping(kind="newtons", max_forward=2000.0, max_reverse=-1000.0)
