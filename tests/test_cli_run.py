@@ -97,6 +97,7 @@ BAD_RUNS: dict[str, tuple[list[str], str]] = {
     "model_undeclared_arg": (["--arg", "hull_mas=200"], "xacro argument 'hull_mas' is not an argument of "),
     "mjcf_with_arg": (["--model", "{tmp}/malformed.xml", "--arg", "hull_mass=200"], "is an MJCF model: xacro arg"),
     "model_negative_inertia": (["--model", "{tmp}/negative_inertia/wamv.urdf.xacro"], "inertia diagonal must be >= 0"),
+    "heading_with_waypoints": (["--heading", "30", "--waypoints", "30,0;30,30"], "both steer the boat"),
 }
 
 #: case → (arguments after ``compare``, text the error line must contain)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -36,7 +37,6 @@ RICH = Scenario(
         angles=(("left", math.radians(5.0)),),
         speed=1.2,
         heading=math.radians(10.0),
-        waypoints=((10.0, 0.0), (10.0, 10.0)),
         steps=(SetpointStep(0.0, speed=0.5), SetpointStep(12.5, heading=math.radians(45.0))),
     ),
     autopilot=AutopilotGains(lookahead=8.0),
@@ -47,13 +47,29 @@ RICH = Scenario(
 )
 
 
-def test_a_scenario_file_round_trips(tmp_path: Path):
+#: RICH steered by waypoints instead of headings (the two are refused together)
+GUIDED = replace(RICH, drive=replace(RICH.drive, heading=None, steps=RICH.drive.steps[:1],
+                                     waypoints=((10.0, 0.0), (10.0, 10.0))))  # fmt: skip
+
+
+@pytest.mark.parametrize("scenario", [RICH, GUIDED], ids=["headings", "waypoints"])
+def test_a_scenario_file_round_trips(tmp_path: Path, scenario: Scenario):
     path = tmp_path / "s.toml"
-    path.write_text(RICH.to_toml())
+    path.write_text(scenario.to_toml())
     again = Scenario.load(path)
-    assert again == RICH
-    assert again.to_toml() == RICH.to_toml()
+    assert again == scenario
+    assert again.to_toml() == scenario.to_toml()
     assert Scenario.load(path).drive.closed_loop
+
+
+@pytest.mark.parametrize("heading", ["heading_deg = 30.0", "steps = [{ t = 5.0, heading_deg = 30.0 }]"],
+                         ids=["heading", "heading step"])  # fmt: skip
+def test_a_heading_with_waypoints_is_refused_in_words(tmp_path: Path, heading: str):
+    """Each steers the boat (LOS guidance sets the heading): the pair is refused, never one silently dropped."""
+    path = tmp_path / "s.toml"
+    path.write_text(f"[drive]\nwaypoints = [[30.0, 0.0], [30.0, 30.0]]\n{heading}\n")
+    with pytest.raises(UsvError, match="both steer the boat.*give one"):
+        Scenario.load(path)
 
 
 @pytest.mark.parametrize("name", BUILTIN_SCENARIOS)

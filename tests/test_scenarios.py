@@ -6,6 +6,7 @@ import json
 import math
 
 import numpy as np
+import pytest
 
 from usv_mujoco.runs.log import read_csv
 
@@ -77,3 +78,18 @@ def test_heading_setpoint_is_world_enu_yaw(tmp_path, run_cli):
     log = read_csv(out / "log.csv")
     course = math.degrees(math.atan2(log["y"][-1] - log["y"][-500], log["x"][-1] - log["x"][-500]))
     assert abs(course + 45.0) < 3.0
+
+
+def test_a_speed_setpoint_alone_holds_the_start_heading_in_wind():
+    """No heading and no waypoints given: the heading the boat starts at is held (logged as the setpoint), so a
+    quartering wind of 5 m/s with gusts pushes the boat sideways but does not turn it (unheld it yaws 15° in 30 s)."""
+    import usv_mujoco as usv
+
+    start = math.radians(20.0)
+    wind = usv.Environment(wind=usv.Wind(5.0, math.radians(45.0), 1.0, 2.0))
+    result = usv.run(usv.Scenario(duration=30.0, initial=usv.InitialState(yaw=start), drive=usv.Drive(speed=1.5),
+                                  environment=wind))  # fmt: skip
+    t, yaw = result["t"], result["yaw"]
+    assert np.all(result["heading_setpoint"][t > 0.1] == start)
+    assert np.max(np.abs(yaw - start)) < math.radians(2.0), math.degrees(np.max(np.abs(yaw - start)))
+    assert result["u"][-1] == pytest.approx(1.5, abs=0.05)

@@ -52,6 +52,11 @@ that range is clamped, with a warning, and the log shows the clamped value;
 an unknown thruster name or a NaN/inf value is refused. --speed, --heading,
 --waypoints and --scenario run the closed-loop autopilot instead.
 
+steering: --waypoints are followed by line-of-sight guidance, which sets the
+heading (so --heading with --waypoints is refused: give one); else --heading
+is held; with neither, the heading the boat starts at (--initial-yaw) is held,
+so --speed alone goes straight on in wind instead of drifting off course.
+
 outputs (in --out, created if missing; every file is written to a temporary
 file and renamed, so no half-written file is left; log.csv is written while
 the run goes, so an interrupted run keeps every row): scenario.toml, log.csv
@@ -125,21 +130,27 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_environment_args(p, seed_default=None)
     p.add_argument(
-        "--speed", type=float, default=None, metavar="U", help="closed loop: surge speed setpoint [m/s], within ±10"
+        "--speed",
+        type=float,
+        default=None,
+        metavar="U",
+        help="closed loop: surge speed setpoint [m/s], within ±10; without --heading or --waypoints the heading "
+        "the boat starts at (--initial-yaw, default 0) is held",
     )
     p.add_argument(
         "--heading",
         type=float,
         default=None,
         metavar="DEG",
-        help="closed loop: heading setpoint, yaw in world ENU [deg CCW from +x]",
+        help="closed loop: heading setpoint, yaw in world ENU [deg CCW from +x]; not with --waypoints (their "
+        "guidance sets the heading: refused)",
     )
     p.add_argument(
         "--waypoints",
         default=None,
         metavar="x1,y1;x2,y2;...",
         help="closed loop: line-of-sight waypoint following (world ENU metres; quote the list for the shell; "
-        "speed 1.5 m/s unless --speed)",
+        "speed 1.5 m/s unless --speed; the heading follows the path, so --heading is refused with them)",
     )
     p.add_argument(
         "--control-period",

@@ -383,6 +383,10 @@ def command_schedule(sim: Simulation, sc: Scenario):
 def closed_loop(sim: Simulation, sc: Scenario, design=None):
     """(controller, log columns, report) of the scenario's autopilot drive.
 
+    Steering: waypoints (line-of-sight guidance sets the heading), else the heading setpoints; before the
+    first heading setpoint, and in a run that gives none, the heading the boat starts at (``initial.yaw``) is
+    held, so a speed setpoint alone goes straight on in wind and waves instead of drifting off.
+
     ``design``: the VesselParams the autopilot is designed on (feed-forward, allocation); default the
     simulated vessel's. With ``vessel.scale`` the simulated boat differs from its description, and the
     controller, like a real one, only knows the description.
@@ -395,9 +399,10 @@ def closed_loop(sim: Simulation, sc: Scenario, design=None):
     heading_steps = [(s.t, s.heading) for s in d.steps if s.heading is not None]
     if d.speed is not None and not any(t <= TIME_SLACK for t, _ in speed_steps):
         speed_steps.insert(0, (0.0, d.speed))
-    if d.heading is not None and not any(t <= TIME_SLACK for t, _ in heading_steps):
-        heading_steps.insert(0, (0.0, d.heading))
     waypoints = [tuple(p) for p in d.waypoints] or None
+    start_heading = d.heading if d.heading is not None else None if waypoints else sc.initial.yaw
+    if start_heading is not None and not any(t <= TIME_SLACK for t, _ in heading_steps):
+        heading_steps.insert(0, (0.0, start_heading))  # no heading given: the start heading is held
     if waypoints and not speed_steps:
         speed_steps = [(0.0, DEFAULT_WAYPOINT_SPEED)]
     gains = sc.autopilot

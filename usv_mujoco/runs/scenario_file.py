@@ -40,8 +40,8 @@ File format (TOML; every key optional, defaults as in the dataclasses)::
     commands = { left = 0.5, right = 0.5 }    # open loop (thruster command units)
     angles_deg = { left = 10.0 }
     speed = 1.5                # autopilot surge setpoint [m/s]
-    heading_deg = 45.0         # autopilot heading setpoint
-    waypoints = [[30.0, 0.0], [30.0, 30.0]]   # LOS guidance, world ENU [m]
+    heading_deg = 45.0         # autopilot heading setpoint (none given: initial.yaw_deg is held)
+    waypoints = [[30.0, 0.0], [30.0, 30.0]]   # LOS guidance, world ENU [m]; sets the heading: not with heading_deg
     steps = [ { t = 0.0, speed = 0.5 }, { t = 20.0, speed = 1.0, heading_deg = 90.0 } ]
     # or an open-loop schedule: steps = [ { t = 0.0, commands = { left = 0.5, right = 0.5 } }, ... ]
 

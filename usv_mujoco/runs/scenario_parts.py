@@ -175,6 +175,14 @@ class SetpointStep:
             raise UsvError(f"drive.steps at t = {self.t:g} s mixes autopilot setpoints and open-loop commands")
 
 
+#: the refusal of a heading setpoint together with waypoints (each steers the boat; the autopilot takes one)
+STEERED_TWICE = (
+    "drive: a heading (drive.heading_deg, --heading) and waypoints (drive.waypoints, --waypoints) both steer the "
+    "boat, and line-of-sight guidance sets the heading along the waypoints; give one (the heading the boat starts "
+    "at is initial.yaw_deg, --initial-yaw)"
+)
+
+
 @accepts_degrees("heading", "angles")
 @dataclass(frozen=True)
 class Drive:
@@ -203,6 +211,8 @@ class Drive:
             raise UsvError(f"drive.steps must be in time order, got t = {times}")
         if self.command_schedule and (self.closed_loop or any(not s.commands for s in self.steps)):
             raise UsvError("drive: open-loop command steps cannot be mixed with autopilot setpoints or waypoints")
+        if self.waypoints and (self.heading is not None or any(s.heading is not None for s in self.steps)):
+            raise UsvError(STEERED_TWICE)
 
     @property
     def command_schedule(self) -> bool:
