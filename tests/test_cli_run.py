@@ -366,3 +366,23 @@ def test_the_program_leaves_without_teardown_its_output_complete(tmp_path):
     assert (tmp_path / "r" / "log.csv").is_file() and (tmp_path / "r" / "speeds.png").is_file()
     bad = subprocess.run([*argv[:4], "--duration", "-1"], capture_output=True, text=True, timeout=300, check=False)
     assert bad.returncode == 2 and bad.stderr.startswith("usv-mujoco: error: --duration")
+
+
+def test_a_compile_is_reported_only_when_the_cache_missed(capsys: pytest.CaptureFixture, monkeypatch) -> None:
+    """A load from the on-disk cache that takes 5 s (a busy machine) is not a compile; a cache miss is."""
+    from types import SimpleNamespace
+
+    from usv_mujoco.cli.run import report_compile
+    from usv_mujoco.physics import kernel
+
+    kernel.ensure_compiled()
+    loaded = SimpleNamespace(stats=SimpleNamespace(cache_hits={"signature": 1}, cache_misses={}))
+    monkeypatch.setattr(kernel, "fleet_forces", loaded)  # this process's own first run may have compiled
+    assert not kernel.compiled_from_source()
+    report_compile(5.0)
+    assert capsys.readouterr().err == ""
+    missed = SimpleNamespace(stats=SimpleNamespace(cache_hits={}, cache_misses={"signature": 1}))
+    monkeypatch.setattr(kernel, "fleet_forces", missed)
+    assert kernel.compiled_from_source()
+    report_compile(5.0)
+    assert "compiled the force laws in 5.0 s" in capsys.readouterr().err

@@ -246,8 +246,7 @@ def run_scenario(args, scenario, helper) -> int:
         prepared = prepare(scenario)
     except UsvError as exc:
         raise UsvError(flag_names(str(exc))) from None
-    if prepared.simulation.compile_time > 2.0:
-        info(f"compiled the force laws in {prepared.simulation.compile_time:.1f} s (a one-time cost: cached)")
+    report_compile(prepared.simulation.compile_time)
     out = check_out_dir(args.out if args.out is not None else DEFAULT_OUT)
     # log.csv is streamed while the run goes (a prefix of whole rows at any moment).
     # The StopFlag stays installed to the end: the first signal ends the run and decides the exit status;
@@ -276,6 +275,14 @@ def run_scenario(args, scenario, helper) -> int:
     if result.error:
         raise UsvError(result.error)
     return status
+
+
+def report_compile(seconds: float) -> None:
+    """One line when this process compiled the force laws (a cache miss), never when it loaded them."""
+    from usv_mujoco.physics import jit, kernel
+
+    if kernel.compiled_from_source():
+        info(f"compiled the force laws in {seconds:.1f} s (a one-time cost: cached in {jit.CACHE_DIR})")
 
 
 def write_run_bag(result, folder: Path) -> None:

@@ -278,6 +278,14 @@ def ensure_compiled() -> float:
     return _WARM[0]
 
 
+def compiled_from_source() -> bool:
+    """Whether this process compiled the kernel from source (numba's on-disk cache missed) rather than loading
+    it from the cache; False before :func:`ensure_compiled` and without numba. A slow load on a busy machine is
+    not a compile: only a cache miss is."""
+    stats = getattr(fleet_forces, "stats", None)
+    return bool(_WARM and stats is not None and sum(stats.cache_misses.values()) > 0)
+
+
 def warm_up() -> float:
     """Compile (or load from cache) the kernel and the step loop; returns the seconds it took."""
     start = time.perf_counter()
