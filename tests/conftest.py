@@ -116,3 +116,21 @@ def run_cli() -> Callable:
         )
 
     return run
+
+
+@pytest.fixture(scope="session")
+def lists_every_file() -> Callable:
+    """``check(line, folder)``: the command's ``wrote N files in FOLDER: ...`` line names every file in
+    ``folder`` (a subfolder as ``name/ (k files)``), nothing more, and the right count."""
+
+    def check(line: str, folder: Path) -> None:
+        files = sorted(p.relative_to(folder) for p in folder.rglob("*") if p.is_file())
+        assert line.startswith(f"wrote {len(files)} file"), (line, files)
+        named = line.split(": ", 1)[1].split(", ")
+        expected = {str(p) for p in files if len(p.parts) == 1}
+        for sub in {p.parts[0] for p in files if len(p.parts) > 1}:
+            n = sum(1 for p in files if p.parts[0] == sub)
+            expected.add(f"{sub}/ ({n} file{'s' if n > 1 else ''})")
+        assert sorted(named) == sorted(expected), line
+
+    return check

@@ -386,3 +386,24 @@ def test_a_compile_is_reported_only_when_the_cache_missed(capsys: pytest.Capture
     assert kernel.compiled_from_source()
     report_compile(5.0)
     assert "compiled the force laws in 5.0 s" in capsys.readouterr().err
+
+
+def test_run_and_compare_say_what_they_found_and_name_every_file_they_wrote(
+    tmp_path: Path, capfd: pytest.CaptureFixture, lists_every_file
+) -> None:
+    """The last line lists every file (run used to say "and plots", compare named metrics.json only), and
+    ``compare --sensitivity`` prints its result (the 3-DOF model's numerical floor per maneuver)."""
+    assert main(["run", "--speed", "1", "--duration", "0.5", "--out", str(tmp_path / "r"), "--no-progress"]) == 0
+    out = capfd.readouterr().out.splitlines()
+    assert out[0].startswith("completed: t = 0.50 s")
+    lists_every_file(out[-1], tmp_path / "r")
+    assert "track.png" in out[-1] and "log.csv" in out[-1]
+    args = ["compare", "--maneuver", "speed-step", "--duration", "2", "--sensitivity", "--no-progress"]
+    assert main([*args, "--out", str(tmp_path / "c")]) == 0
+    out = capfd.readouterr().out.splitlines()
+    metrics = json.loads((tmp_path / "c" / "metrics.json").read_text())
+    floor = metrics["maneuvers"]["speed-step"]["fossen3dof_step_size_sensitivity"]
+    assert out[1].split() == ["numerical", "floor", "(the", "3-DOF", "track", "at", "dt/4", "against", "dt", "=",
+                              "0.004", "s):", f"{floor['max_track_difference']:.4f}", "m",
+                              f"({floor['max_track_difference_percent_of_path']:.4f}", "%", "of", "path)"]  # fmt: skip
+    lists_every_file(out[-1], tmp_path / "c")

@@ -159,6 +159,18 @@ def test_json_summary(tmp_path: Path, wamv_dir: Path, capsys: pytest.CaptureFixt
     assert summary["thrusters"][0]["position"] == pytest.approx([-2.652, 1.027, -0.191], abs=5e-3)
 
 
+def test_without_o_everything_goes_in_a_folder_of_its_own_and_is_listed(
+    tmp_path: Path, wamv_dir: Path, capsys: pytest.CaptureFixture, monkeypatch: pytest.MonkeyPatch, lists_every_file
+) -> None:
+    """No -o: ./wamv/wamv.xml with its sidecar and assets/ beside it, nothing else in the current folder (the
+    meshes used to land in ./assets), and the last line names every file written."""
+    monkeypatch.chdir(tmp_path)
+    assert main(["convert", str(wamv_dir / "wamv.urdf.xacro")]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["wamv"]
+    assert (tmp_path / "wamv" / "wamv.xml").is_file() and (tmp_path / "wamv" / "wamv.params.json").is_file()
+    lists_every_file(capsys.readouterr().out.splitlines()[-1], tmp_path / "wamv")
+
+
 def test_package_and_arg_options(vrx1_xacro: Path, vrx_dir: Path, tmp_path: Path, capsys) -> None:
     line = vrx_dir / "vrx1_gazebo_classic"
     argv = [

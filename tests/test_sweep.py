@@ -152,12 +152,13 @@ def test_bad_specs_are_refused_with_the_field(change: dict, message: str):
 
 # ------------------------------------------------------------------ running
 @pytest.fixture(scope="module")
-def reference(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[tuple]]:
-    """The test sweep on the default LocalCluster (one worker per core)."""
+def reference(tmp_path_factory: pytest.TempPathFactory, lists_every_file) -> tuple[Path, list[tuple]]:
+    """The test sweep on the default LocalCluster (one worker per core); its last line names every file."""
     folder = tmp_path_factory.mktemp("sweep_reference")
     spec = write_spec(folder)
     status, out_text, err = sweep(spec, folder / "local", "--no-progress")
     assert status == 0, err
+    lists_every_file(out_text.splitlines()[-1], folder / "local")
     return spec, table(folder / "local")
 
 

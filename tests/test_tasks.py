@@ -162,7 +162,7 @@ def cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
                           cwd=cwd, timeout=300)  # fmt: skip
 
 
-def test_the_task_command_writes_task_json_and_takes_a_controller_file(tmp_path: Path):
+def test_the_task_command_writes_task_json_and_takes_a_controller_file(tmp_path: Path, lists_every_file):
     ctl = tmp_path / "mine.py"
     ctl.write_text('def control(t, readings, task):\n    return {"left": 0.3, "right": 0.5}\n')
     spec = tmp_path / "sk.toml"
@@ -178,6 +178,7 @@ def test_the_task_command_writes_task_json_and_takes_a_controller_file(tmp_path:
                               for g in report["goals"]], "station-keeping", TaskClock(1.0, 10.0, 3.0))  # fmt: skip
     assert score == pytest.approx(report["score"], rel=1e-9)
     assert (tmp_path / "o" / "sensors.csv").is_file()
+    lists_every_file(p.stdout.splitlines()[-1], tmp_path / "o")  # it said "task.json, log.csv" of six files
 
 
 @pytest.mark.parametrize(

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import time
 from contextlib import nullcontext
 from pathlib import Path
 from typing import Any
@@ -17,6 +18,7 @@ from usv_mujoco.analysis.compare import (
     step_size_sensitivity,
 )
 from usv_mujoco.analysis.fossen3dof import Fossen3DOF
+from usv_mujoco.cli.options import wrote_line
 from usv_mujoco.cli.signals import StopFlag
 from usv_mujoco.errors import UsvError
 
@@ -93,6 +95,7 @@ def cmd_compare(args) -> int:
         return export_linear(args, vessel)
     maneuvers, overrides, environment = checked_inputs(args, vessel)
     out = check_out_dir(args.out)
+    since = time.time_ns()  # what is written from now on is listed at the end
     metrics: dict[str, Any] = {"model": str(args.model), "form": args.form, "maneuvers": {}}
     interrupted = False
     helper = PlotHelper.start()  # draws each maneuver's plot while the next one runs
@@ -112,7 +115,7 @@ def cmd_compare(args) -> int:
     if args.json:
         print(json.dumps(clean_json(metrics), indent=2))
     else:
-        print_metrics(metrics, out)
+        print_metrics(metrics, out, since)
     return (stop.exit_status or 130) if interrupted else 0
 
 
@@ -186,8 +189,9 @@ def compare_maneuver(args, vessel, m: str, overrides, environment, folder: Path,
     return not pair.interrupted
 
 
-def print_metrics(metrics: dict[str, Any], out: Path) -> None:
-    """The comparison's figures, a line per maneuver, and what was written."""
+def print_metrics(metrics: dict[str, Any], out: Path, since_ns: int) -> None:
+    """The comparison's figures, a line per maneuver (and its step-size floor with ``--sensitivity``), and
+    every file written in ``out`` since ``since_ns`` (``time.time_ns()``)."""
     for m, v in metrics["maneuvers"].items():
         if "max_position_error" in v:
             print(
@@ -195,4 +199,12 @@ def print_metrics(metrics: dict[str, Any], out: Path) -> None:
                 f"({v['max_position_error_percent_of_path']:.3f} % of path)  max heading error "
                 f"{v['max_heading_error_deg']:.2f} deg"
             )
-    print(f"wrote {out}/metrics.json")
+        floor = v.get("fossen3dof_step_size_sensitivity")
+        if isinstance(floor, dict):
+            print(
+                f"{'':15s} numerical floor (the 3-DOF track at dt/4 against dt = {floor['dt']:g} s): "
+                f"{floor['max_track_difference']:.4f} m ({floor['max_track_difference_percent_of_path']:.4f} % of path)"
+            )
+        elif floor is not None:
+            print(f"{'':15s} step-size sensitivity {floor}")
+    print(wrote_line(out, since_ns))

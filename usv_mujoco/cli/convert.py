@@ -6,9 +6,10 @@ from __future__ import annotations
 import argparse
 import json
 import tempfile
+import time
 from pathlib import Path
 
-from usv_mujoco.cli.options import warn
+from usv_mujoco.cli.options import warn, wrote_line
 from usv_mujoco.errors import UsvError
 
 __all__ = ["cmd_convert", "register"]
@@ -27,7 +28,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         "  usv-mujoco convert --check   # is models/ what the pipeline generates?",
     )
     p.add_argument("source", nargs="?", help="the .xacro or .urdf description")
-    p.add_argument("-o", "--output", help="output MJCF path (default: ./<name>.xml)")
+    p.add_argument(
+        "-o",
+        "--output",
+        metavar="FILE.xml",
+        help="output MJCF path; its parameter sidecar (FILE.params.json) and the meshes (assets/) are written "
+        "beside it, in its folder (default: ./NAME/NAME.xml, a folder of its own, NAME the source's name "
+        "before its first dot)",
+    )
     p.add_argument(
         "--package", action="append", default=[], metavar="NAME=DIR", help="ROS package location (repeatable)"
     )
@@ -63,7 +71,9 @@ def cmd_convert(args) -> int:
     if args.source is None:
         raise UsvError("convert needs a XACRO or URDF file (or --check)")
     source = Path(args.source)
-    output = Path(args.output) if args.output else Path.cwd() / (source.name.split(".")[0] + ".xml")
+    name = source.name.split(".")[0]
+    output = Path(args.output) if args.output else Path.cwd() / name / f"{name}.xml"  # assets/ never in ./
+    since = time.time_ns()  # what is written from now on is listed at the end
     result = convert_description(
         source,
         output,
@@ -88,13 +98,13 @@ def cmd_convert(args) -> int:
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
-        print(f"wrote {result.mjcf_path} ({summary['total_mass']:.1f} kg, CoM {fmt3(result.com)} m)")
-        print(f"wrote {result.params_path}")
+        print(f"converted {source}: {summary['total_mass']:.1f} kg, CoM {fmt3(result.com)} m")
         for t in summary["thrusters"]:
             print(
                 f"  thruster {t['name']}: site {t['site']} at {fmt3(t['position'])} m, {t['mapping']}, "
                 f"{t['max_reverse']:.1f} .. {t['max_forward']:.1f} N"
             )
+        print(wrote_line(result.mjcf_path.parent, since))
     return 0
 
 

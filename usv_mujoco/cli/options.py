@@ -285,3 +285,37 @@ def write_run_plots(result, out: Path, stop, helper=None) -> None:
 
     if not write_plots(result, out, stop, helper):
         info(f"plots skipped (interrupted again); log.csv and summary.json are complete in {out}")
+
+
+#: slack on the start time of a command's writes [ns]: the file system stamps files with a coarse clock (a tick
+#: of up to ~10 ms behind the precise one), so a file written just after the start may carry an earlier stamp
+WRITE_STAMP_SLACK_NS = 50_000_000
+
+
+def written_since(folder: Path, since_ns: int) -> list[Path]:
+    """The files under ``folder`` (recursively) modified at or after ``since_ns`` (``time.time_ns()``), in the
+    order they were written; the writer's hidden temporary files left out. Files of another process (the plot
+    helper) count too: the list is read from the file system, not kept by the writer."""
+    found = []
+    for path in folder.rglob("*"):
+        if path.name.startswith(".") or not path.is_file() or path.is_symlink():
+            continue
+        stamp = path.stat().st_mtime_ns
+        if stamp >= since_ns - WRITE_STAMP_SLACK_NS:
+            found.append((stamp, str(path.relative_to(folder)), path))
+    return [path for _, _, path in sorted(found)]
+
+
+def wrote_line(folder: Path, since_ns: int) -> str:
+    """``wrote N files in FOLDER: a, b, sub/ (k files), ...``: everything a command wrote in ``folder`` since
+    ``since_ns``, each subfolder as one entry with its count (a command's last line names all it wrote)."""
+    entries: dict[str, int] = {}
+    files = written_since(folder, since_ns)
+    for path in files:
+        top = path.relative_to(folder).parts
+        key = top[0] + ("/" if len(top) > 1 else "")
+        entries[key] = entries.get(key, 0) + 1
+    if not files:
+        return f"wrote nothing in {folder}"
+    names = [k if not k.endswith("/") else f"{k} ({n} file{'s' if n > 1 else ''})" for k, n in entries.items()]
+    return f"wrote {len(files)} file{'s' if len(files) > 1 else ''} in {folder}: {', '.join(names)}"

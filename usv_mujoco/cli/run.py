@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import time
 from contextlib import nullcontext
 from pathlib import Path
 
@@ -22,6 +23,7 @@ from usv_mujoco.cli.options import (
     parse_wind,
     positive_int,
     write_run_plots,
+    wrote_line,
 )
 from usv_mujoco.errors import UsvError
 from usv_mujoco.runs.outputs import write_run_outputs
@@ -248,6 +250,7 @@ def run_scenario(args, scenario, helper) -> int:
         raise UsvError(flag_names(str(exc))) from None
     report_compile(prepared.simulation.compile_time)
     out = check_out_dir(args.out if args.out is not None else DEFAULT_OUT)
+    since = time.time_ns()  # what is written from now on is listed at the end
     # log.csv is streamed while the run goes (a prefix of whole rows at any moment).
     # The StopFlag stays installed to the end: the first signal ends the run and decides the exit status;
     # later ones never cut a write short: they skip the plots not yet drawn.
@@ -269,8 +272,7 @@ def run_scenario(args, scenario, helper) -> int:
             from usv_mujoco.plots.video import write_video
 
             write_video(out, progress=not args.no_progress)
-        report_run(result, out, as_json=args.json, plots=plots and not stop.repeated, bag=args.rosbag,
-                   video=args.video and not stop.repeated and rec.n > 1)  # fmt: skip
+        report_run(result, out, as_json=args.json, since_ns=since)
         status = result.exit_status or stop.exit_status  # a signal during the final writes still counts
     if result.error:
         raise UsvError(result.error)
@@ -298,8 +300,9 @@ def write_run_bag(result, folder: Path) -> None:
         raise UsvError(f"cannot write the bag {folder}: {exc.strerror or exc}") from None
 
 
-def report_run(result, out: Path, as_json: bool, plots: bool, bag: bool = False, video: bool = False) -> None:
-    """The run's summary on stdout: JSON, or one line."""
+def report_run(result, out: Path, as_json: bool, since_ns: int) -> None:
+    """The run's summary on stdout: JSON, or a line of what it found and one of every file it wrote (in ``out``
+    since ``since_ns``, ``time.time_ns()``)."""
     summary = result.summary
     if as_json:
         from usv_mujoco.runs.summary import clean_json
@@ -307,13 +310,12 @@ def report_run(result, out: Path, as_json: bool, plots: bool, bag: bool = False,
         print(json.dumps(clean_json(summary), indent=2))
         return
     f = summary["final"]
-    wrote = ("log.csv, summary.json, scenario.toml" + (", rosbag/" if bag else "") + (", run.mp4" if video else "")
-             + (" and plots" if plots else ""))  # fmt: skip
     print(
         f"{result.stop_reason}: t = {f['t']:.2f} s, position ({f['x']:.2f}, {f['y']:.2f}) m, "
         f"u = {f['u']:.3f} m/s, yaw = {f['yaw_deg']:.1f} deg, "
-        f"{summary['realtime_factor']:.3g}x real time; wrote {wrote} in {out}"
+        f"{summary['realtime_factor']:.3g}x real time"
     )
+    print(wrote_line(out, since_ns))
 
 
 def scenario_from_args(args):

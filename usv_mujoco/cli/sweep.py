@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import time
 
 from usv_mujoco.errors import UsvError
 
@@ -48,7 +49,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_sweep(args) -> int:
-    from usv_mujoco.cli.options import check_out_dir, info, warn
+    from usv_mujoco.cli.options import check_out_dir, info, warn, wrote_line
     from usv_mujoco.cli.signals import StopFlag
     from usv_mujoco.plots.sweep import plot_sweep
     from usv_mujoco.sweep.report import best_rows, export_table, summary_lines
@@ -62,6 +63,7 @@ def cmd_sweep(args) -> int:
     if args.scheduler is not None and args.workers is not None:
         raise UsvError("--workers sizes the LocalCluster; with --scheduler the cluster has its own workers")
     out = check_out_dir(args.out)
+    since = time.time_ns()  # what is written from now on is listed at the end
     with StopFlag() as stop:
         result = run_sweep(spec, out, args.scheduler, args.workers, args.resume, progress=not args.no_progress,
                            should_stop=lambda: stop.requested)  # fmt: skip
@@ -89,5 +91,5 @@ def cmd_sweep(args) -> int:
     else:
         for line in summary_lines(result.rows, spec, result.total):
             print(line)
-        print(f"wrote {', '.join(p.name for p in exported)} and sweep.sqlite in {out}")
+        print(wrote_line(out, since))
     return (stop.exit_status or 130) if result.interrupted else 0

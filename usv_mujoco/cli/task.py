@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import time
 from pathlib import Path
 
 EPILOG = """\
@@ -64,7 +65,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_task(args) -> int:
-    from usv_mujoco.cli.options import check_out_dir, output_folder, write_run_plots
+    from usv_mujoco.cli.options import check_out_dir, output_folder, write_run_plots, wrote_line
     from usv_mujoco.cli.signals import StopFlag
     from usv_mujoco.errors import UsvError
     from usv_mujoco.plots.task import plot_task
@@ -79,6 +80,7 @@ def cmd_task(args) -> int:
     spec.goal_poses(args.run)
     out = check_out_dir(args.out if args.out is not None else f"task-{Path(spec.name).stem}-run{args.run}")
     head_error = False if args.no_head_error else None
+    since = time.time_ns()  # what is written from now on is listed at the end
     with StopFlag() as stop:
         with output_folder(out):
             outcome = run_task(spec, args.run, controller=args.controller, model=args.model, head_error=head_error,
@@ -106,6 +108,6 @@ def cmd_task(args) -> int:
         state = "" if not result.interrupted else f" ({result.stop_reason}: partial)"
         terms = "d + 0.75^d e_psi" if outcome.info.head_error else "d only (head error off)"
         print(f"{spec.kind} run {args.run}: score {outcome.score:.4f}{state} [{terms}; {outcome.samples} samples; "
-              f"VRX 2019 metric {outcome.score_2019:.4f}]; {outcome.controller}; "
-              f"wrote task.json, log.csv in {out}")  # fmt: skip
+              f"VRX 2019 metric {outcome.score_2019:.4f}]; {outcome.controller}")  # fmt: skip
+        print(wrote_line(out, since))
     return status
