@@ -412,3 +412,34 @@ def test_the_progress_line_counts_runs_and_errors_and_always_shows_the_last_run(
     quiet = SweepProgress(total=3, already=1, enabled=False)
     quiet.update({"status": "ok"})
     assert capsys.readouterr().err == ""
+
+
+@pytest.mark.parametrize("plant", ["dangling link", "link to a database", "foreign database", "linked -wal"])
+def test_the_database_is_opened_by_the_writers_rule_and_checked_before_any_write(tmp_path: Path, plant: str):
+    """No link followed, nothing outside the folder created or changed, another program's SQLite file left
+    byte for byte as it was (SQLite's WAL switch used to rewrite it before the refusal)."""
+    from usv_mujoco.errors import UsvError
+    from usv_mujoco.sweep.store import ResultStore
+
+    folder, elsewhere = tmp_path / "out", tmp_path / "elsewhere"
+    folder.mkdir(), elsewhere.mkdir()
+    other = elsewhere / "theirs.sqlite"
+    if plant != "dangling link":
+        db = sqlite3.connect(other)
+        db.execute("CREATE TABLE notes (text TEXT)")
+        db.execute("INSERT INTO notes VALUES ('keep me')")
+        db.commit(), db.close()
+    before = other.read_bytes() if other.exists() else None
+    path = folder / "sweep.sqlite"
+    if plant == "foreign database":
+        path.write_bytes(before)
+    elif plant == "linked -wal":
+        (folder / "sweep.sqlite-wal").symlink_to(other)
+    else:
+        path.symlink_to(other)
+    with pytest.raises(UsvError, match="symbolic link|not a usv-mujoco sweep"):
+        ResultStore(path, "s", "fingerprint", ["a"], ["m"], resume=True)
+    assert (other.read_bytes() if other.exists() else None) == before
+    assert sorted(p.name for p in elsewhere.iterdir()) == ([] if before is None else ["theirs.sqlite"])
+    if plant == "foreign database":
+        assert path.read_bytes() == before and not (folder / "sweep.sqlite-wal").exists()

@@ -15,6 +15,7 @@ mode, so the table can be read while the sweep writes.
 from __future__ import annotations
 
 import math
+import os
 import sqlite3
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -40,9 +41,7 @@ class ResultStore:
         self.path = Path(path)
         self.fields, self.metrics = tuple(fields), tuple(metrics)
         self.columns = FIXED_COLUMNS + self.fields + self.metrics + TRAILING_COLUMNS
-        existed = self.path.exists()
-        if existed and not resume:
-            raise UsvError(f"{self.path} holds an earlier sweep: pass --resume to continue it, or choose another --out")
+        existed = _checked_before_any_write(self.path, name, fingerprint, resume)
         try:
             self.db = sqlite3.connect(self.path, isolation_level=None, timeout=30)
             self.db.execute("PRAGMA journal_mode=WAL")
@@ -65,15 +64,7 @@ class ResultStore:
             self.db.execute(f"CREATE TABLE runs ({cols})")
 
     def _check_same(self, name: str, fingerprint: str) -> None:
-        try:
-            meta = dict(self.db.execute("SELECT key, value FROM meta").fetchall())
-        except sqlite3.DatabaseError:
-            raise UsvError(f"{self.path} is not a usv-mujoco sweep database") from None
-        if meta.get("fingerprint") != fingerprint:
-            raise UsvError(
-                f"{self.path} holds another sweep ({meta.get('name')!r}, different runs or metrics): "
-                "--resume continues the same spec only; choose another --out"
-            )
+        _check_meta(self.db, self.path, fingerprint)
 
     def done(self) -> set[str]:
         """Ids of the runs already recorded."""
@@ -97,6 +88,59 @@ class ResultStore:
 
     def close(self) -> None:
         self.db.close()
+
+
+#: the files SQLite keeps beside the database (WAL mode: -wal and -shm; a rollback journal: -journal)
+SIDE_FILES = ("-wal", "-shm", "-journal")
+
+_CREATE = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)
+
+
+def _checked_before_any_write(path: Path, name: str, fingerprint: str, resume: bool) -> bool:
+    """Whether ``path`` held a sweep; every check is made before SQLite may write a byte.
+
+    The writer's rule (:mod:`usv_mujoco.io.output`) for the database too: a symbolic link at its name (dangling
+    or not) or at one of SQLite's side files is refused, never followed, so nothing is created or changed outside
+    the output folder; an existing file is opened read-only first and must be this sweep (its fingerprint) before
+    the read-write connection switches it to WAL; a new one is created here, O_EXCL and O_NOFOLLOW (an empty file
+    is an empty database to SQLite).
+    """
+    for candidate in (path, *(path.with_name(path.name + suffix) for suffix in SIDE_FILES)):
+        if candidate.is_symlink():
+            raise UsvError(f"{candidate} is a symbolic link (to {os.readlink(candidate)}): refused, a sweep writes "
+                           "its database only inside its output folder")  # fmt: skip
+    if not path.exists():
+        try:
+            os.close(os.open(path, _CREATE, 0o666))
+        except OSError as exc:
+            raise UsvError(f"cannot create {path}: {exc.strerror or exc}") from None
+        return False
+    if not path.is_file():
+        raise UsvError(f"{path} is not a file: a sweep's database must be a file")
+    if not resume:
+        raise UsvError(f"{path} holds an earlier sweep: pass --resume to continue it, or choose another --out")
+    try:
+        db = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True)
+        try:
+            _check_meta(db, path, fingerprint)
+        finally:
+            db.close()
+    except sqlite3.DatabaseError:
+        raise UsvError(f"{path} is not a usv-mujoco sweep database") from None
+    return True
+
+
+def _check_meta(db: sqlite3.Connection, path: Path, fingerprint: str) -> None:
+    """Refuse a database at ``path`` that is not this sweep (another spec, or not a sweep)."""
+    try:
+        meta = dict(db.execute("SELECT key, value FROM meta").fetchall())
+    except sqlite3.DatabaseError:
+        raise UsvError(f"{path} is not a usv-mujoco sweep database") from None
+    if meta.get("fingerprint") != fingerprint:
+        raise UsvError(
+            f"{path} holds another sweep ({meta.get('name')!r}, different runs or metrics): "
+            "--resume continues the same spec only; choose another --out"
+        )
 
 
 def recorded_rows(path: Path) -> int:
