@@ -256,3 +256,17 @@ def test_convert_refuses_a_dangling_symlink_folder(tmp_path: Path, wamv_dir: Pat
     status = main(["convert", str(wamv_dir / "wamv.urdf.xacro"), "-o", str(link / "boat.xml")])
     assert status == 2 and "is a symlink to" in capfd.readouterr().err
     assert not (tmp_path / "elsewhere").exists()
+
+
+@pytest.mark.parametrize("force", [[], ["--force"]], ids=["plain", "force"])
+def test_convert_never_writes_meshes_through_a_linked_assets_folder(
+    tmp_path: Path, wamv_dir: Path, capfd, force: list[str]
+) -> None:
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    out = tmp_path / "out" / "boat.xml"
+    out.parent.mkdir()
+    (out.parent / "assets").symlink_to(elsewhere)
+    assert main(["convert", str(wamv_dir / "wamv.urdf.xacro"), "-o", str(out), *force]) == 2
+    assert "assets is a symbolic link" in capfd.readouterr().err
+    assert not list(elsewhere.iterdir()) and sorted(p.name for p in out.parent.iterdir()) == ["assets"]

@@ -24,7 +24,7 @@ def usv(args: list[str], file_limit: int | None = None, cwd: Path | None = None)
         resource.setrlimit(resource.RLIMIT_FSIZE, (file_limit, file_limit))
 
     return subprocess.run(
-        [sys.executable, "-m", "usv_mujoco", *args, "--no-progress"],
+        [sys.executable, "-m", "usv_mujoco", *args, *([] if args[0] == "convert" else ["--no-progress"])],
         capture_output=True,
         text=True,
         timeout=300,
@@ -83,3 +83,24 @@ def test_compare_on_a_full_disk_names_the_file_and_leaves_no_partial_log(tmp_pat
     error = [line for line in done.stderr.splitlines() if line.startswith("usv-mujoco: error:")]
     assert len(error) == 1 and "File too large" in error[0] and str(out) in error[0], done.stderr
     assert not out.exists()  # 15001 rows do not fit: no half mujoco.csv, no temporary file, no empty folder
+
+
+def test_convert_beyond_the_file_size_limit_names_the_file_and_leaves_no_partial_set(tmp_path: Path):
+    """The meshes, the sidecar and the MJCF appear together or not at all (a failed mesh used to leave the
+    meshes before it in assets/ and no MJCF)."""
+    source = Path(__file__).resolve().parents[1] / "models" / "wamv" / "wamv.urdf.xacro"
+    out = tmp_path / "boat" / "wamv.xml"
+    done = usv(["convert", str(source), "-o", str(out)], file_limit=8 * 1024)  # deck.stl fits, pontoon.stl not
+    assert_one_error_naming(done, out.parent / "assets" / "pontoon.stl", "File too large")
+    assert not (tmp_path / "boat").exists()  # the folders it made are gone with the set
+
+
+def test_convert_on_a_full_disk_leaves_no_partial_set(tmp_path: Path):
+    """The staging copy fits (in the temporary folder); the disk of the output fills at pontoon.stl: deck.stl,
+    written before it, used to stay in assets/ without any MJCF."""
+    source = Path(__file__).resolve().parents[1] / "models" / "wamv" / "wamv.urdf.xacro"
+    with small_tmpfs(tmp_path / "disk", size="24k") as disk:
+        out = disk / "boat" / "wamv.xml"
+        done = usv(["convert", str(source), "-o", str(out)])
+        assert_one_error_naming(done, out.parent / "assets" / "pontoon.stl", "No space left on device")
+        assert not list(disk.iterdir())  # no assets/, no sidecar, no MJCF, no folder

@@ -96,3 +96,36 @@ def test_compare_never_writes_through_planted_symlinks(tmp_path: Path, run_cli):
     r = run_cli("compare", "--maneuver", "speed-step", "--duration", "3", "--out", str(out), "--no-progress")
     assert r.returncode == 0, r.stderr
     assert_safe(out, victims)
+
+
+def test_a_set_of_files_appears_whole_or_not_at_all(tmp_path: Path, monkeypatch: pytest.MonkeyPatch):
+    """write_files: a failure at the second file's fsync leaves none of the set and no folder it made; a link
+    below the output folder is refused, the output folder itself may be the user's link."""
+    from usv_mujoco.io import output
+
+    root = tmp_path / "out"
+    files = {root / "assets" / "a.stl": b"a", root / "assets" / "b.stl": b"b", root / "boat.xml": b"<mujoco/>"}
+    real_fsync, calls = os.fsync, []
+
+    def failing_fsync(fd: int) -> None:
+        calls.append(fd)
+        if len(calls) == 2:
+            raise OSError(28, "No space left on device")
+        real_fsync(fd)
+
+    monkeypatch.setattr(output.os, "fsync", failing_fsync)
+    with pytest.raises(OSError, match="No space left") as info:
+        output.write_files(root, files)
+    assert info.value.filename == str(root / "assets" / "b.stl")
+    assert not root.exists()
+    monkeypatch.setattr(output.os, "fsync", real_fsync)
+    linked = tmp_path / "linked"
+    linked.symlink_to(tmp_path / "real", target_is_directory=True)
+    (tmp_path / "real").mkdir()
+    written = output.write_files(linked, {linked / k.relative_to(root): v for k, v in files.items()})
+    assert [p.read_bytes() for p in written] == list(files.values())
+    (tmp_path / "real" / "assets").rename(tmp_path / "moved")
+    (tmp_path / "real" / "assets").symlink_to(tmp_path / "moved")
+    with pytest.raises(OSError, match="symbolic link"):
+        output.write_files(linked, {linked / "assets" / "c.stl": b"c"})
+    assert sorted(p.name for p in (tmp_path / "moved").iterdir()) == ["a.stl", "b.stl"]

@@ -33,7 +33,7 @@ from usv_mujoco.description.params import VesselParams, params_path_for
 from usv_mujoco.description.sensor_mounts import parse_sensors
 from usv_mujoco.description.xacro_expand import expand_xacro
 from usv_mujoco.errors import DescriptionError
-from usv_mujoco.io.output import write_bytes
+from usv_mujoco.io.output import write_files
 
 ASSET_DIR = "assets"
 
@@ -67,11 +67,6 @@ def read_description(path: Path, resolver: PackageResolver, args: Mapping[str, s
     except ET.ParseError as exc:
         raise DescriptionError(f"malformed XML in {path}: {exc}") from None
     return text
-
-
-def _atomic_write(path: Path, data: bytes) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    write_bytes(path, data)
 
 
 def _check_writable(out_dir: Path) -> None:
@@ -195,14 +190,20 @@ def convert_description(
             if p.resolve() != (final_assets / p.name).resolve()
         }
         _check_overwrite(output, params_path_for(output), targets, force)
+        if final_assets.is_symlink():  # even with --force: a planted link would take the meshes elsewhere
+            link = os.readlink(final_assets)
+            raise DescriptionError(f"{final_assets} is a symbolic link (to {link}): refused, convert writes its "
+                                   "meshes only in a real assets/ folder beside the MJCF")  # fmt: skip
+        files: dict[Path, bytes] = {}
         written = []
         for mesh_name, mesh_path in sorted(body.meshes.items()):
             target = final_assets / mesh_path.name
             if mesh_path.resolve() != target.resolve():
-                _atomic_write(target, mesh_bytes[mesh_name])
+                files[target] = mesh_bytes[mesh_name]
             written.append(target)
-        _atomic_write(params_path_for(output), params.to_json().encode())
-        _atomic_write(output, mjcf_text.encode())
+        files[out_dir / params_path_for(output).name] = params.to_json().encode()
+        files[out_dir / output.name] = mjcf_text.encode()  # last: the MJCF appears with its whole set or not at all
+        write_files(out_dir, files)
     return ConversionResult(
         mjcf_path=output,
         params_path=params_path_for(output),

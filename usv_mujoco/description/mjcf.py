@@ -362,8 +362,11 @@ def _write_mesh(
         k += 1
         name = f"{stem}_{k}"
     target = asset_dir / f"{name}.stl"
-    target.parent.mkdir(parents=True, exist_ok=True)
-    target.write_bytes(data)
+    try:  # the staging copy (asset_dir is convert's temporary folder): an error names the file it becomes
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_bytes(data)
+    except OSError as exc:
+        raise OSError(exc.errno, exc.strerror, str(final_dir / target.name)) from None
     body.meshes[name] = target
     return name
 

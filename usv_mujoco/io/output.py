@@ -11,14 +11,16 @@ under the usual umask 022), like any file a program creates.
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import json
 import os
 import secrets
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import IO, Any
 
-__all__ = ["AtomicFile", "atomic_write", "save_figure", "write_bytes", "write_json", "write_text"]
+__all__ = ["AtomicFile", "atomic_write", "save_figure", "write_bytes", "write_files", "write_json", "write_text"]
 
 _FLAGS = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)
 
@@ -61,14 +63,25 @@ class AtomicFile:
         except OSError as exc:
             raise named_error(exc, self.path) from None
 
-    def commit(self) -> Path:
-        """fsync and rename over the target; the file is complete under its name."""
-        assert self.file is not None, "commit after commit or discard"
+    def sync(self) -> None:
+        """Flush, fsync and close the temporary file: its bytes are on disk, not yet under the target's name
+        (:meth:`commit` renames it). Idempotent."""
+        if self.file is None:
+            return
         try:
             self.file.flush()
             os.fsync(self.file.fileno())
             self.file.close()
             self.file = None
+        except OSError as exc:
+            self.discard()
+            raise named_error(exc, self.path) from None
+
+    def commit(self) -> Path:
+        """fsync (:meth:`sync`) and rename over the target; the file is complete under its name."""
+        assert self.file is not None or os.path.lexists(self.temporary), "commit after commit or discard"
+        self.sync()
+        try:
             os.replace(self.temporary, self.path)
         except OSError as exc:
             self.discard()
@@ -119,6 +132,64 @@ def atomic_write(path: str | Path, write: Callable[[IO[bytes]], Any]) -> Path:
             raise named_error(exc, target.path) from None
         raise
     return target.commit()
+
+
+def write_files(root: Path, contents: Mapping[Path, bytes]) -> list[Path]:
+    """Write several files inside the folder ``root`` as one set: all or none appears.
+
+    Each file is written to its temporary file (see the module docstring) and fsynced; only when every one
+    is on disk are they renamed into place, in order. A failure (a full disk, a file-size limit) discards every
+    temporary file and removes the folders this call created (when empty), so no partial set is left; the
+    error names the file. ``root`` is the user's (it may be a link they made); a folder inside it on the way to
+    a file (``assets/``) that is a symbolic link is refused, never written through.
+
+    Raises:
+        OSError: with the file name.
+    """
+    created: list[Path] = []
+    pending: list[AtomicFile] = []
+    try:
+        for path in contents:
+            _make_folder(Path(root), Path(path).parent, created)
+        for path, data in contents.items():
+            pending.append(AtomicFile(path))
+            pending[-1].write(data)
+        for target in pending:
+            target.sync()
+        return [target.commit() for target in pending]
+    except BaseException:
+        for target in pending:
+            target.discard()
+        for folder in reversed(created):
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+        raise
+
+
+def _make_folder(root: Path, folder: Path, created: list[Path]) -> None:
+    """Create ``folder`` (``root`` or inside it) and what is missing on the way, appending each folder made
+    to ``created``; a symbolic link below ``root`` (to a folder or dangling) is refused."""
+    if folder != root and root not in folder.parents:
+        raise OSError(errno.EINVAL, f"outside the output folder {root}: refused", str(folder))
+    missing = [part for part in (root, *root.parents) if not part.is_dir()]
+    for part in reversed(missing):  # the user's folder and its parents, as they named them
+        _mkdir(part, created)
+    part = root
+    for name in folder.relative_to(root).parts:
+        part = part / name
+        if part.is_symlink():
+            raise OSError(errno.ELOOP, f"a symbolic link (to {os.readlink(part)}) where a folder is written: refused",
+                          str(part))  # fmt: skip
+        if not part.is_dir():
+            _mkdir(part, created)
+
+
+def _mkdir(folder: Path, created: list[Path]) -> None:
+    try:
+        folder.mkdir()
+    except OSError as exc:
+        raise named_error(exc, folder) from None
+    created.append(folder)
 
 
 def write_bytes(path: str | Path, data: bytes) -> Path:
