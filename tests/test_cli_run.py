@@ -58,7 +58,7 @@ BAD_RUNS: dict[str, tuple[list[str], str]] = {
     "wind_too_strong": (["--wind", "500,0"], "wind speed must be in [0, 60] m/s, got 500.0"),
     "wind_negative_speed": (["--wind", "-1,0"], "wind speed must be in [0, 60] m/s, got -1.0"),
     "wind_negative_gust": (["--wind", "5,0,-1,2"], "wind gust gain must be in [0, 30] m/s, got -1.0"),
-    "wind_zero_tau": (["--wind", "5,0,1,0"], "wind gust time constant must be > 0 s, got 0.0"),
+    "wind_zero_tau": (["--wind", "5,0,1,0"], "wind gust time constant must be in [0.001, 100000] s, got 0.0"),
     "wind_tau_below_dt": (["--wind", "5,0,1,0.001"], "gust correlation time TAU = 0.001 s must be at least 2 dt"),
     "waves_one_number": (["--waves", "5"], "--waves PERIOD,GAIN[,DIR_DEG] expects 2-3 comma-separated numbers"),
     "waves_not_a_number": (["--waves", "5,big"], "'big' is not a number"),
@@ -98,6 +98,19 @@ BAD_RUNS: dict[str, tuple[list[str], str]] = {
     "mjcf_with_arg": (["--model", "{tmp}/malformed.xml", "--arg", "hull_mass=200"], "is an MJCF model: xacro arg"),
     "model_negative_inertia": (["--model", "{tmp}/negative_inertia/wamv.urdf.xacro"], "inertia diagonal must be >= 0"),
     "heading_with_waypoints": (["--heading", "30", "--waypoints", "30,0;30,30"], "both steer the boat"),
+    # numbers are plain ASCII decimals: Python's float() reads 0_5 as 5 and other scripts' digits
+    "command_with_underscore": (["--command", "left=0_5"], "--command left: '0_5' is not a number"),
+    "duration_in_arabic_indic_digits": (["--duration", "\u0663"], "argument --duration: invalid float value"),
+    "waypoint_with_underscore": (["--waypoints", "1_0,0"], "--waypoints: '1_0,0' is not a pair of numbers"),
+    "wind_with_underscore": (["--wind", "5,0_0"], "'0_0' is not a number"),
+    "log_every_with_underscore": (["--log-every", "1_0"], "expected an integer >= 1, got '1_0'"),
+    "command_repeated": (["--command", "left=0.5", "--command", "left=0.6"], "--command left is given twice"),
+    "angle_repeated": (["--angle", "left=5", "--angle", "left=6"], "--angle left is given twice"),
+    # bounds: each value gets its range before the run (a huge one used to diverge or overflow)
+    "wind_gust_time_huge": (["--wind", "5,0,1,1e308"], "wind gust time constant must be in [0.001, 100000] s"),
+    "initial_yaw_huge": (["--initial-yaw", "1e300"], "initial yaw must be within ±360 deg"),
+    "seed_beyond_toml": (["--seed", str(2**63)], "environment.seed must be an integer in [0, 2^63 - 1]"),
+    "config_endless": (["--config", "/dev/zero"], "scenario file /dev/zero is larger than 16 MiB: refused"),
 }
 
 #: case → (arguments after ``compare``, text the error line must contain)

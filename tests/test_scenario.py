@@ -86,7 +86,7 @@ BAD_FILES = {
     "wind_too_strong": ("[environment]\nwind = { speed = 500 }", "wind speed must be in [0, 60] m/s, got 500"),
     "negative_duration": ("duration = -1", "duration must be > 0 s, got -1"),
     "dt_out_of_range": ("dt = 1.0", "dt must be in [1e-05, 0.05] s, got 1.0"),
-    "seed_negative": ("[environment]\nseed = -2", "environment.seed must be an integer >= 0, got -2"),
+    "seed_negative": ("[environment]\nseed = -2", "environment.seed must be an integer in [0, 2^63 - 1], got -2"),
     "speed_string": ('[drive]\nspeed = "fast"', "drive.speed must be a number, got 'fast'"),
     "steps_out_of_order": ("[drive]\nsteps = [{ t = 5.0, speed = 1 }, { t = 1.0, speed = 2 }]", "in time order"),
     "empty_step": ("[drive]\nsteps = [{ t = 5.0 }]", "sets none of speed, heading_deg, commands"),
@@ -103,7 +103,31 @@ BAD_FILES = {
     ),
     "vessel_not_a_table": ('vessel = "wamv"', "scenario.vessel must be a table"),
     "initial_roll_nan": ("[initial]\nroll_deg = nan", "initial.roll_deg must be a finite number"),
+    # inputs that ended in an internal error, and bounds (a huge value diverged or overflowed in the run)
+    "name_is_a_table": ("[name]\nx = 1", "name must be a string, got dict"),
+    "arrays_5000_deep": ("x = " + "[" * 5000 + "]" * 5000, "nests arrays or tables too deeply to read"),
+    "initial_far": ("[initial]\nx = 1e308", "initial x must be within ±1e+06 m"),
+    "initial_yaw_huge": ("[initial]\nyaw_deg = 1e9", "initial yaw must be within ±360 deg"),
+    "seed_beyond_toml": (
+        "[environment]\nseed = 9223372036854775808",
+        "environment.seed must be an integer in [0, 2^63",
+    ),
+    "gust_time_huge": ("[environment]\nwind = { speed = 5, gust_tau = 1e308 }", "wind gust time constant must be in"),
+    "waves_scale_huge": ("[environment]\nwaves = { period = 5, gain = 1, scale = 1e300 }", "waves.scale must be in"),
+    "log_every_huge": ("log_every = 9223372036854775807", "log_every must be an integer in [1, 2^31]"),
 }
+
+
+def test_any_name_path_or_key_survives_the_written_scenario_file(tmp_path: Path):
+    """Newlines, control characters, quotes, backslashes and non-ASCII keys: the hand-written escaper wrote
+    files that could not be read back; the maintained writer escapes them."""
+    odd = 'run "7"\nline two\x01\ttab \\ back'
+    sc = Scenario(
+        name=odd, vessel=VesselSpec(packages=(("pké_ü", "/tmp/x y"),)), environment=Environment(seed=2**63 - 1)
+    )
+    path = tmp_path / "s.toml"
+    path.write_text(sc.to_toml())
+    assert Scenario.load(path) == sc
 
 
 @pytest.mark.parametrize("case", sorted(BAD_FILES))

@@ -141,6 +141,14 @@ def test_latin_hypercube_puts_one_draw_in_each_stratum(tmp_path: Path):
         ({"metrics": ["final.u"], "best": "final.x"}, "best = 'final.x' is not among the metrics"),
         ({"workers": 3}, "sweep: unknown key(s) workers"),
         ({"grid": [{"field": "vessel.scale.x_q", "values": [1.1]}]}, "vessel.scale: unknown coefficient 'x_q'"),
+        # internal errors before, and metric names checked before the first run
+        ({"scenario": 5}, "[scenario] must be a table, got 5"),
+        ({"grid": [{"field": "drive.speed", "range": [0.0, math.inf, 1.0]}]}, "range must be [start, stop, step] of"),
+        ({"grid": [{"field": "drive.speed", "range": [0.0, 1.0, 1e-308]}]}, "range gives over 1000000 values"),
+        ({"metrics": ["final.u", "final.u"]}, "metrics names final.u twice"),
+        ({"metrics": ["final.speed"]}, "metric 'final.speed' is not in a run's summary.json (a typo?)"),
+        ({"metrics": ["status"]}, "metric 'status' is a column of the runs table already"),
+        ({"metrics": ["drive.speed"], "grid": [{"field": "drive.speed", "values": [1.0]}]}, "'drive.speed' is a col"),
     ],
 )
 def test_bad_specs_are_refused_with_the_field(change: dict, message: str):
@@ -308,6 +316,9 @@ def test_the_python_api_returns_the_table_and_the_report_draws_every_plot(tmp_pa
         (["{spec}", "--workers", "0"], "--workers must be >= 1, got 0"),
         (["{spec}", "--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "--workers sizes the LocalCluster"),
         (["{spec}", "--scheduler", "tcp://127.0.0.1:9", "--out", "{tmp}/x"], "cannot reach the Dask scheduler"),
+        (["{spec}", "--scheduler", "nonsense"], "--scheduler: expected [tcp://]HOST:PORT"),
+        (["{spec}", "--scheduler", "tcp://:::1"], "--scheduler: expected [tcp://]HOST:PORT"),
+        (["{spec}", "--scheduler", "tcp://127.0.0.1:70000"], "the port must be in 1..65535, got 70000"),
     ],
 )
 def test_bad_command_lines_are_one_line_and_write_nothing(
@@ -366,11 +377,13 @@ def test_the_shipped_sweeps_expand(name: str, runs: int):
 
 
 def test_a_metric_no_run_has_is_warned_about(tmp_path: Path):
-    spec = tmp_path / "typo.toml"
-    spec.write_text('name = "typo"\nreplicates = 2\nmetrics = ["final.u", "final.speed"]\n'
+    """A summary key these runs never write (no heading step in an open-loop run): said once, at the end; a
+    name that is no summary key at all (a typo) is refused before the first run (the spec tests)."""
+    spec = tmp_path / "empty.toml"
+    spec.write_text('name = "empty"\nreplicates = 2\nmetrics = ["final.u", "heading_tracking.0.rise_time"]\n'
                     '[scenario]\nduration = 2.0\ndt = 0.01\n')  # fmt: skip
     status, _, err = sweep(spec, tmp_path / "o", "--workers", "1", "--no-progress")
-    assert status == 0 and "warning: metric 'final.speed' is empty in every finished run" in err
+    assert status == 0 and "warning: metric 'heading_tracking.0.rise_time' is empty in every finished run" in err
     assert "'final.u'" not in err
 
 

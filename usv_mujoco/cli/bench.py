@@ -7,6 +7,7 @@ import json
 
 from usv_mujoco.bench.measure import run_benchmark
 from usv_mujoco.errors import UsvError
+from usv_mujoco.io.numbers import decimal_float, decimal_int
 
 __all__ = ["cmd_bench", "register"]
 
@@ -24,12 +25,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         epilog="example:\n  usv-mujoco bench --repeat 7 --json\n\n"
         "Ratios are measured in one process; absolute rates depend on the machine.",
     )
-    p.add_argument("--dt", type=float, default=0.004, help="time step [s] (default 0.004)")
-    p.add_argument("--steps", type=int, default=20000, help="steps per repeat (default 20000)")
-    p.add_argument("--repeat", type=int, default=5, help="repeats, the median is reported (default 5)")
-    p.add_argument("--fleet", type=int, default=64, help="fleet size N (default 64)")
+    p.add_argument("--dt", type=decimal_float, default=0.004, help="time step [s] (default 0.004)")
+    p.add_argument("--steps", type=decimal_int, default=20000, help="steps per repeat (default 20000)")
+    p.add_argument("--repeat", type=decimal_int, default=5, help="repeats, the median is reported (default 5)")
+    p.add_argument("--fleet", type=decimal_int, default=64, help="fleet size N (default 64)")
     p.add_argument(
-        "--control-every", type=int, default=25, help="autopilot period in steps (default 25 = 10 Hz at 4 ms)"
+        "--control-every", type=decimal_int, default=25, help="autopilot period in steps (default 25 = 10 Hz at 4 ms)"
     )
     p.add_argument("--fleet-sizes", default="", metavar="N,N,...",
                    help="also build and step fleets of these sizes: build time and per-vessel rate of each "

@@ -21,6 +21,7 @@ from usv_mujoco.analysis.fossen3dof import Fossen3DOF
 from usv_mujoco.cli.options import wrote_line
 from usv_mujoco.cli.signals import StopFlag
 from usv_mujoco.errors import UsvError
+from usv_mujoco.io.numbers import decimal_float
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -48,9 +49,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="override one thruster's command for the whole run (repeatable)",
     )
     p.add_argument(
-        "--duration", type=float, default=None, help="seconds per maneuver (default 60 for speed-step, 90 otherwise)"
+        "--duration",
+        type=decimal_float,
+        default=None,
+        help="seconds per maneuver (default 60 for speed-step, 90 otherwise)",
     )
-    p.add_argument("--dt", type=float, default=None, help="time step [s] for both models (default: the model's)")
+    p.add_argument(
+        "--dt", type=decimal_float, default=None, help="time step [s] for both models (default: the model's)"
+    )
     p.add_argument(
         "--form",
         choices=["exact", "simplified"],
@@ -75,7 +81,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="print the 3-DOF M, C(nu0), D(nu0) and linearised A, B at --speed as JSON",
     )
-    p.add_argument("--speed", type=float, default=None, help="surge speed U [m/s] for --export-linear (default 1.5)")
+    p.add_argument(
+        "--speed", type=decimal_float, default=None, help="surge speed U [m/s] for --export-linear (default 1.5)"
+    )
     p.add_argument("--out", default="usv-compare", help="output folder (default ./usv-compare)")
     p.add_argument("--json", action="store_true", help="print the metrics as JSON")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

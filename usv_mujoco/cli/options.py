@@ -18,6 +18,7 @@ from pathlib import Path
 
 from usv_mujoco.cli.signals import info, one_line, warn
 from usv_mujoco.errors import UsvError
+from usv_mujoco.io.numbers import parse_decimal, parse_decimal_int
 from usv_mujoco.physics.values import DEFAULT_SEED
 from usv_mujoco.runs.scenario_parts import DEFAULT_MODEL
 
@@ -53,7 +54,7 @@ def parse_floats(text: str, what: str, n_min: int, n_max: int) -> list[float]:
     values = []
     for p in parts:
         try:
-            v = float(p)
+            v = parse_decimal(p)
         except ValueError:
             raise UsvError(f"{what}: {p!r} is not a number (in {text!r})") from None
         if not math.isfinite(v):
@@ -63,17 +64,21 @@ def parse_floats(text: str, what: str, n_min: int, n_max: int) -> list[float]:
 
 
 def parse_named_values(items: Sequence[str] | None, what: str) -> dict[str, float]:
+    """``NAME=VALUE`` items (a repeatable flag ``what``) → {name: value}; a name given twice is refused (the
+    last one silently winning would drop the first)."""
     out: dict[str, float] = {}
     for item in items or ():
         name, sep, value = item.partition("=")
         if not sep or not name.strip():
             raise UsvError(f"{what} expects NAME=VALUE, got {item!r}")
         try:
-            v = float(value)
+            v = parse_decimal(value)
         except ValueError:
             raise UsvError(f"{what} {name}: {value!r} is not a number") from None
         if not math.isfinite(v):
             raise UsvError(f"{what} {name}: value must be finite, got {value!r}")
+        if name.strip() in out:
+            raise UsvError(f"{what} {name.strip()} is given twice ({out[name.strip()]:g} and {v:g}): give it once")
         out[name.strip()] = v
     return out
 
@@ -190,7 +195,7 @@ def int_at_least(minimum: int):
 
     def parse(text: str) -> int:
         try:
-            value = int(text)
+            value = parse_decimal_int(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {text!r}") from None
         if value < minimum:

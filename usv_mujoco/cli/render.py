@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from usv_mujoco.io.numbers import decimal_float, decimal_int
+
 EPILOG = """\
 examples:
   usv-mujoco run --waypoints "30,0;30,30;0,30;0,0" --duration 150 --out sq
@@ -39,11 +41,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("run_dir", metavar="OUT_DIR", help="a run's output folder (usv-mujoco run --out)")
     p.add_argument("--out", default=None, metavar="FILE", help="the video, .mp4 or .gif (default OUT_DIR/run.mp4)")
-    p.add_argument("--fps", type=float, default=30.0, help="frames per second (default 30)")
+    p.add_argument("--fps", type=decimal_float, default=30.0, help="frames per second (default 30)")
     p.add_argument("--camera", choices=list(CAMERAS), default="chase", help="camera (default chase)")
-    p.add_argument("--speed", type=float, default=1.0, help="simulated seconds per video second (default 1)")
-    p.add_argument("--width", type=int, default=640, help="frame width [px] (default 640)")
-    p.add_argument("--height", type=int, default=480, help="frame height [px] (default 480)")
+    p.add_argument("--speed", type=decimal_float, default=1.0, help="simulated seconds per video second (default 1)")
+    p.add_argument("--width", type=decimal_int, default=640, help="frame width [px] (default 640)")
+    p.add_argument("--height", type=decimal_int, default=480, help="frame height [px] (default 480)")
     p.add_argument("--no-progress", action="store_true", help="no progress on stderr")
     p.set_defaults(func=cmd_render)
 

@@ -26,6 +26,7 @@ from usv_mujoco.cli.options import (
     wrote_line,
 )
 from usv_mujoco.errors import UsvError
+from usv_mujoco.io.numbers import decimal_float
 from usv_mujoco.runs.outputs import write_run_outputs
 from usv_mujoco.runs.scenario import BUILTIN_SCENARIOS
 
@@ -117,14 +118,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--duration",
-        type=float,
+        type=decimal_float,
         default=None,
         metavar="S",
         help="simulated time [s], > 0 and at most 48 h (default 30; 60 for --scenario)",
     )
     p.add_argument(
         "--dt",
-        type=float,
+        type=decimal_float,
         default=None,
         metavar="S",
         help="time step [s], 1e-5 to 0.05 (default: the model's, 0.004); a warning suggests a smaller one when "
@@ -133,7 +134,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_environment_args(p, seed_default=None)
     p.add_argument(
         "--speed",
-        type=float,
+        type=decimal_float,
         default=None,
         metavar="U",
         help="closed loop: surge speed setpoint [m/s], within ±10; without --heading or --waypoints the heading "
@@ -141,7 +142,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--heading",
-        type=float,
+        type=decimal_float,
         default=None,
         metavar="DEG",
         help="closed loop: heading setpoint, yaw in world ENU [deg CCW from +x]; not with --waypoints (their "
@@ -156,7 +157,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--control-period",
-        type=float,
+        type=decimal_float,
         default=None,
         metavar="S",
         help="closed loop: autopilot period [s] (default 0.02 = 50 Hz, or dt if larger; commands are held "
@@ -174,22 +175,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--initial-z",
-        type=float,
+        type=decimal_float,
         default=None,
         metavar="M",
         help="initial base_link height [m], -5 to 50 (default: hydrostatic equilibrium); e.g. 2 drops the boat",
     )
-    p.add_argument("--initial-roll", type=float, default=None, metavar="DEG", help="initial roll [deg] (180: capsized)")
+    p.add_argument(
+        "--initial-roll", type=decimal_float, default=None, metavar="DEG", help="initial roll [deg] (180: capsized)"
+    )
     p.add_argument(
         "--initial-pitch",
-        type=float,
+        type=decimal_float,
         default=None,
         metavar="DEG",
         help="initial pitch [deg] (default: equilibrium trim)",
     )
-    p.add_argument("--initial-yaw", type=float, default=None, metavar="DEG", help="initial yaw [deg]")
+    p.add_argument("--initial-yaw", type=decimal_float, default=None, metavar="DEG", help="initial yaw [deg]")
     p.add_argument(
-        "--initial-speed", type=float, default=None, metavar="U", help="initial surge speed [m/s], within ±20"
+        "--initial-speed", type=decimal_float, default=None, metavar="U", help="initial surge speed [m/s], within ±20"
     )
     p.add_argument(
         "--full-submersion", action="store_true", help="let buoyancy slices submerge up to 2R (VRX clamps at R)"

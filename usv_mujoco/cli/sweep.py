@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import time
 
 from usv_mujoco.errors import UsvError
+from usv_mujoco.io.numbers import decimal_int
 
 EPILOG = """\
 examples:
@@ -37,9 +39,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("spec", help="sweep spec (TOML)")
     p.add_argument("--out", default="sweep-out", help="output folder (default ./sweep-out)")
-    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="Dask scheduler address, e.g. tcp://HOST:8786 (default: a LocalCluster here)")  # fmt: skip
-    p.add_argument("--workers", type=int, default=None, metavar="N",
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS", type=scheduler_address,
+                   help="Dask scheduler address, [tcp://]HOST:PORT, an IPv6 host in brackets (tcp://[::1]:8786); "
+                        "default: a LocalCluster here. The scheduler runs what it is sent: connect only to one "
+                        "you trust")  # fmt: skip
+    p.add_argument("--workers", type=decimal_int, default=None, metavar="N",
                    help="worker processes of the LocalCluster (default: one per core)")  # fmt: skip
     p.add_argument("--resume", action="store_true", help="continue the sweep in --out, skipping its finished runs")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
@@ -48,13 +52,28 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_sweep)
 
 
+_ADDRESS = re.compile(r"(?:(tcp|tls)://)?(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9.-]+):([0-9]{1,5})", re.ASCII)
+
+
+def scheduler_address(text: str) -> str:
+    """argparse ``type=`` of ``--scheduler``: ``[tcp://|tls://]HOST:PORT`` with a port in 1..65535, refused
+    at once otherwise (Dask's own parser failed late with an internal error, or waited 20 s on a port that
+    cannot exist)."""
+    match = _ADDRESS.fullmatch(text.strip())
+    if match is None:
+        raise argparse.ArgumentTypeError(f"expected [tcp://]HOST:PORT (an IPv6 host in brackets), got {text!r}")
+    if not 1 <= int(match.group(3)) <= 65535:
+        raise argparse.ArgumentTypeError(f"the port must be in 1..65535, got {match.group(3)} in {text!r}")
+    return text.strip() if match.group(1) else f"tcp://{text.strip()}"
+
+
 def cmd_sweep(args) -> int:
     from usv_mujoco.cli.options import check_out_dir, info, warn, wrote_line
     from usv_mujoco.cli.signals import StopFlag
     from usv_mujoco.plots.sweep import plot_sweep
     from usv_mujoco.sweep.report import best_rows, export_table, summary_lines
-    from usv_mujoco.sweep.runner import SPEED_METRICS, run_sweep
-    from usv_mujoco.sweep.spec import SweepSpec
+    from usv_mujoco.sweep.runner import run_sweep
+    from usv_mujoco.sweep.spec import SPEED_METRICS, SweepSpec
     from usv_mujoco.sweep.store import FIXED_COLUMNS, TRAILING_COLUMNS
 
     spec = SweepSpec.load(args.spec)  # run_sweep builds (and so checks) every run's scenario before anything starts
@@ -77,8 +96,8 @@ def cmd_sweep(args) -> int:
     ok = [r for r in result.rows if r.get("status") == "ok"]
     for metric in spec.metrics:  # a summary path no run has is likely a typo (speed.* may be undefined)
         if ok and metric not in SPEED_METRICS and all(r.get(metric) is None for r in ok):
-            warn(f"metric {metric!r} is empty in every finished run: it is not in the run summary (a typo?); "
-                 f"computed metrics are {', '.join(SPEED_METRICS)}")  # fmt: skip
+            warn(f"metric {metric!r} is empty in every finished run: no run's summary has it (a figure of "
+                 "something these runs do not do, such as a heading step or a waypoint)")  # fmt: skip
     if result.interrupted:
         info(f"interrupted: {len(result.rows)}/{result.total} runs kept in {out}/sweep.sqlite; --resume continues")
     if args.json:

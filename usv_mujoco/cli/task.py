@@ -7,6 +7,8 @@ import json
 import time
 from pathlib import Path
 
+from usv_mujoco.io.numbers import decimal_int
+
 EPILOG = """\
 examples:
   usv-mujoco task station-keeping                        # run 0 (calm), built-in controller
@@ -52,7 +54,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         epilog=EPILOG,
     )
     p.add_argument("task", help="station-keeping, wayfinding, or a task file (TOML)")
-    p.add_argument("--run", type=int, default=0, metavar="N", help="VRX 2023 run 0-5 (default 0)")
+    p.add_argument("--run", type=decimal_int, default=0, metavar="N", help="VRX 2023 run 0-5 (default 0)")
     p.add_argument("--model", default=None, help="vessel: built-in name, MJCF or description (default: the task's)")
     p.add_argument("--controller", default=None, metavar="MODULE:FUNCTION",
                    help="your controller f(t, readings, task) (default: the built-in one)")  # fmt: skip

@@ -31,6 +31,14 @@ def _finite(owner: str, value: object) -> None:
             raise UsvError(f"{owner}.{f.name} must be a finite number, got {v!r}")
 
 
+#: largest |x|, |y| of a position [m] (1000 km: beyond it the log's precision is lost)
+MAX_POSITION = 1e6
+#: range of the gusts' correlation time [s] (beyond it the Ornstein–Uhlenbeck update under- or overflows)
+MIN_GUST_TAU, MAX_GUST_TAU = 1e-3, 1e5
+#: largest seed: TOML's largest integer (every scenario.toml must hold its seed)
+MAX_SEED = 2**63 - 1
+
+
 @dataclass(frozen=True)
 class Wind:
     """Mean wind and its gusts (PHYSICS.md §4).
@@ -39,7 +47,7 @@ class Wind:
         speed: mean speed V̄ [m/s] (0 to 60).
         direction: direction the wind blows towards [rad], ENU from +x.
         gust_gain: Ornstein–Uhlenbeck standard deviation K [m/s] (0 to 30; 0: no gusts).
-        gust_tau: Ornstein–Uhlenbeck correlation time τ [s] (> 0).
+        gust_tau: Ornstein–Uhlenbeck correlation time τ [s] (1e-3 to 1e5).
     """
 
     speed: float = 0.0
@@ -53,8 +61,9 @@ class Wind:
             raise UsvError(f"wind speed must be in [0, 60] m/s, got {self.speed}")
         if not 0 <= self.gust_gain <= 30:
             raise UsvError(f"wind gust gain must be in [0, 30] m/s, got {self.gust_gain}")
-        if self.gust_tau <= 0:
-            raise UsvError(f"wind gust time constant must be > 0 s, got {self.gust_tau}")
+        if not MIN_GUST_TAU <= self.gust_tau <= MAX_GUST_TAU:
+            raise UsvError(f"wind gust time constant must be in [{MIN_GUST_TAU:g}, {MAX_GUST_TAU:g}] s, got "
+                           f"{self.gust_tau}")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -65,9 +74,9 @@ class Waves:
         period: peak period T_p [s] (0.1 to 60).
         gain: amplitude gain γ [-] (0 to 20; 1: the spectrum's amplitudes; 0: calm water).
         direction: mean direction the waves travel towards [rad], ENU from +x.
-        scale: frequency spread s between components [-] (> 1).
+        scale: frequency spread s between components [-] (over 1, at most 10).
         angle: direction spread between components [rad].
-        ramp_time: start-up ramp time constant τ [s] (>= 0, 0 = no ramp).
+        ramp_time: start-up ramp time constant τ [s] (0 to 86400, 0 = no ramp).
         random_phases: phases drawn from the run's seed (False: VRX's zero phases).
     """
 
@@ -87,10 +96,10 @@ class Waves:
             raise UsvError(f"waves.period must be in [0.1, 60] s, got {self.period}")
         if not 0 <= self.gain <= 20:
             raise UsvError(f"waves.gain must be in [0, 20], got {self.gain}")
-        if self.scale <= 1:
-            raise UsvError(f"waves.scale must be > 1, got {self.scale}")
-        if self.ramp_time < 0:
-            raise UsvError(f"waves.ramp_time must be >= 0, got {self.ramp_time}")
+        if not 1 < self.scale <= 10:
+            raise UsvError(f"waves.scale must be in (1, 10], got {self.scale}")
+        if not 0 <= self.ramp_time <= 86400:
+            raise UsvError(f"waves.ramp_time must be in [0, 86400] s, got {self.ramp_time}")
 
 
 @dataclass(frozen=True)
@@ -120,8 +129,8 @@ class Environment:
     seed: int = DEFAULT_SEED
 
     def __post_init__(self) -> None:
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise UsvError(f"environment.seed must be an integer >= 0, got {self.seed!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or not 0 <= self.seed <= MAX_SEED:
+            raise UsvError(f"environment.seed must be an integer in [0, 2^63 - 1], got {self.seed!r}")
         for name, kind in (("wind", Wind), ("waves", Waves), ("current", Current)):
             value = getattr(self, name)
             if value is not None and not isinstance(value, kind):
@@ -132,7 +141,8 @@ class Environment:
 class InitialState:
     """Initial pose and surge speed; ``z`` and ``pitch`` None: the hydrostatic equilibrium's.
 
-    Units: x, y, z [m] (base_link origin, world ENU; z in [-5, 50]), roll, pitch, yaw [rad] (ZYX), speed [m/s]
+    Units: x, y [m] (within ±1e6), z [m] (base_link origin, world ENU; z in [-5, 50]), roll, pitch, yaw [rad]
+    (ZYX, each within ±2π), speed [m/s]
     (surge, within ±20).
     """
 
@@ -149,6 +159,13 @@ class InitialState:
             v = getattr(self, f.name)
             if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)):
                 raise UsvError(f"initial {f.name} must be a finite number, got {v!r}")
+        for name in ("x", "y"):
+            if abs(getattr(self, name)) > MAX_POSITION:
+                raise UsvError(f"initial {name} must be within ±{MAX_POSITION:g} m, got {getattr(self, name)}")
+        for name in ("roll", "pitch", "yaw"):
+            value = getattr(self, name)
+            if value is not None and abs(value) > 2 * math.pi:
+                raise UsvError(f"initial {name} must be within ±360 deg, got {math.degrees(value):g} deg")
         if abs(self.speed) > 20:
             raise UsvError(f"initial speed must be within ±20 m/s, got {self.speed}")
         if self.z is not None and not -5 <= self.z <= 50:

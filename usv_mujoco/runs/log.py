@@ -8,6 +8,7 @@ columns (e.g. ``speed_setpoint``). SI units; pose of base_link in world ENU
 
 from __future__ import annotations
 
+import io
 import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
@@ -16,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from usv_mujoco.errors import UsvError
+from usv_mujoco.io.limits import MAX_LOG_BYTES, read_limited
 from usv_mujoco.io.output import AtomicFile, atomic_write
 from usv_mujoco.physics.frames import body_velocity_rows, euler_rows
 from usv_mujoco.physics.sample import NO_PROBE, SAMPLE_STATE, sample_width, write_sample
@@ -123,10 +125,24 @@ class CsvStream:
 
 
 def read_csv(path: Path) -> dict[str, np.ndarray]:
-    """Read a log written by :meth:`Recorder.write_csv` as columns."""
-    with open(path) as fh:
-        header = fh.readline().strip().split(",")
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    """Read a log written by :meth:`Recorder.write_csv` as columns (a header alone: columns of no rows; a
+    UTF-8 byte-order mark, as spreadsheet programs write, is skipped).
+
+    Raises:
+        UsvError: the file is larger than :data:`~usv_mujoco.io.limits.MAX_LOG_BYTES`.
+        ValueError: a cell is not a number, or a row has another number of cells than the header.
+        OSError: it cannot be read.
+    """
+    text = read_limited(path, MAX_LOG_BYTES, "log").decode("utf-8-sig")
+    lines = text.splitlines()
+    header = [name.strip() for name in lines[0].split(",")] if lines else []
+    if not header or header == [""]:
+        raise ValueError("no header line")
+    data = np.loadtxt(io.StringIO(text), delimiter=",", skiprows=1, ndmin=2) if len(lines) > 1 else None
+    if data is None or data.size == 0:
+        return {name: np.zeros(0) for name in header}
+    if data.shape[1] != len(header):
+        raise ValueError(f"{data.shape[1]} values per row under a header of {len(header)} columns")
     return {name: data[:, i] for i, name in enumerate(header)}
 
 

@@ -74,6 +74,8 @@ class Scenario:
     sensors: bool = False
 
     def __post_init__(self) -> None:
+        if not isinstance(self.name, str):
+            raise UsvError(f"name must be a string, got {type(self.name).__name__} {self.name!r}")
         if not isinstance(self.sensors, bool):
             raise UsvError(f"sensors must be true or false, got {self.sensors!r}")
         if not isinstance(self.duration, (int, float)) or not math.isfinite(self.duration) or self.duration <= 0:
@@ -83,9 +85,9 @@ class Scenario:
         optional("dt", self.dt, 1e-5, 0.05, "s")
         optional("control_period", self.control_period, 1e-5, 1.0, "s")
         if self.log_every is not None and (
-            isinstance(self.log_every, bool) or not isinstance(self.log_every, int) or self.log_every < 1
+            isinstance(self.log_every, bool) or not isinstance(self.log_every, int) or not 1 <= self.log_every <= 2**31
         ):
-            raise UsvError(f"log_every must be an integer >= 1, got {self.log_every!r}")
+            raise UsvError(f"log_every must be an integer in [1, 2^31], got {self.log_every!r}")
         for name, kind in (("vessel", VesselSpec), ("environment", Environment), ("initial", InitialState),
                            ("drive", Drive), ("autopilot", AutopilotGains)):  # fmt: skip
             if not isinstance(getattr(self, name), kind):

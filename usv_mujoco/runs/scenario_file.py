@@ -313,15 +313,13 @@ def _at(value: Any, path: tuple[str, ...]) -> Any:
 
 
 def scenario_toml(sc) -> str:
-    """The scenario as a TOML file (every value written; reads back to an equal Scenario)."""
+    """The scenario as a TOML file (every value written; reads back to an equal Scenario), written by a
+    maintained TOML writer (``tomli-w``): any name, path or package key (newlines, control characters,
+    non-ASCII) is escaped as TOML requires. What TOML cannot hold is refused before (the seed's range)."""
+    import tomli_w
+
     d = scenario_dict(sc)
-    lines = [HEADER]
-    top = {k: v for k, v in d.items() if not isinstance(v, dict)}
-    lines += [f"{k} = {_toml_value(v)}" for k, v in top.items()]
-    for section in ("vessel", "environment", "initial", "drive", "autopilot"):
-        lines += ["", f"[{section}]"]
-        lines += [f"{k} = {_toml_value(v)}" for k, v in d[section].items()]
-    return "\n".join(lines) + "\n"
+    return HEADER + "\n" + tomli_w.dumps(d)
 
 
 def _drop_none(value: Any) -> Any:
@@ -330,27 +328,3 @@ def _drop_none(value: Any) -> Any:
     if isinstance(value, (list, tuple)):
         return [_drop_none(v) for v in value]
     return value
-
-
-def _toml_value(value: Any) -> str:
-    """TOML text of a value: strings, booleans, numbers (repr: exact round trip), arrays, inline tables."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        return repr(value)
-    if isinstance(value, str):
-        escaped = value.replace("\\", "\\\\").replace('"', '\\"')
-        return f'"{escaped}"'
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    if isinstance(value, dict):
-        if not value:
-            return "{}"
-        return "{ " + ", ".join(f"{_toml_key(k)} = {_toml_value(v)}" for k, v in value.items()) + " }"
-    raise TypeError(f"cannot write {value!r} to TOML")
-
-
-def _toml_key(key: str) -> str:
-    return key if key.replace("_", "").replace("-", "").isalnum() else _toml_value(key)

@@ -16,14 +16,15 @@ from typing import Any
 
 from usv_mujoco.angles import degrees_for_file
 from usv_mujoco.errors import UsvError
+from usv_mujoco.physics.values import MAX_POSITION
 
 __all__ = ["Drive", "SetpointStep", "VesselSpec"]
 
 #: the vessel of a scenario that names none (also the default of the command line's --model)
 DEFAULT_MODEL = "wamv"
 MAX_DURATION = 48 * 3600.0
-#: largest waypoint coordinate accepted [m] (1000 km: beyond it the log's precision is lost)
-MAX_WAYPOINT_COORDINATE = 1e6
+#: largest waypoint coordinate accepted [m]: the largest position (1000 km: beyond it the log's precision is lost)
+MAX_WAYPOINT_COORDINATE = MAX_POSITION
 #: the factors ``vessel.scale`` accepts besides the hydrodynamic coefficients
 THRUST_SCALES = ("thrust_forward", "thrust_reverse")
 #: a relative factor must lie in [1/MAX_SCALE, MAX_SCALE]

@@ -23,6 +23,7 @@ import numpy as np
 
 from usv_mujoco.analysis.metrics import cross_track, rms_error_after, step_metrics
 from usv_mujoco.errors import UsvError
+from usv_mujoco.io.numbers import parse_decimal
 from usv_mujoco.physics.frames import wrap_angle
 from usv_mujoco.runs.log import Recorder
 from usv_mujoco.runs.scenario_parts import MAX_WAYPOINT_COORDINATE
@@ -43,7 +44,7 @@ def parse_waypoints(text: str) -> list[tuple[float, float]]:
         if len(xy) != 2:
             raise UsvError(f"--waypoints expects x1,y1;x2,y2;... got {text!r}")
         try:
-            x, y = float(xy[0]), float(xy[1])
+            x, y = parse_decimal(xy[0]), parse_decimal(xy[1])
         except ValueError:
             raise UsvError(f"--waypoints: {part!r} is not a pair of numbers") from None
         if not (math.isfinite(x) and math.isfinite(y)):

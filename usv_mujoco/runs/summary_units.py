@@ -15,7 +15,7 @@ import re
 from collections.abc import Mapping
 from typing import Any
 
-__all__ = ["SCHEMA", "units_of"]
+__all__ = ["SCHEMA", "is_summary_leaf", "units_of"]
 
 _COMMAND = "the thruster's command unit ([-] normalised, N for newtons)"
 _TRACKING = {  # one step's figures, in the tracked signal's unit U
@@ -65,6 +65,14 @@ def _pattern(path: str) -> str:
     for parent in _NAMED:
         path = re.sub(rf"^{parent}\.[^.\[]+", f"{parent}.*", path)
     return path
+
+
+def is_summary_leaf(path: str) -> bool:
+    """Whether the dotted ``path`` (list items by their index: ``speed_tracking.0.rise_time``; thrusters and
+    sensors by name) names a value summary.json can hold: a leaf of :data:`SCHEMA`."""
+    parts = [("[*]" if part.isdigit() else "." + part) for part in path.split(".")]
+    pattern = "".join(parts).lstrip(".")
+    return bool(path) and _pattern(pattern) in SCHEMA
 
 
 def units_of(summary: Mapping[str, Any]) -> dict[str, str]:

@@ -41,7 +41,7 @@ import numpy as np
 
 from usv_mujoco.errors import UsvError
 from usv_mujoco.io.status_line import StatusLine
-from usv_mujoco.sweep.spec import SweepRun, SweepSpec
+from usv_mujoco.sweep.spec import SPEED_METRICS, SweepRun, SweepSpec
 from usv_mujoco.sweep.store import ResultStore, recorded_rows
 
 __all__ = ["RETRIES", "SweepResult", "run_metrics", "run_one", "run_sweep"]
@@ -49,7 +49,6 @@ __all__ = ["RETRIES", "SweepResult", "run_metrics", "run_one", "run_sweep"]
 #: times a run is resubmitted when its worker dies before it finishes (the LocalCluster's scheduler
 #: "allowed-failures"; a cluster of your own has its own setting, 3 by default) or when it raises
 RETRIES = 3
-SPEED_METRICS = ("speed.itae", "speed.rms_error", "speed.max_settling_time", "speed.max_overshoot")
 
 
 @dataclass

@@ -61,6 +61,9 @@ __all__ = ["DEFAULT_METRICS", "MAX_RUNS", "Axis", "SweepRun", "SweepSpec"]
 
 #: the most runs one sweep expands to
 MAX_RUNS = 1_000_000
+#: metrics computed from a run's log, not read from its summary.json
+SPEED_METRICS = ("speed.itae", "speed.rms_error", "speed.max_settling_time", "speed.max_overshoot")
+
 #: metrics recorded when the spec names none
 DEFAULT_METRICS = ("final.u", "final.x", "final.y", "distance_travelled", "speed.itae", "speed.rms_error",
                    "speed.max_settling_time", "speed.max_overshoot")  # fmt: skip
@@ -143,9 +146,9 @@ class SweepSpec:
         unknown = sorted(set(data) - set(valid))
         if unknown:
             raise UsvError(f"sweep: unknown key(s) {', '.join(unknown)}; valid: {', '.join(valid)}")
-        scenario = dict(data.get("scenario", {}))
         if not isinstance(data.get("scenario", {}), Mapping):
-            raise UsvError("sweep: [scenario] must be a table")
+            raise UsvError(f"sweep: [scenario] must be a table, got {data['scenario']!r}")
+        scenario = dict(data.get("scenario", {}))
         base_name = scenario.pop("base", None)
         if base_name is not None:
             if not isinstance(base_name, str):
@@ -172,6 +175,7 @@ class SweepSpec:
         metrics = data.get("metrics", list(DEFAULT_METRICS))
         if not isinstance(metrics, list) or not metrics or not all(isinstance(m, str) and m for m in metrics):
             raise UsvError(f"sweep: metrics must be a list of names, got {metrics!r}")
+        _check_metrics(metrics, names)
         best = data.get("best", metrics[0])
         if best not in metrics:
             raise UsvError(f"sweep: best = {best!r} is not among the metrics ({', '.join(metrics)})")
@@ -317,9 +321,14 @@ def _axis(data: Any, kind: str, i: int) -> Axis:
                 raise UsvError(f"{where}: values must be a non-empty list of numbers")
         else:
             r = d["range"]
-            if not (isinstance(r, list) and len(r) == 3 and all(_is_number(x) for x in r)) or r[2] <= 0 or r[1] < r[0]:
-                raise UsvError(f"{where}: range must be [start, stop, step] with stop >= start and step > 0, got {r!r}")
-            n = int(math.floor((r[1] - r[0]) / r[2] + 1e-9)) + 1
+            if not (isinstance(r, list) and len(r) == 3 and all(_is_number(x) and math.isfinite(x) for x in r)) \
+                    or r[2] <= 0 or r[1] < r[0]:  # fmt: skip
+                raise UsvError(f"{where}: range must be [start, stop, step] of finite numbers with stop >= start and "
+                               f"step > 0, got {r!r}")  # fmt: skip
+            steps = (r[1] - r[0]) / r[2]
+            if not steps < MAX_RUNS:  # before the count becomes an integer (an overflow for a step of 1e-308)
+                raise UsvError(f"{where}: range gives over {MAX_RUNS} values; at most {MAX_RUNS}")
+            n = int(math.floor(steps + 1e-9)) + 1
             if n > MAX_RUNS:
                 raise UsvError(f"{where}: range gives {n} values; at most {MAX_RUNS}")
             values = [r[0] + j * r[2] for j in range(n)]
@@ -367,3 +376,23 @@ def _list(v: Any, name: str) -> list:
     if not isinstance(v, list):
         raise UsvError(f"sweep: {name} must be a list of tables ([[{name}]])")
     return v
+
+
+def _check_metrics(metrics: list[str], fields: list[str]) -> None:
+    """Refuse, before any run, a metric given twice, one named like a column of the table (the fixed and
+    trailing columns, a varied field) and one that is neither a computed metric nor a summary.json key."""
+    from usv_mujoco.runs.summary_units import is_summary_leaf
+    from usv_mujoco.sweep.store import FIXED_COLUMNS, TRAILING_COLUMNS
+
+    twice = sorted({m for m in metrics if metrics.count(m) > 1})
+    if twice:
+        raise UsvError(f"sweep: metrics names {', '.join(twice)} twice")
+    reserved = [m for m in metrics if m in (*FIXED_COLUMNS, *TRAILING_COLUMNS, *fields)]
+    if reserved:
+        raise UsvError(f"sweep: metric {reserved[0]!r} is a column of the runs table already (the columns "
+                       f"{', '.join((*FIXED_COLUMNS, *TRAILING_COLUMNS))} and the varied fields)")  # fmt: skip
+    unknown = [m for m in metrics if m not in SPEED_METRICS and not is_summary_leaf(m)]
+    if unknown:
+        raise UsvError(f"sweep: metric {unknown[0]!r} is not in a run's summary.json (a typo?); metrics are "
+                       f"{', '.join(SPEED_METRICS)} or a summary key such as final.u, max_speed, "
+                       "speed_tracking.0.settling_time, thrusters.left.mean_thrust")  # fmt: skip

@@ -1,0 +1,49 @@
+"""Bounded reads: every file a person hands the program is read up to a size limit, so a wrong path
+(``/dev/zero``, a 4 GB file) is refused in a line instead of filling the memory.
+
+Limits (bytes): :data:`MAX_TEXT_BYTES` for the TOML and CSV files people write or the program wrote
+(a 48 h run logged every control period is about 650 MB: logs have :data:`MAX_LOG_BYTES`), and
+:data:`MAX_MESH_BYTES` for a description's meshes (the VRX hull is under 10 MB).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from usv_mujoco.errors import UsvError
+
+__all__ = ["MAX_LOG_BYTES", "MAX_MESH_BYTES", "MAX_TEXT_BYTES", "check_size", "read_limited"]
+
+MAX_TEXT_BYTES = 16 * 2**20
+MAX_LOG_BYTES = 2 * 2**30
+MAX_MESH_BYTES = 256 * 2**20
+
+
+def _size_text(limit: int) -> str:
+    return f"{limit / 2**30:g} GiB" if limit >= 2**30 else f"{limit / 2**20:g} MiB"
+
+
+def read_limited(path: str | Path, limit: int, what: str) -> bytes:
+    """The bytes of ``path``, refused (UsvError naming ``what`` and the file) beyond ``limit`` bytes; a device
+    or pipe that never ends is read only up to the limit.
+
+    Raises:
+        UsvError: the file is larger than ``limit``.
+        OSError: it cannot be read (the callers word their own line).
+    """
+    with open(path, "rb") as fh:
+        data = fh.read(limit + 1)
+    if len(data) > limit:
+        raise UsvError(f"{what} {path} is larger than {_size_text(limit)}: refused (is it the right file?)")
+    return data
+
+
+def check_size(path: str | Path, limit: int, what: str) -> None:
+    """Refuse a regular file larger than ``limit`` bytes before a library loads it (a mesh); one that is not a
+    regular file (a device) is refused too, since its size cannot be known."""
+    p = Path(path)
+    if not p.is_file():
+        raise UsvError(f"{what} {path} is not a regular file")
+    size = p.stat().st_size
+    if size > limit:
+        raise UsvError(f"{what} {path} is {size / 2**20:.0f} MiB, larger than {_size_text(limit)}: refused")
