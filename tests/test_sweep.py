@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import signal
 import sqlite3
 import subprocess
@@ -456,3 +457,32 @@ def test_the_database_is_opened_by_the_writers_rule_and_checked_before_any_write
     assert sorted(p.name for p in elsewhere.iterdir()) == ([] if before is None else ["theirs.sqlite"])
     if plant == "foreign database":
         assert path.read_bytes() == before and not (folder / "sweep.sqlite-wal").exists()
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_while_the_cluster_starts_is_deferred_not_dropped(tmp_path: Path, sig: signal.Signals):
+    """Sent to the whole process group (a Ctrl-C in the terminal) as soon as the cluster's first process
+    exists: the sweep stops as an interruption, with the signal's status (it used to be ignored there: the
+    sweep ran to the end and exited 0). The workers ignore it: none is cut short and recorded as failed."""
+    spec = write_spec(tmp_path, duration=5.0)
+    out = tmp_path / "o"
+    argv = [sys.executable, "-m", "usv_mujoco", "sweep", str(spec), "--out", str(out), "--no-plots", "--no-progress",
+            "--workers", "2"]  # fmt: skip
+    p = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+
+    def children() -> list[str]:  # of every thread (the cluster's loop thread starts the workers)
+        try:
+            return [
+                c for task in Path(f"/proc/{p.pid}/task").iterdir() for c in (task / "children").read_text().split()
+            ]
+        except OSError:  # a thread ended while listed
+            return []
+
+    deadline = time.monotonic() + 120
+    while p.poll() is None and time.monotonic() < deadline and not children():
+        time.sleep(0.01)
+    os.killpg(p.pid, sig)
+    _, err = p.communicate(timeout=300)
+    assert p.returncode == 128 + sig, err
+    assert "Traceback" not in err and "internal error" not in err, err
+    assert rows_in(out) < 40 and count_in(out, "CASE WHEN status = 'failed' THEN 1 END") == 0

@@ -100,6 +100,8 @@ def cmd_sweep(args) -> int:
                  "something these runs do not do, such as a heading step or a waypoint)")  # fmt: skip
     if result.interrupted:
         info(f"interrupted: {len(result.rows)}/{result.total} runs kept in {out}/sweep.sqlite; --resume continues")
+    elif stop.requested:  # while the cluster shut down: the runs are all in, the status still says it
+        info(f"{stop.signal_name} as the sweep ended: all {len(result.rows)} runs are in {out}/sweep.sqlite")
     if args.json:
         from usv_mujoco.runs.summary import clean_json
 
@@ -111,4 +113,4 @@ def cmd_sweep(args) -> int:
         for line in summary_lines(result.rows, spec, result.total):
             print(line)
         print(wrote_line(out, since))
-    return (stop.exit_status or 130) if result.interrupted else 0
+    return (stop.exit_status or 130) if result.interrupted or stop.requested else 0

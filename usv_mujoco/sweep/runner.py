@@ -29,8 +29,6 @@ import math
 import os
 import secrets
 import shutil
-import signal
-import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -232,7 +230,11 @@ def run_sweep(
 SCHEDULER_TIMEOUT_S = 20.0
 
 
-def _client(scheduler: str | None, workers: int | None):
+class StartAborted(Exception):
+    """A stop signal came while the cluster started and cut the start short."""
+
+
+def _client(scheduler: str | None, workers: int | None, stopping=None):
     try:
         from distributed import Client, LocalCluster
     except ImportError:
@@ -246,22 +248,28 @@ def _client(scheduler: str | None, workers: int | None):
             raise UsvError(
                 f"cannot reach the Dask scheduler at {scheduler} (tried for {SCHEDULER_TIMEOUT_S:g} s): {exc}"
             ) from None
-    # The workers start with SIGINT and SIGTERM ignored (a Ctrl-C in the terminal reaches the whole process
-    # group): this process decides how the sweep stops and closes them; its own handlers are restored after.
-    main = threading.current_thread() is threading.main_thread()
-    saved = {sig: signal.signal(sig, signal.SIG_IGN) for sig in (signal.SIGINT, signal.SIGTERM)} if main else {}
-    try:
-        import dask
+    # A Ctrl-C in the terminal reaches the whole process group: the workers ignore SIGINT and SIGTERM (their
+    # preload, usv_mujoco.sweep.worker_signals, the first thing a worker imports), so this process alone
+    # decides how the sweep stops. This process keeps its handlers while the cluster starts: a signal then
+    # is deferred, not dropped (ignoring it here threw it away: the sweep ran to the end and exited 0); the
+    # sweep acts on it as soon as the cluster is up, or, if it stopped a worker that was still starting, the
+    # start is given up as an interruption.
+    import dask
 
-        # Dask's own log lines are not the user's business (a worker's heartbeat racing the scheduler's
-        # shutdown logs an ERROR with a traceback): every run's failure is reported in its row instead.
-        with dask.config.set({"distributed.scheduler.allowed-failures": RETRIES}):  # a run whose worker dies
+    # Dask's own log lines are not the user's business (a worker's heartbeat racing the scheduler's
+    # shutdown logs an ERROR with a traceback): every run's failure is reported in its row instead.
+    config = {"distributed.scheduler.allowed-failures": RETRIES,  # a run whose worker dies
+              "distributed.worker.preload": ["usv_mujoco.sweep.worker_signals"]}  # fmt: skip
+    try:
+        with dask.config.set(config):
             cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
                                    dashboard_address=None, silence_logs=logging.CRITICAL)  # fmt: skip
-    finally:
-        for sig, handler in saved.items():
-            signal.signal(sig, handler)
-    return Client(cluster), cluster
+        client = Client(cluster)
+    except Exception as exc:
+        if stopping is not None and stopping():
+            raise StartAborted from None
+        raise UsvError(f"cannot start the Dask cluster: {exc}") from None
+    return client, cluster
 
 
 def _execute(spec, todo, store, scheduler, workers, progress, should_stop, total, already):
@@ -269,7 +277,10 @@ def _execute(spec, todo, store, scheduler, workers, progress, should_stop, total
     from distributed import as_completed
 
     t0 = time.perf_counter()
-    client, cluster = _client(scheduler, workers)
+    try:
+        client, cluster = _client(scheduler, workers, should_stop)
+    except StartAborted:
+        return 0, True, time.perf_counter() - t0, 0.0
     try:
         client.run(_warm_worker)  # each worker loads the compiled laws once, before the runs are timed
     except Exception:  # noqa: BLE001 - a worker that cannot warm up still runs (and reports) its tasks
