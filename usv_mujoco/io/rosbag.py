@@ -20,12 +20,17 @@ topic                                                  type                     
 
 Writing (:func:`write_bag`, ``usv-mujoco run --rosbag``): a ROS 2 bag (format
 8, sqlite3 storage: what Humble, Jazzy and later read). Every message's
-header stamp and bag time is the simulation time, from 0. A command is
+header stamp and bag time is the simulation time, from 0, to the same
+nanosecond. Header frames: the GPS's and the IMU's are their sensor links
+(``wamv/<s>_link``); the odometry's is the world frame (:data:`WORLD_FRAME`,
+its pose's) and its child frame the body's, ``wamv/base_link`` (its
+twist's). A command is
 published when it changes, at the time it starts to act (the run's log holds
 the command over each interval at the interval's end).
 
 Reading (:func:`read_bag`, ``usv-mujoco identify BAG``): ROS 1 (``.bag``) or
-ROS 2 (a folder with ``metadata.yaml``). The position comes from the GPS
+ROS 2 (a folder with ``metadata.yaml``, its ``.mcap``/``.db3`` file, or
+such a file bare, without its metadata). The position comes from the GPS
 fixes (the antenna's mount offset taken off), the heading from the IMU's
 orientation (the mount's rotation taken off), the commands and angles from
 the thruster topics; VRX 1's ``/wamv/thrusters/<n>_thrust_cmd`` and
@@ -54,6 +59,9 @@ NAMESPACE = "/wamv"
 GPS_TOPIC = f"{NAMESPACE}/sensors/gps/gps/fix"
 IMU_TOPIC = f"{NAMESPACE}/sensors/imu/imu/data"
 ODOMETRY_TOPIC = f"{NAMESPACE}/sensors/position/ground_truth_odometry"
+#: the odometry's header frame: the world-fixed ENU frame its pose is in (VRX's odometry publisher calls it
+#: "map": wamv_p3d.xacro's odom_frame); the child frame, that of its twist, is the body's, <prefix>/base_link
+WORLD_FRAME = "map"
 NAVSATFIX, IMU, ODOMETRY, FLOAT64 = ("sensor_msgs/msg/NavSatFix", "sensor_msgs/msg/Imu", "nav_msgs/msg/Odometry",
                                      "std_msgs/msg/Float64")  # fmt: skip
 
@@ -82,9 +90,17 @@ def _vrx1_topics(thruster: str) -> tuple[str, str]:
 
 
 def is_bag(path: Path) -> bool:
-    """Whether ``path`` names a bag (a folder is taken for a ROS 2 bag, and told so if it is not one)."""
-    return path.is_dir() or path.suffix == ".bag" or (path.suffix in (".db3", ".mcap") and
-                                                      (path.parent / "metadata.yaml").is_file())  # fmt: skip
+    """Whether ``path`` names a bag: a folder (taken for a ROS 2 bag, and told so if it is not one), a ROS 1
+    ``.bag`` or a ROS 2 storage file (``.mcap``, ``.db3``), in its bag folder or bare."""
+    return path.is_dir() or path.suffix in (".bag", ".db3", ".mcap")
+
+
+def _bag_path(path: Path) -> Path:
+    """What the reader opens: the bag folder of a storage file that has its metadata.yaml beside it, else
+    ``path`` itself (a folder, a ``.bag`` or a bare ``.mcap``/``.db3``, which rosbags reads without one)."""
+    if path.suffix in (".db3", ".mcap") and (path.parent / "metadata.yaml").is_file():
+        return path.parent
+    return path
 
 
 def _typestore():
@@ -93,13 +109,15 @@ def _typestore():
     return get_typestore(Stores.ROS2_JAZZY)
 
 
-def _stamp(types, t: float):
-    sec = math.floor(t)
-    return types["builtin_interfaces/msg/Time"](sec=int(sec), nanosec=min(int(round((t - sec) * 1e9)), 999_999_999))
-
-
 def _ns(t: float) -> int:
+    """A time [s] in whole nanoseconds (the bag time of a message)."""
     return int(round(t * 1e9))
+
+
+def _stamp(types, t: float):
+    """The header stamp of time ``t`` [s]: the same nanosecond as its bag time (:func:`_ns`)."""
+    sec, nanosec = divmod(_ns(t), 1_000_000_000)
+    return types["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec)
 
 
 def write_bag(folder: Path, log: Mapping[str, np.ndarray], thrusters: Sequence[str], readings=(),
@@ -148,7 +166,8 @@ def write_bag(folder: Path, log: Mapping[str, np.ndarray], thrusters: Sequence[s
                              linear_acceleration_covariance=unknown)  # fmt: skip
         else:
             topics[topic] = ODOMETRY
-            msg = _odometry_message(types, header(r.t, "base_link"), v, f"{frame_prefix}/base_link")
+            world = types["std_msgs/msg/Header"](stamp=_stamp(types, r.t), frame_id=WORLD_FRAME)
+            msg = _odometry_message(types, world, v, f"{frame_prefix}/base_link")
         messages.append((_ns(r.t), k, topic, msg))
     t = np.asarray(log["t"], float)
     if len(t) >= 2:
@@ -182,7 +201,7 @@ def read_bag(path: Path, thrusters: Sequence[str], columns: Mapping[str, str] | 
     from rosbags.highlevel import AnyReader
 
     path = Path(path)
-    bag = path.parent if path.suffix in (".db3", ".mcap") else path
+    bag = _bag_path(path)
     if bag.is_dir() and not (bag / "metadata.yaml").is_file():
         inside = [n for n in ("rosbag", "log.csv", "sensors.csv") if (bag / n).exists()]
         hint = f"; it holds {', '.join(inside)}: give one of those" if inside else ""
@@ -305,7 +324,8 @@ def _recording(raw: dict, bag: Path, thrusters: Sequence[str], sensors: Sequence
 
 
 def _odometry_message(types, header, v: Mapping[str, float], child_frame: str):
-    """nav_msgs/Odometry of an odometry reading: pose in world ENU, twist in body FLU (ROS's convention)."""
+    """nav_msgs/Odometry of an odometry reading: pose in world ENU (``header``'s frame, the world's), twist in
+    body FLU (``child_frame``, the body's: ROS's convention)."""
     from usv_mujoco.physics.frames import euler_zyx_to_quat
 
     vector = types["geometry_msgs/msg/Vector3"]
