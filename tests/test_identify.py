@@ -60,6 +60,15 @@ def sysid_log(true_boat, tmp_path_factory) -> Path:
     return recorded(true_boat, "sysid", tmp_path_factory.mktemp("logs") / "sysid.csv", seed=1)
 
 
+@pytest.fixture(scope="module")
+def short_log(sysid_log, tmp_path_factory) -> Path:
+    """The first 30 s of the sysid log (a surge step): for the command's own behaviour, fast."""
+    path = tmp_path_factory.mktemp("short") / "short.csv"
+    lines = sysid_log.read_text().splitlines()
+    path.write_text("\n".join(lines[:302]) + "\n")
+    return path
+
+
 @pytest.mark.slow
 def test_identify_recovers_the_damping_within_5_percent_and_its_intervals_cover_it(sysid_log, true_boat, tmp_path):
     from usv_mujoco.analysis.identify import fit_track, read_track, validate
@@ -137,3 +146,46 @@ def test_the_identify_command_writes_its_report_and_a_model_run_accepts(sysid_lo
     bad = subprocess.run([sys.executable, "-m", "usv_mujoco", "identify", str(tmp_path / "none.csv")],
                          capture_output=True, text=True, timeout=120)  # fmt: skip
     assert bad.returncode == 2 and "cannot read" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_fit_takes_the_group_names_its_help_gives(short_log, tmp_path, capsys):
+    """--fit damping, added_mass, thrust (and mixed with names) fit those groups; a wrong name is one error."""
+    from usv_mujoco import __main__ as cli
+    from usv_mujoco.analysis.identify import FIT_GROUPS, fit_names
+
+    assert fit_names("damping,thrust") == FIT_GROUPS["damping"] + ("thrust_forward", "thrust_reverse")
+    assert fit_names("added_mass,x_u") == ("x_dot_u", "y_dot_v", "n_dot_r", "x_u")
+    out = tmp_path / "id"
+    status = cli.command_line(["identify", str(short_log), "--equation-error-only", "--fit", "thrust", "--out",
+                               str(out)])  # fmt: skip
+    assert status == 0
+    assert set(json.loads((out / "identified.json").read_text())["fitted"]) == {"thrust_forward", "thrust_reverse"}
+    capsys.readouterr()
+    assert cli.command_line(["identify", str(short_log), "--fit", "damping,x_u", "--out", str(tmp_path / "b")]) == 2
+    assert "repeated x_u" in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def closed_loop_log(tmp_path_factory) -> Path:
+    """The description's own WAM-V in the closed-loop 90° turn, its 50 Hz commands logged at their rate."""
+    return recorded(Path("wamv"), "heading-step", tmp_path_factory.mktemp("turn") / "turn.csv", seed=2, log_every=5)
+
+
+def test_validate_predicts_a_closed_loop_log_at_its_own_sampling(closed_loop_log, short_log, tmp_path):
+    """The true coefficients predict the turn well only with the commands as given (every 0.02 s): holding them
+    over the fit's 0.1 s grid is an error of the prediction, which --validate no longer adds."""
+    from usv_mujoco import __main__ as cli
+    from usv_mujoco.analysis.identify import read_at_own_sampling, read_track, validate
+    from usv_mujoco.description.load import load_vessel
+
+    vessel = load_vessel("wamv")
+    track = read_at_own_sampling(closed_loop_log, ["left", "right"])
+    assert track.dt == pytest.approx(0.02)
+    own = validate(track, vessel, vessel.params)["max_position_error_percent_of_path"]
+    coarse = validate(read_track(closed_loop_log, ["left", "right"], dt=0.1), vessel, vessel.params)
+    assert own < 0.5 and coarse["max_position_error_percent_of_path"] > 3 * own
+    out = tmp_path / "id"
+    status = cli.command_line(["identify", str(short_log), "--equation-error-only", "--fit", "x_u", "--validate",
+                               str(closed_loop_log), "--out", str(out)])  # fmt: skip
+    assert status == 0
+    assert json.loads((out / "identified.json").read_text())["validation"]["dt_s"] == pytest.approx(0.02)

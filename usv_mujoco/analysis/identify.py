@@ -46,7 +46,10 @@ Method:
    scale when the value is near 0) is reported as not excited by the run.
 
 Validation (:func:`validate`): a second log is predicted from its first
-pose by one open-loop simulation; the error is the largest position
+pose by one open-loop simulation, on the grid of its own sampling
+(:func:`read_at_own_sampling`: a closed-loop log's commands change at the
+controller's rate, and holding them over a coarser grid is an error of the
+prediction, not of the model); the error is the largest position
 difference as a percentage of that log's path length (the comparison
 harness's measure).
 """
@@ -63,12 +66,15 @@ import numpy as np
 from usv_mujoco.analysis.recording import Track, parse_columns, read_track
 from usv_mujoco.errors import UsvError
 
-__all__ = ["FIT_NAMES", "Fit", "Track", "fit_track", "parse_columns", "read_track", "validate"]
+__all__ = ["FIT_GROUPS", "FIT_NAMES", "Fit", "Track", "fit_names", "fit_track", "own_step", "parse_columns",
+           "read_at_own_sampling", "read_track", "validate"]  # fmt: skip
 
 #: every coefficient identify can fit, in this order
 FIT_NAMES = ("x_u", "x_uu", "y_v", "y_vv", "n_r", "n_rr", "x_dot_u", "y_dot_v", "n_dot_r", "thrust_forward",
              "thrust_reverse")  # fmt: skip
 THRUST_FACTORS = ("thrust_forward", "thrust_reverse")
+#: the groups --fit also takes by name
+FIT_GROUPS = {"damping": FIT_NAMES[:6], "added_mass": FIT_NAMES[6:9], "thrust": THRUST_FACTORS}
 #: fitted unless --fit says otherwise: the damping (the thrust curve and added mass stay the description's:
 #: a thrust scale and an added mass cannot be told apart, see the module docstring)
 DEFAULT_FIT = ("x_u", "x_uu", "y_v", "y_vv", "n_r", "n_rr")
@@ -157,6 +163,29 @@ class Fit:
                 "max_position_error_percent_of_path": self.percent_of_path,
             },  # fmt: skip
         }
+
+
+def fit_names(spec: str | None) -> tuple[str, ...]:
+    """The coefficients a ``--fit`` value names: comma-separated names of :data:`FIT_NAMES` and groups of
+    :data:`FIT_GROUPS` (``damping``, ``added_mass``, ``thrust``), or ``all``; None: :data:`DEFAULT_FIT`.
+    Unknown or repeated names are one error."""
+    if spec is None:
+        return DEFAULT_FIT
+    words = [w.strip() for w in spec.split(",") if w.strip()]
+    names = [n for w in words for n in (FIT_NAMES if w == "all" else FIT_GROUPS.get(w, (w,)))]
+    unknown = [n for n in names if n not in FIT_NAMES]
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if unknown or repeated or not names:
+        what = (
+            f"unknown {', '.join(unknown)}"
+            if unknown
+            else f"repeated {', '.join(repeated)}"
+            if repeated
+            else "no names"
+        )
+        raise UsvError(f"--fit {spec!r}: {what}; choose from {', '.join(FIT_NAMES)}, the groups "
+                       f"{', '.join(FIT_GROUPS)} or all")  # fmt: skip
+    return tuple(names)
 
 
 def params_with(params, values: Mapping[str, float]):
@@ -379,6 +408,30 @@ def shoot(model, track: Track, plan, starts=None) -> list[dict[str, np.ndarray]]
                     "r": run.r[:k], "x_meas": p["x"][a : a + k], "y_meas": p["y"][a : a + k],
                     "yaw_meas": p["yaw"][a : a + k]})  # fmt: skip
     return out
+
+
+def own_step(rec) -> float:
+    """The sampling step [s] of a recording (:class:`~usv_mujoco.analysis.recording.Recording`): the
+    shortest median interval of its position, heading and command series (a closed-loop log's commands change
+    at the controller's rate, which a coarser grid would hold over several steps)."""
+    steps = []
+    for t in (rec.position[0], rec.heading[0], *(c[0] for c in rec.commands.values())):
+        dt = np.diff(np.unique(np.asarray(t, float)))
+        if len(dt):
+            steps.append(float(np.median(dt)))
+    if not steps or not min(steps) > 0:
+        raise UsvError(f"{rec.source}: fewer than two distinct sample times")
+    return min(steps)
+
+
+def read_at_own_sampling(path, thrusters: Sequence[str], columns: Mapping[str, str] | None = None,
+                         sensors: Sequence = ()) -> Track:  # fmt: skip
+    """A log (as :func:`read_track`) on the grid of its own sampling step (:func:`own_step`, rounded to the
+    microsecond): what :func:`validate` predicts a second log on, commands as they were given."""
+    from usv_mujoco.analysis.recording import read_recording, track_of
+
+    rec = read_recording(path, thrusters, columns, sensors)
+    return track_of(rec, thrusters, round(own_step(rec), 6))
 
 
 def validate(track: Track, vessel, params, smoothing: float = 4.0, start_fit: float = 10.0) -> dict[str, Any]:

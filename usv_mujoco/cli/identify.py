@@ -36,9 +36,10 @@ Velocities are not needed. Samples are sorted, duplicates dropped, gaps over
 1 s split the run, the rest is resampled to --dt; GPS-grade noise
 (decimetres, a degree) is expected and filtered by the fit.
 
---fit names (comma-separated, or 'all'): x_u x_uu y_v y_vv n_r n_rr (damping,
-the default), x_dot_u y_dot_v n_dot_r (added mass), thrust_forward
-thrust_reverse (thrust-curve factors). A thrust factor and an added mass
+--fit names and groups (comma-separated, or 'all'): x_u x_uu y_v y_vv n_r n_rr
+(the group 'damping', the default), x_dot_u y_dot_v n_dot_r ('added_mass'),
+thrust_forward thrust_reverse ('thrust': thrust-curve factors), e.g. --fit
+damping,thrust. A thrust factor and an added mass
 cannot be told apart by a run (only their ratio moves the boat): fitting both
 is allowed, and the correlation report says how well they separated.
 
@@ -61,16 +62,22 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("log", help="the recorded run: a CSV, a sensors.csv, a ROS 2 bag folder or a ROS 1 .bag")
     p.add_argument("--model", default="wamv", help="the description it starts from (mass, inertia, geometry)")
-    p.add_argument("--fit", default=None, help="coefficients to fit, comma-separated or 'all' (default: damping)")
+    p.add_argument(
+        "--fit",
+        default=None,
+        help="coefficients or groups (damping, added_mass, thrust) to fit, comma-separated, or 'all' "
+        "(default: damping)",
+    )
     p.add_argument("--columns", default=None, metavar="NAME=COLUMN,...",
                    help="map our names to the CSV's columns (or a bag's topics)")  # fmt: skip
     p.add_argument("--commands", default=None, metavar="CSV",
                    help="for a sensors.csv: the log holding the commands (default: log.csv beside it)")  # fmt: skip
-    p.add_argument("--dt", type=float, default=0.1, help="resampling step [s] (default 0.1)")
+    p.add_argument("--dt", type=float, default=0.1, help="resampling step of the fitted log [s] (default 0.1)")
     p.add_argument("--position-noise", type=float, default=0.2, help="position noise sigma [m] (default 0.2)")
     p.add_argument("--heading-noise-deg", type=float, default=0.5, help="heading noise sigma [deg] (default 0.5)")
     p.add_argument("--equation-error-only", action="store_true", help="skip the output-error refinement (fast)")
-    p.add_argument("--validate", default=None, metavar="LOG2", help="predict this second log with the result")
+    p.add_argument("--validate", default=None, metavar="LOG2",
+                   help="predict this second log with the result (at its own sampling step, not --dt)")  # fmt: skip
     p.add_argument("--out", default=None, help="output folder (default ./identify-<log name>)")
     p.add_argument("--json", action="store_true", help="print identified.json on stdout")
     p.set_defaults(func=cmd_identify)
@@ -79,7 +86,14 @@ def register(sub: argparse._SubParsersAction) -> None:
 def cmd_identify(args) -> int:
     import math
 
-    from usv_mujoco.analysis.identify import DEFAULT_FIT, FIT_NAMES, fit_track, parse_columns, read_track, validate
+    from usv_mujoco.analysis.identify import (
+        fit_names,
+        fit_track,
+        parse_columns,
+        read_at_own_sampling,
+        read_track,
+        validate,
+    )
     from usv_mujoco.cli.options import check_out_dir, info, output_folder
     from usv_mujoco.description.load import load_vessel
     from usv_mujoco.errors import UsvError
@@ -91,8 +105,7 @@ def cmd_identify(args) -> int:
     for flag, value in (("--position-noise", args.position_noise), ("--heading-noise-deg", args.heading_noise_deg)):
         if not (value > 0 and math.isfinite(value)):
             raise UsvError(f"{flag} must be > 0, got {value}")
-    names = DEFAULT_FIT if args.fit is None else FIT_NAMES if args.fit == "all" else tuple(
-        n.strip() for n in args.fit.split(",") if n.strip())  # fmt: skip
+    names = fit_names(args.fit)
     log = Path(args.log)
     out = check_out_dir(args.out if args.out is not None else f"identify-{log.stem}")
     vessel = load_vessel(args.model)
@@ -100,7 +113,7 @@ def cmd_identify(args) -> int:
     columns = parse_columns(args.columns)
     sensors = specs_from_mounts(vessel.params.sensors)
     track = read_track(log, thrusters, columns, dt=args.dt, sensors=sensors, commands_from=args.commands)
-    other = read_track(args.validate, thrusters, columns, dt=args.dt, sensors=sensors) if args.validate else None
+    other = read_at_own_sampling(args.validate, thrusters, columns, sensors) if args.validate else None
     info(f"fitting {', '.join(names)} to {track.samples} samples ({track.duration:.0f} s) of {log}")
     fit = fit_track(track, vessel, names, refine=not args.equation_error_only, position_noise=args.position_noise,
                     heading_noise=math.radians(args.heading_noise_deg), progress=info)  # fmt: skip
@@ -108,7 +121,8 @@ def cmd_identify(args) -> int:
     report["log"], report["model"] = str(log), args.model
     if other is not None:
         check = validate(other, vessel, fit.params)
-        report["validation"] = {"log": str(other.source), **{k: v for k, v in check.items() if k != "runs"}}
+        report["validation"] = {"log": str(other.source), "dt_s": other.dt,
+                                **{k: v for k, v in check.items() if k != "runs"}}  # fmt: skip
     with output_folder(out):
         try:
             write_json(out / "identified.json", clean_json(report))
@@ -127,8 +141,8 @@ def cmd_identify(args) -> int:
         print(f"{a} and {b} are correlated {c:+.3f}: this run cannot tell them apart")
     print(f"prediction of the log: {fit.percent_of_path:.3f} % of its path (rms {fit.rms_position:.2f} m)")
     if other is not None:
-        print(f"validation on {other.source}: {report['validation']['max_position_error_percent_of_path']:.3f} % "
-              f"of its path")  # fmt: skip
+        print(f"validation on {other.source} (at its own sampling, {other.dt:g} s): "
+              f"{report['validation']['max_position_error_percent_of_path']:.3f} % of its path")  # fmt: skip
     print(f"wrote identified.json, identify.png and {model_path.relative_to(out)} in {out}")
     return 0
 
