@@ -189,3 +189,20 @@ def test_validate_predicts_a_closed_loop_log_at_its_own_sampling(closed_loop_log
                                str(closed_loop_log), "--out", str(out)])  # fmt: skip
     assert status == 0
     assert json.loads((out / "identified.json").read_text())["validation"]["dt_s"] == pytest.approx(0.02)
+
+
+def test_fit_all_is_refused_in_words_naming_the_common_scale_and_its_fix(sysid_log):
+    """Thrust, damping and total inertia scaled by one factor leave the track unchanged: --fit all cannot be
+    identified, and says so (which direction, why, what fixes it) instead of drifting along it; fixing one scale
+    (the thrust or the added masses) leaves a well-posed fit."""
+    from usv_mujoco.analysis.identify import FIT_NAMES, fit_names, fit_track, read_track
+    from usv_mujoco.description.load import load_vessel
+
+    vessel, track = load_vessel("wamv"), read_track(sysid_log, ["left", "right"])
+    with pytest.raises(UsvError) as refused:
+        fit_track(track, vessel, FIT_NAMES, refine=False)
+    message = str(refused.value)
+    assert "common factor" in message and "thrust_forward" in message and "x_dot_u" in message
+    assert "bollard" in message and "--fit damping,added_mass" in message and "--fit damping,thrust" in message
+    fit = fit_track(track, vessel, fit_names("damping,thrust"), refine=False)  # one scale fixed: not refused
+    assert set(fit.values) == set(fit_names("damping,thrust"))

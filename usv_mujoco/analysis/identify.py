@@ -23,6 +23,17 @@ Savitzky–Golay filter (quadratic, ``smoothing`` seconds wide) gives
 velocities and accelerations in body axes; the half-window at each end of a
 piece, where the filter extrapolates, starts no window and no prediction.
 
+Identifiability: scaling the thrust, the damping and the total inertia (mass
++ added mass) by one common factor leaves the track unchanged, so a fit of
+thrust scales, damping and added masses together has a direction no run
+resolves. Before and after the equation-error fit, the Jacobian's columns
+scaled to unit length are decomposed (:func:`unresolved_direction`): a
+smallest singular value below :data:`MIN_SINGULAR_RATIO` of the largest
+refuses the fit in words (:func:`unidentifiable_message`: the direction, and
+which scale to fix: the thrust curve, from a bollard test, or the inertia).
+On the sysid run that ratio is 2e-8 for all eleven and 0.05-0.07 for the
+damping alone, with the thrust or with the added masses.
+
 Method:
 
 1. **Equation error** (the start): the model's accelerations
@@ -76,7 +87,7 @@ THRUST_FACTORS = ("thrust_forward", "thrust_reverse")
 #: the groups --fit also takes by name
 FIT_GROUPS = {"damping": FIT_NAMES[:6], "added_mass": FIT_NAMES[6:9], "thrust": THRUST_FACTORS}
 #: fitted unless --fit says otherwise: the damping (the thrust curve and added mass stay the description's:
-#: a thrust scale and an added mass cannot be told apart, see the module docstring)
+#: thrust, damping and inertia share one unidentifiable scale, see the module docstring)
 DEFAULT_FIT = ("x_u", "x_uu", "y_v", "y_vv", "n_r", "n_rr")
 UNITS = {"x_u": "N s/m", "x_uu": "N s^2/m^2", "y_v": "N s/m", "y_vv": "N s^2/m^2", "n_r": "N m s/rad",
          "n_rr": "N m s^2/rad^2", "x_dot_u": "kg", "y_dot_v": "kg", "n_dot_r": "kg m^2", "thrust_forward": "-",
@@ -88,6 +99,9 @@ ACCEL_NOISE = (0.05, 0.05, 0.01)
 MODEL_ERROR = 0.015
 #: estimates correlated beyond this are reported as not told apart
 MAX_CORRELATION = 0.95
+#: a fit is refused when a combination of its coefficients moves the residuals less than this fraction of the
+#: best-resolved one (:func:`unresolved_direction`)
+MIN_SINGULAR_RATIO = 1e-3
 #: a thrust scale stays in this interval
 THRUST_BOUNDS = (0.2, 5.0)
 #: reported as "not excited" above this relative standard deviation
@@ -240,7 +254,6 @@ def fit_track(track: Track, vessel, names: Sequence[str] = DEFAULT_FIT, smoothin
               heading_noise: float = math.radians(0.5), progress=None) -> Fit:  # fmt: skip
     """Fit ``names`` to ``track`` for ``vessel`` (a :class:`~usv_mujoco.description.model.VesselModel`): module
     docstring."""
-    from scipy.optimize import least_squares
 
     names = tuple(names)
     unknown = [n for n in names if n not in FIT_NAMES]
@@ -266,23 +279,10 @@ def fit_track(track: Track, vessel, names: Sequence[str] = DEFAULT_FIT, smoothin
     def values_of(theta: np.ndarray) -> dict[str, float]:
         return {**nominal, **dict(zip(names, (float(v) for v in theta)))}
 
-    # 1. equation error: the model's accelerations against the filtered ones
-    def accel_residuals(theta: np.ndarray) -> np.ndarray:
-        m = model.build(values_of(theta))
-        out = np.empty((len(samples), 3))
-        for i, (p, f, k) in enumerate(samples):
-            state = np.array([f["x"][k], f["y"][k], f["yaw"][k], f["u"][k], f["v"][k], f["r"][k]])
-            d = m.derivatives(p["t"][k], state, list(p["commands"][k]), list(p["angles"][k]))
-            out[i] = ((d[3] - f["du"][k]) / ACCEL_NOISE[0], (d[4] - f["dv"][k]) / ACCEL_NOISE[1],
-                      (d[5] - f["dr"][k]) / ACCEL_NOISE[2])  # fmt: skip
-        return out.reshape(-1)
-
-    theta0 = np.clip(np.array([nominal[n] for n in names], float), lo, hi)
-    theta0 = np.where(theta0 == 0.0, 0.05 * scale, theta0)  # a zero start has no gradient to follow
-    result = least_squares(accel_residuals, theta0, bounds=(lo, hi), x_scale=scale, loss="soft_l1", max_nfev=100)
-    start = values_of(result.x)
+    result = _equation_error(model, samples, names, values_of, nominal, lo, hi, scale)
     if progress:
         progress(f"equation error: {result.nfev} evaluations")
+    start = values_of(result.x)
     theta, res, jac = result.x, result.fun, result.jac
     series = list(res.reshape(-1, 3).T)
     if refine:
@@ -308,6 +308,76 @@ def fit_track(track: Track, vessel, names: Sequence[str] = DEFAULT_FIT, smoothin
                {n: start[n] for n in names}, {n: nominal[n] for n in names}, corr, not_excited, correlated,
                pred["rms_position_error_m"], pred["max_position_error_percent_of_path"], params, pred["runs"],
                "output error" if refine else "equation error")  # fmt: skip
+
+
+def _equation_error(model, samples, names, values_of, nominal, lo, hi, scale):
+    """The equation-error fit (``least_squares``'s result): the model's accelerations against the filtered
+    ones at every sample of ``samples`` (piece, filtered signals, index). Refused first (:func:`check_resolved`)
+    when the Jacobian at the start already has a direction the run cannot resolve (a structural one, as the
+    common scale of thrust, damping and inertia), and again at the solution."""
+    from scipy.optimize import least_squares
+
+    def accel_residuals(theta: np.ndarray) -> np.ndarray:
+        m = model.build(values_of(theta))
+        out = np.empty((len(samples), 3))
+        for i, (p, f, k) in enumerate(samples):
+            state = np.array([f["x"][k], f["y"][k], f["yaw"][k], f["u"][k], f["v"][k], f["r"][k]])
+            d = m.derivatives(p["t"][k], state, list(p["commands"][k]), list(p["angles"][k]))
+            out[i] = ((d[3] - f["du"][k]) / ACCEL_NOISE[0], (d[4] - f["dv"][k]) / ACCEL_NOISE[1],
+                      (d[5] - f["dr"][k]) / ACCEL_NOISE[2])  # fmt: skip
+        return out.reshape(-1)
+
+    theta0 = np.clip(np.array([nominal[n] for n in names], float), lo, hi)
+    theta0 = np.where(theta0 == 0.0, 0.05 * scale, theta0)  # a zero start has no gradient to follow
+    base, steps = accel_residuals(theta0), 1e-4 * scale * np.where(theta0 + 1e-4 * scale > hi, -1.0, 1.0)
+    check_resolved(np.column_stack([(accel_residuals(theta0 + h * e) - base) / h
+                                    for h, e in zip(steps, np.eye(len(names)))]), names)  # fmt: skip
+    result = least_squares(accel_residuals, theta0, bounds=(lo, hi), x_scale=scale, loss="soft_l1", max_nfev=100)
+    check_resolved(result.jac, names)
+    return result
+
+
+def check_resolved(jac, names: Sequence[str]) -> float:
+    """The smallest singular ratio of ``jac`` (:func:`unresolved_direction`); a fit of ``names`` is refused in
+    words (:func:`unidentifiable_message`) below :data:`MIN_SINGULAR_RATIO`."""
+    ratio, direction = unresolved_direction(jac, names)
+    if ratio < MIN_SINGULAR_RATIO:
+        raise UsvError(unidentifiable_message(names, ratio, direction))
+    return ratio
+
+
+def unresolved_direction(jac, names: Sequence[str]) -> tuple[float, dict[str, float]]:
+    """The direction of the coefficients the residuals are least sensitive to: (the smallest singular value of
+    the Jacobian with its columns scaled to unit length, as a fraction of the largest; the right singular
+    vector, each name's share of it, signed, the largest 1). Scaling the columns makes the ratio independent of
+    the coefficients' units: it is 0 for a combination that leaves every residual unchanged."""
+    jac = jac.toarray() if hasattr(jac, "toarray") else np.asarray(jac)
+    jac = jac[:, : len(names)]
+    norms = np.linalg.norm(jac, axis=0)
+    if not np.all(norms > 0):
+        return 0.0, {n: float(k == 0.0) for n, k in zip(names, norms)}  # a coefficient nothing depends on
+    _u, s, vt = np.linalg.svd(jac / norms, full_matrices=False)
+    v = vt[-1] / vt[-1][np.argmax(np.abs(vt[-1]))]
+    return float(s[-1] / s[0]), {n: float(c) for n, c in zip(names, v)}
+
+
+def unidentifiable_message(names: Sequence[str], ratio: float, direction: Mapping[str, float]) -> str:
+    """Why a fit of ``names`` is refused, in words: which combination the run cannot resolve and what fixes it."""
+    moving = [n for n, c in sorted(direction.items(), key=lambda kv: -abs(kv[1])) if abs(c) > 0.1]
+    shares = ", ".join(f"{n} {direction[n]:+.2f}" for n in moving)
+    head = (f"--fit {','.join(names)}: the run cannot resolve one combination of these coefficients (the "
+            f"Jacobian's smallest singular value is {ratio:.1e} of its largest; the direction: {shares})")  # fmt: skip
+    thrust, inertia = set(moving) & set(THRUST_FACTORS), set(moving) & set(FIT_GROUPS["added_mass"])
+    if thrust and inertia:
+        return (f"{head}: scaling the thrust, the damping and the total inertia (mass + added mass) by one common "
+                f"factor leaves the track unchanged, so their scale is not identifiable. Fix one scale: leave "
+                f"the thrust factors out (the thrust curve known, e.g. from a bollard test: --fit "
+                f"damping,added_mass) or the added masses out (the inertia known from the mass: --fit "
+                f"damping,thrust)")  # fmt: skip
+    return (
+        f"{head}: leave one of {', '.join(moving)} out of --fit (its description value kept), or record a "
+        "run that excites them apart"
+    )
 
 
 def _covariance(res: np.ndarray, jac, p: int, series: list[np.ndarray]) -> np.ndarray:

@@ -39,9 +39,10 @@ Velocities are not needed. Samples are sorted, duplicates dropped, gaps over
 --fit names and groups (comma-separated, or 'all'): x_u x_uu y_v y_vv n_r n_rr
 (the group 'damping', the default), x_dot_u y_dot_v n_dot_r ('added_mass'),
 thrust_forward thrust_reverse ('thrust': thrust-curve factors), e.g. --fit
-damping,thrust. A thrust factor and an added mass
-cannot be told apart by a run (only their ratio moves the boat): fitting both
-is allowed, and the correlation report says how well they separated.
+damping,thrust. Scaling the thrust, the damping and the total inertia by one
+common factor leaves the track unchanged, so a fit of all three (--fit all) is
+refused, naming the direction: fix one scale (--fit damping,added_mass with the
+thrust curve from a bollard test, or --fit damping,thrust with the inertia known).
 
 outputs (in --out): identified.json (values, sigma, 95 % intervals, the
 description's values, correlations, names the run does not pin down, the
