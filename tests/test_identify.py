@@ -35,19 +35,25 @@ def true_boat(tmp_path_factory) -> Path:
     return folder / "wamv.xml"
 
 
-def recorded(boat: Path, scenario: str, out: Path, seed: int, log_every: int = 25) -> Path:
+def recorded(boat: Path, scenario: str, out: Path, seed: int, log_every: int = 25, noise: float = 1.0,
+             span: tuple[float, float] | None = None) -> Path:  # fmt: skip
     """The scenario run on ``boat``, logged every ``log_every`` 4 ms steps (10 Hz), as a GPS-grade CSV: t, x,
-    y, yaw with noise, commands."""
+    y, yaw with noise (``noise`` times 0.2 m and 0.5°), commands; only the times in ``span`` [s] if given."""
     from usv_mujoco.runs.prepare import run
     from usv_mujoco.runs.scenario import VesselSpec, builtin_scenario
 
     sc = builtin_scenario(scenario)
-    result = run(replace(sc, vessel=VesselSpec(model=str(boat)), log_every=log_every))
+    sc = replace(sc, vessel=VesselSpec(model=str(boat)), log_every=log_every)
+    result = run(sc if span is None else replace(sc, duration=span[1]))
     rng = np.random.default_rng(seed)
     n = len(result["t"])
-    cols = {"t": result["t"], "x": result["x"] + rng.normal(0, 0.2, n), "y": result["y"] + rng.normal(0, 0.2, n),
-            "yaw": result["yaw"] + rng.normal(0, math.radians(0.5), n), "cmd_left": result["cmd_left"],
+    cols = {"t": result["t"], "x": result["x"] + rng.normal(0, 0.2 * noise, n),
+            "y": result["y"] + rng.normal(0, 0.2 * noise, n),
+            "yaw": result["yaw"] + rng.normal(0, math.radians(0.5) * noise, n), "cmd_left": result["cmd_left"],
             "cmd_right": result["cmd_right"]}  # fmt: skip
+    if span is not None:
+        keep = np.asarray(result["t"]) >= span[0]
+        cols = {k: np.asarray(v)[keep] for k, v in cols.items()}
     with out.open("w", newline="") as fh:
         writer = csv.writer(fh)
         writer.writerow(cols)
@@ -156,11 +162,10 @@ def test_fit_takes_the_group_names_its_help_gives(short_log, tmp_path, capsys):
     assert fit_names("damping,thrust") == FIT_GROUPS["damping"] + ("thrust_forward", "thrust_reverse")
     assert fit_names("added_mass,x_u") == ("x_dot_u", "y_dot_v", "n_dot_r", "x_u")
     out = tmp_path / "id"
-    status = cli.command_line(["identify", str(short_log), "--equation-error-only", "--fit", "thrust", "--out",
+    status = cli.command_line(["identify", str(short_log), "--equation-error-only", "--fit", "x_u,thrust", "--out",
                                str(out)])  # fmt: skip
-    assert status == 0
-    assert set(json.loads((out / "identified.json").read_text())["fitted"]) == {"thrust_forward", "thrust_reverse"}
-    capsys.readouterr()
+    # the group is fitted: its reverse factor, which 30 s of forward steps never use, is refused by name
+    assert status == 2 and "the run does not excite thrust_reverse" in capsys.readouterr().err
     assert cli.command_line(["identify", str(short_log), "--fit", "damping,x_u", "--out", str(tmp_path / "b")]) == 2
     assert "repeated x_u" in capsys.readouterr().err
 
@@ -206,3 +211,50 @@ def test_fit_all_is_refused_in_words_naming_the_common_scale_and_its_fix(sysid_l
     assert "bollard" in message and "--fit damping,added_mass" in message and "--fit damping,thrust" in message
     fit = fit_track(track, vessel, fit_names("damping,thrust"), refine=False)  # one scale fixed: not refused
     assert set(fit.values) == set(fit_names("damping,thrust"))
+
+
+@pytest.mark.slow
+def test_the_intervals_of_a_pair_the_run_barely_tells_apart_cover_the_truth(tmp_path):
+    """The model's own WAM-V, noise-free, in a steady turn (sysid 80-110 s): n_r and n_rr are correlated -1.00,
+    and the 3-DOF model's own error of n_r is carried along that ridge to n_rr. Counting each coefficient's 1.5 %
+    alone gave n_rr 6.6 ± 2.5 (truth 0, outside)."""
+    from usv_mujoco.analysis.identify import fit_track, read_track
+    from usv_mujoco.description.load import load_vessel
+
+    log = recorded(Path("wamv"), "sysid", tmp_path / "turn.csv", seed=0, noise=0.0, span=(80.0, 110.0))
+    vessel = load_vessel("wamv")
+    fit = fit_track(read_track(log, ["left", "right"]), vessel, ("n_r", "n_rr"))
+    for name in fit.names:
+        low, high = fit.intervals[name]
+        assert low <= getattr(vessel.params.hydrodynamics, name) <= high, (name, fit.values[name], fit.intervals)
+        assert fit.interval_methods[name].startswith("linear, model error along the profile trace")
+    assert fit.intervals["n_rr"][0] == 0.0  # within the coefficient's bound, not below it
+
+
+def test_the_model_error_follows_the_profile_trace_of_a_correlated_pair():
+    """A 1.5 % model error on the well-known coefficient moves its poorly known partner by the slope of their
+    ridge; an uncorrelated coefficient gets only its own 1.5 %."""
+    from usv_mujoco.analysis.identify import MODEL_ERROR, uncertainty
+
+    spread = np.array([1.0, 2.0, 3.0])
+    rho = np.array([[1.0, -0.99, 0.0], [-0.99, 1.0, 0.0], [0.0, 0.0, 1.0]])
+    theta = np.array([400.0, 5.0, 60.0])
+    sigma, corr, methods = uncertainty(rho * np.outer(spread, spread), theta, ("a", "b", "c"))
+    slope = -0.99 * 2.0 / 1.0
+    assert sigma[1] == pytest.approx(math.hypot(2.0, MODEL_ERROR * 5.0, slope * MODEL_ERROR * 400.0))
+    assert sigma[2] == pytest.approx(math.hypot(3.0, MODEL_ERROR * 60.0))
+    assert corr[0, 1] == pytest.approx(-0.99) and methods["c"] == "linear" and "of a" in methods["b"]
+
+
+def test_damping_that_collapses_to_zero_names_a_wrong_added_mass(short_log):
+    """A description whose surge added mass is far too large (400 kg; the boat's is 0): the fit takes the linear
+    surge damping down to its bound, 0, and says the added mass is the likely cause."""
+    from usv_mujoco.analysis.identify import fit_track, read_track
+    from usv_mujoco.description.load import load_vessel
+
+    vessel = load_vessel("wamv")
+    wrong = replace(vessel, params=replace(vessel.params, hydrodynamics=replace(vessel.params.hydrodynamics,
+                                                                                 x_dot_u=400.0)))  # fmt: skip
+    fit = fit_track(read_track(short_log, ["left", "right"]), wrong, ("x_u", "x_uu"))
+    assert fit.values["x_u"] < 1e-3  # N s/m: on its bound
+    assert len(fit.warnings) == 1 and "x_u collapsed to 0" in fit.warnings[0] and "x_dot_u = 400 kg" in fit.warnings[0]

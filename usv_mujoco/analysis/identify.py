@@ -51,7 +51,9 @@ Method:
    the residual variance and τ the residuals' integrated autocorrelation
    time (errors along a track are correlated, not independent samples), plus
    :data:`MODEL_ERROR` of each value in quadrature (the 3-DOF model's own
-   error against the 3D physics); 95 % intervals ±1.96 σ, and the
+   error against the 3D physics), carried along the profile trace to the
+   coefficients correlated with it (:func:`uncertainty`); 95 % intervals
+   ±1.96 σ within the bounds, each with the method that gave it, and the
    correlation between parameters (pairs beyond :data:`MAX_CORRELATION`
    are reported: the run cannot tell them apart). A parameter whose σ exceeds 25 % of its value (or 0.25 of its
    scale when the value is near 0) is reported as not excited by the run.
@@ -138,7 +140,10 @@ class Fit:
             the other in this run: fix one of them, or excite them apart).
         rms_position [m]: the fitted model's open-loop prediction of the log against it;
         percent_of_path: its largest position error as a percentage of the path; params: the fitted
-        VesselParams; runs: the predictions (for the plot); method: "equation error" or "output error".
+        VesselParams; runs: the predictions (for the plot); method: "equation error" or "output error";
+        intervals: each name's 95 % interval, within its bounds; interval_methods: how each was made
+        (:func:`uncertainty`); warnings: what looks wrong in the result, and its likely cause
+        (:func:`collapse_warnings`).
     """
 
     names: tuple[str, ...]
@@ -154,6 +159,9 @@ class Fit:
     params: Any
     runs: list[dict[str, np.ndarray]] = field(default_factory=list)
     method: str = "equation error"
+    intervals: dict[str, tuple[float, float]] = field(default_factory=dict)
+    interval_methods: dict[str, str] = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
         """identified.json's content."""
@@ -163,7 +171,12 @@ class Fit:
                 n: {
                     "value": self.values[n],
                     "sigma": self.sigma[n],
-                    "ci95": [self.values[n] - 1.96 * self.sigma[n], self.values[n] + 1.96 * self.sigma[n]],
+                    "ci95": list(
+                        self.intervals.get(
+                            n, (self.values[n] - 1.96 * self.sigma[n], self.values[n] + 1.96 * self.sigma[n])
+                        )
+                    ),
+                    "ci95_method": self.interval_methods.get(n, "linear"),
                     "description": self.nominal[n],
                     "unit": UNITS[n],
                 }
@@ -171,6 +184,7 @@ class Fit:
             },  # fmt: skip
             "correlation": {"names": list(self.names), "matrix": np.round(self.correlation, 4).tolist()},
             "not_excited": self.not_excited,
+            "warnings": self.warnings,
             "correlated": self.correlated,
             "prediction": {
                 "rms_position_m": self.rms_position,
@@ -291,23 +305,68 @@ def fit_track(track: Track, vessel, names: Sequence[str] = DEFAULT_FIT, smoothin
         if progress:
             progress("output error done")
     cov = _covariance(res, jac, len(theta), series)[: len(names), : len(names)]
-    spread = np.sqrt(np.clip(np.diag(cov), 0.0, None))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        corr = np.nan_to_num(cov / np.outer(spread, spread))  # what this run tells apart (noise only)
-    # the model's own error against the 3D physics, in quadrature
-    sigma = np.sqrt(spread**2 + (MODEL_ERROR * np.abs(theta[: len(names)])) ** 2)
     theta = theta[: len(names)]
+    sigma, corr, methods = uncertainty(cov, theta, names)
+    intervals = {n: (max(a, v - 1.96 * e), min(b, v + 1.96 * e)) for n, v, e, a, b in zip(names, theta, sigma, lo, hi)}
     values = values_of(theta)
     not_excited = [n for n, v, s, sc in zip(names, theta, sigma, scale)
                    if s > MAX_RELATIVE_SIGMA * max(abs(v), 0.1 * sc)]  # fmt: skip
     correlated = [[names[i], names[j], round(float(corr[i, j]), 3)] for i in range(len(names))
                   for j in range(i + 1, len(names)) if abs(corr[i, j]) > MAX_CORRELATION]  # fmt: skip
+    warnings = collapse_warnings(names, values, scale, nominal)
+    for w in warnings:
+        if progress:
+            progress(w)
     params = params_with(vessel.params, values)
     pred = validate(track, vessel, params, smoothing)
     return Fit(names, {n: values[n] for n in names}, dict(zip(names, (float(s) for s in sigma))),
                {n: start[n] for n in names}, {n: nominal[n] for n in names}, corr, not_excited, correlated,
                pred["rms_position_error_m"], pred["max_position_error_percent_of_path"], params, pred["runs"],
-               "output error" if refine else "equation error")  # fmt: skip
+               "output error" if refine else "equation error", intervals, methods, warnings)  # fmt: skip
+
+
+#: the added mass of each damping coefficient's axis
+AXIS_ADDED_MASS = {"x": "x_dot_u", "y": "y_dot_v", "n": "n_dot_r"}
+
+
+def collapse_warnings(names: Sequence[str], values: Mapping[str, float], scale: np.ndarray,
+                      nominal: Mapping[str, float]) -> list[str]:  # fmt: skip
+    """A sentence for each fitted damping coefficient that landed on its bound, 0, with the added mass of its
+    axis kept at the description's: too large an inertia makes the boat accelerate too slowly, and the fit
+    takes damping away to make up for it (x_u collapses to 0 from the sysid surge steps with x_dot_u 400 kg
+    instead of 0), so the likely cause is named."""
+    out = []
+    for n, sc in zip(names, scale):
+        added = AXIS_ADDED_MASS.get(n[0], "") if n in FIT_GROUPS["damping"] else ""
+        if added and values[n] <= 1e-6 * sc and added not in names:
+            out.append(f"{n} collapsed to 0 (its bound): most likely the added mass {added} = "
+                       f"{nominal[added]:g} {UNITS[added]} kept from the description is wrong (or the thrust "
+                       f"curve); fit it too (--fit damping,added_mass) or check it")  # fmt: skip
+    return out
+
+
+def uncertainty(cov: np.ndarray, theta: np.ndarray, names: Sequence[str]) -> tuple[np.ndarray, np.ndarray, dict]:
+    """(sigma, the correlation of the noise, the method of each interval) of estimates ``theta`` of ``names``
+    whose noise covariance is ``cov``: the module docstring's step 3.
+
+    The model's own error (:data:`MODEL_ERROR` of each value) is carried along the fit's profile trace: were
+    coefficient j off by δ_j, the fit would move coefficient i by β_ij δ_j, β_ij = C_ij / C_jj (the linearised
+    profile: j fixed, the others refitted). For a pair the run barely tells apart (n_r and n_rr in steady
+    turns), a 1.5 % error on one is a large error on the other; counting only each coefficient's own 1.5 %
+    gave intervals that excluded the truth (n_rr 7.2 ± 1.7 on the model's own noise-free turns, truth 0).
+    """
+    spread = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = np.nan_to_num(cov / np.outer(spread, spread))  # what this run tells apart (noise only)
+        trace = np.nan_to_num(cov / np.diag(cov)[None, :])  # β_ij: column j, the slope of the others on j
+    np.fill_diagonal(trace, 1.0)
+    sigma = np.sqrt(spread**2 + (trace * (MODEL_ERROR * np.abs(theta))[None, :]) ** 2 @ np.ones(len(names)))
+    methods = {}
+    for i, n in enumerate(names):
+        partners = [names[j] for j in range(len(names)) if j != i and abs(corr[i, j]) > MAX_CORRELATION]
+        methods[n] = ("linear, model error along the profile trace of " + ", ".join(partners) if partners
+                      else "linear")  # fmt: skip
+    return sigma, corr, methods
 
 
 def _equation_error(model, samples, names, values_of, nominal, lo, hi, scale):
@@ -374,6 +433,8 @@ def unidentifiable_message(names: Sequence[str], ratio: float, direction: Mappin
                 f"the thrust factors out (the thrust curve known, e.g. from a bollard test: --fit "
                 f"damping,added_mass) or the added masses out (the inertia known from the mass: --fit "
                 f"damping,thrust)")  # fmt: skip
+    if len(moving) == 1:
+        return f"{head}: the run does not excite {moving[0]}; leave it out of --fit or record a run that does"
     return (
         f"{head}: leave one of {', '.join(moving)} out of --fit (its description value kept), or record a "
         "run that excites them apart"

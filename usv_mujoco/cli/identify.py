@@ -136,8 +136,12 @@ def cmd_identify(args) -> int:
         return 0
     for n in fit.names:
         flag = "  (not pinned down by this run)" if n in fit.not_excited else ""
+        low, high = report["fitted"][n]["ci95"]
         print(f"{n:15s} {fit.values[n]:12.4g} ± {fit.sigma[n]:<10.3g} [{report['fitted'][n]['unit']}]   "
+              f"95 % [{low:.4g}, {high:.4g}] ({report['fitted'][n]['ci95_method']})   "
               f"description {fit.nominal[n]:.4g}{flag}")  # fmt: skip
+    for warning in fit.warnings:
+        print(f"warning: {warning}")
     for a, b, c in fit.correlated:
         print(f"{a} and {b} are correlated {c:+.3f}: this run cannot tell them apart")
     print(f"prediction of the log: {fit.percent_of_path:.3f} % of its path (rms {fit.rms_position:.2f} m)")
