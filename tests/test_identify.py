@@ -228,7 +228,7 @@ def test_the_intervals_of_a_pair_the_run_barely_tells_apart_cover_the_truth(tmp_
         low, high = fit.intervals[name]
         assert low <= getattr(vessel.params.hydrodynamics, name) <= high, (name, fit.values[name], fit.intervals)
         assert fit.interval_methods[name].startswith("linear, model error along the profile trace")
-    assert fit.intervals["n_rr"][0] == 0.0  # within the coefficient's bound, not below it
+    assert fit.intervals["n_rr"][0] == 0.0 and fit.interval_methods["n_rr"].endswith("cut at the bound 0")
 
 
 def test_the_model_error_follows_the_profile_trace_of_a_correlated_pair():
@@ -236,14 +236,17 @@ def test_the_model_error_follows_the_profile_trace_of_a_correlated_pair():
     ridge; an uncorrelated coefficient gets only its own 1.5 %."""
     from usv_mujoco.analysis.identify import MODEL_ERROR, uncertainty
 
-    spread = np.array([1.0, 2.0, 3.0])
+    spread = np.array([2.0, 3.0, 1.5])
     rho = np.array([[1.0, -0.99, 0.0], [-0.99, 1.0, 0.0], [0.0, 0.0, 1.0]])
     theta = np.array([400.0, 5.0, 60.0])
-    sigma, corr, methods = uncertainty(rho * np.outer(spread, spread), theta, ("a", "b", "c"))
-    slope = -0.99 * 2.0 / 1.0
-    assert sigma[1] == pytest.approx(math.hypot(2.0, MODEL_ERROR * 5.0, slope * MODEL_ERROR * 400.0))
-    assert sigma[2] == pytest.approx(math.hypot(3.0, MODEL_ERROR * 60.0))
+    bounds = (np.zeros(3), np.full(3, np.inf))
+    sigma, corr, intervals, methods = uncertainty(rho * np.outer(spread, spread), theta, ("a", "b", "c"), bounds)
+    slope = -0.99 * 3.0 / 2.0  # of b on a: C_ba / C_aa
+    assert sigma[1] == pytest.approx(math.hypot(3.0, MODEL_ERROR * 5.0, slope * MODEL_ERROR * 400.0))
+    assert sigma[2] == pytest.approx(math.hypot(1.5, MODEL_ERROR * 60.0))
     assert corr[0, 1] == pytest.approx(-0.99) and methods["c"] == "linear" and "of a" in methods["b"]
+    assert intervals["b"] == (0.0, pytest.approx(5.0 + 1.96 * sigma[1])) and methods["b"].endswith("bound 0")
+    assert intervals["c"] == pytest.approx((60.0 - 1.96 * sigma[2], 60.0 + 1.96 * sigma[2]))
 
 
 def test_damping_that_collapses_to_zero_names_a_wrong_added_mass(short_log):

@@ -306,8 +306,7 @@ def fit_track(track: Track, vessel, names: Sequence[str] = DEFAULT_FIT, smoothin
             progress("output error done")
     cov = _covariance(res, jac, len(theta), series)[: len(names), : len(names)]
     theta = theta[: len(names)]
-    sigma, corr, methods = uncertainty(cov, theta, names)
-    intervals = {n: (max(a, v - 1.96 * e), min(b, v + 1.96 * e)) for n, v, e, a, b in zip(names, theta, sigma, lo, hi)}
+    sigma, corr, intervals, methods = uncertainty(cov, theta, names, (lo, hi))
     values = values_of(theta)
     not_excited = [n for n, v, s, sc in zip(names, theta, sigma, scale)
                    if s > MAX_RELATIVE_SIGMA * max(abs(v), 0.1 * sc)]  # fmt: skip
@@ -345,15 +344,16 @@ def collapse_warnings(names: Sequence[str], values: Mapping[str, float], scale: 
     return out
 
 
-def uncertainty(cov: np.ndarray, theta: np.ndarray, names: Sequence[str]) -> tuple[np.ndarray, np.ndarray, dict]:
-    """(sigma, the correlation of the noise, the method of each interval) of estimates ``theta`` of ``names``
-    whose noise covariance is ``cov``: the module docstring's step 3.
+def uncertainty(cov: np.ndarray, theta: np.ndarray, names: Sequence[str], bounds) -> tuple:
+    """(sigma, the correlation of the noise, the 95 % interval of each name within ``bounds`` (lower, upper
+    arrays), the method that gave each) of estimates ``theta`` of ``names`` whose noise covariance is ``cov``:
+    the module docstring's step 3.
 
     The model's own error (:data:`MODEL_ERROR` of each value) is carried along the fit's profile trace: were
     coefficient j off by δ_j, the fit would move coefficient i by β_ij δ_j, β_ij = C_ij / C_jj (the linearised
     profile: j fixed, the others refitted). For a pair the run barely tells apart (n_r and n_rr in steady
     turns), a 1.5 % error on one is a large error on the other; counting only each coefficient's own 1.5 %
-    gave intervals that excluded the truth (n_rr 7.2 ± 1.7 on the model's own noise-free turns, truth 0).
+    gave intervals that excluded the truth (n_rr 6.6 ± 2.5 on the model's own noise-free turn, truth 0).
     """
     spread = np.sqrt(np.clip(np.diag(cov), 0.0, None))
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -366,7 +366,13 @@ def uncertainty(cov: np.ndarray, theta: np.ndarray, names: Sequence[str]) -> tup
         partners = [names[j] for j in range(len(names)) if j != i and abs(corr[i, j]) > MAX_CORRELATION]
         methods[n] = ("linear, model error along the profile trace of " + ", ".join(partners) if partners
                       else "linear")  # fmt: skip
-    return sigma, corr, methods
+    intervals = {}
+    for n, v, e, a, b in zip(names, theta, sigma, *bounds):
+        intervals[n] = (max(a, v - 1.96 * e), min(b, v + 1.96 * e))
+        cut = [f"{x:g}" for x, end in zip((a, b), intervals[n]) if end == x]
+        if cut:
+            methods[n] += f", cut at the bound {' and '.join(cut)}"
+    return sigma, corr, intervals, methods
 
 
 def _equation_error(model, samples, names, values_of, nominal, lo, hi, scale):
