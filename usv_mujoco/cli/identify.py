@@ -12,7 +12,7 @@ examples:
   usv-mujoco run --scenario sysid --out rec                   # the manoeuvres to record (180 s)
   usv-mujoco identify rec/log.csv --model wamv                # fit the damping (default --fit)
   usv-mujoco identify boat.csv --model wamv --columns t=time,x=east,y=north,yaw=heading,cmd_left=port,cmd_right=stbd
-  usv-mujoco identify rec/log.csv --model wamv --fit all --validate other/log.csv
+  usv-mujoco identify rec/log.csv --model wamv --fit damping,thrust --validate other/log.csv
   usv-mujoco run --scenario sysid --rosbag --out rec && usv-mujoco identify rec/rosbag
   usv-mujoco identify rec/sensors.csv                         # what the GPS and IMU measured
   usv-mujoco run --model identify-log/model/wamv.xml ...      # the identified boat
@@ -27,7 +27,8 @@ input (usv_mujoco/analysis/recording.py):
   - usv-mujoco's sensors.csv (run --sensors): position from the GPS fixes
     (the antenna's offset on the hull taken off), heading from the IMU; the
     commands from the log.csv beside it, or --commands FILE.
-  - a ROS 2 bag (its folder) or a ROS 1 .bag with VRX's topics: NavSatFix on
+  - a ROS 2 bag (its folder, or its .mcap/.db3 file, bare too) or a ROS 1
+    .bag with VRX's topics: NavSatFix on
     /wamv/sensors/gps/gps/fix, Imu on /wamv/sensors/imu/imu/data, Float64 on
     /wamv/thrusters/<thruster>/thrust and /pos (VRX 1's <thruster>_thrust_cmd
     found too); other topics: --columns gps=TOPIC,imu=TOPIC,cmd_left=TOPIC.
@@ -44,10 +45,11 @@ common factor leaves the track unchanged, so a fit of all three (--fit all) is
 refused, naming the direction: fix one scale (--fit damping,added_mass with the
 thrust curve from a bollard test, or --fit damping,thrust with the inertia known).
 
-outputs (in --out): identified.json (values, sigma, 95 % intervals, the
-description's values, correlations, names the run does not pin down, the
-prediction error), identify.png (recorded vs predicted track and error), and
-model/: a copy of the model with the fitted coefficients (usv-mujoco run
+outputs (in --out): identified.json (values, sigma, 95 % intervals within the
+bounds and the method that gave each, the description's values, correlations,
+names the run does not pin down, warnings such as damping collapsed to 0 by a
+wrong added mass, the prediction error), identify.png (recorded vs predicted
+track and error), and model/: a copy of the model with the fitted coefficients (usv-mujoco run
 --model OUT/model/<name>.xml).
 """
 
@@ -61,7 +63,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog=EPILOG,
     )
-    p.add_argument("log", help="the recorded run: a CSV, a sensors.csv, a ROS 2 bag folder or a ROS 1 .bag")
+    p.add_argument("log", help="the recorded run: a CSV, a sensors.csv, a ROS 2 bag (its folder or its "
+                   ".mcap/.db3 file) or a ROS 1 .bag")  # fmt: skip
     p.add_argument("--model", default="wamv", help="the description it starts from (mass, inertia, geometry)")
     p.add_argument(
         "--fit",
