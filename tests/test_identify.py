@@ -20,6 +20,8 @@ from usv_mujoco.errors import UsvError
 
 #: the boat the logs come from: the built-in WAM-V's damping changed (its mass, geometry, thrusters kept)
 TRUE_DAMPING = {"x_u": 70.0, "x_uu": 55.0, "y_v": 60.0, "y_vv": 30.0, "n_r": 300.0, "n_rr": 80.0}
+#: and, for the fit of damping and thrust, its thrust curves scaled (its inertia the description's: known)
+TRUE_THRUST = {"thrust_forward": 0.9, "thrust_reverse": 1.1}
 
 
 @pytest.fixture(scope="module")
@@ -36,14 +38,15 @@ def true_boat(tmp_path_factory) -> Path:
 
 
 def recorded(boat: Path, scenario: str, out: Path, seed: int, log_every: int = 25, noise: float = 1.0,
-             span: tuple[float, float] | None = None) -> Path:  # fmt: skip
-    """The scenario run on ``boat``, logged every ``log_every`` 4 ms steps (10 Hz), as a GPS-grade CSV: t, x,
-    y, yaw with noise (``noise`` times 0.2 m and 0.5°), commands; only the times in ``span`` [s] if given."""
+             span: tuple[float, float] | None = None, scale: tuple = ()) -> Path:  # fmt: skip
+    """The scenario run on ``boat`` (its coefficients times ``scale``, as vessel.scale), logged every
+    ``log_every`` 4 ms steps (10 Hz), as a GPS-grade CSV: t, x, y, yaw with noise (``noise`` times 0.2 m and
+    0.5°), commands; only the times in ``span`` [s] if given."""
     from usv_mujoco.runs.prepare import run
     from usv_mujoco.runs.scenario import VesselSpec, builtin_scenario
 
     sc = builtin_scenario(scenario)
-    sc = replace(sc, vessel=VesselSpec(model=str(boat)), log_every=log_every)
+    sc = replace(sc, vessel=VesselSpec(model=str(boat), scale=scale), log_every=log_every)
     result = run(sc if span is None else replace(sc, duration=span[1]))
     rng = np.random.default_rng(seed)
     n = len(result["t"])
@@ -76,23 +79,28 @@ def short_log(sysid_log, tmp_path_factory) -> Path:
 
 
 @pytest.mark.slow
-def test_identify_recovers_the_damping_within_5_percent_and_its_intervals_cover_it(sysid_log, true_boat, tmp_path):
-    from usv_mujoco.analysis.identify import fit_track, read_track, validate
+def test_identify_recovers_damping_and_thrust_within_5_percent_and_its_intervals_cover_them(true_boat, tmp_path):
+    """The thrust scale fixed by the known inertia (--fit damping,thrust, the added masses the description's):
+    the common scale of thrust, damping and inertia is resolved, and every 95 % interval covers the truth."""
+    from usv_mujoco.analysis.identify import fit_names, fit_track, read_at_own_sampling, read_track, validate
     from usv_mujoco.description.load import load_vessel
 
-    vessel = load_vessel("wamv")  # the description it starts from: the WAM-V's own damping
-    track = read_track(sysid_log, ["left", "right"])
-    fit = fit_track(track, vessel)
-    for name, truth in TRUE_DAMPING.items():
+    scale = tuple(TRUE_THRUST.items())
+    vessel = load_vessel("wamv")  # the description it starts from: the WAM-V's own damping and thrust
+    track = read_track(recorded(true_boat, "sysid", tmp_path / "sysid.csv", seed=1, scale=scale), ["left", "right"])
+    fit = fit_track(track, vessel, fit_names("damping,thrust"))
+    truths = {**TRUE_DAMPING, **TRUE_THRUST}
+    for name, truth in truths.items():
         if name in fit.not_excited or any(name in pair[:2] for pair in fit.correlated if pair[0][0] == "y"):
             continue  # reported as not pinned down by the run: checked below
         assert fit.values[name] == pytest.approx(truth, rel=0.05), name
-    for name, truth in TRUE_DAMPING.items():
-        assert abs(fit.values[name] - truth) <= 1.96 * fit.sigma[name], (name, fit.values[name], fit.sigma[name])
+    for name, truth in truths.items():
+        low, high = fit.intervals[name]
+        assert low <= truth <= high, (name, fit.values[name], fit.intervals[name])
     assert fit.percent_of_path < 1.0
     # an unseen manoeuvre: the closed-loop 90° turn, its 50 Hz commands logged at their rate
-    unseen = read_track(recorded(true_boat, "heading-step", tmp_path / "turn.csv", seed=2, log_every=5),
-                        ["left", "right"], dt=0.02)  # fmt: skip
+    turn = recorded(true_boat, "heading-step", tmp_path / "turn.csv", seed=2, log_every=5, scale=scale)
+    unseen = read_at_own_sampling(turn, ["left", "right"])
     check = validate(unseen, vessel, fit.params)
     assert check["max_position_error_percent_of_path"] < 1.0
     before = validate(unseen, vessel, vessel.params)
