@@ -206,9 +206,9 @@ def test_validate_predicts_a_closed_loop_log_at_its_own_sampling(closed_loop_log
 
 def test_fit_all_is_refused_in_words_naming_the_common_scale_and_its_fix(sysid_log):
     """Thrust, damping and total inertia scaled by one factor leave the track unchanged: --fit all cannot be
-    identified, and says so (which direction, why, what fixes it) instead of drifting along it; fixing one scale
-    (the thrust or the added masses) leaves a well-posed fit."""
-    from usv_mujoco.analysis.identify import FIT_NAMES, fit_names, fit_track, read_track
+    identified, and says so (which direction, why, what fixes it) instead of drifting along it (a fit with one
+    scale fixed: test_identify_recovers_damping_and_thrust_...)."""
+    from usv_mujoco.analysis.identify import FIT_NAMES, fit_track, read_track
     from usv_mujoco.description.load import load_vessel
 
     vessel, track = load_vessel("wamv"), read_track(sysid_log, ["left", "right"])
@@ -217,8 +217,6 @@ def test_fit_all_is_refused_in_words_naming_the_common_scale_and_its_fix(sysid_l
     message = str(refused.value)
     assert "common factor" in message and "thrust_forward" in message and "x_dot_u" in message
     assert "bollard" in message and "--fit damping,added_mass" in message and "--fit damping,thrust" in message
-    fit = fit_track(track, vessel, fit_names("damping,thrust"), refine=False)  # one scale fixed: not refused
-    assert set(fit.values) == set(fit_names("damping,thrust"))
 
 
 @pytest.mark.slow
