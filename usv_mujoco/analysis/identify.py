@@ -268,12 +268,7 @@ def fit_track(track: Track, vessel, names: Sequence[str] = DEFAULT_FIT, smoothin
               heading_noise: float = math.radians(0.5), progress=None) -> Fit:  # fmt: skip
     """Fit ``names`` to ``track`` for ``vessel`` (a :class:`~usv_mujoco.description.model.VesselModel`): module
     docstring."""
-
-    names = tuple(names)
-    unknown = [n for n in names if n not in FIT_NAMES]
-    if unknown or not names or len(set(names)) != len(names):
-        raise UsvError(f"--fit: unknown, repeated or no names {unknown or list(names)}; choose from "
-                       f"{', '.join(FIT_NAMES)}")  # fmt: skip
+    names = fit_names(",".join(names))  # unknown, repeated or no names: one error (groups are expanded)
     if any(t.mapping.kind == "newtons" for t in vessel.params.thrusters) and set(names) & set(THRUST_FACTORS):
         raise UsvError("thrust scales cannot be fitted for thrusters commanded in newtons; leave out "
                        "thrust_forward and thrust_reverse (--fit)")  # fmt: skip
@@ -313,9 +308,6 @@ def fit_track(track: Track, vessel, names: Sequence[str] = DEFAULT_FIT, smoothin
     correlated = [[names[i], names[j], round(float(corr[i, j]), 3)] for i in range(len(names))
                   for j in range(i + 1, len(names)) if abs(corr[i, j]) > MAX_CORRELATION]  # fmt: skip
     warnings = collapse_warnings(names, values, scale, nominal)
-    for w in warnings:
-        if progress:
-            progress(w)
     params = params_with(vessel.params, values)
     pred = validate(track, vessel, params, smoothing)
     return Fit(names, {n: values[n] for n in names}, dict(zip(names, (float(s) for s in sigma))),
