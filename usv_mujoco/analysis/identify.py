@@ -23,6 +23,17 @@ Savitzky–Golay filter (quadratic, ``smoothing`` seconds wide) gives
 velocities and accelerations in body axes; the half-window at each end of a
 piece, where the filter extrapolates, starts no window and no prediction.
 
+Identifiability: scaling the thrust, the damping and the total inertia (mass
++ added mass) by one common factor leaves the track unchanged, so a fit of
+thrust scales, damping and added masses together has a direction no run
+resolves. Before and after the equation-error fit, the Jacobian's columns
+scaled to unit length are decomposed (:func:`unresolved_direction`): a
+smallest singular value below :data:`MIN_SINGULAR_RATIO` of the largest
+refuses the fit in words (:func:`unidentifiable_message`: the direction, and
+which scale to fix: the thrust curve, from a bollard test, or the inertia).
+On the sysid run that ratio is 2e-8 for all eleven and 0.05-0.07 for the
+damping alone, with the thrust or with the added masses.
+
 Method:
 
 1. **Equation error** (the start): the model's accelerations
@@ -40,13 +51,18 @@ Method:
    the residual variance and τ the residuals' integrated autocorrelation
    time (errors along a track are correlated, not independent samples), plus
    :data:`MODEL_ERROR` of each value in quadrature (the 3-DOF model's own
-   error against the 3D physics); 95 % intervals ±1.96 σ, and the
+   error against the 3D physics), carried along the profile trace to the
+   coefficients correlated with it (:func:`uncertainty`); 95 % intervals
+   ±1.96 σ within the bounds, each with the method that gave it, and the
    correlation between parameters (pairs beyond :data:`MAX_CORRELATION`
    are reported: the run cannot tell them apart). A parameter whose σ exceeds 25 % of its value (or 0.25 of its
    scale when the value is near 0) is reported as not excited by the run.
 
 Validation (:func:`validate`): a second log is predicted from its first
-pose by one open-loop simulation; the error is the largest position
+pose by one open-loop simulation, on the grid of its own sampling
+(:func:`read_at_own_sampling`: a closed-loop log's commands change at the
+controller's rate, and holding them over a coarser grid is an error of the
+prediction, not of the model); the error is the largest position
 difference as a percentage of that log's path length (the comparison
 harness's measure).
 """
@@ -63,14 +79,17 @@ import numpy as np
 from usv_mujoco.analysis.recording import Track, parse_columns, read_track
 from usv_mujoco.errors import UsvError
 
-__all__ = ["FIT_NAMES", "Fit", "Track", "fit_track", "parse_columns", "read_track", "validate"]
+__all__ = ["FIT_GROUPS", "FIT_NAMES", "Fit", "Track", "fit_names", "fit_track", "own_step", "parse_columns",
+           "read_at_own_sampling", "read_track", "validate"]  # fmt: skip
 
 #: every coefficient identify can fit, in this order
 FIT_NAMES = ("x_u", "x_uu", "y_v", "y_vv", "n_r", "n_rr", "x_dot_u", "y_dot_v", "n_dot_r", "thrust_forward",
              "thrust_reverse")  # fmt: skip
 THRUST_FACTORS = ("thrust_forward", "thrust_reverse")
+#: the groups --fit also takes by name
+FIT_GROUPS = {"damping": FIT_NAMES[:6], "added_mass": FIT_NAMES[6:9], "thrust": THRUST_FACTORS}
 #: fitted unless --fit says otherwise: the damping (the thrust curve and added mass stay the description's:
-#: a thrust scale and an added mass cannot be told apart, see the module docstring)
+#: thrust, damping and inertia share one unidentifiable scale, see the module docstring)
 DEFAULT_FIT = ("x_u", "x_uu", "y_v", "y_vv", "n_r", "n_rr")
 UNITS = {"x_u": "N s/m", "x_uu": "N s^2/m^2", "y_v": "N s/m", "y_vv": "N s^2/m^2", "n_r": "N m s/rad",
          "n_rr": "N m s^2/rad^2", "x_dot_u": "kg", "y_dot_v": "kg", "n_dot_r": "kg m^2", "thrust_forward": "-",
@@ -82,6 +101,9 @@ ACCEL_NOISE = (0.05, 0.05, 0.01)
 MODEL_ERROR = 0.015
 #: estimates correlated beyond this are reported as not told apart
 MAX_CORRELATION = 0.95
+#: a fit is refused when a combination of its coefficients moves the residuals less than this fraction of the
+#: best-resolved one (:func:`unresolved_direction`)
+MIN_SINGULAR_RATIO = 1e-3
 #: a thrust scale stays in this interval
 THRUST_BOUNDS = (0.2, 5.0)
 #: reported as "not excited" above this relative standard deviation
@@ -118,7 +140,10 @@ class Fit:
             the other in this run: fix one of them, or excite them apart).
         rms_position [m]: the fitted model's open-loop prediction of the log against it;
         percent_of_path: its largest position error as a percentage of the path; params: the fitted
-        VesselParams; runs: the predictions (for the plot); method: "equation error" or "output error".
+        VesselParams; runs: the predictions (for the plot); method: "equation error" or "output error";
+        intervals: each name's 95 % interval, within its bounds; interval_methods: how each was made
+        (:func:`uncertainty`); warnings: what looks wrong in the result, and its likely cause
+        (:func:`collapse_warnings`).
     """
 
     names: tuple[str, ...]
@@ -134,6 +159,9 @@ class Fit:
     params: Any
     runs: list[dict[str, np.ndarray]] = field(default_factory=list)
     method: str = "equation error"
+    intervals: dict[str, tuple[float, float]] = field(default_factory=dict)
+    interval_methods: dict[str, str] = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
         """identified.json's content."""
@@ -143,7 +171,12 @@ class Fit:
                 n: {
                     "value": self.values[n],
                     "sigma": self.sigma[n],
-                    "ci95": [self.values[n] - 1.96 * self.sigma[n], self.values[n] + 1.96 * self.sigma[n]],
+                    "ci95": list(
+                        self.intervals.get(
+                            n, (self.values[n] - 1.96 * self.sigma[n], self.values[n] + 1.96 * self.sigma[n])
+                        )
+                    ),
+                    "ci95_method": self.interval_methods.get(n, "linear"),
                     "description": self.nominal[n],
                     "unit": UNITS[n],
                 }
@@ -151,12 +184,36 @@ class Fit:
             },  # fmt: skip
             "correlation": {"names": list(self.names), "matrix": np.round(self.correlation, 4).tolist()},
             "not_excited": self.not_excited,
+            "warnings": self.warnings,
             "correlated": self.correlated,
             "prediction": {
                 "rms_position_m": self.rms_position,
                 "max_position_error_percent_of_path": self.percent_of_path,
             },  # fmt: skip
         }
+
+
+def fit_names(spec: str | None) -> tuple[str, ...]:
+    """The coefficients a ``--fit`` value names: comma-separated names of :data:`FIT_NAMES` and groups of
+    :data:`FIT_GROUPS` (``damping``, ``added_mass``, ``thrust``), or ``all``; None: :data:`DEFAULT_FIT`.
+    Unknown or repeated names are one error."""
+    if spec is None:
+        return DEFAULT_FIT
+    words = [w.strip() for w in spec.split(",") if w.strip()]
+    names = [n for w in words for n in (FIT_NAMES if w == "all" else FIT_GROUPS.get(w, (w,)))]
+    unknown = [n for n in names if n not in FIT_NAMES]
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if unknown or repeated or not names:
+        what = (
+            f"unknown {', '.join(unknown)}"
+            if unknown
+            else f"repeated {', '.join(repeated)}"
+            if repeated
+            else "no names"
+        )
+        raise UsvError(f"--fit {spec!r}: {what}; choose from {', '.join(FIT_NAMES)}, the groups "
+                       f"{', '.join(FIT_GROUPS)} or all")  # fmt: skip
+    return tuple(names)
 
 
 def params_with(params, values: Mapping[str, float]):
@@ -211,13 +268,7 @@ def fit_track(track: Track, vessel, names: Sequence[str] = DEFAULT_FIT, smoothin
               heading_noise: float = math.radians(0.5), progress=None) -> Fit:  # fmt: skip
     """Fit ``names`` to ``track`` for ``vessel`` (a :class:`~usv_mujoco.description.model.VesselModel`): module
     docstring."""
-    from scipy.optimize import least_squares
-
-    names = tuple(names)
-    unknown = [n for n in names if n not in FIT_NAMES]
-    if unknown or not names or len(set(names)) != len(names):
-        raise UsvError(f"--fit: unknown, repeated or no names {unknown or list(names)}; choose from "
-                       f"{', '.join(FIT_NAMES)}")  # fmt: skip
+    names = fit_names(",".join(names))  # unknown, repeated or no names: one error (groups are expanded)
     if any(t.mapping.kind == "newtons" for t in vessel.params.thrusters) and set(names) & set(THRUST_FACTORS):
         raise UsvError("thrust scales cannot be fitted for thrusters commanded in newtons; leave out "
                        "thrust_forward and thrust_reverse (--fit)")  # fmt: skip
@@ -237,7 +288,92 @@ def fit_track(track: Track, vessel, names: Sequence[str] = DEFAULT_FIT, smoothin
     def values_of(theta: np.ndarray) -> dict[str, float]:
         return {**nominal, **dict(zip(names, (float(v) for v in theta)))}
 
-    # 1. equation error: the model's accelerations against the filtered ones
+    result = _equation_error(model, samples, names, values_of, nominal, lo, hi, scale)
+    if progress:
+        progress(f"equation error: {result.nfev} evaluations")
+    start = values_of(result.x)
+    theta, res, jac = result.x, result.fun, result.jac
+    series = list(res.reshape(-1, 3).T)
+    if refine:
+        theta, res, jac, series = _output_error(track, filtered, model, names, values_of, result.x, lo, hi, scale,
+                                                window, smoothing, position_noise, heading_noise)  # fmt: skip
+        if progress:
+            progress("output error done")
+    cov = _covariance(res, jac, len(theta), series)[: len(names), : len(names)]
+    theta = theta[: len(names)]
+    sigma, corr, intervals, methods = uncertainty(cov, theta, names, (lo, hi))
+    values = values_of(theta)
+    not_excited = [n for n, v, s, sc in zip(names, theta, sigma, scale)
+                   if s > MAX_RELATIVE_SIGMA * max(abs(v), 0.1 * sc)]  # fmt: skip
+    correlated = [[names[i], names[j], round(float(corr[i, j]), 3)] for i in range(len(names))
+                  for j in range(i + 1, len(names)) if abs(corr[i, j]) > MAX_CORRELATION]  # fmt: skip
+    warnings = collapse_warnings(names, values, scale, nominal)
+    params = params_with(vessel.params, values)
+    pred = validate(track, vessel, params, smoothing)
+    return Fit(names, {n: values[n] for n in names}, dict(zip(names, (float(s) for s in sigma))),
+               {n: start[n] for n in names}, {n: nominal[n] for n in names}, corr, not_excited, correlated,
+               pred["rms_position_error_m"], pred["max_position_error_percent_of_path"], params, pred["runs"],
+               "output error" if refine else "equation error", intervals, methods, warnings)  # fmt: skip
+
+
+#: the added mass of each damping coefficient's axis
+AXIS_ADDED_MASS = {"x": "x_dot_u", "y": "y_dot_v", "n": "n_dot_r"}
+
+
+def collapse_warnings(names: Sequence[str], values: Mapping[str, float], scale: np.ndarray,
+                      nominal: Mapping[str, float]) -> list[str]:  # fmt: skip
+    """A sentence for each fitted damping coefficient that landed on its bound, 0, with the added mass of its
+    axis kept at the description's: too large an inertia makes the boat accelerate too slowly, and the fit
+    takes damping away to make up for it (x_u collapses to 0 from the sysid surge steps with x_dot_u 400 kg
+    instead of 0), so the likely cause is named."""
+    out = []
+    for n, sc in zip(names, scale):
+        added = AXIS_ADDED_MASS.get(n[0], "") if n in FIT_GROUPS["damping"] else ""
+        if added and values[n] <= 1e-6 * sc and added not in names:
+            out.append(f"{n} collapsed to 0 (its bound): most likely the added mass {added} = "
+                       f"{nominal[added]:g} {UNITS[added]} kept from the description is wrong (or the thrust "
+                       f"curve); fit it too (--fit damping,added_mass) or check it")  # fmt: skip
+    return out
+
+
+def uncertainty(cov: np.ndarray, theta: np.ndarray, names: Sequence[str], bounds) -> tuple:
+    """(sigma, the correlation of the noise, the 95 % interval of each name within ``bounds`` (lower, upper
+    arrays), the method that gave each) of estimates ``theta`` of ``names`` whose noise covariance is ``cov``:
+    the module docstring's step 3.
+
+    The model's own error (:data:`MODEL_ERROR` of each value) is carried along the fit's profile trace: were
+    coefficient j off by δ_j, the fit would move coefficient i by β_ij δ_j, β_ij = C_ij / C_jj (the linearised
+    profile: j fixed, the others refitted). For a pair the run barely tells apart (n_r and n_rr in steady
+    turns), a 1.5 % error on one is a large error on the other; counting only each coefficient's own 1.5 %
+    gave intervals that excluded the truth (n_rr 6.6 ± 2.5 on the model's own noise-free turn, truth 0).
+    """
+    spread = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = np.nan_to_num(cov / np.outer(spread, spread))  # what this run tells apart (noise only)
+        trace = np.nan_to_num(cov / np.diag(cov)[None, :])  # β_ij: column j, the slope of the others on j
+    np.fill_diagonal(trace, 1.0)
+    sigma = np.sqrt(spread**2 + (trace * (MODEL_ERROR * np.abs(theta))[None, :]) ** 2 @ np.ones(len(names)))
+    methods = {}
+    for i, n in enumerate(names):
+        partners = [names[j] for j in range(len(names)) if j != i and abs(corr[i, j]) > MAX_CORRELATION]
+        methods[n] = ("linear, model error along the profile trace of " + ", ".join(partners) if partners
+                      else "linear")  # fmt: skip
+    intervals = {}
+    for n, v, e, a, b in zip(names, theta, sigma, *bounds):
+        intervals[n] = (max(a, v - 1.96 * e), min(b, v + 1.96 * e))
+        cut = [f"{x:g}" for x, end in zip((a, b), intervals[n]) if end == x]
+        if cut:
+            methods[n] += f", cut at the bound {' and '.join(cut)}"
+    return sigma, corr, intervals, methods
+
+
+def _equation_error(model, samples, names, values_of, nominal, lo, hi, scale):
+    """The equation-error fit (``least_squares``'s result): the model's accelerations against the filtered
+    ones at every sample of ``samples`` (piece, filtered signals, index). Refused first (:func:`check_resolved`)
+    when the Jacobian at the start already has a direction the run cannot resolve (a structural one, as the
+    common scale of thrust, damping and inertia), and again at the solution."""
+    from scipy.optimize import least_squares
+
     def accel_residuals(theta: np.ndarray) -> np.ndarray:
         m = model.build(values_of(theta))
         out = np.empty((len(samples), 3))
@@ -250,35 +386,57 @@ def fit_track(track: Track, vessel, names: Sequence[str] = DEFAULT_FIT, smoothin
 
     theta0 = np.clip(np.array([nominal[n] for n in names], float), lo, hi)
     theta0 = np.where(theta0 == 0.0, 0.05 * scale, theta0)  # a zero start has no gradient to follow
+    base, steps = accel_residuals(theta0), 1e-4 * scale * np.where(theta0 + 1e-4 * scale > hi, -1.0, 1.0)
+    check_resolved(np.column_stack([(accel_residuals(theta0 + h * e) - base) / h
+                                    for h, e in zip(steps, np.eye(len(names)))]), names)  # fmt: skip
     result = least_squares(accel_residuals, theta0, bounds=(lo, hi), x_scale=scale, loss="soft_l1", max_nfev=100)
-    start = values_of(result.x)
-    if progress:
-        progress(f"equation error: {result.nfev} evaluations")
-    theta, res, jac = result.x, result.fun, result.jac
-    series = list(res.reshape(-1, 3).T)
-    if refine:
-        theta, res, jac, series = _output_error(track, filtered, model, names, values_of, result.x, lo, hi, scale,
-                                                window, smoothing, position_noise, heading_noise)  # fmt: skip
-        if progress:
-            progress("output error done")
-    cov = _covariance(res, jac, len(theta), series)[: len(names), : len(names)]
-    spread = np.sqrt(np.clip(np.diag(cov), 0.0, None))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        corr = np.nan_to_num(cov / np.outer(spread, spread))  # what this run tells apart (noise only)
-    # the model's own error against the 3D physics, in quadrature
-    sigma = np.sqrt(spread**2 + (MODEL_ERROR * np.abs(theta[: len(names)])) ** 2)
-    theta = theta[: len(names)]
-    values = values_of(theta)
-    not_excited = [n for n, v, s, sc in zip(names, theta, sigma, scale)
-                   if s > MAX_RELATIVE_SIGMA * max(abs(v), 0.1 * sc)]  # fmt: skip
-    correlated = [[names[i], names[j], round(float(corr[i, j]), 3)] for i in range(len(names))
-                  for j in range(i + 1, len(names)) if abs(corr[i, j]) > MAX_CORRELATION]  # fmt: skip
-    params = params_with(vessel.params, values)
-    pred = validate(track, vessel, params, smoothing)
-    return Fit(names, {n: values[n] for n in names}, dict(zip(names, (float(s) for s in sigma))),
-               {n: start[n] for n in names}, {n: nominal[n] for n in names}, corr, not_excited, correlated,
-               pred["rms_position_error_m"], pred["max_position_error_percent_of_path"], params, pred["runs"],
-               "output error" if refine else "equation error")  # fmt: skip
+    check_resolved(result.jac, names)
+    return result
+
+
+def check_resolved(jac, names: Sequence[str]) -> float:
+    """The smallest singular ratio of ``jac`` (:func:`unresolved_direction`); a fit of ``names`` is refused in
+    words (:func:`unidentifiable_message`) below :data:`MIN_SINGULAR_RATIO`."""
+    ratio, direction = unresolved_direction(jac, names)
+    if ratio < MIN_SINGULAR_RATIO:
+        raise UsvError(unidentifiable_message(names, ratio, direction))
+    return ratio
+
+
+def unresolved_direction(jac, names: Sequence[str]) -> tuple[float, dict[str, float]]:
+    """The direction of the coefficients the residuals are least sensitive to: (the smallest singular value of
+    the Jacobian with its columns scaled to unit length, as a fraction of the largest; the right singular
+    vector, each name's share of it, signed, the largest 1). Scaling the columns makes the ratio independent of
+    the coefficients' units: it is 0 for a combination that leaves every residual unchanged."""
+    jac = jac.toarray() if hasattr(jac, "toarray") else np.asarray(jac)
+    jac = jac[:, : len(names)]
+    norms = np.linalg.norm(jac, axis=0)
+    if not np.all(norms > 0):
+        return 0.0, {n: float(k == 0.0) for n, k in zip(names, norms)}  # a coefficient nothing depends on
+    _u, s, vt = np.linalg.svd(jac / norms, full_matrices=False)
+    v = vt[-1] / vt[-1][np.argmax(np.abs(vt[-1]))]
+    return float(s[-1] / s[0]), {n: float(c) for n, c in zip(names, v)}
+
+
+def unidentifiable_message(names: Sequence[str], ratio: float, direction: Mapping[str, float]) -> str:
+    """Why a fit of ``names`` is refused, in words: which combination the run cannot resolve and what fixes it."""
+    moving = [n for n, c in sorted(direction.items(), key=lambda kv: -abs(kv[1])) if abs(c) > 0.1]
+    shares = ", ".join(f"{n} {direction[n]:+.2f}" for n in moving)
+    head = (f"--fit {','.join(names)}: the run cannot resolve one combination of these coefficients (the "
+            f"Jacobian's smallest singular value is {ratio:.1e} of its largest; the direction: {shares})")  # fmt: skip
+    thrust, inertia = set(moving) & set(THRUST_FACTORS), set(moving) & set(FIT_GROUPS["added_mass"])
+    if thrust and inertia:
+        return (f"{head}: scaling the thrust, the damping and the total inertia (mass + added mass) by one common "
+                f"factor leaves the track unchanged, so their scale is not identifiable. Fix one scale: leave "
+                f"the thrust factors out (the thrust curve known, e.g. from a bollard test: --fit "
+                f"damping,added_mass) or the added masses out (the inertia known from the mass: --fit "
+                f"damping,thrust)")  # fmt: skip
+    if len(moving) == 1:
+        return f"{head}: the run does not excite {moving[0]}; leave it out of --fit or record a run that does"
+    return (
+        f"{head}: leave one of {', '.join(moving)} out of --fit (its description value kept), or record a "
+        "run that excites them apart"
+    )
 
 
 def _covariance(res: np.ndarray, jac, p: int, series: list[np.ndarray]) -> np.ndarray:
@@ -379,6 +537,30 @@ def shoot(model, track: Track, plan, starts=None) -> list[dict[str, np.ndarray]]
                     "r": run.r[:k], "x_meas": p["x"][a : a + k], "y_meas": p["y"][a : a + k],
                     "yaw_meas": p["yaw"][a : a + k]})  # fmt: skip
     return out
+
+
+def own_step(rec) -> float:
+    """The sampling step [s] of a recording (:class:`~usv_mujoco.analysis.recording.Recording`): the
+    shortest median interval of its position, heading and command series (a closed-loop log's commands change
+    at the controller's rate, which a coarser grid would hold over several steps)."""
+    steps = []
+    for t in (rec.position[0], rec.heading[0], *(c[0] for c in rec.commands.values())):
+        dt = np.diff(np.unique(np.asarray(t, float)))
+        if len(dt):
+            steps.append(float(np.median(dt)))
+    if not steps or not min(steps) > 0:
+        raise UsvError(f"{rec.source}: fewer than two distinct sample times")
+    return min(steps)
+
+
+def read_at_own_sampling(path, thrusters: Sequence[str], columns: Mapping[str, str] | None = None,
+                         sensors: Sequence = ()) -> Track:  # fmt: skip
+    """A log (as :func:`read_track`) on the grid of its own sampling step (:func:`own_step`, rounded to the
+    microsecond): what :func:`validate` predicts a second log on, commands as they were given."""
+    from usv_mujoco.analysis.recording import read_recording, track_of
+
+    rec = read_recording(path, thrusters, columns, sensors)
+    return track_of(rec, thrusters, round(own_step(rec), 6))
 
 
 def validate(track: Track, vessel, params, smoothing: float = 4.0, start_fit: float = 10.0) -> dict[str, Any]:
