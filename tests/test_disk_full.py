@@ -24,7 +24,7 @@ def usv(args: list[str], file_limit: int | None = None, cwd: Path | None = None)
         resource.setrlimit(resource.RLIMIT_FSIZE, (file_limit, file_limit))
 
     return subprocess.run(
-        [sys.executable, "-m", "usv_mujoco", *args, *([] if args[0] == "convert" else ["--no-progress"])],
+        [sys.executable, "-m", "usv_mujoco", *args, *([] if args[0] in ("convert", "identify") else ["--no-progress"])],
         capture_output=True,
         text=True,
         timeout=300,
@@ -104,3 +104,18 @@ def test_convert_on_a_full_disk_leaves_no_partial_set(tmp_path: Path):
         done = usv(["convert", str(source), "-o", str(out)])
         assert_one_error_naming(done, out.parent / "assets" / "pontoon.stl", "No space left on device")
         assert not list(disk.iterdir())  # no assets/, no sidecar, no MJCF, no folder
+
+
+def test_identify_on_a_full_disk_names_the_file_and_leaves_no_partial_set(tmp_path: Path):
+    """identified.json, identify.png and model/ appear together or not at all (a full disk used to leave
+    identified.json and model/ with a line naming only the folder)."""
+    log = tmp_path / "run"
+    assert usv(["run", "--command", "left=0.6", "--command", "right=0.8", "--duration", "20", "--out", str(log),
+                "--no-plots"]).returncode == 0  # fmt: skip
+    with small_tmpfs(tmp_path / "disk", size="96k") as disk:
+        out = disk / "id"
+        done = usv(["identify", str(log / "log.csv"), "--fit", "x_u,n_r", "--equation-error-only", "--out", str(out)])
+        assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr
+        error = [line for line in done.stderr.splitlines() if line.startswith("usv-mujoco: error:")]
+        assert len(error) == 1 and f"cannot write {out}/" in error[0] and "No space left" in error[0], error
+        assert not list(disk.iterdir())

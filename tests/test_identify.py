@@ -267,3 +267,30 @@ def test_damping_that_collapses_to_zero_names_a_wrong_added_mass(short_log):
     fit = fit_track(read_track(short_log, ["left", "right"]), wrong, ("x_u", "x_uu"))
     assert fit.values["x_u"] < 1e-3  # N s/m: on its bound
     assert len(fit.warnings) == 1 and "x_u collapsed to 0" in fit.warnings[0] and "x_dot_u = 400 kg" in fit.warnings[0]
+
+
+def test_identify_run_from_inside_the_model_folder_copies_only_what_the_model_uses(
+    true_boat, short_log, tmp_path, monkeypatch, capsys, lists_every_file
+):
+    """--out inside the model's folder (the default when run from there) used to copy that folder into itself
+    down to a 4,086-character path, with the logs and bags beside the model; now model/ holds the MJCF, its
+    sidecar, the meshes it names and the scene that includes it, and the last line names every file."""
+    from usv_mujoco import __main__ as cli
+
+    boat = tmp_path / "boat"
+    shutil.copytree(true_boat.parent, boat)
+    shutil.copy(short_log, boat / "short.csv")
+    (boat / "rosbag").mkdir()
+    (boat / "rosbag" / "big.mcap").write_bytes(b"\0" * 100_000)
+    monkeypatch.chdir(boat)
+    status = cli.command_line(["identify", "short.csv", "--model", str(boat / "wamv.xml"), "--fit", "x_u,x_uu",
+                               "--equation-error-only"])  # fmt: skip
+    out = capsys.readouterr().out
+    assert status == 0
+    model = sorted(
+        str(p.relative_to(boat / "identify-short" / "model"))
+        for p in (boat / "identify-short" / "model").rglob("*")
+        if p.is_file()
+    )
+    assert model == ["assets/deck.stl", "assets/pontoon.stl", "scene.xml", "wamv.params.json", "wamv.xml"]
+    lists_every_file(out.splitlines()[-1], boat / "identify-short")

@@ -160,6 +160,8 @@ def test_a_sensors_csv_takes_its_commands_from_the_log_beside_it_or_from_command
     ("no_pose", "no .*gps/gps/fix.* for gps|for odometry"),
     ("mapped_topic", "no topic '/nope' \\(gps\\)"),
     ("bad_latitude", "is not a position on Earth"),
+    ("unknown_column_name", "--columns: unknown name 'heading' for this CSV; names: t, x, y"),
+    ("unknown_topic_name", "--columns: unknown name 'gnss' for this bag; names: gps, imu, odometry"),
 ])  # fmt: skip
 def test_bad_recordings_are_one_clear_error(recorded, tmp_path, case, message):
     from usv_mujoco.analysis.recording import read_track
@@ -174,12 +176,27 @@ def test_bad_recordings_are_one_clear_error(recorded, tmp_path, case, message):
         path = write_bag(tmp_path / "bag", log, THRUSTERS, readings=())
     elif case == "mapped_topic":
         path, columns = recorded / "rosbag", {"gps": "/nope"}
+    elif case == "unknown_topic_name":  # a typo used to be ignored, the default topic read instead
+        path, columns = recorded / "rosbag", {"gnss": "/nope"}
+    elif case == "unknown_column_name":
+        path, columns = recorded / "log.csv", {"heading": "yaw"}
     else:
         path = tmp_path / "bad.csv"
         rows = ["t,lat,lon,yaw,cmd_left,cmd_right"] + [f"{k},{-33 if k != 5 else 95},151,0,0.5,0.5" for k in range(30)]
         path.write_text("\n".join(rows) + "\n")
     with pytest.raises(UsvError, match=message):
         read_track(path, THRUSTERS, columns)
+
+
+def test_a_csv_with_a_byte_order_mark_is_read_like_one_without(recorded, tmp_path):
+    """Spreadsheet programs start a UTF-8 CSV with a BOM: it was read into the first column's name, and the
+    file refused as having no column t."""
+    from usv_mujoco.analysis.recording import read_track
+
+    marked = tmp_path / "excel.csv"
+    marked.write_bytes(b"\xef\xbb\xbf" + (recorded / "log.csv").read_bytes())
+    a, b = read_track(marked, THRUSTERS), read_track(recorded / "log.csv", THRUSTERS)
+    assert a.samples == b.samples and np.array_equal(a.pieces[0]["x"], b.pieces[0]["x"])
 
 
 def test_the_grid_drops_short_pieces_keeps_every_step_and_starts_at_the_first_row(tmp_path):

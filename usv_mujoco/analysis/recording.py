@@ -35,6 +35,7 @@ noise itself is left to the fit's filter (:mod:`usv_mujoco.analysis.identify`).
 from __future__ import annotations
 
 import csv
+import io
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -51,6 +52,7 @@ from usv_mujoco.analysis.pose_sources import (
     yaw_of,
 )
 from usv_mujoco.errors import UsvError
+from usv_mujoco.io.limits import MAX_LOG_BYTES, read_limited
 from usv_mujoco.sim_time import TIME_SLACK
 
 __all__ = ["Recording", "Track", "parse_columns", "read_track", "track_of"]
@@ -81,6 +83,10 @@ class Track:
     @property
     def samples(self) -> int:
         return int(sum(len(p["t"]) for p in self.pieces))
+
+
+#: our names of a CSV's columns that --columns can map (besides cmd_<thruster>, angle_<thruster>)
+CSV_NAMES = ("t", "x", "y", "lat", "lon", "yaw", "yaw_deg", "heading_deg")
 
 
 def parse_columns(text: str | None) -> dict[str, str]:
@@ -120,6 +126,12 @@ def read_recording(path: str | Path, thrusters: Sequence[str], columns: Mapping[
 
     path = Path(path)
     columns = dict(columns or {})
+    per_thruster = [f"{kind}_{n}" for n in thrusters for kind in ("cmd", "angle")]
+    valid = (*(("gps", "imu", "odometry") if rosbag_io.is_bag(path) else CSV_NAMES), *per_thruster)
+    unknown = [name for name in columns if name not in valid]
+    if unknown:  # a mistyped name would otherwise be ignored and the default column read instead
+        raise UsvError(f"--columns: unknown name {unknown[0]!r} for this {'bag' if rosbag_io.is_bag(path) else 'CSV'};"
+                       f" names: {', '.join(valid)}")  # fmt: skip
     if rosbag_io.is_bag(path):
         return rosbag_io.read_bag(path, thrusters, columns, sensors)
     header, rows = _read_csv(path)
@@ -204,8 +216,8 @@ def _held(series, grid: np.ndarray) -> np.ndarray:
 
 def _read_csv(path: Path) -> tuple[list[str], list[list[str]]]:
     try:
-        with path.open(newline="", encoding="utf-8") as fh:
-            rows = list(csv.reader(fh))
+        text = read_limited(path, MAX_LOG_BYTES, "recording").decode("utf-8-sig")  # a spreadsheet's BOM skipped
+        rows = list(csv.reader(io.StringIO(text, newline="")))
     except UnicodeDecodeError:
         raise UsvError(f"{path}: not a text CSV (nor a ROS bag: a ROS 2 bag is a folder with metadata.yaml, "
                        f"a ROS 1 bag ends in .bag)") from None  # fmt: skip
@@ -260,7 +272,7 @@ def _command_series(path: Path, header, rows, thrusters, columns):
 
 
 def _csv_recording(path: Path, header, rows, thrusters, columns) -> Recording:
-    name = {k: columns.get(k, k) for k in ("t", "x", "y", "lat", "lon", "yaw", "yaw_deg", "heading_deg")}
+    name = {k: columns.get(k, k) for k in CSV_NAMES}
     if name["lat"] not in header and "latitude" in header and "lat" not in columns:
         name["lat"] = "latitude"
     if name["lon"] not in header and "longitude" in header and "lon" not in columns:

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import shutil
+import time
 from pathlib import Path
+
+from usv_mujoco.io.numbers import decimal_float
 
 EPILOG = """\
 examples:
@@ -76,15 +78,21 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="map our names to the CSV's columns (or a bag's topics)")  # fmt: skip
     p.add_argument("--commands", default=None, metavar="CSV",
                    help="for a sensors.csv: the log holding the commands (default: log.csv beside it)")  # fmt: skip
-    p.add_argument("--dt", type=float, default=0.1, help="resampling step of the fitted log [s] (default 0.1)")
-    p.add_argument("--position-noise", type=float, default=0.2, help="position noise sigma [m] (default 0.2)")
-    p.add_argument("--heading-noise-deg", type=float, default=0.5, help="heading noise sigma [deg] (default 0.5)")
+    p.add_argument("--dt", type=decimal_float, default=0.1, help="resampling step of the fitted log [s] (default 0.1)")
+    p.add_argument("--position-noise", type=decimal_float, default=0.2, help="position noise sigma [m] (default 0.2)")
+    p.add_argument(
+        "--heading-noise-deg", type=decimal_float, default=0.5, help="heading noise sigma [deg] (default 0.5)"
+    )
     p.add_argument("--equation-error-only", action="store_true", help="skip the output-error refinement (fast)")
     p.add_argument("--validate", default=None, metavar="LOG2",
                    help="predict this second log with the result (at its own sampling step, not --dt)")  # fmt: skip
     p.add_argument("--out", default=None, help="output folder (default ./identify-<log name>)")
     p.add_argument("--json", action="store_true", help="print identified.json on stdout")
     p.set_defaults(func=cmd_identify)
+
+
+#: smallest resampling step of --dt [s]
+MIN_DT = 1e-3
 
 
 def cmd_identify(args) -> int:
@@ -98,14 +106,15 @@ def cmd_identify(args) -> int:
         read_track,
         validate,
     )
-    from usv_mujoco.cli.options import check_out_dir, info, output_folder
+    from usv_mujoco.cli.options import check_out_dir, info, output_folder, wrote_line
     from usv_mujoco.description.load import load_vessel
     from usv_mujoco.errors import UsvError
-    from usv_mujoco.runs.summary import clean_json, write_json
+    from usv_mujoco.io.output import write_files
+    from usv_mujoco.runs.summary import clean_json
     from usv_mujoco.sensors.models import specs_from_mounts
 
-    if not (args.dt > 0 and math.isfinite(args.dt)) or args.dt > 2.0:
-        raise UsvError(f"--dt must be in (0, 2] s, got {args.dt}")
+    if not (MIN_DT <= args.dt <= 2.0):  # below 1 ms a long log resamples to more rows than memory holds
+        raise UsvError(f"--dt must be in [{MIN_DT:g}, 2] s, got {args.dt}")
     for flag, value in (("--position-noise", args.position_noise), ("--heading-noise-deg", args.heading_noise_deg)):
         if not (value > 0 and math.isfinite(value)):
             raise UsvError(f"{flag} must be > 0, got {value}")
@@ -127,13 +136,16 @@ def cmd_identify(args) -> int:
         check = validate(other, vessel, fit.params)
         report["validation"] = {"log": str(other.source), "dt_s": other.dt,
                                 **{k: v for k, v in check.items() if k != "runs"}}  # fmt: skip
-    with output_folder(out):
+    since = time.time_ns()  # what is written from now on is listed at the end
+    files = {out / "identified.json": (json.dumps(clean_json(report), indent=2, allow_nan=False) + "\n").encode()}
+    model_path, model = model_set(vessel, fit.params, out / "model")
+    files.update(model)
+    files[out / "identify.png"] = fit_figure_png(fit, report.get("validation"))
+    with output_folder(out):  # one set: all of it or, on a full disk, none of it (and no folder made for it)
         try:
-            write_json(out / "identified.json", clean_json(report))
-            model_path = write_model(vessel, fit.params, out / "model")
-            plot_fit(fit, out / "identify.png", report.get("validation"))
+            write_files(out, files)
         except OSError as exc:
-            raise UsvError(f"cannot write in {out}: {exc.strerror or exc}") from None
+            raise UsvError(f"cannot write {exc.filename or out}: {exc.strerror or exc}") from None
     if args.json:
         print(json.dumps(clean_json(report), indent=2))
         return 0
@@ -151,25 +163,60 @@ def cmd_identify(args) -> int:
     if other is not None:
         print(f"validation on {other.source} (at its own sampling, {other.dt:g} s): "
               f"{report['validation']['max_position_error_percent_of_path']:.3f} % of its path")  # fmt: skip
-    print(f"wrote identified.json, identify.png and {model_path.relative_to(out)} in {out}")
+    print(f"identified model: {model_path} (usv-mujoco run --model {model_path})")
+    print(wrote_line(out, since))
     return 0
 
 
-def write_model(vessel, params, folder: Path) -> Path:
-    """A copy of the vessel's model folder with ``params`` as its sidecar; the MJCF's path."""
+def model_set(vessel, params, folder: Path) -> tuple[Path, dict[Path, bytes]]:
+    """(the MJCF's path, the files of the identified model in ``folder``): the vessel's MJCF, ``params`` as
+    its sidecar, and the files the MJCF uses (its meshes, an including scene.xml beside it), nothing else of
+    the model's folder (its logs, bags, or this output itself when it lies inside it)."""
     from usv_mujoco.description.convert import params_path_for
     from usv_mujoco.physics.fleet import vessel_mjcf
 
     source = vessel_mjcf(vessel)
-    if folder.exists():
-        shutil.rmtree(folder)
-    shutil.copytree(source.parent, folder, ignore=shutil.ignore_patterns("*.xacro", "*.py", "README*"))
     mjcf = folder / source.name
-    params_path_for(mjcf).write_text(params.to_json(), encoding="utf-8")
-    return mjcf
+    files = {folder / rel: (source.parent / rel).read_bytes() for rel in used_files(source)}
+    files[params_path_for(mjcf)] = params.to_json().encode("utf-8")
+    scene = source.with_name("scene.xml")
+    if scene != source and scene.is_file() and source.name in used_files(scene):
+        files.update({folder / rel: (scene.parent / rel).read_bytes() for rel in used_files(scene)})
+        files[folder / "scene.xml"] = scene.read_bytes()
+    return mjcf, files
 
 
-def plot_fit(fit, path: Path, validation=None) -> None:
+def used_files(mjcf: Path) -> list[str]:
+    """The MJCF itself and every file it names (``file=`` of meshes, textures, height fields, includes,
+    recursively), relative to its folder; a name that leaves the folder (absolute, or through ``..``) is
+    refused: the copy could not keep it."""
+    import xml.etree.ElementTree as ET
+
+    from usv_mujoco.errors import UsvError
+
+    found = [mjcf.name]
+    try:
+        root = ET.parse(mjcf).getroot()
+    except (OSError, ET.ParseError) as exc:
+        raise UsvError(f"cannot read the model {mjcf}: {exc}") from None
+    compiler = root.find("compiler")
+    folders = {"mesh": "meshdir", "hfield": "meshdir", "skin": "meshdir", "texture": "texturedir"}
+    for element in root.iter():
+        name = element.get("file")
+        if name is None:
+            continue
+        base = compiler.get(folders.get(element.tag, ""), compiler.get("assetdir", "")) if compiler is not None else ""
+        rel = Path(base) / name if element.tag != "include" else Path(name)
+        if rel.is_absolute() or ".." in rel.parts:
+            raise UsvError(f"the model {mjcf} names {name!r} outside its folder: cannot copy it into model/")
+        if element.tag == "include":
+            found += [str(rel.parent / f) for f in used_files(mjcf.parent / rel)]
+        else:
+            found.append(str(rel))
+    return list(dict.fromkeys(found))
+
+
+def fit_figure_png(fit, validation=None) -> bytes:
     """identify.png: the recorded track against the fitted model's open-loop prediction, and the error."""
     import matplotlib
 
@@ -200,4 +247,4 @@ def plot_fit(fit, path: Path, validation=None) -> None:
     error.grid(alpha=0.3)
     fig.suptitle(f"identify ({fit.method}): {', '.join(fit.names)}")
     fig.tight_layout()
-    output.save_figure(fig, path, dpi=90)
+    return output.figure_png(fig, dpi=90)

@@ -20,7 +20,16 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import IO, Any
 
-__all__ = ["AtomicFile", "atomic_write", "save_figure", "write_bytes", "write_files", "write_json", "write_text"]
+__all__ = [
+    "AtomicFile",
+    "atomic_write",
+    "figure_png",
+    "save_figure",
+    "write_bytes",
+    "write_files",
+    "write_json",
+    "write_text",
+]
 
 _FLAGS = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)
 
@@ -211,12 +220,29 @@ def write_json(path: str | Path, data: Any) -> Path:
 PNG_COMPRESS_LEVEL = 1
 
 
+def _write_png(fig, fh: IO[bytes], dpi: int) -> None:
+    fig.savefig(fh, format="png", dpi=dpi, pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
+
+
 def save_figure(fig, path: str | Path, dpi: int = 90) -> Path:
     """Save a matplotlib figure as PNG to ``path`` atomically and close it."""
     import matplotlib.pyplot as plt
 
-    options = {"compress_level": PNG_COMPRESS_LEVEL}
     try:
-        return atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=dpi, pil_kwargs=options))
+        return atomic_write(path, lambda fh: _write_png(fig, fh, dpi))
     finally:
         plt.close(fig)
+
+
+def figure_png(fig, dpi: int = 90) -> bytes:
+    """A matplotlib figure as PNG bytes (closed after), for a file of a set (:func:`write_files`)."""
+    import io
+
+    import matplotlib.pyplot as plt
+
+    buffer = io.BytesIO()
+    try:
+        _write_png(fig, buffer, dpi)
+    finally:
+        plt.close(fig)
+    return buffer.getvalue()
