@@ -96,3 +96,24 @@ def test_step_size_sensitivity_is_tiny_for_a_smooth_maneuver(wamv):
 
     s = step_size_sensitivity(wamv, "turning-circle", 15.0, Environment(), "exact", 0.004)
     assert 0 <= s["max_track_difference_percent_of_path"] < 1e-4
+
+
+def test_after_a_stop_the_replay_gets_a_deadline_and_the_pair_covers_what_was_replayed(wamv, monkeypatch):
+    """A stop during the MuJoCo run used to replay the whole recorded part in the 3-DOF model (seconds to
+    minutes for a long zig-zag, whatever the signal); now the replay has REPLAY_AFTER_STOP_S of wall time."""
+    from usv_mujoco.analysis import compare
+
+    class StopAfter:
+        def __init__(self, polls: int) -> None:
+            self.polls = polls
+
+        @property
+        def requested(self) -> bool:
+            self.polls -= 1
+            return self.polls < 0
+
+    full = run_pair(wamv, "zigzag", 30.0, Environment(), stop=StopAfter(3))
+    assert full.interrupted and full.fossen.n == full.mujoco.n > 2  # the whole recorded part replayed in time
+    monkeypatch.setattr(compare, "REPLAY_AFTER_STOP_S", 0.0)
+    cut = run_pair(wamv, "zigzag", 30.0, Environment(), stop=StopAfter(3))
+    assert cut.interrupted and 1 <= cut.fossen.n < cut.mujoco.n == full.mujoco.n

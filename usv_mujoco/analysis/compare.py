@@ -26,6 +26,7 @@ thruster: ``f·max_cmd`` for VRX 1 curves, ``f·max_forward`` newtons for VRX 2)
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -170,6 +171,10 @@ class ManeuverDrive:
         self.k += 1
 
 
+#: wall time the 3-DOF replay of an interrupted maneuver may take after the signal [s]
+REPLAY_AFTER_STOP_S = 0.5
+
+
 def run_pair(
     vessel: VesselModel,
     maneuver: str,
@@ -216,8 +221,15 @@ def run_pair(
     replay = command_fn if closed_loop or own is not None else inputs.commands[: max(steps, 1)]
     frec = Recorder(rec.columns, steps + 1)
     if steps > 0:
-        # a signal during the replay ends it (after one during the MuJoCo run, the recorded part is replayed)
-        should_stop = None if stop is None or interrupted else (lambda: stop.requested)  # type: ignore[union-attr]
+        # a signal during the replay ends it; after one during the MuJoCo run the recorded part is replayed for
+        # at most REPLAY_AFTER_STOP_S of wall time (the comparison then covers the replayed part), so the command
+        # stops within seconds of the signal whatever the load and the length of the run
+        should_stop: Callable[[], bool] | None = None
+        if stop is not None and interrupted:
+            deadline = time.monotonic() + REPLAY_AFTER_STOP_S
+            should_stop = lambda: time.monotonic() > deadline  # noqa: E731
+        elif stop is not None:
+            should_stop = lambda: stop.requested  # type: ignore[union-attr]  # noqa: E731
         run = fossen.simulate(steps * sim.dt, sim.dt, replay, should_stop=should_stop)
         interrupted = interrupted or len(run.t) < steps + 1
         fossen_rows(run, vessel, form, rec.index, frec)

@@ -90,6 +90,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_compare)
 
 
+#: wall time after a stop signal that plots still being drawn may take before they are skipped [s]
+PLOTS_AFTER_STOP_S = 1.0
+
+
 def cmd_compare(args) -> int:
     """``usv-mujoco compare``: each maneuver in MuJoCo and the 3-DOF model, its logs, metrics and plot."""
     from usv_mujoco.cli.options import check_out_dir, info, load_from_args, output_folder
@@ -115,9 +119,10 @@ def cmd_compare(args) -> int:
                 metrics["not_run"] = maneuvers[i + 1 :]
                 break
         if helper is not None and helper.pending:  # the plots it has not drawn yet; a failed helper's: here
-            helper.finish(lambda: stop.repeated)
-            if stop.repeated:
-                info(f"comparison plots not drawn yet skipped (interrupted again); the logs are complete in {out}")
+            give_up = lambda: stop.repeated or stop.overdue(PLOTS_AFTER_STOP_S)  # noqa: E731
+            helper.finish(give_up)
+            if give_up():
+                info(f"comparison plots not drawn yet skipped (interrupted); the logs are complete in {out}")
         metrics["interrupted"] = interrupted
         write_json(out / "metrics.json", metrics)  # out exists: output_folder made it
     if args.json:

@@ -23,11 +23,13 @@ the KeyboardInterrupt of :func:`run_command`) lets it keep what it computed.
 
 from __future__ import annotations
 
+import math
 import os
 import re
 import signal
 import sys
 import threading
+import time
 import warnings
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
@@ -151,6 +153,7 @@ class StopFlag:
     def __init__(self) -> None:
         self.requested = False
         self.repeated = False
+        self.requested_at = math.inf  # time.monotonic() of the first signal
         self.signal_name = ""
         self.signum = 0
         self._saved: dict[int, object] = {}
@@ -177,6 +180,12 @@ class StopFlag:
         self.requested = True
         self.signum = first
         self.signal_name = signal.Signals(first).name
+        self.requested_at = time.monotonic()
+
+    def overdue(self, seconds: float) -> bool:
+        """Whether a signal came more than ``seconds`` [s] of wall time ago: optional work (a plot) still
+        pending by then is skipped, so a command ends within seconds of a stop whatever the load."""
+        return self.requested and time.monotonic() - self.requested_at > seconds
 
     @property
     def exit_status(self) -> int:
