@@ -283,11 +283,17 @@ def test_speed_metrics_follow_their_definitions():
     assert math.isnan(m["no.such.metric"])
 
 
-def test_the_python_api_returns_the_table_and_the_report_draws_every_plot(tmp_path: Path):
+def test_the_python_api_returns_the_table_and_the_report_draws_every_plot(tmp_path: Path, monkeypatch, capsys):
+    """... with at most 3 runs submitted at once (a million-run sweep never holds a million futures), and the
+    runs checked first with a progress line (a large sweep used to expand for minutes in silence)."""
     from usv_mujoco import SweepSpec, run_sweep
     from usv_mujoco.plots.sweep import plot_sweep
+    from usv_mujoco.sweep import runner
     from usv_mujoco.sweep.report import export_table
     from usv_mujoco.sweep.store import FIXED_COLUMNS, TRAILING_COLUMNS
+
+    monkeypatch.setattr(runner, "MAX_IN_FLIGHT", 3)
+    monkeypatch.setattr(runner, "CHECK_QUIETLY", 4)
 
     spec = SweepSpec.from_dict({
         "name": "api", "seed": 4, "replicates": 2, "metrics": ["speed.itae", "final.u"],
@@ -295,8 +301,26 @@ def test_the_python_api_returns_the_table_and_the_report_draws_every_plot(tmp_pa
         "grid": [{"field": "autopilot.speed_kp", "values": [100.0, 400.0]},
                  {"field": "drive.speed", "values": [0.5, 1.0]}],
     })  # fmt: skip
+    submitted = []
+    from distributed import Client
+
+    original = Client.map
+
+    def counting_map(self, fn, runs, **kw):
+        submitted.append(len(runs))
+        return original(self, fn, runs, **kw)
+
+    monkeypatch.setattr(Client, "map", counting_map)
+    assert runner.check_runs(spec, progress=False) == 8
     result = run_sweep(spec, tmp_path, workers=1)
     assert result.complete and result.ran == 8 and [r["id"] for r in result.rows] == [f"r{k:05d}" for k in range(8)]
+    assert max(submitted) <= 3 and sum(submitted) == 8
+    monkeypatch.setattr(runner, "CHECK_PROGRESS_AFTER_S", 0.0)
+    large = SweepSpec.from_dict({"scenario": {"duration": 1.0}, "grid": [{"field": "drive.speed",
+                                                                          "range": [0.0, 1.0, 0.0005]}]})  # fmt: skip
+    capsys.readouterr()
+    assert runner.check_runs(large, progress=True) == 2001
+    assert "usv-mujoco: sweep: checking the runs' scenarios: 1000/2001" in capsys.readouterr().err
     assert all(r["status"] == "ok" and abs(r["final.u"] - r["drive.speed"]) < 0.3 for r in result.rows)
     columns = FIXED_COLUMNS + spec.fields + spec.metrics + TRAILING_COLUMNS
     names = {p.name for p in export_table(result.rows, columns, tmp_path) + plot_sweep(result.rows, spec, tmp_path)}

@@ -24,6 +24,7 @@ never settles), ``speed.max_overshoot`` [-].
 
 from __future__ import annotations
 
+import itertools
 import logging
 import math
 import os
@@ -189,7 +190,7 @@ def run_sweep(
     """
     import tempfile
 
-    runs = spec.runs()
+    total = check_runs(spec, progress)  # every run's scenario built (and so checked) before anything starts
     tmp = None
     created = False
     if out is None:
@@ -206,11 +207,11 @@ def run_sweep(
                             resume)  # fmt: skip
         try:
             done = store.done()
-            todo = [r for r in runs if r.id not in done]
+            todo = (r for r in spec.iter_runs() if r.id not in done)  # expanded again as they are submitted
             ran, startup, execute = 0, 0.0, 0.0
-            if todo:
+            if len(done) < total:
                 ran, interrupted, startup, execute = _execute(spec, todo, store, scheduler, workers, progress,
-                                                              should_stop, len(runs), len(done))  # fmt: skip
+                                                              should_stop, total, len(done))  # fmt: skip
             rows = store.rows()
             recorded = True
         finally:
@@ -222,9 +223,30 @@ def run_sweep(
     finally:
         if tmp is not None:
             tmp.cleanup()
-    return SweepResult(rows, ran, len(runs), interrupted, None if out is None else folder,
+    return SweepResult(rows, ran, total, interrupted, None if out is None else folder,
                        time.perf_counter() - start, startup, execute)  # fmt: skip
 
+
+def check_runs(spec: SweepSpec, progress: bool) -> int:
+    """Build every run's scenario once (a bad combination of values is refused before the cluster starts),
+    one at a time, with a progress line on stderr for a large sweep; the number of runs."""
+    line = StatusLine(progress and spec.size > CHECK_QUIETLY, after=CHECK_PROGRESS_AFTER_S, every=2.0)
+    count = 0
+    try:
+        for count, _ in enumerate(spec.iter_runs(), start=1):
+            if count % 1000 == 0 and line.due():
+                line.show(f"usv-mujoco: sweep: checking the runs' scenarios: {count}/{spec.size}")
+    finally:
+        line.close()
+    return count
+
+
+#: sweeps up to this many runs are checked without a progress line; a larger one shows it after this long [s]
+CHECK_QUIETLY, CHECK_PROGRESS_AFTER_S = 10_000, 1.0
+
+#: runs submitted to the cluster at most at once (more are submitted as these finish): a sweep of a million
+#: runs never holds a million futures
+MAX_IN_FLIGHT = 512
 
 #: how long a sweep keeps trying to reach a ``--scheduler`` before it gives up [s]
 SCHEDULER_TIMEOUT_S = 20.0
@@ -289,11 +311,19 @@ def _execute(spec, todo, store, scheduler, workers, progress, should_stop, total
     token = f"{spec.fingerprint()}-{secrets.token_hex(4)}"
     bar = SweepProgress(total, already, enabled=progress)
     ran, interrupted = 0, False
+    by_key: dict[str, SweepRun] = {}
+    pending = as_completed(loop=client.loop)
+
+    def submit(count: int) -> None:  # the next ``count`` runs of ``todo`` (fewer at its end)
+        batch = list(itertools.islice(todo, count))
+        if batch:
+            futures = client.map(run_one, batch, metrics=list(spec.metrics), retries=RETRIES, pure=False,
+                                 key=[f"usv-sweep-{token}-{r.id}" for r in batch])  # fmt: skip
+            by_key.update((f.key, r) for f, r in zip(futures, batch))
+            pending.update(futures)
+
     try:
-        futures = client.map(run_one, todo, metrics=list(spec.metrics), retries=RETRIES, pure=False,
-                             key=[f"usv-sweep-{token}-{r.id}" for r in todo])  # fmt: skip
-        by_key = {f.key: r for f, r in zip(futures, todo)}
-        pending = as_completed(futures)
+        submit(MAX_IN_FLIGHT)
         while not pending.is_empty():
             if should_stop():
                 interrupted = True
@@ -303,12 +333,13 @@ def _execute(spec, todo, store, scheduler, workers, progress, should_stop, total
                 time.sleep(0.02)
                 continue
             for f in batch:
-                row = _row_of(f, by_key[f.key], spec.metrics)
+                row = _row_of(f, by_key.pop(f.key), spec.metrics)
                 store.record(row)
                 ran += 1
                 bar.update(row)
+            submit(len(batch))
         if interrupted:
-            client.cancel(futures)
+            client.cancel(list(pending.futures))
         t2 = time.perf_counter()
     finally:
         bar.close()

@@ -46,7 +46,7 @@ import hashlib
 import itertools
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -233,19 +233,23 @@ class SweepSpec:
         return np.stack([a.draw(u[:, j]) for j, a in enumerate(self.random)], axis=1)
 
     def runs(self) -> list[SweepRun]:
-        """Every run, in index order; each scenario is built (and so checked) here."""
+        """Every run, in index order (:meth:`iter_runs` as a list)."""
+        return list(self.iter_runs())
+
+    def iter_runs(self) -> Iterator[SweepRun]:
+        """Every run, in index order, one at a time (a sweep of a million runs is never held in memory at
+        once); each scenario is built (and so checked) as it comes. Run k's seed is the k-th child of
+        ``SeedSequence(seed)`` (its spawn key (k,)), made when the run is."""
         base = self.base_scenario().to_dict()
-        grid_points = list(itertools.product(*[a.values for a in self.grid])) or [()]
         draws = self.draws()
-        children = np.random.SeedSequence(self.seed).spawn(self.size)
-        out: list[SweepRun] = []
-        for point in grid_points:
+        k = 0
+        for point in itertools.product(*[a.values for a in self.grid]):
             for draw in draws:
                 values = dict(zip([a.field for a in self.grid], map(float, point)))
                 values.update(zip([a.field for a in self.random], map(float, draw)))
                 for rep in range(self.replicates):
-                    k = len(out)
-                    seed = int(children[k].generate_state(1, dtype=np.uint32)[0])
+                    child = np.random.SeedSequence(self.seed, spawn_key=(k,))  # = SeedSequence(seed).spawn(n)[k]
+                    seed = int(child.generate_state(1, dtype=np.uint32)[0])
                     d = copy.deepcopy(base)
                     d.setdefault("environment", {})["seed"] = seed
                     try:
@@ -255,8 +259,8 @@ class SweepSpec:
                     except UsvError as exc:
                         shown = ", ".join(f"{f} = {v:g}" for f, v in values.items())
                         raise UsvError(f"run {k} ({shown}): {exc}") from None
-                    out.append(SweepRun(f"r{k:05d}", k, values, seed, rep, scenario))
-        return out
+                    yield SweepRun(f"r{k:05d}", k, values, seed, rep, scenario)
+                    k += 1
 
 
 # ------------------------------------------------------------------ helpers
