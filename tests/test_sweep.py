@@ -510,3 +510,30 @@ def test_a_signal_while_the_cluster_starts_is_deferred_not_dropped(tmp_path: Pat
     assert p.returncode == 128 + sig, err
     assert "Traceback" not in err and "internal error" not in err, err
     assert rows_in(out) < 40 and count_in(out, "CASE WHEN status = 'failed' THEN 1 END") == 0
+
+
+def test_a_peer_that_is_not_a_dask_scheduler_is_named_so(tmp_path: Path, capfd):
+    """A server speaking another protocol whose first bytes read as a 5 EiB length: Dask's client would try
+    to allocate it; the sweep refuses the peer in one line instead."""
+    import socket
+    import struct
+    import threading
+
+    from usv_mujoco.__main__ import command_line as main
+
+    server = socket.create_server(("127.0.0.1", 0))
+    port = server.getsockname()[1]
+
+    def serve() -> None:
+        with server:
+            conn, _ = server.accept()
+            with conn:
+                conn.sendall(struct.pack("<Q", 5 * 2**60) + b"HTTP/1.1 400 Bad Request\r\n\r\n")
+
+    threading.Thread(target=serve, daemon=True).start()
+    spec = write_spec(tmp_path, duration=1.0)
+    assert main(["sweep", str(spec), "--scheduler", f"tcp://127.0.0.1:{port}", "--out", str(tmp_path / "o"),
+                 "--no-progress"]) == 2  # fmt: skip
+    err = capfd.readouterr().err
+    assert err.count("usv-mujoco: error:") == 1 and "is not a Dask scheduler" in err, err
+    assert not (tmp_path / "o").exists()

@@ -252,6 +252,37 @@ MAX_IN_FLIGHT = 512
 SCHEDULER_TIMEOUT_S = 20.0
 
 
+#: the largest first message a Dask scheduler sends (its handshake is under 100 bytes) [bytes]
+MAX_HANDSHAKE_BYTES = 2**20
+
+
+def _probe_scheduler(address: str) -> None:
+    """Refuse a ``tcp://`` peer that is not a Dask scheduler before Dask's client talks to it: a scheduler
+    opens with its handshake, a message whose first 8 bytes are its length; Dask's client allocates whatever
+    length a peer sends (5 EiB from a peer that speaks another protocol), so the length is read here first.
+    A peer that sends nothing is left to Dask's own timeout ("cannot reach"); a TLS address is not probed."""
+    import socket
+    import struct
+
+    if not address.startswith("tcp://"):
+        return
+    host, _, port = address[len("tcp://") :].rpartition(":")
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=SCHEDULER_TIMEOUT_S) as probe:
+            probe.settimeout(min(5.0, SCHEDULER_TIMEOUT_S))
+            head = b""
+            while len(head) < 8:
+                chunk = probe.recv(8 - len(head))
+                if not chunk:
+                    break
+                head += chunk
+    except (OSError, ValueError):
+        return  # unreachable or silent: Dask's client says so in its own words
+    if len(head) == 8 and 0 < struct.unpack("<Q", head)[0] <= MAX_HANDSHAKE_BYTES:
+        return
+    raise UsvError(f"{address} is not a Dask scheduler (its first message is not a Dask handshake)")
+
+
 class StartAborted(Exception):
     """A stop signal came while the cluster started and cut the start short."""
 
@@ -264,6 +295,7 @@ def _client(scheduler: str | None, workers: int | None, stopping=None):
     if workers is not None and (not isinstance(workers, int) or workers < 1):
         raise UsvError(f"--workers must be an integer >= 1, got {workers!r}")
     if scheduler is not None:
+        _probe_scheduler(scheduler)
         try:
             return Client(scheduler, timeout=f"{SCHEDULER_TIMEOUT_S}s"), None
         except (OSError, TimeoutError) as exc:
