@@ -129,3 +129,27 @@ def test_a_set_of_files_appears_whole_or_not_at_all(tmp_path: Path, monkeypatch:
     with pytest.raises(OSError, match="symbolic link"):
         output.write_files(linked, {linked / "assets" / "c.stl": b"c"})
     assert sorted(p.name for p in (tmp_path / "moved").iterdir()) == ["a.stl", "b.stl"]
+
+
+def test_glyphs_the_font_lacks_are_one_warning_naming_them(tmp_path: Path):
+    """matplotlib warned once per missing glyph with its source line; now one UsvWarning per process names
+    the characters, and a second figure with them says nothing more."""
+    import warnings
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from usv_mujoco.errors import UsvWarning
+    from usv_mujoco.io import output
+
+    monkey = "\u6d4b\u8bd5 \u2f00"  # two CJK ideographs and a Kangxi radical: not in DejaVu Sans
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        for name in ("a.png", "b.png"):
+            fig = plt.figure()
+            fig.suptitle(f"run {monkey}")
+            output.save_figure(fig, tmp_path / name)
+    assert [type(w.message) for w in caught] == [UsvWarning], [str(w.message) for w in caught]
+    assert "no glyph for \u6d4b, \u8bd5, \u2f00" in str(caught[0].message)

@@ -188,8 +188,20 @@ def test_every_run_is_a_row_and_a_failing_run_is_recorded_with_its_error(referen
 
 
 def test_one_worker_gives_the_same_table_and_exports_csv(reference, tmp_path: Path):
+    """... and says nothing of Dask's own: Dask's default HTTP port taken (another sweep) used to print its
+    'Port 8787 is already in use' warning with a source line."""
+    import socket
+
     spec, rows = reference
-    status, out_text, err = sweep(spec, tmp_path / "one", "--workers", "1", "--no-progress", "--json")
+    taken = socket.socket()
+    try:
+        taken.bind(("127.0.0.1", 8787))
+        taken.listen()
+    except OSError:
+        pass  # taken by something else already: the same case
+    with taken:
+        status, out_text, err = sweep(spec, tmp_path / "one", "--workers", "1", "--no-progress", "--json")
+    assert "8787" not in err, err
     assert status == 0, err
     assert table(tmp_path / "one") == rows
     summary = json.loads(out_text)

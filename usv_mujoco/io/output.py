@@ -220,8 +220,32 @@ def write_json(path: str | Path, data: Any) -> Path:
 PNG_COMPRESS_LEVEL = 1
 
 
+_MISSING_GLYPHS: set[str] = set()  # characters of plot text the font lacks, said once per process
+
+
 def _write_png(fig, fh: IO[bytes], dpi: int) -> None:
-    fig.savefig(fh, format="png", dpi=dpi, pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
+    """The PNG of ``fig``; characters the font has no glyph for (a CJK run name, an emoji) are said in one
+    warning line naming them, once per process, instead of matplotlib's warning per glyph with its source."""
+    import multiprocessing
+    import re
+    import warnings
+
+    from usv_mujoco.errors import UsvWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        fig.savefig(fh, format="png", dpi=dpi, pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
+    glyphs = []
+    for w in caught:
+        match = re.match(r"Glyph (\d+) .*missing from", str(w.message))
+        if match is None:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)  # any other: as it was
+        elif chr(int(match.group(1))) not in _MISSING_GLYPHS:
+            glyphs.append(chr(int(match.group(1))))
+            _MISSING_GLYPHS.add(glyphs[-1])
+    if glyphs and multiprocessing.parent_process() is None:  # the plot helper's figures: said by the command's
+        shown = ", ".join(dict.fromkeys(glyphs))
+        warnings.warn(f"the plots' font has no glyph for {shown}: drawn as empty boxes", UsvWarning, stacklevel=2)
 
 
 def save_figure(fig, path: str | Path, dpi: int = 90) -> Path:

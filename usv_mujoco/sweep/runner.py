@@ -315,9 +315,9 @@ def _client(scheduler: str | None, workers: int | None, stopping=None):
     config = {"distributed.scheduler.allowed-failures": RETRIES,  # a run whose worker dies
               "distributed.worker.preload": ["usv_mujoco.sweep.worker_signals"]}  # fmt: skip
     try:
-        with dask.config.set(config):
+        with dask.config.set(config):  # the HTTP server on a free port: no "port 8787 in use" for two sweeps
             cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=logging.CRITICAL)  # fmt: skip
+                                   dashboard_address=":0", silence_logs=logging.CRITICAL)  # fmt: skip
         client = Client(cluster)
     except Exception as exc:
         if stopping is not None and stopping():
