@@ -189,6 +189,16 @@ def test_missing_and_empty_meshes(tmp_path: Path) -> None:
         load_mesh(empty)
 
 
+def test_a_mesh_over_the_size_limit_is_refused_before_it_is_read(tmp_path: Path) -> None:
+    """A sparse 4 GiB file: refused from its size at once (trimesh took 106 s and gigabytes to refuse it)."""
+
+    huge = tmp_path / "huge.stl"
+    with huge.open("wb") as fh:
+        fh.truncate(4 * 2**30)  # sparse: no disk used
+    with pytest.raises(DescriptionError, match=r"is 4096 MiB, larger than 256 MiB: refused"):
+        load_mesh(huge)
+
+
 def test_bad_collada_unit(tmp_path: Path) -> None:
     path = tmp_path / "bad_unit.dae"
     write_dae(path, (1, 1, 1), meter=-1)

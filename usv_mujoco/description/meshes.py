@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from usv_mujoco.errors import DescriptionError
+from usv_mujoco.io.limits import MAX_MESH_BYTES
 
 #: Header of every STL written here (80 bytes once padded).
 STL_HEADER = b"usv-mujoco binary STL"
@@ -113,6 +114,10 @@ def load_mesh(
 
     if not path.is_file():
         raise DescriptionError(f"mesh file not found: {path}")
+    size = path.stat().st_size
+    if size > MAX_MESH_BYTES:  # before trimesh reads it: a 4 GB file took 106 s and gigabytes to be refused
+        raise DescriptionError(f"mesh {path} is {size / 2**20:.0f} MiB, larger than {MAX_MESH_BYTES / 2**20:.0f} "
+                               "MiB: refused (a hull mesh is a few MB)")  # fmt: skip
     try:
         with quiet_loggers("trimesh"):
             mesh = trimesh.load(str(path), force="mesh", process=False)

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from usv_mujoco.errors import UsvError
 
-__all__ = ["MAX_LOG_BYTES", "MAX_MESH_BYTES", "MAX_TEXT_BYTES", "check_size", "read_limited"]
+__all__ = ["MAX_LOG_BYTES", "MAX_MESH_BYTES", "MAX_TEXT_BYTES", "read_limited"]
 
 MAX_TEXT_BYTES = 16 * 2**20
 MAX_LOG_BYTES = 2 * 2**30
@@ -36,14 +36,3 @@ def read_limited(path: str | Path, limit: int, what: str) -> bytes:
     if len(data) > limit:
         raise UsvError(f"{what} {path} is larger than {_size_text(limit)}: refused (is it the right file?)")
     return data
-
-
-def check_size(path: str | Path, limit: int, what: str) -> None:
-    """Refuse a regular file larger than ``limit`` bytes before a library loads it (a mesh); one that is not a
-    regular file (a device) is refused too, since its size cannot be known."""
-    p = Path(path)
-    if not p.is_file():
-        raise UsvError(f"{what} {path} is not a regular file")
-    size = p.stat().st_size
-    if size > limit:
-        raise UsvError(f"{what} {path} is {size / 2**20:.0f} MiB, larger than {_size_text(limit)}: refused")
