@@ -145,3 +145,17 @@ def test_the_readme_table_is_rendered_from_the_benchmark_result(tmp_path):
     assert "rollout" not in text  # not measured in this run
     (tmp_path / "b.json").write_text("{}")
     assert tool.main([str(tmp_path / "b.json")]) == 1
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"steps": 10**11}, "--steps must be in [100, 10000000], got 100000000000"),
+    ({"repeat": 10**5}, "--repeat must be in [1, 100], got 100000"),
+    ({"fleet": 0}, "--fleet must be in [1, 4096], got 0"),
+])  # fmt: skip
+def test_benchmark_arguments_have_bounds(kwargs: dict, message: str):
+    """A huge --steps or --repeat ran for hours (and ignored nothing but a kill) before any figure."""
+    from usv_mujoco.bench.measure import run_benchmark
+
+    with pytest.raises(UsvError) as err:
+        run_benchmark(**{"dt": 0.004, "steps": 1000, "repeat": 1, "fleet": 4, **kwargs})
+    assert str(err.value) == message

@@ -81,8 +81,11 @@ def run_benchmark(
 
     if not math.isfinite(dt) or not 1e-4 <= dt <= 0.02:
         raise UsvError(f"--dt must be in [0.0001, 0.02] s, got {dt}")
-    if steps < 100 or repeat < 1 or fleet < 1:
-        raise UsvError("--steps must be >= 100, --repeat >= 1, --fleet >= 1")
+    bounds = (("--steps", steps, 100, 10**7), ("--repeat", repeat, 1, 100), ("--fleet", fleet, 1, 4096),
+              ("--control-every", control_every, 1, 10**6))  # fmt: skip
+    for flag, value, low, high in bounds:
+        if not low <= value <= high:  # beyond: hours of benchmark for one figure
+            raise UsvError(f"{flag} must be in [{low}, {high}], got {value}")
     warm = kernel.warm_up() if kernel.HAVE_NUMBA else 0.0
     vessel, env = _bench_vessel()
     bare = _bare_stepper(vessel, dt)
