@@ -26,7 +26,6 @@ from pathlib import Path
 import numpy as np
 
 from usv_mujoco.errors import DescriptionError
-from usv_mujoco.io.limits import MAX_MESH_BYTES
 
 #: Header of every STL written here (80 bytes once padded).
 STL_HEADER = b"usv-mujoco binary STL"
@@ -89,6 +88,10 @@ def quiet_loggers(*names: str) -> Iterator[None]:
     finally:
         for lg, was in zip(loggers, saved):
             lg.disabled = was
+
+
+#: largest mesh file read [bytes] (a hull mesh is a few MB; the VRX hull under 10 MB)
+MAX_MESH_BYTES = 256 * 2**20
 
 
 def load_mesh(

@@ -1,9 +1,9 @@
 """Bounded reads: every file a person hands the program is read up to a size limit, so a wrong path
 (``/dev/zero``, a 4 GB file) is refused in a line instead of filling the memory.
 
-Limits (bytes): :data:`MAX_TEXT_BYTES` for the TOML and CSV files people write or the program wrote
-(a 48 h run logged every control period is about 650 MB: logs have :data:`MAX_LOG_BYTES`), and
-:data:`MAX_MESH_BYTES` for a description's meshes (the VRX hull is under 10 MB).
+Limits (bytes): :data:`MAX_TEXT_BYTES` for the TOML files people write, :data:`MAX_LOG_BYTES` for the
+CSV logs (a 48 h run logged every control period is about 650 MB). A description's meshes have their own
+limit, judged from their size before they load (``usv_mujoco.description.meshes.MAX_MESH_BYTES``).
 """
 
 from __future__ import annotations
@@ -12,11 +12,10 @@ from pathlib import Path
 
 from usv_mujoco.errors import UsvError
 
-__all__ = ["MAX_LOG_BYTES", "MAX_MESH_BYTES", "MAX_TEXT_BYTES", "read_limited"]
+__all__ = ["MAX_LOG_BYTES", "MAX_TEXT_BYTES", "read_limited"]
 
 MAX_TEXT_BYTES = 16 * 2**20
 MAX_LOG_BYTES = 2 * 2**30
-MAX_MESH_BYTES = 256 * 2**20
 
 
 def _size_text(limit: int) -> str:
