@@ -2,8 +2,10 @@
 
 ``metric_vs_<field>.png``: the best metric against each varied field (points; box plots when a value
 repeats, as with replicates or a grid beside random axes); ``heatmap.png``: the best metric over the first
-two grid axes (mean over the rest); ``best.png``: the best runs by the best metric; ``distribution.png``
-(random axes or replicates): a histogram of each metric.
+two grid axes (mean over the rest; a log colour scale for a positive metric spanning more than a decade; the
+best cell framed, with a note when it lies on the grid's edge, where the optimum may lie outside);
+``best.png``: the best runs by the best metric; ``distribution.png`` (random axes or replicates):
+a histogram of each metric.
 """
 
 from __future__ import annotations
@@ -62,7 +64,9 @@ def _metric_against(plt, ok: list[dict[str, Any]], spec: SweepSpec, f: str, fold
 
 
 def _heatmap(plt, ok: list[dict[str, Any]], spec: SweepSpec, folder: Path) -> Path:
-    """``heatmap.png``: the mean of the best metric over the first two grid axes."""
+    """``heatmap.png``: the mean of the best metric over the first two grid axes, on a log colour scale when
+    the metric is positive and spans more than a decade (:data:`LOG_SPAN`); the best cell framed, with a note
+    when it lies on the grid's edge (the optimum may lie outside the grid)."""
     metric = spec.best
     fa, fb = spec.grid[0], spec.grid[1]
     grid = np.full((len(fb.values), len(fa.values)), np.nan)
@@ -71,21 +75,61 @@ def _heatmap(plt, ok: list[dict[str, Any]], spec: SweepSpec, folder: Path) -> Pa
             cell = [r[metric] for r in ok if r[fa.field] == va and r[fb.field] == vb]
             if cell:
                 grid[i, j] = float(np.mean(cell))
-    fig, ax = plt.subplots(figsize=(7, 5))
-    im = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
+    fig, ax = plt.subplots(figsize=(7, 5.4))
+    norm, scale = colour_norm(grid)
+    im = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis", norm=norm)
     ax.set_xticks(range(len(fa.values)), [f"{v:.4g}" for v in fa.values])
     ax.set_yticks(range(len(fb.values)), [f"{v:.4g}" for v in fb.values])
     ax.set_xlabel(_label(fa.field))
     ax.set_ylabel(_label(fb.field))
-    middle = np.nanmin(grid) + 0.6 * (np.nanmax(grid) - np.nanmin(grid))
     for i in range(grid.shape[0]):
         for j in range(grid.shape[1]):
             if math.isfinite(grid[i, j]):  # dark text on the bright end of viridis
                 ax.text(j, i, f"{grid[i, j]:.3g}", ha="center", va="center", fontsize=8,
-                        color="k" if grid[i, j] > middle else "w")  # fmt: skip
-    fig.colorbar(im, ax=ax, label=f"{_label(metric)} (mean)")
-    ax.set_title(f"{spec.name}: {metric}")
+                        color="k" if im.norm(grid[i, j]) > 0.6 else "w")  # fmt: skip
+    fig.colorbar(im, ax=ax, label=f"{_label(metric)} (mean, {scale} colour scale)")
+    best = np.unravel_index(np.nanargmax(grid) if spec.goal == "max" else np.nanargmin(grid), grid.shape)
+    from matplotlib.patches import Rectangle
+
+    ax.add_patch(Rectangle((best[1] - 0.5, best[0] - 0.5), 1.0, 1.0, fill=False, ec="red", lw=2.0,
+                           label=f"best ({spec.goal})"))  # fmt: skip
+    note = edge_note((int(best[1]), int(best[0])), (fa, fb))
+    if note:
+        import textwrap
+
+        fig.text(0.5, 0.02, textwrap.fill(note, 95), ha="center", va="bottom", fontsize=8, color="tab:red")
+        fig.subplots_adjust(bottom=0.22)
+    ax.set_title(f"{spec.name}: {metric} (best framed in red)")
     return save_figure(fig, folder / "heatmap.png")
+
+
+#: a positive metric whose largest value is more than this many times its smallest is coloured on a log scale
+LOG_SPAN = 10.0
+
+
+def colour_norm(values: np.ndarray):
+    """(matplotlib norm, ``"log"`` or ``"linear"``) for a heatmap of ``values``: logarithmic when every finite
+    value is positive and they span more than :data:`LOG_SPAN` (a decade), else linear over their range."""
+    from matplotlib.colors import LogNorm, Normalize
+
+    finite_values = values[np.isfinite(values)]
+    lo, hi = float(finite_values.min()), float(finite_values.max())
+    if lo > 0 and hi > LOG_SPAN * lo:
+        return LogNorm(vmin=lo, vmax=hi), "log"
+    return Normalize(vmin=lo, vmax=hi), "linear"
+
+
+def edge_note(best: tuple[int, ...], axes: tuple) -> str:
+    """The note for a best cell on the edge of the grid: ``best`` its index along each of ``axes`` (grid
+    :class:`~usv_mujoco.sweep.spec.Axis`), the note names each axis at whose end it lies; "" inside the grid."""
+    ends = []
+    for k, axis in zip(best, axes):
+        values = axis.values
+        if len(values) > 1 and k in (0, len(values) - 1):
+            ends.append(f"{axis.field} = {values[k]:.4g} ({'lowest' if k == 0 else 'highest'} value)")
+    if not ends:
+        return ""
+    return f"best cell on the grid's edge at {' and '.join(ends)}: the optimum may lie outside the grid"
 
 
 def _best(plt, rows: list[dict[str, Any]], spec: SweepSpec, folder: Path) -> Path:
@@ -129,7 +173,7 @@ def _distribution(plt, ok: list[dict[str, Any]], spec: SweepSpec, folder: Path) 
 
 #: units of the metrics and fields the plots label (others are shown by name only)
 UNITS = {"speed.itae": "m/s·s²", "speed.rms_error": "m/s", "speed.max_settling_time": "s",
-         "speed.max_overshoot": "-", "final.u": "m/s", "final.v": "m/s", "final.x": "m", "final.y": "m",
+         "speed.max_overshoot": "% of the step", "final.u": "m/s", "final.v": "m/s", "final.x": "m", "final.y": "m",
          "final.yaw_deg": "deg", "distance_travelled": "m", "max_speed": "m/s", "drive.speed": "m/s",
          "environment.wind.speed": "m/s", "environment.current.speed": "m/s", "environment.waves.period": "s",
          "autopilot.speed_kp": "N per m/s", "autopilot.speed_ki": "N per m",
