@@ -145,8 +145,86 @@ def test_the_environment_plot_shows_what_the_hull_felt():
 def test_the_title_says_which_run_it_is():
     sc = usv.Scenario(name="gusty", environment=usv.Environment(
         wind=usv.Wind(speed=5.0, direction=math.radians(90.0), gust_gain=1.0), seed=7))  # fmt: skip
-    assert describe_run(sc) == "wamv · scenario gusty · wind 5 m/s towards 90°, gusts 1 m/s over 2 s · seed 7"
+    assert describe_run(sc) == ("wamv · scenario gusty · wind 5 m/s towards 90° (ENU, counter-clockwise from east), "
+                                "gusts 1 m/s over 2 s · seed 7")  # fmt: skip
     assert describe_run(usv.Scenario()) == "wamv · calm water"
+    sc = usv.Scenario(environment=usv.Environment(waves=usv.Waves(gain=0.3, direction=0.5 * math.pi),
+                                                  current=usv.Current(speed=0.2, direction=math.pi)))  # fmt: skip
+    assert describe_run(sc) == ("wamv · waves 5 s, gain 0.3, towards 90° (ENU, counter-clockwise from east) · current "
+                                "0.2 m/s towards 180° · seed 0")  # the convention once  # fmt: skip
+
+
+def test_the_titles_tell_vrx1_vrx2_and_an_identified_boat_apart(convert_cached, tmp_path, monkeypatch):
+    """Three models all named wamv.xml: the titles name the description each was converted from (VRX 1's or
+    VRX 2's plugins) and whether identify wrote it, with the path; the run's plots and comparison.png say so."""
+    import shutil
+
+    from usv_mujoco.io import output
+    from usv_mujoco.plots.run import model_label
+
+    vrx1, vrx2 = (convert_cached(which).mjcf_path for which in ("vrx1", "vrx2"))
+    identified = tmp_path / "identify-log" / "model"
+    shutil.copytree(vrx2.parent, identified)
+    (identified.parent / "identified.json").write_text("{}")  # what usv-mujoco identify writes beside model/
+    labels = [model_label(m) for m in (vrx1, vrx2, identified / "wamv.xml")]
+    assert labels == [f"wamv (VRX 1 description, {vrx1})", f"wamv (VRX 2 description, {vrx2})",
+                      f"wamv identified (VRX 2 description, {identified / 'wamv.xml'})"]  # fmt: skip
+    assert model_label("wamv") == "wamv" and model_label("no/such/boat.xml") == "no/such/boat.xml"
+    result = usv.run(usv.Scenario(duration=1.0, vessel=usv.VesselSpec(model=str(vrx2)), drive=usv.Drive(speed=1.0)))
+    for fig in figures_of(result).values():
+        assert "VRX 2 description" in fig.get_suptitle()
+    captured = []
+    monkeypatch.setattr(output, "save_figure", lambda fig, path, dpi=90: captured.append(fig) or path)
+    plot_comparison(result.recorder, result.recorder, "same", tmp_path, model=labels[1])
+    assert captured[0].get_suptitle().splitlines()[-1] == labels[1]
+
+
+def coinciding(ax):
+    """Pairs (below, above) of the lines of ``ax`` that draw the same points, in drawing order."""
+    lines = sorted(ax.get_lines(), key=lambda line: line.get_zorder())  # stable: equal zorder in drawing order
+    return [(a, b) for i, a in enumerate(lines) for b in lines[i + 1 :]
+            if np.array_equal(a.get_xydata(), b.get_xydata()) and len(a.get_xydata()) > 1]  # fmt: skip
+
+
+def assert_both_visible(below, above) -> None:
+    """A line on another leaves it visible: the upper one is dashed or dotted, or narrower."""
+    assert above.get_linestyle() != "-" or above.get_linewidth() < below.get_linewidth(), (below, above)
+
+
+def test_lines_that_coincide_stay_visible(tmp_path, monkeypatch):
+    """Two thrusters given the same command, a comparison of a run with itself: every line on another leaves it
+    visible, and the pairs that must coincide are there."""
+    from usv_mujoco.io import output
+
+    result = usv.run(usv.Scenario(duration=2.0, drive=usv.Drive(commands=(("left", 0.5), ("right", 0.5)))))
+    pairs = 0
+    for fig in figures_of(result).values():
+        for ax in fig.axes:
+            for below, above in coinciding(ax):
+                assert_both_visible(below, above)
+                pairs += 1
+    assert pairs >= 2  # the commands and the thrusts of left and right
+    captured = []
+    monkeypatch.setattr(output, "save_figure", lambda fig, path, dpi=90: captured.append(fig) or path)
+    plot_comparison(result.recorder, result.recorder, "same", tmp_path)
+    pairs = [pair for ax in captured[0].axes for pair in coinciding(ax)]
+    assert len(pairs) == 5  # track, u, v, r, heading: MuJoCo under the 3-DOF line
+    for below, above in pairs:
+        assert (below.get_label(), above.get_label()) == ("MuJoCo", "3-DOF")
+        assert_both_visible(below, above)
+
+
+def test_directions_are_labelled_with_their_convention(convert_cached):
+    env = usv.Environment(wind=usv.Wind(speed=5.0, direction=math.radians(90.0)),
+                          current=usv.Current(speed=0.2, direction=math.radians(180.0)))  # fmt: skip
+    result = usv.run(usv.Scenario(duration=1.0, environment=env, drive=usv.Drive(speed=1.0)))
+    figs = figures_of(result)
+    titles = [a.get_title() for a in figs["environment.png"].axes]
+    convention = "(ENU, counter-clockwise from east)"
+    assert titles == [f"towards 90° {convention}", f"towards 180° {convention}"]
+    assert panel(figs["attitude.png"], "yaw").get_title() == f"heading: where the bow points {convention}"
+    compass = figs["track.png"].axes[-1]
+    assert " ".join(compass.get_title().split()) == "towards: ENU, counter-clockwise from east"
 
 
 def test_the_comparison_error_panel_has_two_labelled_axes(monkeypatch, tmp_path):
@@ -259,3 +337,18 @@ def test_asking_for_a_figure_a_run_does_not_draw_is_refused_before_anything_is_w
         plot_run(result.recorder, result.simulation.thrusters.names, tmp_path,
                  figures=["track.png", "tracks.png", "spectrum.png"])  # fmt: skip
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_sensors_plot_names_the_run_under_its_title(tmp_path, monkeypatch):
+    import usv_mujoco.sensors.log as sensor_log
+
+    captured = []
+    monkeypatch.setattr(sensor_log, "save_figure", lambda fig, path: captured.append(fig) or path)
+    env = usv.Environment(wind=usv.Wind(speed=5.0, direction=math.radians(90.0), gust_gain=1.0),
+                          waves=usv.Waves(gain=0.3), seed=2)  # fmt: skip
+    result = usv.run(usv.Scenario(duration=1.0, environment=env, sensors=True, drive=usv.Drive(speed=1.0)))
+    title = RunContext.of(result).title
+    sensor_log.plot_sensors(result.readings, tmp_path, title=title)
+    lines = captured[0].get_suptitle().splitlines()
+    assert lines[0] == "Sensors: measured against true" and " · ".join(lines[1:]) == title
+    assert len(lines) > 2 and max(map(len, lines)) <= 100  # wrapped between its parts, as the run's plots

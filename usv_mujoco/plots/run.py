@@ -34,9 +34,10 @@ import numpy as np
 from usv_mujoco.io import output
 from usv_mujoco.plots.layout import LEFT, RIGHT, X_AXIS, fix_margins, place_rows, title_height
 
-__all__ = ["FIGURES", "MIN_SPANS", "RunContext", "command_unit", "describe_run", "draw_series", "envelope",
-           "figure_rows", "finish_rows", "hold_span", "legend", "plot_run", "run_figures", "spanned_range",
-           "surge_panel", "thruster_panels"]  # fmt: skip
+__all__ = ["DIRECTIONS", "FIGURES", "MIN_SPANS", "RunContext", "command_unit", "describe_run", "draw_series",
+           "envelope", "figure_rows", "finish_rows", "hold_span", "legend", "model_label", "overlay_style",
+           "plot_run", "run_figures", "spanned_range", "surge_panel", "thruster_panels", "towards",
+           "wrap_title"]  # fmt: skip
 
 #: the smallest span of each plotted quantity, in its axis unit
 MIN_SPANS = {
@@ -85,17 +86,18 @@ class RunContext:
         wind = (env.wind.speed, env.wind.direction) if env.wind is not None and env.wind.speed > 0 else None
         current = (env.current.speed, env.current.direction) if env.current is not None and env.current.speed > 0 \
             else None  # fmt: skip
-        return cls(describe_run(sc), units, tuple(tuple(w) for w in sc.drive.waypoints), wind, current,
+        return cls(describe_run(sc, sim.params), units, tuple(tuple(w) for w in sc.drive.waypoints), wind, current,
                    result.summary.get("cross_track"))  # fmt: skip
 
 
-def describe_run(scenario) -> str:
+def describe_run(scenario, params=None) -> str:
     """One line: ``model · scenario NAME · wind ... · waves ... · current ... · seed N`` (``calm water`` when
-    none of them)."""
+    none of them); the model as :func:`model_label` names it (``params``: its VesselParams, when known), the
+    first direction with its convention (:func:`towards`)."""
     from usv_mujoco.angles import degrees_for_file as deg
 
     env = scenario.environment
-    parts = [Path(str(scenario.vessel.model)).name] + ([f"scenario {scenario.name}"] if scenario.name else [])
+    parts = [model_label(scenario.vessel.model, params)] + ([f"scenario {scenario.name}"] if scenario.name else [])
     weather = []
     if env.wind is not None and env.wind.speed > 0:
         w = env.wind
@@ -106,10 +108,67 @@ def describe_run(scenario) -> str:
         weather.append(f"waves {w.period:g} s, gain {w.gain:g}, towards {deg(w.direction):g}°")
     if env.current is not None and env.current.speed > 0:
         weather.append(f"current {env.current.speed:g} m/s towards {deg(env.current.direction):g}°")
+    if weather:  # the convention once, after the first direction
+        head, _, tail = weather[0].partition("°")
+        weather[0] = f"{head}° {DIRECTIONS}{tail}"
     parts += weather or ["calm water"]
     if weather:
         parts.append(f"seed {env.seed}")
     return " · ".join(parts)
+
+
+#: how plot text states a direction's convention (wind, waves, current: the way they go; the heading: where
+#: the bow points)
+DIRECTIONS = "(ENU, counter-clockwise from east)"
+
+
+def towards(direction: float) -> str:
+    """``towards 90° (ENU, counter-clockwise from east)`` for a direction [rad, world ENU]."""
+    return f"towards {math.degrees(direction) % 360:.0f}° {DIRECTIONS}"
+
+
+#: the buoyancy layout of a description's plugins → the VRX generation whose description it follows
+GENERATIONS = {"vrx1": "VRX 1", "vrx2": "VRX 2"}
+
+
+def model_label(model, params=None) -> str:
+    """How titles name a run's model (``--model``): a built-in by its name (``wamv``); a model file by its
+    vessel's name, ``identified`` when ``usv-mujoco identify`` wrote it (its folder beside an
+    ``identified.json``), the VRX generation of the description it was converted from (the buoyancy layout
+    of its plugins: VRX 1's or VRX 2's) and its path: the files of VRX 1, VRX 2 and an identified boat are all
+    ``wamv.xml``, their titles tell them apart.
+
+    Args:
+        model: the scenario's ``vessel.model``, a built-in name or a path.
+        params: the model's :class:`~usv_mujoco.description.params.VesselParams`; read from the MJCF's
+            sidecar (``X.params.json``) when not given.
+    """
+    text = str(model)
+    if "/" not in text and "." not in text:  # a built-in name (usv_mujoco.description.load.load_vessel)
+        return text
+    path = Path(text).expanduser()
+    if params is None:
+        params = _sidecar_params(path)
+    if params is None:
+        return str(path)
+    identified = (path.parent.parent / "identified.json").is_file()
+    layout = params.buoyancy.layout
+    return (f"{params.name}{' identified' if identified else ''} "
+            f"({GENERATIONS.get(layout, layout)} description, {path})")  # fmt: skip
+
+
+def _sidecar_params(path: Path):
+    """The VesselParams beside an MJCF file, or None (not an MJCF, no sidecar, or one that does not read)."""
+    from usv_mujoco.description.params import VesselParams, params_path_for
+    from usv_mujoco.errors import UsvError
+
+    sidecar = params_path_for(path)
+    if path.suffix != ".xml" or not sidecar.is_file():
+        return None
+    try:
+        return VesselParams.from_json(sidecar.read_text(encoding="utf-8"))
+    except (OSError, UsvError):
+        return None
 
 
 def spanned_range(*series: np.ndarray, span: float) -> tuple[float, float, bool] | None:
@@ -156,6 +215,21 @@ def envelope(t: np.ndarray, y: np.ndarray, points: int = SERIES_POINTS) -> tuple
     return t[keep], y[keep]
 
 
+#: line styles after the first of lines that may lie on one another (dashed, dotted, dash-dotted)
+_OVERLAY_DASHES = ("--", ":", "-.")
+
+
+def overlay_style(k: int) -> dict:
+    """Line properties of the ``k``-th (0, 1, ...) of lines that may coincide (two thrusters given the same
+    command, the 3-DOF model on MuJoCo): the first solid and widest, underneath; each later one narrower,
+    dashed, dotted or dash-dotted and drawn above the ones before, so that a line lying on another leaves it
+    visible."""
+    if k == 0:
+        return {"lw": 2.6, "ls": "-", "zorder": 2.0}
+    dashes = _OVERLAY_DASHES[(k - 1) % len(_OVERLAY_DASHES)]
+    return {"lw": 1.5 * 0.85 ** (k - 1), "ls": dashes, "zorder": 2.0 + 0.01 * k}
+
+
 def draw_series(ax, t, y, *args, **kwargs):
     """``ax.plot`` of a time series through :func:`envelope` (the same picture, a fraction of the points)."""
     return ax.plot(*envelope(t, y), *args, **kwargs)
@@ -196,10 +270,15 @@ def figure_rows(nrows: int, what: str, context: RunContext):
     return fig, axes[:, 0]
 
 
-def _title(what: str, context: RunContext, width: int = 100) -> str:
-    """The figure's title over the run's description, wrapped at ``width`` characters."""
+def _title(what: str, context: RunContext) -> str:
+    return wrap_title(what, context.title)
+
+
+def wrap_title(what: str, description: str, width: int = 100) -> str:
+    """A figure's title ``what`` over a run's ``description`` (:func:`describe_run`), the description wrapped
+    at ``width`` characters, between its `` · `` parts only."""
     lines: list[str] = []
-    for part in context.title.split(" · ") if context.title else []:  # break between the parts only
+    for part in description.split(" · ") if description else []:  # break between the parts only
         if lines and len(lines[-1]) + 3 + len(part) <= width:
             lines[-1] += " · " + part
         else:
@@ -336,7 +415,7 @@ def _flow_compass(ax, context: RunContext) -> None:
         lines.append((f"{label} {speed:g} m/s → {math.degrees(direction) % 360:.0f}°", colour))
     for k, (text, colour) in enumerate(lines):
         ax.text(0.5, -0.08 - 0.12 * k, text, transform=ax.transAxes, ha="center", va="top", fontsize=8, color=colour)
-    ax.set_title("towards (ENU)", fontsize=9)
+    ax.set_title("towards: ENU,\ncounter-clockwise from east", fontsize=8)
 
 
 def surge_panel(ax, rec, label: str = "u") -> None:
@@ -358,9 +437,9 @@ def thruster_panels(ax_command, ax_thrust, rec, names, context: RunContext) -> N
     unit = command_unit(context, names)
     commands = [rec.column(f"cmd_{n}") for n in names]
     thrusts = [rec.column(f"thrust_{n}") for n in names]
-    for n, command, thrust in zip(names, commands, thrusts):
-        draw_series(ax_command, t, command, label=n)
-        draw_series(ax_thrust, t, thrust, label=n)
+    for k, (n, command, thrust) in enumerate(zip(names, commands, thrusts)):  # equal commands stay apart
+        draw_series(ax_command, t, command, label=n, **overlay_style(k))
+        draw_series(ax_thrust, t, thrust, label=n, **overlay_style(k))
     ax_command.set_ylabel(f"command [{unit}]")
     hold_span(ax_command, *commands, span=MIN_SPANS["command N" if unit == "N" else "command -"])
     ax_thrust.set_ylabel("thrust [N]")
@@ -393,6 +472,7 @@ def _attitude(rec, names, context: RunContext):
         draw_series(axes[2], t, np.degrees(on_branch), "k--", lw=1, label="setpoint used")
         series.append(np.degrees(on_branch))
     axes[2].set_ylabel("yaw [deg, unwrapped]")
+    axes[2].set_title(f"heading: where the bow points {DIRECTIONS}", fontsize=9)
     hold_span(axes[2], *series, span=MIN_SPANS["yaw"])
     legend(axes[2])
     _series(axes[3], t, rec.column("z"), "heave z [m]", MIN_SPANS["z"])
@@ -420,7 +500,7 @@ def _environment(rec, names, context: RunContext):
             draw_series(ax, t, speed, color="tab:purple", lw=1, label="wind speed with gusts")
             if context.wind is not None:
                 ax.axhline(context.wind[0], color="k", ls="--", lw=1, label=f"mean {context.wind[0]:g} m/s")
-                ax.set_title(f"towards {math.degrees(context.wind[1]) % 360:.0f}° (ENU, from east)", fontsize=9)
+                ax.set_title(towards(context.wind[1]), fontsize=9)
             ax.set_ylabel("wind [m/s]")
             hold_span(ax, speed, span=MIN_SPANS["wind_speed"])
         elif row == "waves":
@@ -432,7 +512,7 @@ def _environment(rec, names, context: RunContext):
             assert context.current is not None  # the current's row exists only with a current
             speed, direction = context.current
             ax.plot(t[[0, -1]], [speed, speed], color="tab:cyan", label="uniform, constant")
-            ax.set_title(f"towards {math.degrees(direction) % 360:.0f}° (ENU, from east)", fontsize=9)
+            ax.set_title(towards(direction), fontsize=9)
             ax.set_ylabel("current [m/s]")
             hold_span(ax, np.array([speed]), span=0.2)
         legend(ax)

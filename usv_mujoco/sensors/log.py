@@ -57,7 +57,9 @@ def write_sensors_csv(path: Path, readings) -> Path:
 
 
 def plot_sensors(readings, out_dir: Path, title: str = "") -> Path | None:
-    """``sensors.png``: each IMU channel measured against true, and the GPS track against the antenna's."""
+    """``sensors.png``: each IMU channel measured against true, and the GPS track against the antenna's;
+    ``title``: the run's line naming model, scenario and environment (a run's plots'
+    :attr:`usv_mujoco.plots.run.RunContext.title`), under the figure's own."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -92,6 +94,8 @@ def plot_sensors(readings, out_dir: Path, title: str = "") -> Path | None:
         ax.grid(True, alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=8, loc="best")
-    fig.suptitle(f"Sensors: measured against true {title}".strip())
+    from usv_mujoco.plots.run import wrap_title
+
+    fig.suptitle(wrap_title("Sensors: measured against true", title))
     fig.tight_layout()
     return save_figure(fig, out_dir / "sensors.png")
