@@ -132,3 +132,125 @@ def test_the_commands_that_draw_get_an_opengl_backend():
 
     assert renders(["render", "out"]) and renders(["run", "--speed", "1", "--video"])
     assert not renders(["run", "--speed", "1"]) and not renders(["--help"]) and not renders(["view"])
+
+
+@pytest.fixture(scope="module")
+def wave_dir(tmp_path_factory) -> Path:
+    """A 2 s run in 4 s waves (seed 3: its wave phases), written by usv-mujoco run."""
+    from usv_mujoco import __main__ as cli
+
+    out = tmp_path_factory.mktemp("video") / "waves"
+    argv = ["run", "--speed", "1.5", "--heading", "30", "--duration", "2", "--waves", "4,0.8,30", "--seed", "3",
+            "--no-plots", "--no-progress", "--out", str(out)]  # fmt: skip
+    assert cli.command_line(argv) == 0
+    return out
+
+
+def added(scene, kind: str) -> list:
+    """The geoms of type ``kind`` (``box``, ``capsule``) that the renderer added to ``scene`` (of no model object)."""
+    import mujoco
+
+    kind_id = getattr(mujoco.mjtGeom, f"mjGEOM_{kind.upper()}")
+    geoms = [scene.geoms[k] for k in range(scene.ngeom)]
+    return [g for g in geoms if g.type == kind_id and g.objtype == mujoco.mjtObj.mjOBJ_UNKNOWN]
+
+
+def renderer_of(run_dir: Path, **options):
+    """A FrameRenderer of the run's vessel and water, the vessel at the log's last pose; the log."""
+    from usv_mujoco.description.load import load_vessel
+    from usv_mujoco.physics.fleet import Fleet
+    from usv_mujoco.plots.offscreen import FrameRenderer
+    from usv_mujoco.plots.video import water_of
+    from usv_mujoco.runs.log import read_csv
+    from usv_mujoco.runs.scenario import Scenario
+
+    scenario = Scenario.load(run_dir / "scenario.toml")
+    fleet = Fleet(1, load_vessel(scenario.vessel.model))
+    log = read_csv(run_dir / "log.csv")
+    fleet.qpos(0)[:3] = log["x"][-1], log["y"][-1], log["z"][-1]
+    return FrameRenderer(fleet, 160, 120, waves=water_of(scenario), **options), log
+
+
+def test_the_water_surface_is_the_waves_the_hull_felt(wave_dir):
+    """The video's surface is the run's own wave field (its seed's phases, the one η of the buoyancy): at the
+    hull it is the elevation the log holds; the tiles pass through it, the calm plane lies under the troughs
+    and the trail rides on the surface."""
+    import mujoco
+
+    from usv_mujoco.plots.offscreen import TRAIL_HEIGHT, WATER_TILES, tiles
+
+    renderer, log = renderer_of(wave_dir)
+    waves = renderer.waves
+    assert waves is not None
+    assert np.allclose(waves.elevation(log["x"], log["y"], log["t"]), log["wave_elevation"], atol=1e-9)
+    assert np.ptp(log["wave_elevation"]) > 0.1
+    t = float(log["t"][-1])
+    trail = np.column_stack([log["x"], log["y"]])
+    try:
+        scene = renderer.compose(0, trail, t=t).scene
+    except UsvError as exc:
+        pytest.skip(f"no offscreen OpenGL here: {exc}")
+    geoms = [scene.geoms[k] for k in range(scene.ngeom)]
+    boxes = added(scene, "box")
+    gx, gy, gz = renderer.surface(float(log["x"][-1]), float(log["y"][-1]), t)
+    assert np.allclose(gz, waves.elevation(gx, gy, t))  # the corners on the surface of the frame's time
+    centre, rotation, _, _ = tiles(gx, gy, gz)
+    assert len(boxes) == WATER_TILES**2
+    assert np.allclose([b.pos for b in boxes], centre, atol=1e-5)
+    normals = rotation[:, :, 2]
+    assert np.all(normals[:, 2] > 0.9) and np.ptp(normals[:, 0]) > 0.01  # tilted with the slopes
+    (plane,) = [g for g in geoms if g.type == mujoco.mjtGeom.mjGEOM_PLANE]
+    assert plane.pos[2] < gz.min()
+    capsules = added(scene, "capsule")
+    assert capsules
+    heights = np.array([g.pos[2] for g in capsules]) - TRAIL_HEIGHT
+    mid = np.array([g.pos[:2] for g in capsules])
+    assert np.allclose(heights, waves.elevation(mid[:, 0], mid[:, 1], t), atol=0.02)  # on the surface, not z = 0
+    later = renderer.compose(0, None, t=t + 2.0).scene  # half a period on: the water has moved
+    moved = [g.pos[2] for g in added(later, "box")]
+    assert np.max(np.abs(np.array(moved) - centre[:, 2])) > 0.05
+    renderer.close()
+
+
+def test_calm_water_is_the_plane(run_dir):
+    import mujoco
+
+    renderer, log = renderer_of(run_dir)
+    assert renderer.waves is None
+    try:
+        scene = renderer.compose(0, None).scene
+    except UsvError as exc:
+        pytest.skip(f"no offscreen OpenGL here: {exc}")
+    geoms = [scene.geoms[k] for k in range(scene.ngeom)]
+    assert not added(scene, "box")
+    assert [g.pos[2] for g in geoms if g.type == mujoco.mjtGeom.mjGEOM_PLANE] == [0.0]
+    renderer.close()
+
+
+def test_each_frame_says_its_time_speed_heading_and_the_run(wave_dir, tmp_path):
+    """The text on a frame: the run's title (model, environment) and the time, surge speed and heading read off
+    the log at the frame's time; drawn in a band across the top, the rest of the frame untouched."""
+    from usv_mujoco.plots.run import describe_run
+    from usv_mujoco.plots.video import Stamp
+    from usv_mujoco.runs.log import read_csv
+    from usv_mujoco.runs.scenario import Scenario
+
+    log = read_csv(wave_dir / "log.csv")
+    scenario = Scenario.load(wave_dir / "scenario.toml")
+    stamp = Stamp(describe_run(scenario), log, (640, 480))
+    assert " · ".join(stamp.title) == describe_run(scenario)
+    assert "wamv" in stamp.title[0] and "waves 4 s" in " ".join(stamp.title)
+    k = len(log["t"]) // 2
+    t = float(log["t"][k])
+    caption = stamp.caption(t)
+    assert caption == (f"t = {t:.2f} s · surge {log['u'][k]:.2f} m/s · heading "
+                       f"{math.degrees(log['yaw'][k]) % 360:.0f}° (ENU, counter-clockwise from east)")  # fmt: skip
+    assert stamp.lines(t) == [*stamp.title, caption]
+    frame = np.full((480, 640, 3), 90, np.uint8)
+    stamped = stamp(frame, t)
+    band = 4 + round(1.25 * stamp.px) * len(stamp.lines(t))
+    assert np.array_equal(stamped[band + 1 :], frame[band + 1 :])
+    assert np.any(stamped[:band] > 200) and np.any(stamped[:band] < 90)  # white text on a darker band
+    path = render(wave_dir, tmp_path / "waves.gif", fps=1.0, camera="top", width=160, height=120)
+    first = decode(path)[0]
+    assert np.mean(first[:8] < 60) > 0.3  # the band on the frames of the video

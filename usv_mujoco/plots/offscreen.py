@@ -7,8 +7,15 @@ Cameras (:data:`CAMERAS`), all following the vessel:
 - ``side``: 14 m off its starboard beam, 6° above the water.
 
 A ``trail`` (the positions it has been through, world ENU [m]) is drawn on
-the water as a line. The water is the fleet model's calm visual plane
-(z = 0): in waves the hull is seen rising and falling through it.
+the water as a line, :data:`TRAIL_HEIGHT` above the surface. The water is
+the fleet model's calm visual plane (z = 0); given a wave field
+(:class:`usv_mujoco.physics.forces.waves.WaveField`: the one definition of
+η that the buoyancy feels), the water around the vessel is drawn as the
+surface z = η(x, y, t) of the frame's time instead: :data:`WATER_TILES` ×
+:data:`WATER_TILES` tiles, each through η at its four corners (a corner grid
+fixed in the world, so that the tiles do not slide with the hull), shaded
+from trough to crest, with the calm plane lowered below the lowest trough
+beyond them.
 """
 
 from __future__ import annotations
@@ -21,7 +28,7 @@ import numpy as np
 
 from usv_mujoco.errors import UsvError
 
-__all__ = ["CAMERAS", "FrameRenderer"]
+__all__ = ["CAMERAS", "FrameRenderer", "tiles"]
 
 #: frame size [px]
 WIDTH, HEIGHT = 480, 360
@@ -32,12 +39,20 @@ MAX_TRAIL = 60
 TRAIL_RGBA = (1.0, 0.85, 0.2, 1.0)
 #: the trail's height over the water [m] and its radius per metre of camera distance (a few pixels wide in any view)
 TRAIL_HEIGHT, TRAIL_RADIUS = 0.15, 0.006
+#: tiles a side of the water surface drawn in waves, and their largest and smallest size [m]: an eighth of the
+#: peak wave's length within those (3 m tiles, 72 m of water, for a peak period of 4.4 s and longer); each tile
+#: costs about 0.1 ms a frame in Mesa's software renderer
+WATER_TILES, WATER_CELL, MIN_CELL = 24, 3.0, 0.5
+#: the water's colour in a trough and on a crest (RGBA)
+TROUGH_RGBA, CREST_RGBA = (0.07, 0.25, 0.41, 1.0), (0.27, 0.51, 0.67, 1.0)
 
 
 class FrameRenderer:
     """RGB frames (height, width, 3) uint8 of the vessels of a :class:`usv_mujoco.physics.fleet.Fleet`."""
 
-    def __init__(self, fleet, width: int = WIDTH, height: int = HEIGHT, camera: str = "chase") -> None:
+    def __init__(self, fleet, width: int = WIDTH, height: int = HEIGHT, camera: str = "chase", waves=None) -> None:
+        """``waves``: the wave field whose surface is drawn (a
+        :class:`~usv_mujoco.physics.forces.waves.WaveField`), or None for the calm plane."""
         import mujoco
 
         if camera not in CAMERAS:
@@ -49,6 +64,10 @@ class FrameRenderer:
         self.camera = mujoco.MjvCamera()
         self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
         self.camera.distance, self.camera.elevation = self.view[0], self.view[1]
+        self.waves = waves
+        if waves is not None:  # tiles of an eighth of the peak wave (WATER_CELL); the calm plane under the troughs
+            self.cell = min(WATER_CELL, max(MIN_CELL, 2 * math.pi / float(waves.wavenumbers[1]) / 8))
+            self.trough = -float(np.sum(np.abs(waves.amplitudes)))
 
     def _renderer(self, model):
         import mujoco
@@ -62,8 +81,14 @@ class FrameRenderer:
                                "display set MUJOCO_GL=egl (or osmesa) before starting Python") from None  # fmt: skip
         return self.renderers[key]
 
-    def frame(self, i: int, trail: Sequence[Sequence[float]] | None = None) -> np.ndarray:
-        """Vessel ``i`` at its current qpos; ``trail``: (n, 2) positions [m] drawn on the water."""
+    def frame(self, i: int, trail: Sequence[Sequence[float]] | None = None, t: float = 0.0) -> np.ndarray:
+        """Vessel ``i`` at its current qpos; ``trail``: (n, 2) positions [m] drawn on the water; ``t``: the time
+        [s] of the water surface drawn (with a wave field)."""
+        return self.compose(i, trail, t).render().copy()
+
+    def compose(self, i: int, trail: Sequence[Sequence[float]] | None = None, t: float = 0.0):
+        """The ``mujoco.Renderer`` whose scene holds :meth:`frame`'s picture, not yet rendered (its ``scene``:
+        the model's geoms, the water surface's tiles, the trail's capsules)."""
         import mujoco
 
         group = self.fleet.locate(i)[0]
@@ -75,9 +100,30 @@ class FrameRenderer:
                                if azimuth == "beam" else azimuth)  # fmt: skip
         mujoco.mj_kinematics(group.model, group.data)  # poses of the current qpos (nothing else is touched)
         renderer.update_scene(group.data, self.camera)
+        scene = renderer.scene
+        if self.waves is not None:
+            # no mirror image in the calm plane (under the tiles now) and no shadow pass: a quarter of the time
+            scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+            _lower_plane(scene, group.model, self.trough - 0.05)
+            _draw_surface(scene, *self.surface(x, y, t))
         if trail is not None and len(trail) > 1:
-            _draw_trail(renderer.scene, np.asarray(trail, float), TRAIL_RADIUS * self.camera.distance)
-        return renderer.render().copy()
+            points = np.asarray(trail, float)
+            heights = np.zeros(len(points))
+            if self.waves is not None:  # on the surface of the frame's time
+                heights = np.asarray(self.waves.elevation(points[:, 0], points[:, 1], t))
+            _draw_trail(scene, points, heights, TRAIL_RADIUS * self.camera.distance)
+        return renderer
+
+    def surface(self, x: float, y: float, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The water drawn around world (x, y) [m] at time t [s]: the tile corners' (X, Y, Z) [m], each
+        (WATER_TILES + 1, WATER_TILES + 1), Z = η(X, Y, t) of the wave field; the corners on a grid of the
+        tile size fixed in the world."""
+        cell = self.cell
+        half = WATER_TILES // 2
+        xs = (math.floor(x / cell) + np.arange(-half, WATER_TILES - half + 1)) * cell
+        ys = (math.floor(y / cell) + np.arange(-half, WATER_TILES - half + 1)) * cell
+        gx, gy = np.meshgrid(xs, ys, indexing="ij")
+        return gx, gy, np.asarray(self.waves.elevation(gx, gy, t))
 
     def close(self) -> None:
         for r in self.renderers.values():
@@ -85,23 +131,83 @@ class FrameRenderer:
         self.renderers = {}
 
 
-def _draw_trail(scene, points: np.ndarray, radius: float) -> None:
-    """Capsules of ``radius`` [m] through ``points`` (n, 2) just above the water, unlit (their own colour), as
-    many as the scene has room for."""
+def _draw_trail(scene, points: np.ndarray, heights: np.ndarray, radius: float) -> None:
+    """Capsules of ``radius`` [m] through ``points`` (n, 2), :data:`TRAIL_HEIGHT` over the water's ``heights``
+    (n,) [m] there, unlit (their own colour), as many as the scene has room for."""
     import mujoco
 
     room = min(MAX_TRAIL, scene.maxgeom - scene.ngeom)
     if room < 1:
         return
     step = max(1, math.ceil((len(points) - 1) / room))
-    picked = points[::-step][::-1]  # the newest point always included
+    picked = np.column_stack([points, heights + TRAIL_HEIGHT])[::-step][::-1]  # the newest point always included
     if len(picked) < 2:
         return
     rgba = np.array(TRAIL_RGBA, np.float32)
     for a, b in zip(picked[:-1], picked[1:]):
         geom = scene.geoms[scene.ngeom]
         mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), np.eye(3).ravel(), rgba)
-        mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, radius, np.array([a[0], a[1], TRAIL_HEIGHT]),
-                             np.array([b[0], b[1], TRAIL_HEIGHT]))  # fmt: skip
+        mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, radius, a, b)
+        _decor(geom)
         geom.emission = 1.0
+        scene.ngeom += 1
+
+
+def _decor(geom) -> None:
+    """Mark a geom added to a scene as decoration of no model object (``mjv_initGeom`` leaves what the slot
+    held before)."""
+    import mujoco
+
+    geom.objtype, geom.objid = mujoco.mjtObj.mjOBJ_UNKNOWN, -1
+    geom.category = mujoco.mjtCatBit.mjCAT_DECOR
+    geom.segid = -1
+
+
+def _lower_plane(scene, model, depth: float) -> None:
+    """Put the model's calm water plane (the geom ``water``) at z = ``depth`` [m] in ``scene``: under the
+    troughs of the surface drawn, and the water beyond it."""
+    import mujoco
+
+    water = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "water")
+    for k in range(scene.ngeom):
+        geom = scene.geoms[k]
+        if geom.objtype == mujoco.mjtObj.mjOBJ_GEOM and geom.objid == water:
+            geom.pos[2] = depth
+
+
+def tiles(gx: np.ndarray, gy: np.ndarray, gz: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The tiles of a surface through corners (X, Y, Z) [m], each (n + 1, m + 1): per tile its centre (k, 3)
+    [m], the rotation (k, 3, 3) of its plane (columns: its x and y axes along the slopes, its normal), its
+    half-sizes (k, 3) [m] (a little larger than the cell, so that neighbours meet) and its height above the
+    calm level at the centre [m] (k,), the mean of its corners."""
+    z = 0.25 * (gz[:-1, :-1] + gz[1:, :-1] + gz[:-1, 1:] + gz[1:, 1:])
+    dx, dy = gx[1, 0] - gx[0, 0], gy[0, 1] - gy[0, 0]
+    sx = 0.5 * ((gz[1:, :-1] + gz[1:, 1:]) - (gz[:-1, :-1] + gz[:-1, 1:])) / dx  # dη/dx
+    sy = 0.5 * ((gz[:-1, 1:] + gz[1:, 1:]) - (gz[:-1, :-1] + gz[1:, :-1])) / dy  # dη/dy
+    centre = np.stack([0.5 * (gx[:-1, :-1] + gx[1:, 1:]), 0.5 * (gy[:-1, :-1] + gy[1:, 1:]), z], axis=-1)
+    ex = np.stack([np.ones_like(sx), np.zeros_like(sx), sx], axis=-1)
+    ex /= np.linalg.norm(ex, axis=-1, keepdims=True)
+    ey = np.stack([np.zeros_like(sy), np.ones_like(sy), sy], axis=-1)
+    ey -= np.sum(ey * ex, axis=-1, keepdims=True) * ex
+    ey /= np.linalg.norm(ey, axis=-1, keepdims=True)
+    rotation = np.stack([ex, ey, np.cross(ex, ey)], axis=-1)
+    size = np.stack([0.51 * dx * np.sqrt(1 + sx**2), 0.51 * dy * np.sqrt(1 + sy**2), np.full_like(sx, 0.01)], axis=-1)
+    return centre.reshape(-1, 3), rotation.reshape(-1, 3, 3), size.reshape(-1, 3), z.ravel()
+
+
+def _draw_surface(scene, gx: np.ndarray, gy: np.ndarray, gz: np.ndarray) -> None:
+    """The water surface through corners (X, Y, Z) [m] as thin boxes (:func:`tiles`), shaded by height from
+    :data:`TROUGH_RGBA` to :data:`CREST_RGBA`, as many as the scene has room for."""
+    import mujoco
+
+    centre, rotation, size, z = tiles(gx, gy, gz)
+    span = max(float(np.max(np.abs(gz))), 1e-6)
+    shade = np.clip(0.5 + 0.5 * z / span, 0.0, 1.0)[:, None]
+    rgba = ((1 - shade) * np.array(TROUGH_RGBA) + shade * np.array(CREST_RGBA)).astype(np.float32)
+    box = mujoco.mjtGeom.mjGEOM_BOX
+    for k in range(min(len(z), scene.maxgeom - scene.ngeom)):
+        geom = scene.geoms[scene.ngeom]
+        mujoco.mjv_initGeom(geom, box, size[k], centre[k], rotation[k].ravel(), rgba[k])
+        _decor(geom)
+        geom.specular = 0.2
         scene.ngeom += 1

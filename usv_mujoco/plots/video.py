@@ -6,8 +6,11 @@ Each frame puts the hull at the pose interpolated at the frame's time
 (positions linearly, angles unwrapped) and renders it through MuJoCo's
 offscreen renderer (:mod:`usv_mujoco.plots.offscreen`: headless with
 ``MUJOCO_GL=egl`` or ``osmesa``), following the hull with the chosen camera,
-on the water plane, with the track so far drawn on the water. Frame k shows
-t = k · speed / fps [s]; there are floor(duration · fps / speed) + 1 frames.
+on the water (in waves the moving surface of the run's own wave field,
+:func:`water_of`), with the track so far drawn on the water, and the
+:class:`Stamp` (the run's title, the frame's time, speed and heading) across
+its top. Frame k shows t = k · speed / fps [s]; there are
+floor(duration · fps / speed) + 1 frames.
 """
 
 from __future__ import annotations
@@ -98,18 +101,73 @@ def render_video(run_dir: str | Path, out: str | Path | None = None, fps: float 
         width, height = (16 * math.ceil(v / 16) for v in (width, height))
     from usv_mujoco.description.load import load_vessel
 
-    fleet = Fleet(1, load_vessel(scenario.vessel.model, scenario.vessel.package_paths, scenario.vessel.xacro_args))
-    renderer = FrameRenderer(fleet, width, height, camera)
+    vessel = load_vessel(scenario.vessel.model, scenario.vessel.package_paths, scenario.vessel.xacro_args)
+    fleet = Fleet(1, vessel)
+    renderer = FrameRenderer(fleet, width, height, camera, waves=water_of(scenario))
     trail_x, trail_y = log["x"], log["y"]
+    from usv_mujoco.plots.run import describe_run
+
+    stamp = Stamp(describe_run(scenario, vessel.params), log, (width, height))
     try:
-        frames = _frames(fleet, renderer, poses, times, log["t"], trail_x, trail_y, progress)
+        frames = _frames(fleet, renderer, poses, times, log["t"], trail_x, trail_y, progress, stamp)
         return _write(path, frames, fps, (width, height))
     finally:
         renderer.close()
 
 
-def _frames(fleet, renderer, poses, times, t_log, trail_x, trail_y, progress):
-    """The frames, one at a time (a generator: a long MP4 is never held in memory).
+def water_of(scenario):
+    """The wave field of the run of ``scenario`` (the one its Simulation drew its phases for, from its seed:
+    :func:`usv_mujoco.physics.simulation.wave_field_for`), or None in calm water."""
+    from usv_mujoco.physics.simulation import wave_field_for
+
+    env = scenario.environment
+    return wave_field_for(env.waves, env.seed)
+
+
+class Stamp:
+    """The text on every frame, in a band across its top: the run's title (model, scenario, environment:
+    :func:`usv_mujoco.plots.run.describe_run`), and under it the frame's time [s], surge speed [m/s] and
+    heading [deg, towards, ENU counter-clockwise from east], read off the log at the frame's time."""
+
+    def __init__(self, title: str, log: dict[str, np.ndarray], size: tuple[int, int]) -> None:
+        from PIL import ImageFont
+
+        from usv_mujoco.plots.run import wrap_title
+
+        width, height = size
+        self.px = max(9, min(round(height / 30), round(width / 50)))  # font size [px]
+        self.font = ImageFont.load_default(size=self.px)
+        chars = max(20, int(width / (0.55 * self.px)))  # characters a line holds, about
+        self.title = wrap_title("", title, width=chars).split("\n")[1:]
+        self.t, self.u, self.yaw = log["t"], log["u"] if "u" in log else None, np.unwrap(log["yaw"])
+
+    def caption(self, t: float) -> str:
+        """``t = 12.40 s · surge 1.48 m/s · heading 35° (ENU, counter-clockwise from east)`` at time t [s]."""
+        from usv_mujoco.plots.run import DIRECTIONS
+
+        heading = math.degrees(float(np.interp(t, self.t, self.yaw))) % 360
+        speed = "" if self.u is None else f" · surge {float(np.interp(t, self.t, self.u)):.2f} m/s"
+        return f"t = {t:.2f} s{speed} · heading {heading:.0f}° {DIRECTIONS}"
+
+    def lines(self, t: float) -> list[str]:
+        return [*self.title, self.caption(t)]
+
+    def __call__(self, frame: np.ndarray, t: float) -> np.ndarray:
+        """``frame`` (height, width, 3) uint8 with the text of time t [s] drawn on it, white on a dark band."""
+        from PIL import Image, ImageDraw
+
+        image = Image.fromarray(frame)
+        draw = ImageDraw.Draw(image, "RGBA")
+        lines = self.lines(t)
+        step = round(1.25 * self.px)
+        draw.rectangle((0, 0, image.width, 4 + step * len(lines)), fill=(0, 0, 0, 120))
+        for k, line in enumerate(lines):
+            draw.text((4, 2 + step * k), line, font=self.font, fill=(255, 255, 255, 255))
+        return np.asarray(image)
+
+
+def _frames(fleet, renderer, poses, times, t_log, trail_x, trail_y, progress, stamp=None):
+    """The frames, one at a time (a generator: a long MP4 is never held in memory), each with its ``stamp``.
 
     Each frame's trail is the logged track up to its time and then the vessel's position: a view of one
     (rows + 1, 2) buffer whose row ``upto`` holds the position for that frame only (no copy per frame).
@@ -122,9 +180,9 @@ def _frames(fleet, renderer, poses, times, t_log, trail_x, trail_y, progress):
         upto = int(np.searchsorted(t_log, t, side="right"))
         logged = track[upto].copy()
         track[upto] = pose[0], pose[1]
-        frame = renderer.frame(0, track[: upto + 1])
+        frame = renderer.frame(0, track[: upto + 1], t=float(t))
         track[upto] = logged
-        yield frame
+        yield frame if stamp is None else stamp(frame, float(t))
         if progress is not None:
             progress(float(t - times[0]), float(t_log[-1] - t_log[0]))
 
@@ -141,7 +199,9 @@ def _write(path: Path, frames, fps: float, size: tuple[int, int]) -> Path:
         if path.suffix.lower() == ".gif":
             from PIL import Image
 
-            images = [Image.fromarray(f) for f in frames]
+            # each frame's own palette by octree: a few pixels of a colour (the yellow trail beside the text's
+            # greys) keep their colour, which median cut merges into a common one
+            images = [Image.fromarray(f).quantize(256, method=Image.Quantize.FASTOCTREE) for f in frames]
             gif = target.file  # open until commit
             images[0].save(gif, format="GIF", save_all=True, append_images=images[1:],  # type: ignore[arg-type]
                            duration=round(1000.0 / fps), loop=0)  # fmt: skip
