@@ -30,6 +30,8 @@ def plot_task(outcome, out_dir: str | Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from usv_mujoco.plots.run import describe_run, wrap_title
+
     rec, info = outcome.result.recorder, outcome.info
     t, x, y = rec.column("t"), rec.column("x"), rec.column("y")
     goals = info.goals_enu
@@ -40,8 +42,10 @@ def plot_task(outcome, out_dir: str | Path) -> Path:
     grid = fig.add_gridspec(2, 2, width_ratios=(1.0, 1.25), height_ratios=(1.6, 1.0))
     track, error_ax, score_ax = fig.add_subplot(grid[:, 0]), fig.add_subplot(grid[0, 1]), fig.add_subplot(grid[1, 1])
     terms = "d + 0.75^d e_ψ" if info.head_error else "d (head error off)"
-    fig.suptitle(f"{info.kind} run {info.run}: score {outcome.score:.4g} ({terms}; 2019 metric "
-                 f"{outcome.score_2019:.4g}) — {outcome.controller}")  # fmt: skip
+    result = outcome.result  # the second line names the model (VRX 1, VRX 2, identified) and the environment
+    fig.suptitle(wrap_title(f"{info.kind} run {info.run}: score {outcome.score:.4g} ({terms}; 2019 metric "
+                            f"{outcome.score_2019:.4g}) — {outcome.controller}",
+                            describe_run(result.scenario, result.simulation.params), width=130))  # fmt: skip
 
     track.plot(x, y, color="tab:blue", lw=1.2, label="track")
     track.plot(x[0], y[0], "o", color="tab:green", label="start")

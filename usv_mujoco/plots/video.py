@@ -140,6 +140,7 @@ class Stamp:
         chars = max(20, int(width / (0.55 * self.px)))  # characters a line holds, about
         self.title = wrap_title("", title, width=chars).split("\n")[1:]
         self.t, self.u, self.yaw = log["t"], log["u"] if "u" in log else None, np.unwrap(log["yaw"])
+        self.title_mask = None
 
     def caption(self, t: float) -> str:
         """``t = 12.40 s · surge 1.48 m/s · heading 35° (ENU, counter-clockwise from east)`` at time t [s]."""
@@ -153,17 +154,26 @@ class Stamp:
         return [*self.title, self.caption(t)]
 
     def __call__(self, frame: np.ndarray, t: float) -> np.ndarray:
-        """``frame`` (height, width, 3) uint8 with the text of time t [s] drawn on it, white on a dark band."""
+        """``frame`` (height, width, 3) uint8 with the text of time t [s] drawn on it, white on a dark band
+        (the title's pixels drawn once, the caption's each frame)."""
         from PIL import Image, ImageDraw
 
-        image = Image.fromarray(frame)
-        draw = ImageDraw.Draw(image, "RGBA")
-        lines = self.lines(t)
         step = round(1.25 * self.px)
-        draw.rectangle((0, 0, image.width, 4 + step * len(lines)), fill=(0, 0, 0, 120))
-        for k, line in enumerate(lines):
-            draw.text((4, 2 + step * k), line, font=self.font, fill=(255, 255, 255, 255))
-        return np.asarray(image)
+        band = 4 + step * (len(self.title) + 1)
+        if self.title_mask is None or self.title_mask.size != (frame.shape[1], band):
+            self.title_mask = Image.new("L", (frame.shape[1], band), 0)
+            for k, line in enumerate(self.title):
+                ImageDraw.Draw(self.title_mask).text((4, 2 + step * k), line, font=self.font, fill=255)
+        mask = self.title_mask.copy()
+        ImageDraw.Draw(mask).text((4, 2 + step * len(self.title)), self.caption(t), font=self.font, fill=255)
+        ink = np.asarray(mask, np.float32)[..., None] / 255.0
+        out = frame.copy()
+        out[:band] = (out[:band] * (1.0 - BAND_SHADE) * (1.0 - ink) + 255.0 * ink).astype(np.uint8)
+        return out
+
+
+#: how much the band under a frame's text darkens it (0: not at all, 1: black)
+BAND_SHADE = 0.47
 
 
 def _frames(fleet, renderer, poses, times, t_log, trail_x, trail_y, progress, stamp=None):
