@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -140,7 +141,7 @@ class Stamp:
         chars = max(20, int(width / (0.55 * self.px)))  # characters a line holds, about
         self.title = wrap_title("", title, width=chars).split("\n")[1:]
         self.t, self.u, self.yaw = log["t"], log["u"] if "u" in log else None, np.unwrap(log["yaw"])
-        self.title_mask = None
+        self.title_mask: Any = None  # a PIL image of the title's lines, drawn at the first frame
 
     def caption(self, t: float) -> str:
         """``t = 12.40 s · surge 1.48 m/s · heading 35° (ENU, counter-clockwise from east)`` at time t [s]."""
@@ -161,9 +162,10 @@ class Stamp:
         step = round(1.25 * self.px)
         band = 4 + step * (len(self.title) + 1)
         if self.title_mask is None or self.title_mask.size != (frame.shape[1], band):
-            self.title_mask = Image.new("L", (frame.shape[1], band), 0)
+            title = Image.new("L", (frame.shape[1], band), 0)
             for k, line in enumerate(self.title):
-                ImageDraw.Draw(self.title_mask).text((4, 2 + step * k), line, font=self.font, fill=255)
+                ImageDraw.Draw(title).text((4, 2 + step * k), line, font=self.font, fill=255)
+            self.title_mask = title
         mask = self.title_mask.copy()
         ImageDraw.Draw(mask).text((4, 2 + step * len(self.title)), self.caption(t), font=self.font, fill=255)
         ink = np.asarray(mask, np.float32)[..., None] / 255.0
