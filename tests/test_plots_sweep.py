@@ -100,3 +100,10 @@ def test_a_best_cell_on_the_edge_of_the_grid_gets_a_note(figures):
                                     ["heatmap.png"])  # fmt: skip
     assert "(highest value) and drive.speed = 1.5 (highest value)" in notes[0]
     assert np.allclose(next(p for p in ax.patches if isinstance(p, Rectangle)).get_xy(), (1.5, 1.5))
+
+
+def test_a_summary_metric_is_labelled_with_the_summary_schema_unit(figures):
+    metric = "speed_tracking.1.settling_time"
+    drawn = figures(spec(metric), rows(metric, lambda i, j: 5.0 + i + j))
+    assert drawn["metric_vs_drive.speed.png"].axes[0].get_ylabel() == f"{metric} [s]"
+    assert drawn["heatmap.png"].axes[0].get_xlabel() == "autopilot.speed_kp [N per m/s]"

@@ -61,3 +61,13 @@ def test_a_key_without_a_unit_is_refused():
 def test_the_schema_names_a_unit_for_each_pattern():
     assert all(isinstance(u, str) and u for u in SCHEMA.values())
     assert np.all([("yaw" not in k) or k.endswith("_deg") or "direction" in k for k in SCHEMA])
+
+
+def test_a_dotted_path_has_its_schema_unit():
+    """As sweeps name their metrics: a list's item by its index, a thruster by its name."""
+    from usv_mujoco.runs.summary_units import unit_of
+
+    assert unit_of("final.u") == "m/s" and unit_of("thrusters.left.mean_thrust") == "N"
+    assert unit_of("speed_tracking.1.overshoot_percent") == "% of the step"
+    assert unit_of("cross_track.legs.0.max_m") == "m" and unit_of("heading_tracking.0.overshoot_deg") == "deg"
+    assert unit_of("final.heading") is None and unit_of("no.such.metric") is None

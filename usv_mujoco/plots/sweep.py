@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from usv_mujoco.io.output import save_figure
+from usv_mujoco.runs.summary_units import SCHEMA, unit_of
 from usv_mujoco.sweep.report import best_rows, finite
 from usv_mujoco.sweep.spec import SweepSpec
 
@@ -171,17 +172,17 @@ def _distribution(plt, ok: list[dict[str, Any]], spec: SweepSpec, folder: Path) 
     return save_figure(fig, folder / "distribution.png")
 
 
-#: units of the metrics and fields the plots label (others are shown by name only)
+#: units of the sweep's own metrics (:mod:`usv_mujoco.sweep.runner`) and of the scenario fields the plots label;
+#: a metric that is a summary value has its unit from the summary's schema (:func:`summary_units.unit_of`)
 UNITS = {"speed.itae": "m/s·s²", "speed.rms_error": "m/s", "speed.max_settling_time": "s",
-         "speed.max_overshoot": "% of the step", "final.u": "m/s", "final.v": "m/s", "final.x": "m", "final.y": "m",
-         "final.yaw_deg": "deg", "distance_travelled": "m", "max_speed": "m/s", "drive.speed": "m/s",
+         "speed.max_overshoot": SCHEMA["speed_tracking[*].overshoot_percent"], "drive.speed": "m/s",
          "environment.wind.speed": "m/s", "environment.current.speed": "m/s", "environment.waves.period": "s",
          "autopilot.speed_kp": "N per m/s", "autopilot.speed_ki": "N per m",
          "autopilot.heading_kp": "N m/rad"}  # fmt: skip
 
 
 def _label(name: str) -> str:
-    unit = UNITS.get(name) or ("-" if name.startswith("vessel.scale.") else None)
+    unit = UNITS.get(name) or unit_of(name) or ("-" if name.startswith("vessel.scale.") else None)
     return f"{name} [{unit}]" if unit else name
 
 

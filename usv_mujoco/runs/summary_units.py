@@ -15,7 +15,7 @@ import re
 from collections.abc import Mapping
 from typing import Any
 
-__all__ = ["SCHEMA", "units_of"]
+__all__ = ["SCHEMA", "unit_of", "units_of"]
 
 _COMMAND = "the thruster's command unit ([-] normalised, N for newtons)"
 _TRACKING = {  # one step's figures, in the tracked signal's unit U
@@ -65,6 +65,13 @@ def _pattern(path: str) -> str:
     for parent in _NAMED:
         path = re.sub(rf"^{parent}\.[^.\[]+", f"{parent}.*", path)
     return path
+
+
+def unit_of(path: str) -> str | None:
+    """The unit of the summary value at a dotted ``path`` as sweeps name their metrics (``final.u``,
+    ``speed_tracking.1.settling_time``: a list's item by its index, ``thrusters.left.mean_thrust``), or None
+    when the schema has no such key."""
+    return SCHEMA.get(_pattern(re.sub(r"\.\d+(?=\.|$)", "[*]", path)))
 
 
 def units_of(summary: Mapping[str, Any]) -> dict[str, str]:
