@@ -194,11 +194,26 @@ def test_the_water_surface_is_the_waves_the_hull_felt(wave_dir):
     boxes = added(scene, "box")
     gx, gy, gz = renderer.surface(float(log["x"][-1]), float(log["y"][-1]), t)
     assert np.allclose(gz, waves.elevation(gx, gy, t))  # the corners on the surface of the frame's time
-    centre, rotation, _, _ = tiles(gx, gy, gz)
+    centre, rotation, size, _ = tiles(gx, gy, gz)
     assert len(boxes) == WATER_TILES**2
     assert np.allclose([b.pos for b in boxes], centre, atol=1e-5)
     normals = rotation[:, :, 2]
-    assert np.all(normals[:, 2] > 0.9) and np.ptp(normals[:, 0]) > 0.01  # tilted with the slopes
+    assert np.allclose(np.einsum("kij,kil->kjl", rotation, rotation), np.eye(3), atol=1e-9)  # rotations
+    assert np.allclose(np.linalg.det(rotation), 1.0)
+    # each tile's normal is the surface's, (-dη/dx, -dη/dy, 1) normalised at its centre (central differences)
+    h = 1e-3
+    cx, cy = centre[:, 0], centre[:, 1]
+    slope = np.column_stack([waves.elevation(cx + h, cy, t) - waves.elevation(cx - h, cy, t),
+                             waves.elevation(cx, cy + h, t) - waves.elevation(cx, cy - h, t)]) / (2 * h)  # fmt: skip
+    expected = np.column_stack([-slope, np.ones(len(cx))])
+    expected /= np.linalg.norm(expected, axis=1, keepdims=True)
+    assert np.ptp(slope) > 0.05 and np.max(np.abs(normals - expected)) < 0.05  # tilted with the slopes
+    assert np.allclose(centre[:, 2], waves.elevation(cx, cy, t), atol=0.05)
+    cell = gx[1, 0] - gx[0, 0]
+    # a tile spans its cell, seen from above (a little more: neighbours meet, no gap between them)
+    assert np.allclose(size[:, 0] * rotation[:, 0, 0], 0.51 * cell, rtol=1e-9)  # along its slope in x
+    across = size[:, 1] * rotation[:, 1, 1]
+    assert np.all(across >= 0.5 * cell) and np.all(across <= 0.52 * cell)
     (plane,) = [g for g in geoms if g.type == mujoco.mjtGeom.mjGEOM_PLANE]
     assert plane.pos[2] < gz.min()
     capsules = added(scene, "capsule")
