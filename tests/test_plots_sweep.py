@@ -107,3 +107,23 @@ def test_a_summary_metric_is_labelled_with_the_summary_schema_unit(figures):
     drawn = figures(spec(metric), rows(metric, lambda i, j: 5.0 + i + j))
     assert drawn["metric_vs_drive.speed.png"].axes[0].get_ylabel() == f"{metric} [s]"
     assert drawn["heatmap.png"].axes[0].get_xlabel() == "autopilot.speed_kp [N per m/s]"
+
+
+def test_the_colour_scale_and_the_notes_at_their_limits(figures):
+    """Exactly a decade, or a minimum of 0, stays linear (a log scale has no 0); the cell values are written dark
+    on the bright (high) end of viridis and light on the dark end; an axis of one value has no edge to note."""
+    from matplotlib.colors import LogNorm
+
+    from usv_mujoco.plots.sweep import colour_norm, edge_note
+    from usv_mujoco.sweep.spec import Axis
+
+    assert colour_norm(np.array([1.0, 10.0]))[1] == "linear" and colour_norm(np.array([1.0, 10.01]))[1] == "log"
+    assert colour_norm(np.array([0.0, 44.6]))[1] == "linear" and not isinstance(
+        colour_norm(np.array([0.0, 44.6]))[0], LogNorm
+    )
+    assert colour_norm(np.array([np.nan, 0.65, 44.6]))[1] == "log"
+    ax = figures(spec(), rows("speed.itae", lambda i, j: 1.0 + i + 3 * j))["heatmap.png"].axes[0]
+    colours = {t.get_text(): t.get_color() for t in ax.texts}
+    assert colours["9"] == "k" and colours["1"] == "w"
+    assert edge_note((0,), (Axis("drive.speed", values=(1.0,)),)) == ""
+    assert "lowest" in edge_note((0,), (Axis("drive.speed", values=(1.0, 2.0)),))
