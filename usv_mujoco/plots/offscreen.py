@@ -44,7 +44,7 @@ TRAIL_HEIGHT, TRAIL_RADIUS = 0.15, 0.006
 #: costs about 0.1 ms a frame in Mesa's software renderer
 WATER_TILES, WATER_CELL, MIN_CELL = 24, 3.0, 0.5
 #: the water's colour in a trough and on a crest (RGBA)
-TROUGH_RGBA, CREST_RGBA = (0.07, 0.25, 0.41, 1.0), (0.27, 0.51, 0.67, 1.0)
+TROUGH_RGBA, CREST_RGBA = (0.04, 0.19, 0.35, 1.0), (0.34, 0.59, 0.73, 1.0)
 
 
 class FrameRenderer:
@@ -209,5 +209,5 @@ def _draw_surface(scene, gx: np.ndarray, gy: np.ndarray, gz: np.ndarray) -> None
         geom = scene.geoms[scene.ngeom]
         mujoco.mjv_initGeom(geom, box, size[k], centre[k], rotation[k].ravel(), rgba[k])
         _decor(geom)
-        geom.specular = 0.2
+        geom.specular = 0.0  # no highlight of the headlight (a ring around the vessel seen from above)
         scene.ngeom += 1
