@@ -15,7 +15,7 @@ import re
 from collections.abc import Mapping
 from typing import Any
 
-__all__ = ["SCHEMA", "is_summary_leaf", "units_of"]
+__all__ = ["SCHEMA", "unit_of", "units_of"]
 
 _COMMAND = "the thruster's command unit ([-] normalised, N for newtons)"
 _TRACKING = {  # one step's figures, in the tracked signal's unit U
@@ -67,12 +67,11 @@ def _pattern(path: str) -> str:
     return path
 
 
-def is_summary_leaf(path: str) -> bool:
-    """Whether the dotted ``path`` (list items by their index: ``speed_tracking.0.rise_time``; thrusters and
-    sensors by name) names a value summary.json can hold: a leaf of :data:`SCHEMA`."""
-    parts = [("[*]" if part.isdigit() else "." + part) for part in path.split(".")]
-    pattern = "".join(parts).lstrip(".")
-    return bool(path) and _pattern(pattern) in SCHEMA
+def unit_of(path: str) -> str | None:
+    """The unit of the summary value at a dotted ``path`` as sweeps name their metrics (``final.u``,
+    ``speed_tracking.1.settling_time``: a list's item by its index, ``thrusters.left.mean_thrust``), or None
+    when the schema has no such key."""
+    return SCHEMA.get(_pattern(re.sub(r"\.\d+(?=\.|$)", "[*]", path)))
 
 
 def units_of(summary: Mapping[str, Any]) -> dict[str, str]:

@@ -385,7 +385,7 @@ def _list(v: Any, name: str) -> list:
 def _check_metrics(metrics: list[str], fields: list[str]) -> None:
     """Refuse, before any run, a metric given twice, one named like a column of the table (the fixed and
     trailing columns, a varied field) and one that is neither a computed metric nor a summary.json key."""
-    from usv_mujoco.runs.summary_units import is_summary_leaf
+    from usv_mujoco.runs.summary_units import unit_of
     from usv_mujoco.sweep.store import FIXED_COLUMNS, TRAILING_COLUMNS
 
     twice = sorted({m for m in metrics if metrics.count(m) > 1})
@@ -395,7 +395,7 @@ def _check_metrics(metrics: list[str], fields: list[str]) -> None:
     if reserved:
         raise UsvError(f"sweep: metric {reserved[0]!r} is a column of the runs table already (the columns "
                        f"{', '.join((*FIXED_COLUMNS, *TRAILING_COLUMNS))} and the varied fields)")  # fmt: skip
-    unknown = [m for m in metrics if m not in SPEED_METRICS and not is_summary_leaf(m)]
+    unknown = [m for m in metrics if m not in SPEED_METRICS and unit_of(m) is None]
     if unknown:
         raise UsvError(f"sweep: metric {unknown[0]!r} is not in a run's summary.json (a typo?); metrics are "
                        f"{', '.join(SPEED_METRICS)} or a summary key such as final.u, max_speed, "
