@@ -173,6 +173,7 @@ def compare_maneuver(args, vessel, m: str, overrides, environment, folder: Path,
     helper when there is one); returns False when a stop ended it (nothing more to run)."""
     from usv_mujoco.cli.options import info, make_out_dir
     from usv_mujoco.plots.compare import plot_comparison
+    from usv_mujoco.plots.run import model_label
 
     duration = args.duration or DEFAULT_DURATION.get(m, 60.0)
     pair = run_pair(vessel, m, duration, environment, args.form, overrides, args.dt, stop,
@@ -193,8 +194,9 @@ def compare_maneuver(args, vessel, m: str, overrides, environment, folder: Path,
         )
         pair.interrupted = pair.interrupted or sensitivity is None
     if pair.mujoco.n > 1 and not stop.repeated:
-        if helper is None or not helper.submit(plot_comparison, pair.mujoco, pair.fossen, m, folder):
-            plot_comparison(pair.mujoco, pair.fossen, m, folder)
+        label = model_label(args.model, vessel.params)  # VRX 1, VRX 2 and an identified boat told apart
+        if helper is None or not helper.submit(plot_comparison, pair.mujoco, pair.fossen, m, folder, model=label):
+            plot_comparison(pair.mujoco, pair.fossen, m, folder, model=label)
     elif stop.repeated:
         info(f"comparison plot skipped (interrupted again); the logs are complete in {folder}")
     pair.interrupted = pair.interrupted or stop.requested

@@ -58,7 +58,7 @@ def write_plots(result, out: Path, stop, helper=None) -> bool:
         if result.readings and not skip():
             from usv_mujoco.sensors.log import plot_sensors
 
-            plot_sensors(result.readings, out)
+            plot_sensors(result.readings, out, title=context.title)
         if shared:
             helper.finish(skip)  # what a failed helper did not draw: here
     except OSError as exc:

@@ -19,7 +19,7 @@ Metrics are dotted paths into the run summary (``final.u``,
 ``speed_tracking.1.settling_time``, ``thrusters.left.mean_thrust`` ...) and
 the speed-tracking figures computed here: ``speed.itae`` [m s⁻¹ · s²],
 ``speed.rms_error`` [m/s], ``speed.max_settling_time`` [s] (empty when a step
-never settles), ``speed.max_overshoot`` [-].
+never settles), ``speed.max_overshoot`` [% of the step].
 """
 
 from __future__ import annotations
