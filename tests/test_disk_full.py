@@ -119,3 +119,20 @@ def test_identify_on_a_full_disk_names_the_file_and_leaves_no_partial_set(tmp_pa
         error = [line for line in done.stderr.splitlines() if line.startswith("usv-mujoco: error:")]
         assert len(error) == 1 and f"cannot write {out}/" in error[0] and "No space left" in error[0], error
         assert not list(disk.iterdir())
+
+
+def test_render_beyond_the_file_size_limit_fails_in_words_and_keeps_the_good_video(tmp_path: Path):
+    """ffmpeg's failure at close was not checked: "wrote run.mp4", exit 0, a truncated video in place of a
+    good earlier one. Now the file is read before it takes its name: one line naming it, the old one kept."""
+    run = tmp_path / "run"
+    assert usv(["run", "--speed", "1.5", "--duration", "2", "--out", str(run), "--no-plots"]).returncode == 0
+    frames = ["--fps", "5", "--width", "160", "--height", "128"]
+    good = usv(["render", str(run), *frames])
+    if good.returncode != 0 and "OpenGL" in good.stderr:
+        pytest.skip(f"no offscreen rendering here: {good.stderr.strip()}")
+    assert good.returncode == 0, good.stderr
+    before = (run / "run.mp4").read_bytes()
+    done = usv(["render", str(run), *frames], file_limit=len(before) // 2)
+    assert_one_error_naming(done, run / "run.mp4", "incomplete MP4")
+    assert (run / "run.mp4").read_bytes() == before
+    assert sorted(p.name for p in run.iterdir() if p.name.startswith(".")) == []  # no temporary left

@@ -106,6 +106,40 @@ def test_bad_requests_are_one_clear_error(run_dir, tmp_path, kwargs, message):
     assert not list(tmp_path.iterdir())
 
 
+@pytest.mark.parametrize(("log", "kwargs", "message"), [
+    ("header", {}, "needs t, x, y, z, roll, pitch, yaw and two rows at least"),
+    ("nan", {}, "x is not a finite number in row 3"),
+    ("backwards", {}, "its times t must increase"),
+    ("whole", {"speed": 1e-300}, "frames of MP4 are too many"),
+    ("whole", {"fps": 1e-300}, "fps must be in \\[1, 120\\]"),
+    ("whole", {"fps": 120.0, "speed": 1e-3, "out": "x.gif"}, "use .mp4, a lower --fps"),
+])  # fmt: skip
+def test_logs_and_requests_that_cannot_be_drawn_are_input_errors(run_dir, tmp_path, log, kwargs, message):
+    """These ended in an internal error (an IndexError, a 1e300-frame allocation) or a broken encoder pipe."""
+    import shutil
+
+    from usv_mujoco.plots.video import render_video
+
+    folder = tmp_path / "run"
+    shutil.copytree(run_dir, folder)
+    lines = (folder / "log.csv").read_text().splitlines()
+    header = lines[0].split(",")
+    if log == "header":
+        lines = lines[:1]
+    elif log == "nan":
+        row = lines[3].split(",")
+        row[header.index("x")] = "nan"
+        lines[3] = ",".join(row)
+    elif log == "backwards":
+        lines[3], lines[4] = lines[4], lines[3]
+    (folder / "log.csv").write_text("\n".join(lines) + "\n")
+    if "out" in kwargs:
+        kwargs = {**kwargs, "out": tmp_path / kwargs["out"]}
+    with pytest.raises(UsvError, match=message):
+        render_video(folder, **kwargs)
+    assert sorted(p.name for p in folder.iterdir()) == sorted(p.name for p in run_dir.iterdir())
+
+
 def test_a_folder_without_a_run_is_named(tmp_path):
     from usv_mujoco.plots.video import render_video
 

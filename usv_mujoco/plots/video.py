@@ -29,6 +29,8 @@ __all__ = ["FORMATS", "render_video"]
 #: file suffix → what is written
 FORMATS = {".mp4": "H.264 MP4", ".gif": "animated GIF"}
 #: most frames a GIF may hold (every frame is kept in memory until written)
+#: most frames of an MP4 (a day of 30 fps video)
+MAX_VIDEO_FRAMES = 30 * 86400
 MAX_GIF_FRAMES = 1500
 
 
@@ -72,9 +74,10 @@ def render_video(run_dir: str | Path, out: str | Path | None = None, fps: float 
     path = Path(out) if out is not None else run_dir / "run.mp4"
     if path.suffix.lower() not in FORMATS:
         raise UsvError(f"video file must end in {' or '.join(FORMATS)}, got {path.name!r}")
-    for name, value, lo, hi in (("fps", fps, 0.0, 120.0), ("speed", speed, 0.0, 100.0)):
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and lo < value <= hi):
-            raise UsvError(f"{name} must be in ({lo:g}, {hi:g}], got {value!r}")
+    if not (isinstance(fps, (int, float)) and 1.0 <= fps <= 120.0):  # below 1 fps ffmpeg and GIF timing fail
+        raise UsvError(f"fps must be in [1, 120], got {fps!r}")
+    if not (isinstance(speed, (int, float)) and math.isfinite(speed) and 0.0 < speed <= 100.0):
+        raise UsvError(f"speed must be in (0, 100], got {speed!r}")
     for name, value in (("width", width), ("height", height)):
         if not (isinstance(value, int) and 64 <= value <= 3840):
             raise UsvError(f"{name} must be an integer number of pixels in [64, 3840], got {value!r}")
@@ -91,11 +94,23 @@ def render_video(run_dir: str | Path, out: str | Path | None = None, fps: float 
     if missing or len(log.get("t", ())) < 2:
         raise UsvError(f"{run_dir / 'log.csv'} needs t, x, y, z, roll, pitch, yaw and two rows at least"
                        + (f" (no {', '.join(missing)})" if missing else ""))  # fmt: skip
+    for k in ("t", "x", "y", "z", "roll", "pitch", "yaw"):
+        bad = np.flatnonzero(~np.isfinite(log[k]))
+        if bad.size:
+            raise UsvError(f"{run_dir / 'log.csv'}: {k} is not a finite number in row {bad[0] + 1} (of {bad.size}): "
+                           "a pose that cannot be drawn")  # fmt: skip
+    if np.any(np.diff(log["t"]) <= 0):
+        raise UsvError(f"{run_dir / 'log.csv'}: its times t must increase from row to row")
     scenario = Scenario.load(run_dir / "scenario.toml")
     t0, t1 = float(log["t"][0]), float(log["t"][-1])
-    count = int(math.floor((t1 - t0) * fps / speed + 1e-9)) + 1
-    if path.suffix.lower() == ".gif" and count > MAX_GIF_FRAMES:
-        raise UsvError(f"a GIF of {count} frames is too large; use .mp4, a lower --fps or a higher --speed")
+    frames = (t1 - t0) * fps / speed  # before it becomes an integer: --speed 1e-300 asks for 1e300 frames
+    limit = MAX_GIF_FRAMES if path.suffix.lower() == ".gif" else MAX_VIDEO_FRAMES
+    if not frames < limit:
+        raise UsvError(
+            f"{frames:.3g} frames of {path.suffix[1:].upper()} are too many (at most {limit}); "
+            f"{'use .mp4, ' if path.suffix.lower() == '.gif' else ''}a lower --fps or a higher --speed"
+        )
+    count = int(math.floor(frames + 1e-9)) + 1
     times = t0 + np.arange(count) * speed / fps
     poses = _poses(log, times)
     if path.suffix.lower() == ".mp4":
@@ -230,6 +245,7 @@ def _write(path: Path, frames, fps: float, size: tuple[int, int]) -> Path:
                     writer.send(np.ascontiguousarray(frame))
             finally:
                 writer.close()
+            check_mp4(target.temporary)  # ffmpeg's failure at close (a full disk) is not reported: read its file
         return target.commit()
     except BaseException as exc:
         target.discard()
@@ -238,6 +254,34 @@ def _write(path: Path, frames, fps: float, size: tuple[int, int]) -> Path:
         if isinstance(exc, RuntimeError):  # imageio-ffmpeg: the encoder failed or is missing
             raise UsvError(f"the video encoder failed writing {path}: {exc}") from None
         raise
+
+
+def check_mp4(path: Path) -> None:
+    """Raise OSError (ENOSPC-like, naming ``path``) unless the file is a whole MP4: its top-level boxes fill
+    the file exactly and hold ``ftyp``, ``mdat`` and ``moov`` (ffmpeg writes ``moov`` last: a write cut short by
+    a full disk or a file-size limit leaves a box running past the end, or no ``moov``). The encoder's exit at
+    close is not reported by imageio-ffmpeg, so the file it left is read before it takes its final name."""
+    import errno
+    import struct
+
+    size, offset, kinds = path.stat().st_size, 0, set()
+    with open(path, "rb") as fh:
+        while offset < size:
+            fh.seek(offset)
+            head = fh.read(16)
+            if len(head) < 8:
+                break
+            length, kind = struct.unpack(">I4s", head[:8])
+            if length == 1 and len(head) == 16:
+                length = struct.unpack(">Q", head[8:16])[0]
+            elif length == 0:
+                length = size - offset
+            if length < 8:
+                break
+            kinds.add(kind)
+            offset += length
+    if offset != size or not {b"ftyp", b"mdat", b"moov"} <= kinds:
+        raise OSError(errno.EIO, "the encoder left an incomplete MP4 (a full disk or a file-size limit?)", str(path))
 
 
 def write_video(run_dir: Path, out=None, progress: bool = True, **options) -> Path:
