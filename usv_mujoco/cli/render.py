@@ -41,9 +41,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("run_dir", metavar="OUT_DIR", help="a run's output folder (usv-mujoco run --out)")
     p.add_argument("--out", default=None, metavar="FILE", help="the video, .mp4 or .gif (default OUT_DIR/run.mp4)")
-    p.add_argument("--fps", type=decimal_float, default=30.0, help="frames per second (default 30)")
+    p.add_argument("--fps", type=decimal_float, default=30.0, help="frames per second, 1 to 120 (default 30)")
     p.add_argument("--camera", choices=list(CAMERAS), default="chase", help="camera (default chase)")
-    p.add_argument("--speed", type=decimal_float, default=1.0, help="simulated seconds per video second (default 1)")
+    p.add_argument("--speed", type=decimal_float, default=1.0,
+                   help="simulated seconds per video second, over 0 and at most 100 (default 1)")  # fmt: skip
     p.add_argument("--width", type=decimal_int, default=640, help="frame width [px] (default 640)")
     p.add_argument("--height", type=decimal_int, default=480, help="frame height [px] (default 480)")
     p.add_argument("--no-progress", action="store_true", help="no progress on stderr")
