@@ -153,3 +153,20 @@ def test_glyphs_the_font_lacks_are_one_warning_naming_them(tmp_path: Path):
             output.save_figure(fig, tmp_path / name)
     assert [type(w.message) for w in caught] == [UsvWarning], [str(w.message) for w in caught]
     assert "no glyph for \u6d4b, \u8bd5, \u2f00" in str(caught[0].message)
+
+
+@pytest.mark.parametrize("command", ["compare", "run --rosbag"])
+def test_a_folder_planted_as_a_link_inside_out_is_refused_not_written_through(tmp_path: Path, capfd, command: str):
+    """compare wrote a maneuver's logs and plot through a link planted at its folder's name; run --rosbag
+    failed with 'Cannot call rmtree on a symbolic link'. Both refuse the link in one line, nothing elsewhere."""
+    from usv_mujoco.__main__ import command_line as main
+
+    out, elsewhere = tmp_path / "out", tmp_path / "elsewhere"
+    out.mkdir(), elsewhere.mkdir()
+    name = "speed-step" if command == "compare" else "rosbag"
+    (out / name).symlink_to(elsewhere, target_is_directory=True)
+    args = ["compare", "--maneuver", "all"] if command == "compare" else ["run", "--rosbag", "--no-plots"]
+    assert main([*args, "--duration", "1", "--out", str(out), "--no-progress"]) == 2
+    err = capfd.readouterr().err
+    assert err.count("usv-mujoco: error:") == 1 and "symbolic link" in err and "refused" in err, err
+    assert not list(elsewhere.iterdir())

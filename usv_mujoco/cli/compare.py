@@ -171,7 +171,8 @@ def checked_inputs(args, vessel) -> tuple[list[str], dict[str, float], Any]:
 def compare_maneuver(args, vessel, m: str, overrides, environment, folder: Path, metrics, stop, helper) -> bool:
     """Maneuver ``m`` in both models: its logs in ``folder``, its metrics into ``metrics``, its plot (by the
     helper when there is one); returns False when a stop ended it (nothing more to run)."""
-    from usv_mujoco.cli.options import info, make_out_dir
+    from usv_mujoco.cli.options import info
+    from usv_mujoco.io.output import make_folder
     from usv_mujoco.plots.compare import plot_comparison
     from usv_mujoco.plots.run import model_label
 
@@ -181,7 +182,10 @@ def compare_maneuver(args, vessel, m: str, overrides, environment, folder: Path,
     if pair.interrupted and min(pair.mujoco.n, pair.fossen.n) < 2:  # stopped before anything compared
         metrics["maneuvers"][m] = {"interrupted": True, "samples": 0, "written": False}
         return False
-    make_out_dir(folder)
+    try:  # a maneuver's folder inside --out: a link planted at its name is refused, never written through
+        make_folder(Path(args.out), folder)
+    except OSError as exc:
+        raise UsvError(f"cannot write {exc.filename}: {exc.strerror}") from None
     pair.mujoco.write_csv(folder / "mujoco.csv")
     pair.fossen.write_csv(folder / "fossen3dof.csv")
     metrics["maneuvers"][m] = pair_metrics(pair, m)

@@ -175,6 +175,14 @@ def write_files(root: Path, contents: Mapping[Path, bytes]) -> list[Path]:
         raise
 
 
+def make_folder(root: Path, folder: Path) -> Path:
+    """Create ``folder`` inside the output folder ``root`` (and ``root``), by the rule of :func:`write_files`:
+    a symbolic link on the way below ``root`` (a planted ``compare`` maneuver folder, ``rosbag/``) is refused
+    with OSError naming it, never written through. Returns ``folder``."""
+    _make_folder(Path(root), Path(folder), [])
+    return Path(folder)
+
+
 def _make_folder(root: Path, folder: Path, created: list[Path]) -> None:
     """Create ``folder`` (``root`` or inside it) and what is missing on the way, appending each folder made
     to ``created``; a symbolic link below ``root`` (to a folder or dangling) is refused."""

@@ -42,6 +42,7 @@ clock for every topic), from the first message.
 
 from __future__ import annotations
 
+import errno
 import math
 import os
 import shutil
@@ -135,6 +136,9 @@ def write_bag(folder: Path, log: Mapping[str, np.ndarray], thrusters: Sequence[s
     ts = _typestore()
     types = ts.types
     folder = Path(folder)
+    if folder.is_symlink():  # replaced below: never through a link someone planted at its name
+        raise OSError(errno.ELOOP, f"a symbolic link (to {os.readlink(folder)}) where the bag is written: refused",
+                      str(folder))  # fmt: skip
     partial = folder.with_name(f".{folder.name}.partial-{os.getpid()}")  # the bag is made in here, then moved
     shutil.rmtree(partial, ignore_errors=True)
     partial.mkdir(parents=True)
