@@ -112,8 +112,9 @@ def test_the_vector_environment_is_single_environments_bit_for_bit_through_autor
 
 
 def test_a_station_keeping_episode_returns_minus_the_vrx_score():
-    """A whole task (320 s): the sum of the rewards is −score, which is VRX's mean of d + 0.75^d e_ψ over
-    the 75 000 running physics steps (recomputed here from a log of every physics step)."""
+    """A whole task (its 300 s of running, where an episode starts by default): the sum of the rewards is
+    −score, which is VRX's mean of d + 0.75^d e_ψ over the 75 000 running physics steps (recomputed here
+    from a log of every physics step)."""
     from usv_mujoco.tasks.scoring import pose_error
 
     env = gym.make("usv_mujoco/StationKeeping-v0", run=3, control_period=0.2).unwrapped
@@ -130,7 +131,7 @@ def test_a_station_keeping_episode_returns_minus_the_vrx_score():
     assert terminated and not truncated and info["task_state"] == "running" and info["samples"] == 75000
     assert total == pytest.approx(-info["score"], rel=1e-12)
     # the score is the mean over physics steps; the control-step samples agree to their spacing
-    assert info["score"] == pytest.approx(np.mean(errors[100:]), rel=0.02)
+    assert info["score"] == pytest.approx(np.mean(errors), rel=0.02)
 
 
 def test_wayfinding_returns_minus_the_mean_of_the_minima():
@@ -270,3 +271,20 @@ def test_sensor_observations_are_the_noisy_estimate_near_the_truth_and_vector_eq
     from gymnasium.utils.env_checker import check_env
 
     check_env(seen, skip_render_check=True)
+
+
+@pytest.mark.parametrize("env_id", ["usv_mujoco/StationKeeping-v0", "usv_mujoco/Wayfinding-v0"])
+def test_episodes_start_running_by_default_and_the_full_life_cycle_on_request(env_id: str):
+    """By default the first step is scored (a negative reward: the goal is metres away); with
+    start="initial" the 10 s initial and 10 s ready phases come first, rewarded 0, then running."""
+    env = gym.make(env_id, run=0, control_period=1.0).unwrapped
+    env.reset(seed=0)
+    _, reward, *_, info = env.step(np.zeros(2))
+    assert info["task_state"] == "running" and reward < 0.0
+    full = gym.make(env_id, run=0, control_period=1.0, start="initial").unwrapped
+    full.reset(seed=0)
+    steps = [full.step(np.zeros(2)) for _ in range(21)]
+    assert [s[1] for s in steps[:20]] == [0.0] * 20 and steps[20][1] < 0.0
+    assert [s[4]["task_state"] for s in steps[::10]] == ["initial", "ready", "running"]
+    with pytest.raises(UsvError, match="start must be one of 'running', 'initial', got 'ready'"):
+        gym.make(env_id, start="ready")

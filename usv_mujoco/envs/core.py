@@ -26,21 +26,27 @@ Tasks (:class:`TaskDefinition`):
 - ``speed-tracking``: the seed's experiment (surge-speed setpoint steps of
   the ``speed-steps`` scenario); reward −|u − u_setpoint| × control period:
   the return is −(integral of the absolute speed error) [m].
+
+A VRX task's episode starts at its running phase by default (``start="running"``: every step is
+scored, the episode is the 300 s of running); ``start="initial"`` runs VRX's whole life cycle, whose
+10 s initial and 10 s ready phases are not scored (reward 0).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from usv_mujoco.errors import UsvError
 from usv_mujoco.runs.loop import drive
 
-__all__ = ["ARENA_RADIUS", "CAPSIZE_UP", "EnvConfig", "EpisodeBatch", "TASKS"]
+__all__ = ["ARENA_RADIUS", "CAPSIZE_UP", "STARTS", "EnvConfig", "EpisodeBatch", "TASKS"]
 
 TASKS = ("station-keeping", "wayfinding", "speed-tracking")
+#: where an episode starts in a VRX task's life cycle (:class:`EnvConfig`'s ``start``)
+STARTS = ("running", "initial")
 #: an episode ends (terminated) when the vessel is farther than this from its start [m]
 ARENA_RADIUS = 250.0
 #: ... or capsized: the body z axis' world up component below this (60° of heel or trim)
@@ -67,6 +73,10 @@ class EnvConfig:
             ``{"thruster_config": "X"}`` gives the X layout of 4 angled thrusters).
         observation: ``"truth"`` (the true state) or ``"sensors"`` (the GPS/IMU estimate of the vessel's
             noisy IMU and GPS: :mod:`usv_mujoco.envs.sensing`); rewards are always scored on the truth.
+        start: where a VRX task's episode starts in its life cycle: ``"running"`` (the default: the
+            first physics step is scored, the episode lasts the 300 s of running) or ``"initial"`` (VRX's
+            whole cycle: 10 s initial and 10 s ready, rewarded 0, then the 300 s of running). Speed
+            tracking has no life cycle: either value gives the same episode.
     """
 
     task: str = "station-keeping"
@@ -78,6 +88,7 @@ class EnvConfig:
     start_noise: tuple[float, float] = (1.0, math.radians(10.0))
     observation: str = "truth"
     xacro_args: tuple[tuple[str, str], ...] | dict = ()
+    start: str = "running"
 
     def __post_init__(self) -> None:
         args = self.xacro_args.items() if isinstance(self.xacro_args, dict) else self.xacro_args
@@ -87,6 +98,8 @@ class EnvConfig:
             raise UsvError(f"xacro_args must be a dict of name: value, got {self.xacro_args!r}") from None
         if self.observation not in ("truth", "sensors"):
             raise UsvError(f"observation must be 'truth' or 'sensors', got {self.observation!r}")
+        if self.start not in STARTS:
+            raise UsvError(f"start must be one of {', '.join(map(repr, STARTS))}, got {self.start!r}")
         if self.task not in TASKS:
             raise UsvError(f"task must be one of {', '.join(TASKS)}, got {self.task!r}")
         if self.run is not None and (isinstance(self.run, bool) or self.run not in range(6)):
@@ -140,14 +153,10 @@ class TaskDefinition:
         if self.kind == "speed-tracking":
             scenario = builtin_scenario("speed-steps")
             if config.model is not None:
-                from dataclasses import replace
-
                 from usv_mujoco.runs.scenario import VesselSpec
 
                 scenario = replace(scenario, vessel=VesselSpec(model=config.model))
             if config.run is not None:
-                from dataclasses import replace
-
                 from usv_mujoco.tasks.scoring import competition_environment
 
                 scenario = replace(scenario, environment=competition_environment("station-keeping", config.run))
@@ -162,9 +171,10 @@ class TaskDefinition:
             assert config.run is not None  # EnvConfig requires a run for a VRX task
             scenario = spec.run_scenario(config.run, config.model)
             self.goals = spec.goals_enu(config.run)
-            self.clock = spec.clock
+            # start="running": the life cycle without its unscored initial and ready phases
+            self.clock = spec.clock if config.start == "initial" else replace(spec.clock, initial=0.0, ready=0.0)
             self.origin = spec.origin
-            self.length = spec.clock.end
+            self.length = self.clock.end
         self.scenario = scenario
         self.initial = scenario.initial
 
