@@ -217,8 +217,9 @@ def expected_samples(clock: TaskClock, dt: float) -> int:
 def builtin_controller(info: TaskInfo, simulation) -> tuple[Callable, str]:
     """The built-in controller for the task on this vessel, and its label: with two fixed stern thrusters
     an underactuated approach-and-hold (usv_mujoco/controllers/station_keeping.py), with a layout that can
-    push sideways (the X layout) a holonomic pose keeper (usv_mujoco/controllers/holonomic.py). Its commands
-    go through a slew-rate limit (usv_mujoco/controllers/command_rate.py), as a real ESC would take them."""
+    push sideways (the X layout) a holonomic pose keeper (usv_mujoco/controllers/holonomic.py). In wayfinding its
+    commands go through a slew-rate limit (usv_mujoco/controllers/command_rate.py), as a real ESC would take
+    them (station keeping's are not limited yet: the limit made the twin-thruster hold park farther off)."""
     from usv_mujoco.controllers.command_rate import CommandRateLimit
     from usv_mujoco.controllers.estimation import GpsImuEstimator
     from usv_mujoco.controllers.station_keeping import HoldSettings, WaypointSequence
@@ -238,14 +239,17 @@ def builtin_controller(info: TaskInfo, simulation) -> tuple[Callable, str]:
                                lambda x, y, yaw, g: float(pose_error(x, y, yaw, g, info.head_error)),
                                settings.reached, settings.dwell, settings.patience)  # fmt: skip
         label = f"built-in waypoint sequence ({strategy} per waypoint)"
-    limit = CommandRateLimit({t.name: t.mapping.command_range for t in simulation.params.thrusters},
-                             period=CONTROL_PERIOD)  # fmt: skip
+    limit = None
+    if info.kind == "wayfinding":
+        limit = CommandRateLimit({t.name: t.mapping.command_range for t in simulation.params.thrusters},
+                                 period=CONTROL_PERIOD)  # fmt: skip
 
     def control(t: float, readings, task: TaskInfo):
         estimate = estimator.update(readings)
         if estimate is None or task.state(t) == "initial":  # VRX: the vessel waits through "initial"
             return None
-        return limit(t, law.commands(estimate))
+        commands = law.commands(estimate)
+        return commands if limit is None else limit(t, commands)
 
     return control, label
 
