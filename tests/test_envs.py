@@ -221,6 +221,59 @@ def test_bad_options_are_refused_with_the_field():
         env.step(np.zeros(2))
 
 
+@pytest.mark.parametrize(("option", "message"), [
+    ({"episode_length": 1e12}, "episode_length must be a number of seconds in (0, 86400]"),
+    ({"control_period": 1e9}, "control_period must be a number of seconds in (0, 60]"),
+    ({"head_error": "yes"}, "head_error must be True or False, got 'yes'"),
+    ({"start_noise": (1e9, 0.1)}, "start_noise must be (radius in [0, 250] m"),
+])  # fmt: skip
+def test_options_have_bounds_and_types(option: dict, message: str):
+    """A 1e12 s episode asked for its per-step arrays at once, a 1e9 s control period never returned, and
+    "yes" was taken as True."""
+    with pytest.raises(UsvError) as err:
+        gym.make("usv_mujoco/StationKeeping-v0", **option)
+    assert message in str(err.value)
+
+
+@pytest.mark.parametrize(("action", "message"), [
+    (0.5, "action must have shape (2,) (one value per thruster), got shape ()"),
+    (None, "action must have shape (2,) (one value per thruster), got None"),
+    ([0.1, 0.2, 0.3], "got shape (3,)"),
+    ([[0.1, 0.2]], "got shape (1, 2)"),
+    ([0.1, math.nan], "action of environment 0, thruster 1 is nan: actions must be finite"),
+])  # fmt: skip
+def test_a_wrong_action_is_refused_in_words_and_moves_nothing(action, message: str):
+    env = gym.make("usv_mujoco/StationKeeping-v0").unwrapped
+    env.reset(seed=0)
+    before = env.batch.state.copy()
+    with pytest.raises(UsvError) as err:
+        env.step(action)
+    assert message in str(err.value)
+    assert np.array_equal(env.batch.state, before)
+
+
+def test_one_nan_action_in_the_vector_environment_disturbs_no_vessel():
+    """A NaN made MuJoCo reset the whole shared fleet (every hull back at (0, 0), every episode ended); now
+    it is refused before any vessel moves, naming the environment, and the next good step goes on."""
+    envs = gym.make_vec("usv_mujoco/StationKeeping-v0", num_envs=3, vectorization_mode="vector_entry_point")
+    envs.reset(seed=1)
+    envs.step(np.full((3, 2), 0.3))
+    before = envs.unwrapped.batch.state.copy()
+    bad = np.full((3, 2), 0.3)
+    bad[1, 0] = math.nan
+    with pytest.raises(UsvError, match="action of environment 1, thruster 0 is nan"):
+        envs.step(bad)
+    assert np.array_equal(envs.unwrapped.batch.state, before)
+    with pytest.raises(
+        UsvError, match=r"actions must have shape \(3, 2\) \(environments, thrusters\), got shape \(2, 2\)"
+    ):
+        envs.step(np.zeros((2, 2)))
+    _, _, terminated, truncated, _ = envs.step(np.full((3, 2), 0.3))
+    assert not terminated.any() and not truncated.any()
+    assert np.all(np.hypot(*envs.unwrapped.batch.state[:, :2].T) > 0.1)  # nobody teleported to the origin
+    envs.close()
+
+
 def test_rgb_array_frames_show_the_vessel():
     env = gym.make("usv_mujoco/StationKeeping-v0", render_mode="rgb_array", episode_length=2.0)
     env.reset(seed=0)

@@ -45,6 +45,10 @@ from usv_mujoco.runs.loop import drive
 __all__ = ["ARENA_RADIUS", "CAPSIZE_UP", "STARTS", "EnvConfig", "EpisodeBatch", "TASKS"]
 
 TASKS = ("station-keeping", "wayfinding", "speed-tracking")
+#: largest control period [s] and episode length [s] of an environment (a day: beyond it the episode's
+#: per-step arrays outgrow the memory, and a step of 1e9 s never returns)
+MAX_CONTROL_PERIOD, MAX_EPISODE_LENGTH = 60.0, 86400.0
+
 #: where an episode starts in a VRX task's life cycle (:class:`EnvConfig`'s ``start``)
 STARTS = ("running", "initial")
 #: an episode ends (terminated) when the vessel is farther than this from its start [m]
@@ -106,12 +110,18 @@ class EnvConfig:
             raise UsvError(f"run must be a VRX 2023 run 0-5 or None, got {self.run!r}")
         if self.run is None and self.task != "speed-tracking":
             raise UsvError(f"{self.task} needs a VRX run 0-5 (its goals), got None")
-        for name, value in (("control_period", self.control_period), ("episode_length", self.episode_length)):
+        for name, value, high in (("control_period", self.control_period, MAX_CONTROL_PERIOD),
+                                  ("episode_length", self.episode_length, MAX_EPISODE_LENGTH)):  # fmt: skip
             if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))
-                                      or not math.isfinite(value) or value <= 0):  # fmt: skip
-                raise UsvError(f"{name} must be a number of seconds > 0, got {value!r}")
-        if len(self.start_noise) != 2 or not all(math.isfinite(v) and v >= 0 for v in self.start_noise):
-            raise UsvError(f"start_noise must be (radius >= 0 [m], heading >= 0 [rad]), got {self.start_noise!r}")
+                                      or not 0 < value <= high):  # fmt: skip
+                raise UsvError(f"{name} must be a number of seconds in (0, {high:g}], got {value!r}")
+        if not isinstance(self.head_error, bool):  # "yes" is truthy: it would have been taken as True
+            raise UsvError(f"head_error must be True or False, got {self.head_error!r}")
+        noise = tuple(self.start_noise) if isinstance(self.start_noise, (tuple, list)) else ()
+        if len(noise) != 2 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in noise) \
+                or not (0 <= noise[0] <= ARENA_RADIUS and 0 <= noise[1] <= math.pi):  # fmt: skip
+            raise UsvError(f"start_noise must be (radius in [0, {ARENA_RADIUS:g}] m, heading in [0, pi] rad), got "
+                           f"{self.start_noise!r}")  # fmt: skip
 
 
 class FleetSteps:
@@ -255,8 +265,27 @@ class EpisodeBatch:
             self.sensors[i].restart(rng, self.task.origin)
 
     def commands_of(self, actions: np.ndarray) -> np.ndarray:
-        """(N, thrusters) actions in [-1, 1] (clipped) → commands in each thruster's units."""
-        a = np.clip(np.asarray(actions, dtype=float).reshape(self.n, -1), -1.0, 1.0)
+        """(N, thrusters) actions in [-1, 1] (clipped) → commands in each thruster's units.
+
+        Raises:
+            UsvError: an action of another shape than (N, thrusters) (a scalar, None, a row too many or too
+                few: broadcast or reshaped, it used to be applied silently or fail deep inside), or a
+                non-finite one (a NaN made MuJoCo reset the whole shared fleet: every hull back at (0, 0));
+                checked before any vessel moves, and the error names the environment and the value.
+        """
+        shape = (self.n, len(self.command_high))
+        try:
+            a = np.asarray(actions, dtype=float)
+        except (TypeError, ValueError):
+            raise UsvError(f"actions must be numbers of shape {shape}, got {actions!r}") from None
+        if a.shape != shape:
+            raise UsvError(f"actions must have shape {shape} (environments, thrusters), got shape {a.shape}")
+        bad = np.argwhere(~np.isfinite(a))
+        if bad.size:
+            i, j = bad[0]
+            raise UsvError(f"action of environment {i}, thruster {j} is {a[i, j]}: actions must be finite "
+                           "(nothing was stepped)")  # fmt: skip
+        a = np.clip(a, -1.0, 1.0)
         return np.where(a >= 0.0, a * self.command_high, -a * self.command_low)
 
     def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

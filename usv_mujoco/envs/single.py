@@ -8,6 +8,7 @@ import gymnasium as gym
 import numpy as np
 
 from usv_mujoco.envs.core import EnvConfig, EpisodeBatch
+from usv_mujoco.errors import UsvError
 from usv_mujoco.plots.offscreen import FrameRenderer
 
 __all__ = ["UsvEnv"]
@@ -48,7 +49,11 @@ class UsvEnv(gym.Env):
     def step(self, action):
         if self._done:
             raise gym.error.ResetNeeded("the episode is over: call reset() before step()")
-        reward, terminated, truncated = self.batch.step(np.asarray(action, dtype=float)[None, :])
+        shape = self.action_space.shape
+        if action is None or np.shape(action) != shape:  # the batch checks values; a single env's shape here
+            raise UsvError(f"action must have shape {shape} (one value per thruster), got "
+                           f"{'None' if action is None else f'shape {np.shape(action)}'}")  # fmt: skip
+        reward, terminated, truncated = self.batch.step(np.asarray(action)[None, :])
         self._done = bool(terminated[0] or truncated[0])
         return self.batch.observations()[0], float(reward[0]), bool(terminated[0]), bool(truncated[0]), \
             self.batch.info(0)  # fmt: skip
