@@ -67,7 +67,6 @@ def render_video(run_dir: str | Path, out: str | Path | None = None, fps: float 
     """
     from usv_mujoco.physics.fleet import Fleet
     from usv_mujoco.plots.offscreen import CAMERAS, FrameRenderer
-    from usv_mujoco.runs.log import read_csv
     from usv_mujoco.runs.scenario import Scenario
 
     run_dir = Path(run_dir)
@@ -86,21 +85,7 @@ def render_video(run_dir: str | Path, out: str | Path | None = None, fps: float 
     if not (run_dir / "log.csv").is_file() or not (run_dir / "scenario.toml").is_file():
         raise UsvError(f"{run_dir} is not a run's folder: it needs the log.csv and scenario.toml that "
                        f"usv-mujoco run writes")  # fmt: skip
-    try:
-        log = read_csv(run_dir / "log.csv")
-    except (OSError, ValueError) as exc:
-        raise UsvError(f"cannot read {run_dir / 'log.csv'}: {exc}") from None
-    missing = [k for k in ("t", "x", "y", "z", "roll", "pitch", "yaw") if k not in log]
-    if missing or len(log.get("t", ())) < 2:
-        raise UsvError(f"{run_dir / 'log.csv'} needs t, x, y, z, roll, pitch, yaw and two rows at least"
-                       + (f" (no {', '.join(missing)})" if missing else ""))  # fmt: skip
-    for k in ("t", "x", "y", "z", "roll", "pitch", "yaw"):
-        bad = np.flatnonzero(~np.isfinite(log[k]))
-        if bad.size:
-            raise UsvError(f"{run_dir / 'log.csv'}: {k} is not a finite number in row {bad[0] + 1} (of {bad.size}): "
-                           "a pose that cannot be drawn")  # fmt: skip
-    if np.any(np.diff(log["t"]) <= 0):
-        raise UsvError(f"{run_dir / 'log.csv'}: its times t must increase from row to row")
+    log = read_pose_log(run_dir / "log.csv")
     scenario = Scenario.load(run_dir / "scenario.toml")
     t0, t1 = float(log["t"][0]), float(log["t"][-1])
     frames = (t1 - t0) * fps / speed  # before it becomes an integer: --speed 1e-300 asks for 1e300 frames
@@ -254,6 +239,34 @@ def _write(path: Path, frames, fps: float, size: tuple[int, int]) -> Path:
         if isinstance(exc, RuntimeError):  # imageio-ffmpeg: the encoder failed or is missing
             raise UsvError(f"the video encoder failed writing {path}: {exc}") from None
         raise
+
+
+def read_pose_log(path: Path) -> dict[str, np.ndarray]:
+    """The columns of a run's ``log.csv`` that a video draws, checked: t, x, y, z, roll, pitch, yaw present,
+    two rows at least, every value finite, the times increasing (a header alone or a NaN pose used to end in
+    an internal error)."""
+    from usv_mujoco.runs.log import read_csv
+
+    try:
+        log = read_csv(path)
+    except (OSError, ValueError) as exc:
+        raise UsvError(f"cannot read {path}: {exc}") from None
+    missing = [k for k in POSE_COLUMNS if k not in log]
+    if missing or len(log.get("t", ())) < 2:
+        raise UsvError(f"{path} needs t, x, y, z, roll, pitch, yaw and two rows at least"
+                       + (f" (no {', '.join(missing)})" if missing else ""))  # fmt: skip
+    for k in POSE_COLUMNS:
+        bad = np.flatnonzero(~np.isfinite(log[k]))
+        if bad.size:
+            raise UsvError(f"{path}: {k} is not a finite number in row {bad[0] + 1} (of {bad.size}): a pose that "
+                           "cannot be drawn")  # fmt: skip
+    if np.any(np.diff(log["t"]) <= 0):
+        raise UsvError(f"{path}: its times t must increase from row to row")
+    return log
+
+
+#: the log columns a frame's pose is drawn from
+POSE_COLUMNS = ("t", "x", "y", "z", "roll", "pitch", "yaw")
 
 
 def check_mp4(path: Path) -> None:
