@@ -110,6 +110,16 @@ def test_a_bad_controller_ends_the_run_with_one_clear_line(controller, message: 
     assert outcome.result.recorder.n >= 1  # the log so far is kept
 
 
+def test_a_controller_class_whose_constructor_raises_is_one_input_error(tmp_path: Path):
+    """It ended in "internal error" (exit 1); now exit 2 and a line naming the class and what it raised."""
+    ctl = tmp_path / "mine.py"
+    ctl.write_text("class Keeper:\n    def __init__(self, task):\n        raise RuntimeError('no gains file')\n")
+    p = cli("station-keeping", "--controller", f"{ctl}:Keeper", "--out", str(tmp_path / "o"))
+    assert p.returncode == 2 and "Traceback" not in p.stderr and "internal error" not in p.stderr, p.stderr
+    assert "--controller: Keeper(task) failed: RuntimeError: no gains file" in p.stderr
+    assert not (tmp_path / "o").exists()
+
+
 def test_bad_task_files_are_refused_with_the_field(tmp_path: Path):
     base = {"task": {"kind": "station-keeping", "goals": [{"runs": [0], "poses": [
         {"latitude": -33.7, "longitude": 150.6, "heading": 0.0}]}]}}  # fmt: skip

@@ -304,7 +304,10 @@ def load_controller(ref: str, info: TaskInfo) -> tuple[Callable, str]:
     if target is None:
         raise UsvError(f"--controller: {module_name} has no {attr!r}")
     if isinstance(target, type):
-        target = target(info)
+        try:
+            target = target(info)
+        except Exception as exc:  # noqa: BLE001 - the user's constructor failed: say so in one line
+            raise UsvError(f"--controller: {attr}(task) failed: {type(exc).__name__}: {exc}") from None
     if not callable(target):
         raise UsvError(f"--controller: {ref} is not callable")
     return target, ref
