@@ -294,3 +294,22 @@ def test_identify_run_from_inside_the_model_folder_copies_only_what_the_model_us
     )
     assert model == ["assets/deck.stl", "assets/pontoon.stl", "scene.xml", "wamv.params.json", "wamv.xml"]
     lists_every_file(out.splitlines()[-1], boat / "identify-short")
+
+
+@pytest.mark.parametrize(("case", "message"), [
+    ("at rest", "stays within 0.00 m over 20 s: nothing to fit"),
+    ("dt 1e-9", "--dt must be in [0.001, 2] s, got 1e-09"),
+])  # fmt: skip
+def test_a_boat_at_rest_and_a_tiny_dt_are_input_errors(short_log, tmp_path, capsys, case, message):
+    """Both ended in an internal error (a singular fit; a 1.3 TiB resampling)."""
+    from usv_mujoco import __main__ as cli
+
+    log = short_log
+    if case == "at rest":
+        log = tmp_path / "rest.csv"
+        log.write_text("t,x,y,yaw,cmd_left,cmd_right\n" + "".join(f"{k / 10},1,2,0.3,0,0\n" for k in range(200)))
+    extra = ["--dt", "1e-9"] if case == "dt 1e-9" else []
+    assert cli.command_line(["identify", str(log), "--out", str(tmp_path / "o"), *extra]) == 2
+    err = capsys.readouterr().err
+    assert err.count("usv-mujoco: error:") == 1 and message in err, err
+    assert not (tmp_path / "o").exists()

@@ -93,10 +93,14 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 #: smallest resampling step of --dt [s]
 MIN_DT = 1e-3
+#: the least extent of a recorded track to be identified [m] (GPS noise is 0.2 m)
+MIN_TRAVEL = 5.0
 
 
 def cmd_identify(args) -> int:
     import math
+
+    import numpy as np
 
     from usv_mujoco.analysis.identify import (
         fit_names,
@@ -126,6 +130,10 @@ def cmd_identify(args) -> int:
     columns = parse_columns(args.columns)
     sensors = specs_from_mounts(vessel.params.sensors)
     track = read_track(log, thrusters, columns, dt=args.dt, sensors=sensors, commands_from=args.commands)
+    extent = max(float(np.hypot(np.ptp(p["x"]), np.ptp(p["y"]))) for p in track.pieces)  # noise does not add up
+    if extent < MIN_TRAVEL:  # a boat at rest excites no coefficient: the fit has nothing to work on
+        raise UsvError(f"the boat in {log} stays within {extent:.2f} m over {track.duration:.0f} s: nothing to "
+                       "fit; record a run with speed steps and turns (usv-mujoco run --scenario sysid)")  # fmt: skip
     other = read_at_own_sampling(args.validate, thrusters, columns, sensors) if args.validate else None
     info(f"fitting {', '.join(names)} to {track.samples} samples ({track.duration:.0f} s) of {log}")
     fit = fit_track(track, vessel, names, refine=not args.equation_error_only, position_noise=args.position_noise,
