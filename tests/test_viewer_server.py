@@ -468,7 +468,7 @@ def test_a_task_s_goals_are_drawn_and_reported(sim):
         tips = np.asarray(scene.goal_arrows.points)[:, 1, :2] - np.asarray(scene.goal_arrows.points)[:, 0, :2]
         assert np.allclose(np.arctan2(tips[:, 1], tips[:, 0]), [g[2] for g in goals])  # along each goal heading
         status = viewer.status()
-        assert status["task"] == {"label": "wayfinding run 1", "goals": [list(g) for g in goals]}
+        assert status["task"] == {"label": "wayfinding run 1", "goals": [list(g) for g in goals], "controller": None}
         viewer.panel.update_status(viewer.loop.snapshot(), 0)
         assert "wayfinding run 1: 2 goal pose(s) drawn, nearest 11.2 m" in viewer.panel.status.content
 

@@ -14,6 +14,7 @@ import signal
 import sys
 import threading
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 
 from usv_mujoco.cli.options import add_environment_args, add_model_args, build_environment, load_from_args, warn
@@ -74,7 +75,8 @@ def register(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument("--task", default=None, metavar="TASK",
                    help="a VRX task (station-keeping, wayfinding or a task file): its goal poses drawn, the boat "
-                        "at its spawn pose in the conditions of --run (environment flags override them)")  # fmt: skip
+                        "at its spawn pose in the conditions of --run (environment flags override them), driven "
+                        "by the built-in task controller until you take control (the panel's Task button)")  # fmt: skip
     p.add_argument("--run", type=int, default=0, metavar="N", help="with --task: VRX 2023 run 0-5 (default 0)")
     p.add_argument("--json", action="store_true", help="print JSON lines (serving, stopped) instead of text")
     p.set_defaults(func=cmd_view)
@@ -105,21 +107,20 @@ def cmd_view(args) -> int:
     _check_args(args)
     environment = build_environment(args)
     check_port_free(args.host, args.port)  # fail fast, before loading the model
-    from usv_mujoco.physics.simulation import Simulation
 
     goals: tuple[tuple[float, float, float], ...] = ()
-    task_label, initial = "", None
+    task_label, control = "", None
     if args.task is not None:
         from usv_mujoco.tasks.task import load_task
 
         spec = load_task(args.task)
-        scenario = spec.run_scenario(args.run)
         goals = spec.goals_enu(args.run)
         task_label = f"{spec.kind} run {args.run}"
-        initial = scenario.initial
-        if not any(getattr(args, flag, None) is not None for flag in ("wind", "waves", "current")):
-            environment = scenario.environment
-    sim = Simulation(load_from_args(args), environment, dt=args.dt, initial=initial)
+        sim, control = task_simulation(spec, args, environment)
+    else:
+        from usv_mujoco.physics.simulation import Simulation
+
+        sim = Simulation(load_from_args(args), environment, dt=args.dt)
     viewer = ViewerServer(
         sim,
         host=args.host,
@@ -131,6 +132,7 @@ def cmd_view(args) -> int:
         status_file=args.status_file,
         goals=goals,
         task_label=task_label,
+        task_control=control,
     )
     stop = threading.Event()
     received: list[str] = []
@@ -166,6 +168,38 @@ def cmd_view(args) -> int:
     else:
         print(f"usv-mujoco view: stopped by {why} at t = {s['t']:.1f} s", flush=True)
     return 0
+
+
+def task_simulation(spec, args, environment):
+    """(simulation, task control) of ``view --task``: the task's run ``args.run`` as ``usv-mujoco task`` prepares
+    it (spawn pose, sensors, VRX 2023's conditions unless an environment flag replaces them, the task's dt
+    unless --dt), the vessel of ``--model``, driven by the built-in task controller."""
+    from usv_mujoco.runs.drivers import Observed
+    from usv_mujoco.runs.prepare import prepare
+    from usv_mujoco.tasks.runner import CONTROL_PERIOD, SensorDrive, TaskInfo, builtin_controller
+    from usv_mujoco.viewer.pilot import TaskControl
+
+    scenario = spec.run_scenario(args.run)
+    if any(getattr(args, flag, None) is not None for flag in ("wind", "waves", "current")):
+        scenario = replace(scenario, environment=environment)
+    if args.dt is not None:
+        scenario = replace(scenario, dt=args.dt)
+    prepared = prepare(scenario, vessel=load_from_args(args))
+    sim = prepared.simulation
+    suite = prepared.sensor_suite()
+    assert suite is not None  # a task's scenario has its sensors on
+    info = TaskInfo(spec.kind, args.run, spec.goal_poses(args.run), spec.goals_enu(args.run), spec.origin,
+                    spec.clock, spec.head_error, tuple(sim.thrusters.names), suite.specs)  # fmt: skip
+    _, label = builtin_controller(info, sim)  # refuses a vessel it cannot drive before anything is served
+    control_every = max(1, int(round(CONTROL_PERIOD / sim.dt)))
+
+    def make(simulation):  # the prepared simulation, at its start or after a reset: new sensors and controller
+        sensors = prepared.sensor_suite()
+        function, _ = builtin_controller(info, simulation)
+        drive = SensorDrive(function, sensors, info, label, control_every, prepared.driver)
+        return Observed(drive, (lambda _sim: sensors.poll(),))  # the readings kept as the latest only
+
+    return sim, TaskControl(make, label)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -6,6 +6,8 @@ client: those come from the server's own programmatic value changes.
 
 Controls:
 
+* Task (``view --task``): who drives, and one button that hands control to the user ("Take control": open
+  loop at the sliders' commands) or back to the task's controller;
 * Simulation: pause/resume, reset, real-time factor, follow the boat, show the vessel;
 * Autopilot: surge speed setpoint [m/s], heading hold and setpoint [deg]
   (moving either engages the autopilot); its button says whether it drives;
@@ -31,7 +33,7 @@ import numpy as np
 
 from usv_mujoco.physics.values import Waves, Wind
 from usv_mujoco.plots.run import spanned_range
-from usv_mujoco.viewer.pilot import AUTOPILOT
+from usv_mujoco.viewer.pilot import AUTOPILOT, TASK
 from usv_mujoco.viewer.realtime import RealTimeLoop, Snapshot
 
 __all__ = ["ControlPanel", "format_status"]
@@ -41,6 +43,8 @@ PLOT_SAMPLES = 300  # 30 s at the history's 0.1 s
 #: the smallest y span of the live plots: surge speed [m/s], commands [-] / [N]
 PLOT_MIN_SPANS = {"speed": 0.5, "command -": 0.5, "command N": 100.0}
 ENGAGE, ENGAGED = "Engage autopilot", "Autopilot engaged"
+#: the task folder's button while the task's controller drives / while the user does
+TAKE_CONTROL, BACK_TO_TASK = "Take control", "Back to the task controller"
 SERIES_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
 
 
@@ -51,8 +55,9 @@ def y_range(*series: np.ndarray, span: float) -> list[float]:
     return [math.floor(lo / step - 0.25) * step, math.ceil(hi / step + 0.25) * step]
 
 
-def format_status(snap: Snapshot, clients: int, relief: float = 1.0, waypoints: int = 0) -> str:
-    """The status text (markdown): time, speed, heading, mode, real-time factor, environment."""
+def format_status(snap: Snapshot, clients: int, relief: float = 1.0, waypoints: int = 0, controller: str = "") -> str:
+    """The status text (markdown): time, speed, heading, mode (``controller``: the task controller's label),
+    real-time factor, environment."""
     roll, pitch, yaw = snap.euler
     lines = [
         f"**t** = {snap.t:.1f} s · **RTF** {snap.measured_rtf:.2f} (target {snap.realtime_factor:g})"
@@ -64,6 +69,8 @@ def format_status(snap: Snapshot, clients: int, relief: float = 1.0, waypoints: 
         hd = "free" if snap.heading_setpoint is None else f"{math.degrees(snap.heading_setpoint):.0f}°"
         hd = f"LOS to {waypoints} waypoint{'s' if waypoints > 1 else ''}" if waypoints else hd
         lines.append(f"**autopilot**: speed {sp}, heading {hd}")
+    elif snap.mode == TASK:
+        lines.append(f"**task controller** drives: {controller}")
     else:
         cmds = ", ".join(f"{n} {c:+.2f}" for n, c in zip(snap.names, snap.commands))
         lines.append(f"**open loop**: {cmds}")
@@ -104,6 +111,12 @@ class ControlPanel:
         gui = self.server.gui
         sim, pilot = self.sim, self.pilot
         self.status = gui.add_markdown("**t** = 0.0 s", order=0)
+        self.task_button = None
+        if pilot.task is not None:
+            with gui.add_folder("Task", order=0.5):
+                gui.add_markdown(f"<small>{self.task_label}: {pilot.task.label}</small>")
+                first = TAKE_CONTROL if pilot.mode == TASK else BACK_TO_TASK
+                self.task_button = gui.add_button(first, hint="You drive (open loop), or the task's controller again")
         with gui.add_folder("Simulation", order=3):
             self.pause_button = gui.add_button("Pause")
             self.reset_button = gui.add_button("Reset")
@@ -228,9 +241,9 @@ class ControlPanel:
                 loop.pause()
             self.pause_button.label = "Resume" if loop.paused else "Pause"
 
-        @self.reset_button.on_click
-        def _(event) -> None:
-            loop.reset()
+        self.reset_button.on_click(lambda event: loop.reset())
+        if self.task_button is not None:
+            self.task_button.on_click(lambda event: self.hand_over())
 
         @self.rtf_slider.on_update
         def _(event) -> None:
@@ -241,9 +254,7 @@ class ControlPanel:
         def _(event) -> None:
             self.scene.follow = bool(self.follow_box.value)
 
-        @self.vessel_box.on_update
-        def _(event) -> None:
-            self.scene.set_vessel_visible(bool(self.vessel_box.value))
+        self.vessel_box.on_update(lambda event: self.scene.set_vessel_visible(bool(self.vessel_box.value)))
 
         @self.speed_slider.on_update
         def _(event) -> None:
@@ -295,6 +306,17 @@ class ControlPanel:
             slider.on_update(self._angle_callback(name, slider))
         for handle in (self.wind_speed, self.wind_dir, self.gust_gain, self.wave_period, self.wave_gain):
             handle.on_update(self._environment_callback)
+
+    def hand_over(self) -> None:
+        """The Task button: the user takes control from the task's controller (open loop at the sliders'
+        commands), or gives it back."""
+        with self.loop.lock:
+            if self.pilot.mode == TASK:
+                self.pilot.take_control()
+            else:
+                self.pilot.engage_task()
+            mode = self.pilot.mode
+        self._show_mode(mode)
 
     def _water_click(self, event) -> None:
         """A click in the scene: a waypoint where its ray meets the water (when "Click water to add" is on)."""
@@ -358,7 +380,8 @@ class ControlPanel:
         with self.loop.lock:
             waypoints = self.pilot.waypoints
         self.scene.waypoints = waypoints
-        status = format_status(snap, clients, self.scene.relief, len(waypoints))
+        controller = self.pilot.task.label if self.pilot.task is not None else ""
+        status = format_status(snap, clients, self.scene.relief, len(waypoints), controller)
         if self.scene.goals:
             x, y = float(snap.position[0]), float(snap.position[1])
             nearest = min(math.hypot(gx - x, gy - y) for gx, gy, _ in self.scene.goals)
@@ -369,11 +392,18 @@ class ControlPanel:
         label = "Resume" if snap.paused else "Pause"
         if self.pause_button.label != label:
             self.pause_button.label = label
-        engaged = snap.mode == AUTOPILOT
+        self._show_mode(snap.mode)
+
+    def _show_mode(self, mode: str) -> None:
+        """The buttons that say who drives: the autopilot's, the task's."""
+        engaged = mode == AUTOPILOT
         label = ENGAGED if engaged else ENGAGE
         if self.engage_button.label != label:
             self.engage_button.label = label
             self.engage_button.disabled = engaged
+        label = TAKE_CONTROL if mode == TASK else BACK_TO_TASK
+        if self.task_button is not None and self.task_button.label != label:
+            self.task_button.label = label
 
     def update_plots(self, history: dict[str, np.ndarray]) -> None:
         """Show the last PLOT_SAMPLES samples of the loop's history."""

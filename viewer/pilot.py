@@ -1,10 +1,16 @@
-"""Where each step's thruster commands come from: open-loop sliders or the autopilot.
+"""Where each step's thruster commands come from: open-loop sliders, the autopilot or a task's controller.
 
 :class:`Pilot` holds the control mode. Setting a speed or heading setpoint
 switches to the autopilot; moving an open-loop thruster slider switches to
 open loop. The autopilot is the controller library's
 (:func:`usv_mujoco.controllers.fallback.viewer_autopilot`: its Autopilot, or the fallback
 P/PD law for a vessel it does not accept), chosen by the server.
+
+With a task (``view --task``) the pilot starts in :data:`TASK` mode: the task's own controller drives, a
+:class:`~usv_mujoco.runs.protocols.Driver` made by :attr:`TaskControl.make` (the built-in one sees only the
+sensors, every control period, as ``usv-mujoco task`` runs it). Its sensors are sampled after every step in
+every mode, so that it can take over again at once; :meth:`Pilot.take_control` hands control to the user
+(open loop at the sliders' commands) and :meth:`Pilot.engage_task` gives it back.
 
 The Pilot is not thread-safe by itself: the viewer calls it only under the
 simulation lock (see :mod:`usv_mujoco.viewer.realtime`).
@@ -13,15 +19,18 @@ simulation lock (see :mod:`usv_mujoco.viewer.realtime`).
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
-from typing import Protocol
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Protocol
 
 from usv_mujoco.errors import UsvError
+from usv_mujoco.runs.protocols import Driver
 
-__all__ = ["OPEN_LOOP", "AUTOPILOT", "SteeringAutopilot", "Pilot"]
+__all__ = ["OPEN_LOOP", "AUTOPILOT", "TASK", "SteeringAutopilot", "Pilot", "TaskControl"]
 
 OPEN_LOOP = "open loop"
 AUTOPILOT = "autopilot"
+TASK = "task controller"
 #: surge speed of a waypoint clicked with no speed setpoint [m/s] (as run --waypoints)
 WAYPOINT_SPEED = 1.5
 
@@ -36,18 +45,37 @@ class SteeringAutopilot(Protocol):
     def set_heading(self, heading: float | None) -> None: ...
 
 
+@dataclass(frozen=True)
+class TaskControl:
+    """A task's own controller, as the viewer runs it.
+
+    Attributes:
+        make: ``make(sim)`` → a fresh :class:`~usv_mujoco.runs.protocols.Driver` from the simulation's current
+            state (its controller and sensors new: called at the start and after every reset, when time
+            restarts); its ``after_step`` samples the sensors.
+        label: what drives, in words (e.g. "built-in approach-and-hold").
+    """
+
+    make: Callable[[Any], Driver]
+    label: str
+
+
 class Pilot:
     """The control mode and the commands it gives each step.
 
     Args:
         names: thruster names (in the ThrusterBank's order).
         autopilot: the closed-loop controller.
+        task: a task's own controller; the pilot then starts in :data:`TASK` mode (see :meth:`start`).
     """
 
-    def __init__(self, names: Sequence[str], autopilot: SteeringAutopilot) -> None:
+    def __init__(self, names: Sequence[str], autopilot: SteeringAutopilot, task: TaskControl | None = None) -> None:
         self.names = tuple(names)
         self.autopilot = autopilot
-        self.mode = OPEN_LOOP
+        self.task = task
+        self._task_driver: Driver | None = None
+        self._task_steps = 0
+        self.mode = TASK if task is not None else OPEN_LOOP
         self.open_loop = dict.fromkeys(self.names, 0.0)
         self.open_loop_angles = dict.fromkeys(self.names, 0.0)
         self._zero_angles = dict.fromkeys(self.names, 0.0)
@@ -85,6 +113,27 @@ class Pilot:
         """Back to the autopilot with the current setpoints."""
         self.mode = AUTOPILOT
 
+    def take_control(self) -> None:
+        """The user drives: open loop at the sliders' commands and angles (the task controller stops)."""
+        self.mode = OPEN_LOOP
+
+    def engage_task(self) -> None:
+        """The task's controller drives again (from its next control period on, engines straight). Raises
+        UsvError without a task."""
+        if self.task is None:
+            raise UsvError("no task controller to hand control to (start the viewer with --task)")
+        if self.mode != TASK:
+            self._task_steps = 0
+        self.mode = TASK
+
+    def start(self, sim) -> None:
+        """Make the task's driver for ``sim`` as it is now (its start inputs applied); nothing without a task.
+        Called once before the first step and after every reset."""
+        if self.task is not None:
+            self._task_driver = self.task.make(sim)
+            self._task_driver.start(sim)
+            self._task_steps = 0
+
     @property
     def follows_waypoints(self) -> bool:
         """Whether this autopilot can follow waypoints (the built-in one; not the fallback)."""
@@ -119,15 +168,36 @@ class Pilot:
         if self.follows_waypoints:
             self.autopilot.set_waypoints(None)  # type: ignore[attr-defined]  # follows_waypoints
 
-    def reset(self) -> None:
-        """Forget controller history (after a simulation reset: time restarts at 0)."""
+    def reset(self, sim) -> None:
+        """Forget controller history after ``sim`` was reset (time restarts at 0): the autopilot's memory, a
+        new task driver."""
         reset = getattr(self.autopilot, "reset", None)
         if reset is not None:
             reset()
+        self.start(sim)
 
     # ------------------------------------------------------------- commands
+    def before_step(self, sim) -> None:
+        """Set the thruster inputs of the next step of ``sim`` (reads its state): the task driver's every
+        control period of its own, else :meth:`step_inputs`."""
+        if self.mode == TASK and self._task_driver is not None:
+            if self._task_steps == 0:  # (re)engaged: the engines straight, as the task's own runs have them
+                sim.thrusters.set_commands({}, self._zero_angles)
+            if self._task_steps % self._task_driver.control_every == 0:
+                self._task_driver.before_period(sim)
+            self._task_steps += 1
+            return
+        commands, angles = self.step_inputs(sim)
+        if commands or angles:
+            sim.thrusters.set_commands(commands, angles)
+
+    def after_step(self, sim) -> None:
+        """After every physics step, in every mode: the task driver's (its sensors sample)."""
+        if self._task_driver is not None:
+            self._task_driver.after_step(sim)
+
     def step_inputs(self, sim) -> tuple[Mapping[str, float], Mapping[str, float]]:
-        """(commands, angles) for the next step of ``sim`` (reads its state)."""
+        """(commands, angles) of open loop or the autopilot for the next step of ``sim`` (reads its state)."""
         if self.mode == OPEN_LOOP:
             return self.open_loop, self.open_loop_angles
         s = sim.state()

@@ -140,8 +140,8 @@ class History:
 
 
 class _PilotDrive:
-    """The viewer's driver (:class:`usv_mujoco.runs.loop.Driver`): every step the pilot's commands and angles
-    (open-loop sliders or the autopilot), then the history's sample."""
+    """The viewer's driver (:class:`usv_mujoco.runs.loop.Driver`): every step the pilot's inputs (open-loop
+    sliders, the autopilot or the task's controller), then what the pilot samples and the history's sample."""
 
     control_every = 1
     compiled = None
@@ -153,11 +153,10 @@ class _PilotDrive:
         pass
 
     def before_period(self, sim) -> None:
-        commands, angles = self.loop.pilot.step_inputs(sim)
-        if commands or angles:
-            sim.thrusters.set_commands(commands, angles)
+        self.loop.pilot.before_step(sim)
 
     def after_step(self, sim) -> None:
+        self.loop.pilot.after_step(sim)
         self.loop._record()
 
 
@@ -214,6 +213,7 @@ class RealTimeLoop:
         self.history = History(len(sim.thrusters.names))
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
+        pilot.start(sim)
         self._record()
 
     # ------------------------------------------------------------ lifecycle
@@ -264,7 +264,7 @@ class RealTimeLoop:
         """Simulation back to its initial state; clears the error, history and controller memory."""
         with self.lock:
             self.sim.reset()
-            self.pilot.reset()
+            self.pilot.reset(self.sim)
             self.error = None
             self.epoch += 1
             self._anchor = None

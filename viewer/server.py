@@ -38,7 +38,7 @@ import numpy as np
 from usv_mujoco.controllers.fallback import viewer_autopilot
 from usv_mujoco.errors import UsvError
 from usv_mujoco.io.output import write_text
-from usv_mujoco.viewer.pilot import Pilot
+from usv_mujoco.viewer.pilot import Pilot, TaskControl
 from usv_mujoco.viewer.realtime import RealTimeLoop, Snapshot
 
 if TYPE_CHECKING:
@@ -132,6 +132,8 @@ class ViewerServer:
         log: where warnings go (default stderr).
         goals: task goal poses (x, y [m], heading [rad]) drawn in the scene, e.g. a VRX task's (view --task).
         task_label: what the task is (shown in the status line), e.g. "station-keeping run 1".
+        task_control: the task's own controller; it drives from the start (unless ``speed`` or ``heading``
+            engage the autopilot) until the user takes control (the panel's button, or any setpoint/slider).
     """
 
     def __init__(
@@ -149,6 +151,7 @@ class ViewerServer:
         log: Callable[[str], None] = _default_log,
         goals: Sequence[tuple[float, float, float]] = (),
         task_label: str = "",
+        task_control: TaskControl | None = None,
     ) -> None:
         if not isinstance(fps, (int, float)) or not 1 <= fps <= 60:
             raise UsvError(f"fps must be in [1, 60], got {fps!r}")
@@ -167,7 +170,7 @@ class ViewerServer:
         self.goals = tuple(tuple(float(v) for v in g) for g in goals)
         self.task_label = task_label
         autopilot, self.autopilot_name = viewer_autopilot(sim.params, sim.com)
-        self.pilot = Pilot(sim.thrusters.names, autopilot)
+        self.pilot = Pilot(sim.thrusters.names, autopilot, task_control)
         if speed is not None:
             self.pilot.set_speed(speed)
         if heading is not None:
@@ -289,7 +292,7 @@ class ViewerServer:
             "speed_setpoint": s.speed_setpoint,
             "heading_setpoint_deg": None if s.heading_setpoint is None else math.degrees(s.heading_setpoint),
             "waypoints": waypoints,
-            "task": {"label": self.task_label, "goals": [list(g) for g in self.goals]} if self.goals else None,
+            "task": self._task_status(),
             "commands": {n: float(c) for n, c in zip(names, s.commands)},
             "thrust": {n: float(c) for n, c in zip(names, s.thrust)},
             "angles_deg": {n: math.degrees(float(c)) for n, c in zip(names, s.angles)},
@@ -301,6 +304,14 @@ class ViewerServer:
             "clients": self.clients(),
             "error": s.error,
         }
+
+    def _task_status(self) -> dict | None:
+        """The status's "task": its label, goal poses and the controller that drives while in task mode."""
+        control = self.pilot.task
+        if not self.goals and control is None:
+            return None
+        return {"label": self.task_label, "goals": [list(g) for g in self.goals],
+                "controller": None if control is None else control.label}  # fmt: skip
 
     # --------------------------------------------------------------- render
     def _on_sim_error(self, message: str) -> None:

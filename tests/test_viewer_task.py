@@ -1,0 +1,144 @@
+"""``view --task``: the task's own controller drives the viewer's boat, as ``usv-mujoco task`` would, until the
+user takes control (the panel's Task button), and takes over again when given it back."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+import pytest
+
+from usv_mujoco.controllers.fallback import viewer_autopilot
+from usv_mujoco.physics.values import Environment
+from usv_mujoco.runs.loop import drive
+from usv_mujoco.tasks.runner import run_task
+from usv_mujoco.tasks.task import load_task
+from usv_mujoco.viewer.app import task_simulation
+from usv_mujoco.viewer.pilot import OPEN_LOOP, TASK, Pilot
+
+#: physics steps driven: the 10 s of "initial" (the controller waits, as in VRX) and 2 s under control
+STEPS = 3000
+#: enough for the controller to be driving (0.4 s past "initial")
+SHORT = 2600
+
+
+class StepsStop:
+    """A stop request after ``n`` steps (drive polls it before each one)."""
+
+    def __init__(self, n: int) -> None:
+        self.n, self.polls = n, 0
+
+    @property
+    def requested(self) -> bool:
+        self.polls += 1
+        return self.polls > self.n
+
+
+class PilotDriver:
+    """What the viewer's simulation thread does every step: the pilot's inputs before, its sampling after."""
+
+    control_every = 1
+    compiled = None
+
+    def __init__(self, pilot: Pilot) -> None:
+        self.pilot = pilot
+
+    def start(self, sim) -> None:
+        pass
+
+    def before_period(self, sim) -> None:
+        self.pilot.before_step(sim)
+
+    def after_step(self, sim) -> None:
+        self.pilot.after_step(sim)
+
+
+def view_args(**flags) -> argparse.Namespace:
+    base = {"model": "wamv", "package": [], "arg": [], "run": 0, "dt": None, "wind": None, "waves": None,
+            "current": None}  # fmt: skip
+    return argparse.Namespace(**{**base, **flags})
+
+
+@pytest.fixture(scope="module")
+def spec():
+    return load_task("station-keeping")
+
+
+@pytest.fixture
+def task_pilot(spec):
+    sim, control = task_simulation(spec, view_args(), Environment())
+    pilot = Pilot(sim.thrusters.names, viewer_autopilot(sim.params, sim.com)[0], control)
+    pilot.start(sim)
+    return sim, pilot
+
+
+def test_view_task_drives_the_boat_as_the_task_run_does(spec, task_pilot):
+    sim, pilot = task_pilot
+    assert pilot.mode == TASK and pilot.task.label.startswith("built-in")
+    start = sim.state().position.copy()
+    drive(sim, PilotDriver(pilot), STEPS)
+    outcome = run_task(spec, run=0, stop=StepsStop(STEPS))
+    log = outcome.result
+    assert len(log["t"]) == STEPS + 1 and log["t"][-1] == pytest.approx(sim.time)
+    # the same controller on the same sensors from the same spawn pose: the same boat, step for step
+    np.testing.assert_allclose([sim.state().position[0], sim.state().position[1]], [log["x"][-1], log["y"][-1]],
+                               rtol=0, atol=1e-9)  # fmt: skip
+    assert math.hypot(*(sim.state().position[:2] - start[:2])) > 0.05  # and it moved: no drifting in place
+    assert np.any(np.abs(sim.thrusters.commands) > 0.05)
+
+
+def test_taking_control_stops_the_task_controller_and_giving_it_back_restarts_it(task_pilot):
+    sim, pilot = task_pilot
+    driver = PilotDriver(pilot)
+    drive(sim, driver, SHORT)
+    assert np.any(np.abs(sim.thrusters.commands) > 0.05)  # the task controller drives
+    pilot.take_control()
+    drive(sim, driver, 10)
+    assert pilot.mode == OPEN_LOOP
+    np.testing.assert_array_equal(sim.thrusters.commands, 0.0)  # the sliders' commands, not the controller's
+    pilot.engage_task()
+    drive(sim, driver, 10)
+    assert pilot.mode == TASK and np.any(np.abs(sim.thrusters.commands) > 0.05)
+
+
+def test_a_reset_gives_the_task_controller_a_fresh_start(task_pilot):
+    sim, pilot = task_pilot
+    driver = PilotDriver(pilot)
+    drive(sim, driver, SHORT)
+    moved = sim.state().position.copy()
+    sim.reset()
+    pilot.reset(sim)
+    drive(sim, driver, SHORT)  # the same run again: sensors and estimator restarted with the clock
+    np.testing.assert_allclose(sim.state().position, moved, rtol=0, atol=1e-9)
+
+
+def test_without_a_task_there_is_no_task_controller_to_give_control_to():
+    from usv_mujoco.controllers.fallback import FallbackAutopilot
+    from usv_mujoco.errors import UsvError
+
+    pilot = Pilot(("left", "right"), FallbackAutopilot.__new__(FallbackAutopilot))
+    assert pilot.mode == OPEN_LOOP and pilot.task is None
+    with pytest.raises(UsvError, match="--task"):
+        pilot.engage_task()
+
+
+def test_the_panel_says_who_drives_and_its_task_button_hands_control_over(spec):
+    from usv_mujoco.viewer.panel import BACK_TO_TASK, TAKE_CONTROL
+    from usv_mujoco.viewer.server import ViewerServer
+
+    sim, control = task_simulation(spec, view_args(), Environment())
+    with ViewerServer(sim, port=0, goals=spec.goals_enu(0), task_label="station-keeping run 0",
+                      task_control=control) as viewer:  # fmt: skip
+        viewer.loop.pause()
+        panel = viewer.panel
+        panel.update_status(viewer.loop.snapshot(), 1)
+        assert f"**task controller** drives: {control.label}" in panel.status.content
+        assert panel.task_button.label == TAKE_CONTROL
+        assert viewer.status()["mode"] == TASK and viewer.status()["task"]["controller"] == control.label
+        panel.hand_over()
+        panel.update_status(viewer.loop.snapshot(), 1)
+        assert viewer.pilot.mode == OPEN_LOOP and "**open loop**" in panel.status.content
+        assert panel.task_button.label == BACK_TO_TASK
+        panel.hand_over()
+        assert viewer.pilot.mode == TASK and panel.task_button.label == TAKE_CONTROL
