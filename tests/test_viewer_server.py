@@ -423,6 +423,7 @@ def test_scene_follows_the_simulation(sim):
     """Engines steer about their pivots, thrust arrows end at the propellers, plots and status fill."""
     import mujoco
 
+    from usv_mujoco.physics.frames import quat_to_mat
     from usv_mujoco.viewer.scene import THRUST_SCALE
 
     with ViewerServer(sim, port=0, realtime_factor=4.0) as viewer:
@@ -444,7 +445,9 @@ def test_scene_follows_the_simulation(sim):
         assert engine_geoms and engine_geoms <= set(scene.mesh_handles)
         point, direction = sim.thrusters.point_and_direction(i)
         tail, head = scene.thrust_arrows[i].points[0]
-        np.testing.assert_allclose(head, point, atol=1e-5)
+        np.testing.assert_allclose(np.cross(head - tail, direction), 0.0, atol=1e-5)  # along the thrust
+        z = snap.position[2] + (quat_to_mat(np.asarray(snap.quat)) @ np.array([point, head, tail]).T)[2]
+        assert z[0] < snap.water_level < min(z[1], z[2])  # the propeller is under water, its arrow above it
         length = np.linalg.norm(head - tail)
         assert length == pytest.approx(THRUST_SCALE * snap.thrust[i], rel=1e-5)
         assert not scene.thrust_arrows[1].visible  # right engine idle
@@ -455,6 +458,45 @@ def test_scene_follows_the_simulation(sim):
         assert len(t) > 5 and np.all(np.diff(t) > 0) and len(u) == len(t) == len(setpoint)
         content = viewer.panel.status.content
         assert "**open loop**" in content and "left +0.80" in content and "**paused**" in content
+
+
+def test_thrust_arrows_float_over_the_propellers_and_the_trail_lies_on_the_water_as_drawn(vessel):
+    """The propellers are under water: each thrust arrow's head is THRUST_ARROW_LIFT over the drawn surface right
+    above its propeller, the trail TRAIL_HEIGHT over it (on the water, under the hull), waves exaggerated too."""
+    from usv_mujoco.physics.frames import quat_to_mat
+    from usv_mujoco.physics.values import Waves
+    from usv_mujoco.viewer.scene import THRUST_ARROW_LIFT, TRAIL_HEIGHT
+
+    relief = 3.0
+    sim = Simulation(vessel, Environment(waves=Waves(period=4.0, gain=1.0)))
+    with ViewerServer(sim, port=0, realtime_factor=4.0) as viewer:
+        scene = viewer.scene
+        scene.relief = relief
+        with viewer.loop.lock:
+            viewer.pilot.set_speed(1.5)
+        wait_until(lambda: all(a.visible for a in scene.thrust_arrows) and viewer.loop.snapshot().t > 3.0, 10,
+                   "both thrust arrows under way")  # fmt: skip
+        viewer.loop.pause()
+        time.sleep(0.6)  # the renderer draws the paused state (trail: 4 Hz)
+        snap = viewer.loop.snapshot()
+        rot = quat_to_mat(np.asarray(snap.quat))
+
+        def surface(x, y):
+            return snap.water_level + relief * np.asarray(snap.elevation(np.atleast_1d(x), np.atleast_1d(y), snap.t))
+
+        for i, arrow in enumerate(scene.thrust_arrows):
+            tail, head = (snap.position + rot @ np.asarray(p, float) for p in arrow.points[0])  # world ENU
+            propeller = snap.position + rot @ snap.thrust_points[i]
+            np.testing.assert_allclose(head[:2], propeller[:2], atol=1e-5)
+            assert head[2] - surface(*head[:2])[0] == pytest.approx(THRUST_ARROW_LIFT, abs=1e-5)
+            assert tail[2] > surface(*tail[:2])[0]
+        points = np.asarray(scene.trail.points).reshape(-1, 3)  # world ENU (the node shifted by the follow offset)
+        assert len(points) > 4
+        np.testing.assert_allclose(points[:, 2] - surface(points[:, 0], points[:, 1]), TRAIL_HEIGHT, atol=1e-5)
+    # at the waterline: nearer the calm water than a third of the way up to the lowest part of the hull
+    # that is clear of it at rest (the stern cross beam), so that it passes under the hull, never over it
+    lows = [float(np.min(m.mesh.vertices[:, 2])) + sim.equilibrium.z - snap.water_level for m in scene.meshes]
+    assert 0.0 < TRAIL_HEIGHT < min(z for z in lows if z > 0.0) / 3.0
 
 
 def test_a_task_s_goals_are_drawn_and_reported(sim):

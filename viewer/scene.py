@@ -19,10 +19,11 @@ Scene tree (world ENU, z up, shifted when following):
   ``engine_<name>``) holding the geoms of ``params.engine_geoms[name]``,
   rotated about its z by the engine angle;
 * ``/vessel/hull/thrust_<name>`` — an arrow along the thrust whose head is
-  at the propeller point (the force's point of application; the shaft trails
-  behind it, clear of the hull), ``THRUST_SCALE`` m per N (hidden below 1 N),
-  red for a port thruster, green for starboard (the navigation lights'
-  colours), amber on the centreline;
+  :data:`THRUST_ARROW_LIFT` above the drawn water surface right over the
+  propeller point (the force's point of application, under the water, where
+  the arrow would be hidden; the shaft trails behind it, clear of the hull),
+  ``THRUST_SCALE`` m per N (hidden below 1 N), red for a port thruster, green
+  for starboard (the navigation lights' colours), amber on the centreline;
 * ``/water`` — the surface grid (fine around the boat, a skirt to the
   horizon), heights from the simulation's own ``elevation(x, y, t)`` times
   :attr:`VesselScene.relief` (1: true scale; the panel says when it is
@@ -31,9 +32,10 @@ Scene tree (world ENU, z up, shifted when following):
   from the boat (lines), at the calm water level;
 * ``/goals`` — a task's goal poses (:meth:`VesselScene.set_goals`): a mark at
   each and an arrow along its heading;
-* ``/trail`` — line segments through the recent track, on the surface (as
-  the trail is refreshed); ``/wind`` — an arrow above the boat, ``WIND_SCALE``
-  m per m/s;
+* ``/trail`` — line segments through the recent track, :data:`TRAIL_HEIGHT`
+  above the drawn surface (as the trail is refreshed): at the waterline, under
+  every part of the hull above it; ``/wind`` — an arrow above the boat,
+  ``WIND_SCALE`` m per m/s;
 * ``/light_ambient``, ``/light_sun`` — lights added to viser's defaults (no
   HDRI environment map: it takes tens of seconds on software WebGL).
 """
@@ -45,7 +47,7 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from usv_mujoco.physics.frames import euler_zyx_to_quat
+from usv_mujoco.physics.frames import euler_zyx_to_quat, quat_to_mat
 from usv_mujoco.viewer.geometry import GeomMesh, WaterGrid, visual_meshes
 from usv_mujoco.viewer.realtime import Snapshot
 
@@ -59,8 +61,12 @@ THRUST_SCALE = 0.01
 #: Arrow length per m/s of wind [m/(m/s)].
 WIND_SCALE = 0.3
 WIND_ARROW_HEIGHT = 3.0
-#: The trail floats this far above the (wavy) surface [m].
-TRAIL_HEIGHT = 0.2
+#: The trail lies this far above the drawn (wavy) surface [m]: clear of it, under the deck and cross beams.
+TRAIL_HEIGHT = 0.05
+#: Waypoints and task goals are drawn this far above the calm water level [m].
+MARK_HEIGHT = 0.2
+#: A thrust arrow lies this far above the drawn surface over its propeller [m] (the propeller is under water).
+THRUST_ARROW_LIFT = 0.15
 
 WATER_RGB = (38, 110, 160)
 TRAIL_RGB = (255, 140, 0)
@@ -253,7 +259,7 @@ class VesselScene:
         self.goals = tuple((float(g[0]), float(g[1]), float(g[2])) for g in goals)
         if not self.goals:
             return
-        z = self.water_level + TRAIL_HEIGHT
+        z = self.water_level + MARK_HEIGHT
         marks = np.array([(x, y, z) for x, y, _ in self.goals], np.float32)
         heads = np.array([(x + GOAL_ARROW * np.cos(h), y + GOAL_ARROW * np.sin(h), z) for x, y, h in self.goals],
                          np.float32)  # fmt: skip
@@ -313,9 +319,23 @@ class VesselScene:
         if abs(thrust) < 1.0:
             arrow.visible = False
             return
-        p = snap.thrust_points[i]
-        arrow.points = np.array([[p - THRUST_SCALE * thrust * snap.thrust_directions[i], p]], dtype=np.float32)
+        head = self.above_water(snap, snap.thrust_points[i], THRUST_ARROW_LIFT)
+        arrow.points = np.array([[head - THRUST_SCALE * thrust * snap.thrust_directions[i], head]], dtype=np.float32)
         arrow.visible = True
+
+    def drawn_elevation(self, snap: Snapshot):
+        """η(x, y, t) [m] of the water as drawn: the simulation's times :attr:`relief`."""
+        relief = self.relief
+        return snap.elevation if relief == 1.0 else (lambda x, y, t: relief * snap.elevation(x, y, t))
+
+    def above_water(self, snap: Snapshot, point, lift: float) -> np.ndarray:
+        """The hull-frame point ``lift`` [m] above the drawn water surface right over the hull-frame ``point``
+        [m] (world vertical; hull pose from ``snap``)."""
+        rot = quat_to_mat(np.asarray(snap.quat, dtype=float))
+        world = snap.position + rot @ np.asarray(point, dtype=float)
+        eta = float(np.asarray(self.drawn_elevation(snap)(world[0:1], world[1:2], snap.t)).reshape(-1)[0])
+        world[2] = snap.water_level + eta + lift
+        return rot.T @ (world - snap.position)
 
     def _update_wind(self, snap: Snapshot) -> None:
         w = snap.wind_world
@@ -334,7 +354,7 @@ class VesselScene:
         moved = centre != self._water_centre
         off = self._offset
         relief = self.relief
-        elevation = snap.elevation if relief == 1.0 else (lambda x, y, t: relief * snap.elevation(x, y, t))
+        elevation = self.drawn_elevation(snap)
         if waves and (snap.t != self._water_t or moved or relief != self._relief_drawn):
             self.water_mesh.vertices = w.vertices(elevation, centre, snap.t, snap.water_level)
             self._water_t = snap.t
@@ -354,7 +374,7 @@ class VesselScene:
                 self.waypoint_legs.visible = self.waypoint_marks.visible = False
             self._waypoints_drawn = points
             return
-        z = self.water_level + TRAIL_HEIGHT
+        z = self.water_level + MARK_HEIGHT
         path = np.array([[snap.position[0], snap.position[1], z], *((x, y, z) for x, y in points)], np.float32)
         self.waypoint_legs.points = np.stack([path[:-1], path[1:]], axis=1)
         self.waypoint_legs.visible = True
@@ -373,7 +393,8 @@ class VesselScene:
                 self.trail.visible = False
                 self._trail_len = 0
             return
-        z = snap.water_level + TRAIL_HEIGHT + np.broadcast_to(snap.elevation(xy[:, 0], xy[:, 1], snap.t), len(xy))
+        eta = self.drawn_elevation(snap)(xy[:, 0], xy[:, 1], snap.t)
+        z = snap.water_level + TRAIL_HEIGHT + np.broadcast_to(eta, len(xy))
         pts = np.column_stack([xy, z]).astype(np.float32)
         self.trail.points = np.stack([pts[:-1], pts[1:]], axis=1)
         self.trail.visible = True
