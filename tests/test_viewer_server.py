@@ -456,6 +456,10 @@ def test_scene_follows_the_simulation(sim):
         np.testing.assert_allclose(scene.root_frame.position[:2], -snap.position[:2])
         t, u, setpoint = viewer.panel.speed_plot.data
         assert len(t) > 5 and np.all(np.diff(t) > 0) and len(u) == len(t) == len(setpoint)
+        for plot in (viewer.panel.speed_plot, viewer.panel.command_plot):  # y ticks of their own, 2 or more
+            lo, hi = plot.scales["y"]["range"]
+            ticks = plot.axes[1]["splits"]
+            assert len(ticks) >= 2 and lo <= min(ticks) < max(ticks) <= hi, (lo, hi, ticks)
         content = viewer.panel.status.content
         assert "**open loop**" in content and "left +0.80" in content and "**paused**" in content
 

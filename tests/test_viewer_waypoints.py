@@ -75,6 +75,27 @@ def test_live_plot_axes_hold_a_minimum_span_in_round_steps():
     assert y_range(np.full(3, np.nan), span=span) == pytest.approx([-0.3, 0.3])
 
 
+def test_live_plot_y_ticks_are_two_to_five_round_steps_inside_the_axis():
+    from usv_mujoco.viewer.panel import TICK_STEPS, y_ticks
+
+    rng = np.random.default_rng(7)
+    spans = [("speed", (-0.3, 0.3)), ("speed", (-0.1, 1.6)), ("command N", (-60.0, 60.0))]
+    spans += [("random", tuple(sorted(rng.uniform(-500, 500, 2)))) for _ in range(200)]
+    spans += [("random", (c, c + w)) for c, w in zip(rng.uniform(-3, 3, 200), 10.0 ** rng.uniform(-3, 3, 200))]
+    for what, (lo, hi) in spans:
+        ticks = y_ticks(lo, hi)
+        assert 2 <= len(ticks) <= 5, (what, lo, hi, ticks)
+        margin = 0.1 * (hi - lo) - 1e-9  # none at the very ends, where the chart would cut its label off
+        assert lo + margin <= ticks[0] and ticks[-1] <= hi - margin, (lo, hi, ticks)
+        steps = np.diff(ticks)
+        np.testing.assert_allclose(steps, steps[0], rtol=1e-6)
+        mantissa = steps[0] / 10.0 ** np.floor(np.log10(steps[0]) + 1e-9)
+        assert any(abs(mantissa - m) < 1e-6 for m in TICK_STEPS), (lo, hi, ticks)
+        assert all(abs(t / steps[0] - round(t / steps[0])) < 1e-6 for t in ticks)  # on multiples of the step
+    assert y_ticks(-0.3, 0.3) == [-0.2, 0.0, 0.2]  # the calm start: zero in the middle
+    assert y_ticks(1.2, 1.8) == [1.4, 1.6]  # under way at 1.5 m/s
+
+
 def test_the_status_says_how_the_waves_are_drawn(pilot):
     from usv_mujoco.physics.simulation import Simulation
     from usv_mujoco.physics.values import Environment, Waves

@@ -21,7 +21,9 @@ Controls:
   scale; the status line says when it is exaggerated);
 * status text (t, u, heading, mode, real-time factor) and live plots of the
   surge speed versus its setpoint and of the thruster commands (uPlot), each
-  axis at least :data:`PLOT_MIN_SPANS` tall so that noise is not magnified.
+  axis at least :data:`PLOT_MIN_SPANS` tall so that noise is not magnified,
+  with 2 to 5 round y ticks of its own (:func:`y_ticks`: uPlot's automatic
+  ones want 30 px apart, and the charts' ~50 px high plot areas got one).
 """
 
 from __future__ import annotations
@@ -42,6 +44,8 @@ SPEED_RANGE = (-1.0, 3.0)  # [m/s]
 PLOT_SAMPLES = 300  # 30 s at the history's 0.1 s
 #: the smallest y span of the live plots: surge speed [m/s], commands [-] / [N]
 PLOT_MIN_SPANS = {"speed": 0.5, "command -": 0.5, "command N": 100.0}
+#: the y ticks' steps, times a power of ten
+TICK_STEPS = (1.0, 2.0, 2.5, 5.0)
 ENGAGE, ENGAGED = "Engage autopilot", "Autopilot engaged"
 #: the task folder's button while the task's controller drives / while the user does
 TAKE_CONTROL, BACK_TO_TASK = "Take control", "Back to the task controller"
@@ -53,6 +57,23 @@ def y_range(*series: np.ndarray, span: float) -> list[float]:
     lo, hi, _ = spanned_range(*series, span=span) or (-0.5 * span, 0.5 * span, True)
     step = span / 5.0  # snapped outwards to a fifth of the span: the axis moves seldom, in round steps
     return [math.floor(lo / step - 0.25) * step, math.ceil(hi / step + 0.25) * step]
+
+
+def y_ticks(lo: float, hi: float, most: int = 5) -> list[float]:
+    """Round y ticks for the axis [lo, hi] (lo < hi): the multiples of the smallest step of TICK_STEPS × 10^k
+    that is at least (hi - lo) / ``most``, in the axis less a tenth of it at either end (where a label would be
+    cut off). 2 to ``most`` of them: the step is under 0.4 (hi - lo), the ticks' room 0.8 (hi - lo)."""
+    rough = (hi - lo) / most
+    power = 10.0 ** math.floor(math.log10(rough))
+    step = next((m * power for m in (*TICK_STEPS, 10.0) if m * power >= rough * (1 - 1e-9)))
+    margin = 0.1 * (hi - lo)
+    first, last = math.ceil((lo + margin) / step - 1e-9), math.floor((hi - margin) / step + 1e-9)
+    return [round(k * step, 10) + 0.0 for k in range(first, last + 1)]  # + 0.0: no "-0"
+
+
+def plot_axes(bounds) -> tuple[dict, dict]:
+    """uPlot's axes of a live plot whose y axis is ``bounds``: x automatic, y with :func:`y_ticks`."""
+    return {}, {"splits": tuple(y_ticks(*bounds))}
 
 
 def format_status(snap: Snapshot, clients: int, relief: float = 1.0, waypoints: int = 0, controller: str = "") -> str:
@@ -202,6 +223,8 @@ class ControlPanel:
         self._command_unit = "N" if kinds == {"newtons"} else "-"
         with gui.add_folder("Plots", order=2):  # on the first screen, after the autopilot
             z = np.zeros(2)
+            speed_y = y_range(z, span=PLOT_MIN_SPANS["speed"])
+            command_y = y_range(z, span=PLOT_MIN_SPANS[f"command {self._command_unit}"])
             self.speed_plot = gui.add_uplot(
                 data=(np.array([0.0, 0.1]), z, z),
                 series=(
@@ -210,7 +233,8 @@ class ControlPanel:
                     {"label": "setpoint [m/s]", "stroke": SERIES_COLOURS[1], "width": 1, "dash": [6, 4]},
                 ),
                 title="Surge speed [m/s]",
-                scales={"x": {"time": False}, "y": {"range": [-0.25, 0.25]}},
+                scales={"x": {"time": False}, "y": {"range": speed_y}},
+                axes=plot_axes(speed_y),
                 aspect=2.4,
             )
             names = sim.thrusters.names
@@ -224,7 +248,8 @@ class ControlPanel:
                     ),
                 ),
                 title=f"Thruster commands [{self._command_unit}]",
-                scales={"x": {"time": False}, "y": {"range": [-0.25, 0.25]}},
+                scales={"x": {"time": False}, "y": {"range": command_y}},
+                axes=plot_axes(command_y),
                 aspect=2.4,
             )
         self._connect()
@@ -415,8 +440,10 @@ class ControlPanel:
         speed_range = y_range(history["u"], history["setpoint"], span=PLOT_MIN_SPANS["speed"])
         command_range = y_range(cmds, span=PLOT_MIN_SPANS[f"command {self._command_unit}"])
         for plot, bounds in ((self.speed_plot, speed_range), (self.command_plot, command_range)):
-            scales = {"x": {"time": False}, "y": {"range": [round(b, 6) for b in bounds]}}
-            if plot.scales != scales:  # before the data: a new scale redraws the chart
+            bounds = [round(b, 6) for b in bounds]
+            scales = {"x": {"time": False}, "y": {"range": bounds}}
+            if plot.scales != scales:  # before the data: a new scale (and its ticks) redraws the chart
+                plot.axes = plot_axes(bounds)
                 plot.scales = scales
         self.speed_plot.data = (t, history["u"], history["setpoint"])
         self.command_plot.data = (t, *(cmds[:, i] for i in range(cmds.shape[1])))
