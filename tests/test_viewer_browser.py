@@ -6,13 +6,18 @@ simulation's own read-out. One headless Chromium (software WebGL through
 SwiftShader) is driven over the Chrome DevTools Protocol with the
 ``websockets`` client that viser already depends on — no node, no npm:
 
+0. from the moment the GUI arrives, several screenshots over the first seconds:
+   the panel shows no blank block (rows of its background colour) and its
+   status line counts at least one client;
 1. the page connects: the server counts the client, and the rendered DOM
    holds the GUI panel, the status line and the vessel's scene nodes
    (``/vessel``, ``/vessel/hull`` … in viser's scene tree);
 2. a screenshot shows the hull: the centre of the view (the initial camera
    looks at the boat) changes when "Show vessel" hides it, the rest does not;
 3. typing a speed setpoint into the slider's number field engages the
-   autopilot and the simulated surge speed rises (status file and DOM).
+   autopilot and the simulated surge speed rises (status file and DOM); the
+   thrust arrows show (red port, green starboard pixels in the view);
+4. a click on the water adds a waypoint that the autopilot follows.
 """
 
 from __future__ import annotations
@@ -50,6 +55,7 @@ from websockets.sync.client import connect  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 WINDOW = (1400, 900)  # the panel's first screen must show the status, the autopilot and both plots
 SPEED_SETPOINT = 1.5  # [m/s], typed into the speed slider's number field
+FIRST_SCREENS = 3  # screenshots of the panel as the page starts
 
 
 def viewer_command() -> list[str]:
@@ -225,10 +231,55 @@ def status_text(browser: Browser) -> str:
     return browser.js("document.body.innerText") or ""
 
 
+PANEL = """(() => {
+  const status = [...document.querySelectorAll('p')].find(p => p.textContent.trim().startsWith('t ='));
+  const view = status && status.closest('.mantine-ScrollArea-viewport');
+  if (!view) return null;
+  const r = view.getBoundingClientRect();
+  return {left: r.left, top: r.top, right: r.right, bottom: r.bottom, text: status.textContent};
+})()"""
+
+
+def longest_blank_run(image: np.ndarray, panel: dict, inset: int = 12) -> int:
+    """The tallest run of rows [px] of the panel's content area in ``image`` that are blank: the panel's
+    background colour across the whole width (``inset`` px in from its sides)."""
+    box = image[int(panel["top"]) : int(panel["bottom"]), int(panel["left"]) + inset : int(panel["right"]) - inset]
+    background = np.median(box.reshape(-1, 3), axis=0)
+    blank = np.mean(np.abs(box - background).max(axis=2) > 12, axis=1) < 0.002
+    longest = run = 0
+    for row in blank:
+        run = run + 1 if row else 0
+        longest = max(longest, run)
+    return longest
+
+
+def arrow_pixels(image: np.ndarray) -> tuple[int, int]:
+    """(red, green) pixels of the 3D view (left of the panel): the port and starboard thrust arrows'."""
+    view = image[:, : int(0.7 * image.shape[1])]
+    r, g, b = view[..., 0], view[..., 1], view[..., 2]
+    red = (r > 150) & (g < 90) & (b < 90)
+    green = (g > 120) & (g > b + 40) & (g > r + 40)
+    return int(red.sum()), int(green.sum())
+
+
 def test_view_in_headless_chromium(viewer, browser, tmp_path):
     url, status_file = viewer
     browser.send("Page.enable")
     browser.send("Page.navigate", url=url)
+
+    # 0. the panel from the moment its GUI arrives: several screenshots over the first seconds (while software
+    # WebGL builds the scene), each with the status line at the top of the panel, no blank block in it, and
+    # at least one client counted by the page that shows it
+    wait_for(lambda: browser.js(PANEL), 30, "the GUI panel")
+    for k in range(FIRST_SCREENS):
+        shot = browser.screenshot()
+        panel = browser.js(PANEL)
+        Image.fromarray(shot.astype(np.uint8)).save(tmp_path / f"first_{k}.png")
+        blank = longest_blank_run(shot, panel)
+        assert blank < 100, f"screenshot {k}: a blank block {blank} px tall in the panel ({tmp_path})"
+        clients = re.search(r"clients (\d+)", panel["text"])
+        assert clients and int(clients.group(1)) >= 1, f"screenshot {k}: {panel['text']!r}"
+        time.sleep(0.5)
 
     # 1. connected: the server counts the client; the DOM shows the panel, the status, the scene nodes
     wait_for(lambda: read_status(status_file).get("clients", 0) >= 1, 20, "the server to see the browser")
@@ -317,6 +368,10 @@ def test_view_in_headless_chromium(viewer, browser, tmp_path):
     wait_for(lambda: shown_speed() > 0.3, 20, "the page's status line to show the boat under way", every=0.3)
     assert "autopilot: speed 1.50 m/s" in status_text(browser)
     wait_for(lambda: "Autopilot engaged" in status_text(browser), 10, "the button to say the autopilot drives")
+    under_way = browser.screenshot()  # both engines push: their arrows show over the water behind the boat
+    Image.fromarray(under_way.astype(np.uint8)).save(tmp_path / "thrust.png")
+    red, green = arrow_pixels(under_way)
+    assert red > 20 and green > 20, (red, green, tmp_path)
 
     # 4. a click on the water adds a waypoint, which the autopilot follows
     assert read_status(status_file)["waypoints"] == []

@@ -428,6 +428,7 @@ def test_scene_follows_the_simulation(sim):
 
     with ViewerServer(sim, port=0, realtime_factor=4.0) as viewer:
         scene = viewer.scene
+        built = [(p.scales, p.axes) for p in (viewer.panel.speed_plot, viewer.panel.command_plot)]
         with viewer.loop.lock:
             viewer.pilot.set_command("left", 0.8)
             viewer.pilot.set_angle("left", 0.4)
@@ -460,6 +461,11 @@ def test_scene_follows_the_simulation(sim):
             lo, hi = plot.scales["y"]["range"]
             ticks = plot.axes[1]["splits"]
             assert len(ticks) >= 2 and lo <= min(ticks) < max(ticks) <= hi, (lo, hi, ticks)
+        # the axes stay as built while the data move (a changed axis rebuilds the chart in the browser, whose
+        # x axis viser's client then sets to a wrong second of the data), and they hold the data
+        assert [(p.scales, p.axes) for p in (viewer.panel.speed_plot, viewer.panel.command_plot)] == built
+        lo, hi = viewer.panel.command_plot.scales["y"]["range"]
+        assert lo <= -0.5 and 0.8 <= hi
         content = viewer.panel.status.content
         assert "**open loop**" in content and "left +0.80" in content and "**paused**" in content
 
@@ -517,6 +523,9 @@ def test_a_task_s_goals_are_drawn_and_reported(sim):
         assert status["task"] == {"label": "wayfinding run 1", "goals": [list(g) for g in goals], "controller": None}
         viewer.panel.update_status(viewer.loop.snapshot(), 0)
         assert "wayfinding run 1: 2 goal pose(s) drawn, nearest 11.2 m" in viewer.panel.status.content
+        # viser counts a browser from its first camera report on, seconds after the page shows this line:
+        # the line (read only by a connected page) says at least 1, the status file viser's own count
+        assert "clients 1" in viewer.panel.status.content and status["clients"] == 0
 
 
 def test_view_with_an_unknown_task_is_one_error_line(capsys):

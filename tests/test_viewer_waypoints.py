@@ -1,6 +1,6 @@
 """The viewer's waypoints and read-outs without a browser: a click's ray meets the water where geometry says,
-the pilot follows clicked waypoints (and refuses with the fallback autopilot), the live plots' axes never
-shrink below their minimum span, the status says when the waves are drawn exaggerated."""
+the pilot follows clicked waypoints (and refuses with the fallback autopilot), the live plots' y ticks are
+round and inside their axes, the status says when the waves are drawn exaggerated."""
 
 from __future__ import annotations
 
@@ -12,7 +12,6 @@ import pytest
 from usv_mujoco.controllers.fallback import FallbackAutopilot
 from usv_mujoco.controllers.fallback import viewer_autopilot as make_autopilot
 from usv_mujoco.errors import UsvError
-from usv_mujoco.viewer.panel import PLOT_MIN_SPANS, y_range
 from usv_mujoco.viewer.pilot import AUTOPILOT, WAYPOINT_SPEED, Pilot
 from usv_mujoco.viewer.scene import ray_plane_hit
 
@@ -61,18 +60,6 @@ def test_the_fallback_autopilot_refuses_waypoints_in_words():
     assert not pilot.follows_waypoints and pilot.waypoints == []
     with pytest.raises(UsvError, match="does not follow waypoints"):
         pilot.add_waypoint(1.0, 1.0)
-
-
-def test_live_plot_axes_hold_a_minimum_span_in_round_steps():
-    span = PLOT_MIN_SPANS["speed"]
-    flat = np.full(100, 0.595) + 1e-6 * np.sin(np.arange(100))  # "0.595, 0.595, 0.594" ticks before
-    lo, hi = y_range(flat, span=span)
-    assert hi - lo >= span and lo < 0.595 < hi
-    assert abs(lo / (span / 5) - round(lo / (span / 5))) < 1e-9  # on a fifth of the span
-    wide = np.linspace(-1.0, 3.0, 50)
-    lo, hi = y_range(wide, span=span)
-    assert lo <= -1.0 and hi >= 3.0 and hi - lo < 4.5
-    assert y_range(np.full(3, np.nan), span=span) == pytest.approx([-0.3, 0.3])
 
 
 def test_live_plot_y_ticks_are_two_to_five_round_steps_inside_the_axis():

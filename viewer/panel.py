@@ -20,10 +20,13 @@ Controls:
   period [s] and gain [-] (gain 0: calm); the waves' drawn relief (×1: true
   scale; the status line says when it is exaggerated);
 * status text (t, u, heading, mode, real-time factor) and live plots of the
-  surge speed versus its setpoint and of the thruster commands (uPlot), each
-  axis at least :data:`PLOT_MIN_SPANS` tall so that noise is not magnified,
-  with 2 to 5 round y ticks of its own (:func:`y_ticks`: uPlot's automatic
-  ones want 30 px apart, and the charts' ~50 px high plot areas got one).
+  surge speed versus its setpoint and of the thruster commands (uPlot), their
+  y axes fixed to the ranges of the speed slider and of the thrusters'
+  commands (noise is never magnified; and a chart whose axis changes is
+  rebuilt in the browser, where viser's client then shows a wrong second or
+  so of the data: ``update_plots`` only ever sends data), with 2 to 5 round y
+  ticks of their own (:func:`y_ticks`: uPlot's automatic ones want 30 px
+  apart, and the charts' ~50 px high plot areas got one).
 """
 
 from __future__ import annotations
@@ -34,7 +37,6 @@ from dataclasses import replace
 import numpy as np
 
 from usv_mujoco.physics.values import Waves, Wind
-from usv_mujoco.plots.run import spanned_range
 from usv_mujoco.viewer.pilot import AUTOPILOT, TASK
 from usv_mujoco.viewer.realtime import RealTimeLoop, Snapshot
 
@@ -42,21 +44,18 @@ __all__ = ["ControlPanel", "format_status"]
 
 SPEED_RANGE = (-1.0, 3.0)  # [m/s]
 PLOT_SAMPLES = 300  # 30 s at the history's 0.1 s
-#: the smallest y span of the live plots: surge speed [m/s], commands [-] / [N]
-PLOT_MIN_SPANS = {"speed": 0.5, "command -": 0.5, "command N": 100.0}
 #: the y ticks' steps, times a power of ten
 TICK_STEPS = (1.0, 2.0, 2.5, 5.0)
+#: CSS for viser's page: a collapsed section of the panel's top level takes no height from its first frame on.
+#: When the GUI arrives, viser collapses its connection panel (server address, "Save Canvas", "Reset View":
+#: ~400 px) in a 200 ms transition whose first frame still holds the full height, invisible; while software
+#: WebGL keeps the page busy with the scene's first frames (seconds), the panel showed that blank above the
+#: status line. Only the top level: the folders' own collapses keep their animation.
+PANEL_CSS = ".mantine-ScrollArea-content > div > div[aria-hidden='true'][inert] { height: 0 !important; }"
 ENGAGE, ENGAGED = "Engage autopilot", "Autopilot engaged"
 #: the task folder's button while the task's controller drives / while the user does
 TAKE_CONTROL, BACK_TO_TASK = "Take control", "Back to the task controller"
 SERIES_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
-
-
-def y_range(*series: np.ndarray, span: float) -> list[float]:
-    """[low, high] of a plot's y axis: the data's, widened to at least ``span`` around its middle."""
-    lo, hi, _ = spanned_range(*series, span=span) or (-0.5 * span, 0.5 * span, True)
-    step = span / 5.0  # snapped outwards to a fifth of the span: the axis moves seldom, in round steps
-    return [math.floor(lo / step - 0.25) * step, math.ceil(hi / step + 0.25) * step]
 
 
 def y_ticks(lo: float, hi: float, most: int = 5) -> list[float]:
@@ -123,6 +122,7 @@ class ControlPanel:
         self.scene = scene
         self.task_label = task_label
         self._build(autopilot_name)
+        server.gui.add_html(f"<style>{PANEL_CSS}</style>", order=1000.0)  # last: no gap among the controls
 
     # ---------------------------------------------------------------- build
     def _build(self, autopilot_name: str) -> None:
@@ -149,10 +149,11 @@ class ControlPanel:
             self.vessel_box = gui.add_checkbox("Show vessel", True)
         with gui.add_folder("Autopilot", order=1):
             sp = pilot.speed_setpoint
+            speed_axis = [min(SPEED_RANGE[0], math.floor(sp or 0.0)), max(SPEED_RANGE[1], math.ceil(sp or 0.0))]
             self.speed_slider = gui.add_slider(
                 "Speed setpoint [m/s]",
-                min=min(SPEED_RANGE[0], math.floor(sp or 0.0)),
-                max=max(SPEED_RANGE[1], math.ceil(sp or 0.0)),
+                min=speed_axis[0],
+                max=speed_axis[1],
                 step=0.1,
                 initial_value=0.0 if sp is None else round(sp, 1),
                 hint="Surge speed setpoint; changing it engages the autopilot",
@@ -223,8 +224,8 @@ class ControlPanel:
         self._command_unit = "N" if kinds == {"newtons"} else "-"
         with gui.add_folder("Plots", order=2):  # on the first screen, after the autopilot
             z = np.zeros(2)
-            speed_y = y_range(z, span=PLOT_MIN_SPANS["speed"])
-            command_y = y_range(z, span=PLOT_MIN_SPANS[f"command {self._command_unit}"])
+            bounds = [sim.params.thruster(n).mapping.command_range for n in sim.thrusters.names]
+            command_axis = [min(lo for lo, _ in bounds), max(hi for _, hi in bounds)]
             self.speed_plot = gui.add_uplot(
                 data=(np.array([0.0, 0.1]), z, z),
                 series=(
@@ -233,8 +234,8 @@ class ControlPanel:
                     {"label": "setpoint [m/s]", "stroke": SERIES_COLOURS[1], "width": 1, "dash": [6, 4]},
                 ),
                 title="Surge speed [m/s]",
-                scales={"x": {"time": False}, "y": {"range": speed_y}},
-                axes=plot_axes(speed_y),
+                scales={"x": {"time": False}, "y": {"range": speed_axis}},
+                axes=plot_axes(speed_axis),
                 aspect=2.4,
             )
             names = sim.thrusters.names
@@ -248,8 +249,8 @@ class ControlPanel:
                     ),
                 ),
                 title=f"Thruster commands [{self._command_unit}]",
-                scales={"x": {"time": False}, "y": {"range": command_y}},
-                axes=plot_axes(command_y),
+                scales={"x": {"time": False}, "y": {"range": command_axis}},
+                axes=plot_axes(command_axis),
                 aspect=2.4,
             )
         self._connect()
@@ -402,11 +403,14 @@ class ControlPanel:
 
     # --------------------------------------------------------------- update
     def update_status(self, snap: Snapshot, clients: int) -> None:
+        """The status line from ``snap``; ``clients``: the browsers viser counts. It counts one from its first
+        camera report on, which trails the GUI it got by seconds under software WebGL, but a page that shows
+        this line is connected: the line says at least 1 (the status file keeps viser's own count)."""
         with self.loop.lock:
             waypoints = self.pilot.waypoints
         self.scene.waypoints = waypoints
         controller = self.pilot.task.label if self.pilot.task is not None else ""
-        status = format_status(snap, clients, self.scene.relief, len(waypoints), controller)
+        status = format_status(snap, max(clients, 1), self.scene.relief, len(waypoints), controller)
         if self.scene.goals:
             x, y = float(snap.position[0]), float(snap.position[1])
             nearest = min(math.hypot(gx - x, gy - y) for gx, gy, _ in self.scene.goals)
@@ -431,19 +435,11 @@ class ControlPanel:
             self.task_button.label = label
 
     def update_plots(self, history: dict[str, np.ndarray]) -> None:
-        """Show the last PLOT_SAMPLES samples of the loop's history."""
+        """Show the last PLOT_SAMPLES samples of the loop's history: data only (the axes stay as built)."""
         history = {k: v[-PLOT_SAMPLES:] for k, v in history.items()}
         t = history["t"]
         if len(t) < 2:
             return
         cmds = history["commands"]
-        speed_range = y_range(history["u"], history["setpoint"], span=PLOT_MIN_SPANS["speed"])
-        command_range = y_range(cmds, span=PLOT_MIN_SPANS[f"command {self._command_unit}"])
-        for plot, bounds in ((self.speed_plot, speed_range), (self.command_plot, command_range)):
-            bounds = [round(b, 6) for b in bounds]
-            scales = {"x": {"time": False}, "y": {"range": bounds}}
-            if plot.scales != scales:  # before the data: a new scale (and its ticks) redraws the chart
-                plot.axes = plot_axes(bounds)
-                plot.scales = scales
         self.speed_plot.data = (t, history["u"], history["setpoint"])
         self.command_plot.data = (t, *(cmds[:, i] for i in range(cmds.shape[1])))
