@@ -55,7 +55,10 @@ from websockets.sync.client import connect  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 WINDOW = (1400, 900)  # the panel's first screen must show the status, the autopilot and both plots
 SPEED_SETPOINT = 1.5  # [m/s], typed into the speed slider's number field
-FIRST_SCREENS = 3  # screenshots of the panel as the page starts
+FIRST_SCREENS = 1  # screenshots of the panel as the page starts (the later ones are checked too)
+#: fresh pages shot by Chromium's own --screenshot after this much virtual time [ms]: what a user's first look
+#: at the page is (before the fix, 2 of 4 such pictures had a ~400 px blank block in the panel)
+FRESH_PAGES = (2000, 5000)
 
 
 def viewer_command() -> list[str]:
@@ -253,6 +256,19 @@ def longest_blank_run(image: np.ndarray, panel: dict, inset: int = 12) -> int:
     return longest
 
 
+def fresh_page_screenshot(url: str, budget_ms: int, path: Path) -> np.ndarray:
+    """A new page of ``url`` shot by Chromium's --screenshot once ``budget_ms`` of virtual time went by."""
+    subprocess.run(
+        [str(CHROMIUM), "--headless=new", "--no-sandbox", "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
+         f"--window-size={WINDOW[0]},{WINDOW[1]}", f"--virtual-time-budget={budget_ms}",
+         f"--user-data-dir={path.with_suffix('.profile')}", f"--screenshot={path}", url],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=90, check=False,
+    )  # fmt: skip
+    shutil.rmtree(path.with_suffix(".profile"), ignore_errors=True)
+    assert path.exists(), f"Chromium wrote no screenshot of {url}"
+    return np.asarray(Image.open(path).convert("RGB"), dtype=np.int16)
+
+
 def arrow_pixels(image: np.ndarray) -> tuple[int, int]:
     """(red, green) pixels of the 3D view (left of the panel): the port and starboard thrust arrows'."""
     view = image[:, : int(0.7 * image.shape[1])]
@@ -264,13 +280,20 @@ def arrow_pixels(image: np.ndarray) -> tuple[int, int]:
 
 def test_view_in_headless_chromium(viewer, browser, tmp_path):
     url, status_file = viewer
+    # new pages shot by Chromium alone (before the page below loads: two rendering pages starve each other)
+    fresh = [fresh_page_screenshot(url, budget, tmp_path / f"fresh_{k}.png") for k, budget in enumerate(FRESH_PAGES)]
     browser.send("Page.enable")
     browser.send("Page.navigate", url=url)
 
     # 0. the panel from the moment its GUI arrives: several screenshots over the first seconds (while software
     # WebGL builds the scene), each with the status line at the top of the panel, no blank block in it, and
     # at least one client counted by the page that shows it
-    wait_for(lambda: browser.js(PANEL), 30, "the GUI panel")
+    first = wait_for(lambda: browser.js(PANEL), 30, "the GUI panel")  # the page's first look at its GUI
+    status_top = browser.js("[...document.querySelectorAll('p')].find(p => p.textContent.trim().startsWith('t ='))"
+                            ".getBoundingClientRect().top")  # fmt: skip
+    assert status_top - first["top"] < 60, (status_top, first)  # the status line at the top of the panel
+    clients = re.search(r"clients (\d+)", first["text"])
+    assert clients and int(clients.group(1)) >= 1, first["text"]
     for k in range(FIRST_SCREENS):
         shot = browser.screenshot()
         panel = browser.js(PANEL)
@@ -280,6 +303,10 @@ def test_view_in_headless_chromium(viewer, browser, tmp_path):
         clients = re.search(r"clients (\d+)", panel["text"])
         assert clients and int(clients.group(1)) >= 1, f"screenshot {k}: {panel['text']!r}"
         time.sleep(0.5)
+    for k, shot in enumerate(fresh):  # the new pages, as a user's first look at them
+        top = {**panel, "bottom": panel["top"] + 400}  # the panel's upper part: where the blank block was
+        blank = longest_blank_run(shot, top)
+        assert blank < 100, f"fresh page {k}: a blank block {blank} px tall in the panel ({tmp_path})"
 
     # 1. connected: the server counts the client; the DOM shows the panel, the status, the scene nodes
     wait_for(lambda: read_status(status_file).get("clients", 0) >= 1, 20, "the server to see the browser")
@@ -320,6 +347,7 @@ def test_view_in_headless_chromium(viewer, browser, tmp_path):
     wait_for(lambda: read_status(status_file).get("paused") is True, 10, "the simulation to pause")
     with_hull = settled_screenshot(browser)
     Image.fromarray(with_hull.astype(np.uint8)).save(tmp_path / "with_hull.png")
+    assert longest_blank_run(with_hull, browser.js(PANEL)) < 100, tmp_path
     click_label(browser, "Show vessel")
     time.sleep(1.0)
     without_hull = settled_screenshot(browser)
@@ -371,6 +399,7 @@ def test_view_in_headless_chromium(viewer, browser, tmp_path):
     under_way = browser.screenshot()  # both engines push: their arrows show over the water behind the boat
     Image.fromarray(under_way.astype(np.uint8)).save(tmp_path / "thrust.png")
     red, green = arrow_pixels(under_way)
+    assert longest_blank_run(under_way, browser.js(PANEL)) < 100, tmp_path
     assert red > 20 and green > 20, (red, green, tmp_path)
 
     # 4. a click on the water adds a waypoint, which the autopilot follows

@@ -46,12 +46,16 @@ SPEED_RANGE = (-1.0, 3.0)  # [m/s]
 PLOT_SAMPLES = 300  # 30 s at the history's 0.1 s
 #: the y ticks' steps, times a power of ten
 TICK_STEPS = (1.0, 2.0, 2.5, 5.0)
-#: CSS for viser's page: a collapsed section of the panel's top level takes no height from its first frame on.
-#: When the GUI arrives, viser collapses its connection panel (server address, "Save Canvas", "Reset View":
-#: ~400 px) in a 200 ms transition whose first frame still holds the full height, invisible; while software
-#: WebGL keeps the page busy with the scene's first frames (seconds), the panel showed that blank above the
-#: status line. Only the top level: the folders' own collapses keep their animation.
-PANEL_CSS = ".mantine-ScrollArea-content > div > div[aria-hidden='true'][inert] { height: 0 !important; }"
+#: CSS for viser's page: the panel's top-level sections switch at once, from their first frame on. When the GUI
+#: arrives, viser collapses its connection panel (server address, "Save Canvas", "Reset View": ~400 px) and
+#: fades and grows the GUI in, 200 ms transitions whose first frame holds the old panel's height, invisible,
+#: and the GUI at no height or opacity; while software WebGL keeps the page busy with the scene's first frames
+#: (seconds), the panel showed that blank. Only the top level: the folders keep their animation.
+_TOP = ".mantine-ScrollArea-content > div > div"
+PANEL_CSS = (
+    f"{_TOP}[aria-hidden='true'][inert] {{ height: 0 !important; }} "
+    f"{_TOP}[style*='grid-template-rows'], {_TOP}[style*='grid-template-rows'] > div {{ transition: none !important; }}"
+)
 ENGAGE, ENGAGED = "Engage autopilot", "Autopilot engaged"
 #: the task folder's button while the task's controller drives / while the user does
 TAKE_CONTROL, BACK_TO_TASK = "Take control", "Back to the task controller"
