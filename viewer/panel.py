@@ -71,7 +71,7 @@ def y_ticks(lo: float, hi: float, most: int = 5) -> list[float]:
     step = next((m * power for m in (*TICK_STEPS, 10.0) if m * power >= rough * (1 - 1e-9)))
     margin = 0.1 * (hi - lo)
     first, last = math.ceil((lo + margin) / step - 1e-9), math.floor((hi - margin) / step + 1e-9)
-    return [round(k * step, 10) + 0.0 for k in range(first, last + 1)]  # + 0.0: no "-0"
+    return [round(k * step, 10) for k in range(first, last + 1)]
 
 
 def plot_axes(bounds) -> tuple[dict, dict]:
