@@ -6,13 +6,18 @@ simulation's own read-out. One headless Chromium (software WebGL through
 SwiftShader) is driven over the Chrome DevTools Protocol with the
 ``websockets`` client that viser already depends on — no node, no npm:
 
+0. from the moment the GUI arrives, several screenshots over the first seconds:
+   the panel shows no blank block (rows of its background colour) and its
+   status line counts at least one client;
 1. the page connects: the server counts the client, and the rendered DOM
    holds the GUI panel, the status line and the vessel's scene nodes
    (``/vessel``, ``/vessel/hull`` … in viser's scene tree);
 2. a screenshot shows the hull: the centre of the view (the initial camera
    looks at the boat) changes when "Show vessel" hides it, the rest does not;
 3. typing a speed setpoint into the slider's number field engages the
-   autopilot and the simulated surge speed rises (status file and DOM).
+   autopilot and the simulated surge speed rises (status file and DOM); the
+   thrust arrows show (red port, green starboard pixels in the view);
+4. a click on the water adds a waypoint that the autopilot follows.
 """
 
 from __future__ import annotations
@@ -50,6 +55,10 @@ from websockets.sync.client import connect  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 WINDOW = (1400, 900)  # the panel's first screen must show the status, the autopilot and both plots
 SPEED_SETPOINT = 1.5  # [m/s], typed into the speed slider's number field
+FIRST_SCREENS = 1  # screenshots of the panel as the page starts (the later ones are checked too)
+#: fresh pages shot by Chromium's own --screenshot after this much virtual time [ms]: what a user's first look
+#: at the page is (before the fix, 2 of 4 such pictures had a ~400 px blank block in the panel)
+FRESH_PAGES = (2000, 5000)
 
 
 def viewer_command() -> list[str]:
@@ -225,10 +234,79 @@ def status_text(browser: Browser) -> str:
     return browser.js("document.body.innerText") or ""
 
 
+PANEL = """(() => {
+  const status = [...document.querySelectorAll('p')].find(p => p.textContent.trim().startsWith('t ='));
+  const view = status && status.closest('.mantine-ScrollArea-viewport');
+  if (!view) return null;
+  const r = view.getBoundingClientRect();
+  return {left: r.left, top: r.top, right: r.right, bottom: r.bottom, text: status.textContent};
+})()"""
+
+
+def longest_blank_run(image: np.ndarray, panel: dict, inset: int = 12) -> int:
+    """The tallest run of rows [px] of the panel's content area in ``image`` that are blank: the panel's
+    background colour across the whole width (``inset`` px in from its sides)."""
+    box = image[int(panel["top"]) : int(panel["bottom"]), int(panel["left"]) + inset : int(panel["right"]) - inset]
+    background = np.median(box.reshape(-1, 3), axis=0)
+    blank = np.mean(np.abs(box - background).max(axis=2) > 12, axis=1) < 0.002
+    longest = run = 0
+    for row in blank:
+        run = run + 1 if row else 0
+        longest = max(longest, run)
+    return longest
+
+
+def fresh_page_screenshot(url: str, budget_ms: int, path: Path) -> np.ndarray:
+    """A new page of ``url`` shot by Chromium's --screenshot once ``budget_ms`` of virtual time went by."""
+    subprocess.run(
+        [str(CHROMIUM), "--headless=new", "--no-sandbox", "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
+         f"--window-size={WINDOW[0]},{WINDOW[1]}", f"--virtual-time-budget={budget_ms}",
+         f"--user-data-dir={path.with_suffix('.profile')}", f"--screenshot={path}", url],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=90, check=False,
+    )  # fmt: skip
+    shutil.rmtree(path.with_suffix(".profile"), ignore_errors=True)
+    assert path.exists(), f"Chromium wrote no screenshot of {url}"
+    return np.asarray(Image.open(path).convert("RGB"), dtype=np.int16)
+
+
+def arrow_pixels(image: np.ndarray) -> tuple[int, int]:
+    """(red, green) pixels of the 3D view (left of the panel): the port and starboard thrust arrows'."""
+    view = image[:, : int(0.7 * image.shape[1])]
+    r, g, b = view[..., 0], view[..., 1], view[..., 2]
+    red = (r > 150) & (g < 90) & (b < 90)
+    green = (g > 120) & (g > b + 40) & (g > r + 40)
+    return int(red.sum()), int(green.sum())
+
+
 def test_view_in_headless_chromium(viewer, browser, tmp_path):
     url, status_file = viewer
+    # new pages shot by Chromium alone (before the page below loads: two rendering pages starve each other)
+    fresh = [fresh_page_screenshot(url, budget, tmp_path / f"fresh_{k}.png") for k, budget in enumerate(FRESH_PAGES)]
     browser.send("Page.enable")
     browser.send("Page.navigate", url=url)
+
+    # 0. the panel from the moment its GUI arrives: several screenshots over the first seconds (while software
+    # WebGL builds the scene), each with the status line at the top of the panel, no blank block in it, and
+    # at least one client counted by the page that shows it
+    first = wait_for(lambda: browser.js(PANEL), 30, "the GUI panel")  # the page's first look at its GUI
+    status_top = browser.js("[...document.querySelectorAll('p')].find(p => p.textContent.trim().startsWith('t ='))"
+                            ".getBoundingClientRect().top")  # fmt: skip
+    assert status_top - first["top"] < 60, (status_top, first)  # the status line at the top of the panel
+    clients = re.search(r"clients (\d+)", first["text"])
+    assert clients and int(clients.group(1)) >= 1, first["text"]
+    for k in range(FIRST_SCREENS):
+        shot = browser.screenshot()
+        panel = browser.js(PANEL)
+        Image.fromarray(shot.astype(np.uint8)).save(tmp_path / f"first_{k}.png")
+        blank = longest_blank_run(shot, panel)
+        assert blank < 100, f"screenshot {k}: a blank block {blank} px tall in the panel ({tmp_path})"
+        clients = re.search(r"clients (\d+)", panel["text"])
+        assert clients and int(clients.group(1)) >= 1, f"screenshot {k}: {panel['text']!r}"
+        time.sleep(0.5)
+    for k, shot in enumerate(fresh):  # the new pages, as a user's first look at them
+        top = {**panel, "bottom": panel["top"] + 400}  # the panel's upper part: where the blank block was
+        blank = longest_blank_run(shot, top)
+        assert blank < 100, f"fresh page {k}: a blank block {blank} px tall in the panel ({tmp_path})"
 
     # 1. connected: the server counts the client; the DOM shows the panel, the status, the scene nodes
     wait_for(lambda: read_status(status_file).get("clients", 0) >= 1, 20, "the server to see the browser")
@@ -269,6 +347,7 @@ def test_view_in_headless_chromium(viewer, browser, tmp_path):
     wait_for(lambda: read_status(status_file).get("paused") is True, 10, "the simulation to pause")
     with_hull = settled_screenshot(browser)
     Image.fromarray(with_hull.astype(np.uint8)).save(tmp_path / "with_hull.png")
+    assert longest_blank_run(with_hull, browser.js(PANEL)) < 100, tmp_path
     click_label(browser, "Show vessel")
     time.sleep(1.0)
     without_hull = settled_screenshot(browser)
@@ -317,6 +396,11 @@ def test_view_in_headless_chromium(viewer, browser, tmp_path):
     wait_for(lambda: shown_speed() > 0.3, 20, "the page's status line to show the boat under way", every=0.3)
     assert "autopilot: speed 1.50 m/s" in status_text(browser)
     wait_for(lambda: "Autopilot engaged" in status_text(browser), 10, "the button to say the autopilot drives")
+    under_way = browser.screenshot()  # both engines push: their arrows show over the water behind the boat
+    Image.fromarray(under_way.astype(np.uint8)).save(tmp_path / "thrust.png")
+    red, green = arrow_pixels(under_way)
+    assert longest_blank_run(under_way, browser.js(PANEL)) < 100, tmp_path
+    assert red > 20 and green > 20, (red, green, tmp_path)
 
     # 4. a click on the water adds a waypoint, which the autopilot follows
     assert read_status(status_file)["waypoints"] == []

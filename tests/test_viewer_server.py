@@ -423,10 +423,12 @@ def test_scene_follows_the_simulation(sim):
     """Engines steer about their pivots, thrust arrows end at the propellers, plots and status fill."""
     import mujoco
 
+    from usv_mujoco.physics.frames import quat_to_mat
     from usv_mujoco.viewer.scene import THRUST_SCALE
 
     with ViewerServer(sim, port=0, realtime_factor=4.0) as viewer:
         scene = viewer.scene
+        built = [(p.scales, p.axes) for p in (viewer.panel.speed_plot, viewer.panel.command_plot)]
         with viewer.loop.lock:
             viewer.pilot.set_command("left", 0.8)
             viewer.pilot.set_angle("left", 0.4)
@@ -444,7 +446,9 @@ def test_scene_follows_the_simulation(sim):
         assert engine_geoms and engine_geoms <= set(scene.mesh_handles)
         point, direction = sim.thrusters.point_and_direction(i)
         tail, head = scene.thrust_arrows[i].points[0]
-        np.testing.assert_allclose(head, point, atol=1e-5)
+        np.testing.assert_allclose(np.cross(head - tail, direction), 0.0, atol=1e-5)  # along the thrust
+        z = snap.position[2] + (quat_to_mat(np.asarray(snap.quat)) @ np.array([point, head, tail]).T)[2]
+        assert z[0] < snap.water_level < min(z[1], z[2])  # the propeller is under water, its arrow above it
         length = np.linalg.norm(head - tail)
         assert length == pytest.approx(THRUST_SCALE * snap.thrust[i], rel=1e-5)
         assert not scene.thrust_arrows[1].visible  # right engine idle
@@ -453,8 +457,56 @@ def test_scene_follows_the_simulation(sim):
         np.testing.assert_allclose(scene.root_frame.position[:2], -snap.position[:2])
         t, u, setpoint = viewer.panel.speed_plot.data
         assert len(t) > 5 and np.all(np.diff(t) > 0) and len(u) == len(t) == len(setpoint)
+        for plot in (viewer.panel.speed_plot, viewer.panel.command_plot):  # y ticks of their own, 2 or more
+            lo, hi = plot.scales["y"]["range"]
+            ticks = plot.axes[1]["splits"]
+            assert len(ticks) >= 2 and lo <= min(ticks) < max(ticks) <= hi, (lo, hi, ticks)
+        # the axes stay as built while the data move (a changed axis rebuilds the chart in the browser, whose
+        # x axis viser's client then sets to a wrong second of the data), and they hold the data
+        assert [(p.scales, p.axes) for p in (viewer.panel.speed_plot, viewer.panel.command_plot)] == built
+        lo, hi = viewer.panel.command_plot.scales["y"]["range"]
+        assert lo <= -0.5 and 0.8 <= hi
         content = viewer.panel.status.content
         assert "**open loop**" in content and "left +0.80" in content and "**paused**" in content
+
+
+def test_thrust_arrows_float_over_the_propellers_and_the_trail_lies_on_the_water_as_drawn(vessel):
+    """The propellers are under water: each thrust arrow's head is THRUST_ARROW_LIFT over the drawn surface right
+    above its propeller, the trail TRAIL_HEIGHT over it (on the water, under the hull), waves exaggerated too."""
+    from usv_mujoco.physics.frames import quat_to_mat
+    from usv_mujoco.physics.values import Waves
+    from usv_mujoco.viewer.scene import THRUST_ARROW_LIFT, TRAIL_HEIGHT
+
+    relief = 3.0
+    sim = Simulation(vessel, Environment(waves=Waves(period=4.0, gain=1.0)))
+    with ViewerServer(sim, port=0, realtime_factor=4.0) as viewer:
+        scene = viewer.scene
+        scene.relief = relief
+        with viewer.loop.lock:
+            viewer.pilot.set_speed(1.5)
+        wait_until(lambda: all(a.visible for a in scene.thrust_arrows) and viewer.loop.snapshot().t > 3.0, 10,
+                   "both thrust arrows under way")  # fmt: skip
+        viewer.loop.pause()
+        time.sleep(0.6)  # the renderer draws the paused state (trail: 4 Hz)
+        snap = viewer.loop.snapshot()
+        rot = quat_to_mat(np.asarray(snap.quat))
+
+        def surface(x, y):
+            return snap.water_level + relief * np.asarray(snap.elevation(np.atleast_1d(x), np.atleast_1d(y), snap.t))
+
+        for i, arrow in enumerate(scene.thrust_arrows):
+            tail, head = (snap.position + rot @ np.asarray(p, float) for p in arrow.points[0])  # world ENU
+            propeller = snap.position + rot @ snap.thrust_points[i]
+            np.testing.assert_allclose(head[:2], propeller[:2], atol=1e-5)
+            assert head[2] - surface(*head[:2])[0] == pytest.approx(THRUST_ARROW_LIFT, abs=1e-5)
+            assert tail[2] > surface(*tail[:2])[0]
+        points = np.asarray(scene.trail.points).reshape(-1, 3)  # world ENU (the node shifted by the follow offset)
+        assert len(points) > 4
+        np.testing.assert_allclose(points[:, 2] - surface(points[:, 0], points[:, 1]), TRAIL_HEIGHT, atol=1e-5)
+    # at the waterline: nearer the calm water than a third of the way up to the lowest part of the hull
+    # that is clear of it at rest (the stern cross beam), so that it passes under the hull, never over it
+    lows = [float(np.min(m.mesh.vertices[:, 2])) + sim.equilibrium.z - snap.water_level for m in scene.meshes]
+    assert 0.0 < TRAIL_HEIGHT < min(z for z in lows if z > 0.0) / 3.0
 
 
 def test_a_task_s_goals_are_drawn_and_reported(sim):
@@ -468,9 +520,12 @@ def test_a_task_s_goals_are_drawn_and_reported(sim):
         tips = np.asarray(scene.goal_arrows.points)[:, 1, :2] - np.asarray(scene.goal_arrows.points)[:, 0, :2]
         assert np.allclose(np.arctan2(tips[:, 1], tips[:, 0]), [g[2] for g in goals])  # along each goal heading
         status = viewer.status()
-        assert status["task"] == {"label": "wayfinding run 1", "goals": [list(g) for g in goals]}
+        assert status["task"] == {"label": "wayfinding run 1", "goals": [list(g) for g in goals], "controller": None}
         viewer.panel.update_status(viewer.loop.snapshot(), 0)
         assert "wayfinding run 1: 2 goal pose(s) drawn, nearest 11.2 m" in viewer.panel.status.content
+        # viser counts a browser from its first camera report on, seconds after the page shows this line:
+        # the line (read only by a connected page) says at least 1, the status file viser's own count
+        assert "clients 1" in viewer.panel.status.content and status["clients"] == 0
 
 
 def test_view_with_an_unknown_task_is_one_error_line(capsys):

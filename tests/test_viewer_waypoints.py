@@ -1,6 +1,6 @@
 """The viewer's waypoints and read-outs without a browser: a click's ray meets the water where geometry says,
-the pilot follows clicked waypoints (and refuses with the fallback autopilot), the live plots' axes never
-shrink below their minimum span, the status says when the waves are drawn exaggerated."""
+the pilot follows clicked waypoints (and refuses with the fallback autopilot), the live plots' y ticks are
+round and inside their axes, the status says when the waves are drawn exaggerated."""
 
 from __future__ import annotations
 
@@ -12,7 +12,6 @@ import pytest
 from usv_mujoco.controllers.fallback import FallbackAutopilot
 from usv_mujoco.controllers.fallback import viewer_autopilot as make_autopilot
 from usv_mujoco.errors import UsvError
-from usv_mujoco.viewer.panel import PLOT_MIN_SPANS, y_range
 from usv_mujoco.viewer.pilot import AUTOPILOT, WAYPOINT_SPEED, Pilot
 from usv_mujoco.viewer.scene import ray_plane_hit
 
@@ -63,16 +62,25 @@ def test_the_fallback_autopilot_refuses_waypoints_in_words():
         pilot.add_waypoint(1.0, 1.0)
 
 
-def test_live_plot_axes_hold_a_minimum_span_in_round_steps():
-    span = PLOT_MIN_SPANS["speed"]
-    flat = np.full(100, 0.595) + 1e-6 * np.sin(np.arange(100))  # "0.595, 0.595, 0.594" ticks before
-    lo, hi = y_range(flat, span=span)
-    assert hi - lo >= span and lo < 0.595 < hi
-    assert abs(lo / (span / 5) - round(lo / (span / 5))) < 1e-9  # on a fifth of the span
-    wide = np.linspace(-1.0, 3.0, 50)
-    lo, hi = y_range(wide, span=span)
-    assert lo <= -1.0 and hi >= 3.0 and hi - lo < 4.5
-    assert y_range(np.full(3, np.nan), span=span) == pytest.approx([-0.3, 0.3])
+def test_live_plot_y_ticks_are_two_to_five_round_steps_inside_the_axis():
+    from usv_mujoco.viewer.panel import TICK_STEPS, y_ticks
+
+    rng = np.random.default_rng(7)
+    spans = [("speed", (-0.3, 0.3)), ("speed", (-0.1, 1.6)), ("command N", (-60.0, 60.0))]
+    spans += [("random", tuple(sorted(rng.uniform(-500, 500, 2)))) for _ in range(200)]
+    spans += [("random", (c, c + w)) for c, w in zip(rng.uniform(-3, 3, 200), 10.0 ** rng.uniform(-3, 3, 200))]
+    for what, (lo, hi) in spans:
+        ticks = y_ticks(lo, hi)
+        assert 2 <= len(ticks) <= 5, (what, lo, hi, ticks)
+        margin = 0.1 * (hi - lo) - 1e-9  # none at the very ends, where the chart would cut its label off
+        assert lo + margin <= ticks[0] and ticks[-1] <= hi - margin, (lo, hi, ticks)
+        steps = np.diff(ticks)
+        np.testing.assert_allclose(steps, steps[0], rtol=1e-6)
+        mantissa = steps[0] / 10.0 ** np.floor(np.log10(steps[0]) + 1e-9)
+        assert any(abs(mantissa - m) < 1e-6 for m in TICK_STEPS), (lo, hi, ticks)
+        assert all(abs(t / steps[0] - round(t / steps[0])) < 1e-6 for t in ticks)  # on multiples of the step
+    assert y_ticks(-0.3, 0.3) == [-0.2, 0.0, 0.2]  # the calm start: zero in the middle
+    assert y_ticks(1.2, 1.8) == [1.4, 1.6]  # under way at 1.5 m/s
 
 
 def test_the_status_says_how_the_waves_are_drawn(pilot):

@@ -6,6 +6,8 @@ client: those come from the server's own programmatic value changes.
 
 Controls:
 
+* Task (``view --task``): who drives, and one button that hands control to the user ("Take control": open
+  loop at the sliders' commands) or back to the task's controller;
 * Simulation: pause/resume, reset, real-time factor, follow the boat, show the vessel;
 * Autopilot: surge speed setpoint [m/s], heading hold and setpoint [deg]
   (moving either engages the autopilot); its button says whether it drives;
@@ -18,8 +20,13 @@ Controls:
   period [s] and gain [-] (gain 0: calm); the waves' drawn relief (×1: true
   scale; the status line says when it is exaggerated);
 * status text (t, u, heading, mode, real-time factor) and live plots of the
-  surge speed versus its setpoint and of the thruster commands (uPlot), each
-  axis at least :data:`PLOT_MIN_SPANS` tall so that noise is not magnified.
+  surge speed versus its setpoint and of the thruster commands (uPlot), their
+  y axes fixed to the ranges of the speed slider and of the thrusters'
+  commands (noise is never magnified; and a chart whose axis changes is
+  rebuilt in the browser, where viser's client then shows a wrong second or
+  so of the data: ``update_plots`` only ever sends data), with 2 to 5 round y
+  ticks of their own (:func:`y_ticks`: uPlot's automatic ones want 30 px
+  apart, and the charts' ~50 px high plot areas got one).
 """
 
 from __future__ import annotations
@@ -30,29 +37,51 @@ from dataclasses import replace
 import numpy as np
 
 from usv_mujoco.physics.values import Waves, Wind
-from usv_mujoco.plots.run import spanned_range
-from usv_mujoco.viewer.pilot import AUTOPILOT
+from usv_mujoco.viewer.pilot import AUTOPILOT, TASK
 from usv_mujoco.viewer.realtime import RealTimeLoop, Snapshot
 
 __all__ = ["ControlPanel", "format_status"]
 
 SPEED_RANGE = (-1.0, 3.0)  # [m/s]
 PLOT_SAMPLES = 300  # 30 s at the history's 0.1 s
-#: the smallest y span of the live plots: surge speed [m/s], commands [-] / [N]
-PLOT_MIN_SPANS = {"speed": 0.5, "command -": 0.5, "command N": 100.0}
+#: the y ticks' steps, times a power of ten
+TICK_STEPS = (1.0, 2.0, 2.5, 5.0)
+#: CSS for viser's page: the panel's top-level sections switch at once, from their first frame on. When the GUI
+#: arrives, viser collapses its connection panel (server address, "Save Canvas", "Reset View": ~400 px) and
+#: fades and grows the GUI in, 200 ms transitions whose first frame holds the old panel's height, invisible,
+#: and the GUI at no height or opacity; while software WebGL keeps the page busy with the scene's first frames
+#: (seconds), the panel showed that blank. Only the top level: the folders keep their animation.
+_TOP = ".mantine-ScrollArea-content > div > div"
+PANEL_CSS = (
+    f"{_TOP}[aria-hidden='true'][inert] {{ height: 0 !important; }} "
+    f"{_TOP}[style*='grid-template-rows'], {_TOP}[style*='grid-template-rows'] > div {{ transition: none !important; }}"
+)
 ENGAGE, ENGAGED = "Engage autopilot", "Autopilot engaged"
+#: the task folder's button while the task's controller drives / while the user does
+TAKE_CONTROL, BACK_TO_TASK = "Take control", "Back to the task controller"
 SERIES_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
 
 
-def y_range(*series: np.ndarray, span: float) -> list[float]:
-    """[low, high] of a plot's y axis: the data's, widened to at least ``span`` around its middle."""
-    lo, hi, _ = spanned_range(*series, span=span) or (-0.5 * span, 0.5 * span, True)
-    step = span / 5.0  # snapped outwards to a fifth of the span: the axis moves seldom, in round steps
-    return [math.floor(lo / step - 0.25) * step, math.ceil(hi / step + 0.25) * step]
+def y_ticks(lo: float, hi: float, most: int = 5) -> list[float]:
+    """Round y ticks for the axis [lo, hi] (lo < hi): the multiples of the smallest step of TICK_STEPS × 10^k
+    that is at least (hi - lo) / ``most``, in the axis less a tenth of it at either end (where a label would be
+    cut off). 2 to ``most`` of them: the step is under 0.4 (hi - lo), the ticks' room 0.8 (hi - lo)."""
+    rough = (hi - lo) / most
+    power = 10.0 ** math.floor(math.log10(rough))
+    step = next((m * power for m in (*TICK_STEPS, 10.0) if m * power >= rough * (1 - 1e-9)))
+    margin = 0.1 * (hi - lo)
+    first, last = math.ceil((lo + margin) / step - 1e-9), math.floor((hi - margin) / step + 1e-9)
+    return [round(k * step, 10) for k in range(first, last + 1)]
 
 
-def format_status(snap: Snapshot, clients: int, relief: float = 1.0, waypoints: int = 0) -> str:
-    """The status text (markdown): time, speed, heading, mode, real-time factor, environment."""
+def plot_axes(bounds) -> tuple[dict, dict]:
+    """uPlot's axes of a live plot whose y axis is ``bounds``: x automatic, y with :func:`y_ticks`."""
+    return {}, {"splits": tuple(y_ticks(*bounds))}
+
+
+def format_status(snap: Snapshot, clients: int, relief: float = 1.0, waypoints: int = 0, controller: str = "") -> str:
+    """The status text (markdown): time, speed, heading, mode (``controller``: the task controller's label),
+    real-time factor, environment."""
     roll, pitch, yaw = snap.euler
     lines = [
         f"**t** = {snap.t:.1f} s · **RTF** {snap.measured_rtf:.2f} (target {snap.realtime_factor:g})"
@@ -64,6 +93,8 @@ def format_status(snap: Snapshot, clients: int, relief: float = 1.0, waypoints: 
         hd = "free" if snap.heading_setpoint is None else f"{math.degrees(snap.heading_setpoint):.0f}°"
         hd = f"LOS to {waypoints} waypoint{'s' if waypoints > 1 else ''}" if waypoints else hd
         lines.append(f"**autopilot**: speed {sp}, heading {hd}")
+    elif snap.mode == TASK:
+        lines.append(f"**task controller** drives: {controller}")
     else:
         cmds = ", ".join(f"{n} {c:+.2f}" for n, c in zip(snap.names, snap.commands))
         lines.append(f"**open loop**: {cmds}")
@@ -95,6 +126,7 @@ class ControlPanel:
         self.scene = scene
         self.task_label = task_label
         self._build(autopilot_name)
+        server.gui.add_html(f"<style>{PANEL_CSS}</style>", order=1000.0)  # last: no gap among the controls
 
     # ---------------------------------------------------------------- build
     def _build(self, autopilot_name: str) -> None:
@@ -104,6 +136,12 @@ class ControlPanel:
         gui = self.server.gui
         sim, pilot = self.sim, self.pilot
         self.status = gui.add_markdown("**t** = 0.0 s", order=0)
+        self.task_button = None
+        if pilot.task is not None:
+            with gui.add_folder("Task", order=0.5):
+                gui.add_markdown(f"<small>{self.task_label}: {pilot.task.label}</small>")
+                first = TAKE_CONTROL if pilot.mode == TASK else BACK_TO_TASK
+                self.task_button = gui.add_button(first, hint="You drive (open loop), or the task's controller again")
         with gui.add_folder("Simulation", order=3):
             self.pause_button = gui.add_button("Pause")
             self.reset_button = gui.add_button("Reset")
@@ -115,10 +153,11 @@ class ControlPanel:
             self.vessel_box = gui.add_checkbox("Show vessel", True)
         with gui.add_folder("Autopilot", order=1):
             sp = pilot.speed_setpoint
+            speed_axis = [min(SPEED_RANGE[0], math.floor(sp or 0.0)), max(SPEED_RANGE[1], math.ceil(sp or 0.0))]
             self.speed_slider = gui.add_slider(
                 "Speed setpoint [m/s]",
-                min=min(SPEED_RANGE[0], math.floor(sp or 0.0)),
-                max=max(SPEED_RANGE[1], math.ceil(sp or 0.0)),
+                min=speed_axis[0],
+                max=speed_axis[1],
                 step=0.1,
                 initial_value=0.0 if sp is None else round(sp, 1),
                 hint="Surge speed setpoint; changing it engages the autopilot",
@@ -189,6 +228,8 @@ class ControlPanel:
         self._command_unit = "N" if kinds == {"newtons"} else "-"
         with gui.add_folder("Plots", order=2):  # on the first screen, after the autopilot
             z = np.zeros(2)
+            bounds = [sim.params.thruster(n).mapping.command_range for n in sim.thrusters.names]
+            command_axis = [min(lo for lo, _ in bounds), max(hi for _, hi in bounds)]
             self.speed_plot = gui.add_uplot(
                 data=(np.array([0.0, 0.1]), z, z),
                 series=(
@@ -197,7 +238,8 @@ class ControlPanel:
                     {"label": "setpoint [m/s]", "stroke": SERIES_COLOURS[1], "width": 1, "dash": [6, 4]},
                 ),
                 title="Surge speed [m/s]",
-                scales={"x": {"time": False}, "y": {"range": [-0.25, 0.25]}},
+                scales={"x": {"time": False}, "y": {"range": speed_axis}},
+                axes=plot_axes(speed_axis),
                 aspect=2.4,
             )
             names = sim.thrusters.names
@@ -211,7 +253,8 @@ class ControlPanel:
                     ),
                 ),
                 title=f"Thruster commands [{self._command_unit}]",
-                scales={"x": {"time": False}, "y": {"range": [-0.25, 0.25]}},
+                scales={"x": {"time": False}, "y": {"range": command_axis}},
+                axes=plot_axes(command_axis),
                 aspect=2.4,
             )
         self._connect()
@@ -228,9 +271,9 @@ class ControlPanel:
                 loop.pause()
             self.pause_button.label = "Resume" if loop.paused else "Pause"
 
-        @self.reset_button.on_click
-        def _(event) -> None:
-            loop.reset()
+        self.reset_button.on_click(lambda event: loop.reset())
+        if self.task_button is not None:
+            self.task_button.on_click(lambda event: self.hand_over())
 
         @self.rtf_slider.on_update
         def _(event) -> None:
@@ -241,9 +284,7 @@ class ControlPanel:
         def _(event) -> None:
             self.scene.follow = bool(self.follow_box.value)
 
-        @self.vessel_box.on_update
-        def _(event) -> None:
-            self.scene.set_vessel_visible(bool(self.vessel_box.value))
+        self.vessel_box.on_update(lambda event: self.scene.set_vessel_visible(bool(self.vessel_box.value)))
 
         @self.speed_slider.on_update
         def _(event) -> None:
@@ -295,6 +336,17 @@ class ControlPanel:
             slider.on_update(self._angle_callback(name, slider))
         for handle in (self.wind_speed, self.wind_dir, self.gust_gain, self.wave_period, self.wave_gain):
             handle.on_update(self._environment_callback)
+
+    def hand_over(self) -> None:
+        """The Task button: the user takes control from the task's controller (open loop at the sliders'
+        commands), or gives it back."""
+        with self.loop.lock:
+            if self.pilot.mode == TASK:
+                self.pilot.take_control()
+            else:
+                self.pilot.engage_task()
+            mode = self.pilot.mode
+        self._show_mode(mode)
 
     def _water_click(self, event) -> None:
         """A click in the scene: a waypoint where its ray meets the water (when "Click water to add" is on)."""
@@ -355,10 +407,14 @@ class ControlPanel:
 
     # --------------------------------------------------------------- update
     def update_status(self, snap: Snapshot, clients: int) -> None:
+        """The status line from ``snap``; ``clients``: the browsers viser counts. It counts one from its first
+        camera report on, which trails the GUI it got by seconds under software WebGL, but a page that shows
+        this line is connected: the line says at least 1 (the status file keeps viser's own count)."""
         with self.loop.lock:
             waypoints = self.pilot.waypoints
         self.scene.waypoints = waypoints
-        status = format_status(snap, clients, self.scene.relief, len(waypoints))
+        controller = self.pilot.task.label if self.pilot.task is not None else ""
+        status = format_status(snap, max(clients, 1), self.scene.relief, len(waypoints), controller)
         if self.scene.goals:
             x, y = float(snap.position[0]), float(snap.position[1])
             nearest = min(math.hypot(gx - x, gy - y) for gx, gy, _ in self.scene.goals)
@@ -369,24 +425,25 @@ class ControlPanel:
         label = "Resume" if snap.paused else "Pause"
         if self.pause_button.label != label:
             self.pause_button.label = label
-        engaged = snap.mode == AUTOPILOT
+        self._show_mode(snap.mode)
+
+    def _show_mode(self, mode: str) -> None:
+        """The buttons that say who drives: the autopilot's, the task's."""
+        engaged = mode == AUTOPILOT
         label = ENGAGED if engaged else ENGAGE
         if self.engage_button.label != label:
             self.engage_button.label = label
             self.engage_button.disabled = engaged
+        label = TAKE_CONTROL if mode == TASK else BACK_TO_TASK
+        if self.task_button is not None and self.task_button.label != label:
+            self.task_button.label = label
 
     def update_plots(self, history: dict[str, np.ndarray]) -> None:
-        """Show the last PLOT_SAMPLES samples of the loop's history."""
+        """Show the last PLOT_SAMPLES samples of the loop's history: data only (the axes stay as built)."""
         history = {k: v[-PLOT_SAMPLES:] for k, v in history.items()}
         t = history["t"]
         if len(t) < 2:
             return
         cmds = history["commands"]
-        speed_range = y_range(history["u"], history["setpoint"], span=PLOT_MIN_SPANS["speed"])
-        command_range = y_range(cmds, span=PLOT_MIN_SPANS[f"command {self._command_unit}"])
-        for plot, bounds in ((self.speed_plot, speed_range), (self.command_plot, command_range)):
-            scales = {"x": {"time": False}, "y": {"range": [round(b, 6) for b in bounds]}}
-            if plot.scales != scales:  # before the data: a new scale redraws the chart
-                plot.scales = scales
         self.speed_plot.data = (t, history["u"], history["setpoint"])
         self.command_plot.data = (t, *(cmds[:, i] for i in range(cmds.shape[1])))
