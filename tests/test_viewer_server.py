@@ -3,6 +3,7 @@ the pilot's modes, clients coming and going, the CLI's errors and signals."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -398,7 +399,7 @@ def test_view_command_stops_cleanly_on_signal(sig):
     finally:
         if proc.poll() is None:
             proc.kill()
-    assert proc.returncode == 0, err
+    assert proc.returncode == 128 + sig, err  # 130 / 143 as every command (SIGTERM used to exit 0)
     stopped = json.loads(out.strip().splitlines()[-1])
     assert stopped["event"] == "stopped" and stopped["signal"] == sig.name and stopped["t"] > 0
     assert "Traceback" not in err
@@ -533,3 +534,35 @@ def test_view_with_an_unknown_task_is_one_error_line(capsys):
 
     assert main(["view", "--task", "no-such-task", "--port", "0"]) == 2
     assert "usv-mujoco: error:" in capsys.readouterr().err
+
+
+def test_a_malformed_websocket_message_is_one_line_and_the_viewer_serves_on():
+    """viser's decode error used to print a traceback per message on the viewer's stderr."""
+    import asyncio
+
+    import websockets
+
+    proc = subprocess.Popen([sys.executable, "-m", "usv_mujoco", "view", "--port", "0", "--json"], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=dict(os.environ, PYTHONUNBUFFERED="1"))  # fmt: skip
+    try:
+        serving = read_json_line(proc, 30)
+
+        async def send_garbage() -> None:
+            for payload in (b"\x00\x01garbage", b"\xff" * 10):
+                async with websockets.connect(f"ws://127.0.0.1:{serving['port']}",
+                                              subprotocols=[f"viser-v{viser.__version__}"]) as ws:  # fmt: skip
+                    await ws.send(payload)
+                    with contextlib.suppress(websockets.ConnectionClosed):
+                        await asyncio.wait_for(ws.recv(), 2.0)
+
+        asyncio.run(send_garbage())
+        assert urllib.request.urlopen(serving["url"], timeout=5).status == 200  # still serving
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=15)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert "Traceback" not in err, err
+    closed = [line for line in err.splitlines() if "a browser connection was closed (msgspec.DecodeError" in line]
+    assert len(closed) == 2 and all(line.startswith("usv-mujoco: warning: ") for line in closed), err

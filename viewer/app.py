@@ -19,6 +19,7 @@ from pathlib import Path
 
 from usv_mujoco.cli.options import add_environment_args, add_model_args, build_environment, load_from_args, warn
 from usv_mujoco.errors import UsvError
+from usv_mujoco.io.numbers import decimal_float, decimal_int
 
 __all__ = ["cmd_view", "main", "register"]
 
@@ -32,7 +33,7 @@ examples:
 
 The simulation runs in its own thread whether or not a browser is connected;
 any number of browsers may connect, leave and come back. Ctrl-C or SIGTERM
-stops it cleanly. The GUI offers pause/resume/reset, speed and heading
+stops it cleanly (exit status 130 / 143, as every command). The GUI offers pause/resume/reset, speed and heading
 setpoints (autopilot), open-loop thruster sliders, wind and waves, the
 real-time factor, a status line and live plots.
 """
@@ -50,23 +51,31 @@ def register(subparsers) -> argparse.ArgumentParser:
     )
     add_model_args(p)
     p.add_argument("--host", default="127.0.0.1", help="interface to serve on (default 127.0.0.1: this machine only)")
-    p.add_argument("--port", type=int, default=8080, help="TCP port (default 8080; 0: any free port)")
+    p.add_argument("--port", type=decimal_int, default=8080, help="TCP port (default 8080; 0: any free port)")
     p.add_argument(
-        "--speed", type=float, default=None, metavar="U", help="start the autopilot with a surge speed setpoint [m/s]"
+        "--speed",
+        type=decimal_float,
+        default=None,
+        metavar="U",
+        help="start the autopilot with a surge speed setpoint [m/s]",
     )
     p.add_argument(
         "--heading",
-        type=float,
+        type=decimal_float,
         default=None,
         metavar="DEG",
         help="start the autopilot with a heading setpoint, yaw in world ENU [deg CCW from +x]",
     )
     add_environment_args(p)
     p.add_argument(
-        "--realtime-factor", type=float, default=1.0, metavar="F", help="simulated seconds per wall second (default 1)"
+        "--realtime-factor",
+        type=decimal_float,
+        default=1.0,
+        metavar="F",
+        help="simulated seconds per wall second (default 1)",
     )
-    p.add_argument("--dt", type=float, default=None, help="time step [s] (default: the model's)")
-    p.add_argument("--fps", type=float, default=20.0, help="scene updates per second (default 20)")
+    p.add_argument("--dt", type=decimal_float, default=None, help="time step [s] (default: the model's)")
+    p.add_argument("--fps", type=decimal_float, default=20.0, help="scene updates per second (default 20)")
     p.add_argument(
         "--status-file",
         default=None,
@@ -77,7 +86,7 @@ def register(subparsers) -> argparse.ArgumentParser:
                    help="a VRX task (station-keeping, wayfinding or a task file): its goal poses drawn, the boat "
                         "at its spawn pose in the conditions of --run (environment flags override them), driven "
                         "by the built-in task controller until you take control (the panel's Task button)")  # fmt: skip
-    p.add_argument("--run", type=int, default=0, metavar="N", help="with --task: VRX 2023 run 0-5 (default 0)")
+    p.add_argument("--run", type=decimal_int, default=0, metavar="N", help="with --task: VRX 2023 run 0-5 (default 0)")
     p.add_argument("--json", action="store_true", help="print JSON lines (serving, stopped) instead of text")
     p.set_defaults(func=cmd_view)
     return p
@@ -136,9 +145,11 @@ def cmd_view(args) -> int:
     )
     stop = threading.Event()
     received: list[str] = []
+    codes: list[int] = []
 
     def on_signal(signum, frame) -> None:  # noqa: ARG001
         received.append(signal.Signals(signum).name)
+        codes.append(128 + int(signum))  # the first one decides the exit status, as in every command
         stop.set()
 
     saved = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
@@ -167,7 +178,7 @@ def cmd_view(args) -> int:
         print(json.dumps({"event": "stopped", "signal": why, "t": s["t"], "steps": s["steps"]}), flush=True)
     else:
         print(f"usv-mujoco view: stopped by {why} at t = {s['t']:.1f} s", flush=True)
-    return 0
+    return codes[0] if codes else 0
 
 
 def task_simulation(spec, args, environment):

@@ -101,10 +101,24 @@ class _HandshakeNoiseFilter(logging.Filter):
         return "opening handshake failed" not in record.getMessage()
 
 
+class _OneLineHandler(logging.Handler):
+    """websockets' other server errors as one warning line each on stderr, never a traceback: a connection
+    whose messages viser cannot decode (a malformed or foreign client) is closed by viser; the viewer goes on
+    serving everyone else, and the line says what ended that one connection."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        exc = record.exc_info[1] if record.exc_info else None
+        what = f"{type(exc).__module__}.{type(exc).__name__}: {exc}" if exc is not None else record.getMessage()
+        sys.stderr.write(f"usv-mujoco: warning: a browser connection was closed ({' '.join(what.split())[:300]})\n")
+
+
 def _install_log_filter() -> None:
     logger = logging.getLogger("websockets.server")
     if not any(isinstance(f, _HandshakeNoiseFilter) for f in logger.filters):
         logger.addFilter(_HandshakeNoiseFilter())
+    if not any(isinstance(h, _OneLineHandler) for h in logger.handlers):
+        logger.addHandler(_OneLineHandler(logging.WARNING))
+        logger.propagate = False  # Python's last-resort handler printed the traceback
 
 
 def _quiet_stop(server) -> None:

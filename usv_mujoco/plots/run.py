@@ -173,7 +173,7 @@ def _sidecar_params(path: Path):
 
 def spanned_range(*series: np.ndarray, span: float) -> tuple[float, float, bool] | None:
     """(low, high, widened): the finite data's range, widened about its middle to at least ``span`` (widened
-    True when it was); None when nothing is finite. The one rule of every plot's minimum span (the viewer's too)."""
+    True when it was); None when nothing is finite. The one rule of every plot's minimum span."""
     values = np.concatenate([np.asarray(s, float).ravel() for s in series]) if series else np.zeros(0)
     values = values[np.isfinite(values)]
     if not values.size:
