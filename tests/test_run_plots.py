@@ -66,9 +66,12 @@ def test_a_straight_run_draws_its_noise_flat_not_at_full_scale(straight):
 
 def test_legends_name_only_what_is_drawn(straight):
     figs = figures_of(straight)
-    assert np.all(np.isnan(straight["heading_setpoint"]))  # a speed-only run has no heading setpoint...
+    assert np.all(straight["heading_setpoint"][1:] == 0.0)  # a speed-only run holds its start heading...
     yaw = panel(figs["attitude.png"], "yaw")
-    assert not any("setpoint" in t for t in legend_texts(yaw)) and len(yaw.get_lines()) == 1  # ...and no line
+    assert "setpoint used" in legend_texts(yaw) and len(yaw.get_lines()) == 2  # ...and draws it
+    open_loop = usv.run(usv.Scenario(duration=2.0, drive=usv.Drive(commands=(("left", 0.5), ("right", 0.5)))))
+    yaw = panel(figures_of(open_loop)["attitude.png"], "yaw")  # no setpoint at all: no line, no legend entry
+    assert not any("setpoint" in t for t in legend_texts(yaw)) and len(yaw.get_lines()) == 1
     assert "setpoint used" in legend_texts(panel(figs["speeds.png"], "surge"))  # the speed setpoint is drawn
     for fig in figs.values():
         for ax in fig.axes:

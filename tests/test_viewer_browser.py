@@ -162,7 +162,7 @@ def viewer(tmp_path):
                 proc.wait(15)
             except subprocess.TimeoutExpired:
                 proc.kill()
-    assert proc.returncode == 0, proc.stderr.read()
+    assert proc.returncode == 130, proc.stderr.read()  # stopped by SIGINT, as every command
 
 
 @pytest.fixture
