@@ -33,6 +33,23 @@ and moves on when the pose error to the current goal falls below
 improved on its best for ``patience`` [s] (circling the goal): the score
 keeps each waypoint's best error, so one good pass is enough.
 
+Station keeping itself (:class:`WeathervaneKeeper`) weathervanes: with no
+sway force the boat can stay put against a steady force only with its hull
+along it, so it controls a point P a lever L ahead of base_link (behind it
+when the stern goes into the weather) onto the goal plus L along its own
+low-passed heading: P's velocity setpoint k_p e_P in body axes is made by
+surge and by the yaw rate (P's sideways speed is v + L r), a surge integral
+takes up the steady force, and the weather swings the hull round P like a
+boat on a mooring, base_link ending on the goal. VRX's score
+d + 0.75^d e_ψ then costs the angle between the goal heading and the
+weather's line, the least any pose the hull can hold allows (its slope in d
+is positive). The weather is read once, from the drift the boat picked up
+with its thrusters off through "initial": its speed tells calm from weather,
+its direction which end of the hull goes into the weather (the one nearer
+the goal heading). In calm water the approach-and-hold drives, and when its
+hold comes to rest off the goal (the hull's sideways drift after its last
+turn) the look-ahead law with a short lever brings it back (a retry).
+
 Inputs are :class:`usv_mujoco.controllers.estimation.PlanarEstimate`; units SI, world ENU, body FLU.
 """
 
@@ -46,7 +63,7 @@ from usv_mujoco.controllers.autopilot import Autopilot
 from usv_mujoco.controllers.gains import ControllerError, check_positive
 from usv_mujoco.physics.frames import wrap_angle
 
-__all__ = ["ApproachAndHold", "HoldSettings", "WaypointSequence"]
+__all__ = ["ApproachAndHold", "HoldSettings", "WaypointSequence", "WeathervaneKeeper", "WeathervaneSettings"]
 
 
 @dataclass(frozen=True)
@@ -173,3 +190,176 @@ class WaypointSequence:
                 self.index += 1
                 self._best = (math.inf, -math.inf)
         return self.current.commands(estimate)
+
+
+@dataclass(frozen=True)
+class WeathervaneSettings:
+    """Settings of :class:`WeathervaneKeeper`: distances [m], speeds [m/s], rates [rad/s], times [s], forces [N].
+
+    lever L: the controlled point P sits L ahead of base_link (behind it, −L, stern to the weather);
+    calm_lever: L in calm water (the retry; P astern: in run 0 it ends 0.2 off, ahead 0.4);
+    position_gain [1/s] and max_speed: P's velocity setpoint k_p e_P, its norm limited; max_yaw_rate: the
+    yaw-rate setpoint's limit; surge_time / yaw_time: the velocity loops' time constants λ; integral_time
+    T_i and max_integral: the surge integral I (the steady force along the hull), run only within
+    integral_zone of the goal; heading_time: the low-pass of the heading that places P's target;
+    goal_heading_gain [1/s]: the pull of the yaw-rate setpoint towards the goal heading; calm_drift: the
+    drift speed at the first estimate below which the water is calm; settle, rest_speed [m/s and rad/s],
+    retries, retry_time: the calm retry (:meth:`WeathervaneKeeper.calm_commands`).
+    """
+
+    lever: float = 1.5
+    position_gain: float = 0.3
+    max_speed: float = 0.8
+    max_yaw_rate: float = 0.4
+    surge_time: float = 1.0
+    yaw_time: float = 1.0
+    integral_time: float = 20.0
+    max_integral: float = 120.0
+    integral_zone: float = 1.5
+    heading_time: float = 10.0
+    goal_heading_gain: float = 0.05
+    calm_drift: float = 0.05
+    calm_lever: float = 0.5
+    settle: float = 0.5
+    rest_speed: float = 0.02
+    retries: int = 3
+    retry_time: float = 40.0
+
+    def __post_init__(self) -> None:
+        for name in ("lever", "position_gain", "max_speed", "max_yaw_rate", "surge_time", "yaw_time",
+                     "integral_time", "max_integral", "integral_zone", "heading_time", "calm_drift", "calm_lever",
+                     "settle", "rest_speed", "retries", "retry_time"):  # fmt: skip
+            check_positive("weathervane keeper", name, getattr(self, name))
+        if not (math.isfinite(self.goal_heading_gain) and self.goal_heading_gain >= 0):
+            raise ControllerError(f"weathervane keeper goal_heading_gain must be >= 0, got {self.goal_heading_gain}")
+
+
+class WeathervaneKeeper:
+    """Station keeping with two fixed stern thrusters by weathervaning (module docstring).
+
+    Args:
+        autopilot: the :class:`Autopilot` of the two thrusters: its allocation and thruster names, and the
+            speed and heading loops of the calm keeper.
+        mappings: command → thrust mapping per thruster name.
+        surge_mass, yaw_inertia: rigid plus added mass [kg] and yaw inertia about the CoM [kg m²].
+        hydrodynamics: the damping of the feed-forwards (x_u, x_uu, n_r, n_rr; None: none).
+        goal: (x [m], y [m], heading [rad]) of base_link, world ENU.
+        settings: :class:`WeathervaneSettings`.
+    """
+
+    def __init__(self, autopilot: Autopilot, mappings, surge_mass: float, yaw_inertia: float, hydrodynamics,
+                 goal: tuple[float, float, float], settings: WeathervaneSettings | None = None) -> None:  # fmt: skip
+        self.settings = s = settings or WeathervaneSettings()
+        self.goal = tuple(float(v) for v in goal)
+        self.allocation = autopilot.allocation
+        self.names = (autopilot.port_thruster, autopilot.starboard_thruster)
+        self.mappings = {n: mappings[n] for n in self.names}
+        self.calm = ApproachAndHold(autopilot, goal, HoldSettings())
+        self.weather: bool | None = None  # decided from the drift speed at the first estimate
+        self.enter, self.retries = 0.0, 0  # the calm retry: hold again within enter [m]; retries made
+        self.retry_since: float | None = None  # when the retry under way began [s]
+        self.surge_gain = check_positive("weathervane keeper", "surge_mass", surge_mass) / s.surge_time
+        self.yaw_gain = check_positive("weathervane keeper", "yaw_inertia", yaw_inertia) / s.yaw_time
+        h = hydrodynamics
+        self.damping = (h.x_u, h.x_uu, h.n_r, h.n_rr) if h is not None else (0.0, 0.0, 0.0, 0.0)
+        self.integral = 0.0  # I: the steady surge force [N]
+        self.sign = 1.0  # +1: P ahead of base_link (bow to the weather), −1: behind (stern to it); see commands
+        self.mean_heading: float | None = None
+        self.hold_since: float | None = None
+        self._t_prev: float | None = None
+        self._last: dict[str, float] = dict.fromkeys(self.names, 0.0)
+
+    def reference_heading(self) -> float:
+        """The heading [rad] that places P's target: the boat's own, low-passed (base_link's target is the
+        goal whatever heading the weather gives the hull)."""
+        return self.goal[2] if self.mean_heading is None or not self.weather else self.mean_heading
+
+    def calm_commands(self, e, distance: float) -> dict[str, float] | None:
+        """In calm water the calm keeper (an :class:`ApproachAndHold`) drives, except for a retry: when its
+        hold has come to rest farther than ``settle`` [m] from the goal (the hull's sideways drift after the
+        last turn, which no thruster can take back), the look-ahead law drives until within half that
+        distance, when the hold takes over again, or for at most ``retry_time`` [s]; None while it drives."""
+        s, calm = self.settings, self.calm
+        t = float(e.t)
+        if self.retry_since is not None:
+            if distance < self.enter or t - self.retry_since > s.retry_time:
+                self.retry_since = None
+                calm.holding = distance < self.enter
+                calm.autopilot.reset()
+            else:
+                return None
+        resting = math.hypot(e.u, e.v) < s.rest_speed and abs(e.r) < s.rest_speed
+        if calm.holding and resting and distance > s.settle and self.retries < s.retries:
+            self.retries += 1
+            self.enter, self.retry_since = 0.5 * distance, t
+            return None
+        return calm.commands(e)
+
+    def setpoints(self, e) -> tuple[float, float, float]:
+        """(u_d [m/s], r_d [rad/s], distance [m]) for a PlanarEstimate ``e``: P's velocity setpoint k_p e_P
+        in body axes, made by surge and by the yaw rate (P's sideways speed is v + L r), plus the pull
+        towards the goal heading; and base_link's distance to the goal."""
+        s = self.settings
+        lever = self.sign * (s.lever if self.weather else s.calm_lever)
+        c, sn = math.cos(e.yaw), math.sin(e.yaw)
+        ref = self.reference_heading()
+        gx, gy, gyaw = self.goal
+        ex = gx + lever * math.cos(ref) - (e.x + lever * c)  # P's target minus P, world
+        ey = gy + lever * math.sin(ref) - (e.y + lever * sn)
+        u_d, w_d = s.position_gain * (c * ex + sn * ey), s.position_gain * (-sn * ex + c * ey)
+        norm = math.hypot(u_d, w_d)
+        if norm > s.max_speed:
+            u_d, w_d = u_d * s.max_speed / norm, w_d * s.max_speed / norm
+        r_d = (w_d - e.v) / lever + s.goal_heading_gain * wrap_angle(gyaw - e.yaw)
+        return u_d, max(-s.max_yaw_rate, min(s.max_yaw_rate, r_d)), math.hypot(gx - e.x, gy - e.y)
+
+    def commands(self, estimate) -> dict[str, float]:
+        """Thruster commands for one control period from a
+        :class:`~usv_mujoco.controllers.estimation.PlanarEstimate`. The first one decides the water: the
+        boat has drifted with its thrusters off through "initial", so its speed then tells calm from weather
+        and its direction the weather's: the end of the hull nearer the goal heading goes into it (in calm
+        water P sits astern)."""
+        e, s = estimate, self.settings
+        t = float(e.t)
+        if self._t_prev is not None and t <= self._t_prev:
+            return dict(self._last)
+        if self.weather is None:
+            self.weather = math.hypot(e.u, e.v) > s.calm_drift
+            drift = e.yaw + math.atan2(e.v, e.u)  # the direction the weather pushes the boat, world [rad]
+            bow = abs(wrap_angle(drift + math.pi - self.goal[2]))  # the heading error, bow into the weather
+            self.sign = 1.0 if self.weather and bow <= math.pi / 2 else -1.0  # ... else stern into it
+        dt = 0.0 if self._t_prev is None else t - self._t_prev
+        self._t_prev = t
+        if self.mean_heading is None:
+            self.mean_heading = e.yaw
+        self.mean_heading = wrap_angle(self.mean_heading + min(1.0, dt / s.heading_time)
+                                       * wrap_angle(e.yaw - self.mean_heading))  # fmt: skip
+        u_d, r_d, distance = self.setpoints(e)
+        inside = distance < s.integral_zone
+        self.hold_since = (self.hold_since if self.hold_since is not None else t) if inside else None
+        if not self.weather:
+            commands = self.calm_commands(e, distance)
+            if commands is not None:
+                self._last = commands
+                return dict(commands)
+        if inside:
+            self.integral += self.surge_gain / s.integral_time * (u_d - e.u) * dt
+            self.integral = max(-s.max_integral, min(s.max_integral, self.integral))
+        self._last = self._drive(e, u_d, r_d)
+        return dict(self._last)
+
+    def _drive(self, e, u_d: float, r_d: float) -> dict[str, float]:
+        """Commands that make the surge speed u_d [m/s] and the yaw rate r_d [rad/s]: a proportional loop on
+        each (gains mass / λ, inertia / λ) with damping feed-forward, plus the surge integral I."""
+        from usv_mujoco.controllers.inverse_thrust import thrust_to_command
+
+        x_u, x_uu, n_r, n_rr = self.damping
+        moment = self.yaw_gain * (r_d - e.r) + (n_r + n_rr * abs(r_d)) * r_d
+        lo_n, hi_n = self.allocation.yaw_moment_range
+        moment = min(hi_n, max(lo_n, moment))
+        surge = self.surge_gain * (u_d - e.u) + (x_u + x_uu * abs(u_d)) * u_d + self.integral
+        lo, hi = self.allocation.surge_force_range(moment)
+        out = self.allocation.allocate(min(hi, max(lo, surge)), moment)
+        port, starboard = self.names
+        return {port: thrust_to_command(self.mappings[port], out.port_thrust),
+                starboard: thrust_to_command(self.mappings[starboard], out.starboard_thrust)}  # fmt: skip

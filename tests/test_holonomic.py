@@ -136,7 +136,7 @@ def test_the_keeper_limits_its_speed_far_from_the_goal(x_vessel):
 
 def test_both_tasks_run_on_the_x_layout_with_the_holonomic_keeper(convert_cached):
     """VRX run 1 (wind and waves): the holonomic keeper comes within 0.3 m of the station and of every
-    waypoint, and its station-keeping score is below the twin's approach-and-hold on the same run."""
+    waypoint, and its station-keeping score is below the twin's weathervaning keeper on the same run."""
     from usv_mujoco.errors import UsvWarning
     from usv_mujoco.tasks.runner import run_task
     from usv_mujoco.tasks.task import TaskClock, load_task
@@ -148,7 +148,7 @@ def test_both_tasks_run_on_the_x_layout_with_the_holonomic_keeper(convert_cached
     assert sk.controller.startswith("built-in holonomic") and sk.result.error is None
     assert sk.minima[0] < 0.3
     twin = run_task(sk_task, run=1)
-    assert twin.controller == "built-in approach-and-hold" and sk.score < twin.score
+    assert twin.controller == "built-in weathervaning keeper" and sk.score < twin.score
     with pytest.warns(UsvWarning, match="declares no sensors"):
         wf = run_task(replace(load_task("wayfinding"), clock=TaskClock(5.0, 5.0, 150.0)), run=1, model=mjcf)
     assert wf.result.error is None and max(wf.minima) < 0.3

@@ -3,12 +3,19 @@
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 import pytest
 
 from usv_mujoco.controllers.estimation import PlanarEstimate
 from usv_mujoco.controllers.gains import ControllerError
-from usv_mujoco.controllers.station_keeping import ApproachAndHold, HoldSettings, WaypointSequence
+from usv_mujoco.controllers.station_keeping import (
+    ApproachAndHold,
+    HoldSettings,
+    WaypointSequence,
+    WeathervaneKeeper,
+    WeathervaneSettings,
+)
 
 
 def keeper(goal=(10.0, 0.0, 0.0), **settings) -> ApproachAndHold:
@@ -113,3 +120,76 @@ def test_bad_sequences_are_refused():
         WaypointSequence([FakeKeeper((0.0, 0.0, 0.0))], distance, patience=0.0)
     with pytest.raises(ControllerError, match="hold_exit"):
         HoldSettings(hold_enter=3.0, hold_exit=2.0)
+
+
+class FakeAutopilot:
+    """What the weathervane keeper's calm keeper uses of an Autopilot (setpoints and commands only)."""
+
+    allocation, port_thruster, starboard_thruster = None, "left", "right"
+
+    def __init__(self):
+        self.resets = 0
+
+    def set_speed(self, speed):
+        self.speed = speed
+
+    def set_heading(self, heading):
+        self.heading = heading
+
+    def reset(self):
+        self.resets += 1
+
+    def commands(self, *state):
+        return {"left": 0.0, "right": 0.0}
+
+
+def weathervane(goal=(0.0, 0.0, 0.0), **settings) -> WeathervaneKeeper:
+    hydro = SimpleNamespace(x_u=0.0, x_uu=0.0, n_r=0.0, n_rr=0.0)
+    mappings = {"left": None, "right": None}
+    return WeathervaneKeeper(FakeAutopilot(), mappings, 300.0, 400.0, hydro, goal, WeathervaneSettings(**settings))
+
+
+def test_the_weathervane_point_sits_a_lever_ahead_and_its_target_follows_the_hull_in_weather():
+    k = weathervane(goal=(0.0, 0.0, 0.0), goal_heading_gain=0.0)
+    k.weather, k.mean_heading = True, 1.0  # the weather holds the hull at 1 rad
+    u_d, r_d, d = k.setpoints(PlanarEstimate(0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0))
+    assert d == 0.0 and u_d == pytest.approx(0.0, abs=1e-12) and r_d == pytest.approx(0.0, abs=1e-12)  # at rest on it
+    u_d, r_d, _ = k.setpoints(PlanarEstimate(0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0))  # 1 m west of the goal
+    c, s = math.cos(1.0), math.sin(1.0)
+    assert u_d == pytest.approx(0.3 * c) and r_d == pytest.approx(-0.3 * s / 1.5)  # P's error in body axes, w / L
+    k.weather = False  # calm: the target follows the goal heading, the lever is the short one astern
+    k.sign = -1.0
+    u_d, r_d, _ = k.setpoints(PlanarEstimate(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0))
+    assert u_d == pytest.approx(0.0, abs=1e-12) and r_d == pytest.approx(0.0, abs=1e-12)
+
+
+def test_the_first_estimate_tells_calm_from_weather_and_which_end_goes_into_it():
+    for velocity, goal_heading, weather, sign in [
+        ((0.001, 0.0), 0.0, False, -1.0),  # calm (below calm_drift)
+        ((0.2, 0.0), math.pi, True, 1.0),  # drifting east, the goal faces west: bow into the weather
+        ((0.2, 0.0), 0.3, True, -1.0),  # drifting east, the goal faces nearly east: stern into it
+    ]:
+        k = weathervane(goal=(5.0, 0.0, goal_heading))
+        k._drive = lambda e, u_d, r_d: {}  # the velocity loops are not what is checked here
+        k.commands(PlanarEstimate(10.0, 0.0, 0.0, 0.0, *velocity, 0.0))
+        assert (k.weather, k.sign) == (weather, sign)
+
+
+def test_in_calm_water_a_hold_at_rest_off_the_goal_is_retried_until_within_half_the_distance():
+    k = weathervane(goal=(0.0, 0.0, 0.0))
+    k.weather, k.calm.holding = False, True
+    resting = PlanarEstimate(0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0)  # 1 m abeam of the goal, at rest
+    assert k.calm_commands(resting, 1.0) is None and k.enter == 0.5 and k.retries == 1  # the look-ahead law drives
+    assert k.calm_commands(PlanarEstimate(1.0, 0.0, 0.7, 0.0, 0.0, 0.0, 0.0), 0.7) is None  # not yet within 0.5 m
+    assert k.calm_commands(PlanarEstimate(2.0, 0.0, 0.4, 0.0, 0.1, 0.0, 0.0), 0.4) is not None  # the hold again
+    assert k.calm.holding and k.retry_since is None
+    moving = PlanarEstimate(3.0, 0.0, 0.4, 0.0, 0.1, 0.0, 0.0)
+    assert k.calm_commands(moving, 0.8) is not None  # still moving: no retry
+    near = weathervane(goal=(0.0, 0.0, 0.0))
+    near.weather, near.calm.holding = False, True
+    assert near.calm_commands(PlanarEstimate(0.0, 0.0, 0.3, 0.0, 0.0, 0.0, 0.0), 0.3) is not None  # within settle
+    assert near.retries == 0
+    k = weathervane(goal=(0.0, 0.0, 0.0), retry_time=5.0)
+    k.weather, k.calm.holding = False, True
+    k.calm_commands(resting, 1.0)
+    assert k.calm_commands(PlanarEstimate(6.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0), 1.0) is not None  # gave up: the keeper

@@ -21,7 +21,7 @@ from usv_mujoco.errors import UsvError
 from usv_mujoco.runs.log import read_csv
 from usv_mujoco.sensors.geodesy import to_enu
 from usv_mujoco.tasks.runner import run_task
-from usv_mujoco.tasks.scoring import TaskClock, score_from_log
+from usv_mujoco.tasks.scoring import TaskClock, pose_error, score_from_log
 from usv_mujoco.tasks.task import TASK_DIR, load_task, task_from_dict
 
 SHORT = TaskClock(initial=1.0, ready=1.0, running=4.0)
@@ -134,10 +134,15 @@ def test_bad_task_files_are_refused_with_the_field(tmp_path: Path):
 
 
 def test_the_built_in_controllers_reach_the_goals_in_calm_water():
-    """An honest baseline, not a tuned target: in run 0 the approach-and-hold comes within 1 m of the station
-    and the waypoint sequence within 1 m of every waypoint (VRX 2019's best teams: 0.14-0.98)."""
-    sk = run_task(replace(load_task("station-keeping"), clock=TaskClock(10.0, 10.0, 60.0)), run=0)
+    """An honest baseline, not a tuned target: in run 0 the station keeper comes within 1 m of the station
+    and stays there (its hold used to come to rest 2.9 m off, sideways, and stay), and the waypoint sequence
+    comes within 1 m of every waypoint (VRX 2019's best teams: 0.14-0.98)."""
+    sk = run_task(replace(load_task("station-keeping"), clock=TaskClock(10.0, 10.0, 100.0)), run=0)
     assert sk.minima[0] < 1.0
+    r = sk.result
+    last = r["t"] > r["t"][-1] - 20.0  # the last 20 s of running
+    errors = pose_error(r["x"][last], r["y"][last], r["yaw"][last], sk.info.goals_enu[0], True)
+    assert np.mean(errors) < 0.5
     wf = run_task("wayfinding", run=0)
     assert max(wf.minima) < 1.5 and wf.score < 1.0
     assert_slew_limited(wf)  # through the ESC's slew-rate limit: no step reversals of the commands

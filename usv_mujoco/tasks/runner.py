@@ -216,7 +216,8 @@ def expected_samples(clock: TaskClock, dt: float) -> int:
 
 def builtin_controller(info: TaskInfo, simulation) -> tuple[Callable, str]:
     """The built-in controller for the task on this vessel, and its label: with two fixed stern thrusters
-    an underactuated approach-and-hold (usv_mujoco/controllers/station_keeping.py), with a layout that can
+    a weathervaning station keeper and an approach-and-hold per waypoint
+    (usv_mujoco/controllers/station_keeping.py), with a layout that can
     push sideways (the X layout) a holonomic pose keeper (usv_mujoco/controllers/holonomic.py). In wayfinding its
     commands go through a slew-rate limit (usv_mujoco/controllers/command_rate.py), as a real ESC would take
     them (station keeping's are not limited yet: the limit made the twin-thruster hold park farther off)."""
@@ -229,7 +230,7 @@ def builtin_controller(info: TaskInfo, simulation) -> tuple[Callable, str]:
     if gps is None or imu is None:
         raise UsvError("the built-in task controller needs a GPS and an IMU among the vessel's sensors")
     estimator = GpsImuEstimator(gps, imu, info.origin)
-    make_keeper, strategy = _keeper_factory(simulation)
+    make_keeper, strategy = _keeper_factory(simulation, info.kind)
     if info.kind == "station-keeping":
         law = make_keeper(info.goals_enu[0])
         label = f"built-in {strategy}"
@@ -254,13 +255,13 @@ def builtin_controller(info: TaskInfo, simulation) -> tuple[Callable, str]:
     return control, label
 
 
-def _keeper_factory(simulation) -> tuple[Callable, str]:
-    """goal → pose keeper for this vessel's thruster layout, and the strategy's name."""
+def _keeper_factory(simulation, kind: str) -> tuple[Callable, str]:
+    """goal → pose keeper for this vessel's thruster layout and the task ``kind``, and the strategy's name."""
     from usv_mujoco.controllers.autopilot import Autopilot, AutopilotGains
     from usv_mujoco.controllers.gains import ControllerError
     from usv_mujoco.controllers.holonomic import PoseKeeper
     from usv_mujoco.controllers.speed import SpeedGains
-    from usv_mujoco.controllers.station_keeping import ApproachAndHold
+    from usv_mujoco.controllers.station_keeping import ApproachAndHold, WeathervaneKeeper
 
     gains = AutopilotGains(speed=SpeedGains(reference_time_constant=None))  # the position loop shapes the speed
     try:
@@ -275,6 +276,14 @@ def _keeper_factory(simulation) -> tuple[Callable, str]:
                            "--controller module:function") from None  # fmt: skip
         return (lambda goal: PoseKeeper.from_params(simulation.params, simulation.com, simulation.mass,
                                                     yaw_inertia, goal)), "holonomic pose keeper"  # fmt: skip
+    if kind == "station-keeping":
+        params = simulation.params
+        mappings = {t.name: t.mapping for t in params.thrusters}
+        hydro = params.hydrodynamics
+        surge_mass = simulation.mass + hydro.x_dot_u
+        yaw_inertia = float(simulation.vessel.inertia_com[2][2]) + hydro.n_dot_r
+        return (lambda goal: WeathervaneKeeper(autopilot, mappings, surge_mass, yaw_inertia, hydro, goal)), \
+            "weathervaning keeper"  # fmt: skip
     return (lambda goal: ApproachAndHold(autopilot, goal)), "approach-and-hold"
 
 
