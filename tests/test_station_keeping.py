@@ -154,6 +154,12 @@ def test_the_weathervane_point_sits_a_lever_ahead_and_its_target_follows_the_hul
     k.weather, k.mean_heading = True, 1.0  # the weather holds the hull at 1 rad
     u_d, r_d, d = k.setpoints(PlanarEstimate(0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0))
     assert d == 0.0 and u_d == pytest.approx(0.0, abs=1e-12) and r_d == pytest.approx(0.0, abs=1e-12)  # at rest on it
+    off = weathervane(goal=(5.0, 2.0, 0.0), goal_heading_gain=0.0)
+    off.weather, off.mean_heading = True, 1.0
+    u_d, r_d, d = off.setpoints(PlanarEstimate(0.0, 4.0, 1.0, 1.0, 0.0, 0.0, 0.0))  # (1, 1) m short of the goal
+    c1, s1 = math.cos(1.0), math.sin(1.0)
+    assert d == pytest.approx(math.sqrt(2.0)) and u_d == pytest.approx(0.3 * (c1 + s1))
+    assert r_d == pytest.approx(0.3 * (c1 - s1) / 1.5)
     u_d, r_d, _ = k.setpoints(PlanarEstimate(0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0))  # 1 m west of the goal
     c, s = math.cos(1.0), math.sin(1.0)
     assert u_d == pytest.approx(0.3 * c) and r_d == pytest.approx(-0.3 * s / 1.5)  # P's error in body axes, w / L
@@ -168,20 +174,22 @@ def test_the_first_estimate_tells_calm_from_weather_and_which_end_goes_into_it()
         ((0.001, 0.0), 0.0, False, -1.0),  # calm (below calm_drift)
         ((0.2, 0.0), math.pi, True, 1.0),  # drifting east, the goal faces west: bow into the weather
         ((0.2, 0.0), 0.3, True, -1.0),  # drifting east, the goal faces nearly east: stern into it
+        ((0.0, -0.2), math.pi, True, 1.0),  # facing north, drifting to starboard (east): bow into it
     ]:
         k = weathervane(goal=(5.0, 0.0, goal_heading))
         k._drive = lambda e, u_d, r_d: {}  # the velocity loops are not what is checked here
-        k.commands(PlanarEstimate(10.0, 0.0, 0.0, 0.0, *velocity, 0.0))
+        yaw = math.pi / 2 if velocity[0] == 0.0 else 0.0
+        k.commands(PlanarEstimate(10.0, 0.0, 0.0, yaw, *velocity, 0.0))
         assert (k.weather, k.sign) == (weather, sign)
 
 
 def test_in_calm_water_a_hold_at_rest_off_the_goal_is_retried_until_within_half_the_distance():
     k = weathervane(goal=(0.0, 0.0, 0.0))
     k.weather, k.calm.holding = False, True
-    resting = PlanarEstimate(0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0)  # 1 m abeam of the goal, at rest
-    assert k.calm_commands(resting, 1.0) is None and k.enter == 0.5 and k.retries == 1  # the look-ahead law drives
-    assert k.calm_commands(PlanarEstimate(1.0, 0.0, 0.7, 0.0, 0.0, 0.0, 0.0), 0.7) is None  # not yet within 0.5 m
-    assert k.calm_commands(PlanarEstimate(2.0, 0.0, 0.4, 0.0, 0.1, 0.0, 0.0), 0.4) is not None  # the hold again
+    resting = PlanarEstimate(0.0, 0.0, 1.2, 0.0, 0.0, 0.0, 0.0)  # 1.2 m abeam of the goal, at rest
+    assert k.calm_commands(resting, 1.2) is None and k.enter == 0.6 and k.retries == 1  # the look-ahead law drives
+    assert k.calm_commands(PlanarEstimate(1.0, 0.0, 0.7, 0.0, 0.0, 0.0, 0.0), 0.7) is None  # not yet within 0.6 m
+    assert k.calm_commands(PlanarEstimate(2.0, 0.0, 0.5, 0.0, 0.1, 0.0, 0.0), 0.5) is not None  # the hold again
     assert k.calm.holding and k.retry_since is None
     moving = PlanarEstimate(3.0, 0.0, 0.4, 0.0, 0.1, 0.0, 0.0)
     assert k.calm_commands(moving, 0.8) is not None  # still moving: no retry
@@ -191,5 +199,41 @@ def test_in_calm_water_a_hold_at_rest_off_the_goal_is_retried_until_within_half_
     assert near.retries == 0
     k = weathervane(goal=(0.0, 0.0, 0.0), retry_time=5.0)
     k.weather, k.calm.holding = False, True
-    k.calm_commands(resting, 1.0)
-    assert k.calm_commands(PlanarEstimate(6.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0), 1.0) is not None  # gave up: the keeper
+    k.calm_commands(PlanarEstimate(10.0, 0.0, 1.2, 0.0, 0.0, 0.0, 0.0), 1.2)
+    assert k.calm_commands(PlanarEstimate(14.0, 0.0, 1.2, 0.0, 0.0, 0.0, 0.0), 1.2) is None  # still trying
+    assert k.calm_commands(PlanarEstimate(16.0, 0.0, 1.2, 0.0, 0.0, 0.0, 0.0), 1.2) is not None  # gave up: the keeper
+
+
+def test_the_point_setpoint_saturates_and_the_goal_heading_pulls_the_yaw_rate():
+    k = weathervane(goal=(0.0, 0.0, 0.0))
+    k.weather, k.mean_heading = True, 0.0
+    u_d, r_d, d = k.setpoints(PlanarEstimate(0.0, -100.0, -50.0, 0.0, 0.0, 0.0, 0.0))
+    assert d == pytest.approx(math.hypot(100.0, 50.0)) and u_d == pytest.approx(0.8 * 100.0 / d)  # |e_P| at 0.8
+    assert r_d == pytest.approx(0.8 * 50.0 / d / 1.5)  # w / L, below max_yaw_rate
+    _, r_d, _ = k.setpoints(PlanarEstimate(0.0, -100.0, -50.0, 0.0, 0.0, -0.9, 0.0))  # skidding: w - v
+    assert r_d == pytest.approx(0.4)  # clipped at max_yaw_rate
+    k.mean_heading = 0.5
+    _, r_d, _ = k.setpoints(PlanarEstimate(0.0, 0.0, 0.0, 0.5, 0.0, 0.0, 0.0))  # on the goal, along the weather
+    assert r_d == pytest.approx(0.05 * -0.5)  # P on its target: only the pull towards the goal heading
+
+
+def test_the_heading_is_low_passed_and_the_surge_integral_runs_near_the_goal_only():
+    k = weathervane(goal=(0.0, 0.0, 0.0))
+    seen = []
+    k._drive = lambda e, u_d, r_d: seen.append((u_d, r_d)) or {}  # the velocity loops are not what is checked
+    k.commands(PlanarEstimate(10.0, -1.0, 0.0, 0.2, 0.2, 0.0, 0.0))  # drifting at 0.2 m/s: weather
+    assert k.weather and k.mean_heading == pytest.approx(0.2) and k.integral == 0.0  # no time has passed yet
+    k.commands(PlanarEstimate(11.0, -1.0, 0.0, 0.4, 0.2, 0.0, 0.0))  # 1 s later, the hull at 0.4 rad, 1 m off
+    assert k.mean_heading == pytest.approx(0.2 + 0.2 * 1.0 / 10.0)  # heading_time 10 s
+    u_d = seen[-1][0]
+    assert k.integral == pytest.approx(300.0 / 1.0 / 20.0 * (u_d - 0.2) * 1.0)  # mass / λ / T_i (u_d - u) dt
+    before = k.integral
+    k.commands(PlanarEstimate(12.0, -10.0, 0.0, 0.4, 0.2, 0.0, 0.0))  # 10 m off: beyond integral_zone
+    assert k.integral == before and k.hold_since is None
+    k.commands(PlanarEstimate(12.0, -1.0, 0.0, 0.4, 0.2, 0.0, 0.0))  # the same time again: the last commands
+    assert len(seen) == 3
+    full = weathervane(goal=(0.0, 0.0, 0.0), max_integral=1.0)
+    full._drive = lambda e, u_d, r_d: {}
+    full.commands(PlanarEstimate(10.0, -1.0, 0.0, 0.0, 0.2, 0.0, 0.0))
+    full.commands(PlanarEstimate(20.0, -1.0, 0.0, 0.0, -1.0, 0.0, 0.0))
+    assert full.integral == 1.0  # clipped
