@@ -117,3 +117,7 @@ def test_after_a_stop_the_replay_gets_a_deadline_and_the_pair_covers_what_was_re
     monkeypatch.setattr(compare, "REPLAY_AFTER_STOP_S", 0.0)
     cut = run_pair(wamv, "zigzag", 30.0, Environment(), stop=StopAfter(3))
     assert cut.interrupted and 1 <= cut.fossen.n < cut.mujoco.n == full.mujoco.n
+    monkeypatch.setattr(compare, "REPLAY_AFTER_STOP_S", 60.0)
+    monkeypatch.setattr(compare, "REPLAY_ROWS_AFTER_STOP", 7)  # the rows its conversion and CSV can afford
+    capped = run_pair(wamv, "turning-circle", 30.0, Environment(), stop=StopAfter(50))
+    assert capped.interrupted and capped.fossen.n == 8 < capped.mujoco.n

@@ -41,7 +41,7 @@ from usv_mujoco.io.status_line import Progress
 from usv_mujoco.physics.frames import base_link_position, base_link_velocity, com_position, com_velocity, wrap_angle
 from usv_mujoco.physics.simulation import Simulation
 from usv_mujoco.physics.values import Environment
-from usv_mujoco.runs.log import Recorder, StateLog
+from usv_mujoco.runs.log import LogWriteError, LogWriter, Recorder, StateLog
 from usv_mujoco.runs.loop import LoopEnd, drive
 from usv_mujoco.runs.protocols import StopRequest
 
@@ -171,8 +171,10 @@ class ManeuverDrive:
         self.k += 1
 
 
-#: wall time the 3-DOF replay of an interrupted maneuver may take after the signal [s]
+#: wall time the 3-DOF replay of an interrupted maneuver may take after the signal [s], and the most rows it
+#: replays (their conversion and CSV take about 10 µs a row: well under a second)
 REPLAY_AFTER_STOP_S = 0.5
+REPLAY_ROWS_AFTER_STOP = 30_000
 
 
 def run_pair(
@@ -186,6 +188,7 @@ def run_pair(
     stop: StopRequest | None = None,
     progress: bool = False,
     closed_loop: bool = False,
+    log_path=None,
 ) -> Pair:
     """Run the maneuver in MuJoCo, then replay its inputs in the 3-DOF model.
 
@@ -200,8 +203,10 @@ def run_pair(
     else:
         man = Maneuver(maneuver, vessel, overrides)
         rule = lambda s: man.commands(s[0], s[3])  # noqa: E731 - s: (t, x, y, yaw, u, v, r)
-    rec, inputs, end = mujoco_side(sim, rule, int(round(duration / sim.dt)), stop, progress)
+    rec, inputs, end = mujoco_side(sim, rule, int(round(duration / sim.dt)), stop, progress, log_path)
     interrupted, steps = end.stopped, end.steps
+    if interrupted:  # after a stop: what the wall-time budget can replay and write (the comparison covers it)
+        steps = min(steps, REPLAY_ROWS_AFTER_STOP)
     fossen = fossen_for(vessel, environment, form, inputs.winds[: max(steps, 1)], sim.dt)
     pose, vel = initial_pose(vessel, form, rec.rows[0], rec.index)
     fossen.reset(pose=pose, velocity=vel)
@@ -236,20 +241,37 @@ def run_pair(
     return Pair(rec, frec, interrupted)
 
 
-def mujoco_side(sim: Simulation, rule, n: int, stop, progress: bool) -> tuple[Recorder, ManeuverDrive, LoopEnd]:
+def mujoco_side(sim: Simulation, rule, n: int, stop, progress: bool,
+                log_path=None) -> tuple[Recorder, ManeuverDrive, LoopEnd]:  # fmt: skip
     """The MuJoCo run of ``n`` steps driven by ``rule`` (:class:`ManeuverDrive`): its log (every step), its
-    recorded inputs and how it ended; a divergence or a Ctrl-C is raised."""
+    recorded inputs and how it ended; a divergence or a Ctrl-C is raised. ``log_path``: the log is streamed
+    there while the run goes (as ``run``'s ``log.csv``), so a stop leaves only its last chunk to write; a run
+    stopped before two rows leaves no file."""
     log = StateLog(sim, capacity=n + 1)
+    writer = LogWriter(log, log_path) if log_path is not None else None
     inputs = ManeuverDrive(rule, n)
     inputs.start(sim)
     log.append(sim)
     bar = Progress(n * sim.dt, enabled=progress)
     try:
-        end = drive(sim, inputs, n, log=log, stop=stop, progress=bar)
+        end = drive(sim, inputs, n, log=log, writer=writer, stop=stop, progress=bar)
+        end.raise_unfinished()
+    except LogWriteError as exc:
+        writer.discard()  # type: ignore[union-attr]
+        raise UsvError(str(exc)) from None
+    except BaseException:
+        if writer is not None:
+            writer.discard()
+        raise
     finally:
         bar.close()
-    end.raise_unfinished()
-    return log.to_recorder(), inputs, end
+    rec = log.to_recorder()
+    if writer is not None:
+        if rec.n < 2:
+            writer.discard()
+        else:
+            writer.finish(rec.n)
+    return rec, inputs, end
 
 
 def fossen_rows(run, vessel: VesselModel, form: str, index: dict[str, int], out: Recorder) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import time
@@ -177,16 +178,29 @@ def compare_maneuver(args, vessel, m: str, overrides, environment, folder: Path,
     from usv_mujoco.plots.run import model_label
 
     duration = args.duration or DEFAULT_DURATION.get(m, 60.0)
-    pair = run_pair(vessel, m, duration, environment, args.form, overrides, args.dt, stop,
-                    progress=not args.no_progress, closed_loop=args.closed_loop)  # fmt: skip
-    if pair.interrupted and min(pair.mujoco.n, pair.fossen.n) < 2:  # stopped before anything compared
-        metrics["maneuvers"][m] = {"interrupted": True, "samples": 0, "written": False}
-        return False
+    created = not folder.exists()
     try:  # a maneuver's folder inside --out: a link planted at its name is refused, never written through
         make_folder(Path(args.out), folder)
     except OSError as exc:
         raise UsvError(f"cannot write {exc.filename}: {exc.strerror}") from None
-    pair.mujoco.write_csv(folder / "mujoco.csv")
+
+    def remove_folder() -> None:  # the maneuver's folder made here, when nothing is in it
+        if created and folder != Path(args.out):
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+
+    try:
+        pair = run_pair(vessel, m, duration, environment, args.form, overrides, args.dt, stop,
+                        progress=not args.no_progress, closed_loop=args.closed_loop,
+                        log_path=folder / "mujoco.csv")  # streamed while it runs  # fmt: skip
+    except BaseException:  # bad input found by the simulation, a divergence...: no empty folder left
+        remove_folder()
+        raise
+    if pair.interrupted and min(pair.mujoco.n, pair.fossen.n) < 2:  # stopped before anything compared
+        (folder / "mujoco.csv").unlink(missing_ok=True)
+        remove_folder()
+        metrics["maneuvers"][m] = {"interrupted": True, "samples": 0, "written": False}
+        return False
     pair.fossen.write_csv(folder / "fossen3dof.csv")
     metrics["maneuvers"][m] = pair_metrics(pair, m)
     if args.sensitivity and not args.closed_loop and not pair.interrupted:
