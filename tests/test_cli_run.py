@@ -399,6 +399,8 @@ def test_a_compile_is_reported_only_when_the_cache_missed(capsys: pytest.Capture
     assert kernel.compiled_from_source()
     report_compile(5.0)
     assert "compiled the force laws in 5.0 s" in capsys.readouterr().err
+    report_compile(0.0)  # a later run of the same process: warm already, nothing compiled now
+    assert capsys.readouterr().err == ""
 
 
 def test_run_and_compare_say_what_they_found_and_name_every_file_they_wrote(

@@ -283,10 +283,11 @@ def run_scenario(args, scenario, helper) -> int:
 
 
 def report_compile(seconds: float) -> None:
-    """One line when this process compiled the force laws (a cache miss), never when it loaded them."""
+    """One line when this run's warm-up (``seconds`` of it; 0 when the process was warm already) compiled the
+    force laws (a cache miss), never when it loaded them, and once per process."""
     from usv_mujoco.physics import jit, kernel
 
-    if kernel.compiled_from_source():
+    if seconds > 0 and kernel.compiled_from_source():
         info(f"compiled the force laws in {seconds:.1f} s (a one-time cost: cached in {jit.CACHE_DIR})")
 
 
