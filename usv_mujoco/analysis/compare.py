@@ -41,8 +41,8 @@ from usv_mujoco.io.status_line import Progress
 from usv_mujoco.physics.frames import base_link_position, base_link_velocity, com_position, com_velocity, wrap_angle
 from usv_mujoco.physics.simulation import Simulation
 from usv_mujoco.physics.values import Environment
-from usv_mujoco.runs.log import LogWriteError, LogWriter, Recorder, StateLog
-from usv_mujoco.runs.loop import LoopEnd, drive
+from usv_mujoco.runs.log import LogWriter, Recorder, StateLog
+from usv_mujoco.runs.loop import LoopEnd, drive_streamed
 from usv_mujoco.runs.protocols import StopRequest
 
 MANEUVERS = ("speed-step", "turning-circle", "zigzag")
@@ -254,23 +254,16 @@ def mujoco_side(sim: Simulation, rule, n: int, stop, progress: bool,
     log.append(sim)
     bar = Progress(n * sim.dt, enabled=progress)
     try:
-        end = drive(sim, inputs, n, log=log, writer=writer, stop=stop, progress=bar)
-        end.raise_unfinished()
-    except LogWriteError as exc:
-        writer.discard()  # type: ignore[union-attr]
-        raise UsvError(str(exc)) from None
-    except BaseException:
-        if writer is not None:
-            writer.discard()
-        raise
+        end = drive_streamed(sim, inputs, n, log=log, writer=writer, stop=stop, progress=bar)
     finally:
         bar.close()
     rec = log.to_recorder()
     if writer is not None:
-        if rec.n < 2:
+        if rec.n < 2 or end.keyboard or end.failure is not None:  # raised below: no file kept
             writer.discard()
         else:
             writer.finish(rec.n)
+    end.raise_unfinished()
     return rec, inputs, end
 
 

@@ -44,7 +44,7 @@ from usv_mujoco.runs.log import (
 )
 from usv_mujoco.runs.protocols import Driver, Steppable, StopRequest
 
-__all__ = ["BLOCK_STEPS", "LOG_CHUNK", "LoopEnd", "RunResult", "drive", "run_for"]
+__all__ = ["BLOCK_STEPS", "LOG_CHUNK", "LoopEnd", "RunResult", "drive", "drive_streamed", "run_for"]
 
 #: rows converted and appended to a streamed log at a time
 LOG_CHUNK = 4096
@@ -168,6 +168,23 @@ class RunResult:
     readings: list | None = None
 
 
+def drive_streamed(sim: Steppable, driver: Driver, n_steps: int, *, log: StateLog, writer: LogWriter | None,
+                   log_every: int = 1, stop: StopRequest | None = None,
+                   progress: Progress | None = None) -> LoopEnd:  # fmt: skip
+    """:func:`drive` with the log streamed by ``writer`` (None: not streamed): a write that fails (a full disk)
+    is one UsvError naming the file, and any exception discards the streamed file (nothing half-written
+    keeps its name); on return the caller finishes or discards it."""
+    try:
+        return drive(sim, driver, n_steps, log=log, log_every=log_every, writer=writer, stop=stop, progress=progress)
+    except LogWriteError as exc:  # the disk is full...: nothing more can be kept
+        writer.discard()  # type: ignore[union-attr]
+        raise UsvError(str(exc)) from None
+    except BaseException:
+        if writer is not None:
+            writer.discard()
+        raise
+
+
 def run_for(sim, duration: float, driver: Driver, *, log_every: int = 1, log_extras: LogExtras | None = None,
             stop: StopRequest | None = None, progress: bool = True, log_path: os.PathLike | str | None = None,
             log_format: str = LOG_FORMAT) -> RunResult:  # fmt: skip
@@ -197,14 +214,8 @@ def run_for(sim, duration: float, driver: Driver, *, log_every: int = 1, log_ext
     try:
         driver.start(sim)
         log.append(sim)
-        end = drive(sim, driver, n_steps, log=log, log_every=log_every, writer=writer, stop=stop, progress=bar)
-    except LogWriteError as exc:  # the disk is full...: nothing more can be kept
-        writer.discard()  # type: ignore[union-attr]
-        raise UsvError(str(exc)) from None
-    except BaseException:
-        if writer is not None:
-            writer.discard()
-        raise
+        end = drive_streamed(sim, driver, n_steps, log=log, log_every=log_every, writer=writer, stop=stop,
+                             progress=bar)  # fmt: skip
     finally:
         bar.close()
     rec = log.to_recorder()
