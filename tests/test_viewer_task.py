@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -13,6 +14,7 @@ from usv_mujoco.controllers.fallback import viewer_autopilot
 from usv_mujoco.physics.values import Environment
 from usv_mujoco.runs.loop import drive
 from usv_mujoco.tasks.runner import run_task
+from usv_mujoco.tasks.scoring import TaskClock
 from usv_mujoco.tasks.task import load_task
 from usv_mujoco.viewer.app import task_simulation
 from usv_mujoco.viewer.pilot import OPEN_LOOP, TASK, Pilot
@@ -21,18 +23,6 @@ from usv_mujoco.viewer.pilot import OPEN_LOOP, TASK, Pilot
 STEPS = 3000
 #: enough for the controller to be driving (0.4 s past "initial")
 SHORT = 2600
-
-
-class StepsStop:
-    """A stop request after ``n`` steps (drive polls it before each one)."""
-
-    def __init__(self, n: int) -> None:
-        self.n, self.polls = n, 0
-
-    @property
-    def requested(self) -> bool:
-        self.polls += 1
-        return self.polls > self.n
 
 
 class PilotDriver:
@@ -78,7 +68,10 @@ def test_view_task_drives_the_boat_as_the_task_run_does(spec, task_pilot):
     assert pilot.mode == TASK and pilot.task.label.startswith("built-in")
     start = sim.state().position.copy()
     drive(sim, PilotDriver(pilot), STEPS)
-    outcome = run_task(spec, run=0, stop=StepsStop(STEPS))
+    # the task's run cut to the same 12 s: its "initial" as the viewer's, then 1 s ready and 1 s running
+    short = replace(spec, clock=TaskClock(initial=spec.clock.initial, ready=1.0, running=1.0))
+    assert round(short.clock.end / sim.dt) == STEPS
+    outcome = run_task(short, run=0)
     log = outcome.result
     assert len(log["t"]) == STEPS + 1 and log["t"][-1] == pytest.approx(sim.time)
     # the same controller on the same sensors from the same spawn pose: the same boat, step for step

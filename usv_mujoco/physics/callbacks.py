@@ -19,6 +19,15 @@ C callback the first time its address is read, cached like the laws); the arrays
 from the addresses with :func:`int64_array`, :func:`float64_array` and :func:`bytes_at`. The Python side of
 a law hands the loop a :class:`CompiledControl`: the address, the context, and the arrays the context points
 into (kept alive while the loop runs). Without numba there is no compiled loop and no law is compiled.
+
+An **observer** records what a step did (the sensors' samples, a task's score) and is called the same way
+after every physics step, with this signature (:data:`OBSERVER_SIGNATURE`)::
+
+    int64 observe(int64 context, float64 t, int64 qpos, int64 qvel, int64 qacc, int64 qa, int64 va)
+
+``t`` [s] the time the step ended at, ``qpos``, ``qvel``, ``qacc`` the addresses of MuJoCo's arrays (the
+vessel's free joint at ``qa``, ``va``); it returns 0, or a non-zero code for a failure. It is written with
+:func:`observer` and handed to the loop as a :class:`CompiledControl` too.
 """
 
 from __future__ import annotations
@@ -29,7 +38,17 @@ import numpy as np
 
 from usv_mujoco.physics import jit
 
-__all__ = ["CONTROL_SIGNATURE", "CompiledControl", "bytes_at", "control_law", "float64_array", "int64_array"]
+__all__ = [
+    "CONTROL_SIGNATURE",
+    "OBSERVER_SIGNATURE",
+    "CompiledControl",
+    "bytes_at",
+    "control_law",
+    "float64_array",
+    "int64_array",
+    "observer",
+    "observer_table",
+]
 
 
 @dataclass(frozen=True)
@@ -47,7 +66,16 @@ class CompiledControl:
     keep: tuple = ()
 
 
+def observer_table(observers) -> np.ndarray:
+    """The (k, 2) int64 table of the compiled loop's observers: address and context address per row."""
+    table = np.zeros((len(observers), 2), dtype=np.int64)
+    for i, o in enumerate(observers):
+        table[i] = (o.address, o.context.ctypes.data)
+    return table
+
+
 CONTROL_SIGNATURE = None
+OBSERVER_SIGNATURE = None
 if jit.ENABLED:
     import numba
     from llvmlite import ir
@@ -58,6 +86,8 @@ if jit.ENABLED:
         types.int64, types.float64, types.float64, types.float64, types.float64, types.float64, types.float64,
         types.float64, types.int64,
     )  # fmt: skip
+    OBSERVER_SIGNATURE = types.int64(types.int64, types.float64, types.int64, types.int64, types.int64, types.int64,
+                                     types.int64)  # fmt: skip
 
     def _pointer_to(nbtype):
         @intrinsic
@@ -88,19 +118,32 @@ if jit.ENABLED:
 
         return sig, codegen
 
-    class _ControlLaw:
-        """A control law compiled as a C callback when its address is first needed (importing the module
-        that defines it compiles nothing, as for the ``@compiled`` laws)."""
+    @intrinsic
+    def call_observer(typingctx, function, context, t, qpos, qvel, qacc, qa, va):
+        """Call the observer at address ``function`` (the module docstring's signature); its return code."""
+        sig = types.int64(types.int64, types.int64, types.float64, *([types.int64] * 5))
 
-        def __init__(self, fn) -> None:
+        def codegen(context_, builder, signature, args):
+            i64, f64 = ir.IntType(64), ir.DoubleType()
+            fnty = ir.FunctionType(i64, [i64, f64, *([i64] * 5)])
+            return builder.call(builder.inttoptr(args[0], fnty.as_pointer()), list(args[1:]))
+
+        return sig, codegen
+
+    class _ControlLaw:
+        """A control law (or an observer) compiled as a C callback when its address is first needed
+        (importing the module that defines it compiles nothing, as for the ``@compiled`` laws)."""
+
+        def __init__(self, fn, signature=None) -> None:
             self.py_func = fn
+            self.signature = CONTROL_SIGNATURE if signature is None else signature
             self._compiled = None
 
         @property
         def compiled(self):
             """The numba ``cfunc`` (compiled, or loaded from the cache, on first use)."""
             if self._compiled is None:
-                self._compiled = numba.cfunc(CONTROL_SIGNATURE, cache=jit.CACHE_DIR is not None)(self.py_func)
+                self._compiled = numba.cfunc(self.signature, cache=jit.CACHE_DIR is not None)(self.py_func)
             return self._compiled
 
         @property
@@ -112,6 +155,11 @@ if jit.ENABLED:
         """``fn`` as a control law (the module docstring's signature), compiled on first use and cached;
         ``.address`` is the C callback's address."""
         return _ControlLaw(fn)
+
+    def observer(fn):
+        """``fn`` as an observer (the module docstring's signature), compiled on first use and cached;
+        ``.address`` is the C callback's address."""
+        return _ControlLaw(fn, OBSERVER_SIGNATURE)
 
     @numba.njit(inline="always")
     def int64_array(address, n):
@@ -134,7 +182,9 @@ else:  # pragma: no cover - without numba there is no compiled loop to call a la
         fn.address = None
         return fn
 
+    observer = control_law
+
     def _unavailable(*args):
         raise RuntimeError("compiled control laws need numba")
 
-    int64_array = float64_array = bytes_at = call_control = _unavailable  # type: ignore[assignment]
+    int64_array = float64_array = bytes_at = call_control = call_observer = _unavailable  # type: ignore[assignment]

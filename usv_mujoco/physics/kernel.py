@@ -380,20 +380,24 @@ if HAVE_LOOP:
                 return s, code
         return n, -1
 
-    from usv_mujoco.physics.callbacks import call_control
+    from usv_mujoco.physics.callbacks import call_control, call_observer
 
     @numba.njit(cache=jit.CACHE_DIR is not None, nogil=True)
     def advance_controlled(mj_step, n, control_every, control_phase, m_addr, d_addr, dt, laws, qpos, qvel, xfrc,
                            qadr, vadr, bodies, ts, gust, normals, nidx, terms, total, acc, wind, clock, law, context,
-                           rows, log_every, log_phase, probe_a, probe_b):  # fmt: skip
-        """:func:`advance` of one vessel (index 0) with a compiled control law in the loop, logging as it goes.
+                           rows, log_every, log_phase, probe_a, probe_b, qacc, observers):  # fmt: skip
+        """:func:`advance` of one vessel (index 0) with a compiled control law and observers in the loop,
+        logging as it goes.
 
         Before the steps s with (control_phase + s) % control_every == 0 the control law at address ``law``
-        (its ``context`` address: :mod:`usv_mujoco.physics.callbacks`) reads the vessel's planar state at its
-        time ``clock[0]`` and writes its commands into the vessel's thruster state ``ts[0]``. After the steps s with
-        (log_phase + s + 1) % log_every == 0 (``log_every`` 0: none) a raw sample (:func:`write_sample`, with
-        ``probe_a``, ``probe_b``) goes into the next row of ``rows`` (the call ends when they are full).
-        Returns (steps done, code, rows written); code as :func:`advance`, -3: the control law failed.
+        (its ``context`` address: :mod:`usv_mujoco.physics.callbacks`; 0: none, the commands held) reads the
+        vessel's planar state at its time ``clock[0]`` and writes its commands into the vessel's thruster state
+        ``ts[0]``. After every step each observer of the (k, 2) table ``observers`` (address, context) is
+        called, in order, with the time and the state the step left (``qacc``: MuJoCo's accelerations). After
+        the steps s with (log_phase + s + 1) % log_every == 0 (``log_every`` 0: none) a raw sample
+        (:func:`write_sample`, with ``probe_a``, ``probe_b``) goes into the next row of ``rows`` (the call ends
+        when they are full). Returns (steps done, code, rows written); code as :func:`advance`, -3: the control
+        law failed, -4: an observer failed (its step done, not logged).
         """
         gusty = laws.view(VESSEL_LAW)[0].wind.gust_gain > 0.0
         qa = qadr[0]
@@ -403,7 +407,7 @@ if HAVE_LOOP:
         for s in range(n):
             if gusty and nidx[0] >= normals.shape[1]:  # before the control law, so that a call again repeats nothing
                 return s, -2, written
-            if (control_phase + s) % control_every == 0:
+            if law != 0 and (control_phase + s) % control_every == 0:
                 x, y, yaw, u, v, r, _ = planar_state_of(qpos, qvel, qa, va)
                 if call_control(law, context, clock[0], x, y, yaw, u, v, r, thrusters) != 0:
                     return s, -3, written
@@ -411,6 +415,10 @@ if HAVE_LOOP:
                              normals, nidx, terms, total, acc, wind, clock)  # fmt: skip
             if code != -1:
                 return s, code, written
+            for o in range(observers.shape[0]):
+                if call_observer(observers[o, 0], observers[o, 1], clock[0], qpos.ctypes.data, qvel.ctypes.data,
+                                 qacc.ctypes.data, qa, va) != 0:  # fmt: skip
+                    return s + 1, -4, written  # as a Python observer that raises: that step is not logged
             if log_every > 0 and (log_phase + s + 1) % log_every == 0:
                 write_sample(rows[written], clock[0], qpos, qvel, qa, va, ts[0], wind[0], probe_a, probe_b)
                 written += 1

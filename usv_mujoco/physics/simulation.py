@@ -26,10 +26,10 @@ comes from a generator seeded with ``Environment.seed``.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Protocol
+from typing import Protocol
 
 import mujoco
 import numpy as np
@@ -38,6 +38,7 @@ from usv_mujoco.description.load import load_vessel
 from usv_mujoco.description.model import VesselModel
 from usv_mujoco.errors import DivergenceError, UsvError
 from usv_mujoco.physics import jit, kernel
+from usv_mujoco.physics.callbacks import CompiledControl, observer_table
 from usv_mujoco.physics.forces.added_mass import AddedMass
 from usv_mujoco.physics.forces.buoyancy import buoyancy_law
 from usv_mujoco.physics.forces.damping import damping_law
@@ -55,10 +56,7 @@ from usv_mujoco.physics.kernel import FORCE_TERMS
 from usv_mujoco.physics.sample import NO_PROBE
 from usv_mujoco.physics.values import Environment, InitialState, Waves, Wind
 
-if TYPE_CHECKING:
-    from usv_mujoco.physics.callbacks import CompiledControl
-
-__all__ = ["FORCE_TERMS", "Simulation", "State", "wave_field_for"]
+__all__ = ["FORCE_TERMS", "Simulation", "State", "StepObserver", "wave_field_for"]
 
 MIN_DT, MAX_DT = 1e-5, 0.05
 
@@ -70,6 +68,8 @@ BAD_VALUE_WARNINGS = (
 )
 #: the compiled closed loop's log rows when it logs nothing
 NO_ROWS = np.zeros((0, 1))
+#: no control law in the compiled loop (its address 0): the commands are held
+NO_LAW = CompiledControl(0, np.zeros(1, dtype=np.int64))
 
 
 class CompiledController(Protocol):
@@ -102,6 +102,19 @@ class SampleLog(Protocol):
     def reserve(self, m: int) -> np.ndarray: ...
 
     def extend(self, m: int) -> None: ...
+
+
+class StepObserver(Protocol):
+    """What records every step of :meth:`Simulation.advance` (the sensors, a task's scoring): ``after_step(sim)``
+    after each step of a Python loop; ``compiled_observer(sim, n)`` its compiled form
+    (:class:`~usv_mujoco.physics.callbacks.CompiledControl` of an observer) for a call of at most ``n`` steps of
+    the compiled loop, and ``collect(sim)`` when that call returns (what the compiled form recorded)."""
+
+    def after_step(self, sim: Simulation) -> None: ...
+
+    def compiled_observer(self, sim: Simulation, n_steps: int) -> CompiledControl: ...
+
+    def collect(self, sim: Simulation) -> None: ...
 
 
 @dataclass
@@ -182,6 +195,7 @@ class Simulation:
         self.steps = 0
         self._qpos = self.data.qpos
         self._qvel = self.data.qvel
+        self._qacc = self.data.qacc
         self._xfrc = self.data.xfrc_applied
         joint = int(self.model.body_jntadr[self.body])
         #: index of the hull's free joint in ``data.qpos`` (7 entries: position, quaternion)
@@ -353,7 +367,8 @@ class Simulation:
 
     def advance(self, n_steps: int, control: CompiledController | None = None, control_every: int = 1,
                 log: SampleLog | None = None, log_every: int = 1, log_phase: int = 0,
-                autopilot: CompiledController | None = None) -> None:  # fmt: skip
+                autopilot: CompiledController | None = None,
+                observers: Sequence[StepObserver] = ()) -> None:  # fmt: skip
         """``n_steps`` steps with the current commands/angles, or driven by ``control``.
 
         Same trajectory as calling :meth:`step` ``n_steps`` times; compiled, the loop
@@ -369,6 +384,10 @@ class Simulation:
         With a ``log`` (:class:`SampleLog`, e.g. :class:`usv_mujoco.runs.log.StateLog`) a sample is appended
         after each step s = 1 … ``n_steps`` of this call with (``log_phase`` + s) % ``log_every`` == 0: the
         same samples as ``log.append(sim)`` after those steps (compiled, written by the loop itself).
+
+        ``observers`` (:class:`StepObserver`: the sensors, a task's scoring) record what every step did, in
+        order, before its log sample: compiled, each one's compiled form runs inside the loop and is told how
+        many steps ran when the call returns (``collect``); else its ``after_step(sim)`` after every step.
         """
         if autopilot is not None:
             import warnings
@@ -378,8 +397,8 @@ class Simulation:
             control = autopilot if control is None else control
         if log is not None and (isinstance(log_every, bool) or not isinstance(log_every, int) or log_every < 1):
             raise UsvError(f"advance: log_every must be an integer >= 1 (steps), got {log_every!r}")
-        if control is not None:
-            self._advance_controlled(n_steps, control, control_every, log, log_every, log_phase)
+        if control is not None or observers:
+            self._advance_controlled(n_steps, control, control_every, log, log_every, log_phase, tuple(observers))
             return
         if log is not None:  # open loop: compiled between the samples
             s = 0
@@ -408,22 +427,28 @@ class Simulation:
             if code >= 0 or self.data.time <= t_before:  # diverged, or MuJoCo reset the state (see step)
                 self.check_divergence()
 
-    def _advance_controlled(self, n_steps: int, control: CompiledController, control_every: int,
-                            log: SampleLog | None, log_every: int, log_phase: int) -> None:  # fmt: skip
-        if not all(callable(getattr(control, name, None)) for name in ("commands", "compiled_control", "controls_ran")):
+    def _advance_controlled(self, n_steps: int, control: CompiledController | None, control_every: int,
+                            log: SampleLog | None, log_every: int, log_phase: int,
+                            observers: tuple[StepObserver, ...] = ()) -> None:  # fmt: skip
+        names = ("commands", "compiled_control", "controls_ran")
+        if control is not None and not all(callable(getattr(control, name, None)) for name in names):
             raise UsvError(f"advance: control must be a controller (commands, compiled_control, controls_ran), "
                            f"got {type(control).__name__}")  # fmt: skip
         if isinstance(control_every, bool) or not isinstance(control_every, int) or control_every < 1:
             raise UsvError(f"advance: control_every must be an integer >= 1 (steps), got {control_every!r}")
         if not kernel.HAVE_LOOP:
             for s in range(n_steps):
-                if s % control_every == 0:
+                if control is not None and s % control_every == 0:
                     self.thrusters.set_commands(control.commands(*self.planar_state()), None)
                 self.step()
+                for o in observers:
+                    o.after_step(self)
                 if log is not None and (log_phase + s + 1) % log_every == 0:
                     log.append(self)
             return
-        law = control.compiled_control(self.thrusters.index, self.time)  # its setpoints read once for the call
+        law = control.compiled_control(self.thrusters.index, self.time) if control is not None else NO_LAW
+        compiled = [o.compiled_observer(self, n_steps) for o in observers]
+        table = observer_table(compiled)
         if log is not None:
             rows = log.reserve((log_phase + n_steps) // log_every - log_phase // log_every)
             probes = log.probes
@@ -439,7 +464,7 @@ class Simulation:
                 kernel.MJ_STEP_ADDRESS, n_steps - done, control_every, done % control_every, self.model._address,
                 self.data._address, self._dt, self._laws, self._qpos, self._qvel, self._xfrc, self._qadr,
                 self._vadr, self._bodies, *self._ks.arrays(), law.address, context, rows[written:], log_every,
-                log_phase + done, *probes,
+                log_phase + done, *probes, self._qacc, table,
             )  # fmt: skip
             done += k
             written += w
@@ -447,10 +472,16 @@ class Simulation:
             if log is not None:
                 log.extend(w)
             if code == -3:
-                control.controls_ran(failed=True)  # raises: the law failed
-            if code >= 0 or self.data.time <= t_before:  # diverged, or MuJoCo reset the state (see step)
-                self.check_divergence()
-        if n_steps > 0:
+                control.controls_ran(failed=True)  # type: ignore[union-attr]  # raises: the law failed
+            if code == -4 or code >= 0 or self.data.time <= t_before:
+                for o in observers:
+                    o.collect(self)  # what the observers recorded up to the step that ended the call
+                if code == -4:
+                    raise UsvError("a compiled step observer failed")  # each reports its own failure first
+                self.check_divergence()  # diverged, or MuJoCo reset the state (see step)
+        for o in observers:
+            o.collect(self)
+        if n_steps > 0 and control is not None:
             control.controls_ran(failed=False)
 
     def check_divergence(self) -> None:

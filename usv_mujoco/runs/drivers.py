@@ -6,8 +6,8 @@
 - :class:`AutopilotDrive`: closed loop, the :class:`~usv_mujoco.runs.setpoints.SetpointSchedule` of an
   autopilot every control period (compiled when the autopilot offers a compiled control law: its
   ``compiled_control``);
-- :class:`Observed`: any driver with per-step observers added after it (sensors, a task's scoring), which
-  need every step in Python: no compiled form.
+- :class:`Observed`: any driver with per-step observers added after it (sensors, a task's scoring),
+  compiled when the driver and every observer are (:class:`ObservedBlocks`).
 
 Each starts by setting the scenario's open-loop commands and engine angles [rad] (by thruster name), the
 ones the first log row shows.
@@ -22,7 +22,7 @@ from typing import Any
 
 from usv_mujoco.runs.protocols import CompiledDrive, Driver
 
-__all__ = ["AutopilotDrive", "CommandSchedule", "HeldCommands", "Observed"]
+__all__ = ["AutopilotDrive", "CommandSchedule", "HeldCommands", "Observed", "ObservedBlocks"]
 
 
 class HeldCommands:
@@ -48,8 +48,8 @@ class HeldCommands:
     def after_step(self, sim) -> None:
         pass
 
-    def block(self, sim, n: int, log, log_every: int, log_phase: int) -> int:
-        sim.advance(n, log=log, log_every=log_every, log_phase=log_phase)
+    def block(self, sim, n: int, log, log_every: int, log_phase: int, observers: Sequence[Any] = ()) -> int:
+        sim.advance(n, log=log, log_every=log_every, log_phase=log_phase, observers=observers)
         return n
 
 
@@ -90,31 +90,42 @@ class AutopilotDrive(HeldCommands):
     def before_period(self, sim) -> None:
         sim.thrusters.set_commands(self.schedule.commands(*sim.planar_state()), None)
 
-    def block(self, sim, n: int, log, log_every: int, log_phase: int) -> int:
+    def block(self, sim, n: int, log, log_every: int, log_phase: int, observers: Sequence[Any] = ()) -> int:
         t = sim.time
         self.schedule.apply(t)  # the setpoints due now, constant up to the next change
         period = self.control_every
         n = min(n, period * periods_before(self.schedule.next_change(t), t, period * sim.dt))
         sim.advance(n, control=self.schedule.autopilot, control_every=period, log=log, log_every=log_every,
-                    log_phase=log_phase)  # fmt: skip
+                    log_phase=log_phase, observers=observers)  # fmt: skip
         return n
 
 
 class Observed:
-    """``driver`` with ``observers`` called after each of its physics steps, in order (``f(sim)``; a
-    :class:`~usv_mujoco.sensors.models.SensorSuite`'s readings collected in :attr:`readings`)."""
+    """``driver`` with step ``observers`` after each of its physics steps, in order: the ``sensors`` (a
+    :class:`~usv_mujoco.sensors.models.SensorSuite`, whose samples are :attr:`readings`) first, then the others
+    (:class:`~usv_mujoco.physics.simulation.StepObserver`, e.g. a task's scoring, or plain ``f(sim)``).
 
-    def __init__(self, driver: Driver, observers: Sequence[Callable[[Any], None]] = (), sensors=None) -> None:
+    Compiled when ``driver`` is and every observer offers its compiled form (``compiled_observer``): the
+    observers then run inside the kernel's loop, the driver's blocks passing them on.
+    """
+
+    def __init__(self, driver: Driver, observers: Sequence[Any] = (), sensors=None) -> None:
         self.driver = driver
-        self.observers = tuple(observers)
         self.sensors = sensors
+        self.observers = (*(() if sensors is None else (sensors,)), *observers)
         self.control_every = driver.control_every
-        #: the sensor samples so far (with ``sensors``), else None
-        self.readings: list | None = [] if sensors is not None else None
+
+    @property
+    def readings(self) -> list | None:
+        """The sensor samples so far (with ``sensors``), else None."""
+        return None if self.sensors is None else self.sensors.readings
 
     @property
     def compiled(self) -> CompiledDrive | None:
-        return None if self.observers or self.sensors is not None else self.driver.compiled
+        inner = self.driver.compiled
+        if inner is None or not all(callable(getattr(o, "compiled_observer", None)) for o in self.observers):
+            return None
+        return ObservedBlocks(inner, self.observers)
 
     def start(self, sim) -> None:
         self.driver.start(sim)
@@ -124,10 +135,21 @@ class Observed:
 
     def after_step(self, sim) -> None:
         self.driver.after_step(sim)
-        if self.readings is not None:
-            self.readings += self.sensors.poll()
         for observe in self.observers:
-            observe(sim)
+            getattr(observe, "after_step", observe)(sim)
+
+
+class ObservedBlocks:
+    """The compiled form of an :class:`Observed` driver: the driver's own blocks, with the observers in the
+    kernel's loop."""
+
+    def __init__(self, inner: CompiledDrive, observers: Sequence[Any]) -> None:
+        self.inner = inner
+        self.observers = tuple(observers)
+        self.control_every = inner.control_every
+
+    def block(self, sim, n: int, log, log_every: int, log_phase: int, observers: Sequence[Any] = ()) -> int:
+        return self.inner.block(sim, n, log, log_every, log_phase, (*self.observers, *observers))
 
 
 def periods_before(t_change: float, t: float, period: float) -> int:

@@ -99,12 +99,12 @@ def drive(sim: Steppable, driver: Driver, n_steps: int, *, log: StateLog | None 
         be written (:class:`~usv_mujoco.runs.log.LogWriteError`) and anything else are raised.
     """
     compiled = driver.compiled if sim.compiled_loop else None
-    if compiled is not None and log_every % compiled.control_every != 0:  # the samples must fall on period ends
+    period = compiled.control_every if compiled is not None else 1
+    if log_every % period != 0 and period % log_every != 0:  # a block of whole periods ends on a sample
         compiled = None
     k = 0
     try:
         if compiled is not None:
-            period = compiled.control_every
             most = max(period, min(BLOCK_STEPS, LOG_CHUNK * log_every) // period * period)
             while k < n_steps:
                 if stop is not None and stop.requested:

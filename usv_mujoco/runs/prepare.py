@@ -154,7 +154,8 @@ class Prepared:
             log_path: also write the log to this CSV while running (chunk by chunk, renamed into place at
                 the end): a run cut short at any moment leaves a parseable log.
             sensors: the SensorSuite to poll (default: :meth:`sensor_suite`, when the scenario has sensors).
-            after_step: ``f(sim)`` after every physics step (after the sensors), e.g. a task's scoring.
+            after_step: ``f(sim)`` after every physics step (after the sensors), or a
+                :class:`~usv_mujoco.physics.simulation.StepObserver` (a task's scoring), which can run compiled.
             log_format: printf format of the log's numbers.
         """
         sim, sc = self.simulation, self.scenario

@@ -36,14 +36,15 @@ class CompiledDrive(Protocol):
     """A driver's compiled form: blocks of whole control periods that the kernel's loop runs.
 
     ``control_every``: physics steps per control period (a block is a whole number of them);
-    ``block(sim, n, log, log_every, log_phase)``: run at most ``n`` steps in the kernel, the log's samples
-    after the steps s = 1 … of this block with (log_phase + s) % log_every == 0 written there too; returns
-    the steps run (fewer when the driver's setpoints change sooner).
+    ``block(sim, n, log, log_every, log_phase, observers)``: run at most ``n`` steps in the kernel, the log's
+    samples after the steps s = 1 … of this block with (log_phase + s) % log_every == 0 written there too, the
+    step ``observers`` (:class:`~usv_mujoco.physics.simulation.StepObserver`) in the loop; returns the steps
+    run (fewer when the driver's setpoints change sooner).
     """
 
     control_every: int
 
-    def block(self, sim: Any, n: int, log: Any, log_every: int, log_phase: int) -> int: ...
+    def block(self, sim: Any, n: int, log: Any, log_every: int, log_phase: int, observers: Any = ()) -> int: ...
 
 
 class Driver(Protocol):

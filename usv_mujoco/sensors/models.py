@@ -34,10 +34,23 @@ from typing import NamedTuple
 import numpy as np
 
 from usv_mujoco.errors import UsvError
-from usv_mujoco.physics.frames import euler_zyx_to_quat, mat_to_quat, quat_to_euler_zyx, quat_to_mat
+from usv_mujoco.physics.callbacks import CompiledControl
+from usv_mujoco.physics.frames import euler_zyx_to_quat, quat_to_mat
 from usv_mujoco.sensors.geodesy import VRX_ORIGIN, Geodetic, to_geodetic
+from usv_mujoco.sensors.kernel import (
+    IMU_VALUES,
+    KIND_GPS,
+    KIND_IMU,
+    KIND_ODOMETRY,
+    ODOMETRY_VALUES,
+    ROW_WIDTH,
+    SENSOR,
+    draws_per_sample,
+    poll_sensors,
+    sensors_observer,
+    specific_force_at,
+)
 from usv_mujoco.sensors.noise import GaussianNoise, NoiseParams
-from usv_mujoco.sim_time import TIME_SLACK  # a sample is due from within this of its nominal time
 
 __all__ = [
     "VRX2_SENSORS",
@@ -132,7 +145,8 @@ class Reading(NamedTuple):
 
 
 def specific_force(a_origin_world, rotation, alpha_body, omega_body, lever_body, gravity: float) -> np.ndarray:
-    """Specific force at a point of a rigid body, in body axes [m/s²] (module docstring).
+    """Specific force at a point of a rigid body, in body axes [m/s²] (module docstring; the one definition is
+    :func:`usv_mujoco.sensors.kernel.specific_force_at`).
 
     Args:
         a_origin_world: acceleration of the body origin, world ENU [m/s²].
@@ -141,10 +155,9 @@ def specific_force(a_origin_world, rotation, alpha_body, omega_body, lever_body,
         lever_body: the point relative to the body origin, body axes [m].
         gravity: magnitude of gravity [m/s²] (acting along world −z).
     """
-    r = np.asarray(rotation, float)
-    w, a, lever = (np.asarray(v, float) for v in (omega_body, alpha_body, lever_body))
-    a_point_body = r.T @ np.asarray(a_origin_world, float) + np.cross(a, lever) + np.cross(w, np.cross(w, lever))
-    return a_point_body - r.T @ np.array([0.0, 0.0, -gravity])
+    r = tuple(float(v) for v in np.asarray(rotation, float).reshape(9))
+    values = [float(v) for part in (a_origin_world, alpha_body, omega_body, lever_body) for v in part]
+    return np.array(specific_force_at(r, *values, float(gravity)))
 
 
 def mount_rotation(rpy) -> np.ndarray:
@@ -152,8 +165,21 @@ def mount_rotation(rpy) -> np.ndarray:
     return quat_to_mat(euler_zyx_to_quat(*rpy))
 
 
+#: N(0, 1) deviates drawn at a time for the noise (any size gives the same sequence)
+DEVIATE_BATCH = 4096
+
+
 class SensorSuite:
-    """The sensors of one Simulation; their noise draws from ``rng`` (the run's seeded generator)."""
+    """The sensors of one Simulation; their noise draws from ``rng`` (the run's seeded generator).
+
+    The sensors live in one compiled table (:mod:`usv_mujoco.sensors.kernel`): :meth:`poll` takes the samples
+    due after a Python step, and as a step observer of the kernel's loop (:meth:`compiled_observer`,
+    :meth:`collect`) the loop takes them itself; either way the same samples, in :attr:`readings`.
+
+    Attributes:
+        latest: the last sample of each sensor by name (what a controller reads).
+        readings: every sample taken as a step observer (:meth:`after_step`, :meth:`collect`), in time order.
+    """
 
     def __init__(self, sim, specs=VRX2_SENSORS, rng: np.random.Generator | None = None) -> None:
         names = [s.name for s in specs]
@@ -164,72 +190,95 @@ class SensorSuite:
                 raise UsvError(f"sensor {s.name}: rate must be in (0, 10000] Hz, got {s.rate!r}")
         self.sim = sim
         self.specs = tuple(specs)
-        rng = rng if rng is not None else np.random.default_rng(sim.environment.seed)
-        self.noise: dict[str, dict[str, GaussianNoise]] = {}
-        for s in self.specs:
-            if s.kind == "imu":
-                self.noise[s.name] = {"gyro": GaussianNoise(s.angular_velocity, rng, (3,)),
-                                      "accel": GaussianNoise(s.linear_acceleration, rng, (3,))}  # fmt: skip
-            elif s.kind == "gps":
-                self.noise[s.name] = {"horizontal": GaussianNoise(s.horizontal, rng, (2,)),
-                                      "vertical": GaussianNoise(s.vertical, rng, ())}  # fmt: skip
-        self.mounts = {s.name: mount_rotation(s.rpy) for s in self.specs}
-        self.latest: dict[str, Reading] = {}  # the last sample of each sensor (what a controller reads)
+        self.rng = rng if rng is not None else np.random.default_rng(sim.environment.seed)
+        self.table = np.zeros(len(self.specs), dtype=SENSOR).view(np.recarray)
         start = sim.time
-        self.next_time = {s.name: start for s in self.specs}
-        self.last_time = {s.name: start for s in self.specs}
+        for row, s in zip(self.table, self.specs):
+            groups: tuple[GaussianNoise, ...] = ()  # drawn in this order: the biases come from the generator
+            if s.kind == "imu":
+                row.kind = KIND_IMU
+                groups = (GaussianNoise(s.angular_velocity, self.rng, (3,)),
+                          GaussianNoise(s.linear_acceleration, self.rng, (3,)))  # fmt: skip
+            elif s.kind == "gps":
+                row.kind = KIND_GPS
+                groups = (GaussianNoise(s.horizontal, self.rng, (2,)), GaussianNoise(s.vertical, self.rng, ()))
+            else:
+                row.kind = KIND_ODOMETRY
+            for g, noise in enumerate(groups):
+                size = int(np.prod(noise.shape))
+                row.channels[g] = size
+                row.noise[g] = noise.params.as_array()
+                row.bias[g, :size] = np.reshape(noise.bias, -1)
+            row.period = 1.0 / s.rate
+            row.next_time = row.last_time = start
+            row.lever[:] = s.position
+            row.mount[:] = mount_rotation(s.rpy).reshape(9)
+            row.gravity = sim.vessel.gravity
+        self.draws_per_step = sum(draws_per_sample(row) for row in self.table)
+        self.latest: dict[str, Reading] = {}
+        self.readings: list[Reading] = []
+        self._normals = np.zeros(0)
+        self._cursor = np.zeros(1, dtype=np.int64)
+        self._rows = np.zeros((len(self.specs), ROW_WIDTH))
+        self._written = np.zeros(1, dtype=np.int64)
+        self._observer: CompiledControl | None = None  # its context, rebuilt when a buffer is replaced
 
     def poll(self) -> list[Reading]:
         """The samples due now (call after every step; the first samples are at the start time)."""
-        t = self.sim.time
+        sim = self.sim
+        self._reserve(1)
+        poll_sensors(self.table, sim.time, sim.data.qpos, sim.data.qvel, sim.data.qacc, sim.qpos_address,
+                     sim.qvel_address, self._normals, self._cursor, self._rows, self._written)  # fmt: skip
+        return self._taken()
+
+    def after_step(self, sim) -> None:
+        """As a step observer of a Python loop: the samples due now, kept in :attr:`readings`."""
+        self.readings += self.poll()
+
+    def compiled_observer(self, sim, n_steps: int) -> CompiledControl:
+        """As a step observer of the compiled loop: room for ``n_steps`` steps of samples and deviates."""
+        self._reserve(n_steps)
+        keep = (self.table, self._normals, self._cursor, self._rows, self._written)
+        if self._observer is None or any(a is not b for a, b in zip(keep, self._observer.keep)):
+            context = np.array([self.table.ctypes.data, len(self.table), self._normals.ctypes.data,
+                                len(self._normals), self._cursor.ctypes.data, self._rows.ctypes.data,
+                                len(self._rows), self._written.ctypes.data], dtype=np.int64)  # fmt: skip
+            self._observer = CompiledControl(sensors_observer.address, context, keep)
+        return self._observer
+
+    def collect(self, sim) -> None:
+        """After a call of the compiled loop: the samples it took, kept in :attr:`readings`."""
+        self.readings += self._taken()
+
+    def _reserve(self, n_steps: int) -> None:
+        """Deviates and rows for ``n_steps`` steps (every sensor due at each), the rows emptied."""
+        need = n_steps * self.draws_per_step
+        left = len(self._normals) - int(self._cursor[0])
+        if left < need:  # the rest first, then fresh ones: the same sequence as one draw per use
+            fresh = self.rng.standard_normal(max(DEVIATE_BATCH, need - left))
+            self._normals = np.concatenate([self._normals[int(self._cursor[0]) :], fresh])
+            self._cursor[0] = 0
+        if len(self._rows) < n_steps * len(self.specs):
+            self._rows = np.zeros((n_steps * len(self.specs), ROW_WIDTH))
+        self._written[0] = 0
+
+    def _taken(self) -> list[Reading]:
+        """The rows written since the last :meth:`_reserve` as Readings (:attr:`latest` updated)."""
         out = []
-        for s in self.specs:
-            if t + TIME_SLACK < self.next_time[s.name]:
-                continue
-            dt = t - self.last_time[s.name]
-            reading = Reading(t, s.name, s.kind, self._read(s, dt))
+        for row in self._rows[: int(self._written[0])].tolist():
+            s = self.specs[int(row[1])]
+            reading = Reading(row[0], s.name, s.kind, _values(s, row[2:]))
             out.append(reading)
             self.latest[s.name] = reading
-            self.last_time[s.name] = t
-            period = 1.0 / s.rate
-            while self.next_time[s.name] <= t + TIME_SLACK:  # one sample per step, even if dt > period
-                self.next_time[s.name] += period
         return out
 
-    def _state(self):
-        sim = self.sim
-        qa, va = sim.qpos_address, sim.qvel_address
-        q = np.array(sim.data.qpos[qa + 3 : qa + 7])
-        return (np.array(sim.data.qpos[qa : qa + 3]), q, quat_to_mat(q), np.array(sim.data.qvel[va : va + 6]),
-                np.array(sim.data.qacc[va : va + 6]))  # fmt: skip
 
-    def _read(self, s, dt: float) -> dict[str, float]:
-        p, q, rot, qvel, qacc = self._state()
-        mount = self.mounts[s.name]
-        lever = np.asarray(s.position, float)
-        if s.kind == "imu":
-            omega = qvel[3:6]
-            gyro = mount.T @ omega
-            accel = mount.T @ specific_force(qacc[0:3], rot, qacc[3:6], omega, lever, self.sim.vessel.gravity)
-            n = self.noise[s.name]
-            gyro_m, accel_m = n["gyro"].apply(gyro, dt), n["accel"].apply(accel, dt)
-            orientation = mat_to_quat(rot @ mount)
-            values = {f"gyro_{a}": float(v) for a, v in zip("xyz", gyro_m)}
-            values.update({f"accel_{a}": float(v) for a, v in zip("xyz", accel_m)})
-            values.update({f"q{a}": float(v) for a, v in zip("wxyz", orientation)})
-            values.update({f"true_gyro_{a}": float(v) for a, v in zip("xyz", gyro)})
-            values.update({f"true_accel_{a}": float(v) for a, v in zip("xyz", accel)})
-            return values
-        if s.kind == "gps":
-            antenna = p + rot @ lever
-            n = self.noise[s.name]
-            en = n["horizontal"].apply(antenna[:2], dt)
-            up = float(n["vertical"].apply(antenna[2], dt))
-            lat, lon, alt = to_geodetic(en[0], en[1], up, s.origin)
-            return {"latitude": float(lat), "longitude": float(lon), "altitude": float(alt),
-                    "true_x": float(antenna[0]), "true_y": float(antenna[1]), "true_z": float(antenna[2])}  # fmt: skip
-        roll, pitch, yaw = quat_to_euler_zyx(q)
-        u, v, w = rot.T @ qvel[0:3]
-        return {"x": float(p[0]), "y": float(p[1]), "z": float(p[2]), "roll": roll, "pitch": pitch, "yaw": yaw,
-                "u": float(u), "v": float(v), "w": float(w), "p": float(qvel[3]), "q": float(qvel[4]),
-                "r": float(qvel[5])}  # fmt: skip
+def _values(spec, v: list[float]) -> dict[str, float]:
+    """A sample's channels by name from its row's values (:mod:`usv_mujoco.sensors.kernel`)."""
+    if spec.kind == "imu":
+        return dict(zip(IMU_VALUES, v))
+    if spec.kind == "gps":
+        lat, lon, alt = to_geodetic(v[0], v[1], v[2], spec.origin)
+        return {"latitude": float(lat), "longitude": float(lon), "altitude": float(alt), "true_x": v[3],
+                "true_y": v[4], "true_z": v[5]}  # fmt: skip
+    return dict(zip(ODOMETRY_VALUES, v))

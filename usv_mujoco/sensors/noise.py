@@ -26,8 +26,43 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from usv_mujoco.errors import UsvError
+from usv_mujoco.physics.jit import compiled
 
-__all__ = ["GaussianNoise", "NoiseParams"]
+__all__ = ["NOISE_WIDTH", "GaussianNoise", "NoiseParams", "apply_noise"]
+
+#: one noise block's parameters: mean, stddev, dynamic-bias σ_b [per √s], its τ [s], precision
+NOISE_WIDTH = 5
+N_MEAN, N_STDDEV, N_SIGMA_B, N_TAU, N_PRECISION = range(NOISE_WIDTH)
+
+
+@compiled
+def apply_noise(noise, bias, channels, values, start, dt, normals, cursor):
+    """gz-sensors' Gaussian noise (module docstring) on ``values[start : start + channels]``, compiled.
+
+    ``noise``: the group's :data:`NOISE_WIDTH` parameters; ``bias`` (channels,): its biases, updated;
+    ``dt`` [s] since the sensor's previous sample; the deviates are ``normals[cursor], …`` in order (the drift's
+    of every channel first, then the white noise's). Returns the cursor after the deviates used.
+    """
+    sigma_b, tau = noise[N_SIGMA_B], noise[N_TAU]
+    if sigma_b > 0.0 and tau > 0.0:
+        sigma = math.sqrt(-(sigma_b**2) * tau / 2.0 * math.expm1(-2.0 * dt / tau))
+        decay = math.exp(-dt / tau)
+        for c in range(channels):
+            bias[c] = decay * bias[c] + normals[cursor] * sigma
+            cursor += 1
+    mean, stddev, precision = noise[N_MEAN], noise[N_STDDEV], noise[N_PRECISION]
+    for c in range(channels):
+        values[start + c] = values[start + c] + bias[c]
+    for c in range(channels):
+        if stddev > 0.0:
+            values[start + c] = values[start + c] + (mean + stddev * normals[cursor])
+            cursor += 1
+        else:
+            values[start + c] = values[start + c] + mean
+    if precision > 0.0:
+        for c in range(channels):
+            values[start + c] = np.rint(values[start + c] / precision) * precision
+    return cursor
 
 
 @dataclass(frozen=True)
@@ -64,6 +99,12 @@ class NoiseParams:
     def dynamic(self) -> bool:
         return self.dynamic_bias_stddev > 0 and self.dynamic_bias_correlation_time > 0
 
+    def as_array(self) -> np.ndarray:
+        """The block as the compiled law takes it (:data:`NOISE_WIDTH` values: mean,
+        stddev, dynamic-bias σ_b, its τ, precision)."""
+        return np.array([self.mean, self.stddev, self.dynamic_bias_stddev, self.dynamic_bias_correlation_time,
+                         self.precision])  # fmt: skip
+
 
 class GaussianNoise:
     """The noise of one channel, or of ``shape`` independent channels (x, y, z of an IMU: each its own bias).
@@ -82,14 +123,12 @@ class GaussianNoise:
         self.bias = np.where(flip, -bias, bias)
 
     def apply(self, value, dt: float):
-        """The measured value of ``value`` (``shape``), ``dt`` [s] after the previous sample (>= 0)."""
+        """The measured value of ``value`` (``shape``), ``dt`` [s] after the previous sample (>= 0): the one
+        definition of the recursion, :func:`apply_noise`, with its deviates drawn now."""
         p = self.params
-        if p.dynamic:
-            tau = p.dynamic_bias_correlation_time
-            sigma = math.sqrt(-(p.dynamic_bias_stddev**2) * tau / 2.0 * math.expm1(-2.0 * dt / tau))
-            self.bias = math.exp(-dt / tau) * self.bias + self.rng.normal(0.0, 1.0, self.shape) * sigma
-        out = np.asarray(value, dtype=float) + self.bias
-        out = out + (self.rng.normal(p.mean, p.stddev, self.shape) if p.stddev > 0 else p.mean)
-        if p.precision > 0:
-            out = np.round(out / p.precision) * p.precision
-        return out
+        out = np.array(np.broadcast_to(np.asarray(value, dtype=float), self.shape), dtype=float).reshape(-1)
+        bias = np.array(self.bias, dtype=float).reshape(-1)
+        draws = out.size * (int(p.dynamic) + int(p.stddev > 0))
+        apply_noise(p.as_array(), bias, out.size, out, 0, float(dt), self.rng.standard_normal(draws), 0)
+        self.bias = bias.reshape(self.shape)
+        return out.reshape(self.shape)

@@ -38,7 +38,8 @@ from typing import Any
 from usv_mujoco.errors import UsvError
 from usv_mujoco.runs.protocols import Driver
 from usv_mujoco.sensors.geodesy import Geodetic
-from usv_mujoco.tasks.scoring import ScoreKeeper, TaskClock, pose_error, pose_error_2019
+from usv_mujoco.tasks.score_kernel import monitor_step
+from usv_mujoco.tasks.scoring import STATES, ScoreKeeper, TaskClock, pose_error, pose_error_2019
 from usv_mujoco.tasks.task import GoalPose, TaskSpec, load_task
 
 __all__ = ["SensorDrive", "TaskInfo", "TaskMonitor", "TaskOutcome", "builtin_controller", "load_controller", "run_task"]
@@ -47,7 +48,6 @@ __all__ = ["SensorDrive", "TaskInfo", "TaskMonitor", "TaskOutcome", "builtin_con
 CONTROL_PERIOD = 0.02
 #: every double of the task's log written exactly
 TASK_LOG_FORMAT = "%.17g"
-STATES = ("initial", "ready", "running", "finished")
 
 
 @dataclass(frozen=True)
@@ -77,7 +77,9 @@ class TaskInfo:
 
 
 class TaskMonitor:
-    """Scores the vessel after every physics step (``after_step``) and gives the log's task columns."""
+    """Scores the vessel after every physics step and gives the log's task columns: a step observer
+    (:class:`~usv_mujoco.physics.simulation.StepObserver`) of a Python loop (``after_step``) or of the compiled
+    loop (``compiled_observer``), through the one definition (:func:`usv_mujoco.tasks.score_kernel.monitor_step`)."""
 
     def __init__(self, info: TaskInfo) -> None:
         import numpy as np
@@ -89,33 +91,47 @@ class TaskMonitor:
         n = len(info.goals_enu)
         names = ("pose_error",) if info.kind == "station-keeping" else tuple(f"pose_error_{i + 1}" for i in range(n))
         self.columns = ("task_state", *names, "score")
-        self.errors = [math.nan] * n
-        self.state = "initial"
+        self._clock = info.clock.as_array()
         #: the task columns now (what a log row samples): state index, pose errors, score
         self.probe = np.zeros(len(self.columns))
-        self._sample()
+        self.probe[1:] = math.nan
         #: the log's task columns, sampled from :attr:`probe`
         self.log_extras = LogExtras(self.columns, lambda samples: list(samples.probes[0].T), (self.probe,))
+        self._observer = None
+
+    @property
+    def state(self) -> str:
+        """The task state of the last step scored."""
+        return STATES[int(self.probe[0])]
 
     def after_step(self, sim) -> None:
         t, x, y, yaw, *_ = sim.planar_state()
-        self.state = self.info.clock.state(t)
-        if self.state == "running":
-            self.errors = self.keeper.update(x, y, yaw)
-        else:
-            self.errors = self.keeper.errors(x, y, yaw)
-        self._sample()
+        monitor_step(t, x, y, yaw, self._clock, self.keeper.goal_array, bool(self.info.head_error),
+                     self.info.kind == "station-keeping", self.keeper.keeper, self.probe)  # fmt: skip
 
-    def _sample(self) -> None:
-        self.probe[:] = (float(STATES.index(self.state)), *self.errors, self.keeper.score)
+    def compiled_observer(self, sim, n_steps: int):
+        import numpy as np
+
+        from usv_mujoco.physics.callbacks import CompiledControl
+        from usv_mujoco.tasks.score_kernel import monitor_observer
+
+        if self._observer is None:  # the arrays it points into are the monitor's own, for its whole life
+            k = self.keeper
+            keep = (self._clock, k.goal_array, k.keeper, self.probe)
+            context = np.array([self._clock.ctypes.data, k.goal_array.ctypes.data, len(k.goal_array),
+                                k.keeper.ctypes.data, self.probe.ctypes.data, int(bool(self.info.head_error)),
+                                int(self.info.kind == "station-keeping")], dtype=np.int64)  # fmt: skip
+            self._observer = CompiledControl(monitor_observer.address, context, keep)
+        return self._observer
+
+    def collect(self, sim) -> None:
+        pass
 
 
 class SensorDrive:
     """The driver of a task run (:class:`usv_mujoco.runs.loop.Driver`): every control period a
     ``f(t, readings, task)`` controller gets the sensors' latest samples, never the true state; what it returns
     is checked and set."""
-
-    compiled = None
 
     def __init__(self, function: Callable, suite, info: TaskInfo, label: str, control_every: int,
                  scenario_drive: Driver) -> None:  # fmt: skip
@@ -134,6 +150,22 @@ class SensorDrive:
 
     def after_step(self, sim) -> None:
         pass
+
+    @property
+    def compiled(self):
+        """This driver itself (:meth:`block`): the controller between the kernel's calls, one per period."""
+        return self
+
+    def block(self, sim, n: int, log, log_every: int, log_phase: int, observers=()) -> int:
+        """``n`` steps: every control period the controller's commands (:meth:`before_period`), then the
+        period's steps in the kernel's loop with the ``observers`` (the sensors: what the next period reads)."""
+        done = 0
+        while done < n:
+            self.before_period(sim)
+            k = min(self.control_every, n - done)
+            sim.advance(k, log=log, log_every=log_every, log_phase=log_phase + done, observers=observers)
+            done += k
+        return n
 
     def commands(self, t: float) -> dict[str, float]:
         """The controller's commands at ``t`` [s] (the last ones when it returns None), checked."""
@@ -357,7 +389,7 @@ def run_task(task: str | Path | TaskSpec, run: int = 0, controller: Callable | s
                        closed_loop=True, log_extras=monitor.log_extras, report=None,
                        scenario=replace(prepared.scenario, control_period=control_every * sim.dt))  # fmt: skip
     result = prepared.run(stop=stop, progress=progress, log_path=log_path, sensors=suite,
-                          after_step=monitor.after_step, log_format=TASK_LOG_FORMAT)  # fmt: skip
+                          after_step=monitor, log_format=TASK_LOG_FORMAT)  # fmt: skip
     score_2019 = _score_2019(result, info)
     keeper = monitor.keeper
     return TaskOutcome(result, info, keeper.score, keeper.samples, [float(m) for m in keeper.minima], score_2019,

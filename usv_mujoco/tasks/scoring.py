@@ -27,11 +27,36 @@ import numpy as np
 from usv_mujoco.errors import UsvError
 from usv_mujoco.physics.frames import wrap_rows
 from usv_mujoco.sim_time import TIME_SLACK  # a step ending at a state boundary belongs to that state
+from usv_mujoco.tasks.score_kernel import (
+    HEAD_ERROR_BASE,
+    MAX_GOALS,
+    monitor_step,
+    pose_error_rows,
+    score_of,
+    task_state_of,
+)
 
-__all__ = ["ScoreKeeper", "TaskClock", "competition_environment", "pose_error", "pose_error_2019", "score_from_log"]
+#: the task states, by their index in the log's ``task_state`` column
+STATES = ("initial", "ready", "running", "finished")
 
-#: VRX's heading weight base: the heading error counts 0.75^d (fully at the goal, fading with distance)
-HEAD_ERROR_BASE = 0.75
+__all__ = [
+    "HEAD_ERROR_BASE",
+    "STATES",
+    "ScoreKeeper",
+    "TaskClock",
+    "competition_environment",
+    "pose_error",
+    "pose_error_2019",
+    "score_from_log",
+]
+
+
+def _distance_and_heading(x, y, yaw, goal) -> tuple[np.ndarray, np.ndarray]:
+    """Distance d [m] and heading error e_ψ = |wrap(g_ψ − ψ)| [rad] in [0, π] (VRX's π − | |g_ψ − ψ| − π |
+    of headings in (−π, π], written without wrapping each heading)."""
+    gx, gy, gyaw = goal
+    d = np.hypot(gx - np.asarray(x, float), gy - np.asarray(y, float))
+    return d, np.abs(_wrap(gyaw - np.asarray(yaw, float)))
 
 
 def _wrap(angles) -> np.ndarray:
@@ -43,20 +68,15 @@ def _wrap(angles) -> np.ndarray:
     return out.reshape(a.shape)
 
 
-def _distance_and_heading(x, y, yaw, goal) -> tuple[np.ndarray, np.ndarray]:
-    """Distance d [m] and heading error e_ψ = |wrap(g_ψ − ψ)| [rad] in [0, π] (VRX's π − | |g_ψ − ψ| − π |
-    of headings in (−π, π], written without wrapping each heading)."""
-    gx, gy, gyaw = goal
-    d = np.hypot(gx - np.asarray(x, float), gy - np.asarray(y, float))
-    return d, np.abs(_wrap(gyaw - np.asarray(yaw, float)))
-
-
 def pose_error(x, y, yaw, goal: tuple[float, float, float], head_error: bool = True):
-    """VRX's poseErr of pose(s) (x, y [m], yaw [rad]) to ``goal`` = (g_x, g_y, g_ψ) (module docstring)."""
-    d, e = _distance_and_heading(x, y, yaw, goal)
-    if not head_error:
-        return d
-    return d + HEAD_ERROR_BASE**d * e
+    """VRX's poseErr of pose(s) (x, y [m], yaw [rad]) to ``goal`` = (g_x, g_y, g_ψ) (module docstring; computed
+    by :func:`usv_mujoco.tasks.score_kernel.pose_error_of`): a float for a pose, an array for arrays."""
+    xs, ys, yaws = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (x, y, yaw)))
+    out = np.empty(xs.size)
+    gx, gy, gyaw = (float(v) for v in goal)
+    pose_error_rows(np.ascontiguousarray(xs).reshape(-1), np.ascontiguousarray(ys).reshape(-1),
+                    np.ascontiguousarray(yaws).reshape(-1), gx, gy, gyaw, bool(head_error), out)  # fmt: skip
+    return float(out[0]) if xs.ndim == 0 else out.reshape(xs.shape)
 
 
 def pose_error_2019(x, y, yaw, goal: tuple[float, float, float]):
@@ -93,13 +113,11 @@ class TaskClock:
 
     def state(self, t: float) -> str:
         """``"initial"``, ``"ready"``, ``"running"`` or ``"finished"`` for the step ending at time ``t`` [s]."""
-        if t <= self.initial + TIME_SLACK:
-            return "initial"
-        if t <= self.start + TIME_SLACK:
-            return "ready"
-        if t <= self.end + TIME_SLACK:
-            return "running"
-        return "finished"
+        return STATES[task_state_of(float(t), float(self.initial), float(self.ready), float(self.running))]
+
+    def as_array(self) -> np.ndarray:
+        """(initial, ready, running) [s], as the compiled monitor takes them."""
+        return np.array([self.initial, self.ready, self.running], dtype=float)
 
     def scored(self, t) -> np.ndarray:
         """Whether the steps ending at times ``t`` are scored (running)."""
@@ -127,10 +145,25 @@ class ScoreKeeper:
             raise UsvError(f"goals must be (x [m], y [m], heading [rad]) triples of finite numbers, got {goals!r}")
         if task == "station-keeping" and len(goals) != 1:
             raise UsvError(f"station keeping has one goal, got {len(goals)}")
+        if len(goals) > MAX_GOALS:
+            raise UsvError(f"a task scores at most {MAX_GOALS} goals, got {len(goals)}")
         self.goals, self.task, self.head_error = goals, task, head_error
-        self.samples = 0
-        self.total = 0.0
-        self.minima = [math.inf] * len(goals)
+        #: the score's state (usv_mujoco/tasks/score_kernel.py): samples, Σ poseErr of goal 0, minimum per goal
+        self.keeper = np.array([0.0, 0.0, *([math.inf] * len(goals))])
+        #: the goals as an (n, 3) array
+        self.goal_array = np.array(goals, dtype=float).reshape(-1, 3)
+
+    @property
+    def samples(self) -> int:
+        return int(self.keeper[0])
+
+    @property
+    def total(self) -> float:
+        return float(self.keeper[1])
+
+    @property
+    def minima(self) -> list[float]:
+        return [float(v) for v in self.keeper[2:]]
 
     def errors(self, x: float, y: float, yaw: float) -> list[float]:
         """poseErr to every goal."""
@@ -138,20 +171,16 @@ class ScoreKeeper:
 
     def update(self, x: float, y: float, yaw: float) -> list[float]:
         """Score one running sample; returns its poseErr per goal."""
-        errs = self.errors(x, y, yaw)
-        self.samples += 1
-        self.total += errs[0]
-        self.minima = [min(m, e) for m, e in zip(self.minima, errs)]
-        return errs
+        probe = np.zeros(len(self.goals) + 2)
+        always = np.array([0.0, 0.0, math.inf])  # a clock in which every time is running
+        monitor_step(1.0, float(x), float(y), float(yaw), always, self.goal_array, bool(self.head_error),
+                     self.task == "station-keeping", self.keeper, probe)  # fmt: skip
+        return [float(v) for v in probe[1:-1]]
 
     @property
     def score(self) -> float:
         """The task score so far (NaN before the first running sample)."""
-        if self.samples == 0:
-            return math.nan
-        if self.task == "station-keeping":
-            return self.total / self.samples
-        return float(np.mean(self.minima))
+        return float(score_of(self.keeper, self.task == "station-keeping"))
 
 
 def score_from_log(t, x, y, yaw, goals, task: str, clock: TaskClock | None = None, head_error: bool = True):
