@@ -48,7 +48,11 @@ with its thrusters off through "initial": its speed tells calm from weather,
 its direction which end of the hull goes into the weather (the one nearer
 the goal heading). In calm water the approach-and-hold drives, and when its
 hold comes to rest off the goal (the hull's sideways drift after its last
-turn) the look-ahead law with a short lever brings it back (a retry).
+turn) the look-ahead law with a short lever brings it back (a retry); when it
+comes to rest nearer, but still off, a :class:`LineApproach` backs up along
+the line through the goal with the goal heading and drives back along it,
+turning only at rest (turning under way the hull skids: the sway the u r
+coupling drives is hardly damped).
 
 Inputs are :class:`usv_mujoco.controllers.estimation.PlanarEstimate`; units SI, world ENU, body FLU.
 """
@@ -192,6 +196,47 @@ class WaypointSequence:
         return self.current.commands(estimate)
 
 
+class LineApproach:
+    """Calm-water final approach along the goal heading's line, for a boat at rest off the goal sideways
+    (which it cannot push back). Turning while moving makes the hull skid (the sway the u r coupling drives
+    is hardly damped), so it turns only at rest and runs straight legs in between: it turns on the spot
+    until its stern points at the run-up point ``run_up`` [m] behind the goal on that line, backs up to it
+    in a straight line, turns on the spot towards the goal (from where it stopped: the goal heading give or
+    take the lateral error left over the run-up), and drives straight in, the last motion pure surge.
+    Speeds are min(``speed``, k · distance to the leg's end) [m/s], k = ``gain`` [1/s]; a turn is done
+    within ``aligned`` [rad] and below ``rest`` [rad/s]; :meth:`setpoints` gives None once within
+    ``arrive`` [m] of the goal along the last leg (the hold takes over and turns to the goal heading).
+    """
+
+    def __init__(self, goal: tuple[float, float, float], start: tuple[float, float], run_up: float,
+                 speed: float, gain: float, aligned: float, rest: float, arrive: float) -> None:  # fmt: skip
+        self.goal = gx, gy, gyaw = tuple(float(v) for v in goal)
+        self.run_up_point = (gx - run_up * math.cos(gyaw), gy - run_up * math.sin(gyaw))
+        bearing = math.atan2(self.run_up_point[1] - start[1], self.run_up_point[0] - start[0])
+        self.back_heading = wrap_angle(bearing + math.pi)  # stern first, straight to the run-up point
+        self.speed, self.gain, self.aligned, self.rest, self.arrive = speed, gain, aligned, rest, arrive
+        self.in_heading = gyaw
+        self.leg = 0  # 0 turning to back up, 1 backing up, 2 turning to the goal, 3 driving in, 4 arrived
+
+    def setpoints(self, x: float, y: float, yaw: float, r: float) -> tuple[float, float] | None:
+        """(surge speed [m/s], heading [rad]) setpoints for base_link at (x, y) with heading yaw [rad] and yaw
+        rate r [rad/s], world ENU; None when arrived."""
+        gx, gy, gyaw = self.goal
+        if self.leg == 2:  # the heading of the last leg: straight at the goal from where the boat stops
+            self.in_heading = math.atan2(gy - y, gx - x)
+        heading = self.back_heading if self.leg < 2 else self.in_heading
+        if self.leg in (0, 2):
+            if abs(wrap_angle(heading - yaw)) < self.aligned and abs(r) < self.rest:
+                self.leg += 1
+            return 0.0, heading
+        ex, ey = (self.run_up_point[0] - x, self.run_up_point[1] - y) if self.leg == 1 else (gx - x, gy - y)
+        left = abs(ex * math.cos(heading) + ey * math.sin(heading))  # to the leg's end, along it [m]
+        if left < self.arrive:
+            self.leg += 1
+            return None if self.leg > 3 else (0.0, heading)
+        return (-1.0 if self.leg == 1 else 1.0) * min(self.speed, self.gain * left), heading
+
+
 @dataclass(frozen=True)
 class WeathervaneSettings:
     """Settings of :class:`WeathervaneKeeper`: distances [m], speeds [m/s], rates [rad/s], times [s], forces [N].
@@ -204,7 +249,8 @@ class WeathervaneSettings:
     integral_zone of the goal; heading_time: the low-pass of the heading that places P's target;
     goal_heading_gain [1/s]: the pull of the yaw-rate setpoint towards the goal heading; calm_drift: the
     drift speed at the first estimate below which the water is calm; settle, rest_speed [m/s and rad/s],
-    retries, retry_time: the calm retry (:meth:`WeathervaneKeeper.calm_commands`).
+    retries, retry_time: the calm retry (:meth:`WeathervaneKeeper.calm_commands`); line_settle, line_time
+    and run_up, line_speed, aligned [rad], arrive: the calm retry by a :class:`LineApproach`.
     """
 
     lever: float = 1.5
@@ -224,11 +270,18 @@ class WeathervaneSettings:
     rest_speed: float = 0.02
     retries: int = 3
     retry_time: float = 40.0
+    line_settle: float = 0.1
+    run_up: float = 1.0
+    aligned: float = 0.01
+    line_speed: float = 0.4
+    arrive: float = 0.15
+    line_time: float = 60.0
 
     def __post_init__(self) -> None:
         for name in ("lever", "position_gain", "max_speed", "max_yaw_rate", "surge_time", "yaw_time",
                      "integral_time", "max_integral", "integral_zone", "heading_time", "calm_drift", "calm_lever",
-                     "settle", "rest_speed", "retries", "retry_time"):  # fmt: skip
+                     "settle", "rest_speed", "retries", "retry_time", "line_settle", "run_up", "aligned",
+                     "line_speed", "arrive", "line_time"):  # fmt: skip
             check_positive("weathervane keeper", name, getattr(self, name))
         if not (math.isfinite(self.goal_heading_gain) and self.goal_heading_gain >= 0):
             raise ControllerError(f"weathervane keeper goal_heading_gain must be >= 0, got {self.goal_heading_gain}")
@@ -258,6 +311,7 @@ class WeathervaneKeeper:
         self.weather: bool | None = None  # decided from the drift speed at the first estimate
         self.enter, self.retries = 0.0, 0  # the calm retry: hold again within enter [m]; retries made
         self.retry_since: float | None = None  # when the retry under way began [s]
+        self.line: LineApproach | None = None  # the line approach under way
         self.surge_gain = check_positive("weathervane keeper", "surge_mass", surge_mass) / s.surge_time
         self.yaw_gain = check_positive("weathervane keeper", "yaw_inertia", yaw_inertia) / s.yaw_time
         h = hydrodynamics
@@ -275,13 +329,15 @@ class WeathervaneKeeper:
         return self.goal[2] if self.mean_heading is None or not self.weather else self.mean_heading
 
     def calm_commands(self, e, distance: float) -> dict[str, float] | None:
-        """In calm water the calm keeper (an :class:`ApproachAndHold`) drives, except for a retry: when its
-        hold has come to rest farther than ``settle`` [m] from the goal (the hull's sideways drift after the
-        last turn, which no thruster can take back), the look-ahead law drives until within half that
-        distance, when the hold takes over again, or for at most ``retry_time`` [s]; None while it drives."""
+        """In calm water the calm keeper (an :class:`ApproachAndHold`) drives, except for a retry when its
+        hold has come to rest off the goal (the hull's sideways drift after the last turn, which no thruster
+        can take back): farther than ``settle`` [m] the look-ahead law drives until within half that
+        distance, when the hold takes over again, or for at most ``retry_time`` [s] (None while it drives);
+        farther than ``line_settle`` [m] a :class:`LineApproach` drives until it arrives, or for at most
+        ``line_time`` [s]. At most ``retries`` retries of either kind."""
         s, calm = self.settings, self.calm
         t = float(e.t)
-        if self.retry_since is not None:
+        if self.retry_since is not None and self.line is None:
             if distance < self.enter or t - self.retry_since > s.retry_time:
                 self.retry_since = None
                 calm.holding = distance < self.enter
@@ -289,10 +345,22 @@ class WeathervaneKeeper:
             else:
                 return None
         resting = math.hypot(e.u, e.v) < s.rest_speed and abs(e.r) < s.rest_speed
-        if calm.holding and resting and distance > s.settle and self.retries < s.retries:
+        if self.line is None and calm.holding and resting and distance > s.line_settle and self.retries < s.retries:
             self.retries += 1
-            self.enter, self.retry_since = 0.5 * distance, t
-            return None
+            self.retry_since = t
+            if distance > s.settle:
+                self.enter = 0.5 * distance
+                return None
+            self.line = LineApproach(self.goal, (e.x, e.y), s.run_up, s.line_speed, calm.settings.position_gain,
+                                     s.aligned, s.rest_speed, s.arrive)  # fmt: skip
+        if self.line is not None:
+            setpoints = self.line.setpoints(e.x, e.y, e.yaw, e.r)
+            if setpoints is not None and t - self.retry_since <= s.line_time:
+                calm.autopilot.set_speed(setpoints[0])
+                calm.autopilot.set_heading(setpoints[1])
+                return calm.autopilot.commands(e.t, e.x, e.y, e.yaw, e.u, e.v, e.r)
+            self.line = self.retry_since = None
+            calm.holding = True  # on the goal's line, near it: the hold corrects the rest along the hull
         return calm.commands(e)
 
     def setpoints(self, e) -> tuple[float, float, float]:

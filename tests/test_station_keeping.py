@@ -12,6 +12,7 @@ from usv_mujoco.controllers.gains import ControllerError
 from usv_mujoco.controllers.station_keeping import (
     ApproachAndHold,
     HoldSettings,
+    LineApproach,
     WaypointSequence,
     WeathervaneKeeper,
     WeathervaneSettings,
@@ -195,13 +196,55 @@ def test_in_calm_water_a_hold_at_rest_off_the_goal_is_retried_until_within_half_
     assert k.calm_commands(moving, 0.8) is not None  # still moving: no retry
     near = weathervane(goal=(0.0, 0.0, 0.0))
     near.weather, near.calm.holding = False, True
-    assert near.calm_commands(PlanarEstimate(0.0, 0.0, 0.3, 0.0, 0.0, 0.0, 0.0), 0.3) is not None  # within settle
-    assert near.retries == 0
+    assert near.calm_commands(PlanarEstimate(0.0, 0.0, 0.05, 0.0, 0.0, 0.0, 0.0), 0.05) is not None  # on the goal
+    assert near.retries == 0 and near.line is None
     k = weathervane(goal=(0.0, 0.0, 0.0), retry_time=5.0)
     k.weather, k.calm.holding = False, True
     k.calm_commands(PlanarEstimate(10.0, 0.0, 1.2, 0.0, 0.0, 0.0, 0.0), 1.2)
     assert k.calm_commands(PlanarEstimate(14.0, 0.0, 1.2, 0.0, 0.0, 0.0, 0.0), 1.2) is None  # still trying
     assert k.calm_commands(PlanarEstimate(16.0, 0.0, 1.2, 0.0, 0.0, 0.0, 0.0), 1.2) is not None  # gave up: the keeper
+
+
+def test_in_calm_water_a_hold_at_rest_a_little_off_the_goal_is_retried_along_the_goal_line():
+    k = weathervane(goal=(0.0, 0.0, 0.0))
+    k.weather, k.calm.holding = False, True
+    assert k.calm_commands(PlanarEstimate(0.0, 0.0, 0.3, 0.0, 0.0, 0.0, 0.0), 0.3) is not None  # within settle
+    autopilot = k.calm.autopilot
+    assert k.retries == 1 and k.line is not None and autopilot.speed == 0.0  # it turns on the spot first ...
+    run_up = WeathervaneSettings().run_up
+    assert autopilot.heading == pytest.approx(math.atan2(0.3, run_up))  # ... its stern to the run-up point astern
+    assert k.calm_commands(PlanarEstimate(1.0, 0.0, 0.3, 0.0, 0.01, 0.0, 0.0), 0.3) is not None and k.retries == 1
+    k.line.leg = 3  # driving in along the line: within arrive of the goal, the hold takes over
+    k.calm_commands(PlanarEstimate(30.0, -0.1, 0.0, 0.0, 0.02, 0.0, 0.0), 0.1)
+    assert k.line is None and k.retry_since is None and k.calm.holding
+    slow = weathervane(goal=(0.0, 0.0, 0.0), line_time=5.0)
+    slow.weather, slow.calm.holding = False, True
+    slow.calm_commands(PlanarEstimate(0.0, 0.0, 0.3, 0.0, 0.0, 0.0, 0.0), 0.3)
+    slow.calm_commands(PlanarEstimate(6.0, 0.0, 0.3, 0.0, 0.1, 0.0, 0.0), 0.3)
+    assert slow.line is None and slow.calm.holding  # gave up after line_time: the hold
+
+
+def test_the_line_approach_backs_up_turns_at_rest_and_ends_on_the_goal_with_its_heading():
+    """A plant with no sway (surge lag 1 s, a proportional yaw rate): from rest 0.3 m to port of the goal."""
+    goal = (2.0, 1.0, 0.5)
+    c, s = math.cos(goal[2]), math.sin(goal[2])
+    x, y, yaw, u, r = goal[0] - 0.3 * s, goal[1] + 0.3 * c, goal[2], 0.0, 0.0
+    line = LineApproach(goal, (x, y), run_up=4.0, speed=0.4, gain=0.25, aligned=0.01, rest=0.02, arrive=0.15)
+    dt, along, turns_under_way = 0.05, [], 0
+    for _ in range(4000):
+        setpoints = line.setpoints(x, y, yaw, r)
+        if setpoints is None:
+            break
+        u += dt * (setpoints[0] - u)
+        r = max(-0.3, min(0.3, 0.5 * math.remainder(setpoints[1] - yaw, 2.0 * math.pi)))
+        turns_under_way += abs(u) > 0.1 and abs(r) > 0.01
+        yaw += r * dt
+        x, y = x + u * math.cos(yaw) * dt, y + u * math.sin(yaw) * dt
+        along.append((x - goal[0]) * c + (y - goal[1]) * s)
+    assert setpoints is None and turns_under_way == 0
+    assert min(along) < -3.5  # it backed up to the run-up point
+    assert -0.15 <= along[-1] < 0.0 and abs(-(x - goal[0]) * s + (y - goal[1]) * c) < 0.02  # on the line, short
+    assert abs(math.remainder(yaw - goal[2], 2.0 * math.pi)) < 0.01  # with the goal heading
 
 
 def test_the_point_setpoint_saturates_and_the_goal_heading_pulls_the_yaw_rate():

@@ -145,9 +145,10 @@ def test_bad_task_files_are_refused_with_the_field(tmp_path: Path):
 
 def test_the_built_in_controllers_reach_the_goals_in_calm_water():
     """An honest baseline, not a tuned target: in run 0 the station keeper comes within 1 m of the station
-    and stays there (its hold used to come to rest 2.9 m off, sideways, and stay), and the waypoint sequence
-    comes within 1 m of every waypoint (VRX 2019's best teams: 0.14-0.98)."""
-    sk = run_task(replace(load_task("station-keeping"), clock=TaskClock(10.0, 10.0, 100.0)), run=0)
+    and stays there once its retries are done (its hold used to come to rest 2.9 m off, sideways, and stay;
+    the last retry, backing up along the goal's line and driving back, ends near t = 130 s), and the waypoint
+    sequence comes within 1 m of every waypoint (VRX 2019's best teams: 0.14-0.98)."""
+    sk = run_task(replace(load_task("station-keeping"), clock=TaskClock(10.0, 10.0, 130.0)), run=0)
     assert sk.minima[0] < 1.0
     r = sk.result
     last = r["t"] > r["t"][-1] - 20.0  # the last 20 s of running
