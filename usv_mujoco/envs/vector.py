@@ -72,6 +72,20 @@ class UsvVectorEnv(VectorEnv):
         self._autoreset = terminated | truncated
         return self.batch.observations(), reward, terminated, truncated, self._infos()
 
+    def restart(self, indices) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """Start the next episode of each sub-environment in ``indices`` now, from its own generator, instead
+        of on the next step (a same-step autoreset, as Stable-Baselines3 has it: :mod:`usv_mujoco.envs.sb3`);
+        the next step steps them as any other. The episode is the one the next-step autoreset would start.
+
+        Returns ``reset``'s (observations, infos) of all sub-environments.
+        """
+        if not self._generators:
+            raise gym.error.ResetNeeded("call reset() before restart()")
+        for i in np.asarray(indices, dtype=int).reshape(-1):
+            self.batch.reset(int(i), self._generators[i])
+            self._autoreset[i] = False
+        return self.batch.observations(), self._infos()
+
     def _infos(self) -> dict[str, np.ndarray]:
         b = self.batch
         values = {"score": b.score.copy(), "t": b.fleet.state.clock.copy(), "x": b.state[:, 0].copy(),
