@@ -30,8 +30,8 @@ WEATHER = Environment(wind=Wind(speed=6.0, direction=1.0, gust_gain=2.0, gust_ta
 
 def _observed(compiled: bool, steps: int = 900):
     """A boat with the VRX 2 sensors and a station-keeping monitor, stepped ``steps`` steps."""
-    from usv_mujoco.tasks.runner import TaskInfo
     from usv_mujoco.sensors.geodesy import VRX_ORIGIN
+    from usv_mujoco.tasks.runner import TaskInfo
 
     sim = Simulation("wamv", WEATHER)
     sim.thrusters.set_commands({"left": 0.7, "right": 0.3}, None)
@@ -147,3 +147,36 @@ def test_sensor_laws_compiled_and_uncompiled_agree(tmp_path):
         results[r["compiled"]] = r["values"]
     assert set(results) == {True, False}
     assert results[True] == results[False] and len(results[True]) > 100
+
+
+def _episode(env_id: str, steps: int = 400) -> np.ndarray:
+    """Observations and rewards of ``steps`` random control steps of ``env_id`` (seeded), resets included."""
+    import gymnasium as gym
+
+    import usv_mujoco.envs  # noqa: F401 - registers the environments
+
+    env = gym.make(env_id, episode_length=6.0)
+    env.reset(seed=3)
+    actions = np.random.default_rng(4).uniform(-1.0, 1.0, (steps, *env.action_space.shape))
+    out = []
+    for a in actions:
+        obs, reward, terminated, truncated, _ = env.step(a.astype(np.float32))
+        out.append(np.concatenate([obs.astype(float), [reward]]))
+        if terminated or truncated:
+            env.reset()
+    return np.array(out)
+
+
+@pytest.mark.skipif(not kernel.HAVE_LOOP, reason="needs the compiled loop")
+@pytest.mark.parametrize("env_id", ["usv_mujoco/StationKeeping-v0", "usv_mujoco/Wayfinding-v0",
+                                    "usv_mujoco/SpeedTracking-v0"])  # fmt: skip
+def test_an_environment_stepped_compiled_gives_the_python_loops_episodes(env_id, monkeypatch):
+    """The batch's bookkeeping observing the fleet's compiled loop (one call per control step) gives the
+    observations and rewards of the Python step loop, bit for bit, through several episode ends."""
+    from usv_mujoco.envs.core import EpisodeBatch
+
+    compiled = _episode(env_id)
+    monkeypatch.setattr(EpisodeBatch, "compiled", property(lambda self: None))
+    stepped = _episode(env_id)
+    np.testing.assert_array_equal(compiled, stepped)
+    assert np.any(compiled[:, -1] != 0.0)  # rewards were earned

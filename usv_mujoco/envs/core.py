@@ -40,6 +40,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from usv_mujoco.errors import UsvError
+from usv_mujoco.physics import kernel
 from usv_mujoco.runs.loop import drive
 
 __all__ = ["ARENA_RADIUS", "CAPSIZE_UP", "STARTS", "EnvConfig", "EpisodeBatch", "TASKS"]
@@ -128,10 +129,10 @@ class FleetSteps:
     """A fleet as the step loop steps it (:class:`usv_mujoco.runs.loop.Steppable`): one physics step of every
     vessel per :meth:`step` (a diverged vessel raises there)."""
 
-    compiled_loop = False
-
     def __init__(self, fleet) -> None:
         self.fleet = fleet
+        #: the episodes' driver may run a control step in the groups' compiled loops (one thread)
+        self.compiled_loop = kernel.HAVE_LOOP and fleet.threads == 1
 
     @property
     def time(self) -> float:
@@ -230,6 +231,8 @@ class EpisodeBatch:
             from usv_mujoco.envs.sensing import VesselSensors
 
             self.sensors = [VesselSensors(self.fleet, i) for i in range(n)]
+        self._bookkeeping()
+        self._bounds: tuple[np.ndarray, np.ndarray] | None = None  # the observations' (low, high), once
 
     def _states_table(self) -> None:
         """Task state of each physics step count, from the clock each vessel accumulates (0 + dt + dt ...)."""
@@ -245,6 +248,31 @@ class EpisodeBatch:
             running[s] = state == "running"
         self.running_at, self.state_names = running, names
         self.samples_total = int(running.sum()) if clock is not None else 0
+
+    def _bookkeeping(self) -> None:
+        """The arrays of the compiled per-step bookkeeping (usv_mujoco/envs/episode_kernel.py) and each fleet
+        group's observer of it (their contexts point into these arrays, updated in place from here on)."""
+        from usv_mujoco.envs.episode_kernel import KIND_SPEED, KIND_STATION, KIND_WAYFINDING, episode_context
+
+        kind = {"station-keeping": KIND_STATION, "wayfinding": KIND_WAYFINDING, "speed-tracking": KIND_SPEED}
+        goals = np.array(self.task.goals, dtype=float).reshape(-1, 3)
+        setpoints = getattr(self.task, "setpoints", None) or ((0.0, 0.0),)
+        self._arrays = {
+            "kind": kind[self.task.kind], "head_error": self.config.head_error, "active": np.ones(self.n, np.int64),
+            "steps": self.steps, "state": self.state, "running_at": self.running_at.astype(np.int64),
+            "goals": goals, "samples": self.samples, "sums": self.sums, "minima": self.minima, "score": self.score,
+            "dt": np.array([self.dt]), "setpoints": np.array(setpoints, dtype=float).reshape(-1, 2),
+            "clock": self.fleet.state.clock,
+        }  # fmt: skip
+        self._observers = {}
+        if self._stepper.compiled_loop:
+            from usv_mujoco.envs.episode_kernel import episode_observer
+            from usv_mujoco.physics.callbacks import CompiledControl, observer_table
+
+            for g in self.fleet.groups:
+                context = episode_context(g.start, g.qadr, g.vadr, self._arrays)
+                self._observers[id(g)] = (observer_table([CompiledControl(episode_observer.address, context)]),
+                                          context, g.qadr, g.vadr)  # fmt: skip
 
     def reset(self, i: int, rng: np.random.Generator) -> None:
         """Vessel ``i``'s episode from the start (with the start noise), gust deviates from ``rng``."""
@@ -301,9 +329,9 @@ class EpisodeBatch:
         end.raise_unfinished()
         kind = self.task.kind
         if kind == "station-keeping":  # the score so far, from the running sums (once per control step)
-            self.score = np.where(self.samples > 0, self.sums / np.maximum(self.samples, 1), 0.0)
+            self.score[:] = np.where(self.samples > 0, self.sums / np.maximum(self.samples, 1), 0.0)
         elif kind == "wayfinding":
-            self.score = np.where(self.samples > 0, self.minima.mean(axis=1), 0.0)
+            self.score[:] = np.where(self.samples > 0, self.minima.mean(axis=1), 0.0)
         if kind == "station-keeping":  # the per-step share of the task's mean: the return is −score at the end
             reward = -(self.sums - sums_before) / max(self.samples_total, 1)
         else:
@@ -318,7 +346,11 @@ class EpisodeBatch:
         return reward, terminated, truncated
 
     # ----------------------------------------------- the step loop's driver (usv_mujoco.runs.loop.Driver)
-    compiled = None
+    @property
+    def compiled(self):
+        """This batch itself (:meth:`block`) when its bookkeeping can run in the groups' compiled loops (no
+        sensors: they are polled in Python)."""
+        return self if self._observers and self.sensors is None else None
 
     def start(self, sim) -> None:
         pass
@@ -326,29 +358,29 @@ class EpisodeBatch:
     def before_period(self, sim) -> None:
         """A control step's commands into the fleet (inactive vessels: 0)."""
         self.fleet.set_all_commands(self.commands)
+        self._arrays["active"][:] = self._active
+
+    def block(self, sim, n: int, log, log_every: int, log_phase: int, observers=()) -> int:
+        """``n`` physics steps of whole control steps in the groups' compiled loops, the bookkeeping observing
+        each step (a batch keeps no log)."""
+        for start in range(0, n, self.control_every):
+            self.before_period(sim)
+            self.fleet.advance(min(self.control_every, n - start), observers=lambda g: self._observers[id(g)][0])
+        return n
 
     def after_step(self, sim) -> None:
-        """After each physics step: the states, the sensors of the active vessels, the task's running sums."""
-        active = self._active
-        self.steps += 1
-        self.state = self.fleet.planar_states()
+        """After each physics step: the task's bookkeeping (states, running sums: the one definition,
+        :func:`usv_mujoco.envs.episode_kernel.episode_step`), then the sensors of the active vessels."""
+        from usv_mujoco.envs.episode_kernel import episode_step
+
+        a = self._arrays
+        for g in self.fleet.groups:
+            episode_step(g.start, g.data.qpos, g.data.qvel, g.qadr, g.vadr, a["active"], self.steps, self.state,
+                         a["running_at"], a["kind"], a["goals"], bool(a["head_error"]), self.samples, self.sums,
+                         self.minima, self.score, self.dt, a["setpoints"], a["clock"])  # fmt: skip
         if self.sensors is not None:
-            for i in np.nonzero(active)[0]:
+            for i in np.nonzero(self._active)[0]:
                 self.sensors[i].poll()
-        x, y, yaw = self.state[:, 0], self.state[:, 1], self.state[:, 2]
-        kind = self.task.kind
-        if kind == "speed-tracking":
-            self.score += np.where(active, np.abs(self.state[:, 3] - self.setpoint()) * self.dt, 0.0)
-            return
-        running = self.running_at[np.minimum(self.steps, len(self.running_at) - 1)] & active
-        if not running.any():
-            return
-        errors = self.pose_errors(x, y, yaw)
-        self.samples += running
-        if kind == "station-keeping":
-            self.sums += np.where(running, errors[:, 0], 0.0)
-        else:
-            self.minima = np.where(running[:, None], np.minimum(self.minima, errors), self.minima)
 
     def pose_errors(self, x, y, yaw) -> np.ndarray:
         """(N, goals) VRX pose error of every vessel to every goal."""
@@ -420,7 +452,9 @@ class EpisodeBatch:
                     cols.append(np.where(np.isfinite(self.minima[:, i]), self.minima[:, i], ERROR_BOUND))
             running = self.running_at[np.minimum(self.steps, len(self.running_at) - 1)]
             cols += [u, v, r, running.astype(float), self.steps / self.task_steps]
-        low, high = self.observation_bounds()
+        if self._bounds is None:
+            self._bounds = self.observation_bounds()
+        low, high = self._bounds
         return np.clip(np.column_stack(cols), low, high).astype(np.float32)
 
     def info(self, i: int) -> dict:

@@ -38,7 +38,7 @@ from usv_mujoco.physics.forces.thrusters import ThrusterBank
 from usv_mujoco.physics.frames import euler_zyx_to_quat
 from usv_mujoco.physics.jit import compiled
 from usv_mujoco.physics.kernel import planar_state_of
-from usv_mujoco.physics.simulation import Simulation
+from usv_mujoco.physics.simulation import NO_OBSERVERS, Simulation
 from usv_mujoco.physics.values import Environment
 
 
@@ -243,10 +243,21 @@ class Fleet:
         self.state.ts[:, 0, :] = commands
         self.state.ts[:, 3, :] = 0.0
 
-    def advance(self, n_steps: int) -> None:
+    def advance(self, n_steps: int, observers=None) -> None:
         """Advance every vessel ``n_steps`` steps: one compiled loop per group, or with :attr:`threads` > 1
         every full group stepped together by ``mujoco.rollout`` on that many threads, one step at a time (the
-        force model needs each step's state), the same trajectory either way."""
+        force model needs each step's state), the same trajectory either way.
+
+        ``observers``: ``f(group) -> table`` of that group's compiled step observers (the (k, 2) address and
+        context table of :func:`usv_mujoco.physics.callbacks.observer_table`), called by the compiled loop after
+        each of its steps (one loop per group: not with threads > 1).
+        """
+        if observers is not None:
+            if self.threads > 1:
+                raise UsvError("fleet step observers need threads = 1 (the groups' own compiled loops)")
+            self._advance_groups(self.groups, n_steps, observers)
+            self.steps += n_steps
+            return
         full = [g for g in self.groups if g.stop - g.start == GROUP_SIZE]
         if self.threads > 1 and len(full) > 1:
             if self._batch is None or self._batch.threads != self.threads:
@@ -277,11 +288,12 @@ class Fleet:
             if self.own_clocks:
                 self.state.clock[a:b] += self.dt
 
-    def _advance_groups(self, groups, n_steps: int) -> None:
+    def _advance_groups(self, groups, n_steps: int, observers=None) -> None:
         gust_gain = self.template.wind.gust_gain
         for group in groups:
             a, b = group.start, group.stop
             arrays = tuple(x[a:b] for x in self.state.arrays())
+            table = NO_OBSERVERS if observers is None else observers(group)
             done = 0
             while done < n_steps:
                 self.state.refill(self.rngs, gust_gain, a, b)
@@ -290,9 +302,11 @@ class Fleet:
                 k, code = kernel.advance(
                     kernel.MJ_STEP_ADDRESS, n_steps - done, group.model._address, group.data._address, self.dt,
                     self._laws, group.data.qpos, group.data.qvel, group.data.xfrc_applied, group.qadr, group.vadr,
-                    group.bodies, *arrays,
+                    group.bodies, *arrays, group.data.qacc, table,
                 )  # fmt: skip
                 done += k
+                if code == -4:
+                    raise UsvError(f"a compiled step observer of fleet vessels {a}-{b - 1} failed")
                 if code >= 0:
                     raise UsvError(
                         f"fleet vessel {a + code} diverged at t = {group.data.time:.3f} s (step {self.steps + done})"

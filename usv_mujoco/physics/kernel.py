@@ -363,11 +363,25 @@ if HAVE_LOOP:
             clock[k] += dt
         return -1
 
+    from usv_mujoco.physics.callbacks import call_control, call_observer
+
+    @numba.njit(cache=jit.CACHE_DIR is not None, nogil=True, inline="always")
+    def observe(observers, t, qpos, qvel, qacc, qa, va):
+        """Every observer of the (k, 2) table (address, context) after a step ended at ``t``, in order, told
+        the free joint's addresses ``qa``, ``va`` (a fleet group's observers: 0, their context knows the
+        vessels); False when one failed."""
+        for o in range(observers.shape[0]):
+            if call_observer(observers[o, 0], observers[o, 1], t, qpos.ctypes.data, qvel.ctypes.data,
+                             qacc.ctypes.data, qa, va) != 0:  # fmt: skip
+                return False
+        return True
+
     @numba.njit(cache=jit.CACHE_DIR is not None, nogil=True)
     def advance(mj_step, n, m_addr, d_addr, dt, laws, qpos, qvel, xfrc, qadr, vadr, bodies, ts, gust, normals, nidx,
-                terms, total, acc, wind, clock):  # fmt: skip
-        """Up to ``n`` steps (:func:`step_once`); returns (steps done, code): code -1 done, -2 normals needed,
-        k >= 0 vessel k diverged.
+                terms, total, acc, wind, clock, qacc, observers):  # fmt: skip
+        """Up to ``n`` steps (:func:`step_once`), the ``observers`` (:func:`observe`) after each; returns
+        (steps done, code): code -1 done, -2 normals needed, k >= 0 vessel k diverged, -4 an observer failed
+        (its step done).
 
         ``mj_step`` is the address of MuJoCo's C ``mj_step`` (:data:`MJ_STEP_ADDRESS`): an argument rather
         than a constant, so the compiled loop is cached on disk like the laws.
@@ -378,9 +392,9 @@ if HAVE_LOOP:
                              normals, nidx, terms, total, acc, wind, clock)  # fmt: skip
             if code != -1:
                 return s, code
+            if observers.shape[0] and not observe(observers, clock[0], qpos, qvel, qacc, 0, 0):
+                return s + 1, -4
         return n, -1
-
-    from usv_mujoco.physics.callbacks import call_control, call_observer
 
     @numba.njit(cache=jit.CACHE_DIR is not None, nogil=True)
     def advance_controlled(mj_step, n, control_every, control_phase, m_addr, d_addr, dt, laws, qpos, qvel, xfrc,
@@ -415,10 +429,8 @@ if HAVE_LOOP:
                              normals, nidx, terms, total, acc, wind, clock)  # fmt: skip
             if code != -1:
                 return s, code, written
-            for o in range(observers.shape[0]):
-                if call_observer(observers[o, 0], observers[o, 1], clock[0], qpos.ctypes.data, qvel.ctypes.data,
-                                 qacc.ctypes.data, qa, va) != 0:  # fmt: skip
-                    return s + 1, -4, written  # as a Python observer that raises: that step is not logged
+            if observers.shape[0] and not observe(observers, clock[0], qpos, qvel, qacc, qa, va):
+                return s + 1, -4, written  # as a Python observer that raises: that step is not logged
             if log_every > 0 and (log_phase + s + 1) % log_every == 0:
                 write_sample(rows[written], clock[0], qpos, qvel, qa, va, ts[0], wind[0], probe_a, probe_b)
                 written += 1

@@ -68,6 +68,8 @@ BAD_VALUE_WARNINGS = (
 )
 #: the compiled closed loop's log rows when it logs nothing
 NO_ROWS = np.zeros((0, 1))
+#: no observer in the compiled loop
+NO_OBSERVERS = np.zeros((0, 2), dtype=np.int64)
 #: no control law in the compiled loop (its address 0): the commands are held
 NO_LAW = CompiledControl(0, np.zeros(1, dtype=np.int64))
 
@@ -420,7 +422,7 @@ class Simulation:
             k, code = kernel.advance(
                 kernel.MJ_STEP_ADDRESS, n_steps - done, self.model._address, self.data._address, self._dt,
                 self._laws, self._qpos, self._qvel, self._xfrc, self._qadr, self._vadr, self._bodies,
-                *self._ks.arrays(),
+                *self._ks.arrays(), self._qacc, NO_OBSERVERS,
             )  # fmt: skip
             done += k
             self.steps += k
