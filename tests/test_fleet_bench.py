@@ -85,27 +85,29 @@ def test_a_fleet_of_several_models_steps_each_vessel_as_alone_and_gusts_follow_t
 
 
 @pytest.mark.parametrize("own_clocks", [False, True])
-def test_a_fleet_on_two_threads_through_mujoco_rollout_follows_the_one_thread_fleet(own_clocks: bool):
-    """Fleet(threads=2) steps its full groups through mujoco.rollout (and the partial last group alone):
-    with waves, wind and gusts every vessel follows the same trajectory as the one-thread fleet."""
+def test_a_fleet_on_two_threads_follows_the_one_thread_fleet_bit_for_bit(own_clocks: bool):
+    """Fleet(threads=2) steps its groups' compiled loops in parallel (and makes its groups smaller when there
+    would be fewer than threads): with waves, wind and gusts every vessel follows the one-thread fleet's
+    trajectory exactly, through a mid-run restart of one vessel."""
     from usv_mujoco.physics.fleet import GROUP_SIZE, Fleet
     from usv_mujoco.physics.values import Environment, Waves, Wind
 
     env = Environment(wind=Wind(speed=6.0, direction=1.0, gust_gain=1.0, gust_tau=2.0),
                       waves=Waves(period=4.0, gain=0.5), seed=4)  # fmt: skip
-    n = 2 * GROUP_SIZE + 3
-    fleets = [Fleet(n, "wamv", env, threads=k) for k in (1, 2)]
-    for fleet in fleets:
-        fleet.own_clocks = own_clocks
-        for i in range(n):
-            fleet.set_commands(i, {"left": 0.9 * math.sin(i), "right": 0.5 + 0.4 * math.cos(3 * i)})
-        fleet.advance(150)
-        fleet.reset_vessel(5)  # mid-run restart of one vessel: its own clock starts again when own_clocks
-        fleet.advance(150)
-    one, two = (f.planar_states() for f in fleets)
-    assert np.ptp(one[:, 2]) > 0.3  # the vessels turned differently
-    np.testing.assert_allclose(two, one, rtol=0, atol=1e-9)
-    assert fleets[1].steps == fleets[0].steps == 300 and fleets[1].time == pytest.approx(fleets[0].time)
+    for n in (2 * GROUP_SIZE + 3, 5):
+        fleets = [Fleet(n, "wamv", env, threads=k) for k in (1, 2)]
+        assert len(fleets[1].groups) >= 2  # something to share out, also for 5 vessels
+        for fleet in fleets:
+            fleet.own_clocks = own_clocks
+            for i in range(n):
+                fleet.set_commands(i, {"left": 0.9 * math.sin(i), "right": 0.5 + 0.4 * math.cos(3 * i)})
+            fleet.advance(150)
+            fleet.reset_vessel(3)  # mid-run restart of one vessel: its own clock starts again when own_clocks
+            fleet.advance(150)
+        one, two = (f.planar_states() for f in fleets)
+        assert np.ptp(one[:, 2]) > 0.3  # the vessels turned differently
+        np.testing.assert_array_equal(two, one)
+        assert fleets[1].steps == fleets[0].steps == 300 and fleets[1].time == fleets[0].time
     with pytest.raises(UsvError, match=r"fleet threads must be an integer in \[1, 64\], got 0"):
         Fleet(2, "wamv", threads=0)
 
@@ -119,7 +121,7 @@ def test_benchmark_rollout_table_has_a_row_per_size_and_thread_count():
         assert row["fleet_vessel_steps_per_s"] > 0 and row["rollout_open_loop_vessel_steps_per_s"] > 0
         assert row["feedback_over_fleet"] == pytest.approx(
             row["rollout_feedback_vessel_steps_per_s"] / row["fleet_vessel_steps_per_s"])  # fmt: skip
-    assert r["adopted"] in ("Fleet(threads=1)", "Fleet(threads=2)")
+    assert r["adopted"] in ("the fleet's own loops", "mujoco.rollout on 2 threads")
 
 
 def test_the_readme_table_is_rendered_from_the_benchmark_result(tmp_path):

@@ -30,13 +30,14 @@ model each) in C over a thread pool, open loop: its inputs are fixed before the 
 depend on the state at every step, so rollout can carry them only one step per call. Three rates are
 measured, each in vessel-steps/s, median of the repeats:
 
-* ``fleet``: :meth:`usv_mujoco.physics.fleet.Fleet.advance`, the full force model, one thread (what ships);
+* ``fleet``: :meth:`usv_mujoco.physics.fleet.Fleet.advance`, the full force model, its groups' own compiled
+  loops on the same k threads (what ships);
 * ``rollout_open_loop``: rollout of the same group models for the whole block, no applied forces at all
   (the hulls fall freely: contacts are off). The upper bound of what rollout could give, physics aside;
-* ``rollout_feedback``: the full force model through rollout, ``Fleet(threads=k)``: per step, the compiled
-  kernel writes every vessel's wrench, rollout steps all groups one step with those wrenches as its control
-  (``mjSTATE_XFRC_APPLIED``) on k threads, and the states come back into the groups' data for the next
-  step (at one thread the fleet's own loop runs: the row's ratio is then 1 by construction, up to noise).
+* ``rollout_feedback``: the full force model through rollout (:mod:`usv_mujoco.bench.rollout`): per step, the
+  compiled kernel writes every vessel's wrench, rollout steps all groups one step with those wrenches as its
+  control (``mjSTATE_XFRC_APPLIED``) on k threads, and the states come back into the groups' data for the next
+  step.
 
 Rollout wins only where ``rollout_feedback`` beats ``fleet``: with more than one thread and more than
 one full group.
@@ -334,15 +335,15 @@ def rollout_table(vessel, environment, sizes, threads=(1, 2), steps: int = 200, 
     """One row per (N, threads): the three rates of the module docstring and feedback over fleet."""
     from mujoco import rollout
 
+    from usv_mujoco.bench.rollout import RolloutFeedback
     from usv_mujoco.physics.fleet import GROUP_SIZE, Fleet
 
     rows = []
     for n in sizes:
-        fleet = Fleet(n, vessel, environment)
+        fleet = Fleet(n, vessel, environment, threads=1)
         _set_bench_commands(fleet)
         block = max(20, steps * 64 // n)
         fleet.advance(5)
-        fleet_rate = n * _median_rate(fleet.advance, block, repeat)[0]
         models = [g.model for g in fleet.groups]
         spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
         initial = np.array([_state_of(g, spec) for g in fleet.groups])
@@ -353,10 +354,17 @@ def rollout_table(vessel, environment, sizes, threads=(1, 2), steps: int = 200, 
             def open_loop(m: int, datas=datas) -> None:
                 rollout.rollout(models, datas, initial, nstep=m, skip_checks=True)
 
-            fleet.threads = k  # 1: the groups one after the other, > 1: through mujoco.rollout
+            carried = RolloutFeedback(fleet.groups, k)
+
+            def feedback(m: int, carried=carried, fleet=fleet) -> None:
+                carried.advance(fleet, m)
+
+            feedback(2)
+            fleet.threads = k  # the fleet's own loops on as many threads
             fleet.advance(2)
+            fleet_rate = n * _median_rate(fleet.advance, block, repeat)[0]
             open_rate = n * _median_rate(open_loop, block, repeat)[0]
-            feedback_rate = n * _median_rate(fleet.advance, block, repeat)[0]
+            feedback_rate = n * _median_rate(feedback, block, repeat)[0]
             rows.append({"n": n, "threads": k, "fleet_vessel_steps_per_s": fleet_rate,
                          "rollout_open_loop_vessel_steps_per_s": open_rate,
                          "rollout_feedback_vessel_steps_per_s": feedback_rate,
@@ -367,7 +375,7 @@ def rollout_table(vessel, environment, sizes, threads=(1, 2), steps: int = 200, 
     # at one thread (or one group) the fleet runs its own loop either way: only threaded rows decide, and
     # by more than the noise between two timings of the same code (a few per cent)
     faster = best["feedback_over_fleet"] > ADOPT_MARGIN and best["threads"] > 1
-    adopted = f"Fleet(threads={best['threads']})" if faster else "Fleet(threads=1)"
+    adopted = f"mujoco.rollout on {best['threads']} threads" if faster else "the fleet's own loops"
     return {"rows": rows, "best_feedback_over_fleet": best["feedback_over_fleet"], "best_threads": best["threads"],
             "best_n": best["n"], "adopted": adopted}  # fmt: skip
 

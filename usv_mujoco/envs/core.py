@@ -82,6 +82,8 @@ class EnvConfig:
             first physics step is scored, the episode lasts the 300 s of running) or ``"initial"`` (VRX's
             whole cycle: 10 s initial and 10 s ready, rewarded 0, then the 300 s of running). Speed
             tracking has no life cycle: either value gives the same episode.
+        threads: threads that step the vessels (:class:`usv_mujoco.physics.fleet.Fleet`); None: the core count.
+            Every count gives the same episodes, bit for bit.
     """
 
     task: str = "station-keeping"
@@ -94,6 +96,7 @@ class EnvConfig:
     observation: str = "truth"
     xacro_args: tuple[tuple[str, str], ...] | dict = ()
     start: str = "running"
+    threads: int | None = None
 
     def __post_init__(self) -> None:
         args = self.xacro_args.items() if isinstance(self.xacro_args, dict) else self.xacro_args
@@ -116,6 +119,12 @@ class EnvConfig:
             if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))
                                       or not 0 < value <= high):  # fmt: skip
                 raise UsvError(f"{name} must be a number of seconds in (0, {high:g}], got {value!r}")
+        from usv_mujoco.physics.fleet import MAX_THREADS
+
+        if self.threads is not None and (isinstance(self.threads, bool) or not isinstance(self.threads, int)
+                                         or not 1 <= self.threads <= MAX_THREADS):  # fmt: skip
+            raise UsvError(f"threads must be an integer in [1, {MAX_THREADS}] or None (the core count), got "
+                           f"{self.threads!r}")  # fmt: skip
         if not isinstance(self.head_error, bool):  # "yes" is truthy: it would have been taken as True
             raise UsvError(f"head_error must be True or False, got {self.head_error!r}")
         noise = tuple(self.start_noise) if isinstance(self.start_noise, (tuple, list)) else ()
@@ -131,8 +140,8 @@ class FleetSteps:
 
     def __init__(self, fleet) -> None:
         self.fleet = fleet
-        #: the episodes' driver may run a control step in the groups' compiled loops (one thread)
-        self.compiled_loop = kernel.HAVE_LOOP and fleet.threads == 1
+        #: the episodes' driver may run a control step in the groups' compiled loops
+        self.compiled_loop = kernel.HAVE_LOOP
 
     @property
     def time(self) -> float:
@@ -203,7 +212,7 @@ class EpisodeBatch:
         vessel = load_vessel(
             sc.vessel.model, sc.vessel.package_paths, {**dict(sc.vessel.args), **dict(config.xacro_args)} or None
         )
-        self.fleet = Fleet(n, vessel, sc.environment, spacing=0.0)
+        self.fleet = Fleet(n, vessel, sc.environment, spacing=0.0, threads=config.threads)
         self.fleet.own_clocks = True
         self._stepper = FleetSteps(self.fleet)
         self._active = np.ones(n, dtype=bool)

@@ -61,6 +61,25 @@ MAX_THREADS = 64
 GROUP_MEMORY = 4 * 2**20
 
 
+def default_threads() -> int:
+    """The threads a fleet steps on by default: the cores this process may run on (at most MAX_THREADS)."""
+    import os
+
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # not Linux
+        cores = os.cpu_count() or 1
+    return max(1, min(MAX_THREADS, cores))
+
+
+def group_size(n: int, threads: int) -> int:
+    """Vessels per MuJoCo model of a fleet of ``n`` on ``threads`` threads: GROUP_SIZE, smaller when there
+    would be fewer groups than threads (a vessel's trajectory does not depend on its group)."""
+    if math.ceil(n / GROUP_SIZE) >= threads:
+        return GROUP_SIZE
+    return max(1, math.ceil(n / threads))
+
+
 @dataclass
 class FleetGroup:
     """One MuJoCo model of a fleet: vessels ``start`` … ``stop - 1``.
@@ -108,8 +127,12 @@ def vessel_mjcf(vessel: VesselModel) -> Path:
 class Fleet:
     """N vessels stepped together (requires the compiled backend); see the module docstring.
 
+    ``threads``: how many threads step the groups (None: :func:`default_threads`, the core count); with more
+    threads than full groups the groups are made smaller (:func:`group_size`), which changes no trajectory.
+
     Attributes:
-        n: number of vessels; groups: the MuJoCo models (:class:`FleetGroup`), ``GROUP_SIZE`` vessels each.
+        n: number of vessels; groups: the MuJoCo models (:class:`FleetGroup`), ``GROUP_SIZE`` vessels each (or
+            fewer: :func:`group_size`).
         origins: (n, 3) grid position of each vessel's attachment frame in the world [m].
         thrusters: one ThrusterBank per vessel; template: a lone Simulation with the fleet's parameters.
         own_clocks: False (default): every vessel's time is its group's MuJoCo time; True: each keeps its
@@ -123,13 +146,15 @@ class Fleet:
         vessel: str | Path | VesselModel = "wamv",
         environment: Environment | None = None,
         spacing: float = 15.0,
-        threads: int = 1,
+        threads: int | None = None,
     ) -> None:
+        threads = default_threads() if threads is None else threads
         if not isinstance(threads, int) or isinstance(threads, bool) or not 1 <= threads <= MAX_THREADS:
             raise UsvError(f"fleet threads must be an integer in [1, {MAX_THREADS}], got {threads!r}")
-        #: threads stepping the groups' MuJoCo models (> 1: :meth:`advance` steps them through mujoco.rollout)
+        #: threads stepping the groups (their compiled loops in parallel; any count gives the same trajectory)
         self.threads = threads
-        self._batch: _RolloutBatch | None = None
+        self._pool = None
+        self._pool_size = 0
         if not kernel.HAVE_LOOP:
             raise UsvError("a fleet needs numba and MuJoCo's C library (pip install numba)")
         if not isinstance(n, int) or not 1 <= n <= MAX_FLEET:
@@ -141,7 +166,8 @@ class Fleet:
         self.n = n
         cols = max(1, math.ceil(math.sqrt(n)))
         self.origins = np.array([[spacing * (i % cols), spacing * (i // cols), 0.0] for i in range(n)])
-        self.groups = [self._build_group(base, start, min(start + GROUP_SIZE, n)) for start in range(0, n, GROUP_SIZE)]
+        size = group_size(n, threads)
+        self.groups = [self._build_group(base, start, min(start + size, n)) for start in range(0, n, size)]
         self.state = kernel.KernelState(n, len(base.params.thrusters))
         self.thrusters = [ThrusterBank(base.params.thrusters, state=self.state.ts[i]) for i in range(n)]
         seed = self.template.environment.seed
@@ -180,7 +206,7 @@ class Fleet:
         """The group holding vessel ``i`` and its index in that group (UsvError outside 0 … n − 1)."""
         if not 0 <= i < self.n:
             raise UsvError(f"vessel index must be in [0, {self.n - 1}], got {i}")
-        group = self.groups[i // GROUP_SIZE]
+        group = self.groups[i // (self.groups[0].stop - self.groups[0].start)]
         return group, i - group.start
 
     def qpos(self, i: int) -> np.ndarray:
@@ -244,33 +270,38 @@ class Fleet:
         self.state.ts[:, 3, :] = 0.0
 
     def advance(self, n_steps: int, observers=None) -> None:
-        """Advance every vessel ``n_steps`` steps: one compiled loop per group, or with :attr:`threads` > 1
-        every full group stepped together by ``mujoco.rollout`` on that many threads, one step at a time (the
-        force model needs each step's state), the same trajectory either way.
+        """Advance every vessel ``n_steps`` steps: one compiled loop per group
+        (:func:`usv_mujoco.physics.kernel.advance`, which releases the GIL), the groups shared out over
+        :attr:`threads` threads; the vessels are independent, so every thread count gives the same trajectory,
+        bit for bit.
 
         ``observers``: ``f(group) -> table`` of that group's compiled step observers (the (k, 2) address and
-        context table of :func:`usv_mujoco.physics.callbacks.observer_table`), called by the compiled loop after
-        each of its steps (one loop per group: not with threads > 1).
+        context table of :func:`usv_mujoco.physics.callbacks.observer_table`), called by the group's loop after
+        each of its steps (an observer of a group touches only that group's vessels).
         """
-        if observers is not None:
-            if self.threads > 1:
-                raise UsvError("fleet step observers need threads = 1 (the groups' own compiled loops)")
+        threads = min(self.threads, len(self.groups))
+        if threads <= 1:
             self._advance_groups(self.groups, n_steps, observers)
-            self.steps += n_steps
-            return
-        full = [g for g in self.groups if g.stop - g.start == GROUP_SIZE]
-        if self.threads > 1 and len(full) > 1:
-            if self._batch is None or self._batch.threads != self.threads:
-                self._batch = _RolloutBatch(full, self.threads)
-            rest = [g for g in self.groups if g not in full]
-            for _ in range(n_steps):
-                self._batch_forces(full)
-                self._batch.step()
-                self._advance_groups(rest, 1)
-                self.steps += 1
-            return
-        self._advance_groups(self.groups, n_steps)
+        else:
+            if self._pool is None or self._pool_size != threads:
+                from concurrent.futures import ThreadPoolExecutor
+
+                if self._pool is not None:
+                    self._pool.shutdown()
+                self._pool, self._pool_size = ThreadPoolExecutor(threads, thread_name_prefix="fleet"), threads
+            shares = [self.groups[k::threads] for k in range(threads)]
+            jobs = [self._pool.submit(self._advance_groups, share, n_steps, observers) for share in shares]
+            for job in jobs:  # every share finishes; the first failure (in the groups' order) is raised
+                job.exception()
+            for job in jobs:
+                job.result()
         self.steps += n_steps
+
+    def write_forces(self, groups) -> None:
+        """The kernel's wrenches of every vessel of ``groups`` into their ``xfrc_applied`` (one step's forces, as
+        the step loop computes them before its ``mj_step``: gusts and thrust lag advance by one step; the
+        clocks too when :attr:`own_clocks`); for an outside stepper such as ``mujoco.rollout``."""
+        self._batch_forces(groups)
 
     def _batch_forces(self, groups) -> None:
         """The kernel's wrenches of every vessel of ``groups`` into their xfrc_applied (one step's forces)."""
@@ -323,39 +354,3 @@ class Fleet:
     def positions(self) -> np.ndarray:
         """(n, 3) base_link positions in the world now [m] (the free joints' positions)."""
         return np.concatenate([g.data.qpos[g.qadr[:, None] + np.arange(3)] for g in self.groups])
-
-
-class _RolloutBatch:
-    """Groups of equal size stepped one step together by ``mujoco.rollout`` on a pool of threads.
-
-    Each step the groups' full physics state goes in, their ``xfrc_applied`` (just written by the force
-    kernel) is the control of that step, and the state that comes out is written back into each group's
-    data, where the kernel reads it next.
-    """
-
-    def __init__(self, groups, threads: int) -> None:
-        from mujoco import rollout
-
-        if not hasattr(rollout, "Rollout"):
-            raise UsvError(f"fleet threads > 1 need mujoco.rollout.Rollout, which MuJoCo {mujoco.__version__} lacks")
-
-        self.groups = groups
-        self.threads = threads
-        self.models = [g.model for g in groups]
-        self.spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-        size = mujoco.mj_stateSize(self.models[0], self.spec)
-        self.states = np.empty((len(groups), size))
-        self.out = np.empty((len(groups), 1, size))
-        self.control = np.empty((len(groups), 1, groups[0].data.xfrc_applied.size))
-        self.pool = rollout.Rollout(nthread=threads)
-        self.datas = [mujoco.MjData(self.models[0]) for _ in range(threads)]
-
-    def step(self) -> None:
-        for j, g in enumerate(self.groups):
-            mujoco.mj_getState(g.model, g.data, self.states[j], self.spec)
-            self.control[j, 0] = g.data.xfrc_applied.reshape(-1)
-        self.pool.rollout(self.models, self.datas, self.states, self.control,
-                          control_spec=mujoco.mjtState.mjSTATE_XFRC_APPLIED, nstep=1, state=self.out,
-                          skip_checks=True)  # fmt: skip
-        for j, g in enumerate(self.groups):
-            mujoco.mj_setState(g.model, g.data, self.out[j, 0], self.spec)
