@@ -15,7 +15,10 @@ Measured, each as the median of K repeats of N steps:
     waves; constant actions; observation and reward every control step, the VRX score every physics step),
     vessel-steps/s against its own fleet advanced raw, back to back in each repeat (needs gymnasium);
 (f) ``fleet_scaling`` (``--fleet-sizes 64,512,4096``): for each size the build time [s] and the
-    per-vessel steps/s (median of K), and the per-vessel rate at the largest size over that at the smallest.
+    per-vessel steps/s (median of K), and the per-vessel rate at the largest size over that at the smallest;
+(g) ``single_env``: one ``StationKeeping-v0`` (VRX run 1) and one ``SpeedTracking-v0``, env steps/s against
+    their own fleet of one advanced raw by the same physics steps (``env_over_kernel``; needs gymnasium);
+(h) ``fleet_threads``: the fleet of N on 2 threads against the same fleet on one (``threaded_over_one``).
 
 Ratios ``full/bare`` and ``fleet/bare`` are medians of per-repeat ratios,
 bare and full measured back to back in each repeat (robust to a busy
@@ -95,6 +98,8 @@ def run_benchmark(
     fossen = _fossen_rates(full["sim"], dt, steps, repeat)
     fleets = _fleet_against_bare(vessel, env, fleet, bare, steps, repeat) if kernel.HAVE_LOOP else _NO_FLEET
     vec = _vector_env_rates(fleet, repeat) if kernel.HAVE_LOOP else None
+    single = _single_env_rates(repeat) if kernel.HAVE_LOOP else None
+    threaded = _thread_scaling(vessel, env, max(fleet, 2), steps, repeat) if kernel.HAVE_LOOP else None
     scaling = _fleet_scaling(fleet_sizes, vessel, env, steps, repeat) if fleet_sizes and kernel.HAVE_LOOP else None
     batching = None
     if rollout_sizes and kernel.HAVE_LOOP:
@@ -118,6 +123,8 @@ def run_benchmark(
         "fossen3dof_steps_per_s": fossen["step"],
         "fossen3dof_run_steps_per_s": fossen["run"],
         "vector_env": vec,
+        "single_env": single,
+        "fleet_threads": threaded,
         "fleet_scaling": scaling,
         "rollout": batching,
         "repeats": {
@@ -324,6 +331,72 @@ def _vector_env_rates(n: int, repeat: int) -> dict[str, Any] | None:
             "env_vessel_steps_per_s": statistics.median(env_rates),
             "raw_fleet_vessel_steps_per_s": statistics.median(raw_rates), "env_over_raw": statistics.median(ratios),
             "env_over_raw_range": [min(ratios), max(ratios)]}  # fmt: skip
+
+
+def _single_env_rates(repeat: int) -> dict[str, Any] | None:
+    """(g): env steps/s of one ``StationKeeping-v0`` (VRX run 1) and one ``SpeedTracking-v0`` (``gymnasium.make``,
+    constant actions) against their own fleet of one advanced raw by the same physics steps (the kernel's env
+    step rate), back to back in each repeat; medians (needs gymnasium)."""
+    try:
+        import gymnasium as gym
+    except ImportError:
+        return None
+    import usv_mujoco.envs  # noqa: F401 - registers the ids
+
+    out: dict[str, Any] = {}
+    for env_id, options in (("usv_mujoco/StationKeeping-v0", {"run": 1}), ("usv_mujoco/SpeedTracking-v0", {})):
+        env = gym.make(env_id, **options)
+        env.reset(seed=0)
+        batch = env.unwrapped.batch  # type: ignore[attr-defined]  # UsvEnv's
+        action = np.linspace(0.2, 0.4, batch.commands.shape[1]).astype(np.float32)
+        control_steps = 400
+        for _ in range(20):
+            env.step(action)
+        env_rates, kernel_rates, ratios = [], [], []
+        for _ in range(repeat):
+            start = time.perf_counter()
+            for _ in range(control_steps):
+                _, _, terminated, truncated, _ = env.step(action)
+                if terminated or truncated:
+                    env.reset()
+            e = control_steps / (time.perf_counter() - start)
+            start = time.perf_counter()
+            batch.fleet.advance(control_steps * batch.control_every)
+            k = control_steps / (time.perf_counter() - start)
+            env_rates.append(e)
+            kernel_rates.append(k)
+            ratios.append(e / k)
+        env.close()
+        out[env_id.split("/")[1]] = {
+            "control_period_s": batch.control_period, "env_steps_per_s": statistics.median(env_rates),
+            "kernel_env_steps_per_s": statistics.median(kernel_rates), "env_over_kernel": statistics.median(ratios),
+            "env_over_kernel_range": [min(ratios), max(ratios)],
+        }  # fmt: skip
+    return out
+
+
+def _thread_scaling(vessel, env, n: int, steps: int, repeat: int, threads: int = 2) -> dict[str, Any]:
+    """(h): a fleet of ``n`` on ``threads`` threads against the same fleet on one, back to back per repeat
+    (vessel-steps/s; the same trajectory either way)."""
+    from usv_mujoco.physics.fleet import Fleet
+
+    fleet = Fleet(n, vessel, env, threads=threads)
+    _set_bench_commands(fleet)
+    block = max(20, steps * 16 // n)
+    fleet.advance(5)
+    one, many, ratios = [], [], []
+    for _ in range(repeat):
+        fleet.threads = 1
+        a = n * _median_rate(fleet.advance, block, 1)[0]
+        fleet.threads = threads
+        b = n * _median_rate(fleet.advance, block, 1)[0]
+        one.append(a)
+        many.append(b)
+        ratios.append(b / a)
+    return {"n": n, "threads": threads, "groups": len(fleet.groups),
+            "one_thread_vessel_steps_per_s": statistics.median(one),
+            "threaded_vessel_steps_per_s": statistics.median(many), "threaded_over_one": statistics.median(ratios),
+            "threaded_over_one_range": [min(ratios), max(ratios)]}  # fmt: skip
 
 
 # ------------------------------------------------------------------ bench --rollout

@@ -317,9 +317,8 @@ class EpisodeBatch:
             raise UsvError(f"actions must be numbers of shape {shape}, got {actions!r}") from None
         if a.shape != shape:
             raise UsvError(f"actions must have shape {shape} (environments, thrusters), got shape {a.shape}")
-        bad = np.argwhere(~np.isfinite(a))
-        if bad.size:
-            i, j = bad[0]
+        if not np.isfinite(a).all():
+            i, j = np.argwhere(~np.isfinite(a))[0]
             raise UsvError(f"action of environment {i}, thruster {j} is {a[i, j]}: actions must be finite "
                            "(nothing was stepped)")  # fmt: skip
         a = np.clip(a, -1.0, 1.0)
@@ -398,12 +397,13 @@ class EpisodeBatch:
         return np.column_stack([pose_error(x, y, yaw, g, self.config.head_error) for g in self.task.goals])
 
     def setpoint(self) -> np.ndarray:
-        """(N,) speed tracking: each vessel's surge speed setpoint at its own time [m/s]."""
-        t = self.fleet.state.clock
-        value = np.full(self.n, self.task.setpoints[0][1])
-        for t0, speed in self.task.setpoints[1:]:
-            value = np.where(t >= t0 - 1e-9, speed, value)
-        return value
+        """(N,) speed tracking: each vessel's surge speed setpoint at its own time [m/s] (the one definition:
+        :func:`usv_mujoco.envs.episode_kernel.setpoint_at`)."""
+        from usv_mujoco.envs.episode_kernel import setpoints_into
+
+        out = np.empty(self.n)
+        setpoints_into(self._arrays["setpoints"], self.fleet.state.clock, out)
+        return out
 
     def task_state(self, i: int) -> str:
         """``initial`` / ``ready`` / ``running`` / ``finished`` of vessel ``i`` (speed tracking: running)."""

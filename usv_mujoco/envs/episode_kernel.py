@@ -20,7 +20,16 @@ from usv_mujoco.physics.jit import compiled
 from usv_mujoco.physics.kernel import planar_state_of
 from usv_mujoco.tasks.score_kernel import pose_error_of
 
-__all__ = ["KIND_SPEED", "KIND_STATION", "KIND_WAYFINDING", "CONTEXT_SIZE", "episode_observer", "episode_step"]
+__all__ = [
+    "CONTEXT_SIZE",
+    "KIND_SPEED",
+    "KIND_STATION",
+    "KIND_WAYFINDING",
+    "episode_observer",
+    "episode_step",
+    "setpoint_at",
+    "setpoints_into",
+]
 
 KIND_STATION, KIND_WAYFINDING, KIND_SPEED = 0, 1, 2
 #: slack of a speed setpoint's start time [s] (a step ending just before it already has it)
@@ -35,6 +44,13 @@ def setpoint_at(setpoints, t):
         if t >= setpoints[j, 0] - SETPOINT_SLACK:
             value = setpoints[j, 1]
     return value
+
+
+@compiled
+def setpoints_into(setpoints, clock, out):
+    """``out[i]`` = :func:`setpoint_at` of each vessel's time ``clock[i]`` [s]."""
+    for i in range(out.shape[0]):
+        out[i] = setpoint_at(setpoints, clock[i])
 
 
 @compiled
