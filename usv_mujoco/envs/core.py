@@ -335,22 +335,13 @@ class EpisodeBatch:
         self._active = active
         end = drive(self._stepper, self, self.control_every)  # before_period, then after_step per physics step
         end.raise_unfinished()
-        kind = self.task.kind
-        if kind == "station-keeping":  # the score so far, from the running sums (once per control step)
-            self.score[:] = np.where(self.samples > 0, self.sums / np.maximum(self.samples, 1), 0.0)
-        elif kind == "wayfinding":
-            self.score[:] = np.where(self.samples > 0, self.minima.mean(axis=1), 0.0)
-        if kind == "station-keeping":  # the per-step share of the task's mean: the return is −score at the end
-            reward = -(self.sums - sums_before) / max(self.samples_total, 1)
-        else:
-            reward = -(self.score - before)
-        reward = np.where(active, reward, 0.0)
-        up = self.state[:, 6]
-        offset = self.state[:, :2] - self.start_poses[:, :2]
-        far = np.hypot(offset[:, 0], offset[:, 1]) > ARENA_RADIUS
-        finished = self.steps >= self.task_steps if kind != "speed-tracking" else np.zeros(self.n, dtype=bool)
-        terminated = (finished | (up < CAPSIZE_UP) | far) & active
-        truncated = (self.steps >= self.max_steps) & ~terminated & active
+        from usv_mujoco.envs.episode_kernel import control_step_end
+
+        reward, terminated, truncated = np.empty(self.n), np.empty(self.n, dtype=bool), np.empty(self.n, dtype=bool)
+        a = self._arrays
+        control_step_end(a["kind"], active, self.samples, self.sums, self.minima, self.score, before, sums_before,
+                         self.samples_total, self.state, self.start_poses, self.steps, self.task_steps,
+                         self.max_steps, ARENA_RADIUS, CAPSIZE_UP, reward, terminated, truncated)  # fmt: skip
         return reward, terminated, truncated
 
     # ----------------------------------------------- the step loop's driver (usv_mujoco.runs.loop.Driver)
@@ -446,25 +437,19 @@ class EpisodeBatch:
     def observations(self) -> np.ndarray:
         """(N, entries) float32 observations of the current states (a new array): true, or as the sensors
         see them (``observation="sensors"``)."""
+        from usv_mujoco.envs.episode_kernel import observations_into
+
         seen = self.state if self.sensors is None else np.array([s.state(t) for s, t in zip(self.sensors, self.state)])
-        x, y, yaw, u, v, r = (seen[:, j] for j in range(6))
-        cols = []
-        if self.task.kind == "speed-tracking":
-            sp = self.setpoint()
-            cols = [u, v, r, sp, sp - u, self.steps / self.max_steps]
-        else:
-            c, s = np.cos(yaw), np.sin(yaw)
-            for i, (gx, gy, gyaw) in enumerate(self.task.goals):
-                ex, ey = gx - x, gy - y
-                cols += [c * ex + s * ey, -s * ex + c * ey, np.sin(gyaw - yaw), np.cos(gyaw - yaw)]
-                if self.task.kind == "wayfinding":
-                    cols.append(np.where(np.isfinite(self.minima[:, i]), self.minima[:, i], ERROR_BOUND))
-            running = self.running_at[np.minimum(self.steps, len(self.running_at) - 1)]
-            cols += [u, v, r, running.astype(float), self.steps / self.task_steps]
         if self._bounds is None:
             self._bounds = self.observation_bounds()
         low, high = self._bounds
-        return np.clip(np.column_stack(cols), low, high).astype(np.float32)
+        out = np.empty((self.n, len(low)), dtype=np.float32)
+        a = self._arrays
+        setpoint = self.setpoint() if self.task.kind == "speed-tracking" else self.score  # (unused then)
+        observations_into(a["kind"], np.ascontiguousarray(seen, dtype=float), a["goals"], self.minima,
+                          a["running_at"], self.steps, self.task_steps, self.max_steps, setpoint, ERROR_BOUND, low,
+                          high, out)  # fmt: skip
+        return out
 
     def info(self, i: int) -> dict:
         """The unscaled quantities of vessel ``i`` (copies): score so far, time, pose, velocities, commands."""

@@ -18,15 +18,17 @@ import numpy as np
 from usv_mujoco.physics.callbacks import float64_array, int64_array, observer
 from usv_mujoco.physics.jit import compiled
 from usv_mujoco.physics.kernel import planar_state_of
-from usv_mujoco.tasks.score_kernel import pose_error_of
+from usv_mujoco.tasks.score_kernel import numpy_sum, pose_error_of
 
 __all__ = [
     "CONTEXT_SIZE",
     "KIND_SPEED",
     "KIND_STATION",
     "KIND_WAYFINDING",
+    "control_step_end",
     "episode_observer",
     "episode_step",
+    "observations_into",
     "setpoint_at",
     "setpoints_into",
 ]
@@ -130,3 +132,66 @@ def episode_context(first: int, group_qadr, group_vadr, arrays: dict) -> np.ndar
          a["dt"].ctypes.data, a["setpoints"].ctypes.data, a["clock"].ctypes.data],
         dtype=np.int64,
     )  # fmt: skip
+
+
+@compiled
+def control_step_end(kind, active, samples, sums, minima, score, before, sums_before, samples_total, state,
+                     start_poses, steps, task_steps, max_steps, arena_radius, capsize_up, reward, terminated,
+                     truncated):  # fmt: skip
+    """After a control step: each vessel's score so far (station keeping: its mean running pose error;
+    wayfinding: the mean of the goals' minima; 0 before running; speed tracking: kept by :func:`episode_step`),
+    its reward (station keeping −Σ of this step's pose errors / the task's running samples, else −(the
+    score's change); 0 when inactive) and whether its episode terminated (the task's end, capsized:
+    the body z axis' up component below ``capsize_up``, or farther than ``arena_radius`` [m] from its start)
+    or was truncated (``max_steps`` physics steps)."""
+    g = minima.shape[1]
+    for i in range(score.shape[0]):
+        if kind == KIND_STATION:
+            score[i] = sums[i] / max(samples[i], 1) if samples[i] > 0 else 0.0
+        elif kind == KIND_WAYFINDING:
+            score[i] = numpy_sum(minima[i], 0, g) / g if samples[i] > 0 else 0.0
+        if kind == KIND_STATION:
+            r = -(sums[i] - sums_before[i]) / max(samples_total, 1)
+        else:
+            r = -(score[i] - before[i])
+        reward[i] = r if active[i] else 0.0
+        far = np.hypot(state[i, 0] - start_poses[i, 0], state[i, 1] - start_poses[i, 1]) > arena_radius
+        finished = kind != KIND_SPEED and steps[i] >= task_steps
+        terminated[i] = (finished or state[i, 6] < capsize_up or far) and active[i]
+        truncated[i] = steps[i] >= max_steps and not terminated[i] and active[i]
+
+
+@compiled
+def observations_into(kind, seen, goals, minima, running_at, steps, task_steps, max_steps, setpoint, error_bound,
+                      low, high, out):  # fmt: skip
+    """The observation rows (float32 ``out`` (N, entries), clipped to ``low``/``high``) of the planar states
+    ``seen`` (N, ≥ 6: x, y [m], yaw [rad], u, v [m/s], r [rad/s]; true or as the sensors see them): per goal
+    its offset in body axes [m], the sine and cosine of the heading error (and, wayfinding, its minimum so far,
+    ``error_bound`` before the first), then u, v, r, running (0/1) and the task's time fraction; speed tracking
+    u, v, r, the setpoint [m/s], its error and the episode's time fraction."""
+    last = running_at.shape[0] - 1
+    for i in range(seen.shape[0]):
+        x, y, yaw, u, v, r = seen[i, 0], seen[i, 1], seen[i, 2], seen[i, 3], seen[i, 4], seen[i, 5]
+        row = out[i]
+        j = 0
+        if kind == KIND_SPEED:
+            values = (u, v, r, setpoint[i], setpoint[i] - u, steps[i] / max_steps)
+            for k in range(6):
+                row[k] = min(max(values[k], low[k]), high[k])
+            continue
+        c, s = math.cos(yaw), math.sin(yaw)
+        for gi in range(goals.shape[0]):
+            ex, ey = goals[gi, 0] - x, goals[gi, 1] - y
+            per_goal = (c * ex + s * ey, -s * ex + c * ey, math.sin(goals[gi, 2] - yaw), math.cos(goals[gi, 2] - yaw))
+            for k in range(4):
+                row[j] = min(max(per_goal[k], low[j]), high[j])
+                j += 1
+            if kind == KIND_WAYFINDING:
+                m = minima[i, gi] if math.isfinite(minima[i, gi]) else error_bound
+                row[j] = min(max(m, low[j]), high[j])
+                j += 1
+        running = 1.0 if running_at[min(steps[i], last)] else 0.0
+        tail = (u, v, r, running, steps[i] / task_steps)
+        for k in range(5):
+            row[j] = min(max(tail[k], low[j]), high[j])
+            j += 1
