@@ -224,9 +224,10 @@ def test_compare_all_interrupted_as_a_maneuver_starts_leaves_no_stub(tmp_path: P
     import os
 
     from usv_mujoco import __main__ as cli
+    from usv_mujoco.analysis import compare as comparison
     from usv_mujoco.cli import compare as compare_cli
 
-    original = compare_cli.run_pair
+    original = comparison.run_pair
     calls = {"n": 0}
 
     def run_pair(*args, **kwargs):
@@ -235,7 +236,7 @@ def test_compare_all_interrupted_as_a_maneuver_starts_leaves_no_stub(tmp_path: P
             os.kill(os.getpid(), signal.SIGINT)
         return original(*args, **kwargs)
 
-    monkeypatch.setattr(compare_cli, "run_pair", run_pair)
+    monkeypatch.setattr(comparison, "run_pair", run_pair)  # the command imports it when it runs
     out = tmp_path / "all"
     status = cli.command_line(["compare", "--maneuver", "all", "--duration", "5", "--out", str(out), "--no-progress"])
     assert status == 130

@@ -1,7 +1,9 @@
 """The ``usv-mujoco`` program (and ``python -m usv_mujoco``): the commands of :mod:`usv_mujoco.cli`, parsed and run.
 
-Ctrl-C is one line from the first instant: importing the commands pulls in NumPy, numba and MuJoCo (about
-half a second), so the start-up handler of :mod:`usv_mujoco.cli.signals` is installed first; until a
+Start-up is light: building the parser imports each command's module, and those import nothing heavy
+(``--version``, ``--help`` and a usage error load no NumPy, numba or MuJoCo); a command imports what it uses
+when it runs (NumPy, numba, MuJoCo and the compiled-code cache: about half a second). Ctrl-C is one line from
+the first instant: the start-up handler of :mod:`usv_mujoco.cli.signals` is installed first; until a
 command's own handling takes over, SIGINT and SIGTERM print one line and exit with 128 + the signal number.
 
 The commands render nothing through MuJoCo, so ``MUJOCO_GL`` defaults to ``disable`` here: importing MuJoCo
@@ -82,7 +84,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         os.environ.setdefault("MUJOCO_GL", "egl")
     signals.start_up()
     signals.importing(True)  # a signal while the modules load ends the process at once (nothing is open yet)
-    parser = build_parser()  # imports every command's module
+    parser = build_parser()  # imports every command's module (light: each imports what it uses when it runs)
     signals.importing(False)
     # An exit swallowed on the way (some import machinery catches everything) still ends the program, and
     # one swallowed before the command's own handling took over still sets its status: asked again after it

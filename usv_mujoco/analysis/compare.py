@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from usv_mujoco.analysis.fossen3dof import Fossen3DOF, SampledWind
+from usv_mujoco.analysis.maneuvers import MANEUVERS
 from usv_mujoco.analysis.metrics import imo_turning, imo_zigzag
 from usv_mujoco.description.model import VesselModel
 from usv_mujoco.errors import UsvError
@@ -45,8 +46,6 @@ from usv_mujoco.runs.log import LogWriter, Recorder, StateLog
 from usv_mujoco.runs.loop import LoopEnd, drive_streamed
 from usv_mujoco.runs.protocols import StopRequest
 
-MANEUVERS = ("speed-step", "turning-circle", "zigzag")
-DEFAULT_DURATION = {"speed-step": 60.0, "turning-circle": 90.0, "zigzag": 90.0}
 TURN_START = 10.0
 ZIGZAG_ANGLE = math.radians(20.0)
 

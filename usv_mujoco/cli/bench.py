@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import json
 
-from usv_mujoco.bench.measure import run_benchmark
 from usv_mujoco.errors import UsvError
 from usv_mujoco.io.numbers import decimal_float, decimal_int
 
@@ -43,6 +42,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_bench(args) -> int:
+    from usv_mujoco.bench.measure import run_benchmark
+
     if args.control_every < 1:
         raise UsvError("--control-every must be >= 1")
     try:

@@ -11,15 +11,7 @@ from contextlib import nullcontext
 from pathlib import Path
 from typing import Any
 
-from usv_mujoco.analysis.compare import (
-    DEFAULT_DURATION,
-    MANEUVERS,
-    pair_metrics,
-    run_pair,
-    step_size_sensitivity,
-)
-from usv_mujoco.analysis.fossen3dof import Fossen3DOF
-from usv_mujoco.cli.options import wrote_line
+from usv_mujoco.analysis.maneuvers import DEFAULT_DURATION, MANEUVERS
 from usv_mujoco.cli.signals import StopFlag
 from usv_mujoco.errors import UsvError
 from usv_mujoco.io.numbers import decimal_float
@@ -135,6 +127,7 @@ def cmd_compare(args) -> int:
 
 def export_linear(args, vessel) -> int:
     """``--export-linear``: the 3-DOF M, C(ν₀), D(ν₀) and the linearised A, B at ``--speed`` as JSON."""
+    from usv_mujoco.analysis.fossen3dof import Fossen3DOF
     from usv_mujoco.runs.summary import clean_json
 
     speed = 1.5 if args.speed is None else args.speed  # [m/s], the linearisation point
@@ -172,6 +165,7 @@ def checked_inputs(args, vessel) -> tuple[list[str], dict[str, float], Any]:
 def compare_maneuver(args, vessel, m: str, overrides, environment, folder: Path, metrics, stop, helper) -> bool:
     """Maneuver ``m`` in both models: its logs in ``folder``, its metrics into ``metrics``, its plot (by the
     helper when there is one); returns False when a stop ended it (nothing more to run)."""
+    from usv_mujoco.analysis.compare import pair_metrics, run_pair, step_size_sensitivity
     from usv_mujoco.cli.options import info
     from usv_mujoco.io.output import make_folder
     from usv_mujoco.plots.compare import plot_comparison
@@ -225,6 +219,8 @@ def compare_maneuver(args, vessel, m: str, overrides, environment, folder: Path,
 def print_metrics(metrics: dict[str, Any], out: Path, since_ns: int) -> None:
     """The comparison's figures, a line per maneuver (and its step-size floor with ``--sensitivity``), and
     every file written in ``out`` since ``since_ns`` (``time.time_ns()``)."""
+    from usv_mujoco.cli.options import wrote_line
+
     for m, v in metrics["maneuvers"].items():
         if "max_position_error" in v:
             print(

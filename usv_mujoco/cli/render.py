@@ -30,7 +30,7 @@ apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri (.ci/run does).
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    from usv_mujoco.plots.offscreen import CAMERAS
+    from usv_mujoco.plots.cameras import CAMERAS
 
     p = sub.add_parser(
         "render",

@@ -1,10 +1,6 @@
 """Frames of a fleet vessel through MuJoCo's offscreen renderer (headless: ``MUJOCO_GL=egl`` or ``osmesa``).
 
-Cameras (:data:`CAMERAS`), all following the vessel:
-
-- ``chase``: 13 m from it, 22° above the water, looking along its heading;
-- ``top``: 45 m straight above it, north up;
-- ``side``: 14 m off its starboard beam, 6° above the water.
+Cameras: :data:`usv_mujoco.plots.cameras.CAMERAS` (chase, top, side), all following the vessel.
 
 A ``trail`` (the positions it has been through, world ENU [m]) is drawn on
 the water as a line, :data:`TRAIL_HEIGHT` above the surface. The water is
@@ -27,13 +23,12 @@ from typing import Any
 import numpy as np
 
 from usv_mujoco.errors import UsvError
+from usv_mujoco.plots.cameras import CAMERAS
 
 __all__ = ["CAMERAS", "FrameRenderer", "tiles"]
 
 #: frame size [px]
 WIDTH, HEIGHT = 480, 360
-#: camera name → (distance [m], elevation [deg], azimuth: "heading", "beam" or a fixed value [deg])
-CAMERAS = {"chase": (13.0, -22.0, "heading"), "top": (45.0, -89.9, 90.0), "side": (14.0, -6.0, "beam")}
 #: most segments of a trail drawn (thinned evenly; each costs a capsule, slow in software OpenGL)
 MAX_TRAIL = 60
 TRAIL_RGBA = (1.0, 0.85, 0.2, 1.0)
