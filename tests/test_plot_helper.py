@@ -15,11 +15,15 @@ import usv_mujoco as usv
 from usv_mujoco import __main__ as cli
 from usv_mujoco.plots.helper import PlotHelper
 from usv_mujoco.plots.run import RunContext, plot_run
-from usv_mujoco.runs.outputs import HELPER_FIGURES, write_plots
+from usv_mujoco.runs.outputs import write_plots
 
 pytestmark = pytest.mark.skipif((os.cpu_count() or 1) < 2 or os.name != "posix",
                                 reason="the helper runs on Linux with two CPUs")  # fmt: skip
 
+#: figures of one job
+HELPER_FIGURES = ("track.png", "speeds.png", "attitude.png")
+#: the figures of a closed-loop run with wind and waves
+RUN_FIGURES = {"track.png", "speeds.png", "attitude.png", "thrust.png", "environment.png", "scope.png"}
 ARGS = ["run", "--speed", "1.5", "--duration", "8", "--wind", "5,45,1,2", "--waves", "5,0.3", "--no-progress"]
 
 
@@ -58,7 +62,7 @@ def test_a_dead_helper_costs_no_figure(result, tmp_path: Path):
     helper.process.join(timeout=10)
     with helper:
         write_plots(result, tmp_path, Flag(), helper)
-    assert set(HELPER_FIGURES) <= set(pngs(tmp_path))  # drawn by the main process instead
+    assert set(pngs(tmp_path)) == RUN_FIGURES  # drawn by the main process instead
     from usv_mujoco.runs.log import Recorder
 
     small = Recorder(result.recorder.columns, 10)  # a log that fits in the pipe's buffer
@@ -125,3 +129,44 @@ def test_a_stuck_helper_is_ended_and_its_jobs_come_back(result, tmp_path: Path, 
         started = time.monotonic()
         assert helper.wait(lambda: False) == [(plot_run, job, {"figures": ("speeds.png",)})]
         assert time.monotonic() - started < 10 and not helper.process.is_alive()
+
+
+def fails_in_the_helper(path: Path, should_stop) -> None:  # noqa: ARG001 - a job of PlotHelper.share
+    """A job that fails in the helper and writes ``path`` (its process's id) in the main process."""
+    import multiprocessing
+
+    if multiprocessing.parent_process() is not None:
+        raise OSError("the helper cannot write it")
+    path.write_text(str(os.getpid()))
+
+
+def writes_its_process(path: Path, should_stop) -> None:  # noqa: ARG001 - a job of PlotHelper.share
+    path.write_text(str(os.getpid()))
+
+
+def test_shared_jobs_are_each_done_once_and_a_job_the_helper_failed_is_done_here(tmp_path: Path):
+    def helper_took_two() -> None:  # this process joins late: once the helper has taken two jobs
+        began = time.monotonic()
+        while helper.claims.next.value < 2 and time.monotonic() - began < 60:
+            time.sleep(0.01)
+
+    with PlotHelper.start() as helper:
+        jobs = [(writes_its_process, (tmp_path / f"{k}.txt",), {}) for k in range(6)]
+        jobs.insert(1, (fails_in_the_helper, (tmp_path / "failed.txt",), {}))
+        helper.share(jobs, lambda: False, ready=helper_took_two)
+        assert helper.pending == [] and helper.process.is_alive()
+        by = {p.name: int(p.read_text()) for p in tmp_path.iterdir()}
+    assert set(by) == {"failed.txt", *(f"{k}.txt" for k in range(6))}
+    assert by["failed.txt"] == os.getpid()
+    assert helper.process.pid in by.values()  # the helper, free first, took jobs
+
+
+def test_a_hung_helper_leaves_every_shared_job_to_the_main_process(tmp_path: Path, monkeypatch):
+    from usv_mujoco.plots import helper as plot_helper
+
+    monkeypatch.setattr(plot_helper, "STUCK", 0.5)
+    with PlotHelper.start() as helper:
+        os.kill(helper.process.pid, signal.SIGSTOP)  # hung before the plots: it never takes a job
+        helper.share([(writes_its_process, (tmp_path / f"{k}.txt",), {}) for k in range(3)], lambda: False)
+        assert not helper.process.is_alive()  # ended as stuck
+    assert sorted(p.read_text() for p in tmp_path.iterdir()) == [str(os.getpid())] * 3

@@ -2,9 +2,12 @@
 
 A helper process is forked before the run starts (while the run goes, it
 imports matplotlib and loads its fonts: a third of a second that the run's
-own core no longer pays); once the run is over it is handed the log and draws
-its share of the figures while the main process draws the rest. Each figure
-is written through the one output writer (atomic), so the files are those the
+own core no longer pays); once the run is over it is handed the log and the
+figures are shared out (:meth:`PlotHelper.share`): the helper and the main
+process each take the next figure nobody has taken, so the one that is free
+first draws more (after a short run the main process is still loading
+matplotlib, and the helper, warm already, draws most of them). Each figure is
+written through the one output writer (atomic), so the files are those the
 main process would write alone.
 
 Used only where it helps and is safe: Linux (``fork``), at least two CPUs,
@@ -31,7 +34,7 @@ import threading
 import time
 from collections.abc import Callable
 
-__all__ = ["PlotHelper", "import_in_background"]
+__all__ = ["PlotHelper", "import_in_background", "wait_for_matplotlib"]
 
 _SIGNALS = {signal.SIGINT, signal.SIGTERM}
 #: seconds the main process waits between looks at its stop flag while the helper draws
@@ -39,6 +42,8 @@ POLL = 0.02
 #: seconds after which a helper still busy with one job counts as failed (stuck): it is ended, and the main
 #: process runs what it had left
 STUCK = 120.0
+#: most jobs of one :meth:`PlotHelper.share` the helper can take part in (more are drawn by the main process)
+MAX_SHARED = 64
 
 
 class PlotHelper:
@@ -50,10 +55,13 @@ class PlotHelper:
     has not started).
     """
 
-    def __init__(self, process, connection, cancel) -> None:
+    def __init__(self, process, connection, cancel, claims=None) -> None:
         self.process = process
         self.connection = connection
         self.cancel = cancel
+        #: the jobs of a :meth:`share`: the next one to take (shared with the helper, under its lock), and
+        #: a flag per job the helper has finished
+        self.claims = claims
         self.pending: list[tuple[Callable, tuple, dict]] = []
 
     @classmethod
@@ -72,11 +80,12 @@ class PlotHelper:
             context = multiprocessing.get_context("fork")
             ours, theirs = context.Pipe()
             cancel = context.Event()
-            process = context.Process(target=_serve, args=(theirs, ours, cancel), daemon=True,
+            claims = _Claims(context.Value("i", 0), context.Array("b", MAX_SHARED, lock=False))
+            process = context.Process(target=_serve, args=(theirs, ours, cancel, claims), daemon=True,
                                       name="usv-mujoco plots")  # fmt: skip
             process.start()
             theirs.close()
-            helper = cls(process, ours, cancel)
+            helper = cls(process, ours, cancel, claims)
         except OSError:  # no processes left, no memory: the main process draws everything
             return None
         finally:
@@ -120,6 +129,40 @@ class PlotHelper:
         for function, args, kwargs in self.wait(stop_requested):
             function(*args, **kwargs, should_stop=stop_requested)
 
+    def share(
+        self,
+        jobs: list[tuple[Callable, tuple, dict]],
+        stop_requested: Callable[[], bool],
+        ready: Callable[[], object] = lambda: None,
+    ) -> None:
+        """Run ``jobs`` (as :meth:`submit` takes them) here and in the helper: each takes the next job not
+        taken yet, the helper as soon as it has them, this process once ``ready()`` returns (e.g. its
+        matplotlib is loaded). A job the helper took and did not finish (it failed, died or hung) is run
+        here after; ``stop_requested()`` true skips the jobs not started, on both sides. Jobs waiting from
+        :meth:`submit` are waited for first (:meth:`finish`)."""
+        self.finish(stop_requested)
+        claims = self.claims
+        with claims.next.get_lock():
+            claims.next.value = 0
+            claims.done[:] = bytes(MAX_SHARED)
+        shared = self.submit(_share, jobs[:MAX_SHARED])
+        ready()
+        mine: set[int] = set()
+        while not stop_requested():
+            k = claims.take(len(jobs)) if shared else len(mine)
+            if k >= len(jobs):
+                break
+            function, args, kwargs = jobs[k]
+            function(*args, **kwargs, should_stop=stop_requested)
+            mine.add(k)
+        if shared:
+            self.wait(stop_requested)  # the helper's part is over: finished, failed, dead or stuck
+        for k, (function, args, kwargs) in enumerate(jobs):
+            if stop_requested():
+                return
+            if k not in mine and not (k < MAX_SHARED and claims.done[k]):
+                function(*args, **kwargs, should_stop=stop_requested)
+
     def close(self) -> None:
         """End the helper (it is idle or drawing; either way it goes)."""
         try:
@@ -140,10 +183,48 @@ class PlotHelper:
         self.close()
 
 
+class _Claims:
+    """The jobs of one :meth:`PlotHelper.share`, in shared memory (made before the fork): ``next``, the
+    next job to take, and ``done[k]``, 1 once the helper has finished job ``k``."""
+
+    def __init__(self, next_job, done) -> None:
+        self.next = next_job
+        self.done = done
+
+    def take(self, n: int) -> int:
+        """The index of the next job nobody has taken (``n`` or more: none is left)."""
+        with self.next.get_lock():
+            k = self.next.value
+            self.next.value = k + 1 if k < n else k
+        return k
+
+
+_CLAIMS: list[_Claims] = []  # in the helper: the claims it was forked with
+
+
+def _share(jobs: list[tuple[Callable, tuple, dict]], should_stop: Callable[[], bool]) -> None:
+    """The helper's part of :meth:`PlotHelper.share`: the next job nobody has taken, until none is left; a
+    job that fails is left for the main process (its flag stays 0)."""
+    claims = _CLAIMS[0]
+    while not should_stop():
+        k = claims.take(len(jobs))
+        if k >= len(jobs):
+            return
+        function, args, kwargs = jobs[k]
+        try:
+            function(*args, **kwargs, should_stop=should_stop)
+        except Exception:  # noqa: BLE001 - the main process runs it again and reports what it finds
+            continue
+        claims.done[k] = 1
+
+
+_LOADING: list[threading.Thread] = []  # the thread of import_in_background, while it has not been waited for
+
+
 def import_in_background() -> threading.Thread:
-    """Import matplotlib (Agg) and pyplot in a thread of this process, while the compiled step loop (which
-    releases the GIL) runs: the main thread's first plot then finds them imported (an import in progress
-    makes it wait, so there is nothing to join)."""
+    """Import matplotlib (Agg) and pyplot and load the fonts in a thread of this process, while the compiled
+    step loop (which releases the GIL) runs; :func:`wait_for_matplotlib` waits for it before the first plot.
+    The warm-up draws on a Figure of its own (not through pyplot, which the main thread alone uses)."""
 
     def load() -> None:
         import matplotlib
@@ -151,31 +232,53 @@ def import_in_background() -> threading.Thread:
         matplotlib.use("Agg")
         import matplotlib.pyplot  # noqa: F401
 
+        _warm_up()
+
     thread = threading.Thread(target=load, name="usv-mujoco matplotlib import", daemon=True)
+    _LOADING.append(thread)
     thread.start()
     return thread
+
+
+def wait_for_matplotlib() -> None:
+    """matplotlib (Agg) and pyplot imported, its fonts loaded by :func:`import_in_background` when it ran."""
+    while _LOADING:
+        _LOADING.pop().join()
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot  # noqa: F401
+
+
+def _warm_up() -> None:
+    """Load the fonts and the text engine: the first figure drawn then does not pay for them."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(1, 1))
+    FigureCanvasAgg(fig)
+    fig.text(0.5, 0.5, "warm-up −0.123")
+    fig.canvas.draw()
 
 
 def _leave(signum, frame) -> None:  # noqa: ARG001
     raise SystemExit(0)  # unwinds through atomic_write, which removes its temporary file
 
 
-def _serve(connection, main_end, cancel) -> None:
+def _serve(connection, main_end, cancel, claims) -> None:
     """The helper: warm up, then draw the figures of each log it is sent until the pipe closes (the main
     process closed it or died: ``main_end``, its end, inherited by the fork, is closed here first)."""
     main_end.close()
+    _CLAIMS.append(claims)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the main process decides (module docstring)
     signal.signal(signal.SIGTERM, _leave)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, _SIGNALS)  # blocked by the fork (PlotHelper.start)
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot  # noqa: F401
 
-    fig = plt.figure(figsize=(1, 1))  # load the fonts and the text engine
-    fig.text(0.5, 0.5, "warm-up −0.123")
-    fig.canvas.draw()
-    plt.close(fig)
+    _warm_up()
     while True:
         try:
             function, args, kwargs = connection.recv()

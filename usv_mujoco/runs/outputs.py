@@ -9,7 +9,7 @@ from pathlib import Path
 
 from usv_mujoco.errors import UsvError
 
-__all__ = ["write_plots", "write_run_outputs"]
+__all__ = ["SHARE_ORDER", "draw_scope", "draw_sensors", "write_plots", "write_run_outputs"]
 
 
 def write_run_outputs(result, out: Path) -> None:
@@ -27,40 +27,55 @@ def write_run_outputs(result, out: Path) -> None:
         raise UsvError(f"cannot write the results in {out}: {exc.strerror or exc}") from None
 
 
-#: the run figures a :class:`~usv_mujoco.plots.helper.PlotHelper` draws (about half of the drawing; the main
-#: process draws the others, the scope and the sensors)
-HELPER_FIGURES = ("track.png", "speeds.png", "attitude.png")
+#: the order the figures are shared out in (:meth:`usv_mujoco.plots.helper.PlotHelper.share`): the longest to
+#: draw first, so that the two processes end close together
+SHARE_ORDER = ("sensors.png", "attitude.png", "speeds.png", "scope.png", "environment.png", "track.png", "thrust.png")
 
 
 def write_plots(result, out: Path, stop, helper=None) -> bool:
-    """The run's PNG plots, part of them by ``helper`` (a :class:`usv_mujoco.plots.helper.PlotHelper`) when
+    """The run's PNG plots, shared with ``helper`` (a :class:`usv_mujoco.plots.helper.PlotHelper`) when
     given; a signal while they are drawn (``stop.repeated``) skips the rest (the log is already written).
     Returns whether every plot was drawn."""
-    from usv_mujoco.plots.run import FIGURES, RunContext, plot_run, plot_scope
+    from usv_mujoco.plots.run import FIGURES, RunContext, plot_run
 
     rec = result.recorder
     names = result.simulation.thrusters.names
+
+    def skip() -> bool:
+        """A later signal came: skip the figures not started, here and in the helper."""
+        return stop.repeated
+
     try:
         context = RunContext.of(result)
-        shared = helper is not None and not stop.repeated and helper.submit(plot_run, rec, names, out, context,
-                                                                            figures=HELPER_FIGURES)  # fmt: skip
+        jobs = {f: (plot_run, (rec, names, out, context), {"figures": (f,)}) for f in FIGURES}
+        if result.report is not None:  # a closed-loop run
+            jobs["scope.png"] = (draw_scope, (rec, out, context), {})
+        if result.readings:
+            jobs["sensors.png"] = (draw_sensors, (result.readings, out, context.title), {})
+        ordered = [jobs[f] for f in SHARE_ORDER if f in jobs]
+        if helper is not None and not skip():
+            from usv_mujoco.plots.helper import wait_for_matplotlib
 
-        def skip() -> bool:
-            """A later signal came: skip the figures not started, here and in the helper."""
-            if stop.repeated and shared:
-                helper.cancel.set()
-            return stop.repeated
-
-        own = [f for f in FIGURES if not (shared and f in HELPER_FIGURES)]
-        plot_run(rec, names, out, context, should_stop=skip, figures=own)
-        if result.report is not None and not skip():  # a closed-loop run
-            plot_scope(rec, out, context)
-        if result.readings and not skip():
-            from usv_mujoco.sensors.log import plot_sensors
-
-            plot_sensors(result.readings, out, title=context.title)
-        if shared:
-            helper.finish(skip)  # what a failed helper did not draw: here
+            helper.share(ordered, skip, ready=wait_for_matplotlib)
+        else:
+            for function, args, kwargs in ordered:
+                if skip():
+                    break
+                function(*args, **kwargs, should_stop=skip)
     except OSError as exc:
         raise UsvError(f"cannot write the plots in {out}: {exc.strerror or exc}") from None
     return not stop.repeated
+
+
+def draw_scope(rec, out: Path, context, should_stop=None) -> None:  # noqa: ARG001 - one figure: nothing to skip
+    """``scope.png`` (:func:`usv_mujoco.plots.run.plot_scope`), as a job of :func:`write_plots`."""
+    from usv_mujoco.plots.run import plot_scope
+
+    plot_scope(rec, out, context)
+
+
+def draw_sensors(readings, out: Path, title: str, should_stop=None) -> None:  # noqa: ARG001 - one figure
+    """``sensors.png`` (:func:`usv_mujoco.sensors.log.plot_sensors`), as a job of :func:`write_plots`."""
+    from usv_mujoco.sensors.log import plot_sensors
+
+    plot_sensors(readings, out, title=title)
