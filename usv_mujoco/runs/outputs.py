@@ -5,6 +5,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 from usv_mujoco.errors import UsvError
@@ -47,7 +48,9 @@ def write_plots(result, out: Path, stop, helper=None) -> bool:
 
     try:
         context = RunContext.of(result)
-        jobs = {f: (plot_run, (rec, names, out, context), {"figures": (f,)}) for f in FIGURES}
+        jobs: dict[str, tuple[Callable, tuple, dict]] = {
+            f: (plot_run, (rec, names, out, context), {"figures": (f,)}) for f in FIGURES
+        }
         if result.report is not None:  # a closed-loop run
             jobs["scope.png"] = (draw_scope, (rec, out, context), {})
         if result.readings:
