@@ -244,7 +244,6 @@ def cmd_run(args) -> int:
 def run_scenario(args, scenario, helper) -> int:
     """``run`` of a Scenario: prepare, run, write the outputs (``helper``: see cmd_run)."""
     from usv_mujoco.cli.signals import StopFlag
-    from usv_mujoco.plots.helper import import_in_background
     from usv_mujoco.runs.prepare import prepare
 
     try:
@@ -259,8 +258,9 @@ def run_scenario(args, scenario, helper) -> int:
     # later ones never cut a write short: they skip the plots not yet drawn.
     with StopFlag() as stop:
         with output_folder(out):  # log.csv could not be written (its temporary file is gone): no empty folder
-            if helper is not None:
-                import_in_background()  # matplotlib for this process's share of the plots, beside the loop
+            # (no matplotlib import in a thread beside the loop: each time the loop's thread came back from
+            # compiled code it waited for the GIL behind the import, which lengthened the loop by about the
+            # import's own time; the helper draws while this process imports it, after the run)
             result = prepared.run(stop=stop, progress=not args.no_progress, log_path=out / "log.csv")
         write_run_outputs(result, out)
         rec = result.recorder

@@ -30,11 +30,10 @@ from __future__ import annotations
 import os
 import signal
 import sys
-import threading
 import time
 from collections.abc import Callable
 
-__all__ = ["PlotHelper", "import_in_background", "wait_for_matplotlib"]
+__all__ = ["PlotHelper", "load_matplotlib"]
 
 _SIGNALS = {signal.SIGINT, signal.SIGTERM}
 #: seconds the main process waits between looks at its stop flag while the helper draws
@@ -218,32 +217,11 @@ def _share(jobs: list[tuple[Callable, tuple, dict]], should_stop: Callable[[], b
         claims.done[k] = 1
 
 
-_LOADING: list[threading.Thread] = []  # the thread of import_in_background, while it has not been waited for
-
-
-def import_in_background() -> threading.Thread:
-    """Import matplotlib (Agg) and pyplot and load the fonts in a thread of this process, while the compiled
-    step loop (which releases the GIL) runs; :func:`wait_for_matplotlib` waits for it before the first plot.
-    The warm-up draws on a Figure of its own (not through pyplot, which the main thread alone uses)."""
-
-    def load() -> None:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot  # noqa: F401
-
-        _warm_up()
-
-    thread = threading.Thread(target=load, name="usv-mujoco matplotlib import", daemon=True)
-    _LOADING.append(thread)
-    thread.start()
-    return thread
-
-
-def wait_for_matplotlib() -> None:
-    """matplotlib (Agg) and pyplot imported, its fonts loaded by :func:`import_in_background` when it ran."""
-    while _LOADING:
-        _LOADING.pop().join()
+def load_matplotlib() -> None:
+    """matplotlib (Agg) and pyplot imported here: this process's start on its share of
+    :meth:`PlotHelper.share` (the helper, warm already, draws meanwhile). Not in a thread beside the run's
+    loop: the loop's thread, coming back from compiled code, then waits for the GIL behind the import (each
+    time, up to the switch interval), which lengthens the loop by about as much as the import takes."""
     import matplotlib
 
     matplotlib.use("Agg")

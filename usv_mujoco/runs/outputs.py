@@ -57,9 +57,9 @@ def write_plots(result, out: Path, stop, helper=None) -> bool:
             jobs["sensors.png"] = (draw_sensors, (result.readings, out, context.title), {})
         ordered = [jobs[f] for f in SHARE_ORDER if f in jobs]
         if helper is not None and not skip():
-            from usv_mujoco.plots.helper import wait_for_matplotlib
+            from usv_mujoco.plots.helper import load_matplotlib
 
-            helper.share(ordered, skip, ready=wait_for_matplotlib)
+            helper.share(ordered, skip, ready=load_matplotlib)
         else:
             for function, args, kwargs in ordered:
                 if skip():
