@@ -144,21 +144,16 @@ def writes_its_process(path: Path, should_stop) -> None:  # noqa: ARG001 - a job
     path.write_text(str(os.getpid()))
 
 
-def test_shared_jobs_are_each_done_once_and_a_job_the_helper_failed_is_done_here(tmp_path: Path):
-    def helper_took_two() -> None:  # this process joins late: once the helper has taken two jobs
-        began = time.monotonic()
-        while helper.claims.next.value < 2 and time.monotonic() - began < 60:
-            time.sleep(0.01)
-
+def test_shared_jobs_are_each_done_once_by_the_helpers_and_a_job_they_failed_is_done_here(tmp_path: Path):
     with PlotHelper.start() as helper:
         jobs = [(writes_its_process, (tmp_path / f"{k}.txt",), {}) for k in range(6)]
         jobs.insert(1, (fails_in_the_helper, (tmp_path / "failed.txt",), {}))
-        helper.share(jobs, lambda: False, ready=helper_took_two)
+        helper.share(jobs, lambda: False)
         assert helper.pending == [] and helper.process.is_alive()
         by = {p.name: int(p.read_text()) for p in tmp_path.iterdir()}
     assert set(by) == {"failed.txt", *(f"{k}.txt" for k in range(6))}
-    assert by["failed.txt"] == os.getpid()
-    assert helper.process.pid in by.values()  # the helper, free first, took jobs
+    assert by.pop("failed.txt") == os.getpid()  # failed in the helper: drawn here after
+    assert os.getpid() not in by.values()  # the rest by the helper and its copy
 
 
 def test_a_hung_helper_leaves_every_shared_job_to_the_main_process(tmp_path: Path, monkeypatch):

@@ -3,12 +3,11 @@
 A helper process is forked before the run starts (while the run goes, it
 imports matplotlib and loads its fonts: a third of a second that the run's
 own core no longer pays); once the run is over it is handed the log and the
-figures are shared out (:meth:`PlotHelper.share`): the helper and the main
-process each take the next figure nobody has taken, so the one that is free
-first draws more (after a short run the main process is still loading
-matplotlib, and the helper, warm already, draws most of them). Each figure is
-written through the one output writer (atomic), so the files are those the
-main process would write alone.
+figures are shared out (:meth:`PlotHelper.share`): the helper forks a copy of
+itself (warm too, the log in hand: nothing to load or send again) and the two
+each take the next figure nobody has taken, on both cores, while the main
+process waits. Each figure is written through the one output writer (atomic),
+so the files are those the main process would write alone.
 
 Used only where it helps and is safe: Linux (``fork``), at least two CPUs,
 and not turned off (``USV_MUJOCO_PLOT_HELPER=0``, e.g. on a machine whose
@@ -27,6 +26,7 @@ cores are all taken). The main process stays in charge:
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import sys
@@ -43,6 +43,9 @@ POLL = 0.02
 STUCK = 120.0
 #: most jobs of one :meth:`PlotHelper.share` the helper can take part in (more are drawn by the main process)
 MAX_SHARED = 64
+#: processes that draw the jobs of one :meth:`PlotHelper.share`: the helper and the copies it forks (one per
+#: core of a two-core machine; the main process only waits)
+DRAWERS = 2
 
 
 class PlotHelper:
@@ -134,32 +137,23 @@ class PlotHelper:
         stop_requested: Callable[[], bool],
         ready: Callable[[], object] = lambda: None,
     ) -> None:
-        """Run ``jobs`` (as :meth:`submit` takes them) here and in the helper: each takes the next job not
-        taken yet, the helper as soon as it has them, this process once ``ready()`` returns (e.g. its
-        matplotlib is loaded). A job the helper took and did not finish (it failed, died or hung) is run
-        here after; ``stop_requested()`` true skips the jobs not started, on both sides. Jobs waiting from
-        :meth:`submit` are waited for first (:meth:`finish`)."""
+        """Run ``jobs`` (as :meth:`submit` takes them) in the helper and a copy of it that it forks: each
+        takes the next job not taken yet. A job they took and did not finish (one failed, died or hung), or
+        all of them when the helper is gone, is run here after (``ready()`` first, e.g. loading matplotlib);
+        ``stop_requested()`` true skips the jobs not started, everywhere. Jobs waiting from :meth:`submit`
+        are waited for first (:meth:`finish`)."""
         self.finish(stop_requested)
         claims = self.claims
         with claims.next.get_lock():
             claims.next.value = 0
             claims.done[:] = bytes(MAX_SHARED)
-        shared = self.submit(_share, jobs[:MAX_SHARED])
-        ready()
-        mine: set[int] = set()
-        while not stop_requested():
-            k = claims.take(len(jobs)) if shared else len(mine)
-            if k >= len(jobs):
-                break
-            function, args, kwargs = jobs[k]
-            function(*args, **kwargs, should_stop=stop_requested)
-            mine.add(k)
-        if shared:
+        if self.submit(_share, jobs[:MAX_SHARED], drawers=DRAWERS):
             self.wait(stop_requested)  # the helper's part is over: finished, failed, dead or stuck
         for k, (function, args, kwargs) in enumerate(jobs):
             if stop_requested():
                 return
-            if k not in mine and not (k < MAX_SHARED and claims.done[k]):
+            if not (k < MAX_SHARED and claims.done[k]):
+                ready()
                 function(*args, **kwargs, should_stop=stop_requested)
 
     def close(self) -> None:
@@ -201,9 +195,36 @@ class _Claims:
 _CLAIMS: list[_Claims] = []  # in the helper: the claims it was forked with
 
 
-def _share(jobs: list[tuple[Callable, tuple, dict]], should_stop: Callable[[], bool]) -> None:
-    """The helper's part of :meth:`PlotHelper.share`: the next job nobody has taken, until none is left; a
-    job that fails is left for the main process (its flag stays 0)."""
+_CHILDREN: list[int] = []  # in the helper: the copies it forked for the jobs of a share
+
+
+def _share(jobs: list[tuple[Callable, tuple, dict]], should_stop: Callable[[], bool], drawers: int = 1) -> None:
+    """The helper's part of :meth:`PlotHelper.share`: it forks ``drawers - 1`` copies of itself (matplotlib
+    loaded, the jobs in hand), and each takes the next job nobody has taken, until none is left; the helper
+    returns when its copies have ended. A job that fails is left for the main process (its flag stays 0)."""
+    for _ in range(drawers - 1):
+        try:
+            pid = os.fork()
+        except OSError:  # no process left: fewer drawers
+            break
+        if pid == 0:  # the copy: its jobs, then out (never back into the helper's loop), whatever happens
+            _CHILDREN.clear()
+            try:
+                _take(jobs, should_stop)
+            finally:
+                os._exit(0)
+        _CHILDREN.append(pid)
+    try:
+        _take(jobs, should_stop)
+    finally:
+        while _CHILDREN:
+            with contextlib.suppress(ChildProcessError):
+                os.waitpid(_CHILDREN[-1], 0)
+            _CHILDREN.pop()
+
+
+def _take(jobs: list[tuple[Callable, tuple, dict]], should_stop: Callable[[], bool]) -> None:
+    """Run the next job nobody has taken (:class:`_Claims`), until none is left or ``should_stop()``."""
     claims = _CLAIMS[0]
     while not should_stop():
         k = claims.take(len(jobs))
@@ -240,6 +261,9 @@ def _warm_up() -> None:
 
 
 def _leave(signum, frame) -> None:  # noqa: ARG001
+    for pid in _CHILDREN:  # the copies drawing a share end with the helper
+        with contextlib.suppress(OSError):
+            os.kill(pid, signal.SIGTERM)
     raise SystemExit(0)  # unwinds through atomic_write, which removes its temporary file
 
 
