@@ -2,10 +2,12 @@
 
 A helper process is forked before the run starts (while the run goes, it
 imports matplotlib and loads its fonts: a third of a second that the run's
-own core no longer pays); once the run is over it is handed the log and draws
-its share of the figures while the main process draws the rest. Each figure
-is written through the one output writer (atomic), so the files are those the
-main process would write alone.
+own core no longer pays); once the run is over it is handed the log and the
+figures are shared out (:meth:`PlotHelper.share`): the helper forks a copy of
+itself (warm too, the log in hand: nothing to load or send again) and the two
+each take the next figure nobody has taken, on both cores, while the main
+process waits. Each figure is written through the one output writer (atomic),
+so the files are those the main process would write alone.
 
 Used only where it helps and is safe: Linux (``fork``), at least two CPUs,
 and not turned off (``USV_MUJOCO_PLOT_HELPER=0``, e.g. on a machine whose
@@ -24,14 +26,14 @@ cores are all taken). The main process stays in charge:
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import sys
-import threading
 import time
 from collections.abc import Callable
 
-__all__ = ["PlotHelper", "import_in_background"]
+__all__ = ["PlotHelper", "load_matplotlib"]
 
 _SIGNALS = {signal.SIGINT, signal.SIGTERM}
 #: seconds the main process waits between looks at its stop flag while the helper draws
@@ -39,6 +41,11 @@ POLL = 0.02
 #: seconds after which a helper still busy with one job counts as failed (stuck): it is ended, and the main
 #: process runs what it had left
 STUCK = 120.0
+#: most jobs of one :meth:`PlotHelper.share` the helper can take part in (more are drawn by the main process)
+MAX_SHARED = 64
+#: processes that draw the jobs of one :meth:`PlotHelper.share`: the helper and the copies it forks (one per
+#: core of a two-core machine; the main process only waits)
+DRAWERS = 2
 
 
 class PlotHelper:
@@ -50,10 +57,13 @@ class PlotHelper:
     has not started).
     """
 
-    def __init__(self, process, connection, cancel) -> None:
+    def __init__(self, process, connection, cancel, claims=None) -> None:
         self.process = process
         self.connection = connection
         self.cancel = cancel
+        #: the jobs of a :meth:`share`: the next one to take (shared with the helper, under its lock), and
+        #: a flag per job the helper has finished
+        self.claims = claims
         self.pending: list[tuple[Callable, tuple, dict]] = []
 
     @classmethod
@@ -72,11 +82,12 @@ class PlotHelper:
             context = multiprocessing.get_context("fork")
             ours, theirs = context.Pipe()
             cancel = context.Event()
-            process = context.Process(target=_serve, args=(theirs, ours, cancel), daemon=True,
+            claims = _Claims(context.Value("i", 0), context.Array("b", MAX_SHARED, lock=False))
+            process = context.Process(target=_serve, args=(theirs, ours, cancel, claims), daemon=True,
                                       name="usv-mujoco plots")  # fmt: skip
             process.start()
             theirs.close()
-            helper = cls(process, ours, cancel)
+            helper = cls(process, ours, cancel, claims)
         except OSError:  # no processes left, no memory: the main process draws everything
             return None
         finally:
@@ -120,6 +131,31 @@ class PlotHelper:
         for function, args, kwargs in self.wait(stop_requested):
             function(*args, **kwargs, should_stop=stop_requested)
 
+    def share(
+        self,
+        jobs: list[tuple[Callable, tuple, dict]],
+        stop_requested: Callable[[], bool],
+        ready: Callable[[], object] = lambda: None,
+    ) -> None:
+        """Run ``jobs`` (as :meth:`submit` takes them) in the helper and a copy of it that it forks: each
+        takes the next job not taken yet. A job they took and did not finish (one failed, died or hung), or
+        all of them when the helper is gone, is run here after (``ready()`` first, e.g. loading matplotlib);
+        ``stop_requested()`` true skips the jobs not started, everywhere. Jobs waiting from :meth:`submit`
+        are waited for first (:meth:`finish`)."""
+        self.finish(stop_requested)
+        claims = self.claims
+        with claims.next.get_lock():
+            claims.next.value = 0
+            claims.done[:] = bytes(MAX_SHARED)
+        if self.submit(_share, jobs[:MAX_SHARED], drawers=DRAWERS):
+            self.wait(stop_requested)  # the helper's part is over: finished, failed, dead or stuck
+        for k, (function, args, kwargs) in enumerate(jobs):
+            if stop_requested():
+                return
+            if not (k < MAX_SHARED and claims.done[k]):
+                ready()
+                function(*args, **kwargs, should_stop=stop_requested)
+
     def close(self) -> None:
         """End the helper (it is idle or drawing; either way it goes)."""
         try:
@@ -140,42 +176,111 @@ class PlotHelper:
         self.close()
 
 
-def import_in_background() -> threading.Thread:
-    """Import matplotlib (Agg) and pyplot in a thread of this process, while the compiled step loop (which
-    releases the GIL) runs: the main thread's first plot then finds them imported (an import in progress
-    makes it wait, so there is nothing to join)."""
+class _Claims:
+    """The jobs of one :meth:`PlotHelper.share`, in shared memory (made before the fork): ``next``, the
+    next job to take, and ``done[k]``, 1 once the helper has finished job ``k``."""
 
-    def load() -> None:
-        import matplotlib
+    def __init__(self, next_job, done) -> None:
+        self.next = next_job
+        self.done = done
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot  # noqa: F401
+    def take(self, n: int) -> int:
+        """The index of the next job nobody has taken (``n`` or more: none is left)."""
+        with self.next.get_lock():
+            k = self.next.value
+            self.next.value = k + 1 if k < n else k
+        return k
 
-    thread = threading.Thread(target=load, name="usv-mujoco matplotlib import", daemon=True)
-    thread.start()
-    return thread
+
+_CLAIMS: list[_Claims] = []  # in the helper: the claims it was forked with
+
+
+_CHILDREN: list[int] = []  # in the helper: the copies it forked for the jobs of a share
+
+
+def _share(jobs: list[tuple[Callable, tuple, dict]], should_stop: Callable[[], bool], drawers: int = 1) -> None:
+    """The helper's part of :meth:`PlotHelper.share`: it forks ``drawers - 1`` copies of itself (matplotlib
+    loaded, the jobs in hand), and each takes the next job nobody has taken, until none is left; the helper
+    returns when its copies have ended. A job that fails is left for the main process (its flag stays 0)."""
+    for _ in range(drawers - 1):
+        try:
+            pid = os.fork()
+        except OSError:  # no process left: fewer drawers
+            break
+        if pid == 0:  # the copy: its jobs, then out (never back into the helper's loop), whatever happens
+            _CHILDREN.clear()
+            try:
+                _take(jobs, should_stop)
+            finally:
+                os._exit(0)
+        _CHILDREN.append(pid)
+    try:
+        _take(jobs, should_stop)
+    finally:
+        while _CHILDREN:
+            with contextlib.suppress(ChildProcessError):
+                os.waitpid(_CHILDREN[-1], 0)
+            _CHILDREN.pop()
+
+
+def _take(jobs: list[tuple[Callable, tuple, dict]], should_stop: Callable[[], bool]) -> None:
+    """Run the next job nobody has taken (:class:`_Claims`), until none is left or ``should_stop()``."""
+    claims = _CLAIMS[0]
+    while not should_stop():
+        k = claims.take(len(jobs))
+        if k >= len(jobs):
+            return
+        function, args, kwargs = jobs[k]
+        try:
+            function(*args, **kwargs, should_stop=should_stop)
+        except Exception:  # noqa: BLE001 - the main process runs it again and reports what it finds
+            continue
+        claims.done[k] = 1
+
+
+def load_matplotlib() -> None:
+    """matplotlib (Agg) and pyplot imported here: this process's start on its share of
+    :meth:`PlotHelper.share` (the helper, warm already, draws meanwhile). Not in a thread beside the run's
+    loop: the loop's thread, coming back from compiled code, then waits for the GIL behind the import (each
+    time, up to the switch interval), which lengthens the loop by about as much as the import takes."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot  # noqa: F401
+
+
+def _warm_up() -> None:
+    """Load the fonts and the text engine: the first figure drawn then does not pay for them."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(1, 1))
+    FigureCanvasAgg(fig)
+    fig.text(0.5, 0.5, "warm-up −0.123")
+    fig.canvas.draw()
 
 
 def _leave(signum, frame) -> None:  # noqa: ARG001
+    for pid in _CHILDREN:  # the copies drawing a share end with the helper
+        with contextlib.suppress(OSError):
+            os.kill(pid, signal.SIGTERM)
     raise SystemExit(0)  # unwinds through atomic_write, which removes its temporary file
 
 
-def _serve(connection, main_end, cancel) -> None:
+def _serve(connection, main_end, cancel, claims) -> None:
     """The helper: warm up, then draw the figures of each log it is sent until the pipe closes (the main
     process closed it or died: ``main_end``, its end, inherited by the fork, is closed here first)."""
     main_end.close()
+    _CLAIMS.append(claims)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the main process decides (module docstring)
     signal.signal(signal.SIGTERM, _leave)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, _SIGNALS)  # blocked by the fork (PlotHelper.start)
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot  # noqa: F401
 
-    fig = plt.figure(figsize=(1, 1))  # load the fonts and the text engine
-    fig.text(0.5, 0.5, "warm-up −0.123")
-    fig.canvas.draw()
-    plt.close(fig)
+    _warm_up()
     while True:
         try:
             function, args, kwargs = connection.recv()
