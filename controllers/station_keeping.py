@@ -303,7 +303,7 @@ class WeathervaneKeeper:
     def __init__(self, autopilot: Autopilot, mappings, surge_mass: float, yaw_inertia: float, hydrodynamics,
                  goal: tuple[float, float, float], settings: WeathervaneSettings | None = None) -> None:  # fmt: skip
         self.settings = s = settings or WeathervaneSettings()
-        self.goal = tuple(float(v) for v in goal)
+        self.goal: tuple[float, float, float] = (float(goal[0]), float(goal[1]), float(goal[2]))
         self.allocation = autopilot.allocation
         self.names = (autopilot.port_thruster, autopilot.starboard_thruster)
         self.mappings = {n: mappings[n] for n in self.names}
@@ -355,7 +355,7 @@ class WeathervaneKeeper:
                                      s.aligned, s.rest_speed, s.arrive)  # fmt: skip
         if self.line is not None:
             setpoints = self.line.setpoints(e.x, e.y, e.yaw, e.r)
-            if setpoints is not None and t - self.retry_since <= s.line_time:
+            if setpoints is not None and self.retry_since is not None and t - self.retry_since <= s.line_time:
                 calm.autopilot.set_speed(setpoints[0])
                 calm.autopilot.set_heading(setpoints[1])
                 return calm.autopilot.commands(e.t, e.x, e.y, e.yaw, e.u, e.v, e.r)

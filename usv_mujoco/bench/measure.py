@@ -344,7 +344,9 @@ def _single_env_rates(repeat: int) -> dict[str, Any] | None:
     import usv_mujoco.envs  # noqa: F401 - registers the ids
 
     out: dict[str, Any] = {}
-    for env_id, options in (("usv_mujoco/StationKeeping-v0", {"run": 1}), ("usv_mujoco/SpeedTracking-v0", {})):
+    cases: tuple[tuple[str, dict[str, Any]], ...] = (("usv_mujoco/StationKeeping-v0", {"run": 1}),
+                                                    ("usv_mujoco/SpeedTracking-v0", {}))  # fmt: skip
+    for env_id, options in cases:
         env = gym.make(env_id, **options)
         env.reset(seed=0)
         batch = env.unwrapped.batch  # type: ignore[attr-defined]  # UsvEnv's

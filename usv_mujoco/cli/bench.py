@@ -37,6 +37,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--rollout", default="", metavar="N,N,...",
                    help="also measure mujoco.rollout against the fleet for these sizes (multiples of 64), 1 and 2 "
                         "threads: open loop and with the force model fed back at each step (e.g. 64,512)")  # fmt: skip
+    p.add_argument("--processes", type=decimal_int, default=0, metavar="K",
+                   help="also time whole processes K times each, interleaved: the 600 s closed-loop run and "
+                        "station keeping run 1 with their plots (real time over wall time), run --duration 1 "
+                        "and --version [s] (off by default: about a minute per repeat)")  # fmt: skip
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=cmd_bench)
 
@@ -62,7 +66,13 @@ def cmd_bench(args) -> int:
 
     if any(n < 1 or n > MAX_FLEET or n % GROUP_SIZE for n in rollout_sizes):
         raise UsvError(f"--rollout sizes must be multiples of {GROUP_SIZE} up to {MAX_FLEET}, got {args.rollout!r}")
+    if not 0 <= args.processes <= 100:
+        raise UsvError(f"--processes must be in [0, 100], got {args.processes}")
     r = run_benchmark(args.dt, args.steps, args.repeat, args.fleet, args.control_every, sizes, rollout_sizes)
+    if args.processes:
+        from usv_mujoco.bench.processes import BENCH_CASES, measure
+
+        r["processes"] = measure(BENCH_CASES, args.processes)
     if args.json:
         print(json.dumps({k: v for k, v in r.items()}, indent=2))
         return 0
@@ -85,6 +95,16 @@ def cmd_bench(args) -> int:
     if vec is not None:
         print(f"vector env of {vec['num_envs']:<4d} {vec['env_vessel_steps_per_s']:12,.0f} vessel-steps/s   "
               f"env/raw fleet = {vec['env_over_raw']:.2f} (control every {vec['control_period_s']:g} s)")  # fmt: skip
+    for name, e in (r.get("single_env") or {}).items():
+        print(f"one {name:<16s}{e['env_steps_per_s']:10,.0f} env steps/s   env/kernel = {e['env_over_kernel']:.2f} "
+              f"(its fleet of one raw: {e['kernel_env_steps_per_s']:,.0f})")  # fmt: skip
+    th = r.get("fleet_threads")
+    if th is not None:
+        print(f"fleet of {th['n']:<4d} on {th['threads']} threads {th['threaded_vessel_steps_per_s']:10,.0f} "
+              f"vessel-steps/s   over 1 thread = {th['threaded_over_one']:.2f} ({th['groups']} groups)")  # fmt: skip
+    for name, e in (r.get("processes") or {}).items():
+        rtf = f"   {e['realtime_factor']:.0f}x real time" if "realtime_factor" in e else ""
+        print(f"process: {name:<24s} {e['median_s']:7.2f} s (median; {e['min_s']:.2f}-{e['max_s']:.2f}){rtf}")
     scaling = r["fleet_scaling"]
     if scaling is not None:
         for row in scaling["sizes"]:

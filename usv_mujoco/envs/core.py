@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -266,7 +267,7 @@ class EpisodeBatch:
         kind = {"station-keeping": KIND_STATION, "wayfinding": KIND_WAYFINDING, "speed-tracking": KIND_SPEED}
         goals = np.array(self.task.goals, dtype=float).reshape(-1, 3)
         setpoints = getattr(self.task, "setpoints", None) or ((0.0, 0.0),)
-        self._arrays = {
+        self._arrays: dict[str, Any] = {
             "kind": kind[self.task.kind], "head_error": self.config.head_error, "active": np.ones(self.n, np.int64),
             "steps": self.steps, "state": self.state, "running_at": self.running_at.astype(np.int64),
             "goals": goals, "samples": self.samples, "sums": self.sums, "minima": self.minima, "score": self.score,

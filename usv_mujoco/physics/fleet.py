@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -153,7 +154,7 @@ class Fleet:
             raise UsvError(f"fleet threads must be an integer in [1, {MAX_THREADS}], got {threads!r}")
         #: threads stepping the groups (their compiled loops in parallel; any count gives the same trajectory)
         self.threads = threads
-        self._pool = None
+        self._pool: ThreadPoolExecutor | None = None
         self._pool_size = 0
         if not kernel.HAVE_LOOP:
             raise UsvError("a fleet needs numba and MuJoCo's C library (pip install numba)")
@@ -284,8 +285,6 @@ class Fleet:
             self._advance_groups(self.groups, n_steps, observers)
         else:
             if self._pool is None or self._pool_size != threads:
-                from concurrent.futures import ThreadPoolExecutor
-
                 if self._pool is not None:
                     self._pool.shutdown()
                 self._pool, self._pool_size = ThreadPoolExecutor(threads, thread_name_prefix="fleet"), threads
@@ -330,7 +329,7 @@ class Fleet:
                 self.state.refill(self.rngs, gust_gain, a, b)
                 if not self.own_clocks:
                     self.state.clock[a:b] = group.data.time
-                k, code = kernel.advance(
+                k, code = kernel.advance(  # type: ignore[call-arg]  # a numba dispatcher
                     kernel.MJ_STEP_ADDRESS, n_steps - done, group.model._address, group.data._address, self.dt,
                     self._laws, group.data.qpos, group.data.qvel, group.data.xfrc_applied, group.qadr, group.vadr,
                     group.bodies, *arrays, group.data.qacc, table,

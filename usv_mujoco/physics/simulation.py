@@ -419,7 +419,7 @@ class Simulation:
         while done < n_steps:
             self._ks.refill((self.gust_rng,), self.wind.gust_gain)
             t_before = self._ks.clock[0] = self.data.time
-            k, code = kernel.advance(
+            k, code = kernel.advance(  # type: ignore[call-arg]  # a numba dispatcher
                 kernel.MJ_STEP_ADDRESS, n_steps - done, self.model._address, self.data._address, self._dt,
                 self._laws, self._qpos, self._qvel, self._xfrc, self._qadr, self._vadr, self._bodies,
                 *self._ks.arrays(), self._qacc, NO_OBSERVERS,

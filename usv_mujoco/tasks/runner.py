@@ -97,7 +97,7 @@ class TaskMonitor:
         self.probe[1:] = math.nan
         #: the log's task columns, sampled from :attr:`probe`
         self.log_extras = LogExtras(self.columns, lambda samples: list(samples.probes[0].T), (self.probe,))
-        self._observer = None
+        self._observer: Any = None  # its compiled form (a CompiledControl), made once
 
     @property
     def state(self) -> str:
