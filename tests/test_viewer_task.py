@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import time
 from dataclasses import replace
 
 import numpy as np
@@ -130,8 +131,16 @@ def test_the_panel_says_who_drives_and_its_task_button_hands_control_over(spec):
         assert panel.task_button.label == TAKE_CONTROL
         assert viewer.status()["mode"] == TASK and viewer.status()["task"]["controller"] == control.label
         panel.hand_over()
-        panel.update_status(viewer.loop.snapshot(), 1)
-        assert viewer.pilot.mode == OPEN_LOOP and "**open loop**" in panel.status.content
+        assert viewer.pilot.mode == OPEN_LOOP
+        # the server's own status thread may write a line from a snapshot taken just before the hand-over:
+        # the next refresh says who drives now
+        deadline = time.monotonic() + 5.0
+        while True:
+            panel.update_status(viewer.loop.snapshot(), 1)
+            if "**open loop**" in panel.status.content or time.monotonic() > deadline:
+                break
+            time.sleep(0.05)
+        assert "**open loop**" in panel.status.content
         assert panel.task_button.label == BACK_TO_TASK
         panel.hand_over()
         assert viewer.pilot.mode == TASK and panel.task_button.label == TAKE_CONTROL
