@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The README's performance table, from ``usv-mujoco bench --json`` output.
 
-    usv-mujoco bench --repeat 7 --fleet-sizes 64,512,4096 --rollout 64,512,4096 --json > bench.json
+    usv-mujoco bench --repeat 7 --processes 5 --fleet-sizes 64,512,4096 --rollout 64,512,4096 --json > bench.json
     python tools/perf_table.py bench.json
 
 Prints Markdown: each figure's median and, where the bench keeps the repeats, their range; then the
@@ -43,6 +43,25 @@ def table(r: dict) -> str:
     if vec:
         rows.append((f"vector env of {vec['num_envs']} over its raw fleet", ratio(vec["env_over_raw"]),
                      _spread(vec["env_over_raw_range"], ratio), ""))  # fmt: skip
+    for name, e in (r.get("single_env") or {}).items():
+        goal = "≥ 0.33" if name.startswith("StationKeeping") else "≥ 0.67"
+        rows.append((f"one `{name}` over its kernel ({_k(e['env_steps_per_s'])} env steps/s)",
+                     ratio(e["env_over_kernel"]), _spread(e["env_over_kernel_range"], ratio), goal))  # fmt: skip
+    th = r.get("fleet_threads")
+    if th:
+        rows.append((f"fleet of {th['n']} on {th['threads']} threads over 1 thread", ratio(th["threaded_over_one"]),
+                     _spread(th["threaded_over_one_range"], ratio), "≥ 1.8"))  # fmt: skip
+    goals = {"run 600 s": "≥ 250×", "task station-keeping": "≥ 100×", "run --duration 1": "≤ 1.5 s",
+             "--version": "≤ 0.3 s"}  # fmt: skip
+    for name, e in (r.get("processes") or {}).items():
+        seconds = lambda v: f"{v:.2f} s"  # noqa: E731
+        if "realtime_factor" in e:
+            times = lambda v: f"{v:.0f}×"  # noqa: E731
+            rows.append((f"whole process: `{name}` with plots, real time over wall time", times(e["realtime_factor"]),
+                         _spread(e["realtime_factor_range"], times), goals.get(name, "")))  # fmt: skip
+        else:
+            rows.append((f"whole process: `{name}` [s]", seconds(e["median_s"]), _spread(e["runs_s"], seconds),
+                         goals.get(name, "")))  # fmt: skip
     out = ["| figure | median | range over repeats | goal |", "|---|---|---|---|"]
     out += [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in rows]
     scaling = r.get("fleet_scaling")
