@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -60,6 +60,7 @@ class GpsImuEstimator:
         self._fix_time: float | None = None
         self._position: np.ndarray | None = None
         self._velocity = np.zeros(2)
+        self._fix: tuple[Any, tuple[float, float, float]] | None = None  # the last GPS reading, its ENU
 
     def update(self, readings: Mapping) -> PlanarEstimate | None:
         """The estimate from the latest readings (None until both sensors have reported)."""
@@ -70,8 +71,10 @@ class GpsImuEstimator:
         sensor_rot = quat_to_mat(np.array([iv["qw"], iv["qx"], iv["qy"], iv["qz"]]))
         rot = sensor_rot @ self.imu_mount.T  # base_link → world
         _, _, yaw = quat_to_euler_zyx(mat_to_quat(rot))
-        gv = gps.values
-        east, north, up = to_enu(gv["latitude"], gv["longitude"], gv["altitude"], self.origin)
+        if self._fix is None or self._fix[0] is not gps:  # a new fix (the same one is read again each period)
+            gv = gps.values
+            self._fix = (gps, to_enu(gv["latitude"], gv["longitude"], gv["altitude"], self.origin))
+        east, north, up = self._fix[1]
         position = np.array([float(east), float(north), float(up)]) - rot @ self.lever
         if self._fix_time is None or gps.t > self._fix_time:
             if self._fix_time is not None and self._position is not None:
