@@ -7,6 +7,7 @@ import json
 import time
 from pathlib import Path
 
+from usv_mujoco.errors import UsvError
 from usv_mujoco.io.numbers import decimal_int
 
 EPILOG = """\
@@ -67,13 +68,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_task(args) -> int:
-    from usv_mujoco.cli.options import check_out_dir, output_folder, write_run_plots, wrote_line
-    from usv_mujoco.cli.signals import StopFlag
-    from usv_mujoco.errors import UsvError
-    from usv_mujoco.plots.task import plot_task
-    from usv_mujoco.runs.outputs import write_run_outputs
-    from usv_mujoco.runs.summary import clean_json, write_json
-    from usv_mujoco.tasks.runner import run_task
+    """``usv-mujoco task``: the task file and run checked, then run and scored, its outputs written."""
+    from contextlib import nullcontext
+
+    from usv_mujoco.cli.options import check_out_dir
+    from usv_mujoco.plots.helper import PlotHelper
+    from usv_mujoco.tasks.runner import run_task  # noqa: F401 - imported before the helper forks (it shares them)
     from usv_mujoco.tasks.task import load_task
 
     spec = load_task(args.task)
@@ -81,6 +81,20 @@ def cmd_task(args) -> int:
         raise UsvError(f"--run must be in 0..5 (VRX 2023's runs), got {args.run}")
     spec.goal_poses(args.run)
     out = check_out_dir(args.out if args.out is not None else f"task-{Path(spec.name).stem}-run{args.run}")
+    helper = None if args.no_plots else PlotHelper.start()  # part of the plots on a second core (as run's)
+    with helper or nullcontext():  # ended on every path
+        return run_and_report(args, spec, out, helper)
+
+
+def run_and_report(args, spec, out: Path, helper) -> int:
+    """The task run into ``out``, its outputs written (the plots shared with ``helper``), its score printed."""
+    from usv_mujoco.cli.options import output_folder, write_run_plots, wrote_line
+    from usv_mujoco.cli.signals import StopFlag
+    from usv_mujoco.plots.task import TaskFigure, draw_task
+    from usv_mujoco.runs.outputs import write_run_outputs
+    from usv_mujoco.runs.summary import clean_json, write_json
+    from usv_mujoco.tasks.runner import run_task
+
     head_error = False if args.no_head_error else None
     since = time.time_ns()  # what is written from now on is listed at the end
     with StopFlag() as stop:
@@ -95,12 +109,9 @@ def cmd_task(args) -> int:
         except OSError as exc:
             raise UsvError(f"cannot write {out / 'task.json'}: {exc.strerror or exc}") from None
         if not args.no_plots and result.recorder.n > 1:
-            write_run_plots(result, out, stop)
-            if not stop.repeated:
-                try:
-                    plot_task(outcome, out)
-                except OSError as exc:
-                    raise UsvError(f"cannot write {out / 'task.png'}: {exc.strerror or exc}") from None
+            write_run_plots(result, out, stop, helper, {"task.png": (draw_task, (TaskFigure.of(outcome), out), {})})
+        if helper is not None:  # ended while the StopFlag still decides what a signal means
+            helper.close()
         status = result.exit_status or stop.exit_status
     if result.error:
         raise UsvError(result.error)

@@ -11,28 +11,63 @@ white. The title names the task, the run, the score and the controller.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from usv_mujoco.io import output
 
-__all__ = ["plot_task"]
+__all__ = ["TaskFigure", "draw_task", "plot_task"]
 
 #: smallest span of the error axes [m]: a pose held to a centimetre is not drawn as a violent oscillation
 MIN_ERROR_SPAN = 0.05
 
 
+@dataclass(frozen=True)
+class TaskFigure:
+    """What ``task.png`` draws, as plain data (a plot helper draws it in another process: it is pickled).
+
+    Attributes:
+        recorder: the run's log (``t``, ``x``, ``y`` [s, m], ``pose_error[_i]``, ``score``).
+        info: the :class:`usv_mujoco.tasks.runner.TaskInfo` (goals in ENU, clock, scoring variant).
+        score, score_2019: the VRX score and the 2019 metric; controller: which controller drove.
+        run_line: the line naming the model and the environment (:func:`usv_mujoco.plots.run.describe_run`).
+    """
+
+    recorder: Any
+    info: Any
+    score: float
+    score_2019: float
+    controller: str
+    run_line: str
+
+    @classmethod
+    def of(cls, outcome) -> TaskFigure:
+        """The figure of a :class:`usv_mujoco.tasks.runner.TaskOutcome`."""
+        from usv_mujoco.plots.run import describe_run
+
+        result = outcome.result  # the second line names the model (VRX 1, VRX 2, identified) and the environment
+        return cls(result.recorder, outcome.info, outcome.score, outcome.score_2019, outcome.controller,
+                   describe_run(result.scenario, result.simulation.params))  # fmt: skip
+
+
 def plot_task(outcome, out_dir: str | Path) -> Path:
     """Write ``out_dir/task.png`` for a :class:`usv_mujoco.tasks.runner.TaskOutcome`; its path."""
+    return draw_task(TaskFigure.of(outcome), out_dir)
+
+
+def draw_task(figure: TaskFigure, out_dir: str | Path, should_stop=None) -> Path:  # noqa: ARG001 - one figure
+    """Write ``out_dir/task.png`` for ``figure``; its path (a job of :func:`usv_mujoco.runs.outputs.write_plots`)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from usv_mujoco.plots.run import describe_run, wrap_title
+    from usv_mujoco.plots.run import wrap_title
 
-    rec, info = outcome.result.recorder, outcome.info
+    rec, info = figure.recorder, figure.info
     t, x, y = rec.column("t"), rec.column("x"), rec.column("y")
     goals = info.goals_enu
     names = rec.columns
@@ -42,10 +77,9 @@ def plot_task(outcome, out_dir: str | Path) -> Path:
     grid = fig.add_gridspec(2, 2, width_ratios=(1.0, 1.25), height_ratios=(1.6, 1.0))
     track, error_ax, score_ax = fig.add_subplot(grid[:, 0]), fig.add_subplot(grid[0, 1]), fig.add_subplot(grid[1, 1])
     terms = "d + 0.75^d e_ψ" if info.head_error else "d (head error off)"
-    result = outcome.result  # the second line names the model (VRX 1, VRX 2, identified) and the environment
-    fig.suptitle(wrap_title(f"{info.kind} run {info.run}: score {outcome.score:.4g} ({terms}; 2019 metric "
-                            f"{outcome.score_2019:.4g}) — {outcome.controller}",
-                            describe_run(result.scenario, result.simulation.params), width=130))  # fmt: skip
+    fig.suptitle(wrap_title(f"{info.kind} run {info.run}: score {figure.score:.4g} ({terms}; 2019 metric "
+                            f"{figure.score_2019:.4g}) — {figure.controller}", figure.run_line,
+                            width=130))  # fmt: skip
 
     track.plot(x, y, color="tab:blue", lw=1.2, label="track")
     track.plot(x[0], y[0], "o", color="tab:green", label="start")

@@ -5,7 +5,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 
 from usv_mujoco.errors import UsvError
@@ -30,12 +30,23 @@ def write_run_outputs(result, out: Path) -> None:
 
 #: the order the figures are shared out in (:meth:`usv_mujoco.plots.helper.PlotHelper.share`): the longest to
 #: draw first, so that the two processes end close together
-SHARE_ORDER = ("sensors.png", "attitude.png", "speeds.png", "scope.png", "environment.png", "track.png", "thrust.png")
+SHARE_ORDER = (
+    "sensors.png",
+    "task.png",
+    "attitude.png",
+    "speeds.png",
+    "scope.png",
+    "environment.png",
+    "track.png",
+    "thrust.png",
+)
 
 
-def write_plots(result, out: Path, stop, helper=None) -> bool:
-    """The run's PNG plots, shared with ``helper`` (a :class:`usv_mujoco.plots.helper.PlotHelper`) when
-    given; a signal while they are drawn (``stop.repeated``) skips the rest (the log is already written).
+def write_plots(result, out: Path, stop, helper=None, extra: Mapping[str, tuple[Callable, tuple, dict]] | None = None
+                ) -> bool:  # fmt: skip
+    """The run's PNG plots, and ``extra`` figures (file name → a job: a module-level function, its arguments,
+    called with ``should_stop=`` too), shared with ``helper`` (a :class:`usv_mujoco.plots.helper.PlotHelper`)
+    when given; a signal while they are drawn (``stop.repeated``) skips the rest (the log is already written).
     Returns whether every plot was drawn."""
     from usv_mujoco.plots.run import FIGURES, RunContext, plot_run
 
@@ -55,7 +66,8 @@ def write_plots(result, out: Path, stop, helper=None) -> bool:
             jobs["scope.png"] = (draw_scope, (rec, out, context), {})
         if result.readings:
             jobs["sensors.png"] = (draw_sensors, (result.readings, out, context.title), {})
-        ordered = [jobs[f] for f in SHARE_ORDER if f in jobs]
+        jobs.update(extra or {})
+        ordered = [jobs[f] for f in SHARE_ORDER if f in jobs] + [j for f, j in jobs.items() if f not in SHARE_ORDER]
         if helper is not None and not skip():
             from usv_mujoco.plots.helper import load_matplotlib
 
