@@ -330,3 +330,36 @@ def test_an_interrupt_that_a_c_extension_turned_into_an_import_error_is_a_stop_n
         signal.signal(signal.SIGINT, handler)
     assert stopped == ("usv-mujoco: interrupted\n" if status == 130 else "")  # SIGTERM's line: the handler's
     assert broken.startswith("usv-mujoco: internal error: ImportError")
+
+
+SECOND_SIGNAL_WHILE_UNWINDING = """
+import argparse, os, signal, sys, time
+import usv_mujoco.__main__ as program
+
+first, second = int(sys.argv[1]), int(sys.argv[2])
+
+def command(args, parser):
+    def slow_cleanup(args):
+        try:
+            os.kill(os.getpid(), first)  # the command stops on the first signal ...
+            time.sleep(5)
+        finally:  # ... and while its exception unwinds (a helper joined, a file closed) the second one comes
+            os.kill(os.getpid(), second)
+            time.sleep(0.5)
+        return 0
+
+    own = argparse.ArgumentParser()
+    own.set_defaults(func=slow_cleanup)
+    return program.signals.run_command(own, [])
+
+program.command_line = command
+sys.exit(program.main(["convert", "--check"]))
+"""
+
+
+@pytest.mark.parametrize(("first", "second"), [(signal.SIGTERM, signal.SIGINT), (signal.SIGINT, signal.SIGTERM)])
+def test_a_second_signal_while_the_first_ones_exception_unwinds_changes_neither_status_nor_line(first, second):
+    done = subprocess.run([sys.executable, "-c", SECOND_SIGNAL_WHILE_UNWINDING, str(int(first)), str(int(second))],
+                          capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert done.returncode == 128 + first, done.stderr
+    assert done.stderr == ("usv-mujoco: interrupted\n" if first == signal.SIGINT else "usv-mujoco: terminated\n")

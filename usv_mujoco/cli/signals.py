@@ -54,6 +54,7 @@ __all__ = [
     "status_after_start_up",
     "in_destructor",
     "interrupt_behind",
+    "first_raised",
     "keyboard_interrupt",
     "note_stop",
     "redeliver_unraisable",
@@ -64,6 +65,7 @@ __all__ = [
 RETRY_DELAY = 0.02
 
 _STOPS: list[int] = []  # the signals the program has announced it stops on
+_RAISED: list[int] = []  # the signals a handler raised an exception for (KeyboardInterrupt, SystemExit), in order
 
 
 def note_stop(signum: int) -> None:
@@ -87,11 +89,19 @@ def send_again(signum: int) -> None:
     timer.start()
 
 
+def first_raised(signum: int) -> int:
+    """The signal the program stops on: the first one a handler raised for (a second one can arrive while the
+    first one's exception unwinds, and replace it), recording ``signum`` as raised."""
+    _RAISED.append(int(signum))
+    return _RAISED[0]
+
+
 def keyboard_interrupt(signum, frame) -> None:
     """SIGINT handler: KeyboardInterrupt, deferred out of destructors (module docstring)."""
     if in_destructor(frame):
         send_again(int(signum))
         return
+    first_raised(int(signum))
     raise KeyboardInterrupt
 
 
@@ -230,13 +240,15 @@ def _interrupted_early(signum, frame) -> None:
     if not _IMPORTING and in_destructor(frame):  # Python would print and lose an exception raised there: later
         send_again(int(signum))
         return
-    sys.stderr.write("usv-mujoco: interrupted\n" if signum == signal.SIGINT else "usv-mujoco: terminated\n")
-    sys.stderr.flush()
+    first = first_raised(int(signum))  # a SIGINT's KeyboardInterrupt may be unwinding: it stays the status
+    if not _STOPS:  # one line: the first signal's
+        sys.stderr.write("usv-mujoco: interrupted\n" if first == signal.SIGINT else "usv-mujoco: terminated\n")
+        sys.stderr.flush()
     if _IMPORTING:  # see main: nothing is open yet, and unwinding an import is not safe
-        os._exit(128 + signum)
-    _EARLY_SIGNALS.append(int(signum))  # remembered: an import that catches BaseException swallows the exit
-    note_stop(int(signum))  # a half-built object's failing destructor is not printed after the one line
-    raise SystemExit(128 + signum)
+        os._exit(128 + first)
+    _EARLY_SIGNALS.append(first)  # remembered: an import that catches BaseException swallows the exit
+    note_stop(first)  # a half-built object's failing destructor is not printed after the one line
+    raise SystemExit(128 + first)
 
 
 def start_up() -> None:
@@ -289,14 +301,17 @@ def leave(status: int) -> None:
 # ------------------------------------------------------------------ a command's run
 def interrupted() -> int:
     """Report a Ctrl-C in one line; from here on SIGINT is ignored (the status is decided, and a copy of the
-    signal deferred out of a destructor must not cut the exit short). Returns 130."""
+    signal deferred out of a destructor must not cut the exit short). Returns 130, or 143 when a SIGTERM came
+    first (its exception was unwinding when the Ctrl-C's replaced it: its line is printed already)."""
     try:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
     except ValueError:  # not the main thread
         pass
-    note_stop(int(signal.SIGINT))
-    sys.stderr.write("usv-mujoco: interrupted\n")
-    return 130
+    first = _RAISED[0] if _RAISED else int(signal.SIGINT)
+    if not _STOPS:
+        note_stop(first)
+        sys.stderr.write("usv-mujoco: interrupted\n" if first == signal.SIGINT else "usv-mujoco: terminated\n")
+    return 128 + first
 
 
 def run_command(parser: argparse.ArgumentParser, argv: Sequence[str]) -> int:
@@ -306,6 +321,7 @@ def run_command(parser: argparse.ArgumentParser, argv: Sequence[str]) -> int:
     stderr, never a traceback; an unexpected exception prints one
     ``usv-mujoco: internal error:`` line (``USV_MUJOCO_DEBUG=1`` re-raises it).
     """
+    _RAISED.clear()  # this command's signals (a process that runs several, e.g. a test session)
     try:  # from here on Ctrl-C is a KeyboardInterrupt (never raised inside a destructor), reported in one line
         signal.signal(signal.SIGINT, keyboard_interrupt)
     except ValueError:  # not the main thread
