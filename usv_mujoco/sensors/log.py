@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import io
 import math
+from operator import itemgetter
 from pathlib import Path
 
 import numpy as np
@@ -39,20 +40,33 @@ def sensor_series(readings, name: str) -> dict[str, np.ndarray]:
     rows = [r for r in readings if r.name == name]
     if not rows:
         return {}
-    out = {"t": np.array([r.t for r in rows])}
-    for channel in rows[0].values:
-        out[channel] = np.array([r.values[channel] for r in rows])
-    return out
+    channels = list(rows[0].values)
+    if not channels:
+        return {"t": np.array([r.t for r in rows])}
+    pick = itemgetter(*channels)  # one C call per reading for all its channels
+    table = np.array([pick(r.values) for r in rows], dtype=float).reshape(len(rows), len(channels))
+    return {"t": np.array([r.t for r in rows]), **{c: table[:, i].copy() for i, c in enumerate(channels)}}
 
 
 def write_sensors_csv(path: Path, readings) -> Path:
     """Write ``sensors.csv`` (module docstring) through the one output writer."""
     buf = io.StringIO()
     buf.write(",".join(("t", "sensor", "kind", *SENSOR_COLUMNS)) + "\n")
+    lines: dict[tuple, tuple[str, tuple[str, ...]]] = {}  # per sensor and channel set: its line's %-format
     for r in readings:
-        cells = [f"{r.t:.12g}", r.name, r.kind]
-        cells += ["" if (v := r.values.get(c)) is None or not math.isfinite(v) else f"{v:.12g}" for c in SENSOR_COLUMNS]
-        buf.write(",".join(cells) + "\n")
+        key = (r.name, r.kind, tuple(r.values))
+        if (form := lines.get(key)) is None:
+            channels = tuple(c for c in SENSOR_COLUMNS if c in r.values)
+            cells = ("%.12g" if c in r.values else "" for c in SENSOR_COLUMNS)
+            form = lines[key] = (f"%.12g,{r.name.replace('%', '%%')},{r.kind},{','.join(cells)}\n", channels)
+        values = (r.t, *(r.values[c] for c in form[1]))
+        if math.isfinite(sum(values)):  # every number finite (an overflow only takes the slow way): one %-operation
+            buf.write(form[0] % values)
+        else:  # a non-finite number is an empty cell
+            cells = [f"{r.t:.12g}", r.name, r.kind]
+            cells += ["" if (v := r.values.get(c)) is None or not math.isfinite(v) else f"{v:.12g}"
+                      for c in SENSOR_COLUMNS]  # fmt: skip
+            buf.write(",".join(cells) + "\n")
     return write_text(path, buf.getvalue())
 
 
