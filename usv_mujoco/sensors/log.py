@@ -57,8 +57,8 @@ def write_sensors_csv(path: Path, readings) -> Path:
         key = (r.name, r.kind, tuple(r.values))
         if (form := lines.get(key)) is None:
             channels = tuple(c for c in SENSOR_COLUMNS if c in r.values)
-            cells = ("%.12g" if c in r.values else "" for c in SENSOR_COLUMNS)
-            form = lines[key] = (f"%.12g,{r.name.replace('%', '%%')},{r.kind},{','.join(cells)}\n", channels)
+            slots = ",".join("%.12g" if c in r.values else "" for c in SENSOR_COLUMNS)
+            form = lines[key] = (f"%.12g,{r.name.replace('%', '%%')},{r.kind},{slots}\n", channels)
         values = (r.t, *(r.values[c] for c in form[1]))
         if math.isfinite(sum(values)):  # every number finite (an overflow only takes the slow way): one %-operation
             buf.write(form[0] % values)
