@@ -46,13 +46,15 @@ def test_benchmark_reports_every_figure():
 def test_benchmark_fleet_scaling_reports_each_size():
     from usv_mujoco.bench.measure import run_benchmark
 
-    r = run_benchmark(steps=200, repeat=1, fleet=2, fleet_sizes=(2, 5))["fleet_scaling"]
+    r = run_benchmark(steps=200, repeat=3, fleet=2, fleet_sizes=(2, 5))["fleet_scaling"]
     assert [row["n"] for row in r["sizes"]] == [2, 5]
     for row in r["sizes"]:
-        assert row["build_s"] > 0 and row["vessel_steps_per_s"] > 0
+        assert row["build_s"] > 0 and row["vessel_steps_per_s"] > 0 and len(row["vessel_steps_per_s_runs"]) == 3
         assert row["build_s_per_vessel"] == pytest.approx(row["build_s"] / row["n"])
-    assert r["largest_over_smallest_per_vessel"] == pytest.approx(
-        r["sizes"][1]["vessel_steps_per_s"] / r["sizes"][0]["vessel_steps_per_s"])  # fmt: skip
+    # the ratio is taken within each repeat (both sizes timed back to back), then its median and range
+    ratios = [a / b for a, b in zip(*(row["vessel_steps_per_s_runs"] for row in reversed(r["sizes"])))]
+    assert r["largest_over_smallest_per_vessel"] == pytest.approx(sorted(ratios)[1])
+    assert r["largest_over_smallest_range"] == pytest.approx([min(ratios), max(ratios)])
 
 
 def test_a_fleet_of_several_models_steps_each_vessel_as_alone_and_gusts_follow_the_vessel_index():

@@ -29,7 +29,7 @@ def table(r: dict) -> str:
         ("bare `mj_step` [steps/s]", _k(r["bare_steps_per_s"]), _spread(reps.get("bare", []), _k), ""),
         ("full physics + autopilot at 10 Hz [steps/s]", _k(r["full_steps_per_s"]),
          _spread(reps.get("full", []), _k), ""),
-        ("`full_over_bare`", ratio(r["full_over_bare"]), _spread(reps.get("full_over_bare", []), ratio), "≥ 0.8"),
+        ("`full_over_bare`", ratio(r["full_over_bare"]), _spread(reps.get("full_over_bare", []), ratio), "≥ 0.85"),
         (f"`closed_over_open` (autopilot every {r['closed_loop_control_every']} steps, in the loop)",
          ratio(r["closed_over_open"]), _spread(reps.get("closed_over_open", []), ratio), "≥ 0.9"),
         ("`realtime_factor` (dt = 4 ms, one core)", f"{r['realtime_factor']:.0f}×", "", ""),
@@ -70,7 +70,10 @@ def table(r: dict) -> str:
         out += [f"| {s['n']} | {s['build_s']:.2f} | {1000 * s['build_s_per_vessel']:.2f} | "
                 f"{_k(s['vessel_steps_per_s'])} |" for s in scaling["sizes"]]  # fmt: skip
         ratio_n = scaling["largest_over_smallest_per_vessel"]
-        out.append(f"\nPer-vessel rate, largest over smallest fleet: **{ratio_n:.2f}** (goal ≥ 0.8).")
+        spread = scaling.get("largest_over_smallest_range")
+        within = f", {spread[0]:.2f} – {spread[1]:.2f} over the repeats" if spread else ""
+        out.append(f"\nPer-vessel rate, largest over smallest fleet: **{ratio_n:.2f}**{within} (goal ≥ 0.9 every "
+                   f"time).")  # fmt: skip
     batching = r.get("rollout")
     if batching:
         out += ["", "| N | threads | fleet | rollout, open loop | rollout + force model | over fleet |",

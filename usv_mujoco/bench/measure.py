@@ -15,7 +15,8 @@ Measured, each as the median of K repeats of N steps:
     waves; constant actions; observation and reward every control step, the VRX score every physics step),
     vessel-steps/s against its own fleet advanced raw, back to back in each repeat (needs gymnasium);
 (f) ``fleet_scaling`` (``--fleet-sizes 64,512,4096``): for each size the build time [s] and the
-    per-vessel steps/s (median of K), and the per-vessel rate at the largest size over that at the smallest;
+    per-vessel steps/s (median of K), and the per-vessel rate at the largest size over that at the smallest
+    (all sizes timed back to back in each repeat: the median of the per-repeat ratios, and their range);
 (g) ``single_env``: one ``StationKeeping-v0`` (VRX run 1) and one ``SpeedTracking-v0``, env steps/s against
     their own fleet of one advanced raw by the same physics steps (``env_over_kernel``; needs gymnasium);
 (h) ``fleet_threads``: the fleet of N on 2 threads against the same fleet on one (``threaded_over_one``).
@@ -279,23 +280,35 @@ def _fleet_against_bare(vessel, env, fleet: int, bare, steps: int, repeat: int) 
 
 
 def _fleet_scaling(sizes, vessel, env, steps: int, repeat: int) -> dict[str, Any]:
-    """(f): build time and per-vessel rate of a fleet of each size (the same vessel and environment)."""
+    """(f): build time and per-vessel rate of a fleet of each size (the same vessel and environment). Every
+    fleet is built first, then each repeat times them all back to back, so a ratio is taken within one repeat
+    (a noisy machine slows the sizes alike); the ratio's median and its range over the repeats."""
     from usv_mujoco.physics.fleet import Fleet
 
-    rows = []
+    fleets: list[tuple[int, Any, float, int, list[float]]] = []
     for n in sizes:
         start = time.perf_counter()
         fl = Fleet(n, vessel, env)
         build = time.perf_counter() - start
         fl.advance(10)
-        n_steps = max(steps // n * 4, 20)
-        rates, _runs = _median_rate(fl.advance, n_steps, repeat)
-        rows.append({"n": n, "build_s": build, "build_s_per_vessel": build / n, "vessel_steps_per_s": rates * n})
-        del fl
-    small, large = min(rows, key=lambda r: r["n"]), max(rows, key=lambda r: r["n"])
+        fleets.append((n, fl, build, max(steps // n * 4, 20), []))
+    for _ in range(repeat):
+        for n, fl, _build, n_steps, rates in fleets:
+            start = time.perf_counter()
+            fl.advance(n_steps)
+            rates.append(n_steps * n / (time.perf_counter() - start))
+    rows: list[dict[str, Any]] = [
+        {"n": n, "build_s": build, "build_s_per_vessel": build / n, "vessel_steps_per_s": statistics.median(r),
+         "vessel_steps_per_s_runs": r}
+        for n, _fl, build, _steps, r in fleets
+    ]  # fmt: skip
+    small, large = min(fleets, key=lambda f: f[0])[4], max(fleets, key=lambda f: f[0])[4]
+    del fleets
+    ratios = [a / b for a, b in zip(large, small)]
     return {
         "sizes": rows,
-        "largest_over_smallest_per_vessel": large["vessel_steps_per_s"] / small["vessel_steps_per_s"],
+        "largest_over_smallest_per_vessel": statistics.median(ratios),
+        "largest_over_smallest_range": [min(ratios), max(ratios)],
     }
 
 

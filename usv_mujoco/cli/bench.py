@@ -111,7 +111,9 @@ def cmd_bench(args) -> int:
             per_vessel = 1000 * row["build_s_per_vessel"]
             print(f"fleet of {row['n']:<5d}      {row['vessel_steps_per_s']:12,.0f} vessel-steps/s   "
                   f"built in {row['build_s']:.2f} s ({per_vessel:.2f} ms per vessel)")  # fmt: skip
-        print(f"per-vessel rate, largest over smallest fleet: {scaling['largest_over_smallest_per_vessel']:.2f}")
+        lo, hi = scaling["largest_over_smallest_range"]
+        print(f"per-vessel rate, largest over smallest fleet: {scaling['largest_over_smallest_per_vessel']:.2f} "
+              f"(median; {lo:.2f}-{hi:.2f} over the repeats)")  # fmt: skip
     batching = r["rollout"]
     if batching is not None:
         print("mujoco.rollout against the fleet [vessel-steps/s]:")
