@@ -227,6 +227,7 @@ class EpisodeBatch:
         self.thruster_names = tuple(t.name for t in thrusters)
         ranges = np.array([t.mapping.command_range for t in thrusters], dtype=float)
         self.command_low, self.command_high = ranges[:, 0], ranges[:, 1]
+        self._all_active = np.ones(n, dtype=bool)  # read only: every vessel steps (a step without ``active``)
         self._states_table()
         self.steps = np.zeros(n, dtype=np.int64)
         self.start_poses = np.zeros((n, 3))
@@ -302,8 +303,9 @@ class EpisodeBatch:
         if self.sensors is not None:
             self.sensors[i].restart(rng, self.task.origin)
 
-    def commands_of(self, actions: np.ndarray) -> np.ndarray:
-        """(N, thrusters) actions in [-1, 1] (clipped) → commands in each thruster's units.
+    def commands_of(self, actions: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
+        """(N, thrusters) actions in [-1, 1] (clipped) → commands in each thruster's units, 0 for a vessel whose
+        ``active`` is False (:func:`usv_mujoco.envs.episode_kernel.commands_into`, the one definition).
 
         Raises:
             UsvError: an action of another shape than (N, thrusters) (a scalar, None, a row too many or too
@@ -311,6 +313,8 @@ class EpisodeBatch:
                 non-finite one (a NaN made MuJoCo reset the whole shared fleet: every hull back at (0, 0));
                 checked before any vessel moves, and the error names the environment and the value.
         """
+        from usv_mujoco.envs.episode_kernel import commands_into
+
         shape = (self.n, len(self.command_high))
         try:
             a = np.asarray(actions, dtype=float)
@@ -318,20 +322,21 @@ class EpisodeBatch:
             raise UsvError(f"actions must be numbers of shape {shape}, got {actions!r}") from None
         if a.shape != shape:
             raise UsvError(f"actions must have shape {shape} (environments, thrusters), got shape {a.shape}")
-        if not np.isfinite(a).all():
+        out = np.empty(shape)
+        if not commands_into(a, self._all_active if active is None else active, self.command_low, self.command_high,
+                             out):  # fmt: skip
             i, j = np.argwhere(~np.isfinite(a))[0]
             raise UsvError(f"action of environment {i}, thruster {j} is {a[i, j]}: actions must be finite "
                            "(nothing was stepped)")  # fmt: skip
-        a = np.clip(a, -1.0, 1.0)
-        return np.where(a >= 0.0, a * self.command_high, -a * self.command_low)
+        return out
 
     def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """One control step of every vessel (``active`` False: its episode is over, it drifts unscored).
 
         Returns (reward, terminated, truncated), each (N,).
         """
-        active = np.ones(self.n, dtype=bool) if active is None else active
-        self.commands = np.where(active[:, None], self.commands_of(actions), 0.0)
+        active = self._all_active if active is None else active
+        self.commands = self.commands_of(actions, active)
         before, sums_before = self.score.copy(), self.sums.copy()
         self._active = active
         end = drive(self._stepper, self, self.control_every)  # before_period, then after_step per physics step

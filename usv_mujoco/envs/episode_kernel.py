@@ -25,6 +25,7 @@ __all__ = [
     "KIND_SPEED",
     "KIND_STATION",
     "KIND_WAYFINDING",
+    "commands_into",
     "control_step_end",
     "episode_observer",
     "episode_step",
@@ -36,6 +37,27 @@ __all__ = [
 KIND_STATION, KIND_WAYFINDING, KIND_SPEED = 0, 1, 2
 #: slack of a speed setpoint's start time [s] (a step ending just before it already has it)
 SETPOINT_SLACK = 1e-9
+
+
+@compiled
+def commands_into(actions, active, low, high, out):
+    """Each vessel's thruster commands from its actions in [-1, 1] (clipped): ``a · high`` for a ≥ 0, ``−a · low``
+    below, in each thruster's units (``low``, ``high``: its command range); 0 for an inactive vessel (``active``
+    false). Returns False, ``out`` unfinished, when any action is not finite (nothing is to move then)."""
+    for i in range(actions.shape[0]):
+        for j in range(actions.shape[1]):
+            if not math.isfinite(actions[i, j]):
+                return False
+    for i in range(actions.shape[0]):
+        for j in range(actions.shape[1]):
+            a = min(max(actions[i, j], -1.0), 1.0)
+            if not active[i]:
+                out[i, j] = 0.0
+            elif a >= 0.0:
+                out[i, j] = a * high[j]
+            else:
+                out[i, j] = -a * low[j]
+    return True
 
 
 @compiled
