@@ -105,15 +105,8 @@ def cmd_bench(args) -> int:
     for name, e in (r.get("processes") or {}).items():
         rtf = f"   {e['realtime_factor']:.0f}x real time" if "realtime_factor" in e else ""
         print(f"process: {name:<24s} {e['median_s']:7.2f} s (median; {e['min_s']:.2f}-{e['max_s']:.2f}){rtf}")
-    scaling = r["fleet_scaling"]
-    if scaling is not None:
-        for row in scaling["sizes"]:
-            per_vessel = 1000 * row["build_s_per_vessel"]
-            print(f"fleet of {row['n']:<5d}      {row['vessel_steps_per_s']:12,.0f} vessel-steps/s   "
-                  f"built in {row['build_s']:.2f} s ({per_vessel:.2f} ms per vessel)")  # fmt: skip
-        lo, hi = scaling["largest_over_smallest_range"]
-        print(f"per-vessel rate, largest over smallest fleet: {scaling['largest_over_smallest_per_vessel']:.2f} "
-              f"(median; {lo:.2f}-{hi:.2f} over the repeats)")  # fmt: skip
+    if r["fleet_scaling"] is not None:
+        print_fleet_scaling(r["fleet_scaling"])
     batching = r["rollout"]
     if batching is not None:
         print("mujoco.rollout against the fleet [vessel-steps/s]:")
@@ -127,3 +120,14 @@ def cmd_bench(args) -> int:
               f"{batching['best_feedback_over_fleet']:.2f})")  # fmt: skip
     print(f"JIT warm-up {r['jit_warmup_s']:.2f} s (excluded); backend {r['backend']}")
     return 0
+
+
+def print_fleet_scaling(scaling: dict) -> None:
+    """The fleet sizes' rates and build times, and the per-vessel ratio of the largest over the smallest."""
+    for row in scaling["sizes"]:
+        per_vessel = 1000 * row["build_s_per_vessel"]
+        print(f"fleet of {row['n']:<5d}      {row['vessel_steps_per_s']:12,.0f} vessel-steps/s   "
+              f"built in {row['build_s']:.2f} s ({per_vessel:.2f} ms per vessel)")  # fmt: skip
+    lo, hi = scaling["largest_over_smallest_range"]
+    print(f"per-vessel rate, largest over smallest fleet: {scaling['largest_over_smallest_per_vessel']:.2f} "
+          f"(median; {lo:.2f}-{hi:.2f} over the repeats)")  # fmt: skip
