@@ -228,6 +228,8 @@ class EpisodeBatch:
         ranges = np.array([t.mapping.command_range for t in thrusters], dtype=float)
         self.command_low, self.command_high = ranges[:, 0], ranges[:, 1]
         self._all_active = np.ones(n, dtype=bool)  # read only: every vessel steps (a step without ``active``)
+        self._resets = 0  # vessel resets so far, and the last setpoints with the (fleet steps, resets) they are of
+        self._setpoint: tuple[tuple[int, int], np.ndarray] | None = None
         self._states_table()
         self.steps = np.zeros(n, dtype=np.int64)
         self.start_poses = np.zeros((n, 3))
@@ -293,6 +295,7 @@ class EpisodeBatch:
         pose = (ini.x + r * math.cos(a), ini.y + r * math.sin(a), ini.yaw + rng.uniform(-heading, heading))
         gust_rng = np.random.default_rng(int(rng.integers(0, 2**63)))
         self.fleet.reset_vessel(i, pose, gust_rng)
+        self._resets += 1  # the clocks changed without a step
         self.steps[i] = 0
         self.start_poses[i] = pose
         self.commands[i] = 0.0
@@ -395,12 +398,16 @@ class EpisodeBatch:
 
     def setpoint(self) -> np.ndarray:
         """(N,) speed tracking: each vessel's surge speed setpoint at its own time [m/s] (the one definition:
-        :func:`usv_mujoco.envs.episode_kernel.setpoint_at`)."""
+        :func:`usv_mujoco.envs.episode_kernel.setpoint_at`; computed once per state of the clocks: a step's
+        observation and its ``info`` read the same one)."""
         from usv_mujoco.envs.episode_kernel import setpoints_into
 
-        out = np.empty(self.n)
-        setpoints_into(self._arrays["setpoints"], self.fleet.state.clock, out)
-        return out
+        stamp = (self.fleet.steps, self._resets)
+        if self._setpoint is None or self._setpoint[0] != stamp:
+            out = np.empty(self.n)
+            setpoints_into(self._arrays["setpoints"], self.fleet.state.clock, out)
+            self._setpoint = (stamp, out)
+        return self._setpoint[1].copy()
 
     def task_state(self, i: int) -> str:
         """``initial`` / ``ready`` / ``running`` / ``finished`` of vessel ``i`` (speed tracking: running)."""
