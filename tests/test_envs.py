@@ -79,14 +79,16 @@ def test_actions_map_to_each_thrusters_range_with_zero_as_no_thrust(convert_cach
 @pytest.mark.parametrize("env_id", ["usv_mujoco/StationKeeping-v0", "usv_mujoco/SpeedTracking-v0"])
 def test_the_vector_environment_is_single_environments_bit_for_bit_through_autoresets(env_id: str):
     """Sub-environment i (seed 7 + i) equals a single environment with seed 7 + i: the same observations,
-    rewards, flags, each time, across two autoresets (episodes of 1.5 s, 15 steps, run for 40 steps)."""
+    rewards, flags, each time, across two autoresets (episodes of 1.5 s, 15 steps, run for 40 steps), and a
+    later reset without a seed continues each one's generator as the single environment's does."""
     n, steps, length = 3, 40, 1.5
     vec = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", episode_length=length,
                        run=1)  # fmt: skip
     assert vec.metadata["autoreset_mode"] == gym.vector.AutoresetMode.NEXT_STEP
     actions = np.random.default_rng(2).uniform(-1, 1, (steps, n, 2))
-    obs, _ = vec.reset(seed=7)
+    obs, first = vec.reset(seed=7)
     vec_log = [[obs[i]] for i in range(n)]
+    singles = []
     for a in actions:
         obs, reward, terminated, truncated, _ = vec.step(a)
         for i in range(n):
@@ -108,6 +110,12 @@ def test_the_vector_environment_is_single_environments_bit_for_bit_through_autor
         assert sum(row[-1] for row in single[1:]) == 2  # two episodes truncated within the 40 steps
         for k, (x, y) in enumerate(zip(vec_log[i], single)):
             assert np.array_equal(x, y), f"sub-environment {i} differs at step {k}"
+        singles.append(env)
+    again, info = vec.reset()  # unseeded: the start noise comes from where each generator stands
+    for i, env in enumerate(singles):
+        obs, single_info = env.reset()
+        assert np.array_equal(again[i], obs) and info["x"][i] == single_info["x"], f"sub-environment {i}"
+    assert info["x"][0] != first["x"][0]  # a new start, not the seeded one again
     vec.close()
 
 

@@ -3,7 +3,8 @@
 Gymnasium's next-step autoreset (``metadata["autoreset_mode"]``): the step after a sub-environment's
 episode ended resets it (its action is ignored, reward 0, neither flag set) and returns its first
 observation. ``reset(seed=s)`` seeds sub-environment i with s + i, as ``SyncVectorEnv`` does, so
-sub-environment i follows exactly the single environment reset with seed s + i.
+sub-environment i follows exactly the single environment reset with seed s + i; a later ``reset()`` without
+a seed continues each sub-environment's generator, as the single environment's ``reset()`` does.
 """
 
 from __future__ import annotations
@@ -56,7 +57,11 @@ class UsvVectorEnv(VectorEnv):
             seeds = list(seed)
             if len(seeds) != self.num_envs:
                 raise gym.error.Error(f"reset needs {self.num_envs} seeds, got {len(seeds)}")
-        self._generators = [gym.utils.seeding.np_random(s)[0] for s in seeds]
+        # a sub-environment without a seed continues its generator, as a single environment reset without one
+        # does (SyncVectorEnv, SB3's DummyVecEnv): seeded once, every later episode is reproducible
+        kept = self._generators if len(self._generators) == self.num_envs else [None] * self.num_envs
+        self._generators = [gym.utils.seeding.np_random(s)[0] if s is not None or g is None else g
+                            for s, g in zip(seeds, kept)]  # fmt: skip
         for i, rng in enumerate(self._generators):
             self.batch.reset(i, rng)
         self._autoreset[:] = False
