@@ -119,6 +119,31 @@ def run_cli() -> Callable:
 
 
 @pytest.fixture(scope="session")
+def with_and_without_numba() -> Callable:
+    """``runs(script, folder, *args)`` → {True: ..., False: ...}: the JSON object that ``script`` (Python source,
+    printing ``{"compiled": jit.ENABLED, ...}`` as its last line) prints when run compiled and when run as plain
+    Python (``USV_MUJOCO_NO_NUMBA=1``), keyed by its own ``compiled``: both ways must really have run."""
+    import json
+    import subprocess
+    import sys
+
+    def runs(script: str, folder: Path, *args: str) -> dict:
+        path = folder / "with_and_without_numba.py"
+        path.write_text(script)
+        results = {}
+        for flag in ("", "1"):
+            env = dict(os.environ, USV_MUJOCO_NO_NUMBA=flag)
+            out = subprocess.run([sys.executable, str(path), *args], env=env, capture_output=True, text=True,
+                                 timeout=300, check=True)  # fmt: skip
+            r = json.loads(out.stdout.strip().splitlines()[-1])
+            results[r["compiled"]] = r
+        assert set(results) == {True, False}
+        return results
+
+    return runs
+
+
+@pytest.fixture(scope="session")
 def lists_every_file() -> Callable:
     """``check(line, folder)``: the command's ``wrote N files in FOLDER: ...`` line names every file in
     ``folder`` (a subfolder as ``name/ (k files)``), nothing more, and the right count."""

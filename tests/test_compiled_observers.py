@@ -3,11 +3,7 @@ record after Python steps; the compiled score's sums and pose error are NumPy's 
 
 from __future__ import annotations
 
-import json
 import math
-import os
-import subprocess
-import sys
 import textwrap
 from dataclasses import replace
 
@@ -134,18 +130,9 @@ SUITE_SCRIPT = textwrap.dedent(
 
 
 @pytest.mark.skipif(not jit.ENABLED, reason="needs numba to compare compiled with uncompiled")
-def test_sensor_laws_compiled_and_uncompiled_agree(tmp_path):
+def test_sensor_laws_compiled_and_uncompiled_agree(tmp_path, with_and_without_numba):
     """The sensor laws run by numba and as plain Python (USV_MUJOCO_NO_NUMBA=1) give the same samples."""
-    script = tmp_path / "suite.py"
-    script.write_text(SUITE_SCRIPT)
-    results = {}
-    for flag in ("", "1"):
-        env = dict(os.environ, USV_MUJOCO_NO_NUMBA=flag)
-        out = subprocess.run([sys.executable, str(script)], env=env, capture_output=True, text=True, timeout=300,
-                             check=True)  # fmt: skip
-        r = json.loads(out.stdout.strip().splitlines()[-1])
-        results[r["compiled"]] = r["values"]
-    assert set(results) == {True, False}
+    results = {k: r["values"] for k, r in with_and_without_numba(SUITE_SCRIPT, tmp_path).items()}
     assert results[True] == results[False] and len(results[True]) > 100
 
 

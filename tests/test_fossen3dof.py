@@ -587,27 +587,16 @@ print(json.dumps({"compiled": jit.ENABLED, "state": [run.x[-1], run.y[-1], run.y
 """
 
 
-def test_compiled_and_uncompiled_3dof_of_the_one_definition_agree(tmp_path) -> None:
+def test_compiled_and_uncompiled_3dof_of_the_one_definition_agree(tmp_path, with_and_without_numba) -> None:
     """The 3-DOF equations run by numba and as plain Python (USV_MUJOCO_NO_NUMBA=1) give the same run."""
-    import os
-    import subprocess
-    import sys
     from pathlib import Path
 
     from usv_mujoco.physics import jit
 
     if not jit.ENABLED:
         pytest.skip("needs numba to compare compiled with uncompiled")
-    script = tmp_path / "run3dof.py"
-    script.write_text(COMPILED_3DOF_SCRIPT)
-    results = {}
-    for flag in ("", "1"):
-        env = dict(os.environ, USV_MUJOCO_NO_NUMBA=flag)
-        out = subprocess.run([sys.executable, str(script), str(Path(__file__).parent)], env=env,
-                             capture_output=True, text=True, timeout=300, check=True)  # fmt: skip
-        r = json.loads(out.stdout.strip().splitlines()[-1])
-        results[r["compiled"]] = np.array(r["state"])
-    assert set(results) == {True, False}
+    runs = with_and_without_numba(COMPILED_3DOF_SCRIPT, tmp_path, str(Path(__file__).parent))
+    results = {k: np.array(r["state"]) for k, r in runs.items()}
     np.testing.assert_allclose(results[True], results[False], rtol=0, atol=1e-10)
 
 

@@ -6,9 +6,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import os
-import subprocess
-import sys
 import textwrap
 
 import numpy as np
@@ -185,20 +182,10 @@ TRAJECTORY_SCRIPT = textwrap.dedent(
 
 
 @pytest.mark.skipif(not jit.ENABLED, reason="needs numba to compare compiled with uncompiled")
-def test_compiled_and_uncompiled_runs_of_the_one_definition_agree(tmp_path):
+def test_compiled_and_uncompiled_runs_of_the_one_definition_agree(tmp_path, with_and_without_numba):
     """The same kernel run by numba and as plain Python (USV_MUJOCO_NO_NUMBA=1) gives the same trajectory."""
-    script = tmp_path / "trajectory.py"
-    script.write_text(TRAJECTORY_SCRIPT)
-    results = {}
-    for flag in ("", "1"):
-        env = dict(os.environ, USV_MUJOCO_NO_NUMBA=flag)
-        out = subprocess.run(
-            [sys.executable, str(script), json.dumps(ADDED_MASS_ARGS)], env=env, capture_output=True, text=True,
-            timeout=300, check=True,
-        )  # fmt: skip
-        r = json.loads(out.stdout.strip().splitlines()[-1])
-        results[r["compiled"]] = np.array(r["state"])
-    assert set(results) == {True, False}
+    runs = with_and_without_numba(TRAJECTORY_SCRIPT, tmp_path, json.dumps(ADDED_MASS_ARGS))
+    results = {k: np.array(r["state"]) for k, r in runs.items()}
     np.testing.assert_allclose(results[True], results[False], rtol=0, atol=1e-12)
 
 
