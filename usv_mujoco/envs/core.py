@@ -390,12 +390,6 @@ class EpisodeBatch:
             for i in np.nonzero(self._active)[0]:
                 self.sensors[i].poll()
 
-    def pose_errors(self, x, y, yaw) -> np.ndarray:
-        """(N, goals) VRX pose error of every vessel to every goal."""
-        from usv_mujoco.tasks.scoring import pose_error
-
-        return np.column_stack([pose_error(x, y, yaw, g, self.config.head_error) for g in self.task.goals])
-
     def setpoint(self) -> np.ndarray:
         """(N,) speed tracking: each vessel's surge speed setpoint at its own time [m/s] (the one definition:
         :func:`usv_mujoco.envs.episode_kernel.setpoint_at`; computed once per state of the clocks: a step's
