@@ -298,17 +298,20 @@ WRITE_STAMP_SLACK_NS = 50_000_000
 
 
 def written_since(folder: Path, since_ns: int) -> list[Path]:
-    """The files under ``folder`` (recursively) modified at or after ``since_ns`` (``time.time_ns()``), in the
-    order they were written; the writer's hidden temporary files left out. Files of another process (the plot
-    helper) count too: the list is read from the file system, not kept by the writer."""
+    """The files under ``folder`` (recursively) modified at or after ``since_ns`` (``time.time_ns()``): the data
+    files in the order they were written, then the figures (PNG) by name, since the plot helper draws them in
+    parallel and the order they finish in varies from run to run; the writer's hidden temporary files left
+    out. Files of another process (the plot helper) count too: the list is read from the file system, not kept
+    by the writer."""
     found = []
     for path in folder.rglob("*"):
         if path.name.startswith(".") or not path.is_file() or path.is_symlink():
             continue
         stamp = path.stat().st_mtime_ns
         if stamp >= since_ns - WRITE_STAMP_SLACK_NS:
-            found.append((stamp, str(path.relative_to(folder)), path))
-    return [path for _, _, path in sorted(found)]
+            figure = path.suffix.lower() == ".png"
+            found.append((figure, 0 if figure else stamp, str(path.relative_to(folder)), path))
+    return [path for *_, path in sorted(found)]
 
 
 def wrote_line(folder: Path, since_ns: int) -> str:

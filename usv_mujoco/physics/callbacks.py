@@ -89,22 +89,47 @@ if jit.ENABLED:
     OBSERVER_SIGNATURE = types.int64(types.int64, types.float64, types.int64, types.int64, types.int64, types.int64,
                                      types.int64)  # fmt: skip
 
-    def _pointer_to(nbtype):
+    from numba.core import cgutils
+    from numba.np.arrayobj import make_array, populate_array
+
+    def _array_at(nbtype):
+        """An intrinsic ``view(address, shape)``: the C-ordered array of ``nbtype`` of ``shape`` (an integer or
+        a tuple of integers) at ``address``, owning nothing. Built in place rather than by ``numba.carray``,
+        whose implementation needs numba's reference counting, which the callbacks are compiled without
+        (:data:`usv_mujoco.physics.jit.NO_REFCOUNT`)."""
+
         @intrinsic
-        def at(typingctx, address):
-            """The address (int64) as a typed pointer."""
-            sig = types.CPointer(nbtype)(types.int64)
+        def view(typingctx, address, shape):
+            if isinstance(shape, types.Integer):
+                ndim = 1
+            elif isinstance(shape, types.BaseTuple) and all(isinstance(d, types.Integer) for d in shape):
+                ndim = len(shape)
+            else:
+                return None
+            array_type = types.Array(nbtype, ndim, "C")
 
             def codegen(context, builder, signature, args):
-                return builder.inttoptr(args[0], context.get_value_type(types.CPointer(nbtype)))
+                address_value, shape_value = args
+                shape_type = signature.args[1]
+                if isinstance(shape_type, types.Integer):
+                    dims = [context.cast(builder, shape_value, shape_type, types.intp)]
+                else:
+                    dims = [context.cast(builder, d, t, types.intp)
+                            for d, t in zip(cgutils.unpack_tuple(builder, shape_value, ndim), shape_type)]  # fmt: skip
+                item = context.get_abi_sizeof(context.get_data_type(nbtype))
+                strides = [context.get_constant(types.intp, item)]
+                for d in reversed(dims[1:]):
+                    strides.insert(0, builder.mul(strides[0], d))
+                array = make_array(array_type)(context, builder)
+                data = builder.inttoptr(address_value, context.get_data_type(nbtype).as_pointer())
+                populate_array(array, data=data, shape=cgutils.pack_array(builder, dims),
+                               strides=cgutils.pack_array(builder, strides),
+                               itemsize=context.get_constant(types.intp, item), meminfo=None)  # fmt: skip
+                return array._getvalue()
 
-            return sig, codegen
+            return array_type(address, shape), codegen
 
-        return at
-
-    _int64_at = _pointer_to(types.int64)
-    _float64_at = _pointer_to(types.float64)
-    _uint8_at = _pointer_to(types.uint8)
+        return view
 
     @intrinsic
     def call_control(typingctx, law, context, t, x, y, yaw, u, v, r, thruster_state):
@@ -143,7 +168,9 @@ if jit.ENABLED:
         def compiled(self):
             """The numba ``cfunc`` (compiled, or loaded from the cache, on first use)."""
             if self._compiled is None:
-                self._compiled = numba.cfunc(self.signature, cache=jit.CACHE_DIR is not None)(self.py_func)
+                self._compiled = numba.cfunc(self.signature, cache=jit.CACHE_DIR is not None, **jit.NO_REFCOUNT)(
+                    self.py_func
+                )
             return self._compiled
 
         @property
@@ -161,20 +188,14 @@ if jit.ENABLED:
         ``.address`` is the C callback's address."""
         return _ControlLaw(fn, OBSERVER_SIGNATURE)
 
-    @numba.njit(inline="always")
-    def int64_array(address, n):
-        """The ``n`` int64 values at ``address`` (a view)."""
-        return numba.carray(_int64_at(address), n)
-
-    @numba.njit(inline="always")
-    def float64_array(address, shape):
-        """The float64 array of ``shape`` (an int or a tuple) at ``address`` (a C-ordered view)."""
-        return numba.carray(_float64_at(address), shape)
-
-    @numba.njit(inline="always")
-    def bytes_at(address, n):
-        """The ``n`` bytes at ``address`` (a view; ``.view(DTYPE)[0]`` reads a record of ``n`` = itemsize)."""
-        return numba.carray(_uint8_at(address), n)
+    #: ``int64_array(address, n)``: the ``n`` int64 values at ``address`` (a view)
+    int64_array = _array_at(types.int64)
+    #: ``float64_array(address, shape)``: the float64 array of ``shape`` (an int or a tuple) at ``address`` (a
+    #: C-ordered view)
+    float64_array = _array_at(types.float64)
+    #: ``bytes_at(address, n)``: the ``n`` bytes at ``address`` (a view; ``.view(DTYPE)[0]`` reads a record of
+    #: ``n`` = itemsize)
+    bytes_at = _array_at(types.uint8)
 
 else:  # pragma: no cover - without numba there is no compiled loop to call a law
 

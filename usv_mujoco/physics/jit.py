@@ -18,10 +18,13 @@ site-packages. An edited law gets a fresh folder and a fresh compile.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
+import sys
 import tempfile
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -37,6 +40,32 @@ except ImportError:  # pragma: no cover - exercised only without numba
 
 #: True when the decorated functions are compiled by numba.
 ENABLED = numba is not None and os.environ.get("USV_MUJOCO_NO_NUMBA", "") == ""
+
+
+@contextlib.contextmanager
+def _no_blas_probe():
+    """SciPy's linear algebra reads as absent inside, unless it is loaded already.
+
+    numba's set-up (its first compile or cache load) probes for a BLAS by importing ``scipy.linalg``, 0.3 s of
+    every command's start, for the compiled form of two NumPy functions (``np.convolve``, ``np.correlate``,
+    which then take numba's own loop); the laws use no BLAS. After, SciPy imports as usual, and numba's linear
+    algebra (``np.dot``, ``np.linalg`` in a user's compiled code) imports it when such a function is compiled.
+    """
+    blocked = "scipy.linalg" not in sys.modules
+    if blocked:
+        sys.modules["scipy.linalg"] = None  # type: ignore[assignment]  # importing it raises ImportError
+    try:
+        yield
+    finally:
+        if blocked and sys.modules.get("scipy.linalg", 0) is None:
+            del sys.modules["scipy.linalg"]
+
+
+if ENABLED:
+    with _no_blas_probe():  # numba's target set up now: what its first use would do, less the probe
+        from numba.core.registry import cpu_target
+
+        cpu_target.target_context.refresh()
 
 
 def _source_dirs() -> list[Path]:
@@ -125,6 +154,14 @@ if ENABLED:
         CACHE_DIR = None
 
 
+#: numba options of every compiled unit, loop and C callback: no reference counting (numba's runtime, NRT). The
+#: laws allocate nothing; with the runtime on, every array view of a record (``buf.view(DTYPE)[0]``, a law's
+#: array fields) took an atomic increment and a decrement call per step, ~35 % of the force model's cost, and
+#: threads stepping fleet groups that share a law record contended for its count. An allocation in such a
+#: function fails to compile rather than run unsafely.
+NO_REFCOUNT: dict[str, Any] = {"_nrt": False}
+
+
 def compiled(fn):
     """Compile ``fn`` with numba (cached, see module docstring), or return it unchanged.
 
@@ -146,7 +183,7 @@ def compiled_unit(fn):
     inlining (and optimising) a copy into each caller, which multiplied the first compile's time.
     """
     if ENABLED:
-        return numba.njit(cache=CACHE_DIR is not None)(fn)
+        return numba.njit(cache=CACHE_DIR is not None, **NO_REFCOUNT)(fn)
     fn.py_func = fn
     return fn
 

@@ -376,7 +376,7 @@ if HAVE_LOOP:
                 return False
         return True
 
-    @numba.njit(cache=jit.CACHE_DIR is not None, nogil=True)
+    @numba.njit(cache=jit.CACHE_DIR is not None, nogil=True, **jit.NO_REFCOUNT)
     def advance(mj_step, n, m_addr, d_addr, dt, laws, qpos, qvel, xfrc, qadr, vadr, bodies, ts, gust, normals, nidx,
                 terms, total, acc, wind, clock, qacc, observers):  # fmt: skip
         """Up to ``n`` steps (:func:`step_once`), the ``observers`` (:func:`observe`) after each; returns
@@ -396,7 +396,7 @@ if HAVE_LOOP:
                 return s + 1, -4
         return n, -1
 
-    @numba.njit(cache=jit.CACHE_DIR is not None, nogil=True)
+    @numba.njit(cache=jit.CACHE_DIR is not None, nogil=True, **jit.NO_REFCOUNT)
     def advance_controlled(mj_step, n, control_every, control_phase, m_addr, d_addr, dt, laws, qpos, qvel, xfrc,
                            qadr, vadr, bodies, ts, gust, normals, nidx, terms, total, acc, wind, clock, law, context,
                            rows, log_every, log_phase, probe_a, probe_b, qacc, observers):  # fmt: skip

@@ -85,16 +85,22 @@ def numpy_sum(a, start, n):
         for i in range(start, start + n):
             res += a[i]
         return res
-    if n <= PAIRWISE_BLOCK:
-        r = np.empty(8)
-        for j in range(8):
-            r[j] = a[start + j]
+    if n <= PAIRWISE_BLOCK:  # eight running sums, as NumPy's unrolled loop (scalars: nothing is allocated)
+        r0, r1, r2, r3 = a[start], a[start + 1], a[start + 2], a[start + 3]
+        r4, r5, r6, r7 = a[start + 4], a[start + 5], a[start + 6], a[start + 7]
         i = 8
         while i < n - n % 8:
-            for j in range(8):
-                r[j] += a[start + i + j]
+            k = start + i
+            r0 += a[k]
+            r1 += a[k + 1]
+            r2 += a[k + 2]
+            r3 += a[k + 3]
+            r4 += a[k + 4]
+            r5 += a[k + 5]
+            r6 += a[k + 6]
+            r7 += a[k + 7]
             i += 8
-        res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+        res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
         while i < n:
             res += a[start + i]
             i += 1
