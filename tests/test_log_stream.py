@@ -115,3 +115,47 @@ def test_log_rows_are_the_bytes_numpy_savetxt_writes_in_any_block():
             expected = io.BytesIO()
             np.savetxt(expected, values[:n], fmt=fmt, delimiter=",")
             assert csv_rows(values[:n], fmt) == expected.getvalue(), (fmt, n)
+
+
+def _formatted_with(helper, tmp_path: Path, name: str, monkeypatch) -> bytes:
+    monkeypatch.setattr(runner, "LOG_CHUNK", 7)  # many chunks: several handed to the helper
+    scenario = Scenario(duration=2.0, drive=Drive(speed=1.5, heading=math.radians(20.0)))
+    prepare(scenario).run(log_path=tmp_path / name, helper=helper)
+    return (tmp_path / name).read_bytes()
+
+
+def test_a_log_formatted_by_the_helper_while_the_run_goes_has_the_same_bytes(tmp_path: Path, monkeypatch):
+    from usv_mujoco.plots.helper import PlotHelper
+
+    alone = _formatted_with(None, tmp_path, "alone.csv", monkeypatch)
+    calls = []
+    with PlotHelper.start() as helper:
+        if helper is None:
+            pytest.skip("no plot helper on this machine (one CPU or not Linux)")
+        original = helper.call
+        monkeypatch.setattr(helper, "call", lambda *a: calls.append(len(a[1])) or original(*a))
+        assert _formatted_with(helper, tmp_path, "helped.csv", monkeypatch) == alone
+    assert len(calls) > 5 and sum(calls) < len(alone.splitlines()) - 1  # chunks went there; the tail is done here
+
+
+def test_a_helper_that_dies_or_fails_mid_run_costs_no_row(tmp_path: Path, monkeypatch):
+    from usv_mujoco.plots.helper import PlotHelper
+
+    alone = _formatted_with(None, tmp_path, "alone.csv", monkeypatch)
+    with PlotHelper.start() as helper:
+        if helper is None:
+            pytest.skip("no plot helper on this machine (one CPU or not Linux)")
+        original, sent = helper.call, []
+
+        def dies_after_three(*args):
+            sent.append(1)
+            if len(sent) == 4:
+                helper.process.kill()
+                helper.process.join()
+            return original(*args)
+
+        monkeypatch.setattr(helper, "call", dies_after_three)
+        assert _formatted_with(helper, tmp_path, "died.csv", monkeypatch) == alone
+    with PlotHelper.start() as helper:
+        monkeypatch.setattr(helper, "answer", lambda: (False, None))  # it failed on every chunk
+        assert _formatted_with(helper, tmp_path, "failed.csv", monkeypatch) == alone

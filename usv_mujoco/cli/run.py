@@ -261,7 +261,9 @@ def run_scenario(args, scenario, helper) -> int:
             # (no matplotlib import in a thread beside the loop: each time the loop's thread came back from
             # compiled code it waited for the GIL behind the import, which lengthened the loop by about the
             # import's own time; the helper draws while this process imports it, after the run)
-            result = prepared.run(stop=stop, progress=not args.no_progress, log_path=out / "log.csv")
+            result = prepared.run(
+                stop=stop, progress=not args.no_progress, log_path=out / "log.csv", helper=helper
+            )  # the log's formatting on the helper's core
         write_run_outputs(result, out)
         rec = result.recorder
         if args.rosbag:

@@ -100,7 +100,8 @@ def run_and_report(args, spec, out: Path, helper) -> int:
     with StopFlag() as stop:
         with output_folder(out):
             outcome = run_task(spec, args.run, controller=args.controller, model=args.model, head_error=head_error,
-                               stop=stop, progress=not args.no_progress, log_path=out / "log.csv")  # fmt: skip
+                               stop=stop, progress=not args.no_progress, log_path=out / "log.csv",
+                               helper=helper)  # fmt: skip
         result = outcome.result
         write_run_outputs(result, out)
         report = clean_json(outcome.to_dict())

@@ -7,7 +7,9 @@ figures are shared out (:meth:`PlotHelper.share`): the helper forks a copy of
 itself (warm too, the log in hand: nothing to load or send again) and the two
 each take the next figure nobody has taken, on both cores, while the main
 process waits. Each figure is written through the one output writer (atomic),
-so the files are those the main process would write alone.
+so the files are those the main process would write alone. While the run goes
+the helper is idle: it formats the run's log there, chunk by chunk
+(:meth:`PlotHelper.call`, used by :class:`usv_mujoco.runs.log.LogWriter`).
 
 Used only where it helps and is safe: Linux (``fork``), at least two CPUs,
 and not turned off (``USV_MUJOCO_PLOT_HELPER=0``, e.g. on a machine whose
@@ -103,6 +105,36 @@ class PlotHelper:
             return False
         self.pending.append((function, args, kwargs))
         return True
+
+    def call(self, function: Callable, *args) -> bool:
+        """Send ``function(*args)`` (a module-level function, its arguments pickled) to be computed in the helper;
+        its value comes back through :meth:`answer`. One call at a time, each answered before the next and
+        before any :meth:`submit` (a run's log chunks, while the run goes: the helper is idle then). False if
+        the helper cannot take it (it is gone: the caller computes it itself)."""
+        try:
+            self.connection.send((function, args, None))
+        except (OSError, ValueError):
+            return False
+        return True
+
+    def answer(self) -> tuple[bool, object]:
+        """The value of the last :meth:`call`: ``(True, value)``, or ``(False, None)`` when the helper failed on
+        it, died, or was busy with it for :data:`STUCK` seconds (then it is ended); the caller then computes it
+        itself. Anything that interrupts the wait (a KeyboardInterrupt) ends the helper too: a reply half read
+        would leave the pipe out of step."""
+        since = time.monotonic()
+        try:
+            while not self.connection.poll(POLL):
+                if time.monotonic() - since > STUCK:
+                    self.close()
+                    return False, None
+            status, value = self.connection.recv()
+        except (OSError, EOFError, ValueError, TypeError):
+            return False, None
+        except BaseException:
+            self.close()
+            raise
+        return (True, value) if status == "ok" else (False, None)
 
     def wait(self, stop_requested: Callable[[], bool]) -> list[tuple[Callable, tuple, dict]]:
         """Wait for every job submitted: those the main process should still run (the jobs of a helper that
@@ -260,7 +292,11 @@ def _warm_up() -> None:
     fig.canvas.draw()
 
 
+_ENDING: list[bool] = []  # in the helper: set once it was told to end (SIGTERM)
+
+
 def _leave(signum, frame) -> None:  # noqa: ARG001
+    _ENDING.append(True)
     for pid in _CHILDREN:  # the copies drawing a share end with the helper
         with contextlib.suppress(OSError):
             os.kill(pid, signal.SIGTERM)
@@ -275,24 +311,32 @@ def _serve(connection, main_end, cancel, claims) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the main process decides (module docstring)
     signal.signal(signal.SIGTERM, _leave)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, _SIGNALS)  # blocked by the fork (PlotHelper.start)
-    import matplotlib
+    try:
+        import matplotlib
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot  # noqa: F401
+        matplotlib.use("Agg")
+        import matplotlib.pyplot  # noqa: F401
 
-    _warm_up()
+        _warm_up()
+    except BaseException:
+        if _ENDING:  # ended while importing: the import cut short may surface as any error; nothing to say
+            raise SystemExit(0) from None
+        raise
     while True:
         try:
             function, args, kwargs = connection.recv()
         except (EOFError, OSError):
             return
         try:
-            if not cancel.is_set():
-                function(*args, **kwargs, should_stop=cancel.is_set)
-            status = "ok"
+            if kwargs is None:  # a call (PlotHelper.call): its value goes back with the status
+                reply: object = ("ok", function(*args))
+            else:
+                if not cancel.is_set():
+                    function(*args, **kwargs, should_stop=cancel.is_set)
+                reply = "ok"
         except Exception as exc:  # noqa: BLE001 - reported to the main process, which runs the job itself
-            status = f"{type(exc).__name__}: {exc}"
+            reply = f"{type(exc).__name__}: {exc}" if kwargs is not None else (f"{type(exc).__name__}: {exc}", None)
         try:
-            connection.send(status)
+            connection.send(reply)
         except (OSError, ValueError):
             return

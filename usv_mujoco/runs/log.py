@@ -114,8 +114,13 @@ class CsvStream:
     def write(self, rows: np.ndarray) -> None:
         """Append ``rows`` (formatted in memory first, so the file only ever grows by whole lines)."""
         if len(rows):
-            self.file.write(csv_rows(rows, self.number_format))
-            self.rows_written += len(rows)
+            self.write_formatted(csv_rows(rows, self.number_format), len(rows))
+
+    def write_formatted(self, text: bytes, n_rows: int) -> None:
+        """Append ``n_rows`` rows already formatted (:func:`csv_rows` in this stream's format), whole lines."""
+        if n_rows:
+            self.file.write(text)
+            self.rows_written += n_rows
 
     def commit(self) -> Path:
         return self.file.commit()
@@ -311,38 +316,70 @@ class LogWriter:
     waits for the end, when :func:`drop_non_finite_tail` has decided which
     rows the log keeps. Each chunk is formatted in memory and written with
     one call, so the file only grows by whole lines.
+
+    With ``helper`` (a :class:`usv_mujoco.plots.helper.PlotHelper`, idle while the run goes) each chunk is
+    formatted there, on the other core, while this process runs on: one chunk at a time, written when the
+    next one is handed over or at :meth:`finish`; a chunk the helper could not format (it failed, died or
+    hung) is formatted here. The bytes are the same either way (:func:`csv_rows` of the same numbers).
     """
 
-    def __init__(self, log: StateLog, path: os.PathLike | str, number_format: str = LOG_FORMAT) -> None:
+    def __init__(self, log: StateLog, path: os.PathLike | str, number_format: str = LOG_FORMAT,
+                 helper=None) -> None:  # fmt: skip
         self.log = log
-        self.written = 0
+        self.written = 0  # rows in the file
+        self.sent = 0  # rows written or being formatted by the helper
+        self.helper = helper
         try:
             self.stream = CsvStream(path, log.columns, number_format)
         except OSError as exc:
             raise UsvError(write_error(path, exc)) from None
 
-    def _append(self, upto: int) -> None:
-        rows = self.log.table.data[self.written : upto]
+    def _write(self, text: bytes, upto: int) -> None:
+        """Append the formatted rows ``written`` … ``upto - 1``."""
         try:
-            self.stream.write(rows)
+            self.stream.write_formatted(text, upto - self.written)
         except OSError as exc:
             raise LogWriteError(write_error(self.stream.path, exc)) from None
-        self.written = upto
+        self.written = self.sent = upto
+
+    def _rows(self, upto: int) -> np.ndarray:
+        return self.log.table.data[self.written : upto]
+
+    def _collect(self) -> None:
+        """Write the chunk the helper is formatting, if any (formatted here if the helper could not)."""
+        if self.sent == self.written:
+            return
+        ok, text = self.helper.answer()
+        if not ok or not isinstance(text, bytes):
+            self.helper = None  # failed, dead or stuck: this process formats the rest
+            text = csv_rows(self._rows(self.sent), self.stream.number_format)
+        self._write(text, self.sent)
+
+    def _append(self, upto: int) -> None:
+        """Write the rows up to ``upto`` here, after the chunk in the helper."""
+        self._collect()
+        if upto > self.written:
+            self._write(csv_rows(self._rows(upto), self.stream.number_format), upto)
 
     def flush(self) -> None:
-        """Convert the pending rows and append the finite ones (up to the first that is not)."""
+        """Convert the pending rows and hand on the finite ones (up to the first that is not)."""
         self.log.convert()
-        pending = self.log.table.data[self.written : self.log.converted, : len(STATE_COLUMNS)]
+        pending = self.log.table.data[self.sent : self.log.converted, : len(STATE_COLUMNS)]
         bad = ~np.all(np.isfinite(pending), axis=1)
-        upto = self.written + int(np.argmax(bad)) if bad.any() else self.log.converted
-        if upto > self.written:
+        upto = self.sent + int(np.argmax(bad)) if bad.any() else self.log.converted
+        if upto <= self.sent:
+            return
+        self._collect()
+        if self.helper is not None and self.helper.call(csv_rows, self._rows(upto), self.stream.number_format):
+            self.sent = upto
+        else:
+            self.helper = None
             self._append(upto)
 
     def finish(self, n_rows: int) -> None:
         """Append the rows up to ``n_rows`` and rename the file to its name."""
         try:
-            if n_rows > self.written:
-                self._append(n_rows)
+            self._append(n_rows)
             self.stream.commit()
         except LogWriteError as exc:
             self.stream.discard()
@@ -351,6 +388,9 @@ class LogWriter:
             raise UsvError(write_error(self.stream.path, exc)) from None
 
     def discard(self) -> None:
+        if self.sent != self.written and self.helper is not None:
+            self.helper.answer()  # its reply read: the helper is left in step for whatever comes next
+            self.sent = self.written
         self.stream.discard()
 
 

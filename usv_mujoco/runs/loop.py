@@ -187,7 +187,7 @@ def drive_streamed(sim: Steppable, driver: Driver, n_steps: int, *, log: StateLo
 
 def run_for(sim, duration: float, driver: Driver, *, log_every: int = 1, log_extras: LogExtras | None = None,
             stop: StopRequest | None = None, progress: bool = True, log_path: os.PathLike | str | None = None,
-            log_format: str = LOG_FORMAT) -> RunResult:  # fmt: skip
+            log_format: str = LOG_FORMAT, helper=None) -> RunResult:  # fmt: skip
     """Step ``sim`` for ``duration`` [s] with ``driver`` (:func:`drive`), logging every ``log_every``-th step.
 
     Args:
@@ -196,6 +196,8 @@ def run_for(sim, duration: float, driver: Driver, *, log_every: int = 1, log_ext
         log_path: stream the log to this CSV while running (:class:`~usv_mujoco.runs.log.LogWriter`): at any
             moment its temporary file holds every row up to the last chunk; renamed to ``log_path`` at the end.
         log_format: printf format of the streamed log's numbers (``%.17g``: every double exactly).
+        helper: a :class:`usv_mujoco.plots.helper.PlotHelper` that formats the streamed log's chunks on the
+            other core while the run goes (:class:`~usv_mujoco.runs.log.LogWriter`; the same bytes).
 
     Returns:
         A RunResult (its ``readings`` are the driver's ``readings``, when it has them). A divergence and a
@@ -208,7 +210,7 @@ def run_for(sim, duration: float, driver: Driver, *, log_every: int = 1, log_ext
         raise UsvError(f"log_every must be an integer >= 1, got {log_every!r}")
     n_steps = int(math.floor(duration / sim.dt + 0.5))
     log = StateLog(sim, log_extras, n_steps // log_every + 2)
-    writer = LogWriter(log, log_path, log_format) if log_path is not None else None
+    writer = LogWriter(log, log_path, log_format, helper) if log_path is not None else None
     bar = Progress(n_steps * sim.dt, enabled=progress)
     start = time.perf_counter()
     try:

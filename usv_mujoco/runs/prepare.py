@@ -144,7 +144,7 @@ class Prepared:
     log_every: int
 
     def run(self, stop: StopRequest | None = None, progress: bool = False, log_path: str | Path | None = None,
-            sensors=None, after_step=None, log_format: str = LOG_FORMAT) -> Result:  # fmt: skip
+            sensors=None, after_step=None, log_format: str = LOG_FORMAT, helper=None) -> Result:  # fmt: skip
         """Step the simulation for the scenario's duration (a stop request ends it early, keeping the log).
 
         Args:
@@ -157,6 +157,7 @@ class Prepared:
             after_step: ``f(sim)`` after every physics step (after the sensors), or a
                 :class:`~usv_mujoco.physics.simulation.StepObserver` (a task's scoring), which can run compiled.
             log_format: printf format of the log's numbers.
+            helper: formats the streamed log on the other core (:func:`usv_mujoco.runs.loop.run_for`).
         """
         sim, sc = self.simulation, self.scenario
         sensors = sensors if sensors is not None else self.sensor_suite()
@@ -164,7 +165,7 @@ class Prepared:
         if sensors is not None or after_step is not None:
             driver = Observed(driver, () if after_step is None else (after_step,), sensors)
         outcome = run_for(sim, sc.duration, driver, log_every=self.log_every, log_extras=self.log_extras, stop=stop,
-                          progress=progress, log_path=log_path, log_format=log_format)  # fmt: skip
+                          progress=progress, log_path=log_path, log_format=log_format, helper=helper)  # fmt: skip
         return Result(sc, outcome.recorder, self.summary(outcome), sim, outcome, self.report)
 
     def sensor_suite(self):

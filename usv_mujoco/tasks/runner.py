@@ -356,14 +356,14 @@ def load_controller(ref: str, info: TaskInfo) -> tuple[Callable, str]:
 
 def run_task(task: str | Path | TaskSpec, run: int = 0, controller: Callable | str | None = None,
              model: str | None = None, head_error: bool | None = None, stop=None, progress: bool = False,
-             log_path: str | Path | None = None) -> TaskOutcome:  # fmt: skip
+             log_path: str | Path | None = None, helper=None) -> TaskOutcome:  # fmt: skip
     """Run ``task`` (a built-in name, a task file or a TaskSpec) in VRX 2023's conditions of ``run`` (0–5).
 
     Args:
         controller: ``f(t, readings, task)`` (module docstring), ``"module:function"``, or None: the built-in one.
         model: the vessel (a built-in name or a path); None: the task file's.
         head_error: override the task's scoring variant.
-        stop / progress / log_path: as :meth:`usv_mujoco.runs.prepare.Prepared.run`.
+        stop / progress / log_path / helper: as :meth:`usv_mujoco.runs.prepare.Prepared.run`.
     """
     from usv_mujoco.runs.prepare import prepare
     from usv_mujoco.sensors.models import VRX2_SENSORS, SensorSuite
@@ -389,7 +389,7 @@ def run_task(task: str | Path | TaskSpec, run: int = 0, controller: Callable | s
                        closed_loop=True, log_extras=monitor.log_extras, report=None,
                        scenario=replace(prepared.scenario, control_period=control_every * sim.dt))  # fmt: skip
     result = prepared.run(stop=stop, progress=progress, log_path=log_path, sensors=suite,
-                          after_step=monitor, log_format=TASK_LOG_FORMAT)  # fmt: skip
+                          after_step=monitor, log_format=TASK_LOG_FORMAT, helper=helper)  # fmt: skip
     score_2019 = _score_2019(result, info)
     keeper = monitor.keeper
     return TaskOutcome(result, info, keeper.score, keeper.samples, [float(m) for m in keeper.minima], score_2019,
