@@ -394,6 +394,10 @@ class EpisodeBatch:
         """(N,) speed tracking: each vessel's surge speed setpoint at its own time [m/s] (the one definition:
         :func:`usv_mujoco.envs.episode_kernel.setpoint_at`; computed once per state of the clocks: a step's
         observation and its ``info`` read the same one)."""
+        return self._current_setpoints().copy()
+
+    def _current_setpoints(self) -> np.ndarray:
+        """:meth:`setpoint`'s array itself (not a copy: for reading here)."""
         from usv_mujoco.envs.episode_kernel import setpoints_into
 
         stamp = (self.fleet.steps, self._resets)
@@ -401,7 +405,7 @@ class EpisodeBatch:
             out = np.empty(self.n)
             setpoints_into(self._arrays["setpoints"], self.fleet.state.clock, out)
             self._setpoint = (stamp, out)
-        return self._setpoint[1].copy()
+        return self._setpoint[1]
 
     def task_state(self, i: int) -> str:
         """``initial`` / ``ready`` / ``running`` / ``finished`` of vessel ``i`` (speed tracking: running)."""
@@ -452,7 +456,7 @@ class EpisodeBatch:
         low, high = self._bounds
         out = np.empty((self.n, len(low)), dtype=np.float32)
         a = self._arrays
-        setpoint = self.setpoint() if self.task.kind == "speed-tracking" else self.score  # (unused then)
+        setpoint = self._current_setpoints() if self.task.kind == "speed-tracking" else self.score  # (unused then)
         observations_into(a["kind"], np.ascontiguousarray(seen, dtype=float), a["goals"], self.minima,
                           a["running_at"], self.steps, self.task_steps, self.max_steps, setpoint, ERROR_BOUND, low,
                           high, out)  # fmt: skip
@@ -460,7 +464,7 @@ class EpisodeBatch:
 
     def info(self, i: int) -> dict:
         """The unscaled quantities of vessel ``i`` (copies): score so far, time, pose, velocities, commands."""
-        x, y, yaw, u, v, r = (float(c) for c in self.state[i, :6])
+        x, y, yaw, u, v, r = self.state[i, :6].tolist()
         out = {"score": float(self.score[i]), "t": float(self.fleet.state.clock[i]), "x": x, "y": y, "yaw": yaw,
                "u": u, "v": v, "r": r, "commands": dict(zip(self.thruster_names, self.commands[i].tolist())),
                "task_state": self.task_state(i)}  # fmt: skip
@@ -469,5 +473,5 @@ class EpisodeBatch:
         elif self.task.kind == "wayfinding":
             out["minima"] = [float(m) for m in self.minima[i]]
         else:
-            out["speed_setpoint"] = float(self.setpoint()[i])
+            out["speed_setpoint"] = float(self._current_setpoints()[i])
         return out

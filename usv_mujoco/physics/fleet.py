@@ -21,6 +21,7 @@ hull has no contact partner anyway).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from concurrent.futures import ThreadPoolExecutor
@@ -98,6 +99,15 @@ class FleetGroup:
     qadr: np.ndarray
     vadr: np.ndarray
 
+    @functools.cached_property
+    def mujoco_arguments(self) -> tuple:
+        """What the compiled loop (:func:`usv_mujoco.physics.kernel.advance`) is told of this group's MuJoCo side:
+        the model's and data's addresses, then qpos, qvel, xfrc_applied, qadr, vadr, bodies, and qacc last
+        (views of the data, made once: each attribute read of MjData makes a new array, ~0.4 µs)."""
+        d = self.data
+        return (self.model._address, d._address, d.qpos, d.qvel, d.xfrc_applied, self.qadr, self.vadr, self.bodies,
+                d.qacc)  # fmt: skip
+
 
 def _add_scenery(spec) -> None:
     """What frames show around the hulls, for the eye only (no contacts): a sky, and the calm water surface as
@@ -170,6 +180,7 @@ class Fleet:
         size = group_size(n, threads)
         self.groups = [self._build_group(base, start, min(start + size, n)) for start in range(0, n, size)]
         self.state = kernel.KernelState(n, len(base.params.thrusters))
+        self._state_views: dict[int, tuple[np.ndarray, ...]] = {}  # per group (by id): _state_of
         self.thrusters = [ThrusterBank(base.params.thrusters, state=self.state.ts[i]) for i in range(n)]
         seed = self.template.environment.seed
         self.rngs = np.random.default_rng(seed).spawn(n)
@@ -318,21 +329,30 @@ class Fleet:
             if self.own_clocks:
                 self.state.clock[a:b] += self.dt
 
+    def _state_of(self, group: FleetGroup) -> tuple[np.ndarray, ...]:
+        """The group's rows of the kernel state's arrays (views, made once per group: the state's arrays are
+        never replaced)."""
+        views = self._state_views.get(id(group))
+        if views is None:
+            views = self._state_views[id(group)] = tuple(x[group.start : group.stop] for x in self.state.arrays())
+        return views
+
     def _advance_groups(self, groups, n_steps: int, observers=None) -> None:
         gust_gain = self.template.wind.gust_gain
         for group in groups:
             a, b = group.start, group.stop
-            arrays = tuple(x[a:b] for x in self.state.arrays())
+            arrays = self._state_of(group)
+            m_addr, d_addr, qpos, qvel, xfrc, qadr, vadr, bodies, qacc = group.mujoco_arguments
             table = NO_OBSERVERS if observers is None else observers(group)
             done = 0
             while done < n_steps:
-                self.state.refill(self.rngs, gust_gain, a, b)
+                if gust_gain > 0.0:
+                    self.state.refill(self.rngs, gust_gain, a, b)
                 if not self.own_clocks:
                     self.state.clock[a:b] = group.data.time
                 k, code = kernel.advance(  # type: ignore[call-arg]  # a numba dispatcher
-                    kernel.MJ_STEP_ADDRESS, n_steps - done, group.model._address, group.data._address, self.dt,
-                    self._laws, group.data.qpos, group.data.qvel, group.data.xfrc_applied, group.qadr, group.vadr,
-                    group.bodies, *arrays, group.data.qacc, table,
+                    kernel.MJ_STEP_ADDRESS, n_steps - done, m_addr, d_addr, self.dt, self._laws, qpos, qvel, xfrc,
+                    qadr, vadr, bodies, *arrays, qacc, table,
                 )  # fmt: skip
                 done += k
                 if code == -4:
