@@ -233,12 +233,13 @@ def register(sub: argparse._SubParsersAction) -> None:
 def cmd_run(args) -> int:
     """``usv-mujoco run``: flags (and ``--config``) → a Scenario → the library; nothing written on bad input."""
     from usv_mujoco.plots.helper import PlotHelper
-    from usv_mujoco.runs.prepare import prepare  # noqa: F401 - imported before the helper forks (it shares them)
+    from usv_mujoco.runs.outputs import PLOT_MODULES
 
-    scenario = scenario_from_args(args)
-    helper = None if args.no_plots else PlotHelper.start()  # part of the plots on a second core (it loads
-    with helper or nullcontext():  # matplotlib while the run goes); ended on every path
-        return run_scenario(args, scenario, helper)
+    # part of the plots on a second core, forked first: it loads matplotlib and the plots' modules while this
+    # process imports the run's machinery (numba, MuJoCo) and runs; ended on every path
+    helper = None if args.no_plots else PlotHelper.start(preload=PLOT_MODULES)
+    with helper or nullcontext():
+        return run_scenario(args, scenario_from_args(args), helper)
 
 
 def run_scenario(args, scenario, helper) -> int:

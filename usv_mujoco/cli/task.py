@@ -71,19 +71,28 @@ def cmd_task(args) -> int:
     """``usv-mujoco task``: the task file and run checked, then run and scored, its outputs written."""
     from contextlib import nullcontext
 
-    from usv_mujoco.cli.options import check_out_dir
     from usv_mujoco.plots.helper import PlotHelper
-    from usv_mujoco.tasks.runner import run_task  # noqa: F401 - imported before the helper forks (it shares them)
+    from usv_mujoco.runs.outputs import PLOT_MODULES
+
+    # part of the plots on a second core, forked first (as run's): it loads matplotlib and the modules of the
+    # task's figures and readings while this process loads the task and its machinery; ended on every path
+    modules = (*PLOT_MODULES, "usv_mujoco.plots.task", "usv_mujoco.sensors.log", "usv_mujoco.sensors.models")
+    helper = None if args.no_plots else PlotHelper.start(preload=modules)
+    with helper or nullcontext():
+        spec, out = checked_task(args)
+        return run_and_report(args, spec, out, helper)
+
+
+def checked_task(args):
+    """The task of ``args`` (its file and run checked) and its output folder (checked, not made)."""
+    from usv_mujoco.cli.options import check_out_dir
     from usv_mujoco.tasks.task import load_task
 
     spec = load_task(args.task)
     if not 0 <= args.run <= 5:
         raise UsvError(f"--run must be in 0..5 (VRX 2023's runs), got {args.run}")
     spec.goal_poses(args.run)
-    out = check_out_dir(args.out if args.out is not None else f"task-{Path(spec.name).stem}-run{args.run}")
-    helper = None if args.no_plots else PlotHelper.start()  # part of the plots on a second core (as run's)
-    with helper or nullcontext():  # ended on every path
-        return run_and_report(args, spec, out, helper)
+    return spec, check_out_dir(args.out if args.out is not None else f"task-{Path(spec.name).stem}-run{args.run}")
 
 
 def run_and_report(args, spec, out: Path, helper) -> int:

@@ -29,6 +29,7 @@ cores are all taken). The main process stays in charge:
 from __future__ import annotations
 
 import contextlib
+import importlib
 import os
 import signal
 import sys
@@ -69,9 +70,13 @@ class PlotHelper:
         self.pending: list[tuple[Callable, tuple, dict]] = []
 
     @classmethod
-    def start(cls) -> PlotHelper | None:
+    def start(cls, preload: tuple[str, ...] = ()) -> PlotHelper | None:
         """A helper warming up, or None where one would not help (not Linux, one CPU), is turned off
-        (``USV_MUJOCO_PLOT_HELPER=0``) or cannot start."""
+        (``USV_MUJOCO_PLOT_HELPER=0``) or cannot start.
+
+        ``preload``: the modules its jobs are pickled from, imported as it warms up: a helper forked before the
+        command imports its own machinery loads them on the other core meanwhile, not when the first job
+        arrives."""
         if sys.platform != "linux" or (os.cpu_count() or 1) < 2 or os.environ.get("USV_MUJOCO_PLOT_HELPER") == "0":
             return None
         import multiprocessing
@@ -85,7 +90,7 @@ class PlotHelper:
             ours, theirs = context.Pipe()
             cancel = context.Event()
             claims = _Claims(context.Value("i", 0), context.Array("b", MAX_SHARED, lock=False))
-            process = context.Process(target=_serve, args=(theirs, ours, cancel, claims), daemon=True,
+            process = context.Process(target=_serve, args=(theirs, ours, cancel, claims, preload), daemon=True,
                                       name="usv-mujoco plots")  # fmt: skip
             process.start()
             theirs.close()
@@ -303,9 +308,10 @@ def _leave(signum, frame) -> None:  # noqa: ARG001
     raise SystemExit(0)  # unwinds through atomic_write, which removes its temporary file
 
 
-def _serve(connection, main_end, cancel, claims) -> None:
-    """The helper: warm up, then draw the figures of each log it is sent until the pipe closes (the main
-    process closed it or died: ``main_end``, its end, inherited by the fork, is closed here first)."""
+def _serve(connection, main_end, cancel, claims, preload: tuple[str, ...] = ()) -> None:
+    """The helper: warm up (matplotlib, then the ``preload`` modules), then draw the figures of each log it is
+    sent until the pipe closes (the main process closed it or died: ``main_end``, its end, inherited by the
+    fork, is closed here first)."""
     main_end.close()
     _CLAIMS.append(claims)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the main process decides (module docstring)
@@ -318,6 +324,8 @@ def _serve(connection, main_end, cancel, claims) -> None:
         import matplotlib.pyplot  # noqa: F401
 
         _warm_up()
+        for name in preload:
+            importlib.import_module(name)
     except BaseException:
         if _ENDING:  # ended while importing: the import cut short may surface as any error; nothing to say
             raise SystemExit(0) from None

@@ -19,8 +19,9 @@ import numpy as np
 from usv_mujoco.errors import UsvError
 from usv_mujoco.io.limits import MAX_LOG_BYTES, read_limited
 from usv_mujoco.io.output import AtomicFile, atomic_write
-from usv_mujoco.physics.frames import body_velocity_rows, euler_rows
-from usv_mujoco.physics.sample import NO_PROBE, SAMPLE_STATE, sample_width, write_sample
+
+# The physics a StateLog samples through (numba, the compiled frames) is imported by its methods: a log's table,
+# its CSV and its streaming (a Recorder, csv_rows) load without it, as the plot helper reads them.
 
 #: printf format of a log's numbers (10 significant digits); ``%.17g`` writes every double exactly
 LOG_FORMAT = "%.10g"
@@ -221,6 +222,8 @@ class StateLog:
     """
 
     def __init__(self, sim, extras: LogExtras | None = None, capacity: int = 1024) -> None:
+        from usv_mujoco.physics.sample import NO_PROBE, SAMPLE_STATE, sample_width
+
         self.names = sim.thrusters.names
         self.extras = extras or LogExtras()
         self.extra_columns = self.extras.columns
@@ -255,6 +258,8 @@ class StateLog:
 
     def append(self, sim) -> None:
         """A sample of ``sim`` now."""
+        from usv_mujoco.physics.sample import write_sample
+
         row = self.reserve(1)[0]
         write_sample(row, sim.data.time, sim.data.qpos, sim.data.qvel, self.qa, self.va, sim.thrusters.state,
                      sim.wind_world, *self.probes)  # fmt: skip
@@ -262,6 +267,9 @@ class StateLog:
 
     def convert(self) -> np.ndarray:
         """Convert the rows appended since the last call; returns them (a view of the table)."""
+        from usv_mujoco.physics.frames import body_velocity_rows, euler_rows
+        from usv_mujoco.physics.sample import SAMPLE_STATE
+
         a, b = self.converted, self.n
         if len(self.table.data) < b:
             grown = np.zeros((len(self.raw), len(self.table.columns)))

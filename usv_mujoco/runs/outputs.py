@@ -42,6 +42,12 @@ SHARE_ORDER = (
 )
 
 
+#: the modules a run's plot jobs (:func:`write_plots`) and its log's formatting (:class:`usv_mujoco.runs.log.
+#: LogWriter`) are pickled from, none of them loading numba or MuJoCo: a plot helper forked before those imports
+#: them as it warms up (:meth:`usv_mujoco.plots.helper.PlotHelper.start`)
+PLOT_MODULES = ("usv_mujoco.runs.log", "usv_mujoco.plots.run", "usv_mujoco.runs.outputs")
+
+
 def write_plots(result, out: Path, stop, helper=None, extra: Mapping[str, tuple[Callable, tuple, dict]] | None = None
                 ) -> bool:  # fmt: skip
     """The run's PNG plots, and ``extra`` figures (file name → a job: a module-level function, its arguments,
