@@ -351,7 +351,7 @@ def test_the_sensors_plot_names_the_run_under_its_title(tmp_path, monkeypatch):
                           waves=usv.Waves(gain=0.3), seed=2)  # fmt: skip
     result = usv.run(usv.Scenario(duration=1.0, environment=env, sensors=True, drive=usv.Drive(speed=1.0)))
     title = RunContext.of(result).title
-    sensor_log.plot_sensors(result.readings, tmp_path, title=title)
+    sensor_log.plot_sensors(sensor_log.sensor_table(result.readings), tmp_path, title=title)
     lines = captured[0].get_suptitle().splitlines()
     assert lines[0] == "Sensors: measured against true" and " · ".join(lines[1:]) == title
     assert len(lines) > 2 and max(map(len, lines)) <= 100  # wrapped between its parts, as the run's plots

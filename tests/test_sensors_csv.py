@@ -51,3 +51,19 @@ def test_a_sensors_series_are_its_readings_channel_by_channel():
     np.testing.assert_array_equal(s["t"], [r.t for r in gps])
     np.testing.assert_array_equal(s["longitude"], [r.values["longitude"] for r in gps])
     assert sensor_series(rs, "missing") == {}
+
+
+def test_the_sensor_table_holds_each_sensors_series_as_sensor_series_gives_it(tmp_path):
+    import numpy as np
+
+    import usv_mujoco as usv
+    from usv_mujoco.sensors.log import sensor_series, sensor_table
+
+    result = usv.run(usv.Scenario(duration=0.5, sensors=True, drive=usv.Drive(speed=1.0)))
+    table = sensor_table(result.readings)
+    assert set(table) == {r.name for r in result.readings} and len(table) >= 2
+    for name, (kind, columns) in table.items():
+        assert kind == next(r.kind for r in result.readings if r.name == name)
+        alone = sensor_series(result.readings, name)
+        assert columns.keys() == alone.keys() and all(np.array_equal(columns[c], alone[c]) for c in alone)
+        assert len(columns["t"]) == sum(r.name == name for r in result.readings)

@@ -71,7 +71,9 @@ def write_plots(result, out: Path, stop, helper=None, extra: Mapping[str, tuple[
         if result.report is not None:  # a closed-loop run
             jobs["scope.png"] = (draw_scope, (rec, out, context), {})
         if result.readings:
-            jobs["sensors.png"] = (draw_sensors, (result.readings, out, context.title), {})
+            from usv_mujoco.sensors.log import sensor_table
+
+            jobs["sensors.png"] = (draw_sensors, (sensor_table(result.readings), out, context.title), {})
         jobs.update(extra or {})
         ordered = [jobs[f] for f in SHARE_ORDER if f in jobs] + [j for f, j in jobs.items() if f not in SHARE_ORDER]
         if helper is not None and not skip():
@@ -95,8 +97,9 @@ def draw_scope(rec, out: Path, context, should_stop=None) -> None:  # noqa: ARG0
     plot_scope(rec, out, context)
 
 
-def draw_sensors(readings, out: Path, title: str, should_stop=None) -> None:  # noqa: ARG001 - one figure
-    """``sensors.png`` (:func:`usv_mujoco.sensors.log.plot_sensors`), as a job of :func:`write_plots`."""
+def draw_sensors(table, out: Path, title: str, should_stop=None) -> None:  # noqa: ARG001 - one figure
+    """``sensors.png`` (:func:`usv_mujoco.sensors.log.plot_sensors` of a
+    :func:`~usv_mujoco.sensors.log.sensor_table`), as a job of :func:`write_plots`."""
     from usv_mujoco.sensors.log import plot_sensors
 
-    plot_sensors(readings, out, title=title)
+    plot_sensors(table, out, title=title)

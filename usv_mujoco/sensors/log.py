@@ -25,7 +25,7 @@ import numpy as np
 
 from usv_mujoco.io.output import save_figure, write_text
 
-__all__ = ["SENSOR_COLUMNS", "plot_sensors", "sensor_series", "write_sensors_csv"]
+__all__ = ["SENSOR_COLUMNS", "plot_sensors", "sensor_series", "sensor_table", "write_sensors_csv"]
 
 SENSOR_COLUMNS = (
     "gyro_x", "gyro_y", "gyro_z", "accel_x", "accel_y", "accel_z", "qw", "qx", "qy", "qz",
@@ -37,7 +37,21 @@ SENSOR_COLUMNS = (
 
 def sensor_series(readings, name: str) -> dict[str, np.ndarray]:
     """The readings of sensor ``name`` as columns: ``t`` and each of its channels (NumPy arrays)."""
-    rows = [r for r in readings if r.name == name]
+    return _columns([r for r in readings if r.name == name])
+
+
+def sensor_table(readings) -> dict[str, tuple[str, dict[str, np.ndarray]]]:
+    """Every sensor's readings as columns (:func:`sensor_series`), by name: (its kind, its columns), in one pass.
+    What ``sensors.png`` is drawn from: a few arrays, cheap to hand to another process, where the readings
+    themselves (a tuple and a dict each) cost more to pickle and unpickle than to draw."""
+    rows: dict[str, list] = {}
+    for r in readings:
+        rows.setdefault(r.name, []).append(r)
+    return {name: (taken[0].kind, _columns(taken)) for name, taken in rows.items()}
+
+
+def _columns(rows) -> dict[str, np.ndarray]:
+    """Readings of one sensor as columns (``t`` and each channel)."""
     if not rows:
         return {}
     channels = list(rows[0].values)
@@ -70,9 +84,9 @@ def write_sensors_csv(path: Path, readings) -> Path:
     return write_text(path, buf.getvalue())
 
 
-def plot_sensors(readings, out_dir: Path, title: str = "") -> Path | None:
-    """``sensors.png``: each IMU channel measured against true, and the GPS track against the antenna's;
-    ``title``: the run's line naming model, scenario and environment (a run's plots'
+def plot_sensors(table, out_dir: Path, title: str = "") -> Path | None:
+    """``sensors.png``: each IMU channel measured against true, and the GPS track against the antenna's, from a
+    run's :func:`sensor_table`; ``title``: the run's line naming model, scenario and environment (a run's plots'
     :attr:`usv_mujoco.plots.run.RunContext.title`), under the figure's own."""
     import matplotlib
 
@@ -81,14 +95,14 @@ def plot_sensors(readings, out_dir: Path, title: str = "") -> Path | None:
 
     from usv_mujoco.sensors.geodesy import to_enu
 
-    imus = sorted({r.name for r in readings if r.kind == "imu"})
-    gpss = sorted({r.name for r in readings if r.kind == "gps"})
+    imus = sorted(name for name, (kind, _) in table.items() if kind == "imu")
+    gpss = sorted(name for name, (kind, _) in table.items() if kind == "gps")
     if not imus and not gpss:
         return None
     fig, axes = plt.subplots(4, 1, figsize=(9, 11), squeeze=False)
     ax_gyro, ax_ax, ax_az, ax_gps = axes[:, 0]
     for name in imus:
-        s = sensor_series(readings, name)
+        s = table[name][1]
         for ax, channel in ((ax_gyro, "gyro_z"), (ax_ax, "accel_x"), (ax_az, "accel_z")):
             ax.plot(s["t"], s[channel], ".", ms=2, alpha=0.5, label=f"{name} {channel} measured")
             ax.plot(s["t"], s[f"true_{channel}"], "k-", lw=1, label=f"{name} {channel} true")
@@ -97,7 +111,7 @@ def plot_sensors(readings, out_dir: Path, title: str = "") -> Path | None:
     ax_az.set_ylabel("specific force z [m/s²]")
     ax_az.set_xlabel("t [s]")
     for name in gpss:
-        s = sensor_series(readings, name)
+        s = table[name][1]
         x, y, _ = to_enu(s["latitude"], s["longitude"], s["altitude"])
         ax_gps.plot(x, y, ".", ms=3, label=f"{name} fixes (lat/lon → ENU)")
         ax_gps.plot(s["true_x"], s["true_y"], "k-", lw=1, label="antenna, true")
