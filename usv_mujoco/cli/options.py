@@ -283,12 +283,12 @@ def flag_names(message: str) -> str:
     return message
 
 
-def write_run_plots(result, out: Path, stop, helper=None, extra=None) -> None:
-    """A run's plots and ``extra`` ones (:func:`usv_mujoco.runs.outputs.write_plots`), saying so in one line
-    when a second signal skipped them."""
+def write_run_plots(result, out: Path, stop, helper=None, extra=None, meanwhile=lambda: None) -> None:
+    """A run's plots and ``extra`` ones (:func:`usv_mujoco.runs.outputs.write_plots`, ``meanwhile()`` written while
+    the helper draws them), saying so in one line when a second signal skipped them."""
     from usv_mujoco.runs.outputs import write_plots
 
-    if not write_plots(result, out, stop, helper, extra):
+    if not write_plots(result, out, stop, helper, extra, meanwhile):
         info(f"plots skipped (interrupted again); log.csv and summary.json are complete in {out}")
 
 

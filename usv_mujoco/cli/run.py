@@ -265,13 +265,17 @@ def run_scenario(args, scenario, helper) -> int:
             result = prepared.run(
                 stop=stop, progress=not args.no_progress, log_path=out / "log.csv", helper=helper
             )  # the log's formatting on the helper's core
-        write_run_outputs(result, out)
         rec = result.recorder
-        if args.rosbag:
-            write_run_bag(result, out / "rosbag")
-        plots = not args.no_plots and rec.n > 1
-        if plots:
-            write_run_plots(result, out, stop, helper)
+
+        def write_outputs() -> None:  # summary, scenario (sensors.csv, the bag): while the helper draws
+            write_run_outputs(result, out)
+            if args.rosbag:
+                write_run_bag(result, out / "rosbag")
+
+        if not args.no_plots and rec.n > 1:
+            write_run_plots(result, out, stop, helper, meanwhile=write_outputs)
+        else:
+            write_outputs()
         if helper is not None:  # ended while the StopFlag still decides what a signal means
             helper.close()
         if args.video and not stop.repeated and rec.n > 1:

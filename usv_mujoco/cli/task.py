@@ -112,14 +112,20 @@ def run_and_report(args, spec, out: Path, helper) -> int:
                                stop=stop, progress=not args.no_progress, log_path=out / "log.csv",
                                helper=helper)  # fmt: skip
         result = outcome.result
-        write_run_outputs(result, out)
         report = clean_json(outcome.to_dict())
-        try:
-            write_json(out / "task.json", report)
-        except OSError as exc:
-            raise UsvError(f"cannot write {out / 'task.json'}: {exc.strerror or exc}") from None
+
+        def write_outputs() -> None:  # summary, sensors.csv, scenario and task.json: while the helper draws
+            write_run_outputs(result, out)
+            try:
+                write_json(out / "task.json", report)
+            except OSError as exc:
+                raise UsvError(f"cannot write {out / 'task.json'}: {exc.strerror or exc}") from None
+
         if not args.no_plots and result.recorder.n > 1:
-            write_run_plots(result, out, stop, helper, {"task.png": (draw_task, (TaskFigure.of(outcome), out), {})})
+            write_run_plots(result, out, stop, helper, {"task.png": (draw_task, (TaskFigure.of(outcome), out), {})},
+                            meanwhile=write_outputs)  # fmt: skip
+        else:
+            write_outputs()
         if helper is not None:  # ended while the StopFlag still decides what a signal means
             helper.close()
         status = result.exit_status or stop.exit_status

@@ -173,19 +173,26 @@ class PlotHelper:
         jobs: list[tuple[Callable, tuple, dict]],
         stop_requested: Callable[[], bool],
         ready: Callable[[], object] = lambda: None,
+        meanwhile: Callable[[], object] = lambda: None,
     ) -> None:
         """Run ``jobs`` (as :meth:`submit` takes them) in the helper and a copy of it that it forks: each
         takes the next job not taken yet. A job they took and did not finish (one failed, died or hung), or
         all of them when the helper is gone, is run here after (``ready()`` first, e.g. loading matplotlib);
         ``stop_requested()`` true skips the jobs not started, everywhere. Jobs waiting from :meth:`submit`
-        are waited for first (:meth:`finish`)."""
+        are waited for first (:meth:`finish`). ``meanwhile()`` runs here while they draw (the run's other
+        files); what it raises is raised once the helpers' part is over."""
         self.finish(stop_requested)
         claims = self.claims
         with claims.next.get_lock():
             claims.next.value = 0
             claims.done[:] = bytes(MAX_SHARED)
         if self.submit(_share, jobs[:MAX_SHARED], drawers=DRAWERS):
-            self.wait(stop_requested)  # the helper's part is over: finished, failed, dead or stuck
+            try:
+                meanwhile()
+            finally:
+                self.wait(stop_requested)  # the helper's part is over: finished, failed, dead or stuck
+        else:
+            meanwhile()
         for k, (function, args, kwargs) in enumerate(jobs):
             if stop_requested():
                 return

@@ -48,12 +48,13 @@ SHARE_ORDER = (
 PLOT_MODULES = ("usv_mujoco.runs.log", "usv_mujoco.plots.run", "usv_mujoco.runs.outputs")
 
 
-def write_plots(result, out: Path, stop, helper=None, extra: Mapping[str, tuple[Callable, tuple, dict]] | None = None
-                ) -> bool:  # fmt: skip
+def write_plots(result, out: Path, stop, helper=None, extra: Mapping[str, tuple[Callable, tuple, dict]] | None = None,
+                meanwhile: Callable[[], object] = lambda: None) -> bool:  # fmt: skip
     """The run's PNG plots, and ``extra`` figures (file name → a job: a module-level function, its arguments,
     called with ``should_stop=`` too), shared with ``helper`` (a :class:`usv_mujoco.plots.helper.PlotHelper`)
     when given; a signal while they are drawn (``stop.repeated``) skips the rest (the log is already written).
-    Returns whether every plot was drawn."""
+    ``meanwhile()``: the command's other files, written here while the helper draws (before the plots without
+    one). Returns whether every plot was drawn."""
     from usv_mujoco.plots.run import FIGURES, RunContext, plot_run
 
     rec = result.recorder
@@ -79,8 +80,9 @@ def write_plots(result, out: Path, stop, helper=None, extra: Mapping[str, tuple[
         if helper is not None and not skip():
             from usv_mujoco.plots.helper import load_matplotlib
 
-            helper.share(ordered, skip, ready=load_matplotlib)
+            helper.share(ordered, skip, ready=load_matplotlib, meanwhile=meanwhile)
         else:
+            meanwhile()
             for function, args, kwargs in ordered:
                 if skip():
                     break
