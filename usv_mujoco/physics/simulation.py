@@ -176,6 +176,7 @@ class Simulation:
             self.model.opt.timestep = float(dt)
         self.data = mujoco.MjData(self.model)
         self._bad_value_warnings = tuple(self.data.warning[int(w)] for w in BAD_VALUE_WARNINGS)
+        self._observer_cache: tuple[list[CompiledControl], np.ndarray] | None = None  # _observer_table
         self.params = self.vessel.params
         self.environment = environment or Environment()
         self.initial = initial or InitialState()
@@ -450,7 +451,7 @@ class Simulation:
             return
         law = control.compiled_control(self.thrusters.index, self.time) if control is not None else NO_LAW
         compiled = [o.compiled_observer(self, n_steps) for o in observers]
-        table = observer_table(compiled)
+        table = self._observer_table(compiled)
         if log is not None:
             rows = log.reserve((log_phase + n_steps) // log_every - log_phase // log_every)
             probes = log.probes
@@ -485,6 +486,14 @@ class Simulation:
             o.collect(self)
         if n_steps > 0 and control is not None:
             control.controls_ran(failed=False)
+
+    def _observer_table(self, compiled: list[CompiledControl]) -> np.ndarray:
+        """:func:`observer_table` of ``compiled``, kept while the observers are the same objects (a task asks
+        every control period: the same sensors' and scoring's forms, whose contexts are fixed arrays)."""
+        cached = self._observer_cache
+        if cached is None or len(cached[0]) != len(compiled) or any(a is not b for a, b in zip(cached[0], compiled)):
+            cached = self._observer_cache = (compiled, observer_table(compiled))
+        return cached[1]
 
     def check_divergence(self) -> None:
         """Raise DivergenceError if the state is non-finite or absurd, or MuJoCo had to reset it."""
