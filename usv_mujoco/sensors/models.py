@@ -238,8 +238,9 @@ class SensorSuite:
     def compiled_observer(self, sim, n_steps: int) -> CompiledControl:
         """As a step observer of the compiled loop: room for ``n_steps`` steps of samples and deviates."""
         self._reserve(n_steps)
-        keep = (self.table, self._normals, self._cursor, self._rows, self._written)
-        if self._observer is None or any(a is not b for a, b in zip(keep, self._observer.keep)):
+        o = self._observer  # only the deviates and the rows are ever replaced (by _reserve)
+        if o is None or o.keep[1] is not self._normals or o.keep[3] is not self._rows:
+            keep = (self.table, self._normals, self._cursor, self._rows, self._written)
             context = np.array([self.table.ctypes.data, len(self.table), self._normals.ctypes.data,
                                 len(self._normals), self._cursor.ctypes.data, self._rows.ctypes.data,
                                 len(self._rows), self._written.ctypes.data], dtype=np.int64)  # fmt: skip
