@@ -244,8 +244,8 @@ class SensorSuite:
             context = np.array([self.table.ctypes.data, len(self.table), self._normals.ctypes.data,
                                 len(self._normals), self._cursor.ctypes.data, self._rows.ctypes.data,
                                 len(self._rows), self._written.ctypes.data], dtype=np.int64)  # fmt: skip
-            self._observer = CompiledControl(sensors_observer.address, context, keep)
-        return self._observer
+            o = self._observer = CompiledControl(sensors_observer.address, context, keep)
+        return o
 
     def collect(self, sim) -> None:
         """After a call of the compiled loop: the samples it took, kept in :attr:`readings`."""
