@@ -163,3 +163,30 @@ def test_benchmark_arguments_have_bounds(kwargs: dict, message: str):
     with pytest.raises(UsvError) as err:
         run_benchmark(**{"dt": 0.004, "steps": 1000, "repeat": 1, "fleet": 4, **kwargs})
     assert str(err.value) == message
+
+
+def test_a_groups_physics_model_has_no_geoms_and_its_picture_model_poses_the_same_bodies():
+    """Geoms cost a pose each per step and move nothing here (contacts off, the description's inertia): the
+    physics model goes without them, the picture model has them, the same bodies and joints, posed from the
+    physics' positions (the trajectories match a lone Simulation, whose model has its geoms: tests above)."""
+    from usv_mujoco.physics.fleet import Fleet
+
+    fleet = Fleet(3, "wamv", spacing=20.0)
+    fleet.set_commands(1, {"left": 0.6, "right": 0.2})
+    fleet.advance(200)
+    group = fleet.groups[0]
+    model, data = group.posed()
+    lone = Simulation("wamv")
+    hull_geoms = int(np.sum(lone.model.geom_bodyid == lone.body))
+    assert group.model.ngeom == 0 and hull_geoms > 0
+    assert [int(np.sum(model.geom_bodyid == b)) for b in group.bodies] == [hull_geoms] * len(group.bodies)
+    assert (model.nbody, model.njnt, model.nq) == (group.model.nbody, group.model.njnt, group.model.nq)
+    np.testing.assert_array_equal(data.qpos, group.data.qpos)
+    import mujoco
+
+    physics = mujoco.MjData(group.model)
+    physics.qpos[:] = group.data.qpos
+    mujoco.mj_kinematics(group.model, physics)  # (the physics data's own poses are those before its last step)
+    np.testing.assert_array_equal(data.xpos[group.bodies], physics.xpos[group.bodies])
+    np.testing.assert_array_equal(data.xquat[group.bodies], physics.xquat[group.bodies])
+    np.testing.assert_array_equal(model.body_mass, group.model.body_mass)

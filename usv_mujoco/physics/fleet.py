@@ -23,9 +23,9 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import mujoco
@@ -87,8 +87,12 @@ class FleetGroup:
     """One MuJoCo model of a fleet: vessels ``start`` … ``stop - 1``.
 
     Attributes:
-        model, data: the group's MuJoCo model and data.
+        model, data: the group's MuJoCo model and data, for the physics: the hulls carry no geoms (contacts
+            are off and the inertia is the description's, so a geom only cost its pose at every step, a third
+            of a bare ``mj_step`` of the group); pictures use :meth:`posed`.
         bodies: (count,) hull body ids in ``model``; qadr / vadr: their free joints' qpos / qvel addresses.
+        build_scene: makes the group's picture model: the same bodies and joints with the hulls' geoms and
+            the scenery (None: ``model`` itself).
     """
 
     start: int
@@ -98,6 +102,24 @@ class FleetGroup:
     bodies: np.ndarray
     qadr: np.ndarray
     vadr: np.ndarray
+    build_scene: Callable[[], mujoco.MjModel] | None = field(default=None, repr=False, compare=False)
+
+    @functools.cached_property
+    def scene(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
+        """The picture model of the group and its data (made on first use)."""
+        if self.build_scene is None:
+            return self.model, self.data
+        model = self.build_scene()
+        return model, mujoco.MjData(model)
+
+    def posed(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
+        """:attr:`scene` with the group's current positions, its poses computed (the physics untouched)."""
+        model, data = self.scene
+        if data is not self.data:
+            data.qpos[:] = self.data.qpos
+            data.time = self.data.time
+        mujoco.mj_kinematics(model, data)
+        return model, data
 
     @functools.cached_property
     def mujoco_arguments(self) -> tuple:
@@ -189,8 +211,28 @@ class Fleet:
         self.reset()
 
     def _build_group(self, base: VesselModel, start: int, stop: int) -> FleetGroup:
+        model = self._group_spec(base, start, stop, pictures=False).compile()
+        bodies = np.array(
+            [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"v{i}_{HULL_BODY}") for i in range(start, stop)],
+            dtype=np.int64,
+        )
+        joints = model.body_jntadr[bodies]
+        qadr = model.jnt_qposadr[joints].astype(np.int64)
+        vadr = model.jnt_dofadr[joints].astype(np.int64)
+
+        def scene() -> mujoco.MjModel:
+            return self._group_spec(base, start, stop, pictures=True).compile()
+
+        return FleetGroup(start, stop, model, mujoco.MjData(model), bodies, qadr, vadr, build_scene=scene)
+
+    def _group_spec(self, base: VesselModel, start: int, stop: int, pictures: bool):
+        """The MjSpec of vessels ``start`` … ``stop - 1`` at their origins: for the physics (``pictures``
+        False: no geoms) or for pictures (the hulls' geoms, a sky and the water plane)."""
         # a fresh vessel spec per group: one spec attached over and over gets slower with every attachment
         child = mujoco.MjSpec.from_file(str(vessel_mjcf(base)))
+        if not pictures:
+            for geom in list(child.geoms):
+                child.delete(geom)
         spec = mujoco.MjSpec()
         spec.copy_during_attach = True
         spec.memory = GROUP_MEMORY
@@ -199,20 +241,12 @@ class Fleet:
         spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
         # independent vessels: no contacts between them (and none exist within one hull body)
         spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
-        # the calm water surface, for the eye only (contacts are off): the environments' rgb_array frames
-        _add_scenery(spec)
-        spec.visual.headlight.ambient = [0.45, 0.45, 0.45]
+        if pictures:  # the calm water surface, for the eye only: the environments' rgb_array frames, videos
+            _add_scenery(spec)
+            spec.visual.headlight.ambient = [0.45, 0.45, 0.45]
         for i in range(start, stop):
             spec.attach(child, frame=spec.worldbody.add_frame(pos=self.origins[i]), prefix=f"v{i}_")
-        model = spec.compile()
-        bodies = np.array(
-            [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"v{i}_{HULL_BODY}") for i in range(start, stop)],
-            dtype=np.int64,
-        )
-        joints = model.body_jntadr[bodies]
-        qadr = model.jnt_qposadr[joints].astype(np.int64)
-        vadr = model.jnt_dofadr[joints].astype(np.int64)
-        return FleetGroup(start, stop, model, mujoco.MjData(model), bodies, qadr, vadr)
+        return spec
 
     def locate(self, i: int) -> tuple[FleetGroup, int]:
         """The group holding vessel ``i`` and its index in that group (UsvError outside 0 … n − 1)."""

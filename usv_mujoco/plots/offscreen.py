@@ -87,19 +87,19 @@ class FrameRenderer:
         import mujoco
 
         group = self.fleet.locate(i)[0]
-        renderer = self._renderer(group.model)
+        model, data = group.posed()  # the group's picture model at its current positions
+        renderer = self._renderer(model)
         x, y, yaw = self.fleet.planar_states()[i, :3]
         self.camera.lookat[:] = (x, y, 0.5)
         azimuth = self.view[2]
         self.camera.azimuth = (math.degrees(yaw) if azimuth == "heading" else math.degrees(yaw) + 90.0
                                if azimuth == "beam" else azimuth)  # fmt: skip
-        mujoco.mj_kinematics(group.model, group.data)  # poses of the current qpos (nothing else is touched)
-        renderer.update_scene(group.data, self.camera)
+        renderer.update_scene(data, self.camera)
         scene = renderer.scene
         if self.waves is not None:
             # no mirror image in the calm plane (under the tiles now) and no shadow pass: a quarter of the time
             scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
-            _lower_plane(scene, group.model, self.trough - 0.05)
+            _lower_plane(scene, model, self.trough - 0.05)
             _draw_surface(scene, *self.surface(x, y, t))
         if trail is not None and len(trail) > 1:
             points = np.asarray(trail, float)
