@@ -305,6 +305,7 @@ def _warm_up() -> None:
 
 
 _ENDING: list[bool] = []  # in the helper: set once it was told to end (SIGTERM)
+_SERVING: list[bool] = []  # in the helper: set once it is warm and takes jobs
 
 
 def _leave(signum, frame) -> None:  # noqa: ARG001
@@ -312,6 +313,8 @@ def _leave(signum, frame) -> None:  # noqa: ARG001
     for pid in _CHILDREN:  # the copies drawing a share end with the helper
         with contextlib.suppress(OSError):
             os.kill(pid, signal.SIGTERM)
+    if not _SERVING:  # still warming up: nothing of its own half-written; an exception raised here could land
+        os._exit(0)  # inside the import machinery, which only prints it ("Exception ignored in ...")
     raise SystemExit(0)  # unwinds through atomic_write, which removes its temporary file
 
 
@@ -333,6 +336,7 @@ def _serve(connection, main_end, cancel, claims, preload: tuple[str, ...] = ()) 
         _warm_up()
         for name in preload:
             importlib.import_module(name)
+        _SERVING.append(True)
     except BaseException:
         if _ENDING:  # ended while importing: the import cut short may surface as any error; nothing to say
             raise SystemExit(0) from None
