@@ -35,6 +35,7 @@ import signal
 import sys
 import time
 from collections.abc import Callable
+from typing import Any
 
 __all__ = ["PlotHelper", "load_matplotlib"]
 
@@ -127,13 +128,8 @@ class PlotHelper:
         it, died, or was busy with it for :data:`STUCK` seconds (then it is ended); the caller then computes it
         itself. Anything that interrupts the wait (a KeyboardInterrupt) ends the helper too: a reply half read
         would leave the pipe out of step."""
-        since = time.monotonic()
         try:
-            while not self.connection.poll(POLL):
-                if time.monotonic() - since > STUCK:
-                    self.close()
-                    return False, None
-            status, value = self.connection.recv()
+            status, value = self._reply()
         except (OSError, EOFError, ValueError, TypeError):
             return False, None
         except BaseException:
@@ -148,20 +144,26 @@ class PlotHelper:
         jobs, self.pending = self.pending, []
         redo: list[tuple[Callable, tuple, dict]] = []
         for k, job in enumerate(jobs):
-            since = time.monotonic()
             try:
-                while not self.connection.poll(POLL):  # a dead helper's end reads as EOF: poll is true
-                    if stop_requested():
-                        self.cancel.set()
-                    if time.monotonic() - since > STUCK:
-                        self.close()
-                        raise EOFError
-                status = self.connection.recv()
+                status = self._reply(stop_requested)
             except (OSError, EOFError):  # it died (or hung): this job and the rest are not done
                 return [] if stop_requested() else [*redo, *jobs[k:]]
             if status != "ok":
                 redo.append(job)
         return [] if stop_requested() else redo
+
+    def _reply(self, stop_requested: Callable[[], bool] = lambda: False) -> Any:
+        """The helper's next reply; EOFError when it is dead (its end reads as EOF: poll is true) or has been
+        busy for :data:`STUCK` seconds (then it is ended). While waiting, a stop request tells it to skip the
+        figures it has not started."""
+        since = time.monotonic()
+        while not self.connection.poll(POLL):
+            if stop_requested():
+                self.cancel.set()
+            if time.monotonic() - since > STUCK:
+                self.close()
+                raise EOFError
+        return self.connection.recv()
 
     def finish(self, stop_requested: Callable[[], bool]) -> None:
         """:meth:`wait`, then run here what the helper did not (each job with ``should_stop=stop_requested``)."""
@@ -304,12 +306,10 @@ def _warm_up() -> None:
     fig.canvas.draw()
 
 
-_ENDING: list[bool] = []  # in the helper: set once it was told to end (SIGTERM)
 _SERVING: list[bool] = []  # in the helper: set once it is warm and takes jobs
 
 
 def _leave(signum, frame) -> None:  # noqa: ARG001
-    _ENDING.append(True)
     for pid in _CHILDREN:  # the copies drawing a share end with the helper
         with contextlib.suppress(OSError):
             os.kill(pid, signal.SIGTERM)
@@ -327,20 +327,15 @@ def _serve(connection, main_end, cancel, claims, preload: tuple[str, ...] = ()) 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the main process decides (module docstring)
     signal.signal(signal.SIGTERM, _leave)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, _SIGNALS)  # blocked by the fork (PlotHelper.start)
-    try:
-        import matplotlib
+    import matplotlib  # told to end while warming up, it leaves at once (_leave)
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot  # noqa: F401
+    matplotlib.use("Agg")
+    import matplotlib.pyplot  # noqa: F401
 
-        _warm_up()
-        for name in preload:
-            importlib.import_module(name)
-        _SERVING.append(True)
-    except BaseException:
-        if _ENDING:  # ended while importing: the import cut short may surface as any error; nothing to say
-            raise SystemExit(0) from None
-        raise
+    _warm_up()
+    for name in preload:
+        importlib.import_module(name)
+    _SERVING.append(True)
     while True:
         try:
             function, args, kwargs = connection.recv()
