@@ -283,12 +283,16 @@ def flag_names(message: str) -> str:
     return message
 
 
-def write_run_plots(result, out: Path, stop, helper=None, extra=None, meanwhile=lambda: None) -> None:
-    """A run's plots and ``extra`` ones (:func:`usv_mujoco.runs.outputs.write_plots`, ``meanwhile()`` written while
-    the helper draws them), saying so in one line when a second signal skipped them."""
+def write_outputs_and_plots(result, out: Path, stop, helper, outputs, plots: bool, extra=None) -> None:
+    """``outputs()`` (the command's other files) and, when ``plots``, the run's plots and ``extra`` ones
+    (:func:`usv_mujoco.runs.outputs.write_plots`; the files written while the helper draws), saying so in one
+    line when a second signal skipped the plots."""
+    if not plots:
+        outputs()
+        return
     from usv_mujoco.runs.outputs import write_plots
 
-    if not write_plots(result, out, stop, helper, extra, meanwhile):
+    if not write_plots(result, out, stop, helper, extra, outputs):
         info(f"plots skipped (interrupted again); log.csv and summary.json are complete in {out}")
 
 

@@ -22,7 +22,7 @@ from usv_mujoco.cli.options import (
     parse_waves,
     parse_wind,
     positive_int,
-    write_run_plots,
+    write_outputs_and_plots,
     wrote_line,
 )
 from usv_mujoco.errors import UsvError
@@ -272,10 +272,7 @@ def run_scenario(args, scenario, helper) -> int:
             if args.rosbag:
                 write_run_bag(result, out / "rosbag")
 
-        if not args.no_plots and rec.n > 1:
-            write_run_plots(result, out, stop, helper, meanwhile=write_outputs)
-        else:
-            write_outputs()
+        write_outputs_and_plots(result, out, stop, helper, write_outputs, plots=not args.no_plots and rec.n > 1)
         if helper is not None:  # ended while the StopFlag still decides what a signal means
             helper.close()
         if args.video and not stop.repeated and rec.n > 1:

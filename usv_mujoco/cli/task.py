@@ -97,7 +97,7 @@ def checked_task(args):
 
 def run_and_report(args, spec, out: Path, helper) -> int:
     """The task run into ``out``, its outputs written (the plots shared with ``helper``), its score printed."""
-    from usv_mujoco.cli.options import output_folder, write_run_plots, wrote_line
+    from usv_mujoco.cli.options import output_folder, write_outputs_and_plots, wrote_line
     from usv_mujoco.cli.signals import StopFlag
     from usv_mujoco.plots.task import TaskFigure, draw_task
     from usv_mujoco.runs.outputs import write_run_outputs
@@ -121,11 +121,16 @@ def run_and_report(args, spec, out: Path, helper) -> int:
             except OSError as exc:
                 raise UsvError(f"cannot write {out / 'task.json'}: {exc.strerror or exc}") from None
 
-        if not args.no_plots and result.recorder.n > 1:
-            write_run_plots(result, out, stop, helper, {"task.png": (draw_task, (TaskFigure.of(outcome), out), {})},
-                            meanwhile=write_outputs)  # fmt: skip
-        else:
-            write_outputs()
+        plots = not args.no_plots and result.recorder.n > 1
+        write_outputs_and_plots(
+            result,
+            out,
+            stop,
+            helper,
+            write_outputs,
+            plots,
+            {"task.png": (draw_task, (TaskFigure.of(outcome), out), {})} if plots else None,
+        )
         if helper is not None:  # ended while the StopFlag still decides what a signal means
             helper.close()
         status = result.exit_status or stop.exit_status
