@@ -672,4 +672,6 @@ class Autopilot:
             return dict(last.commands)
         autopilot_step_of(self._law, self.state, *self.setpoint_arguments(), t, float(x), float(y), float(yaw),
                           float(u), float(v), float(r))  # fmt: skip
-        return dict(self.record_period().commands)
+        self.periods_ran()  # the record (last) is built when read; an overflow raises here, in words
+        s = self.state
+        return {self._port: float(s[AP_PORT_CMD]), self._stbd: float(s[AP_STBD_CMD])}

@@ -24,7 +24,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from usv_mujoco.physics.frames import euler_zyx_to_quat, mat_to_quat, quat_to_euler_zyx, quat_to_mat
+from usv_mujoco.physics.frames import euler_zyx_to_quat, mat_to_quat, quat_to_euler_zyx, quat_to_mat, rotation_from_quat
 from usv_mujoco.sensors.geodesy import VRX_ORIGIN, Geodetic, to_enu
 
 __all__ = ["GpsImuEstimator", "PlanarEstimate"]
@@ -58,8 +58,8 @@ class GpsImuEstimator:
         self.origin = origin
         self.tau = float(velocity_time_constant)
         self._fix_time: float | None = None
-        self._position: np.ndarray | None = None
-        self._velocity = np.zeros(2)
+        self._position: tuple[float, float] | None = None  # base_link's (x, y) at the last fix [m]
+        self._velocity = (0.0, 0.0)  # the low-passed world (vx, vy) [m/s]
         self._fix: tuple[Any, tuple[float, float, float]] | None = None  # the last GPS reading, its ENU
 
     def update(self, readings: Mapping) -> PlanarEstimate | None:
@@ -68,23 +68,25 @@ class GpsImuEstimator:
         if gps is None or imu is None:
             return None
         iv = imu.values
-        sensor_rot = quat_to_mat(np.array([iv["qw"], iv["qx"], iv["qy"], iv["qz"]]))
+        sensor_rot = np.array(rotation_from_quat(float(iv["qw"]), float(iv["qx"]), float(iv["qy"]),
+                                                 float(iv["qz"]))).reshape(3, 3)  # fmt: skip
         rot = sensor_rot @ self.imu_mount.T  # base_link → world
         _, _, yaw = quat_to_euler_zyx(mat_to_quat(rot))
         if self._fix is None or self._fix[0] is not gps:  # a new fix (the same one is read again each period)
             gv = gps.values
             self._fix = (gps, to_enu(gv["latitude"], gv["longitude"], gv["altitude"], self.origin))
-        east, north, up = self._fix[1]
-        position = np.array([float(east), float(north), float(up)]) - rot @ self.lever
+        east, north, _ = self._fix[1]
+        lever_x, lever_y, _ = (rot @ self.lever).tolist()
+        x, y = float(east) - lever_x, float(north) - lever_y
         if self._fix_time is None or gps.t > self._fix_time:
             if self._fix_time is not None and self._position is not None:
                 dt = gps.t - self._fix_time
-                raw = (position[:2] - self._position[:2]) / dt
+                raw_x, raw_y = (x - self._position[0]) / dt, (y - self._position[1]) / dt
                 alpha = dt / (self.tau + dt)
-                self._velocity = self._velocity + alpha * (raw - self._velocity)
-            self._fix_time, self._position = gps.t, position
+                vx, vy = self._velocity
+                self._velocity = (vx + alpha * (raw_x - vx), vy + alpha * (raw_y - vy))
+            self._fix_time, self._position = gps.t, (x, y)
         c, s = math.cos(yaw), math.sin(yaw)
         vx, vy = self._velocity
-        u, v = c * vx + s * vy, -s * vx + c * vy
-        return PlanarEstimate(max(gps.t, imu.t), float(position[0]), float(position[1]), float(yaw), float(u),
-                              float(v), float(imu.values["gyro_z"]))  # fmt: skip
+        return PlanarEstimate(max(gps.t, imu.t), x, y, float(yaw), c * vx + s * vy, -s * vx + c * vy,
+                              float(iv["gyro_z"]))  # fmt: skip

@@ -33,6 +33,7 @@ vessel's free joint at ``qa``, ``va``); it returns 0, or a non-zero code for a f
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -57,7 +58,8 @@ class CompiledControl:
 
     Attributes:
         address: of the law's C callback (:func:`control_law`'s ``.address``).
-        context: the law's int64 context array (its ``.ctypes.data`` is the loop's ``context`` argument).
+        context: the law's int64 context array (its address, :attr:`context_address`, is the loop's
+            ``context`` argument).
         keep: the arrays the context's addresses point into, alive as long as this object.
     """
 
@@ -65,12 +67,18 @@ class CompiledControl:
     context: np.ndarray
     keep: tuple = ()
 
+    @cached_property
+    def context_address(self) -> int:
+        """The address of :attr:`context`'s data (read once: NumPy's ``ctypes.data`` costs a microsecond or
+        two, and a task asks for it every control period)."""
+        return int(self.context.ctypes.data)
+
 
 def observer_table(observers) -> np.ndarray:
     """The (k, 2) int64 table of the compiled loop's observers: address and context address per row."""
     table = np.zeros((len(observers), 2), dtype=np.int64)
     for i, o in enumerate(observers):
-        table[i] = (o.address, o.context.ctypes.data)
+        table[i] = (o.address, o.context_address)
     return table
 
 

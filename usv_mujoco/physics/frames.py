@@ -136,33 +136,34 @@ def base_link_velocity(u: float, v: float, r: float, com: tuple[float, float]) -
 
 def quat_to_mat(q: np.ndarray) -> np.ndarray:
     """Rotation matrix (body → world) of a unit quaternion ``[w, x, y, z]``."""
-    w, x, y, z = (float(c) for c in q)
+    w, x, y, z = np.asarray(q, dtype=float).ravel().tolist()
     return np.array(rotation_from_quat(w, x, y, z)).reshape(3, 3)
 
 
 def quat_to_euler_zyx(q: np.ndarray) -> tuple[float, float, float]:
     """ZYX Euler angles ``(roll, pitch, yaw)`` [rad] of a quaternion ``[w, x, y, z]``."""
-    w, x, y, z = (float(c) for c in q)
+    w, x, y, z = np.asarray(q, dtype=float).ravel().tolist()
     return euler_from_quat(w, x, y, z)
 
 
 def mat_to_quat(r: np.ndarray) -> np.ndarray:
-    """Unit quaternion ``[w, x, y, z]`` (w ≥ 0) of a rotation matrix."""
-    m = np.asarray(r, dtype=float)
-    tr = m[0, 0] + m[1, 1] + m[2, 2]
+    """Unit quaternion ``[w, x, y, z]`` (w ≥ 0) of a rotation matrix (Shepperd's branches on the largest of the
+    trace and the diagonal; the entries read once as floats, the norm NumPy's: its dot product)."""
+    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = np.asarray(r, dtype=float).tolist()
+    tr = m00 + m11 + m22
     if tr > 0:
         s = math.sqrt(tr + 1.0) * 2
-        q = np.array([0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s])
-    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-        s = math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2
-        q = np.array([(m[2, 1] - m[1, 2]) / s, 0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s])
-    elif m[1, 1] > m[2, 2]:
-        s = math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2
-        q = np.array([(m[0, 2] - m[2, 0]) / s, (m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s])
+        q = np.array([0.25 * s, (m21 - m12) / s, (m02 - m20) / s, (m10 - m01) / s])
+    elif m00 > m11 and m00 > m22:
+        s = math.sqrt(1.0 + m00 - m11 - m22) * 2
+        q = np.array([(m21 - m12) / s, 0.25 * s, (m01 + m10) / s, (m02 + m20) / s])
+    elif m11 > m22:
+        s = math.sqrt(1.0 + m11 - m00 - m22) * 2
+        q = np.array([(m02 - m20) / s, (m01 + m10) / s, 0.25 * s, (m12 + m21) / s])
     else:
-        s = math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2
-        q = np.array([(m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s])
-    q = q / np.linalg.norm(q)
+        s = math.sqrt(1.0 + m22 - m00 - m11) * 2
+        q = np.array([(m10 - m01) / s, (m02 + m20) / s, (m12 + m21) / s, 0.25 * s])
+    q = q / math.sqrt(q.dot(q))  # np.linalg.norm's own sum (a BLAS dot), without its checks
     return -q if q[0] < 0 else q
 
 

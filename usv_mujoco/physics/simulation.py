@@ -457,7 +457,7 @@ class Simulation:
             probes = log.probes
         else:
             rows, log_every, probes = NO_ROWS, 0, (NO_PROBE, NO_PROBE)
-        context = law.context.ctypes.data
+        context = law.context_address
         done = written = 0
         while done < n_steps:
             if self._ks.nidx[0] >= kernel.NORMAL_BATCH:

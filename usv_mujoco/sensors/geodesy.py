@@ -125,11 +125,16 @@ def _geodetic_of_enu(e: float, n: float, u: float, f: _Frame) -> tuple[float, fl
     return _geodetic(f.x0 + (f.cos_lon * t - f.sin_lon * e), f.y0 + (f.sin_lon * t + f.cos_lon * e), f.z0 + w)
 
 
+def _is_scalar(value) -> bool:
+    """Whether ``value`` is one number (a float, as a GPS fix gives them, or anything of no dimension)."""
+    return type(value) is float or np.ndim(value) == 0
+
+
 def to_geodetic(x, y, z=0.0, origin: Geodetic = VRX_ORIGIN):
     """ENU [m] around ``origin`` → (latitude [deg], longitude [deg], altitude [m]); scalars (floats out) or
     arrays of one shape (arrays out)."""
     f = _frame(origin)
-    if np.ndim(x) == 0 and np.ndim(y) == 0 and np.ndim(z) == 0:
+    if _is_scalar(x) and _is_scalar(y) and _is_scalar(z):
         return _geodetic_of_enu(float(x), float(y), float(z), f)
     e, n, u = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float), np.asarray(z, float))
     points = [_geodetic_of_enu(a, b, c, f) for a, b, c in zip(e.ravel().tolist(), n.ravel().tolist(),
@@ -142,14 +147,17 @@ def to_enu(latitude, longitude, altitude=0.0, origin: Geodetic = VRX_ORIGIN):
     """(latitude [deg], longitude [deg], altitude [m]) → ENU (x east, y north, z up) [m] around ``origin``;
     scalars (floats out) or arrays."""
     f = _frame(origin)
-    scalar = np.ndim(latitude) == 0 and np.ndim(longitude) == 0 and np.ndim(altitude) == 0
-    lat = float(latitude) if scalar else np.asarray(latitude, float)
-    if not np.all(np.abs(lat) <= 90.0):  # NaN too
-        raise UsvError(f"latitude must be in [-90, 90] deg, got {latitude!r}")
+    scalar = _is_scalar(latitude) and _is_scalar(longitude) and _is_scalar(altitude)
     if scalar:
+        lat = float(latitude)
+        if not abs(lat) <= 90.0:  # NaN too
+            raise UsvError(f"latitude must be in [-90, 90] deg, got {latitude!r}")
         x, y, z = _ecef(lat, float(longitude), float(altitude))
     else:
-        x, y, z = _ecef(lat, np.asarray(longitude, float), np.asarray(altitude, float))
+        lats = np.asarray(latitude, float)
+        if not np.all(np.abs(lats) <= 90.0):
+            raise UsvError(f"latitude must be in [-90, 90] deg, got {latitude!r}")
+        x, y, z = _ecef(lats, np.asarray(longitude, float), np.asarray(altitude, float))
     du, dv, dw = x - f.x0, y - f.y0, z - f.z0
     t = f.cos_lon * du + f.sin_lon * dv
     east = -f.sin_lon * du + f.cos_lon * dv
