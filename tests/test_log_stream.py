@@ -133,7 +133,7 @@ def test_a_log_formatted_by_the_helper_while_the_run_goes_has_the_same_bytes(tmp
         if helper is None:
             pytest.skip("no plot helper on this machine (one CPU or not Linux)")
         original = helper.call
-        monkeypatch.setattr(helper, "call", lambda *a: calls.append(len(a[1])) or original(*a))
+        monkeypatch.setattr(helper, "call", lambda *a: calls.append(len(a[1][0][1][0])) or original(*a))  # its rows
         assert _formatted_with(helper, tmp_path, "helped.csv", monkeypatch) == alone
     assert len(calls) > 5 and sum(calls) < len(alone.splitlines()) - 1  # chunks went there; the tail is done here
 
@@ -159,3 +159,53 @@ def test_a_helper_that_dies_or_fails_mid_run_costs_no_row(tmp_path: Path, monkey
     with PlotHelper.start() as helper:
         monkeypatch.setattr(helper, "answer", lambda: (False, None))  # it failed on every chunk
         assert _formatted_with(helper, tmp_path, "failed.csv", monkeypatch) == alone
+
+
+def _sensor_lines_with(helper, monkeypatch, tmp_path: Path) -> tuple[str, str]:
+    """sensors.csv's lines of a run with sensors as the helper formatted them while it went, and formatted at once."""
+    from usv_mujoco.sensors.log import sensor_csv_lines
+
+    monkeypatch.setattr(runner, "LOG_CHUNK", 7)
+    scenario = Scenario(duration=2.0, drive=Drive(speed=1.5, heading=math.radians(20.0)), sensors=True)
+    result = prepare(scenario).run(log_path=tmp_path / "log.csv", helper=helper)
+    assert len(result.readings) > 100
+    return result.outcome.sensor_lines.text(), sensor_csv_lines(result.readings)
+
+
+def test_sensor_lines_formatted_by_the_helper_with_the_log_chunks_are_the_lines_formatted_at_once(
+    tmp_path: Path, monkeypatch
+):
+    from usv_mujoco.plots.helper import PlotHelper
+
+    with PlotHelper.start() as helper:
+        if helper is None:
+            pytest.skip("no plot helper on this machine (one CPU or not Linux)")
+        original, parts = helper.call, []
+        monkeypatch.setattr(helper, "call", lambda *a: parts.append(len(a[1])) or original(*a))
+        helped, alone = _sensor_lines_with(helper, monkeypatch, tmp_path)
+    assert helped == alone
+    assert parts.count(2) > 5  # the readings went with the log's chunks
+
+
+def test_sensor_lines_the_helper_failed_on_or_never_answered_are_formatted_here(tmp_path: Path, monkeypatch):
+    from usv_mujoco.plots.helper import PlotHelper
+
+    with PlotHelper.start() as helper:
+        if helper is None:
+            pytest.skip("no plot helper on this machine (one CPU or not Linux)")
+        monkeypatch.setattr(helper, "answer", lambda: (False, None))
+        failed, alone = _sensor_lines_with(helper, monkeypatch, tmp_path)
+    assert failed == alone
+    with PlotHelper.start() as helper:
+        original, sent = helper.call, []
+
+        def dies_after_three(*args):
+            sent.append(1)
+            if len(sent) == 4:
+                helper.process.kill()
+                helper.process.join()
+            return original(*args)
+
+        monkeypatch.setattr(helper, "call", dies_after_three)
+        died, alone = _sensor_lines_with(helper, monkeypatch, tmp_path)
+    assert died == alone and len(sent) >= 4

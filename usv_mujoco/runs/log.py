@@ -75,6 +75,12 @@ def csv_header(columns: tuple[str, ...]) -> bytes:
 CSV_BLOCK = 64
 
 
+def call_each(parts: Sequence[tuple[Callable, tuple]]) -> list:
+    """``[function(*args) for function, args in parts]``: several pieces of work in one call of the plot
+    helper (:class:`LogWriter`)."""
+    return [function(*args) for function, args in parts]
+
+
 def csv_rows(rows: np.ndarray, number_format: str = LOG_FORMAT) -> bytes:
     """Rows of a log CSV: numbers in ``number_format``, comma separated, one line each (the same bytes in any
     chunking, and as ``numpy.savetxt(..., fmt=number_format, delimiter=",")``: each number through the
@@ -329,14 +335,21 @@ class LogWriter:
     formatted there, on the other core, while this process runs on: one chunk at a time, written when the
     next one is handed over or at :meth:`finish`; a chunk the helper could not format (it failed, died or
     hung) is formatted here. The bytes are the same either way (:func:`csv_rows` of the same numbers).
+
+    ``alongside``: other outputs formatted in the same call as each chunk (one call in flight, so neither
+    end of the pipe ever waits on the other): each has ``part()``, the work since its last one as
+    ``(function, args)`` or None, and ``done(ok, value)``, told its value (``ok`` False: the helper could not,
+    it formats that part itself); e.g. sensors.csv's lines (:class:`usv_mujoco.sensors.log.SensorLines`).
     """
 
     def __init__(self, log: StateLog, path: os.PathLike | str, number_format: str = LOG_FORMAT,
-                 helper=None) -> None:  # fmt: skip
+                 helper=None, alongside: tuple = ()) -> None:  # fmt: skip
         self.log = log
         self.written = 0  # rows in the file
         self.sent = 0  # rows written or being formatted by the helper
         self.helper = helper
+        self.alongside = alongside
+        self._with: list = []  # the outputs alongside whose parts are in the call in flight
         try:
             self.stream = CsvStream(path, log.columns, number_format)
         except OSError as exc:
@@ -357,8 +370,13 @@ class LogWriter:
         """Write the chunk the helper is formatting, if any (formatted here if the helper could not)."""
         if self.sent == self.written:
             return
-        ok, text = self.helper.answer()
-        if not ok or not isinstance(text, bytes):
+        ok, values = self.helper.answer()
+        ok = ok and isinstance(values, list) and len(values) == 1 + len(self._with)
+        text = values[0] if ok else None
+        for other, value in zip(self._with, values[1:] if ok else [None] * len(self._with)):
+            other.done(ok, value)
+        self._with = []
+        if not isinstance(text, bytes):
             self.helper = None  # failed, dead or stuck: this process formats the rest
             text = csv_rows(self._rows(self.sent), self.stream.number_format)
         self._write(text, self.sent)
@@ -378,9 +396,19 @@ class LogWriter:
         if upto <= self.sent:
             return
         self._collect()
-        if self.helper is not None and self.helper.call(csv_rows, self._rows(upto), self.stream.number_format):
+        parts = [(csv_rows, (self._rows(upto), self.stream.number_format))]
+        others = []
+        if self.helper is not None:
+            for other in self.alongside:
+                if (part := other.part()) is not None:
+                    parts.append(part)
+                    others.append(other)
+        if self.helper is not None and self.helper.call(call_each, parts):
             self.sent = upto
+            self._with = others
         else:
+            for other in others:
+                other.done(False, None)
             self.helper = None
             self._append(upto)
 
@@ -399,6 +427,7 @@ class LogWriter:
         if self.sent != self.written and self.helper is not None:
             self.helper.answer()  # its reply read: the helper is left in step for whatever comes next
             self.sent = self.written
+            self._with = []
         self.stream.discard()
 
 

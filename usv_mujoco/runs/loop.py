@@ -30,6 +30,7 @@ import math
 import os
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 from usv_mujoco.errors import UsvError
 from usv_mujoco.io.status_line import Progress
@@ -157,6 +158,9 @@ class RunResult:
         error: the message of the error that ended the run (e.g. a DivergenceError), else None.
         exit_status: the status a CLI should exit with: 0, 2 (error) or 128 + signal number.
         readings: the sensor samples of a run with sensors (else None).
+        sensor_lines: a :class:`usv_mujoco.sensors.log.SensorLines` whose ``text()`` is sensors.csv's lines,
+            formatted on the plot helper while the run went; None: :func:`~usv_mujoco.sensors.log.sensor_csv_lines`
+            formats them when they are written.
     """
 
     recorder: Recorder
@@ -166,6 +170,7 @@ class RunResult:
     error: str | None = None
     exit_status: int = 0
     readings: list | None = None
+    sensor_lines: Any = None
 
 
 def drive_streamed(sim: Steppable, driver: Driver, n_steps: int, *, log: StateLog, writer: LogWriter | None,
@@ -210,7 +215,14 @@ def run_for(sim, duration: float, driver: Driver, *, log_every: int = 1, log_ext
         raise UsvError(f"log_every must be an integer >= 1, got {log_every!r}")
     n_steps = int(math.floor(duration / sim.dt + 0.5))
     log = StateLog(sim, log_extras, n_steps // log_every + 2)
-    writer = LogWriter(log, log_path, log_format, helper) if log_path is not None else None
+    writer = sensor_lines = None
+    if log_path is not None:
+        readings = getattr(driver, "readings", None)
+        if helper is not None and isinstance(readings, list):  # sensors.csv's lines formatted with the log's
+            from usv_mujoco.sensors.log import SensorLines
+
+            sensor_lines = SensorLines(readings)
+        writer = LogWriter(log, log_path, log_format, helper, () if sensor_lines is None else (sensor_lines,))
     bar = Progress(n_steps * sim.dt, enabled=progress)
     start = time.perf_counter()
     try:
@@ -235,4 +247,4 @@ def run_for(sim, duration: float, driver: Driver, *, log_every: int = 1, log_ext
         reason, status = "error", 2
     readings = getattr(driver, "readings", None)
     return RunResult(rec, time.perf_counter() - start, end.stopped or end.keyboard, reason, end.error,
-                     status, readings)  # fmt: skip
+                     status, readings, sensor_lines)  # fmt: skip

@@ -22,7 +22,8 @@ def write_run_outputs(result, out: Path) -> None:
         if result.scenario.sensors:
             from usv_mujoco.sensors.log import write_sensors_csv
 
-            write_sensors_csv(out / "sensors.csv", result.readings)
+            lines = result.outcome.sensor_lines
+            write_sensors_csv(out / "sensors.csv", result.readings, None if lines is None else lines.text())
         write_text(out / "scenario.toml", result.scenario.to_toml())
     except OSError as exc:
         raise UsvError(f"cannot write the results in {out}: {exc.strerror or exc}") from None
@@ -44,8 +45,8 @@ SHARE_ORDER = (
 
 #: the modules a run's plot jobs (:func:`write_plots`) and its log's formatting (:class:`usv_mujoco.runs.log.
 #: LogWriter`) are pickled from, none of them loading numba or MuJoCo: a plot helper forked before those imports
-#: them as it warms up (:meth:`usv_mujoco.plots.helper.PlotHelper.start`)
-PLOT_MODULES = ("usv_mujoco.runs.log", "usv_mujoco.plots.run", "usv_mujoco.runs.outputs")
+#: them as it warms up (:meth:`usv_mujoco.plots.helper.PlotHelper.start`); sensors.csv's lines are formatted there too
+PLOT_MODULES = ("usv_mujoco.runs.log", "usv_mujoco.plots.run", "usv_mujoco.runs.outputs", "usv_mujoco.sensors.log")
 
 
 def write_plots(result, out: Path, stop, helper=None, extra: Mapping[str, tuple[Callable, tuple, dict]] | None = None,

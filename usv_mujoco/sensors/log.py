@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import io
 import math
+from collections.abc import Callable
 from operator import itemgetter
 from pathlib import Path
 
@@ -25,7 +26,16 @@ import numpy as np
 
 from usv_mujoco.io.output import save_figure, write_text
 
-__all__ = ["SENSOR_COLUMNS", "plot_sensors", "sensor_series", "sensor_table", "write_sensors_csv"]
+__all__ = [
+    "SENSOR_COLUMNS",
+    "SENSOR_HEADER",
+    "SensorLines",
+    "plot_sensors",
+    "sensor_csv_lines",
+    "sensor_series",
+    "sensor_table",
+    "write_sensors_csv",
+]
 
 SENSOR_COLUMNS = (
     "gyro_x", "gyro_y", "gyro_z", "accel_x", "accel_y", "accel_z", "qw", "qx", "qy", "qz",
@@ -62,26 +72,82 @@ def _columns(rows) -> dict[str, np.ndarray]:
     return {"t": np.array([r.t for r in rows]), **{c: table[:, i].copy() for i, c in enumerate(channels)}}
 
 
-def write_sensors_csv(path: Path, readings) -> Path:
-    """Write ``sensors.csv`` (module docstring) through the one output writer."""
+#: the header line of ``sensors.csv``
+SENSOR_HEADER = ",".join(("t", "sensor", "kind", *SENSOR_COLUMNS)) + "\n"
+
+
+def write_sensors_csv(path: Path, readings, lines: str | None = None) -> Path:
+    """Write ``sensors.csv`` (module docstring) through the one output writer: the header, then ``lines`` (the
+    :func:`sensor_csv_lines` of ``readings`` formatted already, e.g. by :class:`SensorLines` while the run
+    went) or those lines formatted here."""
+    return write_text(path, SENSOR_HEADER + (sensor_csv_lines(readings) if lines is None else lines))
+
+
+def sensor_csv_lines(readings) -> str:
+    """The ``sensors.csv`` lines of ``readings`` (Readings, or plain ``(t, name, kind, values)`` tuples),
+    one per reading, each ending in a newline."""
     buf = io.StringIO()
-    buf.write(",".join(("t", "sensor", "kind", *SENSOR_COLUMNS)) + "\n")
     lines: dict[tuple, tuple[str, tuple[str, ...]]] = {}  # per sensor and channel set: its line's %-format
-    for r in readings:
-        key = (r.name, r.kind, tuple(r.values))
+    for t, name, kind, values in readings:
+        key = (name, kind, tuple(values))
         if (form := lines.get(key)) is None:
-            channels = tuple(c for c in SENSOR_COLUMNS if c in r.values)
-            slots = ",".join("%.12g" if c in r.values else "" for c in SENSOR_COLUMNS)
-            form = lines[key] = (f"%.12g,{r.name.replace('%', '%%')},{r.kind},{slots}\n", channels)
-        values = (r.t, *(r.values[c] for c in form[1]))
-        if math.isfinite(sum(values)):  # every number finite (an overflow only takes the slow way): one %-operation
-            buf.write(form[0] % values)
+            channels = tuple(c for c in SENSOR_COLUMNS if c in values)
+            slots = ",".join("%.12g" if c in values else "" for c in SENSOR_COLUMNS)
+            form = lines[key] = (f"%.12g,{name.replace('%', '%%')},{kind},{slots}\n", channels)
+        numbers = (t, *(values[c] for c in form[1]))
+        if math.isfinite(sum(numbers)):  # every number finite (an overflow only takes the slow way): one %-operation
+            buf.write(form[0] % numbers)
         else:  # a non-finite number is an empty cell
-            cells = [f"{r.t:.12g}", r.name, r.kind]
-            cells += ["" if (v := r.values.get(c)) is None or not math.isfinite(v) else f"{v:.12g}"
+            cells = [f"{t:.12g}", name, kind]
+            cells += ["" if (v := values.get(c)) is None or not math.isfinite(v) else f"{v:.12g}"
                       for c in SENSOR_COLUMNS]  # fmt: skip
             buf.write(",".join(cells) + "\n")
-    return write_text(path, buf.getvalue())
+    return buf.getvalue()
+
+
+class SensorLines:
+    """``sensors.csv``'s lines formatted while the run goes, on the plot helper's core (idle then): the
+    readings taken since the last :meth:`part` go to the helper as plain tuples with each chunk of the
+    streamed log (:class:`usv_mujoco.runs.log.LogWriter`'s ``alongside``), and :meth:`text` joins the
+    chunks' lines at the end, formatting here the readings of the last chunk and of any chunk the helper
+    could not format (it failed, died or hung). The same text as :func:`sensor_csv_lines` of all the
+    readings, line for line.
+
+    Args:
+        readings: the run's list of readings (it grows as the run goes: a
+            :class:`~usv_mujoco.sensors.models.SensorSuite`'s ``readings``).
+    """
+
+    def __init__(self, readings: list) -> None:
+        self.readings = readings
+        self.texts: list[str | tuple[int, int]] = []  # each chunk's lines, or its readings' (start, stop)
+        self.sent = 0  # readings handed over so far
+        self._in_flight: tuple[int, int] | None = None
+
+    def part(self) -> tuple[Callable, tuple] | None:
+        """The readings taken since the last part, as the helper's work (None: no new reading)."""
+        stop = len(self.readings)
+        if stop <= self.sent:
+            return None
+        self._in_flight = (self.sent, stop)
+        chunk = [tuple(r) for r in self.readings[self.sent : stop]]
+        self.sent = stop
+        return sensor_csv_lines, (chunk,)
+
+    def done(self, ok: bool, value) -> None:
+        """The lines of the last part (``ok`` False: formatted at the end, here)."""
+        if self._in_flight is None:
+            return
+        self.texts.append(value if ok and isinstance(value, str) else self._in_flight)
+        self._in_flight = None
+
+    def text(self) -> str:
+        """Every reading's line: those of the chunks, then those of the readings after them."""
+        if self._in_flight is not None:  # never answered (the run ended another way)
+            self.done(False, None)
+        parts = [t if isinstance(t, str) else sensor_csv_lines(self.readings[t[0] : t[1]]) for t in self.texts]
+        parts.append(sensor_csv_lines(self.readings[self.sent :]))
+        return "".join(parts)
 
 
 def plot_sensors(table, out_dir: Path, title: str = "") -> Path | None:
