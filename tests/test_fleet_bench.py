@@ -87,11 +87,16 @@ def test_a_fleet_of_several_models_steps_each_vessel_as_alone_and_gusts_follow_t
 
 
 @pytest.mark.parametrize("own_clocks", [False, True])
-def test_a_fleet_on_two_threads_follows_the_one_thread_fleet_bit_for_bit(own_clocks: bool):
+@pytest.mark.parametrize("numba_threads", ["1", "0"])
+def test_a_fleet_on_two_threads_follows_the_one_thread_fleet_bit_for_bit(own_clocks: bool, numba_threads: str,
+                                                                         monkeypatch):  # fmt: skip
     """Fleet(threads=2) steps its groups' compiled loops in parallel (and makes its groups smaller when there
     would be fewer than threads): with waves, wind and gusts every vessel follows the one-thread fleet's
-    trajectory exactly, through a mid-run restart of one vessel."""
+    trajectory exactly, through a mid-run restart of one vessel; on numba's threads (physics/parallel.py,
+    where its layer allows) and on the thread pool (``USV_MUJOCO_PARALLEL=0``) alike."""
     from usv_mujoco.physics.fleet import GROUP_SIZE, Fleet
+
+    monkeypatch.setenv("USV_MUJOCO_PARALLEL", numba_threads)
     from usv_mujoco.physics.values import Environment, Waves, Wind
 
     env = Environment(wind=Wind(speed=6.0, direction=1.0, gust_gain=1.0, gust_tau=2.0),
@@ -190,3 +195,19 @@ def test_a_groups_physics_model_has_no_geoms_and_its_picture_model_poses_the_sam
     np.testing.assert_array_equal(data.xpos[group.bodies], physics.xpos[group.bodies])
     np.testing.assert_array_equal(data.xquat[group.bodies], physics.xquat[group.bodies])
     np.testing.assert_array_equal(model.body_mass, group.model.body_mass)
+
+
+@pytest.mark.parametrize("numba_threads", ["1", "0"])
+def test_a_fleet_vessel_that_diverges_on_two_threads_is_named_with_its_time_and_step(numba_threads: str, monkeypatch):
+    """A vessel whose state is not finite stops its group's loop: the error names it, its group's time and the
+    fleet's step, on numba's threads and on the thread pool alike (the other group runs its steps)."""
+    from usv_mujoco.physics.fleet import Fleet
+
+    monkeypatch.setenv("USV_MUJOCO_PARALLEL", numba_threads)
+    fleet = Fleet(5, "wamv", threads=2)
+    assert len(fleet.groups) == 2
+    fleet.advance(3)
+    fleet.qvel(4)[:] = np.nan
+    with pytest.raises(UsvError, match=r"^fleet vessel 4 diverged at t = 0\.012 s \(step 3\)$"):
+        fleet.advance(5)
+    assert np.isfinite(fleet.qpos(0)).all() and fleet.groups[0].data.time == pytest.approx(0.032)

@@ -35,7 +35,7 @@ from usv_mujoco.description.load import load_vessel
 from usv_mujoco.description.model import VesselModel
 from usv_mujoco.description.params import HULL_BODY
 from usv_mujoco.errors import UsvError
-from usv_mujoco.physics import jit, kernel
+from usv_mujoco.physics import jit, kernel, parallel
 from usv_mujoco.physics.forces.thrusters import ThrusterBank
 from usv_mujoco.physics.frames import euler_zyx_to_quat
 from usv_mujoco.physics.jit import compiled
@@ -203,6 +203,7 @@ class Fleet:
         self.groups = [self._build_group(base, start, min(start + size, n)) for start in range(0, n, size)]
         self.state = kernel.KernelState(n, len(base.params.thrusters))
         self._state_views: dict[int, tuple[np.ndarray, ...]] = {}  # per group (by id): _state_of
+        self._group_tables: np.ndarray | None = None  # (groups, rows, 4): _advance_parallel's, made once
         self.thrusters = [ThrusterBank(base.params.thrusters, state=self.state.ts[i]) for i in range(n)]
         seed = self.template.environment.seed
         self.rngs = np.random.default_rng(seed).spawn(n)
@@ -328,6 +329,8 @@ class Fleet:
         threads = min(self.threads, len(self.groups))
         if threads <= 1:
             self._advance_groups(self.groups, n_steps, observers)
+        elif parallel.available(threads):  # numba's threads: a hand-over of ~2 µs (physics/parallel.py)
+            self._advance_parallel(n_steps, observers)
         else:
             if self._pool is None or self._pool_size != threads:
                 if self._pool is not None:
@@ -395,6 +398,48 @@ class Fleet:
                     raise UsvError(
                         f"fleet vessel {a + code} diverged at t = {group.data.time:.3f} s (step {self.steps + done})"
                     )
+
+    def _advance_parallel(self, n_steps: int, observers=None) -> None:
+        """Every group ``n_steps`` steps in one compiled call on numba's threads
+        (:func:`usv_mujoco.physics.parallel.advance_groups`); a group whose gust deviates run out is refilled
+        and called again, as :meth:`_advance_groups` does; the first failure in the groups' order is raised."""
+        gust_gain = self.template.wind.gust_gain
+        groups = self.groups
+        tables = self._group_tables
+        if tables is None:
+            rows = []
+            for group in groups:
+                m_addr, d_addr, qpos, qvel, xfrc, qadr, vadr, bodies, qacc = group.mujoco_arguments
+                arrays = (qpos, qvel, xfrc, qadr, vadr, bodies, *self._state_of(group), qacc)
+                rows.append(parallel.group_table(m_addr, d_addr, arrays, NO_OBSERVERS))
+            tables = self._group_tables = np.stack(rows)
+        tables_in_use = [NO_OBSERVERS if observers is None else observers(group) for group in groups]
+        for table, observed in zip(tables, tables_in_use):
+            parallel.set_observers(table, observed)
+        done = np.zeros(len(groups), dtype=np.int64)
+        left = np.full(len(groups), n_steps, dtype=np.int64)
+        out = np.zeros((len(groups), 2), dtype=np.int64)
+        failed: dict[int, int] = {}
+        while left.any():
+            for g in np.flatnonzero(left).tolist():
+                a, b = groups[g].start, groups[g].stop
+                if gust_gain > 0.0:
+                    self.state.refill(self.rngs, gust_gain, a, b)
+                if not self.own_clocks:
+                    self.state.clock[a:b] = groups[g].data.time
+            parallel.advance_groups(kernel.MJ_STEP_ADDRESS, left, self.dt, self._laws, tables, out)
+            done += out[:, 0]
+            left = np.where(out[:, 1] == -2, n_steps - done, 0)
+            failed.update((g, int(out[g, 1])) for g in np.flatnonzero((out[:, 1] == -4) | (out[:, 1] >= 0)).tolist())
+        del tables_in_use  # alive until here: the tables point into them
+        for g in sorted(failed):
+            a, b = groups[g].start, groups[g].stop
+            if failed[g] == -4:
+                raise UsvError(f"a compiled step observer of fleet vessels {a}-{b - 1} failed")
+            raise UsvError(
+                f"fleet vessel {a + failed[g]} diverged at t = {groups[g].data.time:.3f} s "
+                f"(step {self.steps + int(done[g])})"
+            )
 
     def planar_states(self) -> np.ndarray:
         """(n, 7) of x, y [m] world ENU, yaw [rad], body u, v [m/s], r [rad/s] and the body z axis' world up
