@@ -204,6 +204,7 @@ class Fleet:
         self.state = kernel.KernelState(n, len(base.params.thrusters))
         self._state_views: dict[int, tuple[np.ndarray, ...]] = {}  # per group (by id): _state_of
         self._group_tables: np.ndarray | None = None  # (groups, rows, 4): _advance_parallel's, made once
+        self._observed: list[np.ndarray] = []
         self.thrusters = [ThrusterBank(base.params.thrusters, state=self.state.ts[i]) for i in range(n)]
         seed = self.template.environment.seed
         self.rngs = np.random.default_rng(seed).spawn(n)
@@ -413,15 +414,19 @@ class Fleet:
                 arrays = (qpos, qvel, xfrc, qadr, vadr, bodies, *self._state_of(group), qacc)
                 rows.append(parallel.group_table(m_addr, d_addr, arrays, NO_OBSERVERS))
             tables = self._group_tables = np.stack(rows)
+            self._observed = [NO_OBSERVERS] * len(groups)  # the observers table each group's row points at
         tables_in_use = [NO_OBSERVERS if observers is None else observers(group) for group in groups]
-        for table, observed in zip(tables, tables_in_use):
-            parallel.set_observers(table, observed)
+        for g, (table, observed) in enumerate(zip(tables, tables_in_use)):
+            if self._observed[g] is not observed:  # the same table as last time (an environment's): as it is
+                parallel.set_observers(table, observed)
+                self._observed[g] = observed
         done = np.zeros(len(groups), dtype=np.int64)
         left = np.full(len(groups), n_steps, dtype=np.int64)
         out = np.zeros((len(groups), 2), dtype=np.int64)
         failed: dict[int, int] = {}
-        while left.any():
-            for g in np.flatnonzero(left).tolist():
+        todo: list[int] = list(range(len(groups)))
+        while todo:
+            for g in todo:
                 a, b = groups[g].start, groups[g].stop
                 if gust_gain > 0.0:
                     self.state.refill(self.rngs, gust_gain, a, b)
@@ -429,9 +434,12 @@ class Fleet:
                     self.state.clock[a:b] = groups[g].data.time
             parallel.advance_groups(kernel.MJ_STEP_ADDRESS, left, self.dt, self._laws, tables, out)
             done += out[:, 0]
-            left = np.where(out[:, 1] == -2, n_steps - done, 0)
-            failed.update((g, int(out[g, 1])) for g in np.flatnonzero((out[:, 1] == -4) | (out[:, 1] >= 0)).tolist())
-        del tables_in_use  # alive until here: the tables point into them
+            codes = out[:, 1].tolist()
+            todo = [g for g, code in enumerate(codes) if code == -2]  # its gust deviates ran out: refilled, again
+            failed.update((g, code) for g, code in enumerate(codes) if code == -4 or code >= 0)
+            left[:] = 0
+            for g in todo:
+                left[g] = n_steps - done[g]
         for g in sorted(failed):
             a, b = groups[g].start, groups[g].stop
             if failed[g] == -4:

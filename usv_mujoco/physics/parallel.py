@@ -20,6 +20,7 @@ would end the child).
 from __future__ import annotations
 
 import os
+import threading
 
 import numpy as np
 
@@ -36,6 +37,7 @@ _OBSERVER_ROW = GROUP_ROWS - 1
 _SAFE_LAYERS = ("omp", "tbb")
 _STARTED: list[int] = []
 _USABLE: list[bool] = []
+_THREADS = threading.local()  # the thread count last set from each Python thread
 
 
 def _row(array: np.ndarray) -> list[int]:
@@ -70,7 +72,10 @@ def available(threads: int) -> bool:
         return False
     import numba
 
-    numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
+    wanted = max(1, min(threads, numba.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
+    if getattr(_THREADS, "count", None) != wanted:  # numba's count is per calling thread; setting it costs µs
+        numba.set_num_threads(wanted)
+        _THREADS.count = wanted
     return True
 
 
