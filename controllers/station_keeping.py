@@ -65,6 +65,7 @@ from dataclasses import dataclass
 
 from usv_mujoco.controllers.autopilot import Autopilot
 from usv_mujoco.controllers.gains import ControllerError, check_positive
+from usv_mujoco.controllers.inverse_thrust import thrust_to_command
 from usv_mujoco.physics.frames import wrap_angle
 
 __all__ = ["ApproachAndHold", "HoldSettings", "WaypointSequence", "WeathervaneKeeper", "WeathervaneSettings"]
@@ -419,8 +420,6 @@ class WeathervaneKeeper:
     def _drive(self, e, u_d: float, r_d: float) -> dict[str, float]:
         """Commands that make the surge speed u_d [m/s] and the yaw rate r_d [rad/s]: a proportional loop on
         each (gains mass / λ, inertia / λ) with damping feed-forward, plus the surge integral I."""
-        from usv_mujoco.controllers.inverse_thrust import thrust_to_command
-
         x_u, x_uu, n_r, n_rr = self.damping
         moment = self.yaw_gain * (r_d - e.r) + (n_r + n_rr * abs(r_d)) * r_d
         lo_n, hi_n = self.allocation.yaw_moment_range

@@ -40,6 +40,13 @@ from typing import Any
 
 import numpy as np
 
+from usv_mujoco.envs.episode_kernel import (  # a step used to import them: 0.6 µs each time
+    commands_into,
+    control_step_end,
+    episode_step,
+    observations_into,
+    setpoints_into,
+)
 from usv_mujoco.errors import UsvError
 from usv_mujoco.physics import kernel
 from usv_mujoco.runs.loop import drive
@@ -316,8 +323,6 @@ class EpisodeBatch:
                 non-finite one (a NaN made MuJoCo reset the whole shared fleet: every hull back at (0, 0));
                 checked before any vessel moves, and the error names the environment and the value.
         """
-        from usv_mujoco.envs.episode_kernel import commands_into
-
         shape = (self.n, len(self.command_high))
         try:
             a = np.asarray(actions, dtype=float)
@@ -344,8 +349,6 @@ class EpisodeBatch:
         self._active = active
         end = drive(self._stepper, self, self.control_every)  # before_period, then after_step per physics step
         end.raise_unfinished()
-        from usv_mujoco.envs.episode_kernel import control_step_end
-
         reward, terminated, truncated = np.empty(self.n), np.empty(self.n, dtype=bool), np.empty(self.n, dtype=bool)
         a = self._arrays
         control_step_end(a["kind"], active, self.samples, self.sums, self.minima, self.score, before, sums_before,
@@ -379,8 +382,6 @@ class EpisodeBatch:
     def after_step(self, sim) -> None:
         """After each physics step: the task's bookkeeping (states, running sums: the one definition,
         :func:`usv_mujoco.envs.episode_kernel.episode_step`), then the sensors of the active vessels."""
-        from usv_mujoco.envs.episode_kernel import episode_step
-
         a = self._arrays
         for g in self.fleet.groups:
             episode_step(g.start, g.data.qpos, g.data.qvel, g.qadr, g.vadr, a["active"], self.steps, self.state,
@@ -398,8 +399,6 @@ class EpisodeBatch:
 
     def _current_setpoints(self) -> np.ndarray:
         """:meth:`setpoint`'s array itself (not a copy: for reading here)."""
-        from usv_mujoco.envs.episode_kernel import setpoints_into
-
         stamp = (self.fleet.steps, self._resets)
         if self._setpoint is None or self._setpoint[0] != stamp:
             out = np.empty(self.n)
@@ -448,8 +447,6 @@ class EpisodeBatch:
     def observations(self) -> np.ndarray:
         """(N, entries) float32 observations of the current states (a new array): true, or as the sensors
         see them (``observation="sensors"``)."""
-        from usv_mujoco.envs.episode_kernel import observations_into
-
         seen = self.state if self.sensors is None else np.array([s.state(t) for s, t in zip(self.sensors, self.state)])
         if self._bounds is None:
             self._bounds = self.observation_bounds()
