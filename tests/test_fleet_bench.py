@@ -211,3 +211,35 @@ def test_a_fleet_vessel_that_diverges_on_two_threads_is_named_with_its_time_and_
     with pytest.raises(UsvError, match=r"^fleet vessel 4 diverged at t = 0\.012 s \(step 3\)$"):
         fleet.advance(5)
     assert np.isfinite(fleet.qpos(0)).all() and fleet.groups[0].data.time == pytest.approx(0.032)
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "fork"), reason="fork: POSIX only")
+def test_a_process_forked_after_the_fleet_started_numbas_threads_steps_on_the_pool():
+    """GNU OpenMP is not fork safe (a parallel region in the child ends it): a child forked after its parent
+    ran a fleet on numba's threads steps its fleet on the thread pool instead, to the same states."""
+    import os
+
+    from usv_mujoco.physics import parallel
+    from usv_mujoco.physics.fleet import Fleet
+
+    fleet = Fleet(5, "wamv", threads=2)
+    fleet.advance(10)
+    started_here = parallel.available(2)
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: never back into pytest
+        try:
+            fleet.advance(10)
+            os.write(write, f"{parallel.available(2)} {float(fleet.planar_states()[4, 0])!r}".encode())
+        finally:
+            os._exit(0)
+    os.close(write)
+    reply = os.read(read, 200).decode()
+    _, status = os.waitpid(pid, 0)
+    os.close(read)
+    assert status == 0
+    available_in_child, x = reply.split()
+    assert available_in_child == "False"
+    assert parallel.available(2) == started_here  # the parent goes on as before, to the child's states
+    fleet.advance(10)
+    assert float(x) == fleet.planar_states()[4, 0]
