@@ -5,7 +5,7 @@ A thread pool hands each share to a thread that sleeps between calls, and on a V
 (measured: a pool's round trip of a no-op, after a pause of 0.3 ms): a vector environment's control step
 of 25 physics steps for 16 vessels (about 200 µs of work on each of two threads) then gained 1.2-1.5x over
 one thread. numba's OpenMP threads spin a while between parallel regions: a call costs about 2 µs, and the
-same step gains 1.9-2.0x.
+same step gains 1.7-2.0x (a fleet of 16, advance(25): 273-284 µs on one thread, 162-163 µs on two).
 
 Each group's call is :func:`usv_mujoco.physics.kernel.advance`, the one loop, on the arrays of the group's
 :func:`group_table` (their addresses and shapes: numba's parallel loop takes arrays, not tuples of them),
@@ -33,7 +33,7 @@ __all__ = ["GROUP_ROWS", "advance_groups", "available", "group_table", "set_obse
 GROUP_ROWS = 18
 _OBSERVER_ROW = GROUP_ROWS - 1
 
-#: safe layers, and the process that started numba's threads (None: not started here)
+#: the safe layers; the process that started numba's threads (empty: not started yet); whether they are safe
 _SAFE_LAYERS = ("omp", "tbb")
 _STARTED: list[int] = []
 _USABLE: list[bool] = []
