@@ -378,27 +378,35 @@ class Fleet:
     def _advance_groups(self, groups, n_steps: int, observers=None) -> None:
         gust_gain = self.template.wind.gust_gain
         for group in groups:
-            a, b = group.start, group.stop
             arrays = self._state_of(group)
             m_addr, d_addr, qpos, qvel, xfrc, qadr, vadr, bodies, qacc = group.mujoco_arguments
             table = NO_OBSERVERS if observers is None else observers(group)
             done = 0
             while done < n_steps:
-                if gust_gain > 0.0:
-                    self.state.refill(self.rngs, gust_gain, a, b)
-                if not self.own_clocks:
-                    self.state.clock[a:b] = group.data.time
+                self._before_call(group, gust_gain)
                 k, code = kernel.advance(  # type: ignore[call-arg]  # a numba dispatcher
                     kernel.MJ_STEP_ADDRESS, n_steps - done, m_addr, d_addr, self.dt, self._laws, qpos, qvel, xfrc,
                     qadr, vadr, bodies, *arrays, qacc, table,
                 )  # fmt: skip
                 done += k
-                if code == -4:
-                    raise UsvError(f"a compiled step observer of fleet vessels {a}-{b - 1} failed")
-                if code >= 0:
-                    raise UsvError(
-                        f"fleet vessel {a + code} diverged at t = {group.data.time:.3f} s (step {self.steps + done})"
-                    )
+                if code == -4 or code >= 0:
+                    raise self._failure(group, code, done)
+
+    def _before_call(self, group: FleetGroup, gust_gain: float) -> None:
+        """Before each compiled call of a group's loop: its vessels' gust deviates topped up, and their clocks at
+        the group's time (unless they keep their own)."""
+        if gust_gain > 0.0:
+            self.state.refill(self.rngs, gust_gain, group.start, group.stop)
+        if not self.own_clocks:
+            self.state.clock[group.start : group.stop] = group.data.time
+
+    def _failure(self, group: FleetGroup, code: int, done: int) -> UsvError:
+        """The error of a group's loop that ended with ``code`` (-4: an observer failed; k >= 0: its vessel k
+        diverged) after ``done`` steps of this advance."""
+        a, b = group.start, group.stop
+        if code == -4:
+            return UsvError(f"a compiled step observer of fleet vessels {a}-{b - 1} failed")
+        return UsvError(f"fleet vessel {a + code} diverged at t = {group.data.time:.3f} s (step {self.steps + done})")
 
     def _advance_parallel(self, n_steps: int, observers=None) -> None:
         """Every group ``n_steps`` steps in one compiled call on numba's threads
@@ -427,11 +435,7 @@ class Fleet:
         todo: list[int] = list(range(len(groups)))
         while todo:
             for g in todo:
-                a, b = groups[g].start, groups[g].stop
-                if gust_gain > 0.0:
-                    self.state.refill(self.rngs, gust_gain, a, b)
-                if not self.own_clocks:
-                    self.state.clock[a:b] = groups[g].data.time
+                self._before_call(groups[g], gust_gain)
             parallel.advance_groups(kernel.MJ_STEP_ADDRESS, left, self.dt, self._laws, tables, out)
             done += out[:, 0]
             codes = out[:, 1].tolist()
@@ -441,13 +445,7 @@ class Fleet:
             for g in todo:
                 left[g] = n_steps - done[g]
         for g in sorted(failed):
-            a, b = groups[g].start, groups[g].stop
-            if failed[g] == -4:
-                raise UsvError(f"a compiled step observer of fleet vessels {a}-{b - 1} failed")
-            raise UsvError(
-                f"fleet vessel {a + failed[g]} diverged at t = {groups[g].data.time:.3f} s "
-                f"(step {self.steps + int(done[g])})"
-            )
+            raise self._failure(groups[g], failed[g], int(done[g]))
 
     def planar_states(self) -> np.ndarray:
         """(n, 7) of x, y [m] world ENU, yaw [rad], body u, v [m/s], r [rad/s] and the body z axis' world up
