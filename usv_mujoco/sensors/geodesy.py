@@ -148,16 +148,14 @@ def to_enu(latitude, longitude, altitude=0.0, origin: Geodetic = VRX_ORIGIN):
     scalars (floats out) or arrays."""
     f = _frame(origin)
     scalar = _is_scalar(latitude) and _is_scalar(longitude) and _is_scalar(altitude)
+    lat: float | np.ndarray = float(latitude) if scalar else np.asarray(latitude, float)
+    in_range = abs(lat) <= 90.0 if isinstance(lat, float) else bool(np.all(np.abs(lat) <= 90.0))  # NaN: not
+    if not in_range:
+        raise UsvError(f"latitude must be in [-90, 90] deg, got {latitude!r}")
     if scalar:
-        lat = float(latitude)
-        if not abs(lat) <= 90.0:  # NaN too
-            raise UsvError(f"latitude must be in [-90, 90] deg, got {latitude!r}")
         x, y, z = _ecef(lat, float(longitude), float(altitude))
     else:
-        lats = np.asarray(latitude, float)
-        if not np.all(np.abs(lats) <= 90.0):
-            raise UsvError(f"latitude must be in [-90, 90] deg, got {latitude!r}")
-        x, y, z = _ecef(lats, np.asarray(longitude, float), np.asarray(altitude, float))
+        x, y, z = _ecef(lat, np.asarray(longitude, float), np.asarray(altitude, float))
     du, dv, dw = x - f.x0, y - f.y0, z - f.z0
     t = f.cos_lon * du + f.sin_lon * dv
     east = -f.sin_lon * du + f.cos_lon * dv
