@@ -138,6 +138,21 @@ def test_a_log_formatted_by_the_helper_while_the_run_goes_has_the_same_bytes(tmp
     assert len(calls) > 5 and sum(calls) < len(alone.splitlines()) - 1  # chunks went there; the tail is done here
 
 
+def _killed_on_the_fourth_call(helper, monkeypatch) -> list:
+    """Make ``helper`` die as its fourth call is sent (three were answered); the calls made, one entry each."""
+    original, sent = helper.call, []
+
+    def dies_after_three(*args):
+        sent.append(1)
+        if len(sent) == 4:
+            helper.process.kill()
+            helper.process.join()
+        return original(*args)
+
+    monkeypatch.setattr(helper, "call", dies_after_three)
+    return sent
+
+
 def test_a_helper_that_dies_or_fails_mid_run_costs_no_row(tmp_path: Path, monkeypatch):
     from usv_mujoco.plots.helper import PlotHelper
 
@@ -145,17 +160,9 @@ def test_a_helper_that_dies_or_fails_mid_run_costs_no_row(tmp_path: Path, monkey
     with PlotHelper.start() as helper:
         if helper is None:
             pytest.skip("no plot helper on this machine (one CPU or not Linux)")
-        original, sent = helper.call, []
-
-        def dies_after_three(*args):
-            sent.append(1)
-            if len(sent) == 4:
-                helper.process.kill()
-                helper.process.join()
-            return original(*args)
-
-        monkeypatch.setattr(helper, "call", dies_after_three)
+        sent = _killed_on_the_fourth_call(helper, monkeypatch)
         assert _formatted_with(helper, tmp_path, "died.csv", monkeypatch) == alone
+        assert len(sent) >= 4  # it was killed mid-run
     with PlotHelper.start() as helper:
         monkeypatch.setattr(helper, "answer", lambda: (False, None))  # it failed on every chunk
         assert _formatted_with(helper, tmp_path, "failed.csv", monkeypatch) == alone
@@ -197,15 +204,6 @@ def test_sensor_lines_the_helper_failed_on_or_never_answered_are_formatted_here(
         failed, alone = _sensor_lines_with(helper, monkeypatch, tmp_path)
     assert failed == alone
     with PlotHelper.start() as helper:
-        original, sent = helper.call, []
-
-        def dies_after_three(*args):
-            sent.append(1)
-            if len(sent) == 4:
-                helper.process.kill()
-                helper.process.join()
-            return original(*args)
-
-        monkeypatch.setattr(helper, "call", dies_after_three)
+        sent = _killed_on_the_fourth_call(helper, monkeypatch)
         died, alone = _sensor_lines_with(helper, monkeypatch, tmp_path)
     assert died == alone and len(sent) >= 4
