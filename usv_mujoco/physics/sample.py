@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from usv_mujoco.physics.jit import compiled
+from usv_mujoco.physics.jit import compiled_unit
 
 __all__ = ["NO_PROBE", "SAMPLE_STATE", "sample_width", "write_sample"]
 
@@ -26,7 +26,9 @@ def sample_width(n_thrusters: int, probe_sizes=()) -> int:
     return SAMPLE_STATE + 4 * n_thrusters + 3 + sum(probe_sizes)
 
 
-@compiled
+# A unit of its own, called rather than inlined: inlined into the kernel's controlled loop, its copies (run
+# only every log_every steps, never in `bench`) made every step of that loop 0.2 us slower (7 % of a step).
+@compiled_unit
 def write_sample(row, t, qpos, qvel, qa, va, ts, wind, probe_a, probe_b):
     """One raw log sample into ``row``, the one definition of its layout (:func:`sample_width` values):
 
