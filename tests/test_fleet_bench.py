@@ -41,6 +41,22 @@ def test_benchmark_reports_every_figure():
         assert r[key] is not None and math.isfinite(r[key]) and r[key] > 0
     assert r["realtime_factor"] == pytest.approx(r["full_steps_per_s"] * r["dt"])
     assert r["fleet_scaling"] is None  # only when asked for
+    th = r["fleet_threads"]  # two threads: the machine's own ceiling beside the fleet's, from the same repeat
+    assert th["threads"] == 2 and th["machine_two_over_one_range"] == [th["machine_two_over_one"]] * 2
+    assert th["threaded_over_machine"] == pytest.approx(th["threaded_over_one"] / th["machine_two_over_one"])
+
+
+def test_the_machine_ceiling_times_the_same_two_shares_on_one_thread_and_on_two():
+    """bench's ceiling of the thread scaling: two equal shares of arithmetic, on one thread then on a pool; on
+    a pool of one worker nothing runs in parallel, so the ratio is 1 (the two timings are of the same work)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from usv_mujoco.bench.ceiling import spin, two_over_one
+
+    assert spin(60) == pytest.approx((1 + math.sqrt(5)) / 2)  # the chain really runs: x <- sqrt(x + 1)
+    with ThreadPoolExecutor(1) as pool:
+        ratios = sorted(two_over_one(pool, n=2_000_000) for _ in range(3))
+    assert 0.75 < ratios[1] < 1.3
 
 
 def test_benchmark_fleet_scaling_reports_each_size():

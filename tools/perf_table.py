@@ -51,6 +51,11 @@ def table(r: dict) -> str:
     if th:
         rows.append((f"fleet of {th['n']} on {th['threads']} threads over 1 thread", ratio(th["threaded_over_one"]),
                      _spread(th["threaded_over_one_range"], ratio), "≥ 1.8"))  # fmt: skip
+        if "machine_two_over_one" in th:
+            machine = th["machine_two_over_one"]
+            spread = _spread(th["machine_two_over_one_range"], ratio)
+            rows.append(("the machine then: 2 threads of arithmetic over 1 (the ceiling)", ratio(machine), spread, ""))
+            rows.append(("fleet's 2-thread gain over the machine's", ratio(th["threaded_over_machine"]), "", ""))
     goals = {"run 600 s": "≥ 250×", "task station-keeping": "≥ 100×", "run --duration 1": "≤ 1.5 s",
              "--version": "≤ 0.3 s"}  # fmt: skip
     for name, e in (r.get("processes") or {}).items():

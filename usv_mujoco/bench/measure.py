@@ -19,7 +19,9 @@ Measured, each as the median of K repeats of N steps:
     (all sizes timed back to back in each repeat: the median of the per-repeat ratios, and their range);
 (g) ``single_env``: one ``StationKeeping-v0`` (VRX run 1) and one ``SpeedTracking-v0``, env steps/s against
     their own fleet of one advanced raw by the same physics steps (``env_over_kernel``; needs gymnasium);
-(h) ``fleet_threads``: the fleet of N on 2 threads against the same fleet on one (``threaded_over_one``).
+(h) ``fleet_threads``: the fleet of N on 2 threads against the same fleet on one (``threaded_over_one``), and
+    what two threads give pure arithmetic on this machine at the same moment (``machine_two_over_one``: the
+    ceiling, :mod:`usv_mujoco.bench.ceiling`) with the fleet's ratio over it (``threaded_over_machine``).
 
 Ratios ``full/bare`` and ``fleet/bare`` are medians of per-repeat ratios,
 bare and full measured back to back in each repeat (robust to a busy
@@ -392,26 +394,39 @@ def _single_env_rates(repeat: int) -> dict[str, Any] | None:
 
 def _thread_scaling(vessel, env, n: int, steps: int, repeat: int, threads: int = 2) -> dict[str, Any]:
     """(h): a fleet of ``n`` on ``threads`` threads against the same fleet on one, back to back per repeat
-    (vessel-steps/s; the same trajectory either way)."""
+    (vessel-steps/s; the same trajectory either way); with two threads, what the machine gives pure
+    arithmetic on two threads then too (:mod:`usv_mujoco.bench.ceiling`), and the fleet's ratio over it."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from usv_mujoco.bench.ceiling import two_over_one
     from usv_mujoco.physics.fleet import Fleet
 
     fleet = Fleet(n, vessel, env, threads=threads)
     _set_bench_commands(fleet)
     block = max(20, steps * 16 // n)
     fleet.advance(5)
-    one, many, ratios = [], [], []
-    for _ in range(repeat):
-        fleet.threads = 1
-        a = n * _median_rate(fleet.advance, block, 1)[0]
-        fleet.threads = threads
-        b = n * _median_rate(fleet.advance, block, 1)[0]
-        one.append(a)
-        many.append(b)
-        ratios.append(b / a)
-    return {"n": n, "threads": threads, "groups": len(fleet.groups),
-            "one_thread_vessel_steps_per_s": statistics.median(one),
-            "threaded_vessel_steps_per_s": statistics.median(many), "threaded_over_one": statistics.median(ratios),
-            "threaded_over_one_range": [min(ratios), max(ratios)]}  # fmt: skip
+    one, many, ratios, machine = [], [], [], []
+    with ThreadPoolExecutor(2, thread_name_prefix="ceiling") as pool:
+        for _ in range(repeat):
+            fleet.threads = 1
+            a = n * _median_rate(fleet.advance, block, 1)[0]
+            fleet.threads = threads
+            b = n * _median_rate(fleet.advance, block, 1)[0]
+            one.append(a)
+            many.append(b)
+            ratios.append(b / a)
+            if threads == 2:
+                machine.append(two_over_one(pool))
+    out = {"n": n, "threads": threads, "groups": len(fleet.groups),
+           "one_thread_vessel_steps_per_s": statistics.median(one),
+           "threaded_vessel_steps_per_s": statistics.median(many), "threaded_over_one": statistics.median(ratios),
+           "threaded_over_one_range": [min(ratios), max(ratios)]}  # fmt: skip
+    if machine:
+        over = [r / m for r, m in zip(ratios, machine)]
+        out.update({"machine_two_over_one": statistics.median(machine),
+                    "machine_two_over_one_range": [min(machine), max(machine)],
+                    "threaded_over_machine": statistics.median(over)})  # fmt: skip
+    return out
 
 
 # ------------------------------------------------------------------ bench --rollout

@@ -102,6 +102,9 @@ def cmd_bench(args) -> int:
     if th is not None:
         print(f"fleet of {th['n']:<4d} on {th['threads']} threads {th['threaded_vessel_steps_per_s']:10,.0f} "
               f"vessel-steps/s   over 1 thread = {th['threaded_over_one']:.2f} ({th['groups']} groups)")  # fmt: skip
+        if "machine_two_over_one" in th:
+            print(f"  the machine now: 2 threads of arithmetic over 1 = {th['machine_two_over_one']:.2f}; "
+                  f"the fleet's gain over the machine's = {th['threaded_over_machine']:.2f}")  # fmt: skip
     for name, e in (r.get("processes") or {}).items():
         rtf = f"   {e['realtime_factor']:.0f}x real time" if "realtime_factor" in e else ""
         print(f"process: {name:<24s} {e['median_s']:7.2f} s (median; {e['min_s']:.2f}-{e['max_s']:.2f}){rtf}")
