@@ -46,17 +46,37 @@ def test_benchmark_reports_every_figure():
     assert th["threaded_over_machine"] == pytest.approx(th["threaded_over_one"] / th["machine_two_over_one"])
 
 
-def test_the_machine_ceiling_times_the_same_two_shares_on_one_thread_and_on_two():
-    """bench's ceiling of the thread scaling: two equal shares of arithmetic, on one thread then on a pool; on
-    a pool of one worker nothing runs in parallel, so the ratio is 1 (the two timings are of the same work)."""
+def test_the_thread_ceiling_steps_copies_of_the_fleets_groups_bare_and_leaves_the_fleet_alone():
+    """bench's ceiling of the thread scaling: bare mj_step of copies of the fleet's group models, in the
+    compiled loop (the same states as MuJoCo's own steps), on one thread then shared over a pool; on a pool of
+    one worker nothing runs in parallel, so the ratio is 1 (the two timings are of the same work)."""
     from concurrent.futures import ThreadPoolExecutor
 
-    from usv_mujoco.bench.ceiling import spin, two_over_one
+    import mujoco
 
-    assert spin(60) == pytest.approx((1 + math.sqrt(5)) / 2)  # the chain really runs: x <- sqrt(x + 1)
+    from usv_mujoco.bench.ceiling import BareGroups
+    from usv_mujoco.bench.measure import _bench_vessel
+    from usv_mujoco.physics import kernel
+    from usv_mujoco.physics.fleet import Fleet
+
+    vessel, env = _bench_vessel()
+    fleet = Fleet(4, vessel, env, threads=2)
+    assert len(fleet.groups) == 2
+    fleet.advance(3)
+    before = [g.data.qpos.copy() for g in fleet.groups]
+    model = fleet.groups[0].model
+    compiled, python = mujoco.MjData(model), mujoco.MjData(model)
+    kernel.bare_steps(kernel.MJ_STEP_ADDRESS, 7, model._address, compiled._address)
+    for _ in range(7):
+        mujoco.mj_step(model, python)
+    assert compiled.time == python.time == pytest.approx(7 * model.opt.timestep)
+    np.testing.assert_array_equal(compiled.qpos, python.qpos)
+    bare = BareGroups(fleet)
     with ThreadPoolExecutor(1) as pool:
-        ratios = sorted(two_over_one(pool, n=2_000_000) for _ in range(3))
+        ratios = sorted(bare.two_over_one(pool, 400) for _ in range(3))
     assert 0.75 < ratios[1] < 1.3
+    for g, q in zip(fleet.groups, before):
+        np.testing.assert_array_equal(g.data.qpos, q)
 
 
 def test_benchmark_fleet_scaling_reports_each_size():

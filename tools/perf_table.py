@@ -54,7 +54,7 @@ def table(r: dict) -> str:
         if "machine_two_over_one" in th:
             machine = th["machine_two_over_one"]
             spread = _spread(th["machine_two_over_one_range"], ratio)
-            rows.append(("the machine then: 2 threads of arithmetic over 1 (the ceiling)", ratio(machine), spread, ""))
+            rows.append(("bare `mj_step` of its groups then: 2 threads over 1 (ceiling)", ratio(machine), spread, ""))
             rows.append(("fleet's 2-thread gain over the machine's", ratio(th["threaded_over_machine"]), "", ""))
     goals = {"run 600 s": "≥ 250×", "task station-keeping": "≥ 100×", "run --duration 1": "≤ 1.5 s",
              "--version": "≤ 0.3 s"}  # fmt: skip

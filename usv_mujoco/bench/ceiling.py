@@ -1,53 +1,59 @@
-"""What a second thread gives on this machine at this moment: the ceiling of ``bench``'s thread scaling.
+"""What a second thread gives MuJoCo itself on this machine at this moment: the ceiling of ``bench``'s
+fleet thread scaling.
 
-On a VM the second core comes and goes with the neighbours: two CPU-bound processes ran 1.62-2.09x as fast
-as one, three times in a row, on the 2-core VM the README's figures come from. A fleet's gain on two threads
-(:func:`usv_mujoco.bench.measure._thread_scaling`) cannot exceed what the machine gives any work then, so
-``bench`` measures that too, back to back with the fleet in each repeat: the same amount of pure
-arithmetic (a chain of square roots, no memory traffic, no lock: :func:`spin` releases Python's lock) as two
-shares on one thread and on two threads. Their ratio is the machine's, not the code's.
+On the 2-core VM the README's figures come from, a thread running alone is sometimes much faster than each
+of two running together: a fleet of 64 on one thread ran 0.82 M vessel-steps/s in some repeats and 1.31-1.37
+M in others, minutes apart, while on two threads it ran 1.6-1.8 M throughout, so its gain over one thread
+read 1.9-2.0 in the first case and 1.2-1.4 in the second, with the same code (a chain of square roots, by
+contrast, gained 1.8-2.0 throughout: latency-bound work shares a core's execution units where stepping
+physics does not). The ceiling is therefore measured on the same work without our code: bare ``mj_step`` of
+copies of the fleet's own group models (no force model, no Python: :func:`usv_mujoco.physics.kernel.bare_steps`,
+which releases Python's lock), all groups one after the other on one thread and then one share per thread,
+back to back with the fleet's pair in each repeat. The fleet's ratio over it is what our code keeps of what
+the machine gives.
 """
 
 from __future__ import annotations
 
-import math
 import time
 from concurrent.futures import ThreadPoolExecutor
 
-from usv_mujoco.physics import jit
+import mujoco
 
-__all__ = ["SHARE_ITERATIONS", "spin", "two_over_one"]
+from usv_mujoco.physics import kernel
 
-#: square roots per share: about 70 ms of one core (as long as a share of the fleet's block on its thread)
-SHARE_ITERATIONS = 10_000_000
-
-
-def _spin(n: int) -> float:
-    """``n`` dependent square roots: x ← √(x + 1) from x = 1 (tends to the golden ratio; never overflows)."""
-    x = 1.0
-    for _ in range(n):
-        x = math.sqrt(x + 1.0)
-    return x
+__all__ = ["BareGroups"]
 
 
-if jit.ENABLED:
-    import numba
+class BareGroups:
+    """Copies of a fleet's group models' data at its poses (the fleet's own data are not touched), stepped bare."""
 
-    spin = numba.njit(cache=jit.CACHE_DIR is not None, nogil=True)(_spin)
-else:  # pragma: no cover - without numba the loop holds Python's lock: no ceiling to measure
-    spin = _spin  # type: ignore[assignment]  # the same function, uncompiled
+    def __init__(self, fleet) -> None:
+        self.models = [g.model for g in fleet.groups]
+        self._starts = [g.data.qpos.copy() for g in fleet.groups]
+        self._datas = [mujoco.MjData(m) for m in self.models]
 
+    def _step(self, groups, n: int) -> None:
+        for g in groups:
+            kernel.bare_steps(kernel.MJ_STEP_ADDRESS, n, self.models[g]._address, self._datas[g]._address)
 
-def two_over_one(pool: ThreadPoolExecutor, n: int = SHARE_ITERATIONS) -> float:
-    """Two shares of ``n`` square roots on one thread over the same two on the two threads of ``pool``: the
-    wall-time ratio (2.0: a whole second core; 1.0: none)."""
-    spin(10)  # compiled (or loaded) before it is timed
-    start = time.perf_counter()
-    spin(n)
-    spin(n)
-    one = time.perf_counter() - start
-    start = time.perf_counter()
-    for job in [pool.submit(spin, n), pool.submit(spin, n)]:
-        job.result()
-    two = time.perf_counter() - start
-    return one / two
+    def two_over_one(self, pool: ThreadPoolExecutor, n: int) -> float:
+        """``n`` bare steps of every group on this thread, over the same steps with the groups shared out over
+        the two threads of ``pool`` as the fleet shares them: the wall-time ratio (2.0: a second core's worth;
+        1.0: nothing). Each timing starts from the fleet's poses at rest (the hulls then fall freely: a
+        group's contacts are off)."""
+        shares = [range(k, len(self.models), 2) for k in range(2)]
+        timings = []
+        for parallel in (False, True):
+            for data, start in zip(self._datas, self._starts):
+                data.qpos[:] = start
+                data.qvel[:] = 0.0
+                data.time = 0.0
+            begin = time.perf_counter()
+            if parallel:
+                for job in [pool.submit(self._step, share, n) for share in shares]:
+                    job.result()
+            else:
+                self._step(range(len(self.models)), n)
+            timings.append(time.perf_counter() - begin)
+        return timings[0] / timings[1]

@@ -20,8 +20,8 @@ Measured, each as the median of K repeats of N steps:
 (g) ``single_env``: one ``StationKeeping-v0`` (VRX run 1) and one ``SpeedTracking-v0``, env steps/s against
     their own fleet of one advanced raw by the same physics steps (``env_over_kernel``; needs gymnasium);
 (h) ``fleet_threads``: the fleet of N on 2 threads against the same fleet on one (``threaded_over_one``), and
-    what two threads give pure arithmetic on this machine at the same moment (``machine_two_over_one``: the
-    ceiling, :mod:`usv_mujoco.bench.ceiling`) with the fleet's ratio over it (``threaded_over_machine``).
+    what two threads give bare ``mj_step`` of the same group models at the same moment (``machine_two_over_one``:
+    the ceiling, :mod:`usv_mujoco.bench.ceiling`) with the fleet's ratio over it (``threaded_over_machine``).
 
 Ratios ``full/bare`` and ``fleet/bare`` are medians of per-repeat ratios,
 bare and full measured back to back in each repeat (robust to a busy
@@ -394,17 +394,18 @@ def _single_env_rates(repeat: int) -> dict[str, Any] | None:
 
 def _thread_scaling(vessel, env, n: int, steps: int, repeat: int, threads: int = 2) -> dict[str, Any]:
     """(h): a fleet of ``n`` on ``threads`` threads against the same fleet on one, back to back per repeat
-    (vessel-steps/s; the same trajectory either way); with two threads, what the machine gives pure
-    arithmetic on two threads then too (:mod:`usv_mujoco.bench.ceiling`), and the fleet's ratio over it."""
+    (vessel-steps/s; the same trajectory either way); with two threads, what two threads give bare ``mj_step`` of
+    the same group models then too (:mod:`usv_mujoco.bench.ceiling`), and the fleet's ratio over it."""
     from concurrent.futures import ThreadPoolExecutor
 
-    from usv_mujoco.bench.ceiling import two_over_one
+    from usv_mujoco.bench.ceiling import BareGroups
     from usv_mujoco.physics.fleet import Fleet
 
     fleet = Fleet(n, vessel, env, threads=threads)
     _set_bench_commands(fleet)
     block = max(20, steps * 16 // n)
     fleet.advance(5)
+    bare = BareGroups(fleet)
     one, many, ratios, machine = [], [], [], []
     with ThreadPoolExecutor(2, thread_name_prefix="ceiling") as pool:
         for _ in range(repeat):
@@ -415,8 +416,8 @@ def _thread_scaling(vessel, env, n: int, steps: int, repeat: int, threads: int =
             one.append(a)
             many.append(b)
             ratios.append(b / a)
-            if threads == 2:
-                machine.append(two_over_one(pool))
+            if threads == 2 and len(fleet.groups) >= 2:
+                machine.append(bare.two_over_one(pool, block))
     out = {"n": n, "threads": threads, "groups": len(fleet.groups),
            "one_thread_vessel_steps_per_s": statistics.median(one),
            "threaded_vessel_steps_per_s": statistics.median(many), "threaded_over_one": statistics.median(ratios),

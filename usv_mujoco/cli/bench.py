@@ -103,7 +103,7 @@ def cmd_bench(args) -> int:
         print(f"fleet of {th['n']:<4d} on {th['threads']} threads {th['threaded_vessel_steps_per_s']:10,.0f} "
               f"vessel-steps/s   over 1 thread = {th['threaded_over_one']:.2f} ({th['groups']} groups)")  # fmt: skip
         if "machine_two_over_one" in th:
-            print(f"  the machine now: 2 threads of arithmetic over 1 = {th['machine_two_over_one']:.2f}; "
+            print(f"  bare mj_step of its groups now: 2 threads over 1 = {th['machine_two_over_one']:.2f}; "
                   f"the fleet's gain over the machine's = {th['threaded_over_machine']:.2f}")  # fmt: skip
     for name, e in (r.get("processes") or {}).items():
         rtf = f"   {e['realtime_factor']:.0f}x real time" if "realtime_factor" in e else ""

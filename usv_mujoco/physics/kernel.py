@@ -397,6 +397,13 @@ if HAVE_LOOP:
         return n, -1
 
     @numba.njit(cache=jit.CACHE_DIR is not None, nogil=True, **jit.NO_REFCOUNT)
+    def bare_steps(mj_step, n, m_addr, d_addr):
+        """``n`` of MuJoCo's C ``mj_step`` of (model, data) at these addresses in a compiled loop, no force model
+        and Python's lock released: the baseline of what the loops above add (``bench``'s thread ceiling)."""
+        for _ in range(n):
+            _call_mj_step(mj_step, m_addr, d_addr)
+
+    @numba.njit(cache=jit.CACHE_DIR is not None, nogil=True, **jit.NO_REFCOUNT)
     def advance_controlled(mj_step, n, control_every, control_phase, m_addr, d_addr, dt, laws, qpos, qvel, xfrc,
                            qadr, vadr, bodies, ts, gust, normals, nidx, terms, total, acc, wind, clock, law, context,
                            rows, log_every, log_phase, probe_a, probe_b, qacc, observers):  # fmt: skip
