@@ -108,4 +108,15 @@
       <robot_base_frame>wamv/base_link</robot_base_frame>
     </plugin>
   </gazebo>
+  <!-- VRX 2's acoustic pinger receiver (wamv_pinger.xacro): range, bearing and elevation of the pinger from
+       the vessel's pose, at the plugin's default 1 Hz; <position> is where the pinger is until a task moves it
+       (world ENU [m]). Sampled only in the tasks that place a pinger. -->
+  <gazebo>
+    <plugin filename="libAcousticPingerPlugin.so" name="vrx::AcousticPingerPlugin">
+      <position>-528 191 -2.0</position>
+      <range_noise><noise><type>gaussian</type><mean>0.0</mean><stddev>3.0</stddev></noise></range_noise>
+      <bearing_noise><noise><type>gaussian</type><mean>0.0</mean><stddev>0.01</stddev></noise></bearing_noise>
+      <elevation_noise><noise><type>gaussian</type><mean>0.0</mean><stddev>0.01</stddev></noise></elevation_noise>
+    </plugin>
+  </gazebo>
 </robot>

@@ -286,7 +286,7 @@ class WindCoefficients:
 
 
 #: sensor kinds a description can declare (gz ``imu``, ``navsat``/``gps``; the odometry plugins)
-SENSOR_KINDS = ("imu", "gps", "odometry")
+SENSOR_KINDS = ("imu", "gps", "odometry", "pinger")
 #: the gz-sensors Gaussian noise fields of a noise block (usv_mujoco/sensors/noise.py)
 NOISE_FIELDS = ("mean", "stddev", "bias_mean", "bias_stddev", "dynamic_bias_stddev",
                 "dynamic_bias_correlation_time", "precision")  # fmt: skip
@@ -303,8 +303,10 @@ class SensorMount:
         position: sensor origin in base_link, body FLU [m] (its link's pose and the block's ``<pose>``).
         rpy: sensor axes in base_link, ZYX roll, pitch, yaw [rad].
         noise: noise block per channel (``angular_velocity``, ``linear_acceleration`` of an IMU;
-            ``horizontal``, ``vertical`` of a GPS), each {field of :data:`NOISE_FIELDS`: value}.
+            ``horizontal``, ``vertical`` of a GPS; ``range``, ``angles`` (bearing and elevation) of a pinger
+            receiver), each {field of :data:`NOISE_FIELDS`: value}.
         link: the URDF link the sensor is on (for the record).
+        target: a pinger receiver's pinger, world ENU [m], until a task moves it (empty: none declared).
     """
 
     name: str
@@ -314,6 +316,7 @@ class SensorMount:
     rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
     noise: dict[str, dict[str, float]] = field(default_factory=dict)
     link: str = ""
+    target: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         if self.kind not in SENSOR_KINDS:
@@ -332,6 +335,11 @@ class SensorMount:
                 raise DescriptionError(f"sensor {self.name} noise {channel}: unknown field(s) {sorted(unknown)}")
             for k, v in block.items():
                 _check_finite(f"sensor {self.name} noise {channel}", k, v)
+        if self.target:
+            if len(self.target) != 3:
+                raise DescriptionError(f"sensor {self.name}.target needs 3 numbers")
+            for c in self.target:
+                _check_finite(f"sensor {self.name}", "target", c)
 
 
 @dataclass(frozen=True)
@@ -374,6 +382,9 @@ class VesselParams:
                     del t["mapping"][key]
         if not d["buoyancy"]["full_submersion"]:  # an option of the law, not of the description: only when on
             del d["buoyancy"]["full_submersion"]
+        for m in d["sensors"]:  # only a pinger receiver has a target: the other sensors are written as before
+            if not m["target"]:
+                del m["target"]
         return d
 
     def to_json(self) -> str:
@@ -406,7 +417,14 @@ class VesselParams:
                 source=d.get("source", ""),
                 engine_geoms={k: tuple(v) for k, v in d.get("engine_geoms", {}).items()},
                 sensors=tuple(
-                    SensorMount(**{**m, "position": tuple(m["position"]), "rpy": tuple(m["rpy"])})
+                    SensorMount(
+                        **{
+                            **m,
+                            "position": tuple(m["position"]),
+                            "rpy": tuple(m["rpy"]),
+                            "target": tuple(m.get("target", ())),
+                        }
+                    )  # fmt: skip
                     for m in d.get("sensors", [])
                 ),
             )

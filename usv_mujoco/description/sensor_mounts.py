@@ -15,13 +15,21 @@ One reader for both VRX lines and our own description (an expanded URDF):
   on the ENU position) and ``gazebo_ros_p3d`` (odometry). Their offsets and
   drifts are a different model from gz-sensors'; VRX 1 sets them all to 0,
   and a non-zero one is refused with a message rather than approximated.
+* The acoustic pinger receiver: VRX 2's ``AcousticPingerPlugin``
+  (``<range_noise>``, ``<bearing_noise>``, ``<elevation_noise>``, each a
+  ``<noise>`` block; ``<position>``: where its pinger starts, world ENU) and
+  VRX 1's ``usv_gazebo_acoustic_pinger_plugin`` (``<rangeNoise>``, ...). Both
+  measure from the vessel's model pose: the receiver sits at base_link's
+  origin. Neither description sets a rate: the plugins' default, 1 Hz
+  (``<update_rate>`` / ``<updateRate>`` when given). Bearing and elevation must
+  carry the same noise block (one block for the two angles).
 
 A noise block keeps the fields of :data:`usv_mujoco.description.params.NOISE_FIELDS`
 (missing tags: 0, gz-sensors' defaults); x, y and z of a channel must carry
 the same block (one noise model per channel, each axis drawn independently).
 A sensor without an update rate (gz: 0 means every step) is left out with a
 warning. The first sensor of a kind is named after the kind (``imu``,
-``gps``, ``odometry``), later ones ``imu_2`` ...
+``gps``, ``odometry``, ``pinger``), later ones ``imu_2`` ...
 """
 
 from __future__ import annotations
@@ -46,6 +54,12 @@ _GZ_ODOMETRY = "gz-sim-odometry-publisher-system"
 _HECTOR_IMU = "hector_gazebo_ros_imu"
 _HECTOR_GPS = "hector_gazebo_ros_gps"
 _P3D = "gazebo_ros_p3d"
+_PINGERS = {
+    "AcousticPingerPlugin": ("range_noise", "bearing_noise", "elevation_noise", "update_rate"),
+    "usv_gazebo_acoustic_pinger_plugin": ("rangeNoise", "bearingNoise", "elevationNoise", "updateRate"),
+}
+#: the pinger plugins' update rate when the description gives none [Hz]
+PINGER_DEFAULT_RATE = 1.0
 
 
 def _numbers(el: ET.Element | None, tag: str, n: int, where: str) -> tuple[float, ...] | None:
@@ -59,7 +73,7 @@ def _noise(el: ET.Element | None, where: str) -> dict[str, float]:
     """The fields of one ``<noise>`` element ({} for none or ``type="none"``)."""
     if el is None:
         return {}
-    kind = (el.get("type") or "").strip().lower()
+    kind = (el.get("type") or el.findtext("type") or "").strip().lower()  # an attribute (SDF) or a child
     if kind in ("", "none"):
         return {}
     if kind not in ("gaussian", "gaussian_quantized"):
@@ -156,9 +170,29 @@ def _hector_noise(plugin: ET.Element, tag: str, where: str) -> dict[str, float]:
     return {"stddev": abs(values[0])}
 
 
+def _pinger(plugin: ET.Element, tags: tuple[str, str, str, str], base_link: str, link_pose: LinkPose,
+            where: str) -> list[tuple[str, dict]]:  # fmt: skip
+    """The pinger receiver of a VRX pinger plugin (module docstring)."""
+    range_tag, bearing_tag, elevation_tag, rate_tag = tags
+    rate = xml_number(plugin, rate_tag, PINGER_DEFAULT_RATE, where)
+    if rate is None or rate <= 0:
+        return []
+    bearing = _noise(plugin.find(f"{bearing_tag}/noise"), f"{where} <{bearing_tag}>")
+    elevation = _noise(plugin.find(f"{elevation_tag}/noise"), f"{where} <{elevation_tag}>")
+    if bearing != elevation:
+        raise DescriptionError(f"{where}: the bearing and elevation noise blocks differ; usv-mujoco models one "
+                               "block for the two angles")  # fmt: skip
+    noise = {"range": _noise(plugin.find(f"{range_tag}/noise"), f"{where} <{range_tag}>"), "angles": bearing}
+    target = _numbers(plugin, "position", 3, where) or ()
+    position, rpy = _mount(link_pose, base_link, np.eye(4))
+    return [("pinger", dict(rate=rate, position=position, rpy=rpy, noise=noise, link=base_link, target=target))]
+
+
 def _plugin_sensor(plugin: ET.Element, base_link: str, link_pose: LinkPose) -> list[tuple[str, dict]]:
     key = plugin_key(plugin.get("filename", ""))
     where = f"plugin {plugin.get('filename')}"
+    if key in _PINGERS:
+        return _pinger(plugin, _PINGERS[key], base_link, link_pose, where)
     if key == _GZ_ODOMETRY:
         link = (plugin.findtext("robot_base_frame") or base_link).strip()
         rate = _rate(xml_number(plugin, "odom_publish_frequency", None, where), where)

@@ -14,16 +14,18 @@ __all__ = ["SHARE_ORDER", "draw_scope", "draw_sensors", "write_plots", "write_ru
 
 
 def write_run_outputs(result, out: Path) -> None:
-    """Write summary.json and the resolved scenario.toml (each atomically; log.csv was streamed by the run)."""
+    """Write summary.json, sensors.csv (and pinger.csv) of a run with sensors and the resolved scenario.toml (each
+    atomically; log.csv was streamed by the run)."""
     from usv_mujoco.runs.summary import write_json, write_text
 
     try:
         write_json(out / "summary.json", result.summary)
         if result.scenario.sensors:
-            from usv_mujoco.sensors.log import write_sensors_csv
+            from usv_mujoco.sensors.log import write_pinger_csv, write_sensors_csv
 
             lines = result.outcome.sensor_lines
             write_sensors_csv(out / "sensors.csv", result.readings, None if lines is None else lines.text())
+            write_pinger_csv(out / "pinger.csv", result.readings)
         write_text(out / "scenario.toml", result.scenario.to_toml())
     except OSError as exc:
         raise UsvError(f"cannot write the results in {out}: {exc.strerror or exc}") from None

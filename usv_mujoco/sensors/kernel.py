@@ -1,11 +1,11 @@
-"""The sensor laws, compiled: the one definition of every IMU, GPS and odometry sample and of its noise.
+"""The sensor laws, compiled: the one definition of every IMU, GPS, odometry and pinger sample and of its noise.
 
 :class:`usv_mujoco.sensors.models.SensorSuite` keeps its sensors in one :data:`SENSOR` table (one record per
 sensor: its kind, period, next and last sample times, mount, lever arm, noise blocks and their biases). After
 every physics step :func:`poll_sensors` reads the vessel's state for each sensor whose sample is due and
 writes one row of :data:`ROW_WIDTH` values per sample: the time, the sensor's index, then its values in the
-order of :data:`IMU_VALUES`, :data:`GPS_VALUES` or :data:`ODOMETRY_VALUES`. The same function runs after a
-Python step (``SensorSuite.poll``) and inside the kernel's compiled loop (an observer,
+order of :data:`IMU_VALUES`, :data:`GPS_VALUES`, :data:`ODOMETRY_VALUES` or :data:`PINGER_VALUES`. The same
+function runs after a Python step (``SensorSuite.poll``) and inside the kernel's compiled loop (an observer,
 :mod:`usv_mujoco.physics.callbacks`): the same samples either way.
 
 Noise is gz-sensors' Gaussian model (:func:`usv_mujoco.sensors.noise.apply_noise`); its N(0, 1)
@@ -14,6 +14,12 @@ one draw per use). Rotations are the package's own (:mod:`usv_mujoco.physics.fra
 so a sample does not depend on the BLAS library or the CPU. A GPS row holds the antenna's noisy ENU position
 [m]: its WGS-84 latitude and longitude are computed from it (:func:`usv_mujoco.sensors.geodesy.to_geodetic`)
 when the sample is read.
+
+The acoustic pinger receiver (VRX's ``AcousticPingerPlugin``) measures where its pinger, at the world point
+``target`` of its record, lies from the vessel: with d = R_mountᵀ Rᵀ (p_pinger − p_receiver) (R the base_link
+→ world rotation, p_receiver its mount point; VRX's sits at the origin), range = |d|, bearing =
+atan2(d_y, d_x) (counter-clockwise from the bow), elevation = atan2(d_z, √(d_x² + d_y²)); Gaussian noise on
+the range (one group) and on bearing and elevation (the other).
 
 Units SI; world ENU z-up; body FLU; quaternions [w, x, y, z].
 """
@@ -36,7 +42,9 @@ __all__ = [
     "KIND_GPS",
     "KIND_IMU",
     "KIND_ODOMETRY",
+    "KIND_PINGER",
     "ODOMETRY_VALUES",
+    "PINGER_VALUES",
     "ROW_WIDTH",
     "SENSOR",
     "draws_per_sample",
@@ -45,7 +53,7 @@ __all__ = [
     "specific_force_at",
 ]
 
-KIND_IMU, KIND_GPS, KIND_ODOMETRY = 0, 1, 2
+KIND_IMU, KIND_GPS, KIND_ODOMETRY, KIND_PINGER = 0, 1, 2, 3
 #: an IMU row's values: measured gyro [rad/s] and specific force [m/s²] (sensor frame), the sensor frame's
 #: orientation in world ENU, the same two without noise
 IMU_VALUES = ("gyro_x", "gyro_y", "gyro_z", "accel_x", "accel_y", "accel_z", "qw", "qx", "qy", "qz",
@@ -54,11 +62,16 @@ IMU_VALUES = ("gyro_x", "gyro_y", "gyro_z", "accel_x", "accel_y", "accel_z", "qw
 GPS_VALUES = ("east", "north", "up", "true_x", "true_y", "true_z")
 #: an odometry row's values: base_link's true pose (world ENU, ZYX) and body velocities
 ODOMETRY_VALUES = ("x", "y", "z", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r")
+#: a pinger row's values: measured range [m], bearing and elevation [rad] (receiver frame), the same without
+#: noise, and the pinger's world ENU position [m] it measured
+PINGER_VALUES = ("range", "bearing", "elevation", "true_range", "true_bearing", "true_elevation",
+                 "pinger_x", "pinger_y", "pinger_z")  # fmt: skip
 #: values in a row: time [s], sensor index, then at most 16 values
 ROW_WIDTH = 2 + len(IMU_VALUES)
 
 #: one sensor's record; ``noise[g]`` / ``bias[g]`` are its noise groups (IMU: gyro, accel; GPS: horizontal
-#: with two channels, vertical with one), ``channels[g]`` how many channels each has (0: no group)
+#: with two channels, vertical with one; pinger: range with one, bearing and elevation with two),
+#: ``channels[g]`` how many channels each has (0: no group); ``target``: a pinger's world position [m]
 SENSOR = np.dtype(
     [
         ("kind", "i8"),
@@ -71,6 +84,7 @@ SENSOR = np.dtype(
         ("channels", "i8", (2,)),
         ("noise", "f8", (2, NOISE_WIDTH)),
         ("bias", "f8", (2, 3)),
+        ("target", "f8", (3,)),
     ],
     align=True,
 )
@@ -138,6 +152,18 @@ def specific_force_at(rot, a0, a1, a2, alpha0, alpha1, alpha2, w0, w1, w2, l0, l
 
 
 @compiled
+def range_bearing_elevation(rot, mount, ex, ey, ez):
+    """(range [m], bearing, elevation [rad]) of the world vector (ex, ey, ez) [m] from a receiver to its pinger,
+    in the receiver's frame (``rot`` body → world, ``mount`` receiver → body, 9-tuples): d = mountᵀ rotᵀ e,
+    range |d|, bearing atan2(d_y, d_x) (counter-clockwise from the receiver's x axis: the bow), elevation
+    atan2(d_z, √(d_x² + d_y²)) (up positive)."""
+    body = rotate_inverse(rot, ex, ey, ez)
+    dx, dy, dz = rotate_inverse(mount, body[0], body[1], body[2])
+    return (math.sqrt(dx * dx + dy * dy + dz * dz), math.atan2(dy, dx),
+            math.atan2(dz, math.sqrt(dx * dx + dy * dy)))  # fmt: skip
+
+
+@compiled
 def read_sensor(s, t, dt, qpos, qvel, qacc, qa, va, normals, cursor, row):
     """One sample of sensor record ``s`` from the state after a step into ``row`` (module docstring); ``dt``
     [s] since its previous sample. Returns the cursor into ``normals`` after the deviates it used.
@@ -174,6 +200,18 @@ def read_sensor(s, t, dt, qpos, qvel, qacc, qa, va, normals, cursor, row):
             v[3 + i] = v[i]
         cursor = apply_noise(s.noise[0], s.bias[0], s.channels[0], v, 0, dt, normals, cursor)
         cursor = apply_noise(s.noise[1], s.bias[1], s.channels[1], v, 2, dt, normals, cursor)
+    elif s.kind == KIND_PINGER:
+        arm = rotate(rot, lx, ly, lz)
+        ex = s.target[0] - qpos[qa] - arm[0]  # receiver → pinger, world ENU [m]
+        ey = s.target[1] - qpos[qa + 1] - arm[1]
+        ez = s.target[2] - qpos[qa + 2] - arm[2]
+        measured = range_bearing_elevation(rot, m, ex, ey, ez)
+        for i in range(3):
+            v[i] = v[3 + i] = measured[i]
+        for i in range(3):
+            v[6 + i] = s.target[i]
+        cursor = apply_noise(s.noise[0], s.bias[0], s.channels[0], v, 0, dt, normals, cursor)
+        cursor = apply_noise(s.noise[1], s.bias[1], s.channels[1], v, 1, dt, normals, cursor)
     else:
         roll, pitch, yaw = euler_from_quat(qpos[qa + 3], qpos[qa + 4], qpos[qa + 5], qpos[qa + 6])
         body = rotate_inverse(rot, qvel[va], qvel[va + 1], qvel[va + 2])

@@ -11,6 +11,11 @@ of :data:`SENSOR_COLUMNS` (empty where the sensor has no such channel):
 - odometry: ``x, y, z`` [m], ``roll, pitch, yaw`` [rad] (ZYX) of base_link in world ENU and
   ``u, v, w`` [m/s], ``p, q, r`` [rad/s] in body FLU: the true state.
 
+A pinger receiver's samples are not in ``sensors.csv`` but in ``pinger.csv`` (:func:`write_pinger_csv`): ``t``,
+``sensor``, then ``range`` [m], ``bearing``, ``elevation`` [rad] as measured (receiver frame: bearing
+counter-clockwise from the bow, elevation up), ``true_range``, ``true_bearing``, ``true_elevation`` without
+noise, and ``pinger_x, pinger_y, pinger_z`` [m] where the pinger was (world ENU).
+
 Numbers are written with 12 significant digits (a latitude to 1e-10 deg, about 0.01 mm).
 """
 
@@ -34,6 +39,7 @@ __all__ = [
     "sensor_csv_lines",
     "sensor_series",
     "sensor_table",
+    "write_pinger_csv",
     "write_sensors_csv",
 ]
 
@@ -43,6 +49,13 @@ SENSOR_COLUMNS = (
     "latitude", "longitude", "altitude", "true_x", "true_y", "true_z",
     "x", "y", "z", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r",
 )  # fmt: skip
+
+
+#: the kinds of sensor whose samples ``sensors.csv`` holds (a pinger's are in ``pinger.csv``)
+CSV_KINDS = ("imu", "gps", "odometry")
+#: ``pinger.csv``'s channels after ``t`` and ``sensor`` (:data:`usv_mujoco.sensors.kernel.PINGER_VALUES`)
+PINGER_COLUMNS = ("range", "bearing", "elevation", "true_range", "true_bearing", "true_elevation", "pinger_x",
+                  "pinger_y", "pinger_z")  # fmt: skip
 
 
 def sensor_series(readings, name: str) -> dict[str, np.ndarray]:
@@ -89,6 +102,8 @@ def sensor_csv_lines(readings) -> str:
     buf = io.StringIO()
     lines: dict[tuple, tuple[str, tuple[str, ...]]] = {}  # per sensor and channel set: its line's %-format
     for t, name, kind, values in readings:
+        if kind not in CSV_KINDS:
+            continue
         key = (name, kind, tuple(values))
         if (form := lines.get(key)) is None:
             channels = tuple(c for c in SENSOR_COLUMNS if c in values)
@@ -103,6 +118,17 @@ def sensor_csv_lines(readings) -> str:
                       for c in SENSOR_COLUMNS]  # fmt: skip
             buf.write(",".join(cells) + "\n")
     return buf.getvalue()
+
+
+def write_pinger_csv(path: Path, readings) -> Path | None:
+    """Write ``pinger.csv`` (module docstring) of the pinger receivers' samples among ``readings``; None (and
+    nothing written) when there are none."""
+    rows = [r for r in readings if r.kind == "pinger"]
+    if not rows:
+        return None
+    line = "%.12g,%s," + ",".join(["%.12g"] * len(PINGER_COLUMNS)) + "\n"
+    body = "".join(line % (r.t, r.name, *(r.values[c] for c in PINGER_COLUMNS)) for r in rows)
+    return write_text(path, ",".join(("t", "sensor", *PINGER_COLUMNS)) + "\n" + body)
 
 
 class SensorLines:

@@ -1,4 +1,5 @@
-"""Sensor models on a Simulation: IMU, GPS and ground-truth odometry, each sampled at its own rate.
+"""Sensor models on a Simulation: IMU, GPS, ground-truth odometry and an acoustic pinger receiver, each sampled at
+its own rate.
 
 Every sensor is mounted on base_link at ``position`` [m] (body FLU) with
 axes rotated by ``rpy`` [rad] (ZYX roll, pitch, yaw of the sensor frame in
@@ -19,10 +20,16 @@ one period, so its samples lie at most one step after their nominal times.
   noise on the ENU position before the conversion (VRX 2 declares none).
 - Odometry: the true pose (x, y, z [m], roll, pitch, yaw [rad]) and body
   velocities (u, v, w [m/s], p, q, r [rad/s]) of base_link.
+- Pinger receiver (VRX's acoustic pinger plugin): range [m], bearing and
+  elevation [rad] of a pinger at a world point (set by the task:
+  :meth:`SensorSuite.set_pinger`) in the receiver's frame, with Gaussian noise
+  (VRX: σ 3 m, 0.01 rad, 0.01 rad, 1 Hz): :mod:`usv_mujoco.sensors.kernel`.
 
-A run uses the sensors its description declares (``convert`` reads them into
-the sidecar: :func:`specs_from_mounts`); a description that declares none gets
-the VRX 2 WAM-V's (VRX_TASKS.md §4): :data:`VRX2_SENSORS`.
+A run uses the navigation sensors its description declares (``convert`` reads
+them into the sidecar: :func:`specs_from_mounts`); a description that declares
+none gets the VRX 2 WAM-V's (VRX_TASKS.md §4): :data:`VRX2_SENSORS`. A pinger
+receiver listens only where a task places a pinger (:func:`pinger_spec`: the
+description's, else :data:`VRX2_PINGER`).
 """
 
 from __future__ import annotations
@@ -42,7 +49,9 @@ from usv_mujoco.sensors.kernel import (
     KIND_GPS,
     KIND_IMU,
     KIND_ODOMETRY,
+    KIND_PINGER,
     ODOMETRY_VALUES,
+    PINGER_VALUES,
     ROW_WIDTH,
     SENSOR,
     draws_per_sample,
@@ -53,13 +62,17 @@ from usv_mujoco.sensors.kernel import (
 from usv_mujoco.sensors.noise import GaussianNoise, NoiseParams
 
 __all__ = [
+    "NAVIGATION_KINDS",
+    "VRX2_PINGER",
     "VRX2_SENSORS",
     "GpsSpec",
     "ImuSpec",
     "OdometrySpec",
+    "PingerSpec",
     "Reading",
     "SensorSuite",
     "mount_rotation",
+    "pinger_spec",
     "specific_force",
     "specs_from_mounts",
 ]
@@ -103,6 +116,28 @@ class OdometrySpec:
     kind = "odometry"
 
 
+@dataclass(frozen=True)
+class PingerSpec:
+    """An acoustic pinger receiver: ``rate`` [Hz], mount ``position`` [m] / ``rpy`` [rad] on base_link, a noise
+    block for the range [m] and one for the bearing and the elevation [rad] (VRX gives both the same), and
+    where its pinger is until a task moves it: ``pinger`` [m] world ENU (VRX's default, −528, 191, −2)."""
+
+    name: str = "pinger"
+    rate: float = 1.0
+    position: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    range: NoiseParams = field(default_factory=NoiseParams)
+    angles: NoiseParams = field(default_factory=NoiseParams)
+    pinger: tuple[float, float, float] = (-528.0, 191.0, -2.0)
+    kind = "pinger"
+
+
+#: the VRX 2 WAM-V's pinger receiver (``wamv_pinger.xacro``: at base_link's origin; the plugin's 1 Hz default)
+VRX2_PINGER = PingerSpec(range=NoiseParams(stddev=3.0), angles=NoiseParams(stddev=0.01))
+
+#: the sensor kinds every run with sensors samples (a pinger needs a pinger in the world: a task's)
+NAVIGATION_KINDS = ("imu", "gps", "odometry")
+
 #: the VRX 2 WAM-V's IMU (noise identical on x, y, z), GPS and p3d odometry
 VRX2_SENSORS = (
     ImuSpec(
@@ -117,14 +152,20 @@ VRX2_SENSORS = (
 )  # fmt: skip
 
 
-def specs_from_mounts(mounts) -> tuple:
+def specs_from_mounts(mounts, kinds: tuple[str, ...] = NAVIGATION_KINDS) -> tuple:
     """The sensor specs of a description's sensors (:class:`~usv_mujoco.description.params.SensorMount`, from
-    ``convert``)."""
-    out: list[ImuSpec | GpsSpec | OdometrySpec] = []
+    ``convert``) of these ``kinds`` (by default the navigation sensors every run samples)."""
+    out: list[ImuSpec | GpsSpec | OdometrySpec | PingerSpec] = []
     for m in mounts:
+        if m.kind not in kinds:
+            continue
         noise = {channel: NoiseParams(**block) for channel, block in m.noise.items()}
         common = dict(name=m.name, rate=m.rate, position=tuple(m.position), rpy=tuple(m.rpy))
-        if m.kind == "imu":
+        if m.kind == "pinger":
+            out.append(PingerSpec(**common, range=noise.get("range", NoiseParams()),
+                                  angles=noise.get("angles", NoiseParams()),
+                                  pinger=tuple(m.target) if m.target else PingerSpec.pinger))  # fmt: skip
+        elif m.kind == "imu":
             out.append(ImuSpec(**common, angular_velocity=noise.get("angular_velocity", NoiseParams()),
                                linear_acceleration=noise.get("linear_acceleration", NoiseParams())))  # fmt: skip
         elif m.kind == "gps":
@@ -133,6 +174,12 @@ def specs_from_mounts(mounts) -> tuple:
         else:
             out.append(OdometrySpec(**common))
     return tuple(out)
+
+
+def pinger_spec(mounts) -> PingerSpec:
+    """The description's (first) pinger receiver, else VRX 2's (:data:`VRX2_PINGER`)."""
+    found = specs_from_mounts(mounts, ("pinger",))
+    return found[0] if found else VRX2_PINGER
 
 
 class Reading(NamedTuple):
@@ -202,6 +249,10 @@ class SensorSuite:
             elif s.kind == "gps":
                 row.kind = KIND_GPS
                 groups = (GaussianNoise(s.horizontal, self.rng, (2,)), GaussianNoise(s.vertical, self.rng, ()))
+            elif s.kind == "pinger":
+                row.kind = KIND_PINGER
+                groups = (GaussianNoise(s.range, self.rng, ()), GaussianNoise(s.angles, self.rng, (2,)))
+                row.target[:] = s.pinger
             else:
                 row.kind = KIND_ODOMETRY
             for g, noise in enumerate(groups):
@@ -263,6 +314,17 @@ class SensorSuite:
             self._rows = np.zeros((n_steps * len(self.specs), ROW_WIDTH))
         self._written[0] = 0
 
+    def set_pinger(self, name: str, position) -> None:
+        """Move the pinger that receiver ``name`` listens to, to the world ENU ``position`` [m] (what VRX's
+        ``/pinger/set_pinger_position`` does): its samples from the next one on measure it there."""
+        index = next((i for i, s in enumerate(self.specs) if s.name == name and s.kind == "pinger"), None)
+        if index is None:
+            raise UsvError(f"no pinger receiver {name!r} among the sensors: {', '.join(s.name for s in self.specs)}")
+        p = [float(c) for c in position]
+        if len(p) != 3 or not all(math.isfinite(c) for c in p):
+            raise UsvError(f"a pinger position is 3 finite numbers (x, y, z [m] world ENU), got {position!r}")
+        self.table[index].target[:] = p
+
     def _taken(self) -> list[Reading]:
         """The rows written since the last :meth:`_reserve` as Readings (:attr:`latest` updated)."""
         out = []
@@ -282,4 +344,6 @@ def _values(spec, v: list[float]) -> dict[str, float]:
         lat, lon, alt = to_geodetic(v[0], v[1], v[2], spec.origin)
         return {"latitude": float(lat), "longitude": float(lon), "altitude": float(alt), "true_x": v[3],
                 "true_y": v[4], "true_z": v[5]}  # fmt: skip
+    if spec.kind == "pinger":
+        return dict(zip(PINGER_VALUES, v))
     return dict(zip(ODOMETRY_VALUES, v))
