@@ -7,7 +7,8 @@
 Prints a Markdown table: per task and run, the score (VRX's current metric, head error on), the same run
 under VRX 2019's heading term, and the per-waypoint minima. The built-in controller follows the layout:
 approach-and-hold on two fixed stern thrusters, the holonomic pose keeper on the X layout. Each run is
-320 s of simulated time at 4 ms.
+320 s of simulated time at 4 ms. Then acoustic perception: per run the score (running seconds until within
+3 m of the pinger) and when the run finished.
 """
 
 from __future__ import annotations
@@ -32,6 +33,14 @@ def main() -> None:
             minima = ", ".join(f"{m:.2f}" for m in o.minima)
             print(f"| {task} | {run} | {o.score:.3f} | {o.score_2019:.3f} | {minima} | "
                   f"{time.perf_counter() - start:.0f} |", flush=True)  # fmt: skip
+    print("\n| task | run | score [s] | within 3 m at t [s] | wall [s] |")
+    print("|---|---|---|---|---|")
+    for run in args.runs:
+        start = time.perf_counter()
+        o = run_task("acoustic-perception", run=run, model=args.model)
+        reached = "never" if o.finish_time is None else f"{o.finish_time:.3f}"
+        print(f"| acoustic-perception | {run} | {o.score:.3f} | {reached} | {time.perf_counter() - start:.1f} |",
+              flush=True)  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -237,3 +237,37 @@ def test_a_run_for_a_duration_says_how_it_ended(monkeypatch):
     assert (anonymous.stop_reason, anonymous.exit_status) == ("interrupted by a stop request", 130)
     with pytest.raises(Exception, match="log_every must be an integer >= 1"):
         run_for(sim, 0.1, HeldCommands(), log_every=0)
+
+
+class FinishedAt:
+    """An end condition that holds from step ``k`` of ``sim`` on (a task that finished there)."""
+
+    def __init__(self, sim, k: int) -> None:
+        self.sim, self.k = sim, k
+
+    @property
+    def finished(self) -> bool:
+        return self.sim.steps >= self.k
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_an_end_condition_ends_the_loop_as_completed_and_checks_the_last_state(compiled: bool):
+    sim = FakeSim(compiled_loop=compiled)
+    log = FakeLog()
+    driver = FakeDriver(compiled=FakeBlocks(control_every=1, most=2) if compiled else None)
+    end = drive(sim, driver, 100, log=log, until=FinishedAt(sim, 5))
+    steps = 6 if compiled else 5  # a compiled block of 2 steps ends past step 5: the loop ends after it
+    assert end == LoopEnd(steps, finished=True) and end.completed
+    assert sim.steps == steps and log.samples[-1] == steps
+    assert drive(FakeSim(), FakeDriver(), 3, until=FinishedAt(sim, 10**6)) == LoopEnd(3)  # never holds: all steps
+
+
+def test_a_run_for_that_its_task_finished_early_is_complete(monkeypatch):
+    from usv_mujoco.physics.simulation import Simulation
+    from usv_mujoco.runs.drivers import CommandSchedule
+    from usv_mujoco.runs.loop import run_for
+
+    sim = Simulation("wamv")  # a driver stepped in Python: the loop polls the condition after every step
+    done = run_for(sim, 1.0, CommandSchedule(lambda t: None), progress=False, until=FinishedAt(sim, 10))
+    assert (done.stop_reason, done.exit_status, done.interrupted) == ("completed", 0, False)
+    assert done.recorder.n == 11 and done.recorder.column("t")[-1] == pytest.approx(10 * sim.dt)

@@ -187,7 +187,7 @@ def task_simulation(spec, args, environment):
     unless --dt), the vessel of ``--model``, driven by the built-in task controller."""
     from usv_mujoco.runs.drivers import Observed
     from usv_mujoco.runs.prepare import prepare
-    from usv_mujoco.tasks.runner import CONTROL_PERIOD, SensorDrive, TaskInfo, builtin_controller
+    from usv_mujoco.tasks.runner import CONTROL_PERIOD, SensorDrive, builtin_controller, task_info, task_sensors
     from usv_mujoco.viewer.pilot import TaskControl
 
     scenario = spec.run_scenario(args.run)
@@ -197,15 +197,12 @@ def task_simulation(spec, args, environment):
         scenario = replace(scenario, dt=args.dt)
     prepared = prepare(scenario, vessel=load_from_args(args))
     sim = prepared.simulation
-    suite = prepared.sensor_suite()
-    assert suite is not None  # a task's scenario has its sensors on
-    info = TaskInfo(spec.kind, args.run, spec.goal_poses(args.run), spec.goals_enu(args.run), spec.origin,
-                    spec.clock, spec.head_error, tuple(sim.thrusters.names), suite.specs)  # fmt: skip
+    info = task_info(spec, args.run, sim, task_sensors(prepared, spec, args.run))
     _, label = builtin_controller(info, sim)  # refuses a vessel it cannot drive before anything is served
     control_every = max(1, int(round(CONTROL_PERIOD / sim.dt)))
 
     def make(simulation):  # the prepared simulation, at its start or after a reset: new sensors and controller
-        sensors = prepared.sensor_suite()
+        sensors = task_sensors(prepared, spec, args.run)
         function, _ = builtin_controller(info, simulation)
         drive = SensorDrive(function, sensors, info, label, control_every, prepared.driver)
         return Observed(drive, (lambda _sim: sensors.poll(),))  # the readings kept as the latest only

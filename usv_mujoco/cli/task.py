@@ -1,4 +1,5 @@
-"""``usv-mujoco task``: a VRX task (station keeping, wayfinding) run and scored as VRX scores it."""
+"""``usv-mujoco task``: a VRX task (station keeping, wayfinding, acoustic perception) run and scored as VRX scores
+it."""
 
 from __future__ import annotations
 
@@ -17,6 +18,7 @@ examples:
   usv-mujoco task station-keeping --model path/to/wamv.xml
   usv-mujoco task wayfinding --controller my_pkg.boat:control
   usv-mujoco task station-keeping --controller ./mine.py:Controller   # a class: built with the TaskInfo
+  usv-mujoco task acoustic-perception --run 1            # find the pinger by ear: score = seconds taken
 
 runs (VRX 2023, see usv_mujoco/tasks/scoring.py): 0/3 calm; 1/4 waves gain 0.6 and
 5 m/s (station keeping) / 4 m/s (wayfinding) wind with gusts; 2/5 waves gain
@@ -24,7 +26,12 @@ runs (VRX 2023, see usv_mujoco/tasks/scoring.py): 0/3 calm; 1/4 waves gain 0.6 a
 initial 10 s, ready 10 s, running 300 s; the score is updated every 4 ms
 physics step while running (75 000 samples): station keeping the mean of
 d + 0.75^d e_psi, wayfinding the mean over waypoints of each one's minimum
-(lower is better; --no-head-error: d only).
+(lower is better; --no-head-error: d only). Acoustic perception (VRX 2023's
+acoustic perception worlds; runs 3-5 move the pinger) scores the running
+seconds until base_link comes within 3 m (3-D) of a pinger 2 m under the
+water, 300 if never; the run ends there. The pinger is not given: the
+receiver's readings (pinger: range [m], bearing, elevation [rad], 1 Hz,
+noise 3 m / 0.01 rad) say where it is.
 
 a controller (--controller module:function or file.py:function) is called
 every 20 ms as f(t, readings, task) -> {thruster: command}: readings is the
@@ -35,10 +42,12 @@ latitude/longitude/heading and in world ENU, clock, thrusters, sensors).
 See usv_mujoco/tasks/runner.py.
 
 outputs (in --out): task.json (score, samples, per-waypoint minima, the
-2019 metric, goals), log.csv (every step, 17 digits, with task_state,
-pose_error[_i] and score columns), sensors.csv, summary.json, scenario.toml,
-task.png (track with the goal poses, pose errors and score over time) and
-the run's other plots.
+2019 metric, goals; acoustic perception: finish time, the pinger), log.csv
+(every step, 17 digits, with task_state, pose_error[_i] or pinger_distance,
+and score columns), sensors.csv, pinger.csv (acoustic perception),
+summary.json, scenario.toml, task.png (track with the goal poses or the
+pinger, pose errors or distance, and score over time) and the run's other
+plots.
 
 exit status: 0 done, 2 bad input or a controller error, 130/143 interrupted
 (the outputs so far are written, task.json says "interrupted").
@@ -48,13 +57,13 @@ exit status: 0 done, 2 bad input or a controller error, 130/143 interrupted
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "task",
-        help="a VRX task (station-keeping, wayfinding) scored as VRX does -> task.json, log.csv",
+        help="a VRX task (station-keeping, wayfinding, acoustic-perception) scored as VRX does -> task.json, log.csv",
         description="Run a VRX task with the built-in controller or yours, in the conditions of VRX 2023's run N, "
         "and print its score.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog=EPILOG,
     )
-    p.add_argument("task", help="station-keeping, wayfinding, or a task file (TOML)")
+    p.add_argument("task", help="station-keeping, wayfinding, acoustic-perception, or a task file (TOML)")
     p.add_argument("--run", type=decimal_int, default=0, metavar="N", help="VRX 2023 run 0-5 (default 0)")
     p.add_argument("--model", default=None, help="vessel: built-in name, MJCF or description (default: the task's)")
     p.add_argument("--controller", default=None, metavar="MODULE:FUNCTION",
@@ -91,7 +100,7 @@ def checked_task(args):
     spec = load_task(args.task)
     if not 0 <= args.run <= 5:
         raise UsvError(f"--run must be in 0..5 (VRX 2023's runs), got {args.run}")
-    spec.goal_poses(args.run)
+    spec.check_run(args.run)
     return spec, check_out_dir(args.out if args.out is not None else f"task-{Path(spec.name).stem}-run{args.run}")
 
 
@@ -140,8 +149,14 @@ def run_and_report(args, spec, out: Path, helper) -> int:
         print(json.dumps(report, indent=2))
     else:
         state = "" if not result.interrupted else f" ({result.stop_reason}: partial)"
-        terms = "d + 0.75^d e_psi" if outcome.info.head_error else "d only (head error off)"
-        print(f"{spec.kind} run {args.run}: score {outcome.score:.4f}{state} [{terms}; {outcome.samples} samples; "
-              f"VRX 2019 metric {outcome.score_2019:.4f}]; {outcome.controller}")  # fmt: skip
+        if outcome.pinger is not None:
+            how = (f"within {outcome.info.goal_tolerance:g} m of the pinger at t = {outcome.finish_time:.3f} s"
+                   if outcome.finish_time is not None else "never within reach of the pinger")  # fmt: skip
+            print(f"{spec.kind} run {args.run}: score {outcome.score:.4f} s{state} [running time; {how}]; "
+                  f"{outcome.controller}")  # fmt: skip
+        else:
+            terms = "d + 0.75^d e_psi" if outcome.info.head_error else "d only (head error off)"
+            print(f"{spec.kind} run {args.run}: score {outcome.score:.4f}{state} [{terms}; {outcome.samples} "
+                  f"samples; VRX 2019 metric {outcome.score_2019:.4f}]; {outcome.controller}")  # fmt: skip
         print(wrote_line(out, since))
     return status

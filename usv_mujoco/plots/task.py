@@ -6,6 +6,10 @@ time [s]: the pose error to each goal [m + rad-weighted, VRX's
 d + 0.75^d e_ψ or d alone] with each goal's minimum marked, and the running
 score below it; the initial and ready states are shaded, the running one
 white. The title names the task, the run, the score and the controller.
+
+Acoustic perception: the track with the pinger (revealed after the run) and the circle at the surface within
+which the vessel is within the 3-D tolerance of it; the distance to the pinger over time with the tolerance,
+and the score (the running time) up to the finish.
 """
 
 from __future__ import annotations
@@ -42,6 +46,8 @@ class TaskFigure:
     score_2019: float
     controller: str
     run_line: str
+    pinger: tuple[float, float, float] | None = None
+    finish_time: float | None = None
 
     @classmethod
     def of(cls, outcome) -> TaskFigure:
@@ -50,7 +56,8 @@ class TaskFigure:
 
         result = outcome.result  # the second line names the model (VRX 1, VRX 2, identified) and the environment
         return cls(result.recorder, outcome.info, outcome.score, outcome.score_2019, outcome.controller,
-                   describe_run(result.scenario, result.simulation.params))  # fmt: skip
+                   describe_run(result.scenario, result.simulation.params), outcome.pinger,
+                   outcome.finish_time)  # fmt: skip
 
 
 def plot_task(outcome, out_dir: str | Path) -> Path:
@@ -67,6 +74,8 @@ def draw_task(figure: TaskFigure, out_dir: str | Path, should_stop=None) -> Path
 
     from usv_mujoco.plots.run import wrap_title
 
+    if figure.pinger is not None:
+        return _draw_acoustic(figure, Path(out_dir), plt, wrap_title)
     rec, info = figure.recorder, figure.info
     t, x, y = rec.column("t"), rec.column("x"), rec.column("y")
     goals = info.goals_enu
@@ -128,3 +137,54 @@ def draw_task(figure: TaskFigure, out_dir: str | Path, should_stop=None) -> Path
     score_ax.set_xlabel("t [s]")
     fig.tight_layout()
     return output.save_figure(fig, Path(out_dir) / "task.png", dpi=90)
+
+
+def _shade_states(ax, t, clock) -> None:
+    ax.axvspan(t[0], min(clock.initial, t[-1]), color="0.85", lw=0)
+    ax.axvspan(min(clock.initial, t[-1]), min(clock.start, t[-1]), color="0.93", lw=0)
+    ax.grid(alpha=0.3)
+
+
+def _draw_acoustic(figure: TaskFigure, out_dir: Path, plt, wrap_title) -> Path:
+    """task.png of acoustic perception (module docstring)."""
+    assert figure.pinger is not None
+    rec, info = figure.recorder, figure.info
+    t, x, y, z = rec.column("t"), rec.column("x"), rec.column("y"), rec.column("z")
+    px, py, pz = figure.pinger
+    tolerance = float(info.goal_tolerance)
+    done = (f"within {tolerance:g} m at t = {figure.finish_time:.2f} s" if figure.finish_time is not None
+            else f"never within {tolerance:g} m")  # fmt: skip
+    fig = plt.figure(figsize=(13, 6.2))
+    grid = fig.add_gridspec(2, 2, width_ratios=(1.0, 1.25), height_ratios=(1.6, 1.0))
+    track, dist_ax, score_ax = fig.add_subplot(grid[:, 0]), fig.add_subplot(grid[0, 1]), fig.add_subplot(grid[1, 1])
+    fig.suptitle(wrap_title(f"{info.kind} run {info.run}: score {figure.score:.4g} s ({done}) — {figure.controller}",
+                            figure.run_line, width=130))  # fmt: skip
+    track.plot(x, y, color="tab:blue", lw=1.2, label="track")
+    track.plot(x[0], y[0], "o", color="tab:green", label="start")
+    track.plot(x[-1], y[-1], "s", color="tab:red", label="end")
+    track.plot(px, py, "X", color="black", ms=11, label=f"pinger ({-pz:g} m under the surface)")
+    reach = math.sqrt(max(tolerance**2 - (float(np.median(z)) - pz) ** 2, 0.0))
+    ring = np.linspace(0.0, 2 * math.pi, 181)
+    track.plot(px + reach * np.cos(ring), py + reach * np.sin(ring), "k--", lw=1,
+               label=f"within {tolerance:g} m (3-D) at the hull's height")  # fmt: skip
+    track.set_aspect("equal", adjustable="datalim")
+    track.set_xlabel("x (east) [m]")
+    track.set_ylabel("y (north) [m]")
+    track.set_title("track and the pinger (not told to the controller)")
+    track.grid(alpha=0.3)
+    track.legend(loc="best", fontsize=8)
+    for ax in (dist_ax, score_ax):
+        _shade_states(ax, t, info.clock)
+    dist_ax.plot(t, rec.column("pinger_distance"), lw=1.2, color="tab:blue", label="distance to the pinger (3-D)")
+    dist_ax.axhline(tolerance, color="tab:red", lw=1, ls="--", label=f"goal tolerance {tolerance:g} m")
+    dist_ax.set_ylim(0.0, None)
+    dist_ax.set_ylabel("distance [m]")
+    dist_ax.set_title("distance from base_link to the pinger")
+    dist_ax.text(0.005, 0.97, "initial | ready | running", transform=dist_ax.transAxes, va="top", fontsize=8)
+    dist_ax.legend(loc="upper right", fontsize=8)
+    score_ax.plot(t, rec.column("score"), color="tab:purple", lw=1.2)
+    score_ax.set_ylim(0.0, None)
+    score_ax.set_ylabel("score so far [s]")
+    score_ax.set_xlabel("t [s]")
+    fig.tight_layout()
+    return output.save_figure(fig, out_dir / "task.png", dpi=90)

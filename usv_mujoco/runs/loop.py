@@ -16,7 +16,8 @@ A driver that offers a compiled form (:attr:`Driver.compiled`, a :class:`Compile
 blocks of whole control periods by the kernel's own loop instead (its law inside the loop, the log samples
 written there too): the same trajectory and the same log. The compiled form is chosen by what the driver
 offers, never by its type. A stop request ends the loop after the current step (or block), a
-KeyboardInterrupt likewise; a :class:`~usv_mujoco.errors.UsvError` from a step (a divergence, diagnosed by
+KeyboardInterrupt likewise; an end condition that holds (``until``: a task that finished) ends it the same
+way, as a completed run; a :class:`~usv_mujoco.errors.UsvError` from a step (a divergence, diagnosed by
 the simulation: :meth:`~usv_mujoco.physics.simulation.Simulation.check_divergence`) ends it with the error;
 either way everything recorded so far is kept.
 
@@ -43,7 +44,7 @@ from usv_mujoco.runs.log import (
     StateLog,
     drop_non_finite_tail,
 )
-from usv_mujoco.runs.protocols import Driver, Steppable, StopRequest
+from usv_mujoco.runs.protocols import Driver, EndCondition, Steppable, StopRequest
 
 __all__ = ["BLOCK_STEPS", "LOG_CHUNK", "LoopEnd", "RunResult", "drive", "drive_streamed", "run_for"]
 
@@ -60,6 +61,7 @@ class LoopEnd:
     Attributes:
         steps: physics steps taken.
         stopped: a stop request ended it; keyboard: a KeyboardInterrupt did (Python's own SIGINT handler).
+        finished: the end condition held (a task finished): the loop ended early, completed.
         error: the message of the UsvError that ended it (a divergence...), else None.
         failure: that UsvError itself (its type and traceback: a DivergenceError...).
     """
@@ -68,6 +70,7 @@ class LoopEnd:
     stopped: bool = False
     keyboard: bool = False
     error: str | None = None
+    finished: bool = False
     failure: UsvError | None = field(default=None, compare=False, repr=False)
 
     @property
@@ -84,8 +87,8 @@ class LoopEnd:
 
 
 def drive(sim: Steppable, driver: Driver, n_steps: int, *, log: StateLog | None = None, log_every: int = 1,
-          writer: LogWriter | None = None, stop: StopRequest | None = None,
-          progress: Progress | None = None) -> LoopEnd:  # fmt: skip
+          writer: LogWriter | None = None, stop: StopRequest | None = None, progress: Progress | None = None,
+          until: EndCondition | None = None) -> LoopEnd:  # fmt: skip
     """Advance ``sim`` ``n_steps`` physics steps driven by ``driver`` (module docstring).
 
     Args:
@@ -94,6 +97,8 @@ def drive(sim: Steppable, driver: Driver, n_steps: int, *, log: StateLog | None 
         writer: streams the log's rows to its file a chunk (:data:`LOG_CHUNK` rows) at a time.
         stop: polled before every step (compiled: every block of at most :data:`BLOCK_STEPS` steps).
         progress: told the simulated time after every step or block.
+        until: an end condition polled like ``stop`` (a compiled driver's block ends where it first holds): the
+            loop ends there, ``finished``.
 
     Returns:
         A :class:`LoopEnd`. A UsvError raised by a step ends the loop without raising; a log that cannot
@@ -110,6 +115,8 @@ def drive(sim: Steppable, driver: Driver, n_steps: int, *, log: StateLog | None 
             while k < n_steps:
                 if stop is not None and stop.requested:
                     return LoopEnd(k, stopped=True)
+                if until is not None and until.finished:
+                    return LoopEnd(k, finished=True)
                 k += compiled.block(sim, min(most, n_steps - k), log, log_every, k % log_every)
                 _after(sim, log, writer, progress, k, n_steps, log_every, logged=k % log_every == 0)
         else:
@@ -117,6 +124,8 @@ def drive(sim: Steppable, driver: Driver, n_steps: int, *, log: StateLog | None 
             while k < n_steps:
                 if stop is not None and stop.requested:
                     return LoopEnd(k, stopped=True)
+                if until is not None and until.finished:
+                    return LoopEnd(k, finished=True)
                 if k % every == 0:
                     driver.before_period(sim)
                 sim.step()
@@ -174,13 +183,14 @@ class RunResult:
 
 
 def drive_streamed(sim: Steppable, driver: Driver, n_steps: int, *, log: StateLog, writer: LogWriter | None,
-                   log_every: int = 1, stop: StopRequest | None = None,
-                   progress: Progress | None = None) -> LoopEnd:  # fmt: skip
+                   log_every: int = 1, stop: StopRequest | None = None, progress: Progress | None = None,
+                   until: EndCondition | None = None) -> LoopEnd:  # fmt: skip
     """:func:`drive` with the log streamed by ``writer`` (None: not streamed): a write that fails (a full disk)
     is one UsvError naming the file, and any exception discards the streamed file (nothing half-written
     keeps its name); on return the caller finishes or discards it."""
     try:
-        return drive(sim, driver, n_steps, log=log, log_every=log_every, writer=writer, stop=stop, progress=progress)
+        return drive(sim, driver, n_steps, log=log, log_every=log_every, writer=writer, stop=stop, progress=progress,
+                     until=until)  # fmt: skip
     except LogWriteError as exc:  # the disk is full...: nothing more can be kept
         writer.discard()  # type: ignore[union-attr]
         raise UsvError(str(exc)) from None
@@ -192,7 +202,7 @@ def drive_streamed(sim: Steppable, driver: Driver, n_steps: int, *, log: StateLo
 
 def run_for(sim, duration: float, driver: Driver, *, log_every: int = 1, log_extras: LogExtras | None = None,
             stop: StopRequest | None = None, progress: bool = True, log_path: os.PathLike | str | None = None,
-            log_format: str = LOG_FORMAT, helper=None) -> RunResult:  # fmt: skip
+            log_format: str = LOG_FORMAT, helper=None, until: EndCondition | None = None) -> RunResult:  # fmt: skip
     """Step ``sim`` for ``duration`` [s] with ``driver`` (:func:`drive`), logging every ``log_every``-th step.
 
     Args:
@@ -203,6 +213,7 @@ def run_for(sim, duration: float, driver: Driver, *, log_every: int = 1, log_ext
         log_format: printf format of the streamed log's numbers (``%.17g``: every double exactly).
         helper: a :class:`usv_mujoco.plots.helper.PlotHelper` that formats the streamed log's chunks on the
             other core while the run goes (:class:`~usv_mujoco.runs.log.LogWriter`; the same bytes).
+        until: ends the run early as completed when it holds (:func:`drive`; a task that finished).
 
     Returns:
         A RunResult (its ``readings`` are the driver's ``readings``, when it has them). A divergence and a
@@ -229,7 +240,7 @@ def run_for(sim, duration: float, driver: Driver, *, log_every: int = 1, log_ext
         driver.start(sim)
         log.append(sim)
         end = drive_streamed(sim, driver, n_steps, log=log, log_every=log_every, writer=writer, stop=stop,
-                             progress=bar)  # fmt: skip
+                             progress=bar, until=until)  # fmt: skip
     finally:
         bar.close()
     rec = log.to_recorder()

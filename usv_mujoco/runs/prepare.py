@@ -144,7 +144,8 @@ class Prepared:
     log_every: int
 
     def run(self, stop: StopRequest | None = None, progress: bool = False, log_path: str | Path | None = None,
-            sensors=None, after_step=None, log_format: str = LOG_FORMAT, helper=None) -> Result:  # fmt: skip
+            sensors=None, after_step=None, log_format: str = LOG_FORMAT, helper=None,
+            until=None) -> Result:  # fmt: skip
         """Step the simulation for the scenario's duration (a stop request ends it early, keeping the log).
 
         Args:
@@ -158,6 +159,8 @@ class Prepared:
                 :class:`~usv_mujoco.physics.simulation.StepObserver` (a task's scoring), which can run compiled.
             log_format: printf format of the log's numbers.
             helper: formats the streamed log on the other core (:func:`usv_mujoco.runs.loop.run_for`).
+            until: ends the run early, completed, once it holds (a task that finished:
+                :class:`~usv_mujoco.runs.protocols.EndCondition`).
         """
         sim, sc = self.simulation, self.scenario
         sensors = sensors if sensors is not None else self.sensor_suite()
@@ -165,12 +168,14 @@ class Prepared:
         if sensors is not None or after_step is not None:
             driver = Observed(driver, () if after_step is None else (after_step,), sensors)
         outcome = run_for(sim, sc.duration, driver, log_every=self.log_every, log_extras=self.log_extras, stop=stop,
-                          progress=progress, log_path=log_path, log_format=log_format, helper=helper)  # fmt: skip
+                          progress=progress, log_path=log_path, log_format=log_format, helper=helper,
+                          until=until)  # fmt: skip
         return Result(sc, outcome.recorder, self.summary(outcome), sim, outcome, self.report)
 
-    def sensor_suite(self):
-        """The description's sensors on this simulation when the scenario asks for them (noise seeded from its
-        seed); a description that declares none gets the VRX 2 WAM-V's IMU, GPS and odometry (a warning)."""
+    def sensor_suite(self, extra=()):
+        """The description's navigation sensors on this simulation when the scenario asks for them (noise seeded
+        from its seed), then the ``extra`` sensor specs (a task's pinger receiver); a description that declares
+        none gets the VRX 2 WAM-V's IMU, GPS and odometry (a warning)."""
         if not self.scenario.sensors:
             return None
         from usv_mujoco.sensors.models import VRX2_SENSORS, SensorSuite, specs_from_mounts
@@ -180,7 +185,7 @@ class Prepared:
             warn(f"{self.scenario.vessel.model} declares no sensors: using the VRX 2 WAM-V's IMU, GPS and odometry")
             specs = VRX2_SENSORS
         seed = np.random.SeedSequence(self.scenario.environment.seed, spawn_key=(SENSOR_STREAM,))
-        return SensorSuite(self.simulation, specs, np.random.default_rng(seed))
+        return SensorSuite(self.simulation, (*specs, *extra), np.random.default_rng(seed))
 
     def summary(self, outcome: RunResult) -> dict[str, Any]:
         from usv_mujoco.runs.summary import run_summary

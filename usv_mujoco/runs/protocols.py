@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import Any, Protocol
 
-__all__ = ["CompiledDrive", "Driver", "Steppable", "StopRequest"]
+__all__ = ["CompiledDrive", "Driver", "EndCondition", "Steppable", "StopRequest"]
 
 
 class Steppable(Protocol):
@@ -73,3 +73,11 @@ class StopRequest(Protocol):
 
     @property
     def requested(self) -> bool: ...
+
+
+class EndCondition(Protocol):
+    """What ends a run early as done, not interrupted: ``finished`` (a task finished: VRX's ``Finish()``), polled
+    like a stop request; the run's outcome is then a completed one."""
+
+    @property
+    def finished(self) -> bool: ...

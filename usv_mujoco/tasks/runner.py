@@ -38,11 +38,22 @@ from typing import Any
 from usv_mujoco.errors import UsvError
 from usv_mujoco.runs.protocols import Driver
 from usv_mujoco.sensors.geodesy import Geodetic
+from usv_mujoco.tasks.acoustic import AcousticMonitor, finish_time
 from usv_mujoco.tasks.score_kernel import monitor_step
 from usv_mujoco.tasks.scoring import STATES, ScoreKeeper, TaskClock, pose_error, pose_error_2019
 from usv_mujoco.tasks.task import GoalPose, TaskSpec, load_task
 
-__all__ = ["SensorDrive", "TaskInfo", "TaskMonitor", "TaskOutcome", "builtin_controller", "load_controller", "run_task"]
+__all__ = [
+    "SensorDrive",
+    "TaskInfo",
+    "TaskMonitor",
+    "TaskOutcome",
+    "builtin_controller",
+    "load_controller",
+    "run_task",
+    "task_info",
+    "task_sensors",
+]
 
 #: the controller's period [s] (50 Hz, like the autopilot)
 CONTROL_PERIOD = 0.02
@@ -55,10 +66,12 @@ class TaskInfo:
     """What a controller knows about its task.
 
     Attributes:
-        kind: ``"station-keeping"`` or ``"wayfinding"``; run: VRX 2023 run 0–5.
-        goals: as VRX gives them (latitude, longitude [deg], heading [rad]); goals_enu: (x, y [m], heading [rad]).
+        kind: ``"station-keeping"``, ``"wayfinding"`` or ``"acoustic-perception"``; run: VRX 2023 run 0–5.
+        goals: as VRX gives them (latitude, longitude [deg], heading [rad]); goals_enu: (x, y [m], heading [rad]);
+            none in acoustic perception (the pinger is to be found: the receiver hears it).
         origin: the geodetic origin of world ENU; clock: the life cycle; head_error: the scoring variant.
         thrusters: the vessel's thruster names; sensors: the sensor specs (mounts, rates, noise).
+        goal_tolerance: acoustic perception's finishing distance to the pinger [m] (None: another task).
     """
 
     kind: str
@@ -70,6 +83,7 @@ class TaskInfo:
     head_error: bool
     thrusters: tuple[str, ...]
     sensors: tuple = ()
+    goal_tolerance: float | None = None
 
     def state(self, t: float) -> str:
         """The task state at time ``t`` [s]."""
@@ -135,10 +149,11 @@ class SensorDrive:
     is checked and set."""
 
     def __init__(self, function: Callable, suite, info: TaskInfo, label: str, control_every: int,
-                 scenario_drive: Driver) -> None:  # fmt: skip
+                 scenario_drive: Driver, until=None) -> None:  # fmt: skip
         self.function, self.suite, self.info, self.label = function, suite, info, label
         self.control_every = control_every
         self.scenario_drive = scenario_drive  # the task scenario's own (open-loop commands and angles at the start)
+        self.until = until  # the task's end condition (its monitor's ``finished``): a block stops there
         self.last: dict[str, float] = {}
 
     def start(self, sim) -> None:
@@ -159,14 +174,17 @@ class SensorDrive:
 
     def block(self, sim, n: int, log, log_every: int, log_phase: int, observers=()) -> int:
         """``n`` steps: every control period the controller's commands (:meth:`before_period`), then the
-        period's steps in the kernel's loop with the ``observers`` (the sensors: what the next period reads)."""
+        period's steps in the kernel's loop with the ``observers`` (the sensors: what the next period reads);
+        fewer when the task finishes (the end of that period)."""
         done = 0
         while done < n:
+            if self.until is not None and self.until.finished:
+                break
             self.before_period(sim)
             k = min(self.control_every, n - done)
             sim.advance(k, log=log, log_every=log_every, log_phase=log_phase + done, observers=observers)
             done += k
-        return n
+        return done
 
     def commands(self, t: float) -> dict[str, float]:
         """The controller's commands at ``t`` [s] (the last ones when it returns None), checked."""
@@ -208,6 +226,8 @@ class TaskOutcome:
         minima: per goal, the smallest pose error while running (wayfinding's terms).
         score_2019: the same run scored with VRX 2019's heading term (for the published 2019 results).
         controller: which controller drove.
+        pinger: acoustic perception's pinger, world ENU [m] (None: another task); finish_time: the time [s] of
+            the step that brought the vessel within the tolerance (None: it never did).
     """
 
     result: Any
@@ -217,10 +237,14 @@ class TaskOutcome:
     minima: list[float]
     score_2019: float
     controller: str
+    pinger: tuple[float, float, float] | None = None
+    finish_time: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """task.json's content."""
         info = self.info
+        if self.pinger is not None:
+            return self._acoustic_dict()
         return {
             "task": info.kind,
             "run": info.run,
@@ -236,6 +260,27 @@ class TaskOutcome:
                 {"latitude": g.latitude, "longitude": g.longitude, "heading": g.heading, "x": e[0], "y": e[1]}
                 for g, e in zip(info.goals, info.goals_enu)
             ],  # fmt: skip
+            "clock": {"initial": info.clock.initial, "ready": info.clock.ready, "running": info.clock.running},
+            "interrupted": self.result.interrupted,
+            "stop_reason": self.result.stop_reason,
+        }
+
+    def _acoustic_dict(self) -> dict[str, Any]:
+        info, pinger = self.info, self.pinger
+        assert pinger is not None
+        ended = float(self.result.recorder.column("t")[-1])
+        return {
+            "task": info.kind,
+            "run": info.run,
+            "score": self.score,
+            "finished": self.finish_time is not None,
+            "finish_time": self.finish_time,
+            "complete": self.finish_time is not None or ended >= info.clock.end - 0.5 * self.result.simulation.dt,
+            "samples": self.samples,
+            "controller": self.controller,
+            "model": self.result.scenario.vessel.model,
+            "pinger": {"x": pinger[0], "y": pinger[1], "z": pinger[2]},
+            "goal_tolerance": info.goal_tolerance,
             "clock": {"initial": info.clock.initial, "ready": info.clock.ready, "running": info.clock.running},
             "interrupted": self.result.interrupted,
             "stop_reason": self.result.stop_reason,
@@ -263,6 +308,8 @@ def builtin_controller(info: TaskInfo, simulation) -> tuple[Callable, str]:
     if gps is None or imu is None:
         raise UsvError("the built-in task controller needs a GPS and an IMU among the vessel's sensors")
     estimator = GpsImuEstimator(gps, imu, info.origin)
+    if info.kind == "acoustic-perception":
+        return _pinger_homing(info, simulation, estimator)
     make_keeper, strategy = _keeper_factory(simulation, info.kind)
     if info.kind == "station-keeping":
         law = make_keeper(info.goals_enu[0])
@@ -286,6 +333,26 @@ def builtin_controller(info: TaskInfo, simulation) -> tuple[Callable, str]:
         return commands if limit is None else limit(t, commands)
 
     return control, label
+
+
+def _pinger_homing(info: TaskInfo, simulation, estimator) -> tuple[Callable, str]:
+    """Acoustic perception's built-in controller: the pinger located from the receiver's bearings and approached
+    (usv_mujoco/controllers/pinger_homing.py); it starts at "ready", when VRX releases the vessel."""
+    from usv_mujoco.controllers.pinger_homing import PingerHoming
+
+    receiver = next((s.name for s in info.sensors if s.kind == "pinger"), None)
+    if receiver is None:
+        raise UsvError("the built-in acoustic perception controller needs a pinger receiver among the sensors")
+    make_keeper, _ = _keeper_factory(simulation, "wayfinding")
+    homing = PingerHoming(make_keeper((0.0, 0.0, 0.0)), receiver)
+
+    def control(t: float, readings, task: TaskInfo):
+        estimate = estimator.update(readings)
+        if estimate is None or task.state(t) == "initial":
+            return None
+        return homing.commands(estimate, readings)
+
+    return control, "built-in pinger homing (bearing lines, approach)"
 
 
 def _keeper_factory(simulation, kind: str) -> tuple[Callable, str]:
@@ -355,6 +422,28 @@ def load_controller(ref: str, info: TaskInfo) -> tuple[Callable, str]:
     return target, ref
 
 
+def task_sensors(prepared, spec: TaskSpec, run: int):
+    """The sensors of a task's run: the vessel's navigation sensors and, where the task places a pinger, the
+    description's receiver (else VRX 2's) listening to it there."""
+    from usv_mujoco.sensors.models import SensorSuite, pinger_spec
+
+    pinger = spec.pinger(run)
+    receiver = pinger_spec(prepared.simulation.params.sensors) if pinger is not None else None
+    suite = prepared.sensor_suite(() if receiver is None else (receiver,))
+    if not isinstance(suite, SensorSuite):
+        raise UsvError("a task's scenario needs its sensors on (sensors = true)")
+    if receiver is not None:
+        suite.set_pinger(receiver.name, pinger)
+    return suite
+
+
+def task_info(spec: TaskSpec, run: int, sim, suite) -> TaskInfo:
+    """What a controller of ``spec``'s run ``run`` is told (the goals, never a pinger's position)."""
+    tolerance = spec.goal_tolerance if spec.pinger(run) is not None else None
+    return TaskInfo(spec.kind, run, spec.goal_poses(run), spec.goals_enu(run), spec.origin, spec.clock,
+                    spec.head_error, tuple(sim.thrusters.names), suite.specs, tolerance)  # fmt: skip
+
+
 def run_task(task: str | Path | TaskSpec, run: int = 0, controller: Callable | str | None = None,
              model: str | None = None, head_error: bool | None = None, stop=None, progress: bool = False,
              log_path: str | Path | None = None, helper=None) -> TaskOutcome:  # fmt: skip
@@ -367,30 +456,36 @@ def run_task(task: str | Path | TaskSpec, run: int = 0, controller: Callable | s
         stop / progress / log_path / helper: as :meth:`usv_mujoco.runs.prepare.Prepared.run`.
     """
     from usv_mujoco.runs.prepare import prepare
-    from usv_mujoco.sensors.models import VRX2_SENSORS, SensorSuite
 
     spec = task if isinstance(task, TaskSpec) else load_task(task)
     if head_error is not None:
         spec = replace(spec, head_error=head_error)
     prepared = prepare(spec.run_scenario(run, model))
     sim = prepared.simulation
-    suite = prepared.sensor_suite()
-    info = TaskInfo(spec.kind, run, spec.goal_poses(run), spec.goals_enu(run), spec.origin, spec.clock,
-                    spec.head_error, tuple(sim.thrusters.names), suite.specs if suite else VRX2_SENSORS)  # fmt: skip
-    assert isinstance(suite, SensorSuite)
+    pinger = spec.pinger(run)
+    suite = task_sensors(prepared, spec, run)
+    info = task_info(spec, run, sim, suite)
     if controller is None:
         function, label = builtin_controller(info, sim)
     elif isinstance(controller, str):
         function, label = load_controller(controller, info)
     else:
         function, label = controller, getattr(controller, "__name__", type(controller).__name__)
-    monitor = TaskMonitor(info)
+    monitor: Any = TaskMonitor(info) if pinger is None else AcousticMonitor(pinger, spec.goal_tolerance, spec.clock)
+    until = None if pinger is None else monitor
     control_every = max(1, int(round(CONTROL_PERIOD / sim.dt)))
-    prepared = replace(prepared, driver=SensorDrive(function, suite, info, label, control_every, prepared.driver),
-                       closed_loop=True, log_extras=monitor.log_extras, report=None,
+    drive = SensorDrive(function, suite, info, label, control_every, prepared.driver, until)
+    prepared = replace(prepared, driver=drive, closed_loop=True, log_extras=monitor.log_extras, report=None,
                        scenario=replace(prepared.scenario, control_period=control_every * sim.dt))  # fmt: skip
     result = prepared.run(stop=stop, progress=progress, log_path=log_path, sensors=suite,
-                          after_step=monitor, log_format=TASK_LOG_FORMAT, helper=helper)  # fmt: skip
+                          after_step=monitor, log_format=TASK_LOG_FORMAT, helper=helper, until=until)  # fmt: skip
+    if pinger is not None:
+        import numpy as np
+
+        t = result["t"]
+        samples = int(np.count_nonzero(result["task_state"] == STATES.index("running")))
+        return TaskOutcome(result, info, monitor.score, samples, [], math.nan, label, pinger,
+                           finish_time(t, result["task_state"]))  # fmt: skip
     score_2019 = _score_2019(result, info)
     keeper = monitor.keeper
     return TaskOutcome(result, info, keeper.score, keeper.samples, [float(m) for m in keeper.minima], score_2019,

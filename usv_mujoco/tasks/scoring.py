@@ -211,6 +211,13 @@ _WIND = {
 }
 #: the worlds' seeds, by condition (runs 0/3, 1/4, 2/5)
 _SEEDS = {0: 10, 1: 15, 2: 12}
+#: the tasks whose worlds have their own waves and seeds: VRX 2023's acoustic perception worlds
+#: (``practice_2023_acoustic_perception{0,1,2}_task.sdf``, phase 2's 3-5 repeat them; waves' direction there in
+#: radians: 0.785, 1.571); a task → (waves, wind, seed) per condition
+_OWN_WORLDS = {
+    "acoustic-perception": {0: (None, None, 10), 1: ((0.6, 6.0, 45.0), (3.0, 96.0, 2.0), 11),
+                            2: ((2.0, 2.0, 90.0), (8.0, 17.0, 4.0), 19)},
+}  # fmt: skip
 
 
 def competition_environment(task: str, run: int):
@@ -218,16 +225,19 @@ def competition_environment(task: str, run: int):
     above give directions in degrees, as VRX's worlds do)."""
     from usv_mujoco.physics.values import Environment, Waves, Wind
 
-    if task not in _WIND:
-        raise UsvError(f"task must be station-keeping or wayfinding, got {task!r}")
+    if task not in _WIND and task not in _OWN_WORLDS:
+        raise UsvError(f"task must be one of {', '.join((*_WIND, *_OWN_WORLDS))}, got {task!r}")
     if isinstance(run, bool) or not isinstance(run, int) or not 0 <= run <= 5:
         raise UsvError(f"run must be an integer in [0, 5], got {run!r}")
     condition = run % 3
-    waves, wind = _WAVES[condition], _WIND[task][condition]
+    if task in _OWN_WORLDS:
+        waves, wind, seed = _OWN_WORLDS[task][condition]
+    else:
+        waves, wind, seed = _WAVES[condition], _WIND[task][condition], _SEEDS[condition]
     return Environment(
         wind=None
         if wind is None
         else Wind(speed=wind[0], direction=math.radians(wind[1]), gust_gain=wind[2], gust_tau=2.0),
         waves=None if waves is None else Waves(gain=waves[0], period=waves[1], direction=math.radians(waves[2])),
-        seed=_SEEDS[condition],
+        seed=seed,
     )

@@ -1,4 +1,5 @@
-"""A VRX task written down: a scenario file with a ``[task]`` table (station keeping, wayfinding).
+"""A VRX task written down: a scenario file with a ``[task]`` table (station keeping, wayfinding, acoustic
+perception).
 
 The file is a scenario (:mod:`usv_mujoco.runs.scenario`: spawn pose, time step,
 vessel...) plus::
@@ -20,7 +21,18 @@ run's scenario (:meth:`TaskSpec.run_scenario`) takes the environment of VRX
 2023's run N (:func:`usv_mujoco.tasks.scoring.competition_environment`), the
 whole life cycle as its duration, sensors on and every step logged.
 
-Shipped tasks: ``station-keeping`` and ``wayfinding`` (``usv_mujoco/tasks/task_files``).
+Acoustic perception has no goals: a pinger per run, in world ENU as VRX's worlds place it (the competitor is
+not told where: it listens), and the distance that finishes the task::
+
+    [task]
+    kind = "acoustic-perception"
+    goal_tolerance = 3.0            # [m], 3-D, base_link's origin to the pinger
+    [[task.pingers]]
+    runs = [0]
+    position = [-560.0, 185.0, -2.0]    # [m] world ENU
+
+Shipped tasks: ``station-keeping``, ``wayfinding`` and ``acoustic-perception``
+(``usv_mujoco/tasks/task_files``).
 """
 
 from __future__ import annotations
@@ -40,8 +52,10 @@ from usv_mujoco.tasks.scoring import TaskClock, competition_environment
 __all__ = ["BUILTIN_TASKS", "TASK_DIR", "GoalPose", "TaskSpec", "load_task"]
 
 TASK_DIR = Path(__file__).resolve().parent / "task_files"
-BUILTIN_TASKS = ("station-keeping", "wayfinding")
-KINDS = ("station-keeping", "wayfinding")
+BUILTIN_TASKS = ("station-keeping", "wayfinding", "acoustic-perception")
+KINDS = ("station-keeping", "wayfinding", "acoustic-perception")
+#: the kinds scored on goal poses (the others place something to find)
+POSE_KINDS = ("station-keeping", "wayfinding")
 RUNS = range(6)
 
 
@@ -63,7 +77,9 @@ class TaskSpec:
     """A task (module docstring): its ``kind``, the base ``scenario``, the life ``clock``, the scoring and goals.
 
     Attributes:
-        goals: (runs, poses) pairs: the goal poses of each listed run.
+        goals: (runs, poses) pairs: the goal poses of each listed run (station keeping, wayfinding).
+        pingers: (runs, position) pairs: the pinger of each listed run, world ENU [m] (acoustic perception).
+        goal_tolerance: the distance to the pinger that finishes acoustic perception [m].
     """
 
     name: str
@@ -73,37 +89,56 @@ class TaskSpec:
     head_error: bool = True
     origin: Geodetic = VRX_ORIGIN
     goals: tuple[tuple[tuple[int, ...], tuple[GoalPose, ...]], ...] = ()
+    pingers: tuple[tuple[tuple[int, ...], tuple[float, float, float]], ...] = ()
+    goal_tolerance: float = 3.0
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
             raise UsvError(f"task.kind must be one of {', '.join(KINDS)}, got {self.kind!r}")
         if not isinstance(self.head_error, bool):
             raise UsvError(f"task.head_error must be true or false, got {self.head_error!r}")
-        seen: set[int] = set()
-        for runs, poses in self.goals:
-            for run in runs:
-                if isinstance(run, bool) or not isinstance(run, int) or run not in RUNS:
-                    raise UsvError(f"task.goals runs must be integers in [0, 5], got {run!r}")
-                if run in seen:
-                    raise UsvError(f"task.goals: run {run} has two goal sets")
-                seen.add(run)
-            if not poses:
-                raise UsvError(f"task.goals for runs {list(runs)}: no poses")
-            if self.kind == "station-keeping" and len(poses) != 1:
-                raise UsvError(f"task.goals for runs {list(runs)}: station keeping has one goal, got {len(poses)}")
-        if not seen:
-            raise UsvError("task.goals: no goals given (a [[task.goals]] table with runs and poses)")
+        if self.kind in POSE_KINDS:
+            if self.pingers:
+                raise UsvError(f"task.pingers: {self.kind} has goals, not pingers")
+            for runs, poses in self.goals:
+                if not poses:
+                    raise UsvError(f"task.goals for runs {list(runs)}: no poses")
+                if self.kind == "station-keeping" and len(poses) != 1:
+                    raise UsvError(f"task.goals for runs {list(runs)}: station keeping has one goal, got "
+                                   f"{len(poses)}")  # fmt: skip
+            _check_runs(self.goals, "task.goals", "goal sets", "no goals given (a [[task.goals]] table with runs and "
+                        "poses)")  # fmt: skip
+        else:
+            if self.goals:
+                raise UsvError(f"task.goals: {self.kind} has pingers, not goals")
+            _check_runs(self.pingers, "task.pingers", "pingers", "no pingers given (a [[task.pingers]] table with "
+                        "runs and position)")  # fmt: skip
+            if not (isinstance(self.goal_tolerance, (int, float)) and math.isfinite(self.goal_tolerance)
+                    and self.goal_tolerance > 0):  # fmt: skip
+                raise UsvError(f"task.goal_tolerance must be a distance > 0 m, got {self.goal_tolerance!r}")
 
     def runs(self) -> tuple[int, ...]:
-        """The runs that have goals."""
-        return tuple(sorted(r for runs, _ in self.goals for r in runs))
+        """The runs that have goals (or pingers)."""
+        return tuple(sorted(r for runs, _ in (*self.goals, *self.pingers) for r in runs))
+
+    def check_run(self, run: int) -> None:
+        """Raise a UsvError naming the runs there are when ``run`` is not one of them."""
+        if run not in self.runs():
+            what = "goals" if self.kind in POSE_KINDS else "pinger"
+            raise UsvError(f"task {self.name} has no {what} for run {run!r}; it has runs {list(self.runs())}")
 
     def goal_poses(self, run: int) -> tuple[GoalPose, ...]:
-        """The goals of ``run`` as given (latitude/longitude/heading)."""
+        """The goals of ``run`` as given (latitude/longitude/heading); none for a task without goals."""
+        self.check_run(run)
         for runs, poses in self.goals:
             if run in runs:
                 return poses
-        raise UsvError(f"task {self.name} has no goals for run {run!r}; it has runs {list(self.runs())}")
+        return ()
+
+    def pinger(self, run: int) -> tuple[float, float, float] | None:
+        """The pinger of ``run``, world ENU [m] (None: a task without one)."""
+        self.check_run(run)
+        return next((position for runs, position in self.pingers if run in runs), None)
 
     def goals_enu(self, run: int) -> tuple[tuple[float, float, float], ...]:
         """The goals of ``run`` in world ENU: (x [m], y [m], heading [rad])."""
@@ -112,7 +147,7 @@ class TaskSpec:
     def run_scenario(self, run: int, model: str | None = None) -> Scenario:
         """The scenario of ``run`` (0–5): VRX 2023's environment, the life cycle as duration, sensors on,
         every step logged; ``model`` replaces the vessel (a built-in name or a path)."""
-        self.goal_poses(run)  # a run without goals is refused before anything runs
+        self.check_run(run)  # a run without goals (or pinger) is refused before anything runs
         sc = self.scenario_base(model)
         return replace(sc, name=f"{self.name} run {run}", environment=competition_environment(self.kind, run))
 
@@ -134,7 +169,7 @@ def load_task(source: str | Path) -> TaskSpec:
         raise UsvError(f"{path}: {exc}") from None
 
 
-_TASK_KEYS = ("kind", "head_error", "initial", "ready", "running", "origin", "goals")
+_TASK_KEYS = ("kind", "head_error", "initial", "ready", "running", "origin", "goals", "pingers", "goal_tolerance")
 
 
 def task_from_dict(data: Mapping[str, Any]) -> TaskSpec:
@@ -153,8 +188,25 @@ def task_from_dict(data: Mapping[str, Any]) -> TaskSpec:
     clock = TaskClock(**clock_values)
     origin = _origin(table.get("origin"))
     goals = tuple(_goal_set(g) for g in _list(table.get("goals", []), "task.goals"))
+    pingers = tuple(_pinger(p) for p in _list(table.get("pingers", []), "task.pingers"))
+    tolerance = _number(table.get("goal_tolerance", 3.0), "task.goal_tolerance", 0.0)
     return TaskSpec(name=scenario.name or str(table.get("kind")), kind=table.get("kind", ""), scenario=scenario,
-                    clock=clock, head_error=table.get("head_error", True), origin=origin, goals=goals)  # fmt: skip
+                    clock=clock, head_error=table.get("head_error", True), origin=origin, goals=goals,
+                    pingers=pingers, goal_tolerance=tolerance)  # fmt: skip
+
+
+def _check_runs(sets, where: str, what: str, empty: str) -> None:
+    """Every run of the (runs, value) ``sets`` an integer in 0..5, listed once; at least one (else ``empty``)."""
+    seen: set[int] = set()
+    for runs, _ in sets:
+        for run in runs:
+            if isinstance(run, bool) or not isinstance(run, int) or run not in RUNS:
+                raise UsvError(f"{where} runs must be integers in [0, 5], got {run!r}")
+            if run in seen:
+                raise UsvError(f"{where}: run {run} has two {what}")
+            seen.add(run)
+    if not seen:
+        raise UsvError(f"{where}: {empty}")
 
 
 def _list(value: Any, where: str) -> list:
@@ -180,6 +232,18 @@ def _origin(value: Any) -> Geodetic:
     return Geodetic(_number(value["latitude"], "task.origin.latitude", -90, 90),
                     _number(value["longitude"], "task.origin.longitude", -180, 360),
                     _number(value.get("altitude", 0.0), "task.origin.altitude"))  # fmt: skip
+
+
+def _pinger(value: Any) -> tuple[tuple[int, ...], tuple[float, float, float]]:
+    if not isinstance(value, Mapping) or set(value) != {"runs", "position"}:
+        raise UsvError(f"each [[task.pingers]] needs runs = [...] and position = [x, y, z] (m, world ENU), got "
+                       f"{value!r}")  # fmt: skip
+    runs = tuple(_list(value["runs"], "task.pingers runs"))
+    position = _list(value["position"], "task.pingers position")
+    if len(position) != 3:
+        raise UsvError(f"task.pingers position must be [x, y, z] (m, world ENU), got {position!r}")
+    x, y, z = (_number(c, "task.pingers position") for c in position)
+    return runs, (x, y, z)
 
 
 def _goal_set(value: Any) -> tuple[tuple[int, ...], tuple[GoalPose, ...]]:
