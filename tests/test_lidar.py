@@ -1,0 +1,136 @@
+"""The 3D lidar and the objects it sees: ranges to a wall and to a sphere at known poses against the geometry
+(exact without noise, within 3 σ with it), water and hull never hit, the noise's statistics, VRX's fan."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from usv_mujoco.description.load import load_vessel
+from usv_mujoco.errors import UsvError
+from usv_mujoco.physics.frames import euler_zyx_to_quat, quat_to_mat
+from usv_mujoco.sensors.lidar import VRX2_LIDAR, VRX2_LIDAR_32, Lidar, LidarSpec
+from usv_mujoco.world.objects import CATALOGUE, ObjectKind, Shape, WorldObject
+from usv_mujoco.world.scene import with_objects
+
+WALL = ObjectKind("wall", (Shape("box", (0.5, 6.0, 3.0)),), (0.5, 0.5, 0.5, 1.0), 1000.0)
+BALL = ObjectKind("ball", (Shape("sphere", (1.5,)),), (1.0, 0.0, 0.0, 1.0), 10.0)
+
+
+@pytest.fixture(scope="module")
+def wamv():
+    return load_vessel("wamv")
+
+
+def posed(vessel, objects, position, rpy):
+    """The model with ``objects`` and a data with the hull at ``position`` [m], attitude ``rpy`` [rad]."""
+    model = with_objects(vessel, objects).model
+    data = mujoco.MjData(model)
+    data.qpos[0:3] = position
+    data.qpos[3:7] = euler_zyx_to_quat(*rpy)
+    mujoco.mj_forward(model, data)
+    return model, data
+
+
+def world_rays(lidar: Lidar, data) -> tuple[np.ndarray, np.ndarray]:
+    origin, axes = lidar.origin_and_axes(data.qpos)
+    return origin, lidar.spec.directions().reshape(-1, 3) @ axes.T
+
+
+POSES = [((0.0, 0.0, 0.0), (0.0, 0.0, 0.0)), ((1.0, -2.0, 0.1), (0.04, -0.03, 0.35))]
+
+
+@pytest.mark.parametrize(("position", "rpy"), POSES)
+def test_ranges_to_a_wall_are_the_distance_to_its_face_along_each_ray(wamv, position, rpy):
+    """A wall (a box 1 m thick, 12 m wide, 6 m high) 20 m east: every ray towards its face reads the distance
+    to the plane x = 19.5 along the ray, and no other ray reads anything."""
+    model, data = posed(wamv, [WorldObject(WALL, "wall", (20.0, 0.0, 0.0))], position, rpy)
+    lidar = Lidar(VRX2_LIDAR, np.random.default_rng(3))
+    ranges = lidar.true_ranges(model, data).reshape(-1)
+    origin, rays = world_rays(lidar, data)
+    t = (19.5 - origin[0]) / np.where(rays[:, 0] > 0, rays[:, 0], np.nan)
+    hit = origin + t[:, None] * rays
+    on_face = (rays[:, 0] > 0) & (np.abs(hit[:, 1]) < 6.0 - 1e-6) & (np.abs(hit[:, 2]) < 3.0 - 1e-6)
+    assert on_face.sum() > 100
+    np.testing.assert_allclose(ranges[on_face], t[on_face], rtol=0, atol=1e-9)
+    clear = (rays[:, 0] <= 0) | (np.abs(hit[:, 1]) > 6.0 + 0.5) | (np.abs(hit[:, 2]) > 3.0 + 0.5)
+    assert np.all(np.isinf(ranges[clear]))  # nothing else: neither the water nor the hull
+    noisy = lidar.scan(model, data).reshape(-1)
+    assert np.mean(np.abs(noisy[on_face] - t[on_face]) < 3 * 0.01) > 0.99  # within 3 σ (99.7 % of them)
+    assert np.all(np.isinf(noisy[clear]))
+
+
+def test_ranges_to_a_sphere_are_the_nearest_root_along_each_ray(wamv):
+    centre = np.array([-8.0, 6.0, 1.0])
+    model, data = posed(wamv, [WorldObject(BALL, "ball", tuple(centre))], (0.5, 0.3, 0.0), (0.0, 0.02, -0.4))
+    lidar = Lidar(VRX2_LIDAR_32, np.random.default_rng(4))
+    ranges = lidar.true_ranges(model, data).reshape(-1)
+    origin, rays = world_rays(lidar, data)
+    oc = origin - centre
+    b = rays @ oc
+    disc = b * b - (oc @ oc - 1.5**2)
+    meets = disc > 1e-6
+    t = -b - np.sqrt(np.where(meets, disc, 0.0))
+    meets &= t > 0
+    assert meets.sum() > 50
+    np.testing.assert_allclose(ranges[meets], t[meets], rtol=0, atol=1e-9)
+    assert np.all(np.isinf(ranges[~meets & (disc < -1e-3)]))
+    noise = lidar.scan(model, data).reshape(-1)[meets] - t[meets]
+    assert abs(noise.mean()) < 3 * 0.01 / math.sqrt(noise.size)
+    assert noise.std(ddof=1) == pytest.approx(0.01, abs=3 * 0.01 / math.sqrt(2 * noise.size))
+
+
+def test_nothing_is_hit_in_open_water_and_out_of_range_reads_infinity(wamv):
+    model, data = posed(wamv, [], (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    assert np.all(np.isinf(Lidar(VRX2_LIDAR).scan(model, data)))  # the water plane and the hull are not seen
+    far = [WorldObject(WALL, "far", (150.0, 0.0, 0.0))]
+    model, data = posed(wamv, far, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    assert np.all(np.isinf(Lidar(VRX2_LIDAR).true_ranges(model, data)))  # beyond 130 m
+    near = Lidar(LidarSpec(range=(0.1, 200.0), stddev=0.0)).true_ranges(model, data)
+    nearest = (149.5 - 0.7) / math.cos(math.radians(1.0))  # straight ahead on the ±1° beams
+    assert np.min(near) == pytest.approx(nearest, abs=1e-6)
+
+
+def test_vrx_fan_and_the_points_of_a_scan(wamv):
+    d = VRX2_LIDAR.directions()
+    assert d.shape == (16, 1875, 3)
+    elevation = np.degrees(np.arcsin(d[:, 0, 2]))
+    np.testing.assert_allclose(np.diff(elevation), 2.0, atol=1e-9)  # 2° apart, -15 ... +15
+    azimuth = np.arctan2(d[0, :, 1], d[0, :, 0])
+    assert azimuth[0] == pytest.approx(-math.pi) and abs(abs(azimuth[-1]) - math.pi) < 1e-9  # both ends
+    model, data = posed(wamv, [WorldObject(WALL, "wall", (20.0, 0.0, 0.0))], (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    lidar = Lidar(LidarSpec(stddev=0.0))
+    points = lidar.points(lidar.scan(model, data))
+    origin, axes = lidar.origin_and_axes(data.qpos)
+    world = points @ axes.T + origin
+    np.testing.assert_allclose(world[:, 0], 19.5, atol=1e-9)  # every point on the wall's face
+    assert quat_to_mat(data.qpos[3:7]) == pytest.approx(np.eye(3))
+
+
+def test_the_catalogue_and_bad_specs_in_words(wamv):
+    assert CATALOGUE["mb_round_buoy_black"].shapes[0].size == (0.25,) and CATALOGUE["mb_marker_buoy_red"].mass == 20
+    with pytest.raises(UsvError, match="unknown kind 'mb_kayak'"):
+        WorldObject("mb_kayak", "k", (0.0, 0.0, 0.0))
+    with pytest.raises(UsvError, match="two objects are named 'a'"):
+        with_objects(wamv, [WorldObject(BALL, "a", (1.0, 0.0, 0.0)), WorldObject(BALL, "a", (2.0, 0.0, 0.0))])
+    assert with_objects(wamv, []) is wamv
+    bad = [({"rate": 0.0}, "rate must be in"), ({"beams": 0}, "beams must be an integer"),
+           ({"range": (5.0, 1.0)}, "range must be"), ({"stddev": -1.0}, "stddev must be")]  # fmt: skip
+    for kwargs, message in bad:
+        with pytest.raises(UsvError, match=message):
+            LidarSpec(**kwargs)
+
+
+def test_a_single_beam_lies_midway_and_the_range_limits_are_inclusive():
+    from usv_mujoco.sensors.lidar import fan, hits_to_ranges
+
+    flat = fan((math.radians(-4.0), math.radians(10.0)), 1, (-1.0, 1.0), 3)  # one beam: at +3°
+    assert flat.shape == (1, 3, 3)
+    np.testing.assert_allclose(np.degrees(np.arcsin(flat[0, :, 2])), 3.0)
+    np.testing.assert_allclose(np.arctan2(flat[0, :, 1], flat[0, :, 0]) / np.cos(0.0), [-1.0, 0.0, 1.0], atol=1e-12)
+    ranges = hits_to_ranges(np.array([0.1, 130.0, 0.0999, 130.001, 5.0, 5.0, -1.0]),
+                            np.array([0, 0, 0, 0, -1, 3, -1], dtype=np.int32), 0.1, 130.0)  # fmt: skip
+    np.testing.assert_array_equal(ranges, [0.1, 130.0, math.inf, math.inf, math.inf, 5.0, math.inf])

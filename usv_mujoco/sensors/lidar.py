@@ -1,0 +1,134 @@
+"""A 3D lidar: ranges to the objects in the water along a fan of rays, through MuJoCo's ``mj_multiRay``.
+
+VRX's WAM-V carries a 16-beam lidar (``lidar.xacro``, ``wamv_3d_lidar.xacro``, VRX_TASKS_MORE.md §7): at
+(0.7, 0, 1.8) m on base_link, 10 Hz, 16 beams over −15°…+15° of elevation (2° apart), 1875 samples over
+[−π, π] of azimuth, ranges 0.1–130 m, Gaussian noise σ 0.01 m, water not hit; a 32-beam option has 2187
+samples over −0.186…0.54 rad. A scan casts one ray per (beam, sample) from the sensor's origin, in the
+sensor frame along (cos ε cos α, cos ε sin α, sin ε) for elevation ε and azimuth α (both ends included, as
+gz-sensors spaces them: step (max − min)/(n − 1)), turned into world axes by the mount and the hull's pose.
+Only the objects' geoms are seen (:data:`usv_mujoco.world.scene.OBJECT_GROUP`): not the water, not the hull.
+A ray that hits nothing within the range limits reads +inf; a hit reads its distance plus the noise.
+
+Units SI; world ENU z-up; body FLU.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from usv_mujoco.errors import UsvError
+from usv_mujoco.physics.frames import euler_zyx_to_quat, quat_to_mat
+
+__all__ = ["VRX2_LIDAR", "VRX2_LIDAR_32", "Lidar", "LidarSpec", "fan", "hits_to_ranges"]
+
+
+@dataclass(frozen=True)
+class LidarSpec:
+    """A lidar: ``rate`` [Hz], mount ``position`` [m] / ``rpy`` [rad] on base_link, ``beams`` over ``vertical``
+    (min, max elevation [rad]), ``samples`` over ``horizontal`` (min, max azimuth [rad]), ``range`` (min, max)
+    [m], Gaussian range noise ``stddev`` [m]."""
+
+    name: str = "lidar"
+    rate: float = 10.0
+    position: tuple[float, float, float] = (0.7, 0.0, 1.8)
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    beams: int = 16
+    vertical: tuple[float, float] = (math.radians(-15.0), math.radians(15.0))
+    samples: int = 1875
+    horizontal: tuple[float, float] = (-math.pi, math.pi)
+    range: tuple[float, float] = (0.1, 130.0)
+    stddev: float = 0.01
+    kind = "lidar"
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.rate, (int, float)) and math.isfinite(self.rate) and 0 < self.rate <= 100):
+            raise UsvError(f"lidar {self.name}: rate must be in (0, 100] Hz, got {self.rate!r}")
+        for what, n in (("beams", self.beams), ("samples", self.samples)):
+            if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 10_000:
+                raise UsvError(f"lidar {self.name}: {what} must be an integer in [1, 10000], got {n!r}")
+        low, high = self.range
+        if not (math.isfinite(low) and math.isfinite(high) and 0 <= low < high):
+            raise UsvError(f"lidar {self.name}: range must be 0 <= min < max [m], got {self.range!r}")
+        if not (math.isfinite(self.stddev) and self.stddev >= 0):
+            raise UsvError(f"lidar {self.name}: stddev must be >= 0 m, got {self.stddev!r}")
+
+    def directions(self) -> np.ndarray:
+        """The (beams, samples, 3) unit ray directions in the sensor frame (module docstring)."""
+        return fan(self.vertical, self.beams, self.horizontal, self.samples)
+
+
+def fan(vertical: tuple[float, float], beams: int, horizontal: tuple[float, float], samples: int) -> np.ndarray:
+    """(beams, samples, 3) unit vectors (cos ε cos α, cos ε sin α, sin ε) for ``beams`` elevations ε over
+    ``vertical`` and ``samples`` azimuths α over ``horizontal`` [rad], both ends included."""
+    e, a = np.meshgrid(_angles(vertical, beams), _angles(horizontal, samples), indexing="ij")
+    return np.stack([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)], axis=-1)
+
+
+def _angles(bounds: tuple[float, float], n: int) -> np.ndarray:
+    """``n`` angles from ``bounds[0]`` to ``bounds[1]`` (their middle for one), step (max − min)/(n − 1)."""
+    low, high = bounds
+    return np.array([0.5 * (low + high)]) if n == 1 else low + np.arange(n) * ((high - low) / (n - 1))
+
+
+def hits_to_ranges(distances: np.ndarray, geoms: np.ndarray, low: float, high: float) -> np.ndarray:
+    """``mj_multiRay``'s distances as ranges [m]: +inf where no geom was hit or the hit lies outside
+    [``low``, ``high``]."""
+    out = distances.copy()
+    out[(geoms < 0) | (out < low) | (out > high)] = math.inf
+    return out
+
+
+#: VRX 2's 16-beam lidar; the 32-beam option
+VRX2_LIDAR = LidarSpec()
+VRX2_LIDAR_32 = LidarSpec(beams=32, vertical=(-0.186, 0.54), samples=2187)
+
+
+class Lidar:
+    """Scans of ``spec`` on a simulation's model (its objects: :func:`usv_mujoco.world.scene.with_objects`), the
+    noise drawn from ``rng``."""
+
+    def __init__(self, spec: LidarSpec, rng: np.random.Generator | None = None) -> None:
+        from usv_mujoco.world.scene import OBJECT_GROUP
+
+        self.spec = spec
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        self._sensor_dirs = spec.directions().reshape(-1, 3)
+        self._mount = quat_to_mat(euler_zyx_to_quat(*spec.rpy))
+        self._groups = np.zeros(6, dtype=np.uint8)
+        self._groups[OBJECT_GROUP] = 1
+        n = len(self._sensor_dirs)
+        self._geom = np.zeros(n, dtype=np.int32)
+        self._dist = np.zeros(n)
+
+    def origin_and_axes(self, qpos: np.ndarray, qa: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """The sensor's origin [m] and its axes (sensor → world rotation) for the free joint at ``qpos[qa]``."""
+        rot = quat_to_mat(qpos[qa + 3 : qa + 7])
+        return qpos[qa : qa + 3] + rot @ np.asarray(self.spec.position), rot @ self._mount
+
+    def true_ranges(self, model: mujoco.MjModel, data: mujoco.MjData, qa: int = 0) -> np.ndarray:
+        """The (beams, samples) ranges [m] without noise (+inf: nothing within the range limits). ``data``'s
+        geom poses must be current (after a step or ``mj_forward``)."""
+        origin, axes = self.origin_and_axes(data.qpos, qa)
+        world = np.ascontiguousarray(self._sensor_dirs @ axes.T).reshape(-1)
+        low, high = self.spec.range
+        mujoco.mj_multiRay(model, data, origin, world, self._groups, True, -1, self._geom, self._dist, None,
+                           len(self._dist), high)  # fmt: skip
+        return hits_to_ranges(self._dist, self._geom, low, high).reshape(self.spec.beams, self.spec.samples)
+
+    def scan(self, model: mujoco.MjModel, data: mujoco.MjData, qa: int = 0) -> np.ndarray:
+        """One scan: :meth:`true_ranges` with the noise added to every hit."""
+        ranges = self.true_ranges(model, data, qa)
+        hit = np.isfinite(ranges)
+        if self.spec.stddev > 0:
+            ranges[hit] += self.spec.stddev * self.rng.standard_normal(int(hit.sum()))
+        return ranges
+
+    def points(self, ranges: np.ndarray) -> np.ndarray:
+        """The (k, 3) points [m] of a scan's hits in the sensor frame (what a PointCloud2 carries)."""
+        flat = ranges.reshape(-1)
+        hit = np.isfinite(flat)
+        return self._sensor_dirs[hit] * flat[hit, None]
