@@ -103,16 +103,21 @@ class AutopilotDrive(HeldCommands):
 class Observed:
     """``driver`` with step ``observers`` after each of its physics steps, in order: the ``sensors`` (a
     :class:`~usv_mujoco.sensors.models.SensorSuite`, whose samples are :attr:`readings`) first, then the others
-    (:class:`~usv_mujoco.physics.simulation.StepObserver`, e.g. a task's scoring, or plain ``f(sim)``).
+    (:class:`~usv_mujoco.physics.simulation.StepObserver`, e.g. a task's scoring, or plain ``f(sim)``), then
+    the periodic ``samplers`` (a lidar: ``steps_to_next(sim)``, the steps until its next sample is due, and
+    ``after_step(sim)``, which samples when one is).
 
     Compiled when ``driver`` is and every observer offers its compiled form (``compiled_observer``): the
-    observers then run inside the kernel's loop, the driver's blocks passing them on.
+    observers then run inside the kernel's loop, the driver's blocks passing them on, and the blocks end where
+    a sampler is due (at the end of the control period it falls in), the sampler run between them.
     """
 
-    def __init__(self, driver: Driver, observers: Sequence[Any] = (), sensors=None) -> None:
+    def __init__(self, driver: Driver, observers: Sequence[Any] = (), sensors=None,
+                 samplers: Sequence[Any] = ()) -> None:  # fmt: skip
         self.driver = driver
         self.sensors = sensors
         self.observers = (*(() if sensors is None else (sensors,)), *observers)
+        self.samplers = tuple(samplers)
         self.control_every = driver.control_every
 
     @property
@@ -125,7 +130,7 @@ class Observed:
         inner = self.driver.compiled
         if inner is None or not all(callable(getattr(o, "compiled_observer", None)) for o in self.observers):
             return None
-        return ObservedBlocks(inner, self.observers)
+        return ObservedBlocks(inner, self.observers, self.samplers)
 
     def start(self, sim) -> None:
         self.driver.start(sim)
@@ -137,19 +142,36 @@ class Observed:
         self.driver.after_step(sim)
         for observe in self.observers:
             getattr(observe, "after_step", observe)(sim)
+        for sampler in self.samplers:
+            sampler.after_step(sim)
 
 
 class ObservedBlocks:
     """The compiled form of an :class:`Observed` driver: the driver's own blocks, with the observers in the
-    kernel's loop."""
+    kernel's loop, ended where a sampler is due (rounded up to whole control periods)."""
 
-    def __init__(self, inner: CompiledDrive, observers: Sequence[Any]) -> None:
+    def __init__(self, inner: CompiledDrive, observers: Sequence[Any], samplers: Sequence[Any] = ()) -> None:
         self.inner = inner
         self.observers = tuple(observers)
+        self.samplers = tuple(samplers)
         self.control_every = inner.control_every
 
     def block(self, sim, n: int, log, log_every: int, log_phase: int, observers: Sequence[Any] = ()) -> int:
-        return self.inner.block(sim, n, log, log_every, log_phase, (*self.observers, *observers))
+        everyone = (*self.observers, *observers)
+        if not self.samplers:
+            return self.inner.block(sim, n, log, log_every, log_phase, everyone)
+        done = 0
+        while done < n:
+            due = min(s.steps_to_next(sim) for s in self.samplers)
+            periods = max(1, -(-due // self.control_every))
+            k = self.inner.block(sim, min(n - done, periods * self.control_every), log, log_every, log_phase + done,
+                                 everyone)  # fmt: skip
+            done += k
+            for sampler in self.samplers:
+                sampler.after_step(sim)
+            if k == 0:
+                break
+        return done
 
 
 def periods_before(t_change: float, t: float, period: float) -> int:

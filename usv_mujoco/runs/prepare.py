@@ -44,6 +44,8 @@ MAX_LOG_ROWS = 1_000_000
 DEFAULT_WAYPOINT_SPEED = 1.5
 #: spawn key of the sensor noise's generator (a stream of the run's seed apart from gusts and waves)
 SENSOR_STREAM = 2**30
+#: the lidar's noise stream, beside the sensors'
+LIDAR_STREAM = 2**30 + 1
 
 
 @dataclass
@@ -65,6 +67,8 @@ class Result:
     simulation: Simulation
     outcome: RunResult
     report: Any = None
+    #: the lidar's scans of a run with one (:class:`usv_mujoco.sensors.lidar.LidarRecorder`), else None
+    lidar: Any = None
 
     @property
     def columns(self) -> tuple[str, ...]:
@@ -164,13 +168,25 @@ class Prepared:
         """
         sim, sc = self.simulation, self.scenario
         sensors = sensors if sensors is not None else self.sensor_suite()
+        lidar = self.lidar_recorder()
         driver = self.driver
-        if sensors is not None or after_step is not None:
-            driver = Observed(driver, () if after_step is None else (after_step,), sensors)
+        if sensors is not None or after_step is not None or lidar is not None:
+            driver = Observed(driver, () if after_step is None else (after_step,), sensors,
+                              () if lidar is None else (lidar,))  # fmt: skip
         outcome = run_for(sim, sc.duration, driver, log_every=self.log_every, log_extras=self.log_extras, stop=stop,
                           progress=progress, log_path=log_path, log_format=log_format, helper=helper,
                           until=until)  # fmt: skip
-        return Result(sc, outcome.recorder, self.summary(outcome), sim, outcome, self.report)
+        return Result(sc, outcome.recorder, self.summary(outcome), sim, outcome, self.report, lidar)
+
+    def lidar_recorder(self):
+        """The lidar of a scenario with ``lidar = true`` (VRX 2's 16-beam lidar on this simulation, its noise
+        seeded from the run's seed on a stream of its own), else None."""
+        if not self.scenario.lidar:
+            return None
+        from usv_mujoco.sensors.lidar import VRX2_LIDAR, Lidar, LidarRecorder
+
+        seed = np.random.SeedSequence(self.scenario.environment.seed, spawn_key=(LIDAR_STREAM,))
+        return LidarRecorder(Lidar(VRX2_LIDAR, np.random.default_rng(seed)), self.simulation)
 
     def sensor_suite(self, extra=()):
         """The description's navigation sensors on this simulation when the scenario asks for them (noise seeded
@@ -242,6 +258,10 @@ def prepare(scenario: Scenario, vessel=None) -> Prepared:
     sc = scenario
     if vessel is None:
         vessel = load_vessel(sc.vessel.model, sc.vessel.package_paths, sc.vessel.xacro_args)
+    if sc.objects:
+        from usv_mujoco.world.scene import with_objects
+
+        vessel = with_objects(vessel, sc.objects)
     design = vessel.params  # the autopilot's model: the description's values (scale perturbs the plant only)
     sim = Simulation(sc.vessel.applied(vessel), sc.environment, dt=sc.dt, initial=sc.initial)
     check_waves(sim)

@@ -43,6 +43,7 @@ from usv_mujoco.runs.scenario_parts import (
     VesselSpec,
     optional,
 )
+from usv_mujoco.world.objects import WorldObject
 
 __all__ = ["BUILTIN_SCENARIOS", "Drive", "Scenario", "SetpointStep", "VesselSpec", "builtin_scenario"]
 
@@ -58,7 +59,9 @@ class Scenario:
     Attributes:
         duration [s] (> 0, at most 48 h); dt: time step [s] (None: the model's); control_period: the
         autopilot's period [s] (None: 0.02 s, or dt if larger); log_every: physics steps between log rows (None:
-        a row per control period); sensors: sample the description's sensors (sensors.csv).
+        a row per control period); sensors: sample the description's sensors (sensors.csv); objects: the
+        objects in the water (:class:`~usv_mujoco.world.objects.WorldObject`, fixed where placed); lidar: scan
+        them with VRX 2's 3D lidar (``lidar/``).
     """
 
     name: str = ""
@@ -72,12 +75,22 @@ class Scenario:
     control_period: float | None = None
     log_every: int | None = None
     sensors: bool = False
+    objects: tuple[WorldObject, ...] = ()
+    lidar: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str):
             raise UsvError(f"name must be a string, got {type(self.name).__name__} {self.name!r}")
-        if not isinstance(self.sensors, bool):
-            raise UsvError(f"sensors must be true or false, got {self.sensors!r}")
+        for flag in ("sensors", "lidar"):
+            if not isinstance(getattr(self, flag), bool):
+                raise UsvError(f"{flag} must be true or false, got {getattr(self, flag)!r}")
+        if not isinstance(self.objects, tuple) or not all(isinstance(o, WorldObject) for o in self.objects):
+            raise UsvError(f"objects must be a tuple of WorldObject, got {self.objects!r}")
+        names = [o.name for o in self.objects]
+        if len(set(names)) != len(names):
+            raise UsvError(f"objects: every object needs its own name, got {names}")
+        if any(not isinstance(o.kind, str) for o in self.objects):  # what a scenario file can name
+            raise UsvError("objects: a scenario's objects are of the catalogue's kinds (usv_mujoco/world/objects.py)")
         if not isinstance(self.duration, (int, float)) or not math.isfinite(self.duration) or self.duration <= 0:
             raise UsvError(f"duration must be > 0 s, got {self.duration!r}")
         if self.duration > MAX_DURATION:

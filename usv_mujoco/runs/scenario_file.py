@@ -45,6 +45,13 @@ File format (TOML; every key optional, defaults as in the dataclasses)::
     steps = [ { t = 0.0, speed = 0.5 }, { t = 20.0, speed = 1.0, heading_deg = 90.0 } ]
     # or an open-loop schedule: steps = [ { t = 0.0, commands = { left = 0.5, right = 0.5 } }, ... ]
 
+    lidar = false              # scan the objects with VRX 2's 3D lidar at 10 Hz -> lidar/
+    [[objects]]                # objects in the water, fixed where placed (usv_mujoco/world/objects.py)
+    kind = "mb_round_buoy_orange"
+    name = "buoy_1"
+    x = 20.0                   # world ENU [m]; y, z (0: at the waterline), yaw_deg also
+    y = 0.0
+
     [autopilot]                # gains of the closed loop; omitted: the built-in WAM-V design
     speed_kp = 300.0           # [N per m/s]; speed_ki [N per m], speed_kd [N s per m/s]
     speed_feed_forward = true  # the damping and inertia feed-forward
@@ -54,7 +61,8 @@ File format (TOML; every key optional, defaults as in the dataclasses)::
     corner_speed = 0.3         # [m/s] at a waypoint where the path turns 90° or more; slowdown_distance [m]
 
 A written file (``scenario.toml``, :func:`scenario_toml`) has every value; of ``[autopilot]`` the keys
-that differ from the built-in design, of the waves the spread and ramp keys that differ from theirs.
+that differ from the built-in design, of the waves the spread and ramp keys that differ from theirs;
+``objects`` and ``lidar`` when there are objects or a lidar.
 """
 
 from __future__ import annotations
@@ -68,6 +76,7 @@ from usv_mujoco.controllers.gains import AutopilotGains
 from usv_mujoco.errors import UsvError
 from usv_mujoco.physics.values import Current, Environment, InitialState, Waves, Wind
 from usv_mujoco.runs.scenario_parts import Drive, SetpointStep, VesselSpec, number
+from usv_mujoco.world.objects import WorldObject
 
 __all__ = ["file_table", "scenario_dict", "scenario_fields", "scenario_toml"]
 
@@ -124,7 +133,9 @@ MAX_GAIN = 1e7
 
 
 _TOP = ("name", "vessel", "environment", "initial", "drive", "autopilot", "duration", "dt", "control_period",
-        "log_every", "sensors")  # fmt: skip
+        "log_every", "sensors", "objects", "lidar")  # fmt: skip
+#: the keys of an [[objects]] entry
+_OBJECT_KEYS = ("kind", "name", "x", "y", "z", "yaw_deg")
 
 
 def scenario_fields(data: Mapping[str, Any]) -> dict[str, Any]:
@@ -137,8 +148,23 @@ def scenario_fields(data: Mapping[str, Any]) -> dict[str, Any]:
         "initial": _value(InitialState, d.pop("initial", {}), "initial"),
         "drive": _drive(d.pop("drive", {})),
         "autopilot": _autopilot(d.pop("autopilot", {})),
+        **({"objects": _objects(d.pop("objects"))} if "objects" in d else {}),
         **d,
     }
+
+
+def _objects(value: Any) -> tuple[WorldObject, ...]:
+    if not isinstance(value, list):
+        raise UsvError("objects must be a list of { kind = ..., name = ..., x = ..., y = ... } ([[objects]] tables)")
+    out = []
+    for entry in value:
+        o = _known(entry, _OBJECT_KEYS, "objects")
+        if "kind" not in o or "name" not in o:
+            raise UsvError(f"objects: every object needs a kind and a name, got {dict(o)!r}")
+        position = tuple(number(f"objects {o['name']}.{k}", o.get(k, 0.0), -1e7, 1e7) for k in ("x", "y", "z"))
+        yaw = radians_from_file(f"objects {o['name']}.yaw_deg", o.get("yaw_deg", 0.0))
+        out.append(WorldObject(str(o["kind"]), str(o["name"]), position, yaw))  # type: ignore[arg-type]
+    return tuple(out)
 
 
 def _value(cls: type, data: Any, where: str, **ready: Any):
@@ -261,6 +287,11 @@ def scenario_dict(sc) -> dict[str, Any]:
     out["autopilot"] = _autopilot_table(sc.autopilot)
     for key in ("duration", "dt", "control_period", "log_every", "sensors"):
         out[key] = getattr(sc, key)
+    if sc.lidar:
+        out["lidar"] = True
+    if sc.objects:
+        out["objects"] = [{"kind": o.kind, "name": o.name, "x": o.position[0], "y": o.position[1],
+                           "z": o.position[2], "yaw_deg": degrees_for_file(o.yaw)} for o in sc.objects]  # fmt: skip
     return _drop_none(out)
 
 

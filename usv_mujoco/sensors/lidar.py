@@ -23,7 +23,7 @@ import numpy as np
 from usv_mujoco.errors import UsvError
 from usv_mujoco.physics.frames import euler_zyx_to_quat, quat_to_mat
 
-__all__ = ["VRX2_LIDAR", "VRX2_LIDAR_32", "Lidar", "LidarSpec", "fan", "hits_to_ranges"]
+__all__ = ["VRX2_LIDAR", "VRX2_LIDAR_32", "Lidar", "LidarRecorder", "LidarSpec", "fan", "hits_to_ranges", "load_scan"]
 
 
 @dataclass(frozen=True)
@@ -132,3 +132,68 @@ class Lidar:
         flat = ranges.reshape(-1)
         hit = np.isfinite(flat)
         return self._sensor_dirs[hit] * flat[hit, None]
+
+
+class LidarRecorder:
+    """A run's lidar: a scan of ``lidar`` on ``sim`` every period (the first one period after the start), kept
+    compact (the hits only) and written as ``lidar/scan_NNNNNN.npz`` (:meth:`write`).
+
+    A periodic sampler of the step loop (:class:`usv_mujoco.runs.drivers.Observed`): :meth:`steps_to_next`
+    says how many physics steps until its next scan is due, :meth:`after_step` scans when one is due. Stepped
+    in Python a scan is taken after the first step at or after its time; in the compiled loop at the end of the
+    control period that step falls in: the same steps whenever the lidar's period is a whole number of control
+    periods (VRX's 10 Hz at 50 Hz control: every fifth period).
+    """
+
+    def __init__(self, lidar: Lidar, sim) -> None:
+        from usv_mujoco.sim_time import TIME_SLACK
+
+        self.lidar, self.sim = lidar, sim
+        self.period = 1.0 / lidar.spec.rate
+        self.next_time = sim.time + self.period
+        self._slack = TIME_SLACK
+        #: per scan: (t [s], the sensor's origin [m] and axes, the hits' flat indices, their ranges [m])
+        self.scans: list[tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
+
+    def steps_to_next(self, sim) -> int:
+        """Physics steps until the next scan is due (0: now)."""
+        left = self.next_time - sim.time - self._slack
+        return 0 if left <= 0 else max(1, math.ceil(left / sim.dt - 1e-9))
+
+    def after_step(self, sim) -> None:
+        if sim.time + self._slack < self.next_time:
+            return
+        ranges = self.lidar.scan(sim.model, sim.data, sim.qpos_address).reshape(-1)
+        hit = np.flatnonzero(np.isfinite(ranges)).astype(np.int32)
+        origin, axes = self.lidar.origin_and_axes(sim.data.qpos, sim.qpos_address)
+        self.scans.append((float(sim.time), origin, axes, hit, ranges[hit].astype(np.float32)))
+        while self.next_time <= sim.time + self._slack:
+            self.next_time += self.period
+
+    def write(self, out) -> int:
+        """Every scan as ``out/lidar/scan_NNNNNN.npz`` (:func:`load_scan` reads one back), as one set of files
+        (:func:`usv_mujoco.io.output.write_files`); the number written."""
+        import io
+        from pathlib import Path
+
+        from usv_mujoco.io.output import write_files
+
+        out, spec = Path(out), self.lidar.spec
+        contents = {}
+        for i, (t, origin, axes, hit, ranges) in enumerate(self.scans):
+            buf = io.BytesIO()
+            np.savez_compressed(buf, t=t, beams=spec.beams, samples=spec.samples, vertical=np.array(spec.vertical),
+                                horizontal=np.array(spec.horizontal), origin=origin, axes=axes, index=hit,
+                                range=ranges)  # fmt: skip
+            contents[out / "lidar" / f"scan_{i:06d}.npz"] = buf.getvalue()
+        write_files(out, contents)
+        return len(contents)
+
+
+def load_scan(path) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+    """(t [s], ranges (beams, samples) [m] with +inf where nothing was hit, the sensor's origin [m], its axes
+    (sensor → world)) of a ``lidar/scan_NNNNNN.npz``."""
+    with np.load(path) as z:
+        ranges = np.full(int(z["beams"]) * int(z["samples"]), math.inf, dtype=np.float32)
+        ranges[z["index"]] = z["range"]
+        return float(z["t"]), ranges.reshape(int(z["beams"]), int(z["samples"])), z["origin"], z["axes"]
