@@ -149,7 +149,7 @@ def test_the_competition_worlds_of_acoustic_perception():
 
 
 def test_the_locator_is_the_least_squares_point_of_the_bearing_lines():
-    from usv_mujoco.controllers.pinger_homing import PingerLocator
+    from usv_mujoco.controllers.solutions.pinger_homing import PingerLocator
 
     pinger = np.array([30.0, -12.0])
     locator = PingerLocator()

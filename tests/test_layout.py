@@ -191,3 +191,17 @@ def test_at_most_three_functions_are_longer_than_80_lines_and_each_says_why():
                     long.append((f"{path.relative_to(ROOT)}:{node.name}", "Over 80 lines on purpose" in body))
     assert len(long) <= MAX_LONG_FUNCTIONS, long
     assert all(says_why for _, says_why in long), long
+
+
+def test_every_subpackage_is_installed():
+    """A non-editable install ships the packages pyproject lists: a new folder left out of the list imports in
+    the checkout and fails on a user's machine (usv_mujoco.world did, in a fresh venv)."""
+    import tomllib
+
+    root = Path(__file__).resolve().parents[1]
+    listed = set(tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = {".".join(p.parent.relative_to(root).parts) for p in (root / "usv_mujoco").rglob("__init__.py")}
+    for folder in ("controllers", "viewer"):  # installed as usv_mujoco.controllers, usv_mujoco.viewer
+        found |= {".".join(("usv_mujoco", *p.parent.relative_to(root).parts)) for p in (root / folder).rglob(
+            "__init__.py")}  # fmt: skip
+    assert found - listed == set()

@@ -123,11 +123,14 @@ def test_the_log_is_a_parseable_prefix_while_the_run_goes_even_if_killed(tmp_pat
     try:
         deadline = time.monotonic() + 60
         partial: list[Path] = []
+        size = -1
         while time.monotonic() < deadline and p.poll() is None:
             partial = list(out.glob(".log.csv.*.tmp")) if out.exists() else []
-            if partial and partial[0].stat().st_size > 200_000:
-                break
-            time.sleep(0.1)
+            now = partial[0].stat().st_size if partial else -1
+            if now > 200_000 and now == size:  # a chunk landed and no write is under way: a kill during one
+                break  # (one call of a megabyte) may leave part of it, which no writer can prevent
+            size = now
+            time.sleep(0.005)
         assert partial, "no log is being written while the run goes"
     finally:
         p.kill()

@@ -19,6 +19,7 @@ examples:
   usv-mujoco task wayfinding --controller my_pkg.boat:control
   usv-mujoco task station-keeping --controller ./mine.py:Controller   # a class: built with the TaskInfo
   usv-mujoco task acoustic-perception --run 1            # find the pinger by ear: score = seconds taken
+  usv-mujoco task follow-path --run 0                    # through VRX's buoy gates, seen by the lidar
 
 runs (VRX 2023, see usv_mujoco/tasks/scoring.py): 0/3 calm; 1/4 waves gain 0.6 and
 5 m/s (station keeping) / 4 m/s (wayfinding) wind with gusts; 2/5 waves gain
@@ -31,7 +32,12 @@ acoustic perception worlds; runs 3-5 move the pinger) scores the running
 seconds until base_link comes within 3 m (3-D) of a pinger 2 m under the
 water, 300 if never; the run ends there. The pinger is not given: the
 receiver's readings (pinger: range [m], bearing, elevation [rad], 1 Hz,
-noise 3 m / 0.01 rad) say where it is.
+noise 3 m / 0.01 rad) say where it is. Follow the path (VRX 2023's
+practice courses 0-2, phase 2's course 3 as run 3) scores +10 a gate
+crossed, +1 for a gate right after the last, +1 for the last gate, -3 a
+collision (VRX's count: a hull contact at the 5 Hz contact sensor, at most
+one per 3 s), higher is better; the course's buoys are in the water and
+the lidar (readings["lidar"].points, sensor frame) sees them.
 
 a controller (--controller module:function or file.py:function) is called
 every 20 ms as f(t, readings, task) -> {thruster: command}: readings is the
@@ -57,13 +63,13 @@ exit status: 0 done, 2 bad input or a controller error, 130/143 interrupted
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "task",
-        help="a VRX task (station-keeping, wayfinding, acoustic-perception) scored as VRX does -> task.json, log.csv",
+        help="a VRX task (station keeping, wayfinding, acoustic perception, follow the path) scored as VRX does",
         description="Run a VRX task with the built-in controller or yours, in the conditions of VRX 2023's run N, "
         "and print its score.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog=EPILOG,
     )
-    p.add_argument("task", help="station-keeping, wayfinding, acoustic-perception, or a task file (TOML)")
+    p.add_argument("task", help="station-keeping, wayfinding, acoustic-perception, follow-path, or a task file (TOML)")
     p.add_argument("--run", type=decimal_int, default=0, metavar="N", help="VRX 2023 run 0-5 (default 0)")
     p.add_argument("--model", default=None, help="vessel: built-in name, MJCF or description (default: the task's)")
     p.add_argument("--controller", default=None, metavar="MODULE:FUNCTION",
@@ -149,7 +155,11 @@ def run_and_report(args, spec, out: Path, helper) -> int:
         print(json.dumps(report, indent=2))
     else:
         state = "" if not result.interrupted else f" ({result.stop_reason}: partial)"
-        if outcome.pinger is not None:
+        if outcome.gates is not None:
+            end = "all gates dealt with" if outcome.finish_time is not None else "timed out"
+            print(f"{spec.kind} run {args.run}: score {outcome.score:.1f}{state} [{outcome.gates} gates crossed, "
+                  f"{len(outcome.collisions)} collisions; {end}]; {outcome.controller}")  # fmt: skip
+        elif outcome.pinger is not None:
             how = (f"within {outcome.info.goal_tolerance:g} m of the pinger at t = {outcome.finish_time:.3f} s"
                    if outcome.finish_time is not None else "never within reach of the pinger")  # fmt: skip
             print(f"{spec.kind} run {args.run}: score {outcome.score:.4f} s{state} [running time; {how}]; "

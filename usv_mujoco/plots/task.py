@@ -48,6 +48,7 @@ class TaskFigure:
     run_line: str
     pinger: tuple[float, float, float] | None = None
     finish_time: float | None = None
+    course: Any = None
 
     @classmethod
     def of(cls, outcome) -> TaskFigure:
@@ -56,8 +57,8 @@ class TaskFigure:
 
         result = outcome.result  # the second line names the model (VRX 1, VRX 2, identified) and the environment
         return cls(result.recorder, outcome.info, outcome.score, outcome.score_2019, outcome.controller,
-                   describe_run(result.scenario, result.simulation.params), outcome.pinger,
-                   outcome.finish_time)  # fmt: skip
+                   describe_run(result.scenario, result.simulation.params), outcome.pinger, outcome.finish_time,
+                   outcome.course)  # fmt: skip
 
 
 def plot_task(outcome, out_dir: str | Path) -> Path:
@@ -76,6 +77,8 @@ def draw_task(figure: TaskFigure, out_dir: str | Path, should_stop=None) -> Path
 
     if figure.pinger is not None:
         return _draw_acoustic(figure, Path(out_dir), plt, wrap_title)
+    if figure.course is not None:
+        return _draw_path(figure, Path(out_dir), plt, wrap_title)
     rec, info = figure.recorder, figure.info
     t, x, y = rec.column("t"), rec.column("x"), rec.column("y")
     goals = info.goals_enu
@@ -186,5 +189,43 @@ def _draw_acoustic(figure: TaskFigure, out_dir: Path, plt, wrap_title) -> Path:
     score_ax.set_ylim(0.0, None)
     score_ax.set_ylabel("score so far [s]")
     score_ax.set_xlabel("t [s]")
+    fig.tight_layout()
+    return output.save_figure(fig, out_dir / "task.png", dpi=90)
+
+
+def _draw_path(figure: TaskFigure, out_dir: Path, plt, wrap_title) -> Path:
+    """task.png of follow the path: the track through the course (gates as lines from red to the other
+    marker, numbered; obstacles), and the score with the gates and collisions over time."""
+    rec, info, course = figure.recorder, figure.info, figure.course
+    t, x, y = rec.column("t"), rec.column("x"), rec.column("y")
+    fig = plt.figure(figsize=(13, 6.2))
+    grid = fig.add_gridspec(1, 2, width_ratios=(1.0, 1.25))
+    track, score_ax = fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[0, 1])
+    fig.suptitle(wrap_title(f"{info.kind} run {info.run}: score {figure.score:.4g} — {figure.controller}",
+                            figure.run_line, width=130))  # fmt: skip
+    track.plot(x, y, color="tab:blue", lw=1.2, label="track")
+    track.plot(x[0], y[0], "o", color="tab:green", label="start")
+    for k, (left, right) in enumerate(course.markers()):
+        track.plot([left[0], right[0]], [left[1], right[1]], ":", color="0.4", lw=1)
+        track.plot(left[0], left[1], "o", color="red", ms=7, label="red marker" if k == 0 else None)
+        track.plot(right[0], right[1], "o", color="tab:green", mec="k", ms=7, label="other marker" if k == 0 else None)
+        track.annotate(f" {k + 1}", ((left[0] + right[0]) / 2, (left[1] + right[1]) / 2), fontsize=10)
+    for k, (ox, oy) in enumerate(course.obstacles):
+        wx, wy = course.world(ox, oy)
+        track.plot(wx, wy, "o", color="black", ms=6, label="obstacle" if k == 0 else None)
+    track.set_aspect("equal", adjustable="datalim")
+    track.set_xlabel("x (east) [m]")
+    track.set_ylabel("y (north) [m]")
+    track.set_title("track through the course (gates numbered)")
+    track.grid(alpha=0.3)
+    track.legend(loc="best", fontsize=8)
+    _shade_states(score_ax, t, info.clock)
+    score_ax.plot(t, rec.column("score"), color="tab:purple", lw=1.4, label="score")
+    score_ax.plot(t, rec.column("gate") + 1, color="tab:blue", lw=1.0, ls="--", label="gates dealt with")
+    score_ax.plot(t, rec.column("collisions"), color="tab:red", lw=1.0, label="collisions")
+    score_ax.set_ylim(0.0, None)
+    score_ax.set_xlabel("t [s]")
+    score_ax.set_ylabel("score, gates, collisions")
+    score_ax.legend(loc="upper left", fontsize=8)
     fig.tight_layout()
     return output.save_figure(fig, out_dir / "task.png", dpi=90)

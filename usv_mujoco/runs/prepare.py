@@ -149,7 +149,7 @@ class Prepared:
 
     def run(self, stop: StopRequest | None = None, progress: bool = False, log_path: str | Path | None = None,
             sensors=None, after_step=None, log_format: str = LOG_FORMAT, helper=None,
-            until=None) -> Result:  # fmt: skip
+            until=None, samplers=(), lidar=None) -> Result:  # fmt: skip
         """Step the simulation for the scenario's duration (a stop request ends it early, keeping the log).
 
         Args:
@@ -165,14 +165,17 @@ class Prepared:
             helper: formats the streamed log on the other core (:func:`usv_mujoco.runs.loop.run_for`).
             until: ends the run early, completed, once it holds (a task that finished:
                 :class:`~usv_mujoco.runs.protocols.EndCondition`).
+            samplers: periodic samplers (a collision counter) after the lidar
+                (:class:`usv_mujoco.runs.drivers.Observed`).
+            lidar: the lidar's recorder when the caller made it (:meth:`lidar_recorder`: a controller reads it).
         """
         sim, sc = self.simulation, self.scenario
         sensors = sensors if sensors is not None else self.sensor_suite()
-        lidar = self.lidar_recorder()
+        lidar = lidar if lidar is not None else self.lidar_recorder()
+        samplers = (*(() if lidar is None else (lidar,)), *samplers)
         driver = self.driver
-        if sensors is not None or after_step is not None or lidar is not None:
-            driver = Observed(driver, () if after_step is None else (after_step,), sensors,
-                              () if lidar is None else (lidar,))  # fmt: skip
+        if sensors is not None or after_step is not None or samplers:
+            driver = Observed(driver, () if after_step is None else (after_step,), sensors, samplers)
         outcome = run_for(sim, sc.duration, driver, log_every=self.log_every, log_extras=self.log_extras, stop=stop,
                           progress=progress, log_path=log_path, log_format=log_format, helper=helper,
                           until=until)  # fmt: skip

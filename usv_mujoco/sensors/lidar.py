@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -23,7 +24,8 @@ import numpy as np
 from usv_mujoco.errors import UsvError
 from usv_mujoco.physics.frames import euler_zyx_to_quat, quat_to_mat
 
-__all__ = ["VRX2_LIDAR", "VRX2_LIDAR_32", "Lidar", "LidarRecorder", "LidarSpec", "fan", "hits_to_ranges", "load_scan"]
+__all__ = ["VRX2_LIDAR", "VRX2_LIDAR_32", "Lidar", "LidarRecorder", "LidarScan", "LidarSpec", "fan", "hits_to_ranges",
+           "load_scan"]  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -97,6 +99,8 @@ class Lidar:
         self.spec = spec
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self._sensor_dirs = spec.directions().reshape(-1, 3)
+        #: the (beams · samples, 3) ray directions in the sensor frame, in the order of a scan's flat indices
+        self.spec_directions = self._sensor_dirs
         self._mount = quat_to_mat(euler_zyx_to_quat(*spec.rpy))
         self._groups = np.zeros(6, dtype=np.uint8)
         self._groups[OBJECT_GROUP] = 1
@@ -134,6 +138,16 @@ class Lidar:
         return self._sensor_dirs[hit] * flat[hit, None]
 
 
+class LidarScan(NamedTuple):
+    """A scan as a controller reads it (VRX's PointCloud2): time ``t`` [s], the sensor's ``name``, ``kind``
+    ("lidar") and ``points``, the hits' (k, 3) positions [m] in the sensor frame."""
+
+    t: float
+    name: str
+    kind: str
+    points: np.ndarray
+
+
 class LidarRecorder:
     """A run's lidar: a scan of ``lidar`` on ``sim`` every period (the first one period after the start), kept
     compact (the hits only) and written as ``lidar/scan_NNNNNN.npz`` (:meth:`write`).
@@ -169,6 +183,14 @@ class LidarRecorder:
         self.scans.append((float(sim.time), origin, axes, hit, ranges[hit].astype(np.float32)))
         while self.next_time <= sim.time + self._slack:
             self.next_time += self.period
+
+    def latest(self) -> LidarScan | None:
+        """The last scan as a :class:`LidarScan` (None before the first)."""
+        if not self.scans:
+            return None
+        t, _, _, hit, ranges = self.scans[-1]
+        points = self.lidar.spec_directions[hit] * ranges[:, None].astype(float)
+        return LidarScan(t, self.lidar.spec.name, "lidar", points)
 
     def write(self, out) -> int:
         """Every scan as ``out/lidar/scan_NNNNNN.npz`` (:func:`load_scan` reads one back), as one set of files

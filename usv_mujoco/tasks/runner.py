@@ -149,11 +149,12 @@ class SensorDrive:
     is checked and set."""
 
     def __init__(self, function: Callable, suite, info: TaskInfo, label: str, control_every: int,
-                 scenario_drive: Driver, until=None) -> None:  # fmt: skip
+                 scenario_drive: Driver, until=None, lidar=None) -> None:  # fmt: skip
         self.function, self.suite, self.info, self.label = function, suite, info, label
         self.control_every = control_every
         self.scenario_drive = scenario_drive  # the task scenario's own (open-loop commands and angles at the start)
         self.until = until  # the task's end condition (its monitor's ``finished``): a block stops there
+        self.lidar = lidar  # its latest scan is among the readings (a LidarRecorder), or None
         self.last: dict[str, float] = {}
 
     def start(self, sim) -> None:
@@ -188,8 +189,11 @@ class SensorDrive:
 
     def commands(self, t: float) -> dict[str, float]:
         """The controller's commands at ``t`` [s] (the last ones when it returns None), checked."""
+        readings: dict[str, Any] = dict(self.suite.latest)
+        if self.lidar is not None and (scan := self.lidar.latest()) is not None:
+            readings[scan.name] = scan
         try:
-            out = self.function(t, dict(self.suite.latest), self.info)
+            out = self.function(t, readings, self.info)
         except UsvError:
             raise
         except Exception as exc:  # noqa: BLE001 - the user's code failed: one line naming it, the run's log kept
@@ -239,12 +243,17 @@ class TaskOutcome:
     controller: str
     pinger: tuple[float, float, float] | None = None
     finish_time: float | None = None
+    gates: int | None = None
+    collisions: tuple[float, ...] = ()
+    course: Any = None
 
     def to_dict(self) -> dict[str, Any]:
         """task.json's content."""
         info = self.info
         if self.pinger is not None:
             return self._acoustic_dict()
+        if self.gates is not None:
+            return self._path_dict()
         return {
             "task": info.kind,
             "run": info.run,
@@ -260,6 +269,24 @@ class TaskOutcome:
                 {"latitude": g.latitude, "longitude": g.longitude, "heading": g.heading, "x": e[0], "y": e[1]}
                 for g, e in zip(info.goals, info.goals_enu)
             ],  # fmt: skip
+            "clock": {"initial": info.clock.initial, "ready": info.clock.ready, "running": info.clock.running},
+            "interrupted": self.result.interrupted,
+            "stop_reason": self.result.stop_reason,
+        }
+
+    def _path_dict(self) -> dict[str, Any]:
+        info = self.info
+        return {
+            "task": info.kind,
+            "run": info.run,
+            "score": self.score,
+            "gates_crossed": self.gates,
+            "collisions": len(self.collisions),
+            "collision_times": list(self.collisions),
+            "finished": self.finish_time is not None,
+            "finish_time": self.finish_time,
+            "controller": self.controller,
+            "model": self.result.scenario.vessel.model,
             "clock": {"initial": info.clock.initial, "ready": info.clock.ready, "running": info.clock.running},
             "interrupted": self.result.interrupted,
             "stop_reason": self.result.stop_reason,
@@ -310,6 +337,8 @@ def builtin_controller(info: TaskInfo, simulation) -> tuple[Callable, str]:
     estimator = GpsImuEstimator(gps, imu, info.origin)
     if info.kind == "acoustic-perception":
         return _pinger_homing(info, simulation, estimator)
+    if info.kind == "follow-path":
+        return _gate_runner(info, simulation, estimator)
     make_keeper, strategy = _keeper_factory(simulation, info.kind)
     if info.kind == "station-keeping":
         law = make_keeper(info.goals_enu[0])
@@ -337,8 +366,8 @@ def builtin_controller(info: TaskInfo, simulation) -> tuple[Callable, str]:
 
 def _pinger_homing(info: TaskInfo, simulation, estimator) -> tuple[Callable, str]:
     """Acoustic perception's built-in controller: the pinger located from the receiver's bearings and approached
-    (usv_mujoco/controllers/pinger_homing.py); it starts at "ready", when VRX releases the vessel."""
-    from usv_mujoco.controllers.pinger_homing import PingerHoming
+    (usv_mujoco/controllers/solutions/pinger_homing.py); it starts at "ready", when VRX releases the vessel."""
+    from usv_mujoco.controllers.solutions.pinger_homing import PingerHoming
 
     receiver = next((s.name for s in info.sensors if s.kind == "pinger"), None)
     if receiver is None:
@@ -353,6 +382,30 @@ def _pinger_homing(info: TaskInfo, simulation, estimator) -> tuple[Callable, str
         return homing.commands(estimate, readings)
 
     return control, "built-in pinger homing (bearing lines, approach)"
+
+
+def _gate_runner(info: TaskInfo, simulation, estimator) -> tuple[Callable, str]:
+    """Follow the path's built-in controller: the gates found in the lidar's scans and run
+    (usv_mujoco/controllers/solutions/gate_runner.py); it starts when the task runs (a gate crossed before is not
+    scored, and is behind the vessel then)."""
+    from usv_mujoco.controllers.solutions.gate_runner import GateRunner
+
+    lidar = next((s for s in info.sensors if s.kind == "lidar"), None)
+    if lidar is None:
+        raise UsvError("the built-in follow-the-path controller needs the lidar among the sensors")
+    make_keeper, _ = _keeper_factory(simulation, "wayfinding")
+    runner = GateRunner(make_keeper((0.0, 0.0, 0.0)).autopilot, lidar)
+
+    def control(t: float, readings, task: TaskInfo):
+        estimate = estimator.update(readings)
+        if estimate is None:
+            return None
+        if task.state(t) != "running":
+            runner.commands(estimate, readings)  # it maps the buoys meanwhile; the vessel waits
+            return {name: 0.0 for name in task.thrusters}
+        return runner.commands(estimate, readings)
+
+    return control, "built-in gate runner (lidar buoys, gates by shape)"
 
 
 def _keeper_factory(simulation, kind: str) -> tuple[Callable, str]:
@@ -439,9 +492,12 @@ def task_sensors(prepared, spec: TaskSpec, run: int):
 
 def task_info(spec: TaskSpec, run: int, sim, suite) -> TaskInfo:
     """What a controller of ``spec``'s run ``run`` is told (the goals, never a pinger's position)."""
+    from usv_mujoco.sensors.lidar import VRX2_LIDAR
+
     tolerance = spec.goal_tolerance if spec.pinger(run) is not None else None
+    lidar = (VRX2_LIDAR,) if spec.course(run) is not None else ()  # the lidar a course's run scans with
     return TaskInfo(spec.kind, run, spec.goal_poses(run), spec.goals_enu(run), spec.origin, spec.clock,
-                    spec.head_error, tuple(sim.thrusters.names), suite.specs, tolerance)  # fmt: skip
+                    spec.head_error, tuple(sim.thrusters.names), (*suite.specs, *lidar), tolerance)  # fmt: skip
 
 
 def run_task(task: str | Path | TaskSpec, run: int = 0, controller: Callable | str | None = None,
@@ -471,14 +527,32 @@ def run_task(task: str | Path | TaskSpec, run: int = 0, controller: Callable | s
         function, label = load_controller(controller, info)
     else:
         function, label = controller, getattr(controller, "__name__", type(controller).__name__)
-    monitor: Any = TaskMonitor(info) if pinger is None else AcousticMonitor(pinger, spec.goal_tolerance, spec.clock)
-    until = None if pinger is None else monitor
+    course = spec.course(run)
+    samplers: tuple = ()
+    if course is not None:
+        from usv_mujoco.tasks.path import PathMonitor
+        from usv_mujoco.world.contacts import CollisionCounter
+
+        monitor: Any = PathMonitor(course, spec.clock, spec.points, spec.bonus, spec.penalty)
+        samplers = (CollisionCounter(sim, monitor.keeper, monitor.collision_slot),)
+    elif pinger is not None:
+        monitor = AcousticMonitor(pinger, spec.goal_tolerance, spec.clock)
+    else:
+        monitor = TaskMonitor(info)
+    until = None if pinger is None and course is None else monitor
+    lidar = prepared.lidar_recorder()
     control_every = max(1, int(round(CONTROL_PERIOD / sim.dt)))
-    drive = SensorDrive(function, suite, info, label, control_every, prepared.driver, until)
+    drive = SensorDrive(function, suite, info, label, control_every, prepared.driver, until, lidar)
     prepared = replace(prepared, driver=drive, closed_loop=True, log_extras=monitor.log_extras, report=None,
                        scenario=replace(prepared.scenario, control_period=control_every * sim.dt))  # fmt: skip
     result = prepared.run(stop=stop, progress=progress, log_path=log_path, sensors=suite,
-                          after_step=monitor, log_format=TASK_LOG_FORMAT, helper=helper, until=until)  # fmt: skip
+                          after_step=monitor, log_format=TASK_LOG_FORMAT, helper=helper, until=until,
+                          samplers=samplers, lidar=lidar)  # fmt: skip
+    if course is not None:
+        return TaskOutcome(result, info, monitor.score, 0, [], math.nan, label,
+                           finish_time=finish_time(result["t"], result["task_state"]) if monitor.finished else None,
+                           gates=monitor.gates_crossed, collisions=tuple(samplers[0].times),
+                           course=course)  # fmt: skip
     if pinger is not None:
         import numpy as np
 

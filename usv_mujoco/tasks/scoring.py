@@ -217,6 +217,9 @@ _SEEDS = {0: 10, 1: 15, 2: 12}
 _OWN_WORLDS = {
     "acoustic-perception": {0: (None, None, 10), 1: ((0.6, 6.0, 45.0), (3.0, 96.0, 2.0), 11),
                             2: ((2.0, 2.0, 90.0), (8.0, 17.0, 4.0), 19)},
+    # practice_2023_follow_path{0,1,2}_task.sdf (phase 2's 3 is run 0's world with course 3)
+    "follow-path": {0: (None, None, 10), 1: ((0.6, 6.0, 45.0), (5.0, 72.0, 4.0), 7),
+                    2: ((2.0, 2.0, 0.0), (9.0, 355.0, 5.0), 19)},
 }  # fmt: skip
 
 

@@ -47,13 +47,14 @@ from usv_mujoco.errors import UsvError
 from usv_mujoco.io.toml_file import read_toml
 from usv_mujoco.runs.scenario import Scenario, VesselSpec
 from usv_mujoco.sensors.geodesy import VRX_ORIGIN, Geodetic, to_enu
+from usv_mujoco.tasks.course import Course, course_from_dict
 from usv_mujoco.tasks.scoring import TaskClock, competition_environment
 
 __all__ = ["BUILTIN_TASKS", "TASK_DIR", "GoalPose", "TaskSpec", "load_task"]
 
 TASK_DIR = Path(__file__).resolve().parent / "task_files"
-BUILTIN_TASKS = ("station-keeping", "wayfinding", "acoustic-perception")
-KINDS = ("station-keeping", "wayfinding", "acoustic-perception")
+BUILTIN_TASKS = ("station-keeping", "wayfinding", "acoustic-perception", "follow-path")
+KINDS = ("station-keeping", "wayfinding", "acoustic-perception", "follow-path")
 #: the kinds scored on goal poses (the others place something to find)
 POSE_KINDS = ("station-keeping", "wayfinding")
 RUNS = range(6)
@@ -80,6 +81,8 @@ class TaskSpec:
         goals: (runs, poses) pairs: the goal poses of each listed run (station keeping, wayfinding).
         pingers: (runs, position) pairs: the pinger of each listed run, world ENU [m] (acoustic perception).
         goal_tolerance: the distance to the pinger that finishes acoustic perception [m].
+        courses: (runs, course) pairs: the course of each listed run (follow the path:
+            :class:`~usv_mujoco.tasks.course.Course`); points, bonus, penalty: VRX's P, B, C.
     """
 
     name: str
@@ -91,6 +94,10 @@ class TaskSpec:
     goals: tuple[tuple[tuple[int, ...], tuple[GoalPose, ...]], ...] = ()
     pingers: tuple[tuple[tuple[int, ...], tuple[float, float, float]], ...] = ()
     goal_tolerance: float = 3.0
+    courses: tuple[tuple[tuple[int, ...], Course], ...] = ()
+    points: float = 10.0
+    bonus: float = 1.0
+    penalty: float = 3.0
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -108,6 +115,11 @@ class TaskSpec:
                                    f"{len(poses)}")  # fmt: skip
             _check_runs(self.goals, "task.goals", "goal sets", "no goals given (a [[task.goals]] table with runs and "
                         "poses)")  # fmt: skip
+        elif self.kind == "follow-path":
+            if self.goals or self.pingers:
+                raise UsvError("task: follow-path has courses, not goals or pingers")
+            _check_runs(self.courses, "task.courses", "courses", "no courses given (a [[task.courses]] table with "
+                        "runs, pose and gates)")  # fmt: skip
         else:
             if self.goals:
                 raise UsvError(f"task.goals: {self.kind} has pingers, not goals")
@@ -119,12 +131,12 @@ class TaskSpec:
 
     def runs(self) -> tuple[int, ...]:
         """The runs that have goals (or pingers)."""
-        return tuple(sorted(r for runs, _ in (*self.goals, *self.pingers) for r in runs))
+        return tuple(sorted(r for runs, _ in (*self.goals, *self.pingers, *self.courses) for r in runs))
 
     def check_run(self, run: int) -> None:
         """Raise a UsvError naming the runs there are when ``run`` is not one of them."""
         if run not in self.runs():
-            what = "goals" if self.kind in POSE_KINDS else "pinger"
+            what = "goals" if self.kind in POSE_KINDS else "course" if self.kind == "follow-path" else "pinger"
             raise UsvError(f"task {self.name} has no {what} for run {run!r}; it has runs {list(self.runs())}")
 
     def goal_poses(self, run: int) -> tuple[GoalPose, ...]:
@@ -134,6 +146,11 @@ class TaskSpec:
             if run in runs:
                 return poses
         return ()
+
+    def course(self, run: int) -> Course | None:
+        """The course of ``run`` (None: a task without one)."""
+        self.check_run(run)
+        return next((course for runs, course in self.courses if run in runs), None)
 
     def pinger(self, run: int) -> tuple[float, float, float] | None:
         """The pinger of ``run``, world ENU [m] (None: a task without one)."""
@@ -149,6 +166,9 @@ class TaskSpec:
         every step logged; ``model`` replaces the vessel (a built-in name or a path)."""
         self.check_run(run)  # a run without goals (or pinger) is refused before anything runs
         sc = self.scenario_base(model)
+        course = self.course(run)
+        if course is not None:  # its buoys in the water, the lidar to see them
+            sc = replace(sc, objects=course.objects(), lidar=True)
         return replace(sc, name=f"{self.name} run {run}", environment=competition_environment(self.kind, run))
 
     def scenario_base(self, model: str | None = None) -> Scenario:
@@ -169,7 +189,8 @@ def load_task(source: str | Path) -> TaskSpec:
         raise UsvError(f"{path}: {exc}") from None
 
 
-_TASK_KEYS = ("kind", "head_error", "initial", "ready", "running", "origin", "goals", "pingers", "goal_tolerance")
+_TASK_KEYS = ("kind", "head_error", "initial", "ready", "running", "origin", "goals", "pingers", "goal_tolerance",
+              "courses", "points", "bonus", "penalty")  # fmt: skip
 
 
 def task_from_dict(data: Mapping[str, Any]) -> TaskSpec:
@@ -190,9 +211,11 @@ def task_from_dict(data: Mapping[str, Any]) -> TaskSpec:
     goals = tuple(_goal_set(g) for g in _list(table.get("goals", []), "task.goals"))
     pingers = tuple(_pinger(p) for p in _list(table.get("pingers", []), "task.pingers"))
     tolerance = _number(table.get("goal_tolerance", 3.0), "task.goal_tolerance", 0.0)
+    courses = tuple(course_from_dict(c) for c in _list(table.get("courses", []), "task.courses"))
+    constants = {k: _number(table[k], f"task.{k}", 0.0, 1000.0) for k in ("points", "bonus", "penalty") if k in table}
     return TaskSpec(name=scenario.name or str(table.get("kind")), kind=table.get("kind", ""), scenario=scenario,
                     clock=clock, head_error=table.get("head_error", True), origin=origin, goals=goals,
-                    pingers=pingers, goal_tolerance=tolerance)  # fmt: skip
+                    pingers=pingers, goal_tolerance=tolerance, courses=courses, **constants)  # fmt: skip
 
 
 def _check_runs(sets, where: str, what: str, empty: str) -> None:

@@ -1,0 +1,74 @@
+"""The hull's collisions with objects in the water, counted as VRX counts them (VRX_TASKS_MORE.md §0).
+
+VRX's WAM-V carries a contact sensor on base_link, updated at 5 Hz, watching the hull's collision shapes; a
+contact counts when one of its two shapes is a hull collision and more than 3 s have passed since the last
+counted one (the worlds' ``<collision_buffer>`` is never read: the buffer is 3 s), in every state of the
+task. Here MuJoCo's own collision detection finds the contacts; every 0.2 s (the sensor's period, from the
+start) the counter looks at the contacts of that moment: any between a hull geom (a collision geom of the
+vessel's bodies) and anything else counts, under the same 3 s rule.
+
+A periodic sampler of the step loop (:class:`usv_mujoco.runs.drivers.Observed`), like the lidar: it writes
+the count into ``out[slot]`` as well (a task's compiled score reads it there: follow the path's penalty).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from usv_mujoco.sim_time import TIME_SLACK
+
+__all__ = ["CONTACT_SENSOR_RATE", "COLLISION_BUFFER", "CollisionCounter", "hull_geoms"]
+
+#: VRX's contact sensor update rate [Hz] and the least time between two counted collisions [s]
+CONTACT_SENSOR_RATE = 5.0
+COLLISION_BUFFER = 3.0
+
+
+def hull_geoms(model, hull_body: int) -> np.ndarray:
+    """The ids of the collision geoms (contype or conaffinity set) of ``hull_body`` and the bodies below it."""
+    bodies = {hull_body}
+    for b in range(model.nbody):  # children follow their parents in MuJoCo's body order
+        if int(model.body_parentid[b]) in bodies and b != 0:
+            bodies.add(b)
+    ids = [g for g in range(model.ngeom) if int(model.geom_bodyid[g]) in bodies
+           and (model.geom_contype[g] or model.geom_conaffinity[g])]  # fmt: skip
+    return np.array(ids, dtype=np.int64)
+
+
+class CollisionCounter:
+    """VRX's collision count of the hull of ``sim`` (module docstring); ``out``: an array whose ``slot`` gets
+    the count too (None: none)."""
+
+    def __init__(self, sim, out: np.ndarray | None = None, slot: int = 0) -> None:
+        self.hull = hull_geoms(sim.model, sim.body)
+        self.period = 1.0 / CONTACT_SENSOR_RATE
+        self.next_time = sim.time
+        self.last: float = -math.inf
+        self.count = 0
+        #: the times [s] of the collisions counted
+        self.times: list[float] = []
+        self.out, self.slot = out, slot
+
+    def steps_to_next(self, sim) -> int:
+        """Physics steps until the sensor's next update (0: now)."""
+        left = self.next_time - sim.time - TIME_SLACK
+        return 0 if left <= 0 else max(1, math.ceil(left / sim.dt - 1e-9))
+
+    def after_step(self, sim) -> None:
+        t = sim.time
+        if t + TIME_SLACK < self.next_time:
+            return
+        while self.next_time <= t + TIME_SLACK:
+            self.next_time += self.period
+        data = sim.data
+        n = data.ncon
+        touching = n > 0 and bool(np.any(np.isin(data.contact.geom1[:n], self.hull)
+                                         | np.isin(data.contact.geom2[:n], self.hull)))  # fmt: skip
+        if touching and t - self.last > COLLISION_BUFFER:
+            self.count += 1
+            self.last = t
+            self.times.append(float(t))
+            if self.out is not None:
+                self.out[self.slot] = self.count
