@@ -87,7 +87,7 @@ def test_the_scans_are_written_compactly_and_read_back(scanned):
     assert t == kept[0] and ranges.shape == (16, 1875)
     np.testing.assert_array_equal(np.flatnonzero(np.isfinite(ranges)), kept[3])
     np.testing.assert_array_equal(ranges.reshape(-1)[kept[3]], kept[4])
-    assert sum(f.stat().st_size for f in files) < 30 * 20_000  # the hits only, compressed
+    assert sum(f.stat().st_size for f in files) < 30 * 20_000  # the hits only (not 16 x 1875 ranges each)
 
 
 def test_the_written_scenario_scans_the_same(scanned, tmp_path):

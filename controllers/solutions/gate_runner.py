@@ -37,23 +37,21 @@ PAST = 2.0
 
 
 def cluster(points: np.ndarray, radius: float = CLUSTER) -> list[np.ndarray]:
-    """The centroids (x, y) of the groups of 2-D ``points`` joined by links shorter than ``radius``."""
+    """The centroids (x, y) of the groups of 2-D ``points`` joined by links shorter than ``radius`` (the
+    connected components of the pairs closer than it)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
     n = len(points)
-    group = -np.ones(n, dtype=int)
-    out: list[np.ndarray] = []
-    for i in range(n):
-        if group[i] >= 0:
-            continue
-        group[i] = len(out)
-        members, frontier = [i], [i]
-        while frontier:
-            j = frontier.pop()
-            near = np.flatnonzero((group < 0) & (np.sum((points - points[j]) ** 2, axis=1) < radius * radius))
-            group[near] = group[i]
-            members += list(near)
-            frontier += list(near)
-        out.append(points[members].mean(axis=0))
-    return out
+    if n == 0:
+        return []
+    pairs = cKDTree(points).query_pairs(radius, output_type="ndarray")
+    links = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    count, labels = connected_components(links, directed=False)
+    sums = np.zeros((count, 2))
+    np.add.at(sums, labels, points)
+    return list(sums / np.bincount(labels, minlength=count)[:, None])
 
 
 class BuoyMap:

@@ -204,9 +204,18 @@ class LidarRecorder:
         contents = {}
         for i, (t, origin, axes, hit, ranges) in enumerate(self.scans):
             buf = io.BytesIO()
-            np.savez_compressed(buf, t=t, beams=spec.beams, samples=spec.samples, vertical=np.array(spec.vertical),
-                                horizontal=np.array(spec.horizontal), origin=origin, axes=axes, index=hit,
-                                range=ranges)  # fmt: skip
+            np.savez(
+                buf,
+                t=t,
+                beams=spec.beams,
+                samples=spec.samples,
+                vertical=np.array(spec.vertical),
+                horizontal=np.array(spec.horizontal),
+                origin=origin,
+                axes=axes,
+                index=hit,
+                range=ranges,
+            )
             contents[out / "lidar" / f"scan_{i:06d}.npz"] = buf.getvalue()
         write_files(out, contents)
         return len(contents)
