@@ -198,7 +198,7 @@ def test_the_built_in_solution_runs_practice_course_0_through_every_gate(course0
     outcome, _ = course0
     assert outcome.score >= 30.0 and outcome.gates == 3 and outcome.finish_time is not None
     report = outcome.to_dict()
-    assert report["gates_crossed"] == 3 and report["collisions"] == len(report["collision_times"])
+    assert report["gates_crossed"] == 3 and report["collisions"] == 0
     assert outcome.info.goals == () and not hasattr(outcome.info, "course")  # only the lidar tells it
     assert any(s.kind == "lidar" for s in outcome.info.sensors)
 
@@ -223,7 +223,9 @@ def test_collisions_are_counted_at_five_hertz_at_most_once_in_three_seconds():
     pier = ObjectKind("pier", (Shape("box", (1.0, 4.0, 1.0)),), (0.5, 0.5, 0.5, 1.0), 1000.0)
     vessel = with_objects(load_vessel("wamv"), [WorldObject(pier, "pier", (6.0, 0.0, 0.0))])
     sim = Simulation(vessel)
-    assert len(hull_geoms(sim.model, sim.body)) > 0
+    watched = [sim.model.geom(g).name for g in hull_geoms(sim.model, sim.body)]
+    assert len(watched) == 7 and all(n.startswith("base_link_collision_") for n in watched)  # VRX's 7, not the
+    # batteries' and engines' boxes the converter merged into the hull body
     out = np.zeros(6)
     counter = CollisionCounter(sim, out, 5)
     for _ in range(int(12.0 / sim.dt)):  # full ahead into a pier 6 m ahead, pressed against it
@@ -231,7 +233,8 @@ def test_collisions_are_counted_at_five_hertz_at_most_once_in_three_seconds():
         counter.after_step(sim)
     times = np.array(counter.times)
     assert counter.count >= 2 and out[5] == counter.count
-    assert np.all(np.diff(times) > COLLISION_BUFFER) and np.all(np.diff(times) < COLLISION_BUFFER + 0.2 + 1e-9)
+    assert np.all(np.diff(times) > COLLISION_BUFFER + 0.1)  # 3 s to the step is not more than 3 s: the next tick
+    assert np.all(np.diff(times) < COLLISION_BUFFER + 0.2 + 1e-9)
     assert np.allclose(np.round(times / 0.2) * 0.2, times, atol=1e-9)  # at the sensor's 5 Hz updates
     open_water = Simulation(load_vessel("wamv"))
     clear = CollisionCounter(open_water)
@@ -254,7 +257,16 @@ def test_course_tables_are_checked_in_words():
     bad = [({"courses": []}, "no courses given"),
            ({"courses": [{"runs": [0], "pose": [0, 0], "gates": []}]}, r"pose must be \[x, y, yaw_rad\]"),
            ({"courses": [{"runs": [0], "pose": [0, 0, 0], "gates": [{"red": [0, 0]}]}]}, "a course gate is"),
-           ({"pingers": [{"runs": [0], "position": [0, 0, 0]}]}, "courses, not goals or pingers")]  # fmt: skip
+           ({"pingers": [{"runs": [0], "position": [0, 0, 0]}]}, "courses, not goals or pingers"),
+           ({"courses": [{**base["task"]["courses"][0], "obstacles": 5}]}, "obstacles must be a list"),
+           ({"courses": [{**base["task"]["courses"][0], "pose": [True, 0, 0]}]}, "pose must be"),
+           ({"courses": [{**base["task"]["courses"][0], "pose": [math.nan, 0, 0]}]}, "pose must be"),
+           ({"courses": [{**base["task"]["courses"][0], "gates": [{"red": [0, 0], "other": [0, 0.5]}]}]},
+            "at least 1.0 m apart")]  # fmt: skip
     for change, message in bad:
         with pytest.raises(UsvError, match=message):
             task_from_dict({"task": {**base["task"], **change}})
+    acoustic = {"task": {"kind": "acoustic-perception", "pingers": [{"runs": [0], "position": [0, 0, -2]}],
+                         "courses": base["task"]["courses"]}}  # fmt: skip
+    with pytest.raises(UsvError, match="acoustic-perception has no courses"):
+        task_from_dict(acoustic)

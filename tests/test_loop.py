@@ -252,13 +252,14 @@ class FinishedAt:
 
 @pytest.mark.parametrize("compiled", [False, True])
 def test_an_end_condition_ends_the_loop_as_completed_and_checks_the_last_state(compiled: bool):
+    driver = FakeDriver(control_every=2, compiled=FakeBlocks(control_every=2, most=2) if compiled else None)
+    steps = 6  # compiled: its block of 2 steps ends past step 5; in Python: the period (2 steps) ends there too
     sim = FakeSim(compiled_loop=compiled)
     log = FakeLog()
-    driver = FakeDriver(compiled=FakeBlocks(control_every=1, most=2) if compiled else None)
     end = drive(sim, driver, 100, log=log, until=FinishedAt(sim, 5))
-    steps = 6 if compiled else 5  # a compiled block of 2 steps ends past step 5: the loop ends after it
     assert end == LoopEnd(steps, finished=True) and end.completed
     assert sim.steps == steps and log.samples[-1] == steps
+    assert sim.events[-1] == ("check", steps)  # the last state is checked for divergence, as a full run's
     assert drive(FakeSim(), FakeDriver(), 3, until=FinishedAt(sim, 10**6)) == LoopEnd(3)  # never holds: all steps
 
 

@@ -60,8 +60,9 @@ def test_a_pinger_moved_by_the_task_is_measured_where_it_went():
     assert reading.values["bearing"] == pytest.approx(math.pi / 2, abs=0.02)
     with pytest.raises(UsvError, match="no pinger receiver 'gps'"):
         suite.set_pinger("gps", (0.0, 0.0, 0.0))
-    with pytest.raises(UsvError, match="3 finite numbers"):
-        suite.set_pinger("pinger", (0.0, math.nan, 0.0))
+    for bad in ((0.0, math.nan, 0.0), ("a", 1, 2), 5, (1.0, 2.0)):
+        with pytest.raises(UsvError, match="3 finite numbers"):
+            suite.set_pinger("pinger", bad)
 
 
 def test_the_noise_has_vrxs_standard_deviations_and_no_bias():
@@ -142,3 +143,17 @@ def test_pinger_samples_go_to_pinger_csv_not_sensors_csv(tmp_path):
     assert float(cells[2]) == pytest.approx(pings[-1].values["range"], rel=1e-11)
     assert write_pinger_csv(tmp_path / "none.csv", [r for r in readings if r.kind != "pinger"]) is None
     assert not (tmp_path / "none.csv").exists()
+    assert write_pinger_csv(path, [r for r in readings if r.kind != "pinger"]) is None  # the folder written again
+    assert not path.exists()  # by a run without a pinger: the earlier run's pinger.csv does not stay
+
+
+def test_a_pinger_plugin_without_a_rate_is_left_out_with_a_warning():
+    import xml.etree.ElementTree as ET
+
+    from usv_mujoco.description.sensor_mounts import parse_sensors
+    from usv_mujoco.errors import UsvWarning
+
+    text = ('<robot name="r"><link name="base_link"/><gazebo><plugin filename="libAcousticPingerPlugin.so" '
+            'name="p"><update_rate>0</update_rate></plugin></gazebo></robot>')  # fmt: skip
+    with pytest.warns(UsvWarning, match="no update rate"):
+        assert parse_sensors(ET.fromstring(text), lambda link: np.eye(4), "base_link") == ()

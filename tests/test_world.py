@@ -99,3 +99,17 @@ def test_the_written_scenario_scans_the_same(scanned, tmp_path):
         assert a[0] == b[0]
         np.testing.assert_array_equal(a[3], b[3])
         np.testing.assert_array_equal(a[4], b[4])
+
+
+def test_a_rerun_into_the_same_folder_leaves_none_of_the_earlier_scans(scanned, tmp_path):
+    import shutil
+
+    from usv_mujoco.runs.outputs import write_run_outputs
+    from usv_mujoco.runs.prepare import prepare
+
+    result, out = scanned
+    folder = tmp_path / "again"
+    shutil.copytree(out, folder)  # 30 scans there
+    shorter = prepare(Scenario(name="buoys", objects=BUOYS, lidar=True, duration=1.0, dt=0.004)).run()
+    write_run_outputs(shorter, folder)
+    assert len(list((folder / "lidar").glob("scan_*.npz"))) == len(shorter.lidar.scans) == 10

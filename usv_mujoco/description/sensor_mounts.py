@@ -174,8 +174,8 @@ def _pinger(plugin: ET.Element, tags: tuple[str, str, str, str], base_link: str,
             where: str) -> list[tuple[str, dict]]:  # fmt: skip
     """The pinger receiver of a VRX pinger plugin (module docstring)."""
     range_tag, bearing_tag, elevation_tag, rate_tag = tags
-    rate = xml_number(plugin, rate_tag, PINGER_DEFAULT_RATE, where)
-    if rate is None or rate <= 0:
+    rate = _rate(xml_number(plugin, rate_tag, PINGER_DEFAULT_RATE, where), where)
+    if rate is None:
         return []
     bearing = _noise(plugin.find(f"{bearing_tag}/noise"), f"{where} <{bearing_tag}>")
     elevation = _noise(plugin.find(f"{elevation_tag}/noise"), f"{where} <{elevation_tag}>")

@@ -109,7 +109,9 @@ class Observed:
 
     Compiled when ``driver`` is and every observer offers its compiled form (``compiled_observer``): the
     observers then run inside the kernel's loop, the driver's blocks passing them on, and the blocks end where
-    a sampler is due (at the end of the control period it falls in), the sampler run between them.
+    a sampler is due (at the end of the control period it falls in), the sampler run between them: the same
+    steps as stepped in Python whenever a sampler's period is a whole number of control periods (the lidar's
+    0.1 s and the contact sensor's 0.2 s at 50 Hz control), else up to a period later.
     """
 
     def __init__(self, driver: Driver, observers: Sequence[Any] = (), sensors=None,

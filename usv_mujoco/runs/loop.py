@@ -97,8 +97,8 @@ def drive(sim: Steppable, driver: Driver, n_steps: int, *, log: StateLog | None 
         writer: streams the log's rows to its file a chunk (:data:`LOG_CHUNK` rows) at a time.
         stop: polled before every step (compiled: every block of at most :data:`BLOCK_STEPS` steps).
         progress: told the simulated time after every step or block.
-        until: an end condition polled like ``stop`` (a compiled driver's block ends where it first holds): the
-            loop ends there, ``finished``.
+        until: an end condition polled before every control period (a compiled driver's block ends at the
+            period in which it first holds): the loop ends there, ``finished``, its last state checked.
 
     Returns:
         A :class:`LoopEnd`. A UsvError raised by a step ends the loop without raising; a log that cannot
@@ -109,6 +109,7 @@ def drive(sim: Steppable, driver: Driver, n_steps: int, *, log: StateLog | None 
     if log_every % period != 0 and period % log_every != 0:  # a block of whole periods ends on a sample
         compiled = None
     k = 0
+    finished = False
     try:
         if compiled is not None:
             most = max(period, min(BLOCK_STEPS, LOG_CHUNK * log_every) // period * period)
@@ -116,7 +117,8 @@ def drive(sim: Steppable, driver: Driver, n_steps: int, *, log: StateLog | None 
                 if stop is not None and stop.requested:
                     return LoopEnd(k, stopped=True)
                 if until is not None and until.finished:
-                    return LoopEnd(k, finished=True)
+                    finished = True
+                    break
                 k += compiled.block(sim, min(most, n_steps - k), log, log_every, k % log_every)
                 _after(sim, log, writer, progress, k, n_steps, log_every, logged=k % log_every == 0)
         else:
@@ -124,15 +126,18 @@ def drive(sim: Steppable, driver: Driver, n_steps: int, *, log: StateLog | None 
             while k < n_steps:
                 if stop is not None and stop.requested:
                     return LoopEnd(k, stopped=True)
-                if until is not None and until.finished:
-                    return LoopEnd(k, finished=True)
                 if k % every == 0:
+                    if until is not None and until.finished:  # at a period's end, as a compiled driver's block
+                        finished = True
+                        break
                     driver.before_period(sim)
                 sim.step()
                 k += 1
                 driver.after_step(sim)
                 _after(sim, log, writer, progress, k, n_steps, log_every)
         sim.check_divergence()  # the last step's state (a compiled block checks its steps one step late)
+        if finished:
+            return LoopEnd(k, finished=True)
     except KeyboardInterrupt:  # Ctrl-C without a StopFlag (Python's own handler): what was recorded is kept
         return LoopEnd(k, keyboard=True)
     except LogWriteError:

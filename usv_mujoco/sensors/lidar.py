@@ -194,7 +194,8 @@ class LidarRecorder:
 
     def write(self, out) -> int:
         """Every scan as ``out/lidar/scan_NNNNNN.npz`` (:func:`load_scan` reads one back), as one set of files
-        (:func:`usv_mujoco.io.output.write_files`); the number written."""
+        (:func:`usv_mujoco.io.output.write_files`), an earlier run's further scans there removed; the number
+        written."""
         import io
         from pathlib import Path
 
@@ -218,6 +219,9 @@ class LidarRecorder:
             )
             contents[out / "lidar" / f"scan_{i:06d}.npz"] = buf.getvalue()
         write_files(out, contents)
+        for stale in sorted((out / "lidar").glob("scan_*.npz")):  # an earlier run's scans past this run's last
+            if stale not in contents:
+                stale.unlink()
         return len(contents)
 
 

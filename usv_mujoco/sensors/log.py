@@ -122,9 +122,11 @@ def sensor_csv_lines(readings) -> str:
 
 def write_pinger_csv(path: Path, readings) -> Path | None:
     """Write ``pinger.csv`` (module docstring) of the pinger receivers' samples among ``readings``; None (and
-    nothing written) when there are none."""
+    nothing written, an earlier run's ``pinger.csv`` there removed) when there are none."""
     rows = [r for r in readings if r.kind == "pinger"]
     if not rows:
+        if Path(path).is_file() and not Path(path).is_symlink():  # an earlier run's, in a folder written again
+            Path(path).unlink()
         return None
     line = "%.12g,%s," + ",".join(["%.12g"] * len(PINGER_COLUMNS)) + "\n"
     body = "".join(line % (r.t, r.name, *(r.values[c] for c in PINGER_COLUMNS)) for r in rows)

@@ -320,7 +320,10 @@ class SensorSuite:
         index = next((i for i, s in enumerate(self.specs) if s.name == name and s.kind == "pinger"), None)
         if index is None:
             raise UsvError(f"no pinger receiver {name!r} among the sensors: {', '.join(s.name for s in self.specs)}")
-        p = [float(c) for c in position]
+        try:
+            p = [float(c) for c in position]
+        except (TypeError, ValueError):
+            p = []
         if len(p) != 3 or not all(math.isfinite(c) for c in p):
             raise UsvError(f"a pinger position is 3 finite numbers (x, y, z [m] world ENU), got {position!r}")
         self.table[index].target[:] = p

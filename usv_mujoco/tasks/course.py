@@ -75,10 +75,17 @@ class Course:
         return tuple(out)
 
 
+#: the least distance between a gate's markers [m]
+MIN_GATE = 1.0
+
+
+def _finite(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
 def _pair(value: Any, where: str) -> tuple[float, float]:
-    if not (isinstance(value, list) and len(value) == 2 and all(isinstance(v, (int, float)) and
-                                                                not isinstance(v, bool) for v in value)):  # fmt: skip
-        raise UsvError(f"{where} must be [x, y] (m), got {value!r}")
+    if not (isinstance(value, list) and len(value) == 2 and all(_finite(v) for v in value)):
+        raise UsvError(f"{where} must be [x, y] (m, finite), got {value!r}")
     return float(value[0]), float(value[1])
 
 
@@ -90,14 +97,20 @@ def course_from_dict(value: Any) -> tuple[tuple[int, ...], Course]:
         raise UsvError(f"each [[task.courses]] needs runs, pose = [x, y, yaw_rad], gates (and obstacles), got "
                        f"{value!r}")  # fmt: skip
     pose = value["pose"]
-    if not (isinstance(pose, list) and len(pose) == 3 and all(isinstance(v, (int, float)) for v in pose)):
-        raise UsvError(f"task.courses pose must be [x, y, yaw_rad], got {pose!r}")
+    if not (isinstance(pose, list) and len(pose) == 3 and all(_finite(v) for v in pose)):
+        raise UsvError(f"task.courses pose must be [x, y, yaw_rad] (finite numbers), got {pose!r}")
     gates = []
     for g in value["gates"] if isinstance(value["gates"], list) else [None]:
         if not isinstance(g, Mapping) or set(g) != {"red", "other"}:
             raise UsvError(f"a course gate is {{ red = [x, y], other = [x, y] }} (course frame, m), got {g!r}")
-        gates.append((_pair(g["red"], "a gate's red"), _pair(g["other"], "a gate's other")))
-    obstacles = tuple(_pair(o, "an obstacle") for o in value.get("obstacles", []))
+        red, other = _pair(g["red"], "a gate's red"), _pair(g["other"], "a gate's other")
+        if math.hypot(red[0] - other[0], red[1] - other[1]) < MIN_GATE:
+            raise UsvError(f"a course gate's markers must be at least {MIN_GATE} m apart, got {g!r}")
+        gates.append((red, other))
+    obstacles = value.get("obstacles", [])
+    if not isinstance(obstacles, list):
+        raise UsvError(f"task.courses obstacles must be a list of [x, y] (m), got {obstacles!r}")
+    obstacles = tuple(_pair(o, "an obstacle") for o in obstacles)
     runs = value["runs"]
     if not isinstance(runs, list):
         raise UsvError(f"task.courses runs must be a list, got {runs!r}")

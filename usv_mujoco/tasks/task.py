@@ -104,6 +104,8 @@ class TaskSpec:
             raise UsvError(f"task.kind must be one of {', '.join(KINDS)}, got {self.kind!r}")
         if not isinstance(self.head_error, bool):
             raise UsvError(f"task.head_error must be true or false, got {self.head_error!r}")
+        if self.courses and self.kind != "follow-path":
+            raise UsvError(f"task.courses: {self.kind} has no courses (follow-path has)")
         if self.kind in POSE_KINDS:
             if self.pingers:
                 raise UsvError(f"task.pingers: {self.kind} has goals, not pingers")
