@@ -134,3 +134,36 @@ def test_a_single_beam_lies_midway_and_the_range_limits_are_inclusive():
     ranges = hits_to_ranges(np.array([0.1, 130.0, 0.0999, 130.001, 5.0, 5.0, -1.0]),
                             np.array([0, 0, 0, 0, -1, 3, -1], dtype=np.int32), 0.1, 130.0)  # fmt: skip
     np.testing.assert_array_equal(ranges, [0.1, 130.0, math.inf, math.inf, math.inf, 5.0, math.inf])
+
+
+def test_the_lidar_is_read_from_the_description(tmp_path):
+    import dataclasses
+    import xml.etree.ElementTree as ET
+
+    from conftest import SHARED, VRX_ENTRY, VRX_LINES
+
+    from usv_mujoco.description.convert import convert_description
+    from usv_mujoco.description.sensor_mounts import parse_sensors
+    from usv_mujoco.errors import DescriptionError
+    from usv_mujoco.sensors.lidar import lidar_spec
+    from usv_mujoco.sensors.models import specs_from_mounts
+
+    ours = load_vessel("wamv").params.sensors
+    assert lidar_spec(ours) == VRX2_LIDAR  # our WAM-V declares VRX 2's
+    assert "lidar" not in [s.kind for s in specs_from_mounts(ours)]  # a plain run does not scan
+    source = SHARED / "vrx_wamv" / VRX_LINES["vrx2"] / VRX_ENTRY
+    if source.is_file():
+        vrx2 = convert_description(source, tmp_path / "wamv.xml", args={"lidar_enabled": "true"}).params.sensors
+        assert lidar_spec(vrx2) == dataclasses.replace(VRX2_LIDAR, position=(0.7, -0.3, 1.8))  # its y = -0.3 mount
+    block = ('<robot name="r"><link name="base_link"/><gazebo reference="base_link"><sensor type="gpu_lidar" '
+             'name="l"><update_rate>5</update_rate><pose>1 0 2 0 0 0</pose><ray><scan><horizontal><samples>1093'
+             '</samples><resolution>2</resolution><min_angle>-3.14159</min_angle><max_angle>3.14159</max_angle>'
+             '</horizontal><vertical><samples>32</samples><min_angle>-0.186</min_angle><max_angle>0.54</max_angle>'
+             '</vertical></scan><range><min>0.5</min><max>100</max></range><noise type="gaussian"><stddev>0.02'
+             '</stddev></noise></ray></sensor></gazebo></robot>')  # fmt: skip
+    (mount,) = parse_sensors(ET.fromstring(block), lambda link: np.eye(4), "base_link")
+    spec = lidar_spec((mount,))
+    assert (spec.rate, spec.beams, spec.samples, spec.range, spec.stddev) == (5.0, 32, 2186, (0.5, 100.0), 0.02)
+    assert spec.vertical == (-0.186, 0.54) and spec.position == (1.0, 0.0, 2.0)
+    with pytest.raises(DescriptionError, match="no <scan><horizontal> block"):
+        parse_sensors(ET.fromstring(block.replace("horizontal>", "wide>")), lambda link: np.eye(4), "base_link")

@@ -108,6 +108,23 @@
       <robot_base_frame>wamv/base_link</robot_base_frame>
     </plugin>
   </gazebo>
+  <!-- VRX 2's 3D lidar (wamv_3d_lidar.xacro, lidar.xacro: 16 beams over +-15 deg, 1875 samples over +-pi,
+       0.1-130 m, sigma 0.01 m, 10 Hz) at its mount point (0.7, 0, 1.8) m: scans the objects in the water of a
+       scenario with lidar = true (its post and case are left out: they add no mass here). -->
+  <gazebo reference="wamv/base_link">
+    <sensor type="gpu_ray" name="lidar_wamv_sensor">
+      <update_rate>10</update_rate>
+      <pose>0.7 0 1.8 0 0 0</pose>
+      <ray>
+        <scan>
+          <horizontal><samples>1875</samples><resolution>1</resolution><min_angle>${-pi}</min_angle><max_angle>${pi}</max_angle></horizontal>
+          <vertical><samples>16</samples><resolution>1</resolution><min_angle>${-pi/12}</min_angle><max_angle>${pi/12}</max_angle></vertical>
+        </scan>
+        <range><min>0.1</min><max>130</max></range>
+        <noise><type>gaussian</type><mean>0.0</mean><stddev>0.01</stddev></noise>
+      </ray>
+    </sensor>
+  </gazebo>
   <!-- VRX 2's acoustic pinger receiver (wamv_pinger.xacro): range, bearing and elevation of the pinger from
        the vessel's pose, at the plugin's default 1 Hz; <position> is where the pinger is until a task moves it
        (world ENU [m]). Sampled only in the tasks that place a pinger. -->

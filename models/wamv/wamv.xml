@@ -52,6 +52,7 @@
       <site name="sensor_imu" pos="0.3 -0.2 1.3" quat="1 0 0 0" size="0.04" group="4"/>
       <site name="sensor_gps" pos="-0.85 0 1.3" quat="1 0 0 0" size="0.04" group="4"/>
       <site name="sensor_odometry" pos="0 0 0" quat="1 0 0 0" size="0.04" group="4"/>
+      <site name="sensor_lidar" pos="0.7 0 1.8" quat="1 0 0 0" size="0.04" group="4"/>
       <site name="sensor_pinger" pos="0 0 0" quat="1 0 0 0" size="0.04" group="4"/>
       <site name="thruster_left" pos="-2.651932 1.027135 -0.191134" quat="1 0 0 0" size="0.05" group="4"/>
       <site name="engine_left" pos="-2.373776 1.027135 0.318237" size="0.05" group="4"/>

@@ -286,7 +286,10 @@ class WindCoefficients:
 
 
 #: sensor kinds a description can declare (gz ``imu``, ``navsat``/``gps``; the odometry plugins)
-SENSOR_KINDS = ("imu", "gps", "odometry", "pinger")
+SENSOR_KINDS = ("imu", "gps", "odometry", "pinger", "lidar")
+#: a lidar's scan keys (:attr:`SensorMount.scan`)
+LIDAR_SCAN_KEYS = ("beams", "samples", "min_vertical", "max_vertical", "min_horizontal", "max_horizontal",
+                   "min_range", "max_range")  # fmt: skip
 #: the gz-sensors Gaussian noise fields of a noise block (usv_mujoco/sensors/noise.py)
 NOISE_FIELDS = ("mean", "stddev", "bias_mean", "bias_stddev", "dynamic_bias_stddev",
                 "dynamic_bias_correlation_time", "precision")  # fmt: skip
@@ -307,6 +310,8 @@ class SensorMount:
             receiver), each {field of :data:`NOISE_FIELDS`: value}.
         link: the URDF link the sensor is on (for the record).
         target: a pinger receiver's pinger, world ENU [m], until a task moves it (empty: none declared).
+        scan: a lidar's fan: ``beams``, ``samples``, ``min_vertical``, ``max_vertical``, ``min_horizontal``,
+            ``max_horizontal`` [rad], ``min_range``, ``max_range`` [m] (empty: not a lidar).
     """
 
     name: str
@@ -317,6 +322,7 @@ class SensorMount:
     noise: dict[str, dict[str, float]] = field(default_factory=dict)
     link: str = ""
     target: tuple[float, ...] = ()
+    scan: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.kind not in SENSOR_KINDS:
@@ -335,6 +341,12 @@ class SensorMount:
                 raise DescriptionError(f"sensor {self.name} noise {channel}: unknown field(s) {sorted(unknown)}")
             for k, v in block.items():
                 _check_finite(f"sensor {self.name} noise {channel}", k, v)
+        if self.kind == "lidar":
+            missing = sorted(set(LIDAR_SCAN_KEYS) - set(self.scan))
+            if missing:
+                raise DescriptionError(f"sensor {self.name}: a lidar's scan needs {', '.join(missing)}")
+            for k in LIDAR_SCAN_KEYS:
+                _check_finite(f"sensor {self.name} scan", k, self.scan[k])
         if self.target:
             if len(self.target) != 3:
                 raise DescriptionError(f"sensor {self.name}.target needs 3 numbers")
@@ -382,9 +394,10 @@ class VesselParams:
                     del t["mapping"][key]
         if not d["buoyancy"]["full_submersion"]:  # an option of the law, not of the description: only when on
             del d["buoyancy"]["full_submersion"]
-        for m in d["sensors"]:  # only a pinger receiver has a target: the other sensors are written as before
-            if not m["target"]:
-                del m["target"]
+        for m in d["sensors"]:  # only a pinger receiver has a target, a lidar a scan: the others as before
+            for key in ("target", "scan"):
+                if not m[key]:
+                    del m[key]
         return d
 
     def to_json(self) -> str:

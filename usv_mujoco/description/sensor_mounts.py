@@ -15,6 +15,9 @@ One reader for both VRX lines and our own description (an expanded URDF):
   on the ENU position) and ``gazebo_ros_p3d`` (odometry). Their offsets and
   drifts are a different model from gz-sensors'; VRX 1 sets them all to 0,
   and a non-zero one is refused with a message rather than approximated.
+* A lidar: ``<sensor type="gpu_ray">`` (or ``gpu_lidar``, ``ray``, ``lidar``) with ``<ray><scan>``
+  ``<horizontal>|<vertical>`` (samples × resolution, min/max angle [rad]), ``<range>`` (min, max [m]) and a
+  ``<noise>`` block on the range.
 * The acoustic pinger receiver: VRX 2's ``AcousticPingerPlugin``
   (``<range_noise>``, ``<bearing_noise>``, ``<elevation_noise>``, each a
   ``<noise>`` block; ``<position>``: where its pinger starts, world ENU) and
@@ -130,10 +133,49 @@ def parse_sensors(root: ET.Element, link_pose: LinkPose, base_link: str) -> tupl
     return tuple(out)
 
 
+_LIDARS = ("gpu_ray", "gpu_lidar", "ray", "lidar")
+
+
+def _lidar(sensor: ET.Element, where: str) -> dict[str, float]:
+    """A lidar's fan from its ``<ray>`` (or ``<lidar>``) block: samples (samples x resolution), angles, range."""
+    ray = sensor.find("ray")
+    ray = ray if ray is not None else sensor.find("lidar")
+    scan: dict[str, float] = {}
+    for axis, key in (("horizontal", "samples"), ("vertical", "beams")):
+        el = ray.find(f"scan/{axis}") if ray is not None else None
+        if el is None:
+            if axis == "horizontal":
+                raise DescriptionError(f"{where}: no <scan><horizontal> block")
+            scan.update(beams=1.0, min_vertical=0.0, max_vertical=0.0)
+            continue
+        count = xml_number(el, "samples", 1.0, where) * xml_number(el, "resolution", 1.0, where)
+        if count < 1 or count != int(count):
+            raise DescriptionError(f"{where}: <{axis}> samples x resolution must be a whole number >= 1, got {count}")
+        scan[key] = float(count)
+        short = "horizontal" if axis == "horizontal" else "vertical"
+        scan[f"min_{short}"] = xml_number(el, "min_angle", 0.0, where)
+        scan[f"max_{short}"] = xml_number(el, "max_angle", 0.0, where)
+    span = ray.find("range") if ray is not None else None
+    scan["min_range"] = xml_number(span, "min", 0.0, where)
+    scan["max_range"] = xml_number(span, "max", 130.0, where)
+    return scan
+
+
 def _sdf_sensor(sensor: ET.Element, link: str, link_pose: LinkPose) -> list[tuple[str, dict]]:
     kind = (sensor.get("type") or "").strip().lower()
+    if kind in _LIDARS:
+        where = f"sensor {sensor.get('name') or kind} on {link}"
+        rate = _rate(xml_number(sensor, "update_rate", None, where), where)
+        if rate is None:
+            return []
+        pose = _numbers(sensor, "pose", 6, where) or (0.0,) * 6
+        position, rpy = _mount(link_pose, link, _pose_matrix(pose[:3], pose[3:]))
+        ray = sensor.find("ray") if sensor.find("ray") is not None else sensor.find("lidar")
+        noise = {"range": _noise(ray.find("noise") if ray is not None else None, f"{where} <noise>")}
+        return [("lidar", dict(rate=rate, position=position, rpy=rpy, noise=noise, link=link,
+                               scan=_lidar(sensor, where)))]  # fmt: skip
     if kind not in ("imu", "navsat", "gps"):
-        return []  # cameras, lidars...: not simulated
+        return []  # cameras...: not simulated
     where = f"sensor {sensor.get('name') or kind} on {link}"
     rate = _rate(xml_number(sensor, "update_rate", None, where), where)
     if rate is None:

@@ -182,14 +182,15 @@ class Prepared:
         return Result(sc, outcome.recorder, self.summary(outcome), sim, outcome, self.report, lidar)
 
     def lidar_recorder(self):
-        """The lidar of a scenario with ``lidar = true`` (VRX 2's 16-beam lidar on this simulation, its noise
-        seeded from the run's seed on a stream of its own), else None."""
+        """The lidar of a scenario with ``lidar = true`` (the description's, else VRX 2's 16-beam lidar, on this
+        simulation, its noise seeded from the run's seed on a stream of its own), else None."""
         if not self.scenario.lidar:
             return None
-        from usv_mujoco.sensors.lidar import VRX2_LIDAR, Lidar, LidarRecorder
+        from usv_mujoco.sensors.lidar import Lidar, LidarRecorder, lidar_spec
 
         seed = np.random.SeedSequence(self.scenario.environment.seed, spawn_key=(LIDAR_STREAM,))
-        return LidarRecorder(Lidar(VRX2_LIDAR, np.random.default_rng(seed)), self.simulation)
+        spec = lidar_spec(self.simulation.params.sensors)
+        return LidarRecorder(Lidar(spec, np.random.default_rng(seed)), self.simulation)
 
     def sensor_suite(self, extra=()):
         """The description's navigation sensors on this simulation when the scenario asks for them (noise seeded

@@ -25,7 +25,7 @@ from usv_mujoco.errors import UsvError
 from usv_mujoco.physics.frames import euler_zyx_to_quat, quat_to_mat
 
 __all__ = ["VRX2_LIDAR", "VRX2_LIDAR_32", "Lidar", "LidarRecorder", "LidarScan", "LidarSpec", "fan", "hits_to_ranges",
-           "load_scan"]  # fmt: skip
+           "lidar_spec", "load_scan"]  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -87,6 +87,19 @@ def hits_to_ranges(distances: np.ndarray, geoms: np.ndarray, low: float, high: f
 #: VRX 2's 16-beam lidar; the 32-beam option
 VRX2_LIDAR = LidarSpec()
 VRX2_LIDAR_32 = LidarSpec(beams=32, vertical=(-0.186, 0.54), samples=2187)
+
+
+def lidar_spec(mounts) -> LidarSpec:
+    """The description's (first) lidar (:class:`~usv_mujoco.description.params.SensorMount` of kind "lidar",
+    from ``convert``), else VRX 2's 16-beam one (:data:`VRX2_LIDAR`)."""
+    m = next((m for m in mounts if m.kind == "lidar"), None)
+    if m is None:
+        return VRX2_LIDAR
+    sc = m.scan
+    return LidarSpec(name=m.name, rate=m.rate, position=tuple(m.position), rpy=tuple(m.rpy), beams=int(sc["beams"]),
+                     vertical=(sc["min_vertical"], sc["max_vertical"]), samples=int(sc["samples"]),
+                     horizontal=(sc["min_horizontal"], sc["max_horizontal"]), range=(sc["min_range"], sc["max_range"]),
+                     stddev=float(m.noise.get("range", {}).get("stddev", 0.0)))  # fmt: skip
 
 
 class Lidar:

@@ -492,10 +492,10 @@ def task_sensors(prepared, spec: TaskSpec, run: int):
 
 def task_info(spec: TaskSpec, run: int, sim, suite) -> TaskInfo:
     """What a controller of ``spec``'s run ``run`` is told (the goals, never a pinger's position)."""
-    from usv_mujoco.sensors.lidar import VRX2_LIDAR
+    from usv_mujoco.sensors.lidar import lidar_spec
 
     tolerance = spec.goal_tolerance if spec.pinger(run) is not None else None
-    lidar = (VRX2_LIDAR,) if spec.course(run) is not None else ()  # the lidar a course's run scans with
+    lidar = (lidar_spec(sim.params.sensors),) if spec.course(run) is not None else ()  # what a course's run scans with
     return TaskInfo(spec.kind, run, spec.goal_poses(run), spec.goals_enu(run), spec.origin, spec.clock,
                     spec.head_error, tuple(sim.thrusters.names), (*suite.specs, *lidar), tolerance)  # fmt: skip
 
