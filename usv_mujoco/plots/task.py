@@ -85,17 +85,11 @@ def draw_task(figure: TaskFigure, out_dir: str | Path, should_stop=None) -> Path
     names = rec.columns
     errors = ([rec.column("pose_error")] if "pose_error" in names
               else [rec.column(f"pose_error_{i + 1}") for i in range(len(goals))])  # fmt: skip
-    fig = plt.figure(figsize=(13, 6.2))
-    grid = fig.add_gridspec(2, 2, width_ratios=(1.0, 1.25), height_ratios=(1.6, 1.0))
-    track, error_ax, score_ax = fig.add_subplot(grid[:, 0]), fig.add_subplot(grid[0, 1]), fig.add_subplot(grid[1, 1])
     terms = "d + 0.75^d e_ψ" if info.head_error else "d (head error off)"
-    fig.suptitle(wrap_title(f"{info.kind} run {info.run}: score {figure.score:.4g} ({terms}; 2019 metric "
-                            f"{figure.score_2019:.4g}) — {figure.controller}", figure.run_line,
-                            width=130))  # fmt: skip
-
-    track.plot(x, y, color="tab:blue", lw=1.2, label="track")
-    track.plot(x[0], y[0], "o", color="tab:green", label="start")
-    track.plot(x[-1], y[-1], "s", color="tab:red", label="end")
+    fig, track, error_ax, score_ax = _track_and_two_panels(plt, wrap_title(
+        f"{info.kind} run {info.run}: score {figure.score:.4g} ({terms}; 2019 metric {figure.score_2019:.4g}) — "
+        f"{figure.controller}", figure.run_line, width=130))  # fmt: skip
+    _draw_track(track, x, y)
     span = max(np.ptp(np.r_[x, [g[0] for g in goals]]), np.ptp(np.r_[y, [g[1] for g in goals]]), 4.0)
     arrow = 0.08 * span
     for i, (gx, gy, gyaw) in enumerate(goals):
@@ -104,18 +98,11 @@ def draw_task(figure: TaskFigure, out_dir: str | Path, should_stop=None) -> Path
                        arrowprops={"arrowstyle": "->", "color": "black", "lw": 1.5})  # fmt: skip
         if len(goals) > 1:
             track.annotate(f" {i + 1}", (gx, gy), fontsize=11, fontweight="bold")
-    track.set_aspect("equal", adjustable="datalim")
-    track.set_xlabel("x (east) [m]")
-    track.set_ylabel("y (north) [m]")
-    track.set_title("track and goal poses (arrow: goal heading)")
-    track.grid(alpha=0.3)
-    track.legend(loc="best", fontsize=8)
+    _finish_track(track, "track and goal poses (arrow: goal heading)")
 
     clock = info.clock
     for ax in (error_ax, score_ax):
-        ax.axvspan(t[0], min(clock.initial, t[-1]), color="0.85", lw=0)
-        ax.axvspan(min(clock.initial, t[-1]), min(clock.start, t[-1]), color="0.93", lw=0)
-        ax.grid(alpha=0.3)
+        _shade_states(ax, t, clock)
     error_ax.text(0.005, 0.97, "initial | ready | running", transform=error_ax.transAxes, va="top", fontsize=8)
     running = (t > clock.start) & (t <= clock.end)
     top = 0.0
@@ -142,7 +129,35 @@ def draw_task(figure: TaskFigure, out_dir: str | Path, should_stop=None) -> Path
     return output.save_figure(fig, Path(out_dir) / "task.png", dpi=90)
 
 
+def _track_and_two_panels(plt, title: str):
+    """(figure, track axes on the left, upper and lower right axes) of a task.png, titled ``title``."""
+    fig = plt.figure(figsize=(13, 6.2))
+    grid = fig.add_gridspec(2, 2, width_ratios=(1.0, 1.25), height_ratios=(1.6, 1.0))
+    track, upper, lower = fig.add_subplot(grid[:, 0]), fig.add_subplot(grid[0, 1]), fig.add_subplot(grid[1, 1])
+    fig.suptitle(title)
+    return fig, track, upper, lower
+
+
+def _draw_track(track, x, y, end: bool = True) -> None:
+    """The track [m] world ENU, its start and (``end``) its end."""
+    track.plot(x, y, color="tab:blue", lw=1.2, label="track")
+    track.plot(x[0], y[0], "o", color="tab:green", label="start")
+    if end:
+        track.plot(x[-1], y[-1], "s", color="tab:red", label="end")
+
+
+def _finish_track(track, title: str) -> None:
+    """Equal axes in world ENU [m], ``title``, grid and legend of the track panel."""
+    track.set_aspect("equal", adjustable="datalim")
+    track.set_xlabel("x (east) [m]")
+    track.set_ylabel("y (north) [m]")
+    track.set_title(title)
+    track.grid(alpha=0.3)
+    track.legend(loc="best", fontsize=8)
+
+
 def _shade_states(ax, t, clock) -> None:
+    """The initial and ready states shaded over time ``t`` [s] (running white), and a grid."""
     ax.axvspan(t[0], min(clock.initial, t[-1]), color="0.85", lw=0)
     ax.axvspan(min(clock.initial, t[-1]), min(clock.start, t[-1]), color="0.93", lw=0)
     ax.grid(alpha=0.3)
@@ -157,25 +172,16 @@ def _draw_acoustic(figure: TaskFigure, out_dir: Path, plt, wrap_title) -> Path:
     tolerance = float(info.goal_tolerance)
     done = (f"within {tolerance:g} m at t = {figure.finish_time:.2f} s" if figure.finish_time is not None
             else f"never within {tolerance:g} m")  # fmt: skip
-    fig = plt.figure(figsize=(13, 6.2))
-    grid = fig.add_gridspec(2, 2, width_ratios=(1.0, 1.25), height_ratios=(1.6, 1.0))
-    track, dist_ax, score_ax = fig.add_subplot(grid[:, 0]), fig.add_subplot(grid[0, 1]), fig.add_subplot(grid[1, 1])
-    fig.suptitle(wrap_title(f"{info.kind} run {info.run}: score {figure.score:.4g} s ({done}) — {figure.controller}",
-                            figure.run_line, width=130))  # fmt: skip
-    track.plot(x, y, color="tab:blue", lw=1.2, label="track")
-    track.plot(x[0], y[0], "o", color="tab:green", label="start")
-    track.plot(x[-1], y[-1], "s", color="tab:red", label="end")
+    fig, track, dist_ax, score_ax = _track_and_two_panels(plt, wrap_title(
+        f"{info.kind} run {info.run}: score {figure.score:.4g} s ({done}) — {figure.controller}", figure.run_line,
+        width=130))  # fmt: skip
+    _draw_track(track, x, y)
     track.plot(px, py, "X", color="black", ms=11, label=f"pinger ({-pz:g} m under the surface)")
     reach = math.sqrt(max(tolerance**2 - (float(np.median(z)) - pz) ** 2, 0.0))
     ring = np.linspace(0.0, 2 * math.pi, 181)
     track.plot(px + reach * np.cos(ring), py + reach * np.sin(ring), "k--", lw=1,
                label=f"within {tolerance:g} m (3-D) at the hull's height")  # fmt: skip
-    track.set_aspect("equal", adjustable="datalim")
-    track.set_xlabel("x (east) [m]")
-    track.set_ylabel("y (north) [m]")
-    track.set_title("track and the pinger (not told to the controller)")
-    track.grid(alpha=0.3)
-    track.legend(loc="best", fontsize=8)
+    _finish_track(track, "track and the pinger (not told to the controller)")
     for ax in (dist_ax, score_ax):
         _shade_states(ax, t, info.clock)
     dist_ax.plot(t, rec.column("pinger_distance"), lw=1.2, color="tab:blue", label="distance to the pinger (3-D)")
@@ -203,8 +209,7 @@ def _draw_path(figure: TaskFigure, out_dir: Path, plt, wrap_title) -> Path:
     track, score_ax = fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[0, 1])
     fig.suptitle(wrap_title(f"{info.kind} run {info.run}: score {figure.score:.4g} — {figure.controller}",
                             figure.run_line, width=130))  # fmt: skip
-    track.plot(x, y, color="tab:blue", lw=1.2, label="track")
-    track.plot(x[0], y[0], "o", color="tab:green", label="start")
+    _draw_track(track, x, y, end=False)
     for k, (left, right) in enumerate(course.markers()):
         track.plot([left[0], right[0]], [left[1], right[1]], ":", color="0.4", lw=1)
         track.plot(left[0], left[1], "o", color="red", ms=7, label="red marker" if k == 0 else None)
@@ -213,12 +218,7 @@ def _draw_path(figure: TaskFigure, out_dir: Path, plt, wrap_title) -> Path:
     for k, (ox, oy) in enumerate(course.obstacles):
         wx, wy = course.world(ox, oy)
         track.plot(wx, wy, "o", color="black", ms=6, label="obstacle" if k == 0 else None)
-    track.set_aspect("equal", adjustable="datalim")
-    track.set_xlabel("x (east) [m]")
-    track.set_ylabel("y (north) [m]")
-    track.set_title("track through the course (gates numbered)")
-    track.grid(alpha=0.3)
-    track.legend(loc="best", fontsize=8)
+    _finish_track(track, "track through the course (gates numbered)")
     _shade_states(score_ax, t, info.clock)
     score_ax.plot(t, rec.column("score"), color="tab:purple", lw=1.4, label="score")
     score_ax.plot(t, rec.column("gate") + 1, color="tab:blue", lw=1.0, ls="--", label="gates dealt with")
