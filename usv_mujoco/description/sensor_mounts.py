@@ -136,10 +136,8 @@ def parse_sensors(root: ET.Element, link_pose: LinkPose, base_link: str) -> tupl
 _LIDARS = ("gpu_ray", "gpu_lidar", "ray", "lidar")
 
 
-def _lidar(sensor: ET.Element, where: str) -> dict[str, float]:
+def _lidar(ray: ET.Element | None, where: str) -> dict[str, float]:
     """A lidar's fan from its ``<ray>`` (or ``<lidar>``) block: samples (samples x resolution), angles, range."""
-    ray = sensor.find("ray")
-    ray = ray if ray is not None else sensor.find("lidar")
     scan: dict[str, float] = {}
     for axis, key in (("horizontal", "samples"), ("vertical", "beams")):
         el = ray.find(f"scan/{axis}") if ray is not None else None
@@ -163,18 +161,7 @@ def _lidar(sensor: ET.Element, where: str) -> dict[str, float]:
 
 def _sdf_sensor(sensor: ET.Element, link: str, link_pose: LinkPose) -> list[tuple[str, dict]]:
     kind = (sensor.get("type") or "").strip().lower()
-    if kind in _LIDARS:
-        where = f"sensor {sensor.get('name') or kind} on {link}"
-        rate = _rate(xml_number(sensor, "update_rate", None, where), where)
-        if rate is None:
-            return []
-        pose = _numbers(sensor, "pose", 6, where) or (0.0,) * 6
-        position, rpy = _mount(link_pose, link, _pose_matrix(pose[:3], pose[3:]))
-        ray = sensor.find("ray") if sensor.find("ray") is not None else sensor.find("lidar")
-        noise = {"range": _noise(ray.find("noise") if ray is not None else None, f"{where} <noise>")}
-        return [("lidar", dict(rate=rate, position=position, rpy=rpy, noise=noise, link=link,
-                               scan=_lidar(sensor, where)))]  # fmt: skip
-    if kind not in ("imu", "navsat", "gps"):
+    if kind not in ("imu", "navsat", "gps", *_LIDARS):
         return []  # cameras...: not simulated
     where = f"sensor {sensor.get('name') or kind} on {link}"
     rate = _rate(xml_number(sensor, "update_rate", None, where), where)
@@ -182,6 +169,11 @@ def _sdf_sensor(sensor: ET.Element, link: str, link_pose: LinkPose) -> list[tupl
         return []
     pose = _numbers(sensor, "pose", 6, where) or (0.0,) * 6
     position, rpy = _mount(link_pose, link, _pose_matrix(pose[:3], pose[3:]))
+    if kind in _LIDARS:
+        ray = sensor.find("ray") if sensor.find("ray") is not None else sensor.find("lidar")
+        noise = {"range": _noise(ray.find("noise") if ray is not None else None, f"{where} <noise>")}
+        return [("lidar", dict(rate=rate, position=position, rpy=rpy, noise=noise, link=link,
+                               scan=_lidar(ray, where)))]  # fmt: skip
     if kind == "imu":
         imu = sensor.find("imu")
         noise = {"angular_velocity": _axes_noise(imu.find("angular_velocity") if imu is not None else None,
