@@ -111,13 +111,12 @@ class Lidar:
 
         self.spec = spec
         self.rng = rng if rng is not None else np.random.default_rng(0)
-        self._sensor_dirs = spec.directions().reshape(-1, 3)
         #: the (beams · samples, 3) ray directions in the sensor frame, in the order of a scan's flat indices
-        self.spec_directions = self._sensor_dirs
+        self.directions = spec.directions().reshape(-1, 3)
         self._mount = quat_to_mat(euler_zyx_to_quat(*spec.rpy))
         self._groups = np.zeros(6, dtype=np.uint8)
         self._groups[OBJECT_GROUP] = 1
-        n = len(self._sensor_dirs)
+        n = len(self.directions)
         self._geom = np.zeros(n, dtype=np.int32)
         self._dist = np.zeros(n)
 
@@ -130,7 +129,7 @@ class Lidar:
         """The (beams, samples) ranges [m] without noise (+inf: nothing within the range limits). ``data``'s
         geom poses must be current (after a step or ``mj_forward``)."""
         origin, axes = self.origin_and_axes(data.qpos, qa)
-        world = np.ascontiguousarray(self._sensor_dirs @ axes.T).reshape(-1)
+        world = np.ascontiguousarray(self.directions @ axes.T).reshape(-1)
         low, high = self.spec.range
         mujoco.mj_multiRay(model, data, origin, world, self._groups, True, -1, self._geom, self._dist, None,
                            len(self._dist), high)  # fmt: skip
@@ -148,7 +147,7 @@ class Lidar:
         """The (k, 3) points [m] of a scan's hits in the sensor frame (what a PointCloud2 carries)."""
         flat = ranges.reshape(-1)
         hit = np.isfinite(flat)
-        return self._sensor_dirs[hit] * flat[hit, None]
+        return self.directions[hit] * flat[hit, None]
 
 
 class LidarScan(NamedTuple):
@@ -173,36 +172,31 @@ class LidarRecorder:
     """
 
     def __init__(self, lidar: Lidar, sim) -> None:
-        from usv_mujoco.sim_time import TIME_SLACK
+        from usv_mujoco.sim_time import Ticks
 
         self.lidar, self.sim = lidar, sim
-        self.period = 1.0 / lidar.spec.rate
-        self.next_time = sim.time + self.period
-        self._slack = TIME_SLACK
+        self.ticks = Ticks(sim.time, 1.0 / lidar.spec.rate)
         #: per scan: (t [s], the sensor's origin [m] and axes, the hits' flat indices, their ranges [m])
         self.scans: list[tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
 
     def steps_to_next(self, sim) -> int:
         """Physics steps until the next scan is due (0: now)."""
-        left = self.next_time - sim.time - self._slack
-        return 0 if left <= 0 else max(1, math.ceil(left / sim.dt - 1e-9))
+        return self.ticks.steps_to_next(sim.time, sim.dt)
 
     def after_step(self, sim) -> None:
-        if sim.time + self._slack < self.next_time:
+        if not self.ticks.due(sim.time):
             return
         ranges = self.lidar.scan(sim.model, sim.data, sim.qpos_address).reshape(-1)
         hit = np.flatnonzero(np.isfinite(ranges)).astype(np.int32)
         origin, axes = self.lidar.origin_and_axes(sim.data.qpos, sim.qpos_address)
         self.scans.append((float(sim.time), origin, axes, hit, ranges[hit].astype(np.float32)))
-        while self.next_time <= sim.time + self._slack:
-            self.next_time += self.period
 
     def latest(self) -> LidarScan | None:
         """The last scan as a :class:`LidarScan` (None before the first)."""
         if not self.scans:
             return None
         t, _, _, hit, ranges = self.scans[-1]
-        points = self.lidar.spec_directions[hit] * ranges[:, None].astype(float)
+        points = self.lidar.directions[hit] * ranges[:, None].astype(float)
         return LidarScan(t, self.lidar.spec.name, "lidar", points)
 
     def write(self, out) -> int:

@@ -269,10 +269,14 @@ class TaskOutcome:
                 {"latitude": g.latitude, "longitude": g.longitude, "heading": g.heading, "x": e[0], "y": e[1]}
                 for g, e in zip(info.goals, info.goals_enu)
             ],  # fmt: skip
-            "clock": {"initial": info.clock.initial, "ready": info.clock.ready, "running": info.clock.running},
-            "interrupted": self.result.interrupted,
-            "stop_reason": self.result.stop_reason,
+            **self._ending(),
         }
+
+    def _ending(self) -> dict[str, Any]:
+        """task.json's last keys, every task's: the life cycle and how the run ended."""
+        clock = self.info.clock
+        return {"clock": {"initial": clock.initial, "ready": clock.ready, "running": clock.running},
+                "interrupted": self.result.interrupted, "stop_reason": self.result.stop_reason}  # fmt: skip
 
     def _path_dict(self) -> dict[str, Any]:
         info = self.info
@@ -287,9 +291,7 @@ class TaskOutcome:
             "finish_time": self.finish_time,
             "controller": self.controller,
             "model": self.result.scenario.vessel.model,
-            "clock": {"initial": info.clock.initial, "ready": info.clock.ready, "running": info.clock.running},
-            "interrupted": self.result.interrupted,
-            "stop_reason": self.result.stop_reason,
+            **self._ending(),
         }
 
     def _acoustic_dict(self) -> dict[str, Any]:
@@ -308,9 +310,7 @@ class TaskOutcome:
             "model": self.result.scenario.vessel.model,
             "pinger": {"x": pinger[0], "y": pinger[1], "z": pinger[2]},
             "goal_tolerance": info.goal_tolerance,
-            "clock": {"initial": info.clock.initial, "ready": info.clock.ready, "running": info.clock.running},
-            "interrupted": self.result.interrupted,
-            "stop_reason": self.result.stop_reason,
+            **self._ending(),
         }
 
 
@@ -550,7 +550,7 @@ def run_task(task: str | Path | TaskSpec, run: int = 0, controller: Callable | s
                           samplers=samplers, lidar=lidar)  # fmt: skip
     if course is not None:
         return TaskOutcome(result, info, monitor.score, 0, [], math.nan, label,
-                           finish_time=finish_time(result["t"], result["task_state"]) if monitor.finished else None,
+                           finish_time=finish_time(result["t"], result["task_state"]),
                            gates=monitor.gates_crossed, collisions=tuple(samplers[0].times),
                            course=course)  # fmt: skip
     if pinger is not None:

@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from usv_mujoco.sim_time import TIME_SLACK
+from usv_mujoco.sim_time import TIME_SLACK, Ticks
 
 __all__ = ["CONTACT_SENSOR_RATE", "COLLISION_BUFFER", "CollisionCounter", "hull_geoms"]
 
@@ -48,8 +48,7 @@ class CollisionCounter:
 
     def __init__(self, sim, out: np.ndarray | None = None, slot: int = 0) -> None:
         self.hull = hull_geoms(sim.model, sim.body)
-        self.period = 1.0 / CONTACT_SENSOR_RATE
-        self.next_time = sim.time + self.period  # its first update one period in (as the lidar's)
+        self.ticks = Ticks(sim.time, 1.0 / CONTACT_SENSOR_RATE)  # its first update one period in (as the lidar's)
         self.last: float = -math.inf
         self.count = 0
         #: the times [s] of the collisions counted
@@ -58,15 +57,12 @@ class CollisionCounter:
 
     def steps_to_next(self, sim) -> int:
         """Physics steps until the sensor's next update (0: now)."""
-        left = self.next_time - sim.time - TIME_SLACK
-        return 0 if left <= 0 else max(1, math.ceil(left / sim.dt - 1e-9))
+        return self.ticks.steps_to_next(sim.time, sim.dt)
 
     def after_step(self, sim) -> None:
         t = sim.time
-        if t + TIME_SLACK < self.next_time:
+        if not self.ticks.due(t):
             return
-        while self.next_time <= t + TIME_SLACK:
-            self.next_time += self.period
         data = sim.data
         n = data.ncon
         touching = n > 0 and bool(np.any(np.isin(data.contact.geom1[:n], self.hull)
