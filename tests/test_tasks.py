@@ -219,6 +219,8 @@ def test_the_task_command_writes_task_json_and_takes_a_controller_file(tmp_path:
         (["wayfinding", "--controller", "nomodule_xyz:f"], "cannot import nomodule_xyz"),
         (["wayfinding", "--controller", "json"], "must be module:function"),
         (["wayfinding", "--controller", "json:nothing_here"], "json has no 'nothing_here'"),
+        (["follow-path", "--run", "4"], "has no course for run 4"),
+        (["acoustic-perception", "--no-head-error"], "--no-head-error: acoustic-perception is not scored"),
     ],
 )
 def test_bad_task_command_input_is_one_line(tmp_path: Path, args: list[str], message: str):

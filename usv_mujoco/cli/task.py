@@ -101,12 +101,15 @@ def cmd_task(args) -> int:
 def checked_task(args):
     """The task of ``args`` (its file and run checked) and its output folder (checked, not made)."""
     from usv_mujoco.cli.options import check_out_dir
-    from usv_mujoco.tasks.task import load_task
+    from usv_mujoco.tasks.task import POSE_KINDS, load_task
 
     spec = load_task(args.task)
     if not 0 <= args.run <= 5:
         raise UsvError(f"--run must be in 0..5 (VRX 2023's runs), got {args.run}")
     spec.check_run(args.run)
+    if args.no_head_error and spec.kind not in POSE_KINDS:  # a flag that would change nothing is refused
+        raise UsvError(f"--no-head-error: {spec.kind} is not scored on a pose error (station-keeping and "
+                       "wayfinding are)")  # fmt: skip
     return spec, check_out_dir(args.out if args.out is not None else f"task-{Path(spec.name).stem}-run{args.run}")
 
 
