@@ -41,6 +41,9 @@ class VesselModel:
     inertia_com: np.ndarray
     #: keeps a temporary conversion folder (and so ``path``) alive as long as the model
     workdir: object = None
+    #: the floating objects of its world (floats, triangles, waypoints: :mod:`usv_mujoco.physics.forces.floating`;
+    #: :func:`usv_mujoco.world.scene.with_objects`), None: none
+    floating: tuple | None = None
 
     @property
     def gravity(self) -> float:

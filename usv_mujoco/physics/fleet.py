@@ -43,6 +43,9 @@ from usv_mujoco.physics.kernel import planar_state_of
 from usv_mujoco.physics.simulation import NO_OBSERVERS, Simulation
 from usv_mujoco.physics.values import Environment
 
+#: a fleet's world has no floating objects
+NO_FLOATS = kernel.no_floats()
+
 
 @compiled
 def planar_states(qpos, qvel, qadr, vadr, out):
@@ -386,7 +389,7 @@ class Fleet:
                 self._before_call(group, gust_gain)
                 k, code = kernel.advance(  # type: ignore[call-arg]  # a numba dispatcher
                     kernel.MJ_STEP_ADDRESS, n_steps - done, m_addr, d_addr, self.dt, self._laws, qpos, qvel, xfrc,
-                    qadr, vadr, bodies, *arrays, qacc, table,
+                    qadr, vadr, bodies, *arrays, qacc, table, *NO_FLOATS,
                 )  # fmt: skip
                 done += k
                 if code == -4 or code >= 0:
@@ -436,7 +439,7 @@ class Fleet:
         while todo:
             for g in todo:
                 self._before_call(groups[g], gust_gain)
-            parallel.advance_groups(kernel.MJ_STEP_ADDRESS, left, self.dt, self._laws, tables, out)
+            parallel.advance_groups(kernel.MJ_STEP_ADDRESS, left, self.dt, self._laws, tables, out, *NO_FLOATS)
             done += out[:, 0]
             codes = out[:, 1].tolist()
             todo = [g for g, code in enumerate(codes) if code == -2]  # its gust deviates ran out: refilled, again

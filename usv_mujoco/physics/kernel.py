@@ -29,6 +29,7 @@ from usv_mujoco.physics.forces.added_mass import ADDED_MASS_LAW, added_mass_wren
 from usv_mujoco.physics.forces.buoyancy import BUOYANCY_LAW, ramped_buoyancy_wrench
 from usv_mujoco.physics.forces.current import current_in_body, relative_velocity
 from usv_mujoco.physics.forces.damping import DAMPING_LAW, damping_wrench
+from usv_mujoco.physics.forces.floating import F_BODY, F_QA, F_VA, FLOAT_COLUMNS, follower_wrench, water_wrench
 from usv_mujoco.physics.forces.thrusters import THRUSTERS_LAW, thrusters_step
 from usv_mujoco.physics.forces.waves import WAVE_LAW, wave_ramp
 from usv_mujoco.physics.forces.wind import WIND_LAW, gust_step, wind_velocity, wind_wrench
@@ -224,6 +225,36 @@ def fleet_forces(laws, qpos, qvel, xfrc, qadr, vadr, bodies, dt, ts, gust, norma
     return -1
 
 
+@compiled_unit
+def world_forces(floats, triangles, waypoints, laws, qpos, qvel, xfrc, t, dt):
+    """The floating objects' laws into ``xfrc_applied``: each row of ``floats``
+    (:mod:`usv_mujoco.physics.forces.floating`) its water's buoyancy and drag and its trajectory follower's push
+    at time ``t`` [s] (the state at the start of a step of ``dt`` [s]), world axes about its CoM, in the waves
+    of ``laws`` (the vessel's record: one sea for all)."""
+    if floats.shape[0] == 0:
+        return
+    law = laws.view(VESSEL_LAW)[0]
+    ramp = wave_ramp(law.waves, t)
+    g = law.gravity
+    for i in range(floats.shape[0]):
+        f = floats[i]
+        qa = int(f[F_QA])
+        va = int(f[F_VA])
+        r = rotation_from_quat(qpos[qa + 3], qpos[qa + 4], qpos[qa + 5], qpos[qa + 6])
+        px, py, pz = qpos[qa], qpos[qa + 1], qpos[qa + 2]
+        w = water_wrench(f, triangles, law.waves, ramp, t, dt, r, px, py, pz, qvel[va], qvel[va + 1], qvel[va + 2],
+                         qvel[va + 3], qvel[va + 4], qvel[va + 5], g[0], g[1], g[2])  # fmt: skip
+        p = follower_wrench(f, waypoints, r, px, py)
+        body = int(f[F_BODY])
+        for j in range(6):
+            xfrc[body, j] = w[j] + p[j]
+
+
+def no_floats() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The (floats, triangles, waypoints) arrays of a world without floating objects."""
+    return np.zeros((0, FLOAT_COLUMNS)), np.zeros((0, 9)), np.zeros((0, 2))
+
+
 class KernelState:
     """Per-vessel arrays the kernel reads and writes (leading axis: vessel).
 
@@ -343,9 +374,10 @@ if HAVE_LOOP:
 
     @numba.njit(cache=jit.CACHE_DIR is not None, nogil=True, inline="always")  # into each loop: no call per step
     def step_once(mj_step, m_addr, d_addr, dt, gusty, laws, qpos, qvel, xfrc, qadr, vadr, bodies, ts, gust, normals,
-                  nidx, terms, total, acc, wind, clock):  # fmt: skip
+                  nidx, terms, total, acc, wind, clock, floats, triangles, waypoints):  # fmt: skip
         """One step of every vessel, the one definition both loops take: forces (:func:`fleet_forces`) into
-        ``xfrc``, then MuJoCo's ``mj_step``, then each vessel's ``clock`` += ``dt``.
+        ``xfrc``, the floating objects' (:func:`world_forces`, at vessel 0's time), then MuJoCo's ``mj_step``,
+        then each vessel's ``clock`` += ``dt``.
 
         Returns -1 stepped; -2 gust normals needed (``gusty`` and a vessel has used all of its draws of
         ``normals``) and k >= 0 vessel k diverged: in both cases nothing was stepped.
@@ -358,6 +390,8 @@ if HAVE_LOOP:
                            acc, wind, clock)  # fmt: skip
         if bad >= 0:
             return bad
+        if floats.shape[0]:
+            world_forces(floats, triangles, waypoints, laws, qpos, qvel, xfrc, clock[0], dt)
         _call_mj_step(mj_step, m_addr, d_addr)
         for k in range(bodies.shape[0]):
             clock[k] += dt
@@ -378,10 +412,11 @@ if HAVE_LOOP:
 
     @numba.njit(cache=jit.CACHE_DIR is not None, nogil=True, **jit.NO_REFCOUNT)
     def advance(mj_step, n, m_addr, d_addr, dt, laws, qpos, qvel, xfrc, qadr, vadr, bodies, ts, gust, normals, nidx,
-                terms, total, acc, wind, clock, qacc, observers):  # fmt: skip
+                terms, total, acc, wind, clock, qacc, observers, floats, triangles, waypoints):  # fmt: skip
         """Up to ``n`` steps (:func:`step_once`), the ``observers`` (:func:`observe`) after each; returns
         (steps done, code): code -1 done, -2 normals needed, k >= 0 vessel k diverged, -4 an observer failed
-        (its step done).
+        (its step done). ``floats``, ``triangles``, ``waypoints``: the floating objects (:func:`world_forces`;
+        :func:`no_floats`: none).
 
         ``mj_step`` is the address of MuJoCo's C ``mj_step`` (:data:`MJ_STEP_ADDRESS`): an argument rather
         than a constant, so the compiled loop is cached on disk like the laws.
@@ -389,7 +424,7 @@ if HAVE_LOOP:
         gusty = laws.view(VESSEL_LAW)[0].wind.gust_gain > 0.0
         for s in range(n):
             code = step_once(mj_step, m_addr, d_addr, dt, gusty, laws, qpos, qvel, xfrc, qadr, vadr, bodies, ts, gust,
-                             normals, nidx, terms, total, acc, wind, clock)  # fmt: skip
+                             normals, nidx, terms, total, acc, wind, clock, floats, triangles, waypoints)  # fmt: skip
             if code != -1:
                 return s, code
             if observers.shape[0] and not observe(observers, clock[0], qpos, qvel, qacc, 0, 0):
@@ -406,7 +441,8 @@ if HAVE_LOOP:
     @numba.njit(cache=jit.CACHE_DIR is not None, nogil=True, **jit.NO_REFCOUNT)
     def advance_controlled(mj_step, n, control_every, control_phase, m_addr, d_addr, dt, laws, qpos, qvel, xfrc,
                            qadr, vadr, bodies, ts, gust, normals, nidx, terms, total, acc, wind, clock, law, context,
-                           rows, log_every, log_phase, probe_a, probe_b, qacc, observers):  # fmt: skip
+                           rows, log_every, log_phase, probe_a, probe_b, qacc, observers, floats, triangles,
+                           waypoints):  # fmt: skip
         """:func:`advance` of one vessel (index 0) with a compiled control law and observers in the loop,
         logging as it goes.
 
@@ -433,7 +469,7 @@ if HAVE_LOOP:
                 if call_control(law, context, clock[0], x, y, yaw, u, v, r, thrusters) != 0:
                     return s, -3, written
             code = step_once(mj_step, m_addr, d_addr, dt, gusty, laws, qpos, qvel, xfrc, qadr, vadr, bodies, ts, gust,
-                             normals, nidx, terms, total, acc, wind, clock)  # fmt: skip
+                             normals, nidx, terms, total, acc, wind, clock, floats, triangles, waypoints)  # fmt: skip
             if code != -1:
                 return s, code, written
             if observers.shape[0] and not observe(observers, clock[0], qpos, qvel, qacc, qa, va):

@@ -102,10 +102,11 @@ if kernel.HAVE_LOOP:
     _advance = kernel.advance
 
     @numba.njit(cache=jit.CACHE_DIR is not None, nogil=True, parallel=True)
-    def advance_groups(mj_step, left, dt, laws, tables, out):
+    def advance_groups(mj_step, left, dt, laws, tables, out, floats, triangles, waypoints):
         """Group g of ``tables`` (:func:`group_table`) advanced ``left[g]`` steps
         (:func:`usv_mujoco.physics.kernel.advance`), the groups on numba's threads; ``out[g]`` = (steps done,
-        code) of its call."""
+        code) of its call; ``floats``, ``triangles``, ``waypoints``: the world's floating objects (a fleet's:
+        none, :func:`usv_mujoco.physics.kernel.no_floats`)."""
         for g in numba.prange(tables.shape[0]):
             t = tables[g]
             k, code = _advance(
@@ -115,13 +116,13 @@ if kernel.HAVE_LOOP:
                 _i(t[10, 0], t[10, 1]), _f(t[11, 0], (t[11, 1], t[11, 2], t[11, 3])),
                 _f(t[12, 0], (t[12, 1], t[12, 2])), _f(t[13, 0], (t[13, 1], t[13, 2])),
                 _f(t[14, 0], (t[14, 1], t[14, 2])), _f(t[15, 0], t[15, 1]), _f(t[16, 0], t[16, 1]),
-                _i(t[17, 0], (t[17, 1], t[17, 2])),
+                _i(t[17, 0], (t[17, 1], t[17, 2])), floats, triangles, waypoints,
             )  # fmt: skip
             out[g, 0] = k
             out[g, 1] = code
 
 else:
 
-    def advance_groups(mj_step, left, dt, laws, tables, out):  # type: ignore[misc]  # noqa: ARG001
+    def advance_groups(mj_step, left, dt, laws, tables, out, floats, triangles, waypoints):  # type: ignore[misc]  # noqa: ARG001
         """Without numba's loop there is nothing to run on threads (:func:`available` is False)."""
         raise RuntimeError("no compiled loop in this process")

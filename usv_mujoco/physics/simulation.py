@@ -208,6 +208,9 @@ class Simulation:
         self._qadr = np.array([self.qpos_address], dtype=np.int64)
         self._vadr = np.array([self.qvel_address], dtype=np.int64)
         self._bodies = np.array([self.body], dtype=np.int64)
+        # the floating objects' rows (constants and state, reset with the simulation), meshes and waypoints
+        self._floats0, self._triangles, self._waypoints = self.vessel.floating or kernel.no_floats()
+        self._floats = self._floats0.copy()
         self.reset()
 
     # ----------------------------------------------------------------- setup
@@ -280,6 +283,7 @@ class Simulation:
         self.data.qvel[0:3] = rot @ np.array([init.speed, 0.0, 0.0])
         self.data.qvel[3:6] = 0.0
         self.thrusters.reset()
+        self._floats[:] = self._floats0
         self._setup_environment()
         self.steps = 0
         for w in self.wrenches.values():
@@ -337,10 +341,14 @@ class Simulation:
         """
         self._ks.refill((self.gust_rng,), self.wind.gust_gain)
         self._ks.clock[0] = self.data.time
-        return kernel.fleet_forces(
+        bad = kernel.fleet_forces(
             self._laws, self._qpos, self._qvel, self._xfrc, self._qadr, self._vadr, self._bodies, self._dt,
             *self._ks.arrays(),
         )  # fmt: skip
+        if bad < 0 and len(self._floats):
+            kernel.world_forces(self._floats, self._triangles, self._waypoints, self._laws, self._qpos, self._qvel,
+                                self._xfrc, self.data.time, self._dt)  # fmt: skip
+        return bad
 
     def compute_forces(self) -> np.ndarray:
         """Evaluate every force law at the current state (gust and thrust lag advance one step, as in a step).
@@ -423,7 +431,7 @@ class Simulation:
             k, code = kernel.advance(  # type: ignore[call-arg]  # a numba dispatcher
                 kernel.MJ_STEP_ADDRESS, n_steps - done, self.model._address, self.data._address, self._dt,
                 self._laws, self._qpos, self._qvel, self._xfrc, self._qadr, self._vadr, self._bodies,
-                *self._ks.arrays(), self._qacc, NO_OBSERVERS,
+                *self._ks.arrays(), self._qacc, NO_OBSERVERS, self._floats, self._triangles, self._waypoints,
             )  # fmt: skip
             done += k
             self.steps += k
@@ -467,7 +475,7 @@ class Simulation:
                 kernel.MJ_STEP_ADDRESS, n_steps - done, control_every, done % control_every, self.model._address,
                 self.data._address, self._dt, self._laws, self._qpos, self._qvel, self._xfrc, self._qadr,
                 self._vadr, self._bodies, *self._ks.arrays(), law.address, context, rows[written:], log_every,
-                log_phase + done, *probes, self._qacc, table,
+                log_phase + done, *probes, self._qacc, table, self._floats, self._triangles, self._waypoints,
             )  # fmt: skip
             done += k
             written += w

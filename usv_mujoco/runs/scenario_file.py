@@ -46,7 +46,9 @@ File format (TOML; every key optional, defaults as in the dataclasses)::
     # or an open-loop schedule: steps = [ { t = 0.0, commands = { left = 0.5, right = 0.5 } }, ... ]
 
     lidar = false              # scan the objects with VRX 2's 3D lidar at 10 Hz -> lidar/
-    [[objects]]                # objects in the water, fixed where placed (usv_mujoco/world/objects.py)
+    [[objects]]                # objects in the water (usv_mujoco/world/objects.py): buoys fixed where placed,
+                               # animals floating; waypoints = [[x, y], ...], force, torque, loop: VRX's
+                               # trajectory follower; buoyancy = { shape = "sphere", radius, z }: not the kind's
     kind = "mb_round_buoy_orange"
     name = "buoy_1"
     x = 20.0                   # world ENU [m]; y, z (0: at the waterline), yaw_deg also
@@ -76,7 +78,7 @@ from usv_mujoco.controllers.gains import AutopilotGains
 from usv_mujoco.errors import UsvError
 from usv_mujoco.physics.values import Current, Environment, InitialState, Waves, Wind
 from usv_mujoco.runs.scenario_parts import Drive, SetpointStep, VesselSpec, number
-from usv_mujoco.world.objects import WorldObject
+from usv_mujoco.world.objects import WorldObject, buoyancy_from_table, follower_from_table, motion_table
 
 __all__ = ["file_table", "scenario_dict", "scenario_fields", "scenario_toml"]
 
@@ -135,7 +137,7 @@ MAX_GAIN = 1e7
 _TOP = ("name", "vessel", "environment", "initial", "drive", "autopilot", "duration", "dt", "control_period",
         "log_every", "sensors", "objects", "lidar")  # fmt: skip
 #: the keys of an [[objects]] entry
-_OBJECT_KEYS = ("kind", "name", "x", "y", "z", "yaw_deg")
+_OBJECT_KEYS = ("kind", "name", "x", "y", "z", "yaw_deg", "waypoints", "force", "torque", "loop", "buoyancy")
 
 
 def scenario_fields(data: Mapping[str, Any]) -> dict[str, Any]:
@@ -163,7 +165,10 @@ def _objects(value: Any) -> tuple[WorldObject, ...]:
             raise UsvError(f"objects: every object needs a kind and a name, got {dict(o)!r}")
         position = tuple(number(f"objects {o['name']}.{k}", o.get(k, 0.0), -1e7, 1e7) for k in ("x", "y", "z"))
         yaw = radians_from_file(f"objects {o['name']}.yaw_deg", o.get("yaw_deg", 0.0))
-        out.append(WorldObject(str(o["kind"]), str(o["name"]), position, yaw))  # type: ignore[arg-type]
+        name = str(o["name"])
+        buoyancy = buoyancy_from_table(o["buoyancy"], name) if "buoyancy" in o else None
+        out.append(WorldObject(str(o["kind"]), name, position, yaw, follower_from_table(o, name),  # type: ignore[arg-type]
+                               buoyancy))  # fmt: skip
     return tuple(out)
 
 
@@ -291,7 +296,8 @@ def scenario_dict(sc) -> dict[str, Any]:
         out["lidar"] = True
     if sc.objects:
         out["objects"] = [{"kind": o.kind, "name": o.name, "x": o.position[0], "y": o.position[1],
-                           "z": o.position[2], "yaw_deg": degrees_for_file(o.yaw)} for o in sc.objects]  # fmt: skip
+                           "z": o.position[2], "yaw_deg": degrees_for_file(o.yaw), **motion_table(o)}
+                          for o in sc.objects]  # fmt: skip
     return _drop_none(out)
 
 
