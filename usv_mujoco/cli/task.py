@@ -20,6 +20,7 @@ examples:
   usv-mujoco task station-keeping --controller ./mine.py:Controller   # a class: built with the TaskInfo
   usv-mujoco task acoustic-perception --run 1            # find the pinger by ear: score = seconds taken
   usv-mujoco task follow-path --run 0                    # through VRX's buoy gates, seen by the lidar
+  usv-mujoco task wildlife --run 0                       # circle the platypus and the turtle, avoid the crocodile
 
 runs (VRX 2023, see usv_mujoco/tasks/scoring.py): 0/3 calm; 1/4 waves gain 0.6 and
 5 m/s (station keeping) / 4 m/s (wayfinding) wind with gusts; 2/5 waves gain
@@ -37,7 +38,13 @@ practice courses 0-2, phase 2's course 3 as run 3) scores +10 a gate
 crossed, +1 for a gate right after the last, +1 for the last gate, -3 a
 collision (VRX's count: a hull contact at the 5 Hz contact sensor, at most
 one per 3 s), higher is better; the course's buoys are in the water and
-the lidar (readings["lidar"].points, sensor frame) sees them.
+the lidar (readings["lidar"].points, sensor frame) sees them. Wildlife
+(VRX 2023's wildlife worlds; runs 3-5 phase 2's) scores the running seconds
+less 30 per crocodile never within 10 m and per platypus (clockwise) or
+turtle (counter-clockwise) circled within 10 m (8 gates crossed its way;
+a collision or leaving 10 m resets the count), lower is better; the
+animals float and swim, their poses come once a second while running
+(readings["animals"].animals: type, latitude, longitude).
 
 a controller (--controller module:function or file.py:function) is called
 every 20 ms as f(t, readings, task) -> {thruster: command}: readings is the
@@ -69,7 +76,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog=EPILOG,
     )
-    p.add_argument("task", help="station-keeping, wayfinding, acoustic-perception, follow-path, or a task file (TOML)")
+    p.add_argument("task", help="station-keeping, wayfinding, acoustic-perception, follow-path, wildlife, or a task "
+                   "file (TOML)")  # fmt: skip
     p.add_argument("--run", type=decimal_int, default=0, metavar="N", help="VRX 2023 run 0-5 (default 0)")
     p.add_argument("--model", default=None, help="vessel: built-in name, MJCF or description (default: the task's)")
     p.add_argument("--controller", default=None, metavar="MODULE:FUNCTION",
@@ -162,6 +170,12 @@ def run_and_report(args, spec, out: Path, helper) -> int:
             end = "all gates dealt with" if outcome.finish_time is not None else "timed out"
             print(f"{spec.kind} run {args.run}: score {outcome.score:.1f}{state} [{outcome.gates} gates crossed, "
                   f"{len(outcome.collisions)} collisions; {end}]; {outcome.controller}")  # fmt: skip
+        elif outcome.animals is not None:
+            done = sum(a["done"] for a in outcome.animals)
+            end = f"finished at t = {outcome.finish_time:.3f} s" if outcome.finish_time is not None else "timed out"
+            print(f"{spec.kind} run {args.run}: score {outcome.score:.4f} s{state} [{done} of {len(outcome.animals)} "
+                  f"animals avoided or circled, {len(outcome.collisions)} collisions; {end}]; "
+                  f"{outcome.controller}")  # fmt: skip
         elif outcome.pinger is not None:
             how = (f"within {outcome.info.goal_tolerance:g} m of the pinger at t = {outcome.finish_time:.3f} s"
                    if outcome.finish_time is not None else "never within reach of the pinger")  # fmt: skip

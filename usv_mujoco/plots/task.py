@@ -49,6 +49,7 @@ class TaskFigure:
     pinger: tuple[float, float, float] | None = None
     finish_time: float | None = None
     course: Any = None
+    animals: Any = None
 
     @classmethod
     def of(cls, outcome) -> TaskFigure:
@@ -58,7 +59,7 @@ class TaskFigure:
         result = outcome.result  # the second line names the model (VRX 1, VRX 2, identified) and the environment
         return cls(result.recorder, outcome.info, outcome.score, outcome.score_2019, outcome.controller,
                    describe_run(result.scenario, result.simulation.params), outcome.pinger, outcome.finish_time,
-                   outcome.course)  # fmt: skip
+                   outcome.course, outcome.animals)  # fmt: skip
 
 
 def plot_task(outcome, out_dir: str | Path) -> Path:
@@ -79,6 +80,8 @@ def draw_task(figure: TaskFigure, out_dir: str | Path, should_stop=None) -> Path
         return _draw_acoustic(figure, Path(out_dir), plt, wrap_title)
     if figure.course is not None:
         return _draw_path(figure, Path(out_dir), plt, wrap_title)
+    if figure.animals is not None:
+        return _draw_wildlife(figure, Path(out_dir), plt, wrap_title)
     rec, info = figure.recorder, figure.info
     t, x, y = rec.column("t"), rec.column("x"), rec.column("y")
     goals = info.goals_enu
@@ -195,6 +198,51 @@ def _draw_acoustic(figure: TaskFigure, out_dir: Path, plt, wrap_title) -> Path:
     score_ax.set_ylim(0.0, None)
     score_ax.set_ylabel("score so far [s]")
     score_ax.set_xlabel("t [s]")
+    fig.tight_layout()
+    return output.save_figure(fig, out_dir / "task.png", dpi=90)
+
+
+#: an animal's colour by its goal
+_GOAL_COLOURS = {"avoid": "tab:red", "circumnavigate_clockwise": "tab:orange",
+                 "circumnavigate_counterclockwise": "tab:green"}  # fmt: skip
+
+
+def _draw_wildlife(figure: TaskFigure, out_dir: Path, plt, wrap_title) -> Path:
+    """task.png of wildlife encounter: the track among the animals' own tracks (the 10 m engagement circle
+    at each one's last position), and the distance to each animal over time with the score."""
+    rec, info = figure.recorder, figure.info
+    t, x, y = rec.column("t"), rec.column("x"), rec.column("y")
+    fig = plt.figure(figsize=(13, 6.2))
+    grid = fig.add_gridspec(1, 2, width_ratios=(1.0, 1.25))
+    track, dist_ax = fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[0, 1])
+    done = sum(a["done"] for a in figure.animals)
+    fig.suptitle(wrap_title(f"{info.kind} run {info.run}: score {figure.score:.4g} s ({done} of "
+                            f"{len(figure.animals)} animals avoided or circled) — {figure.controller}",
+                            figure.run_line, width=130))  # fmt: skip
+    _draw_track(track, x, y, end=False)
+    running = t > info.clock.initial
+    _shade_states(dist_ax, t, info.clock)
+    for a in figure.animals:
+        name, colour = a["name"], _GOAL_COLOURS[a["goal"]]
+        ax_, ay_ = rec.column(f"{name}_x")[running], rec.column(f"{name}_y")[running]
+        goal = a["goal"].replace("circumnavigate_", "circle ")
+        label = f"{name} ({goal}: {a['state']})"
+        track.plot(ax_, ay_, "-", color=colour, lw=2)
+        track.plot(ax_[-1], ay_[-1], "o", color=colour, mec="k", ms=7, label=label)
+        track.add_patch(plt.Circle((ax_[-1], ay_[-1]), 10.0, fill=False, ls="--", color=colour, lw=0.8))
+        distance = np.hypot(x - rec.column(f"{name}_x"), y - rec.column(f"{name}_y"))
+        dist_ax.plot(t[running], distance[running], color=colour, lw=1.1, label=f"to {name}")
+    _finish_track(track, "track and the animals (10 m engagement circles)")
+    dist_ax.axhline(10.0, color="0.3", ls=":", lw=1, label="engagement distance")
+    score_ax = dist_ax.twinx()
+    score_ax.plot(t, rec.column("score"), color="tab:purple", lw=1.4, label="score [s]")
+    score_ax.set_ylabel("score [s] (lower is better)")
+    dist_ax.set_ylim(0.0, 60.0)
+    dist_ax.set_xlabel("t [s]")
+    dist_ax.set_ylabel("distance from base_link [m]")
+    lines, labels = dist_ax.get_legend_handles_labels()
+    more, more_labels = score_ax.get_legend_handles_labels()
+    dist_ax.legend(lines + more, labels + more_labels, loc="upper right", fontsize=8)
     fig.tight_layout()
     return output.save_figure(fig, out_dir / "task.png", dpi=90)
 

@@ -41,7 +41,7 @@ from usv_mujoco.sensors.geodesy import Geodetic
 from usv_mujoco.tasks.acoustic import AcousticMonitor, finish_time
 from usv_mujoco.tasks.score_kernel import monitor_step
 from usv_mujoco.tasks.scoring import STATES, ScoreKeeper, TaskClock, pose_error, pose_error_2019
-from usv_mujoco.tasks.task import GoalPose, TaskSpec, load_task
+from usv_mujoco.tasks.task import POSE_KINDS, GoalPose, TaskSpec, load_task
 
 __all__ = [
     "SensorDrive",
@@ -149,12 +149,12 @@ class SensorDrive:
     is checked and set."""
 
     def __init__(self, function: Callable, suite, info: TaskInfo, label: str, control_every: int,
-                 scenario_drive: Driver, until=None, lidar=None) -> None:  # fmt: skip
+                 scenario_drive: Driver, until=None, feeds=()) -> None:  # fmt: skip
         self.function, self.suite, self.info, self.label = function, suite, info, label
         self.control_every = control_every
         self.scenario_drive = scenario_drive  # the task scenario's own (open-loop commands and angles at the start)
         self.until = until  # the task's end condition (its monitor's ``finished``): a block stops there
-        self.lidar = lidar  # its latest scan is among the readings (a LidarRecorder), or None
+        self.feeds = tuple(feeds)  # their latest samples are among the readings (the lidar's scans, animal reports)
         self.last: dict[str, float] = {}
 
     def start(self, sim) -> None:
@@ -190,8 +190,9 @@ class SensorDrive:
     def commands(self, t: float) -> dict[str, float]:
         """The controller's commands at ``t`` [s] (the last ones when it returns None), checked."""
         readings: dict[str, Any] = dict(self.suite.latest)
-        if self.lidar is not None and (scan := self.lidar.latest()) is not None:
-            readings[scan.name] = scan
+        for feed in self.feeds:
+            if (sample := feed.latest()) is not None:
+                readings[sample.name] = sample
         try:
             out = self.function(t, readings, self.info)
         except UsvError:
@@ -246,6 +247,7 @@ class TaskOutcome:
     gates: int | None = None
     collisions: tuple[float, ...] = ()
     course: Any = None
+    animals: tuple[dict[str, Any], ...] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """task.json's content."""
@@ -254,64 +256,45 @@ class TaskOutcome:
             return self._acoustic_dict()
         if self.gates is not None:
             return self._path_dict()
-        return {
-            "task": info.kind,
-            "run": info.run,
-            "score": self.score,
+        if self.animals is not None:
+            return self._wildlife_dict()
+        return self._framed({
             "head_error": info.head_error,
             "samples": self.samples,
             "minimum_pose_errors": self.minima,
             "score_2019_metric": self.score_2019,
             "complete": self.samples == expected_samples(info.clock, self.result.simulation.dt),
-            "controller": self.controller,
-            "model": self.result.scenario.vessel.model,
-            "goals": [
-                {"latitude": g.latitude, "longitude": g.longitude, "heading": g.heading, "x": e[0], "y": e[1]}
-                for g, e in zip(info.goals, info.goals_enu)
-            ],  # fmt: skip
-            **self._ending(),
-        }
+        }, {"goals": [{"latitude": g.latitude, "longitude": g.longitude, "heading": g.heading, "x": e[0], "y": e[1]}
+                      for g, e in zip(info.goals, info.goals_enu)]})  # fmt: skip
 
-    def _ending(self) -> dict[str, Any]:
-        """task.json's last keys, every task's: the life cycle and how the run ended."""
+    def _framed(self, middle: dict[str, Any], after: dict[str, Any] | None = None) -> dict[str, Any]:
+        """task.json of every task: its name, run and score, the task's own ``middle`` keys, the controller and
+        the model, the task's ``after`` keys, then the life cycle and how the run ended."""
         clock = self.info.clock
-        return {"clock": {"initial": clock.initial, "ready": clock.ready, "running": clock.running},
+        return {"task": self.info.kind, "run": self.info.run, "score": self.score, **middle,
+                "controller": self.controller, "model": self.result.scenario.vessel.model, **(after or {}),
+                "clock": {"initial": clock.initial, "ready": clock.ready, "running": clock.running},
                 "interrupted": self.result.interrupted, "stop_reason": self.result.stop_reason}  # fmt: skip
 
     def _path_dict(self) -> dict[str, Any]:
-        info = self.info
-        return {
-            "task": info.kind,
-            "run": info.run,
-            "score": self.score,
-            "gates_crossed": self.gates,
-            "collisions": len(self.collisions),
-            "collision_times": list(self.collisions),
-            "finished": self.finish_time is not None,
-            "finish_time": self.finish_time,
-            "controller": self.controller,
-            "model": self.result.scenario.vessel.model,
-            **self._ending(),
-        }
+        return self._framed({"gates_crossed": self.gates, "collisions": len(self.collisions),
+                             "collision_times": list(self.collisions), "finished": self.finish_time is not None,
+                             "finish_time": self.finish_time})  # fmt: skip
+
+    def _wildlife_dict(self) -> dict[str, Any]:
+        return self._framed({"finished": self.finish_time is not None, "finish_time": self.finish_time,
+                             "animals": list(self.animals or ()), "collisions": len(self.collisions),
+                             "collision_times": list(self.collisions)})  # fmt: skip
 
     def _acoustic_dict(self) -> dict[str, Any]:
         info, pinger = self.info, self.pinger
         assert pinger is not None
         ended = float(self.result.recorder.column("t")[-1])
-        return {
-            "task": info.kind,
-            "run": info.run,
-            "score": self.score,
-            "finished": self.finish_time is not None,
-            "finish_time": self.finish_time,
-            "complete": self.finish_time is not None or ended >= info.clock.end - 0.5 * self.result.simulation.dt,
-            "samples": self.samples,
-            "controller": self.controller,
-            "model": self.result.scenario.vessel.model,
-            "pinger": {"x": pinger[0], "y": pinger[1], "z": pinger[2]},
-            "goal_tolerance": info.goal_tolerance,
-            **self._ending(),
-        }
+        complete = self.finish_time is not None or ended >= info.clock.end - 0.5 * self.result.simulation.dt
+        return self._framed({"finished": self.finish_time is not None, "finish_time": self.finish_time,
+                             "complete": complete, "samples": self.samples},
+                            {"pinger": {"x": pinger[0], "y": pinger[1], "z": pinger[2]},
+                             "goal_tolerance": info.goal_tolerance})  # fmt: skip
 
 
 def expected_samples(clock: TaskClock, dt: float) -> int:
@@ -339,6 +322,8 @@ def builtin_controller(info: TaskInfo, simulation) -> tuple[Callable, str]:
         return _pinger_homing(info, simulation, estimator)
     if info.kind == "follow-path":
         return _gate_runner(info, simulation, estimator)
+    if info.kind == "wildlife":
+        return _wildlife_runner(info, simulation, estimator)
     make_keeper, strategy = _keeper_factory(simulation, info.kind)
     if info.kind == "station-keeping":
         law = make_keeper(info.goals_enu[0])
@@ -406,6 +391,24 @@ def _gate_runner(info: TaskInfo, simulation, estimator) -> tuple[Callable, str]:
         return runner.commands(estimate, readings)
 
     return control, "built-in gate runner (lidar buoys, gates by shape)"
+
+
+def _wildlife_runner(info: TaskInfo, simulation, estimator) -> tuple[Callable, str]:
+    """Wildlife's built-in controller: the animals' pose reports, the crocodiles kept away from, each platypus
+    and turtle circled its way (usv_mujoco/controllers/solutions/animal_circler.py); it starts when the task runs
+    (the reports come only then)."""
+    from usv_mujoco.controllers.solutions.animal_circler import AnimalCircler
+
+    make_keeper, _ = _keeper_factory(simulation, "wayfinding")
+    circler = AnimalCircler(make_keeper((0.0, 0.0, 0.0)).autopilot, info.origin)
+
+    def control(t: float, readings, task: TaskInfo):
+        estimate = estimator.update(readings)
+        if estimate is None or task.state(t) != "running":
+            return {name: 0.0 for name in task.thrusters}
+        return circler.commands(estimate, readings)
+
+    return control, "built-in animal circler (pose reports, 5 m circles aimed at)"
 
 
 def _keeper_factory(simulation, kind: str) -> tuple[Callable, str]:
@@ -518,7 +521,6 @@ def run_task(task: str | Path | TaskSpec, run: int = 0, controller: Callable | s
         spec = replace(spec, head_error=head_error)
     prepared = prepare(spec.run_scenario(run, model))
     sim = prepared.simulation
-    pinger = spec.pinger(run)
     suite = task_sensors(prepared, spec, run)
     info = task_info(spec, run, sim, suite)
     if controller is None:
@@ -527,27 +529,55 @@ def run_task(task: str | Path | TaskSpec, run: int = 0, controller: Callable | s
         function, label = load_controller(controller, info)
     else:
         function, label = controller, getattr(controller, "__name__", type(controller).__name__)
-    course = spec.course(run)
-    samplers: tuple = ()
-    if course is not None:
-        from usv_mujoco.tasks.path import PathMonitor
-        from usv_mujoco.world.contacts import CollisionCounter
-
-        monitor: Any = PathMonitor(course, spec.clock, spec.points, spec.bonus, spec.penalty)
-        samplers = (CollisionCounter(sim, monitor.keeper, monitor.collision_slot),)
-    elif pinger is not None:
-        monitor = AcousticMonitor(pinger, spec.goal_tolerance, spec.clock)
-    else:
-        monitor = TaskMonitor(info)
-    until = None if pinger is None and course is None else monitor
+    monitor, samplers, feeds = _scoring(spec, run, sim, info)
+    until = None if spec.kind in POSE_KINDS else monitor
     lidar = prepared.lidar_recorder()
+    if lidar is not None:
+        feeds = (lidar, *feeds)
     control_every = max(1, int(round(CONTROL_PERIOD / sim.dt)))
-    drive = SensorDrive(function, suite, info, label, control_every, prepared.driver, until, lidar)
+    drive = SensorDrive(function, suite, info, label, control_every, prepared.driver, until, feeds)
     prepared = replace(prepared, driver=drive, closed_loop=True, log_extras=monitor.log_extras, report=None,
                        scenario=replace(prepared.scenario, control_period=control_every * sim.dt))  # fmt: skip
     result = prepared.run(stop=stop, progress=progress, log_path=log_path, sensors=suite,
                           after_step=monitor, log_format=TASK_LOG_FORMAT, helper=helper, until=until,
                           samplers=samplers, lidar=lidar)  # fmt: skip
+    return _outcome(spec, run, result, info, label, monitor, samplers)
+
+
+def _scoring(spec: TaskSpec, run: int, sim, info: TaskInfo) -> tuple[Any, tuple, tuple]:
+    """The task's monitor (its score every step and its end condition), the periodic samplers it needs (VRX's
+    contact sensor, the animals' pose reports) and the feeds among them a controller reads."""
+    from usv_mujoco.world.contacts import CollisionCounter
+
+    animals, course, pinger = spec.animals_of(run), spec.course(run), spec.pinger(run)
+    monitor: Any
+    if animals:
+        from usv_mujoco.tasks.wildlife import AnimalReporter, WildlifeMonitor
+
+        monitor = WildlifeMonitor(animals, sim, spec.clock, spec.engagement_distance, spec.time_bonus)
+        reporter = AnimalReporter(monitor, spec.clock, spec.origin)
+        return monitor, (CollisionCounter(sim, monitor.keeper, monitor.collision_slot), reporter), (reporter,)
+    if course is not None:
+        from usv_mujoco.tasks.path import PathMonitor
+
+        monitor = PathMonitor(course, spec.clock, spec.points, spec.bonus, spec.penalty)
+        return monitor, (CollisionCounter(sim, monitor.keeper, monitor.collision_slot),), ()
+    if pinger is not None:
+        return AcousticMonitor(pinger, spec.goal_tolerance, spec.clock), (), ()
+    return TaskMonitor(info), (), ()
+
+
+def _outcome(spec: TaskSpec, run: int, result, info: TaskInfo, label: str, monitor, samplers) -> TaskOutcome:
+    """The :class:`TaskOutcome` of a finished run scored by ``monitor``."""
+    animals, course, pinger = spec.animals_of(run), spec.course(run), spec.pinger(run)
+    if animals:
+        outcomes = tuple({"name": a.name, "kind": a.kind, "goal": a.goal, "done": done,
+                          "state": ("never engaged", "engaged", "not engaged", "circled")[int(st[0])]}
+                         for a, done, st in zip(animals, monitor.circled(), monitor.status))  # fmt: skip
+        early = _finished_early(result, spec.clock)
+        return TaskOutcome(result, info, monitor.score, 0, [], math.nan, label,
+                           finish_time=finish_time(result["t"], result["task_state"]) if early else None,
+                           collisions=tuple(samplers[0].times), animals=outcomes)  # fmt: skip
     if course is not None:
         return TaskOutcome(result, info, monitor.score, 0, [], math.nan, label,
                            finish_time=finish_time(result["t"], result["task_state"]),
@@ -564,6 +594,12 @@ def run_task(task: str | Path | TaskSpec, run: int = 0, controller: Callable | s
     keeper = monitor.keeper
     return TaskOutcome(result, info, keeper.score, keeper.samples, [float(m) for m in keeper.minima], score_2019,
                        label)  # fmt: skip
+
+
+def _finished_early(result, clock: TaskClock) -> bool:
+    """Whether the task finished before its running time ran out (the log's first ``finished`` row)."""
+    done = finish_time(result["t"], result["task_state"])
+    return done is not None and done < clock.end - 1e-9
 
 
 def _score_2019(result, info: TaskInfo) -> float:

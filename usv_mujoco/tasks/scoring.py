@@ -220,6 +220,9 @@ _OWN_WORLDS = {
     # practice_2023_follow_path{0,1,2}_task.sdf (phase 2's 3 is run 0's world with course 3)
     "follow-path": {0: (None, None, 10), 1: ((0.6, 6.0, 45.0), (5.0, 72.0, 4.0), 7),
                     2: ((2.0, 2.0, 0.0), (9.0, 355.0, 5.0), 19)},
+    # practice_2023_wildlife{0,1,2}_task.sdf (phase 2's 3-5 repeat their conditions)
+    "wildlife": {0: (None, None, 10), 1: ((0.6, 6.0, 45.0), (3.7, 37.0, 3.0), 12),
+                 2: ((0.8, 6.0, 180.0), (6.35, 359.0, 4.1), 11)},
 }  # fmt: skip
 
 

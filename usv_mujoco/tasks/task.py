@@ -31,7 +31,19 @@ not told where: it listens), and the distance that finishes the task::
     runs = [0]
     position = [-560.0, 185.0, -2.0]    # [m] world ENU
 
-Shipped tasks: ``station-keeping``, ``wayfinding`` and ``acoustic-perception``
+Wildlife encounter has animals per run (:class:`usv_mujoco.tasks.wildlife.Animal`: their kind, name, goal,
+start, waypoint loop and push), VRX's engagement distance and time bonus::
+
+    [task]
+    kind = "wildlife"
+    engagement_distance = 10.0      # [m]
+    time_bonus = 30.0               # [s] per animal avoided or circled
+    [[task.animals]]
+    runs = [0]
+    animals = [{ kind = "crocodile", name = "crocodile", goal = "avoid", x = -520.0, y = 180.0,
+                 waypoints = [[-523.0, 179.0], [-520.0, 180.0]], force = 18.0, torque = 1.5 }]
+
+Shipped tasks: ``station-keeping``, ``wayfinding``, ``acoustic-perception``, ``follow-path`` and ``wildlife``
 (``usv_mujoco/tasks/task_files``).
 """
 
@@ -53,8 +65,8 @@ from usv_mujoco.tasks.scoring import TaskClock, competition_environment
 __all__ = ["BUILTIN_TASKS", "TASK_DIR", "GoalPose", "TaskSpec", "load_task"]
 
 TASK_DIR = Path(__file__).resolve().parent / "task_files"
-BUILTIN_TASKS = ("station-keeping", "wayfinding", "acoustic-perception", "follow-path")
-KINDS = ("station-keeping", "wayfinding", "acoustic-perception", "follow-path")
+BUILTIN_TASKS = ("station-keeping", "wayfinding", "acoustic-perception", "follow-path", "wildlife")
+KINDS = ("station-keeping", "wayfinding", "acoustic-perception", "follow-path", "wildlife")
 #: the kinds scored on goal poses (the others place something to find)
 POSE_KINDS = ("station-keeping", "wayfinding")
 RUNS = range(6)
@@ -83,6 +95,8 @@ class TaskSpec:
         goal_tolerance: the distance to the pinger that finishes acoustic perception [m].
         courses: (runs, course) pairs: the course of each listed run (follow the path:
             :class:`~usv_mujoco.tasks.course.Course`); points, bonus, penalty: VRX's P, B, C.
+        animals: (runs, animals) pairs: the animals of each listed run (wildlife:
+            :class:`~usv_mujoco.tasks.wildlife.Animal`); engagement_distance [m], time_bonus [s]: VRX's r, b.
     """
 
     name: str
@@ -98,6 +112,9 @@ class TaskSpec:
     points: float = 10.0
     bonus: float = 1.0
     penalty: float = 3.0
+    animals: tuple[tuple[tuple[int, ...], tuple[Any, ...]], ...] = ()
+    engagement_distance: float = 10.0
+    time_bonus: float = 30.0
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -106,6 +123,8 @@ class TaskSpec:
             raise UsvError(f"task.head_error must be true or false, got {self.head_error!r}")
         if self.courses and self.kind != "follow-path":
             raise UsvError(f"task.courses: {self.kind} has no courses (follow-path has)")
+        if self.animals and self.kind != "wildlife":
+            raise UsvError(f"task.animals: {self.kind} has no animals (wildlife has)")
         if self.kind in POSE_KINDS:
             if self.pingers:
                 raise UsvError(f"task.pingers: {self.kind} has goals, not pingers")
@@ -117,6 +136,16 @@ class TaskSpec:
                                    f"{len(poses)}")  # fmt: skip
             _check_runs(self.goals, "task.goals", "goal sets", "no goals given (a [[task.goals]] table with runs and "
                         "poses)")  # fmt: skip
+        elif self.kind == "wildlife":
+            if self.goals or self.pingers:
+                raise UsvError("task: wildlife has animals, not goals or pingers")
+            _check_runs(self.animals, "task.animals", "animal sets", "no animals given (a [[task.animals]] table with "
+                        "runs and animals)")  # fmt: skip
+            for runs, animals in self.animals:
+                names = [a.name for a in animals]
+                if not animals or len(set(names)) != len(names):
+                    raise UsvError(f"task.animals for runs {list(runs)}: one or more animals, each its own name, got "
+                                   f"{names}")  # fmt: skip
         elif self.kind == "follow-path":
             if self.goals or self.pingers:
                 raise UsvError("task: follow-path has courses, not goals or pingers")
@@ -133,12 +162,14 @@ class TaskSpec:
 
     def runs(self) -> tuple[int, ...]:
         """The runs that have goals (or pingers)."""
-        return tuple(sorted(r for runs, _ in (*self.goals, *self.pingers, *self.courses) for r in runs))
+        return tuple(sorted(r for runs, _ in (*self.goals, *self.pingers, *self.courses, *self.animals) for r in runs))
 
     def check_run(self, run: int) -> None:
         """Raise a UsvError naming the runs there are when ``run`` is not one of them."""
         if run not in self.runs():
-            what = "goals" if self.kind in POSE_KINDS else "course" if self.kind == "follow-path" else "pinger"
+            what = {"follow-path": "course", "acoustic-perception": "pinger", "wildlife": "animals"}.get(
+                self.kind, "goals"
+            )
             raise UsvError(f"task {self.name} has no {what} for run {run!r}; it has runs {list(self.runs())}")
 
     def goal_poses(self, run: int) -> tuple[GoalPose, ...]:
@@ -153,6 +184,11 @@ class TaskSpec:
         """The course of ``run`` (None: a task without one)."""
         self.check_run(run)
         return next((course for runs, course in self.courses if run in runs), None)
+
+    def animals_of(self, run: int) -> tuple:
+        """The animals of ``run`` (none for a task without animals)."""
+        self.check_run(run)
+        return next((animals for runs, animals in self.animals if run in runs), ())
 
     def pinger(self, run: int) -> tuple[float, float, float] | None:
         """The pinger of ``run``, world ENU [m] (None: a task without one)."""
@@ -171,6 +207,9 @@ class TaskSpec:
         course = self.course(run)
         if course is not None:  # its buoys in the water, the lidar to see them
             sc = replace(sc, objects=course.objects(), lidar=True)
+        animals = self.animals_of(run)
+        if animals:
+            sc = replace(sc, objects=tuple(a.world_object() for a in animals))
         return replace(sc, name=f"{self.name} run {run}", environment=competition_environment(self.kind, run))
 
     def scenario_base(self, model: str | None = None) -> Scenario:
@@ -192,7 +231,7 @@ def load_task(source: str | Path) -> TaskSpec:
 
 
 _TASK_KEYS = ("kind", "head_error", "initial", "ready", "running", "origin", "goals", "pingers", "goal_tolerance",
-              "courses", "points", "bonus", "penalty")  # fmt: skip
+              "courses", "points", "bonus", "penalty", "animals", "engagement_distance", "time_bonus")  # fmt: skip
 
 
 def task_from_dict(data: Mapping[str, Any]) -> TaskSpec:
@@ -214,10 +253,19 @@ def task_from_dict(data: Mapping[str, Any]) -> TaskSpec:
     pingers = tuple(_pinger(p) for p in _list(table.get("pingers", []), "task.pingers"))
     tolerance = _number(table.get("goal_tolerance", 3.0), "task.goal_tolerance", 0.0)
     courses = tuple(course_from_dict(c) for c in _list(table.get("courses", []), "task.courses"))
-    constants = {k: _number(table[k], f"task.{k}", 0.0, 1000.0) for k in ("points", "bonus", "penalty") if k in table}
+    constants = {k: _number(table[k], f"task.{k}", 0.0, 1000.0) for k in ("points", "bonus", "penalty",
+                                                                         "time_bonus") if k in table}  # fmt: skip
+    if "engagement_distance" in table:
+        constants["engagement_distance"] = _number(
+            table["engagement_distance"], "task.engagement_distance", 0.1, 1000.0
+        )
+    from usv_mujoco.tasks.wildlife import animal_set
+
+    animals = tuple(animal_set(a) for a in _list(table.get("animals", []), "task.animals"))
     return TaskSpec(name=scenario.name or str(table.get("kind")), kind=table.get("kind", ""), scenario=scenario,
                     clock=clock, head_error=table.get("head_error", True), origin=origin, goals=goals,
-                    pingers=pingers, goal_tolerance=tolerance, courses=courses, **constants)  # fmt: skip
+                    pingers=pingers, goal_tolerance=tolerance, courses=courses, animals=animals,
+                    **constants)  # fmt: skip
 
 
 def _check_runs(sets, where: str, what: str, empty: str) -> None:
