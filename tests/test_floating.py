@@ -251,3 +251,12 @@ def test_a_scenario_file_keeps_the_followers_and_buoyancy(tmp_path):
     path = tmp_path / "s.toml"
     path.write_text(scenario_toml(sc))
     assert Scenario.load(path).objects == objects
+
+
+def test_the_follower_pushes_at_the_body_origin():
+    floats, _, waypoints = _row("pinger", waypoints=((100.0, 0.0),), force=350.0, torque=1.5)
+    f = floats[0]
+    assert f[fl.F_COM_Z] == -0.3
+    wrench = _follow(f, waypoints, 0.0, 0.0, 0.0)
+    # 350 N along the bow, 0.3 m above the CoM: a bow-down moment of 105 N m (about +y)
+    np.testing.assert_allclose(wrench, [350.0, 0.0, 0.0, 0.0, 105.0, 0.0], atol=1e-9)

@@ -126,35 +126,37 @@ def vrx_wildlife_score(log, names, goals, clock: TaskClock, r: float = 10.0, b: 
         return b * sum((g == "avoid" and state[n] == "never") or (g != "avoid" and state[n] == "circled")
                        for n, g in zip(names, goals))  # fmt: skip
 
-    for k in range(len(log["t"])):
-        t = log["t"][k]
+    gate_geometry = []
+    for j in range(8):
+        alpha = 2 * math.pi / 8 * j
+        ox, oy = r * math.cos(alpha), r * math.sin(alpha)
+        yaw = math.atan2(ox, -oy)
+        gate_geometry.append((ox / 2, oy / 2, math.cos(yaw), math.sin(yaw)))
+    columns = {n: [log[f"{n}_{c}"].tolist() for c in "xyz"] for n in names}
+    ts, xs, ys, zs, hits = (log[c].tolist() for c in ("t", "x", "y", "z", "collisions"))
+    for k, t in enumerate(ts):
         if t < t_run - 1e-9 or done:
             continue
         score = min(clock.running, t - t_run)
-        collided, seen = log["collisions"][k] > seen, log["collisions"][k]
+        collided, seen = hits[k] > seen, hits[k]
         complete = True
-        p = np.array([log["x"][k], log["y"][k], log["z"][k]])
+        px, py, pz = xs[k], ys[k], zs[k]
         for n, g in zip(names, goals):
             if collided:
                 count[n] = 0
-            a = np.array([log[f"{n}_x"][k], log[f"{n}_y"][k], log[f"{n}_z"][k]])
+            ax, ay, az = (c[k] for c in columns[n])
             if state[n] != "circled":
-                d = float(np.linalg.norm(p - a))
+                d = math.sqrt((px - ax) ** 2 + (py - ay) ** 2 + (pz - az) ** 2)
                 if state[n] in ("never", "not"):
                     if d <= r:
                         state[n] = "engaged"
                 elif d > r:
                     state[n], count[n] = "not", 0
                 elif g != "avoid":
-                    for j in range(8):
-                        alpha = 2 * math.pi / 8 * j
-                        off = np.array([r * math.cos(alpha), r * math.sin(alpha)])
-                        mid = a[:2] + off / 2
-                        yaw = math.atan2(off[0], -off[1])
-                        local = np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]]) @ (
-                            p[:2] - mid
-                        )
-                        now = ("after" if local[0] >= 0 else "before") if abs(local[1]) <= r / 2 else "outside"
+                    for j, (mx, my, c, s) in enumerate(gate_geometry):
+                        ex, ey = px - (ax + mx), py - (ay + my)
+                        along, across = c * ex + s * ey, -s * ex + c * ey
+                        now = ("after" if along >= 0 else "before") if abs(across) <= r / 2 else "outside"
                         if now == "after" and gates[n][j] == "before":
                             now = "crossed"
                             count[n] = count[n] + 1 if g == "circumnavigate_counterclockwise" else 0
@@ -253,3 +255,30 @@ def test_the_worlds_wind_and_waves():
     assert (one.waves.gain, one.waves.period, one.waves.direction) == (0.6, 6.0, m.radians(45.0))
     assert competition_environment("wildlife", 5) == competition_environment("wildlife", 2)
     assert competition_environment("wildlife", 2).wind.speed == 6.35
+
+
+def test_engagement_is_three_dimensional_and_inclusive():
+    track = Track([wk.COUNTER_CLOCKWISE], [(0.0, 0.0)])
+    track.qpos[7 + 2] = 1.0  # the animal 1 m up, the vessel 1 m down: 2 m apart in z
+    track.qpos[2] = -1.0
+    track.at(0.0, 9.9)  # 9.9 m across, 10.1 m in 3-D
+    assert track.status[0, 0] == wk.NEVER_ENGAGED
+    track.qpos[2] = 1.0
+    track.at(0.0, 6.0)
+    assert track.status[0, 0] == wk.ENGAGED
+    track.at(0.0, 10.0)  # exactly the engagement distance: still engaged
+    assert track.status[0, 0] == wk.ENGAGED
+    k = wk.PROBE_HEAD
+    assert list(track.probe[k : k + 5]) == [0.0, 0.0, 1.0, wk.ENGAGED, 0.0]  # the animal's x, y, z, state, count
+
+
+def test_nothing_is_scored_before_running_and_the_last_running_step_times_out():
+    track = Track([wk.COUNTER_CLOCKWISE, wk.AVOID], [(0.0, 0.0), (100.0, 0.0)], running=40.0)
+    track.t = 0.5  # initial
+    track.at(-50.0, -50.0)
+    assert track.keeper[wk.K_FINISHED] == 0.0 and math.isnan(track.keeper[wk.K_SCORE])
+    assert track.probe[0] == 0  # initial
+    track.t = 42.0 - DT  # the step ending exactly at the end of running
+    track.at(-50.0, -50.0)
+    assert track.keeper[wk.K_FINISHED] == 1.0
+    assert track.keeper[wk.K_SCORE] == pytest.approx(40.0 - 30.0, abs=1e-9)

@@ -21,6 +21,7 @@ examples:
   usv-mujoco task acoustic-perception --run 1            # find the pinger by ear: score = seconds taken
   usv-mujoco task follow-path --run 0                    # through VRX's buoy gates, seen by the lidar
   usv-mujoco task wildlife --run 0                       # circle the platypus and the turtle, avoid the crocodile
+  usv-mujoco task acoustic-tracking --run 0              # follow a swimming pinger by ear: score = mean distance
 
 runs (VRX 2023, see usv_mujoco/tasks/scoring.py): 0/3 calm; 1/4 waves gain 0.6 and
 5 m/s (station keeping) / 4 m/s (wayfinding) wind with gusts; 2/5 waves gain
@@ -44,7 +45,11 @@ less 30 per crocodile never within 10 m and per platypus (clockwise) or
 turtle (counter-clockwise) circled within 10 m (8 gates crossed its way;
 a collision or leaving 10 m resets the count), lower is better; the
 animals float and swim, their poses come once a second while running
-(readings["animals"].animals: type, latitude, longitude).
+(readings["animals"].animals: type, latitude, longitude). Acoustic tracking
+(VRX 2023's acoustic tracking worlds) scores the mean 2-D distance to a
+pinger that swims a loop at about 1.3 m/s over every running step, plus 1 m
+per collision with the black buoys in the way, lower is better; the receiver
+hears the pinger 2 m above the water, the lidar sees the buoys.
 
 a controller (--controller module:function or file.py:function) is called
 every 20 ms as f(t, readings, task) -> {thruster: command}: readings is the
@@ -76,8 +81,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog=EPILOG,
     )
-    p.add_argument("task", help="station-keeping, wayfinding, acoustic-perception, follow-path, wildlife, or a task "
-                   "file (TOML)")  # fmt: skip
+    p.add_argument("task", help="station-keeping, wayfinding, acoustic-perception, follow-path, wildlife, "
+                   "acoustic-tracking, or a task file (TOML)")  # fmt: skip
     p.add_argument("--run", type=decimal_int, default=0, metavar="N", help="VRX 2023 run 0-5 (default 0)")
     p.add_argument("--model", default=None, help="vessel: built-in name, MJCF or description (default: the task's)")
     p.add_argument("--controller", default=None, metavar="MODULE:FUNCTION",
@@ -170,6 +175,11 @@ def run_and_report(args, spec, out: Path, helper) -> int:
             end = "all gates dealt with" if outcome.finish_time is not None else "timed out"
             print(f"{spec.kind} run {args.run}: score {outcome.score:.1f}{state} [{outcome.gates} gates crossed, "
                   f"{len(outcome.collisions)} collisions; {end}]; {outcome.controller}")  # fmt: skip
+        elif outcome.track is not None:
+            mean = outcome.to_dict()["mean_distance"]
+            print(f"{spec.kind} run {args.run}: score {outcome.score:.4f} m{state} [mean 2-D distance {mean:.4f} m "
+                  f"over {outcome.samples} samples, {len(outcome.collisions)} collisions at "
+                  f"{spec.obstacle_penalty:g} m each]; {outcome.controller}")  # fmt: skip
         elif outcome.animals is not None:
             done = sum(a["done"] for a in outcome.animals)
             end = f"finished at t = {outcome.finish_time:.3f} s" if outcome.finish_time is not None else "timed out"

@@ -50,6 +50,7 @@ class TaskFigure:
     finish_time: float | None = None
     course: Any = None
     animals: Any = None
+    track: Any = None
 
     @classmethod
     def of(cls, outcome) -> TaskFigure:
@@ -59,7 +60,7 @@ class TaskFigure:
         result = outcome.result  # the second line names the model (VRX 1, VRX 2, identified) and the environment
         return cls(result.recorder, outcome.info, outcome.score, outcome.score_2019, outcome.controller,
                    describe_run(result.scenario, result.simulation.params), outcome.pinger, outcome.finish_time,
-                   outcome.course, outcome.animals)  # fmt: skip
+                   outcome.course, outcome.animals, outcome.track)  # fmt: skip
 
 
 def plot_task(outcome, out_dir: str | Path) -> Path:
@@ -82,6 +83,8 @@ def draw_task(figure: TaskFigure, out_dir: str | Path, should_stop=None) -> Path
         return _draw_path(figure, Path(out_dir), plt, wrap_title)
     if figure.animals is not None:
         return _draw_wildlife(figure, Path(out_dir), plt, wrap_title)
+    if figure.track is not None:
+        return _draw_tracking(figure, Path(out_dir), plt, wrap_title)
     rec, info = figure.recorder, figure.info
     t, x, y = rec.column("t"), rec.column("x"), rec.column("y")
     goals = info.goals_enu
@@ -243,6 +246,37 @@ def _draw_wildlife(figure: TaskFigure, out_dir: Path, plt, wrap_title) -> Path:
     lines, labels = dist_ax.get_legend_handles_labels()
     more, more_labels = score_ax.get_legend_handles_labels()
     dist_ax.legend(lines + more, labels + more_labels, loc="upper right", fontsize=8)
+    fig.tight_layout()
+    return output.save_figure(fig, out_dir / "task.png", dpi=90)
+
+
+def _draw_tracking(figure: TaskFigure, out_dir: Path, plt, wrap_title) -> Path:
+    """task.png of acoustic tracking: the vessel's and the pinger's tracks while running, the obstacles; the 2-D
+    distance between them over time and the score (its running mean)."""
+    rec, info, track = figure.recorder, figure.info, figure.track
+    t, x, y = rec.column("t"), rec.column("x"), rec.column("y")
+    fig = plt.figure(figsize=(13, 6.2))
+    grid = fig.add_gridspec(1, 2, width_ratios=(1.0, 1.25))
+    ax, dist_ax = fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[0, 1])
+    fig.suptitle(wrap_title(f"{info.kind} run {info.run}: score {figure.score:.4g} m — {figure.controller}",
+                            figure.run_line, width=130))  # fmt: skip
+    running = t > info.clock.initial + info.clock.ready
+    _draw_track(ax, x, y, end=False)
+    ax.plot(rec.column("pinger_x")[running], rec.column("pinger_y")[running], color="tab:orange", lw=1.0,
+            label="pinger (running)")  # fmt: skip
+    for k, (ox, oy) in enumerate(track.obstacles):
+        ax.plot(ox, oy, "o", color="black", ms=6, label="obstacle" if k == 0 else None)
+    _finish_track(ax, "tracks of the vessel and the pinger (not told to the controller)")
+    _shade_states(dist_ax, t, info.clock)
+    dist_ax.plot(t[running], rec.column("pinger_distance")[running], color="tab:blue", lw=1.0,
+                 label="2-D distance to the pinger")  # fmt: skip
+    dist_ax.plot(
+        t, rec.column("score"), color="tab:purple", lw=1.6, label="score: its mean (+1 m a collision at the end)"
+    )
+    dist_ax.set_ylim(0.0, None)
+    dist_ax.set_xlabel("t [s]")
+    dist_ax.set_ylabel("[m]")
+    dist_ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
     return output.save_figure(fig, out_dir / "task.png", dpi=90)
 

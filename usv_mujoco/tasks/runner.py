@@ -248,10 +248,13 @@ class TaskOutcome:
     collisions: tuple[float, ...] = ()
     course: Any = None
     animals: tuple[dict[str, Any], ...] | None = None
+    track: Any = None
 
     def to_dict(self) -> dict[str, Any]:
         """task.json's content."""
         info = self.info
+        if self.track is not None:
+            return self._tracking_dict()
         if self.pinger is not None:
             return self._acoustic_dict()
         if self.gates is not None:
@@ -285,6 +288,17 @@ class TaskOutcome:
         return self._framed({"finished": self.finish_time is not None, "finish_time": self.finish_time,
                              "animals": list(self.animals or ()), "collisions": len(self.collisions),
                              "collision_times": list(self.collisions)})  # fmt: skip
+
+    def _tracking_dict(self) -> dict[str, Any]:
+        import numpy as np
+
+        distance = self.result["pinger_distance"][self.info.clock.scored(self.result["t"])]
+        return self._framed({"mean_distance": float(np.mean(distance)) if distance.size else math.nan,
+                             "samples": self.samples,
+                             "complete": self.samples == expected_samples(self.info.clock, self.result.simulation.dt),
+                             "collisions": len(self.collisions), "collision_times": list(self.collisions)},
+                            {"pinger_start": list(self.track.start), "pinger_waypoints": [
+                                list(w) for w in self.track.follower.waypoints]})  # fmt: skip
 
     def _acoustic_dict(self) -> dict[str, Any]:
         info, pinger = self.info, self.pinger
@@ -324,6 +338,8 @@ def builtin_controller(info: TaskInfo, simulation) -> tuple[Callable, str]:
         return _gate_runner(info, simulation, estimator)
     if info.kind == "wildlife":
         return _wildlife_runner(info, simulation, estimator)
+    if info.kind == "acoustic-tracking":
+        return _pinger_tracker(info, simulation, estimator)
     make_keeper, strategy = _keeper_factory(simulation, info.kind)
     if info.kind == "station-keeping":
         law = make_keeper(info.goals_enu[0])
@@ -391,6 +407,28 @@ def _gate_runner(info: TaskInfo, simulation, estimator) -> tuple[Callable, str]:
         return runner.commands(estimate, readings)
 
     return control, "built-in gate runner (lidar buoys, gates by shape)"
+
+
+def _pinger_tracker(info: TaskInfo, simulation, estimator) -> tuple[Callable, str]:
+    """Acoustic tracking's built-in controller: the pinger placed from the receiver's readings, filtered, and
+    followed (usv_mujoco/controllers/solutions/pinger_tracker.py); it starts when the task runs (VRX tells the
+    receiver where the pinger is only then)."""
+    from usv_mujoco.controllers.solutions.pinger_tracker import PingerTracker
+
+    receiver = next((s.name for s in info.sensors if s.kind == "pinger"), None)
+    if receiver is None:
+        raise UsvError("the built-in acoustic tracking controller needs a pinger receiver among the sensors")
+    make_keeper, _ = _keeper_factory(simulation, "wayfinding")
+    lidar = next((s for s in info.sensors if s.kind == "lidar"), None)
+    tracker = PingerTracker(make_keeper((0.0, 0.0, 0.0)).autopilot, receiver, lidar)
+
+    def control(t: float, readings, task: TaskInfo):
+        estimate = estimator.update(readings)
+        if estimate is None or task.state(t) != "running":
+            return {name: 0.0 for name in task.thrusters}
+        return tracker.commands(estimate, readings)
+
+    return control, "built-in pinger tracker (range, bearing and elevation filtered; the lidar for the buoys)"
 
 
 def _wildlife_runner(info: TaskInfo, simulation, estimator) -> tuple[Callable, str]:
@@ -497,8 +535,9 @@ def task_info(spec: TaskSpec, run: int, sim, suite) -> TaskInfo:
     """What a controller of ``spec``'s run ``run`` is told (the goals, never a pinger's position)."""
     from usv_mujoco.sensors.lidar import lidar_spec
 
-    tolerance = spec.goal_tolerance if spec.pinger(run) is not None else None
-    lidar = (lidar_spec(sim.params.sensors),) if spec.course(run) is not None else ()  # what a course's run scans with
+    tolerance = spec.goal_tolerance if spec.kind == "acoustic-perception" else None
+    scans = spec.course(run) is not None or spec.track(run) is not None  # the runs with buoys in the way
+    lidar = (lidar_spec(sim.params.sensors),) if scans else ()
     return TaskInfo(spec.kind, run, spec.goal_poses(run), spec.goals_enu(run), spec.origin, spec.clock,
                     spec.head_error, tuple(sim.thrusters.names), (*suite.specs, *lidar), tolerance)  # fmt: skip
 
@@ -529,7 +568,7 @@ def run_task(task: str | Path | TaskSpec, run: int = 0, controller: Callable | s
         function, label = load_controller(controller, info)
     else:
         function, label = controller, getattr(controller, "__name__", type(controller).__name__)
-    monitor, samplers, feeds = _scoring(spec, run, sim, info)
+    monitor, samplers, feeds = _scoring(spec, run, sim, info, suite)
     until = None if spec.kind in POSE_KINDS else monitor
     lidar = prepared.lidar_recorder()
     if lidar is not None:
@@ -544,13 +583,21 @@ def run_task(task: str | Path | TaskSpec, run: int = 0, controller: Callable | s
     return _outcome(spec, run, result, info, label, monitor, samplers)
 
 
-def _scoring(spec: TaskSpec, run: int, sim, info: TaskInfo) -> tuple[Any, tuple, tuple]:
+def _scoring(spec: TaskSpec, run: int, sim, info: TaskInfo, suite) -> tuple[Any, tuple, tuple]:
     """The task's monitor (its score every step and its end condition), the periodic samplers it needs (VRX's
-    contact sensor, the animals' pose reports) and the feeds among them a controller reads."""
+    contact sensor, the animals' pose reports, the moving pinger's position to the receiver of ``suite``) and
+    the feeds among them a controller reads."""
     from usv_mujoco.world.contacts import CollisionCounter
 
     animals, course, pinger = spec.animals_of(run), spec.course(run), spec.pinger(run)
     monitor: Any
+    if spec.track(run) is not None:
+        from usv_mujoco.tasks.tracking import PingerMover, TrackingMonitor
+
+        monitor = TrackingMonitor(sim, spec.clock, spec.obstacle_penalty)
+        receiver = next(s.name for s in suite.specs if s.kind == "pinger")
+        mover = PingerMover(monitor, suite, receiver, spec.clock, spec.pinger_depth)
+        return monitor, (CollisionCounter(sim, monitor.keeper, monitor.collision_slot), mover), ()
     if animals:
         from usv_mujoco.tasks.wildlife import AnimalReporter, WildlifeMonitor
 
@@ -570,6 +617,9 @@ def _scoring(spec: TaskSpec, run: int, sim, info: TaskInfo) -> tuple[Any, tuple,
 def _outcome(spec: TaskSpec, run: int, result, info: TaskInfo, label: str, monitor, samplers) -> TaskOutcome:
     """The :class:`TaskOutcome` of a finished run scored by ``monitor``."""
     animals, course, pinger = spec.animals_of(run), spec.course(run), spec.pinger(run)
+    if spec.track(run) is not None:
+        return TaskOutcome(result, info, monitor.score, monitor.samples, [], math.nan, label,
+                           collisions=tuple(samplers[0].times), track=spec.track(run))  # fmt: skip
     if animals:
         outcomes = tuple({"name": a.name, "kind": a.kind, "goal": a.goal, "done": done,
                           "state": ("never engaged", "engaged", "not engaged", "circled")[int(st[0])]}

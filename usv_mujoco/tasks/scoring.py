@@ -223,6 +223,10 @@ _OWN_WORLDS = {
     # practice_2023_wildlife{0,1,2}_task.sdf (phase 2's 3-5 repeat their conditions)
     "wildlife": {0: (None, None, 10), 1: ((0.6, 6.0, 45.0), (3.7, 37.0, 3.0), 12),
                  2: ((0.8, 6.0, 180.0), (6.35, 359.0, 4.1), 11)},
+    # practice_2023_acoustic_tracking{0,1,2}_task.sdf, phase2_2023_acoustic_tracking{3,4,5}.sdf: run 4 has run 2's
+    # wind with run 1's waves (a run's own entry, where it has one, before its condition's)
+    "acoustic-tracking": {0: (None, None, 10), 1: ((0.6, 6.0, 45.0), (3.0, 96.0, 2.0), 11),
+                          2: ((0.8, 6.0, 45.0), (8.0, 17.0, 4.0), 19), 4: ((0.6, 6.0, 45.0), (8.0, 17.0, 4.0), 19)},
 }  # fmt: skip
 
 
@@ -237,7 +241,8 @@ def competition_environment(task: str, run: int):
         raise UsvError(f"run must be an integer in [0, 5], got {run!r}")
     condition = run % 3
     if task in _OWN_WORLDS:
-        waves, wind, seed = _OWN_WORLDS[task][condition]
+        worlds = _OWN_WORLDS[task]
+        waves, wind, seed = worlds.get(run, worlds[condition])
     else:
         waves, wind, seed = _WAVES[condition], _WIND[task][condition], _SEEDS[condition]
     return Environment(

@@ -43,8 +43,23 @@ start, waypoint loop and push), VRX's engagement distance and time bonus::
     animals = [{ kind = "crocodile", name = "crocodile", goal = "avoid", x = -520.0, y = 180.0,
                  waypoints = [[-523.0, 179.0], [-520.0, 180.0]], force = 18.0, torque = 1.5 }]
 
-Shipped tasks: ``station-keeping``, ``wayfinding``, ``acoustic-perception``, ``follow-path`` and ``wildlife``
-(``usv_mujoco/tasks/task_files``).
+Acoustic tracking has a moving pinger per run (:class:`usv_mujoco.tasks.tracking.Track`: its start, waypoint
+loop and push, the obstacles), the height the receiver hears it at and VRX's collision penalty::
+
+    [task]
+    kind = "acoustic-tracking"
+    pinger_depth = 2.0              # [m] z of the pinger the receiver hears (VRX: above the water)
+    obstacle_penalty = 1.0          # [m] added to the mean distance per collision
+    [[task.tracks]]
+    runs = [0]
+    start = [-525.0, 167.0]
+    waypoints = [[-526.0, 170.0], [-530.0, 210.0], [-502.0, 201.0]]
+    force = 350.0
+    torque = 1.5
+    obstacles = [[-527.0, 200.0], [-523.0, 180.0]]
+
+Shipped tasks: ``station-keeping``, ``wayfinding``, ``acoustic-perception``, ``follow-path``, ``wildlife``
+and ``acoustic-tracking`` (``usv_mujoco/tasks/task_files``).
 """
 
 from __future__ import annotations
@@ -65,8 +80,9 @@ from usv_mujoco.tasks.scoring import TaskClock, competition_environment
 __all__ = ["BUILTIN_TASKS", "TASK_DIR", "GoalPose", "TaskSpec", "load_task"]
 
 TASK_DIR = Path(__file__).resolve().parent / "task_files"
-BUILTIN_TASKS = ("station-keeping", "wayfinding", "acoustic-perception", "follow-path", "wildlife")
-KINDS = ("station-keeping", "wayfinding", "acoustic-perception", "follow-path", "wildlife")
+BUILTIN_TASKS = ("station-keeping", "wayfinding", "acoustic-perception", "follow-path", "wildlife",
+                 "acoustic-tracking")  # fmt: skip
+KINDS = BUILTIN_TASKS
 #: the kinds scored on goal poses (the others place something to find)
 POSE_KINDS = ("station-keeping", "wayfinding")
 RUNS = range(6)
@@ -97,6 +113,9 @@ class TaskSpec:
             :class:`~usv_mujoco.tasks.course.Course`); points, bonus, penalty: VRX's P, B, C.
         animals: (runs, animals) pairs: the animals of each listed run (wildlife:
             :class:`~usv_mujoco.tasks.wildlife.Animal`); engagement_distance [m], time_bonus [s]: VRX's r, b.
+        tracks: (runs, track) pairs: the moving pinger of each listed run (acoustic tracking:
+            :class:`~usv_mujoco.tasks.tracking.Track`); pinger_depth [m]: its z as the receiver hears it;
+            obstacle_penalty: VRX's p per collision.
     """
 
     name: str
@@ -115,6 +134,9 @@ class TaskSpec:
     animals: tuple[tuple[tuple[int, ...], tuple[Any, ...]], ...] = ()
     engagement_distance: float = 10.0
     time_bonus: float = 30.0
+    tracks: tuple[tuple[tuple[int, ...], Any], ...] = ()
+    pinger_depth: float = 2.0
+    obstacle_penalty: float = 1.0
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -125,6 +147,8 @@ class TaskSpec:
             raise UsvError(f"task.courses: {self.kind} has no courses (follow-path has)")
         if self.animals and self.kind != "wildlife":
             raise UsvError(f"task.animals: {self.kind} has no animals (wildlife has)")
+        if self.tracks and self.kind != "acoustic-tracking":
+            raise UsvError(f"task.tracks: {self.kind} has no moving pinger (acoustic-tracking has)")
         if self.kind in POSE_KINDS:
             if self.pingers:
                 raise UsvError(f"task.pingers: {self.kind} has goals, not pingers")
@@ -136,6 +160,11 @@ class TaskSpec:
                                    f"{len(poses)}")  # fmt: skip
             _check_runs(self.goals, "task.goals", "goal sets", "no goals given (a [[task.goals]] table with runs and "
                         "poses)")  # fmt: skip
+        elif self.kind == "acoustic-tracking":
+            if self.goals or self.pingers:
+                raise UsvError("task: acoustic-tracking has tracks (a moving pinger), not goals or pingers")
+            _check_runs(self.tracks, "task.tracks", "tracks", "no tracks given (a [[task.tracks]] table with runs, "
+                        "start and waypoints)")  # fmt: skip
         elif self.kind == "wildlife":
             if self.goals or self.pingers:
                 raise UsvError("task: wildlife has animals, not goals or pingers")
@@ -162,7 +191,8 @@ class TaskSpec:
 
     def runs(self) -> tuple[int, ...]:
         """The runs that have goals (or pingers)."""
-        return tuple(sorted(r for runs, _ in (*self.goals, *self.pingers, *self.courses, *self.animals) for r in runs))
+        sets = (*self.goals, *self.pingers, *self.courses, *self.animals, *self.tracks)
+        return tuple(sorted(r for runs, _ in sets for r in runs))
 
     def check_run(self, run: int) -> None:
         """Raise a UsvError naming the runs there are when ``run`` is not one of them."""
@@ -190,9 +220,18 @@ class TaskSpec:
         self.check_run(run)
         return next((animals for runs, animals in self.animals if run in runs), ())
 
-    def pinger(self, run: int) -> tuple[float, float, float] | None:
-        """The pinger of ``run``, world ENU [m] (None: a task without one)."""
+    def track(self, run: int):
+        """The moving pinger of ``run`` (a :class:`~usv_mujoco.tasks.tracking.Track`; None: a task without one)."""
         self.check_run(run)
+        return next((track for runs, track in self.tracks if run in runs), None)
+
+    def pinger(self, run: int) -> tuple[float, float, float] | None:
+        """The pinger of ``run``, world ENU [m] (a moving one's start, at ``pinger_depth``; None: a task without
+        one)."""
+        self.check_run(run)
+        track = self.track(run)
+        if track is not None:
+            return track.start[0], track.start[1], self.pinger_depth
         return next((position for runs, position in self.pingers if run in runs), None)
 
     def goals_enu(self, run: int) -> tuple[tuple[float, float, float], ...]:
@@ -210,6 +249,9 @@ class TaskSpec:
         animals = self.animals_of(run)
         if animals:
             sc = replace(sc, objects=tuple(a.world_object() for a in animals))
+        track = self.track(run)
+        if track is not None:  # the pinger and its obstacles, the lidar to see the obstacles
+            sc = replace(sc, objects=track.objects(), lidar=True)
         return replace(sc, name=f"{self.name} run {run}", environment=competition_environment(self.kind, run))
 
     def scenario_base(self, model: str | None = None) -> Scenario:
@@ -231,7 +273,8 @@ def load_task(source: str | Path) -> TaskSpec:
 
 
 _TASK_KEYS = ("kind", "head_error", "initial", "ready", "running", "origin", "goals", "pingers", "goal_tolerance",
-              "courses", "points", "bonus", "penalty", "animals", "engagement_distance", "time_bonus")  # fmt: skip
+              "courses", "points", "bonus", "penalty", "animals", "engagement_distance", "time_bonus", "tracks",
+              "pinger_depth", "obstacle_penalty")  # fmt: skip
 
 
 def task_from_dict(data: Mapping[str, Any]) -> TaskSpec:
@@ -253,18 +296,24 @@ def task_from_dict(data: Mapping[str, Any]) -> TaskSpec:
     pingers = tuple(_pinger(p) for p in _list(table.get("pingers", []), "task.pingers"))
     tolerance = _number(table.get("goal_tolerance", 3.0), "task.goal_tolerance", 0.0)
     courses = tuple(course_from_dict(c) for c in _list(table.get("courses", []), "task.courses"))
-    constants = {k: _number(table[k], f"task.{k}", 0.0, 1000.0) for k in ("points", "bonus", "penalty",
-                                                                         "time_bonus") if k in table}  # fmt: skip
-    if "engagement_distance" in table:
-        constants["engagement_distance"] = _number(
-            table["engagement_distance"], "task.engagement_distance", 0.1, 1000.0
-        )
+    bounds = {
+        "points": (0.0, 1000.0),
+        "bonus": (0.0, 1000.0),
+        "penalty": (0.0, 1000.0),
+        "time_bonus": (0.0, 1000.0),
+        "engagement_distance": (0.1, 1000.0),
+        "obstacle_penalty": (0.0, 1000.0),
+        "pinger_depth": (-100.0, 100.0),
+    }
+    constants = {k: _number(table[k], f"task.{k}", *bounds[k]) for k in bounds if k in table}
+    from usv_mujoco.tasks.tracking import track_set
     from usv_mujoco.tasks.wildlife import animal_set
 
     animals = tuple(animal_set(a) for a in _list(table.get("animals", []), "task.animals"))
+    tracks = tuple(track_set(t) for t in _list(table.get("tracks", []), "task.tracks"))
     return TaskSpec(name=scenario.name or str(table.get("kind")), kind=table.get("kind", ""), scenario=scenario,
                     clock=clock, head_error=table.get("head_error", True), origin=origin, goals=goals,
-                    pingers=pingers, goal_tolerance=tolerance, courses=courses, animals=animals,
+                    pingers=pingers, goal_tolerance=tolerance, courses=courses, animals=animals, tracks=tracks,
                     **constants)  # fmt: skip
 
 

@@ -14,7 +14,9 @@ model), a colour and a mass:
   shapes, fluid density 1000 kg/m³, linear drag 25 and angular drag 2. The CoM is at the origin and the
   inertia that of the solid collision shape: the classic models' CoM 2 m under the origin (inertia 1, 1,
   0.1 kg m²) with these drags, which act at the submerged centroid, damps their roll at ~800/s, which no
-  4 ms step integrates (it diverges in a second).
+  4 ms step integrates (it diverges in a second);
+- ``pinger``: acoustic tracking's moving pinger (VRX's world model): no collision, 20 kg, its CoM 0.3 m under
+  the origin, inertia (0.24683, 0.98016, 1.14166) kg m², afloat on a 0.75 x 0.35 x 0.16 m buoyancy box.
 
 A :class:`WorldObject` places one kind at a world ENU position [m] with a yaw [rad] (counter-clockwise from
 east). The buoys are fixed where they are placed (static bodies); a kind with a :class:`Buoyancy` floats (a
@@ -144,6 +146,8 @@ CATALOGUE: dict[str, ObjectKind] = {k.name: k for k in (
             (0.45, 0.3, 0.15)),
     _animal("turtle", Shape("cylinder", (0.35, 0.115), (0.08, 0.0, 0.05)), Shape("sphere", (0.35,), (0.0, 0.0, 0.2)),
             (0.2, 0.5, 0.35)),
+    ObjectKind("pinger", (), (1.0, 1.0, 1.0, 1.0), 20.0, Buoyancy(Shape("box", (0.375, 0.175, 0.08))), (0.0, 0.0, -0.3),
+               (0.24683, 0.98016, 1.14166)),
 )}  # fmt: skip
 
 

@@ -21,7 +21,9 @@ tetrahedra it spans with a point of the plane summed (the cut face lies in the p
 d = R^T (g − p) the next waypoint in body axes (p's z taken as 0, the waypoint's z 0), range |d| and
 bearing atan2(d_y, d_x): within the range tolerance (0.5 m) the next waypoint is taken (the last one of a
 list that does not loop is kept) and nothing is pushed that step; else with |bearing| <= 2° a force F
-along the body x axis, otherwise a torque ±τ about the body z axis (the bearing's sign), both at the CoM.
+along the body x axis, otherwise a torque ±τ about the body z axis (the bearing's sign). The force acts at
+the body origin: gz-sim's ``Link::AddWorldWrench`` applies at the link's origin (the follower's comment says
+the CoM), which for a CoM under the origin (VRX's tracking pinger: 0.3 m) balances the drag's pitch moment.
 
 A row of the (n, :data:`FLOAT_COLUMNS`) ``floats`` array holds an object's constants and state (the F_*
 columns); ``triangles`` (m, 9) the meshes' triangles (3 vertices, counter-clockwise seen from outside, in the
@@ -176,7 +178,7 @@ def water_wrench(f, triangles, waves, ramp, t, dt, r, px, py, pz, vx, vy, vz, wx
 def follower_wrench(f, waypoints, r, px, py):
     """The trajectory follower's push of ``floats`` row ``f`` at (px, py) [m] with rotation ``r`` (module
     docstring); advances its waypoint (``f[F_WPI]``, ``f[F_WPLEFT]``) when one is reached. Returns (force x,
-    y, z; torque x, y, z) world axes at the CoM."""
+    y, z; torque x, y, z) world axes about the CoM."""
     n = int(f[F_WPN])
     if n == 0:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
@@ -194,6 +196,8 @@ def follower_wrench(f, waypoints, r, px, py):
     bearing = math.degrees(math.atan2(d[1], d[0]))
     if abs(bearing) <= f[F_BEARING]:
         push = rotate(r, f[F_FORCE], 0.0, 0.0)
-        return push[0], push[1], push[2], 0.0, 0.0, 0.0
+        com = rotate(r, f[F_COM_X], f[F_COM_Y], f[F_COM_Z])
+        arm = cross(-com[0], -com[1], -com[2], push[0], push[1], push[2])  # pushed at the body origin
+        return push[0], push[1], push[2], arm[0], arm[1], arm[2]
     turn = rotate(r, 0.0, 0.0, math.copysign(f[F_TORQUE], bearing))
     return 0.0, 0.0, 0.0, turn[0], turn[1], turn[2]
