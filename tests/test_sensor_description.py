@@ -153,9 +153,17 @@ def test_a_sensor_without_a_rate_is_left_out_with_a_warning() -> None:
     assert any(issubclass(w.category, UsvWarning) and "no update rate" in str(w.message) for w in caught)
 
 
-def test_cameras_and_lidars_are_not_sensors_we_simulate() -> None:
-    block = '<gazebo reference="mast"><sensor type="camera" name="c"><update_rate>30</update_rate></sensor></gazebo>'
+def test_depth_cameras_and_contact_sensors_are_not_sensors_we_simulate() -> None:
+    block = ('<gazebo reference="mast"><sensor type="depth_camera" name="d"><update_rate>30</update_rate></sensor>'
+             '<sensor type="contact" name="c"><update_rate>5</update_rate></sensor></gazebo>')  # fmt: skip
     assert parse(urdf(block)) == ()
+
+
+def test_a_camera_is_read_with_gz_sensors_defaults() -> None:
+    block = '<gazebo reference="mast"><sensor type="camera" name="c"><update_rate>30</update_rate></sensor></gazebo>'
+    (camera,) = parse(urdf(block))
+    assert (camera.kind, camera.name, camera.rate) == ("camera", "camera", 30.0)
+    assert camera.image == {"width": 320.0, "height": 240.0, "horizontal_fov": 1.047, "near": 0.1, "far": 100.0}
 
 
 def test_a_description_without_sensors_runs_with_vrx2s_and_says_so(convert_cached) -> None:

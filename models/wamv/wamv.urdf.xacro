@@ -125,6 +125,27 @@
       </ray>
     </sensor>
   </gazebo>
+  <!-- VRX 2's three cameras (wamv_camera.xacro, wamv_gazebo.urdf.xacro: 1280 x 720 R8G8B8, 80 deg horizontal
+       field of view, clip 0.05-400 m, gaussian noise sigma 0.007 on intensities in [0, 1], 30 Hz): front left,
+       front right (0.75, +-0.10, 1.5) m pitched 15 deg down, middle right (0.5, -0.45, 1.5) m looking to
+       starboard; their posts are left out (no mass here). Rendered only in a scenario with cameras on. -->
+  <xacro:macro name="vrx_camera" params="name x y yaw">
+    <sensor type="camera" name="${name}_sensor">
+      <update_rate>30</update_rate>
+      <pose>${x} ${y} 1.5 0 ${pi/12} ${yaw}</pose>
+      <camera>
+        <horizontal_fov>1.3962634</horizontal_fov>
+        <image><width>1280</width><height>720</height><format>R8G8B8</format></image>
+        <clip><near>0.05</near><far>400</far></clip>
+        <noise><type>gaussian</type><mean>0.0</mean><stddev>0.007</stddev></noise>
+      </camera>
+    </sensor>
+  </xacro:macro>
+  <gazebo reference="wamv/base_link">
+    <xacro:vrx_camera name="front_left_camera" x="0.75" y="0.1" yaw="0"/>
+    <xacro:vrx_camera name="front_right_camera" x="0.75" y="-0.1" yaw="0"/>
+    <xacro:vrx_camera name="middle_right_camera" x="0.5" y="-0.45" yaw="${-pi/2}"/>
+  </gazebo>
   <!-- VRX 2's acoustic pinger receiver (wamv_pinger.xacro): range, bearing and elevation of the pinger from
        the vessel's pose, at the plugin's default 1 Hz; <position> is where the pinger is until a task moves it
        (world ENU [m]). Sampled only in the tasks that place a pinger. -->

@@ -53,6 +53,9 @@
       <site name="sensor_gps" pos="-0.85 0 1.3" quat="1 0 0 0" size="0.04" group="4"/>
       <site name="sensor_odometry" pos="0 0 0" quat="1 0 0 0" size="0.04" group="4"/>
       <site name="sensor_lidar" pos="0.7 0 1.8" quat="1 0 0 0" size="0.04" group="4"/>
+      <site name="sensor_camera" pos="0.75 0.1 1.5" quat="0.991444861 0 0.130526192 0" size="0.04" group="4"/>
+      <site name="sensor_camera_2" pos="0.75 -0.1 1.5" quat="0.991444861 0 0.130526192 0" size="0.04" group="4"/>
+      <site name="sensor_camera_3" pos="0.5 -0.45 1.5" quat="0.701057385 0.0922959556 0.0922959556 -0.701057385" size="0.04" group="4"/>
       <site name="sensor_pinger" pos="0 0 0" quat="1 0 0 0" size="0.04" group="4"/>
       <site name="thruster_left" pos="-2.651932 1.027135 -0.191134" quat="1 0 0 0" size="0.05" group="4"/>
       <site name="engine_left" pos="-2.373776 1.027135 0.318237" size="0.05" group="4"/>

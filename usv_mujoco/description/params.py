@@ -286,10 +286,12 @@ class WindCoefficients:
 
 
 #: sensor kinds a description can declare (gz ``imu``, ``navsat``/``gps``; the odometry plugins)
-SENSOR_KINDS = ("imu", "gps", "odometry", "pinger", "lidar")
+SENSOR_KINDS = ("imu", "gps", "odometry", "pinger", "lidar", "camera")
 #: a lidar's scan keys (:attr:`SensorMount.scan`)
 LIDAR_SCAN_KEYS = ("beams", "samples", "min_vertical", "max_vertical", "min_horizontal", "max_horizontal",
                    "min_range", "max_range")  # fmt: skip
+#: a camera's image keys (:attr:`SensorMount.image`)
+CAMERA_IMAGE_KEYS = ("width", "height", "horizontal_fov", "near", "far")
 #: the gz-sensors Gaussian noise fields of a noise block (usv_mujoco/sensors/noise.py)
 NOISE_FIELDS = ("mean", "stddev", "bias_mean", "bias_stddev", "dynamic_bias_stddev",
                 "dynamic_bias_correlation_time", "precision")  # fmt: skip
@@ -312,6 +314,8 @@ class SensorMount:
         target: a pinger receiver's pinger, world ENU [m], until a task moves it (empty: none declared).
         scan: a lidar's fan: ``beams``, ``samples``, ``min_vertical``, ``max_vertical``, ``min_horizontal``,
             ``max_horizontal`` [rad], ``min_range``, ``max_range`` [m] (empty: not a lidar).
+        image: a camera's ``width``, ``height`` [px], ``horizontal_fov`` [rad], clip ``near``, ``far`` [m]
+            (empty: not a camera); its noise is the ``pixel`` channel (on intensities in [0, 1]).
     """
 
     name: str
@@ -323,6 +327,7 @@ class SensorMount:
     link: str = ""
     target: tuple[float, ...] = ()
     scan: dict[str, float] = field(default_factory=dict)
+    image: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.kind not in SENSOR_KINDS:
@@ -347,6 +352,12 @@ class SensorMount:
                 raise DescriptionError(f"sensor {self.name}: a lidar's scan needs {', '.join(missing)}")
             for k in LIDAR_SCAN_KEYS:
                 _check_finite(f"sensor {self.name} scan", k, self.scan[k])
+        if self.kind == "camera":
+            missing = sorted(set(CAMERA_IMAGE_KEYS) - set(self.image))
+            if missing:
+                raise DescriptionError(f"sensor {self.name}: a camera's image needs {', '.join(missing)}")
+            for k in CAMERA_IMAGE_KEYS:
+                _check_positive(f"sensor {self.name} image", k, self.image[k])
         if self.target:
             if len(self.target) != 3:
                 raise DescriptionError(f"sensor {self.name}.target needs 3 numbers")
@@ -394,8 +405,8 @@ class VesselParams:
                     del t["mapping"][key]
         if not d["buoyancy"]["full_submersion"]:  # an option of the law, not of the description: only when on
             del d["buoyancy"]["full_submersion"]
-        for m in d["sensors"]:  # only a pinger receiver has a target, a lidar a scan: the others as before
-            for key in ("target", "scan"):
+        for m in d["sensors"]:  # only a pinger receiver has a target, a lidar a scan, a camera an image
+            for key in ("target", "scan", "image"):
                 if not m[key]:
                     del m[key]
         return d

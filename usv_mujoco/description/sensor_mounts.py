@@ -18,6 +18,9 @@ One reader for both VRX lines and our own description (an expanded URDF):
 * A lidar: ``<sensor type="gpu_ray">`` (or ``gpu_lidar``, ``ray``, ``lidar``) with ``<ray><scan>``
   ``<horizontal>|<vertical>`` (samples × resolution, min/max angle [rad]), ``<range>`` (min, max [m]) and a
   ``<noise>`` block on the range.
+* A camera: ``<sensor type="camera">`` with ``<camera>`` ``<horizontal_fov>`` [rad], ``<image>``
+  ``<width>``, ``<height>`` [px], ``<clip>`` ``<near>``, ``<far>`` [m] and a ``<noise>`` block (on pixel
+  intensities in [0, 1]), its mount the sensor's pose on its link (gz: looking along its x axis).
 * The acoustic pinger receiver: VRX 2's ``AcousticPingerPlugin``
   (``<range_noise>``, ``<bearing_noise>``, ``<elevation_noise>``, each a
   ``<noise>`` block; ``<position>``: where its pinger starts, world ENU) and
@@ -159,16 +162,34 @@ def _lidar(ray: ET.Element | None, where: str) -> dict[str, float]:
     return scan
 
 
+def _camera(sensor: ET.Element, where: str) -> dict:
+    """A camera's image and pixel noise from its ``<camera>`` block (gz-sensors' defaults where a tag is missing:
+    320 x 240, 1.047 rad, clip 0.1-100 m)."""
+    camera = sensor.find("camera")
+    image = camera.find("image") if camera is not None else None
+    clip = camera.find("clip") if camera is not None else None
+    out = {"width": xml_number(image, "width", 320.0, where), "height": xml_number(image, "height", 240.0, where),
+           "horizontal_fov": xml_number(camera, "horizontal_fov", 1.047, where),
+           "near": xml_number(clip, "near", 0.1, where), "far": xml_number(clip, "far", 100.0, where)}  # fmt: skip
+    for k in ("width", "height"):
+        if out[k] != int(out[k]) or out[k] < 1:
+            raise DescriptionError(f"{where}: the image {k} must be a whole number of pixels >= 1, got {out[k]}")
+    noise = _noise(camera.find("noise") if camera is not None else None, f"{where} <noise>")
+    return {"image": out, "noise": {"pixel": noise}}
+
+
 def _sdf_sensor(sensor: ET.Element, link: str, link_pose: LinkPose) -> list[tuple[str, dict]]:
     kind = (sensor.get("type") or "").strip().lower()
-    if kind not in ("imu", "navsat", "gps", *_LIDARS):
-        return []  # cameras...: not simulated
+    if kind not in ("imu", "navsat", "gps", "camera", *_LIDARS):
+        return []  # depth cameras, contact sensors...: not simulated
     where = f"sensor {sensor.get('name') or kind} on {link}"
     rate = _rate(xml_number(sensor, "update_rate", None, where), where)
     if rate is None:
         return []
     pose = _numbers(sensor, "pose", 6, where) or (0.0,) * 6
     position, rpy = _mount(link_pose, link, _pose_matrix(pose[:3], pose[3:]))
+    if kind == "camera":
+        return [("camera", dict(rate=rate, position=position, rpy=rpy, link=link, **_camera(sensor, where)))]
     if kind in _LIDARS:
         ray = sensor.find("ray") if sensor.find("ray") is not None else sensor.find("lidar")
         noise = {"range": _noise(ray.find("noise") if ray is not None else None, f"{where} <noise>")}

@@ -15,7 +15,8 @@ __all__ = ["SHARE_ORDER", "draw_scope", "draw_sensors", "write_plots", "write_ru
 
 def write_run_outputs(result, out: Path) -> None:
     """Write summary.json, sensors.csv (and pinger.csv) of a run with sensors, the resolved scenario.toml and the
-    lidar's scans (``lidar/``) of a run with one (each atomically; log.csv was streamed by the run)."""
+    lidar's scans (``lidar/``) and the cameras' images (``camera/``) of a run with them (each atomically; log.csv
+    was streamed by the run)."""
     from usv_mujoco.runs.summary import write_json, write_text
 
     try:
@@ -29,6 +30,8 @@ def write_run_outputs(result, out: Path) -> None:
         write_text(out / "scenario.toml", result.scenario.to_toml())
         if result.lidar is not None:
             result.lidar.write(out)
+        if result.cameras is not None:
+            result.cameras.write(out)
     except OSError as exc:
         raise UsvError(f"cannot write the results in {out}: {exc.strerror or exc}") from None
 

@@ -44,8 +44,9 @@ MAX_LOG_ROWS = 1_000_000
 DEFAULT_WAYPOINT_SPEED = 1.5
 #: spawn key of the sensor noise's generator (a stream of the run's seed apart from gusts and waves)
 SENSOR_STREAM = 2**30
-#: the lidar's noise stream, beside the sensors'
+#: the lidar's noise stream, beside the sensors'; the cameras' (one each, after it)
 LIDAR_STREAM = 2**30 + 1
+CAMERA_STREAM = 2**30 + 2
 
 
 @dataclass
@@ -69,6 +70,8 @@ class Result:
     report: Any = None
     #: the lidar's scans of a run with one (:class:`usv_mujoco.sensors.lidar.LidarRecorder`), else None
     lidar: Any = None
+    #: the cameras' images of a run with cameras (:class:`usv_mujoco.sensors.camera.CameraRecorder`), else None
+    cameras: Any = None
 
     @property
     def columns(self) -> tuple[str, ...]:
@@ -172,14 +175,30 @@ class Prepared:
         sim, sc = self.simulation, self.scenario
         sensors = sensors if sensors is not None else self.sensor_suite()
         lidar = lidar if lidar is not None else self.lidar_recorder()
-        samplers = (*(() if lidar is None else (lidar,)), *samplers)
+        cameras = self.camera_recorder()
+        samplers = (*(() if lidar is None else (lidar,)), *(() if cameras is None else (cameras,)), *samplers)
         driver = self.driver
         if sensors is not None or after_step is not None or samplers:
             driver = Observed(driver, () if after_step is None else (after_step,), sensors, samplers)
         outcome = run_for(sim, sc.duration, driver, log_every=self.log_every, log_extras=self.log_extras, stop=stop,
                           progress=progress, log_path=log_path, log_format=log_format, helper=helper,
                           until=until)  # fmt: skip
-        return Result(sc, outcome.recorder, self.summary(outcome), sim, outcome, self.report, lidar)
+        if cameras is not None:
+            cameras.close()
+        return Result(sc, outcome.recorder, self.summary(outcome), sim, outcome, self.report, lidar, cameras)
+
+    def camera_recorder(self):
+        """The cameras of a scenario with a ``camera_rate`` (the description's, else VRX 2's three, on this
+        simulation's model: :func:`prepare` put them there; each one's noise on a stream of its own), else None."""
+        if not self.scenario.camera_rate:
+            return None
+        from usv_mujoco.sensors.camera import Camera, CameraRecorder, camera_specs
+
+        specs = camera_specs(self.simulation.params.sensors)
+        seed = self.scenario.environment.seed
+        cameras = [Camera(c, self.simulation.model, np.random.default_rng(np.random.SeedSequence(
+            seed, spawn_key=(CAMERA_STREAM + i,)))) for i, c in enumerate(specs)]  # fmt: skip
+        return CameraRecorder(cameras, self.simulation, self.scenario.camera_rate)
 
     def lidar_recorder(self):
         """The lidar of a scenario with ``lidar = true`` (the description's, else VRX 2's 16-beam lidar, on this
@@ -262,10 +281,12 @@ def prepare(scenario: Scenario, vessel=None) -> Prepared:
     sc = scenario
     if vessel is None:
         vessel = load_vessel(sc.vessel.model, sc.vessel.package_paths, sc.vessel.xacro_args)
-    if sc.objects:
+    if sc.objects or sc.camera_rate:
+        from usv_mujoco.sensors.camera import camera_specs, mujoco_camera
         from usv_mujoco.world.scene import with_objects
 
-        vessel = with_objects(vessel, sc.objects)
+        cameras = tuple(map(mujoco_camera, camera_specs(vessel.params.sensors))) if sc.camera_rate else ()
+        vessel = with_objects(vessel, sc.objects, cameras)
     design = vessel.params  # the autopilot's model: the description's values (scale perturbs the plant only)
     sim = Simulation(sc.vessel.applied(vessel), sc.environment, dt=sc.dt, initial=sc.initial)
     check_waves(sim)

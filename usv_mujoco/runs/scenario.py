@@ -61,7 +61,8 @@ class Scenario:
         autopilot's period [s] (None: 0.02 s, or dt if larger); log_every: physics steps between log rows (None:
         a row per control period); sensors: sample the description's sensors (sensors.csv); objects: the
         objects in the water (:class:`~usv_mujoco.world.objects.WorldObject`, fixed where placed); lidar: scan
-        them with VRX 2's 3D lidar (``lidar/``).
+        them with VRX 2's 3D lidar (``lidar/``); camera_rate: render the description's cameras (else VRX 2's
+        three) this often [Hz] (0: off; ``camera/``).
     """
 
     name: str = ""
@@ -77,6 +78,7 @@ class Scenario:
     sensors: bool = False
     objects: tuple[WorldObject, ...] = ()
     lidar: bool = False
+    camera_rate: float = 0.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str):
@@ -91,6 +93,14 @@ class Scenario:
             raise UsvError(f"objects: every object needs its own name, got {names}")
         if any(not isinstance(o.kind, str) for o in self.objects):  # what a scenario file can name
             raise UsvError("objects: a scenario's objects are of the catalogue's kinds (usv_mujoco/world/objects.py)")
+        rate = self.camera_rate
+        if (
+            isinstance(rate, bool)
+            or not isinstance(rate, (int, float))
+            or not math.isfinite(rate)
+            or not 0 <= rate <= 60
+        ):
+            raise UsvError(f"camera_rate must be in [0, 60] Hz (0: no cameras), got {rate!r}")
         if not isinstance(self.duration, (int, float)) or not math.isfinite(self.duration) or self.duration <= 0:
             raise UsvError(f"duration must be > 0 s, got {self.duration!r}")
         if self.duration > MAX_DURATION:

@@ -34,13 +34,18 @@ _GEOMS = {"sphere": mujoco.mjtGeom.mjGEOM_SPHERE, "cylinder": mujoco.mjtGeom.mjG
           "box": mujoco.mjtGeom.mjGEOM_BOX}  # fmt: skip
 
 
-def with_objects(vessel, objects):
+def with_objects(vessel, objects, cameras=()):
     """``vessel`` (a :class:`~usv_mujoco.description.model.VesselModel`) with ``objects``
-    (:class:`~usv_mujoco.world.objects.WorldObject`) fixed in its world; the vessel itself when there are none."""
-    objects = tuple(objects)
-    if not objects:
+    (:class:`~usv_mujoco.world.objects.WorldObject`) in its world and ``cameras``
+    (:class:`~usv_mujoco.sensors.camera.MujocoCamera`) on its hull; the vessel itself when there are neither."""
+    objects, cameras = tuple(objects), tuple(cameras)
+    if not objects and not cameras:
         return vessel
     spec = mujoco.MjSpec.from_file(str(vessel.path))
+    if cameras:
+        hull = spec.body(vessel.model.body(vessel.body_id).name)
+        for c in cameras:
+            hull.add_camera(name=c.name, pos=list(c.position), quat=list(c.quat), fovy=c.fovy)
     names = set()
     for o in objects:
         if o.name in names:
@@ -61,6 +66,11 @@ def with_objects(vessel, objects):
                           rgba=list(kind.rgba), group=OBJECT_GROUP)  # fmt: skip
     model = spec.compile()
     model.opt.timestep = vessel.model.opt.timestep
+    if cameras:  # the offscreen buffer as large as the largest image; MuJoCo's clip planes as shares of its extent
+        model.vis.global_.offwidth = max(model.vis.global_.offwidth, *(c.width for c in cameras))
+        model.vis.global_.offheight = max(model.vis.global_.offheight, *(c.height for c in cameras))
+        model.vis.map.znear = min(c.near for c in cameras) / model.stat.extent
+        model.vis.map.zfar = max(c.far for c in cameras) / model.stat.extent
     if model.body(vessel.body_id).name != vessel.model.body(vessel.body_id).name:  # the objects come after it
         raise UsvError(f"{vessel.path}: the hull body moved when the objects were added")
     floating = tuple(o for o in objects if o.buoyancy_of() is not None)
