@@ -87,3 +87,51 @@ def test_a_bare_mcap_file_is_read_as_its_bag(bag, tmp_path):
     assert track.samples == reference.samples > 900
     assert np.allclose(track.pieces[0]["x"], reference.pieces[0]["x"])
     assert np.allclose(track.pieces[0]["commands"], reference.pieces[0]["commands"])
+
+
+def test_scans_and_images_go_in_as_pointcloud2_and_image(tmp_path):
+    from rosbags.highlevel import AnyReader
+
+    from usv_mujoco.io.rosbag import camera_topic, lidar_topic, write_bag
+    from usv_mujoco.sensors.models import Reading
+
+    rng = np.random.default_rng(3)
+    points = rng.normal(size=(7, 3))
+    image = rng.integers(0, 256, size=(4, 5, 3), dtype=np.uint8)
+    pinger = Reading(0.3, "pinger", "pinger", {"range": 5.0, "bearing": 0.1, "elevation": 0.2})
+    log = {"t": np.array([0.0, 0.1]), "cmd_left": np.zeros(2), "cmd_right": np.zeros(2)}
+    bag = write_bag(tmp_path / "bag", log, THRUSTERS, readings=(pinger,), scans=[(0.1, "lidar", points)],
+                    images=[(0.2, "camera", image)])  # fmt: skip
+    with AnyReader([bag]) as reader:
+        got = {conn.topic: (stamp, reader.deserialize(raw, conn.msgtype)) for conn, stamp, raw in reader.messages()}
+    assert not any("acoustic" in topic or "pinger" in topic for topic in got)  # no standard type: not written
+    stamp, cloud = got[lidar_topic("lidar")]
+    assert stamp == 100_000_000 and cloud.header.frame_id == "wamv/lidar_link"
+    assert (cloud.width, cloud.point_step, [f.name for f in cloud.fields]) == (7, 12, ["x", "y", "z"])
+    np.testing.assert_array_equal(np.frombuffer(bytes(cloud.data), "<f4").reshape(-1, 3), points.astype("<f4"))
+    stamp, frame = got[camera_topic("camera")]
+    assert stamp == 200_000_000 and (frame.width, frame.height, frame.encoding, frame.step) == (5, 4, "rgb8", 15)
+    np.testing.assert_array_equal(np.frombuffer(bytes(frame.data), np.uint8).reshape(4, 5, 3), image)
+
+
+def test_a_run_with_the_lidar_bags_each_scan(tmp_path):
+    from rosbags.highlevel import AnyReader
+
+    from usv_mujoco.cli.run import write_run_bag
+    from usv_mujoco.io.rosbag import lidar_topic
+    from usv_mujoco.runs.prepare import prepare
+    from usv_mujoco.runs.scenario import Scenario
+    from usv_mujoco.world.objects import WorldObject
+
+    buoy = WorldObject("mb_round_buoy_orange", "b", (10.0, 0.0, 0.0))
+    result = prepare(Scenario(duration=0.5, sensors=True, lidar=True, objects=(buoy,))).run()
+    write_run_bag(result, tmp_path / "rosbag")
+    with AnyReader([tmp_path / "rosbag"]) as reader:
+        clouds = [(stamp, reader.deserialize(raw, conn.msgtype)) for conn, stamp, raw in reader.messages()
+                  if conn.topic == lidar_topic("lidar")]  # fmt: skip
+    scans = result.lidar.clouds()
+    assert len(clouds) == len(scans) == 5
+    for (stamp, cloud), (t, _, points) in zip(clouds, scans):
+        assert stamp == round(t * 1e9) and cloud.width == len(points) > 0
+        np.testing.assert_array_equal(np.frombuffer(bytes(cloud.data), "<f4").reshape(-1, 3), points.astype("<f4"))
+        assert np.all(np.abs(np.linalg.norm(points, axis=1) - 9.0) < 1.5)  # the buoy 10 m ahead of the origin

@@ -219,8 +219,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "camera, 30 fps; usv-mujoco render OUT for other cameras and sizes)")  # fmt: skip
     p.add_argument("--rosbag", action="store_true",
                    help="also write the run as a ROS 2 bag in OUT/rosbag/ with VRX's topics (GPS NavSatFix, IMU, "
-                        "ground-truth odometry, thruster commands and angles; turns --sensors on), for ROS 2 tools "
-                        "and usv-mujoco identify")  # fmt: skip
+                        "ground-truth odometry, thruster commands and angles; turns --sensors on; the lidar's "
+                        "PointCloud2 and the cameras' Image where the scenario has them), for ROS 2 tools and "
+                        "usv-mujoco identify")  # fmt: skip
     p.add_argument(
         "--no-progress",
         action="store_true",
@@ -302,8 +303,10 @@ def write_run_bag(result, folder: Path) -> None:
     rec = result.recorder
     names = result.simulation.thrusters.names
     log = {c: rec.column(c) for c in ("t", *(f"{k}_{n}" for n in names for k in ("cmd", "angle")))}
+    scans = () if result.lidar is None else result.lidar.clouds()
+    images = () if result.cameras is None else result.cameras.frames
     try:
-        write_bag(folder, log, names, result.readings)
+        write_bag(folder, log, names, result.readings, scans=scans, images=images)
     except OSError as exc:
         raise UsvError(f"cannot write the bag {folder}: {exc.strerror or exc}") from None
 

@@ -16,13 +16,17 @@ topic                                                  type                     
 ``/wamv/thrusters/<n>/thrust``                         ``std_msgs/Float64``        the command (the
                                                                                    thruster's own units)
 ``/wamv/thrusters/<n>/pos``                            ``std_msgs/Float64``        engine angle [rad]
+``/wamv/sensors/lidars/<s>_sensor/points``             ``sensor_msgs/PointCloud2`` a scan's hits: x, y, z
+                                                                                   float32 [m], sensor frame
+``/wamv/sensors/cameras/<s>_sensor/image_raw``         ``sensor_msgs/Image``       a frame, ``rgb8``
 =====================================================  ==========================  =========================
 
 Writing (:func:`write_bag`, ``usv-mujoco run --rosbag``): a ROS 2 bag (format
 8, sqlite3 storage: what Humble, Jazzy and later read). Every message's
 header stamp and bag time is the simulation time, from 0, to the same
-nanosecond. Header frames: the GPS's and the IMU's are their sensor links
-(``wamv/<s>_link``); the odometry's is the world frame (:data:`WORLD_FRAME`,
+nanosecond. Header frames: the GPS's, the IMU's, the lidar's and the
+cameras' are their sensor links (``wamv/<s>_link``; a camera's is gz's camera frame, x along its view, not the
+optical frame); the odometry's is the world frame (:data:`WORLD_FRAME`,
 its pose's) and its child frame the body's, ``wamv/base_link`` (its
 twist's). A command is
 published when it changes, at the time it starts to act (the run's log holds
@@ -53,8 +57,8 @@ import numpy as np
 
 from usv_mujoco.errors import UsvError
 
-__all__ = ["GPS_TOPIC", "IMU_TOPIC", "ODOMETRY_TOPIC", "angle_topic", "is_bag", "read_bag", "thrust_topic",
-           "write_bag"]  # fmt: skip
+__all__ = ["GPS_TOPIC", "IMU_TOPIC", "ODOMETRY_TOPIC", "angle_topic", "camera_topic", "is_bag", "lidar_topic",
+           "read_bag", "thrust_topic", "write_bag"]  # fmt: skip
 
 NAMESPACE = "/wamv"
 GPS_TOPIC = f"{NAMESPACE}/sensors/gps/gps/fix"
@@ -65,6 +69,19 @@ ODOMETRY_TOPIC = f"{NAMESPACE}/sensors/position/ground_truth_odometry"
 WORLD_FRAME = "map"
 NAVSATFIX, IMU, ODOMETRY, FLOAT64 = ("sensor_msgs/msg/NavSatFix", "sensor_msgs/msg/Imu", "nav_msgs/msg/Odometry",
                                      "std_msgs/msg/Float64")  # fmt: skip
+POINTCLOUD2, IMAGE = "sensor_msgs/msg/PointCloud2", "sensor_msgs/msg/Image"
+#: the sensor kinds whose readings go into a bag (the pinger receiver's ParamVec is not in the standard types)
+BAG_KINDS = ("gps", "imu", "odometry")
+
+
+def lidar_topic(name: str) -> str:
+    """VRX 2's point-cloud topic of a lidar."""
+    return f"{NAMESPACE}/sensors/lidars/{name}_sensor/points"
+
+
+def camera_topic(name: str) -> str:
+    """VRX 2's image topic of a camera."""
+    return f"{NAMESPACE}/sensors/cameras/{name}_sensor/image_raw"
 
 
 def thrust_topic(thruster: str) -> str:
@@ -122,14 +139,17 @@ def _stamp(types, t: float):
 
 
 def write_bag(folder: Path, log: Mapping[str, np.ndarray], thrusters: Sequence[str], readings=(),
-              frame_prefix: str = "wamv") -> Path:  # fmt: skip
+              frame_prefix: str = "wamv", scans=(), images=()) -> Path:  # fmt: skip
     """Write a run as a ROS 2 bag in ``folder`` (replaced if there; the module docstring says what is in it).
 
     Args:
         folder: the bag's folder.
         log: the run's log columns: ``t`` [s], ``cmd_<n>`` and (if steered) ``angle_<n>`` [rad].
         thrusters: the thruster names.
-        readings: the run's sensor readings (:class:`usv_mujoco.sensors.models.Reading`), in time order.
+        readings: the run's sensor readings (:class:`usv_mujoco.sensors.models.Reading`), in time order (those
+            of :data:`BAG_KINDS`; the others are not written).
+        scans: (t [s], lidar name, (n, 3) hits in the sensor frame [m]) per lidar scan.
+        images: (t [s], camera name, (height, width, 3) uint8 image) per camera frame.
     """
     from rosbags.rosbag2 import Writer
 
@@ -151,6 +171,8 @@ def write_bag(folder: Path, log: Mapping[str, np.ndarray], thrusters: Sequence[s
     vector, quaternion = types["geometry_msgs/msg/Vector3"], types["geometry_msgs/msg/Quaternion"]
     unknown = np.zeros(9)
     for k, r in enumerate(readings):
+        if r.kind not in BAG_KINDS:
+            continue
         v = r.values
         topic = sensor_topic(r.kind, r.name)
         if r.kind == "gps":
@@ -173,6 +195,25 @@ def write_bag(folder: Path, log: Mapping[str, np.ndarray], thrusters: Sequence[s
             world = types["std_msgs/msg/Header"](stamp=_stamp(types, r.t), frame_id=WORLD_FRAME)
             msg = _odometry_message(types, world, v, f"{frame_prefix}/base_link")
         messages.append((_ns(r.t), k, topic, msg))
+    fields = [types["sensor_msgs/msg/PointField"](name=axis, offset=4 * i, datatype=7, count=1)  # 7: FLOAT32
+              for i, axis in enumerate("xyz")]  # fmt: skip
+    for k, (when, name, points) in enumerate(scans):
+        topic = lidar_topic(name)
+        topics[topic] = POINTCLOUD2
+        data = np.ascontiguousarray(points, dtype="<f4").reshape(-1)
+        n = len(data) // 3
+        msg = types[POINTCLOUD2](header=header(when, f"{name}_link"), height=1, width=n, fields=fields,
+                                 is_bigendian=False, point_step=12, row_step=12 * n, data=data.view(np.uint8),
+                                 is_dense=True)  # fmt: skip
+        messages.append((_ns(when), len(readings) + k, topic, msg))
+    for k, (when, name, image) in enumerate(images):
+        topic = camera_topic(name)
+        topics[topic] = IMAGE
+        height, width, _ = image.shape
+        msg = types[IMAGE](header=header(when, f"{name}_link"), height=height, width=width, encoding="rgb8",
+                           is_bigendian=0, step=3 * width,
+                           data=np.ascontiguousarray(image, dtype=np.uint8).reshape(-1))  # fmt: skip
+        messages.append((_ns(when), len(readings) + len(scans) + k, topic, msg))
     t = np.asarray(log["t"], float)
     if len(t) >= 2:
         since = np.r_[t[0] - (t[1] - t[0]), t[:-1]]  # each row's command acted from the row before on

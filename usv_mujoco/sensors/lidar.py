@@ -196,8 +196,15 @@ class LidarRecorder:
         if not self.scans:
             return None
         t, _, _, hit, ranges = self.scans[-1]
-        points = self.lidar.directions[hit] * ranges[:, None].astype(float)
-        return LidarScan(t, self.lidar.spec.name, "lidar", points)
+        return LidarScan(t, self.lidar.spec.name, "lidar", self._points(hit, ranges))
+
+    def _points(self, hit: np.ndarray, ranges: np.ndarray) -> np.ndarray:
+        """A scan's (n, 3) hits in the sensor frame [m] from their flat indices and ranges."""
+        return self.lidar.directions[hit] * ranges[:, None].astype(float)
+
+    def clouds(self) -> list[tuple[float, str, np.ndarray]]:
+        """Every scan as (t [s], the lidar's name, its (n, 3) hits in the sensor frame [m])."""
+        return [(t, self.lidar.spec.name, self._points(hit, ranges)) for t, _, _, hit, ranges in self.scans]
 
     def write(self, out) -> int:
         """Every scan as ``out/lidar/scan_NNNNNN.npz`` (:func:`load_scan` reads one back), as one set of files
