@@ -167,3 +167,25 @@ def test_the_lidar_is_read_from_the_description(tmp_path):
     assert spec.vertical == (-0.186, 0.54) and spec.position == (1.0, 0.0, 2.0)
     with pytest.raises(DescriptionError, match="no <scan><horizontal> block"):
         parse_sensors(ET.fromstring(block.replace("horizontal>", "wide>")), lambda link: np.eye(4), "base_link")
+
+
+def test_a_scenario_chooses_vrx2s_32_beam_lidar(tmp_path):
+    from usv_mujoco.errors import UsvError
+    from usv_mujoco.runs.prepare import prepare
+    from usv_mujoco.runs.scenario import Scenario
+    from usv_mujoco.sensors.lidar import lidar_spec
+    from usv_mujoco.world.objects import WorldObject
+
+    buoy = WorldObject("mb_round_buoy_orange", "b", (10.0, 0.0, 0.0))
+    result = prepare(Scenario(duration=0.1, objects=(buoy,), lidar=True, lidar_beams=32)).run()
+    spec = result.lidar.lidar.spec
+    assert (spec.beams, spec.samples, spec.vertical) == (32, 2187, (-0.186, 0.54))
+    assert spec.position == lidar_spec(result.simulation.params.sensors).position  # at the description's mount
+    assert result.lidar.scans[0][3].max() < 32 * 2187
+    path = tmp_path / "s.toml"
+    path.write_text(result.scenario.to_toml())  # the written scenario keeps the choice
+    assert Scenario.load(path).lidar_beams == 32
+    with pytest.raises(UsvError, match="16 or 32"):
+        Scenario(lidar=True, lidar_beams=24)
+    with pytest.raises(UsvError, match="needs lidar = true"):
+        Scenario(lidar_beams=32)

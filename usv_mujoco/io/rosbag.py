@@ -168,52 +168,12 @@ def write_bag(folder: Path, log: Mapping[str, np.ndarray], thrusters: Sequence[s
     def header(t: float, frame: str):
         return types["std_msgs/msg/Header"](stamp=_stamp(types, t), frame_id=f"{frame_prefix}/{frame}")
 
-    vector, quaternion = types["geometry_msgs/msg/Vector3"], types["geometry_msgs/msg/Quaternion"]
-    unknown = np.zeros(9)
-    for k, r in enumerate(readings):
-        if r.kind not in BAG_KINDS:
-            continue
-        v = r.values
-        topic = sensor_topic(r.kind, r.name)
-        if r.kind == "gps":
-            topics[topic] = NAVSATFIX
-            status = types["sensor_msgs/msg/NavSatStatus"](status=0, service=1)
-            msg = types[NAVSATFIX](header=header(r.t, f"{r.name}_link"), status=status, latitude=v["latitude"],
-                                   longitude=v["longitude"], altitude=v["altitude"], position_covariance=unknown,
-                                   position_covariance_type=0)  # fmt: skip
-        elif r.kind == "imu":
-            topics[topic] = IMU
-            msg = types[IMU](header=header(r.t, f"{r.name}_link"),
-                             orientation=quaternion(x=v["qx"], y=v["qy"], z=v["qz"], w=v["qw"]),
-                             orientation_covariance=unknown,
-                             angular_velocity=vector(x=v["gyro_x"], y=v["gyro_y"], z=v["gyro_z"]),
-                             angular_velocity_covariance=unknown,
-                             linear_acceleration=vector(x=v["accel_x"], y=v["accel_y"], z=v["accel_z"]),
-                             linear_acceleration_covariance=unknown)  # fmt: skip
-        else:
-            topics[topic] = ODOMETRY
-            world = types["std_msgs/msg/Header"](stamp=_stamp(types, r.t), frame_id=WORLD_FRAME)
-            msg = _odometry_message(types, world, v, f"{frame_prefix}/base_link")
-        messages.append((_ns(r.t), k, topic, msg))
-    fields = [types["sensor_msgs/msg/PointField"](name=axis, offset=4 * i, datatype=7, count=1)  # 7: FLOAT32
-              for i, axis in enumerate("xyz")]  # fmt: skip
-    for k, (when, name, points) in enumerate(scans):
-        topic = lidar_topic(name)
-        topics[topic] = POINTCLOUD2
-        data = np.ascontiguousarray(points, dtype="<f4").reshape(-1)
-        n = len(data) // 3
-        msg = types[POINTCLOUD2](header=header(when, f"{name}_link"), height=1, width=n, fields=fields,
-                                 is_bigendian=False, point_step=12, row_step=12 * n, data=data.view(np.uint8),
-                                 is_dense=True)  # fmt: skip
+    for k, (when, topic, kind, msg) in enumerate(_sensor_messages(types, header, readings, frame_prefix)):
+        topics[topic] = kind
+        messages.append((_ns(when), k, topic, msg))
+    for k, (when, topic, kind, msg) in enumerate(_perception_messages(types, header, scans, images)):
+        topics[topic] = kind
         messages.append((_ns(when), len(readings) + k, topic, msg))
-    for k, (when, name, image) in enumerate(images):
-        topic = camera_topic(name)
-        topics[topic] = IMAGE
-        height, width, _ = image.shape
-        msg = types[IMAGE](header=header(when, f"{name}_link"), height=height, width=width, encoding="rgb8",
-                           is_bigendian=0, step=3 * width,
-                           data=np.ascontiguousarray(image, dtype=np.uint8).reshape(-1))  # fmt: skip
-        messages.append((_ns(when), len(readings) + len(scans) + k, topic, msg))
     t = np.asarray(log["t"], float)
     if len(t) >= 2:
         since = np.r_[t[0] - (t[1] - t[0]), t[:-1]]  # each row's command acted from the row before on
@@ -239,6 +199,51 @@ def write_bag(folder: Path, log: Mapping[str, np.ndarray], thrusters: Sequence[s
     finally:
         shutil.rmtree(partial, ignore_errors=True)
     return folder
+
+
+def _sensor_messages(types, header, readings, frame_prefix: str):
+    """(t [s], topic, type, message) of each reading of :data:`BAG_KINDS` (``NavSatFix``, ``Imu``, ``Odometry``)."""
+    vector, quaternion = types["geometry_msgs/msg/Vector3"], types["geometry_msgs/msg/Quaternion"]
+    unknown = np.zeros(9)
+    for r in readings:
+        if r.kind not in BAG_KINDS:
+            continue
+        v = r.values
+        topic = sensor_topic(r.kind, r.name)
+        if r.kind == "gps":
+            status = types["sensor_msgs/msg/NavSatStatus"](status=0, service=1)
+            yield r.t, topic, NAVSATFIX, types[NAVSATFIX](
+                header=header(r.t, f"{r.name}_link"), status=status, latitude=v["latitude"],
+                longitude=v["longitude"], altitude=v["altitude"], position_covariance=unknown,
+                position_covariance_type=0)  # fmt: skip
+        elif r.kind == "imu":
+            yield r.t, topic, IMU, types[IMU](
+                header=header(r.t, f"{r.name}_link"),
+                orientation=quaternion(x=v["qx"], y=v["qy"], z=v["qz"], w=v["qw"]), orientation_covariance=unknown,
+                angular_velocity=vector(x=v["gyro_x"], y=v["gyro_y"], z=v["gyro_z"]),
+                angular_velocity_covariance=unknown,
+                linear_acceleration=vector(x=v["accel_x"], y=v["accel_y"], z=v["accel_z"]),
+                linear_acceleration_covariance=unknown)  # fmt: skip
+        else:
+            world = types["std_msgs/msg/Header"](stamp=_stamp(types, r.t), frame_id=WORLD_FRAME)
+            yield r.t, topic, ODOMETRY, _odometry_message(types, world, v, f"{frame_prefix}/base_link")
+
+
+def _perception_messages(types, header, scans, images):
+    """(t [s], topic, type, message) of each lidar scan (``PointCloud2``) and camera frame (``Image``)."""
+    fields = [types["sensor_msgs/msg/PointField"](name=axis, offset=4 * i, datatype=7, count=1)  # 7: FLOAT32
+              for i, axis in enumerate("xyz")]  # fmt: skip
+    for when, name, points in scans:
+        data = np.ascontiguousarray(points, dtype="<f4").reshape(-1)
+        count = len(data) // 3
+        yield when, lidar_topic(name), POINTCLOUD2, types[POINTCLOUD2](
+            header=header(when, f"{name}_link"), height=1, width=count, fields=fields, is_bigendian=False,
+            point_step=12, row_step=12 * count, data=data.view(np.uint8), is_dense=True)  # fmt: skip
+    for when, name, image in images:
+        height, width, _ = image.shape
+        yield when, camera_topic(name), IMAGE, types[IMAGE](
+            header=header(when, f"{name}_link"), height=height, width=width, encoding="rgb8", is_bigendian=0,
+            step=3 * width, data=np.ascontiguousarray(image, dtype=np.uint8).reshape(-1))  # fmt: skip
 
 
 def read_bag(path: Path, thrusters: Sequence[str], columns: Mapping[str, str] | None = None, sensors: Sequence = ()):

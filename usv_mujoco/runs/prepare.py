@@ -208,7 +208,7 @@ class Prepared:
         from usv_mujoco.sensors.lidar import Lidar, LidarRecorder, lidar_spec
 
         seed = np.random.SeedSequence(self.scenario.environment.seed, spawn_key=(LIDAR_STREAM,))
-        spec = lidar_spec(self.simulation.params.sensors)
+        spec = lidar_spec(self.simulation.params.sensors, self.scenario.lidar_beams)
         return LidarRecorder(Lidar(spec, np.random.default_rng(seed)), self.simulation)
 
     def sensor_suite(self, extra=()):

@@ -61,7 +61,8 @@ class Scenario:
         autopilot's period [s] (None: 0.02 s, or dt if larger); log_every: physics steps between log rows (None:
         a row per control period); sensors: sample the description's sensors (sensors.csv); objects: the
         objects in the water (:class:`~usv_mujoco.world.objects.WorldObject`, fixed where placed); lidar: scan
-        them with VRX 2's 3D lidar (``lidar/``); camera_rate: render the description's cameras (else VRX 2's
+        them with VRX 2's 3D lidar (``lidar/``; lidar_beams 16 or 32: VRX 2's fan of that model at the
+        description's mount, 0: the description's fan); camera_rate: render the description's cameras (else VRX 2's
         three) this often [Hz] (0: off; ``camera/``).
     """
 
@@ -78,6 +79,7 @@ class Scenario:
     sensors: bool = False
     objects: tuple[WorldObject, ...] = ()
     lidar: bool = False
+    lidar_beams: int = 0
     camera_rate: float = 0.0
 
     def __post_init__(self) -> None:
@@ -93,6 +95,11 @@ class Scenario:
             raise UsvError(f"objects: every object needs its own name, got {names}")
         if any(not isinstance(o.kind, str) for o in self.objects):  # what a scenario file can name
             raise UsvError("objects: a scenario's objects are of the catalogue's kinds (usv_mujoco/world/objects.py)")
+        if isinstance(self.lidar_beams, bool) or self.lidar_beams not in (0, 16, 32):
+            raise UsvError(f"lidar_beams must be 16 or 32 (VRX 2's lidars; 0: the description's), got "
+                           f"{self.lidar_beams!r}")  # fmt: skip
+        if self.lidar_beams and not self.lidar:
+            raise UsvError("lidar_beams chooses the lidar's fan: it needs lidar = true")
         rate = self.camera_rate
         if (
             isinstance(rate, bool)

@@ -46,6 +46,7 @@ File format (TOML; every key optional, defaults as in the dataclasses)::
     # or an open-loop schedule: steps = [ { t = 0.0, commands = { left = 0.5, right = 0.5 } }, ... ]
 
     lidar = false              # scan the objects with VRX 2's 3D lidar at 10 Hz -> lidar/
+    lidar_beams = 32           # VRX 2's 32-beam lidar instead (16: its 16-beam one; 0: the description's)
     camera_rate = 0.0          # [Hz] render the cameras (VRX 2's three, 1280 x 720) -> camera/; 0: off
     [[objects]]                # objects in the water (usv_mujoco/world/objects.py): buoys fixed where placed,
                                # animals floating; waypoints = [[x, y], ...], force, torque, loop: VRX's
@@ -65,7 +66,8 @@ File format (TOML; every key optional, defaults as in the dataclasses)::
 
 A written file (``scenario.toml``, :func:`scenario_toml`) has every value; of ``[autopilot]`` the keys
 that differ from the built-in design, of the waves the spread and ramp keys that differ from theirs;
-``objects``, ``lidar`` and ``camera_rate`` when there are objects, a lidar or cameras.
+``objects``, ``lidar``, ``lidar_beams`` and ``camera_rate`` when there are objects, a lidar (a model of it) or
+cameras.
 """
 
 from __future__ import annotations
@@ -136,7 +138,7 @@ MAX_GAIN = 1e7
 
 
 _TOP = ("name", "vessel", "environment", "initial", "drive", "autopilot", "duration", "dt", "control_period",
-        "log_every", "sensors", "objects", "lidar", "camera_rate")  # fmt: skip
+        "log_every", "sensors", "objects", "lidar", "lidar_beams", "camera_rate")  # fmt: skip
 #: the keys of an [[objects]] entry
 _OBJECT_KEYS = ("kind", "name", "x", "y", "z", "yaw_deg", "waypoints", "force", "torque", "loop", "buoyancy")
 
@@ -295,6 +297,8 @@ def scenario_dict(sc) -> dict[str, Any]:
         out[key] = getattr(sc, key)
     if sc.lidar:
         out["lidar"] = True
+    if sc.lidar_beams:
+        out["lidar_beams"] = sc.lidar_beams
     if sc.camera_rate:
         out["camera_rate"] = sc.camera_rate
     if sc.objects:

@@ -15,7 +15,7 @@ Units SI; world ENU z-up; body FLU.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import NamedTuple
 
 import mujoco
@@ -24,8 +24,8 @@ import numpy as np
 from usv_mujoco.errors import UsvError
 from usv_mujoco.physics.frames import euler_zyx_to_quat, quat_to_mat
 
-__all__ = ["VRX2_LIDAR", "VRX2_LIDAR_32", "Lidar", "LidarRecorder", "LidarScan", "LidarSpec", "fan", "hits_to_ranges",
-           "lidar_spec", "load_scan"]  # fmt: skip
+__all__ = ["VRX2_LIDAR", "VRX2_LIDARS", "VRX2_LIDAR_32", "Lidar", "LidarRecorder", "LidarScan", "LidarSpec", "fan",
+           "hits_to_ranges", "lidar_spec", "load_scan"]  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -89,17 +89,31 @@ VRX2_LIDAR = LidarSpec()
 VRX2_LIDAR_32 = LidarSpec(beams=32, vertical=(-0.186, 0.54), samples=2187)
 
 
-def lidar_spec(mounts) -> LidarSpec:
+#: VRX 2's lidar models by their beams (a scenario's ``lidar_beams``)
+VRX2_LIDARS = {16: VRX2_LIDAR, 32: VRX2_LIDAR_32}
+
+
+def lidar_spec(mounts, beams: int = 0) -> LidarSpec:
     """The description's (first) lidar (:class:`~usv_mujoco.description.params.SensorMount` of kind "lidar",
-    from ``convert``), else VRX 2's 16-beam one (:data:`VRX2_LIDAR`)."""
+    from ``convert``), else VRX 2's 16-beam one (:data:`VRX2_LIDAR`); ``beams`` 16 or 32: VRX 2's fan of that
+    model (its beams, elevations and samples) at that lidar's mount (0: the description's fan)."""
     m = next((m for m in mounts if m.kind == "lidar"), None)
     if m is None:
-        return VRX2_LIDAR
-    sc = m.scan
-    return LidarSpec(name=m.name, rate=m.rate, position=tuple(m.position), rpy=tuple(m.rpy), beams=int(sc["beams"]),
-                     vertical=(sc["min_vertical"], sc["max_vertical"]), samples=int(sc["samples"]),
-                     horizontal=(sc["min_horizontal"], sc["max_horizontal"]), range=(sc["min_range"], sc["max_range"]),
-                     stddev=float(m.noise.get("range", {}).get("stddev", 0.0)))  # fmt: skip
+        spec = VRX2_LIDAR
+    else:
+        sc = m.scan
+        spec = LidarSpec(name=m.name, rate=m.rate, position=tuple(m.position), rpy=tuple(m.rpy),
+                         beams=int(sc["beams"]), vertical=(sc["min_vertical"], sc["max_vertical"]),
+                         samples=int(sc["samples"]), horizontal=(sc["min_horizontal"], sc["max_horizontal"]),
+                         range=(sc["min_range"], sc["max_range"]),
+                         stddev=float(m.noise.get("range", {}).get("stddev", 0.0)))  # fmt: skip
+    if not beams:
+        return spec
+    if beams not in VRX2_LIDARS:
+        raise UsvError(f"lidar_beams must be 16 or 32 (VRX 2's lidars; 0: the description's), got {beams!r}")
+    model = VRX2_LIDARS[beams]
+    return replace(spec, beams=model.beams, vertical=model.vertical, samples=model.samples,
+                   horizontal=model.horizontal)  # fmt: skip
 
 
 class Lidar:

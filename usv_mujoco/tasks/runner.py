@@ -537,7 +537,7 @@ def task_info(spec: TaskSpec, run: int, sim, suite) -> TaskInfo:
 
     tolerance = spec.goal_tolerance if spec.kind == "acoustic-perception" else None
     scans = spec.course(run) is not None or spec.track(run) is not None  # the runs with buoys in the way
-    lidar = (lidar_spec(sim.params.sensors),) if scans else ()
+    lidar = (lidar_spec(sim.params.sensors, spec.scenario.lidar_beams),) if scans else ()
     return TaskInfo(spec.kind, run, spec.goal_poses(run), spec.goals_enu(run), spec.origin, spec.clock,
                     spec.head_error, tuple(sim.thrusters.names), (*suite.specs, *lidar), tolerance)  # fmt: skip
 
