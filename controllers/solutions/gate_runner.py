@@ -36,19 +36,25 @@ LEAD = 6.0
 PAST = 2.0
 
 
-def cluster(points: np.ndarray, radius: float = CLUSTER) -> list[np.ndarray]:
-    """The centroids (x, y) of the groups of 2-D ``points`` joined by links shorter than ``radius`` (the
+def cluster_labels(points: np.ndarray, radius: float = CLUSTER) -> tuple[int, np.ndarray]:
+    """(groups, each point's group) of the 2-D ``points`` joined by links shorter than ``radius`` (the
     connected components of the pairs closer than it)."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
     from scipy.spatial import cKDTree
 
     n = len(points)
-    if n == 0:
-        return []
     pairs = cKDTree(points).query_pairs(radius, output_type="ndarray")
     links = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
     count, labels = connected_components(links, directed=False)
+    return int(count), labels
+
+
+def cluster(points: np.ndarray, radius: float = CLUSTER) -> list[np.ndarray]:
+    """The centroids (x, y) of the groups of 2-D ``points`` (:func:`cluster_labels`)."""
+    if len(points) == 0:
+        return []
+    count, labels = cluster_labels(points, radius)
     sums = np.zeros((count, 2))
     np.add.at(sums, labels, points)
     return list(sums / np.bincount(labels, minlength=count)[:, None])

@@ -22,6 +22,7 @@ examples:
   usv-mujoco task follow-path --run 0                    # through VRX's buoy gates, seen by the lidar
   usv-mujoco task wildlife --run 0                       # circle the platypus and the turtle, avoid the crocodile
   usv-mujoco task acoustic-tracking --run 0              # follow a swimming pinger by ear: score = mean distance
+  usv-mujoco task perception --run 1                     # name and place the buoys shown (lidar and cameras)
 
 runs (VRX 2023, see usv_mujoco/tasks/scoring.py): 0/3 calm; 1/4 waves gain 0.6 and
 5 m/s (station keeping) / 4 m/s (wayfinding) wind with gusts; 2/5 waves gain
@@ -49,7 +50,12 @@ animals float and swim, their poses come once a second while running
 (VRX 2023's acoustic tracking worlds) scores the mean 2-D distance to a
 pinger that swims a loop at about 1.3 m/s over every running step, plus 1 m
 per collision with the black buoys in the way, lower is better; the receiver
-hears the pinger 2 m above the water, the lidar sees the buoys.
+hears the pinger 2 m above the water, the lidar sees the buoys. Perception
+(VRX 2023's practice perception worlds 0-2) shows buoys near the tethered
+vessel 5 s each; task.report(type, latitude, longitude) names one; an
+object's error is min(2, the best report's distance) [m] when reported with
+its type, else 10; the score is the mean, lower is better; the cameras
+render when asked (task.capture(name), the next period's readings[name]).
 
 a controller (--controller module:function or file.py:function) is called
 every 20 ms as f(t, readings, task) -> {thruster: command}: readings is the
@@ -82,7 +88,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         epilog=EPILOG,
     )
     p.add_argument("task", help="station-keeping, wayfinding, acoustic-perception, follow-path, wildlife, "
-                   "acoustic-tracking, or a task file (TOML)")  # fmt: skip
+                   "acoustic-tracking, perception, or a task file (TOML)")  # fmt: skip
     p.add_argument("--run", type=decimal_int, default=0, metavar="N", help="VRX 2023 run 0-5 (default 0)")
     p.add_argument("--model", default=None, help="vessel: built-in name, MJCF or description (default: the task's)")
     p.add_argument("--controller", default=None, metavar="MODULE:FUNCTION",
@@ -175,6 +181,13 @@ def run_and_report(args, spec, out: Path, helper) -> int:
             end = "all gates dealt with" if outcome.finish_time is not None else "timed out"
             print(f"{spec.kind} run {args.run}: score {outcome.score:.1f}{state} [{outcome.gates} gates crossed, "
                   f"{len(outcome.collisions)} collisions; {end}]; {outcome.controller}")  # fmt: skip
+        elif outcome.perception is not None:
+            objects = outcome.perception["objects"]
+            typed = sum(o["error"] <= 2.0 for o in objects)
+            end = f"finished at t = {outcome.finish_time:.3f} s" if outcome.finish_time is not None else "timed out"
+            print(f"{spec.kind} run {args.run}: score {outcome.score:.4f} m{state} [mean error of {len(objects)} "
+                  f"objects, {typed} reported with their type, {len(outcome.perception['reports'])} reports; "
+                  f"{end}]; {outcome.controller}")  # fmt: skip
         elif outcome.track is not None:
             mean = outcome.to_dict()["mean_distance"]
             print(f"{spec.kind} run {args.run}: score {outcome.score:.4f} m{state} [mean 2-D distance {mean:.4f} m "

@@ -51,6 +51,7 @@ class TaskFigure:
     course: Any = None
     animals: Any = None
     track: Any = None
+    perception: Any = None
 
     @classmethod
     def of(cls, outcome) -> TaskFigure:
@@ -60,7 +61,7 @@ class TaskFigure:
         result = outcome.result  # the second line names the model (VRX 1, VRX 2, identified) and the environment
         return cls(result.recorder, outcome.info, outcome.score, outcome.score_2019, outcome.controller,
                    describe_run(result.scenario, result.simulation.params), outcome.pinger, outcome.finish_time,
-                   outcome.course, outcome.animals, outcome.track)  # fmt: skip
+                   outcome.course, outcome.animals, outcome.track, outcome.perception)  # fmt: skip
 
 
 def plot_task(outcome, out_dir: str | Path) -> Path:
@@ -85,6 +86,8 @@ def draw_task(figure: TaskFigure, out_dir: str | Path, should_stop=None) -> Path
         return _draw_wildlife(figure, Path(out_dir), plt, wrap_title)
     if figure.track is not None:
         return _draw_tracking(figure, Path(out_dir), plt, wrap_title)
+    if figure.perception is not None:
+        return _draw_perception(figure, Path(out_dir), plt, wrap_title)
     rec, info = figure.recorder, figure.info
     t, x, y = rec.column("t"), rec.column("x"), rec.column("y")
     goals = info.goals_enu
@@ -246,6 +249,43 @@ def _draw_wildlife(figure: TaskFigure, out_dir: Path, plt, wrap_title) -> Path:
     lines, labels = dist_ax.get_legend_handles_labels()
     more, more_labels = score_ax.get_legend_handles_labels()
     dist_ax.legend(lines + more, labels + more_labels, loc="upper right", fontsize=8)
+    fig.tight_layout()
+    return output.save_figure(fig, out_dir / "task.png", dpi=90)
+
+
+def _draw_perception(figure: TaskFigure, out_dir: Path, plt, wrap_title) -> Path:
+    """task.png of perception: where each object was shown (its type's colour, its error) around the vessel and
+    the reports; the score and the attempt balance over time."""
+    from usv_mujoco.sensors.geodesy import to_enu
+    from usv_mujoco.world.objects import CATALOGUE
+
+    rec, info, p = figure.recorder, figure.info, figure.perception
+    t, x, y = rec.column("t"), rec.column("x"), rec.column("y")
+    fig = plt.figure(figsize=(13, 6.2))
+    grid = fig.add_gridspec(1, 2, width_ratios=(1.0, 1.25))
+    ax, score_ax = fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[0, 1])
+    fig.suptitle(wrap_title(f"{info.kind} run {info.run}: score {figure.score:.4g} m (mean error) — "
+                            f"{figure.controller}", figure.run_line, width=130))  # fmt: skip
+    _draw_track(ax, x, y, end=False)
+    for o in p["objects"]:
+        if o["x"] is None:
+            continue
+        colour = CATALOGUE[o["type"]].rgba[:3]
+        marker = "s" if "marker" in o["type"] else "o"
+        ax.plot(o["x"], o["y"], marker, color=colour, mec="k", ms=9)
+        ax.annotate(f" {o['error']:.2g}", (o["x"], o["y"]), fontsize=8)
+    for k, r in enumerate(p["reports"]):
+        rx, ry, _ = to_enu(r["latitude"], r["longitude"], 0.0, info.origin)
+        ax.plot(rx, ry, "x" if r["accepted"] else "+", color="black", ms=7,
+                label=("report" if k == 0 else None))  # fmt: skip
+    _finish_track(ax, "objects shown (square: marker; their error [m]) and reports")
+    _shade_states(score_ax, t, info.clock)
+    score_ax.plot(t, rec.column("score"), color="tab:purple", lw=1.4, label="score: errors summed, then their mean")
+    score_ax.plot(t, rec.column("balance"), color="tab:blue", lw=1.0, ls="--", label="attempt balance")
+    score_ax.set_xlim(0.0, float(t[-1]))
+    score_ax.set_xlabel("t [s]")
+    score_ax.set_ylabel("[m], attempts")
+    score_ax.legend(loc="upper left", fontsize=8)
     fig.tight_layout()
     return output.save_figure(fig, out_dir / "task.png", dpi=90)
 

@@ -152,7 +152,7 @@ class Prepared:
 
     def run(self, stop: StopRequest | None = None, progress: bool = False, log_path: str | Path | None = None,
             sensors=None, after_step=None, log_format: str = LOG_FORMAT, helper=None,
-            until=None, samplers=(), lidar=None) -> Result:  # fmt: skip
+            until=None, samplers=(), lidar=None, cameras=None) -> Result:  # fmt: skip
         """Step the simulation for the scenario's duration (a stop request ends it early, keeping the log).
 
         Args:
@@ -171,11 +171,12 @@ class Prepared:
             samplers: periodic samplers (a collision counter) after the lidar
                 (:class:`usv_mujoco.runs.drivers.Observed`).
             lidar: the lidar's recorder when the caller made it (:meth:`lidar_recorder`: a controller reads it).
+            cameras: the cameras' recorder when the caller made it (:meth:`camera_recorder`).
         """
         sim, sc = self.simulation, self.scenario
         sensors = sensors if sensors is not None else self.sensor_suite()
         lidar = lidar if lidar is not None else self.lidar_recorder()
-        cameras = self.camera_recorder()
+        cameras = cameras if cameras is not None else self.camera_recorder()
         samplers = (*(() if lidar is None else (lidar,)), *(() if cameras is None else (cameras,)), *samplers)
         driver = self.driver
         if sensors is not None or after_step is not None or samplers:
@@ -190,7 +191,7 @@ class Prepared:
     def camera_recorder(self):
         """The cameras of a scenario with a ``camera_rate`` (the description's, else VRX 2's three, on this
         simulation's model: :func:`prepare` put them there; each one's noise on a stream of its own), else None."""
-        if not self.scenario.camera_rate:
+        if not self.scenario.camera_rate and not self.scenario.camera_trigger:
             return None
         from usv_mujoco.sensors.camera import Camera, CameraRecorder, camera_specs
 
@@ -198,7 +199,7 @@ class Prepared:
         seed = self.scenario.environment.seed
         cameras = [Camera(c, self.simulation.model, np.random.default_rng(np.random.SeedSequence(
             seed, spawn_key=(CAMERA_STREAM + i,)))) for i, c in enumerate(specs)]  # fmt: skip
-        return CameraRecorder(cameras, self.simulation, self.scenario.camera_rate)
+        return CameraRecorder(cameras, self.simulation, self.scenario.camera_rate or None)
 
     def lidar_recorder(self):
         """The lidar of a scenario with ``lidar = true`` (the description's, else VRX 2's 16-beam lidar, on this
@@ -281,11 +282,12 @@ def prepare(scenario: Scenario, vessel=None) -> Prepared:
     sc = scenario
     if vessel is None:
         vessel = load_vessel(sc.vessel.model, sc.vessel.package_paths, sc.vessel.xacro_args)
-    if sc.objects or sc.camera_rate:
+    if sc.objects or sc.camera_rate or sc.camera_trigger:
         from usv_mujoco.sensors.camera import camera_specs, mujoco_camera
         from usv_mujoco.world.scene import with_objects
 
-        cameras = tuple(map(mujoco_camera, camera_specs(vessel.params.sensors))) if sc.camera_rate else ()
+        rendered = sc.camera_rate or sc.camera_trigger
+        cameras = tuple(map(mujoco_camera, camera_specs(vessel.params.sensors))) if rendered else ()
         vessel = with_objects(vessel, sc.objects, cameras)
     design = vessel.params  # the autopilot's model: the description's values (scale perturbs the plant only)
     sim = Simulation(sc.vessel.applied(vessel), sc.environment, dt=sc.dt, initial=sc.initial)

@@ -63,7 +63,8 @@ class Scenario:
         objects in the water (:class:`~usv_mujoco.world.objects.WorldObject`, fixed where placed); lidar: scan
         them with VRX 2's 3D lidar (``lidar/``; lidar_beams 16 or 32: VRX 2's fan of that model at the
         description's mount, 0: the description's fan); camera_rate: render the description's cameras (else VRX 2's
-        three) this often [Hz] (0: off; ``camera/``).
+        three) this often [Hz] (0: off; ``camera/``); camera_trigger: render them when a controller asks (a
+        task's ``capture``) instead.
     """
 
     name: str = ""
@@ -81,11 +82,12 @@ class Scenario:
     lidar: bool = False
     lidar_beams: int = 0
     camera_rate: float = 0.0
+    camera_trigger: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str):
             raise UsvError(f"name must be a string, got {type(self.name).__name__} {self.name!r}")
-        for flag in ("sensors", "lidar"):
+        for flag in ("sensors", "lidar", "camera_trigger"):
             if not isinstance(getattr(self, flag), bool):
                 raise UsvError(f"{flag} must be true or false, got {getattr(self, flag)!r}")
         if not isinstance(self.objects, tuple) or not all(isinstance(o, WorldObject) for o in self.objects):
@@ -108,6 +110,8 @@ class Scenario:
             or not 0 <= rate <= 60
         ):
             raise UsvError(f"camera_rate must be in [0, 60] Hz (0: no cameras), got {rate!r}")
+        if rate and self.camera_trigger:
+            raise UsvError("camera_rate and camera_trigger: the cameras render at a rate or when asked, not both")
         if not isinstance(self.duration, (int, float)) or not math.isfinite(self.duration) or self.duration <= 0:
             raise UsvError(f"duration must be > 0 s, got {self.duration!r}")
         if self.duration > MAX_DURATION:

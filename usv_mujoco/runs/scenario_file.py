@@ -48,6 +48,7 @@ File format (TOML; every key optional, defaults as in the dataclasses)::
     lidar = false              # scan the objects with VRX 2's 3D lidar at 10 Hz -> lidar/
     lidar_beams = 32           # VRX 2's 32-beam lidar instead (16: its 16-beam one; 0: the description's)
     camera_rate = 0.0          # [Hz] render the cameras (VRX 2's three, 1280 x 720) -> camera/; 0: off
+    camera_trigger = false     # or render them when a task's controller asks (task.capture(name))
     [[objects]]                # objects in the water (usv_mujoco/world/objects.py): buoys fixed where placed,
                                # animals floating; waypoints = [[x, y], ...], force, torque, loop: VRX's
                                # trajectory follower; buoyancy = { shape = "sphere", radius, z }: not the kind's
@@ -138,7 +139,7 @@ MAX_GAIN = 1e7
 
 
 _TOP = ("name", "vessel", "environment", "initial", "drive", "autopilot", "duration", "dt", "control_period",
-        "log_every", "sensors", "objects", "lidar", "lidar_beams", "camera_rate")  # fmt: skip
+        "log_every", "sensors", "objects", "lidar", "lidar_beams", "camera_rate", "camera_trigger")  # fmt: skip
 #: the keys of an [[objects]] entry
 _OBJECT_KEYS = ("kind", "name", "x", "y", "z", "yaw_deg", "waypoints", "force", "torque", "loop", "buoyancy")
 
@@ -301,6 +302,8 @@ def scenario_dict(sc) -> dict[str, Any]:
         out["lidar_beams"] = sc.lidar_beams
     if sc.camera_rate:
         out["camera_rate"] = sc.camera_rate
+    if sc.camera_trigger:
+        out["camera_trigger"] = True
     if sc.objects:
         out["objects"] = [{"kind": o.kind, "name": o.name, "x": o.position[0], "y": o.position[1],
                            "z": o.position[2], "yaw_deg": degrees_for_file(o.yaw), **motion_table(o)}

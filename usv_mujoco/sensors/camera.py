@@ -29,7 +29,16 @@ import numpy as np
 
 from usv_mujoco.errors import UsvError
 
-__all__ = ["VRX2_CAMERAS", "Camera", "CameraRecorder", "CameraSpec", "MujocoCamera", "camera_specs", "mujoco_camera"]
+__all__ = [
+    "VRX2_CAMERAS",
+    "Camera",
+    "CameraFrame",
+    "CameraRecorder",
+    "CameraSpec",
+    "MujocoCamera",
+    "camera_specs",
+    "mujoco_camera",
+]
 
 
 @dataclass(frozen=True)
@@ -171,33 +180,63 @@ class Camera:
         self.renderer.close()
 
 
+class CameraFrame(NamedTuple):
+    """A camera's image at time ``t`` [s] (a reading: ``name``, ``kind`` "camera"), (height, width, 3) uint8."""
+
+    t: float
+    name: str
+    kind: str
+    image: np.ndarray
+
+
 class CameraRecorder:
-    """A run's cameras: an image of each every ``1 / rate`` s (the first one period after the start), kept and
+    """A run's cameras: an image of each every ``1 / rate`` s (the first one period after the start), or (``rate``
+    None) of those asked for (:meth:`capture`) at the end of the control period they were asked in; kept and
     written as ``camera/<name>/frame_NNNNNN.png`` (:meth:`write`). A periodic sampler of the step loop
     (:class:`usv_mujoco.runs.drivers.Observed`), like the lidar."""
 
-    def __init__(self, cameras, sim, rate: float) -> None:
+    def __init__(self, cameras, sim, rate: float | None) -> None:
         from usv_mujoco.sim_time import Ticks
 
-        if not (isinstance(rate, (int, float)) and math.isfinite(rate) and 0 < rate <= 60):
+        if rate is not None and not (isinstance(rate, (int, float)) and math.isfinite(rate) and 0 < rate <= 60):
             raise UsvError(f"camera_rate must be in (0, 60] Hz, got {rate!r}")
         self.cameras = tuple(cameras)
-        self.ticks = Ticks(sim.time, 1.0 / rate)
+        self.ticks = Ticks(sim.time, 1.0 / rate) if rate is not None else None
+        self.asked: set[str] = set()
         #: per image: (t [s], camera name, the image)
         self.frames: list[tuple[float, str, np.ndarray]] = []
 
+    def capture(self, name: str) -> None:
+        """Ask for an image of camera ``name`` (triggered cameras): taken at the end of this control period."""
+        names = [c.spec.name for c in self.cameras]
+        if name not in names:
+            raise UsvError(f"no camera {name!r}; the vessel's cameras: {', '.join(names)}")
+        self.asked.add(name)
+
     def steps_to_next(self, sim) -> int:
+        if self.ticks is None:
+            return 1 if self.asked else 1_000_000_000  # asked: at the end of this period
         return self.ticks.steps_to_next(sim.time, sim.dt)
 
     def after_step(self, sim) -> None:
+        if self.ticks is None:
+            for camera in self.cameras:
+                if camera.spec.name in self.asked:
+                    self.frames.append((float(sim.time), camera.spec.name, camera.image(sim.data)))
+            self.asked.clear()
+            return
         if not self.ticks.due(sim.time):
             return
         for camera in self.cameras:
             self.frames.append((float(sim.time), camera.spec.name, camera.image(sim.data)))
 
-    def latest(self, name: str):
-        """The last image of camera ``name`` as (t, image), or None."""
-        return next(((t, image) for t, n, image in reversed(self.frames) if n == name), None)
+    def feeds(self) -> tuple:
+        """A feed per camera (its ``latest()`` :class:`CameraFrame`) for a controller's readings."""
+        return tuple(_Feed(self, c.spec.name) for c in self.cameras)
+
+    def latest(self, name: str) -> CameraFrame | None:
+        """The last image of camera ``name``, or None."""
+        return next((CameraFrame(t, n, "camera", image) for t, n, image in reversed(self.frames) if n == name), None)
 
     def write(self, out) -> int:
         """Every image as ``out/camera/<name>/frame_NNNNNN.png``, one set of files; the number written."""
@@ -223,3 +262,13 @@ class CameraRecorder:
     def close(self) -> None:
         for camera in self.cameras:
             camera.close()
+
+
+class _Feed:
+    """One camera of a recorder as a controller's reading (``latest()``)."""
+
+    def __init__(self, recorder: CameraRecorder, name: str) -> None:
+        self.recorder, self.name = recorder, name
+
+    def latest(self) -> CameraFrame | None:
+        return self.recorder.latest(self.name)

@@ -84,6 +84,10 @@ class TaskInfo:
     thrusters: tuple[str, ...]
     sensors: tuple = ()
     goal_tolerance: float | None = None
+    #: perception: ``report(type, latitude, longitude)`` a landmark; ``capture(name)`` a camera's image (the
+    #: next period's readings[name], a :class:`~usv_mujoco.sensors.camera.CameraFrame`); None: another task
+    report: Callable | None = None
+    capture: Callable | None = None
 
     def state(self, t: float) -> str:
         """The task state at time ``t`` [s]."""
@@ -249,12 +253,16 @@ class TaskOutcome:
     course: Any = None
     animals: tuple[dict[str, Any], ...] | None = None
     track: Any = None
+    perception: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """task.json's content."""
         info = self.info
         if self.track is not None:
             return self._tracking_dict()
+        if self.perception is not None:
+            return self._framed({"finished": self.finish_time is not None, "finish_time": self.finish_time,
+                                 **self.perception})  # fmt: skip
         if self.pinger is not None:
             return self._acoustic_dict()
         if self.gates is not None:
@@ -340,6 +348,8 @@ def builtin_controller(info: TaskInfo, simulation) -> tuple[Callable, str]:
         return _wildlife_runner(info, simulation, estimator)
     if info.kind == "acoustic-tracking":
         return _pinger_tracker(info, simulation, estimator)
+    if info.kind == "perception":
+        return _landmark_reporter(info, estimator)
     make_keeper, strategy = _keeper_factory(simulation, info.kind)
     if info.kind == "station-keeping":
         law = make_keeper(info.goals_enu[0])
@@ -407,6 +417,28 @@ def _gate_runner(info: TaskInfo, simulation, estimator) -> tuple[Callable, str]:
         return runner.commands(estimate, readings)
 
     return control, "built-in gate runner (lidar buoys, gates by shape)"
+
+
+def _landmark_reporter(info: TaskInfo, estimator) -> tuple[Callable, str]:
+    """Perception's built-in controller: objects found in the lidar's scans, typed by their shape and by the
+    colour the cameras see there, reported (usv_mujoco/controllers/solutions/landmark_reporter.py); the vessel
+    stays where it is (VRX tethers it)."""
+    from usv_mujoco.controllers.solutions.landmark_reporter import LandmarkReporter
+
+    lidar = next((s for s in info.sensors if s.kind == "lidar"), None)
+    cameras = tuple(s for s in info.sensors if s.kind == "camera")
+    if lidar is None or not cameras:
+        raise UsvError("the built-in perception controller needs the lidar and the cameras among the sensors")
+    gps = next((s for s in info.sensors if s.kind == "gps"), None)
+    reporter = LandmarkReporter(lidar, cameras, info.origin, gps)
+
+    def control(t: float, readings, task: TaskInfo):
+        estimate = estimator.update(readings)
+        if estimate is not None and task.state(t) == "running":
+            reporter.look(estimate, readings, task.report, task.capture)
+        return {name: 0.0 for name in task.thrusters}
+
+    return control, "built-in landmark reporter (lidar shapes, camera colours)"
 
 
 def _pinger_tracker(info: TaskInfo, simulation, estimator) -> tuple[Callable, str]:
@@ -536,8 +568,12 @@ def task_info(spec: TaskSpec, run: int, sim, suite) -> TaskInfo:
     from usv_mujoco.sensors.lidar import lidar_spec
 
     tolerance = spec.goal_tolerance if spec.kind == "acoustic-perception" else None
-    scans = spec.course(run) is not None or spec.track(run) is not None  # the runs with buoys in the way
-    lidar = (lidar_spec(sim.params.sensors, spec.scenario.lidar_beams),) if scans else ()
+    scans = spec.course(run) is not None or spec.track(run) is not None or bool(spec.sequence(run))  # buoys to see
+    lidar: tuple = (lidar_spec(sim.params.sensors, spec.scenario.lidar_beams),) if scans else ()
+    if spec.sequence(run):  # and the cameras it asks for images
+        from usv_mujoco.sensors.camera import camera_specs
+
+        lidar = (*lidar, *camera_specs(sim.params.sensors))
     return TaskInfo(spec.kind, run, spec.goal_poses(run), spec.goals_enu(run), spec.origin, spec.clock,
                     spec.head_error, tuple(sim.thrusters.names), (*suite.specs, *lidar), tolerance)  # fmt: skip
 
@@ -562,13 +598,15 @@ def run_task(task: str | Path | TaskSpec, run: int = 0, controller: Callable | s
     sim = prepared.simulation
     suite = task_sensors(prepared, spec, run)
     info = task_info(spec, run, sim, suite)
+    monitor, samplers, feeds, cameras = _scoring(spec, run, prepared, info, suite)
+    if cameras is not None:  # perception: the controller reports landmarks and asks the cameras for images
+        info = replace(info, report=monitor.report, capture=cameras.capture)
     if controller is None:
         function, label = builtin_controller(info, sim)
     elif isinstance(controller, str):
         function, label = load_controller(controller, info)
     else:
         function, label = controller, getattr(controller, "__name__", type(controller).__name__)
-    monitor, samplers, feeds = _scoring(spec, run, sim, info, suite)
     until = None if spec.kind in POSE_KINDS else monitor
     lidar = prepared.lidar_recorder()
     if lidar is not None:
@@ -578,45 +616,59 @@ def run_task(task: str | Path | TaskSpec, run: int = 0, controller: Callable | s
     prepared = replace(prepared, driver=drive, closed_loop=True, log_extras=monitor.log_extras, report=None,
                        scenario=replace(prepared.scenario, control_period=control_every * sim.dt))  # fmt: skip
     result = prepared.run(stop=stop, progress=progress, log_path=log_path, sensors=suite,
-                          after_step=monitor, log_format=TASK_LOG_FORMAT, helper=helper, until=until,
-                          samplers=samplers, lidar=lidar)  # fmt: skip
-    return _outcome(spec, run, result, info, label, monitor, samplers)
+                          after_step=getattr(monitor, "observer", monitor), log_format=TASK_LOG_FORMAT, helper=helper,
+                          until=until, samplers=samplers, lidar=lidar, cameras=cameras)  # fmt: skip
+    told = replace(info, report=None, capture=None)  # the outcome (and its figure, drawn elsewhere) without them
+    return _outcome(spec, run, result, told, label, monitor, samplers)
 
 
-def _scoring(spec: TaskSpec, run: int, sim, info: TaskInfo, suite) -> tuple[Any, tuple, tuple]:
-    """The task's monitor (its score every step and its end condition), the periodic samplers it needs (VRX's
-    contact sensor, the animals' pose reports, the moving pinger's position to the receiver of ``suite``) and
-    the feeds among them a controller reads."""
+def _scoring(spec: TaskSpec, run: int, prepared, info: TaskInfo, suite) -> tuple[Any, tuple, tuple, Any]:
+    """The task's monitor (its score every step and its end condition; its ``observer`` the step observer where
+    it has one apart), the periodic samplers it needs (VRX's contact sensor, the animals' pose reports, the
+    moving pinger's position to the receiver of ``suite``, the cameras asked for images), the feeds among them a
+    controller reads and the cameras' recorder (perception; else None)."""
     from usv_mujoco.world.contacts import CollisionCounter
 
+    sim = prepared.simulation
     animals, course, pinger = spec.animals_of(run), spec.course(run), spec.pinger(run)
     monitor: Any
+    if spec.sequence(run):
+        from usv_mujoco.tasks.perception import PerceptionMonitor
+
+        cameras = prepared.camera_recorder()
+        monitor = PerceptionMonitor(spec.sequence(run), sim, spec.clock, spec.origin, CONTROL_PERIOD)
+        return monitor, (monitor, cameras), cameras.feeds(), cameras
     if spec.track(run) is not None:
         from usv_mujoco.tasks.tracking import PingerMover, TrackingMonitor
 
         monitor = TrackingMonitor(sim, spec.clock, spec.obstacle_penalty)
         receiver = next(s.name for s in suite.specs if s.kind == "pinger")
         mover = PingerMover(monitor, suite, receiver, spec.clock, spec.pinger_depth)
-        return monitor, (CollisionCounter(sim, monitor.keeper, monitor.collision_slot), mover), ()
+        return monitor, (CollisionCounter(sim, monitor.keeper, monitor.collision_slot), mover), (), None
     if animals:
         from usv_mujoco.tasks.wildlife import AnimalReporter, WildlifeMonitor
 
         monitor = WildlifeMonitor(animals, sim, spec.clock, spec.engagement_distance, spec.time_bonus)
         reporter = AnimalReporter(monitor, spec.clock, spec.origin)
-        return monitor, (CollisionCounter(sim, monitor.keeper, monitor.collision_slot), reporter), (reporter,)
+        return monitor, (CollisionCounter(sim, monitor.keeper, monitor.collision_slot), reporter), (reporter,), None
     if course is not None:
         from usv_mujoco.tasks.path import PathMonitor
 
         monitor = PathMonitor(course, spec.clock, spec.points, spec.bonus, spec.penalty)
-        return monitor, (CollisionCounter(sim, monitor.keeper, monitor.collision_slot),), ()
+        return monitor, (CollisionCounter(sim, monitor.keeper, monitor.collision_slot),), (), None
     if pinger is not None:
-        return AcousticMonitor(pinger, spec.goal_tolerance, spec.clock), (), ()
-    return TaskMonitor(info), (), ()
+        return AcousticMonitor(pinger, spec.goal_tolerance, spec.clock), (), (), None
+    return TaskMonitor(info), (), (), None
 
 
 def _outcome(spec: TaskSpec, run: int, result, info: TaskInfo, label: str, monitor, samplers) -> TaskOutcome:
     """The :class:`TaskOutcome` of a finished run scored by ``monitor``."""
     animals, course, pinger = spec.animals_of(run), spec.course(run), spec.pinger(run)
+    if spec.sequence(run):
+        return TaskOutcome(result, info, monitor.score, 0, [], math.nan, label, finish_time=monitor.finish_time,
+                           perception={"objects": monitor.objects_outcome(), "reports": [
+                               {"t": t, "type": k, "latitude": la, "longitude": lo, "accepted": a}
+                               for t, k, la, lo, a in monitor.reports]})  # fmt: skip
     if spec.track(run) is not None:
         return TaskOutcome(result, info, monitor.score, monitor.samples, [], math.nan, label,
                            collisions=tuple(samplers[0].times), track=spec.track(run))  # fmt: skip

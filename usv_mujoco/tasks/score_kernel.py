@@ -34,6 +34,8 @@ __all__ = [
     "pose_error_of",
     "pose_error_rows",
     "score_of",
+    "state_observer",
+    "state_step",
     "task_state_of",
 ]
 
@@ -156,4 +158,23 @@ def monitor_observer(context, t, qpos_address, qvel_address, qacc_address, qa, v
     qpos = float64_array(qpos_address, qa + 7)
     yaw = euler_from_quat(qpos[qa + 3], qpos[qa + 4], qpos[qa + 5], qpos[qa + 6])[2]
     monitor_step(t, qpos[qa], qpos[qa + 1], yaw, clock, goals, c[5] != 0, c[6] != 0, keeper, probe)
+    return 0
+
+
+@compiled
+def state_step(t, clock, finished, probe):
+    """probe[0] := the task state index of the step ending at ``t`` (:func:`task_state_of`), FINISHED once
+    ``finished[0]`` is set: the log's ``task_state`` of a task scored between the steps (perception)."""
+    probe[0] = FINISHED if finished[0] != 0.0 else task_state_of(t, clock[0], clock[1], clock[2])
+
+
+#: the int64 context of :func:`state_observer`: addresses of the clock (3), the finished flag (1), the probe
+STATE_CONTEXT_SIZE = 3
+
+
+@observer
+def state_observer(context, t, qpos_address, qvel_address, qacc_address, qa, va):
+    """:func:`state_step` as an observer of the compiled loop."""
+    c = int64_array(context, STATE_CONTEXT_SIZE)
+    state_step(t, float64_array(c[0], 3), float64_array(c[1], 1), float64_array(c[2], 1))
     return 0

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -214,7 +215,7 @@ _SEEDS = {0: 10, 1: 15, 2: 12}
 #: the tasks whose worlds have their own waves and seeds: VRX 2023's acoustic perception worlds
 #: (``practice_2023_acoustic_perception{0,1,2}_task.sdf``, phase 2's 3-5 repeat them; waves' direction there in
 #: radians: 0.785, 1.571); a task → (waves, wind, seed) per condition
-_OWN_WORLDS = {
+_OWN_WORLDS: dict[str, dict[int, tuple[Any, Any, int]]] = {
     "acoustic-perception": {0: (None, None, 10), 1: ((0.6, 6.0, 45.0), (3.0, 96.0, 2.0), 11),
                             2: ((2.0, 2.0, 90.0), (8.0, 17.0, 4.0), 19)},
     # practice_2023_follow_path{0,1,2}_task.sdf (phase 2's 3 is run 0's world with course 3)
@@ -223,6 +224,8 @@ _OWN_WORLDS = {
     # practice_2023_wildlife{0,1,2}_task.sdf (phase 2's 3-5 repeat their conditions)
     "wildlife": {0: (None, None, 10), 1: ((0.6, 6.0, 45.0), (3.7, 37.0, 3.0), 12),
                  2: ((0.8, 6.0, 180.0), (6.35, 359.0, 4.1), 11)},
+    # practice_2023_perception{0,1,2}_task.sdf (no wind; runs 3-5: their conditions)
+    "perception": {0: (None, None, 10), 1: ((0.6, 6.0, 45.0), None, 10), 2: ((2.0, 2.0, 0.0), None, 10)},
     # practice_2023_acoustic_tracking{0,1,2}_task.sdf, phase2_2023_acoustic_tracking{3,4,5}.sdf: run 4 has run 2's
     # wind with run 1's waves (a run's own entry, where it has one, before its condition's)
     "acoustic-tracking": {0: (None, None, 10), 1: ((0.6, 6.0, 45.0), (3.0, 96.0, 2.0), 11),

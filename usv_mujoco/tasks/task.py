@@ -58,8 +58,17 @@ loop and push, the obstacles), the height the receiver hears it at and VRX's col
     torque = 1.5
     obstacles = [[-527.0, 200.0], [-523.0, 180.0]]
 
-Shipped tasks: ``station-keeping``, ``wayfinding``, ``acoustic-perception``, ``follow-path``, ``wildlife``
-and ``acoustic-tracking`` (``usv_mujoco/tasks/task_files``).
+Perception has an object sequence per run (:class:`usv_mujoco.tasks.perception.Sighting`: each object's
+type, name, time after running starts and pose relative to the vessel)::
+
+    [task]
+    kind = "perception"
+    [[task.sequences]]
+    runs = [0]
+    objects = [{ type = "mb_marker_buoy_red", name = "red_0", time = 5.0, x = 7.8, y = 2.1 }]
+
+Shipped tasks: ``station-keeping``, ``wayfinding``, ``acoustic-perception``, ``follow-path``, ``wildlife``,
+``acoustic-tracking`` and ``perception`` (``usv_mujoco/tasks/task_files``).
 """
 
 from __future__ import annotations
@@ -81,7 +90,7 @@ __all__ = ["BUILTIN_TASKS", "TASK_DIR", "GoalPose", "TaskSpec", "load_task"]
 
 TASK_DIR = Path(__file__).resolve().parent / "task_files"
 BUILTIN_TASKS = ("station-keeping", "wayfinding", "acoustic-perception", "follow-path", "wildlife",
-                 "acoustic-tracking")  # fmt: skip
+                 "acoustic-tracking", "perception")  # fmt: skip
 KINDS = BUILTIN_TASKS
 #: the kinds scored on goal poses (the others place something to find)
 POSE_KINDS = ("station-keeping", "wayfinding")
@@ -137,6 +146,7 @@ class TaskSpec:
     tracks: tuple[tuple[tuple[int, ...], Any], ...] = ()
     pinger_depth: float = 2.0
     obstacle_penalty: float = 1.0
+    sequences: tuple[tuple[tuple[int, ...], tuple[Any, ...]], ...] = ()
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -149,6 +159,8 @@ class TaskSpec:
             raise UsvError(f"task.animals: {self.kind} has no animals (wildlife has)")
         if self.tracks and self.kind != "acoustic-tracking":
             raise UsvError(f"task.tracks: {self.kind} has no moving pinger (acoustic-tracking has)")
+        if self.sequences and self.kind != "perception":
+            raise UsvError(f"task.sequences: {self.kind} has no object sequence (perception has)")
         if self.kind in POSE_KINDS:
             if self.pingers:
                 raise UsvError(f"task.pingers: {self.kind} has goals, not pingers")
@@ -160,6 +172,11 @@ class TaskSpec:
                                    f"{len(poses)}")  # fmt: skip
             _check_runs(self.goals, "task.goals", "goal sets", "no goals given (a [[task.goals]] table with runs and "
                         "poses)")  # fmt: skip
+        elif self.kind == "perception":
+            if self.goals or self.pingers:
+                raise UsvError("task: perception has object sequences, not goals or pingers")
+            _check_runs(self.sequences, "task.sequences", "sequences", "no sequences given (a [[task.sequences]] "
+                        "table with runs and objects)")  # fmt: skip
         elif self.kind == "acoustic-tracking":
             if self.goals or self.pingers:
                 raise UsvError("task: acoustic-tracking has tracks (a moving pinger), not goals or pingers")
@@ -191,7 +208,7 @@ class TaskSpec:
 
     def runs(self) -> tuple[int, ...]:
         """The runs that have goals (or pingers)."""
-        sets = (*self.goals, *self.pingers, *self.courses, *self.animals, *self.tracks)
+        sets = (*self.goals, *self.pingers, *self.courses, *self.animals, *self.tracks, *self.sequences)
         return tuple(sorted(r for runs, _ in sets for r in runs))
 
     def check_run(self, run: int) -> None:
@@ -219,6 +236,11 @@ class TaskSpec:
         """The animals of ``run`` (none for a task without animals)."""
         self.check_run(run)
         return next((animals for runs, animals in self.animals if run in runs), ())
+
+    def sequence(self, run: int) -> tuple:
+        """The object sequence of ``run`` (none for a task without one)."""
+        self.check_run(run)
+        return next((sightings for runs, sightings in self.sequences if run in runs), ())
 
     def track(self, run: int):
         """The moving pinger of ``run`` (a :class:`~usv_mujoco.tasks.tracking.Track`; None: a task without one)."""
@@ -252,6 +274,11 @@ class TaskSpec:
         track = self.track(run)
         if track is not None:  # the pinger and its obstacles, the lidar to see the obstacles
             sc = replace(sc, objects=track.objects(), lidar=True)
+        sequence = self.sequence(run)
+        if sequence:  # the objects parked, the lidar and the cameras (when asked) to see them
+            from usv_mujoco.tasks.perception import sighting_objects
+
+            sc = replace(sc, objects=sighting_objects(sequence), lidar=True, camera_trigger=True)
         return replace(sc, name=f"{self.name} run {run}", environment=competition_environment(self.kind, run))
 
     def scenario_base(self, model: str | None = None) -> Scenario:
@@ -274,7 +301,7 @@ def load_task(source: str | Path) -> TaskSpec:
 
 _TASK_KEYS = ("kind", "head_error", "initial", "ready", "running", "origin", "goals", "pingers", "goal_tolerance",
               "courses", "points", "bonus", "penalty", "animals", "engagement_distance", "time_bonus", "tracks",
-              "pinger_depth", "obstacle_penalty")  # fmt: skip
+              "pinger_depth", "obstacle_penalty", "sequences")  # fmt: skip
 
 
 def task_from_dict(data: Mapping[str, Any]) -> TaskSpec:
@@ -311,10 +338,13 @@ def task_from_dict(data: Mapping[str, Any]) -> TaskSpec:
 
     animals = tuple(animal_set(a) for a in _list(table.get("animals", []), "task.animals"))
     tracks = tuple(track_set(t) for t in _list(table.get("tracks", []), "task.tracks"))
+    from usv_mujoco.tasks.perception import sequence_set
+
+    sequences = tuple(sequence_set(q) for q in _list(table.get("sequences", []), "task.sequences"))
     return TaskSpec(name=scenario.name or str(table.get("kind")), kind=table.get("kind", ""), scenario=scenario,
                     clock=clock, head_error=table.get("head_error", True), origin=origin, goals=goals,
                     pingers=pingers, goal_tolerance=tolerance, courses=courses, animals=animals, tracks=tracks,
-                    **constants)  # fmt: skip
+                    sequences=sequences, **constants)  # fmt: skip
 
 
 def _check_runs(sets, where: str, what: str, empty: str) -> None:

@@ -163,6 +163,8 @@ class WorldObject:
     follower: Follower | None = None
     #: the buoyancy of a floating object where it is not its kind's (VRX's worlds set it per object)
     buoyancy: Buoyancy | None = None
+    #: a static object moved during the run (a MuJoCo mocap body: perception's objects, teleported into view)
+    movable: bool = False
 
     def __post_init__(self) -> None:
         if isinstance(self.kind, str) and self.kind not in CATALOGUE:
@@ -179,6 +181,10 @@ class WorldObject:
             raise UsvError(f"object {self.name!r}: shapes must be {', '.join(SHAPE_KINDS)}")
         if self.buoyancy is not None and kind.buoyancy is None:
             raise UsvError(f"object {self.name!r}: a {kind.name} is fixed where it is placed; it has no buoyancy")
+        if self.movable and self.buoyancy_of() is not None:
+            raise UsvError(
+                f"object {self.name!r}: a floating {kind.name} moves by itself; only a fixed kind is movable"
+            )
         if self.follower is not None and kind.buoyancy is None:
             raise UsvError(
                 f"object {self.name!r}: a {kind.name} is fixed where it is placed; only a floating kind "

@@ -2,7 +2,8 @@
 (:data:`OBJECT_GROUP`), so that the lidar sees the objects and nothing else (not the water, group 1; not the
 hull, groups 2-3) and MuJoCo's collision detection finds the hull's contacts with them.
 
-A buoy is a static body; a floating kind (an animal) a free body with its kind's mass, CoM and inertia, and a
+A buoy is a static body (a mocap body when ``movable``: placed during the run through ``data.mocap_pos``); a
+floating kind (an animal) a free body with its kind's mass, CoM and inertia, and a
 row of the floating laws' arrays (:mod:`usv_mujoco.physics.forces.floating`: its buoyancy shape, as a sphere
 or a triangle mesh, VRX's water constants, its follower's waypoints), which the kernel evaluates every step.
 
@@ -54,6 +55,8 @@ def with_objects(vessel, objects, cameras=()):
         kind = o.kind_of()
         body = spec.worldbody.add_body(name=f"object_{o.name}", pos=list(o.position),
                                        quat=list(euler_zyx_to_quat(0.0, 0.0, o.yaw)))  # fmt: skip
+        if o.movable:
+            body.mocap = True
         if o.buoyancy_of() is not None:
             body.add_freejoint(name=f"object_{o.name}_free")
             body.explicitinertial = True
