@@ -13,7 +13,7 @@ from usv_mujoco.tasks.task import load_task, task_from_dict
 SHORT = {"name": "p", "initial": {"x": 10.0, "y": -5.0, "yaw_deg": 30.0}, "dt": 0.004, "sensors": True,
          "task": {"kind": "perception", "initial": 1.0, "ready": 1.0, "running": 20.0, "sequences": [{
              "runs": [0], "objects": [
-                 {"type": "mb_marker_buoy_red", "name": "red", "time": 1.0, "x": 8.0, "y": 2.0},
+                 {"type": "mb_marker_buoy_red", "name": "red", "time": 1.0, "x": 8.0, "y": 2.0, "yaw_deg": 20.0},
                  {"type": "mb_round_buoy_black", "name": "black", "time": 1.0, "x": 6.0, "y": -1.0, "duration": 3.0},
                  {"type": "mb_marker_buoy_white", "name": "white", "time": 8.0, "x": 5.0, "y": 0.0}]}]}}  # fmt: skip
 
@@ -53,7 +53,7 @@ def test_objects_are_shown_at_their_pose_then_taken_away(short):
     want = (x + 8.0 * math.cos(yaw) - 2.0 * math.sin(yaw), y + 8.0 * math.sin(yaw) + 2.0 * math.cos(yaw))
     assert shown[:2] == pytest.approx(want, abs=1e-9)
     assert sim.data.mocap_pos[monitor.mocap[0]] == pytest.approx((*want, 0.0))
-    half = yaw / 2  # turned with the vessel (its relative yaw 0)
+    half = (yaw + math.radians(20.0)) / 2  # turned with the vessel, and its own 20°
     assert sim.data.mocap_quat[monitor.mocap[0]] == pytest.approx((math.cos(half), 0.0, 0.0, math.sin(half)))
     _until(sim, monitor, 6.04)  # black's 3 s are over
     assert list(monitor.active) == [True, False, False] and monitor.balance == 1
