@@ -149,3 +149,13 @@ def test_a_landmark_report_is_checked():
         monitor.report("mb_marker_buoy_red", math.nan, 0.0)
     monitor.report("mb_marker_buoy_red", -33.7, 150.7)
     assert len(monitor.queue) == 1  # a good one waits for the period's end
+
+
+def test_a_shaded_colour_is_named_by_its_family():
+    from usv_mujoco.controllers.solutions.landmark_reporter import colour_of
+
+    assert colour_of((0.6, 0.6, 0.6), "mb_marker_buoy") == "white"  # white in the shade, not black
+    assert colour_of((0.45, 0.03, 0.03), "mb_marker_buoy") == "red"
+    assert colour_of((0.05, 0.05, 0.05), "mb_marker_buoy") == "black"
+    assert colour_of((0.7, 0.3, 0.02), "mb_round_buoy") == "orange"
+    assert colour_of((0.04, 0.45, 0.08), "mb_marker_buoy") == "green"
