@@ -48,8 +48,9 @@ def test_benchmark_reports_every_figure():
 
 def test_the_thread_ceiling_steps_copies_of_the_fleets_groups_bare_and_leaves_the_fleet_alone():
     """bench's ceiling of the thread scaling: bare mj_step of copies of the fleet's group models, in the
-    compiled loop (the same states as MuJoCo's own steps), on one thread then shared over a pool; on a pool of
-    one worker nothing runs in parallel, so the ratio is 1 (the two timings are of the same work)."""
+    compiled loop (the same states as MuJoCo's own steps), on one thread then shared over a pool: every copy
+    stepped n steps from the fleet's poses in each pass (a timing ratio is bench's to report, not a test's: on
+    a loaded machine one worker's ratio read 0.71)."""
     from concurrent.futures import ThreadPoolExecutor
 
     import mujoco
@@ -72,9 +73,11 @@ def test_the_thread_ceiling_steps_copies_of_the_fleets_groups_bare_and_leaves_th
     assert compiled.time == python.time == pytest.approx(7 * model.opt.timestep)
     np.testing.assert_array_equal(compiled.qpos, python.qpos)
     bare = BareGroups(fleet)
-    with ThreadPoolExecutor(1) as pool:
-        ratios = sorted(bare.two_over_one(pool, 400) for _ in range(3))
-    assert 0.75 < ratios[1] < 1.3
+    with ThreadPoolExecutor(2) as pool:
+        ratio = bare.two_over_one(pool, 400)
+    assert math.isfinite(ratio) and ratio > 0
+    for data in bare.datas:  # the last pass (shared out) stepped every copy 400 steps from its start
+        assert data.time == pytest.approx(400 * model.opt.timestep)
     for g, q in zip(fleet.groups, before):
         np.testing.assert_array_equal(g.data.qpos, q)
 

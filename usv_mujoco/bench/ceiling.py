@@ -31,11 +31,12 @@ class BareGroups:
     def __init__(self, fleet) -> None:
         self.models = [g.model for g in fleet.groups]
         self._starts = [g.data.qpos.copy() for g in fleet.groups]
-        self._datas = [mujoco.MjData(m) for m in self.models]
+        #: the copies' data, one per group (stepped by :meth:`two_over_one`)
+        self.datas = [mujoco.MjData(m) for m in self.models]
 
     def _step(self, groups, n: int) -> None:
         for g in groups:
-            kernel.bare_steps(kernel.MJ_STEP_ADDRESS, n, self.models[g]._address, self._datas[g]._address)
+            kernel.bare_steps(kernel.MJ_STEP_ADDRESS, n, self.models[g]._address, self.datas[g]._address)
 
     def two_over_one(self, pool: ThreadPoolExecutor, n: int) -> float:
         """``n`` bare steps of every group on this thread, over the same steps with the groups shared out over
@@ -45,7 +46,7 @@ class BareGroups:
         shares = [range(k, len(self.models), 2) for k in range(2)]
         timings = []
         for parallel in (False, True):
-            for data, start in zip(self._datas, self._starts):
+            for data, start in zip(self.datas, self._starts):
                 data.qpos[:] = start
                 data.qvel[:] = 0.0
                 data.time = 0.0
