@@ -60,7 +60,8 @@ class Scenario:
         duration [s] (> 0, at most 48 h); dt: time step [s] (None: the model's); control_period: the
         autopilot's period [s] (None: 0.02 s, or dt if larger); log_every: physics steps between log rows (None:
         a row per control period); sensors: sample the description's sensors (sensors.csv); objects: the
-        objects in the water (:class:`~usv_mujoco.world.objects.WorldObject`, fixed where placed); lidar: scan
+        objects in the water (:class:`~usv_mujoco.world.objects.WorldObject`: buoys fixed where placed, animals
+        afloat and swimming their waypoints); lidar: scan
         them with VRX 2's 3D lidar (``lidar/``; lidar_beams 16 or 32: VRX 2's fan of that model at the
         description's mount, 0: the description's fan); camera_rate: render the description's cameras (else VRX 2's
         three) this often [Hz] (0: off; ``camera/``); camera_trigger: render them when a controller asks (a
