@@ -147,6 +147,15 @@ def _track_and_two_panels(plt, title: str):
     return fig, track, upper, lower
 
 
+def _track_and_panel(plt, title: str):
+    """(figure, track axes on the left, one axes on the right) of a task.png, titled ``title``."""
+    fig = plt.figure(figsize=(13, 6.2))
+    grid = fig.add_gridspec(1, 2, width_ratios=(1.0, 1.25))
+    track, panel = fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[0, 1])
+    fig.suptitle(title)
+    return fig, track, panel
+
+
 def _draw_track(track, x, y, end: bool = True) -> None:
     """The track [m] world ENU, its start and (``end``) its end."""
     track.plot(x, y, color="tab:blue", lw=1.2, label="track")
@@ -218,13 +227,11 @@ def _draw_wildlife(figure: TaskFigure, out_dir: Path, plt, wrap_title) -> Path:
     at each one's last position), and the distance to each animal over time with the score."""
     rec, info = figure.recorder, figure.info
     t, x, y = rec.column("t"), rec.column("x"), rec.column("y")
-    fig = plt.figure(figsize=(13, 6.2))
-    grid = fig.add_gridspec(1, 2, width_ratios=(1.0, 1.25))
-    track, dist_ax = fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[0, 1])
     done = sum(a["done"] for a in figure.animals)
-    fig.suptitle(wrap_title(f"{info.kind} run {info.run}: score {figure.score:.4g} s ({done} of "
-                            f"{len(figure.animals)} animals avoided or circled) — {figure.controller}",
-                            figure.run_line, width=130))  # fmt: skip
+    title = wrap_title(f"{info.kind} run {info.run}: score {figure.score:.4g} s ({done} of "
+                       f"{len(figure.animals)} animals avoided or circled) — {figure.controller}",
+                       figure.run_line, width=130)  # fmt: skip
+    fig, track, dist_ax = _track_and_panel(plt, title)
     _draw_track(track, x, y, end=False)
     running = t > info.clock.initial
     _shade_states(dist_ax, t, info.clock)
@@ -261,11 +268,9 @@ def _draw_perception(figure: TaskFigure, out_dir: Path, plt, wrap_title) -> Path
 
     rec, info, p = figure.recorder, figure.info, figure.perception
     t, x, y = rec.column("t"), rec.column("x"), rec.column("y")
-    fig = plt.figure(figsize=(13, 6.2))
-    grid = fig.add_gridspec(1, 2, width_ratios=(1.0, 1.25))
-    ax, score_ax = fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[0, 1])
-    fig.suptitle(wrap_title(f"{info.kind} run {info.run}: score {figure.score:.4g} m (mean error) — "
-                            f"{figure.controller}", figure.run_line, width=130))  # fmt: skip
+    title = wrap_title(f"{info.kind} run {info.run}: score {figure.score:.4g} m (mean error) — "
+                       f"{figure.controller}", figure.run_line, width=130)  # fmt: skip
+    fig, ax, score_ax = _track_and_panel(plt, title)
     _draw_track(ax, x, y, end=False)
     for o in p["objects"]:
         if o["x"] is None:
@@ -295,11 +300,9 @@ def _draw_tracking(figure: TaskFigure, out_dir: Path, plt, wrap_title) -> Path:
     distance between them over time and the score (its running mean)."""
     rec, info, track = figure.recorder, figure.info, figure.track
     t, x, y = rec.column("t"), rec.column("x"), rec.column("y")
-    fig = plt.figure(figsize=(13, 6.2))
-    grid = fig.add_gridspec(1, 2, width_ratios=(1.0, 1.25))
-    ax, dist_ax = fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[0, 1])
-    fig.suptitle(wrap_title(f"{info.kind} run {info.run}: score {figure.score:.4g} m — {figure.controller}",
-                            figure.run_line, width=130))  # fmt: skip
+    title = wrap_title(f"{info.kind} run {info.run}: score {figure.score:.4g} m — {figure.controller}",
+                       figure.run_line, width=130)  # fmt: skip
+    fig, ax, dist_ax = _track_and_panel(plt, title)
     running = t > info.clock.initial + info.clock.ready
     _draw_track(ax, x, y, end=False)
     ax.plot(rec.column("pinger_x")[running], rec.column("pinger_y")[running], color="tab:orange", lw=1.0,
@@ -326,11 +329,9 @@ def _draw_path(figure: TaskFigure, out_dir: Path, plt, wrap_title) -> Path:
     marker, numbered; obstacles), and the score with the gates and collisions over time."""
     rec, info, course = figure.recorder, figure.info, figure.course
     t, x, y = rec.column("t"), rec.column("x"), rec.column("y")
-    fig = plt.figure(figsize=(13, 6.2))
-    grid = fig.add_gridspec(1, 2, width_ratios=(1.0, 1.25))
-    track, score_ax = fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[0, 1])
-    fig.suptitle(wrap_title(f"{info.kind} run {info.run}: score {figure.score:.4g} — {figure.controller}",
-                            figure.run_line, width=130))  # fmt: skip
+    title = wrap_title(f"{info.kind} run {info.run}: score {figure.score:.4g} — {figure.controller}",
+                       figure.run_line, width=130)  # fmt: skip
+    fig, track, score_ax = _track_and_panel(plt, title)
     _draw_track(track, x, y, end=False)
     for k, (left, right) in enumerate(course.markers()):
         track.plot([left[0], right[0]], [left[1], right[1]], ":", color="0.4", lw=1)

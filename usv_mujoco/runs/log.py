@@ -201,6 +201,11 @@ class LogExtras:
         if self.columns and self.values is None:
             raise ValueError(f"log columns {', '.join(self.columns)} have no values function")
 
+    @classmethod
+    def of_probe(cls, columns: tuple[str, ...], probe: np.ndarray) -> LogExtras:
+        """The ``columns`` sampled straight from the values of one ``probe`` array (a task's columns), in order."""
+        return cls(columns, lambda samples: list(samples.probes[0].T), (probe,))
+
     def joined(self, other: LogExtras) -> LogExtras:
         """These columns then ``other``'s (each computed from its own probes)."""
         if not other.columns:

@@ -39,7 +39,7 @@ class AcousticMonitor:
         self.keeper = np.array([0.0, math.nan])
         #: the task columns now: state index, distance [m], score [s]
         self.probe = np.array([0.0, math.nan, math.nan])
-        self.log_extras = LogExtras(self.columns, lambda samples: list(samples.probes[0].T), (self.probe,))
+        self.log_extras = LogExtras.of_probe(self.columns, self.probe)
         self._observer: Any = None
 
     @property

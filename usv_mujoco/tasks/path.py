@@ -36,7 +36,7 @@ class PathMonitor:
         #: [score, last gate, last gate crossed correctly, collisions penalised, finished, collisions counted]
         self.keeper = np.array([math.nan, -1.0, NO_GATE, 0.0, 0.0, 0.0])
         self.probe = np.array([0.0, -1.0, 0.0, math.nan])
-        self.log_extras = LogExtras(self.columns, lambda samples: list(samples.probes[0].T), (self.probe,))
+        self.log_extras = LogExtras.of_probe(self.columns, self.probe)
         self._observer: Any = None
 
     #: where the collision counter writes its count

@@ -152,7 +152,7 @@ class PerceptionMonitor:
         self._finished = np.zeros(1)
         #: the log's columns now: state index, score so far, attempt balance
         self.probe = np.array([0.0, math.nan, 0.0])
-        self.log_extras = LogExtras(self.columns, lambda samples: list(samples.probes[0].T), (self.probe,))
+        self.log_extras = LogExtras.of_probe(self.columns, self.probe)
         #: the step observer writing the log's task state
         self.observer = StateObserver(self._clock, self._finished, self.probe)
 

@@ -114,7 +114,7 @@ class TaskMonitor:
         self.probe = np.zeros(len(self.columns))
         self.probe[1:] = math.nan
         #: the log's task columns, sampled from :attr:`probe`
-        self.log_extras = LogExtras(self.columns, lambda samples: list(samples.probes[0].T), (self.probe,))
+        self.log_extras = LogExtras.of_probe(self.columns, self.probe)
         self._observer: Any = None  # its compiled form (a CompiledControl), made once
 
     @property
@@ -419,6 +419,19 @@ def _gate_runner(info: TaskInfo, simulation, estimator) -> tuple[Callable, str]:
     return control, "built-in gate runner (lidar buoys, gates by shape)"
 
 
+def _when_running(estimator, solution) -> Callable:
+    """The controller of a solution that acts from the moment the task runs: ``solution.commands(estimate,
+    readings)`` while running, the thrusters at 0 before (and without a pose estimate yet)."""
+
+    def control(t: float, readings, task: TaskInfo):
+        estimate = estimator.update(readings)
+        if estimate is None or task.state(t) != "running":
+            return {name: 0.0 for name in task.thrusters}
+        return solution.commands(estimate, readings)
+
+    return control
+
+
 def _landmark_reporter(info: TaskInfo, estimator) -> tuple[Callable, str]:
     """Perception's built-in controller: objects found in the lidar's scans, typed by their shape and by the
     colour the cameras see there, reported (usv_mujoco/controllers/solutions/landmark_reporter.py); the vessel
@@ -453,14 +466,8 @@ def _pinger_tracker(info: TaskInfo, simulation, estimator) -> tuple[Callable, st
     make_keeper, _ = _keeper_factory(simulation, "wayfinding")
     lidar = next((s for s in info.sensors if s.kind == "lidar"), None)
     tracker = PingerTracker(make_keeper((0.0, 0.0, 0.0)).autopilot, receiver, lidar)
-
-    def control(t: float, readings, task: TaskInfo):
-        estimate = estimator.update(readings)
-        if estimate is None or task.state(t) != "running":
-            return {name: 0.0 for name in task.thrusters}
-        return tracker.commands(estimate, readings)
-
-    return control, "built-in pinger tracker (range, bearing and elevation filtered; the lidar for the buoys)"
+    label = "built-in pinger tracker (range, bearing and elevation filtered; the lidar for the buoys)"
+    return _when_running(estimator, tracker), label
 
 
 def _wildlife_runner(info: TaskInfo, simulation, estimator) -> tuple[Callable, str]:
@@ -471,14 +478,7 @@ def _wildlife_runner(info: TaskInfo, simulation, estimator) -> tuple[Callable, s
 
     make_keeper, _ = _keeper_factory(simulation, "wayfinding")
     circler = AnimalCircler(make_keeper((0.0, 0.0, 0.0)).autopilot, info.origin)
-
-    def control(t: float, readings, task: TaskInfo):
-        estimate = estimator.update(readings)
-        if estimate is None or task.state(t) != "running":
-            return {name: 0.0 for name in task.thrusters}
-        return circler.commands(estimate, readings)
-
-    return control, "built-in animal circler (pose reports, 5 m circles aimed at)"
+    return _when_running(estimator, circler), "built-in animal circler (pose reports, 5 m circles aimed at)"
 
 
 def _keeper_factory(simulation, kind: str) -> tuple[Callable, str]:

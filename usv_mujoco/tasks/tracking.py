@@ -96,7 +96,7 @@ class TrackingMonitor:
         self.keeper = np.array([0.0, 0.0, math.nan, 0.0, 0.0])
         self.probe = np.zeros(len(self.columns))
         self.probe[5] = math.nan
-        self.log_extras = LogExtras(self.columns, lambda samples: list(samples.probes[0].T), (self.probe,))
+        self.log_extras = LogExtras.of_probe(self.columns, self.probe)
         self._observer: Any = None
 
     #: where the collision counter writes its count

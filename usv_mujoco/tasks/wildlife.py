@@ -96,7 +96,7 @@ class WildlifeMonitor:
         self.probe[1] = math.nan
         names = [f"{a.name}_{c}" for a in self.animals for c in ("x", "y", "z", "state", "gates")]
         self.columns = ("task_state", "score", "collisions", *names)
-        self.log_extras = LogExtras(self.columns, lambda samples: list(samples.probes[0].T), (self.probe,))
+        self.log_extras = LogExtras.of_probe(self.columns, self.probe)
         self._observer: Any = None
 
     #: where the collision counter writes its count
