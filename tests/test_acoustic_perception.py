@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from usv_mujoco.errors import UsvError
-from usv_mujoco.tasks.acoustic_kernel import acoustic_step
-from usv_mujoco.tasks.score_kernel import FINISHED, INITIAL, READY, RUNNING
+from usv_mujoco.tasks.kernels.acoustic import acoustic_step
+from usv_mujoco.tasks.kernels.score import FINISHED, INITIAL, READY, RUNNING
 from usv_mujoco.tasks.scoring import TaskClock
 
 CLOCK = np.array([10.0, 10.0, 300.0])

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from usv_mujoco.errors import UsvError
-from usv_mujoco.tasks import tracking_kernel as tk
+from usv_mujoco.tasks.kernels import tracking as tk
 from usv_mujoco.tasks.scoring import TaskClock
 from usv_mujoco.tasks.task import load_task, task_from_dict
 

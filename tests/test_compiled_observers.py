@@ -14,8 +14,8 @@ from usv_mujoco.physics import jit, kernel
 from usv_mujoco.physics.simulation import Simulation
 from usv_mujoco.physics.values import Environment, Waves, Wind
 from usv_mujoco.sensors.models import VRX2_SENSORS, SensorSuite
+from usv_mujoco.tasks.kernels.score import MAX_GOALS, numpy_sum, pose_error_of, score_of
 from usv_mujoco.tasks.runner import TaskMonitor, run_task
-from usv_mujoco.tasks.score_kernel import MAX_GOALS, numpy_sum, pose_error_of, score_of
 from usv_mujoco.tasks.scoring import TaskClock, pose_error
 from usv_mujoco.tasks.task import load_task
 

@@ -9,8 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from usv_mujoco.tasks.path_kernel import AFTER, BEFORE, CROSSED, INVALID, OUTSIDE, gate_side, path_step
-from usv_mujoco.tasks.score_kernel import FINISHED, RUNNING
+from usv_mujoco.tasks.kernels.path import AFTER, BEFORE, CROSSED, INVALID, OUTSIDE, gate_side, path_step
+from usv_mujoco.tasks.kernels.score import FINISHED, RUNNING
 
 CLOCK = np.array([10.0, 10.0, 300.0])
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from usv_mujoco.errors import UsvError
-from usv_mujoco.tasks import wildlife_kernel as wk
+from usv_mujoco.tasks.kernels import wildlife as wk
 from usv_mujoco.tasks.scoring import TaskClock
 from usv_mujoco.tasks.task import load_task, task_from_dict
 

@@ -23,6 +23,7 @@ examples:
   usv-mujoco task wildlife --run 0                       # circle the platypus and the turtle, avoid the crocodile
   usv-mujoco task acoustic-tracking --run 0              # follow a swimming pinger by ear: score = mean distance
   usv-mujoco task perception --run 1                     # name and place the buoys shown (lidar and cameras)
+  usv-mujoco task scan-dock-deliver --run 0              # read the light, dock in its bay, shoot the placard
 
 runs (VRX 2023, see usv_mujoco/tasks/scoring.py): 0/3 calm; 1/4 waves gain 0.6 and
 5 m/s (station keeping) / 4 m/s (wayfinding) wind with gusts; 2/5 waves gain
@@ -56,6 +57,12 @@ vessel 5 s each; task.report(type, latitude, longitude) names one; an
 object's error is min(2, the best report's distance) [m] when reported with
 its type, else 10; the score is the mean, lower is better; the cameras
 render when asked (task.capture(name), the next period's readings[name]).
+Scan-dock-deliver (VRX 2023's worlds) scores +10 for the light buoy's three
+colours reported right (task.report_colours([c1, c2, c3]): the first report
+of three while running), +15 for docking (10 s in a bay, then out through
+its entrance: the task ends), +5 more in the correct bay, +5 / +10 per ball
+through a placard's big / small hole (task.fire(): 4 shots); higher is
+better.
 
 a controller (--controller module:function or file.py:function) is called
 every 20 ms as f(t, readings, task) -> {thruster: command}: readings is the
@@ -88,7 +95,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         epilog=EPILOG,
     )
     p.add_argument("task", help="station-keeping, wayfinding, acoustic-perception, follow-path, wildlife, "
-                   "acoustic-tracking, perception, or a task file (TOML)")  # fmt: skip
+                   "acoustic-tracking, perception, scan-dock-deliver, or a task file (TOML)")  # fmt: skip
     p.add_argument("--run", type=decimal_int, default=0, metavar="N", help="VRX 2023 run 0-5 (default 0)")
     p.add_argument("--model", default=None, help="vessel: built-in name, MJCF or description (default: the task's)")
     p.add_argument("--controller", default=None, metavar="MODULE:FUNCTION",
@@ -177,36 +184,48 @@ def run_and_report(args, spec, out: Path, helper) -> int:
         print(json.dumps(report, indent=2))
     else:
         state = "" if not result.interrupted else f" ({result.stop_reason}: partial)"
-        if outcome.gates is not None:
-            end = "all gates dealt with" if outcome.finish_time is not None else "timed out"
-            print(f"{spec.kind} run {args.run}: score {outcome.score:.1f}{state} [{outcome.gates} gates crossed, "
-                  f"{len(outcome.collisions)} collisions; {end}]; {outcome.controller}")  # fmt: skip
-        elif outcome.perception is not None:
-            objects = outcome.perception["objects"]
-            typed = sum(o["error"] <= 2.0 for o in objects)
-            end = f"finished at t = {outcome.finish_time:.3f} s" if outcome.finish_time is not None else "timed out"
-            print(f"{spec.kind} run {args.run}: score {outcome.score:.4f} m{state} [mean error of {len(objects)} "
-                  f"objects, {typed} reported with their type, {len(outcome.perception['reports'])} reports; "
-                  f"{end}]; {outcome.controller}")  # fmt: skip
-        elif outcome.track is not None:
-            mean = outcome.to_dict()["mean_distance"]
-            print(f"{spec.kind} run {args.run}: score {outcome.score:.4f} m{state} [mean 2-D distance {mean:.4f} m "
-                  f"over {outcome.samples} samples, {len(outcome.collisions)} collisions at "
-                  f"{spec.obstacle_penalty:g} m each]; {outcome.controller}")  # fmt: skip
-        elif outcome.animals is not None:
-            done = sum(a["done"] for a in outcome.animals)
-            end = f"finished at t = {outcome.finish_time:.3f} s" if outcome.finish_time is not None else "timed out"
-            print(f"{spec.kind} run {args.run}: score {outcome.score:.4f} s{state} [{done} of {len(outcome.animals)} "
-                  f"animals avoided or circled, {len(outcome.collisions)} collisions; {end}]; "
-                  f"{outcome.controller}")  # fmt: skip
-        elif outcome.pinger is not None:
-            how = (f"within {outcome.info.goal_tolerance:g} m of the pinger at t = {outcome.finish_time:.3f} s"
-                   if outcome.finish_time is not None else "never within reach of the pinger")  # fmt: skip
-            print(f"{spec.kind} run {args.run}: score {outcome.score:.4f} s{state} [running time; {how}]; "
-                  f"{outcome.controller}")  # fmt: skip
-        else:
-            terms = "d + 0.75^d e_psi" if outcome.info.head_error else "d only (head error off)"
-            print(f"{spec.kind} run {args.run}: score {outcome.score:.4f}{state} [{terms}; {outcome.samples} "
-                  f"samples; VRX 2019 metric {outcome.score_2019:.4f}]; {outcome.controller}")  # fmt: skip
+        print(outcome_line(spec.kind, args.run, outcome, state, spec.obstacle_penalty))
         print(wrote_line(out, since))
     return status
+
+
+def outcome_line(kind: str, run: int, outcome, state: str, obstacle_penalty: float = 1.0) -> str:
+    """The one line that says how a task run went (its score, what it did, how it ended, the controller)."""
+    if outcome.gates is not None:
+        end = "all gates dealt with" if outcome.finish_time is not None else "timed out"
+        return (f"{kind} run {run}: score {outcome.score:.1f}{state} [{outcome.gates} gates crossed, "
+                f"{len(outcome.collisions)} collisions; {end}]; {outcome.controller}")  # fmt: skip
+    if outcome.scan_dock is not None:
+        d = outcome.scan_dock
+        colours = {None: "no colours reported", True: "colours right", False: "colours wrong"}[d["colours_correct"]]
+        right = "correct" if d["docked_bay"] == d["correct_bay"] else "wrong"
+        bay = "not docked" if d["docked_bay"] is None else f"docked in bay {d['docked_bay']} ({right})"
+        end = f"finished at t = {outcome.finish_time:.3f} s" if outcome.finish_time is not None else "timed out"
+        return (f"{kind} run {run}: score {outcome.score:.1f}{state} [{colours}, {bay}, "
+                f"{len(d['shots'])} shots; {end}]; {outcome.controller}")  # fmt: skip
+    if outcome.perception is not None:
+        objects = outcome.perception["objects"]
+        typed = sum(o["error"] <= 2.0 for o in objects)
+        end = f"finished at t = {outcome.finish_time:.3f} s" if outcome.finish_time is not None else "timed out"
+        return (f"{kind} run {run}: score {outcome.score:.4f} m{state} [mean error of {len(objects)} "
+                f"objects, {typed} reported with their type, {len(outcome.perception['reports'])} reports; "
+                f"{end}]; {outcome.controller}")  # fmt: skip
+    if outcome.track is not None:
+        mean = outcome.to_dict()["mean_distance"]
+        return (f"{kind} run {run}: score {outcome.score:.4f} m{state} [mean 2-D distance {mean:.4f} m "
+                f"over {outcome.samples} samples, {len(outcome.collisions)} collisions at "
+                f"{obstacle_penalty:g} m each]; {outcome.controller}")  # fmt: skip
+    if outcome.animals is not None:
+        done = sum(a["done"] for a in outcome.animals)
+        end = f"finished at t = {outcome.finish_time:.3f} s" if outcome.finish_time is not None else "timed out"
+        return (f"{kind} run {run}: score {outcome.score:.4f} s{state} [{done} of {len(outcome.animals)} "
+                f"animals avoided or circled, {len(outcome.collisions)} collisions; {end}]; "
+                f"{outcome.controller}")  # fmt: skip
+    if outcome.pinger is not None:
+        how = (f"within {outcome.info.goal_tolerance:g} m of the pinger at t = {outcome.finish_time:.3f} s"
+               if outcome.finish_time is not None else "never within reach of the pinger")  # fmt: skip
+        return (f"{kind} run {run}: score {outcome.score:.4f} s{state} [running time; {how}]; "
+                f"{outcome.controller}")  # fmt: skip
+    terms = "d + 0.75^d e_psi" if outcome.info.head_error else "d only (head error off)"
+    return (f"{kind} run {run}: score {outcome.score:.4f}{state} [{terms}; {outcome.samples} "
+            f"samples; VRX 2019 metric {outcome.score_2019:.4f}]; {outcome.controller}")  # fmt: skip

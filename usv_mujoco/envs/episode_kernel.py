@@ -3,7 +3,7 @@
 After each physics step every vessel of a fleet group counts the step, gets its planar state (x, y [m] world
 ENU, yaw [rad], u, v [m/s] body, r [rad/s], up) and, while its episode is active, adds to its task's running
 quantities: speed tracking the integral of |u − u_set| [m], station keeping the sum of VRX's pose error
-(:func:`usv_mujoco.tasks.score_kernel.pose_error_of`) over its running steps, wayfinding each goal's minimum.
+(:func:`usv_mujoco.tasks.kernels.score.pose_error_of`) over its running steps, wayfinding each goal's minimum.
 :class:`usv_mujoco.envs.core.EpisodeBatch` calls :func:`episode_step` after a Python step of its fleet, and
 :func:`episode_observer` (a step observer of the fleet group's compiled loop, :mod:`usv_mujoco.physics.callbacks`)
 does the same inside the loop: one control step of the fleet is then one compiled call per group.
@@ -18,7 +18,7 @@ import numpy as np
 from usv_mujoco.physics.callbacks import float64_array, int64_array, observer
 from usv_mujoco.physics.jit import compiled
 from usv_mujoco.physics.kernel import planar_state_of
-from usv_mujoco.tasks.score_kernel import numpy_sum, pose_error_of
+from usv_mujoco.tasks.kernels.score import numpy_sum, pose_error_of
 
 __all__ = [
     "CONTEXT_SIZE",

@@ -9,7 +9,8 @@ white. The title names the task, the run, the score and the controller.
 
 Acoustic perception: the track with the pinger (revealed after the run) and the circle at the surface within
 which the vessel is within the 3-D tolerance of it; the distance to the pinger over time with the tolerance,
-and the score (the running time) up to the finish.
+and the score (the running time) up to the finish. Scan-dock-deliver: the dock, its bays in their placards'
+colours, the light buoy and the shots; the score and the bay docked in.
 """
 
 from __future__ import annotations
@@ -52,6 +53,7 @@ class TaskFigure:
     animals: Any = None
     track: Any = None
     perception: Any = None
+    scan_dock: Any = None
 
     @classmethod
     def of(cls, outcome) -> TaskFigure:
@@ -61,7 +63,8 @@ class TaskFigure:
         result = outcome.result  # the second line names the model (VRX 1, VRX 2, identified) and the environment
         return cls(result.recorder, outcome.info, outcome.score, outcome.score_2019, outcome.controller,
                    describe_run(result.scenario, result.simulation.params), outcome.pinger, outcome.finish_time,
-                   outcome.course, outcome.animals, outcome.track, outcome.perception)  # fmt: skip
+                   outcome.course, outcome.animals, outcome.track, outcome.perception,
+                   outcome.scan_dock)  # fmt: skip
 
 
 def plot_task(outcome, out_dir: str | Path) -> Path:
@@ -88,6 +91,8 @@ def draw_task(figure: TaskFigure, out_dir: str | Path, should_stop=None) -> Path
         return _draw_tracking(figure, Path(out_dir), plt, wrap_title)
     if figure.perception is not None:
         return _draw_perception(figure, Path(out_dir), plt, wrap_title)
+    if figure.scan_dock is not None:
+        return _draw_scan_dock(figure, Path(out_dir), plt, wrap_title)
     rec, info = figure.recorder, figure.info
     t, x, y = rec.column("t"), rec.column("x"), rec.column("y")
     goals = info.goals_enu
@@ -290,6 +295,53 @@ def _draw_perception(figure: TaskFigure, out_dir: Path, plt, wrap_title) -> Path
     score_ax.set_xlim(0.0, float(t[-1]))
     score_ax.set_xlabel("t [s]")
     score_ax.set_ylabel("[m], attempts")
+    score_ax.legend(loc="upper left", fontsize=8)
+    fig.tight_layout()
+    return output.save_figure(fig, out_dir / "task.png", dpi=90)
+
+
+def _draw_scan_dock(figure: TaskFigure, out_dir: Path, plt, wrap_title) -> Path:
+    """task.png of scan-dock-deliver: the track, the dock's blocks and bays (numbered, the correct one starred,
+    each in its placard's colour), the light buoy and where the shots left; the score and the bay docked in over
+    time."""
+    from matplotlib.patches import Polygon
+
+    from usv_mujoco.world.objects import BAY_Y, DOCK_BLOCKS, SIGNAL_COLOURS
+
+    rec, info, d = figure.recorder, figure.info, figure.scan_dock
+    t, x, y = rec.column("t"), rec.column("x"), rec.column("y")
+    colours = "/".join(d["colours"])
+    title = wrap_title(f"{info.kind} run {info.run}: score {figure.score:.4g} (light {colours}, docked in bay "
+                       f"{d['docked_bay'] or '-'}, {len(d['shots'])} shots) — {figure.controller}", figure.run_line,
+                       width=130)  # fmt: skip
+    fig, ax, score_ax = _track_and_panel(plt, title)
+    _draw_track(ax, x, y)
+    dx, dy, yaw = d["dock"]["x"], d["dock"]["y"], d["dock"]["yaw"]
+    c, s = math.cos(yaw), math.sin(yaw)
+
+    def world(px: float, py: float) -> tuple[float, float]:
+        return dx + c * px - s * py, dy + s * px + c * py
+
+    for bx, by in DOCK_BLOCKS:
+        corners = [world(bx + ex, by + ey) for ex, ey in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+        ax.add_patch(Polygon(corners, closed=True, color="0.55", lw=0))
+    for bay, yc in zip(d["bays"], BAY_Y):
+        px, py = world(4.5, yc)
+        colour = SIGNAL_COLOURS[bay["symbol"].split("_")[0]]
+        ax.plot(px, py, "*" if bay["correct"] else "o", color=colour, mec="k", ms=13 if bay["correct"] else 9)
+        ax.annotate(f" {bay['bay']}", world(0.0, yc), fontsize=10, fontweight="bold")
+    lx, ly = d["light"][0], d["light"][1]
+    ax.plot(lx, ly, "^", color="0.3", ms=10, label=f"light buoy ({colours})")
+    if d["shots"]:
+        ax.plot([q["x"] for q in d["shots"]], [q["y"] for q in d["shots"]], "x", color="tab:blue", ms=8,
+                label="shots")  # fmt: skip
+    _finish_track(ax, "track, dock (bays numbered; star: the correct bay, in its placard's colour)")
+    _shade_states(score_ax, t, info.clock)
+    score_ax.plot(t, rec.column("score"), color="tab:purple", lw=1.4, label="score")
+    score_ax.plot(t, 10.0 * rec.column("docked"), color="tab:green", lw=1.0, ls="--", label="bay docked in (x 10)")
+    score_ax.set_xlim(0.0, float(t[-1]))
+    score_ax.set_xlabel("t [s]")
+    score_ax.set_ylabel("score, bay")
     score_ax.legend(loc="upper left", fontsize=8)
     fig.tight_layout()
     return output.save_figure(fig, out_dir / "task.png", dpi=90)

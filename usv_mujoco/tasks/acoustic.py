@@ -2,7 +2,7 @@
 
 :class:`AcousticMonitor` is the step observer of an acoustic perception run (as
 :class:`usv_mujoco.tasks.runner.TaskMonitor` is of the pose tasks): after every physics step, in Python or
-inside the kernel's compiled loop, the one definition (:func:`usv_mujoco.tasks.acoustic_kernel.acoustic_step`)
+inside the kernel's compiled loop, the one definition (:func:`usv_mujoco.tasks.kernels.acoustic.acoustic_step`)
 updates the score and the log's task columns: ``task_state`` (3 from the step the task finished),
 ``pinger_distance`` [m] (3-D, base_link's origin) and ``score`` [s]. It is also the run's end condition
 (``finished``): the run stops at the end of the control period in which the vessel came within the tolerance.
@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from usv_mujoco.tasks.acoustic_kernel import acoustic_step
-from usv_mujoco.tasks.score_kernel import FINISHED
+from usv_mujoco.tasks.kernels.acoustic import acoustic_step
+from usv_mujoco.tasks.kernels.score import FINISHED
 from usv_mujoco.tasks.scoring import STATES, TaskClock
 
 __all__ = ["AcousticMonitor", "finish_time"]
@@ -63,7 +63,7 @@ class AcousticMonitor:
     def compiled_observer(self, sim, n_steps: int):
         if self._observer is None:
             from usv_mujoco.physics.callbacks import CompiledControl
-            from usv_mujoco.tasks.acoustic_kernel import acoustic_observer
+            from usv_mujoco.tasks.kernels.acoustic import acoustic_observer
 
             keep = (self._clock, self._target, self.keeper, self.probe)
             context = np.array([a.ctypes.data for a in keep], dtype=np.int64)

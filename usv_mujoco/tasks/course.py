@@ -3,7 +3,7 @@
 A course has a world pose (x0, y0 [m], yaw [rad]) and, in its own frame, gates (a red marker and the other one:
 white for gate 0, black for the last, green between; red at z = 0, the others at z = 0.2 m) and obstacles
 (black round buoys). World position = (x0, y0) + R(yaw) (x, y). VRX's gate rule names the red marker "left"
-(:mod:`usv_mujoco.tasks.path_kernel`); the courses are run so that it lies on the starboard side.
+(:mod:`usv_mujoco.tasks.kernels.path`); the courses are run so that it lies on the starboard side.
 """
 
 from __future__ import annotations
@@ -51,7 +51,7 @@ class Course:
         return out
 
     def gate_rows(self) -> np.ndarray:
-        """The (n, 6) gate rows :func:`usv_mujoco.tasks.path_kernel.path_step` takes: centre, crossing yaw's
+        """The (n, 6) gate rows :func:`usv_mujoco.tasks.kernels.path.path_step` takes: centre, crossing yaw's
         cos and sin, width (the 3-D distance of the markers), as VRX's ``Gate::Update`` computes them."""
         rows = []
         for left, right in self.markers():

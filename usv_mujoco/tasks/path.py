@@ -1,5 +1,5 @@
 """Follow the path scored every physics step: the task's monitor (the one definition is
-:func:`usv_mujoco.tasks.path_kernel.path_step`, in Python or inside the kernel's compiled loop).
+:func:`usv_mujoco.tasks.kernels.path.path_step`, in Python or inside the kernel's compiled loop).
 
 The log gains ``task_state`` (3 once the last gate is dealt with), ``gate`` (the last gate crossed or
 invalidated, −1: none), ``collisions`` (VRX's count: :class:`usv_mujoco.world.contacts.CollisionCounter`, which
@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from usv_mujoco.tasks.path_kernel import K_COLLISIONS, NO_GATE, path_step
+from usv_mujoco.tasks.kernels.path import K_COLLISIONS, NO_GATE, path_step
 from usv_mujoco.tasks.scoring import STATES, TaskClock
 
 __all__ = ["PathMonitor"]
@@ -52,7 +52,7 @@ class PathMonitor:
 
     @property
     def gates_crossed(self) -> int:
-        from usv_mujoco.tasks.path_kernel import CROSSED
+        from usv_mujoco.tasks.kernels.path import CROSSED
 
         return int(np.count_nonzero(self.state == CROSSED))
 
@@ -68,7 +68,7 @@ class PathMonitor:
     def compiled_observer(self, sim, n_steps: int):
         if self._observer is None:
             from usv_mujoco.physics.callbacks import CompiledControl
-            from usv_mujoco.tasks.path_kernel import path_observer
+            from usv_mujoco.tasks.kernels.path import path_observer
 
             keep = (self._clock, self.gates, self.state, self._constants, self.keeper, self.probe)
             context = np.array([self._clock.ctypes.data, self.gates.ctypes.data, len(self.gates),

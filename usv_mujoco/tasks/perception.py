@@ -92,21 +92,21 @@ def sighting_objects(sightings) -> tuple[WorldObject, ...]:
 
 class StateObserver:
     """The task state of every step into ``probe[0]`` (finished once ``finished[0]`` is set), in Python or
-    compiled (:func:`usv_mujoco.tasks.score_kernel.state_step`)."""
+    compiled (:func:`usv_mujoco.tasks.kernels.score.state_step`)."""
 
     def __init__(self, clock: np.ndarray, finished: np.ndarray, probe: np.ndarray) -> None:
         self.clock, self.finished, self.probe = clock, finished, probe
         self._compiled: Any = None
 
     def after_step(self, sim) -> None:
-        from usv_mujoco.tasks.score_kernel import state_step
+        from usv_mujoco.tasks.kernels.score import state_step
 
         state_step(sim.time, self.clock, self.finished, self.probe)
 
     def compiled_observer(self, sim, n_steps: int):
         if self._compiled is None:
             from usv_mujoco.physics.callbacks import CompiledControl
-            from usv_mujoco.tasks.score_kernel import state_observer
+            from usv_mujoco.tasks.kernels.score import state_observer
 
             keep = (self.clock, self.finished, self.probe)
             context = np.array([a.ctypes.data for a in keep], dtype=np.int64)
@@ -164,6 +164,10 @@ class PerceptionMonitor:
     def score(self) -> float:
         return float(self.probe[1])
 
+    def competitor(self) -> dict[str, Any]:
+        """What a controller is given to act on the task (:class:`~usv_mujoco.tasks.runner.TaskInfo`'s fields)."""
+        return {"report": self.report}
+
     def report(self, kind: str, latitude: float, longitude: float) -> None:
         """A landmark report (VRX's ``/vrx/perception/landmark``): its ``kind`` (an object type) and WGS-84
         ``latitude``, ``longitude`` [deg]; scored at the end of the control period (module docstring)."""
@@ -185,7 +189,7 @@ class PerceptionMonitor:
 
     def after_step(self, sim) -> None:
         from usv_mujoco.sim_time import TIME_SLACK
-        from usv_mujoco.tasks.score_kernel import state_step
+        from usv_mujoco.tasks.kernels.score import state_step
 
         t = sim.time
         state_step(t, self._clock, self._finished, self.probe)

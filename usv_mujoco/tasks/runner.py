@@ -39,7 +39,7 @@ from usv_mujoco.errors import UsvError
 from usv_mujoco.runs.protocols import Driver
 from usv_mujoco.sensors.geodesy import Geodetic
 from usv_mujoco.tasks.acoustic import AcousticMonitor, finish_time
-from usv_mujoco.tasks.score_kernel import monitor_step
+from usv_mujoco.tasks.kernels.score import monitor_step
 from usv_mujoco.tasks.scoring import STATES, ScoreKeeper, TaskClock, pose_error, pose_error_2019
 from usv_mujoco.tasks.task import POSE_KINDS, GoalPose, TaskSpec, load_task
 
@@ -88,6 +88,10 @@ class TaskInfo:
     #: next period's readings[name], a :class:`~usv_mujoco.sensors.camera.CameraFrame`); None: another task
     report: Callable | None = None
     capture: Callable | None = None
+    #: scan-dock-deliver: ``report_colours([c1, c2, c3])`` the light buoy's colours; ``fire()`` one shot of the
+    #: ball shooter (and ``capture`` as above); None: another task
+    report_colours: Callable | None = None
+    fire: Callable | None = None
 
     def state(self, t: float) -> str:
         """The task state at time ``t`` [s]."""
@@ -97,7 +101,7 @@ class TaskInfo:
 class TaskMonitor:
     """Scores the vessel after every physics step and gives the log's task columns: a step observer
     (:class:`~usv_mujoco.physics.simulation.StepObserver`) of a Python loop (``after_step``) or of the compiled
-    loop (``compiled_observer``), through the one definition (:func:`usv_mujoco.tasks.score_kernel.monitor_step`)."""
+    loop (``compiled_observer``), through the one definition (:func:`usv_mujoco.tasks.kernels.score.monitor_step`)."""
 
     def __init__(self, info: TaskInfo) -> None:
         import numpy as np
@@ -133,7 +137,7 @@ class TaskMonitor:
         import numpy as np
 
         from usv_mujoco.physics.callbacks import CompiledControl
-        from usv_mujoco.tasks.score_kernel import monitor_observer
+        from usv_mujoco.tasks.kernels.score import monitor_observer
 
         k = self.keeper  # the arrays the context points into are the monitor's own, for its whole life
         keep = (self._clock, k.goal_array, k.keeper, self.probe)
@@ -254,15 +258,16 @@ class TaskOutcome:
     animals: tuple[dict[str, Any], ...] | None = None
     track: Any = None
     perception: dict[str, Any] | None = None
+    scan_dock: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """task.json's content."""
         info = self.info
         if self.track is not None:
             return self._tracking_dict()
-        if self.perception is not None:
+        if self.perception is not None or self.scan_dock is not None:
             return self._framed({"finished": self.finish_time is not None, "finish_time": self.finish_time,
-                                 **self.perception})  # fmt: skip
+                                 **(self.perception or self.scan_dock or {})})  # fmt: skip
         if self.pinger is not None:
             return self._acoustic_dict()
         if self.gates is not None:
@@ -350,6 +355,8 @@ def builtin_controller(info: TaskInfo, simulation) -> tuple[Callable, str]:
         return _pinger_tracker(info, simulation, estimator)
     if info.kind == "perception":
         return _landmark_reporter(info, estimator)
+    if info.kind == "scan-dock-deliver":
+        return _dock_deliverer(info, simulation, estimator)
     make_keeper, strategy = _keeper_factory(simulation, info.kind)
     if info.kind == "station-keeping":
         law = make_keeper(info.goals_enu[0])
@@ -452,6 +459,31 @@ def _landmark_reporter(info: TaskInfo, estimator) -> tuple[Callable, str]:
         return {name: 0.0 for name in task.thrusters}
 
     return control, "built-in landmark reporter (lidar shapes, camera colours)"
+
+
+def _dock_deliverer(info: TaskInfo, simulation, estimator) -> tuple[Callable, str]:
+    """Scan-dock-deliver's built-in controller: the light's colours read from the cameras while the vessel waits,
+    the dock found in the lidar's scans, the bay of the first colour docked in, the ball shot through its big hole
+    (usv_mujoco/controllers/solutions/dock_deliverer.py)."""
+    from usv_mujoco.controllers.solutions.dock_deliverer import DockDeliverer
+    from usv_mujoco.tasks.scan_dock import BALL_MASS, SHOT_FORCE, SHOT_STEP, launcher
+
+    lidar = next((s for s in info.sensors if s.kind == "lidar"), None)
+    cameras = tuple(s for s in info.sensors if s.kind == "camera")
+    if lidar is None or not cameras:
+        raise UsvError("the built-in scan-dock-deliver controller needs the lidar and the cameras among the sensors")
+    gps = next(s for s in info.sensors if s.kind == "gps")
+    imu = next(s for s in info.sensors if s.kind == "imu")
+    make_keeper, _ = _keeper_factory(simulation, "wayfinding")
+    deliverer = DockDeliverer(make_keeper((0.0, 0.0, 0.0)).autopilot, lidar, cameras, launcher(),
+                              SHOT_FORCE * SHOT_STEP / BALL_MASS, gps, imu)  # fmt: skip
+
+    def control(t: float, readings, task: TaskInfo):
+        estimate = estimator.update(readings)
+        return None if estimate is None else deliverer.commands(estimate, readings, task)
+
+    control.deliverer = deliverer  # type: ignore[attr-defined]
+    return control, "built-in dock deliverer (light by camera, dock by lidar, bay by colour)"
 
 
 def _pinger_tracker(info: TaskInfo, simulation, estimator) -> tuple[Callable, str]:
@@ -568,9 +600,14 @@ def task_info(spec: TaskSpec, run: int, sim, suite) -> TaskInfo:
     from usv_mujoco.sensors.lidar import lidar_spec
 
     tolerance = spec.goal_tolerance if spec.kind == "acoustic-perception" else None
-    scans = spec.course(run) is not None or spec.track(run) is not None or bool(spec.sequence(run))  # buoys to see
+    scans = (
+        spec.course(run) is not None
+        or spec.track(run) is not None
+        or bool(spec.sequence(run))
+        or (spec.dock_world(run) is not None)
+    )  # objects to see
     lidar: tuple = (lidar_spec(sim.params.sensors, spec.scenario.lidar_beams),) if scans else ()
-    if spec.sequence(run):  # and the cameras it asks for images
+    if spec.sequence(run) or spec.dock_world(run) is not None:  # and the cameras it asks for images
         from usv_mujoco.sensors.camera import camera_specs
 
         lidar = (*lidar, *camera_specs(sim.params.sensors))
@@ -599,8 +636,8 @@ def run_task(task: str | Path | TaskSpec, run: int = 0, controller: Callable | s
     suite = task_sensors(prepared, spec, run)
     info = task_info(spec, run, sim, suite)
     monitor, samplers, feeds, cameras = _scoring(spec, run, prepared, info, suite)
-    if cameras is not None:  # perception: the controller reports landmarks and asks the cameras for images
-        info = replace(info, report=monitor.report, capture=cameras.capture)
+    if cameras is not None:  # the controller reports what it saw, asks the cameras for images (and fires)
+        info = replace(info, capture=cameras.capture, **monitor.competitor())
     if controller is None:
         function, label = builtin_controller(info, sim)
     elif isinstance(controller, str):
@@ -618,7 +655,7 @@ def run_task(task: str | Path | TaskSpec, run: int = 0, controller: Callable | s
     result = prepared.run(stop=stop, progress=progress, log_path=log_path, sensors=suite,
                           after_step=getattr(monitor, "observer", monitor), log_format=TASK_LOG_FORMAT, helper=helper,
                           until=until, samplers=samplers, lidar=lidar, cameras=cameras)  # fmt: skip
-    told = replace(info, report=None, capture=None)  # the outcome (and its figure, drawn elsewhere) without them
+    told = replace(info, report=None, capture=None, report_colours=None, fire=None)  # the outcome without them
     return _outcome(spec, run, result, told, label, monitor, samplers)
 
 
@@ -632,6 +669,13 @@ def _scoring(spec: TaskSpec, run: int, prepared, info: TaskInfo, suite) -> tuple
     sim = prepared.simulation
     animals, course, pinger = spec.animals_of(run), spec.course(run), spec.pinger(run)
     monitor: Any
+    if spec.dock_world(run) is not None:
+        from usv_mujoco.tasks.scan_dock import ScanDockMonitor
+
+        cameras = prepared.camera_recorder()
+        monitor = ScanDockMonitor(spec.dock_world(run), sim, spec.clock, CONTROL_PERIOD)
+        counter = CollisionCounter(sim, monitor.keeper, monitor.collision_slot)
+        return monitor, (monitor, counter, cameras), cameras.feeds(), cameras
     if spec.sequence(run):
         from usv_mujoco.tasks.perception import PerceptionMonitor
 
@@ -664,6 +708,13 @@ def _scoring(spec: TaskSpec, run: int, prepared, info: TaskInfo, suite) -> tuple
 def _outcome(spec: TaskSpec, run: int, result, info: TaskInfo, label: str, monitor, samplers) -> TaskOutcome:
     """The :class:`TaskOutcome` of a finished run scored by ``monitor``."""
     animals, course, pinger = spec.animals_of(run), spec.course(run), spec.pinger(run)
+    if spec.dock_world(run) is not None:
+        early = _finished_early(result, spec.clock)
+        return TaskOutcome(result, info, monitor.score, 0, [], math.nan, label,
+                           finish_time=finish_time(result["t"], result["task_state"]) if early else None,
+                           collisions=tuple(samplers[1].times),
+                           scan_dock={**monitor.outcome(), "collisions": len(samplers[1].times),
+                                      "collision_times": list(samplers[1].times)})  # fmt: skip
     if spec.sequence(run):
         return TaskOutcome(result, info, monitor.score, 0, [], math.nan, label, finish_time=monitor.finish_time,
                            perception={"objects": monitor.objects_outcome(), "reports": [

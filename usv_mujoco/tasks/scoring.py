@@ -28,7 +28,7 @@ import numpy as np
 from usv_mujoco.errors import UsvError
 from usv_mujoco.physics.frames import wrap_rows
 from usv_mujoco.sim_time import TIME_SLACK  # a step ending at a state boundary belongs to that state
-from usv_mujoco.tasks.score_kernel import (
+from usv_mujoco.tasks.kernels.score import (
     HEAD_ERROR_BASE,
     MAX_GOALS,
     monitor_step,
@@ -71,7 +71,7 @@ def _wrap(angles) -> np.ndarray:
 
 def pose_error(x, y, yaw, goal: tuple[float, float, float], head_error: bool = True):
     """VRX's poseErr of pose(s) (x, y [m], yaw [rad]) to ``goal`` = (g_x, g_y, g_ψ) (module docstring; computed
-    by :func:`usv_mujoco.tasks.score_kernel.pose_error_of`): a float for a pose, an array for arrays."""
+    by :func:`usv_mujoco.tasks.kernels.score.pose_error_of`): a float for a pose, an array for arrays."""
     xs, ys, yaws = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (x, y, yaw)))
     out = np.empty(xs.size)
     gx, gy, gyaw = (float(v) for v in goal)
@@ -149,7 +149,7 @@ class ScoreKeeper:
         if len(goals) > MAX_GOALS:
             raise UsvError(f"a task scores at most {MAX_GOALS} goals, got {len(goals)}")
         self.goals, self.task, self.head_error = goals, task, head_error
-        #: the score's state (usv_mujoco/tasks/score_kernel.py): samples, Σ poseErr of goal 0, minimum per goal
+        #: the score's state (usv_mujoco/tasks/kernels/score.py): samples, Σ poseErr of goal 0, minimum per goal
         self.keeper = np.array([0.0, 0.0, *([math.inf] * len(goals))])
         #: the goals as an (n, 3) array
         self.goal_array = np.array(goals, dtype=float).reshape(-1, 3)
@@ -226,6 +226,10 @@ _OWN_WORLDS: dict[str, dict[int, tuple[Any, Any, int]]] = {
                  2: ((0.8, 6.0, 180.0), (6.35, 359.0, 4.1), 11)},
     # practice_2023_perception{0,1,2}_task.sdf (no wind; runs 3-5: their conditions)
     "perception": {0: (None, None, 10), 1: ((0.6, 6.0, 45.0), None, 10), 2: ((2.0, 2.0, 0.0), None, 10)},
+    # practice_2023_scan_dock_deliver{0,1,2}_task.sdf (phase 2's 3-5 repeat their conditions; waves' direction
+    # there in radians: 0.785)
+    "scan-dock-deliver": {0: (None, None, 10), 1: ((0.6, 6.0, 45.0), (3.0, 96.0, 2.0), 11),
+                          2: ((2.0, 2.0, 0.0), (8.0, 17.0, 4.0), 19)},
     # practice_2023_acoustic_tracking{0,1,2}_task.sdf, phase2_2023_acoustic_tracking{3,4,5}.sdf: run 4 has run 2's
     # wind with run 1's waves (a run's own entry, where it has one, before its condition's)
     "acoustic-tracking": {0: (None, None, 10), 1: ((0.6, 6.0, 45.0), (3.0, 96.0, 2.0), 11),

@@ -67,8 +67,19 @@ type, name, time after running starts and pose relative to the vessel)::
     runs = [0]
     objects = [{ type = "mb_marker_buoy_red", name = "red_0", time = 5.0, x = 7.8, y = 2.1 }]
 
+Scan-dock-deliver has a light buoy and a dock per run (:class:`usv_mujoco.tasks.scan_dock.DockWorld`)::
+
+    [task]
+    kind = "scan-dock-deliver"
+    [[task.docks]]
+    runs = [0]
+    light = { x = -532.0, y = 175.0, z = 0.32, colours = ["red", "green", "yellow"] }
+    dock = { x = -480.0, y = 190.0, yaw = 1.0 }
+    bays = ["red_rectangle", "blue_triangle", "yellow_circle"]
+    correct = 1
+
 Shipped tasks: ``station-keeping``, ``wayfinding``, ``acoustic-perception``, ``follow-path``, ``wildlife``,
-``acoustic-tracking`` and ``perception`` (``usv_mujoco/tasks/task_files``).
+``acoustic-tracking``, ``perception`` and ``scan-dock-deliver`` (``usv_mujoco/tasks/task_files``).
 """
 
 from __future__ import annotations
@@ -90,7 +101,7 @@ __all__ = ["BUILTIN_TASKS", "TASK_DIR", "GoalPose", "TaskSpec", "load_task"]
 
 TASK_DIR = Path(__file__).resolve().parent / "task_files"
 BUILTIN_TASKS = ("station-keeping", "wayfinding", "acoustic-perception", "follow-path", "wildlife",
-                 "acoustic-tracking", "perception")  # fmt: skip
+                 "acoustic-tracking", "perception", "scan-dock-deliver")  # fmt: skip
 KINDS = BUILTIN_TASKS
 #: the kinds scored on goal poses (the others place something to find)
 POSE_KINDS = ("station-keeping", "wayfinding")
@@ -147,6 +158,7 @@ class TaskSpec:
     pinger_depth: float = 2.0
     obstacle_penalty: float = 1.0
     sequences: tuple[tuple[tuple[int, ...], tuple[Any, ...]], ...] = ()
+    docks: tuple[tuple[tuple[int, ...], Any], ...] = ()
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -161,6 +173,8 @@ class TaskSpec:
             raise UsvError(f"task.tracks: {self.kind} has no moving pinger (acoustic-tracking has)")
         if self.sequences and self.kind != "perception":
             raise UsvError(f"task.sequences: {self.kind} has no object sequence (perception has)")
+        if self.docks and self.kind != "scan-dock-deliver":
+            raise UsvError(f"task.docks: {self.kind} has no dock (scan-dock-deliver has)")
         if self.kind in POSE_KINDS:
             if self.pingers:
                 raise UsvError(f"task.pingers: {self.kind} has goals, not pingers")
@@ -177,6 +191,11 @@ class TaskSpec:
                 raise UsvError("task: perception has object sequences, not goals or pingers")
             _check_runs(self.sequences, "task.sequences", "sequences", "no sequences given (a [[task.sequences]] "
                         "table with runs and objects)")  # fmt: skip
+        elif self.kind == "scan-dock-deliver":
+            if self.goals or self.pingers:
+                raise UsvError("task: scan-dock-deliver has docks (a light buoy and a dock), not goals or pingers")
+            _check_runs(self.docks, "task.docks", "docks", "no docks given (a [[task.docks]] table with runs, light, "
+                        "dock, bays and correct)")  # fmt: skip
         elif self.kind == "acoustic-tracking":
             if self.goals or self.pingers:
                 raise UsvError("task: acoustic-tracking has tracks (a moving pinger), not goals or pingers")
@@ -208,15 +227,18 @@ class TaskSpec:
 
     def runs(self) -> tuple[int, ...]:
         """The runs that have goals (or pingers)."""
-        sets = (*self.goals, *self.pingers, *self.courses, *self.animals, *self.tracks, *self.sequences)
+        sets = (*self.goals, *self.pingers, *self.courses, *self.animals, *self.tracks, *self.sequences, *self.docks)
         return tuple(sorted(r for runs, _ in sets for r in runs))
 
     def check_run(self, run: int) -> None:
         """Raise a UsvError naming the runs there are when ``run`` is not one of them."""
         if run not in self.runs():
-            what = {"follow-path": "course", "acoustic-perception": "pinger", "wildlife": "animals"}.get(
-                self.kind, "goals"
-            )
+            what = {
+                "follow-path": "course",
+                "acoustic-perception": "pinger",
+                "wildlife": "animals",
+                "scan-dock-deliver": "dock",
+            }.get(self.kind, "goals")
             raise UsvError(f"task {self.name} has no {what} for run {run!r}; it has runs {list(self.runs())}")
 
     def goal_poses(self, run: int) -> tuple[GoalPose, ...]:
@@ -241,6 +263,12 @@ class TaskSpec:
         """The object sequence of ``run`` (none for a task without one)."""
         self.check_run(run)
         return next((sightings for runs, sightings in self.sequences if run in runs), ())
+
+    def dock_world(self, run: int):
+        """The light buoy and dock of ``run`` (a :class:`~usv_mujoco.tasks.scan_dock.DockWorld`; None: a task
+        without)."""
+        self.check_run(run)
+        return next((world for runs, world in self.docks if run in runs), None)
 
     def track(self, run: int):
         """The moving pinger of ``run`` (a :class:`~usv_mujoco.tasks.tracking.Track`; None: a task without one)."""
@@ -279,6 +307,9 @@ class TaskSpec:
             from usv_mujoco.tasks.perception import sighting_objects
 
             sc = replace(sc, objects=sighting_objects(sequence), lidar=True, camera_trigger=True)
+        world = self.dock_world(run)
+        if world is not None:  # the light, the dock and the projectile; the lidar and the cameras to see them
+            sc = replace(sc, objects=world.objects(), lidar=True, camera_trigger=True)
         return replace(sc, name=f"{self.name} run {run}", environment=competition_environment(self.kind, run))
 
     def scenario_base(self, model: str | None = None) -> Scenario:
@@ -301,7 +332,7 @@ def load_task(source: str | Path) -> TaskSpec:
 
 _TASK_KEYS = ("kind", "head_error", "initial", "ready", "running", "origin", "goals", "pingers", "goal_tolerance",
               "courses", "points", "bonus", "penalty", "animals", "engagement_distance", "time_bonus", "tracks",
-              "pinger_depth", "obstacle_penalty", "sequences")  # fmt: skip
+              "pinger_depth", "obstacle_penalty", "sequences", "docks")  # fmt: skip
 
 
 def task_from_dict(data: Mapping[str, Any]) -> TaskSpec:
@@ -341,10 +372,13 @@ def task_from_dict(data: Mapping[str, Any]) -> TaskSpec:
     from usv_mujoco.tasks.perception import sequence_set
 
     sequences = tuple(sequence_set(q) for q in _list(table.get("sequences", []), "task.sequences"))
+    from usv_mujoco.tasks.scan_dock import dock_world_set
+
+    docks = tuple(dock_world_set(d) for d in _list(table.get("docks", []), "task.docks"))
     return TaskSpec(name=scenario.name or str(table.get("kind")), kind=table.get("kind", ""), scenario=scenario,
                     clock=clock, head_error=table.get("head_error", True), origin=origin, goals=goals,
                     pingers=pingers, goal_tolerance=tolerance, courses=courses, animals=animals, tracks=tracks,
-                    sequences=sequences, **constants)  # fmt: skip
+                    sequences=sequences, docks=docks, **constants)  # fmt: skip
 
 
 def _check_runs(sets, where: str, what: str, empty: str) -> None:

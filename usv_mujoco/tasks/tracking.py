@@ -4,7 +4,7 @@ The pinger (:class:`Track`) is VRX's ``pinger`` model: 20 kg, no collision, aflo
 buoyancy box (:mod:`usv_mujoco.world.objects`), pushed round its waypoint loop by the trajectory follower
 (VRX's worlds: 350 N, 1.5 N m: about 1.5 m/s); black round buoys are the obstacles. :class:`TrackingMonitor`
 is the step observer of a tracking run (in Python or inside the kernel's compiled loop, through the one
-definition :func:`usv_mujoco.tasks.tracking_kernel.tracking_step`); the log gains ``task_state``,
+definition :func:`usv_mujoco.tasks.kernels.tracking.tracking_step`); the log gains ``task_state``,
 ``pinger_x``, ``pinger_y`` [m] (world ENU), ``pinger_distance`` [m] (2-D), ``collisions`` and ``score`` [m].
 
 :class:`PingerMover` is VRX's plugin telling the receiver where the pinger is: while running, from its first
@@ -22,8 +22,8 @@ from typing import Any
 import numpy as np
 
 from usv_mujoco.errors import UsvError
+from usv_mujoco.tasks.kernels.tracking import K_COLLISIONS, K_FINISHED, K_SCORE, tracking_step
 from usv_mujoco.tasks.scoring import STATES, TaskClock
-from usv_mujoco.tasks.tracking_kernel import K_COLLISIONS, K_FINISHED, K_SCORE, tracking_step
 from usv_mujoco.world.objects import Follower, WorldObject, follower_from_table
 
 __all__ = ["PINGER_OBJECT", "PingerMover", "Track", "TrackingMonitor", "track_set"]
@@ -78,7 +78,7 @@ def track_set(value: Any) -> tuple[tuple[int, ...], Track]:
 
 
 class TrackingMonitor:
-    """The score of acoustic tracking (:mod:`usv_mujoco.tasks.tracking_kernel`) of the pinger object in ``sim``,
+    """The score of acoustic tracking (:mod:`usv_mujoco.tasks.kernels.tracking`) of the pinger object in ``sim``,
     ``penalty`` [m] per collision, on the life cycle ``clock``."""
 
     columns = ("task_state", "pinger_x", "pinger_y", "pinger_distance", "collisions", "score")
@@ -125,7 +125,7 @@ class TrackingMonitor:
     def compiled_observer(self, sim, n_steps: int):
         if self._observer is None:
             from usv_mujoco.physics.callbacks import CompiledControl
-            from usv_mujoco.tasks.tracking_kernel import tracking_observer
+            from usv_mujoco.tasks.kernels.tracking import tracking_observer
 
             keep = (self._clock, self._constants, self.keeper, self.probe)
             context = np.array([a.ctypes.data for a in keep], dtype=np.int64)

@@ -3,7 +3,7 @@
 The animals (:class:`Animal`) float and swim their waypoint loops (:mod:`usv_mujoco.world.objects`: a
 crocodile, a platypus or a turtle with VRX's buoyancy, drag and trajectory follower). :class:`WildlifeMonitor`
 is the step observer of a wildlife run (in Python or inside the kernel's compiled loop, through the one
-definition :func:`usv_mujoco.tasks.wildlife_kernel.wildlife_step`) and its end condition; the log gains
+definition :func:`usv_mujoco.tasks.kernels.wildlife.wildlife_step`) and its end condition; the log gains
 ``task_state``, ``score`` [s], ``collisions`` and per animal ``<name>_x``, ``_y``, ``_z`` [m] (world ENU, its
 origin), ``_state`` (0 never engaged, 1 engaged, 2 not engaged, 3 circled) and ``_gates`` (its gate count).
 
@@ -22,8 +22,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from usv_mujoco.errors import UsvError
-from usv_mujoco.tasks.scoring import STATES, TaskClock
-from usv_mujoco.tasks.wildlife_kernel import (
+from usv_mujoco.tasks.kernels.wildlife import (
     AVOID,
     CLOCKWISE,
     COUNTER_CLOCKWISE,
@@ -36,6 +35,7 @@ from usv_mujoco.tasks.wildlife_kernel import (
     virtual_gates,
     wildlife_step,
 )
+from usv_mujoco.tasks.scoring import STATES, TaskClock
 from usv_mujoco.world.objects import Buoyancy, Follower, WorldObject
 
 __all__ = ["GOALS", "Animal", "AnimalPose", "AnimalReport", "AnimalReporter", "WildlifeMonitor"]
@@ -74,7 +74,7 @@ class Animal:
 
 
 class WildlifeMonitor:
-    """The score of wildlife encounter (:mod:`usv_mujoco.tasks.wildlife_kernel`) of ``animals`` in ``sim``,
+    """The score of wildlife encounter (:mod:`usv_mujoco.tasks.kernels.wildlife`) of ``animals`` in ``sim``,
     engaged within ``radius`` [m], ``bonus`` [s] per animal avoided or circled, on the life cycle ``clock``."""
 
     def __init__(self, animals, sim, clock: TaskClock, radius: float = 10.0, bonus: float = 30.0) -> None:
@@ -116,7 +116,7 @@ class WildlifeMonitor:
 
     def circled(self) -> list[bool]:
         """Per animal: whether it was circled (the animals to avoid: whether it was never engaged)."""
-        from usv_mujoco.tasks.wildlife_kernel import CIRCLED, NEVER_ENGAGED
+        from usv_mujoco.tasks.kernels.wildlife import CIRCLED, NEVER_ENGAGED
 
         return [bool(s[0] == (NEVER_ENGAGED if g == AVOID else CIRCLED)) for s, g in zip(self.status, self.goals)]
 
@@ -128,7 +128,7 @@ class WildlifeMonitor:
     def compiled_observer(self, sim, n_steps: int):
         if self._observer is None:
             from usv_mujoco.physics.callbacks import CompiledControl
-            from usv_mujoco.tasks.wildlife_kernel import wildlife_observer
+            from usv_mujoco.tasks.kernels.wildlife import wildlife_observer
 
             keep = (self._clock, self.addresses, self.goals, self.gates, self._constants, self.status, self.keeper,
                     self.probe)  # fmt: skip

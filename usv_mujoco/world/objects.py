@@ -43,17 +43,23 @@ __all__ = [
     "motion_table",
 ]
 
-SHAPE_KINDS = ("sphere", "cylinder", "box")
+SHAPE_KINDS = ("sphere", "cylinder", "box", "triangle")
 
 
 @dataclass(frozen=True)
 class Shape:
-    """One collision shape: ``kind`` sphere (size: radius), cylinder (radius, half length) or box (half sizes),
-    centred at ``position`` [m] in the object's frame (a cylinder's axis along z)."""
+    """One shape: ``kind`` sphere (size: radius), cylinder (radius, half length), box (half sizes) or triangle (a
+    thin plate: half thickness along x, half base along y, half height along z, its apex up), centred at
+    ``position`` [m] in the object's frame (a cylinder's axis along z), turned by ``quat`` (w, x, y, z; None: not
+    turned). ``rgba``: its own colour (None: its kind's); ``collides``: False for a shape only seen (a placard's
+    symbol, a light's panel: cameras and the lidar see it, nothing touches it)."""
 
     kind: str
     size: tuple[float, ...]
     position: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rgba: tuple[float, float, float, float] | None = None
+    collides: bool = True
+    quat: tuple[float, float, float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -122,10 +128,14 @@ ANIMAL_MASS = 20.0
 
 
 def solid_inertia(shape: Shape, mass: float) -> tuple[float, float, float]:
-    """The principal inertia [kg m²] of a solid box or cylinder (axis z) ``shape`` of ``mass`` [kg] about its centre."""
+    """The principal inertia [kg m²] of a solid box, sphere or cylinder (axis z) ``shape`` of ``mass`` [kg] about
+    its centre."""
     if shape.kind == "box":
         a, b, c = (2.0 * s for s in shape.size)
         return mass * (b * b + c * c) / 12.0, mass * (a * a + c * c) / 12.0, mass * (a * a + b * b) / 12.0
+    if shape.kind == "sphere":
+        moment = 0.4 * mass * shape.size[0] ** 2
+        return moment, moment, moment
     r, length = shape.size[0], 2.0 * shape.size[1]
     side = mass * (3.0 * r * r + length * length) / 12.0
     return side, side, mass * r * r / 2.0
@@ -149,6 +159,79 @@ CATALOGUE: dict[str, ObjectKind] = {k.name: k for k in (
     ObjectKind("pinger", (), (1.0, 1.0, 1.0, 1.0), 20.0, Buoyancy(Shape("box", (0.375, 0.175, 0.08))), (0.0, 0.0, -0.3),
                (0.24683, 0.98016, 1.14166)),
 )}  # fmt: skip
+
+
+#: scan-dock-deliver's dock (VRX's ``dock_2022``, dock frame: x into the bays, z up): its blocks' centres (x, y) [m]
+#: (piers at y = 0, 6, 12, 18 from x = 0 to 4, the back wall at x = 6), each 2 x 2 x 0.4 m centred 0.25 m up
+DOCK_BLOCKS = tuple((x, y) for y in (0.0, 6.0, 12.0, 18.0) for x in (0.0, 2.0, 4.0)) + tuple(
+    (6.0, 2.0 * k) for k in range(10)
+)
+#: the bays' centre lines y_c [m] (dock frame) and where a bay's placard stands (x [m], dock frame; its frame is
+#: the dock's turned, at the dock's height)
+BAY_Y, PLACARD_X = (3.0, 9.0, 15.0), 5.75
+#: the pure colours of VRX's light buoy and placards (0-1)
+SIGNAL_COLOURS = {"red": (1.0, 0.0, 0.0), "green": (0.0, 1.0, 0.0), "blue": (0.0, 0.0, 1.0), "yellow": (1.0, 1.0, 0.0)}
+#: a placard's symbols (VRX's ``dock_2022`` visuals, seen from -x: the plate's normal along x), centred at its
+#: symbol's place (:data:`SYMBOL_AT`, placard frame)
+SYMBOL_AT = (-0.07, 0.0, 1.5)
+_THIN = 0.001
+_SYMBOLS = {
+    "circle": (Shape("cylinder", (0.5, _THIN), SYMBOL_AT, quat=(math.sqrt(0.5), 0.0, math.sqrt(0.5), 0.0)),),
+    "cross": (Shape("box", (_THIN, 0.495, 0.165), SYMBOL_AT), Shape("box", (_THIN, 0.165, 0.495), SYMBOL_AT)),
+    "rectangle": (Shape("box", (_THIN, 0.5, 0.375), SYMBOL_AT),),
+    "triangle": (Shape("triangle", (_THIN, 0.5, 0.5), SYMBOL_AT),),
+}
+SYMBOL_SHAPES = tuple(_SYMBOLS)
+#: a placard's holes (the ball shooter's targets), placard frame: their centres (x, y, z) [m]
+HOLES = {"big": (0.2, 0.59, 2.83), "small": (0.2, -0.61, 2.83)}
+_BLACK, _WHITE, _GREY = (0.05, 0.05, 0.05, 1.0), (0.95, 0.95, 0.95, 1.0), (0.45, 0.45, 0.42, 1.0)
+
+
+def _placard(colour: str, symbol: str) -> ObjectKind:
+    """A bay's placard (VRX's ``placard_2022``): its board (collision 2.0 x 0.5 x 2.33 m, 0.2 m behind the placard's
+    origin), the frame of its two holes above it (seen, not touched: the ball goes through), the holes and its
+    symbol."""
+    rgba = (*SIGNAL_COLOURS[colour], 1.0)
+    symbol_shapes = tuple(Shape(s.kind, s.size, s.position, rgba, False, s.quat) for s in _SYMBOLS[symbol])
+    holes = (Shape("box", (_THIN, 0.25, 0.25), (-0.051, 0.59, 2.83), _BLACK, False),
+             Shape("box", (_THIN, 0.25, 0.125), (-0.051, -0.61, 2.83), _BLACK, False))  # fmt: skip
+    board = Shape("box", (0.25, 1.0, 1.164), (0.2, 0.0, 1.414))
+    frame = Shape("box", (0.25, 1.0, 0.33), (0.2, 0.0, 2.91), None, False)
+    return ObjectKind(f"dock_2022_placard_{colour}_{symbol}", (board, frame, *holes, *symbol_shapes), _WHITE, 100.0)
+
+
+#: the light buoy's three panels (VRX's ``robotx_light_buoy``): the bearing [rad] of each from its axis, at
+#: :data:`PANEL_HEIGHT` [m] on the tower's surface (VRX's panels sit at r 0.1 m inside a mesh narrower than the
+#: 0.4 m collision cylinder, which would hide them here)
+PANEL_BEARINGS, PANEL_HEIGHT, PANEL_RADIUS = (2.070, -2.118, -0.024), 1.3, 0.41
+
+
+def _light_buoy() -> ObjectKind:
+    """The light buoy: a 1.5 x 1.5 x 0.4 m base 0.2 m down and a 0.4 m x 1.75 m tower 0.85 m up (collision), three
+    0.192 x 0.386 m panels, dark ("off") until the task lights them; 67.15 kg."""
+    panels = []
+    for bearing in PANEL_BEARINGS:
+        yaw = bearing + math.pi / 2.0  # the panel's width along the tangent, its face outwards
+        at = (PANEL_RADIUS * math.cos(bearing), PANEL_RADIUS * math.sin(bearing), PANEL_HEIGHT)
+        turn = (math.cos(yaw / 2.0), 0.0, 0.0, math.sin(yaw / 2.0))
+        panels.append(Shape("box", (0.096, 0.005, 0.193), at, (0.0, 0.0, 0.0, 1.0), False, turn))
+    return ObjectKind("robotx_light_buoy", (Shape("box", (0.75, 0.75, 0.2), (0.0, 0.0, -0.2)),
+                                            Shape("cylinder", (0.4, 0.875), (0.0, 0.0, 0.85)), *panels),
+                      _GREY, 67.15)  # fmt: skip
+
+
+#: the ball shooter's projectile (VRX's ``blue_projectile``): a 0.0285 m, 0.04 kg ball that floats (VRX's
+#: buoyancy sphere 0.02 m under its centre); seen, not touched (a simplification: VRX's bounces)
+PROJECTILE = "blue_projectile"
+_BALL = Shape("sphere", (0.0285,), rgba=(0.1, 0.2, 1.0, 1.0), collides=False)
+_BLOCKS = tuple(Shape("box", (1.0, 1.0, 0.2), (x, y, 0.25)) for x, y in DOCK_BLOCKS)
+_BALL_BUOYANCY = Buoyancy(Shape("sphere", (0.0285,), (0.0, 0.0, -0.02)))
+CATALOGUE.update({k.name: k for k in (
+    ObjectKind("dock_2022", _BLOCKS, _GREY, 1000.0),
+    *(_placard(c, s) for c in SIGNAL_COLOURS for s in SYMBOL_SHAPES), _light_buoy(),
+    ObjectKind(PROJECTILE, (_BALL,), (0.1, 0.2, 1.0, 1.0), 0.04, _BALL_BUOYANCY, (0.0, 0.0, 0.0),
+               solid_inertia(_BALL, 0.04)),
+)})  # fmt: skip
 
 
 @dataclass(frozen=True)

@@ -64,9 +64,7 @@ def with_objects(vessel, objects, cameras=()):
             body.ipos = list(kind.com)
             body.inertia = list(kind.inertia or (1.0, 1.0, 1.0))
         for i, shape in enumerate(kind.shapes):
-            size = [*shape.size, 0.0, 0.0][:3]
-            body.add_geom(name=f"object_{o.name}_{i}", type=_GEOMS[shape.kind], size=size, pos=list(shape.position),
-                          rgba=list(kind.rgba), group=OBJECT_GROUP)  # fmt: skip
+            _add_shape(spec, body, f"object_{o.name}_{i}", shape, kind.rgba)
     model = spec.compile()
     model.opt.timestep = vessel.model.opt.timestep
     if cameras:  # the offscreen buffer as large as the largest image; MuJoCo's clip planes as shares of its extent
@@ -78,6 +76,24 @@ def with_objects(vessel, objects, cameras=()):
         raise UsvError(f"{vessel.path}: the hull body moved when the objects were added")
     floating = tuple(o for o in objects if o.buoyancy_of() is not None)
     return replace(vessel, model=model, floating=floating_rows(model, floating) if floating else None)
+
+
+def _add_shape(spec, body, name: str, shape, rgba) -> None:
+    """One shape of an object as a geom of ``body`` (a triangle as a mesh of its own); a shape only seen touches
+    nothing (contype and conaffinity 0)."""
+    extra: dict = {}
+    if shape.kind == "triangle":
+        t, b, h = shape.size
+        vertices = [[x, y, z] for x in (-t, t) for y, z in ((-b, -h), (b, -h), (0.0, h))]
+        spec.add_mesh(name=f"{name}_mesh", uservert=[c for v in vertices for c in v])
+        extra = {"type": mujoco.mjtGeom.mjGEOM_MESH, "meshname": f"{name}_mesh"}
+    else:
+        extra = {"type": _GEOMS[shape.kind], "size": [*shape.size, 0.0, 0.0][:3]}
+    if shape.quat is not None:
+        extra["quat"] = list(shape.quat)
+    if not shape.collides:
+        extra.update(contype=0, conaffinity=0)
+    body.add_geom(name=name, pos=list(shape.position), rgba=list(shape.rgba or rgba), group=OBJECT_GROUP, **extra)
 
 
 def shape_mesh(shape) -> np.ndarray:

@@ -2,7 +2,7 @@
 ``AcousticTrackingScoringPlugin``).
 
 A pinger swims a loop; the vessel has to stay near it. After every physics step while running (the state of
-:func:`usv_mujoco.tasks.score_kernel.task_state_of`) the 2-D distance e_k from base_link's origin to the
+:func:`usv_mujoco.tasks.kernels.score.task_state_of`) the 2-D distance e_k from base_link's origin to the
 pinger's is added to a sum and the score is the mean so far, Σ e_k / k [m]. The task ends only at the end of
 running: after its last step (or, past it, at once) the score becomes S + p·n (n the collisions VRX counted,
 in any state; p = 1, VRX's ``obstacle_penalty``) if that is above 0. Lower is better.
@@ -19,7 +19,7 @@ import math
 from usv_mujoco.physics.callbacks import float64_array, int64_array, observer
 from usv_mujoco.physics.jit import compiled
 from usv_mujoco.sim_time import TIME_SLACK
-from usv_mujoco.tasks.score_kernel import FINISHED, RUNNING, task_state_of
+from usv_mujoco.tasks.kernels.score import FINISHED, RUNNING, task_state_of
 
 __all__ = ["TRACKING_CONTEXT_SIZE", "tracking_observer", "tracking_step"]
 

@@ -3,7 +3,7 @@
 
 Each animal has a goal: avoid (a crocodile), circle clockwise (a platypus) or counter-clockwise (a turtle),
 and a state: never engaged, engaged, not engaged (any more) or circled. After every physics step while
-running (the state of :func:`usv_mujoco.tasks.score_kernel.task_state_of`) and not finished, the score is
+running (the state of :func:`usv_mujoco.tasks.kernels.score.task_state_of`) and not finished, the score is
 S = min(running, t − t_run) [s], and for every animal in turn:
 
 1. a collision counted since the last step (VRX: any, in any state) sets its gate count to 0;
@@ -11,7 +11,7 @@ S = min(running, t − t_run) [s], and for every animal in turn:
    never or not engaged → engaged when d <= r (nothing else that step); engaged → not engaged when d > r (the
    count back to 0); an engaged animal to avoid is left there; an engaged animal to circle has 8 virtual gates
    from its centre out to r at the angles α_j = jπ/4, whose crossing direction is the counter-clockwise
-   tangent (yaw α_j + π/2, :func:`usv_mujoco.tasks.path_kernel.gate_side` on the gate's middle and width r):
+   tangent (yaw α_j + π/2, :func:`usv_mujoco.tasks.kernels.path.gate_side` on the gate's middle and width r):
    a BEFORE → AFTER transition counts +1 for a counter-clockwise goal (0 for a clockwise one), AFTER → BEFORE
    +1 for a clockwise goal (0 for the other); at 8 the animal is circled. A gate remembers its last state
    (CROSSED after a crossing), updated only while its animal is engaged.
@@ -37,8 +37,8 @@ import numpy as np
 from usv_mujoco.physics.callbacks import float64_array, int64_array, observer
 from usv_mujoco.physics.jit import compiled
 from usv_mujoco.sim_time import TIME_SLACK
-from usv_mujoco.tasks.path_kernel import AFTER, BEFORE, CROSSED, gate_side
-from usv_mujoco.tasks.score_kernel import FINISHED, RUNNING, task_state_of
+from usv_mujoco.tasks.kernels.path import AFTER, BEFORE, CROSSED, gate_side
+from usv_mujoco.tasks.kernels.score import FINISHED, RUNNING, task_state_of
 
 __all__ = ["AVOID", "CIRCLED", "CLOCKWISE", "COUNTER_CLOCKWISE", "ENGAGED", "GATES", "NEVER_ENGAGED",
            "NOT_ENGAGED", "WILDLIFE_CONTEXT_SIZE", "virtual_gates", "wildlife_bonus", "wildlife_observer",

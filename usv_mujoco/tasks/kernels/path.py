@@ -4,7 +4,7 @@
 A gate k joins its left marker L (red) and right marker R (world positions): its centre m = (L + R)/2, its
 width w = |L − R| (3-D), its crossing direction the yaw of ẑ × (L − R). The vessel's position p (base_link's
 origin) in the gate's frame, e = R_z(yaw)ᵀ (p − m): OUTSIDE when |e_y| > w/2, else AFTER when e_x ≥ 0, else
-BEFORE. After every physics step while running (the state of :func:`usv_mujoco.tasks.score_kernel.task_state_of`)
+BEFORE. After every physics step while running (the state of :func:`usv_mujoco.tasks.kernels.score.task_state_of`)
 and not finished:
 
 1. new collisions since the last step cost C each: S := max(0, S − C·Δn);
@@ -27,7 +27,7 @@ import math
 
 from usv_mujoco.physics.callbacks import float64_array, int64_array, observer
 from usv_mujoco.physics.jit import compiled
-from usv_mujoco.tasks.score_kernel import FINISHED, RUNNING, task_state_of
+from usv_mujoco.tasks.kernels.score import FINISHED, RUNNING, task_state_of
 
 __all__ = ["AFTER", "BEFORE", "CROSSED", "INVALID", "OUTSIDE", "PATH_CONTEXT_SIZE", "gate_side", "path_observer",
            "path_step"]  # fmt: skip

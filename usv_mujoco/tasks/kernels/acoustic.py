@@ -3,7 +3,7 @@
 
 A pinger sits at a fixed world point under the water; the vessel has to come within ``goal_tolerance`` (3 m)
 of it, in three dimensions, from base_link's origin (the model pose VRX measures from). After the physics
-step that ended at time t (its state by :func:`usv_mujoco.tasks.score_kernel.task_state_of`, as every task
+step that ended at time t (its state by :func:`usv_mujoco.tasks.kernels.score.task_state_of`, as every task
 here scores it):
 
 - while running and not finished, the score is the elapsed running time, t − (initial + ready) [s];
@@ -25,7 +25,7 @@ import math
 
 from usv_mujoco.physics.callbacks import float64_array, int64_array, observer
 from usv_mujoco.physics.jit import compiled
-from usv_mujoco.tasks.score_kernel import FINISHED, RUNNING, task_state_of
+from usv_mujoco.tasks.kernels.score import FINISHED, RUNNING, task_state_of
 
 __all__ = ["ACOUSTIC_CONTEXT_SIZE", "acoustic_observer", "acoustic_step"]
 
