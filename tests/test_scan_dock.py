@@ -284,7 +284,7 @@ def vrx_scan_dock_score(log, world: DockWorld, reports, clock: TaskClock) -> flo
     timers, inside, docked, entrance = [math.inf] * 3, [False] * 3, [False] * 3, [False] * 3
     in_hole = [False] * 6
     score, colour_done = math.nan, False
-    rows = zip(*(log[k].tolist() for k in ("t", "x", "y", "z", "ball_x", "ball_y", "ball_z")))
+    rows = zip(*(log[k].tolist() for k in ("t", "x", "y", "z", "projectile_x", "projectile_y", "projectile_z")))
     for t, x, y, z, bx, by, bz in rows:
         if t == 0.0:
             continue
@@ -333,3 +333,34 @@ def test_the_built_in_solution_scores_practice_world_0_and_its_log_rescores(run0
     rescored = vrx_scan_dock_score(run0.result, world, d["colour_reports"], run0.info.clock)
     assert rescored == pytest.approx(d["score"], abs=1e-9)
     assert d["collisions"] == int(run0.result["collisions"][-1])
+
+
+@pytest.mark.skipif(not __import__("usv_mujoco.physics.kernel", fromlist=["HAVE_LOOP"]).HAVE_LOOP,
+                    reason="needs the compiled loop")  # fmt: skip
+def test_the_compiled_observer_scores_what_python_steps_score():
+    from usv_mujoco.runs.prepare import prepare
+    from usv_mujoco.tasks.scan_dock import ScanDockMonitor
+
+    spec = load_task("scan-dock-deliver")
+    world = DockWorld((-20.0, 0.0, 0.32), ("red", "green", "blue"), (-532.0 - 1.5, 162.0 - 3.0, 0.0), BAYS3)
+    runs = []
+    for compiled in (False, True):
+        sim = prepare(spec.run_scenario(0)).simulation
+        monitor = ScanDockMonitor(world, sim, TaskClock(initial=0.04, ready=0.04, running=300.0), 0.02)
+        monitor.fire()
+        advance(sim, monitor, 0.02)  # the shot, from inside bay 1 of a dock placed round the vessel
+        probes = []
+        for _ in range(60):
+            if compiled:
+                sim.advance(5, observers=(monitor.observer,))
+            else:
+                for _ in range(5):
+                    sim.step()
+                    monitor.observer.after_step(sim)
+            probes.append(monitor.probe.copy())
+        runs.append((np.array(probes), monitor.keeper.copy(), monitor.bays.copy()))
+    (pa, ka, ba), (pb, kb, bb) = runs
+    np.testing.assert_array_equal(pa, pb)
+    np.testing.assert_array_equal(ka, kb)
+    np.testing.assert_array_equal(ba, bb)
+    assert ba[0, sk.B_INSIDE] == 1.0 and pa[-1, 5] != pa[0, 5]  # in a bay, the ball flying

@@ -17,7 +17,7 @@ one step earlier), no spin. Requests are served at the end of the control period
 definition :func:`usv_mujoco.tasks.kernels.scan_dock.scan_dock_step`): +10 for the right colours, +15 for a
 bay docked in (10 s in its internal zone, then at its entrance: the task finishes), +5 if it is the correct
 one, +5 per entry of the projectile into a big hole and +10 into a small one. The log gains ``task_state``,
-``score``, ``docked`` (the bay, 1-3; 0 none), ``ball_x``, ``ball_y``, ``ball_z`` [m] (world ENU) and
+``score``, ``docked`` (the bay, 1-3; 0 none), ``projectile_x``, ``_y``, ``_z`` [m] (world ENU) and
 ``collisions`` (VRX's count; not scored here).
 """
 
@@ -163,7 +163,7 @@ class ScanDockMonitor:
     served every ``period`` [s]: the step observer (its :attr:`observer`: :func:`scan_dock_step` every step) and a
     periodic sampler (the light's colour, the colours reported, the shots fired, at each period's end)."""
 
-    columns = ("task_state", "score", "docked", "ball_x", "ball_y", "ball_z", "collisions")
+    columns = ("task_state", "score", "docked", "projectile_x", "projectile_y", "projectile_z", "collisions")
 
     def __init__(self, world: DockWorld, sim, clock: TaskClock, period: float) -> None:
         from usv_mujoco.runs.log import LogExtras

@@ -16,7 +16,10 @@ model), a colour and a mass:
   0.1 kg m²) with these drags, which act at the submerged centroid, damps their roll at ~800/s, which no
   4 ms step integrates (it diverges in a second);
 - ``pinger``: acoustic tracking's moving pinger (VRX's world model): no collision, 20 kg, its CoM 0.3 m under
-  the origin, inertia (0.24683, 0.98016, 1.14166) kg m², afloat on a 0.75 x 0.35 x 0.16 m buoyancy box.
+  the origin, inertia (0.24683, 0.98016, 1.14166) kg m², afloat on a 0.75 x 0.35 x 0.16 m buoyancy box;
+- scan-dock-deliver's ``dock_2022`` (22 blocks of 2 x 2 x 0.4 m), ``dock_2022_placard_<colour>_<shape>`` (a
+  bay's placard: its board, the frame of its two holes, its symbol), ``robotx_light_buoy`` (its base, its
+  tower and three panels the task lights) and ``blue_projectile`` (the ball shooter's floating ball).
 
 A :class:`WorldObject` places one kind at a world ENU position [m] with a yaw [rad] (counter-clockwise from
 east). The buoys are fixed where they are placed (static bodies); a kind with a :class:`Buoyancy` floats (a
