@@ -303,3 +303,40 @@ def test_each_frame_says_its_time_speed_heading_and_the_run(wave_dir, tmp_path):
     path = render(wave_dir, tmp_path / "waves.gif", fps=1.0, camera="top", width=160, height=120)
     first = decode(path)[0]
     assert np.mean(first[:8] < 60) > 0.3  # the band on the frames of the video
+
+
+def test_the_objects_are_drawn_where_placed_or_where_the_log_moves_them(run_dir):
+    """Each shape of each object in the water is a scene geom at the object's pose (its shape's offset turned by
+    the object's yaw); an object the frame moves is drawn there; in a frame ahead of the chase camera a red buoy
+    shows red pixels (the buoy's two cylinders: its body and its skirt)."""
+    from usv_mujoco.world.objects import CATALOGUE, WorldObject
+
+    _, log = renderer_of(run_dir)
+    x, y, yaw = float(log["x"][-1]), float(log["y"][-1]), float(log["yaw"][-1])
+    ahead = (x + 6.0 * math.cos(yaw), y + 6.0 * math.sin(yaw), 0.0)
+    buoy = WorldObject("mb_marker_buoy_red", "red", ahead, 0.0)
+    dock = WorldObject("dock_2022", "dock", (x + 40.0, y, 0.0), 0.5)
+    renderer, _ = renderer_of(run_dir, objects=(buoy, dock))
+    try:
+        scene = renderer.compose(0, None).scene
+    except UsvError as exc:
+        pytest.skip(f"no offscreen OpenGL here: {exc}")
+    boxes = added(scene, "box")
+    blocks = CATALOGUE["dock_2022"].shapes
+    assert len(boxes) == len(blocks)
+    c, s = math.cos(0.5), math.sin(0.5)
+    expected = [(x + 40.0 + c * b.position[0] - s * b.position[1], y + s * b.position[0] + c * b.position[1])
+                for b in blocks]  # fmt: skip
+    assert np.allclose([g.pos[:2] for g in boxes], expected, atol=1e-4)
+    cylinders = added(scene, "cylinder")
+    assert np.allclose([g.pos[:2] for g in cylinders], [ahead[:2]] * 2, atol=1e-5)
+
+    def red(frame):
+        return int(np.sum((frame[..., 0] > 120) & (frame[..., 1] < 60) & (frame[..., 2] < 60)))
+
+    bare, _ = renderer_of(run_dir)
+    assert red(renderer.frame(0)) > 5 and red(bare.frame(0)) == 0
+    bare.close()
+    moved = renderer.compose(0, None, moved={"red": (x + 3.0, y - 2.0, 0.1)}).scene
+    assert np.allclose([g.pos[:2] for g in added(moved, "cylinder")], [(x + 3.0, y - 2.0)] * 2, atol=1e-5)
+    renderer.close()

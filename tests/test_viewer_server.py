@@ -566,3 +566,30 @@ def test_a_malformed_websocket_message_is_one_line_and_the_viewer_serves_on():
     assert "Traceback" not in err, err
     closed = [line for line in err.splitlines() if "a browser connection was closed (msgspec.DecodeError" in line]
     assert len(closed) == 2 and all(line.startswith("usv-mujoco: warning: ") for line in closed), err
+
+
+def test_the_objects_in_the_water_are_drawn_and_follow_their_bodies():
+    """The scenario's objects (a static buoy and a floating animal) are meshes in the scene, each under its body's
+    frame, placed where the simulation has the body."""
+    from usv_mujoco.runs.prepare import prepare
+    from usv_mujoco.runs.scenario import Scenario
+    from usv_mujoco.world.objects import Follower, WorldObject
+
+    objects = (
+        WorldObject("mb_marker_buoy_red", "red", (8.0, 2.0, 0.0)),
+        WorldObject("turtle", "turtle", (-6.0, 3.0, 0.0), follower=Follower(((-6.0, 20.0),), force=6.0)),
+    )
+    sim = prepare(Scenario(objects=objects, duration=5.0)).simulation  # fmt: skip
+    with ViewerServer(sim, port=0, realtime_factor=4.0) as viewer:
+        scene = viewer.scene
+        for name in ("red", "turtle"):
+            body = sim.model.body(f"object_{name}").id
+            assert any(m.startswith(f"object_{name}_") for m in scene.mesh_handles)
+            time.sleep(0.5)
+            viewer.loop.pause()
+            time.sleep(0.3)
+            snap = viewer.loop.snapshot()
+            scene.update(snap, None)
+            np.testing.assert_allclose(scene.body_frames[body].position, snap.body_xpos[body])
+        turtle = sim.model.body("object_turtle").id
+        assert snap.body_xpos[turtle][1] != 3.0  # it swims (the frame moves with it)

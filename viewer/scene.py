@@ -14,7 +14,8 @@ Scene tree (world ENU, z up, shifted when following):
 
 * ``/vessel/<body>`` — one frame per body that has visual geoms, posed from
   the simulation (the hull: ``/vessel/hull``, from its free joint; others
-  from ``xpos``/``xquat``); its geoms are meshes below it, in the body frame;
+  from ``xpos``/``xquat``: the objects in the water too, ``/vessel/object_<name>``, their geoms of
+  :data:`~usv_mujoco.world.scene.OBJECT_GROUP`); its geoms are meshes below it, in the body frame;
 * ``/vessel/hull/engine_<name>`` — a child frame at the steering pivot (site
   ``engine_<name>``) holding the geoms of ``params.engine_geoms[name]``,
   rotated about its z by the engine angle;
@@ -117,7 +118,10 @@ class VesselScene:
         self.names = tuple(params.thruster_names)
         self.water = water or WaterGrid()
         self.trail_points = trail_points
-        self.meshes: list[GeomMesh] = visual_meshes(model)
+        from usv_mujoco.world.scene import OBJECT_GROUP
+
+        #: the vessel's visual geoms and the objects in the water (their bodies' frames follow them)
+        self.meshes: list[GeomMesh] = visual_meshes(model) + visual_meshes(model, OBJECT_GROUP)
         self.body_frames: dict[int, viser.FrameHandle] = {}
         self.engine_frames: dict[str, viser.FrameHandle] = {}
         self.mesh_handles: dict[str, viser.MeshHandle] = {}

@@ -45,9 +45,12 @@ TROUGH_RGBA, CREST_RGBA = (0.04, 0.19, 0.35, 1.0), (0.34, 0.59, 0.73, 1.0)
 class FrameRenderer:
     """RGB frames (height, width, 3) uint8 of the vessels of a :class:`usv_mujoco.physics.fleet.Fleet`."""
 
-    def __init__(self, fleet, width: int = WIDTH, height: int = HEIGHT, camera: str = "chase", waves=None) -> None:
+    def __init__(self, fleet, width: int = WIDTH, height: int = HEIGHT, camera: str = "chase", waves=None,
+                 objects=()) -> None:  # fmt: skip
         """``waves``: the wave field whose surface is drawn (a
-        :class:`~usv_mujoco.physics.forces.waves.WaveField`), or None for the calm plane."""
+        :class:`~usv_mujoco.physics.forces.waves.WaveField`), or None for the calm plane; ``objects``: the objects
+        in the water drawn (:class:`~usv_mujoco.world.objects.WorldObject`), where they were placed unless a
+        frame moves them."""
         import mujoco
 
         if camera not in CAMERAS:
@@ -60,6 +63,7 @@ class FrameRenderer:
         self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
         self.camera.distance, self.camera.elevation = self.view[0], self.view[1]
         self.waves = waves
+        self.objects = tuple(objects)
         if waves is not None:  # tiles of an eighth of the peak wave (WATER_CELL); the calm plane under the troughs
             self.cell = min(WATER_CELL, max(MIN_CELL, 2 * math.pi / float(waves.wavenumbers[1]) / 8))
             self.trough = -float(np.sum(np.abs(waves.amplitudes)))
@@ -76,12 +80,15 @@ class FrameRenderer:
                                "display set MUJOCO_GL=egl (or osmesa) before starting Python") from None  # fmt: skip
         return self.renderers[key]
 
-    def frame(self, i: int, trail: Sequence[Sequence[float]] | None = None, t: float = 0.0) -> np.ndarray:
+    def frame(self, i: int, trail: Sequence[Sequence[float]] | None = None, t: float = 0.0,
+              moved: dict | None = None) -> np.ndarray:  # fmt: skip
         """Vessel ``i`` at its current qpos; ``trail``: (n, 2) positions [m] drawn on the water; ``t``: the time
-        [s] of the water surface drawn (with a wave field)."""
-        return self.compose(i, trail, t).render().copy()
+        [s] of the water surface drawn (with a wave field); ``moved``: object name → its (x, y, z) [m] in this
+        frame (the others where they were placed)."""
+        return self.compose(i, trail, t, moved).render().copy()
 
-    def compose(self, i: int, trail: Sequence[Sequence[float]] | None = None, t: float = 0.0):
+    def compose(self, i: int, trail: Sequence[Sequence[float]] | None = None, t: float = 0.0,
+                moved: dict | None = None):  # fmt: skip
         """The ``mujoco.Renderer`` whose scene holds :meth:`frame`'s picture, not yet rendered (its ``scene``:
         the model's geoms, the water surface's tiles, the trail's capsules)."""
         import mujoco
@@ -107,6 +114,8 @@ class FrameRenderer:
             if self.waves is not None:  # on the surface of the frame's time
                 heights = np.asarray(self.waves.elevation(points[:, 0], points[:, 1], t))
             _draw_trail(scene, points, heights, TRAIL_RADIUS * self.camera.distance)
+        if self.objects:
+            _draw_objects(scene, self.objects, moved or {})
         return renderer
 
     def surface(self, x: float, y: float, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -146,6 +155,34 @@ def _draw_trail(scene, points: np.ndarray, heights: np.ndarray, radius: float) -
         _decor(geom)
         geom.emission = 1.0
         scene.ngeom += 1
+
+
+def _draw_objects(scene, objects, moved: dict) -> None:
+    """The objects' shapes (:class:`~usv_mujoco.world.objects.Shape`) as geoms in ``scene``, each at its object's
+    pose (its placed yaw; its position from ``moved`` where given), as many as the scene has room for; a
+    triangle plate is drawn as the box round it (a scene geom has no mesh of its own)."""
+    import mujoco
+
+    from usv_mujoco.physics.frames import euler_zyx_to_quat, quat_to_mat
+
+    kinds = {"sphere": mujoco.mjtGeom.mjGEOM_SPHERE, "cylinder": mujoco.mjtGeom.mjGEOM_CYLINDER,
+             "box": mujoco.mjtGeom.mjGEOM_BOX, "triangle": mujoco.mjtGeom.mjGEOM_BOX}  # fmt: skip
+    for o in objects:
+        kind = o.kind_of()
+        turn = quat_to_mat(euler_zyx_to_quat(0.0, 0.0, o.yaw))
+        at = np.asarray(moved.get(o.name, o.position), float)
+        for shape in kind.shapes:
+            if scene.ngeom >= scene.maxgeom:
+                return
+            rotation = turn if shape.quat is None else turn @ quat_to_mat(np.asarray(shape.quat, float))
+            size = np.array([*shape.size, 0.0, 0.0][:3])
+            if shape.kind == "triangle":
+                size = np.asarray(shape.size, float) * (1.0, 0.7, 1.0)  # about the triangle's area
+            geom = scene.geoms[scene.ngeom]
+            mujoco.mjv_initGeom(geom, kinds[shape.kind], size, at + turn @ np.asarray(shape.position, float),
+                                rotation.ravel(), np.asarray(shape.rgba or kind.rgba, np.float32))  # fmt: skip
+            _decor(geom)
+            scene.ngeom += 1
 
 
 def _decor(geom) -> None:

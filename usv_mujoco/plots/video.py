@@ -7,7 +7,9 @@ Each frame puts the hull at the pose interpolated at the frame's time
 offscreen renderer (:mod:`usv_mujoco.plots.offscreen`: headless with
 ``MUJOCO_GL=egl`` or ``osmesa``), following the hull with the chosen camera,
 on the water (in waves the moving surface of the run's own wave field,
-:func:`water_of`), with the track so far drawn on the water, and the
+:func:`water_of`), with the scenario's objects in the water (where they were placed, or where the log's
+``<name>_x``, ``_y``, ``_z`` put them: a task's animals, its projectile), the track so far drawn on the
+water, and the
 :class:`Stamp` (the run's title, the frame's time, speed and heading) across
 its top. Frame k shows t = k · speed / fps [s]; there are
 floor(duration · fps / speed) + 1 frames.
@@ -104,13 +106,14 @@ def render_video(run_dir: str | Path, out: str | Path | None = None, fps: float 
 
     vessel = load_vessel(scenario.vessel.model, scenario.vessel.package_paths, scenario.vessel.xacro_args)
     fleet = Fleet(1, vessel)
-    renderer = FrameRenderer(fleet, width, height, camera, waves=water_of(scenario))
+    renderer = FrameRenderer(fleet, width, height, camera, waves=water_of(scenario), objects=scenario.objects)
     trail_x, trail_y = log["x"], log["y"]
     from usv_mujoco.plots.run import describe_run
 
     stamp = Stamp(describe_run(scenario, vessel.params), log, (width, height))
     try:
-        frames = _frames(fleet, renderer, poses, times, log["t"], trail_x, trail_y, progress, stamp)
+        frames = _frames(fleet, renderer, poses, times, log["t"], trail_x, trail_y, progress, stamp,
+                         _object_tracks(log, scenario.objects))  # fmt: skip
         return _write(path, frames, fps, (width, height))
     finally:
         renderer.close()
@@ -178,7 +181,14 @@ class Stamp:
 BAND_SHADE = 0.47
 
 
-def _frames(fleet, renderer, poses, times, t_log, trail_x, trail_y, progress, stamp=None):
+def _object_tracks(log: dict[str, np.ndarray], objects) -> dict[str, tuple[np.ndarray, ...]]:
+    """The logged positions of the objects that move (a task logs ``<name>_x``, ``_y``, ``_z`` [m]: the animals,
+    the projectile), by object name."""
+    return {o.name: tuple(log[f"{o.name}_{c}"] for c in "xyz") for o in objects
+            if all(f"{o.name}_{c}" in log for c in "xyz")}  # fmt: skip
+
+
+def _frames(fleet, renderer, poses, times, t_log, trail_x, trail_y, progress, stamp=None, tracks=None):
     """The frames, one at a time (a generator: a long MP4 is never held in memory), each with its ``stamp``.
 
     Each frame's trail is the logged track up to its time and then the vessel's position: a view of one
@@ -192,7 +202,8 @@ def _frames(fleet, renderer, poses, times, t_log, trail_x, trail_y, progress, st
         upto = int(np.searchsorted(t_log, t, side="right"))
         logged = track[upto].copy()
         track[upto] = pose[0], pose[1]
-        frame = renderer.frame(0, track[: upto + 1], t=float(t))
+        moved = {name: tuple(float(np.interp(t, t_log, c)) for c in xyz) for name, xyz in (tracks or {}).items()}
+        frame = renderer.frame(0, track[: upto + 1], t=float(t), moved=moved)
         track[upto] = logged
         yield frame if stamp is None else stamp(frame, float(t))
         if progress is not None:
