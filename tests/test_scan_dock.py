@@ -85,6 +85,11 @@ def test_leaving_the_bay_early_starts_the_time_again():
     assert track.bays[2, sk.B_DOCKED] == 0.0 and math.isinf(track.bays[2, sk.B_TIMER]) is False
     track.run(4.1)
     assert track.bays[2, sk.B_DOCKED] == 1.0
+    away = Track()
+    away.run(2.5)
+    away.run(6.0, vessel=(1.5, 15.0, 0.0))
+    away.run(8.0, vessel=(-10.0, 15.0, 0.0))  # left: the 10 s since entering pass outside, nothing latches
+    assert away.bays[2, sk.B_DOCKED] == 0.0 and math.isinf(away.bays[2, sk.B_TIMER])
 
 
 def test_the_zones_are_not_watched_before_running():
@@ -103,9 +108,16 @@ def test_the_detectors_are_world_axis_aligned_and_touching_counts():
     inner = zones[0, 0]
     along_bay = inner[:3] + 2.5 * np.array([-s, c, 0.0])  # 2.5 m along the bay's width: inside it, turned
     assert not sk.boxes_touch(*along_bay, sk.VESSEL_HALF, inner)  # VRX's box is not turned
-    edge = inner[0] + inner[3] + sk.VESSEL_HALF
-    assert sk.boxes_touch(edge, inner[1], inner[2], sk.VESSEL_HALF, inner)
-    assert not sk.boxes_touch(edge + 1e-9, inner[1], inner[2], sk.VESSEL_HALF, inner)
+    for axis in range(3):  # each axis's edge touches; a nanometre beyond does not
+        edge = inner[:3].copy()
+        edge[axis] += inner[3 + axis] + sk.VESSEL_HALF
+        assert sk.boxes_touch(*edge, sk.VESSEL_HALF, inner)
+        edge[axis] += 1e-9
+        assert not sk.boxes_touch(*edge, sk.VESSEL_HALF, inner)
+    track = Track()
+    track.run(2.5)
+    track.run(11.0, vessel=(1.5, 3.0, 2.5))  # over the zone (2 m tall, 0.25 m up): a flying vessel is not in it
+    assert track.bays[0, sk.B_DOCKED] == 0.0
 
 
 def test_each_entry_into_a_hole_scores_its_points():

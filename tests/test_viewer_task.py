@@ -144,3 +144,20 @@ def test_the_panel_says_who_drives_and_its_task_button_hands_control_over(spec):
         assert panel.task_button.label == BACK_TO_TASK
         panel.hand_over()
         assert viewer.pilot.mode == TASK and panel.task_button.label == TAKE_CONTROL
+
+
+@pytest.mark.parametrize("task", ["follow-path", "scan-dock-deliver"])
+def test_view_task_wires_the_lidar_cameras_and_reports_as_the_task_run_does(task):
+    """The tasks that see (the lidar, the cameras) and act (reports, shots) run in the viewer as ``usv-mujoco
+    task`` runs them: the same boat, step for step, over a short life cycle."""
+    spec = replace(load_task(task), clock=TaskClock(initial=3.0, ready=1.0, running=4.0))
+    sim, control = task_simulation(spec, view_args(), Environment())
+    pilot = Pilot(sim.thrusters.names, viewer_autopilot(sim.params, sim.com)[0], control)
+    pilot.start(sim)
+    steps = round(spec.clock.end / sim.dt)
+    drive(sim, PilotDriver(pilot), steps)
+    log = run_task(spec, run=0).result
+    assert len(log["t"]) == steps + 1
+    np.testing.assert_allclose([sim.state().position[0], sim.state().position[1]], [log["x"][-1], log["y"][-1]],
+                               rtol=0, atol=1e-9)  # fmt: skip
+    assert math.hypot(log["x"][-1] - log["x"][0], log["y"][-1] - log["y"][0]) > 0.5  # it went somewhere

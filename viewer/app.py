@@ -187,7 +187,15 @@ def task_simulation(spec, args, environment):
     unless --dt), the vessel of ``--model``, driven by the built-in task controller."""
     from usv_mujoco.runs.drivers import Observed
     from usv_mujoco.runs.prepare import prepare
-    from usv_mujoco.tasks.runner import CONTROL_PERIOD, SensorDrive, builtin_controller, task_info, task_sensors
+    from usv_mujoco.tasks.runner import (
+        CONTROL_PERIOD,
+        SensorDrive,
+        builtin_controller,
+        task_info,
+        task_scoring,
+        task_sensors,
+        with_competitor,
+    )
     from usv_mujoco.viewer.pilot import TaskControl
 
     scenario = spec.run_scenario(args.run)
@@ -202,10 +210,19 @@ def task_simulation(spec, args, environment):
     control_every = max(1, int(round(CONTROL_PERIOD / sim.dt)))
 
     def make(simulation):  # the prepared simulation, at its start or after a reset: new sensors and controller
+        # the task's own monitor and samplers, as usv-mujoco task wires them: the lidar's scans, the contact
+        # sensor, the animals' reports, the moving pinger, the cameras and the reports a controller makes
         sensors = task_sensors(prepared, spec, args.run)
-        function, _ = builtin_controller(info, simulation)
-        drive = SensorDrive(function, sensors, info, label, control_every, prepared.driver)
-        return Observed(drive, (lambda _sim: sensors.poll(),))  # the readings kept as the latest only
+        monitor, samplers, feeds, cameras = task_scoring(spec, args.run, prepared, info, sensors)
+        lidar = prepared.lidar_recorder()
+        told = with_competitor(info, monitor, cameras)
+        function, _ = builtin_controller(told, simulation)
+        feeds = (*(() if lidar is None else (lidar,)), *feeds)
+        drive = SensorDrive(function, sensors, told, label, control_every, prepared.driver, None, feeds)
+        periodic = (*(() if lidar is None else (lidar,)), *samplers)
+        scoring = getattr(monitor, "observer", monitor)
+        # the readings kept as the latest only
+        return Observed(drive, (lambda _sim: sensors.poll(), scoring), samplers=periodic)
 
     return sim, TaskControl(make, label)
 

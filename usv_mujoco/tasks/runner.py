@@ -52,7 +52,9 @@ __all__ = [
     "load_controller",
     "run_task",
     "task_info",
+    "task_scoring",
     "task_sensors",
+    "with_competitor",
 ]
 
 #: the controller's period [s] (50 Hz, like the autopilot)
@@ -635,9 +637,8 @@ def run_task(task: str | Path | TaskSpec, run: int = 0, controller: Callable | s
     sim = prepared.simulation
     suite = task_sensors(prepared, spec, run)
     info = task_info(spec, run, sim, suite)
-    monitor, samplers, feeds, cameras = _scoring(spec, run, prepared, info, suite)
-    if cameras is not None:  # the controller reports what it saw, asks the cameras for images (and fires)
-        info = replace(info, capture=cameras.capture, **monitor.competitor())
+    monitor, samplers, feeds, cameras = task_scoring(spec, run, prepared, info, suite)
+    info = with_competitor(info, monitor, cameras)
     if controller is None:
         function, label = builtin_controller(info, sim)
     elif isinstance(controller, str):
@@ -659,7 +660,16 @@ def run_task(task: str | Path | TaskSpec, run: int = 0, controller: Callable | s
     return _outcome(spec, run, result, told, label, monitor, samplers)
 
 
-def _scoring(spec: TaskSpec, run: int, prepared, info: TaskInfo, suite) -> tuple[Any, tuple, tuple, Any]:
+def with_competitor(info: TaskInfo, monitor, cameras) -> TaskInfo:
+    """``info`` with what a controller acts on the task through: the cameras' ``capture`` and the monitor's
+    reports (perception's ``report``, scan-dock-deliver's ``report_colours`` and ``fire``); ``info`` itself for a
+    task without cameras."""
+    if cameras is None:
+        return info
+    return replace(info, capture=cameras.capture, **monitor.competitor())
+
+
+def task_scoring(spec: TaskSpec, run: int, prepared, info: TaskInfo, suite) -> tuple[Any, tuple, tuple, Any]:
     """The task's monitor (its score every step and its end condition; its ``observer`` the step observer where
     it has one apart), the periodic samplers it needs (VRX's contact sensor, the animals' pose reports, the
     moving pinger's position to the receiver of ``suite``, the cameras asked for images), the feeds among them a
