@@ -270,3 +270,25 @@ def test_course_tables_are_checked_in_words():
                          "courses": base["task"]["courses"]}}  # fmt: skip
     with pytest.raises(UsvError, match="acoustic-perception has no courses"):
         task_from_dict(acoustic)
+
+
+def test_the_small_scans_clustering_is_the_graphs_connected_components():
+    """A scan's few points are clustered by their pairwise distances; the groups, numbered by their first point,
+    are the connected components of the k-d tree's pairs within the radius (what larger sets use)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    from usv_mujoco.controllers.solutions.gate_runner import PAIRWISE, cluster_labels
+
+    rng = np.random.default_rng(3)
+    for _ in range(100):
+        n = int(rng.integers(1, PAIRWISE + 1))
+        points = rng.uniform(0.0, rng.uniform(2.0, 60.0), (n, 2))
+        pairs = cKDTree(points).query_pairs(1.0, output_type="ndarray")
+        links = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+        count, labels = connected_components(links, directed=False)
+        got = cluster_labels(points, 1.0)
+        assert got[0] == count and np.array_equal(got[1], labels)
+    chain = np.column_stack([np.arange(50) * 0.9, np.zeros(50)])[::-1]  # linked end to end, listed backwards
+    assert cluster_labels(chain, 1.0)[0] == 1 and cluster_labels(np.zeros((0, 2)))[0] == 0

@@ -90,6 +90,11 @@ def test_leaving_the_bay_early_starts_the_time_again():
     away.run(6.0, vessel=(1.5, 15.0, 0.0))
     away.run(8.0, vessel=(-10.0, 15.0, 0.0))  # left: the 10 s since entering pass outside, nothing latches
     assert away.bays[2, sk.B_DOCKED] == 0.0 and math.isinf(away.bays[2, sk.B_TIMER])
+    late = Track()
+    late.run(2.5)
+    late.run(10.0, vessel=(1.5, 15.0, 0.0))  # in from its first step to 9.996 s after
+    late.run(DT, vessel=(-10.0, 15.0, 0.0))  # out on the step that would have made 10 s: not docked
+    assert late.bays[2, sk.B_DOCKED] == 0.0
 
 
 def test_the_zones_are_not_watched_before_running():

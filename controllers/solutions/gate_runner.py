@@ -26,6 +26,8 @@ __all__ = ["BuoyMap", "GateRunner", "find_gate"]
 #: a scan's points within this of a neighbour are one detection [m]; a detection within this of a buoy is it
 CLUSTER = 1.0
 MERGE = 1.5
+#: most points clustered by the distances of every pair (n² of them), more by a k-d tree
+PAIRWISE = 400
 #: detections before a buoy counts
 SEEN = 3
 #: a gate's span [m] and how far its normal may be from the bearing to its midpoint [rad]
@@ -37,13 +39,29 @@ PAST = 2.0
 
 
 def cluster_labels(points: np.ndarray, radius: float = CLUSTER) -> tuple[int, np.ndarray]:
-    """(groups, each point's group) of the 2-D ``points`` joined by links shorter than ``radius`` (the
-    connected components of the pairs closer than it)."""
+    """(groups, each point's group) of the 2-D ``points`` joined by links no longer than ``radius`` (the
+    connected components of the pairs at most that far apart), the groups numbered in the order of their first
+    point. Up to :data:`PAIRWISE` points (a scan's few hits) by the distances of every pair, each point taking the
+    smallest index it is linked to until none changes; beyond, by a k-d tree's pairs and a sparse graph."""
+    n = len(points)
+    if n == 0:
+        return 0, np.zeros(0, dtype=np.int64)
+    if n <= PAIRWISE:
+        d = points[:, None, :] - points[None, :, :]
+        near = np.einsum("ijk,ijk->ij", d, d) <= radius * radius
+        labels = np.arange(n)
+        while True:
+            joined = np.where(near, labels[None, :], n).min(axis=1)
+            joined = joined[joined]  # a point's smallest neighbour's smallest: the chains shorten fast
+            if np.array_equal(joined, labels):
+                break
+            labels = joined
+        roots, numbered = np.unique(labels, return_inverse=True)
+        return len(roots), numbered.astype(np.int64)
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
     from scipy.spatial import cKDTree
 
-    n = len(points)
     pairs = cKDTree(points).query_pairs(radius, output_type="ndarray")
     links = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
     count, labels = connected_components(links, directed=False)
