@@ -593,3 +593,26 @@ def test_the_objects_in_the_water_are_drawn_and_follow_their_bodies():
             np.testing.assert_allclose(scene.body_frames[body].position, snap.body_xpos[body])
         turtle = sim.model.body("object_turtle").id
         assert snap.body_xpos[turtle][1] != 3.0  # it swims (the frame moves with it)
+
+
+def test_view_task_draws_the_lidar_scan_in_the_scene():
+    """``view --task follow-path``: the scene's lidar cloud is the task's last scan, shifted with the followed
+    world."""
+    import argparse
+
+    from usv_mujoco.physics.values import Environment
+    from usv_mujoco.tasks.task import load_task
+    from usv_mujoco.viewer.app import task_simulation
+
+    args = argparse.Namespace(model="wamv", package=[], arg=[], run=0, dt=None, wind=None, waves=None, current=None)
+    sim, control = task_simulation(load_task("follow-path"), args, Environment())
+    with ViewerServer(sim, port=0, realtime_factor=4.0, task_control=control) as viewer:
+        scene = viewer.scene
+        wait_until(lambda: scene.lidar_cloud.visible, 10, "the lidar cloud")
+        viewer.loop.pause()
+        time.sleep(0.3)
+        snap = viewer.loop.snapshot()
+        scene.update(snap, None)
+        drawn = np.asarray(scene.lidar_cloud.points, float) + np.asarray(scene.lidar_cloud.position)
+        np.testing.assert_allclose(drawn - np.asarray(scene.root_frame.position), snap.lidar_points, atol=0.02)
+        assert np.max(np.abs(scene.lidar_cloud.points)) < 130.0  # sent near the vessel: 16-bit floats

@@ -161,3 +161,19 @@ def test_view_task_wires_the_lidar_cameras_and_reports_as_the_task_run_does(task
     np.testing.assert_allclose([sim.state().position[0], sim.state().position[1]], [log["x"][-1], log["y"][-1]],
                                rtol=0, atol=1e-9)  # fmt: skip
     assert math.hypot(log["x"][-1] - log["x"][0], log["y"][-1] - log["y"][0]) > 0.5  # it went somewhere
+
+
+def test_view_task_shows_the_last_lidar_scan_on_the_buoys():
+    """``view --task follow-path``: the pilot gives the task's last lidar scan in the world, its hits on the
+    course's buoys; the scene draws them where they are."""
+    spec = replace(load_task("follow-path"), clock=TaskClock(initial=1.0, ready=1.0, running=2.0))
+    sim, control = task_simulation(spec, view_args(), Environment())
+    pilot = Pilot(sim.thrusters.names, viewer_autopilot(sim.params, sim.com)[0], control)
+    pilot.start(sim)
+    assert pilot.lidar_points() is None  # no scan yet
+    drive(sim, PilotDriver(pilot), round(1.5 / sim.dt))
+    points = pilot.lidar_points()
+    assert points is not None and len(points) > 10
+    buoys = np.array([o.position for o in spec.run_scenario(0).objects])
+    nearest = np.min(np.linalg.norm(points[:, None, :2] - buoys[None, :, :2], axis=2), axis=1)
+    assert np.all(nearest < 0.5)  # every hit on a buoy (radius 0.15-0.33 m, noise 1 cm)

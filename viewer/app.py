@@ -214,7 +214,8 @@ def task_simulation(spec, args, environment):
         # sensor, the animals' reports, the moving pinger, the cameras and the reports a controller makes
         sensors = task_sensors(prepared, spec, args.run)
         monitor, samplers, feeds, cameras = task_scoring(spec, args.run, prepared, info, sensors)
-        lidar = prepared.lidar_recorder()
+        lidar = prepared.lidar_recorder(keep=1)  # the viewer draws the last scan: no run's worth kept
+        current["lidar"] = lidar
         told = with_competitor(info, monitor, cameras)
         function, _ = builtin_controller(told, simulation)
         feeds = (*(() if lidar is None else (lidar,)), *feeds)
@@ -224,7 +225,13 @@ def task_simulation(spec, args, environment):
         # the readings kept as the latest only
         return Observed(drive, (lambda _sim: sensors.poll(), scoring), samplers=periodic)
 
-    return sim, TaskControl(make, label)
+    current: dict = {}
+
+    def lidar_points():
+        lidar = current.get("lidar")
+        return None if lidar is None else lidar.latest_world()
+
+    return sim, TaskControl(make, label, lidar_points)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -58,6 +58,9 @@ class TaskControl:
 
     make: Callable[[Any], Driver]
     label: str
+    #: the last lidar scan's hits (n, 3) in world ENU [m] of the driver ``make`` made last (None: no lidar, or
+    #: no scan yet)
+    lidar_points: Callable[[], Any] | None = None
 
 
 class Pilot:
@@ -195,6 +198,13 @@ class Pilot:
         """After every physics step, in every mode: the task driver's (its sensors sample)."""
         if self._task_driver is not None:
             self._task_driver.after_step(sim)
+
+    def lidar_points(self):
+        """The task's last lidar scan's hits (n, 3) in world ENU [m] (its driver scans in every mode), None without
+        a task with a lidar or before its first scan."""
+        if self.task is None or self.task.lidar_points is None:
+            return None
+        return self.task.lidar_points()
 
     def step_inputs(self, sim) -> tuple[Mapping[str, float], Mapping[str, float]]:
         """(commands, angles) of open loop or the autopilot for the next step of ``sim`` (reads its state)."""

@@ -56,6 +56,7 @@ class Snapshot:
         mode, speed_setpoint [m/s], heading_setpoint [rad]: the pilot's state.
         paused, realtime_factor (target), measured_rtf, error: loop state.
         epoch: increments on every reset (consumers clear trails/plots).
+        lidar_points: a task's last lidar scan, its hits (n, 3) in world ENU [m] (None: no lidar).
     """
 
     t: float
@@ -84,6 +85,7 @@ class Snapshot:
     error: str | None
     epoch: int
     names: tuple[str, ...] = field(default=())
+    lidar_points: np.ndarray | None = None
 
 
 class History:
@@ -376,6 +378,7 @@ class RealTimeLoop:
                 error=self.error,
                 epoch=self.epoch,
                 names=tuple(tb.names),
+                lidar_points=self.pilot.lidar_points(),
             )
 
     def history_arrays(self, last: int | None = None) -> dict[str, np.ndarray]:

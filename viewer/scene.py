@@ -33,6 +33,7 @@ Scene tree (world ENU, z up, shifted when following):
   from the boat (lines), at the calm water level;
 * ``/goals`` — a task's goal poses (:meth:`VesselScene.set_goals`): a mark at
   each and an arrow along its heading;
+* ``/lidar`` — a task's last lidar scan, its hits as cyan points (``view --task follow-path``);
 * ``/trail`` — line segments through the recent track, :data:`TRAIL_HEIGHT`
   above the drawn surface (as the trail is refreshed): at the waterline, under
   every part of the hull above it; ``/wind`` — an arrow above the boat,
@@ -74,6 +75,8 @@ TRAIL_RGB = (255, 140, 0)
 PORT_RGB, STARBOARD_RGB, CENTRE_RGB = (220, 30, 30), (20, 170, 60), (240, 170, 20)
 WAYPOINT_RGB = (255, 230, 0)
 GOAL_RGB = (255, 40, 200)
+#: the lidar scan's hits
+LIDAR_RGB = (0, 255, 255)
 #: length of a task goal's heading arrow [m]
 GOAL_ARROW = 6.0
 WIND_RGB = (240, 240, 255)
@@ -206,7 +209,7 @@ class VesselScene:
         )
         self.waypoint_marks = sc.add_point_cloud(
             "/waypoints/marks", points=np.zeros((1, 3), np.float32), colors=WAYPOINT_RGB, point_size=0.8,
-            point_shape="circle", visible=False,
+            point_shape="circle", visible=False, precision="float32",  # world positions: 16 bits is 0.25 m at 500 m
         )  # fmt: skip
         self.wind_arrow = sc.add_arrows(
             "/wind",
@@ -217,6 +220,8 @@ class VesselScene:
             head_length=0.4,
             visible=False,
         )
+        self.lidar_cloud = sc.add_point_cloud("/lidar", points=np.zeros((1, 3), np.float32), colors=LIDAR_RGB,
+                                              point_size=0.12, visible=False)  # fmt: skip
         self.trail = sc.add_line_segments(
             "/trail", points=np.zeros((1, 2, 3)), colors=TRAIL_RGB, thickness=0.08, visible=False
         )
@@ -269,7 +274,7 @@ class VesselScene:
                          np.float32)  # fmt: skip
         self.goal_frame = self.scene.add_frame("/goals", show_axes=False)
         self.goal_marks = self.scene.add_point_cloud("/goals/marks", points=marks, colors=GOAL_RGB, point_size=0.8,
-                                                     point_shape="circle")  # fmt: skip
+                                                     point_shape="circle", precision="float32")  # fmt: skip
         self.goal_arrows = self.scene.add_arrows("/goals/headings", points=np.stack([marks, heads], axis=1),
                                                  colors=GOAL_RGB, shaft_radius=0.12, head_radius=0.35,
                                                  head_length=0.9)  # fmt: skip
@@ -314,6 +319,7 @@ class VesselScene:
             self._update_wind(snap)
             self._update_water(snap)
             self._update_waypoints(snap)
+            self._update_lidar(snap)
             if trail_xy is not None:
                 self._update_trail(snap, trail_xy)
 
@@ -386,6 +392,18 @@ class VesselScene:
             self.waypoint_marks.points = path[1:]
             self.waypoint_marks.visible = True
             self._waypoints_drawn = points
+
+    def _update_lidar(self, snap: Snapshot) -> None:
+        """The last lidar scan's hits, where they are in the world (shifted with the followed scene): relative to
+        the vessel, since viser sends a cloud's points as 16-bit floats (0.25 m steps 500 m from the origin)."""
+        points = snap.lidar_points
+        if points is None or not len(points):
+            self.lidar_cloud.visible = False
+            return
+        centre = np.asarray(snap.position, float)
+        self.lidar_cloud.points = np.asarray(points - centre, np.float32)
+        self.lidar_cloud.position = tuple(float(c) for c in centre + np.asarray(self._offset))
+        self.lidar_cloud.visible = True
 
     def _update_trail(self, snap: Snapshot, xy: np.ndarray) -> None:
         xy = xy[-self.trail_points :]

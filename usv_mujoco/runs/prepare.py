@@ -201,16 +201,17 @@ class Prepared:
             seed, spawn_key=(CAMERA_STREAM + i,)))) for i, c in enumerate(specs)]  # fmt: skip
         return CameraRecorder(cameras, self.simulation, self.scenario.camera_rate or None)
 
-    def lidar_recorder(self):
+    def lidar_recorder(self, keep: int | None = None):
         """The lidar of a scenario with ``lidar = true`` (the description's, else VRX 2's 16-beam lidar, on this
-        simulation, its noise seeded from the run's seed on a stream of its own), else None."""
+        simulation, its noise seeded from the run's seed on a stream of its own; ``keep``: the latest scans it
+        keeps, None: every one), else None."""
         if not self.scenario.lidar:
             return None
         from usv_mujoco.sensors.lidar import Lidar, LidarRecorder, lidar_spec
 
         seed = np.random.SeedSequence(self.scenario.environment.seed, spawn_key=(LIDAR_STREAM,))
         spec = lidar_spec(self.simulation.params.sensors, self.scenario.lidar_beams)
-        return LidarRecorder(Lidar(spec, np.random.default_rng(seed)), self.simulation)
+        return LidarRecorder(Lidar(spec, np.random.default_rng(seed)), self.simulation, keep)
 
     def sensor_suite(self, extra=()):
         """The description's navigation sensors on this simulation when the scenario asks for them (noise seeded

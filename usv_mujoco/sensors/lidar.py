@@ -185,10 +185,12 @@ class LidarRecorder:
     periods (VRX's 10 Hz at 50 Hz control: every fifth period).
     """
 
-    def __init__(self, lidar: Lidar, sim) -> None:
+    def __init__(self, lidar: Lidar, sim, keep: int | None = None) -> None:
+        """``keep``: how many of the latest scans are kept (None: every one, for :meth:`write`; the viewer keeps
+        one)."""
         from usv_mujoco.sim_time import Ticks
 
-        self.lidar, self.sim = lidar, sim
+        self.lidar, self.sim, self.keep = lidar, sim, keep
         self.ticks = Ticks(sim.time, 1.0 / lidar.spec.rate)
         #: per scan: (t [s], the sensor's origin [m] and axes, the hits' flat indices, their ranges [m])
         self.scans: list[tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
@@ -204,6 +206,8 @@ class LidarRecorder:
         hit = np.flatnonzero(np.isfinite(ranges)).astype(np.int32)
         origin, axes = self.lidar.origin_and_axes(sim.data.qpos, sim.qpos_address)
         self.scans.append((float(sim.time), origin, axes, hit, ranges[hit].astype(np.float32)))
+        if self.keep is not None and len(self.scans) > self.keep:
+            del self.scans[: len(self.scans) - self.keep]
 
     def latest(self) -> LidarScan | None:
         """The last scan as a :class:`LidarScan` (None before the first)."""
@@ -211,6 +215,14 @@ class LidarRecorder:
             return None
         t, _, _, hit, ranges = self.scans[-1]
         return LidarScan(t, self.lidar.spec.name, "lidar", self._points(hit, ranges))
+
+    def latest_world(self) -> np.ndarray | None:
+        """The last scan's hits (n, 3) in world ENU [m], placed with the sensor's pose at the scan (None before
+        the first)."""
+        if not self.scans:
+            return None
+        _, origin, axes, hit, ranges = self.scans[-1]
+        return origin + self._points(hit, ranges) @ np.asarray(axes).T
 
     def _points(self, hit: np.ndarray, ranges: np.ndarray) -> np.ndarray:
         """A scan's (n, 3) hits in the sensor frame [m] from their flat indices and ranges."""
