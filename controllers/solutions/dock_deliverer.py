@@ -10,8 +10,9 @@ VRX's scan-dock-deliver.
    the light buoy) gather into a map; three clusters in a line :data:`PLACARD_SPACING` apart are the placards,
    their line the dock's y axis; the low points (the piers) lie on the open side, which sets its x axis (into
    the bays) and so which end is bay 1. Until then the vessel heads for the tall points slowly.
-3. **Choose a bay**: from :data:`VIEW` m in front of the middle bay, facing the dock, the cameras' images at
-   the symbols' projections give each placard's colour; the bay whose colour is the light's first is taken
+3. **Choose a bay**: on the way to :data:`VIEW` m in front of the middle bay, once the three symbols are in the
+   cameras' view (between :data:`VIEW_FAR` and :data:`VIEW_NEAR` in front), the cameras' images at the
+   symbols' projections give each placard's colour; the bay whose colour is the light's first is taken
    (VRX's worlds put the correct bay there; the middle one if none matches).
 4. **Dock and shoot**: along the bay's centre line (shifted so the launcher lines up with the big hole) to the
    point from which the ball, 6.5 m/s at the launcher's 59.6°, comes down through the hole; there it holds,
@@ -40,9 +41,11 @@ PLACARD_SPACING, SPACING_TOLERANCE = 6.0, 1.2
 PLACARD_FACE, BAYS = 5.8, (3.0, 9.0, 15.0)
 #: the map's cell [m]; the low cells near the placards that tell the piers' side
 CELL, PIER_POINTS = 0.25, 40
-#: where the bays are looked at from (dock frame x, in front of the middle bay) [m]; the big hole's offset from a
+#: where the bays are looked at from (dock frame x, in front of the middle bay) [m], and the span of dock x [m] in
+#: which the placards are imaged once all three are in view; the big hole's offset from a
 #: bay's centre line and its height [m]; the hole's x (dock frame) [m]
 VIEW, BIG_HOLE, HOLE_Z, HOLE_X = -16.0, 0.59, 2.83, 5.95
+VIEW_FAR, VIEW_NEAR = -30.0, -8.0
 #: the time in the bay before backing out [s]; where it backs out to (the external zone's centre, dock x) [m];
 #: the bay's mouth, where it lines up before going in (dock x) [m]; how long without getting further in is
 #: stuck [s]
@@ -310,15 +313,27 @@ class DockDeliverer:
         return self._towards(estimate, float(far[0]), float(far[1]), 1.0)
 
     def _view(self, estimate, readings, task) -> dict[str, float]:
-        """To the viewpoint (round the dock where it is in the way), then the bay chosen there."""
+        """Towards the viewpoint (round the dock where it is in the way); the placards imaged as soon as the three
+        symbols are in the cameras' view from in front of the dock, the bay chosen from them."""
         x, y = self.to_dock(estimate.x, estimate.y)
         via = _route((x, y), (VIEW, BAYS[1]))
         if via != (VIEW, BAYS[1]):  # round the dock first
             return self._towards(estimate, *self.to_world(*via), CRUISE)
+        if self.asked is None and VIEW_FAR < x < VIEW_NEAR and self._symbols_seen(estimate):
+            for camera in self.cameras:
+                task.capture(camera.name)
+            self.asked = ("placards", estimate.t, -1)
+        elif self.asked is not None and self.asked[0] == "placards":
+            self._read_placards(estimate, readings)
         d = math.hypot(x - VIEW, y - BAYS[1])
-        if self.asked is None and d > ARRIVED:
+        if d > ARRIVED:
             return self._towards(estimate, *self.to_world(VIEW, BAYS[1]), max(0.3, min(CRUISE, 0.3 * d)))
-        return self._choose(estimate, readings, task)
+        return self._face(estimate)
+
+    def _symbols_seen(self, estimate) -> bool:
+        """Whether each placard's symbol is in some camera's view."""
+        return all(any(self._look(estimate, (*self.to_world(PLACARD_FACE - 0.12, yc), 1.5), c) is not None
+                       for c in self.cameras) for yc in BAYS)  # fmt: skip
 
     def _dock(self, estimate, task) -> dict[str, float]:
         """The bay: to its mouth, in along its line (backing out to try again when caught), held there while the
@@ -364,33 +379,29 @@ class DockDeliverer:
         """The bay (0-2) docked in: the one chosen, the middle one until then."""
         return 1 if self.bay is None else self.bay
 
-    def _choose(self, estimate, readings, task) -> dict[str, float]:
-        """At the viewpoint: face the dock, image the placards, take the bay of the first colour."""
-        heading_error = abs(math.remainder(estimate.yaw - self.dock[2], 2.0 * math.pi))
-        if heading_error < math.radians(10.0) and self.asked is None:
+    def _read_placards(self, estimate, readings) -> None:
+        """Once the images asked for have come: each placard's colour at its symbol's projection, the bay of the
+        light's first colour taken (the middle one if none shows it), on to its mouth."""
+        frames = {c.name: readings.get(c.name) for c in self.cameras}
+        assert self.asked is not None
+        if not any(f is not None and f.t > self.asked[1] for f in frames.values()):
+            return
+        self.symbols = []
+        for bay in range(3):
+            sx, sy = self.to_world(PLACARD_FACE - 0.12, BAYS[bay])
+            colour = None
             for camera in self.cameras:
-                task.capture(camera.name)
-            self.asked = ("placards", estimate.t, -1)
-        elif self.asked is not None and self.asked[0] == "placards":
-            frames = {c.name: readings.get(c.name) for c in self.cameras}
-            if any(f is not None and f.t > self.asked[1] for f in frames.values()):
-                self.symbols = []
-                for bay in range(3):
-                    sx, sy = self.to_world(PLACARD_FACE - 0.12, BAYS[bay])
-                    colour = None
-                    for camera in self.cameras:
-                        frame = frames[camera.name]
-                        seen = self._look(estimate, (sx, sy, 1.5), camera) if frame is not None else None
-                        if seen is not None and colour is None:
-                            u, v, d = seen
-                            half = max(2, int(0.3 * camera.focal / d))
-                            colour = pure_colour(self._window(frame, u, v, half, half))
-                    self.symbols.append(colour)
-                first = (self.colours or ["red"])[0]
-                self.bay = self.symbols.index(first) if first in self.symbols else 1
-                self.asked = None
-                self.phase, self.progress = "approach", (estimate.t, 0.0)
-        return self._face(estimate)
+                frame = frames[camera.name]
+                seen = self._look(estimate, (sx, sy, 1.5), camera) if frame is not None else None
+                if seen is not None and colour is None:
+                    u, v, d = seen
+                    half = max(2, int(0.3 * camera.focal / d))
+                    colour = pure_colour(self._window(frame, u, v, half, half))
+            self.symbols.append(colour)
+        first = (self.colours or ["red"])[0]
+        self.bay = self.symbols.index(first) if first in self.symbols else 1
+        self.asked = None
+        self.phase, self.progress = "approach", (estimate.t, 0.0)
 
     def _face(self, estimate) -> dict[str, float]:
         """Turn to face into the bays, creeping ahead (:data:`TURN_SPEED`)."""
