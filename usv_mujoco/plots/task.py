@@ -312,7 +312,7 @@ def _draw_scan_dock(figure: TaskFigure, out_dir: Path, plt, wrap_title) -> Path:
     t, x, y = rec.column("t"), rec.column("x"), rec.column("y")
     colours = "/".join(d["colours"])
     title = wrap_title(f"{info.kind} run {info.run}: score {figure.score:.4g} (light {colours}, docked in bay "
-                       f"{d['docked_bay'] or '-'}, {len(d['shots'])} shots) — {figure.controller}", figure.run_line,
+                       f"{d['docked_bay'] or '-'}, {len(d['shots'])} shots)\n{figure.controller}", figure.run_line,
                        width=130)  # fmt: skip
     fig, ax, score_ax = _track_and_panel(plt, title)
     _draw_track(ax, x, y)
