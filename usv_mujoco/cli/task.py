@@ -1,5 +1,4 @@
-"""``usv-mujoco task``: a VRX task (station keeping, wayfinding, acoustic perception) run and scored as VRX scores
-it."""
+"""``usv-mujoco task``: a VRX task (the eight of VRX 2023, or a task file) run and scored as VRX scores it."""
 
 from __future__ import annotations
 
@@ -76,9 +75,10 @@ outputs (in --out): task.json (score, samples, per-waypoint minima, the
 2019 metric, goals; acoustic perception: finish time, the pinger), log.csv
 (every step, 17 digits, with task_state, pose_error[_i] or pinger_distance,
 and score columns), sensors.csv, pinger.csv (acoustic perception),
-summary.json, scenario.toml, task.png (track with the goal poses or the
-pinger, pose errors or distance, and score over time) and the run's other
-plots.
+lidar/ (a scan per file, the tasks with objects to see), camera/ (the
+images a controller asked for), summary.json, scenario.toml, task.png
+(track with the goal poses, the pinger, the course, the animals or the
+dock, and the score over time) and the run's other plots.
 
 exit status: 0 done, 2 bad input or a controller error, 130/143 interrupted
 (the outputs so far are written, task.json says "interrupted").
@@ -88,7 +88,7 @@ exit status: 0 done, 2 bad input or a controller error, 130/143 interrupted
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "task",
-        help="a VRX task (station keeping, wayfinding, acoustic perception, follow the path) scored as VRX does",
+        help="a VRX 2023 task (station keeping ... scan-dock-deliver) scored as VRX does",
         description="Run a VRX task with the built-in controller or yours, in the conditions of VRX 2023's run N, "
         "and print its score.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
