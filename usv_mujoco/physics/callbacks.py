@@ -67,6 +67,15 @@ class CompiledControl:
     context: np.ndarray
     keep: tuple = ()
 
+    @classmethod
+    def over(cls, address: int, *parts) -> CompiledControl:
+        """The law at ``address`` with the context of ``parts`` in order: an array gives its data's address (and is
+        kept alive), an integer itself (a length, a qpos address, a flag): the one list of what the law's
+        ``int64_array(context, n)`` unpacks, so the addresses and the arrays kept cannot drift apart."""
+        keep = tuple(p for p in parts if isinstance(p, np.ndarray))
+        context = np.array([p.ctypes.data if isinstance(p, np.ndarray) else int(p) for p in parts], dtype=np.int64)
+        return cls(address, context, keep)
+
     @cached_property
     def context_address(self) -> int:
         """The address of :attr:`context`'s data (read once: NumPy's ``ctypes.data`` costs a microsecond or

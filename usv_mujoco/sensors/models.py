@@ -291,11 +291,9 @@ class SensorSuite:
         self._reserve(n_steps)
         o = self._observer  # only the deviates and the rows are ever replaced (by _reserve)
         if o is None or o.keep[1] is not self._normals or o.keep[3] is not self._rows:
-            keep = (self.table, self._normals, self._cursor, self._rows, self._written)
-            context = np.array([self.table.ctypes.data, len(self.table), self._normals.ctypes.data,
-                                len(self._normals), self._cursor.ctypes.data, self._rows.ctypes.data,
-                                len(self._rows), self._written.ctypes.data], dtype=np.int64)  # fmt: skip
-            o = self._observer = CompiledControl(sensors_observer.address, context, keep)
+            o = self._observer = CompiledControl.over(sensors_observer.address, self.table, len(self.table),
+                                                      self._normals, len(self._normals), self._cursor, self._rows,
+                                                      len(self._rows), self._written)  # fmt: skip
         return o
 
     def collect(self, sim) -> None:

@@ -65,9 +65,8 @@ class AcousticMonitor:
             from usv_mujoco.physics.callbacks import CompiledControl
             from usv_mujoco.tasks.kernels.acoustic import acoustic_observer
 
-            keep = (self._clock, self._target, self.keeper, self.probe)
-            context = np.array([a.ctypes.data for a in keep], dtype=np.int64)
-            self._observer = CompiledControl(acoustic_observer.address, context, keep)
+            self._observer = CompiledControl.over(acoustic_observer.address, self._clock, self._target, self.keeper,
+                                                  self.probe)  # fmt: skip
         return self._observer
 
     def collect(self, sim) -> None:

@@ -70,11 +70,8 @@ class PathMonitor:
             from usv_mujoco.physics.callbacks import CompiledControl
             from usv_mujoco.tasks.kernels.path import path_observer
 
-            keep = (self._clock, self.gates, self.state, self._constants, self.keeper, self.probe)
-            context = np.array([self._clock.ctypes.data, self.gates.ctypes.data, len(self.gates),
-                                self.state.ctypes.data, self._constants.ctypes.data, self.keeper.ctypes.data,
-                                self.probe.ctypes.data], dtype=np.int64)  # fmt: skip
-            self._observer = CompiledControl(path_observer.address, context, keep)
+            self._observer = CompiledControl.over(path_observer.address, self._clock, self.gates, len(self.gates),
+                                                  self.state, self._constants, self.keeper, self.probe)  # fmt: skip
         return self._observer
 
     def collect(self, sim) -> None:

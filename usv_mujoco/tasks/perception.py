@@ -108,9 +108,7 @@ class StateObserver:
             from usv_mujoco.physics.callbacks import CompiledControl
             from usv_mujoco.tasks.kernels.score import state_observer
 
-            keep = (self.clock, self.finished, self.probe)
-            context = np.array([a.ctypes.data for a in keep], dtype=np.int64)
-            self._compiled = CompiledControl(state_observer.address, context, keep)
+            self._compiled = CompiledControl.over(state_observer.address, self.clock, self.finished, self.probe)
         return self._compiled
 
     def collect(self, sim) -> None:

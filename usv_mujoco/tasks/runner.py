@@ -136,17 +136,14 @@ class TaskMonitor:
     def compiled_observer(self, sim, n_steps: int):
         if self._observer is not None:  # asked every control period: the one made first
             return self._observer
-        import numpy as np
 
         from usv_mujoco.physics.callbacks import CompiledControl
         from usv_mujoco.tasks.kernels.score import monitor_observer
 
         k = self.keeper  # the arrays the context points into are the monitor's own, for its whole life
-        keep = (self._clock, k.goal_array, k.keeper, self.probe)
-        context = np.array([self._clock.ctypes.data, k.goal_array.ctypes.data, len(k.goal_array),
-                            k.keeper.ctypes.data, self.probe.ctypes.data, int(bool(self.info.head_error)),
-                            int(self.info.kind == "station-keeping")], dtype=np.int64)  # fmt: skip
-        self._observer = CompiledControl(monitor_observer.address, context, keep)
+        self._observer = CompiledControl.over(monitor_observer.address, self._clock, k.goal_array, len(k.goal_array),
+                                              k.keeper, self.probe, int(bool(self.info.head_error)),
+                                              int(self.info.kind == "station-keeping"))  # fmt: skip
         return self._observer
 
     def collect(self, sim) -> None:

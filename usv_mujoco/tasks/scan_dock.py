@@ -318,12 +318,9 @@ class _Observer:
             from usv_mujoco.tasks.kernels.scan_dock import scan_dock_observer
 
             m = self.m
-            keep = (m._clock, m.zones, m.holes, m.points, m.constants, m.bays, m.inside, m.keeper, m.probe)
-            context = np.array([m._clock.ctypes.data, m.zones.ctypes.data, len(m.zones), m.holes.ctypes.data,
-                                len(m.holes), m.points.ctypes.data, m.constants.ctypes.data, m.bays.ctypes.data,
-                                m.inside.ctypes.data, m.keeper.ctypes.data, m.probe.ctypes.data, m.ball_qpos],
-                               dtype=np.int64)  # fmt: skip
-            self._compiled = CompiledControl(scan_dock_observer.address, context, keep)
+            self._compiled = CompiledControl.over(scan_dock_observer.address, m._clock, m.zones, len(m.zones),
+                                                  m.holes, len(m.holes), m.points, m.constants, m.bays, m.inside,
+                                                  m.keeper, m.probe, m.ball_qpos)  # fmt: skip
         return self._compiled
 
     def collect(self, sim) -> None:

@@ -127,9 +127,8 @@ class TrackingMonitor:
             from usv_mujoco.physics.callbacks import CompiledControl
             from usv_mujoco.tasks.kernels.tracking import tracking_observer
 
-            keep = (self._clock, self._constants, self.keeper, self.probe)
-            context = np.array([a.ctypes.data for a in keep], dtype=np.int64)
-            self._observer = CompiledControl(tracking_observer.address, context, keep)
+            self._observer = CompiledControl.over(tracking_observer.address, self._clock, self._constants,
+                                                  self.keeper, self.probe)  # fmt: skip
         return self._observer
 
     def collect(self, sim) -> None:

@@ -130,13 +130,9 @@ class WildlifeMonitor:
             from usv_mujoco.physics.callbacks import CompiledControl
             from usv_mujoco.tasks.kernels.wildlife import wildlife_observer
 
-            keep = (self._clock, self.addresses, self.goals, self.gates, self._constants, self.status, self.keeper,
-                    self.probe)  # fmt: skip
-            context = np.array([self._clock.ctypes.data, self.addresses.ctypes.data, len(self.addresses),
-                                self.goals.ctypes.data, self.gates.ctypes.data, self._constants.ctypes.data,
-                                self.status.ctypes.data, self.keeper.ctypes.data, self.probe.ctypes.data],
-                               dtype=np.int64)  # fmt: skip
-            self._observer = CompiledControl(wildlife_observer.address, context, keep)
+            self._observer = CompiledControl.over(wildlife_observer.address, self._clock, self.addresses,
+                                                  len(self.addresses), self.goals, self.gates, self._constants,
+                                                  self.status, self.keeper, self.probe)  # fmt: skip
         return self._observer
 
     def collect(self, sim) -> None:
