@@ -105,6 +105,17 @@ BUILTIN_TASKS = ("station-keeping", "wayfinding", "acoustic-perception", "follow
 KINDS = BUILTIN_TASKS
 #: the kinds scored on goal poses (the others place something to find)
 POSE_KINDS = ("station-keeping", "wayfinding")
+#: the kinds that place per run what is to be found (acoustic perception's pingers apart), and the words of their
+#: errors: the TaskSpec field holding it, what a task without it lacks, what the kind has, the runs' sets, the keys
+#: of its file table
+PLACED = {
+    "follow-path": ("courses", "courses", "courses", "courses", "runs, pose and gates"),
+    "wildlife": ("animals", "animals", "animals", "animal sets", "runs and animals"),
+    "acoustic-tracking": ("tracks", "moving pinger", "tracks (a moving pinger)", "tracks", "runs, start and waypoints"),
+    "perception": ("sequences", "object sequence", "object sequences", "sequences", "runs and objects"),
+    "scan-dock-deliver": ("docks", "dock", "docks (a light buoy and a dock)", "docks",
+                          "runs, light, dock, bays and correct"),
+}  # fmt: skip
 RUNS = range(6)
 
 
@@ -165,16 +176,9 @@ class TaskSpec:
             raise UsvError(f"task.kind must be one of {', '.join(KINDS)}, got {self.kind!r}")
         if not isinstance(self.head_error, bool):
             raise UsvError(f"task.head_error must be true or false, got {self.head_error!r}")
-        if self.courses and self.kind != "follow-path":
-            raise UsvError(f"task.courses: {self.kind} has no courses (follow-path has)")
-        if self.animals and self.kind != "wildlife":
-            raise UsvError(f"task.animals: {self.kind} has no animals (wildlife has)")
-        if self.tracks and self.kind != "acoustic-tracking":
-            raise UsvError(f"task.tracks: {self.kind} has no moving pinger (acoustic-tracking has)")
-        if self.sequences and self.kind != "perception":
-            raise UsvError(f"task.sequences: {self.kind} has no object sequence (perception has)")
-        if self.docks and self.kind != "scan-dock-deliver":
-            raise UsvError(f"task.docks: {self.kind} has no dock (scan-dock-deliver has)")
+        for owner, (field, absent, _, _, _) in PLACED.items():
+            if getattr(self, field) and self.kind != owner:
+                raise UsvError(f"task.{field}: {self.kind} has no {absent} ({owner} has)")
         if self.kind in POSE_KINDS:
             if self.pingers:
                 raise UsvError(f"task.pingers: {self.kind} has goals, not pingers")
@@ -186,36 +190,17 @@ class TaskSpec:
                                    f"{len(poses)}")  # fmt: skip
             _check_runs(self.goals, "task.goals", "goal sets", "no goals given (a [[task.goals]] table with runs and "
                         "poses)")  # fmt: skip
-        elif self.kind == "perception":
+        elif self.kind in PLACED:
+            field, _, has, sets, table = PLACED[self.kind]
             if self.goals or self.pingers:
-                raise UsvError("task: perception has object sequences, not goals or pingers")
-            _check_runs(self.sequences, "task.sequences", "sequences", "no sequences given (a [[task.sequences]] "
-                        "table with runs and objects)")  # fmt: skip
-        elif self.kind == "scan-dock-deliver":
-            if self.goals or self.pingers:
-                raise UsvError("task: scan-dock-deliver has docks (a light buoy and a dock), not goals or pingers")
-            _check_runs(self.docks, "task.docks", "docks", "no docks given (a [[task.docks]] table with runs, light, "
-                        "dock, bays and correct)")  # fmt: skip
-        elif self.kind == "acoustic-tracking":
-            if self.goals or self.pingers:
-                raise UsvError("task: acoustic-tracking has tracks (a moving pinger), not goals or pingers")
-            _check_runs(self.tracks, "task.tracks", "tracks", "no tracks given (a [[task.tracks]] table with runs, "
-                        "start and waypoints)")  # fmt: skip
-        elif self.kind == "wildlife":
-            if self.goals or self.pingers:
-                raise UsvError("task: wildlife has animals, not goals or pingers")
-            _check_runs(self.animals, "task.animals", "animal sets", "no animals given (a [[task.animals]] table with "
-                        "runs and animals)")  # fmt: skip
+                raise UsvError(f"task: {self.kind} has {has}, not goals or pingers")
+            _check_runs(getattr(self, field), f"task.{field}", sets, f"no {field} given (a [[task.{field}]] table "
+                        f"with {table})")  # fmt: skip
             for runs, animals in self.animals:
                 names = [a.name for a in animals]
                 if not animals or len(set(names)) != len(names):
                     raise UsvError(f"task.animals for runs {list(runs)}: one or more animals, each its own name, got "
                                    f"{names}")  # fmt: skip
-        elif self.kind == "follow-path":
-            if self.goals or self.pingers:
-                raise UsvError("task: follow-path has courses, not goals or pingers")
-            _check_runs(self.courses, "task.courses", "courses", "no courses given (a [[task.courses]] table with "
-                        "runs, pose and gates)")  # fmt: skip
         else:
             if self.goals:
                 raise UsvError(f"task.goals: {self.kind} has pingers, not goals")
