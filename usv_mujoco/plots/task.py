@@ -139,8 +139,7 @@ def draw_task(figure: TaskFigure, out_dir: str | Path, should_stop=None) -> Path
         score_ax.set_ylim(0.0, max(MIN_ERROR_SPAN, 1.05 * float(np.max(finite))))
     score_ax.set_ylabel("score so far")
     score_ax.set_xlabel("t [s]")
-    fig.tight_layout()
-    return output.save_figure(fig, Path(out_dir) / "task.png", dpi=90)
+    return _saved(fig, Path(out_dir))
 
 
 def _track_and_two_panels(plt, title: str):
@@ -218,8 +217,7 @@ def _draw_acoustic(figure: TaskFigure, out_dir: Path, plt, wrap_title) -> Path:
     score_ax.set_ylim(0.0, None)
     score_ax.set_ylabel("score so far [s]")
     score_ax.set_xlabel("t [s]")
-    fig.tight_layout()
-    return output.save_figure(fig, out_dir / "task.png", dpi=90)
+    return _saved(fig, out_dir)
 
 
 #: an animal's colour by its goal
@@ -261,8 +259,22 @@ def _draw_wildlife(figure: TaskFigure, out_dir: Path, plt, wrap_title) -> Path:
     lines, labels = dist_ax.get_legend_handles_labels()
     more, more_labels = score_ax.get_legend_handles_labels()
     dist_ax.legend(lines + more, labels + more_labels, loc="upper right", fontsize=8)
+    return _saved(fig, out_dir)
+
+
+def _saved(fig, out_dir: Path) -> Path:
+    """``fig`` laid out and written as ``out_dir/task.png``; its path."""
     fig.tight_layout()
     return output.save_figure(fig, out_dir / "task.png", dpi=90)
+
+
+def _time_panel_saved(fig, ax, t: np.ndarray, ylabel: str, out_dir: Path) -> Path:
+    """The time panel ``ax`` finished (t from 0 to the run's end [s], ``ylabel``, its legend), then :func:`_saved`."""
+    ax.set_xlim(0.0, float(t[-1]))
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(ylabel)
+    ax.legend(loc="upper left", fontsize=8)
+    return _saved(fig, out_dir)
 
 
 def _draw_perception(figure: TaskFigure, out_dir: Path, plt, wrap_title) -> Path:
@@ -292,12 +304,7 @@ def _draw_perception(figure: TaskFigure, out_dir: Path, plt, wrap_title) -> Path
     _shade_states(score_ax, t, info.clock)
     score_ax.plot(t, rec.column("score"), color="tab:purple", lw=1.4, label="score: errors summed, then their mean")
     score_ax.plot(t, rec.column("balance"), color="tab:blue", lw=1.0, ls="--", label="attempt balance")
-    score_ax.set_xlim(0.0, float(t[-1]))
-    score_ax.set_xlabel("t [s]")
-    score_ax.set_ylabel("[m], attempts")
-    score_ax.legend(loc="upper left", fontsize=8)
-    fig.tight_layout()
-    return output.save_figure(fig, out_dir / "task.png", dpi=90)
+    return _time_panel_saved(fig, score_ax, t, "[m], attempts", out_dir)
 
 
 def _draw_scan_dock(figure: TaskFigure, out_dir: Path, plt, wrap_title) -> Path:
@@ -339,12 +346,7 @@ def _draw_scan_dock(figure: TaskFigure, out_dir: Path, plt, wrap_title) -> Path:
     _shade_states(score_ax, t, info.clock)
     score_ax.plot(t, rec.column("score"), color="tab:purple", lw=1.4, label="score")
     score_ax.plot(t, 10.0 * rec.column("docked"), color="tab:green", lw=1.0, ls="--", label="bay docked in (x 10)")
-    score_ax.set_xlim(0.0, float(t[-1]))
-    score_ax.set_xlabel("t [s]")
-    score_ax.set_ylabel("score, bay")
-    score_ax.legend(loc="upper left", fontsize=8)
-    fig.tight_layout()
-    return output.save_figure(fig, out_dir / "task.png", dpi=90)
+    return _time_panel_saved(fig, score_ax, t, "score, bay", out_dir)
 
 
 def _draw_tracking(figure: TaskFigure, out_dir: Path, plt, wrap_title) -> Path:
@@ -372,8 +374,7 @@ def _draw_tracking(figure: TaskFigure, out_dir: Path, plt, wrap_title) -> Path:
     dist_ax.set_xlabel("t [s]")
     dist_ax.set_ylabel("[m]")
     dist_ax.legend(loc="upper right", fontsize=8)
-    fig.tight_layout()
-    return output.save_figure(fig, out_dir / "task.png", dpi=90)
+    return _saved(fig, out_dir)
 
 
 def _draw_path(figure: TaskFigure, out_dir: Path, plt, wrap_title) -> Path:
@@ -402,5 +403,4 @@ def _draw_path(figure: TaskFigure, out_dir: Path, plt, wrap_title) -> Path:
     score_ax.set_xlabel("t [s]")
     score_ax.set_ylabel("score, gates, collisions")
     score_ax.legend(loc="upper left", fontsize=8)
-    fig.tight_layout()
-    return output.save_figure(fig, out_dir / "task.png", dpi=90)
+    return _saved(fig, out_dir)
