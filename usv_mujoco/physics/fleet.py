@@ -14,9 +14,14 @@ groups one after the other gives the same states as stepping them together.
 
 Vessels share the parameters, the water (the same wave field) and the mean
 wind; each has its own thruster commands and its own gust process
-(generators spawned from the seed). Contacts are disabled in the fleet
-models, so hulls pass through each other instead of colliding (a single
-hull has no contact partner anyway).
+(generators spawned from the seed). Hulls never touch each other: they pass
+through each other. Contacts are disabled in the fleet models unless the
+fleet has scenery (``scenery``: fixed objects in the water, shared by every
+vessel, as the follow-the-path environment's buoys): then each hull keeps its
+collision geoms, which touch the scenery's and nothing else (contact bits
+:data:`HULL_CONTACT`), and a MuJoCo contact sensor on each of the ``watched``
+geoms of each vessel says whether it touches anything
+(:attr:`FleetGroup.touch`).
 """
 
 from __future__ import annotations
@@ -62,8 +67,12 @@ GROUP_SIZE = 64
 MAX_FLEET = 4096
 #: the most threads a fleet steps its groups on
 MAX_THREADS = 64
-#: MuJoCo arena + stack per group [bytes]: a contact-free fleet uses a few kB per vessel
-GROUP_MEMORY = 4 * 2**20
+#: MuJoCo arena + stack per group [bytes]: a contact-free fleet uses a few kB per vessel; with scenery its contacts
+#: need more
+GROUP_MEMORY, SCENERY_GROUP_MEMORY = 4 * 2**20, 32 * 2**20
+#: the contact bit of the hulls' collision geoms (contype) and of the scenery's (conaffinity): a hull touches the
+#: scenery, never another hull, and the scenery touches nothing of its own
+HULL_CONTACT = 2
 
 
 def default_threads() -> int:
@@ -96,6 +105,9 @@ class FleetGroup:
         bodies: (count,) hull body ids in ``model``; qadr / vadr: their free joints' qpos / qvel addresses.
         build_scene: makes the group's picture model: the same bodies and joints with the hulls' geoms and
             the scenery (None: ``model`` itself).
+        touch: (count, watched) indices into ``data.sensordata`` of each vessel's contact sensors, one per
+            watched geom (the number of contacts it has, after each step: > 0 touching); (count, 0) without
+            scenery.
     """
 
     start: int
@@ -106,6 +118,7 @@ class FleetGroup:
     qadr: np.ndarray
     vadr: np.ndarray
     build_scene: Callable[[], mujoco.MjModel] | None = field(default=None, repr=False, compare=False)
+    touch: np.ndarray = field(default_factory=lambda: np.zeros((0, 0), dtype=np.int64))
 
     @functools.cached_property
     def scene(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
@@ -183,7 +196,12 @@ class Fleet:
         environment: Environment | None = None,
         spacing: float = 15.0,
         threads: int | None = None,
+        scenery: Callable[[mujoco.MjSpec], None] | None = None,
+        watched: tuple[str, ...] = (),
     ) -> None:
+        """``scenery(spec)`` adds fixed objects to a group's MjSpec (bodies without joints, geoms as they would
+        collide; module docstring); ``watched``: names of the vessel's geoms whose contacts are sensed (with
+        scenery only)."""
         threads = default_threads() if threads is None else threads
         if not isinstance(threads, int) or isinstance(threads, bool) or not 1 <= threads <= MAX_THREADS:
             raise UsvError(f"fleet threads must be an integer in [1, {MAX_THREADS}], got {threads!r}")
@@ -202,6 +220,9 @@ class Fleet:
         self.n = n
         cols = max(1, math.ceil(math.sqrt(n)))
         self.origins = np.array([[spacing * (i % cols), spacing * (i // cols), 0.0] for i in range(n)])
+        self.scenery, self.watched = scenery, tuple(watched)
+        if self.watched and scenery is None:
+            raise UsvError("a fleet senses contacts only with scenery to touch")
         size = group_size(n, threads)
         self.groups = [self._build_group(base, start, min(start + size, n)) for start in range(0, n, size)]
         self.state = kernel.KernelState(n, len(base.params.thrusters))
@@ -224,33 +245,53 @@ class Fleet:
         joints = model.body_jntadr[bodies]
         qadr = model.jnt_qposadr[joints].astype(np.int64)
         vadr = model.jnt_dofadr[joints].astype(np.int64)
+        if model.njnt != (stop - start) * base.model.njnt:
+            raise UsvError("a fleet's scenery must be fixed: its objects can have no joints")
+        touch = np.array([[model.sensor_adr[model.sensor(f"v{i}_touch_{k}").id] for k in range(len(self.watched))]
+                          for i in range(start, stop)], dtype=np.int64)  # fmt: skip
+        touch = touch.reshape(stop - start, len(self.watched))
 
         def scene() -> mujoco.MjModel:
             return self._group_spec(base, start, stop, pictures=True).compile()
 
-        return FleetGroup(start, stop, model, mujoco.MjData(model), bodies, qadr, vadr, build_scene=scene)
+        return FleetGroup(start, stop, model, mujoco.MjData(model), bodies, qadr, vadr, build_scene=scene, touch=touch)
 
     def _group_spec(self, base: VesselModel, start: int, stop: int, pictures: bool):
         """The MjSpec of vessels ``start`` … ``stop - 1`` at their origins: for the physics (``pictures``
         False: no geoms) or for pictures (the hulls' geoms, a sky and the water plane)."""
         # a fresh vessel spec per group: one spec attached over and over gets slower with every attachment
         child = mujoco.MjSpec.from_file(str(vessel_mjcf(base)))
-        if not pictures:
-            for geom in list(child.geoms):
+        touching = self.scenery is not None
+        for geom in list(child.geoms):
+            if touching and (geom.contype or geom.conaffinity):  # a hull's collision: touches the scenery only
+                geom.contype, geom.conaffinity = HULL_CONTACT, 0
+            elif not pictures:
                 child.delete(geom)
+        missing = sorted(set(self.watched) - {g.name for g in child.geoms})
+        if missing:
+            raise UsvError(f"the fleet's watched geoms {missing} are not collision geoms of the vessel")
         spec = mujoco.MjSpec()
         spec.copy_during_attach = True
-        spec.memory = GROUP_MEMORY
+        spec.memory = SCENERY_GROUP_MEMORY if touching else GROUP_MEMORY
         spec.option.timestep = base.model.opt.timestep
         spec.option.integrator = base.model.opt.integrator
         spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
-        # independent vessels: no contacts between them (and none exist within one hull body)
-        spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+        if not touching:  # independent vessels: nothing to touch (and no contact within one hull body)
+            spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
         if pictures:  # the calm water surface, for the eye only: the environments' rgb_array frames, videos
             _add_scenery(spec)
             spec.visual.headlight.ambient = [0.45, 0.45, 0.45]
+        if self.scenery is not None:
+            before = {id(g) for g in spec.geoms}
+            self.scenery(spec)
+            for geom in spec.geoms:
+                if id(geom) not in before and (geom.contype or geom.conaffinity):
+                    geom.contype, geom.conaffinity = 0, HULL_CONTACT
         for i in range(start, stop):
             spec.attach(child, frame=spec.worldbody.add_frame(pos=self.origins[i]), prefix=f"v{i}_")
+            for k, name in enumerate(self.watched):
+                spec.add_sensor(name=f"v{i}_touch_{k}", type=mujoco.mjtSensor.mjSENS_CONTACT,
+                                objtype=mujoco.mjtObj.mjOBJ_GEOM, objname=f"v{i}_{name}", intprm=[1, 0, 1])  # fmt: skip
         return spec
 
     def locate(self, i: int) -> tuple[FleetGroup, int]:

@@ -24,7 +24,7 @@ from usv_mujoco.errors import UsvError
 from usv_mujoco.physics.forces import floating as fl
 from usv_mujoco.physics.frames import euler_zyx_to_quat
 
-__all__ = ["CYLINDER_SIDES", "OBJECT_GROUP", "floating_rows", "shape_mesh", "with_objects"]
+__all__ = ["CYLINDER_SIDES", "OBJECT_GROUP", "add_objects", "floating_rows", "shape_mesh", "with_objects"]
 
 #: the sides of a cylinder's buoyancy mesh (VRX's)
 CYLINDER_SIDES = 20
@@ -47,6 +47,23 @@ def with_objects(vessel, objects, cameras=()):
         hull = spec.body(vessel.model.body(vessel.body_id).name)
         for c in cameras:
             hull.add_camera(name=c.name, pos=list(c.position), quat=list(c.quat), fovy=c.fovy)
+    add_objects(spec, objects)
+    model = spec.compile()
+    model.opt.timestep = vessel.model.opt.timestep
+    if cameras:  # the offscreen buffer as large as the largest image; MuJoCo's clip planes as shares of its extent
+        model.vis.global_.offwidth = max(model.vis.global_.offwidth, *(c.width for c in cameras))
+        model.vis.global_.offheight = max(model.vis.global_.offheight, *(c.height for c in cameras))
+        model.vis.map.znear = min(c.near for c in cameras) / model.stat.extent
+        model.vis.map.zfar = max(c.far for c in cameras) / model.stat.extent
+    if model.body(vessel.body_id).name != vessel.model.body(vessel.body_id).name:  # the objects come after it
+        raise UsvError(f"{vessel.path}: the hull body moved when the objects were added")
+    floating = tuple(o for o in objects if o.buoyancy_of() is not None)
+    return replace(vessel, model=model, floating=floating_rows(model, floating) if floating else None)
+
+
+def add_objects(spec, objects) -> None:
+    """Each of ``objects`` as a body of ``spec``'s world (module docstring): fixed, a mocap body when movable, a
+    free body with its kind's mass when it floats; its shapes as geoms of :data:`OBJECT_GROUP`."""
     names = set()
     for o in objects:
         if o.name in names:
@@ -65,17 +82,6 @@ def with_objects(vessel, objects, cameras=()):
             body.inertia = list(kind.inertia or (1.0, 1.0, 1.0))
         for i, shape in enumerate(kind.shapes):
             _add_shape(spec, body, f"object_{o.name}_{i}", shape, kind.rgba)
-    model = spec.compile()
-    model.opt.timestep = vessel.model.opt.timestep
-    if cameras:  # the offscreen buffer as large as the largest image; MuJoCo's clip planes as shares of its extent
-        model.vis.global_.offwidth = max(model.vis.global_.offwidth, *(c.width for c in cameras))
-        model.vis.global_.offheight = max(model.vis.global_.offheight, *(c.height for c in cameras))
-        model.vis.map.znear = min(c.near for c in cameras) / model.stat.extent
-        model.vis.map.zfar = max(c.far for c in cameras) / model.stat.extent
-    if model.body(vessel.body_id).name != vessel.model.body(vessel.body_id).name:  # the objects come after it
-        raise UsvError(f"{vessel.path}: the hull body moved when the objects were added")
-    floating = tuple(o for o in objects if o.buoyancy_of() is not None)
-    return replace(vessel, model=model, floating=floating_rows(model, floating) if floating else None)
 
 
 def _add_shape(spec, body, name: str, shape, rgba) -> None:
