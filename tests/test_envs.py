@@ -76,7 +76,8 @@ def test_actions_map_to_each_thrusters_range_with_zero_as_no_thrust(convert_cach
     assert set(x_layout.unwrapped.batch.thruster_names) == {"left_rear", "right_rear", "left_front", "right_front"}
 
 
-@pytest.mark.parametrize("env_id", ["usv_mujoco/StationKeeping-v0", "usv_mujoco/SpeedTracking-v0"])
+@pytest.mark.parametrize("env_id", ["usv_mujoco/StationKeeping-v0", "usv_mujoco/SpeedTracking-v0",
+                                    "usv_mujoco/FollowPath-v0"])  # fmt: skip
 def test_the_vector_environment_is_single_environments_bit_for_bit_through_autoresets(env_id: str):
     """Sub-environment i (seed 7 + i) equals a single environment with seed 7 + i: the same observations,
     rewards, flags, each time, across two autoresets (episodes of 1.5 s, 15 steps, run for 40 steps), and a

@@ -40,7 +40,8 @@ def dummy_vec_env_steps(env_id: str, actions: np.ndarray) -> list[tuple]:
     return out
 
 
-@pytest.mark.parametrize("env_id", ["usv_mujoco/StationKeeping-v0", "usv_mujoco/SpeedTracking-v0"])
+@pytest.mark.parametrize("env_id", ["usv_mujoco/StationKeeping-v0", "usv_mujoco/SpeedTracking-v0",
+                                    "usv_mujoco/FollowPath-v0"])  # fmt: skip
 def test_the_adapter_is_dummy_vec_env_of_single_environments_through_episode_ends(env_id: str):
     """Observations, rewards, dones, terminal observations and TimeLimit.truncated bit for bit, two episode
     ends included; dtypes as DummyVecEnv's."""

@@ -1,5 +1,6 @@
 """Gymnasium environments (README "Gymnasium environments"): ``usv_mujoco/StationKeeping-v0``,
-``usv_mujoco/Wayfinding-v0`` and ``usv_mujoco/SpeedTracking-v0``, single and vectorised.
+``usv_mujoco/Wayfinding-v0``, ``usv_mujoco/SpeedTracking-v0`` and ``usv_mujoco/FollowPath-v0`` (the lidar in
+its observation), single and vectorised.
 
 Importing this module registers them (Gymnasium 1.x loads no plugins by itself); so does importing
 ``usv_mujoco`` once ``gymnasium`` is imported, and ``gymnasium.make("usv_mujoco.envs:usv_mujoco/...")``.
@@ -17,6 +18,7 @@ ENV_IDS: dict[str, dict[str, object]] = {
     "usv_mujoco/StationKeeping-v0": {"task": "station-keeping", "run": 0},
     "usv_mujoco/Wayfinding-v0": {"task": "wayfinding", "run": 0},
     "usv_mujoco/SpeedTracking-v0": {"task": "speed-tracking", "run": None},
+    "usv_mujoco/FollowPath-v0": {"task": "follow-path", "run": 0},
 }
 
 

@@ -25,7 +25,12 @@ Tasks (:class:`TaskDefinition`):
   −(the VRX score) again;
 - ``speed-tracking``: the seed's experiment (surge-speed setpoint steps of
   the ``speed-steps`` scenario); reward −|u − u_setpoint| × control period:
-  the return is −(integral of the absolute speed error) [m].
+  the return is −(integral of the absolute speed error) [m];
+- ``follow-path``: VRX's course of the run (its gates and obstacles as
+  buoys the hull can hit), scored every physics step by VRX's rule with its
+  collisions (:mod:`usv_mujoco.envs.path_episodes`); reward +(the score's
+  change): the return is the VRX score (higher is better). The observation
+  holds the lidar: the nearest buoy in each azimuth sector.
 
 A VRX task's episode starts at its running phase by default (``start="running"``: every step is
 scored, the episode is the 300 s of running); ``start="initial"`` runs VRX's whole life cycle, whose
@@ -53,7 +58,7 @@ from usv_mujoco.runs.loop import drive
 
 __all__ = ["ARENA_RADIUS", "CAPSIZE_UP", "STARTS", "EnvConfig", "EpisodeBatch", "TASKS"]
 
-TASKS = ("station-keeping", "wayfinding", "speed-tracking")
+TASKS = ("station-keeping", "wayfinding", "speed-tracking", "follow-path")
 #: largest control period [s] and episode length [s] of an environment (a day: beyond it the episode's
 #: per-step arrays outgrow the memory, and a step of 1e9 s never returns)
 MAX_CONTROL_PERIOD, MAX_EPISODE_LENGTH = 60.0, 86400.0
@@ -92,6 +97,10 @@ class EnvConfig:
             tracking has no life cycle: either value gives the same episode.
         threads: threads that step the vessels (:class:`usv_mujoco.physics.fleet.Fleet`); None: the core count.
             Every count gives the same episodes, bit for bit.
+        lidar_sectors: follow the path: the azimuth sectors of the observation's lidar part (each the nearest
+            hit's horizontal distance [m] in its sector, the lidar's maximum range when none).
+        lidar_samples: follow the path: the lidar's samples per beam over its azimuths (None: the
+            description's, VRX's 1875); a scan's rays are most of a step's cost, so fewer run faster.
     """
 
     task: str = "station-keeping"
@@ -105,6 +114,8 @@ class EnvConfig:
     xacro_args: tuple[tuple[str, str], ...] | dict = ()
     start: str = "running"
     threads: int | None = None
+    lidar_sectors: int = 36
+    lidar_samples: int | None = None
 
     def __post_init__(self) -> None:
         args = self.xacro_args.items() if isinstance(self.xacro_args, dict) else self.xacro_args
@@ -133,6 +144,15 @@ class EnvConfig:
                                          or not 1 <= self.threads <= MAX_THREADS):  # fmt: skip
             raise UsvError(f"threads must be an integer in [1, {MAX_THREADS}] or None (the core count), got "
                            f"{self.threads!r}")  # fmt: skip
+        from usv_mujoco.envs.path_episodes import MAX_SECTORS
+
+        if isinstance(self.lidar_sectors, bool) or not isinstance(self.lidar_sectors, int) \
+                or not 1 <= self.lidar_sectors <= MAX_SECTORS:  # fmt: skip
+            raise UsvError(f"lidar_sectors must be an integer in [1, {MAX_SECTORS}], got {self.lidar_sectors!r}")
+        if self.lidar_samples is not None and (isinstance(self.lidar_samples, bool)
+                                               or not isinstance(self.lidar_samples, int)
+                                               or not 1 <= self.lidar_samples <= 10_000):  # fmt: skip
+            raise UsvError(f"lidar_samples must be an integer in [1, 10000] or None, got {self.lidar_samples!r}")
         if not isinstance(self.head_error, bool):  # "yes" is truthy: it would have been taken as True
             raise UsvError(f"head_error must be True or False, got {self.head_error!r}")
         noise = tuple(self.start_noise) if isinstance(self.start_noise, (tuple, list)) else ()
@@ -175,6 +195,7 @@ class TaskDefinition:
         self.kind = config.task
         self.goals: tuple[tuple[float, float, float], ...] = ()
         self.clock = None
+        self.course = None  # follow the path: the run's course, VRX's points, bonus and penalty
         from usv_mujoco.sensors.geodesy import VRX_ORIGIN
 
         self.origin = VRX_ORIGIN  # the geodetic origin of world ENU (the GPS's latitude/longitude)
@@ -199,6 +220,8 @@ class TaskDefinition:
             assert config.run is not None  # EnvConfig requires a run for a VRX task
             scenario = spec.run_scenario(config.run, config.model)
             self.goals = spec.goals_enu(config.run)
+            self.course = spec.course(config.run)
+            self.points, self.bonus, self.penalty = spec.points, spec.bonus, spec.penalty
             # start="running": the life cycle without its unscored initial and ready phases
             self.clock = spec.clock if config.start == "initial" else replace(spec.clock, initial=0.0, ready=0.0)
             self.origin = spec.origin
@@ -220,7 +243,20 @@ class EpisodeBatch:
         vessel = load_vessel(
             sc.vessel.model, sc.vessel.package_paths, {**dict(sc.vessel.args), **dict(config.xacro_args)} or None
         )
-        self.fleet = Fleet(n, vessel, sc.environment, spacing=0.0, threads=config.threads)
+        scenery = watched = None
+        if self.task.course is not None:  # the course's buoys, for every vessel, and the hull geoms that touch them
+            from usv_mujoco.envs.path_episodes import fleet_scenery, watched_geoms
+
+            scenery, watched = fleet_scenery(sc.objects), watched_geoms(vessel)
+        self.fleet = Fleet(n, vessel, sc.environment, spacing=0.0, threads=config.threads, scenery=scenery,
+                           watched=watched or ())  # fmt: skip
+        self._lidar = None
+        if self.task.course is not None:
+            from usv_mujoco.sensors.lidar import lidar_spec
+
+            self._lidar = lidar_spec(vessel.params.sensors)
+            if config.lidar_samples is not None:
+                self._lidar = replace(self._lidar, samples=config.lidar_samples)
         self.fleet.own_clocks = True
         self._stepper = FleetSteps(self.fleet)
         self._active = np.ones(n, dtype=bool)
@@ -272,9 +308,16 @@ class EpisodeBatch:
     def _bookkeeping(self) -> None:
         """The arrays of the compiled per-step bookkeeping (usv_mujoco/envs/episode_kernel.py) and each fleet
         group's observer of it (their contexts point into these arrays, updated in place from here on)."""
-        from usv_mujoco.envs.episode_kernel import KIND_SPEED, KIND_STATION, KIND_WAYFINDING, episode_context
+        from usv_mujoco.envs.episode_kernel import (
+            KIND_PATH,
+            KIND_SPEED,
+            KIND_STATION,
+            KIND_WAYFINDING,
+            episode_context,
+        )
 
-        kind = {"station-keeping": KIND_STATION, "wayfinding": KIND_WAYFINDING, "speed-tracking": KIND_SPEED}
+        kind = {"station-keeping": KIND_STATION, "wayfinding": KIND_WAYFINDING, "speed-tracking": KIND_SPEED,
+                "follow-path": KIND_PATH}  # fmt: skip
         goals = np.array(self.task.goals, dtype=float).reshape(-1, 3)
         setpoints = getattr(self.task, "setpoints", None) or ((0.0, 0.0),)
         self._arrays: dict[str, Any] = {
@@ -284,6 +327,13 @@ class EpisodeBatch:
             "dt": np.array([self.dt]), "setpoints": np.array(setpoints, dtype=float).reshape(-1, 2),
             "clock": self.fleet.state.clock,
         }  # fmt: skip
+        self.path = None
+        self._done = np.zeros(self.n, dtype=np.int64)  # each vessel's own finish (the path's last gate)
+        if self.task.course is not None:
+            from usv_mujoco.envs.path_episodes import PathEpisodes
+
+            self.path = PathEpisodes(self.task, self.fleet, self.n, self._lidar, self.config.lidar_sectors,
+                                     self._arrays)  # fmt: skip
         self._observers = {}
         if self._stepper.compiled_loop:
             from usv_mujoco.envs.episode_kernel import episode_observer
@@ -291,8 +341,10 @@ class EpisodeBatch:
 
             for g in self.fleet.groups:
                 context = episode_context(g.start, g.qadr, g.vadr, self._arrays)
-                self._observers[id(g)] = (observer_table([CompiledControl(episode_observer.address, context)]),
-                                          context, g.qadr, g.vadr)  # fmt: skip
+                observers = [CompiledControl(episode_observer.address, context)]
+                if self.path is not None:  # after the common bookkeeping: the step counted, the state read
+                    observers.append(self.path.observer(g))
+                self._observers[id(g)] = (observer_table(observers), context, g.qadr, g.vadr, observers)
 
     def reset(self, i: int, rng: np.random.Generator) -> None:
         """Vessel ``i``'s episode from the start (with the start noise), gust deviates from ``rng``."""
@@ -312,6 +364,8 @@ class EpisodeBatch:
         self.state[i] = self.fleet.planar_states()[i]
         if self.sensors is not None:
             self.sensors[i].restart(rng, self.task.origin)
+        if self.path is not None:
+            self.path.reset(i, rng)
 
     def commands_of(self, actions: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
         """(N, thrusters) actions in [-1, 1] (clipped) → commands in each thruster's units, 0 for a vessel whose
@@ -351,9 +405,13 @@ class EpisodeBatch:
         end.raise_unfinished()
         reward, terminated, truncated = np.empty(self.n), np.empty(self.n, dtype=bool), np.empty(self.n, dtype=bool)
         a = self._arrays
+        if self.path is not None:
+            self.path.after_control_step(active)
+            self._done = self.path.finished()
         control_step_end(a["kind"], active, self.samples, self.sums, self.minima, self.score, before, sums_before,
                          self.samples_total, self.state, self.start_poses, self.steps, self.task_steps,
-                         self.max_steps, ARENA_RADIUS, CAPSIZE_UP, reward, terminated, truncated)  # fmt: skip
+                         self.max_steps, ARENA_RADIUS, CAPSIZE_UP, self._done, reward, terminated,
+                         truncated)  # fmt: skip
         return reward, terminated, truncated
 
     # ----------------------------------------------- the step loop's driver (usv_mujoco.runs.loop.Driver)
@@ -387,6 +445,8 @@ class EpisodeBatch:
             episode_step(g.start, g.data.qpos, g.data.qvel, g.qadr, g.vadr, a["active"], self.steps, self.state,
                          a["running_at"], a["kind"], a["goals"], bool(a["head_error"]), self.samples, self.sums,
                          self.minima, self.score, self.dt, a["setpoints"], a["clock"])  # fmt: skip
+        if self.path is not None:
+            self.path.after_step()
         if self.sensors is not None:
             for i in np.nonzero(self._active)[0]:
                 self.sensors[i].poll()
@@ -416,6 +476,8 @@ class EpisodeBatch:
         common = ("u", "v", "r")
         if self.task.kind == "speed-tracking":
             return (*common, "speed_setpoint", "speed_error", "time_fraction")
+        if self.path is not None:
+            return (*self.path.names(), *common, "running", "time_fraction")
         per_goal = []
         for i in range(1, len(self.task.goals) + 1):
             per_goal += [f"goal{i}_dx_body", f"goal{i}_dy_body", f"goal{i}_sin_heading_error",
@@ -428,8 +490,13 @@ class EpisodeBatch:
         """(low, high) of every entry: finite, and the observations are clipped to them."""
         bound = {"u": SPEED_BOUND, "v": SPEED_BOUND, "r": RATE_BOUND, "speed_setpoint": SPEED_BOUND,
                  "speed_error": 2 * SPEED_BOUND}  # fmt: skip
-        low, high = [], []
-        for name in self.observation_names():
+        low: list[float] = []
+        high: list[float] = []
+        names = self.observation_names()
+        if self.path is not None:  # its own part first, then the common tail
+            low, high = self.path.bounds(DISTANCE_BOUND)
+            names = names[len(low) :]
+        for name in names:
             if name.endswith(("_dx_body", "_dy_body")):
                 lo, hi = -DISTANCE_BOUND, DISTANCE_BOUND
             elif name.endswith(("_heading_error",)):
@@ -453,6 +520,10 @@ class EpisodeBatch:
         low, high = self._bounds
         out = np.empty((self.n, len(low)), dtype=np.float32)
         a = self._arrays
+        if self.path is not None:
+            self.path.observations_into(np.ascontiguousarray(seen, dtype=float), a["running_at"], self.steps,
+                                        self.task_steps, low, high, out)  # fmt: skip
+            return out
         setpoint = self._current_setpoints() if self.task.kind == "speed-tracking" else self.score  # (unused then)
         observations_into(a["kind"], np.ascontiguousarray(seen, dtype=float), a["goals"], self.minima,
                           a["running_at"], self.steps, self.task_steps, self.max_steps, setpoint, ERROR_BOUND, low,
@@ -469,6 +540,8 @@ class EpisodeBatch:
             out["samples"] = int(self.samples[i])
         elif self.task.kind == "wayfinding":
             out["minima"] = [float(m) for m in self.minima[i]]
+        elif self.path is not None:
+            out.update(self.path.info(i))
         else:
             out["speed_setpoint"] = float(self._current_setpoints()[i])
         return out

@@ -3,7 +3,8 @@
 After each physics step every vessel of a fleet group counts the step, gets its planar state (x, y [m] world
 ENU, yaw [rad], u, v [m/s] body, r [rad/s], up) and, while its episode is active, adds to its task's running
 quantities: speed tracking the integral of |u − u_set| [m], station keeping the sum of VRX's pose error
-(:func:`usv_mujoco.tasks.kernels.score.pose_error_of`) over its running steps, wayfinding each goal's minimum.
+(:func:`usv_mujoco.tasks.kernels.score.pose_error_of`) over its running steps, wayfinding each goal's minimum
+(follow the path's score: :mod:`usv_mujoco.envs.path_kernel`, an observer after this one).
 :class:`usv_mujoco.envs.core.EpisodeBatch` calls :func:`episode_step` after a Python step of its fleet, and
 :func:`episode_observer` (a step observer of the fleet group's compiled loop, :mod:`usv_mujoco.physics.callbacks`)
 does the same inside the loop: one control step of the fleet is then one compiled call per group.
@@ -22,6 +23,7 @@ from usv_mujoco.tasks.kernels.score import numpy_sum, pose_error_of
 
 __all__ = [
     "CONTEXT_SIZE",
+    "KIND_PATH",
     "KIND_SPEED",
     "KIND_STATION",
     "KIND_WAYFINDING",
@@ -34,7 +36,7 @@ __all__ = [
     "setpoints_into",
 ]
 
-KIND_STATION, KIND_WAYFINDING, KIND_SPEED = 0, 1, 2
+KIND_STATION, KIND_WAYFINDING, KIND_SPEED, KIND_PATH = 0, 1, 2, 3
 #: slack of a speed setpoint's start time [s] (a step ending just before it already has it)
 SETPOINT_SLACK = 1e-9
 
@@ -95,6 +97,8 @@ def episode_step(first, qpos, qvel, qadr, vadr, active, steps, state, running_at
             continue
         if kind == KIND_SPEED:
             score[i] += abs(state[i, 3] - setpoint_at(setpoints, clock[i])) * dt
+            continue
+        if kind == KIND_PATH:  # scored by its own observer
             continue
         if not running_at[min(steps[i], last)]:
             continue
@@ -158,14 +162,15 @@ def episode_context(first: int, group_qadr, group_vadr, arrays: dict) -> np.ndar
 
 @compiled
 def control_step_end(kind, active, samples, sums, minima, score, before, sums_before, samples_total, state,
-                     start_poses, steps, task_steps, max_steps, arena_radius, capsize_up, reward, terminated,
+                     start_poses, steps, task_steps, max_steps, arena_radius, capsize_up, done, reward, terminated,
                      truncated):  # fmt: skip
     """After a control step: each vessel's score so far (station keeping: its mean running pose error;
-    wayfinding: the mean of the goals' minima; 0 before running; speed tracking: kept by :func:`episode_step`),
-    its reward (station keeping −Σ of this step's pose errors / the task's running samples, else −(the
-    score's change); 0 when inactive) and whether its episode terminated (the task's end, capsized:
-    the body z axis' up component below ``capsize_up``, or farther than ``arena_radius`` [m] from its start)
-    or was truncated (``max_steps`` physics steps)."""
+    wayfinding: the mean of the goals' minima; 0 before running; speed tracking and follow the path: kept by
+    their step observers), its reward (station keeping −Σ of this step's pose errors / the task's running
+    samples, follow the path +(the score's change: higher is better), else −(the score's change); 0 when
+    inactive) and whether its episode terminated (the task's end or its own finish, ``done`` (n,) nonzero:
+    the last gate dealt with; capsized: the body z axis' up component below ``capsize_up``, or farther than
+    ``arena_radius`` [m] from its start) or was truncated (``max_steps`` physics steps)."""
     g = minima.shape[1]
     for i in range(score.shape[0]):
         if kind == KIND_STATION:
@@ -174,11 +179,13 @@ def control_step_end(kind, active, samples, sums, minima, score, before, sums_be
             score[i] = numpy_sum(minima[i], 0, g) / g if samples[i] > 0 else 0.0
         if kind == KIND_STATION:
             r = -(sums[i] - sums_before[i]) / max(samples_total, 1)
+        elif kind == KIND_PATH:
+            r = score[i] - before[i]
         else:
             r = -(score[i] - before[i])
         reward[i] = r if active[i] else 0.0
         far = np.hypot(state[i, 0] - start_poses[i, 0], state[i, 1] - start_poses[i, 1]) > arena_radius
-        finished = kind != KIND_SPEED and steps[i] >= task_steps
+        finished = (kind != KIND_SPEED and steps[i] >= task_steps) or done[i] != 0
         terminated[i] = (finished or state[i, 6] < capsize_up or far) and active[i]
         truncated[i] = steps[i] >= max_steps and not terminated[i] and active[i]
 

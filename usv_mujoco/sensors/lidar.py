@@ -62,6 +62,14 @@ class LidarSpec:
         """The (beams, samples, 3) unit ray directions in the sensor frame (module docstring)."""
         return fan(self.vertical, self.beams, self.horizontal, self.samples)
 
+    def elevations(self) -> np.ndarray:
+        """The (beams,) elevations ε [rad] of the fan's beams."""
+        return _angles(self.vertical, self.beams)
+
+    def azimuths(self) -> np.ndarray:
+        """The (samples,) azimuths α [rad] of a beam's samples (0 ahead, positive to port)."""
+        return _angles(self.horizontal, self.samples)
+
 
 def fan(vertical: tuple[float, float], beams: int, horizontal: tuple[float, float], samples: int) -> np.ndarray:
     """(beams, samples, 3) unit vectors (cos ε cos α, cos ε sin α, sin ε) for ``beams`` elevations ε over
