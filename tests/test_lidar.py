@@ -189,3 +189,70 @@ def test_a_scenario_chooses_vrx2s_32_beam_lidar(tmp_path):
         Scenario(lidar=True, lidar_beams=24)
     with pytest.raises(UsvError, match="needs lidar = true"):
         Scenario(lidar_beams=32)
+
+
+def full_fan(lidar: Lidar, model, data) -> np.ndarray:
+    """The ranges of every ray of the fan cast (what a scan was before only the candidates were cast)."""
+    from usv_mujoco.sensors.lidar import hits_to_ranges
+
+    origin, axes = lidar.origin_and_axes(data.qpos)
+    world = np.ascontiguousarray(lidar.directions @ axes.T).reshape(-1)
+    geom, dist = np.zeros(len(lidar.directions), np.int32), np.zeros(len(lidar.directions))
+    groups = np.zeros(6, np.uint8)
+    groups[5] = 1
+    mujoco.mj_multiRay(model, data, origin, world, groups, True, -1, geom, dist, None, len(dist), lidar.spec.range[1])
+    return hits_to_ranges(dist, geom, *lidar.spec.range).reshape(lidar.spec.beams, lidar.spec.samples)
+
+
+@pytest.mark.parametrize("task", ["follow-path", "scan-dock-deliver"])
+def test_casting_only_the_candidate_rays_gives_the_whole_fans_scan_bit_for_bit(wamv, task):
+    """Random poses near the objects (some inside a bounding sphere), turned and heeled: the scan of the
+    candidate rays equals the whole fan cast, and far fewer rays are cast than the fan has."""
+    from usv_mujoco.tasks.task import load_task
+
+    objects = load_task(task).run_scenario(0).objects
+    model = with_objects(wamv, objects).model
+    data = mujoco.MjData(model)
+    lidar = Lidar(VRX2_LIDAR)
+    rng = np.random.default_rng(5)
+    centres = np.array([o.position for o in objects])
+    cast, hits = [], []
+    for k in range(25):
+        near = centres[rng.integers(len(centres))]
+        data.qpos[:3] = near + (rng.normal(0.0, 0.4, 3) if k % 5 == 0 else rng.normal(0.0, [15.0, 15.0, 0.5]))
+        data.qpos[3:7] = euler_zyx_to_quat(rng.normal(0.0, 0.4), rng.normal(0.0, 0.4), rng.uniform(-math.pi, math.pi))
+        mujoco.mj_forward(model, data)
+        full = full_fan(lidar, model, data)
+        assert np.array_equal(lidar.true_ranges(model, data), full), k
+        cast.append(lidar.rays_cast)
+        hits.append(np.count_nonzero(np.isfinite(full)))
+    assert sum(h > 0 for h in hits) >= 15  # objects were hit
+    assert np.median(cast) < 0.2 * lidar.directions.shape[0]
+
+
+def test_the_candidate_rays_hold_every_ray_within_a_spheres_cone_and_few_others():
+    """Against the cone test done ray by ray: every ray within the cone of a sphere is a candidate (spheres
+    ahead, astern across the ±π seam, overhead, and one around the origin: every ray), and at 30 m a 1 m sphere
+    makes a few dozen candidates of the fan's 30,000."""
+    from usv_mujoco.sensors.lidar import fan_candidates
+
+    spec = VRX2_LIDAR
+    directions = spec.directions()
+    azimuths = spec.azimuths()
+    out = np.zeros((spec.beams, spec.samples), dtype=np.bool_)
+
+    def candidates(centre, radius):
+        fan_candidates(np.array([centre], dtype=float), np.array([radius]), spec.elevations(), azimuths[0],
+                       azimuths[1] - azimuths[0], out)  # fmt: skip
+        return out.copy()
+
+    for centre, radius in [((30.0, 2.0, 1.0), 1.0), ((-20.0, 0.05, -3.0), 0.8), ((-20.0, -0.05, 4.0), 2.5),
+                           ((0.3, -0.2, 6.0), 1.5), ((5.0, 5.0, 0.0), 0.2)]:  # fmt: skip
+        c = np.array(centre)
+        within = directions @ (c / np.linalg.norm(c)) >= math.cos(math.asin(radius / np.linalg.norm(c)))
+        marked = candidates(centre, radius)
+        assert np.all(marked[within]), centre
+        assert marked.sum() < 0.05 * marked.size, centre
+    assert 10 <= candidates((30.0, 2.0, 1.0), 1.0).sum() <= 100
+    assert candidates((0.2, 0.0, 0.0), 0.5).all()  # the origin inside the sphere: every ray
+    assert candidates((30.0, 0.0, 0.0), 0.0).all()  # no bounding radius (a plane): every ray

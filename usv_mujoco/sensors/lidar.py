@@ -9,6 +9,11 @@ gz-sensors spaces them: step (max − min)/(n − 1)), turned into world axes by
 Only the objects' geoms are seen (:data:`usv_mujoco.world.scene.OBJECT_GROUP`): not the water, not the hull.
 A ray that hits nothing within the range limits reads +inf; a hit reads its distance plus the noise.
 
+Only the rays that can reach a seen geom are cast (:func:`fan_candidates`: those within the cone of a geom's
+bounding sphere, MuJoCo's ``geom_rbound``, plus a sample and a beam of slack): every other ray misses, and the
+rays cast are those of the whole fan, so a scan is the whole fan's, bit for bit (most rays of a course's
+scan meet nothing: the 30,000 rays of a scan become a few hundred).
+
 Units SI; world ENU z-up; body FLU.
 """
 
@@ -23,6 +28,7 @@ import numpy as np
 
 from usv_mujoco.errors import UsvError
 from usv_mujoco.physics.frames import euler_zyx_to_quat, quat_to_mat
+from usv_mujoco.physics.jit import compiled
 
 __all__ = ["VRX2_LIDAR", "VRX2_LIDARS", "VRX2_LIDAR_32", "Lidar", "LidarRecorder", "LidarScan", "LidarSpec", "fan",
            "hits_to_ranges", "lidar_spec", "load_scan"]  # fmt: skip
@@ -84,6 +90,51 @@ def _angles(bounds: tuple[float, float], n: int) -> np.ndarray:
     return np.array([0.5 * (low + high)]) if n == 1 else low + np.arange(n) * ((high - low) / (n - 1))
 
 
+#: the angle [rad] added to each bounding cone of :func:`fan_candidates` (besides a sample and a beam each side)
+CONE_SLACK = 1e-6
+
+
+@compiled
+def fan_candidates(centres, radii, elevations, azimuth0, azimuth_step, out):
+    """Mark in ``out`` (beams, samples) bool (cleared first) every ray of a fan (``elevations`` (beams,) [rad],
+    azimuths ``azimuth0 + j · azimuth_step`` [rad]) whose direction lies within the cone, seen from the fan's
+    origin, of one of the spheres of ``centres`` (m, 3) [m] (in the fan's frame) and ``radii`` (m,) [m], widened
+    by :data:`CONE_SLACK` and one beam and one sample each side; every ray when the origin is inside a sphere
+    or a radius is not > 0 (a plane's). A ray unmarked cannot meet any of the spheres."""
+    beams, samples = out.shape
+    out[:, :] = False
+    two_pi = 2.0 * math.pi
+    for g in range(centres.shape[0]):
+        px, py, pz = centres[g, 0], centres[g, 1], centres[g, 2]
+        d = math.sqrt(px * px + py * py + pz * pz)
+        rho = radii[g]
+        if not rho > 0.0 or d <= rho * (1.0 + 1e-9):
+            out[:, :] = True
+            return
+        theta = math.asin(rho / d) + CONE_SLACK
+        elevation = math.asin(min(1.0, max(-1.0, pz / d)))
+        azimuth = math.atan2(py, px)
+        cos_theta = math.cos(theta)
+        for b in range(beams):
+            e = elevations[b]
+            if abs(e - elevation) > theta:  # outside the cone's elevations: no azimuth of this beam is within
+                continue
+            # cos(angle to the centre) = cos e cos ε cos Δα + sin e sin ε ≥ cos θ  ⇔  cos Δα ≥ c
+            denominator = math.cos(e) * math.cos(elevation)
+            c = 2.0 if denominator <= 1e-12 else (cos_theta - math.sin(e) * math.sin(elevation)) / denominator
+            lo_b, hi_b = max(b - 1, 0), min(b + 1, beams - 1)
+            if c <= -1.0 or samples == 1 or azimuth_step <= 0.0:
+                out[lo_b : hi_b + 1, :] = True
+                continue
+            half = math.acos(min(c, 1.0))
+            for shift in (-two_pi, 0.0, two_pi):
+                first = math.ceil((azimuth + shift - half - azimuth0) / azimuth_step) - 1
+                last = math.floor((azimuth + shift + half - azimuth0) / azimuth_step) + 1
+                first, last = max(first, 0), min(last, samples - 1)
+                if first <= last:
+                    out[lo_b : hi_b + 1, first : last + 1] = True
+
+
 def hits_to_ranges(distances: np.ndarray, geoms: np.ndarray, low: float, high: float) -> np.ndarray:
     """``mj_multiRay``'s distances as ranges [m]: +inf where no geom was hit or the hit lies outside
     [``low``, ``high``]."""
@@ -141,6 +192,14 @@ class Lidar:
         n = len(self.directions)
         self._geom = np.zeros(n, dtype=np.int32)
         self._dist = np.zeros(n)
+        self._elevations = spec.elevations()
+        azimuths = spec.azimuths()
+        self._azimuth0 = float(azimuths[0])
+        self._azimuth_step = float(azimuths[1] - azimuths[0]) if len(azimuths) > 1 else 0.0
+        self._candidates = np.zeros((spec.beams, spec.samples), dtype=np.bool_)
+        self._seen: tuple[mujoco.MjModel, np.ndarray] | None = None  # (a model, its seen geoms' ids)
+        #: the rays the last scan cast (the candidates of :func:`fan_candidates`; the others miss)
+        self.rays_cast = 0
 
     def origin_and_axes(self, qpos: np.ndarray, qa: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """The sensor's origin [m] and its axes (sensor → world rotation) for the free joint at ``qpos[qa]``."""
@@ -151,11 +210,35 @@ class Lidar:
         """The (beams, samples) ranges [m] without noise (+inf: nothing within the range limits). ``data``'s
         geom poses must be current (after a step or ``mj_forward``)."""
         origin, axes = self.origin_and_axes(data.qpos, qa)
-        world = np.ascontiguousarray(self.directions @ axes.T).reshape(-1)
-        low, high = self.spec.range
-        mujoco.mj_multiRay(model, data, origin, world, self._groups, True, -1, self._geom, self._dist, None,
-                           len(self._dist), high)  # fmt: skip
-        return hits_to_ranges(self._dist, self._geom, low, high).reshape(self.spec.beams, self.spec.samples)
+        ranges = np.full(len(self.directions), math.inf)
+        cast = self._rays_to_cast(model, data, origin, axes)
+        k = self.rays_cast = len(cast)
+        if k:
+            world = np.ascontiguousarray(self.directions[cast] @ axes.T).reshape(-1)  # rows as the whole fan's
+            low, high = self.spec.range
+            mujoco.mj_multiRay(model, data, origin, world, self._groups, True, -1, self._geom[:k], self._dist[:k],
+                               None, k, high)  # fmt: skip
+            ranges[cast] = hits_to_ranges(self._dist[:k], self._geom[:k], low, high)
+        return ranges.reshape(self.spec.beams, self.spec.samples)
+
+    def _rays_to_cast(self, model, data, origin: np.ndarray, axes: np.ndarray) -> np.ndarray:
+        """The flat indices of the rays that can reach a seen geom's bounding sphere (:func:`fan_candidates`)."""
+        seen = self.seen_geoms(model)
+        if not len(seen):
+            return seen
+        centres = np.ascontiguousarray((data.geom_xpos[seen] - origin) @ axes)  # in the sensor's frame
+        fan_candidates(centres, np.ascontiguousarray(model.geom_rbound[seen]), self._elevations, self._azimuth0,
+                       self._azimuth_step, self._candidates)  # fmt: skip
+        return np.flatnonzero(self._candidates)
+
+    def seen_geoms(self, model: mujoco.MjModel) -> np.ndarray:
+        """The ids of the geoms the lidar can see in ``model`` (those of the objects' geom group; found once
+        per model)."""
+        if self._seen is None or self._seen[0] is not model:
+            from usv_mujoco.world.scene import OBJECT_GROUP
+
+            self._seen = (model, np.flatnonzero(model.geom_group == OBJECT_GROUP))
+        return self._seen[1]
 
     def scan(self, model: mujoco.MjModel, data: mujoco.MjData, qa: int = 0) -> np.ndarray:
         """One scan: :meth:`true_ranges` with the noise added to every hit."""
