@@ -99,8 +99,9 @@ def test_compare_never_writes_through_planted_symlinks(tmp_path: Path, run_cli):
 
 
 def test_a_set_of_files_appears_whole_or_not_at_all(tmp_path: Path, monkeypatch: pytest.MonkeyPatch):
-    """write_files: a failure at the second file's fsync leaves none of the set and no folder it made; a link
-    below the output folder is refused, the output folder itself may be the user's link."""
+    """write_files: a failure at the second file's fsync (its files are synced on several threads) leaves none
+    of the set and no folder it made; a link below the output folder is refused, the output folder itself may
+    be the user's link."""
     from usv_mujoco.io import output
 
     root = tmp_path / "out"
@@ -109,7 +110,7 @@ def test_a_set_of_files_appears_whole_or_not_at_all(tmp_path: Path, monkeypatch:
 
     def failing_fsync(fd: int) -> None:
         calls.append(fd)
-        if len(calls) == 2:
+        if "b.stl" in os.readlink(f"/proc/self/fd/{fd}"):  # its temporary file's name holds the target's
             raise OSError(28, "No space left on device")
         real_fsync(fd)
 

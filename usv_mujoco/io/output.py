@@ -31,6 +31,9 @@ __all__ = [
     "write_text",
 ]
 
+#: threads that write and fsync the files of one :func:`write_files` set
+WRITE_THREADS = 8
+
 _FLAGS = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)
 
 
@@ -146,28 +149,44 @@ def atomic_write(path: str | Path, write: Callable[[IO[bytes]], Any]) -> Path:
 def write_files(root: Path, contents: Mapping[Path, bytes]) -> list[Path]:
     """Write several files inside the folder ``root`` as one set: all or none appears.
 
-    Each file is written to its temporary file (see the module docstring) and fsynced; only when every one
-    is on disk are they renamed into place, in order. A failure (a full disk, a file-size limit) discards every
-    temporary file and removes the folders this call created (when empty), so no partial set is left; the
-    error names the file. ``root`` is the user's (it may be a link they made); a folder inside it on the way to
-    a file (``assets/``) that is a symbolic link is refused, never written through.
+    Each file is written to its temporary file (see the module docstring) and fsynced, several at once on
+    :data:`WRITE_THREADS` threads (a lidar's 750 scans: each fsync waits for the disk, and waits that overlap
+    cost the time of fewer); only when every one is on disk are they renamed into place, in order. A failure (a
+    full disk, a file-size limit) discards every temporary file and removes the folders this call created
+    (when empty), so no partial set is left; the error names the file. ``root`` is the user's (it may be a
+    link they made); a folder inside it on the way to a file (``assets/``) that is a symbolic link is refused,
+    never written through.
 
     Raises:
         OSError: with the file name.
     """
     created: list[Path] = []
-    pending: list[AtomicFile] = []
+    staged: list[AtomicFile] = []  # every temporary file made, whichever thread made it
+
+    def stage(item: tuple[Path, bytes]) -> AtomicFile:
+        target = AtomicFile(item[0])
+        staged.append(target)
+        target.write(item[1])
+        target.sync()
+        return target
+
     try:
         for path in contents:
             _make_folder(Path(root), Path(path).parent, created)
-        for path, data in contents.items():
-            pending.append(AtomicFile(path))
-            pending[-1].write(data)
-        for target in pending:
-            target.sync()
+        items = list(contents.items())
+        if len(items) > 1:
+            from concurrent.futures import ThreadPoolExecutor
+
+            pool = ThreadPoolExecutor(min(WRITE_THREADS, len(items)), thread_name_prefix="write")
+            try:
+                pending = list(pool.map(stage, items))  # in order; the first failure in order is raised
+            finally:  # on a failure or Ctrl-C the files not begun are not begun; those begun end, then go
+                pool.shutdown(wait=True, cancel_futures=True)
+        else:
+            pending = [stage(item) for item in items]
         return [target.commit() for target in pending]
     except BaseException:
-        for target in pending:
+        for target in staged:
             target.discard()
         for folder in reversed(created):
             with contextlib.suppress(OSError):
