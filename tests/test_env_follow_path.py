@@ -29,6 +29,23 @@ def test_lidar_sectors_are_the_nearest_horizontal_hit_of_each_sector():
     assert out.tolist() == [4.5, 130.0, 3.0]
 
 
+@pytest.mark.parametrize(("period", "dt"), [(0.2, 0.004), (0.1, 0.004), (0.1, 0.003), (0.25, 0.01)])
+def test_a_vessels_sensor_ticks_are_the_step_loops_ticks(period: float, dt: float):
+    """tick_due on a vessel's own clock (0 + dt + dt ...) is due on exactly the steps where the step loop's
+    Ticks (usv_mujoco.sim_time) is due: the first step at or after each tick, within TIME_SLACK."""
+    from usv_mujoco.envs.path_kernel import tick_due
+    from usv_mujoco.sim_time import Ticks
+
+    ticks, next_times = Ticks(0.0, period), np.array([5.0, period])  # vessel 1's; vessel 0's is never due
+    t, loop, vessel = 0.0, [], []
+    for _ in range(int(3.0 / dt)):
+        t += dt
+        loop.append(ticks.due(t))
+        vessel.append(tick_due(next_times, 1, t, period))
+    assert vessel == loop and sum(loop) == round(3.0 / period)  # one per period, none lost to rounding
+    assert next_times[0] == 5.0
+
+
 def test_the_lidar_sectors_see_each_buoy_at_its_surfaces_distance():
     """At the start of course 0: no sector reads nearer than the surface of the nearest buoy that reaches into
     it (less 3σ of noise; sectors no buoy reaches read the maximum range), and the sector of each buoy within

@@ -80,3 +80,12 @@ def test_the_ppo_example_explains_what_it_needs():
 
     tree = ast.parse((ROOT / "examples" / "ppo_stable_baselines3.py").read_text())
     assert ast.get_docstring(tree) and "pip install stable-baselines3" in ast.get_docstring(tree)
+
+
+def test_the_lidar_reflex_keeps_a_gate_seeker_off_course_3s_obstacle(capsys):
+    """Course 3, starts of seeds 2 and 3: the blind gate seeker hits the obstacle and loses the course from one
+    start, the one with the lidar reflex runs both through every gate without a collision."""
+    results = load("follow_path_lidar").main(runs=(3,), envs=2, seed=2)
+    blind, reflex = results[(3, "blind")], results[(3, "lidar reflex")]
+    assert reflex == (33.0, 0) and blind[0] < reflex[0] and blind[1] > 0
+    assert "lidar reflex" in capsys.readouterr().out

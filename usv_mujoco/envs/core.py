@@ -56,13 +56,15 @@ from usv_mujoco.errors import UsvError
 from usv_mujoco.physics import kernel
 from usv_mujoco.runs.loop import drive
 
-__all__ = ["ARENA_RADIUS", "CAPSIZE_UP", "STARTS", "EnvConfig", "EpisodeBatch", "TASKS"]
+__all__ = ["ARENA_RADIUS", "CAPSIZE_UP", "MAX_SECTORS", "STARTS", "EnvConfig", "EpisodeBatch", "TASKS"]
 
 TASKS = ("station-keeping", "wayfinding", "speed-tracking", "follow-path")
 #: largest control period [s] and episode length [s] of an environment (a day: beyond it the episode's
 #: per-step arrays outgrow the memory, and a step of 1e9 s never returns)
 MAX_CONTROL_PERIOD, MAX_EPISODE_LENGTH = 60.0, 86400.0
 
+#: the most lidar sectors a follow-the-path observation may have
+MAX_SECTORS = 360
 #: where an episode starts in a VRX task's life cycle (:class:`EnvConfig`'s ``start``)
 STARTS = ("running", "initial")
 #: an episode ends (terminated) when the vessel is farther than this from its start [m]
@@ -144,8 +146,6 @@ class EnvConfig:
                                          or not 1 <= self.threads <= MAX_THREADS):  # fmt: skip
             raise UsvError(f"threads must be an integer in [1, {MAX_THREADS}] or None (the core count), got "
                            f"{self.threads!r}")  # fmt: skip
-        from usv_mujoco.envs.path_episodes import MAX_SECTORS
-
         if isinstance(self.lidar_sectors, bool) or not isinstance(self.lidar_sectors, int) \
                 or not 1 <= self.lidar_sectors <= MAX_SECTORS:  # fmt: skip
             raise UsvError(f"lidar_sectors must be an integer in [1, {MAX_SECTORS}], got {self.lidar_sectors!r}")

@@ -31,10 +31,7 @@ from usv_mujoco.errors import UsvError
 from usv_mujoco.tasks.kernels.path import CROSSED, K_COLLISIONS, K_LAST, NO_GATE
 from usv_mujoco.world.contacts import COLLISION_BUFFER, CONTACT_SENSOR_RATE
 
-__all__ = ["MAX_SECTORS", "PathEpisodes"]
-
-#: the most lidar sectors an observation may have
-MAX_SECTORS = 360
+__all__ = ["PathEpisodes", "fleet_scenery", "watched_geoms"]
 
 
 def fleet_scenery(objects):
@@ -174,6 +171,12 @@ class PathEpisodes:
     def observations_into(self, seen, running_at, steps, task_steps, low, high, out) -> None:
         path_observations_into(seen, self.gates, self.gate_state, self.keeper, self.sectors, running_at, steps,
                                task_steps, low, high, out)  # fmt: skip
+
+    def infos(self) -> dict[str, np.ndarray]:
+        """:meth:`info` of every vessel, as arrays (the vector environment's ``info``)."""
+        return {"gates_crossed": np.count_nonzero(self.gate_state == CROSSED, axis=1),
+                "gate": self.keeper[:, K_LAST].astype(np.int64),
+                "collisions": self.keeper[:, K_COLLISIONS].astype(np.int64)}  # fmt: skip
 
     def info(self, i: int) -> dict:
         """Vessel ``i``'s course so far: gates crossed, the last gate crossed or invalidated (−1: none),

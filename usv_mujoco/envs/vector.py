@@ -96,6 +96,8 @@ class UsvVectorEnv(VectorEnv):
         values = {"score": b.score.copy(), "t": b.fleet.state.clock.copy(), "x": b.state[:, 0].copy(),
                   "y": b.state[:, 1].copy(), "yaw": b.state[:, 2].copy(), "u": b.state[:, 3].copy(),
                   "v": b.state[:, 4].copy(), "r": b.state[:, 5].copy(), "commands": b.commands.copy()}  # fmt: skip
+        if b.path is not None:
+            values.update(b.path.infos())
         mask = np.ones(self.num_envs, dtype=bool)
         return {**values, **{f"_{k}": mask for k in values}}
 
