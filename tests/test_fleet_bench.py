@@ -41,6 +41,9 @@ def test_benchmark_reports_every_figure():
         assert r[key] is not None and math.isfinite(r[key]) and r[key] > 0
     assert r["realtime_factor"] == pytest.approx(r["full_steps_per_s"] * r["dt"])
     assert r["fleet_scaling"] is None  # only when asked for
+    envs = r["single_env"]  # each environment against its own fleet of one stepped raw
+    assert set(envs) == {"StationKeeping-v0", "SpeedTracking-v0", "FollowPath-v0"}
+    assert all(0 < e["env_over_kernel"] and math.isfinite(e["env_steps_per_s"]) for e in envs.values())
     th = r["fleet_threads"]  # two threads: the machine's own ceiling beside the fleet's, from the same repeat
     assert th["threads"] == 2 and th["machine_two_over_one_range"] == [th["machine_two_over_one"]] * 2
     assert th["threaded_over_machine"] == pytest.approx(th["threaded_over_one"] / th["machine_two_over_one"])

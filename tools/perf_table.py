@@ -44,7 +44,7 @@ def table(r: dict) -> str:
         rows.append((f"vector env of {vec['num_envs']} over its raw fleet", ratio(vec["env_over_raw"]),
                      _spread(vec["env_over_raw_range"], ratio), ""))  # fmt: skip
     for name, e in (r.get("single_env") or {}).items():
-        goal = "≥ 0.33" if name.startswith("StationKeeping") else "≥ 0.67"
+        goal = {"StationKeeping-v0": "≥ 0.33", "SpeedTracking-v0": "≥ 0.67"}.get(name, "")
         rows.append((f"one `{name}` over its kernel ({_k(e['env_steps_per_s'])} env steps/s)",
                      ratio(e["env_over_kernel"]), _spread(e["env_over_kernel_range"], ratio), goal))  # fmt: skip
     th = r.get("fleet_threads")

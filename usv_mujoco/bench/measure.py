@@ -17,7 +17,8 @@ Measured, each as the median of K repeats of N steps:
 (f) ``fleet_scaling`` (``--fleet-sizes 64,512,4096``): for each size the build time [s] and the
     per-vessel steps/s (median of K), and the per-vessel rate at the largest size over that at the smallest
     (all sizes timed back to back in each repeat: the median of the per-repeat ratios, and their range);
-(g) ``single_env``: one ``StationKeeping-v0`` (VRX run 1) and one ``SpeedTracking-v0``, env steps/s against
+(g) ``single_env``: one ``StationKeeping-v0`` (VRX run 1), one ``SpeedTracking-v0`` and one ``FollowPath-v0``
+    (course 0, its lidar scans), env steps/s against
     their own fleet of one advanced raw by the same physics steps (``env_over_kernel``; needs gymnasium);
 (h) ``fleet_threads``: the fleet of N on 2 threads against the same fleet on one (``threaded_over_one``), and
     what two threads give bare ``mj_step`` of the same group models at the same moment (``machine_two_over_one``:
@@ -349,9 +350,10 @@ def _vector_env_rates(n: int, repeat: int) -> dict[str, Any] | None:
 
 
 def _single_env_rates(repeat: int) -> dict[str, Any] | None:
-    """(g): env steps/s of one ``StationKeeping-v0`` (VRX run 1) and one ``SpeedTracking-v0`` (``gymnasium.make``,
-    constant actions) against their own fleet of one advanced raw by the same physics steps (the kernel's env
-    step rate), back to back in each repeat; medians (needs gymnasium)."""
+    """(g): env steps/s of one ``StationKeeping-v0`` (VRX run 1), one ``SpeedTracking-v0`` and one
+    ``FollowPath-v0`` (course 0: its lidar scans and contacts; ``gymnasium.make``, constant actions) against
+    their own fleet of one advanced raw by the same physics steps (the kernel's env step rate), back to back in
+    each repeat; medians (needs gymnasium)."""
     try:
         import gymnasium as gym
     except ImportError:
@@ -360,7 +362,8 @@ def _single_env_rates(repeat: int) -> dict[str, Any] | None:
 
     out: dict[str, Any] = {}
     cases: tuple[tuple[str, dict[str, Any]], ...] = (("usv_mujoco/StationKeeping-v0", {"run": 1}),
-                                                    ("usv_mujoco/SpeedTracking-v0", {}))  # fmt: skip
+                                                    ("usv_mujoco/SpeedTracking-v0", {}),
+                                                    ("usv_mujoco/FollowPath-v0", {}))  # fmt: skip
     for env_id, options in cases:
         env = gym.make(env_id, **options)
         env.reset(seed=0)
