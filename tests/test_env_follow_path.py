@@ -188,6 +188,28 @@ def test_a_fleets_scenery_stops_the_hull_that_hits_it_and_no_other():
         Fleet(1, vessel, watched=("base_link_collision_0",))
 
 
+def test_each_vessel_of_a_vector_environment_is_scored_on_its_own():
+    """Three vessels in one fleet, the middle one runs the course, the others idle at the start: its score is
+    the single environment's (same seed, same actions), theirs stay 0, and the flags and infos are per vessel."""
+    vec = gym.make_vec(ENV_ID, num_envs=3, vectorization_mode="vector_entry_point")
+    single = gym.make(ENV_ID).unwrapped
+    obs, _ = vec.reset(seed=4)
+    one, _ = single.reset(seed=5)
+    done = False
+    for _ in range(2000):
+        action = seek_gate(obs[1])
+        obs, reward, terminated, truncated, info = vec.step(np.stack([np.zeros(2), action, np.zeros(2)]))
+        one, r, one_done, _, one_info = single.step(action)
+        assert reward[1] == r and np.array_equal(obs[1], one)
+        if terminated[1]:
+            done = True
+            break
+    assert done and one_done and one_info["score"] == 33.0
+    assert info["score"].tolist() == [0.0, 33.0, 0.0] and info["gates_crossed"].tolist() == [0, 3, 0]
+    assert info["gate"].tolist() == [-1, 2, -1] and not terminated[[0, 2]].any()
+    vec.close()
+
+
 def test_the_hulls_of_a_vector_environment_pass_through_each_other_but_not_through_buoys():
     from usv_mujoco.physics.fleet import HULL_CONTACT
 
