@@ -75,6 +75,21 @@ def test_the_lidar_sectors_see_each_buoy_at_its_surfaces_distance():
     assert np.all(sectors[nearest == 130.0] == 130.0)
 
 
+def test_the_observation_holds_the_next_gate_in_body_axes_and_its_heading_error():
+    """At the start, in the truth: the first gate's centre seen from the vessel in body axes (x ahead, y to
+    port) and the sine and cosine of its crossing yaw less the vessel's yaw, then u, v, r at rest."""
+    env = gym.make(ENV_ID, start_noise=(3.0, 0.5)).unwrapped
+    obs, info = env.reset(seed=7)
+    gx, gy, c, s = env.batch.task.course.gate_rows()[0, :4]
+    yaw, dx, dy = info["yaw"], gx - info["x"], gy - info["y"]
+    expected = [math.cos(yaw) * dx + math.sin(yaw) * dy, -math.sin(yaw) * dx + math.cos(yaw) * dy,
+                math.sin(math.atan2(s, c) - yaw), math.cos(math.atan2(s, c) - yaw)]  # fmt: skip
+    np.testing.assert_allclose(obs[:4], expected, atol=1e-5)
+    assert abs(expected[2]) > 0.3 and abs(expected[3]) > 0.3  # both terms are tested, not a zero
+    names = env.observation_names
+    assert names[-5:] == ("u", "v", "r", "running", "time_fraction") and np.all(obs[-5:-2] == 0.0)
+
+
 def seek_gate(obs: np.ndarray) -> np.ndarray:
     """Full ahead, turning towards the next gate's centre (the observation's first two entries)."""
     bearing = math.atan2(obs[1], obs[0])
@@ -121,6 +136,7 @@ def test_a_course_run_returns_the_vrx_score_recomputed_from_every_physics_steps_
     assert sorted(set(stepped[:, -1])) == [0.0, 10.0, 11.0, 12.0]  # +10, +10 +1 chained, +10 +1 +1 last
     assert len(track) == round(final["t"] / env.batch.dt)  # every physics step recorded
     assert final["t"] < 300.0  # terminated by the last gate, long before the task's time ran out
+    assert stepped[-1, :4].tolist() == [0.0, 0.0, 0.0, 1.0]  # no gate left to observe
     monkeypatch.undo()
     compiled, _, _, _ = run_course()
     np.testing.assert_array_equal(compiled, stepped)  # the compiled loop scores as the Python steps do
@@ -132,7 +148,7 @@ def test_a_hull_that_rams_a_buoy_is_stopped_and_pays_the_collision():
     env = gym.make(ENV_ID, start_noise=(0.0, 0.0)).unwrapped
     obs, info = env.reset(seed=0)
     red_1 = env.batch.task.course.markers()[1][0]
-    rewards = []
+    rewards, counted = [], []
     for _ in range(1500):
         if info["gates_crossed"] == 0:
             action = seek_gate(obs)
@@ -142,13 +158,18 @@ def test_a_hull_that_rams_a_buoy_is_stopped_and_pays_the_collision():
             action = np.clip([0.8 - 1.5 * bearing, 0.8 + 1.5 * bearing], -1.0, 1.0)
         obs, reward, terminated, truncated, info = env.step(action)
         rewards.append(reward)
-        if info["collisions"] >= 2 or terminated or truncated:
+        if info["collisions"] > len(counted):
+            counted.append(info["last_collision_t"])
+        if info["collisions"] >= 3 or terminated or truncated:
             break
     obs, reward, *_, info = env.step(np.zeros(2))  # the step after the count pays it
     rewards.append(reward)
-    assert info["collisions"] == 2 and 10.0 in rewards and rewards.count(-3.0) == 2
+    assert info["collisions"] == 3 and 10.0 in rewards and rewards.count(-3.0) == 3
     gained = sum(r for r in rewards if r > 0)
-    assert info["score"] == gained - 6.0 == pytest.approx(sum(rewards), abs=1e-9)
+    assert info["score"] == gained - 9.0 == pytest.approx(sum(rewards), abs=1e-9)
+    times = np.array(counted)  # at the sensor's 5 Hz updates, more than 3 s apart: pressed against the marker
+    assert np.allclose(np.round(times / 0.2) * 0.2, times, atol=1e-9)  # for a while, the next update past 3 s
+    assert np.all(np.diff(times) > 3.0 + 0.1) and np.any(np.diff(times) < 3.0 + 0.2 + 1e-9)
 
 
 def test_a_fleets_scenery_stops_the_hull_that_hits_it_and_no_other():

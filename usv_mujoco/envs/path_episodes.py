@@ -176,10 +176,13 @@ class PathEpisodes:
         """:meth:`info` of every vessel, as arrays (the vector environment's ``info``)."""
         return {"gates_crossed": np.count_nonzero(self.gate_state == CROSSED, axis=1),
                 "gate": self.keeper[:, K_LAST].astype(np.int64),
-                "collisions": self.keeper[:, K_COLLISIONS].astype(np.int64)}  # fmt: skip
+                "collisions": self.keeper[:, K_COLLISIONS].astype(np.int64),
+                "last_collision_t": np.where(np.isfinite(self.touch_last), self.touch_last, np.nan)}  # fmt: skip
 
     def info(self, i: int) -> dict:
         """Vessel ``i``'s course so far: gates crossed, the last gate crossed or invalidated (−1: none),
-        collisions counted."""
+        collisions counted and the time of the last one [s] on its clock (NaN: none)."""
+        last = float(self.touch_last[i])
         return {"gates_crossed": int(np.count_nonzero(self.gate_state[i] == CROSSED)),
-                "gate": int(self.keeper[i, K_LAST]), "collisions": int(self.keeper[i, K_COLLISIONS])}  # fmt: skip
+                "gate": int(self.keeper[i, K_LAST]), "collisions": int(self.keeper[i, K_COLLISIONS]),
+                "last_collision_t": last if math.isfinite(last) else math.nan}  # fmt: skip
