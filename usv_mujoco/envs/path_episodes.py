@@ -177,12 +177,12 @@ class PathEpisodes:
         return {"gates_crossed": np.count_nonzero(self.gate_state == CROSSED, axis=1),
                 "gate": self.keeper[:, K_LAST].astype(np.int64),
                 "collisions": self.keeper[:, K_COLLISIONS].astype(np.int64),
-                "last_collision_t": np.where(np.isfinite(self.touch_last), self.touch_last, np.nan)}  # fmt: skip
+                "last_collision_t": self.touch_last.copy()}  # fmt: skip
 
     def info(self, i: int) -> dict:
         """Vessel ``i``'s course so far: gates crossed, the last gate crossed or invalidated (−1: none),
-        collisions counted and the time of the last one [s] on its clock (NaN: none)."""
-        last = float(self.touch_last[i])
+        collisions counted and the time of the last one [s] on its clock (−inf: none yet; not NaN, which is
+        unequal to itself: Gymnasium's checker compares two infos)."""
         return {"gates_crossed": int(np.count_nonzero(self.gate_state[i] == CROSSED)),
                 "gate": int(self.keeper[i, K_LAST]), "collisions": int(self.keeper[i, K_COLLISIONS]),
-                "last_collision_t": last if math.isfinite(last) else math.nan}  # fmt: skip
+                "last_collision_t": float(self.touch_last[i])}  # fmt: skip
