@@ -259,3 +259,27 @@ def test_fewer_lidar_samples_give_a_coarser_fan_and_the_same_sectors_layout():
     assert env.batch.path.lidar.directions.shape == (16 * 361, 3)
     assert env.observation_names[4:12] == tuple(f"lidar_sector_{k:02d}" for k in range(8))
     assert env.observation_space.high[4] == 130.0
+
+
+def test_a_frame_shows_the_course_buoys_where_they_are():
+    """rgb_array, 6 s towards gate 0: its red marker (to starboard, VRX's rule) is drawn right of the hull; the
+    same view drawn without the objects has no red."""
+    from usv_mujoco.plots.offscreen import FrameRenderer
+
+    env = gym.make(ENV_ID, render_mode="rgb_array", start_noise=(0.0, 0.0))
+    obs, _ = env.reset(seed=0)
+    for _ in range(60):
+        obs, *_ = env.step(seek_gate(obs))
+    try:
+        frame = env.render().astype(int)
+    except UsvError as exc:
+        pytest.skip(f"no offscreen OpenGL here: {exc}")
+
+    def red(f):
+        return (f[..., 0] > 150) & (f[..., 1] < 70) & (f[..., 2] < 70)
+
+    assert red(frame)[:, 300:].sum() >= 10 and red(frame)[:, :180].sum() == 0
+    bare = FrameRenderer(env.unwrapped.batch.fleet)
+    assert not red(bare.frame(0).astype(int)).any()
+    bare.close()
+    env.close()

@@ -62,7 +62,7 @@ class UsvEnv(gym.Env):
         if self.render_mode != "rgb_array":
             return None
         if self._renderer is None:
-            self._renderer = FrameRenderer(self.batch.fleet)
+            self._renderer = FrameRenderer(self.batch.fleet, objects=self.batch.task.scenario.objects)
         return self._renderer.frame(0)
 
     def close(self) -> None:

@@ -105,7 +105,7 @@ class UsvVectorEnv(VectorEnv):
         if self.render_mode != "rgb_array":
             return None
         if self._renderer is None:
-            self._renderer = FrameRenderer(self.batch.fleet)
+            self._renderer = FrameRenderer(self.batch.fleet, objects=self.batch.task.scenario.objects)
         return np.stack([self._renderer.frame(i) for i in range(self.num_envs)])
 
     def close_extras(self, **kwargs: Any) -> None:
