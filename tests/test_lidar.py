@@ -256,3 +256,18 @@ def test_the_candidate_rays_hold_every_ray_within_a_spheres_cone_and_few_others(
     assert 10 <= candidates((30.0, 2.0, 1.0), 1.0).sum() <= 100
     assert candidates((0.2, 0.0, 0.0), 0.5).all()  # the origin inside the sphere: every ray
     assert candidates((30.0, 0.0, 0.0), 0.0).all()  # no bounding radius (a plane): every ray
+
+
+def test_a_fan_up_to_the_zenith_marks_every_ray_of_the_beam_at_the_pole():
+    """A fan whose beams reach ±90°: the rays of the zenith beam all point up (one direction, every azimuth), so
+    a sphere overhead makes all of them candidates, and those of the beams within its cone."""
+    from usv_mujoco.sensors.lidar import fan_candidates
+
+    spec = LidarSpec(beams=19, vertical=(-math.pi / 2, math.pi / 2), samples=36)
+    azimuths = spec.azimuths()
+    out = np.zeros((spec.beams, spec.samples), dtype=np.bool_)
+    centre = np.array([0.5, 0.0, 10.0])
+    fan_candidates(centre[None, :], np.array([1.0]), spec.elevations(), azimuths[0], azimuths[1] - azimuths[0], out)
+    within = spec.directions() @ (centre / np.linalg.norm(centre)) >= math.cos(math.asin(1.0 / np.linalg.norm(centre)))
+    assert within[-1].all() and np.all(out[within]) and out[-1].all()
+    assert not out[: spec.beams // 2].any()  # nothing below the horizon

@@ -119,9 +119,10 @@ def fan_candidates(centres, radii, elevations, azimuth0, azimuth_step, out):
             e = elevations[b]
             if abs(e - elevation) > theta:  # outside the cone's elevations: no azimuth of this beam is within
                 continue
-            # cos(angle to the centre) = cos e cos ε cos Δα + sin e sin ε ≥ cos θ  ⇔  cos Δα ≥ c
+            # cos(angle to the centre) = cos e cos ε cos Δα + sin e sin ε ≥ cos θ  ⇔  cos Δα ≥ c; a beam or a
+            # centre at a pole (cos e cos ε = 0): the azimuth does not matter, every sample of the beam
             denominator = math.cos(e) * math.cos(elevation)
-            c = 2.0 if denominator <= 1e-12 else (cos_theta - math.sin(e) * math.sin(elevation)) / denominator
+            c = -2.0 if denominator <= 1e-12 else (cos_theta - math.sin(e) * math.sin(elevation)) / denominator
             lo_b, hi_b = max(b - 1, 0), min(b + 1, beams - 1)
             if c <= -1.0 or samples == 1 or azimuth_step <= 0.0:
                 out[lo_b : hi_b + 1, :] = True
