@@ -246,8 +246,10 @@ def test_the_candidate_rays_hold_every_ray_within_a_spheres_cone_and_few_others(
                        azimuths[1] - azimuths[0], out)  # fmt: skip
         return out.copy()
 
+    e8 = spec.elevations()[8]  # a far sphere on one beam: its cone meets no other, so no neighbour covers it
+    far = (60.0 * math.cos(e8) * math.cos(0.7), 60.0 * math.cos(e8) * math.sin(0.7), 60.0 * math.sin(e8))
     for centre, radius in [((30.0, 2.0, 1.0), 1.0), ((-20.0, 0.05, -3.0), 0.8), ((-20.0, -0.05, 4.0), 2.5),
-                           ((0.3, -0.2, 6.0), 1.5), ((5.0, 5.0, 0.0), 0.2)]:  # fmt: skip
+                           ((0.3, -0.2, 6.0), 1.5), ((5.0, 5.0, 0.0), 0.2), (far, 0.3)]:  # fmt: skip
         c = np.array(centre)
         within = directions @ (c / np.linalg.norm(c)) >= math.cos(math.asin(radius / np.linalg.norm(c)))
         marked = candidates(centre, radius)
