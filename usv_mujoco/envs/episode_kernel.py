@@ -16,6 +16,7 @@ import math
 
 import numpy as np
 
+from usv_mujoco.envs.observation_kernel import observation_tail_into
 from usv_mujoco.physics.callbacks import float64_array, int64_array, observer
 from usv_mujoco.physics.jit import compiled
 from usv_mujoco.physics.kernel import planar_state_of
@@ -198,7 +199,6 @@ def observations_into(kind, seen, goals, minima, running_at, steps, task_steps, 
     its offset in body axes [m], the sine and cosine of the heading error (and, wayfinding, its minimum so far,
     ``error_bound`` before the first), then u, v, r, running (0/1) and the task's time fraction; speed tracking
     u, v, r, the setpoint [m/s], its error and the episode's time fraction."""
-    last = running_at.shape[0] - 1
     for i in range(seen.shape[0]):
         x, y, yaw, u, v, r = seen[i, 0], seen[i, 1], seen[i, 2], seen[i, 3], seen[i, 4], seen[i, 5]
         row = out[i]
@@ -219,8 +219,4 @@ def observations_into(kind, seen, goals, minima, running_at, steps, task_steps, 
                 m = minima[i, gi] if math.isfinite(minima[i, gi]) else error_bound
                 row[j] = min(max(m, low[j]), high[j])
                 j += 1
-        running = 1.0 if running_at[min(steps[i], last)] else 0.0
-        tail = (u, v, r, running, steps[i] / task_steps)
-        for k in range(5):
-            row[j] = min(max(tail[k], low[j]), high[j])
-            j += 1
+        observation_tail_into(row, j, u, v, r, running_at, steps[i], task_steps, low, high)

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 
+from usv_mujoco.envs.observation_kernel import observation_tail_into
 from usv_mujoco.physics.callbacks import float64_array, int64_array, observer
 from usv_mujoco.physics.jit import compiled
 from usv_mujoco.sim_time import TIME_SLACK
@@ -129,8 +130,8 @@ def path_observations_into(seen, gates, gate_state, keeper, sectors, running_at,
     """The observation rows (float32 ``out`` (N, entries), clipped to ``low``/``high``) of the planar states
     ``seen`` (N, ≥ 6: x, y [m], yaw [rad], u, v [m/s], r [rad/s]): the next gate's centre in body axes [m] and
     the sine and cosine of its crossing direction less the heading (0, 0, 0, 1 once none is left), the lidar's
-    sectors (N, S) [m], then u, v, r, running (0/1) and the task's time fraction."""
-    last = running_at.shape[0] - 1
+    sectors (N, S) [m], then u, v, r, running (0/1) and the task's time fraction
+    (:func:`usv_mujoco.envs.observation_kernel.observation_tail_into`)."""
     for i in range(seen.shape[0]):
         x, y, yaw, u, v, r = seen[i, 0], seen[i, 1], seen[i, 2], seen[i, 3], seen[i, 4], seen[i, 5]
         row = out[i]
@@ -150,8 +151,4 @@ def path_observations_into(seen, gates, gate_state, keeper, sectors, running_at,
         for k in range(sectors.shape[1]):
             row[j] = min(max(sectors[i, k], low[j]), high[j])
             j += 1
-        running = 1.0 if running_at[min(steps[i], last)] else 0.0
-        tail = (u, v, r, running, steps[i] / task_steps)
-        for k in range(5):
-            row[j] = min(max(tail[k], low[j]), high[j])
-            j += 1
+        observation_tail_into(row, j, u, v, r, running_at, steps[i], task_steps, low, high)
