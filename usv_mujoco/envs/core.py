@@ -102,7 +102,7 @@ class EnvConfig:
         lidar_sectors: follow the path: the azimuth sectors of the observation's lidar part (each the nearest
             hit's horizontal distance [m] in its sector, the lidar's maximum range when none).
         lidar_samples: follow the path: the lidar's samples per beam over its azimuths (None: the
-            description's, VRX's 1875); a scan's rays are most of a step's cost, so fewer run faster.
+            description's, VRX's 1875); fewer: a coarser observation, fewer rays to cast.
     """
 
     task: str = "station-keeping"
@@ -243,20 +243,18 @@ class EpisodeBatch:
         vessel = load_vessel(
             sc.vessel.model, sc.vessel.package_paths, {**dict(sc.vessel.args), **dict(config.xacro_args)} or None
         )
-        scenery = watched = None
-        if self.task.course is not None:  # the course's buoys, for every vessel, and the hull geoms that touch them
+        scenery, self._lidar = None, None
+        watched: tuple[str, ...] = ()
+        if self.task.course is not None:  # the course's buoys for every vessel, the hull geoms touching them, the lidar
             from usv_mujoco.envs.path_episodes import fleet_scenery, watched_geoms
-
-            scenery, watched = fleet_scenery(sc.objects), watched_geoms(vessel)
-        self.fleet = Fleet(n, vessel, sc.environment, spacing=0.0, threads=config.threads, scenery=scenery,
-                           watched=watched or ())  # fmt: skip
-        self._lidar = None
-        if self.task.course is not None:
             from usv_mujoco.sensors.lidar import lidar_spec
 
+            scenery, watched = fleet_scenery(sc.objects), watched_geoms(vessel)
             self._lidar = lidar_spec(vessel.params.sensors)
             if config.lidar_samples is not None:
                 self._lidar = replace(self._lidar, samples=config.lidar_samples)
+        self.fleet = Fleet(n, vessel, sc.environment, spacing=0.0, threads=config.threads, scenery=scenery,
+                           watched=watched)  # fmt: skip
         self.fleet.own_clocks = True
         self._stepper = FleetSteps(self.fleet)
         self._active = np.ones(n, dtype=bool)

@@ -28,7 +28,7 @@ from usv_mujoco.envs.path_kernel import (
     tick_due,
 )
 from usv_mujoco.errors import UsvError
-from usv_mujoco.tasks.kernels.path import CROSSED, K_COLLISIONS, K_LAST, NO_GATE
+from usv_mujoco.tasks.kernels.path import CROSSED, K_COLLISIONS, K_FINISHED, K_LAST, KEEPER_START, PROBE_START
 from usv_mujoco.world.contacts import COLLISION_BUFFER, CONTACT_SENSOR_RATE
 
 __all__ = ["PathEpisodes", "fleet_scenery", "watched_geoms"]
@@ -72,8 +72,8 @@ class PathEpisodes:
         self.probe = np.zeros((n, 4))
         self.constants = np.array([task.points, task.bonus, task.penalty], dtype=float)
         self.phases = task.clock.as_array()
-        self.touch_period = 1.0 / CONTACT_SENSOR_RATE
-        self.timing = np.array([self.touch_period, COLLISION_BUFFER])
+        #: the contact sensor's period and VRX's collision buffer [s] (an array: the compiled observer's too)
+        self.timing = np.array([1.0 / CONTACT_SENSOR_RATE, COLLISION_BUFFER])
         self.touch_next = np.zeros(n)
         self.touch_last = np.zeros(n)
         self.lidar = Lidar(lidar)
@@ -87,23 +87,21 @@ class PathEpisodes:
         width = (high - low) / sectors if high > low else 1.0
         self.sector_of = np.minimum(np.floor((azimuths - low) / width), sectors - 1).astype(np.int64).clip(0)
         self.cos_elevation = np.cos(lidar.elevations())
-        self._horizontal = (low, high)
-        self.scans = 0  # scans taken (all vessels)
         self._observers: dict[int, object] = {}
         for i in range(n):
             self._clear(i)
 
     def sector_bounds(self) -> np.ndarray:
         """(sectors, 2) azimuth bounds [rad] of each sector in the lidar's frame (0 ahead, positive to port)."""
-        low, high = self._horizontal
+        low, high = self.lidar.spec.horizontal
         edges = np.linspace(low, high, self.sectors.shape[1] + 1)
         return np.stack([edges[:-1], edges[1:]], axis=1)
 
     def _clear(self, i: int) -> None:
         self.gate_state[i] = 0.0
-        self.keeper[i] = (math.nan, -1.0, NO_GATE, 0.0, 0.0, 0.0)
-        self.probe[i] = (0.0, -1.0, 0.0, math.nan)
-        self.touch_next[i] = self.touch_period  # the contact sensor's first update one period in
+        self.keeper[i] = KEEPER_START
+        self.probe[i] = PROBE_START
+        self.touch_next[i] = self.timing[0]  # the contact sensor's first update one period in
         self.touch_last[i] = -math.inf
         self.lidar_next[i] = self.lidar_period
         self.sectors[i] = self.max_range
@@ -137,7 +135,7 @@ class PathEpisodes:
         for g in self.fleet.groups:
             path_episode_step(g.start, g.data.qpos, g.qadr, g.data.sensordata, g.touch, a["active"], a["clock"],
                               self.gates, self.gate_state, self.constants, self.phases, self.keeper, self.probe,
-                              self.touch_next, self.touch_last, self.touch_period, COLLISION_BUFFER,
+                              self.touch_next, self.touch_last, self.timing[0], self.timing[1],
                               a["score"])  # fmt: skip
 
     def after_control_step(self, active: np.ndarray) -> None:
@@ -152,11 +150,10 @@ class PathEpisodes:
         self.lidar.rng = self.lidar_rngs[i]
         ranges = self.lidar.scan(group.model, group.data, int(group.qadr[j]))
         lidar_sectors(ranges, self.cos_elevation, self.sector_of, self.max_range, self.sectors[i])
-        self.scans += 1
 
     def finished(self) -> np.ndarray:
         """(n,) int64: whether each vessel's course is over (its last gate crossed or invalidated)."""
-        return (self.keeper[:, 4] != 0.0).astype(np.int64)
+        return (self.keeper[:, K_FINISHED] != 0.0).astype(np.int64)
 
     # ------------------------------------------------------------ observations
     def names(self) -> tuple[str, ...]:

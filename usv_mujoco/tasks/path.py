@@ -8,12 +8,11 @@ writes it into the monitor's keeper) and ``score``. The monitor is the run's end
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
-from usv_mujoco.tasks.kernels.path import K_COLLISIONS, NO_GATE, path_step
+from usv_mujoco.tasks.kernels.path import K_COLLISIONS, KEEPER_START, PROBE_START, path_step
 from usv_mujoco.tasks.scoring import STATES, TaskClock
 
 __all__ = ["PathMonitor"]
@@ -34,8 +33,8 @@ class PathMonitor:
         self.state = np.zeros(len(self.gates))
         self._constants = np.array([points, bonus, penalty], dtype=float)
         #: [score, last gate, last gate crossed correctly, collisions penalised, finished, collisions counted]
-        self.keeper = np.array([math.nan, -1.0, NO_GATE, 0.0, 0.0, 0.0])
-        self.probe = np.array([0.0, -1.0, 0.0, math.nan])
+        self.keeper = np.array(KEEPER_START)
+        self.probe = np.array(PROBE_START)
         self.log_extras = LogExtras.of_probe(self.columns, self.probe)
         self._observer: Any = None
 

@@ -29,7 +29,8 @@ from usv_mujoco.physics.callbacks import float64_array, int64_array, observer
 from usv_mujoco.physics.jit import compiled
 from usv_mujoco.tasks.kernels.score import FINISHED, RUNNING, task_state_of
 
-__all__ = ["AFTER", "BEFORE", "CROSSED", "INVALID", "OUTSIDE", "PATH_CONTEXT_SIZE", "gate_side", "path_observer",
+__all__ = ["AFTER", "BEFORE", "CROSSED", "INVALID", "KEEPER_START", "OUTSIDE", "PATH_CONTEXT_SIZE", "PROBE_START",
+           "gate_side", "path_observer",
            "path_step"]  # fmt: skip
 
 OUTSIDE, BEFORE, AFTER, CROSSED, INVALID = range(5)
@@ -37,6 +38,9 @@ OUTSIDE, BEFORE, AFTER, CROSSED, INVALID = range(5)
 K_SCORE, K_LAST, K_LAST_GOOD, K_PENALISED, K_FINISHED, K_COLLISIONS = range(6)
 #: VRX's "no gate crossed correctly yet" (its INT_MIN)
 NO_GATE = -1e9
+#: a keeper and a probe before the task starts: no score yet (NaN until running), no gate, no collision
+KEEPER_START = (math.nan, -1.0, NO_GATE, 0.0, 0.0, 0.0)
+PROBE_START = (0.0, -1.0, 0.0, math.nan)
 
 
 @compiled
