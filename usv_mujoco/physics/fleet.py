@@ -281,11 +281,10 @@ class Fleet:
         if pictures:  # the calm water surface, for the eye only: the environments' rgb_array frames, videos
             _add_scenery(spec)
             spec.visual.headlight.ambient = [0.45, 0.45, 0.45]
-        if self.scenery is not None:
-            before = {id(g) for g in spec.geoms}
+        if self.scenery is not None:  # before the vessels are attached: every colliding geom now is the scenery's
             self.scenery(spec)
             for geom in spec.geoms:
-                if id(geom) not in before and (geom.contype or geom.conaffinity):
+                if geom.contype or geom.conaffinity:
                     geom.contype, geom.conaffinity = 0, HULL_CONTACT
         for i in range(start, stop):
             spec.attach(child, frame=spec.worldbody.add_frame(pos=self.origins[i]), prefix=f"v{i}_")
