@@ -14,7 +14,7 @@ from usv_mujoco.errors import UsvError
 from usv_mujoco.physics.frames import euler_zyx_to_quat, quat_to_mat
 from usv_mujoco.sensors.lidar import VRX2_LIDAR, VRX2_LIDAR_32, Lidar, LidarSpec
 from usv_mujoco.world.objects import CATALOGUE, ObjectKind, Shape, WorldObject
-from usv_mujoco.world.scene import with_objects
+from usv_mujoco.world.scene import OBJECT_GROUP, with_objects
 
 WALL = ObjectKind("wall", (Shape("box", (0.5, 6.0, 3.0)),), (0.5, 0.5, 0.5, 1.0), 1000.0)
 BALL = ObjectKind("ball", (Shape("sphere", (1.5,)),), (1.0, 0.0, 0.0, 1.0), 10.0)
@@ -199,7 +199,7 @@ def full_fan(lidar: Lidar, model, data) -> np.ndarray:
     world = np.ascontiguousarray(lidar.directions @ axes.T).reshape(-1)
     geom, dist = np.zeros(len(lidar.directions), np.int32), np.zeros(len(lidar.directions))
     groups = np.zeros(6, np.uint8)
-    groups[5] = 1
+    groups[OBJECT_GROUP] = 1
     mujoco.mj_multiRay(model, data, origin, world, groups, True, -1, geom, dist, None, len(dist), lidar.spec.range[1])
     return hits_to_ranges(dist, geom, *lidar.spec.range).reshape(lidar.spec.beams, lidar.spec.samples)
 
